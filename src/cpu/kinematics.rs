@@ -1,0 +1,113 @@
+//! Kinematics and collisions: the differential-drive move, its exact inverse, and the test of
+//! the robot's disc against walls and obstacles (twin of `shaders/kinematics.wgsl`).
+//!
+//! A move's displacement depends only on the pre-move heading and the action, through the
+//! per-action constants of [`crate::layout::FixedParams`], so undoing it returns the same bits.
+
+use super::{box_near, Scene};
+use crate::fixed::{cos_turn, mul_q30, mul_wide, sin_turn};
+use crate::layout::{Obstacle, OBSTACLE_CIRCLE};
+
+/// A robot pose in fixed point.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Pose {
+    pub x: i32,
+    pub y: i32,
+    pub heading: u32,
+}
+
+/// The displacement of action `a` from a pre-move heading: `v*dt` along the midpoint heading.
+#[inline(always)]
+pub fn displacement(scene: &Scene, heading: u32, a: u32) -> (i32, i32) {
+    let p = scene.params;
+    let mid = heading.wrapping_add(p.action_half_turn[a as usize]);
+    let dist = p.action_distance[a as usize];
+    (
+        mul_q30(dist, cos_turn(scene.sin, mid)),
+        mul_q30(dist, sin_turn(scene.sin, mid)),
+    )
+}
+
+/// The pose after action `a`.
+#[inline(always)]
+pub fn step(scene: &Scene, pose: Pose, a: u32) -> Pose {
+    let (dx, dy) = displacement(scene, pose.heading, a);
+    Pose {
+        x: pose.x + dx,
+        y: pose.y + dy,
+        heading: pose
+            .heading
+            .wrapping_add(scene.params.action_turn[a as usize]),
+    }
+}
+
+/// The pose before action `a` was applied: the exact inverse of [`step`].
+#[inline(always)]
+pub fn undo(scene: &Scene, pose: Pose, a: u32) -> Pose {
+    let heading = pose
+        .heading
+        .wrapping_sub(scene.params.action_turn[a as usize]);
+    let (dx, dy) = displacement(scene, heading, a);
+    Pose {
+        x: pose.x - dx,
+        y: pose.y - dy,
+        heading,
+    }
+}
+
+/// Whether a disc of radius `r` at `(x, y)` overlaps a convex polygon: it is inside, or an
+/// edge lies closer than `r` within its span, or a vertex does.
+#[inline(always)]
+pub fn disc_meets_polygon(scene: &Scene, o: &Obstacle, x: i32, y: i32, r: i32) -> bool {
+    let r2 = mul_wide(r, r);
+    let mut inside = true;
+    for k in 0..o.edge_count {
+        let e = &scene.edges[(o.first_edge + k) as usize];
+        let rx = x - e.ax;
+        let ry = y - e.ay;
+        if mul_wide(rx, rx) + mul_wide(ry, ry) < r2 {
+            return true;
+        }
+        let s = ((mul_wide(e.nx, rx) + mul_wide(e.ny, ry)) >> 30) as i32;
+        if s > 0 {
+            inside = false;
+            if s < r {
+                let along = mul_wide(rx, e.ex) + mul_wide(ry, e.ey);
+                if along >= 0 && along <= mul_wide(e.ex, e.ex) + mul_wide(e.ey, e.ey) {
+                    return true;
+                }
+            }
+        }
+    }
+    inside
+}
+
+/// Whether a disc of radius `r` at `(x, y)` overlaps an obstacle.
+#[inline(always)]
+pub fn disc_meets_obstacle(scene: &Scene, o: &Obstacle, x: i32, y: i32, r: i32) -> bool {
+    if o.kind == OBSTACLE_CIRCLE {
+        let cx = x - o.cx;
+        let cy = y - o.cy;
+        let reach = o.radius + r;
+        mul_wide(cx, cx) + mul_wide(cy, cy) < mul_wide(reach, reach)
+    } else {
+        disc_meets_polygon(scene, o, x, y, r)
+    }
+}
+
+/// Whether the robot at `(x, y)` would overlap a wall or an obstacle: its centre closer than
+/// `radius` to one.
+#[inline(always)]
+pub fn collides(scene: &Scene, x: i32, y: i32) -> bool {
+    let r = scene.params.radius;
+    let w = scene.world;
+    if x < r || y < r || x > w.width - r || y > w.height - r {
+        return true;
+    }
+    for o in scene.obstacles {
+        if box_near(o, x, y, r) && disc_meets_obstacle(scene, o, x, y, r) {
+            return true;
+        }
+    }
+    false
+}

@@ -1,0 +1,55 @@
+//! The CPU path: one Rust twin per WGSL stage, shaped like the shader so the two read side by
+//! side (`sonar.rs` ~ `shaders/sonar.wgsl`, and so on). Each function works on the shared
+//! structs of [`crate::layout`] and on the flat world arrays the GPU binds.
+
+pub mod kinematics;
+pub mod learning;
+pub mod memory;
+pub mod situation;
+pub mod sonar;
+pub mod trial;
+
+use crate::fixed::Tables;
+use crate::layout::{Edge, FixedParams, Instance, Obstacle, WorldHeader};
+
+/// The read-only data a decision reads: what the GPU binds as storage buffers.
+#[derive(Clone, Copy)]
+pub struct Bindings<'a> {
+    pub worlds: &'a [WorldHeader],
+    pub obstacles: &'a [Obstacle],
+    pub edges: &'a [Edge],
+    pub params: &'a [FixedParams],
+    pub tables: &'a Tables,
+}
+
+/// What one instance sees: its world, its parameters, the tables.
+#[derive(Clone, Copy)]
+pub struct Scene<'a> {
+    pub world: &'a WorldHeader,
+    pub obstacles: &'a [Obstacle],
+    pub edges: &'a [Edge],
+    pub params: &'a FixedParams,
+    pub sin: &'a [i32],
+    pub atan: &'a [u32],
+}
+
+impl<'a> Bindings<'a> {
+    pub fn scene(&self, instance: &Instance) -> Scene<'a> {
+        let world = &self.worlds[instance.world as usize];
+        let first = world.first_obstacle as usize;
+        Scene {
+            world,
+            obstacles: &self.obstacles[first..first + world.obstacle_count as usize],
+            edges: self.edges,
+            params: &self.params[instance.params as usize],
+            sin: &self.tables.sin,
+            atan: &self.tables.atan,
+        }
+    }
+}
+
+/// Whether an obstacle's bounding box meets the square of half-side `reach` about `(x, y)`.
+#[inline(always)]
+pub fn box_near(o: &Obstacle, x: i32, y: i32, reach: i32) -> bool {
+    o.min_x <= x + reach && o.max_x >= x - reach && o.min_y <= y + reach && o.max_y >= y - reach
+}

@@ -1,0 +1,174 @@
+//! Sonar: three cones of rays against the walls and the obstacles in reach
+//! (twin of `shaders/sonar.wgsl`).
+//!
+//! A hit is kept as the fraction `t = num * 2^30 / den` (length units, `den` in (0, 2^30]) and
+//! compared by cross-multiplying, so each sensor divides once, at the end. The reading is
+//! `floor(t)` in length units (2^-16 m), capped at `sensor_range`.
+
+use super::{box_near, Scene};
+use crate::fixed::{cos_turn, isqrt_ceil, mul_q30, mul_wide, sin_turn, Q30};
+use crate::layout::{Obstacle, MAX_OBSTACLES, OBSTACLE_CIRCLE};
+
+/// A distance along a ray, as `num * 2^30 / den`.
+#[derive(Clone, Copy)]
+struct Hit {
+    num: i32,
+    den: i32,
+}
+
+#[inline(always)]
+fn closer(a: Hit, b: Hit) -> bool {
+    mul_wide(a.num, b.den) < mul_wide(b.num, a.den)
+}
+
+/// The exit of a ray from the arena, which holds its origin.
+#[inline(always)]
+fn hit_walls(scene: &Scene, px: i32, py: i32, dx: i32, dy: i32, best: Hit) -> Hit {
+    let mut best = best;
+    if dx != 0 {
+        let h = if dx > 0 {
+            Hit {
+                num: (scene.world.width - px).max(0),
+                den: dx,
+            }
+        } else {
+            Hit {
+                num: px.max(0),
+                den: -dx,
+            }
+        };
+        if closer(h, best) {
+            best = h;
+        }
+    }
+    if dy != 0 {
+        let h = if dy > 0 {
+            Hit {
+                num: (scene.world.height - py).max(0),
+                den: dy,
+            }
+        } else {
+            Hit {
+                num: py.max(0),
+                den: -dy,
+            }
+        };
+        if closer(h, best) {
+            best = h;
+        }
+    }
+    best
+}
+
+/// A ray against a circle: `t = t_ca - ceil(sqrt(R^2 - h^2))`, or 0 from inside.
+#[inline(always)]
+fn hit_circle(o: &Obstacle, px: i32, py: i32, dx: i32, dy: i32, best: Hit) -> Hit {
+    let cx = o.cx - px;
+    let cy = o.cy - py;
+    let r2 = mul_wide(o.radius, o.radius);
+    if mul_wide(cx, cx) + mul_wide(cy, cy) <= r2 {
+        return Hit { num: 0, den: Q30 };
+    }
+    let along = ((mul_wide(cx, dx) + mul_wide(cy, dy)) >> 30) as i32;
+    if along < 0 {
+        return best;
+    }
+    let across = ((mul_wide(cx, dy) - mul_wide(cy, dx)) >> 30) as i32;
+    let disc = r2 - mul_wide(across, across);
+    if disc < 0 {
+        return best;
+    }
+    let t = (along - isqrt_ceil(disc as u64) as i32).max(0);
+    let h = Hit { num: t, den: Q30 };
+    if closer(h, best) {
+        h
+    } else {
+        best
+    }
+}
+
+/// A ray against a convex polygon, by clipping it to each edge's half-plane (Cyrus-Beck).
+#[inline(always)]
+fn hit_polygon(scene: &Scene, o: &Obstacle, px: i32, py: i32, dx: i32, dy: i32, best: Hit) -> Hit {
+    let mut enter = Hit { num: 0, den: Q30 };
+    let mut exit = Hit { num: 0, den: 0 };
+    let mut has_exit = false;
+    for k in 0..o.edge_count {
+        let e = &scene.edges[(o.first_edge + k) as usize];
+        let s = ((mul_wide(e.nx, px - e.ax) + mul_wide(e.ny, py - e.ay)) >> 30) as i32;
+        let den = ((mul_wide(e.nx, dx) + mul_wide(e.ny, dy)) >> 30) as i32;
+        if den == 0 {
+            if s > 0 {
+                return best;
+            }
+        } else if den < 0 {
+            let h = Hit { num: s, den: -den };
+            if closer(enter, h) {
+                enter = h;
+            }
+        } else {
+            let h = Hit { num: -s, den };
+            if !has_exit || closer(h, exit) {
+                exit = h;
+                has_exit = true;
+            }
+        }
+    }
+    if has_exit && closer(exit, enter) {
+        return best;
+    }
+    if closer(enter, best) {
+        enter
+    } else {
+        best
+    }
+}
+
+/// The readings (left, front, right) from the pose `(x, y, heading)`, in length units.
+pub fn sense(scene: &Scene, x: i32, y: i32, heading: u32) -> [i32; 3] {
+    let p = scene.params;
+    let range = p.sensor_range;
+    let reach = p.radius + range;
+    let w = scene.world;
+    // Culling: nothing farther than `reach` from the centre can be hit within range.
+    let near_walls = x < reach || y < reach || w.width - x < reach || w.height - y < reach;
+    let mut near = [0u32; MAX_OBSTACLES];
+    let mut near_count = 0usize;
+    for (i, o) in scene.obstacles.iter().enumerate() {
+        if box_near(o, x, y, reach) {
+            near[near_count] = i as u32;
+            near_count += 1;
+        }
+    }
+    let mut readings = [range; 3];
+    if !near_walls && near_count == 0 {
+        return readings;
+    }
+    for (s, reading) in readings.iter_mut().enumerate() {
+        let axis = heading.wrapping_add(p.sensor_angle[s]);
+        let px = x + mul_q30(p.radius, cos_turn(scene.sin, axis));
+        let py = y + mul_q30(p.radius, sin_turn(scene.sin, axis));
+        let mut best = Hit {
+            num: range,
+            den: Q30,
+        };
+        for r in 0..p.rays as usize {
+            let angle = axis.wrapping_add(p.ray_angle[r]);
+            let dx = cos_turn(scene.sin, angle);
+            let dy = sin_turn(scene.sin, angle);
+            if near_walls {
+                best = hit_walls(scene, px, py, dx, dy, best);
+            }
+            for &i in &near[..near_count] {
+                let o = &scene.obstacles[i as usize];
+                best = if o.kind == OBSTACLE_CIRCLE {
+                    hit_circle(o, px, py, dx, dy, best)
+                } else {
+                    hit_polygon(scene, o, px, py, dx, dy, best)
+                };
+            }
+        }
+        *reading = ((best.num as i64) << 30).div_euclid(best.den as i64) as i32;
+    }
+    readings
+}

@@ -1,0 +1,234 @@
+//! Trials, decision by decision: sense, act, evaluate, and on a punishment reveal, memorise and
+//! retreat (twin of `shaders/trial.wgsl`). [`advance`] resumes an instance from its [`State`]
+//! and runs at most a given number of decisions, as one GPU dispatch does.
+
+use super::kinematics::{collides, step, Pose};
+use super::learning::{
+    evaluate, log_push, retreat, rotational_difference, target_distance, Evaluation,
+};
+use super::memory::{build_weights, memorise, memory_code, recall, slot_action};
+use super::situation::{canonical_slot, encode};
+use super::sonar::sense;
+use super::Scene;
+use crate::layout::{
+    Instance, State, TraceEntry, TrialRecord, INIT_RANDOM, KIND_OBSTACLE, KIND_REWARD, KIND_STALL,
+    KIND_TARGET, OUTCOME_REACHED, OUTCOME_TIMEOUT, PARAM_LEARN, PARAM_REVEAL_FIRST_PUNISHMENT,
+    STATE_DONE, STATE_IN_TRIAL, STATE_SENSED, STATE_STALL_STARTED, STATE_TARGET_KNOWN,
+};
+use crate::rng::draw;
+
+/// The initial slot table: drawn from stream 0 (slot n from counter n), or fixed.
+pub fn initial_slots(scene: &Scene, seed: u32) -> u32 {
+    let p = scene.params;
+    if p.init_rule != INIT_RANDOM {
+        return p.init_code;
+    }
+    let mut slots = 0u32;
+    for n in 0..8 {
+        let a = draw(seed, 0, n) % 4;
+        slots = super::memory::with_slot(slots, n, a);
+    }
+    slots
+}
+
+/// Puts the robot at the start with the trial's counters cleared; in trial 0, builds the memory.
+fn begin_trial(scene: &Scene, instance: &Instance, state: &mut State) {
+    let w = scene.world;
+    let p = scene.params;
+    if state.trial == 0 {
+        state.slots = initial_slots(scene, instance.seed);
+        state.w = build_weights(state.slots);
+    }
+    state.x = w.start_x;
+    state.y = w.start_y;
+    state.heading = w.start_heading;
+    state.decision = 0;
+    state.rng_counter = 0;
+    state.log_head = 0;
+    state.log_len = 0;
+    state.best_distance = 0;
+    state.last_improvement = 0;
+    state.obstacle_punishments = 0;
+    state.target_punishments = 0;
+    state.stall_punishments = 0;
+    state.rewards = 0;
+    state.collisions = 0;
+    state.retreats = 0;
+    state.path_lo = 0;
+    state.path_hi = 0;
+    state.first_punishment = 0;
+    state.flags &= !(STATE_SENSED | STATE_STALL_STARTED);
+    if state.trial > 0 || p.flags & PARAM_REVEAL_FIRST_PUNISHMENT == 0 {
+        state.flags |= STATE_TARGET_KNOWN;
+    }
+    state.flags |= STATE_IN_TRIAL;
+}
+
+/// Takes the readings, distance and rotational difference at the current pose.
+fn sense_here(scene: &Scene, state: &mut State) {
+    state.readings = sense(scene, state.x, state.y, state.heading);
+    state.distance = target_distance(scene, state.x, state.y);
+    state.rd = rotational_difference(scene, state.x, state.y, state.heading);
+    state.flags |= STATE_SENSED;
+}
+
+/// Writes the current trial's record and moves on to the next trial, or to done.
+fn end_trial(scene: &Scene, state: &mut State, outcome: u32, records: &mut [TrialRecord]) {
+    records[state.trial as usize] = TrialRecord {
+        outcome,
+        decisions: state.decision,
+        obstacle_punishments: state.obstacle_punishments,
+        target_punishments: state.target_punishments,
+        stall_punishments: state.stall_punishments,
+        rewards: state.rewards,
+        collisions: state.collisions,
+        retreats: state.retreats,
+        path_lo: state.path_lo,
+        path_hi: state.path_hi,
+        final_distance: state.distance,
+        first_punishment: state.first_punishment,
+        memory_code: memory_code(state, scene.params),
+        _pad: [0; 3],
+    };
+    state.trial += 1;
+    state.flags &= !STATE_IN_TRIAL;
+    if state.trial >= scene.params.trials {
+        state.flags |= STATE_DONE;
+    }
+}
+
+/// One decision: sense (already done), act, evaluate, and handle a punishment.
+fn decide(
+    scene: &Scene,
+    instance: &Instance,
+    state: &mut State,
+    trace: Option<&mut Vec<TraceEntry>>,
+) {
+    let p = scene.params;
+    let decision = state.decision + 1;
+    let known = state.flags & STATE_TARGET_KNOWN != 0;
+    let readings0 = state.readings;
+    let d0 = state.distance;
+    let rd0 = state.rd;
+    let range = p.sensor_range;
+
+    // Act.
+    let x = encode(&readings0, range, rd0, known);
+    let slot = canonical_slot(&readings0, range, rd0);
+    let a = recall(&state.w, x, p.tie_rule, slot_action(state.slots, slot));
+    let before = Pose {
+        x: state.x,
+        y: state.y,
+        heading: state.heading,
+    };
+    let after = step(scene, before, a);
+    let collided = collides(scene, after.x, after.y);
+    if collided {
+        state.collisions += 1;
+    } else {
+        state.x = after.x;
+        state.y = after.y;
+        state.heading = after.heading;
+        log_push(state, a);
+        let (lo, carry) = state
+            .path_lo
+            .overflowing_add(p.action_path[a as usize] as u32);
+        state.path_lo = lo;
+        state.path_hi += carry as u32;
+        sense_here(scene, state);
+    }
+
+    // Evaluate.
+    let ev = Evaluation {
+        collided,
+        nearest: state.readings[0]
+            .min(state.readings[1])
+            .min(state.readings[2]),
+        fired_before: readings0.iter().any(|&s| s < range),
+        target_known: known,
+        d0,
+        d1: state.distance,
+        rd0,
+        rd1: state.rd,
+    };
+    let kind = evaluate(scene, state, decision, &ev);
+    if let Some(trace) = trace {
+        trace.push(TraceEntry {
+            trial: state.trial,
+            decision,
+            x: before.x,
+            y: before.y,
+            heading: before.heading,
+            action: a,
+            distance: d0,
+            rd: rd0,
+            kind,
+            collided: collided as u32,
+            target_known: known as u32,
+            _pad: 0,
+        });
+    }
+    state.decision = decision;
+    match kind {
+        KIND_REWARD => {
+            state.rewards += 1;
+            return;
+        }
+        KIND_OBSTACLE => state.obstacle_punishments += 1,
+        KIND_TARGET => state.target_punishments += 1,
+        KIND_STALL => state.stall_punishments += 1,
+        _ => return,
+    }
+
+    // Punishment: reveal, memorise, retreat.
+    if state.first_punishment == 0 {
+        state.first_punishment = decision;
+    }
+    state.flags |= STATE_TARGET_KNOWN;
+    if p.flags & PARAM_LEARN != 0 {
+        let r = draw(instance.seed, state.trial + 1, state.rng_counter);
+        state.rng_counter += 1;
+        let x_known = encode(&readings0, range, rd0, true);
+        memorise(state, p, x_known, slot, r);
+        if retreat(scene, state) > 0 {
+            state.retreats += 1;
+            state.flags &= !STATE_SENSED;
+        }
+    }
+}
+
+/// Runs instance `instance` from `state` for at most `budget` decisions, writing a record into
+/// `records[trial]` as each trial ends. Returns the decisions made.
+pub fn advance(
+    scene: &Scene,
+    instance: &Instance,
+    state: &mut State,
+    budget: u32,
+    records: &mut [TrialRecord],
+    mut trace: Option<&mut Vec<TraceEntry>>,
+) -> u32 {
+    let p = scene.params;
+    let mut made = 0u32;
+    while state.flags & STATE_DONE == 0 {
+        if state.flags & STATE_IN_TRIAL == 0 {
+            begin_trial(scene, instance, state);
+        }
+        if state.flags & STATE_SENSED == 0 {
+            sense_here(scene, state);
+        }
+        if state.distance < p.target_radius {
+            end_trial(scene, state, OUTCOME_REACHED, records);
+            continue;
+        }
+        if state.decision >= p.max_decisions {
+            end_trial(scene, state, OUTCOME_TIMEOUT, records);
+            continue;
+        }
+        if made == budget {
+            break;
+        }
+        decide(scene, instance, state, trace.as_deref_mut());
+        made += 1;
+    }
+    made
+}

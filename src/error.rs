@@ -1,0 +1,34 @@
+//! The library's one error type: every variant says what went wrong and where.
+
+use std::path::PathBuf;
+
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A world file was refused: the file, the line and the reason.
+    #[error("{file}:{line}: {reason}")]
+    World {
+        file: String,
+        line: usize,
+        reason: String,
+    },
+    /// A parameter key or value was refused.
+    #[error("parameter `{key}`: {reason}")]
+    Param { key: String, reason: String },
+    /// A file could not be read.
+    #[error("cannot read {}: {source}", path.display())]
+    Read {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    /// An output could not be written.
+    #[error("cannot write {}: {source}", path.display())]
+    Write {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    /// A command-line flag was refused.
+    #[error("{flag}: {reason}")]
+    Flag { flag: String, reason: String },
+}
+
+pub type Result<T> = std::result::Result<T, Error>;

@@ -1,0 +1,529 @@
+//! World files (TOML): the arena, the start, the target and the convex obstacles, validated as
+//! SPEC section 1 says and compiled to the fixed-point arrays both paths read.
+//!
+//! ```toml
+//! name = "sparse6"
+//! arena = { width = 10.0, height = 10.0 }
+//! start = { x = 1.0, y = 1.0, heading = 0.0 }   # heading in degrees
+//! target = { x = 9.0, y = 9.0 }
+//! circles = [ { x = 4.804, y = 2.346, r = 0.446 } ]
+//! rects = [ { x_min = 3.0, y_min = 3.0, x_max = 4.0, y_max = 5.0 } ]
+//! polygons = [ { points = [[6.0, 6.0], [7.0, 6.0], [6.5, 7.0]] } ]
+//! ```
+
+use crate::error::{Error, Result};
+use crate::fixed::{degrees_to_turn, metres_to_len, MAX_ARENA_M, Q30};
+use crate::layout::{
+    Edge, FixedParams, Obstacle, WorldHeader, MAX_OBSTACLES, MAX_POLYGON_VERTICES, OBSTACLE_CIRCLE,
+    OBSTACLE_POLYGON,
+};
+use serde::Deserialize;
+use std::ops::Range;
+use std::path::Path;
+use toml::Spanned;
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct WorldFile {
+    name: Option<String>,
+    arena: Spanned<ArenaSpec>,
+    start: Spanned<StartSpec>,
+    target: Spanned<PointSpec>,
+    #[serde(default)]
+    circles: Vec<Spanned<CircleSpec>>,
+    #[serde(default)]
+    rects: Vec<Spanned<RectSpec>>,
+    #[serde(default)]
+    polygons: Vec<Spanned<PolygonSpec>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ArenaSpec {
+    width: f64,
+    height: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StartSpec {
+    x: f64,
+    y: f64,
+    #[serde(default)]
+    heading: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PointSpec {
+    x: f64,
+    y: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CircleSpec {
+    x: f64,
+    y: f64,
+    r: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RectSpec {
+    x_min: f64,
+    y_min: f64,
+    x_max: f64,
+    y_max: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PolygonSpec {
+    points: Vec<[f64; 2]>,
+}
+
+/// An obstacle as the file gave it, in metres (for pictures and reports).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Shape {
+    Circle {
+        x: f64,
+        y: f64,
+        r: f64,
+    },
+    Rect {
+        x_min: f64,
+        y_min: f64,
+        x_max: f64,
+        y_max: f64,
+    },
+    Polygon {
+        points: Vec<(f64, f64)>,
+    },
+}
+
+/// A validated world, with its compiled fixed-point geometry.
+#[derive(Clone, Debug)]
+pub struct World {
+    pub name: String,
+    /// Where it came from: a path, or `embedded:NAME`.
+    pub source: String,
+    pub width: f64,
+    pub height: f64,
+    pub start: (f64, f64, f64),
+    pub target: (f64, f64),
+    pub shapes: Vec<Shape>,
+    /// The fixed-point header; `first_obstacle` is 0 until a batch places it.
+    pub header: WorldHeader,
+    pub obstacles: Vec<Obstacle>,
+    /// The polygon edges; `Obstacle::first_edge` indexes this list.
+    pub edges: Vec<Edge>,
+    start_line: usize,
+}
+
+type PolygonSource = (Range<usize>, Vec<(f64, f64)>, Shape);
+
+fn line_of(text: &str, span: Range<usize>) -> usize {
+    text[..span.start.min(text.len())].matches('\n').count() + 1
+}
+
+struct Ctx<'a> {
+    file: &'a str,
+    text: &'a str,
+}
+
+impl Ctx<'_> {
+    fn err(&self, span: Range<usize>, reason: impl Into<String>) -> Error {
+        Error::World {
+            file: self.file.to_string(),
+            line: line_of(self.text, span),
+            reason: reason.into(),
+        }
+    }
+
+    fn finite(&self, span: &Range<usize>, what: &str, values: &[f64]) -> Result<()> {
+        if values.iter().all(|v| v.is_finite()) {
+            Ok(())
+        } else {
+            Err(self.err(span.clone(), format!("{what}: a number is not finite")))
+        }
+    }
+}
+
+fn cross(o: (i64, i64), a: (i64, i64), b: (i64, i64)) -> i64 {
+    (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0)
+}
+
+/// Drops repeated and collinear vertices, orients counter-clockwise and checks convexity.
+fn convex_polygon(points: &[(i32, i32)]) -> std::result::Result<Vec<(i32, i32)>, String> {
+    let mut v: Vec<(i64, i64)> = Vec::new();
+    for &(x, y) in points {
+        let p = (x as i64, y as i64);
+        if v.last() != Some(&p) {
+            v.push(p);
+        }
+    }
+    while v.len() > 1 && v.first() == v.last() {
+        v.pop();
+    }
+    loop {
+        let n = v.len();
+        if n < 3 {
+            break;
+        }
+        let drop = (0..n).find(|&i| cross(v[(i + n - 1) % n], v[i], v[(i + 1) % n]) == 0);
+        match drop {
+            Some(i) => {
+                v.remove(i);
+            }
+            None => break,
+        }
+    }
+    if v.len() < 3 {
+        return Err("a polygon needs at least 3 distinct vertices once collinear and repeated ones are dropped".into());
+    }
+    let n = v.len();
+    let area2: i128 = (0..n)
+        .map(|i| {
+            let (a, b) = (v[i], v[(i + 1) % n]);
+            a.0 as i128 * b.1 as i128 - b.0 as i128 * a.1 as i128
+        })
+        .sum();
+    if area2 < 0 {
+        v.reverse();
+    }
+    let all_left = (0..n).all(|i| cross(v[(i + n - 1) % n], v[i], v[(i + 1) % n]) > 0);
+    // With every turn to the left, the polygon is convex when it winds once: the edge
+    // directions change the sign of x (and of y) at most twice around it.
+    let sign_changes = |f: fn((i64, i64)) -> i64| {
+        let signs: Vec<i64> = (0..n)
+            .map(|i| f((v[(i + 1) % n].0 - v[i].0, v[(i + 1) % n].1 - v[i].1)).signum())
+            .filter(|&s| s != 0)
+            .collect();
+        (0..signs.len())
+            .filter(|&i| signs[i] != signs[(i + 1) % signs.len()])
+            .count()
+    };
+    if !all_left || sign_changes(|e| e.0) > 2 || sign_changes(|e| e.1) > 2 {
+        return Err("the polygon is not convex".into());
+    }
+    if n > MAX_POLYGON_VERTICES {
+        return Err(format!(
+            "a polygon may have at most {MAX_POLYGON_VERTICES} vertices, this one has {n}"
+        ));
+    }
+    Ok(v.into_iter().map(|(x, y)| (x as i32, y as i32)).collect())
+}
+
+/// The edges of a counter-clockwise convex polygon, with outward Q30 normals.
+fn polygon_edges(v: &[(i32, i32)]) -> Vec<Edge> {
+    let n = v.len();
+    (0..n)
+        .map(|i| {
+            let (ax, ay) = v[i];
+            let (bx, by) = v[(i + 1) % n];
+            let (ex, ey) = (bx - ax, by - ay);
+            let len = ((ex as f64).powi(2) + (ey as f64).powi(2)).sqrt();
+            Edge {
+                nx: (ey as f64 / len * Q30 as f64).round() as i32,
+                ny: (-ex as f64 / len * Q30 as f64).round() as i32,
+                ax,
+                ay,
+                ex,
+                ey,
+                _pad: [0; 2],
+            }
+        })
+        .collect()
+}
+
+impl World {
+    /// Reads and validates a world file.
+    pub fn load(path: &Path) -> Result<World> {
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let stem = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        World::parse(&text, &path.display().to_string(), &stem)
+    }
+
+    /// Validates a world given as text; `file` names it in errors, `default_name` is used when
+    /// the file sets no `name`.
+    pub fn parse(text: &str, file: &str, default_name: &str) -> Result<World> {
+        let ctx = Ctx { file, text };
+        let spec: WorldFile = toml::from_str(text).map_err(|e| {
+            let line = e.span().map(|s| line_of(text, s)).unwrap_or(1);
+            Error::World {
+                file: file.to_string(),
+                line,
+                reason: e.message().trim().to_string(),
+            }
+        })?;
+
+        let arena_span = spec.arena.span();
+        let arena = spec.arena.into_inner();
+        ctx.finite(&arena_span, "arena", &[arena.width, arena.height])?;
+        if arena.width <= 0.0 || arena.height <= 0.0 {
+            return Err(ctx.err(arena_span, "the arena's width and height must be positive"));
+        }
+        if arena.width > MAX_ARENA_M || arena.height > MAX_ARENA_M {
+            return Err(ctx.err(
+                arena_span,
+                format!("the arena is larger than the number format allows (at most {MAX_ARENA_M} m a side)"),
+            ));
+        }
+        let (w, h) = (arena.width, arena.height);
+        let inside = |x: f64, y: f64| (0.0..=w).contains(&x) && (0.0..=h).contains(&y);
+
+        let start_span = spec.start.span();
+        let start = spec.start.into_inner();
+        ctx.finite(&start_span, "start", &[start.x, start.y, start.heading])?;
+        if !inside(start.x, start.y) {
+            return Err(ctx.err(start_span, "the start lies outside the arena"));
+        }
+        let target_span = spec.target.span();
+        let target = spec.target.into_inner();
+        ctx.finite(&target_span, "target", &[target.x, target.y])?;
+        if !inside(target.x, target.y) {
+            return Err(ctx.err(target_span, "the target lies outside the arena"));
+        }
+
+        let count = spec.circles.len() + spec.rects.len() + spec.polygons.len();
+        if count > MAX_OBSTACLES {
+            let span = spec
+                .circles
+                .first()
+                .map(|c| c.span())
+                .or_else(|| spec.rects.first().map(|r| r.span()))
+                .or_else(|| spec.polygons.first().map(|p| p.span()))
+                .unwrap_or(0..0);
+            return Err(ctx.err(
+                span,
+                format!("the world has {count} obstacles, more than the limit of {MAX_OBSTACLES}"),
+            ));
+        }
+
+        let mut shapes = Vec::new();
+        let mut obstacles = Vec::new();
+        let mut edges: Vec<Edge> = Vec::new();
+        let mut spans = Vec::new();
+        for c in spec.circles {
+            let span = c.span();
+            let c = c.into_inner();
+            ctx.finite(&span, "circle", &[c.x, c.y, c.r])?;
+            if c.r <= 0.0 {
+                return Err(ctx.err(span, "a circle's radius must be positive"));
+            }
+            if c.x - c.r < 0.0 || c.x + c.r > w || c.y - c.r < 0.0 || c.y + c.r > h {
+                return Err(ctx.err(span, "the circle is not wholly inside the arena"));
+            }
+            let (cx, cy, r) = (metres_to_len(c.x), metres_to_len(c.y), metres_to_len(c.r));
+            obstacles.push(Obstacle {
+                kind: OBSTACLE_CIRCLE,
+                first_edge: 0,
+                edge_count: 0,
+                radius: r,
+                cx,
+                cy,
+                _pad: [0; 2],
+                min_x: cx - r,
+                min_y: cy - r,
+                max_x: cx + r,
+                max_y: cy + r,
+            });
+            shapes.push(Shape::Circle {
+                x: c.x,
+                y: c.y,
+                r: c.r,
+            });
+            spans.push(span);
+        }
+        // (span, vertices in metres, the shape as the file gave it)
+        let mut polygons: Vec<PolygonSource> = Vec::new();
+        for r in spec.rects {
+            let span = r.span();
+            let r = r.into_inner();
+            ctx.finite(&span, "rect", &[r.x_min, r.y_min, r.x_max, r.y_max])?;
+            if r.x_min >= r.x_max || r.y_min >= r.y_max {
+                return Err(ctx.err(span, "a rect needs x_min < x_max and y_min < y_max"));
+            }
+            let points = vec![
+                (r.x_min, r.y_min),
+                (r.x_max, r.y_min),
+                (r.x_max, r.y_max),
+                (r.x_min, r.y_max),
+            ];
+            let shape = Shape::Rect {
+                x_min: r.x_min,
+                y_min: r.y_min,
+                x_max: r.x_max,
+                y_max: r.y_max,
+            };
+            polygons.push((span, points, shape));
+        }
+        for p in spec.polygons {
+            let span = p.span();
+            let points: Vec<(f64, f64)> =
+                p.into_inner().points.iter().map(|q| (q[0], q[1])).collect();
+            let flat: Vec<f64> = points.iter().flat_map(|&(x, y)| [x, y]).collect();
+            ctx.finite(&span, "polygon", &flat)?;
+            let shape = Shape::Polygon {
+                points: points.clone(),
+            };
+            polygons.push((span, points, shape));
+        }
+        for (span, points, shape) in polygons {
+            if !points.iter().all(|&(x, y)| inside(x, y)) {
+                return Err(ctx.err(span, "the obstacle is not wholly inside the arena"));
+            }
+            let fixed: Vec<(i32, i32)> = points
+                .iter()
+                .map(|&(x, y)| (metres_to_len(x), metres_to_len(y)))
+                .collect();
+            let v = convex_polygon(&fixed).map_err(|reason| ctx.err(span.clone(), reason))?;
+            let first = edges.len() as u32;
+            edges.extend(polygon_edges(&v));
+            obstacles.push(Obstacle {
+                kind: OBSTACLE_POLYGON,
+                first_edge: first,
+                edge_count: v.len() as u32,
+                radius: 0,
+                cx: 0,
+                cy: 0,
+                _pad: [0; 2],
+                min_x: v.iter().map(|p| p.0).min().unwrap_or(0),
+                min_y: v.iter().map(|p| p.1).min().unwrap_or(0),
+                max_x: v.iter().map(|p| p.0).max().unwrap_or(0),
+                max_y: v.iter().map(|p| p.1).max().unwrap_or(0),
+            });
+            shapes.push(shape);
+            spans.push(span);
+        }
+
+        let header = WorldHeader {
+            width: metres_to_len(w),
+            height: metres_to_len(h),
+            start_x: metres_to_len(start.x),
+            start_y: metres_to_len(start.y),
+            start_heading: degrees_to_turn(start.heading),
+            target_x: metres_to_len(target.x),
+            target_y: metres_to_len(target.y),
+            first_obstacle: 0,
+            obstacle_count: obstacles.len() as u32,
+            _pad: [0; 3],
+        };
+        let world = World {
+            name: spec.name.unwrap_or_else(|| default_name.to_string()),
+            source: file.to_string(),
+            width: w,
+            height: h,
+            start: (start.x, start.y, start.heading),
+            target: (target.x, target.y),
+            shapes,
+            header,
+            obstacles,
+            edges,
+            start_line: line_of(text, start_span),
+        };
+        for (o, span) in world.obstacles.iter().zip(spans) {
+            if world.blocks(o, header.target_x, header.target_y, 0) {
+                return Err(ctx.err(span, "the target lies inside this obstacle"));
+            }
+        }
+        Ok(world)
+    }
+
+    /// Whether a disc of radius `r` (length units) at `(x, y)` overlaps obstacle `o`, by the
+    /// same test the simulation uses.
+    fn blocks(&self, o: &Obstacle, x: i32, y: i32, r: i32) -> bool {
+        let params = FixedParams {
+            radius: r,
+            ..bytemuck::Zeroable::zeroed()
+        };
+        let scene = self.scene_for_checks(&params);
+        crate::cpu::kinematics::disc_meets_obstacle(&scene, o, x, y, r)
+    }
+
+    fn scene_for_checks<'a>(&'a self, params: &'a FixedParams) -> crate::cpu::Scene<'a> {
+        crate::cpu::Scene {
+            world: &self.header,
+            obstacles: &self.obstacles,
+            edges: &self.edges,
+            params,
+            sin: &[],
+            atan: &[],
+        }
+    }
+
+    /// Refuses a start closer than `radius` (metres) to an obstacle or a wall.
+    pub fn check_start(&self, radius: f64) -> Result<()> {
+        let params = FixedParams {
+            radius: metres_to_len(radius),
+            ..bytemuck::Zeroable::zeroed()
+        };
+        let scene = self.scene_for_checks(&params);
+        if crate::cpu::kinematics::collides(&scene, self.header.start_x, self.header.start_y) {
+            return Err(Error::World {
+                file: self.source.clone(),
+                line: self.start_line,
+                reason: format!(
+                    "the start lies closer than the robot's radius ({radius} m) to an obstacle or a wall"
+                ),
+            });
+        }
+        Ok(())
+    }
+
+    /// A one-line description.
+    pub fn summary(&self) -> String {
+        let circles = self
+            .shapes
+            .iter()
+            .filter(|s| matches!(s, Shape::Circle { .. }))
+            .count();
+        let rects = self
+            .shapes
+            .iter()
+            .filter(|s| matches!(s, Shape::Rect { .. }))
+            .count();
+        let polygons = self.shapes.len() - circles - rects;
+        format!(
+            "{}: {} x {} m, {} obstacles ({} circles, {} rects, {} polygons), start ({}, {}, {} deg), target ({}, {})",
+            self.name,
+            self.width,
+            self.height,
+            self.shapes.len(),
+            circles,
+            rects,
+            polygons,
+            self.start.0,
+            self.start.1,
+            self.start.2,
+            self.target.0,
+            self.target.1
+        )
+    }
+}
+
+/// The worlds shipped in `worlds/`, embedded in the binary.
+pub const EMBEDDED_WORLDS: &[(&str, &str)] = &[
+    ("empty", include_str!("../../worlds/empty.toml")),
+    ("sparse6", include_str!("../../worlds/sparse6.toml")),
+    ("dense12", include_str!("../../worlds/dense12.toml")),
+    ("rooms", include_str!("../../worlds/rooms.toml")),
+    ("trap", include_str!("../../worlds/trap.toml")),
+];
+
+/// One of the shipped worlds by name.
+pub fn embedded(name: &str) -> Option<World> {
+    EMBEDDED_WORLDS
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(n, text)| {
+            World::parse(text, &format!("worlds/{n}.toml"), n).expect("shipped worlds are valid")
+        })
+}

@@ -1,0 +1,86 @@
+//! Progress on stderr: an indicatif bar when stderr is a terminal, otherwise one line at the
+//! start and one at the end.
+
+use indicatif::{ProgressBar, ProgressStyle};
+use std::io::IsTerminal;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Instant;
+
+pub struct Progress {
+    label: String,
+    total: u64,
+    bar: Option<ProgressBar>,
+    decisions: AtomicU64,
+    started: Instant,
+    quiet: bool,
+}
+
+impl Progress {
+    /// Starts reporting on `total` instances.
+    pub fn start(label: &str, total: u64) -> Progress {
+        let bar = std::io::stderr().is_terminal().then(|| {
+            let bar = ProgressBar::new(total);
+            bar.set_style(
+                ProgressStyle::with_template(
+                    "{prefix} [{bar:30}] {pos}/{len} instances, {msg}, eta {eta}",
+                )
+                .unwrap_or_else(|_| ProgressStyle::default_bar())
+                .progress_chars("=> "),
+            );
+            bar.set_prefix(label.to_string());
+            bar
+        });
+        if bar.is_none() {
+            eprintln!("{label}: started, {total} instances");
+        }
+        Progress {
+            label: label.to_string(),
+            total,
+            bar,
+            decisions: AtomicU64::new(0),
+            started: Instant::now(),
+            quiet: false,
+        }
+    }
+
+    /// A reporter that prints nothing (tests, nested runs).
+    pub fn silent() -> Progress {
+        Progress {
+            label: String::new(),
+            total: 0,
+            bar: None,
+            decisions: AtomicU64::new(0),
+            started: Instant::now(),
+            quiet: true,
+        }
+    }
+
+    /// Counts `instances` finished instances that made `decisions` decisions.
+    pub fn advance(&self, instances: u64, decisions: u64) {
+        let total = self.decisions.fetch_add(decisions, Ordering::Relaxed) + decisions;
+        if let Some(bar) = &self.bar {
+            bar.inc(instances);
+            let rate = total as f64 / self.started.elapsed().as_secs_f64().max(1e-9);
+            bar.set_message(format!("{:.2}M decisions/s", rate / 1e6));
+        }
+    }
+
+    /// Ends the report.
+    pub fn finish(&self) {
+        let secs = self.started.elapsed().as_secs_f64();
+        let decisions = self.decisions.load(Ordering::Relaxed);
+        if let Some(bar) = &self.bar {
+            bar.finish_and_clear();
+        }
+        if !self.quiet {
+            eprintln!(
+                "{}: done, {} instances, {} decisions in {:.2} s ({:.2}M decisions/s)",
+                self.label,
+                self.total,
+                decisions,
+                secs,
+                decisions as f64 / secs.max(1e-9) / 1e6
+            );
+        }
+    }
+}

@@ -1,0 +1,290 @@
+//! Reports: `trials.csv`, the per-trial summary with its improvement figures, the printed
+//! table, and traces. Floats appear here only, converted from the fixed-point records.
+
+use crate::batch::{Batch, Outcome};
+use crate::error::{Error, Result};
+use crate::fixed::{len_to_metres, turn_to_degrees_signed};
+use crate::layout::{TraceEntry, TrialRecord, OUTCOME_REACHED};
+use crate::model::params::Params;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+/// Writes `bytes` to `path` through a temporary file in the same folder and a rename, so that a
+/// reader never sees a partial file.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let write_err = |source| Error::Write {
+        path: path.to_path_buf(),
+        source,
+    };
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir).map_err(write_err)?;
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp: PathBuf = dir.join(format!(".{name}.tmp{}", std::process::id()));
+    std::fs::write(&tmp, bytes).map_err(write_err)?;
+    std::fs::rename(&tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        write_err(e)
+    })
+}
+
+/// The `q`-quantile of sorted values, interpolating linearly between ranks.
+pub fn quantile(sorted: &[f64], q: f64) -> Option<f64> {
+    if sorted.is_empty() {
+        return None;
+    }
+    let pos = q * (sorted.len() - 1) as f64;
+    let lo = pos.floor() as usize;
+    let hi = pos.ceil() as usize;
+    Some(sorted[lo] + (sorted[hi] - sorted[lo]) * (pos - lo as f64))
+}
+
+/// One trial over a set of instances.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct TrialSummary {
+    pub trial: u32,
+    pub instances: usize,
+    pub reached: usize,
+    pub success_rate: f64,
+    pub decisions_median: Option<f64>,
+    pub decisions_p25: Option<f64>,
+    pub decisions_p75: Option<f64>,
+    pub mean_obstacle_punishments: f64,
+    pub mean_target_punishments: f64,
+    pub mean_stall_punishments: f64,
+    pub mean_collisions: f64,
+    pub mean_retreats: f64,
+}
+
+/// The improvement `1 - decisions_k / decisions_1` of the last trial over trial 1, over the
+/// instances that reached the target in both.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Improvement {
+    pub trial: u32,
+    pub n: usize,
+    pub median: Option<f64>,
+    pub p25: Option<f64>,
+    pub p75: Option<f64>,
+}
+
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Summary {
+    pub trials: Vec<TrialSummary>,
+    pub improvement: Improvement,
+}
+
+/// Summarises `trials` trials over the given instances' records (`stride` per instance).
+pub fn summarise(
+    records: &[TrialRecord],
+    stride: usize,
+    instances: &[usize],
+    trials: u32,
+) -> Summary {
+    let mean = |f: &dyn Fn(&TrialRecord) -> u32, t: usize| {
+        if instances.is_empty() {
+            0.0
+        } else {
+            instances
+                .iter()
+                .map(|&i| f(&records[i * stride + t]) as f64)
+                .sum::<f64>()
+                / instances.len() as f64
+        }
+    };
+    let per_trial = (0..trials as usize)
+        .map(|t| {
+            let mut reached: Vec<f64> = instances
+                .iter()
+                .map(|&i| &records[i * stride + t])
+                .filter(|r| r.outcome == OUTCOME_REACHED)
+                .map(|r| r.decisions as f64)
+                .collect();
+            reached.sort_by(f64::total_cmp);
+            TrialSummary {
+                trial: t as u32 + 1,
+                instances: instances.len(),
+                reached: reached.len(),
+                success_rate: if instances.is_empty() {
+                    0.0
+                } else {
+                    reached.len() as f64 / instances.len() as f64
+                },
+                decisions_median: quantile(&reached, 0.5),
+                decisions_p25: quantile(&reached, 0.25),
+                decisions_p75: quantile(&reached, 0.75),
+                mean_obstacle_punishments: mean(&|r| r.obstacle_punishments, t),
+                mean_target_punishments: mean(&|r| r.target_punishments, t),
+                mean_stall_punishments: mean(&|r| r.stall_punishments, t),
+                mean_collisions: mean(&|r| r.collisions, t),
+                mean_retreats: mean(&|r| r.retreats, t),
+            }
+        })
+        .collect();
+    let last = trials as usize - 1;
+    let mut gains: Vec<f64> = instances
+        .iter()
+        .filter_map(|&i| {
+            let first = &records[i * stride];
+            let end = &records[i * stride + last];
+            (first.outcome == OUTCOME_REACHED
+                && end.outcome == OUTCOME_REACHED
+                && first.decisions > 0)
+                .then(|| 1.0 - end.decisions as f64 / first.decisions as f64)
+        })
+        .collect();
+    gains.sort_by(f64::total_cmp);
+    Summary {
+        trials: per_trial,
+        improvement: Improvement {
+            trial: trials,
+            n: gains.len(),
+            median: quantile(&gains, 0.5),
+            p25: quantile(&gains, 0.25),
+            p75: quantile(&gains, 0.75),
+        },
+    }
+}
+
+fn opt(v: Option<f64>, decimals: usize) -> String {
+    v.map(|v| format!("{v:.decimals$}"))
+        .unwrap_or_else(|| "-".into())
+}
+
+/// The printed table of a summary.
+pub fn table(summary: &Summary) -> String {
+    let mut out = String::from(
+        "trial  instances  success  decisions median [p25, p75]  obstacle/target/stall punishments (mean)\n",
+    );
+    for t in &summary.trials {
+        out += &format!(
+            "{:>5}  {:>9}  {:>6.1}%  {:>16} [{}, {}]  {:.1} / {:.1} / {:.1}\n",
+            t.trial,
+            t.instances,
+            100.0 * t.success_rate,
+            opt(t.decisions_median, 0),
+            opt(t.decisions_p25, 0),
+            opt(t.decisions_p75, 0),
+            t.mean_obstacle_punishments,
+            t.mean_target_punishments,
+            t.mean_stall_punishments,
+        );
+    }
+    let i = &summary.improvement;
+    out += &format!(
+        "improvement of trial {} over trial 1: median {} [p25 {}, p75 {}], n = {}\n",
+        i.trial,
+        opt(i.median.map(|v| 100.0 * v), 1) + "%",
+        opt(i.p25.map(|v| 100.0 * v), 1) + "%",
+        opt(i.p75.map(|v| 100.0 * v), 1) + "%",
+        i.n
+    );
+    out
+}
+
+/// The columns of `trials.csv` after any leading columns of the caller's.
+pub const RECORD_COLUMNS: [&str; 15] = [
+    "instance",
+    "seed",
+    "trial",
+    "outcome",
+    "decisions",
+    "obstacle_punishments",
+    "target_punishments",
+    "stall_punishments",
+    "rewards",
+    "collisions",
+    "retreats",
+    "path_length_m",
+    "final_distance_m",
+    "first_punishment_decision",
+    "memory_code",
+];
+
+/// The record columns of one record, as text.
+pub fn record_fields(instance: usize, seed: u32, trial: usize, r: &TrialRecord) -> Vec<String> {
+    vec![
+        instance.to_string(),
+        seed.to_string(),
+        (trial + 1).to_string(),
+        if r.outcome == OUTCOME_REACHED {
+            "reached"
+        } else {
+            "timeout"
+        }
+        .to_string(),
+        r.decisions.to_string(),
+        r.obstacle_punishments.to_string(),
+        r.target_punishments.to_string(),
+        r.stall_punishments.to_string(),
+        r.rewards.to_string(),
+        r.collisions.to_string(),
+        r.retreats.to_string(),
+        format!("{:.6}", len_to_metres(r.path_length() as i64)),
+        format!("{:.6}", len_to_metres(r.final_distance as i64)),
+        if r.first_punishment == 0 {
+            String::new()
+        } else {
+            r.first_punishment.to_string()
+        },
+        r.memory_code.to_string(),
+    ]
+}
+
+/// `trials.csv`: one row per instance and trial.
+pub fn trials_csv(batch: &Batch, outcome: &Outcome) -> Result<Vec<u8>> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let csv_err = |e: csv::Error| Error::Write {
+        path: "trials.csv".into(),
+        source: std::io::Error::other(e),
+    };
+    w.write_record(RECORD_COLUMNS).map_err(csv_err)?;
+    for (i, job) in batch.jobs.iter().enumerate() {
+        for t in 0..batch.params[job.params].trials as usize {
+            w.write_record(record_fields(
+                i,
+                job.seed,
+                t,
+                &outcome.records[i * outcome.stride + t],
+            ))
+            .map_err(csv_err)?;
+        }
+    }
+    w.into_inner().map_err(|e| Error::Write {
+        path: "trials.csv".into(),
+        source: std::io::Error::other(e.to_string()),
+    })
+}
+
+/// One trace as CSV: a row per decision.
+pub fn trace_csv(params: &Params, entries: &[TraceEntry]) -> Vec<u8> {
+    let mut out = String::from(
+        "trial,decision,x_m,y_m,heading_deg,lwv,rwv,v_left,v_right,distance_m,rd_deg,target_known,collided,judged\n",
+    );
+    for e in entries {
+        let (vl, vr) = params.wheel_speeds(e.action);
+        let judged = ["none", "reward", "obstacle", "target", "stall"][e.kind as usize];
+        out += &format!(
+            "{},{},{:.6},{:.6},{:.4},{},{},{},{},{:.6},{:.4},{},{},{}\n",
+            e.trial + 1,
+            e.decision,
+            len_to_metres(e.x as i64),
+            len_to_metres(e.y as i64),
+            turn_to_degrees_signed(e.heading),
+            if e.action & 2 == 0 { 1 } else { -1 },
+            if e.action & 1 == 0 { 1 } else { -1 },
+            vl,
+            vr,
+            len_to_metres(e.distance as i64),
+            turn_to_degrees_signed(e.rd),
+            e.target_known,
+            e.collided,
+            judged
+        );
+    }
+    out.into_bytes()
+}
