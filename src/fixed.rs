@@ -203,7 +203,7 @@ fn atan_inverse(n: i128, q: u32) -> i128 {
     let mut k = 0i128;
     while power != 0 {
         let term = power / (2 * k + 1);
-        if k.is_multiple_of(2) {
+        if k % 2 == 0 {
             sum += term;
         } else {
             sum -= term;
