@@ -1,0 +1,88 @@
+//! Guards the fixed-point primitives both paths share: the integer-built tables (by hash), the
+//! counter-based hash H, the CORDIC atan2, and moves that invert exactly.
+
+use amnav::cpu::kinematics::{step, undo, Pose};
+use amnav::cpu::Scene;
+use amnav::fixed::{atan2_turn, cos_turn, sin_turn, Tables, Q30, SIN_TABLE_LEN};
+use amnav::layout::{FixedParams, WorldHeader};
+use amnav::model::params::Params;
+use amnav::rng::draw;
+use proptest::prelude::*;
+
+#[test]
+fn tables_are_pinned() {
+    let t = Tables::build();
+    assert_eq!(t.sin.len(), SIN_TABLE_LEN);
+    assert_eq!(t.sin[0], 0);
+    assert_eq!(t.sin[4096], Q30, "sin 90 degrees is exactly 1");
+    assert_eq!(t.sin[2048], 759_250_125, "sin 45 degrees = round(2^30 / sqrt 2)");
+    assert_eq!(t.atan[0], 1 << 29, "atan 1 is an eighth of a turn");
+    assert_eq!(t.hash(), 0x3531_c997, "table hash; it changes only with a commit that says why");
+}
+
+#[test]
+fn sine_table_matches_the_floating_point_sine() {
+    let t = Tables::build();
+    for (k, &v) in t.sin.iter().enumerate() {
+        let exact = (k as f64 * std::f64::consts::FRAC_PI_2 / 4096.0).sin() * Q30 as f64;
+        assert!((v as f64 - exact).abs() <= 0.5 + 1e-6, "entry {k}: {v} vs {exact}");
+    }
+}
+
+#[test]
+fn hash_is_xxhash32_of_the_three_words() {
+    for (seed, stream, counter) in [(0u32, 0u32, 0u32), (1, 2, 3), (0xdead_beef, 7, 65535), (u32::MAX, 100, 9)] {
+        let mut bytes = Vec::new();
+        for w in [seed, stream, counter] {
+            bytes.extend_from_slice(&w.to_le_bytes());
+        }
+        assert_eq!(draw(seed, stream, counter), xxhash_rust::xxh32::xxh32(&bytes, 0));
+    }
+}
+
+proptest! {
+    #[test]
+    fn atan2_is_within_a_millionth_of_a_degree(x in -(1i32 << 26)..(1i32 << 26), y in -(1i32 << 26)..(1i32 << 26)) {
+        prop_assume!(x != 0 || y != 0);
+        let t = Tables::build();
+        let got = atan2_turn(&t.atan, y, x) as i32 as f64 * 360.0 / 4294967296.0;
+        let want = (y as f64).atan2(x as f64).to_degrees();
+        let mut diff = (got - want).abs();
+        if diff > 180.0 { diff = 360.0 - diff; }
+        prop_assert!(diff < 1e-5, "atan2({y}, {x}) = {got}, want {want}");
+    }
+
+    #[test]
+    fn a_step_then_its_inverse_returns_the_same_bits(
+        x in 1_000_000i32..60_000_000, y in 1_000_000i32..60_000_000, heading in any::<u32>(),
+        actions in proptest::collection::vec(0u32..4, 1..200),
+        v_low in -2.0f64..2.0, v_high in -2.0f64..2.0, dt in 0.001f64..0.5,
+    ) {
+        let mut params = Params::default();
+        params.v_low = v_low;
+        params.v_high = v_high;
+        params.dt = dt;
+        let fixed = params.to_fixed();
+        let tables = Tables::build();
+        let world: WorldHeader = bytemuck::Zeroable::zeroed();
+        let scene = scene(&world, &fixed, &tables);
+        let start = Pose { x, y, heading };
+        let mut pose = start;
+        for &a in &actions { pose = step(&scene, pose, a); }
+        for &a in actions.iter().rev() { pose = undo(&scene, pose, a); }
+        prop_assert_eq!(pose, start);
+    }
+}
+
+fn scene<'a>(world: &'a WorldHeader, params: &'a FixedParams, tables: &'a Tables) -> Scene<'a> {
+    Scene { world, obstacles: &[], edges: &[], params, sin: &tables.sin, atan: &tables.atan }
+}
+
+#[test]
+fn cosine_is_the_sine_a_quarter_turn_on() {
+    let t = Tables::build();
+    assert_eq!(cos_turn(&t.sin, 0), Q30);
+    assert_eq!(sin_turn(&t.sin, 1 << 30), Q30);
+    assert_eq!(cos_turn(&t.sin, 1 << 31), -Q30);
+    assert_eq!(sin_turn(&t.sin, 3 << 30), -Q30);
+}
