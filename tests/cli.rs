@@ -1,0 +1,131 @@
+//! Guards the `amnav` binary end to end: `run` writes trials.csv, summary.json and traces into
+//! a fresh folder; bad input gives one line naming what is wrong, exit code 2, and no folder.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn amnav(args: &[&str], dir: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_amnav"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("the binary runs")
+}
+
+fn world(name: &str) -> String {
+    format!("{}/worlds/{name}.toml", env!("CARGO_MANIFEST_DIR"))
+}
+
+#[test]
+fn run_writes_its_outputs() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("run");
+    let o = amnav(
+        &["run", "--world", &world("sparse6"), "--seeds", "20", "--trials", "2", "--out", out.to_str().unwrap(), "--trace", "2"],
+        tmp.path(),
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("improvement of trial 2 over trial 1"), "{stdout}");
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(stderr.lines().count(), 2, "one start line and one end line off a terminal: {stderr}");
+
+    let csv = std::fs::read_to_string(out.join("trials.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header = lines.next().unwrap();
+    assert_eq!(
+        header,
+        "instance,seed,trial,outcome,decisions,obstacle_punishments,target_punishments,stall_punishments,rewards,collisions,retreats,path_length_m,final_distance_m,first_punishment_decision,memory_code"
+    );
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 40);
+    assert_eq!((rows[3][0], rows[3][1], rows[3][2]), ("1", "1", "2"));
+    for r in &rows {
+        assert!(r[3] == "reached" || r[3] == "timeout");
+        if r[3] == "reached" {
+            assert!(r[12].parse::<f64>().unwrap() < 0.15, "a reached trial ends within target_radius");
+        }
+    }
+
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["trials"].as_array().unwrap().len(), 2);
+    assert_eq!(summary["trials"][0]["instances"], 20);
+    let reached = rows.iter().filter(|r| r[2] == "1" && r[3] == "reached").count();
+    assert_eq!(summary["trials"][0]["reached"], reached);
+    assert_eq!(summary["seeds"]["count"], 20);
+    assert_eq!(summary["parameters"]["trials"], 2);
+    assert_eq!(summary["parameters"]["memory"], "corrective");
+    assert_eq!(summary["world"]["name"], "sparse6");
+    assert_eq!(summary["backend"]["name"], "cpu");
+    assert!(summary["improvement"]["n"].as_u64().unwrap() <= 20);
+
+    for i in 0..2 {
+        let trace = std::fs::read_to_string(out.join(format!("traces/instance_{i:06}.csv"))).unwrap();
+        let decisions: usize = rows.iter().filter(|r| r[0] == i.to_string()).map(|r| r[4].parse::<usize>().unwrap()).sum();
+        assert_eq!(trace.lines().count(), decisions + 1, "a trace row per decision");
+    }
+    assert!(!out.join("traces/instance_000002.csv").exists());
+    let leftovers: Vec<_> = std::fs::read_dir(&out).unwrap().filter_map(|e| e.ok()).filter(|e| e.file_name().to_string_lossy().starts_with('.')).collect();
+    assert!(leftovers.is_empty(), "no temporary files remain");
+}
+
+#[test]
+fn the_same_command_writes_the_same_records() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut csvs = Vec::new();
+    for (name, threads) in [("a", "1"), ("b", "2")] {
+        let out = tmp.path().join(name);
+        let o = amnav(
+            &["run", "--world", &world("dense12"), "--seeds", "12", "--preset", "paper", "--set", "max_decisions=3000", "--threads", threads, "--out", out.to_str().unwrap()],
+            tmp.path(),
+        );
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        csvs.push(std::fs::read(out.join("trials.csv")).unwrap());
+    }
+    assert_eq!(csvs[0], csvs[1]);
+}
+
+fn assert_refused(args: &[&str], words: &str) {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut all: Vec<&str> = args.to_vec();
+    all.extend(["--out", "never"]);
+    let o = amnav(&all, tmp.path());
+    assert_eq!(o.status.code(), Some(2), "{args:?}");
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(stderr.trim_end().lines().count(), 1, "one line: {stderr}");
+    assert!(stderr.contains(words), "`{stderr}` should say `{words}`");
+    assert!(!tmp.path().join("never").exists(), "no output folder is left behind");
+}
+
+#[test]
+fn bad_input_is_one_line_with_exit_code_2() {
+    let tmp = tempfile::tempdir().unwrap();
+    let bad = tmp.path().join("bad.toml");
+    std::fs::write(&bad, "arena = { width = 10.0, height = 10.0 }\nstart = { x = 1.0, y = 1.0 }\ntarget = { x = 9.0, y = 9.0 }\ncircles = [\n  { x = 9.9, y = 5.0, r = 0.5 },\n]\n").unwrap();
+    let bad = bad.to_str().unwrap();
+    assert_refused(&["run", "--world", bad], "bad.toml:5: the circle is not wholly inside the arena");
+    assert_refused(&["run", "--world", &world("empty"), "--set", "eta=3"], "parameter `eta`: 3 is outside -1 to 1");
+    assert_refused(&["run", "--world", &world("empty"), "--set", "etta=0.1"], "parameter `etta`: unknown key");
+    assert_refused(&["run", "--world", &world("empty"), "--set", "tie=stored"], "parameter `tie`");
+    assert_refused(&["run", "--world", &world("empty"), "--set", "punish_distance=0.5"], "larger than sensor_range");
+    assert_refused(&["run", "--world", &world("empty"), "--preset", "lazy"], "unknown preset `lazy`");
+    assert_refused(&["run", "--world", "missing.toml"], "cannot read missing.toml");
+    let tight = tmp.path().join("tight.toml");
+    std::fs::write(&tight, "arena = { width = 10.0, height = 10.0 }\ntarget = { x = 9.0, y = 9.0 }\nstart = { x = 0.3, y = 1.0 }\n").unwrap();
+    assert_refused(
+        &["run", "--world", tight.to_str().unwrap(), "--set", "radius=0.5"],
+        "tight.toml:3: the start lies closer than the robot's radius (0.5 m)",
+    );
+}
+
+#[test]
+fn world_check_prints_a_summary() {
+    let tmp = tempfile::tempdir().unwrap();
+    let o = amnav(&["world", "check", &world("rooms")], tmp.path());
+    assert!(o.status.success());
+    assert_eq!(
+        String::from_utf8_lossy(&o.stdout).trim(),
+        "ok: rooms: 10 x 10 m, 5 obstacles (0 circles, 2 rects, 3 polygons), start (1, 1, 0 deg), target (9, 9)"
+    );
+}

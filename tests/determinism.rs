@@ -1,0 +1,83 @@
+//! Guards determinism (SPEC sections 7 and 9): records are a pure function of (world,
+//! parameters, seed), whatever the thread count, batch size or instance order, and a golden
+//! hash pins a small batch's records.
+
+use amnav::batch::{run_cpu, Batch, Job};
+use amnav::layout::TrialRecord;
+use amnav::model::params::{Params, Preset};
+use amnav::model::world::embedded;
+use amnav::progress::Progress;
+use amnav::rng::Fnv1a;
+
+/// sparse6 and dense12 under every preset, 6 seeds each, 2 trials of at most 4,000 decisions.
+fn mixed_batch() -> Batch {
+    let worlds = vec![embedded("sparse6").unwrap(), embedded("dense12").unwrap()];
+    let params: Vec<Params> = Preset::ALL
+        .iter()
+        .map(|&p| {
+            let mut params = Params::preset(p);
+            params.trials = 2;
+            params.max_decisions = 4000;
+            params
+        })
+        .collect();
+    let mut jobs = Vec::new();
+    for world in 0..worlds.len() {
+        for p in 0..params.len() {
+            for seed in 0..6 {
+                jobs.push(Job { world, params: p, seed });
+            }
+        }
+    }
+    Batch { worlds, params, jobs }
+}
+
+fn run(batch: &Batch) -> Vec<TrialRecord> {
+    run_cpu(&batch.compile().unwrap(), &[], &Progress::silent()).records
+}
+
+fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+    rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(f)
+}
+
+#[test]
+fn one_thread_and_two_threads_agree() {
+    let batch = mixed_batch();
+    let one = in_pool(1, || run(&batch));
+    let two = in_pool(2, || run(&batch));
+    assert_eq!(bytemuck::cast_slice::<_, u8>(&one), bytemuck::cast_slice::<_, u8>(&two));
+}
+
+#[test]
+fn shuffled_order_and_smaller_batches_agree() {
+    let batch = mixed_batch();
+    let whole = run(&batch);
+    let stride = 2;
+    // A fixed shuffle: every 7th instance, wrapping.
+    let n = batch.jobs.len();
+    let order: Vec<usize> = (0..n).map(|i| i * 7 % n).collect();
+    assert_ne!(n % 7, 0, "the shuffle is a permutation");
+    let shuffled = Batch { jobs: order.iter().map(|&i| batch.jobs[i]).collect(), ..batch.clone() };
+    let got = run(&shuffled);
+    for (k, &i) in order.iter().enumerate() {
+        assert_eq!(got[k * stride..(k + 1) * stride], whole[i * stride..(i + 1) * stride], "instance {i}");
+    }
+    // Each instance alone.
+    for i in [0, 5, 17, n - 1] {
+        let alone = Batch { jobs: vec![batch.jobs[i]], ..batch.clone() };
+        assert_eq!(run(&alone)[..], whole[i * stride..(i + 1) * stride], "instance {i} alone");
+    }
+}
+
+#[test]
+fn golden_hash_of_a_small_batch() {
+    let records = run(&mixed_batch());
+    let mut h = Fnv1a::new();
+    h.write(bytemuck::cast_slice(&records));
+    // Changes only in a commit that says why the model's results changed.
+    assert_eq!(h.finish(), 2_166_491_738, "golden hash of the mixed batch");
+    assert_eq!(records.len(), 36 * 2);
+    let reached = records.iter().filter(|r| r.outcome == amnav::layout::OUTCOME_REACHED).count();
+    let timeouts = records.iter().filter(|r| r.outcome == amnav::layout::OUTCOME_TIMEOUT).count();
+    assert!(reached > 0 && timeouts > 0 && reached + timeouts == 72, "{reached} reached, {timeouts} timeouts");
+}
