@@ -21,14 +21,33 @@ fn run_writes_its_outputs() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("run");
     let o = amnav(
-        &["run", "--world", &world("sparse6"), "--seeds", "20", "--trials", "2", "--out", out.to_str().unwrap(), "--trace", "2"],
+        &[
+            "run",
+            "--world",
+            &world("sparse6"),
+            "--seeds",
+            "20",
+            "--trials",
+            "2",
+            "--out",
+            out.to_str().unwrap(),
+            "--trace",
+            "2",
+        ],
         tmp.path(),
     );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let stdout = String::from_utf8_lossy(&o.stdout);
-    assert!(stdout.contains("improvement of trial 2 over trial 1"), "{stdout}");
+    assert!(
+        stdout.contains("improvement of trial 2 over trial 1"),
+        "{stdout}"
+    );
     let stderr = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(stderr.lines().count(), 2, "one start line and one end line off a terminal: {stderr}");
+    assert_eq!(
+        stderr.lines().count(),
+        2,
+        "one start line and one end line off a terminal: {stderr}"
+    );
 
     let csv = std::fs::read_to_string(out.join("trials.csv")).unwrap();
     let mut lines = csv.lines();
@@ -43,7 +62,10 @@ fn run_writes_its_outputs() {
     for r in &rows {
         assert!(r[3] == "reached" || r[3] == "timeout");
         if r[3] == "reached" {
-            assert!(r[12].parse::<f64>().unwrap() < 0.15, "a reached trial ends within target_radius");
+            assert!(
+                r[12].parse::<f64>().unwrap() < 0.15,
+                "a reached trial ends within target_radius"
+            );
         }
     }
 
@@ -51,7 +73,10 @@ fn run_writes_its_outputs() {
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["trials"].as_array().unwrap().len(), 2);
     assert_eq!(summary["trials"][0]["instances"], 20);
-    let reached = rows.iter().filter(|r| r[2] == "1" && r[3] == "reached").count();
+    let reached = rows
+        .iter()
+        .filter(|r| r[2] == "1" && r[3] == "reached")
+        .count();
     assert_eq!(summary["trials"][0]["reached"], reached);
     assert_eq!(summary["seeds"]["count"], 20);
     assert_eq!(summary["parameters"]["trials"], 2);
@@ -61,12 +86,25 @@ fn run_writes_its_outputs() {
     assert!(summary["improvement"]["n"].as_u64().unwrap() <= 20);
 
     for i in 0..2 {
-        let trace = std::fs::read_to_string(out.join(format!("traces/instance_{i:06}.csv"))).unwrap();
-        let decisions: usize = rows.iter().filter(|r| r[0] == i.to_string()).map(|r| r[4].parse::<usize>().unwrap()).sum();
-        assert_eq!(trace.lines().count(), decisions + 1, "a trace row per decision");
+        let trace =
+            std::fs::read_to_string(out.join(format!("traces/instance_{i:06}.csv"))).unwrap();
+        let decisions: usize = rows
+            .iter()
+            .filter(|r| r[0] == i.to_string())
+            .map(|r| r[4].parse::<usize>().unwrap())
+            .sum();
+        assert_eq!(
+            trace.lines().count(),
+            decisions + 1,
+            "a trace row per decision"
+        );
     }
     assert!(!out.join("traces/instance_000002.csv").exists());
-    let leftovers: Vec<_> = std::fs::read_dir(&out).unwrap().filter_map(|e| e.ok()).filter(|e| e.file_name().to_string_lossy().starts_with('.')).collect();
+    let leftovers: Vec<_> = std::fs::read_dir(&out)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().starts_with('.'))
+        .collect();
     assert!(leftovers.is_empty(), "no temporary files remain");
 }
 
@@ -77,7 +115,21 @@ fn the_same_command_writes_the_same_records() {
     for (name, threads) in [("a", "1"), ("b", "2")] {
         let out = tmp.path().join(name);
         let o = amnav(
-            &["run", "--world", &world("dense12"), "--seeds", "12", "--preset", "paper", "--set", "max_decisions=3000", "--threads", threads, "--out", out.to_str().unwrap()],
+            &[
+                "run",
+                "--world",
+                &world("dense12"),
+                "--seeds",
+                "12",
+                "--preset",
+                "paper",
+                "--set",
+                "max_decisions=3000",
+                "--threads",
+                threads,
+                "--out",
+                out.to_str().unwrap(),
+            ],
             tmp.path(),
         );
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -95,7 +147,10 @@ fn assert_refused(args: &[&str], words: &str) {
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert_eq!(stderr.trim_end().lines().count(), 1, "one line: {stderr}");
     assert!(stderr.contains(words), "`{stderr}` should say `{words}`");
-    assert!(!tmp.path().join("never").exists(), "no output folder is left behind");
+    assert!(
+        !tmp.path().join("never").exists(),
+        "no output folder is left behind"
+    );
 }
 
 #[test]
@@ -104,17 +159,50 @@ fn bad_input_is_one_line_with_exit_code_2() {
     let bad = tmp.path().join("bad.toml");
     std::fs::write(&bad, "arena = { width = 10.0, height = 10.0 }\nstart = { x = 1.0, y = 1.0 }\ntarget = { x = 9.0, y = 9.0 }\ncircles = [\n  { x = 9.9, y = 5.0, r = 0.5 },\n]\n").unwrap();
     let bad = bad.to_str().unwrap();
-    assert_refused(&["run", "--world", bad], "bad.toml:5: the circle is not wholly inside the arena");
-    assert_refused(&["run", "--world", &world("empty"), "--set", "eta=3"], "parameter `eta`: 3 is outside -1 to 1");
-    assert_refused(&["run", "--world", &world("empty"), "--set", "etta=0.1"], "parameter `etta`: unknown key");
-    assert_refused(&["run", "--world", &world("empty"), "--set", "tie=stored"], "parameter `tie`");
-    assert_refused(&["run", "--world", &world("empty"), "--set", "punish_distance=0.5"], "larger than sensor_range");
-    assert_refused(&["run", "--world", &world("empty"), "--preset", "lazy"], "unknown preset `lazy`");
-    assert_refused(&["run", "--world", "missing.toml"], "cannot read missing.toml");
+    assert_refused(
+        &["run", "--world", bad],
+        "bad.toml:5: the circle is not wholly inside the arena",
+    );
+    assert_refused(
+        &["run", "--world", &world("empty"), "--set", "eta=3"],
+        "parameter `eta`: 3 is outside -1 to 1",
+    );
+    assert_refused(
+        &["run", "--world", &world("empty"), "--set", "etta=0.1"],
+        "parameter `etta`: unknown key",
+    );
+    assert_refused(
+        &["run", "--world", &world("empty"), "--set", "tie=stored"],
+        "parameter `tie`",
+    );
+    assert_refused(
+        &[
+            "run",
+            "--world",
+            &world("empty"),
+            "--set",
+            "punish_distance=0.5",
+        ],
+        "larger than sensor_range",
+    );
+    assert_refused(
+        &["run", "--world", &world("empty"), "--preset", "lazy"],
+        "unknown preset `lazy`",
+    );
+    assert_refused(
+        &["run", "--world", "missing.toml"],
+        "cannot read missing.toml",
+    );
     let tight = tmp.path().join("tight.toml");
     std::fs::write(&tight, "arena = { width = 10.0, height = 10.0 }\ntarget = { x = 9.0, y = 9.0 }\nstart = { x = 0.3, y = 1.0 }\n").unwrap();
     assert_refused(
-        &["run", "--world", tight.to_str().unwrap(), "--set", "radius=0.5"],
+        &[
+            "run",
+            "--world",
+            tight.to_str().unwrap(),
+            "--set",
+            "radius=0.5",
+        ],
         "tight.toml:3: the start lies closer than the robot's radius (0.5 m)",
     );
 }

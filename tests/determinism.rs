@@ -25,11 +25,19 @@ fn mixed_batch() -> Batch {
     for world in 0..worlds.len() {
         for p in 0..params.len() {
             for seed in 0..6 {
-                jobs.push(Job { world, params: p, seed });
+                jobs.push(Job {
+                    world,
+                    params: p,
+                    seed,
+                });
             }
         }
     }
-    Batch { worlds, params, jobs }
+    Batch {
+        worlds,
+        params,
+        jobs,
+    }
 }
 
 fn run(batch: &Batch) -> Vec<TrialRecord> {
@@ -37,7 +45,11 @@ fn run(batch: &Batch) -> Vec<TrialRecord> {
 }
 
 fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
-    rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(f)
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(f)
 }
 
 #[test]
@@ -45,7 +57,10 @@ fn one_thread_and_two_threads_agree() {
     let batch = mixed_batch();
     let one = in_pool(1, || run(&batch));
     let two = in_pool(2, || run(&batch));
-    assert_eq!(bytemuck::cast_slice::<_, u8>(&one), bytemuck::cast_slice::<_, u8>(&two));
+    assert_eq!(
+        bytemuck::cast_slice::<_, u8>(&one),
+        bytemuck::cast_slice::<_, u8>(&two)
+    );
 }
 
 #[test]
@@ -57,15 +72,29 @@ fn shuffled_order_and_smaller_batches_agree() {
     let n = batch.jobs.len();
     let order: Vec<usize> = (0..n).map(|i| i * 7 % n).collect();
     assert_ne!(n % 7, 0, "the shuffle is a permutation");
-    let shuffled = Batch { jobs: order.iter().map(|&i| batch.jobs[i]).collect(), ..batch.clone() };
+    let shuffled = Batch {
+        jobs: order.iter().map(|&i| batch.jobs[i]).collect(),
+        ..batch.clone()
+    };
     let got = run(&shuffled);
     for (k, &i) in order.iter().enumerate() {
-        assert_eq!(got[k * stride..(k + 1) * stride], whole[i * stride..(i + 1) * stride], "instance {i}");
+        assert_eq!(
+            got[k * stride..(k + 1) * stride],
+            whole[i * stride..(i + 1) * stride],
+            "instance {i}"
+        );
     }
     // Each instance alone.
     for i in [0, 5, 17, n - 1] {
-        let alone = Batch { jobs: vec![batch.jobs[i]], ..batch.clone() };
-        assert_eq!(run(&alone)[..], whole[i * stride..(i + 1) * stride], "instance {i} alone");
+        let alone = Batch {
+            jobs: vec![batch.jobs[i]],
+            ..batch.clone()
+        };
+        assert_eq!(
+            run(&alone)[..],
+            whole[i * stride..(i + 1) * stride],
+            "instance {i} alone"
+        );
     }
 }
 
@@ -77,7 +106,16 @@ fn golden_hash_of_a_small_batch() {
     // Changes only in a commit that says why the model's results changed.
     assert_eq!(h.finish(), 2_166_491_738, "golden hash of the mixed batch");
     assert_eq!(records.len(), 36 * 2);
-    let reached = records.iter().filter(|r| r.outcome == amnav::layout::OUTCOME_REACHED).count();
-    let timeouts = records.iter().filter(|r| r.outcome == amnav::layout::OUTCOME_TIMEOUT).count();
-    assert!(reached > 0 && timeouts > 0 && reached + timeouts == 72, "{reached} reached, {timeouts} timeouts");
+    let reached = records
+        .iter()
+        .filter(|r| r.outcome == amnav::layout::OUTCOME_REACHED)
+        .count();
+    let timeouts = records
+        .iter()
+        .filter(|r| r.outcome == amnav::layout::OUTCOME_TIMEOUT)
+        .count();
+    assert!(
+        reached > 0 && timeouts > 0 && reached + timeouts == 72,
+        "{reached} reached, {timeouts} timeouts"
+    );
 }

@@ -15,9 +15,16 @@ fn tables_are_pinned() {
     assert_eq!(t.sin.len(), SIN_TABLE_LEN);
     assert_eq!(t.sin[0], 0);
     assert_eq!(t.sin[4096], Q30, "sin 90 degrees is exactly 1");
-    assert_eq!(t.sin[2048], 759_250_125, "sin 45 degrees = round(2^30 / sqrt 2)");
+    assert_eq!(
+        t.sin[2048], 759_250_125,
+        "sin 45 degrees = round(2^30 / sqrt 2)"
+    );
     assert_eq!(t.atan[0], 1 << 29, "atan 1 is an eighth of a turn");
-    assert_eq!(t.hash(), 0x3531_c997, "table hash; it changes only with a commit that says why");
+    assert_eq!(
+        t.hash(),
+        0x3531_c997,
+        "table hash; it changes only with a commit that says why"
+    );
 }
 
 #[test]
@@ -25,18 +32,29 @@ fn sine_table_matches_the_floating_point_sine() {
     let t = Tables::build();
     for (k, &v) in t.sin.iter().enumerate() {
         let exact = (k as f64 * std::f64::consts::FRAC_PI_2 / 4096.0).sin() * Q30 as f64;
-        assert!((v as f64 - exact).abs() <= 0.5 + 1e-6, "entry {k}: {v} vs {exact}");
+        assert!(
+            (v as f64 - exact).abs() <= 0.5 + 1e-6,
+            "entry {k}: {v} vs {exact}"
+        );
     }
 }
 
 #[test]
 fn hash_is_xxhash32_of_the_three_words() {
-    for (seed, stream, counter) in [(0u32, 0u32, 0u32), (1, 2, 3), (0xdead_beef, 7, 65535), (u32::MAX, 100, 9)] {
+    for (seed, stream, counter) in [
+        (0u32, 0u32, 0u32),
+        (1, 2, 3),
+        (0xdead_beef, 7, 65535),
+        (u32::MAX, 100, 9),
+    ] {
         let mut bytes = Vec::new();
         for w in [seed, stream, counter] {
             bytes.extend_from_slice(&w.to_le_bytes());
         }
-        assert_eq!(draw(seed, stream, counter), xxhash_rust::xxh32::xxh32(&bytes, 0));
+        assert_eq!(
+            draw(seed, stream, counter),
+            xxhash_rust::xxh32::xxh32(&bytes, 0)
+        );
     }
 }
 
@@ -75,7 +93,14 @@ proptest! {
 }
 
 fn scene<'a>(world: &'a WorldHeader, params: &'a FixedParams, tables: &'a Tables) -> Scene<'a> {
-    Scene { world, obstacles: &[], edges: &[], params, sin: &tables.sin, atan: &tables.atan }
+    Scene {
+        world,
+        obstacles: &[],
+        edges: &[],
+        params,
+        sin: &tables.sin,
+        atan: &tables.atan,
+    }
 }
 
 #[test]

@@ -14,7 +14,11 @@ use amnav::progress::Progress;
 
 /// Applies `moves` from a start pose, logging them; returns every pose on the way.
 fn walk(scene: &Scene, state: &mut State, moves: &[u32]) -> Vec<Pose> {
-    let mut pose = Pose { x: 5 << 16, y: 5 << 16, heading: 0x1234_5678 };
+    let mut pose = Pose {
+        x: 5 << 16,
+        y: 5 << 16,
+        heading: 0x1234_5678,
+    };
     let mut poses = vec![pose];
     for &a in moves {
         pose = step(scene, pose, a);
@@ -31,12 +35,23 @@ fn with_scene<T>(params: &Params, f: impl FnOnce(&Scene) -> T) -> T {
     let tables = Tables::build();
     let fixed = params.to_fixed();
     let world: WorldHeader = bytemuck::Zeroable::zeroed();
-    let scene = Scene { world: &world, obstacles: &[], edges: &[], params: &fixed, sin: &tables.sin, atan: &tables.atan };
+    let scene = Scene {
+        world: &world,
+        obstacles: &[],
+        edges: &[],
+        params: &fixed,
+        sin: &tables.sin,
+        atan: &tables.atan,
+    };
     f(&scene)
 }
 
 fn here(state: &State) -> Pose {
-    Pose { x: state.x, y: state.y, heading: state.heading }
+    Pose {
+        x: state.x,
+        y: state.y,
+        heading: state.heading,
+    }
 }
 
 #[test]
@@ -79,7 +94,9 @@ fn retreat_by_steps_undoes_exactly_that_many_moves() {
     params.retreat_steps = 2048;
     with_scene(&params, |scene| {
         // A log that dropped its oldest 52 moves walks back only to the oldest pose it holds.
-        let moves: Vec<u32> = (0..LOG_MOVES as usize + 52).map(|i| (i % 3) as u32).collect();
+        let moves: Vec<u32> = (0..LOG_MOVES as usize + 52)
+            .map(|i| (i % 3) as u32)
+            .collect();
         let mut state: State = bytemuck::Zeroable::zeroed();
         let poses = walk(scene, &mut state, &moves);
         assert_eq!(state.log_len, LOG_MOVES);
@@ -90,7 +107,14 @@ fn retreat_by_steps_undoes_exactly_that_many_moves() {
     });
 }
 
-fn traced(world: &str, params: Params, seed: u32) -> (Vec<amnav::layout::TrialRecord>, Vec<amnav::layout::TraceEntry>) {
+fn traced(
+    world: &str,
+    params: Params,
+    seed: u32,
+) -> (
+    Vec<amnav::layout::TrialRecord>,
+    Vec<amnav::layout::TraceEntry>,
+) {
     let batch = Batch::seeds(embedded(world).unwrap(), params, [seed]);
     let out = run_cpu(&batch.compile().unwrap(), &[0], &Progress::silent());
     (out.records, out.traces[&0].clone())
@@ -105,12 +129,27 @@ fn the_target_stays_hidden_until_the_first_punishment() {
     let first = records[0].first_punishment;
     assert!(first > 0, "trial 1 was punished");
     for e in trace.iter().filter(|e| e.trial == 0) {
-        assert_eq!(e.target_known, (e.decision > first) as u32, "decision {}", e.decision);
+        assert_eq!(
+            e.target_known,
+            (e.decision > first) as u32,
+            "decision {}",
+            e.decision
+        );
         if e.decision < first {
-            assert_eq!(e.kind, amnav::layout::KIND_NONE, "no reward while the target is hidden");
+            assert_eq!(
+                e.kind,
+                amnav::layout::KIND_NONE,
+                "no reward while the target is hidden"
+            );
         }
     }
-    assert!(trace.iter().filter(|e| e.trial == 1).all(|e| e.target_known == 1), "trial 2 knows it");
+    assert!(
+        trace
+            .iter()
+            .filter(|e| e.trial == 1)
+            .all(|e| e.target_known == 1),
+        "trial 2 knows it"
+    );
 }
 
 #[test]
@@ -125,17 +164,26 @@ fn every_punishment_walks_back_and_the_records_count_them() {
         assert_eq!(r.obstacle_punishments, count(KIND_OBSTACLE));
         assert_eq!(r.target_punishments, count(KIND_TARGET));
         assert_eq!(r.stall_punishments, count(KIND_STALL));
-        assert_eq!(r.collisions, mine.iter().filter(|e| e.collided == 1).count() as u32);
-        let punished = mine.iter().filter(|e| matches!(e.kind, KIND_OBSTACLE | KIND_TARGET | KIND_STALL));
         assert_eq!(
-            mine.iter().position(|e| matches!(e.kind, KIND_OBSTACLE | KIND_TARGET | KIND_STALL)).map(|p| p as u32 + 1),
+            r.collisions,
+            mine.iter().filter(|e| e.collided == 1).count() as u32
+        );
+        let punished = mine
+            .iter()
+            .filter(|e| matches!(e.kind, KIND_OBSTACLE | KIND_TARGET | KIND_STALL));
+        assert_eq!(
+            mine.iter()
+                .position(|e| matches!(e.kind, KIND_OBSTACLE | KIND_TARGET | KIND_STALL))
+                .map(|p| p as u32 + 1),
             (r.first_punishment > 0).then_some(r.first_punishment)
         );
         assert!(r.retreats <= punished.count() as u32);
         assert!(r.retreats > 0);
         // A punished decision that moved is followed by a decision from an earlier pose.
         for pair in mine.windows(2) {
-            if matches!(pair[0].kind, KIND_OBSTACLE | KIND_TARGET | KIND_STALL) && pair[0].collided == 0 {
+            if matches!(pair[0].kind, KIND_OBSTACLE | KIND_TARGET | KIND_STALL)
+                && pair[0].collided == 0
+            {
                 assert_ne!((pair[1].x, pair[1].y), (pair[0].x, pair[0].y));
             }
         }
@@ -152,8 +200,14 @@ fn learning_off_only_counts_punishments() {
     let (records, _) = traced("sparse6", expert, 0);
     for r in &records {
         assert_eq!(r.retreats, 0);
-        assert!(r.obstacle_punishments + r.target_punishments > 0, "punishments are still counted");
+        assert!(
+            r.obstacle_punishments + r.target_punishments > 0,
+            "punishments are still counted"
+        );
         assert_eq!(r.memory_code, code, "Table 3's W stays as it was");
     }
-    assert_eq!(records[0], records[1], "a fixed memory repeats its trial exactly");
+    assert_eq!(
+        records[0], records[1],
+        "a fixed memory repeats its trial exactly"
+    );
 }

@@ -22,7 +22,11 @@ fn table2_weights_are_the_papers() {
     let w = build_weights(Init::Table2.code().unwrap());
     assert_eq!(
         transposed(&w),
-        [[8, -4, -4, -4, -4, 0, 0], [0, 0, 0, 0, 0, -8, 8], [0, 0, 0, 0, 0, 8, -8]]
+        [
+            [8, -4, -4, -4, -4, 0, 0],
+            [0, 0, 0, 0, 0, -8, 8],
+            [0, 0, 0, 0, 0, 8, -8]
+        ]
     );
 }
 
@@ -35,7 +39,12 @@ fn table3_recalls_every_canonical_situation_without_a_tie() {
         let x = canonical_situation(n);
         assert_ne!(output_sum(&w, x, 1), 0, "X{} LWV sum", n + 1);
         assert_ne!(output_sum(&w, x, 2), 0, "X{} RWV sum", n + 1);
-        assert_eq!(recall(&w, x, TIE_POSITIVE, 0), slot_action(code, n), "X{}", n + 1);
+        assert_eq!(
+            recall(&w, x, TIE_POSITIVE, 0),
+            slot_action(code, n),
+            "X{}",
+            n + 1
+        );
     }
 }
 
@@ -56,7 +65,10 @@ fn capacity_counts_over_all_slot_tables() {
     assert_eq!(exact_tables(TIE_POSITIVE), 8_100);
     assert_eq!(exact_tables(TIE_NEGATIVE), 8_100);
     assert_eq!(exact_tables(TIE_STORED), 20_736);
-    assert!(20_736 <= 146 * 146, "within the linear-threshold bound of 21,316");
+    assert!(
+        20_736 <= 146 * 146,
+        "within the linear-threshold bound of 21,316"
+    );
 }
 
 fn state_with(code: u32) -> State {
@@ -85,14 +97,24 @@ fn hebbian_takes_the_drawn_other_action() {
         assert_eq!(slot_action(s.slots, 2), others[r as usize]);
         assert_eq!(s.w, build_weights(s.slots), "W is rebuilt from the slots");
         for n in [0, 1, 3, 4, 5, 6, 7] {
-            assert_eq!(slot_action(s.slots, n), slot_action(code, n), "other slots stay");
+            assert_eq!(
+                slot_action(s.slots, n),
+                slot_action(code, n),
+                "other slots stay"
+            );
         }
     }
 }
 
 #[test]
 fn corrective_makes_recall_the_drawn_action() {
-    for code in [Init::Table2.code().unwrap(), Init::Table3.code().unwrap(), 0, 0xffff, 12345] {
+    for code in [
+        Init::Table2.code().unwrap(),
+        Init::Table3.code().unwrap(),
+        0,
+        0xffff,
+        12345,
+    ] {
         for n in 0..8 {
             for r in 0..3 {
                 let mut s = state_with(code);
@@ -102,8 +124,17 @@ fn corrective_makes_recall_the_drawn_action() {
                 let column0: Vec<i32> = (0..7).map(|i| s.w[i * 3]).collect();
                 memorise(&mut s, &p, x, n, r);
                 let target = (0..4).filter(|&a| a != before).nth(r as usize).unwrap();
-                assert_eq!(recall(&s.w, x, TIE_POSITIVE, 0), target, "code {code} X{} r {r}", n + 1);
-                assert_eq!(column0, (0..7).map(|i| s.w[i * 3]).collect::<Vec<_>>(), "bias column");
+                assert_eq!(
+                    recall(&s.w, x, TIE_POSITIVE, 0),
+                    target,
+                    "code {code} X{} r {r}",
+                    n + 1
+                );
+                assert_eq!(
+                    column0,
+                    (0..7).map(|i| s.w[i * 3]).collect::<Vec<_>>(),
+                    "bias column"
+                );
             }
         }
     }

@@ -26,7 +26,12 @@ fn readings(world: &World, params: &Params, x: f64, y: f64, heading_deg: f64) ->
         sin: &tables.sin,
         atan: &tables.atan,
     };
-    sense(&scene, metres_to_len(x), metres_to_len(y), degrees_to_turn(heading_deg))
+    sense(
+        &scene,
+        metres_to_len(x),
+        metres_to_len(y),
+        degrees_to_turn(heading_deg),
+    )
 }
 
 /// 0.4 m, the default range, is 26214.4 length units: floor 26214.
@@ -41,7 +46,10 @@ fn wall_ahead() {
     let w = world("");
     let r = readings(&w, &Params::default(), 9.65, 5.0, 0.0);
     assert_eq!(r[1], 13108);
-    assert!((r[0] - 20811).abs() <= 1 && r[0] == r[2], "side readings {r:?}");
+    assert!(
+        (r[0] - 20811).abs() <= 1 && r[0] == r[2],
+        "side readings {r:?}"
+    );
 }
 
 #[test]
@@ -68,7 +76,10 @@ fn circle_dead_ahead() {
 fn circle_at_the_left_sensors_bearing() {
     // A circle 0.5 m from the centre at bearing 60 degrees: 0.5 - 0.15 - 0.1 = 0.25 m to the
     // left sensor, along its axis ray.
-    let (cx, cy) = (5.0 + 0.5 * 60f64.to_radians().cos(), 5.0 + 0.5 * 60f64.to_radians().sin());
+    let (cx, cy) = (
+        5.0 + 0.5 * 60f64.to_radians().cos(),
+        5.0 + 0.5 * 60f64.to_radians().sin(),
+    );
     let w = world(&format!("circles = [ {{ x = {cx}, y = {cy}, r = 0.1 }} ]"));
     let r = readings(&w, &Params::default(), 5.0, 5.0, 0.0);
     assert!((r[0] - 16384).abs() <= 2, "left reading {}", r[0]);
@@ -88,7 +99,11 @@ fn triangle_ahead_reads_its_near_vertex_face() {
     // A triangle whose vertical face sits at x = 5.45 m: 0.3 m from the front sensor.
     let w = world("polygons = [ { points = [[5.45, 4.5], [6.0, 5.0], [5.45, 5.5]] } ]");
     let r = readings(&w, &Params::default(), 5.0, 5.0, 0.0);
-    assert!((r[1] - metres_to_len(0.3)).abs() <= 1, "front reading {}", r[1]);
+    assert!(
+        (r[1] - metres_to_len(0.3)).abs() <= 1,
+        "front reading {}",
+        r[1]
+    );
 }
 
 #[test]
@@ -105,9 +120,16 @@ fn single_ray_and_wide_cones() {
     p.cone = 120.0;
     let r = readings(&w, &p, 5.0, 5.0, 0.0);
     assert_eq!(r[1], 9831);
-    assert!(r[0] < RANGE && (r[0] - r[2]).abs() <= 1, "side readings {r:?}");
+    assert!(
+        r[0] < RANGE && (r[0] - r[2]).abs() <= 1,
+        "side readings {r:?}"
+    );
     p.cone = 60.0;
-    assert_eq!(readings(&w, &p, 5.0, 5.0, 0.0)[0], RANGE, "a 60-degree cone misses it");
+    assert_eq!(
+        readings(&w, &p, 5.0, 5.0, 0.0)[0],
+        RANGE,
+        "a 60-degree cone misses it"
+    );
 }
 
 proptest! {

@@ -11,7 +11,12 @@ fn refusal(text: &str) -> (usize, String) {
     match World::parse(text, "bad.toml", "bad") {
         Err(Error::World { file, line, reason }) => {
             assert_eq!(file, "bad.toml");
-            let shown = Error::World { file: file.clone(), line, reason: reason.clone() }.to_string();
+            let shown = Error::World {
+                file: file.clone(),
+                line,
+                reason: reason.clone(),
+            }
+            .to_string();
             assert!(shown.starts_with(&format!("bad.toml:{line}: ")), "{shown}");
             (line, reason)
         }
@@ -28,7 +33,11 @@ fn assert_refused(text: &str, line: usize, words: &str) {
 
 #[test]
 fn a_number_that_is_not_finite() {
-    assert_refused(&format!("{HEAD}circles = [\n  {{ x = nan, y = 2.0, r = 0.5 }},\n]\n"), 5, "not finite");
+    assert_refused(
+        &format!("{HEAD}circles = [\n  {{ x = nan, y = 2.0, r = 0.5 }},\n]\n"),
+        5,
+        "not finite",
+    );
     assert_refused(
         "arena = { width = inf, height = 10.0 }\nstart = { x = 1.0, y = 1.0 }\ntarget = { x = 9.0, y = 9.0 }\n",
         1,
@@ -38,14 +47,22 @@ fn a_number_that_is_not_finite() {
 
 #[test]
 fn an_obstacle_not_wholly_inside_the_arena() {
-    assert_refused(&format!("{HEAD}circles = [\n  {{ x = 9.8, y = 5.0, r = 0.5 }},\n]\n"), 5, "not wholly inside");
     assert_refused(
-        &format!("{HEAD}rects = [\n  {{ x_min = 9.0, y_min = 1.0, x_max = 10.5, y_max = 2.0 }},\n]\n"),
+        &format!("{HEAD}circles = [\n  {{ x = 9.8, y = 5.0, r = 0.5 }},\n]\n"),
         5,
         "not wholly inside",
     );
     assert_refused(
-        &format!("{HEAD}polygons = [\n  {{ points = [[5.0, 5.0], [6.0, 5.0], [5.5, -1.0]] }},\n]\n"),
+        &format!(
+            "{HEAD}rects = [\n  {{ x_min = 9.0, y_min = 1.0, x_max = 10.5, y_max = 2.0 }},\n]\n"
+        ),
+        5,
+        "not wholly inside",
+    );
+    assert_refused(
+        &format!(
+            "{HEAD}polygons = [\n  {{ points = [[5.0, 5.0], [6.0, 5.0], [5.5, -1.0]] }},\n]\n"
+        ),
         5,
         "not wholly inside",
     );
@@ -65,7 +82,14 @@ fn a_polygon_that_is_not_convex() {
             format!("[{:.4}, {:.4}]", 5.0 + a.cos(), 5.0 + a.sin())
         })
         .collect();
-    assert_refused(&format!("{HEAD}polygons = [\n  {{ points = [{}] }},\n]\n", star.join(", ")), 5, "not convex");
+    assert_refused(
+        &format!(
+            "{HEAD}polygons = [\n  {{ points = [{}] }},\n]\n",
+            star.join(", ")
+        ),
+        5,
+        "not convex",
+    );
 }
 
 #[test]
@@ -96,7 +120,10 @@ fn either_orientation_and_collinear_vertices_are_accepted() {
         "ok",
     )
     .unwrap();
-    assert_eq!(ccw.obstacles[0].edge_count, 4, "the collinear and repeated vertices are dropped");
+    assert_eq!(
+        ccw.obstacles[0].edge_count, 4,
+        "the collinear and repeated vertices are dropped"
+    );
     assert_eq!(cw.obstacles[0].edge_count, 4);
     let rect = World::parse(
         &format!("{HEAD}rects = [ {{ x_min = 4.0, y_min = 4.0, x_max = 6.0, y_max = 6.0 }} ]\n"),
@@ -104,7 +131,10 @@ fn either_orientation_and_collinear_vertices_are_accepted() {
         "ok",
     )
     .unwrap();
-    assert_eq!(rect.edges, ccw.edges, "a rect is its four edges, counter-clockwise");
+    assert_eq!(
+        rect.edges, ccw.edges,
+        "a rect is its four edges, counter-clockwise"
+    );
 }
 
 #[test]
@@ -116,8 +146,14 @@ fn a_start_closer_than_the_radius() {
     )
     .unwrap();
     let e = near_circle.check_start(0.15).unwrap_err().to_string();
-    assert!(e.starts_with("bad.toml:2: the start lies closer than the robot's radius"), "{e}");
-    assert!(near_circle.check_start(0.13).is_ok(), "0.14 m of clearance suffices for 0.13 m");
+    assert!(
+        e.starts_with("bad.toml:2: the start lies closer than the robot's radius"),
+        "{e}"
+    );
+    assert!(
+        near_circle.check_start(0.13).is_ok(),
+        "0.14 m of clearance suffices for 0.13 m"
+    );
     let near_wall = World::parse(
         "arena = { width = 10.0, height = 10.0 }\ntarget = { x = 9.0, y = 9.0 }\nstart = { x = 0.1, y = 1.0 }\n",
         "bad.toml",
@@ -130,7 +166,11 @@ fn a_start_closer_than_the_radius() {
 
 #[test]
 fn a_target_inside_an_obstacle() {
-    assert_refused(&format!("{HEAD}circles = [\n  {{ x = 9.0, y = 8.8, r = 0.5 }},\n]\n"), 5, "target lies inside");
+    assert_refused(
+        &format!("{HEAD}circles = [\n  {{ x = 9.0, y = 8.8, r = 0.5 }},\n]\n"),
+        5,
+        "target lies inside",
+    );
     assert_refused(
         &format!("{HEAD}\nrects = [ {{ x_min = 8.0, y_min = 8.0, x_max = 9.5, y_max = 9.5 }} ]\n"),
         5,
@@ -155,11 +195,26 @@ fn a_start_or_target_outside_the_arena() {
 #[test]
 fn more_obstacles_than_the_limit() {
     let circles: Vec<String> = (0..65)
-        .map(|i| format!("  {{ x = {}, y = {}, r = 0.05 }},", 2.0 + 0.5 * (i % 13) as f64, 2.0 + 0.5 * (i / 13) as f64))
+        .map(|i| {
+            format!(
+                "  {{ x = {}, y = {}, r = 0.05 }},",
+                2.0 + 0.5 * (i % 13) as f64,
+                2.0 + 0.5 * (i / 13) as f64
+            )
+        })
         .collect();
-    assert_refused(&format!("{HEAD}circles = [\n{}\n]\n", circles.join("\n")), 5, "more than the limit of 64");
+    assert_refused(
+        &format!("{HEAD}circles = [\n{}\n]\n", circles.join("\n")),
+        5,
+        "more than the limit of 64",
+    );
     let ok: Vec<String> = circles[..64].to_vec();
-    assert!(World::parse(&format!("{HEAD}circles = [\n{}\n]\n", ok.join("\n")), "ok.toml", "ok").is_ok());
+    assert!(World::parse(
+        &format!("{HEAD}circles = [\n{}\n]\n", ok.join("\n")),
+        "ok.toml",
+        "ok"
+    )
+    .is_ok());
 }
 
 #[test]
@@ -173,26 +228,55 @@ fn an_arena_larger_than_the_format_allows() {
 
 #[test]
 fn an_unknown_key() {
-    assert_refused(&format!("{HEAD}\ncircels = []\n"), 5, "unknown field `circels`");
-    assert_refused(&format!("{HEAD}circles = [\n  {{ x = 5.0, y = 5.0, radius = 0.5 }},\n]\n"), 5, "unknown field `radius`");
+    assert_refused(
+        &format!("{HEAD}\ncircels = []\n"),
+        5,
+        "unknown field `circels`",
+    );
+    assert_refused(
+        &format!("{HEAD}circles = [\n  {{ x = 5.0, y = 5.0, radius = 0.5 }},\n]\n"),
+        5,
+        "unknown field `radius`",
+    );
 }
 
 #[test]
 fn a_syntax_error_names_its_line() {
-    assert_refused(&format!("{HEAD}circles = [\n  {{ x = 5.0, y = }},\n]\n"), 5, "");
+    assert_refused(
+        &format!("{HEAD}circles = [\n  {{ x = 5.0, y = }},\n]\n"),
+        5,
+        "",
+    );
 }
 
 #[test]
 fn the_shipped_worlds_are_valid() {
-    let counts = [("empty", 0), ("sparse6", 6), ("dense12", 12), ("rooms", 5), ("trap", 3)];
+    let counts = [
+        ("empty", 0),
+        ("sparse6", 6),
+        ("dense12", 12),
+        ("rooms", 5),
+        ("trap", 3),
+    ];
     for ((name, text), (want_name, count)) in EMBEDDED_WORLDS.iter().zip(counts) {
         assert_eq!(*name, want_name);
         let w = World::parse(text, name, name).unwrap();
         w.check_start(0.15).unwrap();
         assert_eq!(w.obstacles.len(), count, "{name}");
-        assert_eq!((w.width, w.height, w.start, w.target), (10.0, 10.0, (1.0, 1.0, 0.0), (9.0, 9.0)));
+        assert_eq!(
+            (w.width, w.height, w.start, w.target),
+            (10.0, 10.0, (1.0, 1.0, 0.0), (9.0, 9.0))
+        );
     }
-    let on_disk = World::load(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/worlds/rooms.toml"))).unwrap();
-    let polygons = on_disk.shapes.iter().filter(|s| matches!(s, amnav::model::world::Shape::Polygon { .. })).count();
+    let on_disk = World::load(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/worlds/rooms.toml"
+    )))
+    .unwrap();
+    let polygons = on_disk
+        .shapes
+        .iter()
+        .filter(|s| matches!(s, amnav::model::world::Shape::Polygon { .. }))
+        .count();
     assert!(polygons >= 2, "rooms has at least two convex polygons");
 }
