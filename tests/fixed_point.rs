@@ -76,10 +76,7 @@ proptest! {
         actions in proptest::collection::vec(0u32..4, 1..200),
         v_low in -2.0f64..2.0, v_high in -2.0f64..2.0, dt in 0.001f64..0.5,
     ) {
-        let mut params = Params::default();
-        params.v_low = v_low;
-        params.v_high = v_high;
-        params.dt = dt;
+        let params = Params { v_low, v_high, dt, ..Params::default() };
         let fixed = params.to_fixed();
         let tables = Tables::build();
         let world: WorldHeader = bytemuck::Zeroable::zeroed();

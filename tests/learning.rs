@@ -154,8 +154,10 @@ fn the_target_stays_hidden_until_the_first_punishment() {
 
 #[test]
 fn every_punishment_walks_back_and_the_records_count_them() {
-    let mut params = Params::default();
-    params.trials = 2;
+    let params = Params {
+        trials: 2,
+        ..Params::default()
+    };
     let (records, trace) = traced("dense12", params, 11);
     for (t, r) in records.iter().enumerate() {
         let mine: Vec<_> = trace.iter().filter(|e| e.trial == t as u32).collect();

@@ -65,10 +65,6 @@ fn capacity_counts_over_all_slot_tables() {
     assert_eq!(exact_tables(TIE_POSITIVE), 8_100);
     assert_eq!(exact_tables(TIE_NEGATIVE), 8_100);
     assert_eq!(exact_tables(TIE_STORED), 20_736);
-    assert!(
-        20_736 <= 146 * 146,
-        "within the linear-threshold bound of 21,316"
-    );
 }
 
 fn state_with(code: u32) -> State {
@@ -79,10 +75,12 @@ fn state_with(code: u32) -> State {
 }
 
 fn fixed(memory: MemoryRule, tie: Tie) -> amnav::layout::FixedParams {
-    let mut p = Params::default();
-    p.memory = memory;
-    p.tie = tie;
-    p.to_fixed()
+    Params {
+        memory,
+        tie,
+        ..Params::default()
+    }
+    .to_fixed()
 }
 
 #[test]

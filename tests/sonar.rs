@@ -109,8 +109,10 @@ fn triangle_ahead_reads_its_near_vertex_face() {
 #[test]
 fn single_ray_and_wide_cones() {
     let w = world("circles = [ { x = 5.5, y = 5.0, r = 0.1 } ]");
-    let mut p = Params::default();
-    p.rays = 1;
+    let mut p = Params {
+        rays: 1,
+        ..Params::default()
+    };
     assert_eq!(readings(&w, &p, 5.0, 5.0, 0.0), [RANGE, 16384, RANGE]);
     // A 120-degree cone of 15 rays reaches a larger circle from the side sensors too: its ray
     // at 0 degrees passes 0.13 m from the centre, inside the radius of 0.2 m. The front reads
