@@ -124,7 +124,7 @@ impl Batch {
                     seed: j.seed,
                     world: j.world as u32,
                     params: j.params as u32,
-                    _pad: 0,
+                    trace_slot: crate::layout::NO_TRACE,
                 })
                 .collect(),
             tables: Tables::build(),

@@ -155,8 +155,12 @@ pub struct Instance {
     pub seed: u32,
     pub world: u32,
     pub params: u32,
-    pub _pad: u32,
+    /// The GPU trace slot of a traced instance, [`NO_TRACE`] otherwise.
+    pub trace_slot: u32,
 }
+
+/// `Instance::trace_slot` of an instance that is not traced.
+pub const NO_TRACE: u32 = u32::MAX;
 
 /// The whole state of one robot between decisions; a dispatch resumes from it.
 #[repr(C)]

@@ -6,7 +6,7 @@
 
 use super::{box_near, Scene};
 use crate::fixed::{cos_turn, mul_q30, mul_wide, sin_turn};
-use crate::layout::{Obstacle, OBSTACLE_CIRCLE};
+use crate::layout::{Edge, Obstacle, OBSTACLE_CIRCLE};
 
 /// A robot pose in fixed point.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -55,31 +55,46 @@ pub fn undo(scene: &Scene, pose: Pose, a: u32) -> Pose {
     }
 }
 
-/// Whether a disc of radius `r` at `(x, y)` overlaps a convex polygon: it is inside, or an
-/// edge lies closer than `r` within its span, or a vertex does.
+/// How a disc of radius `r` at `(x, y)` meets one edge of a convex polygon.
+pub const EDGE_INSIDE: u32 = 0;
+/// The centre lies outside the edge's line.
+pub const EDGE_OUTSIDE: u32 = 1;
+/// The disc overlaps the edge's start vertex, or the edge within its span.
+pub const EDGE_TOUCH: u32 = 2;
+
 #[inline(always)]
-pub fn disc_meets_polygon(scene: &Scene, o: &Obstacle, x: i32, y: i32, r: i32) -> bool {
-    let r2 = mul_wide(r, r);
-    let mut inside = true;
-    for k in 0..o.edge_count {
-        let e = &scene.edges[(o.first_edge + k) as usize];
-        let rx = x - e.ax;
-        let ry = y - e.ay;
-        if mul_wide(rx, rx) + mul_wide(ry, ry) < r2 {
-            return true;
-        }
-        let s = ((mul_wide(e.nx, rx) + mul_wide(e.ny, ry)) >> 30) as i32;
-        if s > 0 {
-            inside = false;
-            if s < r {
-                let along = mul_wide(rx, e.ex) + mul_wide(ry, e.ey);
-                if along >= 0 && along <= mul_wide(e.ex, e.ex) + mul_wide(e.ey, e.ey) {
-                    return true;
-                }
-            }
+pub fn edge_contact(e: &Edge, x: i32, y: i32, r: i32) -> u32 {
+    let rx = x - e.ax;
+    let ry = y - e.ay;
+    if mul_wide(rx, rx) + mul_wide(ry, ry) < mul_wide(r, r) {
+        return EDGE_TOUCH;
+    }
+    let s = ((mul_wide(e.nx, rx) + mul_wide(e.ny, ry)) >> 30) as i32;
+    if s <= 0 {
+        return EDGE_INSIDE;
+    }
+    if s < r {
+        let along = mul_wide(rx, e.ex) + mul_wide(ry, e.ey);
+        if along >= 0 && along <= mul_wide(e.ex, e.ex) + mul_wide(e.ey, e.ey) {
+            return EDGE_TOUCH;
         }
     }
-    inside
+    EDGE_OUTSIDE
+}
+
+/// Whether a disc of radius `r` at `(x, y)` overlaps a convex polygon: an edge or a vertex
+/// lies closer than `r`, or the centre is inside.
+#[inline(always)]
+pub fn disc_meets_polygon(scene: &Scene, o: &Obstacle, x: i32, y: i32, r: i32) -> bool {
+    let mut touch = false;
+    let mut outside = false;
+    // The shader unrolls this loop (MAX_POLYGON_VERTICES guarded calls) to keep its loop count low.
+    for k in 0..o.edge_count {
+        let contact = edge_contact(&scene.edges[(o.first_edge + k) as usize], x, y, r);
+        touch |= contact == EDGE_TOUCH;
+        outside |= contact == EDGE_OUTSIDE;
+    }
+    touch || !outside
 }
 
 /// Whether a disc of radius `r` at `(x, y)` overlaps an obstacle.

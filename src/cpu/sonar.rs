@@ -7,7 +7,7 @@
 
 use super::{box_near, Scene};
 use crate::fixed::{cos_turn, isqrt_ceil, mul_q30, mul_wide, sin_turn, Q30};
-use crate::layout::{Obstacle, MAX_OBSTACLES, OBSTACLE_CIRCLE};
+use crate::layout::{Edge, Obstacle, MAX_OBSTACLES, OBSTACLE_CIRCLE};
 
 /// A distance along a ray, as `num * 2^30 / den`.
 #[derive(Clone, Copy)]
@@ -87,38 +87,61 @@ fn hit_circle(o: &Obstacle, px: i32, py: i32, dx: i32, dy: i32, best: Hit) -> Hi
     }
 }
 
-/// A ray against a convex polygon, by clipping it to each edge's half-plane (Cyrus-Beck).
+/// A ray being clipped to a convex polygon's half-planes (Cyrus-Beck).
+#[derive(Clone, Copy)]
+struct Clip {
+    enter: Hit,
+    exit: Hit,
+    has_exit: bool,
+    miss: bool,
+}
+
+/// Clips the ray to one edge's half-plane `n . (p - a) <= 0`.
 #[inline(always)]
-fn hit_polygon(scene: &Scene, o: &Obstacle, px: i32, py: i32, dx: i32, dy: i32, best: Hit) -> Hit {
-    let mut enter = Hit { num: 0, den: Q30 };
-    let mut exit = Hit { num: 0, den: 0 };
-    let mut has_exit = false;
-    for k in 0..o.edge_count {
-        let e = &scene.edges[(o.first_edge + k) as usize];
-        let s = ((mul_wide(e.nx, px - e.ax) + mul_wide(e.ny, py - e.ay)) >> 30) as i32;
-        let den = ((mul_wide(e.nx, dx) + mul_wide(e.ny, dy)) >> 30) as i32;
-        if den == 0 {
-            if s > 0 {
-                return best;
-            }
-        } else if den < 0 {
-            let h = Hit { num: s, den: -den };
-            if closer(enter, h) {
-                enter = h;
-            }
-        } else {
-            let h = Hit { num: -s, den };
-            if !has_exit || closer(h, exit) {
-                exit = h;
-                has_exit = true;
-            }
+fn clip_edge(c: Clip, e: &Edge, px: i32, py: i32, dx: i32, dy: i32) -> Clip {
+    let mut c = c;
+    if c.miss {
+        return c;
+    }
+    let s = ((mul_wide(e.nx, px - e.ax) + mul_wide(e.ny, py - e.ay)) >> 30) as i32;
+    let den = ((mul_wide(e.nx, dx) + mul_wide(e.ny, dy)) >> 30) as i32;
+    if den == 0 {
+        if s > 0 {
+            c.miss = true;
+        }
+    } else if den < 0 {
+        let h = Hit { num: s, den: -den };
+        if closer(c.enter, h) {
+            c.enter = h;
+        }
+    } else {
+        let h = Hit { num: -s, den };
+        if !c.has_exit || closer(h, c.exit) {
+            c.exit = h;
+            c.has_exit = true;
         }
     }
-    if has_exit && closer(exit, enter) {
+    c
+}
+
+/// A ray against a convex polygon: where it enters the intersection of the edges' half-planes.
+#[inline(always)]
+fn hit_polygon(scene: &Scene, o: &Obstacle, px: i32, py: i32, dx: i32, dy: i32, best: Hit) -> Hit {
+    let mut c = Clip {
+        enter: Hit { num: 0, den: Q30 },
+        exit: Hit { num: 0, den: 0 },
+        has_exit: false,
+        miss: false,
+    };
+    // The shader unrolls this loop (MAX_POLYGON_VERTICES guarded calls) to keep its loop count low.
+    for k in 0..o.edge_count {
+        c = clip_edge(c, &scene.edges[(o.first_edge + k) as usize], px, py, dx, dy);
+    }
+    if c.miss || (c.has_exit && closer(c.exit, c.enter)) {
         return best;
     }
-    if closer(enter, best) {
-        enter
+    if closer(c.enter, best) {
+        c.enter
     } else {
         best
     }
