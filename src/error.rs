@@ -26,6 +26,10 @@ pub enum Error {
         path: PathBuf,
         source: std::io::Error,
     },
+    /// The GPU path could not start or finish: no adapter, a device error, or a batch that
+    /// cannot fit the adapter's limits.
+    #[error("GPU: {0}")]
+    Gpu(String),
     /// A command-line flag was refused.
     #[error("{flag}: {reason}")]
     Flag { flag: String, reason: String },

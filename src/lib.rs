@@ -8,6 +8,7 @@ pub mod cli;
 pub mod cpu;
 pub mod error;
 pub mod fixed;
+pub mod gpu;
 pub mod layout;
 pub mod model;
 pub mod progress;

@@ -117,15 +117,15 @@ pub fn memorise(state: &mut State, params: &FixedParams, x: u32, slot: u32, r: u
     let tie = params.tie_rule;
     if params.memory_rule == MEMORY_CORRECTIVE {
         let recalled = recall(&state.w, x, tie, 0);
-        let target = other_action(recalled, r % 3);
-        let (target_l, target_r) = action_components(target);
+        let goal = other_action(recalled, r % 3);
+        let (goal_l, goal_r) = action_components(goal);
         for _ in 0..8 {
             let now = recall(&state.w, x, tie, 0);
-            if now == target {
+            if now == goal {
                 break;
             }
             let (now_l, now_r) = action_components(now);
-            for (j, (want, have)) in [(1usize, (target_l, now_l)), (2, (target_r, now_r))] {
+            for (j, (want, have)) in [(1usize, (goal_l, now_l)), (2, (goal_r, now_r))] {
                 if want != have {
                     let delta = (want - have) / 2;
                     for i in 0..7 {

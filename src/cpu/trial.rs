@@ -197,8 +197,9 @@ fn decide(
     }
 }
 
-/// Runs instance `instance` from `state` for at most `budget` decisions, writing a record into
-/// `records[trial]` as each trial ends. Returns the decisions made.
+/// Runs instance `instance` from `state` for at most `budget` steps, a step being a decision or
+/// the end of a trial, writing a record into `records[trial]` as each trial ends. Returns the
+/// steps made.
 pub fn advance(
     scene: &Scene,
     instance: &Instance,
@@ -209,7 +210,7 @@ pub fn advance(
 ) -> u32 {
     let p = scene.params;
     let mut made = 0u32;
-    while state.flags & STATE_DONE == 0 {
+    while state.flags & STATE_DONE == 0 && made != budget {
         if state.flags & STATE_IN_TRIAL == 0 {
             begin_trial(scene, instance, state);
         }
@@ -218,16 +219,11 @@ pub fn advance(
         }
         if state.distance < p.target_radius {
             end_trial(scene, state, OUTCOME_REACHED, records);
-            continue;
-        }
-        if state.decision >= p.max_decisions {
+        } else if state.decision >= p.max_decisions {
             end_trial(scene, state, OUTCOME_TIMEOUT, records);
-            continue;
+        } else {
+            decide(scene, instance, state, trace.as_deref_mut());
         }
-        if made == budget {
-            break;
-        }
-        decide(scene, instance, state, trace.as_deref_mut());
         made += 1;
     }
     made

@@ -1,0 +1,185 @@
+// The structs shared with the host. Keep in sync with src/layout.rs (a test checks the layouts).
+
+const LOG_MOVES: u32 = 2048u;
+const MAX_OBSTACLES: u32 = 64u;
+const NO_TRACE: u32 = 0xffffffffu;
+
+const PARAM_OBSTACLE_PRIORITY: u32 = 1u;
+const PARAM_LEARN: u32 = 2u;
+const PARAM_REVEAL_FIRST_PUNISHMENT: u32 = 4u;
+
+const MEMORY_CORRECTIVE: u32 = 0u;
+const MEMORY_HEBBIAN: u32 = 1u;
+const MEMORY_HEBBIAN_VERIFIED: u32 = 2u;
+
+const TIE_POSITIVE: u32 = 0u;
+const TIE_NEGATIVE: u32 = 1u;
+const TIE_STORED: u32 = 2u;
+
+const INIT_RANDOM: u32 = 0u;
+
+const STATE_TARGET_KNOWN: u32 = 1u;
+const STATE_SENSED: u32 = 2u;
+const STATE_DONE: u32 = 4u;
+const STATE_STALL_STARTED: u32 = 8u;
+const STATE_IN_TRIAL: u32 = 16u;
+
+const OUTCOME_REACHED: u32 = 1u;
+const OUTCOME_TIMEOUT: u32 = 2u;
+
+const KIND_NONE: u32 = 0u;
+const KIND_REWARD: u32 = 1u;
+const KIND_OBSTACLE: u32 = 2u;
+const KIND_TARGET: u32 = 3u;
+const KIND_STALL: u32 = 4u;
+
+const OBSTACLE_CIRCLE: u32 = 0u;
+
+struct FixedParams {
+    radius: i32,
+    sensor_range: i32,
+    punish_distance: i32,
+    target_radius: i32,
+    progress_threshold: i32,
+    k_dir: i32,
+    stall_decisions: u32,
+    stall_progress: i32,
+    retreat_distance: i32,
+    retreat_steps: u32,
+    max_decisions: u32,
+    trials: u32,
+    flags: u32,
+    memory_rule: u32,
+    tie_rule: u32,
+    init_rule: u32,
+    init_code: u32,
+    rays: u32,
+    _pad: array<u32, 2>,
+    action_turn: array<u32, 4>,
+    action_half_turn: array<u32, 4>,
+    action_distance: array<i32, 4>,
+    action_path: array<i32, 4>,
+    sensor_angle: array<u32, 4>,
+    ray_angle: array<u32, 16>,
+}
+
+struct WorldHeader {
+    width: i32,
+    height: i32,
+    start_x: i32,
+    start_y: i32,
+    start_heading: u32,
+    target_x: i32,
+    target_y: i32,
+    first_obstacle: u32,
+    obstacle_count: u32,
+    _pad: array<u32, 3>,
+}
+
+struct Obstacle {
+    kind: u32,
+    first_edge: u32,
+    edge_count: u32,
+    radius: i32,
+    cx: i32,
+    cy: i32,
+    _pad: array<u32, 2>,
+    min_x: i32,
+    min_y: i32,
+    max_x: i32,
+    max_y: i32,
+}
+
+struct Edge {
+    nx: i32,
+    ny: i32,
+    ax: i32,
+    ay: i32,
+    ex: i32,
+    ey: i32,
+    _pad: array<u32, 2>,
+}
+
+struct Instance {
+    seed: u32,
+    world: u32,
+    params: u32,
+    trace_slot: u32,
+}
+
+struct State {
+    x: i32,
+    y: i32,
+    heading: u32,
+    trial: u32,
+    decision: u32,
+    flags: u32,
+    rng_counter: u32,
+    distance: i32,
+    rd: u32,
+    log_head: u32,
+    log_len: u32,
+    best_distance: i32,
+    last_improvement: u32,
+    slots: u32,
+    readings: array<i32, 3>,
+    obstacle_punishments: u32,
+    target_punishments: u32,
+    stall_punishments: u32,
+    rewards: u32,
+    collisions: u32,
+    retreats: u32,
+    path_lo: u32,
+    path_hi: u32,
+    first_punishment: u32,
+    w: array<i32, 21>,
+    _pad: u32,
+    log: array<u32, 128>,
+}
+
+struct TrialRecord {
+    outcome: u32,
+    decisions: u32,
+    obstacle_punishments: u32,
+    target_punishments: u32,
+    stall_punishments: u32,
+    rewards: u32,
+    collisions: u32,
+    retreats: u32,
+    path_lo: u32,
+    path_hi: u32,
+    final_distance: i32,
+    first_punishment: u32,
+    memory_code: u32,
+    _pad: array<u32, 3>,
+}
+
+struct TraceEntry {
+    trial: u32,
+    decision: u32,
+    x: i32,
+    y: i32,
+    heading: u32,
+    action: u32,
+    distance: i32,
+    rd: u32,
+    kind: u32,
+    collided: u32,
+    target_known: u32,
+    _pad: u32,
+}
+
+// What the host reads after each dispatch. Only commutative counts: their order never matters.
+struct Status {
+    unfinished: atomic<u32>,
+    steps: atomic<u32>,
+    _pad: array<u32, 2>,
+}
+
+// One dispatch's settings.
+struct Dispatch {
+    count: u32,
+    budget: u32,
+    stride: u32,
+    trace_capacity: u32,
+}

@@ -1,0 +1,189 @@
+// Trials, decision by decision: sense, act, evaluate, and on a punishment reveal, memorise and
+// retreat. Twin of src/cpu/trial.rs. The entry point `advance` resumes each instance from its
+// state and runs at most `dispatch.budget` steps (decisions or trial ends).
+
+fn initial_slots(seed: u32) -> u32 {
+    if (P.init_rule != INIT_RANDOM) {
+        return P.init_code;
+    }
+    var slots = 0u;
+    for (var n = 0u; n < 8u; n = n + 1u) {
+        slots = with_slot(slots, n, draw(seed, 0u, n) % 4u);
+    }
+    return slots;
+}
+
+fn begin_trial() {
+    if (S.trial == 0u) {
+        S.slots = initial_slots(INST.seed);
+        S.w = build_weights(S.slots);
+    }
+    S.x = WH.start_x;
+    S.y = WH.start_y;
+    S.heading = WH.start_heading;
+    S.decision = 0u;
+    S.rng_counter = 0u;
+    S.log_head = 0u;
+    S.log_len = 0u;
+    S.best_distance = 0;
+    S.last_improvement = 0u;
+    S.obstacle_punishments = 0u;
+    S.target_punishments = 0u;
+    S.stall_punishments = 0u;
+    S.rewards = 0u;
+    S.collisions = 0u;
+    S.retreats = 0u;
+    S.path_lo = 0u;
+    S.path_hi = 0u;
+    S.first_punishment = 0u;
+    S.flags = S.flags & ~(STATE_SENSED | STATE_STALL_STARTED);
+    if (S.trial > 0u || (P.flags & PARAM_REVEAL_FIRST_PUNISHMENT) == 0u) {
+        S.flags = S.flags | STATE_TARGET_KNOWN;
+    }
+    S.flags = S.flags | STATE_IN_TRIAL;
+}
+
+fn sense_here() {
+    S.readings = sense(S.x, S.y, S.heading);
+    S.distance = target_distance(S.x, S.y);
+    S.rd = rotational_difference(S.x, S.y, S.heading);
+    S.flags = S.flags | STATE_SENSED;
+}
+
+fn end_trial(index: u32, outcome: u32) {
+    var r: TrialRecord;
+    r.outcome = outcome;
+    r.decisions = S.decision;
+    r.obstacle_punishments = S.obstacle_punishments;
+    r.target_punishments = S.target_punishments;
+    r.stall_punishments = S.stall_punishments;
+    r.rewards = S.rewards;
+    r.collisions = S.collisions;
+    r.retreats = S.retreats;
+    r.path_lo = S.path_lo;
+    r.path_hi = S.path_hi;
+    r.final_distance = S.distance;
+    r.first_punishment = S.first_punishment;
+    r.memory_code = memory_code();
+    records[index * dispatch.stride + S.trial] = r;
+    S.trial = S.trial + 1u;
+    S.flags = S.flags & ~STATE_IN_TRIAL;
+    if (S.trial >= P.trials) {
+        S.flags = S.flags | STATE_DONE;
+    }
+}
+
+fn decide() {
+    let decision = S.decision + 1u;
+    let known = (S.flags & STATE_TARGET_KNOWN) != 0u;
+    let readings0 = S.readings;
+    let d0 = S.distance;
+    let rd0 = S.rd;
+    let range = P.sensor_range;
+
+    // Act.
+    let x = encode(readings0, range, rd0, known);
+    let slot = canonical_slot(readings0, range, rd0);
+    var w = S.w;
+    let a = recall(&w, x, P.tie_rule, slot_action(S.slots, slot));
+    let before = Pose(S.x, S.y, S.heading);
+    let after = step(before, a);
+    let collided = collides(after.x, after.y);
+    if (collided) {
+        S.collisions = S.collisions + 1u;
+    } else {
+        S.x = after.x;
+        S.y = after.y;
+        S.heading = after.heading;
+        log_push(a);
+        let lo = S.path_lo + u32(P.action_path[a]);
+        S.path_hi = S.path_hi + select(0u, 1u, lo < S.path_lo);
+        S.path_lo = lo;
+        sense_here();
+    }
+
+    // Evaluate.
+    let ev = Evaluation(
+        collided,
+        min(min(S.readings[0], S.readings[1]), S.readings[2]),
+        readings0[0] < range || readings0[1] < range || readings0[2] < range,
+        known,
+        d0,
+        S.distance,
+        rd0,
+        S.rd,
+    );
+    let kind = evaluate(decision, ev);
+    if (INST.trace_slot != NO_TRACE) {
+        let at = INST.trace_slot * dispatch.trace_capacity + S.trial * P.max_decisions + decision - 1u;
+        traces[at] = TraceEntry(S.trial, decision, before.x, before.y, before.heading, a, d0, rd0, kind,
+            select(0u, 1u, collided), select(0u, 1u, known), 0u);
+    }
+    S.decision = decision;
+    switch kind {
+        case KIND_REWARD: {
+            S.rewards = S.rewards + 1u;
+            return;
+        }
+        case KIND_OBSTACLE: { S.obstacle_punishments = S.obstacle_punishments + 1u; }
+        case KIND_TARGET: { S.target_punishments = S.target_punishments + 1u; }
+        case KIND_STALL: { S.stall_punishments = S.stall_punishments + 1u; }
+        default: { return; }
+    }
+
+    // Punishment: reveal, memorise, retreat.
+    if (S.first_punishment == 0u) {
+        S.first_punishment = decision;
+    }
+    S.flags = S.flags | STATE_TARGET_KNOWN;
+    if ((P.flags & PARAM_LEARN) != 0u) {
+        let r = draw(INST.seed, S.trial + 1u, S.rng_counter);
+        S.rng_counter = S.rng_counter + 1u;
+        let x_known = encode(readings0, range, rd0, true);
+        memorise(x_known, slot, r);
+        if (retreat() > 0u) {
+            S.retreats = S.retreats + 1u;
+            S.flags = S.flags & ~STATE_SENSED;
+        }
+    }
+}
+
+@compute @workgroup_size(64)
+fn advance(@builtin(global_invocation_id) id: vec3<u32>) {
+    let index = id.x;
+    if (index >= dispatch.count) {
+        return;
+    }
+    S = states[index];
+    if ((S.flags & STATE_DONE) != 0u) {
+        return;
+    }
+    INST = instances[index];
+    P = params[INST.params];
+    WH = worlds[INST.world];
+    var made = 0u;
+    loop {
+        if ((S.flags & STATE_DONE) != 0u || made == dispatch.budget) {
+            break;
+        }
+        if ((S.flags & STATE_IN_TRIAL) == 0u) {
+            begin_trial();
+        }
+        if ((S.flags & STATE_SENSED) == 0u) {
+            sense_here();
+        }
+        if (S.distance < P.target_radius) {
+            end_trial(index, OUTCOME_REACHED);
+        } else if (S.decision >= P.max_decisions) {
+            end_trial(index, OUTCOME_TIMEOUT);
+        } else {
+            decide();
+        }
+        made = made + 1u;
+    }
+    states[index] = S;
+    if ((S.flags & STATE_DONE) == 0u) {
+        atomicAdd(&status.unfinished, 1u);
+    }
+    atomicAdd(&status.steps, made);
+}

@@ -1,0 +1,98 @@
+//! How much one dispatch may do, and how many instances one chunk may hold.
+//!
+//! lavapipe silently ends every loop of an invocation after 65,535 iterations in total
+//! (GPU-NOTES), so each dispatch runs a bounded number of steps per instance, chosen from the
+//! worst case of one step. The counts below follow the loops of `shaders/` one by one; the
+//! polygon edges, square roots and divisions there are unrolled and count nothing.
+
+use crate::fixed::CORDIC_STEPS;
+use crate::layout::{FixedParams, State, TraceEntry, TrialRecord, WorldHeader, LOG_MOVES};
+
+/// The loop iterations one dispatch may spend per invocation: well below 65,535.
+pub const LOOP_ALLOWANCE: u64 = 60_000;
+/// The most steps one dispatch runs, whatever the allowance permits.
+pub const MAX_STEPS_PER_DISPATCH: u32 = 4096;
+/// The most instances one chunk holds, whatever the limits permit.
+pub const MAX_CHUNK: usize = 1 << 20;
+/// Invocations per workgroup (`@workgroup_size` of `advance`).
+pub const WORKGROUP_SIZE: u32 = 64;
+
+/// The most moves one retreat can undo.
+fn retreat_moves(p: &FixedParams) -> u64 {
+    if p.retreat_steps > 0 {
+        return p.retreat_steps.min(LOG_MOVES) as u64;
+    }
+    let shortest = p.action_path.iter().copied().min().unwrap_or(0);
+    if shortest <= 0 {
+        return LOG_MOVES as u64;
+    }
+    (p.retreat_distance as u64)
+        .div_ceil(shortest as u64)
+        .min(LOG_MOVES as u64)
+}
+
+/// The loop iterations of one step (a decision, or the end of a trial) in the worst case.
+pub fn step_iterations(world: &WorldHeader, p: &FixedParams) -> u64 {
+    let n = world.obstacle_count as u64;
+    let rays = p.rays as u64;
+    // sense(): the near list, the sensors, their rays, and the near obstacles of each ray.
+    let sense = n + 3 + 3 * rays + 3 * rays * n;
+    // sense_here(): sense() and the CORDIC of the rotational difference.
+    let look = sense + CORDIC_STEPS as u64;
+    // recall(): two output sums of 7 terms.
+    let recall = 14;
+    // collides(): the obstacle loop.
+    let collide = n;
+    // build_weights(): 8 slots of 7 components each (and the slot loop itself).
+    let build = 8 * 8;
+    // memorise(): the worse of corrective (a recall, then 8 rounds of a recall and two 7-term
+    // updates) and hebbian-verified (a recall before, three candidates, each a build and a
+    // recall, and the final build).
+    let memorise = (recall + 8 * (recall + 14 + 1)).max(4 * (build + recall) + 3 + build);
+    // retreat(): the moves it undoes, and the check that stops it.
+    let retreat = retreat_moves(p) + 1;
+    // begin_trial() and end_trial(): the initial slots, a build, the memory code's 21 words.
+    let trial_edges = 8 + build + 21;
+    // One step of advance(): the loop itself, a fresh look after a retreat or at a trial's
+    // start, and the decision with its post-move look, memorisation and retreat.
+    1 + look + recall + collide + look + memorise + retreat + trial_edges
+}
+
+/// Steps per dispatch for a batch: the allowance over the worst step of any of its
+/// (world, parameters) pairs.
+pub fn steps_per_dispatch(pairs: impl IntoIterator<Item = (WorldHeader, FixedParams)>) -> u32 {
+    let worst = pairs
+        .into_iter()
+        .map(|(w, p)| step_iterations(&w, &p))
+        .max()
+        .unwrap_or(1)
+        .max(1);
+    (LOOP_ALLOWANCE / worst).clamp(1, MAX_STEPS_PER_DISPATCH as u64) as u32
+}
+
+/// Bytes the GPU holds per instance: its state, its records and its descriptor.
+pub fn bytes_per_instance(stride: usize) -> u64 {
+    (std::mem::size_of::<State>() + stride * std::mem::size_of::<TrialRecord>() + 16) as u64
+}
+
+/// The most instances one chunk may hold under the adapter's limits.
+pub fn chunk_instances(
+    stride: usize,
+    max_binding: u64,
+    max_buffer: u64,
+    max_workgroups: u32,
+) -> usize {
+    let binding = max_binding.min(max_buffer);
+    let by_state = binding / std::mem::size_of::<State>() as u64;
+    let by_records = binding / (stride * std::mem::size_of::<TrialRecord>()) as u64;
+    let by_groups = max_workgroups as u64 * WORKGROUP_SIZE as u64;
+    by_state
+        .min(by_records)
+        .min(by_groups)
+        .min(MAX_CHUNK as u64) as usize
+}
+
+/// Bytes of trace entries one traced instance needs: every decision of every trial.
+pub fn trace_bytes(p: &FixedParams) -> u64 {
+    p.trials as u64 * p.max_decisions as u64 * std::mem::size_of::<TraceEntry>() as u64
+}

@@ -1,0 +1,485 @@
+//! The GPU path: the WGSL stages of `shaders/` as one compute pipeline that advances every
+//! instance of a chunk by a bounded number of steps per dispatch, until all are done. Its
+//! records are byte-identical to the CPU path's.
+
+pub mod budget;
+
+use crate::batch::{Compiled, Outcome};
+use crate::error::{Error, Result};
+use crate::layout::{Instance, TraceEntry, TrialRecord};
+use crate::progress::Progress;
+use bytemuck::{Pod, Zeroable};
+use std::collections::HashMap;
+use std::time::Instant;
+use wgpu::util::DeviceExt;
+
+/// The shader stages, in the order they are joined into one module.
+pub const SHADER_FILES: [(&str, &str); 10] = [
+    ("layout.wgsl", include_str!("../../shaders/layout.wgsl")),
+    ("bindings.wgsl", include_str!("../../shaders/bindings.wgsl")),
+    ("fixed.wgsl", include_str!("../../shaders/fixed.wgsl")),
+    ("rng.wgsl", include_str!("../../shaders/rng.wgsl")),
+    (
+        "situation.wgsl",
+        include_str!("../../shaders/situation.wgsl"),
+    ),
+    ("memory.wgsl", include_str!("../../shaders/memory.wgsl")),
+    (
+        "kinematics.wgsl",
+        include_str!("../../shaders/kinematics.wgsl"),
+    ),
+    ("sonar.wgsl", include_str!("../../shaders/sonar.wgsl")),
+    ("learning.wgsl", include_str!("../../shaders/learning.wgsl")),
+    ("trial.wgsl", include_str!("../../shaders/trial.wgsl")),
+];
+
+/// The whole shader module's source.
+pub fn shader_source() -> String {
+    SHADER_FILES
+        .iter()
+        .map(|(name, text)| format!("// ---- {name} ----\n{text}\n"))
+        .collect()
+}
+
+/// What the host reads after each dispatch. Keep in sync with `Status` in shaders/layout.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+struct Status {
+    unfinished: u32,
+    steps: u32,
+    _pad: [u32; 2],
+}
+
+/// One dispatch's settings. Keep in sync with `Dispatch` in shaders/layout.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+struct Dispatch {
+    count: u32,
+    budget: u32,
+    stride: u32,
+    trace_capacity: u32,
+}
+
+const _: () = assert!(std::mem::size_of::<Status>() == 16);
+const _: () = assert!(std::mem::size_of::<Dispatch>() == 16);
+
+/// Limits on how a run is split, for tests that force several chunks or short dispatches.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Split {
+    pub max_chunk: Option<usize>,
+    pub steps_per_dispatch: Option<u32>,
+}
+
+/// What a GPU run did, beyond its outcome.
+#[derive(Clone, Debug, Default)]
+pub struct GpuStats {
+    pub chunks: usize,
+    pub dispatches: usize,
+    pub steps_per_dispatch: u32,
+    /// Seconds to create buffers and upload, over all chunks.
+    pub upload_seconds: f64,
+}
+
+/// An opened adapter with the pipeline built once.
+pub struct Gpu {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    pipeline: wgpu::ComputePipeline,
+    layout: wgpu::BindGroupLayout,
+    limits: wgpu::Limits,
+    pub info: wgpu::AdapterInfo,
+    /// Seconds spent finding the adapter and building the pipeline.
+    pub setup_seconds: f64,
+}
+
+fn rank(t: wgpu::DeviceType) -> u32 {
+    match t {
+        wgpu::DeviceType::DiscreteGpu => 0,
+        wgpu::DeviceType::IntegratedGpu => 1,
+        wgpu::DeviceType::VirtualGpu => 2,
+        wgpu::DeviceType::Other => 3,
+        wgpu::DeviceType::Cpu => 4,
+    }
+}
+
+fn gpu_err(what: &str, e: impl std::fmt::Display) -> Error {
+    Error::Gpu(format!("{what}: {e}"))
+}
+
+impl Gpu {
+    /// Opens the best adapter, a hardware GPU before a software one; `None` when there is none.
+    pub fn open() -> Result<Option<Gpu>> {
+        let started = Instant::now();
+        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle());
+        let mut adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
+        adapters.sort_by_key(|a| rank(a.get_info().device_type));
+        let Some(adapter) = adapters.into_iter().next() else {
+            return Ok(None);
+        };
+        let info = adapter.get_info();
+        let limits = adapter.limits();
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("amnav"),
+            required_features: wgpu::Features::empty(),
+            required_limits: limits.clone(),
+            ..Default::default()
+        }))
+        .map_err(|e| gpu_err(&format!("cannot open {}", info.name), e))?;
+        device.on_uncaptured_error(std::sync::Arc::new(|e: wgpu::Error| {
+            eprintln!("amnav: GPU error: {e}");
+        }));
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("amnav shaders"),
+            source: wgpu::ShaderSource::Wgsl(shader_source().into()),
+        });
+        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("advance"),
+            layout: None,
+            module: &module,
+            entry_point: Some("advance"),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(gpu_err("the shaders do not build", e));
+        }
+        let layout = pipeline.get_bind_group_layout(0);
+        Ok(Some(Gpu {
+            device,
+            queue,
+            pipeline,
+            layout,
+            limits,
+            info,
+            setup_seconds: started.elapsed().as_secs_f64(),
+        }))
+    }
+
+    /// The adapter in words: name, backend, driver.
+    pub fn adapter_name(&self) -> String {
+        let i = &self.info;
+        let driver = [i.driver.as_str(), i.driver_info.as_str()]
+            .iter()
+            .filter(|s| !s.is_empty())
+            .copied()
+            .collect::<Vec<_>>()
+            .join(" ");
+        format!(
+            "{} ({:?}, {:?}{})",
+            i.name,
+            i.backend,
+            i.device_type,
+            if driver.is_empty() {
+                String::new()
+            } else {
+                format!(", {driver}")
+            }
+        )
+    }
+
+    /// Whether the adapter is a software rasterizer on the CPU (lavapipe).
+    pub fn is_software(&self) -> bool {
+        self.info.device_type == wgpu::DeviceType::Cpu
+    }
+
+    /// The most instances of `stride` records one chunk may hold on this adapter.
+    pub fn chunk_instances(&self, stride: usize) -> usize {
+        budget::chunk_instances(
+            stride,
+            self.limits.max_storage_buffer_binding_size as u64,
+            self.limits.max_buffer_size,
+            self.limits.max_compute_workgroups_per_dimension,
+        )
+    }
+
+    fn storage<T: Pod>(&self, label: &str, data: &[T], extra: wgpu::BufferUsages) -> wgpu::Buffer {
+        let bytes: &[u8] = bytemuck::cast_slice(data);
+        // A binding may not be empty: pad with zeros to one 16-byte word.
+        let mut padded = bytes.to_vec();
+        if padded.is_empty() {
+            padded.resize(16, 0);
+        }
+        self.device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents: &padded,
+                usage: wgpu::BufferUsages::STORAGE | extra,
+            })
+    }
+
+    fn zeroed(&self, label: &str, size: u64, usage: wgpu::BufferUsages) -> wgpu::Buffer {
+        self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size: size.max(16),
+            usage,
+            mapped_at_creation: false,
+        })
+    }
+
+    fn read_back(&self, buffer: &wgpu::Buffer, size: u64) -> Result<Vec<u8>> {
+        let staging = self.zeroed(
+            "read back",
+            size,
+            wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        );
+        let mut encoder = self.device.create_command_encoder(&Default::default());
+        encoder.copy_buffer_to_buffer(buffer, 0, &staging, 0, size.max(16));
+        self.queue.submit([encoder.finish()]);
+        self.map(&staging, size)
+    }
+
+    fn map(&self, staging: &wgpu::Buffer, size: u64) -> Result<Vec<u8>> {
+        let (tx, rx) = std::sync::mpsc::channel();
+        staging.map_async(wgpu::MapMode::Read, .., move |r| {
+            let _ = tx.send(r);
+        });
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| gpu_err("waiting for the device", e))?;
+        rx.recv()
+            .map_err(|e| gpu_err("reading back", e))?
+            .map_err(|e| gpu_err("reading back", e))?;
+        let bytes = {
+            let view = staging
+                .get_mapped_range(..)
+                .map_err(|e| gpu_err("reading back", e))?;
+            view[..size as usize].to_vec()
+        };
+        staging.unmap();
+        Ok(bytes)
+    }
+
+    /// Runs every instance to the end of its last trial, tracing the instances in `trace`.
+    pub fn run(
+        &self,
+        compiled: &Compiled,
+        trace: &[usize],
+        progress: &Progress,
+    ) -> Result<(Outcome, GpuStats)> {
+        self.run_split(compiled, trace, progress, Split::default())
+    }
+
+    /// [`Gpu::run`] with the chunk size and steps per dispatch capped.
+    pub fn run_split(
+        &self,
+        compiled: &Compiled,
+        trace: &[usize],
+        progress: &Progress,
+        split: Split,
+    ) -> Result<(Outcome, GpuStats)> {
+        let started = Instant::now();
+        let stride = compiled.stride;
+        let n = compiled.instances.len();
+        let mut chunk = self.chunk_instances(stride);
+        if let Some(c) = split.max_chunk {
+            chunk = chunk.min(c.max(1));
+        }
+        if chunk == 0 {
+            return Err(Error::Gpu(format!(
+                "one instance of {stride} trials needs more than this adapter's largest buffer"
+            )));
+        }
+        let pairs = compiled
+            .instances
+            .iter()
+            .map(|i| (i.world, i.params))
+            .collect::<std::collections::HashSet<_>>()
+            .into_iter()
+            .map(|(w, p)| (compiled.worlds[w as usize], compiled.params[p as usize]));
+        let mut steps = budget::steps_per_dispatch(pairs);
+        if let Some(s) = split.steps_per_dispatch {
+            steps = steps.min(s.max(1));
+        }
+        // Trace slots: every traced instance gets room for all its decisions.
+        let mut traced: Vec<usize> = trace.iter().copied().filter(|&i| i < n).collect();
+        traced.sort_unstable();
+        traced.dedup();
+        let capacity_bytes = traced
+            .iter()
+            .map(|&i| budget::trace_bytes(&compiled.params[compiled.instances[i].params as usize]))
+            .max()
+            .unwrap_or(0);
+        let entry = std::mem::size_of::<TraceEntry>() as u64;
+        let capacity = capacity_bytes / entry;
+        let max_binding =
+            (self.limits.max_storage_buffer_binding_size as u64).min(self.limits.max_buffer_size);
+        if capacity_bytes * traced.len() as u64 > max_binding {
+            return Err(Error::Gpu(format!(
+                "tracing {} instances needs {} MiB, more than the adapter's largest buffer ({} MiB): trace fewer instances or lower max_decisions",
+                traced.len(),
+                capacity_bytes * traced.len() as u64 >> 20,
+                max_binding >> 20
+            )));
+        }
+        if capacity > u32::MAX as u64 {
+            return Err(Error::Gpu(
+                "a traced instance has too many decisions to trace on the GPU".into(),
+            ));
+        }
+
+        let mut table_words: Vec<u32> = compiled.tables.sin.iter().map(|&v| v as u32).collect();
+        table_words.extend_from_slice(&compiled.tables.atan);
+        let none = wgpu::BufferUsages::empty();
+        let worlds = self.storage("worlds", &compiled.worlds, none);
+        let obstacles = self.storage("obstacles", &compiled.obstacles, none);
+        let edges = self.storage("edges", &compiled.edges, none);
+        let params = self.storage("params", &compiled.params, none);
+        let tables = self.storage("tables", &table_words, none);
+
+        let mut records = vec![TrialRecord::default(); n * stride];
+        let mut traces: HashMap<usize, Vec<TraceEntry>> = HashMap::new();
+        let mut stats = GpuStats {
+            steps_per_dispatch: steps,
+            ..Default::default()
+        };
+        let mut step_seconds = 0.0;
+        for start in (0..n).step_by(chunk) {
+            let upload = Instant::now();
+            let end = (start + chunk).min(n);
+            let count = end - start;
+            let mut instances: Vec<Instance> = compiled.instances[start..end].to_vec();
+            let mut slots = Vec::new();
+            for &i in traced.iter().filter(|&&i| i >= start && i < end) {
+                instances[i - start].trace_slot = slots.len() as u32;
+                slots.push(i);
+            }
+            let instance_buf = self.storage("instances", &instances, none);
+            let state_size = (count * std::mem::size_of::<crate::layout::State>()) as u64;
+            let states = self.zeroed("states", state_size, wgpu::BufferUsages::STORAGE);
+            let record_size = (count * stride * std::mem::size_of::<TrialRecord>()) as u64;
+            let record_buf = self.zeroed(
+                "records",
+                record_size,
+                wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            );
+            let trace_size = slots.len() as u64 * capacity * entry;
+            let trace_buf = self.zeroed(
+                "traces",
+                trace_size,
+                wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            );
+            let status = self.zeroed(
+                "status",
+                16,
+                wgpu::BufferUsages::STORAGE
+                    | wgpu::BufferUsages::COPY_SRC
+                    | wgpu::BufferUsages::COPY_DST,
+            );
+            let status_read = self.zeroed(
+                "status read",
+                16,
+                wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            );
+            let dispatch = Dispatch {
+                count: count as u32,
+                budget: steps,
+                stride: stride as u32,
+                trace_capacity: capacity as u32,
+            };
+            let dispatch_buf = self
+                .device
+                .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("dispatch"),
+                    contents: bytemuck::bytes_of(&dispatch),
+                    usage: wgpu::BufferUsages::UNIFORM,
+                });
+            let buffers = [
+                &worlds,
+                &obstacles,
+                &edges,
+                &params,
+                &tables,
+                &instance_buf,
+                &states,
+                &record_buf,
+                &trace_buf,
+                &status,
+                &dispatch_buf,
+            ];
+            let entries: Vec<wgpu::BindGroupEntry> = buffers
+                .iter()
+                .enumerate()
+                .map(|(i, b)| wgpu::BindGroupEntry {
+                    binding: i as u32,
+                    resource: b.as_entire_binding(),
+                })
+                .collect();
+            let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+            let oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+            let bind_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("advance"),
+                layout: &self.layout,
+                entries: &entries,
+            });
+            if let Some(e) = pollster::block_on(oom.pop()) {
+                return Err(gpu_err(
+                    &format!("a chunk of {count} instances does not fit in memory"),
+                    e,
+                ));
+            }
+            if let Some(e) = pollster::block_on(scope.pop()) {
+                return Err(gpu_err("binding the buffers", e));
+            }
+            stats.upload_seconds += upload.elapsed().as_secs_f64();
+            stats.chunks += 1;
+
+            let stepping = Instant::now();
+            let groups = (count as u32).div_ceil(budget::WORKGROUP_SIZE);
+            let mut done_before = 0usize;
+            loop {
+                self.queue
+                    .write_buffer(&status, 0, bytemuck::bytes_of(&Status::zeroed()));
+                let mut encoder = self.device.create_command_encoder(&Default::default());
+                {
+                    let mut pass = encoder.begin_compute_pass(&Default::default());
+                    pass.set_pipeline(&self.pipeline);
+                    pass.set_bind_group(0, &bind_group, &[]);
+                    pass.dispatch_workgroups(groups, 1, 1);
+                }
+                encoder.copy_buffer_to_buffer(&status, 0, &status_read, 0, 16);
+                self.queue.submit([encoder.finish()]);
+                stats.dispatches += 1;
+                let s: Status = *bytemuck::from_bytes(&self.map(&status_read, 16)?);
+                let done = count - s.unfinished as usize;
+                progress.advance((done - done_before) as u64, 0);
+                done_before = done;
+                if s.unfinished == 0 {
+                    break;
+                }
+            }
+            step_seconds += stepping.elapsed().as_secs_f64();
+            let bytes = self.read_back(&record_buf, record_size)?;
+            let chunk_records: &[TrialRecord] = bytemuck::cast_slice(&bytes);
+            records[start * stride..end * stride].copy_from_slice(chunk_records);
+            progress.advance(0, chunk_records.iter().map(|r| r.decisions as u64).sum());
+            if !slots.is_empty() {
+                let bytes = self.read_back(&trace_buf, trace_size)?;
+                let all: &[TraceEntry] = bytemuck::cast_slice(&bytes);
+                for (slot, &i) in slots.iter().enumerate() {
+                    let p = &compiled.params[compiled.instances[i].params as usize];
+                    let base = slot * capacity as usize;
+                    let mut entries = Vec::new();
+                    for t in 0..p.trials as usize {
+                        let from = base + t * p.max_decisions as usize;
+                        let made = records[i * stride + t].decisions as usize;
+                        entries.extend_from_slice(&all[from..from + made]);
+                    }
+                    traces.insert(i, entries);
+                }
+            }
+        }
+        let decisions = records.iter().map(|r| r.decisions as u64).sum();
+        let _ = started;
+        Ok((
+            Outcome {
+                records,
+                stride,
+                traces,
+                decisions,
+                seconds: step_seconds,
+            },
+            stats,
+        ))
+    }
+}
