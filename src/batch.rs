@@ -63,6 +63,8 @@ pub struct Outcome {
     pub stride: usize,
     /// The traced instances' decisions, by instance index.
     pub traces: HashMap<usize, Vec<TraceEntry>>,
+    /// Each instance's final W, when the run kept it (the CPU path always does).
+    pub memories: Vec<[i32; 21]>,
     /// Decisions made, over all instances and trials.
     pub decisions: u64,
     /// Seconds spent stepping.
@@ -83,6 +85,25 @@ impl Batch {
                     seed,
                 })
                 .collect(),
+        }
+    }
+
+    /// Every world with every parameter set, for seeds 0..seeds: world-major, then parameters.
+    pub fn grid(worlds: Vec<World>, params: Vec<Params>, seeds: u32) -> Batch {
+        let mut jobs = Vec::new();
+        for world in 0..worlds.len() {
+            for p in 0..params.len() {
+                jobs.extend((0..seeds).map(|seed| Job {
+                    world,
+                    params: p,
+                    seed,
+                }));
+            }
+        }
+        Batch {
+            worlds,
+            params,
+            jobs,
         }
     }
 
@@ -145,12 +166,14 @@ pub fn run_cpu(compiled: &Compiled, trace: &[usize], progress: &Progress) -> Out
     let bindings = compiled.bindings();
     let stride = compiled.stride;
     let mut records = vec![TrialRecord::default(); compiled.instances.len() * stride];
+    let mut memories = vec![[0i32; 21]; compiled.instances.len()];
     let traces: Vec<(usize, Vec<TraceEntry>)> = compiled
         .instances
         .par_iter()
         .zip(records.par_chunks_mut(stride))
+        .zip(memories.par_iter_mut())
         .enumerate()
-        .filter_map(|(i, (instance, recs))| {
+        .filter_map(|(i, ((instance, recs), memory))| {
             let scene = bindings.scene(instance);
             let mut state: State = bytemuck::Zeroable::zeroed();
             let mut entries = trace.contains(&i).then(Vec::new);
@@ -162,6 +185,7 @@ pub fn run_cpu(compiled: &Compiled, trace: &[usize], progress: &Progress) -> Out
                 recs,
                 entries.as_mut(),
             );
+            *memory = state.w;
             let decisions: u64 = recs.iter().map(|r| r.decisions as u64).sum();
             progress.advance(1, decisions);
             entries.map(|e| (i, e))
@@ -172,13 +196,8 @@ pub fn run_cpu(compiled: &Compiled, trace: &[usize], progress: &Progress) -> Out
         records,
         stride,
         traces: traces.into_iter().collect(),
+        memories,
         decisions,
         seconds: start.elapsed().as_secs_f64(),
-    }
-}
-
-impl Default for TrialRecord {
-    fn default() -> Self {
-        bytemuck::Zeroable::zeroed()
     }
 }

@@ -1,8 +1,10 @@
 //! The command line: raw arguments become a validated batch before anything runs, then the
 //! drivers run it and write their outputs through temporary files.
 
-use crate::batch::{run_cpu, Batch, Outcome};
+use crate::backend::{Backend, BackendChoice};
+use crate::batch::{Batch, Outcome};
 use crate::error::Error;
+use crate::gpu::Split;
 use crate::model::params::{Params, Preset, KEYS};
 use crate::model::world::{embedded, World};
 use crate::progress::Progress;
@@ -29,6 +31,10 @@ pub struct Cli {
 enum Command {
     /// Run a batch of seeds in one world and write trials.csv and summary.json.
     Run(RunArgs),
+    /// Run the same batch on the CPU and the GPU and compare every record and final memory.
+    Check(CheckArgs),
+    /// Measure decisions per second on each backend.
+    Bench(crate::bench::BenchArgs),
     /// Work with world files.
     World {
         #[command(subcommand)]
@@ -73,9 +79,31 @@ pub struct RunArgs {
     /// Write the trajectories of the first K instances to OUT/traces/.
     #[arg(long, default_value_t = 0, value_name = "K")]
     trace: usize,
+    /// Where to run: a GPU adapter if there is one (auto), the CPU path, or the GPU.
+    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+    backend: BackendChoice,
     /// Worker threads of the CPU path (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct CheckArgs {
+    /// World files (repeatable; default: every shipped world).
+    #[arg(long = "world")]
+    worlds: Vec<PathBuf>,
+    /// Seeds 0..N-1 for each world and preset.
+    #[arg(long, default_value_t = 100)]
+    seeds: u32,
+    /// Presets (repeatable; default: all three).
+    #[arg(long = "preset")]
+    presets: Vec<String>,
+    /// Trials per instance.
+    #[arg(long)]
+    trials: Option<u32>,
+    /// Set a parameter for every preset, as KEY=VALUE (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
 }
 
 /// Parses the arguments and runs the command. Errors are for the caller to print.
@@ -87,6 +115,8 @@ pub fn run() -> Result<ExitCode> {
             let world = World::load(&args.world)?;
             run_command(world, &args)
         }
+        Some(Command::Check(args)) => check_command(&args),
+        Some(Command::Bench(args)) => crate::bench::bench_command(&args),
         Some(Command::World {
             command: WorldCommand::Check { file, radius },
         }) => {
@@ -109,6 +139,7 @@ fn demo() -> Result<ExitCode> {
         trials: Some(3),
         out: PathBuf::from("out/demo"),
         trace: 1,
+        backend: BackendChoice::Auto,
         threads: None,
     };
     run_command(world, &args)
@@ -127,6 +158,17 @@ pub fn build_params(preset: &str, trials: Option<u32>, sets: &[String]) -> crate
     Ok(params)
 }
 
+/// Sizes the CPU path's thread pool, once per process.
+pub fn set_threads(threads: Option<usize>) -> Result<()> {
+    if let Some(threads) = threads {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build_global()
+            .context("--threads: cannot start the thread pool")?;
+    }
+    Ok(())
+}
+
 fn run_command(world: World, args: &RunArgs) -> Result<ExitCode> {
     let params = build_params(&args.preset, args.trials, &args.set)?;
     let seeds: Vec<u32> = match (args.seeds, args.seed) {
@@ -141,23 +183,30 @@ fn run_command(world: World, args: &RunArgs) -> Result<ExitCode> {
         (Some(n), _) => (0..n).collect(),
         (None, None) => (0..1000).collect(),
     };
-    if let Some(threads) = args.threads {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build_global()
-            .context("--threads: cannot start the thread pool")?;
-    }
+    set_threads(args.threads)?;
     let batch = Batch::seeds(world, params.clone(), seeds.iter().copied());
     let compiled = batch.compile()?;
+    let backend = Backend::open(args.backend)?;
     let trace: Vec<usize> = (0..args.trace.min(seeds.len())).collect();
 
-    let progress = Progress::start("amnav run", seeds.len() as u64);
-    let outcome = run_cpu(&compiled, &trace, &progress);
+    let progress = Progress::start(
+        &format!("amnav run ({})", backend.name()),
+        seeds.len() as u64,
+    );
+    let (outcome, _) = backend.run(&compiled, &trace, &progress, Split::default())?;
     progress.finish();
 
     let all: Vec<usize> = (0..seeds.len()).collect();
     let summary = summarise(&outcome.records, outcome.stride, &all, params.trials);
-    write_run(&args.out, &batch, &args.preset, &seeds, &outcome, &summary)?;
+    write_run(
+        &args.out,
+        &batch,
+        &args.preset,
+        &seeds,
+        &outcome,
+        &summary,
+        &backend,
+    )?;
     println!(
         "amnav run on {}, preset {}, {} seeds, {} trials{}",
         batch.worlds[0].name,
@@ -172,11 +221,11 @@ fn run_command(world: World, args: &RunArgs) -> Result<ExitCode> {
     );
     print!("{}", table(&summary));
     println!(
-        "{} decisions in {:.2} s: {:.2}M decisions/s on the CPU ({} threads); wrote {}",
+        "{} decisions in {:.2} s: {:.2}M decisions/s on {}; wrote {}",
         outcome.decisions,
         outcome.seconds,
         outcome.decisions as f64 / outcome.seconds.max(1e-9) / 1e6,
-        rayon::current_num_threads(),
+        backend.describe(),
         args.out.display()
     );
     Ok(ExitCode::SUCCESS)
@@ -191,19 +240,9 @@ fn seeds_json(seeds: &[u32]) -> serde_json::Value {
     }
 }
 
-/// Writes `trials.csv`, `summary.json` and the traces of a run into `out`.
-fn write_run(
-    out: &Path,
-    batch: &Batch,
-    preset: &str,
-    seeds: &[u32],
-    outcome: &Outcome,
-    summary: &Summary,
-) -> Result<()> {
-    let params = &batch.params[0];
-    let world = &batch.worlds[0];
-    let parameters: serde_json::Map<String, serde_json::Value> = KEYS
-        .iter()
+/// Every parameter as JSON, numbers and booleans as such.
+pub fn params_json(params: &Params) -> serde_json::Map<String, serde_json::Value> {
+    KEYS.iter()
         .map(|k| {
             let text = params.get(k).unwrap_or_default();
             let value = serde_json::from_str::<serde_json::Value>(&text)
@@ -212,17 +251,31 @@ fn write_run(
                 .unwrap_or(serde_json::Value::String(text));
             (k.to_string(), value)
         })
-        .collect();
+        .collect()
+}
+
+/// Writes `trials.csv`, `summary.json` and the traces of a run into `out`.
+fn write_run(
+    out: &Path,
+    batch: &Batch,
+    preset: &str,
+    seeds: &[u32],
+    outcome: &Outcome,
+    summary: &Summary,
+    backend: &Backend,
+) -> Result<()> {
+    let params = &batch.params[0];
+    let world = &batch.worlds[0];
     let doc = json!({
         "engine": { "name": "amnav", "version": env!("CARGO_PKG_VERSION") },
-        "backend": { "name": "cpu", "threads": rayon::current_num_threads() },
+        "backend": backend.json(),
         "world": {
             "name": world.name,
             "source": world.source,
             "obstacles": world.shapes.len(),
         },
         "preset": preset,
-        "parameters": parameters,
+        "parameters": params_json(params),
         "seeds": seeds_json(seeds),
         "trials": summary.trials,
         "improvement": summary.improvement,
@@ -241,4 +294,76 @@ fn write_run(
         )?;
     }
     Ok(())
+}
+
+fn check_command(args: &CheckArgs) -> Result<ExitCode> {
+    let worlds: Vec<World> = if args.worlds.is_empty() {
+        crate::model::world::EMBEDDED_WORLDS
+            .iter()
+            .filter_map(|(n, _)| embedded(n))
+            .collect()
+    } else {
+        args.worlds
+            .iter()
+            .map(|p| World::load(p))
+            .collect::<crate::Result<_>>()?
+    };
+    let presets: Vec<String> = if args.presets.is_empty() {
+        Preset::ALL.iter().map(|p| p.name().to_string()).collect()
+    } else {
+        args.presets.clone()
+    };
+    let params: Vec<Params> = presets
+        .iter()
+        .map(|p| build_params(p, args.trials, &args.set))
+        .collect::<crate::Result<_>>()?;
+    if args.seeds == 0 {
+        return Err(Error::Flag {
+            flag: "--seeds".into(),
+            reason: "must be at least 1".into(),
+        }
+        .into());
+    }
+    let batch = Batch::grid(worlds, params, args.seeds);
+    let compiled = batch.compile()?;
+    let gpu = Backend::open(BackendChoice::Gpu)?;
+    let n = batch.jobs.len() as u64;
+    let progress = Progress::start("amnav check (cpu)", n);
+    let (cpu, _) = Backend::Cpu.run(&compiled, &[], &progress, Split::default())?;
+    progress.finish();
+    let progress = Progress::start("amnav check (gpu)", n);
+    let split = Split {
+        keep_memory: true,
+        ..Split::default()
+    };
+    let (out, stats) = gpu.run(&compiled, &[], &progress, split)?;
+    progress.finish();
+    if let Some(stats) = stats {
+        eprintln!(
+            "amnav check: GPU ran {} chunk(s), {} dispatches of at most {} steps on {}",
+            stats.chunks,
+            stats.dispatches,
+            stats.steps_per_dispatch,
+            gpu.describe()
+        );
+    }
+    match crate::report::first_difference(&batch, &cpu, &out, &presets) {
+        None => {
+            let trials: usize = batch
+                .jobs
+                .iter()
+                .map(|j| batch.params[j.params].trials as usize)
+                .sum();
+            println!(
+                "identical: {} instances, {} trials",
+                batch.jobs.len(),
+                trials
+            );
+            Ok(ExitCode::SUCCESS)
+        }
+        Some(diff) => {
+            println!("{diff}");
+            Ok(ExitCode::from(1))
+        }
+    }
 }

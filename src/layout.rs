@@ -279,4 +279,29 @@ impl TrialRecord {
     pub fn path_length(&self) -> u64 {
         (self.path_hi as u64) << 32 | self.path_lo as u64
     }
+
+    /// Every field by name, for reports of differences.
+    pub fn fields(&self) -> [(&'static str, i64); 13] {
+        [
+            ("outcome", self.outcome as i64),
+            ("decisions", self.decisions as i64),
+            ("obstacle_punishments", self.obstacle_punishments as i64),
+            ("target_punishments", self.target_punishments as i64),
+            ("stall_punishments", self.stall_punishments as i64),
+            ("rewards", self.rewards as i64),
+            ("collisions", self.collisions as i64),
+            ("retreats", self.retreats as i64),
+            ("path_lo", self.path_lo as i64),
+            ("path_hi", self.path_hi as i64),
+            ("final_distance", self.final_distance as i64),
+            ("first_punishment", self.first_punishment as i64),
+            ("memory_code", self.memory_code as i64),
+        ]
+    }
+}
+
+impl Default for TrialRecord {
+    fn default() -> Self {
+        Zeroable::zeroed()
+    }
 }

@@ -3,7 +3,9 @@
 //! arithmetic in [`fixed`], the shared GPU structs in [`layout`], the CPU twins of the WGSL
 //! stages in [`cpu`], and the drivers in [`batch`], [`report`] and [`cli`].
 
+pub mod backend;
 pub mod batch;
+pub mod bench;
 pub mod cli;
 pub mod cpu;
 pub mod error;

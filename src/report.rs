@@ -288,3 +288,48 @@ pub fn trace_csv(params: &Params, entries: &[TraceEntry]) -> Vec<u8> {
     }
     out.into_bytes()
 }
+
+/// The first difference between two runs of one batch, in words; `None` when every record and
+/// every final memory agree. `labels` names each parameter set.
+pub fn first_difference(
+    batch: &Batch,
+    a: &Outcome,
+    b: &Outcome,
+    labels: &[String],
+) -> Option<String> {
+    for (i, job) in batch.jobs.iter().enumerate() {
+        let at = |t: usize| {
+            format!(
+                "instance {i} (world {}, {} seed {}), trial {}",
+                batch.worlds[job.world].name,
+                labels
+                    .get(job.params)
+                    .map(String::as_str)
+                    .unwrap_or("parameters"),
+                job.seed,
+                t + 1
+            )
+        };
+        for t in 0..batch.params[job.params].trials as usize {
+            let ra = &a.records[i * a.stride + t];
+            let rb = &b.records[i * b.stride + t];
+            for ((name, va), (_, vb)) in ra.fields().iter().zip(rb.fields().iter()) {
+                if va != vb {
+                    return Some(format!(
+                        "differs: {}, field {name}: cpu {va}, gpu {vb}",
+                        at(t)
+                    ));
+                }
+            }
+        }
+        if let (Some(ma), Some(mb)) = (a.memories.get(i), b.memories.get(i)) {
+            if ma != mb {
+                return Some(format!(
+                    "differs: {}, final memory W: cpu {ma:?}, gpu {mb:?}",
+                    at(0)
+                ));
+            }
+        }
+    }
+    None
+}

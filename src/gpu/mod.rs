@@ -68,6 +68,8 @@ const _: () = assert!(std::mem::size_of::<Dispatch>() == 16);
 pub struct Split {
     pub max_chunk: Option<usize>,
     pub steps_per_dispatch: Option<u32>,
+    /// Read back every instance's final W (for `amnav check`).
+    pub keep_memory: bool,
 }
 
 /// What a GPU run did, beyond its outcome.
@@ -194,16 +196,14 @@ impl Gpu {
     }
 
     fn storage<T: Pod>(&self, label: &str, data: &[T], extra: wgpu::BufferUsages) -> wgpu::Buffer {
-        let bytes: &[u8] = bytemuck::cast_slice(data);
-        // A binding may not be empty: pad with zeros to one 16-byte word.
-        let mut padded = bytes.to_vec();
-        if padded.is_empty() {
-            padded.resize(16, 0);
-        }
+        // A binding may not be empty: an empty list binds one zeroed element.
+        let one = [T::zeroed()];
+        let data = if data.is_empty() { &one[..] } else { data };
         self.device
             .create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some(label),
-                contents: &padded,
+                contents: bytemuck::cast_slice(data),
+
                 usage: wgpu::BufferUsages::STORAGE | extra,
             })
     }
@@ -268,7 +268,6 @@ impl Gpu {
         progress: &Progress,
         split: Split,
     ) -> Result<(Outcome, GpuStats)> {
-        let started = Instant::now();
         let stride = compiled.stride;
         let n = compiled.instances.len();
         let mut chunk = self.chunk_instances(stride);
@@ -328,6 +327,7 @@ impl Gpu {
         let tables = self.storage("tables", &table_words, none);
 
         let mut records = vec![TrialRecord::default(); n * stride];
+        let mut memories = Vec::new();
         let mut traces: HashMap<usize, Vec<TraceEntry>> = HashMap::new();
         let mut stats = GpuStats {
             steps_per_dispatch: steps,
@@ -346,14 +346,18 @@ impl Gpu {
             }
             let instance_buf = self.storage("instances", &instances, none);
             let state_size = (count * std::mem::size_of::<crate::layout::State>()) as u64;
-            let states = self.zeroed("states", state_size, wgpu::BufferUsages::STORAGE);
+            let states = self.zeroed(
+                "states",
+                state_size,
+                wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            );
             let record_size = (count * stride * std::mem::size_of::<TrialRecord>()) as u64;
             let record_buf = self.zeroed(
                 "records",
                 record_size,
                 wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
             );
-            let trace_size = slots.len() as u64 * capacity * entry;
+            let trace_size = (slots.len() as u64 * capacity).max(1) * entry;
             let trace_buf = self.zeroed(
                 "traces",
                 trace_size,
@@ -453,6 +457,11 @@ impl Gpu {
             let chunk_records: &[TrialRecord] = bytemuck::cast_slice(&bytes);
             records[start * stride..end * stride].copy_from_slice(chunk_records);
             progress.advance(0, chunk_records.iter().map(|r| r.decisions as u64).sum());
+            if split.keep_memory {
+                let bytes = self.read_back(&states, state_size)?;
+                let chunk_states: &[crate::layout::State] = bytemuck::cast_slice(&bytes);
+                memories.extend(chunk_states.iter().map(|s| s.w));
+            }
             if !slots.is_empty() {
                 let bytes = self.read_back(&trace_buf, trace_size)?;
                 let all: &[TraceEntry] = bytemuck::cast_slice(&bytes);
@@ -470,12 +479,12 @@ impl Gpu {
             }
         }
         let decisions = records.iter().map(|r| r.decisions as u64).sum();
-        let _ = started;
         Ok((
             Outcome {
                 records,
                 stride,
                 traces,
+                memories,
                 decisions,
                 seconds: step_seconds,
             },

@@ -1,0 +1,222 @@
+//! `amnav bench`: decisions per second of each backend on the standard workload (dense12, the
+//! default preset, 3 trials), with setup, upload and stepping timed apart, and rows that scale
+//! the instances and the obstacles.
+
+use crate::backend::{Backend, BackendChoice};
+use crate::batch::Batch;
+use crate::gpu::{Gpu, Split};
+use crate::model::params::Params;
+use crate::model::world::{embedded, World};
+use crate::progress::Progress;
+use crate::rng::draw;
+use anyhow::Result;
+use clap::Args;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+#[derive(Args, Debug, Clone)]
+pub struct BenchArgs {
+    /// Which backends to measure: auto measures the CPU and, when there is an adapter, the GPU.
+    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+    backend: BackendChoice,
+    /// Measure this world only (with --instances, or 10,000 instances).
+    #[arg(long)]
+    world: Option<PathBuf>,
+    /// Measure this many instances only (on dense12, or on --world).
+    #[arg(long)]
+    instances: Option<u32>,
+    /// Decisions per trial before a timeout; the standard workload keeps the default preset's
+    /// other values.
+    #[arg(long, default_value_t = 500)]
+    max_decisions: u32,
+    /// Worker threads of the CPU path (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+}
+
+/// A deterministic world of `count` circles in the 10 x 10 m arena, clear of the start and
+/// the target (the bench's 48-obstacle row).
+pub fn generated_world(count: usize) -> World {
+    let mut circles = Vec::new();
+    let mut k = 0u32;
+    while circles.len() < count {
+        let u = |c: u32| draw(48, 1, c) as f64 / 4294967296.0;
+        let (x, y, r) = (
+            0.6 + 8.8 * u(3 * k),
+            0.6 + 8.8 * u(3 * k + 1),
+            0.15 + 0.25 * u(3 * k + 2),
+        );
+        k += 1;
+        let clear =
+            |px: f64, py: f64, gap: f64| ((x - px).powi(2) + (y - py).powi(2)).sqrt() > r + gap;
+        if clear(1.0, 1.0, 0.6)
+            && clear(9.0, 9.0, 0.4)
+            && x - r > 0.0
+            && y - r > 0.0
+            && x + r < 10.0
+            && y + r < 10.0
+        {
+            circles.push(format!("  {{ x = {x:.3}, y = {y:.3}, r = {r:.3} }},"));
+        }
+    }
+    let text = format!(
+        "name = \"generated{count}\"\narena = {{ width = 10.0, height = 10.0 }}\nstart = {{ x = 1.0, y = 1.0, heading = 0.0 }}\ntarget = {{ x = 9.0, y = 9.0 }}\ncircles = [\n{}\n]\n",
+        circles.join("\n")
+    );
+    World::parse(
+        &text,
+        &format!("generated{count}"),
+        &format!("generated{count}"),
+    )
+    .expect("the generated world is valid")
+}
+
+struct Row {
+    world: String,
+    obstacles: usize,
+    instances: u32,
+}
+
+fn measure(
+    backend: &Backend,
+    world: &World,
+    instances: u32,
+    params: &Params,
+) -> Result<(u64, f64, f64)> {
+    let batch = Batch::seeds(world.clone(), params.clone(), 0..instances);
+    let compile = Instant::now();
+    let compiled = batch.compile()?;
+    let prepare = compile.elapsed().as_secs_f64();
+    let (outcome, stats) = backend.run(&compiled, &[], &Progress::silent(), Split::default())?;
+    let upload = prepare + stats.map(|s| s.upload_seconds).unwrap_or(0.0);
+    Ok((outcome.decisions, upload, outcome.seconds))
+}
+
+pub fn bench_command(args: &BenchArgs) -> Result<ExitCode> {
+    crate::cli::set_threads(args.threads)?;
+    let params = Params {
+        max_decisions: args.max_decisions,
+        ..Params::default()
+    };
+    let mut backends = Vec::new();
+    if args.backend != BackendChoice::Gpu {
+        backends.push(Backend::Cpu);
+    }
+    if args.backend != BackendChoice::Cpu {
+        let setup = Instant::now();
+        match Gpu::open()? {
+            Some(gpu) => {
+                println!(
+                    "GPU setup (adapter, device, pipeline): {:.2} s on {}",
+                    setup.elapsed().as_secs_f64(),
+                    gpu.adapter_name()
+                );
+                backends.push(Backend::Gpu(Box::new(gpu)));
+            }
+            None if args.backend == BackendChoice::Gpu => {
+                return Err(crate::Error::Flag {
+                    flag: "--backend gpu".into(),
+                    reason: "no GPU adapter was found".into(),
+                }
+                .into())
+            }
+            None => println!("no GPU adapter found; measuring the CPU path only"),
+        }
+    }
+    let mut worlds: Vec<World> = Vec::new();
+    let mut rows = Vec::new();
+    let custom = args.world.is_some() || args.instances.is_some();
+    if custom {
+        let world = match &args.world {
+            Some(p) => World::load(p)?,
+            None => embedded("dense12").expect("dense12 ships"),
+        };
+        rows.push(Row {
+            world: world.name.clone(),
+            obstacles: world.shapes.len(),
+            instances: args.instances.unwrap_or(10_000),
+        });
+        worlds.push(world);
+    } else {
+        for name in ["empty", "sparse6", "dense12"] {
+            worlds.push(embedded(name).expect("shipped world"));
+        }
+        worlds.push(generated_world(48));
+        for n in [1_000, 10_000, 100_000] {
+            rows.push(Row {
+                world: "dense12".into(),
+                obstacles: 12,
+                instances: n,
+            });
+        }
+        for w in &worlds {
+            if w.name != "dense12" {
+                rows.push(Row {
+                    world: w.name.clone(),
+                    obstacles: w.shapes.len(),
+                    instances: 10_000,
+                });
+            }
+        }
+    }
+    println!(
+        "amnav bench: default preset, 3 trials, max_decisions {}; CPU path on {} threads",
+        args.max_decisions,
+        rayon::current_num_threads()
+    );
+    println!(
+        "{:<12} {:>9} {:>10} {:>8} {:>13} {:>9} {:>9} {:>14}",
+        "world",
+        "obstacles",
+        "instances",
+        "backend",
+        "decisions",
+        "upload s",
+        "step s",
+        "decisions/s"
+    );
+    let mut rates = std::collections::HashMap::new();
+    for row in &rows {
+        let world = worlds
+            .iter()
+            .find(|w| w.name == row.world)
+            .expect("row world");
+        for backend in &backends {
+            eprintln!(
+                "amnav bench: {} x {} on {}",
+                row.world,
+                row.instances,
+                backend.name()
+            );
+            let (decisions, upload, step) = measure(backend, world, row.instances, &params)?;
+            let rate = decisions as f64 / step.max(1e-9);
+            rates.insert((row.world.clone(), row.instances, backend.name()), rate);
+            println!(
+                "{:<12} {:>9} {:>10} {:>8} {:>13} {:>9.3} {:>9.3} {:>13.2}M",
+                row.world,
+                row.obstacles,
+                row.instances,
+                backend.name(),
+                decisions,
+                upload,
+                step,
+                rate / 1e6
+            );
+        }
+    }
+    for row in &rows {
+        if let (Some(cpu), Some(gpu)) = (
+            rates.get(&(row.world.clone(), row.instances, "cpu")),
+            rates.get(&(row.world.clone(), row.instances, "gpu")),
+        ) {
+            println!(
+                "GPU / CPU on {} x {}: {:.2}",
+                row.world,
+                row.instances,
+                gpu / cpu
+            );
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
