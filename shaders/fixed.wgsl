@@ -95,7 +95,31 @@ fn isqrt(v: vec2<u32>) -> u32 {
     return s;
 }
 
+fn isqrt32_step(v: u32, s: u32, bit: u32) -> u32 {
+    let c = s | (1u << bit);
+    if (c * c <= v) {
+        return c;
+    }
+    return s;
+}
+
+// floor(sqrt(v)) of a 32-bit value.
+fn isqrt32(v: u32) -> u32 {
+    var s = 0u;
+    s = isqrt32_step(v, s, 15u); s = isqrt32_step(v, s, 14u); s = isqrt32_step(v, s, 13u); s = isqrt32_step(v, s, 12u);
+    s = isqrt32_step(v, s, 11u); s = isqrt32_step(v, s, 10u); s = isqrt32_step(v, s, 9u); s = isqrt32_step(v, s, 8u);
+    s = isqrt32_step(v, s, 7u); s = isqrt32_step(v, s, 6u); s = isqrt32_step(v, s, 5u); s = isqrt32_step(v, s, 4u);
+    s = isqrt32_step(v, s, 3u); s = isqrt32_step(v, s, 2u); s = isqrt32_step(v, s, 1u); s = isqrt32_step(v, s, 0u);
+    return s;
+}
+
+// ceil(sqrt(v)) of a non-negative 64-bit value; the 32-bit path when no circle is large.
 fn isqrt_ceil(v: vec2<u32>) -> u32 {
+    if (!LARGE_CIRCLES) {
+        let s = isqrt32(v.x);
+        return select(s, s + 1u, s * s < v.x);
+    }
+
     let s = isqrt(v);
     if (!ule64(v, umul_wide(s, s))) {
         return s + 1u;

@@ -71,7 +71,8 @@ fn disc_meets_polygon(o: Obstacle, x: i32, y: i32, r: i32) -> bool {
 }
 
 fn disc_meets_obstacle(o: Obstacle, x: i32, y: i32, r: i32) -> bool {
-    if (o.kind == OBSTACLE_CIRCLE) {
+    if (HAS_CIRCLES && (!HAS_POLYGONS || o.kind == OBSTACLE_CIRCLE)) {
+
         let cx = x - o.cx;
         let cy = y - o.cy;
         let reach = o.radius + r;

@@ -23,6 +23,13 @@ const STATE_SENSED: u32 = 2u;
 const STATE_DONE: u32 = 4u;
 const STATE_STALL_STARTED: u32 = 8u;
 const STATE_IN_TRIAL: u32 = 16u;
+const STATE_MEMORY_BUILT: u32 = 32u;
+
+const PENDING: u32 = 1u;
+const PENDING_COLLIDED: u32 = 2u;
+const PENDING_KNOWN: u32 = 4u;
+const PENDING_FIRED: u32 = 8u;
+
 
 const OUTCOME_REACHED: u32 = 1u;
 const OUTCOME_TIMEOUT: u32 = 2u;
@@ -133,7 +140,12 @@ struct State {
     path_hi: u32,
     first_punishment: u32,
     w: array<i32, 21>,
-    _pad: u32,
+    pending: u32,
+    pending_d0: i32,
+    pending_rd0: u32,
+    pending_x: i32,
+    pending_y: i32,
+    pending_heading: u32,
     log: array<u32, 128>,
 }
 

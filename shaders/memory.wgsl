@@ -80,7 +80,7 @@ fn recall_slots(slots: u32, x: u32, slot: u32, tie: u32) -> u32 {
 
 fn memorise(x: u32, slot: u32, r: u32) {
     let tie = P.tie_rule;
-    if (P.memory_rule == MEMORY_CORRECTIVE) {
+    if (USES_CORRECTIVE && P.memory_rule == MEMORY_CORRECTIVE) {
         var w = S.w;
         let recalled = recall(&w, x, tie, 0u);
         let goal = other_action(recalled, r % 3u);
@@ -107,10 +107,14 @@ fn memorise(x: u32, slot: u32, r: u32) {
         S.w = w;
         return;
     }
+    if (!USES_HEBBIAN && !USES_VERIFIED) {
+        return;
+    }
     let held = slot_action(S.slots, slot);
     let start = r % 3u;
     var chosen = other_action(held, start);
-    if (P.memory_rule == MEMORY_HEBBIAN_VERIFIED) {
+    if (USES_VERIFIED && P.memory_rule == MEMORY_HEBBIAN_VERIFIED) {
+
         let before = recall_slots(S.slots, x, slot, tie);
         var recalled = 4u;
         var changed = 4u;

@@ -128,28 +128,45 @@ fn sense(x: i32, y: i32, heading: u32) -> array<i32, 3> {
     if (!near_walls && near_count == 0u) {
         return readings;
     }
-    for (var s = 0u; s < 3u; s = s + 1u) {
-        let axis = heading + P.sensor_angle[s];
-        let px = x + mul_q30(P.radius, cos_turn(axis));
-        let py = y + mul_q30(P.radius, sin_turn(axis));
-        var best = Hit(range, Q30);
-        for (var r = 0u; r < P.rays; r = r + 1u) {
-            let angle = axis + P.ray_angle[r];
-            let dx = cos_turn(angle);
-            let dy = sin_turn(angle);
-            if (near_walls) {
-                best = hit_walls(px, py, dx, dy, best);
-            }
-            for (var k = 0u; k < near_count; k = k + 1u) {
-                let o = obstacles[near[k]];
-                if (o.kind == OBSTACLE_CIRCLE) {
-                    best = hit_circle(o, px, py, dx, dy, best);
-                } else {
-                    best = hit_polygon(o, px, py, dx, dy, best);
-                }
+    // The sensors' rays as one loop (sensor s, ray r), so that its body exists once.
+    var bests = array<Hit, 3>(Hit(range, Q30), Hit(range, Q30), Hit(range, Q30));
+    var best = Hit(range, Q30);
+    var s = 0u;
+    var r = 0u;
+    var px = 0;
+    var py = 0;
+    var axis = 0u;
+    for (var k = 0u; k < 3u * P.rays; k = k + 1u) {
+        if (r == 0u) {
+            axis = heading + P.sensor_angle[s];
+            px = x + mul_q30(P.radius, cos_turn(axis));
+            py = y + mul_q30(P.radius, sin_turn(axis));
+            best = Hit(range, Q30);
+        }
+        let angle = axis + P.ray_angle[r];
+        let dx = cos_turn(angle);
+        let dy = sin_turn(angle);
+        if (near_walls) {
+            best = hit_walls(px, py, dx, dy, best);
+        }
+        for (var j = 0u; j < near_count; j = j + 1u) {
+            let o = obstacles[near[j]];
+            if (HAS_POLYGONS && (!HAS_CIRCLES || o.kind != OBSTACLE_CIRCLE)) {
+                best = hit_polygon(o, px, py, dx, dy, best);
+            } else if (HAS_CIRCLES) {
+                best = hit_circle(o, px, py, dx, dy, best);
             }
         }
-        readings[s] = div_q30(best.num, best.den);
+        r = r + 1u;
+        if (r == P.rays) {
+            bests[s] = best;
+            r = 0u;
+            s = s + 1u;
+        }
     }
+    readings[0] = div_q30(bests[0].num, bests[0].den);
+    readings[1] = div_q30(bests[1].num, bests[1].den);
+    readings[2] = div_q30(bests[2].num, bests[2].den);
     return readings;
 }
+

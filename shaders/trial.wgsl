@@ -13,11 +13,13 @@ fn initial_slots(seed: u32) -> u32 {
     return slots;
 }
 
+fn build_memory() {
+    S.slots = initial_slots(INST.seed);
+    S.w = build_weights(S.slots);
+    S.flags = S.flags | STATE_MEMORY_BUILT;
+}
+
 fn begin_trial() {
-    if (S.trial == 0u) {
-        S.slots = initial_slots(INST.seed);
-        S.w = build_weights(S.slots);
-    }
     S.x = WH.start_x;
     S.y = WH.start_y;
     S.heading = WH.start_heading;
@@ -36,6 +38,7 @@ fn begin_trial() {
     S.path_lo = 0u;
     S.path_hi = 0u;
     S.first_punishment = 0u;
+    S.pending = 0u;
     S.flags = S.flags & ~(STATE_SENSED | STATE_STALL_STARTED);
     if (S.trial > 0u || (P.flags & PARAM_REVEAL_FIRST_PUNISHMENT) == 0u) {
         S.flags = S.flags | STATE_TARGET_KNOWN;
@@ -73,23 +76,30 @@ fn end_trial(index: u32, outcome: u32) {
     }
 }
 
-fn decide() {
-    let decision = S.decision + 1u;
-    let known = (S.flags & STATE_TARGET_KNOWN) != 0u;
-    let readings0 = S.readings;
-    let d0 = S.distance;
-    let rd0 = S.rd;
+fn start_decision() {
     let range = P.sensor_range;
-
-    // Act.
-    let x = encode(readings0, range, rd0, known);
-    let slot = canonical_slot(readings0, range, rd0);
+    let readings = S.readings;
+    let known = (S.flags & STATE_TARGET_KNOWN) != 0u;
+    let x = encode(readings, range, S.rd, known);
+    let slot = canonical_slot(readings, range, S.rd);
     var w = S.w;
     let a = recall(&w, x, P.tie_rule, slot_action(S.slots, slot));
     let before = Pose(S.x, S.y, S.heading);
     let after = step(before, a);
-    let collided = collides(after.x, after.y);
-    if (collided) {
+    var pending = PENDING | (a << 4u) | (slot << 6u) | (encode(readings, range, S.rd, true) << 9u);
+    if (known) {
+        pending = pending | PENDING_KNOWN;
+    }
+    if (readings[0] < range || readings[1] < range || readings[2] < range) {
+        pending = pending | PENDING_FIRED;
+    }
+    S.pending_d0 = S.distance;
+    S.pending_rd0 = S.rd;
+    S.pending_x = before.x;
+    S.pending_y = before.y;
+    S.pending_heading = before.heading;
+    if (collides(after.x, after.y)) {
+        pending = pending | PENDING_COLLIDED;
         S.collisions = S.collisions + 1u;
     } else {
         S.x = after.x;
@@ -99,27 +109,37 @@ fn decide() {
         let lo = S.path_lo + u32(P.action_path[a]);
         S.path_hi = S.path_hi + select(0u, 1u, lo < S.path_lo);
         S.path_lo = lo;
-        sense_here();
+        S.flags = S.flags & ~STATE_SENSED;
     }
+    S.pending = pending;
+}
 
-    // Evaluate.
+fn finish_decision() {
+    let decision = S.decision + 1u;
+    let pending = S.pending;
+    let a = (pending >> 4u) & 3u;
+    let slot = (pending >> 6u) & 7u;
+    let x_known = (pending >> 9u) & 127u;
+    let known = (pending & PENDING_KNOWN) != 0u;
+    let collided = (pending & PENDING_COLLIDED) != 0u;
     let ev = Evaluation(
         collided,
         min(min(S.readings[0], S.readings[1]), S.readings[2]),
-        readings0[0] < range || readings0[1] < range || readings0[2] < range,
+        (pending & PENDING_FIRED) != 0u,
         known,
-        d0,
+        S.pending_d0,
         S.distance,
-        rd0,
+        S.pending_rd0,
         S.rd,
     );
     let kind = evaluate(decision, ev);
-    if (INST.trace_slot != NO_TRACE) {
+    if (TRACING && INST.trace_slot != NO_TRACE) {
         let at = INST.trace_slot * dispatch.trace_capacity + S.trial * P.max_decisions + decision - 1u;
-        traces[at] = TraceEntry(S.trial, decision, before.x, before.y, before.heading, a, d0, rd0, kind,
-            select(0u, 1u, collided), select(0u, 1u, known), 0u);
+        traces[at] = TraceEntry(S.trial, decision, S.pending_x, S.pending_y, S.pending_heading, a,
+            S.pending_d0, S.pending_rd0, kind, select(0u, 1u, collided), select(0u, 1u, known), 0u);
     }
     S.decision = decision;
+    S.pending = 0u;
     switch kind {
         case KIND_REWARD: {
             S.rewards = S.rewards + 1u;
@@ -130,8 +150,6 @@ fn decide() {
         case KIND_STALL: { S.stall_punishments = S.stall_punishments + 1u; }
         default: { return; }
     }
-
-    // Punishment: reveal, memorise, retreat.
     if (S.first_punishment == 0u) {
         S.first_punishment = decision;
     }
@@ -139,13 +157,26 @@ fn decide() {
     if ((P.flags & PARAM_LEARN) != 0u) {
         let r = draw(INST.seed, S.trial + 1u, S.rng_counter);
         S.rng_counter = S.rng_counter + 1u;
-        let x_known = encode(readings0, range, rd0, true);
         memorise(x_known, slot, r);
         if (retreat() > 0u) {
             S.retreats = S.retreats + 1u;
             S.flags = S.flags & ~STATE_SENSED;
         }
     }
+}
+
+// Builds every instance's initial memory, once per chunk, before the first `advance`.
+@compute @workgroup_size(64)
+fn init(@builtin(global_invocation_id) id: vec3<u32>) {
+    let index = id.x;
+    if (index >= dispatch.count) {
+        return;
+    }
+    INST = instances[index];
+    P = params[INST.params];
+    S = states[index];
+    build_memory();
+    states[index] = S;
 }
 
 @compute @workgroup_size(64)
@@ -172,12 +203,18 @@ fn advance(@builtin(global_invocation_id) id: vec3<u32>) {
         if ((S.flags & STATE_SENSED) == 0u) {
             sense_here();
         }
-        if (S.distance < P.target_radius) {
-            end_trial(index, OUTCOME_REACHED);
-        } else if (S.decision >= P.max_decisions) {
-            end_trial(index, OUTCOME_TIMEOUT);
-        } else {
-            decide();
+        if ((S.pending & PENDING) != 0u) {
+            finish_decision();
+        }
+        // After a retreat the pose has changed: the next step senses it first.
+        if ((S.flags & STATE_SENSED) != 0u) {
+            if (S.distance < P.target_radius) {
+                end_trial(index, OUTCOME_REACHED);
+            } else if (S.decision >= P.max_decisions) {
+                end_trial(index, OUTCOME_TIMEOUT);
+            } else {
+                start_decision();
+            }
         }
         made = made + 1u;
     }

@@ -2,7 +2,9 @@
 //! backends read, and run on the CPU with rayon. Each instance is a pure function of its own
 //! inputs, so the records do not depend on the thread count, the batch or the order.
 
-use crate::cpu::{trial::advance, Bindings};
+use crate::cpu::trial::{advance, build_memory};
+use crate::cpu::Bindings;
+
 use crate::error::Result;
 use crate::fixed::Tables;
 use crate::layout::{
@@ -176,6 +178,7 @@ pub fn run_cpu(compiled: &Compiled, trace: &[usize], progress: &Progress) -> Out
         .filter_map(|(i, ((instance, recs), memory))| {
             let scene = bindings.scene(instance);
             let mut state: State = bytemuck::Zeroable::zeroed();
+            build_memory(&scene, instance, &mut state);
             let mut entries = trace.contains(&i).then(Vec::new);
             advance(
                 &scene,

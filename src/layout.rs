@@ -45,6 +45,17 @@ pub const STATE_DONE: u32 = 4;
 pub const STATE_STALL_STARTED: u32 = 8;
 /// The current trial has been set up (pose at the start, counters cleared).
 pub const STATE_IN_TRIAL: u32 = 16;
+/// The memory has been built (before trial 1).
+pub const STATE_MEMORY_BUILT: u32 = 32;
+
+/// `State::pending` bits: a decision has moved and awaits its evaluation.
+pub const PENDING: u32 = 1;
+/// Its move collided and was not applied.
+pub const PENDING_COLLIDED: u32 = 2;
+/// The target was known when it began.
+pub const PENDING_KNOWN: u32 = 4;
+/// A sensor fired before its move.
+pub const PENDING_FIRED: u32 = 8;
 
 /// `TrialRecord::outcome` values.
 pub const OUTCOME_REACHED: u32 = 1;
@@ -206,7 +217,16 @@ pub struct State {
     pub first_punishment: u32,
     /// W, 7 rows (X components) by 3 columns (Y components), row-major.
     pub w: [i32; 21],
-    pub _pad: u32,
+    /// The decision awaiting its evaluation: `PENDING_*` bits, the action in bits 4-5, the
+    /// canonical slot in bits 6-8 and the situation (target known) in bits 9-15.
+    pub pending: u32,
+    /// The pending decision's distance and rotational difference before its move.
+    pub pending_d0: i32,
+    pub pending_rd0: u32,
+    /// The pending decision's pose before its move.
+    pub pending_x: i32,
+    pub pending_y: i32,
+    pub pending_heading: u32,
     /// The last applied moves, 2 bits each, 16 to a word.
     pub log: [u32; LOG_WORDS],
 }
@@ -266,11 +286,12 @@ const _: () = assert!(size_of::<Obstacle>() == 48);
 const _: () = assert!(offset_of!(Obstacle, min_x) == 32);
 const _: () = assert!(size_of::<Edge>() == 32);
 const _: () = assert!(size_of::<Instance>() == 16);
-const _: () = assert!(size_of::<State>() == 704);
+const _: () = assert!(size_of::<State>() == 724);
 const _: () = assert!(offset_of!(State, readings) == 56);
 const _: () = assert!(offset_of!(State, obstacle_punishments) == 68);
 const _: () = assert!(offset_of!(State, w) == 104);
-const _: () = assert!(offset_of!(State, log) == 192);
+const _: () = assert!(offset_of!(State, pending) == 188);
+const _: () = assert!(offset_of!(State, log) == 212);
 const _: () = assert!(size_of::<TrialRecord>() == 64);
 const _: () = assert!(offset_of!(TrialRecord, memory_code) == 48);
 const _: () = assert!(size_of::<TraceEntry>() == 48);

@@ -180,7 +180,12 @@ fn shared_structs_match_src_layout() {
             path_hi,
             first_punishment,
             w,
-            _pad,
+            pending,
+            pending_d0,
+            pending_rd0,
+            pending_x,
+            pending_y,
+            pending_heading,
             log,
         }
     );

@@ -1,19 +1,25 @@
 //! Trials, decision by decision: sense, act, evaluate, and on a punishment reveal, memorise and
-//! retreat (twin of `shaders/trial.wgsl`). [`advance`] resumes an instance from its [`State`]
-//! and runs at most a given number of decisions, as one GPU dispatch does.
+//! retreat (twin of `shaders/trial.wgsl`).
+//!
+//! [`advance`] resumes an instance from its [`State`] and runs at most a given number of steps,
+//! as one GPU dispatch does. A decision spans two steps' halves: [`start_decision`] recalls and
+//! moves; the next step senses the new pose once and [`finish_decision`] evaluates the move with
+//! those readings, which then serve the next decision too. So the sonar runs at one place only,
+//! which keeps the shader small.
 
 use super::kinematics::{collides, step, Pose};
 use super::learning::{
     evaluate, log_push, retreat, rotational_difference, target_distance, Evaluation,
 };
-use super::memory::{build_weights, memorise, memory_code, recall, slot_action};
+use super::memory::{build_weights, memorise, memory_code, recall, slot_action, with_slot};
 use super::situation::{canonical_slot, encode};
 use super::sonar::sense;
 use super::Scene;
 use crate::layout::{
     Instance, State, TraceEntry, TrialRecord, INIT_RANDOM, KIND_OBSTACLE, KIND_REWARD, KIND_STALL,
     KIND_TARGET, OUTCOME_REACHED, OUTCOME_TIMEOUT, PARAM_LEARN, PARAM_REVEAL_FIRST_PUNISHMENT,
-    STATE_DONE, STATE_IN_TRIAL, STATE_SENSED, STATE_STALL_STARTED, STATE_TARGET_KNOWN,
+    PENDING, PENDING_COLLIDED, PENDING_FIRED, PENDING_KNOWN, STATE_DONE, STATE_IN_TRIAL,
+    STATE_MEMORY_BUILT, STATE_SENSED, STATE_STALL_STARTED, STATE_TARGET_KNOWN,
 };
 use crate::rng::draw;
 
@@ -25,20 +31,22 @@ pub fn initial_slots(scene: &Scene, seed: u32) -> u32 {
     }
     let mut slots = 0u32;
     for n in 0..8 {
-        let a = draw(seed, 0, n) % 4;
-        slots = super::memory::with_slot(slots, n, a);
+        slots = with_slot(slots, n, draw(seed, 0, n) % 4);
     }
     slots
 }
 
-/// Puts the robot at the start with the trial's counters cleared; in trial 0, builds the memory.
-fn begin_trial(scene: &Scene, instance: &Instance, state: &mut State) {
+/// Builds the initial memory, once, before trial 1 (the shader's `init` entry point).
+pub fn build_memory(scene: &Scene, instance: &Instance, state: &mut State) {
+    state.slots = initial_slots(scene, instance.seed);
+    state.w = build_weights(state.slots);
+    state.flags |= STATE_MEMORY_BUILT;
+}
+
+/// Puts the robot at the start with the trial's counters cleared.
+fn begin_trial(scene: &Scene, state: &mut State) {
     let w = scene.world;
     let p = scene.params;
-    if state.trial == 0 {
-        state.slots = initial_slots(scene, instance.seed);
-        state.w = build_weights(state.slots);
-    }
     state.x = w.start_x;
     state.y = w.start_y;
     state.heading = w.start_heading;
@@ -57,6 +65,7 @@ fn begin_trial(scene: &Scene, instance: &Instance, state: &mut State) {
     state.path_lo = 0;
     state.path_hi = 0;
     state.first_punishment = 0;
+    state.pending = 0;
     state.flags &= !(STATE_SENSED | STATE_STALL_STARTED);
     if state.trial > 0 || p.flags & PARAM_REVEAL_FIRST_PUNISHMENT == 0 {
         state.flags |= STATE_TARGET_KNOWN;
@@ -97,24 +106,14 @@ fn end_trial(scene: &Scene, state: &mut State, outcome: u32, records: &mut [Tria
     }
 }
 
-/// One decision: sense (already done), act, evaluate, and handle a punishment.
-fn decide(
-    scene: &Scene,
-    instance: &Instance,
-    state: &mut State,
-    trace: Option<&mut Vec<TraceEntry>>,
-) {
+/// The first half of a decision: recall an action for what was sensed, and move.
+fn start_decision(scene: &Scene, state: &mut State) {
     let p = scene.params;
-    let decision = state.decision + 1;
-    let known = state.flags & STATE_TARGET_KNOWN != 0;
-    let readings0 = state.readings;
-    let d0 = state.distance;
-    let rd0 = state.rd;
     let range = p.sensor_range;
-
-    // Act.
-    let x = encode(&readings0, range, rd0, known);
-    let slot = canonical_slot(&readings0, range, rd0);
+    let readings = state.readings;
+    let known = state.flags & STATE_TARGET_KNOWN != 0;
+    let x = encode(&readings, range, state.rd, known);
+    let slot = canonical_slot(&readings, range, state.rd);
     let a = recall(&state.w, x, p.tie_rule, slot_action(state.slots, slot));
     let before = Pose {
         x: state.x,
@@ -122,8 +121,20 @@ fn decide(
         heading: state.heading,
     };
     let after = step(scene, before, a);
-    let collided = collides(scene, after.x, after.y);
-    if collided {
+    let mut pending = PENDING | a << 4 | slot << 6 | encode(&readings, range, state.rd, true) << 9;
+    if known {
+        pending |= PENDING_KNOWN;
+    }
+    if readings[0] < range || readings[1] < range || readings[2] < range {
+        pending |= PENDING_FIRED;
+    }
+    state.pending_d0 = state.distance;
+    state.pending_rd0 = state.rd;
+    state.pending_x = before.x;
+    state.pending_y = before.y;
+    state.pending_heading = before.heading;
+    if collides(scene, after.x, after.y) {
+        pending |= PENDING_COLLIDED;
         state.collisions += 1;
     } else {
         state.x = after.x;
@@ -135,20 +146,37 @@ fn decide(
             .overflowing_add(p.action_path[a as usize] as u32);
         state.path_lo = lo;
         state.path_hi += carry as u32;
-        sense_here(scene, state);
+        state.flags &= !STATE_SENSED;
     }
+    state.pending = pending;
+}
 
-    // Evaluate.
+/// The second half: evaluate the move with the readings at its end, and on a punishment
+/// reveal the target, memorise and retreat.
+fn finish_decision(
+    scene: &Scene,
+    instance: &Instance,
+    state: &mut State,
+    trace: Option<&mut Vec<TraceEntry>>,
+) {
+    let p = scene.params;
+    let decision = state.decision + 1;
+    let pending = state.pending;
+    let a = (pending >> 4) & 3;
+    let slot = (pending >> 6) & 7;
+    let x_known = (pending >> 9) & 127;
+    let known = pending & PENDING_KNOWN != 0;
+    let collided = pending & PENDING_COLLIDED != 0;
     let ev = Evaluation {
         collided,
         nearest: state.readings[0]
             .min(state.readings[1])
             .min(state.readings[2]),
-        fired_before: readings0.iter().any(|&s| s < range),
+        fired_before: pending & PENDING_FIRED != 0,
         target_known: known,
-        d0,
+        d0: state.pending_d0,
         d1: state.distance,
-        rd0,
+        rd0: state.pending_rd0,
         rd1: state.rd,
     };
     let kind = evaluate(scene, state, decision, &ev);
@@ -156,12 +184,12 @@ fn decide(
         trace.push(TraceEntry {
             trial: state.trial,
             decision,
-            x: before.x,
-            y: before.y,
-            heading: before.heading,
+            x: state.pending_x,
+            y: state.pending_y,
+            heading: state.pending_heading,
             action: a,
-            distance: d0,
-            rd: rd0,
+            distance: state.pending_d0,
+            rd: state.pending_rd0,
             kind,
             collided: collided as u32,
             target_known: known as u32,
@@ -169,6 +197,7 @@ fn decide(
         });
     }
     state.decision = decision;
+    state.pending = 0;
     match kind {
         KIND_REWARD => {
             state.rewards += 1;
@@ -179,8 +208,6 @@ fn decide(
         KIND_STALL => state.stall_punishments += 1,
         _ => return,
     }
-
-    // Punishment: reveal, memorise, retreat.
     if state.first_punishment == 0 {
         state.first_punishment = decision;
     }
@@ -188,7 +215,6 @@ fn decide(
     if p.flags & PARAM_LEARN != 0 {
         let r = draw(instance.seed, state.trial + 1, state.rng_counter);
         state.rng_counter += 1;
-        let x_known = encode(&readings0, range, rd0, true);
         memorise(state, p, x_known, slot, r);
         if retreat(scene, state) > 0 {
             state.retreats += 1;
@@ -197,9 +223,8 @@ fn decide(
     }
 }
 
-/// Runs instance `instance` from `state` for at most `budget` steps, a step being a decision or
-/// the end of a trial, writing a record into `records[trial]` as each trial ends. Returns the
-/// steps made.
+/// Runs instance `instance` from `state` (its memory built) for at most `budget` steps,
+/// writing a record into `records[trial]` as each trial ends. Returns the steps made.
 pub fn advance(
     scene: &Scene,
     instance: &Instance,
@@ -212,17 +237,23 @@ pub fn advance(
     let mut made = 0u32;
     while state.flags & STATE_DONE == 0 && made != budget {
         if state.flags & STATE_IN_TRIAL == 0 {
-            begin_trial(scene, instance, state);
+            begin_trial(scene, state);
         }
         if state.flags & STATE_SENSED == 0 {
             sense_here(scene, state);
         }
-        if state.distance < p.target_radius {
-            end_trial(scene, state, OUTCOME_REACHED, records);
-        } else if state.decision >= p.max_decisions {
-            end_trial(scene, state, OUTCOME_TIMEOUT, records);
-        } else {
-            decide(scene, instance, state, trace.as_deref_mut());
+        if state.pending & PENDING != 0 {
+            finish_decision(scene, instance, state, trace.as_deref_mut());
+        }
+        // After a retreat the pose has changed: the next step senses it first.
+        if state.flags & STATE_SENSED != 0 {
+            if state.distance < p.target_radius {
+                end_trial(scene, state, OUTCOME_REACHED, records);
+            } else if state.decision >= p.max_decisions {
+                end_trial(scene, state, OUTCOME_TIMEOUT, records);
+            } else {
+                start_decision(scene, state);
+            }
         }
         made += 1;
     }

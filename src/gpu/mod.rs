@@ -14,7 +14,8 @@ use std::time::Instant;
 use wgpu::util::DeviceExt;
 
 /// The shader stages, in the order they are joined into one module.
-pub const SHADER_FILES: [(&str, &str); 10] = [
+pub const SHADER_FILES: [(&str, &str); 11] = [
+    ("features.wgsl", include_str!("../../shaders/features.wgsl")),
     ("layout.wgsl", include_str!("../../shaders/layout.wgsl")),
     ("bindings.wgsl", include_str!("../../shaders/bindings.wgsl")),
     ("fixed.wgsl", include_str!("../../shaders/fixed.wgsl")),
@@ -78,19 +79,88 @@ pub struct GpuStats {
     pub chunks: usize,
     pub dispatches: usize,
     pub steps_per_dispatch: u32,
+    /// Seconds to build (and compile) the batch's pipelines; 0 when they were built already.
+    pub pipeline_seconds: f64,
     /// Seconds to create buffers and upload, over all chunks.
     pub upload_seconds: f64,
 }
 
-/// An opened adapter with the pipeline built once.
+/// Which parts of the model a batch uses: the pipeline constants of `shaders/features.wgsl`.
+/// Each set gets a pipeline of its own, built on first use.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Features {
+    pub tracing: bool,
+    pub circles: bool,
+    pub polygons: bool,
+    pub large_circles: bool,
+    pub corrective: bool,
+    pub hebbian: bool,
+    pub verified: bool,
+}
+
+impl Features {
+    /// Every part: a pipeline that runs any batch.
+    pub const ALL: Features = Features {
+        tracing: true,
+        circles: true,
+        polygons: true,
+        large_circles: true,
+        corrective: true,
+        hebbian: true,
+        verified: true,
+    };
+
+    /// The parts a compiled batch uses.
+    pub fn of(compiled: &Compiled, tracing: bool) -> Features {
+        let circle = |o: &crate::layout::Obstacle| o.kind == crate::layout::OBSTACLE_CIRCLE;
+        let rule = |r: u32| compiled.params.iter().any(|p| p.memory_rule == r);
+        Features {
+            tracing,
+            circles: compiled.obstacles.iter().any(circle),
+            polygons: compiled.obstacles.iter().any(|o| !circle(o)),
+            // R^2 of a circle of 1 m (65,536 units) or more needs more than 32 bits.
+            large_circles: compiled
+                .obstacles
+                .iter()
+                .any(|o| circle(o) && o.radius >= 65_536),
+            corrective: rule(crate::layout::MEMORY_CORRECTIVE),
+            hebbian: rule(crate::layout::MEMORY_HEBBIAN),
+            verified: rule(crate::layout::MEMORY_HEBBIAN_VERIFIED),
+        }
+    }
+
+    fn constants(&self) -> [(&'static str, f64); 7] {
+        let f = |b: bool| if b { 1.0 } else { 0.0 };
+        [
+            ("TRACING", f(self.tracing)),
+            ("HAS_CIRCLES", f(self.circles)),
+            ("HAS_POLYGONS", f(self.polygons)),
+            ("LARGE_CIRCLES", f(self.large_circles)),
+            ("USES_CORRECTIVE", f(self.corrective)),
+            ("USES_HEBBIAN", f(self.hebbian)),
+            ("USES_VERIFIED", f(self.verified)),
+        ]
+    }
+}
+
+/// The two entry points of one feature set.
+struct Pipelines {
+    init: wgpu::ComputePipeline,
+    advance: wgpu::ComputePipeline,
+}
+
+/// An opened adapter: the device, the shader module and its layouts, and the pipelines built
+/// so far.
 pub struct Gpu {
     device: wgpu::Device,
     queue: wgpu::Queue,
-    pipeline: wgpu::ComputePipeline,
+    module: wgpu::ShaderModule,
     layout: wgpu::BindGroupLayout,
+    pipeline_layout: wgpu::PipelineLayout,
+    pipelines: std::sync::Mutex<HashMap<Features, std::sync::Arc<Pipelines>>>,
     limits: wgpu::Limits,
     pub info: wgpu::AdapterInfo,
-    /// Seconds spent finding the adapter and building the pipeline.
+    /// Seconds spent finding the adapter and building the shader module.
     pub setup_seconds: f64,
 }
 
@@ -108,12 +178,40 @@ fn gpu_err(what: &str, e: impl std::fmt::Display) -> Error {
     Error::Gpu(format!("{what}: {e}"))
 }
 
+/// The bindings of `shaders/bindings.wgsl`: six read-only and four read-write storage buffers,
+/// then the dispatch's uniform.
+fn layout_entries() -> Vec<wgpu::BindGroupLayoutEntry> {
+    (0..11u32)
+        .map(|binding| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty: if binding == 10 {
+                    wgpu::BufferBindingType::Uniform
+                } else {
+                    wgpu::BufferBindingType::Storage {
+                        read_only: binding < 6,
+                    }
+                },
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        })
+        .collect()
+}
+
 impl Gpu {
     /// Opens the best adapter, a hardware GPU before a software one; `None` when there is none.
     pub fn open() -> Result<Option<Gpu>> {
         let started = Instant::now();
+        // Vulkan drivers probe for a Wayland display even when headless, and print an error
+        // when XDG_RUNTIME_DIR is unset; a plain temporary folder keeps them quiet.
+        if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+            std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
+        }
         let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle());
-        let mut adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
+        let mut adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::PRIMARY));
         adapters.sort_by_key(|a| rank(a.get_info().device_type));
         let Some(adapter) = adapters.into_iter().next() else {
             return Ok(None);
@@ -135,27 +233,65 @@ impl Gpu {
             label: Some("amnav shaders"),
             source: wgpu::ShaderSource::Wgsl(shader_source().into()),
         });
-        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some("advance"),
-            layout: None,
-            module: &module,
-            entry_point: Some("advance"),
-            compilation_options: Default::default(),
-            cache: None,
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("amnav bindings"),
+            entries: &layout_entries(),
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("amnav"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
         });
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(gpu_err("the shaders do not build", e));
         }
-        let layout = pipeline.get_bind_group_layout(0);
         Ok(Some(Gpu {
             device,
             queue,
-            pipeline,
+            module,
             layout,
+            pipeline_layout,
+            pipelines: Default::default(),
             limits,
             info,
             setup_seconds: started.elapsed().as_secs_f64(),
         }))
+    }
+
+    /// The pipelines of a feature set, built (and compiled by the driver) on first use.
+    fn pipelines(&self, features: Features) -> Result<std::sync::Arc<Pipelines>> {
+        let mut cache = self
+            .pipelines
+            .lock()
+            .map_err(|_| Error::Gpu("a pipeline build failed".into()))?;
+        if let Some(p) = cache.get(&features) {
+            return Ok(p.clone());
+        }
+        let constants = features.constants();
+        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let build = |entry: &str| {
+            self.device
+                .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                    label: Some(entry),
+                    layout: Some(&self.pipeline_layout),
+                    module: &self.module,
+                    entry_point: Some(entry),
+                    compilation_options: wgpu::PipelineCompilationOptions {
+                        constants: &constants,
+                        ..Default::default()
+                    },
+                    cache: None,
+                })
+        };
+        let pipelines = std::sync::Arc::new(Pipelines {
+            init: build("init"),
+            advance: build("advance"),
+        });
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(gpu_err("the pipelines do not build", e));
+        }
+        cache.insert(features, pipelines.clone());
+        Ok(pipelines)
     }
 
     /// The adapter in words: name, backend, driver.
@@ -317,6 +453,9 @@ impl Gpu {
             ));
         }
 
+        let building = Instant::now();
+        let pipes = self.pipelines(Features::of(compiled, !traced.is_empty()))?;
+        let pipeline_seconds = building.elapsed().as_secs_f64();
         let mut table_words: Vec<u32> = compiled.tables.sin.iter().map(|&v| v as u32).collect();
         table_words.extend_from_slice(&compiled.tables.atan);
         let none = wgpu::BufferUsages::empty();
@@ -331,6 +470,7 @@ impl Gpu {
         let mut traces: HashMap<usize, Vec<TraceEntry>> = HashMap::new();
         let mut stats = GpuStats {
             steps_per_dispatch: steps,
+            pipeline_seconds,
             ..Default::default()
         };
         let mut step_seconds = 0.0;
@@ -431,13 +571,21 @@ impl Gpu {
             let stepping = Instant::now();
             let groups = (count as u32).div_ceil(budget::WORKGROUP_SIZE);
             let mut done_before = 0usize;
+            let mut encoder = self.device.create_command_encoder(&Default::default());
+            {
+                let mut pass = encoder.begin_compute_pass(&Default::default());
+                pass.set_pipeline(&pipes.init);
+                pass.set_bind_group(0, &bind_group, &[]);
+                pass.dispatch_workgroups(groups, 1, 1);
+            }
+            self.queue.submit([encoder.finish()]);
             loop {
                 self.queue
                     .write_buffer(&status, 0, bytemuck::bytes_of(&Status::zeroed()));
                 let mut encoder = self.device.create_command_encoder(&Default::default());
                 {
                     let mut pass = encoder.begin_compute_pass(&Default::default());
-                    pass.set_pipeline(&self.pipeline);
+                    pass.set_pipeline(&pipes.advance);
                     pass.set_bind_group(0, &bind_group, &[]);
                     pass.dispatch_workgroups(groups, 1, 1);
                 }

@@ -1,0 +1,12 @@
+// Pipeline constants: which parts of the model a batch uses (set by src/gpu/mod.rs from the
+// batch). Code a batch never takes is folded out of its pipeline, since lavapipe runs every
+// branch of divergent code, taken or not.
+
+override TRACING: bool = true;
+override HAS_CIRCLES: bool = true;
+override HAS_POLYGONS: bool = true;
+// Some circle has a radius of 1 m or more, so R^2 needs more than 32 bits.
+override LARGE_CIRCLES: bool = true;
+override USES_CORRECTIVE: bool = true;
+override USES_HEBBIAN: bool = true;
+override USES_VERIFIED: bool = true;
