@@ -203,10 +203,9 @@ fn atan2_turn(y0: i32, x0: i32) -> u32 {
         y = -y;
         angle = HALF_TURN;
     }
+    // A fixed trip count (no early exit), so the compiler unrolls it and every table read has
+    // the same index in all invocations. Once y is 0 the vector lies on the axis: nothing moves.
     for (var i = 0u; i < CORDIC_STEPS; i = i + 1u) {
-        if (y == 0) {
-            break;
-        }
         let dx = y >> i;
         let dy = x >> i;
         let step = tables[ATAN_OFFSET + i];
@@ -214,11 +213,12 @@ fn atan2_turn(y0: i32, x0: i32) -> u32 {
             x = x + dx;
             y = y - dy;
             angle = angle + step;
-        } else {
+        } else if (y < 0) {
             x = x - dx;
             y = y + dy;
             angle = angle - step;
         }
     }
     return angle;
+
 }

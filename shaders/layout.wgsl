@@ -194,4 +194,11 @@ struct Dispatch {
     budget: u32,
     stride: u32,
     trace_capacity: u32,
+    // Every instance of a dispatch runs in this world.
+    world: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
 }
+
+

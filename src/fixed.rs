@@ -177,23 +177,22 @@ pub fn atan2_turn(atan: &[u32], y: i32, x: i32) -> u32 {
         y = -y;
         angle = HALF_TURN;
     }
+    // A fixed trip count, as in the shader; once y is 0 the vector lies on the axis.
     for (i, &step) in atan.iter().enumerate().take(CORDIC_STEPS) {
-        if y == 0 {
-            break;
-        }
         let dx = y >> i;
         let dy = x >> i;
         if y > 0 {
             x += dx;
             y -= dy;
             angle = angle.wrapping_add(step);
-        } else {
+        } else if y < 0 {
             x -= dx;
             y += dy;
             angle = angle.wrapping_sub(step);
         }
     }
     angle
+
 }
 
 /// atan(1/n) in Q`q`, by its Taylor series in `i128`.

@@ -59,10 +59,12 @@ struct Dispatch {
     budget: u32,
     stride: u32,
     trace_capacity: u32,
+    world: u32,
+    _pad: [u32; 3],
 }
 
 const _: () = assert!(std::mem::size_of::<Status>() == 16);
-const _: () = assert!(std::mem::size_of::<Dispatch>() == 16);
+const _: () = assert!(std::mem::size_of::<Dispatch>() == 32);
 
 /// Limits on how a run is split, for tests that force several chunks or short dispatches.
 #[derive(Clone, Copy, Debug, Default)]
@@ -466,7 +468,7 @@ impl Gpu {
         let tables = self.storage("tables", &table_words, none);
 
         let mut records = vec![TrialRecord::default(); n * stride];
-        let mut memories = Vec::new();
+        let mut memories = if split.keep_memory { vec![[0i32; 21]; n] } else { Vec::new() };
         let mut traces: HashMap<usize, Vec<TraceEntry>> = HashMap::new();
         let mut stats = GpuStats {
             steps_per_dispatch: steps,
@@ -474,15 +476,26 @@ impl Gpu {
             ..Default::default()
         };
         let mut step_seconds = 0.0;
-        for start in (0..n).step_by(chunk) {
+        // Each chunk holds instances of one world, so that every read of the world's geometry
+        // has the same address in all invocations (a fast path on lavapipe).
+        let mut by_world: std::collections::BTreeMap<u32, Vec<usize>> = Default::default();
+        for (i, inst) in compiled.instances.iter().enumerate() {
+            by_world.entry(inst.world).or_default().push(i);
+        }
+        let chunks: Vec<(u32, &[usize])> = by_world
+            .iter()
+            .flat_map(|(&w, list)| list.chunks(chunk).map(move |c| (w, c)))
+            .collect();
+        for (world, members) in chunks {
             let upload = Instant::now();
-            let end = (start + chunk).min(n);
-            let count = end - start;
-            let mut instances: Vec<Instance> = compiled.instances[start..end].to_vec();
+            let count = members.len();
+            let mut instances: Vec<Instance> = members.iter().map(|&i| compiled.instances[i]).collect();
             let mut slots = Vec::new();
-            for &i in traced.iter().filter(|&&i| i >= start && i < end) {
-                instances[i - start].trace_slot = slots.len() as u32;
-                slots.push(i);
+            for (k, &i) in members.iter().enumerate() {
+                if traced.binary_search(&i).is_ok() {
+                    instances[k].trace_slot = slots.len() as u32;
+                    slots.push(i);
+                }
             }
             let instance_buf = self.storage("instances", &instances, none);
             let state_size = (count * std::mem::size_of::<crate::layout::State>()) as u64;
@@ -520,6 +533,8 @@ impl Gpu {
                 budget: steps,
                 stride: stride as u32,
                 trace_capacity: capacity as u32,
+                world,
+                _pad: [0; 3],
             };
             let dispatch_buf = self
                 .device
@@ -603,12 +618,16 @@ impl Gpu {
             step_seconds += stepping.elapsed().as_secs_f64();
             let bytes = self.read_back(&record_buf, record_size)?;
             let chunk_records: &[TrialRecord] = bytemuck::cast_slice(&bytes);
-            records[start * stride..end * stride].copy_from_slice(chunk_records);
+            for (k, &i) in members.iter().enumerate() {
+                records[i * stride..(i + 1) * stride].copy_from_slice(&chunk_records[k * stride..(k + 1) * stride]);
+            }
             progress.advance(0, chunk_records.iter().map(|r| r.decisions as u64).sum());
             if split.keep_memory {
                 let bytes = self.read_back(&states, state_size)?;
                 let chunk_states: &[crate::layout::State] = bytemuck::cast_slice(&bytes);
-                memories.extend(chunk_states.iter().map(|s| s.w));
+                for (k, &i) in members.iter().enumerate() {
+                    memories[i] = chunk_states[k].w;
+                }
             }
             if !slots.is_empty() {
                 let bytes = self.read_back(&trace_buf, trace_size)?;
