@@ -16,6 +16,8 @@
 
 // This invocation's instance, state, parameters and world.
 var<private> INST: Instance;
-var<private> S: State;
+var<private> S: Core;
+// This invocation's index into the state buffer, for the move log.
+var<private> SELF: u32;
 var<private> P: FixedParams;
 var<private> WH: WorldHeader;

@@ -114,7 +114,8 @@ struct Instance {
     trace_slot: u32,
 }
 
-struct State {
+// The state without its move log, which every stage reads through the private copy S.
+struct Core {
     x: i32,
     y: i32,
     heading: u32,
@@ -146,6 +147,10 @@ struct State {
     pending_x: i32,
     pending_y: i32,
     pending_heading: u32,
+}
+
+struct State {
+    core: Core,
     log: array<u32, 128>,
 }
 

@@ -46,7 +46,7 @@ fn log_push(a: u32) {
     let slot = S.log_head;
     let word = slot / 16u;
     let shift = 2u * (slot % 16u);
-    S.log[word] = (S.log[word] & ~(3u << shift)) | (a << shift);
+    states[SELF].log[word] = (states[SELF].log[word] & ~(3u << shift)) | (a << shift);
     S.log_head = (slot + 1u) % LOG_MOVES;
     if (S.log_len < LOG_MOVES) {
         S.log_len = S.log_len + 1u;
@@ -57,7 +57,7 @@ fn log_pop() -> u32 {
     let slot = (S.log_head + LOG_MOVES - 1u) % LOG_MOVES;
     S.log_head = slot;
     S.log_len = S.log_len - 1u;
-    return (S.log[slot / 16u] >> (2u * (slot % 16u))) & 3u;
+    return (states[SELF].log[slot / 16u] >> (2u * (slot % 16u))) & 3u;
 }
 
 fn retreat() -> u32 {

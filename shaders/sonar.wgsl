@@ -116,16 +116,15 @@ fn sense(x: i32, y: i32, heading: u32) -> array<i32, 3> {
     let range = P.sensor_range;
     let reach = P.radius + range;
     let near_walls = x < reach || y < reach || WH.width - x < reach || WH.height - y < reach;
-    var near: array<u32, 64>;
-    var near_count = 0u;
+    // The CPU twin keeps a list of the obstacles in reach; here each ray re-tests their boxes,
+    // since reading an obstacle at the same index in all invocations is much cheaper on lavapipe
+    // than reading it through a per-invocation list. The hits, and their order, are the same.
+    var near_any = false;
     for (var i = 0u; i < WH.obstacle_count; i = i + 1u) {
-        if (box_near(obstacles[WH.first_obstacle + i], x, y, reach)) {
-            near[near_count] = WH.first_obstacle + i;
-            near_count = near_count + 1u;
-        }
+        near_any = near_any || box_near(obstacles[WH.first_obstacle + i], x, y, reach);
     }
     var readings = array<i32, 3>(range, range, range);
-    if (!near_walls && near_count == 0u) {
+    if (!near_walls && !near_any) {
         return readings;
     }
     // The sensors' rays as one loop (sensor s, ray r), so that its body exists once.
@@ -149,8 +148,11 @@ fn sense(x: i32, y: i32, heading: u32) -> array<i32, 3> {
         if (near_walls) {
             best = hit_walls(px, py, dx, dy, best);
         }
-        for (var j = 0u; j < near_count; j = j + 1u) {
-            let o = obstacles[near[j]];
+        for (var j = 0u; j < WH.obstacle_count; j = j + 1u) {
+            let o = obstacles[WH.first_obstacle + j];
+            if (!box_near(o, x, y, reach)) {
+                continue;
+            }
             if (HAS_POLYGONS && (!HAS_CIRCLES || o.kind != OBSTACLE_CIRCLE)) {
                 best = hit_polygon(o, px, py, dx, dy, best);
             } else if (HAS_CIRCLES) {

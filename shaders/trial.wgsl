@@ -174,9 +174,9 @@ fn init(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     INST = instances[index];
     P = params[INST.params];
-    S = states[index];
+    S = states[index].core;
     build_memory();
-    states[index] = S;
+    states[index].core = S;
 }
 
 @compute @workgroup_size(64)
@@ -185,7 +185,8 @@ fn advance(@builtin(global_invocation_id) id: vec3<u32>) {
     if (index >= dispatch.count) {
         return;
     }
-    S = states[index];
+    S = states[index].core;
+    SELF = index;
     if ((S.flags & STATE_DONE) != 0u) {
         return;
     }
@@ -218,7 +219,7 @@ fn advance(@builtin(global_invocation_id) id: vec3<u32>) {
         }
         made = made + 1u;
     }
-    states[index] = S;
+    states[index].core = S;
     if ((S.flags & STATE_DONE) == 0u) {
         atomicAdd(&status.unfinished, 1u);
     }

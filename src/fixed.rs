@@ -192,7 +192,6 @@ pub fn atan2_turn(atan: &[u32], y: i32, x: i32) -> u32 {
         }
     }
     angle
-
 }
 
 /// atan(1/n) in Q`q`, by its Taylor series in `i128`.

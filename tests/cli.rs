@@ -33,6 +33,8 @@ fn run_writes_its_outputs() {
             out.to_str().unwrap(),
             "--trace",
             "2",
+            "--backend",
+            "cpu",
         ],
         tmp.path(),
     );
@@ -127,6 +129,8 @@ fn the_same_command_writes_the_same_records() {
                 "max_decisions=3000",
                 "--threads",
                 threads,
+                "--backend",
+                "cpu",
                 "--out",
                 out.to_str().unwrap(),
             ],
@@ -216,4 +220,48 @@ fn world_check_prints_a_summary() {
         String::from_utf8_lossy(&o.stdout).trim(),
         "ok: rooms: 10 x 10 m, 5 obstacles (0 circles, 2 rects, 3 polygons), start (1, 1, 0 deg), target (9, 9)"
     );
+}
+
+#[test]
+fn the_gpu_backend_writes_the_cpu_backends_bytes() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut csvs = Vec::new();
+    for backend in ["cpu", "gpu"] {
+        let out = tmp.path().join(backend);
+        let o = amnav(
+            &[
+                "run",
+                "--world",
+                &world("sparse6"),
+                "--seeds",
+                "24",
+                "--trials",
+                "2",
+                "--backend",
+                backend,
+                "--out",
+                out.to_str().unwrap(),
+            ],
+            tmp.path(),
+        );
+        if backend == "gpu"
+            && !o.status.success()
+            && String::from_utf8_lossy(&o.stderr).contains("no GPU adapter")
+        {
+            assert_ne!(
+                std::env::var("AMNAV_REQUIRE_GPU").as_deref(),
+                Ok("1"),
+                "AMNAV_REQUIRE_GPU=1 but no GPU adapter"
+            );
+            eprintln!("skipped: no GPU adapter");
+            return;
+        }
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        csvs.push(std::fs::read(out.join("trials.csv")).unwrap());
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap())
+                .unwrap();
+        assert_eq!(summary["backend"]["name"], backend);
+    }
+    assert_eq!(csvs[0], csvs[1]);
 }

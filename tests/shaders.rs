@@ -39,18 +39,33 @@ fn the_shaders_parse_and_validate() {
     );
 }
 
-/// (size, field name -> offset) of each named struct of the module.
+/// (size, field name -> offset) of each named struct of the module; the fields of a nested
+/// struct (State's `core`) are listed as its own, at their offsets in the outer one.
 fn wgsl_layouts() -> HashMap<String, (u32, HashMap<String, u32>)> {
     let module = module();
     let mut layouter = naga::proc::Layouter::default();
     layouter.update(module.to_ctx()).unwrap();
+    fn flatten(
+        module: &naga::Module,
+        ty: naga::Handle<naga::Type>,
+        base: u32,
+        out: &mut HashMap<String, u32>,
+    ) {
+        if let naga::TypeInner::Struct { members, .. } = &module.types[ty].inner {
+            for m in members {
+                if matches!(module.types[m.ty].inner, naga::TypeInner::Struct { .. }) {
+                    flatten(module, m.ty, base + m.offset, out);
+                } else {
+                    out.insert(m.name.clone().unwrap_or_default(), base + m.offset);
+                }
+            }
+        }
+    }
     let mut out = HashMap::new();
     for (handle, ty) in module.types.iter() {
-        if let (Some(name), naga::TypeInner::Struct { members, .. }) = (&ty.name, &ty.inner) {
-            let fields = members
-                .iter()
-                .map(|m| (m.name.clone().unwrap_or_default(), m.offset))
-                .collect();
+        if let (Some(name), naga::TypeInner::Struct { .. }) = (&ty.name, &ty.inner) {
+            let mut fields = HashMap::new();
+            flatten(&module, handle, 0, &mut fields);
             out.insert(name.clone(), (layouter[handle].size, fields));
         }
     }

@@ -35,8 +35,9 @@ fn retreat_moves(p: &FixedParams) -> u64 {
 pub fn step_iterations(world: &WorldHeader, p: &FixedParams) -> u64 {
     let n = world.obstacle_count as u64;
     let rays = p.rays as u64;
-    // sense(): the near list, the sensors, their rays, and the near obstacles of each ray.
-    let sense = n + 3 + 3 * rays + 3 * rays * n;
+    // sense(): the reach test of every obstacle, the sensors' rays, and every obstacle for
+    // each ray.
+    let sense = n + 3 * rays + 3 * rays * n;
     // sense_here(): sense() and the CORDIC of the rotational difference.
     let look = sense + CORDIC_STEPS as u64;
     // recall(): two output sums of 7 terms.
@@ -51,11 +52,11 @@ pub fn step_iterations(world: &WorldHeader, p: &FixedParams) -> u64 {
     let memorise = (recall + 8 * (recall + 14 + 1)).max(4 * (build + recall) + 3 + build);
     // retreat(): the moves it undoes, and the check that stops it.
     let retreat = retreat_moves(p) + 1;
-    // begin_trial() and end_trial(): the initial slots, a build, the memory code's 21 words.
-    let trial_edges = 8 + build + 21;
-    // One step of advance(): the loop itself, a fresh look after a retreat or at a trial's
-    // start, and the decision with its post-move look, memorisation and retreat.
-    1 + look + recall + collide + look + memorise + retreat + trial_edges
+    // end_trial(): the memory code's 21 words.
+    let trial_edges = 21;
+    // One step of advance(): the loop itself, one look, the end of the pending decision
+    // (memorisation and retreat), a trial's end or start, and the next decision's move.
+    1 + look + memorise + retreat + trial_edges + recall + collide
 }
 
 /// Steps per dispatch for a batch: the allowance over the worst step of any of its

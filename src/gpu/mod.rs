@@ -468,7 +468,11 @@ impl Gpu {
         let tables = self.storage("tables", &table_words, none);
 
         let mut records = vec![TrialRecord::default(); n * stride];
-        let mut memories = if split.keep_memory { vec![[0i32; 21]; n] } else { Vec::new() };
+        let mut memories = if split.keep_memory {
+            vec![[0i32; 21]; n]
+        } else {
+            Vec::new()
+        };
         let mut traces: HashMap<usize, Vec<TraceEntry>> = HashMap::new();
         let mut stats = GpuStats {
             steps_per_dispatch: steps,
@@ -489,7 +493,8 @@ impl Gpu {
         for (world, members) in chunks {
             let upload = Instant::now();
             let count = members.len();
-            let mut instances: Vec<Instance> = members.iter().map(|&i| compiled.instances[i]).collect();
+            let mut instances: Vec<Instance> =
+                members.iter().map(|&i| compiled.instances[i]).collect();
             let mut slots = Vec::new();
             for (k, &i) in members.iter().enumerate() {
                 if traced.binary_search(&i).is_ok() {
@@ -619,7 +624,8 @@ impl Gpu {
             let bytes = self.read_back(&record_buf, record_size)?;
             let chunk_records: &[TrialRecord] = bytemuck::cast_slice(&bytes);
             for (k, &i) in members.iter().enumerate() {
-                records[i * stride..(i + 1) * stride].copy_from_slice(&chunk_records[k * stride..(k + 1) * stride]);
+                records[i * stride..(i + 1) * stride]
+                    .copy_from_slice(&chunk_records[k * stride..(k + 1) * stride]);
             }
             progress.advance(0, chunk_records.iter().map(|r| r.decisions as u64).sum());
             if split.keep_memory {
