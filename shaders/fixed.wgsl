@@ -206,19 +206,14 @@ fn atan2_turn(y0: i32, x0: i32) -> u32 {
     // A fixed trip count (no early exit), so the compiler unrolls it and every table read has
     // the same index in all invocations. Once y is 0 the vector lies on the axis: nothing moves.
     for (var i = 0u; i < CORDIC_STEPS; i = i + 1u) {
+        let sign = select(0, 1, y > 0) - select(0, 1, y < 0);
         let dx = y >> i;
         let dy = x >> i;
-        let step = tables[ATAN_OFFSET + i];
-        if (y > 0) {
-            x = x + dx;
-            y = y - dy;
-            angle = angle + step;
-        } else if (y < 0) {
-            x = x - dx;
-            y = y + dy;
-            angle = angle - step;
-        }
+        x = x + sign * dx;
+        y = y - sign * dy;
+        angle = angle + tables[ATAN_OFFSET + i] * u32(sign);
     }
     return angle;
+
 
 }

@@ -68,16 +68,25 @@ pub fn mul_wide(a: i32, b: i32) -> i64 {
     a as i64 * b as i64
 }
 
-/// `floor(sqrt(v))`, exactly.
+/// `floor(sqrt(v))`, exactly, for `v < 2^62`. A floating-point estimate is corrected in
+/// integers until `s^2 <= v < (s+1)^2`, so the result never depends on its rounding; it is
+/// several times faster than `u64::isqrt`. (The shader takes its square roots bit by bit.)
 #[inline(always)]
 pub fn isqrt(v: u64) -> u32 {
-    v.isqrt() as u32
+    let mut s = (v as f64).sqrt() as u64;
+    while s * s > v {
+        s -= 1;
+    }
+    while (s + 1) * (s + 1) <= v {
+        s += 1;
+    }
+    s as u32
 }
 
 /// `ceil(sqrt(v))`, exactly.
 #[inline(always)]
 pub fn isqrt_ceil(v: u64) -> u32 {
-    let s = v.isqrt();
+    let s = isqrt(v) as u64;
     if s * s < v {
         s as u32 + 1
     } else {
@@ -177,19 +186,15 @@ pub fn atan2_turn(atan: &[u32], y: i32, x: i32) -> u32 {
         y = -y;
         angle = HALF_TURN;
     }
-    // A fixed trip count, as in the shader; once y is 0 the vector lies on the axis.
+    // A fixed trip count, as in the shader, and no branch: each step rotates toward the axis
+    // by the sign of y; once y is 0 the vector lies on the axis and nothing moves.
     for (i, &step) in atan.iter().enumerate().take(CORDIC_STEPS) {
+        let sign = (y > 0) as i32 - (y < 0) as i32;
         let dx = y >> i;
         let dy = x >> i;
-        if y > 0 {
-            x += dx;
-            y -= dy;
-            angle = angle.wrapping_add(step);
-        } else if y < 0 {
-            x -= dx;
-            y += dy;
-            angle = angle.wrapping_sub(step);
-        }
+        x += sign * dx;
+        y -= sign * dy;
+        angle = angle.wrapping_add(step.wrapping_mul(sign as u32));
     }
     angle
 }

@@ -108,3 +108,33 @@ fn cosine_is_the_sine_a_quarter_turn_on() {
     assert_eq!(cos_turn(&t.sin, 1 << 31), -Q30);
     assert_eq!(sin_turn(&t.sin, 3 << 30), -Q30);
 }
+
+proptest! {
+    #[test]
+    fn isqrt_is_the_exact_floor(v in 0u64..(1u64 << 62)) {
+        let s = amnav::fixed::isqrt(v) as u64;
+        prop_assert!(s * s <= v && (s + 1) * (s + 1) > v);
+        prop_assert_eq!(s, v.isqrt());
+        let c = amnav::fixed::isqrt_ceil(v) as u64;
+        prop_assert!(c * c >= v && (c == 0 || (c - 1) * (c - 1) < v));
+    }
+}
+
+#[test]
+fn isqrt_at_perfect_squares_and_their_neighbours() {
+    for s in [
+        0u64,
+        1,
+        2,
+        3,
+        65535,
+        65536,
+        1 << 26,
+        (1 << 31) - 1,
+        (1 << 31) + 7,
+    ] {
+        for v in [s * s, (s * s).saturating_sub(1), s * s + 1] {
+            assert_eq!(amnav::fixed::isqrt(v) as u64, v.isqrt(), "isqrt({v})");
+        }
+    }
+}

@@ -78,7 +78,18 @@ fn hit_circle(o: &Obstacle, px: i32, py: i32, dx: i32, dy: i32, best: Hit) -> Hi
     if disc < 0 {
         return best;
     }
+    // t >= along - R, since sqrt(disc) <= R: a ray that cannot beat `best` needs no root.
+    if !closer(
+        Hit {
+            num: (along - o.radius).max(0),
+            den: Q30,
+        },
+        best,
+    ) {
+        return best;
+    }
     let t = (along - isqrt_ceil(disc as u64) as i32).max(0);
+
     let h = Hit { num: t, den: Q30 };
     if closer(h, best) {
         h
@@ -175,6 +186,28 @@ pub fn sense(scene: &Scene, x: i32, y: i32, heading: u32) -> [i32; 3] {
             num: range,
             den: Q30,
         };
+        // This sensor's obstacles: a circle out of range, or wholly behind the sensor, cannot
+        // be hit by a ray of a cone narrower than 180 degrees. (The shader tests every
+        // obstacle of the robot's reach instead; the hits are the same.)
+        let (ax, ay) = (cos_turn(scene.sin, axis), sin_turn(scene.sin, axis));
+        let mut mine = [0u32; MAX_OBSTACLES];
+        let mut mine_count = 0usize;
+        for &i in &near[..near_count] {
+            let o = &scene.obstacles[i as usize];
+            if o.kind == OBSTACLE_CIRCLE {
+                let (cx, cy) = (o.cx - px, o.cy - py);
+                let far = o.radius as i64 + range as i64;
+                let ahead = (mul_wide(cx, ax) + mul_wide(cy, ay)) >> 30;
+                if mul_wide(cx, cx) + mul_wide(cy, cy) >= far * far || ahead < -(o.radius as i64) {
+                    continue;
+                }
+            }
+            mine[mine_count] = i;
+            mine_count += 1;
+        }
+        if !near_walls && mine_count == 0 {
+            continue;
+        }
         for r in 0..p.rays as usize {
             let angle = axis.wrapping_add(p.ray_angle[r]);
             let dx = cos_turn(scene.sin, angle);
@@ -182,7 +215,7 @@ pub fn sense(scene: &Scene, x: i32, y: i32, heading: u32) -> [i32; 3] {
             if near_walls {
                 best = hit_walls(scene, px, py, dx, dy, best);
             }
-            for &i in &near[..near_count] {
+            for &i in &mine[..mine_count] {
                 let o = &scene.obstacles[i as usize];
                 best = if o.kind == OBSTACLE_CIRCLE {
                     hit_circle(o, px, py, dx, dy, best)
