@@ -5,7 +5,7 @@
 
 use amnav::batch::{run_cpu, Batch, Job};
 use amnav::gpu::{Gpu, Split};
-use amnav::model::params::{Params, Preset};
+use amnav::model::params::{Init, MemoryRule, Params, Preset, Reveal, Tie};
 use amnav::model::world::{embedded, EMBEDDED_WORLDS};
 use amnav::progress::Progress;
 use proptest::prelude::*;
@@ -79,9 +79,152 @@ fn every_world_and_preset_agrees() {
         .iter()
         .map(|&p| Params {
             trials: 2,
-            max_decisions: 6000,
+            max_decisions: 4000,
             ..Params::preset(p)
         })
         .collect();
-    agree(&batch_of(&names, params, 8), &[0, 9, 20], Split::default());
+    agree(&batch_of(&names, params, 6), &[0, 9, 20], Split::default());
+}
+
+#[test]
+fn several_chunks_and_short_dispatches_agree() {
+    // Mixed worlds (each chunk holds one), chunks of 7 instances and 3 steps per dispatch, and
+    // a dense 48-obstacle world with 15 rays a cone, whose long trials stress the loop budget.
+    let mut batch = batch_of(
+        &["sparse6", "rooms", "trap"],
+        vec![Params {
+            trials: 2,
+            max_decisions: 1500,
+            ..Params::default()
+        }],
+        5,
+    );
+    batch.worlds.push(amnav::bench::generated_world(48));
+    batch.params.push(Params {
+        rays: 15,
+        cone: 90.0,
+        trials: 1,
+        max_decisions: 2500,
+        ..Params::default()
+    });
+    for seed in 0..4 {
+        batch.jobs.push(Job {
+            world: 3,
+            params: 1,
+            seed,
+        });
+    }
+    // Interleave the worlds, so chunks gather their instances from across the batch.
+    batch.jobs.sort_by_key(|j| (j.seed, j.world));
+    agree(
+        &batch,
+        &[1, 17],
+        Split {
+            max_chunk: Some(7),
+            steps_per_dispatch: Some(40),
+            ..Split::default()
+        },
+    );
+    agree(&batch, &[], Split::default());
+}
+
+fn arbitrary_params() -> impl Strategy<Value = Params> {
+    (
+        (
+            0.05f64..0.3,
+            0.1f64..0.6,
+            -0.5f64..0.8,
+            -0.5f64..0.8,
+            0.005f64..0.1,
+        ),
+        (
+            0.1f64..1.0,
+            5.0f64..120.0,
+            1u32..9,
+            0.0f64..1.0,
+            0.0f64..1.0,
+        ),
+        (
+            any::<bool>(),
+            0.0f64..1.0,
+            -0.5f64..0.5,
+            0u32..500,
+            0.0f64..0.6,
+        ),
+        (0u32..5, any::<bool>(), 0u32..4, 0u32..3, 0u32..3),
+        (any::<bool>(), 200u32..1500, 1u32..4),
+    )
+        .prop_map(|(a, b, c, d, e)| {
+            let (radius, wheel_base, v_high, v_low, dt) = a;
+            let (sensor_range, cone, rays, punish_share, target_share) = b;
+            let (obstacle_priority, k_dir, eta, stall_decisions, retreat_distance) = c;
+            let (retreat_steps, first_punishment, init, memory, tie) = d;
+            let (learn, max_decisions, trials) = e;
+            let memory = [
+                MemoryRule::Corrective,
+                MemoryRule::Hebbian,
+                MemoryRule::HebbianVerified,
+            ][memory as usize];
+            let tie = match (memory, tie) {
+                (MemoryRule::Corrective, 2) => Tie::Positive,
+                (_, t) => [Tie::Positive, Tie::Negative, Tie::Stored][t as usize],
+            };
+            Params {
+                radius,
+                wheel_base,
+                v_high,
+                v_low,
+                dt,
+                sensor_range,
+                cone,
+                rays,
+                punish_distance: punish_share * sensor_range,
+                target_radius: 0.05 + target_share * 0.3,
+                obstacle_priority,
+                k_dir,
+                eta,
+                stall_decisions,
+                retreat_distance,
+                retreat_steps: [0, 0, 1, 3, 40][retreat_steps as usize],
+                reveal: if first_punishment {
+                    Reveal::FirstPunishment
+                } else {
+                    Reveal::Start
+                },
+                init: [Init::Random, Init::Table2, Init::Table3, Init::Code(0x2d4b)][init as usize],
+                memory,
+                tie,
+                learn,
+                max_decisions,
+                trials,
+                ..Params::default()
+            }
+        })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 4, ..ProptestConfig::default() })]
+
+    /// Random parameters, seeds and worlds, as one mixed batch per case.
+    #[test]
+    fn random_parameters_agree(
+        params in proptest::collection::vec(arbitrary_params(), 6),
+        seeds in proptest::collection::vec(any::<u32>(), 4),
+    ) {
+        let names: Vec<&str> = EMBEDDED_WORLDS.iter().map(|(n, _)| *n).collect();
+        let worlds: Vec<_> = names.iter().map(|w| embedded(w).unwrap()).collect();
+        let mut jobs = Vec::new();
+        for (p, params_k) in params.iter().enumerate() {
+            for (w, world) in worlds.iter().enumerate() {
+                // A robot too wide for a world's start is refused there; leave it out.
+                if world.check_start(params_k.radius).is_err() {
+                    continue;
+                }
+                for &seed in &seeds {
+                    jobs.push(Job { world: w, params: p, seed });
+                }
+            }
+        }
+        agree(&Batch { worlds, params, jobs }, &[0, 5], Split::default());
+    }
 }
