@@ -327,7 +327,7 @@ impl Gpu {
     pub fn chunk_instances(&self, stride: usize) -> usize {
         budget::chunk_instances(
             stride,
-            self.limits.max_storage_buffer_binding_size as u64,
+            self.limits.max_storage_buffer_binding_size,
             self.limits.max_buffer_size,
             self.limits.max_compute_workgroups_per_dimension,
         )
@@ -440,12 +440,12 @@ impl Gpu {
         let entry = std::mem::size_of::<TraceEntry>() as u64;
         let capacity = capacity_bytes / entry;
         let max_binding =
-            (self.limits.max_storage_buffer_binding_size as u64).min(self.limits.max_buffer_size);
+            self.limits.max_storage_buffer_binding_size.min(self.limits.max_buffer_size);
         if capacity_bytes * traced.len() as u64 > max_binding {
             return Err(Error::Gpu(format!(
                 "tracing {} instances needs {} MiB, more than the adapter's largest buffer ({} MiB): trace fewer instances or lower max_decisions",
                 traced.len(),
-                capacity_bytes * traced.len() as u64 >> 20,
+                (capacity_bytes * traced.len() as u64) >> 20,
                 max_binding >> 20
             )));
         }
