@@ -14,7 +14,11 @@ fn batch(instances: u32) -> Batch {
         max_decisions: 300,
         ..Params::default()
     };
-    Batch::seeds(embedded("dense12").expect("dense12 ships"), params, 0..instances)
+    Batch::seeds(
+        embedded("dense12").expect("dense12 ships"),
+        params,
+        0..instances,
+    )
 }
 
 fn decision_step(c: &mut Criterion) {
@@ -23,13 +27,19 @@ fn decision_step(c: &mut Criterion) {
     let mut group = c.benchmark_group("decision step, dense12");
     group.throughput(Throughput::Elements(decisions));
     group.sample_size(10);
-    group.bench_function("cpu", |b| b.iter(|| run_cpu(&compiled, &[], &Progress::silent())));
+    group.bench_function("cpu", |b| {
+        b.iter(|| run_cpu(&compiled, &[], &Progress::silent()))
+    });
     match Gpu::open() {
         Ok(Some(gpu)) => {
             // Build the pipeline once, outside the measurement.
-            gpu.run(&compiled, &[], &Progress::silent()).expect("the GPU runs");
+            gpu.run(&compiled, &[], &Progress::silent())
+                .expect("the GPU runs");
             group.bench_function(format!("gpu ({})", gpu.info.name), |b| {
-                b.iter(|| gpu.run_split(&compiled, &[], &Progress::silent(), Split::default()).expect("the GPU runs"))
+                b.iter(|| {
+                    gpu.run_split(&compiled, &[], &Progress::silent(), Split::default())
+                        .expect("the GPU runs")
+                })
             });
         }
         _ => eprintln!("no GPU adapter: the GPU row is skipped"),

@@ -439,8 +439,10 @@ impl Gpu {
             .unwrap_or(0);
         let entry = std::mem::size_of::<TraceEntry>() as u64;
         let capacity = capacity_bytes / entry;
-        let max_binding =
-            self.limits.max_storage_buffer_binding_size.min(self.limits.max_buffer_size);
+        let max_binding = self
+            .limits
+            .max_storage_buffer_binding_size
+            .min(self.limits.max_buffer_size);
         if capacity_bytes * traced.len() as u64 > max_binding {
             return Err(Error::Gpu(format!(
                 "tracing {} instances needs {} MiB, more than the adapter's largest buffer ({} MiB): trace fewer instances or lower max_decisions",
