@@ -1,5 +1,7 @@
-//! Choosing where a batch runs: `--backend auto|cpu|gpu`. `auto` takes a GPU adapter when there
-//! is one, a hardware GPU before a software one, and otherwise the CPU path, saying so.
+//! Choosing where a batch runs: `--backend auto|cpu|gpu`. `auto` takes a hardware GPU when
+//! there is one and otherwise the CPU path, saying so. A software adapter (lavapipe, which runs
+//! Vulkan on the same CPU cores) is used only when asked for with `--backend gpu`: measured on
+//! it, the GPU path runs several times slower than the CPU path, so `auto` does not take it.
 
 use crate::batch::{run_cpu, Compiled, Outcome};
 use crate::error::{Error, Result};
@@ -35,11 +37,19 @@ impl Backend {
                 }),
             },
             BackendChoice::Auto => match Gpu::open() {
-                Ok(Some(gpu)) => Ok(Backend::Gpu(Box::new(gpu))),
+                Ok(Some(gpu)) if !gpu.is_software() => Ok(Backend::Gpu(Box::new(gpu))),
+                Ok(Some(gpu)) => {
+                    eprintln!(
+                        "amnav: only a software GPU adapter ({}) found; using the faster CPU path (--backend gpu takes the adapter)",
+                        gpu.info.name
+                    );
+                    Ok(Backend::Cpu)
+                }
                 Ok(None) => {
                     eprintln!("amnav: no GPU adapter found; using the CPU path");
                     Ok(Backend::Cpu)
                 }
+
                 Err(e) => {
                     eprintln!("amnav: the GPU could not be used ({e}); using the CPU path");
                     Ok(Backend::Cpu)
