@@ -2,7 +2,7 @@
 //! parameters, seed), whatever the thread count, batch size or instance order, and a golden
 //! hash pins a small batch's records.
 
-use amnav::batch::{run_cpu, Batch, Job};
+use amnav::batch::{run_cpu, Batch};
 use amnav::layout::TrialRecord;
 use amnav::model::params::{Params, Preset};
 use amnav::model::world::embedded;
@@ -21,23 +21,7 @@ fn mixed_batch() -> Batch {
             params
         })
         .collect();
-    let mut jobs = Vec::new();
-    for world in 0..worlds.len() {
-        for p in 0..params.len() {
-            for seed in 0..6 {
-                jobs.push(Job {
-                    world,
-                    params: p,
-                    seed,
-                });
-            }
-        }
-    }
-    Batch {
-        worlds,
-        params,
-        jobs,
-    }
+    Batch::grid(worlds, params, 6)
 }
 
 fn run(batch: &Batch) -> Vec<TrialRecord> {

@@ -52,24 +52,11 @@ fn agree(batch: &Batch, trace: &[usize], split: Split) {
 }
 
 fn batch_of(worlds: &[&str], params: Vec<Params>, seeds: u32) -> Batch {
-    let worlds: Vec<_> = worlds.iter().map(|w| embedded(w).unwrap()).collect();
-    let mut jobs = Vec::new();
-    for w in 0..worlds.len() {
-        for p in 0..params.len() {
-            for seed in 0..seeds {
-                jobs.push(Job {
-                    world: w,
-                    params: p,
-                    seed,
-                });
-            }
-        }
-    }
-    Batch {
-        worlds,
+    Batch::grid(
+        worlds.iter().map(|w| embedded(w).unwrap()).collect(),
         params,
-        jobs,
-    }
+        seeds,
+    )
 }
 
 #[test]
