@@ -1,12 +1,17 @@
 // The buffers of a dispatch, and the per-invocation copies every stage reads (the twin of the
 // Rust `Scene` and `&mut State` arguments).
 
-@group(0) @binding(0) var<storage, read> worlds: array<WorldHeader>;
-@group(0) @binding(1) var<storage, read> obstacles: array<Obstacle>;
-@group(0) @binding(2) var<storage, read> edges: array<Edge>;
+// The chunk's world (every instance of a chunk runs in one), its obstacles and their edges,
+// numbered from 0 within the world; and the tables. These are uniform buffers because lavapipe
+// reads a storage buffer lane by lane, but a uniform buffer with one load for all lanes when
+// the address is the same in all of them (the world's header, an obstacle loop's obstacle), and
+// with a gather otherwise.
+@group(0) @binding(0) var<uniform> WH: WorldHeader;
+@group(0) @binding(1) var<uniform> obstacles: array<Obstacle, MAX_OBSTACLES>;
+@group(0) @binding(2) var<uniform> edges: array<Edge, MAX_WORLD_EDGES>;
 @group(0) @binding(3) var<storage, read> params: array<FixedParams>;
-// The sine quarter wave (4097 entries, i32 bits) followed by the CORDIC angles.
-@group(0) @binding(4) var<storage, read> tables: array<u32>;
+// The sine quarter wave (4097 entries, i32 bits) followed by the CORDIC angles, four to a vec4.
+@group(0) @binding(4) var<uniform> tables: array<vec4<u32>, TABLE_VEC4S>;
 @group(0) @binding(5) var<storage, read> instances: array<Instance>;
 @group(0) @binding(6) var<storage, read_write> states: array<State>;
 @group(0) @binding(7) var<storage, read_write> records: array<TrialRecord>;
@@ -14,10 +19,14 @@
 @group(0) @binding(9) var<storage, read_write> status: Status;
 @group(0) @binding(10) var<uniform> dispatch: Dispatch;
 
-// This invocation's instance, state, parameters and world.
+// This invocation's instance, state and parameters.
 var<private> INST: Instance;
 var<private> S: Core;
 // This invocation's index into the state buffer, for the move log.
 var<private> SELF: u32;
 var<private> P: FixedParams;
-var<private> WH: WorldHeader;
+
+// Word k of the tables.
+fn table(k: u32) -> u32 {
+    return tables[k >> 2u][k & 3u];
+}

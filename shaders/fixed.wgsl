@@ -164,13 +164,9 @@ fn sin_turn(angle: u32) -> i32 {
     let index = (angle + (1u << 17u)) >> 18u;
     let k = index & (SIN_QUARTER - 1u);
     let quadrant = index >> 12u;
-    let mirror = SIN_QUARTER - k;
-    switch quadrant {
-        case 0u: { return bitcast<i32>(tables[k]); }
-        case 1u: { return bitcast<i32>(tables[mirror]); }
-        case 2u: { return -bitcast<i32>(tables[k]); }
-        default: { return -bitcast<i32>(tables[mirror]); }
-    }
+    // Quadrants 1 and 3 read the wave backwards, 2 and 3 negate it: one table read.
+    let v = bitcast<i32>(table(select(k, SIN_QUARTER - k, (quadrant & 1u) == 1u)));
+    return select(v, -v, quadrant >= 2u);
 }
 
 fn cos_turn(angle: u32) -> i32 {
@@ -211,7 +207,7 @@ fn atan2_turn(y0: i32, x0: i32) -> u32 {
         let dy = x >> i;
         x = x + sign * dx;
         y = y - sign * dy;
-        angle = angle + tables[ATAN_OFFSET + i] * u32(sign);
+        angle = angle + table(ATAN_OFFSET + i) * u32(sign);
     }
     return angle;
 

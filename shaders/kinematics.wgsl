@@ -47,54 +47,69 @@ fn edge_contact(e: Edge, x: i32, y: i32, r: i32) -> u32 {
     return EDGE_OUTSIDE;
 }
 
-// Folds one edge's contact into (touch, outside).
-fn contact_edge(acc: vec2<bool>, o: Obstacle, k: u32, x: i32, y: i32, r: i32) -> vec2<bool> {
-    if (k >= o.edge_count) {
-        return acc;
-    }
-    let c = edge_contact(edges[o.first_edge + k], x, y, r);
-    return vec2<bool>(acc.x || c == EDGE_TOUCH, acc.y || c == EDGE_OUTSIDE);
-}
-
 fn disc_meets_polygon(o: Obstacle, x: i32, y: i32, r: i32) -> bool {
-    // Unrolled over MAX_POLYGON_VERTICES = 16 edges.
-    var acc = vec2<bool>(false, false);
-    acc = contact_edge(acc, o, 0u, x, y, r); acc = contact_edge(acc, o, 1u, x, y, r);
-    acc = contact_edge(acc, o, 2u, x, y, r); acc = contact_edge(acc, o, 3u, x, y, r);
-    acc = contact_edge(acc, o, 4u, x, y, r); acc = contact_edge(acc, o, 5u, x, y, r);
-    acc = contact_edge(acc, o, 6u, x, y, r); acc = contact_edge(acc, o, 7u, x, y, r);
-    acc = contact_edge(acc, o, 8u, x, y, r); acc = contact_edge(acc, o, 9u, x, y, r);
-    acc = contact_edge(acc, o, 10u, x, y, r); acc = contact_edge(acc, o, 11u, x, y, r);
-    acc = contact_edge(acc, o, 12u, x, y, r); acc = contact_edge(acc, o, 13u, x, y, r);
-    acc = contact_edge(acc, o, 14u, x, y, r); acc = contact_edge(acc, o, 15u, x, y, r);
-    return acc.x || !acc.y;
+    var touch = false;
+    var outside = false;
+    for (var k = 0u; k < o.edge_count; k = k + 1u) {
+        let c = edge_contact(edges[o.first_edge + k], x, y, r);
+        touch = touch || c == EDGE_TOUCH;
+        outside = outside || c == EDGE_OUTSIDE;
+    }
+    return touch || !outside;
 }
 
-fn disc_meets_obstacle(o: Obstacle, x: i32, y: i32, r: i32) -> bool {
-    if (HAS_CIRCLES && (!HAS_POLYGONS || o.kind == OBSTACLE_CIRCLE)) {
+fn disc_meets_circle(o: Obstacle, x: i32, y: i32, r: i32) -> bool {
+    let cx = x - o.cx;
+    let cy = y - o.cy;
+    let reach = o.radius + r;
+    return lt64(add64(mul_wide(cx, cx), mul_wide(cy, cy)), mul_wide(reach, reach));
+}
 
-        let cx = x - o.cx;
-        let cy = y - o.cy;
-        let reach = o.radius + r;
-        return lt64(add64(mul_wide(cx, cx), mul_wide(cy, cy)), mul_wide(reach, reach));
-    }
-    return disc_meets_polygon(o, x, y, r);
+// Sets of a world's obstacles, one bit each (MAX_OBSTACLES = 64 = 2 words). The CPU twin keeps
+// lists; bits keep the shader's loops short and its state small. The hits are the same, since
+// a sensor keeps the nearest hit whatever the order of its obstacles.
+const SET_WORDS: u32 = 2u;
+
+fn with_member(members: vec2<u32>, i: u32) -> vec2<u32> {
+    var s = members;
+    s[i / 32u] = s[i / 32u] | (1u << (i % 32u));
+    return s;
 }
 
 fn box_near(o: Obstacle, x: i32, y: i32, reach: i32) -> bool {
     return o.min_x <= x + reach && o.max_x >= x - reach && o.min_y <= y + reach && o.max_y >= y - reach;
 }
 
+// The CPU twin tests each obstacle in turn; here the circles are tested in the first loop, and
+// the polygons in reach are collected and tested in a second, so that each loop runs the code of
+// one kind only. Whether the disc meets any obstacle does not depend on the order.
 fn collides(x: i32, y: i32) -> bool {
     let r = P.radius;
     if (x < r || y < r || x > WH.width - r || y > WH.height - r) {
         return true;
     }
+    var hit = false;
+    var polygons = vec2<u32>(0u, 0u);
     for (var i = 0u; i < WH.obstacle_count; i = i + 1u) {
         let o = obstacles[WH.first_obstacle + i];
-        if (box_near(o, x, y, r) && disc_meets_obstacle(o, x, y, r)) {
-            return true;
+        if (box_near(o, x, y, r)) {
+            if (o.kind != OBSTACLE_CIRCLE) {
+                polygons = with_member(polygons, i);
+            } else if (HAS_CIRCLES) {
+                hit = hit || disc_meets_circle(o, x, y, r);
+            }
         }
     }
-    return false;
+    for (var word = 0u; HAS_POLYGONS && word < SET_WORDS; word = word + 1u) {
+        var bits = polygons[word];
+        loop {
+            if (bits == 0u) {
+                break;
+            }
+            let i = word * 32u + firstTrailingBit(bits);
+            bits = bits & (bits - 1u);
+            hit = hit || disc_meets_polygon(obstacles[WH.first_obstacle + i], x, y, r);
+        }
+    }
+    return hit;
 }

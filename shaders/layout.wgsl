@@ -2,6 +2,10 @@
 
 const LOG_MOVES: u32 = 2048u;
 const MAX_OBSTACLES: u32 = 64u;
+// MAX_OBSTACLES x MAX_POLYGON_VERTICES: the most edges one world has.
+const MAX_WORLD_EDGES: u32 = 1024u;
+// The tables' 4,097 + 28 words, rounded up to whole vec4s.
+const TABLE_VEC4S: u32 = 1032u;
 const NO_TRACE: u32 = 0xffffffffu;
 
 const PARAM_OBSTACLE_PRIORITY: u32 = 1u;
@@ -80,7 +84,10 @@ struct WorldHeader {
     target_y: i32,
     first_obstacle: u32,
     obstacle_count: u32,
-    _pad: array<u32, 3>,
+    // Single words: uniform-buffer arrays need 16-byte strides.
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
 }
 
 struct Obstacle {
@@ -90,7 +97,8 @@ struct Obstacle {
     radius: i32,
     cx: i32,
     cy: i32,
-    _pad: array<u32, 2>,
+    _pad0: u32,
+    _pad1: u32,
     min_x: i32,
     min_y: i32,
     max_x: i32,
@@ -104,7 +112,8 @@ struct Edge {
     ay: i32,
     ex: i32,
     ey: i32,
-    _pad: array<u32, 2>,
+    _pad0: u32,
+    _pad1: u32,
 }
 
 struct Instance {
@@ -199,11 +208,10 @@ struct Dispatch {
     budget: u32,
     stride: u32,
     trace_capacity: u32,
-    // Every instance of a dispatch runs in this world.
-    world: u32,
     _pad0: u32,
     _pad1: u32,
     _pad2: u32,
+    _pad3: u32,
 }
 
 

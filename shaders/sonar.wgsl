@@ -65,12 +65,11 @@ fn hit_circle(o: Obstacle, px: i32, py: i32, dx: i32, dy: i32, best: Hit) -> Hit
     return best;
 }
 
-fn clip_edge(c0: Clip, o: Obstacle, k: u32, px: i32, py: i32, dx: i32, dy: i32) -> Clip {
+fn clip_edge(c0: Clip, e: Edge, px: i32, py: i32, dx: i32, dy: i32) -> Clip {
     var c = c0;
-    if (c.miss || k >= o.edge_count) {
+    if (c.miss) {
         return c;
     }
-    let e = edges[o.first_edge + k];
     let s = sar64(add64(mul_wide(e.nx, px - e.ax), mul_wide(e.ny, py - e.ay)), 30u);
     let den = sar64(add64(mul_wide(e.nx, dx), mul_wide(e.ny, dy)), 30u);
     if (den == 0) {
@@ -94,15 +93,9 @@ fn clip_edge(c0: Clip, o: Obstacle, k: u32, px: i32, py: i32, dx: i32, dy: i32) 
 
 fn hit_polygon(o: Obstacle, px: i32, py: i32, dx: i32, dy: i32, best: Hit) -> Hit {
     var c = Clip(Hit(0, Q30), Hit(0, 0), false, false);
-    // Unrolled over MAX_POLYGON_VERTICES = 16 edges.
-    c = clip_edge(c, o, 0u, px, py, dx, dy); c = clip_edge(c, o, 1u, px, py, dx, dy);
-    c = clip_edge(c, o, 2u, px, py, dx, dy); c = clip_edge(c, o, 3u, px, py, dx, dy);
-    c = clip_edge(c, o, 4u, px, py, dx, dy); c = clip_edge(c, o, 5u, px, py, dx, dy);
-    c = clip_edge(c, o, 6u, px, py, dx, dy); c = clip_edge(c, o, 7u, px, py, dx, dy);
-    c = clip_edge(c, o, 8u, px, py, dx, dy); c = clip_edge(c, o, 9u, px, py, dx, dy);
-    c = clip_edge(c, o, 10u, px, py, dx, dy); c = clip_edge(c, o, 11u, px, py, dx, dy);
-    c = clip_edge(c, o, 12u, px, py, dx, dy); c = clip_edge(c, o, 13u, px, py, dx, dy);
-    c = clip_edge(c, o, 14u, px, py, dx, dy); c = clip_edge(c, o, 15u, px, py, dx, dy);
+    for (var k = 0u; k < o.edge_count; k = k + 1u) {
+        c = clip_edge(c, edges[o.first_edge + k], px, py, dx, dy);
+    }
     if (c.miss || (c.has_exit && closer(c.exit, c.enter))) {
         return best;
     }
@@ -112,63 +105,89 @@ fn hit_polygon(o: Obstacle, px: i32, py: i32, dx: i32, dy: i32, best: Hit) -> Hi
     return best;
 }
 
+// Whether a circle can be hit by a ray of this sensor: within range, and not wholly behind it.
+fn circle_in_cone(o: Obstacle, px: i32, py: i32, ax: i32, ay: i32, range: i32) -> bool {
+    let cx = o.cx - px;
+    let cy = o.cy - py;
+    let far = o.radius + range;
+    let ahead = sar64(add64(mul_wide(cx, ax), mul_wide(cy, ay)), 30u);
+    // far < 2^31 (radius and range are at most a few metres), so far^2 fits 64 bits.
+    return lt64(add64(mul_wide(cx, cx), mul_wide(cy, cy)), mul_wide(far, far)) && ahead >= -o.radius;
+}
+
 fn sense(x: i32, y: i32, heading: u32) -> array<i32, 3> {
     let range = P.sensor_range;
     let reach = P.radius + range;
     let near_walls = x < reach || y < reach || WH.width - x < reach || WH.height - y < reach;
-    // The CPU twin keeps a list of the obstacles in reach; here each ray re-tests their boxes,
-    // since reading an obstacle at the same index in all invocations is much cheaper on lavapipe
-    // than reading it through a per-invocation list. The hits, and their order, are the same.
-    var near_any = false;
+    // Culling: nothing farther than `reach` from the centre can be hit within range.
+    var near = vec2<u32>(0u, 0u);
     for (var i = 0u; i < WH.obstacle_count; i = i + 1u) {
-        near_any = near_any || box_near(obstacles[WH.first_obstacle + i], x, y, reach);
+        if (box_near(obstacles[WH.first_obstacle + i], x, y, reach)) {
+            near = with_member(near, i);
+        }
     }
     var readings = array<i32, 3>(range, range, range);
-    if (!near_walls && !near_any) {
+    if (!near_walls && near.x == 0u && near.y == 0u) {
         return readings;
     }
-    // The sensors' rays as one loop (sensor s, ray r), so that its body exists once.
-    var bests = array<Hit, 3>(Hit(range, Q30), Hit(range, Q30), Hit(range, Q30));
-    var best = Hit(range, Q30);
-    var s = 0u;
-    var r = 0u;
-    var px = 0;
-    var py = 0;
-    var axis = 0u;
-    for (var k = 0u; k < 3u * P.rays; k = k + 1u) {
-        if (r == 0u) {
-            axis = heading + P.sensor_angle[s];
-            px = x + mul_q30(P.radius, cos_turn(axis));
-            py = y + mul_q30(P.radius, sin_turn(axis));
-            best = Hit(range, Q30);
-        }
-        let angle = axis + P.ray_angle[r];
-        let dx = cos_turn(angle);
-        let dy = sin_turn(angle);
-        if (near_walls) {
-            best = hit_walls(px, py, dx, dy, best);
-        }
-        for (var j = 0u; j < WH.obstacle_count; j = j + 1u) {
-            let o = obstacles[WH.first_obstacle + j];
-            if (!box_near(o, x, y, reach)) {
-                continue;
-            }
-            if (HAS_POLYGONS && (!HAS_CIRCLES || o.kind != OBSTACLE_CIRCLE)) {
-                best = hit_polygon(o, px, py, dx, dy, best);
-            } else if (HAS_CIRCLES) {
-                best = hit_circle(o, px, py, dx, dy, best);
+    for (var s = 0u; s < 3u; s = s + 1u) {
+        let axis = heading + P.sensor_angle[s];
+        let ax = cos_turn(axis);
+        let ay = sin_turn(axis);
+        let px = x + mul_q30(P.radius, ax);
+        let py = y + mul_q30(P.radius, ay);
+        // This sensor's obstacles, circles and polygons apart so that each loop below runs the
+        // code of one kind only.
+        var circles = vec2<u32>(0u, 0u);
+        var polygons = vec2<u32>(0u, 0u);
+        for (var word = 0u; word < SET_WORDS; word = word + 1u) {
+            var bits = near[word];
+            loop {
+                if (bits == 0u) {
+                    break;
+                }
+                let i = word * 32u + firstTrailingBit(bits);
+                bits = bits & (bits - 1u);
+                let o = obstacles[WH.first_obstacle + i];
+                if (o.kind != OBSTACLE_CIRCLE) {
+                    polygons = with_member(polygons, i);
+                } else if (circle_in_cone(o, px, py, ax, ay, range)) {
+                    circles = with_member(circles, i);
+                }
             }
         }
-        r = r + 1u;
-        if (r == P.rays) {
-            bests[s] = best;
-            r = 0u;
-            s = s + 1u;
+        var best = Hit(range, Q30);
+        for (var r = 0u; r < P.rays; r = r + 1u) {
+            let angle = axis + P.ray_angle[r];
+            let dx = cos_turn(angle);
+            let dy = sin_turn(angle);
+            if (near_walls) {
+                best = hit_walls(px, py, dx, dy, best);
+            }
+            for (var word = 0u; HAS_CIRCLES && word < SET_WORDS; word = word + 1u) {
+                var bits = circles[word];
+                loop {
+                    if (bits == 0u) {
+                        break;
+                    }
+                    let i = word * 32u + firstTrailingBit(bits);
+                    bits = bits & (bits - 1u);
+                    best = hit_circle(obstacles[WH.first_obstacle + i], px, py, dx, dy, best);
+                }
+            }
+            for (var word = 0u; HAS_POLYGONS && word < SET_WORDS; word = word + 1u) {
+                var bits = polygons[word];
+                loop {
+                    if (bits == 0u) {
+                        break;
+                    }
+                    let i = word * 32u + firstTrailingBit(bits);
+                    bits = bits & (bits - 1u);
+                    best = hit_polygon(obstacles[WH.first_obstacle + i], px, py, dx, dy, best);
+                }
+            }
         }
+        readings[s] = div_q30(best.num, best.den);
     }
-    readings[0] = div_q30(bests[0].num, bests[0].den);
-    readings[1] = div_q30(bests[1].num, bests[1].den);
-    readings[2] = div_q30(bests[2].num, bests[2].den);
     return readings;
 }
-

@@ -192,7 +192,6 @@ fn advance(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     INST = instances[index];
     P = params[INST.params];
-    WH = worlds[dispatch.world];
     var made = 0u;
     loop {
         if ((S.flags & STATE_DONE) != 0u || made == dispatch.budget) {

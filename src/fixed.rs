@@ -149,12 +149,16 @@ pub fn sin_turn(sin: &[i32], angle: u32) -> i32 {
     let index = angle.wrapping_add(1 << 17) >> 18;
     let k = (index & (SIN_QUARTER - 1)) as usize;
     let quadrant = index >> 12;
-    let mirror = SIN_QUARTER as usize - k;
-    match quadrant {
-        0 => sin[k],
-        1 => sin[mirror],
-        2 => -sin[k],
-        _ => -sin[mirror],
+    // Quadrants 1 and 3 read the wave backwards, 2 and 3 negate it.
+    let v = sin[if quadrant & 1 == 1 {
+        SIN_QUARTER as usize - k
+    } else {
+        k
+    }];
+    if quadrant >= 2 {
+        -v
+    } else {
+        v
     }
 }
 

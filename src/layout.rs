@@ -11,6 +11,10 @@ pub const LOG_MOVES: u32 = 2048;
 pub const LOG_WORDS: usize = (LOG_MOVES / 16) as usize;
 /// The most obstacles a world may hold.
 pub const MAX_OBSTACLES: usize = 64;
+// The shaders hold sets of a world's obstacles in two words (`SET_WORDS`).
+const _: () = assert!(MAX_OBSTACLES <= 64);
+/// The most edges one world has: the size of the shaders' edge array.
+pub const MAX_WORLD_EDGES: usize = MAX_OBSTACLES * MAX_POLYGON_VERTICES;
 /// The most vertices a polygon may keep after dropping repeated and collinear ones.
 pub const MAX_POLYGON_VERTICES: usize = 16;
 /// The most rays per sensor.
@@ -121,7 +125,11 @@ pub struct WorldHeader {
     pub target_y: i32,
     pub first_obstacle: u32,
     pub obstacle_count: u32,
-    pub _pad: [u32; 3],
+    // Single words, not an array: the shaders read this struct as a uniform, whose arrays
+    // need 16-byte strides. The same holds for `Obstacle` and `Edge`.
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
 }
 
 /// `Obstacle::kind` values.
@@ -138,7 +146,8 @@ pub struct Obstacle {
     pub radius: i32,
     pub cx: i32,
     pub cy: i32,
-    pub _pad: [u32; 2],
+    pub _pad0: u32,
+    pub _pad1: u32,
     pub min_x: i32,
     pub min_y: i32,
     pub max_x: i32,
@@ -156,7 +165,8 @@ pub struct Edge {
     pub ay: i32,
     pub ex: i32,
     pub ey: i32,
-    pub _pad: [u32; 2],
+    pub _pad0: u32,
+    pub _pad1: u32,
 }
 
 /// What a batch runs: a seed in a world with a parameter set.

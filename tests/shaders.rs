@@ -127,7 +127,9 @@ fn shared_structs_match_src_layout() {
             target_y,
             first_obstacle,
             obstacle_count,
-            _pad,
+            _pad0,
+            _pad1,
+            _pad2,
         }
     );
     check_layout!(
@@ -139,7 +141,8 @@ fn shared_structs_match_src_layout() {
             radius,
             cx,
             cy,
-            _pad,
+            _pad0,
+            _pad1,
             min_x,
             min_y,
             max_x,
@@ -155,7 +158,8 @@ fn shared_structs_match_src_layout() {
             ay,
             ex,
             ey,
-            _pad
+            _pad0,
+            _pad1
         }
     );
     check_layout!(

@@ -88,7 +88,6 @@ pub fn edge_contact(e: &Edge, x: i32, y: i32, r: i32) -> u32 {
 pub fn disc_meets_polygon(scene: &Scene, o: &Obstacle, x: i32, y: i32, r: i32) -> bool {
     let mut touch = false;
     let mut outside = false;
-    // The shader unrolls this loop (MAX_POLYGON_VERTICES guarded calls) to keep its loop count low.
     for k in 0..o.edge_count {
         let contact = edge_contact(&scene.edges[(o.first_edge + k) as usize], x, y, r);
         touch |= contact == EDGE_TOUCH;
@@ -97,14 +96,20 @@ pub fn disc_meets_polygon(scene: &Scene, o: &Obstacle, x: i32, y: i32, r: i32) -
     touch || !outside
 }
 
+/// Whether a disc of radius `r` at `(x, y)` overlaps a circle.
+#[inline(always)]
+pub fn disc_meets_circle(o: &Obstacle, x: i32, y: i32, r: i32) -> bool {
+    let cx = x - o.cx;
+    let cy = y - o.cy;
+    let reach = o.radius + r;
+    mul_wide(cx, cx) + mul_wide(cy, cy) < mul_wide(reach, reach)
+}
+
 /// Whether a disc of radius `r` at `(x, y)` overlaps an obstacle.
 #[inline(always)]
 pub fn disc_meets_obstacle(scene: &Scene, o: &Obstacle, x: i32, y: i32, r: i32) -> bool {
     if o.kind == OBSTACLE_CIRCLE {
-        let cx = x - o.cx;
-        let cy = y - o.cy;
-        let reach = o.radius + r;
-        mul_wide(cx, cx) + mul_wide(cy, cy) < mul_wide(reach, reach)
+        disc_meets_circle(o, x, y, r)
     } else {
         disc_meets_polygon(scene, o, x, y, r)
     }

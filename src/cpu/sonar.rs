@@ -144,7 +144,6 @@ fn hit_polygon(scene: &Scene, o: &Obstacle, px: i32, py: i32, dx: i32, dy: i32, 
         has_exit: false,
         miss: false,
     };
-    // The shader unrolls this loop (MAX_POLYGON_VERTICES guarded calls) to keep its loop count low.
     for k in 0..o.edge_count {
         c = clip_edge(c, &scene.edges[(o.first_edge + k) as usize], px, py, dx, dy);
     }
@@ -187,8 +186,7 @@ pub fn sense(scene: &Scene, x: i32, y: i32, heading: u32) -> [i32; 3] {
             den: Q30,
         };
         // This sensor's obstacles: a circle out of range, or wholly behind the sensor, cannot
-        // be hit by a ray of a cone narrower than 180 degrees. (The shader tests every
-        // obstacle of the robot's reach instead; the hits are the same.)
+        // be hit by a ray of a cone narrower than 180 degrees (`circle_in_cone` of the shader).
         let (ax, ay) = (cos_turn(scene.sin, axis), sin_turn(scene.sin, axis));
         let mut mine = [0u32; MAX_OBSTACLES];
         let mut mine_count = 0usize;

@@ -3,10 +3,12 @@
 //! lavapipe silently ends every loop of an invocation after 65,535 iterations in total
 //! (GPU-NOTES), so each dispatch runs a bounded number of steps per instance, chosen from the
 //! worst case of one step. The counts below follow the loops of `shaders/` one by one; the
-//! polygon edges, square roots and divisions there are unrolled and count nothing.
+//! square roots and divisions there are unrolled and count nothing.
 
 use crate::fixed::CORDIC_STEPS;
-use crate::layout::{FixedParams, State, TraceEntry, TrialRecord, WorldHeader, LOG_MOVES};
+use crate::layout::{
+    FixedParams, Obstacle, State, TraceEntry, TrialRecord, WorldHeader, LOG_MOVES, OBSTACLE_CIRCLE,
+};
 
 /// The loop iterations one dispatch may spend per invocation: well below 65,535.
 pub const LOOP_ALLOWANCE: u64 = 60_000;
@@ -31,19 +33,38 @@ fn retreat_moves(p: &FixedParams) -> u64 {
         .min(LOG_MOVES as u64)
 }
 
-/// The loop iterations of one step (a decision, or the end of a trial) in the worst case.
-pub fn step_iterations(world: &WorldHeader, p: &FixedParams) -> u64 {
+/// The iterations of a loop over a set of obstacles (`SET_WORDS` = 2 words) that holds `k`:
+/// the word loop, one per member, and one more per word to find it empty.
+fn set_loop(k: u64) -> u64 {
+    2 + k + 2
+}
+
+/// The loop iterations of one step (a decision, or the end of a trial) in the worst case,
+/// every obstacle of the world in reach.
+pub fn step_iterations(world: &WorldHeader, obstacles: &[Obstacle], p: &FixedParams) -> u64 {
     let n = world.obstacle_count as u64;
+    let circles = obstacles
+        .iter()
+        .filter(|o| o.kind == OBSTACLE_CIRCLE)
+        .count() as u64;
+    let polygons = n - circles;
+    // A polygon's edge loop, and the check that ends it.
+    let edges: u64 = obstacles
+        .iter()
+        .filter(|o| o.kind != OBSTACLE_CIRCLE)
+        .map(|o| o.edge_count as u64 + 1)
+        .sum();
     let rays = p.rays as u64;
-    // sense(): the reach test of every obstacle, the sensors' rays, and every obstacle for
-    // each ray.
-    let sense = n + 3 * rays + 3 * rays * n;
+    // sense(): the reach test of every obstacle; per sensor, the sorting of the obstacles in
+    // reach, then per ray the circles and the polygons (with their edges).
+    let ray = 1 + set_loop(circles) + set_loop(polygons) + edges;
+    let sense = n + 3 * (1 + set_loop(n) + rays * ray);
     // sense_here(): sense() and the CORDIC of the rotational difference.
     let look = sense + CORDIC_STEPS as u64;
     // recall(): two output sums of 7 terms.
     let recall = 14;
-    // collides(): the obstacle loop.
-    let collide = n;
+    // collides(): the obstacle loop, then the polygons in reach (with their edges).
+    let collide = n + set_loop(polygons) + edges;
     // build_weights(): 8 slots of 7 components each (and the slot loop itself).
     let build = 8 * 8;
     // memorise(): the worse of corrective (a recall, then 8 rounds of a recall and two 7-term
@@ -60,11 +81,13 @@ pub fn step_iterations(world: &WorldHeader, p: &FixedParams) -> u64 {
 }
 
 /// Steps per dispatch for a batch: the allowance over the worst step of any of its
-/// (world, parameters) pairs.
-pub fn steps_per_dispatch(pairs: impl IntoIterator<Item = (WorldHeader, FixedParams)>) -> u32 {
+/// (world, its obstacles, parameters) triples.
+pub fn steps_per_dispatch<'a>(
+    pairs: impl IntoIterator<Item = (WorldHeader, &'a [Obstacle], FixedParams)>,
+) -> u32 {
     let worst = pairs
         .into_iter()
-        .map(|(w, p)| step_iterations(&w, &p))
+        .map(|(w, o, p)| step_iterations(&w, o, &p))
         .max()
         .unwrap_or(1)
         .max(1);

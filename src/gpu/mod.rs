@@ -6,7 +6,9 @@ pub mod budget;
 
 use crate::batch::{Compiled, Outcome};
 use crate::error::{Error, Result};
-use crate::layout::{Instance, TraceEntry, TrialRecord};
+use crate::layout::{
+    Edge, Instance, Obstacle, TraceEntry, TrialRecord, WorldHeader, MAX_OBSTACLES, MAX_WORLD_EDGES,
+};
 use crate::progress::Progress;
 use bytemuck::{Pod, Zeroable};
 use std::collections::HashMap;
@@ -59,8 +61,7 @@ struct Dispatch {
     budget: u32,
     stride: u32,
     trace_capacity: u32,
-    world: u32,
-    _pad: [u32; 3],
+    _pad: [u32; 4],
 }
 
 const _: () = assert!(std::mem::size_of::<Status>() == 16);
@@ -180,20 +181,22 @@ fn gpu_err(what: &str, e: impl std::fmt::Display) -> Error {
     Error::Gpu(format!("{what}: {e}"))
 }
 
-/// The bindings of `shaders/bindings.wgsl`: six read-only and four read-write storage buffers,
-/// then the dispatch's uniform.
+/// The tables' words as the shaders' uniform array holds them: whole vec4s.
+const TABLE_VEC4S: usize = 1032;
+
+/// The bindings of `shaders/bindings.wgsl`: the world, its obstacles, its edges (uniform),
+/// the parameters (read-only storage), the tables (uniform), the instances (read-only), the
+/// states, records, traces and status (read-write), then the dispatch's uniform.
 fn layout_entries() -> Vec<wgpu::BindGroupLayoutEntry> {
     (0..11u32)
         .map(|binding| wgpu::BindGroupLayoutEntry {
             binding,
             visibility: wgpu::ShaderStages::COMPUTE,
             ty: wgpu::BindingType::Buffer {
-                ty: if binding == 10 {
-                    wgpu::BufferBindingType::Uniform
-                } else {
-                    wgpu::BufferBindingType::Storage {
-                        read_only: binding < 6,
-                    }
+                ty: match binding {
+                    0 | 1 | 2 | 4 | 10 => wgpu::BufferBindingType::Uniform,
+                    3 | 5 => wgpu::BufferBindingType::Storage { read_only: true },
+                    _ => wgpu::BufferBindingType::Storage { read_only: false },
                 },
                 has_dynamic_offset: false,
                 min_binding_size: None,
@@ -201,6 +204,24 @@ fn layout_entries() -> Vec<wgpu::BindGroupLayoutEntry> {
             count: None,
         })
         .collect()
+}
+
+/// One world as the shaders bind it: its header, and its obstacles and edges numbered from 0
+/// and padded to the uniform arrays' fixed sizes.
+fn world_uniforms(compiled: &Compiled, world: u32) -> (WorldHeader, Vec<Obstacle>, Vec<Edge>) {
+    let mut header = compiled.worlds[world as usize];
+    let first = header.first_obstacle as usize;
+    let mut obstacles = compiled.obstacles[first..first + header.obstacle_count as usize].to_vec();
+    let mut edges = Vec::new();
+    for o in &mut obstacles {
+        let from = o.first_edge as usize;
+        o.first_edge = edges.len() as u32;
+        edges.extend_from_slice(&compiled.edges[from..from + o.edge_count as usize]);
+    }
+    header.first_obstacle = 0;
+    obstacles.resize(MAX_OBSTACLES, Obstacle::zeroed());
+    edges.resize(MAX_WORLD_EDGES, Edge::zeroed());
+    (header, obstacles, edges)
 }
 
 impl Gpu {
@@ -346,6 +367,15 @@ impl Gpu {
             })
     }
 
+    fn uniform<T: Pod>(&self, label: &str, data: &[T]) -> wgpu::Buffer {
+        self.device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents: bytemuck::cast_slice(data),
+                usage: wgpu::BufferUsages::UNIFORM,
+            })
+    }
+
     fn zeroed(&self, label: &str, size: u64, usage: wgpu::BufferUsages) -> wgpu::Buffer {
         self.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some(label),
@@ -423,7 +453,12 @@ impl Gpu {
             .map(|i| (i.world, i.params))
             .collect::<std::collections::HashSet<_>>()
             .into_iter()
-            .map(|(w, p)| (compiled.worlds[w as usize], compiled.params[p as usize]));
+            .map(|(w, p)| {
+                let world = compiled.worlds[w as usize];
+                let first = world.first_obstacle as usize;
+                let obstacles = &compiled.obstacles[first..first + world.obstacle_count as usize];
+                (world, obstacles, compiled.params[p as usize])
+            });
         let mut steps = budget::steps_per_dispatch(pairs);
         if let Some(s) = split.steps_per_dispatch {
             steps = steps.min(s.max(1));
@@ -462,12 +497,10 @@ impl Gpu {
         let pipeline_seconds = building.elapsed().as_secs_f64();
         let mut table_words: Vec<u32> = compiled.tables.sin.iter().map(|&v| v as u32).collect();
         table_words.extend_from_slice(&compiled.tables.atan);
+        table_words.resize(TABLE_VEC4S * 4, 0);
         let none = wgpu::BufferUsages::empty();
-        let worlds = self.storage("worlds", &compiled.worlds, none);
-        let obstacles = self.storage("obstacles", &compiled.obstacles, none);
-        let edges = self.storage("edges", &compiled.edges, none);
         let params = self.storage("params", &compiled.params, none);
-        let tables = self.storage("tables", &table_words, none);
+        let tables = self.uniform("tables", &table_words);
 
         let mut records = vec![TrialRecord::default(); n * stride];
         let mut memories = if split.keep_memory {
@@ -494,6 +527,10 @@ impl Gpu {
             .collect();
         for (world, members) in chunks {
             let upload = Instant::now();
+            let (header, world_obstacles, world_edges) = world_uniforms(compiled, world);
+            let world_buf = self.uniform("world", &[header]);
+            let obstacles = self.uniform("obstacles", &world_obstacles);
+            let edges = self.uniform("edges", &world_edges);
             let count = members.len();
             let mut instances: Vec<Instance> =
                 members.iter().map(|&i| compiled.instances[i]).collect();
@@ -540,8 +577,7 @@ impl Gpu {
                 budget: steps,
                 stride: stride as u32,
                 trace_capacity: capacity as u32,
-                world,
-                _pad: [0; 3],
+                _pad: [0; 4],
             };
             let dispatch_buf = self
                 .device
@@ -551,7 +587,7 @@ impl Gpu {
                     usage: wgpu::BufferUsages::UNIFORM,
                 });
             let buffers = [
-                &worlds,
+                &world_buf,
                 &obstacles,
                 &edges,
                 &params,

@@ -231,7 +231,8 @@ fn polygon_edges(v: &[(i32, i32)]) -> Vec<Edge> {
                 ay,
                 ex,
                 ey,
-                _pad: [0; 2],
+                _pad0: 0,
+                _pad1: 0,
             }
         })
         .collect()
@@ -329,7 +330,8 @@ impl World {
                 radius: r,
                 cx,
                 cy,
-                _pad: [0; 2],
+                _pad0: 0,
+                _pad1: 0,
                 min_x: cx - r,
                 min_y: cy - r,
                 max_x: cx + r,
@@ -394,7 +396,8 @@ impl World {
                 radius: 0,
                 cx: 0,
                 cy: 0,
-                _pad: [0; 2],
+                _pad0: 0,
+                _pad1: 0,
                 min_x: v.iter().map(|p| p.0).min().unwrap_or(0),
                 min_y: v.iter().map(|p| p.1).min().unwrap_or(0),
                 max_x: v.iter().map(|p| p.0).max().unwrap_or(0),
@@ -414,7 +417,9 @@ impl World {
             target_y: metres_to_len(target.y),
             first_obstacle: 0,
             obstacle_count: obstacles.len() as u32,
-            _pad: [0; 3],
+            _pad0: 0,
+            _pad1: 0,
+            _pad2: 0,
         };
         let world = World {
             name: spec.name.unwrap_or_else(|| default_name.to_string()),
