@@ -35,6 +35,10 @@ enum Command {
     Check(CheckArgs),
     /// Measure decisions per second on each backend.
     Bench(crate::bench::BenchArgs),
+    /// Sweep parameters over a grid: every cell x seed as one batch, a summary per cell.
+    Sweep(SweepArgs),
+    /// Merge the shard folders of one sweep into the outputs of an unsharded run.
+    Merge(MergeArgs),
     /// Work with world files.
     World {
         #[command(subcommand)]
@@ -106,6 +110,57 @@ pub struct CheckArgs {
     set: Vec<String>,
 }
 
+#[derive(Args, Debug, Clone)]
+pub struct SweepArgs {
+    /// The sweep file (TOML: world, preset, grid, set, seeds, trials); the flags override it.
+    file: Option<PathBuf>,
+    /// A world file or shipped world name (repeatable: several make a `world` axis).
+    #[arg(long = "world")]
+    worlds: Vec<String>,
+    /// The preset of every cell, applied before every --set [default: default].
+    #[arg(long)]
+    preset: Option<String>,
+    /// A swept key: KEY=a,b,c (a list, or words), or KEY=LO:HI:STEP (inclusive); any
+    /// parameter, `world` or `preset` (repeatable; one replaces the file's of the same key).
+    #[arg(long = "grid", value_name = "KEY=SPEC")]
+    grid: Vec<String>,
+    /// Set a parameter in every cell, as KEY=VALUE (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    /// Seeds 0..N-1 in every cell [default: 100].
+    #[arg(long)]
+    seeds: Option<u32>,
+    /// Trials per instance (the same as --set trials=N).
+    #[arg(long)]
+    trials: Option<u32>,
+    /// Where to run: a GPU adapter if there is one (auto), the CPU path, or the GPU.
+    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+    backend: BackendChoice,
+    /// The output folder; a rerun into it skips the finished cells.
+    #[arg(long, default_value = "out/sweep")]
+    out: PathBuf,
+    /// Run only the cells whose index is I modulo N, into OUT/shard-I-of-N/.
+    #[arg(long, value_name = "I/N")]
+    shard: Option<String>,
+    /// Instances per part, each part's results written as it completes (default: the GPU's
+    /// memory budget, or 1,024 on the CPU).
+    #[arg(long, value_name = "N")]
+    chunk: Option<usize>,
+    /// Worker threads of the CPU path (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct MergeArgs {
+    /// The shard folders (OUT/shard-I-of-N) of one sweep.
+    #[arg(required = true)]
+    dirs: Vec<PathBuf>,
+    /// Where to write the merged cells.csv, trials.csv and manifest.json.
+    #[arg(long)]
+    out: PathBuf,
+}
+
 /// Parses the arguments and runs the command. Errors are for the caller to print.
 pub fn run() -> Result<ExitCode> {
     let cli = Cli::parse();
@@ -117,6 +172,17 @@ pub fn run() -> Result<ExitCode> {
         }
         Some(Command::Check(args)) => check_command(&args),
         Some(Command::Bench(args)) => crate::bench::bench_command(&args),
+        Some(Command::Sweep(args)) => sweep_command(&args),
+        Some(Command::Merge(args)) => {
+            let table = crate::sweep::merge(&args.dirs, &args.out)?;
+            print!("{table}");
+            println!(
+                "merged {} shard folders into {}",
+                args.dirs.len(),
+                args.out.display()
+            );
+            Ok(ExitCode::SUCCESS)
+        }
         Some(Command::World {
             command: WorldCommand::Check { file, radius },
         }) => {
@@ -365,5 +431,67 @@ fn check_command(args: &CheckArgs) -> Result<ExitCode> {
             println!("{diff}");
             Ok(ExitCode::from(1))
         }
+    }
+}
+
+fn sweep_command(args: &SweepArgs) -> Result<ExitCode> {
+    use crate::sweep::{Definition, Options, Overrides, Plan, Shard};
+    let flags = Overrides {
+        worlds: args.worlds.clone(),
+        preset: args.preset.clone(),
+        grid: args.grid.clone(),
+        sets: args.set.clone(),
+        seeds: args.seeds,
+        trials: args.trials,
+    };
+    let definition = Definition::build(args.file.as_deref(), &flags)?;
+    let plan = Plan::new(&definition)?;
+    let shard = args.shard.as_deref().map(Shard::parse).transpose()?;
+    if args.chunk == Some(0) {
+        return Err(Error::Flag {
+            flag: "--chunk".into(),
+            reason: "must be at least 1".into(),
+        }
+        .into());
+    }
+    set_threads(args.threads)?;
+    crate::sweep::stop_on_ctrl_c();
+    let report = crate::sweep::run(
+        &plan,
+        &Options {
+            out: args.out.clone(),
+            shard,
+            backend: args.backend,
+            chunk: args.chunk,
+            stop_after: None,
+            progress: true,
+        },
+    )?;
+    println!(
+        "amnav sweep: {} cells{} x {} seeds",
+        report.cells,
+        shard
+            .map(|s| format!(" (shard {}/{} of {})", s.index, s.count, plan.cells.len()))
+            .unwrap_or_default(),
+        definition.seeds
+    );
+    print!("{}", report.table);
+    println!(
+        "{} parts, {} GPU dispatches, {} cells done before; {} decisions in {:.2} s: {:.2}M decisions/s; wrote {}",
+        report.parts,
+        report.dispatches,
+        report.skipped,
+        report.decisions,
+        report.seconds,
+        report.decisions as f64 / report.seconds.max(1e-9) / 1e6,
+        report.dir.display()
+    );
+    if report.finished {
+        Ok(ExitCode::SUCCESS)
+    } else {
+        eprintln!(
+            "amnav sweep: stopped before every cell was done; rerun the same command to finish"
+        );
+        Ok(ExitCode::from(130))
     }
 }

@@ -30,6 +30,9 @@ pub enum Error {
     /// cannot fit the adapter's limits.
     #[error("GPU: {0}")]
     Gpu(String),
+    /// A sweep was refused: where (a flag, a file and line, an output folder) and why.
+    #[error("{place}: {reason}")]
+    Sweep { place: String, reason: String },
     /// A command-line flag was refused.
     #[error("{flag}: {reason}")]
     Flag { flag: String, reason: String },

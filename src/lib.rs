@@ -16,5 +16,6 @@ pub mod model;
 pub mod progress;
 pub mod report;
 pub mod rng;
+pub mod sweep;
 
 pub use error::{Error, Result};

@@ -44,6 +44,23 @@ pub fn quantile(sorted: &[f64], q: f64) -> Option<f64> {
     Some(sorted[lo] + (sorted[hi] - sorted[lo]) * (pos - lo as f64))
 }
 
+/// z of the two-sided 95% normal interval.
+const Z95: f64 = 1.959_963_984_540_054;
+
+/// The 95% Wilson score interval of `k` successes in `n` tries; `None` when `n` is 0.
+pub fn wilson(k: usize, n: usize) -> Option<(f64, f64)> {
+    if n == 0 {
+        return None;
+    }
+    let (k, n) = (k as f64, n as f64);
+    let p = k / n;
+    let z2 = Z95 * Z95;
+    let denominator = 1.0 + z2 / n;
+    let centre = (p + z2 / (2.0 * n)) / denominator;
+    let half = Z95 * (p * (1.0 - p) / n + z2 / (4.0 * n * n)).sqrt() / denominator;
+    Some(((centre - half).max(0.0), (centre + half).min(1.0)))
+}
+
 /// One trial over a set of instances.
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct TrialSummary {
@@ -148,6 +165,11 @@ pub fn summarise(
             p75: quantile(&gains, 0.75),
         },
     }
+}
+
+/// A value with `decimals` decimals for a CSV cell; empty when there is none.
+pub fn opt_fixed(v: Option<f64>, decimals: usize) -> String {
+    v.map(|v| format!("{v:.decimals$}")).unwrap_or_default()
 }
 
 fn opt(v: Option<f64>, decimals: usize) -> String {

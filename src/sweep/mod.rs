@@ -1,0 +1,551 @@
+//! Sweeps: a grid of parameter values times a number of seeds, run as one large batch split
+//! into parts by the memory budget, with a summary per cell.
+//!
+//! A sweep is a [`Definition`] (from a TOML file, flags, or both). Its cells are the Cartesian
+//! product of its axes, the first axis outermost; every cell runs the same seeds, so cells
+//! compare pair by pair. [`run`] writes each finished cell into `DIR/cells/` as it completes,
+//! then assembles `cells.csv` and `trials.csv` from those files in cell order, so a resumed,
+//! a sharded-and-merged and an uninterrupted sweep write the same bytes.
+
+pub mod grid;
+pub mod store;
+
+use crate::backend::{Backend, BackendChoice};
+use crate::batch::{Batch, Job};
+use crate::error::{Error, Result};
+use crate::gpu::Split;
+use crate::model::params::{Params, Preset};
+use crate::model::world::{embedded, World};
+use crate::progress::Progress;
+use crate::report::summarise;
+use grid::{parse_axis, Axis};
+use serde::Deserialize;
+use serde_json::json;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use store::{CellResult, Store};
+
+/// Instances per part on the CPU path, when `--chunk` is not given: a few seconds of work, so
+/// that an interrupted sweep loses little.
+pub const CPU_PART_INSTANCES: usize = 1024;
+
+/// What a sweep runs. Everything that changes its results is here; how and where it runs
+/// (backend, shard, output folder) is not.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Definition {
+    /// World files (or shipped world names); several make an implicit `world` axis.
+    pub worlds: Vec<String>,
+    pub preset: String,
+    pub axes: Vec<Axis>,
+    /// `KEY=VALUE` settings for every cell, applied after the preset and before the axes.
+    pub sets: Vec<String>,
+    pub seeds: u32,
+    pub trials: Option<u32>,
+}
+
+/// The sweep file: every key optional, so that flags can supply or override any of them.
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct SweepFile {
+    world: Option<OneOrMany>,
+    preset: Option<String>,
+    #[serde(default)]
+    grid: Vec<String>,
+    #[serde(default)]
+    set: Vec<String>,
+    seeds: Option<u32>,
+    trials: Option<u32>,
+}
+
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum OneOrMany {
+    One(String),
+    Many(Vec<String>),
+}
+
+/// What the flags give; each overrides the file's value.
+#[derive(Clone, Debug, Default)]
+pub struct Overrides {
+    pub worlds: Vec<String>,
+    pub preset: Option<String>,
+    pub grid: Vec<String>,
+    pub sets: Vec<String>,
+    pub seeds: Option<u32>,
+    pub trials: Option<u32>,
+}
+
+/// The line of byte offset `at` in `text`, from 1.
+fn line_of(text: &str, at: usize) -> usize {
+    text[..at.min(text.len())].matches('\n').count() + 1
+}
+
+impl Definition {
+    /// The definition of a sweep file (if any) with the flags applied over it.
+    pub fn build(file: Option<&Path>, flags: &Overrides) -> Result<Definition> {
+        let (spec, place) = match file {
+            Some(path) => {
+                let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
+                    path: path.to_path_buf(),
+                    source,
+                })?;
+                let spec: SweepFile = toml::from_str(&text).map_err(|e| Error::Sweep {
+                    place: match e.span() {
+                        Some(span) => format!("{}:{}", path.display(), line_of(&text, span.start)),
+                        None => path.display().to_string(),
+                    },
+                    reason: e.message().to_string(),
+                })?;
+                (spec, path.display().to_string())
+            }
+            None => (SweepFile::default(), String::new()),
+        };
+        let worlds = if !flags.worlds.is_empty() {
+            flags.worlds.clone()
+        } else {
+            match spec.world {
+                Some(OneOrMany::One(w)) => vec![w],
+                Some(OneOrMany::Many(w)) => w,
+                None => Vec::new(),
+            }
+        };
+        // The file's axes, then the flags': a flag's axis replaces the file's of the same key.
+        let mut axes: Vec<Axis> = Vec::new();
+        for (i, text) in spec.grid.iter().enumerate() {
+            axes.push(parse_axis(text, &format!("{place}: grid[{i}]"))?);
+        }
+        for text in &flags.grid {
+            let axis = parse_axis(text, "--grid")?;
+            match axes.iter_mut().find(|a| a.key == axis.key) {
+                Some(a) => *a = axis,
+                None => axes.push(axis),
+            }
+        }
+        for (i, a) in axes.iter().enumerate() {
+            if axes[..i].iter().any(|b| b.key == a.key) {
+                return Err(Error::Sweep {
+                    place: format!("{place}: grid[{i}]"),
+                    reason: format!("`{}` is swept twice", a.key),
+                });
+            }
+        }
+        let world_axis = axes.iter().any(|a| a.key == "world");
+        if world_axis && !worlds.is_empty() {
+            return Err(Error::Sweep {
+                place: "--world".into(),
+                reason: "the worlds are a grid axis already: give them either as `world` or as --grid world=...".into(),
+            });
+        }
+        if !world_axis && worlds.is_empty() {
+            return Err(Error::Sweep {
+                place: "--world".into(),
+                reason: "a sweep needs a world: --world FILE, `world = ...` in the sweep file, or --grid world=...".into(),
+            });
+        }
+        let mut sets = spec.set.clone();
+        sets.extend(flags.sets.iter().cloned());
+        let seeds = flags.seeds.or(spec.seeds).unwrap_or(100);
+        if seeds == 0 {
+            return Err(Error::Flag {
+                flag: "--seeds".into(),
+                reason: "must be at least 1".into(),
+            });
+        }
+        Ok(Definition {
+            worlds,
+            preset: flags
+                .preset
+                .clone()
+                .or(spec.preset)
+                .unwrap_or_else(|| "default".into()),
+            axes,
+            sets,
+            seeds,
+            trials: flags.trials.or(spec.trials),
+        })
+    }
+
+    /// The axes the cells span: several worlds without a `world` axis make one, first.
+    pub fn cell_axes(&self) -> Vec<Axis> {
+        let mut axes = self.axes.clone();
+        if self.worlds.len() > 1 {
+            axes.insert(
+                0,
+                Axis {
+                    key: "world".into(),
+                    spec: self.worlds.join(","),
+                    values: self.worlds.clone(),
+                },
+            );
+        }
+        axes
+    }
+}
+
+/// One cell: its index, its value on each axis, its world and its parameters.
+#[derive(Clone, Debug)]
+pub struct Cell {
+    pub index: usize,
+    pub values: Vec<String>,
+    pub world: usize,
+    pub preset: String,
+    pub params: Params,
+}
+
+/// A definition made concrete: its worlds loaded and its cells expanded and validated.
+#[derive(Clone, Debug)]
+pub struct Plan {
+    pub definition: Definition,
+    pub axes: Vec<Axis>,
+    pub worlds: Vec<World>,
+    /// How each world was named in the definition.
+    pub world_names: Vec<String>,
+    pub cells: Vec<Cell>,
+}
+
+/// A world by file, or by the name of a shipped world when no such file exists.
+pub fn load_world(name: &str) -> Result<World> {
+    let path = Path::new(name);
+    if !path.exists() {
+        if let Some(w) = embedded(name) {
+            return Ok(w);
+        }
+    }
+    World::load(path)
+}
+
+impl Plan {
+    pub fn new(definition: &Definition) -> Result<Plan> {
+        let axes = definition.cell_axes();
+        let mut world_names: Vec<String> = definition.worlds.clone();
+        if let Some(a) = axes.iter().find(|a| a.key == "world") {
+            world_names = a.values.clone();
+        }
+        world_names.dedup();
+        let worlds = world_names
+            .iter()
+            .map(|w| load_world(w))
+            .collect::<Result<Vec<_>>>()?;
+        let mut cells = Vec::new();
+        for (index, picks) in grid::expand(&axes).into_iter().enumerate() {
+            let values: Vec<String> = picks
+                .iter()
+                .zip(&axes)
+                .map(|(&i, a)| a.values[i].clone())
+                .collect();
+            let value_of = |key: &str| {
+                axes.iter()
+                    .position(|a| a.key == key)
+                    .map(|k| values[k].clone())
+            };
+            let preset = value_of("preset").unwrap_or_else(|| definition.preset.clone());
+            let world_name = value_of("world").unwrap_or_else(|| world_names[0].clone());
+            let world = world_names
+                .iter()
+                .position(|w| *w == world_name)
+                .unwrap_or(0);
+            let mut params = Params::preset(Preset::parse(&preset)?);
+            if let Some(t) = definition.trials {
+                params.set("trials", &t.to_string())?;
+            }
+            for pair in &definition.sets {
+                params.set_pair(pair)?;
+            }
+            for (a, v) in axes.iter().zip(&values) {
+                if a.key != "world" && a.key != "preset" {
+                    params.set(&a.key, v).map_err(|e| Error::Sweep {
+                        place: format!("cell {index} ({})", describe(&axes, &values)),
+                        reason: e.to_string(),
+                    })?;
+                }
+            }
+            params.validate().map_err(|e| Error::Sweep {
+                place: format!("cell {index} ({})", describe(&axes, &values)),
+                reason: e.to_string(),
+            })?;
+            worlds[world].check_start(params.radius)?;
+            cells.push(Cell {
+                index,
+                values,
+                world,
+                preset,
+                params,
+            });
+        }
+        Ok(Plan {
+            definition: definition.clone(),
+            axes,
+            worlds,
+            world_names,
+            cells,
+        })
+    }
+
+    /// The definition as JSON, with a fingerprint of each world's geometry: two runs with the
+    /// same JSON compute the same results.
+    pub fn definition_json(&self) -> serde_json::Value {
+        let d = &self.definition;
+        json!({
+            "worlds": self.world_names.iter().zip(&self.worlds).map(|(n, w)| json!({
+                "name": n,
+                "world": w.name,
+                "fingerprint": format!("{:08x}", world_fingerprint(w)),
+            })).collect::<Vec<_>>(),
+            "preset": d.preset,
+            "grid": d.axes.iter().map(|a| json!({
+                "key": a.key, "spec": a.spec, "values": a.values,
+            })).collect::<Vec<_>>(),
+            "set": d.sets,
+            "seeds": d.seeds,
+            "trials": d.trials,
+            "instances_per_cell": d.seeds,
+            "cells": self.cells.len(),
+        })
+    }
+
+    /// The cells as JSON: index and value per axis.
+    pub fn cells_json(&self) -> serde_json::Value {
+        serde_json::Value::Array(
+            self.cells
+                .iter()
+                .map(|c| {
+                    let mut m = serde_json::Map::new();
+                    m.insert("cell".into(), json!(c.index));
+                    for (a, v) in self.axes.iter().zip(&c.values) {
+                        m.insert(a.key.clone(), json!(v));
+                    }
+                    serde_json::Value::Object(m)
+                })
+                .collect(),
+        )
+    }
+}
+
+/// `key=value, ...` of a cell.
+fn describe(axes: &[Axis], values: &[String]) -> String {
+    axes.iter()
+        .zip(values)
+        .map(|(a, v)| format!("{}={v}", a.key))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// FNV-1a of a world's fixed-point geometry: what the engine reads of it.
+pub fn world_fingerprint(w: &World) -> u32 {
+    let mut h = crate::rng::Fnv1a::default();
+    h.write(bytemuck::bytes_of(&w.header));
+    h.write(bytemuck::cast_slice(&w.obstacles));
+    h.write(bytemuck::cast_slice(&w.edges));
+    h.finish()
+}
+
+/// `I/N`: this run does the cells whose index is I modulo N.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Shard {
+    pub index: usize,
+    pub count: usize,
+}
+
+impl Shard {
+    pub fn parse(text: &str) -> Result<Shard> {
+        let err = |reason: &str| Error::Flag {
+            flag: "--shard".into(),
+            reason: format!("`{text}`: {reason}"),
+        };
+        let (i, n) = text
+            .split_once('/')
+            .ok_or_else(|| err("write it as I/N, e.g. 0/4"))?;
+        let index: usize = i.trim().parse().map_err(|_| err("I is not a number"))?;
+        let count: usize = n.trim().parse().map_err(|_| err("N is not a number"))?;
+        if count == 0 {
+            return Err(err("N must be at least 1"));
+        }
+        if index >= count {
+            return Err(err("I must be below N (shards are numbered from 0)"));
+        }
+        Ok(Shard { index, count })
+    }
+
+    pub fn holds(&self, cell: usize) -> bool {
+        cell % self.count == self.index
+    }
+
+    /// The shard's own folder under the sweep's output folder.
+    pub fn folder(&self) -> String {
+        format!("shard-{}-of-{}", self.index, self.count)
+    }
+}
+
+/// How a sweep runs.
+#[derive(Clone, Debug)]
+pub struct Options {
+    pub out: PathBuf,
+    pub shard: Option<Shard>,
+    pub backend: BackendChoice,
+    /// Instances per part (default: the GPU's memory budget, or [`CPU_PART_INSTANCES`]).
+    pub chunk: Option<usize>,
+    /// Stop after this many parts, as an interruption would (for tests).
+    pub stop_after: Option<usize>,
+    /// Report progress on stderr.
+    pub progress: bool,
+}
+
+/// What a sweep run did.
+#[derive(Clone, Debug)]
+pub struct Report {
+    /// Where it wrote.
+    pub dir: PathBuf,
+    /// The cells of this run (its shard), and how many were already done before it.
+    pub cells: usize,
+    pub skipped: usize,
+    /// Whether every cell of this run is done.
+    pub finished: bool,
+    pub parts: usize,
+    pub dispatches: usize,
+    pub decisions: u64,
+    pub seconds: f64,
+    /// The printed table, best first.
+    pub table: String,
+}
+
+static STOP: AtomicBool = AtomicBool::new(false);
+
+/// Makes Ctrl-C stop a sweep after its current part instead of killing it.
+pub fn stop_on_ctrl_c() {
+    // A second handler cannot be set; the first one does the same.
+    let _ = ctrlc::set_handler(|| {
+        if STOP.swap(true, Ordering::SeqCst) {
+            // A second Ctrl-C stops at once; the finished cells are on disk already.
+            std::process::exit(130);
+        }
+        eprintln!("amnav sweep: stopping after the current part (Ctrl-C again to stop now)");
+    });
+}
+
+/// Runs the cells of `plan` that `options` selects and has not done yet.
+pub fn run(plan: &Plan, options: &Options) -> Result<Report> {
+    let dir = match options.shard {
+        Some(s) => options.out.join(s.folder()),
+        None => options.out.clone(),
+    };
+    let mine: Vec<&Cell> = plan
+        .cells
+        .iter()
+        .filter(|c| options.shard.is_none_or(|s| s.holds(c.index)))
+        .collect();
+    let store = Store::open(&dir, plan, options.shard)?;
+    let done = store.finished_cells()?;
+    let todo: Vec<&Cell> = mine
+        .iter()
+        .copied()
+        .filter(|c| !done.contains(&c.index))
+        .collect();
+    let backend = Backend::open(options.backend)?;
+    store.write_manifest(plan, options.shard, &backend, None)?;
+    let seeds = plan.definition.seeds as usize;
+    let part_instances = options.chunk.unwrap_or_else(|| match &backend {
+        Backend::Gpu(gpu) => {
+            let stride = plan
+                .cells
+                .iter()
+                .map(|c| c.params.trials as usize)
+                .max()
+                .unwrap_or(1);
+            gpu.chunk_instances(stride)
+        }
+        Backend::Cpu => CPU_PART_INSTANCES,
+    });
+    let cells_per_part = (part_instances / seeds).max(1);
+    let progress = if options.progress {
+        Progress::start(
+            &format!("amnav sweep ({})", backend.name()),
+            (todo.len() * seeds) as u64,
+        )
+    } else {
+        Progress::silent()
+    };
+    let mut report = Report {
+        dir: dir.clone(),
+        cells: mine.len(),
+        skipped: mine.len() - todo.len(),
+        finished: false,
+        parts: 0,
+        dispatches: 0,
+        decisions: 0,
+        seconds: 0.0,
+        table: String::new(),
+    };
+    let mut stopped = false;
+    for part in todo.chunks(cells_per_part) {
+        if STOP.load(Ordering::SeqCst) || options.stop_after.is_some_and(|k| report.parts >= k) {
+            stopped = true;
+            break;
+        }
+        let batch = Batch {
+            worlds: plan.worlds.clone(),
+            params: part.iter().map(|c| c.params.clone()).collect(),
+            jobs: part
+                .iter()
+                .enumerate()
+                .flat_map(|(p, c)| {
+                    (0..plan.definition.seeds).map(move |seed| Job {
+                        world: c.world,
+                        params: p,
+                        seed,
+                    })
+                })
+                .collect(),
+        };
+        let compiled = batch.compile()?;
+        let (outcome, stats) = backend.run(&compiled, &[], &progress, Split::default())?;
+        report.parts += 1;
+        report.dispatches += stats.map(|s| s.dispatches).unwrap_or(0);
+        report.decisions += outcome.decisions;
+        report.seconds += outcome.seconds;
+        for (p, cell) in part.iter().enumerate() {
+            let instances: Vec<usize> = (p * seeds..(p + 1) * seeds).collect();
+            let summary = summarise(
+                &outcome.records,
+                outcome.stride,
+                &instances,
+                cell.params.trials,
+            );
+            store.write_cell(&CellResult {
+                plan,
+                cell,
+                batch: &batch,
+                outcome: &outcome,
+                instances: &instances,
+                summary: &summary,
+            })?;
+        }
+    }
+    progress.finish();
+    let finished_now = store.finished_cells()?;
+    report.finished = !stopped && mine.iter().all(|c| finished_now.contains(&c.index));
+    let rate = report.decisions as f64 / report.seconds.max(1e-9);
+    store.write_manifest(
+        plan,
+        options.shard,
+        &backend,
+        Some(json!({
+            "finished": report.finished,
+            "parts": report.parts,
+            "dispatches": report.dispatches,
+            "decisions": report.decisions,
+            "seconds": report.seconds,
+            "decisions_per_second": rate,
+            "cells_done_before": report.skipped,
+        })),
+    )?;
+    let cells: Vec<usize> = mine.iter().map(|c| c.index).collect();
+    report.table = store.assemble(plan, &dir, &cells)?;
+    Ok(report)
+}
+
+/// Merges the shard folders `dirs` of one sweep into `out`: the `cells.csv` and `trials.csv`
+/// that one unsharded run writes. Refuses shards of different definitions, and missing or
+/// overlapping cells.
+pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<String> {
+    store::merge(dirs, out)
+}
