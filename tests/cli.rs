@@ -12,6 +12,10 @@ fn amnav(args: &[&str], dir: &Path) -> Output {
         .expect("the binary runs")
 }
 
+fn strs(v: &[String]) -> Vec<&str> {
+    v.iter().map(String::as_str).collect()
+}
+
 fn world(name: &str) -> String {
     format!("{}/worlds/{name}.toml", env!("CARGO_MANIFEST_DIR"))
 }
@@ -264,4 +268,87 @@ fn the_gpu_backend_writes_the_cpu_backends_bytes() {
         assert_eq!(summary["backend"]["name"], backend);
     }
     assert_eq!(csvs[0], csvs[1]);
+}
+
+#[test]
+fn sweep_and_merge_from_the_command_line() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("sweep");
+    let out = out.to_str().unwrap();
+    let args = |shard: Option<&str>| {
+        let mut a = vec![
+            "sweep",
+            "--world",
+            "sparse6",
+            "--grid",
+            "eta=0.1,0.2,0.3",
+            "--seeds",
+            "3",
+            "--trials",
+            "2",
+            "--set",
+            "max_decisions=200",
+            "--backend",
+            "cpu",
+            "--out",
+            out,
+        ];
+        if let Some(s) = shard {
+            a.extend(["--shard", s]);
+        }
+        a.into_iter().map(String::from).collect::<Vec<_>>()
+    };
+    let whole = args(None);
+    let o = amnav(&strs(&whole), tmp.path());
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let printed = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        printed.contains("amnav sweep: 3 cells x 3 seeds"),
+        "{printed}"
+    );
+    for f in ["cells.csv", "trials.csv", "manifest.json"] {
+        assert!(Path::new(out).join(f).exists(), "{f}");
+    }
+    let manifest: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(Path::new(out).join("manifest.json")).unwrap())
+            .unwrap();
+    assert_eq!(manifest["cells"].as_array().unwrap().len(), 3);
+    assert_eq!(manifest["runs"][0]["backend"]["name"], "cpu");
+    assert!(
+        manifest["runs"][0]["decisions_per_second"]
+            .as_f64()
+            .unwrap()
+            > 0.0
+    );
+    for i in 0..2 {
+        let o = amnav(&strs(&args(Some(&format!("{i}/2")))), tmp.path());
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let merged = tmp.path().join("merged");
+    let o = amnav(
+        &[
+            "merge",
+            &format!("{out}/shard-0-of-2"),
+            &format!("{out}/shard-1-of-2"),
+            "--out",
+            merged.to_str().unwrap(),
+        ],
+        tmp.path(),
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in ["cells.csv", "trials.csv"] {
+        assert_eq!(
+            std::fs::read(Path::new(out).join(f)).unwrap(),
+            std::fs::read(merged.join(f)).unwrap(),
+            "{f}"
+        );
+    }
+    // A bad grid names the flag and the reason, and exits 2.
+    let o = amnav(
+        &["sweep", "--world", "sparse6", "--grid", "eta=1:0:0.1"],
+        tmp.path(),
+    );
+    assert_eq!(o.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("--grid: `eta=1:0:0.1`: HI is below LO"), "{e}");
 }
