@@ -39,6 +39,14 @@ enum Command {
     Sweep(SweepArgs),
     /// Merge the shard folders of one sweep into the outputs of an unsharded run.
     Merge(MergeArgs),
+    /// Redraw every picture of a finished run folder, without running anything.
+    Render {
+        /// The run folder (holding summary.json).
+        dir: PathBuf,
+        /// Pixels on the long side of each picture.
+        #[arg(long, default_value_t = crate::render::DEFAULT_IMAGE_SIZE)]
+        image_size: u32,
+    },
     /// Work with world files.
     World {
         #[command(subcommand)]
@@ -89,6 +97,12 @@ pub struct RunArgs {
     /// Worker threads of the CPU path (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
+    /// Draw the run's pictures into OUT/ (tracing the first instance for them).
+    #[arg(long)]
+    render: bool,
+    /// Pixels on the long side of each picture.
+    #[arg(long, default_value_t = crate::render::DEFAULT_IMAGE_SIZE)]
+    image_size: u32,
 }
 
 #[derive(Args, Debug, Clone)]
@@ -173,6 +187,12 @@ pub fn run() -> Result<ExitCode> {
         Some(Command::Check(args)) => check_command(&args),
         Some(Command::Bench(args)) => crate::bench::bench_command(&args),
         Some(Command::Sweep(args)) => sweep_command(&args),
+        Some(Command::Render { dir, image_size }) => {
+            check_image_size(image_size)?;
+            let written = crate::render::render_run(&dir, image_size)?;
+            println!("drew {} pictures into {}", written.len(), dir.display());
+            Ok(ExitCode::SUCCESS)
+        }
         Some(Command::Merge(args)) => {
             let table = crate::sweep::merge(&args.dirs, &args.out)?;
             print!("{table}");
@@ -207,8 +227,20 @@ fn demo() -> Result<ExitCode> {
         trace: 1,
         backend: BackendChoice::Auto,
         threads: None,
+        render: true,
+        image_size: crate::render::DEFAULT_IMAGE_SIZE,
     };
     run_command(world, &args)
+}
+
+fn check_image_size(size: u32) -> crate::Result<()> {
+    if !(200..=8000).contains(&size) {
+        return Err(Error::Flag {
+            flag: "--image-size".into(),
+            reason: format!("{size} is outside 200 to 8000 pixels"),
+        });
+    }
+    Ok(())
 }
 
 /// The parameters of a run: the preset, then --trials, then each --set in order.
@@ -250,10 +282,19 @@ fn run_command(world: World, args: &RunArgs) -> Result<ExitCode> {
         (None, None) => (0..1000).collect(),
     };
     set_threads(args.threads)?;
+    if args.render {
+        check_image_size(args.image_size)?;
+    }
     let batch = Batch::seeds(world, params.clone(), seeds.iter().copied());
     let compiled = batch.compile()?;
     let backend = Backend::open(args.backend)?;
-    let trace: Vec<usize> = (0..args.trace.min(seeds.len())).collect();
+    // The pictures need the first instance's trace.
+    let traced = if args.render {
+        args.trace.max(1)
+    } else {
+        args.trace
+    };
+    let trace: Vec<usize> = (0..traced.min(seeds.len())).collect();
 
     let progress = Progress::start(
         &format!("amnav run ({})", backend.name()),
@@ -286,6 +327,10 @@ fn run_command(world: World, args: &RunArgs) -> Result<ExitCode> {
         }
     );
     print!("{}", table(&summary));
+    if args.render {
+        let written = crate::render::render_run(&args.out, args.image_size)?;
+        println!("drew {} pictures", written.len());
+    }
     println!(
         "{} decisions in {:.2} s: {:.2}M decisions/s on {}; wrote {}",
         outcome.decisions,
@@ -350,6 +395,7 @@ fn write_run(
         "decisions_per_second": outcome.decisions as f64 / outcome.seconds.max(1e-9),
     });
     write_atomic(&out.join("trials.csv"), &trials_csv(batch, outcome)?)?;
+    write_atomic(&out.join("world.toml"), world.text.as_bytes())?;
     let mut text = serde_json::to_string_pretty(&doc)?;
     text.push('\n');
     write_atomic(&out.join("summary.json"), text.as_bytes())?;

@@ -33,6 +33,9 @@ pub enum Error {
     /// A sweep was refused: where (a flag, a file and line, an output folder) and why.
     #[error("{place}: {reason}")]
     Sweep { place: String, reason: String },
+    /// A figure could not be drawn.
+    #[error("drawing {file}: {reason}")]
+    Render { file: String, reason: String },
     /// A command-line flag was refused.
     #[error("{flag}: {reason}")]
     Flag { flag: String, reason: String },

@@ -14,6 +14,7 @@ pub mod gpu;
 pub mod layout;
 pub mod model;
 pub mod progress;
+pub mod render;
 pub mod report;
 pub mod rng;
 pub mod sweep;

@@ -118,6 +118,8 @@ pub struct World {
     pub obstacles: Vec<Obstacle>,
     /// The polygon edges; `Obstacle::first_edge` indexes this list.
     pub edges: Vec<Edge>,
+    /// The file's text, so that a run folder can keep a copy.
+    pub text: String,
     start_line: usize,
 }
 
@@ -432,6 +434,7 @@ impl World {
             header,
             obstacles,
             edges,
+            text: text.to_string(),
             start_line: line_of(text, start_span),
         };
         for (o, span) in world.obstacles.iter().zip(spans) {

@@ -1,0 +1,436 @@
+//! Labelled figures drawn with plotters and the embedded DejaVu Sans, so that nothing depends
+//! on the fonts of the machine: one instance's paths (the paper's Fig. 8), its distance,
+//! rotational difference and wheel speeds against the decision number (Figs. 9-12), and the
+//! learning curve over all instances.
+
+use super::{TraceRow, TrialRow};
+use crate::error::{Error, Result};
+use crate::model::world::{Shape, World};
+use crate::report::write_atomic;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+
+/// The family every figure's text uses; registered once from the embedded font.
+const FONT: &str = "sans-serif";
+
+fn register_font() -> Result<()> {
+    static REGISTERED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    let ok = *REGISTERED.get_or_init(|| {
+        plotters::style::register_font(FONT, FontStyle::Normal, dejavu::sans::regular()).is_ok()
+            && plotters::style::register_font(FONT, FontStyle::Bold, dejavu::sans::bold()).is_ok()
+    });
+    if ok {
+        Ok(())
+    } else {
+        Err(Error::Render {
+            file: "a figure".into(),
+            reason: "the embedded font does not load".into(),
+        })
+    }
+}
+
+/// One colour per trial, distinct in print and for the common colour blindnesses (Okabe-Ito).
+pub fn trial_colour(trial: usize) -> RGBColor {
+    const C: [RGBColor; 7] = [
+        RGBColor(0, 114, 178),
+        RGBColor(213, 94, 0),
+        RGBColor(0, 158, 115),
+        RGBColor(204, 121, 167),
+        RGBColor(230, 159, 0),
+        RGBColor(86, 180, 233),
+        RGBColor(0, 0, 0),
+    ];
+    C[trial % C.len()]
+}
+
+fn draw_err(path: &Path, e: impl std::fmt::Display) -> Error {
+    Error::Render {
+        file: path.display().to_string(),
+        reason: e.to_string(),
+    }
+}
+
+/// Draws into an RGB buffer of `(w, h)` pixels with `draw`, then writes it as a PNG through a
+/// temporary file.
+pub fn png<F>(path: &Path, (w, h): (u32, u32), draw: F) -> Result<()>
+where
+    F: FnOnce(&DrawingArea<BitMapBackend, Shift>) -> std::result::Result<(), String>,
+{
+    register_font()?;
+    let mut buf = vec![255u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
+        draw(&root).map_err(|e| draw_err(path, e))?;
+        root.present().map_err(|e| draw_err(path, e))?;
+    }
+    write_atomic(path, &encode_rgb(path, &buf, w, h)?)
+}
+
+/// PNG bytes of an RGB buffer.
+pub fn encode_rgb(path: &Path, rgb: &[u8], w: u32, h: u32) -> Result<Vec<u8>> {
+    let mut bytes = Vec::new();
+    image::ImageEncoder::write_image(
+        image::codecs::png::PngEncoder::new(&mut bytes),
+        rgb,
+        w,
+        h,
+        image::ExtendedColorType::Rgb8,
+    )
+    .map_err(|e| draw_err(path, e))?;
+    Ok(bytes)
+}
+
+fn s<E: std::fmt::Debug>(e: E) -> String {
+    format!("{e:?}")
+}
+
+/// A polyline as separate segments: a thick polyline that reverses (a retreat, a wheel that
+/// switches) would otherwise draw long mitre spikes.
+fn segments(
+    points: &[(f64, f64)],
+    style: ShapeStyle,
+) -> impl Iterator<Item = PathElement<(f64, f64)>> + '_ {
+    points
+        .windows(2)
+        .map(move |w| PathElement::new(vec![w[0], w[1]], style))
+}
+
+/// The outline of a shape, in metres (circles as 96-gons).
+pub fn outline(shape: &Shape) -> Vec<(f64, f64)> {
+    match shape {
+        Shape::Circle { x, y, r } => (0..96)
+            .map(|k| {
+                let a = k as f64 * std::f64::consts::TAU / 96.0;
+                (x + r * a.cos(), y + r * a.sin())
+            })
+            .collect(),
+        Shape::Rect {
+            x_min,
+            y_min,
+            x_max,
+            y_max,
+        } => vec![
+            (*x_min, *y_min),
+            (*x_max, *y_min),
+            (*x_max, *y_max),
+            (*x_min, *y_max),
+        ],
+        Shape::Polygon { points } => points.clone(),
+    }
+}
+
+/// Pixel size of a figure of the arena: `long` on its long side, with room for the axes.
+pub fn arena_size(world: &World, long: u32) -> (u32, u32) {
+    let aspect = world.height / world.width;
+    if aspect <= 1.0 {
+        (long, ((long as f64 * aspect) as u32 + 120).min(long))
+    } else {
+        (((long as f64 / aspect) as u32 + 120).min(long), long)
+    }
+}
+
+/// `paths.png`: every trial's path of one instance over the world, with the punishments.
+pub fn paths(
+    path: &Path,
+    world: &World,
+    title: &str,
+    rows: &[TraceRow],
+    trials: usize,
+    long: u32,
+) -> Result<()> {
+    let size = arena_size(world, long);
+    let scale = long as f64 / 1600.0;
+    let font = |pt: f64| (FONT, (pt * scale).max(8.0));
+    png(path, size, |root| {
+        root.fill(&WHITE).map_err(s)?;
+        let mut chart = ChartBuilder::on(root)
+            .caption(title, font(34.0))
+            .margin((20.0 * scale) as u32)
+            .x_label_area_size((70.0 * scale) as u32)
+            .y_label_area_size((80.0 * scale) as u32)
+            .build_cartesian_2d(0.0..world.width, 0.0..world.height)
+            .map_err(s)?;
+        chart
+            .configure_mesh()
+            .x_desc("x (m)")
+            .y_desc("y (m)")
+            .label_style(font(24.0))
+            .axis_desc_style(font(28.0))
+            .light_line_style(WHITE.mix(0.0))
+            .draw()
+            .map_err(s)?;
+        for shape in &world.shapes {
+            chart
+                .draw_series(std::iter::once(Polygon::new(
+                    outline(shape),
+                    RGBColor(150, 150, 150).filled(),
+                )))
+                .map_err(s)?;
+        }
+        for t in 0..trials {
+            let colour = trial_colour(t);
+            let points: Vec<(f64, f64)> = rows
+                .iter()
+                .filter(|r| r.trial == t + 1)
+                .map(|r| (r.x, r.y))
+                .collect();
+            // Earlier trials wider, so that a later path over the same ground leaves them seen.
+            let width = ((2.0 + 2.0 * (trials - 1 - t) as f64) * scale).max(1.0) as u32;
+            chart
+                .draw_series(segments(&points, colour.stroke_width(width)))
+                .map_err(s)?
+                .label(format!("trial {}", t + 1))
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 30, y)], colour.stroke_width(4))
+                });
+        }
+        let punished: Vec<&TraceRow> = rows.iter().filter(|r| r.punished()).collect();
+        let mark = (5.0 * scale).max(2.0) as i32;
+        chart
+            .draw_series(punished.iter().map(|r| {
+                Cross::new(
+                    (r.x, r.y),
+                    mark,
+                    RGBColor(200, 0, 0).stroke_width((2.0 * scale).max(1.0) as u32),
+                )
+            }))
+            .map_err(s)?
+            .label("punishment")
+            .legend(move |(x, y)| Cross::new((x + 15, y), 6, RGBColor(200, 0, 0).stroke_width(2)));
+        if let Some(first) = punished.first() {
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    "P",
+                    (first.x + 0.08, first.y + 0.08),
+                    font(30.0).into_font().style(FontStyle::Bold),
+                )))
+                .map_err(s)?;
+        }
+        let (sx, sy, _) = world.start;
+        let (tx, ty) = world.target;
+        let r_px = (14.0 * scale).max(5.0) as i32;
+        chart
+            .draw_series([EmptyElement::at((tx, ty))
+                + Circle::new((0, 0), r_px, BLACK.stroke_width(2))
+                + PathElement::new(vec![(-r_px, 0), (r_px, 0)], BLACK.stroke_width(2))
+                + PathElement::new(vec![(0, -r_px), (0, r_px)], BLACK.stroke_width(2))])
+            .map_err(s)?
+            .label("target")
+            .legend(|(x, y)| Circle::new((x + 15, y), 6, BLACK.stroke_width(2)));
+        chart
+            .draw_series(std::iter::once(TriangleMarker::new(
+                (sx, sy),
+                r_px,
+                BLACK.filled(),
+            )))
+            .map_err(s)?
+            .label("start")
+            .legend(|(x, y)| TriangleMarker::new((x + 15, y), 6, BLACK.filled()));
+        chart
+            .configure_series_labels()
+            .label_font(font(24.0))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::UpperLeft)
+            .draw()
+            .map_err(s)?;
+        Ok(())
+    })
+}
+
+/// A value of a trace row to plot against the decision number.
+pub type Series = fn(&TraceRow) -> f64;
+
+/// A figure of one or more panels, each one or more quantities of a trace against the decision
+/// number, for trial 1 and the last trial (`distance.png`, `direction.png`, `wheels.png`).
+pub fn over_decisions(
+    path: &Path,
+    title: &str,
+    y_desc: &str,
+    quantities: &[(&str, Series)],
+    rows: &[TraceRow],
+    trials: &[usize],
+    long: u32,
+) -> Result<()> {
+    let size = (long, long * 9 / 16);
+    let scale = long as f64 / 1600.0;
+    let font = |pt: f64| (FONT, (pt * scale).max(8.0));
+    png(path, size, |root| {
+        root.fill(&WHITE).map_err(s)?;
+        let root = root.margin((10.0 * scale) as u32, 0, 0, 0);
+        let root = root.titled(title, font(34.0)).map_err(s)?;
+        let panels = root.split_evenly((quantities.len(), 1));
+        for ((name, value), area) in quantities.iter().zip(panels.iter()) {
+            let chosen: Vec<&TraceRow> =
+                rows.iter().filter(|r| trials.contains(&r.trial)).collect();
+            let last = chosen.iter().map(|r| r.decision).max().unwrap_or(1).max(1) as f64;
+            let (mut lo, mut hi) = chosen
+                .iter()
+                .map(|r| value(r))
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                    (a.min(v), b.max(v))
+                });
+            if !lo.is_finite() {
+                (lo, hi) = (0.0, 1.0);
+            }
+            let pad = ((hi - lo) * 0.05).max(1e-3);
+            let mut chart = ChartBuilder::on(area)
+                .margin((15.0 * scale) as u32)
+                .x_label_area_size((60.0 * scale) as u32)
+                .y_label_area_size((90.0 * scale) as u32)
+                .build_cartesian_2d(0.0..last, (lo - pad)..(hi + pad))
+                .map_err(s)?;
+            let desc = if quantities.len() > 1 {
+                format!("{name} ({y_desc})")
+            } else {
+                y_desc.to_string()
+            };
+            chart
+                .configure_mesh()
+                .x_desc("decision")
+                .x_label_formatter(&|v| format!("{v:.0}"))
+                .y_desc(desc)
+                .label_style(font(22.0))
+                .axis_desc_style(font(24.0))
+                .draw()
+                .map_err(s)?;
+            for &t in trials {
+                let colour = trial_colour(t - 1);
+                let points: Vec<(f64, f64)> = rows
+                    .iter()
+                    .filter(|r| r.trial == t)
+                    .map(|r| (r.decision as f64, value(r)))
+                    .collect();
+                chart
+                    .draw_series(segments(
+                        &points,
+                        colour.stroke_width((2.0 * scale).max(1.0) as u32),
+                    ))
+                    .map_err(s)?
+                    .label(format!("trial {t}"))
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 30, y)], colour.stroke_width(4))
+                    });
+            }
+            chart
+                .configure_series_labels()
+                .label_font(font(22.0))
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .position(SeriesLabelPosition::UpperRight)
+                .draw()
+                .map_err(s)?;
+        }
+        Ok(())
+    })
+}
+
+/// `learning.png`: success rate, and median decisions with the inter-quartile band, against
+/// the trial number, over all instances.
+pub fn learning(path: &Path, title: &str, trials: &[TrialRow], long: u32) -> Result<()> {
+    let size = (long, long * 9 / 16);
+    let scale = long as f64 / 1600.0;
+    let font = |pt: f64| (FONT, (pt * scale).max(8.0));
+    let n = trials.len().max(1) as f64;
+    png(path, size, |root| {
+        root.fill(&WHITE).map_err(s)?;
+        let root = root.titled(title, font(34.0)).map_err(s)?;
+        let (left, right) = root.split_horizontally(long / 2);
+        let x_range = 0.5..n + 0.5;
+        let mut chart = ChartBuilder::on(&left)
+            .margin((20.0 * scale) as u32)
+            .x_label_area_size((60.0 * scale) as u32)
+            .y_label_area_size((80.0 * scale) as u32)
+            .build_cartesian_2d(x_range.clone(), 0.0..100.0)
+            .map_err(s)?;
+        chart
+            .configure_mesh()
+            .x_desc("trial")
+            .y_desc("success (%)")
+            .x_labels(trials.len().max(2))
+            .x_label_formatter(&|v| format!("{v:.0}"))
+            .label_style(font(22.0))
+            .axis_desc_style(font(24.0))
+            .draw()
+            .map_err(s)?;
+        let colour = trial_colour(0);
+        let success: Vec<(f64, f64)> = trials
+            .iter()
+            .map(|t| (t.trial as f64, 100.0 * t.success_rate))
+            .collect();
+        chart
+            .draw_series(LineSeries::new(success.clone(), colour.stroke_width(3)))
+            .map_err(s)?;
+        chart
+            .draw_series(success.iter().map(|&p| Circle::new(p, 6, colour.filled())))
+            .map_err(s)?;
+
+        let with_median: Vec<&TrialRow> = trials.iter().filter(|t| t.median.is_some()).collect();
+        let top = with_median
+            .iter()
+            .filter_map(|t| t.p75.or(t.median))
+            .fold(1.0f64, f64::max)
+            * 1.1;
+        let mut chart = ChartBuilder::on(&right)
+            .margin((20.0 * scale) as u32)
+            .x_label_area_size((60.0 * scale) as u32)
+            .y_label_area_size((100.0 * scale) as u32)
+            .build_cartesian_2d(x_range, 0.0..top)
+            .map_err(s)?;
+        chart
+            .configure_mesh()
+            .x_desc("trial")
+            .y_desc("decisions of the successes")
+            .x_labels(trials.len().max(2))
+            .x_label_formatter(&|v| format!("{v:.0}"))
+            .label_style(font(22.0))
+            .axis_desc_style(font(24.0))
+            .draw()
+            .map_err(s)?;
+        let band: Vec<(f64, f64)> = with_median
+            .iter()
+            .map(|t| (t.trial as f64, t.p75.unwrap_or(0.0)))
+            .chain(
+                with_median
+                    .iter()
+                    .rev()
+                    .map(|t| (t.trial as f64, t.p25.unwrap_or(0.0))),
+            )
+            .collect();
+        if band.len() >= 2 {
+            chart
+                .draw_series(std::iter::once(Polygon::new(
+                    band,
+                    colour.mix(0.25).filled(),
+                )))
+                .map_err(s)?
+                .label("p25 to p75")
+                .legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 6), (x + 30, y + 6)], colour.mix(0.25).filled())
+                });
+        }
+        let median: Vec<(f64, f64)> = with_median
+            .iter()
+            .filter_map(|t| t.median.map(|m| (t.trial as f64, m)))
+            .collect();
+        chart
+            .draw_series(LineSeries::new(median.clone(), colour.stroke_width(3)))
+            .map_err(s)?
+            .label("median")
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 30, y)], colour.stroke_width(4))
+            });
+        chart
+            .draw_series(median.iter().map(|&p| Circle::new(p, 6, colour.filled())))
+            .map_err(s)?;
+        chart
+            .configure_series_labels()
+            .label_font(font(22.0))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .draw()
+            .map_err(s)?;
+        Ok(())
+    })
+}

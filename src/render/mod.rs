@@ -1,0 +1,260 @@
+//! Pictures of a run, drawn from what the run folder holds: `summary.json`, `world.toml` and
+//! the traces. `amnav run --render` writes its outputs and then calls [`render_run`] on its
+//! folder, so `amnav render DIR` later draws the same bytes without running anything.
+
+pub mod figures;
+
+use crate::error::{Error, Result};
+use crate::model::params::Params;
+use crate::model::world::World;
+use std::path::{Path, PathBuf};
+
+/// The long side of every picture, unless `--image-size` says otherwise.
+pub const DEFAULT_IMAGE_SIZE: u32 = 1600;
+
+/// One decision of a trace, as `traces/instance_NNNNNN.csv` holds it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TraceRow {
+    pub trial: usize,
+    pub decision: u32,
+    pub x: f64,
+    pub y: f64,
+    pub v_left: f64,
+    pub v_right: f64,
+    pub distance: f64,
+    pub rd_deg: f64,
+    pub judged: String,
+}
+
+impl TraceRow {
+    pub fn punished(&self) -> bool {
+        matches!(self.judged.as_str(), "obstacle" | "target" | "stall")
+    }
+}
+
+/// One trial of `summary.json` over all instances.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrialRow {
+    pub trial: usize,
+    pub success_rate: f64,
+    pub median: Option<f64>,
+    pub p25: Option<f64>,
+    pub p75: Option<f64>,
+}
+
+fn read(path: &Path) -> Result<String> {
+    std::fs::read_to_string(path).map_err(|source| Error::Read {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+fn bad(path: &Path, reason: impl std::fmt::Display) -> Error {
+    Error::Render {
+        file: path.display().to_string(),
+        reason: reason.to_string(),
+    }
+}
+
+/// Reads a trace CSV.
+pub fn read_trace(path: &Path) -> Result<Vec<TraceRow>> {
+    let text = read(path)?;
+    let mut reader = csv::Reader::from_reader(text.as_bytes());
+    let header = reader.headers().map_err(|e| bad(path, e))?.clone();
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| h == name)
+            .ok_or_else(|| bad(path, format!("no column `{name}`")))
+    };
+    let (trial, decision, x, y, vl, vr, d, rd, judged) = (
+        col("trial")?,
+        col("decision")?,
+        col("x_m")?,
+        col("y_m")?,
+        col("v_left")?,
+        col("v_right")?,
+        col("distance_m")?,
+        col("rd_deg")?,
+        col("judged")?,
+    );
+    let mut rows = Vec::new();
+    for (line, record) in reader.records().enumerate() {
+        let record = record.map_err(|e| bad(path, e))?;
+        let num = |i: usize| -> Result<f64> {
+            record.get(i).and_then(|v| v.parse().ok()).ok_or_else(|| {
+                bad(
+                    path,
+                    format!(
+                        "line {}: column {} is not a number",
+                        line + 2,
+                        header.get(i).unwrap_or("")
+                    ),
+                )
+            })
+        };
+        rows.push(TraceRow {
+            trial: num(trial)? as usize,
+            decision: num(decision)? as u32,
+            x: num(x)?,
+            y: num(y)?,
+            v_left: num(vl)?,
+            v_right: num(vr)?,
+            distance: num(d)?,
+            rd_deg: num(rd)?,
+            judged: record.get(judged).unwrap_or("").to_string(),
+        });
+    }
+    Ok(rows)
+}
+
+/// What the figures of a run need, read back from its folder.
+pub struct RunFolder {
+    pub world: World,
+    pub params: Params,
+    pub trials: Vec<TrialRow>,
+    /// The first traced instance's index and trace, if any instance was traced.
+    pub trace: Option<(usize, Vec<TraceRow>)>,
+}
+
+/// The traced instances of a run folder, by index.
+fn traced(dir: &Path) -> Vec<(usize, PathBuf)> {
+    let mut out: Vec<(usize, PathBuf)> = std::fs::read_dir(dir.join("traces"))
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter_map(|e| {
+            let name = e.file_name().to_string_lossy().into_owned();
+            let i = name
+                .strip_prefix("instance_")?
+                .strip_suffix(".csv")?
+                .parse()
+                .ok()?;
+            Some((i, e.path()))
+        })
+        .collect();
+    out.sort();
+    out
+}
+
+impl RunFolder {
+    pub fn read(dir: &Path) -> Result<RunFolder> {
+        let summary_path = dir.join("summary.json");
+        let summary: serde_json::Value =
+            serde_json::from_str(&read(&summary_path)?).map_err(|e| bad(&summary_path, e))?;
+        let world_path = dir.join("world.toml");
+        let world = World::parse(
+            &read(&world_path)?,
+            &world_path.display().to_string(),
+            "world",
+        )?;
+        let mut params = Params::default();
+        for key in crate::model::params::KEYS {
+            let text = match &summary["parameters"][key] {
+                serde_json::Value::Null => continue,
+                serde_json::Value::String(s) => s.clone(),
+                other => other.to_string(),
+            };
+            params.set(key, &text)?;
+        }
+        let f = |v: &serde_json::Value| v.as_f64();
+        let trials = summary["trials"]
+            .as_array()
+            .ok_or_else(|| bad(&summary_path, "no `trials`"))?
+            .iter()
+            .map(|t| TrialRow {
+                trial: t["trial"].as_u64().unwrap_or(0) as usize,
+                success_rate: t["success_rate"].as_f64().unwrap_or(0.0),
+                median: f(&t["decisions_median"]),
+                p25: f(&t["decisions_p25"]),
+                p75: f(&t["decisions_p75"]),
+            })
+            .collect();
+        let trace = match traced(dir).into_iter().next() {
+            Some((i, path)) => Some((i, read_trace(&path)?)),
+            None => None,
+        };
+        Ok(RunFolder {
+            world,
+            params,
+            trials,
+            trace,
+        })
+    }
+
+    /// The figures' title: the world and the parameters that differ from the defaults.
+    pub fn title(&self) -> String {
+        let d = self.params.differences();
+        if d.is_empty() {
+            format!("{} (default parameters)", self.world.name)
+        } else {
+            format!("{}: {}", self.world.name, d.join(", "))
+        }
+    }
+}
+
+/// Draws every picture of a run folder; returns the files written.
+pub fn render_run(dir: &Path, long: u32) -> Result<Vec<PathBuf>> {
+    let run = RunFolder::read(dir)?;
+    let mut written = Vec::new();
+    let title = run.title();
+    let path = dir.join("learning.png");
+    figures::learning(
+        &path,
+        &format!("Learning over trials, {title}"),
+        &run.trials,
+        long,
+    )?;
+    written.push(path);
+    if let Some((instance, rows)) = &run.trace {
+        let trials = rows.iter().map(|r| r.trial).max().unwrap_or(1);
+        let ends: Vec<usize> = if trials > 1 { vec![1, trials] } else { vec![1] };
+        let path = dir.join("paths.png");
+        figures::paths(
+            &path,
+            &run.world,
+            &format!("Instance {instance}, {title}"),
+            rows,
+            trials,
+            long,
+        )?;
+        written.push(path);
+        let figs: [(&str, &str, &str, Vec<(&str, figures::Series)>); 3] = [
+            (
+                "distance.png",
+                "Distance to the target",
+                "m",
+                vec![("distance", |r: &TraceRow| r.distance)],
+            ),
+            (
+                "direction.png",
+                "Rotational difference to the target",
+                "degrees",
+                vec![("rotational difference", |r: &TraceRow| r.rd_deg)],
+            ),
+            (
+                "wheels.png",
+                "Wheel speeds",
+                "m/s",
+                vec![
+                    ("left wheel", |r: &TraceRow| r.v_left),
+                    ("right wheel", |r: &TraceRow| r.v_right),
+                ],
+            ),
+        ];
+        for (file, what, unit, quantities) in figs {
+            let path = dir.join(file);
+            figures::over_decisions(
+                &path,
+                &format!("{what}, instance {instance}, {title}"),
+                unit,
+                &quantities,
+                rows,
+                &ends,
+                long,
+            )?;
+            written.push(path);
+        }
+    }
+    Ok(written)
+}
