@@ -219,7 +219,9 @@ pub fn render_run(dir: &Path, long: u32) -> Result<Vec<PathBuf>> {
             long,
         )?;
         written.push(path);
-        let figs: [(&str, &str, &str, Vec<(&str, figures::Series)>); 3] = [
+        // (file, what, unit, quantities)
+        type Figure<'a> = (&'a str, &'a str, &'a str, Vec<(&'a str, figures::Series)>);
+        let figs: [Figure; 3] = [
             (
                 "distance.png",
                 "Distance to the target",

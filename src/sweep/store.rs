@@ -367,7 +367,7 @@ fn assemble(sources: &[(PathBuf, usize)], axes: &[String], out: &Path) -> Result
         cols
     };
     let cells_header = header(&SUMMARY_COLUMNS);
-    let mut cells = csv_text(&[cells_header.clone()])?;
+    let mut cells = csv_text(std::slice::from_ref(&cells_header))?;
     let mut trials = csv_text(&[header(&RECORD_COLUMNS)])?;
     for (dir, cell) in sources {
         cells.extend(read_text(&cell_file(dir, *cell, "cells"))?.into_bytes());

@@ -1,0 +1,89 @@
+//! Pictures: every figure of a run draws for the edge cases (one instance, one trial, no
+//! successes), and `amnav render` on a saved folder draws the bytes the run drew.
+
+use std::path::Path;
+use std::process::Command;
+
+const FIGURES: [&str; 5] = [
+    "paths.png",
+    "distance.png",
+    "direction.png",
+    "wheels.png",
+    "learning.png",
+];
+
+fn amnav(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_amnav"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+fn run_rendered(out: &Path, extra: &[&str]) {
+    let world = format!("{}/worlds/sparse6.toml", env!("CARGO_MANIFEST_DIR"));
+    let mut args = vec![
+        "run",
+        "--world",
+        &world,
+        "--backend",
+        "cpu",
+        "--render",
+        "--image-size",
+        "400",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    let o = amnav(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+fn pictures(dir: &Path) -> Vec<Vec<u8>> {
+    FIGURES
+        .iter()
+        .map(|f| std::fs::read(dir.join(f)).unwrap_or_else(|_| panic!("{f} in {dir:?}")))
+        .collect()
+}
+
+#[test]
+fn figures_draw_for_the_edge_cases() {
+    let tmp = tempfile::tempdir().unwrap();
+    for (name, extra) in [
+        ("one_instance", &["--seed", "3"][..]),
+        ("one_trial", &["--seeds", "4", "--trials", "1"][..]),
+        (
+            "no_successes",
+            &["--seeds", "3", "--set", "max_decisions=5"][..],
+        ),
+    ] {
+        let out = tmp.path().join(name);
+        run_rendered(&out, extra);
+        for (f, bytes) in FIGURES.iter().zip(pictures(&out)) {
+            let img = image::load_from_memory(&bytes).unwrap_or_else(|e| panic!("{name} {f}: {e}"));
+            let long = img.width().max(img.height());
+            assert_eq!(long, 400, "{name} {f}");
+            // Something was drawn: the picture is not one colour.
+            let rgb = img.to_rgb8();
+            let first = rgb.get_pixel(0, 0);
+            assert!(rgb.pixels().any(|p| p != first), "{name} {f} is blank");
+        }
+    }
+}
+
+#[test]
+fn render_redraws_the_bytes_of_the_run() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("run");
+    run_rendered(&out, &["--seeds", "6"]);
+    let drawn = pictures(&out);
+    for f in FIGURES {
+        std::fs::remove_file(out.join(f)).unwrap();
+    }
+    let o = amnav(&["render", out.to_str().unwrap(), "--image-size", "400"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(pictures(&out) == drawn, "amnav render drew other bytes");
+    // A folder that is not a run's is refused with its name.
+    let o = amnav(&["render", tmp.path().to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("summary.json"));
+}
