@@ -39,9 +39,9 @@ enum Command {
     Sweep(SweepArgs),
     /// Merge the shard folders of one sweep into the outputs of an unsharded run.
     Merge(MergeArgs),
-    /// Redraw every picture of a finished run folder, without running anything.
+    /// Redraw every picture of a finished run or sweep folder, without running anything.
     Render {
-        /// The run folder (holding summary.json).
+        /// The run folder (holding summary.json) or sweep folder (holding manifest.json).
         dir: PathBuf,
         /// Pixels on the long side of each picture.
         #[arg(long, default_value_t = crate::render::DEFAULT_IMAGE_SIZE)]
@@ -163,6 +163,12 @@ pub struct SweepArgs {
     /// Worker threads of the CPU path (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
+    /// Draw the cells' pictures (cells_success.png, cells_decisions.png) into the folder.
+    #[arg(long)]
+    render: bool,
+    /// Pixels on the long side of each picture.
+    #[arg(long, default_value_t = crate::render::DEFAULT_IMAGE_SIZE)]
+    image_size: u32,
 }
 
 #[derive(Args, Debug, Clone)]
@@ -189,7 +195,7 @@ pub fn run() -> Result<ExitCode> {
         Some(Command::Sweep(args)) => sweep_command(&args),
         Some(Command::Render { dir, image_size }) => {
             check_image_size(image_size)?;
-            let written = crate::render::render_run(&dir, image_size)?;
+            let written = crate::render::render_folder(&dir, image_size)?;
             println!("drew {} pictures into {}", written.len(), dir.display());
             Ok(ExitCode::SUCCESS)
         }
@@ -500,6 +506,9 @@ fn sweep_command(args: &SweepArgs) -> Result<ExitCode> {
         }
         .into());
     }
+    if args.render {
+        check_image_size(args.image_size)?;
+    }
     set_threads(args.threads)?;
     crate::sweep::stop_on_ctrl_c();
     let report = crate::sweep::run(
@@ -532,6 +541,10 @@ fn sweep_command(args: &SweepArgs) -> Result<ExitCode> {
         report.decisions as f64 / report.seconds.max(1e-9) / 1e6,
         report.dir.display()
     );
+    if args.render {
+        let written = crate::render::cells::render_sweep(&report.dir, args.image_size)?;
+        println!("drew {} pictures", written.len());
+    }
     if report.finished {
         Ok(ExitCode::SUCCESS)
     } else {

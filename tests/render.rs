@@ -87,3 +87,56 @@ fn render_redraws_the_bytes_of_the_run() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("summary.json"));
 }
+
+#[test]
+fn sweep_pictures_draw_for_one_two_and_three_keys() {
+    use amnav::backend::BackendChoice;
+    use amnav::sweep::{run, Definition, Options, Overrides, Plan};
+    let tmp = tempfile::tempdir().unwrap();
+    for (name, grid) in [
+        ("one_cell", vec!["eta=0.2"]),
+        ("one_key", vec!["eta=0.1,0.2,0.3"]),
+        ("two_keys", vec!["eta=0.1,0.2", "rays=3,5"]),
+        (
+            "three_keys",
+            vec!["eta=0.1,0.2", "rays=3,5", "preset=default,paper"],
+        ),
+    ] {
+        let def = Definition::build(
+            None,
+            &Overrides {
+                worlds: vec!["sparse6".into()],
+                grid: grid.iter().map(|g| g.to_string()).collect(),
+                sets: vec!["max_decisions=300".into()],
+                seeds: Some(3),
+                trials: Some(2),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let out = tmp.path().join(name);
+        run(
+            &Plan::new(&def).unwrap(),
+            &Options {
+                out: out.clone(),
+                shard: None,
+                backend: BackendChoice::Cpu,
+                chunk: None,
+                stop_after: None,
+                progress: false,
+            },
+        )
+        .unwrap();
+        let written = amnav::render::render_folder(&out, 400).unwrap();
+        assert_eq!(written.len(), 2, "{name}");
+        let first: Vec<Vec<u8>> = written.iter().map(|p| std::fs::read(p).unwrap()).collect();
+        for bytes in &first {
+            let img = image::load_from_memory(bytes).unwrap();
+            assert_eq!(img.width(), 400, "{name}");
+        }
+        // Drawn again, the same bytes.
+        amnav::render::render_folder(&out, 400).unwrap();
+        let again: Vec<Vec<u8>> = written.iter().map(|p| std::fs::read(p).unwrap()).collect();
+        assert!(first == again, "{name}");
+    }
+}

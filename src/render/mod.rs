@@ -2,6 +2,7 @@
 //! the traces. `amnav run --render` writes its outputs and then calls [`render_run`] on its
 //! folder, so `amnav render DIR` later draws the same bytes without running anything.
 
+pub mod cells;
 pub mod figures;
 
 use crate::error::{Error, Result};
@@ -190,6 +191,15 @@ impl RunFolder {
         } else {
             format!("{}: {}", self.world.name, d.join(", "))
         }
+    }
+}
+
+/// Draws every picture of a run or sweep folder (a sweep's has `manifest.json`).
+pub fn render_folder(dir: &Path, long: u32) -> Result<Vec<PathBuf>> {
+    if dir.join("manifest.json").exists() && !dir.join("summary.json").exists() {
+        cells::render_sweep(dir, long)
+    } else {
+        render_run(dir, long)
     }
 }
 
