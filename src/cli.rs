@@ -230,7 +230,8 @@ fn demo() -> Result<ExitCode> {
         seed: None,
         trials: Some(3),
         out: PathBuf::from("out/demo"),
-        trace: 1,
+        // The figures show the traced instance that learned most.
+        trace: 8,
         backend: BackendChoice::Auto,
         threads: None,
         render: true,

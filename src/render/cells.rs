@@ -65,8 +65,11 @@ fn bad(path: &Path, reason: impl std::fmt::Display) -> Error {
     }
 }
 
-/// The axes (key and values in order) and the last-trial row of each cell.
-fn read_sweep(dir: &Path) -> Result<(Vec<(String, Vec<String>)>, Vec<CellRow>)> {
+/// Swept keys, each with its values in order.
+type Axes = Vec<(String, Vec<String>)>;
+
+/// The axes and the last-trial row of each cell.
+fn read_sweep(dir: &Path) -> Result<(Axes, Vec<CellRow>)> {
     let manifest_path = dir.join("manifest.json");
     let text = std::fs::read_to_string(&manifest_path).map_err(|source| Error::Read {
         path: manifest_path.clone(),
@@ -81,7 +84,7 @@ fn read_sweep(dir: &Path) -> Result<(Vec<(String, Vec<String>)>, Vec<CellRow>)> 
         .filter_map(|k| k.as_str().map(String::from))
         .collect();
     let cells = manifest["cells"].as_array().cloned().unwrap_or_default();
-    let axes: Vec<(String, Vec<String>)> = keys
+    let axes: Axes = keys
         .iter()
         .map(|k| {
             let mut values: Vec<String> = Vec::new();

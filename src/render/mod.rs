@@ -109,12 +109,62 @@ pub fn read_trace(path: &Path) -> Result<Vec<TraceRow>> {
     Ok(rows)
 }
 
+/// Per instance of `trials.csv`, `1 - decisions_last / decisions_1` when both trials reached
+/// the target.
+fn improvements(path: &Path) -> Result<std::collections::HashMap<usize, f64>> {
+    let mut reader = csv::Reader::from_path(path).map_err(|e| bad(path, e))?;
+    let header = reader.headers().map_err(|e| bad(path, e))?.clone();
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| h == name)
+            .ok_or_else(|| bad(path, format!("no column `{name}`")))
+    };
+    let (instance, trial, outcome, decisions) = (
+        col("instance")?,
+        col("trial")?,
+        col("outcome")?,
+        col("decisions")?,
+    );
+    // (trial 1's decisions if reached, the last trial seen, its decisions if reached)
+    let mut seen: std::collections::HashMap<usize, (Option<f64>, u32, Option<f64>)> =
+        Default::default();
+    for record in reader.records() {
+        let r = record.map_err(|e| bad(path, e))?;
+        let (Some(i), Some(t), Some(d)) = (
+            r.get(instance).and_then(|v| v.parse::<usize>().ok()),
+            r.get(trial).and_then(|v| v.parse::<u32>().ok()),
+            r.get(decisions).and_then(|v| v.parse::<f64>().ok()),
+        ) else {
+            continue;
+        };
+        let reached = (r.get(outcome) == Some("reached")).then_some(d);
+        let e = seen.entry(i).or_insert((None, 0, None));
+        if t == 1 {
+            e.0 = reached;
+        }
+        if t >= e.1 {
+            e.1 = t;
+            e.2 = reached;
+        }
+    }
+    Ok(seen
+        .into_iter()
+        .filter_map(|(i, (first, last_trial, last))| match (first, last) {
+            (Some(a), Some(b)) if last_trial > 1 && a > 0.0 => Some((i, 1.0 - b / a)),
+            _ => None,
+        })
+        .collect())
+}
+
 /// What the figures of a run need, read back from its folder.
 pub struct RunFolder {
     pub world: World,
     pub params: Params,
     pub trials: Vec<TrialRow>,
-    /// The first traced instance's index and trace, if any instance was traced.
+    /// The pictured instance's index and trace, if any instance was traced: of the traced
+    /// instances, the one whose last trial improved most on trial 1 (both reaching the
+    /// target), or the first when none did.
     pub trace: Option<(usize, Vec<TraceRow>)>,
 }
 
@@ -171,8 +221,19 @@ impl RunFolder {
                 p75: f(&t["decisions_p75"]),
             })
             .collect();
-        let trace = match traced(dir).into_iter().next() {
-            Some((i, path)) => Some((i, read_trace(&path)?)),
+        let candidates = traced(dir);
+        let gains = improvements(&dir.join("trials.csv"))?;
+        let best = candidates
+            .iter()
+            .filter_map(|(i, p)| gains.get(i).map(|g| (*g, *i, p)))
+            .fold(None, |best: Option<(f64, usize, &PathBuf)>, c| match best {
+                Some(b) if b.0 >= c.0 => Some(b),
+                _ => Some(c),
+            })
+            .map(|(_, i, p)| (i, p))
+            .or_else(|| candidates.first().map(|(i, p)| (*i, p)));
+        let trace = match best {
+            Some((i, path)) => Some((i, read_trace(path)?)),
             None => None,
         };
         Ok(RunFolder {
