@@ -18,6 +18,8 @@
 @group(0) @binding(8) var<storage, read_write> traces: array<TraceEntry>;
 @group(0) @binding(9) var<storage, read_write> status: Status;
 @group(0) @binding(10) var<uniform> dispatch: Dispatch;
+// The heat map's counts, one panel per trial (shaders/heat.wgsl).
+@group(0) @binding(11) var<storage, read_write> heat: array<atomic<u32>>;
 
 // This invocation's instance, state and parameters.
 var<private> INST: Instance;

@@ -3,6 +3,7 @@
 // branch of divergent code, taken or not.
 
 override TRACING: bool = true;
+override HEATMAP: bool = true;
 override HAS_CIRCLES: bool = true;
 override HAS_POLYGONS: bool = true;
 // Some circle has a radius of 1 m or more, so R^2 needs more than 32 bits.

@@ -208,10 +208,11 @@ struct Dispatch {
     budget: u32,
     stride: u32,
     trace_capacity: u32,
-    _pad0: u32,
-    _pad1: u32,
-    _pad2: u32,
-    _pad3: u32,
+    // The heat map's grid (src/cpu/heat.rs, HeatSpec), when HEATMAP is on.
+    heat_width: u32,
+    heat_height: u32,
+    heat_sx: u32,
+    heat_sy: u32,
 }
 
 

@@ -106,6 +106,9 @@ fn start_decision() {
         S.y = after.y;
         S.heading = after.heading;
         log_push(a);
+        if (HEATMAP) {
+            heat_splat(S.trial, S.x, S.y);
+        }
         let lo = S.path_lo + u32(P.action_path[a]);
         S.path_hi = S.path_hi + select(0u, 1u, lo < S.path_lo);
         S.path_lo = lo;

@@ -5,6 +5,7 @@
 use crate::cpu::trial::{advance, build_memory};
 use crate::cpu::Bindings;
 
+use crate::cpu::heat::{Heat, HeatSpec};
 use crate::error::Result;
 use crate::fixed::Tables;
 use crate::layout::{
@@ -15,6 +16,7 @@ use crate::model::world::World;
 use crate::progress::Progress;
 use rayon::prelude::*;
 use std::collections::HashMap;
+use std::sync::atomic::AtomicU32;
 
 /// One instance of a batch, by index into the batch's worlds and parameter sets.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -71,6 +73,8 @@ pub struct Outcome {
     pub decisions: u64,
     /// Seconds spent stepping.
     pub seconds: f64,
+    /// The heat map's counts, when the run counted one (`HeatSpec::index` order).
+    pub heat: Vec<u32>,
 }
 
 impl Batch {
@@ -162,9 +166,21 @@ impl Batch {
 }
 
 /// Runs every instance to the end of its last trial on the CPU, tracing the instances in
-/// `trace`.
-pub fn run_cpu(compiled: &Compiled, trace: &[usize], progress: &Progress) -> Outcome {
+/// `trace`, and counting the heat map `heat` when given.
+pub fn run_cpu(
+    compiled: &Compiled,
+    trace: &[usize],
+    progress: &Progress,
+    heat: Option<HeatSpec>,
+) -> Outcome {
     let start = std::time::Instant::now();
+    let counts: Vec<AtomicU32> = (0..heat.map_or(0, |h| h.len()))
+        .map(|_| AtomicU32::new(0))
+        .collect();
+    let grid = heat.map(|spec| Heat {
+        spec,
+        counts: &counts,
+    });
     let bindings = compiled.bindings();
     let stride = compiled.stride;
     let mut records = vec![TrialRecord::default(); compiled.instances.len() * stride];
@@ -187,6 +203,7 @@ pub fn run_cpu(compiled: &Compiled, trace: &[usize], progress: &Progress) -> Out
                 u32::MAX,
                 recs,
                 entries.as_mut(),
+                grid.as_ref(),
             );
             *memory = state.w;
             let decisions: u64 = recs.iter().map(|r| r.decisions as u64).sum();
@@ -202,5 +219,6 @@ pub fn run_cpu(compiled: &Compiled, trace: &[usize], progress: &Progress) -> Out
         memories,
         decisions,
         seconds: start.elapsed().as_secs_f64(),
+        heat: counts.into_iter().map(AtomicU32::into_inner).collect(),
     }
 }

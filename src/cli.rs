@@ -307,7 +307,14 @@ fn run_command(world: World, args: &RunArgs) -> Result<ExitCode> {
         &format!("amnav run ({})", backend.name()),
         seeds.len() as u64,
     );
-    let (outcome, _) = backend.run(&compiled, &trace, &progress, Split::default())?;
+    let heat = args
+        .render
+        .then(|| crate::render::heat::spec_for(&batch.worlds[0], params.trials, args.image_size));
+    let split = Split {
+        heat,
+        ..Split::default()
+    };
+    let (outcome, _) = backend.run(&compiled, &trace, &progress, split)?;
     progress.finish();
 
     let all: Vec<usize> = (0..seeds.len()).collect();
@@ -320,6 +327,7 @@ fn run_command(world: World, args: &RunArgs) -> Result<ExitCode> {
         &outcome,
         &summary,
         &backend,
+        heat.map(|h| (h, args.image_size)),
     )?;
     println!(
         "amnav run on {}, preset {}, {} seeds, {} trials{}",
@@ -381,6 +389,8 @@ fn write_run(
     outcome: &Outcome,
     summary: &Summary,
     backend: &Backend,
+    // The heat map's grid, and the picture's width.
+    heat: Option<(crate::cpu::heat::HeatSpec, u32)>,
 ) -> Result<()> {
     let params = &batch.params[0];
     let world = &batch.worlds[0];
@@ -400,7 +410,21 @@ fn write_run(
         "decisions": outcome.decisions,
         "seconds": outcome.seconds,
         "decisions_per_second": outcome.decisions as f64 / outcome.seconds.max(1e-9),
+        "heatmap": match heat {
+            Some((h, image_size)) => json!({
+                "width": h.width, "height": h.height, "sx": h.sx, "sy": h.sy, "panels": h.panels,
+                "counts": "heatmap_counts.bin",
+                "image_width": image_size,
+            }),
+            None => serde_json::Value::Null,
+        },
     });
+    if heat.is_some() {
+        write_atomic(
+            &out.join("heatmap_counts.bin"),
+            &crate::render::heat::counts_bytes(&outcome.heat),
+        )?;
+    }
     write_atomic(&out.join("trials.csv"), &trials_csv(batch, outcome)?)?;
     write_atomic(&out.join("world.toml"), world.text.as_bytes())?;
     let mut text = serde_json::to_string_pretty(&doc)?;

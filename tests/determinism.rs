@@ -25,7 +25,7 @@ fn mixed_batch() -> Batch {
 }
 
 fn run(batch: &Batch) -> Vec<TrialRecord> {
-    run_cpu(&batch.compile().unwrap(), &[], &Progress::silent()).records
+    run_cpu(&batch.compile().unwrap(), &[], &Progress::silent(), None).records
 }
 
 fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {

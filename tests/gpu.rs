@@ -26,11 +26,11 @@ fn gpu() -> Option<&'static Gpu> {
     gpu
 }
 
-/// Runs `batch` on both paths and asserts identical records and traces.
+/// Runs `batch` on both paths and asserts identical records, traces and heat maps.
 fn agree(batch: &Batch, trace: &[usize], split: Split) {
     let Some(gpu) = gpu() else { return };
     let compiled = batch.compile().unwrap();
-    let cpu = run_cpu(&compiled, trace, &Progress::silent());
+    let cpu = run_cpu(&compiled, trace, &Progress::silent(), split.heat);
     let (out, _) = gpu
         .run_split(&compiled, trace, &Progress::silent(), split)
         .unwrap();
@@ -48,6 +48,41 @@ fn agree(batch: &Batch, trace: &[usize], split: Split) {
     );
     for i in trace {
         assert_eq!(cpu.traces[i], out.traces[i], "trace of instance {i}");
+    }
+    assert!(cpu.heat == out.heat, "the heat maps differ");
+    if let Some(h) = split.heat {
+        assert_eq!(cpu.heat.len(), h.len());
+        let counted: u64 = cpu.heat.iter().map(|&c| c as u64).sum();
+        let moves: u64 = cpu
+            .records
+            .iter()
+            .map(|r| (r.decisions - r.collisions) as u64)
+            .sum();
+        assert_eq!(counted, moves, "one count per applied move");
+    }
+}
+
+#[test]
+fn heat_maps_agree() {
+    // Two chunks, so that both add into one grid.
+    for world in ["sparse6", "rooms"] {
+        let params = Params {
+            trials: 2,
+            max_decisions: 3000,
+            ..Params::default()
+        };
+        let batch = batch_of(&[world], vec![params], 40);
+        let header = batch.worlds[0].header;
+        let heat = amnav::cpu::heat::HeatSpec::new(&header, 300, 2);
+        agree(
+            &batch,
+            &[],
+            Split {
+                max_chunk: Some(25),
+                heat: Some(heat),
+                ..Split::default()
+            },
+        );
     }
 }
 

@@ -116,7 +116,7 @@ fn traced(
     Vec<amnav::layout::TraceEntry>,
 ) {
     let batch = Batch::seeds(embedded(world).unwrap(), params, [seed]);
-    let out = run_cpu(&batch.compile().unwrap(), &[0], &Progress::silent());
+    let out = run_cpu(&batch.compile().unwrap(), &[0], &Progress::silent(), None);
     (out.records, out.traces[&0].clone())
 }
 

@@ -4,7 +4,8 @@
 use std::path::Path;
 use std::process::Command;
 
-const FIGURES: [&str; 5] = [
+const FIGURES: [&str; 6] = [
+    "heatmap.png",
     "paths.png",
     "distance.png",
     "direction.png",

@@ -2,6 +2,7 @@
 //! side (`sonar.rs` ~ `shaders/sonar.wgsl`, and so on). Each function works on the shared
 //! structs of [`crate::layout`] and on the flat world arrays the GPU binds.
 
+pub mod heat;
 pub mod kinematics;
 pub mod learning;
 pub mod memory;

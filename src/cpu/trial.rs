@@ -7,6 +7,7 @@
 //! those readings, which then serve the next decision too. So the sonar runs at one place only,
 //! which keeps the shader small.
 
+use super::heat::Heat;
 use super::kinematics::{collides, step, Pose};
 use super::learning::{
     evaluate, log_push, retreat, rotational_difference, target_distance, Evaluation,
@@ -107,7 +108,7 @@ fn end_trial(scene: &Scene, state: &mut State, outcome: u32, records: &mut [Tria
 }
 
 /// The first half of a decision: recall an action for what was sensed, and move.
-fn start_decision(scene: &Scene, state: &mut State) {
+fn start_decision(scene: &Scene, state: &mut State, heat: Option<&Heat>) {
     let p = scene.params;
     let range = p.sensor_range;
     let readings = state.readings;
@@ -141,6 +142,9 @@ fn start_decision(scene: &Scene, state: &mut State) {
         state.y = after.y;
         state.heading = after.heading;
         log_push(state, a);
+        if let Some(heat) = heat {
+            heat.splat(state.trial, state.x, state.y);
+        }
         let (lo, carry) = state
             .path_lo
             .overflowing_add(p.action_path[a as usize] as u32);
@@ -224,7 +228,8 @@ fn finish_decision(
 }
 
 /// Runs instance `instance` from `state` (its memory built) for at most `budget` steps,
-/// writing a record into `records[trial]` as each trial ends. Returns the steps made.
+/// writing a record into `records[trial]` as each trial ends, the decisions into `trace` and
+/// the moves into `heat` when given. Returns the steps made.
 pub fn advance(
     scene: &Scene,
     instance: &Instance,
@@ -232,6 +237,7 @@ pub fn advance(
     budget: u32,
     records: &mut [TrialRecord],
     mut trace: Option<&mut Vec<TraceEntry>>,
+    heat: Option<&Heat>,
 ) -> u32 {
     let p = scene.params;
     let mut made = 0u32;
@@ -252,7 +258,7 @@ pub fn advance(
             } else if state.decision >= p.max_decisions {
                 end_trial(scene, state, OUTCOME_TIMEOUT, records);
             } else {
-                start_decision(scene, state);
+                start_decision(scene, state, heat);
             }
         }
         made += 1;

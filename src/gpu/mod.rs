@@ -16,7 +16,7 @@ use std::time::Instant;
 use wgpu::util::DeviceExt;
 
 /// The shader stages, in the order they are joined into one module.
-pub const SHADER_FILES: [(&str, &str); 11] = [
+pub const SHADER_FILES: [(&str, &str); 12] = [
     ("features.wgsl", include_str!("../../shaders/features.wgsl")),
     ("layout.wgsl", include_str!("../../shaders/layout.wgsl")),
     ("bindings.wgsl", include_str!("../../shaders/bindings.wgsl")),
@@ -33,6 +33,7 @@ pub const SHADER_FILES: [(&str, &str); 11] = [
     ),
     ("sonar.wgsl", include_str!("../../shaders/sonar.wgsl")),
     ("learning.wgsl", include_str!("../../shaders/learning.wgsl")),
+    ("heat.wgsl", include_str!("../../shaders/heat.wgsl")),
     ("trial.wgsl", include_str!("../../shaders/trial.wgsl")),
 ];
 
@@ -61,7 +62,10 @@ struct Dispatch {
     budget: u32,
     stride: u32,
     trace_capacity: u32,
-    _pad: [u32; 4],
+    heat_width: u32,
+    heat_height: u32,
+    heat_sx: u32,
+    heat_sy: u32,
 }
 
 const _: () = assert!(std::mem::size_of::<Status>() == 16);
@@ -74,6 +78,8 @@ pub struct Split {
     pub steps_per_dispatch: Option<u32>,
     /// Read back every instance's final W (for `amnav check`).
     pub keep_memory: bool,
+    /// Count this heat map (a batch of one world; one panel per trial).
+    pub heat: Option<crate::cpu::heat::HeatSpec>,
 }
 
 /// What a GPU run did, beyond its outcome.
@@ -93,6 +99,7 @@ pub struct GpuStats {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct Features {
     pub tracing: bool,
+    pub heatmap: bool,
     pub circles: bool,
     pub polygons: bool,
     pub large_circles: bool,
@@ -105,6 +112,7 @@ impl Features {
     /// Every part: a pipeline that runs any batch.
     pub const ALL: Features = Features {
         tracing: true,
+        heatmap: true,
         circles: true,
         polygons: true,
         large_circles: true,
@@ -114,11 +122,12 @@ impl Features {
     };
 
     /// The parts a compiled batch uses.
-    pub fn of(compiled: &Compiled, tracing: bool) -> Features {
+    pub fn of(compiled: &Compiled, tracing: bool, heatmap: bool) -> Features {
         let circle = |o: &crate::layout::Obstacle| o.kind == crate::layout::OBSTACLE_CIRCLE;
         let rule = |r: u32| compiled.params.iter().any(|p| p.memory_rule == r);
         Features {
             tracing,
+            heatmap,
             circles: compiled.obstacles.iter().any(circle),
             polygons: compiled.obstacles.iter().any(|o| !circle(o)),
             // R^2 of a circle of 1 m (65,536 units) or more needs more than 32 bits.
@@ -132,10 +141,11 @@ impl Features {
         }
     }
 
-    fn constants(&self) -> [(&'static str, f64); 7] {
+    fn constants(&self) -> [(&'static str, f64); 8] {
         let f = |b: bool| if b { 1.0 } else { 0.0 };
         [
             ("TRACING", f(self.tracing)),
+            ("HEATMAP", f(self.heatmap)),
             ("HAS_CIRCLES", f(self.circles)),
             ("HAS_POLYGONS", f(self.polygons)),
             ("LARGE_CIRCLES", f(self.large_circles)),
@@ -186,9 +196,10 @@ const TABLE_VEC4S: usize = 1032;
 
 /// The bindings of `shaders/bindings.wgsl`: the world, its obstacles, its edges (uniform),
 /// the parameters (read-only storage), the tables (uniform), the instances (read-only), the
-/// states, records, traces and status (read-write), then the dispatch's uniform.
+/// states, records, traces and status (read-write), the dispatch's uniform, and the heat map
+/// (read-write).
 fn layout_entries() -> Vec<wgpu::BindGroupLayoutEntry> {
-    (0..11u32)
+    (0..12u32)
         .map(|binding| wgpu::BindGroupLayoutEntry {
             binding,
             visibility: wgpu::ShaderStages::COMPUTE,
@@ -493,7 +504,37 @@ impl Gpu {
         }
 
         let building = Instant::now();
-        let pipes = self.pipelines(Features::of(compiled, !traced.is_empty()))?;
+        if let Some(h) = split.heat {
+            if h.panels as usize != stride || compiled.worlds.len() != 1 {
+                return Err(Error::Gpu(
+                    "a heat map needs a batch of one world and one panel per trial".into(),
+                ));
+            }
+            if h.len() as u64 * 4 > max_binding {
+                return Err(Error::Gpu(format!(
+                    "a heat map of {} x {} x {} pixels needs more than the adapter's largest buffer: lower --image-size",
+                    h.width, h.height, h.panels
+                )));
+            }
+        }
+        let pipes = self.pipelines(Features::of(
+            compiled,
+            !traced.is_empty(),
+            split.heat.is_some(),
+        ))?;
+        let heat_spec = split.heat.unwrap_or(crate::cpu::heat::HeatSpec {
+            width: 1,
+            height: 1,
+            sx: 0,
+            sy: 0,
+            panels: 0,
+        });
+        let heat_size = (heat_spec.len() as u64 * 4).max(16);
+        let heat_buf = self.zeroed(
+            "heat",
+            heat_size,
+            wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+        );
         let pipeline_seconds = building.elapsed().as_secs_f64();
         let mut table_words: Vec<u32> = compiled.tables.sin.iter().map(|&v| v as u32).collect();
         table_words.extend_from_slice(&compiled.tables.atan);
@@ -577,7 +618,10 @@ impl Gpu {
                 budget: steps,
                 stride: stride as u32,
                 trace_capacity: capacity as u32,
-                _pad: [0; 4],
+                heat_width: heat_spec.width,
+                heat_height: heat_spec.height,
+                heat_sx: heat_spec.sx,
+                heat_sy: heat_spec.sy,
             };
             let dispatch_buf = self
                 .device
@@ -598,6 +642,7 @@ impl Gpu {
                 &trace_buf,
                 &status,
                 &dispatch_buf,
+                &heat_buf,
             ];
             let entries: Vec<wgpu::BindGroupEntry> = buffers
                 .iter()
@@ -689,6 +734,12 @@ impl Gpu {
                 }
             }
         }
+        let heat = if split.heat.is_some() {
+            let bytes = self.read_back(&heat_buf, heat_spec.len() as u64 * 4)?;
+            bytemuck::pod_collect_to_vec::<u8, u32>(&bytes)
+        } else {
+            Vec::new()
+        };
         let decisions = records.iter().map(|r| r.decisions as u64).sum();
         Ok((
             Outcome {
@@ -698,6 +749,7 @@ impl Gpu {
                 memories,
                 decisions,
                 seconds: step_seconds,
+                heat,
             },
             stats,
         ))

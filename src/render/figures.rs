@@ -14,7 +14,8 @@ use std::path::Path;
 /// The family every figure's text uses; registered once from the embedded font.
 const FONT: &str = "sans-serif";
 
-fn register_font() -> Result<()> {
+/// Registers the embedded font for plotters' text (once).
+pub fn register_font() -> Result<()> {
     static REGISTERED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
     let ok = *REGISTERED.get_or_init(|| {
         plotters::style::register_font(FONT, FontStyle::Normal, dejavu::sans::regular()).is_ok()

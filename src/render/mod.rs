@@ -4,6 +4,7 @@
 
 pub mod cells;
 pub mod figures;
+pub mod heat;
 
 use crate::error::{Error, Result};
 use crate::model::params::Params;
@@ -160,6 +161,10 @@ fn improvements(path: &Path) -> Result<std::collections::HashMap<usize, f64>> {
 /// What the figures of a run need, read back from its folder.
 pub struct RunFolder {
     pub world: World,
+    /// The heat map's grid and counts, when the run counted one.
+    pub heat: Option<(crate::cpu::heat::HeatSpec, Vec<u32>)>,
+    /// The heat map picture's width, as the run chose it.
+    pub heat_long: u32,
     pub params: Params,
     pub trials: Vec<TrialRow>,
     /// The pictured instance's index and trace, if any instance was traced: of the traced
@@ -236,8 +241,30 @@ impl RunFolder {
             Some((i, path)) => Some((i, read_trace(path)?)),
             None => None,
         };
+        let heat = match summary.get("heatmap") {
+            Some(h) if h.is_object() => {
+                let n = |k: &str| h[k].as_u64().unwrap_or(0) as u32;
+                let spec = crate::cpu::heat::HeatSpec {
+                    width: n("width"),
+                    height: n("height"),
+                    sx: n("sx"),
+                    sy: n("sy"),
+                    panels: n("panels"),
+                };
+                let path = dir.join("heatmap_counts.bin");
+                let bytes = std::fs::read(&path).map_err(|source| Error::Read {
+                    path: path.clone(),
+                    source,
+                })?;
+                Some((spec, heat::counts_from(&path, &bytes, &spec)?))
+            }
+            _ => None,
+        };
+        let heat_long = summary["heatmap"]["image_width"].as_u64().unwrap_or(0) as u32;
         Ok(RunFolder {
             world,
+            heat,
+            heat_long,
             params,
             trials,
             trace,
@@ -277,6 +304,11 @@ pub fn render_run(dir: &Path, long: u32) -> Result<Vec<PathBuf>> {
         long,
     )?;
     written.push(path);
+    if let Some((spec, counts)) = &run.heat {
+        let path = dir.join("heatmap.png");
+        heat::heatmap(&path, &run.world, spec, counts, run.heat_long)?;
+        written.push(path);
+    }
     if let Some((instance, rows)) = &run.trace {
         let trials = rows.iter().map(|r| r.trial).max().unwrap_or(1);
         let ends: Vec<usize> = if trials > 1 { vec![1, trials] } else { vec![1] };

@@ -1,0 +1,179 @@
+//! `heatmap.png`: the visitation density of every instance's path, from the counts the engine
+//! gathered while it ran (src/cpu/heat.rs and shaders/heat.wgsl), one panel per shown trial,
+//! on a log scale of a perceptual colour map, with the obstacles outlined and the start and
+//! target marked. The counts are kept in the run folder as `heatmap_counts.bin` (little-endian
+//! u32 in `HeatSpec::index` order), so `amnav render` redraws the picture without running.
+
+use super::cells::viridis;
+use super::figures::{encode_rgb, outline};
+use crate::cpu::heat::HeatSpec;
+use crate::error::{Error, Result};
+use crate::model::world::World;
+use crate::report::write_atomic;
+use plotters::prelude::*;
+use std::path::Path;
+
+/// Pixels between panels, and above them for their captions.
+const GAP: usize = 12;
+const CAPTION: usize = 40;
+
+/// The trials a heat map shows: every one up to four, otherwise the first and the last.
+pub fn shown_trials(trials: u32) -> Vec<u32> {
+    if trials <= 4 {
+        (0..trials).collect()
+    } else {
+        vec![0, trials - 1]
+    }
+}
+
+/// The grid to count for a run of `trials` trials in `world`, for a picture `long` pixels wide
+/// with its panels side by side.
+pub fn spec_for(world: &World, trials: u32, long: u32) -> HeatSpec {
+    let shown = shown_trials(trials).len().max(1) as u32;
+    // The panel's long side L, so that the panels side by side fit `long` across and a panel
+    // and its caption fit `long` down.
+    let across = long.saturating_sub(GAP as u32 * (shown - 1)) / shown;
+    let down = long.saturating_sub(CAPTION as u32);
+    let aspect = world.height / world.width;
+    let panel = if aspect <= 1.0 {
+        across.min((down as f64 / aspect) as u32)
+    } else {
+        down.min((across as f64 * aspect) as u32)
+    };
+    HeatSpec::new(&world.header, panel.max(16), trials)
+}
+
+/// The counts as bytes, and back.
+pub fn counts_bytes(counts: &[u32]) -> Vec<u8> {
+    counts.iter().flat_map(|c| c.to_le_bytes()).collect()
+}
+
+pub fn counts_from(path: &Path, bytes: &[u8], spec: &HeatSpec) -> Result<Vec<u32>> {
+    if bytes.len() != spec.len() * 4 {
+        return Err(Error::Render {
+            file: path.display().to_string(),
+            reason: format!(
+                "holds {} bytes, not the {} of a {} x {} x {} grid",
+                bytes.len(),
+                spec.len() * 4,
+                spec.width,
+                spec.height,
+                spec.panels
+            ),
+        });
+    }
+    Ok(bytes
+        .chunks_exact(4)
+        .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+        .collect())
+}
+
+/// Draws `heatmap.png`, at least `long` pixels wide (the panels' rounding is made up on the
+/// right).
+pub fn heatmap(
+    path: &Path,
+    world: &World,
+    spec: &HeatSpec,
+    counts: &[u32],
+    long: u32,
+) -> Result<()> {
+    let trials = shown_trials(spec.panels);
+    let (w, h) = (spec.width as usize, spec.height as usize);
+    let panel = w * h;
+    let gap = GAP;
+    let caption = CAPTION;
+    let total_w = (trials.len() * w + (trials.len().saturating_sub(1)) * gap).max(long as usize);
+    let total_h = h + caption;
+    let max = trials
+        .iter()
+        .flat_map(|&t| counts[t as usize * panel..(t as usize + 1) * panel].iter())
+        .copied()
+        .max()
+        .unwrap_or(0)
+        .max(1);
+    let log_max = (1.0 + max as f64).ln();
+    let mut rgb = vec![255u8; total_w * total_h * 3];
+    for (k, &t) in trials.iter().enumerate() {
+        let x0 = k * (w + gap);
+        for row in 0..h {
+            for col in 0..w {
+                let c = counts[t as usize * panel + row * w + col];
+                if c == 0 {
+                    continue;
+                }
+                // Dark where visited most: viridis runs from dark to light.
+                let v = (1.0 + c as f64).ln() / log_max;
+                let colour = viridis(1.0 - v);
+                let at = ((caption + row) * total_w + x0 + col) * 3;
+                rgb[at..at + 3].copy_from_slice(&[colour.0, colour.1, colour.2]);
+            }
+        }
+    }
+    let draw_err = |e: String| Error::Render {
+        file: path.display().to_string(),
+        reason: e,
+    };
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, (total_w as u32, total_h as u32))
+            .into_drawing_area();
+        let to_px = |x0: usize, (x, y): (f64, f64)| {
+            (
+                x0 as i32 + (x / world.width * w as f64) as i32,
+                caption as i32 + ((1.0 - y / world.height) * h as f64) as i32,
+            )
+        };
+        let font = ("sans-serif", (caption as f64 * 0.6).max(10.0));
+        super::figures::register_font()?;
+        for (k, &t) in trials.iter().enumerate() {
+            let x0 = k * (w + gap);
+            for shape in &world.shapes {
+                let mut pts: Vec<(i32, i32)> =
+                    outline(shape).into_iter().map(|p| to_px(x0, p)).collect();
+                pts.push(pts[0]);
+                root.draw(&PathElement::new(pts, BLACK.stroke_width(2)))
+                    .map_err(|e| draw_err(e.to_string()))?;
+            }
+            let (sx, sy, _) = world.start;
+            let r = (w as i32 / 80).max(4);
+            let s = to_px(x0, (sx, sy));
+            root.draw(&TriangleMarker::new(s, r, BLACK.filled()))
+                .map_err(|e| draw_err(e.to_string()))?;
+            let tg = to_px(x0, world.target);
+            root.draw(&Circle::new(tg, r, BLACK.stroke_width(2)))
+                .map_err(|e| draw_err(e.to_string()))?;
+            root.draw(&PathElement::new(
+                vec![(tg.0 - r, tg.1), (tg.0 + r, tg.1)],
+                BLACK.stroke_width(2),
+            ))
+            .map_err(|e| draw_err(e.to_string()))?;
+            root.draw(&PathElement::new(
+                vec![(tg.0, tg.1 - r), (tg.0, tg.1 + r)],
+                BLACK.stroke_width(2),
+            ))
+            .map_err(|e| draw_err(e.to_string()))?;
+            root.draw(&PathElement::new(
+                vec![
+                    (x0 as i32, caption as i32),
+                    ((x0 + w) as i32, caption as i32),
+                    ((x0 + w) as i32, (caption + h) as i32 - 1),
+                    (x0 as i32, (caption + h) as i32 - 1),
+                    (x0 as i32, caption as i32),
+                ],
+                BLACK.stroke_width(1),
+            ))
+            .map_err(|e| draw_err(e.to_string()))?;
+            let label = if k == 0 {
+                format!("trial {}   (log scale; darkest: {max} visits)", t + 1)
+            } else {
+                format!("trial {}", t + 1)
+            };
+            root.draw(&Text::new(label, (x0 as i32 + 4, 6), font))
+                .map_err(|e| draw_err(e.to_string()))?;
+        }
+        root.present().map_err(|e| draw_err(e.to_string()))?;
+    }
+    write_atomic(
+        path,
+        &encode_rgb(path, &rgb, total_w as u32, total_h as u32)?,
+    )
+}
