@@ -321,13 +321,15 @@ fn run_command(world: World, args: &RunArgs) -> Result<ExitCode> {
     let summary = summarise(&outcome.records, outcome.stride, &all, params.trials);
     write_run(
         &args.out,
-        &batch,
-        &args.preset,
-        &seeds,
-        &outcome,
-        &summary,
-        &backend,
-        heat.map(|h| (h, args.image_size)),
+        &RunOutputs {
+            batch: &batch,
+            preset: &args.preset,
+            seeds: &seeds,
+            outcome: &outcome,
+            summary: &summary,
+            backend: &backend,
+            heat: heat.map(|h| (h, args.image_size)),
+        },
     )?;
     println!(
         "amnav run on {}, preset {}, {} seeds, {} trials{}",
@@ -380,18 +382,30 @@ pub fn params_json(params: &Params) -> serde_json::Map<String, serde_json::Value
         .collect()
 }
 
-/// Writes `trials.csv`, `summary.json` and the traces of a run into `out`.
-fn write_run(
-    out: &Path,
-    batch: &Batch,
-    preset: &str,
-    seeds: &[u32],
-    outcome: &Outcome,
-    summary: &Summary,
-    backend: &Backend,
-    // The heat map's grid, and the picture's width.
+/// What a run folder records.
+struct RunOutputs<'a> {
+    batch: &'a Batch,
+    preset: &'a str,
+    seeds: &'a [u32],
+    outcome: &'a Outcome,
+    summary: &'a Summary,
+    backend: &'a Backend,
+    /// The heat map's grid, and the picture's width.
     heat: Option<(crate::cpu::heat::HeatSpec, u32)>,
-) -> Result<()> {
+}
+
+/// Writes `trials.csv`, `summary.json`, `world.toml`, the traces and the heat map's counts of a
+/// run into `out`.
+fn write_run(out: &Path, run: &RunOutputs) -> Result<()> {
+    let RunOutputs {
+        batch,
+        preset,
+        seeds,
+        outcome,
+        summary,
+        backend,
+        heat,
+    } = *run;
     let params = &batch.params[0];
     let world = &batch.worlds[0];
     let doc = json!({
