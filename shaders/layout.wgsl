@@ -213,6 +213,15 @@ struct Dispatch {
     heat_height: u32,
     heat_sx: u32,
     heat_sy: u32,
+    // The contact sheet (src/cpu/heat.rs, ContactSpec); its counts start at contact_offset.
+    contact_first_seed: u32,
+    contact_count: u32,
+    contact_columns: u32,
+    contact_tile_width: u32,
+    contact_tile_height: u32,
+    contact_sx: u32,
+    contact_sy: u32,
+    contact_offset: u32,
 }
 
 

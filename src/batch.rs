@@ -5,7 +5,7 @@
 use crate::cpu::trial::{advance, build_memory};
 use crate::cpu::Bindings;
 
-use crate::cpu::heat::{Heat, HeatSpec};
+use crate::cpu::heat::{ContactSpec, Heat, HeatSpec};
 use crate::error::Result;
 use crate::fixed::Tables;
 use crate::layout::{
@@ -166,19 +166,19 @@ impl Batch {
 }
 
 /// Runs every instance to the end of its last trial on the CPU, tracing the instances in
-/// `trace`, and counting the heat map `heat` when given.
+/// `trace`, and counting the heat map and contact sheet `heat` when given.
 pub fn run_cpu(
     compiled: &Compiled,
     trace: &[usize],
     progress: &Progress,
-    heat: Option<HeatSpec>,
+    heat: Option<(HeatSpec, Option<ContactSpec>)>,
 ) -> Outcome {
     let start = std::time::Instant::now();
-    let counts: Vec<AtomicU32> = (0..heat.map_or(0, |h| h.len()))
-        .map(|_| AtomicU32::new(0))
-        .collect();
-    let grid = heat.map(|spec| Heat {
+    let cells = heat.map_or(0, |(h, c)| h.len() + c.map_or(0, |c| c.len()));
+    let counts: Vec<AtomicU32> = (0..cells).map(|_| AtomicU32::new(0)).collect();
+    let grid = heat.map(|(spec, contact)| Heat {
         spec,
+        contact,
         counts: &counts,
     });
     let bindings = compiled.bindings();

@@ -307,9 +307,19 @@ fn run_command(world: World, args: &RunArgs) -> Result<ExitCode> {
         &format!("amnav run ({})", backend.name()),
         seeds.len() as u64,
     );
-    let heat = args
-        .render
-        .then(|| crate::render::heat::spec_for(&batch.worlds[0], params.trials, args.image_size));
+    let heat = args.render.then(|| {
+        let world = &batch.worlds[0];
+        let contact = crate::cpu::heat::ContactSpec::new(
+            &world.header,
+            seeds[0],
+            seeds.len().min(crate::render::heat::CONTACT_TILES) as u32,
+            args.image_size,
+        );
+        (
+            crate::render::heat::spec_for(world, params.trials, args.image_size),
+            Some(contact),
+        )
+    });
     let split = Split {
         heat,
         ..Split::default()
@@ -328,7 +338,7 @@ fn run_command(world: World, args: &RunArgs) -> Result<ExitCode> {
             outcome: &outcome,
             summary: &summary,
             backend: &backend,
-            heat: heat.map(|h| (h, args.image_size)),
+            heat: heat.map(|(h, c)| (h, c, args.image_size)),
         },
     )?;
     println!(
@@ -390,8 +400,12 @@ struct RunOutputs<'a> {
     outcome: &'a Outcome,
     summary: &'a Summary,
     backend: &'a Backend,
-    /// The heat map's grid, and the picture's width.
-    heat: Option<(crate::cpu::heat::HeatSpec, u32)>,
+    /// The heat map's grid, the contact sheet's, and the picture's width.
+    heat: Option<(
+        crate::cpu::heat::HeatSpec,
+        Option<crate::cpu::heat::ContactSpec>,
+        u32,
+    )>,
 }
 
 /// Writes `trials.csv`, `summary.json`, `world.toml`, the traces and the heat map's counts of a
@@ -425,12 +439,20 @@ fn write_run(out: &Path, run: &RunOutputs) -> Result<()> {
         "seconds": outcome.seconds,
         "decisions_per_second": outcome.decisions as f64 / outcome.seconds.max(1e-9),
         "heatmap": match heat {
-            Some((h, image_size)) => json!({
+            Some((h, _, image_size)) => json!({
                 "width": h.width, "height": h.height, "sx": h.sx, "sy": h.sy, "panels": h.panels,
                 "counts": "heatmap_counts.bin",
                 "image_width": image_size,
             }),
             None => serde_json::Value::Null,
+        },
+        "contact": match heat {
+            Some((_, Some(c), _)) => json!({
+                "first_seed": c.first_seed, "count": c.count, "columns": c.columns,
+                "tile": { "width": c.tile.width, "height": c.tile.height, "sx": c.tile.sx, "sy": c.tile.sy },
+                "counts": "heatmap_counts.bin, after the heat map's",
+            }),
+            _ => serde_json::Value::Null,
         },
     });
     if heat.is_some() {

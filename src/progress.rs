@@ -11,6 +11,7 @@ pub struct Progress {
     total: u64,
     bar: Option<ProgressBar>,
     decisions: AtomicU64,
+    done: AtomicU64,
     started: Instant,
     quiet: bool,
 }
@@ -38,6 +39,7 @@ impl Progress {
             total,
             bar,
             decisions: AtomicU64::new(0),
+            done: AtomicU64::new(0),
             started: Instant::now(),
             quiet: false,
         }
@@ -50,6 +52,7 @@ impl Progress {
             total: 0,
             bar: None,
             decisions: AtomicU64::new(0),
+            done: AtomicU64::new(0),
             started: Instant::now(),
             quiet: true,
         }
@@ -57,6 +60,7 @@ impl Progress {
 
     /// Counts `instances` finished instances that made `decisions` decisions.
     pub fn advance(&self, instances: u64, decisions: u64) {
+        self.done.fetch_add(instances, Ordering::Relaxed);
         let total = self.decisions.fetch_add(decisions, Ordering::Relaxed) + decisions;
         if let Some(bar) = &self.bar {
             bar.inc(instances);
@@ -73,10 +77,15 @@ impl Progress {
             bar.finish_and_clear();
         }
         if !self.quiet {
+            let done = self.done.load(Ordering::Relaxed);
             eprintln!(
                 "{}: done, {} instances, {} decisions in {:.2} s ({:.2}M decisions/s)",
                 self.label,
-                self.total,
+                if done == self.total {
+                    done.to_string()
+                } else {
+                    format!("{done} of {}", self.total)
+                },
                 decisions,
                 secs,
                 decisions as f64 / secs.max(1e-9) / 1e6

@@ -50,15 +50,30 @@ fn agree(batch: &Batch, trace: &[usize], split: Split) {
         assert_eq!(cpu.traces[i], out.traces[i], "trace of instance {i}");
     }
     assert!(cpu.heat == out.heat, "the heat maps differ");
-    if let Some(h) = split.heat {
-        assert_eq!(cpu.heat.len(), h.len());
-        let counted: u64 = cpu.heat.iter().map(|&c| c as u64).sum();
-        let moves: u64 = cpu
-            .records
-            .iter()
-            .map(|r| (r.decisions - r.collisions) as u64)
-            .sum();
-        assert_eq!(counted, moves, "one count per applied move");
+    if let Some((h, contact)) = split.heat {
+        let sum = |c: &[u32]| c.iter().map(|&c| c as u64).sum::<u64>();
+        let moves = |r: &amnav::layout::TrialRecord| (r.decisions - r.collisions) as u64;
+        assert_eq!(
+            sum(&cpu.heat[..h.len()]),
+            cpu.records.iter().map(moves).sum::<u64>(),
+            "one count per applied move"
+        );
+        if let Some(c) = contact {
+            assert_eq!(cpu.heat.len(), h.len() + c.len());
+            // The last trial's moves of the first seeds.
+            let shown: u64 = batch
+                .jobs
+                .iter()
+                .enumerate()
+                .filter(|(_, j)| j.seed.wrapping_sub(c.first_seed) < c.count)
+                .map(|(i, _)| moves(&cpu.records[i * cpu.stride + cpu.stride - 1]))
+                .sum();
+            assert_eq!(
+                sum(&cpu.heat[h.len()..]),
+                shown,
+                "the contact sheet's moves"
+            );
+        }
     }
 }
 
@@ -74,12 +89,13 @@ fn heat_maps_agree() {
         let batch = batch_of(&[world], vec![params], 40);
         let header = batch.worlds[0].header;
         let heat = amnav::cpu::heat::HeatSpec::new(&header, 300, 2);
+        let contact = amnav::cpu::heat::ContactSpec::new(&header, 3, 9, 300);
         agree(
             &batch,
             &[],
             Split {
                 max_chunk: Some(25),
-                heat: Some(heat),
+                heat: Some((heat, Some(contact))),
                 ..Split::default()
             },
         );
@@ -270,11 +286,11 @@ fn the_heat_map_matches_its_golden_picture() {
     let compiled = batch.compile().unwrap();
     let mut runs = vec![(
         "cpu",
-        run_cpu(&compiled, &[], &Progress::silent(), Some(spec)).heat,
+        run_cpu(&compiled, &[], &Progress::silent(), Some((spec, None))).heat,
     )];
     if let Some(gpu) = gpu() {
         let split = Split {
-            heat: Some(spec),
+            heat: Some((spec, None)),
             ..Split::default()
         };
         let (out, _) = gpu

@@ -4,7 +4,8 @@
 use std::path::Path;
 use std::process::Command;
 
-const FIGURES: [&str; 6] = [
+const FIGURES: [&str; 7] = [
+    "contact.png",
     "heatmap.png",
     "paths.png",
     "distance.png",

@@ -58,18 +58,86 @@ impl HeatSpec {
     }
 }
 
-/// A grid being counted into.
+/// The contact sheet: the last trial's moves of the first `count` seeds of a run, each in a
+/// tile of its own, `columns` tiles across. Its counts follow the heat map's in one buffer.
+/// Keep in sync with `Dispatch` in shaders/layout.wgsl.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ContactSpec {
+    pub first_seed: u32,
+    pub count: u32,
+    pub columns: u32,
+    /// One tile's grid (`panels` is 1).
+    pub tile: HeatSpec,
+}
+
+impl ContactSpec {
+    /// `count` tiles in a sheet `long` pixels across.
+    pub fn new(world: &WorldHeader, first_seed: u32, count: u32, long: u32) -> ContactSpec {
+        let count = count.max(1);
+        let columns = (count as f64).sqrt().ceil() as u32;
+        ContactSpec {
+            first_seed,
+            count,
+            columns,
+            tile: HeatSpec::new(world, (long / columns).max(8), 1),
+        }
+    }
+
+    pub fn rows(&self) -> u32 {
+        self.count.div_ceil(self.columns)
+    }
+
+    /// The sheet's size in pixels.
+    pub fn size(&self) -> (u32, u32) {
+        (
+            self.columns * self.tile.width,
+            self.rows() * self.tile.height,
+        )
+    }
+
+    pub fn len(&self) -> usize {
+        let (w, h) = self.size();
+        w as usize * h as usize
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The index in the sheet of `(x, y)` in tile `tile`.
+    #[inline(always)]
+    pub fn index(&self, tile: u32, x: i32, y: i32) -> usize {
+        let t = &self.tile;
+        let in_tile = t.index(0, x, y);
+        let (row, col) = (in_tile / t.width as usize, in_tile % t.width as usize);
+        let (tile_row, tile_col) = (
+            (tile / self.columns) as usize,
+            (tile % self.columns) as usize,
+        );
+        let sheet_width = (self.columns * t.width) as usize;
+        (tile_row * t.height as usize + row) * sheet_width + tile_col * t.width as usize + col
+    }
+}
+
+/// A grid being counted into: the heat map's panels, then the contact sheet (if any).
 pub struct Heat<'a> {
     pub spec: HeatSpec,
+    pub contact: Option<ContactSpec>,
     pub counts: &'a [AtomicU32],
 }
 
 impl Heat<'_> {
-    /// Counts the robot at `(x, y)` in trial `trial`.
+    /// Counts the robot of seed `seed` at `(x, y)` in trial `trial` of `trials`.
     #[inline(always)]
-    pub fn splat(&self, trial: u32, x: i32, y: i32) {
+    pub fn splat(&self, seed: u32, trial: u32, trials: u32, x: i32, y: i32) {
         if trial < self.spec.panels {
             self.counts[self.spec.index(trial, x, y)].fetch_add(1, Ordering::Relaxed);
+        }
+        if let Some(c) = &self.contact {
+            let tile = seed.wrapping_sub(c.first_seed);
+            if trial + 1 == trials && tile < c.count {
+                self.counts[self.spec.len() + c.index(tile, x, y)].fetch_add(1, Ordering::Relaxed);
+            }
         }
     }
 }

@@ -108,7 +108,7 @@ fn end_trial(scene: &Scene, state: &mut State, outcome: u32, records: &mut [Tria
 }
 
 /// The first half of a decision: recall an action for what was sensed, and move.
-fn start_decision(scene: &Scene, state: &mut State, heat: Option<&Heat>) {
+fn start_decision(scene: &Scene, seed: u32, state: &mut State, heat: Option<&Heat>) {
     let p = scene.params;
     let range = p.sensor_range;
     let readings = state.readings;
@@ -143,7 +143,7 @@ fn start_decision(scene: &Scene, state: &mut State, heat: Option<&Heat>) {
         state.heading = after.heading;
         log_push(state, a);
         if let Some(heat) = heat {
-            heat.splat(state.trial, state.x, state.y);
+            heat.splat(seed, state.trial, p.trials, state.x, state.y);
         }
         let (lo, carry) = state
             .path_lo
@@ -258,7 +258,7 @@ pub fn advance(
             } else if state.decision >= p.max_decisions {
                 end_trial(scene, state, OUTCOME_TIMEOUT, records);
             } else {
-                start_decision(scene, state, heat);
+                start_decision(scene, instance.seed, state, heat);
             }
         }
         made += 1;

@@ -66,10 +66,18 @@ struct Dispatch {
     heat_height: u32,
     heat_sx: u32,
     heat_sy: u32,
+    contact_first_seed: u32,
+    contact_count: u32,
+    contact_columns: u32,
+    contact_tile_width: u32,
+    contact_tile_height: u32,
+    contact_sx: u32,
+    contact_sy: u32,
+    contact_offset: u32,
 }
 
 const _: () = assert!(std::mem::size_of::<Status>() == 16);
-const _: () = assert!(std::mem::size_of::<Dispatch>() == 32);
+const _: () = assert!(std::mem::size_of::<Dispatch>() == 64);
 
 /// Limits on how a run is split, for tests that force several chunks or short dispatches.
 #[derive(Clone, Copy, Debug, Default)]
@@ -78,8 +86,11 @@ pub struct Split {
     pub steps_per_dispatch: Option<u32>,
     /// Read back every instance's final W (for `amnav check`).
     pub keep_memory: bool,
-    /// Count this heat map (a batch of one world; one panel per trial).
-    pub heat: Option<crate::cpu::heat::HeatSpec>,
+    /// Count this heat map, and contact sheet (a batch of one world; one panel per trial).
+    pub heat: Option<(
+        crate::cpu::heat::HeatSpec,
+        Option<crate::cpu::heat::ContactSpec>,
+    )>,
 }
 
 /// What a GPU run did, beyond its outcome.
@@ -504,13 +515,13 @@ impl Gpu {
         }
 
         let building = Instant::now();
-        if let Some(h) = split.heat {
+        if let Some((h, c)) = split.heat {
             if h.panels as usize != stride || compiled.worlds.len() != 1 {
                 return Err(Error::Gpu(
                     "a heat map needs a batch of one world and one panel per trial".into(),
                 ));
             }
-            if h.len() as u64 * 4 > max_binding {
+            if (h.len() + c.map_or(0, |c| c.len())) as u64 * 4 > max_binding {
                 return Err(Error::Gpu(format!(
                     "a heat map of {} x {} x {} pixels needs more than the adapter's largest buffer: lower --image-size",
                     h.width, h.height, h.panels
@@ -522,14 +533,22 @@ impl Gpu {
             !traced.is_empty(),
             split.heat.is_some(),
         ))?;
-        let heat_spec = split.heat.unwrap_or(crate::cpu::heat::HeatSpec {
+        let none = crate::cpu::heat::HeatSpec {
             width: 1,
             height: 1,
             sx: 0,
             sy: 0,
             panels: 0,
+        };
+        let (heat_spec, contact) = split.heat.unwrap_or((none, None));
+        let contact_spec = contact.unwrap_or(crate::cpu::heat::ContactSpec {
+            first_seed: 0,
+            count: 0,
+            columns: 1,
+            tile: none,
         });
-        let heat_size = (heat_spec.len() as u64 * 4).max(16);
+        let heat_cells = heat_spec.len() + contact.map_or(0, |c| c.len());
+        let heat_size = (heat_cells as u64 * 4).max(16);
         let heat_buf = self.zeroed(
             "heat",
             heat_size,
@@ -622,6 +641,14 @@ impl Gpu {
                 heat_height: heat_spec.height,
                 heat_sx: heat_spec.sx,
                 heat_sy: heat_spec.sy,
+                contact_first_seed: contact_spec.first_seed,
+                contact_count: contact_spec.count,
+                contact_columns: contact_spec.columns,
+                contact_tile_width: contact_spec.tile.width,
+                contact_tile_height: contact_spec.tile.height,
+                contact_sx: contact_spec.tile.sx,
+                contact_sy: contact_spec.tile.sy,
+                contact_offset: heat_spec.len() as u32,
             };
             let dispatch_buf = self
                 .device
@@ -735,7 +762,7 @@ impl Gpu {
             }
         }
         let heat = if split.heat.is_some() {
-            let bytes = self.read_back(&heat_buf, heat_spec.len() as u64 * 4)?;
+            let bytes = self.read_back(&heat_buf, heat_cells as u64 * 4)?;
             bytemuck::pod_collect_to_vec::<u8, u32>(&bytes)
         } else {
             Vec::new()

@@ -13,6 +13,9 @@ use crate::report::write_atomic;
 use plotters::prelude::*;
 use std::path::Path;
 
+/// The instances a contact sheet shows: the first seeds of a run.
+pub const CONTACT_TILES: usize = 64;
+
 /// Pixels between panels, and above them for their captions.
 const GAP: usize = 12;
 const CAPTION: usize = 40;
@@ -43,29 +46,9 @@ pub fn spec_for(world: &World, trials: u32, long: u32) -> HeatSpec {
     HeatSpec::new(&world.header, panel.max(16), trials)
 }
 
-/// The counts as bytes, and back.
+/// The counts as the run folder keeps them.
 pub fn counts_bytes(counts: &[u32]) -> Vec<u8> {
     counts.iter().flat_map(|c| c.to_le_bytes()).collect()
-}
-
-pub fn counts_from(path: &Path, bytes: &[u8], spec: &HeatSpec) -> Result<Vec<u32>> {
-    if bytes.len() != spec.len() * 4 {
-        return Err(Error::Render {
-            file: path.display().to_string(),
-            reason: format!(
-                "holds {} bytes, not the {} of a {} x {} x {} grid",
-                bytes.len(),
-                spec.len() * 4,
-                spec.width,
-                spec.height,
-                spec.panels
-            ),
-        });
-    }
-    Ok(bytes
-        .chunks_exact(4)
-        .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
-        .collect())
 }
 
 /// Draws `heatmap.png`, at least `long` pixels wide (the panels' rounding is made up on the
@@ -176,4 +159,74 @@ pub fn heatmap(
         path,
         &encode_rgb(path, &rgb, total_w as u32, total_h as u32)?,
     )
+}
+
+/// Draws `contact.png`: the first seeds' last-trial paths, a tile each, with the obstacles
+/// outlined and the start and target marked.
+pub fn contact(
+    path: &Path,
+    world: &World,
+    spec: &crate::cpu::heat::ContactSpec,
+    counts: &[u32],
+) -> Result<()> {
+    let (w, h) = spec.size();
+    let (w, h) = (w as usize, h as usize);
+    let (tw, th) = (spec.tile.width as usize, spec.tile.height as usize);
+    let mut rgb = vec![255u8; w * h * 3];
+    let ink = super::figures::trial_colour(0);
+    for (i, &c) in counts.iter().enumerate().take(w * h) {
+        if c > 0 {
+            rgb[i * 3..i * 3 + 3].copy_from_slice(&[ink.0, ink.1, ink.2]);
+        }
+    }
+    let draw_err = |e: String| Error::Render {
+        file: path.display().to_string(),
+        reason: e,
+    };
+    super::figures::register_font()?;
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, (w as u32, h as u32)).into_drawing_area();
+        let font = ("sans-serif", (th as f64 / 12.0).max(8.0));
+        for tile in 0..spec.count as usize {
+            let (x0, y0) = (
+                (tile % spec.columns as usize) * tw,
+                (tile / spec.columns as usize) * th,
+            );
+            let to_px = |(x, y): (f64, f64)| {
+                (
+                    (x0 as f64 + x / world.width * tw as f64) as i32,
+                    (y0 as f64 + (1.0 - y / world.height) * th as f64) as i32,
+                )
+            };
+            for shape in &world.shapes {
+                let mut pts: Vec<(i32, i32)> = outline(shape).into_iter().map(to_px).collect();
+                pts.push(pts[0]);
+                root.draw(&PathElement::new(pts, RGBColor(90, 90, 90).stroke_width(1)))
+                    .map_err(|e| draw_err(e.to_string()))?;
+            }
+            let r = (tw as i32 / 40).max(2);
+            let (sx, sy, _) = world.start;
+            root.draw(&TriangleMarker::new(to_px((sx, sy)), r + 1, BLACK.filled()))
+                .map_err(|e| draw_err(e.to_string()))?;
+            let tg = to_px(world.target);
+            root.draw(&Circle::new(tg, r + 1, RGBColor(200, 0, 0).stroke_width(1)))
+                .map_err(|e| draw_err(e.to_string()))?;
+            root.draw(&Rectangle::new(
+                [
+                    (x0 as i32, y0 as i32),
+                    ((x0 + tw) as i32 - 1, (y0 + th) as i32 - 1),
+                ],
+                BLACK.stroke_width(1),
+            ))
+            .map_err(|e| draw_err(e.to_string()))?;
+            root.draw(&Text::new(
+                format!("seed {}", spec.first_seed as usize + tile),
+                (x0 as i32 + 3, y0 as i32 + 2),
+                font,
+            ))
+            .map_err(|e| draw_err(e.to_string()))?;
+        }
+        root.present().map_err(|e| draw_err(e.to_string()))?;
+    }
+    write_atomic(path, &encode_rgb(path, &rgb, w as u32, h as u32)?)
 }

@@ -165,6 +165,8 @@ pub struct RunFolder {
     pub heat: Option<(crate::cpu::heat::HeatSpec, Vec<u32>)>,
     /// The heat map picture's width, as the run chose it.
     pub heat_long: u32,
+    /// The contact sheet's tiles and counts, when the run counted one.
+    pub contact: Option<(crate::cpu::heat::ContactSpec, Vec<u32>)>,
     pub params: Params,
     pub trials: Vec<TrialRow>,
     /// The pictured instance's index and trace, if any instance was traced: of the traced
@@ -256,15 +258,44 @@ impl RunFolder {
                     path: path.clone(),
                     source,
                 })?;
-                Some((spec, heat::counts_from(&path, &bytes, &spec)?))
+                let counts: Vec<u32> = bytes
+                    .chunks_exact(4)
+                    .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+                    .collect();
+                if counts.len() < spec.len() {
+                    return Err(bad(&path, "is shorter than its heat map"));
+                }
+                Some((spec, counts))
             }
             _ => None,
         };
         let heat_long = summary["heatmap"]["image_width"].as_u64().unwrap_or(0) as u32;
+        let c = &summary["contact"];
+        let (heat, contact) = match (heat, c.is_object()) {
+            (Some((spec, mut counts)), true) => {
+                let n = |v: &serde_json::Value| v.as_u64().unwrap_or(0) as u32;
+                let contact = crate::cpu::heat::ContactSpec {
+                    first_seed: n(&c["first_seed"]),
+                    count: n(&c["count"]),
+                    columns: n(&c["columns"]).max(1),
+                    tile: crate::cpu::heat::HeatSpec {
+                        width: n(&c["tile"]["width"]),
+                        height: n(&c["tile"]["height"]),
+                        sx: n(&c["tile"]["sx"]),
+                        sy: n(&c["tile"]["sy"]),
+                        panels: 1,
+                    },
+                };
+                let sheet = counts.split_off(spec.len().min(counts.len()));
+                (Some((spec, counts)), Some((contact, sheet)))
+            }
+            (heat, _) => (heat, None),
+        };
         Ok(RunFolder {
             world,
             heat,
             heat_long,
+            contact,
             params,
             trials,
             trace,
@@ -307,6 +338,17 @@ pub fn render_run(dir: &Path, long: u32) -> Result<Vec<PathBuf>> {
     if let Some((spec, counts)) = &run.heat {
         let path = dir.join("heatmap.png");
         heat::heatmap(&path, &run.world, spec, counts, run.heat_long)?;
+        written.push(path);
+    }
+    if let Some((spec, counts)) = &run.contact {
+        if counts.len() != spec.len() {
+            return Err(bad(
+                &dir.join("heatmap_counts.bin"),
+                "does not hold the contact sheet its summary names",
+            ));
+        }
+        let path = dir.join("contact.png");
+        heat::contact(&path, &run.world, spec, counts)?;
         written.push(path);
     }
     if let Some((instance, rows)) = &run.trace {
