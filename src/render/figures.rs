@@ -336,6 +336,7 @@ pub fn learning(path: &Path, title: &str, trials: &[TrialRow], long: u32) -> Res
     let n = trials.len().max(1) as f64;
     png(path, size, |root| {
         root.fill(&WHITE).map_err(s)?;
+        let root = root.margin((10.0 * scale) as u32, 0, 0, 0);
         let root = root.titled(title, font(34.0)).map_err(s)?;
         let (left, right) = root.split_horizontally(long / 2);
         let x_range = 0.5..n + 0.5;
@@ -349,6 +350,7 @@ pub fn learning(path: &Path, title: &str, trials: &[TrialRow], long: u32) -> Res
             .configure_mesh()
             .x_desc("trial")
             .y_desc("success (%)")
+            .y_label_formatter(&|v| format!("{v:.0}"))
             .x_labels(trials.len().max(2))
             .x_label_formatter(&|v| format!("{v:.0}"))
             .label_style(font(22.0))
@@ -383,6 +385,7 @@ pub fn learning(path: &Path, title: &str, trials: &[TrialRow], long: u32) -> Res
             .configure_mesh()
             .x_desc("trial")
             .y_desc("decisions of the successes")
+            .y_label_formatter(&|v| format!("{v:.0}"))
             .x_labels(trials.len().max(2))
             .x_label_formatter(&|v| format!("{v:.0}"))
             .label_style(font(22.0))
@@ -430,6 +433,7 @@ pub fn learning(path: &Path, title: &str, trials: &[TrialRow], long: u32) -> Res
             .label_font(font(22.0))
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
+            .position(SeriesLabelPosition::UpperRight)
             .draw()
             .map_err(s)?;
         Ok(())
