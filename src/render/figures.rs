@@ -327,36 +327,53 @@ pub fn over_decisions(
     })
 }
 
+type Chart<'a, 'b> = ChartContext<
+    'a,
+    BitMapBackend<'b>,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
+/// A panel of some quantity (0 to `top`) against the trial number.
+fn trial_panel<'a, 'b>(
+    area: &'a DrawingArea<BitMapBackend<'b>, Shift>,
+    trials: usize,
+    top: f64,
+    y_desc: &str,
+    scale: f64,
+) -> std::result::Result<Chart<'a, 'b>, String> {
+    let font = |pt: f64| (FONT, (pt * scale).max(8.0));
+    let mut chart = ChartBuilder::on(area)
+        .margin((20.0 * scale) as u32)
+        .x_label_area_size((60.0 * scale) as u32)
+        .y_label_area_size((100.0 * scale) as u32)
+        .build_cartesian_2d(0.5..trials.max(1) as f64 + 0.5, 0.0..top)
+        .map_err(s)?;
+    chart
+        .configure_mesh()
+        .x_desc("trial")
+        .y_desc(y_desc)
+        .y_label_formatter(&|v| format!("{v:.0}"))
+        .x_labels(trials.max(2))
+        .x_label_formatter(&|v| format!("{v:.0}"))
+        .label_style(font(22.0))
+        .axis_desc_style(font(24.0))
+        .draw()
+        .map_err(s)?;
+    Ok(chart)
+}
+
 /// `learning.png`: success rate, and median decisions with the inter-quartile band, against
 /// the trial number, over all instances.
 pub fn learning(path: &Path, title: &str, trials: &[TrialRow], long: u32) -> Result<()> {
     let size = (long, long * 9 / 16);
     let scale = long as f64 / 1600.0;
     let font = |pt: f64| (FONT, (pt * scale).max(8.0));
-    let n = trials.len().max(1) as f64;
     png(path, size, |root| {
         root.fill(&WHITE).map_err(s)?;
         let root = root.margin((10.0 * scale) as u32, 0, 0, 0);
         let root = root.titled(title, font(34.0)).map_err(s)?;
         let (left, right) = root.split_horizontally(long / 2);
-        let x_range = 0.5..n + 0.5;
-        let mut chart = ChartBuilder::on(&left)
-            .margin((20.0 * scale) as u32)
-            .x_label_area_size((60.0 * scale) as u32)
-            .y_label_area_size((80.0 * scale) as u32)
-            .build_cartesian_2d(x_range.clone(), 0.0..100.0)
-            .map_err(s)?;
-        chart
-            .configure_mesh()
-            .x_desc("trial")
-            .y_desc("success (%)")
-            .y_label_formatter(&|v| format!("{v:.0}"))
-            .x_labels(trials.len().max(2))
-            .x_label_formatter(&|v| format!("{v:.0}"))
-            .label_style(font(22.0))
-            .axis_desc_style(font(24.0))
-            .draw()
-            .map_err(s)?;
+        let mut chart = trial_panel(&left, trials.len(), 100.0, "success (%)", scale)?;
         let colour = trial_colour(0);
         let success: Vec<(f64, f64)> = trials
             .iter()
@@ -375,23 +392,13 @@ pub fn learning(path: &Path, title: &str, trials: &[TrialRow], long: u32) -> Res
             .filter_map(|t| t.p75.or(t.median))
             .fold(1.0f64, f64::max)
             * 1.1;
-        let mut chart = ChartBuilder::on(&right)
-            .margin((20.0 * scale) as u32)
-            .x_label_area_size((60.0 * scale) as u32)
-            .y_label_area_size((100.0 * scale) as u32)
-            .build_cartesian_2d(x_range, 0.0..top)
-            .map_err(s)?;
-        chart
-            .configure_mesh()
-            .x_desc("trial")
-            .y_desc("decisions of the successes")
-            .y_label_formatter(&|v| format!("{v:.0}"))
-            .x_labels(trials.len().max(2))
-            .x_label_formatter(&|v| format!("{v:.0}"))
-            .label_style(font(22.0))
-            .axis_desc_style(font(24.0))
-            .draw()
-            .map_err(s)?;
+        let mut chart = trial_panel(
+            &right,
+            trials.len(),
+            top,
+            "decisions of the successes",
+            scale,
+        )?;
         let band: Vec<(f64, f64)> = with_median
             .iter()
             .map(|t| (t.trial as f64, t.p75.unwrap_or(0.0)))

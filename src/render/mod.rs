@@ -58,17 +58,20 @@ fn bad(path: &Path, reason: impl std::fmt::Display) -> Error {
     }
 }
 
+/// The position of column `name` in a CSV file's header.
+fn column(path: &Path, header: &csv::StringRecord, name: &str) -> Result<usize> {
+    header
+        .iter()
+        .position(|h| h == name)
+        .ok_or_else(|| bad(path, format!("no column `{name}`")))
+}
+
 /// Reads a trace CSV.
 pub fn read_trace(path: &Path) -> Result<Vec<TraceRow>> {
     let text = read(path)?;
     let mut reader = csv::Reader::from_reader(text.as_bytes());
     let header = reader.headers().map_err(|e| bad(path, e))?.clone();
-    let col = |name: &str| {
-        header
-            .iter()
-            .position(|h| h == name)
-            .ok_or_else(|| bad(path, format!("no column `{name}`")))
-    };
+    let col = |name: &str| column(path, &header, name);
     let (trial, decision, x, y, vl, vr, d, rd, judged) = (
         col("trial")?,
         col("decision")?,
@@ -115,12 +118,7 @@ pub fn read_trace(path: &Path) -> Result<Vec<TraceRow>> {
 fn improvements(path: &Path) -> Result<std::collections::HashMap<usize, f64>> {
     let mut reader = csv::Reader::from_path(path).map_err(|e| bad(path, e))?;
     let header = reader.headers().map_err(|e| bad(path, e))?.clone();
-    let col = |name: &str| {
-        header
-            .iter()
-            .position(|h| h == name)
-            .ok_or_else(|| bad(path, format!("no column `{name}`")))
-    };
+    let col = |name: &str| column(path, &header, name);
     let (instance, trial, outcome, decisions) = (
         col("instance")?,
         col("trial")?,
