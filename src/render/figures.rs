@@ -182,9 +182,7 @@ pub fn paths(
                 .draw_series(segments(&points, colour.stroke_width(width)))
                 .map_err(s)?
                 .label(format!("trial {}", t + 1))
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 30, y)], colour.stroke_width(4))
-                });
+                .legend(line_key(colour));
         }
         let punished: Vec<&TraceRow> = rows.iter().filter(|r| r.punished()).collect();
         let mark = (5.0 * scale).max(2.0) as i32;
@@ -228,14 +226,7 @@ pub fn paths(
             .map_err(s)?
             .label("start")
             .legend(|(x, y)| TriangleMarker::new((x + 15, y), 6, BLACK.filled()));
-        chart
-            .configure_series_labels()
-            .label_font(font(24.0))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperLeft)
-            .draw()
-            .map_err(s)?;
+        legend(&mut chart, font(24.0), SeriesLabelPosition::UpperLeft)?;
         Ok(())
     })
 }
@@ -310,21 +301,33 @@ pub fn over_decisions(
                     ))
                     .map_err(s)?
                     .label(format!("trial {t}"))
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 30, y)], colour.stroke_width(4))
-                    });
+                    .legend(line_key(colour));
             }
-            chart
-                .configure_series_labels()
-                .label_font(font(22.0))
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .position(SeriesLabelPosition::UpperRight)
-                .draw()
-                .map_err(s)?;
+            legend(&mut chart, font(22.0), SeriesLabelPosition::UpperRight)?;
         }
         Ok(())
     })
+}
+
+/// A chart's legend, framed on a light background.
+fn legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    font: (&'static str, f64),
+    position: SeriesLabelPosition,
+) -> std::result::Result<(), String> {
+    chart
+        .configure_series_labels()
+        .label_font(font)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(position)
+        .draw()
+        .map_err(s)
+}
+
+/// A legend's key for a line of `colour`.
+fn line_key(colour: RGBColor) -> impl Fn((i32, i32)) -> PathElement<(i32, i32)> {
+    move |(x, y)| PathElement::new(vec![(x, y), (x + 30, y)], colour.stroke_width(4))
 }
 
 type Chart<'a, 'b> = ChartContext<
@@ -429,20 +432,11 @@ pub fn learning(path: &Path, title: &str, trials: &[TrialRow], long: u32) -> Res
             .draw_series(LineSeries::new(median.clone(), colour.stroke_width(3)))
             .map_err(s)?
             .label("median")
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 30, y)], colour.stroke_width(4))
-            });
+            .legend(line_key(colour));
         chart
             .draw_series(median.iter().map(|&p| Circle::new(p, 6, colour.filled())))
             .map_err(s)?;
-        chart
-            .configure_series_labels()
-            .label_font(font(22.0))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
-            .map_err(s)?;
+        legend(&mut chart, font(22.0), SeriesLabelPosition::UpperRight)?;
         Ok(())
     })
 }
