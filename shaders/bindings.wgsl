@@ -2,7 +2,8 @@
 // Rust `Scene` and `&mut State` arguments).
 
 // The chunk's world (every instance of a chunk runs in one), its obstacles and their edges,
-// numbered from 0 within the world; and the tables. These are uniform buffers because lavapipe
+// numbered from 0 within the world as the CPU twin's `Scene` numbers them (`first_obstacle` is
+// 0 here); and the tables. These are uniform buffers because lavapipe
 // reads a storage buffer lane by lane, but a uniform buffer with one load for all lanes when
 // the address is the same in all of them (the world's header, an obstacle loop's obstacle), and
 // with a gather otherwise.

@@ -76,6 +76,13 @@ fn with_member(members: vec2<u32>, i: u32) -> vec2<u32> {
     return s;
 }
 
+// The lowest member of word `word` of a set, taken out of `bits` (that word's bits, not 0).
+fn take_member(bits: ptr<function, u32>, word: u32) -> u32 {
+    let i = word * 32u + firstTrailingBit(*bits);
+    *bits = *bits & (*bits - 1u);
+    return i;
+}
+
 fn box_near(o: Obstacle, x: i32, y: i32, reach: i32) -> bool {
     return o.min_x <= x + reach && o.max_x >= x - reach && o.min_y <= y + reach && o.max_y >= y - reach;
 }
@@ -91,7 +98,7 @@ fn collides(x: i32, y: i32) -> bool {
     var hit = false;
     var polygons = vec2<u32>(0u, 0u);
     for (var i = 0u; i < WH.obstacle_count; i = i + 1u) {
-        let o = obstacles[WH.first_obstacle + i];
+        let o = obstacles[i];
         if (box_near(o, x, y, r)) {
             if (o.kind != OBSTACLE_CIRCLE) {
                 polygons = with_member(polygons, i);
@@ -106,9 +113,8 @@ fn collides(x: i32, y: i32) -> bool {
             if (bits == 0u) {
                 break;
             }
-            let i = word * 32u + firstTrailingBit(bits);
-            bits = bits & (bits - 1u);
-            hit = hit || disc_meets_polygon(obstacles[WH.first_obstacle + i], x, y, r);
+            let i = take_member(&bits, word);
+            hit = hit || disc_meets_polygon(obstacles[i], x, y, r);
         }
     }
     return hit;

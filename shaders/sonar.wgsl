@@ -122,7 +122,7 @@ fn sense(x: i32, y: i32, heading: u32) -> array<i32, 3> {
     // Culling: nothing farther than `reach` from the centre can be hit within range.
     var near = vec2<u32>(0u, 0u);
     for (var i = 0u; i < WH.obstacle_count; i = i + 1u) {
-        if (box_near(obstacles[WH.first_obstacle + i], x, y, reach)) {
+        if (box_near(obstacles[i], x, y, reach)) {
             near = with_member(near, i);
         }
     }
@@ -146,9 +146,8 @@ fn sense(x: i32, y: i32, heading: u32) -> array<i32, 3> {
                 if (bits == 0u) {
                     break;
                 }
-                let i = word * 32u + firstTrailingBit(bits);
-                bits = bits & (bits - 1u);
-                let o = obstacles[WH.first_obstacle + i];
+                let i = take_member(&bits, word);
+                let o = obstacles[i];
                 if (o.kind != OBSTACLE_CIRCLE) {
                     polygons = with_member(polygons, i);
                 } else if (circle_in_cone(o, px, py, ax, ay, range)) {
@@ -170,9 +169,8 @@ fn sense(x: i32, y: i32, heading: u32) -> array<i32, 3> {
                     if (bits == 0u) {
                         break;
                     }
-                    let i = word * 32u + firstTrailingBit(bits);
-                    bits = bits & (bits - 1u);
-                    best = hit_circle(obstacles[WH.first_obstacle + i], px, py, dx, dy, best);
+                    let i = take_member(&bits, word);
+                    best = hit_circle(obstacles[i], px, py, dx, dy, best);
                 }
             }
             for (var word = 0u; HAS_POLYGONS && word < SET_WORDS; word = word + 1u) {
@@ -181,9 +179,8 @@ fn sense(x: i32, y: i32, heading: u32) -> array<i32, 3> {
                     if (bits == 0u) {
                         break;
                     }
-                    let i = word * 32u + firstTrailingBit(bits);
-                    bits = bits & (bits - 1u);
-                    best = hit_polygon(obstacles[WH.first_obstacle + i], px, py, dx, dy, best);
+                    let i = take_member(&bits, word);
+                    best = hit_polygon(obstacles[i], px, py, dx, dy, best);
                 }
             }
         }

@@ -245,3 +245,39 @@ fn shared_structs_match_src_layout() {
         }
     );
 }
+
+/// A `u32` constant of the module, by name.
+fn constant(module: &naga::Module, name: &str) -> u32 {
+    let (_, c) = module
+        .constants
+        .iter()
+        .find(|(_, c)| c.name.as_deref() == Some(name))
+        .unwrap_or_else(|| panic!("WGSL has no constant {name}"));
+    match module.global_expressions[c.init] {
+        naga::Expression::Literal(naga::Literal::U32(v)) => v,
+        ref other => panic!("{name} is not a u32 literal: {other:?}"),
+    }
+}
+
+#[test]
+fn the_sizes_the_shaders_assume_are_the_hosts() {
+    let m = module();
+    assert_eq!(
+        constant(&m, "MAX_OBSTACLES") as usize,
+        amnav::layout::MAX_OBSTACLES
+    );
+    assert_eq!(
+        constant(&m, "MAX_WORLD_EDGES") as usize,
+        amnav::layout::MAX_WORLD_EDGES
+    );
+    assert_eq!(
+        constant(&m, "TABLE_VEC4S") as usize,
+        amnav::gpu::TABLE_VEC4S
+    );
+    assert_eq!(constant(&m, "LOG_MOVES"), amnav::layout::LOG_MOVES);
+    // The obstacle sets are two words.
+    assert_eq!(
+        constant(&m, "SET_WORDS") as usize * 32,
+        amnav::layout::MAX_OBSTACLES
+    );
+}

@@ -202,8 +202,10 @@ fn gpu_err(what: &str, e: impl std::fmt::Display) -> Error {
     Error::Gpu(format!("{what}: {e}"))
 }
 
-/// The tables' words as the shaders' uniform array holds them: whole vec4s.
-const TABLE_VEC4S: usize = 1032;
+/// The tables' words as the shaders' uniform array holds them: whole vec4s. Keep in sync with
+/// `TABLE_VEC4S` in shaders/layout.wgsl (a test compares them).
+pub const TABLE_VEC4S: usize =
+    (crate::fixed::SIN_TABLE_LEN + crate::fixed::CORDIC_STEPS).div_ceil(4);
 
 /// The bindings of `shaders/bindings.wgsl`: the world, its obstacles, its edges (uniform),
 /// the parameters (read-only storage), the tables (uniform), the instances (read-only), the
