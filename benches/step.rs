@@ -23,12 +23,12 @@ fn batch(instances: u32) -> Batch {
 
 fn decision_step(c: &mut Criterion) {
     let compiled = batch(256).compile().expect("the batch compiles");
-    let decisions = run_cpu(&compiled, &[], &Progress::silent(), None).decisions;
+    let decisions = run_cpu(&compiled, &[], &Progress::silent(), Split::default()).decisions;
     let mut group = c.benchmark_group("decision step, dense12");
     group.throughput(Throughput::Elements(decisions));
     group.sample_size(10);
     group.bench_function("cpu", |b| {
-        b.iter(|| run_cpu(&compiled, &[], &Progress::silent(), None))
+        b.iter(|| run_cpu(&compiled, &[], &Progress::silent(), Split::default()))
     });
     match Gpu::open() {
         Ok(Some(gpu)) => {

@@ -97,7 +97,7 @@ impl Backend {
         split: Split,
     ) -> Result<(Outcome, Option<GpuStats>)> {
         match self {
-            Backend::Cpu => Ok((run_cpu(compiled, trace, progress, split.heat), None)),
+            Backend::Cpu => Ok((run_cpu(compiled, trace, progress, split), None)),
             Backend::Gpu(gpu) => {
                 let (outcome, stats) = gpu.run_split(compiled, trace, progress, split)?;
                 Ok((outcome, Some(stats)))

@@ -8,12 +8,15 @@ use crate::cpu::Bindings;
 use crate::cpu::heat::{ContactSpec, Heat, HeatSpec};
 use crate::error::Result;
 use crate::fixed::Tables;
+use crate::gpu::Split;
+use crate::layout::STATE_DONE;
 use crate::layout::{
     Edge, FixedParams, Instance, Obstacle, State, TraceEntry, TrialRecord, WorldHeader,
 };
 use crate::model::params::Params;
 use crate::model::world::World;
 use crate::progress::Progress;
+use bytemuck::Zeroable;
 use rayon::prelude::*;
 use std::collections::HashMap;
 use std::sync::atomic::AtomicU32;
@@ -45,9 +48,27 @@ pub struct Compiled {
     pub tables: Tables,
     /// Records per instance: the most trials of any parameter set.
     pub stride: usize,
+    /// Where each instance starts, when it goes on from an earlier run ([`Compiled::resume`]);
+    /// empty for a fresh start.
+    pub resume: Vec<State>,
 }
 
 impl Compiled {
+    /// Makes each instance go on from the state an earlier run ended with (`Split::keep_states`)
+    /// rather than from scratch: its memory carries over, and its next trial is the one after
+    /// the last it ran, with the random stream of that trial. Raising `trials` in the parameter
+    /// sets, or changing them between runs, gives a schedule of settings over the trials.
+    pub fn resume(&mut self, states: &[State]) {
+        assert_eq!(states.len(), self.instances.len(), "one state per instance");
+        self.resume = states
+            .iter()
+            .map(|s| State {
+                flags: s.flags & !STATE_DONE,
+                ..*s
+            })
+            .collect();
+    }
+
     pub fn bindings(&self) -> Bindings<'_> {
         Bindings {
             worlds: &self.worlds,
@@ -67,8 +88,8 @@ pub struct Outcome {
     pub stride: usize,
     /// The traced instances' decisions, by instance index.
     pub traces: HashMap<usize, Vec<TraceEntry>>,
-    /// Each instance's final W, when the run kept it (the CPU path always does).
-    pub memories: Vec<[i32; 21]>,
+    /// Each instance's final state, when the run kept it (`Split::keep_states`).
+    pub states: Vec<State>,
     /// Decisions made, over all instances and trials.
     pub decisions: u64,
     /// Seconds spent stepping.
@@ -161,19 +182,17 @@ impl Batch {
                 .map(|p| p.trials as usize)
                 .max()
                 .unwrap_or(1),
+            resume: Vec::new(),
         })
     }
 }
 
 /// Runs every instance to the end of its last trial on the CPU, tracing the instances in
-/// `trace`, and counting the heat map and contact sheet `heat` when given.
-pub fn run_cpu(
-    compiled: &Compiled,
-    trace: &[usize],
-    progress: &Progress,
-    heat: Option<(HeatSpec, Option<ContactSpec>)>,
-) -> Outcome {
+/// `trace`, counting the heat map and contact sheet `split.heat` when given and keeping the final
+/// states when `split.keep_states` (the chunk and dispatch limits are the GPU's).
+pub fn run_cpu(compiled: &Compiled, trace: &[usize], progress: &Progress, split: Split) -> Outcome {
     let start = std::time::Instant::now();
+    let heat: Option<(HeatSpec, Option<ContactSpec>)> = split.heat;
     let cells = heat.map_or(0, |(h, c)| h.len() + c.map_or(0, |c| c.len()));
     let counts: Vec<AtomicU32> = (0..cells).map(|_| AtomicU32::new(0)).collect();
     let grid = heat.map(|(spec, contact)| Heat {
@@ -184,17 +203,33 @@ pub fn run_cpu(
     let bindings = compiled.bindings();
     let stride = compiled.stride;
     let mut records = vec![TrialRecord::default(); compiled.instances.len() * stride];
-    let mut memories = vec![[0i32; 21]; compiled.instances.len()];
+    let kept = if split.keep_states {
+        compiled.instances.len()
+    } else {
+        0
+    };
+    let mut states = vec![State::zeroed(); kept];
     let traces: Vec<(usize, Vec<TraceEntry>)> = compiled
         .instances
         .par_iter()
         .zip(records.par_chunks_mut(stride))
-        .zip(memories.par_iter_mut())
+        .zip(
+            states
+                .par_iter_mut()
+                .map(Some)
+                .chain(rayon::iter::repeat_n((), compiled.instances.len() - kept).map(|_| None)),
+        )
         .enumerate()
-        .filter_map(|(i, ((instance, recs), memory))| {
+        .filter_map(|(i, ((instance, recs), kept))| {
             let scene = bindings.scene(instance);
-            let mut state: State = bytemuck::Zeroable::zeroed();
-            build_memory(&scene, instance, &mut state);
+            let mut state = match compiled.resume.get(i) {
+                Some(s) => *s,
+                None => {
+                    let mut s = State::zeroed();
+                    build_memory(&scene, instance, &mut s);
+                    s
+                }
+            };
             let mut entries = trace.contains(&i).then(Vec::new);
             advance(
                 &scene,
@@ -205,9 +240,11 @@ pub fn run_cpu(
                 entries.as_mut(),
                 grid.as_ref(),
             );
-            *memory = state.w;
             let decisions: u64 = recs.iter().map(|r| r.decisions as u64).sum();
             progress.advance(1, decisions);
+            if let Some(kept) = kept {
+                *kept = state;
+            }
             entries.map(|e| (i, e))
         })
         .collect();
@@ -216,7 +253,7 @@ pub fn run_cpu(
         records,
         stride,
         traces: traces.into_iter().collect(),
-        memories,
+        states,
         decisions,
         seconds: start.elapsed().as_secs_f64(),
         heat: counts.into_iter().map(AtomicU32::into_inner).collect(),

@@ -508,13 +508,13 @@ fn check_command(args: &CheckArgs) -> Result<ExitCode> {
     let gpu = Backend::open(BackendChoice::Gpu)?;
     let n = batch.jobs.len() as u64;
     let progress = Progress::start("amnav check (cpu)", n);
-    let (cpu, _) = Backend::Cpu.run(&compiled, &[], &progress, Split::default())?;
-    progress.finish();
-    let progress = Progress::start("amnav check (gpu)", n);
     let split = Split {
-        keep_memory: true,
+        keep_states: true,
         ..Split::default()
     };
+    let (cpu, _) = Backend::Cpu.run(&compiled, &[], &progress, split)?;
+    progress.finish();
+    let progress = Progress::start("amnav check (gpu)", n);
     let (out, stats) = gpu.run(&compiled, &[], &progress, split)?;
     progress.finish();
     if let Some(stats) = stats {

@@ -344,10 +344,18 @@ pub fn first_difference(
                 }
             }
         }
-        if let (Some(ma), Some(mb)) = (a.memories.get(i), b.memories.get(i)) {
-            if ma != mb {
+        if let (Some(sa), Some(sb)) = (a.states.get(i), b.states.get(i)) {
+            if sa.w != sb.w {
                 return Some(format!(
-                    "differs: {}, final memory W: cpu {ma:?}, gpu {mb:?}",
+                    "differs: {}, final memory W: cpu {:?}, gpu {:?}",
+                    at(0),
+                    sa.w,
+                    sb.w
+                ));
+            }
+            if sa != sb {
+                return Some(format!(
+                    "differs: {}, final state: cpu {sa:?}, gpu {sb:?}",
                     at(0)
                 ));
             }

@@ -3,6 +3,7 @@
 //! hash pins a small batch's records.
 
 use amnav::batch::{run_cpu, Batch};
+use amnav::gpu::Split;
 use amnav::layout::TrialRecord;
 use amnav::model::params::{Params, Preset};
 use amnav::model::world::embedded;
@@ -25,7 +26,13 @@ fn mixed_batch() -> Batch {
 }
 
 fn run(batch: &Batch) -> Vec<TrialRecord> {
-    run_cpu(&batch.compile().unwrap(), &[], &Progress::silent(), None).records
+    run_cpu(
+        &batch.compile().unwrap(),
+        &[],
+        &Progress::silent(),
+        Split::default(),
+    )
+    .records
 }
 
 fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
@@ -102,4 +109,39 @@ fn golden_hash_of_a_small_batch() {
         reached > 0 && timeouts > 0 && reached + timeouts == 72,
         "{reached} reached, {timeouts} timeouts"
     );
+}
+
+#[test]
+fn a_resumed_run_goes_on_as_if_never_stopped() {
+    // Two trials, then two more from the states they ended with, equal one run of four.
+    let mut params = Params::default();
+    params.max_decisions = 4000;
+    params.trials = 4;
+    let world = embedded("sparse6").unwrap();
+    let whole = Batch::seeds(world.clone(), params.clone(), 0..12);
+    let keep = Split {
+        keep_states: true,
+        ..Split::default()
+    };
+    let straight = run_cpu(&whole.compile().unwrap(), &[], &Progress::silent(), keep);
+    params.trials = 2;
+    let first = Batch::seeds(world, params, 0..12);
+    let halfway = run_cpu(&first.compile().unwrap(), &[], &Progress::silent(), keep);
+    let mut rest = whole.compile().unwrap();
+    rest.resume(&halfway.states);
+    let then = run_cpu(&rest, &[], &Progress::silent(), keep);
+    for i in 0..12 {
+        let r = |o: &amnav::batch::Outcome, t: usize| o.records[i * o.stride + t];
+        assert_eq!(r(&halfway, 0), r(&straight, 0));
+        assert_eq!(r(&halfway, 1), r(&straight, 1));
+        assert_eq!(
+            r(&then, 0),
+            TrialRecord::default(),
+            "the resumed run writes only its trials"
+        );
+        assert_eq!(r(&then, 2), r(&straight, 2), "seed {i}, trial 3");
+        assert_eq!(r(&then, 3), r(&straight, 3), "seed {i}, trial 4");
+        assert_eq!(then.states[i], straight.states[i]);
+    }
+    assert!(straight.records.iter().any(|r| r.target_punishments > 0));
 }

@@ -30,7 +30,7 @@ fn gpu() -> Option<&'static Gpu> {
 fn agree(batch: &Batch, trace: &[usize], split: Split) {
     let Some(gpu) = gpu() else { return };
     let compiled = batch.compile().unwrap();
-    let cpu = run_cpu(&compiled, trace, &Progress::silent(), split.heat);
+    let cpu = run_cpu(&compiled, trace, &Progress::silent(), split);
     let (out, _) = gpu
         .run_split(&compiled, trace, &Progress::silent(), split)
         .unwrap();
@@ -74,6 +74,54 @@ fn agree(batch: &Batch, trace: &[usize], split: Split) {
                 "the contact sheet's moves"
             );
         }
+    }
+}
+
+#[test]
+fn a_schedule_of_settings_agrees() {
+    // Trials 1-2 at the defaults, trial 3 with a longer retreat, trial 4 with a shorter one:
+    // each run goes on from the states the one before ended with, on both paths.
+    let Some(gpu) = gpu() else { return };
+    let keep = Split {
+        keep_states: true,
+        ..Split::default()
+    };
+    let mut cpu_states: Option<Vec<amnav::layout::State>> = None;
+    let mut gpu_states: Option<Vec<amnav::layout::State>> = None;
+    for (trials, retreat) in [(2, 0.2), (3, 0.4), (4, 0.1)] {
+        let params = Params {
+            trials,
+            retreat_distance: retreat,
+            max_decisions: 3000,
+            ..Params::default()
+        };
+        let batch = batch_of(&["sparse6", "dense12"], vec![params], 24);
+        let mut compiled = batch.compile().unwrap();
+        if let Some(s) = &cpu_states {
+            compiled.resume(s);
+        }
+        let cpu = run_cpu(&compiled, &[0, 30], &Progress::silent(), keep);
+        if let Some(s) = &gpu_states {
+            compiled.resume(s);
+        }
+        let (out, _) = gpu
+            .run_split(&compiled, &[0, 30], &Progress::silent(), keep)
+            .unwrap();
+        assert_eq!(cpu.records, out.records, "{trials} trials");
+        assert_eq!(cpu.traces, out.traces, "{trials} trials");
+        assert!(
+            cpu.states == out.states,
+            "the final states after {trials} trials"
+        );
+        let last = trials as usize - 1;
+        assert!(cpu
+            .records
+            .iter()
+            .skip(last)
+            .step_by(cpu.stride)
+            .all(|r| r.outcome != 0));
+        cpu_states = Some(cpu.states);
+        gpu_states = Some(out.states);
     }
 }
 
@@ -286,7 +334,16 @@ fn the_heat_map_matches_its_golden_picture() {
     let compiled = batch.compile().unwrap();
     let mut runs = vec![(
         "cpu",
-        run_cpu(&compiled, &[], &Progress::silent(), Some((spec, None))).heat,
+        run_cpu(
+            &compiled,
+            &[],
+            &Progress::silent(),
+            Split {
+                heat: Some((spec, None)),
+                ..Split::default()
+            },
+        )
+        .heat,
     )];
     if let Some(gpu) = gpu() {
         let split = Split {

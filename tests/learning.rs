@@ -7,6 +7,7 @@ use amnav::cpu::kinematics::{step, Pose};
 use amnav::cpu::learning::{log_push, retreat};
 use amnav::cpu::Scene;
 use amnav::fixed::Tables;
+use amnav::gpu::Split;
 use amnav::layout::{State, WorldHeader, KIND_OBSTACLE, KIND_STALL, KIND_TARGET, LOG_MOVES};
 use amnav::model::params::{Params, Preset};
 use amnav::model::world::embedded;
@@ -116,7 +117,12 @@ fn traced(
     Vec<amnav::layout::TraceEntry>,
 ) {
     let batch = Batch::seeds(embedded(world).unwrap(), params, [seed]);
-    let out = run_cpu(&batch.compile().unwrap(), &[0], &Progress::silent(), None);
+    let out = run_cpu(
+        &batch.compile().unwrap(),
+        &[0],
+        &Progress::silent(),
+        Split::default(),
+    );
     (out.records, out.traces[&0].clone())
 }
 

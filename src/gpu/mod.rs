@@ -84,8 +84,8 @@ const _: () = assert!(std::mem::size_of::<Dispatch>() == 64);
 pub struct Split {
     pub max_chunk: Option<usize>,
     pub steps_per_dispatch: Option<u32>,
-    /// Read back every instance's final W (for `amnav check`).
-    pub keep_memory: bool,
+    /// Read back every instance's final state (for `amnav check`, and to resume from).
+    pub keep_states: bool,
     /// Count this heat map, and contact sheet (a batch of one world; one panel per trial).
     pub heat: Option<(
         crate::cpu::heat::HeatSpec,
@@ -565,11 +565,14 @@ impl Gpu {
         let tables = self.uniform("tables", &table_words);
 
         let mut records = vec![TrialRecord::default(); n * stride];
-        let mut memories = if split.keep_memory {
-            vec![[0i32; 21]; n]
+        let mut final_states = if split.keep_states {
+            vec![crate::layout::State::zeroed(); n]
         } else {
             Vec::new()
         };
+        if !compiled.resume.is_empty() && compiled.resume.len() != n {
+            return Err(Error::Gpu("one state to resume from per instance".into()));
+        }
         let mut traces: HashMap<usize, Vec<TraceEntry>> = HashMap::new();
         let mut stats = GpuStats {
             steps_per_dispatch: steps,
@@ -605,11 +608,17 @@ impl Gpu {
             }
             let instance_buf = self.storage("instances", &instances, none);
             let state_size = (count * std::mem::size_of::<crate::layout::State>()) as u64;
-            let states = self.zeroed(
-                "states",
-                state_size,
-                wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-            );
+            let states = if compiled.resume.is_empty() {
+                self.zeroed(
+                    "states",
+                    state_size,
+                    wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+                )
+            } else {
+                let from: Vec<crate::layout::State> =
+                    members.iter().map(|&i| compiled.resume[i]).collect();
+                self.storage("states", &from, wgpu::BufferUsages::COPY_SRC)
+            };
             let record_size = (count * stride * std::mem::size_of::<TrialRecord>()) as u64;
             let record_buf = self.zeroed(
                 "records",
@@ -703,14 +712,16 @@ impl Gpu {
             let stepping = Instant::now();
             let groups = (count as u32).div_ceil(budget::WORKGROUP_SIZE);
             let mut done_before = 0usize;
-            let mut encoder = self.device.create_command_encoder(&Default::default());
-            {
-                let mut pass = encoder.begin_compute_pass(&Default::default());
-                pass.set_pipeline(&pipes.init);
-                pass.set_bind_group(0, &bind_group, &[]);
-                pass.dispatch_workgroups(groups, 1, 1);
+            if compiled.resume.is_empty() {
+                let mut encoder = self.device.create_command_encoder(&Default::default());
+                {
+                    let mut pass = encoder.begin_compute_pass(&Default::default());
+                    pass.set_pipeline(&pipes.init);
+                    pass.set_bind_group(0, &bind_group, &[]);
+                    pass.dispatch_workgroups(groups, 1, 1);
+                }
+                self.queue.submit([encoder.finish()]);
             }
-            self.queue.submit([encoder.finish()]);
             loop {
                 self.queue
                     .write_buffer(&status, 0, bytemuck::bytes_of(&Status::zeroed()));
@@ -740,11 +751,11 @@ impl Gpu {
                     .copy_from_slice(&chunk_records[k * stride..(k + 1) * stride]);
             }
             progress.advance(0, chunk_records.iter().map(|r| r.decisions as u64).sum());
-            if split.keep_memory {
+            if split.keep_states {
                 let bytes = self.read_back(&states, state_size)?;
                 let chunk_states: &[crate::layout::State] = bytemuck::cast_slice(&bytes);
                 for (k, &i) in members.iter().enumerate() {
-                    memories[i] = chunk_states[k].w;
+                    final_states[i] = chunk_states[k];
                 }
             }
             if !slots.is_empty() {
@@ -775,7 +786,7 @@ impl Gpu {
                 records,
                 stride,
                 traces,
-                memories,
+                states: final_states,
                 decisions,
                 seconds: step_seconds,
                 heat,
