@@ -47,6 +47,8 @@ enum Command {
         #[arg(long, default_value_t = crate::render::DEFAULT_IMAGE_SIZE)]
         image_size: u32,
     },
+    /// Run every experiment of the paper, and the ones the engine adds, and write a report.
+    Paper(PaperArgs),
     /// Work with world files.
     World {
         #[command(subcommand)]
@@ -63,6 +65,24 @@ enum WorldCommand {
         #[arg(long, default_value_t = 0.15)]
         radius: f64,
     },
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct PaperArgs {
+    /// The folder REPORT.md and its figures go to.
+    #[arg(long, default_value = "out/paper")]
+    out: PathBuf,
+    /// Instances of the learning experiment (section 3); sections 5 and 7 use a tenth.
+    #[arg(long, default_value_t = 10_000)]
+    seeds: u32,
+    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+    backend: BackendChoice,
+    /// A small version that runs in seconds (for the tests).
+    #[arg(long)]
+    quick: bool,
+    /// Pixels on the long side of each figure.
+    #[arg(long, default_value_t = crate::render::DEFAULT_IMAGE_SIZE)]
+    image_size: u32,
 }
 
 #[derive(Args, Debug, Clone)]
@@ -207,6 +227,25 @@ pub fn run() -> Result<ExitCode> {
                 args.dirs.len(),
                 args.out.display()
             );
+            Ok(ExitCode::SUCCESS)
+        }
+        Some(Command::Paper(args)) => {
+            check_image_size(args.image_size)?;
+            if args.seeds == 0 {
+                return Err(Error::Flag {
+                    flag: "--seeds".into(),
+                    reason: "must be at least 1".into(),
+                }
+                .into());
+            }
+            let path = crate::paper::run(&crate::paper::Options {
+                out: args.out,
+                seeds: args.seeds,
+                backend: args.backend,
+                quick: args.quick,
+                image_size: args.image_size,
+            })?;
+            println!("wrote {}", path.display());
             Ok(ExitCode::SUCCESS)
         }
         Some(Command::World {

@@ -13,6 +13,7 @@ pub mod fixed;
 pub mod gpu;
 pub mod layout;
 pub mod model;
+pub mod paper;
 pub mod progress;
 pub mod render;
 pub mod report;

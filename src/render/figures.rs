@@ -440,3 +440,91 @@ pub fn learning(path: &Path, title: &str, trials: &[TrialRow], long: u32) -> Res
         Ok(())
     })
 }
+
+/// One panel of [`histograms`]: its title, the values counted, and labelled vertical marks.
+pub struct HistogramPanel {
+    pub title: String,
+    pub values: Vec<u32>,
+    pub marks: Vec<(String, f64)>,
+}
+
+/// Histograms of decisions, one panel each, over a shared range `0..top` in `bins` bins, with
+/// counts on a log scale (the tails hold a few tables each).
+pub fn histograms(
+    path: &Path,
+    title: &str,
+    panels: &[HistogramPanel],
+    top: u32,
+    bins: u32,
+    long: u32,
+) -> Result<()> {
+    let size = (long, long * 3 / 4);
+    let scale = long as f64 / 1600.0;
+    let font = |pt: f64| (FONT, (pt * scale).max(8.0));
+    let width = (top as f64 / bins as f64).max(1.0);
+    png(path, size, |root| {
+        root.fill(&WHITE).map_err(s)?;
+        let root = root.margin((10.0 * scale) as u32, 0, 0, 0);
+        let root = root.titled(title, font(34.0)).map_err(s)?;
+        let rows = panels.len().div_ceil(2).max(1);
+        let areas = root.split_evenly((rows, 2));
+        for (k, (panel, area)) in panels.iter().zip(areas.iter()).enumerate() {
+            let mut counts = vec![0u64; bins as usize];
+            for &v in &panel.values {
+                let b = ((v as f64 / width) as usize).min(bins as usize - 1);
+                counts[b] += 1;
+            }
+            let most = counts.iter().copied().max().unwrap_or(1).max(1) as f64;
+            let mut chart = ChartBuilder::on(area)
+                .caption(&panel.title, font(26.0))
+                .margin((14.0 * scale) as u32)
+                .x_label_area_size((55.0 * scale) as u32)
+                .y_label_area_size((75.0 * scale) as u32)
+                .build_cartesian_2d(0.0..top as f64, (0.8..most * 2.0).log_scale())
+                .map_err(s)?;
+            chart
+                .configure_mesh()
+                .x_desc("decisions to reach the target")
+                .y_desc("tables")
+                .x_label_formatter(&|v| format!("{v:.0}"))
+                .y_label_formatter(&|v| format!("{v:.0}"))
+                .label_style(font(20.0))
+                .axis_desc_style(font(22.0))
+                .light_line_style(WHITE.mix(0.0))
+                .draw()
+                .map_err(s)?;
+            let colour = trial_colour(0);
+            chart
+                .draw_series(
+                    counts
+                        .iter()
+                        .enumerate()
+                        .filter(|(_, &c)| c > 0)
+                        .map(|(b, &c)| {
+                            let x0 = b as f64 * width;
+                            Rectangle::new(
+                                [(x0, 0.8), (x0 + width, c as f64)],
+                                colour.mix(0.7).filled(),
+                            )
+                        }),
+                )
+                .map_err(s)?;
+            for (m, (label, x)) in panel.marks.iter().enumerate() {
+                let c = trial_colour(m + 1);
+                chart
+                    .draw_series(std::iter::once(PathElement::new(
+                        vec![(*x, 0.8), (*x, most * 2.0)],
+                        c.stroke_width((3.0 * scale).max(1.0) as u32),
+                    )))
+                    .map_err(s)?
+                    .label(label.clone())
+                    .legend(line_key(c));
+            }
+            if !panel.marks.is_empty() {
+                legend(&mut chart, font(18.0), SeriesLabelPosition::UpperRight)?;
+            }
+            let _ = k;
+        }
+        Ok(())
+    })
+}

@@ -1,0 +1,457 @@
+//! Section 6: the policy atlas. Every one of the 4^8 = 65,536 slot tables runs as a fixed
+//! `hebbian` memory with learning off from the start of four worlds, as one batch. A fixed
+//! memory draws no random number, so each figure is exact, not a sample.
+
+use super::{expert, image, learning, percent, table, world, Context};
+use crate::batch::{Batch, Job};
+use crate::cpu::memory::{build_weights, recall, slot_action};
+use crate::cpu::situation::canonical_situation;
+use crate::error::Result;
+use crate::layout::{OUTCOME_REACHED, TIE_POSITIVE};
+use crate::model::params::{Init, Params, Preset};
+use crate::render::figures::{histograms, paths, HistogramPanel};
+use std::fmt::Write as _;
+
+/// The worlds of the atlas.
+pub const ATLAS_WORLDS: [&str; 4] = ["empty", "sparse6", "dense12", "rooms"];
+/// Every slot table.
+pub const TABLES: u32 = 1 << 16;
+
+pub struct Findings {
+    pub markdown: String,
+    pub headline: Vec<String>,
+}
+
+/// The atlas's parameters for table `code`.
+fn fixed(code: u32, max_decisions: u32) -> Result<Params> {
+    let mut p = Params::preset(Preset::Default);
+    p.set("memory", "hebbian")?;
+    p.set("learn", "false")?;
+    p.init = Init::Code(code as u16);
+    p.trials = 1;
+    p.max_decisions = max_decisions;
+    Ok(p)
+}
+
+/// Decisions to the target per table of one world (`None`: it did not reach the target).
+struct World1 {
+    name: String,
+    decisions: Vec<Option<u32>>,
+}
+
+impl World1 {
+    fn reached(&self) -> usize {
+        self.decisions.iter().filter(|d| d.is_some()).count()
+    }
+    /// 1 + the tables that reached the target in fewer decisions; `None` when it did not.
+    fn rank(&self, code: u32) -> Option<usize> {
+        let mine = self.decisions[code as usize]?;
+        Some(
+            1 + self
+                .decisions
+                .iter()
+                .filter(|d| matches!(d, Some(v) if *v < mine))
+                .count(),
+        )
+    }
+    /// The fastest table (the lowest code among equals).
+    fn best(&self) -> Option<(u32, u32)> {
+        (0..TABLES)
+            .filter_map(|c| self.decisions[c as usize].map(|d| (d, c)))
+            .min()
+            .map(|(d, c)| (c, d))
+    }
+}
+
+/// A slot table as its eight actions, X1..X8.
+fn table_name(code: u32) -> String {
+    (0..8)
+        .map(|n| expert::action_name(slot_action(code, n)))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// Whether a table's W recalls all eight of its own slots (tie positive).
+fn exact(code: u32) -> bool {
+    let w = build_weights(code);
+    (0..8).all(|n| recall(&w, canonical_situation(n), TIE_POSITIVE, 0) == slot_action(code, n))
+}
+
+fn describe_rank(w: &World1, code: u32) -> String {
+    match w.rank(code) {
+        Some(r) => format!(
+            "{} ({} decisions; rank {r} of {} that reach)",
+            w.name,
+            w.decisions[code as usize].unwrap_or(0),
+            w.reached()
+        ),
+        None => format!("{}: does not reach", w.name),
+    }
+}
+
+pub fn run(
+    ctx: &mut Context,
+    experts: &expert::Findings,
+    learned: &learning::Findings,
+) -> Result<Findings> {
+    let bound = ctx.scale.atlas_decisions;
+    let worlds: Vec<crate::model::world::World> = ATLAS_WORLDS
+        .iter()
+        .map(|n| world(n))
+        .collect::<Result<_>>()?;
+    let params: Vec<Params> = (0..TABLES)
+        .map(|c| fixed(c, bound))
+        .collect::<Result<_>>()?;
+    let jobs: Vec<Job> = (0..worlds.len())
+        .flat_map(|w| {
+            (0..TABLES as usize).map(move |p| Job {
+                world: w,
+                params: p,
+                seed: 0,
+            })
+        })
+        .collect();
+    let batch = Batch {
+        worlds: worlds.clone(),
+        params,
+        jobs,
+    };
+    let compiled = batch.compile()?;
+    let out = ctx.run("policy atlas", &compiled, &[], false)?;
+    let atlas: Vec<World1> = worlds
+        .iter()
+        .enumerate()
+        .map(|(w, world)| World1 {
+            name: world.name.clone(),
+            decisions: (0..TABLES as usize)
+                .map(|c| {
+                    let r = &out.records[(w * TABLES as usize + c) * out.stride];
+                    (r.outcome == OUTCOME_REACHED).then_some(r.decisions)
+                })
+                .collect(),
+        })
+        .collect();
+    let ran: Vec<usize> = (0..worlds.len())
+        .map(|w| {
+            (0..TABLES as usize)
+                .filter(|c| out.records[(w * TABLES as usize + c) * out.stride].outcome != 0)
+                .count()
+        })
+        .collect();
+    let code3 = Init::Table3.code().unwrap_or(0);
+    let exact_codes: Vec<bool> = (0..TABLES).map(exact).collect();
+
+    let mut md = String::from("## 6. The policy atlas\n\n");
+    let _ = writeln!(
+        md,
+        "A slot table gives each of the eight canonical situations one of four actions: \
+         4^8 = {TABLES} tables. The paper could test a handful; here every one runs as a fixed \
+         `hebbian` memory (W built from the table, learning off, tie +1) from the start of \
+         {}, as one batch of {} instances, at most {bound} decisions each (a table that has not \
+         reached the target by then counts as not reaching it). With no random number drawn, \
+         every count below is exact.\n",
+        ATLAS_WORLDS.join(", "),
+        batch.jobs.len()
+    );
+    let mut rows = Vec::new();
+    for (w, a) in atlas.iter().enumerate() {
+        let mut reached: Vec<u32> = a.decisions.iter().flatten().copied().collect();
+        reached.sort_unstable();
+        let q = |f: f64| {
+            reached
+                .get(((reached.len() as f64 - 1.0) * f).round() as usize)
+                .map_or("–".into(), |v| v.to_string())
+        };
+        let exact_reach = (0..TABLES as usize)
+            .filter(|&c| exact_codes[c] && a.decisions[c].is_some())
+            .count();
+        rows.push(vec![
+            a.name.clone(),
+            ran[w].to_string(),
+            format!(
+                "{} ({})",
+                a.reached(),
+                percent(a.reached(), TABLES as usize)
+            ),
+            q(0.0),
+            q(0.5),
+            q(1.0),
+            format!(
+                "{exact_reach} of {}",
+                exact_codes.iter().filter(|e| **e).count()
+            ),
+            match a.rank(code3) {
+                Some(r) => format!(
+                    "{r} ({} decisions)",
+                    a.decisions[code3 as usize].unwrap_or(0)
+                ),
+                None => "does not reach".into(),
+            },
+        ]);
+    }
+    md += &table(
+        &[
+            "world",
+            "tables run",
+            "reach the target",
+            "fewest decisions",
+            "median",
+            "most",
+            "exactly recalled tables that reach",
+            "Table 3's rank",
+        ],
+        &rows,
+    );
+    let everywhere: Vec<u32> = (0..TABLES)
+        .filter(|&c| atlas.iter().all(|a| a.decisions[c as usize].is_some()))
+        .collect();
+    let best_everywhere = everywhere
+        .iter()
+        .map(|&c| {
+            (
+                atlas
+                    .iter()
+                    .map(|a| a.decisions[c as usize].unwrap_or(0) as u64)
+                    .sum::<u64>(),
+                c,
+            )
+        })
+        .min();
+    let _ = writeln!(
+        md,
+        "\nRanks count the tables that reach the target in fewer decisions, plus one. \
+         \"Exactly recalled\" tables are those whose W gives back all eight of their own \
+         actions ({} of {TABLES}, as the model's facts say: 8,100); the others behave as a \
+         different table would. {} tables reach the target in all four worlds{}.\n",
+        exact_codes.iter().filter(|e| **e).count(),
+        everywhere.len(),
+        match best_everywhere {
+            Some((sum, c)) => format!(
+                "; the one with the fewest decisions over the four is code {c} ({}), {sum} decisions in all, and Table 3 (code {code3}) {}",
+                table_name(c),
+                if everywhere.contains(&code3) {
+                    format!("takes {} in all", atlas.iter().map(|a| a.decisions[code3 as usize].unwrap_or(0) as u64).sum::<u64>())
+                } else {
+                    "is not among them".into()
+                }
+            ),
+            None => String::new(),
+        }
+    );
+    // The histogram.
+    let top = bound;
+    let panels: Vec<HistogramPanel> = atlas
+        .iter()
+        .map(|a| HistogramPanel {
+            title: format!("{}: {} of {TABLES} tables reach", a.name, a.reached()),
+            values: a.decisions.iter().flatten().copied().collect(),
+            marks: a.decisions[code3 as usize]
+                .map(|d| vec![("Table 3".to_string(), d as f64)])
+                .unwrap_or_default(),
+        })
+        .collect();
+    let path = ctx.figure("atlas_histogram.png");
+    histograms(
+        &path,
+        "Decisions to the target of every slot table (log count)",
+        &panels,
+        top,
+        100,
+        ctx.long,
+    )?;
+    md += &image("histogram of the atlas's decisions", &path);
+
+    // The best table of each world, and its path.
+    let best: Vec<(usize, u32, u32)> = atlas
+        .iter()
+        .enumerate()
+        .filter_map(|(w, a)| a.best().map(|(c, d)| (w, c, d)))
+        .collect();
+    let mut rows = Vec::new();
+    for &(w, c, d) in &best {
+        let elsewhere: Vec<String> = atlas
+            .iter()
+            .enumerate()
+            .filter(|(v, _)| *v != w)
+            .map(|(_, a)| describe_rank(a, c))
+            .collect();
+        rows.push(vec![
+            atlas[w].name.clone(),
+            c.to_string(),
+            table_name(c),
+            d.to_string(),
+            if exact_codes[c as usize] { "yes" } else { "no" }.into(),
+            elsewhere.join("; "),
+        ]);
+    }
+    md += "\nThe fastest table of each world (its actions for X1..X8 in the paper's order \
+           NO·TR, OR·TR, OF·TR, OL·TR, NO·TL, OR·TL, OF·TL, OL·TL; (+,-) is left wheel high, \
+           right low, a right turn), and how it does elsewhere:\n\n";
+    md += &table(
+        &[
+            "world",
+            "code",
+            "actions X1..X8",
+            "decisions",
+            "exactly recalled",
+            "in the other worlds",
+        ],
+        &rows,
+    );
+    // Section 1 ran Table 3 through the `expert` preset (its W the same, built once); the
+    // atlas's code for it must tell the same story wherever both bounds allow.
+    let agree: Vec<String> = experts
+        .table3
+        .iter()
+        .filter_map(|(name, r)| {
+            let a = atlas.iter().find(|a| &a.name == name)?;
+            let here = a.decisions[code3 as usize];
+            let there =
+                (r.outcome == OUTCOME_REACHED && r.decisions <= bound).then_some(r.decisions);
+            Some(if here == there {
+                format!("{name}: the same")
+            } else {
+                format!("{name}: **differs** (atlas {here:?}, section 1 {there:?})")
+            })
+        })
+        .collect();
+    let _ = writeln!(
+        md,
+        "\nTable 3 for comparison: code {code3}, {}. Its atlas outcome against section 1's run of the `expert` preset: {}.\n",
+        table_name(code3),
+        agree.join(", ")
+    );
+    if !best.is_empty() {
+        let jobs: Vec<Job> = best
+            .iter()
+            .enumerate()
+            .map(|(k, &(w, _, _))| Job {
+                world: w,
+                params: k,
+                seed: 0,
+            })
+            .collect();
+        let params: Vec<Params> = best
+            .iter()
+            .map(|&(_, c, _)| fixed(c, bound))
+            .collect::<Result<_>>()?;
+        let again = Batch {
+            worlds: worlds.clone(),
+            params,
+            jobs,
+        };
+        let trace: Vec<usize> = (0..best.len()).collect();
+        let traced = ctx.run(
+            "the atlas's best tables, traced",
+            &again.compile()?,
+            &trace,
+            false,
+        )?;
+        for (k, &(w, c, d)) in best.iter().enumerate() {
+            let rows = ctx.trace_rows(
+                &format!("atlas_best_{}", atlas[w].name),
+                &again.params[k],
+                &traced.traces[&k],
+            )?;
+            let path = ctx.figure(&format!("atlas_best_{}.png", atlas[w].name));
+            paths(
+                &path,
+                &worlds[w],
+                &format!(
+                    "The fastest table in {}: code {c}, {d} decisions",
+                    atlas[w].name
+                ),
+                &rows,
+                1,
+                ctx.long,
+            )?;
+            md += &image(&format!("the fastest table in {}", atlas[w].name), &path);
+        }
+    }
+
+    // Where learning ends.
+    let sparse = atlas.iter().find(|a| a.name == "sparse6");
+    let mut headline = vec![format!(
+        "Policy atlas (section 6, all {TABLES} slot tables x {} worlds = {} instances, at most {bound} decisions): {}; Table 3 ranks {}.",
+        atlas.len(),
+        batch.jobs.len(),
+        atlas.iter().map(|a| format!("{} reach in {}", a.reached(), a.name)).collect::<Vec<_>>().join(", "),
+        atlas
+            .iter()
+            .map(|a| match a.rank(code3) {
+                Some(r) => format!("{r} in {}", a.name),
+                None => format!("nowhere in {} (does not reach)", a.name),
+            })
+            .collect::<Vec<_>>()
+            .join(", ")
+    )];
+    if let Some(a) = sparse {
+        md += "\n### Where the tables that learning ends with rank\n\n";
+        let _ = writeln!(
+            md,
+            "Section 3's memories are corrected W matrices, not slot tables; each is read as the \
+             table it recalls on X1..X8 and looked up in `sparse6`'s atlas. Run as a fixed \
+             memory, such a table agrees with the learned W on the eight canonical situations \
+             but may differ on the eight others, so its atlas figure describes what learning \
+             settled on, not the learned robot itself.\n"
+        );
+        let mut rows = Vec::new();
+        for (label, tables) in [
+            ("after trial 3", &learned.learned3),
+            ("after trial 6", &learned.learned6),
+        ] {
+            let n = tables.len();
+            let reach: Vec<usize> = tables.iter().filter_map(|&c| a.rank(c)).collect();
+            let mut sorted = reach.clone();
+            sorted.sort_unstable();
+            let median = sorted.get(sorted.len() / 2).copied();
+            let mut distinct = tables.clone();
+            distinct.sort_unstable();
+            distinct.dedup();
+            let top = sorted.iter().filter(|&&r| r * 10 <= a.reached()).count();
+            rows.push(vec![
+                label.to_string(),
+                n.to_string(),
+                distinct.len().to_string(),
+                format!("{} ({})", reach.len(), percent(reach.len(), n)),
+                median.map_or("–".into(), |m| format!("{m} of {}", a.reached())),
+                format!("{} ({})", top, percent(top, n)),
+                match learned.learned6.get(learned.seed as usize) {
+                    Some(&c) if label.ends_with('6') => describe_rank(a, c),
+                    _ => learned
+                        .learned3
+                        .get(learned.seed as usize)
+                        .map_or("–".into(), |&c| describe_rank(a, c)),
+                },
+            ]);
+        }
+        md += &table(
+            &[
+                "memory",
+                "instances",
+                "distinct tables",
+                "reach as a fixed memory",
+                "median rank of those",
+                "in the fastest tenth",
+                &format!("seed {} (section 3's instance)", learned.seed),
+            ],
+            &rows,
+        );
+        let reach6 = learned
+            .learned6
+            .iter()
+            .filter(|&&c| a.rank(c).is_some())
+            .count();
+        headline.push(format!(
+            "Of the {} tables section 3's memories recall after trial 6, {} reach the target in sparse6 when run as fixed memories, against {} of all {TABLES} tables.",
+            learned.learned6.len(),
+            percent(reach6, learned.learned6.len()),
+            percent(a.reached(), TABLES as usize)
+        ));
+    }
+    md.push('\n');
+    Ok(Findings {
+        markdown: md,
+        headline,
+    })
+}

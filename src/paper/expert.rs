@@ -1,0 +1,360 @@
+//! Sections 1 and 2: the paper's expert memories (Tables 2 and 3, Fig. 6) with learning off,
+//! and how Table 3's memory generalises to the situations outside X1..X8 (Fig. 7).
+
+use super::{image, outcome_word, params, table, worlds, Context};
+use crate::batch::{Batch, Job};
+use crate::cpu::memory::{action_components, build_weights, output_sum, recall, slot_action};
+use crate::cpu::situation::{
+    canonical_situation, component, encode, X_BIAS, X_NO, X_OF, X_OL, X_OR, X_TL, X_TR,
+};
+use crate::cpu::sonar::sense;
+use crate::error::Result;
+use crate::fixed::len_to_metres;
+use crate::layout::{TrialRecord, TIE_POSITIVE};
+use crate::model::params::{Init, Preset};
+use std::fmt::Write as _;
+
+/// The components of X, in order.
+pub const X_NAMES: [&str; 7] = ["1", "OL", "OF", "OR", "NO", "TL", "TR"];
+
+/// What the later sections reuse.
+pub struct Findings {
+    pub markdown: String,
+    /// Table 3's record in each shipped world, by world name.
+    pub table3: Vec<(String, TrialRecord)>,
+}
+
+/// An action as its two wheel signs, `(+,-)`.
+pub fn action_name(a: u32) -> String {
+    let (l, r) = action_components(a);
+    let s = |v: i32| if v > 0 { "+" } else { "-" };
+    format!("({},{})", s(l), s(r))
+}
+
+/// What an action does, in words.
+fn action_words(a: u32) -> &'static str {
+    ["forward", "turn right", "turn left", "slow forward"][a as usize]
+}
+
+/// A situation by its firing components, e.g. `OL·OF·TR`.
+pub fn situation_name(x: u32) -> String {
+    let mut parts: Vec<&str> = Vec::new();
+    for (bit, name) in [
+        (X_OL, "OL"),
+        (X_OF, "OF"),
+        (X_OR, "OR"),
+        (X_NO, "NO"),
+        (X_TL, "TL"),
+        (X_TR, "TR"),
+    ] {
+        if x & bit != 0 {
+            parts.push(name);
+        }
+    }
+    parts.join("·")
+}
+
+/// W as a markdown table: a row per X component, a column per Y component.
+fn weights_table(w: &[i32; 21]) -> String {
+    let rows: Vec<Vec<String>> = (0..7)
+        .map(|i| {
+            let mut r = vec![format!("**{}**", X_NAMES[i])];
+            r.extend((0..3).map(|j| w[i * 3 + j].to_string()));
+            r
+        })
+        .collect();
+    table(&["W (row: X, column: Y)", "1", "LWV", "RWV"], &rows)
+}
+
+/// Each canonical situation with its stored action, the output sums and the recalled action.
+fn recall_table(slots: u32) -> (String, usize) {
+    let w = build_weights(slots);
+    let mut exact = 0;
+    let rows: Vec<Vec<String>> = (0..8)
+        .map(|n| {
+            let x = canonical_situation(n);
+            let stored = slot_action(slots, n);
+            let got = recall(&w, x, TIE_POSITIVE, stored);
+            exact += (got == stored) as usize;
+            vec![
+                format!("X{}", n + 1),
+                situation_name(x),
+                action_name(stored),
+                output_sum(&w, x, 1).to_string(),
+                output_sum(&w, x, 2).to_string(),
+                action_name(got),
+            ]
+        })
+        .collect();
+    (
+        table(
+            &[
+                "slot",
+                "situation",
+                "stored Y",
+                "(WᵀX) LWV",
+                "(WᵀX) RWV",
+                "recalled",
+            ],
+            &rows,
+        ),
+        exact,
+    )
+}
+
+pub fn run(ctx: &mut Context) -> Result<Findings> {
+    let scale = ctx.scale;
+    let all = worlds()?;
+    let table2 = params(Preset::Expert, scale.max_decisions, 1, &["init=table2"])?;
+    let table3 = params(Preset::Expert, scale.max_decisions, 1, &[])?;
+    // Instance 0: Table 2 in empty; then Table 3 in every world. A fixed memory with learning
+    // off draws no random number, so one seed says all.
+    let empty = all.iter().position(|w| w.name == "empty").unwrap_or(0);
+    let mut jobs = vec![Job {
+        world: empty,
+        params: 0,
+        seed: 0,
+    }];
+    jobs.extend((0..all.len()).map(|world| Job {
+        world,
+        params: 1,
+        seed: 0,
+    }));
+    let batch = Batch {
+        worlds: all.clone(),
+        params: vec![table2.clone(), table3.clone()],
+        jobs,
+    };
+    let trace: Vec<usize> = (0..batch.jobs.len()).collect();
+    let out = ctx.run("expert memories", &batch.compile()?, &trace, false)?;
+
+    let mut md = String::from("## 1. The expert memories (the paper's Tables 2 and 3, Fig. 6)\n\n");
+    md += "The paper first tested the associative memory with hand-written situation-action \
+           pairs and no learning: Table 2 seeks the target only (Fig. 6a, no obstacles); \
+           Table 3 adds obstacle avoidance (Fig. 6b). Here both run with learning off (the \
+           `expert` preset), Table 2 in `empty` and Table 3 in every shipped world.\n\n";
+    let mut rows = Vec::new();
+    let mut table3_records = Vec::new();
+    let mut figures = String::new();
+    for (i, job) in batch.jobs.iter().enumerate() {
+        let w = &batch.worlds[job.world];
+        let r = out.records[i * out.stride];
+        let name = if job.params == 0 {
+            "Table 2"
+        } else {
+            "Table 3"
+        };
+        rows.push(vec![
+            name.to_string(),
+            w.name.clone(),
+            outcome_word(&r).into(),
+            r.decisions.to_string(),
+            format!(
+                "{:.2}",
+                len_to_metres(r.path_lo as i64 | (r.path_hi as i64) << 32)
+            ),
+            format!("{:.2}", len_to_metres(r.final_distance as i64)),
+            r.collisions.to_string(),
+            r.obstacle_punishments.to_string(),
+            r.target_punishments.to_string(),
+        ]);
+        if job.params == 1 {
+            table3_records.push((w.name.clone(), r));
+        }
+        let file = format!("expert_{}_{}", name.replace(' ', "").to_lowercase(), w.name);
+        let p = &batch.params[job.params];
+        let trace_rows = ctx.trace_rows(&file, p, &out.traces[&i])?;
+        let path = ctx.figure(&format!("{file}.png"));
+        crate::render::figures::paths(
+            &path,
+            w,
+            &format!(
+                "{name} (learning off) in {}: {}, {} decisions",
+                w.name,
+                outcome_word(&r),
+                r.decisions
+            ),
+            &trace_rows,
+            1,
+            ctx.long,
+        )?;
+        let _ = write!(
+            figures,
+            "{}",
+            image(&format!("{name} in {}", w.name), &path)
+        );
+    }
+    md += &table(
+        &[
+            "memory",
+            "world",
+            "outcome",
+            "decisions",
+            "path (m)",
+            "final distance (m)",
+            "collisions",
+            "obstacle punishments",
+            "target punishments",
+        ],
+        &rows,
+    );
+    md += "\nPunishments are counted but change nothing with learning off. The paths (start: \
+           black triangle; target: circled cross; punished decisions: red crosses, the first \
+           marked P):\n\n";
+    md += &figures;
+
+    let code2 = Init::Table2.code().unwrap_or(0);
+    let code3 = Init::Table3.code().unwrap_or(0);
+    let (t2, exact2) = recall_table(code2);
+    let (t3, exact3) = recall_table(code3);
+    let w2 = build_weights(code2);
+    md += "\n### The weight matrices the engine built\n\n";
+    md += "W = Σₙ Xₙ Yₙᵀ over the eight slots (X = (1, OL, OF, OR, NO, TL, TR), \
+           Y = (1, LWV, RWV)). **Table 2** (slot table code ";
+    let _ = writeln!(md, "{code2}):\n");
+    md += &weights_table(&w2);
+    let paper_rows: [[i32; 7]; 3] = [
+        [8, -4, -4, -4, -4, 0, 0],
+        [0, 0, 0, 0, 0, -8, 8],
+        [0, 0, 0, 0, 0, 8, -8],
+    ];
+    let engine_rows: Vec<[i32; 7]> = (0..3)
+        .map(|j| std::array::from_fn(|i| w2[i * 3 + j]))
+        .collect();
+    let same = (0..3).all(|j| engine_rows[j] == paper_rows[j]);
+    let _ = writeln!(
+        md,
+        "\nThe paper prints Wᵀ for Table 2 with the rows (8, -4, -4, -4, -4, 0, 0), \
+         (0, 0, 0, 0, 0, -8, 8) and (0, 0, 0, 0, 0, 8, -8). The engine's Wᵀ rows are {}: {}.\n",
+        engine_rows
+            .iter()
+            .map(|r| format!("{r:?}"))
+            .collect::<Vec<_>>()
+            .join(", "),
+        if same { "identical" } else { "**they differ**" }
+    );
+    let _ = writeln!(
+        md,
+        "Recall of Table 2's canonical situations ({exact2} of 8 exact):\n"
+    );
+    md += &t2;
+    let _ = writeln!(md, "\n**Table 3** (slot table code {code3}):\n");
+    md += &weights_table(&build_weights(code3));
+    let _ = writeln!(
+        md,
+        "\nThe copy of the paper the engine follows gives Table 3 as situation-action pairs \
+         but no legible W, so there is nothing to set this one beside; its recall of the \
+         canonical situations ({exact3} of 8 exact, no zero sum when all are exact):\n"
+    );
+    md += &t3;
+    md.push('\n');
+    md += &generalisation(ctx, &batch, &out, code3)?;
+    Ok(Findings {
+        markdown: md,
+        table3: table3_records,
+    })
+}
+
+/// Section 2: the 16 combinations of sensors and target side, what Table 3 recalls for each,
+/// and how often Table 3's paths met each.
+fn generalisation(
+    ctx: &Context,
+    batch: &Batch,
+    out: &crate::batch::Outcome,
+    code3: u32,
+) -> Result<String> {
+    let compiled = batch.compile()?;
+    let bindings = compiled.bindings();
+    let mut met = [0u64; 128];
+    let mut total = 0u64;
+    let mut worlds_met: Vec<Vec<String>> = vec![Vec::new(); 128];
+    for (i, job) in batch.jobs.iter().enumerate() {
+        if job.params != 1 {
+            continue;
+        }
+        let scene = bindings.scene(&compiled.instances[i]);
+        let range = scene.params.sensor_range;
+        for e in &out.traces[&i] {
+            let readings = sense(&scene, e.x, e.y, e.heading);
+            let x = encode(&readings, range, e.rd, e.target_known != 0) as usize;
+            met[x] += 1;
+            total += 1;
+            let name = &batch.worlds[job.world].name;
+            if !worlds_met[x].contains(name) {
+                worlds_met[x].push(name.clone());
+            }
+        }
+    }
+    let w = build_weights(code3);
+    let mut rows = Vec::new();
+    let mut outside_met = 0u64;
+    for side in [X_TR, X_TL] {
+        for sensors in 0..8u32 {
+            let mut x = X_BIAS | side;
+            if sensors & 1 != 0 {
+                x |= X_OL;
+            }
+            if sensors & 2 != 0 {
+                x |= X_OF;
+            }
+            if sensors & 4 != 0 {
+                x |= X_OR;
+            }
+            if sensors == 0 {
+                x |= X_NO;
+            }
+            let canonical = (0..8).find(|&n| canonical_situation(n) == x);
+            let (l, r) = (output_sum(&w, x, 1), output_sum(&w, x, 2));
+            let a = recall(&w, x, TIE_POSITIVE, 0);
+            if canonical.is_none() {
+                outside_met += met[x as usize];
+            }
+            let vector: Vec<String> = (0..7).map(|i| format!("{:+}", component(x, i))).collect();
+            rows.push(vec![
+                match canonical {
+                    Some(n) => format!("X{}", n + 1),
+                    None => "**outside**".into(),
+                },
+                situation_name(x),
+                vector.join(" "),
+                format!(
+                    "{l}, {r}{}",
+                    if l == 0 || r == 0 {
+                        " (a zero sum: tie rule)"
+                    } else {
+                        ""
+                    }
+                ),
+                format!("{} {}", action_name(a), action_words(a)),
+                met[x as usize].to_string(),
+                worlds_met[x as usize].join(", "),
+            ]);
+        }
+    }
+    let mut md = String::from("## 2. Generalisation (Fig. 7)\n\n");
+    md += "Several sonars can fire at once, which gives a situation outside X1..X8. The memory \
+           recalls an action for it all the same (the paper's \"generalization\", Fig. 7a-b). \
+           Below is every combination of the three sonars (fired or not) with the target to \
+           the left or right: the vector X, Table 3's output sums WᵀX for LWV and RWV, the \
+           action recalled (a zero sum counts +1), and how many decisions of Table 3's \
+           paths in section 1 met it (each decision's situation is sensed again from its pose).\n\n";
+    md += &table(
+        &[
+            "slot",
+            "situation",
+            "X = (1, OL, OF, OR, NO, TL, TR)",
+            "WᵀX (LWV, RWV)",
+            "recalled action",
+            "decisions met",
+            "in worlds",
+        ],
+        &rows,
+    );
+    let _ = writeln!(
+        md,
+        "\nOf {total} decisions along Table 3's paths, {outside_met} ({}) met one of the 8 situations outside X1..X8.\n",
+        super::percent(outside_met as usize, total as usize)
+    );
+    let _ = ctx;
+    Ok(md)
+}

@@ -1,0 +1,434 @@
+//! `amnav paper`: every experiment of the paper, and the ones a batch engine makes cheap, run
+//! in one go and written up as `REPORT.md` with its figures beside it.
+//!
+//! Each section is a module that runs its batches through [`Context::run`] and returns its
+//! markdown. Every number in the report comes from those runs; the only numbers typed in are
+//! the paper's own, and they are labelled as such ([`PAPER_FIRST`], [`PAPER_LAST`]).
+
+mod atlas;
+mod expert;
+mod learning;
+mod presets;
+
+use crate::backend::{Backend, BackendChoice};
+use crate::batch::{Batch, Outcome};
+use crate::error::{Error, Result};
+use crate::gpu::Split;
+use crate::layout::{TraceEntry, TrialRecord, OUTCOME_REACHED};
+use crate::model::params::{Params, Preset};
+use crate::model::world::{embedded, World, EMBEDDED_WORLDS};
+use crate::progress::Progress;
+use crate::render::TraceRow;
+use crate::report::write_atomic;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// The paper's Fig. 8a: decisions of the first trial.
+pub const PAPER_FIRST: u32 = 2565;
+/// The paper's Fig. 8f: decisions of the sixth trial.
+pub const PAPER_LAST: u32 = 1755;
+
+/// What `amnav paper` was asked for.
+#[derive(Clone, Debug)]
+pub struct Options {
+    pub out: PathBuf,
+    /// Instances of the learning experiment (section 3).
+    pub seeds: u32,
+    pub backend: BackendChoice,
+    /// A small version, for the tests.
+    pub quick: bool,
+    /// Pixels on the long side of each figure.
+    pub image_size: u32,
+}
+
+/// How big each experiment is.
+#[derive(Clone, Copy, Debug)]
+pub struct Scale {
+    /// Section 3's instances.
+    pub seeds: u32,
+    /// Instances per preset and world in sections 5 and 7.
+    pub preset_seeds: u32,
+    /// Of those, how many the CPU replays to count what the records do not hold.
+    pub replay_seeds: u32,
+    /// Section 6's bound: a table that has not reached the target by then counts as not
+    /// reaching it.
+    pub atlas_decisions: u32,
+    /// Decisions per trial everywhere else.
+    pub max_decisions: u32,
+}
+
+impl Scale {
+    pub fn of(options: &Options) -> Scale {
+        if options.quick {
+            Scale {
+                seeds: options.seeds.min(40),
+                preset_seeds: 8,
+                replay_seeds: 4,
+                atlas_decisions: 300,
+                max_decisions: 4000,
+            }
+        } else {
+            Scale {
+                seeds: options.seeds,
+                preset_seeds: (options.seeds / 10).clamp(1, 1000),
+                replay_seeds: (options.seeds / 50).clamp(1, 200),
+                atlas_decisions: 10_000,
+                max_decisions: Params::default().max_decisions,
+            }
+        }
+    }
+}
+
+/// What every section shares: the backend, the output folder, and the wall-time ledger.
+pub struct Context {
+    pub backend: Backend,
+    pub out: PathBuf,
+    pub scale: Scale,
+    pub long: u32,
+    /// (what ran, instances, decisions, seconds), in order.
+    pub runs: Vec<(String, usize, u64, f64)>,
+}
+
+impl Context {
+    /// Runs a batch on the chosen backend with progress on stderr, tracing `trace` and keeping
+    /// the final states when `keep`.
+    pub fn run(
+        &mut self,
+        label: &str,
+        compiled: &crate::batch::Compiled,
+        trace: &[usize],
+        keep: bool,
+    ) -> Result<Outcome> {
+        let start = Instant::now();
+        let progress = Progress::start(
+            &format!("amnav paper: {label} ({})", self.backend.name()),
+            compiled.instances.len() as u64,
+        );
+        let split = Split {
+            keep_states: keep,
+            ..Split::default()
+        };
+        let (outcome, _) = self.backend.run(compiled, trace, &progress, split)?;
+        progress.finish();
+        self.runs.push((
+            label.to_string(),
+            compiled.instances.len(),
+            outcome.decisions,
+            start.elapsed().as_secs_f64(),
+        ));
+        Ok(outcome)
+    }
+
+    /// Writes a trace as `data/NAME.csv` and reads it back as the figures' rows.
+    pub fn trace_rows(
+        &self,
+        name: &str,
+        params: &Params,
+        entries: &[TraceEntry],
+    ) -> Result<Vec<TraceRow>> {
+        let path = self.out.join("data").join(format!("{name}.csv"));
+        write_atomic(&path, &crate::report::trace_csv(params, entries))?;
+        crate::render::read_trace(&path)
+    }
+
+    /// The path of figure `name` in the output folder.
+    pub fn figure(&self, name: &str) -> PathBuf {
+        self.out.join(name)
+    }
+}
+
+/// A shipped world by name.
+pub fn world(name: &str) -> Result<World> {
+    embedded(name).ok_or_else(|| Error::Flag {
+        flag: "paper".into(),
+        reason: format!("the shipped world `{name}` is missing"),
+    })
+}
+
+/// Every shipped world, in the order the engine lists them.
+pub fn worlds() -> Result<Vec<World>> {
+    EMBEDDED_WORLDS.iter().map(|(n, _)| world(n)).collect()
+}
+
+/// A preset with `max_decisions` and `trials` set, and then `sets` (KEY=VALUE).
+pub fn params(preset: Preset, max_decisions: u32, trials: u32, sets: &[&str]) -> Result<Params> {
+    let mut p = Params::preset(preset);
+    p.max_decisions = max_decisions;
+    p.trials = trials;
+    for s in sets {
+        p.set_pair(s)?;
+    }
+    p.validate()?;
+    Ok(p)
+}
+
+/// A markdown table.
+pub fn table(header: &[&str], rows: &[Vec<String>]) -> String {
+    let mut s = format!("| {} |\n|", header.join(" | "));
+    for _ in header {
+        s += "---|";
+    }
+    s.push('\n');
+    for r in rows {
+        let _ = writeln!(s, "| {} |", r.join(" | "));
+    }
+    s
+}
+
+/// A share as a percentage with one decimal.
+pub fn percent(k: usize, n: usize) -> String {
+    if n == 0 {
+        "n/a".into()
+    } else {
+        format!("{:.1}%", 100.0 * k as f64 / n as f64)
+    }
+}
+
+/// An optional number with `decimals` decimals, or a dash.
+pub fn num(v: Option<f64>, decimals: usize) -> String {
+    v.map_or("–".into(), |v| format!("{v:.decimals$}"))
+}
+
+/// "reached" or "timeout".
+pub fn outcome_word(r: &TrialRecord) -> &'static str {
+    if r.outcome == OUTCOME_REACHED {
+        "reached"
+    } else {
+        "timeout"
+    }
+}
+
+/// A markdown image line for a figure in the output folder.
+pub fn image(alt: &str, path: &Path) -> String {
+    let name = path
+        .file_name()
+        .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+    format!("![{alt}]({name})\n")
+}
+
+/// Runs every section and writes `REPORT.md`; returns its path.
+pub fn run(options: &Options) -> Result<PathBuf> {
+    let started = Instant::now();
+    let scale = Scale::of(options);
+    let backend = Backend::open(options.backend)?;
+    crate::render::figures::register_font()?;
+    let mut ctx = Context {
+        backend,
+        out: options.out.clone(),
+        scale,
+        long: options.image_size,
+        runs: Vec::new(),
+    };
+    eprintln!(
+        "amnav paper: started, {} seeds{}, into {}",
+        scale.seeds,
+        if options.quick { " (quick)" } else { "" },
+        options.out.display()
+    );
+    let experts = expert::run(&mut ctx)?;
+    let schedule = learning::run(&mut ctx)?;
+    let compared = presets::run(&mut ctx)?;
+    let atlas = atlas::run(&mut ctx, &experts, &schedule)?;
+    let seconds = started.elapsed().as_secs_f64();
+
+    let mut doc = String::new();
+    let _ = writeln!(
+        doc,
+        "# amnav reproduces \"Automatic navigation of mobile robots in unknown environments\"\n"
+    );
+    let _ = writeln!(
+        doc,
+        "Motlagh, Nakhaeinia, Tang, Karasfi and Khaksar (Neural Computing and Applications, 2014) \
+         taught a simulated differential-drive robot with three sonars to reach a target among \
+         unknown obstacles: an associative memory maps sensed situations to wheel actions, and \
+         punishments, rewards and retreats correct it. They ran one robot at a time in one \
+         simulator (MobotSim). This report reruns every experiment of the paper on the amnav \
+         engine, many instances at once, and adds what a batch engine makes cheap. Every number \
+         below was produced by the run that wrote this file, except the paper's own figures, \
+         which are marked as the paper's.\n"
+    );
+    let _ = writeln!(doc, "## The run\n");
+    let runs_decisions: u64 = ctx.runs.iter().map(|r| r.2).sum();
+    let rows = vec![
+        vec!["engine".into(), format!("amnav {}", env!("CARGO_PKG_VERSION"))],
+        vec!["git commit".into(), env!("AMNAV_GIT_COMMIT").to_string()],
+        vec!["backend".into(), ctx.backend.describe()],
+        vec![
+            "command".into(),
+            format!(
+                "`amnav paper --seeds {}{}`",
+                options.seeds,
+                if options.quick { " --quick" } else { "" }
+            ),
+        ],
+        vec![
+            "seeds".into(),
+            format!(
+                "0..{} in section 3; 0..{} per preset and world in sections 5 and 7 (of which 0..{} replayed on the CPU for the evidence of section 5); the fixed memories of sections 1, 2 and 6 draw no random numbers",
+                scale.seeds - 1,
+                scale.preset_seeds - 1,
+                scale.replay_seeds - 1
+            ),
+        ],
+        vec![
+            "decisions".into(),
+            format!(
+                "{runs_decisions} in {} batches; at most {} per trial ({} in section 6)",
+                ctx.runs.len(),
+                scale.max_decisions,
+                scale.atlas_decisions
+            ),
+        ],
+        vec!["wall time".into(), format!("{seconds:.1} s")],
+    ];
+    doc += &table(&["", ""], &rows);
+    doc.push('\n');
+    doc += &summary_points(&schedule, &atlas);
+    doc += &experts.markdown;
+    doc += &schedule.markdown;
+    doc += &compared.markdown;
+    doc += &atlas.markdown;
+    doc += &compared.trap_markdown;
+    doc += &choices();
+    doc += "## Batches and wall time\n\n";
+    let rows: Vec<Vec<String>> = ctx
+        .runs
+        .iter()
+        .map(|(what, n, d, s)| {
+            vec![
+                what.clone(),
+                n.to_string(),
+                d.to_string(),
+                format!("{s:.1}"),
+                format!("{:.2}", *d as f64 / s.max(1e-9) / 1e6),
+            ]
+        })
+        .collect();
+    doc += &table(
+        &[
+            "batch",
+            "instances",
+            "decisions",
+            "seconds",
+            "M decisions/s",
+        ],
+        &rows,
+    );
+    let path = options.out.join("REPORT.md");
+    write_atomic(&path, doc.as_bytes())?;
+    eprintln!(
+        "amnav paper: done in {seconds:.1} s, {runs_decisions} decisions; wrote {}",
+        path.display()
+    );
+    Ok(path)
+}
+
+/// The headline findings, in a few lines at the top.
+fn summary_points(schedule: &learning::Findings, atlas: &atlas::Findings) -> String {
+    let mut s = String::from("## Findings in brief\n\n");
+    for line in schedule.headline.iter().chain(atlas.headline.iter()) {
+        let _ = writeln!(s, "- {line}");
+    }
+    s.push('\n');
+    s
+}
+
+/// What the paper leaves open and the engine had to choose, with the values this run used.
+fn choices() -> String {
+    let d = Params::default();
+    let p = Params::preset(Preset::Paper);
+    let g = |params: &Params, k: &str| params.get(k).unwrap_or_default();
+    let mut s = String::from("## What the paper leaves open, and what the engine chose\n\n");
+    s += "The engine's model file (SPEC, kept with the engine's sources) settles every point \
+          below; its section names are given in words. Each choice is a parameter; the `paper` \
+          preset is the literal reading of the text, and the defaults are a variant that works.\n\n";
+    let rows: Vec<Vec<String>> = vec![
+        vec![
+            "Robot geometry and speeds (Robot)".into(),
+            "not given".into(),
+            format!(
+                "radius {} m, wheel base {} m, wheel speeds {} m/s (high) and {} m/s (low), one decision = {} s of motion",
+                g(&d, "radius"), g(&d, "wheel_base"), g(&d, "v_high"), g(&d, "v_low"), g(&d, "dt")
+            ),
+        ],
+        vec![
+            "Sonar cones (Sonar)".into(),
+            "three sonars, range 0.4 m".into(),
+            format!(
+                "at +60, 0 and -60 degrees, cones of {} degrees sampled by {} rays, range {} m",
+                g(&d, "cone"), g(&d, "rays"), g(&d, "sensor_range")
+            ),
+        ],
+        vec![
+            "Several sensors firing (Situations and actions)".into(),
+            "recall generalises".into(),
+            "recall uses the full vector; learning corrects the slot of the nearest firing sensor (ties front, left, right)".into(),
+        ],
+        vec![
+            "A zero output sum (Associative memory)".into(),
+            "not discussed".into(),
+            format!("tie rule `{}`: +1", g(&d, "tie")),
+        ],
+        vec![
+            "Memorisation (Associative memory)".into(),
+            "replace the slot's action and rebuild W".into(),
+            format!(
+                "`paper`: `{}`, literally; default: `{}`, which corrects W until it recalls the new action",
+                g(&p, "memory"), g(&d, "memory")
+            ),
+        ],
+        vec![
+            "Retreat (One trial)".into(),
+            "back to \"the previous position\"; a sensitivity to punishment".into(),
+            format!(
+                "`paper`: undo {} move; default: walk back {} m",
+                g(&p, "retreat_steps"), g(&d, "retreat_distance")
+            ),
+        ],
+        vec![
+            "Target punishment (One trial)".into(),
+            "punish moving away from or turning away from the target".into(),
+            format!(
+                "progress = distance gained + {} m/rad x turn gained; punished below {} x v_high x dt (`paper`: below 0)",
+                g(&d, "k_dir"), g(&d, "eta")
+            ),
+        ],
+        vec![
+            "Limit cycles (One trial)".into(),
+            "the robot \"does not realize\" them".into(),
+            format!(
+                "default: a stall punishment after {} decisions without {} m of progress; `paper`: off",
+                g(&d, "stall_decisions"), g(&d, "stall_progress")
+            ),
+        ],
+        vec![
+            "When the target is known (One trial)".into(),
+            "hidden until the first punishment in Fig. 8a".into(),
+            format!("`paper`: `{}`; default: `{}`", g(&p, "reveal"), g(&d, "reveal")),
+        ],
+        vec![
+            "Numbers (Determinism and number format)".into(),
+            "floating point in MobotSim".into(),
+            "fixed point (lengths in 2^-16 m, headings in 2^-32 turn), so that the CPU and GPU paths agree bit for bit".into(),
+        ],
+        vec![
+            "Environment".into(),
+            "one MobotSim scene, not published as data".into(),
+            "five shipped worlds; `sparse6` stands in for Fig. 8's scene".into(),
+        ],
+    ];
+    s += &table(&["point", "the paper", "the engine"], &rows);
+    s.push('\n');
+    s
+}
+
+/// The records of instance `i` of an outcome.
+pub fn records(outcome: &Outcome, i: usize) -> &[TrialRecord] {
+    &outcome.records[i * outcome.stride..(i + 1) * outcome.stride]
+}
+
+/// A batch of one world and one parameter set over seeds `0..n`.
+pub fn seeds(world: &World, params: &Params, n: u32) -> Batch {
+    Batch::seeds(world.clone(), params.clone(), 0..n)
+}

@@ -1,0 +1,129 @@
+//! `amnav paper --quick`: the report's structure and the values that do not depend on its
+//! scale (the paper's Table 2 weights, the 16 combinations of Table 3, the atlas's counts).
+
+use amnav::backend::BackendChoice;
+use amnav::paper::{run, Options};
+
+fn section<'a>(report: &'a str, heading: &str) -> &'a str {
+    let start = report
+        .find(heading)
+        .unwrap_or_else(|| panic!("no section `{heading}`"));
+    let rest = &report[start + heading.len()..];
+    &rest[..rest.find("\n## ").unwrap_or(rest.len())]
+}
+
+#[test]
+fn the_quick_report_holds_every_section_and_the_exact_values() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = run(&Options {
+        out: dir.path().to_path_buf(),
+        seeds: 10_000,
+        backend: BackendChoice::Cpu,
+        quick: true,
+        image_size: 400,
+    })
+    .unwrap();
+    let report = std::fs::read_to_string(&path).unwrap();
+
+    // The run is named.
+    for needle in [
+        "| engine | amnav ",
+        "| git commit | ",
+        "| backend | CPU",
+        "| wall time | ",
+    ] {
+        assert!(report.contains(needle), "no `{needle}`");
+    }
+    let headings = [
+        "## 1. The expert memories",
+        "## 2. Generalisation",
+        "## 3. Learning over trials",
+        "## 4. The paper's plots",
+        "## 5. The presets side by side",
+        "## 6. The policy atlas",
+        "## 7. The dead end",
+    ];
+    let mut at = 0;
+    for h in headings {
+        let found = report[at..]
+            .find(h)
+            .unwrap_or_else(|| panic!("`{h}` missing or out of order"));
+        at += found + h.len();
+    }
+
+    // Section 1: the paper's Table 2 weights, Table 3 reaching sparse6 as in the engine's demo.
+    let s1 = section(&report, "## 1.");
+    assert!(s1.contains(
+        "The engine's Wᵀ rows are [8, -4, -4, -4, -4, 0, 0], [0, 0, 0, 0, 0, -8, 8], [0, 0, 0, 0, 0, 8, -8]: identical."
+    ));
+    assert!(s1.contains("| **TL** | 0 | -8 | 8 |"));
+    assert!(
+        s1.contains("| Table 3 | sparse6 | reached | 3291 |"),
+        "{s1}"
+    );
+    assert!(s1.contains("Recall of Table 2's canonical situations (8 of 8 exact)"));
+
+    // Section 2: 16 rows, 8 of them outside X1..X8, with Table 3's sums.
+    let s2 = section(&report, "## 2.");
+    let rows: Vec<&str> = s2
+        .lines()
+        .filter(|l| l.starts_with("| X") || l.starts_with("| **outside**"))
+        .collect();
+    assert_eq!(rows.len(), 16, "{s2}");
+    assert_eq!(
+        rows.iter()
+            .filter(|l| l.starts_with("| **outside**"))
+            .count(),
+        8
+    );
+    assert!(s2.contains("| X1 | NO·TR | +1 -1 -1 -1 +1 -1 +1 | 2, -6 | (+,-) turn right |"));
+    assert!(s2.contains("| X3 | OF·TR | +1 -1 +1 -1 -1 -1 +1 | -6, -14 | (-,-) slow forward |"));
+    assert!(s2.contains(
+        "| **outside** | OL·OF·OR·TL | +1 +1 +1 +1 -1 +1 -1 | -6, 2 | (-,+) turn left |"
+    ));
+
+    // Section 3: six trials, each with a row, and the paper's figures beside ours.
+    let s3 = section(&report, "## 3.");
+    for t in 1..=6 {
+        assert!(s3.contains(&format!("\n| {t} | ")), "trial {t}");
+    }
+    assert!(s3.contains("2565 → 1755"));
+
+    // Section 6: every table in every world, as one batch.
+    let s6 = section(&report, "## 6.");
+    assert!(s6.contains("as one batch of 262144 instances"));
+    for w in ["empty", "sparse6", "dense12", "rooms"] {
+        assert!(s6.contains(&format!("| {w} | 65536 | ")), "{w}");
+    }
+    assert!(s6.contains("(8100 of 65536"));
+    assert!(s6.contains("at most 300 decisions each"));
+
+    // Every figure the report names exists as a PNG, and nothing half-written is left.
+    let mut figures = 0;
+    for line in report.lines().filter(|l| l.starts_with("![")) {
+        let name = &line[line.find("](").unwrap() + 2..line.len() - 1];
+        let bytes = std::fs::read(dir.path().join(name)).unwrap();
+        assert_eq!(&bytes[1..4], b"PNG", "{name}");
+        figures += 1;
+    }
+    // 6 expert paths, 2 learning figures, 3 plots, the atlas histogram, 4 dead-end paths (the
+    // quick atlas's bound is too short for any table to reach, so it draws no best paths).
+    assert!(figures >= 16, "{figures} figures");
+    for entry in walk(dir.path()) {
+        let name = entry.file_name().unwrap().to_string_lossy().into_owned();
+        assert!(!name.contains(".tmp"), "left behind: {name}");
+    }
+}
+
+fn walk(dir: &std::path::Path) -> Vec<std::path::PathBuf> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(dir).unwrap().flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            out.extend(walk(&p));
+        } else {
+            out.push(p);
+        }
+    }
+    out
+}
