@@ -22,6 +22,8 @@ pub struct Findings {
     pub markdown: String,
     /// Table 3's record in each shipped world, by world name.
     pub table3: Vec<(String, TrialRecord)>,
+    /// Where the results differ from the paper's, in sentences.
+    pub differences: Vec<String>,
 }
 
 /// An action as its two wheel signs, `(+,-)`.
@@ -249,8 +251,40 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
     md += &t3;
     md.push('\n');
     md += &generalisation(ctx, &batch, &out, code3)?;
+    let reached: Vec<&str> = table3_records
+        .iter()
+        .filter(|(_, r)| r.outcome == crate::layout::OUTCOME_REACHED)
+        .map(|(n, _)| n.as_str())
+        .collect();
+    let failed: Vec<String> = table3_records
+        .iter()
+        .filter(|(_, r)| r.outcome != crate::layout::OUTCOME_REACHED)
+        .map(|(n, r)| {
+            format!(
+                "{n} ({} collisions in {} decisions)",
+                r.collisions, r.decisions
+            )
+        })
+        .collect();
+    let differences = vec![format!(
+        "Table 3: the paper's expert memory reached the target among its obstacles (Fig. 6b). \
+         The engine's reaches it in {} of {} shipped worlds ({}){}.",
+        reached.len(),
+        table3_records.len(),
+        reached.join(", "),
+        if failed.is_empty() {
+            String::new()
+        } else {
+            format!(
+                "; it does not in {}: a fixed reactive table pushes into some obstacle \
+                 arrangements and stays there",
+                failed.join(", ")
+            )
+        }
+    )];
     Ok(Findings {
         markdown: md,
+        differences,
         table3: table3_records,
     })
 }

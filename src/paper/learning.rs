@@ -28,6 +28,8 @@ pub struct Findings {
     /// Per seed, the slot table its memory recalls on X1..X8 after trial 3 and after trial 6.
     pub learned3: Vec<u32>,
     pub learned6: Vec<u32>,
+    /// Where the results differ from the paper's, in sentences.
+    pub differences: Vec<String>,
 }
 
 /// The slot table a memory recalls on the eight canonical situations: for a slot-based rule
@@ -370,12 +372,35 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
             gain(PAPER_FIRST, PAPER_LAST)
         ),
     ];
+    let paper = gain(PAPER_FIRST, PAPER_LAST) / 100.0;
+    let place = |lo: Option<f64>, hi: Option<f64>| match (lo, hi) {
+        (Some(lo), Some(_)) if paper < lo => "below the engine's inter-quartile range",
+        (Some(_), Some(hi)) if paper > hi => "above the engine's inter-quartile range",
+        (Some(_), Some(_)) => "inside the engine's inter-quartile range",
+        _ => "beside no engine figure (too few instances reached the target in both trials)",
+    };
+    let differences = vec![format!(
+        "Learning: the paper's one robot needed {:.1}% fewer decisions in Fig. 8f than in Fig. 8a. \
+         Over {n} instances the engine's median improvement of trial 6 over trial 1 is {}% \
+         (inter-quartile range {}% to {}%), so the paper's figure lies {}; of trial 3 over \
+         trial 1, {}%. Learning does not reach the target every time: trial 1 reached it in {} \
+         of instances and trial 6 in {}.",
+        100.0 * paper,
+        pct(s6.improvement.median),
+        pct(s6.improvement.p25),
+        pct(s6.improvement.p75),
+        place(s6.improvement.p25, s6.improvement.p75),
+        pct(s3.improvement.median),
+        percent(s6.trials[0].reached, n as usize),
+        percent(s6.trials[5].reached, n as usize),
+    )];
     Ok(Findings {
         markdown: md,
         headline,
         seed,
         learned3,
         learned6,
+        differences,
     })
 }
 

@@ -73,7 +73,7 @@ impl Scale {
                 seeds: options.seeds,
                 preset_seeds: (options.seeds / 10).clamp(1, 1000),
                 replay_seeds: (options.seeds / 50).clamp(1, 200),
-                atlas_decisions: 10_000,
+                atlas_decisions: Params::default().max_decisions,
                 max_decisions: Params::default().max_decisions,
             }
         }
@@ -274,22 +274,40 @@ pub fn run(options: &Options) -> Result<PathBuf> {
         vec![
             "decisions".into(),
             format!(
-                "{runs_decisions} in {} batches; at most {} per trial ({} in section 6)",
+                "{runs_decisions} in {} batches; at most {} per trial{}",
                 ctx.runs.len(),
                 scale.max_decisions,
-                scale.atlas_decisions
+                if scale.atlas_decisions == scale.max_decisions {
+                    String::new()
+                } else {
+                    format!(" ({} in section 6)", scale.atlas_decisions)
+                }
             ),
         ],
         vec!["wall time".into(), format!("{seconds:.1} s")],
     ];
     doc += &table(&["", ""], &rows);
     doc.push('\n');
-    doc += &summary_points(&schedule, &atlas);
+    doc += &summary_points(&[
+        schedule.headline.clone(),
+        vec![compared.headline.clone()],
+        atlas.headline.clone(),
+    ]);
     doc += &experts.markdown;
     doc += &schedule.markdown;
     doc += &compared.markdown;
     doc += &atlas.markdown;
     doc += &compared.trap_markdown;
+    doc += "## Where the results differ from the paper's\n\n";
+    for line in experts
+        .differences
+        .iter()
+        .chain(&schedule.differences)
+        .chain(&compared.differences)
+    {
+        let _ = writeln!(doc, "- {line}");
+    }
+    doc.push('\n');
     doc += &choices();
     doc += "## Batches and wall time\n\n";
     let rows: Vec<Vec<String>> = ctx
@@ -325,9 +343,9 @@ pub fn run(options: &Options) -> Result<PathBuf> {
 }
 
 /// The headline findings, in a few lines at the top.
-fn summary_points(schedule: &learning::Findings, atlas: &atlas::Findings) -> String {
+fn summary_points(lines: &[Vec<String>]) -> String {
     let mut s = String::from("## Findings in brief\n\n");
-    for line in schedule.headline.iter().chain(atlas.headline.iter()) {
+    for line in lines.iter().flatten() {
         let _ = writeln!(s, "- {line}");
     }
     s.push('\n');

@@ -31,6 +31,10 @@ const COMPARED: [(&str, Preset, &[&str]); 4] = [
 pub struct Findings {
     pub markdown: String,
     pub trap_markdown: String,
+    /// Where the results differ from the paper's, in sentences.
+    pub differences: Vec<String>,
+    /// A line for the findings in brief.
+    pub headline: String,
 }
 
 /// What a decision-by-decision replay on the CPU sees that the records do not hold.
@@ -149,10 +153,19 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
         scale.max_decisions
     );
     let mut rows = Vec::new();
+    // Trial 3's reached instances per preset, over the worlds without a dead end.
+    let mut open_reached = vec![0usize; sets.len()];
+    let mut open_instances = 0usize;
     for (w, world) in all.iter().enumerate() {
+        if world.name != "trap" {
+            open_instances += s;
+        }
         for (p, (label, _, _)) in COMPARED.iter().enumerate() {
             let list: Vec<usize> = (0..s).map(|k| index(w, p, k)).collect();
             let sum = summarise(&out.records, out.stride, &list, 3);
+            if world.name != "trap" {
+                open_reached[p] += sum.trials[2].reached;
+            }
             let mut row = vec![world.name.clone(), format!("`{label}`")];
             row.extend(sum.trials.iter().map(|t| percent(t.reached, t.instances)));
             row.extend(sum.trials.iter().map(|t| num(t.decisions_median, 0)));
@@ -223,8 +236,8 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
         "\nIn words: with `paper`'s rule, {} of its {} memorisations left the punished \
          situation recalling the very action just punished, against {} of `default`'s {}. The \
          new action lands in one of eight slots, and the other seven slots' crosstalk in \
-         W = Σ Xₙ Yₙᵀ outweighs it, so the robot makes the same move again, is punished again \
-         and retreats one move, without end. On top of that, {} of `paper`'s decisions were \
+         W = Σ Xₙ Yₙᵀ outweighs it, so the next time the robot meets that situation it makes \
+         the same move and is punished again. On top of that, {} of `paper`'s decisions were \
          made with the target hidden: the robot wanders with no target term at all until \
          something punishes it, and in open space nothing does (`default` reveals the target \
          at the start: {}). A retreat of one move also barely leaves the spot that was \
@@ -245,9 +258,30 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
     } else {
         tm += "The shipped worlds hold no `trap`.\n\n";
     }
+    let share = |p: usize| percent(open_reached[p], open_instances);
+    let open = all.iter().filter(|w| w.name != "trap").count();
+    let headline = format!(
+        "Presets (section 5, {s} seeds per world): in trial 3, over the {open} worlds without a dead end, `paper` reached the target in {}, `default` in {}, `expert` in {} and `hebbian-verified` in {}; {} of `paper`'s memorisations left the punished action in place.",
+        share(0),
+        share(1),
+        share(2),
+        share(3),
+        percent(paper.unchanged as usize, paper.memorised as usize)
+    );
+    let differences = vec![format!(
+        "The paper's rules read literally: the paper reports a robot that learned to reach its \
+         target. The `paper` preset reaches it in trial 3 in {} of instances over the {open} \
+         worlds without a dead end, against {} for `default`: the literal reading does not \
+         reproduce the paper's success, for the reasons section 5 counts. The engine's \
+         defaults are the variant that does.",
+        share(0),
+        share(1)
+    )];
     Ok(Findings {
         markdown: md,
         trap_markdown: tm,
+        differences,
+        headline,
     })
 }
 

@@ -478,6 +478,7 @@ pub fn histograms(
             let mut chart = ChartBuilder::on(area)
                 .caption(&panel.title, font(26.0))
                 .margin((14.0 * scale) as u32)
+                .margin_right((40.0 * scale) as u32)
                 .x_label_area_size((55.0 * scale) as u32)
                 .y_label_area_size((75.0 * scale) as u32)
                 .build_cartesian_2d(0.0..top as f64, (0.8..most * 2.0).log_scale())
