@@ -285,6 +285,10 @@ pub fn run(options: &Options) -> Result<PathBuf> {
             ),
         ],
         vec!["wall time".into(), format!("{seconds:.1} s")],
+        vec![
+            "data".into(),
+            "`data/*.csv`: every path drawn, a row per decision (not kept with the committed copy of this report)".into(),
+        ],
     ];
     doc += &table(&["", ""], &rows);
     doc.push('\n');

@@ -350,12 +350,22 @@ fn dead_end(
         md,
         "\nTable 3 with learning off (`expert`) reaches the target in {:.1}% of trials at best, \
          `paper` in {:.1}%; learning with the default rules reaches it in {:.1}% by trial 3 \
-         ({:.1}% in trial 1), and `hebbian-verified` in {:.1}%. The paths of seed 0:\n",
+         ({:.1}% in trial 1), and `hebbian-verified` in {:.1}%. {} The paths of seed 0:\n",
         best(2),
         best(0),
         success[1][2] * 100.0,
         success[1][0] * 100.0,
         success[3][2] * 100.0,
+        if success[1].iter().all(|&v| v == 0.0) {
+            "Learning does not get out of the dead end either."
+        } else if success[1][2] < success[1][0] {
+            "So learning does get out of the dead end, but it does not get better at it: the \
+             default's success falls from trial 1 to trial 3."
+        } else if success[1][2] > success[1][0] {
+            "Learning gets out of the dead end, and more often with each trial."
+        } else {
+            "Learning gets out of the dead end as often in trial 3 as in trial 1."
+        },
     );
     for (p, (label, _, _)) in COMPARED.iter().enumerate() {
         let i = index(w, p, 0);
