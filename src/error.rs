@@ -36,6 +36,9 @@ pub enum Error {
     /// A figure could not be drawn.
     #[error("drawing {file}: {reason}")]
     Render { file: String, reason: String },
+    /// `amnav paper` could not complete a section: which one and why.
+    #[error("amnav paper, {section}: {reason}")]
+    Paper { section: String, reason: String },
     /// A command-line flag was refused.
     #[error("{flag}: {reason}")]
     Flag { flag: String, reason: String },

@@ -16,6 +16,9 @@ use std::fmt::Write as _;
 pub const ATLAS_WORLDS: [&str; 4] = ["empty", "sparse6", "dense12", "rooms"];
 /// Every slot table.
 pub const TABLES: u32 = 1 << 16;
+/// The tables recalled exactly on all eight canonical situations with tie +1, as the model
+/// file states it (a test checks the count independently).
+const EXACT_TABLES: usize = 8100;
 
 pub struct Findings {
     pub markdown: String,
@@ -140,6 +143,7 @@ pub fn run(
         .collect();
     let code3 = Init::Table3.code().unwrap_or(0);
     let exact_codes: Vec<bool> = (0..TABLES).map(exact).collect();
+    let exact_count = exact_codes.iter().filter(|e| **e).count();
 
     let mut md = String::from("## 6. The policy atlas\n\n");
     let _ = writeln!(
@@ -176,10 +180,7 @@ pub fn run(
             q(0.0),
             q(0.5),
             q(1.0),
-            format!(
-                "{exact_reach} of {}",
-                exact_codes.iter().filter(|e| **e).count()
-            ),
+            format!("{exact_reach} of {exact_count}"),
             match a.rank(code3) {
                 Some(r) => format!(
                     "{r} ({} decisions)",
@@ -221,9 +222,10 @@ pub fn run(
         md,
         "\nRanks count the tables that reach the target in fewer decisions, plus one. \
          \"Exactly recalled\" tables are those whose W gives back all eight of their own \
-         actions ({} of {TABLES}, as the model's facts say: 8,100); the others behave as a \
-         different table would. {} tables reach the target in all four worlds{}.\n",
-        exact_codes.iter().filter(|e| **e).count(),
+         actions ({} of {TABLES}; the model file states {EXACT_TABLES}{}); the others behave \
+         as a different table would. {} tables reach the target in all four worlds{}.\n",
+        exact_count,
+        if exact_count == EXACT_TABLES { ", and so it is" } else { ": **they differ**" },
         everywhere.len(),
         match best_everywhere {
             Some((sum, c)) => format!(

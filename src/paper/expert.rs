@@ -204,9 +204,28 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
            black triangle; target: circled cross; punished decisions: red crosses, the first \
            marked P):\n\n";
     md += &figures;
+    let in_empty: Vec<u32> = batch
+        .jobs
+        .iter()
+        .enumerate()
+        .filter(|(_, j)| j.world == empty)
+        .map(|(i, _)| out.records[i * out.stride].decisions)
+        .collect();
+    let (code2, code3) = (
+        Init::Table2.code().unwrap_or(0),
+        Init::Table3.code().unwrap_or(0),
+    );
+    let no_slots = [0, 4].map(|n| (slot_action(code2, n), slot_action(code3, n)));
+    if in_empty.len() == 2 && in_empty[0] == in_empty[1] && no_slots.iter().all(|(a, b)| a == b) {
+        let _ = writeln!(
+            md,
+            "\nIn `empty` no sonar fires on the way, so Table 3 acts as Table 2 does (both give \
+             {} for NO·TR and {} for NO·TL): the same path, decision for decision.",
+            action_name(no_slots[0].0),
+            action_name(no_slots[1].0)
+        );
+    }
 
-    let code2 = Init::Table2.code().unwrap_or(0);
-    let code3 = Init::Table3.code().unwrap_or(0);
     let (t2, exact2) = recall_table(code2);
     let (t3, exact3) = recall_table(code3);
     let w2 = build_weights(code2);
@@ -250,7 +269,7 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
     );
     md += &t3;
     md.push('\n');
-    md += &generalisation(ctx, &batch, &out, code3)?;
+    md += &generalisation(&batch, &out, code3)?;
     let reached: Vec<&str> = table3_records
         .iter()
         .filter(|(_, r)| r.outcome == crate::layout::OUTCOME_REACHED)
@@ -291,16 +310,13 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
 
 /// Section 2: the 16 combinations of sensors and target side, what Table 3 recalls for each,
 /// and how often Table 3's paths met each.
-fn generalisation(
-    ctx: &Context,
-    batch: &Batch,
-    out: &crate::batch::Outcome,
-    code3: u32,
-) -> Result<String> {
+fn generalisation(batch: &Batch, out: &crate::batch::Outcome, code3: u32) -> Result<String> {
     let compiled = batch.compile()?;
     let bindings = compiled.bindings();
+    // Decisions per situation: on every path, and on the paths that reached the target.
     let mut met = [0u64; 128];
-    let mut total = 0u64;
+    let mut met_reaching = [0u64; 128];
+    let (mut total, mut total_reaching) = (0u64, 0u64);
     let mut worlds_met: Vec<Vec<String>> = vec![Vec::new(); 128];
     for (i, job) in batch.jobs.iter().enumerate() {
         if job.params != 1 {
@@ -308,11 +324,16 @@ fn generalisation(
         }
         let scene = bindings.scene(&compiled.instances[i]);
         let range = scene.params.sensor_range;
+        let reaching = out.records[i * out.stride].outcome == crate::layout::OUTCOME_REACHED;
         for e in &out.traces[&i] {
             let readings = sense(&scene, e.x, e.y, e.heading);
             let x = encode(&readings, range, e.rd, e.target_known != 0) as usize;
             met[x] += 1;
             total += 1;
+            if reaching {
+                met_reaching[x] += 1;
+                total_reaching += 1;
+            }
             let name = &batch.worlds[job.world].name;
             if !worlds_met[x].contains(name) {
                 worlds_met[x].push(name.clone());
@@ -321,7 +342,7 @@ fn generalisation(
     }
     let w = build_weights(code3);
     let mut rows = Vec::new();
-    let mut outside_met = 0u64;
+    let (mut outside_met, mut outside_reaching) = (0u64, 0u64);
     for side in [X_TR, X_TL] {
         for sensors in 0..8u32 {
             let mut x = X_BIAS | side;
@@ -342,6 +363,7 @@ fn generalisation(
             let a = recall(&w, x, TIE_POSITIVE, 0);
             if canonical.is_none() {
                 outside_met += met[x as usize];
+                outside_reaching += met_reaching[x as usize];
             }
             let vector: Vec<String> = (0..7).map(|i| format!("{:+}", component(x, i))).collect();
             rows.push(vec![
@@ -361,6 +383,7 @@ fn generalisation(
                 ),
                 format!("{} {}", action_name(a), action_words(a)),
                 met[x as usize].to_string(),
+                met_reaching[x as usize].to_string(),
                 worlds_met[x as usize].join(", "),
             ]);
         }
@@ -380,15 +403,20 @@ fn generalisation(
             "WᵀX (LWV, RWV)",
             "recalled action",
             "decisions met",
+            "of those, on paths that reached the target",
             "in worlds",
         ],
         &rows,
     );
     let _ = writeln!(
         md,
-        "\nOf {total} decisions along Table 3's paths, {outside_met} ({}) met one of the 8 situations outside X1..X8.\n",
-        super::percent(outside_met as usize, total as usize)
+        "\nOf {total} decisions along Table 3's paths, {outside_met} ({}) met one of the 8 \
+         situations outside X1..X8, {} of them on the paths that did not reach the target. Of \
+         the {total_reaching} decisions on the paths that reached it, {outside_reaching} ({}) \
+         did, and the recalled actions carried those robots through.\n",
+        super::percent(outside_met as usize, total as usize),
+        outside_met - outside_reaching,
+        super::percent(outside_reaching as usize, total_reaching as usize)
     );
-    let _ = ctx;
     Ok(md)
 }

@@ -140,8 +140,8 @@ impl Context {
 
 /// A shipped world by name.
 pub fn world(name: &str) -> Result<World> {
-    embedded(name).ok_or_else(|| Error::Flag {
-        flag: "paper".into(),
+    embedded(name).ok_or_else(|| Error::Paper {
+        section: "worlds".into(),
         reason: format!("the shipped world `{name}` is missing"),
     })
 }
@@ -432,7 +432,10 @@ fn choices() -> String {
         vec![
             "Numbers (Determinism and number format)".into(),
             "floating point in MobotSim".into(),
-            "fixed point (lengths in 2^-16 m, headings in 2^-32 turn), so that the CPU and GPU paths agree bit for bit".into(),
+            format!(
+                "fixed point (lengths in 2^-{} m, headings in 2^-32 turn), so that the CPU and GPU paths agree bit for bit",
+                crate::fixed::LEN_ONE.trailing_zeros()
+            ),
         ],
         vec![
             "Environment".into(),

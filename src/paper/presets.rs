@@ -125,9 +125,13 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
         })
         .collect();
     if replayed.iter().any(|(p, _)| *p == usize::MAX) {
-        return Err(Error::Gpu(
-            "the CPU replay of section 5 disagrees with the batch's records".into(),
-        ));
+        return Err(Error::Paper {
+            section: "section 5".into(),
+            reason: format!(
+                "the CPU replay disagrees with the batch's records on {}",
+                ctx.backend.describe()
+            ),
+        });
     }
     let evidence: Vec<Observed> = (0..sets.len())
         .map(|p| {
@@ -240,14 +244,16 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
          the same move and is punished again. On top of that, {} of `paper`'s decisions were \
          made with the target hidden: the robot wanders with no target term at all until \
          something punishes it, and in open space nothing does (`default` reveals the target \
-         at the start: {}). A retreat of one move also barely leaves the spot that was \
-         punished.\n",
+         at the start: {}). A retreat of one move (at most {} m) also barely leaves the spot \
+         that was punished; the default walks back {} m.\n",
         percent(paper.unchanged as usize, paper.memorised as usize),
         paper.memorised,
         percent(default.unchanged as usize, default.memorised as usize),
         default.memorised,
         percent(paper.hidden as usize, paper.decisions as usize),
         percent(default.hidden as usize, default.decisions as usize),
+        sets[0].v_high.abs().max(sets[0].v_low.abs()) * sets[0].dt,
+        sets[1].retreat_distance,
     );
 
     // Section 7: the dead end.
