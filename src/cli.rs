@@ -31,7 +31,7 @@ pub struct Cli {
 enum Command {
     /// Run a batch of seeds in one world and write trials.csv and summary.json.
     Run(RunArgs),
-    /// Run the same batch on the CPU and the GPU and compare every record and final memory.
+    /// Run the same batch on the CPU and the GPU and compare every record and final state.
     Check(CheckArgs),
     /// Measure decisions per second on each backend.
     Bench(crate::bench::BenchArgs),

@@ -114,9 +114,11 @@ fn golden_hash_of_a_small_batch() {
 #[test]
 fn a_resumed_run_goes_on_as_if_never_stopped() {
     // Two trials, then two more from the states they ended with, equal one run of four.
-    let mut params = Params::default();
-    params.max_decisions = 4000;
-    params.trials = 4;
+    let mut params = Params {
+        max_decisions: 4000,
+        trials: 4,
+        ..Params::default()
+    };
     let world = embedded("sparse6").unwrap();
     let whole = Batch::seeds(world.clone(), params.clone(), 0..12);
     let keep = Split {

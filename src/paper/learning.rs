@@ -11,8 +11,8 @@ use crate::error::Result;
 use crate::fixed::len_to_metres;
 use crate::layout::{State, TrialRecord, OUTCOME_REACHED};
 use crate::model::params::{Params, Preset};
-use crate::render::figures::{learning, over_decisions, paths, Series};
-use crate::render::{TraceRow, TrialRow};
+use crate::render::figures::{learning, over_decisions, paths};
+use crate::render::{TraceRow, TrialRow, TRACE_FIGURES};
 use crate::report::summarise;
 use std::fmt::Write as _;
 
@@ -273,39 +273,23 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
          1 - decisions(trial k) / decisions(trial 1), over the instances that reached the target \
          in both trials:\n"
     );
+    let versus = |label: &str, s: &crate::report::Summary, t: usize| {
+        vec![
+            label.to_string(),
+            format!("{}%", pct(s.improvement.median)),
+            format!("{}% to {}%", pct(s.improvement.p25), pct(s.improvement.p75)),
+            s.improvement.n.to_string(),
+            format!(
+                "{} → {}: {:.1}%",
+                mine[0].decisions,
+                mine[t].decisions,
+                gain(mine[0].decisions, mine[t].decisions)
+            ),
+        ]
+    };
     let imp_rows = vec![
-        vec![
-            "trial 3 over trial 1 (the abstract's comparison)".into(),
-            format!("{}%", pct(s3.improvement.median)),
-            format!(
-                "{}% to {}%",
-                pct(s3.improvement.p25),
-                pct(s3.improvement.p75)
-            ),
-            s3.improvement.n.to_string(),
-            format!(
-                "{} → {}: {:.1}%",
-                mine[0].decisions,
-                mine[2].decisions,
-                gain(mine[0].decisions, mine[2].decisions)
-            ),
-        ],
-        vec![
-            "trial 6 over trial 1 (Fig. 8a against 8f)".into(),
-            format!("{}%", pct(s6.improvement.median)),
-            format!(
-                "{}% to {}%",
-                pct(s6.improvement.p25),
-                pct(s6.improvement.p75)
-            ),
-            s6.improvement.n.to_string(),
-            format!(
-                "{} → {}: {:.1}%",
-                mine[0].decisions,
-                mine[5].decisions,
-                gain(mine[0].decisions, mine[5].decisions)
-            ),
-        ],
+        versus("trial 3 over trial 1 (the abstract's comparison)", &s3, 2),
+        versus("trial 6 over trial 1 (Fig. 8a against 8f)", &s6, 5),
         vec![
             "the paper, one robot".into(),
             format!("{:.1}%", gain(PAPER_FIRST, PAPER_LAST)),
@@ -420,39 +404,22 @@ fn plots(ctx: &Context, seed: u32, rows: &[TraceRow]) -> Result<String> {
          The paper plots these against time; one decision is a fixed time step, so the x axis \
          is the decision number.\n"
     );
-    let figs: [(&str, &str, &str, &str, Vec<(&str, Series)>); 3] = [
-        (
-            "plot_wheels.png",
-            "Fig. 9a",
-            "Wheel speeds",
-            "m/s",
-            vec![
-                ("left wheel", |r: &TraceRow| r.v_left),
-                ("right wheel", |r: &TraceRow| r.v_right),
-            ],
-        ),
-        (
-            "plot_distance.png",
-            "Figs. 9b and 11",
-            "Distance to the target",
-            "m",
-            vec![("distance", |r: &TraceRow| r.distance)],
-        ),
-        (
-            "plot_direction.png",
-            "Figs. 10 and 12",
-            "Rotational difference to the target",
-            "degrees",
-            vec![("rotational difference", |r: &TraceRow| r.rd_deg)],
-        ),
+    // The paper's order: wheels (Fig. 9a), distance (9b, 11), direction (10, 12).
+    let paper_figs = [
+        ("wheels.png", "Fig. 9a"),
+        ("distance.png", "Figs. 9b and 11"),
+        ("direction.png", "Figs. 10 and 12"),
     ];
-    for (file, paper, what, unit, quantities) in figs {
-        let path = ctx.figure(file);
+    for (file, paper) in paper_figs {
+        let Some((_, what, unit, quantities)) = TRACE_FIGURES.iter().find(|f| f.0 == file) else {
+            continue;
+        };
+        let path = ctx.figure(&format!("plot_{file}"));
         over_decisions(
             &path,
             &format!("{what}, seed {seed}, trials 1 and 6 ({paper})"),
             unit,
-            &quantities,
+            quantities,
             rows,
             &[1, 6],
             ctx.long,

@@ -28,6 +28,16 @@ const COMPARED: [(&str, Preset, &[&str]); 4] = [
     ),
 ];
 
+/// The columns of a three-trial summary row.
+const PER_TRIAL: [&str; 6] = [
+    "success 1",
+    "success 2",
+    "success 3",
+    "decisions 1",
+    "decisions 2",
+    "decisions 3",
+];
+
 pub struct Findings {
     pub markdown: String,
     pub trap_markdown: String,
@@ -183,16 +193,11 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
     }
     md += &table(
         &[
-            "world",
-            "preset",
-            "success 1",
-            "success 2",
-            "success 3",
-            "decisions 1",
-            "decisions 2",
-            "decisions 3",
-            "improvement 3 over 1 (n)",
-        ],
+            &["world", "preset"][..],
+            &PER_TRIAL,
+            &["improvement 3 over 1 (n)"],
+        ]
+        .concat(),
         &rows,
     );
     let _ = writeln!(
@@ -339,16 +344,11 @@ fn dead_end(
     }
     md += &table(
         &[
-            "preset",
-            "success 1",
-            "success 2",
-            "success 3",
-            "decisions 1",
-            "decisions 2",
-            "decisions 3",
-            "collisions per trial",
-            "stall punishments per trial",
-        ],
+            &["preset"][..],
+            &PER_TRIAL,
+            &["collisions per trial", "stall punishments per trial"],
+        ]
+        .concat(),
         &rows,
     );
     let best = |p: usize| success[p].iter().cloned().fold(0.0, f64::max) * 100.0;

@@ -156,6 +156,40 @@ fn improvements(path: &Path) -> Result<std::collections::HashMap<usize, f64>> {
         .collect())
 }
 
+/// A figure of a trace against the decision number: its file, what it shows, the unit, and
+/// the quantities drawn.
+pub type TraceFigure = (
+    &'static str,
+    &'static str,
+    &'static str,
+    &'static [(&'static str, figures::Series)],
+);
+
+/// The paper's Figs. 9-12 for one instance: distance, rotational difference, wheel speeds.
+pub const TRACE_FIGURES: [TraceFigure; 3] = [
+    (
+        "distance.png",
+        "Distance to the target",
+        "m",
+        &[("distance", |r: &TraceRow| r.distance)],
+    ),
+    (
+        "direction.png",
+        "Rotational difference to the target",
+        "degrees",
+        &[("rotational difference", |r: &TraceRow| r.rd_deg)],
+    ),
+    (
+        "wheels.png",
+        "Wheel speeds",
+        "m/s",
+        &[
+            ("left wheel", |r: &TraceRow| r.v_left),
+            ("right wheel", |r: &TraceRow| r.v_right),
+        ],
+    ),
+];
+
 /// What the figures of a run need, read back from its folder.
 pub struct RunFolder {
     pub world: World,
@@ -362,38 +396,13 @@ pub fn render_run(dir: &Path, long: u32) -> Result<Vec<PathBuf>> {
             long,
         )?;
         written.push(path);
-        // (file, what, unit, quantities)
-        type Figure<'a> = (&'a str, &'a str, &'a str, Vec<(&'a str, figures::Series)>);
-        let figs: [Figure; 3] = [
-            (
-                "distance.png",
-                "Distance to the target",
-                "m",
-                vec![("distance", |r: &TraceRow| r.distance)],
-            ),
-            (
-                "direction.png",
-                "Rotational difference to the target",
-                "degrees",
-                vec![("rotational difference", |r: &TraceRow| r.rd_deg)],
-            ),
-            (
-                "wheels.png",
-                "Wheel speeds",
-                "m/s",
-                vec![
-                    ("left wheel", |r: &TraceRow| r.v_left),
-                    ("right wheel", |r: &TraceRow| r.v_right),
-                ],
-            ),
-        ];
-        for (file, what, unit, quantities) in figs {
+        for (file, what, unit, quantities) in TRACE_FIGURES {
             let path = dir.join(file);
             figures::over_decisions(
                 &path,
                 &format!("{what}, instance {instance}, {title}"),
                 unit,
-                &quantities,
+                quantities,
                 rows,
                 &ends,
                 long,
