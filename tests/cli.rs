@@ -201,6 +201,11 @@ fn bad_input_is_one_line_with_exit_code_2() {
         &["run", "--world", "missing.toml"],
         "cannot read missing.toml",
     );
+    assert_refused(&["paper", "--seeds", "0"], "--seeds: must be at least 1");
+    assert_refused(
+        &["paper", "--image-size", "50"],
+        "--image-size: 50 is outside 200 to 8000 pixels",
+    );
     let tight = tmp.path().join("tight.toml");
     std::fs::write(&tight, "arena = { width = 10.0, height = 10.0 }\ntarget = { x = 9.0, y = 9.0 }\nstart = { x = 0.3, y = 1.0 }\n").unwrap();
     assert_refused(

@@ -97,6 +97,9 @@ fn the_quick_report_holds_every_section_and_the_exact_values() {
     }
     assert!(s6.contains("(8100 of 65536"));
     assert!(s6.contains("at most 300 decisions each"));
+    // Tables of one policy moved alike in every world (the report checks every record).
+    assert!(s6.contains("distinct policies over the 16 situations"));
+    assert!(s6.contains(": they do, for all "), "{s6}");
 
     // Every figure the report names exists as a PNG, and nothing half-written is left.
     let mut figures = 0;

@@ -5,7 +5,7 @@
 use super::{expert, image, learning, percent, table, world, Context};
 use crate::batch::{Batch, Job};
 use crate::cpu::memory::{build_weights, recall, slot_action};
-use crate::cpu::situation::canonical_situation;
+use crate::cpu::situation::{canonical_situation, X_BIAS, X_NO, X_OF, X_OL, X_OR, X_TL, X_TR};
 use crate::error::Result;
 use crate::layout::{OUTCOME_REACHED, TIE_POSITIVE};
 use crate::model::params::{Init, Params, Preset};
@@ -72,6 +72,24 @@ fn table_name(code: u32) -> String {
         .map(|n| expert::action_name(slot_action(code, n)))
         .collect::<Vec<_>>()
         .join(" ")
+}
+
+/// The action a table's W recalls in each of the 16 situations with the target known, 2 bits
+/// each (tie positive).
+fn policy(code: u32) -> u32 {
+    let w = build_weights(code);
+    (0..16u32).fold(0, |key, k| {
+        let mut x = X_BIAS | if k & 8 != 0 { X_TL } else { X_TR };
+        for (bit, s) in [(1, X_OL), (2, X_OF), (4, X_OR)] {
+            if k & bit != 0 {
+                x |= s;
+            }
+        }
+        if k & 7 == 0 {
+            x |= X_NO;
+        }
+        key | recall(&w, x, TIE_POSITIVE, 0) << (2 * k)
+    })
 }
 
 /// Whether a table's W recalls all eight of its own slots (tie positive).
@@ -238,6 +256,44 @@ pub fn run(
                 }
             ),
             None => String::new(),
+        }
+    );
+    // Tables whose W recalls the same action in each of the 16 situations met with the target
+    // known steer alike: their records must agree in every field but the memory's code.
+    let mut policies: std::collections::HashMap<u32, Vec<u32>> = Default::default();
+    for c in 0..TABLES {
+        policies.entry(policy(c)).or_default().push(c);
+    }
+    let alike = |a: &crate::layout::TrialRecord, b: &crate::layout::TrialRecord| {
+        let (mut a, mut b) = (*a, *b);
+        a.memory_code = 0;
+        b.memory_code = 0;
+        a == b
+    };
+    let split: usize = policies
+        .values()
+        .filter(|members| {
+            (0..worlds.len()).any(|w| {
+                let r = |c: u32| &out.records[(w * TABLES as usize + c as usize) * out.stride];
+                members.iter().any(|&c| !alike(r(c), r(members[0])))
+            })
+        })
+        .count();
+    let _ = writeln!(
+        md,
+        "The {TABLES} tables recall only {} distinct policies over the 16 situations a robot \
+         meets with its target known (section 2's table). Tables of one policy must move \
+         alike, so their records must agree in everything but the memory's code: {}\n",
+        policies.len(),
+        if split == 0 {
+            format!(
+                "they do, for all {} policies in all {} worlds, a check of the engine that costs \
+                 nothing.",
+                policies.len(),
+                worlds.len()
+            )
+        } else {
+            format!("**{split} policies have tables whose records differ**.")
         }
     );
     // The histogram.

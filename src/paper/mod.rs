@@ -294,8 +294,9 @@ pub fn run(options: &Options) -> Result<PathBuf> {
     doc.push('\n');
     doc += &summary_points(&[
         schedule.headline.clone(),
-        vec![compared.headline.clone()],
+        compared.headline[..1].to_vec(),
         atlas.headline.clone(),
+        compared.headline[1..].to_vec(),
     ]);
     doc += &experts.markdown;
     doc += &schedule.markdown;

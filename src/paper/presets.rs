@@ -11,6 +11,7 @@ use crate::layout::{
     Instance, State, TrialRecord, PARAM_LEARN, PENDING, PENDING_KNOWN, STATE_DONE,
 };
 use crate::model::params::{Params, Preset};
+use crate::progress::Progress;
 use crate::report::summarise;
 use bytemuck::Zeroable;
 use rayon::prelude::*;
@@ -43,8 +44,8 @@ pub struct Findings {
     pub trap_markdown: String,
     /// Where the results differ from the paper's, in sentences.
     pub differences: Vec<String>,
-    /// A line for the findings in brief.
-    pub headline: String,
+    /// Lines for the findings in brief.
+    pub headline: Vec<String>,
 }
 
 /// What a decision-by-decision replay on the CPU sees that the records do not hold.
@@ -122,18 +123,29 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
     // The evidence: a CPU replay of the first seeds of every world and preset.
     let r = scale.replay_seeds.min(scale.preset_seeds) as usize;
     let bindings = compiled.bindings();
-    let replayed: Vec<(usize, Observed)> = (0..all.len())
+    let chosen: Vec<(usize, usize, usize)> = (0..all.len())
         .flat_map(|w| (0..sets.len()).flat_map(move |p| (0..r).map(move |k| (w, p, k))))
-        .collect::<Vec<_>>()
+        .collect();
+    let started = std::time::Instant::now();
+    let progress = Progress::start("amnav paper: replay on the CPU", chosen.len() as u64);
+    let replayed: Vec<(usize, Observed)> = chosen
         .par_iter()
         .map(|&(w, p, k)| {
             let i = index(w, p, k);
             let instance = &compiled.instances[i];
             let (seen, records) = replay(&bindings.scene(instance), instance, out.stride);
             let ok = records[..] == out.records[i * out.stride..(i + 1) * out.stride];
+            progress.advance(1, seen.decisions);
             (if ok { p } else { usize::MAX }, seen)
         })
         .collect();
+    progress.finish();
+    ctx.runs.push((
+        "replay of section 5 on the CPU, a step at a time".into(),
+        chosen.len(),
+        replayed.iter().map(|(_, o)| o.decisions).sum(),
+        started.elapsed().as_secs_f64(),
+    ));
     if replayed.iter().any(|(p, _)| *p == usize::MAX) {
         return Err(Error::Paper {
             section: "section 5".into(),
@@ -264,21 +276,25 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
     // Section 7: the dead end.
     let trap = all.iter().position(|w| w.name == "trap");
     let mut tm = String::from("## 7. The dead end (`trap`)\n\n");
+    let mut trap_line = None;
     if let Some(w) = trap {
-        tm += &dead_end(ctx, &batch, &out, w, s, &index)?;
+        let (text, line) = dead_end(ctx, &batch, &out, w, s, &index)?;
+        tm += &text;
+        trap_line = Some(line);
     } else {
         tm += "The shipped worlds hold no `trap`.\n\n";
     }
     let share = |p: usize| percent(open_reached[p], open_instances);
     let open = all.iter().filter(|w| w.name != "trap").count();
-    let headline = format!(
+    let mut headline = vec![format!(
         "Presets (section 5, {s} seeds per world): in trial 3, over the {open} worlds without a dead end, `paper` reached the target in {}, `default` in {}, `expert` in {} and `hebbian-verified` in {}; {} of `paper`'s memorisations left the punished action in place.",
         share(0),
         share(1),
         share(2),
         share(3),
         percent(paper.unchanged as usize, paper.memorised as usize)
-    );
+    )];
+    headline.extend(trap_line);
     let differences = vec![format!(
         "The paper's rules read literally: the paper reports a robot that learned to reach its \
          target. The `paper` preset reaches it in trial 3 in {} of instances over the {open} \
@@ -303,7 +319,7 @@ fn dead_end(
     w: usize,
     s: usize,
     index: &dyn Fn(usize, usize, usize) -> usize,
-) -> Result<String> {
+) -> Result<(String, String)> {
     let world = &batch.worlds[w];
     let mut md = String::new();
     let _ = writeln!(
@@ -402,5 +418,13 @@ fn dead_end(
         md += &image(&format!("{label} in trap"), &path);
     }
     md.push('\n');
-    Ok(md)
+    let line = format!(
+        "Dead end (section 7, trap): trial 3 reached the target with `paper` in {:.1}%, `default` in {:.1}% (trial 1: {:.1}%), `expert` in {:.1}%, `hebbian-verified` in {:.1}%.",
+        success[0][2] * 100.0,
+        success[1][2] * 100.0,
+        success[1][0] * 100.0,
+        success[2][2] * 100.0,
+        success[3][2] * 100.0
+    );
+    Ok((md, line))
 }
