@@ -263,6 +263,37 @@ pub struct TrialRecord {
     pub _pad: [u32; 3],
 }
 
+/// What the host reads after each dispatch.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct Status {
+    pub unfinished: u32,
+    pub steps: u32,
+    pub _pad: [u32; 2],
+}
+
+/// One dispatch's settings: the chunk, the step budget, the trace room and the heat map's grids.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct Dispatch {
+    pub count: u32,
+    pub budget: u32,
+    pub stride: u32,
+    pub trace_capacity: u32,
+    pub heat_width: u32,
+    pub heat_height: u32,
+    pub heat_sx: u32,
+    pub heat_sy: u32,
+    pub contact_first_seed: u32,
+    pub contact_count: u32,
+    pub contact_columns: u32,
+    pub contact_tile_width: u32,
+    pub contact_tile_height: u32,
+    pub contact_sx: u32,
+    pub contact_sy: u32,
+    pub contact_offset: u32,
+}
+
 /// One traced decision: the pose it started from, what it did and how it was judged.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Pod, Zeroable)]
@@ -285,6 +316,8 @@ pub struct TraceEntry {
     pub _pad: u32,
 }
 
+const _: () = assert!(size_of::<Status>() == 16);
+const _: () = assert!(size_of::<Dispatch>() == 64);
 const _: () = assert!(size_of::<FixedParams>() == 224);
 const _: () = assert!(offset_of!(FixedParams, action_turn) == 80);
 const _: () = assert!(offset_of!(FixedParams, action_path) == 128);

@@ -3,7 +3,8 @@
 
 use amnav::gpu::{shader_source, SHADER_FILES};
 use amnav::layout::{
-    Edge, FixedParams, Instance, Obstacle, State, TraceEntry, TrialRecord, WorldHeader,
+    Dispatch, Edge, FixedParams, Instance, Obstacle, State, Status, TraceEntry, TrialRecord,
+    WorldHeader,
 };
 use std::collections::HashMap;
 use std::mem::{offset_of, size_of};
@@ -242,6 +243,35 @@ fn shared_structs_match_src_layout() {
             collided,
             target_known,
             _pad,
+        }
+    );
+    check_layout!(
+        l,
+        Status {
+            unfinished,
+            steps,
+            _pad
+        }
+    );
+    check_layout!(
+        l,
+        Dispatch {
+            count,
+            budget,
+            stride,
+            trace_capacity,
+            heat_width,
+            heat_height,
+            heat_sx,
+            heat_sy,
+            contact_first_seed,
+            contact_count,
+            contact_columns,
+            contact_tile_width,
+            contact_tile_height,
+            contact_sx,
+            contact_sy,
+            contact_offset,
         }
     );
 }

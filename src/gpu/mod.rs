@@ -7,7 +7,8 @@ pub mod budget;
 use crate::batch::{Compiled, Outcome};
 use crate::error::{Error, Result};
 use crate::layout::{
-    Edge, Instance, Obstacle, TraceEntry, TrialRecord, WorldHeader, MAX_OBSTACLES, MAX_WORLD_EDGES,
+    Dispatch, Edge, Instance, Obstacle, Status, TraceEntry, TrialRecord, WorldHeader,
+    MAX_OBSTACLES, MAX_WORLD_EDGES,
 };
 use crate::progress::Progress;
 use bytemuck::{Pod, Zeroable};
@@ -44,40 +45,6 @@ pub fn shader_source() -> String {
         .map(|(name, text)| format!("// ---- {name} ----\n{text}\n"))
         .collect()
 }
-
-/// What the host reads after each dispatch. Keep in sync with `Status` in shaders/layout.wgsl.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Pod, Zeroable)]
-struct Status {
-    unfinished: u32,
-    steps: u32,
-    _pad: [u32; 2],
-}
-
-/// One dispatch's settings. Keep in sync with `Dispatch` in shaders/layout.wgsl.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Pod, Zeroable)]
-struct Dispatch {
-    count: u32,
-    budget: u32,
-    stride: u32,
-    trace_capacity: u32,
-    heat_width: u32,
-    heat_height: u32,
-    heat_sx: u32,
-    heat_sy: u32,
-    contact_first_seed: u32,
-    contact_count: u32,
-    contact_columns: u32,
-    contact_tile_width: u32,
-    contact_tile_height: u32,
-    contact_sx: u32,
-    contact_sy: u32,
-    contact_offset: u32,
-}
-
-const _: () = assert!(std::mem::size_of::<Status>() == 16);
-const _: () = assert!(std::mem::size_of::<Dispatch>() == 64);
 
 /// Limits on how a run is split, for tests that force several chunks or short dispatches.
 #[derive(Clone, Copy, Debug, Default)]

@@ -40,22 +40,27 @@ fn fixed(code: u32, max_decisions: u32) -> Result<Params> {
 struct World1 {
     name: String,
     decisions: Vec<Option<u32>>,
+    /// The decisions of the tables that reached the target, ascending.
+    sorted: Vec<u32>,
 }
 
 impl World1 {
+    fn new(name: String, decisions: Vec<Option<u32>>) -> World1 {
+        let mut sorted: Vec<u32> = decisions.iter().flatten().copied().collect();
+        sorted.sort_unstable();
+        World1 {
+            name,
+            decisions,
+            sorted,
+        }
+    }
     fn reached(&self) -> usize {
-        self.decisions.iter().filter(|d| d.is_some()).count()
+        self.sorted.len()
     }
     /// 1 + the tables that reached the target in fewer decisions; `None` when it did not.
     fn rank(&self, code: u32) -> Option<usize> {
         let mine = self.decisions[code as usize]?;
-        Some(
-            1 + self
-                .decisions
-                .iter()
-                .filter(|d| matches!(d, Some(v) if *v < mine))
-                .count(),
-        )
+        Some(1 + self.sorted.partition_point(|&v| v < mine))
     }
     /// The fastest table (the lowest code among equals).
     fn best(&self) -> Option<(u32, u32)> {
@@ -142,14 +147,16 @@ pub fn run(
     let atlas: Vec<World1> = worlds
         .iter()
         .enumerate()
-        .map(|(w, world)| World1 {
-            name: world.name.clone(),
-            decisions: (0..TABLES as usize)
-                .map(|c| {
-                    let r = &out.records[(w * TABLES as usize + c) * out.stride];
-                    (r.outcome == OUTCOME_REACHED).then_some(r.decisions)
-                })
-                .collect(),
+        .map(|(w, world)| {
+            World1::new(
+                world.name.clone(),
+                (0..TABLES as usize)
+                    .map(|c| {
+                        let r = &out.records[(w * TABLES as usize + c) * out.stride];
+                        (r.outcome == OUTCOME_REACHED).then_some(r.decisions)
+                    })
+                    .collect(),
+            )
         })
         .collect();
     let ran: Vec<usize> = (0..worlds.len())
@@ -177,8 +184,7 @@ pub fn run(
     );
     let mut rows = Vec::new();
     for (w, a) in atlas.iter().enumerate() {
-        let mut reached: Vec<u32> = a.decisions.iter().flatten().copied().collect();
-        reached.sort_unstable();
+        let reached = &a.sorted;
         let q = |f: f64| {
             reached
                 .get(((reached.len() as f64 - 1.0) * f).round() as usize)
@@ -302,7 +308,7 @@ pub fn run(
         .iter()
         .map(|a| HistogramPanel {
             title: format!("{}: {} of {TABLES} tables reach", a.name, a.reached()),
-            values: a.decisions.iter().flatten().copied().collect(),
+            values: a.sorted.clone(),
             marks: a.decisions[code3 as usize]
                 .map(|d| vec![("Table 3".to_string(), d as f64)])
                 .unwrap_or_default(),

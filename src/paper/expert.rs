@@ -128,7 +128,8 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
         jobs,
     };
     let trace: Vec<usize> = (0..batch.jobs.len()).collect();
-    let out = ctx.run("expert memories", &batch.compile()?, &trace, false)?;
+    let compiled = batch.compile()?;
+    let out = ctx.run("expert memories", &compiled, &trace, false)?;
 
     let mut md = String::from("## 1. The expert memories (the paper's Tables 2 and 3, Fig. 6)\n\n");
     md += "The paper first tested the associative memory with hand-written situation-action \
@@ -151,10 +152,7 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
             w.name.clone(),
             outcome_word(&r).into(),
             r.decisions.to_string(),
-            format!(
-                "{:.2}",
-                len_to_metres(r.path_lo as i64 | (r.path_hi as i64) << 32)
-            ),
+            format!("{:.2}", len_to_metres(r.path_length() as i64)),
             format!("{:.2}", len_to_metres(r.final_distance as i64)),
             r.collisions.to_string(),
             r.obstacle_punishments.to_string(),
@@ -269,7 +267,7 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
     );
     md += &t3;
     md.push('\n');
-    md += &generalisation(&batch, &out, code3)?;
+    md += &generalisation(&batch, &compiled, &out, code3);
     let reached: Vec<&str> = table3_records
         .iter()
         .filter(|(_, r)| r.outcome == crate::layout::OUTCOME_REACHED)
@@ -310,8 +308,12 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
 
 /// Section 2: the 16 combinations of sensors and target side, what Table 3 recalls for each,
 /// and how often Table 3's paths met each.
-fn generalisation(batch: &Batch, out: &crate::batch::Outcome, code3: u32) -> Result<String> {
-    let compiled = batch.compile()?;
+fn generalisation(
+    batch: &Batch,
+    compiled: &crate::batch::Compiled,
+    out: &crate::batch::Outcome,
+    code3: u32,
+) -> String {
     let bindings = compiled.bindings();
     // Decisions per situation: on every path, and on the paths that reached the target.
     let mut met = [0u64; 128];
@@ -418,5 +420,5 @@ fn generalisation(batch: &Batch, out: &crate::batch::Outcome, code3: u32) -> Res
         outside_met - outside_reaching,
         super::percent(outside_reaching as usize, total_reaching as usize)
     );
-    Ok(md)
+    md
 }

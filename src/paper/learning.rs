@@ -10,7 +10,7 @@ use crate::cpu::situation::canonical_situation;
 use crate::error::Result;
 use crate::fixed::len_to_metres;
 use crate::layout::{State, TrialRecord, OUTCOME_REACHED};
-use crate::model::params::{Params, Preset};
+use crate::model::params::Preset;
 use crate::render::figures::{learning, over_decisions, paths};
 use crate::render::{TraceRow, TrialRow, TRACE_FIGURES};
 use crate::report::summarise;
@@ -34,8 +34,8 @@ pub struct Findings {
 
 /// The slot table a memory recalls on the eight canonical situations: for a slot-based rule
 /// its own table when it recalls every slot exactly, and in general what it does there.
-pub fn recalled_table(state: &State, params: &Params) -> u32 {
-    let tie = params.to_fixed().tie_rule;
+/// `tie` is the fixed-point tie rule (`FixedParams::tie_rule`).
+pub fn recalled_table(state: &State, tie: u32) -> u32 {
     (0..8).fold(0, |code, n| {
         with_slot(
             code,
@@ -65,7 +65,7 @@ fn schedule(default: f64) -> [(u32, f64, &'static str); 4] {
 }
 
 fn path_m(r: &TrialRecord) -> f64 {
-    len_to_metres(r.path_lo as i64 | (r.path_hi as i64) << 32)
+    len_to_metres(r.path_length() as i64)
 }
 
 pub fn run(ctx: &mut Context) -> Result<Findings> {
@@ -73,6 +73,7 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
     let w = world("sparse6")?;
     let n = scale.seeds;
     let base = params(Preset::Default, scale.max_decisions, 3, &[])?;
+    let tie = base.to_fixed().tie_rule;
     let traced: Vec<usize> = (0..TRACED.min(n) as usize).collect();
     let mut records = vec![TrialRecord::default(); n as usize * 6];
     let mut traces: Vec<Vec<crate::layout::TraceEntry>> = vec![Vec::new(); traced.len()];
@@ -104,7 +105,7 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
             traces[k].extend_from_slice(&out.traces[&i]);
         }
         if last == 3 {
-            learned3 = out.states.iter().map(|s| recalled_table(s, &p)).collect();
+            learned3 = out.states.iter().map(|s| recalled_table(s, tie)).collect();
         }
         phases.push((last, retreat, what, p));
         states = Some(out.states);
@@ -112,7 +113,7 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
     let final_states = states.unwrap_or_default();
     let learned6: Vec<u32> = final_states
         .iter()
-        .map(|s| recalled_table(s, &base))
+        .map(|s| recalled_table(s, tie))
         .collect();
     let reached_all = |i: usize| {
         records[i * 6..i * 6 + 6]

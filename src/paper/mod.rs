@@ -11,7 +11,7 @@ mod learning;
 mod presets;
 
 use crate::backend::{Backend, BackendChoice};
-use crate::batch::{Batch, Outcome};
+use crate::batch::Outcome;
 use crate::error::{Error, Result};
 use crate::gpu::Split;
 use crate::layout::{TraceEntry, TrialRecord, OUTCOME_REACHED};
@@ -447,14 +447,4 @@ fn choices() -> String {
     s += &table(&["point", "the paper", "the engine"], &rows);
     s.push('\n');
     s
-}
-
-/// The records of instance `i` of an outcome.
-pub fn records(outcome: &Outcome, i: usize) -> &[TrialRecord] {
-    &outcome.records[i * outcome.stride..(i + 1) * outcome.stride]
-}
-
-/// A batch of one world and one parameter set over seeds `0..n`.
-pub fn seeds(world: &World, params: &Params, n: u32) -> Batch {
-    Batch::seeds(world.clone(), params.clone(), 0..n)
 }

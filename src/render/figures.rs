@@ -231,6 +231,23 @@ pub fn paths(
     })
 }
 
+/// A figure of panels under one title: a white picture `size` pixels wide and high with
+/// `title` on top; `draw` fills the area below the title.
+fn titled<F>(path: &Path, size: (u32, u32), title: &str, draw: F) -> Result<()>
+where
+    F: FnOnce(&DrawingArea<BitMapBackend, Shift>) -> std::result::Result<(), String>,
+{
+    let scale = size.0 as f64 / 1600.0;
+    png(path, size, |root| {
+        root.fill(&WHITE).map_err(s)?;
+        let root = root.margin((10.0 * scale) as u32, 0, 0, 0);
+        let root = root
+            .titled(title, (FONT, (34.0 * scale).max(8.0)))
+            .map_err(s)?;
+        draw(&root)
+    })
+}
+
 /// A value of a trace row to plot against the decision number.
 pub type Series = fn(&TraceRow) -> f64;
 
@@ -248,10 +265,7 @@ pub fn over_decisions(
     let size = (long, long * 9 / 16);
     let scale = long as f64 / 1600.0;
     let font = |pt: f64| (FONT, (pt * scale).max(8.0));
-    png(path, size, |root| {
-        root.fill(&WHITE).map_err(s)?;
-        let root = root.margin((10.0 * scale) as u32, 0, 0, 0);
-        let root = root.titled(title, font(34.0)).map_err(s)?;
+    titled(path, size, title, |root| {
         let panels = root.split_evenly((quantities.len(), 1));
         for ((name, value), area) in quantities.iter().zip(panels.iter()) {
             let chosen: Vec<&TraceRow> =
@@ -371,10 +385,7 @@ pub fn learning(path: &Path, title: &str, trials: &[TrialRow], long: u32) -> Res
     let size = (long, long * 9 / 16);
     let scale = long as f64 / 1600.0;
     let font = |pt: f64| (FONT, (pt * scale).max(8.0));
-    png(path, size, |root| {
-        root.fill(&WHITE).map_err(s)?;
-        let root = root.margin((10.0 * scale) as u32, 0, 0, 0);
-        let root = root.titled(title, font(34.0)).map_err(s)?;
+    titled(path, size, title, |root| {
         let (left, right) = root.split_horizontally(long / 2);
         let mut chart = trial_panel(&left, trials.len(), 100.0, "success (%)", scale)?;
         let colour = trial_colour(0);
@@ -462,10 +473,7 @@ pub fn histograms(
     let scale = long as f64 / 1600.0;
     let font = |pt: f64| (FONT, (pt * scale).max(8.0));
     let width = (top as f64 / bins as f64).max(1.0);
-    png(path, size, |root| {
-        root.fill(&WHITE).map_err(s)?;
-        let root = root.margin((10.0 * scale) as u32, 0, 0, 0);
-        let root = root.titled(title, font(34.0)).map_err(s)?;
+    titled(path, size, title, |root| {
         let rows = panels.len().div_ceil(2).max(1);
         let areas = root.split_evenly((rows, 2));
         for (k, (panel, area)) in panels.iter().zip(areas.iter()).enumerate() {
