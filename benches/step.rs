@@ -1,11 +1,7 @@
 //! `cargo bench`: the decision step on each backend, on a small dense12 batch (256 instances,
 //! one trial of 300 decisions). The GPU rows run when an adapter exists.
 
-use amnav::batch::{run_cpu, Batch};
-use amnav::gpu::{Gpu, Split};
-use amnav::model::params::Params;
-use amnav::model::world::embedded;
-use amnav::progress::Progress;
+use amnav::{Batch, Cpu, Engine, Gpu, Params, RunOptions, World};
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 
 fn batch(instances: u32) -> Batch {
@@ -15,7 +11,7 @@ fn batch(instances: u32) -> Batch {
         ..Params::default()
     };
     Batch::seeds(
-        embedded("dense12").expect("dense12 ships"),
+        World::shipped("dense12").expect("dense12 ships"),
         params,
         0..instances,
     )
@@ -23,24 +19,18 @@ fn batch(instances: u32) -> Batch {
 
 fn decision_step(c: &mut Criterion) {
     let compiled = batch(256).compile().expect("the batch compiles");
-    let decisions = run_cpu(&compiled, &[], &Progress::silent(), Split::default()).decisions;
+    let options = RunOptions::default();
+    let run = |engine: &dyn Engine| engine.run(&compiled, &options).expect("the batch runs");
+    let decisions = run(&Cpu).decisions;
     let mut group = c.benchmark_group("decision step, dense12");
     group.throughput(Throughput::Elements(decisions));
     group.sample_size(10);
-    group.bench_function("cpu", |b| {
-        b.iter(|| run_cpu(&compiled, &[], &Progress::silent(), Split::default()))
-    });
+    group.bench_function("cpu", |b| b.iter(|| run(&Cpu)));
     match Gpu::open() {
         Ok(Some(gpu)) => {
             // Build the pipeline once, outside the measurement.
-            gpu.run(&compiled, &[], &Progress::silent())
-                .expect("the GPU runs");
-            group.bench_function(format!("gpu ({})", gpu.info.name), |b| {
-                b.iter(|| {
-                    gpu.run_split(&compiled, &[], &Progress::silent(), Split::default())
-                        .expect("the GPU runs")
-                })
-            });
+            run(&gpu);
+            group.bench_function(format!("gpu ({})", gpu.info.name), |b| b.iter(|| run(&gpu)));
         }
         _ => eprintln!("no GPU adapter: the GPU row is skipped"),
     }

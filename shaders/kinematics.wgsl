@@ -7,6 +7,7 @@ struct Pose {
     heading: u32,
 }
 
+// How a disc meets one edge of a convex polygon (src/layout.rs).
 const EDGE_INSIDE: u32 = 0u;
 const EDGE_OUTSIDE: u32 = 1u;
 const EDGE_TOUCH: u32 = 2u;
@@ -65,31 +66,9 @@ fn disc_meets_circle(o: Obstacle, x: i32, y: i32, r: i32) -> bool {
     return lt64(add64(mul_wide(cx, cx), mul_wide(cy, cy)), mul_wide(reach, reach));
 }
 
-// Sets of a world's obstacles, one bit each (MAX_OBSTACLES = 64 = 2 words). The CPU twin keeps
-// lists; bits keep the shader's loops short and its state small. The hits are the same, since
-// a sensor keeps the nearest hit whatever the order of its obstacles.
-const SET_WORDS: u32 = 2u;
-
-fn with_member(members: vec2<u32>, i: u32) -> vec2<u32> {
-    var s = members;
-    s[i / 32u] = s[i / 32u] | (1u << (i % 32u));
-    return s;
-}
-
-// The lowest member of word `word` of a set, taken out of `bits` (that word's bits, not 0).
-fn take_member(bits: ptr<function, u32>, word: u32) -> u32 {
-    let i = word * 32u + firstTrailingBit(*bits);
-    *bits = *bits & (*bits - 1u);
-    return i;
-}
-
-fn box_near(o: Obstacle, x: i32, y: i32, reach: i32) -> bool {
-    return o.min_x <= x + reach && o.max_x >= x - reach && o.min_y <= y + reach && o.max_y >= y - reach;
-}
-
-// The CPU twin tests each obstacle in turn; here the circles are tested in the first loop, and
-// the polygons in reach are collected and tested in a second, so that each loop runs the code of
-// one kind only. Whether the disc meets any obstacle does not depend on the order.
+// The circles are tested in the first loop, and the polygons in reach are collected and tested
+// in a second, so that each loop runs the code of one kind only. Whether the disc meets any
+// obstacle does not depend on the order.
 fn collides(x: i32, y: i32) -> bool {
     let r = P.radius;
     if (x < r || y < r || x > WH.width - r || y > WH.height - r) {

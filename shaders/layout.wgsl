@@ -1,4 +1,6 @@
-// The structs shared with the host. Keep in sync with src/layout.rs (a test checks the layouts).
+// The structs and constants shared with the host. Keep in sync with src/layout.rs, which
+// declares them once: a test checks every struct's layout, every constant's value and every
+// binding against it, by name.
 
 const LOG_MOVES: u32 = 2048u;
 const MAX_OBSTACLES: u32 = 64u;
@@ -21,6 +23,7 @@ const TIE_NEGATIVE: u32 = 1u;
 const TIE_STORED: u32 = 2u;
 
 const INIT_RANDOM: u32 = 0u;
+const INIT_CODE: u32 = 1u;
 
 const STATE_TARGET_KNOWN: u32 = 1u;
 const STATE_SENSED: u32 = 2u;
@@ -33,6 +36,12 @@ const PENDING: u32 = 1u;
 const PENDING_COLLIDED: u32 = 2u;
 const PENDING_KNOWN: u32 = 4u;
 const PENDING_FIRED: u32 = 8u;
+const PENDING_ACTION_SHIFT: u32 = 4u;
+const PENDING_ACTION_MASK: u32 = 3u;
+const PENDING_SLOT_SHIFT: u32 = 6u;
+const PENDING_SLOT_MASK: u32 = 7u;
+const PENDING_SITUATION_SHIFT: u32 = 9u;
+const PENDING_SITUATION_MASK: u32 = 127u;
 
 
 const OUTCOME_REACHED: u32 = 1u;
@@ -45,6 +54,7 @@ const KIND_TARGET: u32 = 3u;
 const KIND_STALL: u32 = 4u;
 
 const OBSTACLE_CIRCLE: u32 = 0u;
+const OBSTACLE_POLYGON: u32 = 1u;
 
 struct FixedParams {
     radius: i32,
@@ -123,6 +133,19 @@ struct Instance {
     trace_slot: u32,
 }
 
+// What a trial counts as it runs: the counters the state keeps and its record reports.
+struct Counts {
+    obstacle_punishments: u32,
+    target_punishments: u32,
+    stall_punishments: u32,
+    rewards: u32,
+    collisions: u32,
+    retreats: u32,
+    path_lo: u32,
+    path_hi: u32,
+    first_punishment: u32,
+}
+
 // The state without its move log, which every stage reads through the private copy S.
 struct Core {
     x: i32,
@@ -140,15 +163,7 @@ struct Core {
     last_improvement: u32,
     slots: u32,
     readings: array<i32, 3>,
-    obstacle_punishments: u32,
-    target_punishments: u32,
-    stall_punishments: u32,
-    rewards: u32,
-    collisions: u32,
-    retreats: u32,
-    path_lo: u32,
-    path_hi: u32,
-    first_punishment: u32,
+    counts: Counts,
     w: array<i32, 21>,
     pending: u32,
     pending_d0: i32,
@@ -166,16 +181,8 @@ struct State {
 struct TrialRecord {
     outcome: u32,
     decisions: u32,
-    obstacle_punishments: u32,
-    target_punishments: u32,
-    stall_punishments: u32,
-    rewards: u32,
-    collisions: u32,
-    retreats: u32,
-    path_lo: u32,
-    path_hi: u32,
+    counts: Counts,
     final_distance: i32,
-    first_punishment: u32,
     memory_code: u32,
     _pad: array<u32, 3>,
 }

@@ -1,6 +1,6 @@
 // Sonar: three cones of rays against the walls and the obstacles in reach.
-// Twin of src/cpu/sonar.rs. A hit is the fraction t = num * 2^30 / den; each sensor divides
-// once, at the end.
+// Twin of src/cpu/sonar.rs, function for function. A hit is the fraction t = num * 2^30 / den;
+// each sensor divides once, at the end.
 
 struct Hit {
     num: i32,
@@ -55,6 +55,10 @@ fn hit_circle(o: Obstacle, px: i32, py: i32, dx: i32, dy: i32, best: Hit) -> Hit
     let across = sar64(sub64(mul_wide(cx, dy), mul_wide(cy, dx)), 30u);
     let disc = sub64(r2, mul_wide(across, across));
     if (negative64(disc)) {
+        return best;
+    }
+    // t >= along - R, since sqrt(disc) <= R: a ray that cannot beat `best` needs no root.
+    if (!closer(Hit(max(along - o.radius, 0), Q30), best)) {
         return best;
     }
     let t = max(along - i32(isqrt_ceil(disc)), 0);
@@ -115,6 +119,7 @@ fn circle_in_cone(o: Obstacle, px: i32, py: i32, ax: i32, ay: i32, range: i32) -
     return lt64(add64(mul_wide(cx, cx), mul_wide(cy, cy)), mul_wide(far, far)) && ahead >= -o.radius;
 }
 
+// The readings (left, front, right) from the pose (x, y, heading), in length units.
 fn sense(x: i32, y: i32, heading: u32) -> array<i32, 3> {
     let range = P.sensor_range;
     let reach = P.radius + range;

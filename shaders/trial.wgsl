@@ -19,6 +19,24 @@ fn build_memory() {
     S.flags = S.flags | STATE_MEMORY_BUILT;
 }
 
+// The fields of S.pending beside its bits: the action, the canonical slot and the situation
+// with the target known.
+fn pending_fields(a: u32, slot: u32, x_known: u32) -> u32 {
+    return (a << PENDING_ACTION_SHIFT) | (slot << PENDING_SLOT_SHIFT) | (x_known << PENDING_SITUATION_SHIFT);
+}
+
+fn pending_action(pending: u32) -> u32 {
+    return (pending >> PENDING_ACTION_SHIFT) & PENDING_ACTION_MASK;
+}
+
+fn pending_slot(pending: u32) -> u32 {
+    return (pending >> PENDING_SLOT_SHIFT) & PENDING_SLOT_MASK;
+}
+
+fn pending_situation(pending: u32) -> u32 {
+    return (pending >> PENDING_SITUATION_SHIFT) & PENDING_SITUATION_MASK;
+}
+
 fn begin_trial() {
     S.x = WH.start_x;
     S.y = WH.start_y;
@@ -29,15 +47,7 @@ fn begin_trial() {
     S.log_len = 0u;
     S.best_distance = 0;
     S.last_improvement = 0u;
-    S.obstacle_punishments = 0u;
-    S.target_punishments = 0u;
-    S.stall_punishments = 0u;
-    S.rewards = 0u;
-    S.collisions = 0u;
-    S.retreats = 0u;
-    S.path_lo = 0u;
-    S.path_hi = 0u;
-    S.first_punishment = 0u;
+    S.counts = Counts();
     S.pending = 0u;
     S.flags = S.flags & ~(STATE_SENSED | STATE_STALL_STARTED);
     if (S.trial > 0u || (P.flags & PARAM_REVEAL_FIRST_PUNISHMENT) == 0u) {
@@ -57,16 +67,8 @@ fn end_trial(index: u32, outcome: u32) {
     var r: TrialRecord;
     r.outcome = outcome;
     r.decisions = S.decision;
-    r.obstacle_punishments = S.obstacle_punishments;
-    r.target_punishments = S.target_punishments;
-    r.stall_punishments = S.stall_punishments;
-    r.rewards = S.rewards;
-    r.collisions = S.collisions;
-    r.retreats = S.retreats;
-    r.path_lo = S.path_lo;
-    r.path_hi = S.path_hi;
+    r.counts = S.counts;
     r.final_distance = S.distance;
-    r.first_punishment = S.first_punishment;
     r.memory_code = memory_code();
     records[index * dispatch.stride + S.trial] = r;
     S.trial = S.trial + 1u;
@@ -86,7 +88,7 @@ fn start_decision() {
     let a = recall(&w, x, P.tie_rule, slot_action(S.slots, slot));
     let before = Pose(S.x, S.y, S.heading);
     let after = step(before, a);
-    var pending = PENDING | (a << 4u) | (slot << 6u) | (encode(readings, range, S.rd, true) << 9u);
+    var pending = PENDING | pending_fields(a, slot, encode(readings, range, S.rd, true));
     if (known) {
         pending = pending | PENDING_KNOWN;
     }
@@ -100,7 +102,7 @@ fn start_decision() {
     S.pending_heading = before.heading;
     if (collides(after.x, after.y)) {
         pending = pending | PENDING_COLLIDED;
-        S.collisions = S.collisions + 1u;
+        S.counts.collisions = S.counts.collisions + 1u;
     } else {
         S.x = after.x;
         S.y = after.y;
@@ -109,9 +111,9 @@ fn start_decision() {
         if (HEATMAP) {
             heat_splat(S.trial, S.x, S.y);
         }
-        let lo = S.path_lo + u32(P.action_path[a]);
-        S.path_hi = S.path_hi + select(0u, 1u, lo < S.path_lo);
-        S.path_lo = lo;
+        let lo = S.counts.path_lo + u32(P.action_path[a]);
+        S.counts.path_hi = S.counts.path_hi + select(0u, 1u, lo < S.counts.path_lo);
+        S.counts.path_lo = lo;
         S.flags = S.flags & ~STATE_SENSED;
     }
     S.pending = pending;
@@ -120,9 +122,9 @@ fn start_decision() {
 fn finish_decision() {
     let decision = S.decision + 1u;
     let pending = S.pending;
-    let a = (pending >> 4u) & 3u;
-    let slot = (pending >> 6u) & 7u;
-    let x_known = (pending >> 9u) & 127u;
+    let a = pending_action(pending);
+    let slot = pending_slot(pending);
+    let x_known = pending_situation(pending);
     let known = (pending & PENDING_KNOWN) != 0u;
     let collided = (pending & PENDING_COLLIDED) != 0u;
     let ev = Evaluation(
@@ -145,16 +147,16 @@ fn finish_decision() {
     S.pending = 0u;
     switch kind {
         case KIND_REWARD: {
-            S.rewards = S.rewards + 1u;
+            S.counts.rewards = S.counts.rewards + 1u;
             return;
         }
-        case KIND_OBSTACLE: { S.obstacle_punishments = S.obstacle_punishments + 1u; }
-        case KIND_TARGET: { S.target_punishments = S.target_punishments + 1u; }
-        case KIND_STALL: { S.stall_punishments = S.stall_punishments + 1u; }
+        case KIND_OBSTACLE: { S.counts.obstacle_punishments = S.counts.obstacle_punishments + 1u; }
+        case KIND_TARGET: { S.counts.target_punishments = S.counts.target_punishments + 1u; }
+        case KIND_STALL: { S.counts.stall_punishments = S.counts.stall_punishments + 1u; }
         default: { return; }
     }
-    if (S.first_punishment == 0u) {
-        S.first_punishment = decision;
+    if (S.counts.first_punishment == 0u) {
+        S.counts.first_punishment = decision;
     }
     S.flags = S.flags | STATE_TARGET_KNOWN;
     if ((P.flags & PARAM_LEARN) != 0u) {
@@ -162,7 +164,7 @@ fn finish_decision() {
         S.rng_counter = S.rng_counter + 1u;
         memorise(x_known, slot, r);
         if (retreat() > 0u) {
-            S.retreats = S.retreats + 1u;
+            S.counts.retreats = S.counts.retreats + 1u;
             S.flags = S.flags & ~STATE_SENSED;
         }
     }

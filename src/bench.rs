@@ -4,10 +4,10 @@
 
 use crate::backend::{Backend, BackendChoice};
 use crate::batch::Batch;
-use crate::gpu::{Gpu, Split};
+use crate::batch::RunOptions;
+use crate::gpu::Gpu;
 use crate::model::params::Params;
 use crate::model::world::{embedded, World};
-use crate::progress::Progress;
 use crate::rng::draw;
 use anyhow::Result;
 use clap::Args;
@@ -88,20 +88,20 @@ fn measure(
     let compile = Instant::now();
     let compiled = batch.compile()?;
     let prepare = compile.elapsed().as_secs_f64();
-    let (outcome, stats) = backend.run(&compiled, &[], &Progress::silent(), Split::default())?;
-    let upload = prepare + stats.map(|s| s.upload_seconds).unwrap_or(0.0);
+    let outcome = backend.run(&compiled, &RunOptions::default())?;
+    let upload = prepare + outcome.gpu.as_ref().map_or(0.0, |s| s.upload_seconds);
     Ok((outcome.decisions, upload, outcome.seconds))
 }
 
 pub fn bench_command(args: &BenchArgs) -> Result<ExitCode> {
-    crate::cli::set_threads(args.threads)?;
+    crate::backend::set_threads(args.threads)?;
     let params = Params {
         max_decisions: args.max_decisions,
         ..Params::default()
     };
     let mut backends = Vec::new();
     if args.backend != BackendChoice::Gpu {
-        backends.push(Backend::Cpu);
+        backends.push(Box::new(crate::backend::Cpu) as Backend);
     }
     if args.backend != BackendChoice::Cpu {
         let setup = Instant::now();
@@ -112,7 +112,7 @@ pub fn bench_command(args: &BenchArgs) -> Result<ExitCode> {
                     setup.elapsed().as_secs_f64(),
                     gpu.adapter_name()
                 );
-                backends.push(Backend::Gpu(Box::new(gpu)));
+                backends.push(Box::new(gpu));
             }
             None if args.backend == BackendChoice::Gpu => {
                 return Err(crate::Error::Flag {

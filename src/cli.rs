@@ -1,18 +1,17 @@
 //! The command line: raw arguments become a validated batch before anything runs, then the
 //! drivers run it and write their outputs through temporary files.
 
-use crate::backend::{Backend, BackendChoice};
-use crate::batch::{Batch, Outcome};
+use crate::backend::BackendChoice;
+use crate::batch::{Batch, Engine, HeatGrids, RunOptions};
 use crate::error::Error;
-use crate::gpu::Split;
-use crate::model::params::{Params, Preset, KEYS};
+use crate::model::params::{Params, Preset};
 use crate::model::world::{embedded, World};
 use crate::progress::Progress;
-use crate::report::{summarise, table, trace_csv, trials_csv, write_atomic, Summary};
+use crate::report::{summarise, table};
+use crate::run_folder::RunOutputs;
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand};
-use serde_json::json;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser, Debug)]
@@ -22,7 +21,7 @@ use std::process::ExitCode;
     about = "Batched mobile robots that learn to navigate with an associative memory",
     long_about = "Batched mobile robots that learn to navigate with an associative memory.\n\nWith no command, runs the demo: sparse6, the default preset, 1,000 seeds, 3 trials, into out/demo/."
 )]
-pub struct Cli {
+pub(crate) struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
 }
@@ -68,7 +67,7 @@ enum WorldCommand {
 }
 
 #[derive(Args, Debug, Clone)]
-pub struct PaperArgs {
+pub(crate) struct PaperArgs {
     /// The folder REPORT.md and its figures go to.
     #[arg(long, default_value = "out/paper")]
     out: PathBuf,
@@ -86,13 +85,13 @@ pub struct PaperArgs {
 }
 
 #[derive(Args, Debug, Clone)]
-pub struct RunArgs {
+pub(crate) struct RunArgs {
     /// The world file.
     #[arg(long)]
     world: PathBuf,
     /// The preset, applied before every --set.
-    #[arg(long, default_value = "default")]
-    preset: String,
+    #[arg(long, value_enum, default_value_t = Preset::Default)]
+    preset: Preset,
     /// Set a parameter, as KEY=VALUE (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
@@ -126,7 +125,7 @@ pub struct RunArgs {
 }
 
 #[derive(Args, Debug, Clone)]
-pub struct CheckArgs {
+pub(crate) struct CheckArgs {
     /// World files (repeatable; default: every shipped world).
     #[arg(long = "world")]
     worlds: Vec<PathBuf>,
@@ -134,8 +133,8 @@ pub struct CheckArgs {
     #[arg(long, default_value_t = 100)]
     seeds: u32,
     /// Presets (repeatable; default: all three).
-    #[arg(long = "preset")]
-    presets: Vec<String>,
+    #[arg(long = "preset", value_enum)]
+    presets: Vec<Preset>,
     /// Trials per instance.
     #[arg(long)]
     trials: Option<u32>,
@@ -145,7 +144,7 @@ pub struct CheckArgs {
 }
 
 #[derive(Args, Debug, Clone)]
-pub struct SweepArgs {
+pub(crate) struct SweepArgs {
     /// The sweep file (TOML: world, preset, grid, set, seeds, trials); the flags override it.
     file: Option<PathBuf>,
     /// A world file or shipped world name (repeatable: several make a `world` axis).
@@ -192,7 +191,7 @@ pub struct SweepArgs {
 }
 
 #[derive(Args, Debug, Clone)]
-pub struct MergeArgs {
+pub(crate) struct MergeArgs {
     /// The shard folders (OUT/shard-I-of-N) of one sweep.
     #[arg(required = true)]
     dirs: Vec<PathBuf>,
@@ -201,9 +200,12 @@ pub struct MergeArgs {
     out: PathBuf,
 }
 
-/// Parses the arguments and runs the command. Errors are for the caller to print.
+/// Parses the command line and runs the command; the `amnav` binary prints any error.
 pub fn run() -> Result<ExitCode> {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return refuse_arguments(e),
+    };
     match cli.command {
         None => demo(),
         Some(Command::Run(args)) => {
@@ -259,11 +261,36 @@ pub fn run() -> Result<ExitCode> {
     }
 }
 
+/// Help and the version print as clap prints them; any other argument error becomes one line
+/// (its words, and where to look) for the caller to print.
+fn refuse_arguments(e: clap::Error) -> Result<ExitCode> {
+    use clap::error::ErrorKind;
+    if matches!(
+        e.kind(),
+        ErrorKind::DisplayHelp
+            | ErrorKind::DisplayVersion
+            | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+    ) {
+        e.exit();
+    }
+    let text = e.to_string();
+    let words: Vec<&str> = text
+        .lines()
+        .map(str::trim)
+        .filter(|l| {
+            !l.is_empty() && !l.starts_with("For more information") && !l.starts_with("Usage:")
+        })
+        .collect();
+    let line = words.join(" ");
+    let line = line.strip_prefix("error: ").unwrap_or(&line);
+    Err(anyhow::anyhow!("{line} (see amnav --help)"))
+}
+
 fn demo() -> Result<ExitCode> {
     let world = embedded("sparse6").context("the demo world is missing")?;
     let args = RunArgs {
         world: PathBuf::from("worlds/sparse6.toml"),
-        preset: "default".into(),
+        preset: Preset::Default,
         set: vec![],
         seeds: Some(1000),
         seed: None,
@@ -289,32 +316,8 @@ fn check_image_size(size: u32) -> crate::Result<()> {
     Ok(())
 }
 
-/// The parameters of a run: the preset, then --trials, then each --set in order.
-pub fn build_params(preset: &str, trials: Option<u32>, sets: &[String]) -> crate::Result<Params> {
-    let mut params = Params::preset(Preset::parse(preset)?);
-    if let Some(t) = trials {
-        params.set("trials", &t.to_string())?;
-    }
-    for pair in sets {
-        params.set_pair(pair)?;
-    }
-    params.validate()?;
-    Ok(params)
-}
-
-/// Sizes the CPU path's thread pool, once per process.
-pub fn set_threads(threads: Option<usize>) -> Result<()> {
-    if let Some(threads) = threads {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build_global()
-            .context("--threads: cannot start the thread pool")?;
-    }
-    Ok(())
-}
-
 fn run_command(world: World, args: &RunArgs) -> Result<ExitCode> {
-    let params = build_params(&args.preset, args.trials, &args.set)?;
+    let params = Params::build(args.preset, args.trials, &args.set)?;
     let seeds: Vec<u32> = match (args.seeds, args.seed) {
         (_, Some(s)) => vec![s],
         (Some(0), _) => {
@@ -327,13 +330,13 @@ fn run_command(world: World, args: &RunArgs) -> Result<ExitCode> {
         (Some(n), _) => (0..n).collect(),
         (None, None) => (0..1000).collect(),
     };
-    set_threads(args.threads)?;
+    crate::backend::set_threads(args.threads)?;
     if args.render {
         check_image_size(args.image_size)?;
     }
     let batch = Batch::seeds(world, params.clone(), seeds.iter().copied());
     let compiled = batch.compile()?;
-    let backend = Backend::open(args.backend)?;
+    let backend = crate::backend::open(args.backend)?;
     // The pictures need the first instance's trace.
     let traced = if args.render {
         args.trace.max(1)
@@ -342,44 +345,43 @@ fn run_command(world: World, args: &RunArgs) -> Result<ExitCode> {
     };
     let trace: Vec<usize> = (0..traced.min(seeds.len())).collect();
 
-    let progress = Progress::start(
+    let progress = std::sync::Arc::new(Progress::start(
         &format!("amnav run ({})", backend.name()),
         seeds.len() as u64,
-    );
+    ));
     let heat = args.render.then(|| {
         let world = &batch.worlds[0];
-        let contact = crate::cpu::heat::ContactSpec::new(
-            &world.header,
-            seeds[0],
-            seeds.len().min(crate::render::heat::CONTACT_TILES) as u32,
-            args.image_size,
-        );
-        (
-            crate::render::heat::spec_for(world, params.trials, args.image_size),
-            Some(contact),
-        )
+        HeatGrids {
+            heat: crate::render::heat::spec_for(world, params.trials, args.image_size),
+            contact: Some(crate::batch::ContactSpec::new(
+                &world.header,
+                seeds[0],
+                seeds.len().min(crate::render::heat::CONTACT_TILES) as u32,
+                args.image_size,
+            )),
+        }
     });
-    let split = Split {
+    let options = RunOptions {
+        trace,
         heat,
-        ..Split::default()
+        progress: Some(progress.clone()),
+        ..RunOptions::default()
     };
-    let (outcome, _) = backend.run(&compiled, &trace, &progress, split)?;
+    let outcome = backend.run(&compiled, &options)?;
     progress.finish();
 
     let all: Vec<usize> = (0..seeds.len()).collect();
     let summary = summarise(&outcome.records, outcome.stride, &all, params.trials);
-    write_run(
-        &args.out,
-        &RunOutputs {
-            batch: &batch,
-            preset: &args.preset,
-            seeds: &seeds,
-            outcome: &outcome,
-            summary: &summary,
-            backend: &backend,
-            heat: heat.map(|(h, c)| (h, c, args.image_size)),
-        },
-    )?;
+    RunOutputs {
+        batch: &batch,
+        preset: args.preset.name(),
+        seeds: &seeds,
+        outcome: &outcome,
+        summary: &summary,
+        backend: backend.info(),
+        heat: heat.map(|g| (g, args.image_size)),
+    }
+    .write(&args.out)?;
     println!(
         "amnav run on {}, preset {}, {} seeds, {} trials{}",
         batch.worlds[0].name,
@@ -408,112 +410,6 @@ fn run_command(world: World, args: &RunArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn seeds_json(seeds: &[u32]) -> serde_json::Value {
-    let contiguous = seeds.windows(2).all(|w| w[1] == w[0] + 1);
-    if contiguous && !seeds.is_empty() {
-        json!({ "first": seeds[0], "count": seeds.len() })
-    } else {
-        json!(seeds)
-    }
-}
-
-/// Every parameter as JSON, numbers and booleans as such.
-pub fn params_json(params: &Params) -> serde_json::Map<String, serde_json::Value> {
-    KEYS.iter()
-        .map(|k| {
-            let text = params.get(k).unwrap_or_default();
-            let value = serde_json::from_str::<serde_json::Value>(&text)
-                .ok()
-                .filter(|v| v.is_number() || v.is_boolean())
-                .unwrap_or(serde_json::Value::String(text));
-            (k.to_string(), value)
-        })
-        .collect()
-}
-
-/// What a run folder records.
-struct RunOutputs<'a> {
-    batch: &'a Batch,
-    preset: &'a str,
-    seeds: &'a [u32],
-    outcome: &'a Outcome,
-    summary: &'a Summary,
-    backend: &'a Backend,
-    /// The heat map's grid, the contact sheet's, and the picture's width.
-    heat: Option<(
-        crate::cpu::heat::HeatSpec,
-        Option<crate::cpu::heat::ContactSpec>,
-        u32,
-    )>,
-}
-
-/// Writes `trials.csv`, `summary.json`, `world.toml`, the traces and the heat map's counts of a
-/// run into `out`.
-fn write_run(out: &Path, run: &RunOutputs) -> Result<()> {
-    let RunOutputs {
-        batch,
-        preset,
-        seeds,
-        outcome,
-        summary,
-        backend,
-        heat,
-    } = *run;
-    let params = &batch.params[0];
-    let world = &batch.worlds[0];
-    let doc = json!({
-        "engine": { "name": "amnav", "version": env!("CARGO_PKG_VERSION") },
-        "backend": backend.json(),
-        "world": {
-            "name": world.name,
-            "source": world.source,
-            "obstacles": world.shapes.len(),
-        },
-        "preset": preset,
-        "parameters": params_json(params),
-        "seeds": seeds_json(seeds),
-        "trials": summary.trials,
-        "improvement": summary.improvement,
-        "decisions": outcome.decisions,
-        "seconds": outcome.seconds,
-        "decisions_per_second": outcome.decisions as f64 / outcome.seconds.max(1e-9),
-        "heatmap": match heat {
-            Some((h, _, image_size)) => json!({
-                "width": h.width, "height": h.height, "sx": h.sx, "sy": h.sy, "panels": h.panels,
-                "counts": "heatmap_counts.bin",
-                "image_width": image_size,
-            }),
-            None => serde_json::Value::Null,
-        },
-        "contact": match heat {
-            Some((_, Some(c), _)) => json!({
-                "first_seed": c.first_seed, "count": c.count, "columns": c.columns,
-                "tile": { "width": c.tile.width, "height": c.tile.height, "sx": c.tile.sx, "sy": c.tile.sy },
-                "counts": "heatmap_counts.bin, after the heat map's",
-            }),
-            _ => serde_json::Value::Null,
-        },
-    });
-    if heat.is_some() {
-        write_atomic(
-            &out.join("heatmap_counts.bin"),
-            &crate::render::heat::counts_bytes(&outcome.heat),
-        )?;
-    }
-    write_atomic(&out.join("trials.csv"), &trials_csv(batch, outcome)?)?;
-    write_atomic(&out.join("world.toml"), world.text.as_bytes())?;
-    let mut text = serde_json::to_string_pretty(&doc)?;
-    text.push('\n');
-    write_atomic(&out.join("summary.json"), text.as_bytes())?;
-    for (&i, entries) in &outcome.traces {
-        write_atomic(
-            &out.join("traces").join(format!("instance_{i:06}.csv")),
-            &trace_csv(params, entries),
-        )?;
-    }
-    Ok(())
-}
-
 fn check_command(args: &CheckArgs) -> Result<ExitCode> {
     let worlds: Vec<World> = if args.worlds.is_empty() {
         crate::model::world::EMBEDDED_WORLDS
@@ -526,14 +422,14 @@ fn check_command(args: &CheckArgs) -> Result<ExitCode> {
             .map(|p| World::load(p))
             .collect::<crate::Result<_>>()?
     };
-    let presets: Vec<String> = if args.presets.is_empty() {
-        Preset::ALL.iter().map(|p| p.name().to_string()).collect()
+    let presets: Vec<Preset> = if args.presets.is_empty() {
+        Preset::ALL.to_vec()
     } else {
         args.presets.clone()
     };
     let params: Vec<Params> = presets
         .iter()
-        .map(|p| build_params(p, args.trials, &args.set))
+        .map(|&p| Params::build(p, args.trials, &args.set))
         .collect::<crate::Result<_>>()?;
     if args.seeds == 0 {
         return Err(Error::Flag {
@@ -544,19 +440,24 @@ fn check_command(args: &CheckArgs) -> Result<ExitCode> {
     }
     let batch = Batch::grid(worlds, params, args.seeds);
     let compiled = batch.compile()?;
-    let gpu = Backend::open(BackendChoice::Gpu)?;
+    let gpu = crate::backend::open(BackendChoice::Gpu)?;
     let n = batch.jobs.len() as u64;
-    let progress = Progress::start("amnav check (cpu)", n);
-    let split = Split {
-        keep_states: true,
-        ..Split::default()
+    let keeping = |label: &str| {
+        let progress = std::sync::Arc::new(Progress::start(label, n));
+        let options = RunOptions {
+            keep_states: true,
+            progress: Some(progress.clone()),
+            ..RunOptions::default()
+        };
+        (progress, options)
     };
-    let (cpu, _) = Backend::Cpu.run(&compiled, &[], &progress, split)?;
+    let (progress, options) = keeping("amnav check (cpu)");
+    let cpu = crate::backend::Cpu.run(&compiled, &options)?;
     progress.finish();
-    let progress = Progress::start("amnav check (gpu)", n);
-    let (out, stats) = gpu.run(&compiled, &[], &progress, split)?;
+    let (progress, options) = keeping("amnav check (gpu)");
+    let out = gpu.run(&compiled, &options)?;
     progress.finish();
-    if let Some(stats) = stats {
+    if let Some(stats) = &out.gpu {
         eprintln!(
             "amnav check: GPU ran {} chunk(s), {} dispatches of at most {} steps on {}",
             stats.chunks,
@@ -565,7 +466,8 @@ fn check_command(args: &CheckArgs) -> Result<ExitCode> {
             gpu.describe()
         );
     }
-    match crate::report::first_difference(&batch, &cpu, &out, &presets) {
+    let labels: Vec<String> = presets.iter().map(|p| p.name().to_string()).collect();
+    match crate::report::first_difference(&batch, &cpu, &out, &labels) {
         None => {
             let trials: usize = batch
                 .jobs
@@ -609,7 +511,7 @@ fn sweep_command(args: &SweepArgs) -> Result<ExitCode> {
     if args.render {
         check_image_size(args.image_size)?;
     }
-    set_threads(args.threads)?;
+    crate::backend::set_threads(args.threads)?;
     crate::sweep::stop_on_ctrl_c();
     let report = crate::sweep::run(
         &plan,

@@ -2,28 +2,41 @@
 
 use std::path::PathBuf;
 
+/// What went wrong, and where.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     /// A world file was refused: the file, the line and the reason.
     #[error("{file}:{line}: {reason}")]
     World {
+        /// The file.
         file: String,
+        /// The line, from 1.
         line: usize,
+        /// Why.
         reason: String,
     },
     /// A parameter key or value was refused.
     #[error("parameter `{key}`: {reason}")]
-    Param { key: String, reason: String },
+    Param {
+        /// The key.
+        key: String,
+        /// Why.
+        reason: String,
+    },
     /// A file could not be read.
     #[error("cannot read {}", path.display())]
     Read {
+        /// The path.
         path: PathBuf,
+        /// What the system said.
         source: std::io::Error,
     },
     /// An output could not be written.
     #[error("cannot write {}", path.display())]
     Write {
+        /// The path.
         path: PathBuf,
+        /// What the system said.
         source: std::io::Error,
     },
     /// The GPU path could not start or finish: no adapter, a device error, or a batch that
@@ -32,16 +45,38 @@ pub enum Error {
     Gpu(String),
     /// A sweep was refused: where (a flag, a file and line, an output folder) and why.
     #[error("{place}: {reason}")]
-    Sweep { place: String, reason: String },
+    Sweep {
+        /// Where: a flag, a file and line, or a folder.
+        place: String,
+        /// Why.
+        reason: String,
+    },
     /// A figure could not be drawn.
     #[error("drawing {file}: {reason}")]
-    Render { file: String, reason: String },
+    Render {
+        /// The file.
+        file: String,
+        /// Why.
+        reason: String,
+    },
     /// `amnav paper` could not complete a section: which one and why.
     #[error("amnav paper, {section}: {reason}")]
-    Paper { section: String, reason: String },
+    Paper {
+        /// The report's section.
+        section: String,
+        /// Why.
+        reason: String,
+    },
     /// A command-line flag was refused.
     #[error("{flag}: {reason}")]
-    Flag { flag: String, reason: String },
+    /// The flag.
+    Flag {
+        /// The flag.
+        flag: String,
+        /// Why.
+        reason: String,
+    },
 }
 
+/// A result whose error is an [`Error`].
 pub type Result<T> = std::result::Result<T, Error>;

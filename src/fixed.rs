@@ -94,6 +94,13 @@ pub fn isqrt_ceil(v: u64) -> u32 {
     }
 }
 
+/// `floor(num * 2^30 / den)` for `0 <= num`, `0 < den` (the shader's `div_q30` takes it bit
+/// by bit; the quotient is below 2^20 where the sonar uses it).
+#[inline(always)]
+pub fn div_q30(num: i32, den: i32) -> i32 {
+    ((num as i64) << 30).div_euclid(den as i64) as i32
+}
+
 /// The wrapped difference `RD` read as a magnitude in [0, 2^31] turn units.
 #[inline(always)]
 pub fn abs_turn(t: u32) -> u32 {
@@ -131,6 +138,7 @@ impl Tables {
     }
 
     /// FNV-1a-32 over both tables as little-endian words; a test pins it.
+    #[cfg(test)]
     pub fn hash(&self) -> u32 {
         let mut h = crate::rng::Fnv1a::new();
         for &v in &self.sin {

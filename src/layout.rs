@@ -17,8 +17,6 @@ const _: () = assert!(MAX_OBSTACLES <= 64);
 pub const MAX_WORLD_EDGES: usize = MAX_OBSTACLES * MAX_POLYGON_VERTICES;
 /// The most vertices a polygon may keep after dropping repeated and collinear ones.
 pub const MAX_POLYGON_VERTICES: usize = 16;
-/// The most rays per sensor.
-pub const MAX_RAYS: usize = 15;
 
 /// `FixedParams::flags` bits.
 pub const PARAM_OBSTACLE_PRIORITY: u32 = 1;
@@ -61,16 +59,154 @@ pub const PENDING_KNOWN: u32 = 4;
 /// A sensor fired before its move.
 pub const PENDING_FIRED: u32 = 8;
 
+/// `State::pending` fields beside the bits: the action (2 bits), the canonical slot (3 bits)
+/// and the situation with the target known (7 bits), each at its shift under its mask.
+pub const PENDING_ACTION_SHIFT: u32 = 4;
+pub const PENDING_ACTION_MASK: u32 = 3;
+pub const PENDING_SLOT_SHIFT: u32 = 6;
+pub const PENDING_SLOT_MASK: u32 = 7;
+pub const PENDING_SITUATION_SHIFT: u32 = 9;
+pub const PENDING_SITUATION_MASK: u32 = 127;
+
 /// `TrialRecord::outcome` values.
+/// The trial reached the target.
 pub const OUTCOME_REACHED: u32 = 1;
+/// The trial ran out of decisions.
 pub const OUTCOME_TIMEOUT: u32 = 2;
 
 /// `TraceEntry::kind` values: how a decision was evaluated.
+/// Neither rewarded nor punished.
 pub const KIND_NONE: u32 = 0;
+/// Rewarded.
 pub const KIND_REWARD: u32 = 1;
+/// Punished for coming too close to an obstacle.
 pub const KIND_OBSTACLE: u32 = 2;
+/// Punished for too little progress towards the target.
 pub const KIND_TARGET: u32 = 3;
+/// Punished by the stall rule.
 pub const KIND_STALL: u32 = 4;
+
+/// Every constant the shaders declare, by its WGSL name, with the value the Rust side uses:
+/// declared once here (or in `fixed.rs` and `rng.rs`, whose twins they are), and a test
+/// checks every `const` of `shaders/` against this table, and this table against them.
+#[cfg_attr(not(test), allow(dead_code))]
+pub const SHADER_CONSTANTS: &[(&str, i64)] = &[
+    ("LOG_MOVES", LOG_MOVES as i64),
+    ("MAX_OBSTACLES", MAX_OBSTACLES as i64),
+    ("MAX_WORLD_EDGES", MAX_WORLD_EDGES as i64),
+    ("TABLE_VEC4S", TABLE_VEC4S as i64),
+    ("NO_TRACE", NO_TRACE as i64),
+    ("PARAM_OBSTACLE_PRIORITY", PARAM_OBSTACLE_PRIORITY as i64),
+    ("PARAM_LEARN", PARAM_LEARN as i64),
+    (
+        "PARAM_REVEAL_FIRST_PUNISHMENT",
+        PARAM_REVEAL_FIRST_PUNISHMENT as i64,
+    ),
+    ("MEMORY_CORRECTIVE", MEMORY_CORRECTIVE as i64),
+    ("MEMORY_HEBBIAN", MEMORY_HEBBIAN as i64),
+    ("MEMORY_HEBBIAN_VERIFIED", MEMORY_HEBBIAN_VERIFIED as i64),
+    ("TIE_POSITIVE", TIE_POSITIVE as i64),
+    ("TIE_NEGATIVE", TIE_NEGATIVE as i64),
+    ("TIE_STORED", TIE_STORED as i64),
+    ("INIT_RANDOM", INIT_RANDOM as i64),
+    ("INIT_CODE", INIT_CODE as i64),
+    ("STATE_TARGET_KNOWN", STATE_TARGET_KNOWN as i64),
+    ("STATE_SENSED", STATE_SENSED as i64),
+    ("STATE_DONE", STATE_DONE as i64),
+    ("STATE_STALL_STARTED", STATE_STALL_STARTED as i64),
+    ("STATE_IN_TRIAL", STATE_IN_TRIAL as i64),
+    ("STATE_MEMORY_BUILT", STATE_MEMORY_BUILT as i64),
+    ("PENDING", PENDING as i64),
+    ("PENDING_COLLIDED", PENDING_COLLIDED as i64),
+    ("PENDING_KNOWN", PENDING_KNOWN as i64),
+    ("PENDING_FIRED", PENDING_FIRED as i64),
+    ("PENDING_ACTION_SHIFT", PENDING_ACTION_SHIFT as i64),
+    ("PENDING_ACTION_MASK", PENDING_ACTION_MASK as i64),
+    ("PENDING_SLOT_SHIFT", PENDING_SLOT_SHIFT as i64),
+    ("PENDING_SLOT_MASK", PENDING_SLOT_MASK as i64),
+    ("PENDING_SITUATION_SHIFT", PENDING_SITUATION_SHIFT as i64),
+    ("PENDING_SITUATION_MASK", PENDING_SITUATION_MASK as i64),
+    ("OUTCOME_REACHED", OUTCOME_REACHED as i64),
+    ("OUTCOME_TIMEOUT", OUTCOME_TIMEOUT as i64),
+    ("KIND_NONE", KIND_NONE as i64),
+    ("KIND_REWARD", KIND_REWARD as i64),
+    ("KIND_OBSTACLE", KIND_OBSTACLE as i64),
+    ("KIND_TARGET", KIND_TARGET as i64),
+    ("KIND_STALL", KIND_STALL as i64),
+    ("OBSTACLE_CIRCLE", OBSTACLE_CIRCLE as i64),
+    ("OBSTACLE_POLYGON", OBSTACLE_POLYGON as i64),
+    ("X_BIAS", X_BIAS as i64),
+    ("X_OL", X_OL as i64),
+    ("X_OF", X_OF as i64),
+    ("X_OR", X_OR as i64),
+    ("X_NO", X_NO as i64),
+    ("X_TL", X_TL as i64),
+    ("X_TR", X_TR as i64),
+    ("EDGE_INSIDE", EDGE_INSIDE as i64),
+    ("EDGE_OUTSIDE", EDGE_OUTSIDE as i64),
+    ("EDGE_TOUCH", EDGE_TOUCH as i64),
+    ("SET_WORDS", SET_WORDS as i64),
+    ("Q30", crate::fixed::Q30 as i64),
+    ("HALF_TURN", crate::fixed::HALF_TURN as i64),
+    ("QUARTER_TURN", crate::fixed::QUARTER_TURN as i64),
+    ("SIN_QUARTER", crate::fixed::SIN_QUARTER as i64),
+    ("CORDIC_STEPS", crate::fixed::CORDIC_STEPS as i64),
+    ("ATAN_OFFSET", crate::fixed::SIN_TABLE_LEN as i64),
+    ("PRIME2", crate::rng::PRIME2 as i64),
+    ("PRIME3", crate::rng::PRIME3 as i64),
+    ("PRIME4", crate::rng::PRIME4 as i64),
+    ("PRIME5", crate::rng::PRIME5 as i64),
+];
+
+/// How the shaders bind a buffer.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BindingKind {
+    /// `var<uniform>`: read by every invocation, one load when the address is the same in all.
+    Uniform,
+    /// `var<storage, read>`.
+    ReadOnly,
+    /// `var<storage, read_write>`.
+    ReadWrite,
+}
+
+/// One binding of group 0, by the name of its WGSL global.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Binding {
+    pub name: &'static str,
+    pub kind: BindingKind,
+}
+
+const fn binding(name: &'static str, kind: BindingKind) -> Binding {
+    Binding { name, kind }
+}
+
+/// Every binding of `shaders/bindings.wgsl`, group 0, its index its place here. The driver
+/// builds its layout and bind groups from this table by name, and a test reads the bindings
+/// back from the shader with naga and compares them.
+pub const BINDINGS: [Binding; 12] = [
+    // The chunk's world, its obstacles and its edges, numbered from 0 within the world.
+    binding("WH", BindingKind::Uniform),
+    binding("obstacles", BindingKind::Uniform),
+    binding("edges", BindingKind::Uniform),
+    binding("params", BindingKind::ReadOnly),
+    // The sine quarter wave and the CORDIC angles, [`TABLE_VEC4S`] vec4s.
+    binding("tables", BindingKind::Uniform),
+    binding("instances", BindingKind::ReadOnly),
+    binding("states", BindingKind::ReadWrite),
+    binding("records", BindingKind::ReadWrite),
+    binding("traces", BindingKind::ReadWrite),
+    binding("status", BindingKind::ReadWrite),
+    binding("dispatch", BindingKind::Uniform),
+    binding("heat", BindingKind::ReadWrite),
+];
+
+/// The index of the binding named `name` in [`BINDINGS`].
+pub fn binding_index(name: &str) -> Option<u32> {
+    BINDINGS
+        .iter()
+        .position(|b| b.name == name)
+        .map(|i| i as u32)
+}
 
 /// One instance's parameters, converted once on the host to fixed point.
 #[repr(C)]
@@ -132,6 +268,28 @@ pub struct WorldHeader {
     pub _pad2: u32,
 }
 
+/// The situation's components as bits of X (SPEC section 4): the bias, an obstacle left,
+/// front or right, none, and the target to the left or right.
+pub const X_BIAS: u32 = 1;
+pub const X_OL: u32 = 2;
+pub const X_OF: u32 = 4;
+pub const X_OR: u32 = 8;
+pub const X_NO: u32 = 16;
+pub const X_TL: u32 = 32;
+pub const X_TR: u32 = 64;
+
+/// How a polygon edge meets the robot's disc (`edge_contact` of the kinematics twins).
+pub const EDGE_INSIDE: u32 = 0;
+pub const EDGE_OUTSIDE: u32 = 1;
+pub const EDGE_TOUCH: u32 = 2;
+
+/// Words of a set of a world's obstacles, one bit each (the twins `sets.rs`, `sets.wgsl`).
+pub const SET_WORDS: u32 = (MAX_OBSTACLES as u32).div_ceil(32);
+
+/// The tables' words as the shaders' uniform array holds them: whole vec4s.
+pub const TABLE_VEC4S: usize =
+    (crate::fixed::SIN_TABLE_LEN + crate::fixed::CORDIC_STEPS).div_ceil(4);
+
 /// `Obstacle::kind` values.
 pub const OBSTACLE_CIRCLE: u32 = 0;
 pub const OBSTACLE_POLYGON: u32 = 1;
@@ -183,62 +341,80 @@ pub struct Instance {
 /// `Instance::trace_slot` of an instance that is not traced.
 pub const NO_TRACE: u32 = u32::MAX;
 
+/// What a trial counts as it runs: the counters [`State`] keeps and [`TrialRecord`] reports.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Pod, Zeroable)]
+pub struct Counts {
+    /// Punishments for coming too close to an obstacle.
+    pub obstacle_punishments: u32,
+    /// Punishments for too little progress towards the target.
+    pub target_punishments: u32,
+    /// Punishments of the stall rule.
+    pub stall_punishments: u32,
+    /// Rewarded decisions.
+    pub rewards: u32,
+    /// Moves refused because they would overlap an obstacle or a wall.
+    pub collisions: u32,
+    /// Retreats after a punishment.
+    pub retreats: u32,
+    /// Path length in length units, as a 64-bit pair.
+    pub path_lo: u32,
+    /// Path length: the high word.
+    pub path_hi: u32,
+    /// The first punished decision of the trial, 0 when none.
+    pub first_punishment: u32,
+}
+
 /// The whole state of one robot between decisions; a dispatch resumes from it.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Pod, Zeroable)]
 pub struct State {
-    pub x: i32,
-    pub y: i32,
-    pub heading: u32,
+    /// x of the pose the decision started from, in length units.
+    pub(crate) x: i32,
+    /// y of that pose, in length units.
+    pub(crate) y: i32,
+    /// Heading of that pose, in 2^-32 turns.
+    pub(crate) heading: u32,
     /// The current trial, from 0.
-    pub trial: u32,
+    pub(crate) trial: u32,
     /// Decisions made in the current trial.
-    pub decision: u32,
+    pub(crate) decision: u32,
     /// `STATE_*` bits.
-    pub flags: u32,
+    pub(crate) flags: u32,
     /// The counter of the current trial's random stream.
-    pub rng_counter: u32,
+    pub(crate) rng_counter: u32,
     /// Distance to the target at the current pose, when `STATE_SENSED`.
-    pub distance: i32,
+    pub(crate) distance: i32,
     /// Rotational difference at the current pose, when `STATE_SENSED`.
-    pub rd: u32,
+    pub(crate) rd: u32,
     /// Index of the slot the next logged move goes to.
-    pub log_head: u32,
+    pub(crate) log_head: u32,
     /// Moves held in the log.
-    pub log_len: u32,
+    pub(crate) log_len: u32,
     /// The stall rule's best distance.
-    pub best_distance: i32,
+    pub(crate) best_distance: i32,
     /// The stall rule's last improvement (a decision number).
-    pub last_improvement: u32,
+    pub(crate) last_improvement: u32,
     /// The slot table of the slot-based memory rules (16-bit code).
-    pub slots: u32,
+    pub(crate) slots: u32,
     /// Sonar readings left, front, right at the current pose, when `STATE_SENSED`.
-    pub readings: [i32; 3],
-    pub obstacle_punishments: u32,
-    pub target_punishments: u32,
-    pub stall_punishments: u32,
-    pub rewards: u32,
-    pub collisions: u32,
-    pub retreats: u32,
-    /// Path length in length units, as a 64-bit pair.
-    pub path_lo: u32,
-    pub path_hi: u32,
-    /// The first punished decision of the trial, 0 when none.
-    pub first_punishment: u32,
+    pub(crate) readings: [i32; 3],
+    /// The current trial's counts, copied into its record at its end.
+    pub(crate) counts: Counts,
     /// W, 7 rows (X components) by 3 columns (Y components), row-major.
-    pub w: [i32; 21],
+    pub(crate) w: [i32; 21],
     /// The decision awaiting its evaluation: `PENDING_*` bits, the action in bits 4-5, the
     /// canonical slot in bits 6-8 and the situation (target known) in bits 9-15.
-    pub pending: u32,
+    pub(crate) pending: u32,
     /// The pending decision's distance and rotational difference before its move.
-    pub pending_d0: i32,
-    pub pending_rd0: u32,
+    pub(crate) pending_d0: i32,
+    pub(crate) pending_rd0: u32,
     /// The pending decision's pose before its move.
-    pub pending_x: i32,
-    pub pending_y: i32,
-    pub pending_heading: u32,
+    pub(crate) pending_x: i32,
+    pub(crate) pending_y: i32,
+    pub(crate) pending_heading: u32,
     /// The last applied moves, 2 bits each, 16 to a word.
-    pub log: [u32; LOG_WORDS],
+    pub(crate) log: [u32; LOG_WORDS],
 }
 
 /// What one trial of one instance reports (SPEC section 8), in fixed point.
@@ -247,19 +423,15 @@ pub struct State {
 pub struct TrialRecord {
     /// `OUTCOME_*`, 0 while unwritten.
     pub outcome: u32,
+    /// Decisions made in the trial.
     pub decisions: u32,
-    pub obstacle_punishments: u32,
-    pub target_punishments: u32,
-    pub stall_punishments: u32,
-    pub rewards: u32,
-    pub collisions: u32,
-    pub retreats: u32,
-    pub path_lo: u32,
-    pub path_hi: u32,
+    /// What happened in the trial, as the state counted it.
+    pub counts: Counts,
+    /// Distance to the target at the trial's end, in length units.
     pub final_distance: i32,
-    /// The first punished decision, 0 when none.
-    pub first_punishment: u32,
+    /// The memory at the trial's end: the 16-bit slot table, or FNV-1a-32 of W for `corrective`.
     pub memory_code: u32,
+    /// Padding to a 16-byte multiple.
     pub _pad: [u32; 3],
 }
 
@@ -298,14 +470,21 @@ pub struct Dispatch {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Pod, Zeroable)]
 pub struct TraceEntry {
+    /// The trial, from 0 (in a summary, from 1).
     pub trial: u32,
+    /// The decision, from 1.
     pub decision: u32,
+    /// x of the pose the decision started from, in length units.
     pub x: i32,
+    /// y of that pose, in length units.
     pub y: i32,
+    /// Heading of that pose, in 2^-32 turns.
     pub heading: u32,
     /// The action index, 0..4.
     pub action: u32,
+    /// Distance to the target before the move, in length units.
     pub distance: i32,
+    /// Rotational difference before the move, in 2^-32 turns.
     pub rd: u32,
     /// `KIND_*`.
     pub kind: u32,
@@ -313,6 +492,7 @@ pub struct TraceEntry {
     pub collided: u32,
     /// 1 while the target was known.
     pub target_known: u32,
+    /// Padding to a 16-byte multiple.
     pub _pad: u32,
 }
 
@@ -331,17 +511,28 @@ const _: () = assert!(size_of::<Edge>() == 32);
 const _: () = assert!(size_of::<Instance>() == 16);
 const _: () = assert!(size_of::<State>() == 724);
 const _: () = assert!(offset_of!(State, readings) == 56);
-const _: () = assert!(offset_of!(State, obstacle_punishments) == 68);
+const _: () = assert!(size_of::<Counts>() == 36);
+const _: () = assert!(offset_of!(State, counts) == 68);
 const _: () = assert!(offset_of!(State, w) == 104);
 const _: () = assert!(offset_of!(State, pending) == 188);
 const _: () = assert!(offset_of!(State, log) == 212);
 const _: () = assert!(size_of::<TrialRecord>() == 64);
+const _: () = assert!(offset_of!(TrialRecord, counts) == 8);
+const _: () = assert!(offset_of!(TrialRecord, final_distance) == 44);
 const _: () = assert!(offset_of!(TrialRecord, memory_code) == 48);
 const _: () = assert!(size_of::<TraceEntry>() == 48);
 
-impl TrialRecord {
+impl Counts {
+    /// The path length in length units.
     pub fn path_length(&self) -> u64 {
         (self.path_hi as u64) << 32 | self.path_lo as u64
+    }
+}
+
+impl TrialRecord {
+    /// The path length in length units (2^-16 m).
+    pub fn path_length(&self) -> u64 {
+        self.counts.path_length()
     }
 
     /// Every field by name, for reports of differences.
@@ -349,16 +540,19 @@ impl TrialRecord {
         [
             ("outcome", self.outcome as i64),
             ("decisions", self.decisions as i64),
-            ("obstacle_punishments", self.obstacle_punishments as i64),
-            ("target_punishments", self.target_punishments as i64),
-            ("stall_punishments", self.stall_punishments as i64),
-            ("rewards", self.rewards as i64),
-            ("collisions", self.collisions as i64),
-            ("retreats", self.retreats as i64),
-            ("path_lo", self.path_lo as i64),
-            ("path_hi", self.path_hi as i64),
+            (
+                "obstacle_punishments",
+                self.counts.obstacle_punishments as i64,
+            ),
+            ("target_punishments", self.counts.target_punishments as i64),
+            ("stall_punishments", self.counts.stall_punishments as i64),
+            ("rewards", self.counts.rewards as i64),
+            ("collisions", self.counts.collisions as i64),
+            ("retreats", self.counts.retreats as i64),
+            ("path_lo", self.counts.path_lo as i64),
+            ("path_hi", self.counts.path_hi as i64),
             ("final_distance", self.final_distance as i64),
-            ("first_punishment", self.first_punishment as i64),
+            ("first_punishment", self.counts.first_punishment as i64),
             ("memory_code", self.memory_code as i64),
         ]
     }

@@ -1,23 +1,79 @@
 //! amnav: thousands of simulated mobile robots learning to navigate with an associative
-//! memory, after Motlagh et al. (2014). The model lives in [`model`], its fixed-point
-//! arithmetic in [`fixed`], the shared GPU structs in [`layout`], the CPU twins of the WGSL
-//! stages in [`cpu`], and the drivers in [`batch`], [`report`] and [`cli`].
+//! memory, after Motlagh et al. (2014), on the CPU and on any GPU, bit for bit alike.
+//!
+//! A [`World`] and a set of [`Params`] (from a [`Preset`] and `KEY=VALUE` settings) make a
+//! [`Batch`] of seeds. A batch compiles to the flat arrays both backends read, and an
+//! [`Engine`] (the CPU path [`Cpu`], or a [`Gpu`] adapter, or whichever
+//! [`open_backend`] picks) runs it to an [`Outcome`]: one [`TrialRecord`] per instance and
+//! trial, the traces and the heat map asked for in [`RunOptions`].
+//!
+//! ```
+//! use amnav::{Batch, Cpu, Engine, Params, Preset, RunOptions, World, OUTCOME_REACHED};
+//!
+//! let world = World::shipped("sparse6").expect("sparse6 ships with amnav");
+//! let params = Params::build(Preset::Default, Some(2), &["max_decisions=3000"])?;
+//! let batch = Batch::seeds(world, params, 0..16);
+//! let compiled = batch.compile()?;
+//! let outcome = Cpu.run(&compiled, &RunOptions::default())?;
+//!
+//! // Two records per instance, one per trial, in instance order.
+//! assert_eq!(outcome.records.len(), 16 * 2);
+//! let reached = outcome.records.iter().filter(|r| r.outcome == OUTCOME_REACHED).count();
+//! let summary = amnav::summarise(&outcome.records, outcome.stride, &(0..16).collect::<Vec<_>>(), 2);
+//! assert_eq!(summary.trials[0].reached + summary.trials[1].reached, reached);
+//! println!("{} decisions, {reached} trials reached the target", outcome.decisions);
+//! # Ok::<(), amnav::Error>(())
+//! ```
+//!
+//! The model lives in `model/`, its fixed-point arithmetic in `fixed.rs`, the structs shared
+//! with the shaders in `layout.rs`, the CPU twins of the WGSL stages in `cpu/`, the GPU driver
+//! in `gpu/`, and the drivers (sweeps, pictures, the report, the command line) beside them.
 
-pub mod backend;
-pub mod batch;
-pub mod bench;
+#![warn(missing_docs)]
+
+mod backend;
+mod batch;
+mod bench;
 pub mod cli;
-pub mod cpu;
-pub mod error;
-pub mod fixed;
-pub mod gpu;
-pub mod layout;
-pub mod model;
-pub mod paper;
-pub mod progress;
-pub mod render;
-pub mod report;
-pub mod rng;
-pub mod sweep;
+mod cpu;
+mod error;
+mod fixed;
+mod gpu;
+mod layout;
+mod model;
+mod paper;
+mod progress;
+mod render;
+mod report;
+mod rng;
+mod run_folder;
+mod sweep;
+#[cfg(test)]
+mod tests;
 
+pub use backend::{open as open_backend, open_gpu, set_threads, Backend, BackendChoice, Cpu};
+pub use batch::{
+    Batch, Compiled, ContactSpec, Engine, EngineInfo, GpuStats, HeatGrids, HeatSpec, Job, Outcome,
+    RunOptions,
+};
 pub use error::{Error, Result};
+pub use gpu::{Gpu, GpuLimits, Limited};
+pub use layout::{
+    Counts, State, TraceEntry, TrialRecord, KIND_NONE, KIND_OBSTACLE, KIND_REWARD, KIND_STALL,
+    KIND_TARGET, OUTCOME_REACHED, OUTCOME_TIMEOUT,
+};
+pub use model::params::{
+    keys, markdown_table, param, Init, Kind, MemoryRule, ParamDef, Params, Preset, Reveal, Tie,
+    PARAMS,
+};
+pub use model::world::{Shape, World, EMBEDDED_WORLDS};
+pub use paper::{run as write_report, Options as ReportOptions};
+pub use progress::Progress;
+pub use render::{render_folder, DEFAULT_IMAGE_SIZE};
+pub use report::{summarise, trace_csv, trials_csv, Improvement, Summary, TrialSummary};
+pub use run_folder::{RunOutputs, RunSummary, Seeds};
+pub use sweep::{
+    merge as merge_sweeps, run as run_sweep, Definition as SweepDefinition,
+    Options as SweepOptions, Overrides as SweepOverrides, Plan as SweepPlan, Report as SweepReport,
+    Shard,
+};

@@ -6,6 +6,7 @@ use std::io::IsTerminal;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
+/// Progress of a run on stderr.
 pub struct Progress {
     label: String,
     total: u64,

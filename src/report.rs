@@ -62,36 +62,59 @@ pub fn wilson(k: usize, n: usize) -> Option<(f64, f64)> {
 }
 
 /// One trial over a set of instances.
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, serde::Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
 pub struct TrialSummary {
+    /// The trial, from 0 (in a summary, from 1).
     pub trial: u32,
+    /// Instances.
     pub instances: usize,
+    /// Instances that reached the target.
     pub reached: usize,
+    /// `reached / instances`.
     pub success_rate: f64,
+    /// Median decisions of those that reached the target.
     pub decisions_median: Option<f64>,
+    /// Their 25th percentile.
     pub decisions_p25: Option<f64>,
+    /// Their 75th percentile.
     pub decisions_p75: Option<f64>,
+    /// Mean obstacle punishments.
     pub mean_obstacle_punishments: f64,
+    /// Mean target punishments.
     pub mean_target_punishments: f64,
+    /// Mean stall punishments.
     pub mean_stall_punishments: f64,
+    /// Mean collisions.
     pub mean_collisions: f64,
+    /// Mean retreats.
     pub mean_retreats: f64,
 }
 
 /// The improvement `1 - decisions_k / decisions_1` of the last trial over trial 1, over the
 /// instances that reached the target in both.
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, serde::Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
 pub struct Improvement {
+    /// The trial, from 0 (in a summary, from 1).
     pub trial: u32,
+    /// Instances that reached the target in both trials.
     pub n: usize,
+    /// The median improvement.
     pub median: Option<f64>,
+    /// Its 25th percentile.
     pub p25: Option<f64>,
+    /// Its 75th percentile.
     pub p75: Option<f64>,
 }
 
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, serde::Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+/// A run's summary: every trial, and the improvement of the last over the first.
 pub struct Summary {
+    /// Trials per instance, carrying the memory forward.
     pub trials: Vec<TrialSummary>,
+    /// The last trial's improvement over trial 1.
     pub improvement: Improvement,
 }
 
@@ -134,11 +157,11 @@ pub fn summarise(
                 decisions_median: quantile(&reached, 0.5),
                 decisions_p25: quantile(&reached, 0.25),
                 decisions_p75: quantile(&reached, 0.75),
-                mean_obstacle_punishments: mean(&|r| r.obstacle_punishments, t),
-                mean_target_punishments: mean(&|r| r.target_punishments, t),
-                mean_stall_punishments: mean(&|r| r.stall_punishments, t),
-                mean_collisions: mean(&|r| r.collisions, t),
-                mean_retreats: mean(&|r| r.retreats, t),
+                mean_obstacle_punishments: mean(&|r| r.counts.obstacle_punishments, t),
+                mean_target_punishments: mean(&|r| r.counts.target_punishments, t),
+                mean_stall_punishments: mean(&|r| r.counts.stall_punishments, t),
+                mean_collisions: mean(&|r| r.counts.collisions, t),
+                mean_retreats: mean(&|r| r.counts.retreats, t),
             }
         })
         .collect();
@@ -240,18 +263,18 @@ pub fn record_fields(instance: usize, seed: u32, trial: usize, r: &TrialRecord) 
         }
         .to_string(),
         r.decisions.to_string(),
-        r.obstacle_punishments.to_string(),
-        r.target_punishments.to_string(),
-        r.stall_punishments.to_string(),
-        r.rewards.to_string(),
-        r.collisions.to_string(),
-        r.retreats.to_string(),
+        r.counts.obstacle_punishments.to_string(),
+        r.counts.target_punishments.to_string(),
+        r.counts.stall_punishments.to_string(),
+        r.counts.rewards.to_string(),
+        r.counts.collisions.to_string(),
+        r.counts.retreats.to_string(),
         format!("{:.6}", len_to_metres(r.path_length() as i64)),
         format!("{:.6}", len_to_metres(r.final_distance as i64)),
-        if r.first_punishment == 0 {
+        if r.counts.first_punishment == 0 {
             String::new()
         } else {
-            r.first_punishment.to_string()
+            r.counts.first_punishment.to_string()
         },
         r.memory_code.to_string(),
     ]

@@ -2,10 +2,10 @@
 //! memory codes. H is xxHash32 (seed 0) over the 12 bytes of the three words, little-endian.
 //! Keep in step with `shaders/rng.wgsl`.
 
-const PRIME2: u32 = 0x85EB_CA77;
-const PRIME3: u32 = 0xC2B2_AE3D;
-const PRIME4: u32 = 0x27D4_EB2F;
-const PRIME5: u32 = 0x1656_67B1;
+pub(crate) const PRIME2: u32 = 0x85EB_CA77;
+pub(crate) const PRIME3: u32 = 0xC2B2_AE3D;
+pub(crate) const PRIME4: u32 = 0x27D4_EB2F;
+pub(crate) const PRIME5: u32 = 0x1656_67B1;
 
 /// xxHash32 of the little-endian bytes of `[seed, stream, counter]`, with hash seed 0.
 #[inline]

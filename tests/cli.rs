@@ -195,7 +195,7 @@ fn bad_input_is_one_line_with_exit_code_2() {
     );
     assert_refused(
         &["run", "--world", &world("empty"), "--preset", "lazy"],
-        "unknown preset `lazy`",
+        "invalid value 'lazy' for '--preset <PRESET>' [possible values: default, paper, expert]",
     );
     assert_refused(
         &["run", "--world", "missing.toml"],
@@ -356,4 +356,15 @@ fn sweep_and_merge_from_the_command_line() {
     assert_eq!(o.status.code(), Some(2));
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(e.contains("--grid: `eta=1:0:0.1`: HI is below LO"), "{e}");
+}
+
+#[test]
+fn the_readme_lists_every_parameter_as_the_table_declares_it() {
+    let readme =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
+    let table = amnav::markdown_table();
+    assert!(
+        readme.contains(&table),
+        "README.md's parameter table differs from the declarations in src/model/params.rs; it should read:\n{table}"
+    );
 }

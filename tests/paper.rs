@@ -1,8 +1,8 @@
 //! `amnav paper --quick`: the report's structure and the values that do not depend on its
 //! scale (the paper's Table 2 weights, the 16 combinations of Table 3, the atlas's counts).
 
-use amnav::backend::BackendChoice;
-use amnav::paper::{run, Options};
+use amnav::BackendChoice;
+use amnav::{write_report as run, ReportOptions as Options};
 
 fn section<'a>(report: &'a str, heading: &str) -> &'a str {
     let start = report

@@ -92,8 +92,11 @@ fn render_redraws_the_bytes_of_the_run() {
 
 #[test]
 fn sweep_pictures_draw_for_one_two_and_three_keys() {
-    use amnav::backend::BackendChoice;
-    use amnav::sweep::{run, Definition, Options, Overrides, Plan};
+    use amnav::BackendChoice;
+    use amnav::{
+        run_sweep as run, SweepDefinition as Definition, SweepOptions as Options,
+        SweepOverrides as Overrides, SweepPlan as Plan,
+    };
     let tmp = tempfile::tempdir().unwrap();
     for (name, grid) in [
         ("one_cell", vec!["eta=0.2"]),
@@ -129,7 +132,7 @@ fn sweep_pictures_draw_for_one_two_and_three_keys() {
             },
         )
         .unwrap();
-        let written = amnav::render::render_folder(&out, 400).unwrap();
+        let written = amnav::render_folder(&out, 400).unwrap();
         assert_eq!(written.len(), 2, "{name}");
         let first: Vec<Vec<u8>> = written.iter().map(|p| std::fs::read(p).unwrap()).collect();
         for bytes in &first {
@@ -137,7 +140,7 @@ fn sweep_pictures_draw_for_one_two_and_three_keys() {
             assert_eq!(img.width(), 400, "{name}");
         }
         // Drawn again, the same bytes.
-        amnav::render::render_folder(&out, 400).unwrap();
+        amnav::render_folder(&out, 400).unwrap();
         let again: Vec<Vec<u8>> = written.iter().map(|p| std::fs::read(p).unwrap()).collect();
         assert!(first == again, "{name}");
     }

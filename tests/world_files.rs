@@ -1,8 +1,8 @@
 //! Guards world-file validation (SPEC section 1): every refusal names the file, the line and
 //! the reason, and the shipped worlds are valid.
 
-use amnav::model::world::{World, EMBEDDED_WORLDS};
 use amnav::Error;
+use amnav::{World, EMBEDDED_WORLDS};
 
 const HEAD: &str = "arena = { width = 10.0, height = 10.0 }\nstart = { x = 1.0, y = 1.0, heading = 0.0 }\ntarget = { x = 9.0, y = 9.0 }\n";
 
@@ -276,7 +276,7 @@ fn the_shipped_worlds_are_valid() {
     let polygons = on_disk
         .shapes
         .iter()
-        .filter(|s| matches!(s, amnav::model::world::Shape::Polygon { .. }))
+        .filter(|s| matches!(s, amnav::Shape::Polygon { .. }))
         .count();
     assert!(polygons >= 2, "rooms has at least two convex polygons");
 }

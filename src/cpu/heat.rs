@@ -11,11 +11,15 @@ use std::sync::atomic::{AtomicU32, Ordering};
 /// shaders/layout.wgsl.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct HeatSpec {
+    /// Width in pixels.
     pub width: u32,
+    /// Height in pixels.
     pub height: u32,
     /// Pixel column of x: `(x * sx) >> 32`, with `sx = floor(width * 2^32 / arena width)`.
     pub sx: u32,
+    /// Pixel row of y, from the bottom: `(y * sy) >> 32`.
     pub sy: u32,
+    /// Panels: one per trial.
     pub panels: u32,
 }
 
@@ -44,6 +48,7 @@ impl HeatSpec {
         self.width as usize * self.height as usize * self.panels as usize
     }
 
+    /// Whether the grid holds no pixel.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
@@ -63,8 +68,11 @@ impl HeatSpec {
 /// Keep in sync with `Dispatch` in shaders/layout.wgsl.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ContactSpec {
+    /// The seed of the first tile.
     pub first_seed: u32,
+    /// Tiles: seeds from `first_seed`.
     pub count: u32,
+    /// Tiles across.
     pub columns: u32,
     /// One tile's grid (`panels` is 1).
     pub tile: HeatSpec,
@@ -83,6 +91,7 @@ impl ContactSpec {
         }
     }
 
+    /// Tiles down.
     pub fn rows(&self) -> u32 {
         self.count.div_ceil(self.columns)
     }
@@ -95,11 +104,13 @@ impl ContactSpec {
         )
     }
 
+    /// Pixels in the sheet.
     pub fn len(&self) -> usize {
         let (w, h) = self.size();
         w as usize * h as usize
     }
 
+    /// Whether the sheet holds no pixel.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }

@@ -4,9 +4,12 @@
 //! A move's displacement depends only on the pre-move heading and the action, through the
 //! per-action constants of [`crate::layout::FixedParams`], so undoing it returns the same bits.
 
-use super::{box_near, Scene};
+use super::sets::{box_near, take_member, with_member, EMPTY};
+use super::Scene;
 use crate::fixed::{cos_turn, mul_q30, mul_wide, sin_turn};
-use crate::layout::{Edge, Obstacle, OBSTACLE_CIRCLE};
+use crate::layout::{
+    Edge, Obstacle, EDGE_INSIDE, EDGE_OUTSIDE, EDGE_TOUCH, OBSTACLE_CIRCLE, SET_WORDS,
+};
 
 /// A robot pose in fixed point.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -55,13 +58,9 @@ pub fn undo(scene: &Scene, pose: Pose, a: u32) -> Pose {
     }
 }
 
-/// How a disc of radius `r` at `(x, y)` meets one edge of a convex polygon.
-pub const EDGE_INSIDE: u32 = 0;
-/// The centre lies outside the edge's line.
-pub const EDGE_OUTSIDE: u32 = 1;
-/// The disc overlaps the edge's start vertex, or the edge within its span.
-pub const EDGE_TOUCH: u32 = 2;
-
+/// How a disc of radius `r` at `(x, y)` meets one edge of a convex polygon: [`EDGE_TOUCH`]
+/// when it overlaps the edge's start vertex or the edge within its span, [`EDGE_OUTSIDE`] when
+/// its centre lies outside the edge's line, [`EDGE_INSIDE`] otherwise.
 #[inline(always)]
 pub fn edge_contact(e: &Edge, x: i32, y: i32, r: i32) -> u32 {
     let rx = x - e.ax;
@@ -116,7 +115,8 @@ pub fn disc_meets_obstacle(scene: &Scene, o: &Obstacle, x: i32, y: i32, r: i32) 
 }
 
 /// Whether the robot at `(x, y)` would overlap a wall or an obstacle: its centre closer than
-/// `radius` to one.
+/// `radius` to one. The circles are tested in the first loop, and the polygons in reach are
+/// collected and tested in a second, as the shader does.
 #[inline(always)]
 pub fn collides(scene: &Scene, x: i32, y: i32) -> bool {
     let r = scene.params.radius;
@@ -124,9 +124,23 @@ pub fn collides(scene: &Scene, x: i32, y: i32) -> bool {
     if x < r || y < r || x > w.width - r || y > w.height - r {
         return true;
     }
-    for o in scene.obstacles {
-        if box_near(o, x, y, r) && disc_meets_obstacle(scene, o, x, y, r) {
-            return true;
+    let mut polygons = EMPTY;
+    for (i, o) in scene.obstacles.iter().enumerate() {
+        if box_near(o, x, y, r) {
+            if o.kind != OBSTACLE_CIRCLE {
+                polygons = with_member(polygons, i as u32);
+            } else if disc_meets_circle(o, x, y, r) {
+                return true;
+            }
+        }
+    }
+    for word in 0..SET_WORDS {
+        let mut bits = polygons[word as usize];
+        while bits != 0 {
+            let i = take_member(&mut bits, word);
+            if disc_meets_polygon(scene, &scene.obstacles[i as usize], x, y, r) {
+                return true;
+            }
         }
     }
     false

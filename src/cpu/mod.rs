@@ -6,6 +6,7 @@ pub mod heat;
 pub mod kinematics;
 pub mod learning;
 pub mod memory;
+pub mod sets;
 pub mod situation;
 pub mod sonar;
 pub mod trial;
@@ -47,10 +48,4 @@ impl<'a> Bindings<'a> {
             atan: &self.tables.atan,
         }
     }
-}
-
-/// Whether an obstacle's bounding box meets the square of half-side `reach` about `(x, y)`.
-#[inline(always)]
-pub fn box_near(o: &Obstacle, x: i32, y: i32, reach: i32) -> bool {
-    o.min_x <= x + reach && o.max_x >= x - reach && o.min_y <= y + reach && o.max_y >= y - reach
 }

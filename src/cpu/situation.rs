@@ -3,13 +3,7 @@
 
 use crate::fixed::turn_is_left;
 
-pub const X_BIAS: u32 = 1;
-pub const X_OL: u32 = 2;
-pub const X_OF: u32 = 4;
-pub const X_OR: u32 = 8;
-pub const X_NO: u32 = 16;
-pub const X_TL: u32 = 32;
-pub const X_TR: u32 = 64;
+pub use crate::layout::{X_BIAS, X_NO, X_OF, X_OL, X_OR, X_TL, X_TR};
 
 /// The situation sensed from `readings` (left, front, right) and the rotational difference.
 /// While the target is hidden, TL = TR = -1.

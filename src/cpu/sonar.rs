@@ -5,15 +5,25 @@
 //! compared by cross-multiplying, so each sensor divides once, at the end. The reading is
 //! `floor(t)` in length units (2^-16 m), capped at `sensor_range`.
 
-use super::{box_near, Scene};
-use crate::fixed::{cos_turn, isqrt_ceil, mul_q30, mul_wide, sin_turn, Q30};
-use crate::layout::{Edge, Obstacle, MAX_OBSTACLES, OBSTACLE_CIRCLE};
+use super::sets::{box_near, take_member, with_member, EMPTY};
+use super::Scene;
+use crate::fixed::{cos_turn, div_q30, isqrt_ceil, mul_q30, mul_wide, sin_turn, Q30};
+use crate::layout::{Edge, Obstacle, OBSTACLE_CIRCLE, SET_WORDS};
 
 /// A distance along a ray, as `num * 2^30 / den`.
 #[derive(Clone, Copy)]
 struct Hit {
     num: i32,
     den: i32,
+}
+
+/// A ray being clipped to a convex polygon's half-planes (Cyrus-Beck).
+#[derive(Clone, Copy)]
+struct Clip {
+    enter: Hit,
+    exit: Hit,
+    has_exit: bool,
+    miss: bool,
 }
 
 #[inline(always)]
@@ -98,15 +108,6 @@ fn hit_circle(o: &Obstacle, px: i32, py: i32, dx: i32, dy: i32, best: Hit) -> Hi
     }
 }
 
-/// A ray being clipped to a convex polygon's half-planes (Cyrus-Beck).
-#[derive(Clone, Copy)]
-struct Clip {
-    enter: Hit,
-    exit: Hit,
-    has_exit: bool,
-    miss: bool,
-}
-
 /// Clips the ray to one edge's half-plane `n . (p - a) <= 0`.
 #[inline(always)]
 fn clip_edge(c: Clip, e: &Edge, px: i32, py: i32, dx: i32, dy: i32) -> Clip {
@@ -157,55 +158,65 @@ fn hit_polygon(scene: &Scene, o: &Obstacle, px: i32, py: i32, dx: i32, dy: i32, 
     }
 }
 
+/// Whether a circle can be hit by a ray of this sensor: within range, and not wholly behind it
+/// (a cone is narrower than 180 degrees).
+#[inline(always)]
+fn circle_in_cone(o: &Obstacle, px: i32, py: i32, ax: i32, ay: i32, range: i32) -> bool {
+    let cx = o.cx - px;
+    let cy = o.cy - py;
+    let far = o.radius + range;
+    let ahead = ((mul_wide(cx, ax) + mul_wide(cy, ay)) >> 30) as i32;
+    mul_wide(cx, cx) + mul_wide(cy, cy) < mul_wide(far, far) && ahead >= -o.radius
+}
+
 /// The readings (left, front, right) from the pose `(x, y, heading)`, in length units.
 pub fn sense(scene: &Scene, x: i32, y: i32, heading: u32) -> [i32; 3] {
     let p = scene.params;
+    let w = scene.world;
     let range = p.sensor_range;
     let reach = p.radius + range;
-    let w = scene.world;
-    // Culling: nothing farther than `reach` from the centre can be hit within range.
     let near_walls = x < reach || y < reach || w.width - x < reach || w.height - y < reach;
-    let mut near = [0u32; MAX_OBSTACLES];
-    let mut near_count = 0usize;
+    // Culling: nothing farther than `reach` from the centre can be hit within range.
+    let mut near = EMPTY;
     for (i, o) in scene.obstacles.iter().enumerate() {
         if box_near(o, x, y, reach) {
-            near[near_count] = i as u32;
-            near_count += 1;
+            near = with_member(near, i as u32);
         }
     }
     let mut readings = [range; 3];
-    if !near_walls && near_count == 0 {
+    if !near_walls && near == EMPTY {
         return readings;
     }
     for (s, reading) in readings.iter_mut().enumerate() {
         let axis = heading.wrapping_add(p.sensor_angle[s]);
-        let px = x + mul_q30(p.radius, cos_turn(scene.sin, axis));
-        let py = y + mul_q30(p.radius, sin_turn(scene.sin, axis));
+        let ax = cos_turn(scene.sin, axis);
+        let ay = sin_turn(scene.sin, axis);
+        let px = x + mul_q30(p.radius, ax);
+        let py = y + mul_q30(p.radius, ay);
+        // This sensor's obstacles, circles and polygons apart so that each loop below runs the
+        // code of one kind only.
+        let mut circles = EMPTY;
+        let mut polygons = EMPTY;
+        for word in 0..SET_WORDS {
+            let mut bits = near[word as usize];
+            while bits != 0 {
+                let i = take_member(&mut bits, word);
+                let o = &scene.obstacles[i as usize];
+                if o.kind != OBSTACLE_CIRCLE {
+                    polygons = with_member(polygons, i);
+                } else if circle_in_cone(o, px, py, ax, ay, range) {
+                    circles = with_member(circles, i);
+                }
+            }
+        }
+        // Nothing to hit: the reading is the range (the shader's loops find the same).
+        if !near_walls && circles == EMPTY && polygons == EMPTY {
+            continue;
+        }
         let mut best = Hit {
             num: range,
             den: Q30,
         };
-        // This sensor's obstacles: a circle out of range, or wholly behind the sensor, cannot
-        // be hit by a ray of a cone narrower than 180 degrees (`circle_in_cone` of the shader).
-        let (ax, ay) = (cos_turn(scene.sin, axis), sin_turn(scene.sin, axis));
-        let mut mine = [0u32; MAX_OBSTACLES];
-        let mut mine_count = 0usize;
-        for &i in &near[..near_count] {
-            let o = &scene.obstacles[i as usize];
-            if o.kind == OBSTACLE_CIRCLE {
-                let (cx, cy) = (o.cx - px, o.cy - py);
-                let far = o.radius as i64 + range as i64;
-                let ahead = (mul_wide(cx, ax) + mul_wide(cy, ay)) >> 30;
-                if mul_wide(cx, cx) + mul_wide(cy, cy) >= far * far || ahead < -(o.radius as i64) {
-                    continue;
-                }
-            }
-            mine[mine_count] = i;
-            mine_count += 1;
-        }
-        if !near_walls && mine_count == 0 {
-            continue;
-        }
         for r in 0..p.rays as usize {
             let angle = axis.wrapping_add(p.ray_angle[r]);
             let dx = cos_turn(scene.sin, angle);
@@ -213,16 +224,22 @@ pub fn sense(scene: &Scene, x: i32, y: i32, heading: u32) -> [i32; 3] {
             if near_walls {
                 best = hit_walls(scene, px, py, dx, dy, best);
             }
-            for &i in &mine[..mine_count] {
-                let o = &scene.obstacles[i as usize];
-                best = if o.kind == OBSTACLE_CIRCLE {
-                    hit_circle(o, px, py, dx, dy, best)
-                } else {
-                    hit_polygon(scene, o, px, py, dx, dy, best)
-                };
+            for word in 0..SET_WORDS {
+                let mut bits = circles[word as usize];
+                while bits != 0 {
+                    let i = take_member(&mut bits, word);
+                    best = hit_circle(&scene.obstacles[i as usize], px, py, dx, dy, best);
+                }
+            }
+            for word in 0..SET_WORDS {
+                let mut bits = polygons[word as usize];
+                while bits != 0 {
+                    let i = take_member(&mut bits, word);
+                    best = hit_polygon(scene, &scene.obstacles[i as usize], px, py, dx, dy, best);
+                }
             }
         }
-        *reading = ((best.num as i64) << 30).div_euclid(best.den as i64) as i32;
+        *reading = div_q30(best.num, best.den);
     }
     readings
 }

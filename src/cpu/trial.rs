@@ -17,12 +17,15 @@ use super::situation::{canonical_slot, encode};
 use super::sonar::sense;
 use super::Scene;
 use crate::layout::{
-    Instance, State, TraceEntry, TrialRecord, INIT_RANDOM, KIND_OBSTACLE, KIND_REWARD, KIND_STALL,
-    KIND_TARGET, OUTCOME_REACHED, OUTCOME_TIMEOUT, PARAM_LEARN, PARAM_REVEAL_FIRST_PUNISHMENT,
-    PENDING, PENDING_COLLIDED, PENDING_FIRED, PENDING_KNOWN, STATE_DONE, STATE_IN_TRIAL,
+    Counts, Instance, State, TraceEntry, TrialRecord, INIT_RANDOM, KIND_OBSTACLE, KIND_REWARD,
+    KIND_STALL, KIND_TARGET, OUTCOME_REACHED, OUTCOME_TIMEOUT, PARAM_LEARN,
+    PARAM_REVEAL_FIRST_PUNISHMENT, PENDING, PENDING_ACTION_MASK, PENDING_ACTION_SHIFT,
+    PENDING_COLLIDED, PENDING_FIRED, PENDING_KNOWN, PENDING_SITUATION_MASK,
+    PENDING_SITUATION_SHIFT, PENDING_SLOT_MASK, PENDING_SLOT_SHIFT, STATE_DONE, STATE_IN_TRIAL,
     STATE_MEMORY_BUILT, STATE_SENSED, STATE_STALL_STARTED, STATE_TARGET_KNOWN,
 };
 use crate::rng::draw;
+use bytemuck::Zeroable;
 
 /// The initial slot table: drawn from stream 0 (slot n from counter n), or fixed.
 pub fn initial_slots(scene: &Scene, seed: u32) -> u32 {
@@ -57,15 +60,7 @@ fn begin_trial(scene: &Scene, state: &mut State) {
     state.log_len = 0;
     state.best_distance = 0;
     state.last_improvement = 0;
-    state.obstacle_punishments = 0;
-    state.target_punishments = 0;
-    state.stall_punishments = 0;
-    state.rewards = 0;
-    state.collisions = 0;
-    state.retreats = 0;
-    state.path_lo = 0;
-    state.path_hi = 0;
-    state.first_punishment = 0;
+    state.counts = Counts::zeroed();
     state.pending = 0;
     state.flags &= !(STATE_SENSED | STATE_STALL_STARTED);
     if state.trial > 0 || p.flags & PARAM_REVEAL_FIRST_PUNISHMENT == 0 {
@@ -87,16 +82,8 @@ fn end_trial(scene: &Scene, state: &mut State, outcome: u32, records: &mut [Tria
     records[state.trial as usize] = TrialRecord {
         outcome,
         decisions: state.decision,
-        obstacle_punishments: state.obstacle_punishments,
-        target_punishments: state.target_punishments,
-        stall_punishments: state.stall_punishments,
-        rewards: state.rewards,
-        collisions: state.collisions,
-        retreats: state.retreats,
-        path_lo: state.path_lo,
-        path_hi: state.path_hi,
+        counts: state.counts,
         final_distance: state.distance,
-        first_punishment: state.first_punishment,
         memory_code: memory_code(state, scene.params),
         _pad: [0; 3],
     };
@@ -105,6 +92,28 @@ fn end_trial(scene: &Scene, state: &mut State, outcome: u32, records: &mut [Tria
     if state.trial >= scene.params.trials {
         state.flags |= STATE_DONE;
     }
+}
+
+/// The fields of `State::pending` beside its bits: the action, the canonical slot and the
+/// situation with the target known.
+#[inline(always)]
+fn pending_fields(a: u32, slot: u32, x_known: u32) -> u32 {
+    a << PENDING_ACTION_SHIFT | slot << PENDING_SLOT_SHIFT | x_known << PENDING_SITUATION_SHIFT
+}
+
+#[inline(always)]
+fn pending_action(pending: u32) -> u32 {
+    (pending >> PENDING_ACTION_SHIFT) & PENDING_ACTION_MASK
+}
+
+#[inline(always)]
+fn pending_slot(pending: u32) -> u32 {
+    (pending >> PENDING_SLOT_SHIFT) & PENDING_SLOT_MASK
+}
+
+#[inline(always)]
+fn pending_situation(pending: u32) -> u32 {
+    (pending >> PENDING_SITUATION_SHIFT) & PENDING_SITUATION_MASK
 }
 
 /// The first half of a decision: recall an action for what was sensed, and move.
@@ -122,7 +131,7 @@ fn start_decision(scene: &Scene, seed: u32, state: &mut State, heat: Option<&Hea
         heading: state.heading,
     };
     let after = step(scene, before, a);
-    let mut pending = PENDING | a << 4 | slot << 6 | encode(&readings, range, state.rd, true) << 9;
+    let mut pending = PENDING | pending_fields(a, slot, encode(&readings, range, state.rd, true));
     if known {
         pending |= PENDING_KNOWN;
     }
@@ -136,7 +145,7 @@ fn start_decision(scene: &Scene, seed: u32, state: &mut State, heat: Option<&Hea
     state.pending_heading = before.heading;
     if collides(scene, after.x, after.y) {
         pending |= PENDING_COLLIDED;
-        state.collisions += 1;
+        state.counts.collisions += 1;
     } else {
         state.x = after.x;
         state.y = after.y;
@@ -146,10 +155,11 @@ fn start_decision(scene: &Scene, seed: u32, state: &mut State, heat: Option<&Hea
             heat.splat(seed, state.trial, p.trials, state.x, state.y);
         }
         let (lo, carry) = state
+            .counts
             .path_lo
             .overflowing_add(p.action_path[a as usize] as u32);
-        state.path_lo = lo;
-        state.path_hi += carry as u32;
+        state.counts.path_lo = lo;
+        state.counts.path_hi += carry as u32;
         state.flags &= !STATE_SENSED;
     }
     state.pending = pending;
@@ -166,9 +176,9 @@ fn finish_decision(
     let p = scene.params;
     let decision = state.decision + 1;
     let pending = state.pending;
-    let a = (pending >> 4) & 3;
-    let slot = (pending >> 6) & 7;
-    let x_known = (pending >> 9) & 127;
+    let a = pending_action(pending);
+    let slot = pending_slot(pending);
+    let x_known = pending_situation(pending);
     let known = pending & PENDING_KNOWN != 0;
     let collided = pending & PENDING_COLLIDED != 0;
     let ev = Evaluation {
@@ -204,16 +214,16 @@ fn finish_decision(
     state.pending = 0;
     match kind {
         KIND_REWARD => {
-            state.rewards += 1;
+            state.counts.rewards += 1;
             return;
         }
-        KIND_OBSTACLE => state.obstacle_punishments += 1,
-        KIND_TARGET => state.target_punishments += 1,
-        KIND_STALL => state.stall_punishments += 1,
+        KIND_OBSTACLE => state.counts.obstacle_punishments += 1,
+        KIND_TARGET => state.counts.target_punishments += 1,
+        KIND_STALL => state.counts.stall_punishments += 1,
         _ => return,
     }
-    if state.first_punishment == 0 {
-        state.first_punishment = decision;
+    if state.counts.first_punishment == 0 {
+        state.counts.first_punishment = decision;
     }
     state.flags |= STATE_TARGET_KNOWN;
     if p.flags & PARAM_LEARN != 0 {
@@ -221,7 +231,7 @@ fn finish_decision(
         state.rng_counter += 1;
         memorise(state, p, x_known, slot, r);
         if retreat(scene, state) > 0 {
-            state.retreats += 1;
+            state.counts.retreats += 1;
             state.flags &= !STATE_SENSED;
         }
     }

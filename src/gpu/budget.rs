@@ -94,11 +94,6 @@ pub fn steps_per_dispatch<'a>(
     (LOOP_ALLOWANCE / worst).clamp(1, MAX_STEPS_PER_DISPATCH as u64) as u32
 }
 
-/// Bytes the GPU holds per instance: its state, its records and its descriptor.
-pub fn bytes_per_instance(stride: usize) -> u64 {
-    (std::mem::size_of::<State>() + stride * std::mem::size_of::<TrialRecord>() + 16) as u64
-}
-
 /// The most instances one chunk may hold under the adapter's limits.
 pub fn chunk_instances(
     stride: usize,

@@ -9,63 +9,186 @@ use crate::layout::{
     TIE_NEGATIVE, TIE_POSITIVE, TIE_STORED,
 };
 use std::fmt;
+use std::str::FromStr;
 
+/// When the target becomes known (`reveal`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Reveal {
+    /// From the start of every trial.
     Start,
+    /// From the first punishment of trial 1 on (the paper's reading).
     FirstPunishment,
 }
 
+/// The initial memory (`init`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Init {
+    /// Random slot actions, drawn from the instance's seed.
     Random,
+    /// The paper's Table 2.
     Table2,
+    /// The paper's Table 3, the expert memory.
     Table3,
+    /// A slot table by its 16-bit code.
     Code(u16),
 }
 
+/// The memorisation rule (`memory`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum MemoryRule {
+    /// Corrective: W is changed until the punished situation recalls another action.
     Corrective,
+    /// The paper's Hebbian rule over the slot table.
     Hebbian,
+    /// Hebbian, keeping only changes that make the punished situation recall another action.
     HebbianVerified,
 }
 
+/// The sign of a zero recall sum (`tie`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Tie {
+    /// +1.
     Positive,
+    /// -1.
     Negative,
+    /// The stored slot's bit (slot-based rules only).
     Stored,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// A named set of parameter values, applied before every `--set`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Preset {
+    /// The defaults of the parameter table.
     Default,
+    /// The literal reading of the paper.
     Paper,
+    /// The paper's Table 3 with learning off.
     Expert,
 }
 
-impl Preset {
-    pub const ALL: [Preset; 3] = [Preset::Default, Preset::Paper, Preset::Expert];
+/// The words of an enum parameter, each with its value: `FromStr` and `Display` read them.
+trait Words: Sized + Copy + PartialEq + 'static {
+    const WORDS: &'static [(&'static str, Self)];
+}
 
-    pub fn parse(s: &str) -> Result<Preset> {
-        match s {
-            "default" => Ok(Preset::Default),
-            "paper" => Ok(Preset::Paper),
-            "expert" => Ok(Preset::Expert),
-            _ => Err(Error::Param {
-                key: "preset".into(),
-                reason: format!("unknown preset `{s}` (default, paper, expert)"),
-            }),
+impl Words for Reveal {
+    const WORDS: &'static [(&'static str, Self)] = &[
+        ("start", Reveal::Start),
+        ("first_punishment", Reveal::FirstPunishment),
+    ];
+}
+
+impl Words for MemoryRule {
+    const WORDS: &'static [(&'static str, Self)] = &[
+        ("corrective", MemoryRule::Corrective),
+        ("hebbian", MemoryRule::Hebbian),
+        ("hebbian-verified", MemoryRule::HebbianVerified),
+    ];
+}
+
+impl Words for Tie {
+    const WORDS: &'static [(&'static str, Self)] = &[
+        ("positive", Tie::Positive),
+        ("negative", Tie::Negative),
+        ("stored", Tie::Stored),
+    ];
+}
+
+impl Words for Preset {
+    const WORDS: &'static [(&'static str, Self)] = &[
+        ("default", Preset::Default),
+        ("paper", Preset::Paper),
+        ("expert", Preset::Expert),
+    ];
+}
+
+/// "a, b or c".
+fn either(words: &[&str]) -> String {
+    match words {
+        [] => String::new(),
+        [one] => one.to_string(),
+        [init @ .., last] => format!("{} or {last}", init.join(", ")),
+    }
+}
+
+fn word_of<T: Words>(value: T) -> &'static str {
+    T::WORDS
+        .iter()
+        .find(|(_, v)| *v == value)
+        .map_or("", |(w, _)| w)
+}
+
+fn parse_word<T: Words>(text: &str) -> std::result::Result<T, String> {
+    let t = text.trim();
+    T::WORDS
+        .iter()
+        .find(|(w, _)| *w == t)
+        .map(|(_, v)| *v)
+        .ok_or_else(|| {
+            let words: Vec<&str> = T::WORDS.iter().map(|(w, _)| *w).collect();
+            format!("`{text}` is not {}", either(&words))
+        })
+}
+
+macro_rules! words_traits {
+    ($($t:ty),*) => {$(
+        impl fmt::Display for $t {
+            fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str(word_of(*self))
+            }
+        }
+        impl FromStr for $t {
+            type Err = String;
+            fn from_str(s: &str) -> std::result::Result<Self, String> {
+                parse_word(s)
+            }
+        }
+    )*};
+}
+words_traits!(Reveal, MemoryRule, Tie, Preset);
+
+impl fmt::Display for Init {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Init::Random => f.write_str("random"),
+            Init::Table2 => f.write_str("table2"),
+            Init::Table3 => f.write_str("table3"),
+            Init::Code(c) => write!(f, "code:{c}"),
         }
     }
+}
 
-    pub fn name(self) -> &'static str {
-        match self {
-            Preset::Default => "default",
-            Preset::Paper => "paper",
-            Preset::Expert => "expert",
+impl FromStr for Init {
+    type Err = String;
+    fn from_str(text: &str) -> std::result::Result<Init, String> {
+        let v = text.trim();
+        match v {
+            "random" => Ok(Init::Random),
+            "table2" => Ok(Init::Table2),
+            "table3" => Ok(Init::Table3),
+            _ => match v.strip_prefix("code:") {
+                Some(n) => Ok(Init::Code(parse_whole(n, 0, 65535)? as u16)),
+                None => Err(format!("`{text}` is not random, table2, table3 or code:N")),
+            },
         }
+    }
+}
+
+impl Preset {
+    /// Every preset, in the order of SPEC section 10.
+    pub const ALL: [Preset; 3] = [Preset::Default, Preset::Paper, Preset::Expert];
+
+    /// Reads a preset's name; the error names the key `preset`.
+    pub fn parse(s: &str) -> Result<Preset> {
+        s.parse().map_err(|_| Error::Param {
+            key: "preset".into(),
+            reason: format!("unknown preset `{s}` (default, paper, expert)"),
+        })
+    }
+
+    /// The preset's name.
+    pub fn name(self) -> &'static str {
+        word_of(self)
     }
 }
 
@@ -97,90 +220,417 @@ impl Init {
 /// Every parameter of the model, in user units (metres, seconds, degrees).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Params {
+    /// Robot disc radius (m).
     pub radius: f64,
+    /// Distance between the wheels (m).
     pub wheel_base: f64,
+    /// Wheel speed of an output bit +1 (m/s).
     pub v_high: f64,
+    /// Wheel speed of an output bit -1 (m/s).
     pub v_low: f64,
+    /// Length of one decision (s).
     pub dt: f64,
+    /// Sonar range (m).
     pub sensor_range: f64,
+    /// Sonar cone (degrees).
     pub cone: f64,
+    /// Rays per cone.
     pub rays: u32,
+    /// Obstacle punishment below this reading (m).
     pub punish_distance: f64,
+    /// The target is reached within this distance (m).
     pub target_radius: f64,
+    /// Skip target punishment when a sensor fired.
     pub obstacle_priority: bool,
+    /// Weight of heading progress (m per radian).
     pub k_dir: f64,
+    /// Target punishment when progress is below `eta * v_high * dt`.
     pub eta: f64,
+    /// Stall punishment after this many decisions without progress; 0 is off.
     pub stall_decisions: u32,
+    /// What counts as progress for the stall rule (m).
     pub stall_progress: f64,
+    /// Path walked back on a punishment (m).
     pub retreat_distance: f64,
+    /// Undo exactly this many moves instead (0: use `retreat_distance`).
     pub retreat_steps: u32,
+    /// When the target becomes known.
     pub reveal: Reveal,
+    /// The initial memory.
     pub init: Init,
+    /// The memorisation rule.
     pub memory: MemoryRule,
+    /// The sign of a zero recall sum.
     pub tie: Tie,
+    /// Memorise and retreat on punishment.
     pub learn: bool,
+    /// Decisions before a trial times out.
     pub max_decisions: u32,
+    /// Trials per instance, carrying the memory forward.
     pub trials: u32,
 }
 
-impl Default for Params {
-    fn default() -> Self {
-        Params {
-            radius: 0.15,
-            wheel_base: 0.30,
-            v_high: 0.30,
-            v_low: 0.05,
-            dt: 0.02,
-            sensor_range: 0.4,
-            cone: 60.0,
-            rays: 5,
-            punish_distance: 0.15,
-            target_radius: 0.15,
-            obstacle_priority: true,
-            k_dir: 0.15,
-            eta: 0.2,
-            stall_decisions: 300,
-            stall_progress: 0.05,
-            retreat_distance: 0.2,
-            retreat_steps: 0,
-            reveal: Reveal::Start,
-            init: Init::Random,
-            memory: MemoryRule::Corrective,
-            tie: Tie::Positive,
-            learn: true,
-            max_decisions: 20_000,
-            trials: 3,
+/// How a parameter's text is read: its kind and allowed range.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Kind {
+    /// A real number in `min..=max`.
+    /// The least allowed value.
+    Real {
+        /// The least allowed value.
+        min: f64,
+        /// The greatest.
+        max: f64,
+    },
+    /// A whole number in `min..=max`.
+    Whole {
+        /// The least allowed value.
+        min: u32,
+        /// The greatest.
+        max: u32,
+    },
+    /// `true` or `false`.
+    Flag,
+    /// One of a list of words (or `code:N` for `init`).
+    /// The words, as the README lists them.
+    Word {
+        /// The words, as the README lists them.
+        words: &'static str,
+    },
+}
+
+/// One parameter, declared once: its name, what it means, its kind and range, its default,
+/// and how it is read into [`Params`] and written back. Parsing, validation, presets, `--set`,
+/// the summary's `parameters` and the README's table all come from [`PARAMS`].
+pub struct ParamDef {
+    /// The key, as `--set KEY=VALUE` and the summary name it.
+    pub name: &'static str,
+    /// What it means, as the README's table says it.
+    pub doc: &'static str,
+    /// Its kind and range.
+    pub kind: Kind,
+    /// The allowed values as the README's table says them, when the range alone does not.
+    pub allowed: Option<&'static str>,
+    init: fn(&mut Params),
+    set: fn(&mut Params, &str) -> std::result::Result<(), String>,
+    get: fn(&Params) -> String,
+}
+
+fn parse_real(text: &str, min: f64, max: f64) -> std::result::Result<f64, String> {
+    let v: f64 = text
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{text}` is not a number"))?;
+    if !v.is_finite() || v < min || v > max {
+        return Err(format!("{text} is outside {min} to {max}"));
+    }
+    Ok(v)
+}
+
+fn parse_whole(text: &str, min: u32, max: u32) -> std::result::Result<u32, String> {
+    let v: u64 = text
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{text}` is not a whole number"))?;
+    if v < min as u64 || v > max as u64 {
+        return Err(format!("{text} is outside {min} to {max}"));
+    }
+    Ok(v as u32)
+}
+
+fn parse_flag(text: &str) -> std::result::Result<bool, String> {
+    match text.trim() {
+        "true" => Ok(true),
+        "false" => Ok(false),
+        _ => Err(format!("`{text}` is not true or false")),
+    }
+}
+
+macro_rules! real {
+    ($name:ident, $default:expr, $min:expr, $max:expr, $doc:expr) => {
+        real!($name, $default, $min, $max, None, $doc)
+    };
+    ($name:ident, $default:expr, $min:expr, $max:expr, $allowed:expr, $doc:expr) => {
+        ParamDef {
+            name: stringify!($name),
+            doc: $doc,
+            kind: Kind::Real {
+                min: $min,
+                max: $max,
+            },
+            allowed: $allowed,
+            init: |p| p.$name = $default,
+            set: |p, t| {
+                p.$name = parse_real(t, $min, $max)?;
+                Ok(())
+            },
+            get: |p| p.$name.to_string(),
+        }
+    };
+}
+
+macro_rules! whole {
+    ($name:ident, $default:expr, $min:expr, $max:expr, $doc:expr) => {
+        ParamDef {
+            name: stringify!($name),
+            doc: $doc,
+            kind: Kind::Whole {
+                min: $min,
+                max: $max,
+            },
+            allowed: None,
+            init: |p| p.$name = $default,
+            set: |p, t| {
+                p.$name = parse_whole(t, $min, $max)?;
+                Ok(())
+            },
+            get: |p| p.$name.to_string(),
+        }
+    };
+}
+
+macro_rules! flag {
+    ($name:ident, $default:expr, $doc:expr) => {
+        ParamDef {
+            name: stringify!($name),
+            doc: $doc,
+            kind: Kind::Flag,
+            allowed: None,
+            init: |p| p.$name = $default,
+            set: |p, t| {
+                p.$name = parse_flag(t)?;
+                Ok(())
+            },
+            get: |p| p.$name.to_string(),
+        }
+    };
+}
+
+macro_rules! word {
+    ($name:ident, $default:expr, $words:expr, $doc:expr) => {
+        ParamDef {
+            name: stringify!($name),
+            doc: $doc,
+            kind: Kind::Word { words: $words },
+            allowed: None,
+            init: |p| p.$name = $default,
+            set: |p, t| {
+                p.$name = t.parse()?;
+                Ok(())
+            },
+            get: |p| p.$name.to_string(),
+        }
+    };
+}
+
+/// Every parameter, in the order of SPEC section 11.
+pub static PARAMS: [ParamDef; 24] = [
+    real!(radius, 0.15, 0.01, 1.0, "robot disc radius (m)"),
+    real!(
+        wheel_base,
+        0.30,
+        0.02,
+        2.0,
+        "distance between the wheels (m)"
+    ),
+    real!(
+        v_high,
+        0.30,
+        -2.0,
+        2.0,
+        "wheel speed of an output bit +1 (m/s)"
+    ),
+    real!(
+        v_low,
+        0.05,
+        -2.0,
+        2.0,
+        "wheel speed of an output bit -1 (m/s); negative is reverse"
+    ),
+    real!(dt, 0.02, 0.001, 0.5, "length of one decision (s)"),
+    real!(
+        sensor_range,
+        0.4,
+        0.01,
+        5.0,
+        "sonar range (m); a sensor fires below it"
+    ),
+    real!(cone, 60.0, 1.0, 120.0, "sonar cone (degrees)"),
+    whole!(rays, 5, 1, 15, "rays per cone"),
+    real!(
+        punish_distance,
+        0.15,
+        0.0,
+        5.0,
+        Some("0 to `sensor_range`"),
+        "obstacle punishment below this reading (m)"
+    ),
+    real!(
+        target_radius,
+        0.15,
+        0.01,
+        2.0,
+        "the target is reached within this distance (m)"
+    ),
+    flag!(
+        obstacle_priority,
+        true,
+        "skip target punishment when a sensor fired"
+    ),
+    real!(
+        k_dir,
+        0.15,
+        0.0,
+        10.0,
+        "weight of heading progress (m per radian)"
+    ),
+    real!(
+        eta,
+        0.2,
+        -1.0,
+        1.0,
+        "target punishment when progress < `eta * v_high * dt`"
+    ),
+    whole!(
+        stall_decisions,
+        300,
+        0,
+        100_000,
+        "stall punishment after this many decisions without progress; 0 is off"
+    ),
+    real!(
+        stall_progress,
+        0.05,
+        0.001,
+        1.0,
+        "what counts as progress for the stall rule (m)"
+    ),
+    real!(
+        retreat_distance,
+        0.2,
+        0.0,
+        5.0,
+        "path walked back on a punishment (m): the punishment sensitivity"
+    ),
+    whole!(
+        retreat_steps,
+        0,
+        0,
+        2048,
+        "undo exactly this many moves instead (0: use `retreat_distance`)"
+    ),
+    word!(
+        reveal,
+        Reveal::Start,
+        "start, first_punishment",
+        "when the target becomes known"
+    ),
+    word!(
+        init,
+        Init::Random,
+        "random, table2, table3, code:N",
+        "initial memory"
+    ),
+    word!(
+        memory,
+        MemoryRule::Corrective,
+        "corrective, hebbian, hebbian-verified",
+        "memorisation rule"
+    ),
+    word!(
+        tie,
+        Tie::Positive,
+        "positive, negative, stored",
+        "sign of a zero recall sum"
+    ),
+    flag!(learn, true, "memorise and retreat on punishment"),
+    whole!(
+        max_decisions,
+        20_000,
+        1,
+        10_000_000,
+        "decisions before a trial times out"
+    ),
+    whole!(
+        trials,
+        3,
+        1,
+        100,
+        "trials per instance, carrying the memory forward"
+    ),
+];
+
+/// The definition of key `key`.
+pub fn param(key: &str) -> Option<&'static ParamDef> {
+    PARAMS.iter().find(|d| d.name == key)
+}
+
+/// Every key, in the order of [`PARAMS`].
+pub fn keys() -> impl Iterator<Item = &'static str> {
+    PARAMS.iter().map(|d| d.name)
+}
+
+/// A whole number with thousands separators, as the README writes them.
+fn grouped(n: u32) -> String {
+    let digits = n.to_string();
+    let mut out = String::new();
+    for (i, c) in digits.chars().enumerate() {
+        if i > 0 && (digits.len() - i).is_multiple_of(3) {
+            out.push(',');
+        }
+        out.push(c);
+    }
+    out
+}
+
+impl ParamDef {
+    /// The allowed values in words.
+    pub fn allowed(&self) -> String {
+        if let Some(a) = self.allowed {
+            return a.to_string();
+        }
+        match self.kind {
+            Kind::Real { min, max } => format!("{min} to {max}"),
+            Kind::Whole { min, max } => format!("{} to {}", grouped(min), grouped(max)),
+            Kind::Flag => "true, false".into(),
+            Kind::Word { words } => words.into(),
+        }
+    }
+
+    /// The default value as text, as the README's table writes it.
+    pub fn default_text(&self) -> String {
+        let text = (self.get)(&Params::default());
+        match self.kind {
+            Kind::Whole { .. } => text.parse().map_or(text, grouped),
+            _ => text,
+        }
+    }
+
+    /// The value in `params` as JSON: numbers and booleans as such, words as strings.
+    pub fn json(&self, params: &Params) -> serde_json::Value {
+        let text = (self.get)(params);
+        match self.kind {
+            Kind::Real { .. } | Kind::Whole { .. } | Kind::Flag => {
+                serde_json::from_str(&text).unwrap_or(serde_json::Value::String(text))
+            }
+            Kind::Word { .. } => serde_json::Value::String(text),
         }
     }
 }
 
-/// Every key, in the order of SPEC section 11.
-pub const KEYS: [&str; 24] = [
-    "radius",
-    "wheel_base",
-    "v_high",
-    "v_low",
-    "dt",
-    "sensor_range",
-    "cone",
-    "rays",
-    "punish_distance",
-    "target_radius",
-    "obstacle_priority",
-    "k_dir",
-    "eta",
-    "stall_decisions",
-    "stall_progress",
-    "retreat_distance",
-    "retreat_steps",
-    "reveal",
-    "init",
-    "memory",
-    "tie",
-    "learn",
-    "max_decisions",
-    "trials",
-];
+/// The README's parameter table, made from [`PARAMS`] (a test checks the README holds it).
+pub fn markdown_table() -> String {
+    let mut s = String::from("| key | default | allowed | meaning |\n|---|---|---|---|\n");
+    for d in &PARAMS {
+        s.push_str(&format!(
+            "| `{}` | {} | {} | {} |\n",
+            d.name,
+            d.default_text(),
+            d.allowed(),
+            d.doc
+        ));
+    }
+    s
+}
 
 fn bad(key: &str, reason: impl Into<String>) -> Error {
     Error::Param {
@@ -189,33 +639,39 @@ fn bad(key: &str, reason: impl Into<String>) -> Error {
     }
 }
 
-fn real(key: &str, value: &str, min: f64, max: f64) -> Result<f64> {
-    let v: f64 = value
-        .trim()
-        .parse()
-        .map_err(|_| bad(key, format!("`{value}` is not a number")))?;
-    if !v.is_finite() || v < min || v > max {
-        return Err(bad(key, format!("{value} is outside {min} to {max}")));
-    }
-    Ok(v)
-}
-
-fn whole(key: &str, value: &str, min: u32, max: u32) -> Result<u32> {
-    let v: u64 = value
-        .trim()
-        .parse()
-        .map_err(|_| bad(key, format!("`{value}` is not a whole number")))?;
-    if v < min as u64 || v > max as u64 {
-        return Err(bad(key, format!("{value} is outside {min} to {max}")));
-    }
-    Ok(v as u32)
-}
-
-fn flag(key: &str, value: &str) -> Result<bool> {
-    match value.trim() {
-        "true" => Ok(true),
-        "false" => Ok(false),
-        _ => Err(bad(key, format!("`{value}` is not true or false"))),
+impl Default for Params {
+    /// The defaults of [`PARAMS`].
+    fn default() -> Self {
+        let mut p = Params {
+            radius: 0.0,
+            wheel_base: 0.0,
+            v_high: 0.0,
+            v_low: 0.0,
+            dt: 0.0,
+            sensor_range: 0.0,
+            cone: 0.0,
+            rays: 0,
+            punish_distance: 0.0,
+            target_radius: 0.0,
+            obstacle_priority: false,
+            k_dir: 0.0,
+            eta: 0.0,
+            stall_decisions: 0,
+            stall_progress: 0.0,
+            retreat_distance: 0.0,
+            retreat_steps: 0,
+            reveal: Reveal::Start,
+            init: Init::Random,
+            memory: MemoryRule::Corrective,
+            tie: Tie::Positive,
+            learn: false,
+            max_decisions: 0,
+            trials: 0,
+        };
+        for d in &PARAMS {
+            (d.init)(&mut p);
+        }
+        p
     }
 }
 
@@ -242,87 +698,30 @@ impl Params {
         p
     }
 
+    /// The parameters of a run, a sweep's cell or a report's batch, built one way everywhere:
+    /// the preset, then `trials`, then each `KEY=VALUE` of `sets` in order, then the rules that
+    /// tie keys together.
+    pub fn build<S: AsRef<str>>(preset: Preset, trials: Option<u32>, sets: &[S]) -> Result<Params> {
+        let mut params = Params::preset(preset);
+        if let Some(t) = trials {
+            params.trials = match param("trials").map(|d| d.kind) {
+                Some(Kind::Whole { min, max }) if !(min..=max).contains(&t) => {
+                    return Err(bad("trials", format!("{t} is outside {min} to {max}")))
+                }
+                _ => t,
+            };
+        }
+        for pair in sets {
+            params.set_pair(pair.as_ref())?;
+        }
+        params.validate()?;
+        Ok(params)
+    }
+
     /// Sets one key from its text form, checking its range.
     pub fn set(&mut self, key: &str, value: &str) -> Result<()> {
-        match key {
-            "radius" => self.radius = real(key, value, 0.01, 1.0)?,
-            "wheel_base" => self.wheel_base = real(key, value, 0.02, 2.0)?,
-            "v_high" => self.v_high = real(key, value, -2.0, 2.0)?,
-            "v_low" => self.v_low = real(key, value, -2.0, 2.0)?,
-            "dt" => self.dt = real(key, value, 0.001, 0.5)?,
-            "sensor_range" => self.sensor_range = real(key, value, 0.01, 5.0)?,
-            "cone" => self.cone = real(key, value, 1.0, 120.0)?,
-            "rays" => self.rays = whole(key, value, 1, 15)?,
-            "punish_distance" => self.punish_distance = real(key, value, 0.0, 5.0)?,
-            "target_radius" => self.target_radius = real(key, value, 0.01, 2.0)?,
-            "obstacle_priority" => self.obstacle_priority = flag(key, value)?,
-            "k_dir" => self.k_dir = real(key, value, 0.0, 10.0)?,
-            "eta" => self.eta = real(key, value, -1.0, 1.0)?,
-            "stall_decisions" => self.stall_decisions = whole(key, value, 0, 100_000)?,
-            "stall_progress" => self.stall_progress = real(key, value, 0.001, 1.0)?,
-            "retreat_distance" => self.retreat_distance = real(key, value, 0.0, 5.0)?,
-            "retreat_steps" => self.retreat_steps = whole(key, value, 0, 2048)?,
-            "reveal" => {
-                self.reveal = match value.trim() {
-                    "start" => Reveal::Start,
-                    "first_punishment" => Reveal::FirstPunishment,
-                    _ => {
-                        return Err(bad(
-                            key,
-                            format!("`{value}` is not start or first_punishment"),
-                        ))
-                    }
-                }
-            }
-            "init" => {
-                let v = value.trim();
-                self.init = match v {
-                    "random" => Init::Random,
-                    "table2" => Init::Table2,
-                    "table3" => Init::Table3,
-                    _ => match v.strip_prefix("code:") {
-                        Some(n) => Init::Code(whole(key, n, 0, 65535)? as u16),
-                        None => {
-                            return Err(bad(
-                                key,
-                                format!("`{value}` is not random, table2, table3 or code:N"),
-                            ))
-                        }
-                    },
-                }
-            }
-            "memory" => {
-                self.memory = match value.trim() {
-                    "corrective" => MemoryRule::Corrective,
-                    "hebbian" => MemoryRule::Hebbian,
-                    "hebbian-verified" => MemoryRule::HebbianVerified,
-                    _ => {
-                        return Err(bad(
-                            key,
-                            format!("`{value}` is not corrective, hebbian or hebbian-verified"),
-                        ))
-                    }
-                }
-            }
-            "tie" => {
-                self.tie = match value.trim() {
-                    "positive" => Tie::Positive,
-                    "negative" => Tie::Negative,
-                    "stored" => Tie::Stored,
-                    _ => {
-                        return Err(bad(
-                            key,
-                            format!("`{value}` is not positive, negative or stored"),
-                        ))
-                    }
-                }
-            }
-            "learn" => self.learn = flag(key, value)?,
-            "max_decisions" => self.max_decisions = whole(key, value, 1, 10_000_000)?,
-            "trials" => self.trials = whole(key, value, 1, 100)?,
-            _ => return Err(bad(key, "unknown key")),
-        }
-        Ok(())
+        let def = param(key).ok_or_else(|| bad(key, "unknown key"))?;
+        (def.set)(self, value).map_err(|reason| bad(key, reason))
     }
 
     /// Sets `KEY=VALUE`.
@@ -336,57 +735,24 @@ impl Params {
 
     /// The text form of a key's value, as `set` reads it.
     pub fn get(&self, key: &str) -> Option<String> {
-        Some(match key {
-            "radius" => self.radius.to_string(),
-            "wheel_base" => self.wheel_base.to_string(),
-            "v_high" => self.v_high.to_string(),
-            "v_low" => self.v_low.to_string(),
-            "dt" => self.dt.to_string(),
-            "sensor_range" => self.sensor_range.to_string(),
-            "cone" => self.cone.to_string(),
-            "rays" => self.rays.to_string(),
-            "punish_distance" => self.punish_distance.to_string(),
-            "target_radius" => self.target_radius.to_string(),
-            "obstacle_priority" => self.obstacle_priority.to_string(),
-            "k_dir" => self.k_dir.to_string(),
-            "eta" => self.eta.to_string(),
-            "stall_decisions" => self.stall_decisions.to_string(),
-            "stall_progress" => self.stall_progress.to_string(),
-            "retreat_distance" => self.retreat_distance.to_string(),
-            "retreat_steps" => self.retreat_steps.to_string(),
-            "reveal" => match self.reveal {
-                Reveal::Start => "start".into(),
-                Reveal::FirstPunishment => "first_punishment".into(),
-            },
-            "init" => match self.init {
-                Init::Random => "random".into(),
-                Init::Table2 => "table2".into(),
-                Init::Table3 => "table3".into(),
-                Init::Code(c) => format!("code:{c}"),
-            },
-            "memory" => match self.memory {
-                MemoryRule::Corrective => "corrective".into(),
-                MemoryRule::Hebbian => "hebbian".into(),
-                MemoryRule::HebbianVerified => "hebbian-verified".into(),
-            },
-            "tie" => match self.tie {
-                Tie::Positive => "positive".into(),
-                Tie::Negative => "negative".into(),
-                Tie::Stored => "stored".into(),
-            },
-            "learn" => self.learn.to_string(),
-            "max_decisions" => self.max_decisions.to_string(),
-            "trials" => self.trials.to_string(),
-            _ => return None,
-        })
+        param(key).map(|d| (d.get)(self))
+    }
+
+    /// Every parameter as JSON, in the order of [`PARAMS`].
+    pub fn to_json(&self) -> serde_json::Map<String, serde_json::Value> {
+        PARAMS
+            .iter()
+            .map(|d| (d.name.to_string(), d.json(self)))
+            .collect()
     }
 
     /// The keys whose values differ from the defaults, as `key=value`.
     pub fn differences(&self) -> Vec<String> {
         let d = Params::default();
-        KEYS.iter()
-            .filter(|k| self.get(k) != d.get(k))
-            .map(|k| format!("{k}={}", self.get(k).unwrap_or_default()))
+        PARAMS
+            .iter()
+            .filter(|p| (p.get)(self) != (p.get)(&d))
+            .map(|p| format!("{}={}", p.name, (p.get)(self)))
             .collect()
     }
 
@@ -483,9 +849,9 @@ impl Params {
 
 impl fmt::Display for Params {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let parts: Vec<String> = KEYS
+        let parts: Vec<String> = PARAMS
             .iter()
-            .map(|k| format!("{k}={}", self.get(k).unwrap_or_default()))
+            .map(|d| format!("{}={}", d.name, (d.get)(self)))
             .collect();
         write!(f, "{}", parts.join(" "))
     }

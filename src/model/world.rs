@@ -86,18 +86,29 @@ struct PolygonSpec {
 /// An obstacle as the file gave it, in metres (for pictures and reports).
 #[derive(Clone, Debug, PartialEq)]
 pub enum Shape {
+    /// A circle.
     Circle {
+        /// Centre x (m).
         x: f64,
+        /// Centre y (m).
         y: f64,
+        /// Radius (m).
         r: f64,
     },
+    /// An axis-aligned rectangle.
     Rect {
+        /// Left side (m).
         x_min: f64,
+        /// Bottom side (m).
         y_min: f64,
+        /// Right side (m).
         x_max: f64,
+        /// Top side (m).
         y_max: f64,
     },
+    /// A convex polygon.
     Polygon {
+        /// Vertices (m), counter-clockwise.
         points: Vec<(f64, f64)>,
     },
 }
@@ -105,16 +116,23 @@ pub enum Shape {
 /// A validated world, with its compiled fixed-point geometry.
 #[derive(Clone, Debug)]
 pub struct World {
+    /// Its name.
     pub name: String,
     /// Where it came from: a path, or `embedded:NAME`.
     pub source: String,
+    /// Width in pixels.
     pub width: f64,
+    /// Height in pixels.
     pub height: f64,
+    /// The start (m, m, degrees).
     pub start: (f64, f64, f64),
+    /// The target (m).
     pub target: (f64, f64),
+    /// The obstacles as the file gives them.
     pub shapes: Vec<Shape>,
     /// The fixed-point header; `first_obstacle` is 0 until a batch places it.
     pub header: WorldHeader,
+    /// The obstacles in fixed point.
     pub obstacles: Vec<Obstacle>,
     /// The polygon edges; `Obstacle::first_edge` indexes this list.
     pub edges: Vec<Edge>,
@@ -525,6 +543,13 @@ pub const EMBEDDED_WORLDS: &[(&str, &str)] = &[
     ("rooms", include_str!("../../worlds/rooms.toml")),
     ("trap", include_str!("../../worlds/trap.toml")),
 ];
+
+impl World {
+    /// One of the shipped worlds (`empty`, `sparse6`, `dense12`, `rooms`, `trap`) by name.
+    pub fn shipped(name: &str) -> Option<World> {
+        embedded(name)
+    }
+}
 
 /// One of the shipped worlds by name.
 pub fn embedded(name: &str) -> Option<World> {

@@ -154,9 +154,9 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
             r.decisions.to_string(),
             format!("{:.2}", len_to_metres(r.path_length() as i64)),
             format!("{:.2}", len_to_metres(r.final_distance as i64)),
-            r.collisions.to_string(),
-            r.obstacle_punishments.to_string(),
-            r.target_punishments.to_string(),
+            r.counts.collisions.to_string(),
+            r.counts.obstacle_punishments.to_string(),
+            r.counts.target_punishments.to_string(),
         ]);
         if job.params == 1 {
             table3_records.push((w.name.clone(), r));
@@ -279,7 +279,7 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
         .map(|(n, r)| {
             format!(
                 "{n} ({} collisions in {} decisions)",
-                r.collisions, r.decisions
+                r.counts.collisions, r.decisions
             )
         })
         .collect();

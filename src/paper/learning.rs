@@ -176,9 +176,12 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
                 outcome_word(r).into(),
                 r.decisions.to_string(),
                 format!("{:.2}", path_m(r)),
-                (r.obstacle_punishments + r.target_punishments + r.stall_punishments).to_string(),
-                r.retreats.to_string(),
-                r.rewards.to_string(),
+                (r.counts.obstacle_punishments
+                    + r.counts.target_punishments
+                    + r.counts.stall_punishments)
+                    .to_string(),
+                r.counts.retreats.to_string(),
+                r.counts.rewards.to_string(),
             ]
         })
         .collect();

@@ -12,8 +12,8 @@ mod presets;
 
 use crate::backend::{Backend, BackendChoice};
 use crate::batch::Outcome;
+use crate::batch::RunOptions;
 use crate::error::{Error, Result};
-use crate::gpu::Split;
 use crate::layout::{TraceEntry, TrialRecord, OUTCOME_REACHED};
 use crate::model::params::{Params, Preset};
 use crate::model::world::{embedded, World, EMBEDDED_WORLDS};
@@ -32,9 +32,11 @@ pub const PAPER_LAST: u32 = 1755;
 /// What `amnav paper` was asked for.
 #[derive(Clone, Debug)]
 pub struct Options {
+    /// The output folder.
     pub out: PathBuf,
     /// Instances of the learning experiment (section 3).
     pub seeds: u32,
+    /// The backend that ran it.
     pub backend: BackendChoice,
     /// A small version, for the tests.
     pub quick: bool,
@@ -101,15 +103,17 @@ impl Context {
         keep: bool,
     ) -> Result<Outcome> {
         let start = Instant::now();
-        let progress = Progress::start(
+        let progress = std::sync::Arc::new(Progress::start(
             &format!("amnav paper: {label} ({})", self.backend.name()),
             compiled.instances.len() as u64,
-        );
-        let split = Split {
+        ));
+        let options = RunOptions {
+            trace: trace.to_vec(),
             keep_states: keep,
-            ..Split::default()
+            heat: None,
+            progress: Some(progress.clone()),
         };
-        let (outcome, _) = self.backend.run(compiled, trace, &progress, split)?;
+        let outcome = self.backend.run(compiled, &options)?;
         progress.finish();
         self.runs.push((
             label.to_string(),
@@ -153,14 +157,11 @@ pub fn worlds() -> Result<Vec<World>> {
 
 /// A preset with `max_decisions` and `trials` set, and then `sets` (KEY=VALUE).
 pub fn params(preset: Preset, max_decisions: u32, trials: u32, sets: &[&str]) -> Result<Params> {
-    let mut p = Params::preset(preset);
-    p.max_decisions = max_decisions;
-    p.trials = trials;
-    for s in sets {
-        p.set_pair(s)?;
-    }
-    p.validate()?;
-    Ok(p)
+    let bound = format!("max_decisions={max_decisions}");
+    let sets: Vec<&str> = std::iter::once(bound.as_str())
+        .chain(sets.iter().copied())
+        .collect();
+    Params::build(preset, Some(trials), &sets)
 }
 
 /// A markdown table.
@@ -211,7 +212,7 @@ pub fn image(alt: &str, path: &Path) -> String {
 pub fn run(options: &Options) -> Result<PathBuf> {
     let started = Instant::now();
     let scale = Scale::of(options);
-    let backend = Backend::open(options.backend)?;
+    let backend = crate::backend::open(options.backend)?;
     crate::render::figures::register_font()?;
     let mut ctx = Context {
         backend,

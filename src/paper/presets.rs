@@ -73,7 +73,7 @@ impl std::ops::Add for Observed {
 }
 
 fn punishments(s: &State) -> u32 {
-    s.obstacle_punishments + s.target_punishments + s.stall_punishments
+    s.counts.obstacle_punishments + s.counts.target_punishments + s.counts.stall_punishments
 }
 
 /// Replays one instance a step at a time with the CPU twin, watching each memorisation.
@@ -348,8 +348,8 @@ fn dead_end(
         let mut row = vec![format!("`{label}`")];
         row.extend(sum.trials.iter().map(|t| percent(t.reached, t.instances)));
         row.extend(sum.trials.iter().map(|t| num(t.decisions_median, 0)));
-        row.push(format!("{:.0}", mean(|r| r.collisions)));
-        row.push(format!("{:.0}", mean(|r| r.stall_punishments)));
+        row.push(format!("{:.0}", mean(|r| r.counts.collisions)));
+        row.push(format!("{:.0}", mean(|r| r.counts.stall_punishments)));
         success.push(
             sum.trials
                 .iter()

@@ -6,7 +6,7 @@
 
 use super::cells::viridis;
 use super::figures::{encode_rgb, outline};
-use crate::cpu::heat::HeatSpec;
+use crate::batch::HeatSpec;
 use crate::error::{Error, Result};
 use crate::model::world::World;
 use crate::report::write_atomic;
@@ -44,11 +44,6 @@ pub fn spec_for(world: &World, trials: u32, long: u32) -> HeatSpec {
         down.min((across as f64 * aspect) as u32)
     };
     HeatSpec::new(&world.header, panel.max(16), trials)
-}
-
-/// The counts as the run folder keeps them.
-pub fn counts_bytes(counts: &[u32]) -> Vec<u8> {
-    counts.iter().flat_map(|c| c.to_le_bytes()).collect()
 }
 
 /// Draws `heatmap.png`, at least `long` pixels wide (the panels' rounding is made up on the
@@ -166,7 +161,7 @@ pub fn heatmap(
 pub fn contact(
     path: &Path,
     world: &World,
-    spec: &crate::cpu::heat::ContactSpec,
+    spec: &crate::batch::ContactSpec,
     counts: &[u32],
 ) -> Result<()> {
     let (w, h) = spec.size();

@@ -9,6 +9,7 @@ pub mod heat;
 use crate::error::{Error, Result};
 use crate::model::params::Params;
 use crate::model::world::World;
+use crate::run_folder::{read_counts, RunSummary, COUNTS_FILE};
 use std::path::{Path, PathBuf};
 
 /// The long side of every picture, unless `--image-size` says otherwise.
@@ -194,11 +195,11 @@ pub const TRACE_FIGURES: [TraceFigure; 3] = [
 pub struct RunFolder {
     pub world: World,
     /// The heat map's grid and counts, when the run counted one.
-    pub heat: Option<(crate::cpu::heat::HeatSpec, Vec<u32>)>,
+    pub heat: Option<(crate::batch::HeatSpec, Vec<u32>)>,
     /// The heat map picture's width, as the run chose it.
     pub heat_long: u32,
     /// The contact sheet's tiles and counts, when the run counted one.
-    pub contact: Option<(crate::cpu::heat::ContactSpec, Vec<u32>)>,
+    pub contact: Option<(crate::batch::ContactSpec, Vec<u32>)>,
     pub params: Params,
     pub trials: Vec<TrialRow>,
     /// The pictured instance's index and trace, if any instance was traced: of the traced
@@ -230,34 +231,23 @@ fn traced(dir: &Path) -> Vec<(usize, PathBuf)> {
 impl RunFolder {
     pub fn read(dir: &Path) -> Result<RunFolder> {
         let summary_path = dir.join("summary.json");
-        let summary: serde_json::Value =
-            serde_json::from_str(&read(&summary_path)?).map_err(|e| bad(&summary_path, e))?;
+        let summary = RunSummary::read(&summary_path)?;
         let world_path = dir.join("world.toml");
         let world = World::parse(
             &read(&world_path)?,
             &world_path.display().to_string(),
             "world",
         )?;
-        let mut params = Params::default();
-        for key in crate::model::params::KEYS {
-            let text = match &summary["parameters"][key] {
-                serde_json::Value::Null => continue,
-                serde_json::Value::String(s) => s.clone(),
-                other => other.to_string(),
-            };
-            params.set(key, &text)?;
-        }
-        let f = |v: &serde_json::Value| v.as_f64();
-        let trials = summary["trials"]
-            .as_array()
-            .ok_or_else(|| bad(&summary_path, "no `trials`"))?
+        let params = summary.params(&summary_path)?;
+        let trials = summary
+            .trials
             .iter()
             .map(|t| TrialRow {
-                trial: t["trial"].as_u64().unwrap_or(0) as usize,
-                success_rate: t["success_rate"].as_f64().unwrap_or(0.0),
-                median: f(&t["decisions_median"]),
-                p25: f(&t["decisions_p25"]),
-                p75: f(&t["decisions_p75"]),
+                trial: t.trial as usize,
+                success_rate: t.success_rate,
+                median: t.decisions_median,
+                p25: t.decisions_p25,
+                p75: t.decisions_p75,
             })
             .collect();
         let candidates = traced(dir);
@@ -275,53 +265,21 @@ impl RunFolder {
             Some((i, path)) => Some((i, read_trace(path)?)),
             None => None,
         };
-        let heat = match summary.get("heatmap") {
-            Some(h) if h.is_object() => {
-                let n = |k: &str| h[k].as_u64().unwrap_or(0) as u32;
-                let spec = crate::cpu::heat::HeatSpec {
-                    width: n("width"),
-                    height: n("height"),
-                    sx: n("sx"),
-                    sy: n("sy"),
-                    panels: n("panels"),
-                };
-                let path = dir.join("heatmap_counts.bin");
-                let bytes = std::fs::read(&path).map_err(|source| Error::Read {
-                    path: path.clone(),
-                    source,
-                })?;
-                let counts: Vec<u32> = bytes
-                    .chunks_exact(4)
-                    .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
-                    .collect();
-                if counts.len() < spec.len() {
+        let heat_long = summary.heatmap.as_ref().map_or(0, |h| h.image_width);
+        let (heat, contact) = match summary.grids() {
+            Some(grids) => {
+                let path = dir.join(COUNTS_FILE);
+                let mut counts = read_counts(&path)?;
+                if counts.len() < grids.heat.len() {
                     return Err(bad(&path, "is shorter than its heat map"));
                 }
-                Some((spec, counts))
+                let sheet = counts.split_off(grids.heat.len());
+                (
+                    Some((grids.heat, counts)),
+                    grids.contact.map(|c| (c, sheet)),
+                )
             }
-            _ => None,
-        };
-        let heat_long = summary["heatmap"]["image_width"].as_u64().unwrap_or(0) as u32;
-        let c = &summary["contact"];
-        let (heat, contact) = match (heat, c.is_object()) {
-            (Some((spec, mut counts)), true) => {
-                let n = |v: &serde_json::Value| v.as_u64().unwrap_or(0) as u32;
-                let contact = crate::cpu::heat::ContactSpec {
-                    first_seed: n(&c["first_seed"]),
-                    count: n(&c["count"]),
-                    columns: n(&c["columns"]).max(1),
-                    tile: crate::cpu::heat::HeatSpec {
-                        width: n(&c["tile"]["width"]),
-                        height: n(&c["tile"]["height"]),
-                        sx: n(&c["tile"]["sx"]),
-                        sy: n(&c["tile"]["sy"]),
-                        panels: 1,
-                    },
-                };
-                let sheet = counts.split_off(spec.len().min(counts.len()));
-                (Some((spec, counts)), Some((contact, sheet)))
-            }
-            (heat, _) => (heat, None),
+            None => (None, None),
         };
         Ok(RunFolder {
             world,

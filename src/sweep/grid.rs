@@ -5,7 +5,7 @@
 //! values 0.2, 0.3, ..., 0.8, each written with the most decimals of its three numbers.
 
 use crate::error::{Error, Result};
-use crate::model::params::KEYS;
+use crate::model::params::param;
 
 /// The most values one axis may hold.
 pub const MAX_AXIS_VALUES: usize = 10_000;
@@ -21,7 +21,7 @@ pub struct Axis {
 
 /// Whether `key` may be swept: a parameter of SPEC, or `world`, or `preset`.
 pub fn sweepable(key: &str) -> bool {
-    key == "world" || key == "preset" || KEYS.contains(&key)
+    key == "world" || key == "preset" || param(key).is_some()
 }
 
 /// Parses `KEY=SPEC`; `place` names where it was written (a flag, or a file and line).

@@ -10,10 +10,9 @@
 pub mod grid;
 pub mod store;
 
-use crate::backend::{Backend, BackendChoice};
-use crate::batch::{Batch, Job};
+use crate::backend::BackendChoice;
+use crate::batch::{Batch, Job, RunOptions};
 use crate::error::{Error, Result};
-use crate::gpu::Split;
 use crate::model::params::{Params, Preset};
 use crate::model::world::{embedded, World};
 use crate::progress::Progress;
@@ -35,11 +34,15 @@ pub const CPU_PART_INSTANCES: usize = 1024;
 pub struct Definition {
     /// World files (or shipped world names); several make an implicit `world` axis.
     pub worlds: Vec<String>,
+    /// The preset.
     pub preset: String,
+    /// The swept axes.
     pub axes: Vec<Axis>,
     /// `KEY=VALUE` settings for every cell, applied after the preset and before the axes.
     pub sets: Vec<String>,
+    /// The seeds.
     pub seeds: u32,
+    /// Trials per instance, carrying the memory forward.
     pub trials: Option<u32>,
 }
 
@@ -67,11 +70,17 @@ enum OneOrMany {
 /// What the flags give; each overrides the file's value.
 #[derive(Clone, Debug, Default)]
 pub struct Overrides {
+    /// The worlds the jobs index.
     pub worlds: Vec<String>,
+    /// The preset.
     pub preset: Option<String>,
+    /// Swept keys, `KEY=SPEC`.
     pub grid: Vec<String>,
+    /// `KEY=VALUE` settings, in order.
     pub sets: Vec<String>,
+    /// The seeds.
     pub seeds: Option<u32>,
+    /// Trials per instance, carrying the memory forward.
     pub trials: Option<u32>,
 }
 
@@ -195,11 +204,15 @@ pub struct Cell {
 /// A definition made concrete: its worlds loaded and its cells expanded and validated.
 #[derive(Clone, Debug)]
 pub struct Plan {
+    /// The definition.
     pub definition: Definition,
+    /// The swept axes.
     pub axes: Vec<Axis>,
+    /// The worlds the jobs index.
     pub worlds: Vec<World>,
     /// How each world was named in the definition.
     pub world_names: Vec<String>,
+    /// Cells.
     pub cells: Vec<Cell>,
 }
 
@@ -215,6 +228,7 @@ pub fn load_world(name: &str) -> Result<World> {
 }
 
 impl Plan {
+    /// Expands a definition into its cells, checking every value.
     pub fn new(definition: &Definition) -> Result<Plan> {
         let axes = definition.cell_axes();
         let mut world_names: Vec<String> = definition.worlds.clone();
@@ -244,13 +258,8 @@ impl Plan {
                 .iter()
                 .position(|w| *w == world_name)
                 .unwrap_or(0);
-            let mut params = Params::preset(Preset::parse(&preset)?);
-            if let Some(t) = definition.trials {
-                params.set("trials", &t.to_string())?;
-            }
-            for pair in &definition.sets {
-                params.set_pair(pair)?;
-            }
+            let mut params =
+                Params::build(Preset::parse(&preset)?, definition.trials, &definition.sets)?;
             for (a, v) in axes.iter().zip(&values) {
                 if a.key != "world" && a.key != "preset" {
                     params.set(&a.key, v).map_err(|e| Error::Sweep {
@@ -342,11 +351,14 @@ pub fn world_fingerprint(w: &World) -> u32 {
 /// `I/N`: this run does the cells whose index is I modulo N.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Shard {
+    /// This shard, from 0.
     pub index: usize,
+    /// Tiles: seeds from `first_seed`.
     pub count: usize,
 }
 
 impl Shard {
+    /// Reads `I/N`.
     pub fn parse(text: &str) -> Result<Shard> {
         let err = |reason: &str| Error::Flag {
             flag: "--shard".into(),
@@ -366,6 +378,7 @@ impl Shard {
         Ok(Shard { index, count })
     }
 
+    /// Whether cell `cell` is this shard's.
     pub fn holds(&self, cell: usize) -> bool {
         cell % self.count == self.index
     }
@@ -379,10 +392,13 @@ impl Shard {
 /// How a sweep runs.
 #[derive(Clone, Debug)]
 pub struct Options {
+    /// The output folder.
     pub out: PathBuf,
+    /// Run only this shard's cells.
     pub shard: Option<Shard>,
+    /// The backend that ran it.
     pub backend: BackendChoice,
-    /// Instances per part (default: the GPU's memory budget, or [`CPU_PART_INSTANCES`]).
+    /// Instances per part (default: the GPU's memory budget, or 1,024 on the CPU).
     pub chunk: Option<usize>,
     /// Stop after this many parts, as an interruption would (for tests).
     pub stop_after: Option<usize>,
@@ -397,12 +413,17 @@ pub struct Report {
     pub dir: PathBuf,
     /// The cells of this run (its shard), and how many were already done before it.
     pub cells: usize,
+    /// Cells done before this run.
     pub skipped: usize,
     /// Whether every cell of this run is done.
     pub finished: bool,
+    /// Parts run.
     pub parts: usize,
+    /// GPU dispatches.
     pub dispatches: usize,
+    /// Decisions made in the trial.
     pub decisions: u64,
+    /// Seconds spent stepping.
     pub seconds: f64,
     /// The printed table, best first.
     pub table: String,
@@ -440,29 +461,32 @@ pub fn run(plan: &Plan, options: &Options) -> Result<Report> {
         .copied()
         .filter(|c| !done.contains(&c.index))
         .collect();
-    let backend = Backend::open(options.backend)?;
+    let backend = crate::backend::open(options.backend)?;
     store.write_manifest(plan, options.shard, &backend, None)?;
     let seeds = plan.definition.seeds as usize;
-    let part_instances = options.chunk.unwrap_or_else(|| match &backend {
-        Backend::Gpu(gpu) => {
-            let stride = plan
-                .cells
-                .iter()
-                .map(|c| c.params.trials as usize)
-                .max()
-                .unwrap_or(1);
-            gpu.chunk_instances(stride)
-        }
-        Backend::Cpu => CPU_PART_INSTANCES,
+    let stride = plan
+        .cells
+        .iter()
+        .map(|c| c.params.trials as usize)
+        .max()
+        .unwrap_or(1);
+    let part_instances = options.chunk.unwrap_or_else(|| {
+        backend
+            .chunk_instances(stride)
+            .unwrap_or(CPU_PART_INSTANCES)
     });
     let cells_per_part = (part_instances / seeds).max(1);
-    let progress = if options.progress {
+    let progress = std::sync::Arc::new(if options.progress {
         Progress::start(
             &format!("amnav sweep ({})", backend.name()),
             (todo.len() * seeds) as u64,
         )
     } else {
         Progress::silent()
+    });
+    let run_options = RunOptions {
+        progress: Some(progress.clone()),
+        ..RunOptions::default()
     };
     let mut report = Report {
         dir: dir.clone(),
@@ -497,9 +521,9 @@ pub fn run(plan: &Plan, options: &Options) -> Result<Report> {
                 .collect(),
         };
         let compiled = batch.compile()?;
-        let (outcome, stats) = backend.run(&compiled, &[], &progress, Split::default())?;
+        let outcome = backend.run(&compiled, &run_options)?;
         report.parts += 1;
-        report.dispatches += stats.map(|s| s.dispatches).unwrap_or(0);
+        report.dispatches += outcome.gpu.as_ref().map_or(0, |s| s.dispatches);
         report.decisions += outcome.decisions;
         report.seconds += outcome.seconds;
         for (p, cell) in part.iter().enumerate() {

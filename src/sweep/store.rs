@@ -236,7 +236,7 @@ impl Store {
         let mut run = json!({
             "started": self.started,
             "ended": Value::Null,
-            "backend": backend.json(),
+            "backend": backend.info().json(),
         });
         if let Some(Value::Object(fields)) = result {
             run["ended"] = json!(now());

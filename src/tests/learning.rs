@@ -2,16 +2,16 @@
 //! by steps, past a full log), the target stays hidden until the first punishment, and every
 //! punishment with learning on walks back.
 
-use amnav::batch::{run_cpu, Batch};
-use amnav::cpu::kinematics::{step, Pose};
-use amnav::cpu::learning::{log_push, retreat};
-use amnav::cpu::Scene;
-use amnav::fixed::Tables;
-use amnav::gpu::Split;
-use amnav::layout::{State, WorldHeader, KIND_OBSTACLE, KIND_STALL, KIND_TARGET, LOG_MOVES};
-use amnav::model::params::{Params, Preset};
-use amnav::model::world::embedded;
-use amnav::progress::Progress;
+use super::{run_cpu, Setup};
+use crate::batch::Batch;
+use crate::cpu::kinematics::{step, Pose};
+use crate::cpu::learning::{log_push, retreat};
+use crate::cpu::Scene;
+use crate::fixed::Tables;
+use crate::layout::{State, WorldHeader, KIND_OBSTACLE, KIND_STALL, KIND_TARGET, LOG_MOVES};
+use crate::model::params::{Params, Preset};
+use crate::model::world::embedded;
+use crate::progress::Progress;
 
 /// Applies `moves` from a start pose, logging them; returns every pose on the way.
 fn walk(scene: &Scene, state: &mut State, moves: &[u32]) -> Vec<Pose> {
@@ -113,15 +113,15 @@ fn traced(
     params: Params,
     seed: u32,
 ) -> (
-    Vec<amnav::layout::TrialRecord>,
-    Vec<amnav::layout::TraceEntry>,
+    Vec<crate::layout::TrialRecord>,
+    Vec<crate::layout::TraceEntry>,
 ) {
     let batch = Batch::seeds(embedded(world).unwrap(), params, [seed]);
     let out = run_cpu(
         &batch.compile().unwrap(),
         &[0],
         &Progress::silent(),
-        Split::default(),
+        Setup::default(),
     );
     (out.records, out.traces[&0].clone())
 }
@@ -132,7 +132,7 @@ fn the_target_stays_hidden_until_the_first_punishment() {
     params.trials = 2;
     params.max_decisions = 3000;
     let (records, trace) = traced("sparse6", params, 3);
-    let first = records[0].first_punishment;
+    let first = records[0].counts.first_punishment;
     assert!(first > 0, "trial 1 was punished");
     for e in trace.iter().filter(|e| e.trial == 0) {
         assert_eq!(
@@ -144,7 +144,7 @@ fn the_target_stays_hidden_until_the_first_punishment() {
         if e.decision < first {
             assert_eq!(
                 e.kind,
-                amnav::layout::KIND_NONE,
+                crate::layout::KIND_NONE,
                 "no reward while the target is hidden"
             );
         }
@@ -169,11 +169,11 @@ fn every_punishment_walks_back_and_the_records_count_them() {
         let mine: Vec<_> = trace.iter().filter(|e| e.trial == t as u32).collect();
         assert_eq!(r.decisions as usize, mine.len());
         let count = |k| mine.iter().filter(|e| e.kind == k).count() as u32;
-        assert_eq!(r.obstacle_punishments, count(KIND_OBSTACLE));
-        assert_eq!(r.target_punishments, count(KIND_TARGET));
-        assert_eq!(r.stall_punishments, count(KIND_STALL));
+        assert_eq!(r.counts.obstacle_punishments, count(KIND_OBSTACLE));
+        assert_eq!(r.counts.target_punishments, count(KIND_TARGET));
+        assert_eq!(r.counts.stall_punishments, count(KIND_STALL));
         assert_eq!(
-            r.collisions,
+            r.counts.collisions,
             mine.iter().filter(|e| e.collided == 1).count() as u32
         );
         let punished = mine
@@ -183,10 +183,10 @@ fn every_punishment_walks_back_and_the_records_count_them() {
             mine.iter()
                 .position(|e| matches!(e.kind, KIND_OBSTACLE | KIND_TARGET | KIND_STALL))
                 .map(|p| p as u32 + 1),
-            (r.first_punishment > 0).then_some(r.first_punishment)
+            (r.counts.first_punishment > 0).then_some(r.counts.first_punishment)
         );
-        assert!(r.retreats <= punished.count() as u32);
-        assert!(r.retreats > 0);
+        assert!(r.counts.retreats <= punished.count() as u32);
+        assert!(r.counts.retreats > 0);
         // A punished decision that moved is followed by a decision from an earlier pose.
         for pair in mine.windows(2) {
             if matches!(pair[0].kind, KIND_OBSTACLE | KIND_TARGET | KIND_STALL)
@@ -203,13 +203,13 @@ fn learning_off_only_counts_punishments() {
     let expert = Params::preset(Preset::Expert);
     let fixed = expert.to_fixed();
     let mut table3: State = bytemuck::Zeroable::zeroed();
-    table3.w = amnav::cpu::memory::build_weights(19017);
-    let code = amnav::cpu::memory::memory_code(&table3, &fixed);
+    table3.w = crate::cpu::memory::build_weights(19017);
+    let code = crate::cpu::memory::memory_code(&table3, &fixed);
     let (records, _) = traced("sparse6", expert, 0);
     for r in &records {
-        assert_eq!(r.retreats, 0);
+        assert_eq!(r.counts.retreats, 0);
         assert!(
-            r.obstacle_punishments + r.target_punishments > 0,
+            r.counts.obstacle_punishments + r.counts.target_punishments > 0,
             "punishments are still counted"
         );
         assert_eq!(r.memory_code, code, "Table 3's W stays as it was");

@@ -1,11 +1,11 @@
 //! Guards the sonar against hand-computed distances: a wall ahead, a circle dead ahead and at
 //! the left sensor's bearing, a rectangle, and culling that never changes a reading.
 
-use amnav::cpu::sonar::sense;
-use amnav::cpu::Scene;
-use amnav::fixed::{degrees_to_turn, metres_to_len, Tables};
-use amnav::model::params::Params;
-use amnav::model::world::World;
+use crate::cpu::sonar::sense;
+use crate::cpu::Scene;
+use crate::fixed::{degrees_to_turn, metres_to_len, Tables};
+use crate::model::params::Params;
+use crate::model::world::World;
 use proptest::prelude::*;
 
 fn world(obstacles: &str) -> World {

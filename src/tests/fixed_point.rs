@@ -1,12 +1,12 @@
 //! Guards the fixed-point primitives both paths share: the integer-built tables (by hash), the
 //! counter-based hash H, the CORDIC atan2, and moves that invert exactly.
 
-use amnav::cpu::kinematics::{step, undo, Pose};
-use amnav::cpu::Scene;
-use amnav::fixed::{atan2_turn, cos_turn, sin_turn, Tables, Q30, SIN_TABLE_LEN};
-use amnav::layout::{FixedParams, WorldHeader};
-use amnav::model::params::Params;
-use amnav::rng::draw;
+use crate::cpu::kinematics::{step, undo, Pose};
+use crate::cpu::Scene;
+use crate::fixed::{atan2_turn, cos_turn, sin_turn, Tables, Q30, SIN_TABLE_LEN};
+use crate::layout::{FixedParams, WorldHeader};
+use crate::model::params::Params;
+use crate::rng::draw;
 use proptest::prelude::*;
 
 #[test]
@@ -112,10 +112,10 @@ fn cosine_is_the_sine_a_quarter_turn_on() {
 proptest! {
     #[test]
     fn isqrt_is_the_exact_floor(v in 0u64..(1u64 << 62)) {
-        let s = amnav::fixed::isqrt(v) as u64;
+        let s = crate::fixed::isqrt(v) as u64;
         prop_assert!(s * s <= v && (s + 1) * (s + 1) > v);
         prop_assert_eq!(s, v.isqrt());
-        let c = amnav::fixed::isqrt_ceil(v) as u64;
+        let c = crate::fixed::isqrt_ceil(v) as u64;
         prop_assert!(c * c >= v && (c == 0 || (c - 1) * (c - 1) < v));
     }
 }
@@ -134,7 +134,7 @@ fn isqrt_at_perfect_squares_and_their_neighbours() {
         (1 << 31) + 7,
     ] {
         for v in [s * s, (s * s).saturating_sub(1), s * s + 1] {
-            assert_eq!(amnav::fixed::isqrt(v) as u64, v.isqrt(), "isqrt({v})");
+            assert_eq!(crate::fixed::isqrt(v) as u64, v.isqrt(), "isqrt({v})");
         }
     }
 }

@@ -2,13 +2,13 @@
 //! parameters, seed), whatever the thread count, batch size or instance order, and a golden
 //! hash pins a small batch's records.
 
-use amnav::batch::{run_cpu, Batch};
-use amnav::gpu::Split;
-use amnav::layout::TrialRecord;
-use amnav::model::params::{Params, Preset};
-use amnav::model::world::embedded;
-use amnav::progress::Progress;
-use amnav::rng::Fnv1a;
+use super::{run_cpu, Setup};
+use crate::batch::Batch;
+use crate::layout::TrialRecord;
+use crate::model::params::{Params, Preset};
+use crate::model::world::embedded;
+use crate::progress::Progress;
+use crate::rng::Fnv1a;
 
 /// sparse6 and dense12 under every preset, 6 seeds each, 2 trials of at most 4,000 decisions.
 fn mixed_batch() -> Batch {
@@ -30,7 +30,7 @@ fn run(batch: &Batch) -> Vec<TrialRecord> {
         &batch.compile().unwrap(),
         &[],
         &Progress::silent(),
-        Split::default(),
+        Setup::default(),
     )
     .records
 }
@@ -92,18 +92,27 @@ fn shuffled_order_and_smaller_batches_agree() {
 #[test]
 fn golden_hash_of_a_small_batch() {
     let records = run(&mixed_batch());
+    // Over every field of every record, in the order `TrialRecord::fields` lists them, as
+    // little-endian words, each record followed by its three words of padding: the bytes of
+    // the record's layout before its counters became one nested struct, so the hash did not
+    // move with that change. It changes only in a commit that says why the model's results
+    // changed.
     let mut h = Fnv1a::new();
-    h.write(bytemuck::cast_slice(&records));
-    // Changes only in a commit that says why the model's results changed.
+    for r in &records {
+        for (_, v) in r.fields() {
+            h.write(&(v as u32).to_le_bytes());
+        }
+        h.write(&[0; 12]);
+    }
     assert_eq!(h.finish(), 2_166_491_738, "golden hash of the mixed batch");
     assert_eq!(records.len(), 36 * 2);
     let reached = records
         .iter()
-        .filter(|r| r.outcome == amnav::layout::OUTCOME_REACHED)
+        .filter(|r| r.outcome == crate::layout::OUTCOME_REACHED)
         .count();
     let timeouts = records
         .iter()
-        .filter(|r| r.outcome == amnav::layout::OUTCOME_TIMEOUT)
+        .filter(|r| r.outcome == crate::layout::OUTCOME_TIMEOUT)
         .count();
     assert!(
         reached > 0 && timeouts > 0 && reached + timeouts == 72,
@@ -121,9 +130,9 @@ fn a_resumed_run_goes_on_as_if_never_stopped() {
     };
     let world = embedded("sparse6").unwrap();
     let whole = Batch::seeds(world.clone(), params.clone(), 0..12);
-    let keep = Split {
+    let keep = Setup {
         keep_states: true,
-        ..Split::default()
+        ..Setup::default()
     };
     let straight = run_cpu(&whole.compile().unwrap(), &[], &Progress::silent(), keep);
     params.trials = 2;
@@ -133,7 +142,7 @@ fn a_resumed_run_goes_on_as_if_never_stopped() {
     rest.resume(&halfway.states);
     let then = run_cpu(&rest, &[], &Progress::silent(), keep);
     for i in 0..12 {
-        let r = |o: &amnav::batch::Outcome, t: usize| o.records[i * o.stride + t];
+        let r = |o: &crate::batch::Outcome, t: usize| o.records[i * o.stride + t];
         assert_eq!(r(&halfway, 0), r(&straight, 0));
         assert_eq!(r(&halfway, 1), r(&straight, 1));
         assert_eq!(
@@ -145,5 +154,8 @@ fn a_resumed_run_goes_on_as_if_never_stopped() {
         assert_eq!(r(&then, 3), r(&straight, 3), "seed {i}, trial 4");
         assert_eq!(then.states[i], straight.states[i]);
     }
-    assert!(straight.records.iter().any(|r| r.target_punishments > 0));
+    assert!(straight
+        .records
+        .iter()
+        .any(|r| r.counts.target_punishments > 0));
 }

@@ -1,10 +1,13 @@
-//! Guards the WGSL: naga parses and validates the whole shader module, and every struct shared
-//! with the host has the size and field offsets of its twin in src/layout.rs.
+//! Guards the WGSL against src/layout.rs, which declares everything the two sides share: naga
+//! parses and validates the whole shader module, every shared struct has the size and field
+//! offsets of its Rust twin, every WGSL constant has the value of the Rust table
+//! `SHADER_CONSTANTS` (and every entry of it is in the WGSL), and every binding has the group,
+//! index and kind of the table `BINDINGS`. Each failure names the item.
 
-use amnav::gpu::{shader_source, SHADER_FILES};
-use amnav::layout::{
-    Dispatch, Edge, FixedParams, Instance, Obstacle, State, Status, TraceEntry, TrialRecord,
-    WorldHeader,
+use crate::gpu::{shader_source, SHADER_FILES};
+use crate::layout::{
+    BindingKind, Counts, Dispatch, Edge, FixedParams, Instance, Obstacle, State, Status,
+    TraceEntry, TrialRecord, WorldHeader, BINDINGS, SHADER_CONSTANTS,
 };
 use std::collections::HashMap;
 use std::mem::{offset_of, size_of};
@@ -40,8 +43,9 @@ fn the_shaders_parse_and_validate() {
     );
 }
 
-/// (size, field name -> offset) of each named struct of the module; the fields of a nested
-/// struct (State's `core`) are listed as its own, at their offsets in the outer one.
+/// (size, field name -> offset) of each named struct of the module. The fields of State's
+/// `core` (a wrapper the shader alone has) are listed as State's own; those of any other nested
+/// struct as `outer.inner`, at their offsets in the outer one.
 fn wgsl_layouts() -> HashMap<String, (u32, HashMap<String, u32>)> {
     let module = module();
     let mut layouter = naga::proc::Layouter::default();
@@ -49,15 +53,22 @@ fn wgsl_layouts() -> HashMap<String, (u32, HashMap<String, u32>)> {
     fn flatten(
         module: &naga::Module,
         ty: naga::Handle<naga::Type>,
+        prefix: &str,
         base: u32,
         out: &mut HashMap<String, u32>,
     ) {
         if let naga::TypeInner::Struct { members, .. } = &module.types[ty].inner {
             for m in members {
+                let name = m.name.clone().unwrap_or_default();
                 if matches!(module.types[m.ty].inner, naga::TypeInner::Struct { .. }) {
-                    flatten(module, m.ty, base + m.offset, out);
+                    let inner = if name == "core" {
+                        prefix.to_string()
+                    } else {
+                        format!("{prefix}{name}.")
+                    };
+                    flatten(module, m.ty, &inner, base + m.offset, out);
                 } else {
-                    out.insert(m.name.clone().unwrap_or_default(), base + m.offset);
+                    out.insert(format!("{prefix}{name}"), base + m.offset);
                 }
             }
         }
@@ -66,7 +77,7 @@ fn wgsl_layouts() -> HashMap<String, (u32, HashMap<String, u32>)> {
     for (handle, ty) in module.types.iter() {
         if let (Some(name), naga::TypeInner::Struct { .. }) = (&ty.name, &ty.inner) {
             let mut fields = HashMap::new();
-            flatten(&module, handle, 0, &mut fields);
+            flatten(&module, handle, "", 0, &mut fields);
             out.insert(name.clone(), (layouter[handle].size, fields));
         }
     }
@@ -74,11 +85,11 @@ fn wgsl_layouts() -> HashMap<String, (u32, HashMap<String, u32>)> {
 }
 
 macro_rules! check_layout {
-    ($layouts:expr, $ty:ident { $($field:ident),* $(,)? }) => {{
+    ($layouts:expr, $ty:ident { $($($field:ident).+),* $(,)? }) => {{
         let (size, fields) = $layouts.get(stringify!($ty)).expect(concat!("WGSL has no struct ", stringify!($ty)));
         assert_eq!(*size as usize, size_of::<$ty>(), concat!("size of ", stringify!($ty)));
         let mut rust = HashMap::new();
-        $( rust.insert(stringify!($field).to_string(), offset_of!($ty, $field) as u32); )*
+        $( rust.insert(stringify!($($field).+).replace(' ', ""), offset_of!($ty, $($field).+) as u32); )*
         assert_eq!(fields, &rust, concat!("fields of ", stringify!($ty)));
     }};
 }
@@ -190,15 +201,15 @@ fn shared_structs_match_src_layout() {
             last_improvement,
             slots,
             readings,
-            obstacle_punishments,
-            target_punishments,
-            stall_punishments,
-            rewards,
-            collisions,
-            retreats,
-            path_lo,
-            path_hi,
-            first_punishment,
+            counts.obstacle_punishments,
+            counts.target_punishments,
+            counts.stall_punishments,
+            counts.rewards,
+            counts.collisions,
+            counts.retreats,
+            counts.path_lo,
+            counts.path_hi,
+            counts.first_punishment,
             w,
             pending,
             pending_d0,
@@ -214,6 +225,23 @@ fn shared_structs_match_src_layout() {
         TrialRecord {
             outcome,
             decisions,
+            counts.obstacle_punishments,
+            counts.target_punishments,
+            counts.stall_punishments,
+            counts.rewards,
+            counts.collisions,
+            counts.retreats,
+            counts.path_lo,
+            counts.path_hi,
+            final_distance,
+            counts.first_punishment,
+            memory_code,
+            _pad,
+        }
+    );
+    check_layout!(
+        l,
+        Counts {
             obstacle_punishments,
             target_punishments,
             stall_punishments,
@@ -222,10 +250,7 @@ fn shared_structs_match_src_layout() {
             retreats,
             path_lo,
             path_hi,
-            final_distance,
             first_punishment,
-            memory_code,
-            _pad,
         }
     );
     check_layout!(
@@ -276,38 +301,84 @@ fn shared_structs_match_src_layout() {
     );
 }
 
-/// A `u32` constant of the module, by name.
-fn constant(module: &naga::Module, name: &str) -> u32 {
-    let (_, c) = module
+/// Every constant of the module with its value, by name.
+fn wgsl_constants(module: &naga::Module) -> HashMap<String, i64> {
+    module
         .constants
         .iter()
-        .find(|(_, c)| c.name.as_deref() == Some(name))
-        .unwrap_or_else(|| panic!("WGSL has no constant {name}"));
-    match module.global_expressions[c.init] {
-        naga::Expression::Literal(naga::Literal::U32(v)) => v,
-        ref other => panic!("{name} is not a u32 literal: {other:?}"),
+        .map(|(_, c)| {
+            let name = c.name.clone().unwrap_or_default();
+            let value = match module.global_expressions[c.init] {
+                naga::Expression::Literal(naga::Literal::U32(v)) => v as i64,
+                naga::Expression::Literal(naga::Literal::I32(v)) => v as i64,
+                ref other => panic!("WGSL constant {name} is not an integer literal: {other:?}"),
+            };
+            (name, value)
+        })
+        .collect()
+}
+
+#[test]
+fn every_constant_has_the_value_src_layout_declares() {
+    let wgsl = wgsl_constants(&module());
+    let rust: HashMap<&str, i64> = SHADER_CONSTANTS.iter().copied().collect();
+    assert_eq!(
+        rust.len(),
+        SHADER_CONSTANTS.len(),
+        "a name twice in SHADER_CONSTANTS"
+    );
+    for (name, value) in &wgsl {
+        match rust.get(name.as_str()) {
+            None => {
+                panic!("WGSL constant {name} is not declared in src/layout.rs SHADER_CONSTANTS")
+            }
+            Some(v) => assert_eq!(value, v, "WGSL constant {name}: {value}, the host's {v}"),
+        }
+    }
+    for name in rust.keys() {
+        assert!(
+            wgsl.contains_key(*name),
+            "{name} of SHADER_CONSTANTS is not in the WGSL"
+        );
     }
 }
 
 #[test]
-fn the_sizes_the_shaders_assume_are_the_hosts() {
-    let m = module();
+fn every_binding_has_the_group_index_and_kind_src_layout_declares() {
+    let module = module();
+    let mut seen = 0;
+    for (_, var) in module.global_variables.iter() {
+        let Some(binding) = &var.binding else {
+            continue;
+        };
+        let name = var.name.clone().unwrap_or_default();
+        let index = BINDINGS
+            .iter()
+            .position(|b| b.name == name)
+            .unwrap_or_else(|| panic!("WGSL binding {name} is not in src/layout.rs BINDINGS"));
+        assert_eq!(binding.group, 0, "group of binding {name}");
+        assert_eq!(binding.binding as usize, index, "index of binding {name}");
+        let kind = match var.space {
+            naga::AddressSpace::Uniform => BindingKind::Uniform,
+            naga::AddressSpace::Storage { access }
+                if access.contains(naga::StorageAccess::STORE) =>
+            {
+                BindingKind::ReadWrite
+            }
+            naga::AddressSpace::Storage { .. } => BindingKind::ReadOnly,
+            other => panic!("binding {name} is in address space {other:?}"),
+        };
+        assert_eq!(kind, BINDINGS[index].kind, "kind of binding {name}");
+        seen += 1;
+    }
     assert_eq!(
-        constant(&m, "MAX_OBSTACLES") as usize,
-        amnav::layout::MAX_OBSTACLES
+        seen,
+        BINDINGS.len(),
+        "every binding of BINDINGS is in the WGSL"
     );
-    assert_eq!(
-        constant(&m, "MAX_WORLD_EDGES") as usize,
-        amnav::layout::MAX_WORLD_EDGES
-    );
-    assert_eq!(
-        constant(&m, "TABLE_VEC4S") as usize,
-        amnav::gpu::TABLE_VEC4S
-    );
-    assert_eq!(constant(&m, "LOG_MOVES"), amnav::layout::LOG_MOVES);
-    // The obstacle sets are two words.
-    assert_eq!(
-        constant(&m, "SET_WORDS") as usize * 32,
-        amnav::layout::MAX_OBSTACLES
-    );
+}
+
+#[test]
+fn the_obstacle_sets_hold_every_obstacle() {
+    assert!(crate::layout::SET_WORDS as usize * 32 >= crate::layout::MAX_OBSTACLES);
 }

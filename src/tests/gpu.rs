@@ -3,11 +3,12 @@
 //! chunks and short dispatches. Without an adapter these tests say they were skipped; with
 //! AMNAV_REQUIRE_GPU=1 (as in CI) they fail instead.
 
-use amnav::batch::{run_cpu, Batch, Job};
-use amnav::gpu::{Gpu, Split};
-use amnav::model::params::{Init, MemoryRule, Params, Preset, Reveal, Tie};
-use amnav::model::world::{embedded, EMBEDDED_WORLDS};
-use amnav::progress::Progress;
+use super::{run_cpu, run_gpu, Setup};
+use crate::batch::{Batch, Job};
+use crate::gpu::Gpu;
+use crate::model::params::{Init, MemoryRule, Params, Preset, Reveal, Tie};
+use crate::model::world::{embedded, EMBEDDED_WORLDS};
+use crate::progress::Progress;
 use proptest::prelude::*;
 use std::sync::OnceLock;
 
@@ -27,13 +28,11 @@ fn gpu() -> Option<&'static Gpu> {
 }
 
 /// Runs `batch` on both paths and asserts identical records, traces and heat maps.
-fn agree(batch: &Batch, trace: &[usize], split: Split) {
+fn agree(batch: &Batch, trace: &[usize], split: Setup) {
     let Some(gpu) = gpu() else { return };
     let compiled = batch.compile().unwrap();
     let cpu = run_cpu(&compiled, trace, &Progress::silent(), split);
-    let (out, _) = gpu
-        .run_split(&compiled, trace, &Progress::silent(), split)
-        .unwrap();
+    let out = run_gpu(gpu, &compiled, trace, split).unwrap();
     for (i, (a, b)) in cpu
         .records
         .chunks(cpu.stride)
@@ -52,7 +51,7 @@ fn agree(batch: &Batch, trace: &[usize], split: Split) {
     assert!(cpu.heat == out.heat, "the heat maps differ");
     if let Some((h, contact)) = split.heat {
         let sum = |c: &[u32]| c.iter().map(|&c| c as u64).sum::<u64>();
-        let moves = |r: &amnav::layout::TrialRecord| (r.decisions - r.collisions) as u64;
+        let moves = |r: &crate::layout::TrialRecord| (r.decisions - r.counts.collisions) as u64;
         assert_eq!(
             sum(&cpu.heat[..h.len()]),
             cpu.records.iter().map(moves).sum::<u64>(),
@@ -82,12 +81,12 @@ fn a_schedule_of_settings_agrees() {
     // Trials 1-2 at the defaults, trial 3 with a longer retreat, trial 4 with a shorter one:
     // each run goes on from the states the one before ended with, on both paths.
     let Some(gpu) = gpu() else { return };
-    let keep = Split {
+    let keep = Setup {
         keep_states: true,
-        ..Split::default()
+        ..Setup::default()
     };
-    let mut cpu_states: Option<Vec<amnav::layout::State>> = None;
-    let mut gpu_states: Option<Vec<amnav::layout::State>> = None;
+    let mut cpu_states: Option<Vec<crate::layout::State>> = None;
+    let mut gpu_states: Option<Vec<crate::layout::State>> = None;
     for (trials, retreat) in [(2, 0.2), (3, 0.4), (4, 0.1)] {
         let params = Params {
             trials,
@@ -104,9 +103,7 @@ fn a_schedule_of_settings_agrees() {
         if let Some(s) = &gpu_states {
             compiled.resume(s);
         }
-        let (out, _) = gpu
-            .run_split(&compiled, &[0, 30], &Progress::silent(), keep)
-            .unwrap();
+        let out = run_gpu(gpu, &compiled, &[0, 30], keep).unwrap();
         assert_eq!(cpu.records, out.records, "{trials} trials");
         assert_eq!(cpu.traces, out.traces, "{trials} trials");
         assert!(
@@ -136,15 +133,15 @@ fn heat_maps_agree() {
         };
         let batch = batch_of(&[world], vec![params], 40);
         let header = batch.worlds[0].header;
-        let heat = amnav::cpu::heat::HeatSpec::new(&header, 300, 2);
-        let contact = amnav::cpu::heat::ContactSpec::new(&header, 3, 9, 300);
+        let heat = crate::batch::HeatSpec::new(&header, 300, 2);
+        let contact = crate::batch::ContactSpec::new(&header, 3, 9, 300);
         agree(
             &batch,
             &[],
-            Split {
+            Setup {
                 max_chunk: Some(25),
                 heat: Some((heat, Some(contact))),
-                ..Split::default()
+                ..Setup::default()
             },
         );
     }
@@ -169,7 +166,7 @@ fn every_world_and_preset_agrees() {
             ..Params::preset(p)
         })
         .collect();
-    agree(&batch_of(&names, params, 6), &[0, 9, 20], Split::default());
+    agree(&batch_of(&names, params, 6), &[0, 9, 20], Setup::default());
 }
 
 #[test]
@@ -185,7 +182,7 @@ fn several_chunks_and_short_dispatches_agree() {
         }],
         5,
     );
-    batch.worlds.push(amnav::bench::generated_world(48));
+    batch.worlds.push(crate::bench::generated_world(48));
     batch.params.push(Params {
         rays: 15,
         cone: 90.0,
@@ -205,13 +202,13 @@ fn several_chunks_and_short_dispatches_agree() {
     agree(
         &batch,
         &[1, 17],
-        Split {
+        Setup {
             max_chunk: Some(7),
             steps_per_dispatch: Some(40),
-            ..Split::default()
+            ..Setup::default()
         },
     );
-    agree(&batch, &[], Split::default());
+    agree(&batch, &[], Setup::default());
 }
 
 fn arbitrary_params() -> impl Strategy<Value = Params> {
@@ -311,7 +308,7 @@ proptest! {
                 }
             }
         }
-        agree(&Batch { worlds, params, jobs }, &[0, 5], Split::default());
+        agree(&Batch { worlds, params, jobs }, &[0, 5], Setup::default());
     }
 }
 
@@ -320,7 +317,7 @@ proptest! {
 /// they differ) go under `out/golden/`. `AMNAV_BLESS=1` rewrites the golden picture.
 #[test]
 fn the_heat_map_matches_its_golden_picture() {
-    use amnav::cpu::heat::HeatSpec;
+    use crate::batch::HeatSpec;
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let golden = root.join("tests/golden/heatmap_sparse6.png");
     let params = Params {
@@ -338,27 +335,25 @@ fn the_heat_map_matches_its_golden_picture() {
             &compiled,
             &[],
             &Progress::silent(),
-            Split {
+            Setup {
                 heat: Some((spec, None)),
-                ..Split::default()
+                ..Setup::default()
             },
         )
         .heat,
     )];
     if let Some(gpu) = gpu() {
-        let split = Split {
+        let split = Setup {
             heat: Some((spec, None)),
-            ..Split::default()
+            ..Setup::default()
         };
-        let (out, _) = gpu
-            .run_split(&compiled, &[], &Progress::silent(), split)
-            .unwrap();
+        let out = run_gpu(gpu, &compiled, &[], split).unwrap();
         runs.push(("gpu", out.heat));
     }
     let out = root.join("out/golden");
     for (name, counts) in runs {
         let actual = out.join(format!("heatmap_sparse6_{name}.png"));
-        amnav::render::heat::heatmap(&actual, world, &spec, &counts, 500).unwrap();
+        crate::render::heat::heatmap(&actual, world, &spec, &counts, 500).unwrap();
         let bytes = std::fs::read(&actual).unwrap();
         if std::env::var("AMNAV_BLESS").as_deref() == Ok("1") && name == "cpu" {
             std::fs::create_dir_all(golden.parent().unwrap()).unwrap();

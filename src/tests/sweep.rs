@@ -2,10 +2,10 @@
 //! folder: a resumed run, and merged shards, write the bytes of an uninterrupted run; a changed
 //! definition is refused.
 
-use amnav::backend::BackendChoice;
-use amnav::report::wilson;
-use amnav::sweep::grid::{expand, parse_axis};
-use amnav::sweep::{merge, run, Definition, Options, Overrides, Plan, Shard};
+use crate::backend::BackendChoice;
+use crate::report::wilson;
+use crate::sweep::grid::{expand, parse_axis};
+use crate::sweep::{merge, run, Definition, Options, Overrides, Plan, Shard};
 use std::path::{Path, PathBuf};
 
 fn values(text: &str) -> Vec<String> {

@@ -1,0 +1,127 @@
+//! The CPU path as an [`Engine`]: every instance of a batch on the rayon pool, each stepped to
+//! the end of its last trial by [`advance`] (the twins of the shader's stages are in `cpu/`).
+
+use crate::batch::{Compiled, Engine, EngineInfo, Outcome, RunOptions};
+use crate::cpu::heat::Heat;
+use crate::cpu::trial::{advance, build_memory};
+use crate::error::{Error, Result};
+use crate::layout::{State, TraceEntry, TrialRecord};
+use bytemuck::Zeroable;
+use rayon::prelude::*;
+use std::sync::atomic::AtomicU32;
+
+/// The CPU path, on the global rayon pool ([`set_threads`] sizes it).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Cpu;
+
+/// Sizes the CPU path's thread pool, once per process.
+pub fn set_threads(threads: Option<usize>) -> Result<()> {
+    if let Some(threads) = threads {
+        let bad = |reason: String| Error::Flag {
+            flag: "--threads".into(),
+            reason,
+        };
+        if threads == 0 {
+            return Err(bad("must be at least 1".into()));
+        }
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build_global()
+            .map_err(|e| bad(format!("cannot start the thread pool: {e}")))?;
+    }
+    Ok(())
+}
+
+impl Engine for Cpu {
+    fn name(&self) -> &'static str {
+        "cpu"
+    }
+
+    fn describe(&self) -> String {
+        format!("CPU, {} threads", rayon::current_num_threads())
+    }
+
+    fn info(&self) -> EngineInfo {
+        EngineInfo::Cpu {
+            threads: rayon::current_num_threads(),
+        }
+    }
+
+    fn chunk_instances(&self, _stride: usize) -> Option<usize> {
+        None
+    }
+
+    fn run(&self, compiled: &Compiled, options: &RunOptions) -> Result<Outcome> {
+        Ok(run(compiled, options))
+    }
+}
+
+/// Runs every instance to the end of its last trial, tracing, counting and keeping what
+/// `options` asks for.
+fn run(compiled: &Compiled, options: &RunOptions) -> Outcome {
+    let start = std::time::Instant::now();
+    let progress = options.progress();
+    let cells = options.heat.map_or(0, |g| g.len());
+    let counts: Vec<AtomicU32> = (0..cells).map(|_| AtomicU32::new(0)).collect();
+    let grid = options.heat.map(|g| Heat {
+        spec: g.heat,
+        contact: g.contact,
+        counts: &counts,
+    });
+    let bindings = compiled.bindings();
+    let stride = compiled.stride;
+    let n = compiled.instances.len();
+    let mut records = vec![TrialRecord::default(); n * stride];
+    let kept = if options.keep_states { n } else { 0 };
+    let mut states = vec![State::zeroed(); kept];
+    let traces: Vec<(usize, Vec<TraceEntry>)> = compiled
+        .instances
+        .par_iter()
+        .zip(records.par_chunks_mut(stride))
+        .zip(
+            states
+                .par_iter_mut()
+                .map(Some)
+                .chain(rayon::iter::repeat_n((), n - kept).map(|_| None)),
+        )
+        .enumerate()
+        .filter_map(|(i, ((instance, recs), kept))| {
+            let scene = bindings.scene(instance);
+            let mut state = match compiled.resume.get(i) {
+                Some(s) => *s,
+                None => {
+                    let mut s = State::zeroed();
+                    build_memory(&scene, instance, &mut s);
+                    s
+                }
+            };
+            let mut entries = options.trace.contains(&i).then(Vec::new);
+            advance(
+                &scene,
+                instance,
+                &mut state,
+                u32::MAX,
+                recs,
+                entries.as_mut(),
+                grid.as_ref(),
+            );
+            let decisions: u64 = recs.iter().map(|r| r.decisions as u64).sum();
+            progress.advance(1, decisions);
+            if let Some(kept) = kept {
+                *kept = state;
+            }
+            entries.map(|e| (i, e))
+        })
+        .collect();
+    let decisions = records.iter().map(|r| r.decisions as u64).sum();
+    Outcome {
+        records,
+        stride,
+        traces: traces.into_iter().collect(),
+        states,
+        decisions,
+        seconds: start.elapsed().as_secs_f64(),
+        heat: counts.into_iter().map(AtomicU32::into_inner).collect(),
+        gpu: None,
+    }
+}

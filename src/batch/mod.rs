@@ -1,0 +1,301 @@
+//! Batches: a list of instances (world, parameters, seed), compiled to the flat arrays both
+//! backends read, and the contract every backend keeps: [`Engine::run`] takes a [`Compiled`]
+//! batch and its [`RunOptions`] and gives back an [`Outcome`]. Each instance is a pure function
+//! of its own inputs, so the records do not depend on the backend, the thread count, the batch
+//! or the order.
+
+pub use crate::cpu::heat::{ContactSpec, HeatSpec};
+
+use crate::error::Result;
+use crate::fixed::Tables;
+use crate::layout::STATE_DONE;
+use crate::layout::{
+    Edge, FixedParams, Instance, Obstacle, State, TraceEntry, TrialRecord, WorldHeader,
+};
+use crate::model::params::Params;
+use crate::model::world::World;
+use crate::progress::Progress;
+use std::collections::HashMap;
+
+/// One instance of a batch, by index into the batch's worlds and parameter sets.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Job {
+    /// Index of the instance's world in the batch.
+    pub world: usize,
+    /// Index of its parameter set.
+    pub params: usize,
+    /// The seed of its random streams.
+    pub seed: u32,
+}
+
+/// What to run.
+#[derive(Clone, Debug, Default)]
+pub struct Batch {
+    /// The worlds the jobs index.
+    pub worlds: Vec<World>,
+    /// Index of its parameter set.
+    pub params: Vec<Params>,
+    /// The instances, in order.
+    pub jobs: Vec<Job>,
+}
+
+/// A batch in the form the kernels read.
+#[derive(Clone, Debug)]
+pub struct Compiled {
+    pub(crate) worlds: Vec<WorldHeader>,
+    pub(crate) obstacles: Vec<Obstacle>,
+    pub(crate) edges: Vec<Edge>,
+    pub(crate) params: Vec<FixedParams>,
+    pub(crate) instances: Vec<Instance>,
+    pub(crate) tables: Tables,
+    /// Records per instance: the most trials of any parameter set.
+    pub stride: usize,
+    /// Where each instance starts, when it goes on from an earlier run ([`Compiled::resume`]);
+    /// empty for a fresh start.
+    pub(crate) resume: Vec<State>,
+}
+
+impl Compiled {
+    /// What the CPU twins read of the batch: the arrays the GPU binds.
+    pub(crate) fn bindings(&self) -> crate::cpu::Bindings<'_> {
+        crate::cpu::Bindings {
+            worlds: &self.worlds,
+            obstacles: &self.obstacles,
+            edges: &self.edges,
+            params: &self.params,
+            tables: &self.tables,
+        }
+    }
+
+    /// Makes each instance go on from the state an earlier run ended with ([`RunOptions::keep_states`])
+    /// rather than from scratch: its memory carries over, and its next trial is the one after
+    /// the last it ran, with the random stream of that trial. Raising `trials` in the parameter
+    /// sets, or changing them between runs, gives a schedule of settings over the trials.
+    pub fn resume(&mut self, states: &[State]) {
+        assert_eq!(states.len(), self.instances.len(), "one state per instance");
+        self.resume = states
+            .iter()
+            .map(|s| State {
+                flags: s.flags & !STATE_DONE,
+                ..*s
+            })
+            .collect();
+    }
+}
+
+/// What a run gives back.
+#[derive(Clone, Debug)]
+pub struct Outcome {
+    /// `stride` records per instance, in instance order; those past an instance's trials are 0.
+    pub records: Vec<TrialRecord>,
+    /// Records per instance: the most trials of any parameter set.
+    pub stride: usize,
+    /// The traced instances' decisions, by instance index.
+    pub traces: HashMap<usize, Vec<TraceEntry>>,
+    /// Each instance's final state, when the run kept it ([`RunOptions::keep_states`]).
+    pub states: Vec<State>,
+    /// Decisions made, over all instances and trials.
+    pub decisions: u64,
+    /// Seconds spent stepping.
+    pub seconds: f64,
+    /// The heat map's counts, then the contact sheet's, when the run counted them
+    /// ([`HeatSpec::index`] and [`ContactSpec::index`] order).
+    pub heat: Vec<u32>,
+    /// How the GPU split the run, when a GPU ran it.
+    pub gpu: Option<GpuStats>,
+}
+
+/// What a GPU run did beyond its outcome: how it was split and where the time went.
+#[derive(Clone, Debug, Default)]
+pub struct GpuStats {
+    /// Chunks the batch was split into (each a set of buffers and a dispatch loop).
+    pub chunks: usize,
+    /// Dispatches of the stepping entry point, over all chunks.
+    pub dispatches: usize,
+    /// The most decisions one dispatch advanced an instance by.
+    pub steps_per_dispatch: u32,
+    /// Seconds to build (and compile) the batch's pipelines; 0 when they were built already.
+    pub pipeline_seconds: f64,
+    /// Seconds to create buffers and upload, over all chunks.
+    pub upload_seconds: f64,
+}
+
+/// The heat map and, optionally, the contact sheet a run counts into.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct HeatGrids {
+    /// The heat map: one panel per trial.
+    pub heat: HeatSpec,
+    /// The contact sheet: a tile per seed.
+    pub contact: Option<ContactSpec>,
+}
+
+impl HeatGrids {
+    /// Counts in both grids together, the heat map's first.
+    pub fn len(&self) -> usize {
+        self.heat.len() + self.contact.map_or(0, |c| c.len())
+    }
+
+    /// Whether the grids hold no pixel.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// What a run keeps and counts beyond its records, the same on every backend.
+#[derive(Clone, Default)]
+pub struct RunOptions {
+    /// The instances whose every decision is traced.
+    pub trace: Vec<usize>,
+    /// Keep every instance's final state (to compare, or to resume from).
+    pub keep_states: bool,
+    /// Count the heat map (and contact sheet) while stepping; a batch of one world, one panel
+    /// per trial.
+    pub heat: Option<HeatGrids>,
+    /// Where progress goes; silent when `None`.
+    pub progress: Option<std::sync::Arc<Progress>>,
+}
+
+impl RunOptions {
+    /// The progress reporter, or a silent one.
+    pub fn progress(&self) -> std::sync::Arc<Progress> {
+        self.progress
+            .clone()
+            .unwrap_or_else(|| std::sync::Arc::new(Progress::silent()))
+    }
+}
+
+impl EngineInfo {
+    /// As JSON, for the summary and the manifest.
+    pub fn json(&self) -> serde_json::Value {
+        serde_json::to_value(self).unwrap_or(serde_json::Value::Null)
+    }
+}
+
+/// A backend: something that runs a compiled batch. The CPU path and the GPU path are the two,
+/// and their outcomes are identical bit for bit.
+pub trait Engine: Send + Sync {
+    /// `cpu` or `gpu`.
+    fn name(&self) -> &'static str;
+    /// One line: the backend and its adapter or threads.
+    fn describe(&self) -> String;
+    /// What summary files record about the backend.
+    fn info(&self) -> EngineInfo;
+    /// The most instances of `stride` records one pass over the backend holds, when it has a
+    /// limit (the GPU's buffers); `None` for no limit.
+    fn chunk_instances(&self, stride: usize) -> Option<usize>;
+    /// Runs every instance of `compiled` to the end of its last trial.
+    fn run(&self, compiled: &Compiled, options: &RunOptions) -> Result<Outcome>;
+}
+
+/// What a summary records about the backend that ran it.
+#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(tag = "name", rename_all = "lowercase", deny_unknown_fields)]
+pub enum EngineInfo {
+    /// The CPU path.
+    Cpu {
+        /// Worker threads.
+        threads: usize,
+    },
+    /// The GPU path, on an adapter.
+    Gpu {
+        /// The adapter's name (`llvmpipe (LLVM 15.0.6, 256 bits)` for lavapipe).
+        adapter: String,
+        /// Its driver.
+        driver: String,
+        /// The driver's version text.
+        driver_info: String,
+        /// The graphics API wgpu reached it through (`Vulkan`, `Gl`, ...).
+        api: String,
+        /// `DiscreteGpu`, `Cpu`, ...
+        device_type: String,
+    },
+}
+
+impl Batch {
+    /// The same world and parameters for seeds `seeds`.
+    pub fn seeds(world: World, params: Params, seeds: impl IntoIterator<Item = u32>) -> Batch {
+        Batch {
+            worlds: vec![world],
+            params: vec![params],
+            jobs: seeds
+                .into_iter()
+                .map(|seed| Job {
+                    world: 0,
+                    params: 0,
+                    seed,
+                })
+                .collect(),
+        }
+    }
+
+    /// Every world with every parameter set, for seeds 0..seeds: world-major, then parameters.
+    pub fn grid(worlds: Vec<World>, params: Vec<Params>, seeds: u32) -> Batch {
+        let mut jobs = Vec::new();
+        for world in 0..worlds.len() {
+            for p in 0..params.len() {
+                jobs.extend((0..seeds).map(|seed| Job {
+                    world,
+                    params: p,
+                    seed,
+                }));
+            }
+        }
+        Batch {
+            worlds,
+            params,
+            jobs,
+        }
+    }
+
+    /// Validates every parameter set against the rules and every start against its robot,
+    /// then lays the batch out as flat arrays.
+    pub fn compile(&self) -> Result<Compiled> {
+        for p in &self.params {
+            p.validate()?;
+        }
+        let mut checked = std::collections::HashSet::new();
+        for job in &self.jobs {
+            if checked.insert((job.world, job.params)) {
+                self.worlds[job.world].check_start(self.params[job.params].radius)?;
+            }
+        }
+        let mut worlds = Vec::new();
+        let mut obstacles = Vec::new();
+        let mut edges = Vec::new();
+        for w in &self.worlds {
+            let mut header = w.header;
+            header.first_obstacle = obstacles.len() as u32;
+            let edge_base = edges.len() as u32;
+            obstacles.extend(w.obstacles.iter().map(|o| Obstacle {
+                first_edge: o.first_edge + edge_base,
+                ..*o
+            }));
+            edges.extend_from_slice(&w.edges);
+            worlds.push(header);
+        }
+        Ok(Compiled {
+            worlds,
+            obstacles,
+            edges,
+            params: self.params.iter().map(Params::to_fixed).collect(),
+            instances: self
+                .jobs
+                .iter()
+                .map(|j| Instance {
+                    seed: j.seed,
+                    world: j.world as u32,
+                    params: j.params as u32,
+                    trace_slot: crate::layout::NO_TRACE,
+                })
+                .collect(),
+            tables: Tables::build(),
+            stride: self
+                .params
+                .iter()
+                .map(|p| p.trials as usize)
+                .max()
+                .unwrap_or(1),
+            resume: Vec::new(),
+        })
+    }
+}

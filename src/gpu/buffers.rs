@@ -1,0 +1,255 @@
+//! The buffers of a run: those all chunks share (parameters, tables, the heat map), and each
+//! chunk's own (its world, instances, states, records, traces, status, dispatch settings),
+//! bound by the names of [`BINDINGS`].
+
+use super::plan::{ChunkPlan, Plan};
+use super::{gpu_err, Gpu};
+use crate::batch::Compiled;
+use crate::error::Result;
+use crate::layout::{
+    binding_index, BindingKind, Dispatch, Edge, Instance, Obstacle, State, TraceEntry, TrialRecord,
+    WorldHeader, BINDINGS, MAX_OBSTACLES, MAX_WORLD_EDGES, TABLE_VEC4S,
+};
+use bytemuck::{Pod, Zeroable};
+use wgpu::util::DeviceExt;
+
+/// Usage flags for a buffer bound as `name`: what its kind needs, and `extra`.
+fn usage(name: &str, extra: wgpu::BufferUsages) -> wgpu::BufferUsages {
+    let kind = BINDINGS.iter().find(|b| b.name == name).map(|b| b.kind);
+    let bound = match kind {
+        Some(BindingKind::Uniform) => wgpu::BufferUsages::UNIFORM,
+        Some(_) => wgpu::BufferUsages::STORAGE,
+        None => wgpu::BufferUsages::empty(),
+    };
+    bound | extra
+}
+
+impl Gpu {
+    /// A buffer bound as `name`, holding `data` (one zeroed element when empty: a binding may
+    /// not be empty).
+    fn filled<T: Pod>(&self, name: &str, data: &[T], extra: wgpu::BufferUsages) -> wgpu::Buffer {
+        let one = [T::zeroed()];
+        let data = if data.is_empty() { &one[..] } else { data };
+        self.device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(name),
+                contents: bytemuck::cast_slice(data),
+                usage: usage(name, extra),
+            })
+    }
+
+    /// A zeroed buffer of `size` bytes (at least 16).
+    pub(super) fn zeroed(&self, label: &str, size: u64, usage: wgpu::BufferUsages) -> wgpu::Buffer {
+        self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size: size.max(16),
+            usage,
+            mapped_at_creation: false,
+        })
+    }
+}
+
+/// What every chunk of a run binds alike.
+pub(super) struct Shared {
+    pub params: wgpu::Buffer,
+    pub tables: wgpu::Buffer,
+    /// The heat map's counts, then the contact sheet's, over the whole run.
+    pub heat: wgpu::Buffer,
+    /// Counts the heat buffer holds (0 when the run counts none).
+    pub heat_cells: usize,
+}
+
+impl Shared {
+    pub fn new(gpu: &Gpu, compiled: &Compiled, plan: &Plan) -> Shared {
+        let mut table_words: Vec<u32> = compiled.tables.sin.iter().map(|&v| v as u32).collect();
+        table_words.extend_from_slice(&compiled.tables.atan);
+        table_words.resize(TABLE_VEC4S * 4, 0);
+        let heat_cells = plan.heat.map_or(0, |g| g.len());
+        let none = wgpu::BufferUsages::empty();
+        Shared {
+            params: gpu.filled("params", &compiled.params, none),
+            tables: gpu.filled("tables", &table_words, none),
+            heat: gpu.zeroed(
+                "heat",
+                heat_cells as u64 * 4,
+                usage("heat", wgpu::BufferUsages::COPY_SRC),
+            ),
+            heat_cells,
+        }
+    }
+}
+
+/// One chunk's buffers and their bind group.
+pub(super) struct Chunk {
+    pub count: usize,
+    /// The traced instances of the chunk, by batch index, in the order of their trace slots.
+    pub slots: Vec<usize>,
+    pub states: wgpu::Buffer,
+    pub records: wgpu::Buffer,
+    pub traces: wgpu::Buffer,
+    pub status: wgpu::Buffer,
+    pub status_read: wgpu::Buffer,
+    pub bind_group: wgpu::BindGroup,
+}
+
+/// One world as the shaders bind it: its header, and its obstacles and edges numbered from 0
+/// and padded to the uniform arrays' fixed sizes.
+fn world_uniforms(compiled: &Compiled, world: u32) -> (WorldHeader, Vec<Obstacle>, Vec<Edge>) {
+    let mut header = compiled.worlds[world as usize];
+    let first = header.first_obstacle as usize;
+    let mut obstacles = compiled.obstacles[first..first + header.obstacle_count as usize].to_vec();
+    let mut edges = Vec::new();
+    for o in &mut obstacles {
+        let from = o.first_edge as usize;
+        o.first_edge = edges.len() as u32;
+        edges.extend_from_slice(&compiled.edges[from..from + o.edge_count as usize]);
+    }
+    header.first_obstacle = 0;
+    obstacles.resize(MAX_OBSTACLES, Obstacle::zeroed());
+    edges.resize(MAX_WORLD_EDGES, Edge::zeroed());
+    (header, obstacles, edges)
+}
+
+/// The dispatch settings of a chunk of `count` instances.
+fn dispatch_settings(plan: &Plan, count: usize, stride: usize) -> Dispatch {
+    let mut d = Dispatch {
+        count: count as u32,
+        budget: plan.steps,
+        stride: stride as u32,
+        trace_capacity: plan.trace_capacity as u32,
+        // An empty grid of one pixel when the run counts none: the shader never reads it.
+        heat_width: 1,
+        heat_height: 1,
+        contact_columns: 1,
+        contact_tile_width: 1,
+        contact_tile_height: 1,
+        ..Dispatch::zeroed()
+    };
+    if let Some(grids) = plan.heat {
+        let h = grids.heat;
+        (d.heat_width, d.heat_height, d.heat_sx, d.heat_sy) = (h.width, h.height, h.sx, h.sy);
+        d.contact_offset = h.len() as u32;
+        if let Some(c) = grids.contact {
+            (d.contact_first_seed, d.contact_count, d.contact_columns) =
+                (c.first_seed, c.count, c.columns);
+            let t = c.tile;
+            (
+                d.contact_tile_width,
+                d.contact_tile_height,
+                d.contact_sx,
+                d.contact_sy,
+            ) = (t.width, t.height, t.sx, t.sy);
+        }
+    }
+    d
+}
+
+/// The chunk's instances, each traced one with its trace slot, and the traced instances by
+/// batch index in slot order.
+fn trace_slots(compiled: &Compiled, plan: &Plan, chunk: &ChunkPlan) -> (Vec<Instance>, Vec<usize>) {
+    let mut instances: Vec<Instance> = chunk
+        .members
+        .iter()
+        .map(|&i| compiled.instances[i])
+        .collect();
+    let mut slots = Vec::new();
+    for (k, &i) in chunk.members.iter().enumerate() {
+        if plan.traced.binary_search(&i).is_ok() {
+            instances[k].trace_slot = slots.len() as u32;
+            slots.push(i);
+        }
+    }
+    (instances, slots)
+}
+
+impl Chunk {
+    pub fn new(
+        gpu: &Gpu,
+        compiled: &Compiled,
+        plan: &Plan,
+        chunk: &ChunkPlan,
+        shared: &Shared,
+    ) -> Result<Chunk> {
+        use wgpu::BufferUsages as U;
+        let count = chunk.members.len();
+        let stride = compiled.stride;
+        let (header, obstacles, edges) = world_uniforms(compiled, chunk.world);
+        let (instances, slots) = trace_slots(compiled, plan, chunk);
+        let state_size = (count * std::mem::size_of::<State>()) as u64;
+        let states = if compiled.resume.is_empty() {
+            gpu.zeroed("states", state_size, usage("states", U::COPY_SRC))
+        } else {
+            let from: Vec<State> = chunk.members.iter().map(|&i| compiled.resume[i]).collect();
+            gpu.filled("states", &from, U::COPY_SRC)
+        };
+        let record_size = (count * stride * std::mem::size_of::<TrialRecord>()) as u64;
+        let entry = std::mem::size_of::<TraceEntry>() as u64;
+        let trace_size = (slots.len() as u64 * plan.trace_capacity).max(1) * entry;
+        let none = U::empty();
+        let world = gpu.filled("WH", &[header], none);
+        let obstacles = gpu.filled("obstacles", &obstacles, none);
+        let edges = gpu.filled("edges", &edges, none);
+        let instances = gpu.filled("instances", &instances, none);
+        let dispatch = gpu.filled("dispatch", &[dispatch_settings(plan, count, stride)], none);
+        let records = gpu.zeroed("records", record_size, usage("records", U::COPY_SRC));
+        let traces = gpu.zeroed("traces", trace_size, usage("traces", U::COPY_SRC));
+        let status = gpu.zeroed("status", 16, usage("status", U::COPY_SRC | U::COPY_DST));
+        let bound = [
+            ("WH", &world),
+            ("obstacles", &obstacles),
+            ("edges", &edges),
+            ("params", &shared.params),
+            ("tables", &shared.tables),
+            ("instances", &instances),
+            ("states", &states),
+            ("records", &records),
+            ("traces", &traces),
+            ("status", &status),
+            ("dispatch", &dispatch),
+            ("heat", &shared.heat),
+        ];
+        let bind_group = bind(gpu, &bound, count)?;
+        Ok(Chunk {
+            count,
+            slots,
+            states,
+            records,
+            traces,
+            status,
+            status_read: gpu.zeroed("status read", 16, U::MAP_READ | U::COPY_DST),
+            bind_group,
+        })
+    }
+}
+
+/// The bind group of `bound`, each buffer at the index [`BINDINGS`] gives its name.
+fn bind(gpu: &Gpu, bound: &[(&str, &wgpu::Buffer)], count: usize) -> Result<wgpu::BindGroup> {
+    let entries = bound
+        .iter()
+        .map(|&(name, buffer)| {
+            let binding = binding_index(name)
+                .ok_or_else(|| crate::error::Error::Gpu(format!("no binding is named `{name}`")))?;
+            Ok(wgpu::BindGroupEntry {
+                binding,
+                resource: buffer.as_entire_binding(),
+            })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let scope = gpu.device.push_error_scope(wgpu::ErrorFilter::Validation);
+    let oom = gpu.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+    let bind_group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("advance"),
+        layout: &gpu.layout,
+        entries: &entries,
+    });
+    if let Some(e) = pollster::block_on(oom.pop()) {
+        return Err(gpu_err(
+            &format!("a chunk of {count} instances does not fit in memory"),
+            e,
+        ));
+    }
+    if let Some(e) = pollster::block_on(scope.pop()) {
+        return Err(gpu_err("binding the buffers", e));
+    }
+    Ok(bind_group)
+}

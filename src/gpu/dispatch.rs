@@ -1,0 +1,55 @@
+//! Stepping one chunk: the `init` entry point once for a fresh start, then `advance` until the
+//! status buffer counts no unfinished instance. Each dispatch advances every unfinished
+//! instance by at most the plan's steps, which keeps every invocation under lavapipe's loop cap.
+
+use super::buffers::Chunk;
+use super::{budget, Gpu, Pipelines};
+use crate::error::Result;
+use crate::layout::Status;
+use crate::progress::Progress;
+use bytemuck::Zeroable;
+
+impl Gpu {
+    /// Records one dispatch of `pipeline` over the chunk.
+    fn encode(&self, pipeline: &wgpu::ComputePipeline, chunk: &Chunk) -> wgpu::CommandEncoder {
+        let mut encoder = self.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = encoder.begin_compute_pass(&Default::default());
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(0, &chunk.bind_group, &[]);
+            pass.dispatch_workgroups((chunk.count as u32).div_ceil(budget::WORKGROUP_SIZE), 1, 1);
+        }
+        encoder
+    }
+}
+
+/// Steps every instance of the chunk to the end of its last trial; the dispatches it took.
+pub(super) fn step_to_end(
+    gpu: &Gpu,
+    pipelines: &Pipelines,
+    chunk: &Chunk,
+    fresh: bool,
+    progress: &Progress,
+) -> Result<usize> {
+    if fresh {
+        let encoder = gpu.encode(&pipelines.init, chunk);
+        gpu.queue.submit([encoder.finish()]);
+    }
+    let mut dispatches = 0;
+    let mut done_before = 0usize;
+    loop {
+        gpu.queue
+            .write_buffer(&chunk.status, 0, bytemuck::bytes_of(&Status::zeroed()));
+        let mut encoder = gpu.encode(&pipelines.advance, chunk);
+        encoder.copy_buffer_to_buffer(&chunk.status, 0, &chunk.status_read, 0, 16);
+        gpu.queue.submit([encoder.finish()]);
+        dispatches += 1;
+        let status: Status = *bytemuck::from_bytes(&gpu.map(&chunk.status_read, 16)?);
+        let done = chunk.count - status.unfinished as usize;
+        progress.advance((done - done_before) as u64, 0);
+        done_before = done;
+        if status.unfinished == 0 {
+            return Ok(dispatches);
+        }
+    }
+}

@@ -1,0 +1,162 @@
+//! The plan of a GPU run, made before any buffer exists: how many instances a chunk holds, how
+//! many steps a dispatch runs, which instances are traced and how much room each needs, and
+//! the chunks themselves. Everything that can make a run fail for its size fails here.
+
+use super::{budget, Features, Gpu, GpuLimits};
+use crate::batch::{Compiled, HeatGrids, RunOptions};
+use crate::error::{Error, Result};
+use crate::layout::TraceEntry;
+use std::collections::BTreeMap;
+
+/// One chunk: instances of one world, by their index in the batch.
+pub(super) struct ChunkPlan {
+    pub world: u32,
+    pub members: Vec<usize>,
+}
+
+/// How a run is split and what it keeps.
+pub(super) struct Plan {
+    /// Decisions one dispatch advances an instance by, at most.
+    pub steps: u32,
+    /// The traced instances, sorted.
+    pub traced: Vec<usize>,
+    /// Trace entries each traced instance has room for: every decision of every trial.
+    pub trace_capacity: u64,
+    /// The heat map and contact sheet counted, if any.
+    pub heat: Option<HeatGrids>,
+    /// The chunks, in the order they run.
+    pub chunks: Vec<ChunkPlan>,
+}
+
+impl Plan {
+    pub fn new(
+        gpu: &Gpu,
+        compiled: &Compiled,
+        options: &RunOptions,
+        caps: GpuLimits,
+    ) -> Result<Plan> {
+        let stride = compiled.stride;
+        let n = compiled.instances.len();
+        if !compiled.resume.is_empty() && compiled.resume.len() != n {
+            return Err(Error::Gpu("one state to resume from per instance".into()));
+        }
+        let chunk = chunk_size(gpu, stride, caps)?;
+        let steps = steps_per_dispatch(compiled, caps);
+        let mut traced: Vec<usize> = options.trace.iter().copied().filter(|&i| i < n).collect();
+        traced.sort_unstable();
+        traced.dedup();
+        let trace_capacity = trace_capacity(gpu, compiled, &traced)?;
+        if let Some(grids) = options.heat {
+            check_heat(gpu, compiled, grids)?;
+        }
+        Ok(Plan {
+            steps,
+            traced,
+            trace_capacity,
+            heat: options.heat,
+            chunks: chunks(compiled, chunk),
+        })
+    }
+
+    /// The parts of the model this run uses: which pipeline it needs.
+    pub fn features(&self, compiled: &Compiled) -> Features {
+        Features::of(compiled, !self.traced.is_empty(), self.heat.is_some())
+    }
+}
+
+/// Instances per chunk: the adapter's limit, capped by the caller's.
+fn chunk_size(gpu: &Gpu, stride: usize, caps: GpuLimits) -> Result<usize> {
+    let mut chunk = gpu.chunk_instances(stride);
+    if let Some(c) = caps.max_chunk {
+        chunk = chunk.min(c.max(1));
+    }
+    if chunk == 0 {
+        return Err(Error::Gpu(format!(
+            "one instance of {stride} trials needs more than this adapter's largest buffer"
+        )));
+    }
+    Ok(chunk)
+}
+
+/// Steps per dispatch: the loop budget over the worst step of any (world, parameters) pair
+/// the batch holds, capped by the caller's.
+fn steps_per_dispatch(compiled: &Compiled, caps: GpuLimits) -> u32 {
+    let pairs = compiled
+        .instances
+        .iter()
+        .map(|i| (i.world, i.params))
+        .collect::<std::collections::HashSet<_>>()
+        .into_iter()
+        .map(|(w, p)| {
+            let world = compiled.worlds[w as usize];
+            let first = world.first_obstacle as usize;
+            let obstacles = &compiled.obstacles[first..first + world.obstacle_count as usize];
+            (world, obstacles, compiled.params[p as usize])
+        });
+    let steps = budget::steps_per_dispatch(pairs);
+    match caps.steps_per_dispatch {
+        Some(s) => steps.min(s.max(1)),
+        None => steps,
+    }
+}
+
+/// Entries of room per traced instance, checked against the adapter's largest buffer.
+fn trace_capacity(gpu: &Gpu, compiled: &Compiled, traced: &[usize]) -> Result<u64> {
+    let capacity_bytes = traced
+        .iter()
+        .map(|&i| budget::trace_bytes(&compiled.params[compiled.instances[i].params as usize]))
+        .max()
+        .unwrap_or(0);
+    let max_binding = gpu.max_binding();
+    if capacity_bytes * traced.len() as u64 > max_binding {
+        return Err(Error::Gpu(format!(
+            "tracing {} instances needs {} MiB, more than the adapter's largest buffer ({} MiB): trace fewer instances or lower max_decisions",
+            traced.len(),
+            (capacity_bytes * traced.len() as u64) >> 20,
+            max_binding >> 20
+        )));
+    }
+    let capacity = capacity_bytes / std::mem::size_of::<TraceEntry>() as u64;
+    if capacity > u32::MAX as u64 {
+        return Err(Error::Gpu(
+            "a traced instance has too many decisions to trace on the GPU".into(),
+        ));
+    }
+    Ok(capacity)
+}
+
+fn check_heat(gpu: &Gpu, compiled: &Compiled, grids: HeatGrids) -> Result<()> {
+    if grids.heat.panels as usize != compiled.stride || compiled.worlds.len() != 1 {
+        return Err(Error::Gpu(
+            "a heat map needs a batch of one world and one panel per trial".into(),
+        ));
+    }
+    if grids.len() as u64 * 4 > gpu.max_binding() {
+        let h = grids.heat;
+        return Err(Error::Gpu(format!(
+            "a heat map of {} x {} x {} pixels needs more than the adapter's largest buffer: lower --image-size",
+            h.width, h.height, h.panels
+        )));
+    }
+    Ok(())
+}
+
+/// The chunks: each holds instances of one world, so that every read of the world's geometry
+/// has the same address in all invocations (a fast path on lavapipe).
+fn chunks(compiled: &Compiled, chunk: usize) -> Vec<ChunkPlan> {
+    let mut by_world: BTreeMap<u32, Vec<usize>> = BTreeMap::new();
+    for (i, inst) in compiled.instances.iter().enumerate() {
+        by_world.entry(inst.world).or_default().push(i);
+    }
+    by_world
+        .into_iter()
+        .flat_map(|(world, list)| {
+            list.chunks(chunk)
+                .map(|members| ChunkPlan {
+                    world,
+                    members: members.to_vec(),
+                })
+                .collect::<Vec<_>>()
+        })
+        .collect()
+}

@@ -1,0 +1,326 @@
+//! A run's folder: `trials.csv`, `summary.json`, `world.toml`, the traces and the heat map's
+//! counts. [`RunSummary`] is `summary.json` as one serde type, written by the run and read
+//! back by `amnav render`: a missing or malformed field is an error that names the file and
+//! the field.
+
+use crate::batch::{Batch, ContactSpec, EngineInfo, HeatGrids, HeatSpec, Outcome};
+use crate::error::{Error, Result};
+use crate::model::params::{param, Params, PARAMS};
+use crate::report::{trace_csv, trials_csv, write_atomic, Improvement, Summary, TrialSummary};
+use serde::{Deserialize, Deserializer, Serialize};
+use std::path::Path;
+
+/// The file the heat map's and contact sheet's counts are kept in.
+pub const COUNTS_FILE: &str = "heatmap_counts.bin";
+
+/// `Option<T>` that must be present, as `null` when empty: a missing field is an error.
+fn nullable<'de, D: Deserializer<'de>, T: Deserialize<'de>>(
+    d: D,
+) -> std::result::Result<Option<T>, D::Error> {
+    Option::deserialize(d)
+}
+
+/// The engine that wrote a file.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EngineVersion {
+    /// `amnav`.
+    pub name: String,
+    /// The crate's version.
+    pub version: String,
+}
+
+impl EngineVersion {
+    /// This engine.
+    pub fn this() -> EngineVersion {
+        EngineVersion {
+            name: "amnav".into(),
+            version: env!("CARGO_PKG_VERSION").into(),
+        }
+    }
+}
+
+/// The world a run ran in.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WorldInfo {
+    pub name: String,
+    /// The file it came from (or the shipped name).
+    pub source: String,
+    pub obstacles: usize,
+}
+
+/// The seeds of a run: a range when they are contiguous, otherwise the list.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Seeds {
+    /// Seeds `first..first + count`.
+    Range {
+        /// The first seed.
+        first: u32,
+        /// How many.
+        count: usize,
+    },
+    /// These seeds, in order.
+    List(Vec<u32>),
+}
+
+impl Seeds {
+    /// `seeds`, as a range where it is one.
+    pub fn of(seeds: &[u32]) -> Seeds {
+        let contiguous = seeds.windows(2).all(|w| w[1] == w[0] + 1);
+        match seeds.first() {
+            Some(&first) if contiguous => Seeds::Range {
+                first,
+                count: seeds.len(),
+            },
+            _ => Seeds::List(seeds.to_vec()),
+        }
+    }
+}
+
+/// The heat map a run counted.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HeatmapInfo {
+    pub width: u32,
+    pub height: u32,
+    pub sx: u32,
+    pub sy: u32,
+    pub panels: u32,
+    /// The counts' file.
+    pub counts: String,
+    /// The picture's width, as the run chose it.
+    pub image_width: u32,
+}
+
+/// One contact-sheet tile's grid.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TileInfo {
+    pub width: u32,
+    pub height: u32,
+    pub sx: u32,
+    pub sy: u32,
+}
+
+/// The contact sheet a run counted.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContactInfo {
+    pub first_seed: u32,
+    pub count: u32,
+    pub columns: u32,
+    pub tile: TileInfo,
+    /// Where its counts are.
+    pub counts: String,
+}
+
+/// `summary.json`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunSummary {
+    /// The engine that wrote it.
+    pub engine: EngineVersion,
+    /// The backend that ran it.
+    pub backend: EngineInfo,
+    /// Index of the instance's world in the batch.
+    pub world: WorldInfo,
+    /// The preset.
+    pub preset: String,
+    /// Every parameter: numbers and booleans as such, words as strings.
+    pub parameters: serde_json::Map<String, serde_json::Value>,
+    /// The seeds.
+    pub seeds: Seeds,
+    /// Per trial, over all instances.
+    pub trials: Vec<TrialSummary>,
+    /// The last trial's improvement over trial 1.
+    pub improvement: Improvement,
+    /// Decisions made in the trial.
+    pub decisions: u64,
+    /// Seconds spent stepping.
+    pub seconds: f64,
+    /// Decisions per second of stepping.
+    pub decisions_per_second: f64,
+    #[serde(deserialize_with = "nullable")]
+    /// The heat map counted, if any.
+    pub heatmap: Option<HeatmapInfo>,
+    #[serde(deserialize_with = "nullable")]
+    /// The contact sheet counted, if any.
+    pub contact: Option<ContactInfo>,
+}
+
+impl RunSummary {
+    /// Reads `path`; every field must be there and well formed.
+    pub fn read(path: &Path) -> Result<RunSummary> {
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        serde_json::from_str(&text).map_err(|e| Error::Render {
+            file: path.display().to_string(),
+            reason: e.to_string(),
+        })
+    }
+
+    /// The run's parameters; every key must be there, with a value `--set` would take.
+    pub fn params(&self, path: &Path) -> Result<Params> {
+        let bad = |reason: String| Error::Render {
+            file: path.display().to_string(),
+            reason,
+        };
+        if let Some(key) = self.parameters.keys().find(|k| param(k).is_none()) {
+            return Err(bad(format!("unknown parameter `{key}`")));
+        }
+        let mut params = Params::default();
+        for def in &PARAMS {
+            let text = match self.parameters.get(def.name) {
+                None => return Err(bad(format!("missing parameter `{}`", def.name))),
+                Some(serde_json::Value::String(s)) => s.clone(),
+                Some(other) => other.to_string(),
+            };
+            params
+                .set(def.name, &text)
+                .map_err(|e| bad(format!("parameters: {e}")))?;
+        }
+        Ok(params)
+    }
+
+    /// The heat map's grid and the contact sheet's, when the run counted them.
+    pub fn grids(&self) -> Option<HeatGrids> {
+        let h = self.heatmap.as_ref()?;
+        Some(HeatGrids {
+            heat: HeatSpec {
+                width: h.width,
+                height: h.height,
+                sx: h.sx,
+                sy: h.sy,
+                panels: h.panels,
+            },
+            contact: self.contact.as_ref().map(|c| ContactSpec {
+                first_seed: c.first_seed,
+                count: c.count,
+                columns: c.columns.max(1),
+                tile: HeatSpec {
+                    width: c.tile.width,
+                    height: c.tile.height,
+                    sx: c.tile.sx,
+                    sy: c.tile.sy,
+                    panels: 1,
+                },
+            }),
+        })
+    }
+}
+
+/// The counts as the run folder keeps them: little-endian u32.
+pub fn counts_bytes(counts: &[u32]) -> Vec<u8> {
+    counts.iter().flat_map(|c| c.to_le_bytes()).collect()
+}
+
+/// Reads the counts of `path`.
+pub fn read_counts(path: &Path) -> Result<Vec<u32>> {
+    let bytes = std::fs::read(path).map_err(|source| Error::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    Ok(bytes
+        .chunks_exact(4)
+        .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+        .collect())
+}
+
+/// What a run folder records.
+pub struct RunOutputs<'a> {
+    /// The batch that ran.
+    pub batch: &'a Batch,
+    /// The preset.
+    pub preset: &'a str,
+    /// The seeds.
+    pub seeds: &'a [u32],
+    /// `OUTCOME_REACHED` or `OUTCOME_TIMEOUT`; 0 while unwritten.
+    pub outcome: &'a Outcome,
+    /// Its summary.
+    pub summary: &'a Summary,
+    /// The backend that ran it.
+    pub backend: EngineInfo,
+    /// The heat map's grid, the contact sheet's, and the picture's width.
+    pub heat: Option<(HeatGrids, u32)>,
+}
+
+impl RunOutputs<'_> {
+    /// `summary.json`'s contents.
+    pub fn summary(&self) -> RunSummary {
+        let world = &self.batch.worlds[0];
+        let outcome = self.outcome;
+        RunSummary {
+            engine: EngineVersion::this(),
+            backend: self.backend.clone(),
+            world: WorldInfo {
+                name: world.name.clone(),
+                source: world.source.clone(),
+                obstacles: world.shapes.len(),
+            },
+            preset: self.preset.to_string(),
+            parameters: self.batch.params[0].to_json(),
+            seeds: Seeds::of(self.seeds),
+            trials: self.summary.trials.clone(),
+            improvement: self.summary.improvement.clone(),
+            decisions: outcome.decisions,
+            seconds: outcome.seconds,
+            decisions_per_second: outcome.decisions as f64 / outcome.seconds.max(1e-9),
+            heatmap: self.heat.map(|(g, image_width)| HeatmapInfo {
+                width: g.heat.width,
+                height: g.heat.height,
+                sx: g.heat.sx,
+                sy: g.heat.sy,
+                panels: g.heat.panels,
+                counts: COUNTS_FILE.into(),
+                image_width,
+            }),
+            contact: self.heat.and_then(|(g, _)| g.contact).map(|c| ContactInfo {
+                first_seed: c.first_seed,
+                count: c.count,
+                columns: c.columns,
+                tile: TileInfo {
+                    width: c.tile.width,
+                    height: c.tile.height,
+                    sx: c.tile.sx,
+                    sy: c.tile.sy,
+                },
+                counts: format!("{COUNTS_FILE}, after the heat map's"),
+            }),
+        }
+    }
+
+    /// Writes `trials.csv`, `summary.json`, `world.toml`, the traces and the heat map's counts
+    /// into `out`.
+    pub fn write(&self, out: &Path) -> Result<()> {
+        let (batch, outcome) = (self.batch, self.outcome);
+        let params = &batch.params[0];
+        if self.heat.is_some() {
+            write_atomic(&out.join(COUNTS_FILE), &counts_bytes(&outcome.heat))?;
+        }
+        write_atomic(&out.join("trials.csv"), &trials_csv(batch, outcome)?)?;
+        write_atomic(&out.join("world.toml"), batch.worlds[0].text.as_bytes())?;
+        // Through a `Value`, whose objects keep their keys sorted: the file reads the same
+        // whatever the order of the struct's fields.
+        let doc = serde_json::to_value(self.summary()).map_err(|e| Error::Write {
+            path: out.join("summary.json"),
+            source: std::io::Error::other(e),
+        })?;
+        let mut text = serde_json::to_string_pretty(&doc).map_err(|e| Error::Write {
+            path: out.join("summary.json"),
+            source: std::io::Error::other(e),
+        })?;
+        text.push('\n');
+        write_atomic(&out.join("summary.json"), text.as_bytes())?;
+        for (&i, entries) in &outcome.traces {
+            write_atomic(
+                &out.join("traces").join(format!("instance_{i:06}.csv")),
+                &trace_csv(params, entries),
+            )?;
+        }
+        Ok(())
+    }
+}
