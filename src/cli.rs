@@ -4,7 +4,9 @@
 use crate::backend::BackendChoice;
 use crate::batch::{Batch, Engine, HeatGrids, RunOptions};
 use crate::error::Error;
+use crate::model::family::{is_family, parse_worlds, Family};
 use crate::model::params::{Params, Preset};
+use crate::model::paths::shortest_path;
 use crate::model::world::{embedded, World};
 use crate::progress::Progress;
 use crate::report::{summarise, table};
@@ -58,11 +60,17 @@ enum Command {
 #[derive(Subcommand, Debug)]
 enum WorldCommand {
     /// Validate a world file and print a one-line summary.
+    /// Validate a world file, or the worlds A..B of a family file, and print a summary with the
+    /// shortest path.
     Check {
+        /// A world file or a family file.
         file: PathBuf,
         /// The robot radius the start must clear, in metres.
         #[arg(long, default_value_t = 0.15)]
         radius: f64,
+        /// Worlds A..B (A to B-1) of a family file.
+        #[arg(long, value_name = "A..B")]
+        worlds: Option<String>,
     },
 }
 
@@ -86,9 +94,12 @@ pub(crate) struct PaperArgs {
 
 #[derive(Args, Debug, Clone)]
 pub(crate) struct RunArgs {
-    /// The world file.
+    /// A world file, or a family file (with --worlds).
     #[arg(long)]
     world: PathBuf,
+    /// Worlds A..B (A to B-1) of the family, each with the --seeds.
+    #[arg(long, value_name = "A..B")]
+    worlds: Option<String>,
     /// The preset, applied before every --set.
     #[arg(long, value_enum, default_value_t = Preset::Default)]
     preset: Preset,
@@ -209,8 +220,8 @@ pub fn run() -> Result<ExitCode> {
     match cli.command {
         None => demo(),
         Some(Command::Run(args)) => {
-            let world = World::load(&args.world)?;
-            run_command(world, &args)
+            let (worlds, family) = load_worlds(&args.world, args.worlds.as_deref())?;
+            run_command(worlds, family, &args)
         }
         Some(Command::Check(args)) => check_command(&args),
         Some(Command::Bench(args)) => crate::bench::bench_command(&args),
@@ -251,13 +262,13 @@ pub fn run() -> Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         Some(Command::World {
-            command: WorldCommand::Check { file, radius },
-        }) => {
-            let world = World::load(&file)?;
-            world.check_start(radius)?;
-            println!("ok: {}", world.summary());
-            Ok(ExitCode::SUCCESS)
-        }
+            command:
+                WorldCommand::Check {
+                    file,
+                    radius,
+                    worlds,
+                },
+        }) => world_check(&file, radius, worlds.as_deref()),
     }
 }
 
@@ -287,9 +298,11 @@ fn refuse_arguments(e: clap::Error) -> Result<ExitCode> {
 }
 
 fn demo() -> Result<ExitCode> {
-    let world = embedded("sparse6").context("the demo world is missing")?;
+    let world = vec![embedded("sparse6").context("the demo world is missing")?];
+    let family = None;
     let args = RunArgs {
         world: PathBuf::from("worlds/sparse6.toml"),
+        worlds: None,
         preset: Preset::Default,
         set: vec![],
         seeds: Some(1000),
@@ -303,7 +316,7 @@ fn demo() -> Result<ExitCode> {
         render: true,
         image_size: crate::render::DEFAULT_IMAGE_SIZE,
     };
-    run_command(world, &args)
+    run_command(world, family, &args)
 }
 
 fn check_image_size(size: u32) -> crate::Result<()> {
@@ -316,7 +329,109 @@ fn check_image_size(size: u32) -> crate::Result<()> {
     Ok(())
 }
 
-fn run_command(world: World, args: &RunArgs) -> Result<ExitCode> {
+/// The worlds a `--world` file names: a world file is a family of one (`--worlds 0..1` at most);
+/// a family file gives its worlds `--worlds A..B`.
+fn load_worlds(
+    path: &std::path::Path,
+    worlds: Option<&str>,
+) -> Result<(Vec<World>, Option<Family>)> {
+    let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let range = worlds.map(parse_worlds).transpose()?;
+    if is_family(&text) {
+        let family = Family::parse(&text, &path.display().to_string())?;
+        let range = range.ok_or_else(|| Error::Flag {
+            flag: "--worlds".into(),
+            reason: format!(
+                "{} is a family: say which of its worlds, as --worlds A..B",
+                path.display()
+            ),
+        })?;
+        let progress = Progress::start("amnav: drawing worlds", (range.end - range.start) as u64);
+        let worlds = family.worlds(range, &|| progress.advance(1, 0))?;
+        progress.finish();
+        return Ok((worlds.into_iter().map(|g| g.world).collect(), Some(family)));
+    }
+    if range.as_ref().is_some_and(|r| *r != (0..1)) {
+        return Err(Error::Flag {
+            flag: "--worlds".into(),
+            reason: format!(
+                "{} is a world file, a family of one world: only --worlds 0..1",
+                path.display()
+            ),
+        }
+        .into());
+    }
+    Ok((vec![World::load(path)?], None))
+}
+
+/// `amnav world check`: one world file, or worlds A..B of a family, with their shortest paths.
+fn world_check(file: &std::path::Path, radius: f64, worlds: Option<&str>) -> Result<ExitCode> {
+    if !(radius.is_finite() && (0.01..=1.0).contains(&radius)) {
+        return Err(Error::Flag {
+            flag: "--radius".into(),
+            reason: format!("{radius} is outside 0.01 to 1 m"),
+        }
+        .into());
+    }
+    let text = std::fs::read_to_string(file).map_err(|source| Error::Read {
+        path: file.to_path_buf(),
+        source,
+    })?;
+    if !is_family(&text) {
+        let (worlds, _) = load_worlds(file, worlds)?;
+        let world = &worlds[0];
+        world.check_start(radius)?;
+        let path = match shortest_path(world, radius, 0.15) {
+            Some(l) => format!("shortest path {l:.2} m"),
+            None => "no collision-free path from the start to the target".to_string(),
+        };
+        println!("ok: {}; {path} (radius {radius} m)", world.summary());
+        return Ok(ExitCode::SUCCESS);
+    }
+    let family = Family::parse(&text, &file.display().to_string())?;
+    let range = parse_worlds(worlds.unwrap_or("0..100"))?;
+    let progress = Progress::start("amnav world check", (range.end - range.start) as u64);
+    let generated = family.worlds(range.clone(), &|| progress.advance(1, 0))?;
+    progress.finish();
+    let redrawn = generated.iter().filter(|g| g.redraws > 0).count();
+    let redraws: u32 = generated.iter().map(|g| g.redraws).sum();
+    let mut lengths: Vec<f64> = generated.iter().map(|g| g.shortest_path).collect();
+    lengths.sort_by(f64::total_cmp);
+    let mut obstacles: Vec<f64> = generated
+        .iter()
+        .map(|g| g.world.shapes.len() as f64)
+        .collect();
+    obstacles.sort_by(f64::total_cmp);
+    let q = |v: &[f64], p: f64| crate::report::quantile(v, p).unwrap_or(0.0);
+    println!(
+        "ok: family {}, worlds {}..{}: {} worlds, {redrawn} redrawn ({redraws} attempts dropped for having no path for a robot of radius {} m)",
+        family.name,
+        range.start,
+        range.end,
+        generated.len(),
+        family.robot_radius
+    );
+    println!(
+        "shortest path (m): min {:.2}, p25 {:.2}, median {:.2}, p75 {:.2}, max {:.2}",
+        q(&lengths, 0.0),
+        q(&lengths, 0.25),
+        q(&lengths, 0.5),
+        q(&lengths, 0.75),
+        q(&lengths, 1.0)
+    );
+    println!(
+        "obstacles: min {}, median {}, max {}",
+        q(&obstacles, 0.0),
+        q(&obstacles, 0.5),
+        q(&obstacles, 1.0)
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+fn run_command(worlds: Vec<World>, family: Option<Family>, args: &RunArgs) -> Result<ExitCode> {
     let params = Params::build(args.preset, args.trials, &args.set)?;
     let seeds: Vec<u32> = match (args.seeds, args.seed) {
         (_, Some(s)) => vec![s],
@@ -334,7 +449,8 @@ fn run_command(world: World, args: &RunArgs) -> Result<ExitCode> {
     if args.render {
         check_image_size(args.image_size)?;
     }
-    let batch = Batch::seeds(world, params.clone(), seeds.iter().copied());
+    let batch = Batch::worlds_and_seeds(worlds, params.clone(), &seeds);
+    let one_world = batch.worlds.len() == 1;
     let compiled = batch.compile()?;
     let backend = crate::backend::open(args.backend)?;
     // The pictures need the first instance's trace.
@@ -343,13 +459,15 @@ fn run_command(world: World, args: &RunArgs) -> Result<ExitCode> {
     } else {
         args.trace
     };
+    // Traced instances are seeds of the first world, whose file the folder keeps.
     let trace: Vec<usize> = (0..traced.min(seeds.len())).collect();
 
     let progress = std::sync::Arc::new(Progress::start(
         &format!("amnav run ({})", backend.name()),
         seeds.len() as u64,
     ));
-    let heat = args.render.then(|| {
+    // The heat map and the contact sheet picture one world.
+    let heat = (args.render && one_world).then(|| {
         let world = &batch.worlds[0];
         HeatGrids {
             heat: crate::render::heat::spec_for(world, params.trials, args.image_size),
@@ -370,8 +488,14 @@ fn run_command(world: World, args: &RunArgs) -> Result<ExitCode> {
     let outcome = backend.run(&compiled, &options)?;
     progress.finish();
 
-    let all: Vec<usize> = (0..seeds.len()).collect();
-    let summary = summarise(&outcome.records, outcome.stride, &all, params.trials);
+    let all: Vec<usize> = (0..batch.jobs.len()).collect();
+    let summary = summarise(
+        &outcome.records,
+        outcome.stride,
+        &all,
+        params.trials,
+        &batch.shortest_paths(),
+    );
     RunOutputs {
         batch: &batch,
         preset: args.preset.name(),
@@ -380,11 +504,20 @@ fn run_command(world: World, args: &RunArgs) -> Result<ExitCode> {
         summary: &summary,
         backend: backend.info(),
         heat: heat.map(|g| (g, args.image_size)),
+        family: family.as_ref().map(|f| f.text.as_str()),
     }
     .write(&args.out)?;
+    let place = match (batch.worlds.first(), batch.worlds.last()) {
+        (Some(first), Some(last)) if batch.worlds.len() > 1 => format!(
+            "worlds {}..{} of {}",
+            first.index,
+            last.index + 1,
+            args.world.display()
+        ),
+        _ => batch.worlds[0].name.clone(),
+    };
     println!(
-        "amnav run on {}, preset {}, {} seeds, {} trials{}",
-        batch.worlds[0].name,
+        "amnav run on {place}, preset {}, {} seeds, {} trials{}",
         args.preset,
         seeds.len(),
         params.trials,

@@ -19,7 +19,8 @@
 //! // Two records per instance, one per trial, in instance order.
 //! assert_eq!(outcome.records.len(), 16 * 2);
 //! let reached = outcome.records.iter().filter(|r| r.outcome == OUTCOME_REACHED).count();
-//! let summary = amnav::summarise(&outcome.records, outcome.stride, &(0..16).collect::<Vec<_>>(), 2);
+//! let all: Vec<usize> = (0..16).collect();
+//! let summary = amnav::summarise(&outcome.records, outcome.stride, &all, 2, &batch.shortest_paths());
 //! assert_eq!(summary.trials[0].reached + summary.trials[1].reached, reached);
 //! println!("{} decisions, {reached} trials reached the target", outcome.decisions);
 //! # Ok::<(), amnav::Error>(())
@@ -62,10 +63,12 @@ pub use layout::{
     Counts, State, TraceEntry, TrialRecord, KIND_NONE, KIND_OBSTACLE, KIND_REWARD, KIND_STALL,
     KIND_TARGET, OUTCOME_REACHED, OUTCOME_TIMEOUT,
 };
+pub use model::family::{parse_worlds, Family, Generated};
 pub use model::params::{
     keys, markdown_table, param, Init, Kind, MemoryRule, ParamDef, Params, Preset, Reveal, Tie,
     PARAMS,
 };
+pub use model::paths::shortest_path;
 pub use model::world::{Shape, World, EMBEDDED_WORLDS};
 pub use paper::{run as write_report, Options as ReportOptions};
 pub use progress::Progress;

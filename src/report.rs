@@ -73,6 +73,9 @@ pub struct TrialSummary {
     pub reached: usize,
     /// `reached / instances`.
     pub success_rate: f64,
+    /// Success weighted by path length: the mean of `S l / max(p, l)` over the instances whose
+    /// shortest path `l` is known; `None` when none is.
+    pub spl: Option<f64>,
     /// Median decisions of those that reached the target.
     pub decisions_median: Option<f64>,
     /// Their 25th percentile.
@@ -119,11 +122,16 @@ pub struct Summary {
 }
 
 /// Summarises `trials` trials over the given instances' records (`stride` per instance).
+///
+/// `shortest` holds each batch instance's shortest path (m), SPL's `l`, by batch index, or is
+/// empty when the caller has none: SPL is then `None`. SPL is the mean over the instances whose
+/// `l` is known (a world without a path on the grid has none).
 pub fn summarise(
     records: &[TrialRecord],
     stride: usize,
     instances: &[usize],
     trials: u32,
+    shortest: &[Option<f64>],
 ) -> Summary {
     let mean = |f: &dyn Fn(&TrialRecord) -> u32, t: usize| {
         if instances.is_empty() {
@@ -145,6 +153,26 @@ pub fn summarise(
                 .map(|r| r.decisions as f64)
                 .collect();
             reached.sort_by(f64::total_cmp);
+            // SPL = mean of S_i * l_i / max(p_i, l_i) (Anderson et al. 2018).
+            let weighted: Vec<f64> = instances
+                .iter()
+                .filter_map(|&i| {
+                    let l = (*shortest.get(i)?)?;
+                    let r = &records[i * stride + t];
+                    let p = len_to_metres(r.path_length() as i64);
+                    Some(if r.outcome == OUTCOME_REACHED {
+                        if l <= 0.0 {
+                            1.0
+                        } else {
+                            l / p.max(l)
+                        }
+                    } else {
+                        0.0
+                    })
+                })
+                .collect();
+            let spl = (!weighted.is_empty())
+                .then(|| weighted.iter().sum::<f64>() / weighted.len() as f64);
             TrialSummary {
                 trial: t as u32 + 1,
                 instances: instances.len(),
@@ -154,6 +182,7 @@ pub fn summarise(
                 } else {
                     reached.len() as f64 / instances.len() as f64
                 },
+                spl,
                 decisions_median: quantile(&reached, 0.5),
                 decisions_p25: quantile(&reached, 0.25),
                 decisions_p75: quantile(&reached, 0.75),
@@ -203,14 +232,15 @@ fn opt(v: Option<f64>, decimals: usize) -> String {
 /// The printed table of a summary.
 pub fn table(summary: &Summary) -> String {
     let mut out = String::from(
-        "trial  instances  success  decisions median [p25, p75]  obstacle/target/stall punishments (mean)\n",
+        "trial  instances  success    SPL  decisions median [p25, p75]  obstacle/target/stall punishments (mean)\n",
     );
     for t in &summary.trials {
         out += &format!(
-            "{:>5}  {:>9}  {:>6.1}%  {:>16} [{}, {}]  {:.1} / {:.1} / {:.1}\n",
+            "{:>5}  {:>9}  {:>6.1}%  {:>5}  {:>16} [{}, {}]  {:.1} / {:.1} / {:.1}\n",
             t.trial,
             t.instances,
             100.0 * t.success_rate,
+            opt(t.spl, 3),
             opt(t.decisions_median, 0),
             opt(t.decisions_p25, 0),
             opt(t.decisions_p75, 0),
@@ -287,16 +317,19 @@ pub fn trials_csv(batch: &Batch, outcome: &Outcome) -> Result<Vec<u8>> {
         path: "trials.csv".into(),
         source: std::io::Error::other(e),
     };
-    w.write_record(RECORD_COLUMNS).map_err(csv_err)?;
+    // The world's index in its family first: 0 for a world file, a family of one.
+    let header = std::iter::once("world").chain(RECORD_COLUMNS);
+    w.write_record(header).map_err(csv_err)?;
     for (i, job) in batch.jobs.iter().enumerate() {
         for t in 0..batch.params[job.params].trials as usize {
-            w.write_record(record_fields(
+            let mut row = vec![batch.worlds[job.world].index.to_string()];
+            row.extend(record_fields(
                 i,
                 job.seed,
                 t,
                 &outcome.records[i * outcome.stride + t],
-            ))
-            .map_err(csv_err)?;
+            ));
+            w.write_record(row).map_err(csv_err)?;
         }
     }
     w.into_inner().map_err(|e| Error::Write {

@@ -142,12 +142,27 @@ pub struct RunSummary {
     pub seconds: f64,
     /// Decisions per second of stepping.
     pub decisions_per_second: f64,
-    #[serde(deserialize_with = "nullable")]
     /// The heat map counted, if any.
-    pub heatmap: Option<HeatmapInfo>,
     #[serde(deserialize_with = "nullable")]
+    pub heatmap: Option<HeatmapInfo>,
     /// The contact sheet counted, if any.
+    #[serde(deserialize_with = "nullable")]
     pub contact: Option<ContactInfo>,
+    /// The family's worlds the run ran in, when it ran in more than one.
+    #[serde(deserialize_with = "nullable")]
+    pub worlds: Option<WorldsInfo>,
+}
+
+/// The worlds of a run over a family: `world` above is the first, the one the pictures show.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WorldsInfo {
+    /// The first world's index in its family.
+    pub first: u32,
+    /// How many, from the first.
+    pub count: usize,
+    /// The worlds whose instances the pictures draw (traces and paths), by name.
+    pub pictured: Vec<String>,
 }
 
 impl RunSummary {
@@ -246,6 +261,8 @@ pub struct RunOutputs<'a> {
     pub backend: EngineInfo,
     /// The heat map's grid, the contact sheet's, and the picture's width.
     pub heat: Option<(HeatGrids, u32)>,
+    /// The family file the worlds were drawn from, if any (kept as `family.toml`).
+    pub family: Option<&'a str>,
 }
 
 impl RunOutputs<'_> {
@@ -278,6 +295,11 @@ impl RunOutputs<'_> {
                 counts: COUNTS_FILE.into(),
                 image_width,
             }),
+            worlds: (self.batch.worlds.len() > 1).then(|| WorldsInfo {
+                first: world.index,
+                count: self.batch.worlds.len(),
+                pictured: vec![world.name.clone()],
+            }),
             contact: self.heat.and_then(|(g, _)| g.contact).map(|c| ContactInfo {
                 first_seed: c.first_seed,
                 count: c.count,
@@ -303,6 +325,9 @@ impl RunOutputs<'_> {
         }
         write_atomic(&out.join("trials.csv"), &trials_csv(batch, outcome)?)?;
         write_atomic(&out.join("world.toml"), batch.worlds[0].text.as_bytes())?;
+        if let Some(text) = self.family {
+            write_atomic(&out.join("family.toml"), text.as_bytes())?;
+        }
         // Through a `Value`, whose objects keep their keys sorted: the file reads the same
         // whatever the order of the struct's fields.
         let doc = serde_json::to_value(self.summary()).map_err(|e| Error::Write {

@@ -60,16 +60,19 @@ fn run_writes_its_outputs() {
     let header = lines.next().unwrap();
     assert_eq!(
         header,
-        "instance,seed,trial,outcome,decisions,obstacle_punishments,target_punishments,stall_punishments,rewards,collisions,retreats,path_length_m,final_distance_m,first_punishment_decision,memory_code"
+        "world,instance,seed,trial,outcome,decisions,obstacle_punishments,target_punishments,stall_punishments,rewards,collisions,retreats,path_length_m,final_distance_m,first_punishment_decision,memory_code"
     );
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
     assert_eq!(rows.len(), 40);
-    assert_eq!((rows[3][0], rows[3][1], rows[3][2]), ("1", "1", "2"));
+    assert_eq!(
+        (rows[3][0], rows[3][1], rows[3][2], rows[3][3]),
+        ("0", "1", "1", "2")
+    );
     for r in &rows {
-        assert!(r[3] == "reached" || r[3] == "timeout");
-        if r[3] == "reached" {
+        assert!(r[4] == "reached" || r[4] == "timeout");
+        if r[4] == "reached" {
             assert!(
-                r[12].parse::<f64>().unwrap() < 0.15,
+                r[13].parse::<f64>().unwrap() < 0.15,
                 "a reached trial ends within target_radius"
             );
         }
@@ -81,7 +84,7 @@ fn run_writes_its_outputs() {
     assert_eq!(summary["trials"][0]["instances"], 20);
     let reached = rows
         .iter()
-        .filter(|r| r[2] == "1" && r[3] == "reached")
+        .filter(|r| r[3] == "1" && r[4] == "reached")
         .count();
     assert_eq!(summary["trials"][0]["reached"], reached);
     assert_eq!(summary["seeds"]["count"], 20);
@@ -96,8 +99,8 @@ fn run_writes_its_outputs() {
             std::fs::read_to_string(out.join(format!("traces/instance_{i:06}.csv"))).unwrap();
         let decisions: usize = rows
             .iter()
-            .filter(|r| r[0] == i.to_string())
-            .map(|r| r[4].parse::<usize>().unwrap())
+            .filter(|r| r[1] == i.to_string())
+            .map(|r| r[5].parse::<usize>().unwrap())
             .sum();
         assert_eq!(
             trace.lines().count(),
@@ -227,8 +230,100 @@ fn world_check_prints_a_summary() {
     assert!(o.status.success());
     assert_eq!(
         String::from_utf8_lossy(&o.stdout).trim(),
-        "ok: rooms: 10 x 10 m, 5 obstacles (0 circles, 2 rects, 3 polygons), start (1, 1, 0 deg), target (9, 9)"
+        "ok: rooms: 10 x 10 m, 5 obstacles (0 circles, 2 rects, 3 polygons), start (1, 1, 0 deg), target (9, 9); shortest path 11.67 m (radius 0.15 m)"
     );
+}
+
+#[test]
+fn world_check_of_a_family_counts_its_redraws_and_paths() {
+    let tmp = tempfile::tempdir().unwrap();
+    let family = format!("{}/worlds/families/forest.toml", env!("CARGO_MANIFEST_DIR"));
+    let o = amnav(
+        &["world", "check", &family, "--worlds", "0..50"],
+        tmp.path(),
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = String::from_utf8_lossy(&o.stdout);
+    let lines: Vec<&str> = out.lines().collect();
+    assert_eq!(lines.len(), 3, "{out}");
+    assert!(
+        lines[0].starts_with("ok: family forest, worlds 0..50: 50 worlds, "),
+        "{out}"
+    );
+    assert!(lines[1].starts_with("shortest path (m): min "), "{out}");
+    // The straight line from (1, 1) to within 0.15 m of (9, 9) is 11.16 m: no path is shorter.
+    let min: f64 = lines[1]
+        .split_whitespace()
+        .nth(4)
+        .unwrap()
+        .trim_end_matches(',')
+        .parse()
+        .unwrap();
+    assert!((11.1..12.0).contains(&min), "{out}");
+}
+
+#[test]
+fn bad_worlds_ranges_are_refused() {
+    let family = format!("{}/worlds/families/forest.toml", env!("CARGO_MANIFEST_DIR"));
+    assert_refused(
+        &["run", "--world", &family, "--worlds", "5..5"],
+        "--worlds: 5..5 is empty",
+    );
+    assert_refused(
+        &["run", "--world", &family, "--worlds", "0..x"],
+        "--worlds: `x` is not a whole number",
+    );
+    assert_refused(
+        &["run", "--world", &family],
+        "is a family: say which of its worlds, as --worlds A..B",
+    );
+    assert_refused(
+        &["run", "--world", &world("empty"), "--worlds", "0..2"],
+        "a family of one world: only --worlds 0..1",
+    );
+}
+
+#[test]
+fn a_run_over_many_worlds_writes_each_worlds_index() {
+    let tmp = tempfile::tempdir().unwrap();
+    let family = format!("{}/worlds/families/mixed.toml", env!("CARGO_MANIFEST_DIR"));
+    let out = tmp.path().join("mixed");
+    let o = amnav(
+        &[
+            "run",
+            "--world",
+            &family,
+            "--worlds",
+            "10..14",
+            "--seeds",
+            "3",
+            "--trials",
+            "1",
+            "--set",
+            "max_decisions=400",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        tmp.path(),
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(out.join("trials.csv")).unwrap();
+    let worlds: Vec<&str> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap())
+        .collect();
+    assert_eq!(
+        worlds,
+        ["10", "10", "10", "11", "11", "11", "12", "12", "12", "13", "13", "13"]
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["worlds"]["first"], 10);
+    assert_eq!(summary["worlds"]["count"], 4);
+    assert_eq!(summary["world"]["name"], "mixed-10");
+    assert!(summary["trials"][0]["spl"].is_number());
+    assert!(out.join("family.toml").exists());
 }
 
 #[test]

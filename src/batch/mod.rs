@@ -228,6 +228,55 @@ impl Batch {
         }
     }
 
+    /// Every world with the same parameters, for each of `seeds`: world-major, then seed (a
+    /// run over a family's worlds).
+    pub fn worlds_and_seeds(worlds: Vec<World>, params: Params, seeds: &[u32]) -> Batch {
+        let jobs = (0..worlds.len())
+            .flat_map(|world| {
+                seeds.iter().map(move |&seed| Job {
+                    world,
+                    params: 0,
+                    seed,
+                })
+            })
+            .collect();
+        Batch {
+            worlds,
+            params: vec![params],
+            jobs,
+        }
+    }
+
+    /// Each job's shortest collision-free path (m) for its robot, from its world's start to
+    /// within `target_radius` of the target: SPL's `l`; `None` where there is none. Computed
+    /// once per (world, parameter set), in parallel.
+    pub fn shortest_paths(&self) -> Vec<Option<f64>> {
+        use rayon::prelude::*;
+        let pairs: Vec<(usize, usize)> = self
+            .jobs
+            .iter()
+            .map(|j| (j.world, j.params))
+            .collect::<std::collections::BTreeSet<_>>()
+            .into_iter()
+            .collect();
+        let lengths: HashMap<(usize, usize), Option<f64>> = pairs
+            .par_iter()
+            .map(|&(w, p)| {
+                let params = &self.params[p];
+                let l = crate::model::paths::shortest_path(
+                    &self.worlds[w],
+                    params.radius,
+                    params.target_radius,
+                );
+                ((w, p), l)
+            })
+            .collect();
+        self.jobs
+            .iter()
+            .map(|j| lengths[&(j.world, j.params)])
+            .collect()
+    }
+
     /// Every world with every parameter set, for seeds 0..seeds: world-major, then parameters.
     pub fn grid(worlds: Vec<World>, params: Vec<Params>, seeds: u32) -> Batch {
         let mut jobs = Vec::new();

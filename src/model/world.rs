@@ -120,9 +120,9 @@ pub struct World {
     pub name: String,
     /// Where it came from: a path, or `embedded:NAME`.
     pub source: String,
-    /// Width in pixels.
+    /// The arena's width (m).
     pub width: f64,
-    /// Height in pixels.
+    /// The arena's height (m).
     pub height: f64,
     /// The start (m, m, degrees).
     pub start: (f64, f64, f64),
@@ -138,6 +138,8 @@ pub struct World {
     pub edges: Vec<Edge>,
     /// The file's text, so that a run folder can keep a copy.
     pub text: String,
+    /// Its index in its family (0 for a world file: a family of one).
+    pub index: u32,
     start_line: usize,
 }
 
@@ -453,6 +455,7 @@ impl World {
             obstacles,
             edges,
             text: text.to_string(),
+            index: 0,
             start_line: line_of(text, start_span),
         };
         for (o, span) in world.obstacles.iter().zip(spans) {

@@ -227,8 +227,8 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
 
     // Over all instances.
     let all: Vec<usize> = (0..n as usize).collect();
-    let s6 = summarise(&records, 6, &all, 6);
-    let s3 = summarise(&records, 6, &all, 3);
+    let s6 = summarise(&records, 6, &all, 6, &[]);
+    let s3 = summarise(&records, 6, &all, 3, &[]);
     let _ = writeln!(md, "\n### Over {n} instances (seeds 0-{})\n", n - 1);
     let rows: Vec<Vec<String>> = s6
         .trials

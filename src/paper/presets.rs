@@ -188,7 +188,7 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
         }
         for (p, (label, _, _)) in COMPARED.iter().enumerate() {
             let list: Vec<usize> = (0..s).map(|k| index(w, p, k)).collect();
-            let sum = summarise(&out.records, out.stride, &list, 3);
+            let sum = summarise(&out.records, out.stride, &list, 3, &[]);
             if world.name != "trap" {
                 open_reached[p] += sum.trials[2].reached;
             }
@@ -334,7 +334,7 @@ fn dead_end(
     let mut success = Vec::new();
     for (p, (label, _, _)) in COMPARED.iter().enumerate() {
         let list: Vec<usize> = (0..s).map(|k| index(w, p, k)).collect();
-        let sum = summarise(&out.records, out.stride, &list, 3);
+        let sum = summarise(&out.records, out.stride, &list, 3, &[]);
         let mean = |f: fn(&TrialRecord) -> u32| {
             list.iter()
                 .map(|&i| {

@@ -522,6 +522,7 @@ pub fn run(plan: &Plan, options: &Options) -> Result<Report> {
         };
         let compiled = batch.compile()?;
         let outcome = backend.run(&compiled, &run_options)?;
+        let shortest = batch.shortest_paths();
         report.parts += 1;
         report.dispatches += outcome.gpu.as_ref().map_or(0, |s| s.dispatches);
         report.decisions += outcome.decisions;
@@ -533,6 +534,7 @@ pub fn run(plan: &Plan, options: &Options) -> Result<Report> {
                 outcome.stride,
                 &instances,
                 cell.params.trials,
+                &shortest,
             );
             store.write_cell(&CellResult {
                 plan,

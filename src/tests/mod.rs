@@ -10,6 +10,7 @@ mod memory;
 mod shaders;
 mod sonar;
 mod sweep;
+mod worlds;
 
 use crate::backend::Cpu;
 use crate::batch::{Compiled, ContactSpec, Engine, HeatGrids, HeatSpec, Outcome, RunOptions};

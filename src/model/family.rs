@@ -1,0 +1,850 @@
+//! World families: a TOML file that describes a distribution of worlds, and world `w` of it as
+//! a pure function of (family, w).
+//!
+//! ```toml
+//! family = "forest"                                  # marks a family file, and names it
+//! arena = { width = 10.0, height = 10.0 }
+//! start = { x = 1.0, y = 1.0, heading = 0.0 }        # fixed, or drawn:
+//! # start = { region = { x_min = 0.5, y_min = 0.5, x_max = 2.5, y_max = 2.5 }, heading = [0.0, 360.0] }
+//! target = { x = 9.0, y = 9.0 }                      # fixed, or { region = { ... } }
+//! gap = 0.15              # the least distance between two obstacles (m)
+//! clearance = 0.5         # no obstacle nearer the start or the target than this (m)
+//! robot_radius = 0.15     # the disc that must have a path (m)
+//! density = 1.0           # scales every count range (the knob of a family)
+//! circles = { count = [8, 14], radius = [0.15, 0.45] }
+//! rects = { count = [0, 2], width = [0.3, 1.2], height = [0.3, 1.2] }
+//! polygons = { count = [0, 3], radius = [0.25, 0.6], vertices = [3, 8], irregularity = 0.4, spikiness = 0.3 }
+//! rooms = { walls = [1, 2], thickness = 0.2, door = [0.8, 1.2] }
+//! ```
+//!
+//! Every random number is `H(w, stream, counter)` (SPEC's hash, `rng::draw`), on the streams
+//! from [`FAMILY_STREAM`] on: attempt `k` of world `w` draws on stream `FAMILY_STREAM + k`, its
+//! counter counting the draws in a fixed order (start, target, walls, circles, rects,
+//! polygons). No shared counter is involved, so world `w` is the same whatever else runs.
+//!
+//! The redraw rule: an attempt whose world has no collision-free path for a disc of
+//! `robot_radius` from the start to the target (on the grid of [`super::paths`]) is dropped,
+//! and the next attempt is drawn; a family that gives none within [`MAX_ATTEMPTS`] is an error
+//! that names it. An obstacle that finds no place within [`PLACEMENT_TRIES`] draws is left out.
+
+use super::paths::shortest_path;
+use super::world::World;
+use crate::error::{Error, Result};
+use crate::fixed::MAX_ARENA_M;
+use crate::layout::MAX_OBSTACLES;
+use crate::rng::draw;
+use serde::Deserialize;
+use std::fmt::Write;
+use std::ops::Range;
+use std::path::Path;
+use toml::Spanned;
+
+/// The first random stream of world generation; attempt `k` draws on `FAMILY_STREAM + k`.
+/// Far above the trials' streams (1..=100), so the two never meet.
+pub const FAMILY_STREAM: u32 = 0x4000_0000;
+/// Attempts at a solvable world before the family is refused.
+pub const MAX_ATTEMPTS: u32 = 64;
+/// Draws of a place for one obstacle before it is left out.
+pub const PLACEMENT_TRIES: u32 = 50;
+/// The most worlds one `--worlds` range may name.
+pub const MAX_WORLDS: u64 = 1_000_000;
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FamilyFile {
+    family: String,
+    arena: Spanned<Arena>,
+    start: Spanned<PlaceSpec>,
+    target: Spanned<PlaceSpec>,
+    #[serde(default)]
+    gap: Option<Spanned<f64>>,
+    #[serde(default)]
+    clearance: Option<Spanned<f64>>,
+    #[serde(default)]
+    robot_radius: Option<Spanned<f64>>,
+    #[serde(default)]
+    density: Option<Spanned<f64>>,
+    circles: Option<Spanned<CircleGen>>,
+    rects: Option<Spanned<RectGen>>,
+    polygons: Option<Spanned<PolygonGen>>,
+    rooms: Option<Spanned<RoomGen>>,
+}
+
+#[derive(Deserialize, Clone, Copy)]
+#[serde(deny_unknown_fields)]
+struct Arena {
+    width: f64,
+    height: f64,
+}
+
+#[derive(Deserialize, Clone, Copy)]
+#[serde(deny_unknown_fields)]
+struct Region {
+    x_min: f64,
+    y_min: f64,
+    x_max: f64,
+    y_max: f64,
+}
+
+#[derive(Deserialize, Clone, Copy)]
+#[serde(deny_unknown_fields)]
+struct PlaceSpec {
+    x: Option<f64>,
+    y: Option<f64>,
+    region: Option<Region>,
+    /// Degrees: one value, or a range `[lo, hi]` drawn from (starts only).
+    heading: Option<Heading>,
+}
+
+#[derive(Deserialize, Clone, Copy)]
+#[serde(untagged)]
+enum Heading {
+    Fixed(f64),
+    Range([f64; 2]),
+}
+
+#[derive(Deserialize, Clone, Copy)]
+#[serde(deny_unknown_fields)]
+struct CircleGen {
+    count: [u32; 2],
+    radius: [f64; 2],
+}
+
+#[derive(Deserialize, Clone, Copy)]
+#[serde(deny_unknown_fields)]
+struct RectGen {
+    count: [u32; 2],
+    width: [f64; 2],
+    height: [f64; 2],
+}
+
+#[derive(Deserialize, Clone, Copy)]
+#[serde(deny_unknown_fields)]
+struct PolygonGen {
+    count: [u32; 2],
+    radius: [f64; 2],
+    vertices: [u32; 2],
+    #[serde(default)]
+    irregularity: f64,
+    #[serde(default)]
+    spikiness: f64,
+}
+
+#[derive(Deserialize, Clone, Copy)]
+#[serde(deny_unknown_fields)]
+struct RoomGen {
+    walls: [u32; 2],
+    thickness: f64,
+    door: [f64; 2],
+}
+
+/// Where a start or a target comes from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Place {
+    Fixed(f64, f64),
+    Region(f64, f64, f64, f64),
+}
+
+/// A validated family.
+#[derive(Clone, Debug)]
+pub struct Family {
+    /// Its name (`family = "..."`).
+    pub name: String,
+    /// The file it came from.
+    pub source: String,
+    arena: (f64, f64),
+    start: Place,
+    heading: (f64, f64),
+    target: Place,
+    gap: f64,
+    clearance: f64,
+    /// The disc that must have a path from the start to the target (m).
+    pub robot_radius: f64,
+    density: f64,
+    circles: Option<CircleGen>,
+    rects: Option<RectGen>,
+    polygons: Option<PolygonGen>,
+    rooms: Option<RoomGen>,
+    /// The family file's text.
+    pub text: String,
+}
+
+impl std::fmt::Debug for CircleGen {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "circles {:?} r {:?}", self.count, self.radius)
+    }
+}
+impl std::fmt::Debug for RectGen {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "rects {:?}", self.count)
+    }
+}
+impl std::fmt::Debug for PolygonGen {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "polygons {:?}", self.count)
+    }
+}
+impl std::fmt::Debug for RoomGen {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "rooms {:?}", self.walls)
+    }
+}
+
+fn line_of(text: &str, span: Range<usize>) -> usize {
+    text[..span.start.min(text.len())].matches('\n').count() + 1
+}
+
+/// Whether `text` is a family file (it sets `family`), rather than a world file.
+pub fn is_family(text: &str) -> bool {
+    toml::from_str::<toml::Table>(text).is_ok_and(|t| t.contains_key("family"))
+}
+
+/// A generated world with what its generation did.
+#[derive(Clone, Debug)]
+pub struct Generated {
+    /// The world.
+    pub world: World,
+    /// Attempts dropped before it for having no path.
+    pub redraws: u32,
+    /// Its shortest path for the family's robot (m).
+    pub shortest_path: f64,
+}
+
+/// A uniform draw in [0, 1) from the attempt's stream.
+struct Draws {
+    world: u32,
+    stream: u32,
+    counter: u32,
+}
+
+impl Draws {
+    fn unit(&mut self) -> f64 {
+        let r = draw(self.world, self.stream, self.counter);
+        self.counter += 1;
+        r as f64 / 4_294_967_296.0
+    }
+
+    fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.unit()
+    }
+
+    fn whole(&mut self, lo: u32, hi: u32) -> u32 {
+        lo + ((hi - lo + 1) as f64 * self.unit()) as u32
+    }
+}
+
+/// An obstacle being placed, as the world file will state it.
+#[derive(Clone)]
+enum Piece {
+    Circle(f64, f64, f64),
+    Rect(f64, f64, f64, f64),
+    Polygon(Vec<(f64, f64)>),
+}
+
+impl Piece {
+    /// A bounding circle (for polygons) or the exact shape, for separation tests.
+    fn bounds(&self) -> Piece {
+        match self {
+            Piece::Polygon(p) => {
+                let n = p.len() as f64;
+                let cx = p.iter().map(|q| q.0).sum::<f64>() / n;
+                let cy = p.iter().map(|q| q.1).sum::<f64>() / n;
+                let r = p
+                    .iter()
+                    .map(|q| (q.0 - cx).hypot(q.1 - cy))
+                    .fold(0.0, f64::max);
+                Piece::Circle(cx, cy, r)
+            }
+            other => other.clone(),
+        }
+    }
+
+    /// A lower bound of the distance from `(x, y)` to the piece.
+    fn distance_to(&self, x: f64, y: f64) -> f64 {
+        match self.bounds() {
+            Piece::Circle(cx, cy, r) => ((x - cx).hypot(y - cy) - r).max(0.0),
+            Piece::Rect(x0, y0, x1, y1) => {
+                let dx = (x0 - x).max(0.0).max(x - x1);
+                let dy = (y0 - y).max(0.0).max(y - y1);
+                dx.hypot(dy)
+            }
+            Piece::Polygon(_) => 0.0,
+        }
+    }
+
+    /// A lower bound of the distance between two pieces.
+    fn separation(&self, other: &Piece) -> f64 {
+        match (self.bounds(), other.bounds()) {
+            (Piece::Circle(x, y, r), b) | (b, Piece::Circle(x, y, r)) => {
+                (b.distance_to(x, y) - r).max(0.0)
+            }
+            (Piece::Rect(a0, b0, a1, b1), Piece::Rect(c0, d0, c1, d1)) => {
+                let dx = (c0 - a1).max(a0 - c1).max(0.0);
+                let dy = (d0 - b1).max(b0 - d1).max(0.0);
+                dx.hypot(dy)
+            }
+            _ => 0.0,
+        }
+    }
+
+    fn inside(&self, w: f64, h: f64) -> bool {
+        match self {
+            Piece::Circle(x, y, r) => *x - r >= 0.0 && *y - r >= 0.0 && x + r <= w && y + r <= h,
+            Piece::Rect(x0, y0, x1, y1) => *x0 >= 0.0 && *y0 >= 0.0 && *x1 <= w && *y1 <= h,
+            Piece::Polygon(p) => p
+                .iter()
+                .all(|&(x, y)| (0.0..=w).contains(&x) && (0.0..=h).contains(&y)),
+        }
+    }
+}
+
+/// The convex hull of `points`, counter-clockwise (Andrew's monotone chain).
+fn convex_hull(mut points: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
+    points.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    let cross = |o: (f64, f64), a: (f64, f64), b: (f64, f64)| {
+        (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0)
+    };
+    let mut hull: Vec<(f64, f64)> = Vec::new();
+    for pass in 0..2 {
+        let start = hull.len();
+        let iter: Box<dyn Iterator<Item = &(f64, f64)>> = if pass == 0 {
+            Box::new(points.iter())
+        } else {
+            Box::new(points.iter().rev())
+        };
+        for &p in iter {
+            while hull.len() >= start + 2
+                && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0
+            {
+                hull.pop();
+            }
+            hull.push(p);
+        }
+        hull.pop();
+    }
+    hull
+}
+
+/// Rounds to the world file's 4 decimals (0.1 mm), as the world is written.
+fn round4(v: f64) -> f64 {
+    (v * 1e4).round() / 1e4
+}
+
+impl Family {
+    /// Reads and validates a family file.
+    pub fn load(path: &Path) -> Result<Family> {
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Family::parse(&text, &path.display().to_string())
+    }
+
+    /// Validates a family given as text; `file` names it in errors.
+    pub fn parse(text: &str, file: &str) -> Result<Family> {
+        let err = |span: Range<usize>, reason: String| Error::World {
+            file: file.to_string(),
+            line: line_of(text, span),
+            reason,
+        };
+        let spec: FamilyFile = toml::from_str(text).map_err(|e| Error::World {
+            file: file.to_string(),
+            line: e.span().map(|s| line_of(text, s)).unwrap_or(1),
+            reason: e.message().trim().to_string(),
+        })?;
+        let arena_span = spec.arena.span();
+        let arena = *spec.arena.get_ref();
+        if !(arena.width.is_finite() && arena.height.is_finite())
+            || arena.width <= 0.0
+            || arena.height <= 0.0
+            || arena.width > MAX_ARENA_M
+            || arena.height > MAX_ARENA_M
+        {
+            return Err(err(
+                arena_span,
+                format!("arena: width and height must be positive and at most {MAX_ARENA_M} m"),
+            ));
+        }
+        let (w, h) = (arena.width, arena.height);
+        let place = |s: &Spanned<PlaceSpec>, what: &str| -> Result<Place> {
+            let p = s.get_ref();
+            let bad = |reason: &str| err(s.span(), format!("{what}: {reason}"));
+            match (p.x, p.y, p.region) {
+                (Some(x), Some(y), None) => {
+                    if !(x.is_finite()
+                        && y.is_finite()
+                        && (0.0..=w).contains(&x)
+                        && (0.0..=h).contains(&y))
+                    {
+                        return Err(bad("the point lies outside the arena"));
+                    }
+                    Ok(Place::Fixed(x, y))
+                }
+                (None, None, Some(r)) => {
+                    let ok = [r.x_min, r.y_min, r.x_max, r.y_max]
+                        .iter()
+                        .all(|v| v.is_finite())
+                        && r.x_min <= r.x_max
+                        && r.y_min <= r.y_max
+                        && r.x_min >= 0.0
+                        && r.y_min >= 0.0
+                        && r.x_max <= w
+                        && r.y_max <= h;
+                    if !ok {
+                        return Err(bad("the region must lie in the arena, with x_min <= x_max and y_min <= y_max"));
+                    }
+                    Ok(Place::Region(r.x_min, r.y_min, r.x_max, r.y_max))
+                }
+                _ => Err(bad("give either x and y, or a region")),
+            }
+        };
+        let start = place(&spec.start, "start")?;
+        let target = place(&spec.target, "target")?;
+        if spec.target.get_ref().heading.is_some() {
+            return Err(err(
+                spec.target.span(),
+                "target: a target has no heading".into(),
+            ));
+        }
+        let heading = match spec.start.get_ref().heading {
+            None => (0.0, 0.0),
+            Some(Heading::Fixed(a)) => (a, a),
+            Some(Heading::Range([a, b])) => (a, b),
+        };
+        if !(heading.0.is_finite() && heading.1.is_finite() && heading.0 <= heading.1) {
+            return Err(err(
+                spec.start.span(),
+                "start: heading must be a number of degrees, or a range [lo, hi] with lo <= hi"
+                    .into(),
+            ));
+        }
+        let number =
+            |v: &Option<Spanned<f64>>, key: &str, default: f64, lo: f64, hi: f64| -> Result<f64> {
+                match v {
+                    None => Ok(default),
+                    Some(s) => {
+                        let x = *s.get_ref();
+                        if !(x.is_finite() && (lo..=hi).contains(&x)) {
+                            return Err(err(
+                                s.span(),
+                                format!("`{key}`: {x} is outside {lo} to {hi}"),
+                            ));
+                        }
+                        Ok(x)
+                    }
+                }
+            };
+        let gap = number(&spec.gap, "gap", 0.1, 0.0, 10.0)?;
+        let robot_radius = number(&spec.robot_radius, "robot_radius", 0.15, 0.01, 1.0)?;
+        let clearance = number(&spec.clearance, "clearance", 0.5, 0.0, 10.0)?;
+        let density = number(&spec.density, "density", 1.0, 0.0, 10.0)?;
+        if clearance < robot_radius {
+            let span = spec.clearance.as_ref().map_or(0..0, |s| s.span());
+            return Err(err(
+                span,
+                format!("`clearance`: {clearance} is less than robot_radius ({robot_radius}): the start would not clear the robot"),
+            ));
+        }
+        let range = |span: Range<usize>, key: &str, r: [f64; 2], lo: f64, hi: f64| -> Result<()> {
+            if r.iter().all(|v| v.is_finite()) && lo <= r[0] && r[0] <= r[1] && r[1] <= hi {
+                Ok(())
+            } else {
+                Err(err(
+                    span,
+                    format!(
+                        "`{key}`: [{}, {}] is not a range within {lo} to {hi}",
+                        r[0], r[1]
+                    ),
+                ))
+            }
+        };
+        let scalar = |span: Range<usize>, key: &str, v: f64, lo: f64, hi: f64| -> Result<()> {
+            if v.is_finite() && (lo..=hi).contains(&v) {
+                Ok(())
+            } else {
+                Err(err(span, format!("`{key}`: {v} is outside {lo} to {hi}")))
+            }
+        };
+        let counts = |span: Range<usize>, key: &str, c: [u32; 2], hi: u32| -> Result<()> {
+            if c[0] <= c[1] && c[1] <= hi {
+                Ok(())
+            } else {
+                Err(err(
+                    span,
+                    format!(
+                        "`{key}`: [{}, {}] is not a range within 0 to {hi}",
+                        c[0], c[1]
+                    ),
+                ))
+            }
+        };
+        let most = w.min(h) / 2.0;
+        let scaled = |c: [u32; 2]| (c[1] as f64 * density).round() as u32;
+        let mut total = 0u32;
+        if let Some(c) = &spec.circles {
+            let (s, g) = (c.span(), *c.get_ref());
+            counts(s.clone(), "circles.count", g.count, MAX_OBSTACLES as u32)?;
+            range(s, "circles.radius", g.radius, 0.001, most)?;
+            total += scaled(g.count);
+        }
+        if let Some(c) = &spec.rects {
+            let (s, g) = (c.span(), *c.get_ref());
+            counts(s.clone(), "rects.count", g.count, MAX_OBSTACLES as u32)?;
+            range(s.clone(), "rects.width", g.width, 0.001, w)?;
+            range(s, "rects.height", g.height, 0.001, h)?;
+            total += scaled(g.count);
+        }
+        if let Some(c) = &spec.polygons {
+            let (s, g) = (c.span(), *c.get_ref());
+            counts(s.clone(), "polygons.count", g.count, MAX_OBSTACLES as u32)?;
+            range(s.clone(), "polygons.radius", g.radius, 0.001, most)?;
+            if !(3 <= g.vertices[0] && g.vertices[0] <= g.vertices[1] && g.vertices[1] <= 16) {
+                return Err(err(
+                    s,
+                    format!(
+                        "`polygons.vertices`: [{}, {}] is not a range within 3 to 16",
+                        g.vertices[0], g.vertices[1]
+                    ),
+                ));
+            }
+            scalar(s.clone(), "polygons.irregularity", g.irregularity, 0.0, 1.0)?;
+            scalar(s, "polygons.spikiness", g.spikiness, 0.0, 0.9)?;
+            total += scaled(g.count);
+        }
+        if let Some(c) = &spec.rooms {
+            let (s, g) = (c.span(), *c.get_ref());
+            counts(s.clone(), "rooms.walls", g.walls, 8)?;
+            scalar(s.clone(), "rooms.thickness", g.thickness, 0.01, most)?;
+            range(s, "rooms.door", g.door, 0.01, w.min(h))?;
+            total += 2 * g.walls[1];
+        }
+        if total as usize > MAX_OBSTACLES {
+            return Err(err(
+                0..0,
+                format!("the family may draw {total} obstacles (at its density {density}), more than the limit of {MAX_OBSTACLES}"),
+            ));
+        }
+        Ok(Family {
+            name: spec.family,
+            source: file.to_string(),
+            arena: (w, h),
+            start,
+            heading,
+            target,
+            gap,
+            clearance,
+            robot_radius,
+            density,
+            circles: spec.circles.map(|c| c.into_inner()),
+            rects: spec.rects.map(|c| c.into_inner()),
+            polygons: spec.polygons.map(|c| c.into_inner()),
+            rooms: spec.rooms.map(|c| c.into_inner()),
+            text: text.to_string(),
+        })
+    }
+
+    /// A count drawn from `[lo, hi]` scaled by the density.
+    fn count(&self, d: &mut Draws, c: [u32; 2]) -> u32 {
+        let lo = (c[0] as f64 * self.density).round() as u32;
+        let hi = (c[1] as f64 * self.density).round() as u32;
+        d.whole(lo, hi.max(lo))
+    }
+
+    fn point(d: &mut Draws, p: Place) -> (f64, f64) {
+        match p {
+            Place::Fixed(x, y) => (x, y),
+            Place::Region(x0, y0, x1, y1) => (round4(d.range(x0, x1)), round4(d.range(y0, y1))),
+        }
+    }
+
+    /// Whether a piece may join `placed`: inside the arena, `gap` from every other piece, and
+    /// `clearance` from the start and the target.
+    fn fits(&self, piece: &Piece, placed: &[Piece], start: (f64, f64), target: (f64, f64)) -> bool {
+        let (w, h) = self.arena;
+        piece.inside(w, h)
+            && piece.distance_to(start.0, start.1) >= self.clearance
+            && piece.distance_to(target.0, target.1) >= self.clearance
+            && placed.iter().all(|p| p.separation(piece) >= self.gap)
+    }
+
+    /// Places one obstacle, drawing its shape and place up to [`PLACEMENT_TRIES`] times.
+    fn place(
+        &self,
+        d: &mut Draws,
+        placed: &mut Vec<Piece>,
+        ends: ((f64, f64), (f64, f64)),
+        shape: &dyn Fn(&mut Draws) -> Piece,
+    ) {
+        for _ in 0..PLACEMENT_TRIES {
+            let piece = shape(d);
+            if self.fits(&piece, placed, ends.0, ends.1) {
+                placed.push(piece);
+                return;
+            }
+        }
+    }
+
+    /// The walls with doorways: each wall across the arena, vertical or horizontal, as two
+    /// rectangles either side of its door.
+    fn walls(
+        &self,
+        d: &mut Draws,
+        g: RoomGen,
+        placed: &mut Vec<Piece>,
+        ends: ((f64, f64), (f64, f64)),
+    ) {
+        let (w, h) = self.arena;
+        let walls = d.whole(g.walls[0], g.walls[1]);
+        for _ in 0..walls {
+            for _ in 0..PLACEMENT_TRIES {
+                let vertical = d.unit() < 0.5;
+                let (along, across) = if vertical { (h, w) } else { (w, h) };
+                let at = round4(d.range(0.15 * across, 0.85 * across));
+                let door = d.range(g.door[0], g.door[1]);
+                let centre = d.range(door / 2.0 + g.thickness, along - door / 2.0 - g.thickness);
+                let (a0, a1) = (round4(centre - door / 2.0), round4(centre + door / 2.0));
+                let (t0, t1) = (
+                    round4(at - g.thickness / 2.0),
+                    round4(at + g.thickness / 2.0),
+                );
+                let pieces = if vertical {
+                    [Piece::Rect(t0, 0.0, t1, a0), Piece::Rect(t0, a1, t1, h)]
+                } else {
+                    [Piece::Rect(0.0, t0, a0, t1), Piece::Rect(a1, t0, w, t1)]
+                };
+                if pieces.iter().all(|p| self.fits(p, placed, ends.0, ends.1)) {
+                    placed.extend(pieces);
+                    break;
+                }
+            }
+        }
+    }
+
+    /// The world file of attempt `attempt` of world `index`.
+    fn draw_world(&self, index: u32, attempt: u32) -> String {
+        let mut d = Draws {
+            world: index,
+            stream: FAMILY_STREAM + attempt,
+            counter: 0,
+        };
+        let start = Family::point(&mut d, self.start);
+        let heading = round4(d.range(self.heading.0, self.heading.1));
+        let target = Family::point(&mut d, self.target);
+        let ends = (start, target);
+        let mut placed: Vec<Piece> = Vec::new();
+        if let Some(g) = self.rooms {
+            self.walls(&mut d, g, &mut placed, ends);
+        }
+        let (w, h) = self.arena;
+        if let Some(g) = self.circles {
+            for _ in 0..self.count(&mut d, g.count) {
+                self.place(&mut d, &mut placed, ends, &|d| {
+                    let r = round4(d.range(g.radius[0], g.radius[1]));
+                    Piece::Circle(round4(d.range(r, w - r)), round4(d.range(r, h - r)), r)
+                });
+            }
+        }
+        if let Some(g) = self.rects {
+            for _ in 0..self.count(&mut d, g.count) {
+                self.place(&mut d, &mut placed, ends, &|d| {
+                    let rw = d.range(g.width[0], g.width[1]);
+                    let rh = d.range(g.height[0], g.height[1]);
+                    let x0 = round4(d.range(0.0, (w - rw).max(0.0)));
+                    let y0 = round4(d.range(0.0, (h - rh).max(0.0)));
+                    Piece::Rect(x0, y0, round4(x0 + rw), round4(y0 + rh))
+                });
+            }
+        }
+        if let Some(g) = self.polygons {
+            for _ in 0..self.count(&mut d, g.count) {
+                self.place(&mut d, &mut placed, ends, &|d| random_polygon(d, g, (w, h)));
+            }
+        }
+        self.world_text(index, start, heading, target, &placed)
+    }
+
+    fn world_text(
+        &self,
+        index: u32,
+        start: (f64, f64),
+        heading: f64,
+        target: (f64, f64),
+        placed: &[Piece],
+    ) -> String {
+        let (w, h) = self.arena;
+        let mut t = String::new();
+        let _ = writeln!(
+            t,
+            "# World {index} of the family `{}` ({}), as amnav draws it.",
+            self.name, self.source
+        );
+        let _ = writeln!(t, "name = \"{}-{index}\"", self.name);
+        let _ = writeln!(t, "arena = {{ width = {w}, height = {h} }}");
+        let _ = writeln!(
+            t,
+            "start = {{ x = {}, y = {}, heading = {heading} }}",
+            start.0, start.1
+        );
+        let _ = writeln!(t, "target = {{ x = {}, y = {} }}", target.0, target.1);
+        let list = |t: &mut String, key: &str, items: Vec<String>| {
+            if !items.is_empty() {
+                let _ = writeln!(t, "{key} = [");
+                for i in items {
+                    let _ = writeln!(t, "  {i},");
+                }
+                let _ = writeln!(t, "]");
+            }
+        };
+        list(
+            &mut t,
+            "circles",
+            placed
+                .iter()
+                .filter_map(|p| match p {
+                    Piece::Circle(x, y, r) => Some(format!("{{ x = {x}, y = {y}, r = {r} }}")),
+                    _ => None,
+                })
+                .collect(),
+        );
+        list(
+            &mut t,
+            "rects",
+            placed
+                .iter()
+                .filter_map(|p| match p {
+                    Piece::Rect(a, b, c, d) => Some(format!(
+                        "{{ x_min = {a}, y_min = {b}, x_max = {c}, y_max = {d} }}"
+                    )),
+                    _ => None,
+                })
+                .collect(),
+        );
+        list(
+            &mut t,
+            "polygons",
+            placed
+                .iter()
+                .filter_map(|p| match p {
+                    Piece::Polygon(v) => Some(format!(
+                        "{{ points = [{}] }}",
+                        v.iter()
+                            .map(|(x, y)| format!("[{x}, {y}]"))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    )),
+                    _ => None,
+                })
+                .collect(),
+        );
+        t
+    }
+
+    /// World `index` of the family: the first attempt that has a path, with the count of the
+    /// attempts dropped before it.
+    pub fn world(&self, index: u32) -> Result<Generated> {
+        for attempt in 0..MAX_ATTEMPTS {
+            let text = self.draw_world(index, attempt);
+            let file = format!("{}#{index}", self.source);
+            let mut world = World::parse(&text, &file, &self.name).map_err(|e| Error::World {
+                file: self.source.clone(),
+                line: 1,
+                reason: format!("world {index} could not be built: {e}"),
+            })?;
+            world.source = file;
+            world.index = index;
+            if world.check_start(self.robot_radius).is_err() {
+                continue;
+            }
+            if let Some(l) = shortest_path(&world, self.robot_radius, 0.15) {
+                return Ok(Generated {
+                    world,
+                    redraws: attempt,
+                    shortest_path: l,
+                });
+            }
+        }
+        Err(Error::World {
+            file: self.source.clone(),
+            line: 1,
+            reason: format!(
+                "family `{}`: world {index} has no collision-free path for a robot of radius {} m from the start to the target in {MAX_ATTEMPTS} attempts (lower the density or the obstacle sizes, or widen the doors)",
+                self.name, self.robot_radius
+            ),
+        })
+    }
+
+    /// Worlds `range` of the family, drawn in parallel (each a pure function of its index),
+    /// calling `done` as each is drawn.
+    pub fn worlds(&self, range: Range<u32>, done: &(dyn Fn() + Sync)) -> Result<Vec<Generated>> {
+        use rayon::prelude::*;
+        range
+            .into_par_iter()
+            .map(|w| {
+                let g = self.world(w);
+                done();
+                g
+            })
+            .collect()
+    }
+}
+
+/// A random convex polygon about a random centre: `n` points at angles spaced `2 pi / n`
+/// apart, each step scaled by up to `irregularity`, at radii scaled by up to `spikiness`, then
+/// their convex hull (ir-sim's `random_generate_polygon`, made convex).
+fn random_polygon(d: &mut Draws, g: PolygonGen, (w, h): (f64, f64)) -> Piece {
+    let n = d.whole(g.vertices[0], g.vertices[1]) as usize;
+    let radius = d.range(g.radius[0], g.radius[1]);
+    let (cx, cy) = (d.range(radius, w - radius), d.range(radius, h - radius));
+    let steps: Vec<f64> = (0..n)
+        .map(|_| 1.0 + g.irregularity * (2.0 * d.unit() - 1.0))
+        .collect();
+    let total: f64 = steps.iter().sum();
+    let mut angle = d.range(0.0, std::f64::consts::TAU);
+    let mut points = Vec::with_capacity(n);
+    for s in steps {
+        let r = radius * (1.0 + g.spikiness * (2.0 * d.unit() - 1.0));
+        points.push((round4(cx + r * angle.cos()), round4(cy + r * angle.sin())));
+        angle += std::f64::consts::TAU * s / total;
+    }
+    let hull = convex_hull(points);
+    if hull.len() < 3 {
+        // A degenerate draw: a point far outside the arena, which `fits` refuses.
+        return Piece::Circle(-1.0, -1.0, 0.0);
+    }
+    Piece::Polygon(hull)
+}
+
+/// Parses `A..B` (worlds A to B-1), refusing an empty or too large range.
+pub fn parse_worlds(text: &str) -> Result<Range<u32>> {
+    let bad = |reason: String| Error::Flag {
+        flag: "--worlds".into(),
+        reason,
+    };
+    let (a, b) = text
+        .split_once("..")
+        .ok_or_else(|| bad(format!("`{text}` is not A..B")))?;
+    let a: u64 = a
+        .trim()
+        .parse()
+        .map_err(|_| bad(format!("`{a}` is not a whole number")))?;
+    let b: u64 = b
+        .trim()
+        .parse()
+        .map_err(|_| bad(format!("`{b}` is not a whole number")))?;
+    if a >= b {
+        return Err(bad(format!("{a}..{b} is empty")));
+    }
+    if b > u32::MAX as u64 {
+        return Err(bad(format!(
+            "{b} is beyond the last world index, {}",
+            u32::MAX
+        )));
+    }
+    if b - a > MAX_WORLDS {
+        return Err(bad(format!(
+            "{a}..{b} names {} worlds, more than {MAX_WORLDS}",
+            b - a
+        )));
+    }
+    Ok(a as u32..b as u32)
+}
