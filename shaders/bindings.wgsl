@@ -22,12 +22,47 @@
 // The heat map's counts, one panel per trial (shaders/heat.wgsl).
 @group(0) @binding(11) var<storage, read_write> heat: array<atomic<u32>>;
 
+// A chunk of many worlds: their headers, obstacles and edges, numbered from 0 within the
+// chunk (`Instance::world` indexes `world_table`, a header's `first_obstacle` the obstacles,
+// an obstacle's `first_edge` the edges). Bound but unread in a chunk of one world.
+@group(0) @binding(12) var<storage, read> world_table: array<WorldHeader>;
+@group(0) @binding(13) var<storage, read> obstacle_table: array<Obstacle>;
+@group(0) @binding(14) var<storage, read> edge_table: array<Edge>;
+
+// This invocation's world: a copy of its header, from the uniform buffer or the table.
+var<private> W: WorldHeader;
+
 // This invocation's instance, state and parameters.
 var<private> INST: Instance;
 var<private> S: Core;
 // This invocation's index into the state buffer, for the move log.
 var<private> SELF: u32;
 var<private> P: FixedParams;
+
+// Obstacle i of this invocation's world.
+fn obstacle(i: u32) -> Obstacle {
+    if (MANY_WORLDS) {
+        return obstacle_table[W.first_obstacle + i];
+    }
+    return obstacles[i];
+}
+
+// Edge k of this invocation's world's obstacles (`Obstacle::first_edge` numbering).
+fn edge(k: u32) -> Edge {
+    if (MANY_WORLDS) {
+        return edge_table[k];
+    }
+    return edges[k];
+}
+
+// Loads this invocation's world header.
+fn load_world() {
+    if (MANY_WORLDS) {
+        W = world_table[INST.world];
+    } else {
+        W = WH;
+    }
+}
 
 // Word k of the tables.
 fn table(k: u32) -> u32 {

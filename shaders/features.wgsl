@@ -11,3 +11,6 @@ override LARGE_CIRCLES: bool = true;
 override USES_CORRECTIVE: bool = true;
 override USES_HEBBIAN: bool = true;
 override USES_VERIFIED: bool = true;
+// The chunk holds instances of many worlds, read from the world tables (storage) rather than
+// the one world's uniform buffers.
+override MANY_WORLDS: bool = true;

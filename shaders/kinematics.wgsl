@@ -52,7 +52,7 @@ fn disc_meets_polygon(o: Obstacle, x: i32, y: i32, r: i32) -> bool {
     var touch = false;
     var outside = false;
     for (var k = 0u; k < o.edge_count; k = k + 1u) {
-        let c = edge_contact(edges[o.first_edge + k], x, y, r);
+        let c = edge_contact(edge(o.first_edge + k), x, y, r);
         touch = touch || c == EDGE_TOUCH;
         outside = outside || c == EDGE_OUTSIDE;
     }
@@ -71,13 +71,13 @@ fn disc_meets_circle(o: Obstacle, x: i32, y: i32, r: i32) -> bool {
 // obstacle does not depend on the order.
 fn collides(x: i32, y: i32) -> bool {
     let r = P.radius;
-    if (x < r || y < r || x > WH.width - r || y > WH.height - r) {
+    if (x < r || y < r || x > W.width - r || y > W.height - r) {
         return true;
     }
     var hit = false;
     var polygons = vec2<u32>(0u, 0u);
-    for (var i = 0u; i < WH.obstacle_count; i = i + 1u) {
-        let o = obstacles[i];
+    for (var i = 0u; i < W.obstacle_count; i = i + 1u) {
+        let o = obstacle(i);
         if (box_near(o, x, y, r)) {
             if (o.kind != OBSTACLE_CIRCLE) {
                 polygons = with_member(polygons, i);
@@ -93,7 +93,7 @@ fn collides(x: i32, y: i32) -> bool {
                 break;
             }
             let i = take_member(&bits, word);
-            hit = hit || disc_meets_polygon(obstacles[i], x, y, r);
+            hit = hit || disc_meets_polygon(obstacle(i), x, y, r);
         }
     }
     return hit;

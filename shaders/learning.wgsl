@@ -87,11 +87,11 @@ fn retreat() -> u32 {
 }
 
 fn target_distance(x: i32, y: i32) -> i32 {
-    let dx = WH.target_x - x;
-    let dy = WH.target_y - y;
+    let dx = W.target_x - x;
+    let dy = W.target_y - y;
     return i32(isqrt(add64(mul_wide(dx, dx), mul_wide(dy, dy))));
 }
 
 fn rotational_difference(x: i32, y: i32, heading: u32) -> u32 {
-    return atan2_turn(WH.target_y - y, WH.target_x - x) - heading;
+    return atan2_turn(W.target_y - y, W.target_x - x) - heading;
 }

@@ -23,7 +23,7 @@ fn hit_walls(px: i32, py: i32, dx: i32, dy: i32, best0: Hit) -> Hit {
     if (dx != 0) {
         var h = Hit(max(px, 0), -dx);
         if (dx > 0) {
-            h = Hit(max(WH.width - px, 0), dx);
+            h = Hit(max(W.width - px, 0), dx);
         }
         if (closer(h, best)) {
             best = h;
@@ -32,7 +32,7 @@ fn hit_walls(px: i32, py: i32, dx: i32, dy: i32, best0: Hit) -> Hit {
     if (dy != 0) {
         var h = Hit(max(py, 0), -dy);
         if (dy > 0) {
-            h = Hit(max(WH.height - py, 0), dy);
+            h = Hit(max(W.height - py, 0), dy);
         }
         if (closer(h, best)) {
             best = h;
@@ -98,7 +98,7 @@ fn clip_edge(c0: Clip, e: Edge, px: i32, py: i32, dx: i32, dy: i32) -> Clip {
 fn hit_polygon(o: Obstacle, px: i32, py: i32, dx: i32, dy: i32, best: Hit) -> Hit {
     var c = Clip(Hit(0, Q30), Hit(0, 0), false, false);
     for (var k = 0u; k < o.edge_count; k = k + 1u) {
-        c = clip_edge(c, edges[o.first_edge + k], px, py, dx, dy);
+        c = clip_edge(c, edge(o.first_edge + k), px, py, dx, dy);
     }
     if (c.miss || (c.has_exit && closer(c.exit, c.enter))) {
         return best;
@@ -123,11 +123,11 @@ fn circle_in_cone(o: Obstacle, px: i32, py: i32, ax: i32, ay: i32, range: i32) -
 fn sense(x: i32, y: i32, heading: u32) -> array<i32, 3> {
     let range = P.sensor_range;
     let reach = P.radius + range;
-    let near_walls = x < reach || y < reach || WH.width - x < reach || WH.height - y < reach;
+    let near_walls = x < reach || y < reach || W.width - x < reach || W.height - y < reach;
     // Culling: nothing farther than `reach` from the centre can be hit within range.
     var near = vec2<u32>(0u, 0u);
-    for (var i = 0u; i < WH.obstacle_count; i = i + 1u) {
-        if (box_near(obstacles[i], x, y, reach)) {
+    for (var i = 0u; i < W.obstacle_count; i = i + 1u) {
+        if (box_near(obstacle(i), x, y, reach)) {
             near = with_member(near, i);
         }
     }
@@ -152,7 +152,7 @@ fn sense(x: i32, y: i32, heading: u32) -> array<i32, 3> {
                     break;
                 }
                 let i = take_member(&bits, word);
-                let o = obstacles[i];
+                let o = obstacle(i);
                 if (o.kind != OBSTACLE_CIRCLE) {
                     polygons = with_member(polygons, i);
                 } else if (circle_in_cone(o, px, py, ax, ay, range)) {
@@ -175,7 +175,7 @@ fn sense(x: i32, y: i32, heading: u32) -> array<i32, 3> {
                         break;
                     }
                     let i = take_member(&bits, word);
-                    best = hit_circle(obstacles[i], px, py, dx, dy, best);
+                    best = hit_circle(obstacle(i), px, py, dx, dy, best);
                 }
             }
             for (var word = 0u; HAS_POLYGONS && word < SET_WORDS; word = word + 1u) {
@@ -185,7 +185,7 @@ fn sense(x: i32, y: i32, heading: u32) -> array<i32, 3> {
                         break;
                     }
                     let i = take_member(&bits, word);
-                    best = hit_polygon(obstacles[i], px, py, dx, dy, best);
+                    best = hit_polygon(obstacle(i), px, py, dx, dy, best);
                 }
             }
         }

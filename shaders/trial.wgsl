@@ -38,9 +38,9 @@ fn pending_situation(pending: u32) -> u32 {
 }
 
 fn begin_trial() {
-    S.x = WH.start_x;
-    S.y = WH.start_y;
-    S.heading = WH.start_heading;
+    S.x = W.start_x;
+    S.y = W.start_y;
+    S.heading = W.start_heading;
     S.decision = 0u;
     S.rng_counter = 0u;
     S.log_head = 0u;
@@ -179,6 +179,7 @@ fn init(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     INST = instances[index];
     P = params[INST.params];
+    load_world();
     S = states[index].core;
     build_memory();
     states[index].core = S;
@@ -197,6 +198,7 @@ fn advance(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     INST = instances[index];
     P = params[INST.params];
+    load_world();
     var made = 0u;
     loop {
         if ((S.flags & STATE_DONE) != 0u || made == dispatch.budget) {

@@ -6,6 +6,7 @@ use crate::backend::{Backend, BackendChoice};
 use crate::batch::Batch;
 use crate::batch::RunOptions;
 use crate::gpu::Gpu;
+use crate::model::family::Family;
 use crate::model::params::Params;
 use crate::model::world::{embedded, World};
 use crate::rng::draw;
@@ -14,6 +15,11 @@ use clap::Args;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
+
+/// The forest family, as shipped.
+const FOREST: &str = include_str!("../worlds/families/forest.toml");
+/// The bench's many-world row: worlds 0..10,000 of the forest family, one seed each.
+const FOREST_WORLDS: u32 = 10_000;
 
 #[derive(Args, Debug, Clone)]
 pub struct BenchArgs {
@@ -78,13 +84,22 @@ struct Row {
     instances: u32,
 }
 
-fn measure(
-    backend: &Backend,
-    world: &World,
-    instances: u32,
-    params: &Params,
-) -> Result<(u64, f64, f64)> {
-    let batch = Batch::seeds(world.clone(), params.clone(), 0..instances);
+/// The worlds a row runs: its one world with `instances` seeds, or (`forest*N`) worlds 0..N
+/// of the forest family with one seed each.
+fn row_batch(worlds: &[World], forest: &[World], row: &Row, params: &Params) -> Batch {
+    match row.world.strip_prefix("forest*") {
+        Some(_) => Batch::worlds_and_seeds(forest.to_vec(), params.clone(), &[0]),
+        None => {
+            let world = worlds
+                .iter()
+                .find(|w| w.name == row.world)
+                .expect("row world");
+            Batch::seeds(world.clone(), params.clone(), 0..row.instances)
+        }
+    }
+}
+
+fn measure(backend: &Backend, batch: &Batch) -> Result<(u64, f64, f64)> {
     let compile = Instant::now();
     let compiled = batch.compile()?;
     let prepare = compile.elapsed().as_secs_f64();
@@ -125,6 +140,7 @@ pub fn bench_command(args: &BenchArgs) -> Result<ExitCode> {
         }
     }
     let mut worlds: Vec<World> = Vec::new();
+    let mut forest: Vec<World> = Vec::new();
     let mut rows = Vec::new();
     let custom = args.world.is_some() || args.instances.is_some();
     if custom {
@@ -159,6 +175,26 @@ pub fn bench_command(args: &BenchArgs) -> Result<ExitCode> {
                 });
             }
         }
+        // The forest family: world 0 with 10,000 seeds, and worlds 0..10,000 with one seed.
+        let family = Family::parse(FOREST, "worlds/families/forest.toml")?;
+        eprintln!("amnav bench: drawing worlds 0..{FOREST_WORLDS} of the forest family");
+        forest = family
+            .worlds(0..FOREST_WORLDS, &|| ())?
+            .into_iter()
+            .map(|g| g.world)
+            .collect();
+        let mean = forest.iter().map(|w| w.shapes.len()).sum::<usize>() / forest.len();
+        worlds.push(forest[0].clone());
+        rows.push(Row {
+            world: forest[0].name.clone(),
+            obstacles: forest[0].shapes.len(),
+            instances: FOREST_WORLDS,
+        });
+        rows.push(Row {
+            world: format!("forest*{FOREST_WORLDS}"),
+            obstacles: mean,
+            instances: FOREST_WORLDS,
+        });
     }
     println!(
         "amnav bench: default preset, 3 trials, max_decisions {}; CPU path on {} threads",
@@ -178,10 +214,7 @@ pub fn bench_command(args: &BenchArgs) -> Result<ExitCode> {
     );
     let mut rates = std::collections::HashMap::new();
     for row in &rows {
-        let world = worlds
-            .iter()
-            .find(|w| w.name == row.world)
-            .expect("row world");
+        let batch = row_batch(&worlds, &forest, row, &params);
         for backend in &backends {
             eprintln!(
                 "amnav bench: {} x {} on {}",
@@ -189,7 +222,7 @@ pub fn bench_command(args: &BenchArgs) -> Result<ExitCode> {
                 row.instances,
                 backend.name()
             );
-            let (decisions, upload, step) = measure(backend, world, row.instances, &params)?;
+            let (decisions, upload, step) = measure(backend, &batch)?;
             let rate = decisions as f64 / step.max(1e-9);
             rates.insert((row.world.clone(), row.instances, backend.name()), rate);
             println!(
@@ -202,6 +235,17 @@ pub fn bench_command(args: &BenchArgs) -> Result<ExitCode> {
                 upload,
                 step,
                 rate / 1e6
+            );
+        }
+    }
+    for backend in &backends {
+        let name = backend.name();
+        let one = rates.get(&("forest-0".to_string(), FOREST_WORLDS, name));
+        let many = rates.get(&(format!("forest*{FOREST_WORLDS}"), FOREST_WORLDS, name));
+        if let (Some(one), Some(many)) = (one, many) {
+            println!(
+                "{name}: {FOREST_WORLDS} forest worlds of one seed run at {:.2} of one forest world's rate",
+                many / one
             );
         }
     }

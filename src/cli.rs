@@ -137,9 +137,12 @@ pub(crate) struct RunArgs {
 
 #[derive(Args, Debug, Clone)]
 pub(crate) struct CheckArgs {
-    /// World files (repeatable; default: every shipped world).
+    /// World files or family files (repeatable; default: every shipped world).
     #[arg(long = "world")]
     worlds: Vec<PathBuf>,
+    /// Worlds A..B (A to B-1) of each family file.
+    #[arg(long = "worlds", value_name = "A..B")]
+    range: Option<String>,
     /// Seeds 0..N-1 for each world and preset.
     #[arg(long, default_value_t = 100)]
     seeds: u32,
@@ -158,9 +161,13 @@ pub(crate) struct CheckArgs {
 pub(crate) struct SweepArgs {
     /// The sweep file (TOML: world, preset, grid, set, seeds, trials); the flags override it.
     file: Option<PathBuf>,
-    /// A world file or shipped world name (repeatable: several make a `world` axis).
+    /// A world file or shipped world name, or a family file with --worlds (repeatable:
+    /// several make a `world` axis).
     #[arg(long = "world")]
     worlds: Vec<String>,
+    /// Worlds A..B of each family: every cell runs its seeds in each, and sums over them all.
+    #[arg(long = "worlds", value_name = "A..B")]
+    range: Option<String>,
     /// The preset of every cell, applied before every --set [default: default].
     #[arg(long)]
     preset: Option<String>,
@@ -349,7 +356,11 @@ fn load_worlds(
                 path.display()
             ),
         })?;
-        let progress = Progress::start("amnav: drawing worlds", (range.end - range.start) as u64);
+        let progress = Progress::counting(
+            "amnav: drawing worlds",
+            (range.end - range.start) as u64,
+            "worlds",
+        );
         let worlds = family.worlds(range, &|| progress.advance(1, 0))?;
         progress.finish();
         return Ok((worlds.into_iter().map(|g| g.world).collect(), Some(family)));
@@ -393,7 +404,11 @@ fn world_check(file: &std::path::Path, radius: f64, worlds: Option<&str>) -> Res
     }
     let family = Family::parse(&text, &file.display().to_string())?;
     let range = parse_worlds(worlds.unwrap_or("0..100"))?;
-    let progress = Progress::start("amnav world check", (range.end - range.start) as u64);
+    let progress = Progress::counting(
+        "amnav world check",
+        (range.end - range.start) as u64,
+        "worlds",
+    );
     let generated = family.worlds(range.clone(), &|| progress.advance(1, 0))?;
     progress.finish();
     let redrawn = generated.iter().filter(|g| g.redraws > 0).count();
@@ -550,10 +565,11 @@ fn check_command(args: &CheckArgs) -> Result<ExitCode> {
             .filter_map(|(n, _)| embedded(n))
             .collect()
     } else {
-        args.worlds
-            .iter()
-            .map(|p| World::load(p))
-            .collect::<crate::Result<_>>()?
+        let mut all = Vec::new();
+        for path in &args.worlds {
+            all.extend(load_worlds(path, args.range.as_deref())?.0);
+        }
+        all
     };
     let presets: Vec<Preset> = if args.presets.is_empty() {
         Preset::ALL.to_vec()
@@ -630,6 +646,7 @@ fn sweep_command(args: &SweepArgs) -> Result<ExitCode> {
         sets: args.set.clone(),
         seeds: args.seeds,
         trials: args.trials,
+        world_range: args.range.clone(),
     };
     let definition = Definition::build(args.file.as_deref(), &flags)?;
     let plan = Plan::new(&definition)?;

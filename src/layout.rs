@@ -183,7 +183,7 @@ const fn binding(name: &'static str, kind: BindingKind) -> Binding {
 /// Every binding of `shaders/bindings.wgsl`, group 0, its index its place here. The driver
 /// builds its layout and bind groups from this table by name, and a test reads the bindings
 /// back from the shader with naga and compares them.
-pub const BINDINGS: [Binding; 12] = [
+pub const BINDINGS: [Binding; 15] = [
     // The chunk's world, its obstacles and its edges, numbered from 0 within the world.
     binding("WH", BindingKind::Uniform),
     binding("obstacles", BindingKind::Uniform),
@@ -198,6 +198,10 @@ pub const BINDINGS: [Binding; 12] = [
     binding("status", BindingKind::ReadWrite),
     binding("dispatch", BindingKind::Uniform),
     binding("heat", BindingKind::ReadWrite),
+    // A chunk of many worlds: their headers, obstacles and edges, numbered within the chunk.
+    binding("world_table", BindingKind::ReadOnly),
+    binding("obstacle_table", BindingKind::ReadOnly),
+    binding("edge_table", BindingKind::ReadOnly),
 ];
 
 /// The index of the binding named `name` in [`BINDINGS`].

@@ -9,6 +9,8 @@ use std::time::Instant;
 /// Progress of a run on stderr.
 pub struct Progress {
     label: String,
+    /// What is counted: `instances`, or `worlds`.
+    noun: &'static str,
     total: u64,
     bar: Option<ProgressBar>,
     decisions: AtomicU64,
@@ -20,23 +22,27 @@ pub struct Progress {
 impl Progress {
     /// Starts reporting on `total` instances.
     pub fn start(label: &str, total: u64) -> Progress {
+        Progress::counting(label, total, "instances")
+    }
+
+    /// Starts reporting on `total` things of `noun` (no decisions are counted).
+    pub fn counting(label: &str, total: u64, noun: &'static str) -> Progress {
         let bar = std::io::stderr().is_terminal().then(|| {
             let bar = ProgressBar::new(total);
             bar.set_style(
-                ProgressStyle::with_template(
-                    "{prefix} [{bar:30}] {pos}/{len} instances, {msg}, eta {eta}",
-                )
-                .unwrap_or_else(|_| ProgressStyle::default_bar())
-                .progress_chars("=> "),
+                ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} {msg}, eta {eta}")
+                    .unwrap_or_else(|_| ProgressStyle::default_bar())
+                    .progress_chars("=> "),
             );
             bar.set_prefix(label.to_string());
             bar
         });
         if bar.is_none() {
-            eprintln!("{label}: started, {total} instances");
+            eprintln!("{label}: started, {total} {noun}");
         }
         Progress {
             label: label.to_string(),
+            noun,
             total,
             bar,
             decisions: AtomicU64::new(0),
@@ -50,6 +56,7 @@ impl Progress {
     pub fn silent() -> Progress {
         Progress {
             label: String::new(),
+            noun: "instances",
             total: 0,
             bar: None,
             decisions: AtomicU64::new(0),
@@ -66,7 +73,11 @@ impl Progress {
         if let Some(bar) = &self.bar {
             bar.inc(instances);
             let rate = total as f64 / self.started.elapsed().as_secs_f64().max(1e-9);
-            bar.set_message(format!("{:.2}M decisions/s", rate / 1e6));
+            bar.set_message(if total > 0 {
+                format!("{}, {:.2}M decisions/s", self.noun, rate / 1e6)
+            } else {
+                self.noun.to_string()
+            });
         }
     }
 
@@ -79,18 +90,21 @@ impl Progress {
         }
         if !self.quiet {
             let done = self.done.load(Ordering::Relaxed);
-            eprintln!(
-                "{}: done, {} instances, {} decisions in {:.2} s ({:.2}M decisions/s)",
-                self.label,
-                if done == self.total {
-                    done.to_string()
-                } else {
-                    format!("{done} of {}", self.total)
-                },
-                decisions,
-                secs,
-                decisions as f64 / secs.max(1e-9) / 1e6
-            );
+            let count = if done == self.total {
+                done.to_string()
+            } else {
+                format!("{done} of {}", self.total)
+            };
+            if decisions == 0 {
+                eprintln!("{}: done, {count} {} in {secs:.2} s", self.label, self.noun);
+            } else {
+                eprintln!(
+                    "{}: done, {count} {}, {decisions} decisions in {secs:.2} s ({:.2}M decisions/s)",
+                    self.label,
+                    self.noun,
+                    decisions as f64 / secs.max(1e-9) / 1e6
+                );
+            }
         }
     }
 }

@@ -110,6 +110,83 @@ fn world_uniforms(compiled: &Compiled, world: u32) -> (WorldHeader, Vec<Obstacle
     (header, obstacles, edges)
 }
 
+/// The worlds of a chunk as the shaders bind them: the one world's uniforms (header,
+/// obstacles, edges) and empty tables, or empty uniforms and the tables of the chunk's many
+/// worlds.
+struct WorldBuffers {
+    header: wgpu::Buffer,
+    obstacles: wgpu::Buffer,
+    edges: wgpu::Buffer,
+    world_table: wgpu::Buffer,
+    obstacle_table: wgpu::Buffer,
+    edge_table: wgpu::Buffer,
+}
+
+/// The tables of a chunk's worlds, numbered from 0 within the chunk, and each instance's
+/// world renumbered to match.
+fn world_tables(
+    compiled: &Compiled,
+    instances: &mut [Instance],
+) -> (Vec<WorldHeader>, Vec<Obstacle>, Vec<Edge>) {
+    let mut local: std::collections::BTreeMap<u32, u32> = Default::default();
+    let (mut headers, mut obstacles, mut edges) = (Vec::new(), Vec::new(), Vec::new());
+    for inst in instances.iter_mut() {
+        let next = local.len() as u32;
+        let id = *local.entry(inst.world).or_insert_with(|| {
+            let mut header = compiled.worlds[inst.world as usize];
+            let first = header.first_obstacle as usize;
+            header.first_obstacle = obstacles.len() as u32;
+            for o in &compiled.obstacles[first..first + header.obstacle_count as usize] {
+                let from = o.first_edge as usize;
+                obstacles.push(Obstacle {
+                    first_edge: edges.len() as u32,
+                    ..*o
+                });
+                edges.extend_from_slice(&compiled.edges[from..from + o.edge_count as usize]);
+            }
+            headers.push(header);
+            next
+        });
+        inst.world = id;
+    }
+    (headers, obstacles, edges)
+}
+
+impl WorldBuffers {
+    fn new(
+        gpu: &Gpu,
+        compiled: &Compiled,
+        world: Option<u32>,
+        instances: &mut [Instance],
+    ) -> WorldBuffers {
+        let none = wgpu::BufferUsages::empty();
+        match world {
+            Some(world) => {
+                let (header, obstacles, edges) = world_uniforms(compiled, world);
+                WorldBuffers {
+                    header: gpu.filled("WH", &[header], none),
+                    obstacles: gpu.filled("obstacles", &obstacles, none),
+                    edges: gpu.filled("edges", &edges, none),
+                    world_table: gpu.filled::<WorldHeader>("world_table", &[], none),
+                    obstacle_table: gpu.filled::<Obstacle>("obstacle_table", &[], none),
+                    edge_table: gpu.filled::<Edge>("edge_table", &[], none),
+                }
+            }
+            None => {
+                let (headers, obstacles, edges) = world_tables(compiled, instances);
+                WorldBuffers {
+                    header: gpu.filled("WH", &[WorldHeader::zeroed()], none),
+                    obstacles: gpu.filled("obstacles", &[Obstacle::zeroed(); MAX_OBSTACLES], none),
+                    edges: gpu.filled("edges", &vec![Edge::zeroed(); MAX_WORLD_EDGES], none),
+                    world_table: gpu.filled("world_table", &headers, none),
+                    obstacle_table: gpu.filled("obstacle_table", &obstacles, none),
+                    edge_table: gpu.filled("edge_table", &edges, none),
+                }
+            }
+        }
+    }
+}
+
 /// The dispatch settings of a chunk of `count` instances.
 fn dispatch_settings(plan: &Plan, count: usize, stride: usize) -> Dispatch {
     let mut d = Dispatch {
@@ -173,8 +250,8 @@ impl Chunk {
         use wgpu::BufferUsages as U;
         let count = chunk.members.len();
         let stride = compiled.stride;
-        let (header, obstacles, edges) = world_uniforms(compiled, chunk.world);
-        let (instances, slots) = trace_slots(compiled, plan, chunk);
+        let (mut instances, slots) = trace_slots(compiled, plan, chunk);
+        let worlds = WorldBuffers::new(gpu, compiled, chunk.world, &mut instances);
         let state_size = (count * std::mem::size_of::<State>()) as u64;
         let states = if compiled.resume.is_empty() {
             gpu.zeroed("states", state_size, usage("states", U::COPY_SRC))
@@ -186,18 +263,18 @@ impl Chunk {
         let entry = std::mem::size_of::<TraceEntry>() as u64;
         let trace_size = (slots.len() as u64 * plan.trace_capacity).max(1) * entry;
         let none = U::empty();
-        let world = gpu.filled("WH", &[header], none);
-        let obstacles = gpu.filled("obstacles", &obstacles, none);
-        let edges = gpu.filled("edges", &edges, none);
         let instances = gpu.filled("instances", &instances, none);
         let dispatch = gpu.filled("dispatch", &[dispatch_settings(plan, count, stride)], none);
         let records = gpu.zeroed("records", record_size, usage("records", U::COPY_SRC));
         let traces = gpu.zeroed("traces", trace_size, usage("traces", U::COPY_SRC));
         let status = gpu.zeroed("status", 16, usage("status", U::COPY_SRC | U::COPY_DST));
         let bound = [
-            ("WH", &world),
-            ("obstacles", &obstacles),
-            ("edges", &edges),
+            ("WH", &worlds.header),
+            ("obstacles", &worlds.obstacles),
+            ("edges", &worlds.edges),
+            ("world_table", &worlds.world_table),
+            ("obstacle_table", &worlds.obstacle_table),
+            ("edge_table", &worlds.edge_table),
             ("params", &shared.params),
             ("tables", &shared.tables),
             ("instances", &instances),

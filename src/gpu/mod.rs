@@ -73,11 +73,12 @@ pub struct Features {
     pub corrective: bool,
     pub hebbian: bool,
     pub verified: bool,
+    pub many_worlds: bool,
 }
 
 impl Features {
-    /// The parts a compiled batch uses.
-    pub fn of(compiled: &Compiled, tracing: bool, heatmap: bool) -> Features {
+    /// The parts a compiled batch uses, in a chunk of one world or of many.
+    pub fn of(compiled: &Compiled, tracing: bool, heatmap: bool, many_worlds: bool) -> Features {
         let circle = |o: &crate::layout::Obstacle| o.kind == crate::layout::OBSTACLE_CIRCLE;
         let rule = |r: u32| compiled.params.iter().any(|p| p.memory_rule == r);
         Features {
@@ -93,10 +94,11 @@ impl Features {
             corrective: rule(crate::layout::MEMORY_CORRECTIVE),
             hebbian: rule(crate::layout::MEMORY_HEBBIAN),
             verified: rule(crate::layout::MEMORY_HEBBIAN_VERIFIED),
+            many_worlds,
         }
     }
 
-    fn constants(&self) -> [(&'static str, f64); 8] {
+    fn constants(&self) -> [(&'static str, f64); 9] {
         let f = |b: bool| if b { 1.0 } else { 0.0 };
         [
             ("TRACING", f(self.tracing)),
@@ -107,6 +109,7 @@ impl Features {
             ("USES_CORRECTIVE", f(self.corrective)),
             ("USES_HEBBIAN", f(self.hebbian)),
             ("USES_VERIFIED", f(self.verified)),
+            ("MANY_WORLDS", f(self.many_worlds)),
         ]
     }
 }
@@ -303,14 +306,13 @@ impl Gpu {
         caps: GpuLimits,
     ) -> Result<Outcome> {
         let plan = plan::Plan::new(self, compiled, options, caps)?;
-        let building = Instant::now();
-        let pipelines = self.pipelines(plan.features(compiled))?;
-        let pipeline_seconds = building.elapsed().as_secs_f64();
         let shared = buffers::Shared::new(self, compiled, &plan);
         let mut results = readback::Results::new(compiled, &plan, options);
-        results.stats.pipeline_seconds = pipeline_seconds;
         let progress = options.progress();
         for chunk in &plan.chunks {
+            let building = Instant::now();
+            let pipelines = self.pipelines(plan.features(compiled, chunk))?;
+            results.stats.pipeline_seconds += building.elapsed().as_secs_f64();
             let upload = Instant::now();
             let buffers = buffers::Chunk::new(self, compiled, &plan, chunk, &shared)?;
             results.stats.upload_seconds += upload.elapsed().as_secs_f64();

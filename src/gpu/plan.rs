@@ -8,11 +8,19 @@ use crate::error::{Error, Result};
 use crate::layout::TraceEntry;
 use std::collections::BTreeMap;
 
-/// One chunk: instances of one world, by their index in the batch.
+/// One chunk: instances of one world, or of many, by their index in the batch.
 pub(super) struct ChunkPlan {
-    pub world: u32,
+    /// The chunk's one world, bound as uniforms; `None` for a chunk of many worlds, bound as
+    /// tables.
+    pub world: Option<u32>,
+    /// The chunk's instances, those of each world together, in batch order within a world.
     pub members: Vec<usize>,
 }
+
+/// A world with fewer instances than this in a batch of many worlds shares its chunks with
+/// other worlds: a chunk a world is cheaper to read on lavapipe, but a chunk a handful of
+/// instances would spend its time on dispatch and read-back.
+pub const ONE_WORLD_CHUNK_MIN: usize = 512;
 
 /// How a run is split and what it keeps.
 pub(super) struct Plan {
@@ -58,9 +66,14 @@ impl Plan {
         })
     }
 
-    /// The parts of the model this run uses: which pipeline it needs.
-    pub fn features(&self, compiled: &Compiled) -> Features {
-        Features::of(compiled, !self.traced.is_empty(), self.heat.is_some())
+    /// The parts of the model a chunk of this run uses: which pipeline it needs.
+    pub fn features(&self, compiled: &Compiled, chunk: &ChunkPlan) -> Features {
+        Features::of(
+            compiled,
+            !self.traced.is_empty(),
+            self.heat.is_some(),
+            chunk.world.is_none(),
+        )
     }
 }
 
@@ -141,22 +154,31 @@ fn check_heat(gpu: &Gpu, compiled: &Compiled, grids: HeatGrids) -> Result<()> {
     Ok(())
 }
 
-/// The chunks: each holds instances of one world, so that every read of the world's geometry
-/// has the same address in all invocations (a fast path on lavapipe).
+/// The chunks. A world with many instances (or the one world of a batch) gets chunks of its
+/// own, so that every read of its geometry has the same address in all invocations (a fast
+/// path on lavapipe); the worlds with few share chunks of many worlds, their instances kept
+/// together by world.
 fn chunks(compiled: &Compiled, chunk: usize) -> Vec<ChunkPlan> {
     let mut by_world: BTreeMap<u32, Vec<usize>> = BTreeMap::new();
     for (i, inst) in compiled.instances.iter().enumerate() {
         by_world.entry(inst.world).or_default().push(i);
     }
-    by_world
-        .into_iter()
-        .flat_map(|(world, list)| {
-            list.chunks(chunk)
-                .map(|members| ChunkPlan {
-                    world,
-                    members: members.to_vec(),
-                })
-                .collect::<Vec<_>>()
-        })
-        .collect()
+    let one_world = by_world.len() == 1;
+    let mut plans = Vec::new();
+    let mut pooled: Vec<usize> = Vec::new();
+    for (world, list) in by_world {
+        if one_world || list.len() >= ONE_WORLD_CHUNK_MIN {
+            plans.extend(list.chunks(chunk).map(|members| ChunkPlan {
+                world: Some(world),
+                members: members.to_vec(),
+            }));
+        } else {
+            pooled.extend(list);
+        }
+    }
+    plans.extend(pooled.chunks(chunk).map(|members| ChunkPlan {
+        world: None,
+        members: members.to_vec(),
+    }));
+    plans
 }

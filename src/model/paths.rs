@@ -6,7 +6,8 @@
 //! circles, rectangles and convex polygons, in floating point: this is a report, not the
 //! simulation). Dijkstra's algorithm moves between free cells in 16 directions (the 8
 //! neighbours and the 8 knight moves), a move allowed only when the cells it passes are free
-//! too, until it reaches a cell whose centre lies within `target_radius` of the target.
+//! too, until it reaches a cell whose centre lies within `target_radius` of the target (as A*,
+//! guided by the straight distance to the target, which finds the same length sooner).
 //!
 //! The error, stated: a path of 16 directions is at most 2.7% longer than the straight one it
 //! stands for (the worst case is a direction halfway between two of them); the start and the
@@ -72,16 +73,31 @@ fn polygon_distance(points: &[(f64, f64)], x: f64, y: f64) -> f64 {
     }
 }
 
-/// The clearance of a point: its distance to the nearest wall or obstacle.
-pub fn clearance(world: &World, x: f64, y: f64) -> f64 {
-    let walls = x.min(y).min(world.width - x).min(world.height - y);
-    world
-        .shapes
-        .iter()
-        .map(|s| distance(s, x, y))
-        .fold(walls, f64::min)
+/// A shape's bounding box (x_min, y_min, x_max, y_max).
+fn bounds(shape: &Shape) -> (f64, f64, f64, f64) {
+    match shape {
+        Shape::Circle { x, y, r } => (x - r, y - r, x + r, y + r),
+        Shape::Rect {
+            x_min,
+            y_min,
+            x_max,
+            y_max,
+        } => (*x_min, *y_min, *x_max, *y_max),
+        Shape::Polygon { points } => points.iter().fold(
+            (
+                f64::INFINITY,
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+                f64::NEG_INFINITY,
+            ),
+            |(a, b, c, d), &(x, y)| (a.min(x), b.min(y), c.max(x), d.max(y)),
+        ),
+    }
 }
 
+/// A cell on the frontier: `cost` is its distance from the start plus the straight distance
+/// it still has to go at least (A*, whose heuristic never overestimates, so the first goal
+/// cell taken is the nearest).
 #[derive(PartialEq)]
 struct Node {
     cost: f64,
@@ -138,12 +154,34 @@ pub fn shortest_path(world: &World, radius: f64, target_radius: f64) -> Option<f
     let nx = (world.width / CELL).ceil().max(1.0) as usize;
     let ny = (world.height / CELL).ceil().max(1.0) as usize;
     let centre = |i: usize, j: usize| ((i as f64 + 0.5) * CELL, (j as f64 + 0.5) * CELL);
-    let free: Vec<bool> = (0..nx * ny)
-        .map(|k| {
-            let (x, y) = centre(k % nx, k / nx);
-            clearance(world, x, y) > radius
-        })
-        .collect();
+    // Free unless within `radius` of a wall or an obstacle: each shape marks only the cells of
+    // its bounding box grown by the radius.
+    let mut free = vec![true; nx * ny];
+    for j in 0..ny {
+        for i in 0..nx {
+            let (x, y) = centre(i, j);
+            if x.min(y).min(world.width - x).min(world.height - y) <= radius {
+                free[j * nx + i] = false;
+            }
+        }
+    }
+    for shape in &world.shapes {
+        let (x0, y0, x1, y1) = bounds(shape);
+        let span = |lo: f64, hi: f64, n: usize| {
+            let a = ((lo - radius) / CELL - 0.5).floor().max(0.0) as usize;
+            let b = (((hi + radius) / CELL - 0.5).ceil().max(0.0) as usize).min(n - 1);
+            a..=b
+        };
+        for j in span(y0, y1, ny) {
+            for i in span(x0, x1, nx) {
+                let k = j * nx + i;
+                if free[k] {
+                    let (x, y) = centre(i, j);
+                    free[k] = distance(shape, x, y) > radius;
+                }
+            }
+        }
+    }
     let cell_of = |x: f64, y: f64| {
         let i = ((x / CELL) as usize).min(nx - 1);
         let j = ((y / CELL) as usize).min(ny - 1);
@@ -157,18 +195,22 @@ pub fn shortest_path(world: &World, radius: f64, target_radius: f64) -> Option<f
     // the start does: the cell counts as free.
     let (cx, cy) = centre(si, sj);
     dist[start] = (cx - sx).hypot(cy - sy);
+    let ahead = |x: f64, y: f64| ((x - tx).hypot(y - ty) - target_radius).max(0.0);
     heap.push(Node {
-        cost: dist[start],
+        cost: dist[start] + ahead(cx, cy),
         cell: start,
     });
     let at = |i: i32, j: i32| -> Option<usize> {
         (i >= 0 && j >= 0 && (i as usize) < nx && (j as usize) < ny)
             .then(|| j as usize * nx + i as usize)
     };
-    while let Some(Node { cost, cell }) = heap.pop() {
-        if cost > dist[cell] {
+    let mut done = vec![false; nx * ny];
+    while let Some(Node { cell, .. }) = heap.pop() {
+        if done[cell] {
             continue;
         }
+        done[cell] = true;
+        let cost = dist[cell];
         let (i, j) = ((cell % nx) as i32, (cell / nx) as i32);
         let (x, y) = centre(i as usize, j as usize);
         if (x - tx).hypot(y - ty) <= target_radius {
@@ -188,8 +230,9 @@ pub fn shortest_path(world: &World, radius: f64, target_radius: f64) -> Option<f
             let step = CELL * ((dx * dx + dy * dy) as f64).sqrt();
             if cost + step < dist[next] {
                 dist[next] = cost + step;
+                let (x, y) = centre(next % nx, next / nx);
                 heap.push(Node {
-                    cost: cost + step,
+                    cost: cost + step + ahead(x, y),
                     cell: next,
                 });
             }

@@ -44,6 +44,9 @@ pub struct Definition {
     pub seeds: u32,
     /// Trials per instance, carrying the memory forward.
     pub trials: Option<u32>,
+    /// Worlds A..B of each family file in `worlds`: every cell runs the seeds in each of
+    /// them, and its summary is over all of them.
+    pub world_range: Option<std::ops::Range<u32>>,
 }
 
 /// The sweep file: every key optional, so that flags can supply or override any of them.
@@ -58,6 +61,7 @@ struct SweepFile {
     set: Vec<String>,
     seeds: Option<u32>,
     trials: Option<u32>,
+    worlds: Option<String>,
 }
 
 #[derive(Deserialize)]
@@ -82,6 +86,8 @@ pub struct Overrides {
     pub seeds: Option<u32>,
     /// Trials per instance, carrying the memory forward.
     pub trials: Option<u32>,
+    /// Worlds `A..B` of each family file.
+    pub world_range: Option<String>,
 }
 
 /// The line of byte offset `at` in `text`, from 1.
@@ -171,6 +177,12 @@ impl Definition {
             sets,
             seeds,
             trials: flags.trials.or(spec.trials),
+            world_range: flags
+                .world_range
+                .as_deref()
+                .or(spec.worlds.as_deref())
+                .map(crate::model::family::parse_worlds)
+                .transpose()?,
         })
     }
 
@@ -191,12 +203,17 @@ impl Definition {
     }
 }
 
-/// One cell: its index, its value on each axis, its world and its parameters.
+/// One cell: its index, its value on each axis, its worlds and its parameters.
 #[derive(Clone, Debug)]
 pub struct Cell {
     pub index: usize,
     pub values: Vec<String>,
+    /// The first of its worlds (the plan's index).
     pub world: usize,
+    /// Its worlds: one, or a family's range.
+    pub worlds: std::ops::Range<usize>,
+    /// Its world as the tables name it: the world's name, or `FAMILY A..B`.
+    pub label: String,
     pub preset: String,
     pub params: Params,
 }
@@ -214,6 +231,34 @@ pub struct Plan {
     pub world_names: Vec<String>,
     /// Cells.
     pub cells: Vec<Cell>,
+}
+
+/// The worlds a definition's world names: a world file or a shipped world's name, or with a
+/// range, that range of a family file's worlds.
+fn load_worlds(name: &str, range: Option<&std::ops::Range<u32>>) -> Result<(Vec<World>, String)> {
+    let Some(range) = range else {
+        let world = load_world(name)?;
+        let label = world.name.clone();
+        return Ok((vec![world], label));
+    };
+    let text = std::fs::read_to_string(name).map_err(|source| Error::Read {
+        path: name.into(),
+        source,
+    })?;
+    if !crate::model::family::is_family(&text) {
+        return Err(Error::Sweep {
+            place: "--worlds".into(),
+            reason: format!("{name} is not a family file: a range of worlds needs one"),
+        });
+    }
+    let family = crate::model::family::Family::parse(&text, name)?;
+    let label = format!("{} {}..{}", family.name, range.start, range.end);
+    let worlds = family
+        .worlds(range.clone(), &|| ())?
+        .into_iter()
+        .map(|g| g.world)
+        .collect();
+    Ok((worlds, label))
 }
 
 /// A world by file, or by the name of a shipped world when no such file exists.
@@ -236,10 +281,16 @@ impl Plan {
             world_names = a.values.clone();
         }
         world_names.dedup();
-        let worlds = world_names
-            .iter()
-            .map(|w| load_world(w))
-            .collect::<Result<Vec<_>>>()?;
+        // Each name's worlds, one after another.
+        let mut worlds = Vec::new();
+        let mut ranges = Vec::new();
+        let mut labels = Vec::new();
+        for name in &world_names {
+            let (these, label) = load_worlds(name, definition.world_range.as_ref())?;
+            ranges.push(worlds.len()..worlds.len() + these.len());
+            labels.push(label);
+            worlds.extend(these);
+        }
         let mut cells = Vec::new();
         for (index, picks) in grid::expand(&axes).into_iter().enumerate() {
             let values: Vec<String> = picks
@@ -254,10 +305,11 @@ impl Plan {
             };
             let preset = value_of("preset").unwrap_or_else(|| definition.preset.clone());
             let world_name = value_of("world").unwrap_or_else(|| world_names[0].clone());
-            let world = world_names
+            let named = world_names
                 .iter()
                 .position(|w| *w == world_name)
                 .unwrap_or(0);
+            let world = ranges[named].start;
             let mut params =
                 Params::build(Preset::parse(&preset)?, definition.trials, &definition.sets)?;
             for (a, v) in axes.iter().zip(&values) {
@@ -272,11 +324,15 @@ impl Plan {
                 place: format!("cell {index} ({})", describe(&axes, &values)),
                 reason: e.to_string(),
             })?;
-            worlds[world].check_start(params.radius)?;
+            for w in ranges[named].clone() {
+                worlds[w].check_start(params.radius)?;
+            }
             cells.push(Cell {
                 index,
                 values,
                 world,
+                worlds: ranges[named].clone(),
+                label: labels[named].clone(),
                 preset,
                 params,
             });
@@ -294,7 +350,7 @@ impl Plan {
     /// same JSON compute the same results.
     pub fn definition_json(&self) -> serde_json::Value {
         let d = &self.definition;
-        json!({
+        let mut doc = json!({
             "worlds": self.world_names.iter().zip(&self.worlds).map(|(n, w)| json!({
                 "name": n,
                 "world": w.name,
@@ -307,9 +363,21 @@ impl Plan {
             "set": d.sets,
             "seeds": d.seeds,
             "trials": d.trials,
-            "instances_per_cell": d.seeds,
+            "instances_per_cell": self.instances_per_cell(),
             "cells": self.cells.len(),
-        })
+        });
+        // Only a sweep over a range of worlds says so, so that the definitions of earlier
+        // sweep folders read the same.
+        if let Some(r) = &d.world_range {
+            doc["world_range"] = json!({ "first": r.start, "end": r.end });
+        }
+        doc
+    }
+
+    /// Instances of one cell: the seeds in each of its worlds.
+    pub fn instances_per_cell(&self) -> usize {
+        let worlds = self.cells.first().map_or(1, |c| c.worlds.len());
+        self.definition.seeds as usize * worlds
     }
 
     /// The cells as JSON: index and value per axis.
@@ -463,7 +531,7 @@ pub fn run(plan: &Plan, options: &Options) -> Result<Report> {
         .collect();
     let backend = crate::backend::open(options.backend)?;
     store.write_manifest(plan, options.shard, &backend, None)?;
-    let seeds = plan.definition.seeds as usize;
+    let seeds = plan.instances_per_cell();
     let stride = plan
         .cells
         .iter()
@@ -512,10 +580,12 @@ pub fn run(plan: &Plan, options: &Options) -> Result<Report> {
                 .iter()
                 .enumerate()
                 .flat_map(|(p, c)| {
-                    (0..plan.definition.seeds).map(move |seed| Job {
-                        world: c.world,
-                        params: p,
-                        seed,
+                    c.worlds.clone().flat_map(move |world| {
+                        (0..plan.definition.seeds).map(move |seed| Job {
+                            world,
+                            params: p,
+                            seed,
+                        })
                     })
                 })
                 .collect(),

@@ -15,13 +15,14 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// The columns of `cells.csv` after the cell's own (cell, world, preset, the axes).
-pub const SUMMARY_COLUMNS: [&str; 19] = [
+pub const SUMMARY_COLUMNS: [&str; 20] = [
     "trial",
     "instances",
     "reached",
     "success_rate",
     "success_lo95",
     "success_hi95",
+    "spl",
     "decisions_median",
     "decisions_p25",
     "decisions_p75",
@@ -111,7 +112,7 @@ fn shard_json(shard: Option<Shard>) -> Value {
 fn leading(plan: &Plan, cell: &Cell) -> Vec<String> {
     let mut row = vec![
         cell.index.to_string(),
-        plan.worlds[cell.world].name.clone(),
+        cell.label.clone(),
         cell.preset.clone(),
     ];
     for (a, v) in plan.axes.iter().zip(&cell.values) {
@@ -260,7 +261,7 @@ impl Store {
     /// Writes one finished cell's rows.
     pub fn write_cell(&self, r: &CellResult) -> Result<()> {
         let lead = leading(r.plan, r.cell);
-        let seeds = r.plan.definition.seeds as usize;
+        let seeds = r.plan.instances_per_cell();
         let mut trials = Vec::new();
         for (k, &i) in r.instances.iter().enumerate() {
             let job = &r.batch.jobs[i];
@@ -290,6 +291,7 @@ impl Store {
                     format!("{:.6}", t.success_rate),
                     opt_fixed(lo, 6),
                     opt_fixed(hi, 6),
+                    opt_fixed(t.spl, 6),
                     opt_fixed(t.decisions_median, 1),
                     opt_fixed(t.decisions_p25, 1),
                     opt_fixed(t.decisions_p75, 1),
@@ -381,6 +383,7 @@ fn assemble(sources: &[(PathBuf, usize)], axes: &[String], out: &Path) -> Result
 /// The cells best first, by last-trial success and then by median decisions.
 fn table(cells_csv: &[u8], header: &[String], lead: usize) -> Result<String> {
     let col = |name: &str| header.iter().position(|h| h == name).unwrap_or(0);
+    let spl = col("spl");
     let (trial, success, lo, hi, median, imp, imp_n) = (
         col("trial"),
         col("success_rate"),
@@ -434,7 +437,7 @@ fn table(cells_csv: &[u8], header: &[String], lead: usize) -> Result<String> {
     for (n, w) in names.iter().zip(&widths) {
         out += &format!("  {n:<w$}");
     }
-    out += "  success (last trial) [95%]   decisions median  improvement (n)\n";
+    out += "  success (last trial) [95%]    SPL   decisions median  improvement (n)\n";
     for r in rows.iter().take(TABLE_ROWS) {
         out += &format!("{:>5}", r.get(0).unwrap_or(""));
         for (i, w) in (1..lead).zip(&widths) {
@@ -446,10 +449,13 @@ fn table(cells_csv: &[u8], header: &[String], lead: usize) -> Result<String> {
                 .unwrap_or_else(|| "-".into())
         };
         out += &format!(
-            "  {:>6}% [{:>5}, {:>5}]   {:>16}  {:>6}% ({})\n",
+            "  {:>6}% [{:>5}, {:>5}]  {:>5}   {:>16}  {:>6}% ({})\n",
             pct(success),
             pct(lo),
             pct(hi),
+            num(r, spl)
+                .map(|v| format!("{v:.3}"))
+                .unwrap_or_else(|| "-".into()),
             num(r, median)
                 .map(|v| format!("{v:.0}"))
                 .unwrap_or_else(|| "-".into()),

@@ -48,6 +48,7 @@ fn agree(batch: &Batch, trace: &[usize], split: Setup) {
     for i in trace {
         assert_eq!(cpu.traces[i], out.traces[i], "trace of instance {i}");
     }
+    assert!(cpu.states == out.states, "the final states differ");
     assert!(cpu.heat == out.heat, "the heat maps differ");
     if let Some((h, contact)) = split.heat {
         let sum = |c: &[u32]| c.iter().map(|&c| c as u64).sum::<u64>();
@@ -385,4 +386,97 @@ fn the_heat_map_matches_its_golden_picture() {
             diff_path.display()
         );
     }
+}
+
+/// Worlds `range` of a shipped family.
+fn family_worlds(name: &str, range: std::ops::Range<u32>) -> Vec<crate::model::world::World> {
+    let path = format!("{}/worlds/families/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+    crate::model::family::Family::load(std::path::Path::new(&path))
+        .unwrap()
+        .worlds(range, &|| ())
+        .unwrap()
+        .into_iter()
+        .map(|g| g.world)
+        .collect()
+}
+
+#[test]
+fn many_worlds_in_one_chunk_agree() {
+    // 200 worlds of circles, boxes and polygons, 2 seeds each under two presets: chunks of
+    // many worlds, read from the world tables; traced instances in several worlds.
+    let worlds = family_worlds("mixed", 0..200);
+    let params: Vec<Params> = [Preset::Default, Preset::Paper]
+        .iter()
+        .map(|&p| Params {
+            trials: 2,
+            max_decisions: 1500,
+            ..Params::preset(p)
+        })
+        .collect();
+    let mut jobs = Vec::new();
+    for world in 0..worlds.len() {
+        for p in 0..params.len() {
+            jobs.extend((0..2).map(|seed| Job {
+                world,
+                params: p,
+                seed,
+            }));
+        }
+    }
+    let batch = Batch {
+        worlds,
+        params,
+        jobs,
+    };
+    let keep = Setup {
+        keep_states: true,
+        ..Setup::default()
+    };
+    agree(&batch, &[0, 5, 401, 799], keep);
+    // Chunks capped at 96 instances: a world's instances may straddle two chunks.
+    agree(
+        &batch,
+        &[3],
+        Setup {
+            max_chunk: Some(96),
+            steps_per_dispatch: Some(37),
+            ..keep
+        },
+    );
+}
+
+#[test]
+fn a_large_world_beside_many_small_ones_agrees() {
+    // sparse6 with 600 seeds gets chunks of its own; 150 forest worlds of 2 seeds share
+    // chunks of many worlds.
+    let mut worlds = vec![embedded("sparse6").unwrap()];
+    worlds.extend(family_worlds("forest", 0..150));
+    let params = vec![Params {
+        trials: 2,
+        max_decisions: 1200,
+        ..Params::default()
+    }];
+    let mut jobs: Vec<Job> = (0..600)
+        .map(|seed| Job {
+            world: 0,
+            params: 0,
+            seed,
+        })
+        .collect();
+    for world in 1..worlds.len() {
+        jobs.extend((0..2).map(|seed| Job {
+            world,
+            params: 0,
+            seed,
+        }));
+    }
+    agree(
+        &Batch {
+            worlds,
+            params,
+            jobs,
+        },
+        &[1, 650],
+        Setup::default(),
+    );
 }

@@ -315,3 +315,51 @@ fn sweep_files_parse_and_flags_override_them() {
     assert_eq!(plan.cells.len(), 16);
     assert_eq!(shipped.seeds, 256);
 }
+
+#[test]
+fn a_sweep_over_a_range_of_worlds_sums_each_cell_over_them() {
+    let family = format!("{}/worlds/families/forest.toml", env!("CARGO_MANIFEST_DIR"));
+    let definition = Definition::build(
+        None,
+        &Overrides {
+            worlds: vec![family],
+            grid: vec!["retreat_distance=0.1,0.4".into()],
+            sets: vec!["max_decisions=300".into()],
+            seeds: Some(2),
+            trials: Some(1),
+            world_range: Some("3..9".into()),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let plan = Plan::new(&definition).unwrap();
+    assert_eq!(plan.cells.len(), 2);
+    assert_eq!(plan.instances_per_cell(), 12);
+    assert_eq!(plan.worlds.len(), 6);
+    assert_eq!(plan.worlds[0].index, 3);
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("forest");
+    // Parts of 12 instances: one cell each.
+    let report = run(
+        &plan,
+        &Options {
+            chunk: Some(12),
+            ..options(&dir)
+        },
+    )
+    .unwrap();
+    assert!(report.finished);
+    let cells = String::from_utf8(outputs(&dir).0).unwrap();
+    let rows: Vec<Vec<&str>> = cells
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    assert_eq!(rows.len(), 2);
+    for r in &rows {
+        assert_eq!(r[1], "forest 3..9", "{r:?}");
+        assert_eq!(r[5], "12", "instances: 2 seeds in each of 6 worlds");
+    }
+    let header: Vec<&str> = cells.lines().next().unwrap().split(',').collect();
+    assert!(header.contains(&"spl"), "{header:?}");
+}
