@@ -100,6 +100,13 @@ pub(crate) struct RunArgs {
     /// Worlds A..B (A to B-1) of the family, each with the --seeds.
     #[arg(long, value_name = "A..B")]
     worlds: Option<String>,
+    /// Train first: trial k of every seed in world k of A..B of the family, the memory carried
+    /// on; then --trials trials in each of --worlds, the held-out worlds.
+    #[arg(long, value_name = "A..B")]
+    train_worlds: Option<String>,
+    /// Evaluate on the held-out worlds with learning off (with --train-worlds).
+    #[arg(long)]
+    frozen: bool,
     /// The preset, applied before every --set.
     #[arg(long, value_enum, default_value_t = Preset::Default)]
     preset: Preset,
@@ -226,6 +233,7 @@ pub fn run() -> Result<ExitCode> {
     };
     match cli.command {
         None => demo(),
+        Some(Command::Run(args)) if args.train_worlds.is_some() => curriculum_command(&args),
         Some(Command::Run(args)) => {
             let (worlds, family) = load_worlds(&args.world, args.worlds.as_deref())?;
             run_command(worlds, family, &args)
@@ -310,6 +318,8 @@ fn demo() -> Result<ExitCode> {
     let args = RunArgs {
         world: PathBuf::from("worlds/sparse6.toml"),
         worlds: None,
+        train_worlds: None,
+        frozen: false,
         preset: Preset::Default,
         set: vec![],
         seeds: Some(1000),
@@ -442,6 +452,103 @@ fn world_check(file: &std::path::Path, radius: f64, worlds: Option<&str>) -> Res
         q(&obstacles, 0.0),
         q(&obstacles, 0.5),
         q(&obstacles, 1.0)
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `run --train-worlds A..B --worlds C..D`: training in a family's worlds A..B, one trial
+/// each, then evaluation in its held-out worlds C..D.
+fn curriculum_command(args: &RunArgs) -> Result<ExitCode> {
+    let bad = |flag: &str, reason: String| Error::Flag {
+        flag: flag.into(),
+        reason,
+    };
+    let train_range = parse_worlds(args.train_worlds.as_deref().unwrap_or(""))?;
+    let eval_range = parse_worlds(args.worlds.as_deref().ok_or_else(|| {
+        bad(
+            "--worlds",
+            "--train-worlds needs the held-out worlds, --worlds C..D".into(),
+        )
+    })?)?;
+    if train_range.start < eval_range.end && eval_range.start < train_range.end {
+        return Err(bad(
+            "--worlds",
+            format!(
+                "the held-out worlds {}..{} overlap the training worlds {}..{}",
+                eval_range.start, eval_range.end, train_range.start, train_range.end
+            ),
+        )
+        .into());
+    }
+    let family = Family::load(&args.world)?;
+    let (train, _) = load_worlds(&args.world, args.train_worlds.as_deref())?;
+    let (eval, _) = load_worlds(&args.world, args.worlds.as_deref())?;
+    let eval_trials = args.trials.unwrap_or(1);
+    let params = Params::build(args.preset, Some(1), &args.set)?;
+    let seeds: Vec<u32> = match (args.seeds, args.seed) {
+        (_, Some(s)) => vec![s],
+        (Some(n), _) if n > 0 => (0..n).collect(),
+        (Some(_), _) => return Err(bad("--seeds", "must be at least 1".into()).into()),
+        (None, None) => (0..100).collect(),
+    };
+    crate::backend::set_threads(args.threads)?;
+    let backend = crate::backend::open(args.backend)?;
+    let progress = std::sync::Arc::new(Progress::start(
+        &format!("amnav run, a curriculum ({})", backend.name()),
+        (seeds.len() * (train.len() + eval.len())) as u64,
+    ));
+    let curriculum = crate::curriculum::Curriculum {
+        train,
+        eval,
+        params,
+        seeds,
+        eval_trials,
+        frozen: args.frozen,
+    };
+    let options = RunOptions {
+        progress: Some(progress.clone()),
+        ..RunOptions::default()
+    };
+    let out = crate::curriculum::run(backend.as_ref(), &curriculum, &options)?;
+    progress.finish();
+    crate::report::write_atomic(
+        &args.out.join("trials.csv"),
+        &crate::report::curriculum_csv(&curriculum, &out)?,
+    )?;
+    crate::report::write_atomic(&args.out.join("family.toml"), family.text.as_bytes())?;
+    let eval_batch = Batch::worlds_and_seeds(
+        curriculum.eval.clone(),
+        curriculum.params.clone(),
+        &curriculum.seeds,
+    );
+    let jobs: Vec<usize> = (0..eval_batch.jobs.len()).collect();
+    let summary = summarise(
+        &out.eval,
+        eval_trials as usize,
+        &jobs,
+        eval_trials,
+        &eval_batch.shortest_paths(),
+    );
+    println!(
+        "amnav run on {}: trained on worlds {}..{} ({} trial each), then {} trial(s) in held-out worlds {}..{}{}, preset {}, {} seeds",
+        family.name,
+        train_range.start,
+        train_range.end,
+        1,
+        eval_trials,
+        eval_range.start,
+        eval_range.end,
+        if args.frozen { ", frozen" } else { ", still learning" },
+        args.preset,
+        curriculum.seeds.len()
+    );
+    print!("{}", table(&summary));
+    println!(
+        "{} decisions in {:.2} s on {}; wrote {}",
+        out.decisions,
+        out.seconds,
+        backend.describe(),
+        args.out.display()
     );
     Ok(ExitCode::SUCCESS)
 }

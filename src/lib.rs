@@ -37,6 +37,7 @@ mod batch;
 mod bench;
 pub mod cli;
 mod cpu;
+mod curriculum;
 mod error;
 mod fixed;
 mod gpu;
@@ -57,6 +58,7 @@ pub use batch::{
     Batch, Compiled, ContactSpec, Engine, EngineInfo, GpuStats, HeatGrids, HeatSpec, Job, Outcome,
     RunOptions,
 };
+pub use curriculum::{run as run_curriculum, Curriculum, CurriculumOutcome};
 pub use error::{Error, Result};
 pub use gpu::{Gpu, GpuLimits, Limited};
 pub use layout::{

@@ -338,6 +338,49 @@ pub fn trials_csv(batch: &Batch, outcome: &Outcome) -> Result<Vec<u8>> {
     })
 }
 
+/// A curriculum's `trials.csv`: the training trials, then the held-out ones, each row with
+/// its phase and the index of the world it ran in.
+pub fn curriculum_csv(
+    c: &crate::curriculum::Curriculum,
+    out: &crate::curriculum::CurriculumOutcome,
+) -> Result<Vec<u8>> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let csv_err = |e: csv::Error| Error::Write {
+        path: "trials.csv".into(),
+        source: std::io::Error::other(e),
+    };
+    let header = ["phase", "world"].into_iter().chain(RECORD_COLUMNS);
+    w.write_record(header).map_err(csv_err)?;
+    let stages = c.train.len();
+    for (s, &seed) in c.seeds.iter().enumerate() {
+        for (k, world) in c.train.iter().enumerate() {
+            let mut row = vec!["train".to_string(), world.index.to_string()];
+            row.extend(record_fields(s, seed, k, &out.train[s * stages + k]));
+            w.write_record(row).map_err(csv_err)?;
+        }
+    }
+    let t = c.eval_trials as usize;
+    for (e, world) in c.eval.iter().enumerate() {
+        for (s, &seed) in c.seeds.iter().enumerate() {
+            let job = e * c.seeds.len() + s;
+            for k in 0..t {
+                let mut row = vec!["eval".to_string(), world.index.to_string()];
+                row.extend(record_fields(
+                    s,
+                    seed,
+                    out.first_eval_trial as usize + k,
+                    &out.eval[job * t + k],
+                ));
+                w.write_record(row).map_err(csv_err)?;
+            }
+        }
+    }
+    w.into_inner().map_err(|e| Error::Write {
+        path: "trials.csv".into(),
+        source: std::io::Error::other(e.to_string()),
+    })
+}
+
 /// One trace as CSV: a row per decision.
 pub fn trace_csv(params: &Params, entries: &[TraceEntry]) -> Vec<u8> {
     let mut out = String::from(

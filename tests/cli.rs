@@ -281,6 +281,18 @@ fn bad_worlds_ranges_are_refused() {
         &["run", "--world", &world("empty"), "--worlds", "0..2"],
         "a family of one world: only --worlds 0..1",
     );
+    assert_refused(
+        &[
+            "run",
+            "--world",
+            &family,
+            "--train-worlds",
+            "0..10",
+            "--worlds",
+            "5..20",
+        ],
+        "--worlds: the held-out worlds 5..20 overlap the training worlds 0..10",
+    );
 }
 
 #[test]

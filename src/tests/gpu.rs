@@ -480,3 +480,31 @@ fn a_large_world_beside_many_small_ones_agrees() {
         Setup::default(),
     );
 }
+
+#[test]
+fn a_curriculum_across_worlds_agrees() {
+    // Training in forest worlds 0..3, a trial each, then two trials in held-out worlds 50..56,
+    // frozen and still learning: the memory goes from world to world on both paths alike.
+    let Some(gpu) = gpu() else { return };
+    for frozen in [false, true] {
+        let curriculum = crate::curriculum::Curriculum {
+            train: family_worlds("forest", 0..3),
+            eval: family_worlds("forest", 50..56),
+            params: Params {
+                max_decisions: 2500,
+                ..Params::default()
+            },
+            seeds: (0..12).collect(),
+            eval_trials: 2,
+            frozen,
+        };
+        let options = crate::batch::RunOptions::default();
+        let cpu = crate::curriculum::run(&crate::backend::Cpu, &curriculum, &options).unwrap();
+        let out = crate::curriculum::run(gpu, &curriculum, &options).unwrap();
+        assert_eq!(cpu.train, out.train, "training, frozen {frozen}");
+        assert_eq!(cpu.eval, out.eval, "evaluation, frozen {frozen}");
+        assert_eq!(cpu.eval.len(), 6 * 12 * 2);
+        assert!(cpu.train.iter().all(|r| r.outcome != 0));
+        assert!(cpu.eval.iter().all(|r| r.outcome != 0));
+    }
+}

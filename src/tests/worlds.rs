@@ -223,3 +223,49 @@ fn spl_is_the_mean_of_success_weighted_by_path_length() {
     assert!((spl - 0.5).abs() < 1e-4, "{spl}");
     assert_eq!(summarise(&records, 1, &[0, 1], 1, &[]).trials[0].spl, None);
 }
+
+#[test]
+fn a_curriculum_carries_the_memory_from_world_to_world() {
+    use crate::batch::RunOptions;
+    let family = shipped("forest");
+    let worlds = |r| -> Vec<World> {
+        family
+            .worlds(r, &none)
+            .unwrap()
+            .into_iter()
+            .map(|g| g.world)
+            .collect()
+    };
+    let curriculum = |train: Vec<World>| crate::curriculum::Curriculum {
+        train,
+        eval: worlds(100..103),
+        params: crate::model::params::Params {
+            max_decisions: 3000,
+            ..Default::default()
+        },
+        seeds: (0..8).collect(),
+        eval_trials: 1,
+        frozen: true,
+    };
+    let options = RunOptions::default();
+    let trained =
+        crate::curriculum::run(&crate::backend::Cpu, &curriculum(worlds(0..4)), &options).unwrap();
+    assert_eq!(trained.train.len(), 8 * 4);
+    assert_eq!(trained.first_eval_trial, 4);
+    // Trained and frozen, the memory is the last training trial's in every held-out world.
+    for e in 0..3 {
+        for s in 0..8 {
+            assert_eq!(
+                trained.eval[e * 8 + s].memory_code,
+                trained.train[s * 4 + 3].memory_code,
+                "seed {s} in held-out world {e}"
+            );
+        }
+    }
+    // Without training, the evaluation starts from each seed's fresh memory.
+    let fresh =
+        crate::curriculum::run(&crate::backend::Cpu, &curriculum(Vec::new()), &options).unwrap();
+    assert!(fresh.train.is_empty());
+    assert_eq!(fresh.first_eval_trial, 0);
+    assert_ne!(fresh.eval, trained.eval);
+}

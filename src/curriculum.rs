@@ -1,0 +1,126 @@
+//! Memory carried across worlds: every instance (a seed) runs trial `k` of its training in
+//! training world `k`, its memory going on from one to the next, and is then evaluated, frozen
+//! (`learn = false`) or still learning, in each of a set of held-out worlds.
+//!
+//! It is a sequence of batches that go on from the states the one before ended with
+//! ([`Compiled::resume`]), so it runs on either backend with the same bits: training stage `k`
+//! is a batch of the seeds in world `k` with `trials = k + 1`; the evaluation is a batch of every
+//! (held-out world, seed), each starting from its seed's trained state, with the trials after
+//! the training's.
+
+use crate::batch::{Batch, Compiled, Engine, Outcome, RunOptions};
+use crate::error::{Error, Result};
+use crate::layout::{State, TrialRecord};
+use crate::model::params::Params;
+use crate::model::world::World;
+
+/// What to train on and what to evaluate on.
+pub struct Curriculum {
+    /// The training worlds, one trial each, in order.
+    pub train: Vec<World>,
+    /// The held-out worlds.
+    pub eval: Vec<World>,
+    /// The parameters of training; the evaluation's are the same but for `learn` and
+    /// `trials`.
+    pub params: Params,
+    /// The instances.
+    pub seeds: Vec<u32>,
+    /// Trials in each held-out world.
+    pub eval_trials: u32,
+    /// Evaluate with learning off.
+    pub frozen: bool,
+}
+
+/// What a curriculum gives back.
+pub struct CurriculumOutcome {
+    /// Training trial `k` of seed `s` (index in `seeds`): `train[s * train_worlds + k]`.
+    pub train: Vec<TrialRecord>,
+    /// The evaluation, world-major: job `e * seeds + s` is seed `s` in held-out world `e`,
+    /// with its `eval_trials` records from `eval[job * eval_trials]`.
+    pub eval: Vec<TrialRecord>,
+    /// The evaluation's trials are these, counted from 0 over the whole sequence.
+    pub first_eval_trial: u32,
+    /// Decisions over every batch.
+    pub decisions: u64,
+    /// Seconds spent stepping, over every batch.
+    pub seconds: f64,
+}
+
+fn run_batch(
+    engine: &dyn Engine,
+    batch: &Batch,
+    from: Option<&[State]>,
+    options: &RunOptions,
+) -> Result<Outcome> {
+    let mut compiled: Compiled = batch.compile()?;
+    if let Some(states) = from {
+        compiled.resume(states);
+    }
+    engine.run(&compiled, options)
+}
+
+/// Runs a curriculum on `engine`.
+pub fn run(engine: &dyn Engine, c: &Curriculum, options: &RunOptions) -> Result<CurriculumOutcome> {
+    let n = c.seeds.len();
+    let stages = c.train.len();
+    let total = stages as u32 + c.eval_trials;
+    if c.seeds.is_empty() || c.eval.is_empty() || c.eval_trials == 0 {
+        return Err(Error::Flag {
+            flag: "--train-worlds".into(),
+            reason: "a curriculum needs seeds, held-out worlds and at least one trial in them"
+                .into(),
+        });
+    }
+    if total > 100 {
+        return Err(Error::Param {
+            key: "trials".into(),
+            reason: format!("{stages} training worlds and {} trials in each held-out world make {total} trials, more than 100", c.eval_trials),
+        });
+    }
+    let keep = RunOptions {
+        keep_states: true,
+        ..options.clone()
+    };
+    let mut train = vec![TrialRecord::default(); n * stages];
+    let mut states: Option<Vec<State>> = None;
+    let (mut decisions, mut seconds) = (0, 0.0);
+    for (k, world) in c.train.iter().enumerate() {
+        let params = Params {
+            trials: k as u32 + 1,
+            ..c.params.clone()
+        };
+        let batch = Batch::seeds(world.clone(), params, c.seeds.iter().copied());
+        let out = run_batch(engine, &batch, states.as_deref(), &keep)?;
+        for s in 0..n {
+            train[s * stages + k] = out.records[s * out.stride + k];
+        }
+        decisions += out.decisions;
+        seconds += out.seconds;
+        states = Some(out.states);
+    }
+    let params = Params {
+        trials: total,
+        learn: c.params.learn && !c.frozen,
+        ..c.params.clone()
+    };
+    params.validate()?;
+    let seeds: Vec<u32> = c.seeds.clone();
+    let batch = Batch::worlds_and_seeds(c.eval.clone(), params, &seeds);
+    let from: Option<Vec<State>> =
+        states.map(|s| (0..c.eval.len()).flat_map(|_| s.iter().copied()).collect());
+    let out = run_batch(engine, &batch, from.as_deref(), options)?;
+    let t = c.eval_trials as usize;
+    let mut eval = Vec::with_capacity(batch.jobs.len() * t);
+    for job in 0..batch.jobs.len() {
+        eval.extend_from_slice(
+            &out.records[job * out.stride + stages..job * out.stride + stages + t],
+        );
+    }
+    Ok(CurriculumOutcome {
+        train,
+        eval,
+        first_eval_trial: stages as u32,
+        decisions: decisions + out.decisions,
+        seconds: seconds + out.seconds,
+    })
+}
