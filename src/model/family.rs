@@ -28,7 +28,7 @@
 //! that names it. An obstacle that finds no place within [`PLACEMENT_TRIES`] draws is left out.
 
 use super::paths::shortest_path;
-use super::world::World;
+use super::world::{line_of, World};
 use crate::error::{Error, Result};
 use crate::fixed::MAX_ARENA_M;
 use crate::layout::MAX_OBSTACLES;
@@ -188,10 +188,6 @@ impl std::fmt::Debug for RoomGen {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(f, "rooms {:?}", self.walls)
     }
-}
-
-fn line_of(text: &str, span: Range<usize>) -> usize {
-    text[..span.start.min(text.len())].matches('\n').count() + 1
 }
 
 /// Whether `text` is a family file (it sets `family`), rather than a world file.

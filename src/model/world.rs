@@ -145,7 +145,8 @@ pub struct World {
 
 type PolygonSource = (Range<usize>, Vec<(f64, f64)>, Shape);
 
-fn line_of(text: &str, span: Range<usize>) -> usize {
+/// The line of a span of `text`, from 1.
+pub(crate) fn line_of(text: &str, span: Range<usize>) -> usize {
     text[..span.start.min(text.len())].matches('\n').count() + 1
 }
 

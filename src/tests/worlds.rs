@@ -158,12 +158,16 @@ fn shortest_paths_of_known_worlds() {
         "empty: {empty} against {straight}"
     );
     // A wall across the arena from y = 0 to 9 at x = 5, the start's side: around its top end.
-    let wall = World::parse(
-        "arena = { width = 10.0, height = 10.0 }\nstart = { x = 1.0, y = 1.0 }\ntarget = { x = 9.0, y = 1.0 }\nrects = [ { x_min = 4.9, y_min = 0.0, x_max = 5.1, y_max = 9.0 } ]\n",
-        "wall.toml",
-        "wall",
-    )
-    .unwrap();
+    // A wall across the arena from y = 0 up to `top`, between (1, 1) and (9, 1).
+    let wall_to = |top: f64| {
+        World::parse(
+            &format!("arena = {{ width = 10.0, height = 10.0 }}\nstart = {{ x = 1.0, y = 1.0 }}\ntarget = {{ x = 9.0, y = 1.0 }}\nrects = [ {{ x_min = 4.9, y_min = 0.0, x_max = 5.1, y_max = {top} }} ]\n"),
+            "wall.toml",
+            "wall",
+        )
+        .unwrap()
+    };
+    let wall = wall_to(9.0);
     // Up to the corner cleared by the radius, (4.75, 9.15), and down again to (9, 1) less 0.15.
     let corner = (4.75f64 - 1.0).hypot(9.15 - 1.0) + (9.0f64 - 5.25).hypot(1.0 - 9.15);
     let l = shortest_path(&wall, 0.15, 0.15).unwrap();
@@ -172,12 +176,7 @@ fn shortest_paths_of_known_worlds() {
         "wall: {l} against {corner}"
     );
     // A wall with no gap: no path.
-    let closed = World::parse(
-        "arena = { width = 10.0, height = 10.0 }\nstart = { x = 1.0, y = 1.0 }\ntarget = { x = 9.0, y = 1.0 }\nrects = [ { x_min = 4.9, y_min = 0.0, x_max = 5.1, y_max = 9.8 } ]\n",
-        "closed.toml",
-        "closed",
-    )
-    .unwrap();
+    let closed = wall_to(9.8);
     assert_eq!(
         shortest_path(&closed, 0.15, 0.15),
         None,
