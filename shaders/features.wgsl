@@ -14,3 +14,5 @@ override USES_VERIFIED: bool = true;
 // The chunk holds instances of many worlds, read from the world tables (storage) rather than
 // the one world's uniform buffers.
 override MANY_WORLDS: bool = true;
+// Some parameter set has reading noise or dropout.
+override NOISE: bool = true;

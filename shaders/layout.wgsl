@@ -53,6 +53,10 @@ const KIND_OBSTACLE: u32 = 2u;
 const KIND_TARGET: u32 = 3u;
 const KIND_STALL: u32 = 4u;
 
+// The reading noise's streams, and the mean of its integer normal's sum (src/layout.rs).
+const NOISE_STREAM: u32 = 0x20000000u;
+const NOISE_Z_MEAN: u32 = 131070u;
+
 const OBSTACLE_CIRCLE: u32 = 0u;
 const OBSTACLE_POLYGON: u32 = 1u;
 
@@ -75,7 +79,8 @@ struct FixedParams {
     init_rule: u32,
     init_code: u32,
     rays: u32,
-    _pad: array<u32, 2>,
+    noise_scale: i32,
+    dropout: u32,
     action_turn: array<u32, 4>,
     action_half_turn: array<u32, 4>,
     action_distance: array<i32, 4>,

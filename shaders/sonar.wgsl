@@ -119,8 +119,74 @@ fn circle_in_cone(o: Obstacle, px: i32, py: i32, ax: i32, ay: i32, range: i32) -
     return lt64(add64(mul_wide(cx, cx), mul_wide(cy, cy)), mul_wide(far, far)) && ahead >= -o.radius;
 }
 
-// The readings (left, front, right) from the pose (x, y, heading), in length units.
-fn sense(x: i32, y: i32, heading: u32) -> array<i32, 3> {
+// The random key of one sensing, for the reading noise: per trial and decision, and the count
+// of the trial's punishments (a retreat senses again at the same decision).
+struct NoiseKey {
+    key: u32,
+    counter: u32,
+}
+
+fn noise_key(seed: u32, trial: u32, decision: u32, punished: u32) -> NoiseKey {
+    return NoiseKey(draw(seed, NOISE_STREAM + trial, decision), punished);
+}
+
+// One ray's reading with the noise: a ray that hit something returns nothing with the
+// dropout's probability, and otherwise its reading plus sigma z, z an integer normal from two
+// draws, kept within [0, range]. A ray that hit nothing reads the range.
+fn noisy_reading(noise: NoiseKey, sensor: u32, ray: u32, reading: i32) -> i32 {
+    if (reading >= P.sensor_range) {
+        return P.sensor_range;
+    }
+    let n = (sensor * 16u + ray) * 3u;
+    if (P.dropout != 0u && draw(noise.key, noise.counter, n) < P.dropout) {
+        return P.sensor_range;
+    }
+    if (P.noise_scale == 0) {
+        return reading;
+    }
+    let a = draw(noise.key, noise.counter, n + 1u);
+    let b = draw(noise.key, noise.counter, n + 2u);
+    let z = i32((a & 0xffffu) + (a >> 16u) + (b & 0xffffu) + (b >> 16u)) - i32(NOISE_Z_MEAN);
+    // The product's high word: floor(noise_scale * z / 2^32).
+    let e = bitcast<i32>(mul_wide(P.noise_scale, z).y);
+    return clamp(reading + e, 0, P.sensor_range);
+}
+
+// One ray against the walls (when near) and the sensor's circles and polygons.
+fn hit_ray(px: i32, py: i32, angle: u32, near_walls: bool, circles: vec2<u32>, polygons: vec2<u32>, best0: Hit) -> Hit {
+    let dx = cos_turn(angle);
+    let dy = sin_turn(angle);
+    var best = best0;
+    if (near_walls) {
+        best = hit_walls(px, py, dx, dy, best);
+    }
+    for (var word = 0u; HAS_CIRCLES && word < SET_WORDS; word = word + 1u) {
+        var bits = circles[word];
+        loop {
+            if (bits == 0u) {
+                break;
+            }
+            let i = take_member(&bits, word);
+            best = hit_circle(obstacle(i), px, py, dx, dy, best);
+        }
+    }
+    for (var word = 0u; HAS_POLYGONS && word < SET_WORDS; word = word + 1u) {
+        var bits = polygons[word];
+        loop {
+            if (bits == 0u) {
+                break;
+            }
+            let i = take_member(&bits, word);
+            best = hit_polygon(obstacle(i), px, py, dx, dy, best);
+        }
+    }
+    return best;
+}
+
+// The readings (left, front, right) from the pose (x, y, heading), in length units; with the
+// parameters' noise or dropout, each ray's reading is drawn with `noise`'s key and the sensor
+// reads the least of its rays.
+fn sense(x: i32, y: i32, heading: u32, noise: NoiseKey) -> array<i32, 3> {
     let range = P.sensor_range;
     let reach = P.radius + range;
     let near_walls = x < reach || y < reach || W.width - x < reach || W.height - y < reach;
@@ -161,35 +227,21 @@ fn sense(x: i32, y: i32, heading: u32) -> array<i32, 3> {
             }
         }
         var best = Hit(range, Q30);
+        var least = range;
         for (var r = 0u; r < P.rays; r = r + 1u) {
             let angle = axis + P.ray_angle[r];
-            let dx = cos_turn(angle);
-            let dy = sin_turn(angle);
-            if (near_walls) {
-                best = hit_walls(px, py, dx, dy, best);
-            }
-            for (var word = 0u; HAS_CIRCLES && word < SET_WORDS; word = word + 1u) {
-                var bits = circles[word];
-                loop {
-                    if (bits == 0u) {
-                        break;
-                    }
-                    let i = take_member(&bits, word);
-                    best = hit_circle(obstacle(i), px, py, dx, dy, best);
-                }
-            }
-            for (var word = 0u; HAS_POLYGONS && word < SET_WORDS; word = word + 1u) {
-                var bits = polygons[word];
-                loop {
-                    if (bits == 0u) {
-                        break;
-                    }
-                    let i = take_member(&bits, word);
-                    best = hit_polygon(obstacle(i), px, py, dx, dy, best);
-                }
+            if (NOISE) {
+                let hit = hit_ray(px, py, angle, near_walls, circles, polygons, Hit(range, Q30));
+                least = min(least, noisy_reading(noise, s, r, div_q30(hit.num, hit.den)));
+            } else {
+                best = hit_ray(px, py, angle, near_walls, circles, polygons, best);
             }
         }
-        readings[s] = div_q30(best.num, best.den);
+        if (NOISE) {
+            readings[s] = least;
+        } else {
+            readings[s] = div_q30(best.num, best.den);
+        }
     }
     return readings;
 }

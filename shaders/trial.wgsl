@@ -57,7 +57,7 @@ fn begin_trial() {
 }
 
 fn sense_here() {
-    S.readings = sense(S.x, S.y, S.heading);
+    S.readings = sense(S.x, S.y, S.heading, noise_key(INST.seed, S.trial, S.decision, S.rng_counter));
     S.distance = target_distance(S.x, S.y);
     S.rd = rotational_difference(S.x, S.y, S.heading);
     S.flags = S.flags | STATE_SENSED;

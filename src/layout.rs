@@ -156,6 +156,8 @@ pub const SHADER_CONSTANTS: &[(&str, i64)] = &[
     ("PRIME3", crate::rng::PRIME3 as i64),
     ("PRIME4", crate::rng::PRIME4 as i64),
     ("PRIME5", crate::rng::PRIME5 as i64),
+    ("NOISE_STREAM", NOISE_STREAM as i64),
+    ("NOISE_Z_MEAN", NOISE_Z_MEAN as i64),
 ];
 
 /// How the shaders bind a buffer.
@@ -237,7 +239,10 @@ pub struct FixedParams {
     pub init_rule: u32,
     pub init_code: u32,
     pub rays: u32,
-    pub _pad: [u32; 2],
+    /// The reading noise: `sigma * 2^32 / NOISE_Z_STD` in length units, 0 for none.
+    pub noise_scale: i32,
+    /// The dropout: a ray returns nothing when its draw is below this, 0 for none.
+    pub dropout: u32,
     /// Per action, in the order (+,+), (+,-), (-,+), (-,-): the turn `w*dt`.
     pub action_turn: [u32; 4],
     /// Per action: half the turn, the heading offset of the move's midpoint.
@@ -293,6 +298,15 @@ pub const SET_WORDS: u32 = (MAX_OBSTACLES as u32).div_ceil(32);
 /// The tables' words as the shaders' uniform array holds them: whole vec4s.
 pub const TABLE_VEC4S: usize =
     (crate::fixed::SIN_TABLE_LEN + crate::fixed::CORDIC_STEPS).div_ceil(4);
+
+/// The first random stream of the reading noise: trial `k` draws on `NOISE_STREAM + k`, apart
+/// from the memory's stream 0 and the trials' streams 1..=100.
+pub const NOISE_STREAM: u32 = 0x2000_0000;
+/// The standard deviation of the noise's integer normal `z`, the sum of four 16-bit halves of
+/// two draws less their mean (`sqrt(4 (2^32 - 1) / 12)`, rounded).
+pub const NOISE_Z_STD: u32 = 37838;
+/// The mean of that sum, `4 * 65535 / 2`.
+pub const NOISE_Z_MEAN: u32 = 131070;
 
 /// `Obstacle::kind` values.
 pub const OBSTACLE_CIRCLE: u32 = 0;

@@ -5,10 +5,11 @@
 //! compared by cross-multiplying, so each sensor divides once, at the end. The reading is
 //! `floor(t)` in length units (2^-16 m), capped at `sensor_range`.
 
-use super::sets::{box_near, take_member, with_member, EMPTY};
+use super::sets::{box_near, take_member, with_member, Set, EMPTY};
 use super::Scene;
 use crate::fixed::{cos_turn, div_q30, isqrt_ceil, mul_q30, mul_wide, sin_turn, Q30};
-use crate::layout::{Edge, Obstacle, OBSTACLE_CIRCLE, SET_WORDS};
+use crate::layout::{Edge, Obstacle, NOISE_STREAM, NOISE_Z_MEAN, OBSTACLE_CIRCLE, SET_WORDS};
+use crate::rng::draw;
 
 /// A distance along a ray, as `num * 2^30 / den`.
 #[derive(Clone, Copy)]
@@ -169,12 +170,93 @@ fn circle_in_cone(o: &Obstacle, px: i32, py: i32, ax: i32, ay: i32, range: i32) 
     mul_wide(cx, cx) + mul_wide(cy, cy) < mul_wide(far, far) && ahead >= -o.radius
 }
 
-/// The readings (left, front, right) from the pose `(x, y, heading)`, in length units.
-pub fn sense(scene: &Scene, x: i32, y: i32, heading: u32) -> [i32; 3] {
+/// The random key of one sensing, for the reading noise: per trial and decision, and the
+/// count of the trial's punishments (a retreat senses again at the same decision).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct NoiseKey {
+    pub key: u32,
+    pub counter: u32,
+}
+
+impl NoiseKey {
+    /// The key of the sensing of `seed` in trial `trial` at decision `decision`, after
+    /// `punished` punishments.
+    pub fn new(seed: u32, trial: u32, decision: u32, punished: u32) -> NoiseKey {
+        NoiseKey {
+            key: draw(seed, NOISE_STREAM + trial, decision),
+            counter: punished,
+        }
+    }
+}
+
+/// One ray's reading with the noise: a ray that hit something returns nothing with the
+/// dropout's probability, and otherwise its reading plus `sigma z`, `z` an integer normal
+/// from two draws, kept within [0, range]. A ray that hit nothing reads the range.
+#[inline(always)]
+fn noisy_reading(scene: &Scene, noise: NoiseKey, sensor: u32, ray: u32, reading: i32) -> i32 {
+    let p = scene.params;
+    if reading >= p.sensor_range {
+        return p.sensor_range;
+    }
+    let n = (sensor * 16 + ray) * 3;
+    if p.dropout != 0 && draw(noise.key, noise.counter, n) < p.dropout {
+        return p.sensor_range;
+    }
+    if p.noise_scale == 0 {
+        return reading;
+    }
+    let a = draw(noise.key, noise.counter, n + 1);
+    let b = draw(noise.key, noise.counter, n + 2);
+    let z = ((a & 0xffff) + (a >> 16) + (b & 0xffff) + (b >> 16)) as i32 - NOISE_Z_MEAN as i32;
+    let e = ((p.noise_scale as i64 * z as i64) >> 32) as i32;
+    (reading + e).clamp(0, p.sensor_range)
+}
+
+/// One ray against the walls (when near) and the sensor's circles and polygons.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn hit_ray(
+    scene: &Scene,
+    px: i32,
+    py: i32,
+    angle: u32,
+    near_walls: bool,
+    circles: Set,
+    polygons: Set,
+    best: Hit,
+) -> Hit {
+    let dx = cos_turn(scene.sin, angle);
+    let dy = sin_turn(scene.sin, angle);
+    let mut best = best;
+    if near_walls {
+        best = hit_walls(scene, px, py, dx, dy, best);
+    }
+    for word in 0..SET_WORDS {
+        let mut bits = circles[word as usize];
+        while bits != 0 {
+            let i = take_member(&mut bits, word);
+            best = hit_circle(&scene.obstacles[i as usize], px, py, dx, dy, best);
+        }
+    }
+    for word in 0..SET_WORDS {
+        let mut bits = polygons[word as usize];
+        while bits != 0 {
+            let i = take_member(&mut bits, word);
+            best = hit_polygon(scene, &scene.obstacles[i as usize], px, py, dx, dy, best);
+        }
+    }
+    best
+}
+
+/// The readings (left, front, right) from the pose `(x, y, heading)`, in length units; with
+/// the parameters' noise or dropout, each ray's reading is drawn with `noise`'s key and the
+/// sensor reads the least of its rays.
+pub fn sense(scene: &Scene, x: i32, y: i32, heading: u32, noise: NoiseKey) -> [i32; 3] {
     let p = scene.params;
     let w = scene.world;
     let range = p.sensor_range;
     let reach = p.radius + range;
+    let noisy = p.noise_scale != 0 || p.dropout != 0;
     let near_walls = x < reach || y < reach || w.width - x < reach || w.height - y < reach;
     // Culling: nothing farther than `reach` from the centre can be hit within range.
     let mut near = EMPTY;
@@ -217,29 +299,27 @@ pub fn sense(scene: &Scene, x: i32, y: i32, heading: u32) -> [i32; 3] {
             num: range,
             den: Q30,
         };
+        let mut least = range;
         for r in 0..p.rays as usize {
             let angle = axis.wrapping_add(p.ray_angle[r]);
-            let dx = cos_turn(scene.sin, angle);
-            let dy = sin_turn(scene.sin, angle);
-            if near_walls {
-                best = hit_walls(scene, px, py, dx, dy, best);
-            }
-            for word in 0..SET_WORDS {
-                let mut bits = circles[word as usize];
-                while bits != 0 {
-                    let i = take_member(&mut bits, word);
-                    best = hit_circle(&scene.obstacles[i as usize], px, py, dx, dy, best);
-                }
-            }
-            for word in 0..SET_WORDS {
-                let mut bits = polygons[word as usize];
-                while bits != 0 {
-                    let i = take_member(&mut bits, word);
-                    best = hit_polygon(scene, &scene.obstacles[i as usize], px, py, dx, dy, best);
-                }
+            if noisy {
+                let miss = Hit {
+                    num: range,
+                    den: Q30,
+                };
+                let hit = hit_ray(scene, px, py, angle, near_walls, circles, polygons, miss);
+                let one =
+                    noisy_reading(scene, noise, s as u32, r as u32, div_q30(hit.num, hit.den));
+                least = least.min(one);
+            } else {
+                best = hit_ray(scene, px, py, angle, near_walls, circles, polygons, best);
             }
         }
-        *reading = div_q30(best.num, best.den);
+        *reading = if noisy {
+            least
+        } else {
+            div_q30(best.num, best.den)
+        };
     }
     readings
 }

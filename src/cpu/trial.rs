@@ -14,7 +14,7 @@ use super::learning::{
 };
 use super::memory::{build_weights, memorise, memory_code, recall, slot_action, with_slot};
 use super::situation::{canonical_slot, encode};
-use super::sonar::sense;
+use super::sonar::{sense, NoiseKey};
 use super::Scene;
 use crate::layout::{
     Counts, Instance, State, TraceEntry, TrialRecord, INIT_RANDOM, KIND_OBSTACLE, KIND_REWARD,
@@ -70,8 +70,9 @@ fn begin_trial(scene: &Scene, state: &mut State) {
 }
 
 /// Takes the readings, distance and rotational difference at the current pose.
-fn sense_here(scene: &Scene, state: &mut State) {
-    state.readings = sense(scene, state.x, state.y, state.heading);
+fn sense_here(scene: &Scene, seed: u32, state: &mut State) {
+    let noise = NoiseKey::new(seed, state.trial, state.decision, state.rng_counter);
+    state.readings = sense(scene, state.x, state.y, state.heading, noise);
     state.distance = target_distance(scene, state.x, state.y);
     state.rd = rotational_difference(scene, state.x, state.y, state.heading);
     state.flags |= STATE_SENSED;
@@ -256,7 +257,7 @@ pub fn advance(
             begin_trial(scene, state);
         }
         if state.flags & STATE_SENSED == 0 {
-            sense_here(scene, state);
+            sense_here(scene, instance.seed, state);
         }
         if state.pending & PENDING != 0 {
             finish_decision(scene, instance, state, trace.as_deref_mut());

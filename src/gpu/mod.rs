@@ -74,6 +74,7 @@ pub struct Features {
     pub hebbian: bool,
     pub verified: bool,
     pub many_worlds: bool,
+    pub noise: bool,
 }
 
 impl Features {
@@ -95,10 +96,14 @@ impl Features {
             hebbian: rule(crate::layout::MEMORY_HEBBIAN),
             verified: rule(crate::layout::MEMORY_HEBBIAN_VERIFIED),
             many_worlds,
+            noise: compiled
+                .params
+                .iter()
+                .any(|p| p.noise_scale != 0 || p.dropout != 0),
         }
     }
 
-    fn constants(&self) -> [(&'static str, f64); 9] {
+    fn constants(&self) -> [(&'static str, f64); 10] {
         let f = |b: bool| if b { 1.0 } else { 0.0 };
         [
             ("TRACING", f(self.tracing)),
@@ -110,6 +115,7 @@ impl Features {
             ("USES_HEBBIAN", f(self.hebbian)),
             ("USES_VERIFIED", f(self.verified)),
             ("MANY_WORLDS", f(self.many_worlds)),
+            ("NOISE", f(self.noise)),
         ]
     }
 }

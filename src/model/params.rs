@@ -254,6 +254,10 @@ pub struct Params {
     pub retreat_distance: f64,
     /// Undo exactly this many moves instead (0: use `retreat_distance`).
     pub retreat_steps: u32,
+    /// The reading noise's standard deviation (m).
+    pub noise: f64,
+    /// The probability that a ray returns nothing.
+    pub dropout: f64,
     /// When the target becomes known.
     pub reveal: Reveal,
     /// The initial memory.
@@ -423,7 +427,7 @@ macro_rules! word {
 }
 
 /// Every parameter, in the order of SPEC section 11.
-pub static PARAMS: [ParamDef; 24] = [
+pub static PARAMS: [ParamDef; 26] = [
     real!(radius, 0.15, 0.01, 1.0, "robot disc radius (m)"),
     real!(
         wheel_base,
@@ -517,6 +521,20 @@ pub static PARAMS: [ParamDef; 24] = [
         0,
         2048,
         "undo exactly this many moves instead (0: use `retreat_distance`)"
+    ),
+    real!(
+        noise,
+        0.0,
+        0.0,
+        0.25,
+        "reading noise: the standard deviation added to each ray's reading (m); 0 is none"
+    ),
+    real!(
+        dropout,
+        0.0,
+        0.0,
+        1.0,
+        "the probability that a ray returns nothing (reads the range); 0 is none"
     ),
     word!(
         reveal,
@@ -660,6 +678,8 @@ impl Default for Params {
             stall_progress: 0.0,
             retreat_distance: 0.0,
             retreat_steps: 0,
+            noise: 0.0,
+            dropout: 0.0,
             reveal: Reveal::Start,
             init: Init::Random,
             memory: MemoryRule::Corrective,
@@ -819,6 +839,12 @@ impl Params {
             }
         }
         f.rays = self.rays;
+        f.noise_scale = (metres_to_len(self.noise) as f64 * 4_294_967_296.0
+            / crate::layout::NOISE_Z_STD as f64)
+            .round() as i32;
+        f.dropout = (self.dropout * 4_294_967_296.0)
+            .round()
+            .min(u32::MAX as f64) as u32;
         for a in 0..4u32 {
             let (vl, vr) = self.wheel_speeds(a);
             let v = (vl + vr) / 2.0;

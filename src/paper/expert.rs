@@ -7,7 +7,7 @@ use crate::cpu::memory::{action_components, build_weights, output_sum, recall, s
 use crate::cpu::situation::{
     canonical_situation, component, encode, X_BIAS, X_NO, X_OF, X_OL, X_OR, X_TL, X_TR,
 };
-use crate::cpu::sonar::sense;
+use crate::cpu::sonar::{sense, NoiseKey};
 use crate::error::Result;
 use crate::fixed::len_to_metres;
 use crate::layout::{TrialRecord, TIE_POSITIVE};
@@ -328,7 +328,7 @@ fn generalisation(
         let range = scene.params.sensor_range;
         let reaching = out.records[i * out.stride].outcome == crate::layout::OUTCOME_REACHED;
         for e in &out.traces[&i] {
-            let readings = sense(&scene, e.x, e.y, e.heading);
+            let readings = sense(&scene, e.x, e.y, e.heading, NoiseKey::default());
             let x = encode(&readings, range, e.rd, e.target_known != 0) as usize;
             met[x] += 1;
             total += 1;

@@ -159,3 +159,39 @@ fn a_resumed_run_goes_on_as_if_never_stopped() {
         .iter()
         .any(|r| r.counts.target_punishments > 0));
 }
+
+#[test]
+fn noise_and_dropout_change_the_readings_and_only_when_asked() {
+    let world = embedded("sparse6").unwrap();
+    let records = |noise: f64, dropout: f64| {
+        let params = Params {
+            noise,
+            dropout,
+            trials: 1,
+            max_decisions: 4000,
+            ..Params::default()
+        };
+        let batch = Batch::seeds(world.clone(), params, 0..24);
+        run_cpu(
+            &batch.compile().unwrap(),
+            &[],
+            &Progress::silent(),
+            Setup::default(),
+        )
+        .records
+    };
+    let clean = records(0.0, 0.0);
+    let noisy = records(0.03, 0.0);
+    assert_ne!(clean, noisy, "noise changes the trials");
+    assert_eq!(noisy, records(0.03, 0.0), "the same noise each time");
+    // Every ray returns nothing: no sensor ever fires, so every obstacle punishment is for a
+    // collision, which a robot that sees warns it of.
+    let blind = records(0.0, 1.0);
+    assert!(blind
+        .iter()
+        .all(|r| r.counts.obstacle_punishments == r.counts.collisions));
+    assert!(blind.iter().any(|r| r.counts.collisions > 0));
+    assert!(clean
+        .iter()
+        .any(|r| r.counts.obstacle_punishments > r.counts.collisions));
+}

@@ -508,3 +508,23 @@ fn a_curriculum_across_worlds_agrees() {
         assert!(cpu.eval.iter().all(|r| r.outcome != 0));
     }
 }
+
+#[test]
+fn reading_noise_and_dropout_agree() {
+    // Noise and dropout on every world, under two presets, with long trials: each ray's
+    // reading is drawn on the noise's own stream, the same on both paths.
+    let names: Vec<&str> = EMBEDDED_WORLDS.iter().map(|(n, _)| *n).collect();
+    let params: Vec<Params> = [(0.02, 0.0), (0.0, 0.3), (0.05, 0.1)]
+        .iter()
+        .flat_map(|&(noise, dropout)| {
+            [Preset::Default, Preset::Paper].map(|p| Params {
+                noise,
+                dropout,
+                trials: 2,
+                max_decisions: 3000,
+                ..Params::preset(p)
+            })
+        })
+        .collect();
+    agree(&batch_of(&names, params, 4), &[0, 7, 33], Setup::default());
+}

@@ -1,7 +1,7 @@
 //! Guards the sonar against hand-computed distances: a wall ahead, a circle dead ahead and at
 //! the left sensor's bearing, a rectangle, and culling that never changes a reading.
 
-use crate::cpu::sonar::sense;
+use crate::cpu::sonar::{sense, NoiseKey};
 use crate::cpu::Scene;
 use crate::fixed::{degrees_to_turn, metres_to_len, Tables};
 use crate::model::params::Params;
@@ -31,6 +31,7 @@ fn readings(world: &World, params: &Params, x: f64, y: f64, heading_deg: f64) ->
         metres_to_len(x),
         metres_to_len(y),
         degrees_to_turn(heading_deg),
+        NoiseKey::default(),
     )
 }
 
