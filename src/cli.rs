@@ -504,6 +504,7 @@ fn curriculum_command(args: &RunArgs) -> Result<ExitCode> {
         seeds,
         eval_trials,
         frozen: args.frozen,
+        paired: false,
     };
     let options = RunOptions {
         progress: Some(progress.clone()),

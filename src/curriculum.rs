@@ -29,14 +29,18 @@ pub struct Curriculum {
     pub eval_trials: u32,
     /// Evaluate with learning off.
     pub frozen: bool,
+    /// Evaluate seed `s` in held-out world `s` only (as many worlds as seeds), rather than
+    /// every seed in every held-out world.
+    pub paired: bool,
 }
 
 /// What a curriculum gives back.
 pub struct CurriculumOutcome {
     /// Training trial `k` of seed `s` (index in `seeds`): `train[s * train_worlds + k]`.
     pub train: Vec<TrialRecord>,
-    /// The evaluation, world-major: job `e * seeds + s` is seed `s` in held-out world `e`,
-    /// with its `eval_trials` records from `eval[job * eval_trials]`.
+    /// The evaluation, world-major: job `e * seeds + s` is seed `s` in held-out world `e` (or,
+    /// paired, job `s` is seed `s` in held-out world `s`), with its `eval_trials` records from
+    /// `eval[job * eval_trials]`.
     pub eval: Vec<TrialRecord>,
     /// The evaluation's trials are these, counted from 0 over the whole sequence.
     pub first_eval_trial: u32,
@@ -69,6 +73,15 @@ pub fn run(engine: &dyn Engine, c: &Curriculum, options: &RunOptions) -> Result<
             flag: "--train-worlds".into(),
             reason: "a curriculum needs seeds, held-out worlds and at least one trial in them"
                 .into(),
+        });
+    }
+    if c.paired && c.eval.len() != n {
+        return Err(Error::Flag {
+            flag: "--worlds".into(),
+            reason: format!(
+                "a paired curriculum needs a held-out world per seed: {} worlds, {n} seeds",
+                c.eval.len()
+            ),
         });
     }
     if total > 100 {
@@ -104,10 +117,27 @@ pub fn run(engine: &dyn Engine, c: &Curriculum, options: &RunOptions) -> Result<
         ..c.params.clone()
     };
     params.validate()?;
-    let seeds: Vec<u32> = c.seeds.clone();
-    let batch = Batch::worlds_and_seeds(c.eval.clone(), params, &seeds);
+    let batch = if c.paired {
+        Batch {
+            worlds: c.eval.clone(),
+            params: vec![params],
+            jobs: c
+                .seeds
+                .iter()
+                .enumerate()
+                .map(|(s, &seed)| crate::batch::Job {
+                    world: s,
+                    params: 0,
+                    seed,
+                })
+                .collect(),
+        }
+    } else {
+        Batch::worlds_and_seeds(c.eval.clone(), params, &c.seeds)
+    };
+    let copies = if c.paired { 1 } else { c.eval.len() };
     let from: Option<Vec<State>> =
-        states.map(|s| (0..c.eval.len()).flat_map(|_| s.iter().copied()).collect());
+        states.map(|s| (0..copies).flat_map(|_| s.iter().copied()).collect());
     let out = run_batch(engine, &batch, from.as_deref(), options)?;
     let t = c.eval_trials as usize;
     let mut eval = Vec::with_capacity(batch.jobs.len() * t);

@@ -42,6 +42,7 @@ fn the_quick_report_holds_every_section_and_the_exact_values() {
         "## 5. The presets side by side",
         "## 6. The policy atlas",
         "## 7. The dead end",
+        "## 8. Unknown environments",
     ];
     let mut at = 0;
     for h in headings {
@@ -101,6 +102,40 @@ fn the_quick_report_holds_every_section_and_the_exact_values() {
     assert!(s6.contains("distinct policies over the 16 situations"));
     assert!(s6.contains(": they do, for all "), "{s6}");
 
+    // Section 8: the quick scale's held-out worlds, training counts and densities, every row
+    // with a success and an SPL, and the fixed memories beside them.
+    let s8 = section(&report, "## 8.");
+    assert!(
+        s8.contains("worlds 1000..1024 (24 of them, one an instance)"),
+        "{s8}"
+    );
+    for preset in ["default", "paper", "hebbian-verified"] {
+        for n in [0, 1, 3] {
+            let row = s8
+                .lines()
+                .find(|l| l.starts_with(&format!("| {preset} | {n} | ")))
+                .unwrap_or_else(|| panic!("no row for {preset} with {n} training worlds"));
+            // | preset | n | k% | spl |
+            let cells: Vec<&str> = row.split('|').map(str::trim).collect();
+            assert!(cells[3].ends_with('%'), "{row}");
+            let spl: f64 = cells[4].parse().unwrap();
+            assert!((0.0..=1.0).contains(&spl), "{row}");
+        }
+    }
+    assert!(s8.contains("| a fresh random memory, fixed | "));
+    assert!(s8.contains("| Table 3 (the expert preset) | "));
+    assert!(
+        s8.lines().any(|l| l.starts_with("| 0.5 | "))
+            && s8.lines().any(|l| l.starts_with("| 2 | "))
+    );
+    for figure in [
+        "unknown_training.png",
+        "unknown_density.png",
+        "unknown_worlds.png",
+    ] {
+        assert!(s8.contains(figure), "{figure}");
+    }
+
     // Every figure the report names exists as a PNG, and nothing half-written is left.
     let mut figures = 0;
     for line in report.lines().filter(|l| l.starts_with("![")) {
@@ -111,7 +146,8 @@ fn the_quick_report_holds_every_section_and_the_exact_values() {
     }
     // 6 expert paths, 2 learning figures, 3 plots, the atlas histogram, 4 dead-end paths (the
     // quick atlas's bound is too short for any table to reach, so it draws no best paths).
-    assert!(figures >= 16, "{figures} figures");
+    // Section 8 adds its curves, its density curve and its sheet of held-out worlds.
+    assert!(figures >= 19, "{figures} figures");
     for entry in walk(dir.path()) {
         let name = entry.file_name().unwrap().to_string_lossy().into_owned();
         assert!(!name.contains(".tmp"), "left behind: {name}");

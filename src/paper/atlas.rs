@@ -23,6 +23,9 @@ const EXACT_TABLES: usize = 8100;
 pub struct Findings {
     pub markdown: String,
     pub headline: Vec<String>,
+    /// The table with the fewest decisions over the four worlds among those that reach the
+    /// target in all of them, if any does (the unknown-environments section tries it).
+    pub best_everywhere: Option<u32>,
 }
 
 /// The atlas's parameters for table `code`.
@@ -517,5 +520,6 @@ pub fn run(
     Ok(Findings {
         markdown: md,
         headline,
+        best_everywhere: best_everywhere.map(|(_, c)| c),
     })
 }

@@ -9,6 +9,7 @@ mod atlas;
 mod expert;
 mod learning;
 mod presets;
+mod unknown;
 
 use crate::backend::{Backend, BackendChoice};
 use crate::batch::Outcome;
@@ -231,6 +232,7 @@ pub fn run(options: &Options) -> Result<PathBuf> {
     let schedule = learning::run(&mut ctx)?;
     let compared = presets::run(&mut ctx)?;
     let atlas = atlas::run(&mut ctx, &experts, &schedule)?;
+    let unknown = unknown::run(&mut ctx, atlas.best_everywhere)?;
     let seconds = started.elapsed().as_secs_f64();
 
     let mut doc = String::new();
@@ -298,12 +300,14 @@ pub fn run(options: &Options) -> Result<PathBuf> {
         compared.headline[..1].to_vec(),
         atlas.headline.clone(),
         compared.headline[1..].to_vec(),
+        unknown.headline.clone(),
     ]);
     doc += &experts.markdown;
     doc += &schedule.markdown;
     doc += &compared.markdown;
     doc += &atlas.markdown;
     doc += &compared.trap_markdown;
+    doc += &unknown.markdown;
     doc += "## Where the results differ from the paper's\n\n";
     for line in experts
         .differences

@@ -537,3 +537,131 @@ pub fn histograms(
         Ok(())
     })
 }
+
+/// One line of [`curves`]: its label and its points.
+pub type Curve = (String, Vec<(f64, f64)>);
+
+/// Panels of lines against a shared x axis, one panel per `(y label, top, curves)`, with
+/// markers at the points and a legend (the report's curves over training worlds and density).
+pub fn curves(
+    path: &Path,
+    title: &str,
+    x_desc: &str,
+    panels: &[(&str, f64, Vec<Curve>)],
+    long: u32,
+) -> Result<()> {
+    let size = (long, long * 9 / 16);
+    let scale = long as f64 / 1600.0;
+    let font = |pt: f64| (FONT, (pt * scale).max(8.0));
+    let xs = panels
+        .iter()
+        .flat_map(|p| p.2.iter().flat_map(|c| c.1.iter().map(|q| q.0)))
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+            (a.min(x), b.max(x))
+        });
+    let (x0, x1) = if xs.0.is_finite() && xs.1 > xs.0 {
+        let pad = (xs.1 - xs.0) * 0.05;
+        (xs.0 - pad, xs.1 + pad)
+    } else {
+        (0.0, 1.0)
+    };
+    titled(path, size, title, |root| {
+        let areas = root.split_evenly((1, panels.len().max(1)));
+        for (area, (y_desc, top, lines)) in areas.iter().zip(panels) {
+            let mut chart = ChartBuilder::on(area)
+                .margin((20.0 * scale) as u32)
+                .x_label_area_size((60.0 * scale) as u32)
+                .y_label_area_size((80.0 * scale) as u32)
+                .build_cartesian_2d(x0..x1, 0.0..*top)
+                .map_err(s)?;
+            chart
+                .configure_mesh()
+                .x_desc(x_desc)
+                .y_desc(*y_desc)
+                .label_style(font(22.0))
+                .axis_desc_style(font(24.0))
+                .draw()
+                .map_err(s)?;
+            for (k, (label, points)) in lines.iter().enumerate() {
+                let colour = trial_colour(k);
+                chart
+                    .draw_series(LineSeries::new(points.clone(), colour.stroke_width(3)))
+                    .map_err(s)?
+                    .label(label.as_str())
+                    .legend(line_key(colour));
+                chart
+                    .draw_series(points.iter().map(|&p| Circle::new(p, 6, colour.filled())))
+                    .map_err(s)?;
+            }
+            legend(&mut chart, font(20.0), SeriesLabelPosition::LowerRight)?;
+        }
+        Ok(())
+    })
+}
+
+/// One tile of [`world_sheet`]: a world, the path driven in it, and whether it reached.
+pub struct WorldTile {
+    pub world: World,
+    pub path: Vec<(f64, f64)>,
+    pub reached: bool,
+}
+
+/// A contact sheet of worlds, a tile each: its obstacles, start, target, and the path driven
+/// (green when it reached the target, red when it timed out).
+pub fn world_sheet(path: &Path, title: &str, tiles: &[WorldTile], long: u32) -> Result<()> {
+    let columns = (tiles.len() as f64).sqrt().ceil().max(1.0) as usize;
+    let rows = tiles.len().div_ceil(columns).max(1);
+    let size = (
+        long,
+        (long as usize * rows / columns) as u32 + (60.0 * long as f64 / 1600.0) as u32,
+    );
+    let scale = long as f64 / 1600.0;
+    let font = |pt: f64| (FONT, (pt * scale).max(8.0));
+    titled(path, size, title, |root| {
+        let areas = root.split_evenly((rows, columns));
+        for (area, tile) in areas.iter().zip(tiles) {
+            let w = &tile.world;
+            let mut chart = ChartBuilder::on(area)
+                .margin((6.0 * scale).max(2.0) as u32)
+                .caption(&w.name, font(18.0))
+                .build_cartesian_2d(0.0..w.width, 0.0..w.height)
+                .map_err(s)?;
+            chart
+                .draw_series(std::iter::once(Rectangle::new(
+                    [(0.0, 0.0), (w.width, w.height)],
+                    BLACK.stroke_width(1),
+                )))
+                .map_err(s)?;
+            for shape in &w.shapes {
+                chart
+                    .draw_series(std::iter::once(Polygon::new(
+                        outline(shape),
+                        RGBColor(150, 150, 150).filled(),
+                    )))
+                    .map_err(s)?;
+            }
+            let colour = if tile.reached {
+                RGBColor(0, 140, 60)
+            } else {
+                RGBColor(200, 30, 30)
+            };
+            chart
+                .draw_series(segments(&tile.path, colour.stroke_width(2)))
+                .map_err(s)?;
+            let r_px = (6.0 * scale).max(3.0) as i32;
+            chart
+                .draw_series([
+                    EmptyElement::at(w.target) + Circle::new((0, 0), r_px, BLACK.stroke_width(2))
+                ])
+                .map_err(s)?;
+            chart
+                .draw_series(std::iter::once(TriangleMarker::new(
+                    (w.start.0, w.start.1),
+                    r_px,
+                    BLACK.filled(),
+                )))
+                .map_err(s)?;
+        }
+        Ok(())
+    })
+}

@@ -497,6 +497,7 @@ fn a_curriculum_across_worlds_agrees() {
             seeds: (0..12).collect(),
             eval_trials: 2,
             frozen,
+            paired: false,
         };
         let options = crate::batch::RunOptions::default();
         let cpu = crate::curriculum::run(&crate::backend::Cpu, &curriculum, &options).unwrap();

@@ -245,6 +245,7 @@ fn a_curriculum_carries_the_memory_from_world_to_world() {
         seeds: (0..8).collect(),
         eval_trials: 1,
         frozen: true,
+        paired: false,
     };
     let options = RunOptions::default();
     let trained =
