@@ -539,6 +539,71 @@ impl Family {
         })
     }
 
+    /// The knobs a sweep may turn, as `family.KEY` axes.
+    pub const KNOBS: [&'static str; 4] = ["density", "gap", "clearance", "size"];
+
+    /// Turns a knob: `density` (scales every count range), `gap`, `clearance` (m), or `size`
+    /// (scales every obstacle's size range). The error names the key.
+    pub fn set(&mut self, key: &str, value: &str) -> Result<()> {
+        let bad = |reason: String| Error::Param {
+            key: format!("family.{key}"),
+            reason,
+        };
+        let v: f64 = value
+            .trim()
+            .parse()
+            .map_err(|_| bad(format!("`{value}` is not a number")))?;
+        let within = |lo: f64, hi: f64| {
+            if v.is_finite() && (lo..=hi).contains(&v) {
+                Ok(v)
+            } else {
+                Err(bad(format!("{value} is outside {lo} to {hi}")))
+            }
+        };
+        match key {
+            "density" => self.density = within(0.0, 10.0)?,
+            "gap" => self.gap = within(0.0, 10.0)?,
+            "clearance" => {
+                self.clearance = within(self.robot_radius, 10.0)?;
+            }
+            "size" => {
+                let k = within(0.1, 5.0)?;
+                if let Some(g) = &mut self.circles {
+                    g.radius = g.radius.map(|r| r * k);
+                }
+                if let Some(g) = &mut self.rects {
+                    g.width = g.width.map(|r| r * k);
+                    g.height = g.height.map(|r| r * k);
+                }
+                if let Some(g) = &mut self.polygons {
+                    g.radius = g.radius.map(|r| r * k);
+                }
+            }
+            _ => {
+                return Err(bad(format!(
+                    "unknown knob (a family's knobs: {})",
+                    Family::KNOBS.join(", ")
+                )))
+            }
+        }
+        let most: u32 = [
+            self.circles.map(|g| g.count[1]),
+            self.rects.map(|g| g.count[1]),
+            self.polygons.map(|g| g.count[1]),
+        ]
+        .iter()
+        .flatten()
+        .map(|&c| (c as f64 * self.density).round() as u32)
+        .sum::<u32>()
+            + self.rooms.map_or(0, |g| 2 * g.walls[1]);
+        if most as usize > MAX_OBSTACLES {
+            return Err(bad(format!(
+                "the family may then draw {most} obstacles, more than the limit of {MAX_OBSTACLES}"
+            )));
+        }
+        Ok(())
+    }
+
     /// A count drawn from `[lo, hi]` scaled by the density.
     fn count(&self, d: &mut Draws, c: [u32; 2]) -> u32 {
         let lo = (c[0] as f64 * self.density).round() as u32;

@@ -19,9 +19,16 @@ pub struct Axis {
     pub values: Vec<String>,
 }
 
-/// Whether `key` may be swept: a parameter of SPEC, or `world`, or `preset`.
+/// Whether `key` may be swept: a parameter of SPEC, or `world`, or `preset`, or a family's
+/// knob `family.KEY`.
 pub fn sweepable(key: &str) -> bool {
-    key == "world" || key == "preset" || param(key).is_some()
+    key == "world" || key == "preset" || param(key).is_some() || family_knob(key).is_some()
+}
+
+/// The knob of a `family.KEY` axis.
+pub fn family_knob(key: &str) -> Option<&str> {
+    key.strip_prefix("family.")
+        .filter(|k| crate::model::family::Family::KNOBS.contains(k))
 }
 
 /// Parses `KEY=SPEC`; `place` names where it was written (a flag, or a file and line).
@@ -36,7 +43,7 @@ pub fn parse_axis(text: &str, place: &str) -> Result<Axis> {
     let (key, spec) = (key.trim(), spec.trim());
     if !sweepable(key) {
         return Err(err(format!(
-            "`{key}` cannot be swept: it is not a parameter (see `amnav run --help`), `world` or `preset`"
+            "`{key}` cannot be swept: it is not a parameter (see `amnav run --help`), `world`, `preset` or a family's knob (family.density, family.gap, family.clearance, family.size)"
         )));
     }
     if spec.is_empty() {

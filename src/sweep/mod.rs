@@ -235,8 +235,20 @@ pub struct Plan {
 
 /// The worlds a definition's world names: a world file or a shipped world's name, or with a
 /// range, that range of a family file's worlds.
-fn load_worlds(name: &str, range: Option<&std::ops::Range<u32>>) -> Result<(Vec<World>, String)> {
+///
+/// `knobs` turn the family's knobs first (`family.density=2` as `("density", "2")`).
+fn load_worlds(
+    name: &str,
+    range: Option<&std::ops::Range<u32>>,
+    knobs: &[(&str, &str)],
+) -> Result<(Vec<World>, String)> {
     let Some(range) = range else {
+        if !knobs.is_empty() {
+            return Err(Error::Sweep {
+                place: "--worlds".into(),
+                reason: "a family's knob is swept over a range of its worlds: give --worlds A..B (or `worlds` in the sweep file)".into(),
+            });
+        }
         let world = load_world(name)?;
         let label = world.name.clone();
         return Ok((vec![world], label));
@@ -251,7 +263,10 @@ fn load_worlds(name: &str, range: Option<&std::ops::Range<u32>>) -> Result<(Vec<
             reason: format!("{name} is not a family file: a range of worlds needs one"),
         });
     }
-    let family = crate::model::family::Family::parse(&text, name)?;
+    let mut family = crate::model::family::Family::parse(&text, name)?;
+    for (key, value) in knobs {
+        family.set(key, value)?;
+    }
     let label = format!("{} {}..{}", family.name, range.start, range.end);
     let worlds = family
         .worlds(range.clone(), &|| ())?
@@ -281,16 +296,35 @@ impl Plan {
             world_names = a.values.clone();
         }
         world_names.dedup();
-        // Each name's worlds, one after another.
-        let mut worlds = Vec::new();
-        let mut ranges = Vec::new();
-        let mut labels = Vec::new();
-        for name in &world_names {
-            let (these, label) = load_worlds(name, definition.world_range.as_ref())?;
-            ranges.push(worlds.len()..worlds.len() + these.len());
-            labels.push(label);
+        // The worlds of each (name, family knobs) the cells use, one after another, drawn once.
+        let mut worlds: Vec<World> = Vec::new();
+        let mut drawn: Vec<(
+            (usize, Vec<(String, String)>),
+            std::ops::Range<usize>,
+            String,
+        )> = Vec::new();
+        let mut worlds_of = |named: usize,
+                             knobs: Vec<(String, String)>|
+         -> Result<(std::ops::Range<usize>, String)> {
+            let key = (named, knobs);
+            if let Some((_, range, label)) = drawn.iter().find(|d| d.0 == key) {
+                return Ok((range.clone(), label.clone()));
+            }
+            let turned: Vec<(&str, &str)> = key
+                .1
+                .iter()
+                .map(|(k, v)| (k.as_str(), v.as_str()))
+                .collect();
+            let (these, label) = load_worlds(
+                &world_names[named],
+                definition.world_range.as_ref(),
+                &turned,
+            )?;
+            let range = worlds.len()..worlds.len() + these.len();
             worlds.extend(these);
-        }
+            drawn.push((key, range.clone(), label.clone()));
+            Ok((range, label))
+        };
         let mut cells = Vec::new();
         for (index, picks) in grid::expand(&axes).into_iter().enumerate() {
             let values: Vec<String> = picks
@@ -309,11 +343,20 @@ impl Plan {
                 .iter()
                 .position(|w| *w == world_name)
                 .unwrap_or(0);
-            let world = ranges[named].start;
+            let knobs: Vec<(String, String)> = axes
+                .iter()
+                .zip(&values)
+                .filter_map(|(a, v)| grid::family_knob(&a.key).map(|k| (k.to_string(), v.clone())))
+                .collect();
+            let (range, label) = worlds_of(named, knobs).map_err(|e| Error::Sweep {
+                place: format!("cell {index} ({})", describe(&axes, &values)),
+                reason: e.to_string(),
+            })?;
+            let world = range.start;
             let mut params =
                 Params::build(Preset::parse(&preset)?, definition.trials, &definition.sets)?;
             for (a, v) in axes.iter().zip(&values) {
-                if a.key != "world" && a.key != "preset" {
+                if a.key != "world" && a.key != "preset" && grid::family_knob(&a.key).is_none() {
                     params.set(&a.key, v).map_err(|e| Error::Sweep {
                         place: format!("cell {index} ({})", describe(&axes, &values)),
                         reason: e.to_string(),
@@ -324,18 +367,20 @@ impl Plan {
                 place: format!("cell {index} ({})", describe(&axes, &values)),
                 reason: e.to_string(),
             })?;
-            for w in ranges[named].clone() {
-                worlds[w].check_start(params.radius)?;
-            }
             cells.push(Cell {
                 index,
                 values,
                 world,
-                worlds: ranges[named].clone(),
-                label: labels[named].clone(),
+                worlds: range,
+                label,
                 preset,
                 params,
             });
+        }
+        for c in &cells {
+            for w in c.worlds.clone() {
+                worlds[w].check_start(c.params.radius)?;
+            }
         }
         Ok(Plan {
             definition: definition.clone(),

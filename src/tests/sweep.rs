@@ -363,3 +363,50 @@ fn a_sweep_over_a_range_of_worlds_sums_each_cell_over_them() {
     let header: Vec<&str> = cells.lines().next().unwrap().split(',').collect();
     assert!(header.contains(&"spl"), "{header:?}");
 }
+
+#[test]
+fn a_familys_knob_is_an_axis_of_worlds() {
+    let family = format!("{}/worlds/families/forest.toml", env!("CARGO_MANIFEST_DIR"));
+    let definition = |grid: &str, range: Option<&str>| {
+        Definition::build(
+            None,
+            &Overrides {
+                worlds: vec![family.clone()],
+                grid: vec![grid.into()],
+                sets: vec!["max_decisions=200".into()],
+                seeds: Some(2),
+                trials: Some(1),
+                world_range: range.map(str::to_string),
+                ..Default::default()
+            },
+        )
+    };
+    let plan = Plan::new(&definition("family.density=0.5,3", Some("0..4")).unwrap()).unwrap();
+    assert_eq!(plan.cells.len(), 2);
+    // Each density draws its own worlds: 4 of each.
+    assert_eq!(plan.worlds.len(), 8);
+    let trees = |c: usize| -> usize {
+        plan.cells[c]
+            .worlds
+            .clone()
+            .map(|w| plan.worlds[w].shapes.len())
+            .sum()
+    };
+    assert!(trees(1) > 3 * trees(0), "{} against {}", trees(0), trees(1));
+    // A knob needs a range of worlds; a bad knob value names the knob.
+    let e = Plan::new(&definition("family.density=2", None).unwrap())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("--worlds A..B"), "{e}");
+    let e = Plan::new(&definition("family.size=9", Some("0..2")).unwrap())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("family.size") && e.contains("outside 0.1 to 5"),
+        "{e}"
+    );
+    let e = definition("family.colour=2", Some("0..2"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("cannot be swept"), "{e}");
+}
