@@ -582,8 +582,20 @@ fn run_command(worlds: Vec<World>, family: Option<Family>, args: &RunArgs) -> Re
     } else {
         args.trace
     };
-    // Traced instances are seeds of the first world, whose file the folder keeps.
-    let trace: Vec<usize> = (0..traced.min(seeds.len())).collect();
+    // Traced instances are seeds of the first world, whose file the folder keeps; a run in many
+    // worlds also traces the first seed of each of its first worlds, a tile each of its sheet.
+    let mut trace: Vec<usize> = (0..traced.min(seeds.len())).collect();
+    let sheet: Vec<(usize, usize)> = if args.render && !one_world {
+        (0..batch
+            .worlds
+            .len()
+            .min(crate::render::heat::CONTACT_TILES / 4))
+            .map(|w| (w, w * seeds.len()))
+            .collect()
+    } else {
+        Vec::new()
+    };
+    trace.extend(sheet.iter().map(|&(_, i)| i).filter(|i| *i >= seeds.len()));
 
     let progress = std::sync::Arc::new(Progress::start(
         &format!("amnav run ({})", backend.name()),
@@ -628,6 +640,7 @@ fn run_command(worlds: Vec<World>, family: Option<Family>, args: &RunArgs) -> Re
         backend: backend.info(),
         heat: heat.map(|g| (g, args.image_size)),
         family: family.as_ref().map(|f| f.text.as_str()),
+        sheet,
     }
     .write(&args.out)?;
     let place = match (batch.worlds.first(), batch.worlds.last()) {

@@ -163,6 +163,21 @@ pub struct WorldsInfo {
     pub count: usize,
     /// The worlds whose instances the pictures draw (traces and paths), by name.
     pub pictured: Vec<String>,
+    /// The contact sheet's tiles, a world each, when the run drew one.
+    pub sheet: Vec<SheetTile>,
+}
+
+/// One tile of a many-world run's contact sheet: a world, kept in the folder, and the traced
+/// instance whose last trial it shows.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SheetTile {
+    /// The world's name.
+    pub world: String,
+    /// Its file in the run folder (`worlds/NAME.toml`).
+    pub file: String,
+    /// The traced instance.
+    pub instance: usize,
 }
 
 impl RunSummary {
@@ -263,6 +278,8 @@ pub struct RunOutputs<'a> {
     pub heat: Option<(HeatGrids, u32)>,
     /// The family file the worlds were drawn from, if any (kept as `family.toml`).
     pub family: Option<&'a str>,
+    /// A many-world run's contact sheet: (world in the batch, traced instance) per tile.
+    pub sheet: Vec<(usize, usize)>,
 }
 
 impl RunOutputs<'_> {
@@ -295,10 +312,25 @@ impl RunOutputs<'_> {
                 counts: COUNTS_FILE.into(),
                 image_width,
             }),
-            worlds: (self.batch.worlds.len() > 1).then(|| WorldsInfo {
-                first: world.index,
-                count: self.batch.worlds.len(),
-                pictured: vec![world.name.clone()],
+            worlds: (self.batch.worlds.len() > 1).then(|| {
+                let sheet: Vec<SheetTile> = self
+                    .sheet
+                    .iter()
+                    .map(|&(w, instance)| SheetTile {
+                        world: self.batch.worlds[w].name.clone(),
+                        file: format!("worlds/{}.toml", self.batch.worlds[w].name),
+                        instance,
+                    })
+                    .collect();
+                let mut pictured = vec![world.name.clone()];
+                pictured.extend(sheet.iter().map(|t| t.world.clone()));
+                pictured.dedup();
+                WorldsInfo {
+                    first: world.index,
+                    count: self.batch.worlds.len(),
+                    pictured,
+                    sheet,
+                }
             }),
             contact: self.heat.and_then(|(g, _)| g.contact).map(|c| ContactInfo {
                 first_seed: c.first_seed,
@@ -327,6 +359,13 @@ impl RunOutputs<'_> {
         write_atomic(&out.join("world.toml"), batch.worlds[0].text.as_bytes())?;
         if let Some(text) = self.family {
             write_atomic(&out.join("family.toml"), text.as_bytes())?;
+        }
+        for &(w, _) in &self.sheet {
+            let world = &batch.worlds[w];
+            write_atomic(
+                &out.join("worlds").join(format!("{}.toml", world.name)),
+                world.text.as_bytes(),
+            )?;
         }
         // Through a `Value`, whose objects keep their keys sorted: the file reads the same
         // whatever the order of the struct's fields.

@@ -313,6 +313,9 @@ fn a_run_over_many_worlds_writes_each_worlds_index() {
             "1",
             "--set",
             "max_decisions=400",
+            "--render",
+            "--image-size",
+            "400",
             "--out",
             out.to_str().unwrap(),
         ],
@@ -336,6 +339,22 @@ fn a_run_over_many_worlds_writes_each_worlds_index() {
     assert_eq!(summary["world"]["name"], "mixed-10");
     assert!(summary["trials"][0]["spl"].is_number());
     assert!(out.join("family.toml").exists());
+    // The contact sheet: a tile a world, each world kept in the folder; no heat map (it
+    // pictures one world); `amnav render` draws the same bytes from the folder alone.
+    let sheet = summary["worlds"]["sheet"].as_array().unwrap();
+    assert_eq!(sheet.len(), 4);
+    assert_eq!(sheet[2]["world"], "mixed-12");
+    assert_eq!(sheet[2]["instance"], 6);
+    assert!(out.join("worlds/mixed-12.toml").exists());
+    assert!(!out.join("heatmap.png").exists());
+    let before = std::fs::read(out.join("contact.png")).unwrap();
+    std::fs::remove_file(out.join("contact.png")).unwrap();
+    let o = amnav(
+        &["render", out.to_str().unwrap(), "--image-size", "400"],
+        tmp.path(),
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(std::fs::read(out.join("contact.png")).unwrap(), before);
 }
 
 #[test]

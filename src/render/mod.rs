@@ -206,6 +206,68 @@ pub struct RunFolder {
     /// instances, the one whose last trial improved most on trial 1 (both reaching the
     /// target), or the first when none did.
     pub trace: Option<(usize, Vec<TraceRow>)>,
+    /// A many-world run's contact sheet: each tile's world, the last trial's path of its
+    /// traced instance, and whether that trial reached the target.
+    pub sheet: Vec<figures::WorldTile>,
+}
+
+/// The outcome of each instance's last trial in `trials.csv`: whether it reached the target.
+fn last_outcomes(path: &Path) -> Result<std::collections::HashMap<usize, bool>> {
+    let mut reader = csv::Reader::from_path(path).map_err(|e| bad(path, e))?;
+    let header = reader.headers().map_err(|e| bad(path, e))?.clone();
+    let col = |name: &str| column(path, &header, name);
+    let (instance, trial, outcome) = (col("instance")?, col("trial")?, col("outcome")?);
+    let mut last: std::collections::HashMap<usize, (u32, bool)> = Default::default();
+    for record in reader.records() {
+        let r = record.map_err(|e| bad(path, e))?;
+        let (Some(i), Some(t)) = (
+            r.get(instance).and_then(|v| v.parse::<usize>().ok()),
+            r.get(trial).and_then(|v| v.parse::<u32>().ok()),
+        ) else {
+            continue;
+        };
+        let e = last.entry(i).or_insert((0, false));
+        if t >= e.0 {
+            *e = (t, r.get(outcome) == Some("reached"));
+        }
+    }
+    Ok(last
+        .into_iter()
+        .map(|(i, (_, reached))| (i, reached))
+        .collect())
+}
+
+/// The tiles of a many-world run's contact sheet, read from the folder.
+fn sheet(dir: &Path, summary: &RunSummary) -> Result<Vec<figures::WorldTile>> {
+    let Some(worlds) = &summary.worlds else {
+        return Ok(Vec::new());
+    };
+    if worlds.sheet.is_empty() {
+        return Ok(Vec::new());
+    }
+    let outcomes = last_outcomes(&dir.join("trials.csv"))?;
+    worlds
+        .sheet
+        .iter()
+        .map(|tile| {
+            let file = dir.join(&tile.file);
+            let world = World::parse(&read(&file)?, &file.display().to_string(), &tile.world)?;
+            let trace = dir
+                .join("traces")
+                .join(format!("instance_{:06}.csv", tile.instance));
+            let rows = read_trace(&trace)?;
+            let last = rows.iter().map(|r| r.trial).max().unwrap_or(1);
+            Ok(figures::WorldTile {
+                world,
+                path: rows
+                    .iter()
+                    .filter(|r| r.trial == last)
+                    .map(|r| (r.x, r.y))
+                    .collect(),
+                reached: outcomes.get(&tile.instance).copied().unwrap_or(false),
+            })
+        })
+        .collect()
 }
 
 /// The traced instances of a run folder, by index.
@@ -250,7 +312,17 @@ impl RunFolder {
                 p75: t.decisions_p75,
             })
             .collect();
-        let candidates = traced(dir);
+        // The paths figure draws world.toml, the first world: only its instances are candidates.
+        let first_world = match (&summary.worlds, &summary.seeds) {
+            (Some(_), crate::run_folder::Seeds::Range { count, .. }) => *count,
+            (Some(_), crate::run_folder::Seeds::List(list)) => list.len(),
+            (None, _) => usize::MAX,
+        };
+        let candidates: Vec<(usize, PathBuf)> = traced(dir)
+            .into_iter()
+            .filter(|(i, _)| *i < first_world)
+            .collect();
+        let sheet = sheet(dir, &summary)?;
         let gains = improvements(&dir.join("trials.csv"))?;
         let best = candidates
             .iter()
@@ -289,6 +361,7 @@ impl RunFolder {
             params,
             trials,
             trace,
+            sheet,
         })
     }
 
@@ -339,6 +412,19 @@ pub fn render_run(dir: &Path, long: u32) -> Result<Vec<PathBuf>> {
         }
         let path = dir.join("contact.png");
         heat::contact(&path, &run.world, spec, counts)?;
+        written.push(path);
+    }
+    if !run.sheet.is_empty() {
+        let path = dir.join("contact.png");
+        figures::world_sheet(
+            &path,
+            &format!(
+                "The first {} worlds, a tile each: the last trial of their first seed (green reached, red timed out)",
+                run.sheet.len()
+            ),
+            &run.sheet,
+            long,
+        )?;
         written.push(path);
     }
     if let Some((instance, rows)) = &run.trace {
