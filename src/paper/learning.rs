@@ -10,7 +10,7 @@ use crate::cpu::situation::canonical_situation;
 use crate::error::Result;
 use crate::fixed::len_to_metres;
 use crate::layout::{State, TrialRecord, OUTCOME_REACHED};
-use crate::model::params::Preset;
+use crate::model::params::{Params, Preset};
 use crate::render::figures::{learning, over_decisions, paths};
 use crate::render::{TraceRow, TrialRow, TRACE_FIGURES};
 use crate::report::summarise;
@@ -227,8 +227,15 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
 
     // Over all instances.
     let all: Vec<usize> = (0..n as usize).collect();
-    let s6 = summarise(&records, 6, &all, 6, &[]);
-    let s3 = summarise(&records, 6, &all, 3, &[]);
+    // Every instance runs in sparse6 with the default robot: one shortest path for SPL.
+    let defaults = Params::default();
+    let shortest =
+        vec![
+            crate::model::paths::shortest_path(&w, defaults.radius, defaults.target_radius);
+            n as usize
+        ];
+    let s6 = summarise(&records, 6, &all, 6, &shortest);
+    let s3 = summarise(&records, 6, &all, 3, &shortest);
     let _ = writeln!(md, "\n### Over {n} instances (seeds 0-{})\n", n - 1);
     let rows: Vec<Vec<String>> = s6
         .trials
@@ -247,6 +254,7 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
                     t.reached,
                     t.instances
                 ),
+                num(t.spl, 3),
                 num(t.decisions_median, 0),
                 format!("{}-{}", num(t.decisions_p25, 0), num(t.decisions_p75, 0)),
                 format!("{:.1}", t.mean_obstacle_punishments),
@@ -261,6 +269,7 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
             "trial",
             "retreat",
             "reached",
+            "SPL",
             "decisions median",
             "inter-quartile range",
             "obstacle punishments (mean)",

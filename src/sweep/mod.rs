@@ -287,6 +287,14 @@ pub fn load_world(name: &str) -> Result<World> {
     World::load(path)
 }
 
+/// Worlds drawn for a plan: (world name's index, the family's knobs), their range in the
+/// plan's worlds, and their label.
+type Drawn = (
+    (usize, Vec<(String, String)>),
+    std::ops::Range<usize>,
+    String,
+);
+
 impl Plan {
     /// Expands a definition into its cells, checking every value.
     pub fn new(definition: &Definition) -> Result<Plan> {
@@ -298,11 +306,7 @@ impl Plan {
         world_names.dedup();
         // The worlds of each (name, family knobs) the cells use, one after another, drawn once.
         let mut worlds: Vec<World> = Vec::new();
-        let mut drawn: Vec<(
-            (usize, Vec<(String, String)>),
-            std::ops::Range<usize>,
-            String,
-        )> = Vec::new();
+        let mut drawn: Vec<Drawn> = Vec::new();
         let mut worlds_of = |named: usize,
                              knobs: Vec<(String, String)>|
          -> Result<(std::ops::Range<usize>, String)> {
