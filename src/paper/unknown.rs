@@ -124,7 +124,16 @@ fn trained(
         frozen: false,
         paired: true,
     };
-    let out = run_curriculum(ctx.backend.as_ref(), &curriculum, &RunOptions::default())?;
+    let progress = std::sync::Arc::new(crate::progress::Progress::start(
+        &format!("amnav paper: {label} ({})", ctx.backend.name()),
+        (held_out.len() * (train.len() + 1)) as u64,
+    ));
+    let options = RunOptions {
+        progress: Some(progress.clone()),
+        ..RunOptions::default()
+    };
+    let out = run_curriculum(ctx.backend.as_ref(), &curriculum, &options)?;
+    progress.finish();
     ctx.runs.push((
         label.to_string(),
         held_out.len() * (train.len() + 1),
