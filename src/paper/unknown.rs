@@ -82,8 +82,9 @@ struct Score {
     spl: Option<f64>,
 }
 
-fn score(records: &[TrialRecord], worlds: &[World], params: &Params) -> Score {
-    let batch = Batch {
+/// Seed `w` in world `w`, for each world: an instance a held-out world.
+fn paired(worlds: &[World], params: &Params) -> Batch {
+    Batch {
         worlds: worlds.to_vec(),
         params: vec![params.clone()],
         jobs: (0..worlds.len())
@@ -93,7 +94,11 @@ fn score(records: &[TrialRecord], worlds: &[World], params: &Params) -> Score {
                 seed: w as u32,
             })
             .collect(),
-    };
+    }
+}
+
+fn score(records: &[TrialRecord], worlds: &[World], params: &Params) -> Score {
+    let batch = paired(worlds, params);
     let all: Vec<usize> = (0..records.len()).collect();
     let s = summarise(records, 1, &all, 1, &batch.shortest_paths());
     Score {
@@ -151,17 +156,7 @@ fn fixed(
     params: &Params,
     traced: usize,
 ) -> Result<crate::batch::Outcome> {
-    let batch = Batch {
-        worlds: held_out.to_vec(),
-        params: vec![params.clone()],
-        jobs: (0..held_out.len())
-            .map(|w| Job {
-                world: w,
-                params: 0,
-                seed: w as u32,
-            })
-            .collect(),
-    };
+    let batch = paired(held_out, params);
     let trace: Vec<usize> = (0..traced.min(held_out.len())).collect();
     ctx.run(label, &batch.compile()?, &trace, false)
 }
