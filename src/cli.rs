@@ -480,7 +480,21 @@ fn curriculum_command(args: &RunArgs) -> Result<ExitCode> {
         )
         .into());
     }
-    let family = Family::load(&args.world)?;
+    let text = std::fs::read_to_string(&args.world).map_err(|source| Error::Read {
+        path: args.world.clone(),
+        source,
+    })?;
+    if !is_family(&text) {
+        return Err(bad(
+            "--train-worlds",
+            format!(
+                "{} is a world file: a curriculum needs a family file",
+                args.world.display()
+            ),
+        )
+        .into());
+    }
+    let family = Family::parse(&text, &args.world.display().to_string())?;
     let (train, _) = load_worlds(&args.world, args.train_worlds.as_deref())?;
     let (eval, _) = load_worlds(&args.world, args.worlds.as_deref())?;
     let eval_trials = args.trials.unwrap_or(1);

@@ -56,7 +56,7 @@ mod tests;
 pub use backend::{open as open_backend, open_gpu, set_threads, Backend, BackendChoice, Cpu};
 pub use batch::{
     Batch, Compiled, ContactSpec, Engine, EngineInfo, GpuStats, HeatGrids, HeatSpec, Job, Outcome,
-    RunOptions,
+    RunOptions, ShortestPaths,
 };
 pub use curriculum::{run as run_curriculum, Curriculum, CurriculumOutcome};
 pub use error::{Error, Result};

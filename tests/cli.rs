@@ -293,6 +293,18 @@ fn bad_worlds_ranges_are_refused() {
         ],
         "--worlds: the held-out worlds 5..20 overlap the training worlds 0..10",
     );
+    assert_refused(
+        &[
+            "run",
+            "--world",
+            &world("empty"),
+            "--train-worlds",
+            "0..2",
+            "--worlds",
+            "5..9",
+        ],
+        "is a world file: a curriculum needs a family file",
+    );
 }
 
 #[test]

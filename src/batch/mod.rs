@@ -105,6 +105,10 @@ pub struct Outcome {
     pub gpu: Option<GpuStats>,
 }
 
+/// Shortest paths already found, by (world index, robot radius, target radius).
+#[derive(Clone, Debug, Default)]
+pub struct ShortestPaths(HashMap<(usize, u64, u64), Option<f64>>);
+
 /// What a GPU run did beyond its outcome: how it was split and where the time went.
 #[derive(Clone, Debug, Default)]
 pub struct GpuStats {
@@ -251,7 +255,17 @@ impl Batch {
     /// within `target_radius` of the target: SPL's `l`; `None` where there is none. Computed
     /// once per (world, parameter set), in parallel.
     pub fn shortest_paths(&self) -> Vec<Option<f64>> {
+        self.shortest_paths_with(&mut ShortestPaths::default())
+    }
+
+    /// [`Batch::shortest_paths`], reusing and filling `known`: batches that index the same
+    /// worlds (a sweep's parts) find each path once.
+    pub fn shortest_paths_with(&self, known: &mut ShortestPaths) -> Vec<Option<f64>> {
         use rayon::prelude::*;
+        let key = |w: usize, p: usize| {
+            let params = &self.params[p];
+            (w, params.radius.to_bits(), params.target_radius.to_bits())
+        };
         let pairs: Vec<(usize, usize)> = self
             .jobs
             .iter()
@@ -259,7 +273,11 @@ impl Batch {
             .collect::<std::collections::BTreeSet<_>>()
             .into_iter()
             .collect();
-        let lengths: HashMap<(usize, usize), Option<f64>> = pairs
+        let missing: Vec<(usize, usize)> = pairs
+            .into_iter()
+            .filter(|&(w, p)| !known.0.contains_key(&key(w, p)))
+            .collect();
+        let found: Vec<((usize, u64, u64), Option<f64>)> = missing
             .par_iter()
             .map(|&(w, p)| {
                 let params = &self.params[p];
@@ -268,12 +286,13 @@ impl Batch {
                     params.radius,
                     params.target_radius,
                 );
-                ((w, p), l)
+                (key(w, p), l)
             })
             .collect();
+        known.0.extend(found);
         self.jobs
             .iter()
-            .map(|j| lengths[&(j.world, j.params)])
+            .map(|j| known.0[&key(j.world, j.params)])
             .collect()
     }
 

@@ -617,6 +617,8 @@ pub fn run(plan: &Plan, options: &Options) -> Result<Report> {
         table: String::new(),
     };
     let mut stopped = false;
+    // The cells' worlds are the plan's, in every part: each shortest path is found once.
+    let mut paths = crate::batch::ShortestPaths::default();
     for part in todo.chunks(cells_per_part) {
         if STOP.load(Ordering::SeqCst) || options.stop_after.is_some_and(|k| report.parts >= k) {
             stopped = true;
@@ -641,7 +643,7 @@ pub fn run(plan: &Plan, options: &Options) -> Result<Report> {
         };
         let compiled = batch.compile()?;
         let outcome = backend.run(&compiled, &run_options)?;
-        let shortest = batch.shortest_paths();
+        let shortest = batch.shortest_paths_with(&mut paths);
         report.parts += 1;
         report.dispatches += outcome.gpu.as_ref().map_or(0, |s| s.dispatches);
         report.decisions += outcome.decisions;
