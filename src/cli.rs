@@ -105,7 +105,7 @@ pub(crate) struct RunArgs {
     #[arg(long, value_name = "A..B")]
     train_worlds: Option<String>,
     /// Evaluate on the held-out worlds with learning off (with --train-worlds).
-    #[arg(long)]
+    #[arg(long, requires = "train_worlds")]
     frozen: bool,
     /// The preset, applied before every --set.
     #[arg(long, value_enum, default_value_t = Preset::Default)]

@@ -305,6 +305,10 @@ fn bad_worlds_ranges_are_refused() {
         ],
         "is a world file: a curriculum needs a family file",
     );
+    assert_refused(
+        &["run", "--world", &world("empty"), "--frozen"],
+        "the following required arguments were not provided: --train-worlds",
+    );
 }
 
 #[test]

@@ -23,7 +23,8 @@
 //! polygons). No shared counter is involved, so world `w` is the same whatever else runs.
 //!
 //! The redraw rule: an attempt whose world has no collision-free path for a disc of
-//! `robot_radius` from the start to the target (on the grid of [`super::paths`]) is dropped,
+//! `robot_radius` from the start to within 0.15 m (the default `target_radius`) of the target
+//! (on the grid of [`super::paths`]) is dropped,
 //! and the next attempt is drawn; a family that gives none within [`MAX_ATTEMPTS`] is an error
 //! that names it. An obstacle that finds no place within [`PLACEMENT_TRIES`] draws is left out.
 

@@ -6,7 +6,7 @@
 //! family's obstacle density.
 
 use super::{num, percent, table, Context};
-use crate::batch::{Batch, Job, RunOptions};
+use crate::batch::{Batch, Job, RunOptions, ShortestPaths};
 use crate::curriculum::{run as run_curriculum, Curriculum};
 use crate::error::{Error, Result};
 use crate::layout::{TrialRecord, OUTCOME_REACHED};
@@ -97,10 +97,16 @@ fn paired(worlds: &[World], params: &Params) -> Batch {
     }
 }
 
-fn score(records: &[TrialRecord], worlds: &[World], params: &Params) -> Score {
+/// `known` holds the shortest paths of `worlds` found so far (one cache a set of worlds).
+fn score(
+    records: &[TrialRecord],
+    worlds: &[World],
+    params: &Params,
+    known: &mut ShortestPaths,
+) -> Score {
     let batch = paired(worlds, params);
     let all: Vec<usize> = (0..records.len()).collect();
-    let s = summarise(records, 1, &all, 1, &batch.shortest_paths());
+    let s = summarise(records, 1, &all, 1, &batch.shortest_paths_with(known));
     Score {
         reached: records
             .iter()
@@ -201,6 +207,8 @@ pub fn run(ctx: &mut Context, atlas_best: Option<u32>) -> Result<Findings> {
             },
         ),
     ];
+    // The held-out worlds' shortest paths, found once for every score over them.
+    let mut paths = ShortestPaths::default();
     let mut rows = Vec::new();
     let mut success_curves: Vec<Curve> = Vec::new();
     let mut spl_curves: Vec<Curve> = Vec::new();
@@ -215,7 +223,7 @@ pub fn run(ctx: &mut Context, atlas_best: Option<u32>) -> Result<Findings> {
                 &held_out,
                 params,
             )?;
-            let s = score(&records, &held_out, params);
+            let s = score(&records, &held_out, params, &mut paths);
             success.push((n as f64, 100.0 * s.reached as f64 / s.n.max(1) as f64));
             spl.push((n as f64, s.spl.unwrap_or(0.0)));
             rows.push(vec![
@@ -263,7 +271,7 @@ pub fn run(ctx: &mut Context, atlas_best: Option<u32>) -> Result<Findings> {
             params,
             0,
         )?;
-        let s = score(&out.records, &held_out, params);
+        let s = score(&out.records, &held_out, params, &mut paths);
         if k == 1 {
             table3_score = Some((s.reached, s.n, s.spl));
         }
@@ -330,10 +338,16 @@ pub fn run(ctx: &mut Context, atlas_best: Option<u32>) -> Result<Findings> {
             &base(Preset::Expert, max),
             0,
         )?;
+        let mut known = ShortestPaths::default();
         let scores = [
-            score(&fresh, &held, &params),
-            score(&taught, &held, &params),
-            score(&expert.records, &held, &base(Preset::Expert, max)),
+            score(&fresh, &held, &params, &mut known),
+            score(&taught, &held, &params, &mut known),
+            score(
+                &expert.records,
+                &held,
+                &base(Preset::Expert, max),
+                &mut known,
+            ),
         ];
         let mut row = vec![format!("{d}"), format!("{obstacles:.1}")];
         for (k, s) in scores.iter().enumerate() {

@@ -171,14 +171,7 @@ fn noise_and_dropout_change_the_readings_and_only_when_asked() {
             max_decisions: 4000,
             ..Params::default()
         };
-        let batch = Batch::seeds(world.clone(), params, 0..24);
-        run_cpu(
-            &batch.compile().unwrap(),
-            &[],
-            &Progress::silent(),
-            Setup::default(),
-        )
-        .records
+        run(&Batch::seeds(world.clone(), params, 0..24))
     };
     let clean = records(0.0, 0.0);
     let noisy = records(0.03, 0.0);
