@@ -352,10 +352,7 @@ fn load_worlds(
     path: &std::path::Path,
     worlds: Option<&str>,
 ) -> Result<(Vec<World>, Option<Family>)> {
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let text = crate::model::read_input(path)?;
     let range = worlds.map(parse_worlds).transpose()?;
     if is_family(&text) {
         let family = Family::parse(&text, &path.display().to_string())?;
@@ -397,10 +394,7 @@ fn world_check(file: &std::path::Path, radius: f64, worlds: Option<&str>) -> Res
         }
         .into());
     }
-    let text = std::fs::read_to_string(file).map_err(|source| Error::Read {
-        path: file.to_path_buf(),
-        source,
-    })?;
+    let text = crate::model::read_input(file)?;
     if !is_family(&text) {
         let (worlds, _) = load_worlds(file, worlds)?;
         let world = &worlds[0];
@@ -480,10 +474,7 @@ fn curriculum_command(args: &RunArgs) -> Result<ExitCode> {
         )
         .into());
     }
-    let text = std::fs::read_to_string(&args.world).map_err(|source| Error::Read {
-        path: args.world.clone(),
-        source,
-    })?;
+    let text = crate::model::read_input(&args.world)?;
     if !is_family(&text) {
         return Err(bad(
             "--train-worlds",

@@ -67,6 +67,28 @@ pub enum Error {
         /// Why.
         reason: String,
     },
+    /// An input file was refused as a whole (too large, not text).
+    #[error("{path}: {reason}")]
+    Input {
+        /// The file.
+        path: String,
+        /// Why.
+        reason: String,
+    },
+    /// A run was stopped (Ctrl-C, or the caller's stop flag) before it finished.
+    #[error("stopped before the batch finished")]
+    Interrupted,
+    /// A batch that cannot fit in memory, refused before allocating.
+    #[error("{0}")]
+    Memory(String),
+    /// An output folder was refused or could not be claimed: the folder and why.
+    #[error("{}: {reason}", folder.display())]
+    Folder {
+        /// The folder.
+        folder: PathBuf,
+        /// Why.
+        reason: String,
+    },
     /// A command-line flag was refused.
     #[error("{flag}: {reason}")]
     /// The flag.

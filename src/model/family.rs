@@ -330,10 +330,7 @@ fn round4(v: f64) -> f64 {
 impl Family {
     /// Reads and validates a family file.
     pub fn load(path: &Path) -> Result<Family> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text = super::read_input(path)?;
         Family::parse(&text, &path.display().to_string())
     }
 
@@ -347,7 +344,7 @@ impl Family {
         let spec: FamilyFile = toml::from_str(text).map_err(|e| Error::World {
             file: file.to_string(),
             line: e.span().map(|s| line_of(text, s)).unwrap_or(1),
-            reason: e.message().trim().to_string(),
+            reason: crate::model::toml_reason(&e),
         })?;
         let arena_span = spec.arena.span();
         let arena = *spec.arena.get_ref();

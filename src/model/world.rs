@@ -80,7 +80,8 @@ struct RectSpec {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct PolygonSpec {
-    points: Vec<[f64; 2]>,
+    /// Each point as the file gives it; [`point`] checks it is two numbers.
+    points: Vec<Vec<f64>>,
 }
 
 /// An obstacle as the file gave it, in metres (for pictures and reports).
@@ -142,6 +143,10 @@ pub struct World {
     pub index: u32,
     start_line: usize,
 }
+
+/// The most points a polygon may give, repeated and collinear ones included (they are dropped
+/// before [`MAX_POLYGON_VERTICES`] is checked).
+const MAX_POLYGON_GIVEN: usize = 4 * MAX_POLYGON_VERTICES;
 
 type PolygonSource = (Range<usize>, Vec<(f64, f64)>, Shape);
 
@@ -206,6 +211,11 @@ fn convex_polygon(points: &[(i32, i32)]) -> std::result::Result<Vec<(i32, i32)>,
         return Err("a polygon needs at least 3 distinct vertices once collinear and repeated ones are dropped".into());
     }
     let n = v.len();
+    if n > MAX_POLYGON_VERTICES {
+        return Err(format!(
+            "a polygon may have at most {MAX_POLYGON_VERTICES} vertices, this one has {n}"
+        ));
+    }
     let area2: i128 = (0..n)
         .map(|i| {
             let (a, b) = (v[i], v[(i + 1) % n]);
@@ -229,11 +239,6 @@ fn convex_polygon(points: &[(i32, i32)]) -> std::result::Result<Vec<(i32, i32)>,
     };
     if !all_left || sign_changes(|e| e.0) > 2 || sign_changes(|e| e.1) > 2 {
         return Err("the polygon is not convex".into());
-    }
-    if n > MAX_POLYGON_VERTICES {
-        return Err(format!(
-            "a polygon may have at most {MAX_POLYGON_VERTICES} vertices, this one has {n}"
-        ));
     }
     Ok(v.into_iter().map(|(x, y)| (x as i32, y as i32)).collect())
 }
@@ -264,10 +269,7 @@ fn polygon_edges(v: &[(i32, i32)]) -> Vec<Edge> {
 impl World {
     /// Reads and validates a world file.
     pub fn load(path: &Path) -> Result<World> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text = super::read_input(path)?;
         let stem = path
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
@@ -284,7 +286,7 @@ impl World {
             Error::World {
                 file: file.to_string(),
                 line,
-                reason: e.message().trim().to_string(),
+                reason: crate::model::toml_reason(&e),
             }
         })?;
 
@@ -392,8 +394,32 @@ impl World {
         }
         for p in spec.polygons {
             let span = p.span();
-            let points: Vec<(f64, f64)> =
-                p.into_inner().points.iter().map(|q| (q[0], q[1])).collect();
+            let given = p.into_inner().points;
+            if given.len() > MAX_POLYGON_GIVEN {
+                return Err(ctx.err(
+                    span,
+                    format!(
+                        "a polygon may have at most {MAX_POLYGON_VERTICES} vertices, this one gives {}",
+                        given.len()
+                    ),
+                ));
+            }
+            let mut points: Vec<(f64, f64)> = Vec::with_capacity(given.len());
+            for (k, q) in given.iter().enumerate() {
+                match q.as_slice() {
+                    [x, y] => points.push((*x, *y)),
+                    _ => {
+                        return Err(ctx.err(
+                            span,
+                            format!(
+                                "point {} of the polygon has {} numbers; a point is [x, y]",
+                                k + 1,
+                                q.len()
+                            ),
+                        ))
+                    }
+                }
+            }
             let flat: Vec<f64> = points.iter().flat_map(|&(x, y)| [x, y]).collect();
             ctx.finite(&span, "polygon", &flat)?;
             let shape = Shape::Polygon {

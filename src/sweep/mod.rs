@@ -100,16 +100,13 @@ impl Definition {
     pub fn build(file: Option<&Path>, flags: &Overrides) -> Result<Definition> {
         let (spec, place) = match file {
             Some(path) => {
-                let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
-                    path: path.to_path_buf(),
-                    source,
-                })?;
+                let text = crate::model::read_input(path)?;
                 let spec: SweepFile = toml::from_str(&text).map_err(|e| Error::Sweep {
                     place: match e.span() {
                         Some(span) => format!("{}:{}", path.display(), line_of(&text, span.start)),
                         None => path.display().to_string(),
                     },
-                    reason: e.message().to_string(),
+                    reason: crate::model::toml_reason(&e),
                 })?;
                 (spec, path.display().to_string())
             }
@@ -253,10 +250,7 @@ fn load_worlds(
         let label = world.name.clone();
         return Ok((vec![world], label));
     };
-    let text = std::fs::read_to_string(name).map_err(|source| Error::Read {
-        path: name.into(),
-        source,
-    })?;
+    let text = crate::model::read_input(Path::new(name))?;
     if !crate::model::family::is_family(&text) {
         return Err(Error::Sweep {
             place: "--worlds".into(),
