@@ -10,6 +10,7 @@ use crate::model::family::Family;
 use crate::model::params::Params;
 use crate::model::world::{embedded, World};
 use crate::rng::draw;
+use crate::stdout::sayln;
 use anyhow::Result;
 use clap::Args;
 use std::path::PathBuf;
@@ -110,6 +111,20 @@ fn measure(backend: &Backend, batch: &Batch) -> Result<(u64, f64, f64)> {
 
 pub fn bench_command(args: &BenchArgs) -> Result<ExitCode> {
     crate::backend::set_threads(args.threads)?;
+    if args.instances == Some(0) {
+        return Err(crate::error::Error::Flag {
+            flag: "--instances".into(),
+            reason: "must be at least 1".into(),
+        }
+        .into());
+    }
+    if args.max_decisions == 0 {
+        return Err(crate::error::Error::Flag {
+            flag: "--max-decisions".into(),
+            reason: "must be at least 1".into(),
+        }
+        .into());
+    }
     let params = Params {
         max_decisions: args.max_decisions,
         ..Params::default()
@@ -122,7 +137,7 @@ pub fn bench_command(args: &BenchArgs) -> Result<ExitCode> {
         let setup = Instant::now();
         match Gpu::open()? {
             Some(gpu) => {
-                println!(
+                sayln!(
                     "GPU setup (adapter, device, pipeline): {:.2} s on {}",
                     setup.elapsed().as_secs_f64(),
                     gpu.adapter_name()
@@ -136,7 +151,7 @@ pub fn bench_command(args: &BenchArgs) -> Result<ExitCode> {
                 }
                 .into())
             }
-            None => println!("no GPU adapter found; measuring the CPU path only"),
+            None => sayln!("no GPU adapter found; measuring the CPU path only"),
         }
     }
     let mut worlds: Vec<World> = Vec::new();
@@ -196,12 +211,12 @@ pub fn bench_command(args: &BenchArgs) -> Result<ExitCode> {
             instances: FOREST_WORLDS,
         });
     }
-    println!(
+    sayln!(
         "amnav bench: default preset, 3 trials, max_decisions {}; CPU path on {} threads",
         args.max_decisions,
         rayon::current_num_threads()
     );
-    println!(
+    sayln!(
         "{:<12} {:>9} {:>10} {:>8} {:>13} {:>9} {:>9} {:>14}",
         "world",
         "obstacles",
@@ -225,7 +240,7 @@ pub fn bench_command(args: &BenchArgs) -> Result<ExitCode> {
             let (decisions, upload, step) = measure(backend, &batch)?;
             let rate = decisions as f64 / step.max(1e-9);
             rates.insert((row.world.clone(), row.instances, backend.name()), rate);
-            println!(
+            sayln!(
                 "{:<12} {:>9} {:>10} {:>8} {:>13} {:>9.3} {:>9.3} {:>13.2}M",
                 row.world,
                 row.obstacles,
@@ -243,7 +258,7 @@ pub fn bench_command(args: &BenchArgs) -> Result<ExitCode> {
         let one = rates.get(&("forest-0".to_string(), FOREST_WORLDS, name));
         let many = rates.get(&(format!("forest*{FOREST_WORLDS}"), FOREST_WORLDS, name));
         if let (Some(one), Some(many)) = (one, many) {
-            println!(
+            sayln!(
                 "{name}: {FOREST_WORLDS} forest worlds of one seed run at {:.2} of one forest world's rate",
                 many / one
             );
@@ -254,7 +269,7 @@ pub fn bench_command(args: &BenchArgs) -> Result<ExitCode> {
             rates.get(&(row.world.clone(), row.instances, "cpu")),
             rates.get(&(row.world.clone(), row.instances, "gpu")),
         ) {
-            println!(
+            sayln!(
                 "GPU / CPU on {} x {}: {:.2}",
                 row.world,
                 row.instances,

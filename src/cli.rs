@@ -11,6 +11,7 @@ use crate::model::world::{embedded, World};
 use crate::progress::Progress;
 use crate::report::{summarise, table};
 use crate::run_folder::RunOutputs;
+use crate::stdout::{say, sayln};
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
@@ -90,6 +91,9 @@ pub(crate) struct PaperArgs {
     /// Pixels on the long side of each figure.
     #[arg(long, default_value_t = crate::render::DEFAULT_IMAGE_SIZE)]
     image_size: u32,
+    /// Replace an output folder amnav made for another command or definition (its files only).
+    #[arg(long)]
+    force: bool,
 }
 
 #[derive(Args, Debug, Clone)]
@@ -140,6 +144,9 @@ pub(crate) struct RunArgs {
     /// Pixels on the long side of each picture.
     #[arg(long, default_value_t = crate::render::DEFAULT_IMAGE_SIZE)]
     image_size: u32,
+    /// Replace an output folder amnav made for another command or definition (its files only).
+    #[arg(long)]
+    force: bool,
 }
 
 #[derive(Args, Debug, Clone)]
@@ -213,6 +220,10 @@ pub(crate) struct SweepArgs {
     /// Pixels on the long side of each picture.
     #[arg(long, default_value_t = crate::render::DEFAULT_IMAGE_SIZE)]
     image_size: u32,
+    /// Replace an output folder amnav made for another command, definition or shard (its files
+    /// only).
+    #[arg(long)]
+    force: bool,
 }
 
 #[derive(Args, Debug, Clone)]
@@ -220,17 +231,31 @@ pub(crate) struct MergeArgs {
     /// The shard folders (OUT/shard-I-of-N) of one sweep.
     #[arg(required = true)]
     dirs: Vec<PathBuf>,
-    /// Where to write the merged cells.csv, trials.csv and manifest.json.
+    /// Where to write the merged cells.csv, trials.csv and manifest.json (it may hold the
+    /// shard folders).
     #[arg(long)]
     out: PathBuf,
+    /// Replace an output folder amnav made for another command or definition (its files only).
+    #[arg(long)]
+    force: bool,
 }
 
-/// Parses the command line and runs the command; the `amnav` binary prints any error.
+/// Parses the command line and runs the command; the `amnav` binary prints any error. Output
+/// to a closed pipe ends quietly; any other error writing stdout is an error once the command
+/// is done.
 pub fn run() -> Result<ExitCode> {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => return refuse_arguments(e),
     };
+    let code = command(cli)?;
+    match crate::stdout::finish() {
+        Some(e) => Err(anyhow::anyhow!("cannot write to stdout: {e}")),
+        None => Ok(code),
+    }
+}
+
+fn command(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         None => demo(),
         Some(Command::Run(args)) if args.train_worlds.is_some() => curriculum_command(&args),
@@ -241,16 +266,11 @@ pub fn run() -> Result<ExitCode> {
         Some(Command::Check(args)) => check_command(&args),
         Some(Command::Bench(args)) => crate::bench::bench_command(&args),
         Some(Command::Sweep(args)) => sweep_command(&args),
-        Some(Command::Render { dir, image_size }) => {
-            check_image_size(image_size)?;
-            let written = crate::render::render_folder(&dir, image_size)?;
-            println!("drew {} pictures into {}", written.len(), dir.display());
-            Ok(ExitCode::SUCCESS)
-        }
+        Some(Command::Render { dir, image_size }) => render_command(&dir, image_size),
         Some(Command::Merge(args)) => {
-            let table = crate::sweep::merge(&args.dirs, &args.out)?;
-            print!("{table}");
-            println!(
+            let table = crate::sweep::merge(&args.dirs, &args.out, args.force)?;
+            say!("{table}");
+            sayln!(
                 "merged {} shard folders into {}",
                 args.dirs.len(),
                 args.out.display()
@@ -272,8 +292,9 @@ pub fn run() -> Result<ExitCode> {
                 backend: args.backend,
                 quick: args.quick,
                 image_size: args.image_size,
+                force: args.force,
             })?;
-            println!("wrote {}", path.display());
+            sayln!("wrote {}", path.display());
             Ok(ExitCode::SUCCESS)
         }
         Some(Command::World {
@@ -332,6 +353,7 @@ fn demo() -> Result<ExitCode> {
         threads: None,
         render: true,
         image_size: crate::render::DEFAULT_IMAGE_SIZE,
+        force: false,
     };
     run_command(world, family, &args)
 }
@@ -403,7 +425,7 @@ fn world_check(file: &std::path::Path, radius: f64, worlds: Option<&str>) -> Res
             Some(l) => format!("shortest path {l:.2} m"),
             None => "no collision-free path from the start to the target".to_string(),
         };
-        println!("ok: {}; {path} (radius {radius} m)", world.summary());
+        sayln!("ok: {}; {path} (radius {radius} m)", world.summary());
         return Ok(ExitCode::SUCCESS);
     }
     let family = Family::parse(&text, &file.display().to_string())?;
@@ -425,7 +447,7 @@ fn world_check(file: &std::path::Path, radius: f64, worlds: Option<&str>) -> Res
         .collect();
     obstacles.sort_by(f64::total_cmp);
     let q = |v: &[f64], p: f64| crate::report::quantile(v, p).unwrap_or(0.0);
-    println!(
+    sayln!(
         "ok: family {}, worlds {}..{}: {} worlds, {redrawn} redrawn ({redraws} attempts dropped for having no path for a robot of radius {} m)",
         family.name,
         range.start,
@@ -433,7 +455,7 @@ fn world_check(file: &std::path::Path, radius: f64, worlds: Option<&str>) -> Res
         generated.len(),
         family.robot_radius
     );
-    println!(
+    sayln!(
         "shortest path (m): min {:.2}, p25 {:.2}, median {:.2}, p75 {:.2}, max {:.2}",
         q(&lengths, 0.0),
         q(&lengths, 0.25),
@@ -441,7 +463,7 @@ fn world_check(file: &std::path::Path, radius: f64, worlds: Option<&str>) -> Res
         q(&lengths, 0.75),
         q(&lengths, 1.0)
     );
-    println!(
+    sayln!(
         "obstacles: min {}, median {}, max {}",
         q(&obstacles, 0.0),
         q(&obstacles, 0.5),
@@ -497,6 +519,22 @@ fn curriculum_command(args: &RunArgs) -> Result<ExitCode> {
         (None, None) => (0..100).collect(),
     };
     crate::backend::set_threads(args.threads)?;
+    crate::batch::check_memory(
+        seeds.len() * (train.len() + eval.len()),
+        eval_trials.max(1) as usize,
+    )?;
+    let definition = serde_json::json!({
+        "curriculum": {
+            "train": crate::model::world::worlds_json(&train),
+            "eval": crate::model::world::worlds_json(&eval),
+            "eval_trials": eval_trials,
+            "frozen": args.frozen,
+        },
+        "preset": args.preset.name(),
+        "parameters": params.to_json(),
+        "seeds": crate::run_folder::Seeds::of(&seeds),
+    });
+    let mut folder = claim_run(&args.out, definition, args.force)?;
     let backend = crate::backend::open(args.backend)?;
     let progress = std::sync::Arc::new(Progress::start(
         &format!("amnav run, a curriculum ({})", backend.name()),
@@ -517,11 +555,13 @@ fn curriculum_command(args: &RunArgs) -> Result<ExitCode> {
     };
     let out = crate::curriculum::run(backend.as_ref(), &curriculum, &options)?;
     progress.finish();
-    crate::report::write_atomic(
-        &args.out.join("trials.csv"),
+    let staging = folder.stage()?;
+    crate::folder::write_atomic(
+        &staging.join("trials.csv"),
         &crate::report::curriculum_csv(&curriculum, &out)?,
     )?;
-    crate::report::write_atomic(&args.out.join("family.toml"), family.text.as_bytes())?;
+    crate::folder::write_atomic(&staging.join("family.toml"), family.text.as_bytes())?;
+    folder.commit(&serde_json::Map::new(), false)?;
     let eval_batch = Batch::worlds_and_seeds(
         curriculum.eval.clone(),
         curriculum.params.clone(),
@@ -535,7 +575,7 @@ fn curriculum_command(args: &RunArgs) -> Result<ExitCode> {
         eval_trials,
         &eval_batch.shortest_paths(),
     );
-    println!(
+    sayln!(
         "amnav run on {}: trained on worlds {}..{} ({} trial each), then {} trial(s) in held-out worlds {}..{}{}, preset {}, {} seeds",
         family.name,
         train_range.start,
@@ -548,8 +588,8 @@ fn curriculum_command(args: &RunArgs) -> Result<ExitCode> {
         args.preset,
         curriculum.seeds.len()
     );
-    print!("{}", table(&summary));
-    println!(
+    say!("{}", table(&summary));
+    sayln!(
         "{} decisions in {:.2} s on {}; wrote {}",
         out.decisions,
         out.seconds,
@@ -577,9 +617,20 @@ fn run_command(worlds: Vec<World>, family: Option<Family>, args: &RunArgs) -> Re
     if args.render {
         check_image_size(args.image_size)?;
     }
+    crate::batch::check_memory(seeds.len() * worlds.len(), params.trials as usize)?;
     let batch = Batch::worlds_and_seeds(worlds, params.clone(), &seeds);
     let one_world = batch.worlds.len() == 1;
+    let definition = serde_json::json!({
+        "worlds": crate::model::world::worlds_json(&batch.worlds),
+        "preset": args.preset.name(),
+        "parameters": params.to_json(),
+        "seeds": crate::run_folder::Seeds::of(&seeds),
+        "trace": args.trace,
+        "pictures": args.render.then_some(args.image_size),
+    });
+    // Bad input (a start too close to an obstacle) is refused before the folder is claimed.
     let compiled = batch.compile()?;
+    let mut folder = claim_run(&args.out, definition, args.force)?;
     let backend = crate::backend::open(args.backend)?;
     // The pictures need the first instance's trace.
     let traced = if args.render {
@@ -604,7 +655,7 @@ fn run_command(worlds: Vec<World>, family: Option<Family>, args: &RunArgs) -> Re
 
     let progress = std::sync::Arc::new(Progress::start(
         &format!("amnav run ({})", backend.name()),
-        seeds.len() as u64,
+        batch.jobs.len() as u64,
     ));
     // The heat map and the contact sheet picture one world.
     let heat = (args.render && one_world).then(|| {
@@ -628,6 +679,7 @@ fn run_command(worlds: Vec<World>, family: Option<Family>, args: &RunArgs) -> Re
     let outcome = backend.run(&compiled, &options)?;
     progress.finish();
 
+    let staging = folder.stage()?;
     let all: Vec<usize> = (0..batch.jobs.len()).collect();
     let summary = summarise(
         &outcome.records,
@@ -647,7 +699,15 @@ fn run_command(worlds: Vec<World>, family: Option<Family>, args: &RunArgs) -> Re
         family: family.as_ref().map(|f| f.text.as_str()),
         sheet,
     }
-    .write(&args.out)?;
+    .write(&staging)?;
+    let pictures = if args.render {
+        crate::render::render_run(&staging, &staging, args.image_size, &Default::default())?
+            .written
+            .len()
+    } else {
+        0
+    };
+    folder.commit(&serde_json::Map::new(), false)?;
     let place = match (batch.worlds.first(), batch.worlds.last()) {
         (Some(first), Some(last)) if batch.worlds.len() > 1 => format!(
             "worlds {}..{} of {}",
@@ -657,7 +717,7 @@ fn run_command(worlds: Vec<World>, family: Option<Family>, args: &RunArgs) -> Re
         ),
         _ => batch.worlds[0].name.clone(),
     };
-    println!(
+    sayln!(
         "amnav run on {place}, preset {}, {} seeds, {} trials{}",
         args.preset,
         seeds.len(),
@@ -668,18 +728,52 @@ fn run_command(worlds: Vec<World>, family: Option<Family>, args: &RunArgs) -> Re
             format!(" ({})", params.differences().join(", "))
         }
     );
-    print!("{}", table(&summary));
+    say!("{}", table(&summary));
     if args.render {
-        let written = crate::render::render_run(&args.out, args.image_size)?;
-        println!("drew {} pictures", written.len());
+        sayln!("drew {pictures} pictures");
     }
-    println!(
+    sayln!(
         "{} decisions in {:.2} s: {:.2}M decisions/s on {}; wrote {}",
         outcome.decisions,
         outcome.seconds,
         outcome.decisions as f64 / outcome.seconds.max(1e-9) / 1e6,
         backend.describe(),
         args.out.display()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Claims `out` for a run of `definition` (see [`crate::folder`]): refused in one line when it
+/// holds something else, unless `force` and amnav made it.
+fn claim_run(
+    out: &std::path::Path,
+    definition: serde_json::Value,
+    force: bool,
+) -> crate::Result<crate::folder::Folder> {
+    use crate::folder::{Claim, Folder, Kind};
+    let folder = Folder::claim(
+        out,
+        &Claim {
+            kind: Kind::Run,
+            identity: vec![("definition", definition)],
+            force,
+            allowed: &[],
+        },
+    )?;
+    Ok(folder)
+}
+
+/// `amnav render DIR`: every picture the folder's data allows, naming those it cannot draw.
+fn render_command(dir: &std::path::Path, image_size: u32) -> Result<ExitCode> {
+    check_image_size(image_size)?;
+    let rendered = crate::render::render_folder(dir, image_size)?;
+    for (file, why) in &rendered.not_drawn {
+        eprintln!("amnav render: {file} not drawn: {why}");
+    }
+    sayln!(
+        "drew {} pictures into {}",
+        rendered.written.len(),
+        dir.display()
     );
     Ok(ExitCode::SUCCESS)
 }
@@ -749,7 +843,7 @@ fn check_command(args: &CheckArgs) -> Result<ExitCode> {
                 .iter()
                 .map(|j| batch.params[j.params].trials as usize)
                 .sum();
-            println!(
+            sayln!(
                 "identical: {} instances, {} trials",
                 batch.jobs.len(),
                 trials
@@ -757,7 +851,7 @@ fn check_command(args: &CheckArgs) -> Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         Some(diff) => {
-            println!("{diff}");
+            sayln!("{diff}");
             Ok(ExitCode::from(1))
         }
     }
@@ -798,9 +892,10 @@ fn sweep_command(args: &SweepArgs) -> Result<ExitCode> {
             chunk: args.chunk,
             stop_after: None,
             progress: true,
+            force: args.force,
         },
     )?;
-    println!(
+    sayln!(
         "amnav sweep: {} cells{} x {} seeds",
         report.cells,
         shard
@@ -808,8 +903,8 @@ fn sweep_command(args: &SweepArgs) -> Result<ExitCode> {
             .unwrap_or_default(),
         definition.seeds
     );
-    print!("{}", report.table);
-    println!(
+    say!("{}", report.table);
+    sayln!(
         "{} parts, {} GPU dispatches, {} cells done before; {} decisions in {:.2} s: {:.2}M decisions/s; wrote {}",
         report.parts,
         report.dispatches,
@@ -820,8 +915,10 @@ fn sweep_command(args: &SweepArgs) -> Result<ExitCode> {
         report.dir.display()
     );
     if args.render {
-        let written = crate::render::cells::render_sweep(&report.dir, args.image_size)?;
-        println!("drew {} pictures", written.len());
+        if report.finished {
+            let rendered = crate::render::render_folder(&report.dir, args.image_size)?;
+            sayln!("drew {} pictures", rendered.written.len());
+        }
     }
     if report.finished {
         Ok(ExitCode::SUCCESS)

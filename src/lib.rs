@@ -33,6 +33,7 @@
 #![warn(missing_docs)]
 
 mod backend;
+mod folder;
 mod batch;
 mod bench;
 pub mod cli;
@@ -48,6 +49,7 @@ mod progress;
 mod render;
 mod report;
 mod rng;
+mod stdout;
 mod run_folder;
 mod sweep;
 #[cfg(test)]
@@ -74,7 +76,7 @@ pub use model::paths::shortest_path;
 pub use model::world::{Shape, World, EMBEDDED_WORLDS};
 pub use paper::{run as write_report, Options as ReportOptions};
 pub use progress::Progress;
-pub use render::{render_folder, DEFAULT_IMAGE_SIZE};
+pub use render::{render_folder, Rendered, DEFAULT_IMAGE_SIZE};
 pub use report::{summarise, trace_csv, trials_csv, Improvement, Summary, TrialSummary};
 pub use run_folder::{RunOutputs, RunSummary, Seeds};
 pub use sweep::{

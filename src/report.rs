@@ -7,31 +7,6 @@ use crate::fixed::{len_to_metres, turn_to_degrees_signed};
 use crate::layout::{TraceEntry, TrialRecord, OUTCOME_REACHED};
 use crate::model::params::Params;
 use serde::Serialize;
-use std::path::{Path, PathBuf};
-
-/// Writes `bytes` to `path` through a temporary file in the same folder and a rename, so that a
-/// reader never sees a partial file.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let write_err = |source| Error::Write {
-        path: path.to_path_buf(),
-        source,
-    };
-    let dir = path
-        .parent()
-        .filter(|d| !d.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir).map_err(write_err)?;
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp: PathBuf = dir.join(format!(".{name}.tmp{}", std::process::id()));
-    std::fs::write(&tmp, bytes).map_err(write_err)?;
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        write_err(e)
-    })
-}
 
 /// The `q`-quantile of sorted values, interpolating linearly between ranks.
 pub fn quantile(sorted: &[f64], q: f64) -> Option<f64> {

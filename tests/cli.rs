@@ -112,9 +112,35 @@ fn run_writes_its_outputs() {
     let leftovers: Vec<_> = std::fs::read_dir(&out)
         .unwrap()
         .filter_map(|e| e.ok())
-        .filter(|e| e.file_name().to_string_lossy().starts_with('.'))
+        .filter(|e| {
+            let name = e.file_name().to_string_lossy().into_owned();
+            name.starts_with('.') && name != ".amnav.lock"
+        })
         .collect();
     assert!(leftovers.is_empty(), "no temporary files remain");
+    // The manifest vouches for every file, and says the folder is complete.
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap())
+            .unwrap();
+    assert_eq!(manifest["kind"], "run");
+    assert_eq!(manifest["state"], "complete");
+    let files = manifest["files"].as_object().unwrap();
+    for name in [
+        "summary.json",
+        "trials.csv",
+        "world.toml",
+        "traces/instance_000000.csv",
+        "traces/instance_000001.csv",
+    ] {
+        let bytes = std::fs::read(out.join(name)).unwrap();
+        assert_eq!(files[name]["bytes"], bytes.len() as u64, "{name}");
+        assert_eq!(
+            files[name]["xxh3"],
+            format!("{:016x}", xxhash_rust::xxh3::xxh3_64(&bytes)),
+            "{name}"
+        );
+    }
+    assert_eq!(files.len(), 5);
 }
 
 #[test]

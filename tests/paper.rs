@@ -21,6 +21,7 @@ fn the_quick_report_holds_every_section_and_the_exact_values() {
         backend: BackendChoice::Cpu,
         quick: true,
         image_size: 400,
+        force: false,
     })
     .unwrap();
     let report = std::fs::read_to_string(&path).unwrap();

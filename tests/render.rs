@@ -87,7 +87,11 @@ fn render_redraws_the_bytes_of_the_run() {
     // A folder that is not a run's is refused with its name.
     let o = amnav(&["render", tmp.path().to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("summary.json"));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("has no manifest.json"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
 }
 
 #[test]
@@ -129,10 +133,11 @@ fn sweep_pictures_draw_for_one_two_and_three_keys() {
                 chunk: None,
                 stop_after: None,
                 progress: false,
+                force: false,
             },
         )
         .unwrap();
-        let written = amnav::render_folder(&out, 400).unwrap();
+        let written = amnav::render_folder(&out, 400).unwrap().written;
         assert_eq!(written.len(), 2, "{name}");
         let first: Vec<Vec<u8>> = written.iter().map(|p| std::fs::read(p).unwrap()).collect();
         for bytes in &first {

@@ -14,6 +14,9 @@ use std::sync::atomic::AtomicU32;
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Cpu;
 
+/// The most threads per core `--threads` may ask for: more only contend for the cores.
+pub const MAX_THREADS_PER_CORE: usize = 8;
+
 /// Sizes the CPU path's thread pool, once per process.
 pub fn set_threads(threads: Option<usize>) -> Result<()> {
     if let Some(threads) = threads {
@@ -23,6 +26,13 @@ pub fn set_threads(threads: Option<usize>) -> Result<()> {
         };
         if threads == 0 {
             return Err(bad("must be at least 1".into()));
+        }
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let most = MAX_THREADS_PER_CORE * cores;
+        if threads > most {
+            return Err(bad(format!(
+                "{threads} is more than {most}, {MAX_THREADS_PER_CORE} for each of this machine's {cores} cores"
+            )));
         }
         rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
@@ -52,7 +62,11 @@ impl Engine for Cpu {
     }
 
     fn run(&self, compiled: &Compiled, options: &RunOptions) -> Result<Outcome> {
-        Ok(run(compiled, options))
+        let outcome = run(compiled, options);
+        if options.stopped() {
+            return Err(Error::Interrupted);
+        }
+        Ok(outcome)
     }
 }
 
@@ -86,6 +100,10 @@ fn run(compiled: &Compiled, options: &RunOptions) -> Outcome {
         )
         .enumerate()
         .filter_map(|(i, ((instance, recs), kept))| {
+            // A stopped run skips the instances it has not begun; its outcome is discarded.
+            if options.stopped() {
+                return None;
+            }
             let scene = bindings.scene(instance);
             let mut state = match compiled.resume.get(i) {
                 Some(s) => *s,

@@ -6,7 +6,7 @@
 
 pub use crate::cpu::heat::{ContactSpec, HeatSpec};
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::fixed::Tables;
 use crate::layout::STATE_DONE;
 use crate::layout::{
@@ -145,6 +145,42 @@ impl HeatGrids {
     }
 }
 
+/// Bytes of one trial's output at a run's peak beyond its record: its row of `trials.csv`,
+/// which is built in memory before it is written.
+const CSV_ROW_BYTES: u64 = 128;
+
+/// The memory a run of `instances` x `trials` holds at its peak: the jobs, the compiled
+/// instances, the records and the rows of `trials.csv`.
+pub fn peak_bytes(instances: usize, trials: usize) -> u64 {
+    let per_instance = (std::mem::size_of::<Job>()
+        + std::mem::size_of::<crate::layout::Instance>()
+        + std::mem::size_of::<u32>()) as u64;
+    let per_trial = std::mem::size_of::<TrialRecord>() as u64 + CSV_ROW_BYTES;
+    let n = instances as u64;
+    n * per_instance + n * trials as u64 * per_trial
+}
+
+/// The memory the system has available, where it says (Linux's `MemAvailable`).
+fn available_memory() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
+
+/// Refuses, before anything is allocated, a run that cannot fit in the memory available.
+pub fn check_memory(instances: usize, trials: usize) -> Result<()> {
+    let need = peak_bytes(instances, trials);
+    match available_memory() {
+        Some(free) if need > free => Err(Error::Memory(format!(
+            "a batch of {instances} instances x {trials} trials needs about {:.1} GB at its peak (its records and trials.csv), more than the {:.1} GB available: run fewer --seeds or --trials, or a sweep, which writes its parts as they finish",
+            need as f64 / 1e9,
+            free as f64 / 1e9
+        ))),
+        _ => Ok(()),
+    }
+}
+
 /// What a run keeps and counts beyond its records, the same on every backend.
 #[derive(Clone, Default)]
 pub struct RunOptions {
@@ -157,6 +193,10 @@ pub struct RunOptions {
     pub heat: Option<HeatGrids>,
     /// Where progress goes; silent when `None`.
     pub progress: Option<std::sync::Arc<Progress>>,
+    /// Set (by Ctrl-C, or by the caller) to stop the run early: the engine returns
+    /// [`crate::Error::Interrupted`] within an instance's time on the CPU, a dispatch's on the
+    /// GPU, and keeps nothing.
+    pub stop: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
 }
 
 impl RunOptions {
@@ -165,6 +205,13 @@ impl RunOptions {
         self.progress
             .clone()
             .unwrap_or_else(|| std::sync::Arc::new(Progress::silent()))
+    }
+
+    /// Whether the run has been asked to stop.
+    pub fn stopped(&self) -> bool {
+        self.stop
+            .as_ref()
+            .is_some_and(|s| s.load(std::sync::atomic::Ordering::Relaxed))
     }
 }
 

@@ -6,6 +6,7 @@ use super::buffers::Chunk;
 use super::{budget, Gpu, Pipelines};
 use crate::error::Result;
 use crate::layout::Status;
+use crate::batch::RunOptions;
 use crate::progress::Progress;
 use bytemuck::Zeroable;
 
@@ -29,6 +30,7 @@ pub(super) fn step_to_end(
     pipelines: &Pipelines,
     chunk: &Chunk,
     fresh: bool,
+    options: &RunOptions,
     progress: &Progress,
 ) -> Result<usize> {
     if fresh {
@@ -50,6 +52,9 @@ pub(super) fn step_to_end(
         done_before = done;
         if status.unfinished == 0 {
             return Ok(dispatches);
+        }
+        if options.stopped() {
+            return Err(crate::error::Error::Interrupted);
         }
     }
 }

@@ -326,7 +326,7 @@ impl Gpu {
             let stepping = Instant::now();
             let fresh = compiled.resume.is_empty();
             results.stats.dispatches +=
-                dispatch::step_to_end(self, &pipelines, &buffers, fresh, &progress)?;
+                dispatch::step_to_end(self, &pipelines, &buffers, fresh, options, &progress)?;
             results.seconds += stepping.elapsed().as_secs_f64();
             results.take_chunk(self, compiled, &plan, chunk, &buffers, &progress)?;
         }

@@ -266,7 +266,30 @@ fn polygon_edges(v: &[(i32, i32)]) -> Vec<Edge> {
         .collect()
 }
 
+/// A run's worlds in its folder's definition: the first one's name, how many, and one
+/// fingerprint over all their geometries.
+pub fn worlds_json(worlds: &[World]) -> serde_json::Value {
+    let mut h = crate::rng::Fnv1a::default();
+    for w in worlds {
+        h.write(&w.fingerprint().to_le_bytes());
+    }
+    serde_json::json!({
+        "first": worlds.first().map(|w| w.name.clone()),
+        "count": worlds.len(),
+        "fingerprint": format!("{:08x}", h.finish()),
+    })
+}
+
 impl World {
+    /// FNV-1a of the fixed-point geometry: what the engine reads of the world.
+    pub fn fingerprint(&self) -> u32 {
+        let mut h = crate::rng::Fnv1a::default();
+        h.write(bytemuck::bytes_of(&self.header));
+        h.write(bytemuck::cast_slice(&self.obstacles));
+        h.write(bytemuck::cast_slice(&self.edges));
+        h.finish()
+    }
+
     /// Reads and validates a world file.
     pub fn load(path: &Path) -> Result<World> {
         let text = super::read_input(path)?;

@@ -20,7 +20,7 @@ use crate::model::params::{Params, Preset};
 use crate::model::world::{embedded, World, EMBEDDED_WORLDS};
 use crate::progress::Progress;
 use crate::render::TraceRow;
-use crate::report::write_atomic;
+use crate::folder::{write_atomic, Claim, Folder, Kind};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -43,6 +43,8 @@ pub struct Options {
     pub quick: bool,
     /// Pixels on the long side of each figure.
     pub image_size: u32,
+    /// Replace a folder of another kind or definition, removing amnav's files only.
+    pub force: bool,
 }
 
 /// How big each experiment is.
@@ -113,6 +115,7 @@ impl Context {
             keep_states: keep,
             heat: None,
             progress: Some(progress.clone()),
+            stop: None,
         };
         let outcome = self.backend.run(compiled, &options)?;
         progress.finish();
@@ -209,15 +212,35 @@ pub fn image(alt: &str, path: &Path) -> String {
     format!("![{alt}]({name})\n")
 }
 
-/// Runs every section and writes `REPORT.md`; returns its path.
+/// What decides a report's contents, for its folder's manifest.
+fn definition(options: &Options) -> serde_json::Value {
+    serde_json::json!({
+        "seeds": options.seeds,
+        "quick": options.quick,
+        "image_size": options.image_size,
+    })
+}
+
+/// Runs every section into a staging folder and moves the report and its figures into the
+/// output folder at once; returns the report's path.
 pub fn run(options: &Options) -> Result<PathBuf> {
     let started = Instant::now();
     let scale = Scale::of(options);
+    let mut folder = Folder::claim(
+        &options.out,
+        &Claim {
+            kind: Kind::Paper,
+            identity: vec![("definition", definition(options))],
+            force: options.force,
+            allowed: &[],
+        },
+    )?;
+    let staging = folder.stage()?;
     let backend = crate::backend::open(options.backend)?;
     crate::render::figures::register_font()?;
     let mut ctx = Context {
         backend,
-        out: options.out.clone(),
+        out: staging.clone(),
         scale,
         long: options.image_size,
         runs: Vec::new(),
@@ -343,8 +366,9 @@ pub fn run(options: &Options) -> Result<PathBuf> {
         ],
         &rows,
     );
+    write_atomic(&staging.join("REPORT.md"), doc.as_bytes())?;
+    folder.commit(&serde_json::Map::new(), false)?;
     let path = options.out.join("REPORT.md");
-    write_atomic(&path, doc.as_bytes())?;
     eprintln!(
         "amnav paper: done in {seconds:.1} s, {runs_decisions} decisions; wrote {}",
         path.display()

@@ -10,7 +10,7 @@ use super::figures::{png, trial_colour};
 use crate::error::{Error, Result};
 use plotters::prelude::*;
 use std::collections::HashMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// The most grids one picture holds.
 pub const MAX_PANELS: usize = 12;
@@ -171,16 +171,50 @@ fn s<E: std::fmt::Debug>(e: E) -> String {
 }
 
 /// Draws a sweep folder's pictures; returns the files written.
-pub fn render_sweep(dir: &Path, long: u32) -> Result<Vec<PathBuf>> {
-    let (axes, rows) = read_sweep(dir)?;
-    let mut written = Vec::new();
+pub fn render_sweep(
+    from: &Path,
+    to: &Path,
+    long: u32,
+    manifest: &crate::folder::Manifest,
+    damaged: &super::Damaged,
+) -> Result<super::Rendered> {
+    let mut rendered = super::Rendered::default();
+    let refuse = |rendered: &mut super::Rendered, why: String| {
+        for m in &METRICS {
+            rendered.not_drawn.push((m.file.to_string(), why.clone()));
+        }
+    };
+    if !manifest.complete() {
+        let cells = manifest
+            .get("cells")
+            .and_then(serde_json::Value::as_array)
+            .map_or(0, Vec::len);
+        let done = manifest
+            .files
+            .keys()
+            .filter(|n| n.ends_with(".cells.csv"))
+            .count();
+        refuse(
+            &mut rendered,
+            format!("the sweep is not finished ({done} of {cells} cells done): rerun it to finish"),
+        );
+        return Ok(rendered);
+    }
+    if let Some(why) = super::damage(damaged, |n| n == "cells.csv") {
+        refuse(&mut rendered, why);
+        return Ok(rendered);
+    }
+    let (axes, rows) = read_sweep(from)?;
+    if axes.is_empty() {
+        refuse(&mut rendered, "the sweep has no swept axis".into());
+        return Ok(rendered);
+    }
     let scale = long as f64 / 1600.0;
     let font = move |pt: f64| (FONT, (pt * scale).max(8.0));
     for m in &METRICS {
-        let path = dir.join(m.file);
+        let path = to.join(m.file);
         let size = (long, long * 3 / 4);
         match axes.len() {
-            0 => continue,
             1 => png(&path, size, |root| {
                 line(root, &axes[0], &rows, m, scale).map_err(s)
             })?,
@@ -188,9 +222,9 @@ pub fn render_sweep(dir: &Path, long: u32) -> Result<Vec<PathBuf>> {
                 grids(root, &axes, &rows, m, scale, font).map_err(s)
             })?,
         }
-        written.push(path);
+        rendered.written.push(path);
     }
-    Ok(written)
+    Ok(rendered)
 }
 
 type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;

@@ -6,7 +6,7 @@
 use super::{TraceRow, TrialRow};
 use crate::error::{Error, Result};
 use crate::model::world::{Shape, World};
-use crate::report::write_atomic;
+use crate::folder::write_atomic;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;

@@ -9,7 +9,7 @@ use super::figures::{encode_rgb, outline};
 use crate::batch::HeatSpec;
 use crate::error::{Error, Result};
 use crate::model::world::World;
-use crate::report::write_atomic;
+use crate::folder::write_atomic;
 use plotters::prelude::*;
 use std::path::Path;
 

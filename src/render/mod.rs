@@ -209,6 +209,28 @@ pub struct RunFolder {
     /// A many-world run's contact sheet: each tile's world, the last trial's path of its
     /// traced instance, and whether that trial reached the target.
     pub sheet: Vec<figures::WorldTile>,
+    /// The pictures whose data failed its check, each with why.
+    pub not_drawn: Vec<(String, String)>,
+}
+
+/// What [`render_folder`] (or a run's `--render`) drew.
+#[derive(Clone, Debug, Default)]
+pub struct Rendered {
+    /// The pictures written.
+    pub written: Vec<PathBuf>,
+    /// The pictures not drawn, each with why.
+    pub not_drawn: Vec<(String, String)>,
+}
+
+/// Damaged files (by their name in the folder) and why, from the manifest's check.
+pub type Damaged = std::collections::BTreeMap<String, String>;
+
+/// The first damaged file among those `wanted` picks, as a reason.
+fn damage(damaged: &Damaged, wanted: impl Fn(&str) -> bool) -> Option<String> {
+    damaged
+        .iter()
+        .find(|(n, _)| wanted(n))
+        .map(|(n, why)| format!("{n} {why}"))
 }
 
 /// The outcome of each instance's last trial in `trials.csv`: whether it reached the target.
@@ -291,7 +313,25 @@ fn traced(dir: &Path) -> Vec<(usize, PathBuf)> {
 }
 
 impl RunFolder {
-    pub fn read(dir: &Path) -> Result<RunFolder> {
+    /// Reads the folder; the pictures that need a file of `damaged` are left out, and say so.
+    pub fn read(dir: &Path, damaged: &Damaged) -> Result<RunFolder> {
+        if let Some(why) = damage(damaged, |n| n == "summary.json" || n == "world.toml") {
+            return Err(bad(dir, format!("no picture can be drawn: {why}")));
+        }
+        let mut not_drawn = Vec::new();
+        let trace_damage = damage(damaged, |n| n.starts_with("traces/") || n == "trials.csv");
+        if let Some(why) = &trace_damage {
+            for file in ["paths.png"]
+                .into_iter()
+                .chain(TRACE_FIGURES.iter().map(|f| f.0))
+            {
+                not_drawn.push((file.to_string(), why.clone()));
+            }
+        }
+        let counts_damage = damage(damaged, |n| n == COUNTS_FILE);
+        let sheet_damage = trace_damage
+            .clone()
+            .or_else(|| damage(damaged, |n| n.starts_with("worlds/")));
         let summary_path = dir.join("summary.json");
         let summary = RunSummary::read(&summary_path)?;
         let world_path = dir.join("world.toml");
@@ -322,8 +362,24 @@ impl RunFolder {
             .into_iter()
             .filter(|(i, _)| *i < first_world)
             .collect();
-        let sheet = sheet(dir, &summary)?;
-        let gains = improvements(&dir.join("trials.csv"))?;
+        let sheet = match &sheet_damage {
+            Some(why) if summary.worlds.as_ref().is_some_and(|w| !w.sheet.is_empty()) => {
+                not_drawn.push(("contact.png".into(), why.clone()));
+                Vec::new()
+            }
+            Some(_) => Vec::new(),
+            None => sheet(dir, &summary)?,
+        };
+        let candidates = if trace_damage.is_some() {
+            Vec::new()
+        } else {
+            candidates
+        };
+        let gains = if trace_damage.is_some() {
+            Default::default()
+        } else {
+            improvements(&dir.join("trials.csv"))?
+        };
         let best = candidates
             .iter()
             .filter_map(|(i, p)| gains.get(i).map(|g| (*g, *i, p)))
@@ -339,6 +395,14 @@ impl RunFolder {
         };
         let heat_long = summary.heatmap.as_ref().map_or(0, |h| h.image_width);
         let (heat, contact) = match summary.grids() {
+            Some(grids) if counts_damage.is_some() => {
+                let why = counts_damage.unwrap_or_default();
+                not_drawn.push(("heatmap.png".into(), why.clone()));
+                if grids.contact.is_some() {
+                    not_drawn.push(("contact.png".into(), why));
+                }
+                (None, None)
+            }
             Some(grids) => {
                 let path = dir.join(COUNTS_FILE);
                 let mut counts = read_counts(&path)?;
@@ -362,6 +426,7 @@ impl RunFolder {
             trials,
             trace,
             sheet,
+            not_drawn,
         })
     }
 
@@ -376,18 +441,61 @@ impl RunFolder {
     }
 }
 
-/// Draws every picture of a run or sweep folder (a sweep's has `manifest.json`).
-pub fn render_folder(dir: &Path, long: u32) -> Result<Vec<PathBuf>> {
-    if dir.join("manifest.json").exists() && !dir.join("summary.json").exists() {
-        cells::render_sweep(dir, long)
+/// Draws every picture of a finished run or sweep folder from its data alone: the folder is
+/// locked, its files checked against the manifest, and the pictures whose data fails the check
+/// are left out and named. Drawing none is an error.
+pub fn render_folder(dir: &Path, long: u32) -> Result<Rendered> {
+    use crate::folder::{Folder, Kind};
+    let mut folder = Folder::reopen(dir, &[Kind::Run, Kind::Sweep, Kind::Merge])?;
+    let manifest = folder
+        .previous
+        .clone()
+        .ok_or_else(|| bad(dir, "has no manifest"))?;
+    let damaged: Damaged = manifest
+        .problems(dir)
+        .into_iter()
+        .filter(|(n, _)| !n.ends_with(".png"))
+        .collect();
+    let staging = folder.stage()?;
+    let rendered = if manifest.kind == Kind::Run {
+        if !manifest.complete() {
+            return Err(bad(
+                dir,
+                "is not complete: the run that wrote it was interrupted; rerun it",
+            ));
+        }
+        render_run(dir, &staging, long, &damaged)?
     } else {
-        render_run(dir, long)
+        cells::render_sweep(dir, &staging, long, &manifest, &damaged)?
+    };
+    if rendered.written.is_empty() {
+        let why: Vec<String> = rendered
+            .not_drawn
+            .iter()
+            .map(|(f, why)| format!("{f}: {why}"))
+            .collect();
+        return Err(bad(dir, format!("drew no picture ({})", why.join("; "))));
     }
+    let mut fields = manifest.doc.clone();
+    for key in ["kind", "engine", "state", "files"] {
+        fields.remove(key);
+    }
+    folder.commit(&fields, true)?;
+    Ok(Rendered {
+        written: rendered
+            .written
+            .iter()
+            .filter_map(|p| p.strip_prefix(&staging).ok().map(|n| dir.join(n)))
+            .collect(),
+        not_drawn: rendered.not_drawn,
+    })
 }
 
-/// Draws every picture of a run folder; returns the files written.
-pub fn render_run(dir: &Path, long: u32) -> Result<Vec<PathBuf>> {
-    let run = RunFolder::read(dir)?;
+/// Draws every picture of the run folder `from` into `to` (the same folder, or a staging one);
+/// the pictures that need a file of `damaged` are left out.
+pub fn render_run(from: &Path, to: &Path, long: u32, damaged: &Damaged) -> Result<Rendered> {
+    let run = RunFolder::read(from, damaged)?;
+    let dir = to;
     let mut written = Vec::new();
     let title = run.title();
     let path = dir.join("learning.png");
@@ -454,5 +562,14 @@ pub fn render_run(dir: &Path, long: u32) -> Result<Vec<PathBuf>> {
             written.push(path);
         }
     }
-    Ok(written)
+    let mut not_drawn = run.not_drawn;
+    if run.heat.is_some() && run.heat_long != long {
+        let files = if run.contact.is_some() { "heatmap.png and contact.png" } else { "heatmap.png" };
+        eprintln!(
+            "amnav render: {files} keep the run's {} pixels, the grid their counts were taken on; rerun with --image-size {long} to change it",
+            run.heat_long
+        );
+    }
+    not_drawn.dedup();
+    Ok(Rendered { written, not_drawn })
 }

@@ -22,6 +22,7 @@ use serde::Deserialize;
 use serde_json::json;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use store::{CellResult, Store};
 
 /// Instances per part on the CPU path, when `--chunk` is not given: a few seconds of work, so
@@ -397,7 +398,7 @@ impl Plan {
             "worlds": self.world_names.iter().zip(&self.worlds).map(|(n, w)| json!({
                 "name": n,
                 "world": w.name,
-                "fingerprint": format!("{:08x}", world_fingerprint(w)),
+                "fingerprint": format!("{:08x}", w.fingerprint()),
             })).collect::<Vec<_>>(),
             "preset": d.preset,
             "grid": d.axes.iter().map(|a| json!({
@@ -450,14 +451,6 @@ fn describe(axes: &[Axis], values: &[String]) -> String {
         .join(", ")
 }
 
-/// FNV-1a of a world's fixed-point geometry: what the engine reads of it.
-pub fn world_fingerprint(w: &World) -> u32 {
-    let mut h = crate::rng::Fnv1a::default();
-    h.write(bytemuck::bytes_of(&w.header));
-    h.write(bytemuck::cast_slice(&w.obstacles));
-    h.write(bytemuck::cast_slice(&w.edges));
-    h.finish()
-}
 
 /// `I/N`: this run does the cells whose index is I modulo N.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -515,6 +508,8 @@ pub struct Options {
     pub stop_after: Option<usize>,
     /// Report progress on stderr.
     pub progress: bool,
+    /// Replace a folder of another definition or shard, removing amnav's files only.
+    pub force: bool,
 }
 
 /// What a sweep run did.
@@ -540,17 +535,24 @@ pub struct Report {
     pub table: String,
 }
 
-static STOP: AtomicBool = AtomicBool::new(false);
+/// Set by Ctrl-C: the running part stops within an instance (a dispatch on the GPU) and is
+/// dropped; the finished cells are on disk already.
+static STOP: std::sync::OnceLock<Arc<AtomicBool>> = std::sync::OnceLock::new();
 
-/// Makes Ctrl-C stop a sweep after its current part instead of killing it.
+fn stop_flag() -> Arc<AtomicBool> {
+    STOP.get_or_init(|| Arc::new(AtomicBool::new(false))).clone()
+}
+
+/// Makes Ctrl-C stop a sweep within its current part instead of killing it.
 pub fn stop_on_ctrl_c() {
+    let stop = stop_flag();
     // A second handler cannot be set; the first one does the same.
-    let _ = ctrlc::set_handler(|| {
-        if STOP.swap(true, Ordering::SeqCst) {
+    let _ = ctrlc::set_handler(move || {
+        if stop.swap(true, Ordering::SeqCst) {
             // A second Ctrl-C stops at once; the finished cells are on disk already.
             std::process::exit(130);
         }
-        eprintln!("amnav sweep: stopping after the current part (Ctrl-C again to stop now)");
+        eprintln!("amnav sweep: stopping; the finished cells are kept (Ctrl-C again to stop now)");
     });
 }
 
@@ -565,15 +567,15 @@ pub fn run(plan: &Plan, options: &Options) -> Result<Report> {
         .iter()
         .filter(|c| options.shard.is_none_or(|s| s.holds(c.index)))
         .collect();
-    let store = Store::open(&dir, plan, options.shard)?;
-    let done = store.finished_cells()?;
+    let mut store = Store::open(&dir, plan, options.shard, options.force)?;
+    let done = store.finished_cells();
     let todo: Vec<&Cell> = mine
         .iter()
         .copied()
         .filter(|c| !done.contains(&c.index))
         .collect();
     let backend = crate::backend::open(options.backend)?;
-    store.write_manifest(plan, options.shard, &backend, None)?;
+    store.write_manifest(plan, &backend, None)?;
     let seeds = plan.instances_per_cell();
     let stride = plan
         .cells
@@ -595,8 +597,10 @@ pub fn run(plan: &Plan, options: &Options) -> Result<Report> {
     } else {
         Progress::silent()
     });
+    let stop = stop_flag();
     let run_options = RunOptions {
         progress: Some(progress.clone()),
+        stop: Some(stop.clone()),
         ..RunOptions::default()
     };
     let mut report = Report {
@@ -614,7 +618,7 @@ pub fn run(plan: &Plan, options: &Options) -> Result<Report> {
     // The cells' worlds are the plan's, in every part: each shortest path is found once.
     let mut paths = crate::batch::ShortestPaths::default();
     for part in todo.chunks(cells_per_part) {
-        if STOP.load(Ordering::SeqCst) || options.stop_after.is_some_and(|k| report.parts >= k) {
+        if stop.load(Ordering::SeqCst) || options.stop_after.is_some_and(|k| report.parts >= k) {
             stopped = true;
             break;
         }
@@ -636,7 +640,13 @@ pub fn run(plan: &Plan, options: &Options) -> Result<Report> {
                 .collect(),
         };
         let compiled = batch.compile()?;
-        let outcome = backend.run(&compiled, &run_options)?;
+        let outcome = match backend.run(&compiled, &run_options) {
+            Err(Error::Interrupted) => {
+                stopped = true;
+                break;
+            }
+            other => other?,
+        };
         let shortest = batch.shortest_paths_with(&mut paths);
         report.parts += 1;
         report.dispatches += outcome.gpu.as_ref().map_or(0, |s| s.dispatches);
@@ -660,14 +670,22 @@ pub fn run(plan: &Plan, options: &Options) -> Result<Report> {
                 summary: &summary,
             })?;
         }
+        // The part's cells count once the manifest records them.
+        store.write_manifest(plan, &backend, None)?;
+        crate::folder::hold("part");
     }
     progress.finish();
-    let finished_now = store.finished_cells()?;
+    let finished_now = store.finished_cells();
     report.finished = !stopped && mine.iter().all(|c| finished_now.contains(&c.index));
+    let cells: Vec<usize> = mine.iter().map(|c| c.index).collect();
+    report.table = if report.finished {
+        store.assemble(plan, &cells)?
+    } else {
+        store.partial_table(plan, &cells)?
+    };
     let rate = report.decisions as f64 / report.seconds.max(1e-9);
     store.write_manifest(
         plan,
-        options.shard,
         &backend,
         Some(json!({
             "finished": report.finished,
@@ -679,14 +697,12 @@ pub fn run(plan: &Plan, options: &Options) -> Result<Report> {
             "cells_done_before": report.skipped,
         })),
     )?;
-    let cells: Vec<usize> = mine.iter().map(|c| c.index).collect();
-    report.table = store.assemble(plan, &dir, &cells)?;
     Ok(report)
 }
 
 /// Merges the shard folders `dirs` of one sweep into `out`: the `cells.csv` and `trials.csv`
 /// that one unsharded run writes. Refuses shards of different definitions, and missing or
 /// overlapping cells.
-pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<String> {
-    store::merge(dirs, out)
+pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<String> {
+    store::merge(dirs, out, force)
 }

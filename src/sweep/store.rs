@@ -1,16 +1,20 @@
-//! A sweep's output folder:
-//! - `manifest.json`: the definition, the cells, the engine, and each run's backend, times and
-//!   speed;
-//! - `cells/NNNNNN.trials.csv` and `cells/NNNNNN.cells.csv`: one finished cell's rows, written
-//!   through temporary files, the cells file last (its presence marks the cell done);
-//! - `cells.csv` and `trials.csv`: those rows in cell order under one header.
+//! A sweep's output folder, claimed through [`crate::folder`]:
+//! - `manifest.json`: the definition, the cells, the engine, each run's backend, times and
+//!   speed, and every file written with its row count and content hash;
+//! - `cells/NNNNNN.trials.csv` and `cells/NNNNNN.cells.csv`: one finished cell's rows. A cell is
+//!   done when the manifest records both and both still match their hashes; any other is
+//!   recomputed;
+//! - `cells.csv` and `trials.csv`: those rows in cell order under one header, written only once
+//!   every cell is done.
 
 use super::{Cell, Plan, Shard};
 use crate::backend::Backend;
 use crate::batch::{Batch, Outcome};
 use crate::error::{Error, Result};
-use crate::report::{opt_fixed, record_fields, wilson, write_atomic, Summary, RECORD_COLUMNS};
-use serde_json::{json, Value};
+use crate::folder::{first_difference, Claim, Files, Folder, Kind, Manifest};
+use crate::folder::{COMPLETE, WRITING};
+use crate::report::{opt_fixed, record_fields, wilson, Summary, RECORD_COLUMNS};
+use serde_json::{json, Map, Value};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -53,10 +57,13 @@ pub struct CellResult<'a> {
 }
 
 pub struct Store {
-    dir: PathBuf,
+    folder: Folder,
     /// The runs recorded so far, from an earlier manifest.
     runs: Vec<Value>,
     started: String,
+    /// The files the manifest vouches for: the parts verified when the store opened, and this
+    /// run's.
+    files: Files,
 }
 
 fn now() -> String {
@@ -70,42 +77,59 @@ fn sweep_err(place: &Path, reason: String) -> Error {
     }
 }
 
-fn read_manifest(dir: &Path) -> Result<Option<Value>> {
-    let path = dir.join("manifest.json");
-    if !path.exists() {
-        return Ok(None);
-    }
-    let text = std::fs::read_to_string(&path).map_err(|source| Error::Read {
-        path: path.clone(),
-        source,
-    })?;
-    serde_json::from_str(&text)
-        .map(Some)
-        .map_err(|e| sweep_err(&path, format!("not a sweep manifest: {e}")))
-}
-
-/// The first key whose value differs between two JSON objects, in words.
-fn first_difference(a: &Value, b: &Value) -> String {
-    if let (Some(a), Some(b)) = (a.as_object(), b.as_object()) {
-        for (k, va) in a {
-            match b.get(k) {
-                Some(vb) if vb == va => {}
-                Some(vb) => return format!("`{k}` is {vb} there, {va} here"),
-                None => return format!("`{k}` is missing there"),
-            }
-        }
-        if let Some(k) = b.keys().find(|k| !a.contains_key(*k)) {
-            return format!("`{k}` is set there, not here");
-        }
-    }
-    "they differ".into()
-}
-
 fn shard_json(shard: Option<Shard>) -> Value {
     match shard {
         Some(s) => json!({ "index": s.index, "count": s.count }),
         None => Value::Null,
     }
+}
+
+/// The two parts of a cell, by their names in the folder.
+fn part_names(cell: usize) -> [String; 2] {
+    [
+        format!("cells/{cell:06}.cells.csv"),
+        format!("cells/{cell:06}.trials.csv"),
+    ]
+}
+
+/// The cells both of whose parts `files` lists.
+fn cells_in(files: &Files) -> Vec<usize> {
+    let mut cells: Vec<usize> = files
+        .keys()
+        .filter_map(|n| n.strip_prefix("cells/")?.strip_suffix(".cells.csv")?.parse().ok())
+        .filter(|&c| part_names(c).iter().all(|n| files.contains_key(n)))
+        .collect();
+    cells.sort_unstable();
+    cells
+}
+
+/// The parts of `manifest` that still match their hashes; each one that does not is reported
+/// on stderr and dropped with its cell's other part, and so is every part the manifest does
+/// not list, so that the cell is recomputed.
+fn verified_parts(dir: &Path, manifest: &Manifest) -> Files {
+    let mut files = Files::new();
+    for cell in cells_in(&manifest.files) {
+        let names = part_names(cell);
+        let failed = names.iter().find_map(|n| {
+            manifest.files[n]
+                .check(&dir.join(n))
+                .err()
+                .map(|why| format!("{n} {why}"))
+        });
+        match failed {
+            None => {
+                for n in names {
+                    let entry = manifest.files[&n].clone();
+                    files.insert(n, entry);
+                }
+            }
+            Some(why) => eprintln!(
+                "amnav sweep: {}: {why}; recomputing cell {cell}",
+                dir.display()
+            ),
+        }
+    }
+    files
 }
 
 /// The cell's leading columns: cell, world, preset, then each axis other than those two.
@@ -150,87 +174,63 @@ fn csv_text(rows: &[Vec<String>]) -> Result<Vec<u8>> {
     })
 }
 
-fn cell_file(dir: &Path, cell: usize, kind: &str) -> PathBuf {
-    dir.join("cells").join(format!("{cell:06}.{kind}.csv"))
-}
-
-/// The finished cells under `dir`.
-fn finished_in(dir: &Path) -> Result<Vec<usize>> {
-    let cells = dir.join("cells");
-    if !cells.exists() {
-        return Ok(Vec::new());
-    }
-    let entries = std::fs::read_dir(&cells).map_err(|source| Error::Read {
-        path: cells.clone(),
-        source,
-    })?;
-    let mut done = Vec::new();
-    for entry in entries.flatten() {
-        let name = entry.file_name().to_string_lossy().into_owned();
-        if let Some(n) = name.strip_suffix(".cells.csv") {
-            if let Ok(i) = n.parse::<usize>() {
-                done.push(i);
-            }
-        }
-    }
-    done.sort_unstable();
-    Ok(done)
-}
-
 impl Store {
-    /// Opens (or starts) the folder of a sweep; refuses one that holds another definition or
-    /// another shard.
-    pub fn open(dir: &Path, plan: &Plan, shard: Option<Shard>) -> Result<Store> {
-        let mut store = Store {
-            dir: dir.to_path_buf(),
-            runs: Vec::new(),
-            started: now(),
+    /// Claims the folder of a sweep (or starts one): refuses a folder of another definition or
+    /// shard unless `force`, and keeps the finished cells whose parts still verify.
+    pub fn open(dir: &Path, plan: &Plan, shard: Option<Shard>, force: bool) -> Result<Store> {
+        let folder = Folder::claim(
+            dir,
+            &Claim {
+                kind: Kind::Sweep,
+                identity: vec![
+                    ("definition", plan.definition_json()),
+                    ("shard", shard_json(shard)),
+                ],
+                force,
+                allowed: &[],
+            },
+        )?;
+        let (runs, files) = match &folder.previous {
+            Some(m) => (
+                m.get("runs")
+                    .and_then(Value::as_array)
+                    .cloned()
+                    .unwrap_or_default(),
+                verified_parts(dir, m),
+            ),
+            None => (Vec::new(), Files::new()),
         };
-        if let Some(old) = read_manifest(dir)? {
-            let here = plan.definition_json();
-            let there = old.get("definition").cloned().unwrap_or(Value::Null);
-            if there != here {
-                return Err(sweep_err(
-                    dir,
-                    format!(
-                        "holds a sweep of another definition ({}); give another --out, or remove the folder to start again",
-                        first_difference(&here, &there)
-                    ),
-                ));
+        // The assembled files are rewritten once every cell is done; until then there are none,
+        // so that an interrupted sweep has no summary that looks final.
+        for name in ["cells.csv", "trials.csv"] {
+            if folder.previous_files().contains_key(name) {
+                let path = dir.join(name);
+                if let Err(source) = std::fs::remove_file(&path) {
+                    if source.kind() != std::io::ErrorKind::NotFound {
+                        return Err(Error::Write { path, source });
+                    }
+                }
             }
-            let old_shard = old.get("shard").cloned().unwrap_or(Value::Null);
-            if old_shard != shard_json(shard) {
-                return Err(sweep_err(
-                    dir,
-                    format!(
-                        "holds shard {old_shard} of this sweep, not {}",
-                        shard_json(shard)
-                    ),
-                ));
-            }
-            store.runs = old
-                .get("runs")
-                .and_then(Value::as_array)
-                .cloned()
-                .unwrap_or_default();
-        } else if !finished_in(dir)?.is_empty() {
-            return Err(sweep_err(
-                dir,
-                "has finished cells but no manifest.json: it was not written by this sweep".into(),
-            ));
         }
-        Ok(store)
+        Ok(Store {
+            folder,
+            runs,
+            started: now(),
+            files,
+        })
     }
 
-    pub fn finished_cells(&self) -> Result<Vec<usize>> {
-        finished_in(&self.dir)
+    /// The cells done, verified.
+    pub fn finished_cells(&self) -> Vec<usize> {
+        cells_in(&self.files)
     }
 
-    /// Writes the manifest, with this run's entry: `result` is `None` while it runs.
+    /// Writes the manifest, with this run's entry: `result` is `None` while it runs. The folder
+    /// is complete once `result` says every cell is finished and the assembled files are
+    /// listed.
     pub fn write_manifest(
-        &self,
+        &mut self,
         plan: &Plan,
-        shard: Option<Shard>,
         backend: &Backend,
         result: Option<Value>,
     ) -> Result<()> {
@@ -239,27 +239,31 @@ impl Store {
             "ended": Value::Null,
             "backend": backend.info().json(),
         });
+        let mut finished = false;
         if let Some(Value::Object(fields)) = result {
             run["ended"] = json!(now());
             for (k, v) in fields {
+                if k == "finished" {
+                    finished = v == json!(true);
+                }
                 run[k] = v;
             }
         }
         let mut runs = self.runs.clone();
         runs.push(run);
-        let doc = json!({
-            "engine": engine_json(),
-            "definition": plan.definition_json(),
-            "axes": plan.axes.iter().map(|a| a.key.clone()).collect::<Vec<_>>(),
-            "cells": plan.cells_json(),
-            "shard": shard_json(shard),
-            "runs": runs,
-        });
-        write_json(&self.dir.join("manifest.json"), &doc)
+        let mut fields = Map::new();
+        fields.insert(
+            "axes".into(),
+            json!(plan.axes.iter().map(|a| a.key.clone()).collect::<Vec<_>>()),
+        );
+        fields.insert("cells".into(), plan.cells_json());
+        fields.insert("runs".into(), json!(runs));
+        let state = if finished { COMPLETE } else { WRITING };
+        self.folder.write_manifest(&fields, state, &self.files)
     }
 
-    /// Writes one finished cell's rows.
-    pub fn write_cell(&self, r: &CellResult) -> Result<()> {
+    /// Writes one finished cell's parts; they count once the manifest records them.
+    pub fn write_cell(&mut self, r: &CellResult) -> Result<()> {
         let lead = leading(r.plan, r.cell);
         let seeds = r.plan.instances_per_cell();
         let mut trials = Vec::new();
@@ -309,59 +313,51 @@ impl Store {
                 row
             })
             .collect();
-        write_atomic(
-            &cell_file(&self.dir, r.cell.index, "trials"),
-            &csv_text(&trials)?,
-        )?;
-        write_atomic(
-            &cell_file(&self.dir, r.cell.index, "cells"),
-            &csv_text(&cells)?,
-        )
+        let [cells_name, trials_name] = part_names(r.cell.index);
+        let entry = self.folder.write_file(&trials_name, &csv_text(&trials)?)?;
+        self.files.insert(trials_name, entry);
+        let entry = self.folder.write_file(&cells_name, &csv_text(&cells)?)?;
+        self.files.insert(cells_name, entry);
+        Ok(())
     }
 
-    /// Writes `cells.csv` and `trials.csv` of the finished ones among `cells`; returns the
-    /// printed table.
-    pub fn assemble(&self, plan: &Plan, dir: &Path, cells: &[usize]) -> Result<String> {
-        let done = self.finished_cells()?;
-        let sources: Vec<(PathBuf, usize)> = cells
+    /// Writes `cells.csv` and `trials.csv` of `cells`, every one of which must be done, and
+    /// records them; returns the printed table.
+    pub fn assemble(&mut self, plan: &Plan, cells: &[usize]) -> Result<String> {
+        let dir = self.folder.dir().to_path_buf();
+        let sources: Vec<(&Path, &Files, usize)> =
+            cells.iter().map(|&c| (dir.as_path(), &self.files, c)).collect();
+        let axes: Vec<String> = plan.axes.iter().map(|a| a.key.clone()).collect();
+        let (cells_csv, trials_csv, table) = assemble(&sources, &axes)?;
+        let entry = self.folder.write_file("trials.csv", &trials_csv)?;
+        self.files.insert("trials.csv".into(), entry);
+        let entry = self.folder.write_file("cells.csv", &cells_csv)?;
+        self.files.insert("cells.csv".into(), entry);
+        Ok(table)
+    }
+
+    /// The table of the finished ones among `cells`, for a sweep that stopped before the end;
+    /// nothing is written.
+    pub fn partial_table(&self, plan: &Plan, cells: &[usize]) -> Result<String> {
+        let done = self.finished_cells();
+        let dir = self.folder.dir();
+        let sources: Vec<(&Path, &Files, usize)> = cells
             .iter()
             .filter(|c| done.binary_search(c).is_ok())
-            .map(|&c| (dir.to_path_buf(), c))
+            .map(|&c| (dir, &self.files, c))
             .collect();
         let axes: Vec<String> = plan.axes.iter().map(|a| a.key.clone()).collect();
-        assemble(&sources, &axes, dir)
+        Ok(assemble(&sources, &axes)?.2)
     }
 }
 
-/// The engine's name, version and (when it was built from a git checkout) commit.
-pub fn engine_json() -> Value {
-    let commit = env!("AMNAV_GIT_COMMIT");
-    json!({
-        "name": "amnav",
-        "version": env!("CARGO_PKG_VERSION"),
-        "git_commit": if commit.is_empty() { Value::Null } else { json!(commit) },
-    })
-}
-
-fn write_json(path: &Path, doc: &Value) -> Result<()> {
-    let mut text = serde_json::to_string_pretty(doc).map_err(|e| Error::Write {
-        path: path.to_path_buf(),
-        source: std::io::Error::other(e),
-    })?;
-    text.push('\n');
-    write_atomic(path, text.as_bytes())
-}
-
-fn read_text(path: &Path) -> Result<String> {
-    std::fs::read_to_string(path).map_err(|source| Error::Read {
-        path: path.to_path_buf(),
-        source,
-    })
-}
-
-/// Concatenates the cell files of `sources` (folder, cell), in that order, under their headers
-/// into `out/cells.csv` and `out/trials.csv`; returns the printed table of the cells.
-fn assemble(sources: &[(PathBuf, usize)], axes: &[String], out: &Path) -> Result<String> {
+/// Concatenates the parts of `sources` (folder, its files, cell), in that order, under their
+/// headers; each part must still match its hash. Returns `cells.csv`, `trials.csv` and the
+/// printed table of the cells.
+fn assemble(
+    sources: &[(&Path, &Files, usize)],
+    axes: &[String],
+) -> Result<(Vec<u8>, Vec<u8>, String)> {
     let lead = leading_columns(axes);
     let header = |rest: &[&str]| {
         let mut cols = lead.clone();
@@ -371,13 +367,24 @@ fn assemble(sources: &[(PathBuf, usize)], axes: &[String], out: &Path) -> Result
     let cells_header = header(&SUMMARY_COLUMNS);
     let mut cells = csv_text(std::slice::from_ref(&cells_header))?;
     let mut trials = csv_text(&[header(&RECORD_COLUMNS)])?;
-    for (dir, cell) in sources {
-        cells.extend(read_text(&cell_file(dir, *cell, "cells"))?.into_bytes());
-        trials.extend(read_text(&cell_file(dir, *cell, "trials"))?.into_bytes());
+    for (dir, files, cell) in sources {
+        let [cells_name, trials_name] = part_names(*cell);
+        for (name, into) in [(cells_name, &mut cells), (trials_name, &mut trials)] {
+            let bytes = files
+                .get(&name)
+                .ok_or_else(|| "is not in the manifest".to_string())
+                .and_then(|entry| entry.check(&dir.join(&name)))
+                .map_err(|why| {
+                    sweep_err(
+                        &dir.join(&name),
+                        format!("{why}; rerun the sweep to recompute cell {cell}"),
+                    )
+                })?;
+            into.extend(bytes);
+        }
     }
-    write_atomic(&out.join("trials.csv"), &trials)?;
-    write_atomic(&out.join("cells.csv"), &cells)?;
-    table(&cells, &cells_header, lead.len())
+    let table = table(&cells, &cells_header, lead.len())?;
+    Ok((cells, trials, table))
 }
 
 /// The cells best first, by last-trial success and then by median decisions.
@@ -473,55 +480,64 @@ fn table(cells_csv: &[u8], header: &[String], lead: usize) -> Result<String> {
 }
 
 /// See [`super::merge`].
-pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<String> {
+pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<String> {
     if dirs.is_empty() {
         return Err(Error::Flag {
             flag: "amnav merge".into(),
             reason: "give the shard folders to merge".into(),
         });
     }
-    let mut first: Option<(PathBuf, Value)> = None;
-    let mut owner: BTreeMap<usize, PathBuf> = BTreeMap::new();
-    let mut shards = Vec::new();
-    for dir in dirs {
-        let manifest = read_manifest(dir)?
-            .ok_or_else(|| sweep_err(dir, "has no manifest.json: not a sweep folder".into()))?;
-        match &first {
-            None => first = Some((dir.clone(), manifest.clone())),
-            Some((first_dir, m)) => {
-                if m.get("definition") != manifest.get("definition") {
-                    return Err(sweep_err(
-                        dir,
-                        format!(
-                            "is a shard of another sweep than {} ({})",
-                            first_dir.display(),
-                            first_difference(
-                                manifest.get("definition").unwrap_or(&Value::Null),
-                                m.get("definition").unwrap_or(&Value::Null)
-                            )
-                        ),
-                    ));
-                }
-            }
+    // Each shard is locked while it is read: a shard still running is waited for.
+    let mut shards: Vec<(PathBuf, Folder, Manifest)> = Vec::new();
+    let mut owner: BTreeMap<usize, usize> = BTreeMap::new();
+    for (i, dir) in dirs.iter().enumerate() {
+        let same = |d: &PathBuf| match (std::fs::canonicalize(d), std::fs::canonicalize(dir)) {
+            (Ok(a), Ok(b)) => a == b,
+            _ => d == dir,
+        };
+        if let Some(twice) = dirs[..i].iter().find(|d| same(d)) {
+            return Err(sweep_err(
+                dir,
+                format!(
+                    "is given twice (as {} too): the shards overlap",
+                    twice.display()
+                ),
+            ));
         }
-        for cell in finished_in(dir)? {
-            if let Some(other) = owner.insert(cell, dir.clone()) {
+        let folder = Folder::reopen(dir, &[Kind::Sweep])?;
+        let manifest = folder.previous.clone().ok_or_else(|| {
+            sweep_err(dir, "has no manifest.json: not a sweep folder".into())
+        })?;
+        if let Some((first_dir, _, first)) = shards.first() {
+            let (here, there) = (manifest.get("definition"), first.get("definition"));
+            if here != there {
                 return Err(sweep_err(
                     dir,
                     format!(
-                        "cell {cell} is in {} too: the shards overlap",
-                        other.display()
+                        "is a shard of another sweep than {} ({})",
+                        first_dir.display(),
+                        first_difference(
+                            here.unwrap_or(&Value::Null),
+                            there.unwrap_or(&Value::Null)
+                        )
                     ),
                 ));
             }
         }
-        shards.push(json!({
-            "folder": dir.display().to_string(),
-            "shard": manifest.get("shard").cloned().unwrap_or(Value::Null),
-            "runs": manifest.get("runs").cloned().unwrap_or(Value::Null),
-        }));
+        for cell in cells_in(&manifest.files) {
+            if let Some(other) = owner.insert(cell, shards.len()) {
+                return Err(sweep_err(
+                    dir,
+                    format!(
+                        "cell {cell} is in {} too: the shards overlap",
+                        shards[other].0.display()
+                    ),
+                ));
+            }
+        }
+        shards.push((dir.clone(), folder, manifest));
     }
-    let (_, manifest) = first.unwrap_or_default();
+    let manifest = shards[0].2.doc.clone();
     let count = manifest
         .get("cells")
         .and_then(Value::as_array)
@@ -548,17 +564,43 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<String> {
                 .collect()
         })
         .unwrap_or_default();
-    let sources: Vec<(PathBuf, usize)> = owner.into_iter().map(|(c, d)| (d, c)).collect();
-    let table = assemble(&sources, &axes, out)?;
-    let doc = json!({
-        "engine": engine_json(),
-        "definition": manifest.get("definition"),
-        "axes": axes,
-        "cells": manifest.get("cells"),
-        "shard": Value::Null,
-        "merged_from": shards,
-        "merged": now(),
-    });
-    write_json(&out.join("manifest.json"), &doc)?;
+    let definition = manifest.get("definition").cloned().unwrap_or_default();
+    let mut folder = Folder::claim(
+        out,
+        &Claim {
+            kind: Kind::Merge,
+            identity: vec![("definition", definition)],
+            force,
+            allowed: dirs,
+        },
+    )?;
+    let sources: Vec<(&Path, &Files, usize)> = owner
+        .iter()
+        .map(|(&c, &s)| (shards[s].0.as_path(), &shards[s].2.files, c))
+        .collect();
+    let (cells_csv, trials_csv, table) = assemble(&sources, &axes)?;
+    let staging = folder.stage()?;
+    crate::folder::write_atomic(&staging.join("trials.csv"), &trials_csv)?;
+    crate::folder::write_atomic(&staging.join("cells.csv"), &cells_csv)?;
+    let mut fields = Map::new();
+    fields.insert("axes".into(), json!(axes));
+    fields.insert(
+        "cells".into(),
+        manifest.get("cells").cloned().unwrap_or_default(),
+    );
+    fields.insert("shard".into(), Value::Null);
+    fields.insert(
+        "merged_from".into(),
+        json!(shards
+            .iter()
+            .map(|(dir, _, m)| json!({
+                "folder": dir.display().to_string(),
+                "shard": m.get("shard").cloned().unwrap_or(Value::Null),
+                "runs": m.get("runs").cloned().unwrap_or(Value::Null),
+            }))
+            .collect::<Vec<_>>()),
+    );
+    fields.insert("merged".into(), json!(now()));
+    folder.commit(&fields, false)?;
     Ok(table)
 }

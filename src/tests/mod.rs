@@ -33,6 +33,7 @@ impl Setup {
             keep_states: self.keep_states,
             heat: self.heat.map(|(heat, contact)| HeatGrids { heat, contact }),
             progress: None,
+            stop: None,
         }
     }
 

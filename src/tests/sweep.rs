@@ -153,6 +153,7 @@ fn options(out: &Path) -> Options {
         chunk: Some(5),
         stop_after: None,
         progress: false,
+        force: false,
     }
 }
 
@@ -223,16 +224,16 @@ fn merged_shards_write_the_bytes_of_an_unsharded_run() {
     }
     assert_eq!(dirs[1], sharded.join("shard-1-of-3"));
     let merged = tmp.path().join("merged");
-    merge(&dirs, &merged).unwrap();
+    merge(&dirs, &merged, false).unwrap();
     assert_eq!(outputs(&whole), outputs(&merged));
 
     // Missing and overlapping shards are refused.
-    let e = merge(&dirs[..2], &merged).unwrap_err().to_string();
+    let e = merge(&dirs[..2], &merged, false).unwrap_err().to_string();
     assert!(
         e.contains("2 of 6 cells are in none of the shards (cells 2, 5)"),
         "{e}"
     );
-    let e = merge(&[dirs[0].clone(), dirs[0].clone()], &merged)
+    let e = merge(&[dirs[0].clone(), dirs[0].clone()], &merged, false)
         .unwrap_err()
         .to_string();
     assert!(e.contains("the shards overlap"), "{e}");
@@ -247,7 +248,7 @@ fn merged_shards_write_the_bytes_of_an_unsharded_run() {
         },
     )
     .unwrap();
-    let e = merge(&[dirs[0].clone(), dirs[1].clone(), r.dir], &merged)
+    let e = merge(&[dirs[0].clone(), dirs[1].clone(), r.dir], &merged, false)
         .unwrap_err()
         .to_string();
     assert!(e.contains("is a shard of another sweep"), "{e}");
@@ -270,11 +271,28 @@ fn a_changed_definition_is_refused() {
     let e = run(&Plan::new(&changed).unwrap(), &options(&out))
         .unwrap_err()
         .to_string();
-    assert!(e.contains("holds a sweep of another definition"), "{e}");
+    assert!(
+        e.contains("holds an amnav sweep of another definition"),
+        "{e}"
+    );
     assert!(e.contains("`set`"), "{e}");
+    assert!(e.contains("--force to replace it"), "{e}");
     // The unchanged definition resumes.
     let r = run(&Plan::new(&small()).unwrap(), &options(&out)).unwrap();
     assert_eq!((r.skipped, r.finished), (1, true));
+    // --force replaces the folder: nothing of the old sweep is kept.
+    let r = run(
+        &Plan::new(&changed).unwrap(),
+        &Options {
+            force: true,
+            ..options(&out)
+        },
+    )
+    .unwrap();
+    assert_eq!((r.skipped, r.finished), (0, true));
+    let fresh = tmp.path().join("fresh");
+    run(&Plan::new(&changed).unwrap(), &options(&fresh)).unwrap();
+    assert_eq!(outputs(&out), outputs(&fresh));
 }
 
 #[test]

@@ -1,0 +1,53 @@
+//! What the commands print to stdout goes through [`write`]: a closed pipe (`amnav run ... |
+//! head -1`) ends the printing quietly, and the command still writes its files and exits as it
+//! would, as ripgrep does; any other error (`> /dev/full`) is kept, and [`finish`] turns it into
+//! one line and exit code 2 once the command is done.
+
+use std::io::Write;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Mutex;
+
+/// Set once stdout refuses a write: nothing more is printed.
+static CLOSED: AtomicBool = AtomicBool::new(false);
+/// The first error other than a closed pipe.
+static FAILED: Mutex<Option<String>> = Mutex::new(None);
+
+/// Prints `text` to stdout, keeping any error for [`finish`].
+pub fn write(text: &str) {
+    if CLOSED.load(Ordering::Relaxed) {
+        return;
+    }
+    let mut out = std::io::stdout().lock();
+    if let Err(e) = out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        CLOSED.store(true, Ordering::Relaxed);
+        if e.kind() != std::io::ErrorKind::BrokenPipe {
+            if let Ok(mut failed) = FAILED.lock() {
+                failed.get_or_insert(e.to_string());
+            }
+        }
+    }
+}
+
+/// The error stdout gave, other than a closed pipe, if any.
+pub fn finish() -> Option<String> {
+    FAILED.lock().ok().and_then(|f| f.clone())
+}
+
+/// `print!` through [`write`].
+macro_rules! say {
+    ($($arg:tt)*) => {
+        $crate::stdout::write(&format!($($arg)*))
+    };
+}
+
+/// `println!` through [`write`].
+macro_rules! sayln {
+    () => {
+        $crate::stdout::write("\n")
+    };
+    ($($arg:tt)*) => {
+        $crate::stdout::write(&format!("{}\n", format!($($arg)*)))
+    };
+}
+
+pub(crate) use {say, sayln};
