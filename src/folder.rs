@@ -261,7 +261,13 @@ pub fn first_difference(here: &Value, there: &Value) -> String {
                 _ => format!("`{path}` is {there} there, {here} here"),
             });
         };
-        let join = |k: &str| if path.is_empty() { k.to_string() } else { format!("{path}.{k}") };
+        let join = |k: &str| {
+            if path.is_empty() {
+                k.to_string()
+            } else {
+                format!("{path}.{k}")
+            }
+        };
         for (k, va) in a {
             match b.get(k) {
                 Some(vb) => {
@@ -335,8 +341,7 @@ fn clean_staged(dir: &Path) -> Result<()> {
             match entry.file_type() {
                 Ok(t) if t.is_dir() && depth < 2 => folders.push((path, depth + 1)),
                 Ok(t) if t.is_file() && is_temporary(&name) => {
-                    std::fs::remove_file(&path)
-                        .map_err(|source| Error::Write { path, source })?;
+                    std::fs::remove_file(&path).map_err(|source| Error::Write { path, source })?;
                 }
                 _ => {}
             }
@@ -429,6 +434,7 @@ impl Folder {
         let created = !dir.exists();
         std::fs::create_dir_all(dir)
             .map_err(|e| folder_err(dir, format!("cannot create the folder: {e}")))?;
+        let had_lock = dir.join(LOCK).exists();
         let lock = lock(dir)?;
         clean_staged(dir)?;
         let kind = claim.kind.name();
@@ -436,6 +442,10 @@ impl Folder {
             None => {
                 let foreign = foreign_entries(dir, claim.allowed)?;
                 if let Some(first) = foreign.first() {
+                    // The user's folder is left as it was: without the lock file.
+                    if !had_lock {
+                        let _ = std::fs::remove_file(dir.join(LOCK));
+                    }
                     return Err(folder_err(
                         dir,
                         format!(
@@ -566,12 +576,11 @@ impl Folder {
         );
         self.written = true;
         let path = self.dir.join(MANIFEST);
-        let mut text = serde_json::to_string_pretty(&Value::Object(doc)).map_err(|e| {
-            Error::Write {
+        let mut text =
+            serde_json::to_string_pretty(&Value::Object(doc)).map_err(|e| Error::Write {
                 path: path.clone(),
                 source: std::io::Error::other(e),
-            }
-        })?;
+            })?;
         text.push('\n');
         write_atomic(&path, text.as_bytes())
     }

@@ -33,7 +33,6 @@
 #![warn(missing_docs)]
 
 mod backend;
-mod folder;
 mod batch;
 mod bench;
 pub mod cli;
@@ -41,6 +40,7 @@ mod cpu;
 mod curriculum;
 mod error;
 mod fixed;
+mod folder;
 mod gpu;
 mod layout;
 mod model;
@@ -49,8 +49,8 @@ mod progress;
 mod render;
 mod report;
 mod rng;
-mod stdout;
 mod run_folder;
+mod stdout;
 mod sweep;
 #[cfg(test)]
 mod tests;

@@ -5,8 +5,8 @@
 
 use crate::batch::{Batch, ContactSpec, EngineInfo, HeatGrids, HeatSpec, Outcome};
 use crate::error::{Error, Result};
-use crate::model::params::{param, Params, PARAMS};
 use crate::folder::write_atomic;
+use crate::model::params::{param, Params, PARAMS};
 use crate::report::{trace_csv, trials_csv, Improvement, Summary, TrialSummary};
 use serde::{Deserialize, Deserializer, Serialize};
 use std::path::Path;

@@ -120,8 +120,7 @@ fn run_writes_its_outputs() {
     assert!(leftovers.is_empty(), "no temporary files remain");
     // The manifest vouches for every file, and says the folder is complete.
     let manifest: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap())
-            .unwrap();
+        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
     assert_eq!(manifest["kind"], "run");
     assert_eq!(manifest["state"], "complete");
     let files = manifest["files"].as_object().unwrap();

@@ -2,6 +2,7 @@
 //! API of the library. The engine's internals are tested in `src/tests/`.
 
 mod cli;
+mod folders;
 mod paper;
 mod render;
 mod world_files;

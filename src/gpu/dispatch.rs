@@ -4,9 +4,9 @@
 
 use super::buffers::Chunk;
 use super::{budget, Gpu, Pipelines};
+use crate::batch::RunOptions;
 use crate::error::Result;
 use crate::layout::Status;
-use crate::batch::RunOptions;
 use crate::progress::Progress;
 use bytemuck::Zeroable;
 

@@ -5,8 +5,8 @@
 
 use super::{TraceRow, TrialRow};
 use crate::error::{Error, Result};
-use crate::model::world::{Shape, World};
 use crate::folder::write_atomic;
+use crate::model::world::{Shape, World};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;

@@ -8,8 +8,8 @@ use super::cells::viridis;
 use super::figures::{encode_rgb, outline};
 use crate::batch::HeatSpec;
 use crate::error::{Error, Result};
-use crate::model::world::World;
 use crate::folder::write_atomic;
+use crate::model::world::World;
 use plotters::prelude::*;
 use std::path::Path;
 

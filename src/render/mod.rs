@@ -564,7 +564,11 @@ pub fn render_run(from: &Path, to: &Path, long: u32, damaged: &Damaged) -> Resul
     }
     let mut not_drawn = run.not_drawn;
     if run.heat.is_some() && run.heat_long != long {
-        let files = if run.contact.is_some() { "heatmap.png and contact.png" } else { "heatmap.png" };
+        let files = if run.contact.is_some() {
+            "heatmap.png and contact.png"
+        } else {
+            "heatmap.png"
+        };
         eprintln!(
             "amnav render: {files} keep the run's {} pixels, the grid their counts were taken on; rerun with --image-size {long} to change it",
             run.heat_long

@@ -113,22 +113,59 @@ impl Definition {
             }
             None => (SweepFile::default(), String::new()),
         };
+        // A sweep file's world paths are relative to the sweep file.
+        let beside = |w: String| match file.and_then(Path::parent) {
+            Some(folder) if !Path::new(&w).is_absolute() && embedded(&w).is_none() => {
+                folder.join(&w).display().to_string()
+            }
+            _ => w,
+        };
         let worlds = if !flags.worlds.is_empty() {
             flags.worlds.clone()
         } else {
             match spec.world {
-                Some(OneOrMany::One(w)) => vec![w],
-                Some(OneOrMany::Many(w)) => w,
+                Some(OneOrMany::One(w)) => vec![beside(w)],
+                Some(OneOrMany::Many(w)) => w.into_iter().map(beside).collect(),
                 None => Vec::new(),
             }
         };
+        for (i, w) in worlds.iter().enumerate() {
+            if worlds[..i].contains(w) {
+                return Err(Error::Sweep {
+                    place: if flags.worlds.is_empty() {
+                        place.clone()
+                    } else {
+                        "--world".into()
+                    },
+                    reason: format!(
+                        "the world {w} is given twice: its cells could not be told apart"
+                    ),
+                });
+            }
+        }
         // The file's axes, then the flags': a flag's axis replaces the file's of the same key.
         let mut axes: Vec<Axis> = Vec::new();
         for (i, text) in spec.grid.iter().enumerate() {
-            axes.push(parse_axis(text, &format!("{place}: grid[{i}]"))?);
+            let mut axis = parse_axis(text, &format!("{place}: grid[{i}]"))?;
+            if axis.key == "world" {
+                axis.values = axis.values.into_iter().map(beside).collect();
+            }
+            axes.push(axis);
         }
-        for text in &flags.grid {
+        for (i, text) in flags.grid.iter().enumerate() {
             let axis = parse_axis(text, "--grid")?;
+            if flags.grid[..i]
+                .iter()
+                .any(|t| t.split_once('=').map(|(k, _)| k.trim()) == Some(axis.key.as_str()))
+            {
+                return Err(Error::Flag {
+                    flag: "--grid".into(),
+                    reason: format!(
+                        "`{}` is swept twice: give it once, with all its values",
+                        axis.key
+                    ),
+                });
+            }
             match axes.iter_mut().find(|a| a.key == axis.key) {
                 Some(a) => *a = axis,
                 None => axes.push(axis),
@@ -376,6 +413,20 @@ impl Plan {
                 params,
             });
         }
+        for (i, (a, _, label)) in drawn.iter().enumerate() {
+            if let Some((b, _, _)) = drawn[..i]
+                .iter()
+                .find(|(b, _, l)| l == label && b.0 != a.0 && b.1 == a.1)
+            {
+                return Err(Error::Sweep {
+                    place: "--world".into(),
+                    reason: format!(
+                        "{} and {} are both named {label}: their cells could not be told apart",
+                        world_names[b.0], world_names[a.0]
+                    ),
+                });
+            }
+        }
         for c in &cells {
             for w in c.worlds.clone() {
                 worlds[w].check_start(c.params.radius)?;
@@ -450,7 +501,6 @@ fn describe(axes: &[Axis], values: &[String]) -> String {
         .collect::<Vec<_>>()
         .join(", ")
 }
-
 
 /// `I/N`: this run does the cells whose index is I modulo N.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -540,7 +590,8 @@ pub struct Report {
 static STOP: std::sync::OnceLock<Arc<AtomicBool>> = std::sync::OnceLock::new();
 
 fn stop_flag() -> Arc<AtomicBool> {
-    STOP.get_or_init(|| Arc::new(AtomicBool::new(false))).clone()
+    STOP.get_or_init(|| Arc::new(AtomicBool::new(false)))
+        .clone()
 }
 
 /// Makes Ctrl-C stop a sweep within its current part instead of killing it.

@@ -96,7 +96,12 @@ fn part_names(cell: usize) -> [String; 2] {
 fn cells_in(files: &Files) -> Vec<usize> {
     let mut cells: Vec<usize> = files
         .keys()
-        .filter_map(|n| n.strip_prefix("cells/")?.strip_suffix(".cells.csv")?.parse().ok())
+        .filter_map(|n| {
+            n.strip_prefix("cells/")?
+                .strip_suffix(".cells.csv")?
+                .parse()
+                .ok()
+        })
         .filter(|&c| part_names(c).iter().all(|n| files.contains_key(n)))
         .collect();
     cells.sort_unstable();
@@ -325,8 +330,10 @@ impl Store {
     /// records them; returns the printed table.
     pub fn assemble(&mut self, plan: &Plan, cells: &[usize]) -> Result<String> {
         let dir = self.folder.dir().to_path_buf();
-        let sources: Vec<(&Path, &Files, usize)> =
-            cells.iter().map(|&c| (dir.as_path(), &self.files, c)).collect();
+        let sources: Vec<(&Path, &Files, usize)> = cells
+            .iter()
+            .map(|&c| (dir.as_path(), &self.files, c))
+            .collect();
         let axes: Vec<String> = plan.axes.iter().map(|a| a.key.clone()).collect();
         let (cells_csv, trials_csv, table) = assemble(&sources, &axes)?;
         let entry = self.folder.write_file("trials.csv", &trials_csv)?;
@@ -487,6 +494,22 @@ pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<String> {
             reason: "give the shard folders to merge".into(),
         });
     }
+    // The output folder is claimed first, as the first shard's definition's merge: a shard
+    // given as the output is refused before any shard is locked.
+    let first = Manifest::read(&dirs[0])?
+        .ok_or_else(|| sweep_err(&dirs[0], "has no manifest.json: not a sweep folder".into()))?;
+    let mut folder = Folder::claim(
+        out,
+        &Claim {
+            kind: Kind::Merge,
+            identity: vec![(
+                "definition",
+                first.get("definition").cloned().unwrap_or_default(),
+            )],
+            force,
+            allowed: dirs,
+        },
+    )?;
     // Each shard is locked while it is read: a shard still running is waited for.
     let mut shards: Vec<(PathBuf, Folder, Manifest)> = Vec::new();
     let mut owner: BTreeMap<usize, usize> = BTreeMap::new();
@@ -505,9 +528,10 @@ pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<String> {
             ));
         }
         let folder = Folder::reopen(dir, &[Kind::Sweep])?;
-        let manifest = folder.previous.clone().ok_or_else(|| {
-            sweep_err(dir, "has no manifest.json: not a sweep folder".into())
-        })?;
+        let manifest = folder
+            .previous
+            .clone()
+            .ok_or_else(|| sweep_err(dir, "has no manifest.json: not a sweep folder".into()))?;
         if let Some((first_dir, _, first)) = shards.first() {
             let (here, there) = (manifest.get("definition"), first.get("definition"));
             if here != there {
@@ -564,16 +588,6 @@ pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<String> {
                 .collect()
         })
         .unwrap_or_default();
-    let definition = manifest.get("definition").cloned().unwrap_or_default();
-    let mut folder = Folder::claim(
-        out,
-        &Claim {
-            kind: Kind::Merge,
-            identity: vec![("definition", definition)],
-            force,
-            allowed: dirs,
-        },
-    )?;
     let sources: Vec<(&Path, &Files, usize)> = owner
         .iter()
         .map(|(&c, &s)| (shards[s].0.as_path(), &shards[s].2.files, c))
