@@ -914,11 +914,9 @@ fn sweep_command(args: &SweepArgs) -> Result<ExitCode> {
         report.decisions as f64 / report.seconds.max(1e-9) / 1e6,
         report.dir.display()
     );
-    if args.render {
-        if report.finished {
-            let rendered = crate::render::render_folder(&report.dir, args.image_size)?;
-            sayln!("drew {} pictures", rendered.written.len());
-        }
+    if args.render && report.finished {
+        let rendered = crate::render::render_folder(&report.dir, args.image_size)?;
+        sayln!("drew {} pictures", rendered.written.len());
     }
     if report.finished {
         Ok(ExitCode::SUCCESS)

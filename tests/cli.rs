@@ -535,3 +535,144 @@ fn the_readme_lists_every_parameter_as_the_table_declares_it() {
         "README.md's parameter table differs from the declarations in src/model/params.rs; it should read:\n{table}"
     );
 }
+
+/// Refused with one line and exit code 2, leaving nothing behind; `args` as given.
+fn assert_refused_as_is(args: &[&str], words: &str) {
+    let tmp = tempfile::tempdir().unwrap();
+    let o = amnav(args, tmp.path());
+    assert_eq!(o.status.code(), Some(2), "{args:?}");
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(stderr.trim_end().lines().count(), 1, "one line: {stderr}");
+    assert!(stderr.contains(words), "`{stderr}` should say `{words}`");
+    assert_eq!(
+        std::fs::read_dir(tmp.path()).unwrap().count(),
+        0,
+        "{args:?} left files"
+    );
+}
+
+#[test]
+fn the_inputs_the_probe_found_are_refused() {
+    let empty = world("empty");
+    for radius in ["nan", "-1", "0", "inf"] {
+        assert_refused_as_is(
+            &["world", "check", &empty, &format!("--radius={radius}")],
+            "--radius",
+        );
+    }
+    assert_refused_as_is(
+        &["bench", "--instances", "0"],
+        "--instances: must be at least 1",
+    );
+    assert_refused_as_is(
+        &["run", "--world", &empty, "--threads", "100000"],
+        "--threads: 100000 is more than",
+    );
+    assert_refused(
+        &[
+            "run", "--world", &empty, "--seeds", "50000000", "--trials", "100",
+        ],
+        "a batch of 50000000 instances x 100 trials needs about",
+    );
+    assert_refused_as_is(
+        &["run", "--bogus"],
+        "unexpected argument '--bogus' found (see amnav --help)",
+    );
+    assert_refused(
+        &[
+            "sweep",
+            "--world",
+            "sparse6",
+            "--grid",
+            "eta=0.1,0.2",
+            "--grid",
+            "eta=0.3",
+        ],
+        "--grid: `eta` is swept twice",
+    );
+    assert_refused(
+        &["sweep", "--world", "sparse6", "--world", "sparse6"],
+        "the world sparse6 is given twice",
+    );
+    assert_refused(
+        &["sweep", "--world", "sparse6", "--world", &world("sparse6")],
+        "are both named sparse6",
+    );
+}
+
+#[test]
+fn a_sweep_files_worlds_are_found_beside_it() {
+    let tmp = tempfile::tempdir().unwrap();
+    let folder = tmp.path().join("data");
+    std::fs::create_dir(&folder).unwrap();
+    std::fs::copy(world("sparse6"), folder.join("mine.toml")).unwrap();
+    std::fs::write(
+        folder.join("s.toml"),
+        "world = \"mine.toml\"\nseeds = 2\ntrials = 1\ngrid = [\"eta=0.1,0.2\"]\nset = [\"max_decisions=200\"]\n",
+    )
+    .unwrap();
+    // Run from another folder, as a pod mounting the data volume would.
+    let o = amnav(
+        &[
+            "sweep",
+            folder.join("s.toml").to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--out",
+            folder.join("out").to_str().unwrap(),
+        ],
+        tmp.path(),
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let cells = std::fs::read_to_string(folder.join("out/cells.csv")).unwrap();
+    assert!(
+        cells.lines().nth(1).unwrap().contains(",sparse6,"),
+        "{cells}"
+    );
+}
+
+#[test]
+fn ctrl_c_stops_a_sweep_within_its_part() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("s");
+    // One part of 20,000 instances: many seconds of work.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_amnav"))
+        .args([
+            "sweep",
+            "--world",
+            "dense12",
+            "--seeds",
+            "20000",
+            "--trials",
+            "3",
+            "--backend",
+            "cpu",
+            "--out",
+        ])
+        .arg(&out)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut lines = std::io::BufRead::lines(std::io::BufReader::new(child.stderr.take().unwrap()));
+    let first = lines.next().unwrap().unwrap();
+    assert!(first.contains("started"), "{first}");
+    let sent = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(sent.success());
+    let rest: Vec<String> = lines.map(Result::unwrap).collect();
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(130), "{rest:?}");
+    assert!(
+        rest.iter()
+            .any(|l| l.contains("stopped before every cell was done")),
+        "{rest:?}"
+    );
+    assert!(!out.join("cells.csv").exists());
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+    assert_eq!(manifest["state"], "writing");
+    assert_eq!(manifest["runs"][0]["finished"], false);
+}

@@ -22,50 +22,53 @@ fn text(bytes: &[u8]) -> String {
     String::from_utf8_lossy(bytes).into_owned()
 }
 
+/// `head`, on the CPU path, into `out`.
+fn on_cpu(head: &[&str], out: &Path) -> Vec<String> {
+    let mut args: Vec<String> = head.iter().map(|s| s.to_string()).collect();
+    args.extend(["--backend", "cpu", "--out"].map(String::from));
+    args.push(out.display().to_string());
+    args
+}
+
 fn run_args(out: &Path, seeds: &str) -> Vec<String> {
-    [
-        "run",
-        "--world",
-        &world("sparse6"),
-        "--seeds",
-        seeds,
-        "--trials",
-        "2",
-        "--trace",
-        "2",
-        "--set",
-        "max_decisions=600",
-        "--backend",
-        "cpu",
-        "--out",
-        out.to_str().unwrap(),
-    ]
-    .map(String::from)
-    .to_vec()
+    let world = world("sparse6");
+    on_cpu(
+        &[
+            "run",
+            "--world",
+            &world,
+            "--seeds",
+            seeds,
+            "--trials",
+            "2",
+            "--trace",
+            "2",
+            "--set",
+            "max_decisions=600",
+        ],
+        out,
+    )
 }
 
 fn sweep_args(out: &Path, ranges: &str) -> Vec<String> {
-    [
-        "sweep",
-        "--world",
-        "sparse6",
-        "--grid",
-        ranges,
-        "--seeds",
-        "3",
-        "--trials",
-        "2",
-        "--set",
-        "max_decisions=400",
-        "--chunk",
-        "3",
-        "--backend",
-        "cpu",
-        "--out",
-        out.to_str().unwrap(),
-    ]
-    .map(String::from)
-    .to_vec()
+    on_cpu(
+        &[
+            "sweep",
+            "--world",
+            "sparse6",
+            "--grid",
+            ranges,
+            "--seeds",
+            "3",
+            "--trials",
+            "2",
+            "--set",
+            "max_decisions=400",
+            "--chunk",
+            "3",
+        ],
+        out,
+    )
 }
 
 const RANGES: &str = "sensor_range=0.2,0.3,0.4";
@@ -251,47 +254,60 @@ fn a_folder_amnav_did_not_make_or_made_for_another_is_refused() {
     );
 }
 
+/// Runs the command `args` gives into a fresh folder per kill point, killed the 1st, 2nd, ...
+/// time it reaches each of `points` (up to its most, or until it no longer reaches it). After
+/// each kill the folder must not say it is complete and `amnav render` must refuse it, and
+/// `after_kill` checks it further; then the command reruns to the end and must write the
+/// reference's bytes of `names`, leaving nothing staged. Returns the points killed at.
+fn kill_at_every_write(
+    tmp: &Path,
+    args: impl Fn(&Path) -> Vec<String>,
+    points: &[(&str, usize)],
+    names: &[&str],
+    after_kill: impl Fn(&Path, &str),
+) -> Vec<String> {
+    let reference = tmp.join("reference");
+    ok(&args(&reference));
+    let expected = read(&reference, names);
+    let mut killed = Vec::new();
+    for &(point, most) in points {
+        for k in 1..=most {
+            let at = format!("{point}:{k}");
+            let out = tmp.join(format!("{point}-{k}"));
+            let Some(child) = hold(&args(&out), &at) else {
+                break;
+            };
+            kill(child);
+            assert!(!complete(&out), "{at}: the folder says it is complete");
+            let o = amnav(&["render", out.to_str().unwrap()]);
+            assert_eq!(o.status.code(), Some(2), "{at}: render draws it");
+            after_kill(&out, &at);
+            ok(&args(&out));
+            assert!(complete(&out), "{at}");
+            assert!(read(&out, names) == expected, "{at}: other bytes");
+            assert!(leftovers(&out).is_empty(), "{at}: {:?}", leftovers(&out));
+            killed.push(at);
+        }
+    }
+    killed
+}
+
 #[test]
 fn a_run_killed_at_any_write_leaves_no_folder_that_looks_complete() {
     let tmp = tempfile::tempdir().unwrap();
-    let reference = tmp.path().join("reference");
-    ok(&run_args(&reference, "5"));
     let names = [
         "trials.csv",
         "world.toml",
         "traces/instance_000000.csv",
         "traces/instance_000001.csv",
     ];
-    let expected = read(&reference, &names);
-    let mut points = Vec::new();
-    for (point, most) in [("rename", 12), ("move", 8)] {
-        for k in 1..=most {
-            let out = tmp.path().join(format!("{point}-{k}"));
-            let Some(child) = hold(&run_args(&out, "5"), &format!("{point}:{k}")) else {
-                break;
-            };
-            kill(child);
-            points.push(format!("{point}:{k}"));
-            assert!(
-                !complete(&out),
-                "{point}:{k}: the folder says it is complete"
-            );
-            let o = amnav(&["render", out.to_str().unwrap()]);
-            assert_eq!(
-                o.status.code(),
-                Some(2),
-                "{point}:{k}: render draws an incomplete run"
-            );
-            ok(&run_args(&out, "5"));
-            assert!(complete(&out), "{point}:{k}");
-            assert!(read(&out, &names) == expected, "{point}:{k}: other bytes");
-            assert!(
-                leftovers(&out).is_empty(),
-                "{point}:{k}: {:?}",
-                leftovers(&out)
-            );
-        }
-    }
+    let points = kill_at_every_write(
+        tmp.path(),
+        |out| run_args(out, "5"),
+        &[("rename", 12), ("move", 8)],
+        &names,
+        |_, _| {},
+    );
     // Five files and two manifests are renamed into place; five files move in.
     assert_eq!(points.len(), 7 + 5, "{points:?}");
 }
@@ -300,38 +316,19 @@ fn a_run_killed_at_any_write_leaves_no_folder_that_looks_complete() {
 fn a_sweep_killed_at_any_write_resumes_to_the_bytes_of_an_uninterrupted_one() {
     let tmp = tempfile::tempdir().unwrap();
     let reference = tmp.path().join("reference");
-    ok(&sweep_args(&reference, RANGES));
-    let outputs = ["cells.csv", "trials.csv"];
-    let expected = read(&reference, &outputs);
-    let mut points = Vec::new();
-    for (point, most) in [("rename", 20), ("part", 5)] {
-        for k in 1..=most {
-            let out = tmp.path().join(format!("{point}-{k}"));
-            let Some(child) = hold(&sweep_args(&out, RANGES), &format!("{point}:{k}")) else {
-                break;
-            };
-            kill(child);
-            points.push(format!("{point}:{k}"));
-            assert!(
-                !complete(&out),
-                "{point}:{k}: the folder says it is complete"
-            );
+    let points = kill_at_every_write(
+        tmp.path(),
+        |out| sweep_args(out, RANGES),
+        &[("rename", 20), ("part", 5)],
+        &["cells.csv", "trials.csv"],
+        |out, at| {
             // A cells.csv is written only once every cell is done: it is never partial.
             if let Ok(cells) = std::fs::read(out.join("cells.csv")) {
-                assert!(cells == expected[0], "{point}:{k}: a partial cells.csv");
+                let whole = std::fs::read(reference.join("cells.csv")).unwrap();
+                assert!(cells == whole, "{at}: a partial cells.csv");
             }
-            let o = amnav(&["render", out.to_str().unwrap()]);
-            assert_eq!(o.status.code(), Some(2), "{point}:{k}");
-            ok(&sweep_args(&out, RANGES));
-            assert!(read(&out, &outputs) == expected, "{point}:{k}: other bytes");
-            assert!(complete(&out), "{point}:{k}");
-            assert!(
-                leftovers(&out).is_empty(),
-                "{point}:{k}: {:?}",
-                leftovers(&out)
-            );
-        }
-    }
+        },
+    );
     // The first manifest, three per part (two parts and the manifest), and trials.csv,
     // cells.csv and the last manifest; a hold after each of the three parts.
     assert_eq!(points.len(), 1 + 3 * 3 + 3 + 3, "{points:?}");

@@ -280,3 +280,136 @@ fn the_shipped_worlds_are_valid() {
         .count();
     assert!(polygons >= 2, "rooms has at least two convex polygons");
 }
+
+#[test]
+fn a_point_is_exactly_two_numbers() {
+    assert_refused(
+        &format!("{HEAD}[[polygons]]\npoints = [[3.0, 3.0], [4.0, 3.0, 1.0], [4.0, 4.0]]\n"),
+        4,
+        "point 2 of the polygon has 3 numbers; a point is [x, y]",
+    );
+    assert_refused(
+        &format!("{HEAD}[[polygons]]\npoints = [[3.0, 3.0, \"junk\", {{a = 1}}], [4.0, 3.0], [4.0, 4.0]]\n"),
+        5,
+        "invalid type: string \"junk\", expected f64",
+    );
+    assert_refused(
+        &format!("{HEAD}[[polygons]]\npoints = [[3.0], [4.0, 3.0], [4.0, 4.0]]\n"),
+        4,
+        "point 1 of the polygon has 1 numbers",
+    );
+}
+
+#[test]
+fn a_polygon_over_the_vertex_limit_says_so_before_convexity() {
+    // 10,000 vertices on a circle: convex, but over the limit of 16.
+    let points: Vec<String> = (0..10_000)
+        .map(|k| {
+            let t = k as f64 / 10_000.0 * std::f64::consts::TAU;
+            format!("[{:.6}, {:.6}]", 5.0 + 2.0 * t.cos(), 5.0 + 2.0 * t.sin())
+        })
+        .collect();
+    assert_refused(
+        &format!("{HEAD}[[polygons]]\npoints = [{}]\n", points.join(", ")),
+        4,
+        "a polygon may have at most 16 vertices, this one gives 10000",
+    );
+    // 20 distinct vertices, not collinear: over the limit once the repeats are dropped.
+    let points: Vec<String> = (0..20)
+        .map(|k| {
+            let t = k as f64 / 20.0 * std::f64::consts::TAU;
+            format!("[{:.6}, {:.6}]", 5.0 + 2.0 * t.cos(), 5.0 + 2.0 * t.sin())
+        })
+        .collect();
+    assert_refused(
+        &format!("{HEAD}[[polygons]]\npoints = [{}]\n", points.join(", ")),
+        4,
+        "a polygon may have at most 16 vertices, this one has 20",
+    );
+}
+
+#[test]
+fn dotted_keys_are_toml_and_are_accepted() {
+    let w = World::parse(
+        "arena.width = 10.0\narena.height = 8.0\nstart.x = 1.0\nstart.y = 1.0\ntarget = { x = 9.0, y = 7.0 }\n",
+        "dotted.toml",
+        "dotted",
+    )
+    .unwrap();
+    assert_eq!((w.width, w.height, w.target), (10.0, 8.0, (9.0, 7.0)));
+}
+
+#[test]
+fn a_syntax_error_is_one_line() {
+    let (line, reason) = refusal("arena = { width = 10.0, height = 10.0 \nstart = 3\n");
+    assert_eq!(line, 2);
+    assert!(!reason.contains('\n'), "{reason}");
+    assert!(reason.contains("expected `,`"), "{reason}");
+}
+
+#[test]
+fn a_huge_world_file_is_refused_before_it_is_parsed() {
+    let tmp = tempfile::tempdir().unwrap();
+    let path = tmp.path().join("huge.toml");
+    let mut text = HEAD.to_string();
+    while text.len() <= 2 << 20 {
+        text += "[[circles]]\nx = 5.0\ny = 5.0\nr = 0.1\n";
+    }
+    std::fs::write(&path, &text).unwrap();
+    let e = World::load(&path).unwrap_err().to_string();
+    assert!(
+        e.contains("more than the 1048576 an input file may hold"),
+        "{e}"
+    );
+}
+
+use proptest::prelude::*;
+
+/// Pieces of world files, to be glued into TOML-like text that is mostly wrong.
+const PIECES: [&str; 24] = [
+    "arena = { width = 10.0, height = 10.0 }\n",
+    "start = { x = 1.0, y = 1.0 }\n",
+    "target = { x = 9.0, y = 9.0 }\n",
+    "[[circles]]\n",
+    "x = 5.0\n",
+    "y = 5.0\n",
+    "r = 0.5\n",
+    "[[rects]]\n",
+    "x_min = 2.0\nx_max = 3.0\ny_min = 2.0\ny_max = 3.0\n",
+    "[[polygons]]\n",
+    "points = [[3.0, 3.0], [4.0, 3.0], [4.0, 4.0]]\n",
+    "points = [[3.0, 3.0, 1.0], []]\n",
+    "name = \"x\"\n",
+    "arena.width = 1e308\n",
+    "start.heading = nan\n",
+    "r = -1.0\n",
+    "[",
+    "]",
+    "{",
+    "= =",
+    "\"",
+    "x = inf\n",
+    "\n",
+    "polygons = [{ points = [[1.0, 1.0], [1.0, 1.0], [1.0, 1.0]] }]\n",
+];
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 512, ..ProptestConfig::default() })]
+
+    /// The world and family parsers never panic on arbitrary bytes: every input is a world
+    /// or an error.
+    #[test]
+    fn the_parsers_never_panic_on_arbitrary_bytes(bytes in proptest::collection::vec(any::<u8>(), 0..400)) {
+        let text = String::from_utf8_lossy(&bytes);
+        let _ = World::parse(&text, "fuzz.toml", "fuzz");
+        let _ = amnav::Family::parse(&text, "fuzz.toml");
+    }
+
+    /// Nor on TOML-like text glued from the pieces of world files.
+    #[test]
+    fn the_parsers_never_panic_on_toml_like_text(picks in proptest::collection::vec(0..PIECES.len(), 0..24)) {
+        let text: String = picks.iter().map(|&i| PIECES[i]).collect();
+        let _ = World::parse(&text, "fuzz.toml", "fuzz");
+        let _ = amnav::Family::parse(&text, "fuzz.toml");
+    }
+}
