@@ -152,12 +152,10 @@ impl Definition {
             }
             axes.push(axis);
         }
-        for (i, text) in flags.grid.iter().enumerate() {
+        let mut flag_keys: Vec<String> = Vec::new();
+        for text in &flags.grid {
             let axis = parse_axis(text, "--grid")?;
-            if flags.grid[..i]
-                .iter()
-                .any(|t| t.split_once('=').map(|(k, _)| k.trim()) == Some(axis.key.as_str()))
-            {
+            if flag_keys.contains(&axis.key) {
                 return Err(Error::Flag {
                     flag: "--grid".into(),
                     reason: format!(
@@ -166,6 +164,7 @@ impl Definition {
                     ),
                 });
             }
+            flag_keys.push(axis.key.clone());
             match axes.iter_mut().find(|a| a.key == axis.key) {
                 Some(a) => *a = axis,
                 None => axes.push(axis),
