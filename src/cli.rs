@@ -2,7 +2,7 @@
 //! drivers run it and write their outputs through temporary files.
 
 use crate::backend::BackendChoice;
-use crate::batch::{Batch, Engine, HeatGrids, RunOptions};
+use crate::batch::{Batch, RunOptions};
 use crate::error::Error;
 use crate::model::family::{is_family, parse_worlds, Family};
 use crate::model::params::{Params, Preset};
@@ -10,7 +10,7 @@ use crate::model::paths::shortest_path;
 use crate::model::world::{embedded, World};
 use crate::progress::Progress;
 use crate::report::{summarise, table};
-use crate::run_folder::RunOutputs;
+use crate::run::{check_image_size, claim_run, RunRequest};
 use crate::stdout::{say, sayln};
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand};
@@ -358,16 +358,6 @@ fn demo() -> Result<ExitCode> {
     run_command(world, family, &args)
 }
 
-fn check_image_size(size: u32) -> crate::Result<()> {
-    if !(200..=8000).contains(&size) {
-        return Err(Error::Flag {
-            flag: "--image-size".into(),
-            reason: format!("{size} is outside 200 to 8000 pixels"),
-        });
-    }
-    Ok(())
-}
-
 /// The worlds a `--world` file names: a world file is a family of one (`--worlds 0..1` at most);
 /// a family file gives its worlds `--worlds A..B`.
 fn load_worlds(
@@ -603,124 +593,46 @@ fn run_command(worlds: Vec<World>, family: Option<Family>, args: &RunArgs) -> Re
     let params = Params::build(args.preset, args.trials, &args.set)?;
     let seeds: Vec<u32> = match (args.seeds, args.seed) {
         (_, Some(s)) => vec![s],
-        (Some(0), _) => {
-            return Err(Error::Flag {
-                flag: "--seeds".into(),
-                reason: "must be at least 1".into(),
-            }
-            .into())
-        }
         (Some(n), _) => (0..n).collect(),
         (None, None) => (0..1000).collect(),
     };
     crate::backend::set_threads(args.threads)?;
-    if args.render {
-        check_image_size(args.image_size)?;
-    }
-    crate::batch::check_memory(seeds.len() * worlds.len(), params.trials as usize)?;
-    let batch = Batch::worlds_and_seeds(worlds, params.clone(), &seeds);
-    let one_world = batch.worlds.len() == 1;
-    let definition = serde_json::json!({
-        "worlds": crate::model::world::worlds_json(&batch.worlds),
-        "preset": args.preset.name(),
-        "parameters": params.to_json(),
-        "seeds": crate::run_folder::Seeds::of(&seeds),
-        "trace": args.trace,
-        "pictures": args.render.then_some(args.image_size),
-    });
+    let request = RunRequest {
+        worlds,
+        family: family.map(|f| f.text),
+        preset: args.preset,
+        params,
+        seeds,
+        trace: args.trace,
+        pictures: args.render.then_some(args.image_size),
+    };
+    request.validate()?;
     // Bad input (a start too close to an obstacle) is refused before the folder is claimed.
-    let compiled = batch.compile()?;
-    let mut folder = claim_run(&args.out, definition, args.force)?;
+    request.batch().compile()?;
+    let mut folder = request.claim(&args.out, args.force)?;
     let backend = crate::backend::open(args.backend)?;
-    // The pictures need the first instance's trace.
-    let traced = if args.render {
-        args.trace.max(1)
-    } else {
-        args.trace
-    };
-    // Traced instances are seeds of the first world, whose file the folder keeps; a run in many
-    // worlds also traces the first seed of each of its first worlds, a tile each of its sheet.
-    let mut trace: Vec<usize> = (0..traced.min(seeds.len())).collect();
-    let sheet: Vec<(usize, usize)> = if args.render && !one_world {
-        (0..batch
-            .worlds
-            .len()
-            .min(crate::render::heat::CONTACT_TILES / 4))
-            .map(|w| (w, w * seeds.len()))
-            .collect()
-    } else {
-        Vec::new()
-    };
-    trace.extend(sheet.iter().map(|&(_, i)| i).filter(|i| *i >= seeds.len()));
-
     let progress = std::sync::Arc::new(Progress::start(
         &format!("amnav run ({})", backend.name()),
-        batch.jobs.len() as u64,
+        (request.seeds.len() * request.worlds.len()) as u64,
     ));
-    // The heat map and the contact sheet picture one world.
-    let heat = (args.render && one_world).then(|| {
-        let world = &batch.worlds[0];
-        HeatGrids {
-            heat: crate::render::heat::spec_for(world, params.trials, args.image_size),
-            contact: Some(crate::batch::ContactSpec::new(
-                &world.header,
-                seeds[0],
-                seeds.len().min(crate::render::heat::CONTACT_TILES) as u32,
-                args.image_size,
-            )),
-        }
-    });
-    let options = RunOptions {
-        trace,
-        heat,
-        progress: Some(progress.clone()),
-        ..RunOptions::default()
-    };
-    let outcome = backend.run(&compiled, &options)?;
+    let run = request.run(backend.as_ref(), progress.clone(), None)?;
     progress.finish();
-
-    let staging = folder.stage()?;
-    let all: Vec<usize> = (0..batch.jobs.len()).collect();
-    let summary = summarise(
-        &outcome.records,
-        outcome.stride,
-        &all,
-        params.trials,
-        &batch.shortest_paths(),
-    );
-    RunOutputs {
-        batch: &batch,
-        preset: args.preset.name(),
-        seeds: &seeds,
-        outcome: &outcome,
-        summary: &summary,
-        backend: backend.info(),
-        heat: heat.map(|g| (g, args.image_size)),
-        family: family.as_ref().map(|f| f.text.as_str()),
-        sheet,
-    }
-    .write(&staging)?;
-    let pictures = if args.render {
-        crate::render::render_run(&staging, &staging, args.image_size, &Default::default())?
-            .written
-            .len()
-    } else {
-        0
-    };
-    folder.commit(&serde_json::Map::new(), false)?;
-    let place = match (batch.worlds.first(), batch.worlds.last()) {
-        (Some(first), Some(last)) if batch.worlds.len() > 1 => format!(
+    let pictures = run.write_into(&mut folder)?;
+    let worlds = &run.batch.worlds;
+    let place = match (worlds.first(), worlds.last()) {
+        (Some(first), Some(last)) if worlds.len() > 1 => format!(
             "worlds {}..{} of {}",
             first.index,
             last.index + 1,
             args.world.display()
         ),
-        _ => batch.worlds[0].name.clone(),
+        _ => worlds[0].name.clone(),
     };
+    let params = &request.params;
     sayln!(
         "amnav run on {place}, preset {}, {} seeds, {} trials{}",
         args.preset,
-        seeds.len(),
+        request.seeds.len(),
         params.trials,
         if params.differences().is_empty() {
             String::new()
@@ -728,10 +640,11 @@ fn run_command(worlds: Vec<World>, family: Option<Family>, args: &RunArgs) -> Re
             format!(" ({})", params.differences().join(", "))
         }
     );
-    say!("{}", table(&summary));
+    say!("{}", table(&run.summary));
     if args.render {
         sayln!("drew {pictures} pictures");
     }
+    let outcome = &run.outcome;
     sayln!(
         "{} decisions in {:.2} s: {:.2}M decisions/s on {}; wrote {}",
         outcome.decisions,
@@ -741,26 +654,6 @@ fn run_command(worlds: Vec<World>, family: Option<Family>, args: &RunArgs) -> Re
         args.out.display()
     );
     Ok(ExitCode::SUCCESS)
-}
-
-/// Claims `out` for a run of `definition` (see [`crate::folder`]): refused in one line when it
-/// holds something else, unless `force` and amnav made it.
-fn claim_run(
-    out: &std::path::Path,
-    definition: serde_json::Value,
-    force: bool,
-) -> crate::Result<crate::folder::Folder> {
-    use crate::folder::{Claim, Folder, Kind};
-    let folder = Folder::claim(
-        out,
-        &Claim {
-            kind: Kind::Run,
-            identity: vec![("definition", definition)],
-            force,
-            allowed: &[],
-        },
-    )?;
-    Ok(folder)
 }
 
 /// `amnav render DIR`: every picture the folder's data allows, naming those it cannot draw.
@@ -791,62 +684,28 @@ fn check_command(args: &CheckArgs) -> Result<ExitCode> {
         }
         all
     };
-    let presets: Vec<Preset> = if args.presets.is_empty() {
-        Preset::ALL.to_vec()
-    } else {
-        args.presets.clone()
+    let request = crate::check::CheckRequest {
+        worlds,
+        presets: args.presets.clone(),
+        trials: args.trials,
+        sets: args.set.clone(),
+        seeds: args.seeds,
     };
-    let params: Vec<Params> = presets
-        .iter()
-        .map(|&p| Params::build(p, args.trials, &args.set))
-        .collect::<crate::Result<_>>()?;
-    if args.seeds == 0 {
-        return Err(Error::Flag {
-            flag: "--seeds".into(),
-            reason: "must be at least 1".into(),
-        }
-        .into());
-    }
-    let batch = Batch::grid(worlds, params, args.seeds);
-    let compiled = batch.compile()?;
+    request.batch()?.compile()?;
     let gpu = crate::backend::open(BackendChoice::Gpu)?;
-    let n = batch.jobs.len() as u64;
-    let keeping = |label: &str| {
-        let progress = std::sync::Arc::new(Progress::start(label, n));
-        let options = RunOptions {
-            keep_states: true,
-            progress: Some(progress.clone()),
-            ..RunOptions::default()
-        };
-        (progress, options)
-    };
-    let (progress, options) = keeping("amnav check (cpu)");
-    let cpu = crate::backend::Cpu.run(&compiled, &options)?;
-    progress.finish();
-    let (progress, options) = keeping("amnav check (gpu)");
-    let out = gpu.run(&compiled, &options)?;
-    progress.finish();
-    if let Some(stats) = &out.gpu {
+    let report = request.run(gpu.as_ref(), true)?;
+    if let Some(stats) = &report.gpu {
         eprintln!(
             "amnav check: GPU ran {} chunk(s), {} dispatches of at most {} steps on {}",
-            stats.chunks,
-            stats.dispatches,
-            stats.steps_per_dispatch,
-            gpu.describe()
+            stats.chunks, stats.dispatches, stats.steps_per_dispatch, report.adapter
         );
     }
-    let labels: Vec<String> = presets.iter().map(|p| p.name().to_string()).collect();
-    match crate::report::first_difference(&batch, &cpu, &out, &labels) {
+    match &report.difference {
         None => {
-            let trials: usize = batch
-                .jobs
-                .iter()
-                .map(|j| batch.params[j.params].trials as usize)
-                .sum();
             sayln!(
                 "identical: {} instances, {} trials",
-                batch.jobs.len(),
-                trials
+                report.instances,
+                report.trials
             );
             Ok(ExitCode::SUCCESS)
         }
@@ -891,6 +750,8 @@ fn sweep_command(args: &SweepArgs) -> Result<ExitCode> {
             backend: args.backend,
             chunk: args.chunk,
             stop_after: None,
+            reporter: None,
+            stop: None,
             progress: true,
             force: args.force,
         },

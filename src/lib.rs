@@ -35,6 +35,7 @@
 mod backend;
 mod batch;
 mod bench;
+mod check;
 pub mod cli;
 mod cpu;
 mod curriculum;
@@ -49,20 +50,24 @@ mod progress;
 mod render;
 mod report;
 mod rng;
+mod run;
 mod run_folder;
 mod stdout;
 mod sweep;
 #[cfg(test)]
 mod tests;
 
-pub use backend::{open as open_backend, open_gpu, set_threads, Backend, BackendChoice, Cpu};
+pub use backend::{
+    check_threads, open as open_backend, open_gpu, set_threads, Backend, BackendChoice, Cpu,
+};
 pub use batch::{
     Batch, Compiled, ContactSpec, Engine, EngineInfo, GpuStats, HeatGrids, HeatSpec, Job, Outcome,
     RunOptions, ShortestPaths,
 };
+pub use check::{CheckReport, CheckRequest};
 pub use curriculum::{run as run_curriculum, Curriculum, CurriculumOutcome};
 pub use error::{Error, Result};
-pub use gpu::{Gpu, GpuLimits, Limited};
+pub use gpu::{adapters, Gpu, GpuLimits, Limited};
 pub use layout::{
     Counts, State, TraceEntry, TrialRecord, KIND_NONE, KIND_OBSTACLE, KIND_REWARD, KIND_STALL,
     KIND_TARGET, OUTCOME_REACHED, OUTCOME_TIMEOUT,
@@ -78,6 +83,7 @@ pub use paper::{run as write_report, Options as ReportOptions};
 pub use progress::Progress;
 pub use render::{render_folder, Rendered, DEFAULT_IMAGE_SIZE};
 pub use report::{summarise, trace_csv, trials_csv, Improvement, Summary, TrialSummary};
+pub use run::{check_image_size, FinishedRun, RunRequest, IMAGE_SIZES};
 pub use run_folder::{RunOutputs, RunSummary, Seeds};
 pub use sweep::{
     merge as merge_sweeps, run as run_sweep, Definition as SweepDefinition,

@@ -7,11 +7,12 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 /// Progress of a run on stderr.
+#[derive(Debug)]
 pub struct Progress {
     label: String,
     /// What is counted: `instances`, or `worlds`.
     noun: &'static str,
-    total: u64,
+    total: AtomicU64,
     bar: Option<ProgressBar>,
     decisions: AtomicU64,
     done: AtomicU64,
@@ -43,7 +44,7 @@ impl Progress {
         Progress {
             label: label.to_string(),
             noun,
-            total,
+            total: AtomicU64::new(total),
             bar,
             decisions: AtomicU64::new(0),
             done: AtomicU64::new(0),
@@ -57,7 +58,7 @@ impl Progress {
         Progress {
             label: String::new(),
             noun: "instances",
-            total: 0,
+            total: AtomicU64::new(0),
             bar: None,
             decisions: AtomicU64::new(0),
             done: AtomicU64::new(0),
@@ -81,6 +82,27 @@ impl Progress {
         }
     }
 
+    /// Sets what a silent reporter counts towards (a sweep knows it once it has read its
+    /// folder).
+    pub fn set_total(&self, total: u64) {
+        self.total.store(total, Ordering::Relaxed);
+    }
+
+    /// What it counts towards.
+    pub fn total(&self) -> u64 {
+        self.total.load(Ordering::Relaxed)
+    }
+
+    /// The instances (or worlds) finished so far.
+    pub fn done(&self) -> u64 {
+        self.done.load(Ordering::Relaxed)
+    }
+
+    /// The decisions made so far.
+    pub fn decisions(&self) -> u64 {
+        self.decisions.load(Ordering::Relaxed)
+    }
+
     /// Ends the report.
     pub fn finish(&self) {
         let secs = self.started.elapsed().as_secs_f64();
@@ -90,10 +112,11 @@ impl Progress {
         }
         if !self.quiet {
             let done = self.done.load(Ordering::Relaxed);
-            let count = if done == self.total {
+            let total = self.total();
+            let count = if done == total {
                 done.to_string()
             } else {
-                format!("{done} of {}", self.total)
+                format!("{done} of {total}")
             };
             if decisions == 0 {
                 eprintln!("{}: done, {count} {} in {secs:.2} s", self.label, self.noun);

@@ -132,6 +132,8 @@ fn sweep_pictures_draw_for_one_two_and_three_keys() {
                 backend: BackendChoice::Cpu,
                 chunk: None,
                 stop_after: None,
+                reporter: None,
+                stop: None,
                 progress: false,
                 force: false,
             },

@@ -17,23 +17,33 @@ pub struct Cpu;
 /// The most threads per core `--threads` may ask for: more only contend for the cores.
 pub const MAX_THREADS_PER_CORE: usize = 8;
 
+fn bad_threads(reason: String) -> Error {
+    Error::Flag {
+        flag: "--threads".into(),
+        reason,
+    }
+}
+
+/// Refuses a thread count of 0, or more than [`MAX_THREADS_PER_CORE`] per core.
+pub fn check_threads(threads: usize) -> Result<()> {
+    if threads == 0 {
+        return Err(bad_threads("must be at least 1".into()));
+    }
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let most = MAX_THREADS_PER_CORE * cores;
+    if threads > most {
+        return Err(bad_threads(format!(
+            "{threads} is more than {most}, {MAX_THREADS_PER_CORE} for each of this machine's {cores} cores"
+        )));
+    }
+    Ok(())
+}
+
 /// Sizes the CPU path's thread pool, once per process.
 pub fn set_threads(threads: Option<usize>) -> Result<()> {
     if let Some(threads) = threads {
-        let bad = |reason: String| Error::Flag {
-            flag: "--threads".into(),
-            reason,
-        };
-        if threads == 0 {
-            return Err(bad("must be at least 1".into()));
-        }
-        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-        let most = MAX_THREADS_PER_CORE * cores;
-        if threads > most {
-            return Err(bad(format!(
-                "{threads} is more than {most}, {MAX_THREADS_PER_CORE} for each of this machine's {cores} cores"
-            )));
-        }
+        check_threads(threads)?;
+        let bad = bad_threads;
         rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build_global()

@@ -5,7 +5,7 @@
 
 mod cpu;
 
-pub use cpu::{set_threads, Cpu};
+pub use cpu::{check_threads, set_threads, Cpu};
 
 use crate::batch::Engine;
 use crate::error::{Error, Result};

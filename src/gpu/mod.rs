@@ -177,15 +177,42 @@ fn layout_entries() -> Vec<wgpu::BindGroupLayoutEntry> {
         .collect()
 }
 
+/// What a summary records of an adapter.
+fn describe_adapter(info: &wgpu::AdapterInfo) -> EngineInfo {
+    EngineInfo::Gpu {
+        adapter: info.name.clone(),
+        driver: info.driver.clone(),
+        driver_info: info.driver_info.clone(),
+        api: format!("{:?}", info.backend),
+        device_type: format!("{:?}", info.device_type),
+    }
+}
+
+/// Vulkan drivers probe for a Wayland display even when headless, and print an error when
+/// XDG_RUNTIME_DIR is unset; a plain temporary folder keeps them quiet.
+fn quiet_wayland() {
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+        std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
+    }
+}
+
+/// Every adapter wgpu finds, best first, as a summary records it.
+pub fn adapters() -> Vec<EngineInfo> {
+    quiet_wayland();
+    let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle());
+    let mut adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::PRIMARY));
+    adapters.sort_by_key(|a| rank(a.get_info().device_type));
+    adapters
+        .iter()
+        .map(|a| describe_adapter(&a.get_info()))
+        .collect()
+}
+
 impl Gpu {
     /// Opens the best adapter, a hardware GPU before a software one; `None` when there is none.
     pub fn open() -> Result<Option<Gpu>> {
         let started = Instant::now();
-        // Vulkan drivers probe for a Wayland display even when headless, and print an error
-        // when XDG_RUNTIME_DIR is unset; a plain temporary folder keeps them quiet.
-        if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
-            std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
-        }
+        quiet_wayland();
         let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle());
         let mut adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::PRIMARY));
         adapters.sort_by_key(|a| rank(a.get_info().device_type));
@@ -361,13 +388,7 @@ impl Engine for Gpu {
     }
 
     fn info(&self) -> EngineInfo {
-        EngineInfo::Gpu {
-            adapter: self.info.name.clone(),
-            driver: self.info.driver.clone(),
-            driver_info: self.info.driver_info.clone(),
-            api: format!("{:?}", self.info.backend),
-            device_type: format!("{:?}", self.info.device_type),
-        }
+        describe_adapter(&self.info)
     }
 
     fn chunk_instances(&self, stride: usize) -> Option<usize> {

@@ -557,6 +557,12 @@ pub struct Options {
     pub stop_after: Option<usize>,
     /// Report progress on stderr.
     pub progress: bool,
+    /// Count progress here instead (silently), its total set once the folder is read: the
+    /// Python package's callback watches it.
+    pub reporter: Option<Arc<Progress>>,
+    /// Stop within the current part when this is set (default: Ctrl-C's flag, see
+    /// [`stop_on_ctrl_c`]).
+    pub stop: Option<Arc<AtomicBool>>,
     /// Replace a folder of another definition or shard, removing amnav's files only.
     pub force: bool,
 }
@@ -639,15 +645,18 @@ pub fn run(plan: &Plan, options: &Options) -> Result<Report> {
             .unwrap_or(CPU_PART_INSTANCES)
     });
     let cells_per_part = (part_instances / seeds).max(1);
-    let progress = std::sync::Arc::new(if options.progress {
-        Progress::start(
+    let progress = match &options.reporter {
+        Some(reporter) => {
+            reporter.set_total((todo.len() * seeds) as u64);
+            reporter.clone()
+        }
+        None if options.progress => Arc::new(Progress::start(
             &format!("amnav sweep ({})", backend.name()),
             (todo.len() * seeds) as u64,
-        )
-    } else {
-        Progress::silent()
-    });
-    let stop = stop_flag();
+        )),
+        None => Arc::new(Progress::silent()),
+    };
+    let stop = options.stop.clone().unwrap_or_else(stop_flag);
     let run_options = RunOptions {
         progress: Some(progress.clone()),
         stop: Some(stop.clone()),

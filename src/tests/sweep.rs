@@ -152,6 +152,8 @@ fn options(out: &Path) -> Options {
         // One cell per part.
         chunk: Some(5),
         stop_after: None,
+        reporter: None,
+        stop: None,
         progress: false,
         force: false,
     }
@@ -178,6 +180,8 @@ fn a_resumed_sweep_writes_the_bytes_of_an_uninterrupted_one() {
         &plan,
         &Options {
             stop_after: Some(2),
+            reporter: None,
+            stop: None,
             ..options(&resumed)
         },
     )
@@ -262,6 +266,8 @@ fn a_changed_definition_is_refused() {
         &Plan::new(&small()).unwrap(),
         &Options {
             stop_after: Some(1),
+            reporter: None,
+            stop: None,
             ..options(&out)
         },
     )

@@ -1,0 +1,419 @@
+"""amnav: thousands of simulated mobile robots learning to navigate with an associative
+memory, on the CPU and on any GPU, bit for bit alike.
+
+>>> import amnav
+>>> run = amnav.run(amnav.World.shipped("sparse6"), seeds=100, trials=3)
+>>> run.summary["trials"][2]["reached"]  # doctest: +SKIP
+>>> df = run.to_pandas()                 # one row per instance and trial, as trials.csv
+
+Every function validates its arguments as the ``amnav`` command line does: a bad parameter
+key or value, or a bad world file, raises ``ValueError`` with the command line's message
+(naming the file and line). Long calls release the GIL, report progress (a tqdm bar when
+tqdm is installed, or a callback) and stop within their current part on Ctrl-C, raising
+``KeyboardInterrupt``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from typing import Any, Callable, Dict, Iterable, List, Mapping, NamedTuple, Optional, Sequence, Tuple, Union
+
+import numpy as np
+
+from . import _amnav
+from ._amnav import Family, FolderError, World
+
+__all__ = [
+    "World",
+    "Family",
+    "FolderError",
+    "Run",
+    "Sweep",
+    "Rendered",
+    "run",
+    "sweep",
+    "check",
+    "adapters",
+    "render",
+    "parameters",
+    "__version__",
+]
+
+__version__: str = _amnav.__version__
+
+PathLike = Union[str, "os.PathLike[str]"]
+#: ``progress=``: True for a tqdm bar when tqdm is installed, False for none, or a callable
+#: ``callback(done, total)`` called as instances finish.
+Progress = Union[bool, Callable[[int, int], Any]]
+
+#: The picture size ``amnav run --render`` uses.
+DEFAULT_IMAGE_SIZE = 1200
+
+
+def _text(value: object) -> str:
+    """A value as ``--set`` takes it: booleans as true/false, floats exactly."""
+    if isinstance(value, (bool, np.bool_)):
+        return "true" if value else "false"
+    if isinstance(value, (float, np.floating)):
+        return repr(float(value))
+    return str(value)
+
+
+def _setting(key: str, value: object) -> str:
+    return f"{key}={_text(value)}"
+
+
+def _settings(params: Mapping[str, object]) -> List[str]:
+    return [_setting(k, v) for k, v in params.items()]
+
+
+def _seeds(seeds: Union[int, Iterable[int]]) -> List[int]:
+    """A count (seeds 0..N-1) or the seeds themselves, each a 32-bit unsigned integer."""
+    if isinstance(seeds, (bool, np.bool_)):
+        raise ValueError("--seeds: a count or a sequence of seeds, not a boolean")
+    if isinstance(seeds, (int, np.integer)):
+        if seeds < 0:
+            raise ValueError(f"--seeds: {seeds} is negative")
+        return list(range(int(seeds)))
+    out = []
+    for s in seeds:
+        if isinstance(s, (bool, np.bool_)) or not isinstance(s, (int, np.integer)):
+            raise ValueError(f"--seed: {s!r} is not an integer")
+        if not 0 <= s <= 0xFFFF_FFFF:
+            raise ValueError(f"--seed: {s} is outside 0 to 4294967295")
+        out.append(int(s))
+    return out
+
+
+def _count(name: str, value: Optional[int]) -> Optional[int]:
+    """An optional non-negative integer argument, refused in the command line's words."""
+    if value is None:
+        return None
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise ValueError(f"--{name}: {value!r} is not an integer")
+    if value < 0:
+        raise ValueError(f"--{name}: {value} is negative")
+    return int(value)
+
+
+class _Bar:
+    """A tqdm bar as a progress callback."""
+
+    def __init__(self, label: str) -> None:
+        from tqdm.auto import tqdm
+
+        self._bar = tqdm(desc=label, unit="instances")
+
+    def __call__(self, done: int, total: int) -> None:
+        if self._bar.total != total:
+            self._bar.reset(total=total)
+        self._bar.update(done - self._bar.n)
+
+    def close(self) -> None:
+        self._bar.refresh()
+        self._bar.close()
+
+
+def _callback(progress: Progress, label: str) -> Tuple[Optional[Callable[[int, int], Any]], Optional[_Bar]]:
+    if callable(progress):
+        return progress, None
+    if progress:
+        try:
+            bar = _Bar(label)
+        except ImportError:
+            return None, None
+        return bar, bar
+    return None, None
+
+
+def _worlds(world: Union[World, Sequence[World], PathLike]) -> List[World]:
+    if isinstance(world, World):
+        return [world]
+    if isinstance(world, (str, os.PathLike)):
+        if isinstance(world, str) and world in World.shipped_names():
+            return [World.shipped(world)]
+        return [World.load(world)]
+    worlds = list(world)
+    if not worlds or not all(isinstance(w, World) for w in worlds):
+        raise ValueError("world: a World, a sequence of Worlds from one family, a world file or a shipped name")
+    return worlds
+
+
+class Rendered(NamedTuple):
+    """What ``render`` drew: the pictures written, and those not drawn with why."""
+
+    written: List[str]
+    not_drawn: Dict[str, str]
+
+
+def render(dir: PathLike, *, image_size: int = DEFAULT_IMAGE_SIZE) -> Rendered:
+    """Redraws every picture a run or sweep folder's data allows, as ``amnav render DIR``."""
+    written, not_drawn = _amnav.render(os.fspath(dir), image_size)
+    return Rendered(written, dict(not_drawn))
+
+
+def _frame(columns: Mapping[str, np.ndarray]):
+    try:
+        import pandas as pd
+    except ImportError as e:  # pragma: no cover - depends on the environment
+        raise ImportError("to_pandas() needs pandas: pip install pandas") from e
+    return pd.DataFrame(dict(columns), copy=False)
+
+
+class Run:
+    """A finished batch: its records, summary and traces, and the folder ``amnav run`` writes.
+
+    ``records`` are the columns of trials.csv as NumPy arrays that own the engine's buffers (no
+    copy): ``world``, ``instance``, ``seed``, ``trial`` (from 1), ``decisions`` and the counts as
+    int64; ``outcome`` as text (``reached`` or ``timeout``); the lengths in metres as float64;
+    ``first_punishment_decision`` as float64, NaN where a trial had none (as ``pandas.read_csv``
+    reads the file); ``memory_code`` as uint32.
+    """
+
+    def __init__(self, native: "_amnav.NativeRun") -> None:
+        self._native = native
+        self._records: Optional[Dict[str, np.ndarray]] = None
+        self._summary: Optional[Dict[str, Any]] = None
+        self._traces: Optional[Dict[int, Dict[str, np.ndarray]]] = None
+
+    @property
+    def records(self) -> Dict[str, np.ndarray]:
+        """trials.csv as a dict of NumPy arrays, one row per instance and trial."""
+        if self._records is None:
+            self._records = self._native.records()
+        return self._records
+
+    @property
+    def summary(self) -> Dict[str, Any]:
+        """summary.json, as a dict."""
+        if self._summary is None:
+            self._summary = json.loads(self._native.summary_json())
+        return self._summary
+
+    @property
+    def traces(self) -> Dict[int, Dict[str, np.ndarray]]:
+        """The traced instances' trajectories, ``{instance: columns}``, as traces/*.csv."""
+        if self._traces is None:
+            self._traces = self._native.traces()
+        return self._traces
+
+    @property
+    def decisions(self) -> int:
+        """Decisions made over every instance and trial."""
+        return self._native.decisions
+
+    @property
+    def seconds(self) -> float:
+        """Seconds the engine ran."""
+        return self._native.seconds
+
+    @property
+    def backend(self) -> Dict[str, Any]:
+        """The engine that ran it: ``{"name": "cpu", "threads": N}`` or the GPU adapter."""
+        return json.loads(self._native.backend)
+
+    def to_pandas(self):
+        """The records as a pandas DataFrame (equal to ``pandas.read_csv("trials.csv")``)."""
+        return _frame(self.records)
+
+    def save(self, dir: PathLike, *, force: bool = False) -> str:
+        """Writes the folder ``amnav run --out DIR`` writes. A folder holding something else is
+        refused with ``FolderError`` unless ``force`` (and amnav made it)."""
+        self._native.save(os.fspath(dir), force)
+        return os.fspath(dir)
+
+    def render(self, dir: PathLike, *, image_size: int = DEFAULT_IMAGE_SIZE, force: bool = False) -> Rendered:
+        """Saves the run into ``dir`` and draws every picture its data allows. The heat map and
+        contact sheet need ``amnav.run(..., render=True)``; ``not_drawn`` names what was not."""
+        self.save(dir, force=force)
+        return render(dir, image_size=image_size)
+
+    def __repr__(self) -> str:
+        n = len(self.records["instance"])
+        return f"<amnav.Run {n} records, {self.decisions} decisions>"
+
+
+def run(
+    world: Union[World, Sequence[World], PathLike],
+    *,
+    preset: str = "default",
+    seeds: Union[int, Iterable[int]] = 1000,
+    trials: Optional[int] = 3,
+    backend: str = "auto",
+    trace: int = 0,
+    threads: Optional[int] = None,
+    render: bool = False,
+    image_size: int = DEFAULT_IMAGE_SIZE,
+    progress: Progress = True,
+    **params: object,
+) -> Run:
+    """Runs one batch, as ``amnav run``: every seed in ``world`` (a World, the worlds of one
+    family from ``Family.worlds``, a world file or a shipped name).
+
+    ``seeds`` is a count (seeds 0..N-1) or a sequence of seeds; ``trials`` is ``--trials``
+    (None: the preset's); ``trace`` traces the first K instances; ``threads`` sizes the CPU
+    path's pool for this call; ``render`` keeps what the pictures need (as ``--render``);
+    every other keyword is a parameter, as ``--set KEY=VALUE``.
+    """
+    worlds = _worlds(world)
+    callback, bar = _callback(progress, "amnav run")
+    try:
+        native = _amnav.run_batch(
+            worlds,
+            preset,
+            _seeds(seeds),
+            _count("trials", trials),
+            _settings(params),
+            backend,
+            _count("trace", trace) or 0,
+            _count("threads", threads),
+            image_size if render else None,
+            callback,
+        )
+    finally:
+        if bar is not None:
+            bar.close()
+    return Run(native)
+
+
+class Sweep:
+    """A sweep's folder: its cells table (cells.csv) once every cell is done."""
+
+    def __init__(self, report: Mapping[str, Any]) -> None:
+        self.columns: Optional[Dict[str, np.ndarray]] = report["columns"]
+        #: The summary table ``amnav sweep`` prints.
+        self.table: str = report["table"]
+        #: Where it wrote.
+        self.dir: str = os.fspath(report["dir"])
+        #: Whether every cell (of this shard) is done.
+        self.finished: bool = report["finished"]
+        #: Cells of this run, and those done before it.
+        self.cells: int = report["cells"]
+        self.skipped: int = report["skipped"]
+        self.decisions: int = report["decisions"]
+        self.seconds: float = report["seconds"]
+
+    def to_pandas(self):
+        """cells.csv as a pandas DataFrame."""
+        if self.columns is None:
+            raise ValueError(f"{self.dir}: the sweep is not finished; call amnav.sweep again to resume it")
+        return _frame(self.columns)
+
+    def __repr__(self) -> str:
+        return f"<amnav.Sweep {self.cells} cells in {self.dir}, {'finished' if self.finished else 'unfinished'}>"
+
+
+def _grid(grid: Union[None, Mapping[str, object], Sequence[str]]) -> List[str]:
+    """``{key: [a, b, c]}``, ``{key: "LO:HI:STEP"}`` or ``["KEY=SPEC"]`` as ``--grid`` flags."""
+    if grid is None:
+        return []
+    if isinstance(grid, Mapping):
+        out = []
+        for key, spec in grid.items():
+            if isinstance(spec, str):
+                out.append(f"{key}={spec}")
+            else:
+                out.append(f"{key}={','.join(_text(v) for v in spec)}")
+        return out
+    return list(grid)
+
+
+def _range(worlds: Union[None, str, range, Tuple[int, int]]) -> Optional[str]:
+    if worlds is None or isinstance(worlds, str):
+        return worlds
+    if isinstance(worlds, range):
+        if worlds.step != 1:
+            raise ValueError("--worlds: a range of step 1")
+        return f"{worlds.start}..{worlds.stop}"
+    start, stop = worlds
+    return f"{start}..{stop}"
+
+
+def sweep(
+    file: Optional[PathLike] = None,
+    *,
+    out: PathLike = "out/sweep",
+    world: Union[None, PathLike, Sequence[PathLike]] = None,
+    worlds: Union[None, str, range, Tuple[int, int]] = None,
+    preset: Optional[str] = None,
+    grid: Union[None, Mapping[str, object], Sequence[str]] = None,
+    seeds: Optional[int] = None,
+    trials: Optional[int] = None,
+    backend: str = "auto",
+    shard: Optional[str] = None,
+    chunk: Optional[int] = None,
+    threads: Optional[int] = None,
+    force: bool = False,
+    progress: Progress = True,
+    **params: object,
+) -> Sweep:
+    """Runs a sweep into ``out``, as ``amnav sweep``: a rerun into the same folder resumes it,
+    skipping the finished cells. ``file`` is a sweep file; the keywords override it: ``world``
+    (a file or shipped name, or several for a world axis), ``worlds`` (A..B of a family),
+    ``grid`` (``{"punish_sensitivity": [0.5, 1, 2]}`` or ``{"key": "LO:HI:STEP"}``), ``shard``
+    ("I/N"), and every other keyword a parameter of every cell."""
+    if world is None:
+        world_list: List[str] = []
+    elif isinstance(world, (str, os.PathLike)):
+        world_list = [os.fspath(world)]
+    else:
+        world_list = [os.fspath(w) for w in world]
+    callback, bar = _callback(progress, "amnav sweep")
+    try:
+        report = _amnav.sweep(
+            None if file is None else os.fspath(file),
+            world_list,
+            _range(worlds),
+            preset,
+            _grid(grid),
+            _settings(params),
+            _count("seeds", seeds),
+            _count("trials", trials),
+            backend,
+            os.fspath(out),
+            shard,
+            _count("chunk", chunk),
+            _count("threads", threads),
+            force,
+            callback,
+        )
+    finally:
+        if bar is not None:
+            bar.close()
+    return Sweep(report)
+
+
+def check(
+    worlds: Optional[Sequence[World]] = None,
+    *,
+    seeds: int = 100,
+    presets: Optional[Sequence[str]] = None,
+    trials: Optional[int] = None,
+    **params: object,
+) -> Dict[str, Any]:
+    """Runs the same batch on the CPU path and the GPU and compares every record and final
+    state, as ``amnav check``: ``{"identical": bool, "instances", "trials", "adapter",
+    "difference"}``. ``worlds`` defaults to every shipped world, ``presets`` to all three."""
+    if worlds is not None:
+        worlds = _worlds(worlds)
+    return _amnav.check(
+        worlds,
+        list(presets or []),
+        _count("seeds", seeds),
+        _count("trials", trials),
+        _settings(params),
+    )
+
+
+def adapters() -> List[Dict[str, str]]:
+    """The GPU adapters this process sees, best first: ``adapter``, ``api``, ``device_type``,
+    ``driver``, ``driver_info``."""
+    return [json.loads(a) for a in _amnav.adapters()]
+
+
+def parameters() -> List[Dict[str, str]]:
+    """Every parameter: ``key``, ``default``, ``allowed``, ``meaning``, as the README's table."""
+    return [
+        {"key": k, "default": d, "allowed": a, "meaning": m} for k, d, a, m in _amnav.parameters()
+    ]

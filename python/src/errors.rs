@@ -1,0 +1,40 @@
+//! The library's errors as Python exceptions: bad input is a `ValueError` with the command
+//! line's message, a refused output folder an `amnav.FolderError`, Ctrl-C a
+//! `KeyboardInterrupt`.
+
+use amnav::Error;
+use pyo3::exceptions::{
+    PyException, PyKeyboardInterrupt, PyMemoryError, PyOSError, PyRuntimeError, PyValueError,
+};
+use pyo3::prelude::*;
+
+pyo3::create_exception!(
+    _amnav,
+    FolderError,
+    PyException,
+    "An output folder was refused: it holds something amnav did not make, or another run."
+);
+
+/// The exception an error raises, its message the command line's.
+pub fn to_py(e: Error) -> PyErr {
+    let message = e.to_string();
+    match e {
+        Error::World { .. }
+        | Error::Param { .. }
+        | Error::Input { .. }
+        | Error::Flag { .. }
+        | Error::Sweep { .. } => PyValueError::new_err(message),
+        Error::Read { .. } | Error::Write { .. } => PyOSError::new_err(message),
+        Error::Folder { .. } => FolderError::new_err(message),
+        Error::Interrupted => PyKeyboardInterrupt::new_err(message),
+        Error::Memory(_) => PyMemoryError::new_err(message),
+        Error::Gpu(_) | Error::Render { .. } | Error::Paper { .. } => {
+            PyRuntimeError::new_err(message)
+        }
+    }
+}
+
+/// Adds the package's exceptions to the module.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("FolderError", m.py().get_type::<FolderError>())
+}

@@ -1,0 +1,605 @@
+//! `amnav._amnav`: the native half of the Python package. It is thin on purpose: every
+//! validation, run and file is the library's (`amnav::RunRequest`, `amnav::run_sweep`,
+//! `amnav::CheckRequest`), so a batch from Python and one from `amnav run` are the same bytes.
+//! Records cross as NumPy arrays that own the Rust vectors they were built in (no copy); the
+//! friendly surface (keyword arguments, pandas, tqdm) is `amnav/__init__.py`.
+
+mod columns;
+mod errors;
+mod watch;
+
+use amnav::{BackendChoice, Engine, Family, FinishedRun, Gpu, Params, Preset, RunRequest, World};
+use columns::Dtype;
+use errors::to_py;
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use std::path::PathBuf;
+use std::sync::{Arc, OnceLock};
+
+/// A world: an arena, a start, a target and obstacles.
+#[pyclass(name = "World", module = "amnav", frozen, from_py_object)]
+#[derive(Clone)]
+struct PyWorld {
+    world: World,
+    /// The family text it was drawn from, when it was.
+    family: Option<Arc<String>>,
+}
+
+#[pymethods]
+impl PyWorld {
+    /// Reads and validates a world file.
+    #[staticmethod]
+    fn load(path: PathBuf) -> PyResult<PyWorld> {
+        Ok(PyWorld {
+            world: World::load(&path).map_err(to_py)?,
+            family: None,
+        })
+    }
+
+    /// Validates a world given as TOML text; `name` is used when the text sets none.
+    #[staticmethod]
+    #[pyo3(signature = (text, name = "world"))]
+    fn from_toml(text: &str, name: &str) -> PyResult<PyWorld> {
+        Ok(PyWorld {
+            world: World::parse(text, "<text>", name).map_err(to_py)?,
+            family: None,
+        })
+    }
+
+    /// One of the shipped worlds by name.
+    #[staticmethod]
+    fn shipped(name: &str) -> PyResult<PyWorld> {
+        let names: Vec<&str> = amnav::EMBEDDED_WORLDS.iter().map(|(n, _)| *n).collect();
+        match World::shipped(name) {
+            Some(world) => Ok(PyWorld {
+                world,
+                family: None,
+            }),
+            None => Err(PyValueError::new_err(format!(
+                "no shipped world is called `{name}` (the shipped worlds: {})",
+                names.join(", ")
+            ))),
+        }
+    }
+
+    /// The names of the shipped worlds.
+    #[staticmethod]
+    fn shipped_names() -> Vec<&'static str> {
+        amnav::EMBEDDED_WORLDS.iter().map(|(n, _)| *n).collect()
+    }
+
+    #[getter]
+    fn name(&self) -> &str {
+        &self.world.name
+    }
+
+    /// The file it came from, the shipped name, or `FAMILY#INDEX`.
+    #[getter]
+    fn source(&self) -> &str {
+        &self.world.source
+    }
+
+    /// Its index in its family (0 for a world file, a family of one).
+    #[getter]
+    fn index(&self) -> u32 {
+        self.world.index
+    }
+
+    #[getter]
+    fn obstacles(&self) -> usize {
+        self.world.shapes.len()
+    }
+
+    /// The arena's width and height, in metres.
+    #[getter]
+    fn size(&self) -> (f64, f64) {
+        (self.world.width, self.world.height)
+    }
+
+    /// The start: x, y (m) and heading (degrees).
+    #[getter]
+    fn start(&self) -> (f64, f64, f64) {
+        self.world.start
+    }
+
+    /// The target: x, y (m).
+    #[getter]
+    fn target(&self) -> (f64, f64) {
+        self.world.target
+    }
+
+    /// The world's TOML text.
+    #[getter]
+    fn text(&self) -> &str {
+        &self.world.text
+    }
+
+    /// The shortest collision-free path from the start to the target for a robot of `radius`
+    /// metres, or None when there is none.
+    #[pyo3(signature = (radius = 0.15))]
+    fn shortest_path(&self, radius: f64) -> Option<f64> {
+        amnav::shortest_path(&self.world, radius, 0.15)
+    }
+
+    /// One line: the name, the arena, the obstacles.
+    fn summary(&self) -> String {
+        self.world.summary()
+    }
+
+    fn __repr__(&self) -> String {
+        format!("<amnav.World {}>", self.world.summary())
+    }
+}
+
+/// A family file: a generator of worlds, each a pure function of its index.
+#[pyclass(name = "Family", module = "amnav", frozen)]
+struct PyFamily {
+    family: Family,
+    text: Arc<String>,
+}
+
+#[pymethods]
+impl PyFamily {
+    /// Reads and validates a family file.
+    #[staticmethod]
+    fn load(path: PathBuf) -> PyResult<PyFamily> {
+        let family = Family::load(&path).map_err(to_py)?;
+        Ok(PyFamily {
+            text: Arc::new(family.text.clone()),
+            family,
+        })
+    }
+
+    /// Validates a family given as TOML text.
+    #[staticmethod]
+    fn from_toml(text: &str) -> PyResult<PyFamily> {
+        let family = Family::parse(text, "<text>").map_err(to_py)?;
+        Ok(PyFamily {
+            text: Arc::new(family.text.clone()),
+            family,
+        })
+    }
+
+    #[getter]
+    fn name(&self) -> &str {
+        &self.family.name
+    }
+
+    /// World `index` of the family.
+    fn world(&self, py: Python<'_>, index: u32) -> PyResult<PyWorld> {
+        let family = &self.family;
+        let generated = py.detach(|| family.world(index)).map_err(to_py)?;
+        Ok(PyWorld {
+            world: generated.world,
+            family: Some(self.text.clone()),
+        })
+    }
+
+    /// Worlds `start` to `stop - 1` of the family, drawn in parallel.
+    fn worlds(&self, py: Python<'_>, start: u32, stop: u32) -> PyResult<Vec<PyWorld>> {
+        if stop <= start {
+            return Err(PyValueError::new_err(format!(
+                "worlds {start}..{stop} is empty: stop must be above start"
+            )));
+        }
+        let family = &self.family;
+        let generated = py
+            .detach(|| family.worlds(start..stop, &|| {}))
+            .map_err(to_py)?;
+        Ok(generated
+            .into_iter()
+            .map(|g| PyWorld {
+                world: g.world,
+                family: Some(self.text.clone()),
+            })
+            .collect())
+    }
+
+    fn __repr__(&self) -> String {
+        format!("<amnav.Family {}>", self.family.name)
+    }
+}
+
+fn backend_choice(backend: &str) -> PyResult<BackendChoice> {
+    match backend {
+        "auto" => Ok(BackendChoice::Auto),
+        "cpu" => Ok(BackendChoice::Cpu),
+        "gpu" => Ok(BackendChoice::Gpu),
+        other => Err(PyValueError::new_err(format!(
+            "backend: `{other}` is not one of auto, cpu, gpu"
+        ))),
+    }
+}
+
+fn preset(name: &str) -> PyResult<Preset> {
+    Preset::ALL
+        .iter()
+        .copied()
+        .find(|p| p.name() == name)
+        .ok_or_else(|| {
+            let names: Vec<&str> = Preset::ALL.iter().map(|p| p.name()).collect();
+            PyValueError::new_err(format!(
+                "preset: `{name}` is not one of {}",
+                names.join(", ")
+            ))
+        })
+}
+
+/// The GPU, opened once per process: building the shaders takes seconds on a software adapter.
+fn gpu() -> PyResult<Option<Arc<Gpu>>> {
+    static GPU: OnceLock<Option<Arc<Gpu>>> = OnceLock::new();
+    if let Some(gpu) = GPU.get() {
+        return Ok(gpu.clone());
+    }
+    let opened = Gpu::open().map_err(to_py)?.map(Arc::new);
+    Ok(GPU.get_or_init(|| opened).clone())
+}
+
+/// The engine a `backend` names: `auto` takes a hardware GPU and otherwise the CPU path, as
+/// `amnav run` does.
+fn engine(choice: BackendChoice) -> PyResult<Arc<dyn Engine>> {
+    match choice {
+        BackendChoice::Cpu => Ok(Arc::new(amnav::Cpu)),
+        BackendChoice::Gpu => match gpu()? {
+            Some(gpu) => Ok(gpu),
+            None => Err(to_py(amnav::open_gpu().err().unwrap_or_else(|| {
+                amnav::Error::Gpu("no GPU adapter was found".into())
+            }))),
+        },
+        BackendChoice::Auto => match gpu() {
+            Ok(Some(gpu)) if !gpu.is_software() => Ok(gpu),
+            _ => Ok(Arc::new(amnav::Cpu)),
+        },
+    }
+}
+
+/// A finished run, as the package's `Run` holds it.
+#[pyclass(name = "NativeRun", module = "amnav._amnav", frozen)]
+struct PyRun {
+    run: FinishedRun,
+}
+
+/// The columns of trials.csv, with their NumPy dtypes.
+const RECORD_DTYPES: [(&str, Dtype); 16] = [
+    ("world", Dtype::Int),
+    ("instance", Dtype::Int),
+    ("seed", Dtype::Int),
+    ("trial", Dtype::Int),
+    ("outcome", Dtype::Str),
+    ("decisions", Dtype::Int),
+    ("obstacle_punishments", Dtype::Int),
+    ("target_punishments", Dtype::Int),
+    ("stall_punishments", Dtype::Int),
+    ("rewards", Dtype::Int),
+    ("collisions", Dtype::Int),
+    ("retreats", Dtype::Int),
+    ("path_length_m", Dtype::Float),
+    ("final_distance_m", Dtype::Float),
+    ("first_punishment_decision", Dtype::Float),
+    ("memory_code", Dtype::UInt),
+];
+
+/// The columns of a trace, `traces/instance_NNNNNN.csv`.
+const TRACE_DTYPES: [(&str, Dtype); 14] = [
+    ("trial", Dtype::Int),
+    ("decision", Dtype::Int),
+    ("x_m", Dtype::Float),
+    ("y_m", Dtype::Float),
+    ("heading_deg", Dtype::Float),
+    ("lwv", Dtype::Int),
+    ("rwv", Dtype::Int),
+    ("v_left", Dtype::Float),
+    ("v_right", Dtype::Float),
+    ("distance_m", Dtype::Float),
+    ("rd_deg", Dtype::Float),
+    ("target_known", Dtype::Int),
+    ("collided", Dtype::Int),
+    ("judged", Dtype::Str),
+];
+
+#[pymethods]
+impl PyRun {
+    /// trials.csv as a dict of NumPy arrays, one per column, each owning its Rust buffer.
+    fn records<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let run = &self.run;
+        let csv = py
+            .detach(|| amnav::trials_csv(&run.batch, &run.outcome))
+            .map_err(to_py)?;
+        let columns = py
+            .detach(|| columns::parse(&csv, "trials.csv", Some(&RECORD_DTYPES)))
+            .map_err(PyValueError::new_err)?;
+        columns::to_dict(py, columns)
+    }
+
+    /// The traced instances' trajectories: {instance: dict of NumPy arrays}.
+    fn traces<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let run = &self.run;
+        let dict = PyDict::new(py);
+        let mut traced: Vec<&usize> = run.outcome.traces.keys().collect();
+        traced.sort();
+        for &i in traced {
+            let csv = amnav::trace_csv(&run.batch.params[0], &run.outcome.traces[&i]);
+            let file = format!("traces/instance_{i:06}.csv");
+            let cols =
+                columns::parse(&csv, &file, Some(&TRACE_DTYPES)).map_err(PyValueError::new_err)?;
+            dict.set_item(i, columns::to_dict(py, cols)?)?;
+        }
+        Ok(dict)
+    }
+
+    /// summary.json's text.
+    fn summary_json(&self) -> PyResult<String> {
+        serde_json::to_string(&self.run.outputs().summary())
+            .map_err(|e| PyValueError::new_err(e.to_string()))
+    }
+
+    /// Writes the folder `amnav run` writes; returns the number of pictures drawn.
+    #[pyo3(signature = (out, force = false))]
+    fn save(&self, py: Python<'_>, out: PathBuf, force: bool) -> PyResult<usize> {
+        let run = &self.run;
+        py.detach(|| run.save(&out, force)).map_err(to_py)
+    }
+
+    /// Decisions made, and the seconds the engine took.
+    #[getter]
+    fn decisions(&self) -> u64 {
+        self.run.outcome.decisions
+    }
+
+    #[getter]
+    fn seconds(&self) -> f64 {
+        self.run.outcome.seconds
+    }
+
+    /// The engine that ran it, in one line.
+    #[getter]
+    fn backend(&self) -> String {
+        serde_json::to_string(&self.run.backend).unwrap_or_default()
+    }
+}
+
+/// Builds the parameters as the command line does: the preset, then `trials`, then each
+/// `KEY=VALUE`.
+fn params(preset_name: &str, trials: Option<u32>, sets: &[String]) -> PyResult<(Preset, Params)> {
+    let preset = preset(preset_name)?;
+    let params = Params::build(preset, trials, sets).map_err(to_py)?;
+    Ok((preset, params))
+}
+
+/// Runs one batch; see `amnav.run`.
+#[pyfunction]
+#[pyo3(signature = (worlds, preset, seeds, trials, sets, backend, trace, threads, image_size, progress))]
+#[allow(clippy::too_many_arguments)]
+fn run_batch(
+    py: Python<'_>,
+    worlds: Vec<PyWorld>,
+    preset: &str,
+    seeds: Vec<u32>,
+    trials: Option<u32>,
+    sets: Vec<String>,
+    backend: &str,
+    trace: usize,
+    threads: Option<usize>,
+    image_size: Option<u32>,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<PyRun> {
+    let (preset, params) = params(preset, trials, &sets)?;
+    let family = worlds.first().and_then(|w| w.family.clone());
+    if worlds.len() > 1
+        && !worlds
+            .iter()
+            .all(|w| w.family.is_some() && w.family == family)
+    {
+        return Err(PyValueError::new_err(
+            "worlds: several worlds must all come from one family (Family.worlds)",
+        ));
+    }
+    let request = RunRequest {
+        worlds: worlds.into_iter().map(|w| w.world).collect(),
+        family: family.map(|f| f.as_str().to_owned()),
+        preset,
+        params,
+        seeds,
+        trace,
+        pictures: image_size,
+    };
+    request.validate().map_err(to_py)?;
+    let pool = watch::pool(threads)?;
+    let engine = engine(backend_choice(backend)?)?;
+    let total = (request.seeds.len() * request.worlds.len()) as u64;
+    let run = watch::watched(py, total, progress, |reporter, stop| {
+        pool.install(|| request.run(engine.as_ref(), reporter, Some(stop)))
+    })?;
+    Ok(PyRun { run })
+}
+
+/// Runs a sweep into `out`, resuming it; returns (cells.csv as columns or None while cells
+/// remain, the summary table, the folder, whether every cell is done).
+#[pyfunction]
+#[pyo3(signature = (file, worlds, world_range, preset, grid, sets, seeds, trials, backend, out, shard, chunk, threads, force, progress))]
+#[allow(clippy::too_many_arguments)]
+fn sweep<'py>(
+    py: Python<'py>,
+    file: Option<PathBuf>,
+    worlds: Vec<String>,
+    world_range: Option<String>,
+    preset: Option<String>,
+    grid: Vec<String>,
+    sets: Vec<String>,
+    seeds: Option<u32>,
+    trials: Option<u32>,
+    backend: &str,
+    out: PathBuf,
+    shard: Option<String>,
+    chunk: Option<usize>,
+    threads: Option<usize>,
+    force: bool,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let flags = amnav::SweepOverrides {
+        worlds,
+        preset,
+        grid,
+        sets,
+        seeds,
+        trials,
+        world_range,
+    };
+    let definition = amnav::SweepDefinition::build(file.as_deref(), &flags).map_err(to_py)?;
+    let plan = amnav::SweepPlan::new(&definition).map_err(to_py)?;
+    let shard = shard
+        .as_deref()
+        .map(amnav::Shard::parse)
+        .transpose()
+        .map_err(to_py)?;
+    if chunk == Some(0) {
+        return Err(PyValueError::new_err("--chunk: must be at least 1"));
+    }
+    let choice = backend_choice(backend)?;
+    let pool = watch::pool(threads)?;
+    let report = watch::watched(py, 0, progress, |reporter, stop| {
+        pool.install(|| {
+            amnav::run_sweep(
+                &plan,
+                &amnav::SweepOptions {
+                    out: out.clone(),
+                    shard,
+                    backend: choice,
+                    chunk,
+                    stop_after: None,
+                    progress: false,
+                    reporter: Some(reporter),
+                    stop: Some(stop),
+                    force,
+                },
+            )
+        })
+    })?;
+    let dict = PyDict::new(py);
+    let cells = report.dir.join("cells.csv");
+    let columns = if report.finished {
+        let bytes = std::fs::read(&cells).map_err(|e| {
+            to_py(amnav::Error::Read {
+                path: cells.clone(),
+                source: e,
+            })
+        })?;
+        Some(columns::to_dict(
+            py,
+            columns::parse(&bytes, &cells.display().to_string(), None)
+                .map_err(PyValueError::new_err)?,
+        )?)
+    } else {
+        None
+    };
+    dict.set_item("columns", columns)?;
+    dict.set_item("table", report.table)?;
+    dict.set_item("dir", report.dir)?;
+    dict.set_item("finished", report.finished)?;
+    dict.set_item("cells", report.cells)?;
+    dict.set_item("skipped", report.skipped)?;
+    dict.set_item("decisions", report.decisions)?;
+    dict.set_item("seconds", report.seconds)?;
+    Ok(dict)
+}
+
+/// Compares the CPU path with the GPU over a batch; see `amnav.check`.
+#[pyfunction]
+#[pyo3(signature = (worlds, presets, seeds, trials, sets))]
+fn check<'py>(
+    py: Python<'py>,
+    worlds: Option<Vec<PyWorld>>,
+    presets: Vec<String>,
+    seeds: u32,
+    trials: Option<u32>,
+    sets: Vec<String>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let worlds: Vec<World> = match worlds {
+        Some(worlds) => worlds.into_iter().map(|w| w.world).collect(),
+        None => amnav::EMBEDDED_WORLDS
+            .iter()
+            .filter_map(|(n, _)| World::shipped(n))
+            .collect(),
+    };
+    let request = amnav::CheckRequest {
+        worlds,
+        presets: presets.iter().map(|p| preset(p)).collect::<PyResult<_>>()?,
+        trials,
+        sets,
+        seeds,
+    };
+    py.detach(|| request.batch()?.compile()).map_err(to_py)?;
+    let gpu = engine(BackendChoice::Gpu)?;
+    let report = py
+        .detach(|| request.run(gpu.as_ref(), false))
+        .map_err(to_py)?;
+    let dict = PyDict::new(py);
+    dict.set_item("identical", report.difference.is_none())?;
+    dict.set_item("instances", report.instances)?;
+    dict.set_item("trials", report.trials)?;
+    dict.set_item("adapter", report.adapter)?;
+    dict.set_item("difference", report.difference)?;
+    Ok(dict)
+}
+
+/// Every GPU adapter wgpu finds, best first, as JSON objects.
+#[pyfunction]
+fn adapters(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
+    let found = py.detach(amnav::adapters);
+    let texts: Vec<String> = found
+        .iter()
+        .map(|a| serde_json::to_string(a).unwrap_or_default())
+        .collect();
+    PyList::new(py, texts)
+}
+
+/// Pictures not drawn, each with why.
+type NotDrawn = Vec<(String, String)>;
+
+/// Redraws every picture a run or sweep folder's data allows; returns (written, not drawn).
+#[pyfunction]
+#[pyo3(signature = (dir, image_size))]
+fn render(
+    py: Python<'_>,
+    dir: PathBuf,
+    image_size: u32,
+) -> PyResult<(Vec<String>, NotDrawn)> {
+    amnav::check_image_size(image_size).map_err(to_py)?;
+    let rendered = py
+        .detach(|| amnav::render_folder(&dir, image_size))
+        .map_err(to_py)?;
+    Ok((
+        rendered
+            .written
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect(),
+        rendered.not_drawn,
+    ))
+}
+
+/// The parameter table: (key, default, allowed values, meaning) for every key.
+#[pyfunction]
+fn parameters() -> Vec<(&'static str, String, String, &'static str)> {
+    amnav::PARAMS
+        .iter()
+        .map(|p| (p.name, p.default_text(), p.allowed(), p.doc))
+        .collect()
+}
+
+#[pymodule]
+fn _amnav(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add_class::<PyWorld>()?;
+    m.add_class::<PyFamily>()?;
+    m.add_class::<PyRun>()?;
+    m.add_function(wrap_pyfunction!(run_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(check, m)?)?;
+    m.add_function(wrap_pyfunction!(adapters, m)?)?;
+    m.add_function(wrap_pyfunction!(render, m)?)?;
+    m.add_function(wrap_pyfunction!(parameters, m)?)?;
+    errors::register(m)?;
+    Ok(())
+}

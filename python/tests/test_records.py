@@ -1,0 +1,146 @@
+"""`amnav.run` against `amnav run`: the same batch gives the same trials.csv, value for value
+and byte for byte, on every thread count and backend; the arrays are the engine's buffers."""
+
+import filecmp
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import amnav
+
+BATCH = dict(seeds=60, trials=2, backend="cpu", progress=False)
+
+RECORD_DTYPES = {
+    "world": "int64",
+    "instance": "int64",
+    "seed": "int64",
+    "trial": "int64",
+    "outcome": "<U7",
+    "decisions": "int64",
+    "obstacle_punishments": "int64",
+    "target_punishments": "int64",
+    "stall_punishments": "int64",
+    "rewards": "int64",
+    "collisions": "int64",
+    "retreats": "int64",
+    "path_length_m": "float64",
+    "final_distance_m": "float64",
+    "first_punishment_decision": "float64",
+    "memory_code": "uint32",
+}
+
+
+@pytest.fixture(scope="module")
+def sparse6():
+    return amnav.run(amnav.World.shipped("sparse6"), trace=2, **BATCH)
+
+
+def assert_same(a, b):
+    assert list(a) == list(b)
+    for key in a:
+        assert a[key].dtype == b[key].dtype, key
+        assert np.array_equal(a[key], b[key], equal_nan=a[key].dtype.kind == "f"), key
+
+
+def test_records_equal_the_clis_trials_csv(sparse6, cli, tmp_path):
+    cli("run", "--world", "worlds/sparse6.toml", "--seeds", 60, "--trials", 2, "--backend", "cpu",
+        "--trace", 2, "--out", tmp_path / "cli")
+    theirs = pd.read_csv(tmp_path / "cli" / "trials.csv")
+    mine = sparse6.to_pandas()
+    assert list(mine.columns) == list(theirs.columns)
+    assert len(mine) == 120
+    for column in theirs.columns:
+        if theirs[column].dtype.kind == "O":
+            assert list(mine[column]) == list(theirs[column]), column
+        else:
+            assert np.array_equal(mine[column].to_numpy(), theirs[column].to_numpy(), equal_nan=True), column
+    # The same folder, byte for byte, but for the timings and the world's source.
+    sparse6.save(tmp_path / "py")
+    for name in ["trials.csv", "world.toml", "traces/instance_000000.csv", "traces/instance_000001.csv"]:
+        assert filecmp.cmp(tmp_path / "cli" / name, tmp_path / "py" / name, shallow=False), name
+    a = json.loads((tmp_path / "cli" / "summary.json").read_text())
+    b = json.loads((tmp_path / "py" / "summary.json").read_text())
+    assert a["trials"] == b["trials"] == sparse6.summary["trials"]
+    assert a["parameters"] == b["parameters"]
+    assert a["decisions"] == b["decisions"] == sparse6.decisions
+
+
+def test_dtypes(sparse6):
+    assert {k: v.dtype for k, v in sparse6.records.items()} == {k: np.dtype(t) for k, t in RECORD_DTYPES.items()}
+    assert set(sparse6.records["outcome"]) <= {"reached", "timeout"}
+    assert np.array_equal(sparse6.records["trial"][:4], [1, 2, 1, 2])
+    trace = sparse6.traces[0]
+    assert sorted(sparse6.traces) == [0, 1]
+    assert trace["decision"].dtype == np.int64 and trace["x_m"].dtype == np.float64
+    assert trace["trial"].max() == 2
+    # The trace of trial 1 has as many decisions as the record says.
+    first = sparse6.records["decisions"][0]
+    assert (trace["trial"] == 1).sum() == first
+
+
+def test_records_do_not_copy(sparse6):
+    for key, array in sparse6.records.items():
+        assert not array.flags.owndata, key
+        base = array.base
+        while isinstance(base, np.ndarray):  # the text column is a view of its code points
+            base = base.base
+        assert type(base).__name__ == "PySliceContainer", key
+    # The same arrays each time: built once.
+    assert sparse6.records["decisions"] is sparse6.records["decisions"]
+
+
+def test_seeds_as_a_sequence(sparse6):
+    picked = amnav.run("sparse6", **{**BATCH, "seeds": [5, 7, 11]})
+    assert list(picked.records["seed"]) == [5, 5, 7, 7, 11, 11]
+    rows = sparse6.records["seed"]
+    for key in ["decisions", "memory_code", "path_length_m"]:
+        expected = np.concatenate([sparse6.records[key][rows == s] for s in [5, 7, 11]])
+        assert np.array_equal(picked.records[key], expected), key
+
+
+def test_determinism_across_threads(sparse6):
+    for threads in [1, 2, 3]:
+        again = amnav.run(amnav.World.shipped("sparse6"), trace=2, threads=threads, **BATCH)
+        assert again.backend == {"name": "cpu", "threads": threads}
+        assert_same(again.records, sparse6.records)
+        for i in sparse6.traces:
+            assert_same(again.traces[i], sparse6.traces[i])
+
+
+def test_determinism_across_backends(sparse6, gpu):
+    on_gpu = amnav.run(amnav.World.shipped("sparse6"), trace=2, **{**BATCH, "backend": "gpu"})
+    assert on_gpu.backend["adapter"] == gpu["adapter"]
+    assert_same(on_gpu.records, sparse6.records)
+    for i in sparse6.traces:
+        assert_same(on_gpu.traces[i], sparse6.traces[i])
+
+
+def test_parameters_and_presets_as_the_cli_sets_them(cli, tmp_path):
+    run = amnav.run("dense12", preset="paper", seeds=20, trials=1, backend="cpu", progress=False,
+                    max_decisions=4000, punish_distance=0.1, obstacle_priority=False)
+    cli("run", "--world", "worlds/dense12.toml", "--preset", "paper", "--seeds", 20, "--trials", 1,
+        "--backend", "cpu", "--set", "max_decisions=4000", "--set", "punish_distance=0.1",
+        "--set", "obstacle_priority=false",
+        "--out", tmp_path / "cli")
+    run.save(tmp_path / "py")
+    assert filecmp.cmp(tmp_path / "cli" / "trials.csv", tmp_path / "py" / "trials.csv", shallow=False)
+    assert run.summary["parameters"]["max_decisions"] == 4000
+    assert run.records["decisions"].max() <= 4000
+
+
+def test_family_worlds(cli, repo, tmp_path, monkeypatch):
+    # The world files name the family's file as it was given: the same path as the CLI's.
+    monkeypatch.chdir(repo)
+    family = amnav.Family.load("worlds/families/forest.toml")
+    worlds = family.worlds(3, 6)
+    assert [w.index for w in worlds] == [3, 4, 5]
+    assert family.world(4).text == worlds[1].text
+    run = amnav.run(worlds, seeds=8, trials=1, backend="cpu", progress=False)
+    assert list(np.unique(run.records["world"])) == [3, 4, 5]
+    cli("run", "--world", "worlds/families/forest.toml", "--worlds", "3..6", "--seeds", 8, "--trials", 1,
+        "--backend", "cpu", "--out", tmp_path / "cli")
+    run.save(tmp_path / "py")
+    for name in ["trials.csv", "family.toml", "world.toml"]:
+        assert filecmp.cmp(tmp_path / "cli" / name, tmp_path / "py" / name, shallow=False), name

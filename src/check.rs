@@ -1,0 +1,110 @@
+//! `amnav check`: the same batch on the CPU path and on a GPU adapter, every record and every
+//! final state compared. The command line and the Python package both go through here.
+
+use crate::backend::Cpu;
+use crate::batch::{Batch, Engine, GpuStats, RunOptions};
+use crate::error::{Error, Result};
+use crate::model::params::{Params, Preset};
+use crate::model::world::World;
+use crate::progress::Progress;
+use std::sync::Arc;
+
+/// What one check compares: every world with every preset, seeds `0..seeds` each.
+#[derive(Clone, Debug)]
+pub struct CheckRequest {
+    /// The worlds.
+    pub worlds: Vec<World>,
+    /// The presets (all three when empty).
+    pub presets: Vec<Preset>,
+    /// Trials per instance (the presets' own when `None`).
+    pub trials: Option<u32>,
+    /// `KEY=VALUE` settings applied after every preset.
+    pub sets: Vec<String>,
+    /// Seeds `0..seeds` for each world and preset.
+    pub seeds: u32,
+}
+
+/// What a check found.
+#[derive(Clone, Debug)]
+pub struct CheckReport {
+    /// Instances compared.
+    pub instances: usize,
+    /// Trials compared.
+    pub trials: usize,
+    /// The adapter that ran the GPU side, as `describe()` names it.
+    pub adapter: String,
+    /// How the GPU split the run.
+    pub gpu: Option<GpuStats>,
+    /// The first difference in words; `None` when everything agrees.
+    pub difference: Option<String>,
+}
+
+impl CheckRequest {
+    /// The presets it checks.
+    pub fn presets(&self) -> Vec<Preset> {
+        if self.presets.is_empty() {
+            Preset::ALL.to_vec()
+        } else {
+            self.presets.clone()
+        }
+    }
+
+    /// The batch: every world, then every preset, then every seed.
+    pub fn batch(&self) -> Result<Batch> {
+        if self.seeds == 0 {
+            return Err(Error::Flag {
+                flag: "--seeds".into(),
+                reason: "must be at least 1".into(),
+            });
+        }
+        let params: Vec<Params> = self
+            .presets()
+            .iter()
+            .map(|&p| Params::build(p, self.trials, &self.sets))
+            .collect::<Result<_>>()?;
+        Ok(Batch::grid(self.worlds.clone(), params, self.seeds))
+    }
+
+    /// Runs the batch on the CPU path and on `gpu`, and compares them. `progress` reports on
+    /// stderr (the command line); without it nothing is printed.
+    pub fn run(&self, gpu: &dyn Engine, progress: bool) -> Result<CheckReport> {
+        let batch = self.batch()?;
+        let compiled = batch.compile()?;
+        let n = batch.jobs.len() as u64;
+        let keeping = |label: &str| {
+            let progress = Arc::new(if progress {
+                Progress::start(label, n)
+            } else {
+                Progress::silent()
+            });
+            let options = RunOptions {
+                keep_states: true,
+                progress: Some(progress.clone()),
+                ..RunOptions::default()
+            };
+            (progress, options)
+        };
+        let (reporter, options) = keeping("amnav check (cpu)");
+        let cpu = Cpu.run(&compiled, &options)?;
+        reporter.finish();
+        let (reporter, options) = keeping(&format!("amnav check ({})", gpu.name()));
+        let out = gpu.run(&compiled, &options)?;
+        reporter.finish();
+        let labels: Vec<String> = self
+            .presets()
+            .iter()
+            .map(|p| p.name().to_string())
+            .collect();
+        Ok(CheckReport {
+            instances: batch.jobs.len(),
+            trials: batch
+                .jobs
+                .iter()
+                .map(|j| batch.params[j.params].trials as usize)
+                .sum(),
+            adapter: gpu.describe(),
+            gpu: out.gpu.clone(),
+            difference: crate::report::first_difference(&batch, &cpu, &out, &labels),
+        })
+    }
+}

@@ -1,0 +1,247 @@
+//! One `amnav run`, as a value: a [`RunRequest`] (worlds, parameters, seeds, what to keep) runs
+//! on an engine to a [`FinishedRun`], which writes the folder `amnav run` writes. The command
+//! line and the Python package both go through here, so their folders are the same bytes.
+
+use crate::batch::{Batch, ContactSpec, Engine, EngineInfo, HeatGrids, Outcome, RunOptions};
+use crate::error::{Error, Result};
+use crate::folder::{Claim, Folder, Kind};
+use crate::model::params::{Params, Preset};
+use crate::model::world::World;
+use crate::progress::Progress;
+use crate::report::{summarise, Summary};
+use crate::run_folder::{RunOutputs, Seeds};
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+
+/// Claims `out` for a run (or a curriculum) of `definition`; see [`crate::folder`].
+pub(crate) fn claim_run(out: &Path, definition: serde_json::Value, force: bool) -> Result<Folder> {
+    Folder::claim(
+        out,
+        &Claim {
+            kind: Kind::Run,
+            identity: vec![("definition", definition)],
+            force,
+            allowed: &[],
+        },
+    )
+}
+
+/// What one run runs and keeps.
+#[derive(Clone, Debug)]
+pub struct RunRequest {
+    /// The worlds: one, or worlds A..B of a family, each with every seed.
+    pub worlds: Vec<World>,
+    /// The family file the worlds were drawn from, kept as `family.toml`.
+    pub family: Option<String>,
+    /// The preset the parameters started from.
+    pub preset: Preset,
+    /// The parameters.
+    pub params: Params,
+    /// The seeds, in order.
+    pub seeds: Vec<u32>,
+    /// Trace the first `trace` instances (seeds of the first world).
+    pub trace: usize,
+    /// Draw the run's pictures, this many pixels on the long side.
+    pub pictures: Option<u32>,
+}
+
+/// The smallest and largest `--image-size`.
+pub const IMAGE_SIZES: std::ops::RangeInclusive<u32> = 200..=8000;
+
+/// Refuses a picture size outside [`IMAGE_SIZES`], naming `--image-size`.
+pub fn check_image_size(size: u32) -> Result<()> {
+    if !IMAGE_SIZES.contains(&size) {
+        return Err(Error::Flag {
+            flag: "--image-size".into(),
+            reason: format!(
+                "{size} is outside {} to {} pixels",
+                IMAGE_SIZES.start(),
+                IMAGE_SIZES.end()
+            ),
+        });
+    }
+    Ok(())
+}
+
+impl RunRequest {
+    /// Checks what can be checked before anything runs: at least one seed and one world, the
+    /// picture size, and the memory the records need.
+    pub fn validate(&self) -> Result<()> {
+        if self.seeds.is_empty() {
+            return Err(Error::Flag {
+                flag: "--seeds".into(),
+                reason: "must be at least 1".into(),
+            });
+        }
+        if self.worlds.is_empty() {
+            return Err(Error::Flag {
+                flag: "--world".into(),
+                reason: "names no world".into(),
+            });
+        }
+        if let Some(size) = self.pictures {
+            check_image_size(size)?;
+        }
+        crate::batch::check_memory(
+            self.seeds.len() * self.worlds.len(),
+            self.params.trials as usize,
+        )
+    }
+
+    /// The batch: every world, each with every seed.
+    pub fn batch(&self) -> Batch {
+        Batch::worlds_and_seeds(self.worlds.clone(), self.params.clone(), &self.seeds)
+    }
+
+    /// What the folder's manifest records as the run's definition: everything that changes
+    /// its results or its files, and nothing else (not the backend, not the threads).
+    pub fn definition(&self) -> serde_json::Value {
+        serde_json::json!({
+            "worlds": crate::model::world::worlds_json(&self.worlds),
+            "preset": self.preset.name(),
+            "parameters": self.params.to_json(),
+            "seeds": Seeds::of(&self.seeds),
+            "trace": self.trace,
+            "pictures": self.pictures,
+        })
+    }
+
+    /// Claims `out` for this run (see [`crate::folder`]): refused in one line when it holds
+    /// something else, unless `force` and amnav made it.
+    pub(crate) fn claim(&self, out: &Path, force: bool) -> Result<Folder> {
+        claim_run(out, self.definition(), force)
+    }
+
+    /// Runs the batch on `engine`, counting on `progress` and stopping when `stop` is set.
+    pub fn run(
+        &self,
+        engine: &dyn Engine,
+        progress: Arc<Progress>,
+        stop: Option<Arc<AtomicBool>>,
+    ) -> Result<FinishedRun> {
+        self.validate()?;
+        let batch = self.batch();
+        let compiled = batch.compile()?;
+        let one_world = batch.worlds.len() == 1;
+        // The pictures need the first instance's trace.
+        let traced = if self.pictures.is_some() {
+            self.trace.max(1)
+        } else {
+            self.trace
+        };
+        // Traced instances are seeds of the first world, whose file the folder keeps; a run in
+        // many worlds also traces the first seed of each of its first worlds, a tile each of
+        // its sheet.
+        let mut trace: Vec<usize> = (0..traced.min(self.seeds.len())).collect();
+        let sheet: Vec<(usize, usize)> = if self.pictures.is_some() && !one_world {
+            (0..batch
+                .worlds
+                .len()
+                .min(crate::render::heat::CONTACT_TILES / 4))
+                .map(|w| (w, w * self.seeds.len()))
+                .collect()
+        } else {
+            Vec::new()
+        };
+        trace.extend(
+            sheet
+                .iter()
+                .map(|&(_, i)| i)
+                .filter(|i| *i >= self.seeds.len()),
+        );
+        // The heat map and the contact sheet picture one world.
+        let heat = self.pictures.filter(|_| one_world).map(|size| {
+            let world = &batch.worlds[0];
+            HeatGrids {
+                heat: crate::render::heat::spec_for(world, self.params.trials, size),
+                contact: Some(ContactSpec::new(
+                    &world.header,
+                    self.seeds[0],
+                    self.seeds.len().min(crate::render::heat::CONTACT_TILES) as u32,
+                    size,
+                )),
+            }
+        });
+        let options = RunOptions {
+            trace,
+            heat,
+            progress: Some(progress),
+            stop,
+            ..RunOptions::default()
+        };
+        let outcome = engine.run(&compiled, &options)?;
+        let all: Vec<usize> = (0..batch.jobs.len()).collect();
+        let summary = summarise(
+            &outcome.records,
+            outcome.stride,
+            &all,
+            self.params.trials,
+            &batch.shortest_paths(),
+        );
+        Ok(FinishedRun {
+            request: self.clone(),
+            batch,
+            outcome,
+            summary,
+            backend: engine.info(),
+            heat,
+            sheet,
+        })
+    }
+}
+
+/// A run that has finished: its records, its summary, and what its folder needs.
+pub struct FinishedRun {
+    /// What ran.
+    pub request: RunRequest,
+    /// The batch it ran.
+    pub batch: Batch,
+    /// What the engine returned.
+    pub outcome: Outcome,
+    /// The summary of every instance.
+    pub summary: Summary,
+    /// The engine that ran it.
+    pub backend: EngineInfo,
+    heat: Option<HeatGrids>,
+    sheet: Vec<(usize, usize)>,
+}
+
+impl FinishedRun {
+    /// The files of its folder, as [`RunOutputs`].
+    pub fn outputs(&self) -> RunOutputs<'_> {
+        RunOutputs {
+            batch: &self.batch,
+            preset: self.request.preset.name(),
+            seeds: &self.request.seeds,
+            outcome: &self.outcome,
+            summary: &self.summary,
+            backend: self.backend.clone(),
+            heat: self.heat.zip(self.request.pictures),
+            family: self.request.family.as_deref(),
+            sheet: self.sheet.clone(),
+        }
+    }
+
+    /// Writes the run's folder into `out`, as `amnav run --out OUT` does: claimed, staged,
+    /// with its pictures when the request asked for them, and committed at once. Returns the
+    /// number of pictures drawn.
+    pub fn save(&self, out: &Path, force: bool) -> Result<usize> {
+        let mut folder = self.request.claim(out, force)?;
+        self.write_into(&mut folder)
+    }
+
+    /// Writes into a folder already claimed for this run's request.
+    pub(crate) fn write_into(&self, folder: &mut Folder) -> Result<usize> {
+        let staging = folder.stage()?;
+        self.outputs().write(&staging)?;
+        let pictures = match self.request.pictures {
+            Some(size) => crate::render::render_run(&staging, &staging, size, &Default::default())?
+                .written
+                .len(),
+            None => 0,
+        };
+        folder.commit(&serde_json::Map::new(), false)?;
+        Ok(pictures)
+    }
+}
