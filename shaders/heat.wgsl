@@ -1,6 +1,7 @@
 // The heat map: the end point of every applied move counted in a grid of pixels over the
-// arena, one panel per trial; and the contact sheet: the last trial's moves of the first seeds,
-// a tile each. Twin of src/cpu/heat.rs. Integer atomics commute, so the counts are the same
+// arena, one panel per trial; the contact sheet: the last trial's moves of the first seeds,
+// a tile each; and the swarm: the first seeds' positions every few decisions. Twin of
+// src/cpu/heat.rs. Integer atomics commute, so the counts are the same
 // whatever order the invocations run in.
 
 fn heat_splat(trial: u32, x: i32, y: i32) {
@@ -21,4 +22,24 @@ fn heat_splat(trial: u32, x: i32, y: i32) {
         let col = (tile % dispatch.contact_columns) * tw + px;
         atomicAdd(&heat[dispatch.contact_offset + row * dispatch.contact_columns * tw + col], 1u);
     }
+}
+
+// Samples the first seeds every dispatch.swarm_every decisions: the position as the decision
+// starts and the trial's punishments so far, and 1 to mark the sample written. Each sample has
+// one writer, so the stores need no order.
+fn swarm_sample(trial: u32, decision: u32, x: i32, y: i32) {
+    let k = INST.seed - dispatch.swarm_first_seed;
+    if (k >= dispatch.swarm_count || decision % dispatch.swarm_every != 0u) {
+        return;
+    }
+    let frame = decision / dispatch.swarm_every;
+    if (frame >= dispatch.swarm_frames || trial >= dispatch.stride) {
+        return;
+    }
+    let at = dispatch.swarm_offset + ((k * dispatch.stride + trial) * dispatch.swarm_frames + frame) * 4u;
+    let c = S.counts;
+    atomicStore(&heat[at], u32(x));
+    atomicStore(&heat[at + 1u], u32(y));
+    atomicStore(&heat[at + 2u], c.obstacle_punishments + c.target_punishments + c.stall_punishments);
+    atomicStore(&heat[at + 3u], 1u);
 }

@@ -204,7 +204,8 @@ struct TraceEntry {
     kind: u32,
     collided: u32,
     target_known: u32,
-    _pad: u32,
+    // The situation the action was recalled for, as sensed (the 7-bit mask of X).
+    situation: u32,
 }
 
 // What the host reads after each dispatch. Only commutative counts: their order never matters.
@@ -234,6 +235,16 @@ struct Dispatch {
     contact_sx: u32,
     contact_sy: u32,
     contact_offset: u32,
+    // The swarm's samples (src/cpu/heat.rs, SwarmSpec), after the contact sheet's counts: every
+    // swarm_every decisions, the position of each of the first seeds, four words a sample.
+    swarm_offset: u32,
+    swarm_first_seed: u32,
+    swarm_count: u32,
+    swarm_every: u32,
+    swarm_frames: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
 }
 
 

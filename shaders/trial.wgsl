@@ -79,6 +79,9 @@ fn end_trial(index: u32, outcome: u32) {
 }
 
 fn start_decision() {
+    if (HEATMAP) {
+        swarm_sample(S.trial, S.decision, S.x, S.y);
+    }
     let range = P.sensor_range;
     let readings = S.readings;
     let known = (S.flags & STATE_TARGET_KNOWN) != 0u;
@@ -141,7 +144,8 @@ fn finish_decision() {
     if (TRACING && INST.trace_slot != NO_TRACE) {
         let at = INST.trace_slot * dispatch.trace_capacity + S.trial * P.max_decisions + decision - 1u;
         traces[at] = TraceEntry(S.trial, decision, S.pending_x, S.pending_y, S.pending_heading, a,
-            S.pending_d0, S.pending_rd0, kind, select(0u, 1u, collided), select(0u, 1u, known), 0u);
+            S.pending_d0, S.pending_rd0, kind, select(0u, 1u, collided), select(0u, 1u, known),
+            select(x_known & ~(X_TL | X_TR), x_known, known));
     }
     S.decision = decision;
     S.pending = 0u;

@@ -9,6 +9,7 @@ use crate::model::params::{Params, Preset};
 use crate::model::paths::shortest_path;
 use crate::model::world::{embedded, World};
 use crate::progress::Progress;
+use crate::render::animate::Animation;
 use crate::report::{summarise, table};
 use crate::run::{check_image_size, claim_run, RunRequest};
 use crate::stdout::{say, sayln};
@@ -48,6 +49,8 @@ enum Command {
         /// Pixels on the long side of each picture.
         #[arg(long, default_value_t = crate::render::DEFAULT_IMAGE_SIZE)]
         image_size: u32,
+        #[command(flatten)]
+        animate: AnimateArgs,
     },
     /// Run every experiment of the paper, and the ones the engine adds, and write a report.
     Paper(PaperArgs),
@@ -144,9 +147,45 @@ pub(crate) struct RunArgs {
     /// Pixels on the long side of each picture.
     #[arg(long, default_value_t = crate::render::DEFAULT_IMAGE_SIZE)]
     image_size: u32,
+    #[command(flatten)]
+    animate: AnimateArgs,
     /// Replace an output folder amnav made for another command or definition (its files only).
     #[arg(long)]
     force: bool,
+}
+
+/// `--animate` and its settings, on `run` and `render`.
+#[derive(Args, Debug, Clone)]
+pub(crate) struct AnimateArgs {
+    /// Also draw trajectory.png and swarm.png, animated PNGs of the traced instance and of the
+    /// first --swarm instances (with `run`, implies --render).
+    #[arg(long)]
+    animate: bool,
+    /// Pixels on the long side of an animation's frame (the swarm's, of each trial's panel).
+    #[arg(long, default_value_t = Animation::default().frame_size)]
+    frame_size: u32,
+    /// Frames per second.
+    #[arg(long, default_value_t = Animation::default().fps)]
+    fps: u32,
+    /// The first instances the swarm shows.
+    #[arg(long, default_value_t = Animation::default().swarm)]
+    swarm: u32,
+}
+
+impl AnimateArgs {
+    /// The animation asked for, checked; `None` without --animate.
+    fn animation(&self) -> crate::Result<Option<Animation>> {
+        if !self.animate {
+            return Ok(None);
+        }
+        let animation = Animation {
+            frame_size: self.frame_size,
+            fps: self.fps,
+            swarm: self.swarm,
+        };
+        animation.check()?;
+        Ok(Some(animation))
+    }
 }
 
 #[derive(Args, Debug, Clone)]
@@ -266,7 +305,11 @@ fn command(cli: Cli) -> Result<ExitCode> {
         Some(Command::Check(args)) => check_command(&args),
         Some(Command::Bench(args)) => crate::bench::bench_command(&args),
         Some(Command::Sweep(args)) => sweep_command(&args),
-        Some(Command::Render { dir, image_size }) => render_command(&dir, image_size),
+        Some(Command::Render {
+            dir,
+            image_size,
+            animate,
+        }) => render_command(&dir, image_size, &animate),
         Some(Command::Merge(args)) => {
             let table = crate::sweep::merge(&args.dirs, &args.out, args.force)?;
             say!("{table}");
@@ -347,6 +390,12 @@ fn demo() -> Result<ExitCode> {
         seed: None,
         trials: Some(3),
         out: PathBuf::from("out/demo"),
+        animate: AnimateArgs {
+            animate: true,
+            frame_size: Animation::default().frame_size,
+            fps: Animation::default().fps,
+            swarm: Animation::default().swarm,
+        },
         // The figures show the traced instance that learned most.
         trace: 8,
         backend: BackendChoice::Auto,
@@ -604,7 +653,8 @@ fn run_command(worlds: Vec<World>, family: Option<Family>, args: &RunArgs) -> Re
         params,
         seeds,
         trace: args.trace,
-        pictures: args.render.then_some(args.image_size),
+        pictures: (args.render || args.animate.animate).then_some(args.image_size),
+        animation: args.animate.animation()?,
     };
     request.validate()?;
     // Bad input (a start too close to an obstacle) is refused before the folder is claimed.
@@ -641,7 +691,7 @@ fn run_command(worlds: Vec<World>, family: Option<Family>, args: &RunArgs) -> Re
         }
     );
     say!("{}", table(&run.summary));
-    if args.render {
+    if request.pictures.is_some() {
         sayln!("drew {pictures} pictures");
     }
     let outcome = &run.outcome;
@@ -657,9 +707,14 @@ fn run_command(worlds: Vec<World>, family: Option<Family>, args: &RunArgs) -> Re
 }
 
 /// `amnav render DIR`: every picture the folder's data allows, naming those it cannot draw.
-fn render_command(dir: &std::path::Path, image_size: u32) -> Result<ExitCode> {
+fn render_command(
+    dir: &std::path::Path,
+    image_size: u32,
+    animate: &AnimateArgs,
+) -> Result<ExitCode> {
     check_image_size(image_size)?;
-    let rendered = crate::render::render_folder(dir, image_size)?;
+    let animation = animate.animation()?;
+    let rendered = crate::render::render_folder(dir, image_size, animation.as_ref())?;
     for (file, why) in &rendered.not_drawn {
         eprintln!("amnav render: {file} not drawn: {why}");
     }
@@ -776,7 +831,7 @@ fn sweep_command(args: &SweepArgs) -> Result<ExitCode> {
         report.dir.display()
     );
     if args.render && report.finished {
-        let rendered = crate::render::render_folder(&report.dir, args.image_size)?;
+        let rendered = crate::render::render_folder(&report.dir, args.image_size, None)?;
         sayln!("drew {} pictures", rendered.written.len());
     }
     if report.finished {

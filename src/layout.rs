@@ -482,6 +482,14 @@ pub struct Dispatch {
     pub contact_sx: u32,
     pub contact_sy: u32,
     pub contact_offset: u32,
+    pub swarm_offset: u32,
+    pub swarm_first_seed: u32,
+    pub swarm_count: u32,
+    pub swarm_every: u32,
+    pub swarm_frames: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
 }
 
 /// One traced decision: the pose it started from, what it did and how it was judged.
@@ -510,12 +518,14 @@ pub struct TraceEntry {
     pub collided: u32,
     /// 1 while the target was known.
     pub target_known: u32,
-    /// Padding to a 16-byte multiple.
-    pub _pad: u32,
+    /// The situation the action was recalled for, as sensed: the 7-bit mask of
+    /// `X = (1, OL, OF, OR, NO, TL, TR)` (bit i set: component i is +1).
+    pub situation: u32,
 }
 
 const _: () = assert!(size_of::<Status>() == 16);
-const _: () = assert!(size_of::<Dispatch>() == 64);
+const _: () = assert!(size_of::<Dispatch>() == 96);
+const _: () = assert!(offset_of!(Dispatch, swarm_offset) == 64);
 const _: () = assert!(size_of::<FixedParams>() == 224);
 const _: () = assert!(offset_of!(FixedParams, action_turn) == 80);
 const _: () = assert!(offset_of!(FixedParams, action_path) == 128);

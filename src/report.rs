@@ -359,13 +359,13 @@ pub fn curriculum_csv(
 /// One trace as CSV: a row per decision.
 pub fn trace_csv(params: &Params, entries: &[TraceEntry]) -> Vec<u8> {
     let mut out = String::from(
-        "trial,decision,x_m,y_m,heading_deg,lwv,rwv,v_left,v_right,distance_m,rd_deg,target_known,collided,judged\n",
+        "trial,decision,x_m,y_m,heading_deg,lwv,rwv,v_left,v_right,distance_m,rd_deg,target_known,collided,judged,situation\n",
     );
     for e in entries {
         let (vl, vr) = params.wheel_speeds(e.action);
         let judged = ["none", "reward", "obstacle", "target", "stall"][e.kind as usize];
         out += &format!(
-            "{},{},{:.6},{:.6},{:.4},{},{},{},{},{:.6},{:.4},{},{},{}\n",
+            "{},{},{:.6},{:.6},{:.4},{},{},{},{},{:.6},{:.4},{},{},{},{}\n",
             e.trial + 1,
             e.decision,
             len_to_metres(e.x as i64),
@@ -379,7 +379,8 @@ pub fn trace_csv(params: &Params, entries: &[TraceEntry]) -> Vec<u8> {
             turn_to_degrees_signed(e.rd),
             e.target_known,
             e.collided,
-            judged
+            judged,
+            e.situation
         );
     }
     out.into_bytes()

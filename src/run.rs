@@ -8,6 +8,7 @@ use crate::folder::{Claim, Folder, Kind};
 use crate::model::params::{Params, Preset};
 use crate::model::world::World;
 use crate::progress::Progress;
+use crate::render::animate::Animation;
 use crate::report::{summarise, Summary};
 use crate::run_folder::{RunOutputs, Seeds};
 use std::path::Path;
@@ -44,6 +45,8 @@ pub struct RunRequest {
     pub trace: usize,
     /// Draw the run's pictures, this many pixels on the long side.
     pub pictures: Option<u32>,
+    /// Draw its animations too (with the pictures), sampling the swarm as it runs.
+    pub animation: Option<Animation>,
 }
 
 /// The smallest and largest `--image-size`.
@@ -83,6 +86,15 @@ impl RunRequest {
         if let Some(size) = self.pictures {
             check_image_size(size)?;
         }
+        if let Some(animation) = &self.animation {
+            animation.check()?;
+            if self.pictures.is_none() {
+                return Err(Error::Flag {
+                    flag: "--animate".into(),
+                    reason: "draws with the pictures: add --render".into(),
+                });
+            }
+        }
         crate::batch::check_memory(
             self.seeds.len() * self.worlds.len(),
             self.params.trials as usize,
@@ -97,14 +109,18 @@ impl RunRequest {
     /// What the folder's manifest records as the run's definition: everything that changes
     /// its results or its files, and nothing else (not the backend, not the threads).
     pub fn definition(&self) -> serde_json::Value {
-        serde_json::json!({
+        let mut definition = serde_json::json!({
             "worlds": crate::model::world::worlds_json(&self.worlds),
             "preset": self.preset.name(),
             "parameters": self.params.to_json(),
             "seeds": Seeds::of(&self.seeds),
             "trace": self.trace,
             "pictures": self.pictures,
-        })
+        });
+        if let Some(animation) = &self.animation {
+            definition["animation"] = serde_json::json!(animation);
+        }
+        definition
     }
 
     /// Claims `out` for this run (see [`crate::folder`]): refused in one line when it holds
@@ -161,6 +177,9 @@ impl RunRequest {
                     self.seeds.len().min(crate::render::heat::CONTACT_TILES) as u32,
                     size,
                 )),
+                swarm: self
+                    .animation
+                    .map(|a| a.swarm_spec(self.seeds[0], self.seeds.len(), &self.params)),
             }
         });
         let options = RunOptions {
@@ -236,9 +255,15 @@ impl FinishedRun {
         let staging = folder.stage()?;
         self.outputs().write(&staging)?;
         let pictures = match self.request.pictures {
-            Some(size) => crate::render::render_run(&staging, &staging, size, &Default::default())?
-                .written
-                .len(),
+            Some(size) => crate::render::render_run(
+                &staging,
+                &staging,
+                size,
+                self.request.animation.as_ref(),
+                &Default::default(),
+            )?
+            .written
+            .len(),
             None => 0,
         };
         folder.commit(&serde_json::Map::new(), false)?;

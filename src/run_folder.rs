@@ -3,7 +3,7 @@
 //! back by `amnav render`: a missing or malformed field is an error that names the file and
 //! the field.
 
-use crate::batch::{Batch, ContactSpec, EngineInfo, HeatGrids, HeatSpec, Outcome};
+use crate::batch::{Batch, ContactSpec, EngineInfo, HeatGrids, HeatSpec, Outcome, SwarmSpec};
 use crate::error::{Error, Result};
 use crate::folder::write_atomic;
 use crate::model::params::{param, Params, PARAMS};
@@ -13,6 +13,9 @@ use std::path::Path;
 
 /// The file the heat map's and contact sheet's counts are kept in.
 pub const COUNTS_FILE: &str = "heatmap_counts.bin";
+
+/// The file the swarm's samples are kept in.
+pub const SWARM_FILE: &str = "swarm.bin";
 
 /// `Option<T>` that must be present, as `null` when empty: a missing field is an error.
 fn nullable<'de, D: Deserializer<'de>, T: Deserialize<'de>>(
@@ -152,6 +155,23 @@ pub struct RunSummary {
     /// The family's worlds the run ran in, when it ran in more than one.
     #[serde(deserialize_with = "nullable")]
     pub worlds: Option<WorldsInfo>,
+    /// The swarm sampled for its animation (`--animate`); absent when it was not.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub swarm: Option<SwarmInfo>,
+}
+
+/// The swarm's samples: every `every` decisions, the first `count` seeds' positions.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SwarmInfo {
+    pub first_seed: u32,
+    pub count: u32,
+    pub every: u32,
+    pub frames: u32,
+    pub trials: u32,
+    /// The samples' file: four little-endian u32 words a sample (x, y in length units,
+    /// punishments so far, 1 once written), instance-major, then trial, then frame.
+    pub samples: String,
 }
 
 /// The worlds of a run over a family: `world` above is the first, the one the pictures show.
@@ -239,6 +259,13 @@ impl RunSummary {
                     sy: c.tile.sy,
                     panels: 1,
                 },
+            }),
+            swarm: self.swarm.as_ref().map(|s| SwarmSpec {
+                first_seed: s.first_seed,
+                count: s.count,
+                every: s.every.max(1),
+                frames: s.frames,
+                trials: s.trials,
             }),
         })
     }
@@ -345,6 +372,14 @@ impl RunOutputs<'_> {
                 },
                 counts: format!("{COUNTS_FILE}, after the heat map's"),
             }),
+            swarm: self.heat.and_then(|(g, _)| g.swarm).map(|s| SwarmInfo {
+                first_seed: s.first_seed,
+                count: s.count,
+                every: s.every,
+                frames: s.frames,
+                trials: s.trials,
+                samples: SWARM_FILE.into(),
+            }),
         }
     }
 
@@ -353,8 +388,14 @@ impl RunOutputs<'_> {
     pub fn write(&self, out: &Path) -> Result<()> {
         let (batch, outcome) = (self.batch, self.outcome);
         let params = &batch.params[0];
-        if self.heat.is_some() {
-            write_atomic(&out.join(COUNTS_FILE), &counts_bytes(&outcome.heat))?;
+        if let Some((grids, _)) = self.heat {
+            let (counts, samples) = outcome
+                .heat
+                .split_at(grids.counted().min(outcome.heat.len()));
+            write_atomic(&out.join(COUNTS_FILE), &counts_bytes(counts))?;
+            if grids.swarm.is_some() {
+                write_atomic(&out.join(SWARM_FILE), &counts_bytes(samples))?;
+            }
         }
         write_atomic(&out.join("trials.csv"), &trials_csv(batch, outcome)?)?;
         write_atomic(&out.join("world.toml"), batch.worlds[0].text.as_bytes())?;

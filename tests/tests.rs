@@ -1,6 +1,7 @@
 //! The integration tests, as one test binary: the `amnav` binary end to end, and the public
 //! API of the library. The engine's internals are tested in `src/tests/`.
 
+mod animate;
 mod cli;
 mod folders;
 mod paper;

@@ -147,9 +147,27 @@ class Rendered(NamedTuple):
     not_drawn: Dict[str, str]
 
 
-def render(dir: PathLike, *, image_size: int = DEFAULT_IMAGE_SIZE) -> Rendered:
-    """Redraws every picture a run or sweep folder's data allows, as ``amnav render DIR``."""
-    written, not_drawn = _amnav.render(os.fspath(dir), image_size)
+#: ``animate=``: ``(frame_size, fps, swarm)`` as ``--frame-size``, ``--fps`` and ``--swarm``.
+DEFAULT_ANIMATION = (400, 20, 1000)
+
+
+def _animation(animate: Union[bool, Tuple[int, int, int]]) -> Optional[Tuple[int, int, int]]:
+    if animate is True:
+        return DEFAULT_ANIMATION
+    if not animate:
+        return None
+    return tuple(int(v) for v in animate)  # type: ignore[return-value]
+
+
+def render(
+    dir: PathLike,
+    *,
+    image_size: int = DEFAULT_IMAGE_SIZE,
+    animate: Union[bool, Tuple[int, int, int]] = False,
+) -> Rendered:
+    """Redraws every picture a run or sweep folder's data allows, as ``amnav render DIR``;
+    with ``animate`` also trajectory.png and swarm.png, as ``--animate``."""
+    written, not_drawn = _amnav.render(os.fspath(dir), image_size, _animation(animate))
     return Rendered(written, dict(not_drawn))
 
 
@@ -223,11 +241,19 @@ class Run:
         self._native.save(os.fspath(dir), force)
         return os.fspath(dir)
 
-    def render(self, dir: PathLike, *, image_size: int = DEFAULT_IMAGE_SIZE, force: bool = False) -> Rendered:
+    def render(
+        self,
+        dir: PathLike,
+        *,
+        image_size: int = DEFAULT_IMAGE_SIZE,
+        animate: Union[bool, Tuple[int, int, int]] = False,
+        force: bool = False,
+    ) -> Rendered:
         """Saves the run into ``dir`` and draws every picture its data allows. The heat map and
-        contact sheet need ``amnav.run(..., render=True)``; ``not_drawn`` names what was not."""
+        contact sheet need ``amnav.run(..., render=True)``, the swarm ``animate=True``;
+        ``not_drawn`` names what was not drawn."""
         self.save(dir, force=force)
-        return render(dir, image_size=image_size)
+        return render(dir, image_size=image_size, animate=animate)
 
     def __repr__(self) -> str:
         n = len(self.records["instance"])
@@ -245,6 +271,7 @@ def run(
     threads: Optional[int] = None,
     render: bool = False,
     image_size: int = DEFAULT_IMAGE_SIZE,
+    animate: Union[bool, Tuple[int, int, int]] = False,
     progress: Progress = True,
     **params: object,
 ) -> Run:
@@ -253,8 +280,9 @@ def run(
 
     ``seeds`` is a count (seeds 0..N-1) or a sequence of seeds; ``trials`` is ``--trials``
     (None: the preset's); ``trace`` traces the first K instances; ``threads`` sizes the CPU
-    path's pool for this call; ``render`` keeps what the pictures need (as ``--render``);
-    every other keyword is a parameter, as ``--set KEY=VALUE``.
+    path's pool for this call; ``render`` keeps what the pictures need (as ``--render``),
+    ``animate`` samples the swarm for the animations (as ``--animate``, ``True`` or
+    ``(frame_size, fps, swarm)``); every other keyword is a parameter, as ``--set KEY=VALUE``.
     """
     worlds = _worlds(world)
     callback, bar = _callback(progress, "amnav run")
@@ -268,7 +296,8 @@ def run(
             backend,
             _count("trace", trace) or 0,
             _count("threads", threads),
-            image_size if render else None,
+            image_size if render or animate else None,
+            _animation(animate),
             callback,
         )
     finally:

@@ -254,6 +254,15 @@ fn engine(choice: BackendChoice) -> PyResult<Arc<dyn Engine>> {
     }
 }
 
+/// `(frame_size, fps, swarm)` as the animation `--animate` draws.
+fn animation((frame_size, fps, swarm): (u32, u32, u32)) -> amnav::Animation {
+    amnav::Animation {
+        frame_size,
+        fps,
+        swarm,
+    }
+}
+
 /// A finished run, as the package's `Run` holds it.
 #[pyclass(name = "NativeRun", module = "amnav._amnav", frozen)]
 struct PyRun {
@@ -281,7 +290,7 @@ const RECORD_DTYPES: [(&str, Dtype); 16] = [
 ];
 
 /// The columns of a trace, `traces/instance_NNNNNN.csv`.
-const TRACE_DTYPES: [(&str, Dtype); 14] = [
+const TRACE_DTYPES: [(&str, Dtype); 15] = [
     ("trial", Dtype::Int),
     ("decision", Dtype::Int),
     ("x_m", Dtype::Float),
@@ -296,6 +305,7 @@ const TRACE_DTYPES: [(&str, Dtype); 14] = [
     ("target_known", Dtype::Int),
     ("collided", Dtype::Int),
     ("judged", Dtype::Str),
+    ("situation", Dtype::Int),
 ];
 
 #[pymethods]
@@ -369,7 +379,7 @@ fn params(preset_name: &str, trials: Option<u32>, sets: &[String]) -> PyResult<(
 
 /// Runs one batch; see `amnav.run`.
 #[pyfunction]
-#[pyo3(signature = (worlds, preset, seeds, trials, sets, backend, trace, threads, image_size, progress))]
+#[pyo3(signature = (worlds, preset, seeds, trials, sets, backend, trace, threads, image_size, animate, progress))]
 #[allow(clippy::too_many_arguments)]
 fn run_batch(
     py: Python<'_>,
@@ -382,6 +392,7 @@ fn run_batch(
     trace: usize,
     threads: Option<usize>,
     image_size: Option<u32>,
+    animate: Option<(u32, u32, u32)>,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<PyRun> {
     let (preset, params) = params(preset, trials, &sets)?;
@@ -403,6 +414,7 @@ fn run_batch(
         seeds,
         trace,
         pictures: image_size,
+        animation: animate.map(animation),
     };
     request.validate().map_err(to_py)?;
     let pool = watch::pool(threads)?;
@@ -559,15 +571,20 @@ type NotDrawn = Vec<(String, String)>;
 
 /// Redraws every picture a run or sweep folder's data allows; returns (written, not drawn).
 #[pyfunction]
-#[pyo3(signature = (dir, image_size))]
+#[pyo3(signature = (dir, image_size, animate))]
 fn render(
     py: Python<'_>,
     dir: PathBuf,
     image_size: u32,
+    animate: Option<(u32, u32, u32)>,
 ) -> PyResult<(Vec<String>, NotDrawn)> {
     amnav::check_image_size(image_size).map_err(to_py)?;
+    let animate = animate.map(animation);
+    if let Some(a) = &animate {
+        a.check().map_err(to_py)?;
+    }
     let rendered = py
-        .detach(|| amnav::render_folder(&dir, image_size))
+        .detach(|| amnav::render_folder(&dir, image_size, animate.as_ref()))
         .map_err(to_py)?;
     Ok((
         rendered

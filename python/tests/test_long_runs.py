@@ -120,3 +120,12 @@ def test_render_draws_what_the_data_allows(tmp_path):
     drawn = amnav.render(tmp_path / "full", image_size=400)
     assert drawn.not_drawn == {}
     assert {p.rsplit("/", 1)[-1] for p in drawn.written} >= {"heatmap.png", "paths.png", "learning.png"}
+    # Animated, as `amnav run --animate`: the swarm needs the run to have sampled it.
+    assert "swarm.png" in plain.render(tmp_path / "plain", image_size=400, animate=True).not_drawn
+    moving = amnav.run("sparse6", seeds=8, trials=2, backend="cpu", image_size=400, progress=False,
+                       animate=(200, 10, 8))
+    drawn = moving.render(tmp_path / "moving", image_size=400, animate=(200, 10, 8))
+    assert drawn.not_drawn == {}
+    names = {p.rsplit("/", 1)[-1] for p in drawn.written}
+    assert {"swarm.png", "trajectory.png"} <= names
+    assert moving.summary["swarm"]["count"] == 8

@@ -74,6 +74,8 @@ def test_dtypes(sparse6):
     trace = sparse6.traces[0]
     assert sorted(sparse6.traces) == [0, 1]
     assert trace["decision"].dtype == np.int64 and trace["x_m"].dtype == np.float64
+    # The situation each action was recalled for: bit 0 (the bias) always set.
+    assert trace["situation"].dtype == np.int64 and np.all(trace["situation"] & 1 == 1)
     assert trace["trial"].max() == 2
     # The trace of trial 1 has as many decisions as the record says.
     first = sparse6.records["decisions"][0]

@@ -90,6 +90,7 @@ fn run(compiled: &Compiled, options: &RunOptions) -> Outcome {
     let grid = options.heat.map(|g| Heat {
         spec: g.heat,
         contact: g.contact,
+        swarm: g.swarm,
         counts: &counts,
     });
     let bindings = compiled.bindings();

@@ -4,7 +4,7 @@
 //! of its own inputs, so the records do not depend on the backend, the thread count, the batch
 //! or the order.
 
-pub use crate::cpu::heat::{ContactSpec, HeatSpec};
+pub use crate::cpu::heat::{ContactSpec, HeatSpec, SwarmSpec};
 
 use crate::error::{Error, Result};
 use crate::fixed::Tables;
@@ -131,11 +131,19 @@ pub struct HeatGrids {
     pub heat: HeatSpec,
     /// The contact sheet: a tile per seed.
     pub contact: Option<ContactSpec>,
+    /// The swarm's samples, for its animation.
+    pub swarm: Option<SwarmSpec>,
 }
 
 impl HeatGrids {
-    /// Counts in both grids together, the heat map's first.
+    /// Words in every grid together, the heat map's first, then the contact sheet's, then the
+    /// swarm's samples.
     pub fn len(&self) -> usize {
+        self.counted() + self.swarm.map_or(0, |s| s.len())
+    }
+
+    /// Counts in the heat map and the contact sheet: where the swarm's samples start.
+    pub fn counted(&self) -> usize {
         self.heat.len() + self.contact.map_or(0, |c| c.len())
     }
 

@@ -130,14 +130,104 @@ impl ContactSpec {
     }
 }
 
-/// A grid being counted into: the heat map's panels, then the contact sheet (if any).
+/// The swarm: every `every` decisions, the position of each of the first `count` seeds of a
+/// run, and its trial's punishments so far, for the animation of the whole run. Its samples
+/// follow the contact sheet's counts in the same buffer, four words each (x, y, punishments,
+/// 1 once written), instance-major, then trial, then frame. Keep in sync with `Dispatch` in
+/// shaders/layout.wgsl.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SwarmSpec {
+    /// The seed of the first sampled instance.
+    pub first_seed: u32,
+    /// Instances sampled: seeds from `first_seed`.
+    pub count: u32,
+    /// Decisions between two samples.
+    pub every: u32,
+    /// Samples per trial: decisions 0, `every`, 2 `every`, ... below `frames * every`.
+    pub frames: u32,
+    /// Trials sampled: every trial of the run.
+    pub trials: u32,
+}
+
+/// Words of one swarm sample.
+pub const SWARM_WORDS: usize = 4;
+
+impl SwarmSpec {
+    /// The most samples a trial keeps: the animation's frames per trial at most.
+    pub const MAX_FRAMES: u32 = 200;
+
+    /// Samples of `count` seeds from `first_seed`, over `trials` trials of at most
+    /// `max_decisions` decisions, at most [`SwarmSpec::MAX_FRAMES`] a trial.
+    pub fn new(first_seed: u32, count: u32, trials: u32, max_decisions: u32) -> SwarmSpec {
+        let every = max_decisions.div_ceil(Self::MAX_FRAMES).max(1);
+        SwarmSpec {
+            first_seed,
+            count,
+            every,
+            frames: max_decisions.div_ceil(every).max(1),
+            trials,
+        }
+    }
+
+    /// Words in the whole buffer.
+    pub fn len(&self) -> usize {
+        self.count as usize * self.trials as usize * self.frames as usize * SWARM_WORDS
+    }
+
+    /// Whether it holds no sample.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Where the sample of instance `k` (from the first seed) in `trial` at `frame` starts.
+    pub fn index(&self, k: u32, trial: u32, frame: u32) -> usize {
+        ((k as usize * self.trials as usize + trial as usize) * self.frames as usize
+            + frame as usize)
+            * SWARM_WORDS
+    }
+}
+
+/// A grid being counted into: the heat map's panels, then the contact sheet (if any), then the
+/// swarm's samples (if any).
 pub struct Heat<'a> {
     pub spec: HeatSpec,
     pub contact: Option<ContactSpec>,
+    pub swarm: Option<SwarmSpec>,
     pub counts: &'a [AtomicU32],
 }
 
 impl Heat<'_> {
+    /// Where the swarm's samples start: after the heat map's and the contact sheet's counts.
+    pub fn swarm_offset(&self) -> usize {
+        self.spec.len() + self.contact.map_or(0, |c| c.len())
+    }
+
+    /// Samples the robot of seed `seed` as a decision starts, if it is one of the swarm's and
+    /// the decision one of its frames.
+    #[inline(always)]
+    pub fn sample(&self, seed: u32, state: &crate::layout::State) {
+        let Some(s) = &self.swarm else { return };
+        let k = seed.wrapping_sub(s.first_seed);
+        if k >= s.count || !state.decision.is_multiple_of(s.every) {
+            return;
+        }
+        let frame = state.decision / s.every;
+        if frame >= s.frames || state.trial >= s.trials {
+            return;
+        }
+        let at = self.swarm_offset() + s.index(k, state.trial, frame);
+        let c = &state.counts;
+        let words = [
+            state.x as u32,
+            state.y as u32,
+            c.obstacle_punishments + c.target_punishments + c.stall_punishments,
+            1,
+        ];
+        for (slot, word) in self.counts[at..at + SWARM_WORDS].iter().zip(words) {
+            slot.store(word, Ordering::Relaxed);
+        }
+    }
+
     /// Counts the robot of seed `seed` at `(x, y)` in trial `trial` of `trials`.
     #[inline(always)]
     pub fn splat(&self, seed: u32, trial: u32, trials: u32, x: i32, y: i32) {

@@ -13,7 +13,7 @@ use super::learning::{
     evaluate, log_push, retreat, rotational_difference, target_distance, Evaluation,
 };
 use super::memory::{build_weights, memorise, memory_code, recall, slot_action, with_slot};
-use super::situation::{canonical_slot, encode};
+use super::situation::{canonical_slot, encode, X_TL, X_TR};
 use super::sonar::{sense, NoiseKey};
 use super::Scene;
 use crate::layout::{
@@ -119,6 +119,9 @@ fn pending_situation(pending: u32) -> u32 {
 
 /// The first half of a decision: recall an action for what was sensed, and move.
 fn start_decision(scene: &Scene, seed: u32, state: &mut State, heat: Option<&Heat>) {
+    if let Some(heat) = heat {
+        heat.sample(seed, state);
+    }
     let p = scene.params;
     let range = p.sensor_range;
     let readings = state.readings;
@@ -208,7 +211,11 @@ fn finish_decision(
             kind,
             collided: collided as u32,
             target_known: known as u32,
-            _pad: 0,
+            situation: if known {
+                x_known
+            } else {
+                x_known & !(X_TL | X_TR)
+            },
         });
     }
     state.decision = decision;

@@ -197,6 +197,7 @@ fn dispatch_settings(plan: &Plan, count: usize, stride: usize) -> Dispatch {
         // An empty grid of one pixel when the run counts none: the shader never reads it.
         heat_width: 1,
         heat_height: 1,
+        swarm_every: 1,
         contact_columns: 1,
         contact_tile_width: 1,
         contact_tile_height: 1,
@@ -206,6 +207,15 @@ fn dispatch_settings(plan: &Plan, count: usize, stride: usize) -> Dispatch {
         let h = grids.heat;
         (d.heat_width, d.heat_height, d.heat_sx, d.heat_sy) = (h.width, h.height, h.sx, h.sy);
         d.contact_offset = h.len() as u32;
+        d.swarm_offset = grids.counted() as u32;
+        if let Some(s) = grids.swarm {
+            (
+                d.swarm_first_seed,
+                d.swarm_count,
+                d.swarm_every,
+                d.swarm_frames,
+            ) = (s.first_seed, s.count, s.every, s.frames);
+        }
         if let Some(c) = grids.contact {
             (d.contact_first_seed, d.contact_count, d.contact_columns) =
                 (c.first_seed, c.count, c.columns);

@@ -2,6 +2,7 @@
 //! the traces. `amnav run --render` writes its outputs and then calls [`render_run`] on its
 //! folder, so `amnav render DIR` later draws the same bytes without running anything.
 
+pub mod animate;
 pub mod cells;
 pub mod figures;
 pub mod heat;
@@ -9,7 +10,8 @@ pub mod heat;
 use crate::error::{Error, Result};
 use crate::model::params::Params;
 use crate::model::world::World;
-use crate::run_folder::{read_counts, RunSummary, COUNTS_FILE};
+use crate::run_folder::{read_counts, RunSummary, COUNTS_FILE, SWARM_FILE};
+use animate::Animation;
 use std::path::{Path, PathBuf};
 
 /// The long side of every picture, unless `--image-size` says otherwise.
@@ -22,11 +24,14 @@ pub struct TraceRow {
     pub decision: u32,
     pub x: f64,
     pub y: f64,
+    pub heading_deg: f64,
     pub v_left: f64,
     pub v_right: f64,
     pub distance: f64,
     pub rd_deg: f64,
     pub judged: String,
+    /// The situation's 7-bit mask; `None` in a trace written before traces kept it.
+    pub situation: Option<u32>,
 }
 
 impl TraceRow {
@@ -84,6 +89,8 @@ pub fn read_trace(path: &Path) -> Result<Vec<TraceRow>> {
         col("rd_deg")?,
         col("judged")?,
     );
+    let heading = col("heading_deg")?;
+    let situation = header.iter().position(|h| h == "situation");
     let mut rows = Vec::new();
     for (line, record) in reader.records().enumerate() {
         let record = record.map_err(|e| bad(path, e))?;
@@ -104,11 +111,13 @@ pub fn read_trace(path: &Path) -> Result<Vec<TraceRow>> {
             decision: num(decision)? as u32,
             x: num(x)?,
             y: num(y)?,
+            heading_deg: num(heading)?,
             v_left: num(vl)?,
             v_right: num(vr)?,
             distance: num(d)?,
             rd_deg: num(rd)?,
             judged: record.get(judged).unwrap_or("").to_string(),
+            situation: situation.map(|i| num(i).map(|v| v as u32)).transpose()?,
         });
     }
     Ok(rows)
@@ -211,6 +220,10 @@ pub struct RunFolder {
     pub sheet: Vec<figures::WorldTile>,
     /// The pictures whose data failed its check, each with why.
     pub not_drawn: Vec<(String, String)>,
+    /// The swarm the run sampled, if it did (its samples are read only to animate it).
+    pub swarm: Option<crate::batch::SwarmSpec>,
+    /// Why the swarm cannot be animated, when its data failed its check.
+    pub swarm_damage: Option<String>,
 }
 
 /// What [`render_folder`] (or a run's `--render`) drew.
@@ -417,7 +430,10 @@ impl RunFolder {
             }
             None => (None, None),
         };
+        let swarm_damage = damage(damaged, |n| n == SWARM_FILE || n == "trials.csv");
         Ok(RunFolder {
+            swarm: summary.grids().and_then(|g| g.swarm),
+            swarm_damage,
             world,
             heat,
             heat_long,
@@ -441,10 +457,45 @@ impl RunFolder {
     }
 }
 
+/// Whether each trial of each of the swarm's instances reached the target, from `trials.csv`:
+/// instance `k` of the swarm is the seed `first_seed + k`.
+fn swarm_outcomes(path: &Path, spec: &crate::batch::SwarmSpec) -> Result<Vec<bool>> {
+    let text = read(path)?;
+    let mut reader = csv::Reader::from_reader(text.as_bytes());
+    let header = reader.headers().map_err(|e| bad(path, e))?.clone();
+    let (seed, trial, outcome) = (
+        column(path, &header, "seed")?,
+        column(path, &header, "trial")?,
+        column(path, &header, "outcome")?,
+    );
+    let mut reached = vec![false; (spec.count * spec.trials) as usize];
+    for (line, record) in reader.records().enumerate() {
+        let record = record.map_err(|e| bad(path, e))?;
+        let field = |i: usize| -> Result<u32> {
+            record.get(i).and_then(|v| v.parse().ok()).ok_or_else(|| {
+                bad(
+                    path,
+                    format!(
+                        "line {}: column {} is not a count",
+                        line + 2,
+                        header.get(i).unwrap_or("")
+                    ),
+                )
+            })
+        };
+        let k = field(seed)?.wrapping_sub(spec.first_seed);
+        let t = field(trial)?.wrapping_sub(1);
+        if k < spec.count && t < spec.trials {
+            reached[(k * spec.trials + t) as usize] = record.get(outcome) == Some("reached");
+        }
+    }
+    Ok(reached)
+}
+
 /// Draws every picture of a finished run or sweep folder from its data alone: the folder is
 /// locked, its files checked against the manifest, and the pictures whose data fails the check
 /// are left out and named. Drawing none is an error.
-pub fn render_folder(dir: &Path, long: u32) -> Result<Rendered> {
+pub fn render_folder(dir: &Path, long: u32, animation: Option<&Animation>) -> Result<Rendered> {
     use crate::folder::{Folder, Kind};
     let mut folder = Folder::reopen(dir, &[Kind::Run, Kind::Sweep, Kind::Merge])?;
     let manifest = folder
@@ -464,7 +515,7 @@ pub fn render_folder(dir: &Path, long: u32) -> Result<Rendered> {
                 "is not complete: the run that wrote it was interrupted; rerun it",
             ));
         }
-        render_run(dir, &staging, long, &damaged)?
+        render_run(dir, &staging, long, animation, &damaged)?
     } else {
         cells::render_sweep(dir, &staging, long, &manifest, &damaged)?
     };
@@ -493,7 +544,13 @@ pub fn render_folder(dir: &Path, long: u32) -> Result<Rendered> {
 
 /// Draws every picture of the run folder `from` into `to` (the same folder, or a staging one);
 /// the pictures that need a file of `damaged` are left out.
-pub fn render_run(from: &Path, to: &Path, long: u32, damaged: &Damaged) -> Result<Rendered> {
+pub fn render_run(
+    from: &Path,
+    to: &Path,
+    long: u32,
+    animation: Option<&Animation>,
+    damaged: &Damaged,
+) -> Result<Rendered> {
     let run = RunFolder::read(from, damaged)?;
     let dir = to;
     let mut written = Vec::new();
@@ -563,6 +620,49 @@ pub fn render_run(from: &Path, to: &Path, long: u32, damaged: &Damaged) -> Resul
         }
     }
     let mut not_drawn = run.not_drawn;
+    if let Some(animation) = animation {
+        let path = dir.join("trajectory.png");
+        match &run.trace {
+            Some((instance, rows)) => {
+                animate::trajectory(&path, &run.world, &run.params, *instance, rows, animation)?;
+                written.push(path);
+            }
+            None => not_drawn.push(("trajectory.png".into(), "no instance was traced".into())),
+        }
+        let path = dir.join("swarm.png");
+        match (run.swarm, &run.swarm_damage) {
+            (_, Some(why)) => not_drawn.push(("swarm.png".into(), why.clone())),
+            (None, None) => not_drawn.push((
+                "swarm.png".into(),
+                "the run did not sample its swarm: run it with --animate".into(),
+            )),
+            (Some(spec), None) => {
+                let samples = read_counts(&from.join(SWARM_FILE))?;
+                if samples.len() != spec.len() {
+                    return Err(bad(
+                        &from.join(SWARM_FILE),
+                        format!(
+                            "holds {} words, not the {} its summary names",
+                            samples.len(),
+                            spec.len()
+                        ),
+                    ));
+                }
+                let reached = swarm_outcomes(&from.join("trials.csv"), &spec)?;
+                animate::swarm(
+                    &path,
+                    &run.world,
+                    &animate::Swarm {
+                        spec,
+                        samples: &samples,
+                        reached: &reached,
+                    },
+                    animation,
+                )?;
+                written.push(path);
+            }
+        }
+    }
     if run.heat.is_some() && run.heat_long != long {
         let files = if run.contact.is_some() {
             "heatmap.png and contact.png"

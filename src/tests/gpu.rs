@@ -4,7 +4,7 @@
 //! AMNAV_REQUIRE_GPU=1 (as in CI) they fail instead.
 
 use super::{run_cpu, run_gpu, Setup};
-use crate::batch::{Batch, Job};
+use crate::batch::{Batch, HeatGrids, Job};
 use crate::gpu::Gpu;
 use crate::model::params::{Init, MemoryRule, Params, Preset, Reveal, Tie};
 use crate::model::world::{embedded, EMBEDDED_WORLDS};
@@ -50,7 +50,10 @@ fn agree(batch: &Batch, trace: &[usize], split: Setup) {
     }
     assert!(cpu.states == out.states, "the final states differ");
     assert!(cpu.heat == out.heat, "the heat maps differ");
-    if let Some((h, contact)) = split.heat {
+    if let Some(HeatGrids {
+        heat: h, contact, ..
+    }) = split.heat
+    {
         let sum = |c: &[u32]| c.iter().map(|&c| c as u64).sum::<u64>();
         let moves = |r: &crate::layout::TrialRecord| (r.decisions - r.counts.collisions) as u64;
         assert_eq!(
@@ -59,7 +62,8 @@ fn agree(batch: &Batch, trace: &[usize], split: Setup) {
             "one count per applied move"
         );
         if let Some(c) = contact {
-            assert_eq!(cpu.heat.len(), h.len() + c.len());
+            let swarm = split.heat.and_then(|g| g.swarm).map_or(0, |s| s.len());
+            assert_eq!(cpu.heat.len(), h.len() + c.len() + swarm);
             // The last trial's moves of the first seeds.
             let shown: u64 = batch
                 .jobs
@@ -69,7 +73,7 @@ fn agree(batch: &Batch, trace: &[usize], split: Setup) {
                 .map(|(i, _)| moves(&cpu.records[i * cpu.stride + cpu.stride - 1]))
                 .sum();
             assert_eq!(
-                sum(&cpu.heat[h.len()..]),
+                sum(&cpu.heat[h.len()..h.len() + c.len()]),
                 shown,
                 "the contact sheet's moves"
             );
@@ -141,11 +145,67 @@ fn heat_maps_agree() {
             &[],
             Setup {
                 max_chunk: Some(25),
-                heat: Some((heat, Some(contact))),
+                heat: Some(HeatGrids {
+                    heat,
+                    contact: Some(contact),
+                    swarm: None,
+                }),
                 ..Setup::default()
             },
         );
     }
+}
+
+#[test]
+fn swarm_samples_agree() {
+    // The first 30 seeds of 40 sampled every few decisions, over two chunks and short
+    // dispatches, with the heat map and the contact sheet before them in the buffer.
+    let params = Params {
+        trials: 3,
+        max_decisions: 2500,
+        ..Params::default()
+    };
+    let batch = batch_of(&["sparse6"], vec![params], 40);
+    let header = batch.worlds[0].header;
+    let swarm = crate::batch::SwarmSpec::new(0, 30, 3, 2500);
+    assert_eq!((swarm.every, swarm.frames), (13, 193));
+    let grids = HeatGrids {
+        heat: crate::batch::HeatSpec::new(&header, 200, 3),
+        contact: Some(crate::batch::ContactSpec::new(&header, 0, 4, 200)),
+        swarm: Some(swarm),
+    };
+    let setup = Setup {
+        max_chunk: Some(25),
+        steps_per_dispatch: Some(700),
+        heat: Some(grids),
+        ..Setup::default()
+    };
+    agree(&batch, &[0], setup);
+    let cpu = run_cpu(&batch.compile().unwrap(), &[0], &Progress::silent(), setup);
+    let samples = &cpu.heat[grids.counted()..];
+    assert_eq!(samples.len(), 30 * 3 * 193 * 4);
+    // Every trial's first sample is written, at the start; an instance of the 10 beyond the
+    // swarm wrote none (the buffer ends with the 30th).
+    for k in 0..30 {
+        for t in 0..3 {
+            let at = swarm.index(k, t, 0);
+            assert_eq!(samples[at + 3], 1, "instance {k}, trial {t}");
+            assert_eq!(
+                samples[at + 2],
+                0,
+                "no punishment before the first decision"
+            );
+        }
+    }
+    let written = samples.chunks(4).filter(|s| s[3] == 1).count();
+    let decisions: u32 = cpu.records[..30 * 3].iter().map(|r| r.decisions).sum();
+    assert_eq!(
+        written as u32,
+        (0..30 * 3)
+            .map(|i| cpu.records[i].decisions.div_ceil(13))
+            .sum::<u32>()
+    );
+    assert!(decisions > 0);
 }
 
 fn batch_of(worlds: &[&str], params: Vec<Params>, seeds: u32) -> Batch {
@@ -337,7 +397,11 @@ fn the_heat_map_matches_its_golden_picture() {
             &[],
             &Progress::silent(),
             Setup {
-                heat: Some((spec, None)),
+                heat: Some(HeatGrids {
+                    heat: spec,
+                    contact: None,
+                    swarm: None,
+                }),
                 ..Setup::default()
             },
         )
@@ -345,7 +409,11 @@ fn the_heat_map_matches_its_golden_picture() {
     )];
     if let Some(gpu) = gpu() {
         let split = Setup {
-            heat: Some((spec, None)),
+            heat: Some(HeatGrids {
+                heat: spec,
+                contact: None,
+                swarm: None,
+            }),
             ..Setup::default()
         };
         let out = run_gpu(gpu, &compiled, &[], split).unwrap();

@@ -13,7 +13,7 @@ mod sweep;
 mod worlds;
 
 use crate::backend::Cpu;
-use crate::batch::{Compiled, ContactSpec, Engine, HeatGrids, HeatSpec, Outcome, RunOptions};
+use crate::batch::{Compiled, Engine, HeatGrids, Outcome, RunOptions};
 use crate::gpu::{Gpu, GpuLimits};
 use crate::progress::Progress;
 
@@ -23,7 +23,7 @@ pub(crate) struct Setup {
     pub max_chunk: Option<usize>,
     pub steps_per_dispatch: Option<u32>,
     pub keep_states: bool,
-    pub heat: Option<(HeatSpec, Option<ContactSpec>)>,
+    pub heat: Option<HeatGrids>,
 }
 
 impl Setup {
@@ -31,7 +31,7 @@ impl Setup {
         RunOptions {
             trace: trace.to_vec(),
             keep_states: self.keep_states,
-            heat: self.heat.map(|(heat, contact)| HeatGrids { heat, contact }),
+            heat: self.heat,
             progress: None,
             stop: None,
         }

@@ -268,7 +268,7 @@ fn shared_structs_match_src_layout() {
             kind,
             collided,
             target_known,
-            _pad,
+            situation,
         }
     );
     check_layout!(
@@ -298,6 +298,14 @@ fn shared_structs_match_src_layout() {
             contact_sx,
             contact_sy,
             contact_offset,
+            swarm_offset,
+            swarm_first_seed,
+            swarm_count,
+            swarm_every,
+            swarm_frames,
+            _pad0,
+            _pad1,
+            _pad2,
         }
     );
 }

@@ -1,0 +1,667 @@
+//! Moving pictures, as animated PNGs that loop and hold their last frame:
+//!
+//! - `trajectory.png`: the pictured instance, trial by trial, one frame every K decisions of
+//!   its trace: its disc and heading, its three sonar cones shaded by their readings, the
+//!   target, the path so far (retreats drawn as they happen), the punishments flashing with
+//!   their kind, and a caption with the trial, the decision, the situation and the action.
+//! - `swarm.png`: every sampled instance as a dot over the arena, a panel per trial side by
+//!   side, coloured by its state (searching, punished since the last frame, reached).
+//!
+//! Both are drawn from the folder's data alone: the trace, `world.toml` and `swarm.bin`, whose
+//! samples the engine took on either path (so the frames are the same from CPU and GPU runs).
+//! Frames are drawn in RGB with plotters, then mapped onto one small palette, so that a frame
+//! takes one byte a pixel and the files stay small.
+
+use super::figures::{outline, register_font};
+use super::{bad, TraceRow};
+use crate::batch::SwarmSpec;
+use crate::error::{Error, Result};
+use crate::fixed::{degrees_to_turn, metres_to_len};
+use crate::folder::write_atomic;
+use crate::model::params::Params;
+use crate::model::world::World;
+use plotters::prelude::*;
+use std::collections::HashMap;
+use std::path::Path;
+
+/// What `--animate` draws, and at what size and rate.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+pub struct Animation {
+    /// Pixels on the long side of a frame.
+    pub frame_size: u32,
+    /// Frames per second.
+    pub fps: u32,
+    /// The first instances the swarm shows.
+    pub swarm: u32,
+}
+
+impl Default for Animation {
+    fn default() -> Self {
+        Animation {
+            frame_size: 400,
+            fps: 20,
+            swarm: 1000,
+        }
+    }
+}
+
+/// Frames per trial the trajectory aims at: at 20 frames a second, three seconds a trial.
+pub const TRAJECTORY_FRAMES_PER_TRIAL: usize = 60;
+
+/// How long the last frame is held, in seconds.
+const HOLD_SECONDS: u16 = 2;
+
+impl Animation {
+    /// Refuses a frame size, rate or swarm outside what the flags allow, naming the flag.
+    pub fn check(&self) -> Result<()> {
+        let bad = |flag: &str, reason: String| Error::Flag {
+            flag: flag.into(),
+            reason,
+        };
+        if !(160..=2000).contains(&self.frame_size) {
+            return Err(bad(
+                "--frame-size",
+                format!("{} is outside 160 to 2000 pixels", self.frame_size),
+            ));
+        }
+        if !(1..=60).contains(&self.fps) {
+            return Err(bad(
+                "--fps",
+                format!("{} is outside 1 to 60 frames a second", self.fps),
+            ));
+        }
+        if !(1..=100_000).contains(&self.swarm) {
+            return Err(bad(
+                "--swarm",
+                format!("{} is outside 1 to 100,000 instances", self.swarm),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The swarm a run of `seeds` (from `first_seed`) samples, over `trials` trials.
+    pub fn swarm_spec(&self, first_seed: u32, seeds: usize, params: &Params) -> SwarmSpec {
+        SwarmSpec::new(
+            first_seed,
+            (seeds as u32).min(self.swarm),
+            params.trials,
+            params.max_decisions,
+        )
+    }
+}
+
+/// The palette every frame is mapped onto: the drawing's colours, then a grey ramp for the
+/// text's anti-aliasing.
+const COLOURS: [RGBColor; 16] = [
+    RGBColor(255, 255, 255), // background
+    RGBColor(0, 0, 0),       // outlines, text
+    RGBColor(190, 190, 190), // obstacles
+    RGBColor(0, 114, 178),   // path, searching
+    RGBColor(230, 159, 0),   // retreat, punished
+    RGBColor(0, 158, 115),   // target, reached
+    RGBColor(213, 94, 0),    // obstacle punishment
+    RGBColor(204, 121, 167), // target punishment
+    RGBColor(120, 80, 40),   // stall punishment
+    RGBColor(255, 225, 205), // a sonar that reads its range
+    RGBColor(250, 190, 180), // a sonar reading far
+    RGBColor(240, 120, 100), // a sonar reading near
+    RGBColor(200, 40, 30),   // a sonar reading very near
+    RGBColor(150, 150, 150), // timed out
+    RGBColor(90, 90, 90),    // grey
+    RGBColor(60, 60, 60),    // the robot
+];
+const INK: RGBColor = COLOURS[1];
+const OBSTACLE: RGBColor = COLOURS[2];
+const SEARCHING: RGBColor = COLOURS[3];
+const RETREAT: RGBColor = COLOURS[4];
+const REACHED: RGBColor = COLOURS[5];
+const TIMED_OUT: RGBColor = COLOURS[13];
+const ROBOT: RGBColor = COLOURS[15];
+const GREYS: usize = 16;
+
+/// The palette's bytes, RGB triples: [`COLOURS`], then [`GREYS`] greys.
+fn palette() -> Vec<[u8; 3]> {
+    let mut p: Vec<[u8; 3]> = COLOURS.iter().map(|c| [c.0, c.1, c.2]).collect();
+    p.extend((0..GREYS).map(|k| {
+        let v = (k * 255 / (GREYS - 1)) as u8;
+        [v, v, v]
+    }));
+    p
+}
+
+/// Maps RGB pixels onto the palette, each colour once (a frame holds few).
+struct Quantiser {
+    palette: Vec<[u8; 3]>,
+    cache: HashMap<[u8; 3], u8>,
+}
+
+impl Quantiser {
+    fn new() -> Quantiser {
+        Quantiser {
+            palette: palette(),
+            cache: HashMap::new(),
+        }
+    }
+
+    fn index(&mut self, rgb: [u8; 3]) -> u8 {
+        let palette = &self.palette;
+        *self.cache.entry(rgb).or_insert_with(|| {
+            let d = |p: &[u8; 3]| {
+                (0..3)
+                    .map(|i| (p[i] as i32 - rgb[i] as i32).pow(2))
+                    .sum::<i32>()
+            };
+            (0..palette.len())
+                .min_by_key(|&i| d(&palette[i]))
+                .unwrap_or(0) as u8
+        })
+    }
+
+    fn frame(&mut self, rgb: &[u8]) -> Vec<u8> {
+        rgb.chunks_exact(3)
+            .map(|p| self.index([p[0], p[1], p[2]]))
+            .collect()
+    }
+}
+
+/// An animated PNG being written: indexed frames of one size, each shown `1 / fps` seconds,
+/// the last held.
+struct Apng {
+    size: (u32, u32),
+    fps: u32,
+    frames: Vec<Vec<u8>>,
+    quantiser: Quantiser,
+}
+
+impl Apng {
+    fn new(size: (u32, u32), fps: u32) -> Apng {
+        Apng {
+            size,
+            fps,
+            frames: Vec::new(),
+            quantiser: Quantiser::new(),
+        }
+    }
+
+    fn push(&mut self, rgb: &[u8]) {
+        let frame = self.quantiser.frame(rgb);
+        self.frames.push(frame);
+    }
+
+    fn write(self, path: &Path) -> Result<usize> {
+        let err = |e: png::EncodingError| bad(path, e);
+        let (w, h) = self.size;
+        let mut bytes = Vec::new();
+        {
+            let mut encoder = png::Encoder::new(&mut bytes, w, h);
+            encoder.set_color(png::ColorType::Indexed);
+            encoder.set_depth(png::BitDepth::Eight);
+            encoder.set_palette(self.quantiser.palette.concat());
+            encoder.set_compression(png::Compression::High);
+            encoder
+                .set_animated(self.frames.len().max(1) as u32, 0)
+                .map_err(err)?;
+            let mut writer = encoder.write_header().map_err(err)?;
+            let last = self.frames.len().saturating_sub(1);
+            for (k, frame) in self.frames.iter().enumerate() {
+                if k == last {
+                    writer.set_frame_delay(HOLD_SECONDS, 1).map_err(err)?;
+                } else {
+                    writer.set_frame_delay(1, self.fps as u16).map_err(err)?;
+                }
+                writer.write_image_data(frame).map_err(err)?;
+            }
+            writer.finish().map_err(err)?;
+        }
+        write_atomic(path, &bytes)?;
+        Ok(self.frames.len())
+    }
+}
+
+/// Metres to pixels over an arena drawn `scale` pixels a metre, below a caption band.
+#[derive(Clone, Copy)]
+struct Frame {
+    x0: i32,
+    top: i32,
+    scale: f64,
+    height_m: f64,
+}
+
+impl Frame {
+    fn px(&self, (x, y): (f64, f64)) -> (i32, i32) {
+        (
+            self.x0 + (x * self.scale).round() as i32,
+            self.top + ((self.height_m - y) * self.scale).round() as i32,
+        )
+    }
+}
+
+fn drawn<E: std::fmt::Display>(path: &Path) -> impl Fn(E) -> Error + '_ {
+    move |e| bad(path, e)
+}
+
+/// Draws the arena, its obstacles, the start and the target into `rgb` (of width `w`).
+fn draw_world(
+    rgb: &mut [u8],
+    (w, h): (u32, u32),
+    world: &World,
+    at: Frame,
+    path: &Path,
+) -> Result<()> {
+    let root = BitMapBackend::with_buffer(rgb, (w, h)).into_drawing_area();
+    let e = drawn(path);
+    let corner = at.px((0.0, world.height));
+    let far = at.px((world.width, 0.0));
+    root.draw(&Rectangle::new([corner, far], INK.stroke_width(1)))
+        .map_err(&e)?;
+    for shape in &world.shapes {
+        let pts: Vec<(i32, i32)> = outline(shape).into_iter().map(|p| at.px(p)).collect();
+        root.draw(&Polygon::new(pts.clone(), OBSTACLE.filled()))
+            .map_err(&e)?;
+        let mut closed = pts;
+        closed.push(closed[0]);
+        root.draw(&PathElement::new(closed, INK.stroke_width(1)))
+            .map_err(&e)?;
+    }
+    let r = ((0.15 * at.scale).round() as i32).max(3);
+    let target = at.px(world.target);
+    root.draw(&Circle::new(target, r, REACHED.stroke_width(2)))
+        .map_err(&e)?;
+    root.draw(&Cross::new(target, r / 2 + 1, REACHED.stroke_width(2)))
+        .map_err(&e)?;
+    let start = at.px((world.start.0, world.start.1));
+    root.draw(&TriangleMarker::new(start, r, INK.filled()))
+        .map_err(&e)?;
+    root.present().map_err(&e)?;
+    Ok(())
+}
+
+/// Where the caption band ends and the arena's scale, for an arena `long` pixels on its long
+/// side and `panels` panels across with `gap` pixels between them.
+fn layout(world: &World, long: u32, panels: u32, gap: u32) -> (u32, u32, f64, u32) {
+    let across = (long.saturating_sub(gap * (panels - 1)) / panels).max(40);
+    let caption = (across / 10).max(28);
+    let scale = (across as f64 / world.width).min(across as f64 / world.height);
+    let panel_w = (world.width * scale).ceil() as u32 + 1;
+    let panel_h = (world.height * scale).ceil() as u32 + 1;
+    let width = panels * panel_w + (panels - 1) * gap;
+    (width, caption + panel_h, scale, panel_w)
+}
+
+/// The names of a situation's +1 components: obstacle left, front, right or none, and the
+/// target's side once it is known.
+pub fn situation_words(x: u32) -> String {
+    use crate::layout::{X_NO, X_OF, X_OL, X_OR, X_TL, X_TR};
+    let mut words: Vec<&str> = Vec::new();
+    for (bit, name) in [(X_OL, "OL"), (X_OF, "OF"), (X_OR, "OR"), (X_NO, "NO")] {
+        if x & bit != 0 {
+            words.push(name);
+        }
+    }
+    if x & X_TL != 0 {
+        words.push("TL");
+    } else if x & X_TR != 0 {
+        words.push("TR");
+    } else {
+        words.push("target hidden");
+    }
+    words.join(" ")
+}
+
+/// The frames of a trace: every `every`-th decision of each trial, and its last, so that the
+/// longest trial takes about [`TRAJECTORY_FRAMES_PER_TRIAL`] frames.
+pub fn trajectory_frames(rows: &[TraceRow]) -> (usize, Vec<usize>) {
+    let mut longest = 0;
+    let mut start = 0;
+    for k in 1..=rows.len() {
+        if k == rows.len() || rows[k].trial != rows[start].trial {
+            longest = longest.max(k - start);
+            start = k;
+        }
+    }
+    let every = longest.div_ceil(TRAJECTORY_FRAMES_PER_TRIAL).max(1);
+    let mut frames = Vec::new();
+    let mut start = 0;
+    for k in 1..=rows.len() {
+        if k == rows.len() || rows[k].trial != rows[start].trial {
+            frames.extend((start..k).filter(|i| (i - start) % every == every - 1 || *i == k - 1));
+            start = k;
+        }
+    }
+    (every, frames)
+}
+
+/// The readings of the three sonars at a traced pose, sensed again without noise, as fractions
+/// of the range (1: nothing within range).
+fn readings(world: &World, params: &Params, row: &TraceRow) -> Result<[f64; 3]> {
+    let mut clean = params.clone();
+    clean.noise = 0.0;
+    clean.dropout = 0.0;
+    let batch = crate::batch::Batch::seeds(world.clone(), clean, [0]);
+    let compiled = batch.compile()?;
+    let bindings = compiled.bindings();
+    let scene = bindings.scene(&compiled.instances[0]);
+    let r = crate::cpu::sonar::sense(
+        &scene,
+        metres_to_len(row.x),
+        metres_to_len(row.y),
+        degrees_to_turn(row.heading_deg),
+        Default::default(),
+    );
+    let range = scene.params.sensor_range as f64;
+    Ok(r.map(|v| (v as f64 / range).clamp(0.0, 1.0)))
+}
+
+/// The shade of a sonar cone reading `fraction` of its range.
+fn cone_colour(fraction: f64) -> RGBColor {
+    if fraction >= 1.0 {
+        COLOURS[9]
+    } else if fraction > 0.6 {
+        COLOURS[10]
+    } else if fraction > 0.3 {
+        COLOURS[11]
+    } else {
+        COLOURS[12]
+    }
+}
+
+fn punishment_colour(judged: &str) -> Option<RGBColor> {
+    match judged {
+        "obstacle" => Some(COLOURS[6]),
+        "target" => Some(COLOURS[7]),
+        "stall" => Some(COLOURS[8]),
+        _ => None,
+    }
+}
+
+/// Draws `trajectory.png` of one traced instance; returns its frame count.
+pub fn trajectory(
+    path: &Path,
+    world: &World,
+    params: &Params,
+    instance: usize,
+    rows: &[TraceRow],
+    animation: &Animation,
+) -> Result<usize> {
+    register_font()?;
+    let (w, h, scale, _) = layout(world, animation.frame_size, 1, 0);
+    let caption = h - ((world.height * scale).ceil() as u32 + 1);
+    let at = Frame {
+        x0: 0,
+        top: caption as i32,
+        scale,
+        height_m: world.height,
+    };
+    let e = drawn(path);
+    let mut background = vec![255u8; (w * h * 3) as usize];
+    draw_world(&mut background, (w, h), world, at, path)?;
+    let (_, frames) = trajectory_frames(rows);
+    let font_px = (caption as f64 * 0.4).max(10.0);
+    let radius_px = ((params.radius * scale).round() as i32).max(2);
+    let range_px = params.sensor_range * scale;
+    let mut apng = Apng::new((w, h), animation.fps);
+    let mut trail = background.clone();
+    let mut drawn_to = 0usize;
+    let mut flash: Option<(usize, &str)> = None;
+    for &k in &frames {
+        let row = &rows[k];
+        // The path so far: each move from its pose to the next, in this trial. A move after
+        // a punishment includes the retreat, and is drawn as one.
+        {
+            let root = BitMapBackend::with_buffer(&mut trail, (w, h)).into_drawing_area();
+            while drawn_to < k {
+                let (a, b) = (&rows[drawn_to], &rows[drawn_to + 1]);
+                if a.trial == b.trial {
+                    let colour = if a.punished() { RETREAT } else { SEARCHING };
+                    root.draw(&PathElement::new(
+                        vec![at.px((a.x, a.y)), at.px((b.x, b.y))],
+                        colour.stroke_width(if a.punished() { 2 } else { 1 }),
+                    ))
+                    .map_err(&e)?;
+                }
+                if a.punished() {
+                    flash = Some((drawn_to + 1, a.judged.as_str()));
+                }
+                drawn_to += 1;
+            }
+            root.present().map_err(&e)?;
+        }
+        let mut rgb = trail.clone();
+        {
+            let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+            let centre = at.px((row.x, row.y));
+            let heading = row.heading_deg.to_radians();
+            let sensed = readings(world, params, row)?;
+            let half = params.cone.to_radians() / 2.0;
+            for (s, offset) in [(0usize, 1.0f64), (1, 0.0), (2, -1.0)] {
+                // Left, front and right sonars, each a cone of `cone` degrees, as far as it reads.
+                let axis = heading + offset * std::f64::consts::FRAC_PI_2;
+                let reach = range_px * sensed[s].max(0.05) + radius_px as f64;
+                let mut pts = vec![centre];
+                for j in 0..=8 {
+                    let a = axis - half + 2.0 * half * j as f64 / 8.0;
+                    pts.push((
+                        centre.0 + (reach * a.cos()).round() as i32,
+                        centre.1 - (reach * a.sin()).round() as i32,
+                    ));
+                }
+                root.draw(&Polygon::new(pts, cone_colour(sensed[s]).filled()))
+                    .map_err(&e)?;
+            }
+            if let Some((at_row, kind)) = flash {
+                if at_row + 4 >= k && at_row <= k + 1 {
+                    if let Some(c) = punishment_colour(kind) {
+                        root.draw(&Circle::new(centre, radius_px * 3, c.stroke_width(3)))
+                            .map_err(&e)?;
+                        root.draw(&Text::new(
+                            format!("{kind} punishment"),
+                            (centre.0 + radius_px * 3 + 2, centre.1 - radius_px * 3),
+                            ("sans-serif", font_px).into_font().color(&c),
+                        ))
+                        .map_err(&e)?;
+                    }
+                }
+            }
+            root.draw(&Circle::new(centre, radius_px, ROBOT.filled()))
+                .map_err(&e)?;
+            let nose = (
+                centre.0 + ((radius_px as f64 * 1.8) * heading.cos()).round() as i32,
+                centre.1 - ((radius_px as f64 * 1.8) * heading.sin()).round() as i32,
+            );
+            root.draw(&PathElement::new(vec![centre, nose], INK.stroke_width(2)))
+                .map_err(&e)?;
+            let action = format!(
+                "({:+}, {:+})",
+                if row.v_left >= 0.0 { 1 } else { -1 },
+                if row.v_right >= 0.0 { 1 } else { -1 }
+            );
+            root.draw(&Text::new(
+                format!(
+                    "Instance {instance}, trial {}, decision {}",
+                    row.trial, row.decision
+                ),
+                (6, 4),
+                ("sans-serif", font_px),
+            ))
+            .map_err(&e)?;
+            root.draw(&Text::new(
+                format!(
+                    "situation {}; action {action}{}",
+                    row.situation.map_or("not traced".into(), situation_words),
+                    if row.punished() {
+                        format!(", punished ({})", row.judged)
+                    } else {
+                        String::new()
+                    }
+                ),
+                (6, 6 + font_px as i32),
+                ("sans-serif", font_px),
+            ))
+            .map_err(&e)?;
+            root.present().map_err(&e)?;
+        }
+        apng.push(&rgb);
+        // The trial ended on this frame: the next one starts on the bare world.
+        if k + 1 < rows.len() && rows[k + 1].trial != row.trial {
+            trail.copy_from_slice(&background);
+            drawn_to = k + 1;
+            flash = None;
+        }
+    }
+    apng.write(path)
+}
+
+/// A swarm instance's state at a frame.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Dot {
+    Searching,
+    Punished,
+    Reached,
+    TimedOut,
+}
+
+/// The swarm's samples and what each trial of each sampled instance ended with.
+pub struct Swarm<'a> {
+    pub spec: SwarmSpec,
+    pub samples: &'a [u32],
+    /// Per sampled instance and trial: whether it reached the target.
+    pub reached: &'a [bool],
+}
+
+impl Swarm<'_> {
+    /// The frames until the last sampled instance of any trial has finished, plus one.
+    fn frames(&self) -> u32 {
+        let s = &self.spec;
+        let mut last = 0;
+        for k in 0..s.count {
+            for t in 0..s.trials {
+                for f in (0..s.frames).rev() {
+                    if self.samples[s.index(k, t, f) + 3] == 1 {
+                        last = last.max(f + 1);
+                        break;
+                    }
+                }
+            }
+        }
+        (last + 1).min(s.frames)
+    }
+
+    /// Instance `k`'s position and state in `trial` at `frame`; `None` while unsampled.
+    fn dot(&self, k: u32, trial: u32, frame: u32, world: &World) -> Option<((f64, f64), Dot)> {
+        let s = &self.spec;
+        let at = s.index(k, trial, frame);
+        let sample = &self.samples[at..at + 4];
+        if sample[3] == 1 {
+            let punished = frame > 0 && {
+                let before = &self.samples[at - 4..at];
+                before[3] == 1 && sample[2] > before[2]
+            };
+            let pos = (
+                crate::fixed::len_to_metres(sample[0] as i32 as i64),
+                crate::fixed::len_to_metres(sample[1] as i32 as i64),
+            );
+            return Some((
+                pos,
+                if punished {
+                    Dot::Punished
+                } else {
+                    Dot::Searching
+                },
+            ));
+        }
+        // Past the trial's end: at the target, or where it stopped.
+        let last = (0..frame)
+            .rev()
+            .find(|&f| self.samples[s.index(k, trial, f) + 3] == 1)?;
+        if self.reached[(k * s.trials + trial) as usize] {
+            Some((world.target, Dot::Reached))
+        } else {
+            let at = s.index(k, trial, last);
+            Some((
+                (
+                    crate::fixed::len_to_metres(self.samples[at] as i32 as i64),
+                    crate::fixed::len_to_metres(self.samples[at + 1] as i32 as i64),
+                ),
+                Dot::TimedOut,
+            ))
+        }
+    }
+}
+
+/// Draws `swarm.png`: a panel per trial side by side, every sampled instance a dot; returns
+/// its frame count.
+pub fn swarm(path: &Path, world: &World, swarm: &Swarm, animation: &Animation) -> Result<usize> {
+    register_font()?;
+    let s = swarm.spec;
+    let gap = 12;
+    let long = animation.frame_size * s.trials + gap * (s.trials - 1);
+    let (w, h, scale, panel_w) = layout(world, long, s.trials, gap);
+    let caption = h - ((world.height * scale).ceil() as u32 + 1);
+    let e = drawn(path);
+    let panel = |t: u32| Frame {
+        x0: (t * (panel_w + gap)) as i32,
+        top: caption as i32,
+        scale,
+        height_m: world.height,
+    };
+    let mut background = vec![255u8; (w * h * 3) as usize];
+    for t in 0..s.trials {
+        draw_world(&mut background, (w, h), world, panel(t), path)?;
+    }
+    let font_px = (caption as f64 * 0.36).max(10.0);
+    let frames = swarm.frames();
+    let mut apng = Apng::new((w, h), animation.fps);
+    let dot = (scale * 0.05).round().clamp(1.0, 3.0) as i32;
+    for f in 0..frames {
+        let mut rgb = background.clone();
+        let mut counts = vec![[0u32; 4]; s.trials as usize];
+        for t in 0..s.trials {
+            let at = panel(t);
+            for k in 0..s.count {
+                let Some((pos, state)) = swarm.dot(k, t, f, world) else {
+                    continue;
+                };
+                counts[t as usize][state as usize] += 1;
+                let colour = match state {
+                    Dot::Searching => SEARCHING,
+                    Dot::Punished => RETREAT,
+                    Dot::Reached => REACHED,
+                    Dot::TimedOut => TIMED_OUT,
+                };
+                let (cx, cy) = at.px(pos);
+                for y in (cy - dot).max(caption as i32)..=(cy + dot).min(h as i32 - 1) {
+                    for x in (cx - dot).max(at.x0)..=(cx + dot).min(w as i32 - 1) {
+                        let i = (y as usize * w as usize + x as usize) * 3;
+                        rgb[i..i + 3].copy_from_slice(&[colour.0, colour.1, colour.2]);
+                    }
+                }
+            }
+        }
+        {
+            let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+            for t in 0..s.trials {
+                let c = counts[t as usize];
+                root.draw(&Text::new(
+                    format!("trial {}, decision {}", t + 1, f * s.every),
+                    (panel(t).x0 + 4, 4),
+                    ("sans-serif", font_px),
+                ))
+                .map_err(&e)?;
+                root.draw(&Text::new(
+                    format!(
+                        "{} searching, {} punished, {} reached",
+                        c[0] + c[3],
+                        c[1],
+                        c[2]
+                    ),
+                    (panel(t).x0 + 4, 6 + font_px as i32),
+                    ("sans-serif", font_px * 0.85),
+                ))
+                .map_err(&e)?;
+            }
+            root.present().map_err(&e)?;
+        }
+        apng.push(&rgb);
+    }
+    apng.write(path)
+}
