@@ -1,6 +1,9 @@
-//! `amnav bench`: decisions per second of each backend on the standard workload (dense12, the
-//! default preset, 3 trials), with setup, upload and stepping timed apart, and rows that scale
-//! the instances and the obstacles.
+//! `amnav bench`: decisions per second of each backend, with setup, upload and stepping timed
+//! apart. The standard rows run whole trials (the default preset, 3 trials of at most 20,000
+//! decisions), which is what users run: dense12 at 1,000 and 10,000 seeds, then sparse6,
+//! empty, a generated world of 48 obstacles and the forest family. The scaling rows stop every
+//! trial at 500 decisions, so that a row of 100,000 instances takes seconds: they show how the
+//! rate scales with the instances and the obstacles, not what a user's run makes.
 
 use crate::backend::{Backend, BackendChoice};
 use crate::batch::Batch;
@@ -19,24 +22,47 @@ use std::time::Instant;
 
 /// The forest family, as shipped.
 const FOREST: &str = include_str!("../worlds/families/forest.toml");
-/// The bench's many-world row: worlds 0..10,000 of the forest family, one seed each.
+/// The scaling rows' many-world row: worlds 0..10,000 of the forest family, one seed each.
 const FOREST_WORLDS: u32 = 10_000;
+/// The standard rows' many-world row: worlds 0..1,000, one seed each.
+const FOREST_WORLDS_WHOLE: u32 = 1_000;
+/// The decisions a scaling row stops each trial at.
+const SCALING_DECISIONS: u32 = 500;
+
+/// Which rows `amnav bench` runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Rows {
+    /// Whole trials (at most 20,000 decisions each): the standard workload.
+    Standard,
+    /// Trials stopped at 500 decisions, up to 100,000 instances.
+    Scaling,
+    /// Both, standard first.
+    All,
+}
 
 #[derive(Args, Debug, Clone)]
 pub struct BenchArgs {
     /// Which backends to measure: auto measures the CPU and, when there is an adapter, the GPU.
     #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
     backend: BackendChoice,
-    /// Measure this world only (with --instances, or 10,000 instances).
+    /// The graphics API to reach the GPU through: auto (WGPU_BACKEND when set, otherwise
+    /// Vulkan, Metal or DX12, then OpenGL), vulkan, gl, metal, dx12.
+    #[arg(long, value_enum, default_value_t = crate::gpu::GpuApi::Auto)]
+    pub(crate) gpu_api: crate::gpu::GpuApi,
+    /// The rows: standard (whole trials), scaling (trials stopped at 500 decisions), or all.
+    #[arg(long, value_enum, default_value_t = Rows::All)]
+    rows: Rows,
+    /// Measure this world only (with --instances, or 10,000 instances), whole trials unless
+    /// --max-decisions says otherwise.
     #[arg(long)]
     world: Option<PathBuf>,
     /// Measure this many instances only (on dense12, or on --world).
     #[arg(long)]
     instances: Option<u32>,
-    /// Decisions per trial before a timeout; the standard workload keeps the default preset's
-    /// other values.
-    #[arg(long, default_value_t = 500)]
-    max_decisions: u32,
+    /// Decisions per trial before a timeout, for a --world or --instances row (default: the
+    /// preset's 20,000); the default preset's other values are kept.
+    #[arg(long)]
+    max_decisions: Option<u32>,
     /// Worker threads of the CPU path (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
@@ -83,13 +109,23 @@ struct Row {
     world: String,
     obstacles: usize,
     instances: u32,
+    /// Decisions a trial stops at.
+    max_decisions: u32,
 }
 
 /// The worlds a row runs: its one world with `instances` seeds, or (`forest*N`) worlds 0..N
 /// of the forest family with one seed each.
-fn row_batch(worlds: &[World], forest: &[World], row: &Row, params: &Params) -> Batch {
+fn row_batch(worlds: &[World], forest: &[World], row: &Row) -> Batch {
+    let params = &Params {
+        max_decisions: row.max_decisions,
+        ..Params::default()
+    };
     match row.world.strip_prefix("forest*") {
-        Some(_) => Batch::worlds_and_seeds(forest.to_vec(), params.clone(), &[0]),
+        Some(_) => Batch::worlds_and_seeds(
+            forest[..row.instances as usize].to_vec(),
+            params.clone(),
+            &[0],
+        ),
         None => {
             let world = worlds
                 .iter()
@@ -118,17 +154,14 @@ pub fn bench_command(args: &BenchArgs) -> Result<ExitCode> {
         }
         .into());
     }
-    if args.max_decisions == 0 {
+    if args.max_decisions == Some(0) {
         return Err(crate::error::Error::Flag {
             flag: "--max-decisions".into(),
             reason: "must be at least 1".into(),
         }
         .into());
     }
-    let params = Params {
-        max_decisions: args.max_decisions,
-        ..Params::default()
-    };
+    let whole = Params::default().max_decisions;
     let mut backends = Vec::new();
     if args.backend != BackendChoice::Gpu {
         backends.push(Box::new(crate::backend::Cpu) as Backend);
@@ -167,30 +200,15 @@ pub fn bench_command(args: &BenchArgs) -> Result<ExitCode> {
             world: world.name.clone(),
             obstacles: world.shapes.len(),
             instances: args.instances.unwrap_or(10_000),
+            max_decisions: args.max_decisions.unwrap_or(whole),
         });
         worlds.push(world);
     } else {
-        for name in ["empty", "sparse6", "dense12"] {
+        for name in ["dense12", "sparse6", "empty"] {
             worlds.push(embedded(name).expect("shipped world"));
         }
         worlds.push(generated_world(48));
-        for n in [1_000, 10_000, 100_000] {
-            rows.push(Row {
-                world: "dense12".into(),
-                obstacles: 12,
-                instances: n,
-            });
-        }
-        for w in &worlds {
-            if w.name != "dense12" {
-                rows.push(Row {
-                    world: w.name.clone(),
-                    obstacles: w.shapes.len(),
-                    instances: 10_000,
-                });
-            }
-        }
-        // The forest family: world 0 with 10,000 seeds, and worlds 0..10,000 with one seed.
+        // The forest family: world 0 with many seeds, and many worlds with one seed each.
         let family = Family::parse(FOREST, "worlds/families/forest.toml")?;
         eprintln!("amnav bench: drawing worlds 0..{FOREST_WORLDS} of the forest family");
         forest = family
@@ -198,29 +216,69 @@ pub fn bench_command(args: &BenchArgs) -> Result<ExitCode> {
             .into_iter()
             .map(|g| g.world)
             .collect();
-        let mean = forest.iter().map(|w| w.shapes.len()).sum::<usize>() / forest.len();
         worlds.push(forest[0].clone());
-        rows.push(Row {
-            world: forest[0].name.clone(),
-            obstacles: forest[0].shapes.len(),
-            instances: FOREST_WORLDS,
-        });
-        rows.push(Row {
-            world: format!("forest*{FOREST_WORLDS}"),
-            obstacles: mean,
-            instances: FOREST_WORLDS,
-        });
+        let obstacles = |n: usize| forest[..n].iter().map(|w| w.shapes.len()).sum::<usize>() / n;
+        // (world, instances) of each kind of row, the forest's many worlds last.
+        let (plan, many, decisions): (Vec<(&World, u32)>, u32, u32) = match args.rows {
+            Rows::Standard | Rows::All => (
+                vec![
+                    (&worlds[0], 1_000),
+                    (&worlds[0], 10_000),
+                    (&worlds[1], 1_000),
+                    (&worlds[2], 1_000),
+                    (&worlds[3], 1_000),
+                    (&worlds[4], 1_000),
+                ],
+                FOREST_WORLDS_WHOLE,
+                whole,
+            ),
+            Rows::Scaling => (Vec::new(), 0, SCALING_DECISIONS),
+        };
+        let mut push = |plan: Vec<(&World, u32)>, many: u32, max_decisions: u32| {
+            for (w, instances) in plan {
+                rows.push(Row {
+                    world: w.name.clone(),
+                    obstacles: w.shapes.len(),
+                    instances,
+                    max_decisions,
+                });
+            }
+            if many > 0 {
+                rows.push(Row {
+                    world: format!("forest*{many}"),
+                    obstacles: obstacles(many as usize),
+                    instances: many,
+                    max_decisions,
+                });
+            }
+        };
+        push(plan, many, decisions);
+        if args.rows != Rows::Standard {
+            push(
+                vec![
+                    (&worlds[0], 1_000),
+                    (&worlds[0], 10_000),
+                    (&worlds[0], 100_000),
+                    (&worlds[2], 10_000),
+                    (&worlds[1], 10_000),
+                    (&worlds[3], 10_000),
+                    (&worlds[4], 10_000),
+                ],
+                FOREST_WORLDS,
+                SCALING_DECISIONS,
+            );
+        }
     }
     sayln!(
-        "amnav bench: default preset, 3 trials, max_decisions {}; CPU path on {} threads",
-        args.max_decisions,
+        "amnav bench: default preset, 3 trials; whole: trials of at most {whole} decisions, scaling: stopped at {SCALING_DECISIONS}; CPU path on {} threads",
         rayon::current_num_threads()
     );
     sayln!(
-        "{:<12} {:>9} {:>10} {:>8} {:>13} {:>9} {:>9} {:>14}",
+        "{:<12} {:>9} {:>10} {:>9} {:>8} {:>13} {:>9} {:>9} {:>14}",
         "world",
         "obstacles",
         "instances",
+        "trials",
         "backend",
         "decisions",
         "upload s",
@@ -229,7 +287,12 @@ pub fn bench_command(args: &BenchArgs) -> Result<ExitCode> {
     );
     let mut rates = std::collections::HashMap::new();
     for row in &rows {
-        let batch = row_batch(&worlds, &forest, row, &params);
+        let batch = row_batch(&worlds, &forest, row);
+        let kind = if row.max_decisions == whole {
+            "whole".to_string()
+        } else {
+            format!("to {}", row.max_decisions)
+        };
         for backend in &backends {
             eprintln!(
                 "amnav bench: {} x {} on {}",
@@ -239,12 +302,21 @@ pub fn bench_command(args: &BenchArgs) -> Result<ExitCode> {
             );
             let (decisions, upload, step) = measure(backend, &batch)?;
             let rate = decisions as f64 / step.max(1e-9);
-            rates.insert((row.world.clone(), row.instances, backend.name()), rate);
+            rates.insert(
+                (
+                    row.world.clone(),
+                    row.instances,
+                    row.max_decisions,
+                    backend.name(),
+                ),
+                rate,
+            );
             sayln!(
-                "{:<12} {:>9} {:>10} {:>8} {:>13} {:>9.3} {:>9.3} {:>13.2}M",
+                "{:<12} {:>9} {:>10} {:>9} {:>8} {:>13} {:>9.3} {:>9.3} {:>13.2}M",
                 row.world,
                 row.obstacles,
                 row.instances,
+                kind,
                 backend.name(),
                 decisions,
                 upload,
@@ -255,8 +327,18 @@ pub fn bench_command(args: &BenchArgs) -> Result<ExitCode> {
     }
     for backend in &backends {
         let name = backend.name();
-        let one = rates.get(&("forest-0".to_string(), FOREST_WORLDS, name));
-        let many = rates.get(&(format!("forest*{FOREST_WORLDS}"), FOREST_WORLDS, name));
+        let one = rates.get(&(
+            "forest-0".to_string(),
+            FOREST_WORLDS,
+            SCALING_DECISIONS,
+            name,
+        ));
+        let many = rates.get(&(
+            format!("forest*{FOREST_WORLDS}"),
+            FOREST_WORLDS,
+            SCALING_DECISIONS,
+            name,
+        ));
         if let (Some(one), Some(many)) = (one, many) {
             sayln!(
                 "{name}: {FOREST_WORLDS} forest worlds of one seed run at {:.2} of one forest world's rate",
@@ -266,13 +348,18 @@ pub fn bench_command(args: &BenchArgs) -> Result<ExitCode> {
     }
     for row in &rows {
         if let (Some(cpu), Some(gpu)) = (
-            rates.get(&(row.world.clone(), row.instances, "cpu")),
-            rates.get(&(row.world.clone(), row.instances, "gpu")),
+            rates.get(&(row.world.clone(), row.instances, row.max_decisions, "cpu")),
+            rates.get(&(row.world.clone(), row.instances, row.max_decisions, "gpu")),
         ) {
             sayln!(
-                "GPU / CPU on {} x {}: {:.2}",
+                "GPU / CPU on {} x {} ({}): {:.2}",
                 row.world,
                 row.instances,
+                if row.max_decisions == whole {
+                    "whole trials".to_string()
+                } else {
+                    format!("trials to {}", row.max_decisions)
+                },
                 gpu / cpu
             );
         }

@@ -2,7 +2,7 @@
 //! final state compared. The command line and the Python package both go through here.
 
 use crate::backend::Cpu;
-use crate::batch::{Batch, Engine, GpuStats, RunOptions};
+use crate::batch::{Batch, Engine, GpuStats, Outcome, RunOptions};
 use crate::error::{Error, Result};
 use crate::model::params::{Params, Preset};
 use crate::model::world::World;
@@ -68,28 +68,35 @@ impl CheckRequest {
     /// Runs the batch on the CPU path and on `gpu`, and compares them. `progress` reports on
     /// stderr (the command line); without it nothing is printed.
     pub fn run(&self, gpu: &dyn Engine, progress: bool) -> Result<CheckReport> {
+        let cpu = self.run_on(&Cpu, progress)?;
+        self.compare(&cpu, gpu, progress)
+    }
+
+    /// The batch's outcome on `engine`, final states kept.
+    pub fn run_on(&self, engine: &dyn Engine, progress: bool) -> Result<Outcome> {
         let batch = self.batch()?;
         let compiled = batch.compile()?;
         let n = batch.jobs.len() as u64;
-        let keeping = |label: &str| {
-            let progress = Arc::new(if progress {
-                Progress::start(label, n)
-            } else {
-                Progress::silent()
-            });
-            let options = RunOptions {
-                keep_states: true,
-                progress: Some(progress.clone()),
-                ..RunOptions::default()
-            };
-            (progress, options)
+        let label = format!("amnav check ({})", engine.name());
+        let reporter = Arc::new(if progress {
+            Progress::start(&label, n)
+        } else {
+            Progress::silent()
+        });
+        let options = RunOptions {
+            keep_states: true,
+            progress: Some(reporter.clone()),
+            ..RunOptions::default()
         };
-        let (reporter, options) = keeping("amnav check (cpu)");
-        let cpu = Cpu.run(&compiled, &options)?;
+        let outcome = engine.run(&compiled, &options)?;
         reporter.finish();
-        let (reporter, options) = keeping(&format!("amnav check ({})", gpu.name()));
-        let out = gpu.run(&compiled, &options)?;
-        reporter.finish();
+        Ok(outcome)
+    }
+
+    /// Runs the batch on `gpu` and compares it with the CPU path's outcome `cpu`.
+    pub fn compare(&self, cpu: &Outcome, gpu: &dyn Engine, progress: bool) -> Result<CheckReport> {
+        let batch = self.batch()?;
+        let out = self.run_on(gpu, progress)?;
         let labels: Vec<String> = self
             .presets()
             .iter()
@@ -104,7 +111,7 @@ impl CheckRequest {
                 .sum(),
             adapter: gpu.describe(),
             gpu: out.gpu.clone(),
-            difference: crate::report::first_difference(&batch, &cpu, &out, &labels),
+            difference: crate::report::first_difference(&batch, cpu, &out, &labels),
         })
     }
 }

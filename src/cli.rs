@@ -4,6 +4,7 @@
 use crate::backend::BackendChoice;
 use crate::batch::{Batch, RunOptions};
 use crate::error::Error;
+use crate::gpu::GpuApi;
 use crate::model::family::{is_family, parse_worlds, Family};
 use crate::model::params::{Params, Preset};
 use crate::model::paths::shortest_path;
@@ -54,6 +55,8 @@ enum Command {
     },
     /// Run every experiment of the paper, and the ones the engine adds, and write a report.
     Paper(PaperArgs),
+    /// List the GPU adapters wgpu finds through each graphics API, a line each.
+    Adapters,
     /// Work with world files.
     World {
         #[command(subcommand)]
@@ -88,6 +91,10 @@ pub(crate) struct PaperArgs {
     seeds: u32,
     #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
     backend: BackendChoice,
+    /// The graphics API to reach the GPU through: auto (WGPU_BACKEND when set, otherwise
+    /// Vulkan, Metal or DX12, then OpenGL), vulkan, gl, metal, dx12.
+    #[arg(long, value_enum, default_value_t = GpuApi::Auto)]
+    gpu_api: GpuApi,
     /// A small version that runs in seconds (for the tests).
     #[arg(long)]
     quick: bool,
@@ -138,6 +145,10 @@ pub(crate) struct RunArgs {
     /// Where to run: a GPU adapter if there is one (auto), the CPU path, or the GPU.
     #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
     backend: BackendChoice,
+    /// The graphics API to reach the GPU through: auto (WGPU_BACKEND when set, otherwise
+    /// Vulkan, Metal or DX12, then OpenGL), vulkan, gl, metal, dx12.
+    #[arg(long, value_enum, default_value_t = GpuApi::Auto)]
+    gpu_api: GpuApi,
     /// Worker threads of the CPU path (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
@@ -208,6 +219,13 @@ pub(crate) struct CheckArgs {
     /// Set a parameter for every preset, as KEY=VALUE (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
+    /// The graphics API to reach the GPU through: auto (WGPU_BACKEND when set, otherwise
+    /// Vulkan, Metal or DX12, then OpenGL), vulkan, gl, metal, dx12.
+    #[arg(long, value_enum, default_value_t = GpuApi::Auto)]
+    gpu_api: GpuApi,
+    /// Compare the CPU path with every graphics API that has an adapter, a line each.
+    #[arg(long, conflicts_with = "gpu_api")]
+    every_api: bool,
 }
 
 #[derive(Args, Debug, Clone)]
@@ -240,6 +258,10 @@ pub(crate) struct SweepArgs {
     /// Where to run: a GPU adapter if there is one (auto), the CPU path, or the GPU.
     #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
     backend: BackendChoice,
+    /// The graphics API to reach the GPU through: auto (WGPU_BACKEND when set, otherwise
+    /// Vulkan, Metal or DX12, then OpenGL), vulkan, gl, metal, dx12.
+    #[arg(long, value_enum, default_value_t = GpuApi::Auto)]
+    gpu_api: GpuApi,
     /// The output folder; a rerun into it skips the finished cells.
     #[arg(long, default_value = "out/sweep")]
     out: PathBuf,
@@ -295,6 +317,15 @@ pub fn run() -> Result<ExitCode> {
 }
 
 fn command(cli: Cli) -> Result<ExitCode> {
+    let api = match &cli.command {
+        Some(Command::Run(a)) => a.gpu_api,
+        Some(Command::Check(a)) => a.gpu_api,
+        Some(Command::Bench(a)) => a.gpu_api,
+        Some(Command::Sweep(a)) => a.gpu_api,
+        Some(Command::Paper(a)) => a.gpu_api,
+        _ => GpuApi::Auto,
+    };
+    crate::gpu::set_api(api);
     match cli.command {
         None => demo(),
         Some(Command::Run(args)) if args.train_worlds.is_some() => curriculum_command(&args),
@@ -303,6 +334,26 @@ fn command(cli: Cli) -> Result<ExitCode> {
             run_command(worlds, family, &args)
         }
         Some(Command::Check(args)) => check_command(&args),
+        Some(Command::Adapters) => {
+            let found = crate::gpu::adapters();
+            for a in &found {
+                if let crate::batch::EngineInfo::Gpu {
+                    adapter,
+                    driver,
+                    driver_info,
+                    api,
+                    device_type,
+                } = a
+                {
+                    sayln!("{api}: {adapter} ({device_type}; {driver}, {driver_info})");
+                }
+            }
+            if found.is_empty() {
+                sayln!("no GPU adapter found through Vulkan, Metal, DX12 or OpenGL");
+                return Ok(ExitCode::from(1));
+            }
+            Ok(ExitCode::SUCCESS)
+        }
         Some(Command::Bench(args)) => crate::bench::bench_command(&args),
         Some(Command::Sweep(args)) => sweep_command(&args),
         Some(Command::Render {
@@ -399,6 +450,7 @@ fn demo() -> Result<ExitCode> {
         // The figures show the traced instance that learned most.
         trace: 8,
         backend: BackendChoice::Auto,
+        gpu_api: GpuApi::Auto,
         threads: None,
         render: true,
         image_size: crate::render::DEFAULT_IMAGE_SIZE,
@@ -747,28 +799,61 @@ fn check_command(args: &CheckArgs) -> Result<ExitCode> {
         seeds: args.seeds,
     };
     request.batch()?.compile()?;
-    let gpu = crate::backend::open(BackendChoice::Gpu)?;
-    let report = request.run(gpu.as_ref(), true)?;
-    if let Some(stats) = &report.gpu {
-        eprintln!(
-            "amnav check: GPU ran {} chunk(s), {} dispatches of at most {} steps on {}",
-            stats.chunks, stats.dispatches, stats.steps_per_dispatch, report.adapter
-        );
-    }
-    match &report.difference {
-        None => {
-            sayln!(
-                "identical: {} instances, {} trials",
+    let said = |report: &crate::check::CheckReport, prefix: &str| {
+        if let Some(stats) = &report.gpu {
+            eprintln!(
+                "amnav check: GPU ran {} chunk(s), {} dispatches of at most {} steps on {}",
+                stats.chunks, stats.dispatches, stats.steps_per_dispatch, report.adapter
+            );
+        }
+        match &report.difference {
+            None => sayln!(
+                "{prefix}identical: {} instances, {} trials",
                 report.instances,
                 report.trials
-            );
-            Ok(ExitCode::SUCCESS)
+            ),
+            Some(diff) => sayln!("{prefix}{diff}"),
         }
-        Some(diff) => {
-            sayln!("{diff}");
-            Ok(ExitCode::from(1))
-        }
+        report.difference.is_none()
+    };
+    if !args.every_api {
+        let gpu = crate::backend::open(BackendChoice::Gpu)?;
+        let report = request.run(gpu.as_ref(), true)?;
+        return Ok(if said(&report, "") {
+            ExitCode::SUCCESS
+        } else {
+            ExitCode::from(1)
+        });
     }
+    // Every API with an adapter, one after the other, a line each.
+    let mut found = 0;
+    let mut all = true;
+    let mut cpu = None;
+    for api in GpuApi::EACH {
+        let Some(gpu) = crate::gpu::Gpu::open_api(api)? else {
+            eprintln!("amnav check: no {} adapter", api.name());
+            continue;
+        };
+        found += 1;
+        if cpu.is_none() {
+            cpu = Some(request.run_on(&crate::backend::Cpu, true)?);
+        }
+        let Some(cpu) = &cpu else { continue };
+        let report = request.compare(cpu, &gpu, true)?;
+        all &= said(&report, &format!("{}: ", api.name()));
+    }
+    if found == 0 {
+        return Err(Error::Flag {
+            flag: "--every-api".into(),
+            reason: "no GPU adapter was found through any API (install mesa-vulkan-drivers, or libegl1 libegl-mesa0 libgl1-mesa-dri)".into(),
+        }
+        .into());
+    }
+    Ok(if all {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
 }
 
 fn sweep_command(args: &SweepArgs) -> Result<ExitCode> {

@@ -67,7 +67,7 @@ pub use batch::{
 pub use check::{CheckReport, CheckRequest};
 pub use curriculum::{run as run_curriculum, Curriculum, CurriculumOutcome};
 pub use error::{Error, Result};
-pub use gpu::{adapters, Gpu, GpuLimits, Limited};
+pub use gpu::{adapters, set_api, Gpu, GpuApi, GpuLimits, Limited};
 pub use layout::{
     Counts, State, TraceEntry, TrialRecord, KIND_NONE, KIND_OBSTACLE, KIND_REWARD, KIND_STALL,
     KIND_TARGET, OUTCOME_REACHED, OUTCOME_TIMEOUT,

@@ -3,18 +3,11 @@
 //! frames are the same bytes from the CPU path and the GPU; `amnav render --animate` draws the
 //! same files from the folder alone; and one frame is pinned as a golden picture.
 
+use crate::render::amnav;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 const FRAME: u32 = 200;
 const SWARM: u32 = 40;
-
-fn amnav(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_amnav"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
 
 /// Runs sparse6 with `--animate` (a 200-pixel frame, a swarm of 40 of 60 seeds, 2 trials).
 fn animated_run(out: &Path, backend: &str) {

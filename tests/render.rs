@@ -14,7 +14,7 @@ const FIGURES: [&str; 7] = [
     "learning.png",
 ];
 
-fn amnav(args: &[&str]) -> std::process::Output {
+pub(crate) fn amnav(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_amnav"))
         .args(args)
         .output()

@@ -177,6 +177,85 @@ fn layout_entries() -> Vec<wgpu::BindGroupLayoutEntry> {
         .collect()
 }
 
+/// Which graphics API wgpu reaches the GPU through: `--gpu-api`. `auto` tries the primary
+/// APIs (Vulkan, Metal, DX12) first and OpenGL (through EGL) last; unless it is given, wgpu's
+/// `WGPU_BACKEND` variable (`vulkan`, `gl`, `metal`, `dx12`, or a comma list) is honoured.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, clap::ValueEnum)]
+pub enum GpuApi {
+    /// `WGPU_BACKEND` when set; otherwise the primary APIs, then OpenGL.
+    #[default]
+    Auto,
+    /// Vulkan (lavapipe on a machine without a GPU).
+    Vulkan,
+    /// OpenGL through EGL (llvmpipe on a machine without a GPU): naga translates the shaders
+    /// to GLSL, a second compiler chain.
+    Gl,
+    /// Metal (macOS).
+    Metal,
+    /// Direct3D 12 (Windows).
+    Dx12,
+}
+
+impl GpuApi {
+    /// Every API by itself, in the order `auto` tries them.
+    pub const EACH: [GpuApi; 4] = [GpuApi::Vulkan, GpuApi::Metal, GpuApi::Dx12, GpuApi::Gl];
+
+    /// Its name, as `--gpu-api` takes it.
+    pub fn name(self) -> &'static str {
+        match self {
+            GpuApi::Auto => "auto",
+            GpuApi::Vulkan => "vulkan",
+            GpuApi::Gl => "gl",
+            GpuApi::Metal => "metal",
+            GpuApi::Dx12 => "dx12",
+        }
+    }
+
+    /// The sets of wgpu backends to try, in order: the first that has an adapter is taken.
+    fn tries(self) -> Vec<wgpu::Backends> {
+        match self {
+            GpuApi::Auto => match wgpu::Backends::from_env() {
+                Some(env) => vec![env],
+                None => vec![wgpu::Backends::PRIMARY, wgpu::Backends::GL],
+            },
+            GpuApi::Vulkan => vec![wgpu::Backends::VULKAN],
+            GpuApi::Gl => vec![wgpu::Backends::GL],
+            GpuApi::Metal => vec![wgpu::Backends::METAL],
+            GpuApi::Dx12 => vec![wgpu::Backends::DX12],
+        }
+    }
+}
+
+/// The API every later [`Gpu::open`] uses (`--gpu-api`, set once by the command line).
+static API: std::sync::Mutex<GpuApi> = std::sync::Mutex::new(GpuApi::Auto);
+
+/// Chooses the API every later [`Gpu::open`] uses.
+pub fn set_api(api: GpuApi) {
+    *API.lock().unwrap_or_else(|e| e.into_inner()) = api;
+}
+
+/// The API [`Gpu::open`] uses.
+pub fn api() -> GpuApi {
+    *API.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// The adapters of the first set of backends in `tries` that has any, best first.
+fn find_adapters(api: GpuApi) -> Vec<wgpu::Adapter> {
+    quiet_wayland();
+    for backends in api.tries() {
+        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
+            backends,
+            ..wgpu::InstanceDescriptor::new_without_display_handle()
+        });
+        let mut adapters = pollster::block_on(instance.enumerate_adapters(backends));
+        if !adapters.is_empty() {
+            adapters.sort_by_key(|a| rank(a.get_info().device_type));
+            return adapters;
+        }
+    }
+    Vec::new()
+}
+
 /// What a summary records of an adapter.
 fn describe_adapter(info: &wgpu::AdapterInfo) -> EngineInfo {
     EngineInfo::Gpu {
@@ -196,27 +275,27 @@ fn quiet_wayland() {
     }
 }
 
-/// Every adapter wgpu finds, best first, as a summary records it.
+/// Every adapter wgpu finds through each API, best first within an API, as a summary records
+/// it.
 pub fn adapters() -> Vec<EngineInfo> {
-    quiet_wayland();
-    let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle());
-    let mut adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::PRIMARY));
-    adapters.sort_by_key(|a| rank(a.get_info().device_type));
-    adapters
+    GpuApi::EACH
         .iter()
+        .flat_map(|&api| find_adapters(api))
         .map(|a| describe_adapter(&a.get_info()))
         .collect()
 }
 
 impl Gpu {
-    /// Opens the best adapter, a hardware GPU before a software one; `None` when there is none.
+    /// Opens the best adapter of the API [`set_api`] chose, a hardware GPU before a software
+    /// one; `None` when there is none.
     pub fn open() -> Result<Option<Gpu>> {
+        Gpu::open_api(api())
+    }
+
+    /// Opens the best adapter `api` reaches; `None` when there is none.
+    pub fn open_api(api: GpuApi) -> Result<Option<Gpu>> {
         let started = Instant::now();
-        quiet_wayland();
-        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle());
-        let mut adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::PRIMARY));
-        adapters.sort_by_key(|a| rank(a.get_info().device_type));
-        let Some(adapter) = adapters.into_iter().next() else {
+        let Some(adapter) = find_adapters(api).into_iter().next() else {
             return Ok(None);
         };
         let info = adapter.get_info();

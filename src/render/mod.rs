@@ -94,18 +94,7 @@ pub fn read_trace(path: &Path) -> Result<Vec<TraceRow>> {
     let mut rows = Vec::new();
     for (line, record) in reader.records().enumerate() {
         let record = record.map_err(|e| bad(path, e))?;
-        let num = |i: usize| -> Result<f64> {
-            record.get(i).and_then(|v| v.parse().ok()).ok_or_else(|| {
-                bad(
-                    path,
-                    format!(
-                        "line {}: column {} is not a number",
-                        line + 2,
-                        header.get(i).unwrap_or("")
-                    ),
-                )
-            })
-        };
+        let num = |i: usize| -> Result<f64> { field(path, &header, &record, line, i, "a number") };
         rows.push(TraceRow {
             trial: num(trial)? as usize,
             decision: num(decision)? as u32,
@@ -121,6 +110,28 @@ pub fn read_trace(path: &Path) -> Result<Vec<TraceRow>> {
         });
     }
     Ok(rows)
+}
+
+/// Field `i` of data line `line` (from 0) of a CSV file, parsed, or an error that names the
+/// file, the line and the column.
+fn field<T: std::str::FromStr>(
+    path: &Path,
+    header: &csv::StringRecord,
+    record: &csv::StringRecord,
+    line: usize,
+    i: usize,
+    what: &str,
+) -> Result<T> {
+    record.get(i).and_then(|v| v.parse().ok()).ok_or_else(|| {
+        bad(
+            path,
+            format!(
+                "line {}: column {} is not {what}",
+                line + 2,
+                header.get(i).unwrap_or("")
+            ),
+        )
+    })
 }
 
 /// Per instance of `trials.csv`, `1 - decisions_last / decisions_1` when both trials reached
@@ -224,6 +235,8 @@ pub struct RunFolder {
     pub swarm: Option<crate::batch::SwarmSpec>,
     /// Why the swarm cannot be animated, when its data failed its check.
     pub swarm_damage: Option<String>,
+    /// Whether the run ran in many worlds (its swarm is not drawn: the panels show one).
+    pub many_worlds: bool,
 }
 
 /// What [`render_folder`] (or a run's `--render`) drew.
@@ -434,6 +447,7 @@ impl RunFolder {
         Ok(RunFolder {
             swarm: summary.grids().and_then(|g| g.swarm),
             swarm_damage,
+            many_worlds: summary.worlds.is_some(),
             world,
             heat,
             heat_long,
@@ -471,18 +485,7 @@ fn swarm_outcomes(path: &Path, spec: &crate::batch::SwarmSpec) -> Result<Vec<boo
     let mut reached = vec![false; (spec.count * spec.trials) as usize];
     for (line, record) in reader.records().enumerate() {
         let record = record.map_err(|e| bad(path, e))?;
-        let field = |i: usize| -> Result<u32> {
-            record.get(i).and_then(|v| v.parse().ok()).ok_or_else(|| {
-                bad(
-                    path,
-                    format!(
-                        "line {}: column {} is not a count",
-                        line + 2,
-                        header.get(i).unwrap_or("")
-                    ),
-                )
-            })
-        };
+        let field = |i: usize| -> Result<u32> { field(path, &header, &record, line, i, "a count") };
         let k = field(seed)?.wrapping_sub(spec.first_seed);
         let t = field(trial)?.wrapping_sub(1);
         if k < spec.count && t < spec.trials {
@@ -634,7 +637,11 @@ pub fn render_run(
             (_, Some(why)) => not_drawn.push(("swarm.png".into(), why.clone())),
             (None, None) => not_drawn.push((
                 "swarm.png".into(),
-                "the run did not sample its swarm: run it with --animate".into(),
+                if run.many_worlds {
+                    "the swarm pictures one world: a run over many worlds samples none".into()
+                } else {
+                    "the run did not sample its swarm: run it with --animate".into()
+                },
             )),
             (Some(spec), None) => {
                 let samples = read_counts(&from.join(SWARM_FILE))?;

@@ -1,31 +1,77 @@
 //! Guards the GPU path: its records (and traces) are byte-identical to the CPU path's for every
 //! shipped world and preset, for random parameters, and when a batch is split into several
-//! chunks and short dispatches. Without an adapter these tests say they were skipped; with
-//! AMNAV_REQUIRE_GPU=1 (as in CI) they fail instead.
+//! chunks and short dispatches. Every test runs once through Vulkan and once through OpenGL
+//! (`tests::gpu::vulkan::NAME`, `tests::gpu::gl::NAME`): two compiler chains, naga's SPIR-V
+//! and naga's GLSL, must give the same bits. Without an adapter for an API these tests say
+//! they were skipped; with AMNAV_REQUIRE_GPU=1 (as in CI) they fail instead.
 
 use super::{run_cpu, run_gpu, Setup};
 use crate::batch::{Batch, HeatGrids, Job};
-use crate::gpu::Gpu;
+use crate::gpu::{Gpu, GpuApi};
 use crate::model::params::{Init, MemoryRule, Params, Preset, Reveal, Tie};
 use crate::model::world::{embedded, EMBEDDED_WORLDS};
 use crate::progress::Progress;
 use proptest::prelude::*;
+use std::cell::Cell;
 use std::sync::OnceLock;
 
-/// The one adapter all tests share, opened once.
+thread_local! {
+    /// The API the running test reaches the GPU through.
+    static API: Cell<GpuApi> = const { Cell::new(GpuApi::Vulkan) };
+}
+
+/// The adapter of the running test's API, opened once per API for all tests.
 fn gpu() -> Option<&'static Gpu> {
-    static GPU: OnceLock<Option<Gpu>> = OnceLock::new();
-    let gpu = GPU
-        .get_or_init(|| Gpu::open().expect("the GPU opens"))
+    static VULKAN: OnceLock<Option<Gpu>> = OnceLock::new();
+    static GL: OnceLock<Option<Gpu>> = OnceLock::new();
+    let api = API.with(Cell::get);
+    let cell = if api == GpuApi::Gl { &GL } else { &VULKAN };
+    let gpu = cell
+        .get_or_init(|| Gpu::open_api(api).expect("the GPU opens"))
         .as_ref();
     if gpu.is_none() {
         if std::env::var("AMNAV_REQUIRE_GPU").as_deref() == Ok("1") {
-            panic!("AMNAV_REQUIRE_GPU=1 but no GPU adapter was found");
+            panic!(
+                "AMNAV_REQUIRE_GPU=1 but no {} adapter was found",
+                api.name()
+            );
         }
-        eprintln!("skipped: no GPU adapter");
+        eprintln!("skipped: no {} adapter", api.name());
     }
     gpu
 }
+
+/// Runs `test` with its GPU reached through `api`.
+fn on(api: GpuApi, test: fn()) {
+    API.with(|a| a.set(api));
+    test();
+}
+
+/// Each test below, once per API: `vulkan::NAME` and `gl::NAME`.
+macro_rules! on_each_api {
+    ($($name:ident),* $(,)?) => {
+        mod vulkan {
+            $( #[test] fn $name() { super::on(crate::gpu::GpuApi::Vulkan, super::$name) } )*
+        }
+        mod gl {
+            $( #[test] fn $name() { super::on(crate::gpu::GpuApi::Gl, super::$name) } )*
+        }
+    };
+}
+
+on_each_api!(
+    a_schedule_of_settings_agrees,
+    heat_maps_agree,
+    swarm_samples_agree,
+    every_world_and_preset_agrees,
+    several_chunks_and_short_dispatches_agree,
+    the_heat_map_matches_its_golden_picture,
+    many_worlds_in_one_chunk_agree,
+    a_large_world_beside_many_small_ones_agrees,
+    a_curriculum_across_worlds_agrees,
+    reading_noise_and_dropout_agree,
+    random_parameters_agree,
+);
 
 /// Runs `batch` on both paths and asserts identical records, traces and heat maps.
 fn agree(batch: &Batch, trace: &[usize], split: Setup) {
@@ -81,7 +127,6 @@ fn agree(batch: &Batch, trace: &[usize], split: Setup) {
     }
 }
 
-#[test]
 fn a_schedule_of_settings_agrees() {
     // Trials 1-2 at the defaults, trial 3 with a longer retreat, trial 4 with a shorter one:
     // each run goes on from the states the one before ended with, on both paths.
@@ -127,7 +172,6 @@ fn a_schedule_of_settings_agrees() {
     }
 }
 
-#[test]
 fn heat_maps_agree() {
     // Two chunks, so that both add into one grid.
     for world in ["sparse6", "rooms"] {
@@ -156,7 +200,6 @@ fn heat_maps_agree() {
     }
 }
 
-#[test]
 fn swarm_samples_agree() {
     // The first 30 seeds of 40 sampled every few decisions, over two chunks and short
     // dispatches, with the heat map and the contact sheet before them in the buffer.
@@ -216,7 +259,6 @@ fn batch_of(worlds: &[&str], params: Vec<Params>, seeds: u32) -> Batch {
     )
 }
 
-#[test]
 fn every_world_and_preset_agrees() {
     let names: Vec<&str> = EMBEDDED_WORLDS.iter().map(|(n, _)| *n).collect();
     let params: Vec<Params> = Preset::ALL
@@ -230,7 +272,6 @@ fn every_world_and_preset_agrees() {
     agree(&batch_of(&names, params, 6), &[0, 9, 20], Setup::default());
 }
 
-#[test]
 fn several_chunks_and_short_dispatches_agree() {
     // Mixed worlds (each chunk holds one), chunks of 7 instances and 3 steps per dispatch, and
     // a dense 48-obstacle world with 15 rays a cone, whose long trials stress the loop budget.
@@ -350,7 +391,6 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 4, ..ProptestConfig::default() })]
 
     /// Random parameters, seeds and worlds, as one mixed batch per case.
-    #[test]
     fn random_parameters_agree(
         params in proptest::collection::vec(arbitrary_params(), 6),
         seeds in proptest::collection::vec(any::<u32>(), 4),
@@ -376,7 +416,6 @@ proptest! {
 /// The heat map of a small fixed batch, drawn, against `tests/golden/heatmap_sparse6.png`, on
 /// the CPU and on the GPU. On a mismatch the actual picture and a difference picture (red where
 /// they differ) go under `out/golden/`. `AMNAV_BLESS=1` rewrites the golden picture.
-#[test]
 fn the_heat_map_matches_its_golden_picture() {
     use crate::batch::HeatSpec;
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
@@ -468,7 +507,6 @@ fn family_worlds(name: &str, range: std::ops::Range<u32>) -> Vec<crate::model::w
         .collect()
 }
 
-#[test]
 fn many_worlds_in_one_chunk_agree() {
     // 200 worlds of circles, boxes and polygons, 2 seeds each under two presets: chunks of
     // many worlds, read from the world tables; traced instances in several worlds.
@@ -513,7 +551,6 @@ fn many_worlds_in_one_chunk_agree() {
     );
 }
 
-#[test]
 fn a_large_world_beside_many_small_ones_agrees() {
     // sparse6 with 600 seeds gets chunks of its own; 150 forest worlds of 2 seeds share
     // chunks of many worlds.
@@ -549,7 +586,6 @@ fn a_large_world_beside_many_small_ones_agrees() {
     );
 }
 
-#[test]
 fn a_curriculum_across_worlds_agrees() {
     // Training in forest worlds 0..3, a trial each, then two trials in held-out worlds 50..56,
     // frozen and still learning: the memory goes from world to world on both paths alike.
@@ -578,7 +614,6 @@ fn a_curriculum_across_worlds_agrees() {
     }
 }
 
-#[test]
 fn reading_noise_and_dropout_agree() {
     // Noise and dropout on every world, under two presets, with long trials: each ray's
     // reading is drawn on the noise's own stream, the same on both paths.
