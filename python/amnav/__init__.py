@@ -267,6 +267,7 @@ def run(
     seeds: Union[int, Iterable[int]] = 1000,
     trials: Optional[int] = 3,
     backend: str = "auto",
+    gpu_api: str = "auto",
     trace: int = 0,
     threads: Optional[int] = None,
     render: bool = False,
@@ -280,7 +281,8 @@ def run(
 
     ``seeds`` is a count (seeds 0..N-1) or a sequence of seeds; ``trials`` is ``--trials``
     (None: the preset's); ``trace`` traces the first K instances; ``threads`` sizes the CPU
-    path's pool for this call; ``render`` keeps what the pictures need (as ``--render``),
+    path's pool for this call; ``gpu_api`` is ``--gpu-api`` (auto, vulkan, gl, metal, dx12:
+    auto honours ``WGPU_BACKEND``); ``render`` keeps what the pictures need (as ``--render``),
     ``animate`` samples the swarm for the animations (as ``--animate``, ``True`` or
     ``(frame_size, fps, swarm)``); every other keyword is a parameter, as ``--set KEY=VALUE``.
     """
@@ -294,6 +296,7 @@ def run(
             _count("trials", trials),
             _settings(params),
             backend,
+            gpu_api,
             _count("trace", trace) or 0,
             _count("threads", threads),
             image_size if render or animate else None,
@@ -370,6 +373,7 @@ def sweep(
     seeds: Optional[int] = None,
     trials: Optional[int] = None,
     backend: str = "auto",
+    gpu_api: str = "auto",
     shard: Optional[str] = None,
     chunk: Optional[int] = None,
     threads: Optional[int] = None,
@@ -400,6 +404,7 @@ def sweep(
             _count("seeds", seeds),
             _count("trials", trials),
             backend,
+            gpu_api,
             os.fspath(out),
             shard,
             _count("chunk", chunk),
@@ -419,6 +424,7 @@ def check(
     seeds: int = 100,
     presets: Optional[Sequence[str]] = None,
     trials: Optional[int] = None,
+    gpu_api: str = "auto",
     **params: object,
 ) -> Dict[str, Any]:
     """Runs the same batch on the CPU path and the GPU and compares every record and final
@@ -432,6 +438,7 @@ def check(
         _count("seeds", seeds),
         _count("trials", trials),
         _settings(params),
+        gpu_api,
     )
 
 

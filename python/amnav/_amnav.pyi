@@ -66,6 +66,7 @@ def run_batch(
     trials: Optional[int],
     sets: List[str],
     backend: str,
+    gpu_api: str,
     trace: int,
     threads: Optional[int],
     image_size: Optional[int],
@@ -82,6 +83,7 @@ def sweep(
     seeds: Optional[int],
     trials: Optional[int],
     backend: str,
+    gpu_api: str,
     out: str,
     shard: Optional[str],
     chunk: Optional[int],
@@ -95,6 +97,7 @@ def check(
     seeds: int,
     trials: Optional[int],
     sets: List[str],
+    gpu_api: str,
 ) -> Dict[str, Any]: ...
 def adapters() -> List[str]: ...
 def render(

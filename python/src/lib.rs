@@ -8,14 +8,16 @@ mod columns;
 mod errors;
 mod watch;
 
-use amnav::{BackendChoice, Engine, Family, FinishedRun, Gpu, Params, Preset, RunRequest, World};
+use amnav::{
+    BackendChoice, Engine, Family, FinishedRun, Gpu, GpuApi, Params, Preset, RunRequest, World,
+};
 use columns::Dtype;
 use errors::to_py;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use std::path::PathBuf;
-use std::sync::{Arc, OnceLock};
+use std::sync::{Arc, Mutex};
 
 /// A world: an arena, a start, a target and obstacles.
 #[pyclass(name = "World", module = "amnav", frozen, from_py_object)]
@@ -226,28 +228,44 @@ fn preset(name: &str) -> PyResult<Preset> {
         })
 }
 
-/// The GPU, opened once per process: building the shaders takes seconds on a software adapter.
-fn gpu() -> PyResult<Option<Arc<Gpu>>> {
-    static GPU: OnceLock<Option<Arc<Gpu>>> = OnceLock::new();
-    if let Some(gpu) = GPU.get() {
+/// The graphics API a `gpu_api` names, as `--gpu-api` takes it.
+fn gpu_api(name: &str) -> PyResult<GpuApi> {
+    [GpuApi::Auto]
+        .into_iter()
+        .chain(GpuApi::EACH)
+        .find(|a| a.name() == name)
+        .ok_or_else(|| {
+            PyValueError::new_err(format!(
+                "gpu_api: `{name}` is not one of auto, vulkan, gl, metal, dx12"
+            ))
+        })
+}
+
+/// The GPU of each API, opened once per process: building the shaders takes seconds on a
+/// software adapter.
+fn gpu(api: GpuApi) -> PyResult<Option<Arc<Gpu>>> {
+    static GPUS: Mutex<Vec<(GpuApi, Option<Arc<Gpu>>)>> = Mutex::new(Vec::new());
+    let mut opened = GPUS.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some((_, gpu)) = opened.iter().find(|(a, _)| *a == api) {
         return Ok(gpu.clone());
     }
-    let opened = Gpu::open().map_err(to_py)?.map(Arc::new);
-    Ok(GPU.get_or_init(|| opened).clone())
+    let gpu = Gpu::open_api(api).map_err(to_py)?.map(Arc::new);
+    opened.push((api, gpu.clone()));
+    Ok(gpu)
 }
 
 /// The engine a `backend` names: `auto` takes a hardware GPU and otherwise the CPU path, as
 /// `amnav run` does.
-fn engine(choice: BackendChoice) -> PyResult<Arc<dyn Engine>> {
+fn engine(choice: BackendChoice, api: GpuApi) -> PyResult<Arc<dyn Engine>> {
     match choice {
         BackendChoice::Cpu => Ok(Arc::new(amnav::Cpu)),
-        BackendChoice::Gpu => match gpu()? {
+        BackendChoice::Gpu => match gpu(api)? {
             Some(gpu) => Ok(gpu),
             None => Err(to_py(amnav::open_gpu().err().unwrap_or_else(|| {
                 amnav::Error::Gpu("no GPU adapter was found".into())
             }))),
         },
-        BackendChoice::Auto => match gpu() {
+        BackendChoice::Auto => match gpu(api) {
             Ok(Some(gpu)) if !gpu.is_software() => Ok(gpu),
             _ => Ok(Arc::new(amnav::Cpu)),
         },
@@ -379,7 +397,7 @@ fn params(preset_name: &str, trials: Option<u32>, sets: &[String]) -> PyResult<(
 
 /// Runs one batch; see `amnav.run`.
 #[pyfunction]
-#[pyo3(signature = (worlds, preset, seeds, trials, sets, backend, trace, threads, image_size, animate, progress))]
+#[pyo3(signature = (worlds, preset, seeds, trials, sets, backend, gpu_api, trace, threads, image_size, animate, progress))]
 #[allow(clippy::too_many_arguments)]
 fn run_batch(
     py: Python<'_>,
@@ -389,6 +407,7 @@ fn run_batch(
     trials: Option<u32>,
     sets: Vec<String>,
     backend: &str,
+    gpu_api: &str,
     trace: usize,
     threads: Option<usize>,
     image_size: Option<u32>,
@@ -418,7 +437,7 @@ fn run_batch(
     };
     request.validate().map_err(to_py)?;
     let pool = watch::pool(threads)?;
-    let engine = engine(backend_choice(backend)?)?;
+    let engine = engine(backend_choice(backend)?, self::gpu_api(gpu_api)?)?;
     let total = (request.seeds.len() * request.worlds.len()) as u64;
     let run = watch::watched(py, total, progress, |reporter, stop| {
         pool.install(|| request.run(engine.as_ref(), reporter, Some(stop)))
@@ -429,7 +448,7 @@ fn run_batch(
 /// Runs a sweep into `out`, resuming it; returns (cells.csv as columns or None while cells
 /// remain, the summary table, the folder, whether every cell is done).
 #[pyfunction]
-#[pyo3(signature = (file, worlds, world_range, preset, grid, sets, seeds, trials, backend, out, shard, chunk, threads, force, progress))]
+#[pyo3(signature = (file, worlds, world_range, preset, grid, sets, seeds, trials, backend, gpu_api, out, shard, chunk, threads, force, progress))]
 #[allow(clippy::too_many_arguments)]
 fn sweep<'py>(
     py: Python<'py>,
@@ -442,6 +461,7 @@ fn sweep<'py>(
     seeds: Option<u32>,
     trials: Option<u32>,
     backend: &str,
+    gpu_api: &str,
     out: PathBuf,
     shard: Option<String>,
     chunk: Option<usize>,
@@ -469,6 +489,8 @@ fn sweep<'py>(
         return Err(PyValueError::new_err("--chunk: must be at least 1"));
     }
     let choice = backend_choice(backend)?;
+    // The sweep opens its own backend, through the API chosen for the process.
+    amnav::set_api(self::gpu_api(gpu_api)?);
     let pool = watch::pool(threads)?;
     let report = watch::watched(py, 0, progress, |reporter, stop| {
         pool.install(|| {
@@ -518,7 +540,7 @@ fn sweep<'py>(
 
 /// Compares the CPU path with the GPU over a batch; see `amnav.check`.
 #[pyfunction]
-#[pyo3(signature = (worlds, presets, seeds, trials, sets))]
+#[pyo3(signature = (worlds, presets, seeds, trials, sets, gpu_api))]
 fn check<'py>(
     py: Python<'py>,
     worlds: Option<Vec<PyWorld>>,
@@ -526,6 +548,7 @@ fn check<'py>(
     seeds: u32,
     trials: Option<u32>,
     sets: Vec<String>,
+    gpu_api: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
     let worlds: Vec<World> = match worlds {
         Some(worlds) => worlds.into_iter().map(|w| w.world).collect(),
@@ -542,7 +565,7 @@ fn check<'py>(
         seeds,
     };
     py.detach(|| request.batch()?.compile()).map_err(to_py)?;
-    let gpu = engine(BackendChoice::Gpu)?;
+    let gpu = engine(BackendChoice::Gpu, self::gpu_api(gpu_api)?)?;
     let report = py
         .detach(|| request.run(gpu.as_ref(), false))
         .map_err(to_py)?;

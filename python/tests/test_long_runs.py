@@ -96,9 +96,14 @@ def test_sweep_resumes_into_its_folder(cli, tmp_path):
     pd.testing.assert_frame_equal(cells, theirs)
 
 
-def test_check_and_adapters(gpu):
+@pytest.mark.parametrize("api", ["vulkan", "gl"])
+def test_check_and_adapters(gpu, api):
     assert gpu["api"] and gpu["adapter"]
-    report = amnav.check([amnav.World.shipped("trap")], seeds=10, presets=["default", "paper"], trials=2)
+    apis = {a["api"].lower() for a in amnav.adapters()}
+    if api not in apis:
+        pytest.fail(f"no {api} adapter among {apis} (install mesa-vulkan-drivers, libegl1 libegl-mesa0 libgl1-mesa-dri)")
+    report = amnav.check([amnav.World.shipped("trap")], seeds=10, presets=["default", "paper"], trials=2,
+                         gpu_api=api)
     assert report == {
         "identical": True,
         "instances": 20,
@@ -106,7 +111,11 @@ def test_check_and_adapters(gpu):
         "adapter": report["adapter"],
         "difference": None,
     }
-    assert gpu["adapter"] in report["adapter"]
+    assert f"({api}, ".lower() in report["adapter"].lower(), report["adapter"]
+    run = amnav.run("sparse6", seeds=6, trials=1, backend="gpu", gpu_api=api, progress=False)
+    assert run.backend["api"].lower() == api
+    with pytest.raises(ValueError, match="gpu_api: `glide` is not one of"):
+        amnav.run("sparse6", seeds=6, trials=1, backend="gpu", gpu_api="glide", progress=False)
 
 
 def test_render_draws_what_the_data_allows(tmp_path):
