@@ -24,7 +24,7 @@ fn bad_threads(reason: String) -> Error {
     }
 }
 
-/// Refuses a thread count of 0, or more than [`MAX_THREADS_PER_CORE`] per core.
+/// Refuses a thread count of 0, or more than `MAX_THREADS_PER_CORE` (8) per core.
 pub fn check_threads(threads: usize) -> Result<()> {
     if threads == 0 {
         return Err(bad_threads("must be at least 1".into()));

@@ -203,8 +203,8 @@ impl Heat<'_> {
     }
 
     /// Samples the robot of seed `seed` as a decision starts, if it is one of the swarm's and
-    /// the decision one of its frames.
-    #[inline(always)]
+    /// the decision one of its frames. Kept out of line: only a run that animates calls it.
+    #[inline(never)]
     pub fn sample(&self, seed: u32, state: &crate::layout::State) {
         let Some(s) = &self.swarm else { return };
         let k = seed.wrapping_sub(s.first_seed);

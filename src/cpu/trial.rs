@@ -119,7 +119,7 @@ fn pending_situation(pending: u32) -> u32 {
 
 /// The first half of a decision: recall an action for what was sensed, and move.
 fn start_decision(scene: &Scene, seed: u32, state: &mut State, heat: Option<&Heat>) {
-    if let Some(heat) = heat {
+    if let Some(heat) = heat.filter(|h| h.swarm.is_some()) {
         heat.sample(seed, state);
     }
     let p = scene.params;

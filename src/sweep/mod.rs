@@ -561,7 +561,7 @@ pub struct Options {
     /// Python package's callback watches it.
     pub reporter: Option<Arc<Progress>>,
     /// Stop within the current part when this is set (default: Ctrl-C's flag, see
-    /// [`stop_on_ctrl_c`]).
+    /// `stop_on_ctrl_c`).
     pub stop: Option<Arc<AtomicBool>>,
     /// Replace a folder of another definition or shard, removing amnav's files only.
     pub force: bool,
