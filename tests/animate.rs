@@ -214,24 +214,7 @@ fn render_animates_from_the_folder_alone() {
 
     // A run without --animate sampled no swarm: render says so, and draws the trajectory.
     let plain = tmp.path().join("plain");
-    let world = format!("{}/worlds/sparse6.toml", env!("CARGO_MANIFEST_DIR"));
-    let o = amnav(&[
-        "run",
-        "--world",
-        &world,
-        "--seeds",
-        "5",
-        "--trials",
-        "1",
-        "--backend",
-        "cpu",
-        "--render",
-        "--image-size",
-        "400",
-        "--out",
-        plain.to_str().unwrap(),
-    ]);
-    assert!(o.status.success());
+    crate::render::run_rendered(&plain, &["--seeds", "5", "--trials", "1"]);
     let o = amnav(&["render", plain.to_str().unwrap(), "--animate"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let err = String::from_utf8_lossy(&o.stderr);

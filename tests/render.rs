@@ -21,7 +21,7 @@ pub(crate) fn amnav(args: &[&str]) -> std::process::Output {
         .expect("the binary runs")
 }
 
-fn run_rendered(out: &Path, extra: &[&str]) {
+pub(crate) fn run_rendered(out: &Path, extra: &[&str]) {
     let world = format!("{}/worlds/sparse6.toml", env!("CARGO_MANIFEST_DIR"));
     let mut args = vec![
         "run",
