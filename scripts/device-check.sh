@@ -17,6 +17,11 @@ set -uo pipefail
 cd "$(dirname "$0")/.."
 out=${1:-out/device-check}
 bin=${AMNAV_BIN:-target/release/amnav}
+# The folder is the script's own: a folder holding anything else is refused.
+if [ -d "$out" ] && [ -n "$(ls -A "$out")" ] && [ ! -f "$out/environment.txt" ]; then
+    echo "device-check: $out holds files this script did not write; give another folder" >&2
+    exit 2
+fi
 mkdir -p "$out"
 log() { echo "device-check: $*" | tee -a "$out/environment.txt" >&2; }
 : >"$out/environment.txt"

@@ -49,6 +49,9 @@ pub struct RunRequest {
     pub animation: Option<Animation>,
 }
 
+/// The most bytes of swarm samples a run keeps.
+pub const SWARM_BYTES: u64 = 64 << 20;
+
 /// The smallest and largest `--image-size`.
 pub const IMAGE_SIZES: std::ops::RangeInclusive<u32> = 200..=8000;
 
@@ -88,6 +91,22 @@ impl RunRequest {
         }
         if let Some(animation) = &self.animation {
             animation.check()?;
+            // The samples travel in one buffer beside the heat map's: at most 64 MiB of them.
+            let spec = animation.swarm_spec(self.seeds[0], self.seeds.len(), &self.params);
+            let bytes = spec.len() as u64 * 4;
+            if bytes > SWARM_BYTES {
+                return Err(Error::Flag {
+                    flag: "--swarm".into(),
+                    reason: format!(
+                        "{} instances x {} trials x {} samples a trial need {} MiB, more than {} MiB: show fewer instances",
+                        spec.count,
+                        spec.trials,
+                        spec.frames,
+                        bytes.div_ceil(1 << 20),
+                        SWARM_BYTES >> 20
+                    ),
+                });
+            }
             if self.pictures.is_none() {
                 return Err(Error::Flag {
                     flag: "--animate".into(),

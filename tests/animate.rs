@@ -261,6 +261,30 @@ fn bad_animation_flags_are_refused() {
         assert!(String::from_utf8_lossy(&o.stderr).contains(reason));
         assert!(!out.exists());
     }
+    // A swarm whose samples would not fit beside the heat map is refused before anything runs.
+    let o = amnav(&[
+        "run",
+        "--world",
+        "worlds/sparse6.toml",
+        "--seeds",
+        "20000",
+        "--trials",
+        "5",
+        "--animate",
+        "--swarm",
+        "20000",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains(
+            "--swarm: 20000 instances x 5 trials x 200 samples a trial need 306 MiB, more than 64 MiB"
+        ),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(!out.exists());
 }
 
 /// Frame 30 of a small run's swarm, against `tests/golden/swarm_frame30.png`; the frame drawn
