@@ -157,9 +157,18 @@ impl Quantiser {
         })
     }
 
+    /// A frame's indices. Neighbouring pixels are mostly the same colour: the last one is
+    /// remembered, so that most pixels skip the table.
     fn frame(&mut self, rgb: &[u8]) -> Vec<u8> {
+        let mut last = ([0u8; 3], self.index([0, 0, 0]));
         rgb.chunks_exact(3)
-            .map(|p| self.index([p[0], p[1], p[2]]))
+            .map(|p| {
+                let c = [p[0], p[1], p[2]];
+                if c != last.0 {
+                    last = (c, self.index(c));
+                }
+                last.1
+            })
             .collect()
     }
 }
