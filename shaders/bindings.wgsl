@@ -29,6 +29,10 @@
 @group(0) @binding(13) var<storage, read> obstacle_table: array<Obstacle>;
 @group(0) @binding(14) var<storage, read> edge_table: array<Edge>;
 
+// A session's agent actions, one per instance: the next decision's action, or NO_ACTION to
+// wait where it would begin. Bound but unread unless EXTERNAL.
+@group(0) @binding(15) var<storage, read> actions: array<u32>;
+
 // This invocation's world: a copy of its header, from the uniform buffer or the table.
 var<private> W: WorldHeader;
 

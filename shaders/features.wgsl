@@ -16,3 +16,7 @@ override USES_VERIFIED: bool = true;
 override MANY_WORLDS: bool = true;
 // Some parameter set has reading noise or dropout.
 override NOISE: bool = true;
+// A session's agent picks each action (the `actions` buffer) instead of the memory's recall,
+// which is then neither recalled nor taught; EXTERNAL_RETREAT keeps the retreat on a punishment.
+override EXTERNAL: bool = true;
+override EXTERNAL_RETREAT: bool = true;

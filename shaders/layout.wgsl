@@ -9,6 +9,7 @@ const MAX_WORLD_EDGES: u32 = 1024u;
 // The tables' 4,097 + 28 words, rounded up to whole vec4s.
 const TABLE_VEC4S: u32 = 1032u;
 const NO_TRACE: u32 = 0xffffffffu;
+const NO_ACTION: u32 = 0xffffffffu;
 
 const PARAM_OBSTACLE_PRIORITY: u32 = 1u;
 const PARAM_LEARN: u32 = 2u;

@@ -78,7 +78,7 @@ fn end_trial(index: u32, outcome: u32) {
     }
 }
 
-fn start_decision() {
+fn start_decision(action: u32) {
     if (HEATMAP) {
         swarm_sample(S.trial, S.decision, S.x, S.y);
     }
@@ -87,8 +87,11 @@ fn start_decision() {
     let known = (S.flags & STATE_TARGET_KNOWN) != 0u;
     let x = encode(readings, range, S.rd, known);
     let slot = canonical_slot(readings, range, S.rd);
-    var w = S.w;
-    let a = recall(&w, x, P.tie_rule, slot_action(S.slots, slot));
+    var a = action;
+    if (!EXTERNAL) {
+        var w = S.w;
+        a = recall(&w, x, P.tie_rule, slot_action(S.slots, slot));
+    }
     let before = Pose(S.x, S.y, S.heading);
     let after = step(before, a);
     var pending = PENDING | pending_fields(a, slot, encode(readings, range, S.rd, true));
@@ -163,10 +166,13 @@ fn finish_decision() {
         S.counts.first_punishment = decision;
     }
     S.flags = S.flags | STATE_TARGET_KNOWN;
-    if ((P.flags & PARAM_LEARN) != 0u) {
+    let learns = !EXTERNAL && (P.flags & PARAM_LEARN) != 0u;
+    if (learns) {
         let r = draw(INST.seed, S.trial + 1u, S.rng_counter);
         S.rng_counter = S.rng_counter + 1u;
         memorise(x_known, slot, r);
+    }
+    if (learns || (EXTERNAL && EXTERNAL_RETREAT)) {
         if (retreat() > 0u) {
             S.counts.retreats = S.counts.retreats + 1u;
             S.flags = S.flags & ~STATE_SENSED;
@@ -174,7 +180,8 @@ fn finish_decision() {
     }
 }
 
-// Builds every instance's initial memory, once per chunk, before the first `advance`.
+// Builds the initial memory of every instance that has none yet, once per chunk before the
+// first `advance` (and, in a session, of each instance reset since).
 @compute @workgroup_size(64)
 fn init(@builtin(global_invocation_id) id: vec3<u32>) {
     let index = id.x;
@@ -185,6 +192,9 @@ fn init(@builtin(global_invocation_id) id: vec3<u32>) {
     P = params[INST.params];
     load_world();
     S = states[index].core;
+    if ((S.flags & STATE_MEMORY_BUILT) != 0u) {
+        return;
+    }
     build_memory();
     states[index].core = S;
 }
@@ -204,6 +214,10 @@ fn advance(@builtin(global_invocation_id) id: vec3<u32>) {
     P = params[INST.params];
     load_world();
     var made = 0u;
+    var action = NO_ACTION;
+    if (EXTERNAL) {
+        action = actions[index];
+    }
     loop {
         if ((S.flags & STATE_DONE) != 0u || made == dispatch.budget) {
             break;
@@ -223,8 +237,12 @@ fn advance(@builtin(global_invocation_id) id: vec3<u32>) {
                 end_trial(index, OUTCOME_REACHED);
             } else if (S.decision >= P.max_decisions) {
                 end_trial(index, OUTCOME_TIMEOUT);
+            } else if (EXTERNAL && action == NO_ACTION) {
+                // The agent's action is spent: the next decision waits for the next dispatch.
+                break;
             } else {
-                start_decision();
+                start_decision(action);
+                action = NO_ACTION;
             }
         }
         made = made + 1u;

@@ -96,6 +96,7 @@ pub const SHADER_CONSTANTS: &[(&str, i64)] = &[
     ("MAX_WORLD_EDGES", MAX_WORLD_EDGES as i64),
     ("TABLE_VEC4S", TABLE_VEC4S as i64),
     ("NO_TRACE", NO_TRACE as i64),
+    ("NO_ACTION", NO_ACTION as i64),
     ("PARAM_OBSTACLE_PRIORITY", PARAM_OBSTACLE_PRIORITY as i64),
     ("PARAM_LEARN", PARAM_LEARN as i64),
     (
@@ -185,7 +186,7 @@ const fn binding(name: &'static str, kind: BindingKind) -> Binding {
 /// Every binding of `shaders/bindings.wgsl`, group 0, its index its place here. The driver
 /// builds its layout and bind groups from this table by name, and a test reads the bindings
 /// back from the shader with naga and compares them.
-pub const BINDINGS: [Binding; 15] = [
+pub const BINDINGS: [Binding; 16] = [
     // The chunk's world, its obstacles and its edges, numbered from 0 within the world.
     binding("WH", BindingKind::Uniform),
     binding("obstacles", BindingKind::Uniform),
@@ -204,6 +205,8 @@ pub const BINDINGS: [Binding; 15] = [
     binding("world_table", BindingKind::ReadOnly),
     binding("obstacle_table", BindingKind::ReadOnly),
     binding("edge_table", BindingKind::ReadOnly),
+    // A session's agent actions, one per instance (read under the pipeline constant EXTERNAL).
+    binding("actions", BindingKind::ReadOnly),
 ];
 
 /// The index of the binding named `name` in [`BINDINGS`].
@@ -358,6 +361,10 @@ pub struct Instance {
 
 /// `Instance::trace_slot` of an instance that is not traced.
 pub const NO_TRACE: u32 = u32::MAX;
+
+/// An agent's action slot that holds no action: the instance waits where its next decision
+/// would begin (`shaders/trial.wgsl`, under the pipeline constant `EXTERNAL`).
+pub const NO_ACTION: u32 = u32::MAX;
 
 /// What a trial counts as it runs: the counters [`State`] keeps and [`TrialRecord`] reports.
 #[repr(C)]

@@ -52,6 +52,7 @@ mod report;
 mod rng;
 mod run;
 mod run_folder;
+mod session;
 mod stdout;
 mod sweep;
 #[cfg(test)]
@@ -67,10 +68,10 @@ pub use batch::{
 pub use check::{CheckReport, CheckRequest};
 pub use curriculum::{run as run_curriculum, Curriculum, CurriculumOutcome};
 pub use error::{Error, Result};
-pub use gpu::{adapters, set_api, Gpu, GpuApi, GpuLimits, Limited};
+pub use gpu::{adapters, session::GpuHandle, set_api, Gpu, GpuApi, GpuLimits, Limited};
 pub use layout::{
     Counts, State, TraceEntry, TrialRecord, KIND_NONE, KIND_OBSTACLE, KIND_REWARD, KIND_STALL,
-    KIND_TARGET, OUTCOME_REACHED, OUTCOME_TIMEOUT,
+    KIND_TARGET, NO_ACTION, OUTCOME_REACHED, OUTCOME_TIMEOUT,
 };
 pub use model::family::{parse_worlds, Family, Generated};
 pub use model::params::{
@@ -85,6 +86,10 @@ pub use render::{animate::Animation, render_folder, Rendered, DEFAULT_IMAGE_SIZE
 pub use report::{summarise, trace_csv, trials_csv, Improvement, Summary, TrialSummary};
 pub use run::{check_image_size, FinishedRun, RunRequest, IMAGE_SIZES};
 pub use run_folder::{RunOutputs, RunSummary, Seeds};
+pub use session::{
+    Control, Episode, Observations, RewardWeights, Session, SessionBackend, Signals, ACTIONS,
+    EPISODE_STREAM, OBSERVATION_FIELDS, OBSERVATION_SIZE,
+};
 pub use sweep::{
     merge as merge_sweeps, run as run_sweep, Definition as SweepDefinition,
     Options as SweepOptions, Overrides as SweepOverrides, Plan as SweepPlan, Report as SweepReport,

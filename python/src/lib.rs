@@ -6,6 +6,7 @@
 
 mod columns;
 mod errors;
+mod session;
 mod watch;
 
 use amnav::{
@@ -634,6 +635,7 @@ fn _amnav(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyWorld>()?;
     m.add_class::<PyFamily>()?;
     m.add_class::<PyRun>()?;
+    m.add_class::<session::PySession>()?;
     m.add_function(wrap_pyfunction!(run_batch, m)?)?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
     m.add_function(wrap_pyfunction!(check, m)?)?;

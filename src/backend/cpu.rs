@@ -3,7 +3,7 @@
 
 use crate::batch::{Compiled, Engine, EngineInfo, Outcome, RunOptions};
 use crate::cpu::heat::Heat;
-use crate::cpu::trial::{advance, build_memory};
+use crate::cpu::trial::{advance, build_memory, Policy};
 use crate::error::{Error, Result};
 use crate::layout::{State, TraceEntry, TrialRecord};
 use bytemuck::Zeroable;
@@ -133,6 +133,7 @@ fn run(compiled: &Compiled, options: &RunOptions) -> Outcome {
                 recs,
                 entries.as_mut(),
                 grid.as_ref(),
+                Policy::Recall,
             );
             let decisions: u64 = recs.iter().map(|r| r.decisions as u64).sum();
             progress.advance(1, decisions);

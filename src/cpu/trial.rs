@@ -6,6 +6,11 @@
 //! moves; the next step senses the new pose once and [`finish_decision`] evaluates the move with
 //! those readings, which then serve the next decision too. So the sonar runs at one place only,
 //! which keeps the shader small.
+//!
+//! The [`Policy`] says where each decision's action comes from (the pipeline constants
+//! `EXTERNAL` and `EXTERNAL_RETREAT` on the GPU): the memory's recall, as in the paper, or an
+//! agent's action, one per call of [`advance`]. Under an agent the memory is neither recalled
+//! nor taught, and the retreat runs only when the policy asks for it.
 
 use super::heat::Heat;
 use super::kinematics::{collides, step, Pose};
@@ -18,7 +23,7 @@ use super::sonar::{sense, NoiseKey};
 use super::Scene;
 use crate::layout::{
     Counts, Instance, State, TraceEntry, TrialRecord, INIT_RANDOM, KIND_OBSTACLE, KIND_REWARD,
-    KIND_STALL, KIND_TARGET, OUTCOME_REACHED, OUTCOME_TIMEOUT, PARAM_LEARN,
+    KIND_STALL, KIND_TARGET, NO_ACTION, OUTCOME_REACHED, OUTCOME_TIMEOUT, PARAM_LEARN,
     PARAM_REVEAL_FIRST_PUNISHMENT, PENDING, PENDING_ACTION_MASK, PENDING_ACTION_SHIFT,
     PENDING_COLLIDED, PENDING_FIRED, PENDING_KNOWN, PENDING_SITUATION_MASK,
     PENDING_SITUATION_SHIFT, PENDING_SLOT_MASK, PENDING_SLOT_SHIFT, STATE_DONE, STATE_IN_TRIAL,
@@ -26,6 +31,23 @@ use crate::layout::{
 };
 use crate::rng::draw;
 use bytemuck::Zeroable;
+
+/// Where a decision's action comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Policy {
+    /// The memory's recall, taught by every punishment: the model itself.
+    Recall,
+    /// An agent's: `action` (0..4, SPEC section 4's order) for the next decision, or
+    /// [`NO_ACTION`] to stop where the next decision would begin. A punishment retreats only
+    /// when `retreat` is set.
+    External { action: u32, retreat: bool },
+}
+
+impl Policy {
+    fn external(self) -> bool {
+        matches!(self, Policy::External { .. })
+    }
+}
 
 /// The initial slot table: drawn from stream 0 (slot n from counter n), or fixed.
 pub fn initial_slots(scene: &Scene, seed: u32) -> u32 {
@@ -118,7 +140,14 @@ fn pending_situation(pending: u32) -> u32 {
 }
 
 /// The first half of a decision: recall an action for what was sensed, and move.
-fn start_decision(scene: &Scene, seed: u32, state: &mut State, heat: Option<&Heat>) {
+fn start_decision(
+    scene: &Scene,
+    seed: u32,
+    state: &mut State,
+    heat: Option<&Heat>,
+    policy: Policy,
+    action: u32,
+) {
     if let Some(heat) = heat.filter(|h| h.swarm.is_some()) {
         heat.sample(seed, state);
     }
@@ -128,7 +157,10 @@ fn start_decision(scene: &Scene, seed: u32, state: &mut State, heat: Option<&Hea
     let known = state.flags & STATE_TARGET_KNOWN != 0;
     let x = encode(&readings, range, state.rd, known);
     let slot = canonical_slot(&readings, range, state.rd);
-    let a = recall(&state.w, x, p.tie_rule, slot_action(state.slots, slot));
+    let mut a = action;
+    if !policy.external() {
+        a = recall(&state.w, x, p.tie_rule, slot_action(state.slots, slot));
+    }
     let before = Pose {
         x: state.x,
         y: state.y,
@@ -176,6 +208,7 @@ fn finish_decision(
     instance: &Instance,
     state: &mut State,
     trace: Option<&mut Vec<TraceEntry>>,
+    policy: Policy,
 ) {
     let p = scene.params;
     let decision = state.decision + 1;
@@ -234,10 +267,13 @@ fn finish_decision(
         state.counts.first_punishment = decision;
     }
     state.flags |= STATE_TARGET_KNOWN;
-    if p.flags & PARAM_LEARN != 0 {
+    let learns = !policy.external() && p.flags & PARAM_LEARN != 0;
+    if learns {
         let r = draw(instance.seed, state.trial + 1, state.rng_counter);
         state.rng_counter += 1;
         memorise(state, p, x_known, slot, r);
+    }
+    if learns || matches!(policy, Policy::External { retreat: true, .. }) {
         if retreat(scene, state) > 0 {
             state.counts.retreats += 1;
             state.flags &= !STATE_SENSED;
@@ -247,7 +283,10 @@ fn finish_decision(
 
 /// Runs instance `instance` from `state` (its memory built) for at most `budget` steps,
 /// writing a record into `records[trial]` as each trial ends, the decisions into `trace` and
-/// the moves into `heat` when given. Returns the steps made.
+/// the moves into `heat` when given. Under an agent's [`Policy`] it makes at most the one
+/// decision the policy's action asks for, and stops where the next would begin. Returns the
+/// steps made.
+#[allow(clippy::too_many_arguments)]
 pub fn advance(
     scene: &Scene,
     instance: &Instance,
@@ -256,9 +295,14 @@ pub fn advance(
     records: &mut [TrialRecord],
     mut trace: Option<&mut Vec<TraceEntry>>,
     heat: Option<&Heat>,
+    policy: Policy,
 ) -> u32 {
     let p = scene.params;
     let mut made = 0u32;
+    let mut action = NO_ACTION;
+    if let Policy::External { action: a, .. } = policy {
+        action = a;
+    }
     while state.flags & STATE_DONE == 0 && made != budget {
         if state.flags & STATE_IN_TRIAL == 0 {
             begin_trial(scene, state);
@@ -267,7 +311,7 @@ pub fn advance(
             sense_here(scene, instance.seed, state);
         }
         if state.pending & PENDING != 0 {
-            finish_decision(scene, instance, state, trace.as_deref_mut());
+            finish_decision(scene, instance, state, trace.as_deref_mut(), policy);
         }
         // After a retreat the pose has changed: the next step senses it first.
         if state.flags & STATE_SENSED != 0 {
@@ -275,8 +319,12 @@ pub fn advance(
                 end_trial(scene, state, OUTCOME_REACHED, records);
             } else if state.decision >= p.max_decisions {
                 end_trial(scene, state, OUTCOME_TIMEOUT, records);
+            } else if policy.external() && action == NO_ACTION {
+                // The agent's action is spent: the next decision waits for the next call.
+                break;
             } else {
-                start_decision(scene, instance.seed, state, heat);
+                start_decision(scene, instance.seed, state, heat, policy, action);
+                action = NO_ACTION;
             }
         }
         made += 1;

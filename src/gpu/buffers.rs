@@ -84,6 +84,12 @@ pub(super) struct Chunk {
     pub count: usize,
     /// The traced instances of the chunk, by batch index, in the order of their trace slots.
     pub slots: Vec<usize>,
+    /// The instances, numbered for this chunk's worlds (a session rewrites them on a reset).
+    pub instances: wgpu::Buffer,
+    /// A session's agent actions, one word an instance.
+    pub actions: wgpu::Buffer,
+    /// The dispatch settings (a session rewrites their step budget).
+    pub dispatch: wgpu::Buffer,
     pub states: wgpu::Buffer,
     pub records: wgpu::Buffer,
     pub traces: wgpu::Buffer,
@@ -124,13 +130,27 @@ struct WorldBuffers {
 
 /// The tables of a chunk's worlds, numbered from 0 within the chunk, and each instance's
 /// world renumbered to match.
+/// With `every_world`, the tables hold every world of the batch in its order, whichever the
+/// instances use (a session, whose resets move instances between worlds).
 fn world_tables(
     compiled: &Compiled,
     instances: &mut [Instance],
+    every_world: bool,
 ) -> (Vec<WorldHeader>, Vec<Obstacle>, Vec<Edge>) {
     let mut local: std::collections::BTreeMap<u32, u32> = Default::default();
     let (mut headers, mut obstacles, mut edges) = (Vec::new(), Vec::new(), Vec::new());
-    for inst in instances.iter_mut() {
+    // A session's tables: every world first, in order, so that world w is entry w.
+    let mut every: Vec<Instance> = if every_world {
+        (0..compiled.worlds.len() as u32)
+            .map(|world| Instance {
+                world,
+                ..Instance::zeroed()
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
+    for inst in every.iter_mut().chain(instances.iter_mut()) {
         let next = local.len() as u32;
         let id = *local.entry(inst.world).or_insert_with(|| {
             let mut header = compiled.worlds[inst.world as usize];
@@ -158,6 +178,7 @@ impl WorldBuffers {
         compiled: &Compiled,
         world: Option<u32>,
         instances: &mut [Instance],
+        every_world: bool,
     ) -> WorldBuffers {
         let none = wgpu::BufferUsages::empty();
         match world {
@@ -173,7 +194,7 @@ impl WorldBuffers {
                 }
             }
             None => {
-                let (headers, obstacles, edges) = world_tables(compiled, instances);
+                let (headers, obstacles, edges) = world_tables(compiled, instances, every_world);
                 WorldBuffers {
                     header: gpu.filled("WH", &[WorldHeader::zeroed()], none),
                     obstacles: gpu.filled("obstacles", &[Obstacle::zeroed(); MAX_OBSTACLES], none),
@@ -250,6 +271,7 @@ fn trace_slots(compiled: &Compiled, plan: &Plan, chunk: &ChunkPlan) -> (Vec<Inst
 }
 
 impl Chunk {
+    /// A chunk of a batch: its worlds' tables hold the worlds its instances use.
     pub fn new(
         gpu: &Gpu,
         compiled: &Compiled,
@@ -257,24 +279,56 @@ impl Chunk {
         chunk: &ChunkPlan,
         shared: &Shared,
     ) -> Result<Chunk> {
+        Chunk::build(gpu, compiled, plan, chunk, shared, false)
+    }
+
+    /// A session's one chunk: its worlds' tables hold every world of the batch, numbered as
+    /// the batch numbers them, so that a reset may move an instance to any of them.
+    pub fn for_session(
+        gpu: &Gpu,
+        compiled: &Compiled,
+        plan: &Plan,
+        chunk: &ChunkPlan,
+        shared: &Shared,
+    ) -> Result<Chunk> {
+        Chunk::build(gpu, compiled, plan, chunk, shared, true)
+    }
+
+    fn build(
+        gpu: &Gpu,
+        compiled: &Compiled,
+        plan: &Plan,
+        chunk: &ChunkPlan,
+        shared: &Shared,
+        every_world: bool,
+    ) -> Result<Chunk> {
         use wgpu::BufferUsages as U;
         let count = chunk.members.len();
         let stride = compiled.stride;
         let (mut instances, slots) = trace_slots(compiled, plan, chunk);
-        let worlds = WorldBuffers::new(gpu, compiled, chunk.world, &mut instances);
+        let worlds = WorldBuffers::new(gpu, compiled, chunk.world, &mut instances, every_world);
         let state_size = (count * std::mem::size_of::<State>()) as u64;
+        let rw = U::COPY_SRC | U::COPY_DST;
         let states = if compiled.resume.is_empty() {
-            gpu.zeroed("states", state_size, usage("states", U::COPY_SRC))
+            gpu.zeroed("states", state_size, usage("states", rw))
         } else {
             let from: Vec<State> = chunk.members.iter().map(|&i| compiled.resume[i]).collect();
-            gpu.filled("states", &from, U::COPY_SRC)
+            gpu.filled("states", &from, rw)
         };
         let record_size = (count * stride * std::mem::size_of::<TrialRecord>()) as u64;
         let entry = std::mem::size_of::<TraceEntry>() as u64;
         let trace_size = (slots.len() as u64 * plan.trace_capacity).max(1) * entry;
-        let none = U::empty();
-        let instances = gpu.filled("instances", &instances, none);
-        let dispatch = gpu.filled("dispatch", &[dispatch_settings(plan, count, stride)], none);
+        let instances = gpu.filled("instances", &instances, U::COPY_DST);
+        let actions = gpu.filled(
+            "actions",
+            &vec![crate::layout::NO_ACTION; count],
+            U::COPY_DST,
+        );
+        let dispatch = gpu.filled(
+            "dispatch",
+            &[dispatch_settings(plan, count, stride)],
+            U::COPY_DST,
+        );
         let records = gpu.zeroed("records", record_size, usage("records", U::COPY_SRC));
         let traces = gpu.zeroed("traces", trace_size, usage("traces", U::COPY_SRC));
         let status = gpu.zeroed("status", 16, usage("status", U::COPY_SRC | U::COPY_DST));
@@ -294,11 +348,15 @@ impl Chunk {
             ("status", &status),
             ("dispatch", &dispatch),
             ("heat", &shared.heat),
+            ("actions", &actions),
         ];
         let bind_group = bind(gpu, &bound, count)?;
         Ok(Chunk {
             count,
             slots,
+            instances,
+            actions,
+            dispatch,
             states,
             records,
             traces,

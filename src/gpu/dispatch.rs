@@ -12,7 +12,11 @@ use bytemuck::Zeroable;
 
 impl Gpu {
     /// Records one dispatch of `pipeline` over the chunk.
-    fn encode(&self, pipeline: &wgpu::ComputePipeline, chunk: &Chunk) -> wgpu::CommandEncoder {
+    pub(super) fn encode(
+        &self,
+        pipeline: &wgpu::ComputePipeline,
+        chunk: &Chunk,
+    ) -> wgpu::CommandEncoder {
         let mut encoder = self.device.create_command_encoder(&Default::default());
         {
             let mut pass = encoder.begin_compute_pass(&Default::default());

@@ -13,6 +13,7 @@ mod buffers;
 mod dispatch;
 mod plan;
 mod readback;
+pub(crate) mod session;
 
 use crate::batch::{Compiled, Engine, EngineInfo, Outcome, RunOptions};
 use crate::error::{Error, Result};
@@ -75,6 +76,10 @@ pub struct Features {
     pub verified: bool,
     pub many_worlds: bool,
     pub noise: bool,
+    /// An agent picks the actions (a session's), not the memory's recall.
+    pub external: bool,
+    /// Under an agent, a punishment still retreats.
+    pub external_retreat: bool,
 }
 
 impl Features {
@@ -100,10 +105,12 @@ impl Features {
                 .params
                 .iter()
                 .any(|p| p.noise_scale != 0 || p.dropout != 0),
+            external: false,
+            external_retreat: false,
         }
     }
 
-    fn constants(&self) -> [(&'static str, f64); 10] {
+    fn constants(&self) -> [(&'static str, f64); 12] {
         let f = |b: bool| if b { 1.0 } else { 0.0 };
         [
             ("TRACING", f(self.tracing)),
@@ -116,12 +123,14 @@ impl Features {
             ("USES_VERIFIED", f(self.verified)),
             ("MANY_WORLDS", f(self.many_worlds)),
             ("NOISE", f(self.noise)),
+            ("EXTERNAL", f(self.external)),
+            ("EXTERNAL_RETREAT", f(self.external_retreat)),
         ]
     }
 }
 
 /// The two entry points of one feature set.
-struct Pipelines {
+pub(crate) struct Pipelines {
     init: wgpu::ComputePipeline,
     advance: wgpu::ComputePipeline,
 }

@@ -14,7 +14,7 @@ use std::collections::HashMap;
 
 impl Gpu {
     /// Copies `size` bytes of `buffer` into a mappable one and reads them.
-    fn read_back(&self, buffer: &wgpu::Buffer, size: u64) -> Result<Vec<u8>> {
+    pub(super) fn read_back(&self, buffer: &wgpu::Buffer, size: u64) -> Result<Vec<u8>> {
         let staging = self.zeroed(
             "read back",
             size,

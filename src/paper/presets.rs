@@ -4,7 +4,7 @@
 use super::{image, num, params, percent, table, worlds, Context};
 use crate::batch::{Batch, Outcome};
 use crate::cpu::memory::{recall, slot_action};
-use crate::cpu::trial::{advance, build_memory};
+use crate::cpu::trial::{advance, build_memory, Policy};
 use crate::cpu::Scene;
 use crate::error::{Error, Result};
 use crate::layout::{
@@ -86,7 +86,16 @@ fn replay(scene: &Scene, instance: &Instance, stride: usize) -> (Observed, Vec<T
     while state.flags & STATE_DONE == 0 {
         let pending = state.pending;
         let before = punishments(&state);
-        advance(scene, instance, &mut state, 1, &mut records, None, None);
+        advance(
+            scene,
+            instance,
+            &mut state,
+            1,
+            &mut records,
+            None,
+            None,
+            Policy::Recall,
+        );
         if pending & PENDING != 0 && punishments(&state) > before && p.flags & PARAM_LEARN != 0 {
             let slot = (pending >> 6) & 7;
             let x = (pending >> 9) & 127;

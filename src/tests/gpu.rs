@@ -71,7 +71,60 @@ on_each_api!(
     a_curriculum_across_worlds_agrees,
     reading_noise_and_dropout_agree,
     random_parameters_agree,
+    sessions_under_an_agent_agree,
+    a_session_of_the_memory_agrees,
 );
+
+/// Under the test's agent, with resets after every end and in mid-episode, the CPU and GPU
+/// sessions give the same bytes at every step: in one world (uniforms) and in several (tables),
+/// with and without the retreat.
+fn sessions_under_an_agent_agree() {
+    use super::session::{drive, near_world};
+    use crate::session::SessionBackend;
+    let Some(gpu) = gpu() else { return };
+    let seeds: Vec<u32> = (0..80).map(|i| i * 3 + 1).collect();
+    let dense = embedded("dense12").unwrap();
+    for (worlds, retreat) in [
+        (vec![near_world()], false),
+        (vec![near_world(), dense.clone()], false),
+        (vec![dense, near_world()], true),
+    ] {
+        let cpu = drive(SessionBackend::Cpu, worlds.clone(), &seeds, 900, retreat);
+        let on_gpu = drive(
+            SessionBackend::Gpu(gpu.into()),
+            worlds,
+            &seeds,
+            900,
+            retreat,
+        );
+        assert!(cpu.1 + cpu.2 > 10, "episodes ended: {:?}", (cpu.1, cpu.2));
+        assert_eq!((cpu.1, cpu.2), (on_gpu.1, on_gpu.2));
+        if let Some(at) = cpu.0.iter().zip(&on_gpu.0).position(|(a, b)| a != b) {
+            panic!("the sessions differ at byte {at} of {}", cpu.0.len());
+        }
+        assert_eq!(cpu.0.len(), on_gpu.0.len());
+    }
+}
+
+/// The built-in controller stepped 29 steps at a time on the GPU gives the CPU run's records.
+fn a_session_of_the_memory_agrees() {
+    use crate::session::{Session, SessionBackend};
+    let Some(gpu) = gpu() else { return };
+    let params = Params {
+        max_decisions: 2500,
+        ..Params::preset(Preset::Default)
+    };
+    let batch = Batch::seeds(embedded("dense12").unwrap(), params, 0..50);
+    let cpu = run_cpu(
+        &batch.compile().unwrap(),
+        &[],
+        &Progress::silent(),
+        Setup::default(),
+    );
+    let mut session = Session::memory(batch, SessionBackend::Gpu(gpu.into())).unwrap();
+    while !session.advance(29).unwrap() {}
+    assert_eq!(session.outcome().unwrap().records, cpu.records);
+}
 
 /// Runs `batch` on both paths and asserts identical records, traces and heat maps.
 fn agree(batch: &Batch, trace: &[usize], split: Setup) {

@@ -7,6 +7,7 @@ mod fixed_point;
 mod gpu;
 mod learning;
 mod memory;
+mod session;
 mod shaders;
 mod sonar;
 mod sweep;

@@ -1,0 +1,288 @@
+//! `amnav._amnav.NativeSession`: the library's stepping session ([`amnav::Session`]) under an
+//! agent, for `amnav.gym`. Each call releases the GIL, steps every environment at once and
+//! writes what it saw into NumPy arrays the caller allocated once; there is no Python loop over
+//! environments anywhere.
+
+use crate::errors::to_py;
+use crate::PyWorld;
+use amnav::{RewardWeights, Session, SessionBackend, NO_ACTION, OBSERVATION_SIZE};
+use numpy::{PyReadonlyArray1, PyReadwriteArray1, PyReadwriteArray2};
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+
+/// Floats per environment in the episode statistics: world, decisions, path length (m),
+/// obstacle, target and stall punishments, collisions, retreats.
+const STATS: usize = 8;
+
+/// N environments stepped by an agent.
+#[pyclass(name = "NativeSession", module = "amnav._amnav")]
+pub struct PySession {
+    session: Option<Session>,
+    pool: Option<rayon::ThreadPool>,
+    /// Each world's shortest path for the robot (m), NaN where there is none.
+    shortest: Vec<f64>,
+}
+
+/// The arrays one call writes into.
+#[derive(FromPyObject)]
+pub struct Outputs<'py> {
+    obs: PyReadwriteArray2<'py, f32>,
+    rewards: PyReadwriteArray1<'py, f32>,
+    terminated: PyReadwriteArray1<'py, bool>,
+    truncated: PyReadwriteArray1<'py, bool>,
+    signals: PyReadwriteArray2<'py, u8>,
+    stats: PyReadwriteArray2<'py, f64>,
+}
+
+fn closed() -> PyErr {
+    PyRuntimeError::new_err("the environment is closed")
+}
+
+fn shape_error(name: &str, expected: &[usize], got: &[usize]) -> PyErr {
+    PyValueError::new_err(format!(
+        "{name}: an array of shape {expected:?} was expected, not {got:?}"
+    ))
+}
+
+impl PySession {
+    fn session(&mut self) -> PyResult<&mut Session> {
+        self.session.as_mut().ok_or_else(closed)
+    }
+
+    /// Runs `work` on the session with the GIL released (in the session's pool, when it has
+    /// one), then copies the session's buffers into `out`.
+    fn call(
+        &mut self,
+        py: Python<'_>,
+        out: &mut Outputs<'_>,
+        work: impl FnOnce(&mut Session) -> amnav::Result<()> + Send,
+    ) -> PyResult<()> {
+        let n = self.session()?.len();
+        check_outputs(out, n)?;
+        let pool = self.pool.as_ref();
+        let session = self.session.as_mut().ok_or_else(closed)?;
+        let obs = out.obs.as_slice_mut().map_err(not_contiguous)?;
+        let rewards = out.rewards.as_slice_mut().map_err(not_contiguous)?;
+        let terminated = out.terminated.as_slice_mut().map_err(not_contiguous)?;
+        let truncated = out.truncated.as_slice_mut().map_err(not_contiguous)?;
+        let signals = out.signals.as_slice_mut().map_err(not_contiguous)?;
+        let stats = out.stats.as_slice_mut().map_err(not_contiguous)?;
+        py.detach(move || -> amnav::Result<()> {
+            match pool {
+                Some(pool) => pool.install(|| work(session))?,
+                None => work(session)?,
+            }
+            let o = session.observations();
+            obs.copy_from_slice(&o.values);
+            rewards.copy_from_slice(&o.rewards);
+            terminated.copy_from_slice(&o.terminated);
+            truncated.copy_from_slice(&o.truncated);
+            for (i, s) in o.signals.iter().enumerate() {
+                signals[i * 6..i * 6 + 6].copy_from_slice(&[
+                    s.reward,
+                    s.obstacle,
+                    s.target,
+                    s.stall,
+                    s.collision,
+                    s.retreat,
+                ]);
+            }
+            for i in 0..o.terminated.len() {
+                let e = session.episode(i)?;
+                let c = e.counts;
+                stats[i * STATS..(i + 1) * STATS].copy_from_slice(&[
+                    e.world as f64,
+                    e.decisions as f64,
+                    c.path_length() as f64 / 65536.0,
+                    c.obstacle_punishments as f64,
+                    c.target_punishments as f64,
+                    c.stall_punishments as f64,
+                    c.collisions as f64,
+                    c.retreats as f64,
+                ]);
+            }
+            Ok(())
+        })
+        .map_err(to_py)
+    }
+}
+
+fn not_contiguous(_: numpy::NotContiguousError) -> PyErr {
+    PyValueError::new_err("the output arrays must be C-contiguous")
+}
+
+fn check_outputs(out: &Outputs<'_>, n: usize) -> PyResult<()> {
+    let checks: [(&str, Vec<usize>, &[usize]); 6] = [
+        ("obs", vec![n, OBSERVATION_SIZE], out.obs.shape()),
+        ("rewards", vec![n], out.rewards.shape()),
+        ("terminated", vec![n], out.terminated.shape()),
+        ("truncated", vec![n], out.truncated.shape()),
+        ("signals", vec![n, 6], out.signals.shape()),
+        ("stats", vec![n, STATS], out.stats.shape()),
+    ];
+    for (name, expected, got) in checks {
+        if expected != got {
+            return Err(shape_error(name, &expected, got));
+        }
+    }
+    Ok(())
+}
+
+#[pymethods]
+impl PySession {
+    #[new]
+    #[pyo3(signature = (worlds, preset, sets, seeds, retreat, backend, gpu_api, weights, threads))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        py: Python<'_>,
+        worlds: Vec<PyWorld>,
+        preset: &str,
+        sets: Vec<String>,
+        seeds: Vec<u32>,
+        retreat: bool,
+        backend: &str,
+        gpu_api: &str,
+        weights: (f32, f32, f32, f32, f32),
+        threads: Option<usize>,
+    ) -> PyResult<PySession> {
+        let (_, params) = crate::params(preset, None, &sets)?;
+        let worlds: Vec<amnav::World> = worlds.into_iter().map(|w| w.world).collect();
+        let backend = match crate::backend_choice(backend)? {
+            amnav::BackendChoice::Cpu => SessionBackend::Cpu,
+            choice => match crate::gpu(crate::gpu_api(gpu_api)?)? {
+                Some(gpu) if choice == amnav::BackendChoice::Gpu || !gpu.is_software() => {
+                    SessionBackend::Gpu(gpu.into())
+                }
+                None if choice == amnav::BackendChoice::Gpu => {
+                    return Err(PyValueError::new_err(
+                        "backend='gpu': no GPU adapter was found (install a Vulkan driver, such as mesa-vulkan-drivers)",
+                    ))
+                }
+                _ => SessionBackend::Cpu,
+            },
+        };
+        let pool = match threads {
+            Some(_) => Some(crate::watch::pool(threads)?),
+            None => None,
+        };
+        let (r, p) = (params.radius, params.target_radius);
+        let (session, shortest) = py
+            .detach(|| -> amnav::Result<(Session, Vec<f64>)> {
+                let shortest = {
+                    use rayon::prelude::*;
+                    worlds
+                        .par_iter()
+                        .map(|w| amnav::shortest_path(w, r, p).unwrap_or(f64::NAN))
+                        .collect()
+                };
+                let mut session = Session::agent(worlds, &params, &seeds, retreat, backend)?;
+                let (reached, reward, obstacle, target, stall) = weights;
+                session.set_weights(RewardWeights {
+                    reached,
+                    reward,
+                    obstacle,
+                    target,
+                    stall,
+                });
+                Ok((session, shortest))
+            })
+            .map_err(to_py)?;
+        Ok(PySession {
+            session: Some(session),
+            pool,
+            shortest,
+        })
+    }
+
+    /// Starts new episodes where `mask` is set (everywhere without one), reseeding them from
+    /// `seeds` when given; writes the first observations into `out`.
+    #[pyo3(signature = (mask, seeds, out))]
+    fn reset(
+        &mut self,
+        py: Python<'_>,
+        mask: Option<PyReadonlyArray1<'_, bool>>,
+        seeds: Option<Vec<u32>>,
+        mut out: Outputs<'_>,
+    ) -> PyResult<()> {
+        let mask: Option<Vec<bool>> = mask.map(|m| m.as_array().to_vec());
+        self.call(py, &mut out, move |s| {
+            s.reset(mask.as_deref(), seeds.as_deref()).map(|_| ())
+        })
+    }
+
+    /// Applies `actions` (int64, one per environment, 0..4) except where `skip` is set, and
+    /// writes what happened into `out`.
+    #[pyo3(signature = (actions, skip, out))]
+    fn step(
+        &mut self,
+        py: Python<'_>,
+        actions: PyReadonlyArray1<'_, i64>,
+        skip: Option<PyReadonlyArray1<'_, bool>>,
+        mut out: Outputs<'_>,
+    ) -> PyResult<()> {
+        let n = self.session()?.len();
+        let a = actions.as_array();
+        if a.len() != n {
+            return Err(shape_error("actions", &[n], &[a.len()]));
+        }
+        let skip = skip.map(|m| m.as_array().to_vec());
+        if skip.as_ref().is_some_and(|m| m.len() != n) {
+            return Err(shape_error("skip", &[n], &[skip.map_or(0, |m| m.len())]));
+        }
+        let mut words = Vec::with_capacity(n);
+        for (i, &v) in a.iter().enumerate() {
+            if skip.as_ref().is_some_and(|m| m[i]) {
+                words.push(NO_ACTION);
+            } else if (0..amnav::ACTIONS as i64).contains(&v) {
+                words.push(v as u32);
+            } else {
+                return Err(PyValueError::new_err(format!(
+                    "actions[{i}] is {v}, not one of the actions 0, 1, 2, 3"
+                )));
+            }
+        }
+        self.call(py, &mut out, move |s| s.step(&words).map(|_| ()))
+    }
+
+    /// The number of environments.
+    #[getter]
+    fn num_envs(&self) -> PyResult<usize> {
+        Ok(self.session.as_ref().ok_or_else(closed)?.len())
+    }
+
+    /// Each world's shortest path (m) for the robot: SPL's `l`, NaN where there is none.
+    #[getter]
+    fn shortest_paths(&self) -> Vec<f64> {
+        self.shortest.clone()
+    }
+
+    /// `cpu` or `gpu`.
+    #[getter]
+    fn backend(&self) -> PyResult<&'static str> {
+        Ok(self.session.as_ref().ok_or_else(closed)?.backend())
+    }
+
+    /// Decisions made so far.
+    #[getter]
+    fn decisions(&self) -> PyResult<u64> {
+        Ok(self.session.as_ref().ok_or_else(closed)?.decisions())
+    }
+
+    /// The largest arena's diagonal and the sensor range (m), for the observation space.
+    #[getter]
+    fn bounds(&self) -> PyResult<(f64, f64, f64, f64)> {
+        let s = self.session.as_ref().ok_or_else(closed)?;
+        let diagonal = s
+            .worlds()
+            .iter()
+            .map(|w| w.width.hypot(w.height))
+            .fold(0.0, f64::max);
+        let p = s.params();
+        Ok((diagonal, p.sensor_range, p.v_high, p.v_low))
+    }
+
+    /// Frees the session (its GPU buffers too); every later call raises.
+    fn close(&mut self) {
+        self.session = None;
+    }
+}

@@ -1,0 +1,188 @@
+//! A session's GPU stepper: one chunk of every environment, its buffers and pipelines built
+//! once and kept. A reset writes the environments' instances and zeroed states; each call then
+//! runs `init` (which builds only the memories not yet built) when anything was reset, writes
+//! the agent's actions, dispatches `advance` and reads the states back.
+
+use super::buffers::{Chunk, Shared};
+use super::plan::{ChunkPlan, Plan};
+use super::{Features, Gpu, GpuLimits, Pipelines};
+use crate::batch::{Compiled, RunOptions};
+use crate::error::{Error, Result};
+use crate::layout::{Instance, State, Status, TrialRecord};
+use crate::session::{Control, Stepper};
+use bytemuck::Zeroable;
+use std::sync::Arc;
+
+/// The adapter a session runs on: one it shares (the Python package opens one per API), or
+/// one opened once for the whole process (the tests' adapters).
+pub enum GpuHandle {
+    /// Shared with whoever opened it.
+    Owned(Arc<Gpu>),
+    /// Opened once for the process.
+    Shared(&'static Gpu),
+}
+
+impl From<Gpu> for GpuHandle {
+    fn from(gpu: Gpu) -> Self {
+        GpuHandle::Owned(Arc::new(gpu))
+    }
+}
+
+impl From<Arc<Gpu>> for GpuHandle {
+    fn from(gpu: Arc<Gpu>) -> Self {
+        GpuHandle::Owned(gpu)
+    }
+}
+
+impl From<&'static Gpu> for GpuHandle {
+    fn from(gpu: &'static Gpu) -> Self {
+        GpuHandle::Shared(gpu)
+    }
+}
+
+impl std::ops::Deref for GpuHandle {
+    type Target = Gpu;
+    fn deref(&self) -> &Gpu {
+        match self {
+            GpuHandle::Owned(g) => g,
+            GpuHandle::Shared(g) => g,
+        }
+    }
+}
+
+pub(crate) struct GpuStepper {
+    gpu: GpuHandle,
+    chunk: Chunk,
+    pipelines: Arc<Pipelines>,
+    /// Steps one dispatch may run (lavapipe's loop cap).
+    steps: u32,
+    stride: usize,
+    /// Some environment was reset since the last `init`.
+    reset: bool,
+    states: Vec<State>,
+    // Kept alive: the chunk's bind group refers to them.
+    _shared: Shared,
+}
+
+impl GpuStepper {
+    pub fn new(gpu: GpuHandle, compiled: Compiled, control: Control) -> Result<GpuStepper> {
+        let plan = Plan::new(
+            &gpu,
+            &compiled,
+            &RunOptions::default(),
+            GpuLimits::default(),
+        )?;
+        let n = compiled.instances.len();
+        if plan.chunks.len() > 1 {
+            return Err(Error::Gpu(format!(
+                "a session of {n} environments needs more than one chunk of this adapter's buffers: use fewer environments"
+            )));
+        }
+        let one_world = compiled.worlds.len() == 1;
+        let chunk_plan = ChunkPlan {
+            world: one_world.then_some(0),
+            members: (0..n).collect(),
+        };
+        let shared = Shared::new(&gpu, &compiled, &plan);
+        let chunk = Chunk::for_session(&gpu, &compiled, &plan, &chunk_plan, &shared)?;
+        let mut features = Features::of(&compiled, false, false, !one_world);
+        if let Control::Agent { retreat } = control {
+            features.external = true;
+            features.external_retreat = retreat;
+        }
+        let pipelines = gpu.pipelines(features)?;
+        Ok(GpuStepper {
+            steps: plan.steps,
+            stride: compiled.stride,
+            reset: true,
+            states: vec![State::zeroed(); n],
+            gpu,
+            chunk,
+            pipelines,
+            _shared: shared,
+        })
+    }
+
+    /// One dispatch of `advance` with a budget of `budget` steps; with `count`, the number of
+    /// instances still unfinished after it.
+    fn dispatch(&self, budget: u32, count: bool) -> Result<Option<u32>> {
+        let gpu = &self.gpu;
+        gpu.queue
+            .write_buffer(&self.chunk.dispatch, 4, bytemuck::bytes_of(&budget));
+        gpu.queue
+            .write_buffer(&self.chunk.status, 0, bytemuck::bytes_of(&Status::zeroed()));
+        let mut encoder = gpu.encode(&self.pipelines.advance, &self.chunk);
+        if count {
+            let (status, read) = (&self.chunk.status, &self.chunk.status_read);
+            encoder.copy_buffer_to_buffer(status, 0, read, 0, 16);
+        }
+        gpu.queue.submit([encoder.finish()]);
+        if !count {
+            return Ok(None);
+        }
+        let status: Status = bytemuck::pod_read_unaligned(&gpu.map(&self.chunk.status_read, 16)?);
+        Ok(Some(status.unfinished))
+    }
+}
+
+impl Stepper for GpuStepper {
+    fn write(&mut self, env: usize, instance: Instance, state: State) -> Result<()> {
+        let queue = &self.gpu.queue;
+        let at = |size: usize| (env * size) as u64;
+        queue.write_buffer(
+            &self.chunk.instances,
+            at(std::mem::size_of::<Instance>()),
+            bytemuck::bytes_of(&instance),
+        );
+        queue.write_buffer(
+            &self.chunk.states,
+            at(std::mem::size_of::<State>()),
+            bytemuck::bytes_of(&state),
+        );
+        self.reset = true;
+        Ok(())
+    }
+
+    fn advance(&mut self, control: Control, actions: &[u32], budget: u32) -> Result<()> {
+        if self.reset {
+            let encoder = self.gpu.encode(&self.pipelines.init, &self.chunk);
+            self.gpu.queue.submit([encoder.finish()]);
+            self.reset = false;
+        }
+        if let Control::Agent { .. } = control {
+            self.gpu
+                .queue
+                .write_buffer(&self.chunk.actions, 0, bytemuck::cast_slice(actions));
+        }
+        // The built-in controller may be asked for many steps: dispatches of at most the
+        // loop cap's steps, until every instance is done.
+        let memory = control == Control::Memory;
+        let mut left = budget;
+        while left > 0 {
+            let now = left.min(self.steps);
+            left -= now;
+            if self.dispatch(now, memory && left > 0)? == Some(0) {
+                break;
+            }
+        }
+        let size = (self.states.len() * std::mem::size_of::<State>()) as u64;
+        let bytes = self.gpu.read_back(&self.chunk.states, size)?;
+        bytemuck::cast_slice_mut::<State, u8>(&mut self.states).copy_from_slice(&bytes);
+        Ok(())
+    }
+
+    fn states(&mut self) -> Result<&[State]> {
+        Ok(&self.states)
+    }
+
+    fn records(&mut self) -> Result<Vec<TrialRecord>> {
+        let n = self.states.len() * self.stride;
+        let size = (n * std::mem::size_of::<TrialRecord>()) as u64;
+        let bytes = self.gpu.read_back(&self.chunk.records, size)?;
+        Ok(bytemuck::pod_collect_to_vec(&bytes))
+    }
+
+    fn name(&self) -> &'static str {
+        "gpu"
+    }
+}

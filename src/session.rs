@@ -1,0 +1,622 @@
+//! A stepping session: N environments whose state lives between calls, for an agent of the
+//! caller's to act in, or for the built-in controller to advance a few steps at a time.
+//!
+//! The caller owns the loop and steps it, as rapier's `PhysicsPipeline::step` advances what the
+//! caller holds: [`Session::reset`] starts new episodes, [`Session::step`] applies one action
+//! per environment and reports what an agent sees ([`Observations`]), and [`Session::advance`]
+//! runs the memory's own recall. On the GPU the buffers and pipelines stay alive between calls;
+//! a step writes the actions, dispatches once and reads the states back. Both backends run the
+//! same twins (`cpu/trial.rs`, `shaders/trial.wgsl`), so every observation, reward and flag is
+//! the same bit for bit.
+//!
+//! **Episodes and seeds.** Under an agent, environment i's episode e is a trial of its own
+//! (its parameters' `trials` is 1): its key is `H(seed_i, EPISODE_STREAM, e)`, its world is
+//! world `key mod n` of the session's n worlds, and the key seeds its random streams (sensor
+//! noise). Nothing depends on the number of environments, the order of resets or the backend.
+
+use crate::batch::{Batch, Compiled, Outcome};
+use crate::cpu::situation::encode;
+use crate::cpu::trial::{advance, build_memory, Policy};
+use crate::error::{Error, Result};
+use crate::fixed::LEN_ONE;
+use crate::layout::{
+    Counts, Instance, State, TrialRecord, LOG_MOVES, NO_ACTION, NO_TRACE, STATE_DONE, X_NO, X_OF,
+    X_OL, X_OR, X_TL, X_TR,
+};
+use crate::model::params::Params;
+use crate::model::world::World;
+use crate::rng::draw;
+use bytemuck::Zeroable;
+use rayon::prelude::*;
+
+/// The random stream of episode keys: `H(seed, EPISODE_STREAM, episode)`.
+pub const EPISODE_STREAM: u32 = 0x3000_0000;
+
+/// The actions an agent may take: SPEC section 4's four, in its order.
+pub const ACTIONS: u32 = 4;
+
+/// Floats per environment in an observation ([`Observations::values`]).
+pub const OBSERVATION_SIZE: usize = 13;
+
+/// What each of an observation's floats is, in order.
+pub const OBSERVATION_FIELDS: [&str; OBSERVATION_SIZE] = [
+    "sonar_left_m",
+    "sonar_front_m",
+    "sonar_right_m",
+    "target_distance_m",
+    "target_rd_rad",
+    "left_wheel_mps",
+    "right_wheel_mps",
+    "x_ol",
+    "x_of",
+    "x_or",
+    "x_no",
+    "x_tl",
+    "x_tr",
+];
+
+/// Who picks the actions.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Control {
+    /// The memory's recall: the model itself ([`Session::advance`]).
+    Memory,
+    /// The caller's agent ([`Session::step`]); a punishment retreats only when `retreat` is set.
+    Agent {
+        /// Apply the model's retreat after a punishment, as the built-in controller does.
+        retreat: bool,
+    },
+}
+
+/// The weights of the scalar reward, built from the model's own signals.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RewardWeights {
+    /// For reaching the target.
+    pub reached: f32,
+    /// For a rewarded decision (the target known, no punishment).
+    pub reward: f32,
+    /// For an obstacle punishment (a collision, or too near an obstacle).
+    pub obstacle: f32,
+    /// For a target punishment (too little progress towards the target).
+    pub target: f32,
+    /// For a stall punishment.
+    pub stall: f32,
+}
+
+impl Default for RewardWeights {
+    fn default() -> Self {
+        RewardWeights {
+            reached: 10.0,
+            reward: 0.1,
+            obstacle: -1.0,
+            target: -0.1,
+            stall: -0.5,
+        }
+    }
+}
+
+/// The model's signals of one step, per environment: each a count of 0 or 1 this step.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Signals {
+    /// The decision was rewarded.
+    pub reward: u8,
+    /// Obstacle punishment.
+    pub obstacle: u8,
+    /// Target punishment.
+    pub target: u8,
+    /// Stall punishment.
+    pub stall: u8,
+    /// The move collided and was not applied.
+    pub collision: u8,
+    /// The punishment undid at least one move.
+    pub retreat: u8,
+}
+
+/// What a reset or a step gives back, one entry per environment, in buffers kept by the
+/// session between calls.
+#[derive(Clone, Debug, Default)]
+pub struct Observations {
+    /// `OBSERVATION_SIZE` floats per environment ([`OBSERVATION_FIELDS`]).
+    pub values: Vec<f32>,
+    /// The scalar reward ([`RewardWeights`]); 0 on a reset.
+    pub rewards: Vec<f32>,
+    /// The episode reached the target.
+    pub terminated: Vec<bool>,
+    /// The episode ran out of decisions (`max_decisions`).
+    pub truncated: Vec<bool>,
+    /// The model's signals.
+    pub signals: Vec<Signals>,
+}
+
+/// One environment's finished episode (or the episode so far).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Episode {
+    /// The episode's index for its environment, from 0.
+    pub index: u32,
+    /// Its key, `H(seed, EPISODE_STREAM, index)`.
+    pub key: u32,
+    /// The world it runs in, an index into the session's worlds.
+    pub world: u32,
+    /// Decisions made.
+    pub decisions: u32,
+    /// The counts so far.
+    pub counts: Counts,
+}
+
+/// The state a session's backend keeps: the CPU's arrays, or the GPU's buffers.
+pub(crate) trait Stepper: Send {
+    /// Overwrites environment `env`'s instance and state.
+    fn write(&mut self, env: usize, instance: Instance, state: State) -> Result<()>;
+    /// Builds the memory of every environment that has none, then runs each for at most
+    /// `budget` steps under `control`, with `actions` (one per environment) for an agent.
+    fn advance(&mut self, control: Control, actions: &[u32], budget: u32) -> Result<()>;
+    /// Every environment's state as of the last call.
+    fn states(&mut self) -> Result<&[State]>;
+    /// Every environment's records.
+    fn records(&mut self) -> Result<Vec<TrialRecord>>;
+    /// `cpu` or `gpu`.
+    fn name(&self) -> &'static str;
+}
+
+/// The CPU path's stepper: the batch's arrays and the environments' states and records.
+struct CpuStepper {
+    compiled: Compiled,
+    states: Vec<State>,
+    records: Vec<TrialRecord>,
+}
+
+impl Stepper for CpuStepper {
+    fn write(&mut self, env: usize, instance: Instance, state: State) -> Result<()> {
+        self.compiled.instances[env] = instance;
+        self.states[env] = state;
+        Ok(())
+    }
+
+    fn advance(&mut self, control: Control, actions: &[u32], budget: u32) -> Result<()> {
+        let bindings = self.compiled.bindings();
+        let stride = self.compiled.stride;
+        let instances = &self.compiled.instances;
+        self.states
+            .par_iter_mut()
+            .zip(self.records.par_chunks_mut(stride))
+            .enumerate()
+            .for_each(|(i, (state, records))| {
+                let instance = &instances[i];
+                let scene = bindings.scene(instance);
+                if state.flags & crate::layout::STATE_MEMORY_BUILT == 0 {
+                    build_memory(&scene, instance, state);
+                }
+                let policy = match control {
+                    Control::Memory => Policy::Recall,
+                    Control::Agent { retreat } => Policy::External {
+                        action: actions[i],
+                        retreat,
+                    },
+                };
+                advance(&scene, instance, state, budget, records, None, None, policy);
+            });
+        Ok(())
+    }
+
+    fn states(&mut self) -> Result<&[State]> {
+        Ok(&self.states)
+    }
+
+    fn records(&mut self) -> Result<Vec<TrialRecord>> {
+        Ok(self.records.clone())
+    }
+
+    fn name(&self) -> &'static str {
+        "cpu"
+    }
+}
+
+/// Where a session runs.
+pub enum SessionBackend {
+    /// The CPU path, on the rayon pool.
+    Cpu,
+    /// A GPU adapter: one the session keeps, or one opened for the whole process.
+    Gpu(crate::gpu::session::GpuHandle),
+}
+
+/// N environments and their state between calls.
+pub struct Session {
+    stepper: Box<dyn Stepper>,
+    control: Control,
+    worlds: Vec<World>,
+    params: Params,
+    /// The fixed-point parameters of the one parameter set.
+    fixed: crate::layout::FixedParams,
+    seeds: Vec<u32>,
+    episodes: Vec<u32>,
+    keys: Vec<u32>,
+    /// What each environment was after the last call, for the step's signals and flags.
+    last: Vec<Last>,
+    actions: Vec<u32>,
+    weights: RewardWeights,
+    out: Observations,
+    /// Decisions made under an agent since the session began.
+    decisions: u64,
+}
+
+/// The steps one call of `advance` may run under an agent: a decision, the look after a
+/// retreat and the trial's end, with room to spare; the loop stops by itself at the next
+/// decision.
+const AGENT_BUDGET: u32 = 4;
+
+fn bad(field: &str, reason: String) -> Error {
+    Error::Flag {
+        flag: field.into(),
+        reason,
+    }
+}
+
+impl Session {
+    /// A session for an agent: `envs` environments over `worlds` (one, or a family's range),
+    /// environment i first seeded with `seeds[i]`. Every environment starts its episode 0.
+    pub fn agent(
+        worlds: Vec<World>,
+        params: &Params,
+        seeds: &[u32],
+        retreat: bool,
+        backend: SessionBackend,
+    ) -> Result<Session> {
+        if worlds.is_empty() {
+            return Err(bad("world", "names no world".into()));
+        }
+        if seeds.is_empty() {
+            return Err(bad("num_envs", "must be at least 1".into()));
+        }
+        let mut params = params.clone();
+        params.trials = 1;
+        let batch = Batch {
+            worlds: worlds.clone(),
+            params: vec![params.clone()],
+            jobs: seeds
+                .iter()
+                .map(|&seed| crate::batch::Job {
+                    world: 0,
+                    params: 0,
+                    seed,
+                })
+                .collect(),
+        };
+        let mut session = Session::open(batch, Control::Agent { retreat }, backend)?;
+        session.reset(None, Some(seeds))?;
+        Ok(session)
+    }
+
+    /// A session of the built-in controller over `batch` (as `amnav run` builds it): each
+    /// instance an environment, stepped by [`Session::advance`]; its records are the run's.
+    pub fn memory(batch: Batch, backend: SessionBackend) -> Result<Session> {
+        Session::open(batch, Control::Memory, backend)
+    }
+
+    fn open(batch: Batch, control: Control, backend: SessionBackend) -> Result<Session> {
+        let compiled = batch.compile()?;
+        let n = compiled.instances.len();
+        let stepper: Box<dyn Stepper> = match backend {
+            SessionBackend::Cpu => Box::new(CpuStepper {
+                states: vec![State::zeroed(); n],
+                records: vec![TrialRecord::default(); n * compiled.stride],
+                compiled,
+            }),
+            SessionBackend::Gpu(gpu) => Box::new(crate::gpu::session::GpuStepper::new(
+                gpu, compiled, control,
+            )?),
+        };
+        let seeds: Vec<u32> = batch.jobs.iter().map(|j| j.seed).collect();
+        Ok(Session {
+            stepper,
+            control,
+            fixed: batch.params[0].to_fixed(),
+            params: batch.params[0].clone(),
+            worlds: batch.worlds,
+            episodes: vec![0; n],
+            keys: seeds.clone(),
+            seeds,
+            last: vec![Last::default(); n],
+            actions: vec![NO_ACTION; n],
+            weights: RewardWeights::default(),
+            out: Observations::default(),
+            decisions: 0,
+        })
+    }
+
+    /// The number of environments.
+    pub fn len(&self) -> usize {
+        self.seeds.len()
+    }
+
+    /// Whether the session has no environment (never: it is refused).
+    pub fn is_empty(&self) -> bool {
+        self.seeds.is_empty()
+    }
+
+    /// `cpu` or `gpu`.
+    pub fn backend(&self) -> &'static str {
+        self.stepper.name()
+    }
+
+    /// The session's worlds.
+    pub fn worlds(&self) -> &[World] {
+        &self.worlds
+    }
+
+    /// The parameters (under an agent, with `trials` = 1).
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+
+    /// Sets the weights of the scalar reward.
+    pub fn set_weights(&mut self, weights: RewardWeights) {
+        self.weights = weights;
+    }
+
+    /// What the last reset or step gave back.
+    pub fn observations(&self) -> &Observations {
+        &self.out
+    }
+
+    /// Decisions made under the agent so far.
+    pub fn decisions(&self) -> u64 {
+        self.decisions
+    }
+
+    /// Starts a new episode in each environment `mask` selects (all when `None`): with `seeds`
+    /// (one per environment, read where the mask selects), environment i's seed becomes
+    /// `seeds[i]` and its episodes count from 0 again; otherwise its next episode begins.
+    pub fn reset(&mut self, mask: Option<&[bool]>, seeds: Option<&[u32]>) -> Result<&Observations> {
+        let Control::Agent { .. } = self.control else {
+            return Err(bad(
+                "reset",
+                "a session of the built-in controller runs its batch; it has no episodes to reset"
+                    .into(),
+            ));
+        };
+        let n = self.len();
+        if let Some(mask) = mask {
+            if mask.len() != n {
+                return Err(bad(
+                    "reset_mask",
+                    format!("has {} entries for {n} environments", mask.len()),
+                ));
+            }
+        }
+        if let Some(seeds) = seeds {
+            if seeds.len() != n {
+                return Err(bad(
+                    "seed",
+                    format!("has {} seeds for {n} environments", seeds.len()),
+                ));
+            }
+        }
+        let worlds = self.worlds.len() as u32;
+        for env in 0..n {
+            if !mask.is_none_or(|m| m[env]) {
+                continue;
+            }
+            match seeds {
+                Some(seeds) => {
+                    self.seeds[env] = seeds[env];
+                    self.episodes[env] = 0;
+                }
+                None => self.episodes[env] += 1,
+            }
+            let key = draw(self.seeds[env], EPISODE_STREAM, self.episodes[env]);
+            self.keys[env] = key;
+            let instance = Instance {
+                seed: key,
+                world: key % worlds,
+                params: 0,
+                trace_slot: NO_TRACE,
+            };
+            self.stepper.write(env, instance, State::zeroed())?;
+        }
+        self.actions.fill(NO_ACTION);
+        self.stepper
+            .advance(self.control, &self.actions, AGENT_BUDGET)?;
+        self.observe(mask, true)?;
+        Ok(&self.out)
+    }
+
+    /// Applies `actions[i]` (0..4, or [`NO_ACTION`] to leave environment i as it is) to every
+    /// environment that is in an episode; an environment whose episode has ended waits for a
+    /// reset.
+    pub fn step(&mut self, actions: &[u32]) -> Result<&Observations> {
+        let Control::Agent { .. } = self.control else {
+            return Err(bad(
+                "step",
+                "the built-in controller picks its own actions: use advance".into(),
+            ));
+        };
+        if actions.len() != self.len() {
+            return Err(bad(
+                "actions",
+                format!(
+                    "has {} entries for {} environments",
+                    actions.len(),
+                    self.len()
+                ),
+            ));
+        }
+        if let Some((i, a)) = actions
+            .iter()
+            .enumerate()
+            .find(|(_, &a)| a >= ACTIONS && a != NO_ACTION)
+        {
+            return Err(bad(
+                "actions",
+                format!("action {a} of environment {i} is not one of 0, 1, 2, 3"),
+            ));
+        }
+        self.actions.copy_from_slice(actions);
+        self.stepper
+            .advance(self.control, &self.actions, AGENT_BUDGET)?;
+        self.observe(None, false)?;
+        Ok(&self.out)
+    }
+
+    /// Runs the built-in controller for at most `steps` steps (a step is a decision, the look
+    /// after a retreat, or a trial's end); whether every instance has finished.
+    pub fn advance(&mut self, steps: u32) -> Result<bool> {
+        if self.control != Control::Memory {
+            return Err(bad(
+                "advance",
+                "an agent's session is stepped with step(actions)".into(),
+            ));
+        }
+        self.stepper
+            .advance(Control::Memory, &self.actions, steps)?;
+        Ok(self
+            .stepper
+            .states()?
+            .iter()
+            .all(|s| s.flags & STATE_DONE != 0))
+    }
+
+    /// The records so far, `stride` per environment, as a run's [`Outcome`] holds them.
+    pub fn outcome(&mut self) -> Result<Outcome> {
+        let records = self.stepper.records()?;
+        let stride = records.len() / self.len().max(1);
+        let decisions = records.iter().map(|r| r.decisions as u64).sum();
+        Ok(Outcome {
+            records,
+            stride,
+            traces: Default::default(),
+            states: Vec::new(),
+            decisions,
+            seconds: 0.0,
+            heat: Vec::new(),
+            gpu: None,
+        })
+    }
+
+    /// Environment `env`'s current episode.
+    pub fn episode(&mut self, env: usize) -> Result<Episode> {
+        let key = self.keys[env];
+        let index = self.episodes[env];
+        let worlds = self.worlds.len() as u32;
+        let s = self.stepper.states()?[env];
+        Ok(Episode {
+            index,
+            key,
+            world: key % worlds,
+            decisions: s.decision,
+            counts: s.counts,
+        })
+    }
+
+    /// Fills the observation buffers from the states: every environment's values, and the
+    /// step's rewards, flags and signals (zero for the environments a reset just began).
+    fn observe(&mut self, mask: Option<&[bool]>, reset: bool) -> Result<()> {
+        let n = self.len();
+        let p = self.fixed;
+        let speeds = (self.params.v_high as f32, self.params.v_low as f32);
+        let weights = self.weights;
+        let out = &mut self.out;
+        out.values.resize(n * OBSERVATION_SIZE, 0.0);
+        out.rewards.resize(n, 0.0);
+        out.terminated.resize(n, false);
+        out.truncated.resize(n, false);
+        out.signals.resize(n, Signals::default());
+        let states = self.stepper.states()?;
+        for (i, s) in states.iter().enumerate() {
+            let values = &mut out.values[i * OBSERVATION_SIZE..(i + 1) * OBSERVATION_SIZE];
+            observe_one(s, &p, speeds, values);
+            let done = s.flags & STATE_DONE != 0;
+            if reset && mask.is_none_or(|m| m[i]) {
+                // An episode's first observation: nothing happened yet.
+                out.signals[i] = Signals::default();
+                out.rewards[i] = 0.0;
+                out.terminated[i] = false;
+                out.truncated[i] = false;
+                self.last[i] = Last {
+                    counts: s.counts,
+                    decision: s.decision,
+                    done: false,
+                };
+                continue;
+            }
+            let last = self.last[i];
+            let ended = done && !last.done;
+            let reached = ended && s.distance < p.target_radius;
+            let signals = signals(&last.counts, &s.counts);
+            out.signals[i] = signals;
+            out.terminated[i] = reached;
+            out.truncated[i] = ended && !reached;
+            out.rewards[i] = weights.reward * signals.reward as f32
+                + weights.obstacle * signals.obstacle as f32
+                + weights.target * signals.target as f32
+                + weights.stall * signals.stall as f32
+                + if reached { weights.reached } else { 0.0 };
+            self.decisions += s.decision.wrapping_sub(last.decision) as u64;
+            self.last[i] = Last {
+                counts: s.counts,
+                decision: s.decision,
+                done,
+            };
+        }
+        Ok(())
+    }
+}
+
+/// What an environment was after the last call: its counts, decisions and whether its episode
+/// had ended.
+#[derive(Clone, Copy, Debug)]
+struct Last {
+    counts: Counts,
+    decision: u32,
+    done: bool,
+}
+
+impl Default for Last {
+    fn default() -> Self {
+        Last {
+            counts: Counts::zeroed(),
+            decision: 0,
+            done: false,
+        }
+    }
+}
+
+/// The step's signals: what each count gained.
+fn signals(before: &Counts, after: &Counts) -> Signals {
+    let d = |a: u32, b: u32| a.wrapping_sub(b).min(1) as u8;
+    Signals {
+        reward: d(after.rewards, before.rewards),
+        obstacle: d(after.obstacle_punishments, before.obstacle_punishments),
+        target: d(after.target_punishments, before.target_punishments),
+        stall: d(after.stall_punishments, before.stall_punishments),
+        collision: d(after.collisions, before.collisions),
+        retreat: d(after.retreats, before.retreats),
+    }
+}
+
+/// One environment's observation, from its fixed-point state alone (so the same on every
+/// backend): the readings, the distance and rotational difference to the target, the wheel
+/// speeds of the newest move in the log, and the situation's bits as +1 or -1.
+fn observe_one(s: &State, p: &crate::layout::FixedParams, speeds: (f32, f32), out: &mut [f32]) {
+    let metres = |l: i32| (l as f64 / LEN_ONE as f64) as f32;
+    for k in 0..3 {
+        out[k] = metres(s.readings[k]);
+    }
+    out[3] = metres(s.distance);
+    out[4] = ((s.rd as i32) as f64 * (std::f64::consts::PI / 2f64.powi(31))) as f32;
+    let (vl, vr) = if s.log_len > 0 {
+        let slot = (s.log_head + LOG_MOVES - 1) % LOG_MOVES;
+        let a = (s.log[(slot / 16) as usize] >> (2 * (slot % 16))) & 3;
+        (
+            if a < 2 { speeds.0 } else { speeds.1 },
+            if a % 2 == 0 { speeds.0 } else { speeds.1 },
+        )
+    } else {
+        (0.0, 0.0)
+    };
+    out[5] = vl;
+    out[6] = vr;
+    let known = s.flags & crate::layout::STATE_TARGET_KNOWN != 0;
+    let x = encode(&s.readings, p.sensor_range, s.rd, known);
+    for (k, bit) in [X_OL, X_OF, X_OR, X_NO, X_TL, X_TR].into_iter().enumerate() {
+        out[7 + k] = if x & bit != 0 { 1.0 } else { -1.0 };
+    }
+}

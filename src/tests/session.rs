@@ -1,0 +1,249 @@
+//! Guards the stepping session: driven by the memory's recall a few steps at a time it gives
+//! the records of a whole run; under an agent, an episode is a function of (seed, episode)
+//! alone, whatever the number of environments or the order of resets; bad input is refused
+//! with the field named. `drive` is the one driver the GPU suite also runs on each API.
+
+use crate::backend::Cpu;
+use crate::batch::Batch;
+use crate::batch::{Engine, RunOptions};
+use crate::layout::NO_ACTION;
+use crate::model::params::{Params, Preset};
+use crate::model::world::World;
+use crate::rng::draw;
+use crate::session::{Observations, Session, SessionBackend, OBSERVATION_SIZE};
+
+/// A small arena whose target a greedy agent reaches in a few hundred decisions, past one
+/// circle and one box.
+pub(crate) fn near_world() -> World {
+    World::parse(
+        r#"
+name = "near"
+arena = { width = 3.0, height = 3.0 }
+start = { x = 0.5, y = 0.5, heading = 40.0 }
+target = { x = 1.8, y = 1.7 }
+circles = [ { x = 1.2, y = 1.1, r = 0.25 } ]
+rects = [ { x_min = 0.3, y_min = 2.0, x_max = 1.0, y_max = 2.4 } ]
+"#,
+        "near.toml",
+        "near",
+    )
+    .unwrap()
+}
+
+/// The parameters of the driven sessions: short episodes, so that both ends happen.
+pub(crate) fn short_params() -> Params {
+    Params {
+        max_decisions: 700,
+        ..Params::preset(Preset::Default)
+    }
+}
+
+/// An agent of the test's: away from a firing sensor, otherwise towards the target (by the
+/// observation's RD), and one time in eight a random action, drawn from `(seed, step, env)`.
+fn action(obs: &[f32], seed: u32, step: u32, env: u32) -> u32 {
+    let r = draw(seed, step, env);
+    let (left, front, right, rd) = (obs[7] > 0.0, obs[8] > 0.0, obs[9] > 0.0, obs[4]);
+    if r % 8 == 0 {
+        (r >> 8) % 4
+    } else if left || (front && !right) {
+        1
+    } else if right {
+        2
+    } else if rd > 0.3 {
+        2
+    } else if rd < -0.3 {
+        1
+    } else {
+        0
+    }
+}
+
+/// Appends every byte of what a call gave back to `log`.
+fn record(log: &mut Vec<u8>, out: &Observations) {
+    log.extend(out.values.iter().flat_map(|v| v.to_bits().to_le_bytes()));
+    log.extend(out.rewards.iter().flat_map(|v| v.to_bits().to_le_bytes()));
+    log.extend(out.terminated.iter().map(|&b| b as u8));
+    log.extend(out.truncated.iter().map(|&b| b as u8));
+    for s in &out.signals {
+        log.extend([
+            s.reward,
+            s.obstacle,
+            s.target,
+            s.stall,
+            s.collision,
+            s.retreat,
+        ]);
+    }
+}
+
+/// Steps a session of `seeds.len()` environments `steps` times under the test's agent,
+/// resetting each environment whose episode ended and, now and then, one in mid-episode;
+/// every byte it saw, and the episodes that ended (terminated, truncated).
+pub(crate) fn drive(
+    backend: SessionBackend,
+    worlds: Vec<World>,
+    seeds: &[u32],
+    steps: u32,
+    retreat: bool,
+) -> (Vec<u8>, usize, usize) {
+    let n = seeds.len();
+    let mut session = Session::agent(worlds, &short_params(), seeds, retreat, backend).unwrap();
+    let mut log = Vec::new();
+    let mut obs = session.reset(None, Some(seeds)).unwrap().values.clone();
+    let (mut terminated, mut truncated) = (0, 0);
+    for step in 0..steps {
+        let actions: Vec<u32> = (0..n)
+            .map(|i| {
+                let o = &obs[i * OBSERVATION_SIZE..(i + 1) * OBSERVATION_SIZE];
+                action(o, 7, step, i as u32)
+            })
+            .collect();
+        let out = session.step(&actions).unwrap();
+        record(&mut log, out);
+        terminated += out.terminated.iter().filter(|&&t| t).count();
+        truncated += out.truncated.iter().filter(|&&t| t).count();
+        let mask: Vec<bool> = (0..n)
+            .map(|i| out.terminated[i] || out.truncated[i] || draw(9, step, i as u32) % 1999 == 0)
+            .collect();
+        obs = out.values.clone();
+        if mask.iter().any(|&m| m) {
+            let out = session.reset(Some(&mask), None).unwrap();
+            record(&mut log, out);
+            obs = out.values.clone();
+        }
+    }
+    (log, terminated, truncated)
+}
+
+#[test]
+fn a_session_of_the_memory_gives_the_records_of_a_run() {
+    let world = World::shipped("sparse6").unwrap();
+    let params = Params {
+        max_decisions: 3000,
+        ..Params::preset(Preset::Default)
+    };
+    let batch = Batch::seeds(world, params, 0..40);
+    let run = Cpu
+        .run(&batch.compile().unwrap(), &RunOptions::default())
+        .unwrap();
+    let mut session = Session::memory(batch.clone(), SessionBackend::Cpu).unwrap();
+    let mut calls = 0;
+    while !session.advance(37).unwrap() {
+        calls += 1;
+    }
+    assert!(calls > 100, "the batch took {calls} calls of 37 steps");
+    let stepped = session.outcome().unwrap();
+    assert_eq!(stepped.records, run.records);
+    assert_eq!(
+        crate::report::trials_csv(&batch, &stepped).unwrap(),
+        crate::report::trials_csv(&batch, &run).unwrap()
+    );
+}
+
+/// How a test resets the environments whose episodes ended at a step.
+#[derive(Clone, Copy, PartialEq)]
+enum Resets {
+    OneByOne,
+    OneByOneReversed,
+    Together,
+}
+
+/// Environment `env`'s observations and rewards over `steps` steps of a session of `seeds`,
+/// each ended episode reset after the step that ended it; and the episodes it ended.
+fn episode_of(seeds: &[u32], env: usize, steps: u32, resets: Resets) -> (Vec<u32>, usize) {
+    let n = seeds.len();
+    let mut session = Session::agent(
+        vec![near_world(), World::shipped("sparse6").unwrap()],
+        &short_params(),
+        seeds,
+        false,
+        SessionBackend::Cpu,
+    )
+    .unwrap();
+    let mut seen = Vec::new();
+    let mut ended_here = 0;
+    let mut obs = session.reset(None, Some(seeds)).unwrap().values.clone();
+    for step in 0..steps {
+        // The agent's action depends on the environment's seed, not on its place.
+        let actions: Vec<u32> = (0..n)
+            .map(|i| {
+                let o = &obs[i * OBSERVATION_SIZE..(i + 1) * OBSERVATION_SIZE];
+                action(o, 7, step, seeds[i])
+            })
+            .collect();
+        let out = session.step(&actions).unwrap();
+        let o = &out.values[env * OBSERVATION_SIZE..(env + 1) * OBSERVATION_SIZE];
+        seen.extend(o.iter().map(|v| v.to_bits()));
+        seen.push(out.rewards[env].to_bits());
+        let ended: Vec<usize> = (0..n)
+            .filter(|&i| out.terminated[i] || out.truncated[i])
+            .collect();
+        ended_here += ended.contains(&env) as usize;
+        obs = out.values.clone();
+        if resets == Resets::Together {
+            if !ended.is_empty() {
+                let mask: Vec<bool> = (0..n).map(|i| ended.contains(&i)).collect();
+                obs = session.reset(Some(&mask), None).unwrap().values.clone();
+            }
+            continue;
+        }
+        let mut order = ended;
+        if resets == Resets::OneByOneReversed {
+            order.reverse();
+        }
+        for i in order {
+            let mut mask = vec![false; n];
+            mask[i] = true;
+            obs = session.reset(Some(&mask), None).unwrap().values.clone();
+        }
+    }
+    (seen, ended_here)
+}
+
+#[test]
+fn an_episode_is_the_same_in_any_number_of_environments_and_any_order_of_resets() {
+    let steps = 2000;
+    let (alone, ended) = episode_of(&[5], 0, steps, Resets::OneByOne);
+    assert!(ended >= 2, "the episode of seed 5 ended {ended} times");
+    let seven: Vec<u32> = vec![11, 3, 5, 8, 13, 2, 1];
+    assert_eq!(episode_of(&seven, 2, steps, Resets::OneByOne).0, alone);
+    assert_eq!(
+        episode_of(&seven, 2, steps, Resets::OneByOneReversed).0,
+        alone
+    );
+    assert_eq!(episode_of(&seven, 2, steps, Resets::Together).0, alone);
+    let many: Vec<u32> = (0..4096).map(|i| (i * 7919 + 5) % 10007).collect();
+    let at = many.iter().position(|&s| s == 5).unwrap();
+    assert_ne!(at, 2);
+    assert_eq!(episode_of(&many, at, steps, Resets::Together).0, alone);
+}
+
+#[test]
+fn driven_sessions_end_episodes_both_ways() {
+    let seeds: Vec<u32> = (0..64).collect();
+    let worlds = vec![near_world(), World::shipped("dense12").unwrap()];
+    let (_, terminated, truncated) = drive(SessionBackend::Cpu, worlds, &seeds, 1500, false);
+    assert!(terminated > 20, "{terminated} episodes reached the target");
+    assert!(truncated > 20, "{truncated} episodes ran out of decisions");
+}
+
+#[test]
+fn bad_input_is_refused_with_the_field_named() {
+    let mut s = Session::agent(
+        vec![near_world()],
+        &short_params(),
+        &[1, 2, 3],
+        false,
+        SessionBackend::Cpu,
+    )
+    .unwrap();
+    let err = |r: crate::Result<&Observations>| r.err().map(|e| e.to_string()).unwrap_or_default();
+    assert!(err(s.step(&[0, 1])).contains("has 2 entries for 3 environments"));
+    assert!(err(s.step(&[0, 4, 1])).contains("action 4 of environment 1 is not one of 0, 1, 2, 3"));
+    assert!(err(s.reset(Some(&[true]), None)).contains("reset_mask"));
+    assert!(err(s.reset(None, Some(&[1]))).contains("has 1 seeds for 3 environments"));
+    assert!(s.step(&[0, NO_ACTION, 3]).is_ok());
+    assert!(s.advance(5).is_err());
+    let none = Session::agent(vec![], &short_params(), &[1], false, SessionBackend::Cpu);
+    assert!(none.err().unwrap().to_string().contains("world"));
+}
