@@ -14,6 +14,8 @@
 //! world `key mod n` of the session's n worlds, and the key seeds its random streams (sensor
 //! noise). Nothing depends on the number of environments, the order of resets or the backend.
 
+pub use crate::batch::stepping::Control;
+use crate::batch::stepping::Stepper;
 use crate::batch::{Batch, Compiled, Outcome};
 use crate::cpu::situation::encode;
 use crate::cpu::trial::{advance, build_memory, Policy};
@@ -54,18 +56,6 @@ pub const OBSERVATION_FIELDS: [&str; OBSERVATION_SIZE] = [
     "x_tl",
     "x_tr",
 ];
-
-/// Who picks the actions.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Control {
-    /// The memory's recall: the model itself ([`Session::advance`]).
-    Memory,
-    /// The caller's agent ([`Session::step`]); a punishment retreats only when `retreat` is set.
-    Agent {
-        /// Apply the model's retreat after a punishment, as the built-in controller does.
-        retreat: bool,
-    },
-}
 
 /// The weights of the scalar reward, built from the model's own signals.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -140,21 +130,6 @@ pub struct Episode {
     pub decisions: u32,
     /// The counts so far.
     pub counts: Counts,
-}
-
-/// The state a session's backend keeps: the CPU's arrays, or the GPU's buffers.
-pub(crate) trait Stepper: Send {
-    /// Overwrites environment `env`'s instance and state.
-    fn write(&mut self, env: usize, instance: Instance, state: State) -> Result<()>;
-    /// Builds the memory of every environment that has none, then runs each for at most
-    /// `budget` steps under `control`, with `actions` (one per environment) for an agent.
-    fn advance(&mut self, control: Control, actions: &[u32], budget: u32) -> Result<()>;
-    /// Every environment's state as of the last call.
-    fn states(&mut self) -> Result<&[State]>;
-    /// Every environment's records.
-    fn records(&mut self) -> Result<Vec<TrialRecord>>;
-    /// `cpu` or `gpu`.
-    fn name(&self) -> &'static str;
 }
 
 /// The CPU path's stepper: the batch's arrays and the environments' states and records.

@@ -171,6 +171,7 @@ class NavVectorEnv(VectorEnv):
             np.zeros((n, len(SIGNALS)), dtype=np.uint8),
             np.zeros((n, len(_STATS)), dtype=np.float64),
         )
+        self._buffers = dict(zip(("obs", "rewards", "terminated", "truncated", "signals", "stats"), self._out))
         self._autoreset = np.zeros(n, dtype=bool)
         self._closed = False
 
@@ -199,7 +200,7 @@ class NavVectorEnv(VectorEnv):
                     raise ValueError(f"seed: {len(seeds)} seeds for {n} environments")
             if any(s < 0 or s > 0xFFFFFFFF for s in seeds):
                 raise ValueError("seed: every seed must be from 0 to 4294967295")
-        self._session.reset(None if mask is None else np.ascontiguousarray(mask), seeds, self._out)
+        self._session.reset(None if mask is None else np.ascontiguousarray(mask), seeds, self._buffers)
         if mask is None:
             self._autoreset[:] = False
         else:
@@ -214,20 +215,23 @@ class NavVectorEnv(VectorEnv):
             # The environments whose episode ended last step begin their next one; their
             # action is ignored, as Gymnasium's own vector envs do.
             resetting = self._autoreset.copy()
-            self._session.reset(resetting, None, self._out)
-            self._session.step(actions, resetting, self._out)
+            self._session.reset(resetting, None, self._buffers)
+            self._session.step(actions, resetting, self._buffers)
             rewards[resetting] = 0.0
             terminated[resetting] = False
             truncated[resetting] = False
         else:
-            self._session.step(actions, None, self._out)
+            self._session.step(actions, None, self._buffers)
+        # What the step gave back, before a same-step reset overwrites the buffers.
+        result = [obs.copy(), rewards.copy(), terminated.copy(), truncated.copy()]
         ended = terminated | truncated
         infos = {"signals": signals.copy()}
         if ended.any():
             infos.update(self._episode_infos(ended, terminated, stats))
         if self.autoreset_mode == AutoresetMode.SAME_STEP and ended.any():
-            final = obs.copy()
-            self._session.reset(ended.copy(), None, self._out)
+            final = result[0]
+            self._session.reset(ended.copy(), None, self._buffers)
+            result[0] = obs.copy()
             final_obs = np.full(self.num_envs, None, dtype=object)
             for i in np.flatnonzero(ended):
                 final_obs[i] = final[i]
@@ -236,7 +240,7 @@ class NavVectorEnv(VectorEnv):
             infos["final_info"] = {k: v for k, v in infos.items() if k not in ("final_obs", "_final_obs")}
             infos["_final_info"] = ended.copy()
         self._autoreset = ended.copy()
-        return obs.copy(), rewards.copy(), terminated.copy(), truncated.copy(), infos
+        return result[0], result[1], result[2], result[3], infos
 
     def close_extras(self, **kwargs):
         if not self._closed:

@@ -6,7 +6,7 @@
 use crate::errors::to_py;
 use crate::PyWorld;
 use amnav::{RewardWeights, Session, SessionBackend, NO_ACTION, OBSERVATION_SIZE};
-use numpy::{PyReadonlyArray1, PyReadwriteArray1, PyReadwriteArray2};
+use numpy::{PyReadonlyArray1, PyReadwriteArray1, PyReadwriteArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 
@@ -23,8 +23,9 @@ pub struct PySession {
     shortest: Vec<f64>,
 }
 
-/// The arrays one call writes into.
+/// The arrays one call writes into, a dict of them by name.
 #[derive(FromPyObject)]
+#[pyo3(from_item_all)]
 pub struct Outputs<'py> {
     obs: PyReadwriteArray2<'py, f32>,
     rewards: PyReadwriteArray1<'py, f32>,
@@ -107,7 +108,7 @@ impl PySession {
     }
 }
 
-fn not_contiguous(_: numpy::NotContiguousError) -> PyErr {
+fn not_contiguous(_: numpy::NonContiguousError) -> PyErr {
     PyValueError::new_err("the output arrays must be C-contiguous")
 }
 

@@ -136,7 +136,7 @@ def test_gymnasiums_vector_wrappers_work_on_it():
 
 
 def test_episode_statistics_arrive_when_an_episode_ends():
-    envs = NavVectorEnv(4, world=near(), max_decisions=600)
+    envs = NavVectorEnv(4, world=near(), max_decisions=1500)
     obs, _ = envs.reset(seed=5)
     for step in range(2000):
         obs, rewards, term, trunc, infos = envs.step(agent(obs, step))

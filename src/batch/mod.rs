@@ -4,6 +4,8 @@
 //! of its own inputs, so the records do not depend on the backend, the thread count, the batch
 //! or the order.
 
+pub(crate) mod stepping;
+
 pub use crate::cpu::heat::{ContactSpec, HeatSpec, SwarmSpec};
 
 use crate::error::{Error, Result};

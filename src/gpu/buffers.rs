@@ -8,7 +8,7 @@ use crate::batch::Compiled;
 use crate::error::Result;
 use crate::layout::{
     binding_index, BindingKind, Dispatch, Edge, Instance, Obstacle, State, TraceEntry, TrialRecord,
-    WorldHeader, BINDINGS, MAX_OBSTACLES, MAX_WORLD_EDGES, TABLE_VEC4S,
+    WorldHeader, BINDINGS, MAX_OBSTACLES, MAX_WORLD_EDGES, NO_ACTION, TABLE_VEC4S,
 };
 use bytemuck::{Pod, Zeroable};
 use wgpu::util::DeviceExt;
@@ -307,31 +307,18 @@ impl Chunk {
         let stride = compiled.stride;
         let (mut instances, slots) = trace_slots(compiled, plan, chunk);
         let worlds = WorldBuffers::new(gpu, compiled, chunk.world, &mut instances, every_world);
-        let state_size = (count * std::mem::size_of::<State>()) as u64;
-        let rw = U::COPY_SRC | U::COPY_DST;
-        let states = if compiled.resume.is_empty() {
-            gpu.zeroed("states", state_size, usage("states", rw))
-        } else {
-            let from: Vec<State> = chunk.members.iter().map(|&i| compiled.resume[i]).collect();
-            gpu.filled("states", &from, rw)
-        };
-        let record_size = (count * stride * std::mem::size_of::<TrialRecord>()) as u64;
-        let entry = std::mem::size_of::<TraceEntry>() as u64;
-        let trace_size = (slots.len() as u64 * plan.trace_capacity).max(1) * entry;
-        let instances = gpu.filled("instances", &instances, U::COPY_DST);
-        let actions = gpu.filled(
-            "actions",
-            &vec![crate::layout::NO_ACTION; count],
-            U::COPY_DST,
+        let states = states(gpu, compiled, chunk);
+        // What a session rewrites between dispatches.
+        let (instances, actions, dispatch) = (
+            gpu.filled("instances", &instances, U::COPY_DST),
+            gpu.filled("actions", &vec![NO_ACTION; count], U::COPY_DST),
+            gpu.filled(
+                "dispatch",
+                &[dispatch_settings(plan, count, stride)],
+                U::COPY_DST,
+            ),
         );
-        let dispatch = gpu.filled(
-            "dispatch",
-            &[dispatch_settings(plan, count, stride)],
-            U::COPY_DST,
-        );
-        let records = gpu.zeroed("records", record_size, usage("records", U::COPY_SRC));
-        let traces = gpu.zeroed("traces", trace_size, usage("traces", U::COPY_SRC));
-        let status = gpu.zeroed("status", 16, usage("status", U::COPY_SRC | U::COPY_DST));
+        let (records, traces, status) = outputs(gpu, plan, count * stride, slots.len());
         let bound = [
             ("WH", &worlds.header),
             ("obstacles", &worlds.obstacles),
@@ -364,6 +351,36 @@ impl Chunk {
             status_read: gpu.zeroed("status read", 16, U::MAP_READ | U::COPY_DST),
             bind_group,
         })
+    }
+}
+
+/// A chunk's records (`records` of them), traces (room for `traced` instances) and status.
+fn outputs(
+    gpu: &Gpu,
+    plan: &Plan,
+    records: usize,
+    traced: usize,
+) -> (wgpu::Buffer, wgpu::Buffer, wgpu::Buffer) {
+    use wgpu::BufferUsages as U;
+    let record_size = (records * std::mem::size_of::<TrialRecord>()) as u64;
+    let entry = std::mem::size_of::<TraceEntry>() as u64;
+    let trace_size = (traced as u64 * plan.trace_capacity).max(1) * entry;
+    (
+        gpu.zeroed("records", record_size, usage("records", U::COPY_SRC)),
+        gpu.zeroed("traces", trace_size, usage("traces", U::COPY_SRC)),
+        gpu.zeroed("status", 16, usage("status", U::COPY_SRC | U::COPY_DST)),
+    )
+}
+
+/// A chunk's states: zeroed for a fresh start, or those the batch resumes from.
+fn states(gpu: &Gpu, compiled: &Compiled, chunk: &ChunkPlan) -> wgpu::Buffer {
+    let rw = wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST;
+    if compiled.resume.is_empty() {
+        let size = (chunk.members.len() * std::mem::size_of::<State>()) as u64;
+        gpu.zeroed("states", size, usage("states", rw))
+    } else {
+        let from: Vec<State> = chunk.members.iter().map(|&i| compiled.resume[i]).collect();
+        gpu.filled("states", &from, rw)
     }
 }
 

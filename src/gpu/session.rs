@@ -6,10 +6,10 @@
 use super::buffers::{Chunk, Shared};
 use super::plan::{ChunkPlan, Plan};
 use super::{Features, Gpu, GpuLimits, Pipelines};
+use crate::batch::stepping::{Control, Stepper};
 use crate::batch::{Compiled, RunOptions};
 use crate::error::{Error, Result};
 use crate::layout::{Instance, State, Status, TrialRecord};
-use crate::session::{Control, Stepper};
 use bytemuck::Zeroable;
 use std::sync::Arc;
 
