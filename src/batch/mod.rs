@@ -248,6 +248,25 @@ pub trait Engine: Send + Sync {
     fn run(&self, compiled: &Compiled, options: &RunOptions) -> Result<Outcome>;
 }
 
+/// A shared engine is an engine (a session and a batch on one adapter).
+impl<E: Engine + ?Sized> Engine for std::sync::Arc<E> {
+    fn name(&self) -> &'static str {
+        (**self).name()
+    }
+    fn describe(&self) -> String {
+        (**self).describe()
+    }
+    fn info(&self) -> EngineInfo {
+        (**self).info()
+    }
+    fn chunk_instances(&self, stride: usize) -> Option<usize> {
+        (**self).chunk_instances(stride)
+    }
+    fn run(&self, compiled: &Compiled, options: &RunOptions) -> Result<Outcome> {
+        (**self).run(compiled, options)
+    }
+}
+
 /// What a summary records about the backend that ran it.
 #[derive(Clone, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(tag = "name", rename_all = "lowercase", deny_unknown_fields)]

@@ -3,7 +3,10 @@
 //! decisions), which is what users run: dense12 at 1,000 and 10,000 seeds, then sparse6,
 //! empty, a generated world of 48 obstacles and the forest family. The scaling rows stop every
 //! trial at 500 decisions, so that a row of 100,000 instances takes seconds: they show how the
-//! rate scales with the instances and the obstacles, not what a user's run makes.
+//! rate scales with the instances and the obstacles, not what a user's run makes. The session
+//! rows ([`session`]) measure an agent's steps beside the built-in controller's decisions.
+
+mod session;
 
 use crate::backend::{Backend, BackendChoice};
 use crate::batch::Batch;
@@ -21,7 +24,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 /// The forest family, as shipped.
-const FOREST: &str = include_str!("../worlds/families/forest.toml");
+const FOREST: &str = include_str!("../../worlds/families/forest.toml");
 /// The scaling rows' many-world row: worlds 0..10,000 of the forest family, one seed each.
 const FOREST_WORLDS: u32 = 10_000;
 /// The standard rows' many-world row: worlds 0..1,000, one seed each.
@@ -38,6 +41,9 @@ pub enum Rows {
     Scaling,
     /// Both, standard first.
     All,
+    /// An agent's steps in a stepping session of 4,096 environments beside the built-in
+    /// controller's decisions, on dense12 and on 1,000 forest worlds.
+    Session,
 }
 
 #[derive(Args, Debug, Clone)]
@@ -49,7 +55,8 @@ pub struct BenchArgs {
     /// Vulkan, Metal or DX12, then OpenGL), vulkan, gl, metal, dx12.
     #[arg(long, value_enum, default_value_t = crate::gpu::GpuApi::Auto)]
     pub(crate) gpu_api: crate::gpu::GpuApi,
-    /// The rows: standard (whole trials), scaling (trials stopped at 500 decisions), or all.
+    /// The rows: standard (whole trials), scaling (trials stopped at 500 decisions), all of
+    /// those, or session (an agent's steps beside the built-in controller's decisions).
     #[arg(long, value_enum, default_value_t = Rows::All)]
     rows: Rows,
     /// Measure this world only (with --instances, or 10,000 instances), whole trials unless
@@ -161,6 +168,17 @@ pub fn bench_command(args: &BenchArgs) -> Result<ExitCode> {
         }
         .into());
     }
+    if args.rows == Rows::Session {
+        let family = Family::parse(FOREST, "worlds/families/forest.toml")?;
+        eprintln!("amnav bench: drawing worlds 0..{FOREST_WORLDS_WHOLE} of the forest family");
+        let forest: Vec<World> = family
+            .worlds(0..FOREST_WORLDS_WHOLE, &|| ())?
+            .into_iter()
+            .map(|g| g.world)
+            .collect();
+        session::rows(args.backend, &forest)?;
+        return Ok(ExitCode::SUCCESS);
+    }
     let whole = Params::default().max_decisions;
     let mut backends = Vec::new();
     if args.backend != BackendChoice::Gpu {
@@ -232,7 +250,7 @@ pub fn bench_command(args: &BenchArgs) -> Result<ExitCode> {
                 FOREST_WORLDS_WHOLE,
                 whole,
             ),
-            Rows::Scaling => (Vec::new(), 0, SCALING_DECISIONS),
+            Rows::Scaling | Rows::Session => (Vec::new(), 0, SCALING_DECISIONS),
         };
         let mut push = |plan: Vec<(&World, u32)>, many: u32, max_decisions: u32| {
             for (w, instances) in plan {

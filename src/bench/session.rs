@@ -1,0 +1,144 @@
+//! `amnav bench --rows session`: an agent's steps per second in a stepping session beside the
+//! built-in controller's decisions per second, on the same worlds, backend and robots, in one
+//! run. The agent plays random actions from a seeded hash; its ended episodes are reset at the
+//! next step, and steps are counted as Gymnasium's `benchmark_vector_step` counts them under
+//! its default autoreset: every environment's step but those that only began a new episode.
+
+use crate::backend::{Backend, BackendChoice};
+use crate::batch::{Batch, RunOptions};
+use crate::gpu::Gpu;
+use crate::layout::NO_ACTION;
+use crate::model::params::Params;
+use crate::model::world::World;
+use crate::rng::draw;
+use crate::session::{Session, SessionBackend};
+use crate::stdout::sayln;
+use anyhow::Result;
+use std::sync::Arc;
+use std::time::Instant;
+
+/// Environments in every session row.
+pub const ENVS: u32 = 4096;
+/// Decisions an episode (and a trial of the built-in controller) stops at.
+const MAX_DECISIONS: u32 = 2000;
+/// Steps each session row runs.
+const STEPS: u32 = 1000;
+
+/// An agent's steps in `worlds` over `steps` calls; the steps counted and the seconds taken.
+fn agent_rate(
+    worlds: Vec<World>,
+    params: &Params,
+    backend: SessionBackend,
+    steps: u32,
+) -> Result<(u64, f64)> {
+    let seeds: Vec<u32> = (0..ENVS).collect();
+    let mut session = Session::agent(worlds, params, &seeds, false, backend)?;
+    let n = ENVS as usize;
+    let mut ended = vec![false; n];
+    let mut actions = vec![0u32; n];
+    let mut counted = 0u64;
+    let start = Instant::now();
+    for step in 0..steps {
+        if ended.iter().any(|&e| e) {
+            session.reset(Some(&ended), None)?;
+        }
+        for (i, a) in actions.iter_mut().enumerate() {
+            *a = if ended[i] {
+                NO_ACTION
+            } else {
+                draw(0xBE4C, step, i as u32) % 4
+            };
+        }
+        counted += ended.iter().filter(|&&e| !e).count() as u64;
+        let out = session.step(&actions)?;
+        for (i, e) in ended.iter_mut().enumerate() {
+            *e = out.terminated[i] || out.truncated[i];
+        }
+    }
+    Ok((counted, start.elapsed().as_secs_f64()))
+}
+
+/// The built-in controller's decisions per second on `worlds`, one trial of `ENVS` seeds.
+fn memory_rate(engine: &Backend, worlds: Vec<World>, params: &Params) -> Result<f64> {
+    let seeds: Vec<u32> = (0..ENVS).collect();
+    let batch = if worlds.len() == 1 {
+        Batch::seeds(worlds[0].clone(), params.clone(), seeds)
+    } else {
+        let jobs = seeds
+            .iter()
+            .map(|&seed| crate::batch::Job {
+                world: seed as usize % worlds.len(),
+                params: 0,
+                seed,
+            })
+            .collect();
+        Batch {
+            worlds,
+            params: vec![params.clone()],
+            jobs,
+        }
+    };
+    let outcome = engine.run(&batch.compile()?, &RunOptions::default())?;
+    Ok(outcome.decisions as f64 / outcome.seconds.max(1e-9))
+}
+
+/// The session rows: dense12, and worlds 0..1,000 of the forest family, on each backend asked
+/// for.
+pub fn rows(choice: BackendChoice, forest: &[World]) -> Result<()> {
+    let params = Params {
+        max_decisions: MAX_DECISIONS,
+        trials: 1,
+        ..Params::default()
+    };
+    let dense12 = crate::model::world::embedded("dense12").expect("dense12 ships");
+    let cases: [(&str, Vec<World>); 2] = [
+        ("dense12", vec![dense12]),
+        ("forest*1000", forest[..1000.min(forest.len())].to_vec()),
+    ];
+    let gpu = match choice {
+        BackendChoice::Cpu => None,
+        _ => Gpu::open()?.map(Arc::new),
+    };
+    sayln!(
+        "amnav bench, sessions: {ENVS} environments, random actions, episodes of at most {MAX_DECISIONS} decisions, {STEPS} steps; the built-in controller on the same worlds, one trial of {ENVS} seeds"
+    );
+    sayln!(
+        "{:<12} {:>8} {:>14} {:>16} {:>8}",
+        "worlds",
+        "backend",
+        "agent steps/s",
+        "built-in dec./s",
+        "ratio"
+    );
+    for (name, worlds) in cases {
+        let mut engines: Vec<(Backend, SessionBackend)> = Vec::new();
+        if choice != BackendChoice::Gpu {
+            engines.push((Box::new(crate::backend::Cpu), SessionBackend::Cpu));
+        }
+        if let Some(gpu) = &gpu {
+            let engine: Backend = Box::new(gpu.clone());
+            engines.push((engine, SessionBackend::Gpu(gpu.clone().into())));
+        }
+        for (engine, session) in engines {
+            eprintln!("amnav bench: session on {name}, {}", engine.name());
+            let built_in = memory_rate(&engine, worlds.clone(), &params)?;
+            // Fewer steps on a software adapter, whose round trips cost milliseconds.
+            let steps = if engine.name() == "gpu" {
+                STEPS / 4
+            } else {
+                STEPS
+            };
+            let (counted, seconds) = agent_rate(worlds.clone(), &params, session, steps)?;
+            let rate = counted as f64 / seconds.max(1e-9);
+            sayln!(
+                "{:<12} {:>8} {:>13.2}M {:>15.2}M {:>8.2}",
+                name,
+                engine.name(),
+                rate / 1e6,
+                built_in / 1e6,
+                rate / built_in
+            );
+        }
+    }
+    Ok(())
+}
