@@ -8,7 +8,10 @@
 #   3. checks the CPU path against every API with an adapter on a sample (`amnav check
 #      --every-api`);
 #   4. runs the benchmark on the GPU and on the CPU (`amnav bench`, the standard rows: whole
-#      trials), each into its own file.
+#      trials), each into its own file;
+#   5. runs the session rows (`amnav bench --rows session`): an agent's steps per second in a
+#      stepping session of 4,096 environments beside the built-in controller's decisions, on
+#      the CPU and on the GPU in one run.
 #
 # Usage: scripts/device-check.sh [OUT]   (default OUT: out/device-check; the binary is
 # AMNAV_BIN or target/release/amnav). QUICK=1 shrinks the check and the bench to seconds, for a
@@ -90,5 +93,7 @@ log "amnav bench --backend gpu ${bench_args[*]}"
 "$bin" bench --backend gpu "${bench_args[@]}" 2>"$out/bench-gpu.err" | tee "$out/bench-gpu.txt" || status=1
 log "amnav bench --backend cpu ${bench_args[*]}"
 "$bin" bench --backend cpu "${bench_args[@]}" 2>"$out/bench-cpu.err" | tee "$out/bench-cpu.txt" || status=1
+log "amnav bench --rows session"
+"$bin" bench --rows session 2>"$out/bench-session.err" | tee "$out/bench-session.txt" || status=1
 log "done (status $status); results in $out/"
 exit $status

@@ -481,6 +481,24 @@ impl Session {
         })
     }
 
+    /// Every environment's current episode, as [`Session::episode`] gives one.
+    pub fn episodes(&mut self) -> Result<Vec<Episode>> {
+        let worlds = self.worlds.len() as u32;
+        let (keys, index) = (&self.keys, &self.episodes);
+        let states = self.stepper.states()?;
+        Ok(states
+            .iter()
+            .enumerate()
+            .map(|(i, s)| Episode {
+                index: index[i],
+                key: keys[i],
+                world: keys[i] % worlds,
+                decisions: s.decision,
+                counts: s.counts,
+            })
+            .collect())
+    }
+
     /// Fills the observation buffers from the states: every environment's values, and the
     /// step's rewards, flags and signals (zero for the environments a reset just began).
     fn observe(&mut self, mask: Option<&[bool]>, reset: bool) -> Result<()> {
@@ -495,44 +513,72 @@ impl Session {
         out.truncated.resize(n, false);
         out.signals.resize(n, Signals::default());
         let states = self.stepper.states()?;
-        for (i, s) in states.iter().enumerate() {
-            let values = &mut out.values[i * OBSERVATION_SIZE..(i + 1) * OBSERVATION_SIZE];
-            observe_one(s, &p, speeds, values);
-            let done = s.flags & STATE_DONE != 0;
-            if reset && mask.is_none_or(|m| m[i]) {
-                // An episode's first observation: nothing happened yet.
-                out.signals[i] = Signals::default();
-                out.rewards[i] = 0.0;
-                out.terminated[i] = false;
-                out.truncated[i] = false;
-                self.last[i] = Last {
-                    counts: s.counts,
-                    decision: s.decision,
-                    done: false,
-                };
-                continue;
-            }
-            let last = self.last[i];
-            let ended = done && !last.done;
-            let reached = ended && s.distance < p.target_radius;
-            let signals = signals(&last.counts, &s.counts);
-            out.signals[i] = signals;
-            out.terminated[i] = reached;
-            out.truncated[i] = ended && !reached;
-            out.rewards[i] = weights.reward * signals.reward as f32
-                + weights.obstacle * signals.obstacle as f32
-                + weights.target * signals.target as f32
-                + weights.stall * signals.stall as f32
-                + if reached { weights.reached } else { 0.0 };
-            self.decisions += s.decision.wrapping_sub(last.decision) as u64;
-            self.last[i] = Last {
-                counts: s.counts,
-                decision: s.decision,
-                done,
-            };
+        // Each environment by itself, in parallel: its observation, then its step's outcome.
+        let judged: Vec<(Judged, u64)> = states
+            .par_iter()
+            .zip(self.last.par_iter_mut())
+            .zip(out.values.par_chunks_mut(OBSERVATION_SIZE))
+            .enumerate()
+            .map(|(i, ((s, last), values))| {
+                observe_one(s, &p, speeds, values);
+                let fresh = reset && mask.is_none_or(|m| m[i]);
+                judge(s, last, fresh, &p, &weights)
+            })
+            .collect();
+        for (i, (j, decisions)) in judged.into_iter().enumerate() {
+            out.signals[i] = j.signals;
+            out.rewards[i] = j.reward;
+            out.terminated[i] = j.terminated;
+            out.truncated[i] = j.truncated;
+            self.decisions += decisions;
         }
         Ok(())
     }
+}
+
+/// One environment's step, judged from its state and what it was after the last call.
+#[derive(Clone, Copy, Debug, Default)]
+struct Judged {
+    signals: Signals,
+    reward: f32,
+    terminated: bool,
+    truncated: bool,
+}
+
+/// Judges a step of environment state `s` against `last` (which it then updates): its signals,
+/// reward and ends, and the decisions it made. A `fresh` episode (just reset) made none.
+fn judge(
+    s: &State,
+    last: &mut Last,
+    fresh: bool,
+    p: &crate::layout::FixedParams,
+    weights: &RewardWeights,
+) -> (Judged, u64) {
+    let done = s.flags & STATE_DONE != 0;
+    let before = *last;
+    *last = Last {
+        counts: s.counts,
+        decision: s.decision,
+        done: done && !fresh,
+    };
+    if fresh {
+        return (Judged::default(), 0);
+    }
+    let ended = done && !before.done;
+    let reached = ended && s.distance < p.target_radius;
+    let signals = signals(&before.counts, &s.counts);
+    let reward = weights.reward * signals.reward as f32
+        + weights.obstacle * signals.obstacle as f32
+        + weights.target * signals.target as f32
+        + weights.stall * signals.stall as f32
+        + if reached { weights.reached } else { 0.0 };
+    let judged = Judged {
+        signals,
+        reward,
+        terminated: reached,
+        truncated: ended && !reached,
+    };
+    (judged, s.decision.wrapping_sub(before.decision) as u64)
 }
 
 /// What an environment was after the last call: its counts, decisions and whether its episode

@@ -99,11 +99,13 @@ def _weights(given: Optional[dict]) -> Tuple[float, float, float, float, float]:
 def _mode(mode: Union[str, AutoresetMode]) -> AutoresetMode:
     if isinstance(mode, AutoresetMode):
         return mode
-    try:
-        return AutoresetMode(mode)
-    except ValueError:
-        names = ", ".join(m.value for m in AutoresetMode)
-        raise ValueError(f"autoreset_mode: {mode!r} is not one of {names}") from None
+    # Gymnasium's names (NextStep, ...) or the snake-case ones (next_step, ...).
+    key = str(mode).replace("_", "").lower()
+    for m in AutoresetMode:
+        if m.value.lower() == key:
+            return m
+    names = ", ".join(m.value for m in AutoresetMode)
+    raise ValueError(f"autoreset_mode: {mode!r} is not one of {names} (or next_step, same_step, disabled)")
 
 
 def _space(session) -> spaces.Box:

@@ -73,12 +73,13 @@ impl PySession {
                 Some(pool) => pool.install(|| work(session))?,
                 None => work(session)?,
             }
+            let episodes = session.episodes()?;
             let o = session.observations();
             obs.copy_from_slice(&o.values);
             rewards.copy_from_slice(&o.rewards);
             terminated.copy_from_slice(&o.terminated);
             truncated.copy_from_slice(&o.truncated);
-            for (i, s) in o.signals.iter().enumerate() {
+            for (i, (s, e)) in o.signals.iter().zip(&episodes).enumerate() {
                 signals[i * 6..i * 6 + 6].copy_from_slice(&[
                     s.reward,
                     s.obstacle,
@@ -87,9 +88,6 @@ impl PySession {
                     s.collision,
                     s.retreat,
                 ]);
-            }
-            for i in 0..o.terminated.len() {
-                let e = session.episode(i)?;
                 let c = e.counts;
                 stats[i * STATS..(i + 1) * STATS].copy_from_slice(&[
                     e.world as f64,

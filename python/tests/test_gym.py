@@ -190,3 +190,17 @@ def test_bad_input_is_refused_with_the_argument_named():
     envs.close()
     with pytest.raises(RuntimeError, match="closed"):
         envs.step(np.array([0, 1, 2]))
+
+
+def test_the_q_learning_example_runs_and_writes_its_table(tmp_path):
+    import pathlib
+    import subprocess
+    import sys
+
+    example = pathlib.Path(__file__).resolve().parents[1] / "examples" / "q_learning.py"
+    subprocess.run([sys.executable, str(example), "--quick", "--out", str(tmp_path)], check=True,
+                   stdout=subprocess.DEVNULL)
+    rows = (tmp_path / "q_learning.csv").read_text().splitlines()
+    assert rows[0] == "learner,training_worlds,experience_decisions,success,spl"
+    learners = {r.split(",")[0] for r in rows[1:]}
+    assert learners == {"q-learning", "memory"} and len(rows) == 1 + 2 * 3
