@@ -14,8 +14,8 @@
 //! world `key mod n` of the session's n worlds, and the key seeds its random streams (sensor
 //! noise). Nothing depends on the number of environments, the order of resets or the backend.
 
-pub use crate::batch::stepping::Control;
-use crate::batch::stepping::Stepper;
+pub use crate::batch::stepping::{Control, Signals, OBSERVATION_SIZE};
+use crate::batch::stepping::{Last, See, Seen, Stepper};
 use crate::batch::{Batch, Compiled, Outcome};
 use crate::cpu::situation::encode;
 use crate::cpu::trial::{advance, build_memory, Policy};
@@ -36,9 +36,6 @@ pub const EPISODE_STREAM: u32 = 0x3000_0000;
 
 /// The actions an agent may take: SPEC section 4's four, in its order.
 pub const ACTIONS: u32 = 4;
-
-/// Floats per environment in an observation ([`Observations::values`]).
-pub const OBSERVATION_SIZE: usize = 13;
 
 /// What each of an observation's floats is, in order.
 pub const OBSERVATION_FIELDS: [&str; OBSERVATION_SIZE] = [
@@ -82,23 +79,6 @@ impl Default for RewardWeights {
             stall: -0.5,
         }
     }
-}
-
-/// The model's signals of one step, per environment: each a count of 0 or 1 this step.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct Signals {
-    /// The decision was rewarded.
-    pub reward: u8,
-    /// Obstacle punishment.
-    pub obstacle: u8,
-    /// Target punishment.
-    pub target: u8,
-    /// Stall punishment.
-    pub stall: u8,
-    /// The move collided and was not applied.
-    pub collision: u8,
-    /// The punishment undid at least one move.
-    pub retreat: u8,
 }
 
 /// What a reset or a step gives back, one entry per environment, in buffers kept by the
@@ -146,15 +126,23 @@ impl Stepper for CpuStepper {
         Ok(())
     }
 
-    fn advance(&mut self, control: Control, actions: &[u32], budget: u32) -> Result<()> {
+    fn advance(
+        &mut self,
+        control: Control,
+        actions: &[u32],
+        budget: u32,
+        see: &See<'_>,
+        seen: &mut [Seen],
+    ) -> Result<()> {
         let bindings = self.compiled.bindings();
         let stride = self.compiled.stride;
         let instances = &self.compiled.instances;
         self.states
             .par_iter_mut()
             .zip(self.records.par_chunks_mut(stride))
+            .zip(seen.par_iter_mut())
             .enumerate()
-            .for_each(|(i, (state, records))| {
+            .for_each(|(i, ((state, records), seen))| {
                 let instance = &instances[i];
                 let scene = bindings.scene(instance);
                 if state.flags & crate::layout::STATE_MEMORY_BUILT == 0 {
@@ -168,6 +156,7 @@ impl Stepper for CpuStepper {
                     },
                 };
                 advance(&scene, instance, state, budget, records, None, None, policy);
+                *seen = see(i, state);
             });
         Ok(())
     }
@@ -206,6 +195,8 @@ pub struct Session {
     keys: Vec<u32>,
     /// What each environment was after the last call, for the step's signals and flags.
     last: Vec<Last>,
+    /// What each environment was seen as at the end of the last call.
+    seen: Vec<Seen>,
     actions: Vec<u32>,
     weights: RewardWeights,
     out: Observations,
@@ -290,6 +281,7 @@ impl Session {
             keys: seeds.clone(),
             seeds,
             last: vec![Last::default(); n],
+            seen: Vec::new(),
             actions: vec![NO_ACTION; n],
             weights: RewardWeights::default(),
             out: Observations::default(),
@@ -388,9 +380,7 @@ impl Session {
             self.stepper.write(env, instance, State::zeroed())?;
         }
         self.actions.fill(NO_ACTION);
-        self.stepper
-            .advance(self.control, &self.actions, AGENT_BUDGET)?;
-        self.observe(mask, true)?;
+        self.call(mask, true)?;
         Ok(&self.out)
     }
 
@@ -425,9 +415,7 @@ impl Session {
             ));
         }
         self.actions.copy_from_slice(actions);
-        self.stepper
-            .advance(self.control, &self.actions, AGENT_BUDGET)?;
-        self.observe(None, false)?;
+        self.call(None, false)?;
         Ok(&self.out)
     }
 
@@ -440,8 +428,16 @@ impl Session {
                 "an agent's session is stepped with step(actions)".into(),
             ));
         }
-        self.stepper
-            .advance(Control::Memory, &self.actions, steps)?;
+        // Nothing to observe: the built-in controller's records are what it gives.
+        self.seen.resize(self.len(), Seen::default());
+        let nothing = |_: usize, _: &State| Seen::default();
+        self.stepper.advance(
+            Control::Memory,
+            &self.actions,
+            steps,
+            &nothing,
+            &mut self.seen,
+        )?;
         Ok(self
             .stepper
             .states()?
@@ -481,123 +477,98 @@ impl Session {
         })
     }
 
-    /// Every environment's current episode, as [`Session::episode`] gives one.
-    pub fn episodes(&mut self) -> Result<Vec<Episode>> {
+    /// Every environment's current episode, as [`Session::episode`] gives one, into `out`
+    /// (cleared first; a buffer kept between calls allocates nothing).
+    pub fn episodes(&mut self, out: &mut Vec<Episode>) -> Result<()> {
         let worlds = self.worlds.len() as u32;
         let (keys, index) = (&self.keys, &self.episodes);
         let states = self.stepper.states()?;
-        Ok(states
-            .iter()
-            .enumerate()
-            .map(|(i, s)| Episode {
-                index: index[i],
-                key: keys[i],
-                world: keys[i] % worlds,
-                decisions: s.decision,
-                counts: s.counts,
-            })
-            .collect())
+        out.clear();
+        out.extend(states.iter().enumerate().map(|(i, s)| Episode {
+            index: index[i],
+            key: keys[i],
+            world: keys[i] % worlds,
+            decisions: s.decision,
+            counts: s.counts,
+        }));
+        Ok(())
     }
 
-    /// Fills the observation buffers from the states: every environment's values, and the
-    /// step's rewards, flags and signals (zero for the environments a reset just began).
-    fn observe(&mut self, mask: Option<&[bool]>, reset: bool) -> Result<()> {
+    /// Advances every environment under the agent's actions, each seen as it ends its call
+    /// (on the CPU, in the same parallel pass), then fills the observation buffers. A `reset`
+    /// call's environments that `mask` selects begin an episode: nothing happened in them yet.
+    fn call(&mut self, mask: Option<&[bool]>, reset: bool) -> Result<()> {
         let n = self.len();
         let p = self.fixed;
         let speeds = (self.params.v_high as f32, self.params.v_low as f32);
         let weights = self.weights;
+        let last = &self.last;
+        let see = |i: usize, s: &State| {
+            let fresh = reset && mask.is_none_or(|m| m[i]);
+            see(s, &last[i], fresh, &p, speeds, &weights)
+        };
+        let seen = &mut self.seen;
+        seen.resize(n, Seen::default());
+        self.stepper
+            .advance(self.control, &self.actions, AGENT_BUDGET, &see, seen)?;
         let out = &mut self.out;
         out.values.resize(n * OBSERVATION_SIZE, 0.0);
         out.rewards.resize(n, 0.0);
         out.terminated.resize(n, false);
         out.truncated.resize(n, false);
         out.signals.resize(n, Signals::default());
-        let states = self.stepper.states()?;
-        // Each environment by itself, in parallel: its observation, then its step's outcome.
-        let judged: Vec<(Judged, u64)> = states
-            .par_iter()
-            .zip(self.last.par_iter_mut())
-            .zip(out.values.par_chunks_mut(OBSERVATION_SIZE))
+        for (i, (seen, values)) in seen
+            .iter()
+            .zip(out.values.chunks_exact_mut(OBSERVATION_SIZE))
             .enumerate()
-            .map(|(i, ((s, last), values))| {
-                observe_one(s, &p, speeds, values);
-                let fresh = reset && mask.is_none_or(|m| m[i]);
-                judge(s, last, fresh, &p, &weights)
-            })
-            .collect();
-        for (i, (j, decisions)) in judged.into_iter().enumerate() {
-            out.signals[i] = j.signals;
-            out.rewards[i] = j.reward;
-            out.terminated[i] = j.terminated;
-            out.truncated[i] = j.truncated;
-            self.decisions += decisions;
+        {
+            values.copy_from_slice(&seen.values);
+            out.signals[i] = seen.signals;
+            out.rewards[i] = seen.reward;
+            out.terminated[i] = seen.terminated;
+            out.truncated[i] = seen.truncated;
+            self.last[i] = seen.last;
+            self.decisions += seen.decisions as u64;
         }
         Ok(())
     }
 }
 
-/// One environment's step, judged from its state and what it was after the last call.
-#[derive(Clone, Copy, Debug, Default)]
-struct Judged {
-    signals: Signals,
-    reward: f32,
-    terminated: bool,
-    truncated: bool,
-}
-
-/// Judges a step of environment state `s` against `last` (which it then updates): its signals,
-/// reward and ends, and the decisions it made. A `fresh` episode (just reset) made none.
-fn judge(
+/// Sees environment state `s` after a call, against `last` (what it was after the one
+/// before): its observation, its step's signals, reward and ends, and the decisions it made.
+/// A `fresh` episode (just reset) made none.
+fn see(
     s: &State,
-    last: &mut Last,
+    last: &Last,
     fresh: bool,
     p: &crate::layout::FixedParams,
+    speeds: (f32, f32),
     weights: &RewardWeights,
-) -> (Judged, u64) {
+) -> Seen {
+    let mut seen = Seen::default();
+    observe_one(s, p, speeds, &mut seen.values);
     let done = s.flags & STATE_DONE != 0;
-    let before = *last;
-    *last = Last {
+    seen.last = Last {
         counts: s.counts,
         decision: s.decision,
         done: done && !fresh,
     };
     if fresh {
-        return (Judged::default(), 0);
+        return seen;
     }
-    let ended = done && !before.done;
+    let ended = done && !last.done;
     let reached = ended && s.distance < p.target_radius;
-    let signals = signals(&before.counts, &s.counts);
-    let reward = weights.reward * signals.reward as f32
+    let signals = signals(&last.counts, &s.counts);
+    seen.reward = weights.reward * signals.reward as f32
         + weights.obstacle * signals.obstacle as f32
         + weights.target * signals.target as f32
         + weights.stall * signals.stall as f32
         + if reached { weights.reached } else { 0.0 };
-    let judged = Judged {
-        signals,
-        reward,
-        terminated: reached,
-        truncated: ended && !reached,
-    };
-    (judged, s.decision.wrapping_sub(before.decision) as u64)
-}
-
-/// What an environment was after the last call: its counts, decisions and whether its episode
-/// had ended.
-#[derive(Clone, Copy, Debug)]
-struct Last {
-    counts: Counts,
-    decision: u32,
-    done: bool,
-}
-
-impl Default for Last {
-    fn default() -> Self {
-        Last {
-            counts: Counts::zeroed(),
-            decision: 0,
-            done: false,
-        }
-    }
+    seen.signals = signals;
+    seen.terminated = reached;
+    seen.truncated = ended && !reached;
+    seen.decisions = s.decision.wrapping_sub(last.decision);
+    seen
 }
 
 /// The step's signals: what each count gained.

@@ -11,7 +11,8 @@ use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 
 /// Floats per environment in the episode statistics: world, decisions, path length (m),
-/// obstacle, target and stall punishments, collisions, retreats.
+/// obstacle, target and stall punishments, collisions, retreats. A call writes the rows of
+/// the environments whose episode ended in it.
 const STATS: usize = 8;
 
 /// N environments stepped by an agent.
@@ -73,13 +74,13 @@ impl PySession {
                 Some(pool) => pool.install(|| work(session))?,
                 None => work(session)?,
             }
-            let episodes = session.episodes()?;
             let o = session.observations();
             obs.copy_from_slice(&o.values);
             rewards.copy_from_slice(&o.rewards);
             terminated.copy_from_slice(&o.terminated);
             truncated.copy_from_slice(&o.truncated);
-            for (i, (s, e)) in o.signals.iter().zip(&episodes).enumerate() {
+            let mut ended = Vec::new();
+            for (i, s) in o.signals.iter().enumerate() {
                 signals[i * 6..i * 6 + 6].copy_from_slice(&[
                     s.reward,
                     s.obstacle,
@@ -88,6 +89,13 @@ impl PySession {
                     s.collision,
                     s.retreat,
                 ]);
+                if o.terminated[i] || o.truncated[i] {
+                    ended.push(i);
+                }
+            }
+            // The statistics of the episodes that ended: the only rows anyone reads.
+            for i in ended {
+                let e = session.episode(i)?;
                 let c = e.counts;
                 stats[i * STATS..(i + 1) * STATS].copy_from_slice(&[
                     e.world as f64,

@@ -3,7 +3,64 @@
 //! memory's recall or an agent's actions.
 
 use crate::error::Result;
-use crate::layout::{Instance, State, TrialRecord};
+use crate::layout::{Counts, Instance, State, TrialRecord};
+use bytemuck::Zeroable;
+
+/// Floats per environment in an observation ([`crate::Observations::values`]).
+pub const OBSERVATION_SIZE: usize = 13;
+
+/// The model's signals of one step, per environment: each a count of 0 or 1 this step.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Signals {
+    /// The decision was rewarded.
+    pub reward: u8,
+    /// Obstacle punishment.
+    pub obstacle: u8,
+    /// Target punishment.
+    pub target: u8,
+    /// Stall punishment.
+    pub stall: u8,
+    /// The move collided and was not applied.
+    pub collision: u8,
+    /// The punishment undid at least one move.
+    pub retreat: u8,
+}
+
+/// What an environment was after a call: its counts, decisions and whether its episode had
+/// ended.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Last {
+    pub counts: Counts,
+    pub decision: u32,
+    pub done: bool,
+}
+
+impl Default for Last {
+    fn default() -> Self {
+        Last {
+            counts: Counts::zeroed(),
+            decision: 0,
+            done: false,
+        }
+    }
+}
+
+/// What a session makes of one environment at the end of a call: its observation, its step
+/// and what it now is.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Seen {
+    pub values: [f32; OBSERVATION_SIZE],
+    pub signals: Signals,
+    pub reward: f32,
+    pub terminated: bool,
+    pub truncated: bool,
+    /// Decisions made in the call.
+    pub decisions: u32,
+    pub last: Last,
+}
+
+/// How a session sees environment i's state at the end of a call.
+pub(crate) type See<'a> = dyn Fn(usize, &State) -> Seen + Sync + 'a;
 
 /// Who picks the actions.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -22,8 +79,16 @@ pub(crate) trait Stepper: Send + Sync {
     /// Overwrites environment `env`'s instance and state.
     fn write(&mut self, env: usize, instance: Instance, state: State) -> Result<()>;
     /// Builds the memory of every environment that has none, then runs each for at most
-    /// `budget` steps under `control`, with `actions` (one per environment) for an agent.
-    fn advance(&mut self, control: Control, actions: &[u32], budget: u32) -> Result<()>;
+    /// `budget` steps under `control`, with `actions` (one per environment) for an agent;
+    /// `seen[i]` is what `see` makes of environment i's state at the end.
+    fn advance(
+        &mut self,
+        control: Control,
+        actions: &[u32],
+        budget: u32,
+        see: &See<'_>,
+        seen: &mut [Seen],
+    ) -> Result<()>;
     /// Every environment's state as of the last call.
     fn states(&mut self) -> Result<&[State]>;
     /// Every environment's records.

@@ -6,11 +6,12 @@
 use super::buffers::{Chunk, Shared};
 use super::plan::{ChunkPlan, Plan};
 use super::{Features, Gpu, GpuLimits, Pipelines};
-use crate::batch::stepping::{Control, Stepper};
+use crate::batch::stepping::{Control, See, Seen, Stepper};
 use crate::batch::{Compiled, RunOptions};
 use crate::error::{Error, Result};
 use crate::layout::{Instance, State, Status, TrialRecord};
 use bytemuck::Zeroable;
+use rayon::prelude::*;
 use std::sync::Arc;
 
 /// The adapter a session runs on: one it shares (the Python package opens one per API), or
@@ -143,7 +144,14 @@ impl Stepper for GpuStepper {
         Ok(())
     }
 
-    fn advance(&mut self, control: Control, actions: &[u32], budget: u32) -> Result<()> {
+    fn advance(
+        &mut self,
+        control: Control,
+        actions: &[u32],
+        budget: u32,
+        see: &See<'_>,
+        seen: &mut [Seen],
+    ) -> Result<()> {
         if self.reset {
             let encoder = self.gpu.encode(&self.pipelines.init, &self.chunk);
             self.gpu.queue.submit([encoder.finish()]);
@@ -168,6 +176,11 @@ impl Stepper for GpuStepper {
         let size = (self.states.len() * std::mem::size_of::<State>()) as u64;
         let bytes = self.gpu.read_back(&self.chunk.states, size)?;
         bytemuck::cast_slice_mut::<State, u8>(&mut self.states).copy_from_slice(&bytes);
+        self.states
+            .par_iter()
+            .zip(seen.par_iter_mut())
+            .enumerate()
+            .for_each(|(i, (s, seen))| *seen = see(i, s));
         Ok(())
     }
 
