@@ -1,9 +1,9 @@
 #!/usr/bin/env python3
 """An external learner beside the associative memory, through amnav.gym.
 
-Tabular Q-learning over the situation bits (OL, OF, OR, NO, TL, TR: the 64 states the memory
-itself sees), trained with NumPy alone on training worlds 0..K of the forest family, then
-evaluated greedily on held-out worlds 1000..1100; beside it, the memory (the `default` preset)
+Tabular Q-learning over the situation bits (OL, OF, OR, NO, TL, TR: the 64 situations the
+memory itself sees) and three bins of the target's bearing |RD|, trained with NumPy alone on training worlds 0..K of the forest family, then evaluated (epsilon-greedy, 5%)
+on held-out worlds 1000..1100; beside it, the memory (the `default` preset)
 trained on the same worlds by the curriculum `amnav run --train-worlds 0..K --worlds
 1000..1100 --frozen`. It writes, under OUT (default docs/agents):
 
@@ -34,25 +34,34 @@ from amnav.gym import NavVectorEnv
 REPO = pathlib.Path(__file__).resolve().parents[2]
 FAMILY = str(REPO / "worlds" / "families" / "forest.toml")
 BINARY = os.environ.get("AMNAV_BIN", str(REPO / "target" / "release" / "amnav"))
+EVAL_EPSILON = 0.05
+
+
+#: Bins of |RD| (radians): the situation bits say on which side the target is, not how far.
+RD_BINS = np.array([0.15, 0.6])
+STATES = 64 * (len(RD_BINS) + 1)
 
 
 def state_of(obs: np.ndarray) -> np.ndarray:
-    """The situation bits as a state index 0..63."""
-    bits = (obs[:, 7:13] > 0).astype(np.int64)
-    return bits @ (1 << np.arange(6))
+    """The situation bits (0..63) and the bin of |RD| as a state index 0..STATES-1."""
+    bits = (obs[:, 7:13] > 0).astype(np.int64) @ (1 << np.arange(6))
+    return bits + 64 * np.digitize(np.abs(obs[:, 4]), RD_BINS)
 
 
-def evaluate(q: np.ndarray, held_out, envs: int, max_decisions: int):
-    """Greedy episodes of `q` in the held-out worlds: success rate and mean SPL, one episode
-    per environment."""
+def evaluate(q: np.ndarray, held_out, envs: int, max_decisions: int, rng):
+    """Episodes of `q`, epsilon-greedy with EVAL_EPSILON (a deterministic policy over aliased
+    states loops forever where it is wrong once), in the held-out worlds: success rate and mean
+    SPL, one episode per environment."""
     env = NavVectorEnv(envs, world=FAMILY, worlds=held_out, max_decisions=max_decisions,
-                       autoreset_mode="disabled")
+                       autoreset_mode="disabled", retreat=False)
     obs, _ = env.reset(seed=10_000)
     done = np.zeros(envs, dtype=bool)
     success = np.zeros(envs)
     spl = np.zeros(envs)
     while not done.all():
         actions = np.argmax(q[state_of(obs)], axis=1)
+        explore = rng.random(envs) < EVAL_EPSILON
+        actions = np.where(explore, rng.integers(0, 4, envs), actions)
         obs, _, terminated, truncated, infos = env.step(actions)
         ended = (terminated | truncated) & ~done
         if ended.any():
@@ -66,8 +75,9 @@ def evaluate(q: np.ndarray, held_out, envs: int, max_decisions: int):
 
 def q_learning(train, budgets, held_out, args, rng):
     """Trains one Q table on `train` worlds; (experience, success, SPL) at each budget."""
-    env = NavVectorEnv(args.envs, world=FAMILY, worlds=train, max_decisions=args.max_decisions)
-    q = np.zeros((64, 4))
+    env = NavVectorEnv(args.envs, world=FAMILY, worlds=train, max_decisions=args.max_decisions,
+                       retreat=False)
+    q = np.zeros((STATES, 4))
     obs, _ = env.reset(seed=0)
     state = state_of(obs)
     fresh = np.zeros(args.envs, dtype=bool)
@@ -82,11 +92,16 @@ def q_learning(train, budgets, held_out, args, rng):
             learn = ~fresh
             target = rewards + args.gamma * (~terminated) * q[nxt].max(axis=1)
             s, a = state[learn], actions[learn]
-            np.add.at(q, (s, a), args.alpha * (target[learn] - q[s, a]))
+            # One step per (state, action) of the mean TD error over the batch: many robots
+            # share a state, and a step per robot would overshoot.
+            td, seen = np.zeros_like(q), np.zeros_like(q)
+            np.add.at(td, (s, a), target[learn] - q[s, a])
+            np.add.at(seen, (s, a), 1.0)
+            q += args.alpha * td / np.maximum(seen, 1.0)
             experience += int(learn.sum())
             fresh = terminated | truncated
             state = nxt
-        points.append((experience, *evaluate(q, held_out, args.eval_envs, args.max_decisions)))
+        points.append((experience, *evaluate(q, held_out, args.eval_envs, args.max_decisions, rng)))
     env.close()
     return points
 
@@ -151,7 +166,7 @@ def main() -> None:
     except ImportError:
         print("matplotlib is not installed: wrote the table only")
         return
-    fig, (left, right) = plt.subplots(1, 2, figsize=(10, 4))
+    fig, (left, right) = plt.subplots(1, 2, figsize=(10, 5.2))
     for k in counts:
         pts = [(e, s) for l, kk, e, s, _ in rows if l == "q-learning" and kk == k]
         left.plot(*zip(*pts), marker="o", label=f"Q-learning, {k} training worlds")
@@ -160,7 +175,7 @@ def main() -> None:
     left.set_xscale("log")
     left.set_xlabel("decisions of experience (per learner)")
     left.set_ylabel(f"success in held-out worlds {held_out[0]}..{held_out[1]}")
-    left.legend(fontsize=7)
+    left.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.18), ncol=2)
     for learner, style in [("q-learning", "o-"), ("memory", "*-")]:
         last = {}
         for l, k, e, s, p in rows:
@@ -172,7 +187,7 @@ def main() -> None:
     right.set_xscale("log")
     right.set_xlabel("training worlds")
     right.set_ylabel("held-out success / SPL")
-    right.legend(fontsize=7)
+    right.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.18), ncol=2)
     fig.tight_layout()
     fig.savefig(out / "q_learning.png", dpi=110)
     print(f"wrote {out / 'q_learning.csv'} and {out / 'q_learning.png'}")
