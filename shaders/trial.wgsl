@@ -172,11 +172,10 @@ fn finish_decision() {
         S.rng_counter = S.rng_counter + 1u;
         memorise(x_known, slot, r);
     }
-    if (learns || (EXTERNAL && EXTERNAL_RETREAT)) {
-        if (retreat() > 0u) {
-            S.counts.retreats = S.counts.retreats + 1u;
-            S.flags = S.flags & ~STATE_SENSED;
-        }
+    let retreats = learns || (EXTERNAL && EXTERNAL_RETREAT);
+    if (retreats && retreat() > 0u) {
+        S.counts.retreats = S.counts.retreats + 1u;
+        S.flags = S.flags & ~STATE_SENSED;
     }
 }
 

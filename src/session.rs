@@ -589,8 +589,8 @@ fn signals(before: &Counts, after: &Counts) -> Signals {
 /// speeds of the newest move in the log, and the situation's bits as +1 or -1.
 fn observe_one(s: &State, p: &crate::layout::FixedParams, speeds: (f32, f32), out: &mut [f32]) {
     let metres = |l: i32| (l as f64 / LEN_ONE as f64) as f32;
-    for k in 0..3 {
-        out[k] = metres(s.readings[k]);
+    for (o, &r) in out.iter_mut().zip(&s.readings) {
+        *o = metres(r);
     }
     out[3] = metres(s.distance);
     out[4] = ((s.rd as i32) as f64 * (std::f64::consts::PI / 2f64.powi(31))) as f32;
@@ -599,7 +599,11 @@ fn observe_one(s: &State, p: &crate::layout::FixedParams, speeds: (f32, f32), ou
         let a = (s.log[(slot / 16) as usize] >> (2 * (slot % 16))) & 3;
         (
             if a < 2 { speeds.0 } else { speeds.1 },
-            if a % 2 == 0 { speeds.0 } else { speeds.1 },
+            if a.is_multiple_of(2) {
+                speeds.0
+            } else {
+                speeds.1
+            },
         )
     } else {
         (0.0, 0.0)

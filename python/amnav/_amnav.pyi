@@ -47,6 +47,9 @@ class Family:
     def world(self, index: int) -> World: ...
     def worlds(self, start: int, stop: int) -> List[World]: ...
 
+OBSERVATION_FIELDS: List[str]
+SIGNALS: List[str]
+
 class NativeSession:
     """N environments stepped by an agent (``amnav.gym`` drives it)."""
     def __init__(

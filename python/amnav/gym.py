@@ -43,22 +43,10 @@ from gymnasium.vector.utils import batch_space
 
 from . import Family, World, _amnav, _settings, _worlds
 
-OBSERVATION_FIELDS = (
-    "sonar_left_m",
-    "sonar_front_m",
-    "sonar_right_m",
-    "target_distance_m",
-    "target_rd_rad",
-    "left_wheel_mps",
-    "right_wheel_mps",
-    "x_ol",
-    "x_of",
-    "x_or",
-    "x_no",
-    "x_tl",
-    "x_tr",
-)
-SIGNALS = ("reward", "obstacle", "target", "stall", "collision", "retreat")
+#: What each float of an observation is, in order (declared once, in the engine).
+OBSERVATION_FIELDS = tuple(_amnav.OBSERVATION_FIELDS)
+#: The columns of ``infos["signals"]``.
+SIGNALS = tuple(_amnav.SIGNALS)
 DEFAULT_REWARD_WEIGHTS = {"reached": 10.0, "reward": 0.1, "obstacle": -1.0, "target": -0.1, "stall": -0.5}
 _STATS = ("world", "decisions", "path_length_m", "obstacle_punishments", "target_punishments",
           "stall_punishments", "collisions", "retreats")

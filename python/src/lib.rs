@@ -632,6 +632,8 @@ fn parameters() -> Vec<(&'static str, String, String, &'static str)> {
 #[pymodule]
 fn _amnav(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("OBSERVATION_FIELDS", amnav::OBSERVATION_FIELDS.to_vec())?;
+    m.add("SIGNALS", amnav::Signals::NAMES.to_vec())?;
     m.add_class::<PyWorld>()?;
     m.add_class::<PyFamily>()?;
     m.add_class::<PyRun>()?;

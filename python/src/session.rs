@@ -81,14 +81,7 @@ impl PySession {
             truncated.copy_from_slice(&o.truncated);
             let mut ended = Vec::new();
             for (i, s) in o.signals.iter().enumerate() {
-                signals[i * 6..i * 6 + 6].copy_from_slice(&[
-                    s.reward,
-                    s.obstacle,
-                    s.target,
-                    s.stall,
-                    s.collision,
-                    s.retreat,
-                ]);
+                signals[i * 6..i * 6 + 6].copy_from_slice(&s.as_array());
                 if o.terminated[i] || o.truncated[i] {
                     ended.push(i);
                 }
@@ -114,7 +107,7 @@ impl PySession {
     }
 }
 
-fn not_contiguous(_: numpy::NonContiguousError) -> PyErr {
+fn not_contiguous(_: numpy::AsSliceError) -> PyErr {
     PyValueError::new_err("the output arrays must be C-contiguous")
 }
 

@@ -26,6 +26,30 @@ pub struct Signals {
     pub retreat: u8,
 }
 
+impl Signals {
+    /// The names of the signals, in the order of [`Signals::as_array`].
+    pub const NAMES: [&'static str; 6] = [
+        "reward",
+        "obstacle",
+        "target",
+        "stall",
+        "collision",
+        "retreat",
+    ];
+
+    /// The signals in the order of [`Signals::NAMES`].
+    pub fn as_array(&self) -> [u8; 6] {
+        [
+            self.reward,
+            self.obstacle,
+            self.target,
+            self.stall,
+            self.collision,
+            self.retreat,
+        ]
+    }
+}
+
 /// What an environment was after a call: its counts, decisions and whether its episode had
 /// ended.
 #[derive(Clone, Copy, Debug)]

@@ -273,11 +273,10 @@ fn finish_decision(
         state.rng_counter += 1;
         memorise(state, p, x_known, slot, r);
     }
-    if learns || matches!(policy, Policy::External { retreat: true, .. }) {
-        if retreat(scene, state) > 0 {
-            state.counts.retreats += 1;
-            state.flags &= !STATE_SENSED;
-        }
+    let retreats = learns || matches!(policy, Policy::External { retreat: true, .. });
+    if retreats && retreat(scene, state) > 0 {
+        state.counts.retreats += 1;
+        state.flags &= !STATE_SENSED;
     }
 }
 

@@ -43,13 +43,11 @@ pub(crate) fn short_params() -> Params {
 fn action(obs: &[f32], seed: u32, step: u32, env: u32) -> u32 {
     let r = draw(seed, step, env);
     let (left, front, right, rd) = (obs[7] > 0.0, obs[8] > 0.0, obs[9] > 0.0, obs[4]);
-    if r % 8 == 0 {
+    if r.is_multiple_of(8) {
         (r >> 8) % 4
     } else if left || (front && !right) {
         1
-    } else if right {
-        2
-    } else if rd > 0.3 {
+    } else if right || rd > 0.3 {
         2
     } else if rd < -0.3 {
         1
@@ -103,7 +101,11 @@ pub(crate) fn drive(
         terminated += out.terminated.iter().filter(|&&t| t).count();
         truncated += out.truncated.iter().filter(|&&t| t).count();
         let mask: Vec<bool> = (0..n)
-            .map(|i| out.terminated[i] || out.truncated[i] || draw(9, step, i as u32) % 1999 == 0)
+            .map(|i| {
+                out.terminated[i]
+                    || out.truncated[i]
+                    || draw(9, step, i as u32).is_multiple_of(1999)
+            })
             .collect();
         obs = out.values.clone();
         if mask.iter().any(|&m| m) {
