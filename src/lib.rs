@@ -82,7 +82,10 @@ pub use model::paths::shortest_path;
 pub use model::world::{Shape, World, EMBEDDED_WORLDS};
 pub use paper::{run as write_report, Options as ReportOptions};
 pub use progress::Progress;
-pub use render::{animate::Animation, render_folder, Rendered, DEFAULT_IMAGE_SIZE};
+pub use render::{
+    animate::{agent_frame, AgentView, Animation},
+    render_folder, Rendered, DEFAULT_IMAGE_SIZE,
+};
 pub use report::{summarise, trace_csv, trials_csv, Improvement, Summary, TrialSummary};
 pub use run::{check_image_size, FinishedRun, RunRequest, IMAGE_SIZES};
 pub use run_folder::{RunOutputs, RunSummary, Seeds};

@@ -477,6 +477,14 @@ impl Session {
         })
     }
 
+    /// Environment `env`'s pose: x and y (m) and heading (degrees, counter-clockwise from +x).
+    pub fn pose(&mut self, env: usize) -> Result<(f64, f64, f64)> {
+        let s = self.stepper.states()?[env];
+        let metres = |l: i32| l as f64 / LEN_ONE as f64;
+        let degrees = s.heading as f64 * (360.0 / 4294967296.0);
+        Ok((metres(s.x), metres(s.y), degrees))
+    }
+
     /// Every environment's current episode, as [`Session::episode`] gives one, into `out`
     /// (cleared first; a buffer kept between calls allocates nothing).
     pub fn episodes(&mut self, out: &mut Vec<Episode>) -> Result<()> {

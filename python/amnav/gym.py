@@ -47,6 +47,8 @@ from . import Family, World, _amnav, _settings, _worlds
 OBSERVATION_FIELDS = tuple(_amnav.OBSERVATION_FIELDS)
 #: The columns of ``infos["signals"]``.
 SIGNALS = tuple(_amnav.SIGNALS)
+#: Pixels on the long side of a rendered frame.
+RENDER_SIZE = 400
 DEFAULT_REWARD_WEIGHTS = {"reached": 10.0, "reward": 0.1, "obstacle": -1.0, "target": -0.1, "stall": -0.5}
 _STATS = ("world", "decisions", "path_length_m", "obstacle_punishments", "target_punishments",
           "stall_punishments", "collisions", "retreats")
@@ -115,7 +117,7 @@ class NavVectorEnv(VectorEnv):
     ``backend`` is ``cpu``, ``gpu`` or ``auto``; every other keyword is a model parameter.
     """
 
-    metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 50, "autoreset_mode": AutoresetMode.NEXT_STEP}
 
     def __init__(
         self,
@@ -135,8 +137,8 @@ class NavVectorEnv(VectorEnv):
     ):
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs: must be a whole number of at least 1, not {num_envs!r}")
-        if render_mode is not None:
-            raise ValueError(f"render_mode: {render_mode!r}: amnav's environments do not render yet")
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode: {render_mode!r} is not one of None, 'rgb_array'")
         self.num_envs = int(num_envs)
         self.autoreset_mode = _mode(autoreset_mode)
         self.metadata = {**self.metadata, "autoreset_mode": self.autoreset_mode}
@@ -164,6 +166,10 @@ class NavVectorEnv(VectorEnv):
         self._buffers = dict(zip(("obs", "rewards", "terminated", "truncated", "signals", "stats"), self._out))
         self._autoreset = np.zeros(n, dtype=bool)
         self._closed = False
+        # Environment 0's path in its episode so far, for render().
+        self._trail: list = []
+        self._first_episode = 0
+        self._first_decisions = 0
 
     # -- Gymnasium's API ------------------------------------------------------------------
 
@@ -195,6 +201,8 @@ class NavVectorEnv(VectorEnv):
             self._autoreset[:] = False
         else:
             self._autoreset[mask] = False
+        if mask is None or mask[0]:
+            self._track(began=True, reseeded=seeds is not None)
         return self._out[0].copy(), {}
 
     def step(self, actions):
@@ -212,6 +220,7 @@ class NavVectorEnv(VectorEnv):
             truncated[resetting] = False
         else:
             self._session.step(actions, None, self._buffers)
+        began = self.autoreset_mode == AutoresetMode.NEXT_STEP and bool(self._autoreset[0])
         # What the step gave back, before a same-step reset overwrites the buffers.
         result = [obs.copy(), rewards.copy(), terminated.copy(), truncated.copy()]
         ended = terminated | truncated
@@ -229,8 +238,33 @@ class NavVectorEnv(VectorEnv):
             infos["_final_obs"] = ended.copy()
             infos["final_info"] = {k: v for k, v in infos.items() if k not in ("final_obs", "_final_obs")}
             infos["_final_info"] = ended.copy()
+            began = bool(ended[0])
         self._autoreset = ended.copy()
+        self._track(began=began)
         return result[0], result[1], result[2], result[3], infos
+
+    def render(self):
+        """Environment 0 as ``trajectory.png`` draws a frame (its world, its path in this
+        episode, its sonar cones, its disc and heading): an RGB array (height, width, 3)."""
+        self._check_open()
+        if self.render_mode != "rgb_array":
+            return None
+        readings = [float(v) for v in self._out[0][0, :3]]
+        caption = f"environment 0, episode {self._first_episode}, decision {self._first_decisions}"
+        return self._session.frame(0, readings, self._trail, caption, RENDER_SIZE)
+
+    def _track(self, began: bool, reseeded: bool = False):
+        """Follows environment 0 for render(): its position after this call."""
+        if self.render_mode is None:
+            return
+        if began:
+            self._trail = []
+            self._first_episode = 0 if reseeded else self._first_episode + 1
+            self._first_decisions = 0
+        else:
+            self._first_decisions += 1
+        x, y, _ = self._session.pose(0)
+        self._trail.append((x, y))
 
     def close_extras(self, **kwargs):
         if not self._closed:
@@ -292,7 +326,7 @@ class NavVectorEnv(VectorEnv):
 class NavEnv(gymnasium.Env):
     """One robot: a :class:`NavVectorEnv` of one environment, as a :class:`gymnasium.Env`."""
 
-    metadata = {"render_modes": []}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 50}
 
     def __init__(self, render_mode: Optional[str] = None, **kwargs):
         kwargs.pop("num_envs", None)
@@ -315,6 +349,9 @@ class NavEnv(gymnasium.Env):
         if "episode_stats" in infos:
             info["episode"] = {k: v[0].item() for k, v in infos["episode_stats"].items() if not k.startswith("_")}
         return obs[0], float(rewards[0]), bool(terminated[0]), bool(truncated[0]), info
+
+    def render(self):
+        return self._vec.render()
 
     def close(self):
         self._vec.close()

@@ -281,6 +281,49 @@ impl PySession {
         Ok((diagonal, p.sensor_range, p.v_high, p.v_low))
     }
 
+    /// Environment `env`'s pose: x, y (m) and heading (degrees).
+    fn pose(&mut self, env: usize) -> PyResult<(f64, f64, f64)> {
+        let s = self.session()?;
+        if env >= s.len() {
+            return Err(PyValueError::new_err(format!(
+                "env: {env} is not one of the {} environments",
+                s.len()
+            )));
+        }
+        s.pose(env).map_err(to_py)
+    }
+
+    /// Environment `env` drawn as the trajectory animation draws a frame, `size` pixels on the
+    /// long side: its world, `path` (its positions so far), its sonar cones as `readings` (m)
+    /// say, its disc and a caption. An RGB array of shape (height, width, 3).
+    #[pyo3(signature = (env, readings, path, caption, size))]
+    fn frame<'py>(
+        &mut self,
+        py: Python<'py>,
+        env: usize,
+        readings: [f64; 3],
+        path: Vec<(f64, f64)>,
+        caption: String,
+        size: u32,
+    ) -> PyResult<Bound<'py, numpy::PyArray3<u8>>> {
+        let pose = self.pose(env)?;
+        let s = self.session()?;
+        let world = s.episode(env).map_err(to_py)?.world as usize;
+        let view = amnav::AgentView {
+            pose,
+            readings,
+            path: &path,
+            caption,
+        };
+        let (world, params) = (&s.worlds()[world], s.params());
+        let (rgb, w, h) = py
+            .detach(|| amnav::agent_frame(world, params, &view, size))
+            .map_err(to_py)?;
+        let array = numpy::ndarray::Array3::from_shape_vec((h as usize, w as usize, 3), rgb)
+            .map_err(|e| PyRuntimeError::new_err(format!("the frame: {e}")))?;
+        Ok(numpy::IntoPyArray::into_pyarray(array, py))
+    }
+
     /// Frees the session (its GPU buffers too); every later call raises.
     fn close(&mut self) {
         self.session = None;

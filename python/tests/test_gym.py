@@ -30,6 +30,8 @@ def near():
 def test_check_env_passes_on_the_single_environment():
     env = gymnasium.make("amnav/Nav-v0", world="sparse6", max_decisions=300)
     check_env(env.unwrapped, skip_render_check=True)
+    drawn = gymnasium.make("amnav/Nav-v0", world="sparse6", max_decisions=300, render_mode="rgb_array")
+    check_env(drawn.unwrapped)
     obs, _ = env.reset(seed=3)
     assert obs.shape == (13,) and obs.dtype == np.float32
     assert env.observation_space.contains(obs)
@@ -204,3 +206,18 @@ def test_the_q_learning_example_runs_and_writes_its_table(tmp_path):
     assert rows[0] == "learner,training_worlds,experience_decisions,success,spl"
     learners = {r.split(",")[0] for r in rows[1:]}
     assert learners == {"q-learning", "memory"} and len(rows) == 1 + 2 * 3
+
+
+def test_rgb_array_draws_environment_0_as_it_moves():
+    envs = NavVectorEnv(3, world=near(), max_decisions=400, render_mode="rgb_array")
+    assert envs.render_mode == "rgb_array" and "rgb_array" in envs.metadata["render_modes"]
+    obs, _ = envs.reset(seed=4)
+    first = envs.render()
+    assert first.dtype == np.uint8 and first.ndim == 3 and first.shape[2] == 3
+    assert first.shape[1] == amnav.gym.RENDER_SIZE + 1, "the arena across, and its border"
+    for step in range(60):
+        obs, *_ = envs.step(agent(obs, step))
+    later = envs.render()
+    assert later.shape == first.shape
+    assert (later != first).any(axis=2).sum() > 50, "the robot moved and left a trail"
+    assert NavVectorEnv(2, world=near()).render() is None

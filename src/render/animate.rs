@@ -440,23 +440,14 @@ pub fn trajectory(
             let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
             let centre = at.px((row.x, row.y));
             let heading = row.heading_deg.to_radians();
-            let sensed = readings(world, params, row)?;
-            let half = params.cone.to_radians() / 2.0;
-            for (s, offset) in [(0usize, 1.0f64), (1, 0.0), (2, -1.0)] {
-                // Left, front and right sonars, each a cone of `cone` degrees, as far as it reads.
-                let axis = heading + offset * std::f64::consts::FRAC_PI_2;
-                let reach = range_px * sensed[s].max(0.05) + radius_px as f64;
-                let mut pts = vec![centre];
-                for j in 0..=8 {
-                    let a = axis - half + 2.0 * half * j as f64 / 8.0;
-                    pts.push((
-                        centre.0 + (reach * a.cos()).round() as i32,
-                        centre.1 - (reach * a.sin()).round() as i32,
-                    ));
-                }
-                root.draw(&Polygon::new(pts, cone_colour(sensed[s]).filled()))
-                    .map_err(&e)?;
-            }
+            let robot = Robot {
+                centre,
+                heading,
+                radius_px,
+                range_px,
+                half_cone: params.cone.to_radians() / 2.0,
+            };
+            robot.draw_cones(&root, readings(world, params, row)?, &e)?;
             if let Some((at_row, kind)) = flash {
                 if at_row + 4 >= k && at_row <= k + 1 {
                     if let Some(c) = punishment_colour(kind) {
@@ -471,14 +462,7 @@ pub fn trajectory(
                     }
                 }
             }
-            root.draw(&Circle::new(centre, radius_px, ROBOT.filled()))
-                .map_err(&e)?;
-            let nose = (
-                centre.0 + ((radius_px as f64 * 1.8) * heading.cos()).round() as i32,
-                centre.1 - ((radius_px as f64 * 1.8) * heading.sin()).round() as i32,
-            );
-            root.draw(&PathElement::new(vec![centre, nose], INK.stroke_width(2)))
-                .map_err(&e)?;
+            robot.draw_disc(&root, &e)?;
             let action = format!(
                 "({:+}, {:+})",
                 if row.v_left >= 0.0 { 1 } else { -1 },
@@ -518,6 +502,131 @@ pub fn trajectory(
         }
     }
     apng.write(path)
+}
+
+/// What drawing into a frame's buffer can fail with.
+type DrawError = DrawingAreaErrorKind<<BitMapBackend<'static> as DrawingBackend>::ErrorType>;
+
+/// A robot as a frame draws it: where, which way, and how large its disc and sonars are.
+struct Robot {
+    centre: (i32, i32),
+    /// Radians, counter-clockwise from +x.
+    heading: f64,
+    radius_px: i32,
+    range_px: f64,
+    half_cone: f64,
+}
+
+impl Robot {
+    /// The left, front and right sonars, each a cone of `cone` degrees as far as it reads
+    /// (`sensed`: fractions of the range).
+    fn draw_cones(
+        &self,
+        root: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
+        sensed: [f64; 3],
+        e: &impl Fn(DrawError) -> Error,
+    ) -> Result<()> {
+        let (centre, half) = (self.centre, self.half_cone);
+        for (s, offset) in [(0usize, 1.0f64), (1, 0.0), (2, -1.0)] {
+            let axis = self.heading + offset * std::f64::consts::FRAC_PI_2;
+            let reach = self.range_px * sensed[s].max(0.05) + self.radius_px as f64;
+            let mut pts = vec![centre];
+            for j in 0..=8 {
+                let a = axis - half + 2.0 * half * j as f64 / 8.0;
+                pts.push((
+                    centre.0 + (reach * a.cos()).round() as i32,
+                    centre.1 - (reach * a.sin()).round() as i32,
+                ));
+            }
+            root.draw(&Polygon::new(pts, cone_colour(sensed[s]).filled()))
+                .map_err(e)?;
+        }
+        Ok(())
+    }
+
+    /// The disc and a stroke along the heading.
+    fn draw_disc(
+        &self,
+        root: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
+        e: &impl Fn(DrawError) -> Error,
+    ) -> Result<()> {
+        let (centre, r) = (self.centre, self.radius_px as f64);
+        root.draw(&Circle::new(centre, self.radius_px, ROBOT.filled()))
+            .map_err(e)?;
+        let nose = (
+            centre.0 + ((r * 1.8) * self.heading.cos()).round() as i32,
+            centre.1 - ((r * 1.8) * self.heading.sin()).round() as i32,
+        );
+        root.draw(&PathElement::new(vec![centre, nose], INK.stroke_width(2)))
+            .map_err(e)?;
+        Ok(())
+    }
+}
+
+/// What an agent's frame shows: a robot's pose (x, y in m, heading in degrees), its readings
+/// (m) and its path so far in this episode, and a caption.
+pub struct AgentView<'a> {
+    /// x, y (m) and heading (degrees).
+    pub pose: (f64, f64, f64),
+    /// The sonar readings left, front, right (m).
+    pub readings: [f64; 3],
+    /// The positions of the episode so far (m), oldest first.
+    pub path: &'a [(f64, f64)],
+    /// The caption's line.
+    pub caption: String,
+}
+
+/// One frame of a robot driven by an agent, as `trajectory.png` draws its frames: the world,
+/// the path so far, the sonar cones, the disc and heading, and a caption; `long` pixels on the
+/// long side. The RGB bytes, row by row, and the width and height.
+pub fn agent_frame(
+    world: &World,
+    params: &Params,
+    view: &AgentView<'_>,
+    long: u32,
+) -> Result<(Vec<u8>, u32, u32)> {
+    register_font()?;
+    let path = Path::new("the frame");
+    let (w, h, scale, _) = layout(world, long, 1, 0);
+    let caption = h - ((world.height * scale).ceil() as u32 + 1);
+    let at = Frame {
+        x0: 0,
+        top: caption as i32,
+        scale,
+        height_m: world.height,
+    };
+    let e = drawn(path);
+    let mut rgb = vec![255u8; (w * h * 3) as usize];
+    draw_world(&mut rgb, (w, h), world, at, path)?;
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+        let trail: Vec<(i32, i32)> = view.path.iter().map(|&p| at.px(p)).collect();
+        if trail.len() > 1 {
+            root.draw(&PathElement::new(trail, SEARCHING.stroke_width(1)))
+                .map_err(&e)?;
+        }
+        let robot = Robot {
+            centre: at.px((view.pose.0, view.pose.1)),
+            heading: view.pose.2.to_radians(),
+            radius_px: ((params.radius * scale).round() as i32).max(2),
+            range_px: params.sensor_range * scale,
+            half_cone: params.cone.to_radians() / 2.0,
+        };
+        let sensed = view
+            .readings
+            .map(|r| (r / params.sensor_range).clamp(0.0, 1.0));
+        robot.draw_cones(&root, sensed, &e)?;
+        robot.draw_disc(&root, &e)?;
+        let font_px = (caption as f64 * 0.4).max(10.0);
+        root.draw(&Text::new(
+            view.caption.clone(),
+            (6, 4),
+            ("sans-serif", font_px),
+        ))
+        .map_err(&e)?;
+        root.present().map_err(&e)?;
+    }
+    Ok((rgb, w, h))
 }
 
 /// A swarm instance's state at a frame.
