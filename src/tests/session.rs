@@ -38,12 +38,13 @@ pub(crate) fn short_params() -> Params {
     }
 }
 
-/// An agent of the test's: away from a firing sensor, otherwise towards the target (by the
-/// observation's RD), and one time in eight a random action, drawn from `(seed, step, env)`.
+/// An agent of the test's: for an even `env`, a seeded random sequence, `H(seed, step, env)`;
+/// for an odd one, away from a firing sensor, otherwise towards the target (by the
+/// observation's RD), and one time in eight a random action.
 fn action(obs: &[f32], seed: u32, step: u32, env: u32) -> u32 {
     let r = draw(seed, step, env);
     let (left, front, right, rd) = (obs[7] > 0.0, obs[8] > 0.0, obs[9] > 0.0, obs[4]);
-    if r.is_multiple_of(8) {
+    if env.is_multiple_of(2) || r.is_multiple_of(8) {
         (r >> 8) % 4
     } else if left || (front && !right) {
         1
