@@ -89,9 +89,9 @@ pub(crate) type See<'a> = dyn Fn(usize, &State) -> Seen + Sync + 'a;
 /// Who picks the actions.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Control {
-    /// The memory's recall: the model itself ([`Session::advance`]).
+    /// The memory's recall: the model itself ([`crate::Session::advance`]).
     Memory,
-    /// The caller's agent ([`Session::step`]); a punishment retreats only when `retreat` is set.
+    /// The caller's agent ([`crate::Session::step`]); a punishment retreats only when `retreat` is set.
     Agent {
         /// Apply the model's retreat after a punishment, as the built-in controller does.
         retreat: bool,
