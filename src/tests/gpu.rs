@@ -41,8 +41,12 @@ fn gpu() -> Option<&'static Gpu> {
     gpu
 }
 
-/// Runs `test` with its GPU reached through `api`.
+/// Runs `test` with its GPU reached through `api`. The OpenGL tests run one at a time: wgpu's
+/// GL backend serialises every call on one context behind a lock that gives up after 6 s, so
+/// a test waiting behind another's long dispatch on a busy machine would fail for nothing.
 fn on(api: GpuApi, test: fn()) {
+    static GL_TURN: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _turn = (api == GpuApi::Gl).then(|| GL_TURN.lock().unwrap_or_else(|e| e.into_inner()));
     API.with(|a| a.set(api));
     test();
 }
