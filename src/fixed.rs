@@ -56,6 +56,15 @@ pub fn turn_to_degrees_signed(t: u32) -> f64 {
     }
 }
 
+/// A turn fraction read as a signed angle in radians in (-pi, pi], for outputs only.
+pub fn turn_to_radians_signed(t: u32) -> f64 {
+    if t == HALF_TURN {
+        std::f64::consts::PI
+    } else {
+        t as i32 as f64 * (std::f64::consts::PI / 2f64.powi(31))
+    }
+}
+
 /// `(a * b) >> 30`, rounding toward minus infinity: a Q30 product.
 #[inline(always)]
 pub fn mul_q30(a: i32, b: i32) -> i32 {

@@ -63,7 +63,7 @@ pub use backend::{
 };
 pub use batch::{
     Batch, Compiled, ContactSpec, Engine, EngineInfo, GpuStats, HeatGrids, HeatSpec, Job, Outcome,
-    RunOptions, ShortestPaths,
+    RunOptions, ShortestPaths, MAX_ENVS,
 };
 pub use check::{CheckReport, CheckRequest};
 pub use curriculum::{run as run_curriculum, Curriculum, CurriculumOutcome};

@@ -18,9 +18,9 @@ pub use crate::batch::stepping::{Control, Signals, OBSERVATION_SIZE};
 use crate::batch::stepping::{Last, See, Seen, Stepper};
 use crate::batch::{Batch, Compiled, Outcome};
 use crate::cpu::situation::encode;
-use crate::cpu::trial::{advance, build_memory, Policy};
+use crate::cpu::trial::{advance, init, Policy};
 use crate::error::{Error, Result};
-use crate::fixed::LEN_ONE;
+use crate::fixed::{len_to_metres, turn_to_degrees_signed, turn_to_radians_signed};
 use crate::layout::{
     Counts, Instance, State, TrialRecord, LOG_MOVES, NO_ACTION, NO_TRACE, STATE_DONE, X_NO, X_OF,
     X_OL, X_OR, X_TL, X_TR,
@@ -145,9 +145,7 @@ impl Stepper for CpuStepper {
             .for_each(|(i, ((state, records), seen))| {
                 let instance = &instances[i];
                 let scene = bindings.scene(instance);
-                if state.flags & crate::layout::STATE_MEMORY_BUILT == 0 {
-                    build_memory(&scene, instance, state);
-                }
+                init(&scene, instance, state);
                 let policy = match control {
                     Control::Memory => Policy::Recall,
                     Control::Agent { retreat } => Policy::External {
@@ -258,6 +256,8 @@ impl Session {
     }
 
     fn open(batch: Batch, control: Control, backend: SessionBackend) -> Result<Session> {
+        let trials = batch.params.iter().map(|p| p.trials as usize).max();
+        crate::batch::check_session_memory(batch.jobs.len(), trials.unwrap_or(1))?;
         let compiled = batch.compile()?;
         let n = compiled.instances.len();
         let stepper: Box<dyn Stepper> = match backend {
@@ -333,13 +333,74 @@ impl Session {
     /// (one per environment, read where the mask selects), environment i's seed becomes
     /// `seeds[i]` and its episodes count from 0 again; otherwise its next episode begins.
     pub fn reset(&mut self, mask: Option<&[bool]>, seeds: Option<&[u32]>) -> Result<&Observations> {
-        let Control::Agent { .. } = self.control else {
-            return Err(bad(
-                "reset",
-                "a session of the built-in controller runs its batch; it has no episodes to reset"
+        self.agent_only("reset")?;
+        self.begin_episodes(mask, seeds)?;
+        self.actions.fill(NO_ACTION);
+        self.call(mask, true)?;
+        Ok(&self.out)
+    }
+
+    /// Applies `actions[i]` (0..4, or [`NO_ACTION`] to leave environment i as it is) to every
+    /// environment that is in an episode; an environment whose episode has ended waits for a
+    /// reset.
+    pub fn step(&mut self, actions: &[u32]) -> Result<&Observations> {
+        self.agent_only("step")?;
+        self.check_actions(actions)?;
+        self.actions.copy_from_slice(actions);
+        self.call(None, false)?;
+        Ok(&self.out)
+    }
+
+    /// [`Session::step`] and [`Session::reset`] in one call, as Gymnasium's next-step autoreset
+    /// wants them: the environments `reset` selects begin their next episode (their action is
+    /// ignored, their step reports nothing), the others take their action.
+    pub fn step_resetting(&mut self, actions: &[u32], reset: &[bool]) -> Result<&Observations> {
+        self.agent_only("step")?;
+        self.check_actions(actions)?;
+        self.begin_episodes(Some(reset), None)?;
+        for ((slot, &a), &r) in self.actions.iter_mut().zip(actions).zip(reset) {
+            *slot = if r { NO_ACTION } else { a };
+        }
+        self.call(Some(reset), true)?;
+        Ok(&self.out)
+    }
+
+    /// Refuses `what` on a session of the built-in controller.
+    fn agent_only(&self, what: &str) -> Result<()> {
+        match self.control {
+            Control::Agent { .. } => Ok(()),
+            Control::Memory => Err(bad(
+                what,
+                "the built-in controller picks its own actions and runs its batch: use advance"
                     .into(),
+            )),
+        }
+    }
+
+    /// Refuses actions of the wrong count or out of range.
+    fn check_actions(&self, actions: &[u32]) -> Result<()> {
+        let n = self.len();
+        if actions.len() != n {
+            return Err(bad(
+                "actions",
+                format!("has {} entries for {n} environments", actions.len()),
             ));
-        };
+        }
+        if let Some((i, a)) = actions
+            .iter()
+            .enumerate()
+            .find(|(_, &a)| a >= ACTIONS && a != NO_ACTION)
+        {
+            return Err(bad(
+                "actions",
+                format!("action {a} of environment {i} is not one of 0, 1, 2, 3"),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Writes a new episode's instance and a zeroed state for each environment `mask` selects.
+    fn begin_episodes(&mut self, mask: Option<&[bool]>, seeds: Option<&[u32]>) -> Result<()> {
         let n = self.len();
         if let Some(mask) = mask {
             if mask.len() != n {
@@ -379,44 +440,7 @@ impl Session {
             };
             self.stepper.write(env, instance, State::zeroed())?;
         }
-        self.actions.fill(NO_ACTION);
-        self.call(mask, true)?;
-        Ok(&self.out)
-    }
-
-    /// Applies `actions[i]` (0..4, or [`NO_ACTION`] to leave environment i as it is) to every
-    /// environment that is in an episode; an environment whose episode has ended waits for a
-    /// reset.
-    pub fn step(&mut self, actions: &[u32]) -> Result<&Observations> {
-        let Control::Agent { .. } = self.control else {
-            return Err(bad(
-                "step",
-                "the built-in controller picks its own actions: use advance".into(),
-            ));
-        };
-        if actions.len() != self.len() {
-            return Err(bad(
-                "actions",
-                format!(
-                    "has {} entries for {} environments",
-                    actions.len(),
-                    self.len()
-                ),
-            ));
-        }
-        if let Some((i, a)) = actions
-            .iter()
-            .enumerate()
-            .find(|(_, &a)| a >= ACTIONS && a != NO_ACTION)
-        {
-            return Err(bad(
-                "actions",
-                format!("action {a} of environment {i} is not one of 0, 1, 2, 3"),
-            ));
-        }
-        self.actions.copy_from_slice(actions);
-        self.call(None, false)?;
-        Ok(&self.out)
+        Ok(())
     }
 
     /// Runs the built-in controller for at most `steps` steps (a step is a decision, the look
@@ -477,12 +501,12 @@ impl Session {
         })
     }
 
-    /// Environment `env`'s pose: x and y (m) and heading (degrees, counter-clockwise from +x).
+    /// Environment `env`'s pose: x and y (m) and heading (degrees in (-180, 180],
+    /// counter-clockwise from +x).
     pub fn pose(&mut self, env: usize) -> Result<(f64, f64, f64)> {
         let s = self.stepper.states()?[env];
-        let metres = |l: i32| l as f64 / LEN_ONE as f64;
-        let degrees = s.heading as f64 * (360.0 / 4294967296.0);
-        Ok((metres(s.x), metres(s.y), degrees))
+        let metres = |l: i32| len_to_metres(l as i64);
+        Ok((metres(s.x), metres(s.y), turn_to_degrees_signed(s.heading)))
     }
 
     /// Every environment's current episode, as [`Session::episode`] gives one, into `out`
@@ -508,12 +532,15 @@ impl Session {
     fn call(&mut self, mask: Option<&[bool]>, reset: bool) -> Result<()> {
         let n = self.len();
         let p = self.fixed;
-        let speeds = (self.params.v_high as f32, self.params.v_low as f32);
+        let wheels = [0, 1, 2, 3].map(|a| {
+            let (l, r) = self.params.wheel_speeds(a);
+            (l as f32, r as f32)
+        });
         let weights = self.weights;
         let last = &self.last;
         let see = |i: usize, s: &State| {
             let fresh = reset && mask.is_none_or(|m| m[i]);
-            see(s, &last[i], fresh, &p, speeds, &weights)
+            see_one(s, &last[i], fresh, &p, &wheels, &weights)
         };
         let seen = &mut self.seen;
         seen.resize(n, Seen::default());
@@ -545,16 +572,16 @@ impl Session {
 /// Sees environment state `s` after a call, against `last` (what it was after the one
 /// before): its observation, its step's signals, reward and ends, and the decisions it made.
 /// A `fresh` episode (just reset) made none.
-fn see(
+fn see_one(
     s: &State,
     last: &Last,
     fresh: bool,
     p: &crate::layout::FixedParams,
-    speeds: (f32, f32),
+    wheels: &[(f32, f32); 4],
     weights: &RewardWeights,
 ) -> Seen {
     let mut seen = Seen::default();
-    observe_one(s, p, speeds, &mut seen.values);
+    observe_one(s, p, wheels, &mut seen.values);
     let done = s.flags & STATE_DONE != 0;
     seen.last = Last {
         counts: s.counts,
@@ -594,25 +621,23 @@ fn signals(before: &Counts, after: &Counts) -> Signals {
 
 /// One environment's observation, from its fixed-point state alone (so the same on every
 /// backend): the readings, the distance and rotational difference to the target, the wheel
-/// speeds of the newest move in the log, and the situation's bits as +1 or -1.
-fn observe_one(s: &State, p: &crate::layout::FixedParams, speeds: (f32, f32), out: &mut [f32]) {
-    let metres = |l: i32| (l as f64 / LEN_ONE as f64) as f32;
+/// speeds (`wheels`, by action) of the newest move in the log, and the situation's bits as +1
+/// or -1.
+fn observe_one(
+    s: &State,
+    p: &crate::layout::FixedParams,
+    wheels: &[(f32, f32); 4],
+    out: &mut [f32],
+) {
+    let metres = |l: i32| len_to_metres(l as i64) as f32;
     for (o, &r) in out.iter_mut().zip(&s.readings) {
         *o = metres(r);
     }
     out[3] = metres(s.distance);
-    out[4] = ((s.rd as i32) as f64 * (std::f64::consts::PI / 2f64.powi(31))) as f32;
+    out[4] = turn_to_radians_signed(s.rd) as f32;
     let (vl, vr) = if s.log_len > 0 {
         let slot = (s.log_head + LOG_MOVES - 1) % LOG_MOVES;
-        let a = (s.log[(slot / 16) as usize] >> (2 * (slot % 16))) & 3;
-        (
-            if a < 2 { speeds.0 } else { speeds.1 },
-            if a.is_multiple_of(2) {
-                speeds.0
-            } else {
-                speeds.1
-            },
-        )
+        wheels[((s.log[(slot / 16) as usize] >> (2 * (slot % 16))) & 3) as usize]
     } else {
         (0.0, 0.0)
     };

@@ -676,3 +676,24 @@ fn ctrl_c_stops_a_sweep_within_its_part() {
     assert_eq!(manifest["state"], "writing");
     assert_eq!(manifest["runs"][0]["finished"], false);
 }
+
+#[test]
+fn the_session_rows_refuse_the_flags_of_other_rows() {
+    let tmp = tempfile::tempdir().unwrap();
+    for flag in [
+        &["--instances", "10"][..],
+        &["--max-decisions", "10"],
+        &["--world", "w.toml"],
+    ] {
+        let mut args = vec!["bench", "--rows", "session", "--backend", "cpu"];
+        args.extend(flag);
+        let o = amnav(&args, tmp.path());
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(stderr.trim_end().lines().count(), 1, "one line: {stderr}");
+        assert!(
+            stderr.contains("--rows session: runs its own rows"),
+            "{stderr}"
+        );
+    }
+}

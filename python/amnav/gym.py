@@ -137,6 +137,8 @@ class NavVectorEnv(VectorEnv):
     ):
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs: must be a whole number of at least 1, not {num_envs!r}")
+        if num_envs > _amnav.MAX_ENVS:
+            raise ValueError(f"num_envs: {num_envs} is more than {_amnav.MAX_ENVS} environments")
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode: {render_mode!r} is not one of None, 'rgb_array'")
         self.num_envs = int(num_envs)
@@ -209,18 +211,11 @@ class NavVectorEnv(VectorEnv):
         self._check_open()
         actions = self._actions(actions)
         obs, rewards, terminated, truncated, signals, stats = self._out
-        if self.autoreset_mode == AutoresetMode.NEXT_STEP and self._autoreset.any():
-            # The environments whose episode ended last step begin their next one; their
-            # action is ignored, as Gymnasium's own vector envs do.
-            resetting = self._autoreset.copy()
-            self._session.reset(resetting, None, self._buffers)
-            self._session.step(actions, resetting, self._buffers)
-            rewards[resetting] = 0.0
-            terminated[resetting] = False
-            truncated[resetting] = False
-        else:
-            self._session.step(actions, None, self._buffers)
-        began = self.autoreset_mode == AutoresetMode.NEXT_STEP and bool(self._autoreset[0])
+        # Under next-step autoreset the environments whose episode ended last step begin their
+        # next one in the same native call, their action ignored, as Gymnasium's vector envs do.
+        next_step = self.autoreset_mode == AutoresetMode.NEXT_STEP and self._autoreset.any()
+        self._session.step(actions, self._autoreset.copy() if next_step else None, self._buffers)
+        began = bool(next_step and self._autoreset[0])
         # What the step gave back, before a same-step reset overwrites the buffers.
         result = [obs.copy(), rewards.copy(), terminated.copy(), truncated.copy()]
         ended = terminated | truncated

@@ -35,6 +35,8 @@ REPO = pathlib.Path(__file__).resolve().parents[2]
 FAMILY = str(REPO / "worlds" / "families" / "forest.toml")
 BINARY = os.environ.get("AMNAV_BIN", str(REPO / "target" / "release" / "amnav"))
 EVAL_EPSILON = 0.05
+#: What the example writes, and the page beside them in docs/agents.
+OWN_FILES = {"q_learning.csv", "q_learning.png", "README.md"}
 
 
 #: Bins of |RD| (radians): the situation bits say on which side the target is, not how far.
@@ -131,6 +133,12 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="seconds, not minutes")
     parser.add_argument("--out", default=str(REPO / "docs" / "agents"))
     args = parser.parse_args()
+    out = pathlib.Path(args.out)
+    # The folder holds the example's own files (and the page about them), or nothing else.
+    foreign = sorted(p.name for p in out.iterdir() if p.name not in OWN_FILES) if out.is_dir() else []
+    if foreign:
+        parser.exit(2, f"q_learning.py: --out {out} holds files this example did not write ({', '.join(foreign)}); give another folder\n")
+    out.mkdir(parents=True, exist_ok=True)
     quick = args.quick
     args.envs = 64 if quick else 512
     args.eval_envs = 20 if quick else 200
@@ -152,13 +160,12 @@ def main() -> None:
         rows.append(("memory", k, round(experience), success, spl))
         print(f"K={k}: Q-learning {rows[-2][3]:.3f} success after {rows[-2][2]} decisions; "
               f"memory {success:.3f} after {experience:.0f} decisions per memory")
-    out = pathlib.Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    with open(out / "q_learning.csv", "w", newline="") as f:
+    with open(out / "q_learning.csv.tmp", "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["learner", "training_worlds", "experience_decisions", "success", "spl"])
         for learner, k, e, s, p in rows:
             w.writerow([learner, k, e, f"{s:.4f}", f"{p:.4f}"])
+    os.replace(out / "q_learning.csv.tmp", out / "q_learning.csv")
     try:
         import matplotlib
         matplotlib.use("Agg")
@@ -189,7 +196,8 @@ def main() -> None:
     right.set_ylabel("held-out success / SPL")
     right.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.18), ncol=2)
     fig.tight_layout()
-    fig.savefig(out / "q_learning.png", dpi=110)
+    fig.savefig(out / "q_learning.png.tmp", dpi=110, format="png")
+    os.replace(out / "q_learning.png.tmp", out / "q_learning.png")
     print(f"wrote {out / 'q_learning.csv'} and {out / 'q_learning.png'}")
 
 

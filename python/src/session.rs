@@ -210,14 +210,15 @@ impl PySession {
         })
     }
 
-    /// Applies `actions` (int64, one per environment, 0..4) except where `skip` is set, and
-    /// writes what happened into `out`.
-    #[pyo3(signature = (actions, skip, out))]
+    /// Applies `actions` (int64, one per environment, 0..4), except that the environments
+    /// `reset` selects begin their next episode instead (their action is ignored); writes what
+    /// happened into `out`.
+    #[pyo3(signature = (actions, reset, out))]
     fn step(
         &mut self,
         py: Python<'_>,
         actions: PyReadonlyArray1<'_, i64>,
-        skip: Option<PyReadonlyArray1<'_, bool>>,
+        reset: Option<PyReadonlyArray1<'_, bool>>,
         mut out: Outputs<'_>,
     ) -> PyResult<()> {
         let n = self.session()?.len();
@@ -225,23 +226,27 @@ impl PySession {
         if a.len() != n {
             return Err(shape_error("actions", &[n], &[a.len()]));
         }
-        let skip = skip.map(|m| m.as_array().to_vec());
-        if skip.as_ref().is_some_and(|m| m.len() != n) {
-            return Err(shape_error("skip", &[n], &[skip.map_or(0, |m| m.len())]));
+        let reset = reset.map(|m| m.as_array().to_vec());
+        if let Some(m) = &reset {
+            if m.len() != n {
+                return Err(shape_error("reset", &[n], &[m.len()]));
+            }
         }
         let mut words = Vec::with_capacity(n);
         for (i, &v) in a.iter().enumerate() {
-            if skip.as_ref().is_some_and(|m| m[i]) {
-                words.push(NO_ACTION);
-            } else if (0..amnav::ACTIONS as i64).contains(&v) {
-                words.push(v as u32);
+            let ignored = reset.as_ref().is_some_and(|m| m[i]);
+            if ignored || (0..amnav::ACTIONS as i64).contains(&v) {
+                words.push(if ignored { NO_ACTION } else { v as u32 });
             } else {
                 return Err(PyValueError::new_err(format!(
                     "actions[{i}] is {v}, not one of the actions 0, 1, 2, 3"
                 )));
             }
         }
-        self.call(py, &mut out, move |s| s.step(&words).map(|_| ()))
+        self.call(py, &mut out, move |s| match &reset {
+            Some(mask) => s.step_resetting(&words, mask).map(|_| ()),
+            None => s.step(&words).map(|_| ()),
+        })
     }
 
     /// The number of environments.

@@ -3,6 +3,8 @@ single environment; each autoreset mode matches Gymnasium's SyncVectorEnv over t
 environment on the same steps (a collision's final observation included); Gymnasium's vector
 wrappers run on it; bad input is refused with the argument named."""
 
+import pathlib
+
 import gymnasium
 import numpy as np
 import pytest
@@ -13,14 +15,8 @@ import amnav
 import amnav.gym
 from amnav.gym import NavEnv, NavVectorEnv
 
-NEAR = """
-name = "near"
-arena = { width = 3.0, height = 3.0 }
-start = { x = 0.5, y = 0.5, heading = 40.0 }
-target = { x = 1.8, y = 1.7 }
-circles = [ { x = 1.2, y = 1.1, r = 0.25 } ]
-rects = [ { x_min = 0.3, y_min = 2.0, x_max = 1.0, y_max = 2.4 } ]
-"""
+# The session tests' world, shared with the Rust tests.
+NEAR = (pathlib.Path(__file__).resolve().parents[2] / "tests" / "worlds" / "near.toml").read_text()
 
 
 def near():
@@ -221,3 +217,16 @@ def test_rgb_array_draws_environment_0_as_it_moves():
     assert later.shape == first.shape
     assert (later != first).any(axis=2).sum() > 50, "the robot moved and left a trail"
     assert NavVectorEnv(2, world=near()).render() is None
+
+
+def test_the_example_refuses_a_folder_it_did_not_make(tmp_path):
+    import subprocess
+    import sys
+
+    example = pathlib.Path(__file__).resolve().parents[1] / "examples" / "q_learning.py"
+    (tmp_path / "precious.txt").write_text("mine")
+    done = subprocess.run([sys.executable, str(example), "--quick", "--out", str(tmp_path)],
+                          capture_output=True, text=True)
+    assert done.returncode == 2
+    assert "holds files this example did not write (precious.txt)" in done.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["precious.txt"]

@@ -191,6 +191,37 @@ pub fn check_memory(instances: usize, trials: usize) -> Result<()> {
     }
 }
 
+/// The most environments one stepping session holds.
+pub const MAX_ENVS: usize = 1 << 24;
+
+/// Refuses, before anything is allocated, a session of `envs` environments of `trials` records
+/// each that would not fit in the memory available (its states, records and buffers).
+pub fn check_session_memory(envs: usize, trials: usize) -> Result<()> {
+    if envs > MAX_ENVS {
+        return Err(Error::Flag {
+            flag: "num_envs".into(),
+            reason: format!("{envs} is more than {MAX_ENVS} environments"),
+        });
+    }
+    // Its state, what the session saw of it and gives back of it, and its records.
+    let held = std::mem::size_of::<State>()
+        + std::mem::size_of::<stepping::Seen>()
+        + std::mem::size_of::<stepping::Last>()
+        + std::mem::size_of::<Instance>()
+        + 4 * stepping::OBSERVATION_SIZE
+        + 16;
+    let per_env = held as u64 + trials as u64 * std::mem::size_of::<TrialRecord>() as u64;
+    let need = envs as u64 * per_env;
+    match available_memory() {
+        Some(free) if need > free => Err(Error::Memory(format!(
+            "a session of {envs} environments needs about {:.1} GB, more than the {:.1} GB available: use fewer environments",
+            need as f64 / 1e9,
+            free as f64 / 1e9
+        ))),
+        _ => Ok(()),
+    }
+}
+
 /// What a run keeps and counts beyond its records, the same on every backend.
 #[derive(Clone, Default)]
 pub struct RunOptions {

@@ -169,6 +169,13 @@ pub fn bench_command(args: &BenchArgs) -> Result<ExitCode> {
         .into());
     }
     if args.rows == Rows::Session {
+        if args.world.is_some() || args.instances.is_some() || args.max_decisions.is_some() {
+            return Err(crate::error::Error::Flag {
+                flag: "--rows session".into(),
+                reason: "runs its own rows (4,096 environments on dense12 and on 1,000 forest worlds): drop --world, --instances and --max-decisions".into(),
+            }
+            .into());
+        }
         let family = Family::parse(FOREST, "worlds/families/forest.toml")?;
         eprintln!("amnav bench: drawing worlds 0..{FOREST_WORLDS_WHOLE} of the forest family");
         let forest: Vec<World> = family

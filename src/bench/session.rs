@@ -7,7 +7,6 @@
 use crate::backend::{Backend, BackendChoice};
 use crate::batch::{Batch, RunOptions};
 use crate::gpu::Gpu;
-use crate::layout::NO_ACTION;
 use crate::model::params::Params;
 use crate::model::world::World;
 use crate::rng::draw;
@@ -39,18 +38,12 @@ fn agent_rate(
     let mut counted = 0u64;
     let start = Instant::now();
     for step in 0..steps {
-        if ended.iter().any(|&e| e) {
-            session.reset(Some(&ended), None)?;
-        }
         for (i, a) in actions.iter_mut().enumerate() {
-            *a = if ended[i] {
-                NO_ACTION
-            } else {
-                draw(0xBE4C, step, i as u32) % 4
-            };
+            *a = draw(0xBE4C, step, i as u32) % 4;
         }
         counted += ended.iter().filter(|&&e| !e).count() as u64;
-        let out = session.step(&actions)?;
+        // The ended episodes begin again in the same call, as Gymnasium's autoreset has it.
+        let out = session.step_resetting(&actions, &ended)?;
         for (i, e) in ended.iter_mut().enumerate() {
             *e = out.terminated[i] || out.truncated[i];
         }
@@ -99,6 +92,13 @@ pub fn rows(choice: BackendChoice, forest: &[World]) -> Result<()> {
         BackendChoice::Cpu => None,
         _ => Gpu::open()?.map(Arc::new),
     };
+    if choice == BackendChoice::Gpu && gpu.is_none() {
+        return Err(crate::Error::Flag {
+            flag: "--backend gpu".into(),
+            reason: "no GPU adapter was found".into(),
+        }
+        .into());
+    }
     sayln!(
         "amnav bench, sessions: {ENVS} environments, random actions, episodes of at most {MAX_DECISIONS} decisions, {STEPS} steps; the built-in controller on the same worlds, one trial of {ENVS} seeds"
     );

@@ -69,6 +69,15 @@ pub fn build_memory(scene: &Scene, instance: &Instance, state: &mut State) {
     state.flags |= STATE_MEMORY_BUILT;
 }
 
+/// The shader's `init` entry point: builds the memory of an instance that has none yet (a
+/// fresh one, or one a session has just reset), and leaves a built one as it is.
+pub fn init(scene: &Scene, instance: &Instance, state: &mut State) {
+    if state.flags & STATE_MEMORY_BUILT != 0 {
+        return;
+    }
+    build_memory(scene, instance, state);
+}
+
 /// Puts the robot at the start with the trial's counters cleared.
 fn begin_trial(scene: &Scene, state: &mut State) {
     let w = scene.world;

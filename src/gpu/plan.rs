@@ -98,19 +98,30 @@ fn steps_per_dispatch(compiled: &Compiled, caps: GpuLimits) -> u32 {
         .instances
         .iter()
         .map(|i| (i.world, i.params))
-        .collect::<std::collections::HashSet<_>>()
-        .into_iter()
-        .map(|(w, p)| {
-            let world = compiled.worlds[w as usize];
-            let first = world.first_obstacle as usize;
-            let obstacles = &compiled.obstacles[first..first + world.obstacle_count as usize];
-            (world, obstacles, compiled.params[p as usize])
-        });
-    let steps = budget::steps_per_dispatch(pairs);
+        .collect::<std::collections::HashSet<_>>();
+    let steps = steps_over(compiled, pairs);
     match caps.steps_per_dispatch {
         Some(s) => steps.min(s.max(1)),
         None => steps,
     }
+}
+
+/// Steps per dispatch over every world and parameter set of the batch, whichever instances
+/// use them: a session's resets may put an instance in any of its worlds.
+pub(super) fn steps_over_every_world(compiled: &Compiled) -> u32 {
+    let worlds = 0..compiled.worlds.len() as u32;
+    let pairs = worlds.flat_map(|w| (0..compiled.params.len() as u32).map(move |p| (w, p)));
+    steps_over(compiled, pairs)
+}
+
+/// The loop budget over the worst step of the (world, parameters) pairs given.
+fn steps_over(compiled: &Compiled, pairs: impl IntoIterator<Item = (u32, u32)>) -> u32 {
+    budget::steps_per_dispatch(pairs.into_iter().map(|(w, p)| {
+        let world = compiled.worlds[w as usize];
+        let first = world.first_obstacle as usize;
+        let obstacles = &compiled.obstacles[first..first + world.obstacle_count as usize];
+        (world, obstacles, compiled.params[p as usize])
+    }))
 }
 
 /// Entries of room per traced instance, checked against the adapter's largest buffer.

@@ -93,7 +93,8 @@ impl GpuStepper {
         }
         let pipelines = gpu.pipelines(features)?;
         Ok(GpuStepper {
-            steps: plan.steps,
+            // Resets move instances between worlds: the budget holds for the worst of them.
+            steps: super::plan::steps_over_every_world(&compiled),
             stride: compiled.stride,
             reset: true,
             states: vec![State::zeroed(); n],

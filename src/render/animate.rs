@@ -297,6 +297,20 @@ fn layout(world: &World, long: u32, panels: u32, gap: u32) -> (u32, u32, f64, u3
     (width, caption + panel_h, scale, panel_w)
 }
 
+/// A frame of one panel `long` pixels on its long side: its width, height and caption band,
+/// and where the arena lies in it.
+fn one_panel(world: &World, long: u32) -> (u32, u32, u32, Frame) {
+    let (w, h, scale, _) = layout(world, long, 1, 0);
+    let caption = h - ((world.height * scale).ceil() as u32 + 1);
+    let at = Frame {
+        x0: 0,
+        top: caption as i32,
+        scale,
+        height_m: world.height,
+    };
+    (w, h, caption, at)
+}
+
 /// The names of a situation's +1 components: obstacle left, front, right or none, and the
 /// target's side once it is known.
 pub fn situation_words(x: u32) -> String {
@@ -393,14 +407,8 @@ pub fn trajectory(
     animation: &Animation,
 ) -> Result<usize> {
     register_font()?;
-    let (w, h, scale, _) = layout(world, animation.frame_size, 1, 0);
-    let caption = h - ((world.height * scale).ceil() as u32 + 1);
-    let at = Frame {
-        x0: 0,
-        top: caption as i32,
-        scale,
-        height_m: world.height,
-    };
+    let (w, h, caption, at) = one_panel(world, animation.frame_size);
+    let scale = at.scale;
     let e = drawn(path);
     let mut background = vec![255u8; (w * h * 3) as usize];
     draw_world(&mut background, (w, h), world, at, path)?;
@@ -587,14 +595,8 @@ pub fn agent_frame(
 ) -> Result<(Vec<u8>, u32, u32)> {
     register_font()?;
     let path = Path::new("the frame");
-    let (w, h, scale, _) = layout(world, long, 1, 0);
-    let caption = h - ((world.height * scale).ceil() as u32 + 1);
-    let at = Frame {
-        x0: 0,
-        top: caption as i32,
-        scale,
-        height_m: world.height,
-    };
+    let (w, h, caption, at) = one_panel(world, long);
+    let scale = at.scale;
     let e = drawn(path);
     let mut rgb = vec![255u8; (w * h * 3) as usize];
     draw_world(&mut rgb, (w, h), world, at, path)?;

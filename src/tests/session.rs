@@ -13,18 +13,11 @@ use crate::rng::draw;
 use crate::session::{Observations, Session, SessionBackend, OBSERVATION_SIZE};
 
 /// A small arena whose target a greedy agent reaches in a few hundred decisions, past one
-/// circle and one box.
+/// circle and one box (`tests/worlds/near.toml`, which the Python tests read too).
 pub(crate) fn near_world() -> World {
     World::parse(
-        r#"
-name = "near"
-arena = { width = 3.0, height = 3.0 }
-start = { x = 0.5, y = 0.5, heading = 40.0 }
-target = { x = 1.8, y = 1.7 }
-circles = [ { x = 1.2, y = 1.1, r = 0.25 } ]
-rects = [ { x_min = 0.3, y_min = 2.0, x_max = 1.0, y_max = 2.4 } ]
-"#,
-        "near.toml",
+        include_str!("../../tests/worlds/near.toml"),
+        "tests/worlds/near.toml",
         "near",
     )
     .unwrap()
@@ -249,4 +242,52 @@ fn bad_input_is_refused_with_the_field_named() {
     assert!(s.advance(5).is_err());
     let none = Session::agent(vec![], &short_params(), &[1], false, SessionBackend::Cpu);
     assert!(none.err().unwrap().to_string().contains("world"));
+}
+
+#[test]
+fn a_step_that_resets_is_a_reset_then_a_step() {
+    // Gymnasium's next-step autoreset in one call gives the bytes of the two calls.
+    let seeds: Vec<u32> = (0..24).collect();
+    let open = || {
+        Session::agent(
+            vec![near_world()],
+            &short_params(),
+            &seeds,
+            false,
+            SessionBackend::Cpu,
+        )
+        .unwrap()
+    };
+    let (mut one, mut two) = (open(), open());
+    let mut ended = vec![false; seeds.len()];
+    let mut resets = 0;
+    for step in 0..1500u32 {
+        let actions: Vec<u32> = (0..seeds.len() as u32)
+            .map(|i| draw(3, step, i) % 4)
+            .collect();
+        let mut log_one = Vec::new();
+        record(&mut log_one, one.step_resetting(&actions, &ended).unwrap());
+        two.reset(Some(&ended), None).unwrap();
+        let waiting: Vec<u32> = (0..actions.len())
+            .map(|i| if ended[i] { NO_ACTION } else { actions[i] })
+            .collect();
+        let mut log_two = Vec::new();
+        record(&mut log_two, two.step(&waiting).unwrap());
+        assert_eq!(log_one, log_two, "step {step}");
+        resets += ended.iter().filter(|&&e| e).count();
+        let out = one.observations();
+        ended = (0..seeds.len())
+            .map(|i| out.terminated[i] || out.truncated[i])
+            .collect();
+    }
+    assert!(resets > 10, "{resets} resets");
+}
+
+#[test]
+fn the_rotational_difference_is_in_minus_pi_to_pi() {
+    use crate::fixed::{turn_to_radians_signed, HALF_TURN};
+    assert_eq!(turn_to_radians_signed(HALF_TURN), std::f64::consts::PI);
+    assert_eq!(turn_to_radians_signed(0), 0.0);
+    assert!(turn_to_radians_signed(HALF_TURN + 1) > -std::f64::consts::PI);
+    assert!(turn_to_radians_signed(u32::MAX) < 0.0);
 }
