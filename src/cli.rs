@@ -7,7 +7,6 @@ use crate::error::Error;
 use crate::gpu::GpuApi;
 use crate::model::family::{is_family, parse_worlds, Family};
 use crate::model::params::{Params, Preset};
-use crate::model::paths::shortest_path;
 use crate::model::world::{embedded, World};
 use crate::progress::Progress;
 use crate::render::animate::Animation;
@@ -512,7 +511,7 @@ fn world_check(file: &std::path::Path, radius: f64, worlds: Option<&str>) -> Res
         let (worlds, _) = load_worlds(file, worlds)?;
         let world = &worlds[0];
         world.check_start(radius)?;
-        let path = match shortest_path(world, radius, 0.15) {
+        let path = match world.shortest_path(radius, 0.15) {
             Some(l) => format!("shortest path {l:.2} m"),
             None => "no collision-free path from the start to the target".to_string(),
         };

@@ -122,7 +122,7 @@ impl PyWorld {
     /// metres, or None when there is none.
     #[pyo3(signature = (radius = 0.15))]
     fn shortest_path(&self, radius: f64) -> Option<f64> {
-        amnav::shortest_path(&self.world, radius, 0.15)
+        self.world.shortest_path(radius, 0.15)
     }
 
     /// One line: the name, the arena, the obstacles.

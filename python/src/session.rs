@@ -172,7 +172,7 @@ impl PySession {
                     use rayon::prelude::*;
                     worlds
                         .par_iter()
-                        .map(|w| amnav::shortest_path(w, r, p).unwrap_or(f64::NAN))
+                        .map(|w| w.shortest_path(r, p).unwrap_or(f64::NAN))
                         .collect()
                 };
                 let mut session = Session::agent(worlds, &params, &seeds, retreat, backend)?;

@@ -388,11 +388,7 @@ impl Batch {
             .par_iter()
             .map(|&(w, p)| {
                 let params = &self.params[p];
-                let l = crate::model::paths::shortest_path(
-                    &self.worlds[w],
-                    params.radius,
-                    params.target_radius,
-                );
+                let l = self.worlds[w].shortest_path(params.radius, params.target_radius);
                 (key(w, p), l)
             })
             .collect();

@@ -23,12 +23,11 @@
 //! polygons). No shared counter is involved, so world `w` is the same whatever else runs.
 //!
 //! The redraw rule: an attempt whose world has no collision-free path for a disc of
-//! `robot_radius` from the start to within 0.15 m (the default `target_radius`) of the target
-//! (on the grid of [`super::paths`]) is dropped,
-//! and the next attempt is drawn; a family that gives none within [`MAX_ATTEMPTS`] is an error
+//! `robot_radius` from the start to within [`SOLVABLE_TARGET_RADIUS`] (the default
+//! `target_radius`) of the target (the exact path of [`super::paths`], which the world keeps) is
+//! dropped, and the next attempt is drawn; a family that gives none within [`MAX_ATTEMPTS`] is an error
 //! that names it. An obstacle that finds no place within [`PLACEMENT_TRIES`] draws is left out.
 
-use super::paths::shortest_path;
 use super::world::{line_of, World};
 use crate::error::{Error, Result};
 use crate::fixed::MAX_ARENA_M;
@@ -45,6 +44,8 @@ use toml::Spanned;
 pub const FAMILY_STREAM: u32 = 0x4000_0000;
 /// Attempts at a solvable world before the family is refused.
 pub const MAX_ATTEMPTS: u32 = 64;
+/// The target radius (m) of the solvability rule: the default `target_radius`.
+pub const SOLVABLE_TARGET_RADIUS: f64 = 0.15;
 /// Draws of a place for one obstacle before it is left out.
 pub const PLACEMENT_TRIES: u32 = 50;
 /// The most worlds one `--worlds` range may name.
@@ -680,7 +681,7 @@ impl Family {
     }
 
     /// The world file of attempt `attempt` of world `index`.
-    fn draw_world(&self, index: u32, attempt: u32) -> String {
+    pub(crate) fn draw_world(&self, index: u32, attempt: u32) -> String {
         let mut d = Draws {
             world: index,
             stream: FAMILY_STREAM + attempt,
@@ -814,7 +815,7 @@ impl Family {
             if world.check_start(self.robot_radius).is_err() {
                 continue;
             }
-            if let Some(l) = shortest_path(&world, self.robot_radius, 0.15) {
+            if let Some(l) = world.shortest_path(self.robot_radius, SOLVABLE_TARGET_RADIUS) {
                 return Ok(Generated {
                     world,
                     redraws: attempt,

@@ -142,6 +142,16 @@ pub struct World {
     /// Its index in its family (0 for a world file: a family of one).
     pub index: u32,
     start_line: usize,
+    /// The first shortest path found for it, kept: see [`World::shortest_path`].
+    known_path: std::sync::OnceLock<KnownPath>,
+}
+
+/// A world's shortest path for one robot radius and target radius (m).
+#[derive(Clone, Debug)]
+struct KnownPath {
+    radius: f64,
+    target_radius: f64,
+    length: Option<f64>,
 }
 
 /// The most points a polygon may give, repeated and collinear ones included (they are dropped
@@ -507,6 +517,7 @@ impl World {
             text: text.to_string(),
             index: 0,
             start_line: line_of(text, start_span),
+            known_path: std::sync::OnceLock::new(),
         };
         for (o, span) in world.obstacles.iter().zip(spans) {
             if world.blocks(o, header.target_x, header.target_y, 0) {
@@ -555,6 +566,28 @@ impl World {
             });
         }
         Ok(())
+    }
+
+    /// [`shortest_path`](crate::model::paths::shortest_path) of this world, found once: the
+    /// first length asked for is kept with the world (and with its copies), and asked again for
+    /// the same radius and target radius it is not computed again. A family finds it when it
+    /// draws the world, for its solvability rule, so SPL over its worlds costs nothing more
+    /// when the run's radii are the family's.
+    pub fn shortest_path(&self, radius: f64, target_radius: f64) -> Option<f64> {
+        if let Some(k) = self.known_path.get() {
+            if k.radius.to_bits() == radius.to_bits()
+                && k.target_radius.to_bits() == target_radius.to_bits()
+            {
+                return k.length;
+            }
+        }
+        let length = crate::model::paths::shortest_path(self, radius, target_radius);
+        let _ = self.known_path.set(KnownPath {
+            radius,
+            target_radius,
+            length,
+        });
+        length
     }
 
     /// A one-line description.

@@ -229,11 +229,7 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
     let all: Vec<usize> = (0..n as usize).collect();
     // Every instance runs in sparse6 with the default robot: one shortest path for SPL.
     let defaults = Params::default();
-    let shortest =
-        vec![
-            crate::model::paths::shortest_path(&w, defaults.radius, defaults.target_radius);
-            n as usize
-        ];
+    let shortest = vec![w.shortest_path(defaults.radius, defaults.target_radius); n as usize];
     let s6 = summarise(&records, 6, &all, 6, &shortest);
     let s3 = summarise(&records, 6, &all, 3, &shortest);
     let _ = writeln!(md, "\n### Over {n} instances (seeds 0-{})\n", n - 1);

@@ -5,6 +5,7 @@ mod architecture;
 mod determinism;
 mod fixed_point;
 mod gpu;
+mod grid;
 mod learning;
 mod memory;
 mod session;

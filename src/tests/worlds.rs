@@ -7,8 +7,11 @@
 use crate::layout::{TrialRecord, OUTCOME_REACHED, OUTCOME_TIMEOUT};
 use crate::model::family::Family;
 use crate::model::paths::shortest_path;
+use crate::model::paths::shortest_route;
 use crate::model::world::{embedded, World};
 use crate::report::summarise;
+use crate::tests::grid::{grid_shortest_path, CELL};
+use std::f64::consts::PI;
 
 fn shipped(name: &str) -> Family {
     let path = format!("{}/worlds/families/{name}.toml", env!("CARGO_MANIFEST_DIR"));
@@ -148,17 +151,63 @@ fn bad_generator_keys_are_refused_at_their_line() {
     );
 }
 
+/// A 10 m square world from (1, 5) to (9, 5) with the obstacles given (TOML lines).
+fn across(obstacles: &str) -> World {
+    World::parse(
+        &format!("arena = {{ width = 10.0, height = 10.0 }}\nstart = {{ x = 1.0, y = 5.0 }}\ntarget = {{ x = 9.0, y = 5.0 }}\n{obstacles}\n"),
+        "across.toml",
+        "across",
+    )
+    .unwrap()
+}
+
+/// The length of a path that leaves `from` along the tangent to a disc of `r` about `corner`,
+/// wraps it, and goes on level (as over a box's top, or a circle's): the tangent's length and
+/// the arc from the tangent's heading to level.
+fn tangent_and_arc(from: (f64, f64), corner: (f64, f64), r: f64) -> f64 {
+    let (dx, dy) = (corner.0 - from.0, corner.1 - from.1);
+    let d = dx.hypot(dy);
+    let heading = dy.abs().atan2(dx.abs()) + (r / d).asin();
+    (d * d - r * r).sqrt() + r * heading
+}
+
 #[test]
-fn shortest_paths_of_known_worlds() {
-    // The walls only: the straight line from (1, 1) to within 0.15 m of (9, 9), 8 sqrt 2 - 0.15.
-    let straight = 8.0 * 2f64.sqrt() - 0.15;
-    let empty = shortest_path(&embedded("empty").unwrap(), 0.15, 0.15).unwrap();
-    assert!(
-        empty >= straight - 0.1 && empty <= straight * 1.03 + 0.1,
-        "empty: {empty} against {straight}"
+fn exact_shortest_paths_of_hand_made_worlds() {
+    let (r, tr) = (0.15, 0.15);
+    let near = |world: &World, hand: f64, what: &str| {
+        let l = shortest_path(world, r, tr).unwrap();
+        assert!(
+            (l - hand).abs() < 1e-9,
+            "{what}: {l} against {hand} by hand"
+        );
+    };
+    // The walls only: the straight line from (1, 1) to within 0.15 m of (9, 9).
+    near(&embedded("empty").unwrap(), 8.0 * 2f64.sqrt() - tr, "empty");
+    // A circle of 1 m at (5, 5), grown to 1.15 m: a tangent, the arc over its top, a tangent.
+    let circle = across("circles = [ { x = 5.0, y = 5.0, r = 1.0 } ]");
+    near(
+        &circle,
+        2.0 * tangent_and_arc((1.0, 5.0), (5.0, 5.0), 1.15) - tr,
+        "circle",
     );
-    // A wall across the arena from y = 0 to 9 at x = 5, the start's side: around its top end.
-    // A wall across the arena from y = 0 up to `top`, between (1, 1) and (9, 1).
+    // A 2 m box at (4..6, 4..6): over its corner (4, 6), along its top pushed out by r, and
+    // down past (6, 6); mirror images.
+    let square = across("rects = [ { x_min = 4.0, y_min = 4.0, x_max = 6.0, y_max = 6.0 } ]");
+    near(
+        &square,
+        2.0 * tangent_and_arc((1.0, 5.0), (4.0, 6.0), r) + 2.0 - tr,
+        "box",
+    );
+    // A diamond across the line: over its top vertex (5, 6.5) alone, whose sector holds the
+    // tangents (its edges are at 45 degrees, the tangents at about 22).
+    let diamond =
+        across("polygons = [ { points = [[5.0, 3.5], [6.5, 5.0], [5.0, 6.5], [3.5, 5.0]] } ]");
+    near(
+        &diamond,
+        2.0 * tangent_and_arc((1.0, 5.0), (5.0, 6.5), r) - tr,
+        "diamond",
+    );
+    // A wall from the floor to y = 9 at x = 4.9..5.1, from (1, 1) to (9, 1): up over its top.
     let wall_to = |top: f64| {
         World::parse(
             &format!("arena = {{ width = 10.0, height = 10.0 }}\nstart = {{ x = 1.0, y = 1.0 }}\ntarget = {{ x = 9.0, y = 1.0 }}\nrects = [ {{ x_min = 4.9, y_min = 0.0, x_max = 5.1, y_max = {top} }} ]\n"),
@@ -167,27 +216,161 @@ fn shortest_paths_of_known_worlds() {
         )
         .unwrap()
     };
-    let wall = wall_to(9.0);
-    // Up to the corner cleared by the radius, (4.75, 9.15), and down again to (9, 1) less 0.15.
-    let corner = (4.75f64 - 1.0).hypot(9.15 - 1.0) + (9.0f64 - 5.25).hypot(1.0 - 9.15);
-    let l = shortest_path(&wall, 0.15, 0.15).unwrap();
-    assert!(
-        l >= corner - 0.25 && l <= corner * 1.03 + 0.1,
-        "wall: {l} against {corner}"
+    let wall = 2.0 * tangent_and_arc((1.0, 1.0), (4.9, 9.0), r) + 0.2 - tr;
+    near(&wall_to(9.0), wall, "wall");
+    // A gap of 0.2 m under the ceiling stops a disc of 0.3 m.
+    assert_eq!(shortest_path(&wall_to(9.8), r, tr), None, "closed wall");
+    // A target whose disc a grown tree covers in part: the path wraps the tree and stops where
+    // its rim meets the target's disc, at (9 + 0.035 / 0.6, 5 + sqrt(0.0225 - (0.035 / 0.6)^2)).
+    let tree = across("circles = [ { x = 8.85, y = 5.0, r = 0.1 } ]");
+    let (c, rho) = ((8.85f64, 5.0f64), 0.25);
+    let meet = (
+        9.0 + 0.035 / 0.6,
+        5.0 + (0.0225 - (0.035f64 / 0.6).powi(2)).sqrt(),
     );
-    // A wall with no gap: no path.
-    let closed = wall_to(9.8);
-    assert_eq!(
-        shortest_path(&closed, 0.15, 0.15),
-        None,
-        "a gap of 0.2 m stops a disc of 0.3 m"
+    let d = c.0 - 1.0;
+    let leave = PI - (rho / d).acos();
+    let arrive = (meet.1 - c.1).atan2(meet.0 - c.0);
+    near(
+        &tree,
+        (d * d - rho * rho).sqrt() + rho * (leave - arrive),
+        "tree by the target",
     );
     // Every shipped world has a path, the dead end too.
     for name in ["empty", "sparse6", "dense12", "rooms", "trap"] {
         assert!(
-            shortest_path(&embedded(name).unwrap(), 0.15, 0.15).is_some(),
+            shortest_path(&embedded(name).unwrap(), r, tr).is_some(),
             "{name}"
         );
+    }
+}
+
+#[test]
+fn a_world_keeps_its_first_path_and_computes_others() {
+    let w = embedded("dense12").unwrap();
+    let first = w.shortest_path(0.15, 0.15);
+    assert_eq!(first, shortest_path(&w, 0.15, 0.15));
+    let copy = w.clone();
+    assert_eq!(copy.shortest_path(0.15, 0.15), first);
+    for (r, tr) in [(0.3, 0.15), (0.15, 0.5), (0.05, 0.15)] {
+        assert_eq!(w.shortest_path(r, tr), shortest_path(&w, r, tr), "{r} {tr}");
+        assert_ne!(w.shortest_path(r, tr), first, "{r} {tr}");
+    }
+}
+
+#[test]
+fn drawing_worlds_does_not_depend_on_the_thread_count() {
+    let family = shipped("mixed");
+    let draw = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| family.worlds(0..300, &none).unwrap())
+            .into_iter()
+            .map(|g| (g.world.text, g.shortest_path.to_bits(), g.redraws))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(draw(1), draw(3));
+}
+
+/// The width of the doorway of a world of one wall (two rectangles in a line), or infinity.
+fn door_width(world: &World) -> f64 {
+    use crate::model::world::Shape;
+    match world.shapes.as_slice() {
+        [Shape::Rect {
+            x_min: a0,
+            y_min: b0,
+            x_max: a1,
+            y_max: b1,
+        }, Shape::Rect {
+            x_min: c0,
+            y_min: d0,
+            x_max: c1,
+            y_max: d1,
+        }] => [c0 - a1, a0 - c1, d0 - b1, b0 - d1]
+            .into_iter()
+            .fold(f64::NEG_INFINITY, f64::max),
+        _ => f64::INFINITY,
+    }
+}
+
+/// Every attempt the family draws for worlds `range`, as (world, attempt, world file), that
+/// starts clear of the obstacles (the first half of the solvability rule).
+fn attempts(family: &Family, range: std::ops::Range<u32>) -> Vec<(u32, u32, World)> {
+    let mut all = Vec::new();
+    for w in range {
+        let kept = family
+            .world(w)
+            .map_or(crate::model::family::MAX_ATTEMPTS - 1, |g| g.redraws);
+        for a in 0..=kept {
+            let world = World::parse(&family.draw_world(w, a), "attempt", "attempt").unwrap();
+            if world.check_start(family.robot_radius).is_ok() {
+                all.push((w, a, world));
+            }
+        }
+    }
+    all
+}
+
+#[test]
+fn the_exact_path_is_never_longer_than_the_grid_and_within_its_error() {
+    use rayon::prelude::*;
+    let narrow = Family::parse(&WALLED.replace("DOOR", "[0.2, 0.45]"), "walled.toml").unwrap();
+    let mut families: Vec<(String, Family, u32)> = ["forest", "dense-forest", "rooms", "mixed"]
+        .iter()
+        .map(|n| (n.to_string(), shipped(n), 2000))
+        .collect();
+    families.push(("walled (doors 0.2-0.45 m)".into(), narrow, 200));
+    for (name, family, worlds) in &families {
+        let tried = attempts(family, 0..*worlds);
+        let r = family.robot_radius;
+        let found: Vec<(u32, u32, Option<(f64, usize)>, Option<f64>)> = tried
+            .par_iter()
+            .map(|(w, a, world)| {
+                let exact = shortest_route(world, r, 0.15).map(|e| (e.length, e.segments));
+                (*w, *a, exact, grid_shortest_path(world, r, 0.15))
+            })
+            .collect();
+        let mut missed = Vec::new();
+        let mut worst = 0f64;
+        for &(w, a, exact, grid) in &found {
+            match (exact, grid) {
+                (Some((l, segments)), Some(g)) => {
+                    // The grid's stated error: 2.7% for its 16 directions, and a cell's
+                    // diagonal for each end and for each corner or tree the path wraps.
+                    let error = 0.027 * l + CELL * 2f64.sqrt() * (segments + 1) as f64;
+                    assert!(
+                        l <= g + 1e-9 && g <= l + error,
+                        "{name} world {w} attempt {a}: exact {l}, grid {g}, {segments} segments"
+                    );
+                    worst = worst.max((g - l) / error);
+                }
+                (None, None) => {}
+                (Some((l, _)), None) => {
+                    // The grid may miss a passage narrower than the disc plus a cell or two.
+                    let door = door_width(&tried.iter().find(|t| (t.0, t.1) == (w, a)).unwrap().2);
+                    assert!(
+                        (2.0 * r..2.0 * r + 2.0 * CELL).contains(&door),
+                        "{name} world {w} attempt {a}: a door of {door} m"
+                    );
+                    missed.push(format!(
+                        "world {w} attempt {a} (door {door:.3} m, path {l:.3} m)"
+                    ));
+                }
+                (None, Some(g)) => panic!("{name} world {w} attempt {a}: grid {g}, exact none"),
+            }
+        }
+        println!(
+            "{name}: {} attempts of {worlds} worlds; the grid's excess at most {:.0}% of its stated error; it missed the narrow passage of {}: {}",
+            found.len(),
+            100.0 * worst,
+            missed.len(),
+            missed.join(", ")
+        );
+        if !name.starts_with("walled") {
+            assert!(missed.is_empty(), "{name}: {missed:?}");
+        }
     }
 }
 
