@@ -28,7 +28,9 @@
 //! dropped, and the next attempt is drawn; a family that gives none within [`MAX_ATTEMPTS`] is an error
 //! that names it. An obstacle that finds no place within [`PLACEMENT_TRIES`] draws is left out.
 
-use super::world::{line_of, World};
+use super::world::{
+    line_of, ArenaSpec, CircleSpec, PointSpec, PolygonSpec, RectSpec, StartSpec, World, WorldFile,
+};
 use crate::error::{Error, Result};
 use crate::fixed::MAX_ARENA_M;
 use crate::layout::MAX_OBSTACLES;
@@ -208,6 +210,14 @@ pub struct Generated {
     pub shortest_path: f64,
 }
 
+/// An attempt at a world, drawn: its ends (m), its heading (degrees) and its obstacles.
+struct Drawn {
+    start: (f64, f64),
+    heading: f64,
+    target: (f64, f64),
+    placed: Vec<Piece>,
+}
+
 /// A uniform draw in [0, 1) from the attempt's stream.
 struct Draws {
     world: u32,
@@ -236,24 +246,29 @@ impl Draws {
 enum Piece {
     Circle(f64, f64, f64),
     Rect(f64, f64, f64, f64),
-    Polygon(Vec<(f64, f64)>),
+    /// The points, and their bounding circle (see [`Piece::polygon`]).
+    Polygon(Vec<(f64, f64)>, (f64, f64, f64)),
 }
 
 impl Piece {
+    /// A polygon, with the circle about its points' mean that holds them all.
+    fn polygon(p: Vec<(f64, f64)>) -> Piece {
+        let n = p.len() as f64;
+        let cx = p.iter().map(|q| q.0).sum::<f64>() / n;
+        let cy = p.iter().map(|q| q.1).sum::<f64>() / n;
+        let r = p
+            .iter()
+            .map(|q| (q.0 - cx).hypot(q.1 - cy))
+            .fold(0.0, f64::max);
+        Piece::Polygon(p, (cx, cy, r))
+    }
+
     /// A bounding circle (for polygons) or the exact shape, for separation tests.
     fn bounds(&self) -> Piece {
-        match self {
-            Piece::Polygon(p) => {
-                let n = p.len() as f64;
-                let cx = p.iter().map(|q| q.0).sum::<f64>() / n;
-                let cy = p.iter().map(|q| q.1).sum::<f64>() / n;
-                let r = p
-                    .iter()
-                    .map(|q| (q.0 - cx).hypot(q.1 - cy))
-                    .fold(0.0, f64::max);
-                Piece::Circle(cx, cy, r)
-            }
-            other => other.clone(),
+        match *self {
+            Piece::Polygon(_, (x, y, r)) => Piece::Circle(x, y, r),
+            Piece::Circle(x, y, r) => Piece::Circle(x, y, r),
+            Piece::Rect(a, b, c, d) => Piece::Rect(a, b, c, d),
         }
     }
 
@@ -266,7 +281,7 @@ impl Piece {
                 let dy = (y0 - y).max(0.0).max(y - y1);
                 dx.hypot(dy)
             }
-            Piece::Polygon(_) => 0.0,
+            Piece::Polygon(..) => 0.0,
         }
     }
 
@@ -289,7 +304,7 @@ impl Piece {
         match self {
             Piece::Circle(x, y, r) => *x - r >= 0.0 && *y - r >= 0.0 && x + r <= w && y + r <= h,
             Piece::Rect(x0, y0, x1, y1) => *x0 >= 0.0 && *y0 >= 0.0 && *x1 <= w && *y1 <= h,
-            Piece::Polygon(p) => p
+            Piece::Polygon(p, _) => p
                 .iter()
                 .all(|&(x, y)| (0.0..=w).contains(&x) && (0.0..=h).contains(&y)),
         }
@@ -681,7 +696,13 @@ impl Family {
     }
 
     /// The world file of attempt `attempt` of world `index`.
+    #[cfg(test)]
     pub(crate) fn draw_world(&self, index: u32, attempt: u32) -> String {
+        self.world_text(index, &self.draw(index, attempt))
+    }
+
+    /// Attempt `attempt` of world `index`: its ends and its obstacles.
+    fn draw(&self, index: u32, attempt: u32) -> Drawn {
         let mut d = Draws {
             world: index,
             stream: FAMILY_STREAM + attempt,
@@ -720,17 +741,103 @@ impl Family {
                 self.place(&mut d, &mut placed, ends, &|d| random_polygon(d, g, (w, h)));
             }
         }
-        self.world_text(index, start, heading, target, &placed)
+        Drawn {
+            start,
+            heading,
+            target,
+            placed,
+        }
     }
 
-    fn world_text(
-        &self,
-        index: u32,
-        start: (f64, f64),
-        heading: f64,
-        target: (f64, f64),
-        placed: &[Piece],
-    ) -> String {
+    /// A drawn world's contents as its file would give them (the file being `text`, which
+    /// [`Family::world_text`] wrote), so that it is built without parsing that text again.
+    fn world_file(&self, index: u32, drawn: &Drawn, text: &str) -> WorldFile {
+        // The file prints -0 as 0.
+        let z = |v: f64| v + 0.0;
+        let at = |key: &str| {
+            text.find(&format!("\n{key} ="))
+                .map_or(0..0, |i| i + 1..i + 1 + key.len())
+        };
+        let (circles, rects, polygons) = (at("circles"), at("rects"), at("polygons"));
+        let (w, h) = self.arena;
+        WorldFile {
+            name: Some(format!("{}-{index}", self.name)),
+            arena: Spanned::new(
+                at("arena"),
+                ArenaSpec {
+                    width: w,
+                    height: h,
+                },
+            ),
+            start: Spanned::new(
+                at("start"),
+                StartSpec {
+                    x: z(drawn.start.0),
+                    y: z(drawn.start.1),
+                    heading: z(drawn.heading),
+                },
+            ),
+            target: Spanned::new(
+                at("target"),
+                PointSpec {
+                    x: z(drawn.target.0),
+                    y: z(drawn.target.1),
+                },
+            ),
+            circles: drawn
+                .placed
+                .iter()
+                .filter_map(|p| match *p {
+                    Piece::Circle(x, y, r) => Some(Spanned::new(
+                        circles.clone(),
+                        CircleSpec {
+                            x: z(x),
+                            y: z(y),
+                            r: z(r),
+                        },
+                    )),
+                    _ => None,
+                })
+                .collect(),
+            rects: drawn
+                .placed
+                .iter()
+                .filter_map(|p| match *p {
+                    Piece::Rect(a, b, c, d) => Some(Spanned::new(
+                        rects.clone(),
+                        RectSpec {
+                            x_min: z(a),
+                            y_min: z(b),
+                            x_max: z(c),
+                            y_max: z(d),
+                        },
+                    )),
+                    _ => None,
+                })
+                .collect(),
+            polygons: drawn
+                .placed
+                .iter()
+                .filter_map(|p| match p {
+                    Piece::Polygon(v, _) => Some(Spanned::new(
+                        polygons.clone(),
+                        PolygonSpec {
+                            points: v.iter().map(|&(x, y)| vec![z(x), z(y)]).collect(),
+                        },
+                    )),
+                    _ => None,
+                })
+                .collect(),
+        }
+    }
+
+    fn world_text(&self, index: u32, drawn: &Drawn) -> String {
+        let Drawn {
+            start,
+            heading,
+            target,
+            placed,
+        } = drawn;
         let (w, h) = self.arena;
         let mut t = String::new();
         let _ = writeln!(
@@ -785,7 +892,7 @@ impl Family {
             placed
                 .iter()
                 .filter_map(|p| match p {
-                    Piece::Polygon(v) => Some(format!(
+                    Piece::Polygon(v, _) => Some(format!(
                         "{{ points = [{}] }}",
                         v.iter()
                             .map(|(x, y)| format!("[{x}, {y}]"))
@@ -803,13 +910,16 @@ impl Family {
     /// attempts dropped before it.
     pub fn world(&self, index: u32) -> Result<Generated> {
         for attempt in 0..MAX_ATTEMPTS {
-            let text = self.draw_world(index, attempt);
+            let drawn = self.draw(index, attempt);
+            let text = self.world_text(index, &drawn);
+            let spec = self.world_file(index, &drawn, &text);
             let file = format!("{}#{index}", self.source);
-            let mut world = World::parse(&text, &file, &self.name).map_err(|e| Error::World {
-                file: self.source.clone(),
-                line: 1,
-                reason: format!("world {index} could not be built: {e}"),
-            })?;
+            let mut world =
+                World::build(spec, &text, &file, &self.name).map_err(|e| Error::World {
+                    file: self.source.clone(),
+                    line: 1,
+                    reason: format!("world {index} could not be built: {e}"),
+                })?;
             world.source = file;
             world.index = index;
             if world.check_start(self.robot_radius).is_err() {
@@ -871,7 +981,7 @@ fn random_polygon(d: &mut Draws, g: PolygonGen, (w, h): (f64, f64)) -> Piece {
         // A degenerate draw: a point far outside the arena, which `fits` refuses.
         return Piece::Circle(-1.0, -1.0, 0.0);
     }
-    Piece::Polygon(hull)
+    Piece::polygon(hull)
 }
 
 /// Parses `A..B` (worlds A to B-1), refusing an empty or too large range.

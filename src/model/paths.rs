@@ -44,6 +44,8 @@ pub fn shortest_path(world: &World, radius: f64, target_radius: f64) -> Option<f
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Route {
     pub length: f64,
+    /// Read by the tests, which bound the grid's error by the corners a path wraps.
+    #[cfg_attr(not(test), allow(dead_code))]
     pub segments: usize,
 }
 
@@ -66,7 +68,12 @@ pub(crate) fn shortest_route(world: &World, radius: f64, target_radius: f64) -> 
     // A path of length at most `bound` passes only points p with |start p| + |p target| - the
     // target's radius at most `bound`: a graph of those tangent points alone finds it. Most
     // paths are a little longer than the straight line, so a tight bound first, then wider ones.
-    for bound in [1.1 * straight + 0.2, 2.0 * straight + 2.0, f64::INFINITY] {
+    for bound in [
+        1.03 * straight + 0.05,
+        1.15 * straight + 0.3,
+        2.0 * straight + 2.0,
+        f64::INFINITY,
+    ] {
         let ends = Ends {
             start,
             target,
@@ -126,6 +133,8 @@ struct Disc {
     radius: f64,
     /// The obstacle it belongs to.
     obstacle: usize,
+    /// The next corner of its polygon (itself for a grown circle).
+    next: usize,
     /// A corner's exposed arc, from the normal of the edge before it to the normal of the edge
     /// after it (less than a half turn). A grown circle is exposed all round (`None`).
     sector: Option<Sector>,
@@ -144,16 +153,38 @@ impl Disc {
         self.centre + self.radius * DVec2::from_angle(angle)
     }
 
-    /// Where the point in direction `n` (a unit vector from the centre) lies along the disc's
-    /// exposed arc: its angle from the arc's start, or `None` outside the arc.
-    fn along(&self, n: DVec2) -> Option<f64> {
+    /// Whether the point in direction `n` (a unit vector from the centre) lies on the disc's
+    /// exposed arc.
+    fn exposed(&self, n: DVec2) -> bool {
         const SLACK: f64 = 1e-12;
-        match self.sector {
-            None => Some(n.to_angle().rem_euclid(TAU)),
-            Some(s) => (s.first.perp_dot(n) >= -SLACK
+        self.sector.is_none_or(|s| {
+            s.first.perp_dot(n) >= -SLACK
                 && n.perp_dot(s.last) >= -SLACK
-                && n.dot(s.first + s.last) > 0.0)
-                .then(|| s.first.perp_dot(n).atan2(s.first.dot(n)).max(0.0)),
+                && n.dot(s.first + s.last) > 0.0
+        })
+    }
+
+    /// Where the exposed point in direction `n` lies along the exposed arc: its angle from the
+    /// arc's start.
+    fn along(&self, n: DVec2) -> f64 {
+        match self.sector {
+            None => n.to_angle().rem_euclid(TAU),
+            Some(s) => s.first.perp_dot(n).atan2(s.first.dot(n)).max(0.0),
+        }
+    }
+
+    /// A number that orders the exposed points as [`Disc::along`] does, without its
+    /// arctangent: the "diamond angle", in [0, 4).
+    fn order(&self, n: DVec2) -> f64 {
+        let n = match self.sector {
+            None => n,
+            Some(s) => DVec2::new(s.first.dot(n), s.first.perp_dot(n).max(0.0)),
+        };
+        let p = n.y / (n.x.abs() + n.y.abs());
+        match (n.x >= 0.0, n.y >= 0.0) {
+            (true, true) => p,
+            (true, false) => 4.0 + p,
+            (false, _) => 2.0 - p,
         }
     }
 
@@ -211,6 +242,7 @@ impl Scene {
             centre,
             radius: grow,
             obstacle: self.obstacles.len(),
+            next: self.discs.len(),
             sector: None,
         });
         self.obstacles.push(Grown {
@@ -239,12 +271,14 @@ impl Scene {
             let e = points[(i + 1) % n] - points[i];
             DVec2::new(e.y, -e.x).normalize_or_zero()
         };
+        let corner = self.discs.len();
         for i in 0..n {
             let (first, last) = (normal((i + n - 1) % n), normal(i));
             self.discs.push(Disc {
                 centre: points[i],
                 radius: grow,
                 obstacle: self.obstacles.len(),
+                next: corner + (i + 1) % n,
                 sector: Some(Sector {
                     first,
                     last,
@@ -260,6 +294,13 @@ impl Scene {
             lo,
             hi,
         });
+    }
+
+    /// Whether discs `i` and `j` may have a common tangent that a path takes: any two of
+    /// different obstacles; of one polygon, only neighbouring corners (along their edge).
+    fn may_share_tangent(&self, i: usize, j: usize) -> bool {
+        let (a, b) = (&self.discs[i], &self.discs[j]);
+        a.obstacle != b.obstacle || a.next == j || b.next == i
     }
 
     fn inside(&self, p: DVec2) -> bool {
@@ -509,8 +550,14 @@ enum Check {
     None,
     /// The segment between two points.
     Segment(DVec2, DVec2),
-    /// The arc of a disc from an angle through a span (rad).
-    Arc(u32, f64, f64),
+    /// The arc of a disc counter-clockwise from one node to another, and whether it passes the
+    /// angle where its order starts again (the last node to the first, round a grown circle).
+    Arc {
+        disc: u32,
+        from: u32,
+        to: u32,
+        wraps: bool,
+    },
 }
 
 #[derive(Clone, Copy)]
@@ -528,8 +575,10 @@ struct Graph {
     loose: Vec<(u32, Edge)>,
     first: Vec<u32>,
     edges: Vec<Edge>,
-    /// Each disc's nodes: where along its exposed arc, and the node.
-    on_disc: Vec<Vec<(f64, u32)>>,
+    /// The nodes on discs: the disc, the node's [`Disc::order`] on it, and the node.
+    on_discs: Vec<(u32, f64, u32)>,
+    /// Each node's direction from its disc's centre (zero for the start, the goal and corners).
+    direction: Vec<DVec2>,
     ends: Ends,
 }
 
@@ -546,7 +595,8 @@ impl Graph {
             loose: Vec::new(),
             first: Vec::new(),
             edges: Vec::new(),
-            on_disc: vec![Vec::new(); scene.discs.len()],
+            on_discs: Vec::new(),
+            direction: vec![DVec2::ZERO; 2],
             ends,
         };
         let aim = target + (start - target).normalize() * target_radius;
@@ -564,6 +614,9 @@ impl Graph {
             .collect();
         for (k, &i) in near.iter().enumerate() {
             for &j in &near[k + 1..] {
+                if !scene.may_share_tangent(i, j) {
+                    continue;
+                }
                 for (on_i, on_j) in bitangents(&scene.discs[i], &scene.discs[j])
                     .into_iter()
                     .flatten()
@@ -593,6 +646,7 @@ impl Graph {
 
     fn node(&mut self, p: DVec2) -> usize {
         self.position.push(p);
+        self.direction.push(DVec2::ZERO);
         self.position.len() - 1
     }
 
@@ -615,20 +669,25 @@ impl Graph {
     /// that point is not on the disc's exposed arc or lies outside the walls.
     fn touch(&mut self, scene: &Scene, d: usize, n: DVec2) -> Option<usize> {
         let disc = &scene.discs[d];
+        if !disc.exposed(n) {
+            return None;
+        }
         let p = disc.centre + disc.radius * n;
         if self.ends.through(p) > self.ends.bound || !scene.inside(p) {
             return None;
         }
-        let along = disc.along(n)?;
         let node = self.node(p);
-        self.on_disc[d].push((along, node as u32));
+        self.direction[node] = n;
+        self.on_discs.push((d as u32, disc.order(n), node as u32));
         Some(node)
     }
 
     /// Takes back the node [`Graph::touch`] just made on disc `d`.
     fn untouch(&mut self, d: usize) {
-        self.on_disc[d].pop();
+        debug_assert_eq!(self.on_discs.last().map(|t| t.0), Some(d as u32));
+        self.on_discs.pop();
         self.position.pop();
+        self.direction.pop();
     }
 
     /// The tangents from a node that is a point (the start, a goal corner) to every disc.
@@ -670,21 +729,39 @@ impl Graph {
     /// The arcs between neighbouring nodes on each disc: along a corner's sector, all round a
     /// grown circle.
     fn arcs(&mut self, scene: &Scene) {
-        for (d, disc) in scene.discs.iter().enumerate() {
-            let mut nodes = std::mem::take(&mut self.on_disc[d]);
-            nodes.sort_by(|a, b| a.0.total_cmp(&b.0));
-            let from = disc.from();
-            for pair in nodes.windows(2) {
-                let ((a, na), (b, nb)) = (pair[0], pair[1]);
-                let check = Check::Arc(d as u32, from + a, b - a);
-                self.link(na as usize, nb as usize, disc.radius * (b - a), check);
+        let mut nodes = std::mem::take(&mut self.on_discs);
+        nodes.sort_unstable_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)).then(a.2.cmp(&b.2)));
+        for run in nodes.chunk_by(|a, b| a.0 == b.0) {
+            let disc = run[0].0;
+            let arc = |from: u32, to: u32, wraps| Check::Arc {
+                disc,
+                from,
+                to,
+                wraps,
+            };
+            for pair in run.windows(2) {
+                let (a, b) = (pair[0].2, pair[1].2);
+                self.link(a as usize, b as usize, 0.0, arc(a, b, false));
             }
-            if let (None, [(b, nb), .., (a, na)]) = (disc.sector, nodes.as_slice()) {
-                let span = TAU - a + b;
-                let check = Check::Arc(d as u32, *a, span);
-                self.link(*na as usize, *nb as usize, disc.radius * span, check);
+            if let (None, [first, .., last]) = (scene.discs[disc as usize].sector, run) {
+                self.link(
+                    last.2 as usize,
+                    first.2 as usize,
+                    0.0,
+                    arc(last.2, first.2, true),
+                );
             }
         }
+    }
+
+    /// The angle (rad) where an arc starts and its span: measured only for the arcs the search
+    /// takes, as most are never reached.
+    fn arc(&self, scene: &Scene, disc: u32, from: u32, to: u32, wraps: bool) -> (f64, f64) {
+        let disc = &scene.discs[disc as usize];
+        let a = disc.along(self.direction[from as usize]);
+        let b = disc.along(self.direction[to as usize]);
+        let span = if wraps { TAU - a + b } else { (b - a).max(0.0) };
+        (disc.from() + a, span)
     }
 
     /// Packs the loose edges by the node they leave.
@@ -711,11 +788,33 @@ impl Graph {
         }
     }
 
-    fn clear(scene: &Scene, check: Check) -> bool {
-        match check {
+    /// An edge's length (m).
+    fn length(&self, scene: &Scene, edge: &Edge) -> f64 {
+        match edge.check {
+            Check::Arc {
+                disc,
+                from,
+                to,
+                wraps,
+            } => scene.discs[disc as usize].radius * self.arc(scene, disc, from, to, wraps).1,
+            _ => edge.length,
+        }
+    }
+
+    /// Whether nothing blocks an edge.
+    fn clear(&self, scene: &Scene, edge: &Edge) -> bool {
+        match edge.check {
             Check::None => true,
             Check::Segment(a, b) => scene.segment_clear(a, b),
-            Check::Arc(d, from, span) => scene.arc_clear(d as usize, from, span),
+            Check::Arc {
+                disc,
+                from,
+                to,
+                wraps,
+            } => {
+                let (start, span) = self.arc(scene, disc, from, to, wraps);
+                scene.arc_clear(disc as usize, start, span)
+            }
         }
     }
 
@@ -763,8 +862,11 @@ impl Graph {
             let edges = &self.edges[self.first[node] as usize..self.first[node + 1] as usize];
             for edge in edges {
                 let to = edge.to as usize;
-                let length = best[node] + edge.length;
-                if !done[to] && length < best[to] && Self::clear(scene, edge.check) {
+                if done[to] {
+                    continue;
+                }
+                let length = best[node] + self.length(scene, edge);
+                if length < best[to] && self.clear(scene, edge) {
                     best[to] = length;
                     via[to] = (node as u32, matches!(edge.check, Check::Segment(..)));
                     frontier.push(Frontier {

@@ -24,64 +24,64 @@ use toml::Spanned;
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
-struct WorldFile {
-    name: Option<String>,
-    arena: Spanned<ArenaSpec>,
-    start: Spanned<StartSpec>,
-    target: Spanned<PointSpec>,
+pub(crate) struct WorldFile {
+    pub(crate) name: Option<String>,
+    pub(crate) arena: Spanned<ArenaSpec>,
+    pub(crate) start: Spanned<StartSpec>,
+    pub(crate) target: Spanned<PointSpec>,
     #[serde(default)]
-    circles: Vec<Spanned<CircleSpec>>,
+    pub(crate) circles: Vec<Spanned<CircleSpec>>,
     #[serde(default)]
-    rects: Vec<Spanned<RectSpec>>,
+    pub(crate) rects: Vec<Spanned<RectSpec>>,
     #[serde(default)]
-    polygons: Vec<Spanned<PolygonSpec>>,
+    pub(crate) polygons: Vec<Spanned<PolygonSpec>>,
 }
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
-struct ArenaSpec {
-    width: f64,
-    height: f64,
+pub(crate) struct ArenaSpec {
+    pub(crate) width: f64,
+    pub(crate) height: f64,
 }
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
-struct StartSpec {
-    x: f64,
-    y: f64,
+pub(crate) struct StartSpec {
+    pub(crate) x: f64,
+    pub(crate) y: f64,
     #[serde(default)]
-    heading: f64,
+    pub(crate) heading: f64,
 }
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
-struct PointSpec {
-    x: f64,
-    y: f64,
+pub(crate) struct PointSpec {
+    pub(crate) x: f64,
+    pub(crate) y: f64,
 }
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
-struct CircleSpec {
-    x: f64,
-    y: f64,
-    r: f64,
+pub(crate) struct CircleSpec {
+    pub(crate) x: f64,
+    pub(crate) y: f64,
+    pub(crate) r: f64,
 }
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
-struct RectSpec {
-    x_min: f64,
-    y_min: f64,
-    x_max: f64,
-    y_max: f64,
+pub(crate) struct RectSpec {
+    pub(crate) x_min: f64,
+    pub(crate) y_min: f64,
+    pub(crate) x_max: f64,
+    pub(crate) y_max: f64,
 }
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
-struct PolygonSpec {
+pub(crate) struct PolygonSpec {
     /// Each point as the file gives it; [`point`] checks it is two numbers.
-    points: Vec<Vec<f64>>,
+    pub(crate) points: Vec<Vec<f64>>,
 }
 
 /// An obstacle as the file gave it, in metres (for pictures and reports).
@@ -313,7 +313,6 @@ impl World {
     /// Validates a world given as text; `file` names it in errors, `default_name` is used when
     /// the file sets no `name`.
     pub fn parse(text: &str, file: &str, default_name: &str) -> Result<World> {
-        let ctx = Ctx { file, text };
         let spec: WorldFile = toml::from_str(text).map_err(|e| {
             let line = e.span().map(|s| line_of(text, s)).unwrap_or(1);
             Error::World {
@@ -322,6 +321,18 @@ impl World {
                 reason: crate::model::toml_reason(&e),
             }
         })?;
+        World::build(spec, text, file, default_name)
+    }
+
+    /// Validates a world file's contents, read from `text` (which the world keeps, and whose
+    /// lines errors name) or drawn by a family, which gives `text` as well.
+    pub(crate) fn build(
+        spec: WorldFile,
+        text: &str,
+        file: &str,
+        default_name: &str,
+    ) -> Result<World> {
+        let ctx = Ctx { file, text };
 
         let arena_span = spec.arena.span();
         let arena = spec.arena.into_inner();
