@@ -100,7 +100,7 @@ pub struct Summary {
 ///
 /// `shortest` holds each batch instance's shortest path (m), SPL's `l`, by batch index, or is
 /// empty when the caller has none: SPL is then `None`. SPL is the mean over the instances whose
-/// `l` is known (a world without a path on the grid has none).
+/// `l` is known (a world without a collision-free path has none).
 pub fn summarise(
     records: &[TrialRecord],
     stride: usize,

@@ -276,7 +276,8 @@ fn world_check_of_a_family_counts_its_redraws_and_paths() {
         "{out}"
     );
     assert!(lines[1].starts_with("shortest path (m): min "), "{out}");
-    // The straight line from (1, 1) to within 0.15 m of (9, 9) is 11.16 m: no path is shorter.
+    // The straight line from (1, 1) to within 0.15 m of (9, 9) is 8 sqrt 2 - 0.15 = 11.16 m:
+    // no path is shorter, and some forest of the first 50 leaves it clear.
     let min: f64 = lines[1]
         .split_whitespace()
         .nth(4)
@@ -284,7 +285,7 @@ fn world_check_of_a_family_counts_its_redraws_and_paths() {
         .trim_end_matches(',')
         .parse()
         .unwrap();
-    assert!((11.1..12.0).contains(&min), "{out}");
+    assert_eq!(min, 11.16, "{out}");
 }
 
 #[test]

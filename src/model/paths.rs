@@ -18,7 +18,12 @@
 //!   obstacle (that is where a path stops when the target lies near an obstacle).
 //! - A* over that graph, guided by the straight distance to the goal, finds the length. It
 //!   checks an edge for collisions only when the edge would shorten the way to a node, so most
-//!   edges are never checked.
+//!   edges are never checked, and it measures an arc only when it reaches one.
+//! - The graph holds only the tangent points that a path no longer than a bound could pass
+//!   (the ellipse of points whose distances from the start and to the goal sum to at most the
+//!   bound). A path found no longer than the bound is the shortest; otherwise a wider bound is
+//!   tried, the last one without a bound. Most paths are a little longer than the straight
+//!   line, so the first, tight, bound leaves out most of the obstacles.
 //!
 //! *Clear* means at least `r - EPS` from every obstacle and wall: a segment along a grown
 //! polygon's edge, or tangent to a disc, touches it and is clear. This is a report, in floating
@@ -66,8 +71,7 @@ pub(crate) fn shortest_route(world: &World, radius: f64, target_radius: f64) -> 
         });
     }
     // A path of length at most `bound` passes only points p with |start p| + |p target| - the
-    // target's radius at most `bound`: a graph of those tangent points alone finds it. Most
-    // paths are a little longer than the straight line, so a tight bound first, then wider ones.
+    // target's radius at most `bound`: a graph of those tangent points alone finds it.
     for bound in [
         1.03 * straight + 0.05,
         1.15 * straight + 0.3,
@@ -272,10 +276,10 @@ impl Scene {
             DVec2::new(e.y, -e.x).normalize_or_zero()
         };
         let corner = self.discs.len();
-        for i in 0..n {
+        for (i, &centre) in points.iter().enumerate() {
             let (first, last) = (normal((i + n - 1) % n), normal(i));
             self.discs.push(Disc {
-                centre: points[i],
+                centre,
                 radius: grow,
                 obstacle: self.obstacles.len(),
                 next: corner + (i + 1) % n,
@@ -606,6 +610,7 @@ impl Graph {
             if ends.through(q) <= ends.bound {
                 let corner = g.node(q);
                 g.link(corner, GOAL, 0.0, Check::None);
+                g.link(START, corner, start.distance(q), Check::Segment(start, q));
                 g.tangents_from_point(scene, corner);
             }
         }

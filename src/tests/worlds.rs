@@ -325,7 +325,9 @@ fn the_exact_path_is_never_longer_than_the_grid_and_within_its_error() {
     for (name, family, worlds) in &families {
         let tried = attempts(family, 0..*worlds);
         let r = family.robot_radius;
-        let found: Vec<(u32, u32, Option<(f64, usize)>, Option<f64>)> = tried
+        // (world, attempt, exact (length, segments), grid length)
+        type Found = (u32, u32, Option<(f64, usize)>, Option<f64>);
+        let found: Vec<Found> = tried
             .par_iter()
             .map(|(w, a, world)| {
                 let exact = shortest_route(world, r, 0.15).map(|e| (e.length, e.segments));
