@@ -754,11 +754,17 @@ impl Family {
     fn world_file(&self, index: u32, drawn: &Drawn, text: &str) -> WorldFile {
         // The file prints -0 as 0.
         let z = |v: f64| v + 0.0;
+        // Errors name the line of the start, the arena and the target (the first lines, found at
+        // once); an obstacle, which the family placed, is named by its list's line.
         let at = |key: &str| {
             text.find(&format!("\n{key} ="))
                 .map_or(0..0, |i| i + 1..i + 1 + key.len())
         };
-        let (circles, rects, polygons) = (at("circles"), at("rects"), at("polygons"));
+        let list = |key: &str, any: bool| if any { at(key) } else { 0..0 };
+        let has = |f: fn(&Piece) -> bool| drawn.placed.iter().any(f);
+        let circles = list("circles", has(|p| matches!(p, Piece::Circle(..))));
+        let rects = list("rects", has(|p| matches!(p, Piece::Rect(..))));
+        let polygons = list("polygons", has(|p| matches!(p, Piece::Polygon(..))));
         let (w, h) = self.arena;
         WorldFile {
             name: Some(format!("{}-{index}", self.name)),

@@ -73,8 +73,8 @@ pub(crate) fn shortest_route(world: &World, radius: f64, target_radius: f64) -> 
     // A path of length at most `bound` passes only points p with |start p| + |p target| - the
     // target's radius at most `bound`: a graph of those tangent points alone finds it.
     for bound in [
-        1.03 * straight + 0.05,
-        1.15 * straight + 0.3,
+        1.015 * straight + 0.03,
+        1.08 * straight + 0.2,
         2.0 * straight + 2.0,
         f64::INFINITY,
     ] {
@@ -594,13 +594,22 @@ impl Graph {
             target_radius,
             ..
         } = ends;
+        let near: Vec<usize> = (0..scene.discs.len())
+            .filter(|&d| ends.near(&scene.discs[d]))
+            .collect();
+        // Room for about as many nodes as a forest's graph makes, so that it seldom grows.
+        let nodes = 16 * near.len() + 8;
+        let mut position = Vec::with_capacity(nodes);
+        position.extend([start, target]);
+        let mut direction = Vec::with_capacity(nodes);
+        direction.extend([DVec2::ZERO; 2]);
         let mut g = Graph {
-            position: vec![start, target],
-            loose: Vec::new(),
+            position,
+            loose: Vec::with_capacity(4 * nodes),
             first: Vec::new(),
             edges: Vec::new(),
-            on_discs: Vec::new(),
-            direction: vec![DVec2::ZERO; 2],
+            on_discs: Vec::with_capacity(nodes),
+            direction,
             ends,
         };
         let aim = target + (start - target).normalize() * target_radius;
@@ -614,9 +623,6 @@ impl Graph {
                 g.tangents_from_point(scene, corner);
             }
         }
-        let near: Vec<usize> = (0..scene.discs.len())
-            .filter(|&d| ends.near(&scene.discs[d]))
-            .collect();
         for (k, &i) in near.iter().enumerate() {
             for &j in &near[k + 1..] {
                 if !scene.may_share_tangent(i, j) {
