@@ -894,9 +894,9 @@ impl Graph {
 /// A node on A*'s frontier: its length from the start plus the straight distance it still has
 /// to go at least (which never overestimates, so the goal's first length taken is the least).
 #[derive(PartialEq)]
-struct Frontier {
-    cost: f64,
-    node: usize,
+pub(crate) struct Frontier {
+    pub(crate) cost: f64,
+    pub(crate) node: usize,
 }
 
 impl Eq for Frontier {}

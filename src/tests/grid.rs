@@ -17,8 +17,8 @@
 //! diagonal each. So the length is within about 3% + 0.1 m of the exact one. A passage
 //! narrower than the disc plus one cell may be missed.
 
+use crate::model::paths::Frontier;
 use crate::model::world::{Shape, World};
-use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
 /// The grid's cell side (m).
@@ -97,32 +97,6 @@ fn bounds(shape: &Shape) -> (f64, f64, f64, f64) {
     }
 }
 
-/// A cell on the frontier: `cost` is its distance from the start plus the straight distance
-/// it still has to go at least (A*, whose heuristic never overestimates, so the first goal
-/// cell taken is the nearest).
-#[derive(PartialEq)]
-struct Node {
-    cost: f64,
-    cell: usize,
-}
-
-impl Eq for Node {}
-
-impl Ord for Node {
-    fn cmp(&self, other: &Self) -> Ordering {
-        other
-            .cost
-            .total_cmp(&self.cost)
-            .then(other.cell.cmp(&self.cell))
-    }
-}
-
-impl PartialOrd for Node {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
-    }
-}
-
 /// A move of the grid: (dx, dy), and the cells besides the destination that it passes.
 type Move = (i32, i32, &'static [(i32, i32)]);
 
@@ -198,16 +172,16 @@ pub fn grid_shortest_path(world: &World, radius: f64, target_radius: f64) -> Opt
     let (cx, cy) = centre(si, sj);
     dist[start] = (cx - sx).hypot(cy - sy);
     let ahead = |x: f64, y: f64| ((x - tx).hypot(y - ty) - target_radius).max(0.0);
-    heap.push(Node {
+    heap.push(Frontier {
         cost: dist[start] + ahead(cx, cy),
-        cell: start,
+        node: start,
     });
     let at = |i: i32, j: i32| -> Option<usize> {
         (i >= 0 && j >= 0 && (i as usize) < nx && (j as usize) < ny)
             .then(|| j as usize * nx + i as usize)
     };
     let mut done = vec![false; nx * ny];
-    while let Some(Node { cell, .. }) = heap.pop() {
+    while let Some(Frontier { node: cell, .. }) = heap.pop() {
         if done[cell] {
             continue;
         }
@@ -233,9 +207,9 @@ pub fn grid_shortest_path(world: &World, radius: f64, target_radius: f64) -> Opt
             if cost + step < dist[next] {
                 dist[next] = cost + step;
                 let (x, y) = centre(next % nx, next / nx);
-                heap.push(Node {
+                heap.push(Frontier {
                     cost: cost + step + ahead(x, y),
-                    cell: next,
+                    node: next,
                 });
             }
         }
