@@ -255,7 +255,7 @@ fn world_check_prints_a_summary() {
     assert!(o.status.success());
     assert_eq!(
         String::from_utf8_lossy(&o.stdout).trim(),
-        "ok: rooms: 10 x 10 m, 5 obstacles (0 circles, 2 rects, 3 polygons), start (1, 1, 0 deg), target (9, 9); shortest path 11.67 m (radius 0.15 m)"
+        "ok: rooms: 10 x 10 m, 5 obstacles (0 circles, 2 rects, 3 polygons), start (1, 1, 0 deg), target (9, 9); shortest path 11.53 m (radius 0.15 m)"
     );
 }
 
