@@ -180,13 +180,18 @@ fn available_memory() -> Option<u64> {
 
 /// Refuses, before anything is allocated, a run that cannot fit in the memory available.
 pub fn check_memory(instances: usize, trials: usize) -> Result<()> {
-    let need = peak_bytes(instances, trials);
+    within_available(peak_bytes(instances, trials), |need, free| {
+        format!(
+        "a batch of {instances} instances x {trials} trials needs about {need:.1} GB at its peak (its records and trials.csv), more than the {free:.1} GB available: run fewer --seeds or --trials, or a sweep, which writes its parts as they finish"
+    )
+    })
+}
+
+/// Refuses `need` bytes where the system says fewer are available; `say` words the refusal
+/// from the GB needed and the GB available.
+fn within_available(need: u64, say: impl FnOnce(f64, f64) -> String) -> Result<()> {
     match available_memory() {
-        Some(free) if need > free => Err(Error::Memory(format!(
-            "a batch of {instances} instances x {trials} trials needs about {:.1} GB at its peak (its records and trials.csv), more than the {:.1} GB available: run fewer --seeds or --trials, or a sweep, which writes its parts as they finish",
-            need as f64 / 1e9,
-            free as f64 / 1e9
-        ))),
+        Some(free) if need > free => Err(Error::Memory(say(need as f64 / 1e9, free as f64 / 1e9))),
         _ => Ok(()),
     }
 }
@@ -211,15 +216,11 @@ pub fn check_session_memory(envs: usize, trials: usize) -> Result<()> {
         + 4 * stepping::OBSERVATION_SIZE
         + 16;
     let per_env = held as u64 + trials as u64 * std::mem::size_of::<TrialRecord>() as u64;
-    let need = envs as u64 * per_env;
-    match available_memory() {
-        Some(free) if need > free => Err(Error::Memory(format!(
-            "a session of {envs} environments needs about {:.1} GB, more than the {:.1} GB available: use fewer environments",
-            need as f64 / 1e9,
-            free as f64 / 1e9
-        ))),
-        _ => Ok(()),
-    }
+    within_available(envs as u64 * per_env, |need, free| {
+        format!(
+        "a session of {envs} environments needs about {need:.1} GB, more than the {free:.1} GB available: use fewer environments"
+    )
+    })
 }
 
 /// What a run keeps and counts beyond its records, the same on every backend.
