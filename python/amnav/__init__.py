@@ -30,6 +30,7 @@ __all__ = [
     "FolderError",
     "Run",
     "Sweep",
+    "SweepPartError",
     "Rendered",
     "run",
     "sweep",
@@ -362,6 +363,36 @@ def _range(worlds: Union[None, str, range, Tuple[int, int]]) -> Optional[str]:
     return f"{start}..{stop}"
 
 
+def _sweep_definition(
+    file: Optional[PathLike],
+    world: Union[None, PathLike, Sequence[PathLike]],
+    worlds: Union[None, str, range, Tuple[int, int]],
+    preset: Optional[str],
+    grid: Union[None, Mapping[str, object], Sequence[str]],
+    seeds: Optional[int],
+    trials: Optional[int],
+    params: Mapping[str, object],
+) -> Tuple[Any, ...]:
+    """The native call's definition arguments: file, worlds, range, preset, grid, sets, seeds,
+    trials."""
+    if world is None:
+        world_list: List[str] = []
+    elif isinstance(world, (str, os.PathLike)):
+        world_list = [os.fspath(world)]
+    else:
+        world_list = [os.fspath(w) for w in world]
+    return (
+        None if file is None else os.fspath(file),
+        world_list,
+        _range(worlds),
+        preset,
+        _grid(grid),
+        _settings(params),
+        _count("seeds", seeds),
+        _count("trials", trials),
+    )
+
+
 def sweep(
     file: Optional[PathLike] = None,
     *,
@@ -379,30 +410,49 @@ def sweep(
     threads: Optional[int] = None,
     force: bool = False,
     progress: Progress = True,
+    executor: Optional[Any] = None,
+    parts: Optional[int] = None,
     **params: object,
 ) -> Sweep:
     """Runs a sweep into ``out``, as ``amnav sweep``: a rerun into the same folder resumes it,
     skipping the finished cells. ``file`` is a sweep file; the keywords override it: ``world``
     (a file or shipped name, or several for a world axis), ``worlds`` (A..B of a family),
     ``grid`` (``{"punish_sensitivity": [0.5, 1, 2]}`` or ``{"key": "LO:HI:STEP"}``), ``shard``
-    ("I/N"), and every other keyword a parameter of every cell."""
-    if world is None:
-        world_list: List[str] = []
-    elif isinstance(world, (str, os.PathLike)):
-        world_list = [os.fspath(world)]
-    else:
-        world_list = [os.fspath(w) for w in world]
+    ("I/N"), and every other keyword a parameter of every cell.
+
+    ``executor`` (anything with ``submit(fn, *args)`` returning a future: a
+    ``concurrent.futures`` executor, a ``dask.distributed`` client's ``get_executor()``, a
+    ``submitit`` executor) runs the sweep as ``parts`` shards (one per cell by default, at most
+    256), each a picklable task that writes its shard folder under ``out``, which every worker
+    must see (a shared filesystem); then they are merged into ``out`` as ``amnav merge`` does,
+    into the bytes one machine writes. A part that fails raises :class:`SweepPartError` naming
+    it, once every part has ended; the finished parts are kept, and a rerun finishes the
+    sweep. A ``ProcessPoolExecutor`` should use the ``spawn`` or ``forkserver`` start method."""
+    definition = _sweep_definition(file, world, worlds, preset, grid, seeds, trials, params)
+    if executor is not None:
+        if shard is not None:
+            raise ValueError("shard=: not with executor=, whose parts are the shards (parts= sets how many)")
+        task = dict(
+            file=None if file is None else os.path.abspath(file),
+            out=os.path.abspath(out),
+            world=None if world is None else [_shared_path(w) for w in definition[1]],
+            worlds=worlds,
+            preset=preset,
+            grid=grid,
+            seeds=seeds,
+            trials=trials,
+            backend=backend,
+            gpu_api=gpu_api,
+            chunk=chunk,
+            threads=threads,
+            force=force,
+            **params,
+        )
+        return _sweep_on(executor, parts, _amnav.sweep_cells(*definition), task)
     callback, bar = _callback(progress, "amnav sweep")
     try:
         report = _amnav.sweep(
-            None if file is None else os.fspath(file),
-            world_list,
-            _range(worlds),
-            preset,
-            _grid(grid),
-            _settings(params),
-            _count("seeds", seeds),
-            _count("trials", trials),
+            *definition,
             backend,
             gpu_api,
             os.fspath(out),
@@ -415,6 +465,74 @@ def sweep(
     finally:
         if bar is not None:
             bar.close()
+    return Sweep(report)
+
+
+#: The most parts ``sweep(executor=)`` makes by default.
+MAX_DEFAULT_PARTS = 256
+
+
+class SweepPartError(RuntimeError):
+    """A part of a sweep run by an executor failed (raised, or its worker died). ``part`` is
+    the first failed part (from 0) and ``failed`` all of them, of ``parts``; the cause is the
+    worker's exception. The parts that finished are kept: the same call again finishes the
+    sweep."""
+
+    def __init__(self, message: str, part: int, failed: List[int], parts: int) -> None:
+        super().__init__(message)
+        self.part = part
+        self.failed = failed
+        self.parts = parts
+
+
+def _shared_path(world: str) -> str:
+    """A world as a worker elsewhere finds it: a path made absolute, a shipped name as it is."""
+    return os.path.abspath(world) if os.path.exists(world) else world
+
+
+def _sweep_part(task: Dict[str, Any], part: int, parts: int) -> Dict[str, Any]:
+    """Part ``part`` of ``parts`` of the sweep ``task`` (``sweep``'s keywords): its shard,
+    into the shared folder. What an executor runs; a module-level function of plain data, so
+    that it pickles."""
+    result = sweep(**task, shard=f"{part}/{parts}", progress=False)
+    if not result.finished:
+        raise RuntimeError(f"{result.dir}: stopped before its cells were done")
+    return {"skipped": result.skipped, "decisions": result.decisions, "seconds": result.seconds}
+
+
+def _sweep_on(executor: Any, parts: Optional[int], cells: int, task: Dict[str, Any]) -> Sweep:
+    if parts is not None and (isinstance(parts, bool) or not isinstance(parts, (int, np.integer)) or parts < 1):
+        raise ValueError(f"parts=: {parts!r} is not a whole number of at least 1")
+    count = min(parts or MAX_DEFAULT_PARTS, cells)
+    futures = [executor.submit(_sweep_part, task, i, count) for i in range(count)]
+    results: List[Dict[str, Any]] = []
+    failures: List[Tuple[int, BaseException]] = []
+    for i, future in enumerate(futures):
+        try:
+            results.append(future.result())
+        except Exception as error:  # noqa: BLE001 - every part is waited for, then reported
+            failures.append((i, error))
+    out = task["out"]
+    if failures:
+        first, error = failures[0]
+        failed = [i for i, _ in failures]
+        others = "" if len(failed) == 1 else f" (and {len(failed) - 1} more: parts {', '.join(map(str, failed[1:]))})"
+        raise SweepPartError(
+            f"sweep into {out}: part {first} of {count} (shard {first}/{count}) failed{others}: "
+            f"{type(error).__name__}: {error}; the finished parts are kept, and the same call finishes the sweep",
+            first,
+            failed,
+            count,
+        ) from error
+    dirs = [os.path.join(out, f"shard-{i}-of-{count}") for i in range(count)]
+    report = dict(_amnav.merge(dirs, out, task["force"]))
+    report.update(
+        finished=True,
+        cells=cells,
+        skipped=sum(r["skipped"] for r in results),
+        decisions=sum(r["decisions"] for r in results),
+        seconds=sum(r["seconds"] for r in results),
+    )
     return Sweep(report)
 
 

@@ -125,6 +125,17 @@ def sweep(
     force: bool,
     progress: Optional[Callable[[int, int], Any]],
 ) -> Dict[str, Any]: ...
+def sweep_cells(
+    file: Optional[str],
+    worlds: List[str],
+    world_range: Optional[str],
+    preset: Optional[str],
+    grid: List[str],
+    sets: List[str],
+    seeds: Optional[int],
+    trials: Optional[int],
+) -> int: ...
+def merge(dirs: List[str], out: str, force: bool) -> Dict[str, Any]: ...
 def check(
     worlds: Optional[List[World]],
     presets: List[str],

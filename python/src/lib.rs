@@ -470,17 +470,7 @@ fn sweep<'py>(
     force: bool,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let flags = amnav::SweepOverrides {
-        worlds,
-        preset,
-        grid,
-        sets,
-        seeds,
-        trials,
-        world_range,
-    };
-    let definition = amnav::SweepDefinition::build(file.as_deref(), &flags).map_err(to_py)?;
-    let plan = amnav::SweepPlan::new(&definition).map_err(to_py)?;
+    let plan = sweep_plan(file, worlds, world_range, preset, grid, sets, seeds, trials)?;
     let shard = shard
         .as_deref()
         .map(amnav::Shard::parse)
@@ -512,19 +502,8 @@ fn sweep<'py>(
         })
     })?;
     let dict = PyDict::new(py);
-    let cells = report.dir.join("cells.csv");
     let columns = if report.finished {
-        let bytes = std::fs::read(&cells).map_err(|e| {
-            to_py(amnav::Error::Read {
-                path: cells.clone(),
-                source: e,
-            })
-        })?;
-        Some(columns::to_dict(
-            py,
-            columns::parse(&bytes, &cells.display().to_string(), None)
-                .map_err(PyValueError::new_err)?,
-        )?)
+        Some(cells_columns(py, &report.dir)?)
     } else {
         None
     };
@@ -536,6 +515,91 @@ fn sweep<'py>(
     dict.set_item("skipped", report.skipped)?;
     dict.set_item("decisions", report.decisions)?;
     dict.set_item("seconds", report.seconds)?;
+    Ok(dict)
+}
+
+/// The plan of a sweep from its file and the keywords that override it.
+#[allow(clippy::too_many_arguments)]
+fn sweep_plan(
+    file: Option<PathBuf>,
+    worlds: Vec<String>,
+    world_range: Option<String>,
+    preset: Option<String>,
+    grid: Vec<String>,
+    sets: Vec<String>,
+    seeds: Option<u32>,
+    trials: Option<u32>,
+) -> PyResult<amnav::SweepPlan> {
+    let flags = amnav::SweepOverrides {
+        worlds,
+        preset,
+        grid,
+        sets,
+        seeds,
+        trials,
+        world_range,
+    };
+    let definition = amnav::SweepDefinition::build(file.as_deref(), &flags).map_err(to_py)?;
+    amnav::SweepPlan::new(&definition).map_err(to_py)
+}
+
+/// A finished sweep folder's cells.csv, as columns.
+fn cells_columns<'py>(py: Python<'py>, dir: &std::path::Path) -> PyResult<Bound<'py, PyDict>> {
+    let cells = dir.join("cells.csv");
+    let bytes = std::fs::read(&cells).map_err(|e| {
+        to_py(amnav::Error::Read {
+            path: cells.clone(),
+            source: e,
+        })
+    })?;
+    columns::to_dict(
+        py,
+        columns::parse(&bytes, &cells.display().to_string(), None).map_err(PyValueError::new_err)?,
+    )
+}
+
+/// How many cells a sweep has, without running it: the number of parts an executor can be
+/// given (`amnav.sweep(..., executor=)`).
+#[pyfunction]
+#[pyo3(signature = (file, worlds, world_range, preset, grid, sets, seeds, trials))]
+#[allow(clippy::too_many_arguments)]
+fn sweep_cells(
+    py: Python<'_>,
+    file: Option<PathBuf>,
+    worlds: Vec<String>,
+    world_range: Option<String>,
+    preset: Option<String>,
+    grid: Vec<String>,
+    sets: Vec<String>,
+    seeds: Option<u32>,
+    trials: Option<u32>,
+) -> PyResult<usize> {
+    // A pool of its own, as every long call here: the process's global pool stays unstarted,
+    // so that a process pool that forks this process later gets workers that can start theirs.
+    let pool = watch::pool(None)?;
+    py.detach(|| {
+        pool.install(|| sweep_plan(file, worlds, world_range, preset, grid, sets, seeds, trials))
+    })
+    .map(|plan| plan.cells.len())
+}
+
+/// Merges the shard folders `dirs` of one sweep into `out`, as `amnav merge`; returns
+/// (cells.csv as columns, the summary table, the folder).
+#[pyfunction]
+#[pyo3(signature = (dirs, out, force))]
+fn merge<'py>(
+    py: Python<'py>,
+    dirs: Vec<PathBuf>,
+    out: PathBuf,
+    force: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    let table = py
+        .detach(|| amnav::merge_sweeps(&dirs, &out, force))
+        .map_err(to_py)?;
+    let dict = PyDict::new(py);
+    dict.set_item("columns", cells_columns(py, &out)?)?;
+    dict.set_item("table", table)?;
+    dict.set_item("dir", out)?;
     Ok(dict)
 }
 
@@ -641,6 +705,8 @@ fn _amnav(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<session::PySession>()?;
     m.add_function(wrap_pyfunction!(run_batch, m)?)?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep_cells, m)?)?;
+    m.add_function(wrap_pyfunction!(merge, m)?)?;
     m.add_function(wrap_pyfunction!(check, m)?)?;
     m.add_function(wrap_pyfunction!(adapters, m)?)?;
     m.add_function(wrap_pyfunction!(render, m)?)?;
