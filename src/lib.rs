@@ -58,6 +58,11 @@ mod sweep;
 #[cfg(test)]
 mod tests;
 
+/// The guide's Rust blocks, run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../docs/layout.md")]
+mod guide_layout {}
+
 pub use backend::{
     check_threads, open as open_backend, open_gpu, set_threads, Backend, BackendChoice, Cpu,
 };

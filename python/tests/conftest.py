@@ -1,5 +1,6 @@
-"""Shared fixtures: the repository, the `amnav` binary the package is compared with, and
-whether a GPU adapter must be there (AMNAV_REQUIRE_GPU=1, as the Rust tests read it)."""
+"""Shared fixtures: the repository, the `amnav` binary the package is compared with, whether a
+GPU adapter must be there (AMNAV_REQUIRE_GPU=1, as the Rust tests read it), and a live
+one-node Slurm (AMNAV_REQUIRE_SLURM=1 makes its absence a failure)."""
 
 import os
 import pathlib
@@ -42,3 +43,21 @@ def gpu():
             pytest.fail("AMNAV_REQUIRE_GPU=1 but no GPU adapter was found (install mesa-vulkan-drivers)")
         pytest.skip("no GPU adapter")
     return found[0]
+
+
+@pytest.fixture(scope="session")
+def slurm(tmp_path_factory):
+    """A live one-node Slurm for the session; SLURM_CONF points at it."""
+    folder = tmp_path_factory.mktemp("slurm")
+    started = subprocess.run(
+        [str(REPO / "scripts" / "slurm-local"), "start", str(folder)], capture_output=True, text=True
+    )
+    if started.returncode != 0:
+        reason = started.stderr.strip() or f"scripts/slurm-local exited {started.returncode}"
+        if os.environ.get("AMNAV_REQUIRE_SLURM") == "1":
+            pytest.fail(f"AMNAV_REQUIRE_SLURM=1 but no Slurm: {reason}")
+        pytest.skip(f"skipped: {reason}")
+    os.environ["SLURM_CONF"] = started.stdout.strip()
+    yield folder
+    subprocess.run([str(REPO / "scripts" / "slurm-local"), "stop", str(folder)], check=True)
+    os.environ.pop("SLURM_CONF", None)

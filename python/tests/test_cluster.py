@@ -1,4 +1,4 @@
-"""Sweeps on a cluster. The README's Slurm job array, taken from the README, runs on a live
+"""Sweeps on a cluster. The guide's Slurm job array, taken from docs/cluster.md, runs on a live
 one-node Slurm (scripts/slurm-local) with one task killed and requeued; `amnav.sweep` runs on
 a process pool, a Dask cluster and submitit on that Slurm. Each gives the bytes of one
 machine's sweep.
@@ -27,35 +27,21 @@ OUTPUTS = ("cells.csv", "trials.csv")
 SMALL = dict(world="sparse6", grid={"eta": [0.1, 0.2], "sensor_range": [0.2, 0.4]}, seeds=24, trials=2)
 
 
-def readme_block(language: str, needle: str) -> str:
-    """The one ```language block of the README that holds `needle`."""
-    text = (REPO / "README.md").read_text()
+#: The page the scripts are taken from.
+PAGE = REPO / "docs" / "cluster.md"
+
+
+def page_block(language: str, needle: str) -> str:
+    """The one ```language block of docs/cluster.md that holds `needle`."""
+    text = PAGE.read_text()
     blocks = [b for b in re.findall(rf"```{language}\n(.*?)```", text, re.S) if needle in b]
-    assert len(blocks) == 1, f"the README has {len(blocks)} {language} blocks with {needle!r}"
+    assert len(blocks) == 1, f"{PAGE} has {len(blocks)} {language} blocks with {needle!r}"
     return blocks[0]
 
 
 def same_bytes(a: pathlib.Path, b: pathlib.Path) -> None:
     for name in OUTPUTS:
         assert (a / name).read_bytes() == (b / name).read_bytes(), f"{a / name} differs from {b / name}"
-
-
-@pytest.fixture(scope="session")
-def slurm(tmp_path_factory):
-    """A live one-node Slurm for the session; SLURM_CONF points at it."""
-    folder = tmp_path_factory.mktemp("slurm")
-    started = subprocess.run(
-        [str(REPO / "scripts" / "slurm-local"), "start", str(folder)], capture_output=True, text=True
-    )
-    if started.returncode != 0:
-        reason = started.stderr.strip() or f"scripts/slurm-local exited {started.returncode}"
-        if os.environ.get("AMNAV_REQUIRE_SLURM") == "1":
-            pytest.fail(f"AMNAV_REQUIRE_SLURM=1 but no Slurm: {reason}")
-        pytest.skip(f"skipped: {reason}")
-    os.environ["SLURM_CONF"] = started.stdout.strip()
-    yield folder
-    subprocess.run([str(REPO / "scripts" / "slurm-local"), "stop", str(folder)], check=True)
-    os.environ.pop("SLURM_CONF", None)
 
 
 def slurm_state(job: str) -> str:
@@ -70,11 +56,11 @@ def submitted(output: str) -> str:
     return found.group(1)
 
 
-def test_readme_job_array_on_slurm_with_a_task_killed_and_requeued(slurm, tmp_path, capsys):
+def test_job_array_on_slurm_with_a_task_killed_and_requeued(slurm, tmp_path, capsys):
     work = tmp_path / "work"
     (work / "sweeps").mkdir(parents=True)
     shutil.copy(REPO / "sweeps" / "sensitivity.toml", work / "sweeps")
-    # The one-machine sweep, by the README's command line without --shard.
+    # The one-machine sweep, by the script's command line without --shard.
     one = subprocess.run(
         [str(BINARY), "sweep", "sweeps/sensitivity.toml", "--out", "one-machine"],
         cwd=work, capture_output=True, text=True,
@@ -97,13 +83,13 @@ def test_readme_job_array_on_slurm_with_a_task_killed_and_requeued(slurm, tmp_pa
     env = dict(os.environ, PATH=f"{bin_dir}:{os.environ['PATH']}")
 
     script = work / "sweep-array.sh"
-    script.write_text(readme_block("bash", "#SBATCH --array"))
-    # The README asks for 8 cores a task; this node has fewer, and the command line wins.
+    script.write_text(page_block("bash", "#SBATCH --array"))
+    # The script asks for 8 cores a task; this node has fewer, and the command line wins.
     array = subprocess.run(
         ["sbatch", "--parsable", "--cpus-per-task=1", str(script)],
         cwd=work, env=env, capture_output=True, text=True, check=True,
     ).stdout.strip().split(";")[0]
-    merge_command = readme_block("bash", "sbatch --dependency=afterok").replace("<array job id>", array)
+    merge_command = page_block("bash", "sbatch --dependency=afterok").replace("<array job id>", array)
     merge = submitted(
         subprocess.run(["bash", "-c", merge_command], cwd=work, env=env, capture_output=True, text=True,
                        check=True).stdout
@@ -149,9 +135,9 @@ def test_readme_job_array_on_slurm_with_a_task_killed_and_requeued(slurm, tmp_pa
     same_bytes(work / "sweeps-out" / "sensitivity", work / "one-machine")
 
 
-def test_readme_kubernetes_job_runs_the_slurm_command():
+def test_kubernetes_job_runs_the_slurm_command():
     yaml = pytest.importorskip("yaml")
-    job = yaml.safe_load(readme_block("yaml", "kind: Job"))
+    job = yaml.safe_load(page_block("yaml", "kind: Job"))
     assert (job["apiVersion"], job["kind"]) == ("batch/v1", "Job")
     spec = job["spec"]
     assert spec["completionMode"] == "Indexed"
@@ -165,12 +151,12 @@ def test_readme_kubernetes_job_runs_the_slurm_command():
     assert container["workingDir"] == mounts["data"] == "/data"
     assert [v["name"] for v in pod["volumes"]] == ["data"]
     # The Slurm array's command, with Kubernetes' index for Slurm's (and no core count).
-    slurm_command = readme_block("bash", "#SBATCH --array").split("\n#SBATCH --cpus-per-task=8\n")[1]
+    slurm_command = page_block("bash", "#SBATCH --array").split("\n#SBATCH --cpus-per-task=8\n")[1]
     slurm_command = " ".join(slurm_command.replace("\\\n", " ").split())
     slurm_command = slurm_command.replace(' --threads "${SLURM_CPUS_PER_TASK}"', "")
     assert command == slurm_command.replace("SLURM_ARRAY_TASK_ID", "JOB_COMPLETION_INDEX")
-    merge = re.search(r"'(amnav merge [^']*)'", readme_block("bash", "sbatch --dependency=afterok")).group(1)
-    text = (REPO / "README.md").read_text()
+    merge = re.search(r"'(amnav merge [^']*)'", page_block("bash", "sbatch --dependency=afterok")).group(1)
+    text = PAGE.read_text()
     assert f"and once it completes, `{merge}` in `/data`" in text
 
 
