@@ -527,13 +527,13 @@ fn sweep_and_merge_from_the_command_line() {
 }
 
 #[test]
-fn the_readme_lists_every_parameter_as_the_table_declares_it() {
+fn the_parameter_reference_lists_every_parameter_as_the_table_declares_it() {
     let readme =
-        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/parameters.md")).unwrap();
     let table = amnav::markdown_table();
     assert!(
         readme.contains(&table),
-        "README.md's parameter table differs from the declarations in src/model/params.rs; it should read:\n{table}"
+        "docs/parameters.md's parameter table differs from the declarations in src/model/params.rs; it should read:\n{table}"
     );
 }
 

@@ -427,7 +427,7 @@ def sweep(
     must see (a shared filesystem); then they are merged into ``out`` as ``amnav merge`` does,
     into the bytes one machine writes. A part that fails raises :class:`SweepPartError` naming
     it, once every part has ended; the finished parts are kept, and a rerun finishes the
-    sweep. A ``ProcessPoolExecutor`` should use the ``spawn`` or ``forkserver`` start method."""
+    sweep."""
     definition = _sweep_definition(file, world, worlds, preset, grid, seeds, trials, params)
     if executor is not None:
         if shard is not None:
@@ -567,7 +567,7 @@ def adapters() -> List[Dict[str, str]]:
 
 
 def parameters() -> List[Dict[str, str]]:
-    """Every parameter: ``key``, ``default``, ``allowed``, ``meaning``, as the README's table."""
+    """Every parameter: ``key``, ``default``, ``allowed``, ``meaning``, as the parameter reference (docs/parameters.md)."""
     return [
         {"key": k, "default": d, "allowed": a, "meaning": m} for k, d, a, m in _amnav.parameters()
     ]

@@ -141,10 +141,12 @@ class Page:
         (bin_dir / "amnav").symlink_to(BINARY)
         (bin_dir / "python").symlink_to(sys.executable)
         (bin_dir / "python3").symlink_to(sys.executable)
-        self.env = dict(os.environ, PATH=f"{bin_dir}{os.pathsep}{os.environ['PATH']}")
+        self.bin_dir = bin_dir
 
     def run(self, block: Block, command: List[str], what: str) -> subprocess.CompletedProcess:
-        done = subprocess.run(command, cwd=self.folder, env=self.env, capture_output=True, text=True, timeout=900)
+        # The environment as it is now: a fixture (Slurm's) may have set a variable since.
+        env = dict(os.environ, PATH=f"{self.bin_dir}{os.pathsep}{os.environ['PATH']}")
+        done = subprocess.run(command, cwd=self.folder, env=env, capture_output=True, text=True, timeout=900)
         assert done.returncode == 0, (
             f"{block.where()}: {what} failed ({done.returncode}):\n{done.stdout[-3000:]}\n{done.stderr[-3000:]}"
         )

@@ -295,24 +295,24 @@ pub enum Kind {
     /// `true` or `false`.
     Flag,
     /// One of a list of words (or `code:N` for `init`).
-    /// The words, as the README lists them.
+    /// The words, as the parameter reference (docs/parameters.md) lists them.
     Word {
-        /// The words, as the README lists them.
+        /// The words, as the parameter reference (docs/parameters.md) lists them.
         words: &'static str,
     },
 }
 
 /// One parameter, declared once: its name, what it means, its kind and range, its default,
 /// and how it is read into [`Params`] and written back. Parsing, validation, presets, `--set`,
-/// the summary's `parameters` and the README's table all come from [`PARAMS`].
+/// the summary's `parameters` and the parameter reference's table all come from [`PARAMS`].
 pub struct ParamDef {
     /// The key, as `--set KEY=VALUE` and the summary name it.
     pub name: &'static str,
-    /// What it means, as the README's table says it.
+    /// What it means, as the parameter reference's table says it.
     pub doc: &'static str,
     /// Its kind and range.
     pub kind: Kind,
-    /// The allowed values as the README's table says them, when the range alone does not.
+    /// The allowed values as the parameter reference's table says them, when the range alone does not.
     pub allowed: Option<&'static str>,
     init: fn(&mut Params),
     set: fn(&mut Params, &str) -> std::result::Result<(), String>,
@@ -587,7 +587,7 @@ pub fn keys() -> impl Iterator<Item = &'static str> {
     PARAMS.iter().map(|d| d.name)
 }
 
-/// A whole number with thousands separators, as the README writes them.
+/// A whole number with thousands separators, as the parameter reference writes them.
 fn grouped(n: u32) -> String {
     let digits = n.to_string();
     let mut out = String::new();
@@ -614,7 +614,7 @@ impl ParamDef {
         }
     }
 
-    /// The default value as text, as the README's table writes it.
+    /// The default value as text, as the parameter reference's table writes it.
     pub fn default_text(&self) -> String {
         let text = (self.get)(&Params::default());
         match self.kind {
@@ -635,7 +635,7 @@ impl ParamDef {
     }
 }
 
-/// The README's parameter table, made from [`PARAMS`] (a test checks the README holds it).
+/// The parameter table of docs/parameters.md, made from [`PARAMS`] (a test checks the page holds it).
 pub fn markdown_table() -> String {
     let mut s = String::from("| key | default | allowed | meaning |\n|---|---|---|---|\n");
     for d in &PARAMS {
