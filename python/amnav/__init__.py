@@ -448,11 +448,11 @@ def sweep(
             force=force,
             **params,
         )
-        return _sweep_on(executor, parts, _amnav.sweep_cells(*definition), task)
+        return _sweep_on(executor, parts, _amnav.sweep_cells(definition), task)
     callback, bar = _callback(progress, "amnav sweep")
     try:
         report = _amnav.sweep(
-            *definition,
+            definition,
             backend,
             gpu_api,
             os.fspath(out),

@@ -107,15 +107,13 @@ def run_batch(
     animate: Optional[Tuple[int, int, int]],
     progress: Optional[Callable[[int, int], Any]],
 ) -> NativeRun: ...
+#: A sweep's definition: file, worlds, world range, preset, grid, sets, seeds, trials.
+SweepDefinition = Tuple[
+    Optional[str], List[str], Optional[str], Optional[str], List[str], List[str], Optional[int], Optional[int]
+]
+
 def sweep(
-    file: Optional[str],
-    worlds: List[str],
-    world_range: Optional[str],
-    preset: Optional[str],
-    grid: List[str],
-    sets: List[str],
-    seeds: Optional[int],
-    trials: Optional[int],
+    definition: SweepDefinition,
     backend: str,
     gpu_api: str,
     out: str,
@@ -125,16 +123,7 @@ def sweep(
     force: bool,
     progress: Optional[Callable[[int, int], Any]],
 ) -> Dict[str, Any]: ...
-def sweep_cells(
-    file: Optional[str],
-    worlds: List[str],
-    world_range: Optional[str],
-    preset: Optional[str],
-    grid: List[str],
-    sets: List[str],
-    seeds: Optional[int],
-    trials: Optional[int],
-) -> int: ...
+def sweep_cells(definition: SweepDefinition) -> int: ...
 def merge(dirs: List[str], out: str, force: bool) -> Dict[str, Any]: ...
 def check(
     worlds: Optional[List[World]],

@@ -449,18 +449,11 @@ fn run_batch(
 /// Runs a sweep into `out`, resuming it; returns (cells.csv as columns or None while cells
 /// remain, the summary table, the folder, whether every cell is done).
 #[pyfunction]
-#[pyo3(signature = (file, worlds, world_range, preset, grid, sets, seeds, trials, backend, gpu_api, out, shard, chunk, threads, force, progress))]
+#[pyo3(signature = (definition, backend, gpu_api, out, shard, chunk, threads, force, progress))]
 #[allow(clippy::too_many_arguments)]
 fn sweep<'py>(
     py: Python<'py>,
-    file: Option<PathBuf>,
-    worlds: Vec<String>,
-    world_range: Option<String>,
-    preset: Option<String>,
-    grid: Vec<String>,
-    sets: Vec<String>,
-    seeds: Option<u32>,
-    trials: Option<u32>,
+    definition: DefinitionArgs,
     backend: &str,
     gpu_api: &str,
     out: PathBuf,
@@ -470,7 +463,7 @@ fn sweep<'py>(
     force: bool,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let plan = sweep_plan(file, worlds, world_range, preset, grid, sets, seeds, trials)?;
+    let plan = sweep_plan(definition)?;
     let shard = shard
         .as_deref()
         .map(amnav::Shard::parse)
@@ -518,18 +511,22 @@ fn sweep<'py>(
     Ok(dict)
 }
 
-/// The plan of a sweep from its file and the keywords that override it.
-#[allow(clippy::too_many_arguments)]
-fn sweep_plan(
-    file: Option<PathBuf>,
-    worlds: Vec<String>,
-    world_range: Option<String>,
-    preset: Option<String>,
-    grid: Vec<String>,
-    sets: Vec<String>,
-    seeds: Option<u32>,
-    trials: Option<u32>,
-) -> PyResult<amnav::SweepPlan> {
+/// A sweep's definition as Python gives it: the sweep file, then the keywords that override
+/// it (worlds, the range of a family's worlds, preset, grid, sets, seeds, trials).
+type DefinitionArgs = (
+    Option<PathBuf>,
+    Vec<String>,
+    Option<String>,
+    Option<String>,
+    Vec<String>,
+    Vec<String>,
+    Option<u32>,
+    Option<u32>,
+);
+
+/// The plan of a sweep from its definition.
+fn sweep_plan(definition: DefinitionArgs) -> PyResult<amnav::SweepPlan> {
+    let (file, worlds, world_range, preset, grid, sets, seeds, trials) = definition;
     let flags = amnav::SweepOverrides {
         worlds,
         preset,
@@ -561,24 +558,13 @@ fn cells_columns<'py>(py: Python<'py>, dir: &std::path::Path) -> PyResult<Bound<
 /// How many cells a sweep has, without running it: the number of parts an executor can be
 /// given (`amnav.sweep(..., executor=)`).
 #[pyfunction]
-#[pyo3(signature = (file, worlds, world_range, preset, grid, sets, seeds, trials))]
-#[allow(clippy::too_many_arguments)]
-fn sweep_cells(
-    py: Python<'_>,
-    file: Option<PathBuf>,
-    worlds: Vec<String>,
-    world_range: Option<String>,
-    preset: Option<String>,
-    grid: Vec<String>,
-    sets: Vec<String>,
-    seeds: Option<u32>,
-    trials: Option<u32>,
-) -> PyResult<usize> {
+#[pyo3(signature = (definition))]
+fn sweep_cells(py: Python<'_>, definition: DefinitionArgs) -> PyResult<usize> {
     // A pool of its own, as every long call here: the process's global pool stays unstarted,
     // so that a process pool that forks this process later gets workers that can start theirs.
     let pool = watch::pool(None)?;
     py.detach(|| {
-        pool.install(|| sweep_plan(file, worlds, world_range, preset, grid, sets, seeds, trials))
+        pool.install(|| sweep_plan(definition))
     })
     .map(|plan| plan.cells.len())
 }
