@@ -2,6 +2,7 @@
 stops the run within its part as KeyboardInterrupt, and a sweep resumes into its folder."""
 
 import _thread
+import signal
 import threading
 import time
 
@@ -53,13 +54,19 @@ def test_a_failing_callback_stops_the_run():
 
 
 def test_ctrl_c_raises_keyboard_interrupt_within_the_part():
+    # Python's own Ctrl-C handler, as in a terminal: a process started in the background of a
+    # non-interactive shell begins with SIGINT ignored, and then interrupt_main does nothing.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     seen = []
     timer = threading.Timer(0.5, _thread.interrupt_main)
     timer.start()
     started = time.monotonic()
-    with pytest.raises(KeyboardInterrupt):
-        amnav.run("dense12", progress=lambda d, t: seen.append(d), **LONG)
-    timer.cancel()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            amnav.run("dense12", progress=lambda d, t: seen.append(d), **LONG)
+    finally:
+        timer.cancel()
+        signal.signal(signal.SIGINT, previous)
     # It stopped with instances left: the run did not go on to its end.
     assert seen and seen[-1] < 4000, seen[-1:]
     # And the next call runs normally.
