@@ -529,7 +529,8 @@ fn sweep_and_merge_from_the_command_line() {
 #[test]
 fn the_parameter_reference_lists_every_parameter_as_the_table_declares_it() {
     let readme =
-        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/parameters.md")).unwrap();
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/parameters.md"))
+            .unwrap();
     let table = amnav::markdown_table();
     assert!(
         readme.contains(&table),

@@ -429,9 +429,13 @@ def sweep(
     it, once every part has ended; the finished parts are kept, and a rerun finishes the
     sweep."""
     definition = _sweep_definition(file, world, worlds, preset, grid, seeds, trials, params)
+    if executor is None and parts is not None:
+        raise ValueError("parts=: only with executor=, whose tasks it counts")
     if executor is not None:
         if shard is not None:
             raise ValueError("shard=: not with executor=, whose parts are the shards (parts= sets how many)")
+        if parts is not None and (isinstance(parts, bool) or not isinstance(parts, (int, np.integer)) or parts < 1):
+            raise ValueError(f"parts=: {parts!r} is not a whole number of at least 1")
         task = dict(
             file=None if file is None else os.path.abspath(file),
             out=os.path.abspath(out),
@@ -501,9 +505,7 @@ def _sweep_part(task: Dict[str, Any], part: int, parts: int) -> Dict[str, Any]:
 
 
 def _sweep_on(executor: Any, parts: Optional[int], cells: int, task: Dict[str, Any]) -> Sweep:
-    if parts is not None and (isinstance(parts, bool) or not isinstance(parts, (int, np.integer)) or parts < 1):
-        raise ValueError(f"parts=: {parts!r} is not a whole number of at least 1")
-    count = min(parts or MAX_DEFAULT_PARTS, cells)
+    count = min(int(parts or MAX_DEFAULT_PARTS), cells)
     futures = [executor.submit(_sweep_part, task, i, count) for i in range(count)]
     results: List[Dict[str, Any]] = []
     failures: List[Tuple[int, BaseException]] = []
@@ -524,8 +526,7 @@ def _sweep_on(executor: Any, parts: Optional[int], cells: int, task: Dict[str, A
             failed,
             count,
         ) from error
-    dirs = [os.path.join(out, f"shard-{i}-of-{count}") for i in range(count)]
-    report = dict(_amnav.merge(dirs, out, task["force"]))
+    report = dict(_amnav.merge_shards(out, count, task["force"]))
     report.update(
         finished=True,
         cells=cells,

@@ -551,7 +551,8 @@ fn cells_columns<'py>(py: Python<'py>, dir: &std::path::Path) -> PyResult<Bound<
     })?;
     columns::to_dict(
         py,
-        columns::parse(&bytes, &cells.display().to_string(), None).map_err(PyValueError::new_err)?,
+        columns::parse(&bytes, &cells.display().to_string(), None)
+            .map_err(PyValueError::new_err)?,
     )
 }
 
@@ -560,25 +561,25 @@ fn cells_columns<'py>(py: Python<'py>, dir: &std::path::Path) -> PyResult<Bound<
 #[pyfunction]
 #[pyo3(signature = (definition))]
 fn sweep_cells(py: Python<'_>, definition: DefinitionArgs) -> PyResult<usize> {
-    // A pool of its own, as every long call here: the process's global pool stays unstarted,
-    // so that a process pool that forks this process later gets workers that can start theirs.
+    // A pool of its own, as every long call here (`watch::pool`).
     let pool = watch::pool(None)?;
-    py.detach(|| {
-        pool.install(|| sweep_plan(definition))
-    })
-    .map(|plan| plan.cells.len())
+    py.detach(|| pool.install(|| sweep_plan(definition)))
+        .map(|plan| plan.cells.len())
 }
 
-/// Merges the shard folders `dirs` of one sweep into `out`, as `amnav merge`; returns
-/// (cells.csv as columns, the summary table, the folder).
+/// Merges the `count` shard folders of the sweep in `out` (`out/shard-I-of-N/`) into `out`,
+/// as `amnav merge`; returns (cells.csv as columns, the summary table, the folder).
 #[pyfunction]
-#[pyo3(signature = (dirs, out, force))]
-fn merge<'py>(
+#[pyo3(signature = (out, count, force))]
+fn merge_shards<'py>(
     py: Python<'py>,
-    dirs: Vec<PathBuf>,
     out: PathBuf,
+    count: usize,
     force: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let dirs: Vec<PathBuf> = (0..count)
+        .map(|index| out.join(amnav::Shard { index, count }.folder()))
+        .collect();
     let table = py
         .detach(|| amnav::merge_sweeps(&dirs, &out, force))
         .map_err(to_py)?;
@@ -692,7 +693,7 @@ fn _amnav(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run_batch, m)?)?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
     m.add_function(wrap_pyfunction!(sweep_cells, m)?)?;
-    m.add_function(wrap_pyfunction!(merge, m)?)?;
+    m.add_function(wrap_pyfunction!(merge_shards, m)?)?;
     m.add_function(wrap_pyfunction!(check, m)?)?;
     m.add_function(wrap_pyfunction!(adapters, m)?)?;
     m.add_function(wrap_pyfunction!(render, m)?)?;

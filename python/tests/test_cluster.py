@@ -251,3 +251,6 @@ def test_executor_arguments_are_checked(tmp_path):
         amnav.sweep(out=tmp_path / "x", executor=concurrent.futures.ThreadPoolExecutor(1), shard="0/2", **SMALL)
     with pytest.raises(ValueError, match="parts=: 0 is not a whole number of at least 1"):
         amnav.sweep(out=tmp_path / "x", executor=concurrent.futures.ThreadPoolExecutor(1), parts=0, **SMALL)
+    with pytest.raises(ValueError, match="parts=: only with executor="):
+        amnav.sweep(out=tmp_path / "x", parts=2, **SMALL)
+    assert not (tmp_path / "x").exists()

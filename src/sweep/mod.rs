@@ -506,7 +506,7 @@ fn describe(axes: &[Axis], values: &[String]) -> String {
 pub struct Shard {
     /// This shard, from 0.
     pub index: usize,
-    /// Tiles: seeds from `first_seed`.
+    /// How many shards the sweep is split into.
     pub count: usize,
 }
 
