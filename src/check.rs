@@ -62,6 +62,14 @@ impl CheckRequest {
             .iter()
             .map(|&p| Params::build(p, self.trials, &self.sets))
             .collect::<Result<_>>()?;
+        // Both paths' outcomes are held at once.
+        let instances = self.worlds.len() * params.len() * self.seeds as usize;
+        let trials = params.iter().map(|p| p.trials).max().unwrap_or(1);
+        crate::batch::check_memory(
+            2 * instances,
+            trials as usize,
+            "check fewer --seeds or --trials",
+        )?;
         Ok(Batch::grid(self.worlds.clone(), params, self.seeds))
     }
 

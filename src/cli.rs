@@ -12,7 +12,7 @@ use crate::progress::Progress;
 use crate::render::animate::Animation;
 use crate::report::{summarise, table};
 use crate::run::{check_image_size, claim_run, RunRequest};
-use crate::stdout::{say, sayln};
+use crate::stdout::{noteln, say, sayln};
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
@@ -65,7 +65,6 @@ enum Command {
 
 #[derive(Subcommand, Debug)]
 enum WorldCommand {
-    /// Validate a world file and print a one-line summary.
     /// Validate a world file, or the worlds A..B of a family file, and print a summary with the
     /// shortest path.
     Check {
@@ -107,7 +106,7 @@ pub(crate) struct PaperArgs {
 
 #[derive(Args, Debug, Clone)]
 pub(crate) struct RunArgs {
-    /// A world file, or a family file (with --worlds).
+    /// A world file or shipped world name, or a family file (with --worlds).
     #[arg(long)]
     world: PathBuf,
     /// Worlds A..B (A to B-1) of the family, each with the --seeds.
@@ -172,14 +171,15 @@ pub(crate) struct AnimateArgs {
     #[arg(long)]
     animate: bool,
     /// Pixels on the long side of an animation's frame (the swarm's, of each trial's panel).
-    #[arg(long, default_value_t = Animation::default().frame_size)]
+    #[arg(long, default_value_t = Animation::default().frame_size, requires = "animate")]
     frame_size: u32,
     /// Frames per second.
-    #[arg(long, default_value_t = Animation::default().fps)]
+    #[arg(long, default_value_t = Animation::default().fps, requires = "animate")]
     fps: u32,
-    /// The first instances the swarm shows.
-    #[arg(long, default_value_t = Animation::default().swarm)]
-    swarm: u32,
+    /// The first instances the swarm shows, with `run` [default: 1000]; `render` draws the
+    /// swarm the run sampled.
+    #[arg(long, requires = "animate")]
+    swarm: Option<u32>,
 }
 
 impl AnimateArgs {
@@ -191,7 +191,7 @@ impl AnimateArgs {
         let animation = Animation {
             frame_size: self.frame_size,
             fps: self.fps,
-            swarm: self.swarm,
+            swarm: self.swarm.unwrap_or(Animation::default().swarm),
         };
         animation.check()?;
         Ok(Some(animation))
@@ -200,7 +200,8 @@ impl AnimateArgs {
 
 #[derive(Args, Debug, Clone)]
 pub(crate) struct CheckArgs {
-    /// World files or family files (repeatable; default: every shipped world).
+    /// World files, shipped world names or family files (repeatable; default: every shipped
+    /// world).
     #[arg(long = "world")]
     worlds: Vec<PathBuf>,
     /// Worlds A..B (A to B-1) of each family file.
@@ -411,7 +412,16 @@ fn refuse_arguments(e: clap::Error) -> Result<ExitCode> {
             | ErrorKind::DisplayVersion
             | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
     ) {
-        e.exit();
+        // To stdout, as clap prints them; a closed pipe ends quietly, a full disk is an error.
+        let printed = e
+            .print()
+            .and_then(|()| std::io::Write::flush(&mut std::io::stdout()));
+        return match printed {
+            Err(io) if io.kind() != std::io::ErrorKind::BrokenPipe => {
+                Err(anyhow::anyhow!("cannot write to stdout: {io}"))
+            }
+            _ => Ok(ExitCode::from(e.exit_code() as u8)),
+        };
     }
     let text = e.to_string();
     let words: Vec<&str> = text
@@ -444,7 +454,7 @@ fn demo() -> Result<ExitCode> {
             animate: true,
             frame_size: Animation::default().frame_size,
             fps: Animation::default().fps,
-            swarm: Animation::default().swarm,
+            swarm: None,
         },
         // The figures show the traced instance that learned most.
         trace: 8,
@@ -464,8 +474,13 @@ fn load_worlds(
     path: &std::path::Path,
     worlds: Option<&str>,
 ) -> Result<(Vec<World>, Option<Family>)> {
-    let text = crate::model::read_input(path)?;
     let range = worlds.map(parse_worlds).transpose()?;
+    // A shipped world's name, where no such file exists, as a sweep takes it.
+    let shipped = path.to_str().filter(|_| !path.exists()).and_then(embedded);
+    let text = match &shipped {
+        Some(world) => world.text.clone(),
+        None => crate::model::read_input(path)?,
+    };
     if is_family(&text) {
         let family = Family::parse(&text, &path.display().to_string())?;
         let range = range.ok_or_else(|| Error::Flag {
@@ -494,7 +509,10 @@ fn load_worlds(
         }
         .into());
     }
-    Ok((vec![World::load(path)?], None))
+    match shipped {
+        Some(world) => Ok((vec![world], None)),
+        None => Ok((vec![World::load(path)?], None)),
+    }
 }
 
 /// `amnav world check`: one world file, or worlds A..B of a family, with their shortest paths.
@@ -569,6 +587,18 @@ fn curriculum_command(args: &RunArgs) -> Result<ExitCode> {
         flag: flag.into(),
         reason,
     };
+    let drawn = [
+        ("--render", args.render),
+        ("--animate", args.animate.animate),
+        ("--trace", args.trace > 0),
+    ];
+    if let Some((flag, _)) = drawn.iter().find(|(_, given)| *given) {
+        return Err(bad(
+            flag,
+            "a curriculum writes trials.csv alone, with no traces or pictures: run `amnav run --world FAMILY --worlds C..D` for them".into(),
+        )
+        .into());
+    }
     let train_range = parse_worlds(args.train_worlds.as_deref().unwrap_or(""))?;
     let eval_range = parse_worlds(args.worlds.as_deref().ok_or_else(|| {
         bad(
@@ -598,21 +628,29 @@ fn curriculum_command(args: &RunArgs) -> Result<ExitCode> {
         .into());
     }
     let family = Family::parse(&text, &args.world.display().to_string())?;
-    let (train, _) = load_worlds(&args.world, args.train_worlds.as_deref())?;
-    let (eval, _) = load_worlds(&args.world, args.worlds.as_deref())?;
-    let eval_trials = args.trials.unwrap_or(1);
-    let params = Params::build(args.preset, Some(1), &args.set)?;
-    let seeds: Vec<u32> = match (args.seeds, args.seed) {
-        (_, Some(s)) => vec![s],
-        (Some(n), _) if n > 0 => (0..n).collect(),
-        (Some(_), _) => return Err(bad("--seeds", "must be at least 1".into()).into()),
-        (None, None) => (0..100).collect(),
+    // The held-out trials, from --trials or --set trials=N; training is one trial a world.
+    let eval_trials = Params::build(args.preset, Some(args.trials.unwrap_or(1)), &args.set)?.trials;
+    let mut params = Params::build(args.preset, Some(1), &args.set)?;
+    params.trials = 1;
+    let seed_count = match (args.seeds, args.seed) {
+        (_, Some(_)) => 1,
+        (Some(0), _) => return Err(bad("--seeds", "must be at least 1".into()).into()),
+        (Some(n), _) => n as usize,
+        (None, None) => 100,
     };
     crate::backend::set_threads(args.threads)?;
+    // Checked before a world is drawn or a seed listed.
     crate::batch::check_memory(
-        seeds.len() * (train.len() + eval.len()),
+        seed_count.saturating_mul(train_range.len() + eval_range.len()),
         eval_trials.max(1) as usize,
+        crate::batch::RUN_ADVICE,
     )?;
+    let seeds: Vec<u32> = match args.seed {
+        Some(s) => vec![s],
+        None => (0..seed_count as u32).collect(),
+    };
+    let (train, _) = load_worlds(&args.world, args.train_worlds.as_deref())?;
+    let (eval, _) = load_worlds(&args.world, args.worlds.as_deref())?;
     let definition = serde_json::json!({
         "curriculum": {
             "train": crate::model::world::worlds_json(&train),
@@ -641,9 +679,15 @@ fn curriculum_command(args: &RunArgs) -> Result<ExitCode> {
     };
     let options = RunOptions {
         progress: Some(progress.clone()),
+        stop: Some(crate::interrupt::stop_on_ctrl_c(
+            "amnav run: stopping; nothing is written",
+        )),
         ..RunOptions::default()
     };
-    let out = crate::curriculum::run(backend.as_ref(), &curriculum, &options)?;
+    let out = match crate::curriculum::run(backend.as_ref(), &curriculum, &options) {
+        Err(Error::Interrupted) => return Ok(interrupted("amnav run")),
+        other => other?,
+    };
     progress.finish();
     let staging = folder.stage()?;
     crate::folder::write_atomic(
@@ -689,8 +733,22 @@ fn curriculum_command(args: &RunArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// What a run stopped by Ctrl-C says and exits with: its folder is as it was before.
+fn interrupted(command: &str) -> ExitCode {
+    noteln!("{command}: stopped before the batch finished; nothing was written");
+    ExitCode::from(130)
+}
+
 fn run_command(worlds: Vec<World>, family: Option<Family>, args: &RunArgs) -> Result<ExitCode> {
     let params = Params::build(args.preset, args.trials, &args.set)?;
+    if let (Some(n), None) = (args.seeds, args.seed) {
+        // Before the seeds are listed.
+        crate::batch::check_memory(
+            (n as usize).saturating_mul(worlds.len()),
+            params.trials as usize,
+            crate::batch::RUN_ADVICE,
+        )?;
+    }
     let seeds: Vec<u32> = match (args.seeds, args.seed) {
         (_, Some(s)) => vec![s],
         (Some(n), _) => (0..n).collect(),
@@ -716,7 +774,11 @@ fn run_command(worlds: Vec<World>, family: Option<Family>, args: &RunArgs) -> Re
         &format!("amnav run ({})", backend.name()),
         (request.seeds.len() * request.worlds.len()) as u64,
     ));
-    let run = request.run(backend.as_ref(), progress.clone(), None)?;
+    let stop = crate::interrupt::stop_on_ctrl_c("amnav run: stopping; nothing is written");
+    let run = match request.run(backend.as_ref(), progress.clone(), Some(stop)) {
+        Err(Error::Interrupted) => return Ok(interrupted("amnav run")),
+        other => other?,
+    };
     progress.finish();
     let pictures = run.write_into(&mut folder)?;
     let worlds = &run.batch.worlds;
@@ -764,10 +826,19 @@ fn render_command(
     animate: &AnimateArgs,
 ) -> Result<ExitCode> {
     check_image_size(image_size)?;
+    if let Some(n) = animate.swarm {
+        return Err(Error::Flag {
+            flag: "--swarm".into(),
+            reason: format!(
+                "render draws the swarm the run sampled, so {n} cannot change it: rerun `amnav run ... --animate --swarm {n}`"
+            ),
+        }
+        .into());
+    }
     let animation = animate.animation()?;
     let rendered = crate::render::render_folder(dir, image_size, animation.as_ref())?;
     for (file, why) in &rendered.not_drawn {
-        eprintln!("amnav render: {file} not drawn: {why}");
+        noteln!("amnav render: {file} not drawn: {why}");
     }
     sayln!(
         "drew {} pictures into {}",
@@ -800,9 +871,12 @@ fn check_command(args: &CheckArgs) -> Result<ExitCode> {
     request.batch()?.compile()?;
     let said = |report: &crate::check::CheckReport, prefix: &str| {
         if let Some(stats) = &report.gpu {
-            eprintln!(
+            noteln!(
                 "amnav check: GPU ran {} chunk(s), {} dispatches of at most {} steps on {}",
-                stats.chunks, stats.dispatches, stats.steps_per_dispatch, report.adapter
+                stats.chunks,
+                stats.dispatches,
+                stats.steps_per_dispatch,
+                report.adapter
             );
         }
         match &report.difference {
@@ -830,7 +904,7 @@ fn check_command(args: &CheckArgs) -> Result<ExitCode> {
     let mut cpu = None;
     for api in GpuApi::EACH {
         let Some(gpu) = crate::gpu::Gpu::open_api(api)? else {
-            eprintln!("amnav check: no {} adapter", api.name());
+            noteln!("amnav check: no {} adapter", api.name());
             continue;
         };
         found += 1;
@@ -880,7 +954,7 @@ fn sweep_command(args: &SweepArgs) -> Result<ExitCode> {
         check_image_size(args.image_size)?;
     }
     crate::backend::set_threads(args.threads)?;
-    crate::sweep::stop_on_ctrl_c();
+    crate::interrupt::stop_on_ctrl_c("amnav sweep: stopping; the finished cells are kept");
     let report = crate::sweep::run(
         &plan,
         &Options {
@@ -921,7 +995,7 @@ fn sweep_command(args: &SweepArgs) -> Result<ExitCode> {
     if report.finished {
         Ok(ExitCode::SUCCESS)
     } else {
-        eprintln!(
+        noteln!(
             "amnav sweep: stopped before every cell was done; rerun the same command to finish"
         );
         Ok(ExitCode::from(130))

@@ -17,6 +17,7 @@
 //! fsynced after.
 
 use crate::error::{Error, Result};
+use crate::stdout::noteln;
 use serde::{Deserialize, Serialize};
 use serde_json::{json, Map, Value};
 use std::collections::BTreeMap;
@@ -196,6 +197,35 @@ impl Manifest {
             })
             .collect()
     }
+
+    /// The files below `dir` that the manifest does not list (amnav's own manifest, lock and
+    /// staging aside): nothing vouches for them.
+    pub fn unlisted(&self, dir: &Path) -> Result<Vec<String>> {
+        Ok(files_below(dir)?
+            .into_iter()
+            .filter(|n| {
+                n != MANIFEST
+                    && n != LOCK
+                    && !n.starts_with(&format!("{STAGING}/"))
+                    && !self.files.contains_key(n)
+            })
+            .collect())
+    }
+}
+
+/// The longest name [`plain_name`] keeps.
+pub const PLAIN_NAME_MAX: usize = 64;
+
+/// `name` when it can be used as it is as a file name in any folder, on any system: 1 to
+/// [`PLAIN_NAME_MAX`] ASCII letters, digits, `-`, `_` and `.`, not beginning with `.` or `-`.
+/// A name read from an input file goes into a path only through this.
+pub fn plain_name(name: &str) -> Option<&str> {
+    let plain = (1..=PLAIN_NAME_MAX).contains(&name.len())
+        && !name.starts_with(['.', '-'])
+        && name
+            .bytes()
+            .all(|b| b.is_ascii_alphanumeric() || matches!(b, b'-' | b'_' | b'.'));
+    plain.then_some(name)
 }
 
 /// Whether a manifest's file name stays inside its folder.
@@ -227,6 +257,10 @@ pub struct Folder {
     _lock: File,
     /// The manifest found when the folder was claimed, when it is this command's own.
     pub previous: Option<Manifest>,
+    /// The manifest of another command or definition that `force` replaces: its files stay,
+    /// and it stays the folder's manifest, until [`Folder::commit`] moves the new files in (or
+    /// [`Folder::clear_replaced`] removes them for a command that writes in place).
+    replaced: Option<Manifest>,
     /// Whether the claim made the folder: dropped before anything was committed, it goes.
     created: bool,
     /// Whether anything was committed or written in place.
@@ -300,7 +334,7 @@ fn lock(dir: &Path) -> Result<File> {
     match file.try_lock() {
         Ok(()) => {}
         Err(TryLockError::WouldBlock) => {
-            eprintln!(
+            noteln!(
                 "amnav: waiting for {}: another amnav command is writing it (its lock is {LOCK})",
                 dir.display()
             );
@@ -394,6 +428,7 @@ fn remove_listed(dir: &Path, manifest: &Manifest) -> Result<()> {
 }
 
 fn remove_if_present(path: &Path) -> Result<()> {
+    hold("remove");
     match std::fs::remove_file(path) {
         Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(Error::Write {
             path: path.to_path_buf(),
@@ -438,6 +473,7 @@ impl Folder {
         let lock = lock(dir)?;
         clean_staged(dir)?;
         let kind = claim.kind.name();
+        let mut replaced = None;
         let previous = match Manifest::read(dir)? {
             None => {
                 let foreign = foreign_entries(dir, claim.allowed)?;
@@ -482,7 +518,7 @@ impl Folder {
                         ))
                     }
                     Some(_) => {
-                        remove_listed(dir, &m)?;
+                        replaced = Some(m);
                         None
                     }
                 }
@@ -498,6 +534,7 @@ impl Folder {
                 .collect(),
             _lock: lock,
             previous,
+            replaced,
             created,
             written: false,
         })
@@ -528,6 +565,7 @@ impl Folder {
             identity: Map::new(),
             _lock: lock,
             previous: Some(manifest),
+            replaced: None,
             created: false,
             written: true,
         })
@@ -544,6 +582,21 @@ impl Folder {
             .as_ref()
             .map(|m| m.files.clone())
             .unwrap_or_default()
+    }
+
+    /// Removes the files of the folder that `force` replaces, for a command that writes in
+    /// place (a sweep): first its manifest stops saying `complete`, then its files go, then the
+    /// manifest. A command that stages its files leaves this to [`Folder::commit`], so that the
+    /// old files stay until the new ones are written.
+    pub fn clear_replaced(&mut self) -> Result<()> {
+        let Some(m) = self.replaced.take() else {
+            return Ok(());
+        };
+        let mut doc = m.doc.clone();
+        doc.insert("state".into(), json!(WRITING));
+        self.written = true;
+        write_doc(&self.dir.join(MANIFEST), &Value::Object(doc))?;
+        remove_listed(&self.dir, &m)
     }
 
     /// A fresh, empty staging folder to write a run's files into before [`Folder::commit`].
@@ -575,14 +628,7 @@ impl Folder {
             serde_json::to_value(files).unwrap_or_default(),
         );
         self.written = true;
-        let path = self.dir.join(MANIFEST);
-        let mut text =
-            serde_json::to_string_pretty(&Value::Object(doc)).map_err(|e| Error::Write {
-                path: path.clone(),
-                source: std::io::Error::other(e),
-            })?;
-        text.push('\n');
-        write_atomic(&path, text.as_bytes())
+        write_doc(&self.dir.join(MANIFEST), &Value::Object(doc))
     }
 
     /// Writes one file in place (a sweep's part) and returns its entry.
@@ -605,7 +651,10 @@ impl Folder {
             let bytes = std::fs::read(&path).map_err(|source| Error::Read { path, source })?;
             staged.insert(name, FileEntry::of(&bytes));
         }
-        let old = self.previous_files();
+        let mut old = self.previous_files();
+        if let Some(replaced) = self.replaced.take() {
+            old.extend(replaced.files);
+        }
         let mut both = old.clone();
         both.extend(staged.clone());
         self.write_manifest(fields, WRITING, &both)?;
@@ -639,6 +688,16 @@ impl Folder {
         self.previous = Manifest::read(&self.dir)?;
         Ok(files)
     }
+}
+
+/// Writes a manifest's document, pretty, with a final newline.
+fn write_doc(path: &Path, doc: &Value) -> Result<()> {
+    let mut text = serde_json::to_string_pretty(doc).map_err(|e| Error::Write {
+        path: path.to_path_buf(),
+        source: std::io::Error::other(e),
+    })?;
+    text.push('\n');
+    write_atomic(path, text.as_bytes())
 }
 
 /// The engine's name, version and (when it was built from a git checkout) commit.
@@ -689,7 +748,8 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 
 /// The test hook: with `AMNAV_TEST_HOLD=POINT:N` set, the N-th time the process reaches
 /// `POINT` (`rename`: between a file's write and its rename; `move`: before a staged file moves
-/// in; `part`: after a sweep's part is recorded) it says so on stderr and waits forever, for
+/// in; `remove`: before a file amnav wrote is removed; `part`: after a sweep's part is
+/// recorded) it says so on stderr and waits forever, for
 /// the test to kill it there. Without the variable it does nothing.
 pub fn hold(point: &str) {
     use std::sync::atomic::{AtomicU64, Ordering};
@@ -706,7 +766,7 @@ pub fn hold(point: &str) {
         return;
     }
     if REACHED.fetch_add(1, Ordering::SeqCst) + 1 == *n {
-        eprintln!("amnav: test hook: holding at {point} {n}");
+        noteln!("amnav: test hook: holding at {point} {n}");
         loop {
             std::thread::sleep(std::time::Duration::from_secs(1));
         }

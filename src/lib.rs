@@ -43,6 +43,7 @@ mod error;
 mod fixed;
 mod folder;
 mod gpu;
+mod interrupt;
 mod layout;
 mod model;
 mod paper;
@@ -67,8 +68,8 @@ pub use backend::{
     check_threads, open as open_backend, open_gpu, set_threads, Backend, BackendChoice, Cpu,
 };
 pub use batch::{
-    Batch, Compiled, ContactSpec, Engine, EngineInfo, GpuStats, HeatGrids, HeatSpec, Job, Outcome,
-    RunOptions, ShortestPaths, MAX_ENVS,
+    check_memory, Batch, Compiled, ContactSpec, Engine, EngineInfo, GpuStats, HeatGrids, HeatSpec,
+    Job, Outcome, RunOptions, ShortestPaths, MAX_ENVS, RUN_ADVICE,
 };
 pub use check::{CheckReport, CheckRequest};
 pub use curriculum::{run as run_curriculum, Curriculum, CurriculumOutcome};

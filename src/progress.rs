@@ -1,6 +1,7 @@
 //! Progress on stderr: an indicatif bar when stderr is a terminal, otherwise one line at the
 //! start and one at the end.
 
+use crate::stdout::noteln;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -39,7 +40,7 @@ impl Progress {
             bar
         });
         if bar.is_none() {
-            eprintln!("{label}: started, {total} {noun}");
+            noteln!("{label}: started, {total} {noun}");
         }
         Progress {
             label: label.to_string(),
@@ -119,9 +120,9 @@ impl Progress {
                 format!("{done} of {total}")
             };
             if decisions == 0 {
-                eprintln!("{}: done, {count} {} in {secs:.2} s", self.label, self.noun);
+                noteln!("{}: done, {count} {} in {secs:.2} s", self.label, self.noun);
             } else {
-                eprintln!(
+                noteln!(
                     "{}: done, {count} {}, {decisions} decisions in {secs:.2} s ({:.2}M decisions/s)",
                     self.label,
                     self.noun,

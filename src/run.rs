@@ -56,18 +56,21 @@ pub const SWARM_BYTES: u64 = 64 << 20;
 pub const IMAGE_SIZES: std::ops::RangeInclusive<u32> = 200..=8000;
 
 /// Refuses a picture size outside [`IMAGE_SIZES`], naming `--image-size`.
-pub fn check_image_size(size: u32) -> Result<()> {
-    if !IMAGE_SIZES.contains(&size) {
-        return Err(Error::Flag {
+pub fn check_image_size<N>(size: N) -> Result<u32>
+where
+    N: TryInto<u32> + std::fmt::Display + Copy,
+{
+    match size.try_into() {
+        Ok(s) if IMAGE_SIZES.contains(&s) => Ok(s),
+        _ => Err(Error::Flag {
             flag: "--image-size".into(),
             reason: format!(
                 "{size} is outside {} to {} pixels",
                 IMAGE_SIZES.start(),
                 IMAGE_SIZES.end()
             ),
-        });
+        }),
     }
-    Ok(())
 }
 
 impl RunRequest {
@@ -115,8 +118,9 @@ impl RunRequest {
             }
         }
         crate::batch::check_memory(
-            self.seeds.len() * self.worlds.len(),
+            self.seeds.len().saturating_mul(self.worlds.len()),
             self.params.trials as usize,
+            crate::batch::RUN_ADVICE,
         )
     }
 

@@ -7,6 +7,7 @@ use crate::batch::{Batch, ContactSpec, EngineInfo, HeatGrids, HeatSpec, Outcome,
 use crate::error::{Error, Result};
 use crate::folder::write_atomic;
 use crate::model::params::{param, Params, PARAMS};
+use crate::model::world::World;
 use crate::report::{trace_csv, trials_csv, Improvement, Summary, TrialSummary};
 use serde::{Deserialize, Deserializer, Serialize};
 use std::path::Path;
@@ -188,6 +189,16 @@ pub struct WorldsInfo {
     pub sheet: Vec<SheetTile>,
 }
 
+/// The file in the run folder that keeps a pictured world: `worlds/NAME.toml` when its name is
+/// a plain file name ([`crate::folder::plain_name`]), `worlds/world-INDEX.toml` otherwise. A
+/// world's name comes from its family's file, so it never becomes a path as it is.
+pub fn sheet_file(world: &World) -> String {
+    match crate::folder::plain_name(&world.name) {
+        Some(name) => format!("worlds/{name}.toml"),
+        None => format!("worlds/world-{}.toml", world.index),
+    }
+}
+
 /// One tile of a many-world run's contact sheet: a world, kept in the folder, and the traced
 /// instance whose last trial it shows.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -195,7 +206,7 @@ pub struct WorldsInfo {
 pub struct SheetTile {
     /// The world's name.
     pub world: String,
-    /// Its file in the run folder (`worlds/NAME.toml`).
+    /// Its file in the run folder (`worlds/NAME.toml`, see [`sheet_file`]).
     pub file: String,
     /// The traced instance.
     pub instance: usize,
@@ -346,7 +357,7 @@ impl RunOutputs<'_> {
                     .iter()
                     .map(|&(w, instance)| SheetTile {
                         world: self.batch.worlds[w].name.clone(),
-                        file: format!("worlds/{}.toml", self.batch.worlds[w].name),
+                        file: sheet_file(&self.batch.worlds[w]),
                         instance,
                     })
                     .collect();
@@ -404,10 +415,7 @@ impl RunOutputs<'_> {
         }
         for &(w, _) in &self.sheet {
             let world = &batch.worlds[w];
-            write_atomic(
-                &out.join("worlds").join(format!("{}.toml", world.name)),
-                world.text.as_bytes(),
-            )?;
+            write_atomic(&out.join(sheet_file(world)), world.text.as_bytes())?;
         }
         // Through a `Value`, whose objects keep their keys sorted: the file reads the same
         // whatever the order of the struct's fields.

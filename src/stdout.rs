@@ -33,6 +33,13 @@ pub fn finish() -> Option<String> {
     FAILED.lock().ok().and_then(|f| f.clone())
 }
 
+/// Writes `text` to stderr, ignoring any error: a closed or full stderr costs the command its
+/// progress lines and warnings, never its work or its exit code.
+pub fn note(text: &str) {
+    let mut err = std::io::stderr().lock();
+    let _ = err.write_all(text.as_bytes()).and_then(|()| err.flush());
+}
+
 /// `print!` through [`write`].
 macro_rules! say {
     ($($arg:tt)*) => {
@@ -50,4 +57,11 @@ macro_rules! sayln {
     };
 }
 
-pub(crate) use {say, sayln};
+/// `eprintln!` through [`note`]: never panics.
+macro_rules! noteln {
+    ($($arg:tt)*) => {
+        $crate::stdout::note(&format!("{}\n", format!($($arg)*)))
+    };
+}
+
+pub(crate) use {noteln, say, sayln};

@@ -69,14 +69,19 @@ def _settings(params: Mapping[str, object]) -> List[str]:
     return [_setting(k, v) for k, v in params.items()]
 
 
-def _seeds(seeds: Union[int, Iterable[int]]) -> List[int]:
-    """A count (seeds 0..N-1) or the seeds themselves, each a 32-bit unsigned integer."""
+def _seeds(seeds: Union[int, Iterable[int]]) -> Union[int, List[int]]:
+    """A count (seeds 0..N-1, passed on as the count, so that the native side checks its
+    memory before listing them) or the seeds themselves, each a 32-bit unsigned integer."""
     if isinstance(seeds, (bool, np.bool_)):
         raise ValueError("--seeds: a count or a sequence of seeds, not a boolean")
     if isinstance(seeds, (int, np.integer)):
         if seeds < 0:
             raise ValueError(f"--seeds: {seeds} is negative")
-        return list(range(int(seeds)))
+        if seeds > 1 << 32:
+            raise ValueError(f"--seeds: {seeds} is more than the 4294967296 seeds there are")
+        return int(seeds)
+    if isinstance(seeds, (str, bytes)) or not isinstance(seeds, Iterable):
+        raise ValueError(f"--seeds: {seeds!r} is neither a count (an integer) nor a sequence of seeds")
     out = []
     for s in seeds:
         if isinstance(s, (bool, np.bool_)) or not isinstance(s, (int, np.integer)):
@@ -141,6 +146,13 @@ def _worlds(world: Union[World, Sequence[World], PathLike]) -> List[World]:
     return worlds
 
 
+def _each(worlds: object) -> List[object]:
+    """``check``'s worlds: one world (a World, a file, a shipped name) or a sequence of them."""
+    if isinstance(worlds, (World, str, os.PathLike)):
+        return [worlds]
+    return list(worlds)  # type: ignore[call-overload]
+
+
 class Rendered(NamedTuple):
     """What ``render`` drew: the pictures written, and those not drawn with why."""
 
@@ -153,10 +165,16 @@ DEFAULT_ANIMATION = (400, 20, 1000)
 
 
 def _animation(animate: Union[bool, Tuple[int, int, int]]) -> Optional[Tuple[int, int, int]]:
-    if animate is True:
+    if animate is True or isinstance(animate, np.bool_) and animate:
         return DEFAULT_ANIMATION
-    if not animate:
+    if animate is False or animate is None or isinstance(animate, np.bool_):
         return None
+    if (
+        not isinstance(animate, (tuple, list))
+        or len(animate) != 3
+        or not all(isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_)) for v in animate)
+    ):
+        raise ValueError(f"--animate: {animate!r} is neither True, False nor (frame_size, fps, swarm), three integers")
     return tuple(int(v) for v in animate)  # type: ignore[return-value]
 
 
@@ -548,13 +566,15 @@ def check(
 ) -> Dict[str, Any]:
     """Runs the same batch on the CPU path and the GPU and compares every record and final
     state, as ``amnav check``: ``{"identical": bool, "instances", "trials", "adapter",
-    "difference"}``. ``worlds`` defaults to every shipped world, ``presets`` to all three."""
+    "difference"}``. ``worlds`` (Worlds, world files or shipped names) defaults to every
+    shipped world, ``presets`` to all three."""
+    seeds = _count("seeds", seeds)
     if worlds is not None:
-        worlds = _worlds(worlds)
+        worlds = [w for each in _each(worlds) for w in _worlds(each)]
     return _amnav.check(
         worlds,
         list(presets or []),
-        _count("seeds", seeds),
+        seeds,
         _count("trials", trials),
         _settings(params),
         gpu_api,

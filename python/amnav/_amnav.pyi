@@ -1,6 +1,6 @@
 """Type stubs of the native module amnav._amnav (built from python/src/ by maturin)."""
 
-from typing import Any, Callable, Dict, List, Optional, Tuple
+from typing import Any, Callable, Dict, List, Optional, Tuple, Union
 
 import numpy as np
 
@@ -96,7 +96,7 @@ class NativeRun:
 def run_batch(
     worlds: List[World],
     preset: str,
-    seeds: List[int],
+    seeds: Union[int, List[int]],
     trials: Optional[int],
     sets: List[str],
     backend: str,

@@ -180,16 +180,25 @@ impl PyFamily {
     }
 
     /// Worlds `start` to `stop - 1` of the family, drawn in parallel.
-    fn worlds(&self, py: Python<'_>, start: u32, stop: u32) -> PyResult<Vec<PyWorld>> {
+    fn worlds(&self, py: Python<'_>, start: i64, stop: i64) -> PyResult<Vec<PyWorld>> {
         if stop <= start {
             return Err(PyValueError::new_err(format!(
                 "worlds {start}..{stop} is empty: stop must be above start"
             )));
         }
+        let index = |i: i64| {
+            u32::try_from(i).map_err(|_| {
+                PyValueError::new_err(format!(
+                    "worlds {start}..{stop}: {i} is outside the world indices 0 to {}",
+                    u32::MAX
+                ))
+            })
+        };
+        let (start, stop) = (index(start)?, index(stop)?);
         let family = &self.family;
-        let generated = py
-            .detach(|| family.worlds(start..stop, &|| {}))
-            .map_err(to_py)?;
+        let generated = watch::watched(py, (stop - start) as u64, None, |reporter, flag| {
+            family.worlds_until(start..stop, &|| reporter.advance(1, 0), &flag)
+        })?;
         Ok(generated
             .into_iter()
             .map(|g| PyWorld {
@@ -396,6 +405,13 @@ fn params(preset_name: &str, trials: Option<u32>, sets: &[String]) -> PyResult<(
     Ok((preset, params))
 }
 
+/// `seeds=`: a count, seeds 0..N-1 (at most 2^32, checked by the package), or the seeds.
+#[derive(FromPyObject)]
+enum SeedsArg {
+    Count(u64),
+    List(Vec<u32>),
+}
+
 /// Runs one batch; see `amnav.run`.
 #[pyfunction]
 #[pyo3(signature = (worlds, preset, seeds, trials, sets, backend, gpu_api, trace, threads, image_size, animate, progress))]
@@ -404,18 +420,35 @@ fn run_batch(
     py: Python<'_>,
     worlds: Vec<PyWorld>,
     preset: &str,
-    seeds: Vec<u32>,
+    seeds: SeedsArg,
     trials: Option<u32>,
     sets: Vec<String>,
     backend: &str,
     gpu_api: &str,
     trace: usize,
     threads: Option<usize>,
-    image_size: Option<u32>,
+    image_size: Option<i128>,
     animate: Option<(u32, u32, u32)>,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<PyRun> {
     let (preset, params) = params(preset, trials, &sets)?;
+    let seeds = match seeds {
+        SeedsArg::List(list) => list,
+        SeedsArg::Count(n) => {
+            // Before the seeds are listed.
+            amnav::check_memory(
+                (n as usize).saturating_mul(worlds.len()),
+                params.trials as usize,
+                amnav::RUN_ADVICE,
+            )
+            .map_err(to_py)?;
+            (0..n).map(|s| s as u32).collect()
+        }
+    };
+    let image_size = image_size
+        .map(amnav::check_image_size)
+        .transpose()
+        .map_err(to_py)?;
     let family = worlds.first().and_then(|w| w.family.clone());
     if worlds.len() > 1
         && !worlds
@@ -650,10 +683,10 @@ type NotDrawn = Vec<(String, String)>;
 fn render(
     py: Python<'_>,
     dir: PathBuf,
-    image_size: u32,
+    image_size: i128,
     animate: Option<(u32, u32, u32)>,
 ) -> PyResult<(Vec<String>, NotDrawn)> {
-    amnav::check_image_size(image_size).map_err(to_py)?;
+    let image_size = amnav::check_image_size(image_size).map_err(to_py)?;
     let animate = animate.map(animation);
     if let Some(a) = &animate {
         a.check().map_err(to_py)?;

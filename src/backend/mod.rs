@@ -10,6 +10,7 @@ pub use cpu::{check_threads, set_threads, Cpu};
 use crate::batch::Engine;
 use crate::error::{Error, Result};
 use crate::gpu::Gpu;
+use crate::stdout::noteln;
 
 /// What `--backend` asks for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -47,18 +48,18 @@ pub fn open(choice: BackendChoice) -> Result<Backend> {
         BackendChoice::Auto => match Gpu::open() {
             Ok(Some(gpu)) if !gpu.is_software() => Ok(Box::new(gpu)),
             Ok(Some(gpu)) => {
-                eprintln!(
+                noteln!(
                     "amnav: only a software GPU adapter ({}) found; using the faster CPU path (--backend gpu takes the adapter)",
                     gpu.info.name
                 );
                 Ok(Box::new(Cpu))
             }
             Ok(None) => {
-                eprintln!("amnav: no GPU adapter found; using the CPU path");
+                noteln!("amnav: no GPU adapter found; using the CPU path");
                 Ok(Box::new(Cpu))
             }
             Err(e) => {
-                eprintln!("amnav: the GPU could not be used ({e}); using the CPU path");
+                noteln!("amnav: the GPU could not be used ({e}); using the CPU path");
                 Ok(Box::new(Cpu))
             }
         },

@@ -167,7 +167,8 @@ pub fn peak_bytes(instances: usize, trials: usize) -> u64 {
         + std::mem::size_of::<u32>()) as u64;
     let per_trial = std::mem::size_of::<TrialRecord>() as u64 + CSV_ROW_BYTES;
     let n = instances as u64;
-    n * per_instance + n * trials as u64 * per_trial
+    n.saturating_mul(per_instance)
+        .saturating_add(n.saturating_mul(trials as u64).saturating_mul(per_trial))
 }
 
 /// The memory the system has available, where it says (Linux's `MemAvailable`).
@@ -178,11 +179,16 @@ fn available_memory() -> Option<u64> {
     Some(kb * 1024)
 }
 
-/// Refuses, before anything is allocated, a run that cannot fit in the memory available.
-pub fn check_memory(instances: usize, trials: usize) -> Result<()> {
+/// What a refusal of [`check_memory`] advises for a run: a sweep writes its parts as it goes.
+pub const RUN_ADVICE: &str =
+    "run fewer --seeds or --trials, or a sweep, which writes its parts as they finish";
+
+/// Refuses, before anything is allocated, a batch that cannot fit in the memory available;
+/// `advice` ends the refusal with what to do instead.
+pub fn check_memory(instances: usize, trials: usize, advice: &str) -> Result<()> {
     within_available(peak_bytes(instances, trials), |need, free| {
         format!(
-        "a batch of {instances} instances x {trials} trials needs about {need:.1} GB at its peak (its records and trials.csv), more than the {free:.1} GB available: run fewer --seeds or --trials, or a sweep, which writes its parts as they finish"
+        "a batch of {instances} instances x {trials} trials needs about {need:.1} GB at its peak (its records and trials.csv), more than the {free:.1} GB available: {advice}"
     )
     })
 }

@@ -16,7 +16,7 @@ use crate::model::family::Family;
 use crate::model::params::Params;
 use crate::model::world::{embedded, World};
 use crate::rng::draw;
-use crate::stdout::sayln;
+use crate::stdout::{noteln, sayln};
 use anyhow::Result;
 use clap::Args;
 use std::path::PathBuf;
@@ -168,6 +168,15 @@ pub fn bench_command(args: &BenchArgs) -> Result<ExitCode> {
         }
         .into());
     }
+    if let Some(m) = args.max_decisions {
+        // The parameter's own limits.
+        Params::default()
+            .set("max_decisions", &m.to_string())
+            .map_err(|e| crate::error::Error::Flag {
+                flag: "--max-decisions".into(),
+                reason: e.to_string(),
+            })?;
+    }
     if args.rows == Rows::Session {
         if args.world.is_some() || args.instances.is_some() || args.max_decisions.is_some() {
             return Err(crate::error::Error::Flag {
@@ -177,7 +186,7 @@ pub fn bench_command(args: &BenchArgs) -> Result<ExitCode> {
             .into());
         }
         let family = Family::parse(FOREST, "worlds/families/forest.toml")?;
-        eprintln!("amnav bench: drawing worlds 0..{FOREST_WORLDS_WHOLE} of the forest family");
+        noteln!("amnav bench: drawing worlds 0..{FOREST_WORLDS_WHOLE} of the forest family");
         let forest: Vec<World> = family
             .worlds(0..FOREST_WORLDS_WHOLE, &|| ())?
             .into_iter()
@@ -218,9 +227,24 @@ pub fn bench_command(args: &BenchArgs) -> Result<ExitCode> {
     let custom = args.world.is_some() || args.instances.is_some();
     if custom {
         let world = match &args.world {
+            Some(p) if crate::model::family::is_family(&crate::model::read_input(p)?) => {
+                return Err(crate::error::Error::Flag {
+                    flag: "--world".into(),
+                    reason: format!(
+                        "{} is a family file: bench measures one world file (`amnav run --world FAMILY --worlds A..B` runs a family)",
+                        p.display()
+                    ),
+                }
+                .into())
+            }
             Some(p) => World::load(p)?,
             None => embedded("dense12").expect("dense12 ships"),
         };
+        crate::batch::check_memory(
+            args.instances.unwrap_or(10_000) as usize,
+            Params::default().trials as usize,
+            "measure fewer --instances",
+        )?;
         rows.push(Row {
             world: world.name.clone(),
             obstacles: world.shapes.len(),
@@ -235,7 +259,7 @@ pub fn bench_command(args: &BenchArgs) -> Result<ExitCode> {
         worlds.push(generated_world(48));
         // The forest family: world 0 with many seeds, and many worlds with one seed each.
         let family = Family::parse(FOREST, "worlds/families/forest.toml")?;
-        eprintln!("amnav bench: drawing worlds 0..{FOREST_WORLDS} of the forest family");
+        noteln!("amnav bench: drawing worlds 0..{FOREST_WORLDS} of the forest family");
         forest = family
             .worlds(0..FOREST_WORLDS, &|| ())?
             .into_iter()
@@ -319,7 +343,7 @@ pub fn bench_command(args: &BenchArgs) -> Result<ExitCode> {
             format!("to {}", row.max_decisions)
         };
         for backend in &backends {
-            eprintln!(
+            noteln!(
                 "amnav bench: {} x {} on {}",
                 row.world,
                 row.instances,

@@ -11,6 +11,7 @@ use crate::model::params::Params;
 use crate::model::world::World;
 use crate::rng::draw;
 use crate::session::{Session, SessionBackend};
+use crate::stdout::noteln;
 use crate::stdout::sayln;
 use anyhow::Result;
 use std::sync::Arc;
@@ -120,7 +121,7 @@ pub fn rows(choice: BackendChoice, forest: &[World]) -> Result<()> {
             engines.push((engine, SessionBackend::Gpu(gpu.clone().into())));
         }
         for (engine, session) in engines {
-            eprintln!("amnav bench: session on {name}, {}", engine.name());
+            noteln!("amnav bench: session on {name}, {}", engine.name());
             let built_in = memory_rate(&engine, worlds.clone(), &params)?;
             // Fewer steps on a software adapter, whose round trips cost milliseconds.
             let steps = if engine.name() == "gpu" {

@@ -18,6 +18,7 @@ pub(crate) mod session;
 use crate::batch::{Compiled, Engine, EngineInfo, Outcome, RunOptions};
 use crate::error::{Error, Result};
 use crate::layout::{BindingKind, BINDINGS};
+use crate::stdout::noteln;
 use std::collections::HashMap;
 use std::time::Instant;
 
@@ -317,7 +318,7 @@ impl Gpu {
         }))
         .map_err(|e| gpu_err(&format!("cannot open {}", info.name), e))?;
         device.on_uncaptured_error(std::sync::Arc::new(|e: wgpu::Error| {
-            eprintln!("amnav: GPU error: {e}");
+            noteln!("amnav: GPU error: {e}");
         }));
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {

@@ -952,10 +952,35 @@ impl Family {
     /// Worlds `range` of the family, drawn in parallel (each a pure function of its index),
     /// calling `done` as each is drawn.
     pub fn worlds(&self, range: Range<u32>, done: &(dyn Fn() + Sync)) -> Result<Vec<Generated>> {
+        self.worlds_until(range, done, &std::sync::atomic::AtomicBool::new(false))
+    }
+
+    /// [`Family::worlds`], stopping with [`Error::Interrupted`] once `stop` is set (Python's
+    /// Ctrl-C). More than [`MAX_WORLDS`] are refused before any is drawn.
+    pub fn worlds_until(
+        &self,
+        range: Range<u32>,
+        done: &(dyn Fn() + Sync),
+        stop: &std::sync::atomic::AtomicBool,
+    ) -> Result<Vec<Generated>> {
         use rayon::prelude::*;
+        if range.len() as u64 > MAX_WORLDS {
+            return Err(Error::Flag {
+                flag: "worlds".into(),
+                reason: format!(
+                    "{}..{} names {} worlds, more than {MAX_WORLDS}",
+                    range.start,
+                    range.end,
+                    range.len()
+                ),
+            });
+        }
         range
             .into_par_iter()
             .map(|w| {
+                if stop.load(std::sync::atomic::Ordering::Relaxed) {
+                    return Err(Error::Interrupted);
+                }
                 let g = self.world(w);
                 done();
                 g

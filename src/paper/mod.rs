@@ -21,6 +21,7 @@ use crate::model::params::{Params, Preset};
 use crate::model::world::{embedded, World, EMBEDDED_WORLDS};
 use crate::progress::Progress;
 use crate::render::TraceRow;
+use crate::stdout::noteln;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -245,7 +246,7 @@ pub fn run(options: &Options) -> Result<PathBuf> {
         long: options.image_size,
         runs: Vec::new(),
     };
-    eprintln!(
+    noteln!(
         "amnav paper: started, {} seeds{}, into {}",
         scale.seeds,
         if options.quick { " (quick)" } else { "" },
@@ -369,7 +370,7 @@ pub fn run(options: &Options) -> Result<PathBuf> {
     write_atomic(&staging.join("REPORT.md"), doc.as_bytes())?;
     folder.commit(&serde_json::Map::new(), false)?;
     let path = options.out.join("REPORT.md");
-    eprintln!(
+    noteln!(
         "amnav paper: done in {seconds:.1} s, {runs_decisions} decisions; wrote {}",
         path.display()
     );

@@ -11,6 +11,7 @@ use crate::error::{Error, Result};
 use crate::model::params::Params;
 use crate::model::world::World;
 use crate::run_folder::{read_counts, RunSummary, COUNTS_FILE, SWARM_FILE};
+use crate::stdout::noteln;
 use animate::Animation;
 use std::path::{Path, PathBuf};
 
@@ -298,6 +299,21 @@ fn sheet(dir: &Path, summary: &RunSummary) -> Result<Vec<figures::WorldTile>> {
         .sheet
         .iter()
         .map(|tile| {
+            // Only a file of the run's own worlds/ folder, as the run names them.
+            let plain = tile
+                .file
+                .strip_prefix("worlds/")
+                .and_then(crate::folder::plain_name)
+                .is_some();
+            if !plain {
+                return Err(bad(
+                    &dir.join("summary.json"),
+                    format!(
+                        "names `{}` as a world's file, not one of worlds/",
+                        tile.file
+                    ),
+                ));
+            }
             let file = dir.join(&tile.file);
             let world = World::parse(&read(&file)?, &file.display().to_string(), &tile.world)?;
             let trace = dir
@@ -505,11 +521,20 @@ pub fn render_folder(dir: &Path, long: u32, animation: Option<&Animation>) -> Re
         .previous
         .clone()
         .ok_or_else(|| bad(dir, "has no manifest"))?;
-    let damaged: Damaged = manifest
+    let mut damaged: Damaged = manifest
         .problems(dir)
         .into_iter()
         .filter(|(n, _)| !n.ends_with(".png"))
         .collect();
+    for name in manifest.unlisted(dir)? {
+        damaged.insert(
+            name,
+            format!(
+                "is not listed in {}: nothing vouches for it",
+                crate::folder::MANIFEST
+            ),
+        );
+    }
     let staging = folder.stage()?;
     let rendered = if manifest.kind == Kind::Run {
         if !manifest.complete() {
@@ -676,7 +701,7 @@ pub fn render_run(
         } else {
             "heatmap.png"
         };
-        eprintln!(
+        noteln!(
             "amnav render: {files} keep the run's {} pixels, the grid their counts were taken on; rerun with --image-size {long} to change it",
             run.heat_long
         );

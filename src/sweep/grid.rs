@@ -65,8 +65,12 @@ pub fn parse_axis(text: &str, place: &str) -> Result<Axis> {
         )));
     }
     for (i, v) in values.iter().enumerate() {
-        if values[..i].contains(v) {
-            return Err(err(format!("`{key}={spec}` lists `{v}` twice")));
+        if let Some(same) = values[..i].iter().find(|u| same_value(u, v)) {
+            return Err(err(if same == v {
+                format!("`{key}={spec}` lists `{v}` twice")
+            } else {
+                format!("`{key}={spec}` lists one value twice, as `{same}` and `{v}`")
+            }));
         }
     }
     Ok(Axis {
@@ -134,6 +138,38 @@ fn range(spec: &str) -> std::result::Result<Vec<String>, String> {
     Ok((0..count)
         .map(|k| format_decimal(lo + k * step, scale))
         .collect())
+}
+
+/// Whether two values of an axis are one: the same word, or the same number however written
+/// (`0.1`, `0.10`, `1e-1`).
+fn same_value(a: &str, b: &str) -> bool {
+    a == b
+        || matches!(
+            (a.parse::<f64>(), b.parse::<f64>()),
+            (Ok(x), Ok(y)) if x == y
+        )
+}
+
+/// The most cells a sweep may hold.
+pub const MAX_CELLS: u128 = 1_000_000;
+
+/// How many cells the axes span, checked against [`MAX_CELLS`] before any is made.
+pub fn check_cells(axes: &[Axis]) -> Result<usize> {
+    let count: u128 = axes.iter().map(|a| a.values.len() as u128).product();
+    if count > MAX_CELLS {
+        let sizes: Vec<String> = axes
+            .iter()
+            .map(|a| format!("{} {}", a.values.len(), a.key))
+            .collect();
+        return Err(Error::Sweep {
+            place: "the grid".into(),
+            reason: format!(
+                "{} makes {count} cells, more than {MAX_CELLS}: sweep fewer values",
+                sizes.join(" x ")
+            ),
+        });
+    }
+    Ok(count as usize)
 }
 
 /// Every combination of the axes' values, the first axis outermost: for each cell, the index

@@ -263,6 +263,8 @@ pub struct Plan {
     pub worlds: Vec<World>,
     /// How each world was named in the definition.
     pub world_names: Vec<String>,
+    /// For each of `worlds`, the index in `world_names` of the name it was drawn from.
+    pub drawn_from: Vec<usize>,
     /// Cells.
     pub cells: Vec<Cell>,
 }
@@ -337,6 +339,7 @@ impl Plan {
         world_names.dedup();
         // The worlds of each (name, family knobs) the cells use, one after another, drawn once.
         let mut worlds: Vec<World> = Vec::new();
+        let mut drawn_from: Vec<usize> = Vec::new();
         let mut drawn: Vec<Drawn> = Vec::new();
         let mut worlds_of = |named: usize,
                              knobs: Vec<(String, String)>|
@@ -356,11 +359,12 @@ impl Plan {
                 &turned,
             )?;
             let range = worlds.len()..worlds.len() + these.len();
+            drawn_from.extend(std::iter::repeat_n(named, these.len()));
             worlds.extend(these);
             drawn.push((key, range.clone(), label.clone()));
             Ok((range, label))
         };
-        let mut cells = Vec::new();
+        let mut cells = Vec::with_capacity(grid::check_cells(&axes)?);
         for (index, picks) in grid::expand(&axes).into_iter().enumerate() {
             let values: Vec<String> = picks
                 .iter()
@@ -436,8 +440,33 @@ impl Plan {
             axes,
             worlds,
             world_names,
+            drawn_from,
             cells,
         })
+    }
+
+    /// The fingerprint of every world drawn from world name `named`, in the plan's order: one
+    /// world's own [`World::fingerprint`], or FNV-1a over all of a family's (every knob and
+    /// every world of the range), so that a family edited between two runs is another
+    /// definition.
+    fn fingerprint_of(&self, named: usize) -> u32 {
+        let drawn: Vec<&World> = self
+            .worlds
+            .iter()
+            .zip(&self.drawn_from)
+            .filter(|(_, n)| **n == named)
+            .map(|(w, _)| w)
+            .collect();
+        match drawn[..] {
+            [one] => one.fingerprint(),
+            _ => {
+                let mut h = crate::rng::Fnv1a::default();
+                for w in drawn {
+                    h.write_u32(w.fingerprint());
+                }
+                h.finish()
+            }
+        }
     }
 
     /// The definition as JSON, with a fingerprint of each world's geometry: two runs with the
@@ -445,10 +474,11 @@ impl Plan {
     pub fn definition_json(&self) -> serde_json::Value {
         let d = &self.definition;
         let mut doc = json!({
-            "worlds": self.world_names.iter().zip(&self.worlds).map(|(n, w)| json!({
-                "name": n,
-                "world": w.name,
-                "fingerprint": format!("{:08x}", w.fingerprint()),
+            // By what they are, not by the path they were given as (which the manifest keeps
+            // apart, as `world_files`): the same sweep resumed from another folder is the same.
+            "worlds": (0..self.world_names.len()).map(|k| json!({
+                "world": self.drawn_from.iter().position(|&d| d == k).map(|w| &self.worlds[w].name),
+                "fingerprint": format!("{:08x}", self.fingerprint_of(k)),
             })).collect::<Vec<_>>(),
             "preset": d.preset,
             "grid": d.axes.iter().map(|a| json!({
@@ -561,7 +591,7 @@ pub struct Options {
     /// Python package's callback watches it.
     pub reporter: Option<Arc<Progress>>,
     /// Stop within the current part when this is set (default: Ctrl-C's flag, see
-    /// `stop_on_ctrl_c`).
+    /// [`crate::interrupt::stop_on_ctrl_c`]).
     pub stop: Option<Arc<AtomicBool>>,
     /// Replace a folder of another definition or shard, removing amnav's files only.
     pub force: bool,
@@ -590,28 +620,6 @@ pub struct Report {
     pub table: String,
 }
 
-/// Set by Ctrl-C: the running part stops within an instance (a dispatch on the GPU) and is
-/// dropped; the finished cells are on disk already.
-static STOP: std::sync::OnceLock<Arc<AtomicBool>> = std::sync::OnceLock::new();
-
-fn stop_flag() -> Arc<AtomicBool> {
-    STOP.get_or_init(|| Arc::new(AtomicBool::new(false)))
-        .clone()
-}
-
-/// Makes Ctrl-C stop a sweep within its current part instead of killing it.
-pub fn stop_on_ctrl_c() {
-    let stop = stop_flag();
-    // A second handler cannot be set; the first one does the same.
-    let _ = ctrlc::set_handler(move || {
-        if stop.swap(true, Ordering::SeqCst) {
-            // A second Ctrl-C stops at once; the finished cells are on disk already.
-            std::process::exit(130);
-        }
-        eprintln!("amnav sweep: stopping; the finished cells are kept (Ctrl-C again to stop now)");
-    });
-}
-
 /// Runs the cells of `plan` that `options` selects and has not done yet.
 pub fn run(plan: &Plan, options: &Options) -> Result<Report> {
     let dir = match options.shard {
@@ -623,6 +631,13 @@ pub fn run(plan: &Plan, options: &Options) -> Result<Report> {
         .iter()
         .filter(|c| options.shard.is_none_or(|s| s.holds(c.index)))
         .collect();
+    // The assembled trials.csv holds every instance's rows at once.
+    let trials = mine.iter().map(|c| c.params.trials).max().unwrap_or(1);
+    crate::batch::check_memory(
+        mine.len().saturating_mul(plan.instances_per_cell()),
+        trials as usize,
+        "sweep fewer cells, seeds or trials, or run it in shards (--shard)",
+    )?;
     let mut store = Store::open(&dir, plan, options.shard, options.force)?;
     let done = store.finished_cells();
     let todo: Vec<&Cell> = mine
@@ -656,7 +671,10 @@ pub fn run(plan: &Plan, options: &Options) -> Result<Report> {
         )),
         None => Arc::new(Progress::silent()),
     };
-    let stop = options.stop.clone().unwrap_or_else(stop_flag);
+    let stop = options
+        .stop
+        .clone()
+        .unwrap_or_else(crate::interrupt::stop_flag);
     let run_options = RunOptions {
         progress: Some(progress.clone()),
         stop: Some(stop.clone()),

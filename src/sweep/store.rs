@@ -14,6 +14,7 @@ use crate::error::{Error, Result};
 use crate::folder::{first_difference, Claim, Files, Folder, Kind, Manifest};
 use crate::folder::{COMPLETE, WRITING};
 use crate::report::{opt_fixed, record_fields, wilson, Summary, RECORD_COLUMNS};
+use crate::stdout::noteln;
 use serde_json::{json, Map, Value};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -128,7 +129,7 @@ fn verified_parts(dir: &Path, manifest: &Manifest) -> Files {
                     files.insert(n, entry);
                 }
             }
-            Some(why) => eprintln!(
+            Some(why) => noteln!(
                 "amnav sweep: {}: {why}; recomputing cell {cell}",
                 dir.display()
             ),
@@ -183,7 +184,7 @@ impl Store {
     /// Claims the folder of a sweep (or starts one): refuses a folder of another definition or
     /// shard unless `force`, and keeps the finished cells whose parts still verify.
     pub fn open(dir: &Path, plan: &Plan, shard: Option<Shard>, force: bool) -> Result<Store> {
-        let folder = Folder::claim(
+        let mut folder = Folder::claim(
             dir,
             &Claim {
                 kind: Kind::Sweep,
@@ -195,6 +196,8 @@ impl Store {
                 allowed: &[],
             },
         )?;
+        // A sweep writes its parts in place: what --force replaces goes first.
+        folder.clear_replaced()?;
         let (runs, files) = match &folder.previous {
             Some(m) => (
                 m.get("runs")
@@ -206,14 +209,25 @@ impl Store {
             None => (Vec::new(), Files::new()),
         };
         // The assembled files are rewritten once every cell is done; until then there are none,
-        // so that an interrupted sweep has no summary that looks final.
-        for name in ["cells.csv", "trials.csv"] {
-            if folder.previous_files().contains_key(name) {
-                let path = dir.join(name);
-                if let Err(source) = std::fs::remove_file(&path) {
-                    if source.kind() != std::io::ErrorKind::NotFound {
-                        return Err(Error::Write { path, source });
-                    }
+        // so that an interrupted sweep has no summary that looks final. The manifest stops
+        // saying `complete` (and listing them) before they go.
+        let assembled = ["cells.csv", "trials.csv"];
+        let previous = folder.previous_files();
+        let listed = folder
+            .previous
+            .as_ref()
+            .filter(|m| m.complete() || assembled.iter().any(|n| previous.contains_key(*n)))
+            .map(|m| m.doc.clone());
+        if let Some(fields) = listed {
+            folder.write_manifest(&fields, WRITING, &files)?;
+        }
+        // Unlisted ones too: a sweep that wrote them and then could not write its manifest (a
+        // full disk) left them, and they are not this definition's.
+        for name in assembled {
+            let path = dir.join(name);
+            if let Err(source) = std::fs::remove_file(&path) {
+                if source.kind() != std::io::ErrorKind::NotFound {
+                    return Err(Error::Write { path, source });
                 }
             }
         }
@@ -261,6 +275,7 @@ impl Store {
             "axes".into(),
             json!(plan.axes.iter().map(|a| a.key.clone()).collect::<Vec<_>>()),
         );
+        fields.insert("world_files".into(), json!(plan.world_names));
         fields.insert("cells".into(), plan.cells_json());
         fields.insert("runs".into(), json!(runs));
         let state = if finished { COMPLETE } else { WRITING };
@@ -494,6 +509,20 @@ pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<String> {
             reason: "give the shard folders to merge".into(),
         });
     }
+    // A shard's lock is taken to read it: the output folder cannot be one of them, or lie in
+    // one.
+    let target = resolved(out);
+    if let Some(dir) = dirs.iter().find(|d| target.starts_with(resolved(d))) {
+        return Err(Error::Flag {
+            flag: "--out".into(),
+            reason: format!(
+                "{} {} the shard folder {}: merge into another folder (the one that holds the shards will do)",
+                out.display(),
+                if target == resolved(dir) { "is" } else { "lies inside" },
+                dir.display()
+            ),
+        });
+    }
     // The output folder is claimed first, as the first shard's definition's merge: a shard
     // given as the output is refused before any shard is locked.
     let first = Manifest::read(&dirs[0])?
@@ -617,4 +646,23 @@ pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<String> {
     fields.insert("merged".into(), json!(now()));
     folder.commit(&fields, false)?;
     Ok(table)
+}
+
+/// `path` made absolute with its links resolved, as far as it exists (the rest as given).
+fn resolved(path: &Path) -> PathBuf {
+    let absolute = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
+    let mut rest = Vec::new();
+    let mut head = absolute.as_path();
+    loop {
+        if let Ok(real) = std::fs::canonicalize(head) {
+            return rest.iter().rev().fold(real, |p, c| p.join(c));
+        }
+        match (head.parent(), head.file_name()) {
+            (Some(parent), Some(name)) => {
+                rest.push(name.to_os_string());
+                head = parent;
+            }
+            _ => return absolute,
+        }
+    }
 }
