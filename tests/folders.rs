@@ -132,7 +132,7 @@ fn read(dir: &Path, names: &[&str]) -> Vec<Vec<u8>> {
 
 /// Starts `args` with the test hook at `point`; returns the child once it holds there (to be
 /// killed), or `None` when it finished without reaching it.
-fn hold(args: &[String], point: &str) -> Option<Child> {
+pub fn hold(args: &[String], point: &str) -> Option<Child> {
     let mut child = Command::new(env!("CARGO_BIN_EXE_amnav"))
         .args(args)
         .env("AMNAV_TEST_HOLD", point)
@@ -151,7 +151,7 @@ fn hold(args: &[String], point: &str) -> Option<Child> {
 }
 
 /// SIGKILL.
-fn kill(mut child: Child) {
+pub fn kill(mut child: Child) {
     child.kill().unwrap();
     child.wait().unwrap();
 }
@@ -229,10 +229,7 @@ fn a_folder_amnav_did_not_make_or_made_for_another_is_refused() {
         })
         .collect();
     let shard_refs: Vec<&Path> = shards.iter().map(PathBuf::as_path).collect();
-    refused(
-        &merge(&shard_refs, &shards[0]),
-        "holds the output of amnav sweep, not of amnav merge",
-    );
+    refused(&merge(&shard_refs, &shards[0]), "is the shard folder");
     refused(
         &merge(&shard_refs, &sweep),
         "holds the output of amnav sweep, not of amnav merge",

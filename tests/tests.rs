@@ -4,6 +4,7 @@
 mod animate;
 mod cli;
 mod folders;
+mod hostile;
 mod paper;
 mod render;
 mod world_files;

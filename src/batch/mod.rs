@@ -171,12 +171,27 @@ pub fn peak_bytes(instances: usize, trials: usize) -> u64 {
         .saturating_add(n.saturating_mul(trials as u64).saturating_mul(per_trial))
 }
 
-/// The memory the system has available, where it says (Linux's `MemAvailable`).
+/// The memory this process may still allocate, where the system says: the least of Linux's
+/// `MemAvailable`, what the process's address-space limit (`ulimit -v`) leaves beyond what it
+/// maps already, and what its cgroup's `memory.max` leaves beyond its `memory.current`.
 fn available_memory() -> Option<u64> {
-    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
-    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
-    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kb * 1024)
+    let field = |text: &str, key: &str| -> Option<u64> {
+        let line = text.lines().find(|l| l.starts_with(key))?;
+        line[key.len()..].split_whitespace().next()?.parse().ok()
+    };
+    let read = |path: &str| std::fs::read_to_string(path).ok();
+    let system = read("/proc/meminfo")
+        .and_then(|t| field(&t, "MemAvailable:"))
+        .map(|kb| kb * 1024);
+    let address_space = read("/proc/self/limits")
+        .and_then(|t| field(&t, "Max address space"))
+        .zip(read("/proc/self/status").and_then(|t| field(&t, "VmSize:")))
+        .map(|(limit, kb)| limit.saturating_sub(kb * 1024));
+    let cgroup = read("/sys/fs/cgroup/memory.max")
+        .and_then(|t| t.trim().parse::<u64>().ok())
+        .zip(read("/sys/fs/cgroup/memory.current").and_then(|t| t.trim().parse().ok()))
+        .map(|(max, current): (u64, u64)| max.saturating_sub(current));
+    [system, address_space, cgroup].into_iter().flatten().min()
 }
 
 /// What a refusal of [`check_memory`] advises for a run: a sweep writes its parts as it goes.

@@ -846,12 +846,15 @@ impl Family {
         } = drawn;
         let (w, h) = self.arena;
         let mut t = String::new();
+        // The family's name and file are the user's: escaped, in the comment as in the string.
         let _ = writeln!(
             t,
             "# World {index} of the family `{}` ({}), as amnav draws it.",
-            self.name, self.source
+            self.name.escape_debug(),
+            self.source.escape_debug()
         );
-        let _ = writeln!(t, "name = \"{}-{index}\"", self.name);
+        let name = toml::Value::String(format!("{}-{index}", self.name));
+        let _ = writeln!(t, "name = {name}");
         let _ = writeln!(t, "arena = {{ width = {w}, height = {h} }}");
         let _ = writeln!(
             t,
