@@ -520,7 +520,7 @@ fn world_check(file: &std::path::Path, radius: f64, worlds: Option<&str>) -> Res
     if !(radius.is_finite() && (0.01..=1.0).contains(&radius)) {
         return Err(Error::Flag {
             flag: "--radius".into(),
-            reason: format!("{radius} is outside 0.01 to 1 m"),
+            reason: format!("{} is outside 0.01 to 1 m", crate::model::number(radius)),
         }
         .into());
     }
@@ -556,11 +556,12 @@ fn world_check(file: &std::path::Path, radius: f64, worlds: Option<&str>) -> Res
     obstacles.sort_by(f64::total_cmp);
     let q = |v: &[f64], p: f64| crate::report::quantile(v, p).unwrap_or(0.0);
     sayln!(
-        "ok: family {}, worlds {}..{}: {} worlds, {redrawn} redrawn ({redraws} attempts dropped for having no path for a robot of radius {} m)",
+        "ok: family {}, worlds {}..{}: {} worlds, {redrawn} redrawn ({redraws} {} dropped for having no path for a robot of radius {} m)",
         family.name,
         range.start,
         range.end,
         generated.len(),
+        if redraws == 1 { "attempt" } else { "attempts" },
         family.robot_radius
     );
     sayln!(
@@ -967,6 +968,7 @@ fn sweep_command(args: &SweepArgs) -> Result<ExitCode> {
             stop: None,
             progress: true,
             force: args.force,
+            then_render: args.render,
         },
     )?;
     sayln!(

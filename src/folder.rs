@@ -253,8 +253,10 @@ pub struct Folder {
     kind: Kind,
     /// The claim's identity fields, written into every manifest of the folder.
     identity: Map<String, Value>,
-    /// Held until the folder is dropped.
-    _lock: File,
+    /// Held until the folder is dropped (none for a folder read where no lock can be taken).
+    _lock: Option<File>,
+    /// Opened only to be read ([`Folder::read`]): dropping it removes nothing.
+    reading: bool,
     /// The manifest found when the folder was claimed, when it is this command's own.
     pub previous: Option<Manifest>,
     /// The manifest of another command or definition that `force` replaces: its files stay,
@@ -270,6 +272,9 @@ pub struct Folder {
 impl Drop for Folder {
     /// A command that fails removes what it staged, and a folder it made and left empty.
     fn drop(&mut self) {
+        if self.reading {
+            return;
+        }
         let _ = std::fs::remove_dir_all(self.dir.join(STAGING));
         if self.created && !self.written {
             let _ = std::fs::remove_file(self.dir.join(LOCK));
@@ -532,7 +537,8 @@ impl Folder {
                 .iter()
                 .map(|(k, v)| (k.to_string(), v.clone()))
                 .collect(),
-            _lock: lock,
+            _lock: Some(lock),
+            reading: false,
             previous,
             replaced,
             created,
@@ -563,7 +569,62 @@ impl Folder {
             dir: dir.to_path_buf(),
             kind: manifest.kind,
             identity: Map::new(),
+            _lock: Some(lock),
+            reading: false,
+            previous: Some(manifest),
+            replaced: None,
+            created: false,
+            written: true,
+        })
+    }
+
+    /// Opens a finished folder of one of `kinds` to read it (a shard that `amnav merge` reads):
+    /// locked while it is open, so that a command still writing it is waited for, and left as
+    /// it is. A folder on a read-only mount is read through a read-only handle on its lock, or
+    /// without one where it has none.
+    pub fn read(dir: &Path, kinds: &[Kind]) -> Result<Folder> {
+        if !dir.is_dir() {
+            return Err(folder_err(dir, "is not a folder".into()));
+        }
+        let lock = match lock(dir) {
+            Ok(file) => Some(file),
+            Err(Error::Write { source, .. })
+                if matches!(
+                    source.kind(),
+                    std::io::ErrorKind::ReadOnlyFilesystem | std::io::ErrorKind::PermissionDenied
+                ) =>
+            {
+                match File::open(dir.join(LOCK)) {
+                    Ok(file) => {
+                        file.lock_shared().map_err(|source| Error::Read {
+                            path: dir.join(LOCK),
+                            source,
+                        })?;
+                        Some(file)
+                    }
+                    Err(_) => None,
+                }
+            }
+            Err(e) => return Err(e),
+        };
+        let manifest = Manifest::read(dir)?.ok_or_else(|| {
+            folder_err(
+                dir,
+                format!("has no {MANIFEST}: it is not a folder amnav wrote"),
+            )
+        })?;
+        if !kinds.contains(&manifest.kind) {
+            return Err(folder_err(
+                dir,
+                format!("holds the output of amnav {}", manifest.kind.name()),
+            ));
+        }
+        Ok(Folder {
+            dir: dir.to_path_buf(),
+            kind: manifest.kind,
+            identity: Map::new(),
             _lock: lock,
+            reading: true,
             previous: Some(manifest),
             replaced: None,
             created: false,

@@ -225,6 +225,10 @@ pub fn table(summary: &Summary) -> String {
         );
     }
     let i = &summary.improvement;
+    if i.trial <= 1 {
+        out += "improvement: none to measure in one trial\n";
+        return out;
+    }
     out += &format!(
         "improvement of trial {} over trial 1: median {} [p25 {}, p75 {}], n = {}\n",
         i.trial,

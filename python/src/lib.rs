@@ -523,6 +523,7 @@ fn sweep<'py>(
                     reporter: Some(reporter),
                     stop: Some(stop),
                     force,
+                    then_render: false,
                 },
             )
         })

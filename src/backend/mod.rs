@@ -28,13 +28,22 @@ pub type Backend = Box<dyn Engine>;
 
 /// Opens the best GPU adapter, or says how to get one.
 pub fn open_gpu() -> Result<Gpu> {
+    use crate::gpu::GpuApi;
     match Gpu::open()? {
         Some(gpu) => Ok(gpu),
         None => Err(Error::Flag {
             flag: "--backend gpu".into(),
-            reason:
-                "no GPU adapter was found (install a Vulkan driver, such as mesa-vulkan-drivers)"
-                    .into(),
+            reason: match crate::gpu::api() {
+                GpuApi::Auto | GpuApi::Vulkan => {
+                    "no GPU adapter was found (install a Vulkan driver, such as mesa-vulkan-drivers)".into()
+                }
+                GpuApi::Gl => "no GPU adapter was found through OpenGL (install an EGL driver, such as libegl-mesa0)".into(),
+                api @ (GpuApi::Metal | GpuApi::Dx12) => format!(
+                    "no GPU adapter was found through --gpu-api {} ({}): give --gpu-api auto",
+                    api.name(),
+                    if api == GpuApi::Metal { "Metal is macOS's" } else { "Direct3D 12 is Windows'" }
+                ),
+            },
         }),
     }
 }

@@ -196,7 +196,16 @@ impl std::fmt::Debug for RoomGen {
 
 /// Whether `text` is a family file (it sets `family`), rather than a world file.
 pub fn is_family(text: &str) -> bool {
-    toml::from_str::<toml::Table>(text).is_ok_and(|t| t.contains_key("family"))
+    match toml::from_str::<toml::Table>(text) {
+        Ok(t) => t.contains_key("family"),
+        // A file that does not parse is a family when a line sets `family`, so that its error
+        // is reported as a family file's.
+        Err(_) => text.lines().any(|l| {
+            l.trim_start()
+                .strip_prefix("family")
+                .is_some_and(|rest| rest.trim_start().starts_with('='))
+        }),
+    }
 }
 
 /// A generated world with what its generation did.

@@ -15,6 +15,16 @@ pub const MAX_INPUT_BYTES: u64 = 1 << 20;
 
 /// Reads an input file as UTF-8 text, refusing one larger than [`MAX_INPUT_BYTES`] before
 /// reading it.
+/// A number as messages echo it: as written for everyday sizes, in exponent form (`1e308`)
+/// beyond them, so that no message prints 309 digits.
+pub fn number(x: f64) -> String {
+    if x == 0.0 || (x.is_finite() && (1e-4..1e9).contains(&x.abs())) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
 pub fn read_input(path: &Path) -> Result<String> {
     let read_err = |source| Error::Read {
         path: path.to_path_buf(),

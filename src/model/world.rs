@@ -625,7 +625,7 @@ impl World {
             polygons,
             self.start.0,
             self.start.1,
-            self.start.2,
+            super::number(self.start.2),
             self.target.0,
             self.target.1
         )

@@ -170,6 +170,16 @@ fn s<E: std::fmt::Debug>(e: E) -> String {
     format!("{e:?}")
 }
 
+/// Whether a sweep's last run finished every cell and left its pictures to be drawn
+/// (`amnav sweep --render`, interrupted before they were in).
+pub fn awaiting_pictures(manifest: &crate::folder::Manifest) -> bool {
+    let last = manifest
+        .get("runs")
+        .and_then(serde_json::Value::as_array)
+        .and_then(|runs| runs.last());
+    last.is_some_and(|r| r["finished"] == true && r.get("pictures").is_some())
+}
+
 /// Draws a sweep folder's pictures; returns the files written.
 pub fn render_sweep(
     from: &Path,
@@ -184,7 +194,7 @@ pub fn render_sweep(
             rendered.not_drawn.push((m.file.to_string(), why.clone()));
         }
     };
-    if !manifest.complete() {
+    if !manifest.complete() && !awaiting_pictures(manifest) {
         let cells = manifest
             .get("cells")
             .and_then(serde_json::Value::as_array)

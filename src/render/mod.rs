@@ -537,6 +537,13 @@ pub fn render_folder(dir: &Path, long: u32, animation: Option<&Animation>) -> Re
     }
     let staging = folder.stage()?;
     let rendered = if manifest.kind == Kind::Run {
+        let definition = manifest.get("definition");
+        if definition.is_some_and(|d| d.get("curriculum").is_some()) {
+            return Err(bad(
+                dir,
+                "holds a curriculum, whose trials.csv alone draws no picture",
+            ));
+        }
         if !manifest.complete() {
             return Err(bad(
                 dir,
@@ -558,6 +565,16 @@ pub fn render_folder(dir: &Path, long: u32, animation: Option<&Animation>) -> Re
     let mut fields = manifest.doc.clone();
     for key in ["kind", "engine", "state", "files"] {
         fields.remove(key);
+    }
+    // A sweep drawn after its last run (`sweep --render`) is complete once they are in.
+    if let Some(last) = fields
+        .get_mut("runs")
+        .and_then(serde_json::Value::as_array_mut)
+        .and_then(|runs| runs.last_mut())
+    {
+        if last.get("pictures").is_some() {
+            last["pictures"] = serde_json::json!("drawn");
+        }
     }
     folder.commit(&fields, true)?;
     Ok(Rendered {
@@ -655,7 +672,14 @@ pub fn render_run(
                 animate::trajectory(&path, &run.world, &run.params, *instance, rows, animation)?;
                 written.push(path);
             }
-            None => not_drawn.push(("trajectory.png".into(), "no instance was traced".into())),
+            None => {
+                // The traces' damage, if they were damaged (paths.png says why), else none.
+                let why = not_drawn
+                    .iter()
+                    .find(|(f, _)| f == "paths.png")
+                    .map_or_else(|| "no instance was traced".into(), |(_, why)| why.clone());
+                not_drawn.push(("trajectory.png".into(), why));
+            }
         }
         let path = dir.join("swarm.png");
         match (run.swarm, &run.swarm_damage) {

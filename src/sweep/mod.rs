@@ -211,12 +211,20 @@ impl Definition {
             sets,
             seeds,
             trials: flags.trials.or(spec.trials),
-            world_range: flags
-                .world_range
-                .as_deref()
-                .or(spec.worlds.as_deref())
-                .map(crate::model::family::parse_worlds)
-                .transpose()?,
+            world_range: match (&flags.world_range, &spec.worlds) {
+                (Some(range), _) => Some(crate::model::family::parse_worlds(range)?),
+                // The sweep file's key, named as such.
+                (None, Some(range)) => Some(crate::model::family::parse_worlds(range).map_err(
+                    |e| match e {
+                        Error::Flag { reason, .. } => Error::Sweep {
+                            place: format!("{place}: `worlds`"),
+                            reason,
+                        },
+                        e => e,
+                    },
+                )?),
+                (None, None) => None,
+            },
         })
     }
 
@@ -289,6 +297,14 @@ fn load_worlds(
         let label = world.name.clone();
         return Ok((vec![world], label));
     };
+    if !Path::new(name).exists() && embedded(name).is_some() {
+        return Err(Error::Sweep {
+            place: "--worlds".into(),
+            reason: format!(
+                "{name} is a shipped world, not a family file: a range of worlds needs one"
+            ),
+        });
+    }
     let text = crate::model::read_input(Path::new(name))?;
     if !crate::model::family::is_family(&text) {
         return Err(Error::Sweep {
@@ -307,6 +323,14 @@ fn load_worlds(
         .map(|g| g.world)
         .collect();
     Ok((worlds, label))
+}
+
+/// Where a cell's error happened: `cell 3 (eta=0.2)`, or `cell 0` when nothing is swept.
+fn cell_place(index: usize, axes: &[Axis], values: &[String]) -> String {
+    match describe(axes, values) {
+        d if d.is_empty() => format!("cell {index}"),
+        d => format!("cell {index} ({d})"),
+    }
 }
 
 /// A world by file, or by the name of a shipped world when no such file exists.
@@ -388,7 +412,7 @@ impl Plan {
                 .filter_map(|(a, v)| grid::family_knob(&a.key).map(|k| (k.to_string(), v.clone())))
                 .collect();
             let (range, label) = worlds_of(named, knobs).map_err(|e| Error::Sweep {
-                place: format!("cell {index} ({})", describe(&axes, &values)),
+                place: cell_place(index, &axes, &values),
                 reason: e.to_string(),
             })?;
             let world = range.start;
@@ -397,13 +421,13 @@ impl Plan {
             for (a, v) in axes.iter().zip(&values) {
                 if a.key != "world" && a.key != "preset" && grid::family_knob(&a.key).is_none() {
                     params.set(&a.key, v).map_err(|e| Error::Sweep {
-                        place: format!("cell {index} ({})", describe(&axes, &values)),
+                        place: cell_place(index, &axes, &values),
                         reason: e.to_string(),
                     })?;
                 }
             }
             params.validate().map_err(|e| Error::Sweep {
-                place: format!("cell {index} ({})", describe(&axes, &values)),
+                place: cell_place(index, &axes, &values),
                 reason: e.to_string(),
             })?;
             cells.push(Cell {
@@ -595,6 +619,9 @@ pub struct Options {
     pub stop: Option<Arc<AtomicBool>>,
     /// Replace a folder of another definition or shard, removing amnav's files only.
     pub force: bool,
+    /// The caller draws the pictures once every cell is done (`--render`): until they are in,
+    /// the folder says `writing`, and [`crate::render_folder`] makes it `complete`.
+    pub then_render: bool,
 }
 
 /// What a sweep run did.
@@ -761,10 +788,11 @@ pub fn run(plan: &Plan, options: &Options) -> Result<Report> {
         store.partial_table(plan, &cells)?
     };
     let rate = report.decisions as f64 / report.seconds.max(1e-9);
-    store.write_manifest(
+    store.write_manifest_final(
         plan,
         &backend,
-        Some(json!({
+        options.then_render,
+        json!({
             "finished": report.finished,
             "parts": report.parts,
             "dispatches": report.dispatches,
@@ -772,7 +800,7 @@ pub fn run(plan: &Plan, options: &Options) -> Result<Report> {
             "seconds": report.seconds,
             "decisions_per_second": rate,
             "cells_done_before": report.skipped,
-        })),
+        }),
     )?;
     Ok(report)
 }

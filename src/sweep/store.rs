@@ -278,8 +278,28 @@ impl Store {
         fields.insert("world_files".into(), json!(plan.world_names));
         fields.insert("cells".into(), plan.cells_json());
         fields.insert("runs".into(), json!(runs));
-        let state = if finished { COMPLETE } else { WRITING };
+        let pending = runs.last().is_some_and(|r| r.get("pictures").is_some());
+        let state = if finished && !pending {
+            COMPLETE
+        } else {
+            WRITING
+        };
         self.folder.write_manifest(&fields, state, &self.files)
+    }
+
+    /// Writes the manifest once the run has ended, with its `result`; a finished sweep says
+    /// `complete` unless pictures are still to come (`then_render`).
+    pub fn write_manifest_final(
+        &mut self,
+        plan: &Plan,
+        backend: &Backend,
+        then_render: bool,
+        mut result: Value,
+    ) -> Result<()> {
+        if then_render && result["finished"] == json!(true) {
+            result["pictures"] = json!("to be drawn");
+        }
+        self.write_manifest(plan, backend, Some(result))
     }
 
     /// Writes one finished cell's parts; they count once the manifest records them.
@@ -556,7 +576,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<String> {
                 ),
             ));
         }
-        let folder = Folder::reopen(dir, &[Kind::Sweep])?;
+        let folder = Folder::read(dir, &[Kind::Sweep])?;
         let manifest = folder
             .previous
             .clone()

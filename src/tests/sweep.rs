@@ -156,6 +156,7 @@ fn options(out: &Path) -> Options {
         stop: None,
         progress: false,
         force: false,
+        then_render: false,
     }
 }
 
