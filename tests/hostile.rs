@@ -725,7 +725,7 @@ fn run_stops_on_ctrl_c_within_its_part_with_130() {
         .args([
             "run",
             "--world",
-            "dense12",
+            "worlds/dense12.toml",
             "--seeds",
             "100000",
             "--trials",
@@ -735,6 +735,7 @@ fn run_stops_on_ctrl_c_within_its_part_with_130() {
             "--out",
         ])
         .arg(&out)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
@@ -779,4 +780,288 @@ fn run_takes_a_shipped_worlds_name_as_sweep_does() {
             "{f}"
         );
     }
+}
+
+/// A run folder with its pictures, to damage.
+fn pictured_run(t: &Path, out: &str) -> std::path::PathBuf {
+    let args = run_into(&t.join(out), "4");
+    ok_in(t, &args.iter().map(String::as_str).collect::<Vec<_>>());
+    t.join(out)
+}
+
+#[test]
+fn render_draws_from_what_the_manifest_vouches_for_only() {
+    let tmp = tempfile::tempdir().unwrap();
+    let t = tmp.path();
+    // A manifest edited to list nothing vouches for nothing.
+    let run = pictured_run(t, "emptied");
+    let path = run.join("manifest.json");
+    let mut m = manifest(&run).unwrap();
+    m["files"] = serde_json::json!({});
+    std::fs::write(&path, serde_json::to_string_pretty(&m).unwrap()).unwrap();
+    refused_in(
+        t,
+        &["render", "emptied", "--image-size", "200"],
+        "summary.json is not listed in manifest.json: nothing vouches for it",
+    );
+    // A damaged trials.csv: the trajectory's reason is the damage, not "no instance".
+    let run = pictured_run(t, "damaged");
+    std::fs::write(run.join("trials.csv"), "instance,trial\n").unwrap();
+    let o = ok_in(
+        t,
+        &["render", "damaged", "--image-size", "200", "--animate"],
+    );
+    let stderr = text(&o.stderr);
+    assert!(
+        stderr.contains("trajectory.png not drawn: trials.csv holds"),
+        "{stderr}"
+    );
+    // A curriculum's folder has no picture to draw, and says so.
+    let mut args = curriculum(&[]);
+    args.extend(strings(&["--out", "cur"]));
+    ok_in(t, &args.iter().map(String::as_str).collect::<Vec<_>>());
+    refused_in(
+        t,
+        &["render", "cur"],
+        "holds a curriculum, whose trials.csv alone draws no picture",
+    );
+    refused_in(
+        t,
+        &["render", "damaged", "--animate", "--swarm", "50"],
+        "--swarm: render draws the swarm the run sampled",
+    );
+}
+
+#[test]
+fn messages_name_what_is_wrong() {
+    let tmp = tempfile::tempdir().unwrap();
+    let t = tmp.path();
+    let root = env!("CARGO_MANIFEST_DIR");
+    std::fs::write(
+        t.join("broken.toml"),
+        "family = \"f\"\narena = { width = 10.0, height = 10.0\n",
+    )
+    .unwrap();
+    refused_in(
+        t,
+        &[
+            "run",
+            "--world",
+            "broken.toml",
+            "--worlds",
+            "0..2",
+            "--out",
+            "x",
+        ],
+        "broken.toml:2:",
+    );
+    let forest = format!("{root}/worlds/families/forest.toml");
+    refused_in(
+        t,
+        &["bench", "--backend", "cpu", "--world", &forest],
+        "is a family file: bench measures one world file",
+    );
+    refused_in(
+        t,
+        &[
+            "bench",
+            "--backend",
+            "cpu",
+            "--instances",
+            "10",
+            "--max-decisions",
+            "100000000",
+        ],
+        "--max-decisions: parameter `max_decisions`: 100000000 is outside 1 to 10000000",
+    );
+    refused_in(
+        t,
+        &[
+            "sweep", "--world", "sparse6", "--worlds", "0..5", "--out", "x",
+        ],
+        "cell 0: --worlds: sparse6 is a shipped world, not a family file",
+    );
+    std::fs::write(
+        t.join("sweep.toml"),
+        format!("world = \"{forest}\"\nworlds = \"5..2\"\n"),
+    )
+    .unwrap();
+    refused_in(
+        t,
+        &["sweep", "sweep.toml", "--out", "x"],
+        "sweep.toml: `worlds`: 5..2 is empty",
+    );
+    for grid in ["eta=0.1,0.10", "eta=0.1,1e-1"] {
+        refused_in(
+            t,
+            &["sweep", "--world", "sparse6", "--grid", grid, "--out", "x"],
+            "lists one value twice",
+        );
+    }
+    refused_in(
+        t,
+        &[
+            "world",
+            "check",
+            &format!("{root}/worlds/sparse6.toml"),
+            "--radius",
+            "1e308",
+        ],
+        "--radius: 1e308 is outside 0.01 to 1 m",
+    );
+    refused_in(
+        t,
+        &[
+            "run",
+            "--world",
+            "sparse6",
+            "--backend",
+            "gpu",
+            "--gpu-api",
+            "metal",
+            "--out",
+            "x",
+        ],
+        "through --gpu-api metal (Metal is macOS's): give --gpu-api auto",
+    );
+    for flag in [
+        &["--fps", "30"][..],
+        &["--swarm", "10"],
+        &["--frame-size", "300"],
+    ] {
+        let mut args = vec!["run", "--world", "sparse6", "--out", "x"];
+        args.extend(flag);
+        refused_in(t, &args, "--animate");
+    }
+    // A table of one trial says there is no improvement to measure.
+    let o = ok_in(
+        t,
+        &[
+            "run",
+            "--world",
+            "sparse6",
+            "--seeds",
+            "2",
+            "--trials",
+            "1",
+            "--backend",
+            "cpu",
+            "--out",
+            "one",
+        ],
+    );
+    assert!(text(&o.stdout).contains("improvement: none to measure in one trial"));
+    assert!(!t.join("x").exists());
+}
+
+#[test]
+fn sweep_render_says_complete_once_its_pictures_are_in() {
+    let tmp = tempfile::tempdir().unwrap();
+    let t = tmp.path();
+    let mut args = sweep_into(&t.join("s"), "eta=0.1,0.2");
+    args.extend(strings(&["--render", "--image-size", "200"]));
+    // Killed as its pictures move in: not complete, and render finishes it.
+    let child = crate::folders::hold(&args, "move:1").unwrap();
+    crate::folders::kill(child);
+    let m = manifest(&t.join("s")).unwrap();
+    assert_eq!(m["state"], "writing");
+    ok_in(t, &["render", "s", "--image-size", "200"]);
+    let m = manifest(&t.join("s")).unwrap();
+    assert_eq!(m["state"], "complete");
+    assert!(m["files"].get("cells_success.png").is_some());
+    assert_honest(&t.join("s"), "rendered");
+}
+
+/// Runs `script` with `sh` as root; false where it cannot (mounting needs root).
+fn sh(script: &str) -> bool {
+    Command::new("sh")
+        .arg("-c")
+        .arg(script)
+        .output()
+        .is_ok_and(|o| o.status.success())
+}
+
+#[test]
+fn merge_reads_shards_on_a_read_only_mount() {
+    let tmp = tempfile::tempdir().unwrap();
+    let t = tmp.path();
+    for i in 0..2 {
+        let mut args = sweep_into(&t.join("sh"), "eta=0.1,0.2");
+        args.extend(["--shard".into(), format!("{i}/2")]);
+        ok_in(t, &args.iter().map(String::as_str).collect::<Vec<_>>());
+    }
+    // One shard without its lock file, as a copy might be.
+    std::fs::remove_file(t.join("sh/shard-1-of-2/.amnav.lock")).unwrap();
+    std::fs::create_dir(t.join("ro")).unwrap();
+    let (sh_dir, ro) = (t.join("sh"), t.join("ro"));
+    if !sh(&format!(
+        "mount --bind {0} {1} && mount -o remount,ro,bind {1}",
+        sh_dir.display(),
+        ro.display()
+    )) {
+        eprintln!("skipped: a read-only bind mount cannot be made here (the test needs root)");
+        return;
+    }
+    let o = amnav_in(
+        t,
+        &[
+            "merge",
+            "ro/shard-0-of-2",
+            "ro/shard-1-of-2",
+            "--out",
+            "merged",
+        ],
+    );
+    sh(&format!("umount {}", ro.display()));
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    ok_in(
+        t,
+        &["merge", "sh/shard-0-of-2", "sh/shard-1-of-2", "--out", "rw"],
+    );
+    for f in ["cells.csv", "trials.csv"] {
+        assert_eq!(
+            std::fs::read(t.join("merged").join(f)).unwrap(),
+            std::fs::read(t.join("rw").join(f)).unwrap()
+        );
+    }
+}
+
+#[test]
+fn force_onto_a_full_disk_keeps_the_old_run() {
+    let tmp = tempfile::tempdir().unwrap();
+    let disk = tmp.path().join("disk");
+    std::fs::create_dir(&disk).unwrap();
+    if !sh(&format!(
+        "mount -t tmpfs -o size=2m tmpfs {}",
+        disk.display()
+    )) {
+        eprintln!("skipped: a small tmpfs cannot be mounted here (the test needs root)");
+        return;
+    }
+    let old = disk.join("run");
+    let args = run_into(&old, "4");
+    ok_in(
+        tmp.path(),
+        &args.iter().map(String::as_str).collect::<Vec<_>>(),
+    );
+    let before = files_below(&old);
+    let mut fill = 0;
+    while std::fs::write(disk.join(format!("filler-{fill}")), [7u8; 4096]).is_ok() {
+        fill += 1;
+    }
+    let args = with_force(run_into(&old, "6"));
+    let o = amnav_in(
+        tmp.path(),
+        &args.iter().map(String::as_str).collect::<Vec<_>>(),
+    );
+    let stderr = text(&o.stderr);
+    let (state, after) = (manifest(&old).unwrap()["state"].clone(), files_below(&old));
+    let honest = std::panic::catch_unwind(|| assert_honest(&old, "after the full disk"));
+    sh(&format!("umount {}", disk.display()));
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("No space left"), "{stderr}");
+    // The old run is as it was: complete, every file in place, nothing staged left.
+    assert_eq!(state, "complete");
+    assert!(honest.is_ok());
+    assert_eq!(after, before);
 }

@@ -136,6 +136,7 @@ fn sweep_pictures_draw_for_one_two_and_three_keys() {
                 stop: None,
                 progress: false,
                 force: false,
+                then_render: false,
             },
         )
         .unwrap();
