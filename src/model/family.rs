@@ -867,8 +867,10 @@ impl Family {
         let _ = writeln!(t, "arena = {{ width = {w}, height = {h} }}");
         let _ = writeln!(
             t,
-            "start = {{ x = {}, y = {}, heading = {heading} }}",
-            start.0, start.1
+            "start = {{ x = {}, y = {}, heading = {} }}",
+            start.0,
+            start.1,
+            super::number(*heading)
         );
         let _ = writeln!(t, "target = {{ x = {}, y = {} }}", target.0, target.1);
         let list = |t: &mut String, key: &str, items: Vec<String>| {
