@@ -665,6 +665,8 @@ fn curriculum_command(args: &RunArgs) -> Result<ExitCode> {
     });
     let mut folder = claim_run(&args.out, definition, args.force)?;
     let backend = crate::backend::open(args.backend)?;
+    // Before the start line: a Ctrl-C the moment it is seen stops the run, not the process.
+    let stop = crate::interrupt::stop_on_ctrl_c("amnav run: stopping; nothing is written");
     let progress = std::sync::Arc::new(Progress::start(
         &format!("amnav run, a curriculum ({})", backend.name()),
         (seeds.len() * (train.len() + eval.len())) as u64,
@@ -680,9 +682,7 @@ fn curriculum_command(args: &RunArgs) -> Result<ExitCode> {
     };
     let options = RunOptions {
         progress: Some(progress.clone()),
-        stop: Some(crate::interrupt::stop_on_ctrl_c(
-            "amnav run: stopping; nothing is written",
-        )),
+        stop: Some(stop),
         ..RunOptions::default()
     };
     let out = match crate::curriculum::run(backend.as_ref(), &curriculum, &options) {
@@ -771,11 +771,12 @@ fn run_command(worlds: Vec<World>, family: Option<Family>, args: &RunArgs) -> Re
     request.batch().compile()?;
     let mut folder = request.claim(&args.out, args.force)?;
     let backend = crate::backend::open(args.backend)?;
+    // Before the start line: a Ctrl-C the moment it is seen stops the run, not the process.
+    let stop = crate::interrupt::stop_on_ctrl_c("amnav run: stopping; nothing is written");
     let progress = std::sync::Arc::new(Progress::start(
         &format!("amnav run ({})", backend.name()),
         (request.seeds.len() * request.worlds.len()) as u64,
     ));
-    let stop = crate::interrupt::stop_on_ctrl_c("amnav run: stopping; nothing is written");
     let run = match request.run(backend.as_ref(), progress.clone(), Some(stop)) {
         Err(Error::Interrupted) => return Ok(interrupted("amnav run")),
         other => other?,

@@ -234,6 +234,23 @@ fn is_inside(name: &str) -> bool {
     !name.is_empty() && path.components().all(|c| matches!(c, Component::Normal(_)))
 }
 
+/// The manifest of a folder amnav wrote, made by one of `kinds`.
+fn manifest_of(dir: &Path, kinds: &[Kind]) -> Result<Manifest> {
+    let manifest = Manifest::read(dir)?.ok_or_else(|| {
+        folder_err(
+            dir,
+            format!("has no {MANIFEST}: it is not a folder amnav wrote"),
+        )
+    })?;
+    if !kinds.contains(&manifest.kind) {
+        return Err(folder_err(
+            dir,
+            format!("holds the output of amnav {}", manifest.kind.name()),
+        ));
+    }
+    Ok(manifest)
+}
+
 /// What a command asks of the folder it writes.
 pub struct Claim<'a> {
     /// The command.
@@ -553,18 +570,7 @@ impl Folder {
         }
         let lock = lock(dir)?;
         clean_staged(dir)?;
-        let manifest = Manifest::read(dir)?.ok_or_else(|| {
-            folder_err(
-                dir,
-                format!("has no {MANIFEST}: it is not a folder amnav wrote"),
-            )
-        })?;
-        if !kinds.contains(&manifest.kind) {
-            return Err(folder_err(
-                dir,
-                format!("holds the output of amnav {}", manifest.kind.name()),
-            ));
-        }
+        let manifest = manifest_of(dir, kinds)?;
         Ok(Folder {
             dir: dir.to_path_buf(),
             kind: manifest.kind,
@@ -607,18 +613,7 @@ impl Folder {
             }
             Err(e) => return Err(e),
         };
-        let manifest = Manifest::read(dir)?.ok_or_else(|| {
-            folder_err(
-                dir,
-                format!("has no {MANIFEST}: it is not a folder amnav wrote"),
-            )
-        })?;
-        if !kinds.contains(&manifest.kind) {
-            return Err(folder_err(
-                dir,
-                format!("holds the output of amnav {}", manifest.kind.name()),
-            ));
-        }
+        let manifest = manifest_of(dir, kinds)?;
         Ok(Folder {
             dir: dir.to_path_buf(),
             kind: manifest.kind,

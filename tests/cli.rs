@@ -633,25 +633,12 @@ fn a_sweep_files_worlds_are_found_beside_it() {
     );
 }
 
-#[test]
-fn ctrl_c_stops_a_sweep_within_its_part() {
-    let tmp = tempfile::tempdir().unwrap();
-    let out = tmp.path().join("s");
-    // One part of 20,000 instances: many seconds of work.
+/// Runs `args` in `dir`, sends it SIGINT once it says it started, and returns its exit code
+/// and what it said on stderr after that.
+pub fn ctrl_c(args: &[&str], dir: &Path) -> (Option<i32>, Vec<String>) {
     let mut child = Command::new(env!("CARGO_BIN_EXE_amnav"))
-        .args([
-            "sweep",
-            "--world",
-            "dense12",
-            "--seeds",
-            "20000",
-            "--trials",
-            "3",
-            "--backend",
-            "cpu",
-            "--out",
-        ])
-        .arg(&out)
+        .args(args)
+        .current_dir(dir)
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::piped())
         .spawn()
@@ -665,8 +652,31 @@ fn ctrl_c_stops_a_sweep_within_its_part() {
         .unwrap();
     assert!(sent.success());
     let rest: Vec<String> = lines.map(Result::unwrap).collect();
-    let status = child.wait().unwrap();
-    assert_eq!(status.code(), Some(130), "{rest:?}");
+    (child.wait().unwrap().code(), rest)
+}
+
+#[test]
+fn ctrl_c_stops_a_sweep_within_its_part() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("s");
+    // One part of 20,000 instances: many seconds of work.
+    let (code, rest) = ctrl_c(
+        &[
+            "sweep",
+            "--world",
+            "dense12",
+            "--seeds",
+            "20000",
+            "--trials",
+            "3",
+            "--backend",
+            "cpu",
+            "--out",
+            "s",
+        ],
+        tmp.path(),
+    );
+    assert_eq!(code, Some(130), "{rest:?}");
     assert!(
         rest.iter()
             .any(|l| l.contains("stopped before every cell was done")),

@@ -30,7 +30,7 @@ fn on_cpu(head: &[&str], out: &Path) -> Vec<String> {
     args
 }
 
-fn run_args(out: &Path, seeds: &str) -> Vec<String> {
+pub fn run_args(out: &Path, seeds: &str) -> Vec<String> {
     let world = world("sparse6");
     on_cpu(
         &[
@@ -50,7 +50,7 @@ fn run_args(out: &Path, seeds: &str) -> Vec<String> {
     )
 }
 
-fn sweep_args(out: &Path, ranges: &str) -> Vec<String> {
+pub fn sweep_args(out: &Path, ranges: &str) -> Vec<String> {
     on_cpu(
         &[
             "sweep",

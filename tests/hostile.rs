@@ -4,7 +4,6 @@
 
 use proptest::prelude::*;
 use std::collections::BTreeSet;
-use std::io::BufRead;
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
 
@@ -364,52 +363,14 @@ fn copy_dir(from: &Path, to: &Path) {
 }
 
 fn sweep_into(out: &Path, grid: &str) -> Vec<String> {
-    strings(&[
-        "sweep",
-        "--world",
-        "sparse6",
-        "--grid",
-        grid,
-        "--seeds",
-        "3",
-        "--trials",
-        "2",
-        "--set",
-        "max_decisions=400",
-        "--chunk",
-        "3",
-        "--backend",
-        "cpu",
-        "--out",
-    ])
-    .into_iter()
-    .chain([out.display().to_string()])
-    .collect()
+    crate::folders::sweep_args(out, grid)
 }
 
+/// The folder tests' run, with its pictures.
 fn run_into(out: &Path, seeds: &str) -> Vec<String> {
-    strings(&[
-        "run",
-        "--world",
-        "sparse6",
-        "--seeds",
-        seeds,
-        "--trials",
-        "2",
-        "--trace",
-        "2",
-        "--set",
-        "max_decisions=600",
-        "--render",
-        "--image-size",
-        "200",
-        "--backend",
-        "cpu",
-        "--out",
-    ])
-    .into_iter()
-    .chain([out.display().to_string()])
-    .collect()
+    let mut args = crate::folders::run_args(out, seeds);
+    args.extend(strings(&["--render", "--image-size", "200"]));
+    args
 }
 
 #[test]
@@ -721,11 +682,12 @@ fn b8_a_curriculum_refuses_pictures_and_traces_in_one_line() {
 fn run_stops_on_ctrl_c_within_its_part_with_130() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("r");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_amnav"))
-        .args([
+    let dense12 = format!("{}/worlds/dense12.toml", env!("CARGO_MANIFEST_DIR"));
+    let (code, rest) = crate::cli::ctrl_c(
+        &[
             "run",
             "--world",
-            "worlds/dense12.toml",
+            &dense12,
             "--seeds",
             "100000",
             "--trials",
@@ -733,24 +695,11 @@ fn run_stops_on_ctrl_c_within_its_part_with_130() {
             "--backend",
             "cpu",
             "--out",
-        ])
-        .arg(&out)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut lines = std::io::BufReader::new(child.stderr.take().unwrap()).lines();
-    let first = lines.next().unwrap().unwrap();
-    assert!(first.contains("started"), "{first}");
-    let sent = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(sent.success());
-    let rest: Vec<String> = lines.map(Result::unwrap).collect();
-    let status = child.wait().unwrap();
-    assert_eq!(status.code(), Some(130), "{rest:?}");
+            "r",
+        ],
+        tmp.path(),
+    );
+    assert_eq!(code, Some(130), "{rest:?}");
     assert!(
         rest.iter()
             .any(|l| l.contains("stopped before the batch finished; nothing was written")),
@@ -933,6 +882,17 @@ fn messages_name_what_is_wrong() {
         args.extend(flag);
         refused_in(t, &args, "--animate");
     }
+    std::fs::write(
+        t.join("turned.toml"),
+        SPARSE6.replace("heading = 0.0", "heading = 1e30"),
+    )
+    .unwrap();
+    let o = ok_in(t, &["world", "check", "turned.toml"]);
+    assert!(
+        text(&o.stdout).contains("start (1, 1, 1e30 deg)"),
+        "{}",
+        text(&o.stdout)
+    );
     // A table of one trial says there is no improvement to measure.
     let o = ok_in(
         t,
@@ -1064,4 +1024,25 @@ fn force_onto_a_full_disk_keeps_the_old_run() {
     assert_eq!(state, "complete");
     assert!(honest.is_ok());
     assert_eq!(after, before);
+}
+
+#[test]
+fn force_of_another_grid_removes_what_a_full_disk_left_unlisted() {
+    let tmp = tempfile::tempdir().unwrap();
+    let t = tmp.path();
+    let out = t.join("s");
+    let args = sweep_into(&out, "eta=0.1,0.2");
+    ok_in(t, &args.iter().map(String::as_str).collect::<Vec<_>>());
+    // As a full disk leaves it: cells.csv and trials.csv written, the manifest not.
+    let mut m = manifest(&out).unwrap();
+    m["state"] = "writing".into();
+    for name in ["cells.csv", "trials.csv"] {
+        m["files"].as_object_mut().unwrap().remove(name);
+    }
+    std::fs::write(out.join("manifest.json"), m.to_string()).unwrap();
+    // Another grid, forced, killed after its first part: none of the old summaries is there.
+    let child =
+        crate::folders::hold(&with_force(sweep_into(&out, "eta=0.3,0.4")), "part:1").unwrap();
+    crate::folders::kill(child);
+    assert!(!out.join("cells.csv").exists() && !out.join("trials.csv").exists());
 }
