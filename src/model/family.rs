@@ -970,7 +970,7 @@ impl Family {
     }
 
     /// [`Family::worlds`], stopping with [`Error::Interrupted`] once `stop` is set (Python's
-    /// Ctrl-C). More than [`MAX_WORLDS`] are refused before any is drawn.
+    /// Ctrl-C). More than `MAX_WORLDS` (1,000,000) are refused before any is drawn.
     pub fn worlds_until(
         &self,
         range: Range<u32>,

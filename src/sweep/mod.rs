@@ -614,8 +614,8 @@ pub struct Options {
     /// Count progress here instead (silently), its total set once the folder is read: the
     /// Python package's callback watches it.
     pub reporter: Option<Arc<Progress>>,
-    /// Stop within the current part when this is set (default: Ctrl-C's flag, see
-    /// [`crate::interrupt::stop_on_ctrl_c`]).
+    /// Stop within the current part when this is set (default: the flag the command line's
+    /// Ctrl-C handler sets).
     pub stop: Option<Arc<AtomicBool>>,
     /// Replace a folder of another definition or shard, removing amnav's files only.
     pub force: bool,
