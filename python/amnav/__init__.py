@@ -48,8 +48,8 @@ PathLike = Union[str, "os.PathLike[str]"]
 #: ``callback(done, total)`` called as instances finish.
 Progress = Union[bool, Callable[[int, int], Any]]
 
-#: The picture size ``amnav run --render`` uses.
-DEFAULT_IMAGE_SIZE = 1200
+#: The picture size ``amnav run --render`` uses (the command line's own constant).
+DEFAULT_IMAGE_SIZE: int = _amnav.DEFAULT_IMAGE_SIZE
 
 
 def _text(value: object) -> str:

@@ -50,6 +50,7 @@ class Family:
 OBSERVATION_FIELDS: List[str]
 SIGNALS: List[str]
 MAX_ENVS: int
+DEFAULT_IMAGE_SIZE: int
 
 class NativeSession:
     """N environments stepped by an agent (``amnav.gym`` drives it)."""

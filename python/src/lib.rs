@@ -720,6 +720,7 @@ fn _amnav(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("OBSERVATION_FIELDS", amnav::OBSERVATION_FIELDS.to_vec())?;
     m.add("SIGNALS", amnav::Signals::NAMES.to_vec())?;
     m.add("MAX_ENVS", amnav::MAX_ENVS)?;
+    m.add("DEFAULT_IMAGE_SIZE", amnav::DEFAULT_IMAGE_SIZE)?;
     m.add_class::<PyWorld>()?;
     m.add_class::<PyFamily>()?;
     m.add_class::<PyRun>()?;

@@ -146,3 +146,26 @@ def test_family_worlds(cli, repo, tmp_path, monkeypatch):
     run.save(tmp_path / "py")
     for name in ["trials.csv", "family.toml", "world.toml"]:
         assert filecmp.cmp(tmp_path / "cli" / name, tmp_path / "py" / name, shallow=False), name
+
+
+def test_a_rendered_folder_equals_the_clis_byte_for_byte(cli, tmp_path):
+    # The same pictures at the same default size: every file but the timings in summary.json.
+    assert amnav.DEFAULT_IMAGE_SIZE == 1600
+    run = amnav.run("sparse6", seeds=12, trials=2, backend="cpu", progress=False, render=True,
+                    max_decisions=3000)
+    run.save(tmp_path / "py")
+    cli("run", "--world", "sparse6", "--seeds", 12, "--trials", 2, "--backend", "cpu", "--render",
+        "--set", "max_decisions=3000", "--out", tmp_path / "cli")
+    files = sorted(p.relative_to(tmp_path / "cli") for p in (tmp_path / "cli").rglob("*") if p.is_file())
+    assert sorted(p.relative_to(tmp_path / "py") for p in (tmp_path / "py").rglob("*") if p.is_file()) == files
+    pictures = [f for f in files if f.suffix == ".png"]
+    assert len(pictures) >= 5, pictures
+    for name in files:
+        if name.name in ("summary.json", "manifest.json", ".amnav.lock"):
+            continue
+        assert filecmp.cmp(tmp_path / "cli" / name, tmp_path / "py" / name, shallow=False), name
+    a = json.loads((tmp_path / "cli" / "summary.json").read_text())
+    b = json.loads((tmp_path / "py" / "summary.json").read_text())
+    for timing in ("seconds", "decisions_per_second"):
+        a.pop(timing), b.pop(timing)
+    assert a == b
