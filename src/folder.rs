@@ -432,8 +432,14 @@ fn foreign_entries(dir: &Path, allowed: &[PathBuf]) -> Result<Vec<String>> {
 
 /// Removes the files `manifest` lists, the manifest, and the folders they leave empty.
 fn remove_listed(dir: &Path, manifest: &Manifest) -> Result<()> {
+    remove_files(dir, manifest.files.keys())?;
+    remove_if_present(&dir.join(MANIFEST))
+}
+
+/// Removes the files `names` of `dir`, then the folders they leave empty.
+fn remove_files<'a>(dir: &Path, names: impl Iterator<Item = &'a String>) -> Result<()> {
     let mut parents = std::collections::BTreeSet::new();
-    for name in manifest.files.keys() {
+    for name in names {
         remove_if_present(&dir.join(name))?;
         let mut p = Path::new(name).parent();
         while let Some(parent) = p.filter(|p| !p.as_os_str().is_empty()) {
@@ -441,7 +447,6 @@ fn remove_listed(dir: &Path, manifest: &Manifest) -> Result<()> {
             p = parent.parent();
         }
     }
-    remove_if_present(&dir.join(MANIFEST))?;
     // Deepest first; a folder that holds something else stays.
     for parent in parents.iter().rev() {
         let _ = std::fs::remove_dir(dir.join(parent));
@@ -715,9 +720,7 @@ impl Folder {
         both.extend(staged.clone());
         self.write_manifest(fields, WRITING, &both)?;
         if !keep {
-            for name in old.keys().filter(|n| !staged.contains_key(*n)) {
-                remove_if_present(&self.dir.join(name))?;
-            }
+            remove_files(&self.dir, old.keys().filter(|n| !staged.contains_key(*n)))?;
         }
         let mut touched = std::collections::BTreeSet::new();
         for name in staged.keys() {

@@ -1046,3 +1046,23 @@ fn force_of_another_grid_removes_what_a_full_disk_left_unlisted() {
     crate::folders::kill(child);
     assert!(!out.join("cells.csv").exists() && !out.join("trials.csv").exists());
 }
+
+#[test]
+fn force_of_a_run_onto_a_sweep_leaves_none_of_the_sweeps_files_or_folders() {
+    let tmp = tempfile::tempdir().unwrap();
+    let t = tmp.path();
+    let out = t.join("o");
+    let sweep = sweep_into(&out, "eta=0.1,0.2");
+    ok_in(t, &sweep.iter().map(String::as_str).collect::<Vec<_>>());
+    let run = with_force(run_into(&out, "4"));
+    ok_in(t, &run.iter().map(String::as_str).collect::<Vec<_>>());
+    let fresh = t.join("fresh");
+    let run = run_into(&fresh, "4");
+    ok_in(t, &run.iter().map(String::as_str).collect::<Vec<_>>());
+    assert_eq!(files_below(&out), files_below(&fresh));
+    assert!(
+        !out.join("cells").exists(),
+        "the sweep's cells/ folder is gone"
+    );
+    assert_honest(&out, "forced");
+}
