@@ -2,7 +2,8 @@
 //! drivers run it and write their outputs through temporary files.
 
 use crate::backend::BackendChoice;
-use crate::batch::{Batch, RunOptions};
+use crate::batch::RunOptions;
+use crate::curriculum::{CurriculumRequest, SeedChoice};
 use crate::error::Error;
 use crate::gpu::GpuApi;
 use crate::model::family::{is_family, parse_worlds, Family};
@@ -10,8 +11,8 @@ use crate::model::params::{Params, Preset};
 use crate::model::world::{embedded, World};
 use crate::progress::Progress;
 use crate::render::animate::Animation;
-use crate::report::{summarise, table};
-use crate::run::{check_image_size, claim_run, RunRequest};
+use crate::report::table;
+use crate::run::{check_image_size, RunRequest};
 use crate::stdout::{noteln, say, sayln};
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand};
@@ -607,16 +608,6 @@ fn curriculum_command(args: &RunArgs) -> Result<ExitCode> {
             "--train-worlds needs the held-out worlds, --worlds C..D".into(),
         )
     })?)?;
-    if train_range.start < eval_range.end && eval_range.start < train_range.end {
-        return Err(bad(
-            "--worlds",
-            format!(
-                "the held-out worlds {}..{} overlap the training worlds {}..{}",
-                eval_range.start, eval_range.end, train_range.start, train_range.end
-            ),
-        )
-        .into());
-    }
     let text = crate::model::read_input(&args.world)?;
     if !is_family(&text) {
         return Err(bad(
@@ -629,57 +620,39 @@ fn curriculum_command(args: &RunArgs) -> Result<ExitCode> {
         .into());
     }
     let family = Family::parse(&text, &args.world.display().to_string())?;
-    // The held-out trials, from --trials or --set trials=N; training is one trial a world.
-    let eval_trials = Params::build(args.preset, Some(args.trials.unwrap_or(1)), &args.set)?.trials;
-    let mut params = Params::build(args.preset, Some(1), &args.set)?;
-    params.trials = 1;
-    let seed_count = match (args.seeds, args.seed) {
-        (_, Some(_)) => 1,
-        (Some(0), _) => return Err(bad("--seeds", "must be at least 1".into()).into()),
-        (Some(n), _) => n as usize,
-        (None, None) => 100,
+    let seeds = match (args.seeds, args.seed) {
+        (_, Some(s)) => SeedChoice::List(vec![s]),
+        (Some(n), _) => SeedChoice::Count(n as u64),
+        (None, None) => SeedChoice::Count(100),
     };
     crate::backend::set_threads(args.threads)?;
     // Checked before a world is drawn or a seed listed.
-    crate::batch::check_memory(
-        seed_count.saturating_mul(train_range.len() + eval_range.len()),
-        eval_trials.max(1) as usize,
-        crate::batch::RUN_ADVICE,
+    let request = CurriculumRequest::new(
+        family,
+        train_range.clone(),
+        eval_range.clone(),
+        args.preset,
+        args.trials,
+        &args.set,
+        seeds,
+        args.frozen,
     )?;
-    let seeds: Vec<u32> = match args.seed {
-        Some(s) => vec![s],
-        None => (0..seed_count as u32).collect(),
-    };
-    let (train, _) = load_worlds(&args.world, args.train_worlds.as_deref())?;
-    let (eval, _) = load_worlds(&args.world, args.worlds.as_deref())?;
-    let definition = serde_json::json!({
-        "curriculum": {
-            "train": crate::model::world::worlds_json(&train),
-            "eval": crate::model::world::worlds_json(&eval),
-            "eval_trials": eval_trials,
-            "frozen": args.frozen,
-        },
-        "preset": args.preset.name(),
-        "parameters": params.to_json(),
-        "seeds": crate::run_folder::Seeds::of(&seeds),
-    });
-    let mut folder = claim_run(&args.out, definition, args.force)?;
+    let drawing = Progress::counting(
+        "amnav: drawing worlds",
+        (train_range.len() + eval_range.len()) as u64,
+        "worlds",
+    );
+    let curriculum = request.draw(&|| drawing.advance(1, 0))?;
+    drawing.finish();
+    let mut folder = request.claim(&curriculum, &args.out, args.force)?;
     let backend = crate::backend::open(args.backend)?;
     // Before the start line: a Ctrl-C the moment it is seen stops the run, not the process.
     let stop = crate::interrupt::stop_on_ctrl_c("amnav run: stopping; nothing is written");
+    let (train, eval) = (curriculum.train.len(), curriculum.eval.len());
     let progress = std::sync::Arc::new(Progress::start(
         &format!("amnav run, a curriculum ({})", backend.name()),
-        (seeds.len() * (train.len() + eval.len())) as u64,
+        (request.seeds.len() * (train + eval)) as u64,
     ));
-    let curriculum = crate::curriculum::Curriculum {
-        train,
-        eval,
-        params,
-        seeds,
-        eval_trials,
-        frozen: args.frozen,
-        paired: false,
-    };
     let options = RunOptions {
         progress: Some(progress.clone()),
         stop: Some(stop),
@@ -690,38 +663,20 @@ fn curriculum_command(args: &RunArgs) -> Result<ExitCode> {
         other => other?,
     };
     progress.finish();
-    let staging = folder.stage()?;
-    crate::folder::write_atomic(
-        &staging.join("trials.csv"),
-        &crate::report::curriculum_csv(&curriculum, &out)?,
-    )?;
-    crate::folder::write_atomic(&staging.join("family.toml"), family.text.as_bytes())?;
-    folder.commit(&serde_json::Map::new(), false)?;
-    let eval_batch = Batch::worlds_and_seeds(
-        curriculum.eval.clone(),
-        curriculum.params.clone(),
-        &curriculum.seeds,
-    );
-    let jobs: Vec<usize> = (0..eval_batch.jobs.len()).collect();
-    let summary = summarise(
-        &out.eval,
-        eval_trials as usize,
-        &jobs,
-        eval_trials,
-        &eval_batch.shortest_paths(),
-    );
+    request.write_into(&curriculum, &out, &mut folder)?;
+    let summary = request.summary(&curriculum, &out);
     sayln!(
         "amnav run on {}: trained on worlds {}..{} ({} trial each), then {} trial(s) in held-out worlds {}..{}{}, preset {}, {} seeds",
-        family.name,
+        request.family.name,
         train_range.start,
         train_range.end,
         1,
-        eval_trials,
+        request.eval_trials,
         eval_range.start,
         eval_range.end,
         if args.frozen { ", frozen" } else { ", still learning" },
         args.preset,
-        curriculum.seeds.len()
+        request.seeds.len()
     );
     say!("{}", table(&summary));
     sayln!(

@@ -72,7 +72,9 @@ pub use batch::{
     Job, Outcome, RunOptions, ShortestPaths, MAX_ENVS, RUN_ADVICE,
 };
 pub use check::{CheckReport, CheckRequest};
-pub use curriculum::{run as run_curriculum, Curriculum, CurriculumOutcome};
+pub use curriculum::{
+    run as run_curriculum, Curriculum, CurriculumOutcome, CurriculumRequest, SeedChoice,
+};
 pub use error::{Error, Result};
 pub use gpu::{adapters, session::GpuHandle, set_api, Gpu, GpuApi, GpuLimits, Limited};
 pub use layout::{
@@ -92,7 +94,7 @@ pub use render::{
     animate::{agent_frame, AgentView, Animation},
     render_folder, Rendered, DEFAULT_IMAGE_SIZE,
 };
-pub use report::{summarise, trace_csv, trials_csv, Improvement, Summary, TrialSummary};
+pub use report::{summarise, table, trace_csv, trials_csv, Improvement, Summary, TrialSummary};
 pub use run::{check_image_size, FinishedRun, RunRequest, IMAGE_SIZES};
 pub use run_folder::{RunOutputs, RunSummary, Seeds};
 pub use session::{

@@ -29,10 +29,12 @@ __all__ = [
     "Family",
     "FolderError",
     "Run",
+    "Curriculum",
     "Sweep",
     "SweepPartError",
     "Rendered",
     "run",
+    "curriculum",
     "sweep",
     "check",
     "adapters",
@@ -353,6 +355,69 @@ class Sweep:
 
     def __repr__(self) -> str:
         return f"<amnav.Sweep {self.cells} cells in {self.dir}, {'finished' if self.finished else 'unfinished'}>"
+
+
+class Curriculum:
+    """A curriculum that has run: its evaluation's table, and the folder it writes."""
+
+    def __init__(self, native: Any) -> None:
+        self._native = native
+        #: The evaluation's table, as ``amnav run --train-worlds`` prints it.
+        self.table: str = native.table
+        self.decisions: int = native.decisions
+        self.seconds: float = native.seconds
+
+    def save(self, dir: PathLike, *, force: bool = False) -> str:
+        """Writes the folder ``amnav run --train-worlds A..B --worlds C..D --out DIR`` writes
+        (``trials.csv``, ``family.toml``); ``force`` as for ``Run.save``."""
+        self._native.save(os.fspath(dir), force)
+        return os.fspath(dir)
+
+    def __repr__(self) -> str:
+        return f"<amnav.Curriculum, {self.decisions} decisions>"
+
+
+def curriculum(
+    family: Union[Family, PathLike],
+    *,
+    train_worlds: Union[str, range, Tuple[int, int]],
+    worlds: Union[str, range, Tuple[int, int]],
+    preset: str = "default",
+    seeds: Union[int, Iterable[int]] = 100,
+    trials: Optional[int] = None,
+    frozen: bool = False,
+    backend: str = "auto",
+    gpu_api: str = "auto",
+    threads: Optional[int] = None,
+    progress: Progress = True,
+    **params: object,
+) -> Curriculum:
+    """Trains each seed one trial in each of the family's worlds ``train_worlds``, its memory
+    going on from one to the next, then runs ``trials`` (default 1) in each held-out world of
+    ``worlds``, frozen or still learning: ``amnav run --world FAMILY --train-worlds A..B
+    --worlds C..D``, with the same bytes. Every other keyword is a parameter."""
+    if not isinstance(family, Family):
+        family = Family.load(os.fspath(family))
+    callback, bar = _callback(progress, "amnav curriculum")
+    try:
+        native = _amnav.run_curriculum(
+            family,
+            _range(train_worlds),
+            _range(worlds),
+            preset,
+            _seeds(seeds),
+            _count("trials", trials),
+            _settings(params),
+            bool(frozen),
+            backend,
+            gpu_api,
+            _count("threads", threads),
+            callback,
+        )
+    finally:
+        if bar is not None:
+            bar.close()
+    return Curriculum(native)
 
 
 def _grid(grid: Union[None, Mapping[str, object], Sequence[str]]) -> List[str]:

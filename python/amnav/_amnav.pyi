@@ -94,6 +94,30 @@ class NativeRun:
     @property
     def backend(self) -> str: ...
 
+class NativeCurriculum:
+    def save(self, out: str, force: bool = False) -> None: ...
+    @property
+    def table(self) -> str: ...
+    @property
+    def decisions(self) -> int: ...
+    @property
+    def seconds(self) -> float: ...
+
+def run_curriculum(
+    family: Family,
+    train: str,
+    eval: str,
+    preset: str,
+    seeds: Union[int, List[int]],
+    trials: Optional[int],
+    sets: List[str],
+    frozen: bool,
+    backend: str,
+    gpu_api: str,
+    threads: Optional[int],
+    progress: Optional[Callable[[int, int], Any]],
+) -> NativeCurriculum: ...
+
 def run_batch(
     worlds: List[World],
     preset: str,

@@ -397,6 +397,107 @@ impl PyRun {
     }
 }
 
+/// A curriculum that has run: what its folder holds, and its table.
+#[pyclass(name = "NativeCurriculum", module = "amnav._amnav", frozen)]
+struct PyCurriculum {
+    request: amnav::CurriculumRequest,
+    curriculum: amnav::Curriculum,
+    outcome: amnav::CurriculumOutcome,
+}
+
+#[pymethods]
+impl PyCurriculum {
+    /// Writes the folder `amnav run --train-worlds ... --out DIR` writes.
+    fn save(&self, py: Python<'_>, out: PathBuf, force: bool) -> PyResult<()> {
+        let (request, curriculum, outcome) = (&self.request, &self.curriculum, &self.outcome);
+        py.detach(|| {
+            let mut folder = request.claim(curriculum, &out, force)?;
+            request.write_into(curriculum, outcome, &mut folder)
+        })
+        .map_err(to_py)
+    }
+
+    /// The evaluation's table, as the command line prints it.
+    #[getter]
+    fn table(&self) -> String {
+        amnav::table(&self.request.summary(&self.curriculum, &self.outcome))
+    }
+
+    /// Decisions over every batch.
+    #[getter]
+    fn decisions(&self) -> u64 {
+        self.outcome.decisions
+    }
+
+    /// Seconds spent stepping.
+    #[getter]
+    fn seconds(&self) -> f64 {
+        self.outcome.seconds
+    }
+}
+
+/// Trains in a family's worlds `train` and evaluates in its worlds `eval` (each `A..B`); see
+/// `amnav.curriculum`.
+#[pyfunction]
+#[pyo3(signature = (family, train, eval, preset, seeds, trials, sets, frozen, backend, gpu_api, threads, progress))]
+#[allow(clippy::too_many_arguments)]
+fn run_curriculum(
+    py: Python<'_>,
+    family: PyRef<'_, PyFamily>,
+    train: &str,
+    eval: &str,
+    preset: &str,
+    seeds: SeedsArg,
+    trials: Option<u32>,
+    sets: Vec<String>,
+    frozen: bool,
+    backend: &str,
+    gpu_api: &str,
+    threads: Option<usize>,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<PyCurriculum> {
+    let (train, eval) = (
+        amnav::parse_worlds(train).map_err(to_py)?,
+        amnav::parse_worlds(eval).map_err(to_py)?,
+    );
+    let seeds = match seeds {
+        SeedsArg::Count(n) => amnav::SeedChoice::Count(n),
+        SeedsArg::List(list) => amnav::SeedChoice::List(list),
+    };
+    let request = amnav::CurriculumRequest::new(
+        family.family.clone(),
+        train,
+        eval,
+        self::preset(preset)?,
+        trials,
+        &sets,
+        seeds,
+        frozen,
+    )
+    .map_err(to_py)?;
+    let pool = watch::pool(threads)?;
+    let engine = engine(backend_choice(backend)?, self::gpu_api(gpu_api)?)?;
+    let worlds = (request.train.len() + request.eval.len()) as u64;
+    let total = request.seeds.len() as u64 * worlds;
+    let (curriculum, outcome) = watch::watched(py, total, progress, |reporter, stop| {
+        pool.install(|| {
+            let curriculum = request.draw(&|| {})?;
+            let options = amnav::RunOptions {
+                progress: Some(reporter),
+                stop: Some(stop),
+                ..amnav::RunOptions::default()
+            };
+            let outcome = amnav::run_curriculum(engine.as_ref(), &curriculum, &options)?;
+            Ok((curriculum, outcome))
+        })
+    })?;
+    Ok(PyCurriculum {
+        request,
+        curriculum,
+        outcome,
+    })
+}
+
 /// Builds the parameters as the command line does: the preset, then `trials`, then each
 /// `KEY=VALUE`.
 fn params(preset_name: &str, trials: Option<u32>, sets: &[String]) -> PyResult<(Preset, Params)> {
@@ -724,8 +825,10 @@ fn _amnav(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyWorld>()?;
     m.add_class::<PyFamily>()?;
     m.add_class::<PyRun>()?;
+    m.add_class::<PyCurriculum>()?;
     m.add_class::<session::PySession>()?;
     m.add_function(wrap_pyfunction!(run_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(run_curriculum, m)?)?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
     m.add_function(wrap_pyfunction!(sweep_cells, m)?)?;
     m.add_function(wrap_pyfunction!(merge_shards, m)?)?;

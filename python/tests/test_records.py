@@ -169,3 +169,24 @@ def test_a_rendered_folder_equals_the_clis_byte_for_byte(cli, tmp_path):
     for timing in ("seconds", "decisions_per_second"):
         a.pop(timing), b.pop(timing)
     assert a == b
+
+
+def test_a_curriculum_from_python_equals_the_clis(cli, repo, tmp_path, monkeypatch):
+    # The family is named by the same path, so that its folder's files are the same bytes.
+    monkeypatch.chdir(repo)
+    done = amnav.curriculum("worlds/families/forest.toml", train_worlds=range(0, 4), worlds=(10, 13),
+                            seeds=6, trials=2, backend="cpu", progress=False, max_decisions=3000)
+    done.save(tmp_path / "py")
+    cli("run", "--world", "worlds/families/forest.toml", "--train-worlds", "0..4", "--worlds", "10..13",
+        "--seeds", 6, "--trials", 2, "--backend", "cpu", "--set", "max_decisions=3000", "--out", tmp_path / "cli")
+    for name in ["trials.csv", "family.toml"]:
+        assert filecmp.cmp(tmp_path / "cli" / name, tmp_path / "py" / name, shallow=False), name
+    a = json.loads((tmp_path / "cli" / "manifest.json").read_text())
+    b = json.loads((tmp_path / "py" / "manifest.json").read_text())
+    assert a["definition"] == b["definition"]
+    # Its table is the command line's, between the header line and the timing line.
+    printed = cli("run", "--world", "worlds/families/forest.toml", "--train-worlds", "0..4", "--worlds",
+                  "10..13", "--seeds", 6, "--trials", 2, "--backend", "cpu", "--set", "max_decisions=3000",
+                  "--out", tmp_path / "cli").stdout.splitlines()
+    assert done.table.splitlines() == printed[1:-1]
+    assert (tmp_path / "py" / "trials.csv").read_text().count("\neval,") == 3 * 6 * 2
