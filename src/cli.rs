@@ -3,7 +3,6 @@
 
 use crate::backend::BackendChoice;
 use crate::batch::RunOptions;
-use crate::curriculum::{CurriculumRequest, SeedChoice};
 use crate::error::Error;
 use crate::gpu::GpuApi;
 use crate::model::family::{is_family, parse_worlds, Family};
@@ -13,6 +12,7 @@ use crate::progress::Progress;
 use crate::render::animate::Animation;
 use crate::report::table;
 use crate::run::{check_image_size, RunRequest};
+use crate::run::{CurriculumRequest, SeedChoice};
 use crate::stdout::{noteln, say, sayln};
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand};

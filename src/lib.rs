@@ -72,9 +72,7 @@ pub use batch::{
     Job, Outcome, RunOptions, ShortestPaths, MAX_ENVS, RUN_ADVICE,
 };
 pub use check::{CheckReport, CheckRequest};
-pub use curriculum::{
-    run as run_curriculum, Curriculum, CurriculumOutcome, CurriculumRequest, SeedChoice,
-};
+pub use curriculum::{run as run_curriculum, Curriculum, CurriculumOutcome};
 pub use error::{Error, Result};
 pub use gpu::{adapters, session::GpuHandle, set_api, Gpu, GpuApi, GpuLimits, Limited};
 pub use layout::{
@@ -95,7 +93,9 @@ pub use render::{
     render_folder, Rendered, DEFAULT_IMAGE_SIZE,
 };
 pub use report::{summarise, table, trace_csv, trials_csv, Improvement, Summary, TrialSummary};
-pub use run::{check_image_size, FinishedRun, RunRequest, IMAGE_SIZES};
+pub use run::{
+    check_image_size, CurriculumRequest, FinishedRun, RunRequest, SeedChoice, IMAGE_SIZES,
+};
 pub use run_folder::{RunOutputs, RunSummary, Seeds};
 pub use session::{
     Control, Episode, Observations, RewardWeights, Session, SessionBackend, Signals, ACTIONS,

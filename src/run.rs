@@ -3,6 +3,7 @@
 //! line and the Python package both go through here, so their folders are the same bytes.
 
 use crate::batch::{Batch, ContactSpec, Engine, EngineInfo, HeatGrids, Outcome, RunOptions};
+use crate::curriculum::{Curriculum, CurriculumOutcome};
 use crate::error::{Error, Result};
 use crate::folder::{Claim, Folder, Kind};
 use crate::model::params::{Params, Preset};
@@ -291,5 +292,167 @@ impl FinishedRun {
         };
         folder.commit(&serde_json::Map::new(), false)?;
         Ok(pictures)
+    }
+}
+
+/// The seeds a request names: 0..N-1, or these.
+#[derive(Clone, Debug)]
+pub enum SeedChoice {
+    /// Seeds 0..N-1 (listed only once the memory is checked).
+    Count(u64),
+    /// These seeds.
+    List(Vec<u32>),
+}
+
+/// A curriculum as `amnav run --world FAMILY --train-worlds A..B --worlds C..D` asks for it,
+/// and as Python's `amnav.curriculum` does: checked, then drawn, run and written into a folder
+/// the same way by both.
+#[derive(Clone, Debug)]
+pub struct CurriculumRequest {
+    /// The family whose worlds it trains and is evaluated in (its file goes into the folder).
+    pub family: crate::model::family::Family,
+    /// Its training worlds, one trial each.
+    pub train: std::ops::Range<u32>,
+    /// Its held-out worlds.
+    pub eval: std::ops::Range<u32>,
+    /// The preset the parameters start from.
+    pub preset: Preset,
+    /// The training's parameters (one trial).
+    pub params: Params,
+    /// Trials in each held-out world.
+    pub eval_trials: u32,
+    /// The instances.
+    pub seeds: Vec<u32>,
+    /// Evaluate with learning off.
+    pub frozen: bool,
+}
+
+impl CurriculumRequest {
+    /// Checks a curriculum before anything is drawn or listed: the ranges do not overlap, the
+    /// held-out trials come from `trials` or a `trials=N` of `sets` (default 1), and the batch
+    /// fits in memory.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new<S: AsRef<str>>(
+        family: crate::model::family::Family,
+        train: std::ops::Range<u32>,
+        eval: std::ops::Range<u32>,
+        preset: Preset,
+        trials: Option<u32>,
+        sets: &[S],
+        seeds: SeedChoice,
+        frozen: bool,
+    ) -> Result<CurriculumRequest> {
+        if train.start < eval.end && eval.start < train.end {
+            return Err(Error::Flag {
+                flag: "--worlds".into(),
+                reason: format!(
+                    "the held-out worlds {}..{} overlap the training worlds {}..{}",
+                    eval.start, eval.end, train.start, train.end
+                ),
+            });
+        }
+        let eval_trials = Params::build(preset, Some(trials.unwrap_or(1)), sets)?.trials;
+        let mut params = Params::build(preset, Some(1), sets)?;
+        params.trials = 1;
+        let count = match &seeds {
+            SeedChoice::Count(0) => {
+                return Err(Error::Flag {
+                    flag: "--seeds".into(),
+                    reason: "must be at least 1".into(),
+                })
+            }
+            SeedChoice::Count(n) => *n as usize,
+            SeedChoice::List(list) => list.len(),
+        };
+        crate::batch::check_memory(
+            count.saturating_mul(train.len() + eval.len()),
+            eval_trials.max(1) as usize,
+            crate::batch::RUN_ADVICE,
+        )?;
+        let seeds = match seeds {
+            SeedChoice::Count(n) => (0..n).map(|s| s as u32).collect(),
+            SeedChoice::List(list) => list,
+        };
+        Ok(CurriculumRequest {
+            family,
+            train,
+            eval,
+            preset,
+            params,
+            eval_trials,
+            seeds,
+            frozen,
+        })
+    }
+
+    /// Draws its worlds, calling `done` after each, and returns the curriculum to run.
+    pub fn draw(&self, done: &(dyn Fn() + Sync)) -> Result<Curriculum> {
+        let worlds = |range: &std::ops::Range<u32>| -> Result<Vec<World>> {
+            Ok(self
+                .family
+                .worlds(range.clone(), done)?
+                .into_iter()
+                .map(|g| g.world)
+                .collect())
+        };
+        Ok(Curriculum {
+            train: worlds(&self.train)?,
+            eval: worlds(&self.eval)?,
+            params: self.params.clone(),
+            seeds: self.seeds.clone(),
+            eval_trials: self.eval_trials,
+            frozen: self.frozen,
+            paired: false,
+        })
+    }
+
+    /// What its folder's manifest records as its definition.
+    pub fn definition(&self, c: &Curriculum) -> serde_json::Value {
+        serde_json::json!({
+            "curriculum": {
+                "train": crate::model::world::worlds_json(&c.train),
+                "eval": crate::model::world::worlds_json(&c.eval),
+                "eval_trials": self.eval_trials,
+                "frozen": self.frozen,
+            },
+            "preset": self.preset.name(),
+            "parameters": self.params.to_json(),
+            "seeds": Seeds::of(&self.seeds),
+        })
+    }
+
+    /// Claims `out` for it, as a run claims its folder.
+    pub fn claim(&self, c: &Curriculum, out: &Path, force: bool) -> Result<Folder> {
+        claim_run(out, self.definition(c), force)
+    }
+
+    /// Writes its folder's files (`trials.csv`, `family.toml`) into `folder`, all at once.
+    pub fn write_into(
+        &self,
+        c: &Curriculum,
+        outcome: &CurriculumOutcome,
+        folder: &mut Folder,
+    ) -> Result<()> {
+        let staging = folder.stage()?;
+        crate::folder::write_atomic(
+            &staging.join("trials.csv"),
+            &crate::report::curriculum_csv(c, outcome)?,
+        )?;
+        crate::folder::write_atomic(&staging.join("family.toml"), self.family.text.as_bytes())?;
+        folder.commit(&serde_json::Map::new(), false)?;
+        Ok(())
+    }
+
+    /// The summary of its evaluation, as the table prints it.
+    pub fn summary(&self, c: &Curriculum, outcome: &CurriculumOutcome) -> Summary {
+        let batch = Batch::worlds_and_seeds(c.eval.clone(), c.params.clone(), &c.seeds);
+        let jobs: Vec<usize> = (0..batch.jobs.len()).collect();
+        summarise(
+            &outcome.eval,
+            self.eval_trials as usize,
+            &jobs,
+            self.eval_trials,
+            &batch.shortest_paths(),
+        )
     }
 }
