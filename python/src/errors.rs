@@ -15,9 +15,15 @@ pyo3::create_exception!(
     "An output folder was refused: it holds something amnav did not make, or another run."
 );
 
-/// The exception an error raises, its message the command line's.
+/// The exception an error raises, its message the command line's: the error and each cause
+/// under it (the OS's reason a file cannot be read), as `amnav: error:` prints them.
 pub fn to_py(e: Error) -> PyErr {
-    let message = e.to_string();
+    let mut message = e.to_string();
+    let mut cause = std::error::Error::source(&e);
+    while let Some(c) = cause {
+        message = format!("{message}: {c}");
+        cause = c.source();
+    }
     match e {
         Error::World { .. }
         | Error::Param { .. }

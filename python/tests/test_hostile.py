@@ -77,3 +77,11 @@ def test_check_takes_names_and_files_as_worlds(repo, gpu):
     by_file = amnav.check([repo / "worlds/sparse6.toml"], seeds=2, trials=1, presets=["default"])
     assert by_name["identical"] and by_file["identical"]
     assert by_name["instances"] == by_file["instances"] == 2
+
+
+def test_an_os_error_keeps_its_cause(tmp_path):
+    # As `amnav: error: cannot read nowhere.toml: No such file or directory (os error 2)`.
+    with pytest.raises(OSError, match=r"cannot read .*nowhere\.toml: No such file or directory"):
+        amnav.World.load(tmp_path / "nowhere.toml")
+    with pytest.raises(OSError, match=r"cannot read .*nowhere\.toml: No such file or directory"):
+        amnav.Family.load(tmp_path / "nowhere.toml")
