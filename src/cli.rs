@@ -11,8 +11,7 @@ use crate::model::world::{embedded, World};
 use crate::progress::Progress;
 use crate::render::animate::Animation;
 use crate::report::table;
-use crate::run::{check_image_size, RunRequest};
-use crate::run::{CurriculumRequest, SeedChoice};
+use crate::run::{check_image_size, CurriculumRequest, RunRequest, SeedChoice};
 use crate::stdout::{noteln, say, sayln};
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand};
@@ -642,12 +641,16 @@ fn curriculum_command(args: &RunArgs) -> Result<ExitCode> {
         (train_range.len() + eval_range.len()) as u64,
         "worlds",
     );
-    let curriculum = request.draw(&|| drawing.advance(1, 0))?;
+    // Before the first start line: a Ctrl-C the moment it is seen stops the command (drawing
+    // or running), not the process.
+    let stop = crate::interrupt::stop_on_ctrl_c("amnav run: stopping; nothing is written");
+    let curriculum = match request.draw(&|| drawing.advance(1, 0), &stop) {
+        Err(Error::Interrupted) => return Ok(interrupted("amnav run")),
+        other => other?,
+    };
     drawing.finish();
     let mut folder = request.claim(&curriculum, &args.out, args.force)?;
     let backend = crate::backend::open(args.backend)?;
-    // Before the start line: a Ctrl-C the moment it is seen stops the run, not the process.
-    let stop = crate::interrupt::stop_on_ctrl_c("amnav run: stopping; nothing is written");
     let (train, eval) = (curriculum.train.len(), curriculum.eval.len());
     let progress = std::sync::Arc::new(Progress::start(
         &format!("amnav run, a curriculum ({})", backend.name()),

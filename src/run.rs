@@ -385,12 +385,13 @@ impl CurriculumRequest {
         })
     }
 
-    /// Draws its worlds, calling `done` after each, and returns the curriculum to run.
-    pub fn draw(&self, done: &(dyn Fn() + Sync)) -> Result<Curriculum> {
+    /// Draws its worlds, calling `done` after each, and returns the curriculum to run; stops
+    /// with [`Error::Interrupted`] once `stop` is set.
+    pub fn draw(&self, done: &(dyn Fn() + Sync), stop: &AtomicBool) -> Result<Curriculum> {
         let worlds = |range: &std::ops::Range<u32>| -> Result<Vec<World>> {
             Ok(self
                 .family
-                .worlds(range.clone(), done)?
+                .worlds_until(range.clone(), done, stop)?
                 .into_iter()
                 .map(|g| g.world)
                 .collect())

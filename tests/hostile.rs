@@ -1066,3 +1066,24 @@ fn force_of_a_run_onto_a_sweep_leaves_none_of_the_sweeps_files_or_folders() {
     );
     assert_honest(&out, "forced");
 }
+
+#[test]
+fn a_sweeps_pictures_stay_listed_over_a_rerun_and_go_with_a_force() {
+    let tmp = tempfile::tempdir().unwrap();
+    let t = tmp.path();
+    let out = t.join("s");
+    let mut drawn = sweep_into(&out, "eta=0.1,0.2");
+    drawn.extend(strings(&["--render", "--image-size", "200"]));
+    ok_in(t, &drawn.iter().map(String::as_str).collect::<Vec<_>>());
+    // Rerun without --render: the pictures are still the folder's, and verified.
+    let again = sweep_into(&out, "eta=0.1,0.2");
+    ok_in(t, &again.iter().map(String::as_str).collect::<Vec<_>>());
+    let m = manifest(&out).unwrap();
+    assert!(m["files"].get("cells_success.png").is_some(), "{m}");
+    assert_honest(&out, "rerun");
+    // Another grid, forced: nothing of the old sweep stays, its pictures included.
+    let other = with_force(sweep_into(&out, "eta=0.3"));
+    ok_in(t, &other.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(!out.join("cells_success.png").exists());
+    assert!(!out.join("cells_decisions.png").exists());
+}

@@ -481,7 +481,7 @@ fn run_curriculum(
     let total = request.seeds.len() as u64 * worlds;
     let (curriculum, outcome) = watch::watched(py, total, progress, |reporter, stop| {
         pool.install(|| {
-            let curriculum = request.draw(&|| {})?;
+            let curriculum = request.draw(&|| {}, &stop)?;
             let options = amnav::RunOptions {
                 progress: Some(reporter),
                 stop: Some(stop),

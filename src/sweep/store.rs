@@ -198,7 +198,7 @@ impl Store {
         )?;
         // A sweep writes its parts in place: what --force replaces goes first.
         folder.clear_replaced()?;
-        let (runs, files) = match &folder.previous {
+        let (runs, mut files) = match &folder.previous {
             Some(m) => (
                 m.get("runs")
                     .and_then(Value::as_array)
@@ -208,6 +208,15 @@ impl Store {
             ),
             None => (Vec::new(), Files::new()),
         };
+        // The pictures an earlier run of this definition drew stay listed while they verify,
+        // so that a later --force removes them with the rest.
+        if let Some(m) = &folder.previous {
+            for (name, entry) in &m.files {
+                if name.ends_with(".png") && entry.check(&dir.join(name)).is_ok() {
+                    files.insert(name.clone(), entry.clone());
+                }
+            }
+        }
         // The assembled files are rewritten once every cell is done; until then there are none,
         // so that an interrupted sweep has no summary that looks final. The manifest stops
         // saying `complete` (and listing them) before they go.
