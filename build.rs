@@ -21,6 +21,7 @@ fn main() {
                 "--untracked-files=no",
                 "--",
                 "src",
+                "crates",
                 "shaders",
                 "Cargo.toml",
                 "build.rs",
@@ -40,6 +41,7 @@ fn main() {
         ".git/packed-refs",
         ".git/index",
         "src",
+        "crates",
         "shaders",
     ] {
         if Path::new(path).exists() {

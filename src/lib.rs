@@ -26,35 +26,29 @@
 //! # Ok::<(), amnav::Error>(())
 //! ```
 //!
-//! The model lives in `model/`, its fixed-point arithmetic in `fixed.rs`, the structs shared
-//! with the shaders in `layout.rs`, the CPU twins of the WGSL stages in `cpu/`, the GPU driver
-//! in `gpu/`, and the drivers (sweeps, pictures, the report, the command line) beside them.
+//! The layers are crates: `amnav-kernel` holds the fixed-point model both paths share (the
+//! structs shared with the shaders, the arithmetic, the CPU twins of the WGSL stages),
+//! `amnav-engine` the model as a user states it, batches, the CPU engine and the GPU driver,
+//! and this crate the experiments on top (runs, curricula, sweeps, checks, benchmarks, output
+//! folders, pictures, the paper's report). The `amnav` command is `amnav-cli`.
 
 #![warn(missing_docs)]
 
-mod backend;
-mod batch;
+// The lower layers, named here as this crate's own modules (`crate::model`, `crate::layout`).
+use amnav_engine::{backend, batch, error, gpu, model, progress};
+use amnav_kernel::{cpu, fixed, layout, rng};
+
 mod bench;
 mod check;
-pub mod cli;
-mod cpu;
 mod curriculum;
-mod error;
-mod fixed;
 mod folder;
-mod gpu;
-mod interrupt;
-mod layout;
-mod model;
+pub mod interrupt;
 mod paper;
-mod progress;
 mod render;
 mod report;
-mod rng;
 mod run;
 mod run_folder;
 mod session;
-mod stdout;
 mod sweep;
 #[cfg(test)]
 mod tests;
@@ -64,6 +58,8 @@ mod tests;
 #[doc = include_str!("../docs/layout.md")]
 mod guide_layout {}
 
+pub use amnav_engine::choice::Choice;
+pub use amnav_engine::stdout;
 pub use backend::{
     check_threads, open as open_backend, open_gpu, set_threads, Backend, BackendChoice, Cpu,
 };
@@ -71,28 +67,33 @@ pub use batch::{
     check_memory, Batch, Compiled, ContactSpec, Engine, EngineInfo, GpuStats, HeatGrids, HeatSpec,
     Job, Outcome, RunOptions, ShortestPaths, MAX_ENVS, RUN_ADVICE,
 };
+pub use bench::{bench, BenchRequest, Rows};
 pub use check::{CheckReport, CheckRequest};
 pub use curriculum::{run as run_curriculum, Curriculum, CurriculumOutcome};
 pub use error::{Error, Result};
+pub use folder::Folder;
 pub use gpu::{adapters, session::GpuHandle, set_api, Gpu, GpuApi, GpuLimits, Limited};
 pub use layout::{
     Counts, State, TraceEntry, TrialRecord, KIND_NONE, KIND_OBSTACLE, KIND_REWARD, KIND_STALL,
     KIND_TARGET, NO_ACTION, OUTCOME_REACHED, OUTCOME_TIMEOUT,
 };
-pub use model::family::{parse_worlds, Family, Generated};
+pub use model::family::{is_family, parse_worlds, Family, Generated};
 pub use model::params::{
     keys, markdown_table, param, Init, Kind, MemoryRule, ParamDef, Params, Preset, Reveal, Tie,
     PARAMS,
 };
 pub use model::paths::shortest_path;
-pub use model::world::{Shape, World, EMBEDDED_WORLDS};
+pub use model::world::{embedded, Shape, World, EMBEDDED_WORLDS};
+pub use model::{number, read_input};
 pub use paper::{run as write_report, Options as ReportOptions};
 pub use progress::Progress;
 pub use render::{
     animate::{agent_frame, AgentView, Animation},
     render_folder, Rendered, DEFAULT_IMAGE_SIZE,
 };
-pub use report::{summarise, table, trace_csv, trials_csv, Improvement, Summary, TrialSummary};
+pub use report::{
+    quantile, summarise, table, trace_csv, trials_csv, Improvement, Summary, TrialSummary,
+};
 pub use run::{
     check_image_size, CurriculumRequest, FinishedRun, RunRequest, SeedChoice, IMAGE_SIZES,
 };

@@ -149,7 +149,7 @@ impl RunRequest {
 
     /// Claims `out` for this run (see [`crate::folder`]): refused in one line when it holds
     /// something else, unless `force` and amnav made it.
-    pub(crate) fn claim(&self, out: &Path, force: bool) -> Result<Folder> {
+    pub fn claim(&self, out: &Path, force: bool) -> Result<Folder> {
         claim_run(out, self.definition(), force)
     }
 
@@ -275,7 +275,7 @@ impl FinishedRun {
     }
 
     /// Writes into a folder already claimed for this run's request.
-    pub(crate) fn write_into(&self, folder: &mut Folder) -> Result<usize> {
+    pub fn write_into(&self, folder: &mut Folder) -> Result<usize> {
         let staging = folder.stage()?;
         self.outputs().write(&staging)?;
         let pictures = match self.request.pictures {

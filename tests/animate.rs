@@ -11,7 +11,7 @@ const SWARM: u32 = 40;
 
 /// Runs sparse6 with `--animate` (a 200-pixel frame, a swarm of 40 of 60 seeds, 2 trials).
 fn animated_run(out: &Path, backend: &str) {
-    let world = format!("{}/worlds/sparse6.toml", env!("CARGO_MANIFEST_DIR"));
+    let world = format!("{}/worlds/sparse6.toml", crate::ROOT);
     let o = amnav(&[
         "run",
         "--world",
@@ -291,7 +291,7 @@ fn bad_animation_flags_are_refused() {
 /// (and, when they differ, the golden one) go under `out/golden/`. `AMNAV_BLESS=1` rewrites it.
 #[test]
 fn a_golden_swarm_frame() {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let root = PathBuf::from(crate::ROOT);
     let golden = root.join("tests/golden/swarm_frame30.png");
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("run");

@@ -17,7 +17,7 @@ fn strs(v: &[String]) -> Vec<&str> {
 }
 
 fn world(name: &str) -> String {
-    format!("{}/worlds/{name}.toml", env!("CARGO_MANIFEST_DIR"))
+    format!("{}/worlds/{name}.toml", crate::ROOT)
 }
 
 #[test]
@@ -262,7 +262,7 @@ fn world_check_prints_a_summary() {
 #[test]
 fn world_check_of_a_family_counts_its_redraws_and_paths() {
     let tmp = tempfile::tempdir().unwrap();
-    let family = format!("{}/worlds/families/forest.toml", env!("CARGO_MANIFEST_DIR"));
+    let family = format!("{}/worlds/families/forest.toml", crate::ROOT);
     let o = amnav(
         &["world", "check", &family, "--worlds", "0..50"],
         tmp.path(),
@@ -290,7 +290,7 @@ fn world_check_of_a_family_counts_its_redraws_and_paths() {
 
 #[test]
 fn bad_worlds_ranges_are_refused() {
-    let family = format!("{}/worlds/families/forest.toml", env!("CARGO_MANIFEST_DIR"));
+    let family = format!("{}/worlds/families/forest.toml", crate::ROOT);
     assert_refused(
         &["run", "--world", &family, "--worlds", "5..5"],
         "--worlds: 5..5 is empty",
@@ -340,7 +340,7 @@ fn bad_worlds_ranges_are_refused() {
 #[test]
 fn a_run_over_many_worlds_writes_each_worlds_index() {
     let tmp = tempfile::tempdir().unwrap();
-    let family = format!("{}/worlds/families/mixed.toml", env!("CARGO_MANIFEST_DIR"));
+    let family = format!("{}/worlds/families/mixed.toml", crate::ROOT);
     let out = tmp.path().join("mixed");
     let o = amnav(
         &[
@@ -528,9 +528,7 @@ fn sweep_and_merge_from_the_command_line() {
 
 #[test]
 fn the_parameter_reference_lists_every_parameter_as_the_table_declares_it() {
-    let readme =
-        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/parameters.md"))
-            .unwrap();
+    let readme = std::fs::read_to_string(format!("{}/docs/parameters.md", crate::ROOT)).unwrap();
     let table = amnav::markdown_table();
     assert!(
         readme.contains(&table),

@@ -15,7 +15,7 @@ fn amnav(args: &[&str]) -> Output {
 }
 
 fn world(name: &str) -> String {
-    format!("{}/worlds/{name}.toml", env!("CARGO_MANIFEST_DIR"))
+    format!("{}/worlds/{name}.toml", crate::ROOT)
 }
 
 fn text(bytes: &[u8]) -> String {

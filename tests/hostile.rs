@@ -560,7 +560,7 @@ fn b5_a_full_stderr_never_panics() {
         assert_honest(&t.join(dir), dir);
     }
     // A full stdout is an error, --help and --version's too.
-    let sparse6 = format!("{}/worlds/sparse6.toml", env!("CARGO_MANIFEST_DIR"));
+    let sparse6 = format!("{}/worlds/sparse6.toml", crate::ROOT);
     for args in [
         &["--help"][..],
         &["--version"],
@@ -603,7 +603,7 @@ fn b6_bench_check_and_sweep_refuse_what_does_not_fit_before_allocating_it() {
         "run --world sparse6 --seeds 4000000000 --trials 1 --backend cpu --out huge",
         "run --world worlds/families/forest.toml --train-worlds 0..1000000 --worlds 1000000..1000001 --seeds 4000 --out cur",
     ] {
-        let args = args.replace("worlds/", &format!("{}/worlds/", env!("CARGO_MANIFEST_DIR")));
+        let args = args.replace("worlds/", &format!("{}/worlds/", crate::ROOT));
         let o = limited(t, &args);
         let stderr = text(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{args}: {stderr}");
@@ -624,7 +624,7 @@ fn b6_bench_check_and_sweep_refuse_what_does_not_fit_before_allocating_it() {
 }
 
 fn curriculum(extra: &[&str]) -> Vec<String> {
-    let family = format!("{}/worlds/families/forest.toml", env!("CARGO_MANIFEST_DIR"));
+    let family = format!("{}/worlds/families/forest.toml", crate::ROOT);
     let mut args = strings(&[
         "run",
         "--world",
@@ -682,7 +682,7 @@ fn b8_a_curriculum_refuses_pictures_and_traces_in_one_line() {
 fn run_stops_on_ctrl_c_within_its_part_with_130() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("r");
-    let dense12 = format!("{}/worlds/dense12.toml", env!("CARGO_MANIFEST_DIR"));
+    let dense12 = format!("{}/worlds/dense12.toml", crate::ROOT);
     let (code, rest) = crate::cli::ctrl_c(
         &[
             "run",
@@ -717,7 +717,7 @@ fn run_takes_a_shipped_worlds_name_as_sweep_does() {
     by_name.extend(args);
     by_name.push("name");
     ok_in(t, &by_name);
-    let file = format!("{}/worlds/sparse6.toml", env!("CARGO_MANIFEST_DIR"));
+    let file = format!("{}/worlds/sparse6.toml", crate::ROOT);
     let mut by_file = vec!["run", "--world", &file];
     by_file.extend(args);
     by_file.push("file");
@@ -785,7 +785,7 @@ fn render_draws_from_what_the_manifest_vouches_for_only() {
 fn messages_name_what_is_wrong() {
     let tmp = tempfile::tempdir().unwrap();
     let t = tmp.path();
-    let root = env!("CARGO_MANIFEST_DIR");
+    let root = crate::ROOT;
     std::fs::write(
         t.join("broken.toml"),
         "family = \"f\"\narena = { width = 10.0, height = 10.0\n",

@@ -14,15 +14,17 @@ const FIGURES: [&str; 7] = [
     "learning.png",
 ];
 
+/// Runs `amnav` from the repository's top level, where `worlds/` is.
 pub(crate) fn amnav(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_amnav"))
         .args(args)
+        .current_dir(crate::ROOT)
         .output()
         .expect("the binary runs")
 }
 
 pub(crate) fn run_rendered(out: &Path, extra: &[&str]) {
-    let world = format!("{}/worlds/sparse6.toml", env!("CARGO_MANIFEST_DIR"));
+    let world = format!("{}/worlds/sparse6.toml", crate::ROOT);
     let mut args = vec![
         "run",
         "--world",

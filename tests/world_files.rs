@@ -268,9 +268,9 @@ fn the_shipped_worlds_are_valid() {
             (10.0, 10.0, (1.0, 1.0, 0.0), (9.0, 9.0))
         );
     }
-    let on_disk = World::load(std::path::Path::new(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/worlds/rooms.toml"
+    let on_disk = World::load(std::path::Path::new(&format!(
+        "{}/worlds/rooms.toml",
+        crate::ROOT
     )))
     .unwrap();
     let polygons = on_disk

@@ -17,10 +17,9 @@ use crate::model::params::Params;
 use crate::model::world::{embedded, World};
 use crate::rng::draw;
 use crate::stdout::{noteln, sayln};
+use crate::Choice;
 use anyhow::Result;
-use clap::Args;
 use std::path::PathBuf;
-use std::process::ExitCode;
 use std::time::Instant;
 
 /// The forest family, as shipped.
@@ -33,7 +32,7 @@ const FOREST_WORLDS_WHOLE: u32 = 1_000;
 const SCALING_DECISIONS: u32 = 500;
 
 /// Which rows `amnav bench` runs.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Rows {
     /// Whole trials (at most 20,000 decisions each): the standard workload.
     Standard,
@@ -46,33 +45,64 @@ pub enum Rows {
     Session,
 }
 
-#[derive(Args, Debug, Clone)]
-pub struct BenchArgs {
+impl Choice for Rows {
+    const CHOICES: &'static [(Self, &'static str, &'static str)] = &[
+        (
+            Rows::Standard,
+            "standard",
+            "Whole trials (at most 20,000 decisions each): the standard workload",
+        ),
+        (
+            Rows::Scaling,
+            "scaling",
+            "Trials stopped at 500 decisions, up to 100,000 instances",
+        ),
+        (Rows::All, "all", "Both, standard first"),
+        (
+            Rows::Session,
+            "session",
+            "An agent's steps in a stepping session of 4,096 environments beside the built-in controller's decisions, on dense12 and on 1,000 forest worlds",
+        ),
+    ];
+}
+
+impl std::fmt::Display for Rows {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.choice_name())
+    }
+}
+
+/// What `amnav bench` measures.
+#[derive(Clone, Debug)]
+pub struct BenchRequest {
     /// Which backends to measure: auto measures the CPU and, when there is an adapter, the GPU.
-    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
-    backend: BackendChoice,
-    /// The graphics API to reach the GPU through: auto (WGPU_BACKEND when set, otherwise
-    /// Vulkan, Metal or DX12, then OpenGL), vulkan, gl, metal, dx12.
-    #[arg(long, value_enum, default_value_t = crate::gpu::GpuApi::Auto)]
-    pub(crate) gpu_api: crate::gpu::GpuApi,
+    pub backend: BackendChoice,
     /// The rows: standard (whole trials), scaling (trials stopped at 500 decisions), all of
     /// those, or session (an agent's steps beside the built-in controller's decisions).
-    #[arg(long, value_enum, default_value_t = Rows::All)]
-    rows: Rows,
-    /// Measure this world only (with --instances, or 10,000 instances), whole trials unless
-    /// --max-decisions says otherwise.
-    #[arg(long)]
-    world: Option<PathBuf>,
-    /// Measure this many instances only (on dense12, or on --world).
-    #[arg(long)]
-    instances: Option<u32>,
-    /// Decisions per trial before a timeout, for a --world or --instances row (default: the
+    pub rows: Rows,
+    /// Measure this world only (with `instances`, or 10,000 instances), whole trials unless
+    /// `max_decisions` says otherwise.
+    pub world: Option<PathBuf>,
+    /// Measure this many instances only (on dense12, or on `world`).
+    pub instances: Option<u32>,
+    /// Decisions per trial before a timeout, for a `world` or `instances` row (default: the
     /// preset's 20,000); the default preset's other values are kept.
-    #[arg(long)]
-    max_decisions: Option<u32>,
+    pub max_decisions: Option<u32>,
     /// Worker threads of the CPU path (default: all cores).
-    #[arg(long)]
-    threads: Option<usize>,
+    pub threads: Option<usize>,
+}
+
+impl Default for BenchRequest {
+    fn default() -> Self {
+        BenchRequest {
+            backend: BackendChoice::Auto,
+            rows: Rows::All,
+            world: None,
+            instances: None,
+            max_decisions: None,
+            threads: None,
+        }
+    }
 }
 
 /// A deterministic world of `count` circles in the 10 x 10 m arena, clear of the start and
@@ -120,6 +150,27 @@ struct Row {
     max_decisions: u32,
 }
 
+impl Row {
+    /// Its rate's key on a backend.
+    fn key(&self, backend: &'static str) -> RateKey {
+        (
+            self.world.clone(),
+            self.instances,
+            self.max_decisions,
+            backend,
+        )
+    }
+
+    /// "whole" for whole trials, otherwise "to N".
+    fn kind(&self, whole: u32) -> String {
+        if self.max_decisions == whole {
+            "whole".to_string()
+        } else {
+            format!("to {}", self.max_decisions)
+        }
+    }
+}
+
 /// The worlds a row runs: its one world with `instances` seeds, or (`forest*N`) worlds 0..N
 /// of the forest family with one seed each.
 fn row_batch(worlds: &[World], forest: &[World], row: &Row) -> Batch {
@@ -152,55 +203,74 @@ fn measure(backend: &Backend, batch: &Batch) -> Result<(u64, f64, f64)> {
     Ok((outcome.decisions, upload, outcome.seconds))
 }
 
-pub fn bench_command(args: &BenchArgs) -> Result<ExitCode> {
-    crate::backend::set_threads(args.threads)?;
-    if args.instances == Some(0) {
-        return Err(crate::error::Error::Flag {
-            flag: "--instances".into(),
-            reason: "must be at least 1".into(),
-        }
-        .into());
+/// Runs `amnav bench`: checks the request, opens the backends, lays out the rows and prints
+/// a line per row and backend, then the ratios between them.
+pub fn bench(request: &BenchRequest) -> Result<()> {
+    crate::backend::set_threads(request.threads)?;
+    check(request)?;
+    if request.rows == Rows::Session {
+        let forest = forest_worlds(FOREST_WORLDS_WHOLE)?;
+        return session::rows(request.backend, &forest);
     }
-    if args.max_decisions == Some(0) {
-        return Err(crate::error::Error::Flag {
-            flag: "--max-decisions".into(),
-            reason: "must be at least 1".into(),
-        }
-        .into());
+    let backends = open_backends(request.backend)?;
+    let layout = if request.world.is_some() || request.instances.is_some() {
+        Layout::custom(request)?
+    } else {
+        Layout::standard(request.rows)?
+    };
+    let rates = measure_rows(&layout, &backends)?;
+    print_ratios(&layout.rows, &backends, &rates);
+    Ok(())
+}
+
+/// Refuses what no row can measure, naming the flag.
+fn check(request: &BenchRequest) -> Result<()> {
+    let flag = |flag: &str, reason: &str| crate::error::Error::Flag {
+        flag: flag.into(),
+        reason: reason.into(),
+    };
+    if request.instances == Some(0) {
+        return Err(flag("--instances", "must be at least 1").into());
     }
-    if let Some(m) = args.max_decisions {
+    if request.max_decisions == Some(0) {
+        return Err(flag("--max-decisions", "must be at least 1").into());
+    }
+    if let Some(m) = request.max_decisions {
         // The parameter's own limits.
         Params::default()
             .set("max_decisions", &m.to_string())
-            .map_err(|e| crate::error::Error::Flag {
-                flag: "--max-decisions".into(),
-                reason: e.to_string(),
-            })?;
+            .map_err(|e| flag("--max-decisions", &e.to_string()))?;
     }
-    if args.rows == Rows::Session {
-        if args.world.is_some() || args.instances.is_some() || args.max_decisions.is_some() {
-            return Err(crate::error::Error::Flag {
-                flag: "--rows session".into(),
-                reason: "runs its own rows (4,096 environments on dense12 and on 1,000 forest worlds): drop --world, --instances and --max-decisions".into(),
-            }
-            .into());
-        }
-        let family = Family::parse(FOREST, "worlds/families/forest.toml")?;
-        noteln!("amnav bench: drawing worlds 0..{FOREST_WORLDS_WHOLE} of the forest family");
-        let forest: Vec<World> = family
-            .worlds(0..FOREST_WORLDS_WHOLE, &|| ())?
-            .into_iter()
-            .map(|g| g.world)
-            .collect();
-        session::rows(args.backend, &forest)?;
-        return Ok(ExitCode::SUCCESS);
+    let custom =
+        request.world.is_some() || request.instances.is_some() || request.max_decisions.is_some();
+    if request.rows == Rows::Session && custom {
+        return Err(flag(
+            "--rows session",
+            "runs its own rows (4,096 environments on dense12 and on 1,000 forest worlds): drop --world, --instances and --max-decisions",
+        )
+        .into());
     }
-    let whole = Params::default().max_decisions;
+    Ok(())
+}
+
+/// Worlds 0..`count` of the forest family, as shipped.
+fn forest_worlds(count: u32) -> Result<Vec<World>> {
+    let family = Family::parse(FOREST, "worlds/families/forest.toml")?;
+    noteln!("amnav bench: drawing worlds 0..{count} of the forest family");
+    Ok(family
+        .worlds(0..count, &|| ())?
+        .into_iter()
+        .map(|g| g.world)
+        .collect())
+}
+
+/// The backends a choice measures: the CPU path unless `gpu`, the GPU unless `cpu`.
+fn open_backends(choice: BackendChoice) -> Result<Vec<Backend>> {
     let mut backends = Vec::new();
-    if args.backend != BackendChoice::Gpu {
+    if choice != BackendChoice::Gpu {
         backends.push(Box::new(crate::backend::Cpu) as Backend);
     }
-    if args.backend != BackendChoice::Cpu {
+    if choice != BackendChoice::Cpu {
         let setup = Instant::now();
         match Gpu::open()? {
             Some(gpu) => {
@@ -211,7 +281,7 @@ pub fn bench_command(args: &BenchArgs) -> Result<ExitCode> {
                 );
                 backends.push(Box::new(gpu));
             }
-            None if args.backend == BackendChoice::Gpu => {
+            None if choice == BackendChoice::Gpu => {
                 return Err(crate::Error::Flag {
                     flag: "--backend gpu".into(),
                     reason: "no GPU adapter was found".into(),
@@ -221,12 +291,20 @@ pub fn bench_command(args: &BenchArgs) -> Result<ExitCode> {
             None => sayln!("no GPU adapter found; measuring the CPU path only"),
         }
     }
-    let mut worlds: Vec<World> = Vec::new();
-    let mut forest: Vec<World> = Vec::new();
-    let mut rows = Vec::new();
-    let custom = args.world.is_some() || args.instances.is_some();
-    if custom {
-        let world = match &args.world {
+    Ok(backends)
+}
+
+/// The rows a bench runs and the worlds they draw on.
+struct Layout {
+    worlds: Vec<World>,
+    forest: Vec<World>,
+    rows: Vec<Row>,
+}
+
+impl Layout {
+    /// One row: `--world` (or dense12) with `--instances` (or 10,000) seeds.
+    fn custom(request: &BenchRequest) -> Result<Layout> {
+        let world = match &request.world {
             Some(p) if crate::model::family::is_family(&crate::model::read_input(p)?) => {
                 return Err(crate::error::Error::Flag {
                     flag: "--world".into(),
@@ -240,84 +318,107 @@ pub fn bench_command(args: &BenchArgs) -> Result<ExitCode> {
             Some(p) => World::load(p)?,
             None => embedded("dense12").expect("dense12 ships"),
         };
+        let instances = request.instances.unwrap_or(10_000);
         crate::batch::check_memory(
-            args.instances.unwrap_or(10_000) as usize,
+            instances as usize,
             Params::default().trials as usize,
             "measure fewer --instances",
         )?;
-        rows.push(Row {
+        let rows = vec![Row {
             world: world.name.clone(),
             obstacles: world.shapes.len(),
-            instances: args.instances.unwrap_or(10_000),
-            max_decisions: args.max_decisions.unwrap_or(whole),
-        });
-        worlds.push(world);
-    } else {
-        for name in ["dense12", "sparse6", "empty"] {
-            worlds.push(embedded(name).expect("shipped world"));
-        }
+            instances,
+            max_decisions: request
+                .max_decisions
+                .unwrap_or(Params::default().max_decisions),
+        }];
+        Ok(Layout {
+            worlds: vec![world],
+            forest: Vec::new(),
+            rows,
+        })
+    }
+
+    /// The standard rows (whole trials) and the scaling rows (trials stopped at 500
+    /// decisions), as `rows` asks.
+    fn standard(which: Rows) -> Result<Layout> {
+        let mut worlds: Vec<World> = ["dense12", "sparse6", "empty"]
+            .iter()
+            .map(|name| embedded(name).expect("shipped world"))
+            .collect();
         worlds.push(generated_world(48));
         // The forest family: world 0 with many seeds, and many worlds with one seed each.
-        let family = Family::parse(FOREST, "worlds/families/forest.toml")?;
-        noteln!("amnav bench: drawing worlds 0..{FOREST_WORLDS} of the forest family");
-        forest = family
-            .worlds(0..FOREST_WORLDS, &|| ())?
-            .into_iter()
-            .map(|g| g.world)
-            .collect();
+        let forest = forest_worlds(FOREST_WORLDS)?;
         worlds.push(forest[0].clone());
-        let obstacles = |n: usize| forest[..n].iter().map(|w| w.shapes.len()).sum::<usize>() / n;
-        // (world, instances) of each kind of row, the forest's many worlds last.
-        let (plan, many, decisions): (Vec<(&World, u32)>, u32, u32) = match args.rows {
-            Rows::Standard | Rows::All => (
-                vec![
-                    (&worlds[0], 1_000),
-                    (&worlds[0], 10_000),
-                    (&worlds[1], 1_000),
-                    (&worlds[2], 1_000),
-                    (&worlds[3], 1_000),
-                    (&worlds[4], 1_000),
-                ],
-                FOREST_WORLDS_WHOLE,
-                whole,
-            ),
-            Rows::Scaling | Rows::Session => (Vec::new(), 0, SCALING_DECISIONS),
+        let mut layout = Layout {
+            worlds,
+            forest,
+            rows: Vec::new(),
         };
-        let mut push = |plan: Vec<(&World, u32)>, many: u32, max_decisions: u32| {
-            for (w, instances) in plan {
-                rows.push(Row {
-                    world: w.name.clone(),
-                    obstacles: w.shapes.len(),
-                    instances,
-                    max_decisions,
-                });
-            }
-            if many > 0 {
-                rows.push(Row {
-                    world: format!("forest*{many}"),
-                    obstacles: obstacles(many as usize),
-                    instances: many,
-                    max_decisions,
-                });
-            }
-        };
-        push(plan, many, decisions);
-        if args.rows != Rows::Standard {
-            push(
-                vec![
-                    (&worlds[0], 1_000),
-                    (&worlds[0], 10_000),
-                    (&worlds[0], 100_000),
-                    (&worlds[2], 10_000),
-                    (&worlds[1], 10_000),
-                    (&worlds[3], 10_000),
-                    (&worlds[4], 10_000),
-                ],
-                FOREST_WORLDS,
-                SCALING_DECISIONS,
-            );
+        let whole = Params::default().max_decisions;
+        if matches!(which, Rows::Standard | Rows::All) {
+            let standard = [
+                (0, 1_000),
+                (0, 10_000),
+                (1, 1_000),
+                (2, 1_000),
+                (3, 1_000),
+                (4, 1_000),
+            ];
+            layout.push(&standard, FOREST_WORLDS_WHOLE, whole);
+        }
+        if which != Rows::Standard {
+            let scaling = [
+                (0, 1_000),
+                (0, 10_000),
+                (0, 100_000),
+                (2, 10_000),
+                (1, 10_000),
+                (3, 10_000),
+                (4, 10_000),
+            ];
+            layout.push(&scaling, FOREST_WORLDS, SCALING_DECISIONS);
+        }
+        Ok(layout)
+    }
+
+    /// Rows of (world index, instances), then the forest's `many` worlds of one seed each.
+    fn push(&mut self, plan: &[(usize, u32)], many: u32, max_decisions: u32) {
+        for &(w, instances) in plan {
+            let world = &self.worlds[w];
+            self.rows.push(Row {
+                world: world.name.clone(),
+                obstacles: world.shapes.len(),
+                instances,
+                max_decisions,
+            });
+        }
+        if many > 0 {
+            let n = many as usize;
+            let obstacles = self.forest[..n]
+                .iter()
+                .map(|w| w.shapes.len())
+                .sum::<usize>()
+                / n;
+            self.rows.push(Row {
+                world: format!("forest*{many}"),
+                obstacles,
+                instances: many,
+                max_decisions,
+            });
         }
     }
+}
+
+/// A measured rate's key: the row's world, instances and decision cap, and the backend.
+type RateKey = (String, u32, u32, &'static str);
+
+/// Runs every row on every backend, printing a line each, and gives back the rates.
+fn measure_rows(
+    layout: &Layout,
+    backends: &[Backend],
+) -> Result<std::collections::HashMap<RateKey, f64>> {
+    let whole = Params::default().max_decisions;
     sayln!(
         "amnav bench: default preset, 3 trials; whole: trials of at most {whole} decisions, scaling: stopped at {SCALING_DECISIONS}; CPU path on {} threads",
         rayon::current_num_threads()
@@ -335,14 +436,9 @@ pub fn bench_command(args: &BenchArgs) -> Result<ExitCode> {
         "decisions/s"
     );
     let mut rates = std::collections::HashMap::new();
-    for row in &rows {
-        let batch = row_batch(&worlds, &forest, row);
-        let kind = if row.max_decisions == whole {
-            "whole".to_string()
-        } else {
-            format!("to {}", row.max_decisions)
-        };
-        for backend in &backends {
+    for row in &layout.rows {
+        let batch = row_batch(&layout.worlds, &layout.forest, row);
+        for backend in backends {
             noteln!(
                 "amnav bench: {} x {} on {}",
                 row.world,
@@ -351,21 +447,13 @@ pub fn bench_command(args: &BenchArgs) -> Result<ExitCode> {
             );
             let (decisions, upload, step) = measure(backend, &batch)?;
             let rate = decisions as f64 / step.max(1e-9);
-            rates.insert(
-                (
-                    row.world.clone(),
-                    row.instances,
-                    row.max_decisions,
-                    backend.name(),
-                ),
-                rate,
-            );
+            rates.insert(row.key(backend.name()), rate);
             sayln!(
                 "{:<12} {:>9} {:>10} {:>9} {:>8} {:>13} {:>9.3} {:>9.3} {:>13.2}M",
                 row.world,
                 row.obstacles,
                 row.instances,
-                kind,
+                row.kind(whole),
                 backend.name(),
                 decisions,
                 upload,
@@ -374,20 +462,21 @@ pub fn bench_command(args: &BenchArgs) -> Result<ExitCode> {
             );
         }
     }
-    for backend in &backends {
+    Ok(rates)
+}
+
+/// The many forest worlds' rate against one forest world's, and the GPU's against the CPU's
+/// on each row both ran.
+fn print_ratios(
+    rows: &[Row],
+    backends: &[Backend],
+    rates: &std::collections::HashMap<RateKey, f64>,
+) {
+    for backend in backends {
         let name = backend.name();
-        let one = rates.get(&(
-            "forest-0".to_string(),
-            FOREST_WORLDS,
-            SCALING_DECISIONS,
-            name,
-        ));
-        let many = rates.get(&(
-            format!("forest*{FOREST_WORLDS}"),
-            FOREST_WORLDS,
-            SCALING_DECISIONS,
-            name,
-        ));
+        let key = |world: String| (world, FOREST_WORLDS, SCALING_DECISIONS, name);
+        let one = rates.get(&key("forest-0".to_string()));
+        let many = rates.get(&key(format!("forest*{FOREST_WORLDS}")));
         if let (Some(one), Some(many)) = (one, many) {
             sayln!(
                 "{name}: {FOREST_WORLDS} forest worlds of one seed run at {:.2} of one forest world's rate",
@@ -395,11 +484,9 @@ pub fn bench_command(args: &BenchArgs) -> Result<ExitCode> {
             );
         }
     }
-    for row in &rows {
-        if let (Some(cpu), Some(gpu)) = (
-            rates.get(&(row.world.clone(), row.instances, row.max_decisions, "cpu")),
-            rates.get(&(row.world.clone(), row.instances, row.max_decisions, "gpu")),
-        ) {
+    let whole = Params::default().max_decisions;
+    for row in rows {
+        if let (Some(cpu), Some(gpu)) = (rates.get(&row.key("cpu")), rates.get(&row.key("gpu"))) {
             sayln!(
                 "GPU / CPU on {} x {} ({}): {:.2}",
                 row.world,
@@ -413,5 +500,4 @@ pub fn bench_command(args: &BenchArgs) -> Result<ExitCode> {
             );
         }
     }
-    Ok(ExitCode::SUCCESS)
 }

@@ -1,6 +1,11 @@
-//! Guards the architecture: the modules of the crate import one another without a cycle (a
-//! module may use its own submodules and those below it, never one that uses it back), and no
-//! function of the GPU driver is longer than a screen.
+//! Guards the architecture:
+//! - the layers are crates, and Cargo keeps them: the kernel depends on nothing heavier than
+//!   bytemuck, only the command line depends on clap, and the Python package on the library
+//!   alone (read from `Cargo.lock`, as `cargo tree` shows it);
+//! - within each crate, the modules import one another without a cycle (a module may use its
+//!   own submodules and those below it, never one that uses it back);
+//! - no function of the GPU driver is longer than a screen, and no library function longer than
+//!   100 lines.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -16,6 +21,14 @@ fn sources(dir: &Path, out: &mut Vec<PathBuf>) {
     }
 }
 
+/// The repository's top level.
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The source folders of the library crates: this one, the engine and the kernel.
+const CRATES: [&str; 3] = ["src", "crates/engine/src", "crates/kernel/src"];
+
 /// The top-level module a file of `src/` belongs to (`lib` for lib.rs and main.rs).
 fn module_of(src: &Path, file: &Path) -> String {
     let rel = file.strip_prefix(src).unwrap();
@@ -28,9 +41,9 @@ fn module_of(src: &Path, file: &Path) -> String {
     first.trim_end_matches(".rs").to_string()
 }
 
-/// Each top-level module and the top-level modules its code names as `crate::X`.
-fn import_graph() -> BTreeMap<String, BTreeSet<String>> {
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+/// Each top-level module of a crate and the top-level modules its code names as `crate::X`.
+fn import_graph(src: &str) -> BTreeMap<String, BTreeSet<String>> {
+    let src = root().join(src);
     let mut files = Vec::new();
     sources(&src, &mut files);
     let mut graph: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
@@ -61,11 +74,21 @@ fn import_graph() -> BTreeMap<String, BTreeSet<String>> {
 
 #[test]
 fn the_modules_import_one_another_without_a_cycle() {
-    let graph = import_graph();
-    assert!(
-        graph.contains_key("batch") && graph.contains_key("gpu"),
-        "{graph:?}"
-    );
+    for (src, modules) in [
+        ("src", ["sweep", "render"]),
+        ("crates/engine/src", ["batch", "gpu"]),
+        ("crates/kernel/src", ["cpu", "layout"]),
+    ] {
+        let graph = import_graph(src);
+        assert!(
+            modules.iter().all(|m| graph.contains_key(*m)),
+            "{src}: {graph:?}"
+        );
+        no_cycle(&graph);
+    }
+}
+
+fn no_cycle(graph: &BTreeMap<String, BTreeSet<String>>) {
     // Depth-first search for a back edge, reporting the cycle it closes.
     fn visit(
         node: &str,
@@ -88,8 +111,46 @@ fn the_modules_import_one_another_without_a_cycle() {
     }
     let mut done = BTreeSet::new();
     for node in graph.keys() {
-        visit(node, &graph, &mut Vec::new(), &mut done);
+        visit(node, graph, &mut Vec::new(), &mut done);
     }
+}
+
+/// Every function of a source file outside its `#[cfg(test)]` module: its first line (from 1),
+/// its length in lines, its name and its first line's text.
+fn functions(text: &str) -> Vec<(usize, usize, String, String)> {
+    let lines: Vec<&str> = text.lines().collect();
+    // The unit tests at the end of a file are not library code.
+    let end = lines
+        .iter()
+        .position(|l| *l == "#[cfg(test)]")
+        .unwrap_or(lines.len());
+    let mut found = Vec::new();
+    for (start, line) in lines[..end].iter().enumerate() {
+        let t = line.trim_start();
+        let head = ["pub(super) ", "pub(crate) ", "pub ", "const ", "unsafe "]
+            .iter()
+            .fold(t, |t, p| t.strip_prefix(p).unwrap_or(t));
+        let Some(rest) = head.strip_prefix("fn ") else {
+            continue;
+        };
+        if t.ends_with(';') {
+            continue;
+        }
+        let indent = line.len() - t.len();
+        // The function ends at the first closing brace at its own indentation.
+        let close = lines[start..]
+            .iter()
+            .position(|l| {
+                l.len() > indent && l[..indent].trim().is_empty() && l[indent..].starts_with('}')
+            })
+            .map_or(lines.len(), |k| start + k);
+        let name: String = rest
+            .chars()
+            .take_while(|c| c.is_alphanumeric() || *c == '_')
+            .collect();
+        found.push((start + 1, close - start + 1, name, t.to_string()));
+    }
+    found
 }
 
 /// The most lines a function of the GPU driver may span: about a screen.
@@ -97,37 +158,202 @@ const SCREEN: usize = 60;
 
 #[test]
 fn no_function_of_the_gpu_driver_is_longer_than_a_screen() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("src/gpu");
     let mut files = Vec::new();
-    sources(&dir, &mut files);
+    sources(&root().join("crates/engine/src/gpu"), &mut files);
+    assert!(files.len() > 5, "{files:?}");
     for file in files {
         let text = std::fs::read_to_string(&file).unwrap();
-        let lines: Vec<&str> = text.lines().collect();
-        for (start, line) in lines.iter().enumerate() {
-            let t = line.trim_start();
-            let is_fn = ["fn ", "pub fn ", "pub(super) fn ", "pub(crate) fn "]
-                .iter()
-                .any(|p| t.starts_with(p));
-            if !is_fn || t.ends_with(';') {
-                continue;
-            }
-            let indent = line.len() - t.len();
-            // The function ends at the first closing brace at its own indentation.
-            let end = lines[start..]
-                .iter()
-                .position(|l| {
-                    l.len() > indent
-                        && l[..indent].trim().is_empty()
-                        && l[indent..].starts_with('}')
-                })
-                .map_or(lines.len(), |k| start + k);
-            let length = end - start + 1;
+        for (line, length, _, t) in functions(&text) {
             assert!(
                 length <= SCREEN,
-                "{}:{}: a function of {length} lines, more than a screen ({SCREEN}): {t}",
+                "{}:{line}: a function of {length} lines, more than a screen ({SCREEN}): {t}",
                 file.display(),
-                start + 1
             );
         }
     }
+}
+
+/// The most lines any library function may span.
+const LONGEST: usize = 100;
+
+/// The functions still longer than [`LONGEST`], each to be split into the work it does and
+/// the text it writes: the list only shrinks (a function that is short now must leave it).
+const TOO_LONG: [(&str, &str); 19] = [
+    ("crates/engine/src/model/family.rs", "parse"),
+    ("crates/engine/src/model/world.rs", "build"),
+    ("src/paper/atlas.rs", "run"),
+    ("src/paper/expert.rs", "generalisation"),
+    ("src/paper/expert.rs", "run"),
+    ("src/paper/learning.rs", "run"),
+    ("src/paper/mod.rs", "run"),
+    ("src/paper/presets.rs", "dead_end"),
+    ("src/paper/presets.rs", "run"),
+    ("src/paper/unknown.rs", "run"),
+    ("src/render/animate.rs", "trajectory"),
+    ("src/render/cells.rs", "grids"),
+    ("src/render/heat.rs", "heatmap"),
+    ("src/render/mod.rs", "read"),
+    ("src/render/mod.rs", "render_run"),
+    ("src/sweep/mod.rs", "build"),
+    ("src/sweep/mod.rs", "new"),
+    ("src/sweep/mod.rs", "run"),
+    ("src/sweep/store.rs", "merge"),
+];
+
+#[test]
+fn no_library_function_is_longer_than_100_lines() {
+    let mut files = Vec::new();
+    for src in CRATES.iter().chain(&["crates/cli/src", "python/src"]) {
+        sources(&root().join(src), &mut files);
+    }
+    let tests = root().join("src/tests");
+    let mut long = BTreeSet::new();
+    let mut seen = 0;
+    for file in files.iter().filter(|f| !f.starts_with(&tests)) {
+        let text = std::fs::read_to_string(file).unwrap();
+        let rel = file
+            .strip_prefix(root())
+            .unwrap()
+            .to_string_lossy()
+            .to_string();
+        for (line, length, name, _) in functions(&text) {
+            seen += 1;
+            if length > LONGEST {
+                long.insert((rel.clone(), name, line, length));
+            }
+        }
+    }
+    assert!(seen > 700, "only {seen} functions found");
+    let listed: BTreeSet<(String, String)> = TOO_LONG
+        .iter()
+        .map(|(f, n)| (f.to_string(), n.to_string()))
+        .collect();
+    let unlisted: Vec<String> = long
+        .iter()
+        .filter(|(f, n, _, _)| !listed.contains(&(f.clone(), n.clone())))
+        .map(|(f, n, line, length)| format!("{f}:{line}: {n}, {length} lines"))
+        .collect();
+    assert!(
+        unlisted.is_empty(),
+        "functions longer than {LONGEST} lines:\n{}",
+        unlisted.join("\n")
+    );
+    let short: Vec<&(String, String)> = listed
+        .iter()
+        .filter(|(f, n)| !long.iter().any(|(lf, ln, _, _)| lf == f && ln == n))
+        .collect();
+    assert!(
+        short.is_empty(),
+        "no longer too long: take them off TOO_LONG: {short:?}"
+    );
+}
+
+/// Each package of `Cargo.lock` and the packages it depends on, directly.
+fn lock_graph() -> BTreeMap<String, Vec<String>> {
+    let text = std::fs::read_to_string(root().join("Cargo.lock")).unwrap();
+    let lock: toml::Value = toml::from_str(&text).unwrap();
+    let mut graph = BTreeMap::new();
+    for package in lock["package"].as_array().unwrap() {
+        let deps: Vec<String> = package
+            .get("dependencies")
+            .and_then(|d| d.as_array())
+            .map(|d| {
+                d.iter()
+                    // "name" or "name version" when two versions are locked.
+                    .map(|v| v.as_str().unwrap().split(' ').next().unwrap().to_string())
+                    .collect()
+            })
+            .unwrap_or_default();
+        graph
+            .entry(package["name"].as_str().unwrap().to_string())
+            .or_insert_with(Vec::new)
+            .extend(deps);
+    }
+    graph
+}
+
+/// Where each of this repository's packages is.
+const PACKAGES: [(&str, &str); 5] = [
+    ("amnav", "."),
+    ("amnav-kernel", "crates/kernel"),
+    ("amnav-engine", "crates/engine"),
+    ("amnav-cli", "crates/cli"),
+    ("amnav-python", "python"),
+];
+
+/// The packages one of ours names under `[dependencies]` in its Cargo.toml: what it is built
+/// with, as `cargo tree -e normal` shows it (`Cargo.lock` also holds the dev-dependencies, such
+/// as criterion's clap).
+fn normal_dependencies(package: &str) -> Vec<String> {
+    let dir = PACKAGES.iter().find(|(p, _)| *p == package).unwrap().1;
+    let text = std::fs::read_to_string(root().join(dir).join("Cargo.toml")).unwrap();
+    let manifest: toml::Value = toml::from_str(&text).unwrap();
+    manifest["dependencies"]
+        .as_table()
+        .unwrap()
+        .keys()
+        .cloned()
+        .collect()
+}
+
+/// Every package one of ours is built with, directly or not.
+fn depends_on(graph: &BTreeMap<String, Vec<String>>, package: &str) -> BTreeSet<String> {
+    let mut seen = BTreeSet::new();
+    let mut next = normal_dependencies(package);
+    seen.extend(next.iter().cloned());
+    while let Some(p) = next.pop() {
+        // One of ours: what its Cargo.toml builds it with; another's: its entry in the lock.
+        let deps = if PACKAGES.iter().any(|(ours, _)| *ours == p) {
+            normal_dependencies(&p)
+        } else {
+            graph.get(&p).cloned().unwrap_or_default()
+        };
+        for d in deps {
+            if seen.insert(d.clone()) {
+                next.push(d);
+            }
+        }
+    }
+    seen
+}
+
+#[test]
+fn cargo_keeps_the_layers() {
+    let graph = lock_graph();
+    assert!(
+        PACKAGES.iter().all(|(p, _)| graph.contains_key(*p)),
+        "{:?}",
+        graph.keys()
+    );
+    let kernel = depends_on(&graph, "amnav-kernel");
+    assert!(kernel.contains("bytemuck"), "{kernel:?}");
+    for heavy in [
+        "wgpu",
+        "clap",
+        "plotters",
+        "pyo3",
+        "serde_json",
+        "amnav-engine",
+    ] {
+        assert!(!kernel.contains(heavy), "the kernel depends on {heavy}");
+    }
+    let engine = depends_on(&graph, "amnav-engine");
+    assert!(engine.contains("wgpu") && engine.contains("amnav-kernel"));
+    for heavy in ["clap", "plotters", "pyo3", "amnav"] {
+        assert!(!engine.contains(heavy), "the engine depends on {heavy}");
+    }
+    // Only the command line depends on clap.
+    let with_clap: Vec<&str> = PACKAGES
+        .iter()
+        .map(|(p, _)| *p)
+        .filter(|p| depends_on(&graph, p).contains("clap"))
+        .collect();
+    assert_eq!(with_clap, ["amnav-cli"]);
+    // The Python package reaches the engine and the kernel through the library only.
+    let python: Vec<String> = normal_dependencies("amnav-python")
+        .into_iter()
+        .filter(|d| d.starts_with("amnav"))
+        .collect();
+    assert_eq!(python, ["amnav"]);
+    assert!(normal_dependencies("amnav-cli").contains(&"amnav".to_string()));
 }

@@ -1,4 +1,4 @@
-//! The contract a backend keeps for a stepping session ([`crate::Session`]): it holds every
+//! The contract a backend keeps for a stepping session (`amnav::Session`): it holds every
 //! environment's instance and state between calls and advances them all at once, under the
 //! memory's recall or an agent's actions.
 
@@ -6,7 +6,7 @@ use crate::error::Result;
 use crate::layout::{Counts, Instance, State, TrialRecord};
 use bytemuck::Zeroable;
 
-/// Floats per environment in an observation ([`crate::Observations::values`]).
+/// Floats per environment in an observation (`amnav::Observations::values`).
 pub const OBSERVATION_SIZE: usize = 13;
 
 /// The model's signals of one step, per environment: each a count of 0 or 1 this step.
@@ -53,9 +53,12 @@ impl Signals {
 /// What an environment was after a call: its counts, decisions and whether its episode had
 /// ended.
 #[derive(Clone, Copy, Debug)]
-pub(crate) struct Last {
+pub struct Last {
+    /// Its counts of rewards, punishments and the rest.
     pub counts: Counts,
+    /// The decisions its episode had made.
     pub decision: u32,
+    /// Its episode had ended.
     pub done: bool,
 }
 
@@ -72,26 +75,32 @@ impl Default for Last {
 /// What a session makes of one environment at the end of a call: its observation, its step
 /// and what it now is.
 #[derive(Clone, Copy, Debug, Default)]
-pub(crate) struct Seen {
+pub struct Seen {
+    /// The observation, [`OBSERVATION_SIZE`] floats.
     pub values: [f32; OBSERVATION_SIZE],
+    /// What happened in the step.
     pub signals: Signals,
+    /// The step's reward.
     pub reward: f32,
+    /// The episode ended at the target.
     pub terminated: bool,
+    /// The episode ended without reaching the target.
     pub truncated: bool,
     /// Decisions made in the call.
     pub decisions: u32,
+    /// What the environment now is.
     pub last: Last,
 }
 
 /// How a session sees environment i's state at the end of a call.
-pub(crate) type See<'a> = dyn Fn(usize, &State) -> Seen + Sync + 'a;
+pub type See<'a> = dyn Fn(usize, &State) -> Seen + Sync + 'a;
 
 /// Who picks the actions.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Control {
-    /// The memory's recall: the model itself ([`crate::Session::advance`]).
+    /// The memory's recall: the model itself (`amnav::Session::advance`).
     Memory,
-    /// The caller's agent ([`crate::Session::step`]); a punishment retreats only when `retreat` is set.
+    /// The caller's agent (`amnav::Session::step`); a punishment retreats only when `retreat` is set.
     Agent {
         /// Apply the model's retreat after a punishment, as the built-in controller does.
         retreat: bool,
@@ -99,7 +108,7 @@ pub enum Control {
 }
 
 /// The state a session's backend keeps: the CPU's arrays, or the GPU's buffers.
-pub(crate) trait Stepper: Send + Sync {
+pub trait Stepper: Send + Sync {
     /// Overwrites environment `env`'s instance and state.
     fn write(&mut self, env: usize, instance: Instance, state: State) -> Result<()>;
     /// Builds the memory of every environment that has none, then runs each for at most

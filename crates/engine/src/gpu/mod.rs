@@ -8,12 +8,12 @@
 //! file opens the adapter and builds the pipelines once, as wgpu's `repeated_compute` example
 //! builds its context.
 
-pub(crate) mod budget;
+pub mod budget;
 mod buffers;
 mod dispatch;
 mod plan;
 mod readback;
-pub(crate) mod session;
+pub mod session;
 
 use crate::batch::{Compiled, Engine, EngineInfo, Outcome, RunOptions};
 use crate::error::{Error, Result};
@@ -22,36 +22,7 @@ use crate::stdout::noteln;
 use std::collections::HashMap;
 use std::time::Instant;
 
-/// The shader stages, in the order they are joined into one module.
-pub const SHADER_FILES: [(&str, &str); 13] = [
-    ("features.wgsl", include_str!("../../shaders/features.wgsl")),
-    ("layout.wgsl", include_str!("../../shaders/layout.wgsl")),
-    ("bindings.wgsl", include_str!("../../shaders/bindings.wgsl")),
-    ("fixed.wgsl", include_str!("../../shaders/fixed.wgsl")),
-    ("rng.wgsl", include_str!("../../shaders/rng.wgsl")),
-    (
-        "situation.wgsl",
-        include_str!("../../shaders/situation.wgsl"),
-    ),
-    ("memory.wgsl", include_str!("../../shaders/memory.wgsl")),
-    ("sets.wgsl", include_str!("../../shaders/sets.wgsl")),
-    (
-        "kinematics.wgsl",
-        include_str!("../../shaders/kinematics.wgsl"),
-    ),
-    ("sonar.wgsl", include_str!("../../shaders/sonar.wgsl")),
-    ("learning.wgsl", include_str!("../../shaders/learning.wgsl")),
-    ("heat.wgsl", include_str!("../../shaders/heat.wgsl")),
-    ("trial.wgsl", include_str!("../../shaders/trial.wgsl")),
-];
-
-/// The whole shader module's source.
-pub fn shader_source() -> String {
-    SHADER_FILES
-        .iter()
-        .map(|(name, text)| format!("// ---- {name} ----\n{text}\n"))
-        .collect()
-}
+pub use crate::shaders::{shader_source, SHADER_FILES};
 
 /// Caps on how the GPU splits a run, below what the adapter's limits allow: tests use them to
 /// force several chunks, or short dispatches. The default caps nothing.
@@ -67,15 +38,25 @@ pub struct GpuLimits {
 /// Each set gets a pipeline of its own, built on first use.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct Features {
+    /// Traces are recorded.
     pub tracing: bool,
+    /// A heat, contact or swarm grid is counted.
     pub heatmap: bool,
+    /// A world has circles.
     pub circles: bool,
+    /// A world has polygons.
     pub polygons: bool,
+    /// A circle is 1 m or more in radius: its R^2 needs more than 32 bits.
     pub large_circles: bool,
+    /// An instance uses the corrective memory rule.
     pub corrective: bool,
+    /// An instance uses the Hebbian rule.
     pub hebbian: bool,
+    /// An instance uses the verified Hebbian rule.
     pub verified: bool,
+    /// The batch has more than one world.
     pub many_worlds: bool,
+    /// An instance has sensor noise or dropout.
     pub noise: bool,
     /// An agent picks the actions (a session's), not the memory's recall.
     pub external: bool,
@@ -131,7 +112,7 @@ impl Features {
 }
 
 /// The two entry points of one feature set.
-pub(crate) struct Pipelines {
+pub struct Pipelines {
     init: wgpu::ComputePipeline,
     advance: wgpu::ComputePipeline,
 }
@@ -190,7 +171,7 @@ fn layout_entries() -> Vec<wgpu::BindGroupLayoutEntry> {
 /// Which graphics API wgpu reaches the GPU through: `--gpu-api`. `auto` tries the primary
 /// APIs (Vulkan, Metal, DX12) first and OpenGL (through EGL) last; unless it is given, wgpu's
 /// `WGPU_BACKEND` variable (`vulkan`, `gl`, `metal`, `dx12`, or a comma list) is honoured.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum GpuApi {
     /// `WGPU_BACKEND` when set; otherwise the primary APIs, then OpenGL.
     #[default]

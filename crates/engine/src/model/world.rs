@@ -161,7 +161,7 @@ const MAX_POLYGON_GIVEN: usize = 4 * MAX_POLYGON_VERTICES;
 type PolygonSource = (Range<usize>, Vec<(f64, f64)>, Shape);
 
 /// The line of a span of `text`, from 1.
-pub(crate) fn line_of(text: &str, span: Range<usize>) -> usize {
+pub fn line_of(text: &str, span: Range<usize>) -> usize {
     text[..span.start.min(text.len())].matches('\n').count() + 1
 }
 
@@ -634,11 +634,11 @@ impl World {
 
 /// The worlds shipped in `worlds/`, embedded in the binary.
 pub const EMBEDDED_WORLDS: &[(&str, &str)] = &[
-    ("empty", include_str!("../../worlds/empty.toml")),
-    ("sparse6", include_str!("../../worlds/sparse6.toml")),
-    ("dense12", include_str!("../../worlds/dense12.toml")),
-    ("rooms", include_str!("../../worlds/rooms.toml")),
-    ("trap", include_str!("../../worlds/trap.toml")),
+    ("empty", include_str!("../../../../worlds/empty.toml")),
+    ("sparse6", include_str!("../../../../worlds/sparse6.toml")),
+    ("dense12", include_str!("../../../../worlds/dense12.toml")),
+    ("rooms", include_str!("../../../../worlds/rooms.toml")),
+    ("trap", include_str!("../../../../worlds/trap.toml")),
 ];
 
 impl World {

@@ -2,6 +2,10 @@
 //! offsets asserted. The WGSL mirrors in `shaders/layout.wgsl` say "keep in sync with
 //! src/layout.rs". Only 32-bit scalars and arrays of them: no vec3, no padding surprises.
 
+// The fields and flags mirror `shaders/layout.wgsl` one for one, under the same names; each
+// struct says what it holds.
+#![allow(missing_docs)]
+
 use bytemuck::{Pod, Zeroable};
 use std::mem::{offset_of, size_of};
 
@@ -395,51 +399,51 @@ pub struct Counts {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Pod, Zeroable)]
 pub struct State {
     /// x of the pose the decision started from, in length units.
-    pub(crate) x: i32,
+    pub x: i32,
     /// y of that pose, in length units.
-    pub(crate) y: i32,
+    pub y: i32,
     /// Heading of that pose, in 2^-32 turns.
-    pub(crate) heading: u32,
+    pub heading: u32,
     /// The current trial, from 0.
-    pub(crate) trial: u32,
+    pub trial: u32,
     /// Decisions made in the current trial.
-    pub(crate) decision: u32,
+    pub decision: u32,
     /// `STATE_*` bits.
-    pub(crate) flags: u32,
+    pub flags: u32,
     /// The counter of the current trial's random stream.
-    pub(crate) rng_counter: u32,
+    pub rng_counter: u32,
     /// Distance to the target at the current pose, when `STATE_SENSED`.
-    pub(crate) distance: i32,
+    pub distance: i32,
     /// Rotational difference at the current pose, when `STATE_SENSED`.
-    pub(crate) rd: u32,
+    pub rd: u32,
     /// Index of the slot the next logged move goes to.
-    pub(crate) log_head: u32,
+    pub log_head: u32,
     /// Moves held in the log.
-    pub(crate) log_len: u32,
+    pub log_len: u32,
     /// The stall rule's best distance.
-    pub(crate) best_distance: i32,
+    pub best_distance: i32,
     /// The stall rule's last improvement (a decision number).
-    pub(crate) last_improvement: u32,
+    pub last_improvement: u32,
     /// The slot table of the slot-based memory rules (16-bit code).
-    pub(crate) slots: u32,
+    pub slots: u32,
     /// Sonar readings left, front, right at the current pose, when `STATE_SENSED`.
-    pub(crate) readings: [i32; 3],
+    pub readings: [i32; 3],
     /// The current trial's counts, copied into its record at its end.
-    pub(crate) counts: Counts,
+    pub counts: Counts,
     /// W, 7 rows (X components) by 3 columns (Y components), row-major.
-    pub(crate) w: [i32; 21],
+    pub w: [i32; 21],
     /// The decision awaiting its evaluation: `PENDING_*` bits, the action in bits 4-5, the
     /// canonical slot in bits 6-8 and the situation (target known) in bits 9-15.
-    pub(crate) pending: u32,
+    pub pending: u32,
     /// The pending decision's distance and rotational difference before its move.
-    pub(crate) pending_d0: i32,
-    pub(crate) pending_rd0: u32,
+    pub pending_d0: i32,
+    pub pending_rd0: u32,
     /// The pending decision's pose before its move.
-    pub(crate) pending_x: i32,
-    pub(crate) pending_y: i32,
-    pub(crate) pending_heading: u32,
+    pub pending_x: i32,
+    pub pending_y: i32,
+    pub pending_heading: u32,
     /// The last applied moves, 2 bits each, 16 to a word.
-    pub(crate) log: [u32; LOG_WORDS],
+    pub log: [u32; LOG_WORDS],
 }
 
 /// What one trial of one instance reports (SPEC section 8), in fixed point.

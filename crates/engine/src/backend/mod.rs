@@ -13,7 +13,7 @@ use crate::gpu::Gpu;
 use crate::stdout::noteln;
 
 /// What `--backend` asks for.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum BackendChoice {
     /// A hardware GPU when there is one, otherwise the CPU path.
     Auto,

@@ -2,10 +2,13 @@
 //! memory codes. H is xxHash32 (seed 0) over the 12 bytes of the three words, little-endian.
 //! Keep in step with `shaders/rng.wgsl`.
 
-pub(crate) const PRIME2: u32 = 0x85EB_CA77;
-pub(crate) const PRIME3: u32 = 0xC2B2_AE3D;
-pub(crate) const PRIME4: u32 = 0x27D4_EB2F;
-pub(crate) const PRIME5: u32 = 0x1656_67B1;
+// The constants are xxHash32's and FNV-1a's, named as in `shaders/rng.wgsl`.
+#![allow(missing_docs)]
+
+pub const PRIME2: u32 = 0x85EB_CA77;
+pub const PRIME3: u32 = 0xC2B2_AE3D;
+pub const PRIME4: u32 = 0x27D4_EB2F;
+pub const PRIME5: u32 = 0x1656_67B1;
 
 /// xxHash32 of the little-endian bytes of `[seed, stream, counter]`, with hash seed 0.
 #[inline]

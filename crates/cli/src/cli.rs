@@ -1,19 +1,14 @@
 //! The command line: raw arguments become a validated batch before anything runs, then the
 //! drivers run it and write their outputs through temporary files.
 
-use crate::backend::BackendChoice;
-use crate::batch::RunOptions;
-use crate::error::Error;
-use crate::gpu::GpuApi;
-use crate::model::family::{is_family, parse_worlds, Family};
-use crate::model::params::{Params, Preset};
-use crate::model::world::{embedded, World};
-use crate::progress::Progress;
-use crate::render::animate::Animation;
-use crate::report::table;
-use crate::run::{check_image_size, CurriculumRequest, RunRequest, SeedChoice};
-use crate::stdout::{noteln, say, sayln};
+use amnav::stdout::{noteln, say, sayln};
+use amnav::{
+    check_image_size, embedded, is_family, parse_worlds, table, Animation, BackendChoice,
+    BenchRequest, Choice, CurriculumRequest, Error, Family, GpuApi, Params, Preset, Progress, Rows,
+    RunOptions, RunRequest, SeedChoice, World,
+};
 use anyhow::{Context, Result};
+use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -25,7 +20,7 @@ use std::process::ExitCode;
     about = "Batched mobile robots that learn to navigate with an associative memory",
     long_about = "Batched mobile robots that learn to navigate with an associative memory.\n\nWith no command, runs the demo: sparse6, the default preset, 1,000 seeds, 3 trials, into out/demo/."
 )]
-pub(crate) struct Cli {
+struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
 }
@@ -37,7 +32,7 @@ enum Command {
     /// Run the same batch on the CPU and the GPU and compare every record and final state.
     Check(CheckArgs),
     /// Measure decisions per second on each backend.
-    Bench(crate::bench::BenchArgs),
+    Bench(BenchArgs),
     /// Sweep parameters over a grid: every cell x seed as one batch, a summary per cell.
     Sweep(SweepArgs),
     /// Merge the shard folders of one sweep into the outputs of an unsharded run.
@@ -47,7 +42,7 @@ enum Command {
         /// The run folder (holding summary.json) or sweep folder (holding manifest.json).
         dir: PathBuf,
         /// Pixels on the long side of each picture.
-        #[arg(long, default_value_t = crate::render::DEFAULT_IMAGE_SIZE)]
+        #[arg(long, default_value_t = amnav::DEFAULT_IMAGE_SIZE)]
         image_size: u32,
         #[command(flatten)]
         animate: AnimateArgs,
@@ -80,24 +75,24 @@ enum WorldCommand {
 }
 
 #[derive(Args, Debug, Clone)]
-pub(crate) struct PaperArgs {
+struct PaperArgs {
     /// The folder REPORT.md and its figures go to.
     #[arg(long, default_value = "out/paper")]
     out: PathBuf,
     /// Instances of the learning experiment (section 3); sections 5 and 7 use a tenth.
     #[arg(long, default_value_t = 10_000)]
     seeds: u32,
-    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+    #[arg(long, value_parser = choice::<BackendChoice>(), default_value_t = BackendChoice::Auto)]
     backend: BackendChoice,
     /// The graphics API to reach the GPU through: auto (WGPU_BACKEND when set, otherwise
     /// Vulkan, Metal or DX12, then OpenGL), vulkan, gl, metal, dx12.
-    #[arg(long, value_enum, default_value_t = GpuApi::Auto)]
+    #[arg(long, value_parser = choice::<GpuApi>(), default_value_t = GpuApi::Auto)]
     gpu_api: GpuApi,
     /// A small version that runs in seconds (for the tests).
     #[arg(long)]
     quick: bool,
     /// Pixels on the long side of each figure.
-    #[arg(long, default_value_t = crate::render::DEFAULT_IMAGE_SIZE)]
+    #[arg(long, default_value_t = amnav::DEFAULT_IMAGE_SIZE)]
     image_size: u32,
     /// Replace an output folder amnav made for another command or definition (its files only).
     #[arg(long)]
@@ -105,7 +100,7 @@ pub(crate) struct PaperArgs {
 }
 
 #[derive(Args, Debug, Clone)]
-pub(crate) struct RunArgs {
+struct RunArgs {
     /// A world file or shipped world name, or a family file (with --worlds).
     #[arg(long)]
     world: PathBuf,
@@ -120,7 +115,7 @@ pub(crate) struct RunArgs {
     #[arg(long, requires = "train_worlds")]
     frozen: bool,
     /// The preset, applied before every --set.
-    #[arg(long, value_enum, default_value_t = Preset::Default)]
+    #[arg(long, value_parser = choice::<Preset>(), default_value_t = Preset::Default)]
     preset: Preset,
     /// Set a parameter, as KEY=VALUE (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -141,11 +136,11 @@ pub(crate) struct RunArgs {
     #[arg(long, default_value_t = 0, value_name = "K")]
     trace: usize,
     /// Where to run: a GPU adapter if there is one (auto), the CPU path, or the GPU.
-    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+    #[arg(long, value_parser = choice::<BackendChoice>(), default_value_t = BackendChoice::Auto)]
     backend: BackendChoice,
     /// The graphics API to reach the GPU through: auto (WGPU_BACKEND when set, otherwise
     /// Vulkan, Metal or DX12, then OpenGL), vulkan, gl, metal, dx12.
-    #[arg(long, value_enum, default_value_t = GpuApi::Auto)]
+    #[arg(long, value_parser = choice::<GpuApi>(), default_value_t = GpuApi::Auto)]
     gpu_api: GpuApi,
     /// Worker threads of the CPU path (default: all cores).
     #[arg(long)]
@@ -154,7 +149,7 @@ pub(crate) struct RunArgs {
     #[arg(long)]
     render: bool,
     /// Pixels on the long side of each picture.
-    #[arg(long, default_value_t = crate::render::DEFAULT_IMAGE_SIZE)]
+    #[arg(long, default_value_t = amnav::DEFAULT_IMAGE_SIZE)]
     image_size: u32,
     #[command(flatten)]
     animate: AnimateArgs,
@@ -165,7 +160,7 @@ pub(crate) struct RunArgs {
 
 /// `--animate` and its settings, on `run` and `render`.
 #[derive(Args, Debug, Clone)]
-pub(crate) struct AnimateArgs {
+struct AnimateArgs {
     /// Also draw trajectory.png and swarm.png, animated PNGs of the traced instance and of the
     /// first --swarm instances (with `run`, implies --render).
     #[arg(long)]
@@ -184,7 +179,7 @@ pub(crate) struct AnimateArgs {
 
 impl AnimateArgs {
     /// The animation asked for, checked; `None` without --animate.
-    fn animation(&self) -> crate::Result<Option<Animation>> {
+    fn animation(&self) -> amnav::Result<Option<Animation>> {
         if !self.animate {
             return Ok(None);
         }
@@ -199,7 +194,7 @@ impl AnimateArgs {
 }
 
 #[derive(Args, Debug, Clone)]
-pub(crate) struct CheckArgs {
+struct CheckArgs {
     /// World files, shipped world names or family files (repeatable; default: every shipped
     /// world).
     #[arg(long = "world")]
@@ -211,7 +206,7 @@ pub(crate) struct CheckArgs {
     #[arg(long, default_value_t = 100)]
     seeds: u32,
     /// Presets (repeatable; default: all three).
-    #[arg(long = "preset", value_enum)]
+    #[arg(long = "preset", value_parser = choice::<Preset>())]
     presets: Vec<Preset>,
     /// Trials per instance.
     #[arg(long)]
@@ -221,7 +216,7 @@ pub(crate) struct CheckArgs {
     set: Vec<String>,
     /// The graphics API to reach the GPU through: auto (WGPU_BACKEND when set, otherwise
     /// Vulkan, Metal or DX12, then OpenGL), vulkan, gl, metal, dx12.
-    #[arg(long, value_enum, default_value_t = GpuApi::Auto)]
+    #[arg(long, value_parser = choice::<GpuApi>(), default_value_t = GpuApi::Auto)]
     gpu_api: GpuApi,
     /// Compare the CPU path with every graphics API that has an adapter, a line each.
     #[arg(long, conflicts_with = "gpu_api")]
@@ -229,7 +224,7 @@ pub(crate) struct CheckArgs {
 }
 
 #[derive(Args, Debug, Clone)]
-pub(crate) struct SweepArgs {
+struct SweepArgs {
     /// The sweep file (TOML: world, preset, grid, set, seeds, trials); the flags override it.
     file: Option<PathBuf>,
     /// A world file or shipped world name, or a family file with --worlds (repeatable:
@@ -256,11 +251,11 @@ pub(crate) struct SweepArgs {
     #[arg(long)]
     trials: Option<u32>,
     /// Where to run: a GPU adapter if there is one (auto), the CPU path, or the GPU.
-    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+    #[arg(long, value_parser = choice::<BackendChoice>(), default_value_t = BackendChoice::Auto)]
     backend: BackendChoice,
     /// The graphics API to reach the GPU through: auto (WGPU_BACKEND when set, otherwise
     /// Vulkan, Metal or DX12, then OpenGL), vulkan, gl, metal, dx12.
-    #[arg(long, value_enum, default_value_t = GpuApi::Auto)]
+    #[arg(long, value_parser = choice::<GpuApi>(), default_value_t = GpuApi::Auto)]
     gpu_api: GpuApi,
     /// The output folder; a rerun into it skips the finished cells.
     #[arg(long, default_value = "out/sweep")]
@@ -279,7 +274,7 @@ pub(crate) struct SweepArgs {
     #[arg(long)]
     render: bool,
     /// Pixels on the long side of each picture.
-    #[arg(long, default_value_t = crate::render::DEFAULT_IMAGE_SIZE)]
+    #[arg(long, default_value_t = amnav::DEFAULT_IMAGE_SIZE)]
     image_size: u32,
     /// Replace an output folder amnav made for another command, definition or shard (its files
     /// only).
@@ -288,7 +283,7 @@ pub(crate) struct SweepArgs {
 }
 
 #[derive(Args, Debug, Clone)]
-pub(crate) struct MergeArgs {
+struct MergeArgs {
     /// The shard folders (OUT/shard-I-of-N) of one sweep.
     #[arg(required = true)]
     dirs: Vec<PathBuf>,
@@ -301,6 +296,59 @@ pub(crate) struct MergeArgs {
     force: bool,
 }
 
+/// A clap parser of a [`Choice`]: its names, each with its help, as `--help` lists them.
+fn choice<T: Choice>() -> impl TypedValueParser<Value = T> {
+    let values = T::CHOICES
+        .iter()
+        .map(|(_, name, help)| PossibleValue::new(*name).help(*help));
+    PossibleValuesParser::new(values).try_map(|name| {
+        T::from_choice(&name).ok_or_else(|| format!("`{name}` is not one of the choices"))
+    })
+}
+
+/// `amnav bench`'s flags: a [`BenchRequest`], and the graphics API.
+#[derive(Args, Debug, Clone)]
+struct BenchArgs {
+    /// Which backends to measure: auto measures the CPU and, when there is an adapter, the GPU.
+    #[arg(long, value_parser = choice::<BackendChoice>(), default_value_t = BackendChoice::Auto)]
+    backend: BackendChoice,
+    /// The graphics API to reach the GPU through: auto (WGPU_BACKEND when set, otherwise
+    /// Vulkan, Metal or DX12, then OpenGL), vulkan, gl, metal, dx12.
+    #[arg(long, value_parser = choice::<GpuApi>(), default_value_t = GpuApi::Auto)]
+    gpu_api: GpuApi,
+    /// The rows: standard (whole trials), scaling (trials stopped at 500 decisions), all of
+    /// those, or session (an agent's steps beside the built-in controller's decisions).
+    #[arg(long, value_parser = choice::<Rows>(), default_value_t = Rows::All)]
+    rows: Rows,
+    /// Measure this world only (with --instances, or 10,000 instances), whole trials unless
+    /// --max-decisions says otherwise.
+    #[arg(long)]
+    world: Option<PathBuf>,
+    /// Measure this many instances only (on dense12, or on --world).
+    #[arg(long)]
+    instances: Option<u32>,
+    /// Decisions per trial before a timeout, for a --world or --instances row (default: the
+    /// preset's 20,000); the default preset's other values are kept.
+    #[arg(long)]
+    max_decisions: Option<u32>,
+    /// Worker threads of the CPU path (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+}
+
+impl BenchArgs {
+    fn request(&self) -> BenchRequest {
+        BenchRequest {
+            backend: self.backend,
+            rows: self.rows,
+            world: self.world.clone(),
+            instances: self.instances,
+            max_decisions: self.max_decisions,
+            threads: self.threads,
+        }
+    }
+}
+
 /// Parses the command line and runs the command; the `amnav` binary prints any error. Output
 /// to a closed pipe ends quietly; any other error writing stdout is an error once the command
 /// is done.
@@ -310,7 +358,7 @@ pub fn run() -> Result<ExitCode> {
         Err(e) => return refuse_arguments(e),
     };
     let code = command(cli)?;
-    match crate::stdout::finish() {
+    match amnav::stdout::finish() {
         Some(e) => Err(anyhow::anyhow!("cannot write to stdout: {e}")),
         None => Ok(code),
     }
@@ -325,7 +373,7 @@ fn command(cli: Cli) -> Result<ExitCode> {
         Some(Command::Paper(a)) => a.gpu_api,
         _ => GpuApi::Auto,
     };
-    crate::gpu::set_api(api);
+    amnav::set_api(api);
     match cli.command {
         None => demo(),
         Some(Command::Run(args)) if args.train_worlds.is_some() => curriculum_command(&args),
@@ -335,9 +383,9 @@ fn command(cli: Cli) -> Result<ExitCode> {
         }
         Some(Command::Check(args)) => check_command(&args),
         Some(Command::Adapters) => {
-            let found = crate::gpu::adapters();
+            let found = amnav::adapters();
             for a in &found {
-                if let crate::batch::EngineInfo::Gpu {
+                if let amnav::EngineInfo::Gpu {
                     adapter,
                     driver,
                     driver_info,
@@ -354,7 +402,10 @@ fn command(cli: Cli) -> Result<ExitCode> {
             }
             Ok(ExitCode::SUCCESS)
         }
-        Some(Command::Bench(args)) => crate::bench::bench_command(&args),
+        Some(Command::Bench(args)) => {
+            amnav::bench(&args.request())?;
+            Ok(ExitCode::SUCCESS)
+        }
         Some(Command::Sweep(args)) => sweep_command(&args),
         Some(Command::Render {
             dir,
@@ -362,7 +413,7 @@ fn command(cli: Cli) -> Result<ExitCode> {
             animate,
         }) => render_command(&dir, image_size, &animate),
         Some(Command::Merge(args)) => {
-            let table = crate::sweep::merge(&args.dirs, &args.out, args.force)?;
+            let table = amnav::merge_sweeps(&args.dirs, &args.out, args.force)?;
             say!("{table}");
             sayln!(
                 "merged {} shard folders into {}",
@@ -380,7 +431,7 @@ fn command(cli: Cli) -> Result<ExitCode> {
                 }
                 .into());
             }
-            let path = crate::paper::run(&crate::paper::Options {
+            let path = amnav::write_report(&amnav::ReportOptions {
                 out: args.out,
                 seeds: args.seeds,
                 backend: args.backend,
@@ -462,7 +513,7 @@ fn demo() -> Result<ExitCode> {
         gpu_api: GpuApi::Auto,
         threads: None,
         render: true,
-        image_size: crate::render::DEFAULT_IMAGE_SIZE,
+        image_size: amnav::DEFAULT_IMAGE_SIZE,
         force: false,
     };
     run_command(world, family, &args)
@@ -479,7 +530,7 @@ fn load_worlds(
     let shipped = path.to_str().filter(|_| !path.exists()).and_then(embedded);
     let text = match &shipped {
         Some(world) => world.text.clone(),
-        None => crate::model::read_input(path)?,
+        None => amnav::read_input(path)?,
     };
     if is_family(&text) {
         let family = Family::parse(&text, &path.display().to_string())?;
@@ -520,11 +571,11 @@ fn world_check(file: &std::path::Path, radius: f64, worlds: Option<&str>) -> Res
     if !(radius.is_finite() && (0.01..=1.0).contains(&radius)) {
         return Err(Error::Flag {
             flag: "--radius".into(),
-            reason: format!("{} is outside 0.01 to 1 m", crate::model::number(radius)),
+            reason: format!("{} is outside 0.01 to 1 m", amnav::number(radius)),
         }
         .into());
     }
-    let text = crate::model::read_input(file)?;
+    let text = amnav::read_input(file)?;
     if !is_family(&text) {
         let (worlds, _) = load_worlds(file, worlds)?;
         let world = &worlds[0];
@@ -554,7 +605,7 @@ fn world_check(file: &std::path::Path, radius: f64, worlds: Option<&str>) -> Res
         .map(|g| g.world.shapes.len() as f64)
         .collect();
     obstacles.sort_by(f64::total_cmp);
-    let q = |v: &[f64], p: f64| crate::report::quantile(v, p).unwrap_or(0.0);
+    let q = |v: &[f64], p: f64| amnav::quantile(v, p).unwrap_or(0.0);
     sayln!(
         "ok: family {}, worlds {}..{}: {} worlds, {redrawn} redrawn ({redraws} {} dropped for having no path for a robot of radius {} m)",
         family.name,
@@ -581,9 +632,9 @@ fn world_check(file: &std::path::Path, radius: f64, worlds: Option<&str>) -> Res
     Ok(ExitCode::SUCCESS)
 }
 
-/// `run --train-worlds A..B --worlds C..D`: training in a family's worlds A..B, one trial
-/// each, then evaluation in its held-out worlds C..D.
-fn curriculum_command(args: &RunArgs) -> Result<ExitCode> {
+/// The curriculum `run --train-worlds A..B --worlds C..D` asks for, checked before a world is
+/// drawn or a seed listed.
+fn curriculum_request(args: &RunArgs) -> Result<CurriculumRequest> {
     let bad = |flag: &str, reason: String| Error::Flag {
         flag: flag.into(),
         reason,
@@ -607,7 +658,7 @@ fn curriculum_command(args: &RunArgs) -> Result<ExitCode> {
             "--train-worlds needs the held-out worlds, --worlds C..D".into(),
         )
     })?)?;
-    let text = crate::model::read_input(&args.world)?;
+    let text = amnav::read_input(&args.world)?;
     if !is_family(&text) {
         return Err(bad(
             "--train-worlds",
@@ -624,18 +675,24 @@ fn curriculum_command(args: &RunArgs) -> Result<ExitCode> {
         (Some(n), _) => SeedChoice::Count(n as u64),
         (None, None) => SeedChoice::Count(100),
     };
-    crate::backend::set_threads(args.threads)?;
-    // Checked before a world is drawn or a seed listed.
-    let request = CurriculumRequest::new(
+    amnav::set_threads(args.threads)?;
+    Ok(CurriculumRequest::new(
         family,
-        train_range.clone(),
-        eval_range.clone(),
+        train_range,
+        eval_range,
         args.preset,
         args.trials,
         &args.set,
         seeds,
         args.frozen,
-    )?;
+    )?)
+}
+
+/// `run --train-worlds A..B --worlds C..D`: training in a family's worlds A..B, one trial
+/// each, then evaluation in its held-out worlds C..D.
+fn curriculum_command(args: &RunArgs) -> Result<ExitCode> {
+    let request = curriculum_request(args)?;
+    let (train_range, eval_range) = (request.train.clone(), request.eval.clone());
     let drawing = Progress::counting(
         "amnav: drawing worlds",
         (train_range.len() + eval_range.len()) as u64,
@@ -643,14 +700,14 @@ fn curriculum_command(args: &RunArgs) -> Result<ExitCode> {
     );
     // Before the first start line: a Ctrl-C the moment it is seen stops the command (drawing
     // or running), not the process.
-    let stop = crate::interrupt::stop_on_ctrl_c("amnav run: stopping; nothing is written");
+    let stop = amnav::interrupt::stop_on_ctrl_c("amnav run: stopping; nothing is written");
     let curriculum = match request.draw(&|| drawing.advance(1, 0), &stop) {
         Err(Error::Interrupted) => return Ok(interrupted("amnav run")),
         other => other?,
     };
     drawing.finish();
     let mut folder = request.claim(&curriculum, &args.out, args.force)?;
-    let backend = crate::backend::open(args.backend)?;
+    let backend = amnav::open_backend(args.backend)?;
     let (train, eval) = (curriculum.train.len(), curriculum.eval.len());
     let progress = std::sync::Arc::new(Progress::start(
         &format!("amnav run, a curriculum ({})", backend.name()),
@@ -661,7 +718,7 @@ fn curriculum_command(args: &RunArgs) -> Result<ExitCode> {
         stop: Some(stop),
         ..RunOptions::default()
     };
-    let out = match crate::curriculum::run(backend.as_ref(), &curriculum, &options) {
+    let out = match amnav::run_curriculum(backend.as_ref(), &curriculum, &options) {
         Err(Error::Interrupted) => return Ok(interrupted("amnav run")),
         other => other?,
     };
@@ -702,10 +759,10 @@ fn run_command(worlds: Vec<World>, family: Option<Family>, args: &RunArgs) -> Re
     let params = Params::build(args.preset, args.trials, &args.set)?;
     if let (Some(n), None) = (args.seeds, args.seed) {
         // Before the seeds are listed.
-        crate::batch::check_memory(
+        amnav::check_memory(
             (n as usize).saturating_mul(worlds.len()),
             params.trials as usize,
-            crate::batch::RUN_ADVICE,
+            amnav::RUN_ADVICE,
         )?;
     }
     let seeds: Vec<u32> = match (args.seeds, args.seed) {
@@ -713,7 +770,7 @@ fn run_command(worlds: Vec<World>, family: Option<Family>, args: &RunArgs) -> Re
         (Some(n), _) => (0..n).collect(),
         (None, None) => (0..1000).collect(),
     };
-    crate::backend::set_threads(args.threads)?;
+    amnav::set_threads(args.threads)?;
     let request = RunRequest {
         worlds,
         family: family.map(|f| f.text),
@@ -728,9 +785,9 @@ fn run_command(worlds: Vec<World>, family: Option<Family>, args: &RunArgs) -> Re
     // Bad input (a start too close to an obstacle) is refused before the folder is claimed.
     request.batch().compile()?;
     let mut folder = request.claim(&args.out, args.force)?;
-    let backend = crate::backend::open(args.backend)?;
+    let backend = amnav::open_backend(args.backend)?;
     // Before the start line: a Ctrl-C the moment it is seen stops the run, not the process.
-    let stop = crate::interrupt::stop_on_ctrl_c("amnav run: stopping; nothing is written");
+    let stop = amnav::interrupt::stop_on_ctrl_c("amnav run: stopping; nothing is written");
     let progress = std::sync::Arc::new(Progress::start(
         &format!("amnav run ({})", backend.name()),
         (request.seeds.len() * request.worlds.len()) as u64,
@@ -796,7 +853,7 @@ fn render_command(
         .into());
     }
     let animation = animate.animation()?;
-    let rendered = crate::render::render_folder(dir, image_size, animation.as_ref())?;
+    let rendered = amnav::render_folder(dir, image_size, animation.as_ref())?;
     for (file, why) in &rendered.not_drawn {
         noteln!("amnav render: {file} not drawn: {why}");
     }
@@ -810,7 +867,7 @@ fn render_command(
 
 fn check_command(args: &CheckArgs) -> Result<ExitCode> {
     let worlds: Vec<World> = if args.worlds.is_empty() {
-        crate::model::world::EMBEDDED_WORLDS
+        amnav::EMBEDDED_WORLDS
             .iter()
             .filter_map(|(n, _)| embedded(n))
             .collect()
@@ -821,7 +878,7 @@ fn check_command(args: &CheckArgs) -> Result<ExitCode> {
         }
         all
     };
-    let request = crate::check::CheckRequest {
+    let request = amnav::CheckRequest {
         worlds,
         presets: args.presets.clone(),
         trials: args.trials,
@@ -829,7 +886,7 @@ fn check_command(args: &CheckArgs) -> Result<ExitCode> {
         seeds: args.seeds,
     };
     request.batch()?.compile()?;
-    let said = |report: &crate::check::CheckReport, prefix: &str| {
+    let said = |report: &amnav::CheckReport, prefix: &str| {
         if let Some(stats) = &report.gpu {
             noteln!(
                 "amnav check: GPU ran {} chunk(s), {} dispatches of at most {} steps on {}",
@@ -850,7 +907,7 @@ fn check_command(args: &CheckArgs) -> Result<ExitCode> {
         report.difference.is_none()
     };
     if !args.every_api {
-        let gpu = crate::backend::open(BackendChoice::Gpu)?;
+        let gpu = amnav::open_backend(BackendChoice::Gpu)?;
         let report = request.run(gpu.as_ref(), true)?;
         return Ok(if said(&report, "") {
             ExitCode::SUCCESS
@@ -863,13 +920,13 @@ fn check_command(args: &CheckArgs) -> Result<ExitCode> {
     let mut all = true;
     let mut cpu = None;
     for api in GpuApi::EACH {
-        let Some(gpu) = crate::gpu::Gpu::open_api(api)? else {
+        let Some(gpu) = amnav::Gpu::open_api(api)? else {
             noteln!("amnav check: no {} adapter", api.name());
             continue;
         };
         found += 1;
         if cpu.is_none() {
-            cpu = Some(request.run_on(&crate::backend::Cpu, true)?);
+            cpu = Some(request.run_on(&amnav::Cpu, true)?);
         }
         let Some(cpu) = &cpu else { continue };
         let report = request.compare(cpu, &gpu, true)?;
@@ -890,7 +947,10 @@ fn check_command(args: &CheckArgs) -> Result<ExitCode> {
 }
 
 fn sweep_command(args: &SweepArgs) -> Result<ExitCode> {
-    use crate::sweep::{Definition, Options, Overrides, Plan, Shard};
+    use amnav::{
+        Shard, SweepDefinition as Definition, SweepOptions as Options, SweepOverrides as Overrides,
+        SweepPlan as Plan,
+    };
     let flags = Overrides {
         worlds: args.worlds.clone(),
         preset: args.preset.clone(),
@@ -913,9 +973,9 @@ fn sweep_command(args: &SweepArgs) -> Result<ExitCode> {
     if args.render {
         check_image_size(args.image_size)?;
     }
-    crate::backend::set_threads(args.threads)?;
-    crate::interrupt::stop_on_ctrl_c("amnav sweep: stopping; the finished cells are kept");
-    let report = crate::sweep::run(
+    amnav::set_threads(args.threads)?;
+    amnav::interrupt::stop_on_ctrl_c("amnav sweep: stopping; the finished cells are kept");
+    let report = amnav::run_sweep(
         &plan,
         &Options {
             out: args.out.clone(),
@@ -950,7 +1010,7 @@ fn sweep_command(args: &SweepArgs) -> Result<ExitCode> {
         report.dir.display()
     );
     if args.render && report.finished {
-        let rendered = crate::render::render_folder(&report.dir, args.image_size, None)?;
+        let rendered = amnav::render_folder(&report.dir, args.image_size, None)?;
         sayln!("drew {} pictures", rendered.written.len());
     }
     if report.finished {

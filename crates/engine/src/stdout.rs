@@ -40,14 +40,16 @@ pub fn note(text: &str) {
     let _ = err.write_all(text.as_bytes()).and_then(|()| err.flush());
 }
 
-/// `print!` through [`write`].
+/// `print!` through [`stdout::write`](crate::stdout::write).
+#[macro_export]
 macro_rules! say {
     ($($arg:tt)*) => {
         $crate::stdout::write(&format!($($arg)*))
     };
 }
 
-/// `println!` through [`write`].
+/// `println!` through [`stdout::write`](crate::stdout::write).
+#[macro_export]
 macro_rules! sayln {
     () => {
         $crate::stdout::write("\n")
@@ -57,11 +59,12 @@ macro_rules! sayln {
     };
 }
 
-/// `eprintln!` through [`note`]: never panics.
+/// `eprintln!` through [`stdout::note`](crate::stdout::note): never panics.
+#[macro_export]
 macro_rules! noteln {
     ($($arg:tt)*) => {
         $crate::stdout::note(&format!("{}\n", format!($($arg)*)))
     };
 }
 
-pub(crate) use {noteln, say, sayln};
+pub use crate::{noteln, say, sayln};

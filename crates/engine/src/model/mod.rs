@@ -25,6 +25,7 @@ pub fn number(x: f64) -> String {
     }
 }
 
+/// Reads a world, family or sweep file; the error names the file and keeps the OS's reason.
 pub fn read_input(path: &Path) -> Result<String> {
     let read_err = |source| Error::Read {
         path: path.to_path_buf(),
@@ -47,7 +48,7 @@ pub fn read_input(path: &Path) -> Result<String> {
 }
 
 /// A TOML error's message on one line.
-pub(crate) fn toml_reason(e: &toml::de::Error) -> String {
+pub fn toml_reason(e: &toml::de::Error) -> String {
     e.message()
         .lines()
         .map(str::trim)

@@ -147,7 +147,6 @@ impl Tables {
     }
 
     /// FNV-1a-32 over both tables as little-endian words; a test pins it.
-    #[cfg(test)]
     pub fn hash(&self) -> u32 {
         let mut h = crate::rng::Fnv1a::new();
         for &v in &self.sin {

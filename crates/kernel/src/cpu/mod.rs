@@ -2,6 +2,9 @@
 //! side (`sonar.rs` ~ `shaders/sonar.wgsl`, and so on). Each function works on the shared
 //! structs of [`crate::layout`] and on the flat world arrays the GPU binds.
 
+// Each twin's fields and arguments are named as in its WGSL stage.
+#![allow(missing_docs)]
+
 pub mod heat;
 pub mod kinematics;
 pub mod learning;

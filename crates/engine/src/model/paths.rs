@@ -47,7 +47,8 @@ pub fn shortest_path(world: &World, radius: f64, target_radius: f64) -> Option<f
 
 /// A shortest path: its length (m), and the straight segments it is made of.
 #[derive(Clone, Copy, Debug)]
-pub(crate) struct Route {
+pub struct Route {
+    /// The path's length (m).
     pub length: f64,
     /// Read by the tests, which bound the grid's error by the corners a path wraps.
     #[cfg_attr(not(test), allow(dead_code))]
@@ -56,7 +57,7 @@ pub(crate) struct Route {
 
 /// [`shortest_path`], with the count of its straight segments (one more than the corners and
 /// trees it wraps).
-pub(crate) fn shortest_route(world: &World, radius: f64, target_radius: f64) -> Option<Route> {
+pub fn shortest_route(world: &World, radius: f64, target_radius: f64) -> Option<Route> {
     let scene = Scene::new(world, radius);
     let start = DVec2::new(world.start.0, world.start.1);
     let target = DVec2::new(world.target.0, world.target.1);
@@ -894,9 +895,11 @@ impl Graph {
 /// A node on A*'s frontier: its length from the start plus the straight distance it still has
 /// to go at least (which never overestimates, so the goal's first length taken is the least).
 #[derive(PartialEq)]
-pub(crate) struct Frontier {
-    pub(crate) cost: f64,
-    pub(crate) node: usize,
+pub struct Frontier {
+    /// The length from the start plus the straight distance to the goal.
+    pub cost: f64,
+    /// The node's index.
+    pub node: usize,
 }
 
 impl Eq for Frontier {}

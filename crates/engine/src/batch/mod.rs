@@ -4,7 +4,7 @@
 //! of its own inputs, so the records do not depend on the backend, the thread count, the batch
 //! or the order.
 
-pub(crate) mod stepping;
+pub mod stepping;
 
 pub use crate::cpu::heat::{ContactSpec, HeatSpec, SwarmSpec};
 
@@ -44,22 +44,28 @@ pub struct Batch {
 /// A batch in the form the kernels read.
 #[derive(Clone, Debug)]
 pub struct Compiled {
-    pub(crate) worlds: Vec<WorldHeader>,
-    pub(crate) obstacles: Vec<Obstacle>,
-    pub(crate) edges: Vec<Edge>,
-    pub(crate) params: Vec<FixedParams>,
-    pub(crate) instances: Vec<Instance>,
-    pub(crate) tables: Tables,
+    /// Each world's header: its arena, ends and obstacles' range.
+    pub worlds: Vec<WorldHeader>,
+    /// Every world's obstacles, world after world.
+    pub obstacles: Vec<Obstacle>,
+    /// Every polygon's edges, obstacle after obstacle.
+    pub edges: Vec<Edge>,
+    /// Each parameter set, in fixed point.
+    pub params: Vec<FixedParams>,
+    /// Each instance: its world, parameter set and seed.
+    pub instances: Vec<Instance>,
+    /// The sine and atan tables both paths read.
+    pub tables: Tables,
     /// Records per instance: the most trials of any parameter set.
     pub stride: usize,
     /// Where each instance starts, when it goes on from an earlier run ([`Compiled::resume`]);
     /// empty for a fresh start.
-    pub(crate) resume: Vec<State>,
+    pub resume: Vec<State>,
 }
 
 impl Compiled {
     /// What the CPU twins read of the batch: the arrays the GPU binds.
-    pub(crate) fn bindings(&self) -> crate::cpu::Bindings<'_> {
+    pub fn bindings(&self) -> crate::cpu::Bindings<'_> {
         crate::cpu::Bindings {
             worlds: &self.worlds,
             obstacles: &self.obstacles,

@@ -51,7 +51,8 @@ impl std::ops::Deref for GpuHandle {
     }
 }
 
-pub(crate) struct GpuStepper {
+/// A stepping session's environments on the GPU: one chunk, advanced a call at a time.
+pub struct GpuStepper {
     gpu: GpuHandle,
     chunk: Chunk,
     pipelines: Arc<Pipelines>,
@@ -66,6 +67,7 @@ pub(crate) struct GpuStepper {
 }
 
 impl GpuStepper {
+    /// Uploads a compiled batch as one chunk, under the session's control.
     pub fn new(gpu: GpuHandle, compiled: Compiled, control: Control) -> Result<GpuStepper> {
         let plan = Plan::new(
             &gpu,

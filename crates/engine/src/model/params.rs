@@ -56,7 +56,7 @@ pub enum Tie {
 }
 
 /// A named set of parameter values, applied before every `--set`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Preset {
     /// The defaults of the parameter table.
     Default,

@@ -704,9 +704,8 @@ impl Family {
         }
     }
 
-    /// The world file of attempt `attempt` of world `index`.
-    #[cfg(test)]
-    pub(crate) fn draw_world(&self, index: u32, attempt: u32) -> String {
+    /// The world file of attempt `attempt` of world `index`, accepted or not.
+    pub fn draw_world(&self, index: u32, attempt: u32) -> String {
         self.world_text(index, &self.draw(index, attempt))
     }
 

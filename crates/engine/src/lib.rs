@@ -1,0 +1,20 @@
+//! The engine of amnav: the model as a user states it (worlds, families, parameters and
+//! presets), batches compiled to the flat arrays both paths read, the CPU engine, the GPU
+//! driver, and the opening of an engine ([`backend::open`]). It runs on the kernel
+//! (`amnav-kernel`): the fixed-point model, the GPU structs and the CPU twins of the WGSL
+//! stages.
+
+#![warn(missing_docs)]
+
+pub mod backend;
+pub mod batch;
+pub mod choice;
+pub mod error;
+pub mod gpu;
+pub mod model;
+pub mod progress;
+pub mod stdout;
+
+/// The kernel's modules, named here as the engine's own (`crate::layout`, ...).
+pub use amnav_kernel::{cpu, fixed, layout, rng, shaders};
+pub use error::{Error, Result};
