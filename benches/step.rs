@@ -26,7 +26,7 @@ fn decision_step(c: &mut Criterion) {
     group.throughput(Throughput::Elements(decisions));
     group.sample_size(10);
     group.bench_function("cpu", |b| b.iter(|| run(&Cpu)));
-    match Gpu::open() {
+    match Gpu::open_api(amnav::GpuApi::Auto) {
         Ok(Some(gpu)) => {
             // Build the pipeline once, outside the measurement.
             run(&gpu);

@@ -1,4 +1,4 @@
-// Pipeline constants: which parts of the model a batch uses (set by src/gpu/mod.rs from the
+// Pipeline constants: which parts of the model a batch uses (set by crates/engine/src/gpu/mod.rs from the
 // batch). Code a batch never takes is folded out of its pipeline, since lavapipe runs every
 // branch of divergent code, taken or not.
 

@@ -1,5 +1,5 @@
 // Fixed-point arithmetic: wide products as (lo, hi) pairs, exact integer square roots and
-// quotients, the sine table and the CORDIC atan2. Twin of src/fixed.rs.
+// quotients, the sine table and the CORDIC atan2. Twin of crates/kernel/src/fixed.rs.
 //
 // Every loop here that could run long is unrolled into guarded calls, because lavapipe stops
 // all loops of an invocation after 65,535 iterations (GPU-NOTES).

@@ -1,7 +1,7 @@
 // The heat map: the end point of every applied move counted in a grid of pixels over the
 // arena, one panel per trial; the contact sheet: the last trial's moves of the first seeds,
 // a tile each; and the swarm: the first seeds' positions every few decisions. Twin of
-// src/cpu/heat.rs. Integer atomics commute, so the counts are the same
+// crates/kernel/src/cpu/heat.rs. Integer atomics commute, so the counts are the same
 // whatever order the invocations run in.
 
 fn heat_splat(trial: u32, x: i32, y: i32) {

@@ -1,5 +1,5 @@
 // Kinematics and collisions: the move, its exact inverse, and the robot's disc against walls
-// and obstacles. Twin of src/cpu/kinematics.rs.
+// and obstacles. Twin of crates/kernel/src/cpu/kinematics.rs.
 
 struct Pose {
     x: i32,
@@ -7,7 +7,7 @@ struct Pose {
     heading: u32,
 }
 
-// How a disc meets one edge of a convex polygon (src/layout.rs).
+// How a disc meets one edge of a convex polygon (crates/kernel/src/layout.rs).
 const EDGE_INSIDE: u32 = 0u;
 const EDGE_OUTSIDE: u32 = 1u;
 const EDGE_TOUCH: u32 = 2u;

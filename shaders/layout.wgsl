@@ -1,4 +1,4 @@
-// The structs and constants shared with the host. Keep in sync with src/layout.rs, which
+// The structs and constants shared with the host. Keep in sync with crates/kernel/src/layout.rs, which
 // declares them once: a test checks every struct's layout, every constant's value and every
 // binding against it, by name.
 
@@ -54,7 +54,7 @@ const KIND_OBSTACLE: u32 = 2u;
 const KIND_TARGET: u32 = 3u;
 const KIND_STALL: u32 = 4u;
 
-// The reading noise's streams, and the mean of its integer normal's sum (src/layout.rs).
+// The reading noise's streams, and the mean of its integer normal's sum (crates/kernel/src/layout.rs).
 const NOISE_STREAM: u32 = 0x20000000u;
 const NOISE_Z_MEAN: u32 = 131070u;
 
@@ -222,12 +222,12 @@ struct Dispatch {
     budget: u32,
     stride: u32,
     trace_capacity: u32,
-    // The heat map's grid (src/cpu/heat.rs, HeatSpec), when HEATMAP is on.
+    // The heat map's grid (crates/kernel/src/cpu/heat.rs, HeatSpec), when HEATMAP is on.
     heat_width: u32,
     heat_height: u32,
     heat_sx: u32,
     heat_sy: u32,
-    // The contact sheet (src/cpu/heat.rs, ContactSpec); its counts start at contact_offset.
+    // The contact sheet (crates/kernel/src/cpu/heat.rs, ContactSpec); its counts start at contact_offset.
     contact_first_seed: u32,
     contact_count: u32,
     contact_columns: u32,
@@ -236,7 +236,7 @@ struct Dispatch {
     contact_sx: u32,
     contact_sy: u32,
     contact_offset: u32,
-    // The swarm's samples (src/cpu/heat.rs, SwarmSpec), after the contact sheet's counts: every
+    // The swarm's samples (crates/kernel/src/cpu/heat.rs, SwarmSpec), after the contact sheet's counts: every
     // swarm_every decisions, the position of each of the first seeds, four words a sample.
     swarm_offset: u32,
     swarm_first_seed: u32,

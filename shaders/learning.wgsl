@@ -1,4 +1,4 @@
-// Learning: evaluating a move, the move log and the retreat. Twin of src/cpu/learning.rs.
+// Learning: evaluating a move, the move log and the retreat. Twin of crates/kernel/src/cpu/learning.rs.
 
 struct Evaluation {
     collided: bool,

@@ -1,5 +1,5 @@
 // The associative memory: W from slots, recall with the tie rules, and the three memorisation
-// rules. Twin of src/cpu/memory.rs. W is passed as a pointer to a whole local copy.
+// rules. Twin of crates/kernel/src/cpu/memory.rs. W is passed as a pointer to a whole local copy.
 
 fn action_components(a: u32) -> vec2<i32> {
     return vec2<i32>(1 - 2 * i32((a >> 1u) & 1u), 1 - 2 * i32(a & 1u));

@@ -1,5 +1,5 @@
 // r = H(seed, stream, counter): xxHash32 (seed 0) of the three words, and FNV-1a-32.
-// Twin of src/rng.rs.
+// Twin of crates/kernel/src/rng.rs.
 
 const PRIME2: u32 = 0x85EBCA77u;
 const PRIME3: u32 = 0xC2B2AE3Du;

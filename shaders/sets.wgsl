@@ -1,6 +1,6 @@
 // Sets of a world's obstacles, one bit each (MAX_OBSTACLES = 64 = SET_WORDS words): the
 // obstacles near a point, and a sensor's circles and polygons in reach. Twin of
-// src/cpu/sets.rs. Taking members lowest first visits them in index order on both paths.
+// crates/kernel/src/cpu/sets.rs. Taking members lowest first visits them in index order on both paths.
 
 const SET_WORDS: u32 = 2u;
 

@@ -1,5 +1,5 @@
 // Situations X = (1, OL, OF, OR, NO, TL, TR) as a 7-bit mask, and canonical slots.
-// Twin of src/cpu/situation.rs.
+// Twin of crates/kernel/src/cpu/situation.rs.
 
 const X_BIAS: u32 = 1u;
 const X_OL: u32 = 2u;

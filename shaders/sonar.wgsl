@@ -1,5 +1,5 @@
 // Sonar: three cones of rays against the walls and the obstacles in reach.
-// Twin of src/cpu/sonar.rs, function for function. A hit is the fraction t = num * 2^30 / den;
+// Twin of crates/kernel/src/cpu/sonar.rs, function for function. A hit is the fraction t = num * 2^30 / den;
 // each sensor divides once, at the end.
 
 struct Hit {

@@ -1,5 +1,5 @@
 // Trials, decision by decision: sense, act, evaluate, and on a punishment reveal, memorise and
-// retreat. Twin of src/cpu/trial.rs. The entry point `advance` resumes each instance from its
+// retreat. Twin of crates/kernel/src/cpu/trial.rs. The entry point `advance` resumes each instance from its
 // state and runs at most `dispatch.budget` steps (decisions or trial ends).
 
 fn initial_slots(seed: u32) -> u32 {

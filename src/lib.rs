@@ -4,7 +4,7 @@
 //! A [`World`] and a set of [`Params`] (from a [`Preset`] and `KEY=VALUE` settings) make a
 //! [`Batch`] of seeds. A batch compiles to the flat arrays both backends read, and an
 //! [`Engine`] (the CPU path [`Cpu`], or a [`Gpu`] adapter, or whichever
-//! [`open_backend`] picks) runs it to an [`Outcome`]: one [`TrialRecord`] per instance and
+//! [`EngineSpec::open`] picks) runs it to an [`Outcome`]: one [`TrialRecord`] per instance and
 //! trial, the traces and the heat map asked for in [`RunOptions`].
 //!
 //! ```
@@ -60,9 +60,7 @@ mod guide_layout {}
 
 pub use amnav_engine::choice::Choice;
 pub use amnav_engine::stdout;
-pub use backend::{
-    check_threads, open as open_backend, open_gpu, set_threads, Backend, BackendChoice, Cpu,
-};
+pub use backend::{check_threads, Backend, BackendChoice, Cpu, EngineSpec};
 pub use batch::{
     check_memory, Batch, Compiled, ContactSpec, Engine, EngineInfo, GpuStats, HeatGrids, HeatSpec,
     Job, Outcome, RunOptions, ShortestPaths, MAX_ENVS, RUN_ADVICE,
@@ -72,7 +70,7 @@ pub use check::{CheckReport, CheckRequest};
 pub use curriculum::{run as run_curriculum, Curriculum, CurriculumOutcome};
 pub use error::{Error, Result};
 pub use folder::Folder;
-pub use gpu::{adapters, session::GpuHandle, set_api, Gpu, GpuApi, GpuLimits, Limited};
+pub use gpu::{adapters, session::GpuHandle, Gpu, GpuApi, GpuLimits, Limited};
 pub use layout::{
     Counts, State, TraceEntry, TrialRecord, KIND_NONE, KIND_OBSTACLE, KIND_REWARD, KIND_STALL,
     KIND_TARGET, NO_ACTION, OUTCOME_REACHED, OUTCOME_TIMEOUT,

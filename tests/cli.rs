@@ -532,7 +532,7 @@ fn the_parameter_reference_lists_every_parameter_as_the_table_declares_it() {
     let table = amnav::markdown_table();
     assert!(
         readme.contains(&table),
-        "docs/parameters.md's parameter table differs from the declarations in src/model/params.rs; it should read:\n{table}"
+        "docs/parameters.md's parameter table differs from the declarations in crates/engine/src/model/params.rs; it should read:\n{table}"
     );
 }
 

@@ -1,7 +1,6 @@
 //! `amnav paper --quick`: the report's structure and the values that do not depend on its
 //! scale (the paper's Table 2 weights, the 16 combinations of Table 3, the atlas's counts).
 
-use amnav::BackendChoice;
 use amnav::{write_report as run, ReportOptions as Options};
 
 fn section<'a>(report: &'a str, heading: &str) -> &'a str {
@@ -18,7 +17,7 @@ fn the_quick_report_holds_every_section_and_the_exact_values() {
     let path = run(&Options {
         out: dir.path().to_path_buf(),
         seeds: 10_000,
-        backend: BackendChoice::Cpu,
+        engine: amnav::EngineSpec::cpu(),
         quick: true,
         image_size: 400,
         force: false,

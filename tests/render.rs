@@ -98,7 +98,6 @@ fn render_redraws_the_bytes_of_the_run() {
 
 #[test]
 fn sweep_pictures_draw_for_one_two_and_three_keys() {
-    use amnav::BackendChoice;
     use amnav::{
         run_sweep as run, SweepDefinition as Definition, SweepOptions as Options,
         SweepOverrides as Overrides, SweepPlan as Plan,
@@ -131,7 +130,7 @@ fn sweep_pictures_draw_for_one_two_and_three_keys() {
             &Options {
                 out: out.clone(),
                 shard: None,
-                backend: BackendChoice::Cpu,
+                engine: amnav::EngineSpec::cpu(),
                 chunk: None,
                 stop_after: None,
                 reporter: None,

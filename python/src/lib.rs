@@ -271,9 +271,16 @@ fn engine(choice: BackendChoice, api: GpuApi) -> PyResult<Arc<dyn Engine>> {
         BackendChoice::Cpu => Ok(Arc::new(amnav::Cpu)),
         BackendChoice::Gpu => match gpu(api)? {
             Some(gpu) => Ok(gpu),
-            None => Err(to_py(amnav::open_gpu().err().unwrap_or_else(|| {
-                amnav::Error::Gpu("no GPU adapter was found".into())
-            }))),
+            None => Err(to_py(
+                amnav::EngineSpec {
+                    backend: choice,
+                    api,
+                    threads: None,
+                }
+                .open_gpu()
+                .err()
+                .unwrap_or_else(|| amnav::Error::Gpu("no GPU adapter was found".into())),
+            )),
         },
         BackendChoice::Auto => match gpu(api) {
             Ok(Some(gpu)) if !gpu.is_software() => Ok(gpu),
@@ -606,28 +613,29 @@ fn sweep<'py>(
     if chunk == Some(0) {
         return Err(PyValueError::new_err("--chunk: must be at least 1"));
     }
-    let choice = backend_choice(backend)?;
-    // The sweep opens its own backend, through the API chosen for the process.
-    amnav::set_api(self::gpu_api(gpu_api)?);
-    let pool = watch::pool(threads)?;
+    // The sweep opens its own backend and runs on its own threads.
+    let engine = amnav::EngineSpec {
+        backend: backend_choice(backend)?,
+        api: self::gpu_api(gpu_api)?,
+        threads,
+    };
+    engine.check().map_err(to_py)?;
     let report = watch::watched(py, 0, progress, |reporter, stop| {
-        pool.install(|| {
-            amnav::run_sweep(
-                &plan,
-                &amnav::SweepOptions {
-                    out: out.clone(),
-                    shard,
-                    backend: choice,
-                    chunk,
-                    stop_after: None,
-                    progress: false,
-                    reporter: Some(reporter),
-                    stop: Some(stop),
-                    force,
-                    then_render: false,
-                },
-            )
-        })
+        amnav::run_sweep(
+            &plan,
+            &amnav::SweepOptions {
+                out: out.clone(),
+                shard,
+                engine,
+                chunk,
+                stop_after: None,
+                progress: false,
+                reporter: Some(reporter),
+                stop: Some(stop),
+                force,
+                then_render: false,
+            },
+        )
     })?;
     let dict = PyDict::new(py);
     let columns = if report.finished {

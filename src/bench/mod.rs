@@ -8,7 +8,7 @@
 
 mod session;
 
-use crate::backend::{Backend, BackendChoice};
+use crate::backend::{Backend, BackendChoice, EngineSpec};
 use crate::batch::Batch;
 use crate::batch::RunOptions;
 use crate::gpu::Gpu;
@@ -75,8 +75,9 @@ impl std::fmt::Display for Rows {
 /// What `amnav bench` measures.
 #[derive(Clone, Debug)]
 pub struct BenchRequest {
-    /// Which backends to measure: auto measures the CPU and, when there is an adapter, the GPU.
-    pub backend: BackendChoice,
+    /// Which backends to measure (`auto` measures the CPU and, when there is an adapter, the
+    /// GPU), the graphics API and the CPU's threads.
+    pub engine: EngineSpec,
     /// The rows: standard (whole trials), scaling (trials stopped at 500 decisions), all of
     /// those, or session (an agent's steps beside the built-in controller's decisions).
     pub rows: Rows,
@@ -88,19 +89,16 @@ pub struct BenchRequest {
     /// Decisions per trial before a timeout, for a `world` or `instances` row (default: the
     /// preset's 20,000); the default preset's other values are kept.
     pub max_decisions: Option<u32>,
-    /// Worker threads of the CPU path (default: all cores).
-    pub threads: Option<usize>,
 }
 
 impl Default for BenchRequest {
     fn default() -> Self {
         BenchRequest {
-            backend: BackendChoice::Auto,
+            engine: EngineSpec::default(),
             rows: Rows::All,
             world: None,
             instances: None,
             max_decisions: None,
-            threads: None,
         }
     }
 }
@@ -206,13 +204,17 @@ fn measure(backend: &Backend, batch: &Batch) -> Result<(u64, f64, f64)> {
 /// Runs `amnav bench`: checks the request, opens the backends, lays out the rows and prints
 /// a line per row and backend, then the ratios between them.
 pub fn bench(request: &BenchRequest) -> Result<()> {
-    crate::backend::set_threads(request.threads)?;
+    request.engine.install(|| bench_rows(request))?
+}
+
+/// [`bench`], on the request's threads.
+fn bench_rows(request: &BenchRequest) -> Result<()> {
     check(request)?;
     if request.rows == Rows::Session {
         let forest = forest_worlds(FOREST_WORLDS_WHOLE)?;
-        return session::rows(request.backend, &forest);
+        return session::rows(&request.engine, &forest);
     }
-    let backends = open_backends(request.backend)?;
+    let backends = open_backends(&request.engine)?;
     let layout = if request.world.is_some() || request.instances.is_some() {
         Layout::custom(request)?
     } else {
@@ -264,15 +266,16 @@ fn forest_worlds(count: u32) -> Result<Vec<World>> {
         .collect())
 }
 
-/// The backends a choice measures: the CPU path unless `gpu`, the GPU unless `cpu`.
-fn open_backends(choice: BackendChoice) -> Result<Vec<Backend>> {
+/// The backends a spec measures: the CPU path unless `gpu`, the GPU unless `cpu`.
+fn open_backends(engine: &EngineSpec) -> Result<Vec<Backend>> {
+    let choice = engine.backend;
     let mut backends = Vec::new();
     if choice != BackendChoice::Gpu {
         backends.push(Box::new(crate::backend::Cpu) as Backend);
     }
     if choice != BackendChoice::Cpu {
         let setup = Instant::now();
-        match Gpu::open()? {
+        match Gpu::open_api(engine.api)? {
             Some(gpu) => {
                 sayln!(
                     "GPU setup (adapter, device, pipeline): {:.2} s on {}",

@@ -4,7 +4,7 @@
 //! next step, and steps are counted as Gymnasium's `benchmark_vector_step` counts them under
 //! its default autoreset: every environment's step but those that only began a new episode.
 
-use crate::backend::{Backend, BackendChoice};
+use crate::backend::{Backend, BackendChoice, EngineSpec};
 use crate::batch::{Batch, RunOptions};
 use crate::gpu::Gpu;
 use crate::model::params::Params;
@@ -78,7 +78,8 @@ fn memory_rate(engine: &Backend, worlds: Vec<World>, params: &Params) -> Result<
 
 /// The session rows: dense12, and worlds 0..1,000 of the forest family, on each backend asked
 /// for.
-pub fn rows(choice: BackendChoice, forest: &[World]) -> Result<()> {
+pub fn rows(engine: &EngineSpec, forest: &[World]) -> Result<()> {
+    let choice = engine.backend;
     let params = Params {
         max_decisions: MAX_DECISIONS,
         trials: 1,
@@ -91,7 +92,7 @@ pub fn rows(choice: BackendChoice, forest: &[World]) -> Result<()> {
     ];
     let gpu = match choice {
         BackendChoice::Cpu => None,
-        _ => Gpu::open()?.map(Arc::new),
+        _ => Gpu::open_api(engine.api)?.map(Arc::new),
     };
     if choice == BackendChoice::Gpu && gpu.is_none() {
         return Err(crate::Error::Flag {

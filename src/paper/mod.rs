@@ -11,7 +11,7 @@ mod learning;
 mod presets;
 mod unknown;
 
-use crate::backend::{Backend, BackendChoice};
+use crate::backend::{Backend, EngineSpec};
 use crate::batch::Outcome;
 use crate::batch::RunOptions;
 use crate::error::{Error, Result};
@@ -38,8 +38,8 @@ pub struct Options {
     pub out: PathBuf,
     /// Instances of the learning experiment (section 3).
     pub seeds: u32,
-    /// The backend that ran it.
-    pub backend: BackendChoice,
+    /// Where it runs: the backend and the graphics API.
+    pub engine: EngineSpec,
     /// A small version, for the tests.
     pub quick: bool,
     /// Pixels on the long side of each figure.
@@ -237,7 +237,7 @@ pub fn run(options: &Options) -> Result<PathBuf> {
         },
     )?;
     let staging = folder.stage()?;
-    let backend = crate::backend::open(options.backend)?;
+    let backend = options.engine.open()?;
     crate::render::figures::register_font()?;
     let mut ctx = Context {
         backend,

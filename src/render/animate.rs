@@ -471,34 +471,7 @@ pub fn trajectory(
                 }
             }
             robot.draw_disc(&root, &e)?;
-            let action = format!(
-                "({:+}, {:+})",
-                if row.v_left >= 0.0 { 1 } else { -1 },
-                if row.v_right >= 0.0 { 1 } else { -1 }
-            );
-            root.draw(&Text::new(
-                format!(
-                    "Instance {instance}, trial {}, decision {}",
-                    row.trial, row.decision
-                ),
-                (6, 4),
-                ("sans-serif", font_px),
-            ))
-            .map_err(&e)?;
-            root.draw(&Text::new(
-                format!(
-                    "situation {}; action {action}{}",
-                    row.situation.map_or("not traced".into(), situation_words),
-                    if row.punished() {
-                        format!(", punished ({})", row.judged)
-                    } else {
-                        String::new()
-                    }
-                ),
-                (6, 6 + font_px as i32),
-                ("sans-serif", font_px),
-            ))
-            .map_err(&e)?;
+            frame_caption(&root, instance, row, font_px, &e)?;
             root.present().map_err(&e)?;
         }
         apng.push(&rgb);
@@ -510,6 +483,46 @@ pub fn trajectory(
         }
     }
     apng.write(path)
+}
+
+/// A trajectory frame's two caption lines: the instance, trial and decision; the situation,
+/// the action and any punishment.
+fn frame_caption(
+    root: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
+    instance: usize,
+    row: &TraceRow,
+    font_px: f64,
+    e: &impl Fn(DrawError) -> Error,
+) -> Result<()> {
+    let action = format!(
+        "({:+}, {:+})",
+        if row.v_left >= 0.0 { 1 } else { -1 },
+        if row.v_right >= 0.0 { 1 } else { -1 }
+    );
+    root.draw(&Text::new(
+        format!(
+            "Instance {instance}, trial {}, decision {}",
+            row.trial, row.decision
+        ),
+        (6, 4),
+        ("sans-serif", font_px),
+    ))
+    .map_err(e)?;
+    root.draw(&Text::new(
+        format!(
+            "situation {}; action {action}{}",
+            row.situation.map_or("not traced".into(), situation_words),
+            if row.punished() {
+                format!(", punished ({})", row.judged)
+            } else {
+                String::new()
+            }
+        ),
+        (6, 6 + font_px as i32),
+        ("sans-serif", font_px),
+    ))
+    .map_err(e)?;
+    Ok(())
 }
 
 /// What drawing into a frame's buffer can fail with.

@@ -311,6 +311,49 @@ fn line(
     Ok(())
 }
 
+/// The combinations of the keys after the first two, in cell order: a panel each.
+fn other_combinations(rows: &[CellRow]) -> Vec<Vec<String>> {
+    let mut rest: Vec<Vec<String>> = Vec::new();
+    for r in rows {
+        let other = r.values[2..].to_vec();
+        if !rest.contains(&other) {
+            rest.push(other);
+        }
+    }
+    rest
+}
+
+/// The picture's title: the metric by the two keys, and how many panels of how many are shown.
+fn grid_title(m: &Metric, row_key: &str, col_key: &str, shown: usize, panels: usize) -> String {
+    let mut title = format!("{} by {row_key} and {col_key}", m.name);
+    if panels > shown {
+        title += &format!(
+            " (the first {shown} of {panels} combinations of the other keys; the rest are in cells.csv)"
+        );
+    }
+    title
+}
+
+/// A panel's caption: the other keys' values, `key=value, ...`.
+fn caption_of(keys: &[(String, Vec<String>)], values: &[String]) -> String {
+    keys.iter()
+        .zip(values)
+        .map(|((k, _), v)| format!("{k}={v}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// A cell's fill (viridis over the shown range, grey without a value) and its text's ink.
+fn cell_colours(value: Option<f64>, lo: f64, span: f64) -> (RGBColor, RGBColor) {
+    match value {
+        Some(v) => {
+            let t = (v - lo) / span;
+            (viridis(t), if t > 0.6 { BLACK } else { WHITE })
+        }
+        None => (RGBColor(220, 220, 220), WHITE),
+    }
+}
+
 fn grids(
     root: &Area,
     axes: &[(String, Vec<String>)],
@@ -323,22 +366,9 @@ fn grids(
     let root = root.margin((12.0 * scale) as u32, 0, 0, 0);
     let (row_key, row_values) = &axes[0];
     let (col_key, col_values) = &axes[1];
-    // The combinations of the other keys, in cell order.
-    let mut rest: Vec<Vec<String>> = Vec::new();
-    for r in rows {
-        let other = r.values[2..].to_vec();
-        if !rest.contains(&other) {
-            rest.push(other);
-        }
-    }
+    let rest = other_combinations(rows);
     let shown = rest.len().min(MAX_PANELS);
-    let mut title = format!("{} by {row_key} and {col_key}", m.name);
-    if rest.len() > shown {
-        title += &format!(
-            " (the first {shown} of {} combinations of the other keys; the rest are in cells.csv)",
-            rest.len()
-        );
-    }
+    let title = grid_title(m, row_key, col_key, shown, rest.len());
     let root = root.titled(&title, font(30.0)).map_err(s)?;
     let values: Vec<f64> = rows.iter().filter_map(|r| (m.value)(r)).collect();
     let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
@@ -351,12 +381,7 @@ fn grids(
     let ny = row_values.len() as i32;
     let text_pt = (26.0 / columns as f64).max(11.0);
     for (other, area) in rest.iter().take(shown).zip(panels.iter()) {
-        let caption = axes[2..]
-            .iter()
-            .zip(other)
-            .map(|((k, _), v)| format!("{k}={v}"))
-            .collect::<Vec<_>>()
-            .join(", ");
+        let caption = caption_of(&axes[2..], other);
         let mut builder = ChartBuilder::on(area);
         builder
             .margin((15.0 * scale) as u32)
@@ -400,10 +425,7 @@ fn grids(
             };
             let (x, y) = (x as i32, y as i32);
             let value = (m.value)(r);
-            let fill = match value {
-                Some(v) => viridis((v - lo) / span),
-                None => RGBColor(220, 220, 220),
-            };
+            let (fill, ink) = cell_colours(value, lo, span);
             chart
                 .draw_series(std::iter::once(Rectangle::new(
                     [
@@ -414,10 +436,6 @@ fn grids(
                 )))
                 .map_err(s)?;
             let label = value.map(m.text).unwrap_or_else(|| "none".into());
-            let ink = match value {
-                Some(v) if (v - lo) / span > 0.6 => BLACK,
-                _ => WHITE,
-            };
             let style = TextStyle::from(font(text_pt).into_font()).color(&ink).pos(
                 plotters::style::text_anchor::Pos::new(
                     plotters::style::text_anchor::HPos::Center,

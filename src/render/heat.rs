@@ -1,5 +1,5 @@
 //! `heatmap.png`: the visitation density of every instance's path, from the counts the engine
-//! gathered while it ran (src/cpu/heat.rs and shaders/heat.wgsl), one panel per shown trial,
+//! gathered while it ran (crates/kernel/src/cpu/heat.rs and shaders/heat.wgsl), one panel per shown trial,
 //! on a log scale of a perceptual colour map, with the obstacles outlined and the start and
 //! target marked. The counts are kept in the run folder as `heatmap_counts.bin` (little-endian
 //! u32 in `HeatSpec::index` order), so `amnav render` redraws the picture without running.
@@ -46,6 +46,36 @@ pub fn spec_for(world: &World, trials: u32, long: u32) -> HeatSpec {
     HeatSpec::new(&world.header, panel.max(16), trials)
 }
 
+/// Paints each shown trial's counts as a panel of `rgb` (a row `total_w` pixels wide), below
+/// the caption, on a log scale up to `max`: dark where visited most.
+fn paint_counts(
+    rgb: &mut [u8],
+    total_w: usize,
+    counts: &[u32],
+    trials: &[u32],
+    (w, h): (usize, usize),
+    max: u32,
+) {
+    let panel = w * h;
+    let log_max = (1.0 + max as f64).ln();
+    for (k, &t) in trials.iter().enumerate() {
+        let x0 = k * (w + GAP);
+        for row in 0..h {
+            for col in 0..w {
+                let c = counts[t as usize * panel + row * w + col];
+                if c == 0 {
+                    continue;
+                }
+                // Dark where visited most: viridis runs from dark to light.
+                let v = (1.0 + c as f64).ln() / log_max;
+                let colour = viridis(1.0 - v);
+                let at = ((CAPTION + row) * total_w + x0 + col) * 3;
+                rgb[at..at + 3].copy_from_slice(&[colour.0, colour.1, colour.2]);
+            }
+        }
+    }
+}
+
 /// Draws `heatmap.png`, at least `long` pixels wide (the panels' rounding is made up on the
 /// right).
 pub fn heatmap(
@@ -69,24 +99,8 @@ pub fn heatmap(
         .max()
         .unwrap_or(0)
         .max(1);
-    let log_max = (1.0 + max as f64).ln();
     let mut rgb = vec![255u8; total_w * total_h * 3];
-    for (k, &t) in trials.iter().enumerate() {
-        let x0 = k * (w + gap);
-        for row in 0..h {
-            for col in 0..w {
-                let c = counts[t as usize * panel + row * w + col];
-                if c == 0 {
-                    continue;
-                }
-                // Dark where visited most: viridis runs from dark to light.
-                let v = (1.0 + c as f64).ln() / log_max;
-                let colour = viridis(1.0 - v);
-                let at = ((caption + row) * total_w + x0 + col) * 3;
-                rgb[at..at + 3].copy_from_slice(&[colour.0, colour.1, colour.2]);
-            }
-        }
-    }
+    paint_counts(&mut rgb, total_w, counts, &trials, (w, h), max);
     let draw_err = |e: String| Error::Render {
         file: path.display().to_string(),
         reason: e,

@@ -354,6 +354,74 @@ fn traced(dir: &Path) -> Vec<(usize, PathBuf)> {
     out
 }
 
+/// The trace the figures draw: of the traced instances of the first world, the one whose
+/// decisions improved most over its trials (the first traced, when none did).
+fn best_trace(dir: &Path, summary: &RunSummary) -> Result<Option<(usize, Vec<TraceRow>)>> {
+    // The paths figure draws world.toml, the first world: only its instances are candidates.
+    let first_world = match (&summary.worlds, &summary.seeds) {
+        (Some(_), crate::run_folder::Seeds::Range { count, .. }) => *count,
+        (Some(_), crate::run_folder::Seeds::List(list)) => list.len(),
+        (None, _) => usize::MAX,
+    };
+    let candidates: Vec<(usize, PathBuf)> = traced(dir)
+        .into_iter()
+        .filter(|(i, _)| *i < first_world)
+        .collect();
+    let gains = improvements(&dir.join("trials.csv"))?;
+    let best = candidates
+        .iter()
+        .filter_map(|(i, p)| gains.get(i).map(|g| (*g, *i, p)))
+        .fold(None, |best: Option<(f64, usize, &PathBuf)>, c| match best {
+            Some(b) if b.0 >= c.0 => Some(b),
+            _ => Some(c),
+        })
+        .map(|(_, i, p)| (i, p))
+        .or_else(|| candidates.first().map(|(i, p)| (*i, p)));
+    match best {
+        Some((i, path)) => Ok(Some((i, read_trace(path)?))),
+        None => Ok(None),
+    }
+}
+
+/// A grid and its counts, if there are any.
+type Counted<S> = Option<(S, Vec<u32>)>;
+
+/// The heat map's and the contact sheet's grids with their counts, as the summary names
+/// them; none when the counts were damaged (saying so in `not_drawn`).
+fn grids(
+    dir: &Path,
+    summary: &RunSummary,
+    counts_damage: Option<String>,
+    not_drawn: &mut Vec<(String, String)>,
+) -> Result<(
+    Counted<crate::batch::HeatSpec>,
+    Counted<crate::batch::ContactSpec>,
+)> {
+    Ok(match summary.grids() {
+        Some(grids) if counts_damage.is_some() => {
+            let why = counts_damage.unwrap_or_default();
+            not_drawn.push(("heatmap.png".into(), why.clone()));
+            if grids.contact.is_some() {
+                not_drawn.push(("contact.png".into(), why));
+            }
+            (None, None)
+        }
+        Some(grids) => {
+            let path = dir.join(COUNTS_FILE);
+            let mut counts = read_counts(&path)?;
+            if counts.len() < grids.heat.len() {
+                return Err(bad(&path, "is shorter than its heat map"));
+            }
+            let sheet = counts.split_off(grids.heat.len());
+            (
+                Some((grids.heat, counts)),
+                grids.contact.map(|c| (c, sheet)),
+            )
+        }
+        None => (None, None),
+    })
+}
+
 impl RunFolder {
     /// Reads the folder; the pictures that need a file of `damaged` are left out, and say so.
     pub fn read(dir: &Path, damaged: &Damaged) -> Result<RunFolder> {
@@ -394,16 +462,6 @@ impl RunFolder {
                 p75: t.decisions_p75,
             })
             .collect();
-        // The paths figure draws world.toml, the first world: only its instances are candidates.
-        let first_world = match (&summary.worlds, &summary.seeds) {
-            (Some(_), crate::run_folder::Seeds::Range { count, .. }) => *count,
-            (Some(_), crate::run_folder::Seeds::List(list)) => list.len(),
-            (None, _) => usize::MAX,
-        };
-        let candidates: Vec<(usize, PathBuf)> = traced(dir)
-            .into_iter()
-            .filter(|(i, _)| *i < first_world)
-            .collect();
         let sheet = match &sheet_damage {
             Some(why) if summary.worlds.as_ref().is_some_and(|w| !w.sheet.is_empty()) => {
                 not_drawn.push(("contact.png".into(), why.clone()));
@@ -412,53 +470,12 @@ impl RunFolder {
             Some(_) => Vec::new(),
             None => sheet(dir, &summary)?,
         };
-        let candidates = if trace_damage.is_some() {
-            Vec::new()
-        } else {
-            candidates
-        };
-        let gains = if trace_damage.is_some() {
-            Default::default()
-        } else {
-            improvements(&dir.join("trials.csv"))?
-        };
-        let best = candidates
-            .iter()
-            .filter_map(|(i, p)| gains.get(i).map(|g| (*g, *i, p)))
-            .fold(None, |best: Option<(f64, usize, &PathBuf)>, c| match best {
-                Some(b) if b.0 >= c.0 => Some(b),
-                _ => Some(c),
-            })
-            .map(|(_, i, p)| (i, p))
-            .or_else(|| candidates.first().map(|(i, p)| (*i, p)));
-        let trace = match best {
-            Some((i, path)) => Some((i, read_trace(path)?)),
-            None => None,
+        let trace = match trace_damage {
+            Some(_) => None,
+            None => best_trace(dir, &summary)?,
         };
         let heat_long = summary.heatmap.as_ref().map_or(0, |h| h.image_width);
-        let (heat, contact) = match summary.grids() {
-            Some(grids) if counts_damage.is_some() => {
-                let why = counts_damage.unwrap_or_default();
-                not_drawn.push(("heatmap.png".into(), why.clone()));
-                if grids.contact.is_some() {
-                    not_drawn.push(("contact.png".into(), why));
-                }
-                (None, None)
-            }
-            Some(grids) => {
-                let path = dir.join(COUNTS_FILE);
-                let mut counts = read_counts(&path)?;
-                if counts.len() < grids.heat.len() {
-                    return Err(bad(&path, "is shorter than its heat map"));
-                }
-                let sheet = counts.split_off(grids.heat.len());
-                (
-                    Some((grids.heat, counts)),
-                    grids.contact.map(|c| (c, sheet)),
-                )
-            }
-            None => (None, None),
-        };
+        let (heat, contact) = grids(dir, &summary, counts_damage, &mut not_drawn)?;
         let swarm_damage = damage(damaged, |n| n == SWARM_FILE || n == "trials.csv");
         Ok(RunFolder {
             swarm: summary.grids().and_then(|g| g.swarm),
@@ -587,6 +604,71 @@ pub fn render_folder(dir: &Path, long: u32, animation: Option<&Animation>) -> Re
     })
 }
 
+/// Draws a run's animations into `dir`: the traced instance's trajectory and the swarm, or
+/// says why not.
+fn animations(
+    run: &RunFolder,
+    from: &Path,
+    dir: &Path,
+    animation: &Animation,
+    written: &mut Vec<PathBuf>,
+    not_drawn: &mut Vec<(String, String)>,
+) -> Result<()> {
+    let path = dir.join("trajectory.png");
+    match &run.trace {
+        Some((instance, rows)) => {
+            animate::trajectory(&path, &run.world, &run.params, *instance, rows, animation)?;
+            written.push(path);
+        }
+        None => {
+            // The traces' damage, if they were damaged (paths.png says why), else none.
+            let why = not_drawn
+                .iter()
+                .find(|(f, _)| f == "paths.png")
+                .map_or_else(|| "no instance was traced".into(), |(_, why)| why.clone());
+            not_drawn.push(("trajectory.png".into(), why));
+        }
+    }
+    let path = dir.join("swarm.png");
+    match (run.swarm, &run.swarm_damage) {
+        (_, Some(why)) => not_drawn.push(("swarm.png".into(), why.clone())),
+        (None, None) => not_drawn.push((
+            "swarm.png".into(),
+            if run.many_worlds {
+                "the swarm pictures one world: a run over many worlds samples none".into()
+            } else {
+                "the run did not sample its swarm: run it with --animate".into()
+            },
+        )),
+        (Some(spec), None) => {
+            let samples = read_counts(&from.join(SWARM_FILE))?;
+            if samples.len() != spec.len() {
+                return Err(bad(
+                    &from.join(SWARM_FILE),
+                    format!(
+                        "holds {} words, not the {} its summary names",
+                        samples.len(),
+                        spec.len()
+                    ),
+                ));
+            }
+            let reached = swarm_outcomes(&from.join("trials.csv"), &spec)?;
+            animate::swarm(
+                &path,
+                &run.world,
+                &animate::Swarm {
+                    spec,
+                    samples: &samples,
+                    reached: &reached,
+                },
+                animation,
+            )?;
+            written.push(path);
+        }
+    }
+    Ok(())
+}
+
 /// Draws every picture of the run folder `from` into `to` (the same folder, or a staging one);
 /// the pictures that need a file of `damaged` are left out.
 pub fn render_run(
@@ -664,60 +746,9 @@ pub fn render_run(
             written.push(path);
         }
     }
-    let mut not_drawn = run.not_drawn;
+    let mut not_drawn = run.not_drawn.clone();
     if let Some(animation) = animation {
-        let path = dir.join("trajectory.png");
-        match &run.trace {
-            Some((instance, rows)) => {
-                animate::trajectory(&path, &run.world, &run.params, *instance, rows, animation)?;
-                written.push(path);
-            }
-            None => {
-                // The traces' damage, if they were damaged (paths.png says why), else none.
-                let why = not_drawn
-                    .iter()
-                    .find(|(f, _)| f == "paths.png")
-                    .map_or_else(|| "no instance was traced".into(), |(_, why)| why.clone());
-                not_drawn.push(("trajectory.png".into(), why));
-            }
-        }
-        let path = dir.join("swarm.png");
-        match (run.swarm, &run.swarm_damage) {
-            (_, Some(why)) => not_drawn.push(("swarm.png".into(), why.clone())),
-            (None, None) => not_drawn.push((
-                "swarm.png".into(),
-                if run.many_worlds {
-                    "the swarm pictures one world: a run over many worlds samples none".into()
-                } else {
-                    "the run did not sample its swarm: run it with --animate".into()
-                },
-            )),
-            (Some(spec), None) => {
-                let samples = read_counts(&from.join(SWARM_FILE))?;
-                if samples.len() != spec.len() {
-                    return Err(bad(
-                        &from.join(SWARM_FILE),
-                        format!(
-                            "holds {} words, not the {} its summary names",
-                            samples.len(),
-                            spec.len()
-                        ),
-                    ));
-                }
-                let reached = swarm_outcomes(&from.join("trials.csv"), &spec)?;
-                animate::swarm(
-                    &path,
-                    &run.world,
-                    &animate::Swarm {
-                        spec,
-                        samples: &samples,
-                        reached: &reached,
-                    },
-                    animation,
-                )?;
-                written.push(path);
-            }
-        }
+        animations(&run, from, dir, animation, &mut written, &mut not_drawn)?;
     }
     if run.heat.is_some() && run.heat_long != long {
         let files = if run.contact.is_some() {

@@ -10,7 +10,7 @@
 pub mod grid;
 pub mod store;
 
-use crate::backend::BackendChoice;
+use crate::backend::EngineSpec;
 use crate::batch::{Batch, Job, RunOptions};
 use crate::error::{Error, Result};
 use crate::model::params::{Params, Preset};
@@ -96,21 +96,164 @@ fn line_of(text: &str, at: usize) -> usize {
     text[..at.min(text.len())].matches('\n').count() + 1
 }
 
+/// A sweep file's contents; an error names the file and line.
+fn read_sweep_file(path: &Path) -> Result<SweepFile> {
+    let text = crate::model::read_input(path)?;
+    toml::from_str(&text).map_err(|e| Error::Sweep {
+        place: match e.span() {
+            Some(span) => format!("{}:{}", path.display(), line_of(&text, span.start)),
+            None => path.display().to_string(),
+        },
+        reason: crate::model::toml_reason(&e),
+    })
+}
+
+/// A cell's parameters: its preset, the definition's settings, then its axes' values (all but
+/// `world`, `preset` and a family's knobs); an error names the cell.
+fn cell_params(
+    definition: &Definition,
+    preset: &str,
+    axes: &[Axis],
+    values: &[String],
+    index: usize,
+) -> Result<Params> {
+    let mut params = Params::build(Preset::parse(preset)?, definition.trials, &definition.sets)?;
+    let in_cell = |e: Error| Error::Sweep {
+        place: cell_place(index, axes, values),
+        reason: e.to_string(),
+    };
+    for (a, v) in axes.iter().zip(values) {
+        if a.key != "world" && a.key != "preset" && grid::family_knob(&a.key).is_none() {
+            params.set(&a.key, v).map_err(in_cell)?;
+        }
+    }
+    params.validate().map_err(in_cell)?;
+    Ok(params)
+}
+
+/// Refuses two world names whose worlds carry the same label under the same knobs: their
+/// cells could not be told apart.
+fn no_label_twice(drawn: &[Drawn], world_names: &[String]) -> Result<()> {
+    for (i, (a, _, label)) in drawn.iter().enumerate() {
+        if let Some((b, _, _)) = drawn[..i]
+            .iter()
+            .find(|(b, _, l)| l == label && b.0 != a.0 && b.1 == a.1)
+        {
+            return Err(Error::Sweep {
+                place: "--world".into(),
+                reason: format!(
+                    "{} and {} are both named {label}: their cells could not be told apart",
+                    world_names[b.0], world_names[a.0]
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Refuses a world given twice: its cells could not be told apart.
+fn no_world_twice(worlds: &[String], place: &str) -> Result<()> {
+    for (i, w) in worlds.iter().enumerate() {
+        if worlds[..i].contains(w) {
+            return Err(Error::Sweep {
+                place: place.into(),
+                reason: format!("the world {w} is given twice: its cells could not be told apart"),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The file's axes, then the flags': a flag's axis replaces the file's of the same key. A key
+/// swept twice in the file, or in the flags, is refused.
+fn axes_of(
+    file_grid: &[String],
+    flag_grid: &[String],
+    beside: &dyn Fn(String) -> String,
+    place: &str,
+) -> Result<Vec<Axis>> {
+    let mut axes: Vec<Axis> = Vec::new();
+    for (i, text) in file_grid.iter().enumerate() {
+        let mut axis = parse_axis(text, &format!("{place}: grid[{i}]"))?;
+        if axis.key == "world" {
+            axis.values = axis.values.into_iter().map(beside).collect();
+        }
+        axes.push(axis);
+    }
+    let mut flag_keys: Vec<String> = Vec::new();
+    for text in flag_grid {
+        let axis = parse_axis(text, "--grid")?;
+        if flag_keys.contains(&axis.key) {
+            return Err(Error::Flag {
+                flag: "--grid".into(),
+                reason: format!(
+                    "`{}` is swept twice: give it once, with all its values",
+                    axis.key
+                ),
+            });
+        }
+        flag_keys.push(axis.key.clone());
+        match axes.iter_mut().find(|a| a.key == axis.key) {
+            Some(a) => *a = axis,
+            None => axes.push(axis),
+        }
+    }
+    for (i, a) in axes.iter().enumerate() {
+        if axes[..i].iter().any(|b| b.key == a.key) {
+            return Err(Error::Sweep {
+                place: format!("{place}: grid[{i}]"),
+                reason: format!("`{}` is swept twice", a.key),
+            });
+        }
+    }
+    Ok(axes)
+}
+
+/// The worlds come from `world` or from a `world` axis: exactly one of them.
+fn one_source_of_worlds(axes: &[Axis], worlds: &[String]) -> Result<()> {
+    let world_axis = axes.iter().any(|a| a.key == "world");
+    if world_axis && !worlds.is_empty() {
+        return Err(Error::Sweep {
+            place: "--world".into(),
+            reason: "the worlds are a grid axis already: give them either as `world` or as --grid world=...".into(),
+        });
+    }
+    if !world_axis && worlds.is_empty() {
+        return Err(Error::Sweep {
+            place: "--world".into(),
+            reason: "a sweep needs a world: --world FILE, `world = ...` in the sweep file, or --grid world=...".into(),
+        });
+    }
+    Ok(())
+}
+
+/// The family worlds A..B of `--worlds`, or else of the sweep file's `worlds` key (an error
+/// names that key).
+fn world_range_of(
+    flag: Option<&str>,
+    file: Option<&str>,
+    place: &str,
+) -> Result<Option<std::ops::Range<u32>>> {
+    match (flag, file) {
+        (Some(range), _) => Ok(Some(crate::model::family::parse_worlds(range)?)),
+        (None, Some(range)) => Ok(Some(crate::model::family::parse_worlds(range).map_err(
+            |e| match e {
+                Error::Flag { reason, .. } => Error::Sweep {
+                    place: format!("{place}: `worlds`"),
+                    reason,
+                },
+                e => e,
+            },
+        )?)),
+        (None, None) => Ok(None),
+    }
+}
+
 impl Definition {
     /// The definition of a sweep file (if any) with the flags applied over it.
     pub fn build(file: Option<&Path>, flags: &Overrides) -> Result<Definition> {
         let (spec, place) = match file {
-            Some(path) => {
-                let text = crate::model::read_input(path)?;
-                let spec: SweepFile = toml::from_str(&text).map_err(|e| Error::Sweep {
-                    place: match e.span() {
-                        Some(span) => format!("{}:{}", path.display(), line_of(&text, span.start)),
-                        None => path.display().to_string(),
-                    },
-                    reason: crate::model::toml_reason(&e),
-                })?;
-                (spec, path.display().to_string())
-            }
+            Some(path) => (read_sweep_file(path)?, path.display().to_string()),
             None => (SweepFile::default(), String::new()),
         };
         // A sweep file's world paths are relative to the sweep file.
@@ -129,68 +272,14 @@ impl Definition {
                 None => Vec::new(),
             }
         };
-        for (i, w) in worlds.iter().enumerate() {
-            if worlds[..i].contains(w) {
-                return Err(Error::Sweep {
-                    place: if flags.worlds.is_empty() {
-                        place.clone()
-                    } else {
-                        "--world".into()
-                    },
-                    reason: format!(
-                        "the world {w} is given twice: its cells could not be told apart"
-                    ),
-                });
-            }
-        }
-        // The file's axes, then the flags': a flag's axis replaces the file's of the same key.
-        let mut axes: Vec<Axis> = Vec::new();
-        for (i, text) in spec.grid.iter().enumerate() {
-            let mut axis = parse_axis(text, &format!("{place}: grid[{i}]"))?;
-            if axis.key == "world" {
-                axis.values = axis.values.into_iter().map(beside).collect();
-            }
-            axes.push(axis);
-        }
-        let mut flag_keys: Vec<String> = Vec::new();
-        for text in &flags.grid {
-            let axis = parse_axis(text, "--grid")?;
-            if flag_keys.contains(&axis.key) {
-                return Err(Error::Flag {
-                    flag: "--grid".into(),
-                    reason: format!(
-                        "`{}` is swept twice: give it once, with all its values",
-                        axis.key
-                    ),
-                });
-            }
-            flag_keys.push(axis.key.clone());
-            match axes.iter_mut().find(|a| a.key == axis.key) {
-                Some(a) => *a = axis,
-                None => axes.push(axis),
-            }
-        }
-        for (i, a) in axes.iter().enumerate() {
-            if axes[..i].iter().any(|b| b.key == a.key) {
-                return Err(Error::Sweep {
-                    place: format!("{place}: grid[{i}]"),
-                    reason: format!("`{}` is swept twice", a.key),
-                });
-            }
-        }
-        let world_axis = axes.iter().any(|a| a.key == "world");
-        if world_axis && !worlds.is_empty() {
-            return Err(Error::Sweep {
-                place: "--world".into(),
-                reason: "the worlds are a grid axis already: give them either as `world` or as --grid world=...".into(),
-            });
-        }
-        if !world_axis && worlds.is_empty() {
-            return Err(Error::Sweep {
-                place: "--world".into(),
-                reason: "a sweep needs a world: --world FILE, `world = ...` in the sweep file, or --grid world=...".into(),
-            });
-        }
+        let world_place = if flags.worlds.is_empty() {
+            place.as_str()
+        } else {
+            "--world"
+        };
+        no_world_twice(&worlds, world_place)?;
+        let axes = axes_of(&spec.grid, &flags.grid, &beside, &place)?;
+        one_source_of_worlds(&axes, &worlds)?;
         let mut sets = spec.set.clone();
         sets.extend(flags.sets.iter().cloned());
         let seeds = flags.seeds.or(spec.seeds).unwrap_or(100);
@@ -211,20 +300,11 @@ impl Definition {
             sets,
             seeds,
             trials: flags.trials.or(spec.trials),
-            world_range: match (&flags.world_range, &spec.worlds) {
-                (Some(range), _) => Some(crate::model::family::parse_worlds(range)?),
-                // The sweep file's key, named as such.
-                (None, Some(range)) => Some(crate::model::family::parse_worlds(range).map_err(
-                    |e| match e {
-                        Error::Flag { reason, .. } => Error::Sweep {
-                            place: format!("{place}: `worlds`"),
-                            reason,
-                        },
-                        e => e,
-                    },
-                )?),
-                (None, None) => None,
-            },
+            world_range: world_range_of(
+                flags.world_range.as_deref(),
+                spec.worlds.as_deref(),
+                &place,
+            )?,
         })
     }
 
@@ -416,20 +496,7 @@ impl Plan {
                 reason: e.to_string(),
             })?;
             let world = range.start;
-            let mut params =
-                Params::build(Preset::parse(&preset)?, definition.trials, &definition.sets)?;
-            for (a, v) in axes.iter().zip(&values) {
-                if a.key != "world" && a.key != "preset" && grid::family_knob(&a.key).is_none() {
-                    params.set(&a.key, v).map_err(|e| Error::Sweep {
-                        place: cell_place(index, &axes, &values),
-                        reason: e.to_string(),
-                    })?;
-                }
-            }
-            params.validate().map_err(|e| Error::Sweep {
-                place: cell_place(index, &axes, &values),
-                reason: e.to_string(),
-            })?;
+            let params = cell_params(definition, &preset, &axes, &values, index)?;
             cells.push(Cell {
                 index,
                 values,
@@ -440,20 +507,7 @@ impl Plan {
                 params,
             });
         }
-        for (i, (a, _, label)) in drawn.iter().enumerate() {
-            if let Some((b, _, _)) = drawn[..i]
-                .iter()
-                .find(|(b, _, l)| l == label && b.0 != a.0 && b.1 == a.1)
-            {
-                return Err(Error::Sweep {
-                    place: "--world".into(),
-                    reason: format!(
-                        "{} and {} are both named {label}: their cells could not be told apart",
-                        world_names[b.0], world_names[a.0]
-                    ),
-                });
-            }
-        }
+        no_label_twice(&drawn, &world_names)?;
         for c in &cells {
             for w in c.worlds.clone() {
                 worlds[w].check_start(c.params.radius)?;
@@ -603,8 +657,8 @@ pub struct Options {
     pub out: PathBuf,
     /// Run only this shard's cells.
     pub shard: Option<Shard>,
-    /// The backend that ran it.
-    pub backend: BackendChoice,
+    /// Where it runs: the backend, the graphics API and the CPU's threads.
+    pub engine: EngineSpec,
     /// Instances per part (default: the GPU's memory budget, or 1,024 on the CPU).
     pub chunk: Option<usize>,
     /// Stop after this many parts, as an interruption would (for tests).
@@ -649,6 +703,11 @@ pub struct Report {
 
 /// Runs the cells of `plan` that `options` selects and has not done yet.
 pub fn run(plan: &Plan, options: &Options) -> Result<Report> {
+    options.engine.install(|| run_on_threads(plan, options))?
+}
+
+/// [`run`], on the options' threads.
+fn run_on_threads(plan: &Plan, options: &Options) -> Result<Report> {
     let dir = match options.shard {
         Some(s) => options.out.join(s.folder()),
         None => options.out.clone(),
@@ -672,32 +731,11 @@ pub fn run(plan: &Plan, options: &Options) -> Result<Report> {
         .copied()
         .filter(|c| !done.contains(&c.index))
         .collect();
-    let backend = crate::backend::open(options.backend)?;
+    let backend = options.engine.open()?;
     store.write_manifest(plan, &backend, None)?;
     let seeds = plan.instances_per_cell();
-    let stride = plan
-        .cells
-        .iter()
-        .map(|c| c.params.trials as usize)
-        .max()
-        .unwrap_or(1);
-    let part_instances = options.chunk.unwrap_or_else(|| {
-        backend
-            .chunk_instances(stride)
-            .unwrap_or(CPU_PART_INSTANCES)
-    });
-    let cells_per_part = (part_instances / seeds).max(1);
-    let progress = match &options.reporter {
-        Some(reporter) => {
-            reporter.set_total((todo.len() * seeds) as u64);
-            reporter.clone()
-        }
-        None if options.progress => Arc::new(Progress::start(
-            &format!("amnav sweep ({})", backend.name()),
-            (todo.len() * seeds) as u64,
-        )),
-        None => Arc::new(Progress::silent()),
-    };
+    let cells_per_part = plan.cells_per_part(options.chunk, &backend);
+    let progress = options.progress_for(backend.name(), (todo.len() * seeds) as u64);
     let stop = options
         .stop
         .clone()
@@ -708,15 +746,8 @@ pub fn run(plan: &Plan, options: &Options) -> Result<Report> {
         ..RunOptions::default()
     };
     let mut report = Report {
-        dir: dir.clone(),
-        cells: mine.len(),
         skipped: mine.len() - todo.len(),
-        finished: false,
-        parts: 0,
-        dispatches: 0,
-        decisions: 0,
-        seconds: 0.0,
-        table: String::new(),
+        ..Report::new(dir, mine.len())
     };
     let mut stopped = false;
     // The cells' worlds are the plan's, in every part: each shortest path is found once.
@@ -726,23 +757,7 @@ pub fn run(plan: &Plan, options: &Options) -> Result<Report> {
             stopped = true;
             break;
         }
-        let batch = Batch {
-            worlds: plan.worlds.clone(),
-            params: part.iter().map(|c| c.params.clone()).collect(),
-            jobs: part
-                .iter()
-                .enumerate()
-                .flat_map(|(p, c)| {
-                    c.worlds.clone().flat_map(move |world| {
-                        (0..plan.definition.seeds).map(move |seed| Job {
-                            world,
-                            params: p,
-                            seed,
-                        })
-                    })
-                })
-                .collect(),
-        };
+        let batch = plan.part_batch(part);
         let compiled = batch.compile()?;
         let outcome = match backend.run(&compiled, &run_options) {
             Err(Error::Interrupted) => {
@@ -765,22 +780,39 @@ pub fn run(plan: &Plan, options: &Options) -> Result<Report> {
                 cell.params.trials,
                 &shortest,
             );
-            store.write_cell(&CellResult {
+            let result = CellResult {
                 plan,
                 cell,
                 batch: &batch,
                 outcome: &outcome,
                 instances: &instances,
                 summary: &summary,
-            })?;
+            };
+            store.write_cell(&result)?;
         }
         // The part's cells count once the manifest records them.
         store.write_manifest(plan, &backend, None)?;
         crate::folder::hold("part");
     }
     progress.finish();
-    let finished_now = store.finished_cells();
-    report.finished = !stopped && mine.iter().all(|c| finished_now.contains(&c.index));
+    report.finished = !stopped && {
+        let finished_now = store.finished_cells();
+        mine.iter().all(|c| finished_now.contains(&c.index))
+    };
+    finish(&mut store, plan, &mine, &backend, options, &mut report)?;
+    Ok(report)
+}
+
+/// Assembles a finished sweep's outputs (or the table so far of one that stopped) and writes
+/// its final manifest.
+fn finish(
+    store: &mut Store,
+    plan: &Plan,
+    mine: &[&Cell],
+    backend: &crate::backend::Backend,
+    options: &Options,
+    report: &mut Report,
+) -> Result<()> {
     let cells: Vec<usize> = mine.iter().map(|c| c.index).collect();
     report.table = if report.finished {
         store.assemble(plan, &cells)?
@@ -790,7 +822,7 @@ pub fn run(plan: &Plan, options: &Options) -> Result<Report> {
     let rate = report.decisions as f64 / report.seconds.max(1e-9);
     store.write_manifest_final(
         plan,
-        &backend,
+        backend,
         options.then_render,
         json!({
             "finished": report.finished,
@@ -801,8 +833,81 @@ pub fn run(plan: &Plan, options: &Options) -> Result<Report> {
             "decisions_per_second": rate,
             "cells_done_before": report.skipped,
         }),
-    )?;
-    Ok(report)
+    )
+}
+
+impl Options {
+    /// What counts the sweep's progress: the caller's reporter (its total set here), a bar on
+    /// stderr, or nothing.
+    fn progress_for(&self, backend: &str, total: u64) -> Arc<Progress> {
+        match &self.reporter {
+            Some(reporter) => {
+                reporter.set_total(total);
+                reporter.clone()
+            }
+            None if self.progress => {
+                Arc::new(Progress::start(&format!("amnav sweep ({backend})"), total))
+            }
+            None => Arc::new(Progress::silent()),
+        }
+    }
+}
+
+impl Report {
+    /// Nothing run yet, of `cells` cells, into `dir`.
+    fn new(dir: PathBuf, cells: usize) -> Report {
+        Report {
+            dir,
+            cells,
+            skipped: 0,
+            finished: false,
+            parts: 0,
+            dispatches: 0,
+            decisions: 0,
+            seconds: 0.0,
+            table: String::new(),
+        }
+    }
+}
+
+impl Plan {
+    /// The cells a part runs: `chunk` instances, or as many as the backend holds at once (on
+    /// the CPU, 1,024), in whole cells.
+    fn cells_per_part(&self, chunk: Option<usize>, backend: &crate::backend::Backend) -> usize {
+        let stride = self
+            .cells
+            .iter()
+            .map(|c| c.params.trials as usize)
+            .max()
+            .unwrap_or(1);
+        let part_instances = chunk.unwrap_or_else(|| {
+            backend
+                .chunk_instances(stride)
+                .unwrap_or(CPU_PART_INSTANCES)
+        });
+        (part_instances / self.instances_per_cell()).max(1)
+    }
+
+    /// The batch of a part's cells: each cell's seeds in each of its worlds.
+    fn part_batch(&self, part: &[&Cell]) -> Batch {
+        Batch {
+            worlds: self.worlds.clone(),
+            params: part.iter().map(|c| c.params.clone()).collect(),
+            jobs: part
+                .iter()
+                .enumerate()
+                .flat_map(|(p, c)| {
+                    c.worlds.clone().flat_map(move |world| {
+                        (0..self.definition.seeds).map(move |seed| Job {
+                            world,
+                            params: p,
+                            seed,
+                        })
+                    })
+                })
+                .collect(),
+        }
+    }
 }
 
 /// Merges the shard folders `dirs` of one sweep into `out`: the `cells.csv` and `trials.csv`

@@ -569,56 +569,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<String> {
         },
     )?;
     // Each shard is locked while it is read: a shard still running is waited for.
-    let mut shards: Vec<(PathBuf, Folder, Manifest)> = Vec::new();
-    let mut owner: BTreeMap<usize, usize> = BTreeMap::new();
-    for (i, dir) in dirs.iter().enumerate() {
-        let same = |d: &PathBuf| match (std::fs::canonicalize(d), std::fs::canonicalize(dir)) {
-            (Ok(a), Ok(b)) => a == b,
-            _ => d == dir,
-        };
-        if let Some(twice) = dirs[..i].iter().find(|d| same(d)) {
-            return Err(sweep_err(
-                dir,
-                format!(
-                    "is given twice (as {} too): the shards overlap",
-                    twice.display()
-                ),
-            ));
-        }
-        let folder = Folder::read(dir, &[Kind::Sweep])?;
-        let manifest = folder
-            .previous
-            .clone()
-            .ok_or_else(|| sweep_err(dir, "has no manifest.json: not a sweep folder".into()))?;
-        if let Some((first_dir, _, first)) = shards.first() {
-            let (here, there) = (manifest.get("definition"), first.get("definition"));
-            if here != there {
-                return Err(sweep_err(
-                    dir,
-                    format!(
-                        "is a shard of another sweep than {} ({})",
-                        first_dir.display(),
-                        first_difference(
-                            here.unwrap_or(&Value::Null),
-                            there.unwrap_or(&Value::Null)
-                        )
-                    ),
-                ));
-            }
-        }
-        for cell in cells_in(&manifest.files) {
-            if let Some(other) = owner.insert(cell, shards.len()) {
-                return Err(sweep_err(
-                    dir,
-                    format!(
-                        "cell {cell} is in {} too: the shards overlap",
-                        shards[other].0.display()
-                    ),
-                ));
-            }
-        }
-        shards.push((dir.clone(), folder, manifest));
-    }
+    let (shards, owner) = read_shards(dirs)?;
     let manifest = shards[0].2.doc.clone();
     let count = manifest
         .get("cells")
@@ -675,6 +626,65 @@ pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<String> {
     fields.insert("merged".into(), json!(now()));
     folder.commit(&fields, false)?;
     Ok(table)
+}
+
+/// A shard folder as merge reads it: its path, its folder (locked) and its manifest.
+type ShardRead = (PathBuf, Folder, Manifest);
+
+/// Reads every shard, each locked while it is read, and which shard holds each cell. Refuses a
+/// shard given twice, a shard of another sweep and a cell in two shards.
+fn read_shards(dirs: &[PathBuf]) -> Result<(Vec<ShardRead>, BTreeMap<usize, usize>)> {
+    let mut shards: Vec<ShardRead> = Vec::new();
+    let mut owner: BTreeMap<usize, usize> = BTreeMap::new();
+    for (i, dir) in dirs.iter().enumerate() {
+        let same = |d: &PathBuf| match (std::fs::canonicalize(d), std::fs::canonicalize(dir)) {
+            (Ok(a), Ok(b)) => a == b,
+            _ => d == dir,
+        };
+        if let Some(twice) = dirs[..i].iter().find(|d| same(d)) {
+            return Err(sweep_err(
+                dir,
+                format!(
+                    "is given twice (as {} too): the shards overlap",
+                    twice.display()
+                ),
+            ));
+        }
+        let folder = Folder::read(dir, &[Kind::Sweep])?;
+        let manifest = folder
+            .previous
+            .clone()
+            .ok_or_else(|| sweep_err(dir, "has no manifest.json: not a sweep folder".into()))?;
+        if let Some((first_dir, _, first)) = shards.first() {
+            let (here, there) = (manifest.get("definition"), first.get("definition"));
+            if here != there {
+                return Err(sweep_err(
+                    dir,
+                    format!(
+                        "is a shard of another sweep than {} ({})",
+                        first_dir.display(),
+                        first_difference(
+                            here.unwrap_or(&Value::Null),
+                            there.unwrap_or(&Value::Null)
+                        )
+                    ),
+                ));
+            }
+        }
+        for cell in cells_in(&manifest.files) {
+            if let Some(other) = owner.insert(cell, shards.len()) {
+                return Err(sweep_err(
+                    dir,
+                    format!(
+                        "cell {cell} is in {} too: the shards overlap",
+                        shards[other].0.display()
+                    ),
+                ));
+            }
+        }
+        shards.push((dir.clone(), folder, manifest));
+    }
+    Ok((shards, owner))
 }
 
 /// `path` made absolute with its links resolved, as far as it exists (the rest as given).

@@ -178,9 +178,7 @@ const LONGEST: usize = 100;
 
 /// The functions still longer than [`LONGEST`], each to be split into the work it does and
 /// the text it writes: the list only shrinks (a function that is short now must leave it).
-const TOO_LONG: [(&str, &str); 19] = [
-    ("crates/engine/src/model/family.rs", "parse"),
-    ("crates/engine/src/model/world.rs", "build"),
+const TOO_LONG: &[(&str, &str)] = &[
     ("src/paper/atlas.rs", "run"),
     ("src/paper/expert.rs", "generalisation"),
     ("src/paper/expert.rs", "run"),
@@ -189,15 +187,6 @@ const TOO_LONG: [(&str, &str); 19] = [
     ("src/paper/presets.rs", "dead_end"),
     ("src/paper/presets.rs", "run"),
     ("src/paper/unknown.rs", "run"),
-    ("src/render/animate.rs", "trajectory"),
-    ("src/render/cells.rs", "grids"),
-    ("src/render/heat.rs", "heatmap"),
-    ("src/render/mod.rs", "read"),
-    ("src/render/mod.rs", "render_run"),
-    ("src/sweep/mod.rs", "build"),
-    ("src/sweep/mod.rs", "new"),
-    ("src/sweep/mod.rs", "run"),
-    ("src/sweep/store.rs", "merge"),
 ];
 
 #[test]

@@ -1,4 +1,4 @@
-//! Guards the WGSL against src/layout.rs, which declares everything the two sides share: naga
+//! Guards the WGSL against crates/kernel/src/layout.rs, which declares everything the two sides share: naga
 //! parses and validates the whole shader module, every shared struct has the size and field
 //! offsets of its Rust twin, every WGSL constant has the value of the Rust table
 //! `SHADER_CONSTANTS` (and every entry of it is in the WGSL), and every binding has the group,
@@ -339,7 +339,7 @@ fn every_constant_has_the_value_src_layout_declares() {
     for (name, value) in &wgsl {
         match rust.get(name.as_str()) {
             None => {
-                panic!("WGSL constant {name} is not declared in src/layout.rs SHADER_CONSTANTS")
+                panic!("WGSL constant {name} is not declared in crates/kernel/src/layout.rs SHADER_CONSTANTS")
             }
             Some(v) => assert_eq!(value, v, "WGSL constant {name}: {value}, the host's {v}"),
         }
@@ -364,7 +364,9 @@ fn every_binding_has_the_group_index_and_kind_src_layout_declares() {
         let index = BINDINGS
             .iter()
             .position(|b| b.name == name)
-            .unwrap_or_else(|| panic!("WGSL binding {name} is not in src/layout.rs BINDINGS"));
+            .unwrap_or_else(|| {
+                panic!("WGSL binding {name} is not in crates/kernel/src/layout.rs BINDINGS")
+            });
         assert_eq!(binding.group, 0, "group of binding {name}");
         assert_eq!(binding.binding as usize, index, "index of binding {name}");
         let kind = match var.space {

@@ -2,7 +2,6 @@
 //! folder: a resumed run, and merged shards, write the bytes of an uninterrupted run; a changed
 //! definition is refused.
 
-use crate::backend::BackendChoice;
 use crate::report::wilson;
 use crate::sweep::grid::{expand, parse_axis};
 use crate::sweep::{merge, run, Definition, Options, Overrides, Plan, Shard};
@@ -148,7 +147,7 @@ fn options(out: &Path) -> Options {
     Options {
         out: out.to_path_buf(),
         shard: None,
-        backend: BackendChoice::Cpu,
+        engine: crate::backend::EngineSpec::cpu(),
         // One cell per part.
         chunk: Some(5),
         stop_after: None,

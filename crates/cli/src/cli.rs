@@ -4,8 +4,8 @@
 use amnav::stdout::{noteln, say, sayln};
 use amnav::{
     check_image_size, embedded, is_family, parse_worlds, table, Animation, BackendChoice,
-    BenchRequest, Choice, CurriculumRequest, Error, Family, GpuApi, Params, Preset, Progress, Rows,
-    RunOptions, RunRequest, SeedChoice, World,
+    BenchRequest, Choice, CurriculumRequest, EngineSpec, Error, Family, GpuApi, Params, Preset,
+    Progress, Rows, RunOptions, RunRequest, SeedChoice, World,
 };
 use anyhow::{Context, Result};
 use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
@@ -177,6 +177,17 @@ struct AnimateArgs {
     swarm: Option<u32>,
 }
 
+impl RunArgs {
+    /// Where the run goes: its --backend, --gpu-api and --threads.
+    fn engine(&self) -> EngineSpec {
+        EngineSpec {
+            backend: self.backend,
+            api: self.gpu_api,
+            threads: self.threads,
+        }
+    }
+}
+
 impl AnimateArgs {
     /// The animation asked for, checked; `None` without --animate.
     fn animation(&self) -> amnav::Result<Option<Animation>> {
@@ -339,12 +350,15 @@ struct BenchArgs {
 impl BenchArgs {
     fn request(&self) -> BenchRequest {
         BenchRequest {
-            backend: self.backend,
+            engine: EngineSpec {
+                backend: self.backend,
+                api: self.gpu_api,
+                threads: self.threads,
+            },
             rows: self.rows,
             world: self.world.clone(),
             instances: self.instances,
             max_decisions: self.max_decisions,
-            threads: self.threads,
         }
     }
 }
@@ -365,21 +379,18 @@ pub fn run() -> Result<ExitCode> {
 }
 
 fn command(cli: Cli) -> Result<ExitCode> {
-    let api = match &cli.command {
-        Some(Command::Run(a)) => a.gpu_api,
-        Some(Command::Check(a)) => a.gpu_api,
-        Some(Command::Bench(a)) => a.gpu_api,
-        Some(Command::Sweep(a)) => a.gpu_api,
-        Some(Command::Paper(a)) => a.gpu_api,
-        _ => GpuApi::Auto,
-    };
-    amnav::set_api(api);
     match cli.command {
         None => demo(),
-        Some(Command::Run(args)) if args.train_worlds.is_some() => curriculum_command(&args),
         Some(Command::Run(args)) => {
-            let (worlds, family) = load_worlds(&args.world, args.worlds.as_deref())?;
-            run_command(worlds, family, &args)
+            // Everything the run does, on its --threads.
+            let engine = args.engine();
+            engine.install(|| match args.train_worlds {
+                Some(_) => curriculum_command(&args, &engine),
+                None => {
+                    let (worlds, family) = load_worlds(&args.world, args.worlds.as_deref())?;
+                    run_command(worlds, family, &args, &engine)
+                }
+            })?
         }
         Some(Command::Check(args)) => check_command(&args),
         Some(Command::Adapters) => {
@@ -434,7 +445,11 @@ fn command(cli: Cli) -> Result<ExitCode> {
             let path = amnav::write_report(&amnav::ReportOptions {
                 out: args.out,
                 seeds: args.seeds,
-                backend: args.backend,
+                engine: EngineSpec {
+                    backend: args.backend,
+                    api: args.gpu_api,
+                    threads: None,
+                },
                 quick: args.quick,
                 image_size: args.image_size,
                 force: args.force,
@@ -516,7 +531,7 @@ fn demo() -> Result<ExitCode> {
         image_size: amnav::DEFAULT_IMAGE_SIZE,
         force: false,
     };
-    run_command(world, family, &args)
+    run_command(world, family, &args, &args.engine())
 }
 
 /// The worlds a `--world` file names: a world file is a family of one (`--worlds 0..1` at most);
@@ -675,7 +690,6 @@ fn curriculum_request(args: &RunArgs) -> Result<CurriculumRequest> {
         (Some(n), _) => SeedChoice::Count(n as u64),
         (None, None) => SeedChoice::Count(100),
     };
-    amnav::set_threads(args.threads)?;
     Ok(CurriculumRequest::new(
         family,
         train_range,
@@ -690,7 +704,7 @@ fn curriculum_request(args: &RunArgs) -> Result<CurriculumRequest> {
 
 /// `run --train-worlds A..B --worlds C..D`: training in a family's worlds A..B, one trial
 /// each, then evaluation in its held-out worlds C..D.
-fn curriculum_command(args: &RunArgs) -> Result<ExitCode> {
+fn curriculum_command(args: &RunArgs, engine: &EngineSpec) -> Result<ExitCode> {
     let request = curriculum_request(args)?;
     let (train_range, eval_range) = (request.train.clone(), request.eval.clone());
     let drawing = Progress::counting(
@@ -707,7 +721,7 @@ fn curriculum_command(args: &RunArgs) -> Result<ExitCode> {
     };
     drawing.finish();
     let mut folder = request.claim(&curriculum, &args.out, args.force)?;
-    let backend = amnav::open_backend(args.backend)?;
+    let backend = engine.open()?;
     let (train, eval) = (curriculum.train.len(), curriculum.eval.len());
     let progress = std::sync::Arc::new(Progress::start(
         &format!("amnav run, a curriculum ({})", backend.name()),
@@ -755,7 +769,12 @@ fn interrupted(command: &str) -> ExitCode {
     ExitCode::from(130)
 }
 
-fn run_command(worlds: Vec<World>, family: Option<Family>, args: &RunArgs) -> Result<ExitCode> {
+fn run_command(
+    worlds: Vec<World>,
+    family: Option<Family>,
+    args: &RunArgs,
+    engine: &EngineSpec,
+) -> Result<ExitCode> {
     let params = Params::build(args.preset, args.trials, &args.set)?;
     if let (Some(n), None) = (args.seeds, args.seed) {
         // Before the seeds are listed.
@@ -770,7 +789,6 @@ fn run_command(worlds: Vec<World>, family: Option<Family>, args: &RunArgs) -> Re
         (Some(n), _) => (0..n).collect(),
         (None, None) => (0..1000).collect(),
     };
-    amnav::set_threads(args.threads)?;
     let request = RunRequest {
         worlds,
         family: family.map(|f| f.text),
@@ -785,7 +803,7 @@ fn run_command(worlds: Vec<World>, family: Option<Family>, args: &RunArgs) -> Re
     // Bad input (a start too close to an obstacle) is refused before the folder is claimed.
     request.batch().compile()?;
     let mut folder = request.claim(&args.out, args.force)?;
-    let backend = amnav::open_backend(args.backend)?;
+    let backend = engine.open()?;
     // Before the start line: a Ctrl-C the moment it is seen stops the run, not the process.
     let stop = amnav::interrupt::stop_on_ctrl_c("amnav run: stopping; nothing is written");
     let progress = std::sync::Arc::new(Progress::start(
@@ -907,7 +925,12 @@ fn check_command(args: &CheckArgs) -> Result<ExitCode> {
         report.difference.is_none()
     };
     if !args.every_api {
-        let gpu = amnav::open_backend(BackendChoice::Gpu)?;
+        let gpu = EngineSpec {
+            backend: BackendChoice::Gpu,
+            api: args.gpu_api,
+            threads: None,
+        }
+        .open()?;
         let report = request.run(gpu.as_ref(), true)?;
         return Ok(if said(&report, "") {
             ExitCode::SUCCESS
@@ -973,14 +996,17 @@ fn sweep_command(args: &SweepArgs) -> Result<ExitCode> {
     if args.render {
         check_image_size(args.image_size)?;
     }
-    amnav::set_threads(args.threads)?;
     amnav::interrupt::stop_on_ctrl_c("amnav sweep: stopping; the finished cells are kept");
     let report = amnav::run_sweep(
         &plan,
         &Options {
             out: args.out.clone(),
             shard,
-            backend: args.backend,
+            engine: EngineSpec {
+                backend: args.backend,
+                api: args.gpu_api,
+                threads: args.threads,
+            },
             chunk: args.chunk,
             stop_after: None,
             reporter: None,

@@ -1,6 +1,6 @@
 //! Every struct that crosses to the GPU, as `#[repr(C)]` `Pod` data with its size and field
 //! offsets asserted. The WGSL mirrors in `shaders/layout.wgsl` say "keep in sync with
-//! src/layout.rs". Only 32-bit scalars and arrays of them: no vec3, no padding surprises.
+//! crates/kernel/src/layout.rs". Only 32-bit scalars and arrays of them: no vec3, no padding surprises.
 
 // The fields and flags mirror `shaders/layout.wgsl` one for one, under the same names; each
 // struct says what it holds.

@@ -10,7 +10,8 @@ use bytemuck::Zeroable;
 use rayon::prelude::*;
 use std::sync::atomic::AtomicU32;
 
-/// The CPU path, on the global rayon pool ([`set_threads`] sizes it).
+/// The CPU path, on the rayon pool it is called in ([`super::EngineSpec::install`] gives a
+/// command its own).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Cpu;
 
@@ -35,19 +36,6 @@ pub fn check_threads(threads: usize) -> Result<()> {
         return Err(bad_threads(format!(
             "{threads} is more than {most}, {MAX_THREADS_PER_CORE} for each of this machine's {cores} cores"
         )));
-    }
-    Ok(())
-}
-
-/// Sizes the CPU path's thread pool, once per process.
-pub fn set_threads(threads: Option<usize>) -> Result<()> {
-    if let Some(threads) = threads {
-        check_threads(threads)?;
-        let bad = bad_threads;
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build_global()
-            .map_err(|e| bad(format!("cannot start the thread pool: {e}")))?;
     }
     Ok(())
 }

@@ -5,17 +5,18 @@
 
 mod cpu;
 
-pub use cpu::{check_threads, set_threads, Cpu};
+pub use cpu::{check_threads, Cpu};
 
 use crate::batch::Engine;
 use crate::error::{Error, Result};
-use crate::gpu::Gpu;
+use crate::gpu::{Gpu, GpuApi};
 use crate::stdout::noteln;
 
 /// What `--backend` asks for.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum BackendChoice {
     /// A hardware GPU when there is one, otherwise the CPU path.
+    #[default]
     Auto,
     /// The CPU path.
     Cpu,
@@ -26,51 +27,107 @@ pub enum BackendChoice {
 /// A backend, whichever it is.
 pub type Backend = Box<dyn Engine>;
 
-/// Opens the best GPU adapter, or says how to get one.
-pub fn open_gpu() -> Result<Gpu> {
-    use crate::gpu::GpuApi;
-    match Gpu::open()? {
-        Some(gpu) => Ok(gpu),
-        None => Err(Error::Flag {
-            flag: "--backend gpu".into(),
-            reason: match crate::gpu::api() {
-                GpuApi::Auto | GpuApi::Vulkan => {
-                    "no GPU adapter was found (install a Vulkan driver, such as mesa-vulkan-drivers)".into()
-                }
-                GpuApi::Gl => "no GPU adapter was found through OpenGL (install an EGL driver, such as libegl-mesa0)".into(),
-                api @ (GpuApi::Metal | GpuApi::Dx12) => format!(
-                    "no GPU adapter was found through --gpu-api {} ({}): give --gpu-api auto",
-                    api.name(),
-                    if api == GpuApi::Metal { "Metal is macOS's" } else { "Direct3D 12 is Windows'" }
-                ),
-            },
-        }),
+/// Where a command's batches run, and on what: the backend, the graphics API the GPU is
+/// reached through, and the CPU's worker threads. There are no process-wide settings: each
+/// command or call opens its engine from its own spec ([`EngineSpec::open`]) and does its work
+/// on the spec's own thread pool ([`EngineSpec::install`]), as a physics pipeline owns its
+/// pool.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct EngineSpec {
+    /// The backend: `auto`, `cpu` or `gpu`.
+    pub backend: BackendChoice,
+    /// The graphics API a GPU is reached through.
+    pub api: GpuApi,
+    /// The CPU's worker threads; `None` is one per core.
+    pub threads: Option<usize>,
+}
+
+impl EngineSpec {
+    /// The CPU path on every core.
+    pub fn cpu() -> EngineSpec {
+        EngineSpec {
+            backend: BackendChoice::Cpu,
+            ..EngineSpec::default()
+        }
+    }
+
+    /// Refuses a thread count of 0, or more than 8 per core.
+    pub fn check(&self) -> Result<()> {
+        self.threads.map_or(Ok(()), check_threads)
+    }
+
+    /// A thread pool of the spec's own: `threads` workers, or one per core.
+    pub fn pool(&self) -> Result<rayon::ThreadPool> {
+        self.check()?;
+        let mut builder = rayon::ThreadPoolBuilder::new();
+        if let Some(threads) = self.threads {
+            builder = builder.num_threads(threads);
+        }
+        builder.build().map_err(|e| Error::Flag {
+            flag: "--threads".into(),
+            reason: format!("cannot start the thread pool: {e}"),
+        })
+    }
+
+    /// Runs `work` on the spec's threads: on a pool of its own when `threads` is given,
+    /// otherwise on the shared pool of one worker per core.
+    pub fn install<T: Send>(&self, work: impl FnOnce() -> T + Send) -> Result<T> {
+        match self.threads {
+            Some(_) => Ok(self.pool()?.install(work)),
+            None => Ok(work()),
+        }
+    }
+
+    /// Opens the best GPU adapter of the spec's API, or says how to get one.
+    pub fn open_gpu(&self) -> Result<Gpu> {
+        match Gpu::open_api(self.api)? {
+            Some(gpu) => Ok(gpu),
+            None => Err(Error::Flag {
+                flag: "--backend gpu".into(),
+                reason: match self.api {
+                    GpuApi::Auto | GpuApi::Vulkan => {
+                        "no GPU adapter was found (install a Vulkan driver, such as mesa-vulkan-drivers)".into()
+                    }
+                    GpuApi::Gl => "no GPU adapter was found through OpenGL (install an EGL driver, such as libegl-mesa0)".into(),
+                    api @ (GpuApi::Metal | GpuApi::Dx12) => format!(
+                        "no GPU adapter was found through --gpu-api {} ({}): give --gpu-api auto",
+                        api.name(),
+                        if api == GpuApi::Metal { "Metal is macOS's" } else { "Direct3D 12 is Windows'" }
+                    ),
+                },
+            }),
+        }
+    }
+
+    /// Opens the backend the spec names. `auto` without a hardware adapter prints one line and
+    /// uses the CPU path; `gpu` without an adapter is an error.
+    pub fn open(&self) -> Result<Backend> {
+        match self.backend {
+            BackendChoice::Cpu => Ok(Box::new(Cpu)),
+            BackendChoice::Gpu => Ok(Box::new(self.open_gpu()?)),
+            BackendChoice::Auto => Ok(auto(Gpu::open_api(self.api))),
+        }
     }
 }
 
-/// Opens the backend a choice names. `auto` without a hardware adapter prints one line and
-/// uses the CPU path; `gpu` without an adapter is an error.
-pub fn open(choice: BackendChoice) -> Result<Backend> {
-    match choice {
-        BackendChoice::Cpu => Ok(Box::new(Cpu)),
-        BackendChoice::Gpu => Ok(Box::new(open_gpu()?)),
-        BackendChoice::Auto => match Gpu::open() {
-            Ok(Some(gpu)) if !gpu.is_software() => Ok(Box::new(gpu)),
-            Ok(Some(gpu)) => {
-                noteln!(
-                    "amnav: only a software GPU adapter ({}) found; using the faster CPU path (--backend gpu takes the adapter)",
-                    gpu.info.name
-                );
-                Ok(Box::new(Cpu))
-            }
-            Ok(None) => {
-                noteln!("amnav: no GPU adapter found; using the CPU path");
-                Ok(Box::new(Cpu))
-            }
-            Err(e) => {
-                noteln!("amnav: the GPU could not be used ({e}); using the CPU path");
-                Ok(Box::new(Cpu))
-            }
-        },
+/// What `auto` takes of the GPU it found: a hardware adapter, or else the CPU path, saying why.
+fn auto(found: Result<Option<Gpu>>) -> Backend {
+    match found {
+        Ok(Some(gpu)) if !gpu.is_software() => Box::new(gpu),
+        Ok(Some(gpu)) => {
+            noteln!(
+                "amnav: only a software GPU adapter ({}) found; using the faster CPU path (--backend gpu takes the adapter)",
+                gpu.info.name
+            );
+            Box::new(Cpu)
+        }
+        Ok(None) => {
+            noteln!("amnav: no GPU adapter found; using the CPU path");
+            Box::new(Cpu)
+        }
+        Err(e) => {
+            noteln!("amnav: the GPU could not be used ({e}); using the CPU path");
+            Box::new(Cpu)
+        }
     }
 }

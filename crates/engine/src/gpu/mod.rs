@@ -217,19 +217,6 @@ impl GpuApi {
     }
 }
 
-/// The API every later [`Gpu::open`] uses (`--gpu-api`, set once by the command line).
-static API: std::sync::Mutex<GpuApi> = std::sync::Mutex::new(GpuApi::Auto);
-
-/// Chooses the API every later [`Gpu::open`] uses.
-pub fn set_api(api: GpuApi) {
-    *API.lock().unwrap_or_else(|e| e.into_inner()) = api;
-}
-
-/// The API [`Gpu::open`] uses.
-pub fn api() -> GpuApi {
-    *API.lock().unwrap_or_else(|e| e.into_inner())
-}
-
 /// The adapters of the first set of backends in `tries` that has any, best first.
 fn find_adapters(api: GpuApi) -> Vec<wgpu::Adapter> {
     quiet_wayland();
@@ -277,12 +264,6 @@ pub fn adapters() -> Vec<EngineInfo> {
 }
 
 impl Gpu {
-    /// Opens the best adapter of the API [`set_api`] chose, a hardware GPU before a software
-    /// one; `None` when there is none.
-    pub fn open() -> Result<Option<Gpu>> {
-        Gpu::open_api(api())
-    }
-
     /// Opens the best adapter `api` reaches; `None` when there is none.
     pub fn open_api(api: GpuApi) -> Result<Option<Gpu>> {
         let started = Instant::now();

@@ -352,6 +352,197 @@ fn round4(v: f64) -> f64 {
     (v * 1e4).round() / 1e4
 }
 
+/// The checks of a family file's values: each error names the file and the line of its key.
+struct Check<'a> {
+    file: &'a str,
+    text: &'a str,
+}
+
+impl Check<'_> {
+    fn err(&self, span: Range<usize>, reason: String) -> Error {
+        Error::World {
+            file: self.file.to_string(),
+            line: line_of(self.text, span),
+            reason,
+        }
+    }
+
+    /// The arena's width and height (m): finite, positive, and within the number format.
+    fn arena(&self, arena: &Spanned<Arena>) -> Result<(f64, f64)> {
+        let a = *arena.get_ref();
+        if !(a.width.is_finite() && a.height.is_finite())
+            || a.width <= 0.0
+            || a.height <= 0.0
+            || a.width > MAX_ARENA_M
+            || a.height > MAX_ARENA_M
+        {
+            return Err(self.err(
+                arena.span(),
+                format!("arena: width and height must be positive and at most {MAX_ARENA_M} m"),
+            ));
+        }
+        Ok((a.width, a.height))
+    }
+
+    /// The start or the target: a point, or a region to draw it from, in the arena.
+    fn place(&self, s: &Spanned<PlaceSpec>, what: &str, (w, h): (f64, f64)) -> Result<Place> {
+        let p = s.get_ref();
+        let bad = |reason: &str| self.err(s.span(), format!("{what}: {reason}"));
+        match (p.x, p.y, p.region) {
+            (Some(x), Some(y), None) => {
+                if !(x.is_finite()
+                    && y.is_finite()
+                    && (0.0..=w).contains(&x)
+                    && (0.0..=h).contains(&y))
+                {
+                    return Err(bad("the point lies outside the arena"));
+                }
+                Ok(Place::Fixed(x, y))
+            }
+            (None, None, Some(r)) => {
+                let ok = [r.x_min, r.y_min, r.x_max, r.y_max]
+                    .iter()
+                    .all(|v| v.is_finite())
+                    && r.x_min <= r.x_max
+                    && r.y_min <= r.y_max
+                    && r.x_min >= 0.0
+                    && r.y_min >= 0.0
+                    && r.x_max <= w
+                    && r.y_max <= h;
+                if !ok {
+                    return Err(bad(
+                        "the region must lie in the arena, with x_min <= x_max and y_min <= y_max",
+                    ));
+                }
+                Ok(Place::Region(r.x_min, r.y_min, r.x_max, r.y_max))
+            }
+            _ => Err(bad("give either x and y, or a region")),
+        }
+    }
+
+    /// The start's heading range (degrees): one number, a range, or 0 when not given.
+    fn heading(&self, start: &Spanned<PlaceSpec>) -> Result<(f64, f64)> {
+        let heading = match start.get_ref().heading {
+            None => (0.0, 0.0),
+            Some(Heading::Fixed(a)) => (a, a),
+            Some(Heading::Range([a, b])) => (a, b),
+        };
+        if !(heading.0.is_finite() && heading.1.is_finite() && heading.0 <= heading.1) {
+            return Err(self.err(
+                start.span(),
+                "start: heading must be a number of degrees, or a range [lo, hi] with lo <= hi"
+                    .into(),
+            ));
+        }
+        Ok(heading)
+    }
+
+    /// An optional number within `lo` to `hi`, or its default.
+    fn number(
+        &self,
+        v: &Option<Spanned<f64>>,
+        key: &str,
+        default: f64,
+        lo: f64,
+        hi: f64,
+    ) -> Result<f64> {
+        match v {
+            None => Ok(default),
+            Some(s) => {
+                let x = *s.get_ref();
+                if !(x.is_finite() && (lo..=hi).contains(&x)) {
+                    return Err(self.err(s.span(), format!("`{key}`: {x} is outside {lo} to {hi}")));
+                }
+                Ok(x)
+            }
+        }
+    }
+
+    /// A range `[a, b]` within `lo` to `hi`.
+    fn range(&self, span: Range<usize>, key: &str, r: [f64; 2], lo: f64, hi: f64) -> Result<()> {
+        if r.iter().all(|v| v.is_finite()) && lo <= r[0] && r[0] <= r[1] && r[1] <= hi {
+            Ok(())
+        } else {
+            Err(self.err(
+                span,
+                format!(
+                    "`{key}`: [{}, {}] is not a range within {lo} to {hi}",
+                    r[0], r[1]
+                ),
+            ))
+        }
+    }
+
+    /// A number within `lo` to `hi`.
+    fn scalar(&self, span: Range<usize>, key: &str, v: f64, lo: f64, hi: f64) -> Result<()> {
+        if v.is_finite() && (lo..=hi).contains(&v) {
+            Ok(())
+        } else {
+            Err(self.err(span, format!("`{key}`: {v} is outside {lo} to {hi}")))
+        }
+    }
+
+    /// A count range `[a, b]` within 0 to `hi`.
+    fn counts(&self, span: Range<usize>, key: &str, c: [u32; 2], hi: u32) -> Result<()> {
+        if c[0] <= c[1] && c[1] <= hi {
+            Ok(())
+        } else {
+            Err(self.err(
+                span,
+                format!(
+                    "`{key}`: [{}, {}] is not a range within 0 to {hi}",
+                    c[0], c[1]
+                ),
+            ))
+        }
+    }
+
+    /// Checks each obstacle generator's ranges; returns the most obstacles they may draw.
+    fn generators(&self, spec: &FamilyFile, (w, h): (f64, f64), density: f64) -> Result<u32> {
+        let most = w.min(h) / 2.0;
+        let scaled = |c: [u32; 2]| (c[1] as f64 * density).round() as u32;
+        let mut total = 0u32;
+        if let Some(c) = &spec.circles {
+            let (s, g) = (c.span(), *c.get_ref());
+            self.counts(s.clone(), "circles.count", g.count, MAX_OBSTACLES as u32)?;
+            self.range(s, "circles.radius", g.radius, 0.001, most)?;
+            total += scaled(g.count);
+        }
+        if let Some(c) = &spec.rects {
+            let (s, g) = (c.span(), *c.get_ref());
+            self.counts(s.clone(), "rects.count", g.count, MAX_OBSTACLES as u32)?;
+            self.range(s.clone(), "rects.width", g.width, 0.001, w)?;
+            self.range(s, "rects.height", g.height, 0.001, h)?;
+            total += scaled(g.count);
+        }
+        if let Some(c) = &spec.polygons {
+            let (s, g) = (c.span(), *c.get_ref());
+            self.counts(s.clone(), "polygons.count", g.count, MAX_OBSTACLES as u32)?;
+            self.range(s.clone(), "polygons.radius", g.radius, 0.001, most)?;
+            if !(3 <= g.vertices[0] && g.vertices[0] <= g.vertices[1] && g.vertices[1] <= 16) {
+                return Err(self.err(
+                    s,
+                    format!(
+                        "`polygons.vertices`: [{}, {}] is not a range within 3 to 16",
+                        g.vertices[0], g.vertices[1]
+                    ),
+                ));
+            }
+            self.scalar(s.clone(), "polygons.irregularity", g.irregularity, 0.0, 1.0)?;
+            self.scalar(s, "polygons.spikiness", g.spikiness, 0.0, 0.9)?;
+            total += scaled(g.count);
+        }
+        if let Some(c) = &spec.rooms {
+            let (s, g) = (c.span(), *c.get_ref());
+            self.counts(s.clone(), "rooms.walls", g.walls, 8)?;
+            self.scalar(s.clone(), "rooms.thickness", g.thickness, 0.01, most)?;
+            self.range(s, "rooms.door", g.door, 0.01, w.min(h))?;
+            total += 2 * g.walls[1];
+        }
+        Ok(total)
+    }
+}
+
 impl Family {
     /// Reads and validates a family file.
     pub fn load(path: &Path) -> Result<Family> {
@@ -361,184 +552,33 @@ impl Family {
 
     /// Validates a family given as text; `file` names it in errors.
     pub fn parse(text: &str, file: &str) -> Result<Family> {
-        let err = |span: Range<usize>, reason: String| Error::World {
-            file: file.to_string(),
-            line: line_of(text, span),
-            reason,
-        };
         let spec: FamilyFile = toml::from_str(text).map_err(|e| Error::World {
             file: file.to_string(),
             line: e.span().map(|s| line_of(text, s)).unwrap_or(1),
             reason: crate::model::toml_reason(&e),
         })?;
-        let arena_span = spec.arena.span();
-        let arena = *spec.arena.get_ref();
-        if !(arena.width.is_finite() && arena.height.is_finite())
-            || arena.width <= 0.0
-            || arena.height <= 0.0
-            || arena.width > MAX_ARENA_M
-            || arena.height > MAX_ARENA_M
-        {
-            return Err(err(
-                arena_span,
-                format!("arena: width and height must be positive and at most {MAX_ARENA_M} m"),
-            ));
-        }
-        let (w, h) = (arena.width, arena.height);
-        let place = |s: &Spanned<PlaceSpec>, what: &str| -> Result<Place> {
-            let p = s.get_ref();
-            let bad = |reason: &str| err(s.span(), format!("{what}: {reason}"));
-            match (p.x, p.y, p.region) {
-                (Some(x), Some(y), None) => {
-                    if !(x.is_finite()
-                        && y.is_finite()
-                        && (0.0..=w).contains(&x)
-                        && (0.0..=h).contains(&y))
-                    {
-                        return Err(bad("the point lies outside the arena"));
-                    }
-                    Ok(Place::Fixed(x, y))
-                }
-                (None, None, Some(r)) => {
-                    let ok = [r.x_min, r.y_min, r.x_max, r.y_max]
-                        .iter()
-                        .all(|v| v.is_finite())
-                        && r.x_min <= r.x_max
-                        && r.y_min <= r.y_max
-                        && r.x_min >= 0.0
-                        && r.y_min >= 0.0
-                        && r.x_max <= w
-                        && r.y_max <= h;
-                    if !ok {
-                        return Err(bad("the region must lie in the arena, with x_min <= x_max and y_min <= y_max"));
-                    }
-                    Ok(Place::Region(r.x_min, r.y_min, r.x_max, r.y_max))
-                }
-                _ => Err(bad("give either x and y, or a region")),
-            }
-        };
-        let start = place(&spec.start, "start")?;
-        let target = place(&spec.target, "target")?;
+        let check = Check { file, text };
+        let (w, h) = check.arena(&spec.arena)?;
+        let start = check.place(&spec.start, "start", (w, h))?;
+        let target = check.place(&spec.target, "target", (w, h))?;
         if spec.target.get_ref().heading.is_some() {
-            return Err(err(
-                spec.target.span(),
-                "target: a target has no heading".into(),
-            ));
+            return Err(check.err(spec.target.span(), "target: a target has no heading".into()));
         }
-        let heading = match spec.start.get_ref().heading {
-            None => (0.0, 0.0),
-            Some(Heading::Fixed(a)) => (a, a),
-            Some(Heading::Range([a, b])) => (a, b),
-        };
-        if !(heading.0.is_finite() && heading.1.is_finite() && heading.0 <= heading.1) {
-            return Err(err(
-                spec.start.span(),
-                "start: heading must be a number of degrees, or a range [lo, hi] with lo <= hi"
-                    .into(),
-            ));
-        }
-        let number =
-            |v: &Option<Spanned<f64>>, key: &str, default: f64, lo: f64, hi: f64| -> Result<f64> {
-                match v {
-                    None => Ok(default),
-                    Some(s) => {
-                        let x = *s.get_ref();
-                        if !(x.is_finite() && (lo..=hi).contains(&x)) {
-                            return Err(err(
-                                s.span(),
-                                format!("`{key}`: {x} is outside {lo} to {hi}"),
-                            ));
-                        }
-                        Ok(x)
-                    }
-                }
-            };
-        let gap = number(&spec.gap, "gap", 0.1, 0.0, 10.0)?;
-        let robot_radius = number(&spec.robot_radius, "robot_radius", 0.15, 0.01, 1.0)?;
-        let clearance = number(&spec.clearance, "clearance", 0.5, 0.0, 10.0)?;
-        let density = number(&spec.density, "density", 1.0, 0.0, 10.0)?;
+        let heading = check.heading(&spec.start)?;
+        let gap = check.number(&spec.gap, "gap", 0.1, 0.0, 10.0)?;
+        let robot_radius = check.number(&spec.robot_radius, "robot_radius", 0.15, 0.01, 1.0)?;
+        let clearance = check.number(&spec.clearance, "clearance", 0.5, 0.0, 10.0)?;
+        let density = check.number(&spec.density, "density", 1.0, 0.0, 10.0)?;
         if clearance < robot_radius {
             let span = spec.clearance.as_ref().map_or(0..0, |s| s.span());
-            return Err(err(
+            return Err(check.err(
                 span,
                 format!("`clearance`: {clearance} is less than robot_radius ({robot_radius}): the start would not clear the robot"),
             ));
         }
-        let range = |span: Range<usize>, key: &str, r: [f64; 2], lo: f64, hi: f64| -> Result<()> {
-            if r.iter().all(|v| v.is_finite()) && lo <= r[0] && r[0] <= r[1] && r[1] <= hi {
-                Ok(())
-            } else {
-                Err(err(
-                    span,
-                    format!(
-                        "`{key}`: [{}, {}] is not a range within {lo} to {hi}",
-                        r[0], r[1]
-                    ),
-                ))
-            }
-        };
-        let scalar = |span: Range<usize>, key: &str, v: f64, lo: f64, hi: f64| -> Result<()> {
-            if v.is_finite() && (lo..=hi).contains(&v) {
-                Ok(())
-            } else {
-                Err(err(span, format!("`{key}`: {v} is outside {lo} to {hi}")))
-            }
-        };
-        let counts = |span: Range<usize>, key: &str, c: [u32; 2], hi: u32| -> Result<()> {
-            if c[0] <= c[1] && c[1] <= hi {
-                Ok(())
-            } else {
-                Err(err(
-                    span,
-                    format!(
-                        "`{key}`: [{}, {}] is not a range within 0 to {hi}",
-                        c[0], c[1]
-                    ),
-                ))
-            }
-        };
-        let most = w.min(h) / 2.0;
-        let scaled = |c: [u32; 2]| (c[1] as f64 * density).round() as u32;
-        let mut total = 0u32;
-        if let Some(c) = &spec.circles {
-            let (s, g) = (c.span(), *c.get_ref());
-            counts(s.clone(), "circles.count", g.count, MAX_OBSTACLES as u32)?;
-            range(s, "circles.radius", g.radius, 0.001, most)?;
-            total += scaled(g.count);
-        }
-        if let Some(c) = &spec.rects {
-            let (s, g) = (c.span(), *c.get_ref());
-            counts(s.clone(), "rects.count", g.count, MAX_OBSTACLES as u32)?;
-            range(s.clone(), "rects.width", g.width, 0.001, w)?;
-            range(s, "rects.height", g.height, 0.001, h)?;
-            total += scaled(g.count);
-        }
-        if let Some(c) = &spec.polygons {
-            let (s, g) = (c.span(), *c.get_ref());
-            counts(s.clone(), "polygons.count", g.count, MAX_OBSTACLES as u32)?;
-            range(s.clone(), "polygons.radius", g.radius, 0.001, most)?;
-            if !(3 <= g.vertices[0] && g.vertices[0] <= g.vertices[1] && g.vertices[1] <= 16) {
-                return Err(err(
-                    s,
-                    format!(
-                        "`polygons.vertices`: [{}, {}] is not a range within 3 to 16",
-                        g.vertices[0], g.vertices[1]
-                    ),
-                ));
-            }
-            scalar(s.clone(), "polygons.irregularity", g.irregularity, 0.0, 1.0)?;
-            scalar(s, "polygons.spikiness", g.spikiness, 0.0, 0.9)?;
-            total += scaled(g.count);
-        }
-        if let Some(c) = &spec.rooms {
-            let (s, g) = (c.span(), *c.get_ref());
-            counts(s.clone(), "rooms.walls", g.walls, 8)?;
-            scalar(s.clone(), "rooms.thickness", g.thickness, 0.01, most)?;
-            range(s, "rooms.door", g.door, 0.01, w.min(h))?;
-            total += 2 * g.walls[1];
-        }
+        let total = check.generators(&spec, (w, h), density)?;
         if total as usize > MAX_OBSTACLES {
-            return Err(err(
+            return Err(check.err(
                 0..0,
                 format!("the family may draw {total} obstacles (at its density {density}), more than the limit of {MAX_OBSTACLES}"),
             ));

@@ -290,6 +290,192 @@ pub fn worlds_json(worlds: &[World]) -> serde_json::Value {
     })
 }
 
+/// Whether `(x, y)` lies in an arena `w` by `h` m, its edges included.
+fn inside(w: f64, h: f64, x: f64, y: f64) -> bool {
+    (0.0..=w).contains(&x) && (0.0..=h).contains(&y)
+}
+
+/// A world's obstacles as they are placed, in file order: circles first, then rects and
+/// polygons; each with the span of its table in the file.
+#[derive(Default)]
+struct Placed {
+    shapes: Vec<Shape>,
+    obstacles: Vec<Obstacle>,
+    edges: Vec<Edge>,
+    spans: Vec<Range<usize>>,
+}
+
+impl Placed {
+    /// A circle of the file, checked: finite, of positive radius, wholly inside the arena.
+    fn circle(&mut self, ctx: &Ctx, c: Spanned<CircleSpec>, (w, h): (f64, f64)) -> Result<()> {
+        let span = c.span();
+        let c = c.into_inner();
+        ctx.finite(&span, "circle", &[c.x, c.y, c.r])?;
+        if c.r <= 0.0 {
+            return Err(ctx.err(span, "a circle's radius must be positive"));
+        }
+        if c.x - c.r < 0.0 || c.x + c.r > w || c.y - c.r < 0.0 || c.y + c.r > h {
+            return Err(ctx.err(span, "the circle is not wholly inside the arena"));
+        }
+        let (cx, cy, r) = (metres_to_len(c.x), metres_to_len(c.y), metres_to_len(c.r));
+        self.obstacles.push(Obstacle {
+            kind: OBSTACLE_CIRCLE,
+            first_edge: 0,
+            edge_count: 0,
+            radius: r,
+            cx,
+            cy,
+            _pad0: 0,
+            _pad1: 0,
+            min_x: cx - r,
+            min_y: cy - r,
+            max_x: cx + r,
+            max_y: cy + r,
+        });
+        self.shapes.push(Shape::Circle {
+            x: c.x,
+            y: c.y,
+            r: c.r,
+        });
+        self.spans.push(span);
+        Ok(())
+    }
+
+    /// A rect's or a polygon's vertices, checked inside the arena and convex, as edges.
+    fn polygon(&mut self, ctx: &Ctx, source: PolygonSource, (w, h): (f64, f64)) -> Result<()> {
+        let (span, points, shape) = source;
+        if !points.iter().all(|&(x, y)| inside(w, h, x, y)) {
+            return Err(ctx.err(span, "the obstacle is not wholly inside the arena"));
+        }
+        let fixed: Vec<(i32, i32)> = points
+            .iter()
+            .map(|&(x, y)| (metres_to_len(x), metres_to_len(y)))
+            .collect();
+        let v = convex_polygon(&fixed).map_err(|reason| ctx.err(span.clone(), reason))?;
+        let first = self.edges.len() as u32;
+        self.edges.extend(polygon_edges(&v));
+        self.obstacles.push(Obstacle {
+            kind: OBSTACLE_POLYGON,
+            first_edge: first,
+            edge_count: v.len() as u32,
+            radius: 0,
+            cx: 0,
+            cy: 0,
+            _pad0: 0,
+            _pad1: 0,
+            min_x: v.iter().map(|p| p.0).min().unwrap_or(0),
+            min_y: v.iter().map(|p| p.1).min().unwrap_or(0),
+            max_x: v.iter().map(|p| p.0).max().unwrap_or(0),
+            max_y: v.iter().map(|p| p.1).max().unwrap_or(0),
+        });
+        self.shapes.push(shape);
+        self.spans.push(span);
+        Ok(())
+    }
+}
+
+impl Ctx<'_> {
+    /// The arena's width and height (m): finite, positive, and within the number format.
+    fn arena(&self, arena: Spanned<ArenaSpec>) -> Result<(f64, f64)> {
+        let arena_span = arena.span();
+        let arena = arena.into_inner();
+        self.finite(&arena_span, "arena", &[arena.width, arena.height])?;
+        if arena.width <= 0.0 || arena.height <= 0.0 {
+            return Err(self.err(arena_span, "the arena's width and height must be positive"));
+        }
+        if arena.width > MAX_ARENA_M || arena.height > MAX_ARENA_M {
+            return Err(self.err(
+                arena_span,
+                format!("the arena is larger than the number format allows (at most {MAX_ARENA_M} m a side)"),
+            ));
+        }
+        Ok((arena.width, arena.height))
+    }
+
+    /// Refuses more obstacles than a world holds, at the first obstacle's table.
+    fn obstacle_count(
+        &self,
+        circles: &[Spanned<CircleSpec>],
+        rects: &[Spanned<RectSpec>],
+        polygons: &[Spanned<PolygonSpec>],
+    ) -> Result<()> {
+        let count = circles.len() + rects.len() + polygons.len();
+        if count > MAX_OBSTACLES {
+            let span = circles
+                .first()
+                .map(|c| c.span())
+                .or_else(|| rects.first().map(|r| r.span()))
+                .or_else(|| polygons.first().map(|p| p.span()))
+                .unwrap_or(0..0);
+            return Err(self.err(
+                span,
+                format!("the world has {count} obstacles, more than the limit of {MAX_OBSTACLES}"),
+            ));
+        }
+        Ok(())
+    }
+
+    /// A rect of the file, checked finite and not empty, as its four vertices.
+    fn rect(&self, r: Spanned<RectSpec>) -> Result<PolygonSource> {
+        let span = r.span();
+        let r = r.into_inner();
+        self.finite(&span, "rect", &[r.x_min, r.y_min, r.x_max, r.y_max])?;
+        if r.x_min >= r.x_max || r.y_min >= r.y_max {
+            return Err(self.err(span, "a rect needs x_min < x_max and y_min < y_max"));
+        }
+        let points = vec![
+            (r.x_min, r.y_min),
+            (r.x_max, r.y_min),
+            (r.x_max, r.y_max),
+            (r.x_min, r.y_max),
+        ];
+        let shape = Shape::Rect {
+            x_min: r.x_min,
+            y_min: r.y_min,
+            x_max: r.x_max,
+            y_max: r.y_max,
+        };
+        Ok((span, points, shape))
+    }
+
+    /// A polygon of the file, checked: at most so many vertices, each a finite `[x, y]`.
+    fn polygon(&self, p: Spanned<PolygonSpec>) -> Result<PolygonSource> {
+        let span = p.span();
+        let given = p.into_inner().points;
+        if given.len() > MAX_POLYGON_GIVEN {
+            return Err(self.err(
+                span,
+                format!(
+                    "a polygon may have at most {MAX_POLYGON_VERTICES} vertices, this one gives {}",
+                    given.len()
+                ),
+            ));
+        }
+        let mut points: Vec<(f64, f64)> = Vec::with_capacity(given.len());
+        for (k, q) in given.iter().enumerate() {
+            match q.as_slice() {
+                [x, y] => points.push((*x, *y)),
+                _ => {
+                    return Err(self.err(
+                        span,
+                        format!(
+                            "point {} of the polygon has {} numbers; a point is [x, y]",
+                            k + 1,
+                            q.len()
+                        ),
+                    ))
+                }
+            }
+        }
+        let flat: Vec<f64> = points.iter().flat_map(|&(x, y)| [x, y]).collect();
+        self.finite(&span, "polygon", &flat)?;
+        let shape = Shape::Polygon {
+            points: points.clone(),
+        };
+        Ok((span, points, shape))
+    }
+}
+
 impl World {
     /// FNV-1a of the fixed-point geometry: what the engine reads of the world.
     pub fn fingerprint(&self) -> u32 {
@@ -333,173 +519,34 @@ impl World {
         default_name: &str,
     ) -> Result<World> {
         let ctx = Ctx { file, text };
-
-        let arena_span = spec.arena.span();
-        let arena = spec.arena.into_inner();
-        ctx.finite(&arena_span, "arena", &[arena.width, arena.height])?;
-        if arena.width <= 0.0 || arena.height <= 0.0 {
-            return Err(ctx.err(arena_span, "the arena's width and height must be positive"));
-        }
-        if arena.width > MAX_ARENA_M || arena.height > MAX_ARENA_M {
-            return Err(ctx.err(
-                arena_span,
-                format!("the arena is larger than the number format allows (at most {MAX_ARENA_M} m a side)"),
-            ));
-        }
-        let (w, h) = (arena.width, arena.height);
-        let inside = |x: f64, y: f64| (0.0..=w).contains(&x) && (0.0..=h).contains(&y);
-
+        let (w, h) = ctx.arena(spec.arena)?;
         let start_span = spec.start.span();
         let start = spec.start.into_inner();
         ctx.finite(&start_span, "start", &[start.x, start.y, start.heading])?;
-        if !inside(start.x, start.y) {
+        if !inside(w, h, start.x, start.y) {
             return Err(ctx.err(start_span, "the start lies outside the arena"));
         }
         let target_span = spec.target.span();
         let target = spec.target.into_inner();
         ctx.finite(&target_span, "target", &[target.x, target.y])?;
-        if !inside(target.x, target.y) {
+        if !inside(w, h, target.x, target.y) {
             return Err(ctx.err(target_span, "the target lies outside the arena"));
         }
-
-        let count = spec.circles.len() + spec.rects.len() + spec.polygons.len();
-        if count > MAX_OBSTACLES {
-            let span = spec
-                .circles
-                .first()
-                .map(|c| c.span())
-                .or_else(|| spec.rects.first().map(|r| r.span()))
-                .or_else(|| spec.polygons.first().map(|p| p.span()))
-                .unwrap_or(0..0);
-            return Err(ctx.err(
-                span,
-                format!("the world has {count} obstacles, more than the limit of {MAX_OBSTACLES}"),
-            ));
-        }
-
-        let mut shapes = Vec::new();
-        let mut obstacles = Vec::new();
-        let mut edges: Vec<Edge> = Vec::new();
-        let mut spans = Vec::new();
+        ctx.obstacle_count(&spec.circles, &spec.rects, &spec.polygons)?;
+        let mut placed = Placed::default();
         for c in spec.circles {
-            let span = c.span();
-            let c = c.into_inner();
-            ctx.finite(&span, "circle", &[c.x, c.y, c.r])?;
-            if c.r <= 0.0 {
-                return Err(ctx.err(span, "a circle's radius must be positive"));
-            }
-            if c.x - c.r < 0.0 || c.x + c.r > w || c.y - c.r < 0.0 || c.y + c.r > h {
-                return Err(ctx.err(span, "the circle is not wholly inside the arena"));
-            }
-            let (cx, cy, r) = (metres_to_len(c.x), metres_to_len(c.y), metres_to_len(c.r));
-            obstacles.push(Obstacle {
-                kind: OBSTACLE_CIRCLE,
-                first_edge: 0,
-                edge_count: 0,
-                radius: r,
-                cx,
-                cy,
-                _pad0: 0,
-                _pad1: 0,
-                min_x: cx - r,
-                min_y: cy - r,
-                max_x: cx + r,
-                max_y: cy + r,
-            });
-            shapes.push(Shape::Circle {
-                x: c.x,
-                y: c.y,
-                r: c.r,
-            });
-            spans.push(span);
+            placed.circle(&ctx, c, (w, h))?;
         }
-        // (span, vertices in metres, the shape as the file gave it)
         let mut polygons: Vec<PolygonSource> = Vec::new();
         for r in spec.rects {
-            let span = r.span();
-            let r = r.into_inner();
-            ctx.finite(&span, "rect", &[r.x_min, r.y_min, r.x_max, r.y_max])?;
-            if r.x_min >= r.x_max || r.y_min >= r.y_max {
-                return Err(ctx.err(span, "a rect needs x_min < x_max and y_min < y_max"));
-            }
-            let points = vec![
-                (r.x_min, r.y_min),
-                (r.x_max, r.y_min),
-                (r.x_max, r.y_max),
-                (r.x_min, r.y_max),
-            ];
-            let shape = Shape::Rect {
-                x_min: r.x_min,
-                y_min: r.y_min,
-                x_max: r.x_max,
-                y_max: r.y_max,
-            };
-            polygons.push((span, points, shape));
+            polygons.push(ctx.rect(r)?);
         }
         for p in spec.polygons {
-            let span = p.span();
-            let given = p.into_inner().points;
-            if given.len() > MAX_POLYGON_GIVEN {
-                return Err(ctx.err(
-                    span,
-                    format!(
-                        "a polygon may have at most {MAX_POLYGON_VERTICES} vertices, this one gives {}",
-                        given.len()
-                    ),
-                ));
-            }
-            let mut points: Vec<(f64, f64)> = Vec::with_capacity(given.len());
-            for (k, q) in given.iter().enumerate() {
-                match q.as_slice() {
-                    [x, y] => points.push((*x, *y)),
-                    _ => {
-                        return Err(ctx.err(
-                            span,
-                            format!(
-                                "point {} of the polygon has {} numbers; a point is [x, y]",
-                                k + 1,
-                                q.len()
-                            ),
-                        ))
-                    }
-                }
-            }
-            let flat: Vec<f64> = points.iter().flat_map(|&(x, y)| [x, y]).collect();
-            ctx.finite(&span, "polygon", &flat)?;
-            let shape = Shape::Polygon {
-                points: points.clone(),
-            };
-            polygons.push((span, points, shape));
+            polygons.push(ctx.polygon(p)?);
         }
-        for (span, points, shape) in polygons {
-            if !points.iter().all(|&(x, y)| inside(x, y)) {
-                return Err(ctx.err(span, "the obstacle is not wholly inside the arena"));
-            }
-            let fixed: Vec<(i32, i32)> = points
-                .iter()
-                .map(|&(x, y)| (metres_to_len(x), metres_to_len(y)))
-                .collect();
-            let v = convex_polygon(&fixed).map_err(|reason| ctx.err(span.clone(), reason))?;
-            let first = edges.len() as u32;
-            edges.extend(polygon_edges(&v));
-            obstacles.push(Obstacle {
-                kind: OBSTACLE_POLYGON,
-                first_edge: first,
-                edge_count: v.len() as u32,
-                radius: 0,
-                cx: 0,
-                cy: 0,
-                _pad0: 0,
-                _pad1: 0,
-                min_x: v.iter().map(|p| p.0).min().unwrap_or(0),
-                min_y: v.iter().map(|p| p.1).min().unwrap_or(0),
-                max_x: v.iter().map(|p| p.0).max().unwrap_or(0),
-                max_y: v.iter().map(|p| p.1).max().unwrap_or(0),
-            });
-            shapes.push(shape);
-            spans.push(span);
+        for source in polygons {
+            placed.polygon(&ctx, source, (w, h))?;
         }
-
         let header = WorldHeader {
             width: metres_to_len(w),
             height: metres_to_len(h),
@@ -509,7 +556,7 @@ impl World {
             target_x: metres_to_len(target.x),
             target_y: metres_to_len(target.y),
             first_obstacle: 0,
-            obstacle_count: obstacles.len() as u32,
+            obstacle_count: placed.obstacles.len() as u32,
             _pad0: 0,
             _pad1: 0,
             _pad2: 0,
@@ -521,16 +568,16 @@ impl World {
             height: h,
             start: (start.x, start.y, start.heading),
             target: (target.x, target.y),
-            shapes,
+            shapes: placed.shapes,
             header,
-            obstacles,
-            edges,
+            obstacles: placed.obstacles,
+            edges: placed.edges,
             text: text.to_string(),
             index: 0,
             start_line: line_of(text, start_span),
             known_path: std::sync::OnceLock::new(),
         };
-        for (o, span) in world.obstacles.iter().zip(spans) {
+        for (o, span) in world.obstacles.iter().zip(placed.spans) {
             if world.blocks(o, header.target_x, header.target_y, 0) {
                 return Err(ctx.err(span, "the target lies inside this obstacle"));
             }
