@@ -118,12 +118,8 @@ fn describe_rank(w: &World1, code: u32) -> String {
     }
 }
 
-pub fn run(
-    ctx: &mut Context,
-    experts: &expert::Findings,
-    learned: &learning::Findings,
-) -> Result<Findings> {
-    let bound = ctx.scale.atlas_decisions;
+/// The atlas's batch: every slot table, fixed, in each atlas world; with the worlds.
+fn atlas_batch(bound: u32) -> Result<(Vec<crate::model::world::World>, Batch)> {
     let worlds: Vec<crate::model::world::World> = ATLAS_WORLDS
         .iter()
         .map(|n| world(n))
@@ -145,8 +141,14 @@ pub fn run(
         params,
         jobs,
     };
-    let compiled = batch.compile()?;
-    let out = ctx.run("policy atlas", &compiled, &[], false)?;
+    Ok((worlds, batch))
+}
+
+/// Each world's decisions per table, and how many tables ran to an outcome there.
+fn tally(
+    worlds: &[crate::model::world::World],
+    out: &crate::batch::Outcome,
+) -> (Vec<World1>, Vec<usize>) {
     let atlas: Vec<World1> = worlds
         .iter()
         .enumerate()
@@ -169,22 +171,12 @@ pub fn run(
                 .count()
         })
         .collect();
-    let code3 = Init::Table3.code().unwrap_or(0);
-    let exact_codes: Vec<bool> = (0..TABLES).map(exact).collect();
-    let exact_count = exact_codes.iter().filter(|e| **e).count();
+    (atlas, ran)
+}
 
-    let mut md = String::from("## 6. The policy atlas\n\n");
-    let _ = writeln!(
-        md,
-        "A slot table gives each of the eight canonical situations one of four actions: \
-         4^8 = {TABLES} tables. The paper could test a handful; here every one runs as a fixed \
-         `hebbian` memory (W built from the table, learning off, tie +1) from the start of \
-         {}, as one batch of {} instances, at most {bound} decisions each (a table that has not \
-         reached the target by then counts as not reaching it). With no random number drawn, \
-         every count below is exact.\n",
-        ATLAS_WORLDS.join(", "),
-        batch.jobs.len()
-    );
+/// A row per world: the tables that reach, the spread of their decisions, and Table 3's rank.
+fn worlds_table(atlas: &[World1], ran: &[usize], exact_codes: &[bool], code3: u32) -> String {
+    let exact_count = exact_codes.iter().filter(|e| **e).count();
     let mut rows = Vec::new();
     for (w, a) in atlas.iter().enumerate() {
         let reached = &a.sorted;
@@ -217,7 +209,7 @@ pub fn run(
             },
         ]);
     }
-    md += &table(
+    table(
         &[
             "world",
             "tables run",
@@ -229,7 +221,13 @@ pub fn run(
             "Table 3's rank",
         ],
         &rows,
-    );
+    )
+}
+
+/// The tables that reach the target in every world, and the fastest of them over all:
+/// (prose, (decisions in all, code)).
+fn everywhere(atlas: &[World1], exact_count: usize, code3: u32) -> (String, Option<(u64, u32)>) {
+    let mut md = String::new();
     let everywhere: Vec<u32> = (0..TABLES)
         .filter(|&c| atlas.iter().all(|a| a.decisions[c as usize].is_some()))
         .collect();
@@ -267,6 +265,12 @@ pub fn run(
             None => String::new(),
         }
     );
+    (md, best_everywhere)
+}
+
+/// Tables of one policy must move alike: checks that their records agree, and says so.
+fn policies_agree(out: &crate::batch::Outcome, worlds: usize) -> String {
+    let mut md = String::new();
     // Tables whose W recalls the same action in each of the 16 situations met with the target
     // known steer alike: their records must agree in every field but the memory's code.
     let mut policies: std::collections::HashMap<u32, Vec<u32>> = Default::default();
@@ -282,7 +286,7 @@ pub fn run(
     let split: usize = policies
         .values()
         .filter(|members| {
-            (0..worlds.len()).any(|w| {
+            (0..worlds).any(|w| {
                 let r = |c: u32| &out.records[(w * TABLES as usize + c as usize) * out.stride];
                 members.iter().any(|&c| !alike(r(c), r(members[0])))
             })
@@ -299,12 +303,17 @@ pub fn run(
                 "they do, for all {} policies in all {} worlds, a check of the engine that costs \
                  nothing.",
                 policies.len(),
-                worlds.len()
+                worlds
             )
         } else {
             format!("**{split} policies have tables whose records differ**.")
         }
     );
+    md
+}
+
+/// The histogram of every table's decisions, a panel per world, Table 3 marked.
+fn histogram(ctx: &Context, atlas: &[World1], code3: u32, bound: u32) -> Result<String> {
     // The histogram.
     let top = bound;
     let panels: Vec<HistogramPanel> = atlas
@@ -326,16 +335,14 @@ pub fn run(
         100,
         ctx.long,
     )?;
-    md += &image("histogram of the atlas's decisions", &path);
+    Ok(image("histogram of the atlas's decisions", &path))
+}
 
-    // The best table of each world, and its path.
-    let best: Vec<(usize, u32, u32)> = atlas
-        .iter()
-        .enumerate()
-        .filter_map(|(w, a)| a.best().map(|(c, d)| (w, c, d)))
-        .collect();
+/// The fastest table of each world, and how it does elsewhere.
+fn best_table(atlas: &[World1], best: &[(usize, u32, u32)], exact_codes: &[bool]) -> String {
+    let mut md = String::new();
     let mut rows = Vec::new();
-    for &(w, c, d) in &best {
+    for &(w, c, d) in best {
         let elsewhere: Vec<String> = atlas
             .iter()
             .enumerate()
@@ -365,8 +372,13 @@ pub fn run(
         ],
         &rows,
     );
-    // Section 1 ran Table 3 through the `expert` preset (its W the same, built once); the
-    // atlas's code for it must tell the same story wherever both bounds allow.
+    md
+}
+
+/// Section 1 ran Table 3 through the `expert` preset (its W the same, built once); the atlas's
+/// code for it must tell the same story wherever both bounds allow.
+fn table3_agrees(atlas: &[World1], experts: &expert::Findings, code3: u32, bound: u32) -> String {
+    let mut md = String::new();
     let agree: Vec<String> = experts
         .table3
         .iter()
@@ -388,6 +400,18 @@ pub fn run(
         table_name(code3),
         agree.join(", ")
     );
+    md
+}
+
+/// Each world's fastest table run again, traced, and its path drawn.
+fn best_paths(
+    ctx: &mut Context,
+    atlas: &[World1],
+    worlds: &[crate::model::world::World],
+    best: &[(usize, u32, u32)],
+    bound: u32,
+) -> Result<String> {
+    let mut md = String::new();
     if !best.is_empty() {
         let jobs: Vec<Job> = best
             .iter()
@@ -403,7 +427,7 @@ pub fn run(
             .map(|&(_, c, _)| fixed(c, bound))
             .collect::<Result<_>>()?;
         let again = Batch {
-            worlds: worlds.clone(),
+            worlds: worlds.to_vec(),
             params,
             jobs,
         };
@@ -436,6 +460,119 @@ pub fn run(
         }
     }
 
+    Ok(md)
+}
+
+/// Where the tables that section 3's memories recall rank in `sparse6`'s atlas: the prose and
+/// a headline.
+fn learned_ranks(a: &World1, learned: &learning::Findings) -> (String, String) {
+    let mut md = String::new();
+    md += "\n### Where the tables that learning ends with rank\n\n";
+    let _ = writeln!(
+        md,
+        "Section 3's memories are corrected W matrices, not slot tables; each is read as the \
+         table it recalls on X1..X8 and looked up in `sparse6`'s atlas. Run as a fixed \
+         memory, such a table agrees with the learned W on the eight canonical situations \
+         but may differ on the eight others, so its atlas figure describes what learning \
+         settled on, not the learned robot itself.\n"
+    );
+    let mut rows = Vec::new();
+    for (label, tables) in [
+        ("after trial 3", &learned.learned3),
+        ("after trial 6", &learned.learned6),
+    ] {
+        let n = tables.len();
+        let reach: Vec<usize> = tables.iter().filter_map(|&c| a.rank(c)).collect();
+        let mut sorted = reach.clone();
+        sorted.sort_unstable();
+        let median = sorted.get(sorted.len() / 2).copied();
+        let mut distinct = tables.clone();
+        distinct.sort_unstable();
+        distinct.dedup();
+        let top = sorted.iter().filter(|&&r| r * 10 <= a.reached()).count();
+        rows.push(vec![
+            label.to_string(),
+            n.to_string(),
+            distinct.len().to_string(),
+            format!("{} ({})", reach.len(), percent(reach.len(), n)),
+            median.map_or("–".into(), |m| format!("{m} of {}", a.reached())),
+            format!("{} ({})", top, percent(top, n)),
+            match learned.learned6.get(learned.seed as usize) {
+                Some(&c) if label.ends_with('6') => describe_rank(a, c),
+                _ => learned
+                    .learned3
+                    .get(learned.seed as usize)
+                    .map_or("–".into(), |&c| describe_rank(a, c)),
+            },
+        ]);
+    }
+    md += &table(
+        &[
+            "memory",
+            "instances",
+            "distinct tables",
+            "reach as a fixed memory",
+            "median rank of those",
+            "in the fastest tenth",
+            &format!("seed {} (section 3's instance)", learned.seed),
+        ],
+        &rows,
+    );
+    let reach6 = learned
+        .learned6
+        .iter()
+        .filter(|&&c| a.rank(c).is_some())
+        .count();
+    let line = format!(
+        "Of the {} tables section 3's memories recall after trial 6, {} reach the target in sparse6 when run as fixed memories, against {} of all {TABLES} tables.",
+        learned.learned6.len(),
+        percent(reach6, learned.learned6.len()),
+        percent(a.reached(), TABLES as usize)
+    );
+    (md, line)
+}
+
+pub fn run(
+    ctx: &mut Context,
+    experts: &expert::Findings,
+    learned: &learning::Findings,
+) -> Result<Findings> {
+    let bound = ctx.scale.atlas_decisions;
+    let (worlds, batch) = atlas_batch(bound)?;
+    let compiled = batch.compile()?;
+    let out = ctx.run("policy atlas", &compiled, &[], false)?;
+    let (atlas, ran) = tally(&worlds, &out);
+    let code3 = Init::Table3.code().unwrap_or(0);
+    let exact_codes: Vec<bool> = (0..TABLES).map(exact).collect();
+    let exact_count = exact_codes.iter().filter(|e| **e).count();
+
+    let mut md = String::from("## 6. The policy atlas\n\n");
+    let _ = writeln!(
+        md,
+        "A slot table gives each of the eight canonical situations one of four actions: \
+         4^8 = {TABLES} tables. The paper could test a handful; here every one runs as a fixed \
+         `hebbian` memory (W built from the table, learning off, tie +1) from the start of \
+         {}, as one batch of {} instances, at most {bound} decisions each (a table that has not \
+         reached the target by then counts as not reaching it). With no random number drawn, \
+         every count below is exact.\n",
+        ATLAS_WORLDS.join(", "),
+        batch.jobs.len()
+    );
+    md += &worlds_table(&atlas, &ran, &exact_codes, code3);
+    let (everywhere_md, best_everywhere) = everywhere(&atlas, exact_count, code3);
+    md += &everywhere_md;
+    md += &policies_agree(&out, worlds.len());
+    md += &histogram(ctx, &atlas, code3, bound)?;
+    // The best table of each world, and its path.
+    let best: Vec<(usize, u32, u32)> = atlas
+        .iter()
+        .enumerate()
+        .filter_map(|(w, a)| a.best().map(|(c, d)| (w, c, d)))
+        .collect();
+    md += &best_table(&atlas, &best, &exact_codes);
+    md += &table3_agrees(&atlas, experts, code3, bound);
+    md += &best_paths(ctx, &atlas, &worlds, &best, bound)?;
+
     // Where learning ends.
     let sparse = atlas.iter().find(|a| a.name == "sparse6");
     let mut headline = vec![format!(
@@ -453,68 +590,9 @@ pub fn run(
             .join(", ")
     )];
     if let Some(a) = sparse {
-        md += "\n### Where the tables that learning ends with rank\n\n";
-        let _ = writeln!(
-            md,
-            "Section 3's memories are corrected W matrices, not slot tables; each is read as the \
-             table it recalls on X1..X8 and looked up in `sparse6`'s atlas. Run as a fixed \
-             memory, such a table agrees with the learned W on the eight canonical situations \
-             but may differ on the eight others, so its atlas figure describes what learning \
-             settled on, not the learned robot itself.\n"
-        );
-        let mut rows = Vec::new();
-        for (label, tables) in [
-            ("after trial 3", &learned.learned3),
-            ("after trial 6", &learned.learned6),
-        ] {
-            let n = tables.len();
-            let reach: Vec<usize> = tables.iter().filter_map(|&c| a.rank(c)).collect();
-            let mut sorted = reach.clone();
-            sorted.sort_unstable();
-            let median = sorted.get(sorted.len() / 2).copied();
-            let mut distinct = tables.clone();
-            distinct.sort_unstable();
-            distinct.dedup();
-            let top = sorted.iter().filter(|&&r| r * 10 <= a.reached()).count();
-            rows.push(vec![
-                label.to_string(),
-                n.to_string(),
-                distinct.len().to_string(),
-                format!("{} ({})", reach.len(), percent(reach.len(), n)),
-                median.map_or("–".into(), |m| format!("{m} of {}", a.reached())),
-                format!("{} ({})", top, percent(top, n)),
-                match learned.learned6.get(learned.seed as usize) {
-                    Some(&c) if label.ends_with('6') => describe_rank(a, c),
-                    _ => learned
-                        .learned3
-                        .get(learned.seed as usize)
-                        .map_or("–".into(), |&c| describe_rank(a, c)),
-                },
-            ]);
-        }
-        md += &table(
-            &[
-                "memory",
-                "instances",
-                "distinct tables",
-                "reach as a fixed memory",
-                "median rank of those",
-                "in the fastest tenth",
-                &format!("seed {} (section 3's instance)", learned.seed),
-            ],
-            &rows,
-        );
-        let reach6 = learned
-            .learned6
-            .iter()
-            .filter(|&&c| a.rank(c).is_some())
-            .count();
-        headline.push(format!(
-            "Of the {} tables section 3's memories recall after trial 6, {} reach the target in sparse6 when run as fixed memories, against {} of all {TABLES} tables.",
-            learned.learned6.len(),
-            percent(reach6, learned.learned6.len()),
-            percent(a.reached(), TABLES as usize)
-        ));
+        let (learned_md, line) = learned_ranks(a, learned);
+        md += &learned_md;
+        headline.push(line);
     }
     md.push('\n');
     Ok(Findings {

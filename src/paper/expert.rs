@@ -104,11 +104,12 @@ fn recall_table(slots: u32) -> (String, usize) {
     )
 }
 
-pub fn run(ctx: &mut Context) -> Result<Findings> {
-    let scale = ctx.scale;
+/// Section 1's batch: Table 2 in `empty`, then Table 3 in every shipped world; returns it with
+/// the index of `empty`.
+fn expert_batch(max_decisions: u32) -> Result<(Batch, usize)> {
     let all = worlds()?;
-    let table2 = params(Preset::Expert, scale.max_decisions, 1, &["init=table2"])?;
-    let table3 = params(Preset::Expert, scale.max_decisions, 1, &[])?;
+    let table2 = params(Preset::Expert, max_decisions, 1, &["init=table2"])?;
+    let table3 = params(Preset::Expert, max_decisions, 1, &[])?;
     // Instance 0: Table 2 in empty; then Table 3 in every world. A fixed memory with learning
     // off draws no random number, so one seed says all.
     let empty = all.iter().position(|w| w.name == "empty").unwrap_or(0);
@@ -123,10 +124,15 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
         seed: 0,
     }));
     let batch = Batch {
-        worlds: all.clone(),
-        params: vec![table2.clone(), table3.clone()],
+        worlds: all,
+        params: vec![table2, table3],
         jobs,
     };
+    Ok((batch, empty))
+}
+
+pub fn run(ctx: &mut Context) -> Result<Findings> {
+    let (batch, empty) = expert_batch(ctx.scale.max_decisions)?;
     let trace: Vec<usize> = (0..batch.jobs.len()).collect();
     let compiled = batch.compile()?;
     let out = ctx.run("expert memories", &compiled, &trace, false)?;
@@ -136,6 +142,61 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
            pairs and no learning: Table 2 seeks the target only (Fig. 6a, no obstacles); \
            Table 3 adds obstacle avoidance (Fig. 6b). Here both run with learning off (the \
            `expert` preset), Table 2 in `empty` and Table 3 in every shipped world.\n\n";
+    let (rows, table3_records, figures) = paths(ctx, &batch, &out)?;
+    md += &table(
+        &[
+            "memory",
+            "world",
+            "outcome",
+            "decisions",
+            "path (m)",
+            "final distance (m)",
+            "collisions",
+            "obstacle punishments",
+            "target punishments",
+        ],
+        &rows,
+    );
+    md += "\nPunishments are counted but change nothing with learning off. The paths (start: \
+           black triangle; target: circled cross; punished decisions: red crosses, the first \
+           marked P):\n\n";
+    md += &figures;
+    let in_empty: Vec<u32> = batch
+        .jobs
+        .iter()
+        .enumerate()
+        .filter(|(_, j)| j.world == empty)
+        .map(|(i, _)| out.records[i * out.stride].decisions)
+        .collect();
+    let (code2, code3) = (
+        Init::Table2.code().unwrap_or(0),
+        Init::Table3.code().unwrap_or(0),
+    );
+    let no_slots = [0, 4].map(|n| (slot_action(code2, n), slot_action(code3, n)));
+    if in_empty.len() == 2 && in_empty[0] == in_empty[1] && no_slots.iter().all(|(a, b)| a == b) {
+        let _ = writeln!(
+            md,
+            "\nIn `empty` no sonar fires on the way, so Table 3 acts as Table 2 does (both give \
+             {} for NO·TR and {} for NO·TL): the same path, decision for decision.",
+            action_name(no_slots[0].0),
+            action_name(no_slots[1].0)
+        );
+    }
+    md += &weights(code2, code3);
+    md += &generalisation(&batch, &compiled, &out, code3);
+    let differences = vec![table3_difference(&table3_records)];
+    Ok(Findings {
+        markdown: md,
+        differences,
+        table3: table3_records,
+    })
+}
+
+/// Section 1's paths: a table row each, each world's Table 3 record, and their figures.
+type Paths = (Vec<Vec<String>>, Vec<(String, TrialRecord)>, String);
+
+/// Draws section 1's paths, and gives back their rows, Table 3's records and the figures.
+fn paths(ctx: &mut Context, batch: &Batch, out: &crate::batch::Outcome) -> Result<Paths> {
     let mut rows = Vec::new();
     let mut table3_records = Vec::new();
     let mut figures = String::new();
@@ -184,46 +245,13 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
             image(&format!("{name} in {}", w.name), &path)
         );
     }
-    md += &table(
-        &[
-            "memory",
-            "world",
-            "outcome",
-            "decisions",
-            "path (m)",
-            "final distance (m)",
-            "collisions",
-            "obstacle punishments",
-            "target punishments",
-        ],
-        &rows,
-    );
-    md += "\nPunishments are counted but change nothing with learning off. The paths (start: \
-           black triangle; target: circled cross; punished decisions: red crosses, the first \
-           marked P):\n\n";
-    md += &figures;
-    let in_empty: Vec<u32> = batch
-        .jobs
-        .iter()
-        .enumerate()
-        .filter(|(_, j)| j.world == empty)
-        .map(|(i, _)| out.records[i * out.stride].decisions)
-        .collect();
-    let (code2, code3) = (
-        Init::Table2.code().unwrap_or(0),
-        Init::Table3.code().unwrap_or(0),
-    );
-    let no_slots = [0, 4].map(|n| (slot_action(code2, n), slot_action(code3, n)));
-    if in_empty.len() == 2 && in_empty[0] == in_empty[1] && no_slots.iter().all(|(a, b)| a == b) {
-        let _ = writeln!(
-            md,
-            "\nIn `empty` no sonar fires on the way, so Table 3 acts as Table 2 does (both give \
-             {} for NO·TR and {} for NO·TL): the same path, decision for decision.",
-            action_name(no_slots[0].0),
-            action_name(no_slots[1].0)
-        );
-    }
+    Ok((rows, table3_records, figures))
+}
 
+/// The weight matrices the engine built for Tables 2 and 3, beside the paper's, and their
+/// recall of the canonical situations.
+fn weights(code2: u32, code3: u32) -> String {
+    let mut md = String::new();
     let (t2, exact2) = recall_table(code2);
     let (t3, exact3) = recall_table(code3);
     let w2 = build_weights(code2);
@@ -267,7 +295,11 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
     );
     md += &t3;
     md.push('\n');
-    md += &generalisation(&batch, &compiled, &out, code3);
+    md
+}
+
+/// Where Table 3 reached the target, and where it did not, against the paper's Fig. 6b.
+fn table3_difference(table3_records: &[(String, TrialRecord)]) -> String {
     let reached: Vec<&str> = table3_records
         .iter()
         .filter(|(_, r)| r.outcome == crate::layout::OUTCOME_REACHED)
@@ -283,7 +315,7 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
             )
         })
         .collect();
-    let differences = vec![format!(
+    format!(
         "Table 3: the paper's expert memory reached the target among its obstacles (Fig. 6b). \
          The engine's reaches it in {} of {} shipped worlds ({}){}.",
         reached.len(),
@@ -298,24 +330,27 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
                 failed.join(", ")
             )
         }
-    )];
-    Ok(Findings {
-        markdown: md,
-        differences,
-        table3: table3_records,
-    })
+    )
 }
 
-/// Section 2: the 16 combinations of sensors and target side, what Table 3 recalls for each,
-/// and how often Table 3's paths met each.
-fn generalisation(
+/// How often Table 3's paths met each situation: decisions per situation on every path and
+/// on the paths that reached the target, with the worlds each was met in.
+struct Met {
+    met: [u64; 128],
+    met_reaching: [u64; 128],
+    total: u64,
+    total_reaching: u64,
+    worlds_met: Vec<Vec<String>>,
+}
+
+/// Senses each decision of Table 3's traced paths again from its pose, and counts the
+/// situations met.
+fn situations_met(
     batch: &Batch,
     compiled: &crate::batch::Compiled,
     out: &crate::batch::Outcome,
-    code3: u32,
-) -> String {
+) -> Met {
     let bindings = compiled.bindings();
-    // Decisions per situation: on every path, and on the paths that reached the target.
     let mut met = [0u64; 128];
     let mut met_reaching = [0u64; 128];
     let (mut total, mut total_reaching) = (0u64, 0u64);
@@ -342,6 +377,30 @@ fn generalisation(
             }
         }
     }
+    Met {
+        met,
+        met_reaching,
+        total,
+        total_reaching,
+        worlds_met,
+    }
+}
+
+/// Section 2: the 16 combinations of sensors and target side, what Table 3 recalls for each,
+/// and how often Table 3's paths met each.
+fn generalisation(
+    batch: &Batch,
+    compiled: &crate::batch::Compiled,
+    out: &crate::batch::Outcome,
+    code3: u32,
+) -> String {
+    let Met {
+        met,
+        met_reaching,
+        total,
+        total_reaching,
+        worlds_met,
+    } = situations_met(batch, compiled, out);
     let w = build_weights(code3);
     let mut rows = Vec::new();
     let (mut outside_met, mut outside_reaching) = (0u64, 0u64);

@@ -68,13 +68,29 @@ fn path_m(r: &TrialRecord) -> f64 {
     len_to_metres(r.path_length() as i64)
 }
 
-pub fn run(ctx: &mut Context) -> Result<Findings> {
-    let scale = ctx.scale;
-    let w = world("sparse6")?;
-    let n = scale.seeds;
-    let base = params(Preset::Default, scale.max_decisions, 3, &[])?;
+/// The six trials' phases: (last trial of the run, retreat distance, what changed, params).
+type Phases = Vec<(u32, f64, &'static str, Params)>;
+
+/// What the schedule's batches left: six records per seed, the traced instances' traces, the
+/// tables recalled after trial 3 and after trial 6, and the phases run.
+struct Schedule {
+    records: Vec<TrialRecord>,
+    traces: Vec<Vec<crate::layout::TraceEntry>>,
+    learned3: Vec<u32>,
+    learned6: Vec<u32>,
+    phases: Phases,
+}
+
+/// Runs the schedule: a batch per phase, each going on from the states the last one ended
+/// with.
+fn train(
+    ctx: &mut Context,
+    w: &crate::model::world::World,
+    base: &Params,
+    n: u32,
+    traced: &[usize],
+) -> Result<Schedule> {
     let tie = base.to_fixed().tie_rule;
-    let traced: Vec<usize> = (0..TRACED.min(n) as usize).collect();
     let mut records = vec![TrialRecord::default(); n as usize * 6];
     let mut traces: Vec<Vec<crate::layout::TraceEntry>> = vec![Vec::new(); traced.len()];
     let mut states: Option<Vec<State>> = None;
@@ -92,7 +108,7 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
         let out = ctx.run(
             &format!("learning, trials to {last}"),
             &compiled,
-            &traced,
+            traced,
             true,
         )?;
         for i in 0..n as usize {
@@ -115,13 +131,23 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
         .iter()
         .map(|s| recalled_table(s, tie))
         .collect();
+    Ok(Schedule {
+        records,
+        traces,
+        learned3,
+        learned6,
+        phases,
+    })
+}
+
+/// The representative instance: of the traced seeds whose six trials all reach the target,
+/// the one with the median improvement of trial 6 over trial 1; with how many there were.
+fn representative(records: &[TrialRecord], traced: &[usize]) -> (usize, usize) {
     let reached_all = |i: usize| {
         records[i * 6..i * 6 + 6]
             .iter()
             .all(|r| r.outcome == OUTCOME_REACHED)
     };
-    // The representative instance: of the traced seeds whose six trials all reach the target,
-    // the one with the median improvement of trial 6 over trial 1.
     let mut candidates: Vec<(f64, usize)> = traced
         .iter()
         .copied()
@@ -137,28 +163,28 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
     let pick = candidates
         .get(candidates.len().saturating_sub(1) / 2)
         .map_or(0, |c| c.1);
-    let seed = pick as u32;
-    let mine = &records[pick * 6..pick * 6 + 6];
+    (pick, candidates.len())
+}
 
-    let mut md = String::from("## 3. Learning over trials (Fig. 8)\n\n");
-    let _ = writeln!(
-        md,
-        "The paper trained one robot over six runs in one scene, each run starting with the \
-         memory the last one ended with: runs a-c with one setting, run d with a higher \
-         sensitivity to punishment (the robot retreats further), run e with a lower one, and \
-         run f as before. The engine does the same on `sparse6`, with the default parameters and \
-         a random initial memory: trials 1-3 at the defaults (retreat {} m), trial 4 with \
-         the retreat doubled, trial 5 with it halved, trial 6 at the default again. Each change \
-         is a new batch that goes on from the states the last one ended with.\n",
-        base.retreat_distance
-    );
+/// Section 3's one instance: its six trials in a table, against the paper's robot, and its
+/// paths.
+fn one_instance(
+    ctx: &Context,
+    w: &crate::model::world::World,
+    seed: u32,
+    (traced, candidates): (usize, usize),
+    phases: &Phases,
+    mine: &[TrialRecord],
+    rows6: &[TraceRow],
+) -> Result<String> {
+    let mut md = String::new();
     let _ = writeln!(
         md,
         "### One instance\n\nSeed {seed}: of seeds 0-{}, the {} whose six trials all reach the \
          target, the one with the median improvement of trial 6 over trial 1 (a typical \
          instance, not the best).\n",
-        traced.len().saturating_sub(1),
-        candidates.len()
+        traced.saturating_sub(1),
+        candidates
     );
     let rows: Vec<Vec<String>> = phases
         .iter()
@@ -212,27 +238,22 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
         gain(mine[0].decisions, mine[5].decisions),
         gain(PAPER_FIRST, PAPER_LAST),
     );
-    let k = traced.iter().position(|&i| i == pick).unwrap_or(0);
-    let rows6 = ctx.trace_rows(&format!("learning_seed{seed}"), &base, &traces[k])?;
     let path = ctx.figure("learning_paths.png");
     paths(
         &path,
-        &w,
+        w,
         &format!("Six trials of seed {seed} in sparse6 (Fig. 8a-f)"),
-        &rows6,
+        rows6,
         6,
         ctx.long,
     )?;
     md += &image("the six trials' paths", &path);
 
-    // Over all instances.
-    let all: Vec<usize> = (0..n as usize).collect();
-    // Every instance runs in sparse6 with the default robot: one shortest path for SPL.
-    let defaults = Params::default();
-    let shortest = vec![w.shortest_path(defaults.radius, defaults.target_radius); n as usize];
-    let s6 = summarise(&records, 6, &all, 6, &shortest);
-    let s3 = summarise(&records, 6, &all, 3, &shortest);
-    let _ = writeln!(md, "\n### Over {n} instances (seeds 0-{})\n", n - 1);
+    Ok(md)
+}
+
+/// Every trial over all instances, in a table.
+fn over_instances(s6: &crate::report::Summary, phases: &Phases) -> String {
     let rows: Vec<Vec<String>> = s6
         .trials
         .iter()
@@ -260,7 +281,7 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
             ]
         })
         .collect();
-    md += &table(
+    table(
         &[
             "trial",
             "retreat",
@@ -274,8 +295,18 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
             "collisions",
         ],
         &rows,
-    );
+    )
+}
+
+/// The improvement of trials 3 and 6 over trial 1, beside the one instance's and the paper's.
+fn improvements(
+    s3: &crate::report::Summary,
+    s6: &crate::report::Summary,
+    mine: &[TrialRecord],
+) -> String {
+    let gain = |a: u32, b: u32| 100.0 * (1.0 - b as f64 / a as f64);
     let pct = |v: Option<f64>| num(v.map(|v| 100.0 * v), 1);
+    let mut md = String::new();
     let _ = writeln!(
         md,
         "\nDecisions are over the instances that reached the target. The improvement \
@@ -297,8 +328,8 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
         ]
     };
     let imp_rows = vec![
-        versus("trial 3 over trial 1 (the abstract's comparison)", &s3, 2),
-        versus("trial 6 over trial 1 (Fig. 8a against 8f)", &s6, 5),
+        versus("trial 3 over trial 1 (the abstract's comparison)", s3, 2),
+        versus("trial 6 over trial 1 (Fig. 8a against 8f)", s6, 5),
         vec![
             "the paper, one robot".into(),
             format!("{:.1}%", gain(PAPER_FIRST, PAPER_LAST)),
@@ -327,28 +358,17 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
         num(ratio_median(0), 0),
         num(ratio_median(5), 0)
     );
-    let trial_rows: Vec<TrialRow> = s6
-        .trials
-        .iter()
-        .map(|t| TrialRow {
-            trial: t.trial as usize,
-            success_rate: t.success_rate,
-            median: t.decisions_median,
-            p25: t.decisions_p25,
-            p75: t.decisions_p75,
-        })
-        .collect();
-    let path = ctx.figure("learning_over_trials.png");
-    learning(
-        &path,
-        &format!("{n} instances in sparse6 over the six trials"),
-        &trial_rows,
-        ctx.long,
-    )?;
-    md += &image("success and decisions per trial", &path);
-    md.push('\n');
-    md += &plots(ctx, seed, &rows6)?;
+    md
+}
 
+/// The headline and the difference from the paper.
+fn findings(
+    n: u32,
+    s3: &crate::report::Summary,
+    s6: &crate::report::Summary,
+) -> (Vec<String>, Vec<String>) {
+    let gain = |a: u32, b: u32| 100.0 * (1.0 - b as f64 / a as f64);
+    let pct = |v: Option<f64>| num(v.map(|v| 100.0 * v), 1);
     let headline = vec![
         format!(
             "Learning (section 3, {n} instances in sparse6): trial 1 reached the target in {}, trial 3 in {}, trial 6 in {}; median decisions {} → {} → {}; median improvement of trial 3 over trial 1 {}% (n = {}), of trial 6 over trial 1 {}% (n = {}); the paper's one robot: {:.1}% ({PAPER_FIRST} → {PAPER_LAST}).",
@@ -387,12 +407,83 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
         percent(s6.trials[0].reached, n as usize),
         percent(s6.trials[5].reached, n as usize),
     )];
+    (headline, differences)
+}
+
+pub fn run(ctx: &mut Context) -> Result<Findings> {
+    let scale = ctx.scale;
+    let w = world("sparse6")?;
+    let n = scale.seeds;
+    let base = params(Preset::Default, scale.max_decisions, 3, &[])?;
+    let traced: Vec<usize> = (0..TRACED.min(n) as usize).collect();
+    let run = train(ctx, &w, &base, n, &traced)?;
+    let (pick, candidates) = representative(&run.records, &traced);
+    let seed = pick as u32;
+    let mine = &run.records[pick * 6..pick * 6 + 6];
+
+    let mut md = String::from("## 3. Learning over trials (Fig. 8)\n\n");
+    let _ = writeln!(
+        md,
+        "The paper trained one robot over six runs in one scene, each run starting with the \
+         memory the last one ended with: runs a-c with one setting, run d with a higher \
+         sensitivity to punishment (the robot retreats further), run e with a lower one, and \
+         run f as before. The engine does the same on `sparse6`, with the default parameters and \
+         a random initial memory: trials 1-3 at the defaults (retreat {} m), trial 4 with \
+         the retreat doubled, trial 5 with it halved, trial 6 at the default again. Each change \
+         is a new batch that goes on from the states the last one ended with.\n",
+        base.retreat_distance
+    );
+    let k = traced.iter().position(|&i| i == pick).unwrap_or(0);
+    let rows6 = ctx.trace_rows(&format!("learning_seed{seed}"), &base, &run.traces[k])?;
+    md += &one_instance(
+        ctx,
+        &w,
+        seed,
+        (traced.len(), candidates),
+        &run.phases,
+        mine,
+        &rows6,
+    )?;
+
+    // Over all instances.
+    let all: Vec<usize> = (0..n as usize).collect();
+    // Every instance runs in sparse6 with the default robot: one shortest path for SPL.
+    let defaults = Params::default();
+    let shortest = vec![w.shortest_path(defaults.radius, defaults.target_radius); n as usize];
+    let s6 = summarise(&run.records, 6, &all, 6, &shortest);
+    let s3 = summarise(&run.records, 6, &all, 3, &shortest);
+    let _ = writeln!(md, "\n### Over {n} instances (seeds 0-{})\n", n - 1);
+    md += &over_instances(&s6, &run.phases);
+    md += &improvements(&s3, &s6, mine);
+    let trial_rows: Vec<TrialRow> = s6
+        .trials
+        .iter()
+        .map(|t| TrialRow {
+            trial: t.trial as usize,
+            success_rate: t.success_rate,
+            median: t.decisions_median,
+            p25: t.decisions_p25,
+            p75: t.decisions_p75,
+        })
+        .collect();
+    let path = ctx.figure("learning_over_trials.png");
+    learning(
+        &path,
+        &format!("{n} instances in sparse6 over the six trials"),
+        &trial_rows,
+        ctx.long,
+    )?;
+    md += &image("success and decisions per trial", &path);
+    md.push('\n');
+    md += &plots(ctx, seed, &rows6)?;
+
+    let (headline, differences) = findings(n, &s3, &s6);
     Ok(Findings {
         markdown: md,
         headline,
         seed,
-        learned3,
-        learned6,
+        learned3: run.learned3,
+        learned6: run.learned6,
         differences,
     })
 }

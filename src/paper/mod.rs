@@ -258,7 +258,44 @@ pub fn run(options: &Options) -> Result<PathBuf> {
     let atlas = atlas::run(&mut ctx, &experts, &schedule)?;
     let unknown = unknown::run(&mut ctx, atlas.best_everywhere)?;
     let seconds = started.elapsed().as_secs_f64();
+    let sections = Sections {
+        experts,
+        schedule,
+        compared,
+        atlas,
+        unknown,
+    };
+    let doc = report(options, &ctx, seconds, &sections);
+    write_atomic(&staging.join("REPORT.md"), doc.as_bytes())?;
+    folder.commit(&serde_json::Map::new(), false)?;
+    let path = options.out.join("REPORT.md");
+    let runs_decisions: u64 = ctx.runs.iter().map(|r| r.2).sum();
+    noteln!(
+        "amnav paper: done in {seconds:.1} s, {runs_decisions} decisions; wrote {}",
+        path.display()
+    );
+    Ok(path)
+}
 
+/// What each section found.
+struct Sections {
+    experts: expert::Findings,
+    schedule: learning::Findings,
+    compared: presets::Findings,
+    atlas: atlas::Findings,
+    unknown: unknown::Findings,
+}
+
+/// REPORT.md: the run, the findings in brief, each section, the differences from the paper,
+/// the choices made, and the batches with their wall time.
+fn report(options: &Options, ctx: &Context, seconds: f64, sections: &Sections) -> String {
+    let Sections {
+        experts,
+        schedule,
+        compared,
+        atlas,
+        unknown,
+    } = sections;
     let mut doc = String::new();
     let _ = writeln!(
         doc,
@@ -276,8 +313,42 @@ pub fn run(options: &Options) -> Result<PathBuf> {
          which are marked as the paper's.\n"
     );
     let _ = writeln!(doc, "## The run\n");
+    doc += &table(&["", ""], &run_rows(options, ctx, seconds));
+    doc.push('\n');
+    doc += &summary_points(&[
+        schedule.headline.clone(),
+        compared.headline[..1].to_vec(),
+        atlas.headline.clone(),
+        compared.headline[1..].to_vec(),
+        unknown.headline.clone(),
+    ]);
+    doc += &experts.markdown;
+    doc += &schedule.markdown;
+    doc += &compared.markdown;
+    doc += &atlas.markdown;
+    doc += &compared.trap_markdown;
+    doc += &unknown.markdown;
+    doc += "## Where the results differ from the paper's\n\n";
+    for line in experts
+        .differences
+        .iter()
+        .chain(&schedule.differences)
+        .chain(&compared.differences)
+    {
+        let _ = writeln!(doc, "- {line}");
+    }
+    doc.push('\n');
+    doc += &choices();
+    doc += "## Batches and wall time\n\n";
+    doc += &batches_table(ctx);
+    doc
+}
+
+/// The run's table: the engine, commit, backend, command, seeds, decisions and wall time.
+fn run_rows(options: &Options, ctx: &Context, seconds: f64) -> Vec<Vec<String>> {
+    let scale = ctx.scale;
     let runs_decisions: u64 = ctx.runs.iter().map(|r| r.2).sum();
-    let rows = vec![
+    vec![
         vec!["engine".into(), format!("amnav {}", env!("CARGO_PKG_VERSION"))],
         vec!["git commit".into(), env!("AMNAV_GIT_COMMIT").to_string()],
         vec!["backend".into(), ctx.backend.describe()],
@@ -316,34 +387,11 @@ pub fn run(options: &Options) -> Result<PathBuf> {
             "data".into(),
             "`data/*.csv`: every path drawn, a row per decision (not kept with the committed copy of this report)".into(),
         ],
-    ];
-    doc += &table(&["", ""], &rows);
-    doc.push('\n');
-    doc += &summary_points(&[
-        schedule.headline.clone(),
-        compared.headline[..1].to_vec(),
-        atlas.headline.clone(),
-        compared.headline[1..].to_vec(),
-        unknown.headline.clone(),
-    ]);
-    doc += &experts.markdown;
-    doc += &schedule.markdown;
-    doc += &compared.markdown;
-    doc += &atlas.markdown;
-    doc += &compared.trap_markdown;
-    doc += &unknown.markdown;
-    doc += "## Where the results differ from the paper's\n\n";
-    for line in experts
-        .differences
-        .iter()
-        .chain(&schedule.differences)
-        .chain(&compared.differences)
-    {
-        let _ = writeln!(doc, "- {line}");
-    }
-    doc.push('\n');
-    doc += &choices();
-    doc += "## Batches and wall time\n\n";
+    ]
+}
+
+/// The batches the report ran, with their instances, decisions, seconds and rate.
+fn batches_table(ctx: &Context) -> String {
     let rows: Vec<Vec<String>> = ctx
         .runs
         .iter()
@@ -357,7 +405,7 @@ pub fn run(options: &Options) -> Result<PathBuf> {
             ]
         })
         .collect();
-    doc += &table(
+    table(
         &[
             "batch",
             "instances",
@@ -366,15 +414,7 @@ pub fn run(options: &Options) -> Result<PathBuf> {
             "M decisions/s",
         ],
         &rows,
-    );
-    write_atomic(&staging.join("REPORT.md"), doc.as_bytes())?;
-    folder.commit(&serde_json::Map::new(), false)?;
-    let path = options.out.join("REPORT.md");
-    noteln!(
-        "amnav paper: done in {seconds:.1} s, {runs_decisions} decisions; wrote {}",
-        path.display()
-    );
-    Ok(path)
+    )
 }
 
 /// The headline findings, in a few lines at the top.

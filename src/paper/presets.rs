@@ -112,28 +112,18 @@ fn replay(scene: &Scene, instance: &Instance, stride: usize) -> (Observed, Vec<T
     (seen, records)
 }
 
-pub fn run(ctx: &mut Context) -> Result<Findings> {
-    let scale = ctx.scale;
-    let all = worlds()?;
-    let sets: Vec<Params> = COMPARED
-        .iter()
-        .map(|(_, preset, sets)| params(*preset, scale.max_decisions, 3, sets))
-        .collect::<Result<_>>()?;
-    let s = scale.preset_seeds as usize;
-    let batch = Batch::grid(all.clone(), sets.clone(), s as u32);
-    let index = |w: usize, p: usize, seed: usize| (w * sets.len() + p) * s + seed;
-    let trace: Vec<usize> = (0..all.len())
-        .flat_map(|w| (0..sets.len()).map(move |p| (w, p)))
-        .map(|(w, p)| index(w, p, 0))
-        .collect();
-    let compiled = batch.compile()?;
-    let out = ctx.run("presets on every world", &compiled, &trace, false)?;
-
-    // The evidence: a CPU replay of the first seeds of every world and preset.
-    let r = scale.replay_seeds.min(scale.preset_seeds) as usize;
+/// Replays the first `r` seeds of every world and preset on the CPU, a step at a time,
+/// checking its records against the batch's: what each preset's memorisations did, summed.
+fn replay_evidence(
+    ctx: &mut Context,
+    compiled: &crate::batch::Compiled,
+    out: &Outcome,
+    (worlds, presets, r): (usize, usize, usize),
+    index: &(dyn Fn(usize, usize, usize) -> usize + Sync),
+) -> Result<Vec<Observed>> {
     let bindings = compiled.bindings();
-    let chosen: Vec<(usize, usize, usize)> = (0..all.len())
-        .flat_map(|w| (0..sets.len()).flat_map(move |p| (0..r).map(move |k| (w, p, k))))
+    let chosen: Vec<(usize, usize, usize)> = (0..worlds)
+        .flat_map(|w| (0..presets).flat_map(move |p| (0..r).map(move |k| (w, p, k))))
         .collect();
     let started = std::time::Instant::now();
     let progress = Progress::start("amnav paper: replay on the CPU", chosen.len() as u64);
@@ -164,32 +154,27 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
             ),
         });
     }
-    let evidence: Vec<Observed> = (0..sets.len())
+    Ok((0..presets)
         .map(|p| {
             replayed
                 .iter()
                 .filter(|(q, _)| *q == p)
                 .fold(Observed::default(), |a, (_, o)| a + *o)
         })
-        .collect();
+        .collect())
+}
 
-    let mut md = String::from("## 5. The presets side by side\n\n");
-    let _ = writeln!(
-        md,
-        "Each preset on every shipped world, seeds 0-{}, three trials of at most {} decisions. \
-         `paper` is the literal reading (Hebbian memorisation by slot replacement, a retreat \
-         of one move, the target hidden until the first punishment, punishment for any lost \
-         progress, no stall rule); `default` is the working variant; `expert` is Table 3 with \
-         learning off; the last is the default with memorisation by slot replacement checked \
-         against recall. Success is the share of instances that reached the target; decisions \
-         are the median over those that did; improvement is the median of 1 - decisions(3) / \
-         decisions(1) over the instances that reached the target in both.\n",
-        s - 1,
-        scale.max_decisions
-    );
+/// Section 5's table, a row per world and preset; with each preset's trial-3 instances that
+/// reached the target over the worlds without a dead end, and those worlds' instances.
+fn presets_table(
+    all: &[crate::model::world::World],
+    out: &Outcome,
+    s: usize,
+    index: &dyn Fn(usize, usize, usize) -> usize,
+) -> (String, Vec<usize>, usize) {
     let mut rows = Vec::new();
     // Trial 3's reached instances per preset, over the worlds without a dead end.
-    let mut open_reached = vec![0usize; sets.len()];
+    let mut open_reached = vec![0usize; COMPARED.len()];
     let mut open_instances = 0usize;
     for (w, world) in all.iter().enumerate() {
         if world.name != "trap" {
@@ -212,7 +197,7 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
             rows.push(row);
         }
     }
-    md += &table(
+    let by_world = table(
         &[
             &["world", "preset"][..],
             &PER_TRIAL,
@@ -221,6 +206,12 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
         .concat(),
         &rows,
     );
+    (by_world, open_reached, open_instances)
+}
+
+/// What the replay counted, in a table and in words: why `paper` does worse.
+fn why_paper_does_worse(r: usize, evidence: &[Observed], sets: &[Params]) -> String {
+    let mut md = String::new();
     let _ = writeln!(
         md,
         "\n### Why `paper` does worse\n\nA replay of seeds 0-{} of every world and preset on \
@@ -231,7 +222,7 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
     );
     let rows: Vec<Vec<String>> = COMPARED
         .iter()
-        .zip(&evidence)
+        .zip(evidence)
         .map(|((label, _, _), o)| {
             vec![
                 format!("`{label}`"),
@@ -281,6 +272,48 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
         sets[0].v_high.abs().max(sets[0].v_low.abs()) * sets[0].dt,
         sets[1].retreat_distance,
     );
+    md
+}
+
+pub fn run(ctx: &mut Context) -> Result<Findings> {
+    let scale = ctx.scale;
+    let all = worlds()?;
+    let sets: Vec<Params> = COMPARED
+        .iter()
+        .map(|(_, preset, sets)| params(*preset, scale.max_decisions, 3, sets))
+        .collect::<Result<_>>()?;
+    let s = scale.preset_seeds as usize;
+    let batch = Batch::grid(all.clone(), sets.clone(), s as u32);
+    let index = |w: usize, p: usize, seed: usize| (w * sets.len() + p) * s + seed;
+    let trace: Vec<usize> = (0..all.len())
+        .flat_map(|w| (0..sets.len()).map(move |p| (w, p)))
+        .map(|(w, p)| index(w, p, 0))
+        .collect();
+    let compiled = batch.compile()?;
+    let out = ctx.run("presets on every world", &compiled, &trace, false)?;
+
+    // The evidence: a CPU replay of the first seeds of every world and preset.
+    let r = scale.replay_seeds.min(scale.preset_seeds) as usize;
+    let evidence = replay_evidence(ctx, &compiled, &out, (all.len(), sets.len(), r), &index)?;
+
+    let mut md = String::from("## 5. The presets side by side\n\n");
+    let _ = writeln!(
+        md,
+        "Each preset on every shipped world, seeds 0-{}, three trials of at most {} decisions. \
+         `paper` is the literal reading (Hebbian memorisation by slot replacement, a retreat \
+         of one move, the target hidden until the first punishment, punishment for any lost \
+         progress, no stall rule); `default` is the working variant; `expert` is Table 3 with \
+         learning off; the last is the default with memorisation by slot replacement checked \
+         against recall. Success is the share of instances that reached the target; decisions \
+         are the median over those that did; improvement is the median of 1 - decisions(3) / \
+         decisions(1) over the instances that reached the target in both.\n",
+        s - 1,
+        scale.max_decisions
+    );
+    let (by_world, open_reached, open_instances) = presets_table(&all, &out, s, &index);
+    md += &by_world;
+    md += &why_paper_does_worse(r, &evidence, &sets);
+    let paper = evidence[0];
 
     // Section 7: the dead end.
     let trap = all.iter().position(|w| w.name == "trap");
@@ -321,6 +354,47 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
     })
 }
 
+/// Each preset's paths of seed 0 in `trap`, as figures.
+fn trap_paths(
+    ctx: &Context,
+    batch: &Batch,
+    out: &Outcome,
+    w: usize,
+    index: &dyn Fn(usize, usize, usize) -> usize,
+) -> Result<String> {
+    let world = &batch.worlds[w];
+    let mut md = String::new();
+    for (p, (label, _, _)) in COMPARED.iter().enumerate() {
+        let i = index(w, p, 0);
+        let params = &batch.params[p];
+        let name = format!("trap_{}", label.split(',').next().unwrap_or(label));
+        let name = if p == 3 {
+            "trap_hebbian-verified".to_string()
+        } else {
+            name
+        };
+        let rows = ctx.trace_rows(&name, params, &out.traces[&i])?;
+        let path = ctx.figure(&format!("{name}.png"));
+        let r = &out.records[i * out.stride..i * out.stride + 3];
+        crate::render::figures::paths(
+            &path,
+            world,
+            &format!(
+                "{label} in trap, seed 0: {}",
+                r.iter()
+                    .map(|r| format!("{} ({})", super::outcome_word(r), r.decisions))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+            &rows,
+            3,
+            ctx.long,
+        )?;
+        md += &image(&format!("{label} in trap"), &path);
+    }
+    Ok(md)
+}
+
 fn dead_end(
     ctx: &Context,
     batch: &Batch,
@@ -329,7 +403,6 @@ fn dead_end(
     s: usize,
     index: &dyn Fn(usize, usize, usize) -> usize,
 ) -> Result<(String, String)> {
-    let world = &batch.worlds[w];
     let mut md = String::new();
     let _ = writeln!(
         md,
@@ -398,34 +471,7 @@ fn dead_end(
             "Learning gets out of the dead end as often in trial 3 as in trial 1."
         },
     );
-    for (p, (label, _, _)) in COMPARED.iter().enumerate() {
-        let i = index(w, p, 0);
-        let params = &batch.params[p];
-        let name = format!("trap_{}", label.split(',').next().unwrap_or(label));
-        let name = if p == 3 {
-            "trap_hebbian-verified".to_string()
-        } else {
-            name
-        };
-        let rows = ctx.trace_rows(&name, params, &out.traces[&i])?;
-        let path = ctx.figure(&format!("{name}.png"));
-        let r = &out.records[i * out.stride..i * out.stride + 3];
-        crate::render::figures::paths(
-            &path,
-            world,
-            &format!(
-                "{label} in trap, seed 0: {}",
-                r.iter()
-                    .map(|r| format!("{} ({})", super::outcome_word(r), r.decisions))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ),
-            &rows,
-            3,
-            ctx.long,
-        )?;
-        md += &image(&format!("{label} in trap"), &path);
-    }
+    md += &trap_paths(ctx, batch, out, w, index)?;
     md.push('\n');
     let line = format!(
         "Dead end (section 7, trap): trial 3 reached the target with `paper` in {:.1}%, `default` in {:.1}% (trial 1: {:.1}%), `expert` in {:.1}%, `hebbian-verified` in {:.1}%.",

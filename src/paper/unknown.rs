@@ -175,13 +175,9 @@ fn base(preset: Preset, max_decisions: u32) -> Params {
     }
 }
 
-pub fn run(ctx: &mut Context, atlas_best: Option<u32>) -> Result<Findings> {
-    let size = size(ctx);
-    let max = ctx.scale.max_decisions;
-    let most = *size.training.iter().max().unwrap_or(&0);
-    let train_worlds = forest(1.0, 0..most.max(1))?;
-    let held_out = forest(1.0, HELD_OUT..HELD_OUT + size.held_out)?;
-    let mut md = String::from("## 8. Unknown environments\n\n");
+/// What section 8 does, in a paragraph.
+fn intro(size: &Size, max: u32) -> String {
+    let mut md = String::new();
     let _ = writeln!(
         md,
         "The paper's title promises navigation in unknown environments, yet its robot meets one \
@@ -195,7 +191,22 @@ pub fn run(ctx: &mut Context, atlas_best: Option<u32>) -> Result<Findings> {
         HELD_OUT + size.held_out,
         size.held_out
     );
-    // Against the number of training worlds, for three presets.
+    md
+}
+
+/// Rows and curves of the held-out worlds' success and SPL against the number of training
+/// worlds, for each preset.
+type TrainingCurves = (Vec<Vec<String>>, Vec<Curve>, Vec<Curve>);
+
+/// Trains each of three presets on 0..N forest worlds and scores it on the held-out worlds.
+fn against_training(
+    ctx: &mut Context,
+    size: &Size,
+    train_worlds: &[World],
+    held_out: &[World],
+    paths: &mut ShortestPaths,
+) -> Result<TrainingCurves> {
+    let max = ctx.scale.max_decisions;
     let presets: [(&str, Params); 3] = [
         ("default", base(Preset::Default, max)),
         ("paper", base(Preset::Paper, max)),
@@ -207,8 +218,6 @@ pub fn run(ctx: &mut Context, atlas_best: Option<u32>) -> Result<Findings> {
             },
         ),
     ];
-    // The held-out worlds' shortest paths, found once for every score over them.
-    let mut paths = ShortestPaths::default();
     let mut rows = Vec::new();
     let mut success_curves: Vec<Curve> = Vec::new();
     let mut spl_curves: Vec<Curve> = Vec::new();
@@ -220,10 +229,10 @@ pub fn run(ctx: &mut Context, atlas_best: Option<u32>) -> Result<Findings> {
                 ctx,
                 &format!("unknown environments: {name}, {n} training worlds"),
                 &train_worlds[..n as usize],
-                &held_out,
+                held_out,
                 params,
             )?;
-            let s = score(&records, &held_out, params, &mut paths);
+            let s = score(&records, held_out, params, paths);
             success.push((n as f64, 100.0 * s.reached as f64 / s.n.max(1) as f64));
             spl.push((n as f64, s.spl.unwrap_or(0.0)));
             rows.push(vec![
@@ -236,6 +245,22 @@ pub fn run(ctx: &mut Context, atlas_best: Option<u32>) -> Result<Findings> {
         success_curves.push((name.to_string(), success));
         spl_curves.push((name.to_string(), spl));
     }
+    Ok((rows, success_curves, spl_curves))
+}
+
+/// A row per fixed memory (learning off) on the held-out worlds, and Table 3's score:
+/// (reached, instances, SPL).
+type FixedRows = (Vec<Vec<String>>, Option<(usize, usize, Option<f64>)>);
+
+/// Scores the fixed memories on the held-out worlds: a fresh random one, Table 3, and the
+/// atlas's best table when there is one.
+fn fixed_memories(
+    ctx: &mut Context,
+    held_out: &[World],
+    atlas_best: Option<u32>,
+    paths: &mut ShortestPaths,
+) -> Result<FixedRows> {
+    let max = ctx.scale.max_decisions;
     // Fixed memories, learning off.
     let mut fixed_rows = Vec::new();
     let mut baselines: Vec<(String, Params)> = vec![
@@ -267,37 +292,23 @@ pub fn run(ctx: &mut Context, atlas_best: Option<u32>) -> Result<Findings> {
         let out = fixed(
             ctx,
             &format!("unknown environments: {name}"),
-            &held_out,
+            held_out,
             params,
             0,
         )?;
-        let s = score(&out.records, &held_out, params, &mut paths);
+        let s = score(&out.records, held_out, params, paths);
         if k == 1 {
             table3_score = Some((s.reached, s.n, s.spl));
         }
         fixed_rows.push(vec![name.clone(), percent(s.reached, s.n), num(s.spl, 3)]);
     }
-    md += &table(&["preset", "training worlds", "success", "SPL"], &rows);
-    md.push('\n');
-    md += &table(
-        &["fixed memory (learning off)", "success", "SPL"],
-        &fixed_rows,
-    );
-    md.push('\n');
-    let curve_path = ctx.figure("unknown_training.png");
-    curves(
-        &curve_path,
-        "Held-out forest worlds against the number of training worlds",
-        "training worlds",
-        &[
-            ("success (%)", 100.0, success_curves),
-            ("SPL", 1.0, spl_curves),
-        ],
-        ctx.long,
-    )?;
-    md += &super::image("success and SPL against training worlds", &curve_path);
-    md.push('\n');
+    Ok((fixed_rows, table3_score))
+}
 
+/// Success against the obstacle density, for the default preset untrained, trained and as
+/// Table 3: the table's rows and the curves.
+fn against_density(ctx: &mut Context, size: &Size) -> Result<(Vec<Vec<String>>, Vec<Curve>)> {
+    let max = ctx.scale.max_decisions;
     // Against the obstacle density, for the default preset.
     let mut density_rows = Vec::new();
     let mut density_success: Vec<Curve> = vec![
@@ -358,28 +369,13 @@ pub fn run(ctx: &mut Context, atlas_best: Option<u32>) -> Result<Findings> {
         }
         density_rows.push(row);
     }
-    md += &table(
-        &[
-            "density",
-            "trees (mean)",
-            "no training: success / SPL",
-            &format!("{} training worlds", size.density_training),
-            "Table 3, fixed",
-        ],
-        &density_rows,
-    );
-    md.push('\n');
-    let density_path = ctx.figure("unknown_density.png");
-    curves(
-        &density_path,
-        "Held-out forest worlds against the obstacle density (default preset)",
-        "density (x the family's tree counts)",
-        &[("success (%)", 100.0, density_success)],
-        ctx.long,
-    )?;
-    md += &super::image("success against density", &density_path);
-    md.push('\n');
+    Ok((density_rows, density_success))
+}
 
+/// A contact sheet of the first held-out worlds, a tile each, with Table 3's path in each.
+fn held_out_sheet(ctx: &mut Context, held_out: &[World]) -> Result<String> {
+    let max = ctx.scale.max_decisions;
+    let mut md = String::new();
     // A contact sheet: the first held-out worlds, a tile each, with Table 3's path in each.
     let shown = 16.min(held_out.len());
     let expert = fixed(
@@ -418,6 +414,67 @@ pub fn run(ctx: &mut Context, atlas_best: Option<u32>) -> Result<Findings> {
     )?;
     md += &super::image("held-out worlds", &sheet);
     md.push('\n');
+    Ok(md)
+}
+
+pub fn run(ctx: &mut Context, atlas_best: Option<u32>) -> Result<Findings> {
+    let size = size(ctx);
+    let max = ctx.scale.max_decisions;
+    let most = *size.training.iter().max().unwrap_or(&0);
+    let train_worlds = forest(1.0, 0..most.max(1))?;
+    let held_out = forest(1.0, HELD_OUT..HELD_OUT + size.held_out)?;
+    let mut md = String::from("## 8. Unknown environments\n\n");
+    md += &intro(&size, max);
+    // The held-out worlds' shortest paths, found once for every score over them.
+    let mut paths = ShortestPaths::default();
+    let (rows, success_curves, spl_curves) =
+        against_training(ctx, &size, &train_worlds, &held_out, &mut paths)?;
+    let (fixed_rows, table3_score) = fixed_memories(ctx, &held_out, atlas_best, &mut paths)?;
+    md += &table(&["preset", "training worlds", "success", "SPL"], &rows);
+    md.push('\n');
+    md += &table(
+        &["fixed memory (learning off)", "success", "SPL"],
+        &fixed_rows,
+    );
+    md.push('\n');
+    let curve_path = ctx.figure("unknown_training.png");
+    curves(
+        &curve_path,
+        "Held-out forest worlds against the number of training worlds",
+        "training worlds",
+        &[
+            ("success (%)", 100.0, success_curves),
+            ("SPL", 1.0, spl_curves),
+        ],
+        ctx.long,
+    )?;
+    md += &super::image("success and SPL against training worlds", &curve_path);
+    md.push('\n');
+
+    let (density_rows, density_success) = against_density(ctx, &size)?;
+    md += &table(
+        &[
+            "density",
+            "trees (mean)",
+            "no training: success / SPL",
+            &format!("{} training worlds", size.density_training),
+            "Table 3, fixed",
+        ],
+        &density_rows,
+    );
+    md.push('\n');
+    let density_path = ctx.figure("unknown_density.png");
+    curves(
+        &density_path,
+        "Held-out forest worlds against the obstacle density (default preset)",
+        "density (x the family's tree counts)",
+        &[("success (%)", 100.0, density_success)],
+        ctx.long,
+    )?;
+    md += &super::image("success against density", &density_path);
+    md.push('\n');
+
+    md += &held_out_sheet(ctx, &held_out)?;
     let first = |name: &str| {
         rows.iter()
             .filter(|r| r[0] == name)

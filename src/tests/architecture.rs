@@ -176,19 +176,6 @@ fn no_function_of_the_gpu_driver_is_longer_than_a_screen() {
 /// The most lines any library function may span.
 const LONGEST: usize = 100;
 
-/// The functions still longer than [`LONGEST`], each to be split into the work it does and
-/// the text it writes: the list only shrinks (a function that is short now must leave it).
-const TOO_LONG: &[(&str, &str)] = &[
-    ("src/paper/atlas.rs", "run"),
-    ("src/paper/expert.rs", "generalisation"),
-    ("src/paper/expert.rs", "run"),
-    ("src/paper/learning.rs", "run"),
-    ("src/paper/mod.rs", "run"),
-    ("src/paper/presets.rs", "dead_end"),
-    ("src/paper/presets.rs", "run"),
-    ("src/paper/unknown.rs", "run"),
-];
-
 #[test]
 fn no_library_function_is_longer_than_100_lines() {
     let mut files = Vec::new();
@@ -213,27 +200,14 @@ fn no_library_function_is_longer_than_100_lines() {
         }
     }
     assert!(seen > 700, "only {seen} functions found");
-    let listed: BTreeSet<(String, String)> = TOO_LONG
+    let long: Vec<String> = long
         .iter()
-        .map(|(f, n)| (f.to_string(), n.to_string()))
-        .collect();
-    let unlisted: Vec<String> = long
-        .iter()
-        .filter(|(f, n, _, _)| !listed.contains(&(f.clone(), n.clone())))
         .map(|(f, n, line, length)| format!("{f}:{line}: {n}, {length} lines"))
         .collect();
     assert!(
-        unlisted.is_empty(),
-        "functions longer than {LONGEST} lines:\n{}",
-        unlisted.join("\n")
-    );
-    let short: Vec<&(String, String)> = listed
-        .iter()
-        .filter(|(f, n)| !long.iter().any(|(lf, ln, _, _)| lf == f && ln == n))
-        .collect();
-    assert!(
-        short.is_empty(),
-        "no longer too long: take them off TOO_LONG: {short:?}"
+        long.is_empty(),
+        "functions longer than {LONGEST} lines (split them into the work they do and the text they write):\n{}",
+        long.join("\n")
     );
 }
 
