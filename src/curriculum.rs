@@ -105,7 +105,7 @@ pub fn run(engine: &dyn Engine, c: &Curriculum, options: &RunOptions) -> Result<
         let batch = Batch::seeds(world.clone(), params, c.seeds.iter().copied());
         let out = run_batch(engine, &batch, states.as_deref(), &keep)?;
         for s in 0..n {
-            train[s * stages + k] = out.records[s * out.stride + k];
+            train[s * stages + k] = *out.record(s, k);
         }
         decisions += out.decisions;
         seconds += out.seconds;
@@ -142,9 +142,7 @@ pub fn run(engine: &dyn Engine, c: &Curriculum, options: &RunOptions) -> Result<
     let t = c.eval_trials as usize;
     let mut eval = Vec::with_capacity(batch.jobs.len() * t);
     for job in 0..batch.jobs.len() {
-        eval.extend_from_slice(
-            &out.records[job * out.stride + stages..job * out.stride + stages + t],
-        );
+        eval.extend_from_slice(&out.instance(job)[stages..stages + t]);
     }
     Ok(CurriculumOutcome {
         train,

@@ -17,6 +17,7 @@
 //! fsynced after.
 
 use crate::error::{Error, Result};
+use crate::schema::MANIFEST_JSON;
 use crate::stdout::noteln;
 use serde::{Deserialize, Serialize};
 use serde_json::{json, Map, Value};
@@ -26,7 +27,7 @@ use std::io::Write;
 use std::path::{Component, Path, PathBuf};
 
 /// The marker: kind, definition, state and files.
-pub const MANIFEST: &str = "manifest.json";
+
 /// The advisory lock a writer holds.
 pub const LOCK: &str = ".amnav.lock";
 /// Where a run's files are written before they move in.
@@ -136,7 +137,7 @@ pub struct Manifest {
 impl Manifest {
     /// The manifest of `dir`, if it has one; an unreadable or foreign one is an error.
     pub fn read(dir: &Path) -> Result<Option<Manifest>> {
-        let path = dir.join(MANIFEST);
+        let path = dir.join(MANIFEST_JSON);
         let text = match std::fs::read_to_string(&path) {
             Ok(t) => t,
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
@@ -144,7 +145,7 @@ impl Manifest {
         };
         let bad = |reason: String| Error::Folder {
             folder: dir.to_path_buf(),
-            reason: format!("{MANIFEST} {reason}"),
+            reason: format!("{MANIFEST_JSON} {reason}"),
         };
         let doc: Map<String, Value> =
             serde_json::from_str(&text).map_err(|e| bad(format!("is not amnav's: {e}")))?;
@@ -204,7 +205,7 @@ impl Manifest {
         Ok(files_below(dir)?
             .into_iter()
             .filter(|n| {
-                n != MANIFEST
+                n != MANIFEST_JSON
                     && n != LOCK
                     && !n.starts_with(&format!("{STAGING}/"))
                     && !self.files.contains_key(n)
@@ -239,7 +240,7 @@ fn manifest_of(dir: &Path, kinds: &[Kind]) -> Result<Manifest> {
     let manifest = Manifest::read(dir)?.ok_or_else(|| {
         folder_err(
             dir,
-            format!("has no {MANIFEST}: it is not a folder amnav wrote"),
+            format!("has no {MANIFEST_JSON}: it is not a folder amnav wrote"),
         )
     })?;
     if !kinds.contains(&manifest.kind) {
@@ -433,7 +434,7 @@ fn foreign_entries(dir: &Path, allowed: &[PathBuf]) -> Result<Vec<String>> {
 /// Removes the files `manifest` lists, the manifest, and the folders they leave empty.
 fn remove_listed(dir: &Path, manifest: &Manifest) -> Result<()> {
     remove_files(dir, manifest.files.keys())?;
-    remove_if_present(&dir.join(MANIFEST))
+    remove_if_present(&dir.join(MANIFEST_JSON))
 }
 
 /// Removes the files `names` of `dir`, then the folders they leave empty.
@@ -512,7 +513,7 @@ impl Folder {
                     return Err(folder_err(
                         dir,
                         format!(
-                            "is not empty ({first}{}) and has no {MANIFEST}: amnav did not make it, and will not write into it; give a new or empty --out",
+                            "is not empty ({first}{}) and has no {MANIFEST_JSON}: amnav did not make it, and will not write into it; give a new or empty --out",
                             if foreign.len() > 1 { format!(" and {} more", foreign.len() - 1) } else { String::new() }
                         ),
                     ));
@@ -656,7 +657,7 @@ impl Folder {
         let mut doc = m.doc.clone();
         doc.insert("state".into(), json!(WRITING));
         self.written = true;
-        write_doc(&self.dir.join(MANIFEST), &Value::Object(doc))?;
+        write_doc(&self.dir.join(MANIFEST_JSON), &Value::Object(doc))?;
         remove_listed(&self.dir, &m)
     }
 
@@ -689,7 +690,7 @@ impl Folder {
             serde_json::to_value(files).unwrap_or_default(),
         );
         self.written = true;
-        write_doc(&self.dir.join(MANIFEST), &Value::Object(doc))
+        write_doc(&self.dir.join(MANIFEST_JSON), &Value::Object(doc))
     }
 
     /// Writes one file in place (a sweep's part) and returns its entry.

@@ -48,6 +48,7 @@ mod render;
 mod report;
 mod run;
 mod run_folder;
+pub mod schema;
 mod session;
 mod sweep;
 #[cfg(test)]

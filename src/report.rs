@@ -6,6 +6,7 @@ use crate::error::{Error, Result};
 use crate::fixed::{len_to_metres, turn_to_degrees_signed};
 use crate::layout::{TraceEntry, TrialRecord, OUTCOME_REACHED};
 use crate::model::params::Params;
+use crate::schema::TRIALS_CSV;
 use serde::Serialize;
 
 /// The `q`-quantile of sorted values, interpolating linearly between ranks.
@@ -240,25 +241,6 @@ pub fn table(summary: &Summary) -> String {
     out
 }
 
-/// The columns of `trials.csv` after any leading columns of the caller's.
-pub const RECORD_COLUMNS: [&str; 15] = [
-    "instance",
-    "seed",
-    "trial",
-    "outcome",
-    "decisions",
-    "obstacle_punishments",
-    "target_punishments",
-    "stall_punishments",
-    "rewards",
-    "collisions",
-    "retreats",
-    "path_length_m",
-    "final_distance_m",
-    "first_punishment_decision",
-    "memory_code",
-];
-
 /// The record columns of one record, as text.
 pub fn record_fields(instance: usize, seed: u32, trial: usize, r: &TrialRecord) -> Vec<String> {
     vec![
@@ -293,26 +275,21 @@ pub fn record_fields(instance: usize, seed: u32, trial: usize, r: &TrialRecord) 
 pub fn trials_csv(batch: &Batch, outcome: &Outcome) -> Result<Vec<u8>> {
     let mut w = csv::Writer::from_writer(Vec::new());
     let csv_err = |e: csv::Error| Error::Write {
-        path: "trials.csv".into(),
+        path: TRIALS_CSV.into(),
         source: std::io::Error::other(e),
     };
     // The world's index in its family first: 0 for a world file, a family of one.
-    let header = std::iter::once("world").chain(RECORD_COLUMNS);
+    let header = crate::schema::names(&crate::schema::TRIALS);
     w.write_record(header).map_err(csv_err)?;
     for (i, job) in batch.jobs.iter().enumerate() {
         for t in 0..batch.params[job.params].trials as usize {
             let mut row = vec![batch.worlds[job.world].index.to_string()];
-            row.extend(record_fields(
-                i,
-                job.seed,
-                t,
-                &outcome.records[i * outcome.stride + t],
-            ));
+            row.extend(record_fields(i, job.seed, t, outcome.record(i, t)));
             w.write_record(row).map_err(csv_err)?;
         }
     }
     w.into_inner().map_err(|e| Error::Write {
-        path: "trials.csv".into(),
+        path: TRIALS_CSV.into(),
         source: std::io::Error::other(e.to_string()),
     })
 }
@@ -325,10 +302,12 @@ pub fn curriculum_csv(
 ) -> Result<Vec<u8>> {
     let mut w = csv::Writer::from_writer(Vec::new());
     let csv_err = |e: csv::Error| Error::Write {
-        path: "trials.csv".into(),
+        path: TRIALS_CSV.into(),
         source: std::io::Error::other(e),
     };
-    let header = ["phase", "world"].into_iter().chain(RECORD_COLUMNS);
+    let header = ["phase", "world"]
+        .into_iter()
+        .chain(crate::schema::names(crate::schema::record()));
     w.write_record(header).map_err(csv_err)?;
     let stages = c.train.len();
     for (s, &seed) in c.seeds.iter().enumerate() {
@@ -355,16 +334,14 @@ pub fn curriculum_csv(
         }
     }
     w.into_inner().map_err(|e| Error::Write {
-        path: "trials.csv".into(),
+        path: TRIALS_CSV.into(),
         source: std::io::Error::other(e.to_string()),
     })
 }
 
 /// One trace as CSV: a row per decision.
 pub fn trace_csv(params: &Params, entries: &[TraceEntry]) -> Vec<u8> {
-    let mut out = String::from(
-        "trial,decision,x_m,y_m,heading_deg,lwv,rwv,v_left,v_right,distance_m,rd_deg,target_known,collided,judged,situation\n",
-    );
+    let mut out = crate::schema::names(&crate::schema::TRACE).join(",") + "\n";
     for e in entries {
         let (vl, vr) = params.wheel_speeds(e.action);
         let judged = ["none", "reward", "obstacle", "target", "stall"][e.kind as usize];
@@ -412,8 +389,8 @@ pub fn first_difference(
             )
         };
         for t in 0..batch.params[job.params].trials as usize {
-            let ra = &a.records[i * a.stride + t];
-            let rb = &b.records[i * b.stride + t];
+            let ra = a.record(i, t);
+            let rb = b.record(i, t);
             for ((name, va), (_, vb)) in ra.fields().iter().zip(rb.fields().iter()) {
                 if va != vb {
                     return Some(format!(

@@ -12,6 +12,7 @@ use crate::progress::Progress;
 use crate::render::animate::Animation;
 use crate::report::{summarise, Summary};
 use crate::run_folder::{RunOutputs, Seeds};
+use crate::schema::TRIALS_CSV;
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
@@ -436,7 +437,7 @@ impl CurriculumRequest {
     ) -> Result<()> {
         let staging = folder.stage()?;
         crate::folder::write_atomic(
-            &staging.join("trials.csv"),
+            &staging.join(TRIALS_CSV),
             &crate::report::curriculum_csv(c, outcome)?,
         )?;
         crate::folder::write_atomic(&staging.join("family.toml"), self.family.text.as_bytes())?;

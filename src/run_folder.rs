@@ -9,14 +9,13 @@ use crate::folder::write_atomic;
 use crate::model::params::{param, Params, PARAMS};
 use crate::model::world::World;
 use crate::report::{trace_csv, trials_csv, Improvement, Summary, TrialSummary};
+use crate::schema::{COUNTS_BIN, SUMMARY_JSON, SWARM_BIN, TRIALS_CSV, WORLD_TOML};
 use serde::{Deserialize, Deserializer, Serialize};
 use std::path::Path;
 
 /// The file the heat map's and contact sheet's counts are kept in.
-pub const COUNTS_FILE: &str = "heatmap_counts.bin";
 
 /// The file the swarm's samples are kept in.
-pub const SWARM_FILE: &str = "swarm.bin";
 
 /// `Option<T>` that must be present, as `null` when empty: a missing field is an error.
 fn nullable<'de, D: Deserializer<'de>, T: Deserialize<'de>>(
@@ -348,7 +347,7 @@ impl RunOutputs<'_> {
                 sx: g.heat.sx,
                 sy: g.heat.sy,
                 panels: g.heat.panels,
-                counts: COUNTS_FILE.into(),
+                counts: COUNTS_BIN.into(),
                 image_width,
             }),
             worlds: (self.batch.worlds.len() > 1).then(|| {
@@ -381,7 +380,7 @@ impl RunOutputs<'_> {
                     sx: c.tile.sx,
                     sy: c.tile.sy,
                 },
-                counts: format!("{COUNTS_FILE}, after the heat map's"),
+                counts: format!("{COUNTS_BIN}, after the heat map's"),
             }),
             swarm: self.heat.and_then(|(g, _)| g.swarm).map(|s| SwarmInfo {
                 first_seed: s.first_seed,
@@ -389,7 +388,7 @@ impl RunOutputs<'_> {
                 every: s.every,
                 frames: s.frames,
                 trials: s.trials,
-                samples: SWARM_FILE.into(),
+                samples: SWARM_BIN.into(),
             }),
         }
     }
@@ -403,13 +402,13 @@ impl RunOutputs<'_> {
             let (counts, samples) = outcome
                 .heat
                 .split_at(grids.counted().min(outcome.heat.len()));
-            write_atomic(&out.join(COUNTS_FILE), &counts_bytes(counts))?;
+            write_atomic(&out.join(COUNTS_BIN), &counts_bytes(counts))?;
             if grids.swarm.is_some() {
-                write_atomic(&out.join(SWARM_FILE), &counts_bytes(samples))?;
+                write_atomic(&out.join(SWARM_BIN), &counts_bytes(samples))?;
             }
         }
-        write_atomic(&out.join("trials.csv"), &trials_csv(batch, outcome)?)?;
-        write_atomic(&out.join("world.toml"), batch.worlds[0].text.as_bytes())?;
+        write_atomic(&out.join(TRIALS_CSV), &trials_csv(batch, outcome)?)?;
+        write_atomic(&out.join(WORLD_TOML), batch.worlds[0].text.as_bytes())?;
         if let Some(text) = self.family {
             write_atomic(&out.join("family.toml"), text.as_bytes())?;
         }
@@ -420,18 +419,18 @@ impl RunOutputs<'_> {
         // Through a `Value`, whose objects keep their keys sorted: the file reads the same
         // whatever the order of the struct's fields.
         let doc = serde_json::to_value(self.summary()).map_err(|e| Error::Write {
-            path: out.join("summary.json"),
+            path: out.join(SUMMARY_JSON),
             source: std::io::Error::other(e),
         })?;
         let mut text = serde_json::to_string_pretty(&doc).map_err(|e| Error::Write {
-            path: out.join("summary.json"),
+            path: out.join(SUMMARY_JSON),
             source: std::io::Error::other(e),
         })?;
         text.push('\n');
-        write_atomic(&out.join("summary.json"), text.as_bytes())?;
+        write_atomic(&out.join(SUMMARY_JSON), text.as_bytes())?;
         for (&i, entries) in &outcome.traces {
             write_atomic(
-                &out.join("traces").join(format!("instance_{i:06}.csv")),
+                &out.join(crate::schema::trace_file(i)),
                 &trace_csv(params, entries),
             )?;
         }

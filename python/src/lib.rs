@@ -304,44 +304,22 @@ struct PyRun {
     run: FinishedRun,
 }
 
-/// The columns of trials.csv, with their NumPy dtypes.
-const RECORD_DTYPES: [(&str, Dtype); 16] = [
-    ("world", Dtype::Int),
-    ("instance", Dtype::Int),
-    ("seed", Dtype::Int),
-    ("trial", Dtype::Int),
-    ("outcome", Dtype::Str),
-    ("decisions", Dtype::Int),
-    ("obstacle_punishments", Dtype::Int),
-    ("target_punishments", Dtype::Int),
-    ("stall_punishments", Dtype::Int),
-    ("rewards", Dtype::Int),
-    ("collisions", Dtype::Int),
-    ("retreats", Dtype::Int),
-    ("path_length_m", Dtype::Float),
-    ("final_distance_m", Dtype::Float),
-    ("first_punishment_decision", Dtype::Float),
-    ("memory_code", Dtype::UInt),
-];
-
-/// The columns of a trace, `traces/instance_NNNNNN.csv`.
-const TRACE_DTYPES: [(&str, Dtype); 15] = [
-    ("trial", Dtype::Int),
-    ("decision", Dtype::Int),
-    ("x_m", Dtype::Float),
-    ("y_m", Dtype::Float),
-    ("heading_deg", Dtype::Float),
-    ("lwv", Dtype::Int),
-    ("rwv", Dtype::Int),
-    ("v_left", Dtype::Float),
-    ("v_right", Dtype::Float),
-    ("distance_m", Dtype::Float),
-    ("rd_deg", Dtype::Float),
-    ("target_known", Dtype::Int),
-    ("collided", Dtype::Int),
-    ("judged", Dtype::Str),
-    ("situation", Dtype::Int),
-];
+/// Some columns of the output schema, with their NumPy dtypes.
+fn dtypes(columns: &[amnav::schema::Column]) -> Vec<(&'static str, Dtype)> {
+    use amnav::schema::ColumnType;
+    columns
+        .iter()
+        .map(|&(name, kind)| {
+            let dtype = match kind {
+                ColumnType::Int => Dtype::Int,
+                ColumnType::UInt => Dtype::UInt,
+                ColumnType::Float => Dtype::Float,
+                ColumnType::Text => Dtype::Str,
+            };
+            (name, dtype)
+        })
+        .collect()
+}
 
 #[pymethods]
 impl PyRun {
@@ -352,7 +330,10 @@ impl PyRun {
             .detach(|| amnav::trials_csv(&run.batch, &run.outcome))
             .map_err(to_py)?;
         let columns = py
-            .detach(|| columns::parse(&csv, "trials.csv", Some(&RECORD_DTYPES)))
+            .detach(|| {
+                let dtypes = dtypes(&amnav::schema::TRIALS);
+                columns::parse(&csv, amnav::schema::TRIALS_CSV, Some(&dtypes))
+            })
             .map_err(PyValueError::new_err)?;
         columns::to_dict(py, columns)
     }
@@ -365,9 +346,9 @@ impl PyRun {
         traced.sort();
         for &i in traced {
             let csv = amnav::trace_csv(&run.batch.params[0], &run.outcome.traces[&i]);
-            let file = format!("traces/instance_{i:06}.csv");
-            let cols =
-                columns::parse(&csv, &file, Some(&TRACE_DTYPES)).map_err(PyValueError::new_err)?;
+            let file = amnav::schema::trace_file(i);
+            let dtypes = dtypes(&amnav::schema::TRACE);
+            let cols = columns::parse(&csv, &file, Some(&dtypes)).map_err(PyValueError::new_err)?;
             dict.set_item(i, columns::to_dict(py, cols)?)?;
         }
         Ok(dict)
@@ -685,7 +666,7 @@ fn sweep_plan(definition: DefinitionArgs) -> PyResult<amnav::SweepPlan> {
 
 /// A finished sweep folder's cells.csv, as columns.
 fn cells_columns<'py>(py: Python<'py>, dir: &std::path::Path) -> PyResult<Bound<'py, PyDict>> {
-    let cells = dir.join("cells.csv");
+    let cells = dir.join(amnav::schema::CELLS_CSV);
     let bytes = std::fs::read(&cells).map_err(|e| {
         to_py(amnav::Error::Read {
             path: cells.clone(),

@@ -157,7 +157,7 @@ fn tally(
                 world.name.clone(),
                 (0..TABLES as usize)
                     .map(|c| {
-                        let r = &out.records[(w * TABLES as usize + c) * out.stride];
+                        let r = out.record(w * TABLES as usize + c, 0);
                         (r.outcome == OUTCOME_REACHED).then_some(r.decisions)
                     })
                     .collect(),
@@ -167,7 +167,7 @@ fn tally(
     let ran: Vec<usize> = (0..worlds.len())
         .map(|w| {
             (0..TABLES as usize)
-                .filter(|c| out.records[(w * TABLES as usize + c) * out.stride].outcome != 0)
+                .filter(|c| out.record(w * TABLES as usize + c, 0).outcome != 0)
                 .count()
         })
         .collect();
@@ -287,7 +287,7 @@ fn policies_agree(out: &crate::batch::Outcome, worlds: usize) -> String {
         .values()
         .filter(|members| {
             (0..worlds).any(|w| {
-                let r = |c: u32| &out.records[(w * TABLES as usize + c as usize) * out.stride];
+                let r = |c: u32| out.record(w * TABLES as usize + c as usize, 0);
                 members.iter().any(|&c| !alike(r(c), r(members[0])))
             })
         })

@@ -166,7 +166,7 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
         .iter()
         .enumerate()
         .filter(|(_, j)| j.world == empty)
-        .map(|(i, _)| out.records[i * out.stride].decisions)
+        .map(|(i, _)| out.record(i, 0).decisions)
         .collect();
     let (code2, code3) = (
         Init::Table2.code().unwrap_or(0),
@@ -202,7 +202,7 @@ fn paths(ctx: &mut Context, batch: &Batch, out: &crate::batch::Outcome) -> Resul
     let mut figures = String::new();
     for (i, job) in batch.jobs.iter().enumerate() {
         let w = &batch.worlds[job.world];
-        let r = out.records[i * out.stride];
+        let r = *out.record(i, 0);
         let name = if job.params == 0 {
             "Table 2"
         } else {
@@ -361,7 +361,7 @@ fn situations_met(
         }
         let scene = bindings.scene(&compiled.instances[i]);
         let range = scene.params.sensor_range;
-        let reaching = out.records[i * out.stride].outcome == crate::layout::OUTCOME_REACHED;
+        let reaching = out.record(i, 0).outcome == crate::layout::OUTCOME_REACHED;
         for e in &out.traces[&i] {
             let readings = sense(&scene, e.x, e.y, e.heading, NoiseKey::default());
             let x = encode(&readings, range, e.rd, e.target_known != 0) as usize;

@@ -114,7 +114,7 @@ fn train(
         for i in 0..n as usize {
             let first = if last == 3 { 0 } else { last as usize - 1 };
             for t in first..last as usize {
-                records[i * 6 + t] = out.records[i * out.stride + t];
+                records[i * 6 + t] = *out.record(i, t);
             }
         }
         for (k, &i) in traced.iter().enumerate() {

@@ -133,7 +133,7 @@ fn replay_evidence(
             let i = index(w, p, k);
             let instance = &compiled.instances[i];
             let (seen, records) = replay(&bindings.scene(instance), instance, out.stride);
-            let ok = records[..] == out.records[i * out.stride..(i + 1) * out.stride];
+            let ok = records[..] == *out.instance(i);
             progress.advance(1, seen.decisions);
             (if ok { p } else { usize::MAX }, seen)
         })
@@ -375,7 +375,7 @@ fn trap_paths(
         };
         let rows = ctx.trace_rows(&name, params, &out.traces[&i])?;
         let path = ctx.figure(&format!("{name}.png"));
-        let r = &out.records[i * out.stride..i * out.stride + 3];
+        let r = &out.instance(i)[..3];
         crate::render::figures::paths(
             &path,
             world,
@@ -419,11 +419,7 @@ fn dead_end(
         let sum = summarise(&out.records, out.stride, &list, 3, &[]);
         let mean = |f: fn(&TrialRecord) -> u32| {
             list.iter()
-                .map(|&i| {
-                    (0..3)
-                        .map(|t| f(&out.records[i * out.stride + t]) as f64)
-                        .sum::<f64>()
-                })
+                .map(|&i| (0..3).map(|t| f(out.record(i, t)) as f64).sum::<f64>())
                 .sum::<f64>()
                 / (3 * list.len()) as f64
         };

@@ -402,7 +402,7 @@ fn held_out_sheet(ctx: &mut Context, held_out: &[World]) -> Result<String> {
                         .collect()
                 })
                 .unwrap_or_default(),
-            reached: expert.records[i * expert.stride].outcome == OUTCOME_REACHED,
+            reached: expert.record(i, 0).outcome == OUTCOME_REACHED,
         })
         .collect();
     let sheet = ctx.figure("unknown_worlds.png");

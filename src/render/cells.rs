@@ -8,6 +8,7 @@
 
 use super::figures::{png, trial_colour};
 use crate::error::{Error, Result};
+use crate::schema::{CELLS_CSV, MANIFEST_JSON};
 use plotters::prelude::*;
 use std::collections::HashMap;
 use std::path::Path;
@@ -70,7 +71,7 @@ type Axes = Vec<(String, Vec<String>)>;
 
 /// The axes and the last-trial row of each cell.
 fn read_sweep(dir: &Path) -> Result<(Axes, Vec<CellRow>)> {
-    let manifest_path = dir.join("manifest.json");
+    let manifest_path = dir.join(MANIFEST_JSON);
     let text = std::fs::read_to_string(&manifest_path).map_err(|source| Error::Read {
         path: manifest_path.clone(),
         source,
@@ -97,7 +98,7 @@ fn read_sweep(dir: &Path) -> Result<(Axes, Vec<CellRow>)> {
             (k.clone(), values)
         })
         .collect();
-    let csv_path = dir.join("cells.csv");
+    let csv_path = dir.join(CELLS_CSV);
     let mut reader = csv::Reader::from_path(&csv_path).map_err(|e| bad(&csv_path, e))?;
     let header = reader.headers().map_err(|e| bad(&csv_path, e))?.clone();
     let col = |name: &str| header.iter().position(|h| h == name);
@@ -210,7 +211,7 @@ pub fn render_sweep(
         );
         return Ok(rendered);
     }
-    if let Some(why) = super::damage(damaged, |n| n == "cells.csv") {
+    if let Some(why) = super::damage(damaged, |n| n == CELLS_CSV) {
         refuse(&mut rendered, why);
         return Ok(rendered);
     }

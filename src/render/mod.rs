@@ -10,7 +10,8 @@ pub mod heat;
 use crate::error::{Error, Result};
 use crate::model::params::Params;
 use crate::model::world::World;
-use crate::run_folder::{read_counts, RunSummary, COUNTS_FILE, SWARM_FILE};
+use crate::run_folder::{read_counts, RunSummary};
+use crate::schema::{COUNTS_BIN, SUMMARY_JSON, SWARM_BIN, TRACES_DIR, TRIALS_CSV, WORLD_TOML};
 use crate::stdout::noteln;
 use animate::Animation;
 use std::path::{Path, PathBuf};
@@ -294,7 +295,7 @@ fn sheet(dir: &Path, summary: &RunSummary) -> Result<Vec<figures::WorldTile>> {
     if worlds.sheet.is_empty() {
         return Ok(Vec::new());
     }
-    let outcomes = last_outcomes(&dir.join("trials.csv"))?;
+    let outcomes = last_outcomes(&dir.join(TRIALS_CSV))?;
     worlds
         .sheet
         .iter()
@@ -307,7 +308,7 @@ fn sheet(dir: &Path, summary: &RunSummary) -> Result<Vec<figures::WorldTile>> {
                 .is_some();
             if !plain {
                 return Err(bad(
-                    &dir.join("summary.json"),
+                    &dir.join(SUMMARY_JSON),
                     format!(
                         "names `{}` as a world's file, not one of worlds/",
                         tile.file
@@ -317,7 +318,7 @@ fn sheet(dir: &Path, summary: &RunSummary) -> Result<Vec<figures::WorldTile>> {
             let file = dir.join(&tile.file);
             let world = World::parse(&read(&file)?, &file.display().to_string(), &tile.world)?;
             let trace = dir
-                .join("traces")
+                .join(TRACES_DIR)
                 .join(format!("instance_{:06}.csv", tile.instance));
             let rows = read_trace(&trace)?;
             let last = rows.iter().map(|r| r.trial).max().unwrap_or(1);
@@ -336,7 +337,7 @@ fn sheet(dir: &Path, summary: &RunSummary) -> Result<Vec<figures::WorldTile>> {
 
 /// The traced instances of a run folder, by index.
 fn traced(dir: &Path) -> Vec<(usize, PathBuf)> {
-    let mut out: Vec<(usize, PathBuf)> = std::fs::read_dir(dir.join("traces"))
+    let mut out: Vec<(usize, PathBuf)> = std::fs::read_dir(dir.join(TRACES_DIR))
         .into_iter()
         .flatten()
         .flatten()
@@ -367,7 +368,7 @@ fn best_trace(dir: &Path, summary: &RunSummary) -> Result<Option<(usize, Vec<Tra
         .into_iter()
         .filter(|(i, _)| *i < first_world)
         .collect();
-    let gains = improvements(&dir.join("trials.csv"))?;
+    let gains = improvements(&dir.join(TRIALS_CSV))?;
     let best = candidates
         .iter()
         .filter_map(|(i, p)| gains.get(i).map(|g| (*g, *i, p)))
@@ -407,7 +408,7 @@ fn grids(
             (None, None)
         }
         Some(grids) => {
-            let path = dir.join(COUNTS_FILE);
+            let path = dir.join(COUNTS_BIN);
             let mut counts = read_counts(&path)?;
             if counts.len() < grids.heat.len() {
                 return Err(bad(&path, "is shorter than its heat map"));
@@ -425,11 +426,11 @@ fn grids(
 impl RunFolder {
     /// Reads the folder; the pictures that need a file of `damaged` are left out, and say so.
     pub fn read(dir: &Path, damaged: &Damaged) -> Result<RunFolder> {
-        if let Some(why) = damage(damaged, |n| n == "summary.json" || n == "world.toml") {
+        if let Some(why) = damage(damaged, |n| n == SUMMARY_JSON || n == WORLD_TOML) {
             return Err(bad(dir, format!("no picture can be drawn: {why}")));
         }
         let mut not_drawn = Vec::new();
-        let trace_damage = damage(damaged, |n| n.starts_with("traces/") || n == "trials.csv");
+        let trace_damage = damage(damaged, |n| n.starts_with("traces/") || n == TRIALS_CSV);
         if let Some(why) = &trace_damage {
             for file in ["paths.png"]
                 .into_iter()
@@ -438,13 +439,13 @@ impl RunFolder {
                 not_drawn.push((file.to_string(), why.clone()));
             }
         }
-        let counts_damage = damage(damaged, |n| n == COUNTS_FILE);
+        let counts_damage = damage(damaged, |n| n == COUNTS_BIN);
         let sheet_damage = trace_damage
             .clone()
             .or_else(|| damage(damaged, |n| n.starts_with("worlds/")));
-        let summary_path = dir.join("summary.json");
+        let summary_path = dir.join(SUMMARY_JSON);
         let summary = RunSummary::read(&summary_path)?;
-        let world_path = dir.join("world.toml");
+        let world_path = dir.join(WORLD_TOML);
         let world = World::parse(
             &read(&world_path)?,
             &world_path.display().to_string(),
@@ -476,7 +477,7 @@ impl RunFolder {
         };
         let heat_long = summary.heatmap.as_ref().map_or(0, |h| h.image_width);
         let (heat, contact) = grids(dir, &summary, counts_damage, &mut not_drawn)?;
-        let swarm_damage = damage(damaged, |n| n == SWARM_FILE || n == "trials.csv");
+        let swarm_damage = damage(damaged, |n| n == SWARM_BIN || n == TRIALS_CSV);
         Ok(RunFolder {
             swarm: summary.grids().and_then(|g| g.swarm),
             swarm_damage,
@@ -548,7 +549,7 @@ pub fn render_folder(dir: &Path, long: u32, animation: Option<&Animation>) -> Re
             name,
             format!(
                 "is not listed in {}: nothing vouches for it",
-                crate::folder::MANIFEST
+                crate::schema::MANIFEST_JSON
             ),
         );
     }
@@ -641,10 +642,10 @@ fn animations(
             },
         )),
         (Some(spec), None) => {
-            let samples = read_counts(&from.join(SWARM_FILE))?;
+            let samples = read_counts(&from.join(SWARM_BIN))?;
             if samples.len() != spec.len() {
                 return Err(bad(
-                    &from.join(SWARM_FILE),
+                    &from.join(SWARM_BIN),
                     format!(
                         "holds {} words, not the {} its summary names",
                         samples.len(),
@@ -652,7 +653,7 @@ fn animations(
                     ),
                 ));
             }
-            let reached = swarm_outcomes(&from.join("trials.csv"), &spec)?;
+            let reached = swarm_outcomes(&from.join(TRIALS_CSV), &spec)?;
             animate::swarm(
                 &path,
                 &run.world,
@@ -698,7 +699,7 @@ pub fn render_run(
     if let Some((spec, counts)) = &run.contact {
         if counts.len() != spec.len() {
             return Err(bad(
-                &dir.join("heatmap_counts.bin"),
+                &dir.join(COUNTS_BIN),
                 "does not hold the contact sheet its summary names",
             ));
         }

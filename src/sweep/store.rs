@@ -13,7 +13,8 @@ use crate::batch::{Batch, Outcome};
 use crate::error::{Error, Result};
 use crate::folder::{first_difference, Claim, Files, Folder, Kind, Manifest};
 use crate::folder::{COMPLETE, WRITING};
-use crate::report::{opt_fixed, record_fields, wilson, Summary, RECORD_COLUMNS};
+use crate::report::{opt_fixed, record_fields, wilson, Summary};
+use crate::schema::{CELLS_CSV, TRIALS_CSV};
 use crate::stdout::noteln;
 use serde_json::{json, Map, Value};
 use std::collections::BTreeMap;
@@ -220,7 +221,7 @@ impl Store {
         // The assembled files are rewritten once every cell is done; until then there are none,
         // so that an interrupted sweep has no summary that looks final. The manifest stops
         // saying `complete` (and listing them) before they go.
-        let assembled = ["cells.csv", "trials.csv"];
+        let assembled = [CELLS_CSV, TRIALS_CSV];
         let previous = folder.previous_files();
         let listed = folder
             .previous
@@ -324,7 +325,7 @@ impl Store {
                     r.cell.index * seeds + k,
                     job.seed,
                     t,
-                    &r.outcome.records[i * r.outcome.stride + t],
+                    r.outcome.record(i, t),
                 ));
                 trials.push(row);
             }
@@ -380,10 +381,10 @@ impl Store {
             .collect();
         let axes: Vec<String> = plan.axes.iter().map(|a| a.key.clone()).collect();
         let (cells_csv, trials_csv, table) = assemble(&sources, &axes)?;
-        let entry = self.folder.write_file("trials.csv", &trials_csv)?;
-        self.files.insert("trials.csv".into(), entry);
-        let entry = self.folder.write_file("cells.csv", &cells_csv)?;
-        self.files.insert("cells.csv".into(), entry);
+        let entry = self.folder.write_file(TRIALS_CSV, &trials_csv)?;
+        self.files.insert(TRIALS_CSV.into(), entry);
+        let entry = self.folder.write_file(CELLS_CSV, &cells_csv)?;
+        self.files.insert(CELLS_CSV.into(), entry);
         Ok(table)
     }
 
@@ -417,7 +418,7 @@ fn assemble(
     };
     let cells_header = header(&SUMMARY_COLUMNS);
     let mut cells = csv_text(std::slice::from_ref(&cells_header))?;
-    let mut trials = csv_text(&[header(&RECORD_COLUMNS)])?;
+    let mut trials = csv_text(&[header(&crate::schema::names(crate::schema::record()))])?;
     for (dir, files, cell) in sources {
         let [cells_name, trials_name] = part_names(*cell);
         for (name, into) in [(cells_name, &mut cells), (trials_name, &mut trials)] {
@@ -456,7 +457,7 @@ fn table(cells_csv: &[u8], header: &[String], lead: usize) -> Result<String> {
     let mut last: BTreeMap<usize, csv::StringRecord> = BTreeMap::new();
     for row in reader.records() {
         let row = row.map_err(|e| Error::Write {
-            path: "cells.csv".into(),
+            path: CELLS_CSV.into(),
             source: std::io::Error::other(e),
         })?;
         let cell: usize = row.get(0).and_then(|v| v.parse().ok()).unwrap_or(0);
@@ -603,8 +604,8 @@ pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<String> {
         .collect();
     let (cells_csv, trials_csv, table) = assemble(&sources, &axes)?;
     let staging = folder.stage()?;
-    crate::folder::write_atomic(&staging.join("trials.csv"), &trials_csv)?;
-    crate::folder::write_atomic(&staging.join("cells.csv"), &cells_csv)?;
+    crate::folder::write_atomic(&staging.join(TRIALS_CSV), &trials_csv)?;
+    crate::folder::write_atomic(&staging.join(CELLS_CSV), &cells_csv)?;
     let mut fields = Map::new();
     fields.insert("axes".into(), json!(axes));
     fields.insert(

@@ -113,6 +113,19 @@ pub struct Outcome {
     pub gpu: Option<GpuStats>,
 }
 
+impl Outcome {
+    /// Instance `i`'s record of trial `t` (from 0).
+    pub fn record(&self, i: usize, t: usize) -> &TrialRecord {
+        &self.records[i * self.stride + t]
+    }
+
+    /// Instance `i`'s records, one per trial of the stride (an instance of fewer trials leaves
+    /// the rest empty).
+    pub fn instance(&self, i: usize) -> &[TrialRecord] {
+        &self.records[i * self.stride..(i + 1) * self.stride]
+    }
+}
+
 /// Shortest paths already found, by (world index, robot radius, target radius).
 #[derive(Clone, Debug, Default)]
 pub struct ShortestPaths(HashMap<(usize, u64, u64), Option<f64>>);
