@@ -26,8 +26,6 @@ use std::fs::{File, OpenOptions, TryLockError};
 use std::io::Write;
 use std::path::{Component, Path, PathBuf};
 
-/// The marker: kind, definition, state and files.
-
 /// The advisory lock a writer holds.
 pub const LOCK: &str = ".amnav.lock";
 /// Where a run's files are written before they move in.

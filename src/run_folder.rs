@@ -13,10 +13,6 @@ use crate::schema::{COUNTS_BIN, SUMMARY_JSON, SWARM_BIN, TRIALS_CSV, WORLD_TOML}
 use serde::{Deserialize, Deserializer, Serialize};
 use std::path::Path;
 
-/// The file the heat map's and contact sheet's counts are kept in.
-
-/// The file the swarm's samples are kept in.
-
 /// `Option<T>` that must be present, as `null` when empty: a missing field is an error.
 fn nullable<'de, D: Deserializer<'de>, T: Deserialize<'de>>(
     d: D,
