@@ -124,7 +124,7 @@ pub type Files = BTreeMap<String, FileEntry>;
 pub struct Manifest {
     /// The command that made it.
     pub kind: Kind,
-    /// [`COMPLETE`] or [`WRITING`] (a sweep also says `running`).
+    /// `complete` or `writing` (a sweep also says `running`).
     pub state: String,
     /// The files it vouches for.
     pub files: Files,
@@ -699,9 +699,9 @@ impl Folder {
     }
 
     /// Moves the staged files into the folder under a manifest of `fields`: first a manifest
-    /// that says [`WRITING`] and lists both the old files and the new, then the old files go
+    /// that says `writing` and lists both the old files and the new, then the old files go
     /// (unless `keep` keeps those that were not restaged) and the new move in, then the
-    /// manifest says [`COMPLETE`]. An interruption anywhere leaves a folder that says it is
+    /// manifest says `complete`. An interruption anywhere leaves a folder that says it is
     /// not complete and whose every amnav file is listed.
     pub fn commit(&mut self, fields: &Map<String, Value>, keep: bool) -> Result<Files> {
         let staging = self.dir.join(STAGING);

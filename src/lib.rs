@@ -43,6 +43,7 @@ mod check;
 mod curriculum;
 mod folder;
 pub mod interrupt;
+pub mod options;
 mod paper;
 mod render;
 mod report;

@@ -148,7 +148,7 @@ impl RunRequest {
         definition
     }
 
-    /// Claims `out` for this run (see [`crate::folder`]): refused in one line when it holds
+    /// Claims `out` for this run (see the folder module): refused in one line when it holds
     /// something else, unless `force` and amnav made it.
     pub fn claim(&self, out: &Path, force: bool) -> Result<Folder> {
         claim_run(out, self.definition(), force)

@@ -15,6 +15,7 @@ tqdm is installed, or a callback) and stop within their current part on Ctrl-C, 
 
 from __future__ import annotations
 
+import inspect
 import json
 import os
 from typing import Any, Callable, Dict, Iterable, List, Mapping, NamedTuple, Optional, Sequence, Tuple, Union
@@ -281,53 +282,138 @@ class Run:
         return f"<amnav.Run {n} records, {self.decisions} decisions>"
 
 
-def run(
-    world: Union[World, Sequence[World], PathLike],
-    *,
-    preset: str = "default",
-    seeds: Union[int, Iterable[int]] = 1000,
-    trials: Optional[int] = 3,
-    backend: str = "auto",
-    gpu_api: str = "auto",
-    trace: int = 0,
-    threads: Optional[int] = None,
-    render: bool = False,
-    image_size: int = DEFAULT_IMAGE_SIZE,
-    animate: Union[bool, Tuple[int, int, int]] = False,
-    progress: Progress = True,
-    **params: object,
-) -> Run:
-    """Runs one batch, as ``amnav run``: every seed in ``world`` (a World, the worlds of one
-    family from ``Family.worlds``, a world file or a shipped name).
+def _field_default(kind: str, text: Optional[str]) -> object:
+    """An option's default in Python: a flag is False; a number's text an int; else as shown."""
+    if kind == "flag":
+        return False
+    if text is None:
+        return None
+    try:
+        return int(text)
+    except ValueError:
+        return text
 
-    ``seeds`` is a count (seeds 0..N-1) or a sequence of seeds; ``trials`` is ``--trials``
-    (None: the preset's); ``trace`` traces the first K instances; ``threads`` sizes the CPU
-    path's pool for this call; ``gpu_api`` is ``--gpu-api`` (auto, vulkan, gl, metal, dx12:
-    auto honours ``WGPU_BACKEND``); ``render`` keeps what the pictures need (as ``--render``),
-    ``animate`` samples the swarm for the animations (as ``--animate``, ``True`` or
-    ``(frame_size, fps, swarm)``); every other keyword is a parameter, as ``--set KEY=VALUE``.
-    """
-    worlds = _worlds(world)
-    callback, bar = _callback(progress, "amnav run")
+
+#: ``run``'s and ``sweep``'s options, as the command line's (amnav's ``options.rs``): name to
+#: default.
+_RUN_OPTIONS: Dict[str, object] = {n: _field_default(k, d) for n, k, d, _ in _amnav.RUN_FIELDS}
+_SWEEP_OPTIONS: Dict[str, object] = {n: _field_default(k, d) for n, k, d, _ in _amnav.SWEEP_FIELDS}
+
+
+def _options(
+    declared: Mapping[str, object], given: Dict[str, object], own: Mapping[str, object]
+) -> Tuple[Dict[str, object], Dict[str, object]]:
+    """Splits a call's keywords into its options (every declared one, with its default when not
+    given, and the Python package's ``own``) and the parameters (every other keyword)."""
+    options = {**declared, **own}
+    params = {}
+    for key, value in given.items():
+        if key in options:
+            options[key] = value
+        else:
+            params[key] = value
+    return options, params
+
+
+def _signature(
+    declared: Mapping[str, object], first: str, own: Mapping[str, object]
+) -> "inspect.Signature":
+    """A signature from the declared options: ``first`` positional, every other option a
+    keyword with its default, then the package's ``own`` keywords and ``**params``."""
+    P = inspect.Parameter
+    parameters = [P(first, P.POSITIONAL_OR_KEYWORD, default=declared[first])]
+    parameters += [P(n, P.KEYWORD_ONLY, default=d) for n, d in declared.items() if n != first]
+    parameters += [P(n, P.KEYWORD_ONLY, default=d) for n, d in own.items()]
+    parameters.append(P("params", P.VAR_KEYWORD))
+    return inspect.Signature(parameters)
+
+
+def _run_worlds(world: object, worlds: object) -> List[World]:
+    """``world=`` with ``worlds=``: the worlds A..B of a family (a Family or a family file)."""
+    if worlds is None:
+        return _worlds(world)  # type: ignore[arg-type]
+    family = world if isinstance(world, Family) else Family.load(os.fspath(world))  # type: ignore[arg-type]
+    text = _range(worlds)  # type: ignore[arg-type]
+    start, _, stop = (text or "").partition("..")
+    if not (start.isdigit() and stop.isdigit()):
+        raise ValueError(f"--worlds: `{text}` is not A..B, two whole numbers")
+    return family.worlds(int(start), int(stop))
+
+
+def run(world: Union[World, Sequence[World], PathLike], **options: object) -> Union[Run, "Curriculum"]:
+    """Runs one batch, as ``amnav run``, with the same options under the same names and
+    defaults (``seeds`` for ``--seeds``, ``gpu_api`` for ``--gpu-api``): every seed in
+    ``world`` (a World, the worlds of one family from ``Family.worlds``, a world file or a
+    shipped name; with ``worlds="A..B"``, a family or family file).
+
+    ``seeds`` is a count (seeds 0..N-1, default 1000) or a sequence of seeds, ``seed`` one
+    seed; ``trials`` is ``--trials`` (None: the preset's); ``set`` is a list of
+    ``"KEY=VALUE"`` settings; ``trace`` traces the first K instances; ``threads`` sizes the
+    CPU path's pool for this call; ``render`` keeps what the pictures need (as ``--render``),
+    ``animate`` samples the swarm for the animations (``True`` with ``frame_size``, ``fps`` and
+    ``swarm``, or a tuple ``(frame_size, fps, swarm)``); with ``train_worlds`` it runs a
+    curriculum (see :func:`curriculum`) and returns a :class:`Curriculum`. Every other keyword
+    is a parameter, as ``--set KEY=VALUE``. The folder is written by ``Run.save(out,
+    force=)``, the command line's ``--out`` and ``--force``."""
+    o, params = _options(_RUN_OPTIONS, options, {"progress": True})
+    settings = [str(v) for v in (o["set"] or [])] + _settings(params)  # type: ignore[union-attr]
+    seeds = o["seeds"]
+    if o["seed"] is not None:
+        if seeds is not None:
+            raise ValueError("--seed: not with --seeds (seed= runs one seed, seeds= many)")
+        seeds = [o["seed"]]
+    if o["train_worlds"] is not None:
+        drawn = [k for k in ("render", "animate", "trace") if o[k]]
+        if drawn:
+            raise ValueError(
+                f"--{drawn[0]}: a curriculum writes trials.csv alone, with no traces or pictures: "
+                "run amnav.run(family, worlds=C..D) for them"
+            )
+        if o["worlds"] is None:
+            raise ValueError("--worlds: --train-worlds needs the held-out worlds, --worlds C..D")
+        return curriculum(
+            world,  # type: ignore[arg-type]
+            train_worlds=o["train_worlds"],  # type: ignore[arg-type]
+            worlds=o["worlds"],  # type: ignore[arg-type]
+            preset=o["preset"],  # type: ignore[arg-type]
+            seeds=100 if seeds is None else seeds,  # type: ignore[arg-type]
+            trials=o["trials"],  # type: ignore[arg-type]
+            frozen=bool(o["frozen"]),
+            backend=o["backend"],  # type: ignore[arg-type]
+            gpu_api=o["gpu_api"],  # type: ignore[arg-type]
+            threads=o["threads"],  # type: ignore[arg-type]
+            progress=o["progress"],  # type: ignore[arg-type]
+            **dict(s.split("=", 1) for s in settings),
+        )
+    if o["frozen"]:
+        raise ValueError("--frozen: only with --train-worlds (frozen= with train_worlds=)")
+    animate = o["animate"]
+    if animate is True or isinstance(animate, np.bool_) and animate:
+        animate = (o["frame_size"], o["fps"], 1000 if o["swarm"] is None else o["swarm"])
+    worlds = _run_worlds(world, o["worlds"])
+    callback, bar = _callback(o["progress"], "amnav run")  # type: ignore[arg-type]
     try:
         native = _amnav.run_batch(
             worlds,
-            preset,
-            _seeds(seeds),
-            _count("trials", trials),
-            _settings(params),
-            backend,
-            gpu_api,
-            _count("trace", trace) or 0,
-            _count("threads", threads),
-            image_size if render or animate else None,
-            _animation(animate),
+            o["preset"],
+            _seeds(1000 if seeds is None else seeds),  # type: ignore[arg-type]
+            _count("trials", o["trials"]),  # type: ignore[arg-type]
+            settings,
+            o["backend"],
+            o["gpu_api"],
+            _count("trace", o["trace"]) or 0,  # type: ignore[arg-type]
+            _count("threads", o["threads"]),  # type: ignore[arg-type]
+            o["image_size"] if o["render"] or animate else None,
+            _animation(animate),  # type: ignore[arg-type]
             callback,
         )
     finally:
         if bar is not None:
             bar.close()
     return Run(native)
+
+
+run.__signature__ = _signature(_RUN_OPTIONS, "world", {"progress": True})  # type: ignore[attr-defined]
 
 
 class Sweep:
@@ -455,6 +541,7 @@ def _sweep_definition(
     seeds: Optional[int],
     trials: Optional[int],
     params: Mapping[str, object],
+    sets: Sequence[str] = (),
 ) -> Tuple[Any, ...]:
     """The native call's definition arguments: file, worlds, range, preset, grid, sets, seeds,
     trials."""
@@ -470,13 +557,13 @@ def _sweep_definition(
         _range(worlds),
         preset,
         _grid(grid),
-        _settings(params),
+        [str(s) for s in sets] + _settings(params),
         _count("seeds", seeds),
         _count("trials", trials),
     )
 
 
-def sweep(
+def _sweep(
     file: Optional[PathLike] = None,
     *,
     out: PathLike = "out/sweep",
@@ -492,6 +579,9 @@ def sweep(
     chunk: Optional[int] = None,
     threads: Optional[int] = None,
     force: bool = False,
+    render: bool = False,
+    image_size: int = DEFAULT_IMAGE_SIZE,
+    sets: Sequence[str] = (),
     progress: Progress = True,
     executor: Optional[Any] = None,
     parts: Optional[int] = None,
@@ -511,7 +601,7 @@ def sweep(
     into the bytes one machine writes. A part that fails raises :class:`SweepPartError` naming
     it, once every part has ended; the finished parts are kept, and a rerun finishes the
     sweep."""
-    definition = _sweep_definition(file, world, worlds, preset, grid, seeds, trials, params)
+    definition = _sweep_definition(file, world, worlds, preset, grid, seeds, trials, params, sets)
     if executor is None and parts is not None:
         raise ValueError("parts=: only with executor=, whose tasks it counts")
     if executor is not None:
@@ -533,9 +623,13 @@ def sweep(
             chunk=chunk,
             threads=threads,
             force=force,
+            set=list(sets),
             **params,
         )
-        return _sweep_on(executor, parts, _amnav.sweep_cells(definition), task)
+        done = _sweep_on(executor, parts, _amnav.sweep_cells(definition), task)
+        if render:
+            _amnav.render(os.fspath(out), image_size, None)
+        return done
     callback, bar = _callback(progress, "amnav sweep")
     try:
         report = _amnav.sweep(
@@ -547,12 +641,41 @@ def sweep(
             _count("chunk", chunk),
             _count("threads", threads),
             force,
+            image_size if render else None,
             callback,
         )
     finally:
         if bar is not None:
             bar.close()
     return Sweep(report)
+
+
+def sweep(file: Optional[PathLike] = None, **options: object) -> Sweep:
+    """Runs a sweep into ``out``, as ``amnav sweep``, with the same options under the same
+    names and defaults: a rerun into the same folder resumes it, skipping the finished cells.
+    ``file`` is a sweep file; the keywords override it: ``world`` (a file or shipped name, or
+    several for a world axis), ``worlds`` (A..B of a family), ``grid``
+    (``{"punish_sensitivity": [0.5, 1, 2]}`` or ``{"key": "LO:HI:STEP"}``), ``set`` (a list of
+    ``"KEY=VALUE"``), ``shard`` ("I/N"), ``render`` (the cells' pictures, at ``image_size``),
+    and every other keyword a parameter of every cell.
+
+    ``executor`` (anything with ``submit(fn, *args)`` returning a future: a
+    ``concurrent.futures`` executor, a ``dask.distributed`` client's ``get_executor()``, a
+    ``submitit`` executor) runs the sweep as ``parts`` shards (one per cell by default, at most
+    256), each a picklable task that writes its shard folder under ``out``, which every worker
+    must see (a shared filesystem); then they are merged into ``out`` as ``amnav merge`` does,
+    into the bytes one machine writes. A part that fails raises :class:`SweepPartError` naming
+    it, once every part has ended; the finished parts are kept, and a rerun finishes the
+    sweep."""
+    o, params = _options(_SWEEP_OPTIONS, dict(options, file=file), _SWEEP_OWN)
+    sets = o.pop("set") or []
+    o.pop("file")
+    return _sweep(file, sets=sets, **o, **params)  # type: ignore[arg-type]
+
+
+#: ``sweep``'s keywords of the Python package's own: progress, and the executor's.
+_SWEEP_OWN: Dict[str, object] = {"progress": True, "executor": None, "parts": None}
+sweep.__signature__ = _signature(_SWEEP_OPTIONS, "file", _SWEEP_OWN)  # type: ignore[attr-defined]
 
 
 #: The most parts ``sweep(executor=)`` makes by default.

@@ -51,6 +51,10 @@ OBSERVATION_FIELDS: List[str]
 SIGNALS: List[str]
 MAX_ENVS: int
 DEFAULT_IMAGE_SIZE: int
+#: ``run``'s and ``sweep``'s options, as the command line declares them: (name, kind, default,
+#: help), kind one of flag, value, many, positional.
+RUN_FIELDS: List[Tuple[str, str, Optional[str], str]]
+SWEEP_FIELDS: List[Tuple[str, str, Optional[str], str]]
 
 class NativeSession:
     """N environments stepped by an agent (``amnav.gym`` drives it)."""
@@ -146,6 +150,7 @@ def sweep(
     chunk: Optional[int],
     threads: Optional[int],
     force: bool,
+    render: Optional[int],
     progress: Optional[Callable[[int, int], Any]],
 ) -> Dict[str, Any]: ...
 def sweep_cells(definition: SweepDefinition) -> int: ...

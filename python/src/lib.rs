@@ -571,7 +571,7 @@ fn run_batch(
 /// Runs a sweep into `out`, resuming it; returns (cells.csv as columns or None while cells
 /// remain, the summary table, the folder, whether every cell is done).
 #[pyfunction]
-#[pyo3(signature = (definition, backend, gpu_api, out, shard, chunk, threads, force, progress))]
+#[pyo3(signature = (definition, backend, gpu_api, out, shard, chunk, threads, force, render, progress))]
 #[allow(clippy::too_many_arguments)]
 fn sweep<'py>(
     py: Python<'py>,
@@ -583,8 +583,14 @@ fn sweep<'py>(
     chunk: Option<usize>,
     threads: Option<usize>,
     force: bool,
+    render: Option<i128>,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    // The cells' pictures at this size once every cell is done, as `amnav sweep --render`.
+    let render = render
+        .map(amnav::check_image_size)
+        .transpose()
+        .map_err(to_py)?;
     let plan = sweep_plan(definition)?;
     let shard = shard
         .as_deref()
@@ -614,10 +620,14 @@ fn sweep<'py>(
                 reporter: Some(reporter),
                 stop: Some(stop),
                 force,
-                then_render: false,
+                then_render: render.is_some(),
             },
         )
     })?;
+    if let (Some(size), true) = (render, report.finished) {
+        py.detach(|| amnav::render_folder(&report.dir, size, None))
+            .map_err(to_py)?;
+    }
     let dict = PyDict::new(py);
     let columns = if report.finished {
         Some(cells_columns(py, &report.dir)?)
@@ -795,6 +805,32 @@ fn render(
     ))
 }
 
+/// A command's options as `(name, kind, default, help)`: kind is flag, value, many or
+/// positional; default is the text the command line shows, or None.
+type FieldRow = (
+    &'static str,
+    &'static str,
+    Option<&'static str>,
+    &'static str,
+);
+
+/// A command's options, as the Python package builds its signature from them.
+fn fields(fields: &[amnav::options::Field]) -> Vec<FieldRow> {
+    use amnav::options::FieldKind;
+    fields
+        .iter()
+        .map(|f| {
+            let kind = match f.kind {
+                FieldKind::Flag => "flag",
+                FieldKind::Value => "value",
+                FieldKind::Many => "many",
+                FieldKind::Positional => "positional",
+            };
+            (f.name, kind, f.default, f.help)
+        })
+        .collect()
+}
+
 /// The parameter table: (key, default, allowed values, meaning) for every key.
 #[pyfunction]
 fn parameters() -> Vec<(&'static str, String, String, &'static str)> {
@@ -811,6 +847,8 @@ fn _amnav(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("SIGNALS", amnav::Signals::NAMES.to_vec())?;
     m.add("MAX_ENVS", amnav::MAX_ENVS)?;
     m.add("DEFAULT_IMAGE_SIZE", amnav::DEFAULT_IMAGE_SIZE)?;
+    m.add("RUN_FIELDS", fields(&amnav::options::RUN))?;
+    m.add("SWEEP_FIELDS", fields(&amnav::options::SWEEP))?;
     m.add_class::<PyWorld>()?;
     m.add_class::<PyFamily>()?;
     m.add_class::<PyRun>()?;

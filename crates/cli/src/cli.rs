@@ -1,6 +1,7 @@
 //! The command line: raw arguments become a validated batch before anything runs, then the
 //! drivers run it and write their outputs through temporary files.
 
+use amnav::options::{default, help as opt, RUN, SWEEP};
 use amnav::stdout::{noteln, say, sayln};
 use amnav::{
     check_image_size, embedded, is_family, parse_worlds, table, Animation, BackendChoice,
@@ -101,55 +102,38 @@ struct PaperArgs {
 
 #[derive(Args, Debug, Clone)]
 struct RunArgs {
-    /// A world file or shipped world name, or a family file (with --worlds).
-    #[arg(long)]
+    #[arg(long, help = opt(&RUN, "world"))]
     world: PathBuf,
-    /// Worlds A..B (A to B-1) of the family, each with the --seeds.
-    #[arg(long, value_name = "A..B")]
+    #[arg(long, value_name = "A..B", help = opt(&RUN, "worlds"))]
     worlds: Option<String>,
-    /// Train first: trial k of every seed in world k of A..B of the family, the memory carried
-    /// on; then --trials trials in each of --worlds, the held-out worlds.
-    #[arg(long, value_name = "A..B")]
+    #[arg(long, value_name = "A..B", help = opt(&RUN, "train_worlds"))]
     train_worlds: Option<String>,
-    /// Evaluate on the held-out worlds with learning off (with --train-worlds).
-    #[arg(long, requires = "train_worlds")]
+    #[arg(long, requires = "train_worlds", help = opt(&RUN, "frozen"))]
     frozen: bool,
-    /// The preset, applied before every --set.
-    #[arg(long, value_parser = choice::<Preset>(), default_value_t = Preset::Default)]
+    #[arg(long, value_parser = choice::<Preset>(), help = opt(&RUN, "preset"), default_value = default(&RUN, "preset"))]
     preset: Preset,
-    /// Set a parameter, as KEY=VALUE (repeatable).
-    #[arg(long = "set", value_name = "KEY=VALUE")]
+    #[arg(long = "set", value_name = "KEY=VALUE", help = opt(&RUN, "set"))]
     set: Vec<String>,
-    /// Run seeds 0..N-1.
-    #[arg(long, conflicts_with = "seed")]
+    #[arg(long, conflicts_with = "seed", help = opt(&RUN, "seeds"))]
     seeds: Option<u32>,
-    /// Run the single seed S.
-    #[arg(long)]
+    #[arg(long, help = opt(&RUN, "seed"))]
     seed: Option<u32>,
-    /// Trials per instance (the same as --set trials=N).
-    #[arg(long)]
+    #[arg(long, help = opt(&RUN, "trials"))]
     trials: Option<u32>,
     /// The output folder.
     #[arg(long, default_value = "out/run")]
     out: PathBuf,
-    /// Write the trajectories of the first K instances to OUT/traces/.
-    #[arg(long, default_value_t = 0, value_name = "K")]
+    #[arg(long, value_name = "K", help = opt(&RUN, "trace"), default_value = default(&RUN, "trace"))]
     trace: usize,
-    /// Where to run: a GPU adapter if there is one (auto), the CPU path, or the GPU.
-    #[arg(long, value_parser = choice::<BackendChoice>(), default_value_t = BackendChoice::Auto)]
+    #[arg(long, value_parser = choice::<BackendChoice>(), help = opt(&RUN, "backend"), default_value = default(&RUN, "backend"))]
     backend: BackendChoice,
-    /// The graphics API to reach the GPU through: auto (WGPU_BACKEND when set, otherwise
-    /// Vulkan, Metal or DX12, then OpenGL), vulkan, gl, metal, dx12.
-    #[arg(long, value_parser = choice::<GpuApi>(), default_value_t = GpuApi::Auto)]
+    #[arg(long, value_parser = choice::<GpuApi>(), help = opt(&RUN, "gpu_api"), default_value = default(&RUN, "gpu_api"))]
     gpu_api: GpuApi,
-    /// Worker threads of the CPU path (default: all cores).
-    #[arg(long)]
+    #[arg(long, help = opt(&RUN, "threads"))]
     threads: Option<usize>,
-    /// Draw the run's pictures into OUT/ (tracing the first instance for them).
-    #[arg(long)]
+    #[arg(long, help = opt(&RUN, "render"))]
     render: bool,
-    /// Pixels on the long side of each picture.
-    #[arg(long, default_value_t = amnav::DEFAULT_IMAGE_SIZE)]
+    #[arg(long, help = opt(&RUN, "image_size"), default_value = default(&RUN, "image_size"))]
     image_size: u32,
     #[command(flatten)]
     animate: AnimateArgs,
@@ -161,19 +145,13 @@ struct RunArgs {
 /// `--animate` and its settings, on `run` and `render`.
 #[derive(Args, Debug, Clone)]
 struct AnimateArgs {
-    /// Also draw trajectory.png and swarm.png, animated PNGs of the traced instance and of the
-    /// first --swarm instances (with `run`, implies --render).
-    #[arg(long)]
+    #[arg(long, help = opt(&RUN, "animate"))]
     animate: bool,
-    /// Pixels on the long side of an animation's frame (the swarm's, of each trial's panel).
-    #[arg(long, default_value_t = Animation::default().frame_size, requires = "animate")]
+    #[arg(long, requires = "animate", help = opt(&RUN, "frame_size"), default_value = default(&RUN, "frame_size"))]
     frame_size: u32,
-    /// Frames per second.
-    #[arg(long, default_value_t = Animation::default().fps, requires = "animate")]
+    #[arg(long, requires = "animate", help = opt(&RUN, "fps"), default_value = default(&RUN, "fps"))]
     fps: u32,
-    /// The first instances the swarm shows, with `run` [default: 1000]; `render` draws the
-    /// swarm the run sampled.
-    #[arg(long, requires = "animate")]
+    #[arg(long, requires = "animate", help = opt(&RUN, "swarm"))]
     swarm: Option<u32>,
 }
 
@@ -236,60 +214,39 @@ struct CheckArgs {
 
 #[derive(Args, Debug, Clone)]
 struct SweepArgs {
-    /// The sweep file (TOML: world, preset, grid, set, seeds, trials); the flags override it.
+    #[arg(help = opt(&SWEEP, "file"))]
     file: Option<PathBuf>,
-    /// A world file or shipped world name, or a family file with --worlds (repeatable:
-    /// several make a `world` axis).
-    #[arg(long = "world")]
+    #[arg(long = "world", help = opt(&SWEEP, "world"))]
     worlds: Vec<String>,
-    /// Worlds A..B of each family: every cell runs its seeds in each, and sums over them all.
-    #[arg(long = "worlds", value_name = "A..B")]
+    #[arg(long = "worlds", value_name = "A..B", help = opt(&SWEEP, "worlds"))]
     range: Option<String>,
-    /// The preset of every cell, applied before every --set [default: default].
-    #[arg(long)]
+    #[arg(long, help = opt(&SWEEP, "preset"))]
     preset: Option<String>,
-    /// A swept key: KEY=a,b,c (a list, or words), or KEY=LO:HI:STEP (inclusive); any
-    /// parameter, `world` or `preset` (repeatable; one replaces the file's of the same key).
-    #[arg(long = "grid", value_name = "KEY=SPEC")]
+    #[arg(long = "grid", value_name = "KEY=SPEC", help = opt(&SWEEP, "grid"))]
     grid: Vec<String>,
-    /// Set a parameter in every cell, as KEY=VALUE (repeatable).
-    #[arg(long = "set", value_name = "KEY=VALUE")]
+    #[arg(long = "set", value_name = "KEY=VALUE", help = opt(&SWEEP, "set"))]
     set: Vec<String>,
-    /// Seeds 0..N-1 in every cell [default: 100].
-    #[arg(long)]
+    #[arg(long, help = opt(&SWEEP, "seeds"))]
     seeds: Option<u32>,
-    /// Trials per instance (the same as --set trials=N).
-    #[arg(long)]
+    #[arg(long, help = opt(&SWEEP, "trials"))]
     trials: Option<u32>,
-    /// Where to run: a GPU adapter if there is one (auto), the CPU path, or the GPU.
-    #[arg(long, value_parser = choice::<BackendChoice>(), default_value_t = BackendChoice::Auto)]
+    #[arg(long, value_parser = choice::<BackendChoice>(), help = opt(&SWEEP, "backend"), default_value = default(&SWEEP, "backend"))]
     backend: BackendChoice,
-    /// The graphics API to reach the GPU through: auto (WGPU_BACKEND when set, otherwise
-    /// Vulkan, Metal or DX12, then OpenGL), vulkan, gl, metal, dx12.
-    #[arg(long, value_parser = choice::<GpuApi>(), default_value_t = GpuApi::Auto)]
+    #[arg(long, value_parser = choice::<GpuApi>(), help = opt(&SWEEP, "gpu_api"), default_value = default(&SWEEP, "gpu_api"))]
     gpu_api: GpuApi,
-    /// The output folder; a rerun into it skips the finished cells.
-    #[arg(long, default_value = "out/sweep")]
+    #[arg(long, help = opt(&SWEEP, "out"), default_value = default(&SWEEP, "out"))]
     out: PathBuf,
-    /// Run only the cells whose index is I modulo N, into OUT/shard-I-of-N/.
-    #[arg(long, value_name = "I/N")]
+    #[arg(long, value_name = "I/N", help = opt(&SWEEP, "shard"))]
     shard: Option<String>,
-    /// Instances per part, each part's results written as it completes (default: the GPU's
-    /// memory budget, or 1,024 on the CPU).
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", help = opt(&SWEEP, "chunk"))]
     chunk: Option<usize>,
-    /// Worker threads of the CPU path (default: all cores).
-    #[arg(long)]
+    #[arg(long, help = opt(&SWEEP, "threads"))]
     threads: Option<usize>,
-    /// Draw the cells' pictures (cells_success.png, cells_decisions.png) into the folder.
-    #[arg(long)]
+    #[arg(long, help = opt(&SWEEP, "render"))]
     render: bool,
-    /// Pixels on the long side of each picture.
-    #[arg(long, default_value_t = amnav::DEFAULT_IMAGE_SIZE)]
+    #[arg(long, help = opt(&SWEEP, "image_size"), default_value = default(&SWEEP, "image_size"))]
     image_size: u32,
-    /// Replace an output folder amnav made for another command, definition or shard (its files
-    /// only).
-    #[arg(long)]
+    #[arg(long, help = opt(&SWEEP, "force"))]
     force: bool,
 }
 

@@ -1,6 +1,6 @@
 //! The engine of amnav: the model as a user states it (worlds, families, parameters and
 //! presets), batches compiled to the flat arrays both paths read, the CPU engine, the GPU
-//! driver, and the opening of an engine ([`backend::open`]). It runs on the kernel
+//! driver, and the opening of an engine ([`backend::EngineSpec::open`]). It runs on the kernel
 //! (`amnav-kernel`): the fixed-point model, the GPU structs and the CPU twins of the WGSL
 //! stages.
 

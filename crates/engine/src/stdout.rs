@@ -1,4 +1,4 @@
-//! What the commands print to stdout goes through [`write`]: a closed pipe (`amnav run ... |
+//! What the commands print to stdout goes through [`write()`]: a closed pipe (`amnav run ... |
 //! head -1`) ends the printing quietly, and the command still writes its files and exits as it
 //! would, as ripgrep does; any other error (`> /dev/full`) is kept, and [`finish`] turns it into
 //! one line and exit code 2 once the command is done.

@@ -2,9 +2,9 @@
 //! instance of a chunk by a bounded number of steps per dispatch, until all are done. Its
 //! records are byte-identical to the CPU path's.
 //!
-//! A run reads top to bottom, one file a stage: [`plan`] sizes and checks it (chunks, steps
-//! per dispatch, trace room), [`buffers`] creates and binds each chunk's buffers, [`dispatch`]
-//! steps a chunk until every instance is done, and [`readback`] copies the results home. This
+//! A run reads top to bottom, one file a stage: `plan` sizes and checks it (chunks, steps
+//! per dispatch, trace room), `buffers` creates and binds each chunk's buffers, `dispatch`
+//! steps a chunk until every instance is done, and `readback` copies the results home. This
 //! file opens the adapter and builds the pipelines once, as wgpu's `repeated_compute` example
 //! builds its context.
 

@@ -2,8 +2,8 @@
 //! retreat (twin of `shaders/trial.wgsl`).
 //!
 //! [`advance`] resumes an instance from its [`State`] and runs at most a given number of steps,
-//! as one GPU dispatch does. A decision spans two steps' halves: [`start_decision`] recalls and
-//! moves; the next step senses the new pose once and [`finish_decision`] evaluates the move with
+//! as one GPU dispatch does. A decision spans two steps' halves: `start_decision` recalls and
+//! moves; the next step senses the new pose once and `finish_decision` evaluates the move with
 //! those readings, which then serve the next decision too. So the sonar runs at one place only,
 //! which keeps the shader small.
 //!

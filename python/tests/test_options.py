@@ -1,0 +1,88 @@
+"""Every option of ``run`` and ``sweep`` is declared once (amnav's ``options.rs``): the command
+line's help and the Python signature both carry each, with the same default."""
+
+import inspect
+import os
+import re
+import subprocess
+
+import amnav
+from amnav import _amnav
+
+BIN = os.environ.get("AMNAV_BIN", "amnav")
+
+
+def _help_blocks(command):
+    """`amnav COMMAND --help` as {flag or positional name: its block of text}."""
+    text = subprocess.run([BIN, command, "--help"], capture_output=True, text=True, check=True).stdout
+    blocks, name = {}, None
+    for line in text.splitlines():
+        m = re.match(r"^\s{2,6}(?:-\w, )?--([a-z-]+)|^\s{2}\[([A-Z_]+)\]", line)
+        if m:
+            name = m.group(1) or m.group(2).lower()
+            blocks[name] = ""
+        elif name is not None:
+            blocks[name] += line + "\n"
+    return blocks
+
+
+def _python_default(kind, text):
+    if kind == "flag":
+        return False
+    if text is None:
+        return None
+    return int(text) if text.isdigit() else text
+
+
+def _check(command, fields, function, first):
+    blocks = _help_blocks(command)
+    signature = inspect.signature(function).parameters
+    assert len(fields) > 10
+    for name, kind, default, help_text in fields:
+        flag = name.replace("_", "-")
+        assert flag in blocks, f"amnav {command} --help has no --{flag}"
+        block = blocks[flag]
+        # The help is the declared one, as both front ends show it.
+        assert " ".join(help_text.split()[:6]) in " ".join(block.split()), (name, block)
+        shown = re.search(r"\[default: ([^\]]+)\]", block)
+        if default is None:
+            assert shown is None or name == "swarm", (name, shown)
+        else:
+            assert shown is not None and shown.group(1) == default, (name, block)
+        assert name in signature, f"amnav.{function.__name__} has no {name}="
+        assert signature[name].default == _python_default(kind, default), (name, signature[name].default)
+    # The first option is positional in Python, every other one a keyword.
+    assert list(signature)[0] == first
+    assert all(signature[n].kind is inspect.Parameter.KEYWORD_ONLY for n, *_ in fields if n != first)
+
+
+def test_every_run_option_is_declared_once():
+    _check("run", _amnav.RUN_FIELDS, amnav.run, "world")
+    assert amnav.DEFAULT_IMAGE_SIZE == int(dict((n, d) for n, _, d, _ in _amnav.RUN_FIELDS)["image_size"])
+
+
+def test_every_sweep_option_is_declared_once():
+    _check("sweep", _amnav.SWEEP_FIELDS, amnav.sweep, "file")
+
+
+def test_runs_new_keywords_work(tmp_path):
+    family = os.path.join(os.path.dirname(__file__), "..", "..", "worlds", "families", "forest.toml")
+    # worlds= draws a family's worlds, as --worlds; seed= is one seed; set= is --set.
+    run = amnav.run(family, worlds="0..2", seed=3, set=["max_decisions=400"], trials=1, backend="cpu", progress=False)
+    assert list(run.records["seed"]) == [3, 3]
+    assert list(run.records["world"]) == [0, 1]
+    assert max(run.records["decisions"]) <= 400
+    # train_worlds= runs a curriculum, as --train-worlds.
+    c = amnav.run(family, worlds="10..11", train_worlds="0..2", seeds=2, backend="cpu", progress=False)
+    assert isinstance(c, amnav.Curriculum)
+    for bad, message in [
+        (dict(seed=1, seeds=2), "--seed"),
+        (dict(frozen=True), "--frozen"),
+        (dict(train_worlds="0..2", worlds="3..4", render=True), "--render"),
+    ]:
+        try:
+            amnav.run(family, backend="cpu", progress=False, **bad)
+        except ValueError as e:
+            assert message in str(e), e
+        else:
+            raise AssertionError(f"{bad} was not refused")
