@@ -52,8 +52,8 @@ impl CheckRequest {
     /// The batch: every world, then every preset, then every seed.
     pub fn batch(&self) -> Result<Batch> {
         if self.seeds == 0 {
-            return Err(Error::Flag {
-                flag: "--seeds".into(),
+            return Err(Error::Option {
+                name: "seeds".into(),
                 reason: "must be at least 1".into(),
             });
         }

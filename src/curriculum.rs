@@ -69,15 +69,15 @@ pub fn run(engine: &dyn Engine, c: &Curriculum, options: &RunOptions) -> Result<
     let stages = c.train.len();
     let total = stages as u32 + c.eval_trials;
     if c.seeds.is_empty() || c.eval.is_empty() || c.eval_trials == 0 {
-        return Err(Error::Flag {
-            flag: "--train-worlds".into(),
+        return Err(Error::Option {
+            name: "train_worlds".into(),
             reason: "a curriculum needs seeds, held-out worlds and at least one trial in them"
                 .into(),
         });
     }
     if c.paired && c.eval.len() != n {
-        return Err(Error::Flag {
-            flag: "--worlds".into(),
+        return Err(Error::Option {
+            name: "worlds".into(),
             reason: format!(
                 "a paired curriculum needs a held-out world per seed: {} worlds, {n} seeds",
                 c.eval.len()

@@ -64,8 +64,8 @@ where
 {
     match size.try_into() {
         Ok(s) if IMAGE_SIZES.contains(&s) => Ok(s),
-        _ => Err(Error::Flag {
-            flag: "--image-size".into(),
+        _ => Err(Error::Option {
+            name: "image_size".into(),
             reason: format!(
                 "{size} is outside {} to {} pixels",
                 IMAGE_SIZES.start(),
@@ -80,14 +80,14 @@ impl RunRequest {
     /// picture size, and the memory the records need.
     pub fn validate(&self) -> Result<()> {
         if self.seeds.is_empty() {
-            return Err(Error::Flag {
-                flag: "--seeds".into(),
+            return Err(Error::Option {
+                name: "seeds".into(),
                 reason: "must be at least 1".into(),
             });
         }
         if self.worlds.is_empty() {
-            return Err(Error::Flag {
-                flag: "--world".into(),
+            return Err(Error::Option {
+                name: "world".into(),
                 reason: "names no world".into(),
             });
         }
@@ -100,8 +100,8 @@ impl RunRequest {
             let spec = animation.swarm_spec(self.seeds[0], self.seeds.len(), &self.params);
             let bytes = spec.len() as u64 * 4;
             if bytes > SWARM_BYTES {
-                return Err(Error::Flag {
-                    flag: "--swarm".into(),
+                return Err(Error::Option {
+                    name: "swarm".into(),
                     reason: format!(
                         "{} instances x {} trials x {} samples a trial need {} MiB, more than {} MiB: show fewer instances",
                         spec.count,
@@ -113,8 +113,8 @@ impl RunRequest {
                 });
             }
             if self.pictures.is_none() {
-                return Err(Error::Flag {
-                    flag: "--animate".into(),
+                return Err(Error::Option {
+                    name: "animate".into(),
                     reason: "draws with the pictures: add --render".into(),
                 });
             }
@@ -344,8 +344,8 @@ impl CurriculumRequest {
         frozen: bool,
     ) -> Result<CurriculumRequest> {
         if train.start < eval.end && eval.start < train.end {
-            return Err(Error::Flag {
-                flag: "--worlds".into(),
+            return Err(Error::Option {
+                name: "worlds".into(),
                 reason: format!(
                     "the held-out worlds {}..{} overlap the training worlds {}..{}",
                     eval.start, eval.end, train.start, train.end
@@ -357,8 +357,8 @@ impl CurriculumRequest {
         params.trials = 1;
         let count = match &seeds {
             SeedChoice::Count(0) => {
-                return Err(Error::Flag {
-                    flag: "--seeds".into(),
+                return Err(Error::Option {
+                    name: "seeds".into(),
                     reason: "must be at least 1".into(),
                 })
             }

@@ -76,21 +76,21 @@ def _seeds(seeds: Union[int, Iterable[int]]) -> Union[int, List[int]]:
     """A count (seeds 0..N-1, passed on as the count, so that the native side checks its
     memory before listing them) or the seeds themselves, each a 32-bit unsigned integer."""
     if isinstance(seeds, (bool, np.bool_)):
-        raise ValueError("--seeds: a count or a sequence of seeds, not a boolean")
+        raise ValueError("seeds=: a count or a sequence of seeds, not a boolean")
     if isinstance(seeds, (int, np.integer)):
         if seeds < 0:
-            raise ValueError(f"--seeds: {seeds} is negative")
+            raise ValueError(f"seeds=: {seeds} is negative")
         if seeds > 1 << 32:
-            raise ValueError(f"--seeds: {seeds} is more than the 4294967296 seeds there are")
+            raise ValueError(f"seeds=: {seeds} is more than the 4294967296 seeds there are")
         return int(seeds)
     if isinstance(seeds, (str, bytes)) or not isinstance(seeds, Iterable):
-        raise ValueError(f"--seeds: {seeds!r} is neither a count (an integer) nor a sequence of seeds")
+        raise ValueError(f"seeds=: {seeds!r} is neither a count (an integer) nor a sequence of seeds")
     out = []
     for s in seeds:
         if isinstance(s, (bool, np.bool_)) or not isinstance(s, (int, np.integer)):
-            raise ValueError(f"--seed: {s!r} is not an integer")
+            raise ValueError(f"seed=: {s!r} is not an integer")
         if not 0 <= s <= 0xFFFF_FFFF:
-            raise ValueError(f"--seed: {s} is outside 0 to 4294967295")
+            raise ValueError(f"seed=: {s} is outside 0 to 4294967295")
         out.append(int(s))
     return out
 
@@ -100,9 +100,9 @@ def _count(name: str, value: Optional[int]) -> Optional[int]:
     if value is None:
         return None
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
-        raise ValueError(f"--{name}: {value!r} is not an integer")
+        raise ValueError(f"{name}=: {value!r} is not an integer")
     if value < 0:
-        raise ValueError(f"--{name}: {value} is negative")
+        raise ValueError(f"{name}=: {value} is negative")
     return int(value)
 
 
@@ -177,7 +177,7 @@ def _animation(animate: Union[bool, Tuple[int, int, int]]) -> Optional[Tuple[int
         or len(animate) != 3
         or not all(isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_)) for v in animate)
     ):
-        raise ValueError(f"--animate: {animate!r} is neither True, False nor (frame_size, fps, swarm), three integers")
+        raise ValueError(f"animate=: {animate!r} is neither True, False nor (frame_size, fps, swarm), three integers")
     return tuple(int(v) for v in animate)  # type: ignore[return-value]
 
 
@@ -336,7 +336,7 @@ def _run_worlds(world: object, worlds: object) -> List[World]:
     text = _range(worlds)  # type: ignore[arg-type]
     start, _, stop = (text or "").partition("..")
     if not (start.isdigit() and stop.isdigit()):
-        raise ValueError(f"--worlds: `{text}` is not A..B, two whole numbers")
+        raise ValueError(f"worlds=: `{text}` is not A..B, two whole numbers")
     return family.worlds(int(start), int(stop))
 
 
@@ -360,17 +360,17 @@ def run(world: Union[World, Sequence[World], PathLike], **options: object) -> Un
     seeds = o["seeds"]
     if o["seed"] is not None:
         if seeds is not None:
-            raise ValueError("--seed: not with --seeds (seed= runs one seed, seeds= many)")
+            raise ValueError("seed=: not with seeds= (seed= runs one seed, seeds= many)")
         seeds = [o["seed"]]
     if o["train_worlds"] is not None:
         drawn = [k for k in ("render", "animate", "trace") if o[k]]
         if drawn:
             raise ValueError(
-                f"--{drawn[0]}: a curriculum writes trials.csv alone, with no traces or pictures: "
+                f"{drawn[0]}=: a curriculum writes trials.csv alone, with no traces or pictures: "
                 "run amnav.run(family, worlds=C..D) for them"
             )
         if o["worlds"] is None:
-            raise ValueError("--worlds: --train-worlds needs the held-out worlds, --worlds C..D")
+            raise ValueError("worlds=: train_worlds= needs the held-out worlds, worlds=C..D")
         return curriculum(
             world,  # type: ignore[arg-type]
             train_worlds=o["train_worlds"],  # type: ignore[arg-type]
@@ -386,7 +386,7 @@ def run(world: Union[World, Sequence[World], PathLike], **options: object) -> Un
             **dict(s.split("=", 1) for s in settings),
         )
     if o["frozen"]:
-        raise ValueError("--frozen: only with --train-worlds (frozen= with train_worlds=)")
+        raise ValueError("frozen=: only with train_worlds=")
     animate = o["animate"]
     if animate is True or isinstance(animate, np.bool_) and animate:
         animate = (o["frame_size"], o["fps"], 1000 if o["swarm"] is None else o["swarm"])
@@ -526,7 +526,7 @@ def _range(worlds: Union[None, str, range, Tuple[int, int]]) -> Optional[str]:
         return worlds
     if isinstance(worlds, range):
         if worlds.step != 1:
-            raise ValueError("--worlds: a range of step 1")
+            raise ValueError("worlds=: a range of step 1")
         return f"{worlds.start}..{worlds.stop}"
     start, stop = worlds
     return f"{start}..{stop}"

@@ -16,9 +16,13 @@ pyo3::create_exception!(
 );
 
 /// The exception an error raises, its message the command line's: the error and each cause
-/// under it (the OS's reason a file cannot be read), as `amnav: error:` prints them.
+/// under it (the OS's reason a file cannot be read), as `amnav: error:` prints them; an
+/// option is named as Python's keyword (`image_size=`), not as the command line's flag.
 pub fn to_py(e: Error) -> PyErr {
-    let mut message = e.to_string();
+    let mut message = match &e {
+        Error::Option { name, reason } => format!("{name}=: {reason}"),
+        e => e.to_string(),
+    };
     let mut cause = std::error::Error::source(&e);
     while let Some(c) = cause {
         message = format!("{message}: {c}");
@@ -29,6 +33,7 @@ pub fn to_py(e: Error) -> PyErr {
         | Error::Param { .. }
         | Error::Input { .. }
         | Error::Flag { .. }
+        | Error::Option { .. }
         | Error::Sweep { .. } => PyValueError::new_err(message),
         Error::Read { .. } | Error::Write { .. } => PyOSError::new_err(message),
         Error::Folder { .. } => FolderError::new_err(message),

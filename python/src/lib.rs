@@ -598,7 +598,7 @@ fn sweep<'py>(
         .transpose()
         .map_err(to_py)?;
     if chunk == Some(0) {
-        return Err(PyValueError::new_err("--chunk: must be at least 1"));
+        return Err(PyValueError::new_err("chunk=: must be at least 1"));
     }
     // The sweep opens its own backend and runs on its own threads.
     let engine = amnav::EngineSpec {

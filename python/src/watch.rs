@@ -23,7 +23,7 @@ pub fn pool(threads: Option<usize>) -> PyResult<rayon::ThreadPool> {
     }
     builder
         .build()
-        .map_err(|e| PyValueError::new_err(format!("--threads: cannot start the thread pool: {e}")))
+        .map_err(|e| PyValueError::new_err(format!("threads=: cannot start the thread pool: {e}")))
 }
 
 /// Runs `work(progress, stop)` with the GIL released. `total` is what progress counts towards

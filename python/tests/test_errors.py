@@ -2,6 +2,7 @@
 and line for a world file), a refused folder FolderError, and nothing is left half-written."""
 
 import os
+import re
 
 import pytest
 
@@ -17,6 +18,13 @@ def cli_message(cli, *args):
     line = done.stderr.strip().splitlines()[-1]
     assert line.startswith("amnav: error: ")
     return line[len("amnav: error: "):]
+
+
+def python_words(message):
+    """The command line's message as Python words it: an option's flag (`--image-size:`) as its
+    keyword (`image_size=:`), the rest the same."""
+    m = re.match(r"--([a-z][a-z-]*): (.*)", message, re.S)
+    return f"{m.group(1).replace('-', '_')}=: {m.group(2)}" if m else message
 
 
 @pytest.mark.parametrize(
@@ -40,7 +48,7 @@ def test_bad_parameters_raise_the_clis_message(cli, tmp_path, kwargs, flags):
     args = ["run", "--world", "worlds/sparse6.toml", "--backend", "cpu", "--out", tmp_path / "out"]
     if "seeds" not in {f.lstrip("-") for f in flags}:
         args += ["--seeds", "4"]
-    expected = cli_message(cli, *args, *flags)
+    expected = python_words(cli_message(cli, *args, *flags))
     with pytest.raises(ValueError) as raised:
         amnav.run("sparse6", **{**QUIET, **kwargs})
     assert str(raised.value) == expected
@@ -54,9 +62,9 @@ def test_bad_preset_and_backend():
         amnav.run("sparse6", backend="tpu", seeds=2, progress=False)
     with pytest.raises(ValueError, match=r"no shipped world is called `sparse7`"):
         amnav.World.shipped("sparse7")
-    with pytest.raises(ValueError, match=r"--seed: -1 is outside 0 to 4294967295"):
+    with pytest.raises(ValueError, match=r"seed=: -1 is outside 0 to 4294967295"):
         amnav.run("sparse6", seeds=[1, -1], **QUIET)
-    with pytest.raises(ValueError, match=r"--trials: 1.5 is not an integer"):
+    with pytest.raises(ValueError, match=r"trials=: 1.5 is not an integer"):
         amnav.run("sparse6", seeds=2, trials=1.5, **QUIET)
 
 
@@ -90,7 +98,7 @@ def test_a_bad_family_index(repo):
         family.worlds(5, 5)
     with pytest.raises(ValueError, match="one family"):
         amnav.run([family.world(0), amnav.World.shipped("sparse6")], seeds=2, **QUIET)
-    with pytest.raises(ValueError, match="--worlds"):
+    with pytest.raises(ValueError, match="worlds="):
         amnav.sweep(world=str(repo / "worlds" / "families" / "forest.toml"), worlds="9..3", progress=False)
 
 
@@ -115,8 +123,8 @@ def test_a_folder_amnav_did_not_make_is_refused(tmp_path):
 def test_bad_sweep_input(tmp_path):
     with pytest.raises(ValueError, match="grid"):
         amnav.sweep(world="sparse6", grid={"nonsense": [1, 2]}, seeds=2, out=tmp_path / "s", progress=False)
-    with pytest.raises(ValueError, match="--chunk"):
+    with pytest.raises(ValueError, match="chunk="):
         amnav.sweep(world="sparse6", grid={"eta": [0.1]}, seeds=2, chunk=0, out=tmp_path / "s", progress=False)
-    with pytest.raises(ValueError, match="--shard"):
+    with pytest.raises(ValueError, match="shard="):
         amnav.sweep(world="sparse6", grid={"eta": [0.1]}, seeds=2, shard="3/2", out=tmp_path / "s", progress=False)
     assert not (tmp_path / "s").exists()

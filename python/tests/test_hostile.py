@@ -50,15 +50,15 @@ def test_b9_family_worlds_stops_on_ctrl_c(repo):
 
 def test_arguments_are_refused_in_the_command_lines_words(tmp_path):
     sparse6 = amnav.World.shipped("sparse6")
-    with pytest.raises(ValueError, match=r"--seeds: 5\.0 is neither a count \(an integer\) nor a sequence of seeds"):
+    with pytest.raises(ValueError, match=r"seeds=: 5\.0 is neither a count \(an integer\) nor a sequence of seeds"):
         amnav.run(sparse6, seeds=5.0, progress=False)
-    with pytest.raises(ValueError, match=r"--seeds: 1000000000000 is more than the 4294967296 seeds there are"):
+    with pytest.raises(ValueError, match=r"seeds=: 1000000000000 is more than the 4294967296 seeds there are"):
         amnav.run(sparse6, seeds=10**12, progress=False)
-    with pytest.raises(ValueError, match=r"--animate: 'yes' is neither True, False nor \(frame_size, fps, swarm\)"):
+    with pytest.raises(ValueError, match=r"animate=: 'yes' is neither True, False nor \(frame_size, fps, swarm\)"):
         amnav.run(sparse6, seeds=2, animate="yes", progress=False)
-    with pytest.raises(ValueError, match=r"--image-size: 10000000000 is outside 200 to 8000 pixels"):
+    with pytest.raises(ValueError, match=r"image_size=: 10000000000 is outside 200 to 8000 pixels"):
         amnav.run(sparse6, seeds=2, render=True, image_size=10**10, progress=False)
-    with pytest.raises(ValueError, match=r"--seeds: -2 is negative"):
+    with pytest.raises(ValueError, match=r"seeds=: -2 is negative"):
         amnav.check(["sparse6"], seeds=-2)
     # A count is checked against the memory before a seed is listed: at once.
     started = time.monotonic()
@@ -68,7 +68,7 @@ def test_arguments_are_refused_in_the_command_lines_words(tmp_path):
     done = amnav.run(sparse6, seeds=2, trials=1, backend="cpu", progress=False)
     folder = tmp_path / "run"
     done.save(folder)
-    with pytest.raises(ValueError, match=r"--image-size: 10000000000 is outside 200 to 8000 pixels"):
+    with pytest.raises(ValueError, match=r"image_size=: 10000000000 is outside 200 to 8000 pixels"):
         amnav.render(folder, image_size=10**10)
 
 

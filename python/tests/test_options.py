@@ -76,9 +76,9 @@ def test_runs_new_keywords_work(tmp_path):
     c = amnav.run(family, worlds="10..11", train_worlds="0..2", seeds=2, backend="cpu", progress=False)
     assert isinstance(c, amnav.Curriculum)
     for bad, message in [
-        (dict(seed=1, seeds=2), "--seed"),
-        (dict(frozen=True), "--frozen"),
-        (dict(train_worlds="0..2", worlds="3..4", render=True), "--render"),
+        (dict(seed=1, seeds=2), "seed=:"),
+        (dict(frozen=True), "frozen=:"),
+        (dict(train_worlds="0..2", worlds="3..4", render=True), "render=:"),
     ]:
         try:
             amnav.run(family, backend="cpu", progress=False, **bad)

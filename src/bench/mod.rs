@@ -309,8 +309,8 @@ impl Layout {
     fn custom(request: &BenchRequest) -> Result<Layout> {
         let world = match &request.world {
             Some(p) if crate::model::family::is_family(&crate::model::read_input(p)?) => {
-                return Err(crate::error::Error::Flag {
-                    flag: "--world".into(),
+                return Err(crate::error::Error::Option {
+                    name: "world".into(),
                     reason: format!(
                         "{} is a family file: bench measures one world file (`amnav run --world FAMILY --worlds A..B` runs a family)",
                         p.display()

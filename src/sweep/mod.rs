@@ -184,8 +184,8 @@ fn axes_of(
     for text in flag_grid {
         let axis = parse_axis(text, "--grid")?;
         if flag_keys.contains(&axis.key) {
-            return Err(Error::Flag {
-                flag: "--grid".into(),
+            return Err(Error::Option {
+                name: "grid".into(),
                 reason: format!(
                     "`{}` is swept twice: give it once, with all its values",
                     axis.key
@@ -238,7 +238,7 @@ fn world_range_of(
         (Some(range), _) => Ok(Some(crate::model::family::parse_worlds(range)?)),
         (None, Some(range)) => Ok(Some(crate::model::family::parse_worlds(range).map_err(
             |e| match e {
-                Error::Flag { reason, .. } => Error::Sweep {
+                Error::Option { reason, .. } => Error::Sweep {
                     place: format!("{place}: `worlds`"),
                     reason,
                 },
@@ -284,8 +284,8 @@ impl Definition {
         sets.extend(flags.sets.iter().cloned());
         let seeds = flags.seeds.or(spec.seeds).unwrap_or(100);
         if seeds == 0 {
-            return Err(Error::Flag {
-                flag: "--seeds".into(),
+            return Err(Error::Option {
+                name: "seeds".into(),
                 reason: "must be at least 1".into(),
             });
         }
@@ -621,8 +621,8 @@ pub struct Shard {
 impl Shard {
     /// Reads `I/N`.
     pub fn parse(text: &str) -> Result<Shard> {
-        let err = |reason: &str| Error::Flag {
-            flag: "--shard".into(),
+        let err = |reason: &str| Error::Option {
+            name: "shard".into(),
             reason: format!("`{text}`: {reason}"),
         };
         let (i, n) = text

@@ -543,8 +543,8 @@ pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<String> {
     // one.
     let target = resolved(out);
     if let Some(dir) = dirs.iter().find(|d| target.starts_with(resolved(d))) {
-        return Err(Error::Flag {
-            flag: "--out".into(),
+        return Err(Error::Option {
+            name: "out".into(),
             reason: format!(
                 "{} {} the shard folder {}: merge into another folder (the one that holds the shards will do)",
                 out.display(),

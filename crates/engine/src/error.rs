@@ -98,6 +98,16 @@ pub enum Error {
         /// Why.
         reason: String,
     },
+    /// An option of a command had a bad value. It is named as the library declares it
+    /// (`seeds`, `image_size`: `crate::options` of the amnav crate), and each front end words
+    /// it for its users: the command line as `--image-size`, Python as `image_size=`.
+    #[error("--{}: {reason}", .name.replace('_', "-"))]
+    Option {
+        /// The option's name.
+        name: String,
+        /// Why.
+        reason: String,
+    },
 }
 
 /// A result whose error is an [`Error`].

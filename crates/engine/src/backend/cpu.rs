@@ -19,8 +19,8 @@ pub struct Cpu;
 pub const MAX_THREADS_PER_CORE: usize = 8;
 
 fn bad_threads(reason: String) -> Error {
-    Error::Flag {
-        flag: "--threads".into(),
+    Error::Option {
+        name: "threads".into(),
         reason,
     }
 }

@@ -63,8 +63,8 @@ impl EngineSpec {
         if let Some(threads) = self.threads {
             builder = builder.num_threads(threads);
         }
-        builder.build().map_err(|e| Error::Flag {
-            flag: "--threads".into(),
+        builder.build().map_err(|e| Error::Option {
+            name: "threads".into(),
             reason: format!("cannot start the thread pool: {e}"),
         })
     }

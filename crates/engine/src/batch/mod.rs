@@ -243,8 +243,8 @@ pub const MAX_ENVS: usize = 1 << 24;
 /// each that would not fit in the memory available (its states, records and buffers).
 pub fn check_session_memory(envs: usize, trials: usize) -> Result<()> {
     if envs > MAX_ENVS {
-        return Err(Error::Flag {
-            flag: "num_envs".into(),
+        return Err(Error::Option {
+            name: "num_envs".into(),
             reason: format!("{envs} is more than {MAX_ENVS} environments"),
         });
     }

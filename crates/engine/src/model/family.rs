@@ -1018,8 +1018,8 @@ impl Family {
     ) -> Result<Vec<Generated>> {
         use rayon::prelude::*;
         if range.len() as u64 > MAX_WORLDS {
-            return Err(Error::Flag {
-                flag: "worlds".into(),
+            return Err(Error::Option {
+                name: "worlds".into(),
                 reason: format!(
                     "{}..{} names {} worlds, more than {MAX_WORLDS}",
                     range.start,
@@ -1070,8 +1070,8 @@ fn random_polygon(d: &mut Draws, g: PolygonGen, (w, h): (f64, f64)) -> Piece {
 
 /// Parses `A..B` (worlds A to B-1), refusing an empty or too large range.
 pub fn parse_worlds(text: &str) -> Result<Range<u32>> {
-    let bad = |reason: String| Error::Flag {
-        flag: "--worlds".into(),
+    let bad = |reason: String| Error::Option {
+        name: "worlds".into(),
         reason,
     };
     let (a, b) = text

@@ -746,8 +746,8 @@ impl Params {
 
     /// Sets `KEY=VALUE`.
     pub fn set_pair(&mut self, pair: &str) -> Result<()> {
-        let (key, value) = pair.split_once('=').ok_or_else(|| Error::Flag {
-            flag: "--set".into(),
+        let (key, value) = pair.split_once('=').ok_or_else(|| Error::Option {
+            name: "set".into(),
             reason: format!("`{pair}` is not KEY=VALUE"),
         })?;
         self.set(key.trim(), value)
