@@ -48,7 +48,28 @@ use FieldKind::{Flag, Many, Positional, Value};
 
 /// The image size every picture is drawn at unless asked otherwise, as text: it is
 /// [`crate::DEFAULT_IMAGE_SIZE`] (a test checks it).
-const IMAGE_SIZE: &str = "1600";
+const IMAGE_SIZE_TEXT: &str = "1600";
+
+// The options run and sweep share, word for word.
+const BACKEND: Field = field(
+    "backend",
+    Value,
+    Some("auto"),
+    "Where to run: a GPU adapter if there is one (auto), the CPU path, or the GPU",
+);
+const GPU_API: Field = field("gpu_api", Value, Some("auto"), "The graphics API to reach the GPU through: auto (WGPU_BACKEND when set, otherwise Vulkan, Metal or DX12, then OpenGL), vulkan, gl, metal, dx12");
+const THREADS: Field = field(
+    "threads",
+    Value,
+    None,
+    "Worker threads of the CPU path (default: all cores)",
+);
+const IMAGE_SIZE: Field = field(
+    "image_size",
+    Value,
+    Some(IMAGE_SIZE_TEXT),
+    "Pixels on the long side of each picture",
+);
 
 /// The options of `amnav run` and `amnav.run`.
 pub const RUN: [Field; 19] = [
@@ -62,11 +83,11 @@ pub const RUN: [Field; 19] = [
     field("seed", Value, None, "Run the single seed S instead"),
     field("trials", Value, None, "Trials per instance (the same as --set trials=N; default: the preset's)"),
     field("trace", Value, Some("0"), "Write the trajectories of the first K instances to OUT/traces/"),
-    field("backend", Value, Some("auto"), "Where to run: a GPU adapter if there is one (auto), the CPU path, or the GPU"),
-    field("gpu_api", Value, Some("auto"), "The graphics API to reach the GPU through: auto (WGPU_BACKEND when set, otherwise Vulkan, Metal or DX12, then OpenGL), vulkan, gl, metal, dx12"),
-    field("threads", Value, None, "Worker threads of the CPU path (default: all cores)"),
+    BACKEND,
+    GPU_API,
+    THREADS,
     field("render", Flag, None, "Draw the run's pictures into OUT/ (tracing the first instance for them)"),
-    field("image_size", Value, Some(IMAGE_SIZE), "Pixels on the long side of each picture"),
+    IMAGE_SIZE,
     field("animate", Flag, None, "Also draw trajectory.png and swarm.png, animated PNGs of the traced instance and of the first --swarm instances (with `run`, implies --render)"),
     field("frame_size", Value, Some("400"), "Pixels on the long side of an animation's frame (the swarm's, of each trial's panel)"),
     field("fps", Value, Some("20"), "Frames per second"),
@@ -83,14 +104,14 @@ pub const SWEEP: [Field; 17] = [
     field("set", Many, None, "Set a parameter in every cell, as KEY=VALUE (repeatable)"),
     field("seeds", Value, None, "Seeds 0..N-1 in every cell (default: the file's, or 100)"),
     field("trials", Value, None, "Trials per instance (the same as --set trials=N)"),
-    field("backend", Value, Some("auto"), "Where to run: a GPU adapter if there is one (auto), the CPU path, or the GPU"),
-    field("gpu_api", Value, Some("auto"), "The graphics API to reach the GPU through: auto (WGPU_BACKEND when set, otherwise Vulkan, Metal or DX12, then OpenGL), vulkan, gl, metal, dx12"),
+    BACKEND,
+    GPU_API,
     field("out", Value, Some("out/sweep"), "The output folder; a rerun into it skips the finished cells"),
     field("shard", Value, None, "Run only the cells whose index is I modulo N, into OUT/shard-I-of-N/"),
     field("chunk", Value, None, "Instances per part, each part's results written as it completes (default: the GPU's memory budget, or 1,024 on the CPU)"),
-    field("threads", Value, None, "Worker threads of the CPU path (default: all cores)"),
+    THREADS,
     field("render", Flag, None, "Draw the cells' pictures (cells_success.png, cells_decisions.png) into the folder"),
-    field("image_size", Value, Some(IMAGE_SIZE), "Pixels on the long side of each picture"),
+    IMAGE_SIZE,
     field("force", Flag, None, "Replace an output folder amnav made for another command, definition or shard (its files only)"),
 ];
 

@@ -587,20 +587,7 @@ def _sweep(
     parts: Optional[int] = None,
     **params: object,
 ) -> Sweep:
-    """Runs a sweep into ``out``, as ``amnav sweep``: a rerun into the same folder resumes it,
-    skipping the finished cells. ``file`` is a sweep file; the keywords override it: ``world``
-    (a file or shipped name, or several for a world axis), ``worlds`` (A..B of a family),
-    ``grid`` (``{"punish_sensitivity": [0.5, 1, 2]}`` or ``{"key": "LO:HI:STEP"}``), ``shard``
-    ("I/N"), and every other keyword a parameter of every cell.
-
-    ``executor`` (anything with ``submit(fn, *args)`` returning a future: a
-    ``concurrent.futures`` executor, a ``dask.distributed`` client's ``get_executor()``, a
-    ``submitit`` executor) runs the sweep as ``parts`` shards (one per cell by default, at most
-    256), each a picklable task that writes its shard folder under ``out``, which every worker
-    must see (a shared filesystem); then they are merged into ``out`` as ``amnav merge`` does,
-    into the bytes one machine writes. A part that fails raises :class:`SweepPartError` naming
-    it, once every part has ended; the finished parts are kept, and a rerun finishes the
-    sweep."""
+    """:func:`sweep` with its options resolved: every keyword as ``amnav sweep`` takes it."""
     definition = _sweep_definition(file, world, worlds, preset, grid, seeds, trials, params, sets)
     if executor is None and parts is not None:
         raise ValueError("parts=: only with executor=, whose tasks it counts")

@@ -455,17 +455,7 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
     let _ = writeln!(md, "\n### Over {n} instances (seeds 0-{})\n", n - 1);
     md += &over_instances(&s6, &run.phases);
     md += &improvements(&s3, &s6, mine);
-    let trial_rows: Vec<TrialRow> = s6
-        .trials
-        .iter()
-        .map(|t| TrialRow {
-            trial: t.trial as usize,
-            success_rate: t.success_rate,
-            median: t.decisions_median,
-            p25: t.decisions_p25,
-            p75: t.decisions_p75,
-        })
-        .collect();
+    let trial_rows = TrialRow::of(&s6.trials);
     let path = ctx.figure("learning_over_trials.png");
     learning(
         &path,

@@ -52,6 +52,22 @@ pub struct TrialRow {
     pub p75: Option<f64>,
 }
 
+impl TrialRow {
+    /// Each trial of a summary, as the learning figure draws it.
+    pub fn of(trials: &[crate::report::TrialSummary]) -> Vec<TrialRow> {
+        trials
+            .iter()
+            .map(|t| TrialRow {
+                trial: t.trial as usize,
+                success_rate: t.success_rate,
+                median: t.decisions_median,
+                p25: t.decisions_p25,
+                p75: t.decisions_p75,
+            })
+            .collect()
+    }
+}
+
 fn read(path: &Path) -> Result<String> {
     std::fs::read_to_string(path).map_err(|source| Error::Read {
         path: path.to_path_buf(),
@@ -452,17 +468,7 @@ impl RunFolder {
             "world",
         )?;
         let params = summary.params(&summary_path)?;
-        let trials = summary
-            .trials
-            .iter()
-            .map(|t| TrialRow {
-                trial: t.trial as usize,
-                success_rate: t.success_rate,
-                median: t.decisions_median,
-                p25: t.decisions_p25,
-                p75: t.decisions_p75,
-            })
-            .collect();
+        let trials = TrialRow::of(&summary.trials);
         let sheet = match &sheet_damage {
             Some(why) if summary.worlds.as_ref().is_some_and(|w| !w.sheet.is_empty()) => {
                 not_drawn.push(("contact.png".into(), why.clone()));
