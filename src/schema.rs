@@ -66,6 +66,31 @@ pub const TRACE: [Column; 15] = [
     ("situation", Int),
 ];
 
+/// A sweep's `cells.csv`: after the cell's own columns (cell, world, preset, the axes' values),
+/// one trial's summary over the cell's instances, a row per cell and trial.
+pub const CELL_SUMMARY: [Column; 20] = [
+    ("trial", Int),
+    ("instances", Int),
+    ("reached", Int),
+    ("success_rate", Float),
+    ("success_lo95", Float),
+    ("success_hi95", Float),
+    ("spl", Float),
+    ("decisions_median", Float),
+    ("decisions_p25", Float),
+    ("decisions_p75", Float),
+    ("improvement_trial", Int),
+    ("improvement_median", Float),
+    ("improvement_p25", Float),
+    ("improvement_p75", Float),
+    ("improvement_n", Int),
+    ("mean_obstacle_punishments", Float),
+    ("mean_target_punishments", Float),
+    ("mean_stall_punishments", Float),
+    ("mean_collisions", Float),
+    ("mean_retreats", Float),
+];
+
 /// The names of some columns, in order.
 pub fn names(columns: &[Column]) -> Vec<&'static str> {
     columns.iter().map(|(name, _)| *name).collect()

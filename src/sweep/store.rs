@@ -20,30 +20,6 @@ use serde_json::{json, Map, Value};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-/// The columns of `cells.csv` after the cell's own (cell, world, preset, the axes).
-pub const SUMMARY_COLUMNS: [&str; 20] = [
-    "trial",
-    "instances",
-    "reached",
-    "success_rate",
-    "success_lo95",
-    "success_hi95",
-    "spl",
-    "decisions_median",
-    "decisions_p25",
-    "decisions_p75",
-    "improvement_trial",
-    "improvement_median",
-    "improvement_p25",
-    "improvement_p75",
-    "improvement_n",
-    "mean_obstacle_punishments",
-    "mean_target_punishments",
-    "mean_stall_punishments",
-    "mean_collisions",
-    "mean_retreats",
-];
-
 /// The most cells the printed table lists.
 const TABLE_ROWS: usize = 40;
 
@@ -416,7 +392,7 @@ fn assemble(
         cols.extend(rest.iter().map(|s| s.to_string()));
         cols
     };
-    let cells_header = header(&SUMMARY_COLUMNS);
+    let cells_header = header(&crate::schema::names(&crate::schema::CELL_SUMMARY));
     let mut cells = csv_text(std::slice::from_ref(&cells_header))?;
     let mut trials = csv_text(&[header(&crate::schema::names(crate::schema::record()))])?;
     for (dir, files, cell) in sources {
