@@ -68,8 +68,9 @@ def _setting(key: str, value: object) -> str:
     return f"{key}={_text(value)}"
 
 
-def _settings(params: Mapping[str, object]) -> List[str]:
-    return [_setting(k, v) for k, v in params.items()]
+def _settings(params: Mapping[str, object], sets: Optional[Sequence[str]] = None) -> List[str]:
+    """``--set`` flags: the ``set=`` list's ``"KEY=VALUE"`` first, then each keyword's."""
+    return [str(v) for v in (sets or [])] + [_setting(k, v) for k, v in params.items()]
 
 
 def _seeds(seeds: Union[int, Iterable[int]]) -> Union[int, List[int]]:
@@ -331,7 +332,19 @@ def _signature(
 def _run_worlds(world: object, worlds: object) -> List[World]:
     """``world=`` with ``worlds=``: the worlds A..B of a family (a Family or a family file)."""
     if worlds is None:
-        return _worlds(world)  # type: ignore[arg-type]
+        if isinstance(world, Family):
+            raise ValueError(f"worlds=: {world.name} is a family: say which of its worlds, as worlds=\"A..B\"")
+        try:
+            return _worlds(world)  # type: ignore[arg-type]
+        except ValueError as not_a_world:
+            # A family file: say so, as the command line does, rather than why it is no world.
+            try:
+                Family.load(os.fspath(world))  # type: ignore[arg-type]
+            except (ValueError, OSError, TypeError):
+                raise not_a_world from None
+            raise ValueError(
+                f"worlds=: {os.fspath(world)} is a family: say which of its worlds, as worlds=\"A..B\""  # type: ignore[arg-type]
+            ) from None
     family = world if isinstance(world, Family) else Family.load(os.fspath(world))  # type: ignore[arg-type]
     text = _range(worlds)  # type: ignore[arg-type]
     start, _, stop = (text or "").partition("..")
@@ -356,7 +369,7 @@ def run(world: Union[World, Sequence[World], PathLike], **options: object) -> Un
     is a parameter, as ``--set KEY=VALUE``. The folder is written by ``Run.save(out,
     force=)``, the command line's ``--out`` and ``--force``."""
     o, params = _options(_RUN_OPTIONS, options, {"progress": True})
-    settings = [str(v) for v in (o["set"] or [])] + _settings(params)  # type: ignore[union-attr]
+    settings = _settings(params, o["set"])  # type: ignore[arg-type]
     seeds = o["seeds"]
     if o["seed"] is not None:
         if seeds is not None:
@@ -382,8 +395,9 @@ def run(world: Union[World, Sequence[World], PathLike], **options: object) -> Un
             backend=o["backend"],  # type: ignore[arg-type]
             gpu_api=o["gpu_api"],  # type: ignore[arg-type]
             threads=o["threads"],  # type: ignore[arg-type]
+            set=o["set"],  # type: ignore[arg-type]
             progress=o["progress"],  # type: ignore[arg-type]
-            **dict(s.split("=", 1) for s in settings),
+            **params,
         )
     if o["frozen"]:
         raise ValueError("frozen=: only with train_worlds=")
@@ -475,6 +489,7 @@ def curriculum(
     backend: str = "auto",
     gpu_api: str = "auto",
     threads: Optional[int] = None,
+    set: Optional[Sequence[str]] = None,
     progress: Progress = True,
     **params: object,
 ) -> Curriculum:
@@ -493,7 +508,7 @@ def curriculum(
             preset,
             _seeds(seeds),
             _count("trials", trials),
-            _settings(params),
+            _settings(params, set),
             bool(frozen),
             backend,
             gpu_api,
@@ -557,7 +572,7 @@ def _sweep_definition(
         _range(worlds),
         preset,
         _grid(grid),
-        [str(s) for s in sets] + _settings(params),
+        _settings(params, sets),
         _count("seeds", seeds),
         _count("trials", trials),
     )

@@ -79,6 +79,11 @@ def test_runs_new_keywords_work(tmp_path):
         (dict(seed=1, seeds=2), "seed=:"),
         (dict(frozen=True), "frozen=:"),
         (dict(train_worlds="0..2", worlds="3..4", render=True), "render=:"),
+        # A setting that is not KEY=VALUE is refused in one line, in a run and in a curriculum.
+        (dict(worlds="0..1", set=["nonsense"]), "set=:"),
+        # A family without worlds= is refused as the command line refuses it.
+        (dict(), "worlds=: "),
+        (dict(train_worlds="0..2", worlds="3..4", set=["nonsense"]), "set=:"),
     ]:
         try:
             amnav.run(family, backend="cpu", progress=False, **bad)
