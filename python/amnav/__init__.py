@@ -317,12 +317,14 @@ def _options(
 
 
 def _signature(
-    declared: Mapping[str, object], first: str, own: Mapping[str, object]
+    declared: Mapping[str, object], first: str, own: Mapping[str, object], required: bool
 ) -> "inspect.Signature":
-    """A signature from the declared options: ``first`` positional, every other option a
-    keyword with its default, then the package's ``own`` keywords and ``**params``."""
+    """A signature from the declared options: ``first`` positional (with no default when it is
+    ``required``, as ``--world`` is), every other option a keyword with its default, then the
+    package's ``own`` keywords and ``**params``."""
     P = inspect.Parameter
-    parameters = [P(first, P.POSITIONAL_OR_KEYWORD, default=declared[first])]
+    default = P.empty if required else declared[first]
+    parameters = [P(first, P.POSITIONAL_OR_KEYWORD, default=default)]
     parameters += [P(n, P.KEYWORD_ONLY, default=d) for n, d in declared.items() if n != first]
     parameters += [P(n, P.KEYWORD_ONLY, default=d) for n, d in own.items()]
     parameters.append(P("params", P.VAR_KEYWORD))
@@ -427,7 +429,7 @@ def run(world: Union[World, Sequence[World], PathLike], **options: object) -> Un
     return Run(native)
 
 
-run.__signature__ = _signature(_RUN_OPTIONS, "world", {"progress": True})  # type: ignore[attr-defined]
+run.__signature__ = _signature(_RUN_OPTIONS, "world", {"progress": True}, required=True)  # type: ignore[attr-defined]
 
 
 class Sweep:
@@ -677,7 +679,7 @@ def sweep(file: Optional[PathLike] = None, **options: object) -> Sweep:
 
 #: ``sweep``'s keywords of the Python package's own: progress, and the executor's.
 _SWEEP_OWN: Dict[str, object] = {"progress": True, "executor": None, "parts": None}
-sweep.__signature__ = _signature(_SWEEP_OPTIONS, "file", _SWEEP_OWN)  # type: ignore[attr-defined]
+sweep.__signature__ = _signature(_SWEEP_OPTIONS, "file", _SWEEP_OWN, required=False)  # type: ignore[attr-defined]
 
 
 #: The most parts ``sweep(executor=)`` makes by default.

@@ -15,7 +15,7 @@ BIN = os.environ.get("AMNAV_BIN", "amnav")
 def _help_blocks(command):
     """`amnav COMMAND --help` as {flag or positional name: its block of text}."""
     text = subprocess.run([BIN, command, "--help"], capture_output=True, text=True, check=True).stdout
-    blocks, name = {}, None
+    blocks, name = {"usage": next(l for l in text.splitlines() if l.startswith("Usage:"))}, None
     for line in text.splitlines():
         m = re.match(r"^\s{2,6}(?:-\w, )?--([a-z-]+)|^\s{2}\[([A-Z_]+)\]", line)
         if m:
@@ -34,7 +34,7 @@ def _python_default(kind, text):
     return int(text) if text.isdigit() else text
 
 
-def _check(command, fields, function, first):
+def _check(command, fields, function, first, required):
     blocks = _help_blocks(command)
     signature = inspect.signature(function).parameters
     assert len(fields) > 10
@@ -50,6 +50,11 @@ def _check(command, fields, function, first):
         else:
             assert shown is not None and shown.group(1) == default, (name, block)
         assert name in signature, f"amnav.{function.__name__} has no {name}="
+        if name == first and required:
+            # Required on both sides: `--world` in the usage line, and no default in Python.
+            assert f"--{flag} <" in blocks["usage"], blocks["usage"]
+            assert signature[name].default is inspect.Parameter.empty
+            continue
         assert signature[name].default == _python_default(kind, default), (name, signature[name].default)
     # The first option is positional in Python, every other one a keyword.
     assert list(signature)[0] == first
@@ -57,12 +62,12 @@ def _check(command, fields, function, first):
 
 
 def test_every_run_option_is_declared_once():
-    _check("run", _amnav.RUN_FIELDS, amnav.run, "world")
+    _check("run", _amnav.RUN_FIELDS, amnav.run, "world", required=True)
     assert amnav.DEFAULT_IMAGE_SIZE == int(dict((n, d) for n, _, d, _ in _amnav.RUN_FIELDS)["image_size"])
 
 
 def test_every_sweep_option_is_declared_once():
-    _check("sweep", _amnav.SWEEP_FIELDS, amnav.sweep, "file")
+    _check("sweep", _amnav.SWEEP_FIELDS, amnav.sweep, "file", required=False)
 
 
 def test_runs_new_keywords_work(tmp_path):
