@@ -49,8 +49,16 @@ impl CheckRequest {
         }
     }
 
-    /// The batch: every world, then every preset, then every seed.
+    /// The batch: every world, then every preset, then every seed; refused when the check
+    /// would not fit in the memory available ([`CheckRequest::fits`]).
     pub fn batch(&self) -> Result<Batch> {
+        let batch = self.build()?;
+        self.fits(&batch, None)?;
+        Ok(batch)
+    }
+
+    /// The batch, unchecked.
+    fn build(&self) -> Result<Batch> {
         if self.seeds == 0 {
             return Err(Error::Option {
                 name: "seeds".into(),
@@ -62,27 +70,40 @@ impl CheckRequest {
             .iter()
             .map(|&p| Params::build(p, self.trials, &self.sets))
             .collect::<Result<_>>()?;
-        // Both paths' outcomes are held at once.
-        let instances = self.worlds.len() * params.len() * self.seeds as usize;
-        let trials = params.iter().map(|p| p.trials).max().unwrap_or(1);
-        crate::batch::check_memory(
-            2 * instances,
-            trials as usize,
-            "check fewer --seeds or --trials",
-        )?;
         Ok(Batch::grid(self.worlds.clone(), params, self.seeds))
+    }
+
+    /// Refuses a check that would not fit in the memory available now: the batch, both paths'
+    /// records and final states (held at once to be compared) and, given the adapter's chunk,
+    /// what the GPU holds of one chunk on the host. [`CheckRequest::run`] calls it once the
+    /// adapter is open, before either half runs.
+    pub fn fits(&self, batch: &Batch, gpu_chunk: Option<usize>) -> Result<()> {
+        let (instances, trials) = (batch.jobs.len(), batch.stride());
+        let gpu = gpu_chunk.map_or(0, |c| crate::batch::gpu_chunk_bytes(c.min(instances), trials));
+        let need = crate::batch::peak_bytes(instances, trials)
+            .saturating_add(2 * crate::batch::outcome_bytes(instances, trials, true))
+            .saturating_add(gpu);
+        crate::batch::within_available(need, |need, free| {
+            format!(
+                "a check of {} x {} (each run on both paths) needs about {need:.1} GB at its peak (both paths' records and final states), more than the {free:.1} GB available: check fewer --seeds or --trials",
+                crate::stdout::count(instances as u64, "instance"),
+                crate::stdout::count(trials as u64, "trial"),
+            )
+        })
     }
 
     /// Runs the batch on the CPU path and on `gpu`, and compares them. `progress` reports on
     /// stderr (the command line); without it nothing is printed.
     pub fn run(&self, gpu: &dyn Engine, progress: bool) -> Result<CheckReport> {
+        let batch = self.build()?;
+        self.fits(&batch, gpu.chunk_instances(batch.stride()))?;
         let cpu = self.run_on(&Cpu, progress)?;
         self.compare(&cpu, gpu, progress)
     }
 
     /// The batch's outcome on `engine`, final states kept.
     pub fn run_on(&self, engine: &dyn Engine, progress: bool) -> Result<Outcome> {
-        let batch = self.batch()?;
+        let batch = self.build()?;
         let compiled = batch.compile()?;
         let n = batch.jobs.len() as u64;
         let label = format!("amnav check ({})", engine.name());
@@ -103,7 +124,7 @@ impl CheckRequest {
 
     /// Runs the batch on `gpu` and compares it with the CPU path's outcome `cpu`.
     pub fn compare(&self, cpu: &Outcome, gpu: &dyn Engine, progress: bool) -> Result<CheckReport> {
-        let batch = self.batch()?;
+        let batch = self.build()?;
         let out = self.run_on(gpu, progress)?;
         let labels: Vec<String> = self
             .presets()

@@ -698,6 +698,17 @@ impl Folder {
         Ok(FileEntry::of(bytes))
     }
 
+    /// Writes one file in place from what `fill` writes, never held whole in memory (a
+    /// sweep's assembled `trials.csv`), and returns its entry.
+    pub fn write_file_with(
+        &mut self,
+        name: &str,
+        fill: impl FnOnce(&mut dyn Write) -> Result<()>,
+    ) -> Result<FileEntry> {
+        self.written = true;
+        write_atomic_with(&self.dir.join(name), fill)
+    }
+
     /// Moves the staged files into the folder under a manifest of `fields`: first a manifest
     /// that says `writing` and lists both the old files and the new, then the old files go
     /// (unless `keep` keeps those that were not restaged) and the new move in, then the
@@ -776,6 +787,21 @@ fn sync_dir(dir: &Path) -> std::io::Result<()> {
 /// over it, and the folder fsynced. A failure removes the temporary file; a kill leaves it for
 /// the next command that claims the folder to remove.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    write_atomic_with(path, |w| {
+        w.write_all(bytes).map_err(|source| Error::Write {
+            path: path.to_path_buf(),
+            source,
+        })
+    })
+    .map(|_| ())
+}
+
+/// [`write_atomic`] of the bytes `fill` writes as it goes, so that a large file is never held
+/// whole in memory; returns the file's entry, counted as it was written.
+pub fn write_atomic_with(
+    path: &Path,
+    fill: impl FnOnce(&mut dyn Write) -> Result<()>,
+) -> Result<FileEntry> {
     let dir = path
         .parent()
         .filter(|d| !d.as_os_str().is_empty())
@@ -785,23 +811,73 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
     let tmp: PathBuf = dir.join(format!(".{name}.tmp{}", std::process::id()));
+    let write_err = |source| Error::Write {
+        path: path.to_path_buf(),
+        source,
+    };
     let written = (|| {
-        std::fs::create_dir_all(dir)?;
-        let mut file = File::create(&tmp)?;
-        file.write_all(bytes)?;
-        file.sync_all()?;
+        std::fs::create_dir_all(dir).map_err(write_err)?;
+        let mut file = Counted::new(std::io::BufWriter::new(
+            File::create(&tmp).map_err(write_err)?,
+        ));
+        fill(&mut file)?;
+        let entry = file.entry();
+        let file = file
+            .inner
+            .into_inner()
+            .map_err(|e| write_err(e.into_error()))?;
+        file.sync_all().map_err(write_err)?;
         drop(file);
         hold("rename");
-        std::fs::rename(&tmp, path)?;
-        sync_dir(dir)
+        std::fs::rename(&tmp, path).map_err(write_err)?;
+        sync_dir(dir).map_err(write_err)?;
+        Ok(entry)
     })();
-    written.map_err(|source| {
+    if written.is_err() {
         let _ = std::fs::remove_file(&tmp);
-        Error::Write {
-            path: path.to_path_buf(),
-            source,
+    }
+    written
+}
+
+/// A writer that counts what passes through it into the [`FileEntry`] of those bytes.
+struct Counted<W> {
+    inner: W,
+    hash: xxhash_rust::xxh3::Xxh3,
+    bytes: u64,
+    rows: u64,
+}
+
+impl<W: Write> Counted<W> {
+    fn new(inner: W) -> Counted<W> {
+        Counted {
+            inner,
+            hash: xxhash_rust::xxh3::Xxh3::new(),
+            bytes: 0,
+            rows: 0,
         }
-    })
+    }
+
+    fn entry(&self) -> FileEntry {
+        FileEntry {
+            bytes: self.bytes,
+            rows: self.rows,
+            xxh3: format!("{:016x}", self.hash.digest()),
+        }
+    }
+}
+
+impl<W: Write> Write for Counted<W> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let n = self.inner.write(buf)?;
+        self.hash.update(&buf[..n]);
+        self.bytes += n as u64;
+        self.rows += buf[..n].iter().filter(|&&b| b == b'\n').count() as u64;
+        Ok(n)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.inner.flush()
+    }
 }
 
 /// The test hook: with `AMNAV_TEST_HOLD=POINT:N` set, the N-th time the process reaches

@@ -62,7 +62,7 @@ mod guide_layout {}
 
 pub use amnav_engine::choice::Choice;
 pub use amnav_engine::stdout;
-pub use backend::{check_threads, Backend, BackendChoice, Cpu, EngineSpec};
+pub use backend::{check_threads, forked, note_process, Backend, BackendChoice, Cpu, EngineSpec};
 pub use batch::{
     check_memory, Batch, Compiled, ContactSpec, Engine, EngineInfo, GpuStats, HeatGrids, HeatSpec,
     Job, Outcome, RunOptions, ShortestPaths, MAX_ENVS, RUN_ADVICE,
@@ -84,7 +84,7 @@ pub use model::params::{
 };
 pub use model::paths::shortest_path;
 pub use model::world::{embedded, Shape, World, EMBEDDED_WORLDS};
-pub use model::{number, read_input};
+pub use model::{number, read_input, resolve, Input};
 pub use paper::{run as write_report, Options as ReportOptions};
 pub use progress::Progress;
 pub use render::{

@@ -10,5 +10,6 @@ mod cli;
 mod folders;
 mod hostile;
 mod paper;
+mod probe;
 mod render;
 mod world_files;

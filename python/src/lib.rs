@@ -629,10 +629,9 @@ fn sweep<'py>(
             .map_err(to_py)?;
     }
     let dict = PyDict::new(py);
-    let columns = if report.finished {
-        Some(cells_columns(py, &report.dir)?)
-    } else {
-        None
+    let columns = match &report.cells_csv {
+        Some(bytes) => Some(cells_columns(py, &report.dir, bytes)?),
+        None => None,
     };
     dict.set_item("columns", columns)?;
     dict.set_item("table", report.table)?;
@@ -674,19 +673,17 @@ fn sweep_plan(definition: DefinitionArgs) -> PyResult<amnav::SweepPlan> {
     amnav::SweepPlan::new(&definition).map_err(to_py)
 }
 
-/// A finished sweep folder's cells.csv, as columns.
-fn cells_columns<'py>(py: Python<'py>, dir: &std::path::Path) -> PyResult<Bound<'py, PyDict>> {
+/// A finished sweep folder's cells.csv, as columns, from the bytes the sweep wrote there (read
+/// under its lock: the folder may be rewritten since by an identical sweep).
+fn cells_columns<'py>(
+    py: Python<'py>,
+    dir: &std::path::Path,
+    bytes: &[u8],
+) -> PyResult<Bound<'py, PyDict>> {
     let cells = dir.join(amnav::schema::CELLS_CSV);
-    let bytes = std::fs::read(&cells).map_err(|e| {
-        to_py(amnav::Error::Read {
-            path: cells.clone(),
-            source: e,
-        })
-    })?;
     columns::to_dict(
         py,
-        columns::parse(&bytes, &cells.display().to_string(), None)
-            .map_err(PyValueError::new_err)?,
+        columns::parse(bytes, &cells.display().to_string(), None).map_err(PyValueError::new_err)?,
     )
 }
 
@@ -714,12 +711,12 @@ fn merge_shards<'py>(
     let dirs: Vec<PathBuf> = (0..count)
         .map(|index| out.join(amnav::Shard { index, count }.folder()))
         .collect();
-    let table = py
+    let merged = py
         .detach(|| amnav::merge_sweeps(&dirs, &out, force))
         .map_err(to_py)?;
     let dict = PyDict::new(py);
-    dict.set_item("columns", cells_columns(py, &out)?)?;
-    dict.set_item("table", table)?;
+    dict.set_item("columns", cells_columns(py, &out, &merged.cells_csv)?)?;
+    dict.set_item("table", merged.table)?;
     dict.set_item("dir", out)?;
     Ok(dict)
 }
@@ -842,6 +839,8 @@ fn parameters() -> Vec<(&'static str, String, String, &'static str)> {
 
 #[pymodule]
 fn _amnav(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    // A process forked from this one knows its rayon pool is gone (`amnav::forked`).
+    amnav::note_process();
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("OBSERVATION_FIELDS", amnav::OBSERVATION_FIELDS.to_vec())?;
     m.add("SIGNALS", amnav::Signals::NAMES.to_vec())?;

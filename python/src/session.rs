@@ -20,6 +20,8 @@ const STATS: usize = 8;
 pub struct PySession {
     session: Option<Session>,
     pool: Option<rayon::ThreadPool>,
+    /// The process that made it: its pool's threads live there only.
+    process: u32,
     /// Each world's shortest path for the robot (m), NaN where there is none.
     shortest: Vec<f64>,
 }
@@ -48,6 +50,11 @@ fn shape_error(name: &str, expected: &[usize], got: &[usize]) -> PyErr {
 
 impl PySession {
     fn session(&mut self) -> PyResult<&mut Session> {
+        if self.process != std::process::id() {
+            return Err(PyRuntimeError::new_err(
+                "the environment was made in another process, which this one was forked from: make the environments in the process that steps them",
+            ));
+        }
         self.session.as_mut().ok_or_else(closed)
     }
 
@@ -161,13 +168,15 @@ impl PySession {
                 _ => SessionBackend::Cpu,
             },
         };
+        // The shared pool, unless the call asks for its threads or this process was forked
+        // from one whose shared pool is gone with the fork.
         let pool = match threads {
             Some(_) => Some(crate::watch::pool(threads)?),
+            None if amnav::forked() => Some(crate::watch::pool(None)?),
             None => None,
         };
         let (r, p) = (params.radius, params.target_radius);
-        let (session, shortest) = py
-            .detach(|| -> amnav::Result<(Session, Vec<f64>)> {
+        let make = || -> amnav::Result<(Session, Vec<f64>)> {
                 let shortest = {
                     use rayon::prelude::*;
                     worlds
@@ -185,11 +194,17 @@ impl PySession {
                     stall,
                 });
                 Ok((session, shortest))
+        };
+        let (session, shortest) = py
+            .detach(|| match &pool {
+                Some(pool) => pool.install(make),
+                None => make(),
             })
             .map_err(to_py)?;
         Ok(PySession {
             session: Some(session),
             pool,
+            process: std::process::id(),
             shortest,
         })
     }

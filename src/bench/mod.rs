@@ -308,17 +308,19 @@ impl Layout {
     /// One row: `--world` (or dense12) with `--instances` (or 10,000) seeds.
     fn custom(request: &BenchRequest) -> Result<Layout> {
         let world = match &request.world {
-            Some(p) if crate::model::family::is_family(&crate::model::read_input(p)?) => {
-                return Err(crate::error::Error::Option {
-                    name: "world".into(),
-                    reason: format!(
-                        "{} is a family file: bench measures one world file (`amnav run --world FAMILY --worlds A..B` runs a family)",
-                        p.display()
-                    ),
+            Some(p) => match crate::model::resolve(p)? {
+                crate::model::Input::World(world) => world,
+                crate::model::Input::Family(_) => {
+                    return Err(crate::error::Error::Option {
+                        name: "world".into(),
+                        reason: format!(
+                            "{} is a family file: bench measures one world file (`amnav run --world FAMILY --worlds A..B` runs a family)",
+                            p.display()
+                        ),
+                    }
+                    .into())
                 }
-                .into())
-            }
-            Some(p) => World::load(p)?,
+            },
             None => embedded("dense12").expect("dense12 ships"),
         };
         let instances = request.instances.unwrap_or(10_000);

@@ -29,6 +29,15 @@ use store::{CellResult, Store};
 /// that an interrupted sweep loses little.
 pub const CPU_PART_INSTANCES: usize = 1024;
 
+/// Bytes a sweep holds per cell beyond its parts: its plan entry and its two parts' manifest
+/// entries.
+const CELL_BYTES: u64 = 1024;
+/// Bytes a part's summary holds per instance: its index, its world's shortest path and the
+/// decisions and SPL terms it sorts.
+const SUMMARY_BYTES: u64 = 48;
+/// Bytes a sweep holds per cell and trial: the cell's rows of `cells.csv`, kept until the end.
+const CELL_ROW_BYTES: u64 = 512;
+
 /// What a sweep runs. Everything that changes its results is here; how and where it runs
 /// (backend, shard, output folder) is not.
 #[derive(Clone, Debug, PartialEq)]
@@ -699,6 +708,10 @@ pub struct Report {
     pub seconds: f64,
     /// The printed table, best first.
     pub table: String,
+    /// `cells.csv` as this run wrote it, once every cell is done: what a caller reads of the
+    /// results, taken under the folder's lock (the folder itself may be rewritten by another
+    /// command as soon as this one lets go of it).
+    pub cells_csv: Option<Vec<u8>>,
 }
 
 /// Runs the cells of `plan` that `options` selects and has not done yet.
@@ -717,13 +730,13 @@ fn run_on_threads(plan: &Plan, options: &Options) -> Result<Report> {
         .iter()
         .filter(|c| options.shard.is_none_or(|s| s.holds(c.index)))
         .collect();
-    // The assembled trials.csv holds every instance's rows at once.
-    let trials = mine.iter().map(|c| c.params.trials).max().unwrap_or(1);
-    crate::batch::check_memory(
-        mine.len().saturating_mul(plan.instances_per_cell()),
-        trials as usize,
-        "sweep fewer cells, seeds or trials, or run it in shards (--shard)",
-    )?;
+    // Refused before anything is opened where a part on the CPU would not fit, and again,
+    // before the folder is claimed, with the backend's own parts.
+    plan.fits(mine.len(), plan.cells_per_part(options.chunk, None), None)?;
+    let backend = options.engine.open()?;
+    let gpu_chunk = backend.chunk_instances(plan.stride());
+    let cells_per_part = plan.cells_per_part(options.chunk, gpu_chunk);
+    plan.fits(mine.len(), cells_per_part, gpu_chunk)?;
     let mut store = Store::open(&dir, plan, options.shard, options.force)?;
     let done = store.finished_cells();
     let todo: Vec<&Cell> = mine
@@ -731,10 +744,8 @@ fn run_on_threads(plan: &Plan, options: &Options) -> Result<Report> {
         .copied()
         .filter(|c| !done.contains(&c.index))
         .collect();
-    let backend = options.engine.open()?;
     store.write_manifest(plan, &backend, None)?;
     let seeds = plan.instances_per_cell();
-    let cells_per_part = plan.cells_per_part(options.chunk, &backend);
     let progress = options.progress_for(backend.name(), (todo.len() * seeds) as u64);
     let stop = options
         .stop
@@ -815,7 +826,9 @@ fn finish(
 ) -> Result<()> {
     let cells: Vec<usize> = mine.iter().map(|c| c.index).collect();
     report.table = if report.finished {
-        store.assemble(plan, &cells)?
+        let assembled = store.assemble(plan, &cells)?;
+        report.cells_csv = Some(assembled.cells_csv);
+        assembled.table
     } else {
         store.partial_table(plan, &cells)?
     };
@@ -866,26 +879,49 @@ impl Report {
             decisions: 0,
             seconds: 0.0,
             table: String::new(),
+            cells_csv: None,
         }
     }
 }
 
 impl Plan {
-    /// The cells a part runs: `chunk` instances, or as many as the backend holds at once (on
-    /// the CPU, 1,024), in whole cells.
-    fn cells_per_part(&self, chunk: Option<usize>, backend: &crate::backend::Backend) -> usize {
-        let stride = self
-            .cells
+    /// Records per instance: the most trials of any cell.
+    fn stride(&self) -> usize {
+        self.cells
             .iter()
             .map(|c| c.params.trials as usize)
             .max()
-            .unwrap_or(1);
-        let part_instances = chunk.unwrap_or_else(|| {
-            backend
-                .chunk_instances(stride)
-                .unwrap_or(CPU_PART_INSTANCES)
-        });
+            .unwrap_or(1)
+    }
+
+    /// The cells a part runs: `chunk` instances, or as many as the backend's chunk holds at
+    /// once (`gpu_chunk`; on the CPU, 1,024), in whole cells.
+    fn cells_per_part(&self, chunk: Option<usize>, gpu_chunk: Option<usize>) -> usize {
+        let part_instances = chunk.or(gpu_chunk).unwrap_or(CPU_PART_INSTANCES);
         (part_instances / self.instances_per_cell()).max(1)
+    }
+
+    /// Refuses, before the folder is claimed, a sweep of `cells` cells whose largest part (of
+    /// `cells_per_part` cells) would not fit in the memory available. A part holds its batch,
+    /// its records and its rows of `trials.csv` as text (and, on the GPU, one chunk's
+    /// buffers); the sweep holds every cell's summary and manifest entries; the assembled
+    /// `trials.csv` is written part by part, never held whole.
+    fn fits(&self, cells: usize, cells_per_part: usize, gpu_chunk: Option<usize>) -> Result<()> {
+        let trials = self.stride();
+        let part = cells_per_part.min(cells).saturating_mul(self.instances_per_cell());
+        let gpu = gpu_chunk.map_or(0, |chunk| crate::batch::gpu_chunk_bytes(chunk.min(part), trials));
+        let need = crate::batch::peak_bytes(part, trials)
+            .saturating_add((part as u64).saturating_mul(SUMMARY_BYTES))
+            .saturating_add(gpu)
+            .saturating_add((cells as u64).saturating_mul(CELL_BYTES + trials as u64 * CELL_ROW_BYTES));
+        crate::batch::within_available(need, |need, free| {
+            format!(
+                "a sweep of {} whose parts hold {} x {} each needs about {need:.1} GB at its peak (a part's records and rows), more than the {free:.1} GB available: sweep fewer seeds or trials per cell, or run it in shards (--shard)",
+                crate::stdout::count(cells as u64, "cell"),
+                crate::stdout::count(part as u64, "instance"),
+                crate::stdout::count(trials as u64, "trial"),
+            )
+        })
     }
 
     /// The batch of a part's cells: each cell's seeds in each of its worlds.
@@ -913,6 +949,6 @@ impl Plan {
 /// Merges the shard folders `dirs` of one sweep into `out`: the `cells.csv` and `trials.csv`
 /// that one unsharded run writes. Refuses shards of different definitions, and missing or
 /// overlapping cells.
-pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<String> {
+pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<store::Assembled> {
     store::merge(dirs, out, force)
 }

@@ -34,6 +34,15 @@ pub struct CellResult<'a> {
     pub summary: &'a Summary,
 }
 
+/// What a finished sweep's assembly gives: `cells.csv` as written (read by the caller from
+/// here, under the folder's lock, rather than from the folder, which another command may be
+/// rewriting by then) and the printed table.
+#[derive(Clone, Debug, Default)]
+pub struct Assembled {
+    pub cells_csv: Vec<u8>,
+    pub table: String,
+}
+
 pub struct Store {
     folder: Folder,
     /// The runs recorded so far, from an earlier manifest.
@@ -292,20 +301,32 @@ impl Store {
     pub fn write_cell(&mut self, r: &CellResult) -> Result<()> {
         let lead = leading(r.plan, r.cell);
         let seeds = r.plan.instances_per_cell();
-        let mut trials = Vec::new();
-        for (k, &i) in r.instances.iter().enumerate() {
-            let job = &r.batch.jobs[i];
-            for t in 0..r.cell.params.trials as usize {
-                let mut row = lead.clone();
-                row.extend(record_fields(
-                    r.cell.index * seeds + k,
-                    job.seed,
-                    t,
-                    r.outcome.record(i, t),
-                ));
-                trials.push(row);
+        // Each row goes straight into the part's file: a cell may hold millions.
+        let [cells_name, trials_name] = part_names(r.cell.index);
+        let entry = self.folder.write_file_with(&trials_name, |w| {
+            let mut trials = csv::WriterBuilder::new()
+                .has_headers(false)
+                .from_writer(w);
+            let write_err = |e: csv::Error| Error::Write {
+                path: trials_name.clone().into(),
+                source: std::io::Error::other(e),
+            };
+            for (k, &i) in r.instances.iter().enumerate() {
+                let job = &r.batch.jobs[i];
+                for t in 0..r.cell.params.trials as usize {
+                    let mut row = lead.clone();
+                    row.extend(record_fields(
+                        r.cell.index * seeds + k,
+                        job.seed,
+                        t,
+                        r.outcome.record(i, t),
+                    ));
+                    trials.write_record(&row).map_err(write_err)?;
+                }
             }
-        }
+            trials.flush().map_err(|e| write_err(e.into()))
+        })?;
+        self.files.insert(trials_name, entry);
         let imp = &r.summary.improvement;
         let cells: Vec<Vec<String>> = r
             .summary
@@ -339,29 +360,33 @@ impl Store {
                 row
             })
             .collect();
-        let [cells_name, trials_name] = part_names(r.cell.index);
-        let entry = self.folder.write_file(&trials_name, &csv_text(&trials)?)?;
-        self.files.insert(trials_name, entry);
         let entry = self.folder.write_file(&cells_name, &csv_text(&cells)?)?;
         self.files.insert(cells_name, entry);
         Ok(())
     }
 
     /// Writes `cells.csv` and `trials.csv` of `cells`, every one of which must be done, and
-    /// records them; returns the printed table.
-    pub fn assemble(&mut self, plan: &Plan, cells: &[usize]) -> Result<String> {
+    /// records them; returns what it wrote of them.
+    pub fn assemble(&mut self, plan: &Plan, cells: &[usize]) -> Result<Assembled> {
         let dir = self.folder.dir().to_path_buf();
         let sources: Vec<(&Path, &Files, usize)> = cells
             .iter()
             .map(|&c| (dir.as_path(), &self.files, c))
             .collect();
         let axes: Vec<String> = plan.axes.iter().map(|a| a.key.clone()).collect();
-        let (cells_csv, trials_csv, table) = assemble(&sources, &axes)?;
-        let entry = self.folder.write_file(TRIALS_CSV, &trials_csv)?;
+        let mut assembled = None;
+        let entry = self.folder.write_file_with(TRIALS_CSV, |w| {
+            assembled = Some(assemble(&sources, &axes, Some(w))?);
+            Ok(())
+        })?;
+        let (cells_csv, table) = assembled.unwrap_or_default();
         self.files.insert(TRIALS_CSV.into(), entry);
         let entry = self.folder.write_file(CELLS_CSV, &cells_csv)?;
         self.files.insert(CELLS_CSV.into(), entry);
-        Ok(table)
+        Ok(Assembled {
+            cells_csv,
+            table,
+        })
     }
 
     /// The table of the finished ones among `cells`, for a sweep that stopped before the end;
@@ -375,17 +400,19 @@ impl Store {
             .map(|&c| (dir, &self.files, c))
             .collect();
         let axes: Vec<String> = plan.axes.iter().map(|a| a.key.clone()).collect();
-        Ok(assemble(&sources, &axes)?.2)
+        Ok(assemble(&sources, &axes, None)?.1)
     }
 }
 
 /// Concatenates the parts of `sources` (folder, its files, cell), in that order, under their
-/// headers; each part must still match its hash. Returns `cells.csv`, `trials.csv` and the
-/// printed table of the cells.
+/// headers; each part must still match its hash. Returns `cells.csv` and the printed table of
+/// the cells; `trials.csv` goes into `trials` part by part (only one part is in memory at a
+/// time), when given.
 fn assemble(
     sources: &[(&Path, &Files, usize)],
     axes: &[String],
-) -> Result<(Vec<u8>, Vec<u8>, String)> {
+    mut trials: Option<&mut dyn std::io::Write>,
+) -> Result<(Vec<u8>, String)> {
     let lead = leading_columns(axes);
     let header = |rest: &[&str]| {
         let mut cols = lead.clone();
@@ -394,25 +421,37 @@ fn assemble(
     };
     let cells_header = header(&crate::schema::names(&crate::schema::CELL_SUMMARY));
     let mut cells = csv_text(std::slice::from_ref(&cells_header))?;
-    let mut trials = csv_text(&[header(&crate::schema::names(crate::schema::record()))])?;
+    let write_err = |source| Error::Write {
+        path: TRIALS_CSV.into(),
+        source,
+    };
+    if let Some(w) = trials.as_mut() {
+        let head = csv_text(&[header(&crate::schema::names(crate::schema::record()))])?;
+        w.write_all(&head).map_err(write_err)?;
+    }
     for (dir, files, cell) in sources {
         let [cells_name, trials_name] = part_names(*cell);
-        for (name, into) in [(cells_name, &mut cells), (trials_name, &mut trials)] {
-            let bytes = files
-                .get(&name)
+        let part = |name: &str| {
+            files
+                .get(name)
                 .ok_or_else(|| "is not in the manifest".to_string())
-                .and_then(|entry| entry.check(&dir.join(&name)))
+                .and_then(|entry| entry.check(&dir.join(name)))
                 .map_err(|why| {
                     sweep_err(
-                        &dir.join(&name),
+                        &dir.join(name),
                         format!("{why}; rerun the sweep to recompute cell {cell}"),
                     )
-                })?;
-            into.extend(bytes);
+                })
+        };
+        cells.extend(part(&cells_name)?);
+        match trials.as_mut() {
+            Some(w) => w.write_all(&part(&trials_name)?).map_err(write_err)?,
+            // Unread, it must still be vouched for.
+            None => drop(part(&trials_name)?),
         }
     }
     let table = table(&cells, &cells_header, lead.len())?;
-    Ok((cells, trials, table))
+    Ok((cells, table))
 }
 
 /// The cells best first, by last-trial success and then by median decisions.
@@ -508,7 +547,7 @@ fn table(cells_csv: &[u8], header: &[String], lead: usize) -> Result<String> {
 }
 
 /// See [`super::merge`].
-pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<String> {
+pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<Assembled> {
     if dirs.is_empty() {
         return Err(Error::Flag {
             flag: "amnav merge".into(),
@@ -578,9 +617,13 @@ pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<String> {
         .iter()
         .map(|(&c, &s)| (shards[s].0.as_path(), &shards[s].2.files, c))
         .collect();
-    let (cells_csv, trials_csv, table) = assemble(&sources, &axes)?;
     let staging = folder.stage()?;
-    crate::folder::write_atomic(&staging.join(TRIALS_CSV), &trials_csv)?;
+    let mut assembled = None;
+    crate::folder::write_atomic_with(&staging.join(TRIALS_CSV), |w| {
+        assembled = Some(assemble(&sources, &axes, Some(w))?);
+        Ok(())
+    })?;
+    let (cells_csv, table) = assembled.unwrap_or_default();
     crate::folder::write_atomic(&staging.join(CELLS_CSV), &cells_csv)?;
     let mut fields = Map::new();
     fields.insert("axes".into(), json!(axes));
@@ -602,7 +645,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<String> {
     );
     fields.insert("merged".into(), json!(now()));
     folder.commit(&fields, false)?;
-    Ok(table)
+    Ok(Assembled { cells_csv, table })
 }
 
 /// A shard folder as merge reads it: its path, its folder (locked) and its manifest.

@@ -2,9 +2,9 @@
 //! drivers run it and write their outputs through temporary files.
 
 use amnav::options::{default, help as opt, RUN, SWEEP};
-use amnav::stdout::{noteln, say, sayln};
+use amnav::stdout::{count, noteln, say, sayln};
 use amnav::{
-    check_image_size, embedded, is_family, parse_worlds, table, Animation, BackendChoice,
+    check_image_size, embedded, parse_worlds, table, Animation, BackendChoice,
     BenchRequest, Choice, CurriculumRequest, EngineSpec, Error, Family, GpuApi, Params, Preset,
     Progress, Rows, RunOptions, RunRequest, SeedChoice, World,
 };
@@ -381,8 +381,8 @@ fn command(cli: Cli) -> Result<ExitCode> {
             animate,
         }) => render_command(&dir, image_size, &animate),
         Some(Command::Merge(args)) => {
-            let table = amnav::merge_sweeps(&args.dirs, &args.out, args.force)?;
-            say!("{table}");
+            let merged = amnav::merge_sweeps(&args.dirs, &args.out, args.force)?;
+            say!("{}", merged.table);
             sayln!(
                 "merged {} shard folders into {}",
                 args.dirs.len(),
@@ -498,30 +498,26 @@ fn load_worlds(
     worlds: Option<&str>,
 ) -> Result<(Vec<World>, Option<Family>)> {
     let range = worlds.map(parse_worlds).transpose()?;
-    // A shipped world's name, where no such file exists, as a sweep takes it.
-    let shipped = path.to_str().filter(|_| !path.exists()).and_then(embedded);
-    let text = match &shipped {
-        Some(world) => world.text.clone(),
-        None => amnav::read_input(path)?,
+    let world = match amnav::resolve(path)? {
+        amnav::Input::World(world) => world,
+        amnav::Input::Family(family) => {
+            let range = range.ok_or_else(|| Error::Flag {
+                flag: "--worlds".into(),
+                reason: format!(
+                    "{} is a family: say which of its worlds, as --worlds A..B",
+                    path.display()
+                ),
+            })?;
+            let progress = Progress::counting(
+                "amnav: drawing worlds",
+                (range.end - range.start) as u64,
+                "worlds",
+            );
+            let worlds = family.worlds(range, &|| progress.advance(1, 0))?;
+            progress.finish();
+            return Ok((worlds.into_iter().map(|g| g.world).collect(), Some(family)));
+        }
     };
-    if is_family(&text) {
-        let family = Family::parse(&text, &path.display().to_string())?;
-        let range = range.ok_or_else(|| Error::Flag {
-            flag: "--worlds".into(),
-            reason: format!(
-                "{} is a family: say which of its worlds, as --worlds A..B",
-                path.display()
-            ),
-        })?;
-        let progress = Progress::counting(
-            "amnav: drawing worlds",
-            (range.end - range.start) as u64,
-            "worlds",
-        );
-        let worlds = family.worlds(range, &|| progress.advance(1, 0))?;
-        progress.finish();
-        return Ok((worlds.into_iter().map(|g| g.world).collect(), Some(family)));
-    }
     if range.as_ref().is_some_and(|r| *r != (0..1)) {
         return Err(Error::Flag {
             flag: "--worlds".into(),
@@ -532,10 +528,7 @@ fn load_worlds(
         }
         .into());
     }
-    match shipped {
-        Some(world) => Ok((vec![world], None)),
-        None => Ok((vec![World::load(path)?], None)),
-    }
+    Ok((vec![world], None))
 }
 
 /// `amnav world check`: one world file, or worlds A..B of a family, with their shortest paths.
@@ -547,19 +540,28 @@ fn world_check(file: &std::path::Path, radius: f64, worlds: Option<&str>) -> Res
         }
         .into());
     }
-    let text = amnav::read_input(file)?;
-    if !is_family(&text) {
-        let (worlds, _) = load_worlds(file, worlds)?;
-        let world = &worlds[0];
-        world.check_start(radius)?;
-        let path = match world.shortest_path(radius, 0.15) {
-            Some(l) => format!("shortest path {l:.2} m"),
-            None => "no collision-free path from the start to the target".to_string(),
-        };
-        sayln!("ok: {}; {path} (radius {radius} m)", world.summary());
-        return Ok(ExitCode::SUCCESS);
-    }
-    let family = Family::parse(&text, &file.display().to_string())?;
+    let family = match amnav::resolve(file)? {
+        amnav::Input::Family(family) => family,
+        amnav::Input::World(world) => {
+            if worlds.map(parse_worlds).transpose()?.is_some_and(|r| r != (0..1)) {
+                return Err(Error::Flag {
+                    flag: "--worlds".into(),
+                    reason: format!(
+                        "{} is a world file, a family of one world: only --worlds 0..1",
+                        file.display()
+                    ),
+                }
+                .into());
+            }
+            world.check_start(radius)?;
+            let path = match world.shortest_path(radius, 0.15) {
+                Some(l) => format!("shortest path {l:.2} m"),
+                None => "no collision-free path from the start to the target".to_string(),
+            };
+            sayln!("ok: {}; {path} (radius {radius} m)", world.summary());
+            return Ok(ExitCode::SUCCESS);
+        }
+    };
     let range = parse_worlds(worlds.unwrap_or("0..100"))?;
     let progress = Progress::counting(
         "amnav world check",
@@ -630,8 +632,7 @@ fn curriculum_request(args: &RunArgs) -> Result<CurriculumRequest> {
             "--train-worlds needs the held-out worlds, --worlds C..D".into(),
         )
     })?)?;
-    let text = amnav::read_input(&args.world)?;
-    if !is_family(&text) {
+    let amnav::Input::Family(family) = amnav::resolve(&args.world)? else {
         return Err(bad(
             "--train-worlds",
             format!(
@@ -640,8 +641,7 @@ fn curriculum_request(args: &RunArgs) -> Result<CurriculumRequest> {
             ),
         )
         .into());
-    }
-    let family = Family::parse(&text, &args.world.display().to_string())?;
+    };
     let seeds = match (args.seeds, args.seed) {
         (_, Some(s)) => SeedChoice::List(vec![s]),
         (Some(n), _) => SeedChoice::Count(n as u64),
@@ -785,10 +785,10 @@ fn run_command(
     };
     let params = &request.params;
     sayln!(
-        "amnav run on {place}, preset {}, {} seeds, {} trials{}",
+        "amnav run on {place}, preset {}, {}, {}{}",
         args.preset,
-        request.seeds.len(),
-        params.trials,
+        count(request.seeds.len() as u64, "seed"),
+        count(params.trials as u64, "trial"),
         if params.differences().is_empty() {
             String::new()
         } else {
@@ -873,9 +873,9 @@ fn check_command(args: &CheckArgs) -> Result<ExitCode> {
         }
         match &report.difference {
             None => sayln!(
-                "{prefix}identical: {} instances, {} trials",
-                report.instances,
-                report.trials
+                "{prefix}identical: {}, {}",
+                count(report.instances as u64, "instance"),
+                count(report.trials as u64, "trial")
             ),
             Some(diff) => sayln!("{prefix}{diff}"),
         }
@@ -906,6 +906,9 @@ fn check_command(args: &CheckArgs) -> Result<ExitCode> {
         };
         found += 1;
         if cpu.is_none() {
+            // Both halves fit, now that the first adapter is open.
+            let batch = request.batch()?;
+            request.fits(&batch, Some(gpu.chunk_instances(batch.stride())))?;
             cpu = Some(request.run_on(&amnav::Cpu, true)?);
         }
         let Some(cpu) = &cpu else { continue };
@@ -974,12 +977,12 @@ fn sweep_command(args: &SweepArgs) -> Result<ExitCode> {
         },
     )?;
     sayln!(
-        "amnav sweep: {} cells{} x {} seeds",
-        report.cells,
+        "amnav sweep: {}{} x {}",
+        count(report.cells as u64, "cell"),
         shard
             .map(|s| format!(" (shard {}/{} of {})", s.index, s.count, plan.cells.len()))
             .unwrap_or_default(),
-        definition.seeds
+        count(definition.seeds as u64, "seed")
     );
     say!("{}", report.table);
     sayln!(

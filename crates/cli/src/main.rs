@@ -6,6 +6,7 @@ use std::io::Write;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
+    amnav::stdout::guard();
     match cli::run() {
         Ok(code) => code,
         Err(e) => {

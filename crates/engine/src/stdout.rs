@@ -12,9 +12,44 @@ static CLOSED: AtomicBool = AtomicBool::new(false);
 /// The first error other than a closed pipe.
 static FAILED: Mutex<Option<String>> = Mutex::new(None);
 
+/// Set by [`guard`] when the process was started with no stdout at all (`>&-`).
+static NO_STDOUT: AtomicBool = AtomicBool::new(false);
+
+/// Called first thing in `main`: notes whether the process was started without a stdout
+/// (`>&-`). Rust's runtime reopens a missing standard stream on `/dev/null`, read-write, before
+/// `main` (so no file the command opens can take its number), and writes to it then vanish;
+/// such a stdout is known by that mode, which no shell redirection (`>/dev/null` is
+/// write-only) gives. A missing stdout then counts as an error once something is printed.
+pub fn guard() {
+    #[cfg(unix)]
+    {
+        // SAFETY: fcntl, fstat and stat on plain integers, zeroed structs and a NUL-terminated
+        // literal.
+        let reopened = unsafe {
+            let flags = libc::fcntl(1, libc::F_GETFL);
+            let mut out: libc::stat = std::mem::zeroed();
+            let mut null: libc::stat = std::mem::zeroed();
+            flags != -1
+                && flags & libc::O_ACCMODE == libc::O_RDWR
+                && libc::fstat(1, &mut out) == 0
+                && libc::stat(c"/dev/null".as_ptr(), &mut null) == 0
+                && out.st_mode & libc::S_IFMT == libc::S_IFCHR
+                && out.st_rdev == null.st_rdev
+        };
+        NO_STDOUT.store(reopened, Ordering::Relaxed);
+    }
+}
+
 /// Prints `text` to stdout, keeping any error for [`finish`].
 pub fn write(text: &str) {
     if CLOSED.load(Ordering::Relaxed) {
+        return;
+    }
+    if NO_STDOUT.load(Ordering::Relaxed) {
+        CLOSED.store(true, Ordering::Relaxed);
+        if let Ok(mut failed) = FAILED.lock() {
+            failed.get_or_insert("it is closed (the command was started with >&-)".into());
+        }
         return;
     }
     let mut out = std::io::stdout().lock();
@@ -68,3 +103,12 @@ macro_rules! noteln {
 }
 
 pub use crate::{noteln, say, sayln};
+
+/// `n` and its noun, plural but for one: `1 trial`, `3 trials`.
+pub fn count(n: u64, noun: &str) -> String {
+    if n == 1 {
+        format!("1 {noun}")
+    } else {
+        format!("{n} {noun}s")
+    }
+}

@@ -42,6 +42,24 @@ pub struct EngineSpec {
     pub threads: Option<usize>,
 }
 
+/// The process that first used rayon's shared pool (or loaded the Python package).
+static FIRST_PROCESS: std::sync::OnceLock<u32> = std::sync::OnceLock::new();
+
+/// Notes this process as the one whose shared pool is alive: called before the shared pool
+/// is first used, and when the Python package is imported.
+pub fn note_process() {
+    FIRST_PROCESS.get_or_init(std::process::id);
+}
+
+/// Whether this process was forked from one that used rayon's shared pool: that pool's
+/// workers did not survive the fork (a child has only the thread that forked), so work sent to
+/// it would wait forever. Such a process builds a pool of its own for each command.
+pub fn forked() -> bool {
+    FIRST_PROCESS
+        .get()
+        .is_some_and(|&first| first != std::process::id())
+}
+
 impl EngineSpec {
     /// The CPU path on every core.
     pub fn cpu() -> EngineSpec {
@@ -69,12 +87,16 @@ impl EngineSpec {
         })
     }
 
-    /// Runs `work` on the spec's threads: on a pool of its own when `threads` is given,
-    /// otherwise on the shared pool of one worker per core.
+    /// Runs `work` on the spec's threads: on a pool of its own when `threads` is given (or in
+    /// a [`forked`] process), otherwise on the shared pool of one worker per core.
     pub fn install<T: Send>(&self, work: impl FnOnce() -> T + Send) -> Result<T> {
         match self.threads {
             Some(_) => Ok(self.pool()?.install(work)),
-            None => Ok(work()),
+            None if forked() => Ok(self.pool()?.install(work)),
+            None => {
+                note_process();
+                Ok(work())
+            }
         }
     }
 

@@ -190,6 +190,30 @@ pub fn peak_bytes(instances: usize, trials: usize) -> u64 {
         .saturating_add(n.saturating_mul(trials as u64).saturating_mul(per_trial))
 }
 
+/// Bytes of an outcome of `instances` x `trials`: its records and, when `states` (a check, a
+/// curriculum), every instance's final state.
+pub fn outcome_bytes(instances: usize, trials: usize, states: bool) -> u64 {
+    let per_instance = trials as u64 * std::mem::size_of::<TrialRecord>() as u64
+        + if states {
+            std::mem::size_of::<State>() as u64
+        } else {
+            0
+        };
+    (instances as u64).saturating_mul(per_instance)
+}
+
+/// Bytes a GPU run maps on the host once it starts, beyond its chunks: its compiled pipelines
+/// and the adapter's threads with their heaps (measured on lavapipe: about 230 MB).
+const GPU_RUN_BYTES: u64 = 256 << 20;
+
+/// Bytes a GPU run holds on the host beyond its outcome, at most, for a chunk of `chunk`
+/// instances: its states and records three times (the device's buffers, which a software
+/// adapter keeps in this process's memory, the staging buffer mapped to read them home, and
+/// the copy taken from it), and what the run maps as it starts.
+pub fn gpu_chunk_bytes(chunk: usize, trials: usize) -> u64 {
+    GPU_RUN_BYTES.saturating_add(3 * outcome_bytes(chunk, trials, true))
+}
+
 /// The memory this process may still allocate, where the system says: the least of Linux's
 /// `MemAvailable`, what the process's address-space limit (`ulimit -v`) leaves beyond what it
 /// maps already, and what its cgroup's `memory.max` leaves beyond its `memory.current`.
@@ -229,7 +253,7 @@ pub fn check_memory(instances: usize, trials: usize, advice: &str) -> Result<()>
 
 /// Refuses `need` bytes where the system says fewer are available; `say` words the refusal
 /// from the GB needed and the GB available.
-fn within_available(need: u64, say: impl FnOnce(f64, f64) -> String) -> Result<()> {
+pub fn within_available(need: u64, say: impl FnOnce(f64, f64) -> String) -> Result<()> {
     match available_memory() {
         Some(free) if need > free => Err(Error::Memory(say(need as f64 / 1e9, free as f64 / 1e9))),
         _ => Ok(()),
@@ -364,6 +388,15 @@ pub enum EngineInfo {
 }
 
 impl Batch {
+    /// Records per instance: the most trials of any parameter set.
+    pub fn stride(&self) -> usize {
+        self.params
+            .iter()
+            .map(|p| p.trials as usize)
+            .max()
+            .unwrap_or(1)
+    }
+
     /// The same world and parameters for seeds `seeds`.
     pub fn seeds(world: World, params: Params, seeds: impl IntoIterator<Item = u32>) -> Batch {
         Batch {
@@ -501,12 +534,7 @@ impl Batch {
                 })
                 .collect(),
             tables: Tables::build(),
-            stride: self
-                .params
-                .iter()
-                .map(|p| p.trials as usize)
-                .max()
-                .unwrap_or(1),
+            stride: self.stride(),
             resume: Vec::new(),
         })
     }

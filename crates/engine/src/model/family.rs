@@ -558,6 +558,13 @@ impl Family {
             reason: crate::model::toml_reason(&e),
         })?;
         let check = Check { file, text };
+        if let Some(reason) = crate::model::name_problem("family", &spec.family) {
+            return Err(Error::World {
+                file: file.to_string(),
+                line: crate::model::line_of_key(text, "family"),
+                reason,
+            });
+        }
         let (w, h) = check.arena(&spec.arena)?;
         let start = check.place(&spec.start, "start", (w, h))?;
         let target = check.place(&spec.target, "target", (w, h))?;

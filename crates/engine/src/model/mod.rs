@@ -13,8 +13,41 @@ use std::path::Path;
 /// 64 obstacles, so a real one is a few kilobytes, and a huge file is refused before parsing.
 pub const MAX_INPUT_BYTES: u64 = 1 << 20;
 
-/// Reads an input file as UTF-8 text, refusing one larger than [`MAX_INPUT_BYTES`] before
-/// reading it.
+/// What a world argument (`--world`, `world=`) names: one world, or a family whose worlds are
+/// drawn by range.
+#[derive(Clone, Debug)]
+pub enum Input {
+    /// A world file, or a shipped world.
+    World(world::World),
+    /// A family file.
+    Family(family::Family),
+}
+
+/// Resolves a world argument, reading it once (a stream cannot be read twice): the file at
+/// `path` when there is one, otherwise the shipped world of that name; a file that sets
+/// `family` is a family file, any other a world file, and its errors are said as such.
+pub fn resolve(path: &Path) -> Result<Input> {
+    if !path.exists() {
+        if let Some(world) = path.to_str().and_then(world::embedded) {
+            return Ok(Input::World(world));
+        }
+    }
+    let text = read_input(path)?;
+    let file = path.display().to_string();
+    if family::is_family(&text) {
+        return Ok(Input::Family(family::Family::parse(&text, &file)?));
+    }
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    Ok(Input::World(world::World::parse(&text, &file, &stem)?))
+}
+
+/// How long a stream (a pipe, a FIFO, a device) may send nothing before its reading is given
+/// up: a file given as input is expected at once, and the wait never hangs a command.
+pub const STREAM_SILENCE: std::time::Duration = std::time::Duration::from_secs(10);
+
 /// A number as messages echo it: as written for everyday sizes, in exponent form (`1e308`)
 /// beyond them, so that no message prints 309 digits.
 pub fn number(x: f64) -> String {
@@ -25,26 +58,114 @@ pub fn number(x: f64) -> String {
     }
 }
 
-/// Reads a world, family or sweep file; the error names the file and keeps the OS's reason.
+/// Reads a world, family or sweep file as UTF-8 text; the error names the file and keeps the
+/// OS's reason. At most [`MAX_INPUT_BYTES`] are read, from any kind of file: a regular file
+/// larger than that is refused before it is read, and a stream (`/dev/zero`, a pipe, a FIFO)
+/// once it has sent one byte more. The file is opened without waiting for a writer, so a FIFO
+/// that nobody writes to reads as empty, and a stream that sends nothing for
+/// [`STREAM_SILENCE`] is refused: reading an input never blocks a command, or Ctrl-C.
 pub fn read_input(path: &Path) -> Result<String> {
     let read_err = |source| Error::Read {
         path: path.to_path_buf(),
         source,
     };
-    let bytes = std::fs::metadata(path).map_err(read_err)?.len();
-    if bytes > MAX_INPUT_BYTES {
-        return Err(Error::Input {
-            path: path.display().to_string(),
-            reason: format!(
-                "the file holds {bytes} bytes, more than the {MAX_INPUT_BYTES} an input file may hold"
-            ),
-        });
-    }
-    let data = std::fs::read(path).map_err(read_err)?;
-    String::from_utf8(data).map_err(|e| Error::Input {
+    let input = |reason: String| Error::Input {
         path: path.display().to_string(),
-        reason: format!("not UTF-8 text (byte {})", e.utf8_error().valid_up_to()),
+        reason,
+    };
+    let file = open_without_waiting(path).map_err(read_err)?;
+    let meta = file.metadata().map_err(read_err)?;
+    if meta.is_file() && meta.len() > MAX_INPUT_BYTES {
+        return Err(input(format!(
+            "the file holds {} bytes, more than the {MAX_INPUT_BYTES} an input file may hold",
+            meta.len()
+        )));
+    }
+    let data = read_limited(&file, MAX_INPUT_BYTES + 1).map_err(|e| match e {
+        Some(source) => read_err(source),
+        None => input(format!(
+            "the stream sent nothing for {} s: give a file, or a stream that is written at once",
+            STREAM_SILENCE.as_secs()
+        )),
+    })?;
+    if data.len() as u64 > MAX_INPUT_BYTES {
+        return Err(input(format!(
+            "the stream holds more than the {MAX_INPUT_BYTES} bytes an input file may hold"
+        )));
+    }
+    if data.is_empty() && !meta.is_file() {
+        return Err(input(
+            "the stream held nothing (a FIFO is read as far as its writer has written when amnav opens it)".into(),
+        ));
+    }
+    String::from_utf8(data).map_err(|e| input(format!("not UTF-8 text (byte {})", e.utf8_error().valid_up_to())))
+}
+
+/// Opens `path` for reading; on Unix without waiting for a FIFO's writer.
+fn open_without_waiting(path: &Path) -> std::io::Result<std::fs::File> {
+    let mut options = std::fs::OpenOptions::new();
+    options.read(true);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        options.custom_flags(libc::O_NONBLOCK);
+    }
+    options.open(path)
+}
+
+/// At most `limit` bytes of `file`, waiting while a stream has nothing yet; `Err(None)` when it
+/// sends nothing for [`STREAM_SILENCE`].
+fn read_limited(file: &std::fs::File, limit: u64) -> std::result::Result<Vec<u8>, Option<std::io::Error>> {
+    use std::io::Read;
+    let mut data = Vec::new();
+    let mut buf = [0u8; 64 * 1024];
+    let mut quiet_since = std::time::Instant::now();
+    let mut reader = file;
+    while (data.len() as u64) < limit {
+        let want = buf.len().min((limit - data.len() as u64) as usize);
+        match reader.read(&mut buf[..want]) {
+            Ok(0) => break,
+            Ok(n) => {
+                data.extend_from_slice(&buf[..n]);
+                quiet_since = std::time::Instant::now();
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {
+                if quiet_since.elapsed() > STREAM_SILENCE {
+                    return Err(None);
+                }
+                std::thread::sleep(std::time::Duration::from_millis(5));
+            }
+            Err(e) => return Err(Some(e)),
+        }
+    }
+    Ok(data)
+}
+
+/// Why `name` (the value of `key`) cannot name a world or family, if it cannot: a name is
+/// printed in tables, messages and file lists, so it is neither empty nor holds a control
+/// character (an escape code or a newline would rewrite the terminal or split a line).
+pub fn name_problem(key: &str, name: &str) -> Option<String> {
+    if name.trim().is_empty() {
+        return Some(format!("`{key}` is empty: give it a name"));
+    }
+    name.chars().find(|c| c.is_control()).map(|c| {
+        format!(
+            "`{key}` holds the control character U+{:04X}: a name is printed in tables and messages, so it may not",
+            c as u32
+        )
     })
+}
+
+/// The line of `text` (from 1) where `key = ` is set at the top level, or 1.
+pub fn line_of_key(text: &str, key: &str) -> usize {
+    text.lines()
+        .position(|l| {
+            l.trim_start()
+                .strip_prefix(key)
+                .is_some_and(|rest| rest.trim_start().starts_with('='))
+        })
+        .map_or(1, |i| i + 1)
 }
 
 /// A TOML error's message on one line.
