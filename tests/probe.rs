@@ -170,8 +170,14 @@ fn a_closed_stdout_is_an_error_and_never_a_file() {
         "exec \"$A\" run --world sparse6 --seeds 2 --trials 1 --backend cpu --out r >&-",
     ] {
         let (o, _) = sh_in(tmp.path(), script, MINUTE);
-        assert_refused(&o, script, &["cannot write to stdout: it is closed"]);
+        let stderr = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{script}: {stderr}");
+        let last = stderr.trim_end().lines().last().unwrap_or_default();
+        assert!(last.contains("cannot write to stdout: it is closed"), "{script}: {stderr}");
     }
+    // A stdout sent to /dev/null is not a closed one.
+    let (o, _) = sh_in(tmp.path(), "exec \"$A\" world check sparse6 >/dev/null", MINUTE);
+    assert!(o.status.success(), "{}", text(&o.stderr));
     // The run's files hold their own bytes, none of the table (which a file opened as the
     // missing stdout's number would have caught).
     for name in ["trials.csv", "summary.json", "manifest.json"] {
