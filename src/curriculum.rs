@@ -63,6 +63,19 @@ fn run_batch(
     engine.run(&compiled, options)
 }
 
+/// Refuses a curriculum whose instances would run more than 100 trials: one per training
+/// world, then `eval_trials` in each held-out world.
+pub fn check_trials(stages: usize, eval_trials: u32) -> Result<()> {
+    let total = stages as u64 + eval_trials as u64;
+    if total > 100 {
+        return Err(Error::Param {
+            key: "trials".into(),
+            reason: format!("{stages} training worlds and {eval_trials} trials in each held-out world make {total} trials, more than 100"),
+        });
+    }
+    Ok(())
+}
+
 /// Runs a curriculum on `engine`.
 pub fn run(engine: &dyn Engine, c: &Curriculum, options: &RunOptions) -> Result<CurriculumOutcome> {
     let n = c.seeds.len();
@@ -84,12 +97,7 @@ pub fn run(engine: &dyn Engine, c: &Curriculum, options: &RunOptions) -> Result<
             ),
         });
     }
-    if total > 100 {
-        return Err(Error::Param {
-            key: "trials".into(),
-            reason: format!("{stages} training worlds and {} trials in each held-out world make {total} trials, more than 100", c.eval_trials),
-        });
-    }
+    check_trials(stages, c.eval_trials)?;
     let keep = RunOptions {
         keep_states: true,
         ..options.clone()

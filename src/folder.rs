@@ -109,7 +109,7 @@ impl FileEntry {
                 found.rows, self.rows
             ))
         } else if found.xxh3 != self.xxh3 {
-            Err("its content hash differs from the manifest's".into())
+            Err("holds other bytes than the manifest records (its content hash differs)".into())
         } else {
             Ok(bytes)
         }

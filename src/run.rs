@@ -353,6 +353,7 @@ impl CurriculumRequest {
             });
         }
         let eval_trials = Params::build(preset, Some(trials.unwrap_or(1)), sets)?.trials;
+        crate::curriculum::check_trials(train.len(), eval_trials)?;
         let mut params = Params::build(preset, Some(1), sets)?;
         params.trials = 1;
         let count = match &seeds {

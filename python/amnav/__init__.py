@@ -18,6 +18,8 @@ from __future__ import annotations
 import inspect
 import json
 import os
+import shutil
+import time
 from typing import Any, Callable, Dict, Iterable, List, Mapping, NamedTuple, Optional, Sequence, Tuple, Union
 
 import numpy as np
@@ -69,8 +71,21 @@ def _setting(key: str, value: object) -> str:
 
 
 def _settings(params: Mapping[str, object], sets: Optional[Sequence[str]] = None) -> List[str]:
-    """``--set`` flags: the ``set=`` list's ``"KEY=VALUE"`` first, then each keyword's."""
+    """``--set`` flags: the ``set=`` list's ``"KEY=VALUE"`` first (one string is one setting),
+    then each keyword's."""
+    if isinstance(sets, str):
+        sets = [sets]
+    elif sets is not None and not isinstance(sets, Iterable):
+        raise ValueError(f"set=: {sets!r} is neither a \"KEY=VALUE\" setting nor a list of them")
     return [str(v) for v in (sets or [])] + [_setting(k, v) for k, v in params.items()]
+
+
+def _flag(name: str, value: object) -> bool:
+    """A keyword that is on or off (``render``, ``force``, ``frozen``), as a flag of the command
+    line: True or False, nothing else."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise ValueError(f"{name}=: {value!r} is neither True nor False")
+    return bool(value)
 
 
 def _seeds(seeds: Union[int, Iterable[int]]) -> Union[int, List[int]]:
@@ -96,6 +111,10 @@ def _seeds(seeds: Union[int, Iterable[int]]) -> Union[int, List[int]]:
     return out
 
 
+#: The largest count any option takes (the engine counts seeds and trials in 32 bits).
+_MAX_COUNT = 0xFFFF_FFFF
+
+
 def _count(name: str, value: Optional[int]) -> Optional[int]:
     """An optional non-negative integer argument, refused in the command line's words."""
     if value is None:
@@ -104,6 +123,8 @@ def _count(name: str, value: Optional[int]) -> Optional[int]:
         raise ValueError(f"{name}=: {value!r} is not an integer")
     if value < 0:
         raise ValueError(f"{name}=: {value} is negative")
+    if value > _MAX_COUNT:
+        raise ValueError(f"{name}=: {value} is more than {_MAX_COUNT}")
     return int(value)
 
 
@@ -144,9 +165,12 @@ def _worlds(world: Union[World, Sequence[World], PathLike]) -> List[World]:
         if isinstance(world, str) and world in World.shipped_names():
             return [World.shipped(world)]
         return [World.load(world)]
+    what = "world=: a World, a sequence of Worlds from one family, a world file or a shipped name"
+    if not isinstance(world, Iterable):
+        raise ValueError(f"{what} was expected, not {world!r}")
     worlds = list(world)
     if not worlds or not all(isinstance(w, World) for w in worlds):
-        raise ValueError("world: a World, a sequence of Worlds from one family, a world file or a shipped name")
+        raise ValueError(f"{what} was expected, not {world!r}")
     return worlds
 
 
@@ -401,9 +425,17 @@ def run(world: Union[World, Sequence[World], PathLike], **options: object) -> Un
             progress=o["progress"],  # type: ignore[arg-type]
             **params,
         )
-    if o["frozen"]:
+    if _flag("frozen", o["frozen"]):
         raise ValueError("frozen=: only with train_worlds=")
+    _flag("render", o["render"])
     animate = o["animate"]
+    if not _animation(animate):
+        # As the command line's --frame-size, --fps and --swarm, which need --animate.
+        idle = [k for k in ("frame_size", "fps", "swarm") if k in options]
+        if idle:
+            raise ValueError(f"{idle[0]}=: only with animate=True (it sizes the animations)")
+        if "image_size" in options and not o["render"]:
+            raise ValueError("image_size=: only with render=True or animate= (it sizes the pictures)")
     if animate is True or isinstance(animate, np.bool_) and animate:
         animate = (o["frame_size"], o["fps"], 1000 if o["swarm"] is None else o["swarm"])
     worlds = _run_worlds(world, o["worlds"])
@@ -549,6 +581,15 @@ def _range(worlds: Union[None, str, range, Tuple[int, int]]) -> Optional[str]:
     return f"{start}..{stop}"
 
 
+def _timeout(timeout: object) -> Optional[float]:
+    """``timeout=``: seconds to wait for every part of an executor's sweep, or None."""
+    if timeout is None:
+        return None
+    if isinstance(timeout, bool) or not isinstance(timeout, (int, float)) or not timeout > 0 or timeout == float("inf"):
+        raise ValueError(f"timeout=: {timeout!r} is not a number of seconds above 0")
+    return float(timeout)
+
+
 def _sweep_definition(
     file: Optional[PathLike],
     world: Union[None, PathLike, Sequence[PathLike]],
@@ -602,12 +643,17 @@ def _sweep(
     progress: Progress = True,
     executor: Optional[Any] = None,
     parts: Optional[int] = None,
+    timeout: Optional[float] = None,
     **params: object,
 ) -> Sweep:
     """:func:`sweep` with its options resolved: every keyword as ``amnav sweep`` takes it."""
     definition = _sweep_definition(file, world, worlds, preset, grid, seeds, trials, params, sets)
+    _flag("render", render)
+    _flag("force", force)
     if executor is None and parts is not None:
         raise ValueError("parts=: only with executor=, whose tasks it counts")
+    if executor is None and timeout is not None:
+        raise ValueError("timeout=: only with executor=, whose parts it waits for")
     if executor is not None:
         if shard is not None:
             raise ValueError("shard=: not with executor=, whose parts are the shards (parts= sets how many)")
@@ -630,7 +676,7 @@ def _sweep(
             set=list(sets),
             **params,
         )
-        done = _sweep_on(executor, parts, _amnav.sweep_cells(definition), task)
+        done = _sweep_on(executor, parts, _amnav.sweep_cells(definition), task, _timeout(timeout))
         if render:
             _amnav.render(os.fspath(out), image_size, None)
         return done
@@ -670,7 +716,9 @@ def sweep(file: Optional[PathLike] = None, **options: object) -> Sweep:
     must see (a shared filesystem); then they are merged into ``out`` as ``amnav merge`` does,
     into the bytes one machine writes. A part that fails raises :class:`SweepPartError` naming
     it, once every part has ended; the finished parts are kept, and a rerun finishes the
-    sweep."""
+    sweep. ``timeout`` (seconds) bounds the wait for all the parts: a part not done by then
+    counts as failed. A rerun takes the same ``parts``: a folder that holds the shards of
+    another count is refused, unless ``force``."""
     o, params = _options(_SWEEP_OPTIONS, dict(options, file=file), _SWEEP_OWN)
     sets = o.pop("set") or []
     o.pop("file")
@@ -678,7 +726,7 @@ def sweep(file: Optional[PathLike] = None, **options: object) -> Sweep:
 
 
 #: ``sweep``'s keywords of the Python package's own: progress, and the executor's.
-_SWEEP_OWN: Dict[str, object] = {"progress": True, "executor": None, "parts": None}
+_SWEEP_OWN: Dict[str, object] = {"progress": True, "executor": None, "parts": None, "timeout": None}
 sweep.__signature__ = _signature(_SWEEP_OPTIONS, "file", _SWEEP_OWN, required=False)  # type: ignore[attr-defined]
 
 
@@ -714,17 +762,64 @@ def _sweep_part(task: Dict[str, Any], part: int, parts: int) -> Dict[str, Any]:
     return {"skipped": result.skipped, "decisions": result.decisions, "seconds": result.seconds}
 
 
-def _sweep_on(executor: Any, parts: Optional[int], cells: int, task: Dict[str, Any]) -> Sweep:
+#: What a part's report holds (``_sweep_part``'s return value).
+_PART_REPORT = ("skipped", "decisions", "seconds")
+
+
+def _other_splits(out: str, count: int) -> List[int]:
+    """The part counts other than ``count`` whose shard folders lie in ``out``."""
+    found = set()
+    for name in os.listdir(out) if os.path.isdir(out) else []:
+        head, _, of = name.partition("-of-")
+        if head.startswith("shard-") and of.isdigit() and int(of) != count:
+            found.add(int(of))
+    return sorted(found)
+
+
+def _sweep_on(
+    executor: Any, parts: Optional[int], cells: int, task: Dict[str, Any], timeout: Optional[float] = None
+) -> Sweep:
     count = min(int(parts or MAX_DEFAULT_PARTS), cells)
-    futures = [executor.submit(_sweep_part, task, i, count) for i in range(count)]
+    out = task["out"]
+    other = _other_splits(out, count)
+    if other and not task["force"]:
+        raise ValueError(
+            f"parts=: {out} holds the shards of this sweep split into {other[0]} parts; give parts={other[0]} to "
+            f"finish those, or force=True to start again in {count} parts"
+        )
+    for split in other:
+        # force=True: the other split's shard folders go, those amnav made (with a manifest).
+        for i in range(split):
+            folder = os.path.join(out, f"shard-{i}-of-{split}")
+            if os.path.isfile(os.path.join(folder, "manifest.json")):
+                shutil.rmtree(folder)
+    futures = []
+    for i in range(count):
+        try:
+            futures.append(executor.submit(_sweep_part, task, i, count))
+        except Exception as error:  # noqa: BLE001 - said with the part it was for
+            for f in futures:
+                f.cancel()
+            raise RuntimeError(
+                f"executor=: submitting part {i} of {count} failed: {type(error).__name__}: {error}"
+            ) from error
     results: List[Dict[str, Any]] = []
     failures: List[Tuple[int, BaseException]] = []
+    deadline = None if timeout is None else time.monotonic() + timeout
     for i, future in enumerate(futures):
         try:
-            results.append(future.result())
+            left = None if deadline is None else max(0.0, deadline - time.monotonic())
+            result = future.result(timeout=left)
         except Exception as error:  # noqa: BLE001 - every part is waited for, then reported
+            if isinstance(error, TimeoutError) or type(error).__name__ == "TimeoutError":
+                future.cancel()
+                error = TimeoutError(f"not finished within timeout={timeout} s")
             failures.append((i, error))
-    out = task["out"]
+            continue
+        if not isinstance(result, dict) or any(k not in result for k in _PART_REPORT):
+            failures.append((i, TypeError(f"the executor's future returned {result!r}, not the part's report")))
+            continue
+        results.append(result)
     if failures:
         first, error = failures[0]
         failed = [i for i, _ in failures]
@@ -763,6 +858,10 @@ def check(
     seeds = _count("seeds", seeds)
     if worlds is not None:
         worlds = [w for each in _each(worlds) for w in _worlds(each)]
+        if not worlds:
+            raise ValueError("worlds=: no world to check (leave it out to check every shipped world)")
+    if isinstance(presets, str):
+        presets = [presets]
     return _amnav.check(
         worlds,
         list(presets or []),

@@ -23,7 +23,9 @@ physics are the model's: a colliding move is not applied and counts as a collisi
 Rewards and ends: the model's signals are reported every step in ``infos["signals"]``
 (reward, obstacle, target and stall punishment, collision, retreat, as 0/1 columns); the
 scalar reward is ``reached * 10 + reward * 0.1 - obstacle * 1 - target * 0.1 - stall * 0.5``
-(weights as ``reward_weights``). Reaching the target terminates; ``max_decisions`` truncates.
+(weights as ``reward_weights``, each finite and at most ``MAX_REWARD_WEIGHT`` in magnitude).
+The rewards are float32, as the observations are (Gymnasium's own ``SyncVectorEnv`` gives
+float64 of the same values). Reaching the target terminates; ``max_decisions`` truncates.
 
 Episodes and seeds: environment i's episode e runs in world ``H(seed_i, e) mod n`` of the n
 worlds (``worlds=(A, B)`` of a family) and draws its random streams from the same key, so an
@@ -32,7 +34,10 @@ episode is the same for any number of environments, any order of resets and eith
 
 from __future__ import annotations
 
+import collections
+import contextlib
 import os
+import threading
 from typing import Any, Optional, Sequence, Tuple, Union
 
 import gymnasium
@@ -47,8 +52,12 @@ from . import Family, World, _amnav, _settings, _worlds
 OBSERVATION_FIELDS = tuple(_amnav.OBSERVATION_FIELDS)
 #: The columns of ``infos["signals"]``.
 SIGNALS = tuple(_amnav.SIGNALS)
-#: Pixels on the long side of a rendered frame.
+#: Pixels on the long side of a rendered frame (from MIN_RENDER_SIZE to MAX_RENDER_SIZE).
 RENDER_SIZE = 400
+MIN_RENDER_SIZE = 64
+MAX_RENDER_SIZE = 4096
+#: The most points of environment 0's path a frame draws: its newest.
+RENDER_TRAIL = 20000
 DEFAULT_REWARD_WEIGHTS = {"reached": 10.0, "reward": 0.1, "obstacle": -1.0, "target": -0.1, "stall": -0.5}
 _STATS = ("world", "decisions", "path_length_m", "obstacle_punishments", "target_punishments",
           "stall_punishments", "collisions", "retreats")
@@ -77,13 +86,67 @@ def _world_list(world: Any, worlds: Optional[Tuple[int, int]]) -> list:
     return family.worlds(start, stop)
 
 
+#: The largest weight ``reward_weights`` takes, in magnitude: rewards stay finite in float32.
+MAX_REWARD_WEIGHT = 1e6
+
+
 def _weights(given: Optional[dict]) -> Tuple[float, float, float, float, float]:
     w = dict(DEFAULT_REWARD_WEIGHTS)
+    if given is not None and not isinstance(given, dict):
+        raise TypeError(f"reward_weights: a dict of weights by name was expected, not {given!r}")
     for key, value in (given or {}).items():
         if key not in w:
             raise ValueError(f"reward_weights: no weight is called `{key}` (the weights: {', '.join(w)})")
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+            raise TypeError(f"reward_weights[{key!r}]: {value!r} is not a number")
+        if not np.isfinite(value) or abs(value) > MAX_REWARD_WEIGHT:
+            raise ValueError(
+                f"reward_weights[{key!r}]: {value!r} is not a finite weight of at most {MAX_REWARD_WEIGHT:g} in magnitude"
+            )
         w[key] = float(value)
     return (w["reached"], w["reward"], w["obstacle"], w["target"], w["stall"])
+
+
+def _seeds(seed: Any, n: int) -> Optional[list]:
+    """``reset``'s ``seed``: None, an int (environment i gets ``seed + i``) or one int per
+    environment; anything else is refused naming the keyword."""
+    def whole(value: Any, name: str) -> int:
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+            raise TypeError(f"{name}: {value!r} is not a seed (a whole number from 0 to 4294967295)")
+        if not 0 <= int(value) <= 0xFFFFFFFF:
+            raise ValueError(f"{name}: {int(value)} is not a seed (a whole number from 0 to 4294967295)")
+        return int(value)
+
+    if seed is None:
+        return None
+    if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+        first = whole(seed, "seed")
+        seeds = [first + i for i in range(n)]
+        if seeds[-1] > 0xFFFFFFFF:
+            raise ValueError(f"seed: {first} + {n - 1} passes the last seed, 4294967295")
+        return seeds
+    if isinstance(seed, (str, bytes)) or not hasattr(seed, "__len__"):
+        raise TypeError(f"seed: {seed!r} is neither a seed nor a sequence of {n} seeds")
+    seeds = [whole(s, f"seed[{i}]") for i, s in enumerate(seed)]
+    if len(seeds) != n:
+        raise ValueError(f"seed: {len(seeds)} seeds for {n} environments")
+    return seeds
+
+
+def _count(name: str, value: Any) -> Optional[int]:
+    """An optional whole number of at least 1 (``threads``)."""
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise ValueError(f"{name}: must be a whole number of at least 1, not {value!r}")
+    return int(value)
+
+
+def _word(name: str, value: Any) -> str:
+    """A keyword whose value is one of a few words (``backend``, ``gpu_api``, ``preset``)."""
+    if not isinstance(value, str):
+        raise TypeError(f"{name}: a name was expected, not {value!r}")
+    return value
 
 
 def _mode(mode: Union[str, AutoresetMode]) -> AutoresetMode:
@@ -145,12 +208,17 @@ class NavVectorEnv(VectorEnv):
         self.autoreset_mode = _mode(autoreset_mode)
         self.metadata = {**self.metadata, "autoreset_mode": self.autoreset_mode}
         self.render_mode = render_mode
+        if world is None:
+            raise TypeError("world: a World, a world file, a shipped name or a family was expected, not None")
         self._worlds = _world_list(world, worlds)
         # Until the first reset says otherwise, environment i has seed i.
         self._session = _amnav.NativeSession(
-            self._worlds, preset, _settings(params), list(range(self.num_envs)), bool(retreat),
-            backend, gpu_api, _weights(reward_weights), threads,
+            self._worlds, _word("preset", preset), _settings(params), list(range(self.num_envs)),
+            bool(retreat), _word("backend", backend), _word("gpu_api", gpu_api), _weights(reward_weights),
+            _count("threads", threads),
         )
+        # One thread at a time steps an environment.
+        self._in_use = threading.Lock()
         self._shortest = np.array(self._session.shortest_paths, dtype=np.float64)
         self.single_observation_space = _space(self._session)
         self.single_action_space = spaces.Discrete(4)
@@ -168,8 +236,8 @@ class NavVectorEnv(VectorEnv):
         self._buffers = dict(zip(("obs", "rewards", "terminated", "truncated", "signals", "stats"), self._out))
         self._autoreset = np.zeros(n, dtype=bool)
         self._closed = False
-        # Environment 0's path in its episode so far, for render().
-        self._trail: list = []
+        # Environment 0's path in its episode so far, for render(): its newest points.
+        self._trail: collections.deque = collections.deque(maxlen=RENDER_TRAIL)
         self._first_episode = 0
         self._first_decisions = 0
 
@@ -188,17 +256,9 @@ class NavVectorEnv(VectorEnv):
                 raise ValueError(
                     f"reset_mask: a bool array of shape ({n},) was expected, not {mask.dtype} {mask.shape}"
                 )
-        seeds = None
-        if seed is not None:
-            if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
-                seeds = [int(seed) + i for i in range(n)]
-            else:
-                seeds = [int(s) for s in seed]
-                if len(seeds) != n:
-                    raise ValueError(f"seed: {len(seeds)} seeds for {n} environments")
-            if any(s < 0 or s > 0xFFFFFFFF for s in seeds):
-                raise ValueError("seed: every seed must be from 0 to 4294967295")
-        self._session.reset(None if mask is None else np.ascontiguousarray(mask), seeds, self._buffers)
+        seeds = _seeds(seed, n)
+        with self._exclusive():
+            self._session.reset(None if mask is None else np.ascontiguousarray(mask), seeds, self._buffers)
         if mask is None:
             self._autoreset[:] = False
         else:
@@ -214,7 +274,14 @@ class NavVectorEnv(VectorEnv):
         # Under next-step autoreset the environments whose episode ended last step begin their
         # next one in the same native call, their action ignored, as Gymnasium's vector envs do.
         next_step = self.autoreset_mode == AutoresetMode.NEXT_STEP and self._autoreset.any()
-        self._session.step(actions, self._autoreset.copy() if next_step else None, self._buffers)
+        if self.autoreset_mode == AutoresetMode.DISABLED and self._autoreset.any():
+            i = int(np.flatnonzero(self._autoreset)[0])
+            raise RuntimeError(
+                f"environment {i}'s episode has ended: with autoreset_mode='disabled', reset it "
+                "(reset(options={'reset_mask': mask})) before stepping it again"
+            )
+        with self._exclusive():
+            self._session.step(actions, self._autoreset.copy() if next_step else None, self._buffers)
         began = bool(next_step and self._autoreset[0])
         # What the step gave back, before a same-step reset overwrites the buffers.
         result = [obs.copy(), rewards.copy(), terminated.copy(), truncated.copy()]
@@ -224,7 +291,8 @@ class NavVectorEnv(VectorEnv):
             infos.update(self._episode_infos(ended, terminated, stats))
         if self.autoreset_mode == AutoresetMode.SAME_STEP and ended.any():
             final = result[0]
-            self._session.reset(ended.copy(), None, self._buffers)
+            with self._exclusive():
+                self._session.reset(ended.copy(), None, self._buffers)
             result[0] = obs.copy()
             final_obs = np.full(self.num_envs, None, dtype=object)
             for i in np.flatnonzero(ended):
@@ -244,16 +312,21 @@ class NavVectorEnv(VectorEnv):
         self._check_open()
         if self.render_mode != "rgb_array":
             return None
+        size = RENDER_SIZE
+        if isinstance(size, bool) or not isinstance(size, (int, np.integer)) or not MIN_RENDER_SIZE <= size <= MAX_RENDER_SIZE:
+            raise ValueError(
+                f"amnav.gym.RENDER_SIZE: {size!r} is not a whole number of pixels from {MIN_RENDER_SIZE} to {MAX_RENDER_SIZE}"
+            )
         readings = [float(v) for v in self._out[0][0, :3]]
         caption = f"environment 0, episode {self._first_episode}, decision {self._first_decisions}"
-        return self._session.frame(0, readings, self._trail, caption, RENDER_SIZE)
+        return self._session.frame(0, readings, list(self._trail), caption, int(size))
 
     def _track(self, began: bool, reseeded: bool = False):
         """Follows environment 0 for render(): its position after this call."""
         if self.render_mode is None:
             return
         if began:
-            self._trail = []
+            self._trail.clear()
             self._first_episode = 0 if reseeded else self._first_episode + 1
             self._first_decisions = 0
         else:
@@ -284,18 +357,32 @@ class NavVectorEnv(VectorEnv):
         if self._closed:
             raise RuntimeError("the environment is closed")
 
+    @contextlib.contextmanager
+    def _exclusive(self):
+        """Holds the environment for one call: a second thread's call at the same time is
+        refused rather than left to the native session's borrow checker."""
+        if not self._in_use.acquire(blocking=False):
+            raise RuntimeError(
+                "the environment is being stepped by another thread: an environment is used by one thread at a time "
+                "(give each thread environments of its own)"
+            )
+        try:
+            yield
+        finally:
+            self._in_use.release()
+
     def _actions(self, actions) -> np.ndarray:
         a = np.asarray(actions)
         if a.shape != (self.num_envs,):
             raise ValueError(f"actions: an array of shape ({self.num_envs},) was expected, not {a.shape}")
         if not np.issubdtype(a.dtype, np.integer):
             raise ValueError(f"actions: integer actions 0..3 were expected, not dtype {a.dtype}")
-        a = np.ascontiguousarray(a, dtype=np.int64)
+        # Checked in the actions' own type, so that no value wraps before it is named.
         bad = np.flatnonzero((a < 0) | (a > 3))
         if bad.size:
             i = int(bad[0])
-            raise ValueError(f"actions[{i}] is {int(a[i])}, not one of the actions 0, 1, 2, 3")
-        return a
+            raise ValueError(f"actions[{i}] is {a[i].item()}, not one of the actions 0, 1, 2, 3")
+        return np.ascontiguousarray(a, dtype=np.int64)
 
     def _episode_infos(self, ended, terminated, stats) -> dict:
         world = stats[:, 0].astype(np.int64)
@@ -337,8 +424,10 @@ class NavEnv(gymnasium.Env):
 
     def step(self, action):
         a = np.asarray([action])
-        if not np.issubdtype(a.dtype, np.integer):
-            raise ValueError(f"action: an integer action 0..3 was expected, not {action!r}")
+        if a.shape != (1,) or not np.issubdtype(a.dtype, np.integer):
+            raise ValueError(f"action: one of the actions 0, 1, 2, 3 was expected, not {action!r}")
+        if not 0 <= a[0] <= 3:
+            raise ValueError(f"action: {a[0].item()} is not one of the actions 0, 1, 2, 3")
         obs, rewards, terminated, truncated, infos = self._vec.step(a)
         info = {"signals": dict(zip(SIGNALS, (int(v) for v in infos["signals"][0])))}
         if "episode_stats" in infos:

@@ -21,6 +21,8 @@ pyo3::create_exception!(
 pub fn to_py(e: Error) -> PyErr {
     let mut message = match &e {
         Error::Option { name, reason } => format!("{name}=: {reason}"),
+        Error::Flag { flag, reason } => format!("{}: {reason}", keyword(flag)),
+        Error::Sweep { place, reason } => format!("{}: {reason}", keyword(place)),
         e => e.to_string(),
     };
     let mut cause = std::error::Error::source(&e);
@@ -42,6 +44,24 @@ pub fn to_py(e: Error) -> PyErr {
         Error::Gpu(_) | Error::Render { .. } | Error::Paper { .. } => {
             PyRuntimeError::new_err(message)
         }
+    }
+}
+
+/// A command-line flag as Python's keyword: `--frame-size` is `frame_size=`, `--backend gpu`
+/// is `backend='gpu'`; anything else (a file, a cell) is said as it is.
+fn keyword(place: &str) -> String {
+    let Some(flag) = place.strip_prefix("--") else {
+        return place.to_string();
+    };
+    let (name, value) = flag.split_once(' ').unwrap_or((flag, ""));
+    if name.is_empty() || !name.chars().all(|c| c.is_ascii_lowercase() || c == '-') {
+        return place.to_string();
+    }
+    let name = name.replace('-', "_");
+    if value.is_empty() {
+        format!("{name}=")
+    } else {
+        format!("{name}={value:?}").replace('"', "'")
     }
 }
 

@@ -33,9 +33,9 @@ struct PyWorld {
 impl PyWorld {
     /// Reads and validates a world file.
     #[staticmethod]
-    fn load(path: PathBuf) -> PyResult<PyWorld> {
+    fn load(py: Python<'_>, path: PathBuf) -> PyResult<PyWorld> {
         Ok(PyWorld {
-            world: World::load(&path).map_err(to_py)?,
+            world: watch::watched(py, 0, None, |_, stop| World::load_until(&path, &stop))?,
             family: None,
         })
     }
@@ -64,6 +64,49 @@ impl PyWorld {
                 names.join(", ")
             ))),
         }
+    }
+
+    /// A pickled world, as `__reduce__` gives it: its text parsed again under its name and
+    /// source, at its index in its family (the same world, field for field).
+    #[staticmethod]
+    #[pyo3(signature = (text, source, name, index, family))]
+    fn _restore(
+        text: &str,
+        source: &str,
+        name: &str,
+        index: u32,
+        family: Option<String>,
+    ) -> PyResult<PyWorld> {
+        let mut world = World::parse(text, source, name).map_err(to_py)?;
+        world.index = index;
+        Ok(PyWorld {
+            world,
+            family: family.map(Arc::new),
+        })
+    }
+
+    /// Pickling (for a process pool, or an executor's workers): the world's text, name, source
+    /// and index, which [`PyWorld::_restore`] makes the same world of again.
+    #[allow(clippy::type_complexity)]
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(
+        Bound<'py, PyAny>,
+        (String, String, String, u32, Option<String>),
+    )> {
+        let restore = py.get_type::<PyWorld>().getattr("_restore")?;
+        let w = &self.world;
+        Ok((
+            restore,
+            (
+                w.text.clone(),
+                w.source.clone(),
+                w.name.clone(),
+                w.index,
+                self.family.as_ref().map(|f| f.to_string()),
+            ),
+        ))
     }
 
     /// The names of the shipped worlds.
@@ -146,8 +189,8 @@ struct PyFamily {
 impl PyFamily {
     /// Reads and validates a family file.
     #[staticmethod]
-    fn load(path: PathBuf) -> PyResult<PyFamily> {
-        let family = Family::load(&path).map_err(to_py)?;
+    fn load(py: Python<'_>, path: PathBuf) -> PyResult<PyFamily> {
+        let family = watch::watched(py, 0, None, |_, stop| Family::load_until(&path, &stop))?;
         Ok(PyFamily {
             text: Arc::new(family.text.clone()),
             family,
@@ -264,6 +307,22 @@ fn gpu(api: GpuApi) -> PyResult<Option<Arc<Gpu>>> {
     Ok(gpu)
 }
 
+/// Why `backend='gpu'` found no adapter through `api`, in the words of the API asked for.
+pub fn no_gpu(api: GpuApi) -> PyErr {
+    let e = amnav::EngineSpec {
+        backend: BackendChoice::Gpu,
+        api,
+        threads: None,
+    }
+    .open_gpu()
+    .err()
+    .unwrap_or_else(|| amnav::Error::Gpu("no GPU adapter was found".into()));
+    match e {
+        amnav::Error::Flag { reason, .. } => PyValueError::new_err(format!("backend='gpu': {reason}")),
+        e => to_py(e),
+    }
+}
+
 /// The engine a `backend` names: `auto` takes a hardware GPU and otherwise the CPU path, as
 /// `amnav run` does.
 fn engine(choice: BackendChoice, api: GpuApi) -> PyResult<Arc<dyn Engine>> {
@@ -271,16 +330,7 @@ fn engine(choice: BackendChoice, api: GpuApi) -> PyResult<Arc<dyn Engine>> {
         BackendChoice::Cpu => Ok(Arc::new(amnav::Cpu)),
         BackendChoice::Gpu => match gpu(api)? {
             Some(gpu) => Ok(gpu),
-            None => Err(to_py(
-                amnav::EngineSpec {
-                    backend: choice,
-                    api,
-                    threads: None,
-                }
-                .open_gpu()
-                .err()
-                .unwrap_or_else(|| amnav::Error::Gpu("no GPU adapter was found".into())),
-            )),
+            None => Err(no_gpu(api)),
         },
         BackendChoice::Auto => match gpu(api) {
             Ok(Some(gpu)) if !gpu.is_software() => Ok(gpu),

@@ -154,17 +154,14 @@ impl PySession {
     ) -> PyResult<PySession> {
         let (_, params) = crate::params(preset, None, &sets)?;
         let worlds: Vec<amnav::World> = worlds.into_iter().map(|w| w.world).collect();
+        let api = crate::gpu_api(gpu_api)?;
         let backend = match crate::backend_choice(backend)? {
             amnav::BackendChoice::Cpu => SessionBackend::Cpu,
-            choice => match crate::gpu(crate::gpu_api(gpu_api)?)? {
+            choice => match crate::gpu(api)? {
                 Some(gpu) if choice == amnav::BackendChoice::Gpu || !gpu.is_software() => {
                     SessionBackend::Gpu(gpu.into())
                 }
-                None if choice == amnav::BackendChoice::Gpu => {
-                    return Err(PyValueError::new_err(
-                        "backend='gpu': no GPU adapter was found (install a Vulkan driver, such as mesa-vulkan-drivers)",
-                    ))
-                }
+                None if choice == amnav::BackendChoice::Gpu => return Err(crate::no_gpu(api)),
                 _ => SessionBackend::Cpu,
             },
         };

@@ -205,10 +205,12 @@ pub fn render_sweep(
             .keys()
             .filter(|n| n.ends_with(".cells.csv"))
             .count();
-        refuse(
-            &mut rendered,
-            format!("the sweep is not finished ({done} of {cells} cells done): rerun it to finish"),
-        );
+        let why = if done == cells && cells > 0 {
+            format!("the sweep was stopped after its {cells} cells were done, before cells.csv was written: rerun it to finish (nothing is recomputed)")
+        } else {
+            format!("the sweep is not finished ({done} of {cells} cells done): rerun it to finish")
+        };
+        refuse(&mut rendered, why);
         return Ok(rendered);
     }
     if let Some(why) = super::damage(damaged, |n| n == CELLS_CSV) {

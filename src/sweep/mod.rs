@@ -127,10 +127,7 @@ fn cell_params(
     index: usize,
 ) -> Result<Params> {
     let mut params = Params::build(Preset::parse(preset)?, definition.trials, &definition.sets)?;
-    let in_cell = |e: Error| Error::Sweep {
-        place: cell_place(index, axes, values),
-        reason: e.to_string(),
-    };
+    let in_cell = |e: Error| in_cell(e, index, axes, values);
     for (a, v) in axes.iter().zip(values) {
         if a.key != "world" && a.key != "preset" && grid::family_knob(&a.key).is_none() {
             params.set(&a.key, v).map_err(in_cell)?;
@@ -156,6 +153,31 @@ fn no_label_twice(drawn: &[Drawn], world_names: &[String]) -> Result<()> {
                 ),
             });
         }
+    }
+    Ok(())
+}
+
+/// Refuses two cells that would run the same instances: the same worlds and the same
+/// parameters once they are in the engine's fixed point (grid values one ulp apart), whose
+/// records could only be identical.
+fn no_cell_twice(cells: &[Cell], axes: &[Axis]) -> Result<()> {
+    let mut seen: std::collections::HashMap<(std::ops::Range<usize>, Vec<u8>), usize> =
+        std::collections::HashMap::with_capacity(cells.len());
+    for (i, c) in cells.iter().enumerate() {
+        let mut key = bytemuck::bytes_of(&c.params.to_fixed()).to_vec();
+        key.extend(c.params.trials.to_le_bytes());
+        if let Some(&first) = seen.get(&(c.worlds.clone(), key.clone())) {
+            let a = &cells[first];
+            return Err(Error::Sweep {
+                place: "--grid".into(),
+                reason: format!(
+                    "{} and {} are the same setting once in the engine's fixed point, so their records would be identical: give values further apart",
+                    cell_place(a.index, axes, &a.values),
+                    cell_place(c.index, axes, &c.values)
+                ),
+            });
+        }
+        seen.insert((c.worlds.clone(), key), i);
     }
     Ok(())
 }
@@ -414,6 +436,25 @@ fn load_worlds(
     Ok((worlds, label))
 }
 
+/// An error of cell `index`, said with the cell's values, and every cause under it (the OS's
+/// reason a file cannot be read); a sweep without a grid has one cell, and its errors are said
+/// as they are.
+fn in_cell(e: Error, index: usize, axes: &[Axis], values: &[String]) -> Error {
+    if describe(axes, values).is_empty() {
+        return e;
+    }
+    let mut reason = e.to_string();
+    let mut cause = std::error::Error::source(&e);
+    while let Some(c) = cause {
+        reason = format!("{reason}: {c}");
+        cause = c.source();
+    }
+    Error::Sweep {
+        place: cell_place(index, axes, values),
+        reason,
+    }
+}
+
 /// Where a cell's error happened: `cell 3 (eta=0.2)`, or `cell 0` when nothing is swept.
 fn cell_place(index: usize, axes: &[Axis], values: &[String]) -> String {
     match describe(axes, values) {
@@ -500,10 +541,8 @@ impl Plan {
                 .zip(&values)
                 .filter_map(|(a, v)| grid::family_knob(&a.key).map(|k| (k.to_string(), v.clone())))
                 .collect();
-            let (range, label) = worlds_of(named, knobs).map_err(|e| Error::Sweep {
-                place: cell_place(index, &axes, &values),
-                reason: e.to_string(),
-            })?;
+            let (range, label) =
+                worlds_of(named, knobs).map_err(|e| in_cell(e, index, &axes, &values))?;
             let world = range.start;
             let params = cell_params(definition, &preset, &axes, &values, index)?;
             cells.push(Cell {
@@ -517,6 +556,7 @@ impl Plan {
             });
         }
         no_label_twice(&drawn, &world_names)?;
+        no_cell_twice(&cells, &axes)?;
         for c in &cells {
             for w in c.worlds.clone() {
                 worlds[w].check_start(c.params.radius)?;

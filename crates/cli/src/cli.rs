@@ -101,6 +101,7 @@ struct PaperArgs {
 }
 
 #[derive(Args, Debug, Clone)]
+#[command(group(clap::ArgGroup::new("pictures").args(["render", "animate"]).multiple(true)))]
 struct RunArgs {
     #[arg(long, help = opt(&RUN, "world"))]
     world: PathBuf,
@@ -133,7 +134,7 @@ struct RunArgs {
     threads: Option<usize>,
     #[arg(long, help = opt(&RUN, "render"))]
     render: bool,
-    #[arg(long, help = opt(&RUN, "image_size"), default_value = default(&RUN, "image_size"))]
+    #[arg(long, requires = "pictures", help = opt(&RUN, "image_size"), default_value = default(&RUN, "image_size"))]
     image_size: u32,
     #[command(flatten)]
     animate: AnimateArgs,
@@ -244,7 +245,7 @@ struct SweepArgs {
     threads: Option<usize>,
     #[arg(long, help = opt(&SWEEP, "render"))]
     render: bool,
-    #[arg(long, help = opt(&SWEEP, "image_size"), default_value = default(&SWEEP, "image_size"))]
+    #[arg(long, requires = "render", help = opt(&SWEEP, "image_size"), default_value = default(&SWEEP, "image_size"))]
     image_size: u32,
     #[arg(long, help = opt(&SWEEP, "force"))]
     force: bool,

@@ -546,7 +546,12 @@ impl Check<'_> {
 impl Family {
     /// Reads and validates a family file.
     pub fn load(path: &Path) -> Result<Family> {
-        let text = super::read_input(path)?;
+        Family::load_until(path, &std::sync::atomic::AtomicBool::new(false))
+    }
+
+    /// [`Family::load`], giving up once `stop` is set while a stream keeps it waiting.
+    pub fn load_until(path: &Path, stop: &std::sync::atomic::AtomicBool) -> Result<Family> {
+        let text = super::read_input_until(path, stop)?;
         Family::parse(&text, &path.display().to_string())
     }
 

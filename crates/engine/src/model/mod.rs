@@ -65,6 +65,12 @@ pub fn number(x: f64) -> String {
 /// that nobody writes to reads as empty, and a stream that sends nothing for
 /// [`STREAM_SILENCE`] is refused: reading an input never blocks a command, or Ctrl-C.
 pub fn read_input(path: &Path) -> Result<String> {
+    read_input_until(path, &std::sync::atomic::AtomicBool::new(false))
+}
+
+/// [`read_input`], giving up with [`Error::Interrupted`] once `stop` is set while a stream keeps
+/// it waiting (Ctrl-C from Python).
+pub fn read_input_until(path: &Path, stop: &std::sync::atomic::AtomicBool) -> Result<String> {
     let read_err = |source| Error::Read {
         path: path.to_path_buf(),
         source,
@@ -81,13 +87,17 @@ pub fn read_input(path: &Path) -> Result<String> {
             meta.len()
         )));
     }
-    let data = read_limited(&file, MAX_INPUT_BYTES + 1).map_err(|e| match e {
-        Some(source) => read_err(source),
-        None => input(format!(
-            "the stream sent nothing for {} s: give a file, or a stream that is written at once",
-            STREAM_SILENCE.as_secs()
-        )),
-    })?;
+    let data = match read_limited(&file, MAX_INPUT_BYTES + 1, stop) {
+        Ok(data) => data,
+        Err(Waited::Failed(source)) => return Err(read_err(source)),
+        Err(Waited::Stopped) => return Err(Error::Interrupted),
+        Err(Waited::Silent) => {
+            return Err(input(format!(
+                "the stream sent nothing for {} s: give a file, or a stream that is written at once",
+                STREAM_SILENCE.as_secs()
+            )))
+        }
+    };
     if data.len() as u64 > MAX_INPUT_BYTES {
         return Err(input(format!(
             "the stream holds more than the {MAX_INPUT_BYTES} bytes an input file may hold"
@@ -98,7 +108,18 @@ pub fn read_input(path: &Path) -> Result<String> {
             "the stream held nothing (a FIFO is read as far as its writer has written when amnav opens it)".into(),
         ));
     }
-    String::from_utf8(data).map_err(|e| input(format!("not UTF-8 text (byte {})", e.utf8_error().valid_up_to())))
+    String::from_utf8(data)
+        .map_err(|e| input(format!("not UTF-8 text (byte {})", e.utf8_error().valid_up_to())))
+}
+
+/// Why a stream's reading ended early.
+enum Waited {
+    /// The OS refused.
+    Failed(std::io::Error),
+    /// It sent nothing for [`STREAM_SILENCE`].
+    Silent,
+    /// The caller's stop flag was set.
+    Stopped,
 }
 
 /// Opens `path` for reading; on Unix without waiting for a FIFO's writer.
@@ -113,9 +134,13 @@ fn open_without_waiting(path: &Path) -> std::io::Result<std::fs::File> {
     options.open(path)
 }
 
-/// At most `limit` bytes of `file`, waiting while a stream has nothing yet; `Err(None)` when it
-/// sends nothing for [`STREAM_SILENCE`].
-fn read_limited(file: &std::fs::File, limit: u64) -> std::result::Result<Vec<u8>, Option<std::io::Error>> {
+/// At most `limit` bytes of `file`, waiting while a stream has nothing yet (until it has been
+/// silent for [`STREAM_SILENCE`], or `stop` is set).
+fn read_limited(
+    file: &std::fs::File,
+    limit: u64,
+    stop: &std::sync::atomic::AtomicBool,
+) -> std::result::Result<Vec<u8>, Waited> {
     use std::io::Read;
     let mut data = Vec::new();
     let mut buf = [0u8; 64 * 1024];
@@ -131,12 +156,15 @@ fn read_limited(file: &std::fs::File, limit: u64) -> std::result::Result<Vec<u8>
             }
             Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
             Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {
+                if stop.load(std::sync::atomic::Ordering::Relaxed) {
+                    return Err(Waited::Stopped);
+                }
                 if quiet_since.elapsed() > STREAM_SILENCE {
-                    return Err(None);
+                    return Err(Waited::Silent);
                 }
                 std::thread::sleep(std::time::Duration::from_millis(5));
             }
-            Err(e) => return Err(Some(e)),
+            Err(e) => return Err(Waited::Failed(e)),
         }
     }
     Ok(data)

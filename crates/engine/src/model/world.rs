@@ -488,7 +488,12 @@ impl World {
 
     /// Reads and validates a world file.
     pub fn load(path: &Path) -> Result<World> {
-        let text = super::read_input(path)?;
+        World::load_until(path, &std::sync::atomic::AtomicBool::new(false))
+    }
+
+    /// [`World::load`], giving up once `stop` is set while a stream keeps it waiting.
+    pub fn load_until(path: &Path, stop: &std::sync::atomic::AtomicBool) -> Result<World> {
+        let text = super::read_input_until(path, stop)?;
         let stem = path
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
