@@ -70,7 +70,11 @@ pub fn check_trials(stages: usize, eval_trials: u32) -> Result<()> {
     if total > 100 {
         return Err(Error::Param {
             key: "trials".into(),
-            reason: format!("{stages} training worlds and {eval_trials} trials in each held-out world make {total} trials, more than 100"),
+            reason: format!(
+                "{} and {} in each held-out world make {total} trials, more than 100",
+                crate::stdout::count(stages as u64, "training world"),
+                crate::stdout::count(eval_trials as u64, "trial")
+            ),
         });
     }
     Ok(())

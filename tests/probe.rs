@@ -185,3 +185,153 @@ fn a_closed_stdout_is_an_error_and_never_a_file() {
         assert!(!bytes.contains("decisions median") && !bytes.contains("improvement:"), "{name}: {bytes}");
     }
 }
+
+/// `args` in `dir`, with no shell.
+fn amnav_in(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_amnav"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .unwrap()
+}
+
+/// `args` in `dir` is refused in one line that says each of `words`, with exit code 2.
+fn refused(dir: &Path, args: &[&str], words: &[&str]) {
+    assert_refused(&amnav_in(dir, args), &args.join(" "), words);
+}
+
+#[test]
+fn world_check_and_bench_take_a_shipped_name_as_run_does() {
+    let tmp = tempfile::tempdir().unwrap();
+    let o = amnav_in(tmp.path(), &["world", "check", "sparse6"]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(text(&o.stdout).starts_with("ok: sparse6: 10 x 10 m, 6 obstacles"));
+    let o = amnav_in(
+        tmp.path(),
+        &["bench", "--world", "sparse6", "--instances", "10", "--max-decisions", "10", "--backend", "cpu"],
+    );
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(text(&o.stdout).contains("\nsparse6              6         10"), "{}", text(&o.stdout));
+    // A file of that name in the folder is the file, as for run.
+    std::fs::write(tmp.path().join("sparse6"), "not a world").unwrap();
+    refused(tmp.path(), &["world", "check", "sparse6"], &["sparse6:1"]);
+}
+
+#[test]
+fn input_errors_say_what_is_wrong_where() {
+    let tmp = tempfile::tempdir().unwrap();
+    let t = tmp.path();
+    // W6: a broken file without `family` is reported for its TOML, not as "a world file".
+    std::fs::write(t.join("bad.toml"), "name = \"x\"\narena = [10, 10\n").unwrap();
+    refused(t, &["run", "--world", "bad.toml", "--worlds", "0..3", "--seeds", "1"], &["bad.toml:2: unclosed array"]);
+    // W8: a curriculum of more than 100 trials is refused before a world is drawn.
+    let forest = format!("{}/worlds/families/forest.toml", crate::ROOT);
+    refused(
+        t,
+        &["run", "--world", &forest, "--train-worlds", "0..100", "--worlds", "100..101", "--seeds", "2"],
+        &["100 training worlds and 1 trial in each held-out world make 101 trials, more than 100"],
+    );
+    // A sweep's missing world keeps the OS's reason; a cell is named only where there is a grid.
+    refused(t, &["sweep", "--world", "missing.toml", "--seeds", "2", "--out", "s"], &["cannot read missing.toml: No such file or directory"]);
+    refused(
+        t,
+        &["sweep", "--world", "missing.toml", "--grid", "eta=0.1,0.2", "--seeds", "2", "--out", "s"],
+        &["cell 0 (eta=0.1): cannot read missing.toml: No such file or directory"],
+    );
+    let o = amnav_in(t, &["sweep", "--world", "missing.toml", "--seeds", "2", "--out", "s"]);
+    assert!(!text(&o.stderr).contains("cell 0"), "{}", text(&o.stderr));
+    // Grid values one ulp apart are one setting in fixed point.
+    refused(
+        t,
+        &["sweep", "--world", "sparse6", "--grid", "eta=0.1,0.10000000000000002", "--seeds", "2", "--out", "s"],
+        &["cell 0 (eta=0.1) and cell 1 (eta=0.10000000000000002) are the same setting once in the engine's fixed point"],
+    );
+    // Pictures' size without pictures.
+    refused(t, &["run", "--world", "sparse6", "--image-size", "300", "--seeds", "1", "--out", "r"], &["<--render|--animate>"]);
+    refused(t, &["sweep", "--world", "sparse6", "--image-size", "300", "--seeds", "1", "--out", "s"], &["--render"]);
+    // A GPU API of another system is said so by bench too.
+    refused(
+        t,
+        &["bench", "--backend", "gpu", "--gpu-api", "metal", "--instances", "10"],
+        &["no GPU adapter was found through --gpu-api metal (Metal is macOS's): give --gpu-api auto"],
+    );
+    assert!(!t.join("s").exists() && !t.join("r").exists());
+}
+
+#[test]
+fn a_name_with_a_control_character_or_none_is_refused_where_it_is_set() {
+    let tmp = tempfile::tempdir().unwrap();
+    let t = tmp.path();
+    let forest = std::fs::read_to_string(format!("{}/worlds/families/forest.toml", crate::ROOT)).unwrap();
+    let line = forest.lines().position(|l| l.starts_with("family")).unwrap() + 1;
+    for (name, words) in [
+        ("\u{1b}[31mred", "holds the control character U+001B"),
+        ("two\nlines", "holds the control character U+000A"),
+        ("", "`family` is empty"),
+    ] {
+        let text = forest.replace("family = \"forest\"", &format!("family = {}", toml::Value::String(name.into())));
+        std::fs::write(t.join("f.toml"), text).unwrap();
+        refused(t, &["world", "check", "f.toml", "--worlds", "0..2"], &[&format!("f.toml:{line}: "), words]);
+    }
+    let sparse6 = std::fs::read_to_string(format!("{}/worlds/sparse6.toml", crate::ROOT)).unwrap();
+    let line = sparse6.lines().position(|l| l.starts_with("name")).unwrap() + 1;
+    let bell = sparse6.replace("name = \"sparse6\"", "name = \"bell\\u0007\"");
+    std::fs::write(t.join("w.toml"), bell).unwrap();
+    refused(t, &["world", "check", "w.toml"], &[&format!("w.toml:{line}: `name` holds the control character U+0007")]);
+}
+
+#[test]
+fn one_of_anything_is_said_in_the_singular() {
+    let tmp = tempfile::tempdir().unwrap();
+    let o = amnav_in(tmp.path(), &["run", "--world", "sparse6", "--seeds", "1", "--trials", "1", "--backend", "cpu", "--out", "r"]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(text(&o.stdout).starts_with("amnav run on sparse6, preset default, 1 seed, 1 trial (trials=1)"), "{}", text(&o.stdout));
+    let o = amnav_in(tmp.path(), &["sweep", "--world", "sparse6", "--seeds", "1", "--trials", "1", "--out", "s"]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(text(&o.stdout).starts_with("amnav sweep: 1 cell x 1 seed"), "{}", text(&o.stdout));
+    // A damaged file is said in words that read.
+    let trials = tmp.path().join("r/trials.csv");
+    let mut bytes = std::fs::read(&trials).unwrap();
+    let last = bytes.len() - 2;
+    bytes[last] ^= 1;
+    std::fs::write(&trials, bytes).unwrap();
+    let o = amnav_in(tmp.path(), &["render", "r", "--image-size", "200"]);
+    assert!(
+        text(&o.stderr).contains("trials.csv holds other bytes than the manifest records (its content hash differs)"),
+        "{}",
+        text(&o.stderr)
+    );
+}
+
+#[test]
+fn render_says_a_sweep_stopped_after_its_cells_needs_only_a_rerun() {
+    let tmp = tempfile::tempdir().unwrap();
+    let t = tmp.path();
+    let args = ["sweep", "--world", "sparse6", "--grid", "eta=0.1,0.2,0.3", "--seeds", "2", "--trials", "1", "--backend", "cpu", "--chunk", "2", "--out", "s"];
+    // Held after its third (last) part is recorded, and killed there: before the assembly.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_amnav"))
+        .args(args)
+        .current_dir(t)
+        .env("AMNAV_TEST_HOLD", "part:3")
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stderr = child.stderr.take().unwrap();
+    let mut seen = Vec::new();
+    let mut buf = [0u8; 256];
+    while !text(&seen).contains("holding at part 3") {
+        use std::io::Read;
+        let n = stderr.read(&mut buf).unwrap();
+        assert!(n > 0, "{}", text(&seen));
+        seen.extend_from_slice(&buf[..n]);
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let o = amnav_in(t, &["render", "s", "--image-size", "200"]);
+    assert!(
+        text(&o.stderr).contains("the sweep was stopped after its 3 cells were done, before cells.csv was written: rerun it to finish"),
+        "{}",
+        text(&o.stderr)
+    );
+}

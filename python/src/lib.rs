@@ -314,9 +314,7 @@ pub fn no_gpu(api: GpuApi) -> PyErr {
         api,
         threads: None,
     }
-    .open_gpu()
-    .err()
-    .unwrap_or_else(|| amnav::Error::Gpu("no GPU adapter was found".into()));
+    .no_gpu();
     match e {
         amnav::Error::Flag { reason, .. } => PyValueError::new_err(format!("backend='gpu': {reason}")),
         e => to_py(e),

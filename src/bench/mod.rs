@@ -284,13 +284,8 @@ fn open_backends(engine: &EngineSpec) -> Result<Vec<Backend>> {
                 );
                 backends.push(Box::new(gpu));
             }
-            None if choice == BackendChoice::Gpu => {
-                return Err(crate::Error::Flag {
-                    flag: "--backend gpu".into(),
-                    reason: "no GPU adapter was found".into(),
-                }
-                .into())
-            }
+            // What to install, or which --gpu-api to give, in the API's own words.
+            None if choice == BackendChoice::Gpu => return Err(engine.no_gpu().into()),
             None => sayln!("no GPU adapter found; measuring the CPU path only"),
         }
     }

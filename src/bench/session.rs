@@ -95,11 +95,8 @@ pub fn rows(engine: &EngineSpec, forest: &[World]) -> Result<()> {
         _ => Gpu::open_api(engine.api)?.map(Arc::new),
     };
     if choice == BackendChoice::Gpu && gpu.is_none() {
-        return Err(crate::Error::Flag {
-            flag: "--backend gpu".into(),
-            reason: "no GPU adapter was found".into(),
-        }
-        .into());
+        // What to install, or which --gpu-api to give, in the API's own words.
+        return Err(engine.no_gpu().into());
     }
     sayln!(
         "amnav bench, sessions: {ENVS} environments, random actions, episodes of at most {MAX_DECISIONS} decisions, {STEPS} steps; the built-in controller on the same worlds, one trial of {ENVS} seeds"

@@ -104,20 +104,26 @@ impl EngineSpec {
     pub fn open_gpu(&self) -> Result<Gpu> {
         match Gpu::open_api(self.api)? {
             Some(gpu) => Ok(gpu),
-            None => Err(Error::Flag {
-                flag: "--backend gpu".into(),
-                reason: match self.api {
-                    GpuApi::Auto | GpuApi::Vulkan => {
-                        "no GPU adapter was found (install a Vulkan driver, such as mesa-vulkan-drivers)".into()
-                    }
-                    GpuApi::Gl => "no GPU adapter was found through OpenGL (install an EGL driver, such as libegl-mesa0)".into(),
-                    api @ (GpuApi::Metal | GpuApi::Dx12) => format!(
-                        "no GPU adapter was found through --gpu-api {} ({}): give --gpu-api auto",
-                        api.name(),
-                        if api == GpuApi::Metal { "Metal is macOS's" } else { "Direct3D 12 is Windows'" }
-                    ),
-                },
-            }),
+            None => Err(self.no_gpu()),
+        }
+    }
+
+    /// Why `--backend gpu` found no adapter through the spec's API, and how to get one: what
+    /// to install, or which `--gpu-api` to give.
+    pub fn no_gpu(&self) -> Error {
+        Error::Flag {
+            flag: "--backend gpu".into(),
+            reason: match self.api {
+                GpuApi::Auto | GpuApi::Vulkan => {
+                    "no GPU adapter was found (install a Vulkan driver, such as mesa-vulkan-drivers)".into()
+                }
+                GpuApi::Gl => "no GPU adapter was found through OpenGL (install an EGL driver, such as libegl-mesa0)".into(),
+                api @ (GpuApi::Metal | GpuApi::Dx12) => format!(
+                    "no GPU adapter was found through --gpu-api {} ({}): give --gpu-api auto",
+                    api.name(),
+                    if api == GpuApi::Metal { "Metal is macOS's" } else { "Direct3D 12 is Windows'" }
+                ),
+            },
         }
     }
 
