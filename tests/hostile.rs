@@ -601,7 +601,7 @@ fn b6_bench_check_and_sweep_refuse_what_does_not_fit_before_allocating_it() {
         "check --world dense12 --seeds 5000000 --trials 1 --set max_decisions=1",
         "sweep --world sparse6 --seeds 100000000 --trials 1 --backend cpu --out big",
         "run --world sparse6 --seeds 4000000000 --trials 1 --backend cpu --out huge",
-        "run --world worlds/families/forest.toml --train-worlds 0..1000000 --worlds 1000000..1000001 --seeds 4000 --out cur",
+        "run --world worlds/families/forest.toml --train-worlds 0..50 --worlds 50..1000050 --seeds 4000 --out cur",
     ] {
         let args = args.replace("worlds/", &format!("{}/worlds/", crate::ROOT));
         let o = limited(t, &args);
@@ -828,7 +828,7 @@ fn messages_name_what_is_wrong() {
         &[
             "sweep", "--world", "sparse6", "--worlds", "0..5", "--out", "x",
         ],
-        "cell 0: --worlds: sparse6 is a shipped world, not a family file",
+        "error: --worlds: sparse6 is a shipped world, not a family file",
     );
     std::fs::write(
         t.join("sweep.toml"),

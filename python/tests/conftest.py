@@ -2,9 +2,13 @@
 GPU adapter must be there (AMNAV_REQUIRE_GPU=1, as the Rust tests read it), and a live
 one-node Slurm (AMNAV_REQUIRE_SLURM=1 makes its absence a failure)."""
 
+import _thread
+import contextlib
 import os
 import pathlib
+import signal
 import subprocess
+import threading
 
 import pytest
 
@@ -61,3 +65,23 @@ def slurm(tmp_path_factory):
     yield folder
     subprocess.run([str(REPO / "scripts" / "slurm-local"), "stop", str(folder)], check=True)
     os.environ.pop("SLURM_CONF", None)
+
+
+@pytest.fixture
+def ctrl_c():
+    """`with ctrl_c(0.5): ...` presses Ctrl-C in the main thread after 0.5 s, with Python's own
+    SIGINT handler installed meanwhile, as in a terminal (a process started in the background of
+    a non-interactive shell begins with SIGINT ignored, and then interrupt_main does nothing)."""
+
+    @contextlib.contextmanager
+    def after(seconds: float):
+        previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+        timer = threading.Timer(seconds, _thread.interrupt_main)
+        timer.start()
+        try:
+            yield
+        finally:
+            timer.cancel()
+            signal.signal(signal.SIGINT, previous)
+
+    return after

@@ -2,9 +2,6 @@
 limit, deaf to Ctrl-C) and the arguments whose errors named the wrong thing or leaked
 internals. Every refusal is a ValueError (or MemoryError) in the command line's words."""
 
-import _thread
-import signal
-import threading
 import time
 
 import pytest
@@ -25,23 +22,16 @@ def test_b9_family_worlds_refuses_more_than_the_cli_at_once(repo):
     assert [w.name for w in family.worlds(3, 5)] == ["forest-3", "forest-4"]
 
 
-def test_b9_family_worlds_stops_on_ctrl_c(repo):
+def test_b9_family_worlds_stops_on_ctrl_c(repo, ctrl_c):
     family = amnav.Family.load(repo / "worlds/families/dense-forest.toml")
     # How long 2,000 worlds take here, to show that the interrupted call stopped long before
     # its 1,000,000 were drawn.
     started = time.monotonic()
     family.worlds(0, 2000)
     per_world = (time.monotonic() - started) / 2000
-    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
-    timer = threading.Timer(0.5, _thread.interrupt_main)
-    timer.start()
     started = time.monotonic()
-    try:
-        with pytest.raises(KeyboardInterrupt):
-            family.worlds(0, 1000000)
-    finally:
-        timer.cancel()
-        signal.signal(signal.SIGINT, previous)
+    with ctrl_c(0.5), pytest.raises(KeyboardInterrupt):
+        family.worlds(0, 1000000)
     stopped_after = time.monotonic() - started
     assert stopped_after < 0.25 * per_world * 1000000, (stopped_after, per_world)
     # And the next call draws as before.

@@ -1,8 +1,6 @@
 """Long calls: the GIL is released while a batch runs, progress reaches a callback, Ctrl-C
 stops the run within its part as KeyboardInterrupt, and a sweep resumes into its folder."""
 
-import _thread
-import signal
 import threading
 import time
 
@@ -53,20 +51,10 @@ def test_a_failing_callback_stops_the_run():
         amnav.run("dense12", progress=fail, **LONG)
 
 
-def test_ctrl_c_raises_keyboard_interrupt_within_the_part():
-    # Python's own Ctrl-C handler, as in a terminal: a process started in the background of a
-    # non-interactive shell begins with SIGINT ignored, and then interrupt_main does nothing.
-    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+def test_ctrl_c_raises_keyboard_interrupt_within_the_part(ctrl_c):
     seen = []
-    timer = threading.Timer(0.5, _thread.interrupt_main)
-    timer.start()
-    started = time.monotonic()
-    try:
-        with pytest.raises(KeyboardInterrupt):
-            amnav.run("dense12", progress=lambda d, t: seen.append(d), **LONG)
-    finally:
-        timer.cancel()
-        signal.signal(signal.SIGINT, previous)
+    with ctrl_c(0.5), pytest.raises(KeyboardInterrupt):
+        amnav.run("dense12", progress=lambda d, t: seen.append(d), **LONG)
     # It stopped with instances left: the run did not go on to its end.
     assert seen and seen[-1] < 4000, seen[-1:]
     # And the next call runs normally.

@@ -4,14 +4,12 @@ Python API and the executors, the kill-and-resume harness over the executor path
 scripts/slurm-local's stop. Each test reproduces what the probe found and fails without its
 fix."""
 
-import _thread
 import concurrent.futures
 import json
 import multiprocessing
 import os
 import pathlib
 import pickle
-import signal
 import subprocess
 import sys
 import threading
@@ -52,23 +50,18 @@ def test_n3_a_device_as_a_world_is_refused_at_the_limit(stream):
     assert time.monotonic() - started < 10
 
 
-def test_n3_a_fifo_nobody_writes_to_is_empty_and_a_silent_one_stops_on_ctrl_c(tmp_path):
+def test_n3_a_fifo_nobody_writes_to_is_empty_and_a_silent_one_stops_on_ctrl_c(tmp_path, ctrl_c):
     fifo = tmp_path / "world.toml"
     os.mkfifo(fifo)
     with pytest.raises(ValueError, match="the stream held nothing"):
         amnav.World.load(fifo)
     # A writer that never writes: the load waits for it, and Ctrl-C ends the wait.
     writer = os.open(fifo, os.O_RDWR)
-    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
-    timer = threading.Timer(0.5, _thread.interrupt_main)
-    timer.start()
     started = time.monotonic()
     try:
-        with pytest.raises(KeyboardInterrupt):
+        with ctrl_c(0.5), pytest.raises(KeyboardInterrupt):
             gym.NavVectorEnv(2, world=str(fifo))
     finally:
-        timer.cancel()
-        signal.signal(signal.SIGINT, previous)
         os.close(writer)
     assert time.monotonic() - started < 5
 
