@@ -175,8 +175,11 @@ fn a_closed_stdout_is_an_error_and_never_a_file() {
         let last = stderr.trim_end().lines().last().unwrap_or_default();
         assert!(last.contains("cannot write to stdout: it is closed"), "{script}: {stderr}");
     }
-    // A stdout sent to /dev/null is not a closed one.
+    // A stdout sent to /dev/null is not a closed one, written to alone or opened to read and
+    // write as well (Python's subprocess.DEVNULL, Rust's Stdio::null).
     let (o, _) = sh_in(tmp.path(), "exec \"$A\" world check sparse6 >/dev/null", MINUTE);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let (o, _) = sh_in(tmp.path(), "exec \"$A\" world check sparse6 1<>/dev/null", MINUTE);
     assert!(o.status.success(), "{}", text(&o.stderr));
     // The run's files hold their own bytes, none of the table (which a file opened as the
     // missing stdout's number would have caught).

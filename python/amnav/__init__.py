@@ -776,6 +776,21 @@ def _other_splits(out: str, count: int) -> List[int]:
     return sorted(found)
 
 
+def _result(future: Any, timeout: Optional[float]) -> Any:
+    """A future's result, waiting at most `timeout` seconds (None: for as long as it takes).
+    A future whose ``result`` takes no timeout (submitit's Job) is polled through ``done()``."""
+    if timeout is None:
+        return future.result()
+    if "timeout" in inspect.signature(future.result).parameters:
+        return future.result(timeout=timeout)
+    deadline = time.monotonic() + timeout
+    while not future.done():
+        if time.monotonic() >= deadline:
+            raise TimeoutError(f"not finished within {timeout} s")
+        time.sleep(0.05)
+    return future.result()
+
+
 def _sweep_on(
     executor: Any, parts: Optional[int], cells: int, task: Dict[str, Any], timeout: Optional[float] = None
 ) -> Sweep:
@@ -799,7 +814,7 @@ def _sweep_on(
             futures.append(executor.submit(_sweep_part, task, i, count))
         except Exception as error:  # noqa: BLE001 - said with the part it was for
             for f in futures:
-                f.cancel()
+                getattr(f, "cancel", lambda: None)()
             raise RuntimeError(
                 f"executor=: submitting part {i} of {count} failed: {type(error).__name__}: {error}"
             ) from error
@@ -809,10 +824,10 @@ def _sweep_on(
     for i, future in enumerate(futures):
         try:
             left = None if deadline is None else max(0.0, deadline - time.monotonic())
-            result = future.result(timeout=left)
+            result = _result(future, left)
         except Exception as error:  # noqa: BLE001 - every part is waited for, then reported
             if isinstance(error, TimeoutError) or type(error).__name__ == "TimeoutError":
-                future.cancel()
+                getattr(future, "cancel", lambda: None)()
                 error = TimeoutError(f"not finished within timeout={timeout} s")
             failures.append((i, error))
             continue

@@ -343,6 +343,23 @@ class Hanging:
         return concurrent.futures.Future()
 
 
+class Polled:
+    """An executor whose futures, as submitit's jobs, take no timeout and never finish."""
+
+    class Job:
+        def result(self):
+            raise AssertionError("waited for without its timeout")
+
+        def done(self):
+            return False
+
+        def cancel(self):
+            return False
+
+    def submit(self, fn, *args):
+        return Polled.Job()
+
+
 class Garbage:
     """An executor whose futures finish with something that is no part's report."""
 
@@ -361,6 +378,8 @@ def test_an_executor_that_hangs_returns_garbage_or_refuses_is_said_so(tmp_path):
     started = time.monotonic()
     with pytest.raises(amnav.SweepPartError, match=r"part 0 of 4 \(shard 0/4\) failed \(and 3 more.*TimeoutError: not finished within timeout=0.5 s"):
         amnav.sweep(out=tmp_path / "h", executor=Hanging(), timeout=0.5, **SMALL)
+    with pytest.raises(amnav.SweepPartError, match=r"part 0 of 4 \(shard 0/4\) failed \(and 3 more.*TimeoutError: not finished within timeout=0.5 s"):
+        amnav.sweep(out=tmp_path / "p", executor=Polled(), timeout=0.5, **SMALL)
     assert time.monotonic() - started < 10
     with pytest.raises(amnav.SweepPartError, match="TypeError: the executor's future returned 'a string', not the part's report"):
         amnav.sweep(out=tmp_path / "g", executor=Garbage(), **SMALL)

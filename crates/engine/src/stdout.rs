@@ -12,32 +12,15 @@ static CLOSED: AtomicBool = AtomicBool::new(false);
 /// The first error other than a closed pipe.
 static FAILED: Mutex<Option<String>> = Mutex::new(None);
 
-/// Set by [`guard`] when the process was started with no stdout at all (`>&-`).
+/// Set by [`started_without_stdout`].
 static NO_STDOUT: AtomicBool = AtomicBool::new(false);
 
-/// Called first thing in `main`: notes whether the process was started without a stdout
-/// (`>&-`). Rust's runtime reopens a missing standard stream on `/dev/null`, read-write, before
-/// `main` (so no file the command opens can take its number), and writes to it then vanish;
-/// such a stdout is known by that mode, which no shell redirection (`>/dev/null` is
-/// write-only) gives. A missing stdout then counts as an error once something is printed.
-pub fn guard() {
-    #[cfg(unix)]
-    {
-        // SAFETY: fcntl, fstat and stat on plain integers, zeroed structs and a NUL-terminated
-        // literal.
-        let reopened = unsafe {
-            let flags = libc::fcntl(1, libc::F_GETFL);
-            let mut out: libc::stat = std::mem::zeroed();
-            let mut null: libc::stat = std::mem::zeroed();
-            flags != -1
-                && flags & libc::O_ACCMODE == libc::O_RDWR
-                && libc::fstat(1, &mut out) == 0
-                && libc::stat(c"/dev/null".as_ptr(), &mut null) == 0
-                && out.st_mode & libc::S_IFMT == libc::S_IFCHR
-                && out.st_rdev == null.st_rdev
-        };
-        NO_STDOUT.store(reopened, Ordering::Relaxed);
-    }
+/// Says that the process was started without a stdout (`>&-`): what it prints to stdout is
+/// then an error, once it prints anything (Rust's runtime reopens a missing standard stream
+/// on `/dev/null` before `main`, and the text would vanish). The binary sees it before that
+/// reopening, and calls this first thing in `main`.
+pub fn started_without_stdout() {
+    NO_STDOUT.store(true, Ordering::Relaxed);
 }
 
 /// Prints `text` to stdout, keeping any error for [`finish`].
