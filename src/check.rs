@@ -79,7 +79,9 @@ impl CheckRequest {
     /// adapter is open, before either half runs.
     pub fn fits(&self, batch: &Batch, gpu_chunk: Option<usize>) -> Result<()> {
         let (instances, trials) = (batch.jobs.len(), batch.stride());
-        let gpu = gpu_chunk.map_or(0, |c| crate::batch::gpu_chunk_bytes(c.min(instances), trials));
+        let gpu = gpu_chunk.map_or(0, |c| {
+            crate::batch::gpu_chunk_bytes(c.min(instances), trials)
+        });
         let need = crate::batch::peak_bytes(instances, trials)
             .saturating_add(2 * crate::batch::outcome_bytes(instances, trials, true))
             .saturating_add(gpu);

@@ -115,7 +115,10 @@ fn n2_a_sweep_holds_one_part_at_a_time_and_its_estimate_says_so() {
     assert_refused(
         &o,
         script,
-        &["a sweep of 1 cell whose parts hold 20000000 instances x 1 trial each needs about", "GB available"],
+        &[
+            "a sweep of 1 cell whose parts hold 20000000 instances x 1 trial each needs about",
+            "GB available",
+        ],
     );
     assert!(!tmp.path().join("big").exists());
 }
@@ -136,7 +139,11 @@ fn n3_a_stream_is_read_to_the_limit_and_no_further() {
     }
     // A FIFO fed without end, and one nobody writes to: neither waits.
     let fifo = tmp.path().join("fifo");
-    assert!(Command::new("mkfifo").arg(&fifo).status().unwrap().success());
+    assert!(Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
     let feeder = {
         let fifo = fifo.clone();
         std::thread::spawn(move || {
@@ -173,19 +180,33 @@ fn a_closed_stdout_is_an_error_and_never_a_file() {
         let stderr = text(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{script}: {stderr}");
         let last = stderr.trim_end().lines().last().unwrap_or_default();
-        assert!(last.contains("cannot write to stdout: it is closed"), "{script}: {stderr}");
+        assert!(
+            last.contains("cannot write to stdout: it is closed"),
+            "{script}: {stderr}"
+        );
     }
     // A stdout sent to /dev/null is not a closed one, written to alone or opened to read and
     // write as well (Python's subprocess.DEVNULL, Rust's Stdio::null).
-    let (o, _) = sh_in(tmp.path(), "exec \"$A\" world check sparse6 >/dev/null", MINUTE);
+    let (o, _) = sh_in(
+        tmp.path(),
+        "exec \"$A\" world check sparse6 >/dev/null",
+        MINUTE,
+    );
     assert!(o.status.success(), "{}", text(&o.stderr));
-    let (o, _) = sh_in(tmp.path(), "exec \"$A\" world check sparse6 1<>/dev/null", MINUTE);
+    let (o, _) = sh_in(
+        tmp.path(),
+        "exec \"$A\" world check sparse6 1<>/dev/null",
+        MINUTE,
+    );
     assert!(o.status.success(), "{}", text(&o.stderr));
     // The run's files hold their own bytes, none of the table (which a file opened as the
     // missing stdout's number would have caught).
     for name in ["trials.csv", "summary.json", "manifest.json"] {
         let bytes = text(&std::fs::read(tmp.path().join("r").join(name)).unwrap());
-        assert!(!bytes.contains("decisions median") && !bytes.contains("improvement:"), "{name}: {bytes}");
+        assert!(
+            !bytes.contains("decisions median") && !bytes.contains("improvement:"),
+            "{name}: {bytes}"
+        );
     }
 }
 
@@ -211,10 +232,24 @@ fn world_check_and_bench_take_a_shipped_name_as_run_does() {
     assert!(text(&o.stdout).starts_with("ok: sparse6: 10 x 10 m, 6 obstacles"));
     let o = amnav_in(
         tmp.path(),
-        &["bench", "--world", "sparse6", "--instances", "10", "--max-decisions", "10", "--backend", "cpu"],
+        &[
+            "bench",
+            "--world",
+            "sparse6",
+            "--instances",
+            "10",
+            "--max-decisions",
+            "10",
+            "--backend",
+            "cpu",
+        ],
     );
     assert!(o.status.success(), "{}", text(&o.stderr));
-    assert!(text(&o.stdout).contains("\nsparse6              6         10"), "{}", text(&o.stdout));
+    assert!(
+        text(&o.stdout).contains("\nsparse6              6         10"),
+        "{}",
+        text(&o.stdout)
+    );
     // A file of that name in the folder is the file, as for run.
     std::fs::write(tmp.path().join("sparse6"), "not a world").unwrap();
     refused(tmp.path(), &["world", "check", "sparse6"], &["sparse6:1"]);
@@ -226,22 +261,71 @@ fn input_errors_say_what_is_wrong_where() {
     let t = tmp.path();
     // W6: a broken file without `family` is reported for its TOML, not as "a world file".
     std::fs::write(t.join("bad.toml"), "name = \"x\"\narena = [10, 10\n").unwrap();
-    refused(t, &["run", "--world", "bad.toml", "--worlds", "0..3", "--seeds", "1"], &["bad.toml:2: unclosed array"]);
+    refused(
+        t,
+        &[
+            "run", "--world", "bad.toml", "--worlds", "0..3", "--seeds", "1",
+        ],
+        &["bad.toml:2: unclosed array"],
+    );
     // W8: a curriculum of more than 100 trials is refused before a world is drawn.
     let forest = format!("{}/worlds/families/forest.toml", crate::ROOT);
     refused(
         t,
-        &["run", "--world", &forest, "--train-worlds", "0..100", "--worlds", "100..101", "--seeds", "2"],
+        &[
+            "run",
+            "--world",
+            &forest,
+            "--train-worlds",
+            "0..100",
+            "--worlds",
+            "100..101",
+            "--seeds",
+            "2",
+        ],
         &["100 training worlds and 1 trial in each held-out world make 101 trials, more than 100"],
     );
     // A sweep's missing world keeps the OS's reason; a cell is named only where there is a grid.
-    refused(t, &["sweep", "--world", "missing.toml", "--seeds", "2", "--out", "s"], &["cannot read missing.toml: No such file or directory"]);
     refused(
         t,
-        &["sweep", "--world", "missing.toml", "--grid", "eta=0.1,0.2", "--seeds", "2", "--out", "s"],
+        &[
+            "sweep",
+            "--world",
+            "missing.toml",
+            "--seeds",
+            "2",
+            "--out",
+            "s",
+        ],
+        &["cannot read missing.toml: No such file or directory"],
+    );
+    refused(
+        t,
+        &[
+            "sweep",
+            "--world",
+            "missing.toml",
+            "--grid",
+            "eta=0.1,0.2",
+            "--seeds",
+            "2",
+            "--out",
+            "s",
+        ],
         &["cell 0 (eta=0.1): cannot read missing.toml: No such file or directory"],
     );
-    let o = amnav_in(t, &["sweep", "--world", "missing.toml", "--seeds", "2", "--out", "s"]);
+    let o = amnav_in(
+        t,
+        &[
+            "sweep",
+            "--world",
+            "missing.toml",
+            "--seeds",
+            "2",
+            "--out",
+            "s",
+        ],
+    );
     assert!(!text(&o.stderr).contains("cell 0"), "{}", text(&o.stderr));
     // Grid values one ulp apart are one setting in fixed point.
     refused(
@@ -250,8 +334,36 @@ fn input_errors_say_what_is_wrong_where() {
         &["cell 0 (eta=0.1) and cell 1 (eta=0.10000000000000002) are the same setting once in the engine's fixed point"],
     );
     // Pictures' size without pictures.
-    refused(t, &["run", "--world", "sparse6", "--image-size", "300", "--seeds", "1", "--out", "r"], &["<--render|--animate>"]);
-    refused(t, &["sweep", "--world", "sparse6", "--image-size", "300", "--seeds", "1", "--out", "s"], &["--render"]);
+    refused(
+        t,
+        &[
+            "run",
+            "--world",
+            "sparse6",
+            "--image-size",
+            "300",
+            "--seeds",
+            "1",
+            "--out",
+            "r",
+        ],
+        &["<--render|--animate>"],
+    );
+    refused(
+        t,
+        &[
+            "sweep",
+            "--world",
+            "sparse6",
+            "--image-size",
+            "300",
+            "--seeds",
+            "1",
+            "--out",
+            "s",
+        ],
+        &["--render"],
+    );
     // A GPU API of another system is said so by bench too.
     refused(
         t,
@@ -265,33 +377,80 @@ fn input_errors_say_what_is_wrong_where() {
 fn a_name_with_a_control_character_or_none_is_refused_where_it_is_set() {
     let tmp = tempfile::tempdir().unwrap();
     let t = tmp.path();
-    let forest = std::fs::read_to_string(format!("{}/worlds/families/forest.toml", crate::ROOT)).unwrap();
-    let line = forest.lines().position(|l| l.starts_with("family")).unwrap() + 1;
+    let forest =
+        std::fs::read_to_string(format!("{}/worlds/families/forest.toml", crate::ROOT)).unwrap();
+    let line = forest
+        .lines()
+        .position(|l| l.starts_with("family"))
+        .unwrap()
+        + 1;
     for (name, words) in [
         ("\u{1b}[31mred", "holds the control character U+001B"),
         ("two\nlines", "holds the control character U+000A"),
         ("", "`family` is empty"),
     ] {
-        let text = forest.replace("family = \"forest\"", &format!("family = {}", toml::Value::String(name.into())));
+        let text = forest.replace(
+            "family = \"forest\"",
+            &format!("family = {}", toml::Value::String(name.into())),
+        );
         std::fs::write(t.join("f.toml"), text).unwrap();
-        refused(t, &["world", "check", "f.toml", "--worlds", "0..2"], &[&format!("f.toml:{line}: "), words]);
+        refused(
+            t,
+            &["world", "check", "f.toml", "--worlds", "0..2"],
+            &[&format!("f.toml:{line}: "), words],
+        );
     }
     let sparse6 = std::fs::read_to_string(format!("{}/worlds/sparse6.toml", crate::ROOT)).unwrap();
     let line = sparse6.lines().position(|l| l.starts_with("name")).unwrap() + 1;
     let bell = sparse6.replace("name = \"sparse6\"", "name = \"bell\\u0007\"");
     std::fs::write(t.join("w.toml"), bell).unwrap();
-    refused(t, &["world", "check", "w.toml"], &[&format!("w.toml:{line}: `name` holds the control character U+0007")]);
+    refused(
+        t,
+        &["world", "check", "w.toml"],
+        &[&format!(
+            "w.toml:{line}: `name` holds the control character U+0007"
+        )],
+    );
 }
 
 #[test]
 fn one_of_anything_is_said_in_the_singular() {
     let tmp = tempfile::tempdir().unwrap();
-    let o = amnav_in(tmp.path(), &["run", "--world", "sparse6", "--seeds", "1", "--trials", "1", "--backend", "cpu", "--out", "r"]);
+    let o = amnav_in(
+        tmp.path(),
+        &[
+            "run",
+            "--world",
+            "sparse6",
+            "--seeds",
+            "1",
+            "--trials",
+            "1",
+            "--backend",
+            "cpu",
+            "--out",
+            "r",
+        ],
+    );
     assert!(o.status.success(), "{}", text(&o.stderr));
-    assert!(text(&o.stdout).starts_with("amnav run on sparse6, preset default, 1 seed, 1 trial (trials=1)"), "{}", text(&o.stdout));
-    let o = amnav_in(tmp.path(), &["sweep", "--world", "sparse6", "--seeds", "1", "--trials", "1", "--out", "s"]);
+    assert!(
+        text(&o.stdout)
+            .starts_with("amnav run on sparse6, preset default, 1 seed, 1 trial (trials=1)"),
+        "{}",
+        text(&o.stdout)
+    );
+    let o = amnav_in(
+        tmp.path(),
+        &[
+            "sweep", "--world", "sparse6", "--seeds", "1", "--trials", "1", "--out", "s",
+        ],
+    );
     assert!(o.status.success(), "{}", text(&o.stderr));
-    assert!(text(&o.stdout).starts_with("amnav sweep: 1 cell x 1 seed"), "{}", text(&o.stdout));
+    assert!(
+        text(&o.stdout).starts_with("amnav sweep: 1 cell x 1 seed"),
+        "{}",
+        text(&o.stdout)
+    );
     // A damaged file is said in words that read.
     let trials = tmp.path().join("r/trials.csv");
     let mut bytes = std::fs::read(&trials).unwrap();
@@ -300,7 +459,9 @@ fn one_of_anything_is_said_in_the_singular() {
     std::fs::write(&trials, bytes).unwrap();
     let o = amnav_in(tmp.path(), &["render", "r", "--image-size", "200"]);
     assert!(
-        text(&o.stderr).contains("trials.csv holds other bytes than the manifest records (its content hash differs)"),
+        text(&o.stderr).contains(
+            "trials.csv holds other bytes than the manifest records (its content hash differs)"
+        ),
         "{}",
         text(&o.stderr)
     );
@@ -310,7 +471,23 @@ fn one_of_anything_is_said_in_the_singular() {
 fn render_says_a_sweep_stopped_after_its_cells_needs_only_a_rerun() {
     let tmp = tempfile::tempdir().unwrap();
     let t = tmp.path();
-    let args = ["sweep", "--world", "sparse6", "--grid", "eta=0.1,0.2,0.3", "--seeds", "2", "--trials", "1", "--backend", "cpu", "--chunk", "2", "--out", "s"];
+    let args = [
+        "sweep",
+        "--world",
+        "sparse6",
+        "--grid",
+        "eta=0.1,0.2,0.3",
+        "--seeds",
+        "2",
+        "--trials",
+        "1",
+        "--backend",
+        "cpu",
+        "--chunk",
+        "2",
+        "--out",
+        "s",
+    ];
     // Held after its third (last) part is recorded, and killed there: before the assembly.
     let mut child = Command::new(env!("CARGO_BIN_EXE_amnav"))
         .args(args)

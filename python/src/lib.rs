@@ -316,7 +316,9 @@ pub fn no_gpu(api: GpuApi) -> PyErr {
     }
     .no_gpu();
     match e {
-        amnav::Error::Flag { reason, .. } => PyValueError::new_err(format!("backend='gpu': {reason}")),
+        amnav::Error::Flag { reason, .. } => {
+            PyValueError::new_err(format!("backend='gpu': {reason}"))
+        }
         e => to_py(e),
     }
 }

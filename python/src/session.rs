@@ -174,23 +174,23 @@ impl PySession {
         };
         let (r, p) = (params.radius, params.target_radius);
         let make = || -> amnav::Result<(Session, Vec<f64>)> {
-                let shortest = {
-                    use rayon::prelude::*;
-                    worlds
-                        .par_iter()
-                        .map(|w| w.shortest_path(r, p).unwrap_or(f64::NAN))
-                        .collect()
-                };
-                let mut session = Session::agent(worlds, &params, &seeds, retreat, backend)?;
-                let (reached, reward, obstacle, target, stall) = weights;
-                session.set_weights(RewardWeights {
-                    reached,
-                    reward,
-                    obstacle,
-                    target,
-                    stall,
-                });
-                Ok((session, shortest))
+            let shortest = {
+                use rayon::prelude::*;
+                worlds
+                    .par_iter()
+                    .map(|w| w.shortest_path(r, p).unwrap_or(f64::NAN))
+                    .collect()
+            };
+            let mut session = Session::agent(worlds, &params, &seeds, retreat, backend)?;
+            let (reached, reward, obstacle, target, stall) = weights;
+            session.set_weights(RewardWeights {
+                reached,
+                reward,
+                obstacle,
+                target,
+                stall,
+            });
+            Ok((session, shortest))
         };
         let (session, shortest) = py
             .detach(|| match &pool {

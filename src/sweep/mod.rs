@@ -948,12 +948,18 @@ impl Plan {
     /// `trials.csv` is written part by part, never held whole.
     fn fits(&self, cells: usize, cells_per_part: usize, gpu_chunk: Option<usize>) -> Result<()> {
         let trials = self.stride();
-        let part = cells_per_part.min(cells).saturating_mul(self.instances_per_cell());
-        let gpu = gpu_chunk.map_or(0, |chunk| crate::batch::gpu_chunk_bytes(chunk.min(part), trials));
+        let part = cells_per_part
+            .min(cells)
+            .saturating_mul(self.instances_per_cell());
+        let gpu = gpu_chunk.map_or(0, |chunk| {
+            crate::batch::gpu_chunk_bytes(chunk.min(part), trials)
+        });
         let need = crate::batch::peak_bytes(part, trials)
             .saturating_add((part as u64).saturating_mul(SUMMARY_BYTES))
             .saturating_add(gpu)
-            .saturating_add((cells as u64).saturating_mul(CELL_BYTES + trials as u64 * CELL_ROW_BYTES));
+            .saturating_add(
+                (cells as u64).saturating_mul(CELL_BYTES + trials as u64 * CELL_ROW_BYTES),
+            );
         crate::batch::within_available(need, |need, free| {
             format!(
                 "a sweep of {} whose parts hold {} x {} each needs about {need:.1} GB at its peak (a part's records and rows), more than the {free:.1} GB available: sweep fewer seeds or trials per cell, or run it in shards (--shard)",

@@ -304,9 +304,7 @@ impl Store {
         // Each row goes straight into the part's file: a cell may hold millions.
         let [cells_name, trials_name] = part_names(r.cell.index);
         let entry = self.folder.write_file_with(&trials_name, |w| {
-            let mut trials = csv::WriterBuilder::new()
-                .has_headers(false)
-                .from_writer(w);
+            let mut trials = csv::WriterBuilder::new().has_headers(false).from_writer(w);
             let write_err = |e: csv::Error| Error::Write {
                 path: trials_name.clone().into(),
                 source: std::io::Error::other(e),
@@ -383,10 +381,7 @@ impl Store {
         self.files.insert(TRIALS_CSV.into(), entry);
         let entry = self.folder.write_file(CELLS_CSV, &cells_csv)?;
         self.files.insert(CELLS_CSV.into(), entry);
-        Ok(Assembled {
-            cells_csv,
-            table,
-        })
+        Ok(Assembled { cells_csv, table })
     }
 
     /// The table of the finished ones among `cells`, for a sweep that stopped before the end;

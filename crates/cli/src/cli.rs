@@ -4,9 +4,9 @@
 use amnav::options::{default, help as opt, RUN, SWEEP};
 use amnav::stdout::{count, noteln, say, sayln};
 use amnav::{
-    check_image_size, embedded, parse_worlds, table, Animation, BackendChoice,
-    BenchRequest, Choice, CurriculumRequest, EngineSpec, Error, Family, GpuApi, Params, Preset,
-    Progress, Rows, RunOptions, RunRequest, SeedChoice, World,
+    check_image_size, embedded, parse_worlds, table, Animation, BackendChoice, BenchRequest,
+    Choice, CurriculumRequest, EngineSpec, Error, Family, GpuApi, Params, Preset, Progress, Rows,
+    RunOptions, RunRequest, SeedChoice, World,
 };
 use anyhow::{Context, Result};
 use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
@@ -544,7 +544,11 @@ fn world_check(file: &std::path::Path, radius: f64, worlds: Option<&str>) -> Res
     let family = match amnav::resolve(file)? {
         amnav::Input::Family(family) => family,
         amnav::Input::World(world) => {
-            if worlds.map(parse_worlds).transpose()?.is_some_and(|r| r != (0..1)) {
+            if worlds
+                .map(parse_worlds)
+                .transpose()?
+                .is_some_and(|r| r != (0..1))
+            {
                 return Err(Error::Flag {
                     flag: "--worlds".into(),
                     reason: format!(

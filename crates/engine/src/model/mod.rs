@@ -91,12 +91,10 @@ pub fn read_input_until(path: &Path, stop: &std::sync::atomic::AtomicBool) -> Re
         Ok(data) => data,
         Err(Waited::Failed(source)) => return Err(read_err(source)),
         Err(Waited::Stopped) => return Err(Error::Interrupted),
-        Err(Waited::Silent) => {
-            return Err(input(format!(
-                "the stream sent nothing for {} s: give a file, or a stream that is written at once",
-                STREAM_SILENCE.as_secs()
-            )))
-        }
+        Err(Waited::Silent) => return Err(input(format!(
+            "the stream sent nothing for {} s: give a file, or a stream that is written at once",
+            STREAM_SILENCE.as_secs()
+        ))),
     };
     if data.len() as u64 > MAX_INPUT_BYTES {
         return Err(input(format!(
@@ -108,8 +106,12 @@ pub fn read_input_until(path: &Path, stop: &std::sync::atomic::AtomicBool) -> Re
             "the stream held nothing (a FIFO is read as far as its writer has written when amnav opens it)".into(),
         ));
     }
-    String::from_utf8(data)
-        .map_err(|e| input(format!("not UTF-8 text (byte {})", e.utf8_error().valid_up_to())))
+    String::from_utf8(data).map_err(|e| {
+        input(format!(
+            "not UTF-8 text (byte {})",
+            e.utf8_error().valid_up_to()
+        ))
+    })
 }
 
 /// Why a stream's reading ended early.

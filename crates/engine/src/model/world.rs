@@ -524,7 +524,11 @@ impl World {
         default_name: &str,
     ) -> Result<World> {
         let ctx = Ctx { file, text };
-        if let Some(reason) = spec.name.as_deref().and_then(|n| crate::model::name_problem("name", n)) {
+        if let Some(reason) = spec
+            .name
+            .as_deref()
+            .and_then(|n| crate::model::name_problem("name", n))
+        {
             return Err(Error::World {
                 file: file.to_string(),
                 line: crate::model::line_of_key(text, "name"),
