@@ -210,6 +210,11 @@ fn a_closed_stdout_is_an_error_and_never_a_file() {
     }
 }
 
+/// A command line's words.
+fn words(line: &str) -> Vec<&str> {
+    line.split_whitespace().collect()
+}
+
 /// `args` in `dir`, with no shell.
 fn amnav_in(dir: &Path, args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_amnav"))
@@ -227,22 +232,12 @@ fn refused(dir: &Path, args: &[&str], words: &[&str]) {
 #[test]
 fn world_check_and_bench_take_a_shipped_name_as_run_does() {
     let tmp = tempfile::tempdir().unwrap();
-    let o = amnav_in(tmp.path(), &["world", "check", "sparse6"]);
+    let o = amnav_in(tmp.path(), &words("world check sparse6"));
     assert!(o.status.success(), "{}", text(&o.stderr));
     assert!(text(&o.stdout).starts_with("ok: sparse6: 10 x 10 m, 6 obstacles"));
     let o = amnav_in(
         tmp.path(),
-        &[
-            "bench",
-            "--world",
-            "sparse6",
-            "--instances",
-            "10",
-            "--max-decisions",
-            "10",
-            "--backend",
-            "cpu",
-        ],
+        &words("bench --world sparse6 --instances 10 --max-decisions 10 --backend cpu"),
     );
     assert!(o.status.success(), "{}", text(&o.stderr));
     assert!(
@@ -252,7 +247,7 @@ fn world_check_and_bench_take_a_shipped_name_as_run_does() {
     );
     // A file of that name in the folder is the file, as for run.
     std::fs::write(tmp.path().join("sparse6"), "not a world").unwrap();
-    refused(tmp.path(), &["world", "check", "sparse6"], &["sparse6:1"]);
+    refused(tmp.path(), &words("world check sparse6"), &["sparse6:1"]);
 }
 
 #[test]
@@ -263,9 +258,7 @@ fn input_errors_say_what_is_wrong_where() {
     std::fs::write(t.join("bad.toml"), "name = \"x\"\narena = [10, 10\n").unwrap();
     refused(
         t,
-        &[
-            "run", "--world", "bad.toml", "--worlds", "0..3", "--seeds", "1",
-        ],
+        &words("run --world bad.toml --worlds 0..3 --seeds 1"),
         &["bad.toml:2: unclosed array"],
     );
     // W8: a curriculum of more than 100 trials is refused before a world is drawn.
@@ -288,86 +281,37 @@ fn input_errors_say_what_is_wrong_where() {
     // A sweep's missing world keeps the OS's reason; a cell is named only where there is a grid.
     refused(
         t,
-        &[
-            "sweep",
-            "--world",
-            "missing.toml",
-            "--seeds",
-            "2",
-            "--out",
-            "s",
-        ],
+        &words("sweep --world missing.toml --seeds 2 --out s"),
         &["cannot read missing.toml: No such file or directory"],
     );
     refused(
         t,
-        &[
-            "sweep",
-            "--world",
-            "missing.toml",
-            "--grid",
-            "eta=0.1,0.2",
-            "--seeds",
-            "2",
-            "--out",
-            "s",
-        ],
+        &words("sweep --world missing.toml --grid eta=0.1,0.2 --seeds 2 --out s"),
         &["cell 0 (eta=0.1): cannot read missing.toml: No such file or directory"],
     );
-    let o = amnav_in(
-        t,
-        &[
-            "sweep",
-            "--world",
-            "missing.toml",
-            "--seeds",
-            "2",
-            "--out",
-            "s",
-        ],
-    );
+    let o = amnav_in(t, &words("sweep --world missing.toml --seeds 2 --out s"));
     assert!(!text(&o.stderr).contains("cell 0"), "{}", text(&o.stderr));
     // Grid values one ulp apart are one setting in fixed point.
     refused(
         t,
-        &["sweep", "--world", "sparse6", "--grid", "eta=0.1,0.10000000000000002", "--seeds", "2", "--out", "s"],
+        &words("sweep --world sparse6 --grid eta=0.1,0.10000000000000002 --seeds 2 --out s"),
         &["cell 0 (eta=0.1) and cell 1 (eta=0.10000000000000002) are the same setting once in the engine's fixed point"],
     );
     // Pictures' size without pictures.
     refused(
         t,
-        &[
-            "run",
-            "--world",
-            "sparse6",
-            "--image-size",
-            "300",
-            "--seeds",
-            "1",
-            "--out",
-            "r",
-        ],
+        &words("run --world sparse6 --image-size 300 --seeds 1 --out r"),
         &["<--render|--animate>"],
     );
     refused(
         t,
-        &[
-            "sweep",
-            "--world",
-            "sparse6",
-            "--image-size",
-            "300",
-            "--seeds",
-            "1",
-            "--out",
-            "s",
-        ],
+        &words("sweep --world sparse6 --image-size 300 --seeds 1 --out s"),
         &["--render"],
     );
     // A GPU API of another system is said so by bench too.
     refused(
         t,
-        &["bench", "--backend", "gpu", "--gpu-api", "metal", "--instances", "10"],
+        &words("bench --backend gpu --gpu-api metal --instances 10"),
         &["no GPU adapter was found through --gpu-api metal (Metal is macOS's): give --gpu-api auto"],
     );
     assert!(!t.join("s").exists() && !t.join("r").exists());
@@ -384,7 +328,7 @@ fn a_name_with_a_control_character_or_none_is_refused_where_it_is_set() {
         .position(|l| l.starts_with("family"))
         .unwrap()
         + 1;
-    for (name, words) in [
+    for (name, why) in [
         ("\u{1b}[31mred", "holds the control character U+001B"),
         ("two\nlines", "holds the control character U+000A"),
         ("", "`family` is empty"),
@@ -396,8 +340,8 @@ fn a_name_with_a_control_character_or_none_is_refused_where_it_is_set() {
         std::fs::write(t.join("f.toml"), text).unwrap();
         refused(
             t,
-            &["world", "check", "f.toml", "--worlds", "0..2"],
-            &[&format!("f.toml:{line}: "), words],
+            &words("world check f.toml --worlds 0..2"),
+            &[&format!("f.toml:{line}: "), why],
         );
     }
     let sparse6 = std::fs::read_to_string(format!("{}/worlds/sparse6.toml", crate::ROOT)).unwrap();
@@ -406,7 +350,7 @@ fn a_name_with_a_control_character_or_none_is_refused_where_it_is_set() {
     std::fs::write(t.join("w.toml"), bell).unwrap();
     refused(
         t,
-        &["world", "check", "w.toml"],
+        &words("world check w.toml"),
         &[&format!(
             "w.toml:{line}: `name` holds the control character U+0007"
         )],
@@ -418,19 +362,7 @@ fn one_of_anything_is_said_in_the_singular() {
     let tmp = tempfile::tempdir().unwrap();
     let o = amnav_in(
         tmp.path(),
-        &[
-            "run",
-            "--world",
-            "sparse6",
-            "--seeds",
-            "1",
-            "--trials",
-            "1",
-            "--backend",
-            "cpu",
-            "--out",
-            "r",
-        ],
+        &words("run --world sparse6 --seeds 1 --trials 1 --backend cpu --out r"),
     );
     assert!(o.status.success(), "{}", text(&o.stderr));
     assert!(
@@ -441,9 +373,7 @@ fn one_of_anything_is_said_in_the_singular() {
     );
     let o = amnav_in(
         tmp.path(),
-        &[
-            "sweep", "--world", "sparse6", "--seeds", "1", "--trials", "1", "--out", "s",
-        ],
+        &words("sweep --world sparse6 --seeds 1 --trials 1 --out s"),
     );
     assert!(o.status.success(), "{}", text(&o.stderr));
     assert!(
@@ -457,7 +387,7 @@ fn one_of_anything_is_said_in_the_singular() {
     let last = bytes.len() - 2;
     bytes[last] ^= 1;
     std::fs::write(&trials, bytes).unwrap();
-    let o = amnav_in(tmp.path(), &["render", "r", "--image-size", "200"]);
+    let o = amnav_in(tmp.path(), &words("render r --image-size 200"));
     assert!(
         text(&o.stderr).contains(
             "trials.csv holds other bytes than the manifest records (its content hash differs)"
@@ -508,7 +438,7 @@ fn render_says_a_sweep_stopped_after_its_cells_needs_only_a_rerun() {
     }
     child.kill().unwrap();
     child.wait().unwrap();
-    let o = amnav_in(t, &["render", "s", "--image-size", "200"]);
+    let o = amnav_in(t, &words("render s --image-size 200"));
     assert!(
         text(&o.stderr).contains("the sweep was stopped after its 3 cells were done, before cells.csv was written: rerun it to finish"),
         "{}",

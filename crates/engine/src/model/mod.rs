@@ -91,10 +91,12 @@ pub fn read_input_until(path: &Path, stop: &std::sync::atomic::AtomicBool) -> Re
         Ok(data) => data,
         Err(Waited::Failed(source)) => return Err(read_err(source)),
         Err(Waited::Stopped) => return Err(Error::Interrupted),
-        Err(Waited::Silent) => return Err(input(format!(
+        Err(Waited::Silent) => {
+            return Err(input(format!(
             "the stream sent nothing for {} s: give a file, or a stream that is written at once",
             STREAM_SILENCE.as_secs()
-        ))),
+        )))
+        }
     };
     if data.len() as u64 > MAX_INPUT_BYTES {
         return Err(input(format!(
