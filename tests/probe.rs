@@ -59,6 +59,9 @@ fn no_gpu(o: &Output) -> bool {
 }
 
 const MINUTE: Duration = Duration::from_secs(60);
+/// What "at once" allows on a loaded 2-core machine: a refusal that takes longer is a hang
+/// (the probe's streams ran until memory ran out, or for ever).
+const PROMPTLY: Duration = Duration::from_secs(10);
 
 #[test]
 fn n1_check_is_refused_before_either_half_when_it_cannot_fit() {
@@ -133,7 +136,7 @@ fn n3_a_stream_is_read_to_the_limit_and_no_further() {
         "exec \"$A\" run --world /dev/zero --seeds 1 --out r",
         "exec \"$A\" sweep --world /dev/urandom --seeds 1 --out s",
     ] {
-        let (o, took) = sh_in(tmp.path(), script, MINUTE);
+        let (o, took) = sh_in(tmp.path(), script, PROMPTLY);
         assert_refused(&o, script, &[limit]);
         eprintln!("{script}: refused in {took:?}");
     }
@@ -157,10 +160,10 @@ fn n3_a_stream_is_read_to_the_limit_and_no_further() {
     // The feeder opens the FIFO first, so that amnav finds a writer there.
     std::thread::sleep(Duration::from_millis(200));
     let script = "exec \"$A\" world check fifo";
-    let (o, _) = sh_in(tmp.path(), script, MINUTE);
+    let (o, _) = sh_in(tmp.path(), script, PROMPTLY);
     assert_refused(&o, script, &[limit]);
     feeder.join().unwrap();
-    let (o, _) = sh_in(tmp.path(), script, MINUTE);
+    let (o, _) = sh_in(tmp.path(), script, PROMPTLY);
     assert_refused(&o, script, &["fifo", "the stream held nothing"]);
     // A stream that ends in time is read as a file is: a world through a pipe.
     let sparse6 = format!("{}/worlds/sparse6.toml", crate::ROOT);

@@ -43,6 +43,9 @@ pub fn watched<T: Send>(
         std::thread::scope(|scope| {
             let worker = scope.spawn(move || work(reporter, flag));
             let mut last = (u64::MAX, u64::MAX);
+            // A short call (a world's file) ends within a millisecond or two: the naps grow
+            // from 1 ms to POLL, so it is not kept waiting a whole POLL.
+            let mut nap = Duration::from_millis(1);
             loop {
                 let finished = worker.is_finished();
                 if raised.is_none() {
@@ -67,7 +70,8 @@ pub fn watched<T: Send>(
                 if finished {
                     break;
                 }
-                std::thread::sleep(POLL);
+                std::thread::sleep(nap);
+                nap = (nap * 2).min(POLL);
             }
             worker.join()
         })
