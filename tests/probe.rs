@@ -120,7 +120,7 @@ fn n2_a_sweep_holds_one_part_at_a_time_and_its_estimate_says_so() {
         script,
         &[
             "a sweep of 1 cell whose parts hold 20000000 instances x 1 trial each needs about",
-            "GB available",
+            "GB available: sweep fewer seeds or trials per cell\n",
         ],
     );
     assert!(!tmp.path().join("big").exists());

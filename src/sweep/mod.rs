@@ -960,9 +960,18 @@ impl Plan {
             .saturating_add(
                 (cells as u64).saturating_mul(CELL_BYTES + trials as u64 * CELL_ROW_BYTES),
             );
+        // What helps: a part of several cells shrinks with --chunk, and the cells' own share
+        // with shards; one cell's part only with fewer seeds or trials.
+        let mut advice = "sweep fewer seeds or trials per cell".to_string();
+        if cells_per_part.min(cells) > 1 {
+            advice += ", or give a smaller --chunk";
+        }
+        if cells > 1 {
+            advice += ", or run it in shards (--shard)";
+        }
         crate::batch::within_available(need, |need, free| {
             format!(
-                "a sweep of {} whose parts hold {} x {} each needs about {need:.1} GB at its peak (a part's records and rows), more than the {free:.1} GB available: sweep fewer seeds or trials per cell, or run it in shards (--shard)",
+                "a sweep of {} whose parts hold {} x {} each needs about {need:.1} GB at its peak (a part's records and rows), more than the {free:.1} GB available: {advice}",
                 crate::stdout::count(cells as u64, "cell"),
                 crate::stdout::count(part as u64, "instance"),
                 crate::stdout::count(trials as u64, "trial"),
