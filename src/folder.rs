@@ -693,9 +693,11 @@ impl Folder {
 
     /// Writes one file in place (a sweep's part) and returns its entry.
     pub fn write_file(&mut self, name: &str, bytes: &[u8]) -> Result<FileEntry> {
-        self.written = true;
-        write_atomic(&self.dir.join(name), bytes)?;
-        Ok(FileEntry::of(bytes))
+        let path = self.dir.join(name);
+        self.write_file_with(name, |w| {
+            w.write_all(bytes)
+                .map_err(|source| Error::Write { path, source })
+        })
     }
 
     /// Writes one file in place from what `fill` writes, never held whole in memory (a

@@ -766,14 +766,24 @@ def _sweep_part(task: Dict[str, Any], part: int, parts: int) -> Dict[str, Any]:
 _PART_REPORT = ("skipped", "decisions", "seconds")
 
 
-def _other_splits(out: str, count: int) -> List[int]:
-    """The part counts other than ``count`` whose shard folders lie in ``out``."""
-    found = set()
-    for name in os.listdir(out) if os.path.isdir(out) else []:
+def _other_splits(out: str, count: int) -> Dict[int, List[str]]:
+    """The shard folders in ``out`` of a split into another count than ``count``, by count:
+    those whose manifest says amnav's sweep wrote them as such a shard."""
+    found: Dict[int, List[str]] = {}
+    for name in sorted(os.listdir(out)) if os.path.isdir(out) else []:
         head, _, of = name.partition("-of-")
-        if head.startswith("shard-") and of.isdigit() and int(of) != count:
-            found.add(int(of))
-    return sorted(found)
+        if not (head.startswith("shard-") and of.isdigit() and int(of) != count):
+            continue
+        folder = os.path.join(out, name)
+        try:
+            with open(os.path.join(folder, "manifest.json")) as f:
+                manifest = json.load(f)
+        except (OSError, ValueError):
+            continue
+        shard = manifest.get("shard") if isinstance(manifest, dict) else None
+        if manifest.get("kind") == "sweep" and isinstance(shard, dict) and shard.get("count") == int(of):
+            found.setdefault(int(of), []).append(folder)
+    return found
 
 
 def _result(future: Any, timeout: Optional[float]) -> Any:
@@ -798,16 +808,15 @@ def _sweep_on(
     out = task["out"]
     other = _other_splits(out, count)
     if other and not task["force"]:
+        split = min(other)
         raise ValueError(
-            f"parts=: {out} holds the shards of this sweep split into {other[0]} parts; give parts={other[0]} to "
+            f"parts=: {out} holds the shards of this sweep split into {split} parts; give parts={split} to "
             f"finish those, or force=True to start again in {count} parts"
         )
-    for split in other:
-        # force=True: the other split's shard folders go, those amnav made (with a manifest).
-        for i in range(split):
-            folder = os.path.join(out, f"shard-{i}-of-{split}")
-            if os.path.isfile(os.path.join(folder, "manifest.json")):
-                shutil.rmtree(folder)
+    # force=True: the other split's shard folders go, each one amnav's sweep wrote as such.
+    for folders in other.values():
+        for folder in folders:
+            shutil.rmtree(folder)
     futures = []
     for i in range(count):
         try:
@@ -826,7 +835,8 @@ def _sweep_on(
             left = None if deadline is None else max(0.0, deadline - time.monotonic())
             result = _result(future, left)
         except Exception as error:  # noqa: BLE001 - every part is waited for, then reported
-            if isinstance(error, TimeoutError) or type(error).__name__ == "TimeoutError":
+            # The wait ran out (the part's own TimeoutError, if it raised one, is its own).
+            if isinstance(error, TimeoutError) and timeout is not None and not future.done():
                 getattr(future, "cancel", lambda: None)()
                 error = TimeoutError(f"not finished within timeout={timeout} s")
             failures.append((i, error))

@@ -369,6 +369,15 @@ class Garbage:
         return f
 
 
+class OwnTimeout:
+    """An executor whose parts fail with a TimeoutError of their own."""
+
+    def submit(self, fn, *args):
+        f: concurrent.futures.Future = concurrent.futures.Future()
+        f.set_exception(TimeoutError("the part's own disk timed out"))
+        return f
+
+
 class Refusing:
     def submit(self, fn, *args):
         raise ConnectionError("the scheduler is down")
@@ -383,6 +392,8 @@ def test_an_executor_that_hangs_returns_garbage_or_refuses_is_said_so(tmp_path):
     assert time.monotonic() - started < 10
     with pytest.raises(amnav.SweepPartError, match="TypeError: the executor's future returned 'a string', not the part's report"):
         amnav.sweep(out=tmp_path / "g", executor=Garbage(), **SMALL)
+    with pytest.raises(amnav.SweepPartError, match="TimeoutError: the part's own disk timed out"):
+        amnav.sweep(out=tmp_path / "o", executor=OwnTimeout(), timeout=30, **SMALL)
     with pytest.raises(RuntimeError, match="executor=: submitting part 0 of 4 failed: ConnectionError: the scheduler is down"):
         amnav.sweep(out=tmp_path / "r", executor=Refusing(), **SMALL)
     with pytest.raises(ValueError, match="timeout=: only with executor="):
@@ -393,13 +404,17 @@ def test_an_executor_that_hangs_returns_garbage_or_refuses_is_said_so(tmp_path):
 
 def test_another_count_of_parts_is_refused_then_forced(tmp_path):
     out = tmp_path / "parts"
+    # A folder of the user's own that only looks like a shard is neither counted nor removed.
+    (out / "shard-0-of-3").mkdir(parents=True)
+    (out / "shard-0-of-3" / "notes.txt").write_text("mine")
     with concurrent.futures.ThreadPoolExecutor(2) as pool:
         amnav.sweep(out=out, executor=pool, parts=2, **SMALL)
         with pytest.raises(ValueError, match="parts=: .* holds the shards of this sweep split into 2 parts; give parts=2"):
             amnav.sweep(out=out, executor=pool, parts=4, **SMALL)
         again = amnav.sweep(out=out, executor=pool, parts=4, force=True, **SMALL)
     assert again.finished
-    assert sorted(p.name for p in out.glob("shard-*")) == [f"shard-{i}-of-4" for i in range(4)]
+    assert sorted(p.name for p in out.glob("shard-*")) == ["shard-0-of-3"] + [f"shard-{i}-of-4" for i in range(4)]
+    assert (out / "shard-0-of-3" / "notes.txt").read_text() == "mine"
     one = tmp_path / "one"
     amnav.sweep(out=one, progress=False, **SMALL)
     same_bytes(out, one)

@@ -161,23 +161,28 @@ fn no_label_twice(drawn: &[Drawn], world_names: &[String]) -> Result<()> {
 /// parameters once they are in the engine's fixed point (grid values one ulp apart), whose
 /// records could only be identical.
 fn no_cell_twice(cells: &[Cell], axes: &[Axis]) -> Result<()> {
-    let mut seen: std::collections::HashMap<(std::ops::Range<usize>, Vec<u8>), usize> =
+    use std::collections::hash_map::Entry;
+    let mut seen: std::collections::HashMap<(std::ops::Range<usize>, Vec<u8>), &Cell> =
         std::collections::HashMap::with_capacity(cells.len());
-    for (i, c) in cells.iter().enumerate() {
+    for c in cells {
         let mut key = bytemuck::bytes_of(&c.params.to_fixed()).to_vec();
         key.extend(c.params.trials.to_le_bytes());
-        if let Some(&first) = seen.get(&(c.worlds.clone(), key.clone())) {
-            let a = &cells[first];
-            return Err(Error::Sweep {
-                place: "--grid".into(),
-                reason: format!(
-                    "{} and {} are the same setting once in the engine's fixed point, so their records would be identical: give values further apart",
-                    cell_place(a.index, axes, &a.values),
-                    cell_place(c.index, axes, &c.values)
-                ),
-            });
+        match seen.entry((c.worlds.clone(), key)) {
+            Entry::Vacant(slot) => {
+                slot.insert(c);
+            }
+            Entry::Occupied(first) => {
+                let a = first.get();
+                return Err(Error::Sweep {
+                    place: "--grid".into(),
+                    reason: format!(
+                        "{} and {} are the same setting once in the engine's fixed point, so their records would be identical: give values further apart",
+                        cell_place(a.index, axes, &a.values),
+                        cell_place(c.index, axes, &c.values)
+                    ),
+                });
+            }
         }
-        seen.insert((c.worlds.clone(), key), i);
     }
     Ok(())
 }
@@ -943,9 +948,10 @@ impl Plan {
 
     /// Refuses, before the folder is claimed, a sweep of `cells` cells whose largest part (of
     /// `cells_per_part` cells) would not fit in the memory available. A part holds its batch,
-    /// its records and its rows of `trials.csv` as text (and, on the GPU, one chunk's
-    /// buffers); the sweep holds every cell's summary and manifest entries; the assembled
-    /// `trials.csv` is written part by part, never held whole.
+    /// its records and its summary (and, on the GPU, one chunk's buffers); its rows go straight
+    /// to their file, but are counted as a run's are ([`crate::batch::peak_bytes`]), a margin
+    /// for the allocator; the sweep holds every cell's rows of `cells.csv` and manifest
+    /// entries; the assembled `trials.csv` is written part by part, never held whole.
     fn fits(&self, cells: usize, cells_per_part: usize, gpu_chunk: Option<usize>) -> Result<()> {
         let trials = self.stride();
         let part = cells_per_part

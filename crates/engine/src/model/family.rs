@@ -200,11 +200,7 @@ pub fn is_family(text: &str) -> bool {
         Ok(t) => t.contains_key("family"),
         // A file that does not parse is a family when a line sets `family`, so that its error
         // is reported as a family file's.
-        Err(_) => text.lines().any(|l| {
-            l.trim_start()
-                .strip_prefix("family")
-                .is_some_and(|rest| rest.trim_start().starts_with('='))
-        }),
+        Err(_) => crate::model::key_line(text, "family").is_some(),
     }
 }
 

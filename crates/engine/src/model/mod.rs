@@ -33,15 +33,11 @@ pub fn resolve(path: &Path) -> Result<Input> {
         }
     }
     let text = read_input(path)?;
-    let file = path.display().to_string();
     if family::is_family(&text) {
+        let file = path.display().to_string();
         return Ok(Input::Family(family::Family::parse(&text, &file)?));
     }
-    let stem = path
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    Ok(Input::World(world::World::parse(&text, &file, &stem)?))
+    Ok(Input::World(world::World::parse_file(&text, path)?))
 }
 
 /// How long a stream (a pipe, a FIFO, a device) may send nothing before its reading is given
@@ -189,15 +185,20 @@ pub fn name_problem(key: &str, name: &str) -> Option<String> {
     })
 }
 
-/// The line of `text` (from 1) where `key = ` is set at the top level, or 1.
-pub fn line_of_key(text: &str, key: &str) -> usize {
+/// The line of `text` (from 1) where `key = ` is set at the top level, if a line sets it.
+pub fn key_line(text: &str, key: &str) -> Option<usize> {
     text.lines()
         .position(|l| {
             l.trim_start()
                 .strip_prefix(key)
                 .is_some_and(|rest| rest.trim_start().starts_with('='))
         })
-        .map_or(1, |i| i + 1)
+        .map(|i| i + 1)
+}
+
+/// [`key_line`], or line 1 where no line sets `key`.
+pub fn line_of_key(text: &str, key: &str) -> usize {
+    key_line(text, key).unwrap_or(1)
 }
 
 /// A TOML error's message on one line.

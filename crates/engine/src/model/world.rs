@@ -493,12 +493,17 @@ impl World {
 
     /// [`World::load`], giving up once `stop` is set while a stream keeps it waiting.
     pub fn load_until(path: &Path, stop: &std::sync::atomic::AtomicBool) -> Result<World> {
-        let text = super::read_input_until(path, stop)?;
+        World::parse_file(&super::read_input_until(path, stop)?, path)
+    }
+
+    /// Validates the text read from the world file at `path`: errors name the file, and the
+    /// file's stem names a world that sets no `name`.
+    pub fn parse_file(text: &str, path: &Path) -> Result<World> {
         let stem = path
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_default();
-        World::parse(&text, &path.display().to_string(), &stem)
+        World::parse(text, &path.display().to_string(), &stem)
     }
 
     /// Validates a world given as text; `file` names it in errors, `default_name` is used when
