@@ -404,20 +404,33 @@ def test_an_executor_that_hangs_returns_garbage_or_refuses_is_said_so(tmp_path):
 
 def test_another_count_of_parts_is_refused_then_forced(tmp_path):
     out = tmp_path / "parts"
-    # A folder of the user's own that only looks like a shard is neither counted nor removed.
-    (out / "shard-0-of-3").mkdir(parents=True)
-    (out / "shard-0-of-3" / "notes.txt").write_text("mine")
     with concurrent.futures.ThreadPoolExecutor(2) as pool:
         amnav.sweep(out=out, executor=pool, parts=2, **SMALL)
         with pytest.raises(ValueError, match="parts=: .* holds the shards of this sweep split into 2 parts; give parts=2"):
             amnav.sweep(out=out, executor=pool, parts=4, **SMALL)
         again = amnav.sweep(out=out, executor=pool, parts=4, force=True, **SMALL)
     assert again.finished
-    assert sorted(p.name for p in out.glob("shard-*")) == ["shard-0-of-3"] + [f"shard-{i}-of-4" for i in range(4)]
-    assert (out / "shard-0-of-3" / "notes.txt").read_text() == "mine"
+    assert sorted(p.name for p in out.glob("shard-*")) == [f"shard-{i}-of-4" for i in range(4)]
     one = tmp_path / "one"
     amnav.sweep(out=one, progress=False, **SMALL)
     same_bytes(out, one)
+
+
+def test_only_amnavs_shards_of_another_split_count(tmp_path):
+    """What force=True would remove: the folders whose manifest says a sweep wrote them as a
+    shard of that count, never a folder that only looks like one."""
+    def folder(name, manifest=None):
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "notes.txt").write_text("mine")
+        if manifest is not None:
+            (tmp_path / name / "manifest.json").write_text(json.dumps(manifest))
+
+    folder("shard-0-of-3")
+    folder("shard-1-of-3", {"kind": "run"})
+    folder("shard-2-of-3", {"kind": "sweep", "shard": {"index": 2, "count": 7}})
+    folder("shard-0-of-5", {"kind": "sweep", "shard": {"index": 0, "count": 5}})
+    folder("shard-0-of-4", {"kind": "sweep", "shard": {"index": 0, "count": 4}})
+    assert amnav._other_splits(str(tmp_path), 4) == {5: [str(tmp_path / "shard-0-of-5")]}
 
 
 # -- the kill-and-resume harness over the executor path ------------------------------------
