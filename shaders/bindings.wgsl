@@ -33,6 +33,14 @@
 // wait where it would begin. Bound but unread unless EXTERNAL.
 @group(0) @binding(15) var<storage, read> actions: array<u32>;
 
+// The movers of the chunk's world and their waypoints, numbered from 0 within it (uniforms);
+// and those of a chunk of many worlds, numbered within the chunk (tables). Bound but unread
+// unless MOVERS.
+@group(0) @binding(16) var<uniform> movers: array<Mover, MAX_MOVERS>;
+@group(0) @binding(17) var<uniform> waypoints: array<Waypoint, MAX_WORLD_WAYPOINTS>;
+@group(0) @binding(18) var<storage, read> mover_table: array<Mover>;
+@group(0) @binding(19) var<storage, read> waypoint_table: array<Waypoint>;
+
 // This invocation's world: a copy of its header, from the uniform buffer or the table.
 var<private> W: WorldHeader;
 
@@ -57,6 +65,22 @@ fn edge(k: u32) -> Edge {
         return edge_table[k];
     }
     return edges[k];
+}
+
+// Mover i of this invocation's world.
+fn mover(i: u32) -> Mover {
+    if (MANY_WORLDS) {
+        return mover_table[W.first_mover + i];
+    }
+    return movers[i];
+}
+
+// Waypoint k of this invocation's world's movers (`Mover::first_point` numbering).
+fn waypoint(k: u32) -> Waypoint {
+    if (MANY_WORLDS) {
+        return waypoint_table[k];
+    }
+    return waypoints[k];
 }
 
 // Loads this invocation's world header.

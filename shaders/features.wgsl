@@ -14,6 +14,8 @@ override USES_VERIFIED: bool = true;
 // The chunk holds instances of many worlds, read from the world tables (storage) rather than
 // the one world's uniform buffers.
 override MANY_WORLDS: bool = true;
+// Some world of the chunk has movers (shaders/movers.wgsl).
+override MOVERS: bool = true;
 // Some parameter set has reading noise or dropout.
 override NOISE: bool = true;
 // A session's agent picks each action (the `actions` buffer) instead of the memory's recall,

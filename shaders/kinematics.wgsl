@@ -66,9 +66,9 @@ fn disc_meets_circle(o: Obstacle, x: i32, y: i32, r: i32) -> bool {
     return lt64(add64(mul_wide(cx, cx), mul_wide(cy, cy)), mul_wide(reach, reach));
 }
 
-// The circles are tested in the first loop, and the polygons in reach are collected and tested
-// in a second, so that each loop runs the code of one kind only. Whether the disc meets any
-// obstacle does not depend on the order.
+// With the movers where the last `place_movers` put them. The circles are tested in the first
+// loop, and the polygons in reach are collected and tested in a second, so that each loop runs
+// the code of one kind only. Whether the disc meets any obstacle does not depend on the order.
 fn collides(x: i32, y: i32) -> bool {
     let r = P.radius;
     if (x < r || y < r || x > W.width - r || y > W.height - r) {
@@ -78,11 +78,12 @@ fn collides(x: i32, y: i32) -> bool {
     var polygons = vec2<u32>(0u, 0u);
     for (var i = 0u; i < W.obstacle_count; i = i + 1u) {
         let o = obstacle(i);
-        if (box_near(o, x, y, r)) {
+        let off = offset_of(o);
+        if (box_near(o, x - off.x, y - off.y, r)) {
             if (o.kind != OBSTACLE_CIRCLE) {
                 polygons = with_member(polygons, i);
             } else if (HAS_CIRCLES) {
-                hit = hit || disc_meets_circle(o, x, y, r);
+                hit = hit || disc_meets_circle(o, x - off.x, y - off.y, r);
             }
         }
     }
@@ -93,7 +94,9 @@ fn collides(x: i32, y: i32) -> bool {
                 break;
             }
             let i = take_member(&bits, word);
-            hit = hit || disc_meets_polygon(obstacle(i), x, y, r);
+            let o = obstacle(i);
+            let off = offset_of(o);
+            hit = hit || disc_meets_polygon(o, x - off.x, y - off.y, r);
         }
     }
     return hit;

@@ -61,6 +61,12 @@ const NOISE_Z_MEAN: u32 = 131070u;
 const OBSTACLE_CIRCLE: u32 = 0u;
 const OBSTACLE_POLYGON: u32 = 1u;
 
+// The most movers of a world, and their waypoints: MAX_MOVERS x (MAX_WAYPOINTS + 1).
+const MAX_MOVERS: u32 = 16u;
+const MAX_WORLD_WAYPOINTS: u32 = 272u;
+const MOTION_LOOP: u32 = 0u;
+const MOTION_BOUNCE: u32 = 1u;
+
 struct FixedParams {
     radius: i32,
     sensor_range: i32,
@@ -88,6 +94,10 @@ struct FixedParams {
     action_path: array<i32, 4>,
     sensor_angle: array<u32, 4>,
     ray_angle: array<u32, 16>,
+    dt: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
 }
 
 struct WorldHeader {
@@ -100,10 +110,10 @@ struct WorldHeader {
     target_y: i32,
     first_obstacle: u32,
     obstacle_count: u32,
+    first_mover: u32,
+    mover_count: u32,
     // Single words: uniform-buffer arrays need 16-byte strides.
     _pad0: u32,
-    _pad1: u32,
-    _pad2: u32,
 }
 
 struct Obstacle {
@@ -113,8 +123,8 @@ struct Obstacle {
     radius: i32,
     cx: i32,
     cy: i32,
+    mover: u32,
     _pad0: u32,
-    _pad1: u32,
     min_x: i32,
     min_y: i32,
     max_x: i32,
@@ -130,6 +140,28 @@ struct Edge {
     ey: i32,
     _pad0: u32,
     _pad1: u32,
+}
+
+struct Mover {
+    motion: u32,
+    first_point: u32,
+    point_count: u32,
+    speed: i32,
+    phase: u32,
+    cycle: u32,
+    length: u32,
+    wrap: u32,
+}
+
+struct Waypoint {
+    x: i32,
+    y: i32,
+    along: u32,
+    ux: i32,
+    uy: i32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
 }
 
 struct Instance {

@@ -152,7 +152,8 @@ fn noisy_reading(noise: NoiseKey, sensor: u32, ray: u32, reading: i32) -> i32 {
     return clamp(reading + e, 0, P.sensor_range);
 }
 
-// One ray against the walls (when near) and the sensor's circles and polygons.
+// One ray against the walls (when near) and the sensor's circles and polygons, each where the
+// last `place_movers` put it.
 fn hit_ray(px: i32, py: i32, angle: u32, near_walls: bool, circles: vec2<u32>, polygons: vec2<u32>, best0: Hit) -> Hit {
     let dx = cos_turn(angle);
     let dy = sin_turn(angle);
@@ -167,7 +168,9 @@ fn hit_ray(px: i32, py: i32, angle: u32, near_walls: bool, circles: vec2<u32>, p
                 break;
             }
             let i = take_member(&bits, word);
-            best = hit_circle(obstacle(i), px, py, dx, dy, best);
+            let o = obstacle(i);
+            let off = offset_of(o);
+            best = hit_circle(o, px - off.x, py - off.y, dx, dy, best);
         }
     }
     for (var word = 0u; HAS_POLYGONS && word < SET_WORDS; word = word + 1u) {
@@ -177,13 +180,16 @@ fn hit_ray(px: i32, py: i32, angle: u32, near_walls: bool, circles: vec2<u32>, p
                 break;
             }
             let i = take_member(&bits, word);
-            best = hit_polygon(obstacle(i), px, py, dx, dy, best);
+            let o = obstacle(i);
+            let off = offset_of(o);
+            best = hit_polygon(o, px - off.x, py - off.y, dx, dy, best);
         }
     }
     return best;
 }
 
-// The readings (left, front, right) from the pose (x, y, heading), in length units; with the
+// The readings (left, front, right) from the pose (x, y, heading), in length units, with the
+// movers where the last `place_movers` put them; with the
 // parameters' noise or dropout, each ray's reading is drawn with `noise`'s key and the sensor
 // reads the least of its rays.
 fn sense(x: i32, y: i32, heading: u32, noise: NoiseKey) -> array<i32, 3> {
@@ -193,7 +199,9 @@ fn sense(x: i32, y: i32, heading: u32, noise: NoiseKey) -> array<i32, 3> {
     // Culling: nothing farther than `reach` from the centre can be hit within range.
     var near = vec2<u32>(0u, 0u);
     for (var i = 0u; i < W.obstacle_count; i = i + 1u) {
-        if (box_near(obstacle(i), x, y, reach)) {
+        let o = obstacle(i);
+        let off = offset_of(o);
+        if (box_near(o, x - off.x, y - off.y, reach)) {
             near = with_member(near, i);
         }
     }
@@ -219,9 +227,10 @@ fn sense(x: i32, y: i32, heading: u32, noise: NoiseKey) -> array<i32, 3> {
                 }
                 let i = take_member(&bits, word);
                 let o = obstacle(i);
+                let off = offset_of(o);
                 if (o.kind != OBSTACLE_CIRCLE) {
                     polygons = with_member(polygons, i);
-                } else if (circle_in_cone(o, px, py, ax, ay, range)) {
+                } else if (circle_in_cone(o, px - off.x, py - off.y, ax, ay, range)) {
                     circles = with_member(circles, i);
                 }
             }

@@ -56,7 +56,14 @@ fn begin_trial() {
     S.flags = S.flags | STATE_IN_TRIAL;
 }
 
+// The world's clock when the robot senses: the decisions made in the trial, the one whose move
+// awaits its evaluation included. The movers stand where they are at this decision.
+fn clock() -> u32 {
+    return S.decision + (S.pending & PENDING);
+}
+
 fn sense_here() {
+    place_movers(clock());
     S.readings = sense(S.x, S.y, S.heading, noise_key(INST.seed, S.trial, S.decision, S.rng_counter));
     S.distance = target_distance(S.x, S.y);
     S.rd = rotational_difference(S.x, S.y, S.heading);
@@ -106,9 +113,16 @@ fn start_decision(action: u32) {
     S.pending_x = before.x;
     S.pending_y = before.y;
     S.pending_heading = before.heading;
+    // The move is tested against the movers where they are after it. A mover that comes onto
+    // the robot collides with it so: the move is refused, and punished as a collision.
+    place_movers(S.decision + 1u);
     if (collides(after.x, after.y)) {
         pending = pending | PENDING_COLLIDED;
         S.counts.collisions = S.counts.collisions + 1u;
+        // The movers have moved on: the readings at the move's end are taken anew.
+        if (MOVERS && W.mover_count != 0u) {
+            S.flags = S.flags & ~STATE_SENSED;
+        }
     } else {
         S.x = after.x;
         S.y = after.y;

@@ -363,7 +363,9 @@ fn situations_met(
         let range = scene.params.sensor_range;
         let reaching = out.record(i, 0).outcome == crate::layout::OUTCOME_REACHED;
         for e in &out.traces[&i] {
-            let readings = sense(&scene, e.x, e.y, e.heading, NoiseKey::default());
+            // Decision k sensed with k - 1 decisions made: the movers where they were then.
+            let places = crate::cpu::movers::place_movers(&scene, e.decision - 1);
+            let readings = sense(&scene, &places, e.x, e.y, e.heading, NoiseKey::default());
             let x = encode(&readings, range, e.rd, e.target_known != 0) as usize;
             met[x] += 1;
             total += 1;

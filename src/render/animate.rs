@@ -364,8 +364,11 @@ fn readings(world: &World, params: &Params, row: &TraceRow) -> Result<[f64; 3]> 
     let compiled = batch.compile()?;
     let bindings = compiled.bindings();
     let scene = bindings.scene(&compiled.instances[0]);
+    // Decision k sensed with k - 1 decisions made: the movers where they were then.
+    let places = crate::cpu::movers::place_movers(&scene, row.decision.saturating_sub(1));
     let r = crate::cpu::sonar::sense(
         &scene,
+        &places,
         metres_to_len(row.x),
         metres_to_len(row.y),
         degrees_to_turn(row.heading_deg),

@@ -21,6 +21,21 @@ const _: () = assert!(MAX_OBSTACLES <= 64);
 pub const MAX_WORLD_EDGES: usize = MAX_OBSTACLES * MAX_POLYGON_VERTICES;
 /// The most vertices a polygon may keep after dropping repeated and collinear ones.
 pub const MAX_POLYGON_VERTICES: usize = 16;
+/// The most movers (obstacles with a path) a world may hold.
+pub const MAX_MOVERS: usize = 16;
+/// The most waypoints a mover's path may give.
+pub const MAX_WAYPOINTS: usize = 16;
+/// The most waypoints one world's movers hold: a loop repeats its first point at its end.
+pub const MAX_WORLD_WAYPOINTS: usize = MAX_MOVERS * (MAX_WAYPOINTS + 1);
+/// The longest cycle of a mover's path, in length units (2^-16 m): 128 m, so that the
+/// movers' stage reduces `t * step` modulo the cycle in 32-bit words.
+pub const MAX_CYCLE: u32 = 1 << 23;
+/// The fastest a mover may go, in length units per second: 2 m/s.
+pub const MAX_MOVER_SPEED: i32 = 2 << 16;
+
+/// `Mover::motion` values: round the path and back to its first point, or back and forth.
+pub const MOTION_LOOP: u32 = 0;
+pub const MOTION_BOUNCE: u32 = 1;
 
 /// `FixedParams::flags` bits.
 pub const PARAM_OBSTACLE_PRIORITY: u32 = 1;
@@ -139,6 +154,10 @@ pub const SHADER_CONSTANTS: &[(&str, i64)] = &[
     ("KIND_TARGET", KIND_TARGET as i64),
     ("KIND_STALL", KIND_STALL as i64),
     ("OBSTACLE_CIRCLE", OBSTACLE_CIRCLE as i64),
+    ("MAX_MOVERS", MAX_MOVERS as i64),
+    ("MAX_WORLD_WAYPOINTS", MAX_WORLD_WAYPOINTS as i64),
+    ("MOTION_LOOP", MOTION_LOOP as i64),
+    ("MOTION_BOUNCE", MOTION_BOUNCE as i64),
     ("OBSTACLE_POLYGON", OBSTACLE_POLYGON as i64),
     ("X_BIAS", X_BIAS as i64),
     ("X_OL", X_OL as i64),
@@ -190,7 +209,7 @@ const fn binding(name: &'static str, kind: BindingKind) -> Binding {
 /// Every binding of `shaders/bindings.wgsl`, group 0, its index its place here. The driver
 /// builds its layout and bind groups from this table by name, and a test reads the bindings
 /// back from the shader with naga and compares them.
-pub const BINDINGS: [Binding; 16] = [
+pub const BINDINGS: [Binding; 20] = [
     // The chunk's world, its obstacles and its edges, numbered from 0 within the world.
     binding("WH", BindingKind::Uniform),
     binding("obstacles", BindingKind::Uniform),
@@ -211,6 +230,12 @@ pub const BINDINGS: [Binding; 16] = [
     binding("edge_table", BindingKind::ReadOnly),
     // A session's agent actions, one per instance (read under the pipeline constant EXTERNAL).
     binding("actions", BindingKind::ReadOnly),
+    // The movers of the chunk's world and their waypoints, numbered from 0 within the world;
+    // and of a chunk of many worlds, numbered within the chunk.
+    binding("movers", BindingKind::Uniform),
+    binding("waypoints", BindingKind::Uniform),
+    binding("mover_table", BindingKind::ReadOnly),
+    binding("waypoint_table", BindingKind::ReadOnly),
 ];
 
 /// The index of the binding named `name` in [`BINDINGS`].
@@ -262,6 +287,11 @@ pub struct FixedParams {
     pub sensor_angle: [u32; 4],
     /// The ray offsets about a sensor axis; `rays` of them are used.
     pub ray_angle: [u32; 16],
+    /// `dt` in 2^-30 s: a mover at `speed` walks `speed * dt` a decision.
+    pub dt: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
 }
 
 /// One world: the arena, the start, the target and its range of obstacles.
@@ -277,11 +307,12 @@ pub struct WorldHeader {
     pub target_y: i32,
     pub first_obstacle: u32,
     pub obstacle_count: u32,
+    /// The range of its movers in the mover table (0 of them in a world that stands still).
+    pub first_mover: u32,
+    pub mover_count: u32,
     // Single words, not an array: the shaders read this struct as a uniform, whose arrays
     // need 16-byte strides. The same holds for `Obstacle` and `Edge`.
     pub _pad0: u32,
-    pub _pad1: u32,
-    pub _pad2: u32,
 }
 
 /// The situation's components as bits of X (SPEC section 4): the bias, an obstacle left,
@@ -329,8 +360,9 @@ pub struct Obstacle {
     pub radius: i32,
     pub cx: i32,
     pub cy: i32,
+    /// 1 + the index of its mover among its world's movers; 0 when it stands still.
+    pub mover: u32,
     pub _pad0: u32,
-    pub _pad1: u32,
     pub min_x: i32,
     pub min_y: i32,
     pub max_x: i32,
@@ -350,6 +382,46 @@ pub struct Edge {
     pub ey: i32,
     pub _pad0: u32,
     pub _pad1: u32,
+}
+
+/// A moving obstacle's motion: along its waypoints at a speed, round the loop or back and
+/// forth, from a phase. Its obstacle, as the world gives it, stands at the first waypoint; at
+/// decision `t` it is moved by the path's point at `t` less the first (the twins `movers.rs`,
+/// `movers.wgsl`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Pod, Zeroable)]
+pub struct Mover {
+    /// `MOTION_LOOP` or `MOTION_BOUNCE`.
+    pub motion: u32,
+    /// Its waypoints in the waypoint table; a loop's last repeats its first.
+    pub first_point: u32,
+    pub point_count: u32,
+    /// Length units per second, in (0, `MAX_MOVER_SPEED`].
+    pub speed: i32,
+    /// The arc length along the cycle at decision 0, below `cycle`.
+    pub phase: u32,
+    /// The arc length of one period: the loop's, or twice the path's for a bounce; at most
+    /// `MAX_CYCLE`.
+    pub cycle: u32,
+    /// The arc length of the path, first waypoint to last.
+    pub length: u32,
+    /// 2^32 modulo `cycle`.
+    pub wrap: u32,
+}
+
+/// One waypoint of a mover's path: where it is (from the first waypoint), its arc length from
+/// the first, and the Q30 unit direction of the segment to the next.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Pod, Zeroable)]
+pub struct Waypoint {
+    pub x: i32,
+    pub y: i32,
+    pub along: u32,
+    pub ux: i32,
+    pub uy: i32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
 }
 
 /// What a batch runs: a seed in a world with a parameter set.
@@ -537,15 +609,22 @@ pub struct TraceEntry {
 const _: () = assert!(size_of::<Status>() == 16);
 const _: () = assert!(size_of::<Dispatch>() == 96);
 const _: () = assert!(offset_of!(Dispatch, swarm_offset) == 64);
-const _: () = assert!(size_of::<FixedParams>() == 224);
+const _: () = assert!(size_of::<FixedParams>() == 240);
+const _: () = assert!(offset_of!(FixedParams, dt) == 224);
 const _: () = assert!(offset_of!(FixedParams, action_turn) == 80);
 const _: () = assert!(offset_of!(FixedParams, action_path) == 128);
 const _: () = assert!(offset_of!(FixedParams, sensor_angle) == 144);
 const _: () = assert!(offset_of!(FixedParams, ray_angle) == 160);
 const _: () = assert!(size_of::<WorldHeader>() == 48);
 const _: () = assert!(offset_of!(WorldHeader, obstacle_count) == 32);
+const _: () = assert!(offset_of!(WorldHeader, mover_count) == 40);
 const _: () = assert!(size_of::<Obstacle>() == 48);
 const _: () = assert!(offset_of!(Obstacle, min_x) == 32);
+const _: () = assert!(offset_of!(Obstacle, mover) == 24);
+const _: () = assert!(size_of::<Mover>() == 32);
+const _: () = assert!(offset_of!(Mover, wrap) == 28);
+const _: () = assert!(size_of::<Waypoint>() == 32);
+const _: () = assert!(offset_of!(Waypoint, uy) == 16);
 const _: () = assert!(size_of::<Edge>() == 32);
 const _: () = assert!(size_of::<Instance>() == 16);
 const _: () = assert!(size_of::<State>() == 724);

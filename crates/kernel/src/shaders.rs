@@ -2,7 +2,7 @@
 //! compiles.
 
 /// The shader stages, in the order they are joined into one module.
-pub const SHADER_FILES: [(&str, &str); 13] = [
+pub const SHADER_FILES: [(&str, &str); 14] = [
     (
         "features.wgsl",
         include_str!("../../../shaders/features.wgsl"),
@@ -20,6 +20,7 @@ pub const SHADER_FILES: [(&str, &str); 13] = [
     ),
     ("memory.wgsl", include_str!("../../../shaders/memory.wgsl")),
     ("sets.wgsl", include_str!("../../../shaders/sets.wgsl")),
+    ("movers.wgsl", include_str!("../../../shaders/movers.wgsl")),
     (
         "kinematics.wgsl",
         include_str!("../../../shaders/kinematics.wgsl"),

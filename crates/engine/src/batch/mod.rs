@@ -12,7 +12,8 @@ use crate::error::{Error, Result};
 use crate::fixed::Tables;
 use crate::layout::STATE_DONE;
 use crate::layout::{
-    Edge, FixedParams, Instance, Obstacle, State, TraceEntry, TrialRecord, WorldHeader,
+    Edge, FixedParams, Instance, Mover, Obstacle, State, TraceEntry, TrialRecord, Waypoint,
+    WorldHeader,
 };
 use crate::model::params::Params;
 use crate::model::world::World;
@@ -50,6 +51,10 @@ pub struct Compiled {
     pub obstacles: Vec<Obstacle>,
     /// Every polygon's edges, obstacle after obstacle.
     pub edges: Vec<Edge>,
+    /// Every world's movers, world after world.
+    pub movers: Vec<Mover>,
+    /// Every mover's waypoints, mover after mover.
+    pub waypoints: Vec<Waypoint>,
     /// Each parameter set, in fixed point.
     pub params: Vec<FixedParams>,
     /// Each instance: its world, parameter set and seed.
@@ -70,6 +75,8 @@ impl Compiled {
             worlds: &self.worlds,
             obstacles: &self.obstacles,
             edges: &self.edges,
+            movers: &self.movers,
+            waypoints: &self.waypoints,
             params: &self.params,
             tables: &self.tables,
         }
@@ -505,23 +512,32 @@ impl Batch {
             }
         }
         let mut worlds = Vec::new();
-        let mut obstacles = Vec::new();
-        let mut edges = Vec::new();
+        let (mut obstacles, mut edges) = (Vec::new(), Vec::new());
+        let (mut movers, mut waypoints) = (Vec::new(), Vec::new());
         for w in &self.worlds {
             let mut header = w.header;
             header.first_obstacle = obstacles.len() as u32;
+            header.first_mover = movers.len() as u32;
             let edge_base = edges.len() as u32;
             obstacles.extend(w.obstacles.iter().map(|o| Obstacle {
                 first_edge: o.first_edge + edge_base,
                 ..*o
             }));
             edges.extend_from_slice(&w.edges);
+            let point_base = waypoints.len() as u32;
+            movers.extend(w.movers.iter().map(|m| Mover {
+                first_point: m.first_point + point_base,
+                ..*m
+            }));
+            waypoints.extend_from_slice(&w.waypoints);
             worlds.push(header);
         }
         Ok(Compiled {
             worlds,
             obstacles,
             edges,
+            movers,
+            waypoints,
             params: self.params.iter().map(Params::to_fixed).collect(),
             instances: self
                 .jobs

@@ -7,7 +7,8 @@
 
 use crate::fixed::CORDIC_STEPS;
 use crate::layout::{
-    FixedParams, Obstacle, State, TraceEntry, TrialRecord, WorldHeader, LOG_MOVES, OBSTACLE_CIRCLE,
+    FixedParams, Obstacle, State, TraceEntry, TrialRecord, WorldHeader, LOG_MOVES, MAX_WAYPOINTS,
+    OBSTACLE_CIRCLE,
 };
 
 /// The loop iterations one dispatch may spend per invocation: well below 65,535.
@@ -75,9 +76,14 @@ pub fn step_iterations(world: &WorldHeader, obstacles: &[Obstacle], p: &FixedPar
     let retreat = retreat_moves(p) + 1;
     // end_trial(): the memory code's 21 words.
     let trial_edges = 21;
+    // place_movers(): the mover loop, and each mover's search for its segment (at most one
+    // iteration a segment, and the check that ends it). A step places them twice: where the
+    // robot senses, and where its move is tested.
+    let movers = world.mover_count as u64;
+    let place = 1 + movers * (1 + MAX_WAYPOINTS as u64 + 1);
     // One step of advance(): the loop itself, one look, the end of the pending decision
     // (memorisation and retreat), a trial's end or start, and the next decision's move.
-    1 + look + memorise + retreat + trial_edges + recall + collide
+    1 + look + memorise + retreat + trial_edges + recall + collide + 2 * place
 }
 
 /// Steps per dispatch for a batch: the allowance over the worst step of any of its

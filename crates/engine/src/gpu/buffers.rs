@@ -7,8 +7,9 @@ use super::{gpu_err, Gpu};
 use crate::batch::Compiled;
 use crate::error::Result;
 use crate::layout::{
-    binding_index, BindingKind, Dispatch, Edge, Instance, Obstacle, State, TraceEntry, TrialRecord,
-    WorldHeader, BINDINGS, MAX_OBSTACLES, MAX_WORLD_EDGES, NO_ACTION, TABLE_VEC4S,
+    binding_index, BindingKind, Dispatch, Edge, Instance, Mover, Obstacle, State, TraceEntry,
+    TrialRecord, Waypoint, WorldHeader, BINDINGS, MAX_MOVERS, MAX_OBSTACLES, MAX_WORLD_EDGES,
+    MAX_WORLD_WAYPOINTS, NO_ACTION, TABLE_VEC4S,
 };
 use bytemuck::{Pod, Zeroable};
 use wgpu::util::DeviceExt;
@@ -98,47 +99,84 @@ pub(super) struct Chunk {
     pub bind_group: wgpu::BindGroup,
 }
 
-/// One world as the shaders bind it: its header, and its obstacles and edges numbered from 0
-/// and padded to the uniform arrays' fixed sizes.
-fn world_uniforms(compiled: &Compiled, world: u32) -> (WorldHeader, Vec<Obstacle>, Vec<Edge>) {
-    let mut header = compiled.worlds[world as usize];
-    let first = header.first_obstacle as usize;
-    let mut obstacles = compiled.obstacles[first..first + header.obstacle_count as usize].to_vec();
-    let mut edges = Vec::new();
-    for o in &mut obstacles {
-        let from = o.first_edge as usize;
-        o.first_edge = edges.len() as u32;
-        edges.extend_from_slice(&compiled.edges[from..from + o.edge_count as usize]);
-    }
-    header.first_obstacle = 0;
-    obstacles.resize(MAX_OBSTACLES, Obstacle::zeroed());
-    edges.resize(MAX_WORLD_EDGES, Edge::zeroed());
-    (header, obstacles, edges)
+/// Worlds as the shaders read them: headers, obstacles, edges, movers and waypoints, each
+/// numbered within these arrays.
+#[derive(Default)]
+struct WorldArrays {
+    headers: Vec<WorldHeader>,
+    obstacles: Vec<Obstacle>,
+    edges: Vec<Edge>,
+    movers: Vec<Mover>,
+    waypoints: Vec<Waypoint>,
 }
 
-/// The worlds of a chunk as the shaders bind them: the one world's uniforms (header,
-/// obstacles, edges) and empty tables, or empty uniforms and the tables of the chunk's many
-/// worlds.
+impl WorldArrays {
+    /// Appends world `world` of the batch, renumbered to follow what these arrays hold;
+    /// returns its index here.
+    fn push(&mut self, compiled: &Compiled, world: u32) -> u32 {
+        let mut header = compiled.worlds[world as usize];
+        let first = header.first_obstacle as usize;
+        header.first_obstacle = self.obstacles.len() as u32;
+        for o in &compiled.obstacles[first..first + header.obstacle_count as usize] {
+            let from = o.first_edge as usize;
+            self.obstacles.push(Obstacle {
+                first_edge: self.edges.len() as u32,
+                ..*o
+            });
+            self.edges
+                .extend_from_slice(&compiled.edges[from..from + o.edge_count as usize]);
+        }
+        let first = header.first_mover as usize;
+        header.first_mover = self.movers.len() as u32;
+        for m in &compiled.movers[first..first + header.mover_count as usize] {
+            let from = m.first_point as usize;
+            self.movers.push(Mover {
+                first_point: self.waypoints.len() as u32,
+                ..*m
+            });
+            self.waypoints
+                .extend_from_slice(&compiled.waypoints[from..from + m.point_count as usize]);
+        }
+        self.headers.push(header);
+        self.headers.len() as u32 - 1
+    }
+}
+
+/// One world as the shaders bind it: its header, and its obstacles, edges, movers and
+/// waypoints numbered from 0 and padded to the uniform arrays' fixed sizes.
+fn world_uniforms(compiled: &Compiled, world: u32) -> WorldArrays {
+    let mut one = WorldArrays::default();
+    one.push(compiled, world);
+    one.obstacles.resize(MAX_OBSTACLES, Obstacle::zeroed());
+    one.edges.resize(MAX_WORLD_EDGES, Edge::zeroed());
+    one.movers.resize(MAX_MOVERS, Mover::zeroed());
+    one.waypoints
+        .resize(MAX_WORLD_WAYPOINTS, Waypoint::zeroed());
+    one
+}
+
+/// The worlds of a chunk as the shaders bind them: the one world's uniforms and empty
+/// tables, or empty uniforms and the tables of the chunk's many worlds.
 struct WorldBuffers {
     header: wgpu::Buffer,
     obstacles: wgpu::Buffer,
     edges: wgpu::Buffer,
+    movers: wgpu::Buffer,
+    waypoints: wgpu::Buffer,
     world_table: wgpu::Buffer,
     obstacle_table: wgpu::Buffer,
     edge_table: wgpu::Buffer,
+    mover_table: wgpu::Buffer,
+    waypoint_table: wgpu::Buffer,
 }
 
 /// The tables of a chunk's worlds, numbered from 0 within the chunk, and each instance's
 /// world renumbered to match.
 /// With `every_world`, the tables hold every world of the batch in its order, whichever the
 /// instances use (a session, whose resets move instances between worlds).
-fn world_tables(
-    compiled: &Compiled,
-    instances: &mut [Instance],
-    every_world: bool,
-) -> (Vec<WorldHeader>, Vec<Obstacle>, Vec<Edge>) {
+fn world_tables(compiled: &Compiled, instances: &mut [Instance], every_world: bool) -> WorldArrays {
     let mut local: std::collections::BTreeMap<u32, u32> = Default::default();
-    let (mut headers, mut obstacles, mut edges) = (Vec::new(), Vec::new(), Vec::new());
+    let mut tables = WorldArrays::default();
     // A session's tables: every world first, in order, so that world w is entry w.
     let mut every: Vec<Instance> = if every_world {
         (0..compiled.worlds.len() as u32)
@@ -151,25 +189,12 @@ fn world_tables(
         Vec::new()
     };
     for inst in every.iter_mut().chain(instances.iter_mut()) {
-        let next = local.len() as u32;
-        let id = *local.entry(inst.world).or_insert_with(|| {
-            let mut header = compiled.worlds[inst.world as usize];
-            let first = header.first_obstacle as usize;
-            header.first_obstacle = obstacles.len() as u32;
-            for o in &compiled.obstacles[first..first + header.obstacle_count as usize] {
-                let from = o.first_edge as usize;
-                obstacles.push(Obstacle {
-                    first_edge: edges.len() as u32,
-                    ..*o
-                });
-                edges.extend_from_slice(&compiled.edges[from..from + o.edge_count as usize]);
-            }
-            headers.push(header);
-            next
-        });
+        let id = *local
+            .entry(inst.world)
+            .or_insert_with(|| tables.push(compiled, inst.world));
         inst.world = id;
     }
-    (headers, obstacles, edges)
+    tables
 }
 
 impl WorldBuffers {
@@ -181,29 +206,33 @@ impl WorldBuffers {
         every_world: bool,
     ) -> WorldBuffers {
         let none = wgpu::BufferUsages::empty();
-        match world {
-            Some(world) => {
-                let (header, obstacles, edges) = world_uniforms(compiled, world);
-                WorldBuffers {
-                    header: gpu.filled("WH", &[header], none),
-                    obstacles: gpu.filled("obstacles", &obstacles, none),
-                    edges: gpu.filled("edges", &edges, none),
-                    world_table: gpu.filled::<WorldHeader>("world_table", &[], none),
-                    obstacle_table: gpu.filled::<Obstacle>("obstacle_table", &[], none),
-                    edge_table: gpu.filled::<Edge>("edge_table", &[], none),
-                }
-            }
+        let (uniforms, tables) = match world {
+            Some(world) => (world_uniforms(compiled, world), WorldArrays::default()),
             None => {
-                let (headers, obstacles, edges) = world_tables(compiled, instances, every_world);
-                WorldBuffers {
-                    header: gpu.filled("WH", &[WorldHeader::zeroed()], none),
-                    obstacles: gpu.filled("obstacles", &[Obstacle::zeroed(); MAX_OBSTACLES], none),
-                    edges: gpu.filled("edges", &vec![Edge::zeroed(); MAX_WORLD_EDGES], none),
-                    world_table: gpu.filled("world_table", &headers, none),
-                    obstacle_table: gpu.filled("obstacle_table", &obstacles, none),
-                    edge_table: gpu.filled("edge_table", &edges, none),
-                }
+                let mut empty = WorldArrays {
+                    headers: vec![WorldHeader::zeroed()],
+                    ..WorldArrays::default()
+                };
+                empty.obstacles.resize(MAX_OBSTACLES, Obstacle::zeroed());
+                empty.edges.resize(MAX_WORLD_EDGES, Edge::zeroed());
+                empty.movers.resize(MAX_MOVERS, Mover::zeroed());
+                empty
+                    .waypoints
+                    .resize(MAX_WORLD_WAYPOINTS, Waypoint::zeroed());
+                (empty, world_tables(compiled, instances, every_world))
             }
+        };
+        WorldBuffers {
+            header: gpu.filled("WH", &uniforms.headers, none),
+            obstacles: gpu.filled("obstacles", &uniforms.obstacles, none),
+            edges: gpu.filled("edges", &uniforms.edges, none),
+            movers: gpu.filled("movers", &uniforms.movers, none),
+            waypoints: gpu.filled("waypoints", &uniforms.waypoints, none),
+            world_table: gpu.filled("world_table", &tables.headers, none),
+            obstacle_table: gpu.filled("obstacle_table", &tables.obstacles, none),
+            edge_table: gpu.filled("edge_table", &tables.edges, none),
+            mover_table: gpu.filled("mover_table", &tables.movers, none),
+            waypoint_table: gpu.filled("waypoint_table", &tables.waypoints, none),
         }
     }
 }
@@ -326,6 +355,10 @@ impl Chunk {
             ("world_table", &worlds.world_table),
             ("obstacle_table", &worlds.obstacle_table),
             ("edge_table", &worlds.edge_table),
+            ("movers", &worlds.movers),
+            ("waypoints", &worlds.waypoints),
+            ("mover_table", &worlds.mover_table),
+            ("waypoint_table", &worlds.waypoint_table),
             ("params", &shared.params),
             ("tables", &shared.tables),
             ("instances", &instances),

@@ -56,6 +56,8 @@ pub struct Features {
     pub verified: bool,
     /// The batch has more than one world.
     pub many_worlds: bool,
+    /// A world of the batch has movers.
+    pub movers: bool,
     /// An instance has sensor noise or dropout.
     pub noise: bool,
     /// An agent picks the actions (a session's), not the memory's recall.
@@ -83,6 +85,7 @@ impl Features {
             hebbian: rule(crate::layout::MEMORY_HEBBIAN),
             verified: rule(crate::layout::MEMORY_HEBBIAN_VERIFIED),
             many_worlds,
+            movers: !compiled.movers.is_empty(),
             noise: compiled
                 .params
                 .iter()
@@ -92,7 +95,7 @@ impl Features {
         }
     }
 
-    fn constants(&self) -> [(&'static str, f64); 12] {
+    fn constants(&self) -> [(&'static str, f64); 13] {
         let f = |b: bool| if b { 1.0 } else { 0.0 };
         [
             ("TRACING", f(self.tracing)),
@@ -104,6 +107,7 @@ impl Features {
             ("USES_HEBBIAN", f(self.hebbian)),
             ("USES_VERIFIED", f(self.verified)),
             ("MANY_WORLDS", f(self.many_worlds)),
+            ("MOVERS", f(self.movers)),
             ("NOISE", f(self.noise)),
             ("EXTERNAL", f(self.external)),
             ("EXTERNAL_RETREAT", f(self.external_retreat)),

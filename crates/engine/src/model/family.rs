@@ -33,7 +33,9 @@ use super::world::{
 };
 use crate::error::{Error, Result};
 use crate::fixed::MAX_ARENA_M;
-use crate::layout::MAX_OBSTACLES;
+use crate::layout::{MAX_MOVERS, MAX_OBSTACLES};
+use crate::model::motion::{Motion, MotionKind, MAX_SPEED_M_S};
+use crate::model::world::Shape;
 use crate::rng::draw;
 use serde::Deserialize;
 use std::fmt::Write;
@@ -72,6 +74,47 @@ struct FamilyFile {
     rects: Option<Spanned<RectGen>>,
     polygons: Option<Spanned<PolygonGen>>,
     rooms: Option<Spanned<RoomGen>>,
+    movers: Option<Spanned<MoverGen>>,
+}
+
+/// The shapes a family's movers are drawn as.
+#[derive(Deserialize, Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[serde(rename_all = "lowercase")]
+enum MoverShape {
+    /// Circles of radius `size`.
+    #[default]
+    Circle,
+    /// Squares of half-side `size`.
+    Box,
+    /// Either, drawn evenly.
+    Mixed,
+}
+
+/// The paths a family's movers are drawn on.
+#[derive(Deserialize, Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[serde(rename_all = "lowercase")]
+enum MoverPath {
+    /// Back and forth on a straight line across the start-target line.
+    #[default]
+    Patrol,
+    /// Round a rectangle about a point of the start-target line.
+    Loop,
+    /// Either, drawn evenly.
+    Mixed,
+}
+
+#[derive(Deserialize, Clone, Copy, Debug)]
+#[serde(deny_unknown_fields)]
+struct MoverGen {
+    count: [u32; 2],
+    /// m/s.
+    speed: [f64; 2],
+    /// A circle's radius, or a box's half-side (m).
+    size: [f64; 2],
+    #[serde(default)]
+    shape: MoverShape,
+    #[serde(default)]
+    path: MoverPath,
 }
 
 #[derive(Deserialize, Clone, Copy)]
@@ -169,6 +212,7 @@ pub struct Family {
     rects: Option<RectGen>,
     polygons: Option<PolygonGen>,
     rooms: Option<RoomGen>,
+    movers: Option<MoverGen>,
     /// The family file's text.
     pub text: String,
 }
@@ -221,6 +265,19 @@ struct Drawn {
     heading: f64,
     target: (f64, f64),
     placed: Vec<Piece>,
+    /// The movers: each a circle or a rect where its path starts, and its motion.
+    movers: Vec<(Piece, Motion)>,
+}
+
+impl Drawn {
+    /// Every obstacle in the world file's order within each list: those that stand still,
+    /// then the movers, each with its motion.
+    fn pieces(&self) -> impl Iterator<Item = (&Piece, Option<&Motion>)> {
+        self.placed
+            .iter()
+            .map(|p| (p, None))
+            .chain(self.movers.iter().map(|(p, m)| (p, Some(m))))
+    }
 }
 
 /// A uniform draw in [0, 1) from the attempt's stream.
@@ -535,6 +592,13 @@ impl Check<'_> {
             self.range(s, "rooms.door", g.door, 0.01, w.min(h))?;
             total += 2 * g.walls[1];
         }
+        if let Some(c) = &spec.movers {
+            let (s, g) = (c.span(), *c.get_ref());
+            self.counts(s.clone(), "movers.count", g.count, MAX_MOVERS as u32)?;
+            self.range(s.clone(), "movers.speed", g.speed, 0.0001, MAX_SPEED_M_S)?;
+            self.range(s, "movers.size", g.size, 0.01, most / 2.0)?;
+            total += g.count[1];
+        }
         Ok(total)
     }
 }
@@ -606,15 +670,24 @@ impl Family {
             rects: spec.rects.map(|c| c.into_inner()),
             polygons: spec.polygons.map(|c| c.into_inner()),
             rooms: spec.rooms.map(|c| c.into_inner()),
+            movers: spec.movers.map(|c| c.into_inner()),
             text: text.to_string(),
         })
     }
 
     /// The knobs a sweep may turn, as `family.KEY` axes.
-    pub const KNOBS: [&'static str; 4] = ["density", "gap", "clearance", "size"];
+    pub const KNOBS: [&'static str; 6] = [
+        "density",
+        "gap",
+        "clearance",
+        "size",
+        "movers",
+        "mover_speed",
+    ];
 
-    /// Turns a knob: `density` (scales every count range), `gap`, `clearance` (m), or `size`
-    /// (scales every obstacle's size range). The error names the key.
+    /// Turns a knob: `density` (scales every count range), `gap`, `clearance` (m), `size`
+    /// (scales every obstacle's size range, the movers' included), `movers` (how many movers
+    /// each world draws) or `mover_speed` (every mover's speed, m/s). The error names the key.
     pub fn set(&mut self, key: &str, value: &str) -> Result<()> {
         let bad = |reason: String| Error::Param {
             key: format!("family.{key}"),
@@ -649,6 +722,26 @@ impl Family {
                 if let Some(g) = &mut self.polygons {
                     g.radius = g.radius.map(|r| r * k);
                 }
+                if let Some(g) = &mut self.movers {
+                    g.size = g.size.map(|r| r * k);
+                }
+            }
+            "movers" | "mover_speed" => {
+                let Some(g) = &mut self.movers else {
+                    return Err(bad(format!(
+                        "the family `{}` draws no movers (it has no `movers` table)",
+                        self.name
+                    )));
+                };
+                if key == "movers" {
+                    let n = within(0.0, MAX_MOVERS as f64)?;
+                    if n.fract() != 0.0 {
+                        return Err(bad(format!("{value} is not a whole number")));
+                    }
+                    g.count = [n as u32; 2];
+                } else {
+                    g.speed = [within(0.0001, MAX_SPEED_M_S)?; 2];
+                }
             }
             _ => {
                 return Err(bad(format!(
@@ -666,7 +759,8 @@ impl Family {
         .flatten()
         .map(|&c| (c as f64 * self.density).round() as u32)
         .sum::<u32>()
-            + self.rooms.map_or(0, |g| 2 * g.walls[1]);
+            + self.rooms.map_or(0, |g| 2 * g.walls[1])
+            + self.movers.map_or(0, |g| g.count[1]);
         if most as usize > MAX_OBSTACLES {
             return Err(bad(format!(
                 "the family may then draw {most} obstacles, more than the limit of {MAX_OBSTACLES}"
@@ -797,12 +891,119 @@ impl Family {
                 self.place(&mut d, &mut placed, ends, &|d| random_polygon(d, g, (w, h)));
             }
         }
+        // The movers come last, so that a family's standing obstacles do not depend on them.
+        let mut movers = Vec::new();
+        if let Some(g) = self.movers {
+            for _ in 0..d.whole(g.count[0], g.count[1]) {
+                if let Some(m) = (0..PLACEMENT_TRIES).find_map(|_| self.mover(&mut d, g, ends)) {
+                    movers.push(m);
+                }
+            }
+        }
         Drawn {
             start,
             heading,
             target,
             placed,
+            movers,
         }
+    }
+
+    /// Draws one mover: its shape, its size, its speed and phase, and its path across the
+    /// straight line from the start to the target, at a point drawn from its middle 40%. A
+    /// patrol goes back and forth on a straight line at up to 30 degrees from square to it;
+    /// a loop goes round a rectangle about that point. `None` when the draw does not fit: a
+    /// path outside the arena, or one that comes within `clearance` of the start or the target.
+    fn mover(
+        &self,
+        d: &mut Draws,
+        g: MoverGen,
+        (start, target): ((f64, f64), (f64, f64)),
+    ) -> Option<(Piece, Motion)> {
+        let (w, h) = self.arena;
+        let size = round4(d.range(g.size[0], g.size[1]));
+        let boxed = match g.shape {
+            MoverShape::Circle => false,
+            MoverShape::Box => true,
+            MoverShape::Mixed => d.unit() < 0.5,
+        };
+        let looped = match g.path {
+            MoverPath::Patrol => false,
+            MoverPath::Loop => true,
+            MoverPath::Mixed => d.unit() < 0.5,
+        };
+        let speed = round4(d.range(g.speed[0], g.speed[1]));
+        let phase = round4(d.unit()).min(0.9999);
+        let u = d.range(0.3, 0.7);
+        let (dx, dy) = (target.0 - start.0, target.1 - start.1);
+        let c = (start.0 + u * dx, start.1 + u * dy);
+        let fits =
+            |p: (f64, f64)| (size..=w - size).contains(&p.0) && (size..=h - size).contains(&p.1);
+        let path: Vec<(f64, f64)> = if looped {
+            let (a, b) = (d.range(0.5, 1.5), d.range(0.5, 1.5));
+            [(-a, -b), (a, -b), (a, b), (-a, b)]
+                .iter()
+                .map(|&(ox, oy)| (round4(c.0 + ox), round4(c.1 + oy)))
+                .collect()
+        } else {
+            let len = dx.hypot(dy).max(1e-9);
+            let turn = d.range(-0.5, 0.5);
+            let (nx, ny) = (-dy / len, dx / len);
+            let (nx, ny) = (
+                nx * turn.cos() - ny * turn.sin(),
+                nx * turn.sin() + ny * turn.cos(),
+            );
+            let reach = d.range(1.5, 3.0);
+            // As far as `reach` either way, within the arena less the mover's size.
+            let (mut lo, mut hi) = (-reach, reach);
+            for (cv, nv, most) in [(c.0, nx, w), (c.1, ny, h)] {
+                if nv.abs() > 1e-9 {
+                    let (a, b) = ((size - cv) / nv, (most - size - cv) / nv);
+                    lo = lo.max(a.min(b));
+                    hi = hi.min(a.max(b));
+                }
+            }
+            [lo, hi]
+                .iter()
+                .map(|&l| (round4(c.0 + l * nx), round4(c.1 + l * ny)))
+                .collect()
+        };
+        if !path.iter().all(|&p| fits(p)) {
+            return None;
+        }
+        let (x, y) = path[0];
+        let (piece, shape) = if boxed {
+            let (a, b, c, d) = (
+                round4(x - size),
+                round4(y - size),
+                round4(x + size),
+                round4(y + size),
+            );
+            (
+                Piece::Rect(a, b, c, d),
+                Shape::Rect {
+                    x_min: a,
+                    y_min: b,
+                    x_max: c,
+                    y_max: d,
+                },
+            )
+        } else {
+            (Piece::Circle(x, y, size), Shape::Circle { x, y, r: size })
+        };
+        let motion = Motion {
+            path,
+            speed,
+            kind: if looped {
+                MotionKind::Loop
+            } else {
+                MotionKind::Bounce
+            },
+            phase,
+            line: 0,
+        };
+        let clear = |p: (f64, f64)| shape.passes_within(&motion, p) >= self.clearance;
+        (motion.compile().is_ok() && clear(start) && clear(target)).then_some((piece, motion))
     }
 
     /// A drawn world's contents as its file would give them (the file being `text`, which
@@ -817,7 +1018,13 @@ impl Family {
                 .map_or(0..0, |i| i + 1..i + 1 + key.len())
         };
         let list = |key: &str, any: bool| if any { at(key) } else { 0..0 };
-        let has = |f: fn(&Piece) -> bool| drawn.placed.iter().any(f);
+        let has = |f: fn(&Piece) -> bool| {
+            drawn
+                .placed
+                .iter()
+                .chain(drawn.movers.iter().map(|m| &m.0))
+                .any(f)
+        };
         let circles = list("circles", has(|p| matches!(p, Piece::Circle(..))));
         let rects = list("rects", has(|p| matches!(p, Piece::Rect(..))));
         let polygons = list("polygons", has(|p| matches!(p, Piece::Polygon(..))));
@@ -847,24 +1054,26 @@ impl Family {
                 },
             ),
             circles: drawn
-                .placed
-                .iter()
-                .filter_map(|p| match *p {
+                .pieces()
+                .filter_map(|(p, m)| match *p {
                     Piece::Circle(x, y, r) => Some(Spanned::new(
                         circles.clone(),
                         CircleSpec {
                             x: z(x),
                             y: z(y),
                             r: z(r),
+                            path: m.map(Motion::path_spec),
+                            speed: m.map(|m| m.speed),
+                            motion: m.map(|m| m.kind),
+                            phase: m.map(|m| m.phase),
                         },
                     )),
                     _ => None,
                 })
                 .collect(),
             rects: drawn
-                .placed
-                .iter()
-                .filter_map(|p| match *p {
+                .pieces()
+                .filter_map(|(p, m)| match *p {
                     Piece::Rect(a, b, c, d) => Some(Spanned::new(
                         rects.clone(),
                         RectSpec {
@@ -872,6 +1081,10 @@ impl Family {
                             y_min: z(b),
                             x_max: z(c),
                             y_max: z(d),
+                            path: m.map(Motion::path_spec),
+                            speed: m.map(|m| m.speed),
+                            motion: m.map(|m| m.kind),
+                            phase: m.map(|m| m.phase),
                         },
                     )),
                     _ => None,
@@ -885,6 +1098,10 @@ impl Family {
                         polygons.clone(),
                         PolygonSpec {
                             points: v.iter().map(|&(x, y)| vec![z(x), z(y)]).collect(),
+                            path: None,
+                            speed: None,
+                            motion: None,
+                            phase: None,
                         },
                     )),
                     _ => None,
@@ -898,7 +1115,7 @@ impl Family {
             start,
             heading,
             target,
-            placed,
+            ..
         } = drawn;
         let (w, h) = self.arena;
         let mut t = String::new();
@@ -929,13 +1146,16 @@ impl Family {
                 let _ = writeln!(t, "]");
             }
         };
+        let moving = |m: Option<&Motion>| m.map_or(String::new(), Motion::keys);
         list(
             &mut t,
             "circles",
-            placed
-                .iter()
-                .filter_map(|p| match p {
-                    Piece::Circle(x, y, r) => Some(format!("{{ x = {x}, y = {y}, r = {r} }}")),
+            drawn
+                .pieces()
+                .filter_map(|(p, m)| match p {
+                    Piece::Circle(x, y, r) => {
+                        Some(format!("{{ x = {x}, y = {y}, r = {r}{} }}", moving(m)))
+                    }
                     _ => None,
                 })
                 .collect(),
@@ -943,11 +1163,12 @@ impl Family {
         list(
             &mut t,
             "rects",
-            placed
-                .iter()
-                .filter_map(|p| match p {
+            drawn
+                .pieces()
+                .filter_map(|(p, m)| match p {
                     Piece::Rect(a, b, c, d) => Some(format!(
-                        "{{ x_min = {a}, y_min = {b}, x_max = {c}, y_max = {d} }}"
+                        "{{ x_min = {a}, y_min = {b}, x_max = {c}, y_max = {d}{} }}",
+                        moving(m)
                     )),
                     _ => None,
                 })
@@ -956,7 +1177,8 @@ impl Family {
         list(
             &mut t,
             "polygons",
-            placed
+            drawn
+                .placed
                 .iter()
                 .filter_map(|p| match p {
                     Piece::Polygon(v, _) => Some(format!(

@@ -2,6 +2,7 @@
 //! one-time conversion to the fixed-point structs of [`crate::layout`].
 
 pub mod family;
+pub mod motion;
 pub mod params;
 pub mod paths;
 pub mod world;

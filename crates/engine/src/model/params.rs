@@ -869,8 +869,15 @@ impl Params {
             };
             f.ray_angle[r] = degrees_to_turn(offset);
         }
+        f.dt = dt_to_fixed(self.dt);
         f
     }
+}
+
+/// A decision's length `dt` (s) in units of 2^-30 s, as the movers' stage reads it: at most
+/// 0.5 s, so below 2^29.
+pub fn dt_to_fixed(dt: f64) -> u32 {
+    (dt * (1u64 << 30) as f64).round() as u32
 }
 
 impl fmt::Display for Params {

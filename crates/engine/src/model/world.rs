@@ -14,9 +14,10 @@
 use crate::error::{Error, Result};
 use crate::fixed::{degrees_to_turn, metres_to_len, MAX_ARENA_M, Q30};
 use crate::layout::{
-    Edge, FixedParams, Obstacle, WorldHeader, MAX_OBSTACLES, MAX_POLYGON_VERTICES, OBSTACLE_CIRCLE,
-    OBSTACLE_POLYGON,
+    Edge, FixedParams, Mover, Obstacle, Waypoint, WorldHeader, MAX_OBSTACLES, MAX_POLYGON_VERTICES,
+    OBSTACLE_CIRCLE, OBSTACLE_POLYGON,
 };
+use crate::model::motion::{Motion, MotionKind, MotionSpec};
 use serde::Deserialize;
 use std::ops::Range;
 use std::path::Path;
@@ -66,6 +67,14 @@ pub(crate) struct CircleSpec {
     pub(crate) x: f64,
     pub(crate) y: f64,
     pub(crate) r: f64,
+    #[serde(default)]
+    pub(crate) path: Option<Vec<Vec<f64>>>,
+    #[serde(default)]
+    pub(crate) speed: Option<f64>,
+    #[serde(default)]
+    pub(crate) motion: Option<MotionKind>,
+    #[serde(default)]
+    pub(crate) phase: Option<f64>,
 }
 
 #[derive(Deserialize)]
@@ -75,6 +84,14 @@ pub(crate) struct RectSpec {
     pub(crate) y_min: f64,
     pub(crate) x_max: f64,
     pub(crate) y_max: f64,
+    #[serde(default)]
+    pub(crate) path: Option<Vec<Vec<f64>>>,
+    #[serde(default)]
+    pub(crate) speed: Option<f64>,
+    #[serde(default)]
+    pub(crate) motion: Option<MotionKind>,
+    #[serde(default)]
+    pub(crate) phase: Option<f64>,
 }
 
 #[derive(Deserialize)]
@@ -82,6 +99,26 @@ pub(crate) struct RectSpec {
 pub(crate) struct PolygonSpec {
     /// Each point as the file gives it; [`point`] checks it is two numbers.
     pub(crate) points: Vec<Vec<f64>>,
+    #[serde(default)]
+    pub(crate) path: Option<Vec<Vec<f64>>>,
+    #[serde(default)]
+    pub(crate) speed: Option<f64>,
+    #[serde(default)]
+    pub(crate) motion: Option<MotionKind>,
+    #[serde(default)]
+    pub(crate) phase: Option<f64>,
+}
+
+/// The motion keys of an obstacle's table (the same four in every kind).
+macro_rules! motion_of {
+    ($spec:expr) => {
+        MotionSpec {
+            path: $spec.path.take(),
+            speed: $spec.speed,
+            motion: $spec.motion,
+            phase: $spec.phase,
+        }
+    };
 }
 
 /// An obstacle as the file gave it, in metres (for pictures and reports).
@@ -137,6 +174,12 @@ pub struct World {
     pub obstacles: Vec<Obstacle>,
     /// The polygon edges; `Obstacle::first_edge` indexes this list.
     pub edges: Vec<Edge>,
+    /// Each obstacle's motion, in the order of `shapes`: `None` for one that stands still.
+    pub motions: Vec<Option<Motion>>,
+    /// The movers in fixed point, in obstacle order (`Obstacle::mover` less 1 indexes them).
+    pub movers: Vec<Mover>,
+    /// Their waypoints; `Mover::first_point` indexes this list.
+    pub waypoints: Vec<Waypoint>,
     /// The file's text, so that a run folder can keep a copy.
     pub text: String,
     /// Its index in its family (0 for a world file: a family of one).
@@ -158,7 +201,7 @@ struct KnownPath {
 /// before [`MAX_POLYGON_VERTICES`] is checked).
 const MAX_POLYGON_GIVEN: usize = 4 * MAX_POLYGON_VERTICES;
 
-type PolygonSource = (Range<usize>, Vec<(f64, f64)>, Shape);
+type PolygonSource = (Range<usize>, Vec<(f64, f64)>, Shape, MotionSpec);
 
 /// The line of a span of `text`, from 1.
 pub fn line_of(text: &str, span: Range<usize>) -> usize {
@@ -303,13 +346,15 @@ struct Placed {
     obstacles: Vec<Obstacle>,
     edges: Vec<Edge>,
     spans: Vec<Range<usize>>,
+    motions: Vec<MotionSpec>,
 }
 
 impl Placed {
     /// A circle of the file, checked: finite, of positive radius, wholly inside the arena.
     fn circle(&mut self, ctx: &Ctx, c: Spanned<CircleSpec>, (w, h): (f64, f64)) -> Result<()> {
         let span = c.span();
-        let c = c.into_inner();
+        let mut c = c.into_inner();
+        self.motions.push(motion_of!(c));
         ctx.finite(&span, "circle", &[c.x, c.y, c.r])?;
         if c.r <= 0.0 {
             return Err(ctx.err(span, "a circle's radius must be positive"));
@@ -325,8 +370,8 @@ impl Placed {
             radius: r,
             cx,
             cy,
+            mover: 0,
             _pad0: 0,
-            _pad1: 0,
             min_x: cx - r,
             min_y: cy - r,
             max_x: cx + r,
@@ -343,7 +388,8 @@ impl Placed {
 
     /// A rect's or a polygon's vertices, checked inside the arena and convex, as edges.
     fn polygon(&mut self, ctx: &Ctx, source: PolygonSource, (w, h): (f64, f64)) -> Result<()> {
-        let (span, points, shape) = source;
+        let (span, points, shape, motion) = source;
+        self.motions.push(motion);
         if !points.iter().all(|&(x, y)| inside(w, h, x, y)) {
             return Err(ctx.err(span, "the obstacle is not wholly inside the arena"));
         }
@@ -361,8 +407,8 @@ impl Placed {
             radius: 0,
             cx: 0,
             cy: 0,
+            mover: 0,
             _pad0: 0,
-            _pad1: 0,
             min_x: v.iter().map(|p| p.0).min().unwrap_or(0),
             min_y: v.iter().map(|p| p.1).min().unwrap_or(0),
             max_x: v.iter().map(|p| p.0).max().unwrap_or(0),
@@ -371,6 +417,130 @@ impl Placed {
         self.shapes.push(shape);
         self.spans.push(span);
         Ok(())
+    }
+}
+
+impl Placed {
+    /// The obstacles' motions, checked and compiled: each one's [`Motion`] (or `None`), and
+    /// the world's movers and waypoints; each moving obstacle's `mover` set.
+    #[allow(clippy::type_complexity)]
+    fn movers(
+        &mut self,
+        ctx: &Ctx,
+        arena: (f64, f64),
+    ) -> Result<(Vec<Option<Motion>>, Vec<Mover>, Vec<Waypoint>)> {
+        let count = self.motions.iter().filter(|m| m.any()).count();
+        if let Some(reason) = crate::model::motion::too_many(count) {
+            let first = self.motions.iter().position(|m| m.any()).unwrap_or(0);
+            return Err(ctx.err(self.spans[first].clone(), reason));
+        }
+        let (mut motions, mut movers, mut waypoints) = (Vec::new(), Vec::new(), Vec::new());
+        for i in 0..self.obstacles.len() {
+            if !self.motions[i].any() {
+                motions.push(None);
+                continue;
+            }
+            let span = self.spans[i].clone();
+            let named = |reason: String| {
+                ctx.err(
+                    span.clone(),
+                    format!("{}: {reason}", label(&self.shapes, i)),
+                )
+            };
+            let motion = self.motions[i]
+                .check(
+                    arena,
+                    bounds(&self.shapes[i]),
+                    line_of(ctx.text, span.clone()),
+                )
+                .map_err(named)?;
+            let mut compiled = motion.compile().map_err(named)?;
+            compiled.mover.first_point = waypoints.len() as u32;
+            waypoints.extend(compiled.waypoints);
+            movers.push(compiled.mover);
+            self.obstacles[i].mover = movers.len() as u32;
+            motions.push(Some(motion));
+        }
+        Ok((motions, movers, waypoints))
+    }
+}
+
+/// How errors and listings name obstacle `i` of `shapes`: its kind and its place in its
+/// kind's list of the file, from 1 (`circle 2`).
+pub fn label(shapes: &[Shape], i: usize) -> String {
+    let kind = |s: &Shape| match s {
+        Shape::Circle { .. } => "circle",
+        Shape::Rect { .. } => "rect",
+        Shape::Polygon { .. } => "polygon",
+    };
+    let k = kind(&shapes[i]);
+    let n = shapes[..i].iter().filter(|s| kind(s) == k).count() + 1;
+    format!("{k} {n}")
+}
+
+/// A shape's bounding box (m): x_min, y_min, x_max, y_max.
+fn bounds(shape: &Shape) -> (f64, f64, f64, f64) {
+    match shape {
+        Shape::Circle { x, y, r } => (x - r, y - r, x + r, y + r),
+        Shape::Rect {
+            x_min,
+            y_min,
+            x_max,
+            y_max,
+        } => (*x_min, *y_min, *x_max, *y_max),
+        Shape::Polygon { points } => points.iter().fold(
+            (f64::MAX, f64::MAX, f64::MIN, f64::MIN),
+            |(a, b, c, d), &(x, y)| (a.min(x), b.min(y), c.max(x), d.max(y)),
+        ),
+    }
+}
+
+impl Shape {
+    /// Its vertices (m), for a rect or a polygon; none for a circle.
+    pub fn vertices(&self) -> Vec<(f64, f64)> {
+        match self {
+            Shape::Circle { .. } => Vec::new(),
+            Shape::Rect {
+                x_min,
+                y_min,
+                x_max,
+                y_max,
+            } => vec![
+                (*x_min, *y_min),
+                (*x_max, *y_min),
+                (*x_max, *y_max),
+                (*x_min, *y_max),
+            ],
+            Shape::Polygon { points } => points.clone(),
+        }
+    }
+
+    /// The least distance (m) between `p` and the shape as `motion` moves it: 0 when it
+    /// passes over `p`.
+    pub fn passes_within(&self, motion: &Motion, p: (f64, f64)) -> f64 {
+        motion
+            .offset_segments()
+            .iter()
+            .map(|&(a, b)| self.swept_distance(p, a, b))
+            .fold(f64::MAX, f64::min)
+    }
+
+    /// The distance (m) from `p` to the shape moved by any offset of the segment `a`-`b`: 0
+    /// when one of them holds `p`.
+    fn swept_distance(&self, p: (f64, f64), a: (f64, f64), b: (f64, f64)) -> f64 {
+        use crate::model::motion::{inside_convex, point_segment, segment_segment};
+        // The shape moved by o holds p where p - o meets the shape: p - o walks a segment.
+        let (q0, q1) = ((p.0 - a.0, p.1 - a.1), (p.0 - b.0, p.1 - b.1));
+        if let Shape::Circle { x, y, r } = self {
+            return (point_segment((*x, *y), q0, q1) - r).max(0.0);
+        }
+        let v = self.vertices();
+        if inside_convex(q0, &v) {
+            return 0.0;
+        }
+        (0..v.len())
+            .map(|k| segment_segment(q0, q1, v[k], v[(k + 1) % v.len()]))
+            .fold(f64::MAX, f64::min)
     }
 }
 
@@ -418,7 +588,7 @@ impl Ctx<'_> {
     /// A rect of the file, checked finite and not empty, as its four vertices.
     fn rect(&self, r: Spanned<RectSpec>) -> Result<PolygonSource> {
         let span = r.span();
-        let r = r.into_inner();
+        let mut r = r.into_inner();
         self.finite(&span, "rect", &[r.x_min, r.y_min, r.x_max, r.y_max])?;
         if r.x_min >= r.x_max || r.y_min >= r.y_max {
             return Err(self.err(span, "a rect needs x_min < x_max and y_min < y_max"));
@@ -435,13 +605,15 @@ impl Ctx<'_> {
             x_max: r.x_max,
             y_max: r.y_max,
         };
-        Ok((span, points, shape))
+        Ok((span, points, shape, motion_of!(r)))
     }
 
     /// A polygon of the file, checked: at most so many vertices, each a finite `[x, y]`.
     fn polygon(&self, p: Spanned<PolygonSpec>) -> Result<PolygonSource> {
         let span = p.span();
-        let given = p.into_inner().points;
+        let mut p = p.into_inner();
+        let motion = motion_of!(p);
+        let given = p.points;
         if given.len() > MAX_POLYGON_GIVEN {
             return Err(self.err(
                 span,
@@ -472,7 +644,7 @@ impl Ctx<'_> {
         let shape = Shape::Polygon {
             points: points.clone(),
         };
-        Ok((span, points, shape))
+        Ok((span, points, shape, motion))
     }
 }
 
@@ -483,6 +655,11 @@ impl World {
         h.write(bytemuck::bytes_of(&self.header));
         h.write(bytemuck::cast_slice(&self.obstacles));
         h.write(bytemuck::cast_slice(&self.edges));
+        // A world that stands still hashes as it did before worlds could move.
+        if !self.movers.is_empty() {
+            h.write(bytemuck::cast_slice(&self.movers));
+            h.write(bytemuck::cast_slice(&self.waypoints));
+        }
         h.finish()
     }
 
@@ -568,6 +745,7 @@ impl World {
         for source in polygons {
             placed.polygon(&ctx, source, (w, h))?;
         }
+        let (motions, movers, waypoints) = placed.movers(&ctx, (w, h))?;
         let header = WorldHeader {
             width: metres_to_len(w),
             height: metres_to_len(h),
@@ -578,9 +756,9 @@ impl World {
             target_y: metres_to_len(target.y),
             first_obstacle: 0,
             obstacle_count: placed.obstacles.len() as u32,
+            first_mover: 0,
+            mover_count: movers.len() as u32,
             _pad0: 0,
-            _pad1: 0,
-            _pad2: 0,
         };
         let world = World {
             name: spec.name.unwrap_or_else(|| default_name.to_string()),
@@ -593,6 +771,9 @@ impl World {
             header,
             obstacles: placed.obstacles,
             edges: placed.edges,
+            motions,
+            movers,
+            waypoints,
             text: text.to_string(),
             index: 0,
             start_line: line_of(text, start_span),
@@ -622,6 +803,8 @@ impl World {
             world: &self.header,
             obstacles: &self.obstacles,
             edges: &self.edges,
+            movers: &self.movers,
+            waypoints: &self.waypoints,
             params,
             sin: &[],
             atan: &[],
@@ -635,7 +818,13 @@ impl World {
             ..bytemuck::Zeroable::zeroed()
         };
         let scene = self.scene_for_checks(&params);
-        if crate::cpu::kinematics::collides(&scene, self.header.start_x, self.header.start_y) {
+        let still = crate::cpu::movers::STILL;
+        if crate::cpu::kinematics::collides(
+            &scene,
+            &still,
+            self.header.start_x,
+            self.header.start_y,
+        ) {
             return Err(Error::World {
                 file: self.source.clone(),
                 line: self.start_line,
@@ -644,7 +833,57 @@ impl World {
                 ),
             });
         }
+        self.check_movers(radius)
+    }
+
+    /// Refuses a mover that passes within `radius` (m) of the start or the target, naming its
+    /// obstacle and the end it reaches. The distance is the exact one of the path as the file
+    /// gives it, less a margin of 2^-13 m for the engine's integer path.
+    pub fn check_movers(&self, radius: f64) -> Result<()> {
+        const MARGIN: f64 = 1.0 / 8192.0;
+        for (i, motion) in self.motions.iter().enumerate() {
+            let Some(m) = motion else { continue };
+            for (end, p) in [
+                ("start", (self.start.0, self.start.1)),
+                ("target", self.target),
+            ] {
+                let near = self.shapes[i].passes_within(m, p);
+                if near < radius + MARGIN {
+                    return Err(Error::World {
+                        file: self.source.clone(),
+                        line: m.line,
+                        reason: format!(
+                            "{} (mover {}): `path`: it passes within the robot's radius ({radius} m) of the {end}, {} m from it",
+                            label(&self.shapes, i),
+                            self.obstacles[i].mover,
+                            super::number((near * 1e4).round() / 1e4)
+                        ),
+                    });
+                }
+            }
+        }
         Ok(())
+    }
+
+    /// Each obstacle's offset (m) at decision `t` of a trial with a decision of `dt` seconds,
+    /// as both paths place it: (0, 0) for one that stands still.
+    pub fn offsets_at(&self, t: u32, dt: f64) -> Vec<(f64, f64)> {
+        let params = FixedParams {
+            dt: crate::model::params::dt_to_fixed(dt),
+            ..bytemuck::Zeroable::zeroed()
+        };
+        let scene = self.scene_for_checks(&params);
+        let places = crate::cpu::movers::place_movers(&scene, t);
+        self.obstacles
+            .iter()
+            .map(|o| {
+                let (x, y) = places.of(o);
+                (
+                    crate::fixed::len_to_metres(x as i64),
+                    crate::fixed::len_to_metres(y as i64),
+                )
+            })
+            .collect()
     }
 
     /// [`shortest_path`](crate::model::paths::shortest_path) of this world, found once: the
@@ -682,8 +921,12 @@ impl World {
             .filter(|s| matches!(s, Shape::Rect { .. }))
             .count();
         let polygons = self.shapes.len() - circles - rects;
+        let movers = match self.movers.len() {
+            0 => String::new(),
+            n => format!(", {}", crate::stdout::count(n as u64, "mover")),
+        };
         format!(
-            "{}: {} x {} m, {} obstacles ({} circles, {} rects, {} polygons), start ({}, {}, {} deg), target ({}, {})",
+            "{}: {} x {} m, {} obstacles ({} circles, {} rects, {} polygons{movers}), start ({}, {}, {} deg), target ({}, {})",
             self.name,
             self.width,
             self.height,

@@ -5,6 +5,7 @@
 //! compared by cross-multiplying, so each sensor divides once, at the end. The reading is
 //! `floor(t)` in length units (2^-16 m), capped at `sensor_range`.
 
+use super::movers::Places;
 use super::sets::{box_near, take_member, with_member, Set, EMPTY};
 use super::Scene;
 use crate::fixed::{cos_turn, div_q30, isqrt_ceil, mul_q30, mul_wide, sin_turn, Q30};
@@ -212,11 +213,13 @@ fn noisy_reading(scene: &Scene, noise: NoiseKey, sensor: u32, ray: u32, reading:
     (reading + e).clamp(0, p.sensor_range)
 }
 
-/// One ray against the walls (when near) and the sensor's circles and polygons.
+/// One ray against the walls (when near) and the sensor's circles and polygons, each where
+/// `places` puts it.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn hit_ray(
     scene: &Scene,
+    places: &Places,
     px: i32,
     py: i32,
     angle: u32,
@@ -235,23 +238,34 @@ fn hit_ray(
         let mut bits = circles[word as usize];
         while bits != 0 {
             let i = take_member(&mut bits, word);
-            best = hit_circle(&scene.obstacles[i as usize], px, py, dx, dy, best);
+            let o = &scene.obstacles[i as usize];
+            let (ox, oy) = places.of(o);
+            best = hit_circle(o, px - ox, py - oy, dx, dy, best);
         }
     }
     for word in 0..SET_WORDS {
         let mut bits = polygons[word as usize];
         while bits != 0 {
             let i = take_member(&mut bits, word);
-            best = hit_polygon(scene, &scene.obstacles[i as usize], px, py, dx, dy, best);
+            let o = &scene.obstacles[i as usize];
+            let (ox, oy) = places.of(o);
+            best = hit_polygon(scene, o, px - ox, py - oy, dx, dy, best);
         }
     }
     best
 }
 
-/// The readings (left, front, right) from the pose `(x, y, heading)`, in length units; with
-/// the parameters' noise or dropout, each ray's reading is drawn with `noise`'s key and the
-/// sensor reads the least of its rays.
-pub fn sense(scene: &Scene, x: i32, y: i32, heading: u32, noise: NoiseKey) -> [i32; 3] {
+/// The readings (left, front, right) from the pose `(x, y, heading)`, in length units, with
+/// the movers where `places` puts them; with the parameters' noise or dropout, each ray's
+/// reading is drawn with `noise`'s key and the sensor reads the least of its rays.
+pub fn sense(
+    scene: &Scene,
+    places: &Places,
+    x: i32,
+    y: i32,
+    heading: u32,
+    noise: NoiseKey,
+) -> [i32; 3] {
     let p = scene.params;
     let w = scene.world;
     let range = p.sensor_range;
@@ -261,7 +275,8 @@ pub fn sense(scene: &Scene, x: i32, y: i32, heading: u32, noise: NoiseKey) -> [i
     // Culling: nothing farther than `reach` from the centre can be hit within range.
     let mut near = EMPTY;
     for (i, o) in scene.obstacles.iter().enumerate() {
-        if box_near(o, x, y, reach) {
+        let (ox, oy) = places.of(o);
+        if box_near(o, x - ox, y - oy, reach) {
             near = with_member(near, i as u32);
         }
     }
@@ -284,9 +299,10 @@ pub fn sense(scene: &Scene, x: i32, y: i32, heading: u32, noise: NoiseKey) -> [i
             while bits != 0 {
                 let i = take_member(&mut bits, word);
                 let o = &scene.obstacles[i as usize];
+                let (ox, oy) = places.of(o);
                 if o.kind != OBSTACLE_CIRCLE {
                     polygons = with_member(polygons, i);
-                } else if circle_in_cone(o, px, py, ax, ay, range) {
+                } else if circle_in_cone(o, px - ox, py - oy, ax, ay, range) {
                     circles = with_member(circles, i);
                 }
             }
@@ -307,12 +323,16 @@ pub fn sense(scene: &Scene, x: i32, y: i32, heading: u32, noise: NoiseKey) -> [i
                     num: range,
                     den: Q30,
                 };
-                let hit = hit_ray(scene, px, py, angle, near_walls, circles, polygons, miss);
+                let hit = hit_ray(
+                    scene, places, px, py, angle, near_walls, circles, polygons, miss,
+                );
                 let one =
                     noisy_reading(scene, noise, s as u32, r as u32, div_q30(hit.num, hit.den));
                 least = least.min(one);
             } else {
-                best = hit_ray(scene, px, py, angle, near_walls, circles, polygons, best);
+                best = hit_ray(
+                    scene, places, px, py, angle, near_walls, circles, polygons, best,
+                );
             }
         }
         *reading = if noisy {

@@ -18,6 +18,7 @@ use super::learning::{
     evaluate, log_push, retreat, rotational_difference, target_distance, Evaluation,
 };
 use super::memory::{build_weights, memorise, memory_code, recall, slot_action, with_slot};
+use super::movers::place_movers;
 use super::situation::{canonical_slot, encode, X_TL, X_TR};
 use super::sonar::{sense, NoiseKey};
 use super::Scene;
@@ -100,10 +101,19 @@ fn begin_trial(scene: &Scene, state: &mut State) {
     state.flags |= STATE_IN_TRIAL;
 }
 
-/// Takes the readings, distance and rotational difference at the current pose.
+/// The world's clock when the robot senses: the decisions made in the trial, the one whose
+/// move awaits its evaluation included. The movers stand where they are at this decision.
+#[inline(always)]
+fn clock(state: &State) -> u32 {
+    state.decision + (state.pending & PENDING)
+}
+
+/// Takes the readings, distance and rotational difference at the current pose, the movers
+/// where they are at the world's clock.
 fn sense_here(scene: &Scene, seed: u32, state: &mut State) {
     let noise = NoiseKey::new(seed, state.trial, state.decision, state.rng_counter);
-    state.readings = sense(scene, state.x, state.y, state.heading, noise);
+    let places = place_movers(scene, clock(state));
+    state.readings = sense(scene, &places, state.x, state.y, state.heading, noise);
     state.distance = target_distance(scene, state.x, state.y);
     state.rd = rotational_difference(scene, state.x, state.y, state.heading);
     state.flags |= STATE_SENSED;
@@ -188,9 +198,16 @@ fn start_decision(
     state.pending_x = before.x;
     state.pending_y = before.y;
     state.pending_heading = before.heading;
-    if collides(scene, after.x, after.y) {
+    // The move is tested against the movers where they are after it. A mover that comes onto
+    // the robot collides with it so: the move is refused, and punished as a collision.
+    let places = place_movers(scene, state.decision + 1);
+    if collides(scene, &places, after.x, after.y) {
         pending |= PENDING_COLLIDED;
         state.counts.collisions += 1;
+        // The movers have moved on: the readings at the move's end are taken anew.
+        if scene.world.mover_count != 0 {
+            state.flags &= !STATE_SENSED;
+        }
     } else {
         state.x = after.x;
         state.y = after.y;

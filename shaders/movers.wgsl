@@ -1,0 +1,61 @@
+// Movers: where each moving obstacle stands at decision t of a trial, a pure function of t.
+// Twin of crates/kernel/src/cpu/movers.rs, which says the arithmetic: s(t) = (phase + t * step)
+// mod cycle in 32-bit words, a bounce's way back past its path's end, and the place on the
+// segment that holds s. A point tested against a moved obstacle is shifted back by the
+// obstacle's offset instead (`offset_of`), which gives the same bits.
+
+// Every obstacle's offset at the decision the last `place_movers` placed them: entry 0 is
+// (0, 0), that of the obstacles that stand still; entry 1 + i is mover i's.
+var<private> PLACES: array<vec2<i32>, MAX_MOVERS + 1u>;
+
+fn mover_step(m: Mover) -> u32 {
+    return u32(sar64(mul_wide(m.speed, i32(P.dt)), 30u));
+}
+
+fn mover_along(m: Mover, t: u32) -> u32 {
+    let wide = umul_wide(t, mover_step(m));
+    let walked = (wide.y * m.wrap + wide.x % m.cycle) % m.cycle;
+    var s = walked + m.phase;
+    if (s >= m.cycle) {
+        s = s - m.cycle;
+    }
+    if (s > m.length) {
+        s = m.cycle - s;
+    }
+    return s;
+}
+
+fn mover_offset(m: Mover, t: u32) -> vec2<i32> {
+    let s = mover_along(m, t);
+    // The segment that holds s: the last whose first waypoint is at s or before.
+    let last = m.first_point + m.point_count - 2u;
+    var k = m.first_point;
+    loop {
+        if (k >= last || waypoint(k + 1u).along > s) {
+            break;
+        }
+        k = k + 1u;
+    }
+    let w = waypoint(k);
+    let d = i32(s - w.along);
+    return vec2<i32>(w.x + mul_q30(d, w.ux), w.y + mul_q30(d, w.uy));
+}
+
+// The offset of obstacle o at the placed decision.
+fn offset_of(o: Obstacle) -> vec2<i32> {
+    if (!MOVERS) {
+        return vec2<i32>(0, 0);
+    }
+    return PLACES[o.mover];
+}
+
+// Places the world's movers at decision t.
+fn place_movers(t: u32) {
+    if (!MOVERS) {
+        return;
+    }
+    PLACES[0] = vec2<i32>(0, 0);
+    for (var i = 0u; i < W.mover_count; i = i + 1u) {
+        PLACES[i + 1u] = mover_offset(mover(i), t);
+    }
+}
