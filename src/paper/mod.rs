@@ -155,9 +155,11 @@ pub fn world(name: &str) -> Result<World> {
     })
 }
 
-/// Every shipped world, in the order the engine lists them.
+/// Every shipped world that stands still, in the order the engine lists them: the paper's
+/// worlds have no movers (its section on moving worlds draws its own).
 pub fn worlds() -> Result<Vec<World>> {
-    EMBEDDED_WORLDS.iter().map(|(n, _)| world(n)).collect()
+    let all: Result<Vec<World>> = EMBEDDED_WORLDS.iter().map(|(n, _)| world(n)).collect();
+    Ok(all?.into_iter().filter(|w| w.movers.is_empty()).collect())
 }
 
 /// A preset with `max_decisions` and `trials` set, and then `sets` (KEY=VALUE).

@@ -564,6 +564,9 @@ fn world_check(file: &std::path::Path, radius: f64, worlds: Option<&str>) -> Res
                 None => "no collision-free path from the start to the target".to_string(),
             };
             sayln!("ok: {}; {path} (radius {radius} m)", world.summary());
+            for line in world.mover_lines() {
+                sayln!("  {line}");
+            }
             return Ok(ExitCode::SUCCESS);
         }
     };
@@ -608,6 +611,19 @@ fn world_check(file: &std::path::Path, radius: f64, worlds: Option<&str>) -> Res
         q(&obstacles, 0.5),
         q(&obstacles, 1.0)
     );
+    let mut movers: Vec<f64> = generated
+        .iter()
+        .map(|g| g.world.movers.len() as f64)
+        .collect();
+    movers.sort_by(f64::total_cmp);
+    if movers.last().is_some_and(|&m| m > 0.0) {
+        sayln!(
+            "movers (of the obstacles; the shortest paths leave them out): min {}, median {}, max {}",
+            q(&movers, 0.0),
+            q(&movers, 0.5),
+            q(&movers, 1.0)
+        );
+    }
     Ok(ExitCode::SUCCESS)
 }
 

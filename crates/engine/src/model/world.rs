@@ -908,6 +908,31 @@ impl World {
         length
     }
 
+    /// A line for each mover: its obstacle, its motion, its path's length and its speed.
+    pub fn mover_lines(&self) -> Vec<String> {
+        self.motions
+            .iter()
+            .enumerate()
+            .filter_map(|(i, m)| Some((i, m.as_ref()?)))
+            .map(|(i, m)| {
+                let mover = &self.movers[self.obstacles[i].mover as usize - 1];
+                let kind = match m.kind {
+                    MotionKind::Bounce => "back and forth",
+                    MotionKind::Loop => "round a loop",
+                };
+                format!(
+                    "mover {}: {}, {kind} through {} points ({:.2} m one way) at {} m/s, phase {}",
+                    self.obstacles[i].mover,
+                    label(&self.shapes, i),
+                    m.path.len(),
+                    crate::fixed::len_to_metres(mover.length as i64),
+                    super::number(m.speed),
+                    super::number(m.phase)
+                )
+            })
+            .collect()
+    }
+
     /// A one-line description.
     pub fn summary(&self) -> String {
         let circles = self
@@ -950,10 +975,12 @@ pub const EMBEDDED_WORLDS: &[(&str, &str)] = &[
     ("dense12", include_str!("../../../../worlds/dense12.toml")),
     ("rooms", include_str!("../../../../worlds/rooms.toml")),
     ("trap", include_str!("../../../../worlds/trap.toml")),
+    ("crossing", include_str!("../../../../worlds/crossing.toml")),
 ];
 
 impl World {
-    /// One of the shipped worlds (`empty`, `sparse6`, `dense12`, `rooms`, `trap`) by name.
+    /// One of the shipped worlds (`empty`, `sparse6`, `dense12`, `rooms`, `trap`, `crossing`)
+    /// by name.
     pub fn shipped(name: &str) -> Option<World> {
         embedded(name)
     }
