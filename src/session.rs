@@ -486,6 +486,11 @@ impl Session {
         })
     }
 
+    /// Every environment's state as it stands, read back from the backend.
+    pub fn states(&mut self) -> Result<Vec<State>> {
+        Ok(self.stepper.states()?.to_vec())
+    }
+
     /// Environment `env`'s current episode.
     pub fn episode(&mut self, env: usize) -> Result<Episode> {
         let key = self.keys[env];

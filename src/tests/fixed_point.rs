@@ -94,6 +94,8 @@ fn scene<'a>(world: &'a WorldHeader, params: &'a FixedParams, tables: &'a Tables
         world,
         obstacles: &[],
         edges: &[],
+        movers: &[],
+        waypoints: &[],
         params,
         sin: &tables.sin,
         atan: &tables.atan,

@@ -77,7 +77,89 @@ on_each_api!(
     random_parameters_agree,
     sessions_under_an_agent_agree,
     a_session_of_the_memory_agrees,
+    moving_worlds_agree,
+    a_thousand_worlds_of_traffic_agree,
+    movers_are_placed_as_by_hand,
 );
+
+/// Every shape kind moving, in both path modes and from several phases, and crossing: under
+/// every preset and under noise and dropout, traced; then in chunks of 7 and dispatches of 3
+/// steps, so that a mover's place is taken up again from the state alone.
+fn moving_worlds_agree() {
+    let movers = crate::model::world::World::parse(
+        include_str!("../../tests/worlds/movers.toml"),
+        "tests/worlds/movers.toml",
+        "movers",
+    )
+    .unwrap();
+    let worlds = vec![movers, embedded("crossing").unwrap()];
+    let mut params: Vec<Params> = Preset::ALL
+        .iter()
+        .map(|&p| Params {
+            trials: 3,
+            max_decisions: 6000,
+            ..Params::preset(p)
+        })
+        .collect();
+    params.push(Params {
+        noise: 0.03,
+        dropout: 0.1,
+        trials: 2,
+        max_decisions: 6000,
+        ..Params::default()
+    });
+    let batch = Batch::grid(worlds.clone(), params, 8);
+    agree(&batch, &[0, 5, 17, 40], Setup::default());
+    let short = Setup {
+        max_chunk: Some(7),
+        steps_per_dispatch: Some(3),
+        ..Setup::default()
+    };
+    let params = vec![Params {
+        trials: 2,
+        max_decisions: 1500,
+        ..Params::default()
+    }];
+    agree(&Batch::grid(worlds, params, 6), &[1, 8], short);
+}
+
+/// 1,000 worlds of the shipped family `traffic` in one batch: many worlds' movers read from
+/// the tables.
+fn a_thousand_worlds_of_traffic_agree() {
+    let family = crate::model::family::Family::parse(
+        include_str!("../../worlds/families/traffic.toml"),
+        "worlds/families/traffic.toml",
+    )
+    .unwrap();
+    let worlds: Vec<_> = family
+        .worlds(0..1000, &|| {})
+        .unwrap()
+        .into_iter()
+        .map(|g| g.world)
+        .collect();
+    assert!(worlds.iter().all(|w| (2..=4).contains(&w.movers.len())));
+    let params = vec![Params {
+        trials: 2,
+        max_decisions: 1500,
+        ..Params::default()
+    }];
+    agree(&Batch::grid(worlds, params, 1), &[0, 999], Setup::default());
+}
+
+/// The GPU places the probe's movers where the hand puts them (src/tests/movers.rs).
+fn movers_are_placed_as_by_hand() {
+    use crate::session::SessionBackend;
+    let Some(gpu) = gpu() else { return };
+    let seen = super::movers::probe(SessionBackend::Gpu(gpu.into()));
+    assert_eq!(seen.len(), 22);
+    for (m, t, offset) in seen {
+        assert_eq!(
+            offset,
+            super::movers::by_hand(m, t),
+            "motion {m} at decision {t}"
+        );
+    }
+}
 
 /// Under the test's agent, with resets after every end and in mid-episode, the CPU and GPU
 /// sessions give the same bytes at every step: in one world (uniforms) and in several (tables),

@@ -40,6 +40,8 @@ fn with_scene<T>(params: &Params, f: impl FnOnce(&Scene) -> T) -> T {
         world: &world,
         obstacles: &[],
         edges: &[],
+        movers: &[],
+        waypoints: &[],
         params: &fixed,
         sin: &tables.sin,
         atan: &tables.atan,

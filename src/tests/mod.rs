@@ -8,6 +8,7 @@ mod gpu;
 mod grid;
 mod learning;
 mod memory;
+mod movers;
 mod session;
 mod shaders;
 mod sonar;

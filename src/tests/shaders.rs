@@ -6,8 +6,8 @@
 
 use crate::gpu::{shader_source, SHADER_FILES};
 use crate::layout::{
-    BindingKind, Counts, Dispatch, Edge, FixedParams, Instance, Obstacle, State, Status,
-    TraceEntry, TrialRecord, WorldHeader, BINDINGS, SHADER_CONSTANTS,
+    BindingKind, Counts, Dispatch, Edge, FixedParams, Instance, Mover, Obstacle, State, Status,
+    TraceEntry, TrialRecord, Waypoint, WorldHeader, BINDINGS, SHADER_CONSTANTS,
 };
 use std::collections::HashMap;
 use std::mem::{offset_of, size_of};
@@ -126,6 +126,10 @@ fn shared_structs_match_src_layout() {
             action_path,
             sensor_angle,
             ray_angle,
+            dt,
+            _pad0,
+            _pad1,
+            _pad2,
         }
     );
     check_layout!(
@@ -140,9 +144,9 @@ fn shared_structs_match_src_layout() {
             target_y,
             first_obstacle,
             obstacle_count,
+            first_mover,
+            mover_count,
             _pad0,
-            _pad1,
-            _pad2,
         }
     );
     check_layout!(
@@ -154,8 +158,8 @@ fn shared_structs_match_src_layout() {
             radius,
             cx,
             cy,
+            mover,
             _pad0,
-            _pad1,
             min_x,
             min_y,
             max_x,
@@ -173,6 +177,32 @@ fn shared_structs_match_src_layout() {
             ey,
             _pad0,
             _pad1
+        }
+    );
+    check_layout!(
+        l,
+        Mover {
+            motion,
+            first_point,
+            point_count,
+            speed,
+            phase,
+            cycle,
+            length,
+            wrap
+        }
+    );
+    check_layout!(
+        l,
+        Waypoint {
+            x,
+            y,
+            along,
+            ux,
+            uy,
+            _pad0,
+            _pad1,
+            _pad2
         }
     );
     check_layout!(

@@ -22,12 +22,15 @@ fn readings(world: &World, params: &Params, x: f64, y: f64, heading_deg: f64) ->
         world: &world.header,
         obstacles: &world.obstacles,
         edges: &world.edges,
+        movers: &world.movers,
+        waypoints: &world.waypoints,
         params: &fixed,
         sin: &tables.sin,
         atan: &tables.atan,
     };
     sense(
         &scene,
+        &crate::cpu::movers::STILL,
         metres_to_len(x),
         metres_to_len(y),
         degrees_to_turn(heading_deg),

@@ -916,12 +916,12 @@ impl World {
             .filter_map(|(i, m)| Some((i, m.as_ref()?)))
             .map(|(i, m)| {
                 let mover = &self.movers[self.obstacles[i].mover as usize - 1];
-                let kind = match m.kind {
-                    MotionKind::Bounce => "back and forth",
-                    MotionKind::Loop => "round a loop",
+                let (kind, way) = match m.kind {
+                    MotionKind::Bounce => ("back and forth", "one way"),
+                    MotionKind::Loop => ("round a loop", "round"),
                 };
                 format!(
-                    "mover {}: {}, {kind} through {} points ({:.2} m one way) at {} m/s, phase {}",
+                    "mover {}: {}, {kind} through {} points ({:.2} m {way}) at {} m/s, phase {}",
                     self.obstacles[i].mover,
                     label(&self.shapes, i),
                     m.path.len(),
