@@ -448,6 +448,7 @@ fn best_paths(
             paths(
                 &path,
                 &worlds[w],
+                again.params[k].dt,
                 &format!(
                     "The fastest table in {}: code {c}, {d} decisions",
                     atlas[w].name

@@ -229,6 +229,7 @@ fn paths(ctx: &mut Context, batch: &Batch, out: &crate::batch::Outcome) -> Resul
         crate::render::figures::paths(
             &path,
             w,
+            p.dt,
             &format!(
                 "{name} (learning off) in {}: {}, {} decisions",
                 w.name,

@@ -242,6 +242,7 @@ fn one_instance(
     paths(
         &path,
         w,
+        phases[0].3.dt,
         &format!("Six trials of seed {seed} in sparse6 (Fig. 8a-f)"),
         rows6,
         6,

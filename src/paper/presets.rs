@@ -379,6 +379,7 @@ fn trap_paths(
         crate::render::figures::paths(
             &path,
             world,
+            params.dt,
             &format!(
                 "{label} in trap, seed 0: {}",
                 r.iter()

@@ -12,7 +12,7 @@
 //! Frames are drawn in RGB with plotters, then mapped onto one small palette, so that a frame
 //! takes one byte a pixel and the files stay small.
 
-use super::figures::{outline, register_font};
+use super::figures::{mover_path, movers_at, outline, register_font};
 use super::{bad, TraceRow};
 use crate::batch::SwarmSpec;
 use crate::error::{Error, Result};
@@ -117,6 +117,7 @@ const RETREAT: RGBColor = COLOURS[4];
 const REACHED: RGBColor = COLOURS[5];
 const TIMED_OUT: RGBColor = COLOURS[13];
 const ROBOT: RGBColor = COLOURS[15];
+const GREY: RGBColor = COLOURS[14];
 const GREYS: usize = 16;
 
 /// The palette's bytes, RGB triples: [`COLOURS`], then [`GREYS`] greys.
@@ -263,14 +264,15 @@ fn draw_world(
     let far = at.px((world.width, 0.0));
     root.draw(&Rectangle::new([corner, far], INK.stroke_width(1)))
         .map_err(&e)?;
-    for shape in &world.shapes {
-        let pts: Vec<(i32, i32)> = outline(shape).into_iter().map(|p| at.px(p)).collect();
-        root.draw(&Polygon::new(pts.clone(), OBSTACLE.filled()))
-            .map_err(&e)?;
-        let mut closed = pts;
-        closed.push(closed[0]);
-        root.draw(&PathElement::new(closed, INK.stroke_width(1)))
-            .map_err(&e)?;
+    for (i, shape) in world.shapes.iter().enumerate() {
+        // A mover is drawn frame by frame (`draw_movers`); here, its path.
+        if let Some(points) = mover_path(world, i) {
+            let pts: Vec<(i32, i32)> = points.into_iter().map(|p| at.px(p)).collect();
+            root.draw(&PathElement::new(pts, GREY.stroke_width(1)))
+                .map_err(&e)?;
+            continue;
+        }
+        draw_shape(&root, shape, at, &e)?;
     }
     let r = ((0.15 * at.scale).round() as i32).max(3);
     let target = at.px(world.target);
@@ -281,6 +283,44 @@ fn draw_world(
     let start = at.px((world.start.0, world.start.1));
     root.draw(&TriangleMarker::new(start, r, INK.filled()))
         .map_err(&e)?;
+    root.present().map_err(&e)?;
+    Ok(())
+}
+
+/// One obstacle, filled and outlined.
+fn draw_shape(
+    root: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
+    shape: &crate::model::world::Shape,
+    at: Frame,
+    e: &impl Fn(DrawError) -> Error,
+) -> Result<()> {
+    let pts: Vec<(i32, i32)> = outline(shape).into_iter().map(|p| at.px(p)).collect();
+    root.draw(&Polygon::new(pts.clone(), OBSTACLE.filled()))
+        .map_err(e)?;
+    let mut closed = pts;
+    closed.push(closed[0]);
+    root.draw(&PathElement::new(closed, INK.stroke_width(1)))
+        .map_err(e)?;
+    Ok(())
+}
+
+/// The world's movers where they are at decision `t` (decisions of `dt` s), into `rgb`.
+fn draw_movers(
+    rgb: &mut [u8],
+    (w, h): (u32, u32),
+    world: &World,
+    (t, dt): (u32, f64),
+    at: Frame,
+    path: &Path,
+) -> Result<()> {
+    if world.movers.is_empty() {
+        return Ok(());
+    }
+    let root = BitMapBackend::with_buffer(rgb, (w, h)).into_drawing_area();
+    let e = drawn(path);
+    for shape in movers_at(world, t, dt) {
+        draw_shape(&root, &shape, at, &e)?;
+    }
     root.present().map_err(&e)?;
     Ok(())
 }
@@ -447,6 +487,9 @@ pub fn trajectory(
             root.present().map_err(&e)?;
         }
         let mut rgb = trail.clone();
+        // The movers where the robot sensed them as this decision began.
+        let clock = (row.decision.saturating_sub(1), params.dt);
+        draw_movers(&mut rgb, (w, h), world, clock, at, path)?;
         {
             let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
             let centre = at.px((row.x, row.y));
@@ -662,6 +705,8 @@ pub struct Swarm<'a> {
     pub samples: &'a [u32],
     /// Per sampled instance and trial: whether it reached the target.
     pub reached: &'a [bool],
+    /// The length of a decision (s), for the movers' places.
+    pub dt: f64,
 }
 
 impl Swarm<'_> {
@@ -750,6 +795,17 @@ pub fn swarm(path: &Path, world: &World, swarm: &Swarm, animation: &Animation) -
     let dot = (scale * 0.05).round().clamp(1.0, 3.0) as i32;
     for f in 0..frames {
         let mut rgb = background.clone();
+        // The movers where the swarm sensed them at this frame's decision.
+        for t in 0..s.trials {
+            draw_movers(
+                &mut rgb,
+                (w, h),
+                world,
+                (f * s.every, swarm.dt),
+                panel(t),
+                path,
+            )?;
+        }
         let mut counts = vec![[0u32; 4]; s.trials as usize];
         for t in 0..s.trials {
             let at = panel(t);

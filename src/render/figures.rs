@@ -121,6 +121,54 @@ pub fn outline(shape: &Shape) -> Vec<(f64, f64)> {
     }
 }
 
+/// `shape` moved by `(dx, dy)` (m).
+pub fn moved(shape: &Shape, (dx, dy): (f64, f64)) -> Shape {
+    match shape {
+        Shape::Circle { x, y, r } => Shape::Circle {
+            x: x + dx,
+            y: y + dy,
+            r: *r,
+        },
+        Shape::Rect {
+            x_min,
+            y_min,
+            x_max,
+            y_max,
+        } => Shape::Rect {
+            x_min: x_min + dx,
+            y_min: y_min + dy,
+            x_max: x_max + dx,
+            y_max: y_max + dy,
+        },
+        Shape::Polygon { points } => Shape::Polygon {
+            points: points.iter().map(|&(x, y)| (x + dx, y + dy)).collect(),
+        },
+    }
+}
+
+/// Obstacle `i`'s path (m) when it moves: its waypoints, a loop's closed on its first.
+pub fn mover_path(world: &World, i: usize) -> Option<Vec<(f64, f64)>> {
+    let m = world.motions.get(i)?.as_ref()?;
+    let mut points = m.path.clone();
+    if m.kind == crate::model::motion::MotionKind::Loop {
+        points.push(points[0]);
+    }
+    Some(points)
+}
+
+/// The world's movers where they are at decision `t` of a trial with decisions of `dt` s:
+/// each moving shape, moved.
+pub fn movers_at(world: &World, t: u32, dt: f64) -> Vec<Shape> {
+    if world.movers.is_empty() {
+        return Vec::new();
+    }
+    let offsets = world.offsets_at(t, dt);
+    (0..world.shapes.len())
+        .filter(|&i| world.motions[i].is_some())
+        .map(|i| moved(&world.shapes[i], offsets[i]))
+        .collect()
+}
+
 /// Pixel size of a figure of the arena: `long` on its long side, with room for the axes.
 pub fn arena_size(world: &World, long: u32) -> (u32, u32) {
     let aspect = world.height / world.width;
@@ -131,10 +179,13 @@ pub fn arena_size(world: &World, long: u32) -> (u32, u32) {
     }
 }
 
-/// `paths.png`: every trial's path of one instance over the world, with the punishments.
+/// `paths.png`: every trial's path of one instance over the world, with the punishments; a
+/// mover as its path and where it was at the instance's end (decisions of `dt` s).
+#[allow(clippy::too_many_arguments)]
 pub fn paths(
     path: &Path,
     world: &World,
+    dt: f64,
     title: &str,
     rows: &[TraceRow],
     trials: usize,
@@ -161,13 +212,41 @@ pub fn paths(
             .light_line_style(WHITE.mix(0.0))
             .draw()
             .map_err(s)?;
-        for shape in &world.shapes {
+        for (i, shape) in world.shapes.iter().enumerate() {
+            if world.motions[i].is_some() {
+                continue;
+            }
             chart
                 .draw_series(std::iter::once(Polygon::new(
                     outline(shape),
                     RGBColor(150, 150, 150).filled(),
                 )))
                 .map_err(s)?;
+        }
+        if !world.movers.is_empty() {
+            let end = rows.last().map_or(0, |r| r.decision);
+            let mover = RGBColor(120, 150, 190);
+            for i in 0..world.shapes.len() {
+                if let Some(points) = mover_path(world, i) {
+                    chart
+                        .draw_series(std::iter::once(PathElement::new(
+                            points,
+                            mover.stroke_width((2.0 * scale).max(1.0) as u32),
+                        )))
+                        .map_err(s)?;
+                }
+            }
+            chart
+                .draw_series(
+                    movers_at(world, end, dt)
+                        .iter()
+                        .map(|m| Polygon::new(outline(m), mover.mix(0.8).filled())),
+                )
+                .map_err(s)?
+                .label(format!("mover at decision {end}, on its path"))
+                .legend(move |(x, y)| {
+                    Rectangle::new([(x + 8, y - 6), (x + 22, y + 6)], mover.filled())
+                });
         }
         for t in 0..trials {
             let colour = trial_colour(t);

@@ -667,6 +667,7 @@ fn animations(
                     spec,
                     samples: &samples,
                     reached: &reached,
+                    dt: run.params.dt,
                 },
                 animation,
             )?;
@@ -733,6 +734,7 @@ pub fn render_run(
         figures::paths(
             &path,
             &run.world,
+            run.params.dt,
             &format!("Instance {instance}, {title}"),
             rows,
             trials,
