@@ -140,6 +140,38 @@ pub fn generated_world(count: usize) -> World {
     .expect("the generated world is valid")
 }
 
+/// dense12 with every one of its 12 circles moving: each back and forth on 0.8 m from where
+/// it stands, in the first of eight directions that keeps it in the arena and clear of the
+/// start and the target, at 0.2 to 0.42 m/s from phases spread over the cycle (the bench's
+/// mover row, beside dense12 standing still).
+pub fn moving_dense12() -> World {
+    let still = embedded("dense12").expect("shipped world");
+    let mut circles: Vec<String> = Vec::new();
+    for (i, shape) in still.shapes.iter().enumerate() {
+        let crate::model::world::Shape::Circle { x, y, r } = *shape else {
+            continue;
+        };
+        let keys = (0..8).find_map(|k| {
+            let a = (i as f64 * 2.4) + k as f64 * std::f64::consts::FRAC_PI_4;
+            let (x1, y1) = (x + 0.8 * a.cos(), y + 0.8 * a.sin());
+            let keys = format!(
+                "{{ x = {x}, y = {y}, r = {r}, path = [[{x}, {y}], [{x1:.3}, {y1:.3}]], speed = {:.2}, phase = {:.3} }}",
+                0.2 + 0.02 * i as f64,
+                i as f64 / 12.0
+            );
+            let text = format!("arena = {{ width = 10.0, height = 10.0 }}\nstart = {{ x = 1.0, y = 1.0 }}\ntarget = {{ x = 9.0, y = 9.0 }}\ncircles = [ {keys} ]\n");
+            let one = World::parse(&text, "one", "one").ok()?;
+            one.check_movers(0.3).ok().map(|_| keys)
+        });
+        circles.push(format!("  {},", keys.expect("a way to move")));
+    }
+    let text = format!(
+        "name = \"dense12-moving\"\narena = {{ width = 10.0, height = 10.0 }}\nstart = {{ x = 1.0, y = 1.0, heading = 0.0 }}\ntarget = {{ x = 9.0, y = 9.0 }}\ncircles = [\n{}\n]\n",
+        circles.join("\n")
+    );
+    World::parse(&text, "dense12-moving", "dense12-moving").expect("the moving world is valid")
+}
+
 struct Row {
     world: String,
     obstacles: usize,
@@ -347,6 +379,7 @@ impl Layout {
             .map(|name| embedded(name).expect("shipped world"))
             .collect();
         worlds.push(generated_world(48));
+        worlds.push(moving_dense12());
         // The forest family: world 0 with many seeds, and many worlds with one seed each.
         let forest = forest_worlds(FOREST_WORLDS)?;
         worlds.push(forest[0].clone());
@@ -363,7 +396,7 @@ impl Layout {
                 (1, 1_000),
                 (2, 1_000),
                 (3, 1_000),
-                (4, 1_000),
+                (5, 1_000),
             ];
             layout.push(&standard, FOREST_WORLDS_WHOLE, whole);
         }
@@ -372,10 +405,11 @@ impl Layout {
                 (0, 1_000),
                 (0, 10_000),
                 (0, 100_000),
+                (4, 10_000),
                 (2, 10_000),
                 (1, 10_000),
                 (3, 10_000),
-                (4, 10_000),
+                (5, 10_000),
             ];
             layout.push(&scaling, FOREST_WORLDS, SCALING_DECISIONS);
         }
@@ -424,7 +458,7 @@ fn measure_rows(
         rayon::current_num_threads()
     );
     sayln!(
-        "{:<12} {:>9} {:>10} {:>9} {:>8} {:>13} {:>9} {:>9} {:>14}",
+        "{:<14} {:>9} {:>10} {:>9} {:>8} {:>13} {:>9} {:>9} {:>14}",
         "world",
         "obstacles",
         "instances",
@@ -449,7 +483,7 @@ fn measure_rows(
             let rate = decisions as f64 / step.max(1e-9);
             rates.insert(row.key(backend.name()), rate);
             sayln!(
-                "{:<12} {:>9} {:>10} {:>9} {:>8} {:>13} {:>9.3} {:>9.3} {:>13.2}M",
+                "{:<14} {:>9} {:>10} {:>9} {:>8} {:>13} {:>9.3} {:>9.3} {:>13.2}M",
                 row.world,
                 row.obstacles,
                 row.instances,
@@ -481,6 +515,19 @@ fn print_ratios(
             sayln!(
                 "{name}: {FOREST_WORLDS} forest worlds of one seed run at {:.2} of one forest world's rate",
                 many / one
+            );
+        }
+    }
+    for backend in backends {
+        let name = backend.name();
+        let key = |world: &str| (world.to_string(), 10_000, SCALING_DECISIONS, name);
+        if let (Some(still), Some(moving)) = (
+            rates.get(&key("dense12")),
+            rates.get(&key("dense12-moving")),
+        ) {
+            sayln!(
+                "{name}: dense12 with its 12 circles moving runs at {:.2} of its rate standing still",
+                moving / still
             );
         }
     }
