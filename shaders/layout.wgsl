@@ -66,6 +66,8 @@ const MAX_MOVERS: u32 = 16u;
 const MAX_WORLD_WAYPOINTS: u32 = 272u;
 const MOTION_LOOP: u32 = 0u;
 const MOTION_BOUNCE: u32 = 1u;
+// A mover out of reach of what a stage tests is placed this far down and to the left.
+const MOVER_AWAY: i32 = -268435456;
 
 struct FixedParams {
     radius: i32,
@@ -151,6 +153,10 @@ struct Mover {
     cycle: u32,
     length: u32,
     wrap: u32,
+    min_x: i32,
+    min_y: i32,
+    max_x: i32,
+    max_y: i32,
 }
 
 struct Waypoint {

@@ -49,13 +49,24 @@ fn offset_of(o: Obstacle) -> vec2<i32> {
     return PLACES[o.mover];
 }
 
-// Places the world's movers at decision t.
-fn place_movers(t: u32) {
+
+fn mover_near(m: Mover, x: i32, y: i32, reach: i32) -> bool {
+    return m.min_x <= x + reach && m.max_x >= x - reach && m.min_y <= y + reach && m.max_y >= y - reach;
+}
+
+// Places at decision t the world's movers that may come within reach of (x, y); the others
+// AWAY.
+fn place_movers(t: u32, x: i32, y: i32, reach: i32) {
     if (!MOVERS) {
         return;
     }
     PLACES[0] = vec2<i32>(0, 0);
     for (var i = 0u; i < W.mover_count; i = i + 1u) {
-        PLACES[i + 1u] = mover_offset(mover(i), t);
+        let m = mover(i);
+        if (mover_near(m, x, y, reach)) {
+            PLACES[i + 1u] = mover_offset(m, t);
+        } else {
+            PLACES[i + 1u] = vec2<i32>(MOVER_AWAY, MOVER_AWAY);
+        }
     }
 }

@@ -63,7 +63,7 @@ fn clock() -> u32 {
 }
 
 fn sense_here() {
-    place_movers(clock());
+    place_movers(clock(), S.x, S.y, P.radius + P.sensor_range);
     S.readings = sense(S.x, S.y, S.heading, noise_key(INST.seed, S.trial, S.decision, S.rng_counter));
     S.distance = target_distance(S.x, S.y);
     S.rd = rotational_difference(S.x, S.y, S.heading);
@@ -115,7 +115,7 @@ fn start_decision(action: u32) {
     S.pending_heading = before.heading;
     // The move is tested against the movers where they are after it. A mover that comes onto
     // the robot collides with it so: the move is refused, and punished as a collision.
-    place_movers(S.decision + 1u);
+    place_movers(S.decision + 1u, after.x, after.y, P.radius);
     if (collides(after.x, after.y)) {
         pending = pending | PENDING_COLLIDED;
         S.counts.collisions = S.counts.collisions + 1u;

@@ -189,7 +189,11 @@ fn shared_structs_match_src_layout() {
             phase,
             cycle,
             length,
-            wrap
+            wrap,
+            min_x,
+            min_y,
+            max_x,
+            max_y
         }
     );
     check_layout!(

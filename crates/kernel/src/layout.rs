@@ -33,6 +33,11 @@ pub const MAX_CYCLE: u32 = 1 << 23;
 /// The fastest a mover may go, in length units per second: 2 m/s.
 pub const MAX_MOVER_SPEED: i32 = 2 << 16;
 
+/// The offset, on each axis, of a mover out of reach of what a stage tests: 2^28 length units
+/// (4,096 m) down and to the left, far from any arena, and small enough that a coordinate less
+/// it stays within an i32 (the twins `movers.rs`, `movers.wgsl`).
+pub const MOVER_AWAY: i32 = -(1 << 28);
+
 /// `Mover::motion` values: round the path and back to its first point, or back and forth.
 pub const MOTION_LOOP: u32 = 0;
 pub const MOTION_BOUNCE: u32 = 1;
@@ -158,6 +163,7 @@ pub const SHADER_CONSTANTS: &[(&str, i64)] = &[
     ("MAX_WORLD_WAYPOINTS", MAX_WORLD_WAYPOINTS as i64),
     ("MOTION_LOOP", MOTION_LOOP as i64),
     ("MOTION_BOUNCE", MOTION_BOUNCE as i64),
+    ("MOVER_AWAY", MOVER_AWAY as i64),
     ("OBSTACLE_POLYGON", OBSTACLE_POLYGON as i64),
     ("X_BIAS", X_BIAS as i64),
     ("X_OL", X_OL as i64),
@@ -407,6 +413,12 @@ pub struct Mover {
     pub length: u32,
     /// 2^32 modulo `cycle`.
     pub wrap: u32,
+    /// The box that holds its obstacle wherever it goes on its path: the obstacle's box as the
+    /// world places it, widened by the path's offsets.
+    pub min_x: i32,
+    pub min_y: i32,
+    pub max_x: i32,
+    pub max_y: i32,
 }
 
 /// One waypoint of a mover's path: where it is (from the first waypoint), its arc length from
@@ -621,7 +633,8 @@ const _: () = assert!(offset_of!(WorldHeader, mover_count) == 40);
 const _: () = assert!(size_of::<Obstacle>() == 48);
 const _: () = assert!(offset_of!(Obstacle, min_x) == 32);
 const _: () = assert!(offset_of!(Obstacle, mover) == 24);
-const _: () = assert!(size_of::<Mover>() == 32);
+const _: () = assert!(size_of::<Mover>() == 48);
+const _: () = assert!(offset_of!(Mover, min_x) == 32);
 const _: () = assert!(offset_of!(Mover, wrap) == 28);
 const _: () = assert!(size_of::<Waypoint>() == 32);
 const _: () = assert!(offset_of!(Waypoint, uy) == 16);

@@ -1003,7 +1003,8 @@ impl Family {
             line: 0,
         };
         let clear = |p: (f64, f64)| shape.passes_within(&motion, p) >= self.clearance;
-        (motion.compile().is_ok() && clear(start) && clear(target)).then_some((piece, motion))
+        (motion.compile(&bytemuck::Zeroable::zeroed()).is_ok() && clear(start) && clear(target))
+            .then_some((piece, motion))
     }
 
     /// A drawn world's contents as its file would give them (the file being `text`, which

@@ -16,8 +16,8 @@
 
 use crate::fixed::{metres_to_len, Q30};
 use crate::layout::{
-    Mover, Waypoint, MAX_CYCLE, MAX_MOVERS, MAX_MOVER_SPEED, MAX_WAYPOINTS, MOTION_BOUNCE,
-    MOTION_LOOP,
+    Mover, Obstacle, Waypoint, MAX_CYCLE, MAX_MOVERS, MAX_MOVER_SPEED, MAX_WAYPOINTS,
+    MOTION_BOUNCE, MOTION_LOOP,
 };
 use serde::Deserialize;
 
@@ -157,15 +157,14 @@ impl MotionSpec {
             phase,
             line,
         };
-        // Compiling checks the segments and the cycle.
-        motion.compile()?;
         Ok(motion)
     }
 }
 
 impl Motion {
-    /// The mover's table entry and waypoints, numbered from 0.
-    pub(crate) fn compile(&self) -> Result<CompiledMotion, String> {
+    /// The mover's table entry and waypoints, numbered from 0, for the obstacle `o` it moves
+    /// (whose box, widened by the path's offsets, is the mover's).
+    pub(crate) fn compile(&self, o: &Obstacle) -> Result<CompiledMotion, String> {
         let mut points: Vec<(i32, i32)> = self
             .path
             .iter()
@@ -216,6 +215,10 @@ impl Motion {
         }
         let cycle = cycle as u32;
         let phase = ((self.phase * cycle as f64).floor() as u32).min(cycle - 1);
+        // The offsets between waypoints lie within theirs; 2 length units more for the
+        // rounding of the place on a segment.
+        let (lo_x, hi_x) = span(waypoints.iter().map(|w| w.x));
+        let (lo_y, hi_y) = span(waypoints.iter().map(|w| w.y));
         Ok(CompiledMotion {
             mover: Mover {
                 motion: if self.kind == MotionKind::Bounce {
@@ -230,6 +233,10 @@ impl Motion {
                 cycle,
                 length: length as u32,
                 wrap: ((1u64 << 32) % cycle as u64) as u32,
+                min_x: o.min_x + lo_x - 2,
+                min_y: o.min_y + lo_y - 2,
+                max_x: o.max_x + hi_x + 2,
+                max_y: o.max_y + hi_y + 2,
             },
             waypoints,
         })
@@ -270,6 +277,11 @@ impl Motion {
         }
         offsets.windows(2).map(|p| (p[0], p[1])).collect()
     }
+}
+
+/// The least and the greatest of `values`.
+fn span(values: impl Iterator<Item = i32>) -> (i32, i32) {
+    values.fold((i32::MAX, i32::MIN), |(lo, hi), v| (lo.min(v), hi.max(v)))
 }
 
 /// The most movers a world may hold, for its error.

@@ -454,7 +454,7 @@ impl Placed {
                     line_of(ctx.text, span.clone()),
                 )
                 .map_err(named)?;
-            let mut compiled = motion.compile().map_err(named)?;
+            let mut compiled = motion.compile(&self.obstacles[i]).map_err(named)?;
             compiled.mover.first_point = waypoints.len() as u32;
             waypoints.extend(compiled.waypoints);
             movers.push(compiled.mover);
@@ -873,7 +873,7 @@ impl World {
             ..bytemuck::Zeroable::zeroed()
         };
         let scene = self.scene_for_checks(&params);
-        let places = crate::cpu::movers::place_movers(&scene, t);
+        let places = crate::cpu::movers::place_all(&scene, t);
         self.obstacles
             .iter()
             .map(|o| {

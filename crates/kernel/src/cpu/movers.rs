@@ -12,6 +12,10 @@
 //! - its place is on the segment that holds `s`: the segment's first waypoint plus
 //!   `(s - along) * u`, `u` the segment's Q30 unit direction.
 //!
+//! A mover whose box over its whole path ([`Mover`]'s `min_x` ..) is not within reach of the
+//! point a stage tests is not placed: it is put [`AWAY`], where no test meets it, as none would
+//! wherever it is on its path. So a far mover costs one box test.
+//!
 //! Nothing moves the obstacles themselves. A test of a point against an obstacle moved by
 //! `(ox, oy)` is the same test of the point less `(ox, oy)` against the obstacle where the
 //! world file put it, bit for bit, since every test reads only differences of coordinates:
@@ -19,7 +23,7 @@
 
 use super::Scene;
 use crate::fixed::{mul_q30, mul_wide};
-use crate::layout::{Mover, Obstacle, MAX_MOVERS};
+use crate::layout::{Mover, Obstacle, MAX_MOVERS, MOVER_AWAY};
 
 /// How far mover `m` walks in one decision: `floor(speed * dt)`, in length units.
 #[inline(always)]
@@ -67,6 +71,9 @@ pub struct Places {
     pub offsets: [(i32, i32); MAX_MOVERS + 1],
 }
 
+/// The offset of a mover out of reach ([`MOVER_AWAY`] on each axis).
+pub const AWAY: (i32, i32) = (MOVER_AWAY, MOVER_AWAY);
+
 /// Where no obstacle has moved: every offset (0, 0).
 pub const STILL: Places = Places {
     offsets: [(0, 0); MAX_MOVERS + 1],
@@ -80,9 +87,30 @@ impl Places {
     }
 }
 
-/// The places of the world's movers at decision `t`.
+/// Whether mover `m`'s box over its whole path meets the square of half-side `reach` about
+/// `(x, y)`.
 #[inline(always)]
-pub fn place_movers(scene: &Scene, t: u32) -> Places {
+pub fn mover_near(m: &Mover, x: i32, y: i32, reach: i32) -> bool {
+    m.min_x <= x + reach && m.max_x >= x - reach && m.min_y <= y + reach && m.max_y >= y - reach
+}
+
+/// The places at decision `t` of the world's movers that may come within `reach` of `(x, y)`;
+/// the others [`AWAY`].
+#[inline(always)]
+pub fn place_movers(scene: &Scene, t: u32, x: i32, y: i32, reach: i32) -> Places {
+    let mut places = STILL;
+    for (i, m) in scene.movers.iter().enumerate() {
+        places.offsets[i + 1] = if mover_near(m, x, y, reach) {
+            mover_offset(scene, m, t)
+        } else {
+            AWAY
+        };
+    }
+    places
+}
+
+/// The places of every mover of the world at decision `t` (for pictures and reports).
+pub fn place_all(scene: &Scene, t: u32) -> Places {
     let mut places = STILL;
     for (i, m) in scene.movers.iter().enumerate() {
         places.offsets[i + 1] = mover_offset(scene, m, t);

@@ -112,7 +112,8 @@ fn clock(state: &State) -> u32 {
 /// where they are at the world's clock.
 fn sense_here(scene: &Scene, seed: u32, state: &mut State) {
     let noise = NoiseKey::new(seed, state.trial, state.decision, state.rng_counter);
-    let places = place_movers(scene, clock(state));
+    let reach = scene.params.radius + scene.params.sensor_range;
+    let places = place_movers(scene, clock(state), state.x, state.y, reach);
     state.readings = sense(scene, &places, state.x, state.y, state.heading, noise);
     state.distance = target_distance(scene, state.x, state.y);
     state.rd = rotational_difference(scene, state.x, state.y, state.heading);
@@ -200,7 +201,7 @@ fn start_decision(
     state.pending_heading = before.heading;
     // The move is tested against the movers where they are after it. A mover that comes onto
     // the robot collides with it so: the move is refused, and punished as a collision.
-    let places = place_movers(scene, state.decision + 1);
+    let places = place_movers(scene, state.decision + 1, after.x, after.y, p.radius);
     if collides(scene, &places, after.x, after.y) {
         pending |= PENDING_COLLIDED;
         state.counts.collisions += 1;
