@@ -43,6 +43,7 @@ fn the_quick_report_holds_every_section_and_the_exact_values() {
         "## 6. The policy atlas",
         "## 7. The dead end",
         "## 8. Unknown environments",
+        "## 9. Moving worlds",
     ];
     let mut at = 0;
     for h in headings {
@@ -135,6 +136,28 @@ fn the_quick_report_holds_every_section_and_the_exact_values() {
     ] {
         assert!(s8.contains(figure), "{figure}");
     }
+
+    // Section 9: a row per speed and per mover count under each preset, each trial 1 -> 3, and
+    // its two figures.
+    let s9 = section(&report, "## 9.");
+    for (values, preset) in [(["0.1", "0.3", ""], "default"), (["0", "2", "4"], "paper")] {
+        for v in values.iter().filter(|v| !v.is_empty()) {
+            let row = s9
+                .lines()
+                .find(|l| l.starts_with(&format!("| {v} | {preset} | ")))
+                .unwrap_or_else(|| panic!("no row for {v} under {preset}"));
+            let cells: Vec<&str> = row.split('|').map(str::trim).collect();
+            assert!(
+                cells[3].contains("% -> ") && cells[3].ends_with('%'),
+                "{row}"
+            );
+            assert!(cells[5].contains(" -> "), "{row}");
+        }
+    }
+    for figure in ["moving_speed.png", "moving_count.png"] {
+        assert!(s9.contains(figure), "{figure}");
+    }
+    assert!(s9.contains("cells trial 3 beats trial 1 in success or SPL"));
 
     // Every figure the report names exists as a PNG, and nothing half-written is left.
     let mut figures = 0;

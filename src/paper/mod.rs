@@ -8,6 +8,7 @@
 mod atlas;
 mod expert;
 mod learning;
+mod moving;
 mod presets;
 mod unknown;
 
@@ -259,6 +260,7 @@ pub fn run(options: &Options) -> Result<PathBuf> {
     let compared = presets::run(&mut ctx)?;
     let atlas = atlas::run(&mut ctx, &experts, &schedule)?;
     let unknown = unknown::run(&mut ctx, atlas.best_everywhere)?;
+    let moving = moving::run(&mut ctx)?;
     let seconds = started.elapsed().as_secs_f64();
     let sections = Sections {
         experts,
@@ -266,6 +268,7 @@ pub fn run(options: &Options) -> Result<PathBuf> {
         compared,
         atlas,
         unknown,
+        moving,
     };
     let doc = report(options, &ctx, seconds, &sections);
     write_atomic(&staging.join("REPORT.md"), doc.as_bytes())?;
@@ -286,6 +289,7 @@ struct Sections {
     compared: presets::Findings,
     atlas: atlas::Findings,
     unknown: unknown::Findings,
+    moving: moving::Findings,
 }
 
 /// REPORT.md: the run, the findings in brief, each section, the differences from the paper,
@@ -297,6 +301,7 @@ fn report(options: &Options, ctx: &Context, seconds: f64, sections: &Sections) -
         compared,
         atlas,
         unknown,
+        moving,
     } = sections;
     let mut doc = String::new();
     let _ = writeln!(
@@ -323,6 +328,7 @@ fn report(options: &Options, ctx: &Context, seconds: f64, sections: &Sections) -
         atlas.headline.clone(),
         compared.headline[1..].to_vec(),
         unknown.headline.clone(),
+        moving.headline.clone(),
     ]);
     doc += &experts.markdown;
     doc += &schedule.markdown;
@@ -330,6 +336,7 @@ fn report(options: &Options, ctx: &Context, seconds: f64, sections: &Sections) -
     doc += &atlas.markdown;
     doc += &compared.trap_markdown;
     doc += &unknown.markdown;
+    doc += &moving.markdown;
     doc += "## Where the results differ from the paper's\n\n";
     for line in experts
         .differences
