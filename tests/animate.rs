@@ -328,3 +328,75 @@ fn decode_still(path: &Path) -> Vec<u8> {
     buf.truncate(out.buffer_size());
     buf
 }
+
+/// The rows of column `x` of an RGB frame `width` pixels wide whose colour is `rgb`: their
+/// mean, or `None` when there are none.
+fn mean_row(frame: &[u8], width: u32, x: u32, rgb: [u8; 3]) -> Option<f64> {
+    let rows: Vec<usize> = (0..frame.len() / (3 * width as usize))
+        .filter(|&y| {
+            let i = (y * width as usize + x as usize) * 3;
+            frame[i..i + 3] == rgb
+        })
+        .collect();
+    (!rows.is_empty()).then(|| rows.iter().sum::<usize>() as f64 / rows.len() as f64)
+}
+
+/// In crossing the mover goes up x = 5 m from y = 1.5 m, 393 length units (0.3 m/s x 0.02 s,
+/// floored) a decision: each frame of swarm.png draws it where it is at the frame's decision,
+/// and trajectory.png's frames draw it rising as the robot drives.
+#[test]
+fn the_pictures_move_the_movers() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("run");
+    let o = amnav(&[
+        "run",
+        "--world",
+        "crossing",
+        "--seeds",
+        "20",
+        "--trials",
+        "1",
+        "--backend",
+        "cpu",
+        "--animate",
+        "--frame-size",
+        "200",
+        "--swarm",
+        "20",
+        "--trace",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // A frame of 200 pixels: 20 pixels a metre under a caption of 28; x = 5 m is column 100.
+    let row_of = |y: f64| 28.0 + (10.0 - y) * 20.0;
+    let obstacle = [190, 190, 190];
+    let swarm = decode(&out.join("swarm.png"));
+    let every = summary(&out)["swarm"]["every"].as_u64().unwrap();
+    let mut checked = 0;
+    for (f, frame) in swarm.frames.iter().enumerate() {
+        let t = f as u64 * every;
+        if t > 1100 {
+            break;
+        }
+        let y = 1.5 + (393 * t) as f64 / 65536.0;
+        let at = mean_row(frame, swarm.size.0, 100, obstacle).expect("the mover is drawn");
+        assert!(
+            (at - row_of(y)).abs() <= 1.5,
+            "frame {f}: row {at}, not {}",
+            row_of(y)
+        );
+        checked += 1;
+    }
+    assert!(checked >= 5, "{checked} frames checked");
+    let trajectory = decode(&out.join("trajectory.png"));
+    let rows: Vec<f64> = trajectory.frames[..8]
+        .iter()
+        .map(|f| mean_row(f, trajectory.size.0, 100, obstacle).expect("the mover is drawn"))
+        .collect();
+    assert!(
+        rows.windows(2).all(|w| w[1] < w[0]),
+        "the mover rises: {rows:?}"
+    );
+}

@@ -230,3 +230,38 @@ def test_the_example_refuses_a_folder_it_did_not_make(tmp_path):
     assert done.returncode == 2
     assert "holds files this example did not write (precious.txt)" in done.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["precious.txt"]
+
+
+def test_the_agent_s_sonar_sees_the_movers():
+    # crossing, and the same world with its mover standing where it starts: driven straight
+    # ahead, the robots see the same until the mover comes into their sonar's range, and
+    # then not; the GPU's steps are the CPU's in the moving world too.
+    text = (pathlib.Path(__file__).resolve().parents[2] / "worlds" / "crossing.toml").read_text()
+    still = text.replace(', path = [[5.0, 1.5], [5.0, 8.5]], speed = 0.3, motion = "bounce"', "")
+    assert still != text
+    moving = NavVectorEnv(3, world="crossing", max_decisions=2000)
+    standing = NavVectorEnv(3, world=amnav.World.from_toml(still), max_decisions=2000)
+    o1, _ = moving.reset(seed=4)
+    o2, _ = standing.reset(seed=4)
+    ahead = np.zeros(3, dtype=np.int64)
+    first = None
+    for step in range(700):
+        if first is None and o1.tobytes() != o2.tobytes():
+            first = step
+        o1, *_ = moving.step(ahead)
+        o2, *_ = standing.step(ahead)
+    # Straight ahead at 6 mm a decision the robot meets the mover, 0.3 m/s up from y = 1.5,
+    # about 3.4 m on, near decision 560.
+    assert first is not None and 400 < first < 650, first
+    try:
+        gpu = NavVectorEnv(3, world="crossing", max_decisions=2000, backend="gpu", gpu_api="vulkan")
+    except ValueError as e:
+        pytest.skip(str(e))
+    cpu = NavVectorEnv(3, world="crossing", max_decisions=2000, backend="cpu")
+    a1, _ = cpu.reset(seed=4)
+    a2, _ = gpu.reset(seed=4)
+    for step in range(900):
+        a = agent(a1, step)
+        a1, r1, t1, u1, _ = cpu.step(a)
+        a2, r2, t2, u2, _ = gpu.step(a)
+        assert a1.tobytes() == a2.tobytes() and r1.tobytes() == r2.tobytes(), step
