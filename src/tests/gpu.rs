@@ -174,6 +174,7 @@ fn sessions_under_an_agent_agree() {
         (vec![near_world()], false),
         (vec![near_world(), dense.clone()], false),
         (vec![dense, near_world()], true),
+        (vec![embedded("crossing").unwrap(), near_world()], true),
     ] {
         let cpu = drive(SessionBackend::Cpu, worlds.clone(), &seeds, 900, retreat);
         let on_gpu = drive(

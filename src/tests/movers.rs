@@ -276,3 +276,33 @@ fn a_world_that_stands_still_compiles_as_before_movers() {
         assert!(w.obstacles.iter().all(|o| o.mover == 0 && o._pad0 == 0));
     }
 }
+
+#[test]
+fn the_mover_knobs_turn_a_family_s_movers_and_name_themselves_when_refused() {
+    use crate::model::family::Family;
+    let text = include_str!("../../worlds/families/traffic.toml");
+    let mut traffic = Family::parse(text, "traffic.toml").unwrap();
+    traffic.set("movers", "5").unwrap();
+    traffic.set("mover_speed", "0.4").unwrap();
+    let worlds = traffic.worlds(0..50, &|| {}).unwrap();
+    // Five a world, each at 0.4 m/s (unless no place clear of the ends was found for one).
+    assert!(worlds.iter().filter(|g| g.world.movers.len() == 5).count() >= 45);
+    for g in &worlds {
+        assert!(g.world.motions.iter().flatten().all(|m| m.speed == 0.4));
+        // The trees are those of the family with its own movers: drawn before them.
+        g.world.check_start(0.15).unwrap();
+    }
+    let bad = |key: &str, value: &str, family: &mut Family| {
+        family.set(key, value).unwrap_err().to_string()
+    };
+    assert!(bad("movers", "2.5", &mut traffic).contains("family.movers"));
+    assert!(bad("movers", "17", &mut traffic).contains("outside 0 to 16"));
+    assert!(bad("mover_speed", "3", &mut traffic).contains("family.mover_speed"));
+    let mut forest = Family::parse(
+        include_str!("../../worlds/families/forest.toml"),
+        "forest.toml",
+    )
+    .unwrap();
+    let got = bad("mover_speed", "0.2", &mut forest);
+    assert!(got.contains("the family `forest` draws no movers"), "{got}");
+}
