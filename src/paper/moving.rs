@@ -111,6 +111,9 @@ fn row(value: String, preset: &str, c: &Cell) -> Vec<String> {
 
 const PRESETS: [(Preset, &str); 2] = [(Preset::Default, "default"), (Preset::Paper, "paper")];
 
+/// An axis run: its table's rows, its curves of success and SPL, its cells.
+type Axis = (Vec<Vec<String>>, [Vec<Curve>; 2], Vec<Cell>);
+
 /// Runs one axis: each value's worlds under each preset. Gives the table's rows, the curves
 /// of success and SPL (a line per preset and trial), and the cells in (value, preset) order.
 fn axis(
@@ -118,7 +121,7 @@ fn axis(
     size: &Size,
     values: &[(f64, Vec<(&str, String)>)],
     what: &str,
-) -> Result<(Vec<Vec<String>>, [Vec<Curve>; 2], Vec<Cell>)> {
+) -> Result<Axis> {
     let mut rows = Vec::new();
     let mut cells = Vec::new();
     let mut success: Vec<Curve> = Vec::new();
@@ -145,107 +148,125 @@ fn axis(
     Ok((rows, [success, spl], cells))
 }
 
-pub fn run(ctx: &mut Context) -> Result<Findings> {
-    let size = size(ctx);
-    let mut md = String::from("## 9. Moving worlds\n\n");
-    let _ = writeln!(
-        md,
-        "The paper's future work is a world that moves. Worlds 0..{} of the shipped family \
-         `traffic` (3-6 trees that stand still, and movers, circles and boxes of 0.2-0.35 m, \
-         going back and forth across the straight line from the start to the target or round \
-         loops about it), {} seeds each, 3 trials of at most {} decisions. A mover's place is a \
-         pure function of the decision, the same bits on every backend; the sonar sees it, and \
-         a mover that comes onto the robot is a collision, punished (docs/worlds.md). SPL is \
-         against the shortest path among the trees alone. Each cell is trial 1 -> trial 3: the \
-         memory carries over, and the movers start their paths again each trial.\n",
-        size.worlds, size.seeds, ctx.scale.max_decisions
-    );
-    let speeds: Vec<(f64, Vec<(&str, String)>)> = size
-        .speeds
+/// The section's opening paragraph.
+fn intro(size: &Size, max_decisions: u32) -> String {
+    format!(
+        "## 9. Moving worlds\n\nThe paper's future work is a world that moves. Worlds 0..{} of \
+         the shipped family `traffic` (3-6 trees that stand still, and movers, circles and boxes \
+         of 0.2-0.35 m, going back and forth across the straight line from the start to the \
+         target or round loops about it), {} seeds each, 3 trials of at most {max_decisions} \
+         decisions. A mover's place is a pure function of the decision, the same bits on every \
+         backend; the sonar sees it, and a mover that comes onto the robot is a collision, \
+         punished (docs/worlds.md). SPL is against the shortest path among the trees alone. \
+         Each cell is trial 1 -> trial 3: the memory carries over, and the movers start their \
+         paths again each trial.\n\n",
+        size.worlds, size.seeds
+    )
+}
+
+/// One axis's paragraph, table and figure; its cells in (preset, value) order.
+#[allow(clippy::too_many_arguments)]
+fn axis_section(
+    ctx: &mut Context,
+    size: &Size,
+    values: &[(f64, Vec<(&str, String)>)],
+    (what, column, lead): (&str, &str, String),
+    (file, title, x): (&str, &str, &str),
+    md: &mut String,
+) -> Result<Vec<Cell>> {
+    let (rows, [success, spl], cells) = axis(ctx, size, values, what)?;
+    let _ = writeln!(md, "{lead}\n");
+    let header = [
+        column,
+        "preset",
+        "success",
+        "decisions (median of reached)",
+        "SPL",
+    ];
+    *md += &table(&header, &rows);
+    md.push('\n');
+    let path = ctx.figure(file);
+    curves(
+        &path,
+        title,
+        x,
+        &[("success (%)", 100.0, success), ("SPL", 1.0, spl)],
+        ctx.long,
+    )?;
+    *md += &super::image(title, &path);
+    md.push('\n');
+    Ok(cells)
+}
+
+/// Each value of an axis with the knobs it sets: `movers` and `mover_speed`.
+fn knobs(
+    values: &[f64],
+    set: impl Fn(f64) -> (String, String),
+) -> Vec<(f64, Vec<(&'static str, String)>)> {
+    values
         .iter()
         .map(|&v| {
-            (
-                v,
-                vec![
-                    ("movers", size.movers_at_speed.to_string()),
-                    ("mover_speed", v.to_string()),
-                ],
-            )
+            let (movers, speed) = set(v);
+            (v, vec![("movers", movers), ("mover_speed", speed)])
         })
-        .collect();
-    let (speed_rows, speed_curves, speed_cells) = axis(ctx, &size, &speeds, "speed")?;
-    let header = |axis: &str| {
-        vec![
-            axis.to_string(),
-            "preset".into(),
-            "success".into(),
-            "decisions (median of reached)".into(),
-            "SPL".into(),
-        ]
-    };
-    let _ = writeln!(
-        md,
-        "Against the movers' speed, {} movers a world (the robot's `v_high` is 0.3 m/s):\n",
-        size.movers_at_speed
-    );
-    let h = header("speed (m/s)");
-    md += &table(
-        &h.iter().map(|s| s.as_str()).collect::<Vec<_>>(),
-        &speed_rows,
-    );
-    md.push('\n');
-    let counts: Vec<(f64, Vec<(&str, String)>)> = size
-        .counts
-        .iter()
-        .map(|&n| {
-            (
-                n as f64,
-                vec![
-                    ("movers", n.to_string()),
-                    ("mover_speed", size.speed_at_count.to_string()),
-                ],
-            )
-        })
-        .collect();
-    let (count_rows, count_curves, count_cells) = axis(ctx, &size, &counts, "movers")?;
-    let _ = writeln!(
-        md,
-        "Against the number of movers, at {} m/s (0: the same trees, standing alone):\n",
-        size.speed_at_count
-    );
-    let h = header("movers");
-    md += &table(
-        &h.iter().map(|s| s.as_str()).collect::<Vec<_>>(),
-        &count_rows,
-    );
-    md.push('\n');
-    for (file, title, x, [success, spl]) in [
+        .collect()
+}
+
+pub fn run(ctx: &mut Context) -> Result<Findings> {
+    let size = size(ctx);
+    let mut md = intro(&size, ctx.scale.max_decisions);
+    let speeds = knobs(&size.speeds, |v| {
+        (size.movers_at_speed.to_string(), v.to_string())
+    });
+    let speed_cells = axis_section(
+        ctx,
+        &size,
+        &speeds,
+        (
+            "speed",
+            "speed (m/s)",
+            format!(
+                "Against the movers' speed, {} movers a world (the robot's `v_high` is 0.3 m/s):",
+                size.movers_at_speed
+            ),
+        ),
         (
             "moving_speed.png",
             "Traffic worlds against the movers' speed",
             "mover speed (m/s)",
-            speed_curves,
+        ),
+        &mut md,
+    )?;
+    let counts: Vec<f64> = size.counts.iter().map(|&n| n as f64).collect();
+    let counts = knobs(&counts, |n| {
+        (n.to_string(), size.speed_at_count.to_string())
+    });
+    let count_cells = axis_section(
+        ctx,
+        &size,
+        &counts,
+        (
+            "movers",
+            "movers",
+            format!(
+                "Against the number of movers, at {} m/s (0: the same trees, standing alone):",
+                size.speed_at_count
+            ),
         ),
         (
             "moving_count.png",
             "Traffic worlds against the number of movers",
             "movers a world",
-            count_curves,
         ),
-    ] {
-        let path = ctx.figure(file);
-        curves(
-            &path,
-            title,
-            x,
-            &[("success (%)", 100.0, success), ("SPL", 1.0, spl)],
-            ctx.long,
-        )?;
-        md += &super::image(title, &path);
-        md.push('\n');
-    }
-    // What the numbers say, from the numbers.
-    let all: Vec<&Cell> = speed_cells.iter().chain(&count_cells).collect();
+        &mut md,
+    )?;
+    Ok(findings(&size, &speed_cells, &count_cells, md))
+}
+
+/// What the numbers say, from the numbers: the paragraph that ends the section, and the
+/// headline.
+fn findings(size: &Size, speed_cells: &[Cell], count_cells: &[Cell], mut md: String) -> Findings {
+    let all: Vec<&Cell> = speed_cells.iter().chain(count_cells).collect();
     let improved = all
         .iter()
         .filter(|c| {
@@ -298,8 +319,8 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
         improved,
         all.len()
     )];
-    Ok(Findings {
+    Findings {
         markdown: md,
         headline,
-    })
+    }
 }

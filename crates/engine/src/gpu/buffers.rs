@@ -237,6 +237,24 @@ impl WorldBuffers {
     }
 }
 
+impl WorldBuffers {
+    /// The buffers by the names they are bound as.
+    fn bound(&self) -> [(&'static str, &wgpu::Buffer); 10] {
+        [
+            ("WH", &self.header),
+            ("obstacles", &self.obstacles),
+            ("edges", &self.edges),
+            ("world_table", &self.world_table),
+            ("obstacle_table", &self.obstacle_table),
+            ("edge_table", &self.edge_table),
+            ("movers", &self.movers),
+            ("waypoints", &self.waypoints),
+            ("mover_table", &self.mover_table),
+            ("waypoint_table", &self.waypoint_table),
+        ]
+    }
+}
+
 /// The dispatch settings of a chunk of `count` instances.
 fn dispatch_settings(plan: &Plan, count: usize, stride: usize) -> Dispatch {
     let mut d = Dispatch {
@@ -348,17 +366,8 @@ impl Chunk {
             ),
         );
         let (records, traces, status) = outputs(gpu, plan, count * stride, slots.len());
-        let bound = [
-            ("WH", &worlds.header),
-            ("obstacles", &worlds.obstacles),
-            ("edges", &worlds.edges),
-            ("world_table", &worlds.world_table),
-            ("obstacle_table", &worlds.obstacle_table),
-            ("edge_table", &worlds.edge_table),
-            ("movers", &worlds.movers),
-            ("waypoints", &worlds.waypoints),
-            ("mover_table", &worlds.mover_table),
-            ("waypoint_table", &worlds.waypoint_table),
+        let mut bound = worlds.bound().to_vec();
+        bound.extend([
             ("params", &shared.params),
             ("tables", &shared.tables),
             ("instances", &instances),
@@ -369,7 +378,7 @@ impl Chunk {
             ("dispatch", &dispatch),
             ("heat", &shared.heat),
             ("actions", &actions),
-        ];
+        ]);
         let bind_group = bind(gpu, &bound, count)?;
         Ok(Chunk {
             count,

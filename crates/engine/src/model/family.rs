@@ -1063,10 +1063,7 @@ impl Family {
                             x: z(x),
                             y: z(y),
                             r: z(r),
-                            path: m.map(Motion::path_spec),
-                            speed: m.map(|m| m.speed),
-                            motion: m.map(|m| m.kind),
-                            phase: m.map(|m| m.phase),
+                            ..CircleSpec::moving(m)
                         },
                     )),
                     _ => None,
@@ -1082,10 +1079,7 @@ impl Family {
                             y_min: z(b),
                             x_max: z(c),
                             y_max: z(d),
-                            path: m.map(Motion::path_spec),
-                            speed: m.map(|m| m.speed),
-                            motion: m.map(|m| m.kind),
-                            phase: m.map(|m| m.phase),
+                            ..RectSpec::moving(m)
                         },
                     )),
                     _ => None,
@@ -1099,10 +1093,7 @@ impl Family {
                         polygons.clone(),
                         PolygonSpec {
                             points: v.iter().map(|&(x, y)| vec![z(x), z(y)]).collect(),
-                            path: None,
-                            speed: None,
-                            motion: None,
-                            phase: None,
+                            ..PolygonSpec::moving(None)
                         },
                     )),
                     _ => None,

@@ -61,7 +61,7 @@ pub(crate) struct PointSpec {
     pub(crate) y: f64,
 }
 
-#[derive(Deserialize)]
+#[derive(Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct CircleSpec {
     pub(crate) x: f64,
@@ -77,7 +77,7 @@ pub(crate) struct CircleSpec {
     pub(crate) phase: Option<f64>,
 }
 
-#[derive(Deserialize)]
+#[derive(Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct RectSpec {
     pub(crate) x_min: f64,
@@ -94,7 +94,7 @@ pub(crate) struct RectSpec {
     pub(crate) phase: Option<f64>,
 }
 
-#[derive(Deserialize)]
+#[derive(Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct PolygonSpec {
     /// Each point as the file gives it; [`point`] checks it is two numbers.
@@ -108,6 +108,26 @@ pub(crate) struct PolygonSpec {
     #[serde(default)]
     pub(crate) phase: Option<f64>,
 }
+
+/// An obstacle table's motion keys as `m` (none when `None`), its other keys left to fill.
+macro_rules! moving_spec {
+    ($($ty:ident),*) => {
+        $(
+            impl $ty {
+                pub(crate) fn moving(m: Option<&Motion>) -> $ty {
+                    $ty {
+                        path: m.map(Motion::path_spec),
+                        speed: m.map(|m| m.speed),
+                        motion: m.map(|m| m.kind),
+                        phase: m.map(|m| m.phase),
+                        ..Default::default()
+                    }
+                }
+            }
+        )*
+    };
+}
+moving_spec!(CircleSpec, RectSpec, PolygonSpec);
 
 /// The motion keys of an obstacle's table (the same four in every kind).
 macro_rules! motion_of {
