@@ -179,6 +179,55 @@ pub fn arena_size(world: &World, long: u32) -> (u32, u32) {
     }
 }
 
+/// The world's obstacles on `chart`: each that stands still, filled; each mover's path, and
+/// the mover where it is at decision `end` (decisions of `dt` s), labelled.
+fn obstacles<DB: DrawingBackend>(
+    chart: &mut ChartContext<
+        '_,
+        DB,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
+    world: &World,
+    (end, dt): (u32, f64),
+    scale: f64,
+) -> std::result::Result<(), String> {
+    for (i, shape) in world.shapes.iter().enumerate() {
+        if world.motions[i].is_some() {
+            continue;
+        }
+        chart
+            .draw_series(std::iter::once(Polygon::new(
+                outline(shape),
+                RGBColor(150, 150, 150).filled(),
+            )))
+            .map_err(s)?;
+    }
+    if world.movers.is_empty() {
+        return Ok(());
+    }
+    let mover = RGBColor(120, 150, 190);
+    for i in 0..world.shapes.len() {
+        if let Some(points) = mover_path(world, i) {
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    points,
+                    mover.stroke_width((2.0 * scale).max(1.0) as u32),
+                )))
+                .map_err(s)?;
+        }
+    }
+    chart
+        .draw_series(
+            movers_at(world, end, dt)
+                .iter()
+                .map(|m| Polygon::new(outline(m), mover.mix(0.8).filled())),
+        )
+        .map_err(s)?
+        .label(format!("mover at decision {end}, on its path"))
+        .legend(move |(x, y)| Rectangle::new([(x + 8, y - 6), (x + 22, y + 6)], mover.filled()));
+    Ok(())
+}
+
 /// `paths.png`: every trial's path of one instance over the world, with the punishments; a
 /// mover as its path and where it was at the instance's end (decisions of `dt` s).
 #[allow(clippy::too_many_arguments)]
@@ -212,42 +261,8 @@ pub fn paths(
             .light_line_style(WHITE.mix(0.0))
             .draw()
             .map_err(s)?;
-        for (i, shape) in world.shapes.iter().enumerate() {
-            if world.motions[i].is_some() {
-                continue;
-            }
-            chart
-                .draw_series(std::iter::once(Polygon::new(
-                    outline(shape),
-                    RGBColor(150, 150, 150).filled(),
-                )))
-                .map_err(s)?;
-        }
-        if !world.movers.is_empty() {
-            let end = rows.last().map_or(0, |r| r.decision);
-            let mover = RGBColor(120, 150, 190);
-            for i in 0..world.shapes.len() {
-                if let Some(points) = mover_path(world, i) {
-                    chart
-                        .draw_series(std::iter::once(PathElement::new(
-                            points,
-                            mover.stroke_width((2.0 * scale).max(1.0) as u32),
-                        )))
-                        .map_err(s)?;
-                }
-            }
-            chart
-                .draw_series(
-                    movers_at(world, end, dt)
-                        .iter()
-                        .map(|m| Polygon::new(outline(m), mover.mix(0.8).filled())),
-                )
-                .map_err(s)?
-                .label(format!("mover at decision {end}, on its path"))
-                .legend(move |(x, y)| {
-                    Rectangle::new([(x + 8, y - 6), (x + 22, y + 6)], mover.filled())
-                });
-        }
+        let end = rows.last().map_or(0, |r| r.decision);
+        obstacles(&mut chart, world, (end, dt), scale)?;
         for t in 0..trials {
             let colour = trial_colour(t);
             let points: Vec<(f64, f64)> = rows
