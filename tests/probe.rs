@@ -244,7 +244,7 @@ fn world_check_and_bench_take_a_shipped_name_as_run_does() {
     );
     assert!(o.status.success(), "{}", text(&o.stderr));
     assert!(
-        text(&o.stdout).contains("\nsparse6              6         10"),
+        text(&o.stdout).contains("\nsparse6                6         10"),
         "{}",
         text(&o.stdout)
     );
