@@ -106,18 +106,7 @@ pub fn outline(shape: &Shape) -> Vec<(f64, f64)> {
                 (x + r * a.cos(), y + r * a.sin())
             })
             .collect(),
-        Shape::Rect {
-            x_min,
-            y_min,
-            x_max,
-            y_max,
-        } => vec![
-            (*x_min, *y_min),
-            (*x_max, *y_min),
-            (*x_max, *y_max),
-            (*x_min, *y_max),
-        ],
-        Shape::Polygon { points } => points.clone(),
+        _ => shape.vertices(),
     }
 }
 

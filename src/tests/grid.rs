@@ -75,28 +75,6 @@ fn polygon_distance(points: &[(f64, f64)], x: f64, y: f64) -> f64 {
     }
 }
 
-/// A shape's bounding box (x_min, y_min, x_max, y_max).
-fn bounds(shape: &Shape) -> (f64, f64, f64, f64) {
-    match shape {
-        Shape::Circle { x, y, r } => (x - r, y - r, x + r, y + r),
-        Shape::Rect {
-            x_min,
-            y_min,
-            x_max,
-            y_max,
-        } => (*x_min, *y_min, *x_max, *y_max),
-        Shape::Polygon { points } => points.iter().fold(
-            (
-                f64::INFINITY,
-                f64::INFINITY,
-                f64::NEG_INFINITY,
-                f64::NEG_INFINITY,
-            ),
-            |(a, b, c, d), &(x, y)| (a.min(x), b.min(y), c.max(x), d.max(y)),
-        ),
-    }
-}
-
 /// A move of the grid: (dx, dy), and the cells besides the destination that it passes.
 type Move = (i32, i32, &'static [(i32, i32)]);
 
@@ -142,7 +120,7 @@ pub fn grid_shortest_path(world: &World, radius: f64, target_radius: f64) -> Opt
         }
     }
     for shape in &world.shapes {
-        let (x0, y0, x1, y1) = bounds(shape);
+        let (x0, y0, x1, y1) = shape.bounds();
         let span = |lo: f64, hi: f64, n: usize| {
             let a = ((lo - radius) / CELL - 0.5).floor().max(0.0) as usize;
             let b = (((hi + radius) / CELL - 0.5).ceil().max(0.0) as usize).min(n - 1);

@@ -111,6 +111,16 @@ struct WorldArrays {
 }
 
 impl WorldArrays {
+    /// These arrays padded with zeros to the uniform arrays' fixed sizes.
+    fn padded(mut self) -> WorldArrays {
+        self.obstacles.resize(MAX_OBSTACLES, Obstacle::zeroed());
+        self.edges.resize(MAX_WORLD_EDGES, Edge::zeroed());
+        self.movers.resize(MAX_MOVERS, Mover::zeroed());
+        self.waypoints
+            .resize(MAX_WORLD_WAYPOINTS, Waypoint::zeroed());
+        self
+    }
+
     /// Appends world `world` of the batch, renumbered to follow what these arrays hold;
     /// returns its index here.
     fn push(&mut self, compiled: &Compiled, world: u32) -> u32 {
@@ -147,12 +157,7 @@ impl WorldArrays {
 fn world_uniforms(compiled: &Compiled, world: u32) -> WorldArrays {
     let mut one = WorldArrays::default();
     one.push(compiled, world);
-    one.obstacles.resize(MAX_OBSTACLES, Obstacle::zeroed());
-    one.edges.resize(MAX_WORLD_EDGES, Edge::zeroed());
-    one.movers.resize(MAX_MOVERS, Mover::zeroed());
-    one.waypoints
-        .resize(MAX_WORLD_WAYPOINTS, Waypoint::zeroed());
-    one
+    one.padded()
 }
 
 /// The worlds of a chunk as the shaders bind them: the one world's uniforms and empty
@@ -209,17 +214,14 @@ impl WorldBuffers {
         let (uniforms, tables) = match world {
             Some(world) => (world_uniforms(compiled, world), WorldArrays::default()),
             None => {
-                let mut empty = WorldArrays {
+                let empty = WorldArrays {
                     headers: vec![WorldHeader::zeroed()],
                     ..WorldArrays::default()
                 };
-                empty.obstacles.resize(MAX_OBSTACLES, Obstacle::zeroed());
-                empty.edges.resize(MAX_WORLD_EDGES, Edge::zeroed());
-                empty.movers.resize(MAX_MOVERS, Mover::zeroed());
-                empty
-                    .waypoints
-                    .resize(MAX_WORLD_WAYPOINTS, Waypoint::zeroed());
-                (empty, world_tables(compiled, instances, every_world))
+                (
+                    empty.padded(),
+                    world_tables(compiled, instances, every_world),
+                )
             }
         };
         WorldBuffers {

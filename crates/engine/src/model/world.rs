@@ -470,7 +470,7 @@ impl Placed {
             let motion = self.motions[i]
                 .check(
                     arena,
-                    bounds(&self.shapes[i]),
+                    self.shapes[i].bounds(),
                     line_of(ctx.text, span.clone()),
                 )
                 .map_err(named)?;
@@ -498,24 +498,29 @@ pub fn label(shapes: &[Shape], i: usize) -> String {
     format!("{k} {n}")
 }
 
-/// A shape's bounding box (m): x_min, y_min, x_max, y_max.
-fn bounds(shape: &Shape) -> (f64, f64, f64, f64) {
-    match shape {
-        Shape::Circle { x, y, r } => (x - r, y - r, x + r, y + r),
-        Shape::Rect {
-            x_min,
-            y_min,
-            x_max,
-            y_max,
-        } => (*x_min, *y_min, *x_max, *y_max),
-        Shape::Polygon { points } => points.iter().fold(
-            (f64::MAX, f64::MAX, f64::MIN, f64::MIN),
-            |(a, b, c, d), &(x, y)| (a.min(x), b.min(y), c.max(x), d.max(y)),
-        ),
-    }
-}
-
 impl Shape {
+    /// Its bounding box (m): x_min, y_min, x_max, y_max.
+    pub fn bounds(&self) -> (f64, f64, f64, f64) {
+        match self {
+            Shape::Circle { x, y, r } => (x - r, y - r, x + r, y + r),
+            Shape::Rect {
+                x_min,
+                y_min,
+                x_max,
+                y_max,
+            } => (*x_min, *y_min, *x_max, *y_max),
+            Shape::Polygon { points } => points.iter().fold(
+                (
+                    f64::INFINITY,
+                    f64::INFINITY,
+                    f64::NEG_INFINITY,
+                    f64::NEG_INFINITY,
+                ),
+                |(a, b, c, d), &(x, y)| (a.min(x), b.min(y), c.max(x), d.max(y)),
+            ),
+        }
+    }
+
     /// Its vertices (m), for a rect or a polygon; none for a circle.
     pub fn vertices(&self) -> Vec<(f64, f64)> {
         match self {
