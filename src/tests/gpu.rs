@@ -80,7 +80,14 @@ on_each_api!(
     moving_worlds_agree,
     a_thousand_worlds_of_traffic_agree,
     movers_are_placed_as_by_hand,
+    the_crossing_trace_agrees,
 );
+
+/// The robot of crossing meets the mover, is punished and retreats
+/// (src/tests/movers.rs): the same trace, decision for decision, on the GPU.
+fn the_crossing_trace_agrees() {
+    agree(&super::movers::crossing_batch(), &[0], Setup::default());
+}
 
 /// Every shape kind moving, in both path modes and from several phases, and crossing: under
 /// every preset and under noise and dropout, traced; then in chunks of 7 and dispatches of 3

@@ -306,3 +306,77 @@ fn the_mover_knobs_turn_a_family_s_movers_and_name_themselves_when_refused() {
     let got = bad("mover_speed", "0.2", &mut forest);
     assert!(got.contains("the family `forest` draws no movers"), "{got}");
 }
+
+/// Seed 1 in crossing, one trial of the default preset, traced: the robot drives along y = 5
+/// towards the target and the mover comes up x = 5 m across its way.
+pub(crate) fn crossing_batch() -> Batch {
+    let world = crate::model::world::embedded("crossing").unwrap();
+    let params = Params {
+        trials: 1,
+        ..Params::default()
+    };
+    Batch::seeds(world, params, [1])
+}
+
+#[test]
+fn a_mover_across_the_way_is_met_punished_and_retreated_from() {
+    use crate::layout::{KIND_OBSTACLE, OUTCOME_REACHED};
+    let batch = crossing_batch();
+    let world = &batch.worlds[0];
+    let compiled = batch.compile().unwrap();
+    let out = super::run_cpu(
+        &compiled,
+        &[0],
+        &crate::progress::Progress::silent(),
+        super::Setup::default(),
+    );
+    let trace = &out.traces[&0];
+    let m = 65536.0;
+    // The first punishment for an obstacle: the only obstacle is the mover, so it is the
+    // mover's, met where the hand puts it (x = 5 m, y = 1.5 m + 393 length units a decision).
+    let first = trace
+        .iter()
+        .position(|e| e.kind == KIND_OBSTACLE)
+        .expect("punished");
+    let e = &trace[first];
+    let mover_y = 1.5 + (393 * e.decision) as f64 / m;
+    assert_eq!(world.offsets_at(e.decision, 0.02)[0], (0.0, mover_y - 1.5));
+    let (x, y) = (e.x as f64 / m, e.y as f64 / m);
+    let apart = (x - 5.0).hypot(y - mover_y);
+    // Within the sonar's reach of the mover's edge: 0.4 m radius, the robot's 0.15, range 0.4.
+    assert!(
+        apart < 0.95,
+        "decision {}: {apart:.3} m from the mover",
+        e.decision
+    );
+    assert!(
+        x > 3.5 && x < 5.0 && (y - 5.0).abs() < 0.3,
+        "on its way: ({x:.3}, {y:.3})"
+    );
+    // It retreats: the next decision starts further back from the mover.
+    let next = &trace[first + 1];
+    let back = (next.x as f64 / m - 5.0).hypot(next.y as f64 / m - mover_y);
+    assert!(
+        next.x < e.x && back > apart,
+        "retreated: {back:.3} m, from {apart:.3}"
+    );
+    let record = out.record(0, 0);
+    assert!(record.counts.retreats >= 1 && record.counts.obstacle_punishments >= 1);
+    assert_eq!(record.outcome, OUTCOME_REACHED);
+    // The same world with its mover standing where it starts: no obstacle punishment at all.
+    let text = world.text.replace(
+        ", path = [[5.0, 1.5], [5.0, 8.5]], speed = 0.3, motion = \"bounce\"",
+        "",
+    );
+    let still = World::parse(&text, "still", "still").unwrap();
+    assert!(still.movers.is_empty());
+    let batch = Batch::seeds(still, batch.params[0].clone(), [1]);
+    let compiled = batch.compile().unwrap();
+    let out = super::run_cpu(
+        &compiled,
+        &[0],
+        &crate::progress::Progress::silent(),
+        super::Setup::default(),
+    );
+    assert_eq!(out.record(0, 0).counts.obstacle_punishments, 0);
+}
