@@ -145,6 +145,20 @@ pub fn mover_path(world: &World, i: usize) -> Option<Vec<(f64, f64)>> {
     Some(points)
 }
 
+/// What a map of the world outlines: each obstacle that stands still as its closed outline,
+/// and each mover as its path (the heat map and the contact sheet, which picture no decision).
+pub fn outlines(world: &World) -> Vec<Vec<(f64, f64)>> {
+    (0..world.shapes.len())
+        .map(|i| {
+            mover_path(world, i).unwrap_or_else(|| {
+                let mut closed = outline(&world.shapes[i]);
+                closed.push(closed[0]);
+                closed
+            })
+        })
+        .collect()
+}
+
 /// The world's movers where they are at decision `t` of a trial with decisions of `dt` s:
 /// each moving shape, moved.
 pub fn movers_at(world: &World, t: u32, dt: f64) -> Vec<Shape> {
@@ -715,7 +729,17 @@ pub fn world_sheet(path: &Path, title: &str, tiles: &[WorldTile], long: u32) -> 
                     BLACK.stroke_width(1),
                 )))
                 .map_err(s)?;
-            for shape in &w.shapes {
+            for (i, shape) in w.shapes.iter().enumerate() {
+                // A mover as its path: the tile pictures no one decision.
+                if let Some(points) = mover_path(w, i) {
+                    chart
+                        .draw_series(std::iter::once(PathElement::new(
+                            points,
+                            RGBColor(120, 150, 190).stroke_width(2),
+                        )))
+                        .map_err(s)?;
+                    continue;
+                }
                 chart
                     .draw_series(std::iter::once(Polygon::new(
                         outline(shape),

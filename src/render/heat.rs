@@ -5,7 +5,7 @@
 //! u32 in `HeatSpec::index` order), so `amnav render` redraws the picture without running.
 
 use super::cells::viridis;
-use super::figures::{encode_rgb, outline};
+use super::figures::{encode_rgb, outlines};
 use crate::batch::HeatSpec;
 use crate::error::{Error, Result};
 use crate::folder::write_atomic;
@@ -118,10 +118,8 @@ pub fn heatmap(
         super::figures::register_font()?;
         for (k, &t) in trials.iter().enumerate() {
             let x0 = k * (w + gap);
-            for shape in &world.shapes {
-                let mut pts: Vec<(i32, i32)> =
-                    outline(shape).into_iter().map(|p| to_px(x0, p)).collect();
-                pts.push(pts[0]);
+            for line in outlines(world) {
+                let pts: Vec<(i32, i32)> = line.into_iter().map(|p| to_px(x0, p)).collect();
                 root.draw(&PathElement::new(pts, BLACK.stroke_width(2)))
                     .map_err(|e| draw_err(e.to_string()))?;
             }
@@ -207,9 +205,8 @@ pub fn contact(
                     (y0 as f64 + (1.0 - y / world.height) * th as f64) as i32,
                 )
             };
-            for shape in &world.shapes {
-                let mut pts: Vec<(i32, i32)> = outline(shape).into_iter().map(to_px).collect();
-                pts.push(pts[0]);
+            for line in outlines(world) {
+                let pts: Vec<(i32, i32)> = line.into_iter().map(to_px).collect();
                 root.draw(&PathElement::new(pts, RGBColor(90, 90, 90).stroke_width(1)))
                     .map_err(|e| draw_err(e.to_string()))?;
             }
