@@ -182,6 +182,40 @@ pub fn arena_size(world: &World, long: u32) -> (u32, u32) {
     }
 }
 
+/// The colour of a mover and its path.
+const MOVER: RGBColor = RGBColor(120, 150, 190);
+
+/// Each obstacle of the world that stands still, filled, and each mover's path, `width`
+/// pixels wide.
+fn standing_and_paths<DB: DrawingBackend>(
+    chart: &mut ChartContext<
+        '_,
+        DB,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
+    world: &World,
+    width: u32,
+) -> std::result::Result<(), String> {
+    for (i, shape) in world.shapes.iter().enumerate() {
+        if let Some(points) = mover_path(world, i) {
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    points,
+                    MOVER.stroke_width(width),
+                )))
+                .map_err(s)?;
+            continue;
+        }
+        chart
+            .draw_series(std::iter::once(Polygon::new(
+                outline(shape),
+                RGBColor(150, 150, 150).filled(),
+            )))
+            .map_err(s)?;
+    }
+    Ok(())
+}
+
 /// The world's obstacles on `chart`: each that stands still, filled; each mover's path, and
 /// the mover where it is at decision `end` (decisions of `dt` s), labelled.
 fn obstacles<DB: DrawingBackend>(
@@ -194,31 +228,11 @@ fn obstacles<DB: DrawingBackend>(
     (end, dt): (u32, f64),
     scale: f64,
 ) -> std::result::Result<(), String> {
-    for (i, shape) in world.shapes.iter().enumerate() {
-        if world.motions[i].is_some() {
-            continue;
-        }
-        chart
-            .draw_series(std::iter::once(Polygon::new(
-                outline(shape),
-                RGBColor(150, 150, 150).filled(),
-            )))
-            .map_err(s)?;
-    }
+    standing_and_paths(chart, world, (2.0 * scale).max(1.0) as u32)?;
     if world.movers.is_empty() {
         return Ok(());
     }
-    let mover = RGBColor(120, 150, 190);
-    for i in 0..world.shapes.len() {
-        if let Some(points) = mover_path(world, i) {
-            chart
-                .draw_series(std::iter::once(PathElement::new(
-                    points,
-                    mover.stroke_width((2.0 * scale).max(1.0) as u32),
-                )))
-                .map_err(s)?;
-        }
-    }
+    let mover = MOVER;
     chart
         .draw_series(
             movers_at(world, end, dt)
@@ -729,24 +743,8 @@ pub fn world_sheet(path: &Path, title: &str, tiles: &[WorldTile], long: u32) -> 
                     BLACK.stroke_width(1),
                 )))
                 .map_err(s)?;
-            for (i, shape) in w.shapes.iter().enumerate() {
-                // A mover as its path: the tile pictures no one decision.
-                if let Some(points) = mover_path(w, i) {
-                    chart
-                        .draw_series(std::iter::once(PathElement::new(
-                            points,
-                            RGBColor(120, 150, 190).stroke_width(2),
-                        )))
-                        .map_err(s)?;
-                    continue;
-                }
-                chart
-                    .draw_series(std::iter::once(Polygon::new(
-                        outline(shape),
-                        RGBColor(150, 150, 150).filled(),
-                    )))
-                    .map_err(s)?;
-            }
+            // A mover as its path: the tile pictures no one decision.
+            standing_and_paths(&mut chart, w, 2)?;
             let colour = if tile.reached {
                 RGBColor(0, 140, 60)
             } else {
