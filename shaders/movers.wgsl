@@ -49,7 +49,7 @@ fn offset_of(o: Obstacle) -> vec2<i32> {
     return PLACES[o.mover];
 }
 
-
+// Whether mover m's box over its whole path meets the square of half-side reach about (x, y).
 fn mover_near(m: Mover, x: i32, y: i32, reach: i32) -> bool {
     return m.min_x <= x + reach && m.max_x >= x - reach && m.min_y <= y + reach && m.max_y >= y - reach;
 }

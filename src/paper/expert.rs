@@ -366,7 +366,7 @@ fn situations_met(
         for e in &out.traces[&i] {
             // Decision k sensed with k - 1 decisions made: the movers where they were then.
             let places = crate::cpu::movers::place_all(&scene, e.decision - 1);
-            let readings = sense(&scene, &places, e.x, e.y, e.heading, NoiseKey::default());
+            let readings = sense::<true>(&scene, &places, e.x, e.y, e.heading, NoiseKey::default());
             let x = encode(&readings, range, e.rd, e.target_known != 0) as usize;
             met[x] += 1;
             total += 1;

@@ -406,7 +406,7 @@ fn readings(world: &World, params: &Params, row: &TraceRow) -> Result<[f64; 3]> 
     let scene = bindings.scene(&compiled.instances[0]);
     // Decision k sensed with k - 1 decisions made: the movers where they were then.
     let places = crate::cpu::movers::place_all(&scene, row.decision.saturating_sub(1));
-    let r = crate::cpu::sonar::sense(
+    let r = crate::cpu::sonar::sense::<true>(
         &scene,
         &places,
         metres_to_len(row.x),

@@ -253,6 +253,23 @@ fn bad_motions_are_refused_naming_the_file_the_obstacle_and_the_key() {
         assert!(got.contains(want), "{keys}: {got}");
         assert_eq!(got.lines().count(), 1, "{got}");
     }
+    // A mover that starts over the start, or over the target, is named as a mover.
+    for (x, end) in [("1.2", "start"), ("8.8", "target")] {
+        let text = format!(
+            "arena = {{ width = 10.0, height = 10.0 }}\nstart = {{ x = 1.0, y = 5.0 }}\n\
+             target = {{ x = 9.0, y = 5.0 }}\ncircles = [\n  {{ x = {x}, y = 5.0, r = 0.3, \
+             path = [[{x}, 5.0], [{x}, 9.0]], speed = 0.3 }},\n]\n"
+        );
+        let got = World::parse(&text, "over.toml", "over")
+            .and_then(|w| w.check_start(0.15))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            got.starts_with("over.toml:5: circle 1 (mover 1): `path`: it passes within")
+                && got.contains(&format!("of the {end}, 0 m from it")),
+            "{got}"
+        );
+    }
     let many: Vec<String> = (0..17).map(|k| format!("[{}.0, 1.0]", k % 2 + 4)).collect();
     let got = refusal(&format!("path = [{}], speed = 0.3", many.join(", ")));
     assert!(
@@ -289,8 +306,18 @@ fn the_mover_knobs_turn_a_family_s_movers_and_name_themselves_when_refused() {
     assert!(worlds.iter().filter(|g| g.world.movers.len() == 5).count() >= 45);
     for g in &worlds {
         assert!(g.world.motions.iter().flatten().all(|m| m.speed == 0.4));
-        // The trees are those of the family with its own movers: drawn before them.
         g.world.check_start(0.15).unwrap();
+        // The world file the family writes (a run folder keeps it) is the world drawn.
+        let again = World::parse(&g.world.text, "again.toml", "again").unwrap();
+        assert_eq!(again.fingerprint(), g.world.fingerprint());
+        // The same motions, but for the lines errors name (a family names its lists').
+        let keys = |w: &World| -> Vec<Option<String>> {
+            w.motions
+                .iter()
+                .map(|m| m.as_ref().map(|m| m.keys()))
+                .collect()
+        };
+        assert_eq!(keys(&again), keys(&g.world));
     }
     let bad = |key: &str, value: &str, family: &mut Family| {
         family.set(key, value).unwrap_err().to_string()

@@ -28,7 +28,7 @@ fn readings(world: &World, params: &Params, x: f64, y: f64, heading_deg: f64) ->
         sin: &tables.sin,
         atan: &tables.atan,
     };
-    sense(
+    sense::<false>(
         &scene,
         &crate::cpu::movers::STILL,
         metres_to_len(x),

@@ -804,8 +804,9 @@ impl World {
             start_line: line_of(text, start_span),
             known_path: std::sync::OnceLock::new(),
         };
+        // A mover over the target is refused with its name by `check_movers`.
         for (o, span) in world.obstacles.iter().zip(placed.spans) {
-            if world.blocks(o, header.target_x, header.target_y, 0) {
+            if o.mover == 0 && world.blocks(o, header.target_x, header.target_y, 0) {
                 return Err(ctx.err(span, "the target lies inside this obstacle"));
             }
         }
@@ -843,10 +844,13 @@ impl World {
             ..bytemuck::Zeroable::zeroed()
         };
         let scene = self.scene_for_checks(&params);
-        let still = crate::cpu::movers::STILL;
-        if crate::cpu::kinematics::collides(
+        // The obstacles that stand still and the walls here; the movers, wherever their paths
+        // take them, in `check_movers`, which names them.
+        let mut standing = crate::cpu::movers::STILL;
+        standing.offsets[1..].fill(crate::cpu::movers::AWAY);
+        if crate::cpu::kinematics::collides::<true>(
             &scene,
-            &still,
+            &standing,
             self.header.start_x,
             self.header.start_y,
         ) {

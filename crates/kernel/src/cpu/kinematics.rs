@@ -4,7 +4,7 @@
 //! A move's displacement depends only on the pre-move heading and the action, through the
 //! per-action constants of [`crate::layout::FixedParams`], so undoing it returns the same bits.
 
-use super::movers::Places;
+use super::movers::{offset_of, Places};
 use super::sets::{box_near, take_member, with_member, EMPTY};
 use super::Scene;
 use crate::fixed::{cos_turn, mul_q30, mul_wide, sin_turn};
@@ -116,11 +116,11 @@ pub fn disc_meets_obstacle(scene: &Scene, o: &Obstacle, x: i32, y: i32, r: i32) 
 }
 
 /// Whether the robot at `(x, y)` would overlap a wall or an obstacle, with the movers where
-/// `places` puts them: its centre closer than `radius` to one. The circles are tested in the
+/// `places` puts them (with `MOVERS`: [`offset_of`]): its centre closer than `radius` to one. The circles are tested in the
 /// first loop, and the polygons in reach are collected and tested in a second, as the shader
 /// does.
 #[inline(always)]
-pub fn collides(scene: &Scene, places: &Places, x: i32, y: i32) -> bool {
+pub fn collides<const MOVERS: bool>(scene: &Scene, places: &Places, x: i32, y: i32) -> bool {
     let r = scene.params.radius;
     let w = scene.world;
     if x < r || y < r || x > w.width - r || y > w.height - r {
@@ -128,7 +128,7 @@ pub fn collides(scene: &Scene, places: &Places, x: i32, y: i32) -> bool {
     }
     let mut polygons = EMPTY;
     for (i, o) in scene.obstacles.iter().enumerate() {
-        let (ox, oy) = places.of(o);
+        let (ox, oy) = offset_of::<MOVERS>(places, o);
         if box_near(o, x - ox, y - oy, r) {
             if o.kind != OBSTACLE_CIRCLE {
                 polygons = with_member(polygons, i as u32);
@@ -142,7 +142,7 @@ pub fn collides(scene: &Scene, places: &Places, x: i32, y: i32) -> bool {
         while bits != 0 {
             let i = take_member(&mut bits, word);
             let o = &scene.obstacles[i as usize];
-            let (ox, oy) = places.of(o);
+            let (ox, oy) = offset_of::<MOVERS>(places, o);
             if disc_meets_polygon(scene, o, x - ox, y - oy, r) {
                 return true;
             }

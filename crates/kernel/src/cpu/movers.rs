@@ -87,6 +87,17 @@ impl Places {
     }
 }
 
+/// The offset of obstacle `o` where `places` puts it, or (0, 0) without `MOVERS`: the
+/// shader's pipeline constant of that name, which folds the lookup out of a batch whose
+/// worlds stand still. The CPU path chooses it per world ([`super::trial`]).
+#[inline(always)]
+pub fn offset_of<const MOVERS: bool>(places: &Places, o: &Obstacle) -> (i32, i32) {
+    if !MOVERS {
+        return (0, 0);
+    }
+    places.of(o)
+}
+
 /// Whether mover `m`'s box over its whole path meets the square of half-side `reach` about
 /// `(x, y)`.
 #[inline(always)]

@@ -5,7 +5,7 @@
 //! compared by cross-multiplying, so each sensor divides once, at the end. The reading is
 //! `floor(t)` in length units (2^-16 m), capped at `sensor_range`.
 
-use super::movers::Places;
+use super::movers::{offset_of, Places};
 use super::sets::{box_near, take_member, with_member, Set, EMPTY};
 use super::Scene;
 use crate::fixed::{cos_turn, div_q30, isqrt_ceil, mul_q30, mul_wide, sin_turn, Q30};
@@ -217,7 +217,7 @@ fn noisy_reading(scene: &Scene, noise: NoiseKey, sensor: u32, ray: u32, reading:
 /// `places` puts it.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn hit_ray(
+fn hit_ray<const MOVERS: bool>(
     scene: &Scene,
     places: &Places,
     px: i32,
@@ -239,7 +239,7 @@ fn hit_ray(
         while bits != 0 {
             let i = take_member(&mut bits, word);
             let o = &scene.obstacles[i as usize];
-            let (ox, oy) = places.of(o);
+            let (ox, oy) = offset_of::<MOVERS>(places, o);
             best = hit_circle(o, px - ox, py - oy, dx, dy, best);
         }
     }
@@ -248,7 +248,7 @@ fn hit_ray(
         while bits != 0 {
             let i = take_member(&mut bits, word);
             let o = &scene.obstacles[i as usize];
-            let (ox, oy) = places.of(o);
+            let (ox, oy) = offset_of::<MOVERS>(places, o);
             best = hit_polygon(scene, o, px - ox, py - oy, dx, dy, best);
         }
     }
@@ -256,9 +256,9 @@ fn hit_ray(
 }
 
 /// The readings (left, front, right) from the pose `(x, y, heading)`, in length units, with
-/// the movers where `places` puts them; with the parameters' noise or dropout, each ray's
+/// the movers where `places` puts them (with `MOVERS`: [`offset_of`]); with the parameters' noise or dropout, each ray's
 /// reading is drawn with `noise`'s key and the sensor reads the least of its rays.
-pub fn sense(
+pub fn sense<const MOVERS: bool>(
     scene: &Scene,
     places: &Places,
     x: i32,
@@ -275,7 +275,7 @@ pub fn sense(
     // Culling: nothing farther than `reach` from the centre can be hit within range.
     let mut near = EMPTY;
     for (i, o) in scene.obstacles.iter().enumerate() {
-        let (ox, oy) = places.of(o);
+        let (ox, oy) = offset_of::<MOVERS>(places, o);
         if box_near(o, x - ox, y - oy, reach) {
             near = with_member(near, i as u32);
         }
@@ -299,7 +299,7 @@ pub fn sense(
             while bits != 0 {
                 let i = take_member(&mut bits, word);
                 let o = &scene.obstacles[i as usize];
-                let (ox, oy) = places.of(o);
+                let (ox, oy) = offset_of::<MOVERS>(places, o);
                 if o.kind != OBSTACLE_CIRCLE {
                     polygons = with_member(polygons, i);
                 } else if circle_in_cone(o, px - ox, py - oy, ax, ay, range) {
@@ -323,14 +323,14 @@ pub fn sense(
                     num: range,
                     den: Q30,
                 };
-                let hit = hit_ray(
+                let hit = hit_ray::<MOVERS>(
                     scene, places, px, py, angle, near_walls, circles, polygons, miss,
                 );
                 let one =
                     noisy_reading(scene, noise, s as u32, r as u32, div_q30(hit.num, hit.den));
                 least = least.min(one);
             } else {
-                best = hit_ray(
+                best = hit_ray::<MOVERS>(
                     scene, places, px, py, angle, near_walls, circles, polygons, best,
                 );
             }

@@ -18,7 +18,7 @@ use super::learning::{
     evaluate, log_push, retreat, rotational_difference, target_distance, Evaluation,
 };
 use super::memory::{build_weights, memorise, memory_code, recall, slot_action, with_slot};
-use super::movers::place_movers;
+use super::movers::{place_movers, STILL};
 use super::situation::{canonical_slot, encode, X_TL, X_TR};
 use super::sonar::{sense, NoiseKey};
 use super::Scene;
@@ -109,12 +109,17 @@ fn clock(state: &State) -> u32 {
 }
 
 /// Takes the readings, distance and rotational difference at the current pose, the movers
-/// where they are at the world's clock.
+/// where they are at the world's clock. A world without movers senses without them, as the
+/// shader's pipeline constant `MOVERS` folds them out of a batch that has none.
 fn sense_here(scene: &Scene, seed: u32, state: &mut State) {
     let noise = NoiseKey::new(seed, state.trial, state.decision, state.rng_counter);
-    let reach = scene.params.radius + scene.params.sensor_range;
-    let places = place_movers(scene, clock(state), state.x, state.y, reach);
-    state.readings = sense(scene, &places, state.x, state.y, state.heading, noise);
+    state.readings = if scene.movers.is_empty() {
+        sense::<false>(scene, &STILL, state.x, state.y, state.heading, noise)
+    } else {
+        let reach = scene.params.radius + scene.params.sensor_range;
+        let places = place_movers(scene, clock(state), state.x, state.y, reach);
+        sense::<true>(scene, &places, state.x, state.y, state.heading, noise)
+    };
     state.distance = target_distance(scene, state.x, state.y);
     state.rd = rotational_difference(scene, state.x, state.y, state.heading);
     state.flags |= STATE_SENSED;
@@ -201,8 +206,13 @@ fn start_decision(
     state.pending_heading = before.heading;
     // The move is tested against the movers where they are after it. A mover that comes onto
     // the robot collides with it so: the move is refused, and punished as a collision.
-    let places = place_movers(scene, state.decision + 1, after.x, after.y, p.radius);
-    if collides(scene, &places, after.x, after.y) {
+    let collided = if scene.movers.is_empty() {
+        collides::<false>(scene, &STILL, after.x, after.y)
+    } else {
+        let places = place_movers(scene, state.decision + 1, after.x, after.y, p.radius);
+        collides::<true>(scene, &places, after.x, after.y)
+    };
+    if collided {
         pending |= PENDING_COLLIDED;
         state.counts.collisions += 1;
         // The movers have moved on: the readings at the move's end are taken anew.
