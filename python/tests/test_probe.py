@@ -535,7 +535,10 @@ def test_slurm_local_stop_ends_a_running_job(tmp_path_factory):
     env = dict(os.environ, SLURM_CONF=started.stdout.strip())
     marker = "1234.5678"
     try:
-        subprocess.run(["sbatch", "--partition", "amnav", "--wrap", f"sleep {marker}"], env=env, check=True, capture_output=True)
+        # From a folder of its own, which gets the job's slurm-N.out (not the working directory).
+        job = tmp_path_factory.mktemp("job")
+        subprocess.run(["sbatch", "--partition", "amnav", "--wrap", f"sleep {marker}"], env=env, check=True,
+                       capture_output=True, cwd=job)
         deadline = time.monotonic() + 30
         while subprocess.run(["pgrep", "-f", f"sleep {marker}"], capture_output=True).returncode != 0:
             assert time.monotonic() < deadline, "the job did not start"
