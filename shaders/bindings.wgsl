@@ -41,6 +41,11 @@
 @group(0) @binding(18) var<storage, read> mover_table: array<Mover>;
 @group(0) @binding(19) var<storage, read> waypoint_table: array<Waypoint>;
 
+// A chunk of worlds of several robots: the instance of each lane, or NO_LANE, so that the
+// robots of a world are lanes of one workgroup (shaders/robots.wgsl). Bound but unread unless
+// ROBOTS.
+@group(0) @binding(20) var<storage, read> lanes: array<u32>;
+
 // This invocation's world: a copy of its header, from the uniform buffer or the table.
 var<private> W: WorldHeader;
 

@@ -16,6 +16,9 @@ override USES_VERIFIED: bool = true;
 override MANY_WORLDS: bool = true;
 // Some world of the chunk has movers (shaders/movers.wgsl).
 override MOVERS: bool = true;
+// The chunk holds worlds of several robots, stepped in lockstep by `advance_robots`
+// (shaders/robots.wgsl), whose lanes read the others' bodies.
+override ROBOTS: bool = true;
 // Some parameter set has reading noise or dropout.
 override NOISE: bool = true;
 // A session's agent picks each action (the `actions` buffer) instead of the memory's recall,

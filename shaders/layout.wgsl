@@ -14,6 +14,8 @@ const NO_ACTION: u32 = 0xffffffffu;
 const PARAM_OBSTACLE_PRIORITY: u32 = 1u;
 const PARAM_LEARN: u32 = 2u;
 const PARAM_REVEAL_FIRST_PUNISHMENT: u32 = 4u;
+const PARAM_ARRIVED_LEAVE: u32 = 8u;
+const PARAM_SHARED_MEMORY: u32 = 16u;
 
 const MEMORY_CORRECTIVE: u32 = 0u;
 const MEMORY_HEBBIAN: u32 = 1u;
@@ -32,6 +34,7 @@ const STATE_DONE: u32 = 4u;
 const STATE_STALL_STARTED: u32 = 8u;
 const STATE_IN_TRIAL: u32 = 16u;
 const STATE_MEMORY_BUILT: u32 = 32u;
+const STATE_GONE: u32 = 64u;
 
 const PENDING: u32 = 1u;
 const PENDING_COLLIDED: u32 = 2u;
@@ -68,6 +71,9 @@ const MOTION_LOOP: u32 = 0u;
 const MOTION_BOUNCE: u32 = 1u;
 // A mover out of reach of what a stage tests is placed this far down and to the left.
 const MOVER_AWAY: i32 = -268435456;
+// The most robots of a world (shaders/robots.wgsl), and a lane of the lane table with none.
+const MAX_ROBOTS: u32 = 16u;
+const NO_LANE: u32 = 0xffffffffu;
 
 struct FixedParams {
     radius: i32,
@@ -175,6 +181,11 @@ struct Instance {
     world: u32,
     params: u32,
     trace_slot: u32,
+    // Its robot's index in its world and the robots of that world (shaders/robots.wgsl).
+    robot: u32,
+    robots: u32,
+    _pad0: u32,
+    _pad1: u32,
 }
 
 // What a trial counts as it runs: the counters the state keeps and its record reports.
@@ -188,6 +199,7 @@ struct Counts {
     path_lo: u32,
     path_hi: u32,
     first_punishment: u32,
+    contacts: u32,
 }
 
 // The state without its move log, which every stage reads through the private copy S.
@@ -228,7 +240,7 @@ struct TrialRecord {
     counts: Counts,
     final_distance: i32,
     memory_code: u32,
-    _pad: array<u32, 3>,
+    _pad: array<u32, 2>,
 }
 
 struct TraceEntry {
@@ -281,7 +293,8 @@ struct Dispatch {
     swarm_count: u32,
     swarm_every: u32,
     swarm_frames: u32,
-    _pad0: u32,
+    // The most robots of a world in the chunk: the turns of each lockstep step.
+    turns: u32,
     _pad1: u32,
     _pad2: u32,
 }

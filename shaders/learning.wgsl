@@ -53,11 +53,16 @@ fn log_push(a: u32) {
     }
 }
 
-fn log_pop() -> u32 {
+fn log_top() -> u32 {
     let slot = (S.log_head + LOG_MOVES - 1u) % LOG_MOVES;
-    S.log_head = slot;
-    S.log_len = S.log_len - 1u;
     return (states[SELF].log[slot / 16u] >> (2u * (slot % 16u))) & 3u;
+}
+
+fn log_pop() -> u32 {
+    let a = log_top();
+    S.log_head = (S.log_head + LOG_MOVES - 1u) % LOG_MOVES;
+    S.log_len = S.log_len - 1u;
+    return a;
 }
 
 fn retreat() -> u32 {
@@ -75,8 +80,14 @@ fn retreat() -> u32 {
         } else if (walked >= P.retreat_distance) {
             break;
         }
-        let a = log_pop();
-        pose = undo(pose, a);
+        let a = log_top();
+        let back = undo(pose, a);
+        // Among other robots (ROBOTS), the walk stops before a pose that would overlap one.
+        if (ROBOTS && overlap(back.x, back.y, P.radius)) {
+            break;
+        }
+        log_pop();
+        pose = back;
         walked = walked + P.action_path[a];
         undone = undone + 1u;
     }

@@ -154,7 +154,7 @@ fn noisy_reading(noise: NoiseKey, sensor: u32, ray: u32, reading: i32) -> i32 {
 
 // One ray against the walls (when near) and the sensor's circles and polygons, each where the
 // last `place_movers` put it.
-fn hit_ray(px: i32, py: i32, angle: u32, near_walls: bool, circles: vec2<u32>, polygons: vec2<u32>, best0: Hit) -> Hit {
+fn hit_ray(px: i32, py: i32, angle: u32, near_walls: bool, circles: vec2<u32>, polygons: vec2<u32>, seen: u32, best0: Hit) -> Hit {
     let dx = cos_turn(angle);
     let dy = sin_turn(angle);
     var best = best0;
@@ -185,11 +185,22 @@ fn hit_ray(px: i32, py: i32, angle: u32, near_walls: bool, circles: vec2<u32>, p
             best = hit_polygon(o, px - off.x, py - off.y, dx, dy, best);
         }
     }
+    if (ROBOTS) {
+        var bits = seen;
+        loop {
+            if (bits == 0u) {
+                break;
+            }
+            let j = take_member(&bits, 0u);
+            best = hit_circle(body(j), px, py, dx, dy, best);
+        }
+    }
     return best;
 }
 
 // The readings (left, front, right) from the pose (x, y, heading), in length units, with the
-// movers where the last `place_movers` put them; with the
+// movers where the last `place_movers` put them and (with ROBOTS) the other robots where the
+// bodies of shaders/robots.wgsl have them; with the
 // parameters' noise or dropout, each ray's reading is drawn with `noise`'s key and the sensor
 // reads the least of its rays.
 fn sense(x: i32, y: i32, heading: u32, noise: NoiseKey) -> array<i32, 3> {
@@ -205,8 +216,14 @@ fn sense(x: i32, y: i32, heading: u32, noise: NoiseKey) -> array<i32, 3> {
             near = with_member(near, i);
         }
     }
+    var near_bodies = 0u;
+    for (var j = 0u; ROBOTS && j < MATES; j = j + 1u) {
+        if (meets(j) && box_near(body(j), x, y, reach)) {
+            near_bodies = near_bodies | (1u << j);
+        }
+    }
     var readings = array<i32, 3>(range, range, range);
-    if (!near_walls && near.x == 0u && near.y == 0u) {
+    if (!near_walls && near.x == 0u && near.y == 0u && near_bodies == 0u) {
         return readings;
     }
     for (var s = 0u; s < 3u; s = s + 1u) {
@@ -235,15 +252,26 @@ fn sense(x: i32, y: i32, heading: u32, noise: NoiseKey) -> array<i32, 3> {
                 }
             }
         }
+        var seen = 0u;
+        var bits = near_bodies;
+        loop {
+            if (bits == 0u) {
+                break;
+            }
+            let j = take_member(&bits, 0u);
+            if (circle_in_cone(body(j), px, py, ax, ay, range)) {
+                seen = seen | (1u << j);
+            }
+        }
         var best = Hit(range, Q30);
         var least = range;
         for (var r = 0u; r < P.rays; r = r + 1u) {
             let angle = axis + P.ray_angle[r];
             if (NOISE) {
-                let hit = hit_ray(px, py, angle, near_walls, circles, polygons, Hit(range, Q30));
+                let hit = hit_ray(px, py, angle, near_walls, circles, polygons, seen, Hit(range, Q30));
                 least = min(least, noisy_reading(noise, s, r, div_q30(hit.num, hit.den)));
             } else {
-                best = hit_ray(px, py, angle, near_walls, circles, polygons, best);
+                best = hit_ray(px, py, angle, near_walls, circles, polygons, seen, best);
             }
         }
         if (NOISE) {

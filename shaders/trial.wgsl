@@ -49,7 +49,7 @@ fn begin_trial() {
     S.last_improvement = 0u;
     S.counts = Counts();
     S.pending = 0u;
-    S.flags = S.flags & ~(STATE_SENSED | STATE_STALL_STARTED);
+    S.flags = S.flags & ~(STATE_SENSED | STATE_STALL_STARTED | STATE_GONE);
     if (S.trial > 0u || (P.flags & PARAM_REVEAL_FIRST_PUNISHMENT) == 0u) {
         S.flags = S.flags | STATE_TARGET_KNOWN;
     }
@@ -85,7 +85,18 @@ fn end_trial(index: u32, outcome: u32) {
     }
 }
 
-fn start_decision(action: u32) {
+// A decision's move before it is made: the action, where it leads, the pending decision's bits
+// and whether it meets a wall, an obstacle or a mover.
+struct Proposal {
+    a: u32,
+    after: Pose,
+    pending: u32,
+    collided: bool,
+}
+
+// The first half of a decision, up to its move: recall an action for what was sensed, and test
+// where it leads.
+fn propose_move(action: u32) -> Proposal {
     if (HEATMAP) {
         swarm_sample(S.trial, S.decision, S.x, S.y);
     }
@@ -116,11 +127,25 @@ fn start_decision(action: u32) {
     // The move is tested against the movers where they are after it. A mover that comes onto
     // the robot collides with it so: the move is refused, and punished as a collision.
     place_movers(S.decision + 1u, after.x, after.y, P.radius);
-    if (collides(after.x, after.y)) {
+    return Proposal(a, after, pending, collides(after.x, after.y));
+}
+
+// The move of a decision: refused when it collided, or when it is a `contact` with another robot
+// (counted apart, punished alike); made otherwise.
+fn apply_move(proposal: Proposal, contact: bool) {
+    let a = proposal.a;
+    let after = proposal.after;
+    var pending = proposal.pending;
+    if (proposal.collided || contact) {
         pending = pending | PENDING_COLLIDED;
-        S.counts.collisions = S.counts.collisions + 1u;
-        // The movers have moved on: the readings at the move's end are taken anew.
-        if (MOVERS && W.mover_count != 0u) {
+        if (proposal.collided) {
+            S.counts.collisions = S.counts.collisions + 1u;
+        } else {
+            S.counts.contacts = S.counts.contacts + 1u;
+        }
+        // The movers (and the other robots) have moved on: the readings at the move's end are
+        // taken anew.
+        if ((MOVERS && W.mover_count != 0u) || (ROBOTS && INST.robots > 1u)) {
             S.flags = S.flags & ~STATE_SENSED;
         }
     } else {
@@ -139,11 +164,17 @@ fn start_decision(action: u32) {
     S.pending = pending;
 }
 
-fn finish_decision() {
+// The first half of a decision: recall an action for what was sensed, and move.
+fn start_decision(action: u32) {
+    apply_move(propose_move(action), false);
+}
+
+// The second half's judgement: evaluate the move with the readings at its end, and count what it
+// was. Returns the lesson of a punishment, the decision's pending word, or 0.
+fn judge() -> u32 {
     let decision = S.decision + 1u;
     let pending = S.pending;
     let a = pending_action(pending);
-    let slot = pending_slot(pending);
     let x_known = pending_situation(pending);
     let known = (pending & PENDING_KNOWN) != 0u;
     let collided = (pending & PENDING_COLLIDED) != 0u;
@@ -169,27 +200,42 @@ fn finish_decision() {
     switch kind {
         case KIND_REWARD: {
             S.counts.rewards = S.counts.rewards + 1u;
-            return;
+            return 0u;
         }
         case KIND_OBSTACLE: { S.counts.obstacle_punishments = S.counts.obstacle_punishments + 1u; }
         case KIND_TARGET: { S.counts.target_punishments = S.counts.target_punishments + 1u; }
         case KIND_STALL: { S.counts.stall_punishments = S.counts.stall_punishments + 1u; }
-        default: { return; }
+        default: { return 0u; }
     }
     if (S.counts.first_punishment == 0u) {
         S.counts.first_punishment = decision;
     }
     S.flags = S.flags | STATE_TARGET_KNOWN;
+    return pending;
+}
+
+// The lesson of a punishment (judge's): memorise (unless an agent acts) and retreat, the retreat
+// stopping short of the other robots (ROBOTS).
+fn learn_and_retreat(lesson: u32) {
     let learns = !EXTERNAL && (P.flags & PARAM_LEARN) != 0u;
     if (learns) {
         let r = draw(INST.seed, S.trial + 1u, S.rng_counter);
         S.rng_counter = S.rng_counter + 1u;
-        memorise(x_known, slot, r);
+        memorise(pending_situation(lesson), pending_slot(lesson), r);
     }
     let retreats = learns || (EXTERNAL && EXTERNAL_RETREAT);
     if (retreats && retreat() > 0u) {
         S.counts.retreats = S.counts.retreats + 1u;
         S.flags = S.flags & ~STATE_SENSED;
+    }
+}
+
+// The second half: evaluate the move with the readings at its end, and on a punishment reveal
+// the target, memorise and retreat.
+fn finish_decision() {
+    let lesson = judge();
+    if (lesson != 0u) {
+        learn_and_retreat(lesson);
     }
 }
 

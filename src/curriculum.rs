@@ -138,6 +138,7 @@ pub fn run(engine: &dyn Engine, c: &Curriculum, options: &RunOptions) -> Result<
                 .iter()
                 .enumerate()
                 .map(|(s, &seed)| crate::batch::Job {
+                    robot: 0,
                     world: s,
                     params: 0,
                     seed,

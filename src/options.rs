@@ -72,7 +72,7 @@ const IMAGE_SIZE: Field = field(
 );
 
 /// The options of `amnav run` and `amnav.run`.
-pub const RUN: [Field; 19] = [
+pub const RUN: [Field; 22] = [
     field("world", Value, None, "A world file or shipped world name, or a family file (with --worlds)"),
     field("worlds", Value, None, "Worlds A..B (A to B-1) of the family, each with the --seeds"),
     field("train_worlds", Value, None, "Train first: trial k of every seed in world k of A..B of the family, the memory carried on; then --trials trials in each of --worlds, the held-out worlds"),
@@ -83,6 +83,9 @@ pub const RUN: [Field; 19] = [
     field("seed", Value, None, "Run the single seed S instead"),
     field("trials", Value, None, "Trials per instance (the same as --set trials=N; default: the preset's)"),
     field("trace", Value, Some("0"), "Write the trajectories of the first K instances to OUT/traces/"),
+    ROBOTS,
+    ARRIVED,
+    SHARED_MEMORY,
     BACKEND,
     GPU_API,
     THREADS,
@@ -93,6 +96,23 @@ pub const RUN: [Field; 19] = [
     field("fps", Value, Some("20"), "Frames per second"),
     field("swarm", Value, None, "The first instances the swarm shows, with `run` [default: 1000]; `render` draws the swarm the run sampled"),
 ];
+
+/// `robots`: the robots of each world (docs/robots.md).
+pub const ROBOTS: Field = field(
+    "robots",
+    Value,
+    None,
+    "R robots in each world that lists none, side by side (a world's own [[robots]] win; 1 to 16)",
+);
+/// `arrived`: what a robot that has reached its target does among others.
+pub const ARRIVED: Field = field("arrived", Value, Some("stay"), "What a robot that reached its target does in a world of several: stay (an obstacle to the others) or leave");
+/// `shared_memory`: the robots of a world share one memory.
+pub const SHARED_MEMORY: Field = field(
+    "shared_memory",
+    Flag,
+    None,
+    "The robots of a world share one memory, taught in robot order within each decision",
+);
 
 /// The options of `amnav sweep` and `amnav.sweep`.
 pub const SWEEP: [Field; 17] = [

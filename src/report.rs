@@ -95,6 +95,68 @@ pub struct Summary {
     pub trials: Vec<TrialSummary>,
     /// The last trial's improvement over trial 1.
     pub improvement: Improvement,
+    /// With worlds of several robots: each trial by robot and by world.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robots: Option<Vec<RobotTrial>>,
+}
+
+/// One trial of a run with worlds of several robots, by robot and by world.
+#[derive(Clone, Debug, Serialize, serde::Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RobotTrial {
+    /// The trial, from 1.
+    pub trial: u32,
+    /// Worlds run: each world, parameter set and seed, its robots together.
+    pub worlds: usize,
+    /// Those whose robots all reached their targets.
+    pub all_reached: usize,
+    /// `all_reached / worlds`.
+    pub all_reached_rate: f64,
+    /// The success of robot `r` (from 0), over the worlds that hold it.
+    pub success_by_robot: Vec<f64>,
+    /// Mean moves refused for another robot, per robot.
+    pub mean_contacts: f64,
+}
+
+/// Each trial of a batch's records by robot and by world, when a world holds several robots.
+pub fn summarise_robots(batch: &Batch, outcome: &Outcome) -> Option<Vec<RobotTrial>> {
+    if !batch.has_robots() {
+        return None;
+    }
+    let trials = batch.params.iter().map(|p| p.trials).max().unwrap_or(1);
+    let groups: Vec<std::ops::Range<usize>> = (0..batch.jobs.len())
+        .filter(|&i| batch.jobs[i].robot == 0)
+        .map(|i| i..i + batch.worlds[batch.jobs[i].world].robot_count())
+        .collect();
+    let most = groups.iter().map(|g| g.len()).max().unwrap_or(1);
+    let rows = (0..trials as usize)
+        .map(|t| {
+            let reached = |i: usize| outcome.record(i, t).outcome == OUTCOME_REACHED;
+            let all_reached = groups.iter().filter(|g| (*g).clone().all(reached)).count();
+            let success_by_robot = (0..most)
+                .map(|r| {
+                    let held: Vec<usize> = groups
+                        .iter()
+                        .filter(|g| g.len() > r)
+                        .map(|g| g.start + r)
+                        .collect();
+                    held.iter().filter(|&&i| reached(i)).count() as f64 / held.len().max(1) as f64
+                })
+                .collect();
+            let contacts: u64 = (0..batch.jobs.len())
+                .map(|i| outcome.record(i, t).counts.contacts as u64)
+                .sum();
+            RobotTrial {
+                trial: t as u32 + 1,
+                worlds: groups.len(),
+                all_reached,
+                all_reached_rate: all_reached as f64 / groups.len().max(1) as f64,
+                success_by_robot,
+                mean_contacts: contacts as f64 / batch.jobs.len().max(1) as f64,
+            }
+        })
+        .collect();
+    Some(rows)
 }
 
 /// Summarises `trials` trials over the given instances' records (`stride` per instance).
@@ -184,6 +246,7 @@ pub fn summarise(
         .collect();
     gains.sort_by(f64::total_cmp);
     Summary {
+        robots: None,
         trials: per_trial,
         improvement: Improvement {
             trial: trials,
@@ -223,6 +286,21 @@ pub fn table(summary: &Summary) -> String {
             t.mean_obstacle_punishments,
             t.mean_target_punishments,
             t.mean_stall_punishments,
+        );
+    }
+    for r in summary.robots.iter().flatten() {
+        let by_robot: Vec<String> = r
+            .success_by_robot
+            .iter()
+            .map(|s| format!("{:.0}%", 100.0 * s))
+            .collect();
+        out += &format!(
+            "trial {}: all robots of a world reached their targets in {:.1}% of {} worlds; by robot {}; {:.1} contacts a robot\n",
+            r.trial,
+            100.0 * r.all_reached_rate,
+            r.worlds,
+            by_robot.join(" "),
+            r.mean_contacts
         );
     }
     let i = &summary.improvement;
@@ -279,12 +357,21 @@ pub fn trials_csv(batch: &Batch, outcome: &Outcome) -> Result<Vec<u8>> {
         source: std::io::Error::other(e),
     };
     // The world's index in its family first: 0 for a world file, a family of one.
-    let header = crate::schema::names(&crate::schema::TRIALS);
+    // A run with worlds of several robots ends each row with its robot and contacts.
+    let robots = batch.has_robots();
+    let mut header = crate::schema::names(&crate::schema::TRIALS);
+    if robots {
+        header.extend(crate::schema::names(&crate::schema::TRIALS_ROBOTS));
+    }
     w.write_record(header).map_err(csv_err)?;
     for (i, job) in batch.jobs.iter().enumerate() {
         for t in 0..batch.params[job.params].trials as usize {
             let mut row = vec![batch.worlds[job.world].index.to_string()];
-            row.extend(record_fields(i, job.seed, t, outcome.record(i, t)));
+            let r = outcome.record(i, t);
+            row.extend(record_fields(i, job.seed, t, r));
+            if robots {
+                row.extend([job.robot.to_string(), r.counts.contacts.to_string()]);
+            }
             w.write_record(row).map_err(csv_err)?;
         }
     }

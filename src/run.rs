@@ -49,6 +49,8 @@ pub struct RunRequest {
     pub pictures: Option<u32>,
     /// Draw its animations too (with the pictures), sampling the swarm as it runs.
     pub animation: Option<Animation>,
+    /// The robots it was asked for, already in `worlds` and `params` ([`RobotChoice::apply`]).
+    pub robots: crate::model::robots::RobotChoice,
 }
 
 /// The most bytes of swarm samples a run keeps.
@@ -119,8 +121,9 @@ impl RunRequest {
                 });
             }
         }
+        let robots: usize = self.worlds.iter().map(World::robot_count).sum();
         crate::batch::check_memory(
-            self.seeds.len().saturating_mul(self.worlds.len()),
+            self.seeds.len().saturating_mul(robots),
             self.params.trials as usize,
             crate::batch::RUN_ADVICE,
         )
@@ -144,6 +147,9 @@ impl RunRequest {
         });
         if let Some(animation) = &self.animation {
             definition["animation"] = serde_json::json!(animation);
+        }
+        if let Some(robots) = self.robots.definition() {
+            definition["robots"] = robots;
         }
         definition
     }
@@ -174,23 +180,21 @@ impl RunRequest {
         // Traced instances are seeds of the first world, whose file the folder keeps; a run in
         // many worlds also traces the first seed of each of its first worlds, a tile each of
         // its sheet.
-        let mut trace: Vec<usize> = (0..traced.min(self.seeds.len())).collect();
+        // The first world's instances: a robot alone in it, or its robots, seed after seed.
+        let first_world = self.seeds.len() * batch.worlds[0].robot_count();
+        let first_of = |w: usize| batch.jobs.iter().position(|j| j.world == w).unwrap_or(0);
+        let mut trace: Vec<usize> = (0..traced.min(first_world)).collect();
         let sheet: Vec<(usize, usize)> = if self.pictures.is_some() && !one_world {
             (0..batch
                 .worlds
                 .len()
                 .min(crate::render::heat::CONTACT_TILES / 4))
-                .map(|w| (w, w * self.seeds.len()))
+                .map(|w| (w, first_of(w)))
                 .collect()
         } else {
             Vec::new()
         };
-        trace.extend(
-            sheet
-                .iter()
-                .map(|&(_, i)| i)
-                .filter(|i| *i >= self.seeds.len()),
-        );
+        trace.extend(sheet.iter().map(|&(_, i)| i).filter(|i| *i >= first_world));
         // The heat map and the contact sheet picture one world.
         let heat = self.pictures.filter(|_| one_world).map(|size| {
             let world = &batch.worlds[0];
@@ -216,13 +220,14 @@ impl RunRequest {
         };
         let outcome = engine.run(&compiled, &options)?;
         let all: Vec<usize> = (0..batch.jobs.len()).collect();
-        let summary = summarise(
+        let mut summary = summarise(
             &outcome.records,
             outcome.stride,
             &all,
             self.params.trials,
             &batch.shortest_paths(),
         );
+        summary.robots = crate::report::summarise_robots(&batch, &outcome);
         Ok(FinishedRun {
             request: self.clone(),
             batch,

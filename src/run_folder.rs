@@ -154,6 +154,9 @@ pub struct RunSummary {
     /// The swarm sampled for its animation (`--animate`); absent when it was not.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub swarm: Option<SwarmInfo>,
+    /// With worlds of several robots: each trial by robot and by world; absent otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robots: Option<Vec<crate::report::RobotTrial>>,
 }
 
 /// The swarm's samples: every `every` decisions, the first `count` seeds' positions.
@@ -386,6 +389,7 @@ impl RunOutputs<'_> {
                 trials: s.trials,
                 samples: SWARM_BIN.into(),
             }),
+            robots: self.summary.robots.clone(),
         }
     }
 

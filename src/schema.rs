@@ -41,6 +41,10 @@ pub const TRIALS: [Column; 16] = [
     ("memory_code", UInt),
 ];
 
+/// The columns a run's `trials.csv` ends its rows with when a world of the run holds several
+/// robots: the row's robot in its world (from 0), and its moves refused for another robot.
+pub const TRIALS_ROBOTS: [Column; 2] = [("robot", Int), ("contacts", Int)];
+
 /// A trial's record, as every `trials.csv` ends its rows (a sweep's and a curriculum's lead with
 /// columns of their own).
 pub fn record() -> &'static [Column] {

@@ -238,6 +238,7 @@ impl Session {
             jobs: seeds
                 .iter()
                 .map(|&seed| crate::batch::Job {
+                    robot: 0,
                     world: 0,
                     params: 0,
                     seed,
@@ -437,6 +438,10 @@ impl Session {
                 world: key % worlds,
                 params: 0,
                 trace_slot: NO_TRACE,
+                robot: 0,
+                robots: 1,
+                _pad0: 0,
+                _pad1: 0,
             };
             self.stepper.write(env, instance, State::zeroed())?;
         }

@@ -381,7 +381,9 @@ impl PyRun {
             .map_err(to_py)?;
         let columns = py
             .detach(|| {
-                let dtypes = dtypes(&amnav::schema::TRIALS);
+                let mut columns = amnav::schema::TRIALS.to_vec();
+                columns.extend(amnav::schema::TRIALS_ROBOTS);
+                let dtypes = dtypes(&columns);
                 columns::parse(&csv, amnav::schema::TRIALS_CSV, Some(&dtypes))
             })
             .map_err(PyValueError::new_err)?;

@@ -61,6 +61,7 @@ fn memory_rate(engine: &Backend, worlds: Vec<World>, params: &Params) -> Result<
         let jobs = seeds
             .iter()
             .map(|&seed| crate::batch::Job {
+                robot: 0,
                 world: seed as usize % worlds.len(),
                 params: 0,
                 seed,

@@ -130,6 +130,7 @@ fn atlas_batch(bound: u32) -> Result<(Vec<crate::model::world::World>, Batch)> {
     let jobs: Vec<Job> = (0..worlds.len())
         .flat_map(|w| {
             (0..TABLES as usize).map(move |p| Job {
+                robot: 0,
                 world: w,
                 params: p,
                 seed: 0,
@@ -417,6 +418,7 @@ fn best_paths(
             .iter()
             .enumerate()
             .map(|(k, &(w, _, _))| Job {
+                robot: 0,
                 world: w,
                 params: k,
                 seed: 0,

@@ -114,11 +114,13 @@ fn expert_batch(max_decisions: u32) -> Result<(Batch, usize)> {
     // off draws no random number, so one seed says all.
     let empty = all.iter().position(|w| w.name == "empty").unwrap_or(0);
     let mut jobs = vec![Job {
+        robot: 0,
         world: empty,
         params: 0,
         seed: 0,
     }];
     jobs.extend((0..all.len()).map(|world| Job {
+        robot: 0,
         world,
         params: 1,
         seed: 0,

@@ -89,6 +89,7 @@ fn paired(worlds: &[World], params: &Params) -> Batch {
         params: vec![params.clone()],
         jobs: (0..worlds.len())
             .map(|w| Job {
+                robot: 0,
                 world: w,
                 params: 0,
                 seed: w as u32,

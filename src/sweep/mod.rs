@@ -996,6 +996,7 @@ impl Plan {
                 .flat_map(|(p, c)| {
                     c.worlds.clone().flat_map(move |world| {
                         (0..self.definition.seeds).map(move |seed| Job {
+                            robot: 0,
                             world,
                             params: p,
                             seed,

@@ -441,6 +441,7 @@ fn several_chunks_and_short_dispatches_agree() {
     });
     for seed in 0..4 {
         batch.jobs.push(Job {
+            robot: 0,
             world: 3,
             params: 1,
             seed,
@@ -552,7 +553,7 @@ proptest! {
                     continue;
                 }
                 for &seed in &seeds {
-                    jobs.push(Job { world: w, params: p, seed });
+                    jobs.push(Job { robot: 0, world: w, params: p, seed });
                 }
             }
         }
@@ -670,6 +671,7 @@ fn many_worlds_in_one_chunk_agree() {
     for world in 0..worlds.len() {
         for p in 0..params.len() {
             jobs.extend((0..2).map(|seed| Job {
+                robot: 0,
                 world,
                 params: p,
                 seed,
@@ -710,6 +712,7 @@ fn a_large_world_beside_many_small_ones_agrees() {
     }];
     let mut jobs: Vec<Job> = (0..600)
         .map(|seed| Job {
+            robot: 0,
             world: 0,
             params: 0,
             seed,
@@ -717,6 +720,7 @@ fn a_large_world_beside_many_small_ones_agrees() {
         .collect();
     for world in 1..worlds.len() {
         jobs.extend((0..2).map(|seed| Job {
+            robot: 0,
             world,
             params: 0,
             seed,

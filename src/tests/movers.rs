@@ -73,6 +73,7 @@ pub(crate) fn probe(backend: SessionBackend) -> Vec<(usize, u32, (i32, i32))> {
     }
     let jobs = (0..6)
         .map(|w| Job {
+            robot: 0,
             world: w,
             params: (w >= 4) as usize,
             seed: 1,

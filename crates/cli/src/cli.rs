@@ -4,9 +4,9 @@
 use amnav::options::{default, help as opt, RUN, SWEEP};
 use amnav::stdout::{count, noteln, say, sayln};
 use amnav::{
-    check_image_size, embedded, parse_worlds, table, Animation, BackendChoice, BenchRequest,
-    Choice, CurriculumRequest, EngineSpec, Error, Family, GpuApi, Params, Preset, Progress, Rows,
-    RunOptions, RunRequest, SeedChoice, World,
+    check_image_size, embedded, parse_worlds, table, Animation, Arrived, BackendChoice,
+    BenchRequest, Choice, CurriculumRequest, EngineSpec, Error, Family, GpuApi, Params, Preset,
+    Progress, RobotChoice, Rows, RunOptions, RunRequest, SeedChoice, World,
 };
 use anyhow::{Context, Result};
 use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
@@ -126,6 +126,8 @@ struct RunArgs {
     out: PathBuf,
     #[arg(long, value_name = "K", help = opt(&RUN, "trace"), default_value = default(&RUN, "trace"))]
     trace: usize,
+    #[command(flatten)]
+    robots: RobotArgs,
     #[arg(long, value_parser = choice::<BackendChoice>(), help = opt(&RUN, "backend"), default_value = default(&RUN, "backend"))]
     backend: BackendChoice,
     #[arg(long, value_parser = choice::<GpuApi>(), help = opt(&RUN, "gpu_api"), default_value = default(&RUN, "gpu_api"))]
@@ -141,6 +143,27 @@ struct RunArgs {
     /// Replace an output folder amnav made for another command or definition (its files only).
     #[arg(long)]
     force: bool,
+}
+
+/// `--robots`, `--arrived` and `--shared-memory`, on `run`, `check` and `bench`.
+#[derive(Args, Debug, Clone)]
+struct RobotArgs {
+    #[arg(long, value_name = "R", help = opt(&RUN, "robots"))]
+    robots: Option<u32>,
+    #[arg(long, value_parser = choice::<Arrived>(), help = opt(&RUN, "arrived"), default_value = default(&RUN, "arrived"))]
+    arrived: Arrived,
+    #[arg(long, help = opt(&RUN, "shared_memory"))]
+    shared_memory: bool,
+}
+
+impl RobotArgs {
+    fn choice(&self) -> RobotChoice {
+        RobotChoice {
+            robots: self.robots,
+            arrived: self.arrived,
+            shared_memory: self.shared_memory,
+        }
+    }
 }
 
 /// `--animate` and its settings, on `run` and `render`.
@@ -482,6 +505,11 @@ fn demo() -> Result<ExitCode> {
         },
         // The figures show the traced instance that learned most.
         trace: 8,
+        robots: RobotArgs {
+            robots: None,
+            arrived: Arrived::Stay,
+            shared_memory: false,
+        },
         backend: BackendChoice::Auto,
         gpu_api: GpuApi::Auto,
         threads: None,
@@ -753,11 +781,14 @@ fn run_command(
     args: &RunArgs,
     engine: &EngineSpec,
 ) -> Result<ExitCode> {
-    let params = Params::build(args.preset, args.trials, &args.set)?;
+    let mut params = Params::build(args.preset, args.trials, &args.set)?;
+    let robots = args.robots.choice();
+    let worlds = robots.apply(worlds, &mut params)?;
+    let robot_count: usize = worlds.iter().map(World::robot_count).sum();
     if let (Some(n), None) = (args.seeds, args.seed) {
         // Before the seeds are listed.
         amnav::check_memory(
-            (n as usize).saturating_mul(worlds.len()),
+            (n as usize).saturating_mul(robot_count),
             params.trials as usize,
             amnav::RUN_ADVICE,
         )?;
@@ -776,6 +807,7 @@ fn run_command(
         trace: args.trace,
         pictures: (args.render || args.animate.animate).then_some(args.image_size),
         animation: args.animate.animation()?,
+        robots,
     };
     request.validate()?;
     // Bad input (a start too close to an obstacle) is refused before the folder is claimed.
@@ -786,7 +818,7 @@ fn run_command(
     let stop = amnav::interrupt::stop_on_ctrl_c("amnav run: stopping; nothing is written");
     let progress = std::sync::Arc::new(Progress::start(
         &format!("amnav run ({})", backend.name()),
-        (request.seeds.len() * request.worlds.len()) as u64,
+        (request.seeds.len() * robot_count) as u64,
     ));
     let run = match request.run(backend.as_ref(), progress.clone(), Some(stop)) {
         Err(Error::Interrupted) => return Ok(interrupted("amnav run")),

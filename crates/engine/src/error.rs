@@ -78,6 +78,9 @@ pub enum Error {
     /// A run was stopped (Ctrl-C, or the caller's stop flag) before it finished.
     #[error("stopped before the batch finished")]
     Interrupted,
+    /// A batch whose jobs do not fit its worlds (a world's robots apart).
+    #[error("{0}")]
+    Batch(String),
     /// A batch that cannot fit in memory, refused before allocating.
     #[error("{0}")]
     Memory(String),

@@ -33,6 +33,12 @@ pub const MAX_CYCLE: u32 = 1 << 23;
 /// The fastest a mover may go, in length units per second: 2 m/s.
 pub const MAX_MOVER_SPEED: i32 = 2 << 16;
 
+/// The most robots one world may hold: they step in lockstep, on the GPU as lanes of one
+/// workgroup (`shaders/robots.wgsl`).
+pub const MAX_ROBOTS: usize = 16;
+/// Lanes of a group's workgroup that hold no instance (`shaders/robots.wgsl`'s lane table).
+pub const NO_LANE: u32 = u32::MAX;
+
 /// The offset, on each axis, of a mover out of reach of what a stage tests: 2^28 length units
 /// (4,096 m) down and to the left, far from any arena, and small enough that a coordinate less
 /// it stays within an i32 (the twins `movers.rs`, `movers.wgsl`).
@@ -46,6 +52,10 @@ pub const MOTION_BOUNCE: u32 = 1;
 pub const PARAM_OBSTACLE_PRIORITY: u32 = 1;
 pub const PARAM_LEARN: u32 = 2;
 pub const PARAM_REVEAL_FIRST_PUNISHMENT: u32 = 4;
+/// A robot that has reached its target leaves the world (it stays as an obstacle without it).
+pub const PARAM_ARRIVED_LEAVE: u32 = 8;
+/// The robots of a world share one memory, taught in robot order.
+pub const PARAM_SHARED_MEMORY: u32 = 16;
 
 /// `FixedParams::memory_rule` values.
 pub const MEMORY_CORRECTIVE: u32 = 0;
@@ -73,6 +83,8 @@ pub const STATE_STALL_STARTED: u32 = 8;
 pub const STATE_IN_TRIAL: u32 = 16;
 /// The memory has been built (before trial 1).
 pub const STATE_MEMORY_BUILT: u32 = 32;
+/// The robot reached its target and left the world: the others no longer meet it.
+pub const STATE_GONE: u32 = 64;
 
 /// `State::pending` bits: a decision has moved and awaits its evaluation.
 pub const PENDING: u32 = 1;
@@ -127,6 +139,8 @@ pub const SHADER_CONSTANTS: &[(&str, i64)] = &[
         "PARAM_REVEAL_FIRST_PUNISHMENT",
         PARAM_REVEAL_FIRST_PUNISHMENT as i64,
     ),
+    ("PARAM_ARRIVED_LEAVE", PARAM_ARRIVED_LEAVE as i64),
+    ("PARAM_SHARED_MEMORY", PARAM_SHARED_MEMORY as i64),
     ("MEMORY_CORRECTIVE", MEMORY_CORRECTIVE as i64),
     ("MEMORY_HEBBIAN", MEMORY_HEBBIAN as i64),
     ("MEMORY_HEBBIAN_VERIFIED", MEMORY_HEBBIAN_VERIFIED as i64),
@@ -141,6 +155,7 @@ pub const SHADER_CONSTANTS: &[(&str, i64)] = &[
     ("STATE_STALL_STARTED", STATE_STALL_STARTED as i64),
     ("STATE_IN_TRIAL", STATE_IN_TRIAL as i64),
     ("STATE_MEMORY_BUILT", STATE_MEMORY_BUILT as i64),
+    ("STATE_GONE", STATE_GONE as i64),
     ("PENDING", PENDING as i64),
     ("PENDING_COLLIDED", PENDING_COLLIDED as i64),
     ("PENDING_KNOWN", PENDING_KNOWN as i64),
@@ -160,6 +175,8 @@ pub const SHADER_CONSTANTS: &[(&str, i64)] = &[
     ("KIND_STALL", KIND_STALL as i64),
     ("OBSTACLE_CIRCLE", OBSTACLE_CIRCLE as i64),
     ("MAX_MOVERS", MAX_MOVERS as i64),
+    ("MAX_ROBOTS", MAX_ROBOTS as i64),
+    ("NO_LANE", NO_LANE as i64),
     ("MAX_WORLD_WAYPOINTS", MAX_WORLD_WAYPOINTS as i64),
     ("MOTION_LOOP", MOTION_LOOP as i64),
     ("MOTION_BOUNCE", MOTION_BOUNCE as i64),
@@ -215,7 +232,7 @@ const fn binding(name: &'static str, kind: BindingKind) -> Binding {
 /// Every binding of `shaders/bindings.wgsl`, group 0, its index its place here. The driver
 /// builds its layout and bind groups from this table by name, and a test reads the bindings
 /// back from the shader with naga and compares them.
-pub const BINDINGS: [Binding; 20] = [
+pub const BINDINGS: [Binding; 21] = [
     // The chunk's world, its obstacles and its edges, numbered from 0 within the world.
     binding("WH", BindingKind::Uniform),
     binding("obstacles", BindingKind::Uniform),
@@ -242,6 +259,7 @@ pub const BINDINGS: [Binding; 20] = [
     binding("waypoints", BindingKind::Uniform),
     binding("mover_table", BindingKind::ReadOnly),
     binding("waypoint_table", BindingKind::ReadOnly),
+    binding("lanes", BindingKind::ReadOnly),
 ];
 
 /// The index of the binding named `name` in [`BINDINGS`].
@@ -346,6 +364,9 @@ pub const TABLE_VEC4S: usize =
 /// The first random stream of the reading noise: trial `k` draws on `NOISE_STREAM + k`, apart
 /// from the memory's stream 0 and the trials' streams 1..=100.
 pub const NOISE_STREAM: u32 = 0x2000_0000;
+/// The random stream of the seeds of a world's robots after the first: robot `r`'s seed is
+/// `H(seed, ROBOT_STREAM, r)`.
+pub const ROBOT_STREAM: u32 = 0x4000_0000;
 /// The standard deviation of the noise's integer normal `z`, the sum of four 16-bit halves of
 /// two draws less their mean (`sqrt(4 (2^32 - 1) / 12)`, rounded).
 pub const NOISE_Z_STD: u32 = 37838;
@@ -445,6 +466,12 @@ pub struct Instance {
     pub params: u32,
     /// The GPU trace slot of a traced instance, [`NO_TRACE`] otherwise.
     pub trace_slot: u32,
+    /// Its robot's index in its world, from 0, and the robots of that world: instances
+    /// `index - robot .. index - robot + robots` step in lockstep (one robot alone: 0 and 1).
+    pub robot: u32,
+    pub robots: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
 }
 
 /// `Instance::trace_slot` of an instance that is not traced.
@@ -476,6 +503,9 @@ pub struct Counts {
     pub path_hi: u32,
     /// The first punished decision of the trial, 0 when none.
     pub first_punishment: u32,
+    /// Moves refused because they would overlap another robot (counted apart from
+    /// `collisions`, punished as they are).
+    pub contacts: u32,
 }
 
 /// The whole state of one robot between decisions; a dispatch resumes from it.
@@ -545,7 +575,7 @@ pub struct TrialRecord {
     /// The memory at the trial's end: the 16-bit slot table, or FNV-1a-32 of W for `corrective`.
     pub memory_code: u32,
     /// Padding to a 16-byte multiple.
-    pub _pad: [u32; 3],
+    pub _pad: [u32; 2],
 }
 
 /// What the host reads after each dispatch.
@@ -582,7 +612,8 @@ pub struct Dispatch {
     pub swarm_count: u32,
     pub swarm_every: u32,
     pub swarm_frames: u32,
-    pub _pad0: u32,
+    /// The most robots of a world in the chunk: the turns of each lockstep step.
+    pub turns: u32,
     pub _pad1: u32,
     pub _pad2: u32,
 }
@@ -639,18 +670,19 @@ const _: () = assert!(offset_of!(Mover, wrap) == 28);
 const _: () = assert!(size_of::<Waypoint>() == 32);
 const _: () = assert!(offset_of!(Waypoint, uy) == 16);
 const _: () = assert!(size_of::<Edge>() == 32);
-const _: () = assert!(size_of::<Instance>() == 16);
-const _: () = assert!(size_of::<State>() == 724);
+const _: () = assert!(size_of::<Instance>() == 32);
+const _: () = assert!(offset_of!(Instance, robots) == 20);
+const _: () = assert!(size_of::<State>() == 728);
 const _: () = assert!(offset_of!(State, readings) == 56);
-const _: () = assert!(size_of::<Counts>() == 36);
+const _: () = assert!(size_of::<Counts>() == 40);
 const _: () = assert!(offset_of!(State, counts) == 68);
-const _: () = assert!(offset_of!(State, w) == 104);
-const _: () = assert!(offset_of!(State, pending) == 188);
-const _: () = assert!(offset_of!(State, log) == 212);
+const _: () = assert!(offset_of!(State, w) == 108);
+const _: () = assert!(offset_of!(State, pending) == 192);
+const _: () = assert!(offset_of!(State, log) == 216);
 const _: () = assert!(size_of::<TrialRecord>() == 64);
 const _: () = assert!(offset_of!(TrialRecord, counts) == 8);
-const _: () = assert!(offset_of!(TrialRecord, final_distance) == 44);
-const _: () = assert!(offset_of!(TrialRecord, memory_code) == 48);
+const _: () = assert!(offset_of!(TrialRecord, final_distance) == 48);
+const _: () = assert!(offset_of!(TrialRecord, memory_code) == 52);
 const _: () = assert!(size_of::<TraceEntry>() == 48);
 
 impl Counts {
@@ -667,7 +699,7 @@ impl TrialRecord {
     }
 
     /// Every field by name, for reports of differences.
-    pub fn fields(&self) -> [(&'static str, i64); 13] {
+    pub fn fields(&self) -> [(&'static str, i64); 14] {
         [
             ("outcome", self.outcome as i64),
             ("decisions", self.decisions as i64),
@@ -685,6 +717,7 @@ impl TrialRecord {
             ("final_distance", self.final_distance as i64),
             ("first_punishment", self.counts.first_punishment as i64),
             ("memory_code", self.memory_code as i64),
+            ("contacts", self.counts.contacts as i64),
         ]
     }
 }

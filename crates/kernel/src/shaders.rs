@@ -2,7 +2,7 @@
 //! compiles.
 
 /// The shader stages, in the order they are joined into one module.
-pub const SHADER_FILES: [(&str, &str); 14] = [
+pub const SHADER_FILES: [(&str, &str); 15] = [
     (
         "features.wgsl",
         include_str!("../../../shaders/features.wgsl"),
@@ -32,6 +32,7 @@ pub const SHADER_FILES: [(&str, &str); 14] = [
     ),
     ("heat.wgsl", include_str!("../../../shaders/heat.wgsl")),
     ("trial.wgsl", include_str!("../../../shaders/trial.wgsl")),
+    ("robots.wgsl", include_str!("../../../shaders/robots.wgsl")),
 ];
 
 /// The whole shader module's source.

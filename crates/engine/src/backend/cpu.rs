@@ -3,6 +3,7 @@
 
 use crate::batch::{Compiled, Engine, EngineInfo, Outcome, RunOptions};
 use crate::cpu::heat::Heat;
+use crate::cpu::robots::{advance_group, Group};
 use crate::cpu::trial::{advance, build_memory, Policy};
 use crate::error::{Error, Result};
 use crate::layout::{State, TraceEntry, TrialRecord};
@@ -60,11 +61,143 @@ impl Engine for Cpu {
     }
 
     fn run(&self, compiled: &Compiled, options: &RunOptions) -> Result<Outcome> {
-        let outcome = run(compiled, options);
+        let outcome = if compiled.instances.iter().any(|i| i.robots > 1) {
+            run_groups(compiled, options)
+        } else {
+            run(compiled, options)
+        };
         if options.stopped() {
             return Err(Error::Interrupted);
         }
         Ok(outcome)
+    }
+}
+
+/// The state instance `i` starts from: the one it resumes, or a fresh one with its memory.
+fn first_state(compiled: &Compiled, scene: &crate::cpu::Scene, i: usize) -> State {
+    match compiled.resume.get(i) {
+        Some(s) => *s,
+        None => {
+            let mut s = State::zeroed();
+            build_memory(scene, &compiled.instances[i], &mut s);
+            s
+        }
+    }
+}
+
+/// What one world's robots ended with: their records, final states and traces.
+struct GroupOutcome {
+    first: usize,
+    records: Vec<TrialRecord>,
+    states: Vec<State>,
+    traces: Vec<(usize, Vec<TraceEntry>)>,
+}
+
+/// [`run`] for a batch with worlds of several robots: one task steps a world's robots
+/// together ([`advance_group`]); a robot alone runs as in [`run`].
+fn run_groups(compiled: &Compiled, options: &RunOptions) -> Outcome {
+    let start = std::time::Instant::now();
+    let progress = options.progress();
+    let cells = options.heat.map_or(0, |g| g.len());
+    let counts: Vec<AtomicU32> = (0..cells).map(|_| AtomicU32::new(0)).collect();
+    let grid = options.heat.map(|g| Heat {
+        spec: g.heat,
+        contact: g.contact,
+        swarm: g.swarm,
+        counts: &counts,
+    });
+    let bindings = compiled.bindings();
+    let stride = compiled.stride;
+    let n = compiled.instances.len();
+    let groups: Vec<(usize, usize)> = compiled
+        .instances
+        .iter()
+        .enumerate()
+        .filter(|(_, inst)| inst.robot == 0)
+        .map(|(i, inst)| (i, inst.robots as usize))
+        .collect();
+    let outcomes: Vec<GroupOutcome> = groups
+        .par_iter()
+        .filter_map(|&(first, robots)| {
+            if options.stopped() {
+                return None;
+            }
+            let members = first..first + robots;
+            let instances = &compiled.instances[members.clone()];
+            let scenes: Vec<_> = instances.iter().map(|i| bindings.scene(i)).collect();
+            let mut states: Vec<State> = members
+                .clone()
+                .zip(&scenes)
+                .map(|(i, scene)| first_state(compiled, scene, i))
+                .collect();
+            let mut records = vec![TrialRecord::default(); robots * stride];
+            let mut traces: Vec<Option<Vec<TraceEntry>>> = members
+                .clone()
+                .map(|i| options.trace.contains(&i).then(Vec::new))
+                .collect();
+            let policies = vec![Policy::Recall; robots];
+            let mut group = Group {
+                scenes: &scenes,
+                instances,
+                states: &mut states,
+                records: &mut records,
+                stride,
+                traces: &mut traces,
+                heat: grid.as_ref(),
+                policies: &policies,
+            };
+            if robots == 1 {
+                advance(
+                    &scenes[0],
+                    &instances[0],
+                    &mut group.states[0],
+                    u32::MAX,
+                    group.records,
+                    group.traces[0].as_mut(),
+                    grid.as_ref(),
+                    Policy::Recall,
+                );
+            } else {
+                advance_group(&mut group, u32::MAX);
+            }
+            let decisions: u64 = records.iter().map(|r| r.decisions as u64).sum();
+            progress.advance(robots as u64, decisions);
+            Some(GroupOutcome {
+                first,
+                records,
+                states,
+                traces: members
+                    .zip(traces)
+                    .filter_map(|(i, t)| t.map(|t| (i, t)))
+                    .collect(),
+            })
+        })
+        .collect();
+    let mut records = vec![TrialRecord::default(); n * stride];
+    let mut states = if options.keep_states {
+        vec![State::zeroed(); n]
+    } else {
+        Vec::new()
+    };
+    let mut traces = std::collections::HashMap::new();
+    for g in outcomes {
+        let at = g.first * stride;
+        records[at..at + g.records.len()].copy_from_slice(&g.records);
+        if options.keep_states {
+            states[g.first..g.first + g.states.len()].copy_from_slice(&g.states);
+        }
+        traces.extend(g.traces);
+    }
+    let decisions = records.iter().map(|r| r.decisions as u64).sum();
+    Outcome {
+        records,
+        stride,
+        traces,
+        states,
+        decisions,
+        seconds: start.elapsed().as_secs_f64(),
+        heat: counts.into_iter().map(AtomicU32::into_inner).collect(),
+        gpu: None,
     }
 }
 
@@ -104,14 +237,7 @@ fn run(compiled: &Compiled, options: &RunOptions) -> Outcome {
                 return None;
             }
             let scene = bindings.scene(instance);
-            let mut state = match compiled.resume.get(i) {
-                Some(s) => *s,
-                None => {
-                    let mut s = State::zeroed();
-                    build_memory(&scene, instance, &mut s);
-                    s
-                }
-            };
+            let mut state = first_state(compiled, &scene, i);
             let mut entries = options.trace.contains(&i).then(Vec::new);
             advance(
                 &scene,

@@ -29,6 +29,9 @@ pub struct Job {
     pub params: usize,
     /// The seed of its random streams.
     pub seed: u32,
+    /// Its robot in its world, from 0: the jobs of a world of several robots come together,
+    /// robot 0 first, with the same parameters and seed ([`Batch::robot_jobs`]).
+    pub robot: u32,
 }
 
 /// What to run.
@@ -395,6 +398,54 @@ pub enum EngineInfo {
 }
 
 impl Batch {
+    /// Each job of `jobs` (all of robot 0) followed by those of the other robots of its world.
+    pub fn robot_jobs(worlds: &[World], jobs: impl IntoIterator<Item = Job>) -> Vec<Job> {
+        jobs.into_iter()
+            .flat_map(|j| {
+                (0..worlds[j.world].robot_count() as u32).map(move |robot| Job { robot, ..j })
+            })
+            .collect()
+    }
+
+    /// The robot's seed: robot 0's is the job's, so that a robot alone runs as it did before
+    /// worlds held several; robot `r`'s is drawn from it, on a stream of its own.
+    pub fn robot_seed(seed: u32, robot: u32) -> u32 {
+        match robot {
+            0 => seed,
+            r => crate::rng::draw(seed, crate::layout::ROBOT_STREAM, r),
+        }
+    }
+
+    /// Refuses jobs of a world of several robots that do not come together, robot by robot.
+    fn check_groups(&self) -> Result<()> {
+        let mut i = 0;
+        while i < self.jobs.len() {
+            let first = self.jobs[i];
+            let robots = self.worlds[first.world].robot_count();
+            let whole = (0..robots).all(|r| {
+                self.jobs.get(i + r).is_some_and(|j| {
+                    j.robot as usize == r && Job { robot: 0, ..*j } == Job { robot: 0, ..first }
+                })
+            });
+            if !whole {
+                return Err(Error::Batch(format!(
+                    "world `{}` holds {robots} robots: its jobs must come together, robot 0 to {}, with one parameter set and seed",
+                    self.worlds[first.world].name,
+                    robots - 1
+                )));
+            }
+            i += robots;
+        }
+        Ok(())
+    }
+
+    /// Whether a world of the batch's jobs holds several robots.
+    pub fn has_robots(&self) -> bool {
+        self.jobs
+            .iter()
+            .any(|j| self.worlds[j.world].robot_count() > 1)
+    }
+
     /// Records per instance: the most trials of any parameter set.
     pub fn stride(&self) -> usize {
         self.params
@@ -406,17 +457,17 @@ impl Batch {
 
     /// The same world and parameters for seeds `seeds`.
     pub fn seeds(world: World, params: Params, seeds: impl IntoIterator<Item = u32>) -> Batch {
+        let jobs = seeds.into_iter().map(|seed| Job {
+            robot: 0,
+            world: 0,
+            params: 0,
+            seed,
+        });
+        let worlds = vec![world];
         Batch {
-            worlds: vec![world],
+            jobs: Batch::robot_jobs(&worlds, jobs),
+            worlds,
             params: vec![params],
-            jobs: seeds
-                .into_iter()
-                .map(|seed| Job {
-                    world: 0,
-                    params: 0,
-                    seed,
-                })
-                .collect(),
         }
     }
 
@@ -426,12 +477,14 @@ impl Batch {
         let jobs = (0..worlds.len())
             .flat_map(|world| {
                 seeds.iter().map(move |&seed| Job {
+                    robot: 0,
                     world,
                     params: 0,
                     seed,
                 })
             })
-            .collect();
+            .collect::<Vec<_>>();
+        let jobs = Batch::robot_jobs(&worlds, jobs);
         Batch {
             worlds,
             params: vec![params],
@@ -486,12 +539,14 @@ impl Batch {
         for world in 0..worlds.len() {
             for p in 0..params.len() {
                 jobs.extend((0..seeds).map(|seed| Job {
+                    robot: 0,
                     world,
                     params: p,
                     seed,
                 }));
             }
         }
+        let jobs = Batch::robot_jobs(&worlds, jobs);
         Batch {
             worlds,
             params,
@@ -505,6 +560,7 @@ impl Batch {
         for p in &self.params {
             p.validate()?;
         }
+        self.check_groups()?;
         let mut checked = std::collections::HashSet::new();
         for job in &self.jobs {
             if checked.insert((job.world, job.params)) {
@@ -512,9 +568,12 @@ impl Batch {
             }
         }
         let mut worlds = Vec::new();
+        // Each world's first header: robot r of world w reads header `first_header[w] + r`.
+        let mut first_header = Vec::new();
         let (mut obstacles, mut edges) = (Vec::new(), Vec::new());
         let (mut movers, mut waypoints) = (Vec::new(), Vec::new());
         for w in &self.worlds {
+            first_header.push(worlds.len() as u32);
             let mut header = w.header;
             header.first_obstacle = obstacles.len() as u32;
             header.first_mover = movers.len() as u32;
@@ -531,6 +590,13 @@ impl Batch {
             }));
             waypoints.extend_from_slice(&w.waypoints);
             worlds.push(header);
+            for r in 1..w.robot_count() {
+                worlds.push(WorldHeader {
+                    first_obstacle: header.first_obstacle,
+                    first_mover: header.first_mover,
+                    ..w.robot_header(r)
+                });
+            }
         }
         Ok(Compiled {
             worlds,
@@ -543,10 +609,14 @@ impl Batch {
                 .jobs
                 .iter()
                 .map(|j| Instance {
-                    seed: j.seed,
-                    world: j.world as u32,
+                    seed: Batch::robot_seed(j.seed, j.robot),
+                    world: first_header[j.world] + j.robot,
                     params: j.params as u32,
                     trace_slot: crate::layout::NO_TRACE,
+                    robot: j.robot,
+                    robots: self.worlds[j.world].robot_count() as u32,
+                    _pad0: 0,
+                    _pad1: 0,
                 })
                 .collect(),
             tables: Tables::build(),

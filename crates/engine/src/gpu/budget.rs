@@ -86,14 +86,38 @@ pub fn step_iterations(world: &WorldHeader, obstacles: &[Obstacle], p: &FixedPar
     1 + look + memorise + retreat + trial_edges + recall + collide + 2 * place
 }
 
+/// The loop iterations of one step of `advance_robots` (`shaders/robots.wgsl`) for a world of
+/// `robots` robots in a chunk whose largest world holds `turns`: a step of `advance`, a second
+/// look (after a retreat), the others' bodies in each look (the culling, each sensor's cone
+/// test, each ray's hits), the retreat's overlap test at every move it undoes, the turns, the
+/// test of the trials and the moves' resolution.
+pub fn group_step_iterations(
+    world: &WorldHeader,
+    obstacles: &[Obstacle],
+    p: &FixedParams,
+    robots: u64,
+    turns: u64,
+) -> u64 {
+    // The second look is counted as a whole second step: more than it costs.
+    let one = step_iterations(world, obstacles, p);
+    let rays = p.rays as u64;
+    let bodies = robots + 3 * (robots + 1 + rays * (robots + 1));
+    let retreat = (retreat_moves(p) + 1) * (robots + 1);
+    2 * one + 2 * bodies + retreat + turns + robots + robots * (robots + 1)
+}
+
 /// Steps per dispatch for a batch: the allowance over the worst step of any of its
 /// (world, its obstacles, parameters) triples.
 pub fn steps_per_dispatch<'a>(
     pairs: impl IntoIterator<Item = (WorldHeader, &'a [Obstacle], FixedParams)>,
+    robots: u32,
 ) -> u32 {
     let worst = pairs
         .into_iter()
-        .map(|(w, o, p)| step_iterations(&w, o, &p))
+        .map(|(w, o, p)| match robots {
+            1 => step_iterations(&w, o, &p),
+            r => group_step_iterations(&w, o, &p, r as u64, r as u64),
+        })
         .max()
         .unwrap_or(1)
         .max(1);

@@ -9,7 +9,7 @@ use crate::error::Result;
 use crate::layout::{
     binding_index, BindingKind, Dispatch, Edge, Instance, Mover, Obstacle, State, TraceEntry,
     TrialRecord, Waypoint, WorldHeader, BINDINGS, MAX_MOVERS, MAX_OBSTACLES, MAX_WORLD_EDGES,
-    MAX_WORLD_WAYPOINTS, NO_ACTION, TABLE_VEC4S,
+    MAX_WORLD_WAYPOINTS, NO_ACTION, NO_LANE, TABLE_VEC4S,
 };
 use bytemuck::{Pod, Zeroable};
 use wgpu::util::DeviceExt;
@@ -83,6 +83,8 @@ impl Shared {
 /// One chunk's buffers and their bind group.
 pub(super) struct Chunk {
     pub count: usize,
+    /// Workgroups a dispatch runs: one lane an instance, or the lane table's.
+    pub workgroups: u32,
     /// The traced instances of the chunk, by batch index, in the order of their trace slots.
     pub slots: Vec<usize>,
     /// The instances, numbered for this chunk's worlds (a session rewrites them on a reset).
@@ -257,10 +259,31 @@ impl WorldBuffers {
     }
 }
 
+/// The lane table of a chunk's instances (`shaders/robots.wgsl`): the robots of a world are
+/// lanes of one workgroup, its robot 0 first; a world that would straddle two workgroups
+/// begins the next, and the lanes between hold [`NO_LANE`]. Returns the table and the most
+/// robots of a world.
+fn lane_table(instances: &[Instance]) -> (Vec<u32>, u32) {
+    let size = super::budget::WORKGROUP_SIZE as usize;
+    let mut lanes: Vec<u32> = Vec::new();
+    let mut most = 1;
+    for (k, inst) in instances.iter().enumerate() {
+        let robots = inst.robots as usize;
+        if inst.robot == 0 && lanes.len() % size + robots > size {
+            lanes.resize(lanes.len().next_multiple_of(size), NO_LANE);
+        }
+        most = most.max(inst.robots);
+        lanes.push(k as u32);
+    }
+    lanes.resize(lanes.len().next_multiple_of(size).max(size), NO_LANE);
+    (lanes, most)
+}
+
 /// The dispatch settings of a chunk of `count` instances.
 fn dispatch_settings(plan: &Plan, count: usize, stride: usize) -> Dispatch {
     let mut d = Dispatch {
         count: count as u32,
+        turns: 1,
         budget: plan.steps,
         stride: stride as u32,
         trace_capacity: plan.trace_capacity as u32,
@@ -355,6 +378,17 @@ impl Chunk {
         let count = chunk.members.len();
         let stride = compiled.stride;
         let (mut instances, slots) = trace_slots(compiled, plan, chunk);
+        let robots = instances.iter().any(|i| i.robots > 1);
+        let (lanes, turns) = if robots {
+            lane_table(&instances)
+        } else {
+            (Vec::new(), 1)
+        };
+        let workgroups = if robots {
+            (lanes.len() / super::budget::WORKGROUP_SIZE as usize) as u32
+        } else {
+            (count as u32).div_ceil(super::budget::WORKGROUP_SIZE)
+        };
         let worlds = WorldBuffers::new(gpu, compiled, chunk.world, &mut instances, every_world);
         let states = states(gpu, compiled, chunk);
         // What a session rewrites between dispatches.
@@ -363,10 +397,14 @@ impl Chunk {
             gpu.filled("actions", &vec![NO_ACTION; count], U::COPY_DST),
             gpu.filled(
                 "dispatch",
-                &[dispatch_settings(plan, count, stride)],
+                &[Dispatch {
+                    turns,
+                    ..dispatch_settings(plan, count, stride)
+                }],
                 U::COPY_DST,
             ),
         );
+        let lanes = gpu.filled("lanes", &lanes, wgpu::BufferUsages::empty());
         let (records, traces, status) = outputs(gpu, plan, count * stride, slots.len());
         let mut bound = worlds.bound().to_vec();
         bound.extend([
@@ -380,10 +418,12 @@ impl Chunk {
             ("dispatch", &dispatch),
             ("heat", &shared.heat),
             ("actions", &actions),
+            ("lanes", &lanes),
         ]);
         let bind_group = bind(gpu, &bound, count)?;
         Ok(Chunk {
             count,
+            workgroups,
             slots,
             instances,
             actions,

@@ -3,7 +3,7 @@
 //! instance by at most the plan's steps, which keeps every invocation under lavapipe's loop cap.
 
 use super::buffers::Chunk;
-use super::{budget, Gpu, Pipelines};
+use super::{Gpu, Pipelines};
 use crate::batch::RunOptions;
 use crate::error::Result;
 use crate::layout::Status;
@@ -22,7 +22,7 @@ impl Gpu {
             let mut pass = encoder.begin_compute_pass(&Default::default());
             pass.set_pipeline(pipeline);
             pass.set_bind_group(0, &chunk.bind_group, &[]);
-            pass.dispatch_workgroups((chunk.count as u32).div_ceil(budget::WORKGROUP_SIZE), 1, 1);
+            pass.dispatch_workgroups(chunk.workgroups, 1, 1);
         }
         encoder
     }

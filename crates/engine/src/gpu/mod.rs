@@ -58,6 +58,9 @@ pub struct Features {
     pub many_worlds: bool,
     /// A world of the batch has movers.
     pub movers: bool,
+    /// A world of the batch holds several robots: the chunk steps them in lockstep, with the
+    /// entry point `advance_robots`.
+    pub robots: bool,
     /// An instance has sensor noise or dropout.
     pub noise: bool,
     /// An agent picks the actions (a session's), not the memory's recall.
@@ -86,6 +89,7 @@ impl Features {
             verified: rule(crate::layout::MEMORY_HEBBIAN_VERIFIED),
             many_worlds,
             movers: !compiled.movers.is_empty(),
+            robots: compiled.instances.iter().any(|i| i.robots > 1),
             noise: compiled
                 .params
                 .iter()
@@ -95,7 +99,7 @@ impl Features {
         }
     }
 
-    fn constants(&self) -> [(&'static str, f64); 13] {
+    fn constants(&self) -> [(&'static str, f64); 14] {
         let f = |b: bool| if b { 1.0 } else { 0.0 };
         [
             ("TRACING", f(self.tracing)),
@@ -108,6 +112,7 @@ impl Features {
             ("USES_VERIFIED", f(self.verified)),
             ("MANY_WORLDS", f(self.many_worlds)),
             ("MOVERS", f(self.movers)),
+            ("ROBOTS", f(self.robots)),
             ("NOISE", f(self.noise)),
             ("EXTERNAL", f(self.external)),
             ("EXTERNAL_RETREAT", f(self.external_retreat)),
@@ -343,7 +348,11 @@ impl Gpu {
         };
         let pipelines = std::sync::Arc::new(Pipelines {
             init: build("init"),
-            advance: build("advance"),
+            advance: build(if features.robots {
+                "advance_robots"
+            } else {
+                "advance"
+            }),
         });
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(gpu_err("the pipelines do not build", e));

@@ -62,7 +62,11 @@ impl Plan {
             traced,
             trace_capacity,
             heat: options.heat,
-            chunks: chunks(compiled, chunk),
+            chunks: if compiled.instances.iter().any(|i| i.robots > 1) {
+                robot_chunks(compiled, chunk)
+            } else {
+                chunks(compiled, chunk)
+            },
         })
     }
 
@@ -116,12 +120,20 @@ pub(super) fn steps_over_every_world(compiled: &Compiled) -> u32 {
 
 /// The loop budget over the worst step of the (world, parameters) pairs given.
 fn steps_over(compiled: &Compiled, pairs: impl IntoIterator<Item = (u32, u32)>) -> u32 {
-    budget::steps_per_dispatch(pairs.into_iter().map(|(w, p)| {
+    // A batch of worlds of several robots steps them all in lockstep (`advance_robots`).
+    let robots = compiled
+        .instances
+        .iter()
+        .map(|i| i.robots)
+        .max()
+        .unwrap_or(1);
+    let pairs = pairs.into_iter().map(|(w, p)| {
         let world = compiled.worlds[w as usize];
         let first = world.first_obstacle as usize;
         let obstacles = &compiled.obstacles[first..first + world.obstacle_count as usize];
         (world, obstacles, compiled.params[p as usize])
-    }))
+    });
+    budget::steps_per_dispatch(pairs, robots)
 }
 
 /// Entries of room per traced instance, checked against the adapter's largest buffer.
@@ -193,5 +205,30 @@ fn chunks(compiled: &Compiled, chunk: usize) -> Vec<ChunkPlan> {
         world: None,
         members: members.to_vec(),
     }));
+    plans
+}
+
+/// The chunks of a batch with worlds of several robots: a world's robots are never parted, and
+/// every chunk reads its worlds from the tables. A chunk holds three quarters of `chunk`
+/// instances at most, for the lanes its workgroups leave empty ([`super::buffers`]).
+fn robot_chunks(compiled: &Compiled, chunk: usize) -> Vec<ChunkPlan> {
+    let most = (chunk * 3 / 4).max(crate::layout::MAX_ROBOTS);
+    let mut plans = Vec::new();
+    let mut members: Vec<usize> = Vec::new();
+    for (i, inst) in compiled.instances.iter().enumerate() {
+        if inst.robot == 0 && !members.is_empty() && members.len() + inst.robots as usize > most {
+            plans.push(ChunkPlan {
+                world: None,
+                members: std::mem::take(&mut members),
+            });
+        }
+        members.push(i);
+    }
+    if !members.is_empty() {
+        plans.push(ChunkPlan {
+            world: None,
+            members,
+        });
+    }
     plans
 }

@@ -1099,6 +1099,7 @@ impl Family {
                     _ => None,
                 })
                 .collect(),
+            robots: Vec::new(),
         }
     }
 

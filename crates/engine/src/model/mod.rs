@@ -5,6 +5,7 @@ pub mod family;
 pub mod motion;
 pub mod params;
 pub mod paths;
+pub mod robots;
 pub mod world;
 
 use crate::error::{Error, Result};

@@ -5,8 +5,8 @@ use crate::error::{Error, Result};
 use crate::fixed::{degrees_to_turn, metres_to_len, radians_to_turn};
 use crate::layout::{
     FixedParams, INIT_CODE, INIT_RANDOM, MEMORY_CORRECTIVE, MEMORY_HEBBIAN,
-    MEMORY_HEBBIAN_VERIFIED, PARAM_LEARN, PARAM_OBSTACLE_PRIORITY, PARAM_REVEAL_FIRST_PUNISHMENT,
-    TIE_NEGATIVE, TIE_POSITIVE, TIE_STORED,
+    MEMORY_HEBBIAN_VERIFIED, PARAM_ARRIVED_LEAVE, PARAM_LEARN, PARAM_OBSTACLE_PRIORITY,
+    PARAM_REVEAL_FIRST_PUNISHMENT, PARAM_SHARED_MEMORY, TIE_NEGATIVE, TIE_POSITIVE, TIE_STORED,
 };
 use std::fmt;
 use std::str::FromStr;
@@ -272,6 +272,12 @@ pub struct Params {
     pub max_decisions: u32,
     /// Trials per instance, carrying the memory forward.
     pub trials: u32,
+    /// In a world of several robots, a robot that has reached its target leaves the world; it
+    /// stays as an obstacle otherwise. A run's option (`--arrived`), not one of [`PARAMS`].
+    pub arrived_leave: bool,
+    /// In a world of several robots, they share one memory, taught in robot order. A run's
+    /// option (`--shared-memory`), not one of [`PARAMS`].
+    pub shared_memory: bool,
 }
 
 /// How a parameter's text is read: its kind and allowed range.
@@ -687,6 +693,8 @@ impl Default for Params {
             learn: false,
             max_decisions: 0,
             trials: 0,
+            arrived_leave: false,
+            shared_memory: false,
         };
         for d in &PARAMS {
             (d.init)(&mut p);
@@ -820,7 +828,9 @@ impl Params {
         f.trials = self.trials;
         f.flags = (self.obstacle_priority as u32 * PARAM_OBSTACLE_PRIORITY)
             | (self.learn as u32 * PARAM_LEARN)
-            | ((self.reveal == Reveal::FirstPunishment) as u32 * PARAM_REVEAL_FIRST_PUNISHMENT);
+            | ((self.reveal == Reveal::FirstPunishment) as u32 * PARAM_REVEAL_FIRST_PUNISHMENT)
+            | (self.arrived_leave as u32 * PARAM_ARRIVED_LEAVE)
+            | (self.shared_memory as u32 * PARAM_SHARED_MEMORY);
         f.memory_rule = match self.memory {
             MemoryRule::Corrective => MEMORY_CORRECTIVE,
             MemoryRule::Hebbian => MEMORY_HEBBIAN,

@@ -36,6 +36,9 @@ pub(crate) struct WorldFile {
     pub(crate) rects: Vec<Spanned<RectSpec>>,
     #[serde(default)]
     pub(crate) polygons: Vec<Spanned<PolygonSpec>>,
+    /// The robots after the first ([`crate::model::robots`]).
+    #[serde(default)]
+    pub(crate) robots: Vec<Spanned<crate::model::robots::RobotSpec>>,
 }
 
 #[derive(Deserialize)]
@@ -204,6 +207,9 @@ pub struct World {
     pub text: String,
     /// Its index in its family (0 for a world file: a family of one).
     pub index: u32,
+    /// Its robots after the first, whose start and target are the world's
+    /// ([`crate::model::robots`]); none for a robot alone.
+    pub robots: Vec<crate::model::robots::Robot>,
     start_line: usize,
     /// The first shortest path found for it, kept: see [`World::shortest_path`].
     known_path: std::sync::OnceLock<KnownPath>,
@@ -685,6 +691,10 @@ impl World {
             h.write(bytemuck::cast_slice(&self.movers));
             h.write(bytemuck::cast_slice(&self.waypoints));
         }
+        // And a robot alone as it did before worlds could hold several.
+        for r in 1..self.robot_count() {
+            h.write(bytemuck::bytes_of(&self.robot_header(r)));
+        }
         h.finish()
     }
 
@@ -771,6 +781,8 @@ impl World {
             placed.polygon(&ctx, source, (w, h))?;
         }
         let (motions, movers, waypoints) = placed.movers(&ctx, (w, h))?;
+        let robots =
+            crate::model::robots::robots_of(spec.robots, (target.x, target.y), text, file)?;
         let header = WorldHeader {
             width: metres_to_len(w),
             height: metres_to_len(h),
@@ -801,6 +813,7 @@ impl World {
             waypoints,
             text: text.to_string(),
             index: 0,
+            robots,
             start_line: line_of(text, start_span),
             known_path: std::sync::OnceLock::new(),
         };
@@ -810,7 +823,38 @@ impl World {
                 return Err(ctx.err(span, "the target lies inside this obstacle"));
             }
         }
+        world.check_robot_places()?;
         Ok(world)
+    }
+
+    /// The line of the world's `start`.
+    pub(crate) fn start_line(&self) -> usize {
+        self.start_line
+    }
+
+    /// Forgets the shortest path found for it (its start or target has changed).
+    pub(crate) fn forget_path(&mut self) {
+        self.known_path = std::sync::OnceLock::new();
+    }
+
+    /// The first obstacle that stands still and holds `(x, y)`, if any.
+    pub(crate) fn standing_at(&self, x: i32, y: i32) -> Option<usize> {
+        self.obstacles
+            .iter()
+            .position(|o| o.mover == 0 && self.blocks(o, x, y, 0))
+    }
+
+    /// Whether a robot of `radius` (m) at the start `h` gives would overlap a wall or an
+    /// obstacle that stands still.
+    pub(crate) fn start_collides(&self, h: &WorldHeader, radius: f64) -> bool {
+        let params = FixedParams {
+            radius: metres_to_len(radius),
+            ..bytemuck::Zeroable::zeroed()
+        };
+        let scene = self.scene_for_checks(&params);
+        let mut standing = crate::cpu::movers::STILL;
+        standing.offsets[1..].fill(crate::cpu::movers::AWAY);
+        crate::cpu::kinematics::collides::<true>(&scene, &standing, h.start_x, h.start_y)
     }
 
     /// Whether a disc of radius `r` (length units) at `(x, y)` overlaps obstacle `o`, by the
@@ -837,23 +881,12 @@ impl World {
         }
     }
 
-    /// Refuses a start closer than `radius` (metres) to an obstacle or a wall.
+    /// Refuses a start closer than `radius` (metres) to an obstacle or a wall, for each robot,
+    /// or robots that overlap at the start.
     pub fn check_start(&self, radius: f64) -> Result<()> {
-        let params = FixedParams {
-            radius: metres_to_len(radius),
-            ..bytemuck::Zeroable::zeroed()
-        };
-        let scene = self.scene_for_checks(&params);
         // The obstacles that stand still and the walls here; the movers, wherever their paths
         // take them, in `check_movers`, which names them.
-        let mut standing = crate::cpu::movers::STILL;
-        standing.offsets[1..].fill(crate::cpu::movers::AWAY);
-        if crate::cpu::kinematics::collides::<true>(
-            &scene,
-            &standing,
-            self.header.start_x,
-            self.header.start_y,
-        ) {
+        if self.start_collides(&self.header, radius) {
             return Err(Error::World {
                 file: self.source.clone(),
                 line: self.start_line,
@@ -862,6 +895,7 @@ impl World {
                 ),
             });
         }
+        self.check_robot_starts(radius)?;
         self.check_movers(radius)
     }
 

@@ -2,6 +2,7 @@
 //! and the retreat (twin of `shaders/learning.wgsl`).
 
 use super::kinematics::{undo, Pose};
+use super::robots::{Bodies, NOBODY};
 use super::Scene;
 use crate::fixed::{abs_turn, mul_wide};
 use crate::layout::{
@@ -72,13 +73,20 @@ pub fn log_push(state: &mut State, a: u32) {
     }
 }
 
+/// The newest logged move; the log must not be empty.
+#[inline(always)]
+pub fn log_top(state: &State) -> u32 {
+    let slot = (state.log_head + LOG_MOVES - 1) % LOG_MOVES;
+    (state.log[(slot / 16) as usize] >> (2 * (slot % 16))) & 3
+}
+
 /// Removes and returns the newest logged move; the log must not be empty.
 #[inline(always)]
 pub fn log_pop(state: &mut State) -> u32 {
-    let slot = (state.log_head + LOG_MOVES - 1) % LOG_MOVES;
-    state.log_head = slot;
+    let a = log_top(state);
+    state.log_head = (state.log_head + LOG_MOVES - 1) % LOG_MOVES;
     state.log_len -= 1;
-    (state.log[(slot / 16) as usize] >> (2 * (slot % 16))) & 3
+    a
 }
 
 /// Walks back from the current pose, undoing logged moves newest first, until the path walked
@@ -86,6 +94,13 @@ pub fn log_pop(state: &mut State) -> u32 {
 /// number of moves undone.
 #[inline(always)]
 pub fn retreat(scene: &Scene, state: &mut State) -> u32 {
+    retreat_among::<false>(scene, state, &NOBODY)
+}
+
+/// [`retreat`] among the world's other robots where `bodies` has them (with `BODIES`): the walk
+/// stops before a pose that would overlap one.
+#[inline(always)]
+pub fn retreat_among<const BODIES: bool>(scene: &Scene, state: &mut State, bodies: &Bodies) -> u32 {
     let p = scene.params;
     let mut pose = Pose {
         x: state.x,
@@ -102,8 +117,13 @@ pub fn retreat(scene: &Scene, state: &mut State) -> u32 {
         } else if walked >= p.retreat_distance {
             break;
         }
-        let a = log_pop(state);
-        pose = undo(scene, pose, a);
+        let a = log_top(state);
+        let back = undo(scene, pose, a);
+        if BODIES && bodies.overlap(back.x, back.y, p.radius) {
+            break;
+        }
+        log_pop(state);
+        pose = back;
         walked += p.action_path[a as usize];
         undone += 1;
     }

@@ -10,6 +10,7 @@ pub mod kinematics;
 pub mod learning;
 pub mod memory;
 pub mod movers;
+pub mod robots;
 pub mod sets;
 pub mod situation;
 pub mod sonar;

@@ -6,6 +6,7 @@
 //! `floor(t)` in length units (2^-16 m), capped at `sensor_range`.
 
 use super::movers::{offset_of, Places};
+use super::robots::{Bodies, NOBODY};
 use super::sets::{box_near, take_member, with_member, Set, EMPTY};
 use super::Scene;
 use crate::fixed::{cos_turn, div_q30, isqrt_ceil, mul_q30, mul_wide, sin_turn, Q30};
@@ -213,13 +214,21 @@ fn noisy_reading(scene: &Scene, noise: NoiseKey, sensor: u32, ray: u32, reading:
     (reading + e).clamp(0, p.sensor_range)
 }
 
-/// One ray against the walls (when near) and the sensor's circles and polygons, each where
-/// `places` puts it.
+/// The robots of a ray's sensor: `bodies` and those of them the sensor may hit (bit `j`).
+#[derive(Clone, Copy)]
+struct SeenBodies<'a> {
+    bodies: &'a Bodies,
+    seen: u32,
+}
+
+/// One ray against the walls (when near), the sensor's circles and polygons, each where
+/// `places` puts it, and (with `BODIES`) the other robots it may hit.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn hit_ray<const MOVERS: bool>(
+fn hit_ray<const MOVERS: bool, const BODIES: bool>(
     scene: &Scene,
     places: &Places,
+    robots: SeenBodies,
     px: i32,
     py: i32,
     angle: u32,
@@ -252,6 +261,14 @@ fn hit_ray<const MOVERS: bool>(
             best = hit_polygon(scene, o, px - ox, py - oy, dx, dy, best);
         }
     }
+    if BODIES {
+        let mut bits = robots.seen;
+        while bits != 0 {
+            let j = take_member(&mut bits, 0);
+            let o = robots.bodies.body(j, scene.params.radius);
+            best = hit_circle(&o, px, py, dx, dy, best);
+        }
+    }
     best
 }
 
@@ -261,6 +278,20 @@ fn hit_ray<const MOVERS: bool>(
 pub fn sense<const MOVERS: bool>(
     scene: &Scene,
     places: &Places,
+    x: i32,
+    y: i32,
+    heading: u32,
+    noise: NoiseKey,
+) -> [i32; 3] {
+    sense_bodies::<MOVERS, false>(scene, places, &NOBODY, x, y, heading, noise)
+}
+
+/// [`sense`] with (when `BODIES`) the world's other robots where `bodies` has them: each a
+/// circle of the robot's radius.
+pub fn sense_bodies<const MOVERS: bool, const BODIES: bool>(
+    scene: &Scene,
+    places: &Places,
+    bodies: &Bodies,
     x: i32,
     y: i32,
     heading: u32,
@@ -280,8 +311,16 @@ pub fn sense<const MOVERS: bool>(
             near = with_member(near, i as u32);
         }
     }
+    let mut near_bodies = 0u32;
+    if BODIES {
+        for j in 0..bodies.count {
+            if bodies.meets(j) && box_near(&bodies.body(j, p.radius), x, y, reach) {
+                near_bodies |= 1 << j;
+            }
+        }
+    }
     let mut readings = [range; 3];
-    if !near_walls && near == EMPTY {
+    if !near_walls && near == EMPTY && near_bodies == 0 {
         return readings;
     }
     for (s, reading) in readings.iter_mut().enumerate() {
@@ -307,10 +346,19 @@ pub fn sense<const MOVERS: bool>(
                 }
             }
         }
+        let mut seen = 0u32;
+        let mut bits = near_bodies;
+        while bits != 0 {
+            let j = take_member(&mut bits, 0);
+            if circle_in_cone(&bodies.body(j, p.radius), px, py, ax, ay, range) {
+                seen |= 1 << j;
+            }
+        }
         // Nothing to hit: the reading is the range (the shader's loops find the same).
-        if !near_walls && circles == EMPTY && polygons == EMPTY {
+        if !near_walls && circles == EMPTY && polygons == EMPTY && seen == 0 {
             continue;
         }
+        let robots = SeenBodies { bodies, seen };
         let mut best = Hit {
             num: range,
             den: Q30,
@@ -323,15 +371,15 @@ pub fn sense<const MOVERS: bool>(
                     num: range,
                     den: Q30,
                 };
-                let hit = hit_ray::<MOVERS>(
-                    scene, places, px, py, angle, near_walls, circles, polygons, miss,
+                let hit = hit_ray::<MOVERS, BODIES>(
+                    scene, places, robots, px, py, angle, near_walls, circles, polygons, miss,
                 );
                 let one =
                     noisy_reading(scene, noise, s as u32, r as u32, div_q30(hit.num, hit.den));
                 least = least.min(one);
             } else {
-                best = hit_ray::<MOVERS>(
-                    scene, places, px, py, angle, near_walls, circles, polygons, best,
+                best = hit_ray::<MOVERS, BODIES>(
+                    scene, places, robots, px, py, angle, near_walls, circles, polygons, best,
                 );
             }
         }

@@ -15,20 +15,21 @@
 use super::heat::Heat;
 use super::kinematics::{collides, step, Pose};
 use super::learning::{
-    evaluate, log_push, retreat, rotational_difference, target_distance, Evaluation,
+    evaluate, log_push, retreat_among, rotational_difference, target_distance, Evaluation,
 };
 use super::memory::{build_weights, memorise, memory_code, recall, slot_action, with_slot};
 use super::movers::{place_movers, STILL};
+use super::robots::{Bodies, NOBODY};
 use super::situation::{canonical_slot, encode, X_TL, X_TR};
-use super::sonar::{sense, NoiseKey};
+use super::sonar::{sense, sense_bodies, NoiseKey};
 use super::Scene;
 use crate::layout::{
     Counts, Instance, State, TraceEntry, TrialRecord, INIT_RANDOM, KIND_OBSTACLE, KIND_REWARD,
     KIND_STALL, KIND_TARGET, NO_ACTION, OUTCOME_REACHED, OUTCOME_TIMEOUT, PARAM_LEARN,
     PARAM_REVEAL_FIRST_PUNISHMENT, PENDING, PENDING_ACTION_MASK, PENDING_ACTION_SHIFT,
     PENDING_COLLIDED, PENDING_FIRED, PENDING_KNOWN, PENDING_SITUATION_MASK,
-    PENDING_SITUATION_SHIFT, PENDING_SLOT_MASK, PENDING_SLOT_SHIFT, STATE_DONE, STATE_IN_TRIAL,
-    STATE_MEMORY_BUILT, STATE_SENSED, STATE_STALL_STARTED, STATE_TARGET_KNOWN,
+    PENDING_SITUATION_SHIFT, PENDING_SLOT_MASK, PENDING_SLOT_SHIFT, STATE_DONE, STATE_GONE,
+    STATE_IN_TRIAL, STATE_MEMORY_BUILT, STATE_SENSED, STATE_STALL_STARTED, STATE_TARGET_KNOWN,
 };
 use crate::rng::draw;
 use bytemuck::Zeroable;
@@ -80,7 +81,7 @@ pub fn init(scene: &Scene, instance: &Instance, state: &mut State) {
 }
 
 /// Puts the robot at the start with the trial's counters cleared.
-fn begin_trial(scene: &Scene, state: &mut State) {
+pub fn begin_trial(scene: &Scene, state: &mut State) {
     let w = scene.world;
     let p = scene.params;
     state.x = w.start_x;
@@ -94,7 +95,7 @@ fn begin_trial(scene: &Scene, state: &mut State) {
     state.last_improvement = 0;
     state.counts = Counts::zeroed();
     state.pending = 0;
-    state.flags &= !(STATE_SENSED | STATE_STALL_STARTED);
+    state.flags &= !(STATE_SENSED | STATE_STALL_STARTED | STATE_GONE);
     if state.trial > 0 || p.flags & PARAM_REVEAL_FIRST_PUNISHMENT == 0 {
         state.flags |= STATE_TARGET_KNOWN;
     }
@@ -109,31 +110,44 @@ fn clock(state: &State) -> u32 {
 }
 
 /// Takes the readings, distance and rotational difference at the current pose, the movers
-/// where they are at the world's clock. A world without movers senses without them, as the
-/// shader's pipeline constant `MOVERS` folds them out of a batch that has none.
-fn sense_here(scene: &Scene, seed: u32, state: &mut State) {
+/// where they are at the world's clock and the world's other robots where `bodies` has them.
+/// A world without movers senses without them, as the shader's pipeline constant `MOVERS`
+/// folds them out of a batch that has none; a robot alone, without the others.
+pub fn sense_among(scene: &Scene, seed: u32, state: &mut State, bodies: &Bodies) {
     let noise = NoiseKey::new(seed, state.trial, state.decision, state.rng_counter);
-    state.readings = if scene.movers.is_empty() {
-        sense::<false>(scene, &STILL, state.x, state.y, state.heading, noise)
-    } else {
-        let reach = scene.params.radius + scene.params.sensor_range;
-        let places = place_movers(scene, clock(state), state.x, state.y, reach);
-        sense::<true>(scene, &places, state.x, state.y, state.heading, noise)
+    let (x, y, heading) = (state.x, state.y, state.heading);
+    state.readings = match (scene.movers.is_empty(), bodies.count > 1) {
+        (true, false) => sense::<false>(scene, &STILL, x, y, heading, noise),
+        (true, true) => sense_bodies::<false, true>(scene, &STILL, bodies, x, y, heading, noise),
+        (false, others) => {
+            let reach = scene.params.radius + scene.params.sensor_range;
+            let places = place_movers(scene, clock(state), x, y, reach);
+            if others {
+                sense_bodies::<true, true>(scene, &places, bodies, x, y, heading, noise)
+            } else {
+                sense::<true>(scene, &places, x, y, heading, noise)
+            }
+        }
     };
     state.distance = target_distance(scene, state.x, state.y);
     state.rd = rotational_difference(scene, state.x, state.y, state.heading);
     state.flags |= STATE_SENSED;
 }
 
+/// [`sense_among`] a robot alone in its world.
+fn sense_here(scene: &Scene, seed: u32, state: &mut State) {
+    sense_among(scene, seed, state, &NOBODY);
+}
+
 /// Writes the current trial's record and moves on to the next trial, or to done.
-fn end_trial(scene: &Scene, state: &mut State, outcome: u32, records: &mut [TrialRecord]) {
+pub fn end_trial(scene: &Scene, state: &mut State, outcome: u32, records: &mut [TrialRecord]) {
     records[state.trial as usize] = TrialRecord {
         outcome,
         decisions: state.decision,
         counts: state.counts,
         final_distance: state.distance,
         memory_code: memory_code(state, scene.params),
-        _pad: [0; 3],
+        _pad: [0; 2],
     };
     state.trial += 1;
     state.flags &= !STATE_IN_TRIAL;
@@ -164,15 +178,26 @@ fn pending_situation(pending: u32) -> u32 {
     (pending >> PENDING_SITUATION_SHIFT) & PENDING_SITUATION_MASK
 }
 
-/// The first half of a decision: recall an action for what was sensed, and move.
-fn start_decision(
+/// A decision's move before it is made: the action, where it leads, the pending decision's
+/// bits, and whether it meets a wall, an obstacle or a mover.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Proposal {
+    pub a: u32,
+    pub after: Pose,
+    pub pending: u32,
+    pub collided: bool,
+}
+
+/// The first half of a decision, up to its move: recall an action for what was sensed, and
+/// test where it leads.
+pub fn propose_move(
     scene: &Scene,
     seed: u32,
     state: &mut State,
     heat: Option<&Heat>,
     policy: Policy,
     action: u32,
-) {
+) -> Proposal {
     if let Some(heat) = heat.filter(|h| h.swarm.is_some()) {
         heat.sample(seed, state);
     }
@@ -212,11 +237,37 @@ fn start_decision(
         let places = place_movers(scene, state.decision + 1, after.x, after.y, p.radius);
         collides::<true>(scene, &places, after.x, after.y)
     };
-    if collided {
+    Proposal {
+        a,
+        after,
+        pending,
+        collided,
+    }
+}
+
+/// The move of a decision: refused when it collided, or when it is a `contact` with another
+/// robot (counted apart, punished alike); made otherwise.
+pub fn apply_move(
+    scene: &Scene,
+    instance: &Instance,
+    state: &mut State,
+    heat: Option<&Heat>,
+    proposal: Proposal,
+    contact: bool,
+) {
+    let p = scene.params;
+    let (a, after) = (proposal.a, proposal.after);
+    let mut pending = proposal.pending;
+    if proposal.collided || contact {
         pending |= PENDING_COLLIDED;
-        state.counts.collisions += 1;
-        // The movers have moved on: the readings at the move's end are taken anew.
-        if scene.world.mover_count != 0 {
+        if proposal.collided {
+            state.counts.collisions += 1;
+        } else {
+            state.counts.contacts += 1;
+        }
+        // The movers (and the other robots) have moved on: the readings at the move's end are
+        // taken anew.
+        if scene.world.mover_count != 0 || instance.robots > 1 {
             state.flags &= !STATE_SENSED;
         }
     } else {
@@ -225,7 +276,7 @@ fn start_decision(
         state.heading = after.heading;
         log_push(state, a);
         if let Some(heat) = heat {
-            heat.splat(seed, state.trial, p.trials, state.x, state.y);
+            heat.splat(instance.seed, state.trial, p.trials, state.x, state.y);
         }
         let (lo, carry) = state
             .counts
@@ -238,20 +289,26 @@ fn start_decision(
     state.pending = pending;
 }
 
-/// The second half: evaluate the move with the readings at its end, and on a punishment
-/// reveal the target, memorise and retreat.
-fn finish_decision(
+/// The first half of a decision: recall an action for what was sensed, and move.
+fn start_decision(
     scene: &Scene,
     instance: &Instance,
     state: &mut State,
-    trace: Option<&mut Vec<TraceEntry>>,
+    heat: Option<&Heat>,
     policy: Policy,
+    action: u32,
 ) {
-    let p = scene.params;
+    let proposal = propose_move(scene, instance.seed, state, heat, policy, action);
+    apply_move(scene, instance, state, heat, proposal, false);
+}
+
+/// The second half's judgement: evaluate the move with the readings at its end, and count
+/// what it was. Returns the lesson of a punishment, the decision's pending word (its slot and
+/// situation), or 0 when it was not punished.
+pub fn judge(scene: &Scene, state: &mut State, trace: Option<&mut Vec<TraceEntry>>) -> u32 {
     let decision = state.decision + 1;
     let pending = state.pending;
     let a = pending_action(pending);
-    let slot = pending_slot(pending);
     let x_known = pending_situation(pending);
     let known = pending & PENDING_KNOWN != 0;
     let collided = pending & PENDING_COLLIDED != 0;
@@ -293,27 +350,56 @@ fn finish_decision(
     match kind {
         KIND_REWARD => {
             state.counts.rewards += 1;
-            return;
+            return 0;
         }
         KIND_OBSTACLE => state.counts.obstacle_punishments += 1,
         KIND_TARGET => state.counts.target_punishments += 1,
         KIND_STALL => state.counts.stall_punishments += 1,
-        _ => return,
+        _ => return 0,
     }
     if state.counts.first_punishment == 0 {
         state.counts.first_punishment = decision;
     }
     state.flags |= STATE_TARGET_KNOWN;
+    pending
+}
+
+/// The lesson of a punishment ([`judge`]'s): memorise (unless an agent acts) and retreat,
+/// the retreat stopping short of the other robots `bodies` has.
+pub fn learn_and_retreat<const BODIES: bool>(
+    scene: &Scene,
+    instance: &Instance,
+    state: &mut State,
+    policy: Policy,
+    lesson: u32,
+    bodies: &Bodies,
+) {
+    let p = scene.params;
     let learns = !policy.external() && p.flags & PARAM_LEARN != 0;
     if learns {
         let r = draw(instance.seed, state.trial + 1, state.rng_counter);
         state.rng_counter += 1;
-        memorise(state, p, x_known, slot, r);
+        memorise(state, p, pending_situation(lesson), pending_slot(lesson), r);
     }
     let retreats = learns || matches!(policy, Policy::External { retreat: true, .. });
-    if retreats && retreat(scene, state) > 0 {
+    if retreats && retreat_among::<BODIES>(scene, state, bodies) > 0 {
         state.counts.retreats += 1;
         state.flags &= !STATE_SENSED;
+    }
+}
+
+/// The second half: evaluate the move with the readings at its end, and on a punishment
+/// reveal the target, memorise and retreat.
+fn finish_decision(
+    scene: &Scene,
+    instance: &Instance,
+    state: &mut State,
+    trace: Option<&mut Vec<TraceEntry>>,
+    policy: Policy,
+) {
+    let lesson = judge(scene, state, trace);
+    if lesson != 0 {
+        learn_and_retreat::<false>(scene, instance, state, policy, lesson, &NOBODY);
     }
 }
 
@@ -359,7 +445,7 @@ pub fn advance(
                 // The agent's action is spent: the next decision waits for the next call.
                 break;
             } else {
-                start_decision(scene, instance.seed, state, heat, policy, action);
+                start_decision(scene, instance, state, heat, policy, action);
                 action = NO_ACTION;
             }
         }
