@@ -22,6 +22,8 @@ pub struct CheckRequest {
     pub sets: Vec<String>,
     /// Seeds `0..seeds` for each world and preset.
     pub seeds: u32,
+    /// The robots of each world, and their rules.
+    pub robots: crate::model::robots::RobotChoice,
 }
 
 /// What a check found.
@@ -65,12 +67,16 @@ impl CheckRequest {
                 reason: "must be at least 1".into(),
             });
         }
-        let params: Vec<Params> = self
+        let mut params: Vec<Params> = self
             .presets()
             .iter()
             .map(|&p| Params::build(p, self.trials, &self.sets))
             .collect::<Result<_>>()?;
-        Ok(Batch::grid(self.worlds.clone(), params, self.seeds))
+        for p in &mut params {
+            self.robots.rules(p);
+        }
+        let worlds = crate::model::robots::with_robots(self.worlds.clone(), self.robots.robots)?;
+        Ok(Batch::grid(worlds, params, self.seeds))
     }
 
     /// Refuses a check that would not fit in the memory available now: the batch, both paths'

@@ -9,6 +9,7 @@ mod grid;
 mod learning;
 mod memory;
 mod movers;
+mod robots;
 mod session;
 mod shaders;
 mod sonar;

@@ -215,7 +215,11 @@ fn shared_structs_match_src_layout() {
             seed,
             world,
             params,
-            trace_slot
+            trace_slot,
+            robot,
+            robots,
+            _pad0,
+            _pad1
         }
     );
     check_layout!(
@@ -245,6 +249,7 @@ fn shared_structs_match_src_layout() {
             counts.path_lo,
             counts.path_hi,
             counts.first_punishment,
+            counts.contacts,
             w,
             pending,
             pending_d0,
@@ -270,6 +275,7 @@ fn shared_structs_match_src_layout() {
             counts.path_hi,
             final_distance,
             counts.first_punishment,
+            counts.contacts,
             memory_code,
             _pad,
         }
@@ -286,6 +292,7 @@ fn shared_structs_match_src_layout() {
             path_lo,
             path_hi,
             first_punishment,
+            contacts,
         }
     );
     check_layout!(
@@ -337,7 +344,7 @@ fn shared_structs_match_src_layout() {
             swarm_count,
             swarm_every,
             swarm_frames,
-            _pad0,
+            turns,
             _pad1,
             _pad2,
         }

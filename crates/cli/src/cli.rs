@@ -234,6 +234,8 @@ struct CheckArgs {
     /// Compare the CPU path with every graphics API that has an adapter, a line each.
     #[arg(long, conflicts_with = "gpu_api")]
     every_api: bool,
+    #[command(flatten)]
+    robots: RobotArgs,
 }
 
 #[derive(Args, Debug, Clone)]
@@ -368,7 +370,8 @@ fn command(cli: Cli) -> Result<ExitCode> {
             engine.install(|| match args.train_worlds {
                 Some(_) => curriculum_command(&args, &engine),
                 None => {
-                    let (worlds, family) = load_worlds(&args.world, args.worlds.as_deref())?;
+                    let (worlds, family) =
+                        load_worlds(&args.world, args.worlds.as_deref(), args.robots.robots)?;
                     run_command(worlds, family, &args, &engine)
                 }
             })?
@@ -525,11 +528,17 @@ fn demo() -> Result<ExitCode> {
 fn load_worlds(
     path: &std::path::Path,
     worlds: Option<&str>,
+    robots: Option<u32>,
 ) -> Result<(Vec<World>, Option<Family>)> {
     let range = worlds.map(parse_worlds).transpose()?;
     let world = match amnav::resolve(path)? {
         amnav::Input::World(world) => world,
         amnav::Input::Family(family) => {
+            // A family draws the robots it is asked for, each with a path of its own.
+            let family = match robots {
+                Some(r) => family.with_robots(r)?,
+                None => family,
+            };
             let range = range.ok_or_else(|| Error::Flag {
                 flag: "--worlds".into(),
                 reason: format!(
@@ -902,7 +911,7 @@ fn check_command(args: &CheckArgs) -> Result<ExitCode> {
     } else {
         let mut all = Vec::new();
         for path in &args.worlds {
-            all.extend(load_worlds(path, args.range.as_deref())?.0);
+            all.extend(load_worlds(path, args.range.as_deref(), args.robots.robots)?.0);
         }
         all
     };
@@ -912,6 +921,7 @@ fn check_command(args: &CheckArgs) -> Result<ExitCode> {
         trials: args.trials,
         sets: args.set.clone(),
         seeds: args.seeds,
+        robots: args.robots.choice(),
     };
     request.batch()?.compile()?;
     let said = |report: &amnav::CheckReport, prefix: &str| {

@@ -33,7 +33,7 @@ use super::world::{
 };
 use crate::error::{Error, Result};
 use crate::fixed::MAX_ARENA_M;
-use crate::layout::{MAX_MOVERS, MAX_OBSTACLES};
+use crate::layout::{MAX_MOVERS, MAX_OBSTACLES, MAX_ROBOTS};
 use crate::model::motion::{Motion, MotionKind, MAX_SPEED_M_S};
 use crate::model::world::Shape;
 use crate::rng::draw;
@@ -46,6 +46,9 @@ use toml::Spanned;
 /// The first random stream of world generation; attempt `k` draws on `FAMILY_STREAM + k`.
 /// Far above the trials' streams (1..=100), so the two never meet.
 pub const FAMILY_STREAM: u32 = 0x4000_0000;
+/// The first counter of the draws of a world's robots after the first: far past those of its
+/// obstacles, so that robot 0's world is the one a family of one robot draws.
+const ROBOT_COUNTER: u32 = 1 << 24;
 /// Attempts at a solvable world before the family is refused.
 pub const MAX_ATTEMPTS: u32 = 64;
 /// The target radius (m) of the solvability rule: the default `target_radius`.
@@ -75,6 +78,8 @@ struct FamilyFile {
     polygons: Option<Spanned<PolygonGen>>,
     rooms: Option<Spanned<RoomGen>>,
     movers: Option<Spanned<MoverGen>>,
+    #[serde(default)]
+    robots: Option<Spanned<u32>>,
 }
 
 /// The shapes a family's movers are drawn as.
@@ -213,6 +218,10 @@ pub struct Family {
     polygons: Option<PolygonGen>,
     rooms: Option<RoomGen>,
     movers: Option<MoverGen>,
+    /// The robots each world holds (`robots = R`; 1 unless the file or `--robots` says).
+    pub robots: u32,
+    /// Whether the file sets `robots`, which `--robots` then leaves.
+    robots_given: bool,
     /// The family file's text.
     pub text: String,
 }
@@ -648,6 +657,16 @@ impl Family {
                 format!("`clearance`: {clearance} is less than robot_radius ({robot_radius}): the start would not clear the robot"),
             ));
         }
+        let robots = match &spec.robots {
+            Some(r) if !(1..=MAX_ROBOTS as u32).contains(r.get_ref()) => {
+                return Err(check.err(
+                    r.span(),
+                    format!("`robots`: {} is outside 1 to {MAX_ROBOTS}", r.get_ref()),
+                ))
+            }
+            Some(r) => *r.get_ref(),
+            None => 1,
+        };
         let total = check.generators(&spec, (w, h), density)?;
         if total as usize > MAX_OBSTACLES {
             return Err(check.err(
@@ -671,6 +690,8 @@ impl Family {
             polygons: spec.polygons.map(|c| c.into_inner()),
             rooms: spec.rooms.map(|c| c.into_inner()),
             movers: spec.movers.map(|c| c.into_inner()),
+            robots,
+            robots_given: spec.robots.is_some(),
             text: text.to_string(),
         })
     }
@@ -1191,6 +1212,7 @@ impl Family {
     /// World `index` of the family: the first attempt that has a path, with the count of the
     /// attempts dropped before it.
     pub fn world(&self, index: u32) -> Result<Generated> {
+        let mut robots_failed = false;
         for attempt in 0..MAX_ATTEMPTS {
             let drawn = self.draw(index, attempt);
             let text = self.world_text(index, &drawn);
@@ -1207,13 +1229,30 @@ impl Family {
             if world.check_start(self.robot_radius).is_err() {
                 continue;
             }
-            if let Some(l) = world.shortest_path(self.robot_radius, SOLVABLE_TARGET_RADIUS) {
-                return Ok(Generated {
-                    world,
-                    redraws: attempt,
-                    shortest_path: l,
-                });
+            let Some(l) = world.shortest_path(self.robot_radius, SOLVABLE_TARGET_RADIUS) else {
+                continue;
+            };
+            if self.robots > 1 && !self.add_robots(&mut world, &drawn, attempt) {
+                robots_failed = true;
+                continue;
             }
+            return Ok(Generated {
+                world,
+                redraws: attempt,
+                shortest_path: l,
+            });
+        }
+        if robots_failed {
+            return Err(Error::World {
+                file: self.source.clone(),
+                line: 1,
+                reason: format!(
+                    "family `{}`: world {index} has no room for {} robots, each with a path and {} m from the others, in {MAX_ATTEMPTS} attempts (ask for fewer robots, or give the start and the target regions)",
+                    self.name,
+                    self.robots,
+                    super::number(self.clearance + self.robot_radius)
+                ),
+            });
         }
         Err(Error::World {
             file: self.source.clone(),
@@ -1223,6 +1262,87 @@ impl Family {
                 self.name, self.robot_radius
             ),
         })
+    }
+
+    /// The family with `robots` robots in each world, unless its file sets `robots`.
+    pub fn with_robots(mut self, robots: u32) -> Result<Family> {
+        crate::model::robots::check_robots(robots)?;
+        if !self.robots_given {
+            self.robots = robots;
+        }
+        Ok(self)
+    }
+
+    /// Draws robots 1.. of a world whose robot 0 has a path, on counters of their own (robot 0's
+    /// world is the one a family of one robot draws). Robot `r`'s start and target are drawn as
+    /// robot 0's, from the family's regions (a fixed end is set aside in lanes, as `--robots`
+    /// does, `clearance` plus the radius apart); each must clear the walls and the obstacles, start and end at least `clearance`
+    /// plus the radius from every other robot's, and have a path. Up to [`PLACEMENT_TRIES`]
+    /// draws a robot; `false` when one finds no place, and the attempt is dropped. The world's
+    /// text gains a `[[robots]]` table a robot.
+    fn add_robots(&self, world: &mut World, drawn: &Drawn, attempt: u32) -> bool {
+        let mut d = Draws {
+            world: world.index,
+            stream: FAMILY_STREAM + attempt,
+            counter: ROBOT_COUNTER,
+        };
+        let apart = self.clearance + self.robot_radius;
+        // Less the rounding of the ends to 10^-4 m.
+        let far = |a: (f64, f64), b: (f64, f64)| (a.0 - b.0).hypot(a.1 - b.1) >= apart - 1e-3;
+        let (start, target) = (drawn.start, drawn.target);
+        let (dx, dy) = (target.0 - start.0, target.1 - start.1);
+        let len = dx.hypot(dy).max(1e-9);
+        let side = (-dy / len, dx / len);
+        let aside = |p: Place, at: (f64, f64), r: usize, d: &mut Draws| match p {
+            Place::Fixed(..) => {
+                let k = crate::model::robots::lane(r) * apart;
+                (round4(at.0 + k * side.0), round4(at.1 + k * side.1))
+            }
+            region => Family::point(d, region),
+        };
+        for r in 1..self.robots as usize {
+            let placed = (0..PLACEMENT_TRIES).find_map(|_| {
+                let s = aside(self.start, start, r, &mut d);
+                let heading = round4(d.range(self.heading.0, self.heading.1));
+                let t = aside(self.target, target, r, &mut d);
+                let robot = crate::model::robots::Robot {
+                    start: (s.0, s.1, heading),
+                    target: t,
+                    line: 0,
+                };
+                let clear = (0..world.robot_count()).all(|q| {
+                    let (qs, qt) = world.robot_ends(q);
+                    far((qs.0, qs.1), s) && far(qt, t)
+                });
+                let mut with = world.clone();
+                with.robots.push(robot.clone());
+                let fits = clear
+                    && with.check_robot_places().is_ok()
+                    && with.check_robot_starts(self.robot_radius).is_ok()
+                    && with
+                        .as_robot(r)
+                        .shortest_path(self.robot_radius, SOLVABLE_TARGET_RADIUS)
+                        .is_some();
+                fits.then_some(robot)
+            });
+            let Some(mut robot) = placed else {
+                return false;
+            };
+            let text = &mut world.text;
+            robot.line = text.lines().count() + 2;
+            let (s, t) = (robot.start, robot.target);
+            let _ = write!(
+                text,
+                "\n[[robots]]\nstart = {{ x = {}, y = {}, heading = {} }}\ntarget = {{ x = {}, y = {} }}\n",
+                s.0,
+                s.1,
+                super::number(s.2),
+                t.0,
+                t.1
+            );
+            world.robots.push(robot);
+        }
+        true
     }
 
     /// Worlds `range` of the family, drawn in parallel (each a pure function of its index),

@@ -49,7 +49,7 @@ pub struct Robot {
 }
 
 /// The lane of the `k`-th robot `--robots` adds (from 1): 1, -1, 2, -2, ...
-fn lane(k: usize) -> f64 {
+pub(crate) fn lane(k: usize) -> f64 {
     let n = k.div_ceil(2) as f64;
     if k % 2 == 1 {
         n
@@ -309,9 +309,14 @@ impl RobotChoice {
         worlds: Vec<World>,
         params: &mut crate::model::params::Params,
     ) -> Result<Vec<World>> {
+        self.rules(params);
+        with_robots(worlds, self.robots)
+    }
+
+    /// Sets the run's robot rules in `params`: `arrived` and `shared_memory`.
+    pub fn rules(&self, params: &mut crate::model::params::Params) {
         params.arrived_leave = self.arrived == Arrived::Leave;
         params.shared_memory = self.shared_memory;
-        with_robots(worlds, self.robots)
     }
 
     /// What a run's definition records of it: nothing for the defaults, so that a robot alone
