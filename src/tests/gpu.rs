@@ -81,7 +81,59 @@ on_each_api!(
     a_thousand_worlds_of_traffic_agree,
     movers_are_placed_as_by_hand,
     the_crossing_trace_agrees,
+    robots_agree,
+    a_thousand_worlds_of_robots_agree,
+    the_head_on_trace_agrees,
 );
+
+/// Worlds of 2, 4, 8 and 16 robots (the most), movers among them, under every preset, own and
+/// shared memories, staying and leaving, with noise; traced; then in chunks of 20 instances
+/// and dispatches of 3 steps, so that a world's lockstep is taken up again from its states.
+fn robots_agree() {
+    let batch = super::robots::robot_batch(2);
+    let traced = [0, 1, 30, 31, 200, 201, 215];
+    assert!(batch.jobs.len() > 215);
+    agree(&batch, &traced, Setup::default());
+    let short = Setup {
+        max_chunk: Some(20),
+        steps_per_dispatch: Some(3),
+        keep_states: true,
+        ..Setup::default()
+    };
+    let mut few = super::robots::robot_batch(1);
+    few.jobs.retain(|j| j.params >= 3);
+    agree(&few, &[0, 5], short);
+}
+
+/// 1,000 worlds of the swarm family, 2 robots each (and 8 in the first 100), in one batch.
+fn a_thousand_worlds_of_robots_agree() {
+    let family = crate::model::family::Family::parse(
+        include_str!("../../worlds/families/swarm.toml"),
+        "worlds/families/swarm.toml",
+    )
+    .unwrap();
+    let draw = |robots: u32, range: std::ops::Range<u32>| -> Vec<crate::model::world::World> {
+        let f = family.clone().with_robots(robots).unwrap();
+        f.worlds(range, &|| {}).unwrap().into_iter().map(|g| g.world).collect()
+    };
+    let mut worlds = draw(8, 0..100);
+    worlds.extend(draw(2, 100..1000));
+    assert_eq!(worlds.len(), 1000);
+    let params = vec![Params {
+        trials: 2,
+        max_decisions: 400,
+        shared_memory: true,
+        ..Params::default()
+    }];
+    let batch = Batch::grid(worlds, params, 1);
+    assert_eq!(batch.jobs.len(), 100 * 8 + 900 * 2);
+    agree(&batch, &[0, 7, 801, 2599], Setup::default());
+}
+
+/// Two robots head-on in a corridor: the traces both paths give are the same.
+fn the_head_on_trace_agrees() {
+    agree(&super::robots::corridor_batch(2), &[0, 1, 2, 3], Setup::default());
+}
 
 /// The robot of crossing meets the mover, is punished and retreats
 /// (src/tests/movers.rs): the same trace, decision for decision, on the GPU.

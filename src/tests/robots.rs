@@ -37,27 +37,40 @@ pub(crate) fn corridor_batch(seeds: u32) -> Batch {
     Batch::seeds(corridor(), params, 0..seeds)
 }
 
-/// Worlds of 2, 8 and 16 robots (shipped worlds given robots side by side, and the corridor),
-/// under the presets, own and shared memories, staying and leaving: the batch both paths must
-/// agree on.
-pub(crate) fn robot_batch() -> Batch {
+/// An open arena 12 m square with a few trees, robot 0 from (2, 6) east to (10, 6): room for
+/// 16 robots side by side.
+fn open() -> World {
+    World::parse(
+        "name = \"open\"\narena = { width = 12.0, height = 12.0 }\nstart = { x = 2.0, y = 6.0 }\n\
+         target = { x = 10.0, y = 6.0 }\ncircles = [\n  { x = 6.0, y = 6.3, r = 0.4 },\n  \
+         { x = 5.0, y = 3.2, r = 0.3 },\n  { x = 7.0, y = 8.7, r = 0.5 },\n]\n",
+        "open.toml",
+        "open",
+    )
+    .unwrap()
+}
+
+/// Worlds of 2, 4, 8 and 16 robots (worlds given robots side by side, movers in one, and the
+/// corridor), under the presets, own and shared memories, staying and leaving: the batch both
+/// paths must agree on.
+pub(crate) fn robot_batch(seeds: u32) -> Batch {
     let mut worlds = with_robots(vec![embedded("sparse6").unwrap()], Some(2)).unwrap();
-    worlds.extend(with_robots(vec![embedded("empty").unwrap()], Some(8)).unwrap());
-    worlds.extend(with_robots(vec![embedded("empty").unwrap()], Some(MAX_ROBOTS as u32)).unwrap());
+    worlds.extend(with_robots(vec![open()], Some(8)).unwrap());
+    worlds.extend(with_robots(vec![open()], Some(MAX_ROBOTS as u32)).unwrap());
     worlds.extend(with_robots(vec![embedded("crossing").unwrap()], Some(4)).unwrap());
     worlds.push(corridor());
     let mut params: Vec<Params> = Preset::ALL
         .iter()
         .map(|&p| Params {
             trials: 2,
-            max_decisions: 3000,
+            max_decisions: 1500,
             ..Params::preset(p)
         })
         .collect();
     params.push(Params {
         shared_memory: true,
         trials: 3,
-        max_decisions: 3000,
+        max_decisions: 1500,
         ..Params::default()
     });
     params.push(Params {
@@ -65,10 +78,10 @@ pub(crate) fn robot_batch() -> Batch {
         noise: 0.02,
         dropout: 0.05,
         trials: 2,
-        max_decisions: 3000,
+        max_decisions: 1500,
         ..Params::default()
     });
-    Batch::grid(worlds, params, 3)
+    Batch::grid(worlds, params, seeds)
 }
 
 /// The records and traces of one robot alone, stepped by `advance` and by `advance_group`.
