@@ -355,8 +355,9 @@ def _signature(
     return inspect.Signature(parameters)
 
 
-def _run_worlds(world: object, worlds: object) -> List[World]:
-    """``world=`` with ``worlds=``: the worlds A..B of a family (a Family or a family file)."""
+def _run_worlds(world: object, worlds: object, robots: Optional[int] = None) -> List[World]:
+    """``world=`` with ``worlds=``: the worlds A..B of a family (a Family or a family file),
+    drawn with ``robots`` robots each when given."""
     if worlds is None:
         if isinstance(world, Family):
             raise ValueError(f"worlds=: {world.name} is a family: say which of its worlds, as worlds=\"A..B\"")
@@ -372,6 +373,8 @@ def _run_worlds(world: object, worlds: object) -> List[World]:
                 f"worlds=: {os.fspath(world)} is a family: say which of its worlds, as worlds=\"A..B\""  # type: ignore[arg-type]
             ) from None
     family = world if isinstance(world, Family) else Family.load(os.fspath(world))  # type: ignore[arg-type]
+    if robots is not None:
+        family = family.with_robots(robots)
     text = _range(worlds)  # type: ignore[arg-type]
     start, _, stop = (text or "").partition("..")
     if not (start.isdigit() and stop.isdigit()):
@@ -438,7 +441,8 @@ def run(world: Union[World, Sequence[World], PathLike], **options: object) -> Un
             raise ValueError("image_size=: only with render=True or animate= (it sizes the pictures)")
     if animate is True or isinstance(animate, np.bool_) and animate:
         animate = (o["frame_size"], o["fps"], 1000 if o["swarm"] is None else o["swarm"])
-    worlds = _run_worlds(world, o["worlds"])
+    robots = _count("robots", o["robots"])  # type: ignore[arg-type]
+    worlds = _run_worlds(world, o["worlds"], robots)
     callback, bar = _callback(o["progress"], "amnav run")  # type: ignore[arg-type]
     try:
         native = _amnav.run_batch(
@@ -453,6 +457,7 @@ def run(world: Union[World, Sequence[World], PathLike], **options: object) -> Un
             _count("threads", o["threads"]),  # type: ignore[arg-type]
             o["image_size"] if o["render"] or animate else None,
             _animation(animate),  # type: ignore[arg-type]
+            (robots, o["arrived"], bool(o["shared_memory"])),  # type: ignore[arg-type]
             callback,
         )
     finally:

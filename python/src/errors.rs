@@ -36,7 +36,8 @@ pub fn to_py(e: Error) -> PyErr {
         | Error::Input { .. }
         | Error::Flag { .. }
         | Error::Option { .. }
-        | Error::Sweep { .. } => PyValueError::new_err(message),
+        | Error::Sweep { .. }
+        | Error::Batch(_) => PyValueError::new_err(message),
         Error::Read { .. } | Error::Write { .. } => PyOSError::new_err(message),
         Error::Folder { .. } => FolderError::new_err(message),
         Error::Interrupted => PyKeyboardInterrupt::new_err(message),

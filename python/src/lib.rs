@@ -212,6 +212,20 @@ impl PyFamily {
         &self.family.name
     }
 
+    /// The family with `robots` robots in each world, unless its file sets `robots`.
+    fn with_robots(&self, robots: u32) -> PyResult<PyFamily> {
+        Ok(PyFamily {
+            family: self.family.clone().with_robots(robots).map_err(to_py)?,
+            text: self.text.clone(),
+        })
+    }
+
+    /// The robots each world of the family holds.
+    #[getter]
+    fn robots(&self) -> u32 {
+        self.family.robots
+    }
+
     /// World `index` of the family.
     fn world(&self, py: Python<'_>, index: u32) -> PyResult<PyWorld> {
         let family = &self.family;
@@ -555,7 +569,7 @@ enum SeedsArg {
 
 /// Runs one batch; see `amnav.run`.
 #[pyfunction]
-#[pyo3(signature = (worlds, preset, seeds, trials, sets, backend, gpu_api, trace, threads, image_size, animate, progress))]
+#[pyo3(signature = (worlds, preset, seeds, trials, sets, backend, gpu_api, trace, threads, image_size, animate, robots, progress))]
 #[allow(clippy::too_many_arguments)]
 fn run_batch(
     py: Python<'_>,
@@ -570,9 +584,28 @@ fn run_batch(
     threads: Option<usize>,
     image_size: Option<i128>,
     animate: Option<(u32, u32, u32)>,
+    robots: (Option<u32>, &str, bool),
     progress: Option<Py<PyAny>>,
 ) -> PyResult<PyRun> {
-    let (preset, params) = params(preset, trials, &sets)?;
+    let (preset, mut params) = params(preset, trials, &sets)?;
+    let (robot_count, arrived, shared_memory) = robots;
+    let robots = amnav::RobotChoice {
+        robots: robot_count,
+        arrived: <amnav::Arrived as amnav::Choice>::from_choice(arrived).ok_or_else(|| {
+            PyValueError::new_err(format!("arrived=: `{arrived}` is not stay or leave"))
+        })?,
+        shared_memory,
+    };
+    let listed: Vec<amnav::World> = worlds.iter().map(|w| w.world.clone()).collect();
+    let placed = robots.apply(listed, &mut params).map_err(to_py)?;
+    let worlds: Vec<PyWorld> = placed
+        .into_iter()
+        .zip(worlds)
+        .map(|(world, w)| PyWorld {
+            world,
+            family: w.family,
+        })
+        .collect();
     let seeds = match seeds {
         SeedsArg::List(list) => list,
         SeedsArg::Count(n) => {
@@ -609,6 +642,7 @@ fn run_batch(
         trace,
         pictures: image_size,
         animation: animate.map(animation),
+        robots,
     };
     request.validate().map_err(to_py)?;
     let pool = watch::pool(threads)?;
@@ -798,6 +832,7 @@ fn check<'py>(
         trials,
         sets,
         seeds,
+        robots: amnav::RobotChoice::default(),
     };
     py.detach(|| request.batch()?.compile()).map_err(to_py)?;
     let gpu = engine(BackendChoice::Gpu, self::gpu_api(gpu_api)?)?;

@@ -22,7 +22,13 @@ pub struct Axis {
 /// Whether `key` may be swept: a parameter of SPEC, or `world`, or `preset`, or a family's
 /// knob `family.KEY`.
 pub fn sweepable(key: &str) -> bool {
-    key == "world" || key == "preset" || param(key).is_some() || family_knob(key).is_some()
+    key == "world" || key == "preset" || param(key).is_some() || world_knob(key).is_some()
+}
+
+/// The knob of an axis that changes a cell's worlds: a family's `family.KEY`, or `robots` (the
+/// robots of each world, as `--robots`).
+pub fn world_knob(key: &str) -> Option<&str> {
+    family_knob(key).or((key == "robots").then_some("robots"))
 }
 
 /// The knob of a `family.KEY` axis.
@@ -43,7 +49,7 @@ pub fn parse_axis(text: &str, place: &str) -> Result<Axis> {
     let (key, spec) = (key.trim(), spec.trim());
     if !sweepable(key) {
         return Err(err(format!(
-            "`{key}` cannot be swept: it is not a parameter (see `amnav run --help`), `world`, `preset` or a family's knob (family.density, family.gap, family.clearance, family.size)"
+            "`{key}` cannot be swept: it is not a parameter (see `amnav run --help`), `world`, `preset`, `robots` or a family's knob (family.density, family.gap, family.clearance, family.size)"
         )));
     }
     if spec.is_empty() {

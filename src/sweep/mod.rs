@@ -129,7 +129,7 @@ fn cell_params(
     let mut params = Params::build(Preset::parse(preset)?, definition.trials, &definition.sets)?;
     let in_cell = |e: Error| in_cell(e, index, axes, values);
     for (a, v) in axes.iter().zip(values) {
-        if a.key != "world" && a.key != "preset" && grid::family_knob(&a.key).is_none() {
+        if a.key != "world" && a.key != "preset" && grid::world_knob(&a.key).is_none() {
             params.set(&a.key, v).map_err(in_cell)?;
         }
     }
@@ -402,6 +402,22 @@ fn load_worlds(
     range: Option<&std::ops::Range<u32>>,
     knobs: &[(&str, &str)],
 ) -> Result<(Vec<World>, String)> {
+    // `robots` gives each world its robots; the others turn the family's knobs.
+    let mut robots = None;
+    let mut family_knobs = Vec::new();
+    for &(key, value) in knobs {
+        if key == "robots" {
+            let r = value.trim().parse::<u32>().map_err(|_| Error::Param {
+                key: "robots".into(),
+                reason: format!("`{value}` is not a whole number"),
+            })?;
+            crate::model::robots::check_robots(r)?;
+            robots = Some(r);
+        } else {
+            family_knobs.push((key, value));
+        }
+    }
+    let knobs = &family_knobs[..];
     let Some(range) = range else {
         if !knobs.is_empty() {
             return Err(Error::Sweep {
@@ -411,7 +427,10 @@ fn load_worlds(
         }
         let world = load_world(name)?;
         let label = world.name.clone();
-        return Ok((vec![world], label));
+        return Ok((
+            crate::model::robots::with_robots(vec![world], robots)?,
+            label,
+        ));
     };
     if !Path::new(name).exists() && embedded(name).is_some() {
         return Err(Error::Sweep {
@@ -431,6 +450,9 @@ fn load_worlds(
     let mut family = crate::model::family::Family::parse(&text, name)?;
     for (key, value) in knobs {
         family.set(key, value)?;
+    }
+    if let Some(r) = robots {
+        family = family.with_robots(r)?;
     }
     let label = format!("{} {}..{}", family.name, range.start, range.end);
     let worlds = family
@@ -544,7 +566,7 @@ impl Plan {
             let knobs: Vec<(String, String)> = axes
                 .iter()
                 .zip(&values)
-                .filter_map(|(a, v)| grid::family_knob(&a.key).map(|k| (k.to_string(), v.clone())))
+                .filter_map(|(a, v)| grid::world_knob(&a.key).map(|k| (k.to_string(), v.clone())))
                 .collect();
             let (range, label) =
                 worlds_of(named, knobs).map_err(|e| in_cell(e, index, &axes, &values))?;

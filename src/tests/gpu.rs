@@ -114,7 +114,11 @@ fn a_thousand_worlds_of_robots_agree() {
     .unwrap();
     let draw = |robots: u32, range: std::ops::Range<u32>| -> Vec<crate::model::world::World> {
         let f = family.clone().with_robots(robots).unwrap();
-        f.worlds(range, &|| {}).unwrap().into_iter().map(|g| g.world).collect()
+        f.worlds(range, &|| {})
+            .unwrap()
+            .into_iter()
+            .map(|g| g.world)
+            .collect()
     };
     let mut worlds = draw(8, 0..100);
     worlds.extend(draw(2, 100..1000));
@@ -132,7 +136,11 @@ fn a_thousand_worlds_of_robots_agree() {
 
 /// Two robots head-on in a corridor: the traces both paths give are the same.
 fn the_head_on_trace_agrees() {
-    agree(&super::robots::corridor_batch(2), &[0, 1, 2, 3], Setup::default());
+    agree(
+        &super::robots::corridor_batch(2),
+        &[0, 1, 2, 3],
+        Setup::default(),
+    );
 }
 
 /// The robot of crossing meets the mover, is punished and retreats
