@@ -199,7 +199,6 @@ struct Counts {
     path_lo: u32,
     path_hi: u32,
     first_punishment: u32,
-    contacts: u32,
 }
 
 // The state without its move log, which every stage reads through the private copy S.
@@ -227,6 +226,8 @@ struct Core {
     pending_x: i32,
     pending_y: i32,
     pending_heading: u32,
+    // The trial's moves refused for another robot (shaders/robots.wgsl).
+    contacts: u32,
 }
 
 struct State {
@@ -240,6 +241,7 @@ struct TrialRecord {
     counts: Counts,
     final_distance: i32,
     memory_code: u32,
+    contacts: u32,
     _pad: array<u32, 2>,
 }
 

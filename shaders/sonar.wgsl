@@ -198,6 +198,33 @@ fn hit_ray(px: i32, py: i32, angle: u32, near_walls: bool, circles: vec2<u32>, p
     return best;
 }
 
+// The other robots whose bodies are within `reach` of (x, y): bit j.
+fn bodies_near(x: i32, y: i32, reach: i32) -> u32 {
+    var near = 0u;
+    for (var j = 0u; j < MATES; j = j + 1u) {
+        if (meets(j) && box_near(body(j), x, y, reach)) {
+            near = near | (1u << j);
+        }
+    }
+    return near;
+}
+
+// Those of the robots `near` whose bodies a sensor at (px, py) with axis (ax, ay) may hit.
+fn bodies_in_cone(near: u32, px: i32, py: i32, ax: i32, ay: i32, range: i32) -> u32 {
+    var seen = 0u;
+    var bits = near;
+    loop {
+        if (bits == 0u) {
+            break;
+        }
+        let j = take_member(&bits, 0u);
+        if (circle_in_cone(body(j), px, py, ax, ay, range)) {
+            seen = seen | (1u << j);
+        }
+    }
+    return seen;
+}
+
 // The readings (left, front, right) from the pose (x, y, heading), in length units, with the
 // movers where the last `place_movers` put them and (with ROBOTS) the other robots where the
 // bodies of shaders/robots.wgsl have them; with the
@@ -217,10 +244,8 @@ fn sense(x: i32, y: i32, heading: u32, noise: NoiseKey) -> array<i32, 3> {
         }
     }
     var near_bodies = 0u;
-    for (var j = 0u; ROBOTS && j < MATES; j = j + 1u) {
-        if (meets(j) && box_near(body(j), x, y, reach)) {
-            near_bodies = near_bodies | (1u << j);
-        }
+    if (ROBOTS) {
+        near_bodies = bodies_near(x, y, reach);
     }
     var readings = array<i32, 3>(range, range, range);
     if (!near_walls && near.x == 0u && near.y == 0u && near_bodies == 0u) {
@@ -252,17 +277,7 @@ fn sense(x: i32, y: i32, heading: u32, noise: NoiseKey) -> array<i32, 3> {
                 }
             }
         }
-        var seen = 0u;
-        var bits = near_bodies;
-        loop {
-            if (bits == 0u) {
-                break;
-            }
-            let j = take_member(&bits, 0u);
-            if (circle_in_cone(body(j), px, py, ax, ay, range)) {
-                seen = seen | (1u << j);
-            }
-        }
+        let seen = bodies_in_cone(near_bodies, px, py, ax, ay, range);
         var best = Hit(range, Q30);
         var least = range;
         for (var r = 0u; r < P.rays; r = r + 1u) {

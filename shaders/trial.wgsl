@@ -48,6 +48,7 @@ fn begin_trial() {
     S.best_distance = 0;
     S.last_improvement = 0u;
     S.counts = Counts();
+    S.contacts = 0u;
     S.pending = 0u;
     S.flags = S.flags & ~(STATE_SENSED | STATE_STALL_STARTED | STATE_GONE);
     if (S.trial > 0u || (P.flags & PARAM_REVEAL_FIRST_PUNISHMENT) == 0u) {
@@ -77,6 +78,7 @@ fn end_trial(index: u32, outcome: u32) {
     r.counts = S.counts;
     r.final_distance = S.distance;
     r.memory_code = memory_code();
+    r.contacts = S.contacts;
     records[index * dispatch.stride + S.trial] = r;
     S.trial = S.trial + 1u;
     S.flags = S.flags & ~STATE_IN_TRIAL;
@@ -141,7 +143,7 @@ fn apply_move(proposal: Proposal, contact: bool) {
         if (proposal.collided) {
             S.counts.collisions = S.counts.collisions + 1u;
         } else {
-            S.counts.contacts = S.counts.contacts + 1u;
+            S.contacts = S.contacts + 1u;
         }
         // The movers (and the other robots) have moved on: the readings at the move's end are
         // taken anew.

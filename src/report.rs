@@ -144,7 +144,7 @@ pub fn summarise_robots(batch: &Batch, outcome: &Outcome) -> Option<Vec<RobotTri
                 })
                 .collect();
             let contacts: u64 = (0..batch.jobs.len())
-                .map(|i| outcome.record(i, t).counts.contacts as u64)
+                .map(|i| outcome.record(i, t).contacts as u64)
                 .sum();
             RobotTrial {
                 trial: t as u32 + 1,
@@ -370,7 +370,7 @@ pub fn trials_csv(batch: &Batch, outcome: &Outcome) -> Result<Vec<u8>> {
             let r = outcome.record(i, t);
             row.extend(record_fields(i, job.seed, t, r));
             if robots {
-                row.extend([job.robot.to_string(), r.counts.contacts.to_string()]);
+                row.extend([job.robot.to_string(), r.contacts.to_string()]);
             }
             w.write_record(row).map_err(csv_err)?;
         }

@@ -93,16 +93,16 @@ fn shuffled_order_and_smaller_batches_agree() {
 fn golden_hash_of_a_small_batch() {
     let records = run(&mixed_batch());
     // Over every field of every record, in the order `TrialRecord::fields` lists them, as
-    // little-endian words, each record followed by its three words of padding: the bytes of
-    // the record's layout before its counters became one nested struct, so the hash did not
-    // move with that change. It changes only in a commit that says why the model's results
-    // changed.
+    // little-endian words, each record followed by its two words of padding: the bytes of
+    // the record's layout before its counters became one nested struct (and before its first
+    // word of padding became `contacts`, 0 for a robot alone), so the hash did not move with
+    // those changes. It changes only in a commit that says why the model's results changed.
     let mut h = Fnv1a::new();
     for r in &records {
         for (_, v) in r.fields() {
             h.write(&(v as u32).to_le_bytes());
         }
-        h.write(&[0; 12]);
+        h.write(&[0; 8]);
     }
     assert_eq!(h.finish(), 2_166_491_738, "golden hash of the mixed batch");
     assert_eq!(records.len(), 36 * 2);

@@ -249,7 +249,6 @@ fn shared_structs_match_src_layout() {
             counts.path_lo,
             counts.path_hi,
             counts.first_punishment,
-            counts.contacts,
             w,
             pending,
             pending_d0,
@@ -257,6 +256,7 @@ fn shared_structs_match_src_layout() {
             pending_x,
             pending_y,
             pending_heading,
+            contacts,
             log,
         }
     );
@@ -275,8 +275,8 @@ fn shared_structs_match_src_layout() {
             counts.path_hi,
             final_distance,
             counts.first_punishment,
-            counts.contacts,
             memory_code,
+            contacts,
             _pad,
         }
     );
@@ -292,7 +292,6 @@ fn shared_structs_match_src_layout() {
             path_lo,
             path_hi,
             first_punishment,
-            contacts,
         }
     );
     check_layout!(

@@ -5,6 +5,7 @@
 use crate::backend::BackendChoice;
 use crate::gpu::GpuApi;
 use crate::model::params::Preset;
+use crate::model::robots::Arrived;
 use std::fmt;
 
 /// An enum a user picks by name.
@@ -81,6 +82,23 @@ impl Choice for Preset {
             "The paper's Table 3 with learning off",
         ),
     ];
+}
+
+impl Choice for Arrived {
+    const CHOICES: &'static [(Self, &'static str, &'static str)] = &[
+        (
+            Arrived::Stay,
+            "stay",
+            "It stays where it arrived, an obstacle to the others",
+        ),
+        (Arrived::Leave, "leave", "It leaves the world"),
+    ];
+}
+
+impl fmt::Display for Arrived {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.choice_name())
+    }
 }
 
 impl fmt::Display for BackendChoice {

@@ -503,9 +503,6 @@ pub struct Counts {
     pub path_hi: u32,
     /// The first punished decision of the trial, 0 when none.
     pub first_punishment: u32,
-    /// Moves refused because they would overlap another robot (counted apart from
-    /// `collisions`, punished as they are).
-    pub contacts: u32,
 }
 
 /// The whole state of one robot between decisions; a dispatch resumes from it.
@@ -556,6 +553,9 @@ pub struct State {
     pub pending_x: i32,
     pub pending_y: i32,
     pub pending_heading: u32,
+    /// The trial's moves refused because they would overlap another robot, counted apart from
+    /// `counts.collisions` and punished as they are; 0 for a robot alone.
+    pub contacts: u32,
     /// The last applied moves, 2 bits each, 16 to a word.
     pub log: [u32; LOG_WORDS],
 }
@@ -574,6 +574,9 @@ pub struct TrialRecord {
     pub final_distance: i32,
     /// The memory at the trial's end: the 16-bit slot table, or FNV-1a-32 of W for `corrective`.
     pub memory_code: u32,
+    /// Moves refused because they would overlap another robot (0 for a robot alone, in what
+    /// was padding before worlds held several).
+    pub contacts: u32,
     /// Padding to a 16-byte multiple.
     pub _pad: [u32; 2],
 }
@@ -674,15 +677,17 @@ const _: () = assert!(size_of::<Instance>() == 32);
 const _: () = assert!(offset_of!(Instance, robots) == 20);
 const _: () = assert!(size_of::<State>() == 728);
 const _: () = assert!(offset_of!(State, readings) == 56);
-const _: () = assert!(size_of::<Counts>() == 40);
+const _: () = assert!(size_of::<Counts>() == 36);
 const _: () = assert!(offset_of!(State, counts) == 68);
-const _: () = assert!(offset_of!(State, w) == 108);
-const _: () = assert!(offset_of!(State, pending) == 192);
+const _: () = assert!(offset_of!(State, w) == 104);
+const _: () = assert!(offset_of!(State, pending) == 188);
+const _: () = assert!(offset_of!(State, contacts) == 212);
 const _: () = assert!(offset_of!(State, log) == 216);
 const _: () = assert!(size_of::<TrialRecord>() == 64);
 const _: () = assert!(offset_of!(TrialRecord, counts) == 8);
-const _: () = assert!(offset_of!(TrialRecord, final_distance) == 48);
-const _: () = assert!(offset_of!(TrialRecord, memory_code) == 52);
+const _: () = assert!(offset_of!(TrialRecord, final_distance) == 44);
+const _: () = assert!(offset_of!(TrialRecord, memory_code) == 48);
+const _: () = assert!(offset_of!(TrialRecord, contacts) == 52);
 const _: () = assert!(size_of::<TraceEntry>() == 48);
 
 impl Counts {
@@ -717,7 +722,7 @@ impl TrialRecord {
             ("final_distance", self.final_distance as i64),
             ("first_punishment", self.counts.first_punishment as i64),
             ("memory_code", self.memory_code as i64),
-            ("contacts", self.counts.contacts as i64),
+            ("contacts", self.contacts as i64),
         ]
     }
 }

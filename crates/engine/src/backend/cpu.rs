@@ -93,6 +93,65 @@ struct GroupOutcome {
     traces: Vec<(usize, Vec<TraceEntry>)>,
 }
 
+/// Steps the robots of one world, instances `members`, to the end of their last trial.
+fn run_group(
+    compiled: &Compiled,
+    options: &RunOptions,
+    heat: Option<&Heat>,
+    members: std::ops::Range<usize>,
+) -> GroupOutcome {
+    let bindings = compiled.bindings();
+    let (first, robots, stride) = (members.start, members.len(), compiled.stride);
+    let instances = &compiled.instances[members.clone()];
+    let scenes: Vec<_> = instances.iter().map(|i| bindings.scene(i)).collect();
+    let mut states: Vec<State> = members
+        .clone()
+        .zip(&scenes)
+        .map(|(i, scene)| first_state(compiled, scene, i))
+        .collect();
+    let mut records = vec![TrialRecord::default(); robots * stride];
+    let mut traces: Vec<Option<Vec<TraceEntry>>> = members
+        .clone()
+        .map(|i| options.trace.contains(&i).then(Vec::new))
+        .collect();
+    let policies = vec![Policy::Recall; robots];
+    if robots == 1 {
+        let trace = traces[0].as_mut();
+        let (scene, instance) = (&scenes[0], &instances[0]);
+        advance(
+            scene,
+            instance,
+            &mut states[0],
+            u32::MAX,
+            &mut records,
+            trace,
+            heat,
+            Policy::Recall,
+        );
+    } else {
+        let mut group = Group {
+            scenes: &scenes,
+            instances,
+            states: &mut states,
+            records: &mut records,
+            stride,
+            traces: &mut traces,
+            heat,
+            policies: &policies,
+        };
+        advance_group(&mut group, u32::MAX);
+    }
+    GroupOutcome {
+        first,
+        records,
+        states,
+        traces: members
+            .zip(traces)
+            .filter_map(|(i, t)| t.map(|t| (i, t)))
+            .collect(),
+    }
+}
+
 /// [`run`] for a batch with worlds of several robots: one task steps a world's robots
 /// together ([`advance_group`]); a robot alone runs as in [`run`].
 fn run_groups(compiled: &Compiled, options: &RunOptions) -> Outcome {
@@ -106,7 +165,6 @@ fn run_groups(compiled: &Compiled, options: &RunOptions) -> Outcome {
         swarm: g.swarm,
         counts: &counts,
     });
-    let bindings = compiled.bindings();
     let stride = compiled.stride;
     let n = compiled.instances.len();
     let groups: Vec<(usize, usize)> = compiled
@@ -119,58 +177,14 @@ fn run_groups(compiled: &Compiled, options: &RunOptions) -> Outcome {
     let outcomes: Vec<GroupOutcome> = groups
         .par_iter()
         .filter_map(|&(first, robots)| {
+            // A stopped run skips the worlds it has not begun; its outcome is discarded.
             if options.stopped() {
                 return None;
             }
-            let members = first..first + robots;
-            let instances = &compiled.instances[members.clone()];
-            let scenes: Vec<_> = instances.iter().map(|i| bindings.scene(i)).collect();
-            let mut states: Vec<State> = members
-                .clone()
-                .zip(&scenes)
-                .map(|(i, scene)| first_state(compiled, scene, i))
-                .collect();
-            let mut records = vec![TrialRecord::default(); robots * stride];
-            let mut traces: Vec<Option<Vec<TraceEntry>>> = members
-                .clone()
-                .map(|i| options.trace.contains(&i).then(Vec::new))
-                .collect();
-            let policies = vec![Policy::Recall; robots];
-            let mut group = Group {
-                scenes: &scenes,
-                instances,
-                states: &mut states,
-                records: &mut records,
-                stride,
-                traces: &mut traces,
-                heat: grid.as_ref(),
-                policies: &policies,
-            };
-            if robots == 1 {
-                advance(
-                    &scenes[0],
-                    &instances[0],
-                    &mut group.states[0],
-                    u32::MAX,
-                    group.records,
-                    group.traces[0].as_mut(),
-                    grid.as_ref(),
-                    Policy::Recall,
-                );
-            } else {
-                advance_group(&mut group, u32::MAX);
-            }
-            let decisions: u64 = records.iter().map(|r| r.decisions as u64).sum();
+            let g = run_group(compiled, options, grid.as_ref(), first..first + robots);
+            let decisions: u64 = g.records.iter().map(|r| r.decisions as u64).sum();
             progress.advance(robots as u64, decisions);
-            Some(GroupOutcome {
-                first,
-                records,
-                states,
-                traces: members
-                    .zip(traces)
-                    .filter_map(|(i, t)| t.map(|t| (i, t)))
-                    .collect(),
-            })
+            Some(g)
         })
         .collect();
     let mut records = vec![TrialRecord::default(); n * stride];

@@ -136,9 +136,12 @@ impl Outcome {
     }
 }
 
-/// Shortest paths already found, by (world index, robot radius, target radius).
+/// A shortest path's key: world index, robot, robot radius and target radius (their bits).
+type PathKey = (usize, u32, u64, u64);
+
+/// Shortest paths already found, by [`PathKey`].
 #[derive(Clone, Debug, Default)]
-pub struct ShortestPaths(HashMap<(usize, u64, u64), Option<f64>>);
+pub struct ShortestPaths(HashMap<PathKey, Option<f64>>);
 
 /// What a GPU run did beyond its outcome: how it was split and where the time went.
 #[derive(Clone, Debug, Default)]
@@ -503,33 +506,45 @@ impl Batch {
     /// worlds (a sweep's parts) find each path once.
     pub fn shortest_paths_with(&self, known: &mut ShortestPaths) -> Vec<Option<f64>> {
         use rayon::prelude::*;
-        let key = |w: usize, p: usize| {
+        let key = |w: usize, robot: u32, p: usize| {
             let params = &self.params[p];
-            (w, params.radius.to_bits(), params.target_radius.to_bits())
+            (
+                w,
+                robot,
+                params.radius.to_bits(),
+                params.target_radius.to_bits(),
+            )
         };
-        let pairs: Vec<(usize, usize)> = self
+        let triples: Vec<(usize, u32, usize)> = self
             .jobs
             .iter()
-            .map(|j| (j.world, j.params))
+            .map(|j| (j.world, j.robot, j.params))
             .collect::<std::collections::BTreeSet<_>>()
             .into_iter()
             .collect();
-        let missing: Vec<(usize, usize)> = pairs
+        let missing: Vec<(usize, u32, usize)> = triples
             .into_iter()
-            .filter(|&(w, p)| !known.0.contains_key(&key(w, p)))
+            .filter(|&(w, r, p)| !known.0.contains_key(&key(w, r, p)))
             .collect();
-        let found: Vec<((usize, u64, u64), Option<f64>)> = missing
+        // Each robot's own way, from its start to its target, among the obstacles alone.
+        let found: Vec<(PathKey, Option<f64>)> = missing
             .par_iter()
-            .map(|&(w, p)| {
+            .map(|&(w, r, p)| {
                 let params = &self.params[p];
-                let l = self.worlds[w].shortest_path(params.radius, params.target_radius);
-                (key(w, p), l)
+                let world = &self.worlds[w];
+                let l = match r {
+                    0 => world.shortest_path(params.radius, params.target_radius),
+                    r => world
+                        .as_robot(r as usize)
+                        .shortest_path(params.radius, params.target_radius),
+                };
+                (key(w, r, p), l)
             })
             .collect();
         known.0.extend(found);
         self.jobs
             .iter()
-            .map(|j| known.0[&key(j.world, j.params)])
+            .map(|j| known.0[&key(j.world, j.robot, j.params)])
             .collect()
     }
 

@@ -279,6 +279,20 @@ fn lane_table(instances: &[Instance]) -> (Vec<u32>, u32) {
     (lanes, most)
 }
 
+/// A chunk's lanes: with worlds of several robots, its lane table ([`lane_table`]), the most
+/// robots of a world and the workgroups of the table; otherwise no table, one turn, and a
+/// lane an instance.
+fn lanes(instances: &[Instance]) -> (Vec<u32>, u32, u32) {
+    let size = super::budget::WORKGROUP_SIZE;
+    if instances.iter().any(|i| i.robots > 1) {
+        let (lanes, turns) = lane_table(instances);
+        let workgroups = (lanes.len() / size as usize) as u32;
+        (lanes, turns, workgroups)
+    } else {
+        (Vec::new(), 1, (instances.len() as u32).div_ceil(size))
+    }
+}
+
 /// The dispatch settings of a chunk of `count` instances.
 fn dispatch_settings(plan: &Plan, count: usize, stride: usize) -> Dispatch {
     let mut d = Dispatch {
@@ -378,17 +392,7 @@ impl Chunk {
         let count = chunk.members.len();
         let stride = compiled.stride;
         let (mut instances, slots) = trace_slots(compiled, plan, chunk);
-        let robots = instances.iter().any(|i| i.robots > 1);
-        let (lanes, turns) = if robots {
-            lane_table(&instances)
-        } else {
-            (Vec::new(), 1)
-        };
-        let workgroups = if robots {
-            (lanes.len() / super::budget::WORKGROUP_SIZE as usize) as u32
-        } else {
-            (count as u32).div_ceil(super::budget::WORKGROUP_SIZE)
-        };
+        let (lanes, turns, workgroups) = lanes(&instances);
         let worlds = WorldBuffers::new(gpu, compiled, chunk.world, &mut instances, every_world);
         let states = states(gpu, compiled, chunk);
         // What a session rewrites between dispatches.

@@ -273,23 +273,6 @@ pub enum Arrived {
     Leave,
 }
 
-impl crate::choice::Choice for Arrived {
-    const CHOICES: &'static [(Self, &'static str, &'static str)] = &[
-        (
-            Arrived::Stay,
-            "stay",
-            "It stays where it arrived, an obstacle to the others",
-        ),
-        (Arrived::Leave, "leave", "It leaves the world"),
-    ];
-}
-
-impl std::fmt::Display for Arrived {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(crate::choice::Choice::choice_name(*self))
-    }
-}
-
 /// The robots of a run: `--robots`, `--arrived` and `--shared-memory` (`robots=`, `arrived=`
 /// and `shared_memory=` in Python).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]

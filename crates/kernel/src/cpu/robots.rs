@@ -278,8 +278,8 @@ fn decide_and_move(g: &mut Group, actions: &mut [u32]) {
         }
     }
     let at = bodies(g.states, 0);
-    for i in 0..n {
-        let Some(proposal) = proposals[i] else {
+    for (i, proposal) in proposals.into_iter().enumerate() {
+        let Some(proposal) = proposal else {
             continue;
         };
         let r = g.scenes[i].params.radius;

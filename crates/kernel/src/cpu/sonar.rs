@@ -272,6 +272,39 @@ fn hit_ray<const MOVERS: bool, const BODIES: bool>(
     best
 }
 
+/// The other robots whose bodies (of radius `r`) are within `reach` of `(x, y)`: bit `j`.
+#[inline(always)]
+fn bodies_near(bodies: &Bodies, x: i32, y: i32, r: i32, reach: i32) -> u32 {
+    let mut near = 0u32;
+    for j in 0..bodies.count {
+        if bodies.meets(j) && box_near(&bodies.body(j, r), x, y, reach) {
+            near |= 1 << j;
+        }
+    }
+    near
+}
+
+/// Those of the robots `near` whose bodies a sensor at `p` with axis `a` may hit.
+#[inline(always)]
+fn bodies_in_cone(
+    bodies: &Bodies,
+    near: u32,
+    r: i32,
+    p: (i32, i32),
+    a: (i32, i32),
+    range: i32,
+) -> u32 {
+    let mut seen = 0u32;
+    let mut bits = near;
+    while bits != 0 {
+        let j = take_member(&mut bits, 0);
+        if circle_in_cone(&bodies.body(j, r), p.0, p.1, a.0, a.1, range) {
+            seen |= 1 << j;
+        }
+    }
+    seen
+}
+
 /// The readings (left, front, right) from the pose `(x, y, heading)`, in length units, with
 /// the movers where `places` puts them (with `MOVERS`: [`offset_of`]); with the parameters' noise or dropout, each ray's
 /// reading is drawn with `noise`'s key and the sensor reads the least of its rays.
@@ -311,14 +344,11 @@ pub fn sense_bodies<const MOVERS: bool, const BODIES: bool>(
             near = with_member(near, i as u32);
         }
     }
-    let mut near_bodies = 0u32;
-    if BODIES {
-        for j in 0..bodies.count {
-            if bodies.meets(j) && box_near(&bodies.body(j, p.radius), x, y, reach) {
-                near_bodies |= 1 << j;
-            }
-        }
-    }
+    let near_bodies = if BODIES {
+        bodies_near(bodies, x, y, p.radius, reach)
+    } else {
+        0
+    };
     let mut readings = [range; 3];
     if !near_walls && near == EMPTY && near_bodies == 0 {
         return readings;
@@ -346,14 +376,7 @@ pub fn sense_bodies<const MOVERS: bool, const BODIES: bool>(
                 }
             }
         }
-        let mut seen = 0u32;
-        let mut bits = near_bodies;
-        while bits != 0 {
-            let j = take_member(&mut bits, 0);
-            if circle_in_cone(&bodies.body(j, p.radius), px, py, ax, ay, range) {
-                seen |= 1 << j;
-            }
-        }
+        let seen = bodies_in_cone(bodies, near_bodies, p.radius, (px, py), (ax, ay), range);
         // Nothing to hit: the reading is the range (the shader's loops find the same).
         if !near_walls && circles == EMPTY && polygons == EMPTY && seen == 0 {
             continue;

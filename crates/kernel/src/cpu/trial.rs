@@ -94,6 +94,7 @@ pub fn begin_trial(scene: &Scene, state: &mut State) {
     state.best_distance = 0;
     state.last_improvement = 0;
     state.counts = Counts::zeroed();
+    state.contacts = 0;
     state.pending = 0;
     state.flags &= !(STATE_SENSED | STATE_STALL_STARTED | STATE_GONE);
     if state.trial > 0 || p.flags & PARAM_REVEAL_FIRST_PUNISHMENT == 0 {
@@ -147,6 +148,7 @@ pub fn end_trial(scene: &Scene, state: &mut State, outcome: u32, records: &mut [
         counts: state.counts,
         final_distance: state.distance,
         memory_code: memory_code(state, scene.params),
+        contacts: state.contacts,
         _pad: [0; 2],
     };
     state.trial += 1;
@@ -263,7 +265,7 @@ pub fn apply_move(
         if proposal.collided {
             state.counts.collisions += 1;
         } else {
-            state.counts.contacts += 1;
+            state.contacts += 1;
         }
         // The movers (and the other robots) have moved on: the readings at the move's end are
         // taken anew.
