@@ -56,13 +56,13 @@ fn overlap(x: i32, y: i32, r: i32) -> bool {
     return hit;
 }
 
-// Whether this lane's proposed move is accepted: the moves of robots 0..=ME resolved in robot
-// order, each refused when it would overlap another robot where it stood before the moves, or
-// where an accepted move of a robot of lower index takes it.
-fn accepted() -> bool {
+// The proposed moves of robots 0..=upto of this lane's world that are accepted (bit j), resolved
+// in robot order: each is refused when it would overlap another robot where it stood before the
+// moves, or where an accepted move of a robot of lower index takes it.
+fn resolve(upto: u32) -> u32 {
     let r = P.radius;
     var ok = 0u;
-    for (var j = 0u; j <= ME; j = j + 1u) {
+    for (var j = 0u; j <= upto; j = j + 1u) {
         if (MOVING[BASE + j] == 0u) {
             continue;
         }
@@ -82,7 +82,12 @@ fn accepted() -> bool {
             ok = ok | (1u << j);
         }
     }
-    return (ok & (1u << ME)) != 0u;
+    return ok;
+}
+
+// Whether this lane's proposed move is accepted: its robot's bit of resolve(ME).
+fn accepted() -> bool {
+    return (resolve(ME) & (1u << ME)) != 0u;
 }
 
 // Writes this lane's body where the others read it.

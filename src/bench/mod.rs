@@ -30,6 +30,11 @@ const FOREST_WORLDS: u32 = 10_000;
 const FOREST_WORLDS_WHOLE: u32 = 1_000;
 /// The decisions a scaling row stops each trial at.
 const SCALING_DECISIONS: u32 = 500;
+/// The swarm family, whose worlds the robots' rows run.
+const SWARM: &str = include_str!("../../worlds/families/swarm.toml");
+/// Worlds of the swarm family the robots' rows run, and the robots of a world in the second.
+const SWARM_WORLDS: u32 = 500;
+const SWARM_ROBOTS: u32 = 8;
 
 /// Which rows `amnav bench` runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -43,6 +48,9 @@ pub enum Rows {
     /// An agent's steps in a stepping session of 4,096 environments beside the built-in
     /// controller's decisions, on dense12 and on 1,000 forest worlds.
     Session,
+    /// The robots' rows of the scaling ones alone: 4,000 robots in 500 swarm worlds, alone
+    /// and 8 to a world in lockstep.
+    Robots,
 }
 
 impl Choice for Rows {
@@ -62,6 +70,11 @@ impl Choice for Rows {
             Rows::Session,
             "session",
             "An agent's steps in a stepping session of 4,096 environments beside the built-in controller's decisions, on dense12 and on 1,000 forest worlds",
+        ),
+        (
+            Rows::Robots,
+            "robots",
+            "The scaling rows' robots alone: 4,000 robots in 500 swarm worlds, one to a world and 8 to a world in lockstep",
         ),
     ];
 }
@@ -201,13 +214,30 @@ impl Row {
     }
 }
 
-/// The worlds a row runs: its one world with `instances` seeds, or (`forest*N`) worlds 0..N
-/// of the forest family with one seed each.
-fn row_batch(worlds: &[World], forest: &[World], row: &Row) -> Batch {
+/// The worlds a row runs: its one world with `instances` seeds, (`forest*N`) worlds 0..N
+/// of the forest family with one seed each, or (`swarm-r8`, `swarm-r1`) the swarm family's
+/// worlds with their 8 robots and one seed, or with robot 0 alone and 8 seeds: as many robots
+/// in the same worlds.
+fn row_batch(layout: &Layout, row: &Row) -> Batch {
+    let (worlds, forest) = (&layout.worlds, &layout.forest);
     let params = &Params {
         max_decisions: row.max_decisions,
         ..Params::default()
     };
+    if let Some(r) = row.world.strip_prefix("swarm-r") {
+        let alone = r == "1";
+        let worlds: Vec<World> = layout
+            .swarm
+            .iter()
+            .map(|w| if alone { w.as_robot(0) } else { w.clone() })
+            .collect();
+        let seeds: Vec<u32> = if alone {
+            (0..SWARM_ROBOTS).collect()
+        } else {
+            vec![0]
+        };
+        return Batch::worlds_and_seeds(worlds, params.clone(), &seeds);
+    }
     match row.world.strip_prefix("forest*") {
         Some(_) => Batch::worlds_and_seeds(
             forest[..row.instances as usize].to_vec(),
@@ -328,7 +358,20 @@ fn open_backends(engine: &EngineSpec) -> Result<Vec<Backend>> {
 struct Layout {
     worlds: Vec<World>,
     forest: Vec<World>,
+    /// The swarm family's worlds with their robots, for the robots' rows.
+    swarm: Vec<World>,
     rows: Vec<Row>,
+}
+
+/// Worlds 0..[`SWARM_WORLDS`] of the swarm family, [`SWARM_ROBOTS`] robots each.
+fn swarm_worlds() -> Result<Vec<World>> {
+    let family = Family::parse(SWARM, "worlds/families/swarm.toml")?.with_robots(SWARM_ROBOTS)?;
+    noteln!("amnav bench: drawing worlds 0..{SWARM_WORLDS} of the swarm family, {SWARM_ROBOTS} robots each");
+    Ok(family
+        .worlds(0..SWARM_WORLDS, &|| ())?
+        .into_iter()
+        .map(|g| g.world)
+        .collect())
 }
 
 impl Layout {
@@ -367,6 +410,7 @@ impl Layout {
         Ok(Layout {
             worlds: vec![world],
             forest: Vec::new(),
+            swarm: Vec::new(),
             rows,
         })
     }
@@ -374,6 +418,16 @@ impl Layout {
     /// The standard rows (whole trials) and the scaling rows (trials stopped at 500
     /// decisions), as `rows` asks.
     fn standard(which: Rows) -> Result<Layout> {
+        if which == Rows::Robots {
+            let mut layout = Layout {
+                worlds: Vec::new(),
+                forest: Vec::new(),
+                swarm: swarm_worlds()?,
+                rows: Vec::new(),
+            };
+            layout.push_robots();
+            return Ok(layout);
+        }
         let mut worlds: Vec<World> = ["dense12", "sparse6", "empty"]
             .iter()
             .map(|name| embedded(name).expect("shipped world"))
@@ -383,9 +437,15 @@ impl Layout {
         // The forest family: world 0 with many seeds, and many worlds with one seed each.
         let forest = forest_worlds(FOREST_WORLDS)?;
         worlds.push(forest[0].clone());
+        let scaling_rows = which != Rows::Standard;
         let mut layout = Layout {
             worlds,
             forest,
+            swarm: if scaling_rows {
+                swarm_worlds()?
+            } else {
+                Vec::new()
+            },
             rows: Vec::new(),
         };
         let whole = Params::default().max_decisions;
@@ -400,7 +460,7 @@ impl Layout {
             ];
             layout.push(&standard, FOREST_WORLDS_WHOLE, whole);
         }
-        if which != Rows::Standard {
+        if scaling_rows {
             let scaling = [
                 (0, 1_000),
                 (0, 10_000),
@@ -413,7 +473,26 @@ impl Layout {
             ];
             layout.push(&scaling, FOREST_WORLDS, SCALING_DECISIONS);
         }
+        if scaling_rows {
+            layout.push_robots();
+        }
         Ok(layout)
+    }
+
+    /// The robots' rows: the same robots in the same swarm worlds, one to a world and
+    /// [`SWARM_ROBOTS`] to a world in lockstep.
+    fn push_robots(&mut self) {
+        let robots: usize = self.swarm.iter().map(World::robot_count).sum();
+        let obstacles =
+            self.swarm.iter().map(|w| w.shapes.len()).sum::<usize>() / self.swarm.len().max(1);
+        for r in [1, SWARM_ROBOTS] {
+            self.rows.push(Row {
+                world: format!("swarm-r{r}"),
+                obstacles,
+                instances: robots as u32,
+                max_decisions: SCALING_DECISIONS,
+            });
+        }
     }
 
     /// Rows of (world index, instances), then the forest's `many` worlds of one seed each.
@@ -471,7 +550,7 @@ fn measure_rows(
     );
     let mut rates = std::collections::HashMap::new();
     for row in &layout.rows {
-        let batch = row_batch(&layout.worlds, &layout.forest, row);
+        let batch = row_batch(layout, row);
         for backend in backends {
             noteln!(
                 "amnav bench: {} x {} on {}",
@@ -528,6 +607,13 @@ fn print_ratios(
             sayln!(
                 "{name}: dense12 with its 12 circles moving runs at {:.2} of its rate standing still",
                 moving / still
+            );
+        }
+        let robots = |r: u32| rates.get(&(format!("swarm-r{r}"), SWARM_WORLDS * SWARM_ROBOTS, SCALING_DECISIONS, name));
+        if let (Some(alone), Some(together)) = (robots(1), robots(SWARM_ROBOTS)) {
+            sayln!(
+                "{name}: {SWARM_ROBOTS} robots to a world, in lockstep, make robot decisions at {:.2} of the rate of one robot alone in the same {SWARM_WORLDS} swarm worlds",
+                together / alone
             );
         }
     }

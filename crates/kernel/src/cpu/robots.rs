@@ -118,13 +118,14 @@ pub struct Moves {
     pub moving: u32,
 }
 
-/// Whether robot `me`'s proposed move is accepted: the moves of robots `0..=me` resolved in
-/// robot order, each refused when it would overlap another robot where `at` has it before the
-/// moves, or where an accepted move of a robot of lower index takes it.
+/// The proposed moves of robots `0..=upto` that are accepted (bit `j`: robot `j`'s), resolved
+/// in robot order: each is refused when it would overlap another robot where `at` has it
+/// before the moves, or where an accepted move of a robot of lower index takes it. A robot's
+/// bit does not depend on `upto`: the shader's lanes resolve up to their own robot.
 #[inline(always)]
-pub fn accepted(at: &Bodies, moves: &Moves, me: u32, r: i32) -> bool {
+pub fn resolve(at: &Bodies, moves: &Moves, upto: u32, r: i32) -> u32 {
     let mut accepted = 0u32;
-    for j in 0..=me {
+    for j in 0..=upto {
         if moves.moving & (1 << j) == 0 {
             continue;
         }
@@ -143,7 +144,13 @@ pub fn accepted(at: &Bodies, moves: &Moves, me: u32, r: i32) -> bool {
             accepted |= 1 << j;
         }
     }
-    accepted & (1 << me) != 0
+    accepted
+}
+
+/// Whether robot `me`'s proposed move is accepted ([`resolve`]).
+#[inline(always)]
+pub fn accepted(at: &Bodies, moves: &Moves, me: u32, r: i32) -> bool {
+    resolve(at, moves, me, r) & (1 << me) != 0
 }
 
 /// The world's robots where they stand, as robot `me` meets them.
@@ -242,7 +249,7 @@ fn judge_and_learn(g: &mut Group) {
 /// move; the moves are resolved in robot order and applied.
 fn decide_and_move(g: &mut Group, actions: &mut [u32]) {
     let n = g.states.len();
-    let mut proposals: Vec<Option<Proposal>> = vec![None; n];
+    let mut proposals: [Option<Proposal>; MAX_ROBOTS] = [None; MAX_ROBOTS];
     let mut moves = Moves {
         x: [0; MAX_ROBOTS],
         y: [0; MAX_ROBOTS],
@@ -277,13 +284,14 @@ fn decide_and_move(g: &mut Group, actions: &mut [u32]) {
             proposals[i] = Some(proposal);
         }
     }
+    // Every robot of a world has the run's radius; the moves are resolved once for all.
     let at = bodies(g.states, 0);
-    for (i, proposal) in proposals.into_iter().enumerate() {
+    let free = resolve(&at, &moves, n as u32 - 1, g.scenes[0].params.radius);
+    for (i, proposal) in proposals.into_iter().enumerate().take(n) {
         let Some(proposal) = proposal else {
             continue;
         };
-        let r = g.scenes[i].params.radius;
-        let contact = !proposal.collided && !accepted(&at, &moves, i as u32, r);
+        let contact = !proposal.collided && free & (1 << i) == 0;
         let (scene, instance) = (&g.scenes[i], &g.instances[i]);
         apply_move(scene, instance, &mut g.states[i], g.heat, proposal, contact);
     }
