@@ -171,9 +171,10 @@ impl RunRequest {
         let batch = self.batch();
         let compiled = batch.compile()?;
         let one_world = batch.worlds.len() == 1;
-        // The pictures need the first instance's trace.
+        // The pictures need the first instance's trace, and with robots each robot's of the
+        // first world's first seed.
         let traced = if self.pictures.is_some() {
-            self.trace.max(1)
+            self.trace.max(batch.worlds[0].robot_count())
         } else {
             self.trace
         };

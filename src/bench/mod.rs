@@ -102,6 +102,9 @@ pub struct BenchRequest {
     /// Decisions per trial before a timeout, for a `world` or `instances` row (default: the
     /// preset's 20,000); the default preset's other values are kept.
     pub max_decisions: Option<u32>,
+    /// Robots in the `world` or `instances` row's world, which then counts robot decisions:
+    /// `instances` is its robots, a world a seed.
+    pub robots: Option<u32>,
 }
 
 impl Default for BenchRequest {
@@ -112,6 +115,7 @@ impl Default for BenchRequest {
             world: None,
             instances: None,
             max_decisions: None,
+            robots: None,
         }
     }
 }
@@ -249,7 +253,9 @@ fn row_batch(layout: &Layout, row: &Row) -> Batch {
                 .iter()
                 .find(|w| w.name == row.world)
                 .expect("row world");
-            Batch::seeds(world.clone(), params.clone(), 0..row.instances)
+            // A world of several robots: as many of them as the row's instances, a seed each.
+            let seeds = row.instances.div_ceil(world.robot_count() as u32);
+            Batch::seeds(world.clone(), params.clone(), 0..seeds)
         }
     }
 }
@@ -277,11 +283,12 @@ fn bench_rows(request: &BenchRequest) -> Result<()> {
         return session::rows(&request.engine, &forest);
     }
     let backends = open_backends(&request.engine)?;
-    let layout = if request.world.is_some() || request.instances.is_some() {
-        Layout::custom(request)?
-    } else {
-        Layout::standard(request.rows)?
-    };
+    let layout =
+        if request.world.is_some() || request.instances.is_some() || request.robots.is_some() {
+            Layout::custom(request)?
+        } else {
+            Layout::standard(request.rows)?
+        };
     let rates = measure_rows(&layout, &backends)?;
     print_ratios(&layout.rows, &backends, &rates);
     Ok(())
@@ -305,8 +312,10 @@ fn check(request: &BenchRequest) -> Result<()> {
             .set("max_decisions", &m.to_string())
             .map_err(|e| flag("--max-decisions", &e.to_string()))?;
     }
-    let custom =
-        request.world.is_some() || request.instances.is_some() || request.max_decisions.is_some();
+    let custom = request.world.is_some()
+        || request.instances.is_some()
+        || request.max_decisions.is_some()
+        || request.robots.is_some();
     if request.rows == Rows::Session && custom {
         return Err(flag(
             "--rows session",
@@ -393,6 +402,9 @@ impl Layout {
             },
             None => embedded("dense12").expect("dense12 ships"),
         };
+        let world = crate::model::robots::with_robots(vec![world], request.robots)?
+            .pop()
+            .expect("one world");
         let instances = request.instances.unwrap_or(10_000);
         crate::batch::check_memory(
             instances as usize,
@@ -609,7 +621,14 @@ fn print_ratios(
                 moving / still
             );
         }
-        let robots = |r: u32| rates.get(&(format!("swarm-r{r}"), SWARM_WORLDS * SWARM_ROBOTS, SCALING_DECISIONS, name));
+        let robots = |r: u32| {
+            rates.get(&(
+                format!("swarm-r{r}"),
+                SWARM_WORLDS * SWARM_ROBOTS,
+                SCALING_DECISIONS,
+                name,
+            ))
+        };
         if let (Some(alone), Some(together)) = (robots(1), robots(SWARM_ROBOTS)) {
             sayln!(
                 "{name}: {SWARM_ROBOTS} robots to a world, in lockstep, make robot decisions at {:.2} of the rate of one robot alone in the same {SWARM_WORLDS} swarm worlds",

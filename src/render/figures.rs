@@ -7,6 +7,7 @@ use super::{TraceRow, TrialRow};
 use crate::error::{Error, Result};
 use crate::folder::write_atomic;
 use crate::model::world::{Shape, World};
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -248,6 +249,39 @@ fn obstacles<DB: DrawingBackend>(
 /// `paths.png`: every trial's path of one instance over the world, with the punishments; a
 /// mover as its path and where it was at the instance's end (decisions of `dt` s).
 #[allow(clippy::too_many_arguments)]
+/// A chart of an arena, in metres.
+type ArenaChart<'a, 'b> =
+    ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// A white picture of the arena in metres under `title`, its axes drawn, `scale` times the
+/// fonts of a 1,600-pixel picture.
+fn arena_chart<'a, 'b>(
+    root: &'a DrawingArea<BitMapBackend<'b>, Shift>,
+    world: &World,
+    title: &str,
+    scale: f64,
+) -> std::result::Result<ArenaChart<'a, 'b>, String> {
+    let font = |pt: f64| (FONT, (pt * scale).max(8.0));
+    root.fill(&WHITE).map_err(s)?;
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, font(34.0))
+        .margin((20.0 * scale) as u32)
+        .x_label_area_size((70.0 * scale) as u32)
+        .y_label_area_size((80.0 * scale) as u32)
+        .build_cartesian_2d(0.0..world.width, 0.0..world.height)
+        .map_err(s)?;
+    chart
+        .configure_mesh()
+        .x_desc("x (m)")
+        .y_desc("y (m)")
+        .label_style(font(24.0))
+        .axis_desc_style(font(28.0))
+        .light_line_style(WHITE.mix(0.0))
+        .draw()
+        .map_err(s)?;
+    Ok(chart)
+}
+
 pub fn paths(
     path: &Path,
     world: &World,
@@ -261,23 +295,7 @@ pub fn paths(
     let scale = long as f64 / 1600.0;
     let font = |pt: f64| (FONT, (pt * scale).max(8.0));
     png(path, size, |root| {
-        root.fill(&WHITE).map_err(s)?;
-        let mut chart = ChartBuilder::on(root)
-            .caption(title, font(34.0))
-            .margin((20.0 * scale) as u32)
-            .x_label_area_size((70.0 * scale) as u32)
-            .y_label_area_size((80.0 * scale) as u32)
-            .build_cartesian_2d(0.0..world.width, 0.0..world.height)
-            .map_err(s)?;
-        chart
-            .configure_mesh()
-            .x_desc("x (m)")
-            .y_desc("y (m)")
-            .label_style(font(24.0))
-            .axis_desc_style(font(28.0))
-            .light_line_style(WHITE.mix(0.0))
-            .draw()
-            .map_err(s)?;
+        let mut chart = arena_chart(root, world, title, scale)?;
         let end = rows.last().map_or(0, |r| r.decision);
         obstacles(&mut chart, world, (end, dt), scale)?;
         for t in 0..trials {
@@ -337,6 +355,73 @@ pub fn paths(
             .map_err(s)?
             .label("start")
             .legend(|(x, y)| TriangleMarker::new((x + 15, y), 6, BLACK.filled()));
+        legend(&mut chart, font(24.0), SeriesLabelPosition::UpperLeft)?;
+        Ok(())
+    })
+}
+
+/// Each robot of a world in its own colour: its path in the trial `trial` (from 1), from its
+/// start (a triangle) to where the trial ended (a disc), its punishments crossed.
+pub fn robots(
+    path: &Path,
+    world: &World,
+    dt: f64,
+    title: &str,
+    traces: &[(usize, Vec<TraceRow>)],
+    trial: usize,
+    long: u32,
+) -> Result<()> {
+    let size = arena_size(world, long);
+    let scale = long as f64 / 1600.0;
+    let font = |pt: f64| (FONT, (pt * scale).max(8.0));
+    png(path, size, |root| {
+        let mut chart = arena_chart(root, world, title, scale)?;
+        let end = traces
+            .iter()
+            .filter_map(|(_, rows)| rows.last())
+            .map(|r| r.decision)
+            .max()
+            .unwrap_or(0);
+        obstacles(&mut chart, world, (end, dt), scale)?;
+        let r_px = (12.0 * scale).max(4.0) as i32;
+        let width = ((3.0 * scale).max(1.0)) as u32;
+        for (robot, rows) in traces {
+            let colour = trial_colour(*robot);
+            let rows: Vec<&TraceRow> = rows.iter().filter(|r| r.trial == trial).collect();
+            let points: Vec<(f64, f64)> = rows.iter().map(|r| (r.x, r.y)).collect();
+            chart
+                .draw_series(segments(&points, colour.stroke_width(width)))
+                .map_err(s)?
+                .label(format!("robot {robot}"))
+                .legend(line_key(colour));
+            let (Some(first), Some(last)) = (points.first(), points.last()) else {
+                continue;
+            };
+            chart
+                .draw_series(std::iter::once(TriangleMarker::new(
+                    *first,
+                    r_px,
+                    colour.filled(),
+                )))
+                .map_err(s)?;
+            chart
+                .draw_series(std::iter::once(Circle::new(
+                    *last,
+                    r_px / 2,
+                    colour.filled(),
+                )))
+                .map_err(s)?;
+            let mark = (5.0 * scale).max(2.0) as i32;
+            chart
+                .draw_series(rows.iter().filter(|r| r.punished()).map(|r| {
+                    Cross::new(
+                        (r.x, r.y),
+                        mark,
+                        colour.mix(0.6).stroke_width(width.max(2) / 2),
+                    )
+                }))
+                .map_err(s)?;
+        }
         legend(&mut chart, font(24.0), SeriesLabelPosition::UpperLeft)?;
         Ok(())
     })

@@ -255,6 +255,9 @@ pub struct RunFolder {
     pub swarm_damage: Option<String>,
     /// Whether the run ran in many worlds (its swarm is not drawn: the panels show one).
     pub many_worlds: bool,
+    /// With several robots in its first world, the traces of the first seed's robots, each
+    /// with its robot: instances 0.. of the run, when they were traced.
+    pub robots: Vec<(usize, Vec<TraceRow>)>,
 }
 
 /// What [`render_folder`] (or a run's `--render`) drew.
@@ -439,6 +442,22 @@ fn grids(
     })
 }
 
+/// The traces of instances `0..robots` (the first world's robots, its first seed), those that
+/// were traced; none unless two were.
+fn robot_traces(dir: &Path, robots: usize) -> Result<Vec<(usize, Vec<TraceRow>)>> {
+    let mut traces = Vec::new();
+    for robot in 0..robots {
+        let path = dir.join(crate::schema::trace_file(robot));
+        if path.exists() {
+            traces.push((robot, read_trace(&path)?));
+        }
+    }
+    if traces.len() < 2 {
+        traces.clear();
+    }
+    Ok(traces)
+}
+
 impl RunFolder {
     /// Reads the folder; the pictures that need a file of `damaged` are left out, and say so.
     pub fn read(dir: &Path, damaged: &Damaged) -> Result<RunFolder> {
@@ -481,6 +500,16 @@ impl RunFolder {
             Some(_) => None,
             None => best_trace(dir, &summary)?,
         };
+        let robots = match (&trace_damage, &summary.robots) {
+            (None, Some(r)) => {
+                robot_traces(dir, r.first().map_or(0, |t| t.success_by_robot.len()))?
+            }
+            (Some(why), Some(_)) => {
+                not_drawn.push(("robots.png".into(), why.clone()));
+                Vec::new()
+            }
+            _ => Vec::new(),
+        };
         let heat_long = summary.heatmap.as_ref().map_or(0, |h| h.image_width);
         let (heat, contact) = grids(dir, &summary, counts_damage, &mut not_drawn)?;
         let swarm_damage = damage(damaged, |n| n == SWARM_BIN || n == TRIALS_CSV);
@@ -497,6 +526,7 @@ impl RunFolder {
             trace,
             sheet,
             not_drawn,
+            robots,
         })
     }
 
@@ -679,6 +709,26 @@ fn animations(
 
 /// Draws every picture of the run folder `from` into `to` (the same folder, or a staging one);
 /// the pictures that need a file of `damaged` are left out.
+/// `robots.png`: the first seed's robots of the first world, each in its colour, in the last
+/// trial.
+fn robots_figure(run: &RunFolder, dir: &Path, title: &str, long: u32) -> Result<PathBuf> {
+    let trials = run.trials.len().max(1);
+    let path = dir.join("robots.png");
+    figures::robots(
+        &path,
+        &run.world,
+        run.params.dt,
+        &format!(
+            "The first seed's {} robots in trial {trials}, {title}",
+            run.robots.len()
+        ),
+        &run.robots,
+        trials,
+        long,
+    )?;
+    Ok(path)
+}
+
 pub fn render_run(
     from: &Path,
     to: &Path,
@@ -754,6 +804,9 @@ pub fn render_run(
             )?;
             written.push(path);
         }
+    }
+    if !run.robots.is_empty() {
+        written.push(robots_figure(&run, dir, &title, long)?);
     }
     let mut not_drawn = run.not_drawn.clone();
     if let Some(animation) = animation {

@@ -325,6 +325,10 @@ struct BenchArgs {
     /// preset's 20,000); the default preset's other values are kept.
     #[arg(long)]
     max_decisions: Option<u32>,
+    /// R robots in the --world (or dense12) row's world, side by side: the row counts robot
+    /// decisions, --instances robots.
+    #[arg(long, value_name = "R")]
+    robots: Option<u32>,
     /// Worker threads of the CPU path (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
@@ -342,6 +346,7 @@ impl BenchArgs {
             world: self.world.clone(),
             instances: self.instances,
             max_decisions: self.max_decisions,
+            robots: self.robots,
         }
     }
 }

@@ -73,6 +73,22 @@ impl Engine for Cpu {
     }
 }
 
+/// The counters of the grids `options` counts into, zeroed: none without a heat map.
+fn counters(options: &RunOptions) -> Vec<AtomicU32> {
+    let cells = options.heat.map_or(0, |g| g.len());
+    (0..cells).map(|_| AtomicU32::new(0)).collect()
+}
+
+/// The grids `options` counts into, over `counts` ([`counters`]).
+fn heat<'a>(options: &RunOptions, counts: &'a [AtomicU32]) -> Option<Heat<'a>> {
+    options.heat.map(|g| Heat {
+        spec: g.heat,
+        contact: g.contact,
+        swarm: g.swarm,
+        counts,
+    })
+}
+
 /// The state instance `i` starts from: the one it resumes, or a fresh one with its memory.
 fn first_state(compiled: &Compiled, scene: &crate::cpu::Scene, i: usize) -> State {
     match compiled.resume.get(i) {
@@ -157,14 +173,8 @@ fn run_group(
 fn run_groups(compiled: &Compiled, options: &RunOptions) -> Outcome {
     let start = std::time::Instant::now();
     let progress = options.progress();
-    let cells = options.heat.map_or(0, |g| g.len());
-    let counts: Vec<AtomicU32> = (0..cells).map(|_| AtomicU32::new(0)).collect();
-    let grid = options.heat.map(|g| Heat {
-        spec: g.heat,
-        contact: g.contact,
-        swarm: g.swarm,
-        counts: &counts,
-    });
+    let counts = counters(options);
+    let grid = heat(options, &counts);
     let stride = compiled.stride;
     let n = compiled.instances.len();
     let groups: Vec<(usize, usize)> = compiled
@@ -220,14 +230,8 @@ fn run_groups(compiled: &Compiled, options: &RunOptions) -> Outcome {
 fn run(compiled: &Compiled, options: &RunOptions) -> Outcome {
     let start = std::time::Instant::now();
     let progress = options.progress();
-    let cells = options.heat.map_or(0, |g| g.len());
-    let counts: Vec<AtomicU32> = (0..cells).map(|_| AtomicU32::new(0)).collect();
-    let grid = options.heat.map(|g| Heat {
-        spec: g.heat,
-        contact: g.contact,
-        swarm: g.swarm,
-        counts: &counts,
-    });
+    let counts = counters(options);
+    let grid = heat(options, &counts);
     let bindings = compiled.bindings();
     let stride = compiled.stride;
     let n = compiled.instances.len();
