@@ -396,7 +396,9 @@ impl PyRun {
         let columns = py
             .detach(|| {
                 let mut columns = amnav::schema::TRIALS.to_vec();
-                columns.extend(amnav::schema::TRIALS_ROBOTS);
+                if run.batch.has_robots() {
+                    columns.extend(amnav::schema::TRIALS_ROBOTS);
+                }
                 let dtypes = dtypes(&columns);
                 columns::parse(&csv, amnav::schema::TRIALS_CSV, Some(&dtypes))
             })
