@@ -1273,8 +1273,9 @@ impl Family {
         Ok(self)
     }
 
-    /// Draws robots 1.. of a world whose robot 0 has a path, on counters of their own (robot 0's
-    /// world is the one a family of one robot draws). Robot `r`'s start and target are drawn as
+    /// Draws robots 1.. of a world whose robot 0 has a path, on counters of their own (so that
+    /// robot 0's world is the one a family of one robot draws, unless the robots find no room
+    /// and the attempt is dropped). Robot `r`'s start and target are drawn as
     /// robot 0's, from the family's regions (a fixed end is set aside in lanes, as `--robots`
     /// does, `clearance` plus the radius apart); each must clear the walls and the obstacles, start and end at least `clearance`
     /// plus the radius from every other robot's, and have a path. Up to [`PLACEMENT_TRIES`]
