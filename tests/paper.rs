@@ -159,6 +159,34 @@ fn the_quick_report_holds_every_section_and_the_exact_values() {
     }
     assert!(s9.contains("cells trial 3 beats trial 1 in success or SPL"));
 
+    // Section 10: a row per robot count and memory, each trial 1 -> 3, its figure, and the
+    // robots' contacts counted.
+    let s10 = section(&report, "## 10.");
+    for (robots, memory) in [
+        ("1", "own"),
+        ("2", "own"),
+        ("2", "shared"),
+        ("4", "own"),
+        ("4", "shared"),
+    ] {
+        let row = s10
+            .lines()
+            .find(|l| l.starts_with(&format!("| {robots} | {memory} | ")))
+            .unwrap_or_else(|| panic!("no row for {robots} robots, {memory} memories"));
+        let cells: Vec<&str> = row.split('|').map(str::trim).collect();
+        assert!(
+            cells[3].contains("% -> ") && cells[4].contains("% -> "),
+            "{row}"
+        );
+        if robots == "1" {
+            // A robot alone: every world's robots arrived when it did, and it meets no one.
+            assert_eq!(cells[3], cells[4], "{row}");
+            assert_eq!(cells[6], "0.00 -> 0.00", "{row}");
+        }
+    }
+    assert!(s10.contains("robots_count.png"));
+    assert!(report.contains("- Many robots (swarm): with 4 robots a world"));
+
     // Every figure the report names exists as a PNG, and nothing half-written is left.
     let mut figures = 0;
     for line in report.lines().filter(|l| l.starts_with("![")) {

@@ -10,6 +10,7 @@ mod expert;
 mod learning;
 mod moving;
 mod presets;
+mod robots;
 mod unknown;
 
 use crate::backend::{Backend, EngineSpec};
@@ -261,6 +262,7 @@ pub fn run(options: &Options) -> Result<PathBuf> {
     let atlas = atlas::run(&mut ctx, &experts, &schedule)?;
     let unknown = unknown::run(&mut ctx, atlas.best_everywhere)?;
     let moving = moving::run(&mut ctx)?;
+    let robots = robots::run(&mut ctx)?;
     let seconds = started.elapsed().as_secs_f64();
     let sections = Sections {
         experts,
@@ -269,6 +271,7 @@ pub fn run(options: &Options) -> Result<PathBuf> {
         atlas,
         unknown,
         moving,
+        robots,
     };
     let doc = report(options, &ctx, seconds, &sections);
     write_atomic(&staging.join("REPORT.md"), doc.as_bytes())?;
@@ -290,6 +293,7 @@ struct Sections {
     atlas: atlas::Findings,
     unknown: unknown::Findings,
     moving: moving::Findings,
+    robots: robots::Findings,
 }
 
 /// REPORT.md: the run, the findings in brief, each section, the differences from the paper,
@@ -302,6 +306,7 @@ fn report(options: &Options, ctx: &Context, seconds: f64, sections: &Sections) -
         atlas,
         unknown,
         moving,
+        robots,
     } = sections;
     let mut doc = String::new();
     let _ = writeln!(
@@ -329,6 +334,7 @@ fn report(options: &Options, ctx: &Context, seconds: f64, sections: &Sections) -
         compared.headline[1..].to_vec(),
         unknown.headline.clone(),
         moving.headline.clone(),
+        robots.headline.clone(),
     ]);
     doc += &experts.markdown;
     doc += &schedule.markdown;
@@ -337,6 +343,7 @@ fn report(options: &Options, ctx: &Context, seconds: f64, sections: &Sections) -
     doc += &compared.trap_markdown;
     doc += &unknown.markdown;
     doc += &moving.markdown;
+    doc += &robots.markdown;
     doc += "## Where the results differ from the paper's\n\n";
     for line in experts
         .differences
