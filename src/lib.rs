@@ -83,7 +83,7 @@ pub use model::params::{
     PARAMS,
 };
 pub use model::paths::shortest_path;
-pub use model::robots::{Arrived, Robot, RobotChoice, MAX_ROBOTS_PER_WORLD};
+pub use model::robots::{check_robots, Arrived, Robot, RobotChoice, MAX_ROBOTS_PER_WORLD};
 pub use model::world::{embedded, Shape, World, EMBEDDED_WORLDS};
 pub use model::{number, read_input, resolve, Input};
 pub use paper::{run as write_report, Options as ReportOptions};

@@ -115,7 +115,7 @@ pub const SHARED_MEMORY: Field = field(
 );
 
 /// The options of `amnav sweep` and `amnav.sweep`.
-pub const SWEEP: [Field; 17] = [
+pub const SWEEP: [Field; 18] = [
     field("file", Positional, None, "The sweep file (TOML: world, preset, grid, set, seeds, trials); the flags override it"),
     field("world", Many, None, "A world file or shipped world name, or a family file with --worlds (repeatable: several make a `world` axis)"),
     field("worlds", Value, None, "Worlds A..B of each family: every cell runs its seeds in each, and sums over them all"),
@@ -124,6 +124,7 @@ pub const SWEEP: [Field; 17] = [
     field("set", Many, None, "Set a parameter in every cell, as KEY=VALUE (repeatable)"),
     field("seeds", Value, None, "Seeds 0..N-1 in every cell (default: the file's, or 100)"),
     field("trials", Value, None, "Trials per instance (the same as --set trials=N)"),
+    field("robots", Value, None, "R robots in each world of every cell, as --grid robots=R (a world's own [[robots]] win; 1 to 16)"),
     BACKEND,
     GPU_API,
     field("out", Value, Some("out/sweep"), "The output folder; a rerun into it skips the finished cells"),

@@ -605,9 +605,10 @@ def _sweep_definition(
     trials: Optional[int],
     params: Mapping[str, object],
     sets: Sequence[str] = (),
+    robots: Optional[int] = None,
 ) -> Tuple[Any, ...]:
     """The native call's definition arguments: file, worlds, range, preset, grid, sets, seeds,
-    trials."""
+    trials; ``robots`` adds the axis ``robots=R``, as ``--robots R``."""
     if world is None:
         world_list: List[str] = []
     elif isinstance(world, (str, os.PathLike)):
@@ -619,7 +620,7 @@ def _sweep_definition(
         world_list,
         _range(worlds),
         preset,
-        _grid(grid),
+        _grid(grid) + ([] if robots is None else [f"robots={_count('robots', robots)}"]),
         _settings(params, sets),
         _count("seeds", seeds),
         _count("trials", trials),
@@ -636,6 +637,7 @@ def _sweep(
     grid: Union[None, Mapping[str, object], Sequence[str]] = None,
     seeds: Optional[int] = None,
     trials: Optional[int] = None,
+    robots: Optional[int] = None,
     backend: str = "auto",
     gpu_api: str = "auto",
     shard: Optional[str] = None,
@@ -652,7 +654,7 @@ def _sweep(
     **params: object,
 ) -> Sweep:
     """:func:`sweep` with its options resolved: every keyword as ``amnav sweep`` takes it."""
-    definition = _sweep_definition(file, world, worlds, preset, grid, seeds, trials, params, sets)
+    definition = _sweep_definition(file, world, worlds, preset, grid, seeds, trials, params, sets, robots)
     _flag("render", render)
     _flag("force", force)
     if executor is None and parts is not None:

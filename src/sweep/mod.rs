@@ -652,10 +652,14 @@ impl Plan {
         doc
     }
 
-    /// Instances of one cell: the seeds in each of its worlds.
+    /// Instances of one cell: the seeds in each of its worlds, each world's robots apart (the
+    /// most of any cell).
     pub fn instances_per_cell(&self) -> usize {
-        let worlds = self.cells.first().map_or(1, |c| c.worlds.len());
-        self.definition.seeds as usize * worlds
+        // A world's robots are instances each: the most any cell holds.
+        let robots =
+            |c: &Cell| -> usize { c.worlds.clone().map(|w| self.worlds[w].robot_count()).sum() };
+        let most = self.cells.iter().map(robots).max().unwrap_or(1);
+        self.definition.seeds as usize * most
     }
 
     /// The cells as JSON: index and value per axis.
@@ -850,7 +854,10 @@ fn run_on_threads(plan: &Plan, options: &Options) -> Result<Report> {
         report.decisions += outcome.decisions;
         report.seconds += outcome.seconds;
         for (p, cell) in part.iter().enumerate() {
-            let instances: Vec<usize> = (p * seeds..(p + 1) * seeds).collect();
+            // The part's jobs of cell p: its seeds in its worlds, each world's robots together.
+            let instances: Vec<usize> = (0..batch.jobs.len())
+                .filter(|&i| batch.jobs[i].params == p)
+                .collect();
             let summary = summarise(
                 &outcome.records,
                 outcome.stride,
@@ -1012,10 +1019,10 @@ impl Plan {
         Batch {
             worlds: self.worlds.clone(),
             params: part.iter().map(|c| c.params.clone()).collect(),
-            jobs: part
-                .iter()
-                .enumerate()
-                .flat_map(|(p, c)| {
+            // A world's robots after its robot 0, as every batch of several robots lays them.
+            jobs: Batch::robot_jobs(
+                &self.worlds,
+                part.iter().enumerate().flat_map(|(p, c)| {
                     c.worlds.clone().flat_map(move |world| {
                         (0..self.definition.seeds).map(move |seed| Job {
                             robot: 0,
@@ -1024,8 +1031,8 @@ impl Plan {
                             seed,
                         })
                     })
-                })
-                .collect(),
+                }),
+            ),
         }
     }
 }

@@ -256,6 +256,8 @@ struct SweepArgs {
     seeds: Option<u32>,
     #[arg(long, help = opt(&SWEEP, "trials"))]
     trials: Option<u32>,
+    #[arg(long, value_name = "R", help = opt(&SWEEP, "robots"))]
+    robots: Option<u32>,
     #[arg(long, value_parser = choice::<BackendChoice>(), help = opt(&SWEEP, "backend"), default_value = default(&SWEEP, "backend"))]
     backend: BackendChoice,
     #[arg(long, value_parser = choice::<GpuApi>(), help = opt(&SWEEP, "gpu_api"), default_value = default(&SWEEP, "gpu_api"))]
@@ -997,6 +999,16 @@ fn check_command(args: &CheckArgs) -> Result<ExitCode> {
     })
 }
 
+/// The sweep's axes with `--robots R` as the axis `robots=R`, after the others.
+fn robot_axis(grid: &[String], robots: Option<u32>) -> Result<Vec<String>> {
+    let mut grid = grid.to_vec();
+    if let Some(r) = robots {
+        amnav::check_robots(r)?;
+        grid.push(format!("robots={r}"));
+    }
+    Ok(grid)
+}
+
 fn sweep_command(args: &SweepArgs) -> Result<ExitCode> {
     use amnav::{
         Shard, SweepDefinition as Definition, SweepOptions as Options, SweepOverrides as Overrides,
@@ -1005,7 +1017,7 @@ fn sweep_command(args: &SweepArgs) -> Result<ExitCode> {
     let flags = Overrides {
         worlds: args.worlds.clone(),
         preset: args.preset.clone(),
-        grid: args.grid.clone(),
+        grid: robot_axis(&args.grid, args.robots)?,
         sets: args.set.clone(),
         seeds: args.seeds,
         trials: args.trials,
