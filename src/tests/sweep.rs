@@ -434,3 +434,64 @@ fn a_familys_knob_is_an_axis_of_worlds() {
         .to_string();
     assert!(e.contains("cannot be swept"), "{e}");
 }
+
+#[test]
+fn a_robots_axis_summarises_each_cell_over_its_robots() {
+    let family = format!("{}/worlds/families/swarm.toml", env!("CARGO_MANIFEST_DIR"));
+    let definition = Definition::build(
+        None,
+        &Overrides {
+            worlds: vec![family],
+            grid: vec!["robots=1,2,4".into()],
+            sets: vec!["max_decisions=300".into()],
+            seeds: Some(2),
+            trials: Some(1),
+            world_range: Some("0..3".into()),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let plan = Plan::new(&definition).unwrap();
+    assert_eq!(plan.cells.len(), 3);
+    // The most robots of a cell: 4 in each of 3 worlds, 2 seeds.
+    assert_eq!(plan.instances_per_cell(), 24);
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("swarm");
+    // Every cell in one part: its jobs are its own, whatever their place.
+    let report = run(
+        &plan,
+        &Options {
+            chunk: Some(1000),
+            ..options(&dir)
+        },
+    )
+    .unwrap();
+    assert!(report.finished);
+    let (cells, trials) = outputs(&dir);
+    let cells = String::from_utf8(cells).unwrap();
+    let header: Vec<&str> = cells.lines().next().unwrap().split(',').collect();
+    let at = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let instances: Vec<(String, String)> = cells
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let r: Vec<&str> = l.split(',').collect();
+            (r[at("robots")].to_string(), r[at("instances")].to_string())
+        })
+        .collect();
+    assert_eq!(
+        instances,
+        [("1", "6"), ("2", "12"), ("4", "24")].map(|(a, b)| (a.to_string(), b.to_string()))
+    );
+    // A row a robot: 6 + 12 + 24, each instance numbered once.
+    let trials = String::from_utf8(trials).unwrap();
+    let rows: Vec<&str> = trials.lines().skip(1).collect();
+    assert_eq!(rows.len(), 42);
+    let header: Vec<&str> = trials.lines().next().unwrap().split(',').collect();
+    let column = header.iter().position(|h| *h == "instance").unwrap();
+    let numbers: std::collections::BTreeSet<&str> = rows
+        .iter()
+        .map(|r| r.split(',').nth(column).unwrap())
+        .collect();
+    assert_eq!(numbers.len(), 42);
+}
