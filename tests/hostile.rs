@@ -676,6 +676,20 @@ fn b8_a_curriculum_refuses_pictures_and_traces_in_one_line() {
         );
         assert!(!t.join("c").exists());
     }
+    for extra in [
+        &["--robots", "2"][..],
+        &["--arrived", "leave"],
+        &["--shared-memory"],
+    ] {
+        let mut args = curriculum(extra);
+        args.extend(strings(&["--out", "c"]));
+        refused_in(
+            t,
+            &args.iter().map(String::as_str).collect::<Vec<_>>(),
+            &format!("{}: a curriculum runs one robot a world", extra[0]),
+        );
+        assert!(!t.join("c").exists());
+    }
 }
 
 #[test]

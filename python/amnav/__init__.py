@@ -413,6 +413,12 @@ def run(world: Union[World, Sequence[World], PathLike], **options: object) -> Un
             )
         if o["worlds"] is None:
             raise ValueError("worlds=: train_worlds= needs the held-out worlds, worlds=C..D")
+        several = [k for k in ("robots", "shared_memory") if o[k]] + (["arrived"] if o["arrived"] != "stay" else [])
+        if several:
+            raise ValueError(
+                f"{several[0]}=: a curriculum runs one robot a world: "
+                "run amnav.run(family, worlds=C..D, robots=R) for several"
+            )
         return curriculum(
             world,  # type: ignore[arg-type]
             train_worlds=o["train_worlds"],  # type: ignore[arg-type]

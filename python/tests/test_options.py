@@ -84,6 +84,10 @@ def test_runs_new_keywords_work(tmp_path):
         (dict(seed=1, seeds=2), "seed=:"),
         (dict(frozen=True), "frozen=:"),
         (dict(train_worlds="0..2", worlds="3..4", render=True), "render=:"),
+        # A curriculum carries one robot's memory: robots are refused there, in one line.
+        (dict(train_worlds="0..2", worlds="3..4", robots=2), "robots=: a curriculum runs one robot a world"),
+        (dict(train_worlds="0..2", worlds="3..4", shared_memory=True), "shared_memory=: a curriculum"),
+        (dict(train_worlds="0..2", worlds="3..4", arrived="leave"), "arrived=: a curriculum"),
         # A setting that is not KEY=VALUE is refused in one line, in a run and in a curriculum.
         (dict(worlds="0..1", set=["nonsense"]), "set=:"),
         # A family without worlds= is refused as the command line refuses it.

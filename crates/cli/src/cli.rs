@@ -683,6 +683,19 @@ fn curriculum_request(args: &RunArgs) -> Result<CurriculumRequest> {
         ("--animate", args.animate.animate),
         ("--trace", args.trace > 0),
     ];
+    // A curriculum carries one robot's memory from world to world.
+    let robots = [
+        ("--robots", args.robots.robots.is_some()),
+        ("--arrived", args.robots.arrived != Arrived::Stay),
+        ("--shared-memory", args.robots.shared_memory),
+    ];
+    if let Some((flag, _)) = robots.iter().find(|(_, given)| *given) {
+        return Err(bad(
+            flag,
+            "a curriculum runs one robot a world: run `amnav run --world FAMILY --worlds C..D --robots R` for several".into(),
+        )
+        .into());
+    }
     if let Some((flag, _)) = drawn.iter().find(|(_, given)| *given) {
         return Err(bad(
             flag,
