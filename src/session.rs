@@ -17,6 +17,7 @@
 pub use crate::batch::stepping::{Control, Signals, OBSERVATION_SIZE};
 use crate::batch::stepping::{Last, See, Seen, Stepper};
 use crate::batch::{Batch, Compiled, Outcome};
+use crate::cpu::robots::{advance_group, Group};
 use crate::cpu::situation::encode;
 use crate::cpu::trial::{advance, init, Policy};
 use crate::error::{Error, Result};
@@ -95,6 +96,11 @@ pub struct Observations {
     pub truncated: Vec<bool>,
     /// The model's signals.
     pub signals: Vec<Signals>,
+    /// The environment's robot has ended its episode (at its target or out of decisions): in a
+    /// world of several robots it waits, its actions ignored, until its world's episode ends.
+    pub done: Vec<bool>,
+    /// The environment's robot has reached its target in this episode.
+    pub reached: Vec<bool>,
 }
 
 /// One environment's finished episode (or the episode so far).
@@ -117,6 +123,66 @@ struct CpuStepper {
     compiled: Compiled,
     states: Vec<State>,
     records: Vec<TrialRecord>,
+    /// The robots of each world: its environments are consecutive, robot 0 first.
+    robots: usize,
+}
+
+impl CpuStepper {
+    /// [`Stepper::advance`] for worlds of several robots: one task steps a world's robots
+    /// together ([`advance_group`]), each under its own action.
+    fn advance_groups(
+        &mut self,
+        control: Control,
+        actions: &[u32],
+        budget: u32,
+        see: &See<'_>,
+        seen: &mut [Seen],
+    ) {
+        let bindings = self.compiled.bindings();
+        let (robots, stride) = (self.robots, self.compiled.stride);
+        let instances = &self.compiled.instances;
+        self.states
+            .par_chunks_mut(robots)
+            .zip(self.records.par_chunks_mut(stride * robots))
+            .zip(seen.par_chunks_mut(robots))
+            .enumerate()
+            .for_each(|(g, ((states, records), seen))| {
+                let first = g * robots;
+                let instances = &instances[first..first + robots];
+                let scenes: Vec<_> = instances.iter().map(|i| bindings.scene(i)).collect();
+                for ((scene, instance), state) in
+                    scenes.iter().zip(instances).zip(states.iter_mut())
+                {
+                    init(scene, instance, state);
+                }
+                let policies: Vec<Policy> = (first..first + robots)
+                    .map(|i| policy(control, actions[i]))
+                    .collect();
+                let mut traces = vec![None; robots];
+                let mut group = Group {
+                    scenes: &scenes,
+                    instances,
+                    states,
+                    records,
+                    stride,
+                    traces: &mut traces,
+                    heat: None,
+                    policies: &policies,
+                };
+                advance_group(&mut group, budget);
+                for (k, (seen, state)) in seen.iter_mut().zip(states.iter()).enumerate() {
+                    *seen = see(first + k, state);
+                }
+            });
+    }
+}
+
+/// What picks environment i's next action under `control`.
+fn policy(control: Control, action: u32) -> Policy {
+    match control {
+        Control::Memory => Policy::Recall,
+        Control::Agent { retreat } => Policy::External { action, retreat },
+    }
 }
 
 impl Stepper for CpuStepper {
@@ -134,6 +200,10 @@ impl Stepper for CpuStepper {
         see: &See<'_>,
         seen: &mut [Seen],
     ) -> Result<()> {
+        if self.robots > 1 {
+            self.advance_groups(control, actions, budget, see, seen);
+            return Ok(());
+        }
         let bindings = self.compiled.bindings();
         let stride = self.compiled.stride;
         let instances = &self.compiled.instances;
@@ -146,13 +216,7 @@ impl Stepper for CpuStepper {
                 let instance = &instances[i];
                 let scene = bindings.scene(instance);
                 init(&scene, instance, state);
-                let policy = match control {
-                    Control::Memory => Policy::Recall,
-                    Control::Agent { retreat } => Policy::External {
-                        action: actions[i],
-                        retreat,
-                    },
-                };
+                let policy = policy(control, actions[i]);
                 advance(&scene, instance, state, budget, records, None, None, policy);
                 *seen = see(i, state);
             });
@@ -191,6 +255,10 @@ pub struct Session {
     seeds: Vec<u32>,
     episodes: Vec<u32>,
     keys: Vec<u32>,
+    /// The robots of each world: environments `g R .. (g + 1) R` are world copy g's robots.
+    robots: usize,
+    /// Whether each environment's robot has reached its target in this episode.
+    reached: Vec<bool>,
     /// What each environment was after the last call, for the step's signals and flags.
     last: Vec<Last>,
     /// What each environment was seen as at the end of the last call.
@@ -217,6 +285,10 @@ fn bad(field: &str, reason: String) -> Error {
 impl Session {
     /// A session for an agent: `envs` environments over `worlds` (one, or a family's range),
     /// environment i first seeded with `seeds[i]`. Every environment starts its episode 0.
+    ///
+    /// Worlds of R robots (every world of a session holds the same number) make each run of R
+    /// environments one world's robots, robot 0 first, stepped together: an episode is theirs
+    /// together, keyed by its robot 0's seed, and ends when all of them are done.
     pub fn agent(
         worlds: Vec<World>,
         params: &Params,
@@ -230,6 +302,7 @@ impl Session {
         if seeds.is_empty() {
             return Err(bad("num_envs", "must be at least 1".into()));
         }
+        let robots = session_robots(&worlds, seeds.len())?;
         let mut params = params.clone();
         params.trials = 1;
         let batch = Batch {
@@ -237,11 +310,12 @@ impl Session {
             params: vec![params.clone()],
             jobs: seeds
                 .iter()
-                .map(|&seed| crate::batch::Job {
-                    robot: 0,
+                .enumerate()
+                .map(|(i, _)| crate::batch::Job {
+                    robot: (i % robots) as u32,
                     world: 0,
                     params: 0,
-                    seed,
+                    seed: seeds[i - i % robots],
                 })
                 .collect(),
         };
@@ -263,6 +337,7 @@ impl Session {
         let n = compiled.instances.len();
         let stepper: Box<dyn Stepper> = match backend {
             SessionBackend::Cpu => Box::new(CpuStepper {
+                robots: compiled_robots(&batch),
                 states: vec![State::zeroed(); n],
                 records: vec![TrialRecord::default(); n * compiled.stride],
                 compiled,
@@ -272,7 +347,10 @@ impl Session {
             )?),
         };
         let seeds: Vec<u32> = batch.jobs.iter().map(|j| j.seed).collect();
+        let robots = compiled_robots(&batch);
         Ok(Session {
+            robots,
+            reached: vec![false; n],
             stepper,
             control,
             fixed: batch.params[0].to_fixed(),
@@ -288,6 +366,12 @@ impl Session {
             out: Observations::default(),
             decisions: 0,
         })
+    }
+
+    /// The robots of each world (1 for a robot alone): environments `g R .. (g + 1) R` are
+    /// one world's robots.
+    pub fn robots(&self) -> usize {
+        self.robots
     }
 
     /// The number of environments.
@@ -419,27 +503,35 @@ impl Session {
                 ));
             }
         }
+        let robots = self.robots;
+        if let Some(mask) = mask {
+            whole_worlds(mask, robots)?;
+        }
         let worlds = self.worlds.len() as u32;
         for env in 0..n {
             if !mask.is_none_or(|m| m[env]) {
                 continue;
             }
+            // A world's robots begin their episode together, keyed by its robot 0's seed.
+            let (robot, first) = (env % robots, env - env % robots);
             match seeds {
                 Some(seeds) => {
-                    self.seeds[env] = seeds[env];
+                    self.seeds[env] = seeds[first];
                     self.episodes[env] = 0;
                 }
                 None => self.episodes[env] += 1,
             }
             let key = draw(self.seeds[env], EPISODE_STREAM, self.episodes[env]);
             self.keys[env] = key;
+            self.reached[env] = false;
             let instance = Instance {
-                seed: key,
-                world: key % worlds,
+                seed: Batch::robot_seed(key, robot as u32),
+                // Every world holds `robots` headers, robot 0's first (`Batch::compile`).
+                world: (key % worlds) * robots as u32 + robot as u32,
                 params: 0,
                 trace_slot: NO_TRACE,
-                robot: 0,
-                robots: 1,
+                robot: robot as u32,
+                robots: robots as u32,
                 _pad0: 0,
                 _pad1: 0,
             };
@@ -494,6 +586,11 @@ impl Session {
     /// Every environment's state as it stands, read back from the backend.
     pub fn states(&mut self) -> Result<Vec<State>> {
         Ok(self.stepper.states()?.to_vec())
+    }
+
+    /// Environment `env`'s current episode's key (its world is the key mod the worlds).
+    pub fn episode_key(&self, env: usize) -> u32 {
+        self.keys[env]
     }
 
     /// Environment `env`'s current episode.
@@ -562,6 +659,8 @@ impl Session {
         out.terminated.resize(n, false);
         out.truncated.resize(n, false);
         out.signals.resize(n, Signals::default());
+        out.done.resize(n, false);
+        out.reached.resize(n, false);
         for (i, (seen, values)) in seen
             .iter()
             .zip(out.values.chunks_exact_mut(OBSERVATION_SIZE))
@@ -570,10 +669,22 @@ impl Session {
             values.copy_from_slice(&seen.values);
             out.signals[i] = seen.signals;
             out.rewards[i] = seen.reward;
-            out.terminated[i] = seen.terminated;
-            out.truncated[i] = seen.truncated;
-            self.last[i] = seen.last;
+            self.reached[i] = (self.reached[i] || seen.terminated) && !seen.fresh;
+            out.reached[i] = self.reached[i];
+            out.done[i] = seen.last.done;
             self.decisions += seen.decisions as u64;
+        }
+        // An episode ends for a world when the last of its robots is done: then each of its
+        // robots terminates (it reached its target) or is truncated (it did not).
+        for (g, done) in out.done.chunks(self.robots).enumerate() {
+            let rows = g * self.robots..(g + 1) * self.robots;
+            let was = self.last[rows.clone()].iter().all(|l| l.done);
+            let ended = done.iter().all(|&d| d) && !was;
+            for i in rows {
+                out.terminated[i] = ended && self.reached[i];
+                out.truncated[i] = ended && !self.reached[i];
+                self.last[i] = seen[i].last;
+            }
         }
         Ok(())
     }
@@ -590,12 +701,16 @@ fn see_one(
     wheels: &[(f32, f32); 4],
     weights: &RewardWeights,
 ) -> Seen {
-    let mut seen = Seen::default();
+    let mut seen = Seen {
+        fresh,
+        ..Seen::default()
+    };
     observe_one(s, p, wheels, &mut seen.values);
     let done = s.flags & STATE_DONE != 0;
     seen.last = Last {
         counts: s.counts,
         decision: s.decision,
+        contacts: s.contacts,
         done: done && !fresh,
     };
     if fresh {
@@ -603,7 +718,8 @@ fn see_one(
     }
     let ended = done && !last.done;
     let reached = ended && s.distance < p.target_radius;
-    let signals = signals(&last.counts, &s.counts);
+    let mut signals = signals(&last.counts, &s.counts);
+    signals.contact = s.contacts.wrapping_sub(last.contacts).min(1) as u8;
     seen.reward = weights.reward * signals.reward as f32
         + weights.obstacle * signals.obstacle as f32
         + weights.target * signals.target as f32
@@ -626,6 +742,7 @@ fn signals(before: &Counts, after: &Counts) -> Signals {
         stall: d(after.stall_punishments, before.stall_punishments),
         collision: d(after.collisions, before.collisions),
         retreat: d(after.retreats, before.retreats),
+        contact: 0,
     }
 }
 
@@ -658,4 +775,56 @@ fn observe_one(
     for (k, bit) in [X_OL, X_OF, X_OR, X_NO, X_TL, X_TR].into_iter().enumerate() {
         out[7 + k] = if x & bit != 0 { 1.0 } else { -1.0 };
     }
+}
+
+/// The robots of each world of a session's `worlds`, refused unless every world holds the
+/// same number and `envs` environments are whole worlds of them.
+fn session_robots(worlds: &[World], envs: usize) -> Result<usize> {
+    let robots = worlds[0].robot_count();
+    if let Some((i, w)) = worlds
+        .iter()
+        .enumerate()
+        .find(|(_, w)| w.robot_count() != robots)
+    {
+        return Err(bad(
+            "world",
+            format!(
+                "world {i} (`{}`) holds {} robots and world 0 {robots}: a session's worlds hold the same number",
+                w.name,
+                w.robot_count()
+            ),
+        ));
+    }
+    if envs % robots != 0 {
+        return Err(bad(
+            "num_envs",
+            format!("{envs} environments are not whole worlds of {robots} robots each (one environment a robot)"),
+        ));
+    }
+    Ok(robots)
+}
+
+/// The robots of each world of a session's batch (1 when it holds no world of several).
+fn compiled_robots(batch: &Batch) -> usize {
+    batch
+        .jobs
+        .first()
+        .map_or(1, |j| batch.worlds[j.world].robot_count())
+}
+
+/// Refuses a reset mask that parts a world's robots: they begin their episodes together.
+fn whole_worlds(mask: &[bool], robots: usize) -> Result<()> {
+    for (g, rows) in mask.chunks(robots).enumerate() {
+        if rows.iter().any(|&m| m != rows[0]) {
+            return Err(bad(
+                "reset_mask",
+                format!(
+                    "environments {} to {} are the robots of one world: reset all of them or none",
+                    g * robots,
+                    (g + 1) * robots - 1
+                ),
+            ));
+        }
+    }
+    Ok(())
 }

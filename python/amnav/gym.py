@@ -30,6 +30,18 @@ float64 of the same values). Reaching the target terminates; ``max_decisions`` t
 Episodes and seeds: environment i's episode e runs in world ``H(seed_i, e) mod n`` of the n
 worlds (``worlds=(A, B)`` of a family) and draws its random streams from the same key, so an
 episode is the same for any number of environments, any order of resets and either backend.
+
+Many robots: with ``robots=R`` (or worlds that list R robots) each world holds R robots, each a
+body in the others' sonar (``docs/robots.md``), and the environments are worlds x robots: rows
+``g R .. g R + R - 1`` are one world's robots, robot 0 first, so ``num_envs`` is a multiple of R.
+A world's robots begin their episode together (keyed by its robot 0's seed, and reset together)
+and the episode ends for the world when all of them are done: then each of its rows terminates
+(its robot reached its target) or is truncated (it did not), in the same step. Meanwhile a row
+whose robot is done waits: its action is ignored, its observation stays its last, its reward is
+0. Every step's ``infos`` then say each row's ``world`` (an index into the session's worlds),
+``robot`` and ``done`` (its robot's episode is over); ``infos["signals"]`` has a ``contact``
+column, a move refused because it met another robot. ``amnav.pettingzoo`` gives one world's
+robots as a PettingZoo ``ParallelEnv``.
 """
 
 from __future__ import annotations
@@ -63,9 +75,10 @@ _STATS = ("world", "decisions", "path_length_m", "obstacle_punishments", "target
           "stall_punishments", "collisions", "retreats")
 
 
-def _world_list(world: Any, worlds: Optional[Tuple[int, int]]) -> list:
+def _world_list(world: Any, worlds: Optional[Tuple[int, int]], robots: Optional[int] = None) -> list:
     """The session's worlds: ``world`` as ``amnav.run`` takes it, or worlds A..B of a family
-    (a ``Family``, a family file, or the name of one under ``worlds/families/``)."""
+    (a ``Family``, a family file, or the name of one under ``worlds/families/``), drawn with
+    ``robots`` robots each when given."""
     if worlds is None:
         if isinstance(world, Family):
             raise ValueError("worlds: a family needs a range of its worlds, worlds=(A, B)")
@@ -83,6 +96,8 @@ def _world_list(world: Any, worlds: Optional[Tuple[int, int]]) -> list:
         if not os.path.exists(path) and os.sep not in path and not path.endswith(".toml"):
             path = os.path.join("worlds", "families", path + ".toml")
         family = Family.load(path)
+    if robots is not None:
+        family = family.with_robots(robots)
     return family.worlds(start, stop)
 
 
@@ -177,6 +192,8 @@ class NavVectorEnv(VectorEnv):
     end resets it), ``same_step`` (reset within the step, the last observation in
     ``infos["final_obs"]``) or ``disabled`` (``reset(options={"reset_mask": mask})``).
     ``retreat`` applies the model's retreat after a punishment to the agent's moves too.
+    ``robots``, ``arrived`` (``stay`` or ``leave``) and ``shared_memory`` put several robots in
+    each world, as ``amnav.run`` does: the rows are then worlds x robots (see the module).
     ``backend`` is ``cpu``, ``gpu`` or ``auto``; every other keyword is a model parameter.
     """
 
@@ -196,6 +213,9 @@ class NavVectorEnv(VectorEnv):
         reward_weights: Optional[dict] = None,
         render_mode: Optional[str] = None,
         threads: Optional[int] = None,
+        robots: Optional[int] = None,
+        arrived: str = "stay",
+        shared_memory: bool = False,
         **params: object,
     ):
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
@@ -210,16 +230,20 @@ class NavVectorEnv(VectorEnv):
         self.render_mode = render_mode
         if world is None:
             raise TypeError("world: a World, a world file, a shipped name or a family was expected, not None")
-        self._worlds = _world_list(world, worlds)
+        robot_count = _count("robots", robots)
+        self._worlds = _world_list(world, worlds, robot_count)
         # Until the first reset says otherwise, environment i has seed i.
         self._session = _amnav.NativeSession(
             self._worlds, _word("preset", preset), _settings(params), list(range(self.num_envs)),
             bool(retreat), _word("backend", backend), _word("gpu_api", gpu_api), _weights(reward_weights),
-            _count("threads", threads),
+            _count("threads", threads), (robot_count, _word("arrived", arrived), bool(shared_memory)),
         )
+        #: The robots of each world: rows ``g R .. g R + R - 1`` are one world's.
+        self.robots = self._session.robots
         # One thread at a time steps an environment.
         self._in_use = threading.Lock()
-        self._shortest = np.array(self._session.shortest_paths, dtype=np.float64)
+        # Each world's shortest path for each of its robots: [world, robot].
+        self._shortest = np.array(self._session.shortest_paths, dtype=np.float64).reshape(-1, self.robots)
         self.single_observation_space = _space(self._session)
         self.single_action_space = spaces.Discrete(4)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
@@ -232,8 +256,13 @@ class NavVectorEnv(VectorEnv):
             np.zeros(n, dtype=bool),
             np.zeros((n, len(SIGNALS)), dtype=np.uint8),
             np.zeros((n, len(_STATS)), dtype=np.float64),
+            np.zeros(n, dtype=bool),
+            np.zeros(n, dtype=bool),
         )
-        self._buffers = dict(zip(("obs", "rewards", "terminated", "truncated", "signals", "stats"), self._out))
+        names = ("obs", "rewards", "terminated", "truncated", "signals", "stats", "done", "reached")
+        self._buffers = dict(zip(names, self._out))
+        # Each row's world and robot, for the infos of worlds of several robots.
+        self._rows = {"world": np.zeros(n, dtype=np.int64), "robot": np.arange(n, dtype=np.int64) % self.robots}
         self._autoreset = np.zeros(n, dtype=bool)
         self._closed = False
         # Environment 0's path in its episode so far, for render(): its newest points.
@@ -259,18 +288,19 @@ class NavVectorEnv(VectorEnv):
         seeds = _seeds(seed, n)
         with self._exclusive():
             self._session.reset(None if mask is None else np.ascontiguousarray(mask), seeds, self._buffers)
+            self._session.episode_worlds(self._rows["world"])
         if mask is None:
             self._autoreset[:] = False
         else:
             self._autoreset[mask] = False
         if mask is None or mask[0]:
             self._track(began=True, reseeded=seeds is not None)
-        return self._out[0].copy(), {}
+        return self._out[0].copy(), self._robot_infos()
 
     def step(self, actions):
         self._check_open()
         actions = self._actions(actions)
-        obs, rewards, terminated, truncated, signals, stats = self._out
+        obs, rewards, terminated, truncated, signals, stats = self._out[:6]
         # Under next-step autoreset the environments whose episode ended last step begin their
         # next one in the same native call, their action ignored, as Gymnasium's vector envs do.
         next_step = self.autoreset_mode == AutoresetMode.NEXT_STEP and self._autoreset.any()
@@ -282,17 +312,20 @@ class NavVectorEnv(VectorEnv):
             )
         with self._exclusive():
             self._session.step(actions, self._autoreset.copy() if next_step else None, self._buffers)
+            if next_step:
+                self._session.episode_worlds(self._rows["world"])
         began = bool(next_step and self._autoreset[0])
         # What the step gave back, before a same-step reset overwrites the buffers.
         result = [obs.copy(), rewards.copy(), terminated.copy(), truncated.copy()]
         ended = terminated | truncated
-        infos = {"signals": signals.copy()}
+        infos = {"signals": signals.copy(), **self._robot_infos()}
         if ended.any():
             infos.update(self._episode_infos(ended, terminated, stats))
         if self.autoreset_mode == AutoresetMode.SAME_STEP and ended.any():
             final = result[0]
             with self._exclusive():
                 self._session.reset(ended.copy(), None, self._buffers)
+                self._session.episode_worlds(self._rows["world"])
             result[0] = obs.copy()
             final_obs = np.full(self.num_envs, None, dtype=object)
             for i in np.flatnonzero(ended):
@@ -384,10 +417,17 @@ class NavVectorEnv(VectorEnv):
             raise ValueError(f"actions[{i}] is {a[i].item()}, not one of the actions 0, 1, 2, 3")
         return np.ascontiguousarray(a, dtype=np.int64)
 
+    def _robot_infos(self) -> dict:
+        """Each row's world, robot and whether its robot is done, for worlds of several robots
+        (nothing for a robot alone)."""
+        if self.robots == 1:
+            return {}
+        return {"world": self._rows["world"].copy(), "robot": self._rows["robot"].copy(), "done": self._out[6].copy()}
+
     def _episode_infos(self, ended, terminated, stats) -> dict:
         world = stats[:, 0].astype(np.int64)
         length = stats[:, 2]
-        shortest = self._shortest[world]
+        shortest = self._shortest[world, self._rows["robot"]]
         success = terminated.astype(np.float64)
         spl = np.where(terminated, shortest / np.maximum(shortest, np.maximum(length, 1e-12)), 0.0)
         episode = {

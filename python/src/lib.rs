@@ -149,6 +149,12 @@ impl PyWorld {
         self.world.start
     }
 
+    /// The robots the world holds: 1 and those its `[[robots]]` tables add.
+    #[getter]
+    fn robots(&self) -> usize {
+        self.world.robot_count()
+    }
+
     /// The target: x, y (m).
     #[getter]
     fn target(&self) -> (f64, f64) {
@@ -569,6 +575,19 @@ enum SeedsArg {
     List(Vec<u32>),
 }
 
+/// `robots=`, `arrived=` and `shared_memory=` as the wrappers pass them.
+pub(crate) fn robot_choice(
+    (robots, arrived, shared_memory): (Option<u32>, &str, bool),
+) -> PyResult<amnav::RobotChoice> {
+    Ok(amnav::RobotChoice {
+        robots,
+        arrived: <amnav::Arrived as amnav::Choice>::from_choice(arrived).ok_or_else(|| {
+            PyValueError::new_err(format!("arrived=: `{arrived}` is not stay or leave"))
+        })?,
+        shared_memory,
+    })
+}
+
 /// Runs one batch; see `amnav.run`.
 #[pyfunction]
 #[pyo3(signature = (worlds, preset, seeds, trials, sets, backend, gpu_api, trace, threads, image_size, animate, robots, progress))]
@@ -590,14 +609,7 @@ fn run_batch(
     progress: Option<Py<PyAny>>,
 ) -> PyResult<PyRun> {
     let (preset, mut params) = params(preset, trials, &sets)?;
-    let (robot_count, arrived, shared_memory) = robots;
-    let robots = amnav::RobotChoice {
-        robots: robot_count,
-        arrived: <amnav::Arrived as amnav::Choice>::from_choice(arrived).ok_or_else(|| {
-            PyValueError::new_err(format!("arrived=: `{arrived}` is not stay or leave"))
-        })?,
-        shared_memory,
-    };
+    let robots = robot_choice(robots)?;
     let listed: Vec<amnav::World> = worlds.iter().map(|w| w.world.clone()).collect();
     let placed = robots.apply(listed, &mut params).map_err(to_py)?;
     let worlds: Vec<PyWorld> = placed

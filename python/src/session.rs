@@ -15,6 +15,9 @@ use pyo3::prelude::*;
 /// the environments whose episode ended in it.
 const STATS: usize = 8;
 
+/// Columns of the signals: [`amnav::Signals::NAMES`].
+const SIGNALS: usize = amnav::Signals::NAMES.len();
+
 /// N environments stepped by an agent.
 #[pyclass(name = "NativeSession", module = "amnav._amnav")]
 pub struct PySession {
@@ -22,7 +25,8 @@ pub struct PySession {
     pool: Option<rayon::ThreadPool>,
     /// The process that made it: its pool's threads live there only.
     process: u32,
-    /// Each world's shortest path for the robot (m), NaN where there is none.
+    /// Each world's shortest path for each of its robots (m), world after world, NaN where
+    /// there is none.
     shortest: Vec<f64>,
 }
 
@@ -36,6 +40,8 @@ pub struct Outputs<'py> {
     truncated: PyReadwriteArray1<'py, bool>,
     signals: PyReadwriteArray2<'py, u8>,
     stats: PyReadwriteArray2<'py, f64>,
+    done: PyReadwriteArray1<'py, bool>,
+    reached: PyReadwriteArray1<'py, bool>,
 }
 
 fn closed() -> PyErr {
@@ -76,6 +82,8 @@ impl PySession {
         let truncated = out.truncated.as_slice_mut().map_err(not_contiguous)?;
         let signals = out.signals.as_slice_mut().map_err(not_contiguous)?;
         let stats = out.stats.as_slice_mut().map_err(not_contiguous)?;
+        let done = out.done.as_slice_mut().map_err(not_contiguous)?;
+        let reached = out.reached.as_slice_mut().map_err(not_contiguous)?;
         py.detach(move || -> amnav::Result<()> {
             match pool {
                 Some(pool) => pool.install(|| work(session))?,
@@ -86,9 +94,11 @@ impl PySession {
             rewards.copy_from_slice(&o.rewards);
             terminated.copy_from_slice(&o.terminated);
             truncated.copy_from_slice(&o.truncated);
+            done.copy_from_slice(&o.done);
+            reached.copy_from_slice(&o.reached);
             let mut ended = Vec::new();
             for (i, s) in o.signals.iter().enumerate() {
-                signals[i * 6..i * 6 + 6].copy_from_slice(&s.as_array());
+                signals[i * SIGNALS..(i + 1) * SIGNALS].copy_from_slice(&s.as_array());
                 if o.terminated[i] || o.truncated[i] {
                     ended.push(i);
                 }
@@ -119,13 +129,15 @@ fn not_contiguous(_: numpy::AsSliceError) -> PyErr {
 }
 
 fn check_outputs(out: &Outputs<'_>, n: usize) -> PyResult<()> {
-    let checks: [(&str, Vec<usize>, &[usize]); 6] = [
+    let checks: [(&str, Vec<usize>, &[usize]); 8] = [
         ("obs", vec![n, OBSERVATION_SIZE], out.obs.shape()),
         ("rewards", vec![n], out.rewards.shape()),
         ("terminated", vec![n], out.terminated.shape()),
         ("truncated", vec![n], out.truncated.shape()),
-        ("signals", vec![n, 6], out.signals.shape()),
+        ("signals", vec![n, SIGNALS], out.signals.shape()),
         ("stats", vec![n, STATS], out.stats.shape()),
+        ("done", vec![n], out.done.shape()),
+        ("reached", vec![n], out.reached.shape()),
     ];
     for (name, expected, got) in checks {
         if expected != got {
@@ -138,7 +150,7 @@ fn check_outputs(out: &Outputs<'_>, n: usize) -> PyResult<()> {
 #[pymethods]
 impl PySession {
     #[new]
-    #[pyo3(signature = (worlds, preset, sets, seeds, retreat, backend, gpu_api, weights, threads))]
+    #[pyo3(signature = (worlds, preset, sets, seeds, retreat, backend, gpu_api, weights, threads, robots=(None, "stay", false)))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -151,9 +163,11 @@ impl PySession {
         gpu_api: &str,
         weights: (f32, f32, f32, f32, f32),
         threads: Option<usize>,
+        robots: (Option<u32>, &str, bool),
     ) -> PyResult<PySession> {
-        let (_, params) = crate::params(preset, None, &sets)?;
+        let (_, mut params) = crate::params(preset, None, &sets)?;
         let worlds: Vec<amnav::World> = worlds.into_iter().map(|w| w.world).collect();
+        let robots = crate::robot_choice(robots)?;
         let api = crate::gpu_api(gpu_api)?;
         let backend = match crate::backend_choice(backend)? {
             amnav::BackendChoice::Cpu => SessionBackend::Cpu,
@@ -174,10 +188,14 @@ impl PySession {
         };
         let (r, p) = (params.radius, params.target_radius);
         let make = || -> amnav::Result<(Session, Vec<f64>)> {
+            let worlds = robots.apply(worlds, &mut params)?;
             let shortest = {
                 use rayon::prelude::*;
-                worlds
-                    .par_iter()
+                let ways: Vec<amnav::World> = worlds
+                    .iter()
+                    .flat_map(|w| (0..w.robot_count()).map(|k| w.as_robot(k)))
+                    .collect();
+                ways.par_iter()
                     .map(|w| w.shortest_path(r, p).unwrap_or(f64::NAN))
                     .collect()
             };
@@ -267,7 +285,14 @@ impl PySession {
         Ok(self.session.as_ref().ok_or_else(closed)?.len())
     }
 
-    /// Each world's shortest path (m) for the robot: SPL's `l`, NaN where there is none.
+    /// The robots of each world: environments `g R .. (g + 1) R` are one world's robots.
+    #[getter]
+    fn robots(&self) -> PyResult<usize> {
+        Ok(self.session.as_ref().ok_or_else(closed)?.robots())
+    }
+
+    /// Each world's shortest path (m) for each of its robots, world after world (world w's
+    /// robot k at `w R + k`): SPL's `l`, NaN where there is none.
     #[getter]
     fn shortest_paths(&self) -> Vec<f64> {
         self.shortest.clone()
@@ -339,6 +364,21 @@ impl PySession {
         let array = numpy::ndarray::Array3::from_shape_vec((h as usize, w as usize, 3), rgb)
             .map_err(|e| PyRuntimeError::new_err(format!("the frame: {e}")))?;
         Ok(numpy::IntoPyArray::into_pyarray(array, py))
+    }
+
+    /// Writes into `out` (int64, one per environment) the world each environment's episode
+    /// runs in, an index into the session's worlds.
+    fn episode_worlds(&mut self, mut out: PyReadwriteArray1<'_, i64>) -> PyResult<()> {
+        let s = self.session()?;
+        let out = out.as_slice_mut().map_err(not_contiguous)?;
+        if out.len() != s.len() {
+            return Err(shape_error("out", &[s.len()], &[out.len()]));
+        }
+        let worlds = s.worlds().len() as u32;
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = (s.episode_key(i) % worlds) as i64;
+        }
+        Ok(())
     }
 
     /// Frees the session (its GPU buffers too); every later call raises.

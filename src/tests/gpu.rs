@@ -76,6 +76,7 @@ on_each_api!(
     reading_noise_and_dropout_agree,
     random_parameters_agree,
     sessions_under_an_agent_agree,
+    sessions_of_robots_agree,
     a_session_of_the_memory_agrees,
     moving_worlds_agree,
     a_thousand_worlds_of_traffic_agree,
@@ -261,6 +262,60 @@ fn sessions_under_an_agent_agree() {
 }
 
 /// The built-in controller stepped 29 steps at a time on the GPU gives the CPU run's records.
+/// Under the test's agent, sessions of worlds of 2, 8 and 16 robots (the most), own and shared
+/// memories, staying and leaving, one world and several (movers among them), give the same
+/// bytes on the CPU and the GPU at every step.
+fn sessions_of_robots_agree() {
+    use super::robots::{corridor, open};
+    use super::session::{drive_with, robot_params};
+    use crate::session::SessionBackend;
+    let Some(gpu) = gpu() else { return };
+    let seeds: Vec<u32> = (0..96).map(|i| i * 5 + 2).collect();
+    use crate::layout::MAX_ROBOTS;
+    use crate::model::world::World;
+    let robots = |w: &World, r| w.with_robots(r).unwrap();
+    let crossing = embedded("crossing").unwrap();
+    for (worlds, params, retreat) in [
+        (vec![corridor()], robot_params(false, false), false),
+        (
+            vec![robots(&open(), 8), robots(&crossing, 8)],
+            robot_params(true, false),
+            true,
+        ),
+        (
+            vec![robots(&open(), MAX_ROBOTS), robots(&crossing, MAX_ROBOTS)],
+            robot_params(false, true),
+            false,
+        ),
+    ] {
+        let cpu = drive_with(
+            SessionBackend::Cpu,
+            worlds.clone(),
+            &params,
+            &seeds,
+            700,
+            retreat,
+        );
+        let on_gpu = drive_with(
+            SessionBackend::Gpu(gpu.into()),
+            worlds,
+            &params,
+            &seeds,
+            700,
+            retreat,
+        );
+        assert!(cpu.1 + cpu.2 > 10, "episodes ended: {:?}", (cpu.1, cpu.2));
+        assert_eq!((cpu.1, cpu.2), (on_gpu.1, on_gpu.2));
+        if let Some(at) = cpu.0.iter().zip(&on_gpu.0).position(|(a, b)| a != b) {
+            panic!(
+                "the sessions of robots differ at byte {at} of {}",
+                cpu.0.len()
+            );
+        }
+        assert_eq!(cpu.0.len(), on_gpu.0.len());
+    }
+}
+
 fn a_session_of_the_memory_agrees() {
     use crate::session::{Session, SessionBackend};
     let Some(gpu) = gpu() else { return };

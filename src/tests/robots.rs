@@ -39,7 +39,7 @@ pub(crate) fn corridor_batch(seeds: u32) -> Batch {
 
 /// An open arena 12 m square with a few trees, robot 0 from (2, 6) east to (10, 6): room for
 /// 16 robots side by side.
-fn open() -> World {
+pub(crate) fn open() -> World {
     World::parse(
         "name = \"open\"\narena = { width = 12.0, height = 12.0 }\nstart = { x = 2.0, y = 6.0 }\n\
          target = { x = 10.0, y = 6.0 }\ncircles = [\n  { x = 6.0, y = 6.3, r = 0.4 },\n  \

@@ -56,15 +56,10 @@ fn record(log: &mut Vec<u8>, out: &Observations) {
     log.extend(out.rewards.iter().flat_map(|v| v.to_bits().to_le_bytes()));
     log.extend(out.terminated.iter().map(|&b| b as u8));
     log.extend(out.truncated.iter().map(|&b| b as u8));
+    log.extend(out.done.iter().map(|&b| b as u8));
+    log.extend(out.reached.iter().map(|&b| b as u8));
     for s in &out.signals {
-        log.extend([
-            s.reward,
-            s.obstacle,
-            s.target,
-            s.stall,
-            s.collision,
-            s.retreat,
-        ]);
+        log.extend(s.as_array());
     }
 }
 
@@ -78,8 +73,22 @@ pub(crate) fn drive(
     steps: u32,
     retreat: bool,
 ) -> (Vec<u8>, usize, usize) {
+    drive_with(backend, worlds, &short_params(), seeds, steps, retreat)
+}
+
+/// [`drive`] under `params`. In worlds of several robots a world's robots are reset together
+/// (now and then in mid-episode, as a robot alone is).
+pub(crate) fn drive_with(
+    backend: SessionBackend,
+    worlds: Vec<World>,
+    params: &Params,
+    seeds: &[u32],
+    steps: u32,
+    retreat: bool,
+) -> (Vec<u8>, usize, usize) {
     let n = seeds.len();
-    let mut session = Session::agent(worlds, &short_params(), seeds, retreat, backend).unwrap();
+    let mut session = Session::agent(worlds, params, seeds, retreat, backend).unwrap();
+    let robots = session.robots();
     let mut log = Vec::new();
     let mut obs = session.reset(None, Some(seeds)).unwrap().values.clone();
     let (mut terminated, mut truncated) = (0, 0);
@@ -98,7 +107,7 @@ pub(crate) fn drive(
             .map(|i| {
                 out.terminated[i]
                     || out.truncated[i]
-                    || draw(9, step, i as u32).is_multiple_of(1999)
+                    || draw(9, step, (i / robots) as u32).is_multiple_of(1999)
             })
             .collect();
         obs = out.values.clone();
@@ -290,4 +299,160 @@ fn the_rotational_difference_is_in_minus_pi_to_pi() {
     assert_eq!(turn_to_radians_signed(0), 0.0);
     assert!(turn_to_radians_signed(HALF_TURN + 1) > -std::f64::consts::PI);
     assert!(turn_to_radians_signed(u32::MAX) < 0.0);
+}
+
+/// The session's parameters for worlds of several robots: `shared` memories or own, arrived
+/// robots leaving or staying.
+pub(crate) fn robot_params(shared: bool, leave: bool) -> Params {
+    Params {
+        shared_memory: shared,
+        arrived_leave: leave,
+        ..short_params()
+    }
+}
+
+#[test]
+fn a_session_of_robots_under_the_memory_gives_the_records_of_a_run() {
+    let world = super::robots::open().with_robots(4).unwrap();
+    for shared in [false, true] {
+        let params = Params {
+            trials: 2,
+            max_decisions: 1500,
+            ..robot_params(shared, false)
+        };
+        let batch = Batch::seeds(world.clone(), params, 0..12);
+        assert_eq!(batch.jobs.len(), 48);
+        let run = Cpu
+            .run(&batch.compile().unwrap(), &RunOptions::default())
+            .unwrap();
+        let mut session = Session::memory(batch, SessionBackend::Cpu).unwrap();
+        assert_eq!(session.robots(), 4);
+        let mut calls = 0;
+        while !session.advance(41).unwrap() {
+            calls += 1;
+        }
+        assert!(calls > 10, "the batch took {calls} calls of 41 steps");
+        let stepped = session.outcome().unwrap();
+        assert_eq!(stepped.records, run.records, "shared memory: {shared}");
+        assert!(run.records.iter().any(|r| r.contacts > 0));
+    }
+}
+
+/// Steps copies of `world`'s two robots from `seeds` (one per copy), each robot driven by the
+/// test's agent, a copy reset when its episode ends; checks the ends of every step and gives
+/// copy `watch`'s rows (each step's observations and rewards), the steps a done robot waited
+/// for its world and the robots' contacts.
+fn pair_rows(world: &World, seeds: &[u32], watch: usize, steps: u32) -> (Vec<u32>, usize, usize) {
+    let world = world.clone();
+    let rows: Vec<u32> = seeds.iter().flat_map(|&s| [s, s]).collect();
+    let mut session = Session::agent(
+        vec![world],
+        &robot_params(false, false),
+        &rows,
+        false,
+        SessionBackend::Cpu,
+    )
+    .unwrap();
+    assert_eq!((session.robots(), session.len()), (2, 2 * seeds.len()));
+    let mut seen = Vec::new();
+    let (mut waited, mut contacts) = (0, 0);
+    let mut obs = session.reset(None, Some(&rows)).unwrap().values.clone();
+    let mut before = session.observations().clone();
+    for step in 0..steps {
+        let actions: Vec<u32> = (0..rows.len())
+            .map(|i| {
+                let o = &obs[i * OBSERVATION_SIZE..(i + 1) * OBSERVATION_SIZE];
+                action(o, seeds[i / 2], step, (2 * (i % 2) + 1) as u32)
+            })
+            .collect();
+        let out = session.step(&actions).unwrap().clone();
+        for (g, pair) in out.done.chunks(2).enumerate() {
+            let (a, b) = (2 * g, 2 * g + 1);
+            let ended = [a, b].map(|i| out.terminated[i] || out.truncated[i]);
+            // A world's episode ends for both its robots at once, when both are done.
+            assert_eq!(ended[0], ended[1], "step {step}, world {g}");
+            if ended[0] {
+                assert!(pair[0] && pair[1]);
+                assert!(!(before.done[a] && before.done[b]));
+            }
+            for i in [a, b] {
+                assert_eq!(out.terminated[i], ended[0] && out.reached[i]);
+                contacts += out.signals[i].contact as usize;
+                // A robot done before its world waits: its observation stays, its reward is 0.
+                if before.done[i] && !ended[0] {
+                    waited += 1;
+                    let o = i * OBSERVATION_SIZE..(i + 1) * OBSERVATION_SIZE;
+                    assert_eq!(out.values[o.clone()], before.values[o]);
+                    assert_eq!(out.rewards[i], 0.0);
+                }
+            }
+        }
+        let o = &out.values[2 * watch * OBSERVATION_SIZE..(2 * watch + 2) * OBSERVATION_SIZE];
+        seen.extend(o.iter().map(|v| v.to_bits()));
+        seen.extend([
+            out.rewards[2 * watch].to_bits(),
+            out.rewards[2 * watch + 1].to_bits(),
+        ]);
+        obs = out.values.clone();
+        let mask: Vec<bool> = (0..rows.len())
+            .map(|i| out.terminated[i] || out.truncated[i])
+            .collect();
+        before = out;
+        if mask.iter().any(|&m| m) {
+            obs = session.reset(Some(&mask), None).unwrap().values.clone();
+            before = session.observations().clone();
+        }
+    }
+    (seen, waited, contacts)
+}
+
+#[test]
+fn a_world_of_robots_ends_its_episode_when_all_its_robots_are_done() {
+    let near = near_world().with_robots(2).unwrap();
+    let (alone, waited, _) = pair_rows(&near, &[5], 0, 2500);
+    assert!(waited > 10, "robots waited for their world {waited} times");
+    // Copy 2 of five, with the same seed, gives the same rows.
+    let (among, _, _) = pair_rows(&near, &[8, 1, 5, 13, 2], 2, 2500);
+    assert_eq!(among, alone);
+    // Head-on in the corridor, the robots meet.
+    let (_, _, contacts) = pair_rows(&super::robots::corridor(), &[5, 6], 0, 800);
+    assert!(contacts > 2, "the corridor's robots met {contacts} times");
+}
+
+#[test]
+fn robots_in_a_session_are_refused_with_the_field_named() {
+    let err = |worlds: Vec<World>, seeds: &[u32]| {
+        Session::agent(worlds, &short_params(), seeds, false, SessionBackend::Cpu)
+            .err()
+            .map(|e| e.to_string())
+            .unwrap_or_default()
+    };
+    let corridor = super::robots::corridor();
+    let parted = err(vec![corridor.clone()], &[1, 2, 3]);
+    assert!(
+        parted.contains("num_envs") && parted.contains("whole worlds of 2 robots"),
+        "{parted}"
+    );
+    let mixed = err(vec![corridor.clone(), near_world()], &[1, 2]);
+    assert!(
+        mixed.contains("world 1 (`near`) holds 1 robots and world 0 2"),
+        "{mixed}"
+    );
+    let mut s = Session::agent(
+        vec![corridor],
+        &short_params(),
+        &[1, 1, 2, 2],
+        false,
+        SessionBackend::Cpu,
+    )
+    .unwrap();
+    let half = s
+        .reset(Some(&[false, false, true, false]), None)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        half.contains("reset_mask") && half.contains("environments 2 to 3"),
+        "{half}"
+    );
 }

@@ -24,21 +24,25 @@ pub struct Signals {
     pub collision: u8,
     /// The punishment undid at least one move.
     pub retreat: u8,
+    /// The move met another robot of the world and was not applied (punished as a collision,
+    /// counted apart from `collision`).
+    pub contact: u8,
 }
 
 impl Signals {
     /// The names of the signals, in the order of [`Signals::as_array`].
-    pub const NAMES: [&'static str; 6] = [
+    pub const NAMES: [&'static str; 7] = [
         "reward",
         "obstacle",
         "target",
         "stall",
         "collision",
         "retreat",
+        "contact",
     ];
 
     /// The signals in the order of [`Signals::NAMES`].
-    pub fn as_array(&self) -> [u8; 6] {
+    pub fn as_array(&self) -> [u8; 7] {
         [
             self.reward,
             self.obstacle,
@@ -46,6 +50,7 @@ impl Signals {
             self.stall,
             self.collision,
             self.retreat,
+            self.contact,
         ]
     }
 }
@@ -58,6 +63,8 @@ pub struct Last {
     pub counts: Counts,
     /// The decisions its episode had made.
     pub decision: u32,
+    /// Its robot's contacts with the world's other robots.
+    pub contacts: u32,
     /// Its episode had ended.
     pub done: bool,
 }
@@ -67,6 +74,7 @@ impl Default for Last {
         Last {
             counts: Counts::zeroed(),
             decision: 0,
+            contacts: 0,
             done: false,
         }
     }
@@ -88,6 +96,8 @@ pub struct Seen {
     pub truncated: bool,
     /// Decisions made in the call.
     pub decisions: u32,
+    /// The episode began in the call: nothing happened in it yet.
+    pub fresh: bool,
     /// What the environment now is.
     pub last: Last,
 }
