@@ -80,6 +80,25 @@ pub fn check_trials(stages: usize, eval_trials: u32) -> Result<()> {
     Ok(())
 }
 
+/// Refuses a curriculum over worlds of several robots (a family file's `robots = R`): its
+/// instances carry one robot's memory from world to world.
+fn check_one_robot(c: &Curriculum) -> Result<()> {
+    match c.train.iter().chain(&c.eval).find(|w| w.robot_count() > 1) {
+        Some(w) => Err(several_robots(&w.name, w.robot_count())),
+        None => Ok(()),
+    }
+}
+
+/// The refusal of a curriculum over `name`, which holds `robots` robots a world.
+pub fn several_robots(name: &str, robots: usize) -> Error {
+    Error::Option {
+        name: "world".into(),
+        reason: format!(
+            "`{name}` holds {robots} robots: a curriculum carries one robot's memory from world to world, so its worlds hold one robot each (run worlds of several robots without training worlds)"
+        ),
+    }
+}
+
 /// Runs a curriculum on `engine`.
 pub fn run(engine: &dyn Engine, c: &Curriculum, options: &RunOptions) -> Result<CurriculumOutcome> {
     let n = c.seeds.len();
@@ -102,6 +121,7 @@ pub fn run(engine: &dyn Engine, c: &Curriculum, options: &RunOptions) -> Result<
         });
     }
     check_trials(stages, c.eval_trials)?;
+    check_one_robot(c)?;
     let keep = RunOptions {
         keep_states: true,
         ..options.clone()

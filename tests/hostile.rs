@@ -690,6 +690,18 @@ fn b8_a_curriculum_refuses_pictures_and_traces_in_one_line() {
         );
         assert!(!t.join("c").exists());
     }
+    // A family whose file draws several robots a world is refused as plainly.
+    let swarm =
+        std::fs::read_to_string(format!("{}/worlds/families/swarm.toml", crate::ROOT)).unwrap();
+    std::fs::write(t.join("pairs.toml"), format!("{swarm}robots = 2\n")).unwrap();
+    let mut args = curriculum(&["--out", "c"]);
+    args[2] = t.join("pairs.toml").display().to_string();
+    refused_in(
+        t,
+        &args.iter().map(String::as_str).collect::<Vec<_>>(),
+        "holds 2 robots: a curriculum carries one robot's memory from world to world",
+    );
+    assert!(!t.join("c").exists());
 }
 
 #[test]

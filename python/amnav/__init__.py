@@ -887,12 +887,16 @@ def check(
     presets: Optional[Sequence[str]] = None,
     trials: Optional[int] = None,
     gpu_api: str = "auto",
+    robots: Optional[int] = None,
+    arrived: str = "stay",
+    shared_memory: bool = False,
     **params: object,
 ) -> Dict[str, Any]:
     """Runs the same batch on the CPU path and the GPU and compares every record and final
     state, as ``amnav check``: ``{"identical": bool, "instances", "trials", "adapter",
     "difference"}``. ``worlds`` (Worlds, world files or shipped names) defaults to every
-    shipped world, ``presets`` to all three."""
+    shipped world, ``presets`` to all three; ``robots``, ``arrived`` and ``shared_memory`` are
+    ``amnav.run``'s (``--robots``, ``--arrived``, ``--shared-memory``)."""
     seeds = _count("seeds", seeds)
     if worlds is not None:
         worlds = [w for each in _each(worlds) for w in _worlds(each)]
@@ -907,6 +911,7 @@ def check(
         _count("trials", trials),
         _settings(params),
         gpu_api,
+        (_count("robots", robots), arrived, bool(shared_memory)),
     )
 
 

@@ -175,6 +175,7 @@ def check(
     trials: Optional[int],
     sets: List[str],
     gpu_api: str,
+    robots: Tuple[Optional[int], str, bool] = (None, "stay", False),
 ) -> Dict[str, Any]: ...
 def adapters() -> List[str]: ...
 def render(

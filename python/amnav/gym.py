@@ -21,7 +21,7 @@ What it does: ``Discrete(4)``, the four actions of the model in its order, (+,+)
 physics are the model's: a colliding move is not applied and counts as a collision.
 
 Rewards and ends: the model's signals are reported every step in ``infos["signals"]``
-(reward, obstacle, target and stall punishment, collision, retreat, as 0/1 columns); the
+(reward, obstacle, target and stall punishment, collision, retreat, contact, as 0/1 columns); the
 scalar reward is ``reached * 10 + reward * 0.1 - obstacle * 1 - target * 0.1 - stall * 0.5``
 (weights as ``reward_weights``, each finite and at most ``MAX_REWARD_WEIGHT`` in magnitude).
 The rewards are float32, as the observations are (Gymnasium's own ``SyncVectorEnv`` gives

@@ -823,7 +823,7 @@ fn merge_shards<'py>(
 
 /// Compares the CPU path with the GPU over a batch; see `amnav.check`.
 #[pyfunction]
-#[pyo3(signature = (worlds, presets, seeds, trials, sets, gpu_api))]
+#[pyo3(signature = (worlds, presets, seeds, trials, sets, gpu_api, robots=(None, "stay", false)))]
 fn check<'py>(
     py: Python<'py>,
     worlds: Option<Vec<PyWorld>>,
@@ -832,6 +832,7 @@ fn check<'py>(
     trials: Option<u32>,
     sets: Vec<String>,
     gpu_api: &str,
+    robots: (Option<u32>, &str, bool),
 ) -> PyResult<Bound<'py, PyDict>> {
     let worlds: Vec<World> = match worlds {
         Some(worlds) => worlds.into_iter().map(|w| w.world).collect(),
@@ -846,7 +847,7 @@ fn check<'py>(
         trials,
         sets,
         seeds,
-        robots: amnav::RobotChoice::default(),
+        robots: robot_choice(robots)?,
     };
     py.detach(|| request.batch()?.compile()).map_err(to_py)?;
     let gpu = engine(BackendChoice::Gpu, self::gpu_api(gpu_api)?)?;

@@ -40,7 +40,7 @@ def test_make_vec_gives_the_native_vector_env():
     assert obs.shape == (8, 13)
     for _ in range(5):
         obs, rewards, term, trunc, infos = envs.step(envs.action_space.sample())
-    assert rewards.dtype == np.float32 and infos["signals"].shape == (8, 6)
+    assert rewards.dtype == np.float32 and infos["signals"].shape == (8, 7)
     envs.close()
 
 

@@ -4,6 +4,8 @@
 //!   its trace: its disc and heading, its three sonar cones shaded by their readings, the
 //!   target, the path so far (retreats drawn as they happen), the punishments flashing with
 //!   their kind, and a caption with the trial, the decision, the situation and the action.
+//!   In a world of several robots the world's other robots are drawn too, each disc and path
+//!   in the robot's colour (`robots.png`'s), where they were at the frame's decision.
 //! - `swarm.png`: every sampled instance as a dot over the arena, a panel per trial side by
 //!   side, coloured by its state (searching, punished since the last frame, reached).
 //!
@@ -12,7 +14,7 @@
 //! Frames are drawn in RGB with plotters, then mapped onto one small palette, so that a frame
 //! takes one byte a pixel and the files stay small.
 
-use super::figures::{mover_path, movers_at, outline, register_font};
+use super::figures::{mover_path, movers_at, outline, register_font, trial_colour};
 use super::{bad, TraceRow};
 use crate::batch::SwarmSpec;
 use crate::error::{Error, Result};
@@ -137,9 +139,16 @@ struct Quantiser {
 }
 
 impl Quantiser {
-    fn new() -> Quantiser {
+    /// The palette, with `more` colours after it (the robots' that it lacks).
+    fn new(more: &[RGBColor]) -> Quantiser {
+        let mut palette = palette();
+        for c in more {
+            if !palette.contains(&[c.0, c.1, c.2]) {
+                palette.push([c.0, c.1, c.2]);
+            }
+        }
         Quantiser {
-            palette: palette(),
+            palette,
             cache: HashMap::new(),
         }
     }
@@ -184,12 +193,12 @@ struct Apng {
 }
 
 impl Apng {
-    fn new(size: (u32, u32), fps: u32) -> Apng {
+    fn new(size: (u32, u32), fps: u32, more: &[RGBColor]) -> Apng {
         Apng {
             size,
             fps,
             frames: Vec::new(),
-            quantiser: Quantiser::new(),
+            quantiser: Quantiser::new(more),
         }
     }
 
@@ -440,13 +449,16 @@ fn punishment_colour(judged: &str) -> Option<RGBColor> {
     }
 }
 
-/// Draws `trajectory.png` of one traced instance; returns its frame count.
+/// Draws `trajectory.png` of one traced instance, with `others` (the traces of its world's
+/// other robots, each with its robot) beside it; returns its frame count.
+#[allow(clippy::too_many_arguments)]
 pub fn trajectory(
     path: &Path,
     world: &World,
     params: &Params,
     instance: usize,
     rows: &[TraceRow],
+    others: &[(usize, Vec<TraceRow>)],
     animation: &Animation,
 ) -> Result<usize> {
     register_font()?;
@@ -459,7 +471,11 @@ pub fn trajectory(
     let font_px = (caption as f64 * 0.4).max(10.0);
     let radius_px = ((params.radius * scale).round() as i32).max(2);
     let range_px = params.sensor_range * scale;
-    let mut apng = Apng::new((w, h), animation.fps);
+    // Each other robot in its colour; the pictured robot's path takes robot 0's (blue), so
+    // robot 0, when it is another, takes the pictured robot's.
+    let colour_of = |r: usize| trial_colour(if r == 0 { instance } else { r });
+    let colours: Vec<RGBColor> = others.iter().map(|(r, _)| colour_of(*r)).collect();
+    let mut apng = Apng::new((w, h), animation.fps, &colours);
     let mut trail = background.clone();
     let mut drawn_to = 0usize;
     let mut flash: Option<(usize, &str)> = None;
@@ -502,6 +518,9 @@ pub fn trajectory(
                 half_cone: params.cone.to_radians() / 2.0,
             };
             robot.draw_cones(&root, readings(world, params, row)?, &e)?;
+            for ((_, trace), &colour) in others.iter().zip(&colours) {
+                draw_other(&root, trace, row, at, radius_px, colour, &e)?;
+            }
             if let Some((at_row, kind)) = flash {
                 if at_row + 4 >= k && at_row <= k + 1 {
                     if let Some(c) = punishment_colour(kind) {
@@ -529,6 +548,34 @@ pub fn trajectory(
         }
     }
     apng.write(path)
+}
+
+/// Another robot of the pictured one's world at `row`'s decision (its last traced row of the
+/// trial at or before it): its path in the trial so far and its disc, in `colour`.
+fn draw_other(
+    root: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
+    trace: &[TraceRow],
+    row: &TraceRow,
+    at: Frame,
+    radius_px: i32,
+    colour: RGBColor,
+    e: &impl Fn(DrawError) -> Error,
+) -> Result<()> {
+    let so_far: Vec<(i32, i32)> = trace
+        .iter()
+        .filter(|r| r.trial == row.trial && r.decision <= row.decision)
+        .map(|r| at.px((r.x, r.y)))
+        .collect();
+    let Some(&centre) = so_far.last() else {
+        return Ok(());
+    };
+    root.draw(&PathElement::new(so_far, colour.stroke_width(1)))
+        .map_err(e)?;
+    root.draw(&Circle::new(centre, radius_px, colour.filled()))
+        .map_err(e)?;
+    root.draw(&Circle::new(centre, radius_px, INK.stroke_width(1)))
+        .map_err(e)?;
+    Ok(())
 }
 
 /// A trajectory frame's two caption lines: the instance, trial and decision; the situation,
@@ -791,7 +838,7 @@ pub fn swarm(path: &Path, world: &World, swarm: &Swarm, animation: &Animation) -
     }
     let font_px = (caption as f64 * 0.36).max(10.0);
     let frames = swarm.frames();
-    let mut apng = Apng::new((w, h), animation.fps);
+    let mut apng = Apng::new((w, h), animation.fps, &[]);
     let dot = (scale * 0.05).round().clamp(1.0, 3.0) as i32;
     for f in 0..frames {
         let mut rgb = background.clone();

@@ -654,7 +654,26 @@ fn animations(
     let path = dir.join("trajectory.png");
     match &run.trace {
         Some((instance, rows)) => {
-            animate::trajectory(&path, &run.world, &run.params, *instance, rows, animation)?;
+            // In a world of several robots, the pictured robot's world mates beside it.
+            let mates: Vec<(usize, Vec<TraceRow>)> =
+                if run.robots.iter().any(|(r, _)| r == instance) {
+                    run.robots
+                        .iter()
+                        .filter(|(r, _)| r != instance)
+                        .cloned()
+                        .collect()
+                } else {
+                    Vec::new()
+                };
+            animate::trajectory(
+                &path,
+                &run.world,
+                &run.params,
+                *instance,
+                rows,
+                &mates,
+                animation,
+            )?;
             written.push(path);
         }
         None => {

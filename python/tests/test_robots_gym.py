@@ -1,0 +1,152 @@
+"""Many robots per world for agents: the VectorEnv's rows are worlds x robots, a world's episode
+ends for all its robots at once; one world's robots are a PettingZoo ParallelEnv that passes
+PettingZoo's own API test and whose agents are the VectorEnv's rows, step for step."""
+
+import pathlib
+import warnings
+
+import numpy as np
+import pytest
+from pettingzoo.test import parallel_api_test, parallel_seed_test
+
+import amnav
+from amnav.gym import SIGNALS, NavVectorEnv
+from amnav.pettingzoo import NavParallelEnv, parallel_env
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+NEAR = (ROOT / "tests" / "worlds" / "near.toml").read_text()
+CORRIDOR = str(ROOT / "tests" / "worlds" / "corridor.toml")
+SWARM = str(ROOT / "worlds" / "families" / "swarm.toml")
+
+
+def near():
+    return amnav.World.from_toml(NEAR)
+
+
+def greedy(obs, step, rows):
+    """Away from a firing sensor, otherwise towards the target; one step in five a seeded
+    random action (the same for a row whatever else is stepped)."""
+    left, front, right, rd = obs[..., 7] > 0, obs[..., 8] > 0, obs[..., 9] > 0, obs[..., 4]
+    a = np.zeros(obs.shape[:-1], dtype=np.int64)
+    a[rd > 0.3] = 2
+    a[rd < -0.3] = 1
+    a[right] = 2
+    a[left | (front & ~right)] = 1
+    noise = np.random.default_rng([step, 17]).integers(0, 4, size=rows)
+    pick = np.random.default_rng([step, 5]).random(rows) < 0.2
+    a[pick] = noise[pick]
+    return a
+
+
+def test_the_rows_are_worlds_times_robots_and_a_world_ends_for_all_its_robots_at_once():
+    envs = NavVectorEnv(8, world=near(), robots=2, max_decisions=300)
+    assert envs.robots == 2 and envs.num_envs == 8
+    obs, infos = envs.reset(seed=4)
+    assert obs.shape == (8, 13)
+    assert infos["robot"].tolist() == [0, 1] * 4
+    assert (infos["world"] == 0).all() and not infos["done"].any()
+    waited = ends = contacts = 0
+    done_before = np.zeros(8, dtype=bool)
+    last_obs = obs
+    for step in range(1500):
+        obs, rewards, terminated, truncated, infos = envs.step(greedy(obs, step, 8))
+        assert infos["signals"].shape == (8, len(SIGNALS)) and SIGNALS[-1] == "contact"
+        contacts += int(infos["signals"][:, -1].sum())
+        ended = (terminated | truncated).reshape(4, 2)
+        # Both robots of a world end together, when both are done.
+        assert (ended[:, 0] == ended[:, 1]).all(), step
+        assert infos["done"].reshape(4, 2)[ended].all()
+        ends += int(ended.sum())
+        # A robot done before its world waits: its observation stays, its reward is 0.
+        waiting = done_before & ~(terminated | truncated)
+        waited += int(waiting.sum())
+        assert (rewards[waiting] == 0).all()
+        assert np.array_equal(obs[waiting], last_obs[waiting])
+        if (terminated | truncated).any():
+            assert "episode_stats" in infos
+            assert (infos["episode_stats"]["_success"] == (terminated | truncated)).all()
+        # Under next-step autoreset, the step after a world's end begins its next episode.
+        done_before = infos["done"] & ~(terminated | truncated)
+        last_obs = obs
+    assert ends >= 8, f"{ends} rows ended"
+    assert waited > 20, f"robots waited for their world {waited} times"
+    envs.close()
+
+
+def test_robots_meet_head_on_through_the_vector_env():
+    envs = NavVectorEnv(4, world=CORRIDOR, max_decisions=200)
+    assert envs.robots == 2
+    obs, _ = envs.reset(seed=1)
+    contacts = np.zeros(4, dtype=np.int64)
+    for _ in range(150):
+        obs, _, _, _, infos = envs.step(np.zeros(4, dtype=np.int64))
+        contacts += infos["signals"][:, -1]
+    # Driving straight at each other, every robot meets the other.
+    assert (contacts > 0).all(), contacts.tolist()
+    envs.close()
+
+
+def test_bad_robot_input_is_refused_naming_the_keyword():
+    with pytest.raises(ValueError, match="num_envs: 3 environments are not whole worlds of 2 robots"):
+        NavVectorEnv(3, world=near(), robots=2)
+    with pytest.raises(ValueError, match="robots"):
+        NavVectorEnv(4, world=near(), robots=0)
+    with pytest.raises(ValueError, match="arrived"):
+        NavVectorEnv(4, world=near(), robots=2, arrived="wander")
+    envs = NavVectorEnv(4, world=near(), robots=2, autoreset_mode="disabled")
+    envs.reset(seed=0)
+    with pytest.raises(ValueError, match="reset_mask.*environments 2 to 3"):
+        envs.reset(options={"reset_mask": np.array([False, False, True, False])})
+    envs.close()
+    with pytest.raises(TypeError, match="num_envs"):
+        NavParallelEnv(world=near(), robots=2, num_envs=4)
+
+
+def test_pettingzoo_parallel_api_test_passes():
+    for kwargs in (
+        dict(world=near(), robots=2, max_decisions=200),
+        dict(world=SWARM, worlds=(0, 4), robots=4, max_decisions=150, shared_memory=True),
+        dict(world=CORRIDOR, max_decisions=120, arrived="leave"),
+    ):
+        env = parallel_env(**kwargs)
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            parallel_api_test(env, num_cycles=400)
+        env.close()
+    parallel_seed_test(lambda: parallel_env(world=near(), robots=3, max_decisions=100))
+
+
+def test_the_parallel_envs_agents_are_the_vector_envs_rows_step_for_step():
+    kwargs = dict(world=SWARM, worlds=(0, 6), robots=4, max_decisions=250)
+    rows = NavVectorEnv(4, autoreset_mode="disabled", **kwargs)
+    agents = parallel_env(**kwargs)
+    assert agents.possible_agents == ["robot_0", "robot_1", "robot_2", "robot_3"]
+    steps = episodes = early = 0
+    for episode in range(3):
+        seed = 9 if episode == 0 else None
+        o1, i1 = rows.reset(seed=seed)
+        o2, i2 = agents.reset(seed=seed)
+        assert all(np.array_equal(o1[k], o2[f"robot_{k}"]) for k in range(4))
+        assert all(i2[f"robot_{k}"]["world"] == i1["world"][k] for k in range(4))
+        live = set(agents.agents)
+        while agents.agents:
+            a = greedy(o1, steps, 4)
+            o1, r1, t1, u1, i1 = rows.step(a)
+            o2, r2, t2, u2, _ = agents.step({agent: int(a[int(agent[6:])]) for agent in agents.agents})
+            assert set(o2) == live
+            for agent in live:
+                k = int(agent[6:])
+                assert np.array_equal(o2[agent], o1[k]) and r2[agent] == r1[k], (steps, agent)
+                # An agent ends with its robot: at its target (terminated) or out of decisions.
+                assert t2[agent] == bool(i1["done"][k] and rows._out[7][k])
+                assert u2[agent] == bool(i1["done"][k] and not rows._out[7][k])
+            live = {agent for agent in live if not (t2[agent] or u2[agent])}
+            assert set(agents.agents) == live
+            # The world's episode ends when its last agent's does, and not before.
+            assert (t1 | u1).all() == (not live) and ((t1 | u1).any() == (not live))
+            early += int(bool(live) and len(live) < 4)
+            steps += 1
+        episodes += 1
+    assert episodes == 3 and early > 0, (steps, early)
+    rows.close()
+    agents.close()
