@@ -359,7 +359,10 @@ impl CurriculumRequest {
             });
         }
         if family.robots > 1 {
-            return Err(crate::curriculum::several_robots(&family.name, family.robots as usize));
+            return Err(crate::curriculum::several_robots(
+                &family.name,
+                family.robots as usize,
+            ));
         }
         let eval_trials = Params::build(preset, Some(trials.unwrap_or(1)), sets)?.trials;
         crate::curriculum::check_trials(train.len(), eval_trials)?;

@@ -400,3 +400,47 @@ fn the_pictures_move_the_movers() {
         "the mover rises: {rows:?}"
     );
 }
+
+/// In the corridor each robot drives at the other: trajectory.png draws the pictured robot as
+/// ever, and its world's other robot as a disc in its own colour (robot 1's orange, or robot
+/// 0's taking the pictured robot's) at the other end of the corridor.
+#[test]
+fn the_trajectory_draws_a_worlds_other_robots_in_their_colours() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("run");
+    let corridor = format!("{}/tests/worlds/corridor.toml", crate::ROOT);
+    let o = amnav(&[
+        "run",
+        "--world",
+        &corridor,
+        "--seeds",
+        "2",
+        "--trials",
+        "1",
+        "--set",
+        "max_decisions=3000",
+        "--backend",
+        "cpu",
+        "--animate",
+        "--frame-size",
+        "400",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let trajectory = decode(&out.join("trajectory.png"));
+    let (w, first) = (trajectory.size.0 as usize, &trajectory.frames[0]);
+    let orange = [213, 94, 0];
+    let count = |columns: std::ops::Range<usize>| {
+        first
+            .chunks_exact(3)
+            .enumerate()
+            .filter(|(i, p)| columns.contains(&(i % w)) && *p == orange)
+            .count()
+    };
+    let (west, east) = (count(0..w / 2), count(w / 2..w));
+    assert!(
+        (west > 20 && east == 0) || (east > 20 && west == 0),
+        "orange pixels west {west}, east {east}"
+    );
+}
