@@ -23,6 +23,14 @@ def near():
     return amnav.World.from_toml(NEAR)
 
 
+def quick_pair():
+    """The corridor with robot 1 starting a few centimetres from its target: it arrives at
+    its first decision and leaves the agents while robot 0 drives on."""
+    text = pathlib.Path(CORRIDOR).read_text().replace("target = { x = 2.0, y = 1.0 }", "target = { x = 7.95, y = 1.0 }")
+    assert "7.95" in text
+    return amnav.World.from_toml(text, "quick-pair")
+
+
 def greedy(obs, step, rows):
     """Away from a firing sensor, otherwise towards the target; one step in five a seeded
     random action (the same for a row whatever else is stepped)."""
@@ -39,7 +47,7 @@ def greedy(obs, step, rows):
 
 
 def test_the_rows_are_worlds_times_robots_and_a_world_ends_for_all_its_robots_at_once():
-    envs = NavVectorEnv(8, world=near(), robots=2, max_decisions=300)
+    envs = NavVectorEnv(8, world=near(), robots=2, max_decisions=700)
     assert envs.robots == 2 and envs.num_envs == 8
     obs, infos = envs.reset(seed=4)
     assert obs.shape == (8, 13)
@@ -48,7 +56,7 @@ def test_the_rows_are_worlds_times_robots_and_a_world_ends_for_all_its_robots_at
     waited = ends = contacts = 0
     done_before = np.zeros(8, dtype=bool)
     last_obs = obs
-    for step in range(1500):
+    for step in range(2500):
         obs, rewards, terminated, truncated, infos = envs.step(greedy(obs, step, 8))
         assert infos["signals"].shape == (8, len(SIGNALS)) and SIGNALS[-1] == "contact"
         contacts += int(infos["signals"][:, -1].sum())
@@ -74,11 +82,11 @@ def test_the_rows_are_worlds_times_robots_and_a_world_ends_for_all_its_robots_at
 
 
 def test_robots_meet_head_on_through_the_vector_env():
-    envs = NavVectorEnv(4, world=CORRIDOR, max_decisions=200)
+    envs = NavVectorEnv(4, world=CORRIDOR, max_decisions=1500)
     assert envs.robots == 2
     obs, _ = envs.reset(seed=1)
     contacts = np.zeros(4, dtype=np.int64)
-    for _ in range(150):
+    for _ in range(1000):
         obs, _, _, _, infos = envs.step(np.zeros(4, dtype=np.int64))
         contacts += infos["signals"][:, -1]
     # Driving straight at each other, every robot meets the other.
@@ -107,30 +115,48 @@ def test_pettingzoo_parallel_api_test_passes():
         dict(world=near(), robots=2, max_decisions=200),
         dict(world=SWARM, worlds=(0, 4), robots=4, max_decisions=150, shared_memory=True),
         dict(world=CORRIDOR, max_decisions=120, arrived="leave"),
+        dict(world=quick_pair(), max_decisions=300),
     ):
         env = parallel_env(**kwargs)
         with warnings.catch_warnings():
             warnings.simplefilter("error")
             parallel_api_test(env, num_cycles=400)
         env.close()
-    parallel_seed_test(lambda: parallel_env(world=near(), robots=3, max_decisions=100))
+    parallel_seed_test(lambda: parallel_env(world=CORRIDOR, max_decisions=100))
+
+
+def test_an_agent_whose_robot_arrives_leaves_the_agents_alone():
+    env = parallel_env(world=quick_pair(), max_decisions=300)
+    env.reset(seed=2)
+    _, rewards, terminations, truncations, _ = env.step({"robot_0": 0, "robot_1": 0})
+    assert terminations == {"robot_0": False, "robot_1": True}
+    assert truncations == {"robot_0": False, "robot_1": False}
+    assert rewards["robot_1"] >= 10 and env.agents == ["robot_0"]
+    with pytest.raises(ValueError, match="robot_1"):
+        env.step({"robot_0": 0, "robot_1": 0})
+    steps = 1
+    while env.agents:
+        _, _, terminations, truncations, _ = env.step({"robot_0": 1})
+        steps += 1
+    assert truncations == {"robot_0": True} and steps == 300
+    env.close()
 
 
 def test_the_parallel_envs_agents_are_the_vector_envs_rows_step_for_step():
-    kwargs = dict(world=SWARM, worlds=(0, 6), robots=4, max_decisions=250)
-    rows = NavVectorEnv(4, autoreset_mode="disabled", **kwargs)
+    kwargs = dict(world=near(), robots=2, max_decisions=700)
+    rows = NavVectorEnv(2, autoreset_mode="disabled", **kwargs)
     agents = parallel_env(**kwargs)
-    assert agents.possible_agents == ["robot_0", "robot_1", "robot_2", "robot_3"]
+    assert agents.possible_agents == ["robot_0", "robot_1"]
     steps = episodes = early = 0
     for episode in range(3):
         seed = 9 if episode == 0 else None
         o1, i1 = rows.reset(seed=seed)
         o2, i2 = agents.reset(seed=seed)
-        assert all(np.array_equal(o1[k], o2[f"robot_{k}"]) for k in range(4))
-        assert all(i2[f"robot_{k}"]["world"] == i1["world"][k] for k in range(4))
+        assert all(np.array_equal(o1[k], o2[f"robot_{k}"]) for k in range(2))
+        assert all(i2[f"robot_{k}"]["world"] == i1["world"][k] for k in range(2))
         live = set(agents.agents)
         while agents.agents:
-            a = greedy(o1, steps, 4)
+            a = greedy(o1, steps, 2)
             o1, r1, t1, u1, i1 = rows.step(a)
             o2, r2, t2, u2, _ = agents.step({agent: int(a[int(agent[6:])]) for agent in agents.agents})
             assert set(o2) == live
@@ -144,7 +170,7 @@ def test_the_parallel_envs_agents_are_the_vector_envs_rows_step_for_step():
             assert set(agents.agents) == live
             # The world's episode ends when its last agent's does, and not before.
             assert (t1 | u1).all() == (not live) and ((t1 | u1).any() == (not live))
-            early += int(bool(live) and len(live) < 4)
+            early += int(bool(live) and len(live) < 2)
             steps += 1
         episodes += 1
     assert episodes == 3 and early > 0, (steps, early)
