@@ -101,6 +101,13 @@ def _world_list(world: Any, worlds: Optional[Tuple[int, int]], robots: Optional[
     return family.worlds(start, stop)
 
 
+def _robot_count(world: Any, worlds: Optional[Tuple[int, int]], robots: Optional[int]) -> int:
+    """The robots of each world of ``world`` (and ``worlds``) with ``robots``: a world that
+    lists its own keeps them, as ``amnav.run`` keeps them."""
+    first = _world_list(world, worlds, _count("robots", robots))[0]
+    return first.robots if first.robots > 1 or robots is None else int(robots)
+
+
 #: The largest weight ``reward_weights`` takes, in magnitude: rewards stay finite in float32.
 MAX_REWARD_WEIGHT = 1e6
 
@@ -341,7 +348,8 @@ class NavVectorEnv(VectorEnv):
 
     def render(self):
         """Environment 0 as ``trajectory.png`` draws a frame (its world, its path in this
-        episode, its sonar cones, its disc and heading): an RGB array (height, width, 3)."""
+        episode, its sonar cones, its disc and heading, and its world's other robots each in
+        its colour): an RGB array (height, width, 3)."""
         self._check_open()
         if self.render_mode != "rgb_array":
             return None
@@ -452,6 +460,11 @@ class NavEnv(gymnasium.Env):
 
     def __init__(self, render_mode: Optional[str] = None, **kwargs):
         kwargs.pop("num_envs", None)
+        if _robot_count(kwargs.get("world", "sparse6"), kwargs.get("worlds"), kwargs.get("robots")) > 1:
+            raise ValueError(
+                "robots: NavEnv is one robot; for worlds of several robots use NavVectorEnv(num_envs=k * R, robots=R) "
+                "or amnav.pettingzoo.parallel_env(robots=R)"
+            )
         self._vec = NavVectorEnv(1, render_mode=render_mode, autoreset_mode=AutoresetMode.DISABLED, **kwargs)
         self.render_mode = render_mode
         self.observation_space = self._vec.single_observation_space

@@ -31,16 +31,9 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
-from .gym import SIGNALS, NavVectorEnv, _world_list
+from .gym import SIGNALS, NavVectorEnv, _robot_count
 
 __all__ = ["NavParallelEnv", "parallel_env"]
-
-
-def _robots(world: Any, worlds: Any, robots: Optional[int]) -> int:
-    """The robots of each world of ``world`` (and ``worlds``) with ``robots``: a world that
-    lists its own keeps them, as ``amnav.run`` keeps them."""
-    first = _world_list(world, worlds, robots)[0]
-    return first.robots if first.robots > 1 or robots is None else int(robots)
 
 
 class NavParallelEnv(ParallelEnv):
@@ -60,7 +53,7 @@ class NavParallelEnv(ParallelEnv):
         for key in ("num_envs", "autoreset_mode"):
             if key in kwargs:
                 raise TypeError(f"{key}: a ParallelEnv is one world, whose episodes end when its agents' do")
-        count = _robots(world, worlds, robots)
+        count = _robot_count(world, worlds, robots)
         self._vec = NavVectorEnv(
             count, world=world, worlds=worlds, robots=robots, render_mode=render_mode,
             autoreset_mode="disabled", **kwargs,

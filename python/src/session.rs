@@ -351,10 +351,19 @@ impl PySession {
         let pose = self.pose(env)?;
         let s = self.session()?;
         let world = s.episode(env).map_err(to_py)?.world as usize;
+        // The other robots of its world, each in its colour.
+        let robots = s.robots();
+        let first = env - env % robots;
+        let mut mates = Vec::new();
+        for k in (0..robots).filter(|&k| first + k != env) {
+            let (x, y, _) = s.pose(first + k).map_err(to_py)?;
+            mates.push((k, (x, y)));
+        }
         let view = amnav::AgentView {
             pose,
             readings,
             path: &path,
+            mates: &mates,
             caption,
         };
         let (world, params) = (&s.worlds()[world], s.params());

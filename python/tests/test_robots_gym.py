@@ -10,6 +10,7 @@ import pytest
 from pettingzoo.test import parallel_api_test, parallel_seed_test
 
 import amnav
+import amnav.gym
 from amnav.gym import SIGNALS, NavVectorEnv
 from amnav.pettingzoo import NavParallelEnv, parallel_env
 
@@ -81,6 +82,17 @@ def test_the_rows_are_worlds_times_robots_and_a_world_ends_for_all_its_robots_at
     envs.close()
 
 
+def test_a_frame_draws_the_worlds_other_robots():
+    envs = NavVectorEnv(4, world=CORRIDOR, render_mode="rgb_array")
+    envs.reset(seed=0)
+    frame = envs.render()
+    # Robot 1, at the corridor's east end, in its colour (robots.png's orange).
+    orange = (frame == np.array([213, 94, 0], dtype=np.uint8)).all(axis=-1)
+    columns = np.flatnonzero(orange.any(axis=0))
+    assert columns.size > 0 and columns.min() > frame.shape[1] * 0.7, columns
+    envs.close()
+
+
 def test_robots_meet_head_on_through_the_vector_env():
     envs = NavVectorEnv(4, world=CORRIDOR, max_decisions=1500)
     assert envs.robots == 2
@@ -108,6 +120,8 @@ def test_bad_robot_input_is_refused_naming_the_keyword():
     envs.close()
     with pytest.raises(TypeError, match="num_envs"):
         NavParallelEnv(world=near(), robots=2, num_envs=4)
+    with pytest.raises(ValueError, match="robots: NavEnv is one robot"):
+        amnav.gym.NavEnv(world=CORRIDOR)
 
 
 def test_pettingzoo_parallel_api_test_passes():

@@ -686,6 +686,8 @@ pub struct AgentView<'a> {
     pub readings: [f64; 3],
     /// The positions of the episode so far (m), oldest first.
     pub path: &'a [(f64, f64)],
+    /// The world's other robots, each with its robot number and where it stands (m).
+    pub mates: &'a [(usize, (f64, f64))],
     /// The caption's line.
     pub caption: String,
 }
@@ -724,6 +726,13 @@ pub fn agent_frame(
             .readings
             .map(|r| (r / params.sensor_range).clamp(0.0, 1.0));
         robot.draw_cones(&root, sensed, &e)?;
+        for &(mate, at_m) in view.mates {
+            let (centre, colour) = (at.px(at_m), trial_colour(mate));
+            root.draw(&Circle::new(centre, robot.radius_px, colour.filled()))
+                .map_err(&e)?;
+            root.draw(&Circle::new(centre, robot.radius_px, INK.stroke_width(1)))
+                .map_err(&e)?;
+        }
         robot.draw_disc(&root, &e)?;
         let font_px = (caption as f64 * 0.4).max(10.0);
         root.draw(&Text::new(
