@@ -795,7 +795,7 @@ fn session_robots(worlds: &[World], envs: usize) -> Result<usize> {
             ),
         ));
     }
-    if envs % robots != 0 {
+    if !envs.is_multiple_of(robots) {
         return Err(bad(
             "num_envs",
             format!("{envs} environments are not whole worlds of {robots} robots each (one environment a robot)"),

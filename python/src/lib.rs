@@ -824,6 +824,7 @@ fn merge_shards<'py>(
 /// Compares the CPU path with the GPU over a batch; see `amnav.check`.
 #[pyfunction]
 #[pyo3(signature = (worlds, presets, seeds, trials, sets, gpu_api, robots=(None, "stay", false)))]
+#[allow(clippy::too_many_arguments)]
 fn check<'py>(
     py: Python<'py>,
     worlds: Option<Vec<PyWorld>>,
