@@ -13,6 +13,7 @@ import amnav
 import amnav.gym
 from amnav.gym import SIGNALS, NavVectorEnv
 from amnav.pettingzoo import NavParallelEnv, parallel_env
+from test_gym import agent
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 NEAR = (ROOT / "tests" / "worlds" / "near.toml").read_text()
@@ -33,18 +34,10 @@ def quick_pair():
 
 
 def greedy(obs, step, rows):
-    """Away from a firing sensor, otherwise towards the target; one step in five a seeded
-    random action (the same for a row whatever else is stepped)."""
-    left, front, right, rd = obs[..., 7] > 0, obs[..., 8] > 0, obs[..., 9] > 0, obs[..., 4]
-    a = np.zeros(obs.shape[:-1], dtype=np.int64)
-    a[rd > 0.3] = 2
-    a[rd < -0.3] = 1
-    a[right] = 2
-    a[left | (front & ~right)] = 1
-    noise = np.random.default_rng([step, 17]).integers(0, 4, size=rows)
-    pick = np.random.default_rng([step, 5]).random(rows) < 0.2
-    a[pick] = noise[pick]
-    return a
+    """test_gym's agent: away from a firing sensor, otherwise towards the target, and every
+    seventh step one action for all (the same for a row whatever else is stepped)."""
+    assert obs.shape[0] == rows
+    return agent(obs, step)
 
 
 def test_the_rows_are_worlds_times_robots_and_a_world_ends_for_all_its_robots_at_once():
