@@ -77,7 +77,7 @@ pub use layout::{
     Counts, State, TraceEntry, TrialRecord, KIND_NONE, KIND_OBSTACLE, KIND_REWARD, KIND_STALL,
     KIND_TARGET, NO_ACTION, OUTCOME_REACHED, OUTCOME_TIMEOUT,
 };
-pub use model::family::{is_family, parse_worlds, Family, Generated};
+pub use model::family::{is_family, parse_worlds, Family, Generated, EMBEDDED_FAMILIES};
 pub use model::params::{
     keys, markdown_table, param, Init, Kind, MemoryRule, ParamDef, Params, Preset, Reveal, Tie,
     PARAMS,
@@ -85,7 +85,7 @@ pub use model::params::{
 pub use model::paths::shortest_path;
 pub use model::robots::{check_robots, Arrived, Robot, RobotChoice, MAX_ROBOTS_PER_WORLD};
 pub use model::world::{embedded, Shape, World, EMBEDDED_WORLDS};
-pub use model::{number, read_input, resolve, Input};
+pub use model::{is_input, number, read_input, resolve, resolve_as, Input};
 pub use paper::{run as write_report, Options as ReportOptions};
 pub use progress::Progress;
 pub use render::{

@@ -73,7 +73,7 @@ const IMAGE_SIZE: Field = field(
 
 /// The options of `amnav run` and `amnav.run`.
 pub const RUN: [Field; 22] = [
-    field("world", Value, None, "A world file or shipped world name, or a family file (with --worlds)"),
+    field("world", Value, None, "A world file or shipped world name, or a family file or shipped family name (with --worlds)"),
     field("worlds", Value, None, "Worlds A..B (A to B-1) of the family, each with the --seeds"),
     field("train_worlds", Value, None, "Train first: trial k of every seed in world k of A..B of the family, the memory carried on; then --trials trials in each of --worlds, the held-out worlds"),
     field("frozen", Flag, None, "Evaluate on the held-out worlds with learning off (with --train-worlds)"),
@@ -117,7 +117,7 @@ pub const SHARED_MEMORY: Field = field(
 /// The options of `amnav sweep` and `amnav.sweep`.
 pub const SWEEP: [Field; 18] = [
     field("file", Positional, None, "The sweep file (TOML: world, preset, grid, set, seeds, trials); the flags override it"),
-    field("world", Many, None, "A world file or shipped world name, or a family file with --worlds (repeatable: several make a `world` axis)"),
+    field("world", Many, None, "A world file or shipped world name, or a family file or shipped family name with --worlds (repeatable: several make a `world` axis)"),
     field("worlds", Value, None, "Worlds A..B of each family: every cell runs its seeds in each, and sums over them all"),
     field("preset", Value, None, "The preset of every cell, applied before every --set (default: the file's, or default)"),
     field("grid", Many, None, "A swept key: KEY=a,b,c (a list, or words), or KEY=LO:HI:STEP (inclusive); any parameter, `world` or `preset` (repeatable; one replaces the file's of the same key)"),

@@ -707,3 +707,108 @@ fn the_session_rows_refuse_the_flags_of_other_rows() {
         );
     }
 }
+
+/// A shipped family's name works from any folder (it is embedded, as the shipped worlds are),
+/// for a run, a sweep, a curriculum and `world check`; with a range of worlds `rooms` is the
+/// family, without one the world; a file of that name in the folder wins over both; a name
+/// that is neither is refused with the names there are.
+#[test]
+fn a_shipped_familys_name_works_from_an_empty_folder() {
+    let tmp = tempfile::tempdir().unwrap();
+    let t = tmp.path();
+    let ok = |args: &[&str]| {
+        let o = amnav(args, t);
+        assert!(
+            o.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    };
+    let base = [
+        "--seeds",
+        "2",
+        "--trials",
+        "1",
+        "--backend",
+        "cpu",
+        "--set",
+        "max_decisions=2000",
+    ];
+    let run = |world: &str, worlds: Option<&str>, out: &str| {
+        let mut args = vec!["run", "--world", world, "--out", out];
+        if let Some(w) = worlds {
+            args.extend(["--worlds", w]);
+        }
+        args.extend(base);
+        ok(&args);
+    };
+    run("forest", Some("0..10"), "forest");
+    let shipped =
+        std::fs::read_to_string(format!("{}/worlds/families/forest.toml", crate::ROOT)).unwrap();
+    assert_eq!(
+        std::fs::read_to_string(t.join("forest/family.toml")).unwrap(),
+        shipped
+    );
+    run("rooms", Some("0..2"), "rooms-family");
+    assert!(t.join("rooms-family/family.toml").exists());
+    run("rooms", None, "rooms-world");
+    assert!(!t.join("rooms-world/family.toml").exists());
+    ok(&[
+        "sweep",
+        "--world",
+        "swarm",
+        "--worlds",
+        "0..3",
+        "--grid",
+        "eta=0.1,0.2",
+        "--out",
+        "sweep",
+        "--seeds",
+        "2",
+        "--trials",
+        "1",
+        "--backend",
+        "cpu",
+    ]);
+    ok(&[
+        "run",
+        "--world",
+        "forest",
+        "--train-worlds",
+        "0..2",
+        "--worlds",
+        "5..7",
+        "--seeds",
+        "2",
+        "--backend",
+        "cpu",
+        "--out",
+        "curriculum",
+    ]);
+    ok(&["world", "check", "traffic", "--worlds", "0..2"]);
+    // A file in the folder wins over the name (and the folder `forest`, a run's, does not).
+    let o = amnav(&["run", "--world", "traffic", "--out", "no"], t);
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("traffic is a family: say which of its worlds")
+    );
+    std::fs::write(
+        t.join("traffic"),
+        std::fs::read_to_string(world("empty")).unwrap(),
+    )
+    .unwrap();
+    run("traffic", None, "a-file");
+    assert!(t.join("a-file/world.toml").exists() && !t.join("a-file/family.toml").exists());
+    let o = amnav(
+        &[
+            "run", "--world", "forestt", "--worlds", "0..3", "--out", "no",
+        ],
+        t,
+    );
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("forestt: no such file, and no shipped world or family of that name (worlds: empty, sparse6, dense12, rooms, trap, crossing; families: forest, dense-forest, mixed, rooms, swarm, traffic)"),
+        "{stderr}"
+    );
+    assert!(!t.join("no").exists());
+}

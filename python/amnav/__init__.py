@@ -162,7 +162,8 @@ def _worlds(world: Union[World, Sequence[World], PathLike]) -> List[World]:
     if isinstance(world, World):
         return [world]
     if isinstance(world, (str, os.PathLike)):
-        if isinstance(world, str) and world in World.shipped_names():
+        # A file wins over a shipped name, as on the command line.
+        if isinstance(world, str) and world in World.shipped_names() and not os.path.isfile(world):
             return [World.shipped(world)]
         return [World.load(world)]
     what = "world=: a World, a sequence of Worlds from one family, a world file or a shipped name"

@@ -77,7 +77,7 @@ _STATS = ("world", "decisions", "path_length_m", "obstacle_punishments", "target
 
 def _world_list(world: Any, worlds: Optional[Tuple[int, int]], robots: Optional[int] = None) -> list:
     """The session's worlds: ``world`` as ``amnav.run`` takes it, or worlds A..B of a family
-    (a ``Family``, a family file, or the name of one under ``worlds/families/``), drawn with
+    (a ``Family``, a family file, or a shipped family's name, such as ``forest``), drawn with
     ``robots`` robots each when given."""
     if worlds is None:
         if isinstance(world, Family):
@@ -89,13 +89,8 @@ def _world_list(world: Any, worlds: Optional[Tuple[int, int]], robots: Optional[
         raise ValueError(f"worlds: a pair (A, B) of world indices was expected, not {worlds!r}") from None
     if not 0 <= start < stop:
         raise ValueError(f"worlds: ({start}, {stop}) names no world")
-    if isinstance(world, Family):
-        family = world
-    else:
-        path = os.fspath(world)
-        if not os.path.exists(path) and os.sep not in path and not path.endswith(".toml"):
-            path = os.path.join("worlds", "families", path + ".toml")
-        family = Family.load(path)
+    # A family file, or the name of a shipped family (from any folder).
+    family = world if isinstance(world, Family) else Family.load(os.fspath(world))
     if robots is not None:
         family = family.with_robots(robots)
     return family.worlds(start, stop)

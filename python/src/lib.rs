@@ -193,9 +193,30 @@ struct PyFamily {
 
 #[pymethods]
 impl PyFamily {
-    /// Reads and validates a family file.
+    /// Reads and validates a family file, or gives a shipped family by name (`forest`) when
+    /// no such file exists.
     #[staticmethod]
     fn load(py: Python<'_>, path: PathBuf) -> PyResult<PyFamily> {
+        if !amnav::is_input(&path) {
+            let family = match amnav::resolve_as(&path, true).map_err(to_py)? {
+                amnav::Input::Family(family) => family,
+                amnav::Input::World(_) => {
+                    return Err(PyValueError::new_err(format!(
+                        "{}: a shipped world, not a family (the families: {})",
+                        path.display(),
+                        amnav::EMBEDDED_FAMILIES
+                            .iter()
+                            .map(|(n, _)| *n)
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    )))
+                }
+            };
+            return Ok(PyFamily {
+                text: Arc::new(family.text.clone()),
+                family,
+            });
+        }
         let family = watch::watched(py, 0, None, |_, stop| Family::load_until(&path, &stop))?;
         Ok(PyFamily {
             text: Arc::new(family.text.clone()),

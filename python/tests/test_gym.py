@@ -265,3 +265,20 @@ def test_the_agent_s_sonar_sees_the_movers():
         a1, r1, t1, u1, _ = cpu.step(a)
         a2, r2, t2, u2, _ = gpu.step(a)
         assert a1.tobytes() == a2.tobytes() and r1.tobytes() == r2.tobytes(), step
+
+
+def test_a_shipped_familys_name_works_from_an_empty_folder(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert amnav.Family.load("forest").name == "forest"
+    run = amnav.run("forest", worlds="0..10", seeds=2, trials=1, backend="cpu", max_decisions=1000)
+    assert len(run.records["seed"]) == 20
+    envs = gymnasium.make_vec("amnav/Nav-v0", num_envs=8, world="forest", worlds=(0, 10))
+    assert envs.reset(seed=0)[0].shape == (8, 13)
+    envs.close()
+    pair = NavVectorEnv(4, world="swarm", worlds=(0, 2), robots=2)
+    assert pair.robots == 2
+    pair.close()
+    with pytest.raises(ValueError, match="nowhere: no such file, and no shipped world or family of that name"):
+        amnav.Family.load("nowhere")
+    with pytest.raises(ValueError, match="sparse6: a shipped world, not a family"):
+        amnav.Family.load("sparse6")

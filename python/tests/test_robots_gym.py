@@ -183,3 +183,4 @@ def test_the_parallel_envs_agents_are_the_vector_envs_rows_step_for_step():
     assert episodes == 3 and early > 0, (steps, early)
     rows.close()
     agents.close()
+

@@ -432,22 +432,17 @@ fn load_worlds(
             label,
         ));
     };
-    if !Path::new(name).exists() && embedded(name).is_some() {
-        return Err(Error::Sweep {
-            place: "--worlds".into(),
-            reason: format!(
-                "{name} is a shipped world, not a family file: a range of worlds needs one"
-            ),
-        });
-    }
-    let text = crate::model::read_input(Path::new(name))?;
-    if !crate::model::family::is_family(&text) {
-        return Err(Error::Sweep {
-            place: "--worlds".into(),
-            reason: format!("{name} is not a family file: a range of worlds needs one"),
-        });
-    }
-    let mut family = crate::model::family::Family::parse(&text, name)?;
+    let not_a_family = |what: &str| Error::Sweep {
+        place: "--worlds".into(),
+        reason: format!("{name} is {what}, not a family file: a range of worlds needs one"),
+    };
+    let mut family = match crate::model::resolve_as(Path::new(name), true)? {
+        crate::model::Input::Family(family) => family,
+        crate::model::Input::World(_) if !crate::model::is_input(Path::new(name)) => {
+            return Err(not_a_family("a shipped world"))
+        }
+        crate::model::Input::World(_) => return Err(not_a_family("a world file")),
+    };
     for (key, value) in knobs {
         family.set(key, value)?;
     }
@@ -493,7 +488,7 @@ fn cell_place(index: usize, axes: &[Axis], values: &[String]) -> String {
 /// A world by file, or by the name of a shipped world when no such file exists.
 pub fn load_world(name: &str) -> Result<World> {
     let path = Path::new(name);
-    if !path.exists() {
+    if !crate::model::is_input(path) {
         if let Some(w) = embedded(name) {
             return Ok(w);
         }

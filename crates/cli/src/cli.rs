@@ -538,7 +538,8 @@ fn load_worlds(
     robots: Option<u32>,
 ) -> Result<(Vec<World>, Option<Family>)> {
     let range = worlds.map(parse_worlds).transpose()?;
-    let world = match amnav::resolve(path)? {
+    // With a range, a name is a shipped family's first.
+    let world = match amnav::resolve_as(path, range.is_some())? {
         amnav::Input::World(world) => world,
         amnav::Input::Family(family) => {
             // A family draws the robots it is asked for, each with a path of its own.
@@ -585,7 +586,7 @@ fn world_check(file: &std::path::Path, radius: f64, worlds: Option<&str>) -> Res
         }
         .into());
     }
-    let family = match amnav::resolve(file)? {
+    let family = match amnav::resolve_as(file, worlds.is_some())? {
         amnav::Input::Family(family) => family,
         amnav::Input::World(world) => {
             if worlds
@@ -710,7 +711,7 @@ fn curriculum_request(args: &RunArgs) -> Result<CurriculumRequest> {
             "--train-worlds needs the held-out worlds, --worlds C..D".into(),
         )
     })?)?;
-    let amnav::Input::Family(family) = amnav::resolve(&args.world)? else {
+    let amnav::Input::Family(family) = amnav::resolve_as(&args.world, true)? else {
         return Err(bad(
             "--train-worlds",
             format!(

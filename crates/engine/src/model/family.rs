@@ -612,7 +612,47 @@ impl Check<'_> {
     }
 }
 
+/// The shipped families (`worlds/families/`), embedded in the binary and the wheel, by name.
+pub const EMBEDDED_FAMILIES: &[(&str, &str)] = &[
+    (
+        "forest",
+        include_str!("../../../../worlds/families/forest.toml"),
+    ),
+    (
+        "dense-forest",
+        include_str!("../../../../worlds/families/dense-forest.toml"),
+    ),
+    (
+        "mixed",
+        include_str!("../../../../worlds/families/mixed.toml"),
+    ),
+    (
+        "rooms",
+        include_str!("../../../../worlds/families/rooms.toml"),
+    ),
+    (
+        "swarm",
+        include_str!("../../../../worlds/families/swarm.toml"),
+    ),
+    (
+        "traffic",
+        include_str!("../../../../worlds/families/traffic.toml"),
+    ),
+];
+
 impl Family {
+    /// One of the shipped families by name ([`EMBEDDED_FAMILIES`]), as its file
+    /// `worlds/families/NAME.toml` gives it.
+    pub fn shipped(name: &str) -> Option<Family> {
+        EMBEDDED_FAMILIES
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(n, text)| {
+                Family::parse(text, &format!("worlds/families/{n}.toml"))
+                    .expect("shipped families are valid")
+            })
+    }
+
     /// Reads and validates a family file.
     pub fn load(path: &Path) -> Result<Family> {
         Family::load_until(path, &std::sync::atomic::AtomicBool::new(false))

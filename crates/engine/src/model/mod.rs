@@ -29,9 +29,22 @@ pub enum Input {
 /// `path` when there is one, otherwise the shipped world of that name; a file that sets
 /// `family` is a family file, any other a world file, and its errors are said as such.
 pub fn resolve(path: &Path) -> Result<Input> {
-    if !path.exists() {
-        if let Some(world) = path.to_str().and_then(world::embedded) {
-            return Ok(Input::World(world));
+    resolve_as(path, false)
+}
+
+/// [`resolve`], where a name that is no file is a shipped family's before a shipped world's
+/// when `family_first` (a range of worlds was asked for: `rooms` is a world and a family). A
+/// file always wins over a name; a name that is neither is refused with the names there are.
+pub fn resolve_as(path: &Path, family_first: bool) -> Result<Input> {
+    if !is_input(path) {
+        if let Some(name) = path.to_str().filter(|n| is_name(n)) {
+            let world = || world::embedded(name).map(Input::World);
+            let family = || family::Family::shipped(name).map(Input::Family);
+            let found = match family_first {
+                true => family().or_else(world),
+                false => world().or_else(family),
+            };
+            return found.ok_or_else(|| unknown_name(name));
         }
     }
     let text = read_input(path)?;
@@ -40,6 +53,31 @@ pub fn resolve(path: &Path) -> Result<Input> {
         return Ok(Input::Family(family::Family::parse(&text, &file)?));
     }
     Ok(Input::World(world::World::parse_file(&text, path)?))
+}
+
+/// Whether something that is not a folder lies at `path` (a file, a stream): it wins over a
+/// shipped name (a run's folder named after its family does not).
+pub fn is_input(path: &Path) -> bool {
+    path.exists() && !path.is_dir()
+}
+
+/// Whether `text` is a bare name (`forest`), not a path: no folder, no extension.
+fn is_name(text: &str) -> bool {
+    !text.is_empty() && !text.contains(['/', '\\', '.'])
+}
+
+/// The refusal of a name that is neither a file nor a shipped world or family.
+fn unknown_name(name: &str) -> Error {
+    let worlds: Vec<&str> = world::EMBEDDED_WORLDS.iter().map(|(n, _)| *n).collect();
+    let families: Vec<&str> = family::EMBEDDED_FAMILIES.iter().map(|(n, _)| *n).collect();
+    Error::Input {
+        path: name.into(),
+        reason: format!(
+            "no such file, and no shipped world or family of that name (worlds: {}; families: {})",
+            worlds.join(", "),
+            families.join(", ")
+        ),
+    }
 }
 
 /// How long a stream (a pipe, a FIFO, a device) may send nothing before its reading is given
