@@ -184,3 +184,24 @@ def test_the_parallel_envs_agents_are_the_vector_envs_rows_step_for_step():
     rows.close()
     agents.close()
 
+
+
+def test_the_gpu_steps_a_world_of_robots_as_the_cpu_does(gpu):
+    kwargs = dict(world=SWARM, worlds=(0, 3), robots=4, max_decisions=300, shared_memory=True)
+    on_gpu = NavVectorEnv(12, backend="gpu", gpu_api="vulkan", **kwargs)
+    on_cpu = NavVectorEnv(12, backend="cpu", **kwargs)
+    assert on_gpu.backend == "gpu"
+    o1, _ = on_cpu.reset(seed=5)
+    o2, _ = on_gpu.reset(seed=5)
+    ends = 0
+    for step in range(700):
+        a = greedy(o1, step, 12)
+        o1, r1, t1, u1, i1 = on_cpu.step(a)
+        o2, r2, t2, u2, i2 = on_gpu.step(a)
+        assert o1.tobytes() == o2.tobytes() and r1.tobytes() == r2.tobytes(), step
+        assert np.array_equal(t1, t2) and np.array_equal(u1, u2) and np.array_equal(i1["done"], i2["done"])
+        assert np.array_equal(i1["signals"], i2["signals"])
+        ends += int((t1 | u1).sum())
+    assert ends >= 12, ends
+    on_gpu.close()
+    on_cpu.close()
