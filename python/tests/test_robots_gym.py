@@ -205,3 +205,10 @@ def test_the_gpu_steps_a_world_of_robots_as_the_cpu_does(gpu):
     assert ends >= 12, ends
     on_gpu.close()
     on_cpu.close()
+
+
+def test_check_compares_worlds_of_robots_on_both_paths(gpu):
+    report = amnav.check(["sparse6"], seeds=4, presets=["default"], trials=2, robots=4, shared_memory=True, gpu_api="vulkan")
+    assert report["identical"] and report["instances"] == 16, report
+    with pytest.raises(ValueError, match="robots"):
+        amnav.check(["sparse6"], seeds=2, robots=17)
