@@ -724,36 +724,39 @@ fn a_shipped_familys_name_works_from_an_empty_folder() {
             String::from_utf8_lossy(&o.stderr)
         );
     };
-    let base = [
-        "--seeds",
-        "2",
-        "--trials",
-        "1",
-        "--backend",
-        "cpu",
-        "--set",
-        "max_decisions=2000",
-    ];
-    let run = |world: &str, worlds: Option<&str>, out: &str| {
-        let mut args = vec!["run", "--world", world, "--out", out];
-        if let Some(w) = worlds {
-            args.extend(["--worlds", w]);
-        }
-        args.extend(base);
-        ok(&args);
+    // Each command with two seeds of one short trial on the CPU.
+    let small = |args: &[&str]| {
+        let base = [
+            "--seeds",
+            "2",
+            "--trials",
+            "1",
+            "--backend",
+            "cpu",
+            "--set",
+            "max_decisions=2000",
+        ];
+        ok(&[args, &base[..]].concat());
     };
-    run("forest", Some("0..10"), "forest");
-    let shipped =
-        std::fs::read_to_string(format!("{}/worlds/families/forest.toml", crate::ROOT)).unwrap();
-    assert_eq!(
-        std::fs::read_to_string(t.join("forest/family.toml")).unwrap(),
-        shipped
-    );
-    run("rooms", Some("0..2"), "rooms-family");
+    small(&[
+        "run", "--world", "forest", "--worlds", "0..10", "--out", "forest",
+    ]);
+    let shipped = format!("{}/worlds/families/forest.toml", crate::ROOT);
+    let written = std::fs::read_to_string(t.join("forest/family.toml")).unwrap();
+    assert_eq!(written, std::fs::read_to_string(shipped).unwrap());
+    small(&[
+        "run",
+        "--world",
+        "rooms",
+        "--worlds",
+        "0..2",
+        "--out",
+        "rooms-family",
+    ]);
     assert!(t.join("rooms-family/family.toml").exists());
-    run("rooms", None, "rooms-world");
+    small(&["run", "--world", "rooms", "--out", "rooms-world"]);
     assert!(!t.join("rooms-world/family.toml").exists());
-    ok(&[
+    small(&[
         "sweep",
         "--world",
         "swarm",
@@ -763,14 +766,8 @@ fn a_shipped_familys_name_works_from_an_empty_folder() {
         "eta=0.1,0.2",
         "--out",
         "sweep",
-        "--seeds",
-        "2",
-        "--trials",
-        "1",
-        "--backend",
-        "cpu",
     ]);
-    ok(&[
+    small(&[
         "run",
         "--world",
         "forest",
@@ -778,10 +775,6 @@ fn a_shipped_familys_name_works_from_an_empty_folder() {
         "0..2",
         "--worlds",
         "5..7",
-        "--seeds",
-        "2",
-        "--backend",
-        "cpu",
         "--out",
         "curriculum",
     ]);
@@ -796,7 +789,7 @@ fn a_shipped_familys_name_works_from_an_empty_folder() {
         std::fs::read_to_string(world("empty")).unwrap(),
     )
     .unwrap();
-    run("traffic", None, "a-file");
+    small(&["run", "--world", "traffic", "--out", "a-file"]);
     assert!(t.join("a-file/world.toml").exists() && !t.join("a-file/family.toml").exists());
     let o = amnav(
         &[
