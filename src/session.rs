@@ -608,6 +608,12 @@ impl Session {
         })
     }
 
+    /// Whether environment `env`'s robot has left its world (it arrived, under
+    /// `arrived = "leave"`): the others no longer meet it.
+    pub fn has_left(&mut self, env: usize) -> Result<bool> {
+        Ok(self.stepper.states()?[env].flags & crate::layout::STATE_GONE != 0)
+    }
+
     /// Environment `env`'s pose: x and y (m) and heading (degrees in (-180, 180],
     /// counter-clockwise from +x).
     pub fn pose(&mut self, env: usize) -> Result<(f64, f64, f64)> {

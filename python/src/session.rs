@@ -351,11 +351,14 @@ impl PySession {
         let pose = self.pose(env)?;
         let s = self.session()?;
         let world = s.episode(env).map_err(to_py)?.world as usize;
-        // The other robots of its world, each in its colour.
+        // The other robots of its world, each in its colour, but those that have left it.
         let robots = s.robots();
         let first = env - env % robots;
         let mut mates = Vec::new();
         for k in (0..robots).filter(|&k| first + k != env) {
+            if s.has_left(first + k).map_err(to_py)? {
+                continue;
+            }
             let (x, y, _) = s.pose(first + k).map_err(to_py)?;
             mates.push((k, (x, y)));
         }

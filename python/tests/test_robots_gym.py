@@ -84,6 +84,15 @@ def test_a_frame_draws_the_worlds_other_robots():
     columns = np.flatnonzero(orange.any(axis=0))
     assert columns.size > 0 and columns.min() > frame.shape[1] * 0.7, columns
     envs.close()
+    # Robot 1 arrives at once: staying it is drawn, having left (arrived="leave") it is not.
+    for arrived, drawn in (("stay", True), ("leave", False)):
+        envs = NavVectorEnv(2, world=quick_pair(), arrived=arrived, render_mode="rgb_array")
+        envs.reset(seed=0)
+        _, _, _, _, infos = envs.step(np.zeros(2, dtype=np.int64))
+        assert infos["done"].tolist() == [False, True]
+        frame = envs.render()
+        assert (frame == np.array([213, 94, 0], dtype=np.uint8)).all(axis=-1).any() == drawn, arrived
+        envs.close()
 
 
 def test_robots_meet_head_on_through_the_vector_env():
