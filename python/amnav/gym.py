@@ -197,6 +197,10 @@ class NavVectorEnv(VectorEnv):
     ``robots``, ``arrived`` (``stay`` or ``leave``) and ``shared_memory`` put several robots in
     each world, as ``amnav.run`` does: the rows are then worlds x robots (see the module).
     ``backend`` is ``cpu``, ``gpu`` or ``auto``; every other keyword is a model parameter.
+    ``copy=False`` (as Gymnasium's ``SyncVectorEnv(copy=False)``) makes ``reset`` and ``step``
+    return the environment's own arrays of observations, rewards, terminated and truncated:
+    the same objects every call, overwritten by the next; ``copy=True`` (the default) returns a
+    copy of each.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 50, "autoreset_mode": AutoresetMode.NEXT_STEP}
@@ -218,6 +222,7 @@ class NavVectorEnv(VectorEnv):
         robots: Optional[int] = None,
         arrived: str = "stay",
         shared_memory: bool = False,
+        copy: bool = True,
         **params: object,
     ):
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
@@ -266,6 +271,10 @@ class NavVectorEnv(VectorEnv):
         # Each row's world and robot, for the infos of worlds of several robots.
         self._rows = {"world": np.zeros(n, dtype=np.int64), "robot": np.arange(n, dtype=np.int64) % self.robots}
         self._autoreset = np.zeros(n, dtype=bool)
+        self.copy = bool(copy)
+        # Under copy=False and same-step autoreset, the step's rewards and ends, kept from the
+        # reset that follows them in the same call.
+        self._held = (np.zeros(n, dtype=np.float32), np.zeros(n, dtype=bool), np.zeros(n, dtype=bool))
         self._closed = False
         # Environment 0's path in its episode so far, for render(): its newest points.
         self._trail: collections.deque = collections.deque(maxlen=RENDER_TRAIL)
@@ -297,7 +306,11 @@ class NavVectorEnv(VectorEnv):
             self._autoreset[mask] = False
         if mask is None or mask[0]:
             self._track(began=True, reseeded=seeds is not None)
-        return self._out[0].copy(), self._robot_infos()
+        return self._give(self._out[0]), self._robot_infos()
+
+    def _give(self, array: np.ndarray) -> np.ndarray:
+        """An array as a call returns it: a copy, or under ``copy=False`` the array itself."""
+        return array.copy() if self.copy else array
 
     def step(self, actions):
         self._check_open()
@@ -318,17 +331,22 @@ class NavVectorEnv(VectorEnv):
                 self._session.episode_worlds(self._rows["world"])
         began = bool(next_step and self._autoreset[0])
         # What the step gave back, before a same-step reset overwrites the buffers.
-        result = [obs.copy(), rewards.copy(), terminated.copy(), truncated.copy()]
+        result = [self._give(a) for a in (obs, rewards, terminated, truncated)]
+        if not self.copy and self.autoreset_mode == AutoresetMode.SAME_STEP:
+            # Arrays of their own, which the same-step reset below leaves as the step made them.
+            for held, given in zip(self._held, result[1:]):
+                np.copyto(held, given)
+            result[1:] = self._held
         ended = terminated | truncated
         infos = {"signals": signals.copy(), **self._robot_infos()}
         if ended.any():
             infos.update(self._episode_infos(ended, terminated, stats))
         if self.autoreset_mode == AutoresetMode.SAME_STEP and ended.any():
-            final = result[0]
+            final = obs.copy()
             with self._exclusive():
                 self._session.reset(ended.copy(), None, self._buffers)
                 self._session.episode_worlds(self._rows["world"])
-            result[0] = obs.copy()
+            result[0] = self._give(obs)
             final_obs = np.full(self.num_envs, None, dtype=object)
             for i in np.flatnonzero(ended):
                 final_obs[i] = final[i]

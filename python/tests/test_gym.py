@@ -57,9 +57,9 @@ def agent(obs, step):
     return a
 
 
-def compare(mode, steps=900, n=6):
+def compare(mode, steps=900, n=6, copy=True):
     kwargs = dict(world=near(), max_decisions=250)
-    ours = NavVectorEnv(n, autoreset_mode=mode, **kwargs)
+    ours = NavVectorEnv(n, autoreset_mode=mode, copy=copy, **kwargs)
     theirs = SyncVectorEnv(
         [lambda: NavEnv(**kwargs) for _ in range(n)], autoreset_mode=mode
     )
@@ -68,10 +68,15 @@ def compare(mode, steps=900, n=6):
     o2, _ = theirs.reset(seed=seeds)
     assert np.array_equal(o1, o2)
     ends = collided_ends = 0
+    given = None
     for step in range(steps):
         a = agent(o1, step)
         o1, r1, t1, u1, i1 = ours.step(a)
         o2, r2, t2, u2, i2 = theirs.step(a)
+        # Under copy=False every step gives back the same four arrays; otherwise new ones.
+        same = given is not None and all(x is y for x, y in zip(given, (o1, r1, t1, u1)))
+        assert same == (not copy and given is not None), step
+        given = (o1, r1, t1, u1)
         assert np.array_equal(o1, o2), step
         assert np.array_equal(r1, r2) and np.array_equal(t1, t2) and np.array_equal(u1, u2), step
         ended = t1 | u1
@@ -94,6 +99,7 @@ def compare(mode, steps=900, n=6):
 def test_each_autoreset_mode_matches_gymnasiums_sync_vector_env(mode):
     ends, _ = compare(mode)
     assert ends >= 6
+    assert compare(mode, steps=400, copy=False)[0] >= 2
 
 
 def test_a_collision_s_final_observation_survives_the_reset():
