@@ -308,10 +308,8 @@ impl Session {
         let batch = Batch {
             worlds: worlds.clone(),
             params: vec![params.clone()],
-            jobs: seeds
-                .iter()
-                .enumerate()
-                .map(|(i, _)| crate::batch::Job {
+            jobs: (0..seeds.len())
+                .map(|i| crate::batch::Job {
                     robot: (i % robots) as u32,
                     world: 0,
                     params: 0,
@@ -333,11 +331,12 @@ impl Session {
     fn open(batch: Batch, control: Control, backend: SessionBackend) -> Result<Session> {
         let trials = batch.params.iter().map(|p| p.trials as usize).max();
         crate::batch::check_session_memory(batch.jobs.len(), trials.unwrap_or(1))?;
+        let robots = uniform_robots(&batch)?;
         let compiled = batch.compile()?;
         let n = compiled.instances.len();
         let stepper: Box<dyn Stepper> = match backend {
             SessionBackend::Cpu => Box::new(CpuStepper {
-                robots: compiled_robots(&batch),
+                robots,
                 states: vec![State::zeroed(); n],
                 records: vec![TrialRecord::default(); n * compiled.stride],
                 compiled,
@@ -347,7 +346,6 @@ impl Session {
             )?),
         };
         let seeds: Vec<u32> = batch.jobs.iter().map(|j| j.seed).collect();
-        let robots = compiled_robots(&batch);
         Ok(Session {
             robots,
             reached: vec![false; n],
@@ -588,21 +586,20 @@ impl Session {
         Ok(self.stepper.states()?.to_vec())
     }
 
-    /// Environment `env`'s current episode's key (its world is the key mod the worlds).
-    pub fn episode_key(&self, env: usize) -> u32 {
-        self.keys[env]
+    /// The world environment `env`'s episode runs in, an index into the session's worlds: its
+    /// key mod the worlds.
+    pub fn episode_world(&self, env: usize) -> u32 {
+        self.keys[env] % self.worlds.len() as u32
     }
 
     /// Environment `env`'s current episode.
     pub fn episode(&mut self, env: usize) -> Result<Episode> {
-        let key = self.keys[env];
-        let index = self.episodes[env];
-        let worlds = self.worlds.len() as u32;
+        let (key, index, world) = (self.keys[env], self.episodes[env], self.episode_world(env));
         let s = self.stepper.states()?[env];
         Ok(Episode {
             index,
             key,
-            world: key % worlds,
+            world,
             decisions: s.decision,
             counts: s.counts,
         })
@@ -810,12 +807,23 @@ fn session_robots(worlds: &[World], envs: usize) -> Result<usize> {
     Ok(robots)
 }
 
-/// The robots of each world of a session's batch (1 when it holds no world of several).
-fn compiled_robots(batch: &Batch) -> usize {
-    batch
-        .jobs
-        .first()
-        .map_or(1, |j| batch.worlds[j.world].robot_count())
+/// The robots of each world of a session's batch (1 when it holds no world of several),
+/// refused unless every job's world holds the same number: the CPU steps its environments in
+/// runs of that many.
+fn uniform_robots(batch: &Batch) -> Result<usize> {
+    let count = |j: &crate::batch::Job| batch.worlds[j.world].robot_count();
+    let robots = batch.jobs.first().map_or(1, count);
+    match batch.jobs.iter().find(|j| count(j) != robots) {
+        Some(j) => Err(bad(
+            "world",
+            format!(
+                "`{}` holds {} robots and the batch's first world {robots}: a session's worlds hold the same number",
+                batch.worlds[j.world].name,
+                count(j)
+            ),
+        )),
+        None => Ok(robots),
+    }
 }
 
 /// Refuses a reset mask that parts a world's robots: they begin their episodes together.

@@ -96,13 +96,6 @@ def _world_list(world: Any, worlds: Optional[Tuple[int, int]], robots: Optional[
     return family.worlds(start, stop)
 
 
-def _robot_count(world: Any, worlds: Optional[Tuple[int, int]], robots: Optional[int]) -> int:
-    """The robots of each world of ``world`` (and ``worlds``) with ``robots``: a world that
-    lists its own keeps them, as ``amnav.run`` keeps them."""
-    first = _world_list(world, worlds, _count("robots", robots))[0]
-    return first.robots if first.robots > 1 or robots is None else int(robots)
-
-
 #: The largest weight ``reward_weights`` takes, in magnitude: rewards stay finite in float32.
 MAX_REWARD_WEIGHT = 1e6
 
@@ -197,6 +190,7 @@ class NavVectorEnv(VectorEnv):
     ``robots``, ``arrived`` (``stay`` or ``leave``) and ``shared_memory`` put several robots in
     each world, as ``amnav.run`` does: the rows are then worlds x robots (see the module).
     ``backend`` is ``cpu``, ``gpu`` or ``auto``; every other keyword is a model parameter.
+    ``num_envs=None`` is one world's robots, a row each.
     ``copy=False`` (as Gymnasium's ``SyncVectorEnv(copy=False)``) makes ``reset`` and ``step``
     return the environment's own arrays of observations, rewards, terminated and truncated:
     the same objects every call, overwritten by the next; ``copy=True`` (the default) returns a
@@ -207,7 +201,7 @@ class NavVectorEnv(VectorEnv):
 
     def __init__(
         self,
-        num_envs: int = 16,
+        num_envs: Optional[int] = 16,
         *,
         world: Any = "sparse6",
         worlds: Optional[Tuple[int, int]] = None,
@@ -225,13 +219,13 @@ class NavVectorEnv(VectorEnv):
         copy: bool = True,
         **params: object,
     ):
-        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
-            raise ValueError(f"num_envs: must be a whole number of at least 1, not {num_envs!r}")
-        if num_envs > _amnav.MAX_ENVS:
-            raise ValueError(f"num_envs: {num_envs} is more than {_amnav.MAX_ENVS} environments")
+        if num_envs is not None:
+            if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
+                raise ValueError(f"num_envs: must be a whole number of at least 1, not {num_envs!r}")
+            if num_envs > _amnav.MAX_ENVS:
+                raise ValueError(f"num_envs: {num_envs} is more than {_amnav.MAX_ENVS} environments")
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode: {render_mode!r} is not one of None, 'rgb_array'")
-        self.num_envs = int(num_envs)
         self.autoreset_mode = _mode(autoreset_mode)
         self.metadata = {**self.metadata, "autoreset_mode": self.autoreset_mode}
         self.render_mode = render_mode
@@ -239,6 +233,9 @@ class NavVectorEnv(VectorEnv):
             raise TypeError("world: a World, a world file, a shipped name or a family was expected, not None")
         robot_count = _count("robots", robots)
         self._worlds = _world_list(world, worlds, robot_count)
+        # num_envs=None: one world's robots, a row each (a world that lists its own keeps them).
+        first = self._worlds[0].robots
+        self.num_envs = int(num_envs) if num_envs is not None else (first if first > 1 else robot_count or 1)
         # Until the first reset says otherwise, environment i has seed i.
         self._session = _amnav.NativeSession(
             self._worlds, _word("preset", preset), _settings(params), list(range(self.num_envs)),
@@ -473,12 +470,14 @@ class NavEnv(gymnasium.Env):
 
     def __init__(self, render_mode: Optional[str] = None, **kwargs):
         kwargs.pop("num_envs", None)
-        if _robot_count(kwargs.get("world", "sparse6"), kwargs.get("worlds"), kwargs.get("robots")) > 1:
+        # One world's robots, then refused unless that is one robot.
+        self._vec = NavVectorEnv(None, render_mode=render_mode, autoreset_mode=AutoresetMode.DISABLED, **kwargs)
+        if self._vec.robots > 1:
+            self._vec.close()
             raise ValueError(
                 "robots: NavEnv is one robot; for worlds of several robots use NavVectorEnv(num_envs=k * R, robots=R) "
                 "or amnav.pettingzoo.parallel_env(robots=R)"
             )
-        self._vec = NavVectorEnv(1, render_mode=render_mode, autoreset_mode=AutoresetMode.DISABLED, **kwargs)
         self.render_mode = render_mode
         self.observation_space = self._vec.single_observation_space
         self.action_space = self._vec.single_action_space

@@ -31,7 +31,7 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
-from .gym import SIGNALS, NavVectorEnv, _robot_count
+from .gym import SIGNALS, NavVectorEnv
 
 __all__ = ["NavParallelEnv", "parallel_env"]
 
@@ -53,9 +53,8 @@ class NavParallelEnv(ParallelEnv):
         for key in ("num_envs", "autoreset_mode"):
             if key in kwargs:
                 raise TypeError(f"{key}: a ParallelEnv is one world, whose episodes end when its agents' do")
-        count = _robot_count(world, worlds, robots)
         self._vec = NavVectorEnv(
-            count, world=world, worlds=worlds, robots=robots, render_mode=render_mode,
+            None, world=world, worlds=worlds, robots=robots, render_mode=render_mode,
             autoreset_mode="disabled", **kwargs,
         )
         self.render_mode = render_mode

@@ -366,6 +366,7 @@ impl PySession {
             pose,
             readings,
             path: &path,
+            robot: env % robots,
             mates: &mates,
             caption,
         };
@@ -386,9 +387,8 @@ impl PySession {
         if out.len() != s.len() {
             return Err(shape_error("out", &[s.len()], &[out.len()]));
         }
-        let worlds = s.worlds().len() as u32;
         for (i, o) in out.iter_mut().enumerate() {
-            *o = (s.episode_key(i) % worlds) as i64;
+            *o = s.episode_world(i) as i64;
         }
         Ok(())
     }

@@ -471,10 +471,10 @@ pub fn trajectory(
     let font_px = (caption as f64 * 0.4).max(10.0);
     let radius_px = ((params.radius * scale).round() as i32).max(2);
     let range_px = params.sensor_range * scale;
-    // Each other robot in its colour; the pictured robot's path takes robot 0's (blue), so
-    // robot 0, when it is another, takes the pictured robot's.
-    let colour_of = |r: usize| trial_colour(if r == 0 { instance } else { r });
-    let colours: Vec<RGBColor> = others.iter().map(|(r, _)| colour_of(*r)).collect();
+    let colours: Vec<RGBColor> = others
+        .iter()
+        .map(|(r, _)| mate_colour(*r, instance))
+        .collect();
     let mut apng = Apng::new((w, h), animation.fps, &colours);
     let mut trail = background.clone();
     let mut drawn_to = 0usize;
@@ -571,6 +571,24 @@ fn draw_other(
     };
     root.draw(&PathElement::new(so_far, colour.stroke_width(1)))
         .map_err(e)?;
+    draw_mate(root, centre, radius_px, colour, e)
+}
+
+/// The colour a frame draws robot `mate` of the pictured robot's world in: its `robots.png`
+/// colour, except that robot 0 takes the pictured robot's, since the pictured robot's path is
+/// drawn in robot 0's blue.
+fn mate_colour(mate: usize, pictured: usize) -> RGBColor {
+    trial_colour(if mate == 0 { pictured } else { mate })
+}
+
+/// Another robot's disc at `centre`, in `colour` and outlined.
+fn draw_mate(
+    root: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
+    centre: (i32, i32),
+    radius_px: i32,
+    colour: RGBColor,
+    e: &impl Fn(DrawError) -> Error,
+) -> Result<()> {
     root.draw(&Circle::new(centre, radius_px, colour.filled()))
         .map_err(e)?;
     root.draw(&Circle::new(centre, radius_px, INK.stroke_width(1)))
@@ -686,6 +704,8 @@ pub struct AgentView<'a> {
     pub readings: [f64; 3],
     /// The positions of the episode so far (m), oldest first.
     pub path: &'a [(f64, f64)],
+    /// The pictured robot's number in its world.
+    pub robot: usize,
     /// The world's other robots, each with its robot number and where it stands (m).
     pub mates: &'a [(usize, (f64, f64))],
     /// The caption's line.
@@ -727,11 +747,8 @@ pub fn agent_frame(
             .map(|r| (r / params.sensor_range).clamp(0.0, 1.0));
         robot.draw_cones(&root, sensed, &e)?;
         for &(mate, at_m) in view.mates {
-            let (centre, colour) = (at.px(at_m), trial_colour(mate));
-            root.draw(&Circle::new(centre, robot.radius_px, colour.filled()))
-                .map_err(&e)?;
-            root.draw(&Circle::new(centre, robot.radius_px, INK.stroke_width(1)))
-                .map_err(&e)?;
+            let colour = mate_colour(mate, view.robot);
+            draw_mate(&root, at.px(at_m), robot.radius_px, colour, &e)?;
         }
         robot.draw_disc(&root, &e)?;
         let font_px = (caption as f64 * 0.4).max(10.0);

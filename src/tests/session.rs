@@ -446,6 +446,28 @@ fn robots_in_a_session_are_refused_with_the_field_named() {
         SessionBackend::Cpu,
     )
     .unwrap();
+    // The memory's session of a batch whose worlds hold different numbers of robots.
+    let mixed = Batch {
+        worlds: vec![super::robots::corridor(), near_world()],
+        params: vec![short_params()],
+        jobs: Batch::robot_jobs(
+            &[super::robots::corridor(), near_world()],
+            [0, 1].map(|world| crate::batch::Job {
+                robot: 0,
+                world,
+                params: 0,
+                seed: 3,
+            }),
+        ),
+    };
+    let refused = Session::memory(mixed, SessionBackend::Cpu)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        refused.contains("`near` holds 1 robots and the batch's first world 2"),
+        "{refused}"
+    );
     let half = s
         .reset(Some(&[false, false, true, false]), None)
         .err()
