@@ -100,8 +100,8 @@ pub use run::{
 };
 pub use run_folder::{RunOutputs, RunSummary, Seeds};
 pub use session::{
-    Control, Episode, Observations, RewardWeights, Session, SessionBackend, Signals, ACTIONS,
-    EPISODE_STREAM, OBSERVATION_FIELDS, OBSERVATION_SIZE,
+    Control, Episode, Observations, ObservationsMut, RewardWeights, Session, SessionBackend,
+    Signals, ACTIONS, EPISODE_STREAM, OBSERVATION_FIELDS, OBSERVATION_SIZE,
 };
 pub use sweep::{
     merge as merge_sweeps, run as run_sweep, Definition as SweepDefinition,

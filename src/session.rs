@@ -23,8 +23,8 @@ use crate::cpu::trial::{advance, init, Policy};
 use crate::error::{Error, Result};
 use crate::fixed::{len_to_metres, turn_to_degrees_signed, turn_to_radians_signed};
 use crate::layout::{
-    Counts, Instance, State, TrialRecord, LOG_MOVES, NO_ACTION, NO_TRACE, STATE_DONE, X_NO, X_OF,
-    X_OL, X_OR, X_TL, X_TR,
+    Counts, Instance, State, TrialRecord, LOG_MOVES, MAX_ROBOTS, NO_ACTION, NO_TRACE, STATE_DONE,
+    X_NO, X_OF, X_OL, X_OR, X_TL, X_TR,
 };
 use crate::model::params::Params;
 use crate::model::world::World;
@@ -103,6 +103,71 @@ pub struct Observations {
     pub reached: Vec<bool>,
 }
 
+impl Observations {
+    /// Its buffers as [`ObservationsMut`] for `n` environments, grown to that size first (a session's
+    /// own buffers grow once, on its first call).
+    fn rows(&mut self, n: usize) -> ObservationsMut<'_> {
+        self.values.resize(n * OBSERVATION_SIZE, 0.0);
+        self.rewards.resize(n, 0.0);
+        self.terminated.resize(n, false);
+        self.truncated.resize(n, false);
+        self.signals.resize(n, Signals::default());
+        self.done.resize(n, false);
+        self.reached.resize(n, false);
+        ObservationsMut {
+            values: &mut self.values,
+            rewards: &mut self.rewards,
+            terminated: &mut self.terminated,
+            truncated: &mut self.truncated,
+            signals: &mut self.signals,
+            done: &mut self.done,
+            reached: &mut self.reached,
+        }
+    }
+}
+
+/// Arrays of the caller's that a call writes what it gives back into, a row per environment,
+/// as [`Observations`] holds them: the parallel pass that finishes a call writes each
+/// environment's row in place, and nothing is copied or allocated on the way.
+pub struct ObservationsMut<'a> {
+    /// `OBSERVATION_SIZE` floats per environment ([`OBSERVATION_FIELDS`]).
+    pub values: &'a mut [f32],
+    /// The scalar reward.
+    pub rewards: &'a mut [f32],
+    /// The episode reached the target.
+    pub terminated: &'a mut [bool],
+    /// The episode ended without reaching it.
+    pub truncated: &'a mut [bool],
+    /// The model's signals.
+    pub signals: &'a mut [Signals],
+    /// The environment's robot has ended its episode.
+    pub done: &'a mut [bool],
+    /// The environment's robot has reached its target in this episode.
+    pub reached: &'a mut [bool],
+}
+
+impl ObservationsMut<'_> {
+    /// Refuses rows that are not `n` environments' (the field named).
+    fn check(&self, n: usize) -> Result<()> {
+        let sizes = [
+            ("obs", self.values.len(), n * OBSERVATION_SIZE),
+            ("rewards", self.rewards.len(), n),
+            ("terminated", self.terminated.len(), n),
+            ("truncated", self.truncated.len(), n),
+            ("signals", self.signals.len(), n),
+            ("done", self.done.len(), n),
+            ("reached", self.reached.len(), n),
+        ];
+        match sizes.into_iter().find(|(_, got, want)| got != want) {
+            Some((name, got, want)) => Err(bad(
+                name,
+                format!("has {got} entries where {n} environments take {want}"),
+            )),
+            None => Ok(()),
+        }
+    }
+}
+
 /// One environment's finished episode (or the episode so far).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Episode {
@@ -149,25 +214,27 @@ impl CpuStepper {
             .for_each(|(g, ((states, records), seen))| {
                 let first = g * robots;
                 let instances = &instances[first..first + robots];
-                let scenes: Vec<_> = instances.iter().map(|i| bindings.scene(i)).collect();
+                // Arrays on the stack, of the most robots a world holds: a step allocates
+                // nothing.
+                let scenes: [_; MAX_ROBOTS] =
+                    std::array::from_fn(|k| bindings.scene(&instances[k.min(robots - 1)]));
                 for ((scene, instance), state) in
                     scenes.iter().zip(instances).zip(states.iter_mut())
                 {
                     init(scene, instance, state);
                 }
-                let policies: Vec<Policy> = (first..first + robots)
-                    .map(|i| policy(control, actions[i]))
-                    .collect();
-                let mut traces = vec![None; robots];
+                let policies: [Policy; MAX_ROBOTS] =
+                    std::array::from_fn(|k| policy(control, actions[first + k.min(robots - 1)]));
+                let mut traces: [Option<Vec<_>>; MAX_ROBOTS] = std::array::from_fn(|_| None);
                 let mut group = Group {
-                    scenes: &scenes,
+                    scenes: &scenes[..robots],
                     instances,
                     states,
                     records,
                     stride,
-                    traces: &mut traces,
+                    traces: &mut traces[..robots],
                     heat: None,
-                    policies: &policies,
+                    policies: &policies[..robots],
                 };
                 advance_group(&mut group, budget);
                 for (k, (seen, state)) in seen.iter_mut().zip(states.iter()).enumerate() {
@@ -416,36 +483,72 @@ impl Session {
     /// (one per environment, read where the mask selects), environment i's seed becomes
     /// `seeds[i]` and its episodes count from 0 again; otherwise its next episode begins.
     pub fn reset(&mut self, mask: Option<&[bool]>, seeds: Option<&[u32]>) -> Result<&Observations> {
+        let mut out = std::mem::take(&mut self.out);
+        let done = self.reset_into(mask, seeds, &mut out.rows(self.len()));
+        self.out = out;
+        done.map(|()| &self.out)
+    }
+
+    /// [`Session::reset`], writing into the caller's `rows`.
+    pub fn reset_into(
+        &mut self,
+        mask: Option<&[bool]>,
+        seeds: Option<&[u32]>,
+        rows: &mut ObservationsMut<'_>,
+    ) -> Result<()> {
         self.agent_only("reset")?;
+        rows.check(self.len())?;
         self.begin_episodes(mask, seeds)?;
         self.actions.fill(NO_ACTION);
-        self.call(mask, true)?;
-        Ok(&self.out)
+        self.call(mask, true, rows)
     }
 
     /// Applies `actions[i]` (0..4, or [`NO_ACTION`] to leave environment i as it is) to every
     /// environment that is in an episode; an environment whose episode has ended waits for a
     /// reset.
     pub fn step(&mut self, actions: &[u32]) -> Result<&Observations> {
-        self.agent_only("step")?;
-        self.check_actions(actions)?;
-        self.actions.copy_from_slice(actions);
-        self.call(None, false)?;
-        Ok(&self.out)
+        self.step_resetting_opt(actions, None)
     }
 
     /// [`Session::step`] and [`Session::reset`] in one call, as Gymnasium's next-step autoreset
     /// wants them: the environments `reset` selects begin their next episode (their action is
     /// ignored, their step reports nothing), the others take their action.
     pub fn step_resetting(&mut self, actions: &[u32], reset: &[bool]) -> Result<&Observations> {
+        self.step_resetting_opt(actions, Some(reset))
+    }
+
+    fn step_resetting_opt(
+        &mut self,
+        actions: &[u32],
+        reset: Option<&[bool]>,
+    ) -> Result<&Observations> {
+        let mut out = std::mem::take(&mut self.out);
+        let done = self.step_into(actions, reset, &mut out.rows(self.len()));
+        self.out = out;
+        done.map(|()| &self.out)
+    }
+
+    /// [`Session::step`] (or, with `reset`, [`Session::step_resetting`]), writing into the
+    /// caller's `rows`: a step allocates nothing.
+    pub fn step_into(
+        &mut self,
+        actions: &[u32],
+        reset: Option<&[bool]>,
+        rows: &mut ObservationsMut<'_>,
+    ) -> Result<()> {
         self.agent_only("step")?;
         self.check_actions(actions)?;
-        self.begin_episodes(Some(reset), None)?;
-        for ((slot, &a), &r) in self.actions.iter_mut().zip(actions).zip(reset) {
-            *slot = if r { NO_ACTION } else { a };
+        rows.check(self.len())?;
+        match reset {
+            Some(reset) => {
+                self.begin_episodes(Some(reset), None)?;
+                for ((slot, &a), &r) in self.actions.iter_mut().zip(actions).zip(reset) {
+                    *slot = if r { NO_ACTION } else { a };
+                }
+            }
+            None => self.actions.copy_from_slice(actions),
         }
-        self.call(Some(reset), true)?;
-        Ok(&self.out)
+        self.call(reset, reset.is_some(), rows)
     }
 
     /// Refuses `what` on a session of the built-in controller.
@@ -637,9 +740,15 @@ impl Session {
     }
 
     /// Advances every environment under the agent's actions, each seen as it ends its call
-    /// (on the CPU, in the same parallel pass), then fills the observation buffers. A `reset`
-    /// call's environments that `mask` selects begin an episode: nothing happened in them yet.
-    fn call(&mut self, mask: Option<&[bool]>, reset: bool) -> Result<()> {
+    /// (on the CPU, in the same parallel pass), then writes the rows, a world's robots in one
+    /// parallel task. A `reset` call's environments that `mask` selects begin an episode:
+    /// nothing happened in them yet.
+    fn call(
+        &mut self,
+        mask: Option<&[bool]>,
+        reset: bool,
+        rows: &mut ObservationsMut<'_>,
+    ) -> Result<()> {
         let n = self.len();
         let p = self.fixed;
         let wheels = [0, 1, 2, 3].map(|a| {
@@ -656,41 +765,86 @@ impl Session {
         seen.resize(n, Seen::default());
         self.stepper
             .advance(self.control, &self.actions, AGENT_BUDGET, &see, seen)?;
-        let out = &mut self.out;
-        out.values.resize(n * OBSERVATION_SIZE, 0.0);
-        out.rewards.resize(n, 0.0);
-        out.terminated.resize(n, false);
-        out.truncated.resize(n, false);
-        out.signals.resize(n, Signals::default());
-        out.done.resize(n, false);
-        out.reached.resize(n, false);
-        for (i, (seen, values)) in seen
-            .iter()
-            .zip(out.values.chunks_exact_mut(OBSERVATION_SIZE))
-            .enumerate()
-        {
-            values.copy_from_slice(&seen.values);
-            out.signals[i] = seen.signals;
-            out.rewards[i] = seen.reward;
-            self.reached[i] = (self.reached[i] || seen.terminated) && !seen.fresh;
-            out.reached[i] = self.reached[i];
-            out.done[i] = seen.last.done;
-            self.decisions += seen.decisions as u64;
-        }
-        // An episode ends for a world when the last of its robots is done: then each of its
-        // robots terminates (it reached its target) or is truncated (it did not).
-        for (g, done) in out.done.chunks(self.robots).enumerate() {
-            let rows = g * self.robots..(g + 1) * self.robots;
-            let was = self.last[rows.clone()].iter().all(|l| l.done);
-            let ended = done.iter().all(|&d| d) && !was;
-            for i in rows {
-                out.terminated[i] = ended && self.reached[i];
-                out.truncated[i] = ended && !self.reached[i];
-                self.last[i] = seen[i].last;
-            }
-        }
+        let r = self.robots;
+        let decisions: u64 = (
+            self.seen.par_chunks(r),
+            self.last.par_chunks_mut(r),
+            self.reached.par_chunks_mut(r),
+            rows.values.par_chunks_mut(r * OBSERVATION_SIZE),
+            rows.rewards.par_chunks_mut(r),
+            rows.terminated.par_chunks_mut(r),
+            rows.truncated.par_chunks_mut(r),
+            rows.signals.par_chunks_mut(r),
+            rows.done.par_chunks_mut(r),
+            rows.reached.par_chunks_mut(r),
+        )
+            .into_par_iter()
+            .with_min_len((64 / r).max(1))
+            .map(
+                |(
+                    seen,
+                    last,
+                    reached,
+                    values,
+                    rewards,
+                    terminated,
+                    truncated,
+                    signals,
+                    done,
+                    arrived,
+                )| {
+                    let world = WorldRows {
+                        values,
+                        rewards,
+                        terminated,
+                        truncated,
+                        signals,
+                        done,
+                        reached: arrived,
+                    };
+                    finish_world(seen, last, reached, world)
+                },
+            )
+            .sum();
+        self.decisions += decisions;
         Ok(())
     }
+}
+
+/// One world's rows of a call's [`ObservationsMut`].
+struct WorldRows<'a> {
+    values: &'a mut [f32],
+    rewards: &'a mut [f32],
+    terminated: &'a mut [bool],
+    truncated: &'a mut [bool],
+    signals: &'a mut [Signals],
+    done: &'a mut [bool],
+    reached: &'a mut [bool],
+}
+
+/// Writes one world's rows from what its robots were seen as, and updates what they were
+/// (`last`) and whether each has reached its target in the episode; the decisions they made.
+/// An episode ends for a world when the last of its robots is done: then each of its robots
+/// terminates (it reached its target) or is truncated (it did not).
+fn finish_world(seen: &[Seen], last: &mut [Last], reached: &mut [bool], out: WorldRows<'_>) -> u64 {
+    let mut decisions = 0u64;
+    for (i, seen) in seen.iter().enumerate() {
+        out.values[i * OBSERVATION_SIZE..(i + 1) * OBSERVATION_SIZE].copy_from_slice(&seen.values);
+        out.signals[i] = seen.signals;
+        out.rewards[i] = seen.reward;
+        reached[i] = (reached[i] || seen.terminated) && !seen.fresh;
+        out.reached[i] = reached[i];
+        out.done[i] = seen.last.done;
+        decisions += seen.decisions as u64;
+    }
+    let was = last.iter().all(|l| l.done);
+    let ended = out.done.iter().all(|&d| d) && !was;
+    for (i, seen) in seen.iter().enumerate() {
+        out.terminated[i] = ended && reached[i];
+        out.truncated[i] = ended && !reached[i];
+        last[i] = seen.last;
+    }
+    decisions
 }
 
 /// Sees environment state `s` after a call, against `last` (what it was after the one

@@ -264,10 +264,12 @@ class NavVectorEnv(VectorEnv):
             np.zeros(n, dtype=bool),
         )
         names = ("obs", "rewards", "terminated", "truncated", "signals", "stats", "done", "reached")
-        self._buffers = dict(zip(names, self._out))
+        # Bound once: every native call writes straight into these arrays.
+        self._session.bind(dict(zip(names, self._out)))
         # Each row's world and robot, for the infos of worlds of several robots.
         self._rows = {"world": np.zeros(n, dtype=np.int64), "robot": np.arange(n, dtype=np.int64) % self.robots}
         self._autoreset = np.zeros(n, dtype=bool)
+        self._ended = np.zeros(n, dtype=bool)
         self.copy = bool(copy)
         # Under copy=False and same-step autoreset, the step's rewards and ends, kept from the
         # reset that follows them in the same call.
@@ -295,7 +297,7 @@ class NavVectorEnv(VectorEnv):
                 )
         seeds = _seeds(seed, n)
         with self._exclusive():
-            self._session.reset(None if mask is None else np.ascontiguousarray(mask), seeds, self._buffers)
+            self._session.reset(None if mask is None else np.ascontiguousarray(mask), seeds)
             self._session.episode_worlds(self._rows["world"])
         if mask is None:
             self._autoreset[:] = False
@@ -308,6 +310,11 @@ class NavVectorEnv(VectorEnv):
     def _give(self, array: np.ndarray) -> np.ndarray:
         """An array as a call returns it: a copy, or under ``copy=False`` the array itself."""
         return array.copy() if self.copy else array
+
+    def _give_info(self, array: np.ndarray) -> np.ndarray:
+        """An array of the infos: as :meth:`_give`, but a copy under same-step autoreset, whose
+        reset in the same call overwrites the environment's own."""
+        return array if not self.copy and self.autoreset_mode != AutoresetMode.SAME_STEP else array.copy()
 
     def step(self, actions):
         self._check_open()
@@ -323,7 +330,7 @@ class NavVectorEnv(VectorEnv):
                 "(reset(options={'reset_mask': mask})) before stepping it again"
             )
         with self._exclusive():
-            self._session.step(actions, self._autoreset.copy() if next_step else None, self._buffers)
+            self._session.step(actions, self._autoreset if next_step else None)
             if next_step:
                 self._session.episode_worlds(self._rows["world"])
         began = bool(next_step and self._autoreset[0])
@@ -334,14 +341,14 @@ class NavVectorEnv(VectorEnv):
             for held, given in zip(self._held, result[1:]):
                 np.copyto(held, given)
             result[1:] = self._held
-        ended = terminated | truncated
-        infos = {"signals": signals.copy(), **self._robot_infos()}
+        ended = np.logical_or(terminated, truncated, out=self._ended)
+        infos = {"signals": self._give_info(signals), **self._robot_infos()}
         if ended.any():
             infos.update(self._episode_infos(ended, terminated, stats))
         if self.autoreset_mode == AutoresetMode.SAME_STEP and ended.any():
             final = obs.copy()
             with self._exclusive():
-                self._session.reset(ended.copy(), None, self._buffers)
+                self._session.reset(ended, None)
                 self._session.episode_worlds(self._rows["world"])
             result[0] = self._give(obs)
             final_obs = np.full(self.num_envs, None, dtype=object)
@@ -352,7 +359,7 @@ class NavVectorEnv(VectorEnv):
             infos["final_info"] = {k: v for k, v in infos.items() if k not in ("final_obs", "_final_obs")}
             infos["_final_info"] = ended.copy()
             began = bool(ended[0])
-        self._autoreset = ended.copy()
+        np.copyto(self._autoreset, ended)
         self._track(began=began)
         return result[0], result[1], result[2], result[3], infos
 
@@ -426,6 +433,9 @@ class NavVectorEnv(VectorEnv):
         a = np.asarray(actions)
         if a.shape != (self.num_envs,):
             raise ValueError(f"actions: an array of shape ({self.num_envs},) was expected, not {a.shape}")
+        if a.dtype == np.int64 and a.flags.c_contiguous:
+            # The native step names the first action out of range itself.
+            return a
         if not np.issubdtype(a.dtype, np.integer):
             raise ValueError(f"actions: integer actions 0..3 were expected, not dtype {a.dtype}")
         # Checked in the actions' own type, so that no value wraps before it is named.
@@ -440,7 +450,8 @@ class NavVectorEnv(VectorEnv):
         (nothing for a robot alone)."""
         if self.robots == 1:
             return {}
-        return {"world": self._rows["world"].copy(), "robot": self._rows["robot"].copy(), "done": self._out[6].copy()}
+        give = self._give_info
+        return {"world": give(self._rows["world"]), "robot": give(self._rows["robot"]), "done": give(self._out[6])}
 
     def _episode_infos(self, ended, terminated, stats) -> dict:
         world = stats[:, 0].astype(np.int64)

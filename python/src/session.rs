@@ -5,8 +5,11 @@
 
 use crate::errors::to_py;
 use crate::PyWorld;
-use amnav::{RewardWeights, Session, SessionBackend, NO_ACTION, OBSERVATION_SIZE};
-use numpy::{PyReadonlyArray1, PyReadwriteArray1, PyReadwriteArray2, PyUntypedArrayMethods};
+use amnav::{ObservationsMut, RewardWeights, Session, SessionBackend, NO_ACTION, OBSERVATION_SIZE};
+use numpy::{
+    PyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadwriteArray1,
+    PyUntypedArrayMethods,
+};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 
@@ -28,20 +31,33 @@ pub struct PySession {
     /// Each world's shortest path for each of its robots (m), world after world, NaN where
     /// there is none.
     shortest: Vec<f64>,
+    /// The caller's arrays every call writes into, bound once ([`PySession::bind`]).
+    bound: Option<BoundArrays>,
+    /// The actions of a step and the environments it resets, as the session takes them:
+    /// buffers kept between calls.
+    actions: Vec<u32>,
+    mask: Vec<bool>,
 }
 
-/// The arrays one call writes into, a dict of them by name.
+/// The caller's arrays, by name: the session keeps a reference to each, so they live as long
+/// as it does.
 #[derive(FromPyObject)]
 #[pyo3(from_item_all)]
-pub struct Outputs<'py> {
-    obs: PyReadwriteArray2<'py, f32>,
-    rewards: PyReadwriteArray1<'py, f32>,
-    terminated: PyReadwriteArray1<'py, bool>,
-    truncated: PyReadwriteArray1<'py, bool>,
-    signals: PyReadwriteArray2<'py, u8>,
-    stats: PyReadwriteArray2<'py, f64>,
-    done: PyReadwriteArray1<'py, bool>,
-    reached: PyReadwriteArray1<'py, bool>,
+pub struct BoundArrays {
+    obs: Py<PyArray2<f32>>,
+    rewards: Py<PyArray1<f32>>,
+    terminated: Py<PyArray1<bool>>,
+    truncated: Py<PyArray1<bool>>,
+    signals: Py<PyArray2<u8>>,
+    stats: Py<PyArray2<f64>>,
+    done: Py<PyArray1<bool>>,
+    reached: Py<PyArray1<bool>>,
+}
+
+/// The bound arrays' memory for one call.
+struct Slices<'a> {
+    rows: ObservationsMut<'a>,
+    stats: &'a mut [f64],
 }
 
 fn closed() -> PyErr {
@@ -52,6 +68,74 @@ fn shape_error(name: &str, expected: &[usize], got: &[usize]) -> PyErr {
     PyValueError::new_err(format!(
         "{name}: an array of shape {expected:?} was expected, not {got:?}"
     ))
+}
+
+/// Refuses an array that is not C-contiguous and writeable, of shape `expected`.
+fn check_array<T: numpy::Element, D: numpy::ndarray::Dimension>(
+    py: Python<'_>,
+    name: &str,
+    array: &Py<PyArray<T, D>>,
+    expected: &[usize],
+) -> PyResult<()> {
+    let a = array.bind(py);
+    if a.shape() != expected {
+        return Err(shape_error(name, expected, a.shape()));
+    }
+    let writeable: bool = a.getattr("flags")?.getattr("writeable")?.extract()?;
+    if !a.is_c_contiguous() || !writeable {
+        return Err(PyValueError::new_err(format!(
+            "{name}: the array must be C-contiguous and writeable"
+        )));
+    }
+    Ok(())
+}
+
+impl BoundArrays {
+    fn check(&self, py: Python<'_>, n: usize) -> PyResult<()> {
+        check_array(py, "obs", &self.obs, &[n, OBSERVATION_SIZE])?;
+        check_array(py, "rewards", &self.rewards, &[n])?;
+        check_array(py, "terminated", &self.terminated, &[n])?;
+        check_array(py, "truncated", &self.truncated, &[n])?;
+        check_array(py, "signals", &self.signals, &[n, SIGNALS])?;
+        check_array(py, "stats", &self.stats, &[n, STATS])?;
+        check_array(py, "done", &self.done, &[n])?;
+        check_array(py, "reached", &self.reached, &[n])
+    }
+
+    /// The arrays' memory.
+    ///
+    /// # Safety
+    ///
+    /// The arrays were checked C-contiguous, writeable and of the session's shapes when they
+    /// were bound, and the session holds them; the caller writes them only while it holds the
+    /// GIL or, with the GIL released, alone: `NativeSession`'s calls take it mutably (PyO3
+    /// refuses a second at once), and `amnav.gym` lends its arrays to no one while it steps.
+    unsafe fn slices<'a>(&'a self, py: Python<'a>) -> PyResult<Slices<'a>> {
+        Ok(Slices {
+            rows: ObservationsMut {
+                values: slice_of(self.obs.bind(py).as_slice_mut())?,
+                rewards: slice_of(self.rewards.bind(py).as_slice_mut())?,
+                terminated: slice_of(self.terminated.bind(py).as_slice_mut())?,
+                truncated: slice_of(self.truncated.bind(py).as_slice_mut())?,
+                signals: bytemuck::cast_slice_mut(slice_of(self.signals.bind(py).as_slice_mut())?),
+                done: slice_of(self.done.bind(py).as_slice_mut())?,
+                reached: slice_of(self.reached.bind(py).as_slice_mut())?,
+            },
+            stats: slice_of(self.stats.bind(py).as_slice_mut())?,
+        })
+    }
+}
+
+/// What a call does with the session, writing into the bound rows.
+enum Work<'a> {
+    Reset {
+        mask: Option<&'a [bool]>,
+        seeds: Option<Vec<u32>>,
+    },
+    Step {
+        actions: &'a [u32],
+        reset: Option<&'a [bool]>,
+    },
 }
 
 impl PySession {
@@ -65,46 +149,33 @@ impl PySession {
     }
 
     /// Runs `work` on the session with the GIL released (in the session's pool, when it has
-    /// one), then copies the session's buffers into `out`.
-    fn call(
-        &mut self,
-        py: Python<'_>,
-        out: &mut Outputs<'_>,
-        work: impl FnOnce(&mut Session) -> amnav::Result<()> + Send,
-    ) -> PyResult<()> {
-        let n = self.session()?.len();
-        check_outputs(out, n)?;
+    /// one), writing straight into the bound arrays, and the statistics of the episodes that
+    /// ended. Nothing is allocated.
+    fn call(&mut self, py: Python<'_>, work: Work<'_>) -> PyResult<()> {
+        self.session()?;
+        let bound = self.bound.as_ref().ok_or_else(|| {
+            PyRuntimeError::new_err("the session's arrays are not bound: call bind(out) first")
+        })?;
+        // SAFETY: see `BoundArrays::slices`.
+        let Slices { mut rows, stats } = unsafe { bound.slices(py)? };
         let pool = self.pool.as_ref();
         let session = self.session.as_mut().ok_or_else(closed)?;
-        let obs = out.obs.as_slice_mut().map_err(not_contiguous)?;
-        let rewards = out.rewards.as_slice_mut().map_err(not_contiguous)?;
-        let terminated = out.terminated.as_slice_mut().map_err(not_contiguous)?;
-        let truncated = out.truncated.as_slice_mut().map_err(not_contiguous)?;
-        let signals = out.signals.as_slice_mut().map_err(not_contiguous)?;
-        let stats = out.stats.as_slice_mut().map_err(not_contiguous)?;
-        let done = out.done.as_slice_mut().map_err(not_contiguous)?;
-        let reached = out.reached.as_slice_mut().map_err(not_contiguous)?;
         py.detach(move || -> amnav::Result<()> {
-            match pool {
-                Some(pool) => pool.install(|| work(session))?,
-                None => work(session)?,
-            }
-            let o = session.observations();
-            obs.copy_from_slice(&o.values);
-            rewards.copy_from_slice(&o.rewards);
-            terminated.copy_from_slice(&o.terminated);
-            truncated.copy_from_slice(&o.truncated);
-            done.copy_from_slice(&o.done);
-            reached.copy_from_slice(&o.reached);
-            let mut ended = Vec::new();
-            for (i, s) in o.signals.iter().enumerate() {
-                signals[i * SIGNALS..(i + 1) * SIGNALS].copy_from_slice(&s.as_array());
-                if o.terminated[i] || o.truncated[i] {
-                    ended.push(i);
+            let run = || match work {
+                Work::Reset { mask, seeds } => {
+                    session.reset_into(mask, seeds.as_deref(), &mut rows)
                 }
+                Work::Step { actions, reset } => session.step_into(actions, reset, &mut rows),
+            };
+            match pool {
+                Some(pool) => pool.install(run)?,
+                None => run()?,
             }
             // The statistics of the episodes that ended: the only rows anyone reads.
-            for i in ended {
+            for i in 0..session.len() {
+                if !(rows.terminated[i] || rows.truncated[i]) {
+                    continue;
+                }
                 let e = session.episode(i)?;
                 let c = e.counts;
                 stats[i * STATS..(i + 1) * STATS].copy_from_slice(&[
@@ -122,29 +193,27 @@ impl PySession {
         })
         .map_err(to_py)
     }
+
+    /// Reads `mask` into the session's mask buffer, refused unless it is `n` long.
+    fn read_mask(&mut self, name: &str, mask: &PyReadonlyArray1<'_, bool>) -> PyResult<()> {
+        let m = mask.as_array();
+        let n = self.actions.len();
+        if m.len() != n {
+            return Err(shape_error(name, &[n], &[m.len()]));
+        }
+        for (slot, &v) in self.mask.iter_mut().zip(m.iter()) {
+            *slot = v;
+        }
+        Ok(())
+    }
+}
+
+fn slice_of<T>(r: Result<&mut [T], numpy::AsSliceError>) -> PyResult<&mut [T]> {
+    r.map_err(not_contiguous)
 }
 
 fn not_contiguous(_: numpy::AsSliceError) -> PyErr {
     PyValueError::new_err("the output arrays must be C-contiguous")
-}
-
-fn check_outputs(out: &Outputs<'_>, n: usize) -> PyResult<()> {
-    let checks: [(&str, Vec<usize>, &[usize]); 8] = [
-        ("obs", vec![n, OBSERVATION_SIZE], out.obs.shape()),
-        ("rewards", vec![n], out.rewards.shape()),
-        ("terminated", vec![n], out.terminated.shape()),
-        ("truncated", vec![n], out.truncated.shape()),
-        ("signals", vec![n, SIGNALS], out.signals.shape()),
-        ("stats", vec![n, STATS], out.stats.shape()),
-        ("done", vec![n], out.done.shape()),
-        ("reached", vec![n], out.reached.shape()),
-    ];
-    for (name, expected, got) in checks {
-        if expected != got {
-            return Err(shape_error(name, &expected, got));
-        }
-    }
-    Ok(())
 }
 
 #[pymethods]
@@ -216,67 +285,95 @@ impl PySession {
                 None => make(),
             })
             .map_err(to_py)?;
+        let n = session.len();
         Ok(PySession {
             session: Some(session),
             pool,
             process: std::process::id(),
             shortest,
+            bound: None,
+            actions: vec![NO_ACTION; n],
+            mask: vec![false; n],
         })
     }
 
+    /// Binds the arrays every later call writes into, a dict of them by name (`obs`,
+    /// `rewards`, `terminated`, `truncated`, `signals`, `stats`, `done`, `reached`): each
+    /// C-contiguous, writeable and of the session's shape. The session keeps them.
+    fn bind(&mut self, py: Python<'_>, out: BoundArrays) -> PyResult<()> {
+        let n = self.session()?.len();
+        out.check(py, n)?;
+        self.bound = Some(out);
+        Ok(())
+    }
+
     /// Starts new episodes where `mask` is set (everywhere without one), reseeding them from
-    /// `seeds` when given; writes the first observations into `out`.
-    #[pyo3(signature = (mask, seeds, out))]
+    /// `seeds` when given; writes the first observations into the bound arrays.
+    #[pyo3(signature = (mask, seeds))]
     fn reset(
         &mut self,
         py: Python<'_>,
         mask: Option<PyReadonlyArray1<'_, bool>>,
         seeds: Option<Vec<u32>>,
-        mut out: Outputs<'_>,
     ) -> PyResult<()> {
-        let mask: Option<Vec<bool>> = mask.map(|m| m.as_array().to_vec());
-        self.call(py, &mut out, move |s| {
-            s.reset(mask.as_deref(), seeds.as_deref()).map(|_| ())
-        })
+        if let Some(m) = &mask {
+            self.read_mask("reset_mask", m)?;
+        }
+        let given = std::mem::take(&mut self.mask);
+        let done = self.call(
+            py,
+            Work::Reset {
+                mask: mask.is_some().then_some(&given[..]),
+                seeds,
+            },
+        );
+        self.mask = given;
+        done
     }
 
     /// Applies `actions` (int64, one per environment, 0..4), except that the environments
     /// `reset` selects begin their next episode instead (their action is ignored); writes what
-    /// happened into `out`.
-    #[pyo3(signature = (actions, reset, out))]
+    /// happened into the bound arrays.
+    #[pyo3(signature = (actions, reset))]
     fn step(
         &mut self,
         py: Python<'_>,
         actions: PyReadonlyArray1<'_, i64>,
         reset: Option<PyReadonlyArray1<'_, bool>>,
-        mut out: Outputs<'_>,
     ) -> PyResult<()> {
         let n = self.session()?.len();
         let a = actions.as_array();
         if a.len() != n {
             return Err(shape_error("actions", &[n], &[a.len()]));
         }
-        let reset = reset.map(|m| m.as_array().to_vec());
         if let Some(m) = &reset {
-            if m.len() != n {
-                return Err(shape_error("reset", &[n], &[m.len()]));
-            }
+            self.read_mask("reset", m)?;
         }
-        let mut words = Vec::with_capacity(n);
-        for (i, &v) in a.iter().enumerate() {
-            let ignored = reset.as_ref().is_some_and(|m| m[i]);
-            if ignored || (0..amnav::ACTIONS as i64).contains(&v) {
-                words.push(if ignored { NO_ACTION } else { v as u32 });
+        let resetting = reset.is_some();
+        for (i, (&v, slot)) in a.iter().zip(self.actions.iter_mut()).enumerate() {
+            if resetting && self.mask[i] {
+                *slot = NO_ACTION;
+            } else if (0..amnav::ACTIONS as i64).contains(&v) {
+                *slot = v as u32;
             } else {
                 return Err(PyValueError::new_err(format!(
                     "actions[{i}] is {v}, not one of the actions 0, 1, 2, 3"
                 )));
             }
         }
-        self.call(py, &mut out, move |s| match &reset {
-            Some(mask) => s.step_resetting(&words, mask).map(|_| ()),
-            None => s.step(&words).map(|_| ()),
-        })
+        let (actions, mask) = (
+            std::mem::take(&mut self.actions),
+            std::mem::take(&mut self.mask),
+        );
+        let done = self.call(
+            py,
+            Work::Step {
+                actions: &actions,
+                reset: resetting.then_some(&mask[..]),
+            },
+        );
+        (self.actions, self.mask) = (actions, mask);
+        done
     }
 
     /// The number of environments.

@@ -23,6 +23,14 @@ pub const ENVS: u32 = 4096;
 const MAX_DECISIONS: u32 = 2000;
 /// Steps each session row runs.
 const STEPS: u32 = 1000;
+/// Times each row measures the agent and the built-in controller, in turn.
+const ROUNDS: usize = 3;
+
+/// The median of `values` (sorted in place).
+fn median(values: &mut [f64]) -> f64 {
+    values.sort_by(f64::total_cmp);
+    values[values.len() / 2]
+}
 
 /// An agent's steps in `worlds` over `steps` calls; the steps counted and the seconds taken.
 fn agent_rate(
@@ -100,7 +108,7 @@ pub fn rows(engine: &EngineSpec, forest: &[World]) -> Result<()> {
         return Err(engine.no_gpu().into());
     }
     sayln!(
-        "amnav bench, sessions: {ENVS} environments, random actions, episodes of at most {MAX_DECISIONS} decisions, {STEPS} steps; the built-in controller on the same worlds, one trial of {ENVS} seeds"
+        "amnav bench, sessions: {ENVS} environments, random actions, episodes of at most {MAX_DECISIONS} decisions, {STEPS} steps; the built-in controller on the same worlds, one trial of {ENVS} seeds; the median of {ROUNDS} rounds of each, in turn"
     );
     sayln!(
         "{:<12} {:>8} {:>14} {:>16} {:>8}",
@@ -111,25 +119,31 @@ pub fn rows(engine: &EngineSpec, forest: &[World]) -> Result<()> {
         "ratio"
     );
     for (name, worlds) in cases {
-        let mut engines: Vec<(Backend, SessionBackend)> = Vec::new();
+        let mut engines: Vec<Backend> = Vec::new();
         if choice != BackendChoice::Gpu {
-            engines.push((Box::new(crate::backend::Cpu), SessionBackend::Cpu));
+            engines.push(Box::new(crate::backend::Cpu));
         }
         if let Some(gpu) = &gpu {
-            let engine: Backend = Box::new(gpu.clone());
-            engines.push((engine, SessionBackend::Gpu(gpu.clone().into())));
+            engines.push(Box::new(gpu.clone()));
         }
-        for (engine, session) in engines {
+        for engine in engines {
             noteln!("amnav bench: session on {name}, {}", engine.name());
-            let built_in = memory_rate(&engine, worlds.clone(), &params)?;
+            let on_gpu = engine.name() == "gpu";
             // Fewer steps on a software adapter, whose round trips cost milliseconds.
-            let steps = if engine.name() == "gpu" {
-                STEPS / 4
-            } else {
-                STEPS
-            };
-            let (counted, seconds) = agent_rate(worlds.clone(), &params, session, steps)?;
-            let rate = counted as f64 / seconds.max(1e-9);
+            let steps = if on_gpu { STEPS / 4 } else { STEPS };
+            // The two in turn, ROUNDS times, and the median of each: a machine's drift over
+            // the run falls on both.
+            let (mut agent, mut built_in) = (Vec::new(), Vec::new());
+            for _ in 0..ROUNDS {
+                built_in.push(memory_rate(&engine, worlds.clone(), &params)?);
+                let session = match (&gpu, on_gpu) {
+                    (Some(gpu), true) => SessionBackend::Gpu(gpu.clone().into()),
+                    _ => SessionBackend::Cpu,
+                };
+                let (counted, seconds) = agent_rate(worlds.clone(), &params, session, steps)?;
+                agent.push(counted as f64 / seconds.max(1e-9));
+            }
+            let (rate, built_in) = (median(&mut agent), median(&mut built_in));
             sayln!(
                 "{:<12} {:>8} {:>13.2}M {:>15.2}M {:>8.2}",
                 name,

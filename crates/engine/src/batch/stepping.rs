@@ -9,8 +9,11 @@ use bytemuck::Zeroable;
 /// Floats per environment in an observation (`amnav::Observations::values`).
 pub const OBSERVATION_SIZE: usize = 13;
 
-/// The model's signals of one step, per environment: each a count of 0 or 1 this step.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+/// The model's signals of one step, per environment: each a count of 0 or 1 this step. Seven
+/// bytes in [`Signals::NAMES`]' order, so that a caller's array of rows of seven `u8` is a
+/// slice of them (`bytemuck::cast_slice_mut`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct Signals {
     /// The decision was rewarded.
     pub reward: u8,

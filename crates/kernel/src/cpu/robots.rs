@@ -302,27 +302,30 @@ fn decide_and_move(g: &mut Group, actions: &mut [u32]) {
 /// makes at most the one decision its action asks for, and the world stops where the next
 /// would begin. Returns the steps made.
 pub fn advance_group(g: &mut Group, budget: u32) -> u32 {
-    let mut actions: Vec<u32> = g
-        .policies
-        .iter()
-        .map(|p| match p {
-            Policy::External { action, .. } => *action,
-            Policy::Recall => NO_ACTION,
-        })
-        .collect();
+    let n = g.states.len();
+    // Arrays on the stack, of the most robots a world holds: a step allocates nothing.
+    let mut actions = [NO_ACTION; MAX_ROBOTS];
+    for (a, p) in actions.iter_mut().zip(g.policies) {
+        if let Policy::External { action, .. } = p {
+            *a = *action;
+        }
+    }
     let external = g.policies.iter().any(|p| *p != Policy::Recall);
+    let mut before = [State::zeroed(); MAX_ROBOTS];
     let mut made = 0u32;
     while made != budget && g.states.iter().any(|s| s.flags & STATE_DONE == 0) {
-        let before = external.then(|| g.states.to_vec());
+        if external {
+            before[..n].copy_from_slice(g.states);
+        }
         begin_trials(g);
         sense_stale(g);
         judge_and_learn(g);
         sense_stale(g);
-        decide_and_move(g, &mut actions);
+        decide_and_move(g, &mut actions[..n]);
         made += 1;
         // Under an agent, a step that changes nothing waits for the next actions (the shader
         // runs such steps to the end of its budget).
-        if before.as_deref() == Some(&*g.states) {
+        if external && before[..n] == *g.states {
             break;
         }
     }

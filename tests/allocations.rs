@@ -1,0 +1,125 @@
+//! A session's step allocates nothing on the Rust side: this test binary counts every
+//! allocation of the process (its own global allocator), so it holds this one test alone.
+//!
+//! The steps run on a thread of the rayon pool, as a loop does inside `ThreadPool::install`:
+//! a parallel pass started from outside the pool goes through rayon's injector queue, which
+//! allocates a block of its own every 63 passes (crossbeam's `Injector`), not the session.
+
+use amnav::{ObservationsMut, Params, Session, SessionBackend, Signals, World, OBSERVATION_SIZE};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// The system allocator, counting the allocations made through it.
+struct Counting;
+
+static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        System.alloc(layout)
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        System.alloc_zeroed(layout)
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, size: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        System.realloc(ptr, layout, size)
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        System.dealloc(ptr, layout)
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// The caller's arrays of `n` environments, made once.
+struct Buffers {
+    values: Vec<f32>,
+    rewards: Vec<f32>,
+    terminated: Vec<bool>,
+    truncated: Vec<bool>,
+    signals: Vec<Signals>,
+    done: Vec<bool>,
+    reached: Vec<bool>,
+}
+
+impl Buffers {
+    fn new(n: usize) -> Buffers {
+        Buffers {
+            values: vec![0.0; n * OBSERVATION_SIZE],
+            rewards: vec![0.0; n],
+            terminated: vec![false; n],
+            truncated: vec![false; n],
+            signals: vec![Signals::default(); n],
+            done: vec![false; n],
+            reached: vec![false; n],
+        }
+    }
+
+    fn rows(&mut self) -> ObservationsMut<'_> {
+        ObservationsMut {
+            values: &mut self.values,
+            rewards: &mut self.rewards,
+            terminated: &mut self.terminated,
+            truncated: &mut self.truncated,
+            signals: &mut self.signals,
+            done: &mut self.done,
+            reached: &mut self.reached,
+        }
+    }
+}
+
+/// Steps a CPU session of `n` environments over `worlds` `steps` times, resetting the ended
+/// episodes in the next step as Gymnasium's autoreset does; the allocations made after the
+/// first `warm` steps, and the episodes that ended (so that resets were among the steps).
+fn allocations(worlds: Vec<World>, n: usize, warm: u32, steps: u32) -> (u64, usize) {
+    let params = Params {
+        max_decisions: 60,
+        ..Params::default()
+    };
+    let seeds: Vec<u32> = (0..n as u32).collect();
+    let mut session = Session::agent(worlds, &params, &seeds, true, SessionBackend::Cpu).unwrap();
+    let mut out = Buffers::new(n);
+    let mut actions = vec![0u32; n];
+    let mut reset = vec![false; n];
+    let (mut before, mut ended) = (0, 0);
+    session.reset_into(None, None, &mut out.rows()).unwrap();
+    for step in 0..warm + steps {
+        if step == warm {
+            before = ALLOCATIONS.load(Ordering::SeqCst);
+        }
+        for (i, a) in actions.iter_mut().enumerate() {
+            *a = (i as u32 * 7 + step * 3 + (i as u32 * step) % 5) % 4;
+        }
+        session
+            .step_into(&actions, Some(&reset), &mut out.rows())
+            .unwrap();
+        for (i, r) in reset.iter_mut().enumerate() {
+            *r = out.terminated[i] || out.truncated[i];
+            ended += *r as usize;
+        }
+    }
+    (ALLOCATIONS.load(Ordering::SeqCst) - before, ended)
+}
+
+#[test]
+fn a_sessions_step_allocates_nothing() {
+    let dense12 = World::shipped("dense12").unwrap();
+    let crossing = World::shipped("crossing").unwrap();
+    for (name, worlds, n) in [
+        ("dense12", vec![dense12.clone()], 256),
+        ("dense12 and crossing", vec![dense12, crossing.clone()], 256),
+        (
+            "crossing, 4 robots",
+            vec![crossing.with_robots(4).unwrap()],
+            256,
+        ),
+    ] {
+        let (made, ended) = rayon::scope(|_| allocations(worlds, n, 30, 300));
+        assert!(ended > n, "{name}: {ended} episodes ended");
+        assert_eq!(made, 0, "{name}: 300 steps made {made} allocations");
+    }
+}
