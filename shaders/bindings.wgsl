@@ -46,6 +46,10 @@
 // ROBOTS.
 @group(0) @binding(20) var<storage, read> lanes: array<u32>;
 
+// A session's sights, one per instance, written by `observe` (shaders/sight.wgsl): all an
+// agent's step reads back. Bound but unwritten outside a session.
+@group(0) @binding(21) var<storage, read_write> sights: array<Sight>;
+
 // This invocation's world: a copy of its header, from the uniform buffer or the table.
 var<private> W: WorldHeader;
 

@@ -3,6 +3,7 @@
 // binding against it, by name.
 
 const LOG_MOVES: u32 = 2048u;
+const SIGHT_MOVE_SHIFT: u32 = 16u;
 const MAX_OBSTACLES: u32 = 64u;
 // MAX_OBSTACLES x MAX_POLYGON_VERTICES: the most edges one world has.
 const MAX_WORLD_EDGES: u32 = 1024u;
@@ -233,6 +234,25 @@ struct Core {
 struct State {
     core: Core,
     log: array<u32, 128>,
+}
+
+// What a session's agent step reads back of one environment (the Rust `Sight`).
+struct Sight {
+    readings: array<i32, 3>,
+    distance: i32,
+    rd: u32,
+    // STATE_* bits in bits 0-15; the newest logged move's action plus 1 in bits 16-18.
+    flags: u32,
+    decision: u32,
+    contacts: u32,
+    obstacle_punishments: u32,
+    target_punishments: u32,
+    stall_punishments: u32,
+    rewards: u32,
+    collisions: u32,
+    retreats: u32,
+    path_lo: u32,
+    path_hi: u32,
 }
 
 struct TrialRecord {

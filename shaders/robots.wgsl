@@ -239,6 +239,9 @@ fn advance_robots(
     }
     if (ACTIVE) {
         states[index].core = S;
+        if (EXTERNAL) {
+            write_sight(index);
+        }
         if ((S.flags & STATE_DONE) == 0u) {
             atomicAdd(&status.unfinished, 1u);
         }

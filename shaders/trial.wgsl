@@ -269,6 +269,7 @@ fn advance(@builtin(global_invocation_id) id: vec3<u32>) {
     S = states[index].core;
     SELF = index;
     if ((S.flags & STATE_DONE) != 0u) {
+        // A finished instance is as it was: under an agent, so is its sight.
         return;
     }
     INST = instances[index];
@@ -278,6 +279,11 @@ fn advance(@builtin(global_invocation_id) id: vec3<u32>) {
     var action = NO_ACTION;
     if (EXTERNAL) {
         action = actions[index];
+        // A session's episode just begun builds its memory here, in place of a dispatch of
+        // `init` over every environment.
+        if ((S.flags & STATE_MEMORY_BUILT) == 0u) {
+            build_memory();
+        }
     }
     loop {
         if ((S.flags & STATE_DONE) != 0u || made == dispatch.budget) {
@@ -309,6 +315,9 @@ fn advance(@builtin(global_invocation_id) id: vec3<u32>) {
         made = made + 1u;
     }
     states[index].core = S;
+    if (EXTERNAL) {
+        write_sight(index);
+    }
     if ((S.flags & STATE_DONE) == 0u) {
         atomicAdd(&status.unfinished, 1u);
     }

@@ -18,13 +18,14 @@ pub use crate::batch::stepping::{Control, Signals, OBSERVATION_SIZE};
 use crate::batch::stepping::{Last, See, Seen, Stepper};
 use crate::batch::{Batch, Compiled, Outcome};
 use crate::cpu::robots::{advance_group, Group};
+use crate::cpu::sight::sight;
 use crate::cpu::situation::encode;
 use crate::cpu::trial::{advance, init, Policy};
 use crate::error::{Error, Result};
 use crate::fixed::{len_to_metres, turn_to_degrees_signed, turn_to_radians_signed};
 use crate::layout::{
-    Counts, Instance, State, TrialRecord, LOG_MOVES, MAX_ROBOTS, NO_ACTION, NO_TRACE, STATE_DONE,
-    X_NO, X_OF, X_OL, X_OR, X_TL, X_TR,
+    Counts, Instance, Sight, State, TrialRecord, MAX_ROBOTS, NO_ACTION, NO_TRACE, STATE_DONE, X_NO,
+    X_OF, X_OL, X_OR, X_TL, X_TR,
 };
 use crate::model::params::Params;
 use crate::model::world::World;
@@ -238,7 +239,7 @@ impl CpuStepper {
                 };
                 advance_group(&mut group, budget);
                 for (k, (seen, state)) in seen.iter_mut().zip(states.iter()).enumerate() {
-                    *seen = see(first + k, state);
+                    *seen = see(first + k, &sight(state));
                 }
             });
     }
@@ -285,7 +286,7 @@ impl Stepper for CpuStepper {
                 init(&scene, instance, state);
                 let policy = policy(control, actions[i]);
                 advance(&scene, instance, state, budget, records, None, None, policy);
-                *seen = see(i, state);
+                *seen = see(i, &sight(state));
             });
         Ok(())
     }
@@ -652,7 +653,7 @@ impl Session {
         }
         // Nothing to observe: the built-in controller's records are what it gives.
         self.seen.resize(self.len(), Seen::default());
-        let nothing = |_: usize, _: &State| Seen::default();
+        let nothing = |_: usize, _: &Sight| Seen::default();
         self.stepper.advance(
             Control::Memory,
             &self.actions,
@@ -682,6 +683,20 @@ impl Session {
             heat: Vec::new(),
             gpu: None,
         })
+    }
+
+    /// Environment `env`'s episode as the last call saw it: its decisions and counts
+    /// (`first_punishment`, which a step does not read back, 0). Nothing is read from the
+    /// backend: the ended episodes' statistics of a step cost nothing.
+    pub fn counts_seen(&self, env: usize) -> (u32, Counts) {
+        let last = &self.last[env];
+        (last.decision, last.counts)
+    }
+
+    /// The bytes read back from the device so far (0 on the CPU): an agent's step reads 64 an
+    /// environment.
+    pub fn bytes_read(&self) -> u64 {
+        self.stepper.bytes_read()
     }
 
     /// Every environment's state as it stands, read back from the backend.
@@ -757,7 +772,7 @@ impl Session {
         });
         let weights = self.weights;
         let last = &self.last;
-        let see = |i: usize, s: &State| {
+        let see = |i: usize, s: &Sight| {
             let fresh = reset && mask.is_none_or(|m| m[i]);
             see_one(s, &last[i], fresh, &p, &wheels, &weights)
         };
@@ -847,11 +862,11 @@ fn finish_world(seen: &[Seen], last: &mut [Last], reached: &mut [bool], out: Wor
     decisions
 }
 
-/// Sees environment state `s` after a call, against `last` (what it was after the one
+/// Sees environment sight `s` after a call, against `last` (what it was after the one
 /// before): its observation, its step's signals, reward and ends, and the decisions it made.
 /// A `fresh` episode (just reset) made none.
 fn see_one(
-    s: &State,
+    s: &Sight,
     last: &Last,
     fresh: bool,
     p: &crate::layout::FixedParams,
@@ -864,8 +879,9 @@ fn see_one(
     };
     observe_one(s, p, wheels, &mut seen.values);
     let done = s.flags & STATE_DONE != 0;
+    let counts = s.counts();
     seen.last = Last {
-        counts: s.counts,
+        counts,
         decision: s.decision,
         contacts: s.contacts,
         done: done && !fresh,
@@ -875,7 +891,7 @@ fn see_one(
     }
     let ended = done && !last.done;
     let reached = ended && s.distance < p.target_radius;
-    let mut signals = signals(&last.counts, &s.counts);
+    let mut signals = signals(&last.counts, &counts);
     signals.contact = s.contacts.wrapping_sub(last.contacts).min(1) as u8;
     seen.reward = weights.reward * signals.reward as f32
         + weights.obstacle * signals.obstacle as f32
@@ -903,12 +919,12 @@ fn signals(before: &Counts, after: &Counts) -> Signals {
     }
 }
 
-/// One environment's observation, from its fixed-point state alone (so the same on every
+/// One environment's observation, from its fixed-point sight alone (so the same on every
 /// backend): the readings, the distance and rotational difference to the target, the wheel
 /// speeds (`wheels`, by action) of the newest move in the log, and the situation's bits as +1
 /// or -1.
 fn observe_one(
-    s: &State,
+    s: &Sight,
     p: &crate::layout::FixedParams,
     wheels: &[(f32, f32); 4],
     out: &mut [f32],
@@ -919,12 +935,7 @@ fn observe_one(
     }
     out[3] = metres(s.distance);
     out[4] = turn_to_radians_signed(s.rd) as f32;
-    let (vl, vr) = if s.log_len > 0 {
-        let slot = (s.log_head + LOG_MOVES - 1) % LOG_MOVES;
-        wheels[((s.log[(slot / 16) as usize] >> (2 * (slot % 16))) & 3) as usize]
-    } else {
-        (0.0, 0.0)
-    };
+    let (vl, vr) = s.newest_move().map_or((0.0, 0.0), |a| wheels[a as usize]);
     out[5] = vl;
     out[6] = vr;
     let known = s.flags & crate::layout::STATE_TARGET_KNOWN != 0;

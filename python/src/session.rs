@@ -176,11 +176,10 @@ impl PySession {
                 if !(rows.terminated[i] || rows.truncated[i]) {
                     continue;
                 }
-                let e = session.episode(i)?;
-                let c = e.counts;
+                let (decisions, c) = session.counts_seen(i);
                 stats[i * STATS..(i + 1) * STATS].copy_from_slice(&[
-                    e.world as f64,
-                    e.decisions as f64,
+                    session.episode_world(i) as f64,
+                    decisions as f64,
                     c.path_length() as f64 / 65536.0,
                     c.obstacle_punishments as f64,
                     c.target_punishments as f64,
@@ -447,7 +446,7 @@ impl PySession {
     ) -> PyResult<Bound<'py, numpy::PyArray3<u8>>> {
         let pose = self.pose(env)?;
         let s = self.session()?;
-        let world = s.episode(env).map_err(to_py)?.world as usize;
+        let world = s.episode_world(env) as usize;
         // The other robots of its world, each in its colour, but those that have left it.
         let robots = s.robots();
         let first = env - env % robots;

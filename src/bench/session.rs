@@ -3,6 +3,8 @@
 //! run. The agent plays random actions from a seeded hash; its ended episodes are reset at the
 //! next step, and steps are counted as Gymnasium's `benchmark_vector_step` counts them under
 //! its default autoreset: every environment's step but those that only began a new episode.
+//! The last column is the bytes a step reads back from the device per environment (0 on the
+//! CPU).
 
 use crate::backend::{Backend, BackendChoice, EngineSpec};
 use crate::batch::{Batch, RunOptions};
@@ -32,19 +34,28 @@ fn median(values: &mut [f64]) -> f64 {
     values[values.len() / 2]
 }
 
-/// An agent's steps in `worlds` over `steps` calls; the steps counted and the seconds taken.
+/// What an agent's steps measured: the steps counted, the seconds taken and the bytes read
+/// back from the device per step and environment.
+struct AgentRate {
+    counted: u64,
+    seconds: f64,
+    bytes: f64,
+}
+
+/// An agent's steps in `worlds` over `steps` calls.
 fn agent_rate(
     worlds: Vec<World>,
     params: &Params,
     backend: SessionBackend,
     steps: u32,
-) -> Result<(u64, f64)> {
+) -> Result<AgentRate> {
     let seeds: Vec<u32> = (0..ENVS).collect();
     let mut session = Session::agent(worlds, params, &seeds, false, backend)?;
     let n = ENVS as usize;
     let mut ended = vec![false; n];
     let mut actions = vec![0u32; n];
     let mut counted = 0u64;
+    let read = session.bytes_read();
     let start = Instant::now();
     for step in 0..steps {
         for (i, a) in actions.iter_mut().enumerate() {
@@ -57,7 +68,13 @@ fn agent_rate(
             *e = out.terminated[i] || out.truncated[i];
         }
     }
-    Ok((counted, start.elapsed().as_secs_f64()))
+    let seconds = start.elapsed().as_secs_f64();
+    let bytes = (session.bytes_read() - read) as f64 / (steps as f64 * n as f64);
+    Ok(AgentRate {
+        counted,
+        seconds,
+        bytes,
+    })
 }
 
 /// The built-in controller's decisions per second on `worlds`, one trial of `ENVS` seeds.
@@ -111,12 +128,13 @@ pub fn rows(engine: &EngineSpec, forest: &[World]) -> Result<()> {
         "amnav bench, sessions: {ENVS} environments, random actions, episodes of at most {MAX_DECISIONS} decisions, {STEPS} steps; the built-in controller on the same worlds, one trial of {ENVS} seeds; the median of {ROUNDS} rounds of each, in turn"
     );
     sayln!(
-        "{:<12} {:>8} {:>14} {:>16} {:>8}",
+        "{:<12} {:>8} {:>14} {:>16} {:>8} {:>12}",
         "worlds",
         "backend",
         "agent steps/s",
         "built-in dec./s",
-        "ratio"
+        "ratio",
+        "read B/step"
     );
     for (name, worlds) in cases {
         let mut engines: Vec<Backend> = Vec::new();
@@ -133,24 +151,26 @@ pub fn rows(engine: &EngineSpec, forest: &[World]) -> Result<()> {
             let steps = if on_gpu { STEPS / 4 } else { STEPS };
             // The two in turn, ROUNDS times, and the median of each: a machine's drift over
             // the run falls on both.
-            let (mut agent, mut built_in) = (Vec::new(), Vec::new());
+            let (mut agent, mut built_in, mut bytes) = (Vec::new(), Vec::new(), 0.0);
             for _ in 0..ROUNDS {
                 built_in.push(memory_rate(&engine, worlds.clone(), &params)?);
                 let session = match (&gpu, on_gpu) {
                     (Some(gpu), true) => SessionBackend::Gpu(gpu.clone().into()),
                     _ => SessionBackend::Cpu,
                 };
-                let (counted, seconds) = agent_rate(worlds.clone(), &params, session, steps)?;
-                agent.push(counted as f64 / seconds.max(1e-9));
+                let a = agent_rate(worlds.clone(), &params, session, steps)?;
+                agent.push(a.counted as f64 / a.seconds.max(1e-9));
+                bytes = a.bytes;
             }
             let (rate, built_in) = (median(&mut agent), median(&mut built_in));
             sayln!(
-                "{:<12} {:>8} {:>13.2}M {:>15.2}M {:>8.2}",
+                "{:<12} {:>8} {:>13.2}M {:>15.2}M {:>8.2} {:>12.0}",
                 name,
                 engine.name(),
                 rate / 1e6,
                 built_in / 1e6,
-                rate / built_in
+                rate / built_in,
+                bytes
             );
         }
     }

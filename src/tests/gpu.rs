@@ -78,6 +78,7 @@ on_each_api!(
     sessions_under_an_agent_agree,
     sessions_of_robots_agree,
     a_session_of_the_memory_agrees,
+    a_sessions_step_reads_its_sights_alone,
     moving_worlds_agree,
     a_thousand_worlds_of_traffic_agree,
     movers_are_placed_as_by_hand,
@@ -333,6 +334,37 @@ fn a_session_of_the_memory_agrees() {
     let mut session = Session::memory(batch, SessionBackend::Gpu(gpu.into())).unwrap();
     while !session.advance(29).unwrap() {}
     assert_eq!(session.outcome().unwrap().records, cpu.records);
+}
+
+/// An agent's step makes no buffer on the device and reads back 64 bytes an environment (its
+/// sight), whatever the robots of a world; the whole states only when asked for.
+fn a_sessions_step_reads_its_sights_alone() {
+    use super::robots::open;
+    use super::session::short_params;
+    use crate::session::{Session, SessionBackend};
+    let Some(gpu) = gpu() else { return };
+    let seeds: Vec<u32> = (0..64).collect();
+    for worlds in [
+        vec![embedded("dense12").unwrap()],
+        vec![open().with_robots(4).unwrap()],
+    ] {
+        let backend = SessionBackend::Gpu(gpu.into());
+        let mut session = Session::agent(worlds, &short_params(), &seeds, true, backend).unwrap();
+        let (made, read) = (gpu.buffers_made(), session.bytes_read());
+        let mut reset = vec![false; seeds.len()];
+        for step in 0..40u32 {
+            let actions: Vec<u32> = (0..64).map(|i| crate::rng::draw(5, step, i) % 4).collect();
+            let out = session.step_resetting(&actions, &reset).unwrap();
+            for (i, r) in reset.iter_mut().enumerate() {
+                *r = out.terminated[i] || out.truncated[i];
+            }
+        }
+        assert_eq!(gpu.buffers_made(), made, "the steps made buffers");
+        assert_eq!(session.bytes_read() - read, 40 * 64 * 64);
+        let states = session.states().unwrap();
+        assert_eq!(states.len(), 64);
+        assert_eq!(session.bytes_read() - read, 40 * 64 * 64 + 64 * 728);
+    }
 }
 
 /// Runs `batch` on both paths and asserts identical records, traces and heat maps.

@@ -128,6 +128,7 @@ pub const KIND_STALL: u32 = 4;
 #[cfg_attr(not(test), allow(dead_code))]
 pub const SHADER_CONSTANTS: &[(&str, i64)] = &[
     ("LOG_MOVES", LOG_MOVES as i64),
+    ("SIGHT_MOVE_SHIFT", SIGHT_MOVE_SHIFT as i64),
     ("MAX_OBSTACLES", MAX_OBSTACLES as i64),
     ("MAX_WORLD_EDGES", MAX_WORLD_EDGES as i64),
     ("TABLE_VEC4S", TABLE_VEC4S as i64),
@@ -232,7 +233,7 @@ const fn binding(name: &'static str, kind: BindingKind) -> Binding {
 /// Every binding of `shaders/bindings.wgsl`, group 0, its index its place here. The driver
 /// builds its layout and bind groups from this table by name, and a test reads the bindings
 /// back from the shader with naga and compares them.
-pub const BINDINGS: [Binding; 21] = [
+pub const BINDINGS: [Binding; 22] = [
     // The chunk's world, its obstacles and its edges, numbered from 0 within the world.
     binding("WH", BindingKind::Uniform),
     binding("obstacles", BindingKind::Uniform),
@@ -260,6 +261,8 @@ pub const BINDINGS: [Binding; 21] = [
     binding("mover_table", BindingKind::ReadOnly),
     binding("waypoint_table", BindingKind::ReadOnly),
     binding("lanes", BindingKind::ReadOnly),
+    // A session's sights, one per instance: what an agent's step reads back ([`Sight`]).
+    binding("sights", BindingKind::ReadWrite),
 ];
 
 /// The index of the binding named `name` in [`BINDINGS`].
@@ -560,6 +563,63 @@ pub struct State {
     pub log: [u32; LOG_WORDS],
 }
 
+/// What a session's agent step reads back of one environment, 64 bytes in place of its
+/// [`State`]'s 728: what its observation, signals, reward and ends are made of
+/// (`cpu/sight.rs`, `shaders/sight.wgsl`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Pod, Zeroable)]
+pub struct Sight {
+    /// The sonar readings left, front, right.
+    pub readings: [i32; 3],
+    /// The distance and the rotational difference to the target.
+    pub distance: i32,
+    pub rd: u32,
+    /// The state's `STATE_*` bits in bits 0-15; the newest logged move's action plus 1 in
+    /// bits 16-18 ([`SIGHT_MOVE_SHIFT`]), 0 when the log is empty.
+    pub flags: u32,
+    /// Decisions made in the trial.
+    pub decision: u32,
+    /// Moves refused for another robot.
+    pub contacts: u32,
+    /// The counts but `first_punishment`, in [`Counts`]' order.
+    pub obstacle_punishments: u32,
+    pub target_punishments: u32,
+    pub stall_punishments: u32,
+    pub rewards: u32,
+    pub collisions: u32,
+    pub retreats: u32,
+    pub path_lo: u32,
+    pub path_hi: u32,
+}
+
+/// Where [`Sight::flags`] holds the newest move's action plus 1.
+pub const SIGHT_MOVE_SHIFT: u32 = 16;
+
+impl Sight {
+    /// The counts it holds (`first_punishment`, which it does not, 0).
+    pub fn counts(&self) -> Counts {
+        Counts {
+            obstacle_punishments: self.obstacle_punishments,
+            target_punishments: self.target_punishments,
+            stall_punishments: self.stall_punishments,
+            rewards: self.rewards,
+            collisions: self.collisions,
+            retreats: self.retreats,
+            path_lo: self.path_lo,
+            path_hi: self.path_hi,
+            first_punishment: 0,
+        }
+    }
+
+    /// The newest logged move's action, if the log holds one.
+    pub fn newest_move(&self) -> Option<u32> {
+        match (self.flags >> SIGHT_MOVE_SHIFT) & 7 {
+            0 => None,
+            a => Some(a - 1),
+        }
+    }
+}
+
 /// What one trial of one instance reports (SPEC section 8), in fixed point.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Pod, Zeroable)]
@@ -689,6 +749,9 @@ const _: () = assert!(offset_of!(TrialRecord, final_distance) == 44);
 const _: () = assert!(offset_of!(TrialRecord, memory_code) == 48);
 const _: () = assert!(offset_of!(TrialRecord, contacts) == 52);
 const _: () = assert!(size_of::<TraceEntry>() == 48);
+const _: () = assert!(size_of::<Sight>() == 64);
+const _: () = assert!(offset_of!(Sight, flags) == 20);
+const _: () = assert!(offset_of!(Sight, obstacle_punishments) == 32);
 
 impl Counts {
     /// The path length in length units.

@@ -2,7 +2,7 @@
 //! compiles.
 
 /// The shader stages, in the order they are joined into one module.
-pub const SHADER_FILES: [(&str, &str); 15] = [
+pub const SHADER_FILES: [(&str, &str); 16] = [
     (
         "features.wgsl",
         include_str!("../../../shaders/features.wgsl"),
@@ -33,6 +33,7 @@ pub const SHADER_FILES: [(&str, &str); 15] = [
     ("heat.wgsl", include_str!("../../../shaders/heat.wgsl")),
     ("trial.wgsl", include_str!("../../../shaders/trial.wgsl")),
     ("robots.wgsl", include_str!("../../../shaders/robots.wgsl")),
+    ("sight.wgsl", include_str!("../../../shaders/sight.wgsl")),
 ];
 
 /// The whole shader module's source.

@@ -3,7 +3,7 @@
 //! memory's recall or an agent's actions.
 
 use crate::error::Result;
-use crate::layout::{Counts, Instance, State, TrialRecord};
+use crate::layout::{Counts, Instance, Sight, State, TrialRecord};
 use bytemuck::Zeroable;
 
 /// Floats per environment in an observation (`amnav::Observations::values`).
@@ -105,8 +105,8 @@ pub struct Seen {
     pub last: Last,
 }
 
-/// How a session sees environment i's state at the end of a call.
-pub type See<'a> = dyn Fn(usize, &State) -> Seen + Sync + 'a;
+/// How a session sees environment i at the end of a call, from its [`Sight`].
+pub type See<'a> = dyn Fn(usize, &Sight) -> Seen + Sync + 'a;
 
 /// Who picks the actions.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -126,7 +126,7 @@ pub trait Stepper: Send + Sync {
     fn write(&mut self, env: usize, instance: Instance, state: State) -> Result<()>;
     /// Builds the memory of every environment that has none, then runs each for at most
     /// `budget` steps under `control`, with `actions` (one per environment) for an agent;
-    /// `seen[i]` is what `see` makes of environment i's state at the end.
+    /// under an agent, `seen[i]` is what `see` makes of environment i's sight at the end.
     fn advance(
         &mut self,
         control: Control,
@@ -139,6 +139,10 @@ pub trait Stepper: Send + Sync {
     fn states(&mut self) -> Result<&[State]>;
     /// Every environment's records.
     fn records(&mut self) -> Result<Vec<TrialRecord>>;
+    /// The bytes read back from the device so far (0 on the CPU).
+    fn bytes_read(&self) -> u64 {
+        0
+    }
     /// `cpu` or `gpu`.
     fn name(&self) -> &'static str;
 }

@@ -29,6 +29,7 @@ impl Gpu {
     /// A buffer bound as `name`, holding `data` (one zeroed element when empty: a binding may
     /// not be empty).
     fn filled<T: Pod>(&self, name: &str, data: &[T], extra: wgpu::BufferUsages) -> wgpu::Buffer {
+        self.count_buffer();
         let one = [T::zeroed()];
         let data = if data.is_empty() { &one[..] } else { data };
         self.device
@@ -41,6 +42,7 @@ impl Gpu {
 
     /// A zeroed buffer of `size` bytes (at least 16).
     pub(super) fn zeroed(&self, label: &str, size: u64, usage: wgpu::BufferUsages) -> wgpu::Buffer {
+        self.count_buffer();
         self.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some(label),
             size: size.max(16),
@@ -98,6 +100,10 @@ pub(super) struct Chunk {
     pub traces: wgpu::Buffer,
     pub status: wgpu::Buffer,
     pub status_read: wgpu::Buffer,
+    /// A session's sights, one [`crate::layout::Sight`] an instance, and their staging
+    /// buffer: what an agent's step reads back (one sight in all outside a session).
+    pub sights: wgpu::Buffer,
+    pub sights_read: wgpu::Buffer,
     pub bind_group: wgpu::BindGroup,
 }
 
@@ -410,6 +416,11 @@ impl Chunk {
         );
         let lanes = gpu.filled("lanes", &lanes, wgpu::BufferUsages::empty());
         let (records, traces, status) = outputs(gpu, plan, count * stride, slots.len());
+        // One sight an instance in a session; one in all elsewhere (a binding's least).
+        let sight = std::mem::size_of::<crate::layout::Sight>();
+        let sight_size = (if every_world { count * sight } else { sight }) as u64;
+        let sights = gpu.zeroed("sights", sight_size, usage("sights", U::COPY_SRC));
+        let sights_read = gpu.zeroed("sights read", sight_size, U::MAP_READ | U::COPY_DST);
         let mut bound = worlds.bound().to_vec();
         bound.extend([
             ("params", &shared.params),
@@ -423,6 +434,7 @@ impl Chunk {
             ("heat", &shared.heat),
             ("actions", &actions),
             ("lanes", &lanes),
+            ("sights", &sights),
         ]);
         let bind_group = bind(gpu, &bound, count)?;
         Ok(Chunk {
@@ -437,6 +449,8 @@ impl Chunk {
             traces,
             status,
             status_read: gpu.zeroed("status read", 16, U::MAP_READ | U::COPY_DST),
+            sights,
+            sights_read,
             bind_group,
         })
     }

@@ -140,6 +140,8 @@ pub struct Gpu {
     pub info: wgpu::AdapterInfo,
     /// Seconds spent finding the adapter and building the shader module.
     pub setup_seconds: f64,
+    /// Buffers made on the device so far.
+    buffers: std::sync::atomic::AtomicU64,
 }
 
 fn rank(t: wgpu::DeviceType) -> u32 {
@@ -318,6 +320,7 @@ impl Gpu {
             limits,
             info,
             setup_seconds: started.elapsed().as_secs_f64(),
+            buffers: Default::default(),
         }))
     }
 
@@ -381,6 +384,16 @@ impl Gpu {
                 format!(", {driver}")
             }
         )
+    }
+
+    /// The buffers made on the device so far (a session's step makes none).
+    pub fn buffers_made(&self) -> u64 {
+        self.buffers.load(std::sync::atomic::Ordering::Relaxed)
+    }
+
+    fn count_buffer(&self) {
+        self.buffers
+            .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     }
 
     /// Whether the adapter is a software rasterizer on the CPU (lavapipe).

@@ -28,6 +28,13 @@ impl Gpu {
 
     /// Maps a staging buffer, waiting for the device, and copies out its first `size` bytes.
     pub(super) fn map(&self, staging: &wgpu::Buffer, size: u64) -> Result<Vec<u8>> {
+        let mut bytes = vec![0; size as usize];
+        self.map_into(staging, &mut bytes)?;
+        Ok(bytes)
+    }
+
+    /// Maps a staging buffer, waiting for the device, and copies its first bytes into `out`.
+    pub(super) fn map_into(&self, staging: &wgpu::Buffer, out: &mut [u8]) -> Result<()> {
         let (tx, rx) = std::sync::mpsc::channel();
         staging.map_async(wgpu::MapMode::Read, .., move |r| {
             let _ = tx.send(r);
@@ -38,14 +45,14 @@ impl Gpu {
         rx.recv()
             .map_err(|e| gpu_err("reading back", e))?
             .map_err(|e| gpu_err("reading back", e))?;
-        let bytes = {
+        {
             let view = staging
                 .get_mapped_range(..)
                 .map_err(|e| gpu_err("reading back", e))?;
-            view[..size as usize].to_vec()
-        };
+            out.copy_from_slice(&view[..out.len()]);
+        }
         staging.unmap();
-        Ok(bytes)
+        Ok(())
     }
 }
 

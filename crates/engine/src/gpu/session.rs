@@ -1,7 +1,10 @@
 //! A session's GPU stepper: one chunk of every environment, its buffers and pipelines built
 //! once and kept. A reset writes the environments' instances and zeroed states; each call then
 //! runs `init` (which builds only the memories not yet built) when anything was reset, writes
-//! the agent's actions, dispatches `advance` and reads the states back.
+//! the agent's actions, dispatches `advance` (which, under an agent, writes each environment's
+//! sight as it stores its state) and reads back the sights alone, 64 bytes an environment,
+//! through a staging buffer made with the session: a step makes no buffer. The whole states
+//! are read only when asked for.
 
 use super::buffers::{Chunk, Shared};
 use super::plan::{ChunkPlan, Plan};
@@ -9,7 +12,7 @@ use super::{Features, Gpu, GpuLimits, Pipelines};
 use crate::batch::stepping::{Control, See, Seen, Stepper};
 use crate::batch::{Compiled, RunOptions};
 use crate::error::{Error, Result};
-use crate::layout::{Instance, State, Status, TrialRecord};
+use crate::layout::{Instance, Sight, State, Status, TrialRecord};
 use bytemuck::Zeroable;
 use rayon::prelude::*;
 use std::sync::Arc;
@@ -61,7 +64,15 @@ pub struct GpuStepper {
     stride: usize,
     /// Some environment was reset since the last `init`.
     reset: bool,
+    /// The worlds hold several robots (`advance_robots` steps them).
+    robots: bool,
+    /// The states as last read back, and whether a call has run since.
     states: Vec<State>,
+    stale: bool,
+    /// The sights the last call read back.
+    sights: Vec<Sight>,
+    /// Bytes read back from the device so far.
+    read: u64,
     // Kept alive: the chunk's bind group refers to them.
     _shared: Shared,
 }
@@ -95,11 +106,15 @@ impl GpuStepper {
         }
         let pipelines = gpu.pipelines(features)?;
         Ok(GpuStepper {
+            robots: features.robots,
             // Resets move instances between worlds: the budget holds for the worst of them.
             steps: super::plan::steps_over_every_world(&compiled),
             stride: compiled.stride,
             reset: true,
             states: vec![State::zeroed(); n],
+            stale: true,
+            sights: vec![Sight::zeroed(); n],
+            read: 0,
             gpu,
             chunk,
             pipelines,
@@ -144,6 +159,7 @@ impl Stepper for GpuStepper {
             bytemuck::bytes_of(&state),
         );
         self.reset = true;
+        self.stale = true;
         Ok(())
     }
 
@@ -155,7 +171,9 @@ impl Stepper for GpuStepper {
         see: &See<'_>,
         seen: &mut [Seen],
     ) -> Result<()> {
-        if self.reset {
+        // Under an agent `advance` builds the new episodes' memories itself (in one world of
+        // several robots, `init` does).
+        if self.reset && (control == Control::Memory || self.robots) {
             let encoder = self.gpu.encode(&self.pipelines.init, &self.chunk);
             self.gpu.queue.submit([encoder.finish()]);
             self.reset = false;
@@ -176,10 +194,21 @@ impl Stepper for GpuStepper {
                 break;
             }
         }
-        let size = (self.states.len() * std::mem::size_of::<State>()) as u64;
-        let bytes = self.gpu.read_back(&self.chunk.states, size)?;
-        bytemuck::cast_slice_mut::<State, u8>(&mut self.states).copy_from_slice(&bytes);
-        self.states
+        self.stale = true;
+        if memory {
+            // The built-in controller's records are what it gives: nothing to see.
+            seen.fill(Seen::default());
+            return Ok(());
+        }
+        let gpu = &self.gpu;
+        let bytes = (self.sights.len() * std::mem::size_of::<Sight>()) as u64;
+        let mut encoder = gpu.device.create_command_encoder(&Default::default());
+        let (sights, read) = (&self.chunk.sights, &self.chunk.sights_read);
+        encoder.copy_buffer_to_buffer(sights, 0, read, 0, bytes);
+        gpu.queue.submit([encoder.finish()]);
+        gpu.map_into(read, bytemuck::cast_slice_mut(&mut self.sights))?;
+        self.read += bytes;
+        self.sights
             .par_iter()
             .zip(seen.par_iter_mut())
             .enumerate()
@@ -188,6 +217,13 @@ impl Stepper for GpuStepper {
     }
 
     fn states(&mut self) -> Result<&[State]> {
+        if self.stale {
+            let size = (self.states.len() * std::mem::size_of::<State>()) as u64;
+            let bytes = self.gpu.read_back(&self.chunk.states, size)?;
+            self.read += size;
+            bytemuck::cast_slice_mut::<State, u8>(&mut self.states).copy_from_slice(&bytes);
+            self.stale = false;
+        }
         Ok(&self.states)
     }
 
@@ -196,6 +232,10 @@ impl Stepper for GpuStepper {
         let size = (n * std::mem::size_of::<TrialRecord>()) as u64;
         let bytes = self.gpu.read_back(&self.chunk.records, size)?;
         Ok(bytemuck::pod_collect_to_vec(&bytes))
+    }
+
+    fn bytes_read(&self) -> u64 {
+        self.read
     }
 
     fn name(&self) -> &'static str {

@@ -12,6 +12,7 @@ pub mod memory;
 pub mod movers;
 pub mod robots;
 pub mod sets;
+pub mod sight;
 pub mod situation;
 pub mod sonar;
 pub mod trial;
