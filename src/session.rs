@@ -105,9 +105,9 @@ pub struct Observations {
 }
 
 impl Observations {
-    /// Its buffers as [`ObservationsMut`] for `n` environments, grown to that size first (a session's
-    /// own buffers grow once, on its first call).
-    fn rows(&mut self, n: usize) -> ObservationsMut<'_> {
+    /// Its buffers as [`ObservationsMut`] for `n` environments, grown to that size first (a
+    /// session's own buffers grow once, on its first call).
+    pub fn rows(&mut self, n: usize) -> ObservationsMut<'_> {
         self.values.resize(n * OBSERVATION_SIZE, 0.0);
         self.rewards.resize(n, 0.0);
         self.terminated.resize(n, false);
@@ -484,8 +484,17 @@ impl Session {
     /// (one per environment, read where the mask selects), environment i's seed becomes
     /// `seeds[i]` and its episodes count from 0 again; otherwise its next episode begins.
     pub fn reset(&mut self, mask: Option<&[bool]>, seeds: Option<&[u32]>) -> Result<&Observations> {
+        self.into_own(|s, rows| s.reset_into(mask, seeds, rows))
+    }
+
+    /// Runs `call` writing into the session's own buffers, and gives them back.
+    fn into_own(
+        &mut self,
+        call: impl FnOnce(&mut Session, &mut ObservationsMut<'_>) -> Result<()>,
+    ) -> Result<&Observations> {
         let mut out = std::mem::take(&mut self.out);
-        let done = self.reset_into(mask, seeds, &mut out.rows(self.len()));
+        let n = self.len();
+        let done = call(self, &mut out.rows(n));
         self.out = out;
         done.map(|()| &self.out)
     }
@@ -508,25 +517,14 @@ impl Session {
     /// environment that is in an episode; an environment whose episode has ended waits for a
     /// reset.
     pub fn step(&mut self, actions: &[u32]) -> Result<&Observations> {
-        self.step_resetting_opt(actions, None)
+        self.into_own(|s, rows| s.step_into(actions, None, rows))
     }
 
     /// [`Session::step`] and [`Session::reset`] in one call, as Gymnasium's next-step autoreset
     /// wants them: the environments `reset` selects begin their next episode (their action is
     /// ignored, their step reports nothing), the others take their action.
     pub fn step_resetting(&mut self, actions: &[u32], reset: &[bool]) -> Result<&Observations> {
-        self.step_resetting_opt(actions, Some(reset))
-    }
-
-    fn step_resetting_opt(
-        &mut self,
-        actions: &[u32],
-        reset: Option<&[bool]>,
-    ) -> Result<&Observations> {
-        let mut out = std::mem::take(&mut self.out);
-        let done = self.step_into(actions, reset, &mut out.rows(self.len()));
-        self.out = out;
-        done.map(|()| &self.out)
+        self.into_own(|s, rows| s.step_into(actions, Some(reset), rows))
     }
 
     /// [`Session::step`] (or, with `reset`, [`Session::step_resetting`]), writing into the

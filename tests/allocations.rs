@@ -5,7 +5,7 @@
 //! a parallel pass started from outside the pool goes through rayon's injector queue, which
 //! allocates a block of its own every 63 passes (crossbeam's `Injector`), not the session.
 
-use amnav::{ObservationsMut, Params, Session, SessionBackend, Signals, World, OBSERVATION_SIZE};
+use amnav::{Observations, Params, Session, SessionBackend, World};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -35,43 +35,6 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
-/// The caller's arrays of `n` environments, made once.
-struct Buffers {
-    values: Vec<f32>,
-    rewards: Vec<f32>,
-    terminated: Vec<bool>,
-    truncated: Vec<bool>,
-    signals: Vec<Signals>,
-    done: Vec<bool>,
-    reached: Vec<bool>,
-}
-
-impl Buffers {
-    fn new(n: usize) -> Buffers {
-        Buffers {
-            values: vec![0.0; n * OBSERVATION_SIZE],
-            rewards: vec![0.0; n],
-            terminated: vec![false; n],
-            truncated: vec![false; n],
-            signals: vec![Signals::default(); n],
-            done: vec![false; n],
-            reached: vec![false; n],
-        }
-    }
-
-    fn rows(&mut self) -> ObservationsMut<'_> {
-        ObservationsMut {
-            values: &mut self.values,
-            rewards: &mut self.rewards,
-            terminated: &mut self.terminated,
-            truncated: &mut self.truncated,
-            signals: &mut self.signals,
-            done: &mut self.done,
-            reached: &mut self.reached,
-        }
-    }
-}
-
 /// Steps a CPU session of `n` environments over `worlds` `steps` times, resetting the ended
 /// episodes in the next step as Gymnasium's autoreset does; the allocations made after the
 /// first `warm` steps, and the episodes that ended (so that resets were among the steps).
@@ -82,11 +45,13 @@ fn allocations(worlds: Vec<World>, n: usize, warm: u32, steps: u32) -> (u64, usi
     };
     let seeds: Vec<u32> = (0..n as u32).collect();
     let mut session = Session::agent(worlds, &params, &seeds, true, SessionBackend::Cpu).unwrap();
-    let mut out = Buffers::new(n);
+    // The caller's arrays, made once (`Observations` is a set of them, grown by `rows`).
+    let mut out = Observations::default();
+    out.rows(n);
     let mut actions = vec![0u32; n];
     let mut reset = vec![false; n];
     let (mut before, mut ended) = (0, 0);
-    session.reset_into(None, None, &mut out.rows()).unwrap();
+    session.reset_into(None, None, &mut out.rows(n)).unwrap();
     for step in 0..warm + steps {
         if step == warm {
             before = ALLOCATIONS.load(Ordering::SeqCst);
@@ -95,7 +60,7 @@ fn allocations(worlds: Vec<World>, n: usize, warm: u32, steps: u32) -> (u64, usi
             *a = (i as u32 * 7 + step * 3 + (i as u32 * step) % 5) % 4;
         }
         session
-            .step_into(&actions, Some(&reset), &mut out.rows())
+            .step_into(&actions, Some(&reset), &mut out.rows(n))
             .unwrap();
         for (i, r) in reset.iter_mut().enumerate() {
             *r = out.terminated[i] || out.truncated[i];
