@@ -93,7 +93,8 @@ pub use render::{
     render_folder, Rendered, DEFAULT_IMAGE_SIZE,
 };
 pub use report::{
-    quantile, summarise, table, trace_csv, trials_csv, Improvement, Summary, TrialSummary,
+    metres_as_written, quantile, summarise, table, trace_csv, trials_csv, Improvement, Summary,
+    TrialSummary,
 };
 pub use run::{
     check_image_size, CurriculumRequest, FinishedRun, RunRequest, SeedChoice, IMAGE_SIZES,

@@ -349,6 +349,19 @@ pub fn record_fields(instance: usize, seed: u32, trial: usize, r: &TrialRecord) 
     ]
 }
 
+/// The value `trials.csv` gives a length of `l` units when it is read back: its metres
+/// written to 6 decimals (`{:.6}`, rounding half to even), as the nearest `f64`. Computed in
+/// integers, with no text in between: `l` units are `l * 15625 / 1024` micrometres exactly.
+pub fn metres_as_written(l: i64) -> f64 {
+    let micro = l * 15_625;
+    let (mut q, r) = (micro.div_euclid(1024), micro.rem_euclid(1024));
+    if r > 512 || (r == 512 && q % 2 != 0) {
+        q += 1;
+    }
+    // Both exact, and IEEE division rounds to the nearest: what parsing the text gives.
+    q as f64 / 1e6
+}
+
 /// `trials.csv`: one row per instance and trial.
 pub fn trials_csv(batch: &Batch, outcome: &Outcome) -> Result<Vec<u8>> {
     let mut w = csv::Writer::from_writer(Vec::new());

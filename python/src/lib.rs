@@ -417,19 +417,7 @@ impl PyRun {
     /// trials.csv as a dict of NumPy arrays, one per column, each owning its Rust buffer.
     fn records<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let run = &self.run;
-        let csv = py
-            .detach(|| amnav::trials_csv(&run.batch, &run.outcome))
-            .map_err(to_py)?;
-        let columns = py
-            .detach(|| {
-                let mut columns = amnav::schema::TRIALS.to_vec();
-                if run.batch.has_robots() {
-                    columns.extend(amnav::schema::TRIALS_ROBOTS);
-                }
-                let dtypes = dtypes(&columns);
-                columns::parse(&csv, amnav::schema::TRIALS_CSV, Some(&dtypes))
-            })
-            .map_err(PyValueError::new_err)?;
+        let columns = py.detach(|| columns::trials(&run.batch, &run.outcome));
         columns::to_dict(py, columns)
     }
 

@@ -190,3 +190,23 @@ def test_a_curriculum_from_python_equals_the_clis(cli, repo, tmp_path, monkeypat
                   "--out", tmp_path / "cli").stdout.splitlines()
     assert done.table.splitlines() == printed[1:-1]
     assert (tmp_path / "py" / "trials.csv").read_text().count("\neval,") == 3 * 6 * 2
+
+
+def test_records_of_robots_and_of_a_family_equal_their_trials_csv(tmp_path):
+    # The records are made from the engine's records directly, not from the file's text: the
+    # same columns and values as the trials.csv the run saves, with a robot's columns, and
+    # with a family's world indices.
+    for name, run in [
+        ("robots", amnav.run("crossing", robots=4, seeds=6, trials=2, backend="cpu", progress=False)),
+        ("family", amnav.run("forest", worlds=(3, 9), seeds=2, trials=1, backend="cpu", progress=False)),
+    ]:
+        run.save(tmp_path / name)
+        theirs = pd.read_csv(tmp_path / name / "trials.csv")
+        mine = run.to_pandas()
+        assert list(mine.columns) == list(theirs.columns), name
+        for column in theirs.columns:
+            if theirs[column].dtype.kind == "O":
+                assert list(mine[column]) == list(theirs[column]), (name, column)
+            else:
+                assert np.array_equal(mine[column].to_numpy(), theirs[column].to_numpy(), equal_nan=True), (name, column)
+    assert list(np.unique(run.records["world"])) == [3, 4, 5, 6, 7, 8]

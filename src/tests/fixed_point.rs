@@ -140,3 +140,22 @@ fn isqrt_at_perfect_squares_and_their_neighbours() {
         }
     }
 }
+
+/// A length as `trials.csv` reads back, computed in integers, is the value its text parses
+/// to: over every length of the first 30 m (with every tie of the seventh decimal among them)
+/// and lengths drawn across the range a trial's path may reach.
+#[test]
+fn a_length_as_written_is_its_texts_value() {
+    let as_text = |l: i64| -> f64 {
+        let text = format!("{:.6}", crate::fixed::len_to_metres(l));
+        text.parse().unwrap()
+    };
+    let drawn = (0..200_000u32).map(|k| (draw(3, k, 0) as i64) << (draw(3, k, 1) % 18));
+    for l in (0..2_000_000).chain(drawn) {
+        assert_eq!(
+            crate::report::metres_as_written(l).to_bits(),
+            as_text(l).to_bits(),
+            "{l} units"
+        );
+    }
+}
