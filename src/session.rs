@@ -484,11 +484,11 @@ impl Session {
     /// (one per environment, read where the mask selects), environment i's seed becomes
     /// `seeds[i]` and its episodes count from 0 again; otherwise its next episode begins.
     pub fn reset(&mut self, mask: Option<&[bool]>, seeds: Option<&[u32]>) -> Result<&Observations> {
-        self.into_own(|s, rows| s.reset_into(mask, seeds, rows))
+        self.with_own_buffers(|s, rows| s.reset_into(mask, seeds, rows))
     }
 
     /// Runs `call` writing into the session's own buffers, and gives them back.
-    fn into_own(
+    fn with_own_buffers(
         &mut self,
         call: impl FnOnce(&mut Session, &mut ObservationsMut<'_>) -> Result<()>,
     ) -> Result<&Observations> {
@@ -517,14 +517,14 @@ impl Session {
     /// environment that is in an episode; an environment whose episode has ended waits for a
     /// reset.
     pub fn step(&mut self, actions: &[u32]) -> Result<&Observations> {
-        self.into_own(|s, rows| s.step_into(actions, None, rows))
+        self.with_own_buffers(|s, rows| s.step_into(actions, None, rows))
     }
 
     /// [`Session::step`] and [`Session::reset`] in one call, as Gymnasium's next-step autoreset
     /// wants them: the environments `reset` selects begin their next episode (their action is
     /// ignored, their step reports nothing), the others take their action.
     pub fn step_resetting(&mut self, actions: &[u32], reset: &[bool]) -> Result<&Observations> {
-        self.into_own(|s, rows| s.step_into(actions, Some(reset), rows))
+        self.with_own_buffers(|s, rows| s.step_into(actions, Some(reset), rows))
     }
 
     /// [`Session::step`] (or, with `reset`, [`Session::step_resetting`]), writing into the
