@@ -7,6 +7,7 @@ the two in turn, three rounds, and the median of each. Run with the Python that 
 installed:
 
     target/python-env/bin/python scripts/bench-gym.py [--backend cpu|gpu] [--seconds S]
+        [--action-type discrete|wheels|graded]
 """
 
 import argparse
@@ -27,6 +28,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--backend", default="cpu", choices=["cpu", "gpu"])
     parser.add_argument("--gpu-api", default="auto")
+    parser.add_argument("--action-type", default="discrete", choices=["discrete", "wheels", "graded"])
     parser.add_argument("--seconds", type=float, default=2.0, help="each round's VectorEnv measurement")
     args = parser.parse_args()
     cases = [
@@ -34,12 +36,12 @@ def main() -> None:
         ("forest*1000", dict(world="forest", worlds=(0, 1000)), None),
     ]
     print(f"amnav.gym: {ENVS} environments, random actions, episodes of at most {MAX_DECISIONS} decisions, "
-          f"backend {args.backend}; the built-in controller on the same worlds, one trial of {ENVS} seeds")
+          f"backend {args.backend}, {args.action_type} actions; the built-in controller on the same worlds, one trial of {ENVS} seeds")
     print(f"{'worlds':<12} {'env steps/s':>12} {'built-in dec./s':>16} {'ratio':>7}")
     for name, kwargs, worlds in cases:
         envs = gymnasium.make_vec(
             "amnav/Nav-v0", num_envs=ENVS, backend=args.backend, gpu_api=args.gpu_api,
-            max_decisions=MAX_DECISIONS, copy=False, **kwargs,
+            max_decisions=MAX_DECISIONS, copy=False, action_type=args.action_type, **kwargs,
         )
         if worlds is None:
             # Every world with 4 seeds: 4,000 robots spread over the worlds, as the episodes are.

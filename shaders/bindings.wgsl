@@ -50,6 +50,10 @@
 // agent's step reads back. Bound but unwritten outside a session.
 @group(0) @binding(21) var<storage, read_write> sights: array<Sight>;
 
+// A session's agent moves, one per instance: the move of the action AGENT_MOVE, computed on the
+// host from the agent's wheel speeds. Bound but unread unless EXTERNAL.
+@group(0) @binding(22) var<storage, read> moves: array<Move>;
+
 // This invocation's world: a copy of its header, from the uniform buffer or the table.
 var<private> W: WorldHeader;
 

@@ -12,15 +12,23 @@ const EDGE_INSIDE: u32 = 0u;
 const EDGE_OUTSIDE: u32 = 1u;
 const EDGE_TOUCH: u32 = 2u;
 
-fn displacement(heading: u32, a: u32) -> vec2<i32> {
-    let mid = heading + P.action_half_turn[a];
-    let dist = P.action_distance[a];
-    return vec2<i32>(mul_q30(dist, cos_turn(mid)), mul_q30(dist, sin_turn(mid)));
+// The move of action `a` of the parameters.
+fn move_of(a: u32) -> Move {
+    return Move(P.action_turn[a], P.action_half_turn[a], P.action_distance[a], P.action_path[a]);
 }
 
-fn step(pose: Pose, a: u32) -> Pose {
-    let d = displacement(pose.heading, a);
-    return Pose(pose.x + d.x, pose.y + d.y, pose.heading + P.action_turn[a]);
+fn displacement_by(heading: u32, m: Move) -> vec2<i32> {
+    let mid = heading + m.half_turn;
+    return vec2<i32>(mul_q30(m.distance, cos_turn(mid)), mul_q30(m.distance, sin_turn(mid)));
+}
+
+fn displacement(heading: u32, a: u32) -> vec2<i32> {
+    return displacement_by(heading, move_of(a));
+}
+
+fn step_by(pose: Pose, m: Move) -> Pose {
+    let d = displacement_by(pose.heading, m);
+    return Pose(pose.x + d.x, pose.y + d.y, pose.heading + m.turn);
 }
 
 fn undo(pose: Pose, a: u32) -> Pose {

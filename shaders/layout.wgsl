@@ -4,6 +4,7 @@
 
 const LOG_MOVES: u32 = 2048u;
 const SIGHT_MOVE_SHIFT: u32 = 16u;
+const AGENT_MOVE: u32 = 4u;
 const MAX_OBSTACLES: u32 = 64u;
 // MAX_OBSTACLES x MAX_POLYGON_VERTICES: the most edges one world has.
 const MAX_WORLD_EDGES: u32 = 1024u;
@@ -234,6 +235,14 @@ struct Core {
 struct State {
     core: Core,
     log: array<u32, 128>,
+}
+
+// A move of the robot: the constants of a pair of wheel speeds (the Rust `Move`).
+struct Move {
+    turn: u32,
+    half_turn: u32,
+    distance: i32,
+    path: i32,
 }
 
 // What a session's agent step reads back of one environment (the Rust `Sight`).

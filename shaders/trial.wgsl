@@ -21,8 +21,9 @@ fn build_memory() {
 
 // The fields of S.pending beside its bits: the action, the canonical slot and the situation
 // with the target known.
+// An agent's own move (AGENT_MOVE) keeps the action field's 2 bits: 0.
 fn pending_fields(a: u32, slot: u32, x_known: u32) -> u32 {
-    return (a << PENDING_ACTION_SHIFT) | (slot << PENDING_SLOT_SHIFT) | (x_known << PENDING_SITUATION_SHIFT);
+    return ((a & PENDING_ACTION_MASK) << PENDING_ACTION_SHIFT) | (slot << PENDING_SLOT_SHIFT) | (x_known << PENDING_SITUATION_SHIFT);
 }
 
 fn pending_action(pending: u32) -> u32 {
@@ -94,6 +95,15 @@ struct Proposal {
     after: Pose,
     pending: u32,
     collided: bool,
+    path: i32,
+}
+
+// The move of action `a`: one of the four, or under an agent its own (AGENT_MOVE).
+fn agent_move_of(a: u32) -> Move {
+    if (EXTERNAL && a == AGENT_MOVE) {
+        return moves[SELF];
+    }
+    return move_of(a);
 }
 
 // The first half of a decision, up to its move: recall an action for what was sensed, and test
@@ -113,7 +123,8 @@ fn propose_move(action: u32) -> Proposal {
         a = recall(&w, x, P.tie_rule, slot_action(S.slots, slot));
     }
     let before = Pose(S.x, S.y, S.heading);
-    let after = step(before, a);
+    let m = agent_move_of(a);
+    let after = step_by(before, m);
     var pending = PENDING | pending_fields(a, slot, encode(readings, range, S.rd, true));
     if (known) {
         pending = pending | PENDING_KNOWN;
@@ -129,7 +140,7 @@ fn propose_move(action: u32) -> Proposal {
     // The move is tested against the movers where they are after it. A mover that comes onto
     // the robot collides with it so: the move is refused, and punished as a collision.
     place_movers(S.decision + 1u, after.x, after.y, P.radius);
-    return Proposal(a, after, pending, collides(after.x, after.y));
+    return Proposal(a, after, pending, collides(after.x, after.y), m.path);
 }
 
 // The move of a decision: refused when it collided, or when it is a `contact` with another robot
@@ -154,11 +165,14 @@ fn apply_move(proposal: Proposal, contact: bool) {
         S.x = after.x;
         S.y = after.y;
         S.heading = after.heading;
-        log_push(a);
+        // An agent's own move is not logged: no retreat undoes it.
+        if (a != AGENT_MOVE) {
+            log_push(a);
+        }
         if (HEATMAP) {
             heat_splat(S.trial, S.x, S.y);
         }
-        let lo = S.counts.path_lo + u32(P.action_path[a]);
+        let lo = S.counts.path_lo + u32(proposal.path);
         S.counts.path_hi = S.counts.path_hi + select(0u, 1u, lo < S.counts.path_lo);
         S.counts.path_lo = lo;
         S.flags = S.flags & ~STATE_SENSED;

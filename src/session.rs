@@ -24,8 +24,8 @@ use crate::cpu::trial::{advance, init, Policy};
 use crate::error::{Error, Result};
 use crate::fixed::{len_to_metres, turn_to_degrees_signed, turn_to_radians_signed};
 use crate::layout::{
-    Counts, Instance, Sight, State, TrialRecord, MAX_ROBOTS, NO_ACTION, NO_TRACE, STATE_DONE, X_NO,
-    X_OF, X_OL, X_OR, X_TL, X_TR,
+    Counts, Instance, Move, Sight, State, TrialRecord, AGENT_MOVE, MAX_ROBOTS, NO_ACTION, NO_TRACE,
+    STATE_DONE, X_NO, X_OF, X_OL, X_OR, X_TL, X_TR,
 };
 use crate::model::params::Params;
 use crate::model::world::World;
@@ -200,6 +200,7 @@ impl CpuStepper {
         &mut self,
         control: Control,
         actions: &[u32],
+        moves: Option<&[Move]>,
         budget: u32,
         see: &See<'_>,
         seen: &mut [Seen],
@@ -224,8 +225,10 @@ impl CpuStepper {
                 {
                     init(scene, instance, state);
                 }
-                let policies: [Policy; MAX_ROBOTS] =
-                    std::array::from_fn(|k| policy(control, actions[first + k.min(robots - 1)]));
+                let policies: [Policy; MAX_ROBOTS] = std::array::from_fn(|k| {
+                    let i = first + k.min(robots - 1);
+                    policy(control, actions[i], moves.map(|m| m[i]))
+                });
                 let mut traces: [Option<Vec<_>>; MAX_ROBOTS] = std::array::from_fn(|_| None);
                 let mut group = Group {
                     scenes: &scenes[..robots],
@@ -245,11 +248,15 @@ impl CpuStepper {
     }
 }
 
-/// What picks environment i's next action under `control`.
-fn policy(control: Control, action: u32) -> Policy {
+/// What picks environment i's next action under `control`: with `mv`, its own move.
+fn policy(control: Control, action: u32, mv: Option<Move>) -> Policy {
     match control {
         Control::Memory => Policy::Recall,
-        Control::Agent { retreat } => Policy::External { action, retreat },
+        Control::Agent { retreat } => Policy::External {
+            action,
+            retreat,
+            mv: mv.unwrap_or_default(),
+        },
     }
 }
 
@@ -264,12 +271,13 @@ impl Stepper for CpuStepper {
         &mut self,
         control: Control,
         actions: &[u32],
+        moves: Option<&[Move]>,
         budget: u32,
         see: &See<'_>,
         seen: &mut [Seen],
     ) -> Result<()> {
         if self.robots > 1 {
-            self.advance_groups(control, actions, budget, see, seen);
+            self.advance_groups(control, actions, moves, budget, see, seen);
             return Ok(());
         }
         let bindings = self.compiled.bindings();
@@ -284,7 +292,7 @@ impl Stepper for CpuStepper {
                 let instance = &instances[i];
                 let scene = bindings.scene(instance);
                 init(&scene, instance, state);
-                let policy = policy(control, actions[i]);
+                let policy = policy(control, actions[i], moves.map(|m| m[i]));
                 advance(&scene, instance, state, budget, records, None, None, policy);
                 *seen = see(i, &sight(state));
             });
@@ -332,6 +340,11 @@ pub struct Session {
     /// What each environment was seen as at the end of the last call.
     seen: Vec<Seen>,
     actions: Vec<u32>,
+    /// The agent's own moves (action [`AGENT_MOVE`]), and the wheel speeds it gave each
+    /// environment last, which its observation then shows: both from its first step of its
+    /// own wheel speeds ([`Session::step_wheels_into`]).
+    moves: Vec<Move>,
+    commanded: Option<Vec<[f32; 2]>>,
     weights: RewardWeights,
     out: Observations,
     /// Decisions made under an agent since the session began.
@@ -428,6 +441,8 @@ impl Session {
             last: vec![Last::default(); n],
             seen: Vec::new(),
             actions: vec![NO_ACTION; n],
+            moves: Vec::new(),
+            commanded: None,
             weights: RewardWeights::default(),
             out: Observations::default(),
             decisions: 0,
@@ -510,6 +525,13 @@ impl Session {
         rows.check(self.len())?;
         self.begin_episodes(mask, seeds)?;
         self.actions.fill(NO_ACTION);
+        if let Some(commanded) = &mut self.commanded {
+            for (i, c) in commanded.iter_mut().enumerate() {
+                if mask.is_none_or(|m| m[i]) {
+                    *c = [0.0; 2];
+                }
+            }
+        }
         self.call(mask, true, rows)
     }
 
@@ -547,7 +569,89 @@ impl Session {
             }
             None => self.actions.copy_from_slice(actions),
         }
+        if self.commanded.is_some() {
+            let wheels = [0, 1, 2, 3].map(|a| {
+                let (l, r) = self.params.wheel_speeds(a);
+                [l as f32, r as f32]
+            });
+            for i in 0..self.len() {
+                let a = self.actions[i];
+                self.command(i, reset, (a != NO_ACTION).then(|| wheels[a as usize]));
+            }
+        }
         self.call(reset, reset.is_some(), rows)
+    }
+
+    /// Applies to each environment the wheel speeds `grid[i] / denominator` of the range the
+    /// parameters give ([`Params::wheel_range`]: 0 the slower end, `denominator` the faster),
+    /// left and right, each an integer so that every backend moves by the same fixed-point
+    /// move; with `reset`, those it selects begin their next episode instead. The
+    /// observation's wheel speeds are then those the agent gave last. The retreat, which
+    /// undoes the four actions' logged moves, is not offered with them.
+    pub fn step_wheels_into(
+        &mut self,
+        grid: &[[u32; 2]],
+        denominator: u32,
+        reset: Option<&[bool]>,
+        rows: &mut ObservationsMut<'_>,
+    ) -> Result<()> {
+        self.agent_only("step")?;
+        if self.control != (Control::Agent { retreat: false }) {
+            return Err(bad(
+                "retreat",
+                "the retreat undoes the four actions' moves: an agent's own wheel speeds are not retreated (retreat off)".into(),
+            ));
+        }
+        let n = self.len();
+        if grid.len() != n {
+            return Err(bad(
+                "actions",
+                format!("has {} entries for {n} environments", grid.len()),
+            ));
+        }
+        if denominator == 0 {
+            return Err(bad("levels", "must be at least 2".into()));
+        }
+        if let Some((i, g)) = grid
+            .iter()
+            .enumerate()
+            .find(|(_, g)| g[0].max(g[1]) > denominator)
+        {
+            return Err(bad(
+                "actions",
+                format!("environment {i}'s wheels {g:?} are past the last level, {denominator}"),
+            ));
+        }
+        rows.check(n)?;
+        if let Some(reset) = reset {
+            self.begin_episodes(Some(reset), None)?;
+        }
+        self.commanded.get_or_insert_with(|| vec![[0.0; 2]; n]);
+        self.moves.resize(n, Move::default());
+        let (lo, hi) = self.params.wheel_range();
+        let speed = |k: u32| lo + (hi - lo) * k as f64 / denominator as f64;
+        for (i, g) in grid.iter().enumerate() {
+            let resets = reset.is_some_and(|r| r[i]);
+            let (vl, vr) = (speed(g[0]), speed(g[1]));
+            self.moves[i] = self.params.move_of(vl, vr);
+            self.actions[i] = if resets { NO_ACTION } else { AGENT_MOVE };
+            self.command(i, reset, (!resets).then_some([vl as f32, vr as f32]));
+        }
+        self.call(reset, reset.is_some(), rows)
+    }
+
+    /// Records what environment `i`'s observation shows of the wheels after this call: none
+    /// when `reset` begins its episode, `wheels` when it acts in its episode, as it was when it
+    /// waits at its end.
+    fn command(&mut self, i: usize, reset: Option<&[bool]>, wheels: Option<[f32; 2]>) {
+        let Some(commanded) = &mut self.commanded else {
+            return;
+        };
+        if reset.is_some_and(|r| r[i]) {
+            commanded[i] = [0.0; 2];
+        } else if let (Some(w), false) = (wheels, self.last[i].done) {
+            commanded[i] = w;
+        }
     }
 
     /// Refuses `what` on a session of the built-in controller.
@@ -655,6 +759,7 @@ impl Session {
         self.stepper.advance(
             Control::Memory,
             &self.actions,
+            None,
             steps,
             &nothing,
             &mut self.seen,
@@ -776,8 +881,9 @@ impl Session {
         };
         let seen = &mut self.seen;
         seen.resize(n, Seen::default());
+        let moves = (!self.moves.is_empty()).then_some(&self.moves[..]);
         self.stepper
-            .advance(self.control, &self.actions, AGENT_BUDGET, &see, seen)?;
+            .advance(self.control, &self.actions, moves, AGENT_BUDGET, &see, seen)?;
         let r = self.robots;
         let decisions: u64 = (
             self.seen.par_chunks(r),
@@ -820,6 +926,13 @@ impl Session {
             )
             .sum();
         self.decisions += decisions;
+        if let Some(commanded) = &self.commanded {
+            // The wheel speeds the agent gave last, in place of the logged move's.
+            rows.values
+                .par_chunks_mut(OBSERVATION_SIZE)
+                .zip(commanded.par_iter())
+                .for_each(|(values, c)| values[5..7].copy_from_slice(c));
+        }
         Ok(())
     }
 }

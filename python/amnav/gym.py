@@ -16,9 +16,15 @@ newest move not undone (m/s, 0 at an episode's start), and the situation bits OL
 TL, TR that the memory uses (+1 or -1; TL = TR = -1 while the target is hidden). They are
 computed from the fixed-point state the same way on every backend.
 
-What it does: ``Discrete(4)``, the four actions of the model in its order, (+,+), (+,-),
-(-,+), (-,-), the first sign the left wheel's (+: ``v_high``, -: ``v_low``). The world's
-physics are the model's: a colliding move is not applied and counts as a collision.
+What it does: ``action_type="discrete"`` (the default), ``Discrete(4)``: the four actions of
+the model in its order, (+,+), (+,-), (-,+), (-,-), the first sign the left wheel's (+:
+``v_high``, -: ``v_low``). ``"wheels"``: ``Box(-1, 1, (2,))``, the left and right wheel speeds
+over the range from the slower of ``v_low`` and ``v_high`` (-1) to the faster (+1), snapped to
+``WHEEL_LEVELS`` steps (rounding half to even) on entry, so that every backend moves by the same
+fixed-point move. ``"graded"``: ``MultiDiscrete([L, L])``, ``levels=L`` speeds a wheel over the
+same range. Under these two the observation's wheel speeds are the ones given last (0 at an
+episode's start), and the retreat is not offered (it undoes the four actions' moves). The
+world's physics are the model's: a colliding move is not applied and counts as a collision.
 
 Rewards and ends: the model's signals are reported every step in ``infos["signals"]``
 (reward, obstacle, target and stall punishment, collision, retreat, contact, as 0/1 columns); the
@@ -65,6 +71,9 @@ OBSERVATION_FIELDS = tuple(_amnav.OBSERVATION_FIELDS)
 #: The columns of ``infos["signals"]``.
 SIGNALS = tuple(_amnav.SIGNALS)
 #: Pixels on the long side of a rendered frame (from MIN_RENDER_SIZE to MAX_RENDER_SIZE).
+#: The steps of the wheel speed range a ``"wheels"`` action is snapped to.
+WHEEL_LEVELS = 1024
+ACTION_TYPES = ("discrete", "wheels", "graded")
 RENDER_SIZE = 400
 MIN_RENDER_SIZE = 64
 MAX_RENDER_SIZE = 4096
@@ -217,6 +226,8 @@ class NavVectorEnv(VectorEnv):
         arrived: str = "stay",
         shared_memory: bool = False,
         copy: bool = True,
+        action_type: str = "discrete",
+        levels: int = 5,
         **params: object,
     ):
         if num_envs is not None:
@@ -224,6 +235,17 @@ class NavVectorEnv(VectorEnv):
                 raise ValueError(f"num_envs: must be a whole number of at least 1, not {num_envs!r}")
             if num_envs > _amnav.MAX_ENVS:
                 raise ValueError(f"num_envs: {num_envs} is more than {_amnav.MAX_ENVS} environments")
+        if action_type not in ACTION_TYPES:
+            raise ValueError(f"action_type: {action_type!r} is not one of {', '.join(map(repr, ACTION_TYPES))}")
+        if isinstance(levels, bool) or not isinstance(levels, (int, np.integer)) or not 2 <= levels <= WHEEL_LEVELS + 1:
+            raise ValueError(f"levels: must be a whole number from 2 to {WHEEL_LEVELS + 1}, not {levels!r}")
+        if action_type != "discrete" and retreat:
+            raise ValueError(
+                f"retreat: the retreat undoes the four actions' moves; with action_type={action_type!r} it is not offered"
+            )
+        #: ``discrete``, ``wheels`` or ``graded``.
+        self.action_type = action_type
+        self._denominator = WHEEL_LEVELS if action_type == "wheels" else int(levels) - 1
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode: {render_mode!r} is not one of None, 'rgb_array'")
         self.autoreset_mode = _mode(autoreset_mode)
@@ -249,7 +271,11 @@ class NavVectorEnv(VectorEnv):
         # Each world's shortest path for each of its robots: [world, robot].
         self._shortest = np.array(self._session.shortest_paths, dtype=np.float64).reshape(-1, self.robots)
         self.single_observation_space = _space(self._session)
-        self.single_action_space = spaces.Discrete(4)
+        self.single_action_space = {
+            "discrete": spaces.Discrete(4),
+            "wheels": spaces.Box(-1.0, 1.0, (2,), dtype=np.float32),
+            "graded": spaces.MultiDiscrete([int(levels), int(levels)]),
+        }[action_type]
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         n = self.num_envs
@@ -330,7 +356,11 @@ class NavVectorEnv(VectorEnv):
                 "(reset(options={'reset_mask': mask})) before stepping it again"
             )
         with self._exclusive():
-            self._session.step(actions, self._autoreset if next_step else None)
+            reset = self._autoreset if next_step else None
+            if self.action_type == "discrete":
+                self._session.step(actions, reset)
+            else:
+                self._session.step_wheels(actions, self._denominator, reset)
             if next_step:
                 self._session.episode_worlds(self._rows["world"])
         began = bool(next_step and self._autoreset[0])
@@ -430,6 +460,8 @@ class NavVectorEnv(VectorEnv):
             self._in_use.release()
 
     def _actions(self, actions) -> np.ndarray:
+        if self.action_type != "discrete":
+            return self._wheel_levels(actions)
         a = np.asarray(actions)
         if a.shape != (self.num_envs,):
             raise ValueError(f"actions: an array of shape ({self.num_envs},) was expected, not {a.shape}")
@@ -444,6 +476,30 @@ class NavVectorEnv(VectorEnv):
             i = int(bad[0])
             raise ValueError(f"actions[{i}] is {a[i].item()}, not one of the actions 0, 1, 2, 3")
         return np.ascontiguousarray(a, dtype=np.int64)
+
+    def _wheel_levels(self, actions) -> np.ndarray:
+        """The ``"wheels"`` or ``"graded"`` actions as each wheel's level, 0 to the last."""
+        a = np.asarray(actions)
+        n = self.num_envs
+        if a.shape != (n, 2):
+            raise ValueError(f"actions: an array of shape ({n}, 2) was expected, not {a.shape}")
+        if self.action_type == "graded":
+            if not np.issubdtype(a.dtype, np.integer):
+                raise ValueError(f"actions: integer levels 0..{self._denominator} were expected, not dtype {a.dtype}")
+            bad = np.flatnonzero(((a < 0) | (a > self._denominator)).any(axis=1))
+            if bad.size:
+                i = int(bad[0])
+                raise ValueError(f"actions[{i}] is {a[i].tolist()}, not two levels from 0 to {self._denominator}")
+            return np.ascontiguousarray(a, dtype=np.int64)
+        if not np.issubdtype(a.dtype, np.number) or np.issubdtype(a.dtype, np.complexfloating):
+            raise ValueError(f"actions: wheel speeds from -1 to 1 were expected, not dtype {a.dtype}")
+        u = a.astype(np.float64)
+        bad = np.flatnonzero((~np.isfinite(u)).any(axis=1))
+        if bad.size:
+            i = int(bad[0])
+            raise ValueError(f"actions[{i}] is {a[i].tolist()}, not two finite wheel speeds")
+        # Clipped to the box, then snapped to the grid: np.rint rounds half to even.
+        return np.rint((np.clip(u, -1.0, 1.0) + 1.0) * (WHEEL_LEVELS / 2)).astype(np.int64)
 
     def _robot_infos(self) -> dict:
         """Each row's world, robot and whether its robot is done, for worlds of several robots
@@ -499,12 +555,19 @@ class NavEnv(gymnasium.Env):
         return obs[0], {}
 
     def step(self, action):
+        if self._vec.action_type != "discrete":
+            obs, rewards, terminated, truncated, infos = self._vec.step(np.asarray([action]))
+            return self._one(obs, rewards, terminated, truncated, infos)
         a = np.asarray([action])
         if a.shape != (1,) or not np.issubdtype(a.dtype, np.integer):
             raise ValueError(f"action: one of the actions 0, 1, 2, 3 was expected, not {action!r}")
         if not 0 <= a[0] <= 3:
             raise ValueError(f"action: {a[0].item()} is not one of the actions 0, 1, 2, 3")
-        obs, rewards, terminated, truncated, infos = self._vec.step(a)
+        return self._one(*self._vec.step(a))
+
+    @staticmethod
+    def _one(obs, rewards, terminated, truncated, infos):
+        """The vector env's step of one environment, as a single env gives it."""
         info = {"signals": dict(zip(SIGNALS, (int(v) for v in infos["signals"][0])))}
         if "episode_stats" in infos:
             info["episode"] = {k: v[0].item() for k, v in infos["episode_stats"].items() if not k.startswith("_")}

@@ -63,7 +63,10 @@ class NavParallelEnv(ParallelEnv):
         self._row = {agent: k for k, agent in enumerate(self.possible_agents)}
         self._observation_space = self._vec.single_observation_space
         self._action_space = self._vec.single_action_space
-        self._actions = np.zeros(len(self.possible_agents), dtype=np.int64)
+        # Each row's action, in the action type's shape (a wheel pair for "wheels" and "graded").
+        space = self._action_space
+        dtype = np.float64 if isinstance(space, spaces.Box) else np.int64
+        self._actions = np.zeros((len(self.possible_agents),) + space.shape, dtype=dtype)
 
     @functools.lru_cache(maxsize=None)
     def observation_space(self, agent: str) -> spaces.Space:
@@ -117,8 +120,13 @@ class NavParallelEnv(ParallelEnv):
         """Every robot's last observation, robot after robot: (R, observation size)."""
         return self._vec._out[0].copy()
 
-    def _action(self, agent: str, action: Any) -> int:
+    def _action(self, agent: str, action: Any):
         a = np.asarray(action)
+        if self._vec.action_type != "discrete":
+            # Checked, with its row named, by the vector env's step.
+            if a.shape != (2,) or not np.issubdtype(a.dtype, np.number):
+                raise ValueError(f"actions[{agent!r}]: a pair of wheel actions was expected, not {action!r}")
+            return a
         if a.shape != () or not np.issubdtype(a.dtype, np.integer) or not 0 <= int(a) <= 3:
             raise ValueError(f"actions[{agent!r}]: one of the actions 0, 1, 2, 3 was expected, not {action!r}")
         return int(a)

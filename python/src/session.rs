@@ -37,6 +37,8 @@ pub struct PySession {
     /// buffers kept between calls.
     actions: Vec<u32>,
     mask: Vec<bool>,
+    /// An agent's own wheel speeds, as grid levels: a buffer kept between calls.
+    grid: Vec<[u32; 2]>,
 }
 
 /// The caller's arrays, by name: the session keeps a reference to each, so they live as long
@@ -136,6 +138,11 @@ enum Work<'a> {
         actions: &'a [u32],
         reset: Option<&'a [bool]>,
     },
+    Wheels {
+        grid: &'a [[u32; 2]],
+        denominator: u32,
+        reset: Option<&'a [bool]>,
+    },
 }
 
 impl PySession {
@@ -166,6 +173,11 @@ impl PySession {
                     session.reset_into(mask, seeds.as_deref(), &mut rows)
                 }
                 Work::Step { actions, reset } => session.step_into(actions, reset, &mut rows),
+                Work::Wheels {
+                    grid,
+                    denominator,
+                    reset,
+                } => session.step_wheels_into(grid, denominator, reset, &mut rows),
             };
             match pool {
                 Some(pool) => pool.install(run)?,
@@ -293,6 +305,7 @@ impl PySession {
             bound: None,
             actions: vec![NO_ACTION; n],
             mask: vec![false; n],
+            grid: vec![[0; 2]; n],
         })
     }
 
@@ -372,6 +385,53 @@ impl PySession {
             },
         );
         (self.actions, self.mask) = (actions, mask);
+        done
+    }
+
+    /// Applies each environment's own wheel speeds, `grid[i] / denominator` of the wheel
+    /// speed range (int64, shape (n, 2): left and right, each 0..=denominator), except that the
+    /// environments `reset` selects begin their next episode instead; writes what happened
+    /// into the bound arrays.
+    #[pyo3(signature = (grid, denominator, reset))]
+    fn step_wheels(
+        &mut self,
+        py: Python<'_>,
+        grid: numpy::PyReadonlyArray2<'_, i64>,
+        denominator: u32,
+        reset: Option<PyReadonlyArray1<'_, bool>>,
+    ) -> PyResult<()> {
+        let n = self.session()?.len();
+        let g = grid.as_array();
+        if g.shape() != [n, 2] {
+            return Err(shape_error("actions", &[n, 2], g.shape()));
+        }
+        if let Some(m) = &reset {
+            self.read_mask("reset", m)?;
+        }
+        for (i, (row, slot)) in g.outer_iter().zip(self.grid.iter_mut()).enumerate() {
+            for (k, &v) in row.iter().enumerate() {
+                if !(0..=denominator as i64).contains(&v) {
+                    return Err(PyValueError::new_err(format!(
+                        "actions[{i}] has level {v}, not one of 0 to {denominator}"
+                    )));
+                }
+                slot[k] = v as u32;
+            }
+        }
+        let (grid, mask) = (
+            std::mem::take(&mut self.grid),
+            std::mem::take(&mut self.mask),
+        );
+        let resetting = reset.is_some();
+        let done = self.call(
+            py,
+            Work::Wheels {
+                grid: &grid,
+                denominator,
+                reset: resetting.then_some(&mask[..]),
+            },
+        );
+        (self.grid, self.mask) = (grid, mask);
         done
     }
 

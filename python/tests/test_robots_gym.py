@@ -132,6 +132,8 @@ def test_pettingzoo_parallel_api_test_passes():
         dict(world=SWARM, worlds=(0, 4), robots=4, max_decisions=150, shared_memory=True),
         dict(world=CORRIDOR, max_decisions=120, arrived="leave"),
         dict(world=quick_pair(), max_decisions=300),
+        dict(world=near(), robots=2, max_decisions=150, action_type="wheels"),
+        dict(world=CORRIDOR, max_decisions=120, action_type="graded", levels=4),
     ):
         env = parallel_env(**kwargs)
         with warnings.catch_warnings():

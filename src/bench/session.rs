@@ -3,8 +3,9 @@
 //! run. The agent plays random actions from a seeded hash; its ended episodes are reset at the
 //! next step, and steps are counted as Gymnasium's `benchmark_vector_step` counts them under
 //! its default autoreset: every environment's step but those that only began a new episode.
-//! The last column is the bytes a step reads back from the device per environment (0 on the
-//! CPU).
+//! Each row is measured with the four actions and with the agent's own wheel speeds
+//! (random levels of 1,024). The last column is the bytes a step reads back from the device per
+//! environment (0 on the CPU).
 
 use crate::backend::{Backend, BackendChoice, EngineSpec};
 use crate::batch::{Batch, RunOptions};
@@ -42,28 +43,43 @@ struct AgentRate {
     bytes: f64,
 }
 
-/// An agent's steps in `worlds` over `steps` calls.
+/// The steps of the wheel speed range the `wheels` rows' random speeds take (as
+/// `amnav.gym`'s `WHEEL_LEVELS`).
+const WHEEL_LEVELS: u32 = 1024;
+
+/// An agent's steps in `worlds` over `steps` calls: of the four actions, or with `wheels` of
+/// its own wheel speeds.
 fn agent_rate(
     worlds: Vec<World>,
     params: &Params,
     backend: SessionBackend,
     steps: u32,
+    wheels: bool,
 ) -> Result<AgentRate> {
     let seeds: Vec<u32> = (0..ENVS).collect();
     let mut session = Session::agent(worlds, params, &seeds, false, backend)?;
     let n = ENVS as usize;
     let mut ended = vec![false; n];
     let mut actions = vec![0u32; n];
+    let mut grid = vec![[0u32; 2]; n];
+    let mut out = crate::session::Observations::default();
     let mut counted = 0u64;
     let read = session.bytes_read();
     let start = Instant::now();
     for step in 0..steps {
-        for (i, a) in actions.iter_mut().enumerate() {
-            *a = draw(0xBE4C, step, i as u32) % 4;
+        for (i, (a, g)) in actions.iter_mut().zip(grid.iter_mut()).enumerate() {
+            let r = draw(0xBE4C, step, i as u32);
+            *a = r % 4;
+            *g = [r % (WHEEL_LEVELS + 1), (r >> 16) % (WHEEL_LEVELS + 1)];
         }
         counted += ended.iter().filter(|&&e| !e).count() as u64;
         // The ended episodes begin again in the same call, as Gymnasium's autoreset has it.
-        let out = session.step_resetting(&actions, &ended)?;
+        let rows = &mut out.rows(n);
+        if wheels {
+            session.step_wheels_into(&grid, WHEEL_LEVELS, Some(&ended), rows)?;
+        } else {
+            session.step_into(&actions, Some(&ended), rows)?;
+        }
         for (i, e) in ended.iter_mut().enumerate() {
             *e = out.terminated[i] || out.truncated[i];
         }
@@ -128,9 +144,10 @@ pub fn rows(engine: &EngineSpec, forest: &[World]) -> Result<()> {
         "amnav bench, sessions: {ENVS} environments, random actions, episodes of at most {MAX_DECISIONS} decisions, {STEPS} steps; the built-in controller on the same worlds, one trial of {ENVS} seeds; the median of {ROUNDS} rounds of each, in turn"
     );
     sayln!(
-        "{:<12} {:>8} {:>14} {:>16} {:>8} {:>12}",
+        "{:<12} {:>8} {:>9} {:>14} {:>16} {:>8} {:>12}",
         "worlds",
         "backend",
+        "actions",
         "agent steps/s",
         "built-in dec./s",
         "ratio",
@@ -151,27 +168,34 @@ pub fn rows(engine: &EngineSpec, forest: &[World]) -> Result<()> {
             let steps = if on_gpu { STEPS / 4 } else { STEPS };
             // The two in turn, ROUNDS times, and the median of each: a machine's drift over
             // the run falls on both.
-            let (mut agent, mut built_in, mut bytes) = (Vec::new(), Vec::new(), 0.0);
+            // Per round: the built-in controller, then the agent of each action type.
+            let (mut agent, mut built_in, mut bytes) = ([vec![], vec![]], vec![], 0.0);
             for _ in 0..ROUNDS {
                 built_in.push(memory_rate(&engine, worlds.clone(), &params)?);
-                let session = match (&gpu, on_gpu) {
-                    (Some(gpu), true) => SessionBackend::Gpu(gpu.clone().into()),
-                    _ => SessionBackend::Cpu,
-                };
-                let a = agent_rate(worlds.clone(), &params, session, steps)?;
-                agent.push(a.counted as f64 / a.seconds.max(1e-9));
-                bytes = a.bytes;
+                for (wheels, rates) in agent.iter_mut().enumerate() {
+                    let session = match (&gpu, on_gpu) {
+                        (Some(gpu), true) => SessionBackend::Gpu(gpu.clone().into()),
+                        _ => SessionBackend::Cpu,
+                    };
+                    let a = agent_rate(worlds.clone(), &params, session, steps, wheels == 1)?;
+                    rates.push(a.counted as f64 / a.seconds.max(1e-9));
+                    bytes = a.bytes;
+                }
             }
-            let (rate, built_in) = (median(&mut agent), median(&mut built_in));
-            sayln!(
-                "{:<12} {:>8} {:>13.2}M {:>15.2}M {:>8.2} {:>12.0}",
-                name,
-                engine.name(),
-                rate / 1e6,
-                built_in / 1e6,
-                rate / built_in,
-                bytes
-            );
+            let built_in = median(&mut built_in);
+            for (actions, rates) in ["discrete", "wheels"].iter().zip(&mut agent) {
+                let rate = median(rates);
+                sayln!(
+                    "{:<12} {:>8} {:>9} {:>13.2}M {:>15.2}M {:>8.2} {:>12.0}",
+                    name,
+                    engine.name(),
+                    actions,
+                    rate / 1e6,
+                    built_in / 1e6,
+                    rate / built_in,
+                    bytes
+                );
+            }
         }
     }
     Ok(())

@@ -79,6 +79,7 @@ on_each_api!(
     sessions_of_robots_agree,
     a_session_of_the_memory_agrees,
     a_sessions_step_reads_its_sights_alone,
+    sessions_of_wheel_speeds_agree,
     moving_worlds_agree,
     a_thousand_worlds_of_traffic_agree,
     movers_are_placed_as_by_hand,
@@ -336,19 +337,57 @@ fn a_session_of_the_memory_agrees() {
     assert_eq!(session.outcome().unwrap().records, cpu.records);
 }
 
+/// Under an agent's own wheel speeds, graded (5 levels a wheel) and fine (1,025), the CPU
+/// and GPU sessions give the same bytes at every step: in one world, in several, and in a
+/// world of 4 robots.
+fn sessions_of_wheel_speeds_agree() {
+    use super::robots::open;
+    use super::session::{drive_wheels, near_world};
+    use crate::session::SessionBackend;
+    let Some(gpu) = gpu() else { return };
+    let seeds: Vec<u32> = (0..32).map(|i| i * 7 + 3).collect();
+    let dense = embedded("dense12").unwrap();
+    for (worlds, denominator) in [
+        (vec![near_world()], 4),
+        (vec![near_world(), dense], 1024),
+        (vec![open().with_robots(4).unwrap()], 4),
+    ] {
+        let cpu = drive_wheels(
+            SessionBackend::Cpu,
+            worlds.clone(),
+            &seeds,
+            900,
+            denominator,
+        );
+        let backend = SessionBackend::Gpu(gpu.into());
+        let on_gpu = drive_wheels(backend, worlds, &seeds, 900, denominator);
+        assert!(cpu.1 + cpu.2 > 5, "episodes ended: {:?}", (cpu.1, cpu.2));
+        assert_eq!((cpu.1, cpu.2), (on_gpu.1, on_gpu.2));
+        if let Some(at) = cpu.0.iter().zip(&on_gpu.0).position(|(a, b)| a != b) {
+            panic!("the sessions differ at byte {at} of {}", cpu.0.len());
+        }
+        assert_eq!(cpu.0.len(), on_gpu.0.len());
+    }
+}
+
 /// An agent's step makes no buffer on the device and reads back 64 bytes an environment (its
 /// sight), whatever the robots of a world; the whole states only when asked for.
 fn a_sessions_step_reads_its_sights_alone() {
     use super::robots::open;
     use super::session::short_params;
     use crate::session::{Session, SessionBackend};
-    let Some(gpu) = gpu() else { return };
+    if gpu().is_none() {
+        return;
+    }
+    // An adapter of its own: the other tests make buffers on the shared one meanwhile.
+    let api = API.with(Cell::get);
+    let gpu = std::sync::Arc::new(Gpu::open_api(api).unwrap().unwrap());
     let seeds: Vec<u32> = (0..64).collect();
     for worlds in [
         vec![embedded("dense12").unwrap()],
         vec![open().with_robots(4).unwrap()],
     ] {
-        let backend = SessionBackend::Gpu(gpu.into());
+        let backend = SessionBackend::Gpu(gpu.clone().into());
         let mut session = Session::agent(worlds, &short_params(), &seeds, true, backend).unwrap();
         let (made, read) = (gpu.buffers_made(), session.bytes_read());
         let mut reset = vec![false; seeds.len()];

@@ -120,6 +120,97 @@ pub(crate) fn drive_with(
     (log, terminated, truncated)
 }
 
+/// Steps a session of `seeds.len()` environments `steps` times under wheel speeds of the
+/// agent's own, `denominator` levels past the slowest (a seeded random pair, or for odd
+/// environments the greedy agent's action as its wheels' grid corners), the ended episodes
+/// beginning again in the next step's call; every byte it saw, and the episodes that ended.
+pub(crate) fn drive_wheels(
+    backend: SessionBackend,
+    worlds: Vec<World>,
+    seeds: &[u32],
+    steps: u32,
+    denominator: u32,
+) -> (Vec<u8>, usize, usize) {
+    let n = seeds.len();
+    let mut session = Session::agent(worlds, &short_params(), seeds, false, backend).unwrap();
+    let robots = session.robots();
+    let mut out = Observations::default();
+    session.reset_into(None, None, &mut out.rows(n)).unwrap();
+    let (mut log, mut terminated, mut truncated) = (Vec::new(), 0, 0);
+    let mut reset = vec![false; n];
+    for step in 0..steps {
+        let grid: Vec<[u32; 2]> = (0..n)
+            .map(|i| {
+                let o = &out.values[i * OBSERVATION_SIZE..(i + 1) * OBSERVATION_SIZE];
+                let r = draw(11, step, i as u32);
+                if i % 2 == 0 {
+                    [r % (denominator + 1), (r >> 16) % (denominator + 1)]
+                } else {
+                    // Action a's wheels: the left slow when bit 1 is set, the right when bit 0.
+                    let a = action(o, 7, step, i as u32);
+                    let level = |slow: bool| if slow { 0 } else { denominator };
+                    [level(a & 2 != 0), level(a & 1 != 0)]
+                }
+            })
+            .collect();
+        session
+            .step_wheels_into(&grid, denominator, Some(&reset), &mut out.rows(n))
+            .unwrap();
+        record(&mut log, &out);
+        terminated += out.terminated.iter().filter(|&&t| t).count();
+        truncated += out.truncated.iter().filter(|&&t| t).count();
+        for (i, r) in reset.iter_mut().enumerate() {
+            let world = (i / robots) as u32;
+            *r = out.terminated[i] || out.truncated[i] || draw(9, step, world).is_multiple_of(1999);
+        }
+        // A world's robots are reset together.
+        for g in 0..n / robots {
+            let any = reset[g * robots..(g + 1) * robots].iter().any(|&r| r);
+            reset[g * robots..(g + 1) * robots].fill(any);
+        }
+    }
+    (log, terminated, truncated)
+}
+
+/// An agent's own wheel speeds: the episodes end, the observation shows the wheels given
+/// (the greedy agent's corners are the four actions' speeds), and bad input is refused with
+/// the field named.
+#[test]
+fn an_agent_drives_its_own_wheel_speeds() {
+    let seeds: Vec<u32> = (0..24).collect();
+    let (log, terminated, truncated) =
+        drive_wheels(SessionBackend::Cpu, vec![near_world()], &seeds, 900, 4);
+    assert!(terminated > 0 && truncated > 0, "{terminated} {truncated}");
+    assert!(!log.is_empty());
+    let params = short_params();
+    let mut session = Session::agent(
+        vec![near_world()],
+        &params,
+        &[1, 2],
+        false,
+        SessionBackend::Cpu,
+    )
+    .unwrap();
+    let mut out = Observations::default();
+    session
+        .step_wheels_into(&[[4, 0], [2, 2]], 4, None, &mut out.rows(2))
+        .unwrap();
+    let (lo, hi) = params.wheel_range();
+    assert_eq!(out.values[5..7], [hi as f32, lo as f32]);
+    let mid = (lo + (hi - lo) / 2.0) as f32;
+    assert_eq!(
+        out.values[OBSERVATION_SIZE + 5..OBSERVATION_SIZE + 7],
+        [mid, mid]
+    );
+    let err = |r: crate::Result<()>| r.err().map(|e| e.to_string()).unwrap_or_default();
+    let bad = err(session.step_wheels_into(&[[5, 0], [0, 0]], 4, None, &mut out.rows(2)));
+    assert!(bad.contains("actions") && bad.contains("[5, 0]"), "{bad}");
+    let mut retreating =
+        Session::agent(vec![near_world()], &params, &[1], true, SessionBackend::Cpu).unwrap();
+    let bad = err(retreating.step_wheels_into(&[[0, 0]], 4, None, &mut out.rows(1)));
+    assert!(bad.contains("retreat"), "{bad}");
+}
+
 #[test]
 fn a_session_of_the_memory_gives_the_records_of_a_run() {
     let world = World::shipped("sparse6").unwrap();

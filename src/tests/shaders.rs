@@ -6,8 +6,8 @@
 
 use crate::gpu::{shader_source, SHADER_FILES};
 use crate::layout::{
-    BindingKind, Counts, Dispatch, Edge, FixedParams, Instance, Mover, Obstacle, Sight, State,
-    Status, TraceEntry, TrialRecord, Waypoint, WorldHeader, BINDINGS, SHADER_CONSTANTS,
+    BindingKind, Counts, Dispatch, Edge, FixedParams, Instance, Move, Mover, Obstacle, Sight,
+    State, Status, TraceEntry, TrialRecord, Waypoint, WorldHeader, BINDINGS, SHADER_CONSTANTS,
 };
 use std::collections::HashMap;
 use std::mem::{offset_of, size_of};
@@ -309,6 +309,15 @@ fn shared_structs_match_src_layout() {
             collided,
             target_known,
             situation,
+        }
+    );
+    check_layout!(
+        l,
+        Move {
+            turn,
+            half_turn,
+            distance,
+            path,
         }
     );
     check_layout!(

@@ -129,6 +129,7 @@ pub const KIND_STALL: u32 = 4;
 pub const SHADER_CONSTANTS: &[(&str, i64)] = &[
     ("LOG_MOVES", LOG_MOVES as i64),
     ("SIGHT_MOVE_SHIFT", SIGHT_MOVE_SHIFT as i64),
+    ("AGENT_MOVE", AGENT_MOVE as i64),
     ("MAX_OBSTACLES", MAX_OBSTACLES as i64),
     ("MAX_WORLD_EDGES", MAX_WORLD_EDGES as i64),
     ("TABLE_VEC4S", TABLE_VEC4S as i64),
@@ -233,7 +234,7 @@ const fn binding(name: &'static str, kind: BindingKind) -> Binding {
 /// Every binding of `shaders/bindings.wgsl`, group 0, its index its place here. The driver
 /// builds its layout and bind groups from this table by name, and a test reads the bindings
 /// back from the shader with naga and compares them.
-pub const BINDINGS: [Binding; 22] = [
+pub const BINDINGS: [Binding; 23] = [
     // The chunk's world, its obstacles and its edges, numbered from 0 within the world.
     binding("WH", BindingKind::Uniform),
     binding("obstacles", BindingKind::Uniform),
@@ -263,6 +264,8 @@ pub const BINDINGS: [Binding; 22] = [
     binding("lanes", BindingKind::ReadOnly),
     // A session's sights, one per instance: what an agent's step reads back ([`Sight`]).
     binding("sights", BindingKind::ReadWrite),
+    // A session's agent moves, one per instance: the move of the action [`AGENT_MOVE`].
+    binding("moves", BindingKind::ReadOnly),
 ];
 
 /// The index of the binding named `name` in [`BINDINGS`].
@@ -592,6 +595,41 @@ pub struct Sight {
     pub path_hi: u32,
 }
 
+/// A move of the robot: the constants of a pair of wheel speeds over one decision, as
+/// [`FixedParams`] holds them for each of the four actions. An agent's own wheel speeds come
+/// to the kernel as one of these, computed on the host.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Pod, Zeroable)]
+pub struct Move {
+    /// The turn `w*dt`.
+    pub turn: u32,
+    /// Half the turn, the heading offset of the move's midpoint.
+    pub half_turn: u32,
+    /// The signed distance `v*dt`, in length units.
+    pub distance: i32,
+    /// The nominal distance `|v|*dt`, in length units.
+    pub path: i32,
+}
+
+impl Move {
+    /// The move of action `a` (0..4) of `p`.
+    #[inline(always)]
+    pub fn of(p: &FixedParams, a: u32) -> Move {
+        let i = a as usize;
+        Move {
+            turn: p.action_turn[i],
+            half_turn: p.action_half_turn[i],
+            distance: p.action_distance[i],
+            path: p.action_path[i],
+        }
+    }
+}
+
+/// The action an agent takes to make its own move (the session's `moves` entry), in place of
+/// one of the four. Such a move is not logged: the retreat, which undoes logged moves, is not
+/// offered with it.
+pub const AGENT_MOVE: u32 = 4;
+
 /// Where [`Sight::flags`] holds the newest move's action plus 1.
 pub const SIGHT_MOVE_SHIFT: u32 = 16;
 
@@ -750,6 +788,7 @@ const _: () = assert!(offset_of!(TrialRecord, memory_code) == 48);
 const _: () = assert!(offset_of!(TrialRecord, contacts) == 52);
 const _: () = assert!(size_of::<TraceEntry>() == 48);
 const _: () = assert!(size_of::<Sight>() == 64);
+const _: () = assert!(size_of::<Move>() == 16);
 const _: () = assert!(offset_of!(Sight, flags) == 20);
 const _: () = assert!(offset_of!(Sight, obstacle_punishments) == 32);
 

@@ -3,7 +3,7 @@
 //! memory's recall or an agent's actions.
 
 use crate::error::Result;
-use crate::layout::{Counts, Instance, Sight, State, TrialRecord};
+use crate::layout::{Counts, Instance, Move, Sight, State, TrialRecord};
 use bytemuck::Zeroable;
 
 /// Floats per environment in an observation (`amnav::Observations::values`).
@@ -127,10 +127,14 @@ pub trait Stepper: Send + Sync {
     /// Builds the memory of every environment that has none, then runs each for at most
     /// `budget` steps under `control`, with `actions` (one per environment) for an agent;
     /// under an agent, `seen[i]` is what `see` makes of environment i's sight at the end.
+    /// `moves`, when given, are the moves of the environments whose action is
+    /// [`crate::layout::AGENT_MOVE`].
+    #[allow(clippy::too_many_arguments)]
     fn advance(
         &mut self,
         control: Control,
         actions: &[u32],
+        moves: Option<&[Move]>,
         budget: u32,
         see: &See<'_>,
         seen: &mut [Seen],

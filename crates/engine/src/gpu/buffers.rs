@@ -91,8 +91,8 @@ pub(super) struct Chunk {
     pub slots: Vec<usize>,
     /// The instances, numbered for this chunk's worlds (a session rewrites them on a reset).
     pub instances: wgpu::Buffer,
-    /// A session's agent actions, one word an instance.
-    pub actions: wgpu::Buffer,
+    /// A session's agent's buffers.
+    pub agent: AgentBuffers,
     /// The dispatch settings (a session rewrites their step budget).
     pub dispatch: wgpu::Buffer,
     pub states: wgpu::Buffer,
@@ -100,10 +100,6 @@ pub(super) struct Chunk {
     pub traces: wgpu::Buffer,
     pub status: wgpu::Buffer,
     pub status_read: wgpu::Buffer,
-    /// A session's sights, one [`crate::layout::Sight`] an instance, and their staging
-    /// buffer: what an agent's step reads back (one sight in all outside a session).
-    pub sights: wgpu::Buffer,
-    pub sights_read: wgpu::Buffer,
     pub bind_group: wgpu::BindGroup,
 }
 
@@ -402,9 +398,8 @@ impl Chunk {
         let worlds = WorldBuffers::new(gpu, compiled, chunk.world, &mut instances, every_world);
         let states = states(gpu, compiled, chunk);
         // What a session rewrites between dispatches.
-        let (instances, actions, dispatch) = (
+        let (instances, dispatch) = (
             gpu.filled("instances", &instances, U::COPY_DST),
-            gpu.filled("actions", &vec![NO_ACTION; count], U::COPY_DST),
             gpu.filled(
                 "dispatch",
                 &[Dispatch {
@@ -416,11 +411,7 @@ impl Chunk {
         );
         let lanes = gpu.filled("lanes", &lanes, wgpu::BufferUsages::empty());
         let (records, traces, status) = outputs(gpu, plan, count * stride, slots.len());
-        // One sight an instance in a session; one in all elsewhere (a binding's least).
-        let sight = std::mem::size_of::<crate::layout::Sight>();
-        let sight_size = (if every_world { count * sight } else { sight }) as u64;
-        let sights = gpu.zeroed("sights", sight_size, usage("sights", U::COPY_SRC));
-        let sights_read = gpu.zeroed("sights read", sight_size, U::MAP_READ | U::COPY_DST);
+        let agent = AgentBuffers::new(gpu, if every_world { count } else { 1 });
         let mut bound = worlds.bound().to_vec();
         bound.extend([
             ("params", &shared.params),
@@ -432,27 +423,57 @@ impl Chunk {
             ("status", &status),
             ("dispatch", &dispatch),
             ("heat", &shared.heat),
-            ("actions", &actions),
             ("lanes", &lanes),
-            ("sights", &sights),
         ]);
+        bound.extend(agent.bound());
         let bind_group = bind(gpu, &bound, count)?;
         Ok(Chunk {
             count,
             workgroups,
             slots,
             instances,
-            actions,
+            agent,
             dispatch,
             states,
             records,
             traces,
             status,
             status_read: gpu.zeroed("status read", 16, U::MAP_READ | U::COPY_DST),
-            sights,
-            sights_read,
             bind_group,
         })
+    }
+}
+
+/// What an agent's session writes and reads between dispatches: the actions and own moves,
+/// one an instance, and the sights with their staging buffer (a chunk of a run has one of
+/// each: a binding may not be empty).
+pub(super) struct AgentBuffers {
+    pub actions: wgpu::Buffer,
+    pub moves: wgpu::Buffer,
+    pub sights: wgpu::Buffer,
+    pub sights_read: wgpu::Buffer,
+}
+
+impl AgentBuffers {
+    fn new(gpu: &Gpu, count: usize) -> AgentBuffers {
+        use wgpu::BufferUsages as U;
+        let size = (count * std::mem::size_of::<crate::layout::Sight>()) as u64;
+        let moves = vec![crate::layout::Move::default(); count];
+        AgentBuffers {
+            actions: gpu.filled("actions", &vec![NO_ACTION; count], U::COPY_DST),
+            moves: gpu.filled("moves", &moves, U::COPY_DST),
+            sights: gpu.zeroed("sights", size, usage("sights", U::COPY_SRC)),
+            sights_read: gpu.zeroed("sights read", size, U::MAP_READ | U::COPY_DST),
+        }
+    }
+
+    /// The bound ones, by binding name.
+    fn bound(&self) -> [(&'static str, &wgpu::Buffer); 3] {
+        [
+            ("actions", &self.actions),
+            ("moves", &self.moves),
+            ("sights", &self.sights),
+        ]
     }
 }
 

@@ -12,7 +12,7 @@ use super::{Features, Gpu, GpuLimits, Pipelines};
 use crate::batch::stepping::{Control, See, Seen, Stepper};
 use crate::batch::{Compiled, RunOptions};
 use crate::error::{Error, Result};
-use crate::layout::{Instance, Sight, State, Status, TrialRecord};
+use crate::layout::{Instance, Move, Sight, State, Status, TrialRecord};
 use bytemuck::Zeroable;
 use rayon::prelude::*;
 use std::sync::Arc;
@@ -144,6 +144,21 @@ impl GpuStepper {
     }
 }
 
+impl GpuStepper {
+    /// Reads the sights back through the session's staging buffer.
+    fn read_sights(&mut self) -> Result<()> {
+        let gpu = &self.gpu;
+        let bytes = (self.sights.len() * std::mem::size_of::<Sight>()) as u64;
+        let mut encoder = gpu.device.create_command_encoder(&Default::default());
+        let (sights, read) = (&self.chunk.agent.sights, &self.chunk.agent.sights_read);
+        encoder.copy_buffer_to_buffer(sights, 0, read, 0, bytes);
+        gpu.queue.submit([encoder.finish()]);
+        gpu.map_into(read, bytemuck::cast_slice_mut(&mut self.sights))?;
+        self.read += bytes;
+        Ok(())
+    }
+}
+
 impl Stepper for GpuStepper {
     fn write(&mut self, env: usize, instance: Instance, state: State) -> Result<()> {
         let queue = &self.gpu.queue;
@@ -167,6 +182,7 @@ impl Stepper for GpuStepper {
         &mut self,
         control: Control,
         actions: &[u32],
+        moves: Option<&[Move]>,
         budget: u32,
         see: &See<'_>,
         seen: &mut [Seen],
@@ -179,9 +195,11 @@ impl Stepper for GpuStepper {
             self.reset = false;
         }
         if let Control::Agent { .. } = control {
-            self.gpu
-                .queue
-                .write_buffer(&self.chunk.actions, 0, bytemuck::cast_slice(actions));
+            let (queue, agent) = (&self.gpu.queue, &self.chunk.agent);
+            queue.write_buffer(&agent.actions, 0, bytemuck::cast_slice(actions));
+            if let Some(moves) = moves {
+                queue.write_buffer(&agent.moves, 0, bytemuck::cast_slice(moves));
+            }
         }
         // The built-in controller may be asked for many steps: dispatches of at most the
         // loop cap's steps, until every instance is done.
@@ -200,14 +218,7 @@ impl Stepper for GpuStepper {
             seen.fill(Seen::default());
             return Ok(());
         }
-        let gpu = &self.gpu;
-        let bytes = (self.sights.len() * std::mem::size_of::<Sight>()) as u64;
-        let mut encoder = gpu.device.create_command_encoder(&Default::default());
-        let (sights, read) = (&self.chunk.sights, &self.chunk.sights_read);
-        encoder.copy_buffer_to_buffer(sights, 0, read, 0, bytes);
-        gpu.queue.submit([encoder.finish()]);
-        gpu.map_into(read, bytemuck::cast_slice_mut(&mut self.sights))?;
-        self.read += bytes;
+        self.read_sights()?;
         self.sights
             .par_iter()
             .zip(seen.par_iter_mut())

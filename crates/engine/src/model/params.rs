@@ -811,6 +811,25 @@ impl Params {
         (left, right)
     }
 
+    /// The move of wheel speeds `vl`, `vr` (m/s) over one decision, in fixed point: what each
+    /// of the four actions is, and what an agent's own wheel speeds are.
+    pub fn move_of(&self, vl: f64, vr: f64) -> crate::layout::Move {
+        let v = (vl + vr) / 2.0;
+        let turn = (vr - vl) / self.wheel_base * self.dt;
+        crate::layout::Move {
+            turn: radians_to_turn(turn),
+            half_turn: radians_to_turn(turn / 2.0),
+            distance: metres_to_len(v * self.dt),
+            path: metres_to_len(v.abs() * self.dt),
+        }
+    }
+
+    /// The wheel speeds an agent may give (m/s): from the slower of `v_low` and `v_high` to
+    /// the faster.
+    pub fn wheel_range(&self) -> (f64, f64) {
+        (self.v_low.min(self.v_high), self.v_low.max(self.v_high))
+    }
+
     /// Converts to fixed point, once, on the host.
     pub fn to_fixed(&self) -> FixedParams {
         let mut f: FixedParams = bytemuck::Zeroable::zeroed();
@@ -857,13 +876,12 @@ impl Params {
             .min(u32::MAX as f64) as u32;
         for a in 0..4u32 {
             let (vl, vr) = self.wheel_speeds(a);
-            let v = (vl + vr) / 2.0;
-            let turn = (vr - vl) / self.wheel_base * self.dt;
+            let m = self.move_of(vl, vr);
             let i = a as usize;
-            f.action_turn[i] = radians_to_turn(turn);
-            f.action_half_turn[i] = radians_to_turn(turn / 2.0);
-            f.action_distance[i] = metres_to_len(v * self.dt);
-            f.action_path[i] = metres_to_len(v.abs() * self.dt);
+            f.action_turn[i] = m.turn;
+            f.action_half_turn[i] = m.half_turn;
+            f.action_distance[i] = m.distance;
+            f.action_path[i] = m.path;
         }
         f.sensor_angle = [
             degrees_to_turn(60.0),

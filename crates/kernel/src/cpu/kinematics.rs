@@ -9,7 +9,7 @@ use super::sets::{box_near, take_member, with_member, EMPTY};
 use super::Scene;
 use crate::fixed::{cos_turn, mul_q30, mul_wide, sin_turn};
 use crate::layout::{
-    Edge, Obstacle, EDGE_INSIDE, EDGE_OUTSIDE, EDGE_TOUCH, OBSTACLE_CIRCLE, SET_WORDS,
+    Edge, Move, Obstacle, EDGE_INSIDE, EDGE_OUTSIDE, EDGE_TOUCH, OBSTACLE_CIRCLE, SET_WORDS,
 };
 
 /// A robot pose in fixed point.
@@ -20,29 +20,37 @@ pub struct Pose {
     pub heading: u32,
 }
 
-/// The displacement of action `a` from a pre-move heading: `v*dt` along the midpoint heading.
+/// The displacement of move `m` from a pre-move heading: `v*dt` along the midpoint heading.
+#[inline(always)]
+pub fn displacement_by(scene: &Scene, heading: u32, m: &Move) -> (i32, i32) {
+    let mid = heading.wrapping_add(m.half_turn);
+    (
+        mul_q30(m.distance, cos_turn(scene.sin, mid)),
+        mul_q30(m.distance, sin_turn(scene.sin, mid)),
+    )
+}
+
+/// The displacement of action `a` from a pre-move heading.
 #[inline(always)]
 pub fn displacement(scene: &Scene, heading: u32, a: u32) -> (i32, i32) {
-    let p = scene.params;
-    let mid = heading.wrapping_add(p.action_half_turn[a as usize]);
-    let dist = p.action_distance[a as usize];
-    (
-        mul_q30(dist, cos_turn(scene.sin, mid)),
-        mul_q30(dist, sin_turn(scene.sin, mid)),
-    )
+    displacement_by(scene, heading, &Move::of(scene.params, a))
+}
+
+/// The pose after move `m`.
+#[inline(always)]
+pub fn step_by(scene: &Scene, pose: Pose, m: &Move) -> Pose {
+    let (dx, dy) = displacement_by(scene, pose.heading, m);
+    Pose {
+        x: pose.x + dx,
+        y: pose.y + dy,
+        heading: pose.heading.wrapping_add(m.turn),
+    }
 }
 
 /// The pose after action `a`.
 #[inline(always)]
 pub fn step(scene: &Scene, pose: Pose, a: u32) -> Pose {
-    let (dx, dy) = displacement(scene, pose.heading, a);
-    Pose {
-        x: pose.x + dx,
-        y: pose.y + dy,
-        heading: pose
-            .heading
-            .wrapping_add(scene.params.action_turn[a as usize]),
-    }
+    step_by(scene, pose, &Move::of(scene.params, a))
 }
 
 /// The pose before action `a` was applied: the exact inverse of [`step`].

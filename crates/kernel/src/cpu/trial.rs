@@ -13,7 +13,7 @@
 //! nor taught, and the retreat runs only when the policy asks for it.
 
 use super::heat::Heat;
-use super::kinematics::{collides, step, Pose};
+use super::kinematics::{collides, step_by, Pose};
 use super::learning::{
     evaluate, log_push, retreat_among, rotational_difference, target_distance, Evaluation,
 };
@@ -24,10 +24,10 @@ use super::situation::{canonical_slot, encode, X_TL, X_TR};
 use super::sonar::{sense, sense_bodies, NoiseKey};
 use super::Scene;
 use crate::layout::{
-    Counts, Instance, State, TraceEntry, TrialRecord, INIT_RANDOM, KIND_OBSTACLE, KIND_REWARD,
-    KIND_STALL, KIND_TARGET, NO_ACTION, OUTCOME_REACHED, OUTCOME_TIMEOUT, PARAM_LEARN,
-    PARAM_REVEAL_FIRST_PUNISHMENT, PENDING, PENDING_ACTION_MASK, PENDING_ACTION_SHIFT,
-    PENDING_COLLIDED, PENDING_FIRED, PENDING_KNOWN, PENDING_SITUATION_MASK,
+    Counts, FixedParams, Instance, Move, State, TraceEntry, TrialRecord, AGENT_MOVE, INIT_RANDOM,
+    KIND_OBSTACLE, KIND_REWARD, KIND_STALL, KIND_TARGET, NO_ACTION, OUTCOME_REACHED,
+    OUTCOME_TIMEOUT, PARAM_LEARN, PARAM_REVEAL_FIRST_PUNISHMENT, PENDING, PENDING_ACTION_MASK,
+    PENDING_ACTION_SHIFT, PENDING_COLLIDED, PENDING_FIRED, PENDING_KNOWN, PENDING_SITUATION_MASK,
     PENDING_SITUATION_SHIFT, PENDING_SLOT_MASK, PENDING_SLOT_SHIFT, STATE_DONE, STATE_GONE,
     STATE_IN_TRIAL, STATE_MEMORY_BUILT, STATE_SENSED, STATE_STALL_STARTED, STATE_TARGET_KNOWN,
 };
@@ -39,15 +39,28 @@ use bytemuck::Zeroable;
 pub enum Policy {
     /// The memory's recall, taught by every punishment: the model itself.
     Recall,
-    /// An agent's: `action` (0..4, SPEC section 4's order) for the next decision, or
-    /// [`NO_ACTION`] to stop where the next decision would begin. A punishment retreats only
-    /// when `retreat` is set.
-    External { action: u32, retreat: bool },
+    /// An agent's: `action` (0..4, SPEC section 4's order, or [`AGENT_MOVE`] for the move
+    /// `mv` of the agent's own wheel speeds) for the next decision, or [`NO_ACTION`] to stop
+    /// where the next decision would begin. A punishment retreats only when `retreat` is set.
+    External {
+        action: u32,
+        retreat: bool,
+        mv: Move,
+    },
 }
 
 impl Policy {
     fn external(self) -> bool {
         matches!(self, Policy::External { .. })
+    }
+
+    /// The move of action `a` (one of the four, or the agent's own).
+    #[inline(always)]
+    fn move_of(self, p: &FixedParams, a: u32) -> Move {
+        match self {
+            Policy::External { mv, .. } if a == AGENT_MOVE => mv,
+            _ => Move::of(p, a),
+        }
     }
 }
 
@@ -160,9 +173,12 @@ pub fn end_trial(scene: &Scene, state: &mut State, outcome: u32, records: &mut [
 
 /// The fields of `State::pending` beside its bits: the action, the canonical slot and the
 /// situation with the target known.
+/// An agent's own move ([`AGENT_MOVE`]) keeps the action field's 2 bits: 0.
 #[inline(always)]
 fn pending_fields(a: u32, slot: u32, x_known: u32) -> u32 {
-    a << PENDING_ACTION_SHIFT | slot << PENDING_SLOT_SHIFT | x_known << PENDING_SITUATION_SHIFT
+    (a & PENDING_ACTION_MASK) << PENDING_ACTION_SHIFT
+        | slot << PENDING_SLOT_SHIFT
+        | x_known << PENDING_SITUATION_SHIFT
 }
 
 #[inline(always)]
@@ -181,13 +197,14 @@ fn pending_situation(pending: u32) -> u32 {
 }
 
 /// A decision's move before it is made: the action, where it leads, the pending decision's
-/// bits, and whether it meets a wall, an obstacle or a mover.
+/// bits, whether it meets a wall, an obstacle or a mover, and the path it adds.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Proposal {
     pub a: u32,
     pub after: Pose,
     pub pending: u32,
     pub collided: bool,
+    pub path: i32,
 }
 
 /// The first half of a decision, up to its move: recall an action for what was sensed, and
@@ -218,7 +235,8 @@ pub fn propose_move(
         y: state.y,
         heading: state.heading,
     };
-    let after = step(scene, before, a);
+    let m = policy.move_of(p, a);
+    let after = step_by(scene, before, &m);
     let mut pending = PENDING | pending_fields(a, slot, encode(&readings, range, state.rd, true));
     if known {
         pending |= PENDING_KNOWN;
@@ -244,6 +262,7 @@ pub fn propose_move(
         after,
         pending,
         collided,
+        path: m.path,
     }
 }
 
@@ -276,14 +295,14 @@ pub fn apply_move(
         state.x = after.x;
         state.y = after.y;
         state.heading = after.heading;
-        log_push(state, a);
+        // An agent's own move is not logged: no retreat undoes it.
+        if a != AGENT_MOVE {
+            log_push(state, a);
+        }
         if let Some(heat) = heat {
             heat.splat(instance.seed, state.trial, p.trials, state.x, state.y);
         }
-        let (lo, carry) = state
-            .counts
-            .path_lo
-            .overflowing_add(p.action_path[a as usize] as u32);
+        let (lo, carry) = state.counts.path_lo.overflowing_add(proposal.path as u32);
         state.counts.path_lo = lo;
         state.counts.path_hi += carry as u32;
         state.flags &= !STATE_SENSED;
