@@ -630,12 +630,18 @@ impl Session {
         self.moves.resize(n, Move::default());
         let (lo, hi) = self.params.wheel_range();
         let speed = |k: u32| lo + (hi - lo) * k as f64 / denominator as f64;
+        // Each environment's move, in parallel: a few conversions of f64 an environment.
+        let params = &self.params;
+        self.moves
+            .par_iter_mut()
+            .zip(grid.par_iter())
+            .with_min_len(256)
+            .for_each(|(m, g)| *m = params.move_of(speed(g[0]), speed(g[1])));
         for (i, g) in grid.iter().enumerate() {
             let resets = reset.is_some_and(|r| r[i]);
-            let (vl, vr) = (speed(g[0]), speed(g[1]));
-            self.moves[i] = self.params.move_of(vl, vr);
             self.actions[i] = if resets { NO_ACTION } else { AGENT_MOVE };
-            self.command(i, reset, (!resets).then_some([vl as f32, vr as f32]));
+            let wheels = [speed(g[0]) as f32, speed(g[1]) as f32];
+            self.command(i, reset, (!resets).then_some(wheels));
         }
         self.call(reset, reset.is_some(), rows)
     }

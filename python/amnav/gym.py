@@ -494,12 +494,14 @@ class NavVectorEnv(VectorEnv):
         if not np.issubdtype(a.dtype, np.number) or np.issubdtype(a.dtype, np.complexfloating):
             raise ValueError(f"actions: wheel speeds from -1 to 1 were expected, not dtype {a.dtype}")
         u = a.astype(np.float64)
-        bad = np.flatnonzero((~np.isfinite(u)).any(axis=1))
-        if bad.size:
-            i = int(bad[0])
+        if not np.isfinite(u).all():
+            i = int(np.flatnonzero((~np.isfinite(u)).any(axis=1))[0])
             raise ValueError(f"actions[{i}] is {a[i].tolist()}, not two finite wheel speeds")
         # Clipped to the box, then snapped to the grid: np.rint rounds half to even.
-        return np.rint((np.clip(u, -1.0, 1.0) + 1.0) * (WHEEL_LEVELS / 2)).astype(np.int64)
+        np.clip(u, -1.0, 1.0, out=u)
+        u += 1.0
+        u *= WHEEL_LEVELS / 2
+        return np.rint(u, out=u).astype(np.int64)
 
     def _robot_infos(self) -> dict:
         """Each row's world, robot and whether its robot is done, for worlds of several robots
