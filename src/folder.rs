@@ -771,9 +771,13 @@ fn write_doc(path: &Path, doc: &Value) -> Result<()> {
     write_atomic(path, text.as_bytes())
 }
 
+/// The git commit the library was built from: empty outside a git checkout, marked when the
+/// sources differed from it (`build.rs`).
+pub const GIT_COMMIT: &str = env!("AMNAV_GIT_COMMIT");
+
 /// The engine's name, version and (when it was built from a git checkout) commit.
 pub fn engine_json() -> Value {
-    let commit = env!("AMNAV_GIT_COMMIT");
+    let commit = GIT_COMMIT;
     json!({
         "name": "amnav",
         "version": env!("CARGO_PKG_VERSION"),

@@ -30,7 +30,9 @@
 //! structs shared with the shaders, the arithmetic, the CPU twins of the WGSL stages),
 //! `amnav-engine` the model as a user states it, batches, the CPU engine and the GPU driver,
 //! and this crate the experiments on top (runs, curricula, sweeps, checks, benchmarks, output
-//! folders, pictures, the paper's report). The `amnav` command is `amnav-cli`.
+//! folders, the stepping session). Above it, `amnav-render` draws the pictures from the
+//! folders this crate writes and `amnav-paper` runs the paper's experiments into a report;
+//! the `amnav` command is `amnav-cli`.
 
 #![warn(missing_docs)]
 
@@ -40,15 +42,14 @@ use amnav_kernel::{cpu, fixed, layout, rng};
 
 mod bench;
 mod check;
-mod curriculum;
-mod folder;
+pub mod curriculum;
+pub mod folder;
 pub mod interrupt;
 pub mod options;
-mod paper;
-mod render;
-mod report;
+pub mod pictures;
+pub mod report;
 mod run;
-mod run_folder;
+pub mod run_folder;
 pub mod schema;
 mod session;
 mod sweep;
@@ -86,12 +87,8 @@ pub use model::paths::shortest_path;
 pub use model::robots::{check_robots, Arrived, Robot, RobotChoice, MAX_ROBOTS_PER_WORLD};
 pub use model::world::{embedded, Shape, World, EMBEDDED_WORLDS};
 pub use model::{is_input, number, read_input, resolve, resolve_as, Input};
-pub use paper::{run as write_report, Options as ReportOptions};
+pub use pictures::{Animation, DrawPictures, DEFAULT_IMAGE_SIZE};
 pub use progress::Progress;
-pub use render::{
-    animate::{agent_frame, AgentView, Animation},
-    render_folder, Rendered, DEFAULT_IMAGE_SIZE,
-};
 pub use report::{
     metres_as_written, quantile, summarise, table, trace_csv, trials_csv, Improvement, Summary,
     TrialSummary,

@@ -8,8 +8,8 @@ use crate::error::{Error, Result};
 use crate::folder::{Claim, Folder, Kind};
 use crate::model::params::{Params, Preset};
 use crate::model::world::World;
+use crate::pictures::{Animation, DrawPictures, CONTACT_TILES};
 use crate::progress::Progress;
-use crate::render::animate::Animation;
 use crate::report::{summarise, Summary};
 use crate::run_folder::{RunOutputs, Seeds};
 use crate::schema::TRIALS_CSV;
@@ -186,10 +186,7 @@ impl RunRequest {
         let first_of = |w: usize| batch.jobs.iter().position(|j| j.world == w).unwrap_or(0);
         let mut trace: Vec<usize> = (0..traced.min(first_world)).collect();
         let sheet: Vec<(usize, usize)> = if self.pictures.is_some() && !one_world {
-            (0..batch
-                .worlds
-                .len()
-                .min(crate::render::heat::CONTACT_TILES / 4))
+            (0..batch.worlds.len().min(CONTACT_TILES / 4))
                 .map(|w| (w, first_of(w)))
                 .collect()
         } else {
@@ -200,11 +197,11 @@ impl RunRequest {
         let heat = self.pictures.filter(|_| one_world).map(|size| {
             let world = &batch.worlds[0];
             HeatGrids {
-                heat: crate::render::heat::spec_for(world, self.params.trials, size),
+                heat: crate::pictures::spec_for(world, self.params.trials, size),
                 contact: Some(ContactSpec::new(
                     &world.header,
                     self.seeds[0],
-                    self.seeds.len().min(crate::render::heat::CONTACT_TILES) as u32,
+                    self.seeds.len().min(CONTACT_TILES) as u32,
                     size,
                 )),
                 swarm: self
@@ -274,27 +271,20 @@ impl FinishedRun {
     }
 
     /// Writes the run's folder into `out`, as `amnav run --out OUT` does: claimed, staged,
-    /// with its pictures when the request asked for them, and committed at once. Returns the
-    /// number of pictures drawn.
-    pub fn save(&self, out: &Path, force: bool) -> Result<usize> {
+    /// with its pictures drawn by `draw` when the request asked for them, and committed at
+    /// once. Returns the number of pictures drawn.
+    pub fn save(&self, out: &Path, force: bool, draw: DrawPictures) -> Result<usize> {
         let mut folder = self.request.claim(out, force)?;
-        self.write_into(&mut folder)
+        self.write_into(&mut folder, draw)
     }
 
-    /// Writes into a folder already claimed for this run's request.
-    pub fn write_into(&self, folder: &mut Folder) -> Result<usize> {
+    /// Writes into a folder already claimed for this run's request: its files, then the
+    /// pictures `draw` makes of them (when the request asked for pictures), in one commit.
+    pub fn write_into(&self, folder: &mut Folder, draw: DrawPictures) -> Result<usize> {
         let staging = folder.stage()?;
         self.outputs().write(&staging)?;
         let pictures = match self.request.pictures {
-            Some(size) => crate::render::render_run(
-                &staging,
-                &staging,
-                size,
-                self.request.animation.as_ref(),
-                &Default::default(),
-            )?
-            .written
-            .len(),
+            Some(size) => draw(&staging, &staging, size, self.request.animation.as_ref())?,
             None => 0,
         };
         folder.commit(&serde_json::Map::new(), false)?;

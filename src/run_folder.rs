@@ -44,9 +44,11 @@ impl EngineVersion {
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WorldInfo {
+    /// Its name.
     pub name: String,
     /// The file it came from (or the shipped name).
     pub source: String,
+    /// Its obstacles.
     pub obstacles: usize,
 }
 
@@ -83,10 +85,15 @@ impl Seeds {
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct HeatmapInfo {
+    /// Cells across a panel.
     pub width: u32,
+    /// Cells down a panel.
     pub height: u32,
+    /// Length units a cell across (fixed point).
     pub sx: u32,
+    /// Length units a cell down (fixed point).
     pub sy: u32,
+    /// Its panels, a trial each.
     pub panels: u32,
     /// The counts' file.
     pub counts: String,
@@ -98,9 +105,13 @@ pub struct HeatmapInfo {
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TileInfo {
+    /// Cells across.
     pub width: u32,
+    /// Cells down.
     pub height: u32,
+    /// Length units a cell across (fixed point).
     pub sx: u32,
+    /// Length units a cell down (fixed point).
     pub sy: u32,
 }
 
@@ -108,9 +119,13 @@ pub struct TileInfo {
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ContactInfo {
+    /// The first seed it shows.
     pub first_seed: u32,
+    /// The seeds it shows, from the first.
     pub count: u32,
+    /// Tiles a row.
     pub columns: u32,
+    /// Each tile's grid.
     pub tile: TileInfo,
     /// Where its counts are.
     pub counts: String,
@@ -163,10 +178,15 @@ pub struct RunSummary {
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SwarmInfo {
+    /// The first seed sampled.
     pub first_seed: u32,
+    /// The seeds sampled, from the first.
     pub count: u32,
+    /// Decisions between samples.
     pub every: u32,
+    /// Samples a trial.
     pub frames: u32,
+    /// Trials sampled.
     pub trials: u32,
     /// The samples' file: four little-endian u32 words a sample (x, y in length units,
     /// punishments so far, 1 once written), instance-major, then trial, then frame.

@@ -1,7 +1,7 @@
 //! `amnav paper --quick`: the report's structure and the values that do not depend on its
 //! scale (the paper's Table 2 weights, the 16 combinations of Table 3, the atlas's counts).
 
-use amnav::{write_report as run, ReportOptions as Options};
+use amnav_paper::{run, Options};
 
 fn section<'a>(report: &'a str, heading: &str) -> &'a str {
     let start = report

@@ -141,7 +141,9 @@ fn sweep_pictures_draw_for_one_two_and_three_keys() {
             },
         )
         .unwrap();
-        let written = amnav::render_folder(&out, 400, None).unwrap().written;
+        let written = amnav_render::render_folder(&out, 400, None)
+            .unwrap()
+            .written;
         assert_eq!(written.len(), 2, "{name}");
         let first: Vec<Vec<u8>> = written.iter().map(|p| std::fs::read(p).unwrap()).collect();
         for bytes in &first {
@@ -149,7 +151,7 @@ fn sweep_pictures_draw_for_one_two_and_three_keys() {
             assert_eq!(img.width(), 400, "{name}");
         }
         // Drawn again, the same bytes.
-        amnav::render_folder(&out, 400, None).unwrap();
+        amnav_render::render_folder(&out, 400, None).unwrap();
         let again: Vec<Vec<u8>> = written.iter().map(|p| std::fs::read(p).unwrap()).collect();
         assert!(first == again, "{name}");
     }

@@ -447,7 +447,8 @@ impl PyRun {
     #[pyo3(signature = (out, force = false))]
     fn save(&self, py: Python<'_>, out: PathBuf, force: bool) -> PyResult<usize> {
         let run = &self.run;
-        py.detach(|| run.save(&out, force)).map_err(to_py)
+        py.detach(|| run.save(&out, force, &amnav_render::draw_run))
+            .map_err(to_py)
     }
 
     /// Decisions made, and the seconds the engine took.
@@ -734,7 +735,7 @@ fn sweep<'py>(
         )
     })?;
     if let (Some(size), true) = (render, report.finished) {
-        py.detach(|| amnav::render_folder(&report.dir, size, None))
+        py.detach(|| amnav_render::render_folder(&report.dir, size, None))
             .map_err(to_py)?;
     }
     let dict = PyDict::new(py);
@@ -902,7 +903,7 @@ fn render(
         a.check().map_err(to_py)?;
     }
     let rendered = py
-        .detach(|| amnav::render_folder(&dir, image_size, animate.as_ref()))
+        .detach(|| amnav_render::render_folder(&dir, image_size, animate.as_ref()))
         .map_err(to_py)?;
     Ok((
         rendered

@@ -518,7 +518,7 @@ impl PySession {
             let (x, y, _) = s.pose(first + k).map_err(to_py)?;
             mates.push((k, (x, y)));
         }
-        let view = amnav::AgentView {
+        let view = amnav_render::animate::AgentView {
             pose,
             readings,
             path: &path,
@@ -528,7 +528,7 @@ impl PySession {
         };
         let (world, params) = (&s.worlds()[world], s.params());
         let (rgb, w, h) = py
-            .detach(|| amnav::agent_frame(world, params, &view, size))
+            .detach(|| amnav_render::animate::agent_frame(world, params, &view, size))
             .map_err(to_py)?;
         let array = numpy::ndarray::Array3::from_shape_vec((h as usize, w as usize, 3), rgb)
             .map_err(|e| PyRuntimeError::new_err(format!("the frame: {e}")))?;

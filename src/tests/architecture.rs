@@ -27,7 +27,13 @@ fn root() -> &'static Path {
 }
 
 /// The source folders of the library crates: this one, the engine and the kernel.
-const CRATES: [&str; 3] = ["src", "crates/engine/src", "crates/kernel/src"];
+const CRATES: [&str; 5] = [
+    "src",
+    "crates/engine/src",
+    "crates/kernel/src",
+    "crates/render/src",
+    "crates/paper/src",
+];
 
 /// The top-level module a file of `src/` belongs to (`lib` for lib.rs and main.rs).
 fn module_of(src: &Path, file: &Path) -> String {
@@ -75,7 +81,9 @@ fn import_graph(src: &str) -> BTreeMap<String, BTreeSet<String>> {
 #[test]
 fn the_modules_import_one_another_without_a_cycle() {
     for (src, modules) in [
-        ("src", ["sweep", "render"]),
+        ("src", ["sweep", "run"]),
+        ("crates/render/src", ["animate", "figures"]),
+        ("crates/paper/src", ["learning", "unknown"]),
         ("crates/engine/src", ["batch", "gpu"]),
         ("crates/kernel/src", ["cpu", "layout"]),
     ] {
@@ -236,10 +244,12 @@ fn lock_graph() -> BTreeMap<String, Vec<String>> {
 }
 
 /// Where each of this repository's packages is.
-const PACKAGES: [(&str, &str); 5] = [
+const PACKAGES: [(&str, &str); 7] = [
     ("amnav", "."),
     ("amnav-kernel", "crates/kernel"),
     ("amnav-engine", "crates/engine"),
+    ("amnav-render", "crates/render"),
+    ("amnav-paper", "crates/paper"),
     ("amnav-cli", "crates/cli"),
     ("amnav-python", "python"),
 ];
@@ -312,11 +322,28 @@ fn cargo_keeps_the_layers() {
         .filter(|p| depends_on(&graph, p).contains("clap"))
         .collect();
     assert_eq!(with_clap, ["amnav-cli"]);
-    // The Python package reaches the engine and the kernel through the library only.
+    // Only the pictures draw: the library and the layers below it build without plotters,
+    // png and image, and of our crates only the render crate names them.
+    for drawing in ["plotters", "png", "image"] {
+        for below in ["amnav", "amnav-engine", "amnav-kernel"] {
+            assert!(
+                !depends_on(&graph, below).contains(drawing),
+                "{below} depends on {drawing}"
+            );
+        }
+        let naming: Vec<&str> = PACKAGES
+            .iter()
+            .map(|(p, _)| *p)
+            .filter(|p| normal_dependencies(p).iter().any(|d| d == drawing))
+            .collect();
+        assert_eq!(naming, ["amnav-render"], "{drawing}");
+    }
+    // The Python package reaches the engine and the kernel through the library only (and
+    // draws its frames through the render crate).
     let python: Vec<String> = normal_dependencies("amnav-python")
         .into_iter()
         .filter(|d| d.starts_with("amnav"))
         .collect();
-    assert_eq!(python, ["amnav"]);
+    assert_eq!(python, ["amnav", "amnav-render"]);
     assert!(normal_dependencies("amnav-cli").contains(&"amnav".to_string()));
 }

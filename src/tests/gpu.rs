@@ -747,13 +747,11 @@ proptest! {
     }
 }
 
-/// The heat map of a small fixed batch, drawn, against `tests/golden/heatmap_sparse6.png`, on
-/// the CPU and on the GPU. On a mismatch the actual picture and a difference picture (red where
-/// they differ) go under `out/golden/`. `AMNAV_BLESS=1` rewrites the golden picture.
+/// The heat map's counts of a small fixed batch: the GPU's are the CPU's, cell for cell (the
+/// render crate draws the CPU's against `tests/golden/heatmap_sparse6.png`, so the picture of
+/// either is that picture).
 fn the_heat_map_matches_its_golden_picture() {
     use crate::batch::HeatSpec;
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let golden = root.join("tests/golden/heatmap_sparse6.png");
     let params = Params {
         trials: 2,
         max_decisions: 2000,
@@ -763,68 +761,33 @@ fn the_heat_map_matches_its_golden_picture() {
     let world = &batch.worlds[0];
     let spec = HeatSpec::new(&world.header, 240, 2);
     let compiled = batch.compile().unwrap();
-    let mut runs = vec![(
-        "cpu",
-        run_cpu(
-            &compiled,
-            &[],
-            &Progress::silent(),
-            Setup {
-                heat: Some(HeatGrids {
-                    heat: spec,
-                    contact: None,
-                    swarm: None,
-                }),
-                ..Setup::default()
-            },
-        )
-        .heat,
-    )];
+    let grids = || {
+        Some(HeatGrids {
+            heat: spec,
+            contact: None,
+            swarm: None,
+        })
+    };
+    let cpu = run_cpu(
+        &compiled,
+        &[],
+        &Progress::silent(),
+        Setup {
+            heat: grids(),
+            ..Setup::default()
+        },
+    )
+    .heat;
+    assert!(cpu.iter().any(|&c| c > 0), "the paths were counted");
     if let Some(gpu) = gpu() {
         let split = Setup {
-            heat: Some(HeatGrids {
-                heat: spec,
-                contact: None,
-                swarm: None,
-            }),
+            heat: grids(),
             ..Setup::default()
         };
         let out = run_gpu(gpu, &compiled, &[], split).unwrap();
-        runs.push(("gpu", out.heat));
-    }
-    let out = root.join("out/golden");
-    for (name, counts) in runs {
-        let actual = out.join(format!("heatmap_sparse6_{name}.png"));
-        crate::render::heat::heatmap(&actual, world, &spec, &counts, 500).unwrap();
-        let bytes = std::fs::read(&actual).unwrap();
-        if std::env::var("AMNAV_BLESS").as_deref() == Ok("1") && name == "cpu" {
-            std::fs::create_dir_all(golden.parent().unwrap()).unwrap();
-            std::fs::write(&golden, &bytes).unwrap();
-        }
-        let expected =
-            std::fs::read(&golden).expect("the golden picture (AMNAV_BLESS=1 writes it)");
-        if bytes == expected {
-            std::fs::remove_file(&actual).unwrap();
-            continue;
-        }
-        let a = image::load_from_memory(&bytes).unwrap().to_rgb8();
-        let e = image::load_from_memory(&expected).unwrap().to_rgb8();
-        let mut diff = image::RgbImage::new(a.width().max(e.width()), a.height().max(e.height()));
-        for (x, y, p) in diff.enumerate_pixels_mut() {
-            let same = a.get_pixel_checked(x, y) == e.get_pixel_checked(x, y);
-            *p = if same {
-                image::Rgb([255, 255, 255])
-            } else {
-                image::Rgb([220, 0, 0])
-            };
-        }
-        let diff_path = out.join(format!("heatmap_sparse6_{name}_difference.png"));
-        diff.save(&diff_path).unwrap();
-        panic!(
-            "the {name} heat map differs from {}: see {} and {}",
-            golden.display(),
-            actual.display(),
-            diff_path.display()
+        assert!(
+            out.heat == cpu,
+            "the GPU's heat counts differ from the CPU's"
         );
     }
 }

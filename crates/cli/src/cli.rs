@@ -433,7 +433,7 @@ fn command(cli: Cli) -> Result<ExitCode> {
                 }
                 .into());
             }
-            let path = amnav::write_report(&amnav::ReportOptions {
+            let path = amnav_paper::run(&amnav_paper::Options {
                 out: args.out,
                 seeds: args.seeds,
                 engine: EngineSpec {
@@ -855,7 +855,7 @@ fn run_command(
         other => other?,
     };
     progress.finish();
-    let pictures = run.write_into(&mut folder)?;
+    let pictures = run.write_into(&mut folder, &amnav_render::draw_run)?;
     let worlds = &run.batch.worlds;
     let place = match (worlds.first(), worlds.last()) {
         (Some(first), Some(last)) if worlds.len() > 1 => format!(
@@ -911,7 +911,7 @@ fn render_command(
         .into());
     }
     let animation = animate.animation()?;
-    let rendered = amnav::render_folder(dir, image_size, animation.as_ref())?;
+    let rendered = amnav_render::render_folder(dir, image_size, animation.as_ref())?;
     for (file, why) in &rendered.not_drawn {
         noteln!("amnav render: {file} not drawn: {why}");
     }
@@ -1090,7 +1090,7 @@ fn sweep_command(args: &SweepArgs) -> Result<ExitCode> {
         report.dir.display()
     );
     if args.render && report.finished {
-        let rendered = amnav::render_folder(&report.dir, args.image_size, None)?;
+        let rendered = amnav_render::render_folder(&report.dir, args.image_size, None)?;
         sayln!("drew {} pictures", rendered.written.len());
     }
     if report.finished {

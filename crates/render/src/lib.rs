@@ -1,23 +1,22 @@
-//! Pictures of a run, drawn from what the run folder holds: `summary.json`, `world.toml` and
-//! the traces. `amnav run --render` writes its outputs and then calls [`render_run`] on its
-//! folder, so `amnav render DIR` later draws the same bytes without running anything.
+//! amnav's pictures, drawn from what a run or sweep folder holds: `summary.json`, `world.toml`,
+//! the traces and the counts. `amnav run --render` writes its outputs and then draws them with
+//! [`draw_run`] (the [`amnav::DrawPictures`] it hands the library), so `amnav render DIR` later
+//! draws the same bytes without running anything. This crate sits above the library: nothing
+//! below it depends on plotters, png or image.
 
 pub mod animate;
 pub mod cells;
 pub mod figures;
 pub mod heat;
 
-use crate::error::{Error, Result};
-use crate::model::params::Params;
-use crate::model::world::World;
-use crate::run_folder::{read_counts, RunSummary};
-use crate::schema::{COUNTS_BIN, SUMMARY_JSON, SWARM_BIN, TRACES_DIR, TRIALS_CSV, WORLD_TOML};
-use crate::stdout::noteln;
-use animate::Animation;
+use amnav::pictures::Animation;
+use amnav::run_folder::{read_counts, RunSummary};
+use amnav::schema::{COUNTS_BIN, SUMMARY_JSON, SWARM_BIN, TRACES_DIR, TRIALS_CSV, WORLD_TOML};
+use amnav_engine::error::{Error, Result};
+use amnav_engine::model::params::Params;
+use amnav_engine::model::world::World;
+use amnav_engine::stdout::noteln;
 use std::path::{Path, PathBuf};
-
-/// The long side of every picture, unless `--image-size` says otherwise.
-pub const DEFAULT_IMAGE_SIZE: u32 = 1600;
 
 /// One decision of a trace, as `traces/instance_NNNNNN.csv` holds it.
 #[derive(Clone, Debug, PartialEq)]
@@ -54,7 +53,7 @@ pub struct TrialRow {
 
 impl TrialRow {
     /// Each trial of a summary, as the learning figure draws it.
-    pub fn of(trials: &[crate::report::TrialSummary]) -> Vec<TrialRow> {
+    pub fn of(trials: &[amnav::report::TrialSummary]) -> Vec<TrialRow> {
         trials
             .iter()
             .map(|t| TrialRow {
@@ -233,11 +232,11 @@ pub const TRACE_FIGURES: [TraceFigure; 3] = [
 pub struct RunFolder {
     pub world: World,
     /// The heat map's grid and counts, when the run counted one.
-    pub heat: Option<(crate::batch::HeatSpec, Vec<u32>)>,
+    pub heat: Option<(amnav_engine::batch::HeatSpec, Vec<u32>)>,
     /// The heat map picture's width, as the run chose it.
     pub heat_long: u32,
     /// The contact sheet's tiles and counts, when the run counted one.
-    pub contact: Option<(crate::batch::ContactSpec, Vec<u32>)>,
+    pub contact: Option<(amnav_engine::batch::ContactSpec, Vec<u32>)>,
     pub params: Params,
     pub trials: Vec<TrialRow>,
     /// The pictured instance's index and trace, if any instance was traced: of the traced
@@ -250,7 +249,7 @@ pub struct RunFolder {
     /// The pictures whose data failed its check, each with why.
     pub not_drawn: Vec<(String, String)>,
     /// The swarm the run sampled, if it did (its samples are read only to animate it).
-    pub swarm: Option<crate::batch::SwarmSpec>,
+    pub swarm: Option<amnav_engine::batch::SwarmSpec>,
     /// Why the swarm cannot be animated, when its data failed its check.
     pub swarm_damage: Option<String>,
     /// Whether the run ran in many worlds (its swarm is not drawn: the panels show one).
@@ -323,7 +322,7 @@ fn sheet(dir: &Path, summary: &RunSummary) -> Result<Vec<figures::WorldTile>> {
             let plain = tile
                 .file
                 .strip_prefix("worlds/")
-                .and_then(crate::folder::plain_name)
+                .and_then(amnav::folder::plain_name)
                 .is_some();
             if !plain {
                 return Err(bad(
@@ -379,8 +378,8 @@ fn traced(dir: &Path) -> Vec<(usize, PathBuf)> {
 fn best_trace(dir: &Path, summary: &RunSummary) -> Result<Option<(usize, Vec<TraceRow>)>> {
     // The paths figure draws world.toml, the first world: only its instances are candidates.
     let first_world = match (&summary.worlds, &summary.seeds) {
-        (Some(_), crate::run_folder::Seeds::Range { count, .. }) => *count,
-        (Some(_), crate::run_folder::Seeds::List(list)) => list.len(),
+        (Some(_), amnav::run_folder::Seeds::Range { count, .. }) => *count,
+        (Some(_), amnav::run_folder::Seeds::List(list)) => list.len(),
         (None, _) => usize::MAX,
     };
     let candidates: Vec<(usize, PathBuf)> = traced(dir)
@@ -414,8 +413,8 @@ fn grids(
     counts_damage: Option<String>,
     not_drawn: &mut Vec<(String, String)>,
 ) -> Result<(
-    Counted<crate::batch::HeatSpec>,
-    Counted<crate::batch::ContactSpec>,
+    Counted<amnav_engine::batch::HeatSpec>,
+    Counted<amnav_engine::batch::ContactSpec>,
 )> {
     Ok(match summary.grids() {
         Some(grids) if counts_damage.is_some() => {
@@ -447,7 +446,7 @@ fn grids(
 fn robot_traces(dir: &Path, robots: usize) -> Result<Vec<(usize, Vec<TraceRow>)>> {
     let mut traces = Vec::new();
     for robot in 0..robots {
-        let path = dir.join(crate::schema::trace_file(robot));
+        let path = dir.join(amnav::schema::trace_file(robot));
         if path.exists() {
             traces.push((robot, read_trace(&path)?));
         }
@@ -543,7 +542,7 @@ impl RunFolder {
 
 /// Whether each trial of each of the swarm's instances reached the target, from `trials.csv`:
 /// instance `k` of the swarm is the seed `first_seed + k`.
-fn swarm_outcomes(path: &Path, spec: &crate::batch::SwarmSpec) -> Result<Vec<bool>> {
+fn swarm_outcomes(path: &Path, spec: &amnav_engine::batch::SwarmSpec) -> Result<Vec<bool>> {
     let text = read(path)?;
     let mut reader = csv::Reader::from_reader(text.as_bytes());
     let header = reader.headers().map_err(|e| bad(path, e))?.clone();
@@ -569,7 +568,7 @@ fn swarm_outcomes(path: &Path, spec: &crate::batch::SwarmSpec) -> Result<Vec<boo
 /// locked, its files checked against the manifest, and the pictures whose data fails the check
 /// are left out and named. Drawing none is an error.
 pub fn render_folder(dir: &Path, long: u32, animation: Option<&Animation>) -> Result<Rendered> {
-    use crate::folder::{Folder, Kind};
+    use amnav::folder::{Folder, Kind};
     let mut folder = Folder::reopen(dir, &[Kind::Run, Kind::Sweep, Kind::Merge])?;
     let manifest = folder
         .previous
@@ -585,7 +584,7 @@ pub fn render_folder(dir: &Path, long: u32, animation: Option<&Animation>) -> Re
             name,
             format!(
                 "is not listed in {}: nothing vouches for it",
-                crate::schema::MANIFEST_JSON
+                amnav::schema::MANIFEST_JSON
             ),
         );
     }
@@ -748,6 +747,15 @@ fn robots_figure(run: &RunFolder, dir: &Path, title: &str, long: u32) -> Result<
     Ok(path)
 }
 
+/// A run's pictures, drawn from its files in `from` into `to`: what `amnav run --render` hands
+/// [`amnav::FinishedRun::save`] (as an [`amnav::DrawPictures`]); returns how many it drew.
+pub fn draw_run(from: &Path, to: &Path, long: u32, animation: Option<&Animation>) -> Result<usize> {
+    Ok(render_run(from, to, long, animation, &Damaged::default())?
+        .written
+        .len())
+}
+
+/// A run's pictures from `from` into `to`, leaving out what `damaged` names.
 pub fn render_run(
     from: &Path,
     to: &Path,
@@ -845,3 +853,6 @@ pub fn render_run(
     not_drawn.dedup();
     Ok(Rendered { written, not_drawn })
 }
+
+#[cfg(test)]
+mod tests;

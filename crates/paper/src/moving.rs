@@ -4,17 +4,17 @@
 //! memory still improve from trial to trial when the world moves?
 
 use super::{num, table, Context};
-use crate::batch::Batch;
-use crate::error::Result;
-use crate::model::family::Family;
-use crate::model::params::Preset;
-use crate::model::world::World;
-use crate::render::figures::{curves, Curve};
-use crate::report::summarise;
+use amnav::report::summarise;
+use amnav_engine::batch::Batch;
+use amnav_engine::error::Result;
+use amnav_engine::model::family::Family;
+use amnav_engine::model::params::Preset;
+use amnav_engine::model::world::World;
+use amnav_render::figures::{curves, Curve};
 use std::fmt::Write as _;
 
 /// The family, as shipped.
-const TRAFFIC: &str = include_str!("../../worlds/families/traffic.toml");
+const TRAFFIC: &str = include_str!("../../../worlds/families/traffic.toml");
 
 pub struct Findings {
     pub markdown: String,
@@ -133,7 +133,10 @@ fn axis(
         }
         for (x, knobs) in values {
             let worlds = traffic(knobs, size.worlds)?;
-            let label = format!("moving worlds: {name}, {what} {}", crate::model::number(*x));
+            let label = format!(
+                "moving worlds: {name}, {what} {}",
+                amnav_engine::model::number(*x)
+            );
             let c = cell(ctx, &label, &worlds, *preset, size.seeds)?;
             for k in 0..2 {
                 success[2 * p + k].1.push((*x, 100.0 * c.success[k]));
@@ -141,7 +144,7 @@ fn axis(
                     spl[2 * p + k].1.push((*x, v));
                 }
             }
-            rows.push(row(crate::model::number(*x), name, &c));
+            rows.push(row(amnav_engine::model::number(*x), name, &c));
             cells.push(c);
         }
     }

@@ -2,16 +2,18 @@
 //! and how Table 3's memory generalises to the situations outside X1..X8 (Fig. 7).
 
 use super::{image, outcome_word, params, table, worlds, Context};
-use crate::batch::{Batch, Job};
-use crate::cpu::memory::{action_components, build_weights, output_sum, recall, slot_action};
-use crate::cpu::situation::{
+use amnav_engine::batch::{Batch, Job};
+use amnav_engine::error::Result;
+use amnav_engine::model::params::{Init, Preset};
+use amnav_kernel::cpu::memory::{
+    action_components, build_weights, output_sum, recall, slot_action,
+};
+use amnav_kernel::cpu::situation::{
     canonical_situation, component, encode, X_BIAS, X_NO, X_OF, X_OL, X_OR, X_TL, X_TR,
 };
-use crate::cpu::sonar::{sense, NoiseKey};
-use crate::error::Result;
-use crate::fixed::len_to_metres;
-use crate::layout::{TrialRecord, TIE_POSITIVE};
-use crate::model::params::{Init, Preset};
+use amnav_kernel::cpu::sonar::{sense, NoiseKey};
+use amnav_kernel::fixed::len_to_metres;
+use amnav_kernel::layout::{TrialRecord, TIE_POSITIVE};
 use std::fmt::Write as _;
 
 /// The components of X, in order.
@@ -198,7 +200,7 @@ pub fn run(ctx: &mut Context) -> Result<Findings> {
 type Paths = (Vec<Vec<String>>, Vec<(String, TrialRecord)>, String);
 
 /// Draws section 1's paths, and gives back their rows, Table 3's records and the figures.
-fn paths(ctx: &mut Context, batch: &Batch, out: &crate::batch::Outcome) -> Result<Paths> {
+fn paths(ctx: &mut Context, batch: &Batch, out: &amnav_engine::batch::Outcome) -> Result<Paths> {
     let mut rows = Vec::new();
     let mut table3_records = Vec::new();
     let mut figures = String::new();
@@ -228,7 +230,7 @@ fn paths(ctx: &mut Context, batch: &Batch, out: &crate::batch::Outcome) -> Resul
         let p = &batch.params[job.params];
         let trace_rows = ctx.trace_rows(&file, p, &out.traces[&i])?;
         let path = ctx.figure(&format!("{file}.png"));
-        crate::render::figures::paths(
+        amnav_render::figures::paths(
             &path,
             w,
             p.dt,
@@ -305,12 +307,12 @@ fn weights(code2: u32, code3: u32) -> String {
 fn table3_difference(table3_records: &[(String, TrialRecord)]) -> String {
     let reached: Vec<&str> = table3_records
         .iter()
-        .filter(|(_, r)| r.outcome == crate::layout::OUTCOME_REACHED)
+        .filter(|(_, r)| r.outcome == amnav_kernel::layout::OUTCOME_REACHED)
         .map(|(n, _)| n.as_str())
         .collect();
     let failed: Vec<String> = table3_records
         .iter()
-        .filter(|(_, r)| r.outcome != crate::layout::OUTCOME_REACHED)
+        .filter(|(_, r)| r.outcome != amnav_kernel::layout::OUTCOME_REACHED)
         .map(|(n, r)| {
             format!(
                 "{n} ({} collisions in {} decisions)",
@@ -350,8 +352,8 @@ struct Met {
 /// situations met.
 fn situations_met(
     batch: &Batch,
-    compiled: &crate::batch::Compiled,
-    out: &crate::batch::Outcome,
+    compiled: &amnav_engine::batch::Compiled,
+    out: &amnav_engine::batch::Outcome,
 ) -> Met {
     let bindings = compiled.bindings();
     let mut met = [0u64; 128];
@@ -364,10 +366,10 @@ fn situations_met(
         }
         let scene = bindings.scene(&compiled.instances[i]);
         let range = scene.params.sensor_range;
-        let reaching = out.record(i, 0).outcome == crate::layout::OUTCOME_REACHED;
+        let reaching = out.record(i, 0).outcome == amnav_kernel::layout::OUTCOME_REACHED;
         for e in &out.traces[&i] {
             // Decision k sensed with k - 1 decisions made: the movers where they were then.
-            let places = crate::cpu::movers::place_all(&scene, e.decision - 1);
+            let places = amnav_kernel::cpu::movers::place_all(&scene, e.decision - 1);
             let readings = sense::<true>(&scene, &places, e.x, e.y, e.heading, NoiseKey::default());
             let x = encode(&readings, range, e.rd, e.target_known != 0) as usize;
             met[x] += 1;
@@ -395,8 +397,8 @@ fn situations_met(
 /// and how often Table 3's paths met each.
 fn generalisation(
     batch: &Batch,
-    compiled: &crate::batch::Compiled,
-    out: &crate::batch::Outcome,
+    compiled: &amnav_engine::batch::Compiled,
+    out: &amnav_engine::batch::Outcome,
     code3: u32,
 ) -> String {
     let Met {

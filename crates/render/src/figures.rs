@@ -4,9 +4,9 @@
 //! learning curve over all instances.
 
 use super::{TraceRow, TrialRow};
-use crate::error::{Error, Result};
-use crate::folder::write_atomic;
-use crate::model::world::{Shape, World};
+use amnav::folder::write_atomic;
+use amnav_engine::error::{Error, Result};
+use amnav_engine::model::world::{Shape, World};
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -140,7 +140,7 @@ pub fn moved(shape: &Shape, (dx, dy): (f64, f64)) -> Shape {
 pub fn mover_path(world: &World, i: usize) -> Option<Vec<(f64, f64)>> {
     let m = world.motions.get(i)?.as_ref()?;
     let mut points = m.path.clone();
-    if m.kind == crate::model::motion::MotionKind::Loop {
+    if m.kind == amnav_engine::model::motion::MotionKind::Loop {
         points.push(points[0]);
     }
     Some(points)

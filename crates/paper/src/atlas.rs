@@ -3,13 +3,15 @@
 //! memory draws no random number, so each figure is exact, not a sample.
 
 use super::{expert, image, learning, percent, table, world, Context};
-use crate::batch::{Batch, Job};
-use crate::cpu::memory::{build_weights, recall, slot_action};
-use crate::cpu::situation::{canonical_situation, X_BIAS, X_NO, X_OF, X_OL, X_OR, X_TL, X_TR};
-use crate::error::Result;
-use crate::layout::{OUTCOME_REACHED, TIE_POSITIVE};
-use crate::model::params::{Init, Params, Preset};
-use crate::render::figures::{histograms, paths, HistogramPanel};
+use amnav_engine::batch::{Batch, Job};
+use amnav_engine::error::Result;
+use amnav_engine::model::params::{Init, Params, Preset};
+use amnav_kernel::cpu::memory::{build_weights, recall, slot_action};
+use amnav_kernel::cpu::situation::{
+    canonical_situation, X_BIAS, X_NO, X_OF, X_OL, X_OR, X_TL, X_TR,
+};
+use amnav_kernel::layout::{OUTCOME_REACHED, TIE_POSITIVE};
+use amnav_render::figures::{histograms, paths, HistogramPanel};
 use std::fmt::Write as _;
 
 /// The worlds of the atlas.
@@ -119,8 +121,8 @@ fn describe_rank(w: &World1, code: u32) -> String {
 }
 
 /// The atlas's batch: every slot table, fixed, in each atlas world; with the worlds.
-fn atlas_batch(bound: u32) -> Result<(Vec<crate::model::world::World>, Batch)> {
-    let worlds: Vec<crate::model::world::World> = ATLAS_WORLDS
+fn atlas_batch(bound: u32) -> Result<(Vec<amnav_engine::model::world::World>, Batch)> {
+    let worlds: Vec<amnav_engine::model::world::World> = ATLAS_WORLDS
         .iter()
         .map(|n| world(n))
         .collect::<Result<_>>()?;
@@ -147,8 +149,8 @@ fn atlas_batch(bound: u32) -> Result<(Vec<crate::model::world::World>, Batch)> {
 
 /// Each world's decisions per table, and how many tables ran to an outcome there.
 fn tally(
-    worlds: &[crate::model::world::World],
-    out: &crate::batch::Outcome,
+    worlds: &[amnav_engine::model::world::World],
+    out: &amnav_engine::batch::Outcome,
 ) -> (Vec<World1>, Vec<usize>) {
     let atlas: Vec<World1> = worlds
         .iter()
@@ -270,7 +272,7 @@ fn everywhere(atlas: &[World1], exact_count: usize, code3: u32) -> (String, Opti
 }
 
 /// Tables of one policy must move alike: checks that their records agree, and says so.
-fn policies_agree(out: &crate::batch::Outcome, worlds: usize) -> String {
+fn policies_agree(out: &amnav_engine::batch::Outcome, worlds: usize) -> String {
     let mut md = String::new();
     // Tables whose W recalls the same action in each of the 16 situations met with the target
     // known steer alike: their records must agree in every field but the memory's code.
@@ -278,7 +280,7 @@ fn policies_agree(out: &crate::batch::Outcome, worlds: usize) -> String {
     for c in 0..TABLES {
         policies.entry(policy(c)).or_default().push(c);
     }
-    let alike = |a: &crate::layout::TrialRecord, b: &crate::layout::TrialRecord| {
+    let alike = |a: &amnav_kernel::layout::TrialRecord, b: &amnav_kernel::layout::TrialRecord| {
         let (mut a, mut b) = (*a, *b);
         a.memory_code = 0;
         b.memory_code = 0;
@@ -408,7 +410,7 @@ fn table3_agrees(atlas: &[World1], experts: &expert::Findings, code3: u32, bound
 fn best_paths(
     ctx: &mut Context,
     atlas: &[World1],
-    worlds: &[crate::model::world::World],
+    worlds: &[amnav_engine::model::world::World],
     best: &[(usize, u32, u32)],
     bound: u32,
 ) -> Result<String> {

@@ -2,17 +2,17 @@
 //! why the literal reading does worse, and what each does in the dead end (`trap`).
 
 use super::{image, num, params, percent, table, worlds, Context};
-use crate::batch::{Batch, Outcome};
-use crate::cpu::memory::{recall, slot_action};
-use crate::cpu::trial::{advance, build_memory, Policy};
-use crate::cpu::Scene;
-use crate::error::{Error, Result};
-use crate::layout::{
+use amnav::report::summarise;
+use amnav_engine::batch::{Batch, Outcome};
+use amnav_engine::error::{Error, Result};
+use amnav_engine::model::params::{Params, Preset};
+use amnav_engine::progress::Progress;
+use amnav_kernel::cpu::memory::{recall, slot_action};
+use amnav_kernel::cpu::trial::{advance, build_memory, Policy};
+use amnav_kernel::cpu::Scene;
+use amnav_kernel::layout::{
     Instance, State, TrialRecord, PARAM_LEARN, PENDING, PENDING_KNOWN, STATE_DONE,
 };
-use crate::model::params::{Params, Preset};
-use crate::progress::Progress;
-use crate::report::summarise;
 use bytemuck::Zeroable;
 use rayon::prelude::*;
 use std::fmt::Write as _;
@@ -116,7 +116,7 @@ fn replay(scene: &Scene, instance: &Instance, stride: usize) -> (Observed, Vec<T
 /// checking its records against the batch's: what each preset's memorisations did, summed.
 fn replay_evidence(
     ctx: &mut Context,
-    compiled: &crate::batch::Compiled,
+    compiled: &amnav_engine::batch::Compiled,
     out: &Outcome,
     (worlds, presets, r): (usize, usize, usize),
     index: &(dyn Fn(usize, usize, usize) -> usize + Sync),
@@ -167,7 +167,7 @@ fn replay_evidence(
 /// Section 5's table, a row per world and preset; with each preset's trial-3 instances that
 /// reached the target over the worlds without a dead end, and those worlds' instances.
 fn presets_table(
-    all: &[crate::model::world::World],
+    all: &[amnav_engine::model::world::World],
     out: &Outcome,
     s: usize,
     index: &dyn Fn(usize, usize, usize) -> usize,
@@ -376,7 +376,7 @@ fn trap_paths(
         let rows = ctx.trace_rows(&name, params, &out.traces[&i])?;
         let path = ctx.figure(&format!("{name}.png"));
         let r = &out.instance(i)[..3];
-        crate::render::figures::paths(
+        amnav_render::figures::paths(
             &path,
             world,
             params.dt,

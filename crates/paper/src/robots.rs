@@ -4,17 +4,17 @@
 //! that learns together learn faster?
 
 use super::{num, table, Context};
-use crate::batch::Batch;
-use crate::error::Result;
-use crate::model::family::Family;
-use crate::model::params::{Params, Preset};
-use crate::model::world::World;
-use crate::render::figures::{curves, Curve};
-use crate::report::{summarise, summarise_robots};
+use amnav::report::{summarise, summarise_robots};
+use amnav_engine::batch::Batch;
+use amnav_engine::error::Result;
+use amnav_engine::model::family::Family;
+use amnav_engine::model::params::{Params, Preset};
+use amnav_engine::model::world::World;
+use amnav_render::figures::{curves, Curve};
 use std::fmt::Write as _;
 
 /// The family, as shipped.
-const SWARM: &str = include_str!("../../worlds/families/swarm.toml");
+const SWARM: &str = include_str!("../../../worlds/families/swarm.toml");
 
 pub struct Findings {
     pub markdown: String,

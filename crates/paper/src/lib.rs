@@ -13,17 +13,17 @@ mod presets;
 mod robots;
 mod unknown;
 
-use crate::backend::{Backend, EngineSpec};
-use crate::batch::Outcome;
-use crate::batch::RunOptions;
-use crate::error::{Error, Result};
-use crate::folder::{write_atomic, Claim, Folder, Kind};
-use crate::layout::{TraceEntry, TrialRecord, OUTCOME_REACHED};
-use crate::model::params::{Params, Preset};
-use crate::model::world::{embedded, World, EMBEDDED_WORLDS};
-use crate::progress::Progress;
-use crate::render::TraceRow;
-use crate::stdout::noteln;
+use amnav::folder::{write_atomic, Claim, Folder, Kind};
+use amnav_engine::backend::{Backend, EngineSpec};
+use amnav_engine::batch::Outcome;
+use amnav_engine::batch::RunOptions;
+use amnav_engine::error::{Error, Result};
+use amnav_engine::model::params::{Params, Preset};
+use amnav_engine::model::world::{embedded, World, EMBEDDED_WORLDS};
+use amnav_engine::progress::Progress;
+use amnav_engine::stdout::noteln;
+use amnav_kernel::layout::{TraceEntry, TrialRecord, OUTCOME_REACHED};
+use amnav_render::TraceRow;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -104,7 +104,7 @@ impl Context {
     pub fn run(
         &mut self,
         label: &str,
-        compiled: &crate::batch::Compiled,
+        compiled: &amnav_engine::batch::Compiled,
         trace: &[usize],
         keep: bool,
     ) -> Result<Outcome> {
@@ -139,8 +139,8 @@ impl Context {
         entries: &[TraceEntry],
     ) -> Result<Vec<TraceRow>> {
         let path = self.out.join("data").join(format!("{name}.csv"));
-        write_atomic(&path, &crate::report::trace_csv(params, entries))?;
-        crate::render::read_trace(&path)
+        write_atomic(&path, &amnav::report::trace_csv(params, entries))?;
+        amnav_render::read_trace(&path)
     }
 
     /// The path of figure `name` in the output folder.
@@ -242,7 +242,7 @@ pub fn run(options: &Options) -> Result<PathBuf> {
     )?;
     let staging = folder.stage()?;
     let backend = options.engine.open()?;
-    crate::render::figures::register_font()?;
+    amnav_render::figures::register_font()?;
     let mut ctx = Context {
         backend,
         out: staging.clone(),
@@ -366,7 +366,7 @@ fn run_rows(options: &Options, ctx: &Context, seconds: f64) -> Vec<Vec<String>> 
     let runs_decisions: u64 = ctx.runs.iter().map(|r| r.2).sum();
     vec![
         vec!["engine".into(), format!("amnav {}", env!("CARGO_PKG_VERSION"))],
-        vec!["git commit".into(), env!("AMNAV_GIT_COMMIT").to_string()],
+        vec!["git commit".into(), amnav::folder::GIT_COMMIT.to_string()],
         vec!["backend".into(), ctx.backend.describe()],
         vec![
             "command".into(),
@@ -521,7 +521,7 @@ fn choices() -> String {
             "floating point in MobotSim".into(),
             format!(
                 "fixed point (lengths in 2^-{} m, headings in 2^-32 turn), so that the CPU and GPU paths agree bit for bit",
-                crate::fixed::LEN_ONE.trailing_zeros()
+                amnav_kernel::fixed::LEN_ONE.trailing_zeros()
             ),
         ],
         vec![

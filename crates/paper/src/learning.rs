@@ -4,16 +4,16 @@
 use super::{
     image, num, outcome_word, params, percent, table, world, Context, PAPER_FIRST, PAPER_LAST,
 };
-use crate::batch::Batch;
-use crate::cpu::memory::{recall, slot_action, with_slot};
-use crate::cpu::situation::canonical_situation;
-use crate::error::Result;
-use crate::fixed::len_to_metres;
-use crate::layout::{State, TrialRecord, OUTCOME_REACHED};
-use crate::model::params::{Params, Preset};
-use crate::render::figures::{learning, over_decisions, paths};
-use crate::render::{TraceRow, TrialRow, TRACE_FIGURES};
-use crate::report::summarise;
+use amnav::report::summarise;
+use amnav_engine::batch::Batch;
+use amnav_engine::error::Result;
+use amnav_engine::model::params::{Params, Preset};
+use amnav_kernel::cpu::memory::{recall, slot_action, with_slot};
+use amnav_kernel::cpu::situation::canonical_situation;
+use amnav_kernel::fixed::len_to_metres;
+use amnav_kernel::layout::{State, TrialRecord, OUTCOME_REACHED};
+use amnav_render::figures::{learning, over_decisions, paths};
+use amnav_render::{TraceRow, TrialRow, TRACE_FIGURES};
 use std::fmt::Write as _;
 
 /// Seeds traced, so that one of them can be pictured.
@@ -75,7 +75,7 @@ type Phases = Vec<(u32, f64, &'static str, Params)>;
 /// tables recalled after trial 3 and after trial 6, and the phases run.
 struct Schedule {
     records: Vec<TrialRecord>,
-    traces: Vec<Vec<crate::layout::TraceEntry>>,
+    traces: Vec<Vec<amnav_kernel::layout::TraceEntry>>,
     learned3: Vec<u32>,
     learned6: Vec<u32>,
     phases: Phases,
@@ -85,14 +85,14 @@ struct Schedule {
 /// with.
 fn train(
     ctx: &mut Context,
-    w: &crate::model::world::World,
+    w: &amnav_engine::model::world::World,
     base: &Params,
     n: u32,
     traced: &[usize],
 ) -> Result<Schedule> {
     let tie = base.to_fixed().tie_rule;
     let mut records = vec![TrialRecord::default(); n as usize * 6];
-    let mut traces: Vec<Vec<crate::layout::TraceEntry>> = vec![Vec::new(); traced.len()];
+    let mut traces: Vec<Vec<amnav_kernel::layout::TraceEntry>> = vec![Vec::new(); traced.len()];
     let mut states: Option<Vec<State>> = None;
     let mut learned3 = Vec::new();
     let mut phases = Vec::new();
@@ -170,7 +170,7 @@ fn representative(records: &[TrialRecord], traced: &[usize]) -> (usize, usize) {
 /// paths.
 fn one_instance(
     ctx: &Context,
-    w: &crate::model::world::World,
+    w: &amnav_engine::model::world::World,
     seed: u32,
     (traced, candidates): (usize, usize),
     phases: &Phases,
@@ -254,7 +254,7 @@ fn one_instance(
 }
 
 /// Every trial over all instances, in a table.
-fn over_instances(s6: &crate::report::Summary, phases: &Phases) -> String {
+fn over_instances(s6: &amnav::report::Summary, phases: &Phases) -> String {
     let rows: Vec<Vec<String>> = s6
         .trials
         .iter()
@@ -301,8 +301,8 @@ fn over_instances(s6: &crate::report::Summary, phases: &Phases) -> String {
 
 /// The improvement of trials 3 and 6 over trial 1, beside the one instance's and the paper's.
 fn improvements(
-    s3: &crate::report::Summary,
-    s6: &crate::report::Summary,
+    s3: &amnav::report::Summary,
+    s6: &amnav::report::Summary,
     mine: &[TrialRecord],
 ) -> String {
     let gain = |a: u32, b: u32| 100.0 * (1.0 - b as f64 / a as f64);
@@ -314,7 +314,7 @@ fn improvements(
          1 - decisions(trial k) / decisions(trial 1), over the instances that reached the target \
          in both trials:\n"
     );
-    let versus = |label: &str, s: &crate::report::Summary, t: usize| {
+    let versus = |label: &str, s: &amnav::report::Summary, t: usize| {
         vec![
             label.to_string(),
             format!("{}%", pct(s.improvement.median)),
@@ -365,8 +365,8 @@ fn improvements(
 /// The headline and the difference from the paper.
 fn findings(
     n: u32,
-    s3: &crate::report::Summary,
-    s6: &crate::report::Summary,
+    s3: &amnav::report::Summary,
+    s6: &amnav::report::Summary,
 ) -> (Vec<String>, Vec<String>) {
     let gain = |a: u32, b: u32| 100.0 * (1.0 - b as f64 / a as f64);
     let pct = |v: Option<f64>| num(v.map(|v| 100.0 * v), 1);

@@ -7,8 +7,8 @@
 //!   [`MAX_PANELS`], beyond which the title says how many are left out.
 
 use super::figures::{png, trial_colour};
-use crate::error::{Error, Result};
-use crate::schema::{CELLS_CSV, MANIFEST_JSON};
+use amnav::schema::{CELLS_CSV, MANIFEST_JSON};
+use amnav_engine::error::{Error, Result};
 use plotters::prelude::*;
 use std::collections::HashMap;
 use std::path::Path;
@@ -173,7 +173,7 @@ fn s<E: std::fmt::Debug>(e: E) -> String {
 
 /// Whether a sweep's last run finished every cell and left its pictures to be drawn
 /// (`amnav sweep --render`, interrupted before they were in).
-pub fn awaiting_pictures(manifest: &crate::folder::Manifest) -> bool {
+pub fn awaiting_pictures(manifest: &amnav::folder::Manifest) -> bool {
     let last = manifest
         .get("runs")
         .and_then(serde_json::Value::as_array)
@@ -186,7 +186,7 @@ pub fn render_sweep(
     from: &Path,
     to: &Path,
     long: u32,
-    manifest: &crate::folder::Manifest,
+    manifest: &amnav::folder::Manifest,
     damaged: &super::Damaged,
 ) -> Result<super::Rendered> {
     let mut rendered = super::Rendered::default();

@@ -6,45 +6,13 @@
 
 use super::cells::viridis;
 use super::figures::{encode_rgb, outlines};
-use crate::batch::HeatSpec;
-use crate::error::{Error, Result};
-use crate::folder::write_atomic;
-use crate::model::world::World;
+use amnav::folder::write_atomic;
+use amnav::pictures::{shown_trials, PANEL_CAPTION as CAPTION, PANEL_GAP as GAP};
+use amnav_engine::batch::HeatSpec;
+use amnav_engine::error::{Error, Result};
+use amnav_engine::model::world::World;
 use plotters::prelude::*;
 use std::path::Path;
-
-/// The instances a contact sheet shows: the first seeds of a run.
-pub const CONTACT_TILES: usize = 64;
-
-/// Pixels between panels, and above them for their captions.
-const GAP: usize = 12;
-const CAPTION: usize = 40;
-
-/// The trials a heat map shows: every one up to four, otherwise the first and the last.
-pub fn shown_trials(trials: u32) -> Vec<u32> {
-    if trials <= 4 {
-        (0..trials).collect()
-    } else {
-        vec![0, trials - 1]
-    }
-}
-
-/// The grid to count for a run of `trials` trials in `world`, for a picture `long` pixels wide
-/// with its panels side by side.
-pub fn spec_for(world: &World, trials: u32, long: u32) -> HeatSpec {
-    let shown = shown_trials(trials).len().max(1) as u32;
-    // The panel's long side L, so that the panels side by side fit `long` across and a panel
-    // and its caption fit `long` down.
-    let across = long.saturating_sub(GAP as u32 * (shown - 1)) / shown;
-    let down = long.saturating_sub(CAPTION as u32);
-    let aspect = world.height / world.width;
-    let panel = if aspect <= 1.0 {
-        across.min((down as f64 / aspect) as u32)
-    } else {
-        down.min((across as f64 * aspect) as u32)
-    };
-    HeatSpec::new(&world.header, panel.max(16), trials)
-}
 
 /// Paints each shown trial's counts as a panel of `rgb` (a row `total_w` pixels wide), below
 /// the caption, on a log scale up to `max`: dark where visited most.
@@ -173,7 +141,7 @@ pub fn heatmap(
 pub fn contact(
     path: &Path,
     world: &World,
-    spec: &crate::batch::ContactSpec,
+    spec: &amnav_engine::batch::ContactSpec,
     counts: &[u32],
 ) -> Result<()> {
     let (w, h) = spec.size();

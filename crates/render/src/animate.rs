@@ -16,81 +16,22 @@
 
 use super::figures::{mover_path, movers_at, outline, register_font, trial_colour};
 use super::{bad, TraceRow};
-use crate::batch::SwarmSpec;
-use crate::error::{Error, Result};
-use crate::fixed::{degrees_to_turn, metres_to_len};
-use crate::folder::write_atomic;
-use crate::model::params::Params;
-use crate::model::world::World;
+use amnav::folder::write_atomic;
+use amnav::pictures::Animation;
+use amnav_engine::batch::SwarmSpec;
+use amnav_engine::error::{Error, Result};
+use amnav_engine::model::params::Params;
+use amnav_engine::model::world::World;
+use amnav_kernel::fixed::{degrees_to_turn, metres_to_len};
 use plotters::prelude::*;
 use std::collections::HashMap;
 use std::path::Path;
-
-/// What `--animate` draws, and at what size and rate.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
-pub struct Animation {
-    /// Pixels on the long side of a frame.
-    pub frame_size: u32,
-    /// Frames per second.
-    pub fps: u32,
-    /// The first instances the swarm shows.
-    pub swarm: u32,
-}
-
-impl Default for Animation {
-    fn default() -> Self {
-        Animation {
-            frame_size: 400,
-            fps: 20,
-            swarm: 1000,
-        }
-    }
-}
 
 /// Frames per trial the trajectory aims at: at 20 frames a second, three seconds a trial.
 pub const TRAJECTORY_FRAMES_PER_TRIAL: usize = 60;
 
 /// How long the last frame is held, in seconds.
 const HOLD_SECONDS: u16 = 2;
-
-impl Animation {
-    /// Refuses a frame size, rate or swarm outside what the flags allow, naming the flag.
-    pub fn check(&self) -> Result<()> {
-        let bad = |flag: &str, reason: String| Error::Flag {
-            flag: flag.into(),
-            reason,
-        };
-        if !(160..=2000).contains(&self.frame_size) {
-            return Err(bad(
-                "--frame-size",
-                format!("{} is outside 160 to 2000 pixels", self.frame_size),
-            ));
-        }
-        if !(1..=60).contains(&self.fps) {
-            return Err(bad(
-                "--fps",
-                format!("{} is outside 1 to 60 frames a second", self.fps),
-            ));
-        }
-        if !(1..=100_000).contains(&self.swarm) {
-            return Err(bad(
-                "--swarm",
-                format!("{} is outside 1 to 100,000 instances", self.swarm),
-            ));
-        }
-        Ok(())
-    }
-
-    /// The swarm a run of `seeds` (from `first_seed`) samples, over `trials` trials.
-    pub fn swarm_spec(&self, first_seed: u32, seeds: usize, params: &Params) -> SwarmSpec {
-        SwarmSpec::new(
-            first_seed,
-            (seeds as u32).min(self.swarm),
-            params.trials,
-            params.max_decisions,
-        )
-    }
-}
 
 /// The palette every frame is mapped onto: the drawing's colours, then a grey ramp for the
 /// text's anti-aliasing.
@@ -299,7 +240,7 @@ fn draw_world(
 /// One obstacle, filled and outlined.
 fn draw_shape(
     root: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
-    shape: &crate::model::world::Shape,
+    shape: &amnav_engine::model::world::Shape,
     at: Frame,
     e: &impl Fn(DrawError) -> Error,
 ) -> Result<()> {
@@ -363,7 +304,7 @@ fn one_panel(world: &World, long: u32) -> (u32, u32, u32, Frame) {
 /// The names of a situation's +1 components: obstacle left, front, right or none, and the
 /// target's side once it is known.
 pub fn situation_words(x: u32) -> String {
-    use crate::layout::{X_NO, X_OF, X_OL, X_OR, X_TL, X_TR};
+    use amnav_kernel::layout::{X_NO, X_OF, X_OL, X_OR, X_TL, X_TR};
     let mut words: Vec<&str> = Vec::new();
     for (bit, name) in [(X_OL, "OL"), (X_OF, "OF"), (X_OR, "OR"), (X_NO, "NO")] {
         if x & bit != 0 {
@@ -409,13 +350,13 @@ fn readings(world: &World, params: &Params, row: &TraceRow) -> Result<[f64; 3]> 
     let mut clean = params.clone();
     clean.noise = 0.0;
     clean.dropout = 0.0;
-    let batch = crate::batch::Batch::seeds(world.clone(), clean, [0]);
+    let batch = amnav_engine::batch::Batch::seeds(world.clone(), clean, [0]);
     let compiled = batch.compile()?;
     let bindings = compiled.bindings();
     let scene = bindings.scene(&compiled.instances[0]);
     // Decision k sensed with k - 1 decisions made: the movers where they were then.
-    let places = crate::cpu::movers::place_all(&scene, row.decision.saturating_sub(1));
-    let r = crate::cpu::sonar::sense::<true>(
+    let places = amnav_kernel::cpu::movers::place_all(&scene, row.decision.saturating_sub(1));
+    let r = amnav_kernel::cpu::sonar::sense::<true>(
         &scene,
         &places,
         metres_to_len(row.x),
@@ -811,8 +752,8 @@ impl Swarm<'_> {
                 before[3] == 1 && sample[2] > before[2]
             };
             let pos = (
-                crate::fixed::len_to_metres(sample[0] as i32 as i64),
-                crate::fixed::len_to_metres(sample[1] as i32 as i64),
+                amnav_kernel::fixed::len_to_metres(sample[0] as i32 as i64),
+                amnav_kernel::fixed::len_to_metres(sample[1] as i32 as i64),
             );
             return Some((
                 pos,
@@ -833,8 +774,8 @@ impl Swarm<'_> {
             let at = s.index(k, trial, last);
             Some((
                 (
-                    crate::fixed::len_to_metres(self.samples[at] as i32 as i64),
-                    crate::fixed::len_to_metres(self.samples[at + 1] as i32 as i64),
+                    amnav_kernel::fixed::len_to_metres(self.samples[at] as i32 as i64),
+                    amnav_kernel::fixed::len_to_metres(self.samples[at + 1] as i32 as i64),
                 ),
                 Dot::TimedOut,
             ))

@@ -6,20 +6,20 @@
 //! family's obstacle density.
 
 use super::{num, percent, table, Context};
-use crate::batch::{Batch, Job, RunOptions, ShortestPaths};
-use crate::curriculum::{run as run_curriculum, Curriculum};
-use crate::error::{Error, Result};
-use crate::layout::{TrialRecord, OUTCOME_REACHED};
-use crate::model::family::Family;
-use crate::model::params::{Init, MemoryRule, Params, Preset};
-use crate::model::world::World;
-use crate::render::figures::{curves, world_sheet, Curve, WorldTile};
-use crate::report::summarise;
+use amnav::curriculum::{run as run_curriculum, Curriculum};
+use amnav::report::summarise;
+use amnav_engine::batch::{Batch, Job, RunOptions, ShortestPaths};
+use amnav_engine::error::{Error, Result};
+use amnav_engine::model::family::Family;
+use amnav_engine::model::params::{Init, MemoryRule, Params, Preset};
+use amnav_engine::model::world::World;
+use amnav_kernel::layout::{TrialRecord, OUTCOME_REACHED};
+use amnav_render::figures::{curves, world_sheet, Curve, WorldTile};
 use std::fmt::Write as _;
 use std::time::Instant;
 
 /// The family, as shipped.
-const FOREST: &str = include_str!("../../worlds/families/forest.toml");
+const FOREST: &str = include_str!("../../../worlds/families/forest.toml");
 /// The first held-out world: far from the training worlds 0..N.
 const HELD_OUT: u32 = 1000;
 
@@ -136,7 +136,7 @@ fn trained(
         frozen: false,
         paired: true,
     };
-    let progress = std::sync::Arc::new(crate::progress::Progress::start(
+    let progress = std::sync::Arc::new(amnav_engine::progress::Progress::start(
         &format!("amnav paper: {label} ({})", ctx.backend.name()),
         (held_out.len() * (train.len() + 1)) as u64,
     ));
@@ -162,7 +162,7 @@ fn fixed(
     held_out: &[World],
     params: &Params,
     traced: usize,
-) -> Result<crate::batch::Outcome> {
+) -> Result<amnav_engine::batch::Outcome> {
     let batch = paired(held_out, params);
     let trace: Vec<usize> = (0..traced.min(held_out.len())).collect();
     ctx.run(label, &batch.compile()?, &trace, false)
@@ -396,8 +396,8 @@ fn held_out_sheet(ctx: &mut Context, held_out: &[World]) -> Result<String> {
                     t.iter()
                         .map(|e| {
                             (
-                                crate::fixed::len_to_metres(e.x as i64),
-                                crate::fixed::len_to_metres(e.y as i64),
+                                amnav_kernel::fixed::len_to_metres(e.x as i64),
+                                amnav_kernel::fixed::len_to_metres(e.y as i64),
                             )
                         })
                         .collect()

@@ -1,0 +1,113 @@
+//! What a run samples and counts for its pictures, decided before it runs: the heat map's
+//! grid, the contact sheet's tiles and the animations' swarm. The pictures themselves are
+//! drawn by the `amnav-render` crate, from the folder the run writes; a front end hands its
+//! drawing to [`FinishedRun::save`](crate::FinishedRun::save) as a [`DrawPictures`].
+
+use amnav_engine::batch::{HeatSpec, SwarmSpec};
+use amnav_engine::error::{Error, Result};
+use amnav_engine::model::params::Params;
+use amnav_engine::model::world::World;
+use std::path::Path;
+
+/// The long side of every picture, unless `--image-size` says otherwise.
+pub const DEFAULT_IMAGE_SIZE: u32 = 1600;
+
+/// Draws a run's pictures: from the run's files in `dir` into `staging` (the folder's next
+/// state), `long` pixels on the long side, with the animations when asked; returns how many
+/// pictures it wrote. `amnav_render::draw_run` is one.
+pub type DrawPictures<'a> =
+    &'a (dyn Fn(&Path, &Path, u32, Option<&Animation>) -> Result<usize> + Sync);
+
+/// The instances a contact sheet shows: the first seeds of a run.
+pub const CONTACT_TILES: usize = 64;
+
+/// Pixels between a heat map's panels.
+pub const PANEL_GAP: usize = 12;
+/// Pixels above a heat map's panels, for their captions.
+pub const PANEL_CAPTION: usize = 40;
+
+/// The trials a heat map shows: every one up to four, otherwise the first and the last.
+pub fn shown_trials(trials: u32) -> Vec<u32> {
+    if trials <= 4 {
+        (0..trials).collect()
+    } else {
+        vec![0, trials - 1]
+    }
+}
+
+/// The grid to count for a run of `trials` trials in `world`, for a picture `long` pixels wide
+/// with its panels side by side.
+pub fn spec_for(world: &World, trials: u32, long: u32) -> HeatSpec {
+    let shown = shown_trials(trials).len().max(1) as u32;
+    // The panel's long side L, so that the panels side by side fit `long` across and a panel
+    // and its caption fit `long` down.
+    let across = long.saturating_sub(PANEL_GAP as u32 * (shown - 1)) / shown;
+    let down = long.saturating_sub(PANEL_CAPTION as u32);
+    let aspect = world.height / world.width;
+    let panel = if aspect <= 1.0 {
+        across.min((down as f64 / aspect) as u32)
+    } else {
+        down.min((across as f64 * aspect) as u32)
+    };
+    HeatSpec::new(&world.header, panel.max(16), trials)
+}
+
+/// What `--animate` draws, and at what size and rate.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+pub struct Animation {
+    /// Pixels on the long side of a frame.
+    pub frame_size: u32,
+    /// Frames per second.
+    pub fps: u32,
+    /// The first instances the swarm shows.
+    pub swarm: u32,
+}
+
+impl Default for Animation {
+    fn default() -> Self {
+        Animation {
+            frame_size: 400,
+            fps: 20,
+            swarm: 1000,
+        }
+    }
+}
+
+impl Animation {
+    /// Refuses a frame size, rate or swarm outside what the flags allow, naming the flag.
+    pub fn check(&self) -> Result<()> {
+        let bad = |flag: &str, reason: String| Error::Flag {
+            flag: flag.into(),
+            reason,
+        };
+        if !(160..=2000).contains(&self.frame_size) {
+            return Err(bad(
+                "--frame-size",
+                format!("{} is outside 160 to 2000 pixels", self.frame_size),
+            ));
+        }
+        if !(1..=60).contains(&self.fps) {
+            return Err(bad(
+                "--fps",
+                format!("{} is outside 1 to 60 frames a second", self.fps),
+            ));
+        }
+        if !(1..=100_000).contains(&self.swarm) {
+            return Err(bad(
+                "--swarm",
+                format!("{} is outside 1 to 100,000 instances", self.swarm),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The swarm a run of `seeds` (from `first_seed`) samples, over `trials` trials.
+    pub fn swarm_spec(&self, first_seed: u32, seeds: usize, params: &Params) -> SwarmSpec {
+        SwarmSpec::new(
+            first_seed,
+            (seeds as u32).min(self.swarm),
+            params.trials,
+            params.max_decisions,
+        )
+    }
+}
