@@ -4,6 +4,10 @@
 //! The steps run on a thread of the rayon pool, as a loop does inside `ThreadPool::install`:
 //! a parallel pass started from outside the pool goes through rayon's injector queue, which
 //! allocates a block of its own every 63 passes (crossbeam's `Injector`), not the session.
+//! What is counted is what the pool's threads allocate, the ones that step: the test harness's
+//! own threads are not the session's. And each of the pool's threads has stolen work once
+//! before the count begins: a thread's first steal registers it with crossbeam's epoch
+//! collector (2 KB, once a thread), which on a loaded machine can come late.
 
 use amnav::{Observations, Params, Session, SessionBackend, World};
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -14,17 +18,24 @@ struct Counting;
 
 static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
 
+/// Counts an allocation made on one of the rayon pool's threads.
+fn count() {
+    if rayon::current_thread_index().is_some() {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+    }
+}
+
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        count();
         System.alloc(layout)
     }
     unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        count();
         System.alloc_zeroed(layout)
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        count();
         System.realloc(ptr, layout, size)
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
@@ -70,8 +81,29 @@ fn allocations(worlds: Vec<World>, n: usize, warm: u32, steps: u32) -> (u64, usi
     (ALLOCATIONS.load(Ordering::SeqCst) - before, ended)
 }
 
+/// Runs parallel passes until every thread of the pool has run a piece of one that it stole.
+fn every_thread_steals_once() {
+    use rayon::prelude::*;
+    let threads = rayon::current_num_threads();
+    let seen: Vec<std::sync::atomic::AtomicBool> =
+        (0..threads).map(|_| Default::default()).collect();
+    let began = std::time::Instant::now();
+    while !seen.iter().all(|s| s.load(Ordering::Relaxed)) {
+        assert!(
+            began.elapsed().as_secs() < 60,
+            "a thread of the pool never ran a stolen job"
+        );
+        (0..threads * 64).into_par_iter().for_each(|_| {
+            let i = rayon::current_thread_index().unwrap();
+            seen[i].store(true, Ordering::Relaxed);
+            std::thread::sleep(std::time::Duration::from_micros(50));
+        });
+    }
+}
+
 #[test]
 fn a_sessions_step_allocates_nothing() {
+    rayon::scope(|_| every_thread_steals_once());
     let dense12 = World::shipped("dense12").unwrap();
     let crossing = World::shipped("crossing").unwrap();
     for (name, worlds, n) in [
