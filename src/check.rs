@@ -1,12 +1,12 @@
 //! `amnav check`: the same batch on the CPU path and on a GPU adapter, every record and every
 //! final state compared. The command line and the Python package both go through here.
 
-use crate::backend::Cpu;
-use crate::batch::{Batch, Engine, GpuStats, Outcome, RunOptions};
-use crate::error::{Error, Result};
-use crate::model::params::{Params, Preset};
-use crate::model::world::World;
-use crate::progress::Progress;
+use amnav_engine::backend::Cpu;
+use amnav_engine::batch::{Batch, Engine, GpuStats, Outcome, RunOptions};
+use amnav_engine::error::{Error, Result};
+use amnav_engine::model::params::{Params, Preset};
+use amnav_engine::model::world::World;
+use amnav_engine::progress::Progress;
 use std::sync::Arc;
 
 /// What one check compares: every world with every preset, seeds `0..seeds` each.
@@ -23,7 +23,7 @@ pub struct CheckRequest {
     /// Seeds `0..seeds` for each world and preset.
     pub seeds: u32,
     /// The robots of each world, and their rules.
-    pub robots: crate::model::robots::RobotChoice,
+    pub robots: amnav_engine::model::robots::RobotChoice,
 }
 
 /// What a check found.
@@ -75,7 +75,8 @@ impl CheckRequest {
         for p in &mut params {
             self.robots.rules(p);
         }
-        let worlds = crate::model::robots::with_robots(self.worlds.clone(), self.robots.robots)?;
+        let worlds =
+            amnav_engine::model::robots::with_robots(self.worlds.clone(), self.robots.robots)?;
         Ok(Batch::grid(worlds, params, self.seeds))
     }
 
@@ -86,16 +87,16 @@ impl CheckRequest {
     pub fn fits(&self, batch: &Batch, gpu_chunk: Option<usize>) -> Result<()> {
         let (instances, trials) = (batch.jobs.len(), batch.stride());
         let gpu = gpu_chunk.map_or(0, |c| {
-            crate::batch::gpu_chunk_bytes(c.min(instances), trials)
+            amnav_engine::batch::gpu_chunk_bytes(c.min(instances), trials)
         });
-        let need = crate::batch::peak_bytes(instances, trials)
-            .saturating_add(2 * crate::batch::outcome_bytes(instances, trials, true))
+        let need = amnav_engine::batch::peak_bytes(instances, trials)
+            .saturating_add(2 * amnav_engine::batch::outcome_bytes(instances, trials, true))
             .saturating_add(gpu);
-        crate::batch::within_available(need, |need, free| {
+        amnav_engine::batch::within_available(need, |need, free| {
             format!(
                 "a check of {} x {} (each run on both paths) needs about {need:.1} GB at its peak (both paths' records and final states), more than the {free:.1} GB available: check fewer --seeds or --trials",
-                crate::stdout::count(instances as u64, "instance"),
-                crate::stdout::count(trials as u64, "trial"),
+                amnav_engine::stdout::count(instances as u64, "instance"),
+                amnav_engine::stdout::count(trials as u64, "trial"),
             )
         })
     }

@@ -8,11 +8,11 @@
 //! (held-out world, seed), each starting from its seed's trained state, with the trials after
 //! the training's.
 
-use crate::batch::{Batch, Compiled, Engine, Outcome, RunOptions};
-use crate::error::{Error, Result};
-use crate::layout::{State, TrialRecord};
-use crate::model::params::Params;
-use crate::model::world::World;
+use amnav_engine::batch::{Batch, Compiled, Engine, Outcome, RunOptions};
+use amnav_engine::error::{Error, Result};
+use amnav_engine::model::params::Params;
+use amnav_engine::model::world::World;
+use amnav_kernel::layout::{State, TrialRecord};
 
 /// What to train on and what to evaluate on.
 pub struct Curriculum {
@@ -72,8 +72,8 @@ pub fn check_trials(stages: usize, eval_trials: u32) -> Result<()> {
             key: "trials".into(),
             reason: format!(
                 "{} and {} in each held-out world make {total} trials, more than 100",
-                crate::stdout::count(stages as u64, "training world"),
-                crate::stdout::count(eval_trials as u64, "trial")
+                amnav_engine::stdout::count(stages as u64, "training world"),
+                amnav_engine::stdout::count(eval_trials as u64, "trial")
             ),
         });
     }
@@ -157,7 +157,7 @@ pub fn run(engine: &dyn Engine, c: &Curriculum, options: &RunOptions) -> Result<
                 .seeds
                 .iter()
                 .enumerate()
-                .map(|(s, &seed)| crate::batch::Job {
+                .map(|(s, &seed)| amnav_engine::batch::Job {
                     robot: 0,
                     world: s,
                     params: 0,

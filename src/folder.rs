@@ -16,9 +16,9 @@
 //! Every file goes through [`write_atomic`]: a temporary file, fsynced, renamed, and the folder
 //! fsynced after.
 
-use crate::error::{Error, Result};
 use crate::schema::MANIFEST_JSON;
-use crate::stdout::noteln;
+use amnav_engine::error::{Error, Result};
+use amnav_engine::stdout::noteln;
 use serde::{Deserialize, Serialize};
 use serde_json::{json, Map, Value};
 use std::collections::BTreeMap;

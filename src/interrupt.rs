@@ -2,7 +2,7 @@
 //! instead of killing it: the command drops the unfinished part, keeps what is on disk, and
 //! exits 130. A second Ctrl-C exits at once.
 
-use crate::stdout::noteln;
+use amnav_engine::stdout::noteln;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, OnceLock};
 

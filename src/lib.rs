@@ -36,10 +36,6 @@
 
 #![warn(missing_docs)]
 
-// The lower layers, named here as this crate's own modules (`crate::model`, `crate::layout`).
-use amnav_engine::{backend, batch, error, gpu, model, progress};
-use amnav_kernel::{cpu, fixed, layout, rng};
-
 mod bench;
 mod check;
 pub mod curriculum;
@@ -61,34 +57,40 @@ mod tests;
 #[doc = include_str!("../docs/layout.md")]
 mod guide_layout {}
 
-pub use amnav_engine::choice::Choice;
-pub use amnav_engine::stdout;
-pub use backend::{check_threads, forked, note_process, Backend, BackendChoice, Cpu, EngineSpec};
-pub use batch::{
+pub use amnav_engine::backend::{
+    check_threads, forked, note_process, Backend, BackendChoice, Cpu, EngineSpec,
+};
+pub use amnav_engine::batch::{
     check_memory, Batch, Compiled, ContactSpec, Engine, EngineInfo, GpuStats, HeatGrids, HeatSpec,
     Job, Outcome, RunOptions, ShortestPaths, MAX_ENVS, RUN_ADVICE,
+};
+pub use amnav_engine::choice::Choice;
+pub use amnav_engine::error::{Error, Result};
+pub use amnav_engine::gpu::{adapters, session::GpuHandle, Gpu, GpuApi, GpuLimits, Limited};
+pub use amnav_engine::model::family::{
+    is_family, parse_worlds, Family, Generated, EMBEDDED_FAMILIES,
+};
+pub use amnav_engine::model::params::{
+    keys, markdown_table, param, Init, Kind, MemoryRule, ParamDef, Params, Preset, Reveal, Tie,
+    PARAMS,
+};
+pub use amnav_engine::model::paths::shortest_path;
+pub use amnav_engine::model::robots::{
+    check_robots, Arrived, Robot, RobotChoice, MAX_ROBOTS_PER_WORLD,
+};
+pub use amnav_engine::model::world::{embedded, Shape, World, EMBEDDED_WORLDS};
+pub use amnav_engine::model::{is_input, number, read_input, resolve, resolve_as, Input};
+pub use amnav_engine::progress::Progress;
+pub use amnav_engine::stdout;
+pub use amnav_kernel::layout::{
+    Counts, State, TraceEntry, TrialRecord, KIND_NONE, KIND_OBSTACLE, KIND_REWARD, KIND_STALL,
+    KIND_TARGET, NO_ACTION, OUTCOME_REACHED, OUTCOME_TIMEOUT,
 };
 pub use bench::{bench, BenchRequest, Rows};
 pub use check::{CheckReport, CheckRequest};
 pub use curriculum::{run as run_curriculum, Curriculum, CurriculumOutcome};
-pub use error::{Error, Result};
 pub use folder::Folder;
-pub use gpu::{adapters, session::GpuHandle, Gpu, GpuApi, GpuLimits, Limited};
-pub use layout::{
-    Counts, State, TraceEntry, TrialRecord, KIND_NONE, KIND_OBSTACLE, KIND_REWARD, KIND_STALL,
-    KIND_TARGET, NO_ACTION, OUTCOME_REACHED, OUTCOME_TIMEOUT,
-};
-pub use model::family::{is_family, parse_worlds, Family, Generated, EMBEDDED_FAMILIES};
-pub use model::params::{
-    keys, markdown_table, param, Init, Kind, MemoryRule, ParamDef, Params, Preset, Reveal, Tie,
-    PARAMS,
-};
-pub use model::paths::shortest_path;
-pub use model::robots::{check_robots, Arrived, Robot, RobotChoice, MAX_ROBOTS_PER_WORLD};
-pub use model::world::{embedded, Shape, World, EMBEDDED_WORLDS};
-pub use model::{is_input, number, read_input, resolve, resolve_as, Input};
 pub use pictures::{Animation, DrawPictures, DEFAULT_IMAGE_SIZE};
-pub use progress::Progress;
 pub use report::{
     metres_as_written, quantile, summarise, table, trace_csv, trials_csv, Improvement, Summary,
     TrialSummary,

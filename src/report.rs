@@ -1,12 +1,12 @@
 //! Reports: `trials.csv`, the per-trial summary with its improvement figures, the printed
 //! table, and traces. Floats appear here only, converted from the fixed-point records.
 
-use crate::batch::{Batch, Outcome};
-use crate::error::{Error, Result};
-use crate::fixed::{len_to_metres, turn_to_degrees_signed};
-use crate::layout::{TraceEntry, TrialRecord, OUTCOME_REACHED};
-use crate::model::params::Params;
 use crate::schema::TRIALS_CSV;
+use amnav_engine::batch::{Batch, Outcome};
+use amnav_engine::error::{Error, Result};
+use amnav_engine::model::params::Params;
+use amnav_kernel::fixed::{len_to_metres, turn_to_degrees_signed};
+use amnav_kernel::layout::{TraceEntry, TrialRecord, OUTCOME_REACHED};
 use serde::Serialize;
 
 /// The `q`-quantile of sorted values, interpolating linearly between ranks.

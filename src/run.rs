@@ -2,17 +2,17 @@
 //! on an engine to a [`FinishedRun`], which writes the folder `amnav run` writes. The command
 //! line and the Python package both go through here, so their folders are the same bytes.
 
-use crate::batch::{Batch, ContactSpec, Engine, EngineInfo, HeatGrids, Outcome, RunOptions};
 use crate::curriculum::{Curriculum, CurriculumOutcome};
-use crate::error::{Error, Result};
 use crate::folder::{Claim, Folder, Kind};
-use crate::model::params::{Params, Preset};
-use crate::model::world::World;
 use crate::pictures::{Animation, DrawPictures, CONTACT_TILES};
-use crate::progress::Progress;
 use crate::report::{summarise, Summary};
 use crate::run_folder::{RunOutputs, Seeds};
 use crate::schema::TRIALS_CSV;
+use amnav_engine::batch::{Batch, ContactSpec, Engine, EngineInfo, HeatGrids, Outcome, RunOptions};
+use amnav_engine::error::{Error, Result};
+use amnav_engine::model::params::{Params, Preset};
+use amnav_engine::model::world::World;
+use amnav_engine::progress::Progress;
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
@@ -50,7 +50,7 @@ pub struct RunRequest {
     /// Draw its animations too (with the pictures), sampling the swarm as it runs.
     pub animation: Option<Animation>,
     /// The robots it was asked for, already in `worlds` and `params` ([`RobotChoice::apply`]).
-    pub robots: crate::model::robots::RobotChoice,
+    pub robots: amnav_engine::model::robots::RobotChoice,
 }
 
 /// The most bytes of swarm samples a run keeps.
@@ -122,10 +122,10 @@ impl RunRequest {
             }
         }
         let robots: usize = self.worlds.iter().map(World::robot_count).sum();
-        crate::batch::check_memory(
+        amnav_engine::batch::check_memory(
             self.seeds.len().saturating_mul(robots),
             self.params.trials as usize,
-            crate::batch::RUN_ADVICE,
+            amnav_engine::batch::RUN_ADVICE,
         )
     }
 
@@ -138,7 +138,7 @@ impl RunRequest {
     /// its results or its files, and nothing else (not the backend, not the threads).
     pub fn definition(&self) -> serde_json::Value {
         let mut definition = serde_json::json!({
-            "worlds": crate::model::world::worlds_json(&self.worlds),
+            "worlds": amnav_engine::model::world::worlds_json(&self.worlds),
             "preset": self.preset.name(),
             "parameters": self.params.to_json(),
             "seeds": Seeds::of(&self.seeds),
@@ -307,7 +307,7 @@ pub enum SeedChoice {
 #[derive(Clone, Debug)]
 pub struct CurriculumRequest {
     /// The family whose worlds it trains and is evaluated in (its file goes into the folder).
-    pub family: crate::model::family::Family,
+    pub family: amnav_engine::model::family::Family,
     /// Its training worlds, one trial each.
     pub train: std::ops::Range<u32>,
     /// Its held-out worlds.
@@ -330,7 +330,7 @@ impl CurriculumRequest {
     /// fits in memory.
     #[allow(clippy::too_many_arguments)]
     pub fn new<S: AsRef<str>>(
-        family: crate::model::family::Family,
+        family: amnav_engine::model::family::Family,
         train: std::ops::Range<u32>,
         eval: std::ops::Range<u32>,
         preset: Preset,
@@ -368,10 +368,10 @@ impl CurriculumRequest {
             SeedChoice::Count(n) => *n as usize,
             SeedChoice::List(list) => list.len(),
         };
-        crate::batch::check_memory(
+        amnav_engine::batch::check_memory(
             count.saturating_mul(train.len() + eval.len()),
             eval_trials.max(1) as usize,
-            crate::batch::RUN_ADVICE,
+            amnav_engine::batch::RUN_ADVICE,
         )?;
         let seeds = match seeds {
             SeedChoice::Count(n) => (0..n).map(|s| s as u32).collect(),
@@ -415,8 +415,8 @@ impl CurriculumRequest {
     pub fn definition(&self, c: &Curriculum) -> serde_json::Value {
         serde_json::json!({
             "curriculum": {
-                "train": crate::model::world::worlds_json(&c.train),
-                "eval": crate::model::world::worlds_json(&c.eval),
+                "train": amnav_engine::model::world::worlds_json(&c.train),
+                "eval": amnav_engine::model::world::worlds_json(&c.eval),
                 "eval_trials": self.eval_trials,
                 "frozen": self.frozen,
             },

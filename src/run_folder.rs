@@ -3,13 +3,15 @@
 //! back by `amnav render`: a missing or malformed field is an error that names the file and
 //! the field.
 
-use crate::batch::{Batch, ContactSpec, EngineInfo, HeatGrids, HeatSpec, Outcome, SwarmSpec};
-use crate::error::{Error, Result};
 use crate::folder::write_atomic;
-use crate::model::params::{param, Params, PARAMS};
-use crate::model::world::World;
 use crate::report::{trace_csv, trials_csv, Improvement, Summary, TrialSummary};
 use crate::schema::{COUNTS_BIN, SUMMARY_JSON, SWARM_BIN, TRIALS_CSV, WORLD_TOML};
+use amnav_engine::batch::{
+    Batch, ContactSpec, EngineInfo, HeatGrids, HeatSpec, Outcome, SwarmSpec,
+};
+use amnav_engine::error::{Error, Result};
+use amnav_engine::model::params::{param, Params, PARAMS};
+use amnav_engine::model::world::World;
 use serde::{Deserialize, Deserializer, Serialize};
 use std::path::Path;
 

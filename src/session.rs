@@ -14,22 +14,22 @@
 //! world `key mod n` of the session's n worlds, and the key seeds its random streams (sensor
 //! noise). Nothing depends on the number of environments, the order of resets or the backend.
 
-pub use crate::batch::stepping::{Control, Signals, OBSERVATION_SIZE};
-use crate::batch::stepping::{Last, See, Seen, Stepper};
-use crate::batch::{Batch, Compiled, Outcome};
-use crate::cpu::robots::{advance_group, Group};
-use crate::cpu::sight::sight;
-use crate::cpu::situation::encode;
-use crate::cpu::trial::{advance, init, Policy};
-use crate::error::{Error, Result};
-use crate::fixed::{len_to_metres, turn_to_degrees_signed, turn_to_radians_signed};
-use crate::layout::{
+pub use amnav_engine::batch::stepping::{Control, Signals, OBSERVATION_SIZE};
+use amnav_engine::batch::stepping::{Last, See, Seen, Stepper};
+use amnav_engine::batch::{Batch, Compiled, Outcome};
+use amnav_engine::error::{Error, Result};
+use amnav_engine::model::params::Params;
+use amnav_engine::model::world::World;
+use amnav_kernel::cpu::robots::{advance_group, Group};
+use amnav_kernel::cpu::sight::sight;
+use amnav_kernel::cpu::situation::encode;
+use amnav_kernel::cpu::trial::{advance, init, Policy};
+use amnav_kernel::fixed::{len_to_metres, turn_to_degrees_signed, turn_to_radians_signed};
+use amnav_kernel::layout::{
     Counts, Instance, Move, Sight, State, TrialRecord, AGENT_MOVE, MAX_ROBOTS, NO_ACTION, NO_TRACE,
     STATE_DONE, X_NO, X_OF, X_OL, X_OR, X_TL, X_TR,
 };
-use crate::model::params::Params;
-use crate::model::world::World;
-use crate::rng::draw;
+use amnav_kernel::rng::draw;
 use bytemuck::Zeroable;
 use rayon::prelude::*;
 
@@ -317,7 +317,7 @@ pub enum SessionBackend {
     /// The CPU path, on the rayon pool.
     Cpu,
     /// A GPU adapter: one the session keeps, or one opened for the whole process.
-    Gpu(crate::gpu::session::GpuHandle),
+    Gpu(amnav_engine::gpu::session::GpuHandle),
 }
 
 /// N environments and their state between calls.
@@ -327,7 +327,7 @@ pub struct Session {
     worlds: Vec<World>,
     params: Params,
     /// The fixed-point parameters of the one parameter set.
-    fixed: crate::layout::FixedParams,
+    fixed: amnav_kernel::layout::FixedParams,
     seeds: Vec<u32>,
     episodes: Vec<u32>,
     keys: Vec<u32>,
@@ -390,7 +390,7 @@ impl Session {
             worlds: worlds.clone(),
             params: vec![params.clone()],
             jobs: (0..seeds.len())
-                .map(|i| crate::batch::Job {
+                .map(|i| amnav_engine::batch::Job {
                     robot: (i % robots) as u32,
                     world: 0,
                     params: 0,
@@ -411,7 +411,7 @@ impl Session {
 
     fn open(batch: Batch, control: Control, backend: SessionBackend) -> Result<Session> {
         let trials = batch.params.iter().map(|p| p.trials as usize).max();
-        crate::batch::check_session_memory(batch.jobs.len(), trials.unwrap_or(1))?;
+        amnav_engine::batch::check_session_memory(batch.jobs.len(), trials.unwrap_or(1))?;
         let robots = uniform_robots(&batch)?;
         let compiled = batch.compile()?;
         let n = compiled.instances.len();
@@ -422,7 +422,7 @@ impl Session {
                 records: vec![TrialRecord::default(); n * compiled.stride],
                 compiled,
             }),
-            SessionBackend::Gpu(gpu) => Box::new(crate::gpu::session::GpuStepper::new(
+            SessionBackend::Gpu(gpu) => Box::new(amnav_engine::gpu::session::GpuStepper::new(
                 gpu, compiled, control,
             )?),
         };
@@ -835,7 +835,7 @@ impl Session {
     /// Whether environment `env`'s robot has left its world (it arrived, under
     /// `arrived = "leave"`): the others no longer meet it.
     pub fn has_left(&mut self, env: usize) -> Result<bool> {
-        Ok(self.stepper.states()?[env].flags & crate::layout::STATE_GONE != 0)
+        Ok(self.stepper.states()?[env].flags & amnav_kernel::layout::STATE_GONE != 0)
     }
 
     /// Environment `env`'s pose: x and y (m) and heading (degrees in (-180, 180],
@@ -986,7 +986,7 @@ fn see_one(
     s: &Sight,
     last: &Last,
     fresh: bool,
-    p: &crate::layout::FixedParams,
+    p: &amnav_kernel::layout::FixedParams,
     wheels: &[(f32, f32); 4],
     weights: &RewardWeights,
 ) -> Seen {
@@ -1042,7 +1042,7 @@ fn signals(before: &Counts, after: &Counts) -> Signals {
 /// or -1.
 fn observe_one(
     s: &Sight,
-    p: &crate::layout::FixedParams,
+    p: &amnav_kernel::layout::FixedParams,
     wheels: &[(f32, f32); 4],
     out: &mut [f32],
 ) {
@@ -1055,7 +1055,7 @@ fn observe_one(
     let (vl, vr) = s.newest_move().map_or((0.0, 0.0), |a| wheels[a as usize]);
     out[5] = vl;
     out[6] = vr;
-    let known = s.flags & crate::layout::STATE_TARGET_KNOWN != 0;
+    let known = s.flags & amnav_kernel::layout::STATE_TARGET_KNOWN != 0;
     let x = encode(&s.readings, p.sensor_range, s.rd, known);
     for (k, bit) in [X_OL, X_OF, X_OR, X_NO, X_TL, X_TR].into_iter().enumerate() {
         out[7 + k] = if x & bit != 0 { 1.0 } else { -1.0 };
@@ -1093,7 +1093,7 @@ fn session_robots(worlds: &[World], envs: usize) -> Result<usize> {
 /// refused unless every job's world holds the same number: the CPU steps its environments in
 /// runs of that many.
 fn uniform_robots(batch: &Batch) -> Result<usize> {
-    let count = |j: &crate::batch::Job| batch.worlds[j.world].robot_count();
+    let count = |j: &amnav_engine::batch::Job| batch.worlds[j.world].robot_count();
     let robots = batch.jobs.first().map_or(1, count);
     match batch.jobs.iter().find(|j| count(j) != robots) {
         Some(j) => Err(bad(

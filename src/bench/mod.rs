@@ -8,16 +8,16 @@
 
 mod session;
 
-use crate::backend::{Backend, BackendChoice, EngineSpec};
-use crate::batch::Batch;
-use crate::batch::RunOptions;
-use crate::gpu::Gpu;
-use crate::model::family::Family;
-use crate::model::params::Params;
-use crate::model::world::{embedded, World};
-use crate::rng::draw;
-use crate::stdout::{noteln, sayln};
 use crate::Choice;
+use amnav_engine::backend::{Backend, BackendChoice, EngineSpec};
+use amnav_engine::batch::Batch;
+use amnav_engine::batch::RunOptions;
+use amnav_engine::gpu::Gpu;
+use amnav_engine::model::family::Family;
+use amnav_engine::model::params::Params;
+use amnav_engine::model::world::{embedded, World};
+use amnav_engine::stdout::{noteln, sayln};
+use amnav_kernel::rng::draw;
 use anyhow::Result;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -165,7 +165,7 @@ pub fn moving_dense12() -> World {
     let still = embedded("dense12").expect("shipped world");
     let mut circles: Vec<String> = Vec::new();
     for (i, shape) in still.shapes.iter().enumerate() {
-        let crate::model::world::Shape::Circle { x, y, r } = *shape else {
+        let amnav_engine::model::world::Shape::Circle { x, y, r } = *shape else {
             continue;
         };
         let keys = (0..8).find_map(|k| {
@@ -296,7 +296,7 @@ fn bench_rows(request: &BenchRequest) -> Result<()> {
 
 /// Refuses what no row can measure, naming the flag.
 fn check(request: &BenchRequest) -> Result<()> {
-    let flag = |flag: &str, reason: &str| crate::error::Error::Flag {
+    let flag = |flag: &str, reason: &str| amnav_engine::error::Error::Flag {
         flag: flag.into(),
         reason: reason.into(),
     };
@@ -342,7 +342,7 @@ fn open_backends(engine: &EngineSpec) -> Result<Vec<Backend>> {
     let choice = engine.backend;
     let mut backends = Vec::new();
     if choice != BackendChoice::Gpu {
-        backends.push(Box::new(crate::backend::Cpu) as Backend);
+        backends.push(Box::new(amnav_engine::backend::Cpu) as Backend);
     }
     if choice != BackendChoice::Cpu {
         let setup = Instant::now();
@@ -387,10 +387,10 @@ impl Layout {
     /// One row: `--world` (or dense12) with `--instances` (or 10,000) seeds.
     fn custom(request: &BenchRequest) -> Result<Layout> {
         let world = match &request.world {
-            Some(p) => match crate::model::resolve(p)? {
-                crate::model::Input::World(world) => world,
-                crate::model::Input::Family(_) => {
-                    return Err(crate::error::Error::Option {
+            Some(p) => match amnav_engine::model::resolve(p)? {
+                amnav_engine::model::Input::World(world) => world,
+                amnav_engine::model::Input::Family(_) => {
+                    return Err(amnav_engine::error::Error::Option {
                         name: "world".into(),
                         reason: format!(
                             "{} is a family file: bench measures one world file (`amnav run --world FAMILY --worlds A..B` runs a family)",
@@ -402,11 +402,11 @@ impl Layout {
             },
             None => embedded("dense12").expect("dense12 ships"),
         };
-        let world = crate::model::robots::with_robots(vec![world], request.robots)?
+        let world = amnav_engine::model::robots::with_robots(vec![world], request.robots)?
             .pop()
             .expect("one world");
         let instances = request.instances.unwrap_or(10_000);
-        crate::batch::check_memory(
+        amnav_engine::batch::check_memory(
             instances as usize,
             Params::default().trials as usize,
             "measure fewer --instances",

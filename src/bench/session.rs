@@ -7,15 +7,15 @@
 //! (random levels of 1,024). The last column is the bytes a step reads back from the device per
 //! environment (0 on the CPU).
 
-use crate::backend::{Backend, BackendChoice, EngineSpec};
-use crate::batch::{Batch, RunOptions};
-use crate::gpu::Gpu;
-use crate::model::params::Params;
-use crate::model::world::World;
-use crate::rng::draw;
 use crate::session::{Session, SessionBackend};
-use crate::stdout::noteln;
-use crate::stdout::sayln;
+use amnav_engine::backend::{Backend, BackendChoice, EngineSpec};
+use amnav_engine::batch::{Batch, RunOptions};
+use amnav_engine::gpu::Gpu;
+use amnav_engine::model::params::Params;
+use amnav_engine::model::world::World;
+use amnav_engine::stdout::noteln;
+use amnav_engine::stdout::sayln;
+use amnav_kernel::rng::draw;
 use anyhow::Result;
 use std::sync::Arc;
 use std::time::Instant;
@@ -101,7 +101,7 @@ fn memory_rate(engine: &Backend, worlds: Vec<World>, params: &Params) -> Result<
     } else {
         let jobs = seeds
             .iter()
-            .map(|&seed| crate::batch::Job {
+            .map(|&seed| amnav_engine::batch::Job {
                 robot: 0,
                 world: seed as usize % worlds.len(),
                 params: 0,
@@ -127,7 +127,7 @@ pub fn rows(engine: &EngineSpec, forest: &[World]) -> Result<()> {
         trials: 1,
         ..Params::default()
     };
-    let dense12 = crate::model::world::embedded("dense12").expect("dense12 ships");
+    let dense12 = amnav_engine::model::world::embedded("dense12").expect("dense12 ships");
     let cases: [(&str, Vec<World>); 2] = [
         ("dense12", vec![dense12]),
         ("forest*1000", forest[..1000.min(forest.len())].to_vec()),
@@ -156,7 +156,7 @@ pub fn rows(engine: &EngineSpec, forest: &[World]) -> Result<()> {
     for (name, worlds) in cases {
         let mut engines: Vec<Backend> = Vec::new();
         if choice != BackendChoice::Gpu {
-            engines.push(Box::new(crate::backend::Cpu));
+            engines.push(Box::new(amnav_engine::backend::Cpu));
         }
         if let Some(gpu) = &gpu {
             engines.push(Box::new(gpu.clone()));

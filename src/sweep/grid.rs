@@ -4,8 +4,8 @@
 //! Ranges are stepped in decimal, not in floating point: `0.2:0.8:0.1` is exactly the seven
 //! values 0.2, 0.3, ..., 0.8, each written with the most decimals of its three numbers.
 
-use crate::error::{Error, Result};
-use crate::model::params::param;
+use amnav_engine::error::{Error, Result};
+use amnav_engine::model::params::param;
 
 /// The most values one axis may hold.
 pub const MAX_AXIS_VALUES: usize = 10_000;
@@ -34,7 +34,7 @@ pub fn world_knob(key: &str) -> Option<&str> {
 /// The knob of a `family.KEY` axis.
 pub fn family_knob(key: &str) -> Option<&str> {
     key.strip_prefix("family.")
-        .filter(|k| crate::model::family::Family::KNOBS.contains(k))
+        .filter(|k| amnav_engine::model::family::Family::KNOBS.contains(k))
 }
 
 /// Parses `KEY=SPEC`; `place` names where it was written (a flag, or a file and line).

@@ -10,13 +10,13 @@
 pub mod grid;
 pub mod store;
 
-use crate::backend::EngineSpec;
-use crate::batch::{Batch, Job, RunOptions};
-use crate::error::{Error, Result};
-use crate::model::params::{Params, Preset};
-use crate::model::world::{embedded, World};
-use crate::progress::Progress;
 use crate::report::summarise;
+use amnav_engine::backend::EngineSpec;
+use amnav_engine::batch::{Batch, Job, RunOptions};
+use amnav_engine::error::{Error, Result};
+use amnav_engine::model::params::{Params, Preset};
+use amnav_engine::model::world::{embedded, World};
+use amnav_engine::progress::Progress;
 use grid::{parse_axis, Axis};
 use serde::Deserialize;
 use serde_json::json;
@@ -107,13 +107,13 @@ fn line_of(text: &str, at: usize) -> usize {
 
 /// A sweep file's contents; an error names the file and line.
 fn read_sweep_file(path: &Path) -> Result<SweepFile> {
-    let text = crate::model::read_input(path)?;
+    let text = amnav_engine::model::read_input(path)?;
     toml::from_str(&text).map_err(|e| Error::Sweep {
         place: match e.span() {
             Some(span) => format!("{}:{}", path.display(), line_of(&text, span.start)),
             None => path.display().to_string(),
         },
-        reason: crate::model::toml_reason(&e),
+        reason: amnav_engine::model::toml_reason(&e),
     })
 }
 
@@ -271,16 +271,16 @@ fn world_range_of(
     place: &str,
 ) -> Result<Option<std::ops::Range<u32>>> {
     match (flag, file) {
-        (Some(range), _) => Ok(Some(crate::model::family::parse_worlds(range)?)),
-        (None, Some(range)) => Ok(Some(crate::model::family::parse_worlds(range).map_err(
-            |e| match e {
+        (Some(range), _) => Ok(Some(amnav_engine::model::family::parse_worlds(range)?)),
+        (None, Some(range)) => Ok(Some(
+            amnav_engine::model::family::parse_worlds(range).map_err(|e| match e {
                 Error::Option { reason, .. } => Error::Sweep {
                     place: format!("{place}: `worlds`"),
                     reason,
                 },
                 e => e,
-            },
-        )?)),
+            })?,
+        )),
         (None, None) => Ok(None),
     }
 }
@@ -411,7 +411,7 @@ fn load_worlds(
                 key: "robots".into(),
                 reason: format!("`{value}` is not a whole number"),
             })?;
-            crate::model::robots::check_robots(r)?;
+            amnav_engine::model::robots::check_robots(r)?;
             robots = Some(r);
         } else {
             family_knobs.push((key, value));
@@ -428,7 +428,7 @@ fn load_worlds(
         let world = load_world(name)?;
         let label = world.name.clone();
         return Ok((
-            crate::model::robots::with_robots(vec![world], robots)?,
+            amnav_engine::model::robots::with_robots(vec![world], robots)?,
             label,
         ));
     };
@@ -436,12 +436,12 @@ fn load_worlds(
         place: "--worlds".into(),
         reason: format!("{name} is {what}, not a family file: a range of worlds needs one"),
     };
-    let mut family = match crate::model::resolve_as(Path::new(name), true)? {
-        crate::model::Input::Family(family) => family,
-        crate::model::Input::World(_) if !crate::model::is_input(Path::new(name)) => {
+    let mut family = match amnav_engine::model::resolve_as(Path::new(name), true)? {
+        amnav_engine::model::Input::Family(family) => family,
+        amnav_engine::model::Input::World(_) if !amnav_engine::model::is_input(Path::new(name)) => {
             return Err(not_a_family("a shipped world"))
         }
-        crate::model::Input::World(_) => return Err(not_a_family("a world file")),
+        amnav_engine::model::Input::World(_) => return Err(not_a_family("a world file")),
     };
     for (key, value) in knobs {
         family.set(key, value)?;
@@ -488,7 +488,7 @@ fn cell_place(index: usize, axes: &[Axis], values: &[String]) -> String {
 /// A world by file, or by the name of a shipped world when no such file exists.
 pub fn load_world(name: &str) -> Result<World> {
     let path = Path::new(name);
-    if !crate::model::is_input(path) {
+    if !amnav_engine::model::is_input(path) {
         if let Some(w) = embedded(name) {
             return Ok(w);
         }
@@ -609,7 +609,7 @@ impl Plan {
         match drawn[..] {
             [one] => one.fingerprint(),
             _ => {
-                let mut h = crate::rng::Fnv1a::default();
+                let mut h = amnav_kernel::rng::Fnv1a::default();
                 for w in drawn {
                     h.write_u32(w.fingerprint());
                 }
@@ -828,7 +828,7 @@ fn run_on_threads(plan: &Plan, options: &Options) -> Result<Report> {
     };
     let mut stopped = false;
     // The cells' worlds are the plan's, in every part: each shortest path is found once.
-    let mut paths = crate::batch::ShortestPaths::default();
+    let mut paths = amnav_engine::batch::ShortestPaths::default();
     for part in todo.chunks(cells_per_part) {
         if stop.load(Ordering::SeqCst) || options.stop_after.is_some_and(|k| report.parts >= k) {
             stopped = true;
@@ -889,7 +889,7 @@ fn finish(
     store: &mut Store,
     plan: &Plan,
     mine: &[&Cell],
-    backend: &crate::backend::Backend,
+    backend: &amnav_engine::backend::Backend,
     options: &Options,
     report: &mut Report,
 ) -> Result<()> {
@@ -973,7 +973,7 @@ impl Plan {
     /// Refuses, before the folder is claimed, a sweep of `cells` cells whose largest part (of
     /// `cells_per_part` cells) would not fit in the memory available. A part holds its batch,
     /// its records and its summary (and, on the GPU, one chunk's buffers); its rows go straight
-    /// to their file, but are counted as a run's are ([`crate::batch::peak_bytes`]), a margin
+    /// to their file, but are counted as a run's are ([`amnav_engine::batch::peak_bytes`]), a margin
     /// for the allocator; the sweep holds every cell's rows of `cells.csv` and manifest
     /// entries; the assembled `trials.csv` is written part by part, never held whole.
     fn fits(&self, cells: usize, cells_per_part: usize, gpu_chunk: Option<usize>) -> Result<()> {
@@ -982,9 +982,9 @@ impl Plan {
             .min(cells)
             .saturating_mul(self.instances_per_cell());
         let gpu = gpu_chunk.map_or(0, |chunk| {
-            crate::batch::gpu_chunk_bytes(chunk.min(part), trials)
+            amnav_engine::batch::gpu_chunk_bytes(chunk.min(part), trials)
         });
-        let need = crate::batch::peak_bytes(part, trials)
+        let need = amnav_engine::batch::peak_bytes(part, trials)
             .saturating_add((part as u64).saturating_mul(SUMMARY_BYTES))
             .saturating_add(gpu)
             .saturating_add(
@@ -999,12 +999,12 @@ impl Plan {
         if cells > 1 {
             advice += ", or run it in shards (--shard)";
         }
-        crate::batch::within_available(need, |need, free| {
+        amnav_engine::batch::within_available(need, |need, free| {
             format!(
                 "a sweep of {} whose parts hold {} x {} each needs about {need:.1} GB at its peak (a part's records and rows), more than the {free:.1} GB available: {advice}",
-                crate::stdout::count(cells as u64, "cell"),
-                crate::stdout::count(part as u64, "instance"),
-                crate::stdout::count(trials as u64, "trial"),
+                amnav_engine::stdout::count(cells as u64, "cell"),
+                amnav_engine::stdout::count(part as u64, "instance"),
+                amnav_engine::stdout::count(trials as u64, "trial"),
             )
         })
     }

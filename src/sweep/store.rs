@@ -8,14 +8,14 @@
 //!   every cell is done.
 
 use super::{Cell, Plan, Shard};
-use crate::backend::Backend;
-use crate::batch::{Batch, Outcome};
-use crate::error::{Error, Result};
 use crate::folder::{first_difference, Claim, Files, Folder, Kind, Manifest};
 use crate::folder::{COMPLETE, WRITING};
 use crate::report::{opt_fixed, record_fields, wilson, Summary};
 use crate::schema::{CELLS_CSV, TRIALS_CSV};
-use crate::stdout::noteln;
+use amnav_engine::backend::Backend;
+use amnav_engine::batch::{Batch, Outcome};
+use amnav_engine::error::{Error, Result};
+use amnav_engine::stdout::noteln;
 use serde_json::{json, Map, Value};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

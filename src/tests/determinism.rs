@@ -3,12 +3,12 @@
 //! hash pins a small batch's records.
 
 use super::{run_cpu, Setup};
-use crate::batch::Batch;
-use crate::layout::TrialRecord;
-use crate::model::params::{Params, Preset};
-use crate::model::world::embedded;
-use crate::progress::Progress;
-use crate::rng::Fnv1a;
+use amnav_engine::batch::Batch;
+use amnav_engine::model::params::{Params, Preset};
+use amnav_engine::model::world::embedded;
+use amnav_engine::progress::Progress;
+use amnav_kernel::layout::TrialRecord;
+use amnav_kernel::rng::Fnv1a;
 
 /// sparse6 and dense12 under every preset, 6 seeds each, 2 trials of at most 4,000 decisions.
 fn mixed_batch() -> Batch {
@@ -108,11 +108,11 @@ fn golden_hash_of_a_small_batch() {
     assert_eq!(records.len(), 36 * 2);
     let reached = records
         .iter()
-        .filter(|r| r.outcome == crate::layout::OUTCOME_REACHED)
+        .filter(|r| r.outcome == amnav_kernel::layout::OUTCOME_REACHED)
         .count();
     let timeouts = records
         .iter()
-        .filter(|r| r.outcome == crate::layout::OUTCOME_TIMEOUT)
+        .filter(|r| r.outcome == amnav_kernel::layout::OUTCOME_TIMEOUT)
         .count();
     assert!(
         reached > 0 && timeouts > 0 && reached + timeouts == 72,
@@ -142,7 +142,7 @@ fn a_resumed_run_goes_on_as_if_never_stopped() {
     rest.resume(&halfway.states);
     let then = run_cpu(&rest, &[], &Progress::silent(), keep);
     for i in 0..12 {
-        let r = |o: &crate::batch::Outcome, t: usize| o.records[i * o.stride + t];
+        let r = |o: &amnav_engine::batch::Outcome, t: usize| o.records[i * o.stride + t];
         assert_eq!(r(&halfway, 0), r(&straight, 0));
         assert_eq!(r(&halfway, 1), r(&straight, 1));
         assert_eq!(

@@ -1,12 +1,12 @@
 //! Guards the fixed-point primitives both paths share: the integer-built tables (by hash), the
 //! counter-based hash H, the CORDIC atan2, and moves that invert exactly.
 
-use crate::cpu::kinematics::{step, undo, Pose};
-use crate::cpu::Scene;
-use crate::fixed::{atan2_turn, cos_turn, sin_turn, Tables, Q30, SIN_TABLE_LEN};
-use crate::layout::{FixedParams, WorldHeader};
-use crate::model::params::Params;
-use crate::rng::draw;
+use amnav_engine::model::params::Params;
+use amnav_kernel::cpu::kinematics::{step, undo, Pose};
+use amnav_kernel::cpu::Scene;
+use amnav_kernel::fixed::{atan2_turn, cos_turn, sin_turn, Tables, Q30, SIN_TABLE_LEN};
+use amnav_kernel::layout::{FixedParams, WorldHeader};
+use amnav_kernel::rng::draw;
 use proptest::prelude::*;
 
 #[test]
@@ -114,10 +114,10 @@ fn cosine_is_the_sine_a_quarter_turn_on() {
 proptest! {
     #[test]
     fn isqrt_is_the_exact_floor(v in 0u64..(1u64 << 62)) {
-        let s = crate::fixed::isqrt(v) as u64;
+        let s = amnav_kernel::fixed::isqrt(v) as u64;
         prop_assert!(s * s <= v && (s + 1) * (s + 1) > v);
         prop_assert_eq!(s, v.isqrt());
-        let c = crate::fixed::isqrt_ceil(v) as u64;
+        let c = amnav_kernel::fixed::isqrt_ceil(v) as u64;
         prop_assert!(c * c >= v && (c == 0 || (c - 1) * (c - 1) < v));
     }
 }
@@ -136,7 +136,11 @@ fn isqrt_at_perfect_squares_and_their_neighbours() {
         (1 << 31) + 7,
     ] {
         for v in [s * s, (s * s).saturating_sub(1), s * s + 1] {
-            assert_eq!(crate::fixed::isqrt(v) as u64, v.isqrt(), "isqrt({v})");
+            assert_eq!(
+                amnav_kernel::fixed::isqrt(v) as u64,
+                v.isqrt(),
+                "isqrt({v})"
+            );
         }
     }
 }
@@ -147,7 +151,7 @@ fn isqrt_at_perfect_squares_and_their_neighbours() {
 #[test]
 fn a_length_as_written_is_its_texts_value() {
     let as_text = |l: i64| -> f64 {
-        let text = format!("{:.6}", crate::fixed::len_to_metres(l));
+        let text = format!("{:.6}", amnav_kernel::fixed::len_to_metres(l));
         text.parse().unwrap()
     };
     let drawn = (0..200_000u32).map(|k| (draw(3, k, 0) as i64) << (draw(3, k, 1) % 18));

@@ -6,11 +6,11 @@
 //! they were skipped; with AMNAV_REQUIRE_GPU=1 (as in CI) they fail instead.
 
 use super::{run_cpu, run_gpu, Setup};
-use crate::batch::{Batch, HeatGrids, Job};
-use crate::gpu::{Gpu, GpuApi};
-use crate::model::params::{Init, MemoryRule, Params, Preset, Reveal, Tie};
-use crate::model::world::{embedded, EMBEDDED_WORLDS};
-use crate::progress::Progress;
+use amnav_engine::batch::{Batch, HeatGrids, Job};
+use amnav_engine::gpu::{Gpu, GpuApi};
+use amnav_engine::model::params::{Init, MemoryRule, Params, Preset, Reveal, Tie};
+use amnav_engine::model::world::{embedded, EMBEDDED_WORLDS};
+use amnav_engine::progress::Progress;
 use proptest::prelude::*;
 use std::cell::Cell;
 use std::sync::OnceLock;
@@ -55,10 +55,10 @@ fn on(api: GpuApi, test: fn()) {
 macro_rules! on_each_api {
     ($($name:ident),* $(,)?) => {
         mod vulkan {
-            $( #[test] fn $name() { super::on(crate::gpu::GpuApi::Vulkan, super::$name) } )*
+            $( #[test] fn $name() { super::on(amnav_engine::gpu::GpuApi::Vulkan, super::$name) } )*
         }
         mod gl {
-            $( #[test] fn $name() { super::on(crate::gpu::GpuApi::Gl, super::$name) } )*
+            $( #[test] fn $name() { super::on(amnav_engine::gpu::GpuApi::Gl, super::$name) } )*
         }
     };
 }
@@ -110,19 +110,20 @@ fn robots_agree() {
 
 /// 1,000 worlds of the swarm family, 2 robots each (and 8 in the first 100), in one batch.
 fn a_thousand_worlds_of_robots_agree() {
-    let family = crate::model::family::Family::parse(
+    let family = amnav_engine::model::family::Family::parse(
         include_str!("../../worlds/families/swarm.toml"),
         "worlds/families/swarm.toml",
     )
     .unwrap();
-    let draw = |robots: u32, range: std::ops::Range<u32>| -> Vec<crate::model::world::World> {
-        let f = family.clone().with_robots(robots).unwrap();
-        f.worlds(range, &|| {})
-            .unwrap()
-            .into_iter()
-            .map(|g| g.world)
-            .collect()
-    };
+    let draw =
+        |robots: u32, range: std::ops::Range<u32>| -> Vec<amnav_engine::model::world::World> {
+            let f = family.clone().with_robots(robots).unwrap();
+            f.worlds(range, &|| {})
+                .unwrap()
+                .into_iter()
+                .map(|g| g.world)
+                .collect()
+        };
     let mut worlds = draw(8, 0..100);
     worlds.extend(draw(2, 100..1000));
     assert_eq!(worlds.len(), 1000);
@@ -156,7 +157,7 @@ fn the_crossing_trace_agrees() {
 /// every preset and under noise and dropout, traced; then in chunks of 7 and dispatches of 3
 /// steps, so that a mover's place is taken up again from the state alone.
 fn moving_worlds_agree() {
-    let movers = crate::model::world::World::parse(
+    let movers = amnav_engine::model::world::World::parse(
         include_str!("../../tests/worlds/movers.toml"),
         "tests/worlds/movers.toml",
         "movers",
@@ -196,7 +197,7 @@ fn moving_worlds_agree() {
 /// 1,000 worlds of the shipped family `traffic` in one batch: many worlds' movers read from
 /// the tables.
 fn a_thousand_worlds_of_traffic_agree() {
-    let family = crate::model::family::Family::parse(
+    let family = amnav_engine::model::family::Family::parse(
         include_str!("../../worlds/families/traffic.toml"),
         "worlds/families/traffic.toml",
     )
@@ -273,8 +274,8 @@ fn sessions_of_robots_agree() {
     use crate::session::SessionBackend;
     let Some(gpu) = gpu() else { return };
     let seeds: Vec<u32> = (0..96).map(|i| i * 5 + 2).collect();
-    use crate::layout::MAX_ROBOTS;
-    use crate::model::world::World;
+    use amnav_engine::model::world::World;
+    use amnav_kernel::layout::MAX_ROBOTS;
     let robots = |w: &World, r| w.with_robots(r).unwrap();
     let crossing = embedded("crossing").unwrap();
     for (worlds, params, retreat) in [
@@ -392,7 +393,9 @@ fn a_sessions_step_reads_its_sights_alone() {
         let (made, read) = (gpu.buffers_made(), session.bytes_read());
         let mut reset = vec![false; seeds.len()];
         for step in 0..40u32 {
-            let actions: Vec<u32> = (0..64).map(|i| crate::rng::draw(5, step, i) % 4).collect();
+            let actions: Vec<u32> = (0..64)
+                .map(|i| amnav_kernel::rng::draw(5, step, i) % 4)
+                .collect();
             let out = session.step_resetting(&actions, &reset).unwrap();
             for (i, r) in reset.iter_mut().enumerate() {
                 *r = out.terminated[i] || out.truncated[i];
@@ -434,7 +437,8 @@ fn agree(batch: &Batch, trace: &[usize], split: Setup) {
     }) = split.heat
     {
         let sum = |c: &[u32]| c.iter().map(|&c| c as u64).sum::<u64>();
-        let moves = |r: &crate::layout::TrialRecord| (r.decisions - r.counts.collisions) as u64;
+        let moves =
+            |r: &amnav_kernel::layout::TrialRecord| (r.decisions - r.counts.collisions) as u64;
         assert_eq!(
             sum(&cpu.heat[..h.len()]),
             cpu.records.iter().map(moves).sum::<u64>(),
@@ -468,8 +472,8 @@ fn a_schedule_of_settings_agrees() {
         keep_states: true,
         ..Setup::default()
     };
-    let mut cpu_states: Option<Vec<crate::layout::State>> = None;
-    let mut gpu_states: Option<Vec<crate::layout::State>> = None;
+    let mut cpu_states: Option<Vec<amnav_kernel::layout::State>> = None;
+    let mut gpu_states: Option<Vec<amnav_kernel::layout::State>> = None;
     for (trials, retreat) in [(2, 0.2), (3, 0.4), (4, 0.1)] {
         let params = Params {
             trials,
@@ -515,8 +519,8 @@ fn heat_maps_agree() {
         };
         let batch = batch_of(&[world], vec![params], 40);
         let header = batch.worlds[0].header;
-        let heat = crate::batch::HeatSpec::new(&header, 300, 2);
-        let contact = crate::batch::ContactSpec::new(&header, 3, 9, 300);
+        let heat = amnav_engine::batch::HeatSpec::new(&header, 300, 2);
+        let contact = amnav_engine::batch::ContactSpec::new(&header, 3, 9, 300);
         agree(
             &batch,
             &[],
@@ -543,11 +547,11 @@ fn swarm_samples_agree() {
     };
     let batch = batch_of(&["sparse6"], vec![params], 40);
     let header = batch.worlds[0].header;
-    let swarm = crate::batch::SwarmSpec::new(0, 30, 3, 2500);
+    let swarm = amnav_engine::batch::SwarmSpec::new(0, 30, 3, 2500);
     assert_eq!((swarm.every, swarm.frames), (13, 193));
     let grids = HeatGrids {
-        heat: crate::batch::HeatSpec::new(&header, 200, 3),
-        contact: Some(crate::batch::ContactSpec::new(&header, 0, 4, 200)),
+        heat: amnav_engine::batch::HeatSpec::new(&header, 200, 3),
+        contact: Some(amnav_engine::batch::ContactSpec::new(&header, 0, 4, 200)),
         swarm: Some(swarm),
     };
     let setup = Setup {
@@ -751,7 +755,7 @@ proptest! {
 /// render crate draws the CPU's against `tests/golden/heatmap_sparse6.png`, so the picture of
 /// either is that picture).
 fn the_heat_map_matches_its_golden_picture() {
-    use crate::batch::HeatSpec;
+    use amnav_engine::batch::HeatSpec;
     let params = Params {
         trials: 2,
         max_decisions: 2000,
@@ -793,9 +797,12 @@ fn the_heat_map_matches_its_golden_picture() {
 }
 
 /// Worlds `range` of a shipped family.
-fn family_worlds(name: &str, range: std::ops::Range<u32>) -> Vec<crate::model::world::World> {
+fn family_worlds(
+    name: &str,
+    range: std::ops::Range<u32>,
+) -> Vec<amnav_engine::model::world::World> {
     let path = format!("{}/worlds/families/{name}.toml", env!("CARGO_MANIFEST_DIR"));
-    crate::model::family::Family::load(std::path::Path::new(&path))
+    amnav_engine::model::family::Family::load(std::path::Path::new(&path))
         .unwrap()
         .worlds(range, &|| ())
         .unwrap()
@@ -903,8 +910,9 @@ fn a_curriculum_across_worlds_agrees() {
             frozen,
             paired: false,
         };
-        let options = crate::batch::RunOptions::default();
-        let cpu = crate::curriculum::run(&crate::backend::Cpu, &curriculum, &options).unwrap();
+        let options = amnav_engine::batch::RunOptions::default();
+        let cpu =
+            crate::curriculum::run(&amnav_engine::backend::Cpu, &curriculum, &options).unwrap();
         let out = crate::curriculum::run(gpu, &curriculum, &options).unwrap();
         assert_eq!(cpu.train, out.train, "training, frozen {frozen}");
         assert_eq!(cpu.eval, out.eval, "evaluation, frozen {frozen}");

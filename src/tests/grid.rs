@@ -17,8 +17,8 @@
 //! diagonal each. So the length is within about 3% + 0.1 m of the exact one. A passage
 //! narrower than the disc plus one cell may be missed.
 
-use crate::model::paths::Frontier;
-use crate::model::world::{Shape, World};
+use amnav_engine::model::paths::Frontier;
+use amnav_engine::model::world::{Shape, World};
 use std::collections::BinaryHeap;
 
 /// The grid's cell side (m).

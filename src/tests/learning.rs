@@ -3,15 +3,15 @@
 //! punishment with learning on walks back.
 
 use super::{run_cpu, Setup};
-use crate::batch::Batch;
-use crate::cpu::kinematics::{step, Pose};
-use crate::cpu::learning::{log_push, retreat};
-use crate::cpu::Scene;
-use crate::fixed::Tables;
-use crate::layout::{State, WorldHeader, KIND_OBSTACLE, KIND_STALL, KIND_TARGET, LOG_MOVES};
-use crate::model::params::{Params, Preset};
-use crate::model::world::embedded;
-use crate::progress::Progress;
+use amnav_engine::batch::Batch;
+use amnav_engine::model::params::{Params, Preset};
+use amnav_engine::model::world::embedded;
+use amnav_engine::progress::Progress;
+use amnav_kernel::cpu::kinematics::{step, Pose};
+use amnav_kernel::cpu::learning::{log_push, retreat};
+use amnav_kernel::cpu::Scene;
+use amnav_kernel::fixed::Tables;
+use amnav_kernel::layout::{State, WorldHeader, KIND_OBSTACLE, KIND_STALL, KIND_TARGET, LOG_MOVES};
 
 /// Applies `moves` from a start pose, logging them; returns every pose on the way.
 fn walk(scene: &Scene, state: &mut State, moves: &[u32]) -> Vec<Pose> {
@@ -115,8 +115,8 @@ fn traced(
     params: Params,
     seed: u32,
 ) -> (
-    Vec<crate::layout::TrialRecord>,
-    Vec<crate::layout::TraceEntry>,
+    Vec<amnav_kernel::layout::TrialRecord>,
+    Vec<amnav_kernel::layout::TraceEntry>,
 ) {
     let batch = Batch::seeds(embedded(world).unwrap(), params, [seed]);
     let out = run_cpu(
@@ -146,7 +146,7 @@ fn the_target_stays_hidden_until_the_first_punishment() {
         if e.decision < first {
             assert_eq!(
                 e.kind,
-                crate::layout::KIND_NONE,
+                amnav_kernel::layout::KIND_NONE,
                 "no reward while the target is hidden"
             );
         }
@@ -205,8 +205,8 @@ fn learning_off_only_counts_punishments() {
     let expert = Params::preset(Preset::Expert);
     let fixed = expert.to_fixed();
     let mut table3: State = bytemuck::Zeroable::zeroed();
-    table3.w = crate::cpu::memory::build_weights(19017);
-    let code = crate::cpu::memory::memory_code(&table3, &fixed);
+    table3.w = amnav_kernel::cpu::memory::build_weights(19017);
+    let code = amnav_kernel::cpu::memory::memory_code(&table3, &fixed);
     let (records, _) = traced("sparse6", expert, 0);
     for r in &records {
         assert_eq!(r.counts.retreats, 0);

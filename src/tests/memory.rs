@@ -1,10 +1,10 @@
 //! Guards the associative memory against SPEC section 5: Table 2's weights, Table 3's exact
 //! recall, the capacity counts over all 65,536 slot tables, and the memorisation rules.
 
-use crate::cpu::memory::{build_weights, memorise, output_sum, recall, slot_action};
-use crate::cpu::situation::canonical_situation;
-use crate::layout::{State, TIE_NEGATIVE, TIE_POSITIVE, TIE_STORED};
-use crate::model::params::{Init, MemoryRule, Params, Tie};
+use amnav_engine::model::params::{Init, MemoryRule, Params, Tie};
+use amnav_kernel::cpu::memory::{build_weights, memorise, output_sum, recall, slot_action};
+use amnav_kernel::cpu::situation::canonical_situation;
+use amnav_kernel::layout::{State, TIE_NEGATIVE, TIE_POSITIVE, TIE_STORED};
 
 /// W transposed: row j holds column j of W.
 fn transposed(w: &[i32; 21]) -> [[i32; 7]; 3] {
@@ -74,7 +74,7 @@ fn state_with(code: u32) -> State {
     s
 }
 
-fn fixed(memory: MemoryRule, tie: Tie) -> crate::layout::FixedParams {
+fn fixed(memory: MemoryRule, tie: Tie) -> amnav_kernel::layout::FixedParams {
     Params {
         memory,
         tie,
@@ -148,7 +148,7 @@ fn hebbian_verified_prefers_a_recallable_action() {
             let x = canonical_situation(n);
             let held = slot_action(code, n);
             let any = (0..4).filter(|&a| a != held).any(|a| {
-                let c = crate::cpu::memory::with_slot(code, n, a);
+                let c = amnav_kernel::cpu::memory::with_slot(code, n, a);
                 recall(&build_weights(c), x, TIE_POSITIVE, a) == a
             });
             let mut s = state_with(code);

@@ -16,10 +16,10 @@ mod sonar;
 mod sweep;
 mod worlds;
 
-use crate::backend::Cpu;
-use crate::batch::{Compiled, Engine, HeatGrids, Outcome, RunOptions};
-use crate::gpu::{Gpu, GpuLimits};
-use crate::progress::Progress;
+use amnav_engine::backend::Cpu;
+use amnav_engine::batch::{Compiled, Engine, HeatGrids, Outcome, RunOptions};
+use amnav_engine::gpu::{Gpu, GpuLimits};
+use amnav_engine::progress::Progress;
 
 /// How a test runs a batch: what it keeps and counts, and the GPU's caps.
 #[derive(Clone, Copy, Debug, Default)]

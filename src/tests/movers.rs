@@ -5,11 +5,11 @@
 //! Bad motions are refused in one line naming the file, the obstacle and the key, and a mover
 //! through the start or the target is refused.
 
-use crate::batch::{Batch, Job};
-use crate::layout::State;
-use crate::model::params::Params;
-use crate::model::world::World;
 use crate::session::{Session, SessionBackend};
+use amnav_engine::batch::{Batch, Job};
+use amnav_engine::model::params::Params;
+use amnav_engine::model::world::World;
+use amnav_kernel::layout::State;
 
 /// A 20 x 10 m arena with one box, x 3..9, y 2..6, moving along `motion`'s keys from its
 /// first point (4, 5). The robot stands at (1, 5) facing +x, or at (6.5, 1) facing +y, and
@@ -283,8 +283,8 @@ fn bad_motions_are_refused_naming_the_file_the_obstacle_and_the_key() {
 fn a_world_that_stands_still_compiles_as_before_movers() {
     // Every shipped world but crossing: no mover, no waypoint, and the header's mover words 0,
     // so the tables both paths read are those of before.
-    for (name, _) in crate::model::world::EMBEDDED_WORLDS {
-        let w = crate::model::world::embedded(name).unwrap();
+    for (name, _) in amnav_engine::model::world::EMBEDDED_WORLDS {
+        let w = amnav_engine::model::world::embedded(name).unwrap();
         if *name == "crossing" {
             assert_eq!((w.movers.len(), w.waypoints.len()), (1, 2));
             continue;
@@ -297,7 +297,7 @@ fn a_world_that_stands_still_compiles_as_before_movers() {
 
 #[test]
 fn the_mover_knobs_turn_a_family_s_movers_and_name_themselves_when_refused() {
-    use crate::model::family::Family;
+    use amnav_engine::model::family::Family;
     let text = include_str!("../../worlds/families/traffic.toml");
     let mut traffic = Family::parse(text, "traffic.toml").unwrap();
     traffic.set("movers", "5").unwrap();
@@ -338,7 +338,7 @@ fn the_mover_knobs_turn_a_family_s_movers_and_name_themselves_when_refused() {
 /// Seed 1 in crossing, one trial of the default preset, traced: the robot drives along y = 5
 /// towards the target and the mover comes up x = 5 m across its way.
 pub(crate) fn crossing_batch() -> Batch {
-    let world = crate::model::world::embedded("crossing").unwrap();
+    let world = amnav_engine::model::world::embedded("crossing").unwrap();
     let params = Params {
         trials: 1,
         ..Params::default()
@@ -348,14 +348,14 @@ pub(crate) fn crossing_batch() -> Batch {
 
 #[test]
 fn a_mover_across_the_way_is_met_punished_and_retreated_from() {
-    use crate::layout::{KIND_OBSTACLE, OUTCOME_REACHED};
+    use amnav_kernel::layout::{KIND_OBSTACLE, OUTCOME_REACHED};
     let batch = crossing_batch();
     let world = &batch.worlds[0];
     let compiled = batch.compile().unwrap();
     let out = super::run_cpu(
         &compiled,
         &[0],
-        &crate::progress::Progress::silent(),
+        &amnav_engine::progress::Progress::silent(),
         super::Setup::default(),
     );
     let trace = &out.traces[&0];
@@ -403,7 +403,7 @@ fn a_mover_across_the_way_is_met_punished_and_retreated_from() {
     let out = super::run_cpu(
         &compiled,
         &[0],
-        &crate::progress::Progress::silent(),
+        &amnav_engine::progress::Progress::silent(),
         super::Setup::default(),
     );
     assert_eq!(out.record(0, 0).counts.obstacle_punishments, 0);

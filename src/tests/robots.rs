@@ -6,15 +6,17 @@
 //! The GPU suite runs the batches built here on each API (`tests::gpu`).
 
 use super::{run_cpu, Setup};
-use crate::batch::{Batch, Job};
-use crate::cpu::robots::{accepted, advance_group, Bodies, Group, Moves, NOBODY};
-use crate::cpu::trial::{advance, build_memory, Policy};
-use crate::fixed::metres_to_len;
-use crate::layout::{State, TraceEntry, TrialRecord, KIND_OBSTACLE, MAX_ROBOTS, X_OF, X_OL, X_OR};
-use crate::model::params::{Params, Preset};
-use crate::model::robots::with_robots;
-use crate::model::world::{embedded, World};
-use crate::progress::Progress;
+use amnav_engine::batch::{Batch, Job};
+use amnav_engine::model::params::{Params, Preset};
+use amnav_engine::model::robots::with_robots;
+use amnav_engine::model::world::{embedded, World};
+use amnav_engine::progress::Progress;
+use amnav_kernel::cpu::robots::{accepted, advance_group, Bodies, Group, Moves, NOBODY};
+use amnav_kernel::cpu::trial::{advance, build_memory, Policy};
+use amnav_kernel::fixed::metres_to_len;
+use amnav_kernel::layout::{
+    State, TraceEntry, TrialRecord, KIND_OBSTACLE, MAX_ROBOTS, X_OF, X_OL, X_OR,
+};
 use bytemuck::Zeroable;
 
 /// Two robots head-on in a corridor 10 m long and 2 m wide, its walls out of the sonar's

@@ -3,14 +3,14 @@
 //! alone, whatever the number of environments or the order of resets; bad input is refused
 //! with the field named. `drive` is the one driver the GPU suite also runs on each API.
 
-use crate::backend::Cpu;
-use crate::batch::Batch;
-use crate::batch::{Engine, RunOptions};
-use crate::layout::NO_ACTION;
-use crate::model::params::{Params, Preset};
-use crate::model::world::World;
-use crate::rng::draw;
 use crate::session::{Observations, Session, SessionBackend, OBSERVATION_SIZE};
+use amnav_engine::backend::Cpu;
+use amnav_engine::batch::Batch;
+use amnav_engine::batch::{Engine, RunOptions};
+use amnav_engine::model::params::{Params, Preset};
+use amnav_engine::model::world::World;
+use amnav_kernel::layout::NO_ACTION;
+use amnav_kernel::rng::draw;
 
 /// A small arena whose target a greedy agent reaches in a few hundred decisions, past one
 /// circle and one box (`tests/worlds/near.toml`, which the Python tests read too).
@@ -385,7 +385,7 @@ fn a_step_that_resets_is_a_reset_then_a_step() {
 
 #[test]
 fn the_rotational_difference_is_in_minus_pi_to_pi() {
-    use crate::fixed::{turn_to_radians_signed, HALF_TURN};
+    use amnav_kernel::fixed::{turn_to_radians_signed, HALF_TURN};
     assert_eq!(turn_to_radians_signed(HALF_TURN), std::f64::consts::PI);
     assert_eq!(turn_to_radians_signed(0), 0.0);
     assert!(turn_to_radians_signed(HALF_TURN + 1) > -std::f64::consts::PI);
@@ -543,7 +543,7 @@ fn robots_in_a_session_are_refused_with_the_field_named() {
         params: vec![short_params()],
         jobs: Batch::robot_jobs(
             &[super::robots::corridor(), near_world()],
-            [0, 1].map(|world| crate::batch::Job {
+            [0, 1].map(|world| amnav_engine::batch::Job {
                 robot: 0,
                 world,
                 params: 0,

@@ -4,8 +4,8 @@
 //! `SHADER_CONSTANTS` (and every entry of it is in the WGSL), and every binding has the group,
 //! index and kind of the table `BINDINGS`. Each failure names the item.
 
-use crate::gpu::{shader_source, SHADER_FILES};
-use crate::layout::{
+use amnav_engine::gpu::{shader_source, SHADER_FILES};
+use amnav_kernel::layout::{
     BindingKind, Counts, Dispatch, Edge, FixedParams, Instance, Move, Mover, Obstacle, Sight,
     State, Status, TraceEntry, TrialRecord, Waypoint, WorldHeader, BINDINGS, SHADER_CONSTANTS,
 };
@@ -459,5 +459,5 @@ fn every_binding_has_the_group_index_and_kind_src_layout_declares() {
 
 #[test]
 fn the_obstacle_sets_hold_every_obstacle() {
-    assert!(crate::layout::SET_WORDS as usize * 32 >= crate::layout::MAX_OBSTACLES);
+    assert!(amnav_kernel::layout::SET_WORDS as usize * 32 >= amnav_kernel::layout::MAX_OBSTACLES);
 }

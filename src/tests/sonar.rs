@@ -1,11 +1,11 @@
 //! Guards the sonar against hand-computed distances: a wall ahead, a circle dead ahead and at
 //! the left sensor's bearing, a rectangle, and culling that never changes a reading.
 
-use crate::cpu::sonar::{sense, NoiseKey};
-use crate::cpu::Scene;
-use crate::fixed::{degrees_to_turn, metres_to_len, Tables};
-use crate::model::params::Params;
-use crate::model::world::World;
+use amnav_engine::model::params::Params;
+use amnav_engine::model::world::World;
+use amnav_kernel::cpu::sonar::{sense, NoiseKey};
+use amnav_kernel::cpu::Scene;
+use amnav_kernel::fixed::{degrees_to_turn, metres_to_len, Tables};
 use proptest::prelude::*;
 
 fn world(obstacles: &str) -> World {
@@ -30,7 +30,7 @@ fn readings(world: &World, params: &Params, x: f64, y: f64, heading_deg: f64) ->
     };
     sense::<false>(
         &scene,
-        &crate::cpu::movers::STILL,
+        &amnav_kernel::cpu::movers::STILL,
         metres_to_len(x),
         metres_to_len(y),
         degrees_to_turn(heading_deg),

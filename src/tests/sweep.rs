@@ -147,7 +147,7 @@ fn options(out: &Path) -> Options {
     Options {
         out: out.to_path_buf(),
         shard: None,
-        engine: crate::backend::EngineSpec::cpu(),
+        engine: amnav_engine::backend::EngineSpec::cpu(),
         // One cell per part.
         chunk: Some(5),
         stop_after: None,

@@ -4,13 +4,13 @@
 //! constraint; a bad generator key is refused at its line; the shortest path matches
 //! hand-computed lengths; and SPL is the mean of `S l / max(p, l)`.
 
-use crate::layout::{TrialRecord, OUTCOME_REACHED, OUTCOME_TIMEOUT};
-use crate::model::family::Family;
-use crate::model::paths::shortest_path;
-use crate::model::paths::shortest_route;
-use crate::model::world::{embedded, World};
 use crate::report::summarise;
 use crate::tests::grid::{grid_shortest_path, CELL};
+use amnav_engine::model::family::Family;
+use amnav_engine::model::paths::shortest_path;
+use amnav_engine::model::paths::shortest_route;
+use amnav_engine::model::world::{embedded, World};
+use amnav_kernel::layout::{TrialRecord, OUTCOME_REACHED, OUTCOME_TIMEOUT};
 use std::f64::consts::PI;
 
 fn shipped(name: &str) -> Family {
@@ -276,7 +276,7 @@ fn drawing_worlds_does_not_depend_on_the_thread_count() {
 
 /// The width of the doorway of a world of one wall (two rectangles in a line), or infinity.
 fn door_width(world: &World) -> f64 {
-    use crate::model::world::Shape;
+    use amnav_engine::model::world::Shape;
     match world.shapes.as_slice() {
         [Shape::Rect {
             x_min: a0,
@@ -302,7 +302,7 @@ fn attempts(family: &Family, range: std::ops::Range<u32>) -> Vec<(u32, u32, Worl
     for w in range {
         let kept = family
             .world(w)
-            .map_or(crate::model::family::MAX_ATTEMPTS - 1, |g| g.redraws);
+            .map_or(amnav_engine::model::family::MAX_ATTEMPTS - 1, |g| g.redraws);
         for a in 0..=kept {
             let world = World::parse(&family.draw_world(w, a), "attempt", "attempt").unwrap();
             if world.check_start(family.robot_radius).is_ok() {
@@ -410,7 +410,7 @@ fn spl_is_the_mean_of_success_weighted_by_path_length() {
 
 #[test]
 fn a_curriculum_carries_the_memory_from_world_to_world() {
-    use crate::batch::RunOptions;
+    use amnav_engine::batch::RunOptions;
     let family = shipped("forest");
     let worlds = |r| -> Vec<World> {
         family
@@ -423,7 +423,7 @@ fn a_curriculum_carries_the_memory_from_world_to_world() {
     let curriculum = |train: Vec<World>| crate::curriculum::Curriculum {
         train,
         eval: worlds(100..103),
-        params: crate::model::params::Params {
+        params: amnav_engine::model::params::Params {
             max_decisions: 3000,
             ..Default::default()
         },
@@ -433,8 +433,12 @@ fn a_curriculum_carries_the_memory_from_world_to_world() {
         paired: false,
     };
     let options = RunOptions::default();
-    let trained =
-        crate::curriculum::run(&crate::backend::Cpu, &curriculum(worlds(0..4)), &options).unwrap();
+    let trained = crate::curriculum::run(
+        &amnav_engine::backend::Cpu,
+        &curriculum(worlds(0..4)),
+        &options,
+    )
+    .unwrap();
     assert_eq!(trained.train.len(), 8 * 4);
     assert_eq!(trained.first_eval_trial, 4);
     // Trained and frozen, the memory is the last training trial's in every held-out world.
@@ -448,8 +452,12 @@ fn a_curriculum_carries_the_memory_from_world_to_world() {
         }
     }
     // Without training, the evaluation starts from each seed's fresh memory.
-    let fresh =
-        crate::curriculum::run(&crate::backend::Cpu, &curriculum(Vec::new()), &options).unwrap();
+    let fresh = crate::curriculum::run(
+        &amnav_engine::backend::Cpu,
+        &curriculum(Vec::new()),
+        &options,
+    )
+    .unwrap();
     assert!(fresh.train.is_empty());
     assert_eq!(fresh.first_eval_trial, 0);
     assert_ne!(fresh.eval, trained.eval);
