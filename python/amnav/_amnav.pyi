@@ -1,14 +1,22 @@
 """Type stubs of the native module amnav._amnav (built from python/src/ by maturin)."""
 
-from typing import Any, Callable, Dict, List, Optional, Tuple, Union
+from typing import Any, Callable, Dict, List, Optional, Tuple, Union, final
 
 import numpy as np
+
+__all__ = [
+    "__version__", "OBSERVATION_FIELDS", "SIGNALS", "MAX_ENVS", "DEFAULT_IMAGE_SIZE", "RUN_FIELDS",
+    "SWEEP_FIELDS", "World", "Family", "NativeRun", "NativeCurriculum", "NativeSession", "run_batch",
+    "run_curriculum", "sweep", "sweep_cells", "merge_shards", "check", "adapters", "render", "parameters",
+    "FolderError",
+]
 
 __version__: str
 
 class FolderError(Exception):
     """An output folder was refused: it holds something amnav did not make, or another run."""
 
+@final
 class World:
     @staticmethod
     def load(path: str | Any) -> World: ...
@@ -42,6 +50,7 @@ class World:
     def _restore(text: str, source: str, name: str, index: int, family: Optional[str]) -> World: ...
     def __reduce__(self) -> Tuple[Any, Tuple[str, str, str, int, Optional[str]]]: ...
 
+@final
 class Family:
     @staticmethod
     def load(path: str | Any) -> Family: ...
@@ -64,10 +73,11 @@ DEFAULT_IMAGE_SIZE: int
 RUN_FIELDS: List[Tuple[str, str, Optional[str], str]]
 SWEEP_FIELDS: List[Tuple[str, str, Optional[str], str]]
 
+@final
 class NativeSession:
     """N environments stepped by an agent (``amnav.gym`` drives it)."""
-    def __init__(
-        self,
+    def __new__(
+        cls,
         worlds: List[World],
         preset: str,
         sets: List[str],
@@ -77,8 +87,8 @@ class NativeSession:
         gpu_api: str,
         weights: Tuple[float, float, float, float, float],
         threads: Optional[int],
-        robots: Tuple[Optional[int], str, bool] = (None, "stay", False),
-    ) -> None: ...
+        robots: Tuple[Optional[int], str, bool] = ...,
+    ) -> NativeSession: ...
     def bind(self, out: Dict[str, np.ndarray]) -> None: ...
     def reset(self, mask: Optional[np.ndarray], seeds: Optional[List[int]]) -> None: ...
     def step(self, actions: np.ndarray, reset: Optional[np.ndarray]) -> None: ...
@@ -100,6 +110,7 @@ class NativeSession:
     @property
     def bounds(self) -> Tuple[float, float, float, float]: ...
 
+@final
 class NativeRun:
     def records(self) -> Dict[str, np.ndarray]: ...
     def traces(self) -> Dict[int, Dict[str, np.ndarray]]: ...
@@ -112,8 +123,9 @@ class NativeRun:
     @property
     def backend(self) -> str: ...
 
+@final
 class NativeCurriculum:
-    def save(self, out: str, force: bool = False) -> None: ...
+    def save(self, out: str, force: bool) -> None: ...
     @property
     def table(self) -> str: ...
     @property
@@ -152,12 +164,12 @@ def run_batch(
     progress: Optional[Callable[[int, int], Any]],
 ) -> NativeRun: ...
 #: A sweep's definition: file, worlds, world range, preset, grid, sets, seeds, trials.
-SweepDefinition = Tuple[
+_SweepDefinition = Tuple[
     Optional[str], List[str], Optional[str], Optional[str], List[str], List[str], Optional[int], Optional[int]
 ]
 
 def sweep(
-    definition: SweepDefinition,
+    definition: _SweepDefinition,
     backend: str,
     gpu_api: str,
     out: str,
@@ -168,7 +180,7 @@ def sweep(
     render: Optional[int],
     progress: Optional[Callable[[int, int], Any]],
 ) -> Dict[str, Any]: ...
-def sweep_cells(definition: SweepDefinition) -> int: ...
+def sweep_cells(definition: _SweepDefinition) -> int: ...
 def merge_shards(out: str, count: int, force: bool) -> Dict[str, Any]: ...
 def check(
     worlds: Optional[List[World]],
@@ -177,7 +189,7 @@ def check(
     trials: Optional[int],
     sets: List[str],
     gpu_api: str,
-    robots: Tuple[Optional[int], str, bool] = (None, "stay", False),
+    robots: Tuple[Optional[int], str, bool] = ...,
 ) -> Dict[str, Any]: ...
 def adapters() -> List[str]: ...
 def render(

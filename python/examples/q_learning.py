@@ -19,24 +19,16 @@ Usage (from the repository's root, with the package installed; matplotlib for th
 """
 
 import argparse
-import csv
 import os
-import pathlib
-import subprocess
-import tempfile
 
 import numpy as np
 
 import amnav
 import amnav.gym
 from amnav.gym import NavVectorEnv
+from common import FAMILY, REPO, memory, output_folder, write_csv
 
-REPO = pathlib.Path(__file__).resolve().parents[2]
-FAMILY = str(REPO / "worlds" / "families" / "forest.toml")
-BINARY = os.environ.get("AMNAV_BIN", str(REPO / "target" / "release" / "amnav"))
 EVAL_EPSILON = 0.05
-#: What the example writes, and the page beside them in docs/agents.
-OWN_FILES = {"q_learning.csv", "q_learning.png", "README.md"}
 
 
 #: Bins of |RD| (radians): the situation bits say on which side the target is, not how far.
@@ -108,37 +100,13 @@ def q_learning(train, budgets, held_out, args, rng):
     return points
 
 
-def memory(train, held_out, args, lengths):
-    """The memory trained by the curriculum: (decisions of experience per memory, success, SPL)."""
-    with tempfile.TemporaryDirectory() as tmp:
-        out = pathlib.Path(tmp) / "curriculum"
-        subprocess.run(
-            [BINARY, "run", "--world", FAMILY, "--train-worlds", f"{train[0]}..{train[1]}",
-             "--worlds", f"{held_out[0]}..{held_out[1]}", "--frozen", "--seeds", str(args.seeds),
-             "--set", f"max_decisions={args.max_decisions}", "--backend", "cpu", "--out", str(out)],
-            check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-        )
-        with open(out / "trials.csv", newline="") as f:
-            rows = list(csv.DictReader(f))
-    trained = sum(int(r["decisions"]) for r in rows if r["phase"] == "train") / args.seeds
-    held = [r for r in rows if r["phase"] != "train"]
-    reached = [r["outcome"] == "reached" for r in held]
-    spl = [lengths[int(r["world"])] / max(lengths[int(r["world"])], float(r["path_length_m"])) if ok else 0.0
-           for r, ok in zip(held, reached)]
-    return trained, float(np.mean(reached)), float(np.mean(spl))
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description="Q-learning through amnav.gym beside the memory")
     parser.add_argument("--quick", action="store_true", help="seconds, not minutes")
     parser.add_argument("--out", default=str(REPO / "docs" / "agents"))
     args = parser.parse_args()
-    out = pathlib.Path(args.out)
-    # The folder holds the example's own files (and the page about them), or nothing else.
-    foreign = sorted(p.name for p in out.iterdir() if p.name not in OWN_FILES) if out.is_dir() else []
-    if foreign:
-        parser.exit(2, f"q_learning.py: --out {out} holds files this example did not write ({', '.join(foreign)}); give another folder\n")
-    out.mkdir(parents=True, exist_ok=True)
+    # The folder holds the examples' own files (and the page about them), or nothing else.
+    out = output_folder(parser, args.out)
     quick = args.quick
     args.envs = 64 if quick else 512
     args.eval_envs = 20 if quick else 200
@@ -156,16 +124,12 @@ def main() -> None:
         train = (0, k)
         for experience, success, spl in q_learning(train, budgets, held_out, args, rng):
             rows.append(("q-learning", k, experience, success, spl))
-        experience, success, spl = memory(train, held_out, args, lengths)
+        experience, success, spl, *_ = memory(train, held_out, args.seeds, args.max_decisions, lengths)
         rows.append(("memory", k, round(experience), success, spl))
         print(f"K={k}: Q-learning {rows[-2][3]:.3f} success after {rows[-2][2]} decisions; "
               f"memory {success:.3f} after {experience:.0f} decisions per memory")
-    with open(out / "q_learning.csv.tmp", "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(["learner", "training_worlds", "experience_decisions", "success", "spl"])
-        for learner, k, e, s, p in rows:
-            w.writerow([learner, k, e, f"{s:.4f}", f"{p:.4f}"])
-    os.replace(out / "q_learning.csv.tmp", out / "q_learning.csv")
+    write_csv(out, "q_learning.csv", ["learner", "training_worlds", "experience_decisions", "success", "spl"],
+              [[learner, k, e, f"{s:.4f}", f"{p:.4f}"] for learner, k, e, s, p in rows])
     try:
         import matplotlib
         matplotlib.use("Agg")

@@ -14,6 +14,14 @@ import pytest
 
 import amnav
 
+# torch's compiler stack (triton, which torch.optim imports on its first use) carries an LLVM of
+# its own: imported after Mesa's llvmpipe has been loaded (the OpenGL tests), it crashes the
+# process; imported first, both work. So it is imported before any test runs.
+try:
+    import torch._dynamo  # noqa: F401
+except ImportError:
+    pass
+
 REPO = pathlib.Path(__file__).resolve().parents[2]
 
 

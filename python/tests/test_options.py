@@ -100,3 +100,13 @@ def test_runs_new_keywords_work(tmp_path):
             assert message in str(e), e
         else:
             raise AssertionError(f"{bad} was not refused")
+
+
+def test_the_stubs_are_the_native_modules():
+    # mypy's stubtest imports amnav._amnav and checks _amnav.pyi against it: every name, class,
+    # signature and default the stub declares is the module's, and the stub misses none.
+    import sys
+
+    done = subprocess.run([sys.executable, "-m", "mypy.stubtest", "amnav._amnav"], capture_output=True, text=True)
+    assert done.returncode == 0, done.stdout[-4000:] + done.stderr[-2000:]
+    assert "Success: no issues found in 1 module" in done.stdout

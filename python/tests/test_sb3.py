@@ -153,3 +153,24 @@ def test_refusals_name_the_keyword():
     assert env.get_attr("action_type") == ["discrete"] * 4
     assert env.env_is_wrapped(object) == [False] * 4
     env.close()
+
+
+def test_the_ppo_example_runs_and_writes_the_same_table_twice(tmp_path):
+    import pathlib
+    import subprocess
+    import sys
+
+    example = pathlib.Path(__file__).resolve().parents[1] / "examples" / "ppo.py"
+    tables = []
+    for run in ("first", "second"):
+        out = tmp_path / run
+        subprocess.run([sys.executable, str(example), "--quick", "--out", str(out)], check=True,
+                       stdout=subprocess.DEVNULL)
+        tables.append((out / "ppo.csv").read_text())
+    rows = tables[0].splitlines()
+    assert rows[0] == "learner,training_worlds,experience_decisions,success,spl,tail_success,training_success"
+    assert [r.split(",")[:3] for r in rows[1:]] == [
+        ["ppo", "1", "1024"], ["ppo", "1", "4096"], ["memory", "1", "1500"],
+        ["ppo", "3", "1024"], ["ppo", "3", "4096"], ["memory", "3", "4500"],
+    ]
+    assert tables[1] == tables[0]
