@@ -49,7 +49,7 @@ pub struct RunRequest {
     pub pictures: Option<u32>,
     /// Draw its animations too (with the pictures), sampling the swarm as it runs.
     pub animation: Option<Animation>,
-    /// The robots it was asked for, already in `worlds` and `params` ([`RobotChoice::apply`]).
+    /// The robots it was asked for, already in `worlds` and `params` ([`RobotChoice::apply`](amnav_engine::model::robots::RobotChoice::apply)).
     pub robots: amnav_engine::model::robots::RobotChoice,
 }
 

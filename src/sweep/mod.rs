@@ -749,7 +749,7 @@ pub struct Options {
     /// Replace a folder of another definition or shard, removing amnav's files only.
     pub force: bool,
     /// The caller draws the pictures once every cell is done (`--render`): until they are in,
-    /// the folder says `writing`, and [`crate::render_folder`] makes it `complete`.
+    /// the folder says `writing`, and `amnav_render::render_folder` makes it `complete`.
     pub then_render: bool,
 }
 

@@ -139,7 +139,7 @@ impl Outcome {
 /// A shortest path's key: world index, robot, robot radius and target radius (their bits).
 type PathKey = (usize, u32, u64, u64);
 
-/// Shortest paths already found, by [`PathKey`].
+/// Shortest paths already found, by `PathKey`.
 #[derive(Clone, Debug, Default)]
 pub struct ShortestPaths(HashMap<PathKey, Option<f64>>);
 
