@@ -28,6 +28,10 @@ and is rewarded with (``amnav.gym``'s module text). The conventions are SB3's:
   next ``reset``, as SB3's VecEnvs do; ``reset`` without one goes on to each environment's next
   episode.
 
+In worlds of several robots (``robots=R``) the rows are worlds x robots, as the VectorEnv's: a
+row whose robot is done waits, its reward 0, until its world's episode ends, and only then is
+it done for SB3 (its ``episode`` length is its robot's decisions, not the steps it waited).
+
 The arrays ``step`` and ``reset`` return are the caller's own (SB3 keeps the observations it is
 given across a step), copied once from the buffers the native session writes into. Rendering
 draws environment 0 only (``render_mode="rgb_array"``).
@@ -60,9 +64,8 @@ class NavVecEnv(VecEnv):
         self.render_mode = render_mode
         super().__init__(self._vec.num_envs, self._vec.single_observation_space, self._vec.single_action_space)
         n = self.num_envs
-        #: Each environment's return and decisions in its episode so far.
+        #: Each environment's return in its episode so far.
         self._returns = np.zeros(n, dtype=np.float64)
-        self._lengths = np.zeros(n, dtype=np.int64)
         self._actions: Optional[np.ndarray] = None
         #: The last step's model signals: a row an environment, a column each of ``SIGNALS``.
         self.signals = np.zeros((n, len(SIGNALS)), dtype=np.uint8)
@@ -79,7 +82,6 @@ class NavVecEnv(VecEnv):
         self._reset_seeds()
         self._reset_options()
         self._returns[:] = 0.0
-        self._lengths[:] = 0
         self.reset_infos = [{} for _ in range(self.num_envs)]
         return obs.copy()
 
@@ -97,7 +99,6 @@ class NavVecEnv(VecEnv):
         rewards = rewards.copy()
         dones = terminated | truncated
         self._returns += rewards
-        self._lengths += 1
         np.copyto(self.signals, infos["signals"])
         out: List[dict] = [{} for _ in range(self.num_envs)]
         if dones.any():
@@ -110,10 +111,12 @@ class NavVecEnv(VecEnv):
                 info["terminal_observation"] = final[k]
                 info["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
                 info["is_success"] = bool(terminated[i])
-                info["episode"] = {"r": float(self._returns[i]), "l": int(self._lengths[i]), "t": now}
-                info["episode_stats"] = {key: v[i].item() for key, v in stats.items() if not key.startswith("_")}
+                episode = {key: v[i].item() for key, v in stats.items() if not key.startswith("_")}
+                # Its length is its robot's decisions: in a world of several robots, the steps
+                # a row waited after its robot was done are not its robot's.
+                info["episode"] = {"r": float(self._returns[i]), "l": int(episode["decisions"]), "t": now}
+                info["episode_stats"] = episode
             self._returns[ended] = 0.0
-            self._lengths[ended] = 0
             obs, _ = self._vec.reset(options={"reset_mask": dones})
         return obs.copy(), rewards, dones, out
 

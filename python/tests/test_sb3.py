@@ -86,20 +86,39 @@ def test_its_steps_are_the_vector_envs_under_the_same_actions(action_type):
     gym.close()
 
 
-def test_an_episodes_return_is_the_sum_of_its_rewards():
+def test_an_episodes_return_is_the_sum_of_its_rewards_and_its_length_its_steps():
     env = NavVecEnv(4, world=near(), max_decisions=60)
     env.seed(0)
     obs = env.reset()
-    sums = np.zeros(4)
+    sums, steps = np.zeros(4), np.zeros(4, dtype=np.int64)
     seen = 0
     for step in range(200):
         obs, rewards, dones, infos = env.step(agent(obs, step))
         sums += rewards
+        steps += 1
         for i in np.flatnonzero(dones):
             assert infos[i]["episode"]["r"] == pytest.approx(sums[i], abs=0), (step, i)
-            sums[i] = 0.0
+            assert infos[i]["episode"]["l"] == steps[i], (step, i)
+            sums[i], steps[i] = 0.0, 0
             seen += 1
     assert seen >= 4
+
+
+def test_in_worlds_of_robots_a_rows_episode_is_its_robots():
+    # Two robots a world: a world's rows are done together, each with its robot's decisions.
+    env = NavVecEnv(8, world="crossing", robots=2, max_decisions=300)
+    env.seed(3)
+    obs = env.reset()
+    rng = np.random.default_rng(1)
+    ended = 0
+    for _ in range(700):
+        obs, rewards, dones, infos = env.step(rng.integers(0, 4, size=8))
+        assert np.array_equal(dones[0::2], dones[1::2])
+        for i in np.flatnonzero(dones):
+            assert infos[i]["episode"]["l"] == infos[i]["episode_stats"]["decisions"] <= 300
+            ended += 1
+    assert ended >= 8
+    env.close()
 
 
 def test_ppo_learns_on_the_native_vec_env_then_predicts():
