@@ -5,7 +5,10 @@
 //! its default autoreset: every environment's step but those that only began a new episode.
 //! Each row is measured with the four actions and with the agent's own wheel speeds
 //! (random levels of 1,024). The last column is the bytes a step reads back from the device per
-//! environment (0 on the CPU).
+//! environment (0 on the CPU). On the CPU a third row, `memory`, steps the built-in controller
+//! itself through a session, one step a call ([`Session::advance`]): the stepping loop's cost
+//! beside the batch's, on the same robots' decisions, apart from what random actions make the
+//! robots do.
 
 use crate::session::{Session, SessionBackend};
 use amnav_engine::backend::{Backend, BackendChoice, EngineSpec};
@@ -95,8 +98,28 @@ fn agent_rate(
 
 /// The built-in controller's decisions per second on `worlds`, one trial of `ENVS` seeds.
 fn memory_rate(engine: &Backend, worlds: Vec<World>, params: &Params) -> Result<f64> {
+    let outcome = engine.run(
+        &memory_batch(worlds, params).compile()?,
+        &RunOptions::default(),
+    )?;
+    Ok(outcome.decisions as f64 / outcome.seconds.max(1e-9))
+}
+
+/// The built-in controller's decisions per second on the same batch, stepped through a CPU
+/// session one step a call as an agent's are ([`Session::advance`]): what the stepping loop
+/// costs beside the batch, apart from what an agent's actions make the robots do.
+fn memory_stepped_rate(worlds: Vec<World>, params: &Params) -> Result<f64> {
+    let mut session = Session::memory(memory_batch(worlds, params), SessionBackend::Cpu)?;
+    let start = Instant::now();
+    while !session.advance(1)? {}
+    let seconds = start.elapsed().as_secs_f64();
+    Ok(session.outcome()?.decisions as f64 / seconds.max(1e-9))
+}
+
+/// One trial of `ENVS` seeds on `worlds`, seed i in world i mod the worlds.
+fn memory_batch(worlds: Vec<World>, params: &Params) -> Batch {
     let seeds: Vec<u32> = (0..ENVS).collect();
-    let batch = if worlds.len() == 1 {
+    if worlds.len() == 1 {
         Batch::seeds(worlds[0].clone(), params.clone(), seeds)
     } else {
         let jobs = seeds
@@ -113,9 +136,7 @@ fn memory_rate(engine: &Backend, worlds: Vec<World>, params: &Params) -> Result<
             params: vec![params.clone()],
             jobs,
         }
-    };
-    let outcome = engine.run(&batch.compile()?, &RunOptions::default())?;
-    Ok(outcome.decisions as f64 / outcome.seconds.max(1e-9))
+    }
 }
 
 /// The session rows: dense12, and worlds 0..1,000 of the forest family, on each backend asked
@@ -170,8 +191,12 @@ pub fn rows(engine: &EngineSpec, forest: &[World]) -> Result<()> {
             // the run falls on both.
             // Per round: the built-in controller, then the agent of each action type.
             let (mut agent, mut built_in, mut bytes) = ([vec![], vec![]], vec![], 0.0);
+            let mut stepped = vec![];
             for _ in 0..ROUNDS {
                 built_in.push(memory_rate(&engine, worlds.clone(), &params)?);
+                if !on_gpu {
+                    stepped.push(memory_stepped_rate(worlds.clone(), &params)?);
+                }
                 for (wheels, rates) in agent.iter_mut().enumerate() {
                     let session = match (&gpu, on_gpu) {
                         (Some(gpu), true) => SessionBackend::Gpu(gpu.clone().into()),
@@ -194,6 +219,19 @@ pub fn rows(engine: &EngineSpec, forest: &[World]) -> Result<()> {
                     built_in / 1e6,
                     rate / built_in,
                     bytes
+                );
+            }
+            if !stepped.is_empty() {
+                let rate = median(&mut stepped);
+                sayln!(
+                    "{:<12} {:>8} {:>9} {:>13.2}M {:>15.2}M {:>8.2} {:>12}",
+                    name,
+                    engine.name(),
+                    "memory",
+                    rate / 1e6,
+                    built_in / 1e6,
+                    rate / built_in,
+                    "-"
                 );
             }
         }
