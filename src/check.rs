@@ -94,7 +94,7 @@ impl CheckRequest {
             .saturating_add(gpu);
         amnav_engine::batch::within_available(need, |need, free| {
             format!(
-                "a check of {} x {} (each run on both paths) needs about {need:.1} GB at its peak (both paths' records and final states), more than the {free:.1} GB available: check fewer --seeds or --trials",
+                "a check of {} x {} (each run on both paths) needs about {need:.1} GB at its peak (both paths' records and final states), more than the {free:.1} GB available: check fewer ⟨seeds⟩ or ⟨trials⟩",
                 amnav_engine::stdout::count(instances as u64, "instance"),
                 amnav_engine::stdout::count(trials as u64, "trial"),
             )

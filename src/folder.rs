@@ -511,7 +511,7 @@ impl Folder {
                     return Err(folder_err(
                         dir,
                         format!(
-                            "is not empty ({first}{}) and has no {MANIFEST_JSON}: amnav did not make it, and will not write into it; give a new or empty --out",
+                            "is not empty ({first}{}) and has no {MANIFEST_JSON}: amnav did not make it, and will not write into it; give a new or empty ⟨out⟩",
                             if foreign.len() > 1 { format!(" and {} more", foreign.len() - 1) } else { String::new() }
                         ),
                     ));
@@ -540,7 +540,7 @@ impl Folder {
                     Some(reason) if !claim.force => {
                         return Err(folder_err(
                             dir,
-                            format!("{reason}; give another --out, or --force to replace it"),
+                            format!("{reason}; give another ⟨out⟩, or ⟨force⟩ to replace it"),
                         ))
                     }
                     Some(_) => {

@@ -74,27 +74,27 @@ impl Default for Animation {
 }
 
 impl Animation {
-    /// Refuses a frame size, rate or swarm outside what the flags allow, naming the flag.
+    /// Refuses a frame size, rate or swarm outside what the options allow, naming the option.
     pub fn check(&self) -> Result<()> {
-        let bad = |flag: &str, reason: String| Error::Flag {
-            flag: flag.into(),
+        let bad = |name: &str, reason: String| Error::Option {
+            name: name.into(),
             reason,
         };
         if !(160..=2000).contains(&self.frame_size) {
             return Err(bad(
-                "--frame-size",
+                "frame_size",
                 format!("{} is outside 160 to 2000 pixels", self.frame_size),
             ));
         }
         if !(1..=60).contains(&self.fps) {
             return Err(bad(
-                "--fps",
+                "fps",
                 format!("{} is outside 1 to 60 frames a second", self.fps),
             ));
         }
         if !(1..=100_000).contains(&self.swarm) {
             return Err(bad(
-                "--swarm",
+                "swarm",
                 format!("{} is outside 1 to 100,000 instances", self.swarm),
             ));
         }

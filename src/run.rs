@@ -117,7 +117,7 @@ impl RunRequest {
             if self.pictures.is_none() {
                 return Err(Error::Option {
                     name: "animate".into(),
-                    reason: "draws with the pictures: add --render".into(),
+                    reason: "draws with the pictures: add ⟨render⟩".into(),
                 });
             }
         }

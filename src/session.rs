@@ -357,8 +357,8 @@ pub struct Session {
 const AGENT_BUDGET: u32 = 4;
 
 fn bad(field: &str, reason: String) -> Error {
-    Error::Flag {
-        flag: field.into(),
+    Error::Argument {
+        name: field.into(),
         reason,
     }
 }

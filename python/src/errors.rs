@@ -15,26 +15,23 @@ pyo3::create_exception!(
     "An output folder was refused: it holds something amnav did not make, or another run."
 );
 
-/// The exception an error raises, its message the command line's: the error and each cause
-/// under it (the OS's reason a file cannot be read), as `amnav: error:` prints them; an
-/// option is named as Python's keyword (`image_size=`), not as the command line's flag.
+/// The exception an error raises, its message the command line's but for the options: the
+/// error and each cause under it (the OS's reason a file cannot be read), as `amnav: error:`
+/// prints them, with each option's mark worded as Python's keyword (`image_size=`,
+/// `backend='gpu'`), not as the command line's flag.
 pub fn to_py(e: Error) -> PyErr {
-    let mut message = match &e {
-        Error::Option { name, reason } => format!("{name}=: {reason}"),
-        Error::Flag { flag, reason } => format!("{}: {reason}", keyword(flag)),
-        Error::Sweep { place, reason } => format!("{}: {reason}", keyword(place)),
-        e => e.to_string(),
-    };
+    let mut message = e.to_string();
     let mut cause = std::error::Error::source(&e);
     while let Some(c) = cause {
         message = format!("{message}: {c}");
         cause = c.source();
     }
+    let message = amnav::word(&message, &keyword);
     match e {
         Error::World { .. }
         | Error::Param { .. }
         | Error::Input { .. }
-        | Error::Flag { .. }
+        | Error::Argument { .. }
         | Error::Option { .. }
         | Error::Sweep { .. }
         | Error::Batch(_) => PyValueError::new_err(message),
@@ -48,21 +45,12 @@ pub fn to_py(e: Error) -> PyErr {
     }
 }
 
-/// A command-line flag as Python's keyword: `--frame-size` is `frame_size=`, `--backend gpu`
-/// is `backend='gpu'`; anything else (a file, a cell) is said as it is.
-fn keyword(place: &str) -> String {
-    let Some(flag) = place.strip_prefix("--") else {
-        return place.to_string();
-    };
-    let (name, value) = flag.split_once(' ').unwrap_or((flag, ""));
-    if name.is_empty() || !name.chars().all(|c| c.is_ascii_lowercase() || c == '-') {
-        return place.to_string();
-    }
-    let name = name.replace('-', "_");
-    if value.is_empty() {
-        format!("{name}=")
-    } else {
-        format!("{name}={value:?}").replace('"', "'")
+/// An option's mark as Python's keyword: `⟨frame_size⟩` is `frame_size=`, `⟨backend gpu⟩`
+/// is `backend='gpu'`.
+pub fn keyword(name: &str, value: Option<&str>) -> String {
+    match value {
+        Some(value) => format!("{name}={value:?}").replace('"', "'"),
+        None => format!("{name}="),
     }
 }
 

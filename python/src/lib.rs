@@ -356,12 +356,7 @@ pub fn no_gpu(api: GpuApi) -> PyErr {
         threads: None,
     }
     .no_gpu();
-    match e {
-        amnav::Error::Flag { reason, .. } => {
-            PyValueError::new_err(format!("backend='gpu': {reason}"))
-        }
-        e => to_py(e),
-    }
+    to_py(e)
 }
 
 /// The engine a `backend` names: `auto` takes a hardware GPU and otherwise the CPU path, as
@@ -917,12 +912,7 @@ fn render(
 
 /// A command's options as `(name, kind, default, help)`: kind is flag, value, many or
 /// positional; default is the text the command line shows, or None.
-type FieldRow = (
-    &'static str,
-    &'static str,
-    Option<&'static str>,
-    &'static str,
-);
+type FieldRow = (&'static str, &'static str, Option<&'static str>, String);
 
 /// A command's options, as the Python package builds its signature from them.
 fn fields(fields: &[amnav::options::Field]) -> Vec<FieldRow> {
@@ -936,7 +926,12 @@ fn fields(fields: &[amnav::options::Field]) -> Vec<FieldRow> {
                 FieldKind::Many => "many",
                 FieldKind::Positional => "positional",
             };
-            (f.name, kind, f.default, f.help)
+            (
+                f.name,
+                kind,
+                f.default,
+                amnav::word(f.help, &errors::keyword),
+            )
         })
         .collect()
 }
@@ -954,6 +949,8 @@ fn parameters() -> Vec<(&'static str, String, String, &'static str)> {
 fn _amnav(m: &Bound<'_, PyModule>) -> PyResult<()> {
     // A process forked from this one knows its rayon pool is gone (`amnav::forked`).
     amnav::note_process();
+    // What the library prints names an option as Python's keyword.
+    amnav::stdout::spell_options_as(errors::keyword);
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("OBSERVATION_FIELDS", amnav::OBSERVATION_FIELDS.to_vec())?;
     m.add("SIGNALS", amnav::Signals::NAMES.to_vec())?;

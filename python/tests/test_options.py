@@ -26,6 +26,22 @@ def _help_blocks(command):
     return blocks
 
 
+def _as_flags(help_text):
+    """A help text as Python words its options (`seeds=`, `set='trials=N'`), in the command
+    line's words (`--seeds`, `--set trials=N`)."""
+    flag = lambda name: "--" + name.replace("_", "-")
+    text = re.sub(r"\b([a-z_]+)='([^']*)'", lambda m: f"{flag(m.group(1))} {m.group(2)}", help_text)
+    return re.sub(r"\b([a-z_]+)=(?=[\s,.;:)]|$)", lambda m: flag(m.group(1)), text)
+
+
+def test_help_words_its_options_for_each_front_end():
+    helps = {name: text for name, _, _, text in _amnav.RUN_FIELDS}
+    assert helps["frozen"].endswith("(with train_worlds=)")
+    assert "(the same as set='trials=N';" in helps["trials"]
+    assert _as_flags(helps["trials"]).startswith("Trials per instance (the same as --set trials=N;")
+    assert "--" not in "".join(helps.values())
+
+
 def _python_default(kind, text):
     if kind == "flag":
         return False
@@ -43,7 +59,7 @@ def _check(command, fields, function, first, required):
         assert flag in blocks, f"amnav {command} --help has no --{flag}"
         block = blocks[flag]
         # The help is the declared one, as both front ends show it.
-        assert " ".join(help_text.split()[:6]) in " ".join(block.split()), (name, block)
+        assert " ".join(_as_flags(help_text).split()[:8]) in " ".join(block.split()), (name, block)
         shown = re.search(r"\[default: ([^\]]+)\]", block)
         if default is None:
             assert shown is None or name == "swarm", (name, shown)

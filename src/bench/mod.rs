@@ -294,23 +294,23 @@ fn bench_rows(request: &BenchRequest) -> Result<()> {
     Ok(())
 }
 
-/// Refuses what no row can measure, naming the flag.
+/// Refuses what no row can measure, naming the option.
 fn check(request: &BenchRequest) -> Result<()> {
-    let flag = |flag: &str, reason: &str| amnav_engine::error::Error::Flag {
-        flag: flag.into(),
+    let flag = |name: &str, reason: &str| amnav_engine::error::Error::Option {
+        name: name.into(),
         reason: reason.into(),
     };
     if request.instances == Some(0) {
-        return Err(flag("--instances", "must be at least 1").into());
+        return Err(flag("instances", "must be at least 1").into());
     }
     if request.max_decisions == Some(0) {
-        return Err(flag("--max-decisions", "must be at least 1").into());
+        return Err(flag("max_decisions", "must be at least 1").into());
     }
     if let Some(m) = request.max_decisions {
         // The parameter's own limits.
         Params::default()
             .set("max_decisions", &m.to_string())
-            .map_err(|e| flag("--max-decisions", &e.to_string()))?;
+            .map_err(|e| flag("max_decisions", &e.to_string()))?;
     }
     let custom = request.world.is_some()
         || request.instances.is_some()
@@ -318,8 +318,8 @@ fn check(request: &BenchRequest) -> Result<()> {
         || request.robots.is_some();
     if request.rows == Rows::Session && custom {
         return Err(flag(
-            "--rows session",
-            "runs its own rows (4,096 environments on dense12 and on 1,000 forest worlds): drop --world, --instances and --max-decisions",
+            "rows session",
+            "runs its own rows (4,096 environments on dense12 and on 1,000 forest worlds): drop ⟨world⟩, ⟨instances⟩ and ⟨max_decisions⟩",
         )
         .into());
     }
@@ -393,7 +393,7 @@ impl Layout {
                     return Err(amnav_engine::error::Error::Option {
                         name: "world".into(),
                         reason: format!(
-                            "{} is a family file: bench measures one world file (`amnav run --world FAMILY --worlds A..B` runs a family)",
+                            "{} is a family file: bench measures one world file (a run with ⟨world FAMILY⟩ and ⟨worlds A..B⟩ runs a family)",
                             p.display()
                         ),
                     }
@@ -409,7 +409,7 @@ impl Layout {
         amnav_engine::batch::check_memory(
             instances as usize,
             Params::default().trials as usize,
-            "measure fewer --instances",
+            "measure fewer ⟨instances⟩",
         )?;
         let rows = vec![Row {
             world: world.name.clone(),

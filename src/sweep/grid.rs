@@ -49,7 +49,7 @@ pub fn parse_axis(text: &str, place: &str) -> Result<Axis> {
     let (key, spec) = (key.trim(), spec.trim());
     if !sweepable(key) {
         return Err(err(format!(
-            "`{key}` cannot be swept: it is not a parameter (see `amnav run --help`), `world`, `preset`, `robots` or a family's knob (family.density, family.gap, family.clearance, family.size)"
+            "`{key}` cannot be swept: it is not a parameter (a key ⟨set⟩ takes), `world`, `preset`, `robots` or a family's knob (family.density, family.gap, family.clearance, family.size)"
         )));
     }
     if spec.is_empty() {

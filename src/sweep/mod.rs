@@ -146,7 +146,7 @@ fn no_label_twice(drawn: &[Drawn], world_names: &[String]) -> Result<()> {
             .find(|(b, _, l)| l == label && b.0 != a.0 && b.1 == a.1)
         {
             return Err(Error::Sweep {
-                place: "--world".into(),
+                place: "⟨world⟩".into(),
                 reason: format!(
                     "{} and {} are both named {label}: their cells could not be told apart",
                     world_names[b.0], world_names[a.0]
@@ -174,7 +174,7 @@ fn no_cell_twice(cells: &[Cell], axes: &[Axis]) -> Result<()> {
             Entry::Occupied(first) => {
                 let a = first.get();
                 return Err(Error::Sweep {
-                    place: "--grid".into(),
+                    place: "⟨grid⟩".into(),
                     reason: format!(
                         "{} and {} are the same setting once in the engine's fixed point, so their records would be identical: give values further apart",
                         cell_place(a.index, axes, &a.values),
@@ -218,7 +218,7 @@ fn axes_of(
     }
     let mut flag_keys: Vec<String> = Vec::new();
     for text in flag_grid {
-        let axis = parse_axis(text, "--grid")?;
+        let axis = parse_axis(text, "⟨grid⟩")?;
         if flag_keys.contains(&axis.key) {
             return Err(Error::Option {
                 name: "grid".into(),
@@ -250,14 +250,14 @@ fn one_source_of_worlds(axes: &[Axis], worlds: &[String]) -> Result<()> {
     let world_axis = axes.iter().any(|a| a.key == "world");
     if world_axis && !worlds.is_empty() {
         return Err(Error::Sweep {
-            place: "--world".into(),
-            reason: "the worlds are a grid axis already: give them either as `world` or as --grid world=...".into(),
+            place: "⟨world⟩".into(),
+            reason: "the worlds are a grid axis already: give them either as `world` or as ⟨grid world=...⟩".into(),
         });
     }
     if !world_axis && worlds.is_empty() {
         return Err(Error::Sweep {
-            place: "--world".into(),
-            reason: "a sweep needs a world: --world FILE, `world = ...` in the sweep file, or --grid world=...".into(),
+            place: "⟨world⟩".into(),
+            reason: "a sweep needs a world: ⟨world FILE⟩, `world = ...` in the sweep file, or ⟨grid world=...⟩".into(),
         });
     }
     Ok(())
@@ -311,7 +311,7 @@ impl Definition {
         let world_place = if flags.worlds.is_empty() {
             place.as_str()
         } else {
-            "--world"
+            "⟨world⟩"
         };
         no_world_twice(&worlds, world_place)?;
         let axes = axes_of(&spec.grid, &flags.grid, &beside, &place)?;
@@ -421,8 +421,8 @@ fn load_worlds(
     let Some(range) = range else {
         if !knobs.is_empty() {
             return Err(Error::Sweep {
-                place: "--worlds".into(),
-                reason: "a family's knob is swept over a range of its worlds: give --worlds A..B (or `worlds` in the sweep file)".into(),
+                place: "⟨worlds⟩".into(),
+                reason: "a family's knob is swept over a range of its worlds: give ⟨worlds A..B⟩ (or `worlds` in the sweep file)".into(),
             });
         }
         let world = load_world(name)?;
@@ -433,7 +433,7 @@ fn load_worlds(
         ));
     };
     let not_a_family = |what: &str| Error::Sweep {
-        place: "--worlds".into(),
+        place: "⟨worlds⟩".into(),
         reason: format!("{name} is {what}, not a family file: a range of worlds needs one"),
     };
     let mut family = match amnav_engine::model::resolve_as(Path::new(name), true)? {
@@ -994,10 +994,10 @@ impl Plan {
         // with shards; one cell's part only with fewer seeds or trials.
         let mut advice = "sweep fewer seeds or trials per cell".to_string();
         if cells_per_part.min(cells) > 1 {
-            advice += ", or give a smaller --chunk";
+            advice += ", or give a smaller ⟨chunk⟩";
         }
         if cells > 1 {
-            advice += ", or run it in shards (--shard)";
+            advice += ", or run it in shards (⟨shard⟩)";
         }
         amnav_engine::batch::within_available(need, |need, free| {
             format!(

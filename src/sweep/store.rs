@@ -544,8 +544,8 @@ fn table(cells_csv: &[u8], header: &[String], lead: usize) -> Result<String> {
 /// See [`super::merge`].
 pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<Assembled> {
     if dirs.is_empty() {
-        return Err(Error::Flag {
-            flag: "amnav merge".into(),
+        return Err(Error::Argument {
+            name: "merge".into(),
             reason: "give the shard folders to merge".into(),
         });
     }

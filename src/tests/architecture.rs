@@ -5,7 +5,9 @@
 //! - within each crate, the modules import one another without a cycle (a module may use its
 //!   own submodules and those below it, never one that uses it back);
 //! - no function of the GPU driver is longer than a screen, and no library function longer than
-//!   100 lines.
+//!   100 lines;
+//! - no library crate spells a command-line flag in what it says: an option is named by its
+//!   mark (`⟨seeds⟩`), which each front end words.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -216,6 +218,90 @@ fn no_library_function_is_longer_than_100_lines() {
         long.is_empty(),
         "functions longer than {LONGEST} lines (split them into the work they do and the text they write):\n{}",
         long.join("\n")
+    );
+}
+
+/// The string literals of one line of Rust (a char literal such as `'"'` is not one).
+fn literals(line: &str) -> Vec<String> {
+    let chars: Vec<char> = line.chars().collect();
+    let (mut out, mut i, mut current) = (Vec::new(), 0, None::<String>);
+    while i < chars.len() {
+        let c = chars[i];
+        match current.as_mut() {
+            None if c == '/' && chars.get(i + 1) == Some(&'/') => break,
+            None if c == '\'' && chars.get(i + 2) == Some(&'\'') => i += 2,
+            None if c == '\''
+                && chars.get(i + 1) == Some(&'\\')
+                && chars.get(i + 3) == Some(&'\'') =>
+            {
+                i += 3
+            }
+            None if c == '"' => current = Some(String::new()),
+            None => {}
+            Some(text) if c == '\\' => {
+                text.push(c);
+                if let Some(&next) = chars.get(i + 1) {
+                    text.push(next);
+                }
+                i += 1;
+            }
+            Some(_) if c == '"' => out.push(current.take().unwrap()),
+            Some(text) => text.push(c),
+        }
+        i += 1;
+    }
+    out
+}
+
+/// The lines of `text` whose string literals spell a command-line flag (`--seeds`), but for
+/// those that say they are a shell command.
+fn flag_spellings(text: &str) -> Vec<(usize, String)> {
+    let is_flag = |s: &str| {
+        s.match_indices("--")
+            .any(|(i, _)| s[i + 2..].starts_with(|c: char| c.is_ascii_lowercase() || c == '{'))
+    };
+    text.lines()
+        .enumerate()
+        .filter(|(_, line)| !line.contains("a shell command, not a message"))
+        .filter(|(_, line)| literals(line).iter().any(|l| is_flag(l)))
+        .map(|(i, line)| (i + 1, line.trim().to_string()))
+        .collect()
+}
+
+#[test]
+fn the_scan_for_flag_spellings_finds_them() {
+    let text = "let a = \"give --seeds\";\nlet b = format!(\"--{}\", n);\n// \"--out\" in a comment\nlet c = '\"'; let d = \"a---|b\";\nlet e = \"x\" // \"--out\"\n";
+    assert_eq!(
+        flag_spellings(text)
+            .iter()
+            .map(|(l, _)| *l)
+            .collect::<Vec<_>>(),
+        vec![1, 2]
+    );
+    assert_eq!(literals(r#"f('"', "a \" b", "c")"#), vec!["a \\\" b", "c"]);
+}
+
+#[test]
+fn no_library_crate_spells_a_flag() {
+    let mut files = Vec::new();
+    for src in CRATES {
+        sources(&root().join(src), &mut files);
+    }
+    let tests = root().join("src/tests");
+    let mut found = Vec::new();
+    for file in files.iter().filter(|f| !f.starts_with(&tests)) {
+        let text = std::fs::read_to_string(file).unwrap();
+        // A file's unit tests may say what a front end prints.
+        let text = text.split("#[cfg(test)]").next().unwrap_or("");
+        for (line, code) in flag_spellings(text) {
+            let rel = file.strip_prefix(root()).unwrap().display().to_string();
+            found.push(format!("{rel}:{line}: {code}"));
+        }
+    }
+    assert!(
+        found.is_empty(),
+        "the library names an option by its mark (`⟨seeds⟩`, `⟨backend gpu⟩`), and each front end words it; these spell a flag:\n{}",
+        found.join("\n")
     );
 }
 

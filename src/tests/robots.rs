@@ -406,7 +406,7 @@ fn bad_robots_are_refused_naming_the_file_and_the_robot() {
         let e = with_robots(sparse(), Some(bad)).unwrap_err().to_string();
         assert_eq!(
             e,
-            format!("--robots: {bad} robots: a world holds 1 to 16 (the robots of a world are lanes of one GPU workgroup)")
+            format!("⟨robots⟩: {bad} robots: a world holds 1 to 16 (the robots of a world are lanes of one GPU workgroup)")
         );
     }
     // Side by side, the robots of lanes 2 and -2 (1 m aside) leave a corridor 2 m wide.

@@ -50,8 +50,8 @@ fn bad_axes_are_refused_with_the_reason() {
         ("eta=0:1e1:1", "not a decimal"),
         ("max_decisions=1:100000:1", "more than 10000"),
     ] {
-        let e = parse_axis(text, "--grid").expect_err(text).to_string();
-        assert!(e.starts_with("--grid: "), "{e}");
+        let e = parse_axis(text, "⟨grid⟩").expect_err(text).to_string();
+        assert!(e.starts_with("⟨grid⟩: "), "{e}");
         assert!(e.contains(words), "{text}: {e}");
     }
 }
@@ -282,7 +282,7 @@ fn a_changed_definition_is_refused() {
         "{e}"
     );
     assert!(e.contains("`set`"), "{e}");
-    assert!(e.contains("--force to replace it"), "{e}");
+    assert!(e.contains("⟨force⟩ to replace it"), "{e}");
     // The unchanged definition resumes.
     let r = run(&Plan::new(&small()).unwrap(), &options(&out)).unwrap();
     assert_eq!((r.skipped, r.finished), (1, true));
@@ -421,7 +421,7 @@ fn a_familys_knob_is_an_axis_of_worlds() {
     let e = Plan::new(&definition("family.density=2", None).unwrap())
         .unwrap_err()
         .to_string();
-    assert!(e.contains("--worlds A..B"), "{e}");
+    assert!(e.contains("⟨worlds A..B⟩"), "{e}");
     let e = Plan::new(&definition("family.size=9", Some("0..2")).unwrap())
         .unwrap_err()
         .to_string();

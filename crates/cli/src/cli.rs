@@ -1,7 +1,7 @@
 //! The command line: raw arguments become a validated batch before anything runs, then the
 //! drivers run it and write their outputs through temporary files.
 
-use amnav::options::{default, help as opt, RUN, SWEEP};
+use amnav::options::{default, Field, RUN, SWEEP};
 use amnav::stdout::{count, noteln, say, sayln};
 use amnav::{
     check_image_size, embedded, parse_worlds, table, Animation, Arrived, BackendChoice,
@@ -10,6 +10,21 @@ use amnav::{
 };
 use anyhow::{Context, Result};
 use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
+
+/// The command line's spelling of an option's mark: `⟨image_size⟩` is `--image-size`,
+/// `⟨backend gpu⟩` is `--backend gpu`.
+pub fn flag(name: &str, value: Option<&str>) -> String {
+    let flag = format!("--{}", name.replace('_', "-"));
+    match value {
+        Some(value) => format!("{flag} {value}"),
+        None => flag,
+    }
+}
+
+/// Option `name`'s help, as the table declares it, in the command line's words.
+fn opt(fields: &'static [Field], name: &str) -> String {
+    amnav::word(amnav::options::help(fields, name), &flag)
+}
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -427,8 +442,8 @@ fn command(cli: Cli) -> Result<ExitCode> {
         Some(Command::Paper(args)) => {
             check_image_size(args.image_size)?;
             if args.seeds == 0 {
-                return Err(Error::Flag {
-                    flag: "--seeds".into(),
+                return Err(Error::Option {
+                    name: "seeds".into(),
                     reason: "must be at least 1".into(),
                 }
                 .into());
@@ -547,8 +562,8 @@ fn load_worlds(
                 Some(r) => family.with_robots(r)?,
                 None => family,
             };
-            let range = range.ok_or_else(|| Error::Flag {
-                flag: "--worlds".into(),
+            let range = range.ok_or_else(|| Error::Option {
+                name: "worlds".into(),
                 reason: format!(
                     "{} is a family: say which of its worlds, as --worlds A..B",
                     path.display()
@@ -565,8 +580,8 @@ fn load_worlds(
         }
     };
     if range.as_ref().is_some_and(|r| *r != (0..1)) {
-        return Err(Error::Flag {
-            flag: "--worlds".into(),
+        return Err(Error::Option {
+            name: "worlds".into(),
             reason: format!(
                 "{} is a world file, a family of one world: only --worlds 0..1",
                 path.display()
@@ -580,8 +595,8 @@ fn load_worlds(
 /// `amnav world check`: one world file, or worlds A..B of a family, with their shortest paths.
 fn world_check(file: &std::path::Path, radius: f64, worlds: Option<&str>) -> Result<ExitCode> {
     if !(radius.is_finite() && (0.01..=1.0).contains(&radius)) {
-        return Err(Error::Flag {
-            flag: "--radius".into(),
+        return Err(Error::Option {
+            name: "radius".into(),
             reason: format!("{} is outside 0.01 to 1 m", amnav::number(radius)),
         }
         .into());
@@ -594,8 +609,8 @@ fn world_check(file: &std::path::Path, radius: f64, worlds: Option<&str>) -> Res
                 .transpose()?
                 .is_some_and(|r| r != (0..1))
             {
-                return Err(Error::Flag {
-                    flag: "--worlds".into(),
+                return Err(Error::Option {
+                    name: "worlds".into(),
                     reason: format!(
                         "{} is a world file, a family of one world: only --worlds 0..1",
                         file.display()
@@ -675,8 +690,8 @@ fn world_check(file: &std::path::Path, radius: f64, worlds: Option<&str>) -> Res
 /// The curriculum `run --train-worlds A..B --worlds C..D` asks for, checked before a world is
 /// drawn or a seed listed.
 fn curriculum_request(args: &RunArgs) -> Result<CurriculumRequest> {
-    let bad = |flag: &str, reason: String| Error::Flag {
-        flag: flag.into(),
+    let bad = |flag: &str, reason: String| Error::Option {
+        name: flag.trim_start_matches("--").replace('-', "_"),
         reason,
     };
     let drawn = [
@@ -902,8 +917,8 @@ fn render_command(
 ) -> Result<ExitCode> {
     check_image_size(image_size)?;
     if let Some(n) = animate.swarm {
-        return Err(Error::Flag {
-            flag: "--swarm".into(),
+        return Err(Error::Option {
+            name: "swarm".into(),
             reason: format!(
                 "render draws the swarm the run sampled, so {n} cannot change it: rerun `amnav run ... --animate --swarm {n}`"
             ),
@@ -1000,8 +1015,8 @@ fn check_command(args: &CheckArgs) -> Result<ExitCode> {
         all &= said(&report, &format!("{}: ", api.name()));
     }
     if found == 0 {
-        return Err(Error::Flag {
-            flag: "--every-api".into(),
+        return Err(Error::Option {
+            name: "every_api".into(),
             reason: "no GPU adapter was found through any API (install mesa-vulkan-drivers, or libegl1 libegl-mesa0 libgl1-mesa-dri)".into(),
         }
         .into());
@@ -1041,8 +1056,8 @@ fn sweep_command(args: &SweepArgs) -> Result<ExitCode> {
     let plan = Plan::new(&definition)?;
     let shard = args.shard.as_deref().map(Shard::parse).transpose()?;
     if args.chunk == Some(0) {
-        return Err(Error::Flag {
-            flag: "--chunk".into(),
+        return Err(Error::Option {
+            name: "chunk".into(),
             reason: "must be at least 1".into(),
         }
         .into());

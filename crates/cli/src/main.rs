@@ -30,11 +30,14 @@ fn main() -> ExitCode {
     if STARTED_WITHOUT_STDOUT.load(Ordering::Relaxed) {
         amnav::stdout::started_without_stdout();
     }
+    // What the library prints and refuses names an option as its flag.
+    amnav::stdout::spell_options_as(cli::flag);
     match cli::run() {
         Ok(code) => code,
         Err(e) => {
+            let message = amnav::word(&format!("{e:#}"), &cli::flag);
             // A closed or full stderr loses the message, never the exit code.
-            let _ = writeln!(std::io::stderr(), "amnav: error: {e:#}");
+            let _ = writeln!(std::io::stderr(), "amnav: error: {message}");
             ExitCode::from(2)
         }
     }

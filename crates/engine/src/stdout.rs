@@ -5,7 +5,28 @@
 
 use std::io::Write;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Mutex;
+use std::sync::{Mutex, OnceLock};
+
+/// How this process's front end spells an option's mark (`⟨seeds⟩`) in what the library
+/// prints: set once by the front end ([`spell_options_as`]).
+static SPELLING: OnceLock<fn(&str, Option<&str>) -> String> = OnceLock::new();
+
+/// Says how the front end spells an option in the library's printed lines and messages (the
+/// command line `--seeds`, Python `seeds=`): [`write`] and [`note`] word the marks of their
+/// text with it ([`crate::error::word`]). The first call wins.
+pub fn spell_options_as(spell: fn(&str, Option<&str>) -> String) {
+    let _ = SPELLING.set(spell);
+}
+
+/// `text` in the front end's words, if it has set its spelling and the text marks an option.
+pub fn worded(text: &str) -> std::borrow::Cow<'_, str> {
+    match SPELLING.get() {
+        Some(spell) if text.contains(crate::error::OPTION_OPEN) => {
+            std::borrow::Cow::Owned(crate::error::word(text, spell))
+        }
+        _ => std::borrow::Cow::Borrowed(text),
+    }
+}
 
 /// Set once stdout refuses a write: nothing more is printed.
 static CLOSED: AtomicBool = AtomicBool::new(false);
@@ -23,8 +44,9 @@ pub fn started_without_stdout() {
     NO_STDOUT.store(true, Ordering::Relaxed);
 }
 
-/// Prints `text` to stdout, keeping any error for [`finish`].
+/// Prints `text` to stdout ([`worded`]), keeping any error for [`finish`].
 pub fn write(text: &str) {
+    let text = &*worded(text);
     if CLOSED.load(Ordering::Relaxed) {
         return;
     }
@@ -51,9 +73,10 @@ pub fn finish() -> Option<String> {
     FAILED.lock().ok().and_then(|f| f.clone())
 }
 
-/// Writes `text` to stderr, ignoring any error: a closed or full stderr costs the command its
+/// Writes `text` to stderr ([`worded`]), ignoring any error: a closed or full stderr costs the command its
 /// progress lines and warnings, never its work or its exit code.
 pub fn note(text: &str) {
+    let text = &*worded(text);
     let mut err = std::io::stderr().lock();
     let _ = err.write_all(text.as_bytes()).and_then(|()| err.flush());
 }

@@ -370,10 +370,11 @@ fn run_rows(options: &Options, ctx: &Context, seconds: f64) -> Vec<Vec<String>> 
         vec!["backend".into(), ctx.backend.describe()],
         vec![
             "command".into(),
+            // The report's own line: a shell command, not a message.
             format!(
-                "`amnav paper --seeds {}{}`",
+                "`amnav paper --seeds {}{}`", // a shell command, not a message
                 options.seeds,
-                if options.quick { " --quick" } else { "" }
+                if options.quick { " --quick" } else { "" } // a shell command, not a message
             ),
         ],
         vec![

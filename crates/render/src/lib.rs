@@ -692,7 +692,7 @@ fn animations(
             if run.many_worlds {
                 "the swarm pictures one world: a run over many worlds samples none".into()
             } else {
-                "the run did not sample its swarm: run it with --animate".into()
+                "the run did not sample its swarm: run it with ⟨animate⟩".into()
             },
         )),
         (Some(spec), None) => {
@@ -846,7 +846,7 @@ pub fn render_run(
             "heatmap.png"
         };
         noteln!(
-            "amnav render: {files} keep the run's {} pixels, the grid their counts were taken on; rerun with --image-size {long} to change it",
+            "amnav render: {files} keep the run's {} pixels, the grid their counts were taken on; rerun with ⟨image_size {long}⟩ to change it",
             run.heat_long
         );
     }

@@ -108,18 +108,18 @@ impl EngineSpec {
         }
     }
 
-    /// Why `--backend gpu` found no adapter through the spec's API, and how to get one: what
-    /// to install, or which `--gpu-api` to give.
+    /// Why `backend = gpu` found no adapter through the spec's API, and how to get one: what
+    /// to install, or which `gpu_api` to give.
     pub fn no_gpu(&self) -> Error {
-        Error::Flag {
-            flag: "--backend gpu".into(),
+        Error::Option {
+            name: "backend gpu".into(),
             reason: match self.api {
                 GpuApi::Auto | GpuApi::Vulkan => {
                     "no GPU adapter was found (install a Vulkan driver, such as mesa-vulkan-drivers)".into()
                 }
                 GpuApi::Gl => "no GPU adapter was found through OpenGL (install an EGL driver, such as libegl-mesa0)".into(),
                 api @ (GpuApi::Metal | GpuApi::Dx12) => format!(
-                    "no GPU adapter was found through --gpu-api {} ({}): give --gpu-api auto",
+                    "no GPU adapter was found through ⟨gpu_api {}⟩ ({}): give ⟨gpu_api auto⟩",
                     api.name(),
                     if api == GpuApi::Metal { "Metal is macOS's" } else { "Direct3D 12 is Windows'" }
                 ),
@@ -144,7 +144,7 @@ fn auto(found: Result<Option<Gpu>>) -> Backend {
         Ok(Some(gpu)) if !gpu.is_software() => Box::new(gpu),
         Ok(Some(gpu)) => {
             noteln!(
-                "amnav: only a software GPU adapter ({}) found; using the faster CPU path (--backend gpu takes the adapter)",
+                "amnav: only a software GPU adapter ({}) found; using the faster CPU path (⟨backend gpu⟩ takes the adapter)",
                 gpu.info.name
             );
             Box::new(Cpu)

@@ -252,7 +252,7 @@ fn available_memory() -> Option<u64> {
 
 /// What a refusal of [`check_memory`] advises for a run: a sweep writes its parts as it goes.
 pub const RUN_ADVICE: &str =
-    "run fewer --seeds or --trials, or a sweep, which writes its parts as they finish";
+    "run fewer ⟨seeds⟩ or ⟨trials⟩, or a sweep, which writes its parts as they finish";
 
 /// Refuses, before anything is allocated, a batch that cannot fit in the memory available;
 /// `advice` ends the refusal with what to do instead.

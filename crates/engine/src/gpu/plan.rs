@@ -170,10 +170,10 @@ fn check_heat(gpu: &Gpu, compiled: &Compiled, grids: HeatGrids) -> Result<()> {
     if grids.len() as u64 * 4 > gpu.max_binding() {
         let h = grids.heat;
         return Err(Error::Gpu(format!(
-            "a heat map of {} x {} x {} pixels{} needs more than the adapter's largest buffer: lower --image-size{}",
+            "a heat map of {} x {} x {} pixels{} needs more than the adapter's largest buffer: lower ⟨image_size⟩{}",
             h.width, h.height, h.panels,
             if grids.swarm.is_some() { " and the swarm's samples" } else { "" },
-            if grids.swarm.is_some() { " or --swarm" } else { "" }
+            if grids.swarm.is_some() { " or ⟨swarm⟩" } else { "" }
         )));
     }
     Ok(())
