@@ -99,11 +99,11 @@ pub fn several_robots(name: &str, robots: usize) -> Error {
     }
 }
 
-/// Runs a curriculum on `engine`.
-pub fn run(engine: &dyn Engine, c: &Curriculum, options: &RunOptions) -> Result<CurriculumOutcome> {
+/// Refuses a curriculum with nothing to run or hold out, a paired one without a held-out
+/// world per seed, too many trials, or worlds of several robots.
+fn check_curriculum(c: &Curriculum) -> Result<()> {
     let n = c.seeds.len();
     let stages = c.train.len();
-    let total = stages as u32 + c.eval_trials;
     if c.seeds.is_empty() || c.eval.is_empty() || c.eval_trials == 0 {
         return Err(Error::Option {
             name: "train_worlds".into(),
@@ -121,7 +121,39 @@ pub fn run(engine: &dyn Engine, c: &Curriculum, options: &RunOptions) -> Result<
         });
     }
     check_trials(stages, c.eval_trials)?;
-    check_one_robot(c)?;
+    check_one_robot(c)
+}
+
+/// The held-out batch: each seed in its own world when paired, otherwise every seed in every
+/// held-out world.
+fn eval_batch(c: &Curriculum, params: Params) -> Batch {
+    if c.paired {
+        Batch {
+            worlds: c.eval.clone(),
+            params: vec![params],
+            jobs: c
+                .seeds
+                .iter()
+                .enumerate()
+                .map(|(s, &seed)| amnav_engine::batch::Job {
+                    robot: 0,
+                    world: s,
+                    params: 0,
+                    seed,
+                })
+                .collect(),
+        }
+    } else {
+        Batch::worlds_and_seeds(c.eval.clone(), params, &c.seeds)
+    }
+}
+
+/// Runs a curriculum on `engine`.
+pub fn run(engine: &dyn Engine, c: &Curriculum, options: &RunOptions) -> Result<CurriculumOutcome> {
+    let n = c.seeds.len();
+    let stages = c.train.len();
+    let total = stages as u32 + c.eval_trials;
+    check_curriculum(c)?;
     let keep = RunOptions {
         keep_states: true,
         ..options.clone()
@@ -149,25 +181,7 @@ pub fn run(engine: &dyn Engine, c: &Curriculum, options: &RunOptions) -> Result<
         ..c.params.clone()
     };
     params.validate()?;
-    let batch = if c.paired {
-        Batch {
-            worlds: c.eval.clone(),
-            params: vec![params],
-            jobs: c
-                .seeds
-                .iter()
-                .enumerate()
-                .map(|(s, &seed)| amnav_engine::batch::Job {
-                    robot: 0,
-                    world: s,
-                    params: 0,
-                    seed,
-                })
-                .collect(),
-        }
-    } else {
-        Batch::worlds_and_seeds(c.eval.clone(), params, &c.seeds)
-    };
+    let batch = eval_batch(c, params);
     let copies = if c.paired { 1 } else { c.eval.len() };
     let from: Option<Vec<State>> =
         states.map(|s| (0..copies).flat_map(|_| s.iter().copied()).collect());

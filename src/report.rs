@@ -191,26 +191,7 @@ pub fn summarise(
                 .map(|r| r.decisions as f64)
                 .collect();
             reached.sort_by(f64::total_cmp);
-            // SPL = mean of S_i * l_i / max(p_i, l_i) (Anderson et al. 2018).
-            let weighted: Vec<f64> = instances
-                .iter()
-                .filter_map(|&i| {
-                    let l = (*shortest.get(i)?)?;
-                    let r = &records[i * stride + t];
-                    let p = len_to_metres(r.path_length() as i64);
-                    Some(if r.outcome == OUTCOME_REACHED {
-                        if l <= 0.0 {
-                            1.0
-                        } else {
-                            l / p.max(l)
-                        }
-                    } else {
-                        0.0
-                    })
-                })
-                .collect();
-            let spl = (!weighted.is_empty())
-                .then(|| weighted.iter().sum::<f64>() / weighted.len() as f64);
+            let spl = spl(records, stride, instances, t, shortest);
             TrialSummary {
                 trial: t as u32 + 1,
                 instances: instances.len(),
@@ -232,6 +213,50 @@ pub fn summarise(
             }
         })
         .collect();
+    Summary {
+        robots: None,
+        trials: per_trial,
+        improvement: improvement(records, stride, instances, trials),
+    }
+}
+
+/// SPL of trial `t` (from 0) over the instances whose shortest path is known: the mean of
+/// S_i * l_i / max(p_i, l_i) (Anderson et al. 2018); `None` when none is.
+fn spl(
+    records: &[TrialRecord],
+    stride: usize,
+    instances: &[usize],
+    t: usize,
+    shortest: &[Option<f64>],
+) -> Option<f64> {
+    let weighted: Vec<f64> = instances
+        .iter()
+        .filter_map(|&i| {
+            let l = (*shortest.get(i)?)?;
+            let r = &records[i * stride + t];
+            let p = len_to_metres(r.path_length() as i64);
+            Some(if r.outcome == OUTCOME_REACHED {
+                if l <= 0.0 {
+                    1.0
+                } else {
+                    l / p.max(l)
+                }
+            } else {
+                0.0
+            })
+        })
+        .collect();
+    (!weighted.is_empty()).then(|| weighted.iter().sum::<f64>() / weighted.len() as f64)
+}
+
+/// How much shorter trial `trials` was than trial 1, over the instances that reached the
+/// target in both.
+fn improvement(
+    records: &[TrialRecord],
+    stride: usize,
+    instances: &[usize],
+    trials: u32,
+) -> Improvement {
     let last = trials as usize - 1;
     let mut gains: Vec<f64> = instances
         .iter()
@@ -245,16 +270,12 @@ pub fn summarise(
         })
         .collect();
     gains.sort_by(f64::total_cmp);
-    Summary {
-        robots: None,
-        trials: per_trial,
-        improvement: Improvement {
-            trial: trials,
-            n: gains.len(),
-            median: quantile(&gains, 0.5),
-            p25: quantile(&gains, 0.25),
-            p75: quantile(&gains, 0.75),
-        },
+    Improvement {
+        trial: trials,
+        n: gains.len(),
+        median: quantile(&gains, 0.5),
+        p25: quantile(&gains, 0.25),
+        p75: quantile(&gains, 0.75),
     }
 }
 

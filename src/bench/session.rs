@@ -183,58 +183,72 @@ pub fn rows(engine: &EngineSpec, forest: &[World]) -> Result<()> {
             engines.push(Box::new(gpu.clone()));
         }
         for engine in engines {
-            noteln!("amnav bench: session on {name}, {}", engine.name());
-            let on_gpu = engine.name() == "gpu";
-            // Fewer steps on a software adapter, whose round trips cost milliseconds.
-            let steps = if on_gpu { STEPS / 4 } else { STEPS };
-            // The two in turn, ROUNDS times, and the median of each: a machine's drift over
-            // the run falls on both.
-            // Per round: the built-in controller, then the agent of each action type.
-            let (mut agent, mut built_in, mut bytes) = ([vec![], vec![]], vec![], 0.0);
-            let mut stepped = vec![];
-            for _ in 0..ROUNDS {
-                built_in.push(memory_rate(&engine, worlds.clone(), &params)?);
-                if !on_gpu {
-                    stepped.push(memory_stepped_rate(worlds.clone(), &params)?);
-                }
-                for (wheels, rates) in agent.iter_mut().enumerate() {
-                    let session = match (&gpu, on_gpu) {
-                        (Some(gpu), true) => SessionBackend::Gpu(gpu.clone().into()),
-                        _ => SessionBackend::Cpu,
-                    };
-                    let a = agent_rate(worlds.clone(), &params, session, steps, wheels == 1)?;
-                    rates.push(a.counted as f64 / a.seconds.max(1e-9));
-                    bytes = a.bytes;
-                }
-            }
-            let built_in = median(&mut built_in);
-            for (actions, rates) in ["discrete", "wheels"].iter().zip(&mut agent) {
-                let rate = median(rates);
-                sayln!(
-                    "{:<12} {:>8} {:>9} {:>13.2}M {:>15.2}M {:>8.2} {:>12.0}",
-                    name,
-                    engine.name(),
-                    actions,
-                    rate / 1e6,
-                    built_in / 1e6,
-                    rate / built_in,
-                    bytes
-                );
-            }
-            if !stepped.is_empty() {
-                let rate = median(&mut stepped);
-                sayln!(
-                    "{:<12} {:>8} {:>9} {:>13.2}M {:>15.2}M {:>8.2} {:>12}",
-                    name,
-                    engine.name(),
-                    "memory",
-                    rate / 1e6,
-                    built_in / 1e6,
-                    rate / built_in,
-                    "-"
-                );
-            }
+            measure_row(name, &engine, &worlds, &params, gpu.as_ref())?;
         }
+    }
+    Ok(())
+}
+
+/// One row of `name`'s worlds on `engine`: the built-in controller and the agent of each
+/// action type in turn, `ROUNDS` times, then the medians (and on the CPU the built-in
+/// controller stepped through a session).
+fn measure_row(
+    name: &str,
+    engine: &Backend,
+    worlds: &[World],
+    params: &Params,
+    gpu: Option<&Arc<Gpu>>,
+) -> Result<()> {
+    noteln!("amnav bench: session on {name}, {}", engine.name());
+    let on_gpu = engine.name() == "gpu";
+    // Fewer steps on a software adapter, whose round trips cost milliseconds.
+    let steps = if on_gpu { STEPS / 4 } else { STEPS };
+    // The two in turn, ROUNDS times, and the median of each: a machine's drift over
+    // the run falls on both.
+    // Per round: the built-in controller, then the agent of each action type.
+    let (mut agent, mut built_in, mut bytes) = ([vec![], vec![]], vec![], 0.0);
+    let mut stepped = vec![];
+    for _ in 0..ROUNDS {
+        built_in.push(memory_rate(engine, worlds.to_vec(), params)?);
+        if !on_gpu {
+            stepped.push(memory_stepped_rate(worlds.to_vec(), params)?);
+        }
+        for (wheels, rates) in agent.iter_mut().enumerate() {
+            let session = match (gpu, on_gpu) {
+                (Some(gpu), true) => SessionBackend::Gpu(gpu.clone().into()),
+                _ => SessionBackend::Cpu,
+            };
+            let a = agent_rate(worlds.to_vec(), params, session, steps, wheels == 1)?;
+            rates.push(a.counted as f64 / a.seconds.max(1e-9));
+            bytes = a.bytes;
+        }
+    }
+    let built_in = median(&mut built_in);
+    for (actions, rates) in ["discrete", "wheels"].iter().zip(&mut agent) {
+        let rate = median(rates);
+        sayln!(
+            "{:<12} {:>8} {:>9} {:>13.2}M {:>15.2}M {:>8.2} {:>12.0}",
+            name,
+            engine.name(),
+            actions,
+            rate / 1e6,
+            built_in / 1e6,
+            rate / built_in,
+            bytes
+        );
+    }
+    if !stepped.is_empty() {
+        let rate = median(&mut stepped);
+        sayln!(
+            "{:<12} {:>8} {:>9} {:>13.2}M {:>15.2}M {:>8.2} {:>12}",
+            name,
+            engine.name(),
+            "memory",
+            rate / 1e6,
+            built_in / 1e6,
+            rate / built_in,
+            "-"
+        );
     }
     Ok(())
 }

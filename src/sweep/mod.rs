@@ -12,7 +12,7 @@ pub mod store;
 
 use crate::report::summarise;
 use amnav_engine::backend::EngineSpec;
-use amnav_engine::batch::{Batch, Job, RunOptions};
+use amnav_engine::batch::{Batch, Job, Outcome, RunOptions};
 use amnav_engine::error::{Error, Result};
 use amnav_engine::model::params::{Params, Preset};
 use amnav_engine::model::world::{embedded, World};
@@ -504,6 +504,48 @@ type Drawn = (
     String,
 );
 
+/// The worlds of each (name, family knobs) a plan's cells use, one after another, each drawn
+/// once.
+struct Drawer<'a> {
+    definition: &'a Definition,
+    world_names: &'a [String],
+    worlds: Vec<World>,
+    /// The world name each world was drawn from.
+    drawn_from: Vec<usize>,
+    drawn: Vec<Drawn>,
+}
+
+impl Drawer<'_> {
+    /// The range in the plan's worlds of world name `named`'s worlds under `knobs`, and their
+    /// label: drawn now, or as they were drawn before.
+    fn worlds_of(
+        &mut self,
+        named: usize,
+        knobs: Vec<(String, String)>,
+    ) -> Result<(std::ops::Range<usize>, String)> {
+        let key = (named, knobs);
+        if let Some((_, range, label)) = self.drawn.iter().find(|d| d.0 == key) {
+            return Ok((range.clone(), label.clone()));
+        }
+        let turned: Vec<(&str, &str)> = key
+            .1
+            .iter()
+            .map(|(k, v)| (k.as_str(), v.as_str()))
+            .collect();
+        let (these, label) = load_worlds(
+            &self.world_names[named],
+            self.definition.world_range.as_ref(),
+            &turned,
+        )?;
+        let range = self.worlds.len()..self.worlds.len() + these.len();
+        self.drawn_from
+            .extend(std::iter::repeat_n(named, these.len()));
+        self.worlds.extend(these);
+        self.drawn.push((key, range.clone(), label.clone()));
+        Ok((range, label))
+    }
+}
+
 impl Plan {
     /// Expands a definition into its cells, checking every value.
     pub fn new(definition: &Definition) -> Result<Plan> {
@@ -513,32 +555,12 @@ impl Plan {
             world_names = a.values.clone();
         }
         world_names.dedup();
-        // The worlds of each (name, family knobs) the cells use, one after another, drawn once.
-        let mut worlds: Vec<World> = Vec::new();
-        let mut drawn_from: Vec<usize> = Vec::new();
-        let mut drawn: Vec<Drawn> = Vec::new();
-        let mut worlds_of = |named: usize,
-                             knobs: Vec<(String, String)>|
-         -> Result<(std::ops::Range<usize>, String)> {
-            let key = (named, knobs);
-            if let Some((_, range, label)) = drawn.iter().find(|d| d.0 == key) {
-                return Ok((range.clone(), label.clone()));
-            }
-            let turned: Vec<(&str, &str)> = key
-                .1
-                .iter()
-                .map(|(k, v)| (k.as_str(), v.as_str()))
-                .collect();
-            let (these, label) = load_worlds(
-                &world_names[named],
-                definition.world_range.as_ref(),
-                &turned,
-            )?;
-            let range = worlds.len()..worlds.len() + these.len();
-            drawn_from.extend(std::iter::repeat_n(named, these.len()));
-            worlds.extend(these);
-            drawn.push((key, range.clone(), label.clone()));
-            Ok((range, label))
+        let mut drawer = Drawer {
+            definition,
+            world_names: &world_names,
+            worlds: Vec::new(),
+            drawn_from: Vec::new(),
+            drawn: Vec::new(),
         };
         let mut cells = Vec::with_capacity(grid::check_cells(&axes)?);
         for (index, picks) in grid::expand(&axes).into_iter().enumerate() {
@@ -563,8 +585,9 @@ impl Plan {
                 .zip(&values)
                 .filter_map(|(a, v)| grid::world_knob(&a.key).map(|k| (k.to_string(), v.clone())))
                 .collect();
-            let (range, label) =
-                worlds_of(named, knobs).map_err(|e| in_cell(e, index, &axes, &values))?;
+            let (range, label) = drawer
+                .worlds_of(named, knobs)
+                .map_err(|e| in_cell(e, index, &axes, &values))?;
             let world = range.start;
             let params = cell_params(definition, &preset, &axes, &values, index)?;
             cells.push(Cell {
@@ -577,6 +600,12 @@ impl Plan {
                 params,
             });
         }
+        let Drawer {
+            worlds,
+            drawn_from,
+            drawn,
+            ..
+        } = drawer;
         no_label_twice(&drawn, &world_names)?;
         no_cell_twice(&cells, &axes)?;
         for c in &cells {
@@ -848,28 +877,7 @@ fn run_on_threads(plan: &Plan, options: &Options) -> Result<Report> {
         report.dispatches += outcome.gpu.as_ref().map_or(0, |s| s.dispatches);
         report.decisions += outcome.decisions;
         report.seconds += outcome.seconds;
-        for (p, cell) in part.iter().enumerate() {
-            // The part's jobs of cell p: its seeds in its worlds, each world's robots together.
-            let instances: Vec<usize> = (0..batch.jobs.len())
-                .filter(|&i| batch.jobs[i].params == p)
-                .collect();
-            let summary = summarise(
-                &outcome.records,
-                outcome.stride,
-                &instances,
-                cell.params.trials,
-                &shortest,
-            );
-            let result = CellResult {
-                plan,
-                cell,
-                batch: &batch,
-                outcome: &outcome,
-                instances: &instances,
-                summary: &summary,
-            };
-            store.write_cell(&result)?;
-        }
+        write_part(&mut store, plan, part, &batch, &outcome, &shortest)?;
         // The part's cells count once the manifest records them.
         store.write_manifest(plan, &backend, None)?;
         crate::folder::hold("part");
@@ -881,6 +889,41 @@ fn run_on_threads(plan: &Plan, options: &Options) -> Result<Report> {
     };
     finish(&mut store, plan, &mine, &backend, options, &mut report)?;
     Ok(report)
+}
+
+/// Writes each cell of a part that ran: its summary, from its instances of the part's
+/// `outcome`.
+fn write_part(
+    store: &mut Store,
+    plan: &Plan,
+    part: &[&Cell],
+    batch: &Batch,
+    outcome: &Outcome,
+    shortest: &[Option<f64>],
+) -> Result<()> {
+    for (p, cell) in part.iter().enumerate() {
+        // The part's jobs of cell p: its seeds in its worlds, each world's robots together.
+        let instances: Vec<usize> = (0..batch.jobs.len())
+            .filter(|&i| batch.jobs[i].params == p)
+            .collect();
+        let summary = summarise(
+            &outcome.records,
+            outcome.stride,
+            &instances,
+            cell.params.trials,
+            shortest,
+        );
+        let result = CellResult {
+            plan,
+            cell,
+            batch,
+            outcome,
+            instances: &instances,
+            summary: &summary,
+        };
+        store.write_cell(&result)?;
+    }
+    Ok(())
 }
 
 /// Assembles a finished sweep's outputs (or the table so far of one that stopped) and writes

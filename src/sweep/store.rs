@@ -449,21 +449,9 @@ fn assemble(
     Ok((cells, table))
 }
 
-/// The cells best first, by last-trial success and then by median decisions.
-fn table(cells_csv: &[u8], header: &[String], lead: usize) -> Result<String> {
-    let col = |name: &str| header.iter().position(|h| h == name).unwrap_or(0);
-    let spl = col("spl");
-    let (trial, success, lo, hi, median, imp, imp_n) = (
-        col("trial"),
-        col("success_rate"),
-        col("success_lo95"),
-        col("success_hi95"),
-        col("decisions_median"),
-        col("improvement_median"),
-        col("improvement_n"),
-    );
+/// The last trial's row of each cell of `cells.csv` (its trial in column `trial`).
+fn last_rows(cells_csv: &[u8], trial: usize) -> Result<BTreeMap<usize, csv::StringRecord>> {
     let mut reader = csv::ReaderBuilder::new().from_reader(cells_csv);
-    // The last trial's row of each cell.
     let mut last: BTreeMap<usize, csv::StringRecord> = BTreeMap::new();
     for row in reader.records() {
         let row = row.map_err(|e| Error::Write {
@@ -481,6 +469,23 @@ fn table(cells_csv: &[u8], header: &[String], lead: usize) -> Result<String> {
             last.insert(cell, row);
         }
     }
+    Ok(last)
+}
+
+/// The cells best first, by last-trial success and then by median decisions.
+fn table(cells_csv: &[u8], header: &[String], lead: usize) -> Result<String> {
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap_or(0);
+    let spl = col("spl");
+    let (trial, success, lo, hi, median, imp, imp_n) = (
+        col("trial"),
+        col("success_rate"),
+        col("success_lo95"),
+        col("success_hi95"),
+        col("decisions_median"),
+        col("improvement_median"),
+        col("improvement_n"),
+    );
+    let last = last_rows(cells_csv, trial)?;
     let num = |r: &csv::StringRecord, i: usize| r.get(i).and_then(|v| v.parse::<f64>().ok());
     let mut rows: Vec<&csv::StringRecord> = last.values().collect();
     rows.sort_by(|a, b| {
@@ -541,8 +546,9 @@ fn table(cells_csv: &[u8], header: &[String], lead: usize) -> Result<String> {
     Ok(out)
 }
 
-/// See [`super::merge`].
-pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<Assembled> {
+/// Refuses no shards, and an output folder that is a shard or lies in one: a shard's lock is
+/// taken to read it.
+fn check_merge(dirs: &[PathBuf], out: &Path) -> Result<()> {
     if dirs.is_empty() {
         return Err(Error::Argument {
             name: "merge".into(),
@@ -563,6 +569,60 @@ pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<Assembled> {
             ),
         });
     }
+    Ok(())
+}
+
+/// Refuses a merge that misses any of the `count` cells (`owner` maps each cell found to
+/// its shard).
+fn check_every_cell(out: &Path, count: usize, owner: &BTreeMap<usize, usize>) -> Result<()> {
+    let missing: Vec<usize> = (0..count).filter(|c| !owner.contains_key(c)).collect();
+    if missing.is_empty() {
+        return Ok(());
+    }
+    let shown: Vec<String> = missing.iter().take(10).map(|c| c.to_string()).collect();
+    Err(sweep_err(
+        out,
+        format!(
+            "{} of {count} cells are in none of the shards (cells {}{}): run the missing shards first",
+            missing.len(),
+            shown.join(", "),
+            if missing.len() > 10 { ", ..." } else { "" }
+        ),
+    ))
+}
+
+/// The merged folder's manifest fields beside the definition's: its axes and cells, and the
+/// shards it was merged from.
+fn merged_fields(
+    axes: &[String],
+    manifest: &Map<String, Value>,
+    shards: &[ShardRead],
+) -> Map<String, Value> {
+    let mut fields = Map::new();
+    fields.insert("axes".into(), json!(axes));
+    fields.insert(
+        "cells".into(),
+        manifest.get("cells").cloned().unwrap_or_default(),
+    );
+    fields.insert("shard".into(), Value::Null);
+    fields.insert(
+        "merged_from".into(),
+        json!(shards
+            .iter()
+            .map(|(dir, _, m)| json!({
+                "folder": dir.display().to_string(),
+                "shard": m.get("shard").cloned().unwrap_or(Value::Null),
+                "runs": m.get("runs").cloned().unwrap_or(Value::Null),
+            }))
+            .collect::<Vec<_>>()),
+    );
+    fields.insert("merged".into(), json!(now()));
+    fields
+}
+
+/// See [`super::merge`].
+pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<Assembled> {
+    check_merge(dirs, out)?;
     // The output folder is claimed first, as the first shard's definition's merge: a shard
     // given as the output is refused before any shard is locked.
     let first = Manifest::read(&dirs[0])?
@@ -586,19 +646,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<Assembled> {
         .get("cells")
         .and_then(Value::as_array)
         .map_or(0, Vec::len);
-    let missing: Vec<usize> = (0..count).filter(|c| !owner.contains_key(c)).collect();
-    if !missing.is_empty() {
-        let shown: Vec<String> = missing.iter().take(10).map(|c| c.to_string()).collect();
-        return Err(sweep_err(
-            out,
-            format!(
-                "{} of {count} cells are in none of the shards (cells {}{}): run the missing shards first",
-                missing.len(),
-                shown.join(", "),
-                if missing.len() > 10 { ", ..." } else { "" }
-            ),
-        ));
-    }
+    check_every_cell(out, count, &owner)?;
     let axes: Vec<String> = manifest
         .get("axes")
         .and_then(Value::as_array)
@@ -620,26 +668,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path, force: bool) -> Result<Assembled> {
     })?;
     let (cells_csv, table) = assembled.unwrap_or_default();
     crate::folder::write_atomic(&staging.join(CELLS_CSV), &cells_csv)?;
-    let mut fields = Map::new();
-    fields.insert("axes".into(), json!(axes));
-    fields.insert(
-        "cells".into(),
-        manifest.get("cells").cloned().unwrap_or_default(),
-    );
-    fields.insert("shard".into(), Value::Null);
-    fields.insert(
-        "merged_from".into(),
-        json!(shards
-            .iter()
-            .map(|(dir, _, m)| json!({
-                "folder": dir.display().to_string(),
-                "shard": m.get("shard").cloned().unwrap_or(Value::Null),
-                "runs": m.get("runs").cloned().unwrap_or(Value::Null),
-            }))
-            .collect::<Vec<_>>()),
-    );
-    fields.insert("merged".into(), json!(now()));
-    folder.commit(&fields, false)?;
+    folder.commit(&merged_fields(&axes, &manifest, &shards), false)?;
     Ok(Assembled { cells_csv, table })
 }
 

@@ -424,25 +424,15 @@ pub fn trajectory(
         let row = &rows[k];
         // The path so far: each move from its pose to the next, in this trial. A move after
         // a punishment includes the retreat, and is drawn as one.
-        {
-            let root = BitMapBackend::with_buffer(&mut trail, (w, h)).into_drawing_area();
-            while drawn_to < k {
-                let (a, b) = (&rows[drawn_to], &rows[drawn_to + 1]);
-                if a.trial == b.trial {
-                    let colour = if a.punished() { RETREAT } else { SEARCHING };
-                    root.draw(&PathElement::new(
-                        vec![at.px((a.x, a.y)), at.px((b.x, b.y))],
-                        colour.stroke_width(if a.punished() { 2 } else { 1 }),
-                    ))
-                    .map_err(&e)?;
-                }
-                if a.punished() {
-                    flash = Some((drawn_to + 1, a.judged.as_str()));
-                }
-                drawn_to += 1;
+        let root = BitMapBackend::with_buffer(&mut trail, (w, h)).into_drawing_area();
+        while drawn_to < k {
+            if let Some(punished) = draw_move(&root, &rows[drawn_to..], at, &e)? {
+                flash = Some((drawn_to + 1, punished));
             }
-            root.present().map_err(&e)?;
+            drawn_to += 1;
         }
+        root.present().map_err(&e)?;
+        drop(root);
         let mut rgb = trail.clone();
         // The movers where the robot sensed them as this decision began.
         let clock = (row.decision.saturating_sub(1), params.dt);
@@ -464,16 +454,7 @@ pub fn trajectory(
             }
             if let Some((at_row, kind)) = flash {
                 if at_row + 4 >= k && at_row <= k + 1 {
-                    if let Some(c) = punishment_colour(kind) {
-                        root.draw(&Circle::new(centre, radius_px * 3, c.stroke_width(3)))
-                            .map_err(&e)?;
-                        root.draw(&Text::new(
-                            format!("{kind} punishment"),
-                            (centre.0 + radius_px * 3 + 2, centre.1 - radius_px * 3),
-                            ("sans-serif", font_px).into_font().color(&c),
-                        ))
-                        .map_err(&e)?;
-                    }
+                    draw_flash(&root, kind, centre, radius_px, font_px, &e)?;
                 }
             }
             robot.draw_disc(&root, &e)?;
@@ -489,6 +470,49 @@ pub fn trajectory(
         }
     }
     apng.write(path)
+}
+
+/// The move from `rows[0]`'s pose to `rows[1]`'s onto the trail, if both are of one trial (a
+/// move after a punishment includes the retreat, and is drawn as one, thicker); the kind of
+/// punishment judged at `rows[0]`, if any.
+fn draw_move<'r>(
+    root: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
+    rows: &'r [TraceRow],
+    at: Frame,
+    e: &impl Fn(DrawError) -> Error,
+) -> Result<Option<&'r str>> {
+    let (a, b) = (&rows[0], &rows[1]);
+    if a.trial == b.trial {
+        let colour = if a.punished() { RETREAT } else { SEARCHING };
+        root.draw(&PathElement::new(
+            vec![at.px((a.x, a.y)), at.px((b.x, b.y))],
+            colour.stroke_width(if a.punished() { 2 } else { 1 }),
+        ))
+        .map_err(e)?;
+    }
+    Ok(a.punished().then_some(a.judged.as_str()))
+}
+
+/// A punishment of `kind` flashed around the robot at `centre`: a ring and its name.
+fn draw_flash(
+    root: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
+    kind: &str,
+    centre: (i32, i32),
+    radius_px: i32,
+    font_px: f64,
+    e: &impl Fn(DrawError) -> Error,
+) -> Result<()> {
+    if let Some(c) = punishment_colour(kind) {
+        root.draw(&Circle::new(centre, radius_px * 3, c.stroke_width(3)))
+            .map_err(e)?;
+        root.draw(&Text::new(
+            format!("{kind} punishment"),
+            (centre.0 + radius_px * 3 + 2, centre.1 - radius_px * 3),
+            ("sans-serif", font_px).into_font().color(&c),
+        ))
+        .map_err(e)?;
+    }
+    Ok(())
 }
 
 /// Another robot of the pictured one's world at `row`'s decision (its last traced row of the

@@ -9,6 +9,8 @@
 use super::figures::{png, trial_colour};
 use amnav::schema::{CELLS_CSV, MANIFEST_JSON};
 use amnav_engine::error::{Error, Result};
+use plotters::coord::ranged1d::SegmentedCoord;
+use plotters::coord::types::RangedCoordi32;
 use plotters::prelude::*;
 use std::collections::HashMap;
 use std::path::Path;
@@ -357,6 +359,47 @@ fn cell_colours(value: Option<f64>, lo: f64, span: f64) -> (RGBColor, RGBColor) 
     }
 }
 
+/// A grid panel's chart: the cells of two axes, each a segment of its own.
+type Grid<'a, 'b> = ChartContext<
+    'a,
+    BitMapBackend<'b>,
+    Cartesian2d<SegmentedCoord<RangedCoordi32>, SegmentedCoord<RangedCoordi32>>,
+>;
+
+/// Cell `(x, y)` of a grid panel: its rectangle filled, its value's label in the middle.
+fn draw_cell(
+    chart: &mut Grid<'_, '_>,
+    (x, y): (i32, i32),
+    (fill, ink): (RGBColor, RGBColor),
+    label: String,
+    font: (&'static str, f64),
+) -> std::result::Result<(), String> {
+    chart
+        .draw_series(std::iter::once(Rectangle::new(
+            [
+                (SegmentValue::Exact(x), SegmentValue::Exact(y)),
+                (SegmentValue::Exact(x + 1), SegmentValue::Exact(y + 1)),
+            ],
+            fill.filled(),
+        )))
+        .map_err(s)?;
+    let style =
+        TextStyle::from(font.into_font())
+            .color(&ink)
+            .pos(plotters::style::text_anchor::Pos::new(
+                plotters::style::text_anchor::HPos::Center,
+                plotters::style::text_anchor::VPos::Center,
+            ));
+    chart
+        .draw_series(std::iter::once(Text::new(
+            label,
+            (SegmentValue::CenterOf(x), SegmentValue::CenterOf(y)),
+            style,
+        )))
+        .map_err(s)?;
+    Ok(())
+}
+
 fn grids(
     root: &Area,
     axes: &[(String, Vec<String>)],
@@ -426,32 +469,16 @@ fn grids(
             ) else {
                 continue;
             };
-            let (x, y) = (x as i32, y as i32);
             let value = (m.value)(r);
-            let (fill, ink) = cell_colours(value, lo, span);
-            chart
-                .draw_series(std::iter::once(Rectangle::new(
-                    [
-                        (SegmentValue::Exact(x), SegmentValue::Exact(y)),
-                        (SegmentValue::Exact(x + 1), SegmentValue::Exact(y + 1)),
-                    ],
-                    fill.filled(),
-                )))
-                .map_err(s)?;
             let label = value.map(m.text).unwrap_or_else(|| "none".into());
-            let style = TextStyle::from(font(text_pt).into_font()).color(&ink).pos(
-                plotters::style::text_anchor::Pos::new(
-                    plotters::style::text_anchor::HPos::Center,
-                    plotters::style::text_anchor::VPos::Center,
-                ),
-            );
-            chart
-                .draw_series(std::iter::once(Text::new(
-                    label,
-                    (SegmentValue::CenterOf(x), SegmentValue::CenterOf(y)),
-                    style,
-                )))
-                .map_err(s)?;
+            let colours = cell_colours(value, lo, span);
+            draw_cell(
+                &mut chart,
+                (x as i32, y as i32),
+                colours,
+                label,
+                font(text_pt),
+            )?;
         }
     }
     Ok(())

@@ -755,6 +755,45 @@ pub fn draw_run(from: &Path, to: &Path, long: u32, animation: Option<&Animation>
         .len())
 }
 
+/// The traced instance's figures: its paths, and each quantity over its decisions.
+fn trace_figures(
+    run: &RunFolder,
+    dir: &Path,
+    title: &str,
+    instance: usize,
+    rows: &[TraceRow],
+    long: u32,
+    written: &mut Vec<PathBuf>,
+) -> Result<()> {
+    let trials = rows.iter().map(|r| r.trial).max().unwrap_or(1);
+    let ends: Vec<usize> = if trials > 1 { vec![1, trials] } else { vec![1] };
+    let path = dir.join("paths.png");
+    figures::paths(
+        &path,
+        &run.world,
+        run.params.dt,
+        &format!("Instance {instance}, {title}"),
+        rows,
+        trials,
+        long,
+    )?;
+    written.push(path);
+    for (file, what, unit, quantities) in TRACE_FIGURES {
+        let path = dir.join(file);
+        figures::over_decisions(
+            &path,
+            &format!("{what}, instance {instance}, {title}"),
+            unit,
+            quantities,
+            rows,
+            &ends,
+            long,
+        )?;
+        written.push(path);
+    }
+    Ok(())
+}
+
 /// A run's pictures from `from` into `to`, leaving out what `damaged` names.
 pub fn render_run(
     from: &Path,
@@ -805,32 +844,7 @@ pub fn render_run(
         written.push(path);
     }
     if let Some((instance, rows)) = &run.trace {
-        let trials = rows.iter().map(|r| r.trial).max().unwrap_or(1);
-        let ends: Vec<usize> = if trials > 1 { vec![1, trials] } else { vec![1] };
-        let path = dir.join("paths.png");
-        figures::paths(
-            &path,
-            &run.world,
-            run.params.dt,
-            &format!("Instance {instance}, {title}"),
-            rows,
-            trials,
-            long,
-        )?;
-        written.push(path);
-        for (file, what, unit, quantities) in TRACE_FIGURES {
-            let path = dir.join(file);
-            figures::over_decisions(
-                &path,
-                &format!("{what}, instance {instance}, {title}"),
-                unit,
-                quantities,
-                rows,
-                &ends,
-                long,
-            )?;
-            written.push(path);
-        }
+        trace_figures(&run, dir, &title, *instance, rows, long, &mut written)?;
     }
     if !run.robots.is_empty() {
         written.push(robots_figure(&run, dir, &title, long)?);

@@ -1007,51 +1007,12 @@ impl Family {
                 .map(|&(ox, oy)| (round4(c.0 + ox), round4(c.1 + oy)))
                 .collect()
         } else {
-            let len = dx.hypot(dy).max(1e-9);
-            let turn = d.range(-0.5, 0.5);
-            let (nx, ny) = (-dy / len, dx / len);
-            let (nx, ny) = (
-                nx * turn.cos() - ny * turn.sin(),
-                nx * turn.sin() + ny * turn.cos(),
-            );
-            let reach = d.range(1.5, 3.0);
-            // As far as `reach` either way, within the arena less the mover's size.
-            let (mut lo, mut hi) = (-reach, reach);
-            for (cv, nv, most) in [(c.0, nx, w), (c.1, ny, h)] {
-                if nv.abs() > 1e-9 {
-                    let (a, b) = ((size - cv) / nv, (most - size - cv) / nv);
-                    lo = lo.max(a.min(b));
-                    hi = hi.min(a.max(b));
-                }
-            }
-            [lo, hi]
-                .iter()
-                .map(|&l| (round4(c.0 + l * nx), round4(c.1 + l * ny)))
-                .collect()
+            self.patrol(d, c, (dx, dy), size)
         };
         if !path.iter().all(|&p| fits(p)) {
             return None;
         }
-        let (x, y) = path[0];
-        let (piece, shape) = if boxed {
-            let (a, b, c, d) = (
-                round4(x - size),
-                round4(y - size),
-                round4(x + size),
-                round4(y + size),
-            );
-            (
-                Piece::Rect(a, b, c, d),
-                Shape::Rect {
-                    x_min: a,
-                    y_min: b,
-                    x_max: c,
-                    y_max: d,
-                },
-            )
-        } else {
-            (Piece::Circle(x, y, size), Shape::Circle { x, y, r: size })
-        };
+        let (piece, shape) = mover_piece(boxed, path[0], size);
         let motion = Motion {
             path,
             speed,
@@ -1066,6 +1027,39 @@ impl Family {
         let clear = |p: (f64, f64)| shape.passes_within(&motion, p) >= self.clearance;
         (motion.compile(&bytemuck::Zeroable::zeroed()).is_ok() && clear(start) && clear(target))
             .then_some((piece, motion))
+    }
+
+    /// A patrol's two ends about `c`: on a line at up to 30 degrees from square to the
+    /// direction `(dx, dy)`, as far as a drawn reach either way within the arena less the
+    /// mover's `size`.
+    fn patrol(
+        &self,
+        d: &mut Draws,
+        c: (f64, f64),
+        (dx, dy): (f64, f64),
+        size: f64,
+    ) -> Vec<(f64, f64)> {
+        let (w, h) = self.arena;
+        let len = dx.hypot(dy).max(1e-9);
+        let turn = d.range(-0.5, 0.5);
+        let (nx, ny) = (-dy / len, dx / len);
+        let (nx, ny) = (
+            nx * turn.cos() - ny * turn.sin(),
+            nx * turn.sin() + ny * turn.cos(),
+        );
+        let reach = d.range(1.5, 3.0);
+        let (mut lo, mut hi) = (-reach, reach);
+        for (cv, nv, most) in [(c.0, nx, w), (c.1, ny, h)] {
+            if nv.abs() > 1e-9 {
+                let (a, b) = ((size - cv) / nv, (most - size - cv) / nv);
+                lo = lo.max(a.min(b));
+                hi = hi.min(a.max(b));
+            }
+        }
+        [lo, hi]
+            .iter()
+            .map(|&l| (round4(c.0 + l * nx), round4(c.1 + l * ny)))
+            .collect()
     }
 
     /// A drawn world's contents as its file would give them (the file being `text`, which
@@ -1115,51 +1109,9 @@ impl Family {
                     y: z(drawn.target.1),
                 },
             ),
-            circles: drawn
-                .pieces()
-                .filter_map(|(p, m)| match *p {
-                    Piece::Circle(x, y, r) => Some(Spanned::new(
-                        circles.clone(),
-                        CircleSpec {
-                            x: z(x),
-                            y: z(y),
-                            r: z(r),
-                            ..CircleSpec::moving(m)
-                        },
-                    )),
-                    _ => None,
-                })
-                .collect(),
-            rects: drawn
-                .pieces()
-                .filter_map(|(p, m)| match *p {
-                    Piece::Rect(a, b, c, d) => Some(Spanned::new(
-                        rects.clone(),
-                        RectSpec {
-                            x_min: z(a),
-                            y_min: z(b),
-                            x_max: z(c),
-                            y_max: z(d),
-                            ..RectSpec::moving(m)
-                        },
-                    )),
-                    _ => None,
-                })
-                .collect(),
-            polygons: drawn
-                .placed
-                .iter()
-                .filter_map(|p| match p {
-                    Piece::Polygon(v, _) => Some(Spanned::new(
-                        polygons.clone(),
-                        PolygonSpec {
-                            points: v.iter().map(|&(x, y)| vec![z(x), z(y)]).collect(),
-                            ..PolygonSpec::moving(None)
-                        },
-                    )),
-                    _ => None,
-                })
-                .collect(),
+            circles: circle_specs(drawn, circles),
+            rects: rect_specs(drawn, rects),
+            polygons: polygon_specs(drawn, polygons),
             robots: Vec::new(),
         }
     }
@@ -1191,7 +1143,7 @@ impl Family {
             super::number(*heading)
         );
         let _ = writeln!(t, "target = {{ x = {}, y = {} }}", target.0, target.1);
-        let list = |t: &mut String, key: &str, items: Vec<String>| {
+        for (key, items) in obstacle_lines(drawn) {
             if !items.is_empty() {
                 let _ = writeln!(t, "{key} = [");
                 for i in items {
@@ -1199,53 +1151,7 @@ impl Family {
                 }
                 let _ = writeln!(t, "]");
             }
-        };
-        let moving = |m: Option<&Motion>| m.map_or(String::new(), Motion::keys);
-        list(
-            &mut t,
-            "circles",
-            drawn
-                .pieces()
-                .filter_map(|(p, m)| match p {
-                    Piece::Circle(x, y, r) => {
-                        Some(format!("{{ x = {x}, y = {y}, r = {r}{} }}", moving(m)))
-                    }
-                    _ => None,
-                })
-                .collect(),
-        );
-        list(
-            &mut t,
-            "rects",
-            drawn
-                .pieces()
-                .filter_map(|(p, m)| match p {
-                    Piece::Rect(a, b, c, d) => Some(format!(
-                        "{{ x_min = {a}, y_min = {b}, x_max = {c}, y_max = {d}{} }}",
-                        moving(m)
-                    )),
-                    _ => None,
-                })
-                .collect(),
-        );
-        list(
-            &mut t,
-            "polygons",
-            drawn
-                .placed
-                .iter()
-                .filter_map(|p| match p {
-                    Piece::Polygon(v, _) => Some(format!(
-                        "{{ points = [{}] }}",
-                        v.iter()
-                            .map(|(x, y)| format!("[{x}, {y}]"))
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    )),
-                    _ => None,
-                })
-                .collect(),
-        );
+        }
         t
     }
 
@@ -1485,4 +1391,136 @@ pub fn parse_worlds(text: &str) -> Result<Range<u32>> {
         )));
     }
     Ok(a as u32..b as u32)
+}
+
+/// A mover's piece and shape at `(x, y)`, the start of its path: a square of half-side
+/// `size` when `boxed`, otherwise a circle of radius `size`.
+fn mover_piece(boxed: bool, (x, y): (f64, f64), size: f64) -> (Piece, Shape) {
+    if boxed {
+        let (a, b, c, d) = (
+            round4(x - size),
+            round4(y - size),
+            round4(x + size),
+            round4(y + size),
+        );
+        (
+            Piece::Rect(a, b, c, d),
+            Shape::Rect {
+                x_min: a,
+                y_min: b,
+                x_max: c,
+                y_max: d,
+            },
+        )
+    } else {
+        (Piece::Circle(x, y, size), Shape::Circle { x, y, r: size })
+    }
+}
+
+/// A drawn world's obstacle lists as its file writes them: each list's key and its inline
+/// tables, a line each.
+fn obstacle_lines(drawn: &Drawn) -> [(&'static str, Vec<String>); 3] {
+    let moving = |m: Option<&Motion>| m.map_or(String::new(), Motion::keys);
+    let circles = drawn
+        .pieces()
+        .filter_map(|(p, m)| match p {
+            Piece::Circle(x, y, r) => Some(format!("{{ x = {x}, y = {y}, r = {r}{} }}", moving(m))),
+            _ => None,
+        })
+        .collect();
+    let rects = drawn
+        .pieces()
+        .filter_map(|(p, m)| match p {
+            Piece::Rect(a, b, c, d) => Some(format!(
+                "{{ x_min = {a}, y_min = {b}, x_max = {c}, y_max = {d}{} }}",
+                moving(m)
+            )),
+            _ => None,
+        })
+        .collect();
+    let polygons = drawn
+        .placed
+        .iter()
+        .filter_map(|p| match p {
+            Piece::Polygon(v, _) => Some(format!(
+                "{{ points = [{}] }}",
+                v.iter()
+                    .map(|(x, y)| format!("[{x}, {y}]"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )),
+            _ => None,
+        })
+        .collect();
+    [
+        ("circles", circles),
+        ("rects", rects),
+        ("polygons", polygons),
+    ]
+}
+
+/// A value as a world file prints it: -0 as 0.
+fn printed(v: f64) -> f64 {
+    v + 0.0
+}
+
+/// A drawn world's circles (placed and moving) as its file gives them, each at line span
+/// `at` (the list's).
+fn circle_specs(drawn: &Drawn, at: std::ops::Range<usize>) -> Vec<Spanned<CircleSpec>> {
+    let z = printed;
+    drawn
+        .pieces()
+        .filter_map(|(p, m)| match *p {
+            Piece::Circle(x, y, r) => Some(Spanned::new(
+                at.clone(),
+                CircleSpec {
+                    x: z(x),
+                    y: z(y),
+                    r: z(r),
+                    ..CircleSpec::moving(m)
+                },
+            )),
+            _ => None,
+        })
+        .collect()
+}
+
+/// A drawn world's rectangles (placed and moving), as [`circle_specs`].
+fn rect_specs(drawn: &Drawn, at: std::ops::Range<usize>) -> Vec<Spanned<RectSpec>> {
+    let z = printed;
+    drawn
+        .pieces()
+        .filter_map(|(p, m)| match *p {
+            Piece::Rect(a, b, c, d) => Some(Spanned::new(
+                at.clone(),
+                RectSpec {
+                    x_min: z(a),
+                    y_min: z(b),
+                    x_max: z(c),
+                    y_max: z(d),
+                    ..RectSpec::moving(m)
+                },
+            )),
+            _ => None,
+        })
+        .collect()
+}
+
+/// A drawn world's polygons (placed only: a polygon does not move), as [`circle_specs`].
+fn polygon_specs(drawn: &Drawn, at: std::ops::Range<usize>) -> Vec<Spanned<PolygonSpec>> {
+    let z = printed;
+    drawn
+        .placed
+        .iter()
+        .filter_map(|p| match p {
+            Piece::Polygon(v, _) => Some(Spanned::new(
+                at.clone(),
+                PolygonSpec {
+                    points: v.iter().map(|&(x, y)| vec![z(x), z(y)]).collect(),
+                    ..PolygonSpec::moving(None)
+                },
+            )),
+            _ => None,
+        })
+        .collect()
 }

@@ -93,38 +93,7 @@ impl MotionSpec {
             };
             return Err(format!("`{key}` needs a `path` to move along"));
         };
-        if given.len() < 2 {
-            return Err(format!(
-                "`path`: a path needs at least two points, this one gives {}",
-                given.len()
-            ));
-        }
-        if given.len() > MAX_WAYPOINTS {
-            return Err(format!(
-                "`path`: a path may give at most {MAX_WAYPOINTS} points, this one gives {}",
-                given.len()
-            ));
-        }
-        let mut path = Vec::with_capacity(given.len());
-        for (k, q) in given.iter().enumerate() {
-            let &[x, y] = q.as_slice() else {
-                return Err(format!(
-                    "`path`: point {} has {} numbers; a point is [x, y]",
-                    k + 1,
-                    q.len()
-                ));
-            };
-            if !x.is_finite() || !y.is_finite() {
-                return Err(format!("`path`: point {} is not finite", k + 1));
-            }
-            if !(0.0..=w).contains(&x) || !(0.0..=h).contains(&y) {
-                return Err(format!(
-                    "`path`: point {} ({x}, {y}) lies outside the arena",
-                    k + 1
-                ));
-            }
-            path.push((x, y));
-        }
+        let path = waypoints(given, (w, h))?;
         let (x0, y0) = path[0];
         for (k, &(x, y)) in path.iter().enumerate() {
             let (dx, dy) = (x - x0, y - y0);
@@ -159,6 +128,44 @@ impl MotionSpec {
         };
         Ok(motion)
     }
+}
+
+/// A mover's `path` as a file gives it: 2 to [`MAX_WAYPOINTS`] points `[x, y]`, each finite
+/// and inside the arena of `(w, h)`. Errors are the reason alone.
+fn waypoints(given: &[Vec<f64>], (w, h): (f64, f64)) -> Result<Vec<(f64, f64)>, String> {
+    if given.len() < 2 {
+        return Err(format!(
+            "`path`: a path needs at least two points, this one gives {}",
+            given.len()
+        ));
+    }
+    if given.len() > MAX_WAYPOINTS {
+        return Err(format!(
+            "`path`: a path may give at most {MAX_WAYPOINTS} points, this one gives {}",
+            given.len()
+        ));
+    }
+    let mut path = Vec::with_capacity(given.len());
+    for (k, q) in given.iter().enumerate() {
+        let &[x, y] = q.as_slice() else {
+            return Err(format!(
+                "`path`: point {} has {} numbers; a point is [x, y]",
+                k + 1,
+                q.len()
+            ));
+        };
+        if !x.is_finite() || !y.is_finite() {
+            return Err(format!("`path`: point {} is not finite", k + 1));
+        }
+        if !(0.0..=w).contains(&x) || !(0.0..=h).contains(&y) {
+            return Err(format!(
+                "`path`: point {} ({x}, {y}) lies outside the arena",
+                k + 1
+            ));
+        }
+        path.push((x, y));
+    }
+    Ok(path)
 }
 
 impl Motion {

@@ -593,6 +593,33 @@ impl Ctx<'_> {
         Ok((arena.width, arena.height))
     }
 
+    /// Places a world file's obstacles in an arena of `(w, h)`: its circles, then its
+    /// rectangles and polygons, each checked.
+    fn place(
+        &self,
+        circles: Vec<Spanned<CircleSpec>>,
+        rects: Vec<Spanned<RectSpec>>,
+        polygons: Vec<Spanned<PolygonSpec>>,
+        (w, h): (f64, f64),
+    ) -> Result<Placed> {
+        self.obstacle_count(&circles, &rects, &polygons)?;
+        let mut placed = Placed::default();
+        for c in circles {
+            placed.circle(self, c, (w, h))?;
+        }
+        let mut sources: Vec<PolygonSource> = Vec::new();
+        for r in rects {
+            sources.push(self.rect(r)?);
+        }
+        for p in polygons {
+            sources.push(self.polygon(p)?);
+        }
+        for source in sources {
+            placed.polygon(self, source, (w, h))?;
+        }
+        Ok(placed)
+    }
+
     /// Refuses more obstacles than a world holds, at the first obstacle's table.
     fn obstacle_count(
         &self,
@@ -765,21 +792,7 @@ impl World {
         if !inside(w, h, target.x, target.y) {
             return Err(ctx.err(target_span, "the target lies outside the arena"));
         }
-        ctx.obstacle_count(&spec.circles, &spec.rects, &spec.polygons)?;
-        let mut placed = Placed::default();
-        for c in spec.circles {
-            placed.circle(&ctx, c, (w, h))?;
-        }
-        let mut polygons: Vec<PolygonSource> = Vec::new();
-        for r in spec.rects {
-            polygons.push(ctx.rect(r)?);
-        }
-        for p in spec.polygons {
-            polygons.push(ctx.polygon(p)?);
-        }
-        for source in polygons {
-            placed.polygon(&ctx, source, (w, h))?;
-        }
+        let mut placed = ctx.place(spec.circles, spec.rects, spec.polygons, (w, h))?;
         let (motions, movers, waypoints) = placed.movers(&ctx, (w, h))?;
         let robots =
             crate::model::robots::robots_of(spec.robots, (target.x, target.y), text, file)?;

@@ -319,6 +319,56 @@ pub fn sense<const MOVERS: bool>(
     sense_bodies::<MOVERS, false>(scene, places, &NOBODY, x, y, heading, noise)
 }
 
+/// Culling: the obstacles whose boxes come within `reach` of the centre `(x, y)`; nothing
+/// farther can be hit within range.
+#[inline(always)]
+fn near_obstacles<const MOVERS: bool>(
+    scene: &Scene,
+    places: &Places,
+    x: i32,
+    y: i32,
+    reach: i32,
+) -> Set {
+    let mut near = EMPTY;
+    for (i, o) in scene.obstacles.iter().enumerate() {
+        let (ox, oy) = offset_of::<MOVERS>(places, o);
+        if box_near(o, x - ox, y - oy, reach) {
+            near = with_member(near, i as u32);
+        }
+    }
+    near
+}
+
+/// A sensor's obstacles among the `near` ones, from its position `p` along its axis `a`:
+/// the circles in its cone and every polygon, apart, so that each loop of the rays runs the
+/// code of one kind only.
+#[inline(always)]
+fn sensor_obstacles<const MOVERS: bool>(
+    scene: &Scene,
+    places: &Places,
+    near: Set,
+    (px, py): (i32, i32),
+    (ax, ay): (i32, i32),
+    range: i32,
+) -> (Set, Set) {
+    let mut circles = EMPTY;
+    let mut polygons = EMPTY;
+    for word in 0..SET_WORDS {
+        let mut bits = near[word as usize];
+        while bits != 0 {
+            let i = take_member(&mut bits, word);
+            let o = &scene.obstacles[i as usize];
+            let (ox, oy) = offset_of::<MOVERS>(places, o);
+            if o.kind != OBSTACLE_CIRCLE {
+                polygons = with_member(polygons, i);
+            } else if circle_in_cone(o, px - ox, py - oy, ax, ay, range) {
+                circles = with_member(circles, i);
+            }
+        }
+    }
+    (circles, polygons)
+}
+
 /// [`sense`] with (when `BODIES`) the world's other robots where `bodies` has them: each a
 /// circle of the robot's radius.
 pub fn sense_bodies<const MOVERS: bool, const BODIES: bool>(
@@ -336,14 +386,7 @@ pub fn sense_bodies<const MOVERS: bool, const BODIES: bool>(
     let reach = p.radius + range;
     let noisy = p.noise_scale != 0 || p.dropout != 0;
     let near_walls = x < reach || y < reach || w.width - x < reach || w.height - y < reach;
-    // Culling: nothing farther than `reach` from the centre can be hit within range.
-    let mut near = EMPTY;
-    for (i, o) in scene.obstacles.iter().enumerate() {
-        let (ox, oy) = offset_of::<MOVERS>(places, o);
-        if box_near(o, x - ox, y - oy, reach) {
-            near = with_member(near, i as u32);
-        }
-    }
+    let near = near_obstacles::<MOVERS>(scene, places, x, y, reach);
     let near_bodies = if BODIES {
         bodies_near(bodies, x, y, p.radius, reach)
     } else {
@@ -359,23 +402,8 @@ pub fn sense_bodies<const MOVERS: bool, const BODIES: bool>(
         let ay = sin_turn(scene.sin, axis);
         let px = x + mul_q30(p.radius, ax);
         let py = y + mul_q30(p.radius, ay);
-        // This sensor's obstacles, circles and polygons apart so that each loop below runs the
-        // code of one kind only.
-        let mut circles = EMPTY;
-        let mut polygons = EMPTY;
-        for word in 0..SET_WORDS {
-            let mut bits = near[word as usize];
-            while bits != 0 {
-                let i = take_member(&mut bits, word);
-                let o = &scene.obstacles[i as usize];
-                let (ox, oy) = offset_of::<MOVERS>(places, o);
-                if o.kind != OBSTACLE_CIRCLE {
-                    polygons = with_member(polygons, i);
-                } else if circle_in_cone(o, px - ox, py - oy, ax, ay, range) {
-                    circles = with_member(circles, i);
-                }
-            }
-        }
+        let (circles, polygons) =
+            sensor_obstacles::<MOVERS>(scene, places, near, (px, py), (ax, ay), range);
         let seen = bodies_in_cone(bodies, near_bodies, p.radius, (px, py), (ax, ay), range);
         // Nothing to hit: the reading is the range (the shader's loops find the same).
         if !near_walls && circles == EMPTY && polygons == EMPTY && seen == 0 {
