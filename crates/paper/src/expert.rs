@@ -393,6 +393,25 @@ fn situations_met(
     }
 }
 
+/// The situation vector's bits for the target on `side` and the sonars that fired in
+/// `sensors` (bit 0 the left, 1 the front, 2 the right): none firing is `NO`.
+fn situation_of(side: u32, sensors: u32) -> u32 {
+    let mut x = X_BIAS | side;
+    if sensors & 1 != 0 {
+        x |= X_OL;
+    }
+    if sensors & 2 != 0 {
+        x |= X_OF;
+    }
+    if sensors & 4 != 0 {
+        x |= X_OR;
+    }
+    if sensors == 0 {
+        x |= X_NO;
+    }
+    x
+}
+
 /// Section 2: the 16 combinations of sensors and target side, what Table 3 recalls for each,
 /// and how often Table 3's paths met each.
 fn generalisation(
@@ -413,19 +432,7 @@ fn generalisation(
     let (mut outside_met, mut outside_reaching) = (0u64, 0u64);
     for side in [X_TR, X_TL] {
         for sensors in 0..8u32 {
-            let mut x = X_BIAS | side;
-            if sensors & 1 != 0 {
-                x |= X_OL;
-            }
-            if sensors & 2 != 0 {
-                x |= X_OF;
-            }
-            if sensors & 4 != 0 {
-                x |= X_OR;
-            }
-            if sensors == 0 {
-                x |= X_NO;
-            }
+            let x = situation_of(side, sensors);
             let canonical = (0..8).find(|&n| canonical_situation(n) == x);
             let (l, r) = (output_sum(&w, x, 1), output_sum(&w, x, 2));
             let a = recall(&w, x, TIE_POSITIVE, 0);
@@ -434,6 +441,11 @@ fn generalisation(
                 outside_reaching += met_reaching[x as usize];
             }
             let vector: Vec<String> = (0..7).map(|i| format!("{:+}", component(x, i))).collect();
+            let zero = if l == 0 || r == 0 {
+                " (a zero sum: tie rule)"
+            } else {
+                ""
+            };
             rows.push(vec![
                 match canonical {
                     Some(n) => format!("X{}", n + 1),
@@ -441,14 +453,7 @@ fn generalisation(
                 },
                 situation_name(x),
                 vector.join(" "),
-                format!(
-                    "{l}, {r}{}",
-                    if l == 0 || r == 0 {
-                        " (a zero sum: tie rule)"
-                    } else {
-                        ""
-                    }
-                ),
+                format!("{l}, {r}{zero}"),
                 format!("{} {}", action_name(a), action_words(a)),
                 met[x as usize].to_string(),
                 met_reaching[x as usize].to_string(),

@@ -166,27 +166,10 @@ fn representative(records: &[TrialRecord], traced: &[usize]) -> (usize, usize) {
     (pick, candidates.len())
 }
 
-/// Section 3's one instance: its six trials in a table, against the paper's robot, and its
-/// paths.
-fn one_instance(
-    ctx: &Context,
-    w: &amnav_engine::model::world::World,
-    seed: u32,
-    (traced, candidates): (usize, usize),
-    phases: &Phases,
-    mine: &[TrialRecord],
-    rows6: &[TraceRow],
-) -> Result<String> {
-    let mut md = String::new();
-    let _ = writeln!(
-        md,
-        "### One instance\n\nSeed {seed}: of seeds 0-{}, the {} whose six trials all reach the \
-         target, the one with the median improvement of trial 6 over trial 1 (a typical \
-         instance, not the best).\n",
-        traced.saturating_sub(1),
-        candidates
-    );
-    let rows: Vec<Vec<String>> = phases
+/// The traced instance's trials (`mine`) as the table's rows, each with its phase's retreat
+/// and setting.
+fn instance_rows(phases: &Phases, mine: &[TrialRecord]) -> Vec<Vec<String>> {
+    phases
         .iter()
         .zip(0..)
         .flat_map(|((last, retreat, what, _), k)| {
@@ -210,7 +193,30 @@ fn one_instance(
                 r.counts.rewards.to_string(),
             ]
         })
-        .collect();
+        .collect()
+}
+
+/// Section 3's one instance: its six trials in a table, against the paper's robot, and its
+/// paths.
+fn one_instance(
+    ctx: &Context,
+    w: &amnav_engine::model::world::World,
+    seed: u32,
+    (traced, candidates): (usize, usize),
+    phases: &Phases,
+    mine: &[TrialRecord],
+    rows6: &[TraceRow],
+) -> Result<String> {
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "### One instance\n\nSeed {seed}: of seeds 0-{}, the {} whose six trials all reach the \
+         target, the one with the median improvement of trial 6 over trial 1 (a typical \
+         instance, not the best).\n",
+        traced.saturating_sub(1),
+        candidates
+    );
+    let rows = instance_rows(phases, mine);
     md += &table(
         &[
             "trial",

@@ -444,22 +444,20 @@ fn summary_points(lines: &[Vec<String>]) -> String {
     s
 }
 
-/// What the paper leaves open and the engine had to choose, with the values this run used.
-fn choices() -> String {
-    let d = Params::default();
-    let p = Params::preset(Preset::Paper);
-    let g = |params: &Params, k: &str| params.get(k).unwrap_or_default();
-    let mut s = String::from("## What the paper leaves open, and what the engine chose\n\n");
-    s += "The engine's model file (SPEC, kept with the engine's sources) settles every point \
-          below; its section names are given in words. Each choice is a parameter; the `paper` \
-          preset is the literal reading of the text, and the defaults are a variant that works.\n\n";
-    let rows: Vec<Vec<String>> = vec![
+/// A parameter's value in `params`, as text.
+fn g(params: &Params, k: &str) -> String {
+    params.get(k).unwrap_or_default()
+}
+
+/// The choices of the robot, its sonars and its memory: defaults `d`, the `paper` preset `p`.
+fn model_choices(d: &Params, p: &Params) -> Vec<Vec<String>> {
+    vec![
         vec![
             "Robot geometry and speeds (Robot)".into(),
             "not given".into(),
             format!(
                 "radius {} m, wheel base {} m, wheel speeds {} m/s (high) and {} m/s (low), one decision = {} s of motion",
-                g(&d, "radius"), g(&d, "wheel_base"), g(&d, "v_high"), g(&d, "v_low"), g(&d, "dt")
+                g(d, "radius"), g(d, "wheel_base"), g(d, "v_high"), g(d, "v_low"), g(d, "dt")
             ),
         ],
         vec![
@@ -467,7 +465,7 @@ fn choices() -> String {
             "three sonars, range 0.4 m".into(),
             format!(
                 "at +60, 0 and -60 degrees, cones of {} degrees sampled by {} rays, range {} m",
-                g(&d, "cone"), g(&d, "rays"), g(&d, "sensor_range")
+                g(d, "cone"), g(d, "rays"), g(d, "sensor_range")
             ),
         ],
         vec![
@@ -478,22 +476,28 @@ fn choices() -> String {
         vec![
             "A zero output sum (Associative memory)".into(),
             "not discussed".into(),
-            format!("tie rule `{}`: +1", g(&d, "tie")),
+            format!("tie rule `{}`: +1", g(d, "tie")),
         ],
         vec![
             "Memorisation (Associative memory)".into(),
             "replace the slot's action and rebuild W".into(),
             format!(
                 "`paper`: `{}`, literally; default: `{}`, which corrects W until it recalls the new action",
-                g(&p, "memory"), g(&d, "memory")
+                g(p, "memory"), g(d, "memory")
             ),
         ],
+    ]
+}
+
+/// The choices of a trial's rules, the numbers and the worlds, as [`model_choices`].
+fn trial_choices(d: &Params, p: &Params) -> Vec<Vec<String>> {
+    vec![
         vec![
             "Retreat (One trial)".into(),
             "back to \"the previous position\"; a sensitivity to punishment".into(),
             format!(
                 "`paper`: undo {} move; default: walk back {} m",
-                g(&p, "retreat_steps"), g(&d, "retreat_distance")
+                g(p, "retreat_steps"), g(d, "retreat_distance")
             ),
         ],
         vec![
@@ -501,7 +505,7 @@ fn choices() -> String {
             "punish moving away from or turning away from the target".into(),
             format!(
                 "progress = distance gained + {} m/rad x turn gained; punished below {} x v_high x dt (`paper`: below 0)",
-                g(&d, "k_dir"), g(&d, "eta")
+                g(d, "k_dir"), g(d, "eta")
             ),
         ],
         vec![
@@ -509,13 +513,13 @@ fn choices() -> String {
             "the robot \"does not realize\" them".into(),
             format!(
                 "default: a stall punishment after {} decisions without {} m of progress; `paper`: off",
-                g(&d, "stall_decisions"), g(&d, "stall_progress")
+                g(d, "stall_decisions"), g(d, "stall_progress")
             ),
         ],
         vec![
             "When the target is known (One trial)".into(),
             "hidden until the first punishment in Fig. 8a".into(),
-            format!("`paper`: `{}`; default: `{}`", g(&p, "reveal"), g(&d, "reveal")),
+            format!("`paper`: `{}`; default: `{}`", g(p, "reveal"), g(d, "reveal")),
         ],
         vec![
             "Numbers (Determinism and number format)".into(),
@@ -530,7 +534,19 @@ fn choices() -> String {
             "one MobotSim scene, not published as data".into(),
             "five shipped worlds; `sparse6` stands in for Fig. 8's scene".into(),
         ],
-    ];
+    ]
+}
+
+/// What the paper leaves open and the engine had to choose, with the values this run used.
+fn choices() -> String {
+    let d = Params::default();
+    let p = Params::preset(Preset::Paper);
+    let mut s = String::from("## What the paper leaves open, and what the engine chose\n\n");
+    s += "The engine's model file (SPEC, kept with the engine's sources) settles every point \
+          below; its section names are given in words. Each choice is a parameter; the `paper` \
+          preset is the literal reading of the text, and the defaults are a variant that works.\n\n";
+    let mut rows = model_choices(&d, &p);
+    rows.extend(trial_choices(&d, &p));
     s += &table(&["point", "the paper", "the engine"], &rows);
     s.push('\n');
     s

@@ -396,23 +396,14 @@ fn trap_paths(
     Ok(md)
 }
 
-fn dead_end(
-    ctx: &Context,
-    batch: &Batch,
+/// Each compared preset's row in the trap (its success and median decisions by trial, its
+/// collisions and stall punishments per trial), and its success by trial.
+fn dead_end_rows(
     out: &Outcome,
     w: usize,
     s: usize,
     index: &dyn Fn(usize, usize, usize) -> usize,
-) -> Result<(String, String)> {
-    let mut md = String::new();
-    let _ = writeln!(
-        md,
-        "The paper leaves concave obstacles out: \"the robot does not realize limit cycles\", \
-         and its rules cannot get out of a dead end. `trap` puts a U-shaped pocket, open \
-         towards the start, between the start and the target. Each preset, seeds 0-{}, three \
-         trials:\n",
-        s - 1
-    );
+) -> (Vec<Vec<String>>, Vec<Vec<f64>>) {
     let mut rows = Vec::new();
     let mut success = Vec::new();
     for (p, (label, _, _)) in COMPARED.iter().enumerate() {
@@ -437,6 +428,41 @@ fn dead_end(
         );
         rows.push(row);
     }
+    (rows, success)
+}
+
+/// What the default preset's success by trial in the trap says of learning.
+fn learning_verdict(success: &[f64]) -> &'static str {
+    if success.iter().all(|&v| v == 0.0) {
+        "Learning does not get out of the dead end either."
+    } else if success[2] < success[0] {
+        "So learning does get out of the dead end, but it does not get better at it: the \
+         default's success falls from trial 1 to trial 3."
+    } else if success[2] > success[0] {
+        "Learning gets out of the dead end, and more often with each trial."
+    } else {
+        "Learning gets out of the dead end as often in trial 3 as in trial 1."
+    }
+}
+
+fn dead_end(
+    ctx: &Context,
+    batch: &Batch,
+    out: &Outcome,
+    w: usize,
+    s: usize,
+    index: &dyn Fn(usize, usize, usize) -> usize,
+) -> Result<(String, String)> {
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "The paper leaves concave obstacles out: \"the robot does not realize limit cycles\", \
+         and its rules cannot get out of a dead end. `trap` puts a U-shaped pocket, open \
+         towards the start, between the start and the target. Each preset, seeds 0-{}, three \
+         trials:\n",
+        s - 1
+    );
+    let (rows, success) = dead_end_rows(out, w, s, index);
     md += &table(
         &[
             &["preset"][..],
@@ -457,16 +483,7 @@ fn dead_end(
         success[1][2] * 100.0,
         success[1][0] * 100.0,
         success[3][2] * 100.0,
-        if success[1].iter().all(|&v| v == 0.0) {
-            "Learning does not get out of the dead end either."
-        } else if success[1][2] < success[1][0] {
-            "So learning does get out of the dead end, but it does not get better at it: the \
-             default's success falls from trial 1 to trial 3."
-        } else if success[1][2] > success[1][0] {
-            "Learning gets out of the dead end, and more often with each trial."
-        } else {
-            "Learning gets out of the dead end as often in trial 3 as in trial 1."
-        },
+        learning_verdict(&success[1]),
     );
     md += &trap_paths(ctx, batch, out, w, index)?;
     md.push('\n');

@@ -418,6 +418,33 @@ fn held_out_sheet(ctx: &mut Context, held_out: &[World]) -> Result<String> {
     Ok(md)
 }
 
+/// The section's part on the obstacle density: its table and figure.
+fn density_part(ctx: &mut Context, size: &Size) -> Result<String> {
+    let (density_rows, density_success) = against_density(ctx, size)?;
+    let mut md = table(
+        &[
+            "density",
+            "trees (mean)",
+            "no training: success / SPL",
+            &format!("{} training worlds", size.density_training),
+            "Table 3, fixed",
+        ],
+        &density_rows,
+    );
+    md.push('\n');
+    let density_path = ctx.figure("unknown_density.png");
+    curves(
+        &density_path,
+        "Held-out forest worlds against the obstacle density (default preset)",
+        "density (x the family's tree counts)",
+        &[("success (%)", 100.0, density_success)],
+        ctx.long,
+    )?;
+    md += &super::image("success against density", &density_path);
+    md.push('\n');
+    Ok(md)
+}
+
 pub fn run(ctx: &mut Context, atlas_best: Option<u32>) -> Result<Findings> {
     let size = size(ctx);
     let max = ctx.scale.max_decisions;
@@ -452,29 +479,7 @@ pub fn run(ctx: &mut Context, atlas_best: Option<u32>) -> Result<Findings> {
     md += &super::image("success and SPL against training worlds", &curve_path);
     md.push('\n');
 
-    let (density_rows, density_success) = against_density(ctx, &size)?;
-    md += &table(
-        &[
-            "density",
-            "trees (mean)",
-            "no training: success / SPL",
-            &format!("{} training worlds", size.density_training),
-            "Table 3, fixed",
-        ],
-        &density_rows,
-    );
-    md.push('\n');
-    let density_path = ctx.figure("unknown_density.png");
-    curves(
-        &density_path,
-        "Held-out forest worlds against the obstacle density (default preset)",
-        "density (x the family's tree counts)",
-        &[("success (%)", 100.0, density_success)],
-        ctx.long,
-    )?;
-    md += &super::image("success against density", &density_path);
-    md.push('\n');
-
+    md += &density_part(ctx, &size)?;
     md += &held_out_sheet(ctx, &held_out)?;
     let first = |name: &str| {
         rows.iter()

@@ -807,6 +807,59 @@ impl Swarm<'_> {
     }
 }
 
+/// Each swarm panel's caption at decision `decision`: its trial, and its dots' `counts` (by
+/// [`Dot`]), the panels' left edges at `lefts`.
+fn swarm_captions(
+    rgb: &mut [u8],
+    (w, h): (u32, u32),
+    lefts: &[i32],
+    counts: &[[u32; 4]],
+    decision: u32,
+    font_px: f64,
+    e: &impl Fn(DrawError) -> Error,
+) -> Result<()> {
+    let root = BitMapBackend::with_buffer(rgb, (w, h)).into_drawing_area();
+    for (t, (&x0, c)) in lefts.iter().zip(counts).enumerate() {
+        root.draw(&Text::new(
+            format!("trial {}, decision {decision}", t + 1),
+            (x0 + 4, 4),
+            ("sans-serif", font_px),
+        ))
+        .map_err(e)?;
+        root.draw(&Text::new(
+            format!(
+                "{} searching, {} punished, {} reached",
+                c[0] + c[3],
+                c[1],
+                c[2]
+            ),
+            (x0 + 4, 6 + font_px as i32),
+            ("sans-serif", font_px * 0.85),
+        ))
+        .map_err(e)?;
+    }
+    root.present().map_err(e)?;
+    Ok(())
+}
+
+/// A square dot of half-side `dot` at `(cx, cy)` in `rgb` (of `(w, h)`), in `colour`,
+/// clipped to the right and bottom of the image and to the left and top at `corner`.
+fn paint_dot(
+    rgb: &mut [u8],
+    (w, h): (u32, u32),
+    (cx, cy): (i32, i32),
+    dot: i32,
+    corner: (i32, i32),
+    colour: RGBColor,
+) {
+    for y in (cy - dot).max(corner.1)..=(cy + dot).min(h as i32 - 1) {
+        for x in (cx - dot).max(corner.0)..=(cx + dot).min(w as i32 - 1) {
+            let i = (y as usize * w as usize + x as usize) * 3;
+            rgb[i..i + 3].copy_from_slice(&[colour.0, colour.1, colour.2]);
+        }
+    }
+}
+
 /// Draws `swarm.png`: a panel per trial side by side, every sampled instance a dot; returns
 /// its frame count.
 pub fn swarm(path: &Path, world: &World, swarm: &Swarm, animation: &Animation) -> Result<usize> {
@@ -858,39 +911,12 @@ pub fn swarm(path: &Path, world: &World, swarm: &Swarm, animation: &Animation) -
                     Dot::Reached => REACHED,
                     Dot::TimedOut => TIMED_OUT,
                 };
-                let (cx, cy) = at.px(pos);
-                for y in (cy - dot).max(caption as i32)..=(cy + dot).min(h as i32 - 1) {
-                    for x in (cx - dot).max(at.x0)..=(cx + dot).min(w as i32 - 1) {
-                        let i = (y as usize * w as usize + x as usize) * 3;
-                        rgb[i..i + 3].copy_from_slice(&[colour.0, colour.1, colour.2]);
-                    }
-                }
+                let corner = (at.x0, caption as i32);
+                paint_dot(&mut rgb, (w, h), at.px(pos), dot, corner, colour);
             }
         }
-        {
-            let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
-            for t in 0..s.trials {
-                let c = counts[t as usize];
-                root.draw(&Text::new(
-                    format!("trial {}, decision {}", t + 1, f * s.every),
-                    (panel(t).x0 + 4, 4),
-                    ("sans-serif", font_px),
-                ))
-                .map_err(&e)?;
-                root.draw(&Text::new(
-                    format!(
-                        "{} searching, {} punished, {} reached",
-                        c[0] + c[3],
-                        c[1],
-                        c[2]
-                    ),
-                    (panel(t).x0 + 4, 6 + font_px as i32),
-                    ("sans-serif", font_px * 0.85),
-                ))
-                .map_err(&e)?;
-            }
-            root.present().map_err(&e)?;
-        }
+        let lefts: Vec<i32> = (0..s.trials).map(|t| panel(t).x0).collect();
+        swarm_captions(&mut rgb, (w, h), &lefts, &counts, f * s.every, font_px, &e)?;
         apng.push(&rgb);
     }
     apng.write(path)

@@ -366,6 +366,33 @@ type Grid<'a, 'b> = ChartContext<
     Cartesian2d<SegmentedCoord<RangedCoordi32>, SegmentedCoord<RangedCoordi32>>,
 >;
 
+/// A grid panel's axes: the columns' key and values along x, the rows' along y, labelled in
+/// `fonts` (the values', the keys').
+fn grid_axes(
+    chart: &mut Grid<'_, '_>,
+    (col_key, col_values): &(String, Vec<String>),
+    (row_key, row_values): &(String, Vec<String>),
+    fonts: ((&'static str, f64), (&'static str, f64)),
+) -> std::result::Result<(), String> {
+    let label = |values: &[String], v: &SegmentValue<i32>| match v {
+        SegmentValue::CenterOf(i) => values.get(*i as usize).cloned().unwrap_or_default(),
+        _ => String::new(),
+    };
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc(col_key.as_str())
+        .y_desc(row_key.as_str())
+        .x_labels(col_values.len())
+        .y_labels(row_values.len())
+        .x_label_formatter(&|v| label(col_values, v))
+        .y_label_formatter(&|v| label(row_values, v))
+        .label_style(fonts.0)
+        .axis_desc_style(fonts.1)
+        .draw()
+        .map_err(s)
+}
+
 /// Cell `(x, y)` of a grid panel: its rectangle filled, its value's label in the middle.
 fn draw_cell(
     chart: &mut Grid<'_, '_>,
@@ -439,29 +466,7 @@ fn grids(
         let mut chart = builder
             .build_cartesian_2d((0..nx - 1).into_segmented(), (0..ny - 1).into_segmented())
             .map_err(s)?;
-        chart
-            .configure_mesh()
-            .disable_mesh()
-            .x_desc(col_key.as_str())
-            .y_desc(row_key.as_str())
-            .x_labels(col_values.len())
-            .y_labels(row_values.len())
-            .x_label_formatter(&|v| match v {
-                SegmentValue::CenterOf(i) => {
-                    col_values.get(*i as usize).cloned().unwrap_or_default()
-                }
-                _ => String::new(),
-            })
-            .y_label_formatter(&|v| match v {
-                SegmentValue::CenterOf(i) => {
-                    row_values.get(*i as usize).cloned().unwrap_or_default()
-                }
-                _ => String::new(),
-            })
-            .label_style(font(22.0))
-            .axis_desc_style(font(24.0))
-            .draw()
-            .map_err(s)?;
+        grid_axes(&mut chart, &axes[1], &axes[0], (font(22.0), font(24.0)))?;
         for r in rows.iter().filter(|r| r.values[2..] == other[..]) {
             let (Some(x), Some(y)) = (
                 col_values.iter().position(|v| *v == r.values[1]),

@@ -44,6 +44,34 @@ fn paint_counts(
     }
 }
 
+/// The start (a filled triangle at `s`) and the target (a ring with a cross at `tg`), `r`
+/// pixels in radius.
+fn draw_ends(
+    root: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
+    s: (i32, i32),
+    tg: (i32, i32),
+    r: i32,
+) -> std::result::Result<(), String> {
+    fn e(e: impl std::fmt::Display) -> String {
+        e.to_string()
+    }
+    root.draw(&TriangleMarker::new(s, r, BLACK.filled()))
+        .map_err(e)?;
+    root.draw(&Circle::new(tg, r, BLACK.stroke_width(2)))
+        .map_err(e)?;
+    root.draw(&PathElement::new(
+        vec![(tg.0 - r, tg.1), (tg.0 + r, tg.1)],
+        BLACK.stroke_width(2),
+    ))
+    .map_err(e)?;
+    root.draw(&PathElement::new(
+        vec![(tg.0, tg.1 - r), (tg.0, tg.1 + r)],
+        BLACK.stroke_width(2),
+    ))
+    .map_err(e)?;
+    Ok(())
+}
+
 /// Draws `heatmap.png`, at least `long` pixels wide (the panels' rounding is made up on the
 /// right).
 pub fn heatmap(
@@ -93,22 +121,7 @@ pub fn heatmap(
             }
             let (sx, sy, _) = world.start;
             let r = (w as i32 / 80).max(4);
-            let s = to_px(x0, (sx, sy));
-            root.draw(&TriangleMarker::new(s, r, BLACK.filled()))
-                .map_err(|e| draw_err(e.to_string()))?;
-            let tg = to_px(x0, world.target);
-            root.draw(&Circle::new(tg, r, BLACK.stroke_width(2)))
-                .map_err(|e| draw_err(e.to_string()))?;
-            root.draw(&PathElement::new(
-                vec![(tg.0 - r, tg.1), (tg.0 + r, tg.1)],
-                BLACK.stroke_width(2),
-            ))
-            .map_err(|e| draw_err(e.to_string()))?;
-            root.draw(&PathElement::new(
-                vec![(tg.0, tg.1 - r), (tg.0, tg.1 + r)],
-                BLACK.stroke_width(2),
-            ))
-            .map_err(|e| draw_err(e.to_string()))?;
+            draw_ends(&root, to_px(x0, (sx, sy)), to_px(x0, world.target), r).map_err(draw_err)?;
             root.draw(&PathElement::new(
                 vec![
                     (x0 as i32, caption as i32),

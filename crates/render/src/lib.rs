@@ -696,32 +696,45 @@ fn animations(
             },
         )),
         (Some(spec), None) => {
-            let samples = read_counts(&from.join(SWARM_BIN))?;
-            if samples.len() != spec.len() {
-                return Err(bad(
-                    &from.join(SWARM_BIN),
-                    format!(
-                        "holds {} words, not the {} its summary names",
-                        samples.len(),
-                        spec.len()
-                    ),
-                ));
-            }
-            let reached = swarm_outcomes(&from.join(TRIALS_CSV), &spec)?;
-            animate::swarm(
-                &path,
-                &run.world,
-                &animate::Swarm {
-                    spec,
-                    samples: &samples,
-                    reached: &reached,
-                    dt: run.params.dt,
-                },
-                animation,
-            )?;
+            swarm_animation(run, from, &path, spec, animation)?;
             written.push(path);
         }
     }
+    Ok(())
+}
+
+/// Draws `swarm.png` at `path` from the run's samples (`swarm.bin` of `from`, checked against
+/// the summary's `spec`) and its trials' outcomes.
+fn swarm_animation(
+    run: &RunFolder,
+    from: &Path,
+    path: &Path,
+    spec: amnav_engine::batch::SwarmSpec,
+    animation: &Animation,
+) -> Result<()> {
+    let samples = read_counts(&from.join(SWARM_BIN))?;
+    if samples.len() != spec.len() {
+        return Err(bad(
+            &from.join(SWARM_BIN),
+            format!(
+                "holds {} words, not the {} its summary names",
+                samples.len(),
+                spec.len()
+            ),
+        ));
+    }
+    let reached = swarm_outcomes(&from.join(TRIALS_CSV), &spec)?;
+    animate::swarm(
+        path,
+        &run.world,
+        &animate::Swarm {
+            spec,
+            samples: &samples,
+            reached: &reached,
+            dt: run.params.dt,
+        },
+        animation,
+    )?;
     Ok(())
 }
 
