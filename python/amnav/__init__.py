@@ -162,9 +162,7 @@ def _worlds(world: Union[World, Sequence[World], PathLike]) -> List[World]:
     if isinstance(world, World):
         return [world]
     if isinstance(world, (str, os.PathLike)):
-        # A file wins over a shipped name, as on the command line.
-        if isinstance(world, str) and world in World.shipped_names() and not os.path.isfile(world):
-            return [World.shipped(world)]
+        # A file wins over a shipped name, as on the command line (the native resolver's).
         return [World.load(world)]
     what = "world=: a World, a sequence of Worlds from one family, a world file or a shipped name"
     if not isinstance(world, Iterable):

@@ -31,9 +31,26 @@ struct PyWorld {
 
 #[pymethods]
 impl PyWorld {
-    /// Reads and validates a world file.
+    /// Reads and validates a world file, or gives a shipped world by name (`dense12`) when no
+    /// such file exists; a shipped family's name is refused (it needs its worlds' range), and
+    /// an unknown name is refused with the names there are, as the command line does.
     #[staticmethod]
     fn load(py: Python<'_>, path: PathBuf) -> PyResult<PyWorld> {
+        if !amnav::is_input(&path) {
+            return match amnav::resolve(&path).map_err(to_py)? {
+                amnav::Input::World(world) => Ok(PyWorld {
+                    world,
+                    family: None,
+                }),
+                amnav::Input::Family(_) => Err(to_py(amnav::Error::Option {
+                    name: "worlds".into(),
+                    reason: format!(
+                        "{} is a family: say which of its worlds, as ⟨worlds A..B⟩",
+                        path.display()
+                    ),
+                })),
+            };
+        }
         Ok(PyWorld {
             world: watch::watched(py, 0, None, |_, stop| World::load_until(&path, &stop))?,
             family: None,

@@ -92,6 +92,25 @@ def test_a_bad_world_file_names_the_file_and_line(cli, tmp_path):
         amnav.World.load(tmp_path / "missing.toml")
 
 
+def test_a_name_is_resolved_as_the_command_line_resolves_it(cli, tmp_path, monkeypatch):
+    """One resolver: from an empty folder a shipped world's name is that world, a shipped
+    family's name without its worlds is refused as the command line refuses it (each in its
+    words), and an unknown name is refused with the names there are."""
+    monkeypatch.chdir(tmp_path)
+    assert amnav.World.load("dense12").name == "dense12"
+    with pytest.raises(ValueError) as raised:
+        amnav.World.load("forest")
+    said = "forest is a family: say which of its worlds, as "
+    assert str(raised.value) == f"worlds=: {said}worlds='A..B'"
+    assert cli_message(cli, "run", "--world", "forest") == f"--worlds: {said}--worlds A..B"
+    with pytest.raises(ValueError, match=r"^worlds=: forest is a family: say which of its worlds"):
+        amnav.run("forest", seeds=2, **QUIET)
+    with pytest.raises(ValueError) as raised:
+        amnav.World.load("forrest")
+    assert str(raised.value) == cli_message(cli, "run", "--world", "forrest")
+    assert "families: " in str(raised.value) and "forest" in str(raised.value)
+
+
 def test_a_bad_family_index(repo):
     family = amnav.Family.load(repo / "worlds" / "families" / "forest.toml")
     with pytest.raises(ValueError, match="stop must be above start"):

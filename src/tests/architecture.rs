@@ -5,7 +5,7 @@
 //! - within each crate, the modules import one another without a cycle (a module may use its
 //!   own submodules and those below it, never one that uses it back);
 //! - no function of the GPU driver is longer than a screen, and no library function longer than
-//!   100 lines;
+//!   80 lines;
 //! - no library crate spells a command-line flag in what it says: an option is named by its
 //!   mark (`⟨seeds⟩`), which each front end words.
 
@@ -184,10 +184,10 @@ fn no_function_of_the_gpu_driver_is_longer_than_a_screen() {
 }
 
 /// The most lines any library function may span.
-const LONGEST: usize = 100;
+const LONGEST: usize = 80;
 
 #[test]
-fn no_library_function_is_longer_than_100_lines() {
+fn no_library_function_is_longer_than_80_lines() {
     let mut files = Vec::new();
     for src in CRATES.iter().chain(&["crates/cli/src", "python/src"]) {
         sources(&root().join(src), &mut files);

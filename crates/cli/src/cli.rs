@@ -383,6 +383,54 @@ pub fn run() -> Result<ExitCode> {
     }
 }
 
+/// `amnav adapters`: every GPU adapter found, a line each; exit code 1 when there is none.
+fn adapters_command() -> Result<ExitCode> {
+    let found = amnav::adapters();
+    for a in &found {
+        if let amnav::EngineInfo::Gpu {
+            adapter,
+            driver,
+            driver_info,
+            api,
+            device_type,
+        } = a
+        {
+            sayln!("{api}: {adapter} ({device_type}; {driver}, {driver_info})");
+        }
+    }
+    if found.is_empty() {
+        sayln!("no GPU adapter found through Vulkan, Metal, DX12 or OpenGL");
+        return Ok(ExitCode::from(1));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `amnav paper`: the report, and where it was written.
+fn paper_command(args: PaperArgs) -> Result<ExitCode> {
+    check_image_size(args.image_size)?;
+    if args.seeds == 0 {
+        return Err(Error::Option {
+            name: "seeds".into(),
+            reason: "must be at least 1".into(),
+        }
+        .into());
+    }
+    let path = amnav_paper::run(&amnav_paper::Options {
+        out: args.out,
+        seeds: args.seeds,
+        engine: EngineSpec {
+            backend: args.backend,
+            api: args.gpu_api,
+            threads: None,
+        },
+        quick: args.quick,
+        image_size: args.image_size,
+        force: args.force,
+    })?;
+    sayln!("wrote {}", path.display());
+    Ok(ExitCode::SUCCESS)
+}
+
 fn command(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         None => demo(),
@@ -399,26 +447,7 @@ fn command(cli: Cli) -> Result<ExitCode> {
             })?
         }
         Some(Command::Check(args)) => check_command(&args),
-        Some(Command::Adapters) => {
-            let found = amnav::adapters();
-            for a in &found {
-                if let amnav::EngineInfo::Gpu {
-                    adapter,
-                    driver,
-                    driver_info,
-                    api,
-                    device_type,
-                } = a
-                {
-                    sayln!("{api}: {adapter} ({device_type}; {driver}, {driver_info})");
-                }
-            }
-            if found.is_empty() {
-                sayln!("no GPU adapter found through Vulkan, Metal, DX12 or OpenGL");
-                return Ok(ExitCode::from(1));
-            }
-            Ok(ExitCode::SUCCESS)
-        }
+        Some(Command::Adapters) => adapters_command(),
         Some(Command::Bench(args)) => {
             amnav::bench(&args.request())?;
             Ok(ExitCode::SUCCESS)
@@ -439,30 +468,7 @@ fn command(cli: Cli) -> Result<ExitCode> {
             );
             Ok(ExitCode::SUCCESS)
         }
-        Some(Command::Paper(args)) => {
-            check_image_size(args.image_size)?;
-            if args.seeds == 0 {
-                return Err(Error::Option {
-                    name: "seeds".into(),
-                    reason: "must be at least 1".into(),
-                }
-                .into());
-            }
-            let path = amnav_paper::run(&amnav_paper::Options {
-                out: args.out,
-                seeds: args.seeds,
-                engine: EngineSpec {
-                    backend: args.backend,
-                    api: args.gpu_api,
-                    threads: None,
-                },
-                quick: args.quick,
-                image_size: args.image_size,
-                force: args.force,
-            })?;
-            sayln!("wrote {}", path.display());
-            Ok(ExitCode::SUCCESS)
-        }
+        Some(Command::Paper(args)) => paper_command(args),
         Some(Command::World {
             command:
                 WorldCommand::Check {
@@ -618,16 +624,7 @@ fn world_check(file: &std::path::Path, radius: f64, worlds: Option<&str>) -> Res
                 }
                 .into());
             }
-            world.check_start(radius)?;
-            let path = match world.shortest_path(radius, 0.15) {
-                Some(l) => format!("shortest path {l:.2} m"),
-                None => "no collision-free path from the start to the target".to_string(),
-            };
-            sayln!("ok: {}; {path} (radius {radius} m)", world.summary());
-            for line in world.mover_lines() {
-                sayln!("  {line}");
-            }
-            return Ok(ExitCode::SUCCESS);
+            return world_file_check(&world, radius);
         }
     };
     let range = parse_worlds(worlds.unwrap_or("0..100"))?;
@@ -638,6 +635,28 @@ fn world_check(file: &std::path::Path, radius: f64, worlds: Option<&str>) -> Res
     );
     let generated = family.worlds(range.clone(), &|| progress.advance(1, 0))?;
     progress.finish();
+    family_report(&family, range, &generated);
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `amnav world check` of one world file: its start for a robot of `radius`, its shortest path
+/// and its movers.
+fn world_file_check(world: &World, radius: f64) -> Result<ExitCode> {
+    world.check_start(radius)?;
+    let path = match world.shortest_path(radius, 0.15) {
+        Some(l) => format!("shortest path {l:.2} m"),
+        None => "no collision-free path from the start to the target".to_string(),
+    };
+    sayln!("ok: {}; {path} (radius {radius} m)", world.summary());
+    for line in world.mover_lines() {
+        sayln!("  {line}");
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// What `amnav world check` prints of a family's worlds `range`: the redraws, and the
+/// spread of the shortest paths, the obstacles and the movers.
+fn family_report(family: &Family, range: std::ops::Range<u32>, generated: &[amnav::Generated]) {
     let redrawn = generated.iter().filter(|g| g.redraws > 0).count();
     let redraws: u32 = generated.iter().map(|g| g.redraws).sum();
     let mut lengths: Vec<f64> = generated.iter().map(|g| g.shortest_path).collect();
@@ -684,7 +703,6 @@ fn world_check(file: &std::path::Path, radius: f64, worlds: Option<&str>) -> Res
             q(&movers, 1.0)
         );
     }
-    Ok(ExitCode::SUCCESS)
 }
 
 /// The curriculum `run --train-worlds A..B --worlds C..D` asks for, checked before a world is
@@ -820,6 +838,32 @@ fn interrupted(command: &str) -> ExitCode {
     ExitCode::from(130)
 }
 
+/// The first line `amnav run` prints: where it ran (a world, or worlds A..B of the family),
+/// its preset, seeds and trials, and the parameters set beside the preset.
+fn say_run_heading(worlds: &[World], request: &RunRequest, args: &RunArgs) {
+    let place = match (worlds.first(), worlds.last()) {
+        (Some(first), Some(last)) if worlds.len() > 1 => format!(
+            "worlds {}..{} of {}",
+            first.index,
+            last.index + 1,
+            args.world.display()
+        ),
+        _ => worlds[0].name.clone(),
+    };
+    let params = &request.params;
+    sayln!(
+        "amnav run on {place}, preset {}, {}, {}{}",
+        args.preset,
+        count(request.seeds.len() as u64, "seed"),
+        count(params.trials as u64, "trial"),
+        if params.differences().is_empty() {
+            String::new()
+        } else {
+            format!(" ({})", params.differences().join(", "))
+        }
+    );
+}
+
 fn run_command(
     worlds: Vec<World>,
     family: Option<Family>,
@@ -871,28 +915,7 @@ fn run_command(
     };
     progress.finish();
     let pictures = run.write_into(&mut folder, &amnav_render::draw_run)?;
-    let worlds = &run.batch.worlds;
-    let place = match (worlds.first(), worlds.last()) {
-        (Some(first), Some(last)) if worlds.len() > 1 => format!(
-            "worlds {}..{} of {}",
-            first.index,
-            last.index + 1,
-            args.world.display()
-        ),
-        _ => worlds[0].name.clone(),
-    };
-    let params = &request.params;
-    sayln!(
-        "amnav run on {place}, preset {}, {}, {}{}",
-        args.preset,
-        count(request.seeds.len() as u64, "seed"),
-        count(params.trials as u64, "trial"),
-        if params.differences().is_empty() {
-            String::new()
-        } else {
-            format!(" ({})", params.differences().join(", "))
-        }
-    );
+    say_run_heading(&run.batch.worlds, &request, args);
     say!("{}", table(&run.summary));
     if request.pictures.is_some() {
         sayln!("drew {pictures} pictures");
@@ -938,6 +961,30 @@ fn render_command(
     Ok(ExitCode::SUCCESS)
 }
 
+/// Prints a check's report after `prefix` (the API's name, with `--every-api`): whether the
+/// paths agreed, or where they first differ, and the GPU's chunks on stderr; whether they
+/// agreed.
+fn say_check(report: &amnav::CheckReport, prefix: &str) -> bool {
+    if let Some(stats) = &report.gpu {
+        noteln!(
+            "amnav check: GPU ran {} chunk(s), {} dispatches of at most {} steps on {}",
+            stats.chunks,
+            stats.dispatches,
+            stats.steps_per_dispatch,
+            report.adapter
+        );
+    }
+    match &report.difference {
+        None => sayln!(
+            "{prefix}identical: {}, {}",
+            count(report.instances as u64, "instance"),
+            count(report.trials as u64, "trial")
+        ),
+        Some(diff) => sayln!("{prefix}{diff}"),
+    }
+    report.difference.is_none()
+}
+
 fn check_command(args: &CheckArgs) -> Result<ExitCode> {
     let worlds: Vec<World> = if args.worlds.is_empty() {
         amnav::EMBEDDED_WORLDS
@@ -960,26 +1007,7 @@ fn check_command(args: &CheckArgs) -> Result<ExitCode> {
         robots: args.robots.choice(),
     };
     request.batch()?.compile()?;
-    let said = |report: &amnav::CheckReport, prefix: &str| {
-        if let Some(stats) = &report.gpu {
-            noteln!(
-                "amnav check: GPU ran {} chunk(s), {} dispatches of at most {} steps on {}",
-                stats.chunks,
-                stats.dispatches,
-                stats.steps_per_dispatch,
-                report.adapter
-            );
-        }
-        match &report.difference {
-            None => sayln!(
-                "{prefix}identical: {}, {}",
-                count(report.instances as u64, "instance"),
-                count(report.trials as u64, "trial")
-            ),
-            Some(diff) => sayln!("{prefix}{diff}"),
-        }
-        report.difference.is_none()
-    };
+    let said = say_check;
     if !args.every_api {
         let gpu = EngineSpec {
             backend: BackendChoice::Gpu,
