@@ -1,6 +1,10 @@
 //! The outputs' schema, declared once: the files an output folder holds, and the columns of
-//! its CSV files with their types. The writers take their headers from here, `amnav render`
-//! reads the same names, and the Python package makes its NumPy dtypes from the types.
+//! its CSV files with their types. The writers take their headers from here, the readers
+//! deserialise the rows they need as the row types below ([`read_csv`]: a `trials.csv` row,
+//! a trace's decision), and the Python package makes its NumPy dtypes from the types.
+
+use amnav_engine::error::{Error, Result};
+use std::path::Path;
 
 /// How a column's values read.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -94,6 +98,124 @@ pub const CELL_SUMMARY: [Column; 20] = [
     ("mean_collisions", Float),
     ("mean_retreats", Float),
 ];
+
+/// One row of a run's `trials.csv` as a reader takes it: the columns of [`TRIALS`] (a
+/// sweep's lead columns, and a robots run's [`TRIALS_ROBOTS`], are not read).
+#[derive(Clone, Debug, PartialEq, serde::Deserialize)]
+pub struct TrialsRow {
+    /// The world's index in its family (0 for a world file).
+    pub world: u32,
+    /// The instance, from 0.
+    pub instance: usize,
+    /// Its seed.
+    pub seed: u32,
+    /// The trial, from 1.
+    pub trial: u32,
+    /// `reached` or `timeout`.
+    pub outcome: String,
+    /// Decisions made.
+    pub decisions: u32,
+    /// Punishments for coming too close to an obstacle.
+    pub obstacle_punishments: u32,
+    /// Punishments for too little progress towards the target.
+    pub target_punishments: u32,
+    /// Punishments of the stall rule.
+    pub stall_punishments: u32,
+    /// Rewarded decisions.
+    pub rewards: u32,
+    /// Moves refused for overlapping an obstacle or a wall.
+    pub collisions: u32,
+    /// Retreats after a punishment.
+    pub retreats: u32,
+    /// The path's length (m).
+    pub path_length_m: f64,
+    /// The distance to the target at the trial's end (m).
+    pub final_distance_m: f64,
+    /// Empty when the trial was never punished.
+    pub first_punishment_decision: Option<u32>,
+    /// The memory's slot table after the trial.
+    pub memory_code: u32,
+}
+
+impl TrialsRow {
+    /// Whether the trial reached the target.
+    pub fn reached(&self) -> bool {
+        self.outcome == "reached"
+    }
+}
+
+/// One decision of a trace, as a reader takes it from [`TRACE`]'s columns (the wheels'
+/// actions, `target_known` and `collided` are not read).
+#[derive(Clone, Debug, PartialEq, serde::Deserialize)]
+pub struct TraceRow {
+    /// The trial, from 1.
+    pub trial: usize,
+    /// The decision, from 1.
+    pub decision: u32,
+    #[serde(rename = "x_m")]
+    /// Where the robot was (m).
+    pub x: f64,
+    #[serde(rename = "y_m")]
+    /// Where the robot was (m).
+    pub y: f64,
+    /// Its heading (degrees).
+    pub heading_deg: f64,
+    /// The left wheel's speed of the decision's move (m/s).
+    pub v_left: f64,
+    /// The right wheel's speed (m/s).
+    pub v_right: f64,
+    #[serde(rename = "distance_m")]
+    /// Its distance to the target (m).
+    pub distance: f64,
+    /// Its rotational difference to the target (degrees).
+    pub rd_deg: f64,
+    /// How the move was judged: `none`, `reward`, `obstacle`, `target` or `stall`.
+    pub judged: String,
+    /// The situation's 7-bit mask; `None` in a trace written before traces kept it.
+    #[serde(default)]
+    pub situation: Option<u32>,
+}
+
+impl TraceRow {
+    /// Whether the decision was punished (and its move undone by a retreat).
+    pub fn punished(&self) -> bool {
+        matches!(self.judged.as_str(), "obstacle" | "target" | "stall")
+    }
+}
+
+/// The rows of a CSV file's `text` (read from `path`), each deserialised by its header's
+/// names; a row that does not fit is refused with the file, its line and its column.
+pub fn read_csv<T: serde::de::DeserializeOwned>(path: &Path, text: &str) -> Result<Vec<T>> {
+    let refused = |reason: String| Error::Input {
+        path: path.display().to_string(),
+        reason,
+    };
+    let mut reader = csv::Reader::from_reader(text.as_bytes());
+    let header = reader
+        .headers()
+        .map_err(|e| refused(e.to_string()))?
+        .clone();
+    reader
+        .deserialize()
+        .map(|row| {
+            row.map_err(|e| {
+                let line = e.position().map_or(0, csv::Position::line);
+                let reason = match e.kind() {
+                    csv::ErrorKind::Deserialize { err, .. } => match err.field() {
+                        Some(i) => format!(
+                            "column {}: {}",
+                            header.get(i as usize).unwrap_or("?"),
+                            err.kind()
+                        ),
+                        None => err.kind().to_string(),
+                    },
+                    _ => e.to_string(),
+                };
+                refused(format!("line {line}: {reason}"))
+            })
+        })
+        .collect()
+}
 
 /// The names of some columns, in order.
 pub fn names(columns: &[Column]) -> Vec<&'static str> {

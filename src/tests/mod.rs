@@ -10,6 +10,7 @@ mod learning;
 mod memory;
 mod movers;
 mod robots;
+mod schema;
 mod session;
 mod shaders;
 mod sonar;

@@ -11,6 +11,7 @@ pub mod heat;
 
 use amnav::pictures::Animation;
 use amnav::run_folder::{read_counts, RunSummary};
+use amnav::schema::{read_csv, TrialsRow};
 use amnav::schema::{COUNTS_BIN, SUMMARY_JSON, SWARM_BIN, TRACES_DIR, TRIALS_CSV, WORLD_TOML};
 use amnav_engine::error::{Error, Result};
 use amnav_engine::model::params::Params;
@@ -18,28 +19,7 @@ use amnav_engine::model::world::World;
 use amnav_engine::stdout::noteln;
 use std::path::{Path, PathBuf};
 
-/// One decision of a trace, as `traces/instance_NNNNNN.csv` holds it.
-#[derive(Clone, Debug, PartialEq)]
-pub struct TraceRow {
-    pub trial: usize,
-    pub decision: u32,
-    pub x: f64,
-    pub y: f64,
-    pub heading_deg: f64,
-    pub v_left: f64,
-    pub v_right: f64,
-    pub distance: f64,
-    pub rd_deg: f64,
-    pub judged: String,
-    /// The situation's 7-bit mask; `None` in a trace written before traces kept it.
-    pub situation: Option<u32>,
-}
-
-impl TraceRow {
-    pub fn punished(&self) -> bool {
-        matches!(self.judged.as_str(), "obstacle" | "target" | "stall")
-    }
-}
+pub use amnav::schema::TraceRow;
 
 /// One trial of `summary.json` over all instances.
 #[derive(Clone, Debug, PartialEq)]
@@ -81,107 +61,30 @@ fn bad(path: &Path, reason: impl std::fmt::Display) -> Error {
     }
 }
 
-/// The position of column `name` in a CSV file's header.
-fn column(path: &Path, header: &csv::StringRecord, name: &str) -> Result<usize> {
-    header
-        .iter()
-        .position(|h| h == name)
-        .ok_or_else(|| bad(path, format!("no column `{name}`")))
-}
-
 /// Reads a trace CSV.
 pub fn read_trace(path: &Path) -> Result<Vec<TraceRow>> {
-    let text = read(path)?;
-    let mut reader = csv::Reader::from_reader(text.as_bytes());
-    let header = reader.headers().map_err(|e| bad(path, e))?.clone();
-    let col = |name: &str| column(path, &header, name);
-    let (trial, decision, x, y, vl, vr, d, rd, judged) = (
-        col("trial")?,
-        col("decision")?,
-        col("x_m")?,
-        col("y_m")?,
-        col("v_left")?,
-        col("v_right")?,
-        col("distance_m")?,
-        col("rd_deg")?,
-        col("judged")?,
-    );
-    let heading = col("heading_deg")?;
-    let situation = header.iter().position(|h| h == "situation");
-    let mut rows = Vec::new();
-    for (line, record) in reader.records().enumerate() {
-        let record = record.map_err(|e| bad(path, e))?;
-        let num = |i: usize| -> Result<f64> { field(path, &header, &record, line, i, "a number") };
-        rows.push(TraceRow {
-            trial: num(trial)? as usize,
-            decision: num(decision)? as u32,
-            x: num(x)?,
-            y: num(y)?,
-            heading_deg: num(heading)?,
-            v_left: num(vl)?,
-            v_right: num(vr)?,
-            distance: num(d)?,
-            rd_deg: num(rd)?,
-            judged: record.get(judged).unwrap_or("").to_string(),
-            situation: situation.map(|i| num(i).map(|v| v as u32)).transpose()?,
-        });
-    }
-    Ok(rows)
+    read_csv(path, &read(path)?)
 }
 
-/// Field `i` of data line `line` (from 0) of a CSV file, parsed, or an error that names the
-/// file, the line and the column.
-fn field<T: std::str::FromStr>(
-    path: &Path,
-    header: &csv::StringRecord,
-    record: &csv::StringRecord,
-    line: usize,
-    i: usize,
-    what: &str,
-) -> Result<T> {
-    record.get(i).and_then(|v| v.parse().ok()).ok_or_else(|| {
-        bad(
-            path,
-            format!(
-                "line {}: column {} is not {what}",
-                line + 2,
-                header.get(i).unwrap_or("")
-            ),
-        )
-    })
+/// Reads a run's `trials.csv`.
+fn read_trials(path: &Path) -> Result<Vec<TrialsRow>> {
+    read_csv(path, &read(path)?)
 }
 
 /// Per instance of `trials.csv`, `1 - decisions_last / decisions_1` when both trials reached
 /// the target.
 fn improvements(path: &Path) -> Result<std::collections::HashMap<usize, f64>> {
-    let mut reader = csv::Reader::from_path(path).map_err(|e| bad(path, e))?;
-    let header = reader.headers().map_err(|e| bad(path, e))?.clone();
-    let col = |name: &str| column(path, &header, name);
-    let (instance, trial, outcome, decisions) = (
-        col("instance")?,
-        col("trial")?,
-        col("outcome")?,
-        col("decisions")?,
-    );
     // (trial 1's decisions if reached, the last trial seen, its decisions if reached)
     let mut seen: std::collections::HashMap<usize, (Option<f64>, u32, Option<f64>)> =
         Default::default();
-    for record in reader.records() {
-        let r = record.map_err(|e| bad(path, e))?;
-        let (Some(i), Some(t), Some(d)) = (
-            r.get(instance).and_then(|v| v.parse::<usize>().ok()),
-            r.get(trial).and_then(|v| v.parse::<u32>().ok()),
-            r.get(decisions).and_then(|v| v.parse::<f64>().ok()),
-        ) else {
-            continue;
-        };
-        let reached = (r.get(outcome) == Some("reached")).then_some(d);
-        let e = seen.entry(i).or_insert((None, 0, None));
-        if t == 1 {
+    for r in read_trials(path)? {
+        let reached = r.reached().then_some(r.decisions as f64);
+        let e = seen.entry(r.instance).or_insert((None, 0, None));
+        if r.trial == 1 {
             e.0 = reached;
         }
-        if t >= e.1 {
-            e.1 = t;
+        if r.trial >= e.1 {
+            e.1 = r.trial;
             e.2 = reached;
         }
     }
@@ -281,22 +184,11 @@ fn damage(damaged: &Damaged, wanted: impl Fn(&str) -> bool) -> Option<String> {
 
 /// The outcome of each instance's last trial in `trials.csv`: whether it reached the target.
 fn last_outcomes(path: &Path) -> Result<std::collections::HashMap<usize, bool>> {
-    let mut reader = csv::Reader::from_path(path).map_err(|e| bad(path, e))?;
-    let header = reader.headers().map_err(|e| bad(path, e))?.clone();
-    let col = |name: &str| column(path, &header, name);
-    let (instance, trial, outcome) = (col("instance")?, col("trial")?, col("outcome")?);
     let mut last: std::collections::HashMap<usize, (u32, bool)> = Default::default();
-    for record in reader.records() {
-        let r = record.map_err(|e| bad(path, e))?;
-        let (Some(i), Some(t)) = (
-            r.get(instance).and_then(|v| v.parse::<usize>().ok()),
-            r.get(trial).and_then(|v| v.parse::<u32>().ok()),
-        ) else {
-            continue;
-        };
-        let e = last.entry(i).or_insert((0, false));
-        if t >= e.0 {
-            *e = (t, r.get(outcome) == Some("reached"));
+    for r in read_trials(path)? {
+        let e = last.entry(r.instance).or_insert((0, false));
+        if r.trial >= e.0 {
+            *e = (r.trial, r.reached());
         }
     }
     Ok(last
@@ -543,22 +435,12 @@ impl RunFolder {
 /// Whether each trial of each of the swarm's instances reached the target, from `trials.csv`:
 /// instance `k` of the swarm is the seed `first_seed + k`.
 fn swarm_outcomes(path: &Path, spec: &amnav_engine::batch::SwarmSpec) -> Result<Vec<bool>> {
-    let text = read(path)?;
-    let mut reader = csv::Reader::from_reader(text.as_bytes());
-    let header = reader.headers().map_err(|e| bad(path, e))?.clone();
-    let (seed, trial, outcome) = (
-        column(path, &header, "seed")?,
-        column(path, &header, "trial")?,
-        column(path, &header, "outcome")?,
-    );
     let mut reached = vec![false; (spec.count * spec.trials) as usize];
-    for (line, record) in reader.records().enumerate() {
-        let record = record.map_err(|e| bad(path, e))?;
-        let field = |i: usize| -> Result<u32> { field(path, &header, &record, line, i, "a count") };
-        let k = field(seed)?.wrapping_sub(spec.first_seed);
-        let t = field(trial)?.wrapping_sub(1);
+    for r in read_trials(path)? {
+        let k = r.seed.wrapping_sub(spec.first_seed);
+        let t = r.trial.wrapping_sub(1);
         if k < spec.count && t < spec.trials {
-            reached[(k * spec.trials + t) as usize] = record.get(outcome) == Some("reached");
+            reached[(k * spec.trials + t) as usize] = r.reached();
         }
     }
     Ok(reached)
