@@ -225,7 +225,9 @@ def test_actions_are_named_as_given():
 
 @pytest.mark.parametrize("api, words", [("metal", "Metal is macOS's"), ("dx12", "Direct3D 12 is Windows'")])
 def test_a_gpu_api_of_another_system_is_said_so(api, words):
-    with pytest.raises(ValueError, match=f"backend='gpu': no GPU adapter was found through --gpu-api {api} \\({words}\\)"):
+    # In Python's words: the options as keywords, not as the command line's flags.
+    said = f"backend='gpu': no GPU adapter was found through gpu_api='{api}' \\({words}\\): give gpu_api='auto'$"
+    with pytest.raises(ValueError, match=said):
         gym.NavVectorEnv(2, world="sparse6", backend="gpu", gpu_api=api)
 
 
