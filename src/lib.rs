@@ -47,7 +47,6 @@ pub mod report;
 mod run;
 pub mod run_folder;
 pub mod schema;
-mod session;
 mod sweep;
 #[cfg(test)]
 mod tests;
@@ -81,6 +80,10 @@ pub use amnav_engine::model::robots::{
 pub use amnav_engine::model::world::{embedded, Shape, World, EMBEDDED_WORLDS};
 pub use amnav_engine::model::{is_input, number, read_input, resolve, resolve_as, Input};
 pub use amnav_engine::progress::Progress;
+pub use amnav_engine::session::{
+    Control, Episode, Observations, ObservationsMut, RewardWeights, Session, SessionBackend,
+    Signals, ACTIONS, EPISODE_STREAM, OBSERVATION_FIELDS, OBSERVATION_SIZE,
+};
 pub use amnav_engine::stdout;
 pub use amnav_kernel::layout::{
     Counts, State, TraceEntry, TrialRecord, KIND_NONE, KIND_OBSTACLE, KIND_REWARD, KIND_STALL,
@@ -99,10 +102,6 @@ pub use run::{
     check_image_size, CurriculumRequest, FinishedRun, RunRequest, SeedChoice, IMAGE_SIZES,
 };
 pub use run_folder::{RunOutputs, RunSummary, Seeds};
-pub use session::{
-    Control, Episode, Observations, ObservationsMut, RewardWeights, Session, SessionBackend,
-    Signals, ACTIONS, EPISODE_STREAM, OBSERVATION_FIELDS, OBSERVATION_SIZE,
-};
 pub use sweep::{
     merge as merge_sweeps, run as run_sweep, Definition as SweepDefinition,
     Options as SweepOptions, Overrides as SweepOverrides, Plan as SweepPlan, Report as SweepReport,

@@ -10,12 +10,12 @@
 //! beside the batch's, on the same robots' decisions, apart from what random actions make the
 //! robots do.
 
-use crate::session::{Session, SessionBackend};
 use amnav_engine::backend::{Backend, BackendChoice, EngineSpec};
 use amnav_engine::batch::{Batch, RunOptions};
 use amnav_engine::gpu::Gpu;
 use amnav_engine::model::params::Params;
 use amnav_engine::model::world::World;
+use amnav_engine::session::{Session, SessionBackend};
 use amnav_engine::stdout::noteln;
 use amnav_engine::stdout::sayln;
 use amnav_kernel::rng::draw;
@@ -65,7 +65,7 @@ fn agent_rate(
     let mut ended = vec![false; n];
     let mut actions = vec![0u32; n];
     let mut grid = vec![[0u32; 2]; n];
-    let mut out = crate::session::Observations::default();
+    let mut out = amnav_engine::session::Observations::default();
     let mut counted = 0u64;
     let read = session.bytes_read();
     let start = Instant::now();

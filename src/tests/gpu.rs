@@ -219,7 +219,7 @@ fn a_thousand_worlds_of_traffic_agree() {
 
 /// The GPU places the probe's movers where the hand puts them (src/tests/movers.rs).
 fn movers_are_placed_as_by_hand() {
-    use crate::session::SessionBackend;
+    use amnav_engine::session::SessionBackend;
     let Some(gpu) = gpu() else { return };
     let seen = super::movers::probe(SessionBackend::Gpu(gpu.into()));
     assert_eq!(seen.len(), 22);
@@ -237,7 +237,7 @@ fn movers_are_placed_as_by_hand() {
 /// with and without the retreat.
 fn sessions_under_an_agent_agree() {
     use super::session::{drive, near_world};
-    use crate::session::SessionBackend;
+    use amnav_engine::session::SessionBackend;
     let Some(gpu) = gpu() else { return };
     let seeds: Vec<u32> = (0..80).map(|i| i * 3 + 1).collect();
     let dense = embedded("dense12").unwrap();
@@ -271,7 +271,7 @@ fn sessions_under_an_agent_agree() {
 fn sessions_of_robots_agree() {
     use super::robots::{corridor, open};
     use super::session::{drive_with, robot_params};
-    use crate::session::SessionBackend;
+    use amnav_engine::session::SessionBackend;
     let Some(gpu) = gpu() else { return };
     let seeds: Vec<u32> = (0..96).map(|i| i * 5 + 2).collect();
     use amnav_engine::model::world::World;
@@ -320,7 +320,7 @@ fn sessions_of_robots_agree() {
 }
 
 fn a_session_of_the_memory_agrees() {
-    use crate::session::{Session, SessionBackend};
+    use amnav_engine::session::{Session, SessionBackend};
     let Some(gpu) = gpu() else { return };
     let params = Params {
         max_decisions: 2500,
@@ -344,7 +344,7 @@ fn a_session_of_the_memory_agrees() {
 fn sessions_of_wheel_speeds_agree() {
     use super::robots::open;
     use super::session::{drive_wheels, near_world};
-    use crate::session::SessionBackend;
+    use amnav_engine::session::SessionBackend;
     let Some(gpu) = gpu() else { return };
     let seeds: Vec<u32> = (0..32).map(|i| i * 7 + 3).collect();
     let dense = embedded("dense12").unwrap();
@@ -376,7 +376,7 @@ fn sessions_of_wheel_speeds_agree() {
 fn a_sessions_step_reads_its_sights_alone() {
     use super::robots::open;
     use super::session::short_params;
-    use crate::session::{Session, SessionBackend};
+    use amnav_engine::session::{Session, SessionBackend};
     if gpu().is_none() {
         return;
     }

@@ -5,10 +5,10 @@
 //! Bad motions are refused in one line naming the file, the obstacle and the key, and a mover
 //! through the start or the target is refused.
 
-use crate::session::{Session, SessionBackend};
 use amnav_engine::batch::{Batch, Job};
 use amnav_engine::model::params::Params;
 use amnav_engine::model::world::World;
+use amnav_engine::session::{Session, SessionBackend};
 use amnav_kernel::layout::State;
 
 /// A 20 x 10 m arena with one box, x 3..9, y 2..6, moving along `motion`'s keys from its

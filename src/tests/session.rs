@@ -3,12 +3,12 @@
 //! alone, whatever the number of environments or the order of resets; bad input is refused
 //! with the field named. `drive` is the one driver the GPU suite also runs on each API.
 
-use crate::session::{Observations, Session, SessionBackend, OBSERVATION_SIZE};
 use amnav_engine::backend::Cpu;
 use amnav_engine::batch::Batch;
 use amnav_engine::batch::{Engine, RunOptions};
 use amnav_engine::model::params::{Params, Preset};
 use amnav_engine::model::world::World;
+use amnav_engine::session::{Observations, Session, SessionBackend, OBSERVATION_SIZE};
 use amnav_kernel::layout::NO_ACTION;
 use amnav_kernel::rng::draw;
 

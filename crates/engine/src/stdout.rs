@@ -12,7 +12,7 @@ use std::sync::{Mutex, OnceLock};
 static SPELLING: OnceLock<fn(&str, Option<&str>) -> String> = OnceLock::new();
 
 /// Says how the front end spells an option in the library's printed lines and messages (the
-/// command line `--seeds`, Python `seeds=`): [`write`] and [`note`] word the marks of their
+/// command line `--seeds`, Python `seeds=`): [`write()`] and [`note`] word the marks of their
 /// text with it ([`crate::error::word`]). The first call wins.
 pub fn spell_options_as(spell: fn(&str, Option<&str>) -> String) {
     let _ = SPELLING.set(spell);

@@ -14,12 +14,12 @@
 //! world `key mod n` of the session's n worlds, and the key seeds its random streams (sensor
 //! noise). Nothing depends on the number of environments, the order of resets or the backend.
 
-pub use amnav_engine::batch::stepping::{Control, Signals, OBSERVATION_SIZE};
-use amnav_engine::batch::stepping::{Last, See, Seen, Stepper};
-use amnav_engine::batch::{Batch, Compiled, Outcome};
-use amnav_engine::error::{Error, Result};
-use amnav_engine::model::params::Params;
-use amnav_engine::model::world::World;
+pub use crate::batch::stepping::{Control, Signals, OBSERVATION_SIZE};
+use crate::batch::stepping::{Last, See, Seen, Stepper};
+use crate::batch::{Batch, Compiled, Outcome};
+use crate::error::{Error, Result};
+use crate::model::params::Params;
+use crate::model::world::World;
 use amnav_kernel::cpu::robots::{advance_group, Group};
 use amnav_kernel::cpu::sight::sight;
 use amnav_kernel::cpu::situation::encode;
@@ -317,7 +317,7 @@ pub enum SessionBackend {
     /// The CPU path, on the rayon pool.
     Cpu,
     /// A GPU adapter: one the session keeps, or one opened for the whole process.
-    Gpu(amnav_engine::gpu::session::GpuHandle),
+    Gpu(crate::gpu::session::GpuHandle),
 }
 
 /// N environments and their state between calls.
@@ -390,7 +390,7 @@ impl Session {
             worlds: worlds.clone(),
             params: vec![params.clone()],
             jobs: (0..seeds.len())
-                .map(|i| amnav_engine::batch::Job {
+                .map(|i| crate::batch::Job {
                     robot: (i % robots) as u32,
                     world: 0,
                     params: 0,
@@ -411,7 +411,7 @@ impl Session {
 
     fn open(batch: Batch, control: Control, backend: SessionBackend) -> Result<Session> {
         let trials = batch.params.iter().map(|p| p.trials as usize).max();
-        amnav_engine::batch::check_session_memory(batch.jobs.len(), trials.unwrap_or(1))?;
+        crate::batch::check_session_memory(batch.jobs.len(), trials.unwrap_or(1))?;
         let robots = uniform_robots(&batch)?;
         let compiled = batch.compile()?;
         let n = compiled.instances.len();
@@ -422,7 +422,7 @@ impl Session {
                 records: vec![TrialRecord::default(); n * compiled.stride],
                 compiled,
             }),
-            SessionBackend::Gpu(gpu) => Box::new(amnav_engine::gpu::session::GpuStepper::new(
+            SessionBackend::Gpu(gpu) => Box::new(crate::gpu::session::GpuStepper::new(
                 gpu, compiled, control,
             )?),
         };
@@ -1093,7 +1093,7 @@ fn session_robots(worlds: &[World], envs: usize) -> Result<usize> {
 /// refused unless every job's world holds the same number: the CPU steps its environments in
 /// runs of that many.
 fn uniform_robots(batch: &Batch) -> Result<usize> {
-    let count = |j: &amnav_engine::batch::Job| batch.worlds[j.world].robot_count();
+    let count = |j: &crate::batch::Job| batch.worlds[j.world].robot_count();
     let robots = batch.jobs.first().map_or(1, count);
     match batch.jobs.iter().find(|j| count(j) != robots) {
         Some(j) => Err(bad(
