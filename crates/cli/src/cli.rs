@@ -514,41 +514,33 @@ fn refuse_arguments(e: clap::Error) -> Result<ExitCode> {
     Err(anyhow::anyhow!("{line} (see amnav --help)"))
 }
 
+/// The demo, as the command line it is: the embedded sparse6, the default preset, 1,000
+/// seeds, 3 trials, its pictures and animations, tracing the 8 instances whose figures show
+/// the one that learned most.
+const DEMO: [&str; 14] = [
+    "amnav",
+    "run",
+    "--world",
+    "sparse6",
+    "--seeds",
+    "1000",
+    "--trials",
+    "3",
+    "--trace",
+    "8",
+    "--render",
+    "--animate",
+    "--out",
+    "out/demo",
+];
+
 fn demo() -> Result<ExitCode> {
-    let world = vec![embedded("sparse6").context("the demo world is missing")?];
-    let family = None;
-    let args = RunArgs {
-        world: PathBuf::from("worlds/sparse6.toml"),
-        worlds: None,
-        train_worlds: None,
-        frozen: false,
-        preset: Preset::Default,
-        set: vec![],
-        seeds: Some(1000),
-        seed: None,
-        trials: Some(3),
-        out: PathBuf::from("out/demo"),
-        animate: AnimateArgs {
-            animate: true,
-            frame_size: Animation::default().frame_size,
-            fps: Animation::default().fps,
-            swarm: None,
-        },
-        // The figures show the traced instance that learned most.
-        trace: 8,
-        robots: RobotArgs {
-            robots: None,
-            arrived: Arrived::Stay,
-            shared_memory: false,
-        },
-        backend: BackendChoice::Auto,
-        gpu_api: GpuApi::Auto,
-        threads: None,
-        render: true,
-        image_size: amnav::DEFAULT_IMAGE_SIZE,
-        force: false,
+    let Some(Command::Run(args)) = Cli::try_parse_from(DEMO)?.command else {
+        anyhow::bail!("the demo is a run");
     };
-    run_command(world, family, &args, &args.engine())
+    // The embedded world, whatever the working folder holds.
+    let world = vec![embedded("sparse6").context("the demo world is missing")?];
+    run_command(world, None, &args, &args.engine())
 }
 
 /// The worlds a `--world` file names: a world file is a family of one (`--worlds 0..1` at most);
