@@ -89,6 +89,44 @@ fn check_one_robot(c: &Curriculum) -> Result<()> {
     }
 }
 
+/// Refuses a run's options that a curriculum does not take, as both front ends ask for a
+/// curriculum (a run with training worlds): `given` says whether the caller gave an option (by
+/// its name in the options table; `arrived` given as anything but `stay`). A curriculum runs
+/// one robot a world, writes `trials.csv` alone, and needs its held-out worlds.
+pub fn refuse_run_options(given: &dyn Fn(&str) -> bool) -> Result<()> {
+    let refuse = |name: &str, reason: &str| {
+        Err(Error::Option {
+            name: name.into(),
+            reason: reason.into(),
+        })
+    };
+    if let Some(name) = ["robots", "arrived", "shared_memory"]
+        .into_iter()
+        .find(|n| given(n))
+    {
+        return refuse(
+            name,
+            "a curriculum runs one robot a world: for several, run without ⟨train_worlds⟩, with ⟨robots R⟩",
+        );
+    }
+    if let Some(name) = ["render", "animate", "trace"]
+        .into_iter()
+        .find(|n| given(n))
+    {
+        return refuse(
+            name,
+            "a curriculum writes trials.csv alone, with no traces or pictures: run without ⟨train_worlds⟩ for them",
+        );
+    }
+    if !given("worlds") {
+        return refuse(
+            "worlds",
+            "⟨train_worlds⟩ needs the held-out worlds, ⟨worlds C..D⟩",
+        );
+    }
+    Ok(())
+}
+
 /// The refusal of a curriculum over `name`, which holds `robots` robots a world.
 pub fn several_robots(name: &str, robots: usize) -> Error {
     Error::Option {

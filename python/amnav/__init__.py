@@ -404,20 +404,11 @@ def run(world: Union[World, Sequence[World], PathLike], **options: object) -> Un
             raise ValueError("seed=: not with seeds= (seed= runs one seed, seeds= many)")
         seeds = [o["seed"]]
     if o["train_worlds"] is not None:
-        drawn = [k for k in ("render", "animate", "trace") if o[k]]
-        if drawn:
-            raise ValueError(
-                f"{drawn[0]}=: a curriculum writes trials.csv alone, with no traces or pictures: "
-                "run amnav.run(family, worlds=C..D) for them"
-            )
-        if o["worlds"] is None:
-            raise ValueError("worlds=: train_worlds= needs the held-out worlds, worlds=C..D")
-        several = [k for k in ("robots", "shared_memory") if o[k]] + (["arrived"] if o["arrived"] != "stay" else [])
-        if several:
-            raise ValueError(
-                f"{several[0]}=: a curriculum runs one robot a world: "
-                "run amnav.run(family, worlds=C..D, robots=R) for several"
-            )
+        # The library's refusals, as the command line's.
+        given = [k for k in ("render", "animate", "trace", "robots", "shared_memory") if o[k]]
+        given += ["arrived"] if o["arrived"] != "stay" else []
+        given += ["worlds"] if o["worlds"] is not None else []
+        _amnav.refuse_curriculum_options(given)
         return curriculum(
             world,  # type: ignore[arg-type]
             train_worlds=o["train_worlds"],  # type: ignore[arg-type]

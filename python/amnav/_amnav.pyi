@@ -7,7 +7,7 @@ import numpy as np
 __all__ = [
     "__version__", "OBSERVATION_FIELDS", "SIGNALS", "MAX_ENVS", "DEFAULT_IMAGE_SIZE", "RUN_FIELDS",
     "SWEEP_FIELDS", "World", "Family", "NativeRun", "NativeCurriculum", "NativeSession", "run_batch",
-    "run_curriculum", "sweep", "sweep_cells", "merge_shards", "check", "adapters", "render", "parameters",
+    "run_curriculum", "refuse_curriculum_options", "sweep", "sweep_cells", "merge_shards", "check", "adapters", "render", "parameters",
     "FolderError",
 ]
 
@@ -181,6 +181,7 @@ def sweep(
     progress: Optional[Callable[[int, int], Any]],
 ) -> Dict[str, Any]: ...
 def sweep_cells(definition: _SweepDefinition) -> int: ...
+def refuse_curriculum_options(given: List[str]) -> None: ...
 def merge_shards(out: str, count: int, force: bool) -> Dict[str, Any]: ...
 def check(
     worlds: Optional[List[World]],

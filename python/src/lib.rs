@@ -582,6 +582,13 @@ fn run_curriculum(
     })
 }
 
+/// Refuses a run's options that a curriculum does not take, as the command line refuses them:
+/// `given` names the options the caller gave.
+#[pyfunction]
+fn refuse_curriculum_options(given: Vec<String>) -> PyResult<()> {
+    amnav::curriculum::refuse_run_options(&|name| given.iter().any(|g| g == name)).map_err(to_py)
+}
+
 /// Builds the parameters as the command line does: the preset, then `trials`, then each
 /// `KEY=VALUE`.
 fn params(preset_name: &str, trials: Option<u32>, sets: &[String]) -> PyResult<(Preset, Params)> {
@@ -982,6 +989,7 @@ fn _amnav(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<session::PySession>()?;
     m.add_function(wrap_pyfunction!(run_batch, m)?)?;
     m.add_function(wrap_pyfunction!(run_curriculum, m)?)?;
+    m.add_function(wrap_pyfunction!(refuse_curriculum_options, m)?)?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
     m.add_function(wrap_pyfunction!(sweep_cells, m)?)?;
     m.add_function(wrap_pyfunction!(merge_shards, m)?)?;

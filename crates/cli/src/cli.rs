@@ -704,38 +704,19 @@ fn curriculum_request(args: &RunArgs) -> Result<CurriculumRequest> {
         name: flag.trim_start_matches("--").replace('-', "_"),
         reason,
     };
-    let drawn = [
-        ("--render", args.render),
-        ("--animate", args.animate.animate),
-        ("--trace", args.trace > 0),
-    ];
-    // A curriculum carries one robot's memory from world to world.
-    let robots = [
-        ("--robots", args.robots.robots.is_some()),
-        ("--arrived", args.robots.arrived != Arrived::Stay),
-        ("--shared-memory", args.robots.shared_memory),
-    ];
-    if let Some((flag, _)) = robots.iter().find(|(_, given)| *given) {
-        return Err(bad(
-            flag,
-            "a curriculum runs one robot a world: run `amnav run --world FAMILY --worlds C..D --robots R` for several".into(),
-        )
-        .into());
-    }
-    if let Some((flag, _)) = drawn.iter().find(|(_, given)| *given) {
-        return Err(bad(
-            flag,
-            "a curriculum writes trials.csv alone, with no traces or pictures: run `amnav run --world FAMILY --worlds C..D` for them".into(),
-        )
-        .into());
-    }
+    let given = |name: &str| match name {
+        "render" => args.render,
+        "animate" => args.animate.animate,
+        "trace" => args.trace > 0,
+        "robots" => args.robots.robots.is_some(),
+        "arrived" => args.robots.arrived != Arrived::Stay,
+        "shared_memory" => args.robots.shared_memory,
+        "worlds" => args.worlds.is_some(),
+        _ => false,
+    };
+    amnav::curriculum::refuse_run_options(&given)?;
     let train_range = parse_worlds(args.train_worlds.as_deref().unwrap_or(""))?;
-    let eval_range = parse_worlds(args.worlds.as_deref().ok_or_else(|| {
-        bad(
-            "--worlds",
-            "--train-worlds needs the held-out worlds, --worlds C..D".into(),
-        )
-    })?)?;
+    let eval_range = parse_worlds(args.worlds.as_deref().unwrap_or(""))?;
     let amnav::Input::Family(family) = amnav::resolve_as(&args.world, true)? else {
         return Err(bad(
             "--train-worlds",
