@@ -1,22 +1,15 @@
 //! What a run samples and counts for its pictures, decided before it runs: the heat map's
 //! grid, the contact sheet's tiles and the animations' swarm. The pictures themselves are
-//! drawn by the `amnav-render` crate, from the folder the run writes; a front end hands its
-//! drawing to [`FinishedRun::save`](crate::FinishedRun::save) as a [`DrawPictures`].
+//! drawn by the `amnav-render` crate, from the folder the run has written and committed, as
+//! `amnav render` draws them.
 
 use amnav_engine::batch::{HeatSpec, SwarmSpec};
 use amnav_engine::error::{Error, Result};
 use amnav_engine::model::params::Params;
 use amnav_engine::model::world::World;
-use std::path::Path;
 
 /// The long side of every picture, unless `--image-size` says otherwise.
 pub const DEFAULT_IMAGE_SIZE: u32 = 1600;
-
-/// Draws a run's pictures: from the run's files in `dir` into `staging` (the folder's next
-/// state), `long` pixels on the long side, with the animations when asked; returns how many
-/// pictures it wrote. `amnav_render::draw_run` is one.
-pub type DrawPictures<'a> =
-    &'a (dyn Fn(&Path, &Path, u32, Option<&Animation>) -> Result<usize> + Sync);
 
 /// The instances a contact sheet shows: the first seeds of a run.
 pub const CONTACT_TILES: usize = 64;

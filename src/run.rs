@@ -4,7 +4,7 @@
 
 use crate::curriculum::{Curriculum, CurriculumOutcome};
 use crate::folder::{Claim, Folder, Kind};
-use crate::pictures::{Animation, DrawPictures, CONTACT_TILES};
+use crate::pictures::{Animation, CONTACT_TILES};
 use crate::report::{summarise, Summary};
 use crate::run_folder::{RunOutputs, Seeds};
 use crate::schema::TRIALS_CSV;
@@ -270,25 +270,20 @@ impl FinishedRun {
         }
     }
 
-    /// Writes the run's folder into `out`, as `amnav run --out OUT` does: claimed, staged,
-    /// with its pictures drawn by `draw` when the request asked for them, and committed at
-    /// once. Returns the number of pictures drawn.
-    pub fn save(&self, out: &Path, force: bool, draw: DrawPictures) -> Result<usize> {
+    /// Writes the run's folder into `out`, as `amnav run --out OUT` does: claimed, staged and
+    /// committed. Its pictures are a step after it (`amnav_render::draw_run`), drawn from the
+    /// committed folder as `amnav render` draws them.
+    pub fn save(&self, out: &Path, force: bool) -> Result<()> {
         let mut folder = self.request.claim(out, force)?;
-        self.write_into(&mut folder, draw)
+        self.write_into(&mut folder)
     }
 
-    /// Writes into a folder already claimed for this run's request: its files, then the
-    /// pictures `draw` makes of them (when the request asked for pictures), in one commit.
-    pub fn write_into(&self, folder: &mut Folder, draw: DrawPictures) -> Result<usize> {
+    /// Writes into a folder already claimed for this run's request: its files, in one commit.
+    pub fn write_into(&self, folder: &mut Folder) -> Result<()> {
         let staging = folder.stage()?;
         self.outputs().write(&staging)?;
-        let pictures = match self.request.pictures {
-            Some(size) => draw(&staging, &staging, size, self.request.animation.as_ref())?,
-            None => 0,
-        };
         folder.commit(&serde_json::Map::new(), false)?;
-        Ok(pictures)
+        Ok(())
     }
 }
 

@@ -459,8 +459,11 @@ impl PyRun {
     #[pyo3(signature = (out, force = false))]
     fn save(&self, py: Python<'_>, out: PathBuf, force: bool) -> PyResult<usize> {
         let run = &self.run;
-        py.detach(|| run.save(&out, force, &amnav_render::draw_run))
-            .map_err(to_py)
+        py.detach(|| {
+            run.save(&out, force)?;
+            amnav_render::draw_run(run, &out)
+        })
+        .map_err(to_py)
     }
 
     /// Decisions made, and the seconds the engine took.

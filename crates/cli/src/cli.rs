@@ -887,7 +887,10 @@ fn run_command(
         other => other?,
     };
     progress.finish();
-    let pictures = run.write_into(&mut folder, &amnav_render::draw_run)?;
+    run.write_into(&mut folder)?;
+    // The pictures are a step after the folder, drawn into it once it is committed.
+    drop(folder);
+    let pictures = amnav_render::draw_run(&run, &args.out)?;
     say_run_heading(&run.batch.worlds, &request, args);
     say!("{}", table(&run.summary));
     if request.pictures.is_some() {

@@ -1,7 +1,7 @@
 //! amnav's pictures, drawn from what a run or sweep folder holds: `summary.json`, `world.toml`,
-//! the traces and the counts. `amnav run --render` writes its outputs and then draws them with
-//! [`draw_run`] (the [`amnav::DrawPictures`] it hands the library), so `amnav render DIR` later
-//! draws the same bytes without running anything. This crate sits above the library: nothing
+//! the traces and the counts. `amnav run --render` writes and commits its folder, then draws
+//! its pictures into it with [`draw_run`], as `amnav render DIR` does ([`render_folder`]), so
+//! the two draw the same bytes. This crate sits above the library: nothing
 //! below it depends on plotters, png or image.
 
 pub mod animate;
@@ -642,12 +642,16 @@ fn robots_figure(run: &RunFolder, dir: &Path, title: &str, long: u32) -> Result<
     Ok(path)
 }
 
-/// A run's pictures, drawn from its files in `from` into `to`: what `amnav run --render` hands
-/// [`amnav::FinishedRun::save`] (as an [`amnav::DrawPictures`]); returns how many it drew.
-pub fn draw_run(from: &Path, to: &Path, long: u32, animation: Option<&Animation>) -> Result<usize> {
-    Ok(render_run(from, to, long, animation, &Damaged::default())?
-        .written
-        .len())
+/// A run's pictures, when its request asked for them, drawn into its folder `dir` once the
+/// run has written and committed it ([`amnav::FinishedRun::save`]): the step after the folder,
+/// as [`render_folder`] draws it. Returns how many it drew.
+pub fn draw_run(run: &amnav::FinishedRun, dir: &Path) -> Result<usize> {
+    match run.request.pictures {
+        Some(long) => Ok(render_folder(dir, long, run.request.animation.as_ref())?
+            .written
+            .len()),
+        None => Ok(0),
+    }
 }
 
 /// The traced instance's figures: its paths, and each quantity over its decisions.
