@@ -225,6 +225,51 @@ fn bodies_in_cone(near: u32, px: i32, py: i32, ax: i32, ay: i32, range: i32) -> 
     return seen;
 }
 
+// Culling: the obstacles whose boxes come within `reach` of the centre (x, y); nothing
+// farther can be hit within range.
+fn near_obstacles(x: i32, y: i32, reach: i32) -> vec2<u32> {
+    var near = vec2<u32>(0u, 0u);
+    for (var i = 0u; i < W.obstacle_count; i = i + 1u) {
+        let o = obstacle(i);
+        let off = offset_of(o);
+        if (box_near(o, x - off.x, y - off.y, reach)) {
+            near = with_member(near, i);
+        }
+    }
+    return near;
+}
+
+// What `sensor_obstacles` gives: a sensor's circles and polygons.
+struct SensorSets {
+    circles: vec2<u32>,
+    polygons: vec2<u32>,
+}
+
+// A sensor's obstacles among the `near` ones, from its position (px, py) along its axis
+// (ax, ay): the circles in its cone and every polygon, apart, so that each loop of the rays
+// runs the code of one kind only.
+fn sensor_obstacles(near: vec2<u32>, px: i32, py: i32, ax: i32, ay: i32, range: i32) -> SensorSets {
+    var circles = vec2<u32>(0u, 0u);
+    var polygons = vec2<u32>(0u, 0u);
+    for (var word = 0u; word < SET_WORDS; word = word + 1u) {
+        var bits = near[word];
+        loop {
+            if (bits == 0u) {
+                break;
+            }
+            let i = take_member(&bits, word);
+            let o = obstacle(i);
+            let off = offset_of(o);
+            if (o.kind != OBSTACLE_CIRCLE) {
+                polygons = with_member(polygons, i);
+            } else if (circle_in_cone(o, px - off.x, py - off.y, ax, ay, range)) {
+                circles = with_member(circles, i);
+            }
+        }
+    }
+    return SensorSets(circles, polygons);
+}
+
 // The readings (left, front, right) from the pose (x, y, heading), in length units, with the
 // movers where the last `place_movers` put them and (with ROBOTS) the other robots where the
 // bodies of shaders/robots.wgsl have them; with the
@@ -234,15 +279,7 @@ fn sense(x: i32, y: i32, heading: u32, noise: NoiseKey) -> array<i32, 3> {
     let range = P.sensor_range;
     let reach = P.radius + range;
     let near_walls = x < reach || y < reach || W.width - x < reach || W.height - y < reach;
-    // Culling: nothing farther than `reach` from the centre can be hit within range.
-    var near = vec2<u32>(0u, 0u);
-    for (var i = 0u; i < W.obstacle_count; i = i + 1u) {
-        let o = obstacle(i);
-        let off = offset_of(o);
-        if (box_near(o, x - off.x, y - off.y, reach)) {
-            near = with_member(near, i);
-        }
-    }
+    let near = near_obstacles(x, y, reach);
     var near_bodies = 0u;
     if (ROBOTS) {
         near_bodies = bodies_near(x, y, reach);
@@ -257,26 +294,9 @@ fn sense(x: i32, y: i32, heading: u32, noise: NoiseKey) -> array<i32, 3> {
         let ay = sin_turn(axis);
         let px = x + mul_q30(P.radius, ax);
         let py = y + mul_q30(P.radius, ay);
-        // This sensor's obstacles, circles and polygons apart so that each loop below runs the
-        // code of one kind only.
-        var circles = vec2<u32>(0u, 0u);
-        var polygons = vec2<u32>(0u, 0u);
-        for (var word = 0u; word < SET_WORDS; word = word + 1u) {
-            var bits = near[word];
-            loop {
-                if (bits == 0u) {
-                    break;
-                }
-                let i = take_member(&bits, word);
-                let o = obstacle(i);
-                let off = offset_of(o);
-                if (o.kind != OBSTACLE_CIRCLE) {
-                    polygons = with_member(polygons, i);
-                } else if (circle_in_cone(o, px - off.x, py - off.y, ax, ay, range)) {
-                    circles = with_member(circles, i);
-                }
-            }
-        }
+        let sets = sensor_obstacles(near, px, py, ax, ay, range);
+        let circles = sets.circles;
+        let polygons = sets.polygons;
         let seen = bodies_in_cone(near_bodies, px, py, ax, ay, range);
         var best = Hit(range, Q30);
         var least = range;
