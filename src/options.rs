@@ -1,7 +1,17 @@
-//! The options of `amnav run` and `amnav sweep`, declared once: each option's name, help and
-//! default. The command line takes its flags' help and defaults from here (`--image-size`), and
-//! the Python package its keywords' defaults (`image_size=`), so the two cannot drift; a test
-//! checks that both carry every option with the same default.
+//! The options of `amnav run` and `amnav sweep`, declared once: each option's name, help,
+//! default and what it takes. The command line builds its flags from here (`--image-size`), the
+//! Python package its keywords (`image_size=`); each front end hands what it was given to the
+//! library as [`Given`], and one function reads it into the command's request
+//! ([`crate::RunRequest::from_options`]), so the two front ends cannot drift. A test checks that
+//! both carry every option with the same default.
+
+use amnav_engine::backend::BackendChoice;
+use amnav_engine::choice::Choice;
+use amnav_engine::error::{Error, Result};
+use amnav_engine::gpu::GpuApi;
+use amnav_engine::model::params::Preset;
+use amnav_engine::model::robots::Arrived;
+use std::collections::BTreeMap;
 
 /// How an option takes its value.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -16,6 +26,27 @@ pub enum FieldKind {
     Positional,
 }
 
+/// What an option's value is, as both front ends check it.
+#[derive(Clone, Copy, Debug)]
+pub enum Takes {
+    /// Text the command reads itself (a world, a range, a setting).
+    Text,
+    /// A whole number.
+    Count,
+    /// A count of seeds (0..N-1), or, from Python, the seeds themselves.
+    Seeds,
+    /// One of a [`Choice`]'s names: each name with its help, as `--help` lists them.
+    Choice(fn() -> Vec<(&'static str, &'static str)>),
+}
+
+/// A [`Choice`]'s names, each with its help.
+fn names<T: Choice>() -> Vec<(&'static str, &'static str)> {
+    T::CHOICES
+        .iter()
+        .map(|(_, name, help)| (*name, *help))
+        .collect()
+}
+
 /// One option of a command.
 #[derive(Clone, Copy, Debug)]
 pub struct Field {
@@ -28,6 +59,15 @@ pub struct Field {
     pub default: Option<&'static str>,
     /// How it takes its value.
     pub kind: FieldKind,
+    /// What its value is.
+    pub takes: Takes,
+    /// How help names its value (`A..B`), when not by its name.
+    pub value_name: Option<&'static str>,
+    /// The option it needs beside it (`frozen` needs `train_worlds`), or `pictures`: `render`
+    /// or `animate`.
+    pub requires: Option<&'static str>,
+    /// The option it cannot be given with (`seeds` and `seed`).
+    pub conflicts: Option<&'static str>,
 }
 
 const fn field(
@@ -41,6 +81,36 @@ const fn field(
         help,
         default,
         kind,
+        takes: Takes::Text,
+        value_name: None,
+        requires: None,
+        conflicts: None,
+    }
+}
+
+impl Field {
+    /// The option takes a whole number.
+    const fn count(mut self) -> Field {
+        self.takes = Takes::Count;
+        self
+    }
+
+    /// The option takes one of `T`'s names.
+    const fn choice<T: Choice>(mut self) -> Field {
+        self.takes = Takes::Choice(names::<T>);
+        self
+    }
+
+    /// Help names the option's value `name`.
+    const fn shown(mut self, name: &'static str) -> Field {
+        self.value_name = Some(name);
+        self
+    }
+
+    /// The option needs `other` beside it.
+    const fn requires(mut self, other: &'static str) -> Field {
+        self.requires = Some(other);
+        self
     }
 }
 
@@ -56,33 +126,37 @@ const BACKEND: Field = field(
     Value,
     Some("auto"),
     "Where to run: a GPU adapter if there is one (auto), the CPU path, or the GPU",
-);
-const GPU_API: Field = field("gpu_api", Value, Some("auto"), "The graphics API to reach the GPU through: auto (WGPU_BACKEND when set, otherwise Vulkan, Metal or DX12, then OpenGL), vulkan, gl, metal, dx12");
+)
+.choice::<BackendChoice>();
+const GPU_API: Field = field("gpu_api", Value, Some("auto"), "The graphics API to reach the GPU through: auto (WGPU_BACKEND when set, otherwise Vulkan, Metal or DX12, then OpenGL), vulkan, gl, metal, dx12").choice::<GpuApi>();
 const THREADS: Field = field(
     "threads",
     Value,
     None,
     "Worker threads of the CPU path (default: all cores)",
-);
+)
+.count();
 const IMAGE_SIZE: Field = field(
     "image_size",
     Value,
     Some(IMAGE_SIZE_TEXT),
     "Pixels on the long side of each picture",
-);
+)
+.count()
+.requires("pictures");
 
 /// The options of `amnav run` and `amnav.run`.
 pub const RUN: [Field; 22] = [
     field("world", Value, None, "A world file or shipped world name, or a family file or shipped family name (with ⟨worlds⟩)"),
-    field("worlds", Value, None, "Worlds A..B (A to B-1) of the family, each with the ⟨seeds⟩"),
-    field("train_worlds", Value, None, "Train first: trial k of every seed in world k of A..B of the family, the memory carried on; then ⟨trials⟩ trials in each of ⟨worlds⟩, the held-out worlds"),
-    field("frozen", Flag, None, "Evaluate on the held-out worlds with learning off (with ⟨train_worlds⟩)"),
-    field("preset", Value, Some("default"), "The preset, applied before every ⟨set⟩"),
-    field("set", Many, None, "Set a parameter, as KEY=VALUE (repeatable)"),
-    field("seeds", Value, None, "Run seeds 0..N-1 (default: 1000; 100 for a curriculum)"),
-    field("seed", Value, None, "Run the single seed S instead"),
-    field("trials", Value, None, "Trials per instance (the same as ⟨set trials=N⟩; default: the preset's)"),
-    field("trace", Value, Some("0"), "Write the trajectories of the first K instances to OUT/traces/"),
+    field("worlds", Value, None, "Worlds A..B (A to B-1) of the family, each with the ⟨seeds⟩").shown("A..B"),
+    field("train_worlds", Value, None, "Train first: trial k of every seed in world k of A..B of the family, the memory carried on; then ⟨trials⟩ trials in each of ⟨worlds⟩, the held-out worlds").shown("A..B"),
+    field("frozen", Flag, None, "Evaluate on the held-out worlds with learning off (with ⟨train_worlds⟩)").requires("train_worlds"),
+    field("preset", Value, Some("default"), "The preset, applied before every ⟨set⟩").choice::<Preset>(),
+    field("set", Many, None, "Set a parameter, as KEY=VALUE (repeatable)").shown("KEY=VALUE"),
+    Field { takes: Takes::Seeds, conflicts: Some("seed"), ..field("seeds", Value, None, "Run seeds 0..N-1 (default: 1000; 100 for a curriculum)") },
+    field("seed", Value, None, "Run the single seed S instead").count(),
+    field("trials", Value, None, "Trials per instance (the same as ⟨set trials=N⟩; default: the preset's)").count(),
+    field("trace", Value, Some("0"), "Write the trajectories of the first K instances to OUT/traces/").count().shown("K"),
     ROBOTS,
     ARRIVED,
     SHARED_MEMORY,
@@ -92,9 +166,9 @@ pub const RUN: [Field; 22] = [
     field("render", Flag, None, "Draw the run's pictures into OUT/ (tracing the first instance for them)"),
     IMAGE_SIZE,
     field("animate", Flag, None, "Also draw trajectory.png and swarm.png, animated PNGs of the traced instance and of the first ⟨swarm⟩ instances (with `run`, implies ⟨render⟩)"),
-    field("frame_size", Value, Some("400"), "Pixels on the long side of an animation's frame (the swarm's, of each trial's panel)"),
-    field("fps", Value, Some("20"), "Frames per second"),
-    field("swarm", Value, None, "The first instances the swarm shows, with `run` [default: 1000]; `render` draws the swarm the run sampled"),
+    field("frame_size", Value, Some("400"), "Pixels on the long side of an animation's frame (the swarm's, of each trial's panel)").count().requires("animate"),
+    field("fps", Value, Some("20"), "Frames per second").count().requires("animate"),
+    field("swarm", Value, None, "The first instances the swarm shows, with `run` [default: 1000]; `render` draws the swarm the run sampled").count().requires("animate"),
 ];
 
 /// `robots`: the robots of each world (docs/robots.md).
@@ -103,9 +177,11 @@ pub const ROBOTS: Field = field(
     Value,
     None,
     "R robots in each world that lists none, side by side (a world's own [[robots]] win; 1 to 16)",
-);
+)
+.count()
+.shown("R");
 /// `arrived`: what a robot that has reached its target does among others.
-pub const ARRIVED: Field = field("arrived", Value, Some("stay"), "What a robot that reached its target does in a world of several: stay (an obstacle to the others) or leave");
+pub const ARRIVED: Field = field("arrived", Value, Some("stay"), "What a robot that reached its target does in a world of several: stay (an obstacle to the others) or leave").choice::<Arrived>();
 /// `shared_memory`: the robots of a world share one memory.
 pub const SHARED_MEMORY: Field = field(
     "shared_memory",
@@ -149,4 +225,140 @@ pub fn help(fields: &'static [Field], name: &str) -> &'static str {
 /// The default of option `name`, as text.
 pub fn default(fields: &'static [Field], name: &str) -> Option<&'static str> {
     get(fields, name).and_then(|f| f.default)
+}
+
+/// One option's argument, as a front end was given it.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Arg {
+    /// An option that is on or off.
+    Flag(bool),
+    /// One value, as text (a number in decimal).
+    One(String),
+    /// Several values: a repeated option (`--set`), or Python's list (`seeds=[3, 5]`).
+    Many(Vec<String>),
+}
+
+/// What a front end was given for a command's options, by name: the command line's flags, or
+/// Python's keywords. The command's request is read from it by the library, the same way for
+/// both; an option not given takes the table's default.
+#[derive(Clone, Debug)]
+pub struct Given {
+    fields: &'static [Field],
+    values: BTreeMap<&'static str, Arg>,
+}
+
+impl Given {
+    /// Nothing given yet for the options `fields`.
+    pub fn new(fields: &'static [Field]) -> Given {
+        Given {
+            fields,
+            values: BTreeMap::new(),
+        }
+    }
+
+    /// Gives option `name` its value, refusing a name the command does not have and a value of
+    /// the wrong shape (a list for a flag).
+    pub fn set(&mut self, name: &str, value: Arg) -> Result<()> {
+        let bad = |reason: &str| Error::Option {
+            name: name.into(),
+            reason: reason.into(),
+        };
+        let field =
+            get(self.fields, name).ok_or_else(|| bad("is not an option of this command"))?;
+        let value = match (field.kind, value) {
+            (FieldKind::Flag, v @ Arg::Flag(_)) => v,
+            (FieldKind::Flag, _) => return Err(bad("is on or off, and takes no value")),
+            (FieldKind::Many, Arg::One(one)) => Arg::Many(vec![one]),
+            (FieldKind::Many, v @ Arg::Many(_)) => v,
+            (FieldKind::Value | FieldKind::Positional, v @ Arg::One(_)) => v,
+            (FieldKind::Value, v @ Arg::Many(_)) if matches!(field.takes, Takes::Seeds) => v,
+            (_, _) => return Err(bad("takes one value")),
+        };
+        self.values.insert(field.name, value);
+        Ok(())
+    }
+
+    /// Whether option `name` was given something other than its default (a flag on).
+    pub fn given(&self, name: &str) -> bool {
+        match self.values.get(name) {
+            None | Some(Arg::Flag(false)) => false,
+            Some(Arg::One(text)) => Some(text.as_str()) != default(self.fields, name),
+            Some(_) => true,
+        }
+    }
+
+    /// Whether flag `name` is on.
+    pub fn flag(&self, name: &str) -> bool {
+        self.values.get(name) == Some(&Arg::Flag(true))
+    }
+
+    /// The text of option `name`: what was given, or its default.
+    pub fn text(&self, name: &str) -> Option<&str> {
+        match self.values.get(name) {
+            Some(Arg::One(text)) => Some(text),
+            _ => default(self.fields, name),
+        }
+    }
+
+    /// The values of a repeated option `name` (none when not given).
+    pub fn many(&self, name: &str) -> &[String] {
+        match self.values.get(name) {
+            Some(Arg::Many(values)) => values,
+            _ => &[],
+        }
+    }
+
+    /// The whole number option `name` holds (given or its default), if any.
+    pub fn count<T>(&self, name: &str) -> Result<Option<T>>
+    where
+        T: TryFrom<u64>,
+    {
+        let Some(text) = self.text(name) else {
+            return Ok(None);
+        };
+        let bad = |reason: String| Error::Option {
+            name: name.into(),
+            reason,
+        };
+        let n: u64 = text
+            .trim()
+            .parse()
+            .map_err(|_| bad(format!("`{text}` is not a whole number")))?;
+        T::try_from(n)
+            .map(Some)
+            .map_err(|_| bad(format!("{n} is too large a number")))
+    }
+
+    /// The choice option `name` holds (given or its default).
+    pub fn choice<T: Choice>(&self, name: &str) -> Result<T> {
+        let text = self.text(name).unwrap_or("");
+        T::from_choice(text).ok_or_else(|| Error::Option {
+            name: name.into(),
+            reason: format!(
+                "`{text}` is not one of {}",
+                T::CHOICES
+                    .iter()
+                    .map(|(_, n, _)| *n)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        })
+    }
+
+    /// The seeds option `name` asks for: a count, or the seeds listed; `None` when not given.
+    pub fn seeds(&self, name: &str) -> Result<Option<crate::SeedChoice>> {
+        if let Some(Arg::Many(list)) = self.values.get(name) {
+            let seeds = list
+                .iter()
+                .map(|s| {
+                    s.parse::<u32>().map_err(|_| Error::Option {
+                        name: name.into(),
+                        reason: format!("`{s}` is not a seed, a whole number below 2^32"),
+                    })
+                })
+                .collect::<Result<Vec<u32>>>()?;
+            return Ok(Some(crate::SeedChoice::List(seeds)));
+        }
+        Ok(self.count::<u64>(name)?.map(crate::SeedChoice::Count))
+    }
 }

@@ -4,13 +4,17 @@
 
 use crate::curriculum::{Curriculum, CurriculumOutcome};
 use crate::folder::{Claim, Folder, Kind};
+use crate::options::Given;
 use crate::pictures::{Animation, CONTACT_TILES};
 use crate::report::{summarise, Summary};
 use crate::run_folder::{RunOutputs, Seeds};
 use crate::schema::TRIALS_CSV;
+use amnav_engine::backend::EngineSpec;
 use amnav_engine::batch::{Batch, ContactSpec, Engine, EngineInfo, HeatGrids, Outcome, RunOptions};
 use amnav_engine::error::{Error, Result};
+use amnav_engine::model::family::parse_worlds;
 use amnav_engine::model::params::{Params, Preset};
+use amnav_engine::model::robots::RobotChoice;
 use amnav_engine::model::world::World;
 use amnav_engine::progress::Progress;
 use std::path::Path;
@@ -78,6 +82,66 @@ where
 }
 
 impl RunRequest {
+    /// The run the options `given` ask for in `worlds` (one world, or worlds of the family
+    /// whose file is `family`): the one reading of `run`'s options, for the command line and
+    /// Python alike. The parameters are the preset's, then the trials, then each setting; the
+    /// robots are placed; the seeds listed once their memory is checked; the request checked.
+    pub fn from_options(
+        worlds: Vec<World>,
+        family: Option<String>,
+        given: &Given,
+    ) -> Result<RunRequest> {
+        let preset: Preset = given.choice("preset")?;
+        let mut params = Params::build(preset, given.count("trials")?, given.many("set"))?;
+        let robots = RobotChoice {
+            robots: given.count("robots")?,
+            arrived: given.choice("arrived")?,
+            shared_memory: given.flag("shared_memory"),
+        };
+        let worlds = robots.apply(worlds, &mut params)?;
+        let robot_count: usize = worlds.iter().map(World::robot_count).sum();
+        let seeds = match run_seeds(given, 1000)? {
+            SeedChoice::List(seeds) => seeds,
+            SeedChoice::Count(n) => {
+                // Before the seeds are listed.
+                amnav_engine::batch::check_memory(
+                    (n as usize).saturating_mul(robot_count),
+                    params.trials as usize,
+                    amnav_engine::batch::RUN_ADVICE,
+                )?;
+                (0..n).map(|s| s as u32).collect()
+            }
+        };
+        let drawn = given.flag("render") || given.flag("animate");
+        let pictures = match drawn {
+            true => Some(check_image_size(
+                given.count::<u64>("image_size")?.unwrap_or(0),
+            )?),
+            false => None,
+        };
+        let animation = match given.flag("animate") {
+            true => Some(Animation {
+                frame_size: given.count("frame_size")?.unwrap_or(0),
+                fps: given.count("fps")?.unwrap_or(0),
+                swarm: given.count("swarm")?.unwrap_or(Animation::default().swarm),
+            }),
+            false => None,
+        };
+        let request = RunRequest {
+            worlds,
+            family,
+            preset,
+            params,
+            seeds,
+            trace: given.count("trace")?.unwrap_or(0),
+            pictures,
+            animation,
+            robots,
+        };
+        request.validate()?;
+        Ok(request)
+    }
+
     /// Checks what can be checked before anything runs: at least one seed and one world, the
     /// picture size, and the memory the records need.
     pub fn validate(&self) -> Result<()> {
@@ -296,6 +360,29 @@ pub enum SeedChoice {
     List(Vec<u32>),
 }
 
+/// The seeds `run`'s options ask for: ⟨seed⟩ alone, ⟨seeds⟩ (a count, or from Python the
+/// seeds), or `default` seeds.
+fn run_seeds(given: &Given, default: u64) -> Result<SeedChoice> {
+    match (given.seeds("seeds")?, given.count::<u32>("seed")?) {
+        (Some(_), Some(_)) => Err(Error::Option {
+            name: "seed".into(),
+            reason: "not with ⟨seeds⟩ (⟨seed⟩ runs one seed, ⟨seeds⟩ many)".into(),
+        }),
+        (None, Some(seed)) => Ok(SeedChoice::List(vec![seed])),
+        (Some(seeds), None) => Ok(seeds),
+        (None, None) => Ok(SeedChoice::Count(default)),
+    }
+}
+
+/// Where the options `given` run: ⟨backend⟩, ⟨gpu_api⟩ and ⟨threads⟩.
+pub fn engine_spec(given: &Given) -> Result<EngineSpec> {
+    Ok(EngineSpec {
+        backend: given.choice("backend")?,
+        api: given.choice("gpu_api")?,
+        threads: given.count("threads")?,
+    })
+}
+
 /// A curriculum as `amnav run --world FAMILY --train-worlds A..B --worlds C..D` asks for it,
 /// and as Python's `amnav.curriculum` does: checked, then drawn, run and written into a folder
 /// the same way by both.
@@ -382,6 +469,45 @@ impl CurriculumRequest {
             seeds,
             frozen,
         })
+    }
+
+    /// The curriculum the options `given` ask for (`run` with ⟨train_worlds⟩), read the same
+    /// way for both front ends: the run's options a curriculum does not take are refused, the
+    /// ranges read, and only then is the family found (`family`, which may refuse a world file).
+    pub fn from_options(
+        given: &Given,
+        family: impl FnOnce() -> Result<amnav_engine::model::family::Family>,
+    ) -> Result<CurriculumRequest> {
+        crate::curriculum::refuse_run_options(&|name| given.given(name))?;
+        let train = parse_worlds(given.text("train_worlds").unwrap_or(""))?;
+        let eval = parse_worlds(given.text("worlds").unwrap_or(""))?;
+        let family = family()?;
+        let seeds = run_seeds(given, 100)?;
+        CurriculumRequest::new(
+            family,
+            train,
+            eval,
+            given.choice("preset")?,
+            given.count("trials")?,
+            given.many("set"),
+            seeds,
+            given.flag("frozen"),
+        )
+    }
+
+    /// The family file or shipped family's name `path` a curriculum trains in, refusing a
+    /// world file.
+    pub fn family_at(path: &Path) -> Result<amnav_engine::model::family::Family> {
+        match amnav_engine::model::resolve_as(path, true)? {
+            amnav_engine::model::Input::Family(family) => Ok(family),
+            amnav_engine::model::Input::World(_) => Err(Error::Option {
+                name: "train_worlds".into(),
+                reason: format!(
+                    "{} is a world file: a curriculum needs a family file",
+                    path.display()
+                ),
+            }),
+        }
     }
 
     /// Draws its worlds, calling `done` after each, and returns the curriculum to run; stops

@@ -115,15 +115,16 @@ def _seeds(seeds: Union[int, Iterable[int]]) -> Union[int, List[int]]:
 _MAX_COUNT = 0xFFFF_FFFF
 
 
-def _count(name: str, value: Optional[int]) -> Optional[int]:
-    """An optional non-negative integer argument, refused in the command line's words."""
+def _count(name: str, value: Optional[int], most: Optional[int] = _MAX_COUNT) -> Optional[int]:
+    """An optional non-negative integer argument, refused in the command line's words; one
+    over ``most`` is refused too (None: the library says how large it may be)."""
     if value is None:
         return None
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
         raise ValueError(f"{name}=: {value!r} is not an integer")
     if value < 0:
         raise ValueError(f"{name}=: {value} is negative")
-    if value > _MAX_COUNT:
+    if most is not None and value > most:
         raise ValueError(f"{name}=: {value} is more than {_MAX_COUNT}")
     return int(value)
 
@@ -320,8 +321,30 @@ def _field_default(kind: str, text: Optional[str]) -> object:
 
 #: ``run``'s and ``sweep``'s options, as the command line's (amnav's ``options.rs``): name to
 #: default.
-_RUN_OPTIONS: Dict[str, object] = {n: _field_default(k, d) for n, k, d, _ in _amnav.RUN_FIELDS}
-_SWEEP_OPTIONS: Dict[str, object] = {n: _field_default(k, d) for n, k, d, _ in _amnav.SWEEP_FIELDS}
+_RUN_OPTIONS: Dict[str, object] = {n: _field_default(k, d) for n, k, d, _, _ in _amnav.RUN_FIELDS}
+_SWEEP_OPTIONS: Dict[str, object] = {n: _field_default(k, d) for n, k, d, _, _ in _amnav.SWEEP_FIELDS}
+
+
+def _native_options(
+    fields: Sequence[Tuple[str, str, Optional[str], str, str]], o: Mapping[str, object], skip: Sequence[str] = ()
+) -> Dict[str, object]:
+    """The options ``o`` holds, as the native side takes them to read into the command's
+    request (the library's one reading of them, as of the command line's flags): each checked
+    for its Python type in Python's words (a flag True or False, a count an integer that is not
+    negative, seeds a count or the seeds), those that are None left out."""
+    out: Dict[str, object] = {}
+    for name, kind, _, _, takes in fields:
+        value = o.get(name)
+        if value is None or name in skip:
+            continue
+        if kind == "flag":
+            value = _flag(name, value)
+        elif takes == "count":
+            value = _count(name, value, most=None)  # type: ignore[arg-type]
+        elif takes == "seeds":
+            value = _seeds(value)  # type: ignore[arg-type]
+        out[name] = value
+    return out
 
 
 def _options(
@@ -397,65 +420,31 @@ def run(world: Union[World, Sequence[World], PathLike], **options: object) -> Un
     is a parameter, as ``--set KEY=VALUE``. The folder is written by ``Run.save(out,
     force=)``, the command line's ``--out`` and ``--force``."""
     o, params = _options(_RUN_OPTIONS, options, {"progress": True})
-    settings = _settings(params, o["set"])  # type: ignore[arg-type]
-    seeds = o["seeds"]
-    if o["seed"] is not None:
-        if seeds is not None:
-            raise ValueError("seed=: not with seeds= (seed= runs one seed, seeds= many)")
-        seeds = [o["seed"]]
+    o["set"] = _settings(params, o["set"])  # type: ignore[arg-type]
+    if o["seed"] is not None and o["seeds"] is not None:
+        # Before the world is looked at, as the command line's parser refuses the two.
+        raise ValueError("seed=: not with seeds= (seed= runs one seed, seeds= many)")
     if o["train_worlds"] is not None:
-        # The library's refusals, as the command line's.
-        given = [k for k in ("render", "animate", "trace", "robots", "shared_memory") if o[k]]
-        given += ["arrived"] if o["arrived"] != "stay" else []
-        given += ["worlds"] if o["worlds"] is not None else []
-        _amnav.refuse_curriculum_options(given)
-        return curriculum(
-            world,  # type: ignore[arg-type]
-            train_worlds=o["train_worlds"],  # type: ignore[arg-type]
-            worlds=o["worlds"],  # type: ignore[arg-type]
-            preset=o["preset"],  # type: ignore[arg-type]
-            seeds=100 if seeds is None else seeds,  # type: ignore[arg-type]
-            trials=o["trials"],  # type: ignore[arg-type]
-            frozen=bool(o["frozen"]),
-            backend=o["backend"],  # type: ignore[arg-type]
-            gpu_api=o["gpu_api"],  # type: ignore[arg-type]
-            threads=o["threads"],  # type: ignore[arg-type]
-            set=o["set"],  # type: ignore[arg-type]
-            progress=o["progress"],  # type: ignore[arg-type]
-            **params,
-        )
+        o["train_worlds"], o["worlds"] = _range(o["train_worlds"]), _range(o["worlds"])  # type: ignore[arg-type]
+        return _curriculum(world, o)  # type: ignore[arg-type]
     if _flag("frozen", o["frozen"]):
         raise ValueError("frozen=: only with train_worlds=")
-    _flag("render", o["render"])
-    animate = o["animate"]
-    if not _animation(animate):
+    animation = _animation(o["animate"])  # type: ignore[arg-type]
+    if animation is None:
         # As the command line's --frame-size, --fps and --swarm, which need --animate.
         idle = [k for k in ("frame_size", "fps", "swarm") if k in options]
         if idle:
             raise ValueError(f"{idle[0]}=: only with animate=True (it sizes the animations)")
-        if "image_size" in options and not o["render"]:
+        if "image_size" in options and not _flag("render", o["render"]):
             raise ValueError("image_size=: only with render=True or animate= (it sizes the pictures)")
-    if animate is True or isinstance(animate, np.bool_) and animate:
-        animate = (o["frame_size"], o["fps"], 1000 if o["swarm"] is None else o["swarm"])
+    elif isinstance(o["animate"], (tuple, list)):
+        o["frame_size"], o["fps"], o["swarm"] = animation
+    o["animate"] = animation is not None
     robots = _count("robots", o["robots"])  # type: ignore[arg-type]
     worlds = _run_worlds(world, o["worlds"], robots)
     callback, bar = _callback(o["progress"], "amnav run")  # type: ignore[arg-type]
     try:
-        native = _amnav.run_batch(
-            worlds,
-            o["preset"],
-            _seeds(1000 if seeds is None else seeds),  # type: ignore[arg-type]
-            _count("trials", o["trials"]),  # type: ignore[arg-type]
-            settings,
-            o["backend"],
-            o["gpu_api"],
-            _count("trace", o["trace"]) or 0,  # type: ignore[arg-type]
-            _count("threads", o["threads"]),  # type: ignore[arg-type]
-            o["image_size"] if o["render"] or animate else None,
-            _animation(animate),  # type: ignore[arg-type]
-            (robots, o["arrived"], bool(o["shared_memory"])),  # type: ignore[arg-type]
-            callback,
-        )
+        native = _amnav.run_batch(worlds, _native_options(_amnav.RUN_FIELDS, o, skip=("world", "worlds")), callback)
     finally:
         if bar is not None:
             bar.close()
@@ -532,24 +521,30 @@ def curriculum(
     going on from one to the next, then runs ``trials`` (default 1) in each held-out world of
     ``worlds``, frozen or still learning: ``amnav run --world FAMILY --train-worlds A..B
     --worlds C..D``, with the same bytes. Every other keyword is a parameter."""
+    o = dict(
+        train_worlds=_range(train_worlds),
+        worlds=_range(worlds),
+        preset=preset,
+        seeds=seeds,
+        trials=trials,
+        set=_settings(params, set),
+        frozen=frozen,
+        backend=backend,
+        gpu_api=gpu_api,
+        threads=threads,
+        progress=progress,
+    )
+    return _curriculum(family, o)
+
+
+def _curriculum(family: Union[Family, PathLike], o: Mapping[str, object]) -> Curriculum:
+    """Runs the curriculum the options ``o`` ask for in ``family`` (a Family, a family file or a
+    shipped family's name, found only once the options are checked, as the command line does)."""
     if not isinstance(family, Family):
-        family = Family.load(os.fspath(family))
-    callback, bar = _callback(progress, "amnav curriculum")
+        family = os.fspath(family)  # type: ignore[arg-type]
+    callback, bar = _callback(o["progress"], "amnav curriculum")  # type: ignore[arg-type]
     try:
-        native = _amnav.run_curriculum(
-            family,
-            _range(train_worlds),
-            _range(worlds),
-            preset,
-            _seeds(seeds),
-            _count("trials", trials),
-            _settings(params, set),
-            bool(frozen),
-            backend,
-            gpu_api,
-            _count("threads", threads),
-            callback,
-        )
+        native = _amnav.run_curriculum(family, _native_options(_amnav.RUN_FIELDS, o, skip=("world",)), callback)
     finally:
         if bar is not None:
             bar.close()

@@ -7,7 +7,7 @@ import numpy as np
 __all__ = [
     "__version__", "OBSERVATION_FIELDS", "SIGNALS", "MAX_ENVS", "DEFAULT_IMAGE_SIZE", "RUN_FIELDS",
     "SWEEP_FIELDS", "World", "Family", "NativeRun", "NativeCurriculum", "NativeSession", "run_batch",
-    "run_curriculum", "refuse_curriculum_options", "sweep", "sweep_cells", "merge_shards", "check", "adapters", "render", "parameters",
+    "run_curriculum", "sweep", "sweep_cells", "merge_shards", "check", "adapters", "render", "parameters",
     "FolderError",
 ]
 
@@ -69,9 +69,10 @@ SIGNALS: List[str]
 MAX_ENVS: int
 DEFAULT_IMAGE_SIZE: int
 #: ``run``'s and ``sweep``'s options, as the command line declares them: (name, kind, default,
-#: help), kind one of flag, value, many, positional.
-RUN_FIELDS: List[Tuple[str, str, Optional[str], str]]
-SWEEP_FIELDS: List[Tuple[str, str, Optional[str], str]]
+#: help, takes), kind one of flag, value, many, positional; takes one of text, count, seeds,
+#: choice.
+RUN_FIELDS: List[Tuple[str, str, Optional[str], str, str]]
+SWEEP_FIELDS: List[Tuple[str, str, Optional[str], str, str]]
 
 @final
 class NativeSession:
@@ -134,33 +135,14 @@ class NativeCurriculum:
     def seconds(self) -> float: ...
 
 def run_curriculum(
-    family: Family,
-    train: str,
-    eval: str,
-    preset: str,
-    seeds: Union[int, List[int]],
-    trials: Optional[int],
-    sets: List[str],
-    frozen: bool,
-    backend: str,
-    gpu_api: str,
-    threads: Optional[int],
+    family: Union[Family, str],
+    options: Dict[str, Any],
     progress: Optional[Callable[[int, int], Any]],
 ) -> NativeCurriculum: ...
 
 def run_batch(
     worlds: List[World],
-    preset: str,
-    seeds: Union[int, List[int]],
-    trials: Optional[int],
-    sets: List[str],
-    backend: str,
-    gpu_api: str,
-    trace: int,
-    threads: Optional[int],
-    image_size: Optional[int],
-    animate: Optional[Tuple[int, int, int]],
-    robots: Tuple[Optional[int], str, bool],
+    options: Dict[str, Any],
     progress: Optional[Callable[[int, int], Any]],
 ) -> NativeRun: ...
 #: A sweep's definition: file, worlds, world range, preset, grid, sets, seeds, trials.
@@ -181,7 +163,6 @@ def sweep(
     progress: Optional[Callable[[int, int], Any]],
 ) -> Dict[str, Any]: ...
 def sweep_cells(definition: _SweepDefinition) -> int: ...
-def refuse_curriculum_options(given: List[str]) -> None: ...
 def merge_shards(out: str, count: int, force: bool) -> Dict[str, Any]: ...
 def check(
     worlds: Optional[List[World]],

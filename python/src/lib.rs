@@ -6,6 +6,7 @@
 
 mod columns;
 mod errors;
+mod options;
 mod session;
 mod watch;
 
@@ -523,47 +524,31 @@ impl PyCurriculum {
     }
 }
 
-/// Trains in a family's worlds `train` and evaluates in its worlds `eval` (each `A..B`); see
-/// `amnav.curriculum`.
+/// Trains in a family's worlds ⟨train_worlds⟩ and evaluates in its worlds ⟨worlds⟩ (each
+/// `A..B`), as the options `options` (keyword to value) ask; `family` is a Family, a family
+/// file or a shipped family's name. See `amnav.curriculum`.
 #[pyfunction]
-#[pyo3(signature = (family, train, eval, preset, seeds, trials, sets, frozen, backend, gpu_api, threads, progress))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (family, options, progress))]
 fn run_curriculum(
     py: Python<'_>,
-    family: PyRef<'_, PyFamily>,
-    train: &str,
-    eval: &str,
-    preset: &str,
-    seeds: SeedsArg,
-    trials: Option<u32>,
-    sets: Vec<String>,
-    frozen: bool,
-    backend: &str,
-    gpu_api: &str,
-    threads: Option<usize>,
+    family: &Bound<'_, PyAny>,
+    options: &Bound<'_, PyDict>,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<PyCurriculum> {
-    let (train, eval) = (
-        amnav::parse_worlds(train).map_err(to_py)?,
-        amnav::parse_worlds(eval).map_err(to_py)?,
-    );
-    let seeds = match seeds {
-        SeedsArg::Count(n) => amnav::SeedChoice::Count(n),
-        SeedsArg::List(list) => amnav::SeedChoice::List(list),
+    let given = options::given(&amnav::options::RUN, options)?;
+    // A Family, or a family file or shipped family's name, found once the options are checked.
+    let family = match family.cast::<PyFamily>() {
+        Ok(family) => Ok(family.borrow().family.clone()),
+        Err(_) => Err(family.extract::<PathBuf>()?),
     };
-    let request = amnav::CurriculumRequest::new(
-        family.family.clone(),
-        train,
-        eval,
-        self::preset(preset)?,
-        trials,
-        &sets,
-        seeds,
-        frozen,
-    )
+    let request = amnav::CurriculumRequest::from_options(&given, || match family {
+        Ok(family) => Ok(family),
+        Err(path) => amnav::CurriculumRequest::family_at(&path),
+    })
     .map_err(to_py)?;
-    let pool = watch::pool(threads)?;
-    let engine = engine(backend_choice(backend)?, self::gpu_api(gpu_api)?)?;
+    let spec = amnav::engine_spec(&given).map_err(to_py)?;
+    let pool = watch::pool(spec.threads)?;
+    let engine = engine(spec.backend, spec.api)?;
     let worlds = (request.train.len() + request.eval.len()) as u64;
     let total = request.seeds.len() as u64 * worlds;
     let (curriculum, outcome) = watch::watched(py, total, progress, |reporter, stop| {
@@ -585,26 +570,12 @@ fn run_curriculum(
     })
 }
 
-/// Refuses a run's options that a curriculum does not take, as the command line refuses them:
-/// `given` names the options the caller gave.
-#[pyfunction]
-fn refuse_curriculum_options(given: Vec<String>) -> PyResult<()> {
-    amnav::curriculum::refuse_run_options(&|name| given.iter().any(|g| g == name)).map_err(to_py)
-}
-
 /// Builds the parameters as the command line does: the preset, then `trials`, then each
 /// `KEY=VALUE`.
 fn params(preset_name: &str, trials: Option<u32>, sets: &[String]) -> PyResult<(Preset, Params)> {
     let preset = preset(preset_name)?;
     let params = Params::build(preset, trials, sets).map_err(to_py)?;
     Ok((preset, params))
-}
-
-/// `seeds=`: a count, seeds 0..N-1 (at most 2^32, checked by the package), or the seeds.
-#[derive(FromPyObject)]
-enum SeedsArg {
-    Count(u64),
-    List(Vec<u32>),
 }
 
 /// `robots=`, `arrived=` and `shared_memory=` as the wrappers pass them.
@@ -620,55 +591,17 @@ pub(crate) fn robot_choice(
     })
 }
 
-/// Runs one batch; see `amnav.run`.
+/// Runs one batch of `worlds` (one, or worlds of one family) as the options `options`
+/// (keyword to value) ask; see `amnav.run`.
 #[pyfunction]
-#[pyo3(signature = (worlds, preset, seeds, trials, sets, backend, gpu_api, trace, threads, image_size, animate, robots, progress))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (worlds, options, progress))]
 fn run_batch(
     py: Python<'_>,
     worlds: Vec<PyWorld>,
-    preset: &str,
-    seeds: SeedsArg,
-    trials: Option<u32>,
-    sets: Vec<String>,
-    backend: &str,
-    gpu_api: &str,
-    trace: usize,
-    threads: Option<usize>,
-    image_size: Option<i128>,
-    animate: Option<(u32, u32, u32)>,
-    robots: (Option<u32>, &str, bool),
+    options: &Bound<'_, PyDict>,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<PyRun> {
-    let (preset, mut params) = params(preset, trials, &sets)?;
-    let robots = robot_choice(robots)?;
-    let listed: Vec<amnav::World> = worlds.iter().map(|w| w.world.clone()).collect();
-    let placed = robots.apply(listed, &mut params).map_err(to_py)?;
-    let worlds: Vec<PyWorld> = placed
-        .into_iter()
-        .zip(worlds)
-        .map(|(world, w)| PyWorld {
-            world,
-            family: w.family,
-        })
-        .collect();
-    let seeds = match seeds {
-        SeedsArg::List(list) => list,
-        SeedsArg::Count(n) => {
-            // Before the seeds are listed.
-            amnav::check_memory(
-                (n as usize).saturating_mul(worlds.len()),
-                params.trials as usize,
-                amnav::RUN_ADVICE,
-            )
-            .map_err(to_py)?;
-            (0..n).map(|s| s as u32).collect()
-        }
-    };
-    let image_size = image_size
-        .map(amnav::check_image_size)
-        .transpose()
-        .map_err(to_py)?;
+    let given = options::given(&amnav::options::RUN, options)?;
     let family = worlds.first().and_then(|w| w.family.clone());
     if worlds.len() > 1
         && !worlds
@@ -679,20 +612,12 @@ fn run_batch(
             "worlds: several worlds must all come from one family (Family.worlds)",
         ));
     }
-    let request = RunRequest {
-        worlds: worlds.into_iter().map(|w| w.world).collect(),
-        family: family.map(|f| f.as_str().to_owned()),
-        preset,
-        params,
-        seeds,
-        trace,
-        pictures: image_size,
-        animation: animate.map(animation),
-        robots,
-    };
-    request.validate().map_err(to_py)?;
-    let pool = watch::pool(threads)?;
-    let engine = engine(backend_choice(backend)?, self::gpu_api(gpu_api)?)?;
+    let worlds = worlds.into_iter().map(|w| w.world).collect();
+    let family = family.map(|f| f.as_str().to_owned());
+    let request = RunRequest::from_options(worlds, family, &given).map_err(to_py)?;
+    let spec = amnav::engine_spec(&given).map_err(to_py)?;
+    let pool = watch::pool(spec.threads)?;
+    let engine = engine(spec.backend, spec.api)?;
     let total = (request.seeds.len() * request.worlds.len()) as u64;
     let run = watch::watched(py, total, progress, |reporter, stop| {
         pool.install(|| request.run(engine.as_ref(), reporter, Some(stop)))
@@ -939,11 +864,17 @@ fn render(
 
 /// A command's options as `(name, kind, default, help)`: kind is flag, value, many or
 /// positional; default is the text the command line shows, or None.
-type FieldRow = (&'static str, &'static str, Option<&'static str>, String);
+type FieldRow = (
+    &'static str,
+    &'static str,
+    Option<&'static str>,
+    String,
+    &'static str,
+);
 
 /// A command's options, as the Python package builds its signature from them.
 fn fields(fields: &[amnav::options::Field]) -> Vec<FieldRow> {
-    use amnav::options::FieldKind;
+    use amnav::options::{FieldKind, Takes};
     fields
         .iter()
         .map(|f| {
@@ -953,11 +884,18 @@ fn fields(fields: &[amnav::options::Field]) -> Vec<FieldRow> {
                 FieldKind::Many => "many",
                 FieldKind::Positional => "positional",
             };
+            let takes = match f.takes {
+                Takes::Text => "text",
+                Takes::Count => "count",
+                Takes::Seeds => "seeds",
+                Takes::Choice(_) => "choice",
+            };
             (
                 f.name,
                 kind,
                 f.default,
                 amnav::word(f.help, &errors::keyword),
+                takes,
             )
         })
         .collect()
@@ -992,7 +930,6 @@ fn _amnav(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<session::PySession>()?;
     m.add_function(wrap_pyfunction!(run_batch, m)?)?;
     m.add_function(wrap_pyfunction!(run_curriculum, m)?)?;
-    m.add_function(wrap_pyfunction!(refuse_curriculum_options, m)?)?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
     m.add_function(wrap_pyfunction!(sweep_cells, m)?)?;
     m.add_function(wrap_pyfunction!(merge_shards, m)?)?;

@@ -56,9 +56,9 @@ def test_bad_parameters_raise_the_clis_message(cli, tmp_path, kwargs, flags):
 
 
 def test_bad_preset_and_backend():
-    with pytest.raises(ValueError, match=r"preset: `fast` is not one of default, paper, expert"):
+    with pytest.raises(ValueError, match=r"preset=: `fast` is not one of default, paper, expert"):
         amnav.run("sparse6", preset="fast", seeds=2, progress=False)
-    with pytest.raises(ValueError, match=r"backend: `tpu` is not one of auto, cpu, gpu"):
+    with pytest.raises(ValueError, match=r"backend=: `tpu` is not one of auto, cpu, gpu"):
         amnav.run("sparse6", backend="tpu", seeds=2, progress=False)
     with pytest.raises(ValueError, match=r"no shipped world is called `sparse7`"):
         amnav.World.shipped("sparse7")

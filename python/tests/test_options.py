@@ -35,7 +35,7 @@ def _as_flags(help_text):
 
 
 def test_help_words_its_options_for_each_front_end():
-    helps = {name: text for name, _, _, text in _amnav.RUN_FIELDS}
+    helps = {name: text for name, _, _, text, _ in _amnav.RUN_FIELDS}
     assert helps["frozen"].endswith("(with train_worlds=)")
     assert "(the same as set='trials=N';" in helps["trials"]
     assert _as_flags(helps["trials"]).startswith("Trials per instance (the same as --set trials=N;")
@@ -54,7 +54,7 @@ def _check(command, fields, function, first, required):
     blocks = _help_blocks(command)
     signature = inspect.signature(function).parameters
     assert len(fields) > 10
-    for name, kind, default, help_text in fields:
+    for name, kind, default, help_text, _ in fields:
         flag = name.replace("_", "-")
         assert flag in blocks, f"amnav {command} --help has no --{flag}"
         block = blocks[flag]
@@ -79,7 +79,7 @@ def _check(command, fields, function, first, required):
 
 def test_every_run_option_is_declared_once():
     _check("run", _amnav.RUN_FIELDS, amnav.run, "world", required=True)
-    assert amnav.DEFAULT_IMAGE_SIZE == int(dict((n, d) for n, _, d, _ in _amnav.RUN_FIELDS)["image_size"])
+    assert amnav.DEFAULT_IMAGE_SIZE == int(dict((n, d) for n, _, d, _, _ in _amnav.RUN_FIELDS)["image_size"])
 
 
 def test_every_sweep_option_is_declared_once():

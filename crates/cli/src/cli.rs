@@ -1,12 +1,12 @@
 //! The command line: raw arguments become a validated batch before anything runs, then the
 //! drivers run it and write their outputs through temporary files.
 
-use amnav::options::{default, Field, RUN, SWEEP};
+use amnav::options::{default, RUN, SWEEP};
 use amnav::stdout::{count, noteln, say, sayln};
 use amnav::{
     check_image_size, embedded, parse_worlds, table, Animation, Arrived, BackendChoice,
-    BenchRequest, Choice, CurriculumRequest, EngineSpec, Error, Family, GpuApi, Params, Preset,
-    Progress, RobotChoice, Rows, RunOptions, RunRequest, SeedChoice, World,
+    BenchRequest, Choice, CurriculumRequest, EngineSpec, Error, Family, GpuApi, Preset, Progress,
+    RobotChoice, Rows, RunOptions, RunRequest, World,
 };
 use anyhow::{Context, Result};
 use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
@@ -21,10 +21,7 @@ pub fn flag(name: &str, value: Option<&str>) -> String {
     }
 }
 
-/// Option `name`'s help, as the table declares it, in the command line's words.
-fn opt(fields: &'static [Field], name: &str) -> String {
-    amnav::word(amnav::options::help(fields, name), &flag)
-}
+use crate::table::{opt, RunArgs};
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -115,51 +112,6 @@ struct PaperArgs {
     force: bool,
 }
 
-#[derive(Args, Debug, Clone)]
-#[command(group(clap::ArgGroup::new("pictures").args(["render", "animate"]).multiple(true)))]
-struct RunArgs {
-    #[arg(long, help = opt(&RUN, "world"))]
-    world: PathBuf,
-    #[arg(long, value_name = "A..B", help = opt(&RUN, "worlds"))]
-    worlds: Option<String>,
-    #[arg(long, value_name = "A..B", help = opt(&RUN, "train_worlds"))]
-    train_worlds: Option<String>,
-    #[arg(long, requires = "train_worlds", help = opt(&RUN, "frozen"))]
-    frozen: bool,
-    #[arg(long, value_parser = choice::<Preset>(), help = opt(&RUN, "preset"), default_value = default(&RUN, "preset"))]
-    preset: Preset,
-    #[arg(long = "set", value_name = "KEY=VALUE", help = opt(&RUN, "set"))]
-    set: Vec<String>,
-    #[arg(long, conflicts_with = "seed", help = opt(&RUN, "seeds"))]
-    seeds: Option<u32>,
-    #[arg(long, help = opt(&RUN, "seed"))]
-    seed: Option<u32>,
-    #[arg(long, help = opt(&RUN, "trials"))]
-    trials: Option<u32>,
-    /// The output folder.
-    #[arg(long, default_value = "out/run")]
-    out: PathBuf,
-    #[arg(long, value_name = "K", help = opt(&RUN, "trace"), default_value = default(&RUN, "trace"))]
-    trace: usize,
-    #[command(flatten)]
-    robots: RobotArgs,
-    #[arg(long, value_parser = choice::<BackendChoice>(), help = opt(&RUN, "backend"), default_value = default(&RUN, "backend"))]
-    backend: BackendChoice,
-    #[arg(long, value_parser = choice::<GpuApi>(), help = opt(&RUN, "gpu_api"), default_value = default(&RUN, "gpu_api"))]
-    gpu_api: GpuApi,
-    #[arg(long, help = opt(&RUN, "threads"))]
-    threads: Option<usize>,
-    #[arg(long, help = opt(&RUN, "render"))]
-    render: bool,
-    #[arg(long, requires = "pictures", help = opt(&RUN, "image_size"), default_value = default(&RUN, "image_size"))]
-    image_size: u32,
-    #[command(flatten)]
-    animate: AnimateArgs,
-    /// Replace an output folder amnav made for another command or definition (its files only).
-    #[arg(long)]
-    force: bool,
-}
-
 /// `--robots`, `--arrived` and `--shared-memory`, on `run`, `check` and `bench`.
 #[derive(Args, Debug, Clone)]
 struct RobotArgs {
@@ -192,17 +144,6 @@ struct AnimateArgs {
     fps: u32,
     #[arg(long, requires = "animate", help = opt(&RUN, "swarm"))]
     swarm: Option<u32>,
-}
-
-impl RunArgs {
-    /// Where the run goes: its --backend, --gpu-api and --threads.
-    fn engine(&self) -> EngineSpec {
-        EngineSpec {
-            backend: self.backend,
-            api: self.gpu_api,
-            threads: self.threads,
-        }
-    }
 }
 
 impl AnimateArgs {
@@ -436,12 +377,15 @@ fn command(cli: Cli) -> Result<ExitCode> {
         None => demo(),
         Some(Command::Run(args)) => {
             // Everything the run does, on its --threads.
-            let engine = args.engine();
-            engine.install(|| match args.train_worlds {
+            let engine = amnav::engine_spec(&args.given)?;
+            engine.install(|| match args.given.text("train_worlds") {
                 Some(_) => curriculum_command(&args, &engine),
                 None => {
-                    let (worlds, family) =
-                        load_worlds(&args.world, args.worlds.as_deref(), args.robots.robots)?;
+                    let (worlds, family) = load_worlds(
+                        world_path(&args.given),
+                        args.given.text("worlds"),
+                        args.given.count("robots")?,
+                    )?;
                     run_command(worlds, family, &args, &engine)
                 }
             })?
@@ -540,7 +484,12 @@ fn demo() -> Result<ExitCode> {
     };
     // The embedded world, whatever the working folder holds.
     let world = vec![embedded("sparse6").context("the demo world is missing")?];
-    run_command(world, None, &args, &args.engine())
+    run_command(world, None, &args, &amnav::engine_spec(&args.given)?)
+}
+
+/// The `--world` given to `run`.
+fn world_path(given: &amnav::options::Given) -> &std::path::Path {
+    std::path::Path::new(given.text("world").unwrap_or(""))
 }
 
 /// The worlds a `--world` file names: a world file is a family of one (`--worlds 0..1` at most);
@@ -700,48 +649,10 @@ fn family_report(family: &Family, range: std::ops::Range<u32>, generated: &[amna
 /// The curriculum `run --train-worlds A..B --worlds C..D` asks for, checked before a world is
 /// drawn or a seed listed.
 fn curriculum_request(args: &RunArgs) -> Result<CurriculumRequest> {
-    let bad = |flag: &str, reason: String| Error::Option {
-        name: flag.trim_start_matches("--").replace('-', "_"),
-        reason,
-    };
-    let given = |name: &str| match name {
-        "render" => args.render,
-        "animate" => args.animate.animate,
-        "trace" => args.trace > 0,
-        "robots" => args.robots.robots.is_some(),
-        "arrived" => args.robots.arrived != Arrived::Stay,
-        "shared_memory" => args.robots.shared_memory,
-        "worlds" => args.worlds.is_some(),
-        _ => false,
-    };
-    amnav::curriculum::refuse_run_options(&given)?;
-    let train_range = parse_worlds(args.train_worlds.as_deref().unwrap_or(""))?;
-    let eval_range = parse_worlds(args.worlds.as_deref().unwrap_or(""))?;
-    let amnav::Input::Family(family) = amnav::resolve_as(&args.world, true)? else {
-        return Err(bad(
-            "--train-worlds",
-            format!(
-                "{} is a world file: a curriculum needs a family file",
-                args.world.display()
-            ),
-        )
-        .into());
-    };
-    let seeds = match (args.seeds, args.seed) {
-        (_, Some(s)) => SeedChoice::List(vec![s]),
-        (Some(n), _) => SeedChoice::Count(n as u64),
-        (None, None) => SeedChoice::Count(100),
-    };
-    Ok(CurriculumRequest::new(
-        family,
-        train_range,
-        eval_range,
-        args.preset,
-        args.trials,
-        &args.set,
-        seeds,
-        args.frozen,
-    )?)
+    let path = world_path(&args.given);
+    Ok(CurriculumRequest::from_options(&args.given, || {
+        CurriculumRequest::family_at(path)
+    })?)
 }
 
 /// `run --train-worlds A..B --worlds C..D`: training in a family's worlds A..B, one trial
@@ -790,8 +701,8 @@ fn curriculum_command(args: &RunArgs, engine: &EngineSpec) -> Result<ExitCode> {
         request.eval_trials,
         eval_range.start,
         eval_range.end,
-        if args.frozen { ", frozen" } else { ", still learning" },
-        args.preset,
+        if request.frozen { ", frozen" } else { ", still learning" },
+        request.preset,
         request.seeds.len()
     );
     say!("{}", table(&summary));
@@ -819,14 +730,14 @@ fn say_run_heading(worlds: &[World], request: &RunRequest, args: &RunArgs) {
             "worlds {}..{} of {}",
             first.index,
             last.index + 1,
-            args.world.display()
+            world_path(&args.given).display()
         ),
         _ => worlds[0].name.clone(),
     };
     let params = &request.params;
     sayln!(
         "amnav run on {place}, preset {}, {}, {}{}",
-        args.preset,
+        request.preset,
         count(request.seeds.len() as u64, "seed"),
         count(params.trials as u64, "trial"),
         if params.differences().is_empty() {
@@ -843,35 +754,8 @@ fn run_command(
     args: &RunArgs,
     engine: &EngineSpec,
 ) -> Result<ExitCode> {
-    let mut params = Params::build(args.preset, args.trials, &args.set)?;
-    let robots = args.robots.choice();
-    let worlds = robots.apply(worlds, &mut params)?;
-    let robot_count: usize = worlds.iter().map(World::robot_count).sum();
-    if let (Some(n), None) = (args.seeds, args.seed) {
-        // Before the seeds are listed.
-        amnav::check_memory(
-            (n as usize).saturating_mul(robot_count),
-            params.trials as usize,
-            amnav::RUN_ADVICE,
-        )?;
-    }
-    let seeds: Vec<u32> = match (args.seeds, args.seed) {
-        (_, Some(s)) => vec![s],
-        (Some(n), _) => (0..n).collect(),
-        (None, None) => (0..1000).collect(),
-    };
-    let request = RunRequest {
-        worlds,
-        family: family.map(|f| f.text),
-        preset: args.preset,
-        params,
-        seeds,
-        trace: args.trace,
-        pictures: (args.render || args.animate.animate).then_some(args.image_size),
-        animation: args.animate.animation()?,
-        robots,
-    };
-    request.validate()?;
+    let request = RunRequest::from_options(worlds, family.map(|f| f.text), &args.given)?;
+    let robot_count: usize = request.worlds.iter().map(World::robot_count).sum();
     // Bad input (a start too close to an obstacle) is refused before the folder is claimed.
     request.batch().compile()?;
     let mut folder = request.claim(&args.out, args.force)?;

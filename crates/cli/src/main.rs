@@ -1,6 +1,7 @@
 //! The `amnav` binary: parse, run, and print any error as one line with exit code 2.
 
 mod cli;
+mod table;
 
 use std::io::Write;
 use std::process::ExitCode;
