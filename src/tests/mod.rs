@@ -9,6 +9,7 @@ mod grid;
 mod learning;
 mod memory;
 mod movers;
+mod options;
 mod robots;
 mod schema;
 mod session;

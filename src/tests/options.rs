@@ -1,0 +1,170 @@
+//! `run`'s options are read once, by the library, into the request: every option the table
+//! declares reaches [`RunRequest::from_options`], [`engine_spec`] or
+//! [`CurriculumRequest::from_options`] (a bad value of it is refused naming it), an option not
+//! given takes the table's default, and a value of the wrong shape is refused.
+
+use crate::options::{Arg, FieldKind, Given, Takes, RUN};
+use crate::run::{engine_spec, CurriculumRequest, RunRequest};
+use crate::{Animation, DEFAULT_IMAGE_SIZE};
+use amnav_engine::error::{Error, Result};
+use amnav_engine::model::family::Family;
+use amnav_engine::model::world::embedded;
+
+/// `given` read as `run` reads it: a curriculum's request with ⟨train_worlds⟩, a run's
+/// otherwise, and the engine's.
+fn read(given: &Given) -> Result<()> {
+    engine_spec(given)?;
+    if given.text("train_worlds").is_some() {
+        let family = || {
+            Family::parse(
+                include_str!("../../worlds/families/forest.toml"),
+                "forest.toml",
+            )
+        };
+        CurriculumRequest::from_options(given, family)?;
+    } else {
+        RunRequest::from_options(vec![embedded("sparse6").unwrap()], None, given)?;
+    }
+    Ok(())
+}
+
+/// `run`'s options with `name` set to `value` and 2 seeds beside it.
+fn with(name: &str, value: Arg) -> Given {
+    let mut given = Given::new(&RUN);
+    if name != "seeds" && name != "seed" {
+        given.set("seeds", Arg::One("2".into())).unwrap();
+    }
+    given.set(name, value).unwrap();
+    given
+}
+
+/// The option an error names.
+fn named(e: Error) -> String {
+    match e {
+        Error::Option { name, .. } => name,
+        other => panic!("not an option's error: {other}"),
+    }
+}
+
+#[test]
+fn every_option_that_takes_a_number_or_a_name_is_read() {
+    let mut read_options = 0;
+    for field in RUN.iter() {
+        if matches!(field.takes, Takes::Text) || field.kind == FieldKind::Flag {
+            continue;
+        }
+        let mut given = with(field.name, Arg::One("x".into()));
+        // The options read only beside another: their value is read with it on.
+        match field.requires {
+            Some("pictures") => given.set("render", Arg::Flag(true)).unwrap(),
+            Some(other) => given.set(other, Arg::Flag(true)).unwrap(),
+            None => {}
+        }
+        let refused = read(&given).expect_err(field.name);
+        assert_eq!(named(refused), field.name);
+        read_options += 1;
+    }
+    // seeds, seed, trials, trace, robots, arrived, preset, backend, gpu_api, threads,
+    // image_size, frame_size, fps, swarm.
+    assert_eq!(read_options, 14);
+}
+
+#[test]
+fn the_defaults_are_the_tables() {
+    let given = with("render", Arg::Flag(true));
+    let run = RunRequest::from_options(vec![embedded("sparse6").unwrap()], None, &given).unwrap();
+    assert_eq!(run.pictures, Some(DEFAULT_IMAGE_SIZE));
+    assert_eq!(run.trace, 0);
+    assert_eq!(run.animation, None);
+    assert_eq!(run.seeds, vec![0, 1]);
+    assert_eq!(run.preset.name(), "default");
+    let animated = with("animate", Arg::Flag(true));
+    let run =
+        RunRequest::from_options(vec![embedded("sparse6").unwrap()], None, &animated).unwrap();
+    assert_eq!(run.animation, Some(Animation::default()));
+    // Nothing given: 1,000 seeds, and no pictures.
+    let run = RunRequest::from_options(vec![embedded("sparse6").unwrap()], None, &Given::new(&RUN))
+        .unwrap();
+    assert_eq!(run.seeds.len(), 1000);
+    assert_eq!(run.pictures, None);
+    let engine = engine_spec(&Given::new(&RUN)).unwrap();
+    assert_eq!(
+        (
+            engine.backend.to_string(),
+            engine.api.to_string(),
+            engine.threads
+        ),
+        ("auto".into(), "auto".into(), None)
+    );
+}
+
+#[test]
+fn seeds_come_as_a_count_a_list_or_one_seed() {
+    let request = |given: &Given| {
+        RunRequest::from_options(vec![embedded("sparse6").unwrap()], None, given).unwrap()
+    };
+    assert_eq!(
+        request(&with("seeds", Arg::One("3".into()))).seeds,
+        [0, 1, 2]
+    );
+    let listed = with("seeds", Arg::Many(vec!["7".into(), "5".into()]));
+    assert_eq!(request(&listed).seeds, [7, 5]);
+    assert_eq!(request(&with("seed", Arg::One("9".into()))).seeds, [9]);
+    let mut both = with("seed", Arg::One("9".into()));
+    both.set("seeds", Arg::One("3".into())).unwrap();
+    let refused = RunRequest::from_options(vec![embedded("sparse6").unwrap()], None, &both);
+    assert_eq!(
+        refused.unwrap_err().to_string(),
+        "⟨seed⟩: not with ⟨seeds⟩ (⟨seed⟩ runs one seed, ⟨seeds⟩ many)"
+    );
+}
+
+#[test]
+fn the_flags_and_texts_reach_the_request() {
+    let sparse6 = || vec![embedded("sparse6").unwrap()];
+    let shared = with("shared_memory", Arg::Flag(true));
+    let run = RunRequest::from_options(sparse6(), None, &shared).unwrap();
+    assert!(run.robots.shared_memory);
+    let set = with("set", Arg::Many(vec!["eta=0.5".into()]));
+    let run = RunRequest::from_options(sparse6(), None, &set).unwrap();
+    assert_eq!(run.params.differences(), ["eta=0.5"]);
+    // A curriculum reads its ranges and ⟨frozen⟩, and refuses the run's options it lacks.
+    let mut curriculum = with("train_worlds", Arg::One("0..2".into()));
+    curriculum.set("worlds", Arg::One("5..6".into())).unwrap();
+    curriculum.set("frozen", Arg::Flag(true)).unwrap();
+    let family = || {
+        Family::parse(
+            include_str!("../../worlds/families/forest.toml"),
+            "forest.toml",
+        )
+    };
+    let request = CurriculumRequest::from_options(&curriculum, family).unwrap();
+    assert_eq!(
+        (request.train, request.eval, request.frozen),
+        (0..2, 5..6, true)
+    );
+    curriculum.set("render", Arg::Flag(true)).unwrap();
+    let refused = CurriculumRequest::from_options(&curriculum, family).unwrap_err();
+    assert_eq!(named(refused), "render");
+}
+
+#[test]
+fn a_value_of_the_wrong_shape_is_refused() {
+    let mut given = Given::new(&RUN);
+    let refused = |r: Result<()>| r.unwrap_err().to_string();
+    assert_eq!(
+        refused(given.set("render", Arg::One("yes".into()))),
+        "⟨render⟩: is on or off, and takes no value"
+    );
+    assert_eq!(
+        refused(given.set("trials", Arg::Many(vec!["1".into(), "2".into()]))),
+        "⟨trials⟩: takes one value"
+    );
+    assert_eq!(
+        refused(given.set("bogus", Arg::Flag(true))),
+        "⟨bogus⟩: is not an option of this command"
+    );
+    // A repeated option takes one value as a list of one.
+    given.set("set", Arg::One("eta=0.5".into())).unwrap();
+    assert_eq!(given.many("set"), ["eta=0.5"]);
+}
