@@ -106,5 +106,5 @@ pub use run_folder::{RunOutputs, RunSummary, Seeds};
 pub use sweep::{
     merge as merge_sweeps, run as run_sweep, Definition as SweepDefinition,
     Options as SweepOptions, Overrides as SweepOverrides, Plan as SweepPlan, Report as SweepReport,
-    Shard,
+    Request as SweepRequest, Shard,
 };

@@ -194,21 +194,21 @@ pub const SHARED_MEMORY: Field = field(
 pub const SWEEP: [Field; 18] = [
     field("file", Positional, None, "The sweep file (TOML: world, preset, grid, set, seeds, trials); the flags override it"),
     field("world", Many, None, "A world file or shipped world name, or a family file or shipped family name with ⟨worlds⟩ (repeatable: several make a `world` axis)"),
-    field("worlds", Value, None, "Worlds A..B of each family: every cell runs its seeds in each, and sums over them all"),
+    field("worlds", Value, None, "Worlds A..B of each family: every cell runs its seeds in each, and sums over them all").shown("A..B"),
     field("preset", Value, None, "The preset of every cell, applied before every ⟨set⟩ (default: the file's, or default)"),
-    field("grid", Many, None, "A swept key: KEY=a,b,c (a list, or words), or KEY=LO:HI:STEP (inclusive); any parameter, `world` or `preset` (repeatable; one replaces the file's of the same key)"),
-    field("set", Many, None, "Set a parameter in every cell, as KEY=VALUE (repeatable)"),
-    field("seeds", Value, None, "Seeds 0..N-1 in every cell (default: the file's, or 100)"),
-    field("trials", Value, None, "Trials per instance (the same as ⟨set trials=N⟩)"),
-    field("robots", Value, None, "R robots in each world of every cell, as ⟨grid robots=R⟩ (a world's own [[robots]] win; 1 to 16)"),
+    field("grid", Many, None, "A swept key: KEY=a,b,c (a list, or words), or KEY=LO:HI:STEP (inclusive); any parameter, `world` or `preset` (repeatable; one replaces the file's of the same key)").shown("KEY=SPEC"),
+    field("set", Many, None, "Set a parameter in every cell, as KEY=VALUE (repeatable)").shown("KEY=VALUE"),
+    field("seeds", Value, None, "Seeds 0..N-1 in every cell (default: the file's, or 100)").count(),
+    field("trials", Value, None, "Trials per instance (the same as ⟨set trials=N⟩)").count(),
+    field("robots", Value, None, "R robots in each world of every cell, as ⟨grid robots=R⟩ (a world's own [[robots]] win; 1 to 16)").count().shown("R"),
     BACKEND,
     GPU_API,
     field("out", Value, Some("out/sweep"), "The output folder; a rerun into it skips the finished cells"),
-    field("shard", Value, None, "Run only the cells whose index is I modulo N, into OUT/shard-I-of-N/"),
-    field("chunk", Value, None, "Instances per part, each part's results written as it completes (default: the GPU's memory budget, or 1,024 on the CPU)"),
+    field("shard", Value, None, "Run only the cells whose index is I modulo N, into OUT/shard-I-of-N/").shown("I/N"),
+    field("chunk", Value, None, "Instances per part, each part's results written as it completes (default: the GPU's memory budget, or 1,024 on the CPU)").count().shown("N"),
     THREADS,
     field("render", Flag, None, "Draw the cells' pictures (cells_success.png, cells_decisions.png) into the folder"),
-    IMAGE_SIZE,
+    IMAGE_SIZE.requires("render"),
     field("force", Flag, None, "Replace an output folder amnav made for another command, definition or shard (its files only)"),
 ];
 
@@ -225,6 +225,24 @@ pub fn help(fields: &'static [Field], name: &str) -> &'static str {
 /// The default of option `name`, as text.
 pub fn default(fields: &'static [Field], name: &str) -> Option<&'static str> {
     get(fields, name).and_then(|f| f.default)
+}
+
+/// A type an option's whole number is read as, with the largest it holds.
+pub trait Whole: TryFrom<u64> {
+    /// The largest.
+    const MAX: u64;
+}
+
+impl Whole for u32 {
+    const MAX: u64 = u32::MAX as u64;
+}
+
+impl Whole for u64 {
+    const MAX: u64 = u64::MAX;
+}
+
+impl Whole for usize {
+    const MAX: u64 = usize::MAX as u64;
 }
 
 /// One option's argument, as a front end was given it.
@@ -309,10 +327,7 @@ impl Given {
     }
 
     /// The whole number option `name` holds (given or its default), if any.
-    pub fn count<T>(&self, name: &str) -> Result<Option<T>>
-    where
-        T: TryFrom<u64>,
-    {
+    pub fn count<T: Whole>(&self, name: &str) -> Result<Option<T>> {
         let Some(text) = self.text(name) else {
             return Ok(None);
         };
@@ -326,7 +341,7 @@ impl Given {
             .map_err(|_| bad(format!("`{text}` is not a whole number")))?;
         T::try_from(n)
             .map(Some)
-            .map_err(|_| bad(format!("{n} is too large a number")))
+            .map_err(|_| bad(format!("{n} is more than {}", T::MAX)))
     }
 
     /// The choice option `name` holds (given or its default).

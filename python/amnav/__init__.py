@@ -586,112 +586,42 @@ def _timeout(timeout: object) -> Optional[float]:
     return float(timeout)
 
 
-def _sweep_definition(
-    file: Optional[PathLike],
-    world: Union[None, PathLike, Sequence[PathLike]],
-    worlds: Union[None, str, range, Tuple[int, int]],
-    preset: Optional[str],
-    grid: Union[None, Mapping[str, object], Sequence[str]],
-    seeds: Optional[int],
-    trials: Optional[int],
-    params: Mapping[str, object],
-    sets: Sequence[str] = (),
-    robots: Optional[int] = None,
-) -> Tuple[Any, ...]:
-    """The native call's definition arguments: file, worlds, range, preset, grid, sets, seeds,
-    trials; ``robots`` adds the axis ``robots=R``, as ``--robots R``."""
-    if world is None:
-        world_list: List[str] = []
-    elif isinstance(world, (str, os.PathLike)):
-        world_list = [os.fspath(world)]
-    else:
-        world_list = [os.fspath(w) for w in world]
-    return (
-        None if file is None else os.fspath(file),
-        world_list,
-        _range(worlds),
-        preset,
-        _grid(grid) + ([] if robots is None else [f"robots={_count('robots', robots)}"]),
-        _settings(params, sets),
-        _count("seeds", seeds),
-        _count("trials", trials),
-    )
-
-
-def _sweep(
-    file: Optional[PathLike] = None,
-    *,
-    out: PathLike = "out/sweep",
-    world: Union[None, PathLike, Sequence[PathLike]] = None,
-    worlds: Union[None, str, range, Tuple[int, int]] = None,
-    preset: Optional[str] = None,
-    grid: Union[None, Mapping[str, object], Sequence[str]] = None,
-    seeds: Optional[int] = None,
-    trials: Optional[int] = None,
-    robots: Optional[int] = None,
-    backend: str = "auto",
-    gpu_api: str = "auto",
-    shard: Optional[str] = None,
-    chunk: Optional[int] = None,
-    threads: Optional[int] = None,
-    force: bool = False,
-    render: bool = False,
-    image_size: int = DEFAULT_IMAGE_SIZE,
-    sets: Sequence[str] = (),
-    progress: Progress = True,
-    executor: Optional[Any] = None,
-    parts: Optional[int] = None,
-    timeout: Optional[float] = None,
-    **params: object,
-) -> Sweep:
-    """:func:`sweep` with its options resolved: every keyword as ``amnav sweep`` takes it."""
-    definition = _sweep_definition(file, world, worlds, preset, grid, seeds, trials, params, sets, robots)
-    _flag("render", render)
-    _flag("force", force)
+def _sweep(o: Dict[str, object]) -> Sweep:
+    """:func:`sweep` with its options ``o`` resolved: every keyword as ``amnav sweep`` takes it,
+    and the package's own (``progress``, ``executor``, ``parts``, ``timeout``)."""
+    world = o["world"]
+    if world is not None:
+        o["world"] = [os.fspath(world)] if isinstance(world, (str, os.PathLike)) else [os.fspath(w) for w in world]  # type: ignore[attr-defined]
+    o["file"] = None if o["file"] is None else os.fspath(o["file"])  # type: ignore[arg-type]
+    o["out"], o["worlds"], o["grid"] = os.fspath(o["out"]), _range(o["worlds"]), _grid(o["grid"])  # type: ignore[arg-type]
+    options = _native_options(_amnav.SWEEP_FIELDS, o)
+    executor, parts, timeout = o["executor"], o["parts"], o["timeout"]
     if executor is None and parts is not None:
         raise ValueError("parts=: only with executor=, whose tasks it counts")
     if executor is None and timeout is not None:
         raise ValueError("timeout=: only with executor=, whose parts it waits for")
     if executor is not None:
-        if shard is not None:
+        if o["shard"] is not None:
             raise ValueError("shard=: not with executor=, whose parts are the shards (parts= sets how many)")
         if parts is not None and (isinstance(parts, bool) or not isinstance(parts, (int, np.integer)) or parts < 1):
             raise ValueError(f"parts=: {parts!r} is not a whole number of at least 1")
-        task = dict(
-            file=None if file is None else os.path.abspath(file),
-            out=os.path.abspath(out),
-            world=None if world is None else [_shared_path(w) for w in definition[1]],
-            worlds=worlds,
-            preset=preset,
-            grid=grid,
-            seeds=seeds,
-            trials=trials,
-            backend=backend,
-            gpu_api=gpu_api,
-            chunk=chunk,
-            threads=threads,
-            force=force,
-            set=list(sets),
-            **params,
-        )
-        done = _sweep_on(executor, parts, _amnav.sweep_cells(definition), task, _timeout(timeout))
-        if render:
-            _amnav.render(os.fspath(out), image_size, None)
+        # Each part is this sweep's keywords, its paths as a worker elsewhere finds them; the
+        # pictures are drawn once the parts are merged.
+        task = {k: v for k, v in options.items() if k not in ("render", "image_size")}
+        task["out"] = os.path.abspath(task["out"])  # type: ignore[arg-type]
+        task.setdefault("force", False)
+        if "file" in task:
+            task["file"] = os.path.abspath(task["file"])  # type: ignore[arg-type]
+        if "world" in task:
+            task["world"] = [_shared_path(w) for w in task["world"]]  # type: ignore[attr-defined]
+        cells = _amnav.sweep_cells(options)
+        done = _sweep_on(executor, parts, cells, task, _timeout(timeout))  # type: ignore[arg-type]
+        if options.get("render"):
+            _amnav.render(task["out"], o["image_size"], None)  # type: ignore[arg-type]
         return done
-    callback, bar = _callback(progress, "amnav sweep")
+    callback, bar = _callback(o["progress"], "amnav sweep")  # type: ignore[arg-type]
     try:
-        report = _amnav.sweep(
-            definition,
-            backend,
-            gpu_api,
-            os.fspath(out),
-            shard,
-            _count("chunk", chunk),
-            _count("threads", threads),
-            force,
-            image_size if render else None,
-            callback,
-        )
+        report = _amnav.sweep(options, callback)
     finally:
         if bar is not None:
             bar.close()
@@ -718,9 +648,8 @@ def sweep(file: Optional[PathLike] = None, **options: object) -> Sweep:
     counts as failed. A rerun takes the same ``parts``: a folder that holds the shards of
     another count is refused, unless ``force``."""
     o, params = _options(_SWEEP_OPTIONS, dict(options, file=file), _SWEEP_OWN)
-    sets = o.pop("set") or []
-    o.pop("file")
-    return _sweep(file, sets=sets, **o, **params)  # type: ignore[arg-type]
+    o["set"] = _settings(params, o["set"])  # type: ignore[arg-type]
+    return _sweep(o)
 
 
 #: ``sweep``'s keywords of the Python package's own: progress, and the executor's.

@@ -145,24 +145,8 @@ def run_batch(
     options: Dict[str, Any],
     progress: Optional[Callable[[int, int], Any]],
 ) -> NativeRun: ...
-#: A sweep's definition: file, worlds, world range, preset, grid, sets, seeds, trials.
-_SweepDefinition = Tuple[
-    Optional[str], List[str], Optional[str], Optional[str], List[str], List[str], Optional[int], Optional[int]
-]
-
-def sweep(
-    definition: _SweepDefinition,
-    backend: str,
-    gpu_api: str,
-    out: str,
-    shard: Optional[str],
-    chunk: Optional[int],
-    threads: Optional[int],
-    force: bool,
-    render: Optional[int],
-    progress: Optional[Callable[[int, int], Any]],
-) -> Dict[str, Any]: ...
-def sweep_cells(definition: _SweepDefinition) -> int: ...
+def sweep(options: Dict[str, Any], progress: Optional[Callable[[int, int], Any]]) -> Dict[str, Any]: ...
+def sweep_cells(options: Dict[str, Any]) -> int: ...
 def merge_shards(out: str, count: int, force: bool) -> Dict[str, Any]: ...
 def check(
     worlds: Optional[List[World]],

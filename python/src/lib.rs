@@ -625,59 +625,32 @@ fn run_batch(
     Ok(PyRun { run })
 }
 
-/// Runs a sweep into `out`, resuming it; returns (cells.csv as columns or None while cells
-/// remain, the summary table, the folder, whether every cell is done).
+/// Runs the sweep the options `options` (keyword to value) ask for into ⟨out⟩, resuming it;
+/// returns (cells.csv as columns or None while cells remain, the summary table, the folder,
+/// whether every cell is done).
 #[pyfunction]
-#[pyo3(signature = (definition, backend, gpu_api, out, shard, chunk, threads, force, render, progress))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (options, progress))]
 fn sweep<'py>(
     py: Python<'py>,
-    definition: DefinitionArgs,
-    backend: &str,
-    gpu_api: &str,
-    out: PathBuf,
-    shard: Option<String>,
-    chunk: Option<usize>,
-    threads: Option<usize>,
-    force: bool,
-    render: Option<i128>,
+    options: &Bound<'py, PyDict>,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    // The cells' pictures at this size once every cell is done, as `amnav sweep --render`.
-    let render = render
-        .map(amnav::check_image_size)
-        .transpose()
+    let given = options::given(&amnav::options::SWEEP, options)?;
+    // A pool of its own for the plan, as every long call here (`watch::pool`).
+    let pool = watch::pool(None)?;
+    let request = py
+        .detach(|| pool.install(|| amnav::SweepRequest::from_options(&given)))
         .map_err(to_py)?;
-    let plan = sweep_plan(definition)?;
-    let shard = shard
-        .as_deref()
-        .map(amnav::Shard::parse)
-        .transpose()
-        .map_err(to_py)?;
-    if chunk == Some(0) {
-        return Err(PyValueError::new_err("chunk=: must be at least 1"));
-    }
     // The sweep opens its own backend and runs on its own threads.
-    let engine = amnav::EngineSpec {
-        backend: backend_choice(backend)?,
-        api: self::gpu_api(gpu_api)?,
-        threads,
-    };
-    engine.check().map_err(to_py)?;
+    request.options.engine.check().map_err(to_py)?;
+    let render = request.pictures;
     let report = watch::watched(py, 0, progress, |reporter, stop| {
         amnav::run_sweep(
-            &plan,
+            &request.plan,
             &amnav::SweepOptions {
-                out: out.clone(),
-                shard,
-                engine,
-                chunk,
-                stop_after: None,
-                progress: false,
                 reporter: Some(reporter),
                 stop: Some(stop),
-                force,
-                then_render: render.is_some(),
+                ..request.options.clone()
             },
         )
     })?;
@@ -701,35 +674,6 @@ fn sweep<'py>(
     Ok(dict)
 }
 
-/// A sweep's definition as Python gives it: the sweep file, then the keywords that override
-/// it (worlds, the range of a family's worlds, preset, grid, sets, seeds, trials).
-type DefinitionArgs = (
-    Option<PathBuf>,
-    Vec<String>,
-    Option<String>,
-    Option<String>,
-    Vec<String>,
-    Vec<String>,
-    Option<u32>,
-    Option<u32>,
-);
-
-/// The plan of a sweep from its definition.
-fn sweep_plan(definition: DefinitionArgs) -> PyResult<amnav::SweepPlan> {
-    let (file, worlds, world_range, preset, grid, sets, seeds, trials) = definition;
-    let flags = amnav::SweepOverrides {
-        worlds,
-        preset,
-        grid,
-        sets,
-        seeds,
-        trials,
-        world_range,
-    };
-    let definition = amnav::SweepDefinition::build(file.as_deref(), &flags).map_err(to_py)?;
-    amnav::SweepPlan::new(&definition).map_err(to_py)
-}
-
 /// A finished sweep folder's cells.csv, as columns, from the bytes the sweep wrote there (read
 /// under its lock: the folder may be rewritten since by an identical sweep).
 fn cells_columns<'py>(
@@ -747,12 +691,14 @@ fn cells_columns<'py>(
 /// How many cells a sweep has, without running it: the number of parts an executor can be
 /// given (`amnav.sweep(..., executor=)`).
 #[pyfunction]
-#[pyo3(signature = (definition))]
-fn sweep_cells(py: Python<'_>, definition: DefinitionArgs) -> PyResult<usize> {
+#[pyo3(signature = (options))]
+fn sweep_cells(py: Python<'_>, options: &Bound<'_, PyDict>) -> PyResult<usize> {
+    let given = options::given(&amnav::options::SWEEP, options)?;
     // A pool of its own, as every long call here (`watch::pool`).
     let pool = watch::pool(None)?;
-    py.detach(|| pool.install(|| sweep_plan(definition)))
-        .map(|plan| plan.cells.len())
+    py.detach(|| pool.install(|| amnav::SweepRequest::from_options(&given)))
+        .map(|request| request.plan.cells.len())
+        .map_err(to_py)
 }
 
 /// Merges the `count` shard folders of the sweep in `out` (`out/shard-I-of-N/`) into `out`,

@@ -10,7 +10,9 @@
 pub mod grid;
 pub mod store;
 
+use crate::options::Given;
 use crate::report::summarise;
+use crate::run::{check_image_size, engine_spec};
 use amnav_engine::backend::EngineSpec;
 use amnav_engine::batch::{Batch, Job, Outcome, RunOptions};
 use amnav_engine::error::{Error, Result};
@@ -780,6 +782,79 @@ pub struct Options {
     /// The caller draws the pictures once every cell is done (`--render`): until they are in,
     /// the folder says `writing`, and `amnav_render::render_folder` makes it `complete`.
     pub then_render: bool,
+}
+
+/// What `amnav sweep` and `amnav.sweep` are asked, read once from the options (the
+/// command line's flags or Python's keywords): the sweep's plan, how it runs, and the size of
+/// the cells' pictures once every cell is done.
+#[derive(Clone, Debug)]
+pub struct Request {
+    /// The cells.
+    pub plan: Plan,
+    /// How it runs (without progress: the caller says how it shows it).
+    pub options: Options,
+    /// Draw the cells' pictures this many pixels on the long side (⟨render⟩).
+    pub pictures: Option<u32>,
+}
+
+impl Request {
+    /// The sweep the options `given` ask for: the file's definition with the options over it
+    /// (⟨robots R⟩ as the axis `robots=R`, after the others), its plan, the shard and chunk,
+    /// the picture size and the engine, each checked.
+    pub fn from_options(given: &Given) -> Result<Request> {
+        let overrides = Overrides {
+            worlds: given.many("world").to_vec(),
+            preset: given.text("preset").map(str::to_owned),
+            grid: robot_axis(given.many("grid"), given.count("robots")?)?,
+            sets: given.many("set").to_vec(),
+            seeds: given.count("seeds")?,
+            trials: given.count("trials")?,
+            world_range: given.text("worlds").map(str::to_owned),
+        };
+        let definition = Definition::build(given.text("file").map(Path::new), &overrides)?;
+        let plan = Plan::new(&definition)?;
+        let shard = given.text("shard").map(Shard::parse).transpose()?;
+        let chunk = given.count::<usize>("chunk")?;
+        if chunk == Some(0) {
+            return Err(Error::Option {
+                name: "chunk".into(),
+                reason: "must be at least 1".into(),
+            });
+        }
+        let pictures = match given.flag("render") {
+            true => Some(check_image_size(
+                given.count::<u64>("image_size")?.unwrap_or(0),
+            )?),
+            false => None,
+        };
+        let options = Options {
+            out: PathBuf::from(given.text("out").unwrap_or_default()),
+            shard,
+            engine: engine_spec(given)?,
+            chunk,
+            stop_after: None,
+            progress: false,
+            reporter: None,
+            stop: None,
+            force: given.flag("force"),
+            then_render: pictures.is_some(),
+        };
+        Ok(Request {
+            plan,
+            options,
+            pictures,
+        })
+    }
+}
+
+/// The sweep's axes `grid` with ⟨robots R⟩ as the axis `robots=R`, after the others.
+fn robot_axis(grid: &[String], robots: Option<u32>) -> Result<Vec<String>> {
+    let mut grid = grid.to_vec();
+    if let Some(r) = robots {
+        amnav_engine::model::robots::check_robots(r)?;
+        grid.push(format!("robots={r}"));
+    }
+    Ok(grid)
 }
 
 /// What a sweep run did.

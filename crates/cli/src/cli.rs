@@ -1,7 +1,7 @@
 //! The command line: raw arguments become a validated batch before anything runs, then the
 //! drivers run it and write their outputs through temporary files.
 
-use amnav::options::{default, RUN, SWEEP};
+use amnav::options::{default, RUN};
 use amnav::stdout::{count, noteln, say, sayln};
 use amnav::{
     check_image_size, embedded, parse_worlds, table, Animation, Arrived, BackendChoice,
@@ -21,7 +21,7 @@ pub fn flag(name: &str, value: Option<&str>) -> String {
     }
 }
 
-use crate::table::{opt, RunArgs};
+use crate::table::{opt, RunArgs, SweepArgs};
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -192,46 +192,6 @@ struct CheckArgs {
     every_api: bool,
     #[command(flatten)]
     robots: RobotArgs,
-}
-
-#[derive(Args, Debug, Clone)]
-struct SweepArgs {
-    #[arg(help = opt(&SWEEP, "file"))]
-    file: Option<PathBuf>,
-    #[arg(long = "world", help = opt(&SWEEP, "world"))]
-    worlds: Vec<String>,
-    #[arg(long = "worlds", value_name = "A..B", help = opt(&SWEEP, "worlds"))]
-    range: Option<String>,
-    #[arg(long, help = opt(&SWEEP, "preset"))]
-    preset: Option<String>,
-    #[arg(long = "grid", value_name = "KEY=SPEC", help = opt(&SWEEP, "grid"))]
-    grid: Vec<String>,
-    #[arg(long = "set", value_name = "KEY=VALUE", help = opt(&SWEEP, "set"))]
-    set: Vec<String>,
-    #[arg(long, help = opt(&SWEEP, "seeds"))]
-    seeds: Option<u32>,
-    #[arg(long, help = opt(&SWEEP, "trials"))]
-    trials: Option<u32>,
-    #[arg(long, value_name = "R", help = opt(&SWEEP, "robots"))]
-    robots: Option<u32>,
-    #[arg(long, value_parser = choice::<BackendChoice>(), help = opt(&SWEEP, "backend"), default_value = default(&SWEEP, "backend"))]
-    backend: BackendChoice,
-    #[arg(long, value_parser = choice::<GpuApi>(), help = opt(&SWEEP, "gpu_api"), default_value = default(&SWEEP, "gpu_api"))]
-    gpu_api: GpuApi,
-    #[arg(long, help = opt(&SWEEP, "out"), default_value = default(&SWEEP, "out"))]
-    out: PathBuf,
-    #[arg(long, value_name = "I/N", help = opt(&SWEEP, "shard"))]
-    shard: Option<String>,
-    #[arg(long, value_name = "N", help = opt(&SWEEP, "chunk"))]
-    chunk: Option<usize>,
-    #[arg(long, help = opt(&SWEEP, "threads"))]
-    threads: Option<usize>,
-    #[arg(long, help = opt(&SWEEP, "render"))]
-    render: bool,
-    #[arg(long, requires = "render", help = opt(&SWEEP, "image_size"), default_value = default(&SWEEP, "image_size"))]
-    image_size: u32,
-    #[arg(long, help = opt(&SWEEP, "force"))]
-    force: bool,
 }
 
 #[derive(Args, Debug, Clone)]
@@ -916,61 +876,15 @@ fn check_command(args: &CheckArgs) -> Result<ExitCode> {
     })
 }
 
-/// The sweep's axes with `--robots R` as the axis `robots=R`, after the others.
-fn robot_axis(grid: &[String], robots: Option<u32>) -> Result<Vec<String>> {
-    let mut grid = grid.to_vec();
-    if let Some(r) = robots {
-        amnav::check_robots(r)?;
-        grid.push(format!("robots={r}"));
-    }
-    Ok(grid)
-}
-
 fn sweep_command(args: &SweepArgs) -> Result<ExitCode> {
-    use amnav::{
-        Shard, SweepDefinition as Definition, SweepOptions as Options, SweepOverrides as Overrides,
-        SweepPlan as Plan,
-    };
-    let flags = Overrides {
-        worlds: args.worlds.clone(),
-        preset: args.preset.clone(),
-        grid: robot_axis(&args.grid, args.robots)?,
-        sets: args.set.clone(),
-        seeds: args.seeds,
-        trials: args.trials,
-        world_range: args.range.clone(),
-    };
-    let definition = Definition::build(args.file.as_deref(), &flags)?;
-    let plan = Plan::new(&definition)?;
-    let shard = args.shard.as_deref().map(Shard::parse).transpose()?;
-    if args.chunk == Some(0) {
-        return Err(Error::Option {
-            name: "chunk".into(),
-            reason: "must be at least 1".into(),
-        }
-        .into());
-    }
-    if args.render {
-        check_image_size(args.image_size)?;
-    }
+    let request = amnav::SweepRequest::from_options(&args.given)?;
+    let (plan, shard) = (&request.plan, request.options.shard);
     amnav::interrupt::stop_on_ctrl_c("amnav sweep: stopping; the finished cells are kept");
     let report = amnav::run_sweep(
-        &plan,
-        &Options {
-            out: args.out.clone(),
-            shard,
-            engine: EngineSpec {
-                backend: args.backend,
-                api: args.gpu_api,
-                threads: args.threads,
-            },
-            chunk: args.chunk,
-            stop_after: None,
-            reporter: None,
-            stop: None,
+        plan,
+        &amnav::SweepOptions {
             progress: true,
-            force: args.force,
-            then_render: args.render,
+            ..request.options.clone()
         },
     )?;
     sayln!(
@@ -979,7 +893,7 @@ fn sweep_command(args: &SweepArgs) -> Result<ExitCode> {
         shard
             .map(|s| format!(" (shard {}/{} of {})", s.index, s.count, plan.cells.len()))
             .unwrap_or_default(),
-        count(definition.seeds as u64, "seed")
+        count(plan.definition.seeds as u64, "seed")
     );
     say!("{}", report.table);
     sayln!(
@@ -992,8 +906,8 @@ fn sweep_command(args: &SweepArgs) -> Result<ExitCode> {
         report.decisions as f64 / report.seconds.max(1e-9) / 1e6,
         report.dir.display()
     );
-    if args.render && report.finished {
-        let rendered = amnav_render::render_folder(&report.dir, args.image_size, None)?;
+    if let (Some(size), true) = (request.pictures, report.finished) {
+        let rendered = amnav_render::render_folder(&report.dir, size, None)?;
         sayln!("drew {} pictures", rendered.written.len());
     }
     if report.finished {

@@ -3,7 +3,7 @@
 //! goes back to the library as [`Given`], which reads it into the command's request as it reads
 //! Python's keywords.
 
-use amnav::options::{Arg as OptionArg, Field, FieldKind, Given, Takes, RUN};
+use amnav::options::{Arg as OptionArg, Field, FieldKind, Given, Takes, RUN, SWEEP};
 use clap::builder::{PossibleValue, PossibleValuesParser};
 use clap::{Arg, ArgAction, ArgGroup, ArgMatches, Command};
 use std::path::PathBuf;
@@ -61,17 +61,20 @@ fn relations(mut arg: Arg, field: &Field) -> Arg {
 }
 
 /// `cmd` with a flag for each option of `fields`, in the table's order (those named in
-/// `required` required), and the `pictures` group (`render` or `animate`) the picture options
-/// need.
+/// `required` required), and, with `animate`, the `pictures` group (`render` or `animate`) the
+/// picture options need.
 fn table_args(cmd: Command, fields: &'static [Field], required: &[&str]) -> Command {
     let cmd = fields.iter().fold(cmd, |cmd, field| {
         cmd.arg(arg(fields, field).required(required.contains(&field.name)))
     });
-    cmd.group(
-        ArgGroup::new("pictures")
-            .args(["render", "animate"])
-            .multiple(true),
-    )
+    match amnav::options::get(fields, "animate") {
+        Some(_) => cmd.group(
+            ArgGroup::new("pictures")
+                .args(["render", "animate"])
+                .multiple(true),
+        ),
+        None => cmd,
+    }
 }
 
 /// What was given for the options of `fields`, read back from clap's matches.
@@ -144,6 +147,36 @@ impl clap::Args for RunArgs {
                     .action(ArgAction::SetTrue)
                     .help("Replace an output folder amnav made for another command or definition (its files only)"),
             )
+    }
+
+    fn augment_args_for_update(cmd: Command) -> Command {
+        Self::augment_args(cmd)
+    }
+}
+
+/// `amnav sweep`'s flags: the table's [`SWEEP`] options.
+#[derive(Debug, Clone)]
+pub struct SweepArgs {
+    /// The options given.
+    pub given: Given,
+}
+
+impl clap::FromArgMatches for SweepArgs {
+    fn from_arg_matches(m: &ArgMatches) -> Result<Self, clap::Error> {
+        Ok(SweepArgs {
+            given: given(m, &SWEEP)?,
+        })
+    }
+
+    fn update_from_arg_matches(&mut self, m: &ArgMatches) -> Result<(), clap::Error> {
+        *self = Self::from_arg_matches(m)?;
+        Ok(())
+    }
+}
+
+impl clap::Args for SweepArgs {
+    fn augment_args(cmd: Command) -> Command {
+        table_args(cmd, &SWEEP, &[])
     }
 
     fn augment_args_for_update(cmd: Command) -> Command {
