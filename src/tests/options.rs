@@ -1,10 +1,12 @@
-//! `run`'s options are read once, by the library, into the request: every option the table
-//! declares reaches [`RunRequest::from_options`], [`engine_spec`] or
-//! [`CurriculumRequest::from_options`] (a bad value of it is refused naming it), an option not
-//! given takes the table's default, and a value of the wrong shape is refused.
+//! `run`'s and `sweep`'s options are read once, by the library, into the request: every option
+//! the table declares reaches [`RunRequest::from_options`], [`engine_spec`],
+//! [`CurriculumRequest::from_options`] or [`SweepRequest::from_options`] (a bad value of it is
+//! refused naming it), an option not given takes the table's default, and a value of the wrong
+//! shape is refused.
 
-use crate::options::{Arg, FieldKind, Given, Takes, RUN};
+use crate::options::{Arg, Field, FieldKind, Given, Takes, RUN, SWEEP};
 use crate::run::{engine_spec, CurriculumRequest, RunRequest};
+use crate::sweep::Request as SweepRequest;
 use crate::{Animation, DEFAULT_IMAGE_SIZE};
 use amnav_engine::error::{Error, Result};
 use amnav_engine::model::family::Family;
@@ -46,27 +48,95 @@ fn named(e: Error) -> String {
     }
 }
 
-#[test]
-fn every_option_that_takes_a_number_or_a_name_is_read() {
-    let mut read_options = 0;
-    for field in RUN.iter() {
+/// The options of `fields` that take a number or a name, each given `x` (with the option it
+/// needs beside it on, and `base`'s): the option each error names, by what `read` made of it.
+fn refusals(
+    fields: &'static [Field],
+    base: &[(&str, Arg)],
+    read: impl Fn(&Given) -> Result<()>,
+) -> Vec<(&'static str, String)> {
+    let mut named_by = Vec::new();
+    for field in fields {
         if matches!(field.takes, Takes::Text) || field.kind == FieldKind::Flag {
             continue;
         }
-        let mut given = with(field.name, Arg::One("x".into()));
+        let mut given = Given::new(fields);
+        for (name, value) in base {
+            given.set(name, value.clone()).unwrap();
+        }
+        given.set(field.name, Arg::One("x".into())).unwrap();
         // The options read only beside another: their value is read with it on.
         match field.requires {
             Some("pictures") => given.set("render", Arg::Flag(true)).unwrap(),
             Some(other) => given.set(other, Arg::Flag(true)).unwrap(),
             None => {}
         }
-        let refused = read(&given).expect_err(field.name);
-        assert_eq!(named(refused), field.name);
-        read_options += 1;
+        let refused = read(&given).map_or_else(named, |()| "nothing".into());
+        named_by.push((field.name, refused));
     }
+    named_by
+}
+
+#[test]
+fn every_option_that_takes_a_number_or_a_name_is_read() {
+    let run = refusals(&RUN, &[], read);
     // seeds, seed, trials, trace, robots, arrived, preset, backend, gpu_api, threads,
     // image_size, frame_size, fps, swarm.
-    assert_eq!(read_options, 14);
+    assert_eq!(run.len(), 14);
+    for (name, named) in run {
+        assert_eq!(name, named);
+    }
+    let sweep = refusals(&SWEEP, &[("world", Arg::One("sparse6".into()))], |given| {
+        SweepRequest::from_options(given).map(|_| ())
+    });
+    // seeds, trials, robots, backend, gpu_api, chunk, threads, image_size.
+    assert_eq!(sweep.len(), 8);
+    for (name, named) in sweep {
+        assert_eq!(name, named);
+    }
+}
+
+#[test]
+fn a_sweep_reads_its_texts_and_flags() {
+    let mut given = Given::new(&SWEEP);
+    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/sweeps/sensitivity.toml");
+    given.set("file", Arg::One(file.into())).unwrap();
+    for (name, value) in [
+        ("seeds", "4"),
+        ("robots", "2"),
+        ("shard", "1/3"),
+        ("chunk", "64"),
+        ("out", "elsewhere"),
+        ("preset", "paper"),
+    ] {
+        given.set(name, Arg::One(value.into())).unwrap();
+    }
+    given
+        .set("grid", Arg::One("sensor_range=0.2,0.4".into()))
+        .unwrap();
+    given.set("set", Arg::One("eta=0.5".into())).unwrap();
+    given.set("force", Arg::Flag(true)).unwrap();
+    given.set("render", Arg::Flag(true)).unwrap();
+    let request = SweepRequest::from_options(&given).unwrap();
+    let definition = &request.plan.definition;
+    assert_eq!(definition.seeds, 4);
+    assert_eq!(definition.preset, "paper");
+    // The file's retreat axis, the grid's sensor range over the file's, and robots=2 last.
+    assert_eq!(request.plan.cells.len(), 4 * 2);
+    let keys: Vec<&str> = request.plan.axes.iter().map(|a| a.key.as_str()).collect();
+    assert_eq!(keys, ["retreat_distance", "sensor_range", "robots"]);
+    let shard = request.options.shard.unwrap();
+    assert_eq!((shard.index, shard.count), (1, 3));
+    assert_eq!(request.options.chunk, Some(64));
+    assert_eq!(request.options.out, std::path::PathBuf::from("elsewhere"));
+    assert!(request.options.force && request.options.then_render);
+    assert_eq!(request.pictures, Some(DEFAULT_IMAGE_SIZE));
+    // Nothing but a world: out/sweep, no pictures, the CPU's chunk.
+    let mut plain = Given::new(&SWEEP);
+    plain.set("world", Arg::One("sparse6".into())).unwrap();
+    let request = SweepRequest::from_options(&plain).unwrap();
+    assert_eq!(request.options.out, std::path::PathBuf::from("out/sweep"));
+    assert_eq!((request.pictures, request.options.chunk), (None, None));
 }
 
 #[test]
