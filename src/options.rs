@@ -377,3 +377,50 @@ impl Given {
         Ok(self.count::<u64>(name)?.map(crate::SeedChoice::Count))
     }
 }
+
+/// The options of `run` and `sweep` as `docs/options.md` lists them: a table each, of the
+/// command line's flag, Python's keyword, what it takes, its default and its help (a test
+/// checks the file against this, so a new option reaches the docs from its declaration).
+pub fn reference(
+    spell_flag: amnav_engine::error::Spell<'_>,
+    spell_keyword: amnav_engine::error::Spell<'_>,
+) -> String {
+    let mut out = String::from(
+        "# The options of `amnav run` and `amnav sweep`\n\n\
+         Both front ends take the same options, declared once in `src/options.rs`: the command\n\
+         line as flags, `amnav.run` and `amnav.sweep` as keywords, with the same defaults, and\n\
+         the library reads either into the command's request. This page is generated from that\n\
+         declaration (`AMNAV_BLESS=1 cargo test --release -p amnav --lib options` rewrites it;\n\
+         the test fails when it differs).\n",
+    );
+    for (command, fields) in [("run", &RUN[..]), ("sweep", &SWEEP[..])] {
+        out.push_str(&format!(
+            "\n## `amnav {command}`, `amnav.{command}`\n\n| flag | keyword | takes | default | what it does |\n|---|---|---|---|---|\n"
+        ));
+        for field in fields {
+            let flag = match field.kind {
+                FieldKind::Positional => field.name.to_uppercase(),
+                _ => format!("`{}`", spell_flag(field.name, None)),
+            };
+            let takes = match (field.kind, field.takes) {
+                (FieldKind::Flag, _) => "on or off".to_owned(),
+                (_, Takes::Choice(names)) => names()
+                    .iter()
+                    .map(|(n, _)| format!("`{n}`"))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                (_, Takes::Count) => "a whole number".to_owned(),
+                (_, Takes::Seeds) => "a count (in Python, or the seeds)".to_owned(),
+                (FieldKind::Many, Takes::Text) => "text, repeatable (a list)".to_owned(),
+                (_, Takes::Text) => "text".to_owned(),
+            };
+            let help = crate::word(field.help, spell_flag).replace('|', "\\|");
+            out.push_str(&format!(
+                "| {flag} | `{}` | {takes} | {} | {help} |\n",
+                spell_keyword(field.name, None),
+                field.default.map_or("—".to_owned(), |d| format!("`{d}`")),
+            ));
+        }
+    }
+    out
+}

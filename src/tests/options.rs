@@ -238,3 +238,37 @@ fn a_value_of_the_wrong_shape_is_refused() {
     given.set("set", Arg::One("eta=0.5".into())).unwrap();
     assert_eq!(given.many("set"), ["eta=0.5"]);
 }
+
+/// The command line's spelling of a mark (`cli::flag`).
+fn flag(name: &str, value: Option<&str>) -> String {
+    let flag = format!("--{}", name.replace('_', "-"));
+    value.map_or(flag.clone(), |v| format!("{flag} {v}"))
+}
+
+/// Python's spelling of a mark (`errors::keyword`).
+fn keyword(name: &str, value: Option<&str>) -> String {
+    value.map_or(format!("{name}="), |v| format!("{name}='{v}'"))
+}
+
+#[test]
+fn docs_options_md_is_the_table() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/docs/options.md");
+    let generated = crate::options::reference(&flag, &keyword);
+    if std::env::var("AMNAV_BLESS").as_deref() == Ok("1") {
+        std::fs::write(path, &generated).unwrap();
+    }
+    let committed =
+        std::fs::read_to_string(path).expect("docs/options.md (AMNAV_BLESS=1 writes it)");
+    assert!(
+        committed == generated,
+        "docs/options.md is not the options table: AMNAV_BLESS=1 cargo test --release -p amnav --lib options rewrites it"
+    );
+    // Every option is on it, under both names.
+    for field in RUN.iter().chain(SWEEP.iter()) {
+        assert!(
+            committed.contains(&format!("`{}`", keyword(field.name, None))),
+            "{}",
+            field.name
+        );
+    }
+}
