@@ -99,6 +99,36 @@ pub const CELL_SUMMARY: [Column; 20] = [
     ("mean_retreats", Float),
 ];
 
+/// One row of a sweep's `cells.csv` as a reader takes it: the cell and the figures of
+/// [`CELL_SUMMARY`] that the sweep's table and pictures show (the cell's own columns, the
+/// axes' values, vary with the sweep: a reader takes them by position from the row's record).
+/// A figure is `None` where its field is empty (a cell no instance of which reached it).
+#[derive(Clone, Debug, PartialEq, serde::Deserialize)]
+pub struct CellsRow {
+    /// The cell, from 0.
+    pub cell: usize,
+    /// The trial, from 1.
+    pub trial: u32,
+    /// The share of its instances that reached the target.
+    pub success_rate: Option<f64>,
+    /// The success rate's 95% interval (Wilson).
+    pub success_lo95: Option<f64>,
+    /// Its upper end.
+    pub success_hi95: Option<f64>,
+    /// Success weighted by path length.
+    pub spl: Option<f64>,
+    /// The decisions of the trials that reached the target: median and quartiles.
+    pub decisions_median: Option<f64>,
+    /// The lower quartile.
+    pub decisions_p25: Option<f64>,
+    /// The upper quartile.
+    pub decisions_p75: Option<f64>,
+    /// The median improvement over the first trial.
+    pub improvement_median: Option<f64>,
+    /// The instances the improvement is over.
+    pub improvement_n: u64,
+}
+
 /// One row of a run's `trials.csv` as a reader takes it: the columns of [`TRIALS`] (a
 /// sweep's lead columns, and a robots run's [`TRIALS_ROBOTS`], are not read).
 #[derive(Clone, Debug, PartialEq, serde::Deserialize)]
@@ -186,33 +216,48 @@ impl TraceRow {
 /// The rows of a CSV file's `text` (read from `path`), each deserialised by its header's
 /// names; a row that does not fit is refused with the file, its line and its column.
 pub fn read_csv<T: serde::de::DeserializeOwned>(path: &Path, text: &str) -> Result<Vec<T>> {
+    Ok(read_csv_records(path, text.as_bytes())?
+        .into_iter()
+        .map(|(_, row)| row)
+        .collect())
+}
+
+/// [`read_csv`]'s rows, each beside its record (its fields as text, for the columns that vary
+/// from file to file: a sweep's axes).
+pub fn read_csv_records<T: serde::de::DeserializeOwned>(
+    path: &Path,
+    bytes: &[u8],
+) -> Result<Vec<(csv::StringRecord, T)>> {
     let refused = |reason: String| Error::Input {
         path: path.display().to_string(),
         reason,
     };
-    let mut reader = csv::Reader::from_reader(text.as_bytes());
+    let mut reader = csv::Reader::from_reader(bytes);
     let header = reader
         .headers()
         .map_err(|e| refused(e.to_string()))?
         .clone();
+    let fails = |e: csv::Error| {
+        let line = e.position().map_or(0, csv::Position::line);
+        let reason = match e.kind() {
+            csv::ErrorKind::Deserialize { err, .. } => match err.field() {
+                Some(i) => format!(
+                    "column {}: {}",
+                    header.get(i as usize).unwrap_or("?"),
+                    err.kind()
+                ),
+                None => err.kind().to_string(),
+            },
+            _ => e.to_string(),
+        };
+        refused(format!("line {line}: {reason}"))
+    };
     reader
-        .deserialize()
-        .map(|row| {
-            row.map_err(|e| {
-                let line = e.position().map_or(0, csv::Position::line);
-                let reason = match e.kind() {
-                    csv::ErrorKind::Deserialize { err, .. } => match err.field() {
-                        Some(i) => format!(
-                            "column {}: {}",
-                            header.get(i as usize).unwrap_or("?"),
-                            err.kind()
-                        ),
-                        None => err.kind().to_string(),
-                    },
-                    _ => e.to_string(),
-                };
-                refused(format!("line {line}: {reason}"))
-            })
+        .records()
+        .map(|record| {
+            let record = record.map_err(fails)?;
+            let row = record.deserialize(Some(&header)).map_err(fails)?;
+            Ok((record, row))
         })
         .collect()
 }

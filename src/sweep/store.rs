@@ -11,7 +11,7 @@ use super::{Cell, Plan, Shard};
 use crate::folder::{first_difference, Claim, Files, Folder, Kind, Manifest};
 use crate::folder::{COMPLETE, WRITING};
 use crate::report::{opt_fixed, record_fields, wilson, Summary};
-use crate::schema::{CELLS_CSV, TRIALS_CSV};
+use crate::schema::{read_csv_records, CellsRow, CELLS_CSV, TRIALS_CSV};
 use amnav_engine::backend::Backend;
 use amnav_engine::batch::{Batch, Outcome};
 use amnav_engine::error::{Error, Result};
@@ -449,24 +449,18 @@ fn assemble(
     Ok((cells, table))
 }
 
-/// The last trial's row of each cell of `cells.csv` (its trial in column `trial`).
-fn last_rows(cells_csv: &[u8], trial: usize) -> Result<BTreeMap<usize, csv::StringRecord>> {
-    let mut reader = csv::ReaderBuilder::new().from_reader(cells_csv);
-    let mut last: BTreeMap<usize, csv::StringRecord> = BTreeMap::new();
-    for row in reader.records() {
-        let row = row.map_err(|e| Error::Write {
-            path: CELLS_CSV.into(),
-            source: std::io::Error::other(e),
-        })?;
-        let cell: usize = row.get(0).and_then(|v| v.parse().ok()).unwrap_or(0);
-        let t: u32 = row.get(trial).and_then(|v| v.parse().ok()).unwrap_or(0);
-        let newer = last
-            .get(&cell)
-            .and_then(|r| r.get(trial))
-            .and_then(|v| v.parse::<u32>().ok())
-            .is_none_or(|old| t > old);
-        if newer {
-            last.insert(cell, row);
+/// A row of `cells.csv`: its fields as text (the cell's own columns lead it), and its figures.
+type CellsRecord = (csv::StringRecord, CellsRow);
+
+/// The last trial's row of each cell of `cells.csv`.
+fn last_rows(cells_csv: &[u8]) -> Result<BTreeMap<usize, CellsRecord>> {
+    let mut last: BTreeMap<usize, CellsRecord> = BTreeMap::new();
+    for (record, row) in read_csv_records::<CellsRow>(Path::new(CELLS_CSV), cells_csv)? {
+        if last
+            .get(&row.cell)
+            .is_none_or(|(_, old)| row.trial > old.trial)
+        {
+            last.insert(row.cell, (record, row));
         }
     }
     Ok(last)
@@ -474,34 +468,24 @@ fn last_rows(cells_csv: &[u8], trial: usize) -> Result<BTreeMap<usize, csv::Stri
 
 /// The cells best first, by last-trial success and then by median decisions.
 fn table(cells_csv: &[u8], header: &[String], lead: usize) -> Result<String> {
-    let col = |name: &str| header.iter().position(|h| h == name).unwrap_or(0);
-    let spl = col("spl");
-    let (trial, success, lo, hi, median, imp, imp_n) = (
-        col("trial"),
-        col("success_rate"),
-        col("success_lo95"),
-        col("success_hi95"),
-        col("decisions_median"),
-        col("improvement_median"),
-        col("improvement_n"),
-    );
-    let last = last_rows(cells_csv, trial)?;
-    let num = |r: &csv::StringRecord, i: usize| r.get(i).and_then(|v| v.parse::<f64>().ok());
-    let mut rows: Vec<&csv::StringRecord> = last.values().collect();
-    rows.sort_by(|a, b| {
-        let s = num(b, success)
+    let last = last_rows(cells_csv)?;
+    let mut rows: Vec<&CellsRecord> = last.values().collect();
+    rows.sort_by(|(_, a), (_, b)| {
+        let s = b
+            .success_rate
             .unwrap_or(0.0)
-            .total_cmp(&num(a, success).unwrap_or(0.0));
-        let m = num(a, median)
+            .total_cmp(&a.success_rate.unwrap_or(0.0));
+        let m = a
+            .decisions_median
             .unwrap_or(f64::INFINITY)
-            .total_cmp(&num(b, median).unwrap_or(f64::INFINITY));
+            .total_cmp(&b.decisions_median.unwrap_or(f64::INFINITY));
         s.then(m)
     });
     let names: Vec<String> = header[1..lead].to_vec();
     let widths: Vec<usize> = (1..lead)
         .map(|i| {
             rows.iter()
-                .map(|r| r.get(i).map_or(0, str::len))
+                .map(|(r, _)| r.get(i).map_or(0, str::len))
                 .chain([header[i].len()])
                 .max()
                 .unwrap_or(0)
@@ -512,29 +496,22 @@ fn table(cells_csv: &[u8], header: &[String], lead: usize) -> Result<String> {
         out += &format!("  {n:<w$}");
     }
     out += "  success (last trial) [95%]    SPL   decisions median  improvement (n)\n";
-    for r in rows.iter().take(TABLE_ROWS) {
+    let shown = |v: Option<f64>, text: &dyn Fn(f64) -> String| v.map_or_else(|| "-".into(), text);
+    let pct = |v: Option<f64>| shown(v, &|v| format!("{:.1}", 100.0 * v));
+    for (r, row) in rows.iter().take(TABLE_ROWS) {
         out += &format!("{:>5}", r.get(0).unwrap_or(""));
         for (i, w) in (1..lead).zip(&widths) {
             out += &format!("  {:<w$}", r.get(i).unwrap_or(""));
         }
-        let pct = |i: usize| {
-            num(r, i)
-                .map(|v| format!("{:.1}", 100.0 * v))
-                .unwrap_or_else(|| "-".into())
-        };
         out += &format!(
             "  {:>6}% [{:>5}, {:>5}]  {:>5}   {:>16}  {:>6}% ({})\n",
-            pct(success),
-            pct(lo),
-            pct(hi),
-            num(r, spl)
-                .map(|v| format!("{v:.3}"))
-                .unwrap_or_else(|| "-".into()),
-            num(r, median)
-                .map(|v| format!("{v:.0}"))
-                .unwrap_or_else(|| "-".into()),
-            pct(imp),
-            r.get(imp_n).unwrap_or("0"),
+            pct(row.success_rate),
+            pct(row.success_lo95),
+            pct(row.success_hi95),
+            shown(row.spl, &|v| format!("{v:.3}")),
+            shown(row.decisions_median, &|v| format!("{v:.0}")),
+            pct(row.improvement_median),
+            row.improvement_n,
         );
     }
     if rows.len() > TABLE_ROWS {

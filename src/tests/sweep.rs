@@ -495,3 +495,64 @@ fn a_robots_axis_summarises_each_cell_over_its_robots() {
         .collect();
     assert_eq!(numbers.len(), 42);
 }
+
+#[test]
+fn cells_csv_reads_back_as_its_rows() {
+    use crate::schema::{read_csv_records, CellsRow, CELLS_CSV};
+    // Whole trials, so that some cells reach the target and some figures are empty.
+    let definition = Definition::build(
+        None,
+        &Overrides {
+            worlds: vec!["sparse6".into()],
+            grid: vec!["sensor_range=0.2,0.5".into()],
+            seeds: Some(4),
+            trials: Some(2),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let plan = Plan::new(&definition).unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("sweep");
+    run(&plan, &options(&out)).unwrap();
+    let bytes = std::fs::read(out.join(CELLS_CSV)).unwrap();
+    let rows = read_csv_records::<CellsRow>(Path::new(CELLS_CSV), &bytes).unwrap();
+    let trials = plan.cells[0].params.trials as usize;
+    assert_eq!(rows.len(), plan.cells.len() * trials);
+    let header: Vec<String> = csv::Reader::from_reader(&bytes[..])
+        .headers()
+        .unwrap()
+        .iter()
+        .map(str::to_owned)
+        .collect();
+    let at = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let mut succeeded = 0;
+    for (k, (record, row)) in rows.iter().enumerate() {
+        // Cell by cell, trial by trial, as written; the figures are the record's fields.
+        assert_eq!((row.cell, row.trial as usize), (k / trials, k % trials + 1));
+        let reached: f64 = record[at("reached")].parse().unwrap();
+        let instances: f64 = record[at("instances")].parse().unwrap();
+        let rate = row.success_rate.unwrap();
+        assert!(
+            (rate - reached / instances).abs() < 1e-6,
+            "{rate} {reached}/{instances}"
+        );
+        assert_eq!(row.improvement_n.to_string(), record[at("improvement_n")]);
+        assert_eq!(row.decisions_median.is_some(), reached > 0.0);
+        succeeded += reached as usize;
+    }
+    assert!(succeeded > 0, "no cell reached the target");
+    // A row that does not fit is refused with its line and column.
+    let text = String::from_utf8(bytes).unwrap();
+    let mut lines: Vec<String> = text.lines().map(str::to_owned).collect();
+    let mut fields: Vec<&str> = lines[2].split(',').collect();
+    fields[at("improvement_n")] = "many";
+    lines[2] = fields.join(",");
+    let broken = lines.join("\n");
+    let e = read_csv_records::<CellsRow>(Path::new(CELLS_CSV), broken.as_bytes()).unwrap_err();
+    assert!(
+        e.to_string()
+            .starts_with("cells.csv: line 3: column improvement_n: "),
+        "{e}"
+    );
+}

@@ -7,7 +7,7 @@
 //!   [`MAX_PANELS`], beyond which the title says how many are left out.
 
 use super::figures::{png, trial_colour};
-use amnav::schema::{CELLS_CSV, MANIFEST_JSON};
+use amnav::schema::{read_csv_records, CellsRow, CELLS_CSV, MANIFEST_JSON};
 use amnav_engine::error::{Error, Result};
 use plotters::coord::ranged1d::SegmentedCoord;
 use plotters::coord::types::RangedCoordi32;
@@ -101,31 +101,17 @@ fn read_sweep(dir: &Path) -> Result<(Axes, Vec<CellRow>)> {
         })
         .collect();
     let csv_path = dir.join(CELLS_CSV);
-    let mut reader = csv::Reader::from_path(&csv_path).map_err(|e| bad(&csv_path, e))?;
-    let header = reader.headers().map_err(|e| bad(&csv_path, e))?.clone();
-    let col = |name: &str| header.iter().position(|h| h == name);
-    let need = |name: &str| col(name).ok_or_else(|| bad(&csv_path, format!("no column `{name}`")));
-    let (cell, trial, success, lo, hi, median, p25, p75) = (
-        need("cell")?,
-        need("trial")?,
-        need("success_rate")?,
-        need("success_lo95")?,
-        need("success_hi95")?,
-        need("decisions_median")?,
-        need("decisions_p25")?,
-        need("decisions_p75")?,
-    );
+    let bytes = std::fs::read(&csv_path).map_err(|source| Error::Read {
+        path: csv_path.clone(),
+        source,
+    })?;
     let mut last: HashMap<usize, (u32, CellRow)> = HashMap::new();
-    for record in reader.records() {
-        let r = record.map_err(|e| bad(&csv_path, e))?;
-        let num = |i: usize| r.get(i).and_then(|v| v.parse::<f64>().ok());
-        let index: usize = r.get(cell).and_then(|v| v.parse().ok()).unwrap_or(0);
-        let t: u32 = r.get(trial).and_then(|v| v.parse().ok()).unwrap_or(0);
+    for (_, r) in read_csv_records::<CellsRow>(&csv_path, &bytes)? {
         let values = keys
             .iter()
             .map(|k| {
                 cells
-                    .get(index)
+                    .get(r.cell)
                     .and_then(|c| c[k].as_str())
                     .unwrap_or("")
                     .to_string()
@@ -133,15 +119,15 @@ fn read_sweep(dir: &Path) -> Result<(Axes, Vec<CellRow>)> {
             .collect();
         let row = CellRow {
             values,
-            success: num(success).unwrap_or(0.0),
-            success_lo: num(lo),
-            success_hi: num(hi),
-            median: num(median),
-            p25: num(p25),
-            p75: num(p75),
+            success: r.success_rate.unwrap_or(0.0),
+            success_lo: r.success_lo95,
+            success_hi: r.success_hi95,
+            median: r.decisions_median,
+            p25: r.decisions_p25,
+            p75: r.decisions_p75,
         };
-        if last.get(&index).is_none_or(|(old, _)| t > *old) {
-            last.insert(index, (t, row));
+        if last.get(&r.cell).is_none_or(|(old, _)| r.trial > *old) {
+            last.insert(r.cell, (r.trial, row));
         }
     }
     let mut rows: Vec<(usize, CellRow)> = last.into_iter().map(|(i, (_, r))| (i, r)).collect();
