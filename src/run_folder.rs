@@ -83,52 +83,24 @@ impl Seeds {
     }
 }
 
-/// The heat map a run counted.
+/// The heat map a run counted: its grid, where its counts are, and the picture's width.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
 pub struct HeatmapInfo {
-    /// Cells across a panel.
-    pub width: u32,
-    /// Cells down a panel.
-    pub height: u32,
-    /// Length units a cell across (fixed point).
-    pub sx: u32,
-    /// Length units a cell down (fixed point).
-    pub sy: u32,
-    /// Its panels, a trial each.
-    pub panels: u32,
+    /// The grid, as the kernel counted into it.
+    #[serde(flatten)]
+    pub grid: HeatSpec,
     /// The counts' file.
     pub counts: String,
     /// The picture's width, as the run chose it.
     pub image_width: u32,
 }
 
-/// One contact-sheet tile's grid.
+/// The contact sheet a run counted: its tiles' grid, and where its counts are.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TileInfo {
-    /// Cells across.
-    pub width: u32,
-    /// Cells down.
-    pub height: u32,
-    /// Length units a cell across (fixed point).
-    pub sx: u32,
-    /// Length units a cell down (fixed point).
-    pub sy: u32,
-}
-
-/// The contact sheet a run counted.
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
 pub struct ContactInfo {
-    /// The first seed it shows.
-    pub first_seed: u32,
-    /// The seeds it shows, from the first.
-    pub count: u32,
-    /// Tiles a row.
-    pub columns: u32,
-    /// Each tile's grid.
-    pub tile: TileInfo,
+    /// The sheet, as the kernel counted into it.
+    #[serde(flatten)]
+    pub sheet: ContactSpec,
     /// Where its counts are.
     pub counts: String,
 }
@@ -178,18 +150,10 @@ pub struct RunSummary {
 
 /// The swarm's samples: every `every` decisions, the first `count` seeds' positions.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
 pub struct SwarmInfo {
-    /// The first seed sampled.
-    pub first_seed: u32,
-    /// The seeds sampled, from the first.
-    pub count: u32,
-    /// Decisions between samples.
-    pub every: u32,
-    /// Samples a trial.
-    pub frames: u32,
-    /// Trials sampled.
-    pub trials: u32,
+    /// What it sampled, as the kernel sampled it.
+    #[serde(flatten)]
+    pub spec: SwarmSpec,
     /// The samples' file: four little-endian u32 words a sample (x, y in length units,
     /// punishments so far, 1 once written), instance-major, then trial, then frame.
     pub samples: String,
@@ -272,31 +236,14 @@ impl RunSummary {
     pub fn grids(&self) -> Option<HeatGrids> {
         let h = self.heatmap.as_ref()?;
         Some(HeatGrids {
-            heat: HeatSpec {
-                width: h.width,
-                height: h.height,
-                sx: h.sx,
-                sy: h.sy,
-                panels: h.panels,
-            },
+            heat: h.grid,
             contact: self.contact.as_ref().map(|c| ContactSpec {
-                first_seed: c.first_seed,
-                count: c.count,
-                columns: c.columns.max(1),
-                tile: HeatSpec {
-                    width: c.tile.width,
-                    height: c.tile.height,
-                    sx: c.tile.sx,
-                    sy: c.tile.sy,
-                    panels: 1,
-                },
+                columns: c.sheet.columns.max(1),
+                ..c.sheet
             }),
             swarm: self.swarm.as_ref().map(|s| SwarmSpec {
-                first_seed: s.first_seed,
-                count: s.count,
-                every: s.every.max(1),
-                frames: s.frames,
-                trials: s.trials,
+                every: s.spec.every.max(1),
+                ..s.spec
             }),
         })
     }
@@ -363,11 +310,7 @@ impl RunOutputs<'_> {
             seconds: outcome.seconds,
             decisions_per_second: outcome.decisions as f64 / outcome.seconds.max(1e-9),
             heatmap: self.heat.map(|(g, image_width)| HeatmapInfo {
-                width: g.heat.width,
-                height: g.heat.height,
-                sx: g.heat.sx,
-                sy: g.heat.sy,
-                panels: g.heat.panels,
+                grid: g.heat,
                 counts: COUNTS_BIN.into(),
                 image_width,
             }),
@@ -391,24 +334,15 @@ impl RunOutputs<'_> {
                     sheet,
                 }
             }),
-            contact: self.heat.and_then(|(g, _)| g.contact).map(|c| ContactInfo {
-                first_seed: c.first_seed,
-                count: c.count,
-                columns: c.columns,
-                tile: TileInfo {
-                    width: c.tile.width,
-                    height: c.tile.height,
-                    sx: c.tile.sx,
-                    sy: c.tile.sy,
-                },
-                counts: format!("{COUNTS_BIN}, after the heat map's"),
-            }),
-            swarm: self.heat.and_then(|(g, _)| g.swarm).map(|s| SwarmInfo {
-                first_seed: s.first_seed,
-                count: s.count,
-                every: s.every,
-                frames: s.frames,
-                trials: s.trials,
+            contact: self
+                .heat
+                .and_then(|(g, _)| g.contact)
+                .map(|sheet| ContactInfo {
+                    sheet,
+                    counts: format!("{COUNTS_BIN}, after the heat map's"),
+                }),
+            swarm: self.heat.and_then(|(g, _)| g.swarm).map(|spec| SwarmInfo {
+                spec,
                 samples: SWARM_BIN.into(),
             }),
             robots: self.summary.robots.clone(),

@@ -1,6 +1,7 @@
 //! Guards the architecture:
 //! - the layers are crates, and Cargo keeps them: the kernel depends on nothing heavier than
-//!   bytemuck, only the command line depends on clap, and the Python package on the library
+//!   bytemuck (and serde's derives, behind its `serde` feature, for the grid specs that
+//!   summary.json holds), only the command line depends on clap, and the Python package on the library
 //!   alone (read from `Cargo.lock`, as `cargo tree` shows it);
 //! - within each crate, the modules import one another without a cycle (a module may use its
 //!   own submodules and those below it, never one that uses it back);

@@ -10,6 +10,7 @@ use std::sync::atomic::{AtomicU32, Ordering};
 /// per trial. Keep `width`, `height`, `sx`, `sy` in sync with `Dispatch` in
 /// shaders/layout.wgsl.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct HeatSpec {
     /// Width in pixels.
     pub width: u32,
@@ -67,6 +68,7 @@ impl HeatSpec {
 /// tile of its own, `columns` tiles across. Its counts follow the heat map's in one buffer.
 /// Keep in sync with `Dispatch` in shaders/layout.wgsl.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct ContactSpec {
     /// The seed of the first tile.
     pub first_seed: u32,
@@ -74,8 +76,59 @@ pub struct ContactSpec {
     pub count: u32,
     /// Tiles across.
     pub columns: u32,
-    /// One tile's grid (`panels` is 1).
+    /// One tile's grid (`panels` is 1, and goes unsaid in summary.json).
+    #[cfg_attr(feature = "serde", serde(with = "tile_grid"))]
     pub tile: HeatSpec,
+}
+
+/// A contact sheet's tile as summary.json holds it: its grid without the panels (one).
+#[cfg(feature = "serde")]
+mod tile_grid {
+    use super::HeatSpec;
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    /// A tile's grid: [`HeatSpec`] but for the panels.
+    #[derive(Serialize, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct Tile {
+        width: u32,
+        height: u32,
+        sx: u32,
+        sy: u32,
+    }
+
+    pub fn serialize<S: Serializer>(t: &HeatSpec, s: S) -> Result<S::Ok, S::Error> {
+        let HeatSpec {
+            width,
+            height,
+            sx,
+            sy,
+            ..
+        } = *t;
+        Tile {
+            width,
+            height,
+            sx,
+            sy,
+        }
+        .serialize(s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<HeatSpec, D::Error> {
+        let Tile {
+            width,
+            height,
+            sx,
+            sy,
+        } = Tile::deserialize(d)?;
+        Ok(HeatSpec {
+            width,
+            height,
+            sx,
+            sy,
+            panels: 1,
+        })
+    }
 }
 
 impl ContactSpec {
@@ -136,6 +189,7 @@ impl ContactSpec {
 /// 1 once written), instance-major, then trial, then frame. Keep in sync with `Dispatch` in
 /// shaders/layout.wgsl.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct SwarmSpec {
     /// The seed of the first sampled instance.
     pub first_seed: u32,
