@@ -26,6 +26,29 @@ impl Gpu {
         }
         encoder
     }
+
+    /// One dispatch of `advance` over the chunk, its status zeroed first; with `count`, the
+    /// instances still unfinished after it, read back through the status's staging buffer.
+    /// A batch's stepping and a session's both dispatch through here.
+    pub(super) fn advance_once(
+        &self,
+        pipelines: &Pipelines,
+        chunk: &Chunk,
+        count: bool,
+    ) -> Result<Option<u32>> {
+        self.queue
+            .write_buffer(&chunk.status, 0, bytemuck::bytes_of(&Status::zeroed()));
+        let mut encoder = self.encode(&pipelines.advance, chunk);
+        if count {
+            encoder.copy_buffer_to_buffer(&chunk.status, 0, &chunk.status_read, 0, 16);
+        }
+        self.queue.submit([encoder.finish()]);
+        if !count {
+            return Ok(None);
+        }
+        let status: Status = bytemuck::pod_read_unaligned(&self.map(&chunk.status_read, 16)?);
+        Ok(Some(status.unfinished))
+    }
 }
 
 /// Steps every instance of the chunk to the end of its last trial; the dispatches it took.
@@ -44,17 +67,12 @@ pub(super) fn step_to_end(
     let mut dispatches = 0;
     let mut done_before = 0usize;
     loop {
-        gpu.queue
-            .write_buffer(&chunk.status, 0, bytemuck::bytes_of(&Status::zeroed()));
-        let mut encoder = gpu.encode(&pipelines.advance, chunk);
-        encoder.copy_buffer_to_buffer(&chunk.status, 0, &chunk.status_read, 0, 16);
-        gpu.queue.submit([encoder.finish()]);
+        let unfinished = gpu.advance_once(pipelines, chunk, true)?.unwrap_or(0);
         dispatches += 1;
-        let status: Status = *bytemuck::from_bytes(&gpu.map(&chunk.status_read, 16)?);
-        let done = chunk.count - status.unfinished as usize;
+        let done = chunk.count - unfinished as usize;
         progress.advance((done - done_before) as u64, 0);
         done_before = done;
-        if status.unfinished == 0 {
+        if unfinished == 0 {
             return Ok(dispatches);
         }
         if options.stopped() {

@@ -12,7 +12,7 @@ use super::{Features, Gpu, GpuLimits, Pipelines};
 use crate::batch::stepping::{Control, See, Seen, Stepper};
 use crate::batch::{Compiled, RunOptions};
 use crate::error::{Error, Result};
-use crate::layout::{Instance, Move, Sight, State, Status, TrialRecord};
+use crate::layout::{Instance, Move, Sight, State, TrialRecord};
 use bytemuck::Zeroable;
 use rayon::prelude::*;
 use std::sync::Arc;
@@ -128,19 +128,7 @@ impl GpuStepper {
         let gpu = &self.gpu;
         gpu.queue
             .write_buffer(&self.chunk.dispatch, 4, bytemuck::bytes_of(&budget));
-        gpu.queue
-            .write_buffer(&self.chunk.status, 0, bytemuck::bytes_of(&Status::zeroed()));
-        let mut encoder = gpu.encode(&self.pipelines.advance, &self.chunk);
-        if count {
-            let (status, read) = (&self.chunk.status, &self.chunk.status_read);
-            encoder.copy_buffer_to_buffer(status, 0, read, 0, 16);
-        }
-        gpu.queue.submit([encoder.finish()]);
-        if !count {
-            return Ok(None);
-        }
-        let status: Status = bytemuck::pod_read_unaligned(&gpu.map(&self.chunk.status_read, 16)?);
-        Ok(Some(status.unfinished))
+        gpu.advance_once(&self.pipelines, &self.chunk, count)
     }
 }
 
