@@ -109,7 +109,7 @@ def test_check_and_adapters(gpu, api):
     assert f"({api}, ".lower() in report["adapter"].lower(), report["adapter"]
     run = amnav.run("sparse6", seeds=6, trials=1, backend="gpu", gpu_api=api, progress=False)
     assert run.backend["api"].lower() == api
-    with pytest.raises(ValueError, match="gpu_api: `glide` is not one of"):
+    with pytest.raises(ValueError, match="gpu_api=: `glide` is not one of"):
         amnav.run("sparse6", seeds=6, trials=1, backend="gpu", gpu_api="glide", progress=False)
 
 
