@@ -93,7 +93,7 @@ pub use bench::{bench, BenchRequest, Rows};
 pub use check::{CheckReport, CheckRequest};
 pub use curriculum::{run as run_curriculum, Curriculum, CurriculumOutcome};
 pub use folder::Folder;
-pub use pictures::{Animation, DEFAULT_IMAGE_SIZE};
+pub use pictures::{Animation, RenderRequest, DEFAULT_IMAGE_SIZE};
 pub use report::{
     metres_as_written, quantile, summarise, table, trace_csv, trials_csv, Improvement, Summary,
     TrialSummary,

@@ -68,6 +68,8 @@ pub struct Field {
     pub requires: Option<&'static str>,
     /// The option it cannot be given with (`seeds` and `seed`).
     pub conflicts: Option<&'static str>,
+    /// Whether it must be given (`run`'s world, `render`'s folder).
+    pub required: bool,
 }
 
 const fn field(
@@ -85,6 +87,7 @@ const fn field(
         value_name: None,
         requires: None,
         conflicts: None,
+        required: false,
     }
 }
 
@@ -110,6 +113,12 @@ impl Field {
     /// The option needs `other` beside it.
     const fn requires(mut self, other: &'static str) -> Field {
         self.requires = Some(other);
+        self
+    }
+
+    /// The option must be given.
+    const fn required(mut self) -> Field {
+        self.required = true;
         self
     }
 }
@@ -147,7 +156,7 @@ const IMAGE_SIZE: Field = field(
 
 /// The options of `amnav run` and `amnav.run`.
 pub const RUN: [Field; 22] = [
-    field("world", Value, None, "A world file or shipped world name, or a family file or shipped family name (with ⟨worlds⟩)"),
+    field("world", Value, None, "A world file or shipped world name, or a family file or shipped family name (with ⟨worlds⟩)").required(),
     field("worlds", Value, None, "Worlds A..B (A to B-1) of the family, each with the ⟨seeds⟩").shown("A..B"),
     field("train_worlds", Value, None, "Train first: trial k of every seed in world k of A..B of the family, the memory carried on; then ⟨trials⟩ trials in each of ⟨worlds⟩, the held-out worlds").shown("A..B"),
     field("frozen", Flag, None, "Evaluate on the held-out worlds with learning off (with ⟨train_worlds⟩)").requires("train_worlds"),
@@ -165,10 +174,45 @@ pub const RUN: [Field; 22] = [
     THREADS,
     field("render", Flag, None, "Draw the run's pictures into OUT/ (tracing the first instance for them)"),
     IMAGE_SIZE,
-    field("animate", Flag, None, "Also draw trajectory.png and swarm.png, animated PNGs of the traced instance and of the first ⟨swarm⟩ instances (with `run`, implies ⟨render⟩)"),
-    field("frame_size", Value, Some("400"), "Pixels on the long side of an animation's frame (the swarm's, of each trial's panel)").count().requires("animate"),
-    field("fps", Value, Some("20"), "Frames per second").count().requires("animate"),
-    field("swarm", Value, None, "The first instances the swarm shows, with `run` [default: 1000]; `render` draws the swarm the run sampled").count().requires("animate"),
+    ANIMATE,
+    FRAME_SIZE,
+    FPS,
+    SWARM,
+];
+
+// The animation's options, on `run` and `render`.
+const ANIMATE: Field = field("animate", Flag, None, "Also draw trajectory.png and swarm.png, animated PNGs of the traced instance and of the first ⟨swarm⟩ instances (with `run`, implies ⟨render⟩)");
+const FRAME_SIZE: Field = field(
+    "frame_size",
+    Value,
+    Some("400"),
+    "Pixels on the long side of an animation's frame (the swarm's, of each trial's panel)",
+)
+.count()
+.requires("animate");
+const FPS: Field = field("fps", Value, Some("20"), "Frames per second")
+    .count()
+    .requires("animate");
+const SWARM: Field = field("swarm", Value, None, "The first instances the swarm shows, with `run` [default: 1000]; `render` draws the swarm the run sampled").count().requires("animate");
+
+/// The options of `amnav render` (Python's `amnav.render` takes ⟨image_size⟩ and an
+/// `animate` of its own shape).
+pub const RENDER: [Field; 6] = [
+    field(
+        "dir",
+        Positional,
+        None,
+        "The run folder (holding summary.json) or sweep folder (holding manifest.json)",
+    )
+    .required(),
+    Field {
+        requires: None,
+        ..IMAGE_SIZE
+    },
+    ANIMATE,
+    FRAME_SIZE,
+    FPS,
+    SWARM,
 ];
 
 /// `robots`: the robots of each world (docs/robots.md).
@@ -378,7 +422,7 @@ impl Given {
     }
 }
 
-/// The options of `run` and `sweep` as `docs/options.md` lists them: a table each, of the
+/// The options of `run`, `sweep` and `render` as `docs/options.md` lists them: a table each, of the
 /// command line's flag, Python's keyword, what it takes, its default and its help (a test
 /// checks the file against this, so a new option reaches the docs from its declaration).
 pub fn reference(
@@ -386,14 +430,19 @@ pub fn reference(
     spell_keyword: amnav_engine::error::Spell<'_>,
 ) -> String {
     let mut out = String::from(
-        "# The options of `amnav run` and `amnav sweep`\n\n\
+        "# The options of `amnav run`, `amnav sweep` and `amnav render`\n\n\
          Both front ends take the same options, declared once in `src/options.rs`: the command\n\
          line as flags, `amnav.run` and `amnav.sweep` as keywords, with the same defaults, and\n\
-         the library reads either into the command's request. This page is generated from that\n\
+         the library reads either into the command's request (`amnav.render` takes\n\
+         `image_size=` and an `animate=` of its own: True, or `(frame_size, fps, swarm)`). This page is generated from that\n\
          declaration (`AMNAV_BLESS=1 cargo test --release -p amnav --lib options` rewrites it;\n\
          the test fails when it differs).\n",
     );
-    for (command, fields) in [("run", &RUN[..]), ("sweep", &SWEEP[..])] {
+    for (command, fields) in [
+        ("run", &RUN[..]),
+        ("sweep", &SWEEP[..]),
+        ("render", &RENDER[..]),
+    ] {
         out.push_str(&format!(
             "\n## `amnav {command}`, `amnav.{command}`\n\n| flag | keyword | takes | default | what it does |\n|---|---|---|---|---|\n"
         ));
@@ -415,9 +464,13 @@ pub fn reference(
                 (_, Takes::Text) => "text".to_owned(),
             };
             let help = crate::word(field.help, spell_flag).replace('|', "\\|");
+            // Python's render takes its animation as one keyword.
+            let keyword = match command == "render" && field.requires == Some("animate") {
+                true => "— (`animate=`'s tuple)".to_owned(),
+                false => format!("`{}`", spell_keyword(field.name, None)),
+            };
             out.push_str(&format!(
-                "| {flag} | `{}` | {takes} | {} | {help} |\n",
-                spell_keyword(field.name, None),
+                "| {flag} | {keyword} | {takes} | {} | {help} |\n",
                 field.default.map_or("—".to_owned(), |d| format!("`{d}`")),
             ));
         }

@@ -104,3 +104,48 @@ impl Animation {
         )
     }
 }
+
+/// What `amnav render` and `amnav.render` are asked: the folder, the pictures' size, and the
+/// animations (their frame size and rate; the swarm is the one the run sampled).
+#[derive(Clone, Debug, PartialEq)]
+pub struct RenderRequest {
+    /// The run or sweep folder.
+    pub dir: std::path::PathBuf,
+    /// Pixels on the long side of each picture.
+    pub image_size: u32,
+    /// The animations too, with ⟨animate⟩.
+    pub animation: Option<Animation>,
+}
+
+impl RenderRequest {
+    /// The render the options `given` ask for, each checked: a ⟨swarm⟩ is refused, since the
+    /// swarm was sampled by the run.
+    pub fn from_options(given: &crate::options::Given) -> Result<RenderRequest> {
+        let image_size =
+            crate::run::check_image_size(given.count::<u64>("image_size")?.unwrap_or(0))?;
+        if let Some(n) = given.count::<u32>("swarm")? {
+            return Err(Error::Option {
+                name: "swarm".into(),
+                reason: format!(
+                    "render draws the swarm the run sampled, so {n} cannot change it: rerun the run with ⟨animate⟩ and ⟨swarm {n}⟩"
+                ),
+            });
+        }
+        let animation = match given.flag("animate") {
+            true => Some(Animation {
+                frame_size: given.count("frame_size")?.unwrap_or(0),
+                fps: given.count("fps")?.unwrap_or(0),
+                ..Animation::default()
+            }),
+            false => None,
+        };
+        if let Some(a) = &animation {
+            a.check()?;
+        }
+        Ok(RenderRequest {
+            dir: given.text("dir").unwrap_or_default().into(),
+            image_size,
+            animation,
+        })
+    }
+}

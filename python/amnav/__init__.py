@@ -214,7 +214,12 @@ def render(
 ) -> Rendered:
     """Redraws every picture a run or sweep folder's data allows, as ``amnav render DIR``;
     with ``animate`` also trajectory.png and swarm.png, as ``--animate``."""
-    written, not_drawn = _amnav.render(os.fspath(dir), image_size, _animation(animate))
+    options: Dict[str, object] = {"dir": os.fspath(dir), "image_size": image_size}
+    animation = _animation(animate)
+    if animation is not None:
+        # The frames' size and rate; the swarm is the one the run sampled.
+        options.update(animate=True, frame_size=animation[0], fps=animation[1])
+    written, not_drawn = _amnav.render(_native_options(_amnav.RENDER_FIELDS, options))
     return Rendered(written, dict(not_drawn))
 
 
@@ -617,7 +622,7 @@ def _sweep(o: Dict[str, object]) -> Sweep:
         cells = _amnav.sweep_cells(options)
         done = _sweep_on(executor, parts, cells, task, _timeout(timeout))  # type: ignore[arg-type]
         if options.get("render"):
-            _amnav.render(task["out"], o["image_size"], None)  # type: ignore[arg-type]
+            render(task["out"], image_size=o["image_size"])  # type: ignore[arg-type]
         return done
     callback, bar = _callback(o["progress"], "amnav sweep")  # type: ignore[arg-type]
     try:

@@ -6,7 +6,7 @@ import numpy as np
 
 __all__ = [
     "__version__", "OBSERVATION_FIELDS", "SIGNALS", "MAX_ENVS", "DEFAULT_IMAGE_SIZE", "RUN_FIELDS",
-    "SWEEP_FIELDS", "World", "Family", "NativeRun", "NativeCurriculum", "NativeSession", "run_batch",
+    "SWEEP_FIELDS", "RENDER_FIELDS", "World", "Family", "NativeRun", "NativeCurriculum", "NativeSession", "run_batch",
     "run_curriculum", "sweep", "sweep_cells", "merge_shards", "check", "adapters", "render", "parameters",
     "FolderError",
 ]
@@ -73,6 +73,8 @@ DEFAULT_IMAGE_SIZE: int
 #: choice.
 RUN_FIELDS: List[Tuple[str, str, Optional[str], str, str]]
 SWEEP_FIELDS: List[Tuple[str, str, Optional[str], str, str]]
+#: ``render``'s options, as the command line declares them.
+RENDER_FIELDS: List[Tuple[str, str, Optional[str], str, str]]
 
 @final
 class NativeSession:
@@ -158,7 +160,5 @@ def check(
     robots: Tuple[Optional[int], str, bool] = ...,
 ) -> Dict[str, Any]: ...
 def adapters() -> List[str]: ...
-def render(
-    dir: str, image_size: int, animate: Optional[Tuple[int, int, int]]
-) -> Tuple[List[str], List[Tuple[str, str]]]: ...
+def render(options: Dict[str, Any]) -> Tuple[List[str], List[Tuple[str, str]]]: ...
 def parameters() -> List[Tuple[str, str, str, str]]: ...

@@ -393,15 +393,6 @@ fn engine(choice: BackendChoice, api: GpuApi) -> PyResult<Arc<dyn Engine>> {
     }
 }
 
-/// `(frame_size, fps, swarm)` as the animation `--animate` draws.
-fn animation((frame_size, fps, swarm): (u32, u32, u32)) -> amnav::Animation {
-    amnav::Animation {
-        frame_size,
-        fps,
-        swarm,
-    }
-}
-
 /// A finished run, as the package's `Run` holds it.
 #[pyclass(name = "NativeRun", module = "amnav._amnav", frozen)]
 struct PyRun {
@@ -781,22 +772,16 @@ fn adapters(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
 /// Pictures not drawn, each with why.
 type NotDrawn = Vec<(String, String)>;
 
-/// Redraws every picture a run or sweep folder's data allows; returns (written, not drawn).
+/// Redraws every picture a run or sweep folder's data allows, as the options `options`
+/// (keyword to value: ⟨dir⟩, ⟨image_size⟩, ⟨animate⟩, ...) ask; returns (written, not drawn).
 #[pyfunction]
-#[pyo3(signature = (dir, image_size, animate))]
-fn render(
-    py: Python<'_>,
-    dir: PathBuf,
-    image_size: i128,
-    animate: Option<(u32, u32, u32)>,
-) -> PyResult<(Vec<String>, NotDrawn)> {
-    let image_size = amnav::check_image_size(image_size).map_err(to_py)?;
-    let animate = animate.map(animation);
-    if let Some(a) = &animate {
-        a.check().map_err(to_py)?;
-    }
+#[pyo3(signature = (options))]
+fn render(py: Python<'_>, options: &Bound<'_, PyDict>) -> PyResult<(Vec<String>, NotDrawn)> {
+    let given = options::given(&amnav::options::RENDER, options)?;
+    let request = amnav::RenderRequest::from_options(&given).map_err(to_py)?;
+    let (dir, image_size, animate) = (&request.dir, request.image_size, &request.animation);
     let rendered = py
-        .detach(|| amnav_render::render_folder(&dir, image_size, animate.as_ref()))
+        .detach(|| amnav_render::render_folder(dir, image_size, animate.as_ref()))
         .map_err(to_py)?;
     Ok((
         rendered
@@ -869,6 +854,7 @@ fn _amnav(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("DEFAULT_IMAGE_SIZE", amnav::DEFAULT_IMAGE_SIZE)?;
     m.add("RUN_FIELDS", fields(&amnav::options::RUN))?;
     m.add("SWEEP_FIELDS", fields(&amnav::options::SWEEP))?;
+    m.add("RENDER_FIELDS", fields(&amnav::options::RENDER))?;
     m.add_class::<PyWorld>()?;
     m.add_class::<PyFamily>()?;
     m.add_class::<PyRun>()?;

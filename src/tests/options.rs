@@ -4,7 +4,8 @@
 //! refused naming it), an option not given takes the table's default, and a value of the wrong
 //! shape is refused.
 
-use crate::options::{Arg, Field, FieldKind, Given, Takes, RUN, SWEEP};
+use crate::options::{Arg, Field, FieldKind, Given, Takes, RENDER, RUN, SWEEP};
+use crate::pictures::RenderRequest;
 use crate::run::{engine_spec, CurriculumRequest, RunRequest};
 use crate::sweep::Request as SweepRequest;
 use crate::{Animation, DEFAULT_IMAGE_SIZE};
@@ -92,6 +93,14 @@ fn every_option_that_takes_a_number_or_a_name_is_read() {
     // seeds, trials, robots, backend, gpu_api, chunk, threads, image_size.
     assert_eq!(sweep.len(), 8);
     for (name, named) in sweep {
+        assert_eq!(name, named);
+    }
+    let render = refusals(&RENDER, &[("dir", Arg::One("out/run".into()))], |given| {
+        RenderRequest::from_options(given).map(|_| ())
+    });
+    // image_size, frame_size, fps, swarm.
+    assert_eq!(render.len(), 4);
+    for (name, named) in render {
         assert_eq!(name, named);
     }
 }
@@ -264,7 +273,7 @@ fn docs_options_md_is_the_table() {
         "docs/options.md is not the options table: AMNAV_BLESS=1 cargo test --release -p amnav --lib options rewrites it"
     );
     // Every option is on it, under both names.
-    for field in RUN.iter().chain(SWEEP.iter()) {
+    for field in RUN.iter().chain(SWEEP.iter()).chain(RENDER.iter()) {
         assert!(
             committed.contains(&format!("`{}`", keyword(field.name, None))),
             "{}",

@@ -4,9 +4,9 @@
 use amnav::options::{default, RUN};
 use amnav::stdout::{count, noteln, say, sayln};
 use amnav::{
-    check_image_size, embedded, parse_worlds, table, Animation, Arrived, BackendChoice,
-    BenchRequest, Choice, CurriculumRequest, EngineSpec, Error, Family, GpuApi, Preset, Progress,
-    RobotChoice, Rows, RunOptions, RunRequest, World,
+    check_image_size, embedded, parse_worlds, table, Arrived, BackendChoice, BenchRequest, Choice,
+    CurriculumRequest, EngineSpec, Error, Family, GpuApi, Preset, Progress, RobotChoice, Rows,
+    RunOptions, RunRequest, World,
 };
 use anyhow::{Context, Result};
 use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
@@ -21,7 +21,7 @@ pub fn flag(name: &str, value: Option<&str>) -> String {
     }
 }
 
-use crate::table::{opt, RunArgs, SweepArgs};
+use crate::table::{opt, RenderArgs, RunArgs, SweepArgs};
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -51,15 +51,7 @@ enum Command {
     /// Merge the shard folders of one sweep into the outputs of an unsharded run.
     Merge(MergeArgs),
     /// Redraw every picture of a finished run or sweep folder, without running anything.
-    Render {
-        /// The run folder (holding summary.json) or sweep folder (holding manifest.json).
-        dir: PathBuf,
-        /// Pixels on the long side of each picture.
-        #[arg(long, default_value_t = amnav::DEFAULT_IMAGE_SIZE)]
-        image_size: u32,
-        #[command(flatten)]
-        animate: AnimateArgs,
-    },
+    Render(RenderArgs),
     /// Run every experiment of the paper, and the ones the engine adds, and write a report.
     Paper(PaperArgs),
     /// List the GPU adapters wgpu finds through each graphics API, a line each.
@@ -130,35 +122,6 @@ impl RobotArgs {
             arrived: self.arrived,
             shared_memory: self.shared_memory,
         }
-    }
-}
-
-/// `--animate` and its settings, on `run` and `render`.
-#[derive(Args, Debug, Clone)]
-struct AnimateArgs {
-    #[arg(long, help = opt(&RUN, "animate"))]
-    animate: bool,
-    #[arg(long, requires = "animate", help = opt(&RUN, "frame_size"), default_value = default(&RUN, "frame_size"))]
-    frame_size: u32,
-    #[arg(long, requires = "animate", help = opt(&RUN, "fps"), default_value = default(&RUN, "fps"))]
-    fps: u32,
-    #[arg(long, requires = "animate", help = opt(&RUN, "swarm"))]
-    swarm: Option<u32>,
-}
-
-impl AnimateArgs {
-    /// The animation asked for, checked; `None` without --animate.
-    fn animation(&self) -> amnav::Result<Option<Animation>> {
-        if !self.animate {
-            return Ok(None);
-        }
-        let animation = Animation {
-            frame_size: self.frame_size,
-            fps: self.fps,
-            swarm: self.swarm.unwrap_or(Animation::default().swarm),
-        };
-        animation.check()?;
-        Ok(Some(animation))
     }
 }
 
@@ -357,11 +320,7 @@ fn command(cli: Cli) -> Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         Some(Command::Sweep(args)) => sweep_command(&args),
-        Some(Command::Render {
-            dir,
-            image_size,
-            animate,
-        }) => render_command(&dir, image_size, &animate),
+        Some(Command::Render(args)) => render_command(&args),
         Some(Command::Merge(args)) => {
             let merged = amnav::merge_sweeps(&args.dirs, &args.out, args.force)?;
             say!("{}", merged.table);
@@ -753,23 +712,11 @@ fn run_command(
 }
 
 /// `amnav render DIR`: every picture the folder's data allows, naming those it cannot draw.
-fn render_command(
-    dir: &std::path::Path,
-    image_size: u32,
-    animate: &AnimateArgs,
-) -> Result<ExitCode> {
-    check_image_size(image_size)?;
-    if let Some(n) = animate.swarm {
-        return Err(Error::Option {
-            name: "swarm".into(),
-            reason: format!(
-                "render draws the swarm the run sampled, so {n} cannot change it: rerun `amnav run ... --animate --swarm {n}`"
-            ),
-        }
-        .into());
-    }
-    let animation = animate.animation()?;
-    let rendered = amnav_render::render_folder(dir, image_size, animation.as_ref())?;
+fn render_command(args: &RenderArgs) -> Result<ExitCode> {
+    let request = amnav::RenderRequest::from_options(&args.given)?;
+    let dir = &request.dir;
+    let rendered =
+        amnav_render::render_folder(dir, request.image_size, request.animation.as_ref())?;
     for (file, why) in &rendered.not_drawn {
         noteln!("amnav render: {file} not drawn: {why}");
     }

@@ -3,7 +3,7 @@
 //! goes back to the library as [`Given`], which reads it into the command's request as it reads
 //! Python's keywords.
 
-use amnav::options::{Arg as OptionArg, Field, FieldKind, Given, Takes, RUN, SWEEP};
+use amnav::options::{Arg as OptionArg, Field, FieldKind, Given, Takes, RENDER, RUN, SWEEP};
 use clap::builder::{PossibleValue, PossibleValuesParser};
 use clap::{Arg, ArgAction, ArgGroup, ArgMatches, Command};
 use std::path::PathBuf;
@@ -60,20 +60,20 @@ fn relations(mut arg: Arg, field: &Field) -> Arg {
     arg
 }
 
-/// `cmd` with a flag for each option of `fields`, in the table's order (those named in
-/// `required` required), and, with `animate`, the `pictures` group (`render` or `animate`) the
-/// picture options need.
-fn table_args(cmd: Command, fields: &'static [Field], required: &[&str]) -> Command {
+/// `cmd` with a flag for each option of `fields`, in the table's order, and, with `render` and
+/// `animate`, the `pictures` group (either) the picture options need.
+fn table_args(cmd: Command, fields: &'static [Field]) -> Command {
     let cmd = fields.iter().fold(cmd, |cmd, field| {
-        cmd.arg(arg(fields, field).required(required.contains(&field.name)))
+        cmd.arg(arg(fields, field).required(field.required))
     });
-    match amnav::options::get(fields, "animate") {
-        Some(_) => cmd.group(
+    let has = |name| amnav::options::get(fields, name).is_some();
+    match has("render") && has("animate") {
+        true => cmd.group(
             ArgGroup::new("pictures")
                 .args(["render", "animate"])
                 .multiple(true),
         ),
-        None => cmd,
+        false => cmd,
     }
 }
 
@@ -132,7 +132,7 @@ impl clap::FromArgMatches for RunArgs {
 
 impl clap::Args for RunArgs {
     fn augment_args(cmd: Command) -> Command {
-        table_args(cmd, &RUN, &["world"])
+        table_args(cmd, &RUN)
             .arg(
                 Arg::new("out")
                     .long("out")
@@ -176,7 +176,37 @@ impl clap::FromArgMatches for SweepArgs {
 
 impl clap::Args for SweepArgs {
     fn augment_args(cmd: Command) -> Command {
-        table_args(cmd, &SWEEP, &[])
+        table_args(cmd, &SWEEP)
+    }
+
+    fn augment_args_for_update(cmd: Command) -> Command {
+        Self::augment_args(cmd)
+    }
+}
+
+/// `amnav render`'s flags: the table's [`RENDER`] options.
+#[derive(Debug, Clone)]
+pub struct RenderArgs {
+    /// The options given.
+    pub given: Given,
+}
+
+impl clap::FromArgMatches for RenderArgs {
+    fn from_arg_matches(m: &ArgMatches) -> Result<Self, clap::Error> {
+        Ok(RenderArgs {
+            given: given(m, &RENDER)?,
+        })
+    }
+
+    fn update_from_arg_matches(&mut self, m: &ArgMatches) -> Result<(), clap::Error> {
+        *self = Self::from_arg_matches(m)?;
+        Ok(())
+    }
+}
+
+impl clap::Args for RenderArgs {
+    fn augment_args(cmd: Command) -> Command {
+        table_args(cmd, &RENDER)
     }
 
     fn augment_args_for_update(cmd: Command) -> Command {
