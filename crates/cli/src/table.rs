@@ -154,62 +154,49 @@ impl clap::Args for RunArgs {
     }
 }
 
-/// `amnav sweep`'s flags: the table's [`SWEEP`] options.
-#[derive(Debug, Clone)]
-pub struct SweepArgs {
-    /// The options given.
-    pub given: Given,
+/// A command whose flags are the table's options `$fields` alone: what was given.
+macro_rules! table_command {
+    ($(#[$doc:meta])* $name:ident, $fields:expr) => {
+        $(#[$doc])*
+        #[derive(Debug, Clone)]
+        pub struct $name {
+            /// The options given.
+            pub given: Given,
+        }
+
+        impl clap::FromArgMatches for $name {
+            fn from_arg_matches(m: &ArgMatches) -> Result<Self, clap::Error> {
+                Ok($name {
+                    given: given(m, &$fields)?,
+                })
+            }
+
+            fn update_from_arg_matches(&mut self, m: &ArgMatches) -> Result<(), clap::Error> {
+                *self = Self::from_arg_matches(m)?;
+                Ok(())
+            }
+        }
+
+        impl clap::Args for $name {
+            fn augment_args(cmd: Command) -> Command {
+                table_args(cmd, &$fields)
+            }
+
+            fn augment_args_for_update(cmd: Command) -> Command {
+                Self::augment_args(cmd)
+            }
+        }
+    };
 }
 
-impl clap::FromArgMatches for SweepArgs {
-    fn from_arg_matches(m: &ArgMatches) -> Result<Self, clap::Error> {
-        Ok(SweepArgs {
-            given: given(m, &SWEEP)?,
-        })
-    }
+table_command!(
+    /// `amnav sweep`'s flags: the table's [`SWEEP`] options.
+    SweepArgs,
+    SWEEP
+);
 
-    fn update_from_arg_matches(&mut self, m: &ArgMatches) -> Result<(), clap::Error> {
-        *self = Self::from_arg_matches(m)?;
-        Ok(())
-    }
-}
-
-impl clap::Args for SweepArgs {
-    fn augment_args(cmd: Command) -> Command {
-        table_args(cmd, &SWEEP)
-    }
-
-    fn augment_args_for_update(cmd: Command) -> Command {
-        Self::augment_args(cmd)
-    }
-}
-
-/// `amnav render`'s flags: the table's [`RENDER`] options.
-#[derive(Debug, Clone)]
-pub struct RenderArgs {
-    /// The options given.
-    pub given: Given,
-}
-
-impl clap::FromArgMatches for RenderArgs {
-    fn from_arg_matches(m: &ArgMatches) -> Result<Self, clap::Error> {
-        Ok(RenderArgs {
-            given: given(m, &RENDER)?,
-        })
-    }
-
-    fn update_from_arg_matches(&mut self, m: &ArgMatches) -> Result<(), clap::Error> {
-        *self = Self::from_arg_matches(m)?;
-        Ok(())
-    }
-}
-
-impl clap::Args for RenderArgs {
-    fn augment_args(cmd: Command) -> Command {
-        table_args(cmd, &RENDER)
-    }
-
-    fn augment_args_for_update(cmd: Command) -> Command {
-        Self::augment_args(cmd)
-    }
-}
+table_command!(
+    /// `amnav render`'s flags: the table's [`RENDER`] options.
+    RenderArgs,
+    RENDER
+);
