@@ -99,8 +99,8 @@ pub use report::{
     TrialSummary,
 };
 pub use run::{
-    check_image_size, engine_spec, CurriculumRequest, FinishedRun, RunRequest, SeedChoice,
-    IMAGE_SIZES,
+    check_image_size, engine_spec, model_options, CurriculumRequest, FinishedRun, RunRequest,
+    SeedChoice, IMAGE_SIZES,
 };
 pub use run_folder::{RunOutputs, RunSummary, Seeds};
 pub use sweep::{

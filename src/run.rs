@@ -91,13 +91,7 @@ impl RunRequest {
         family: Option<String>,
         given: &Given,
     ) -> Result<RunRequest> {
-        let preset: Preset = given.choice("preset")?;
-        let mut params = Params::build(preset, given.count("trials")?, given.many("set"))?;
-        let robots = RobotChoice {
-            robots: given.count("robots")?,
-            arrived: given.choice("arrived")?,
-            shared_memory: given.flag("shared_memory"),
-        };
+        let (preset, mut params, robots) = model_options(given)?;
         let worlds = robots.apply(worlds, &mut params)?;
         let robot_count: usize = worlds.iter().map(World::robot_count).sum();
         let seeds = match run_seeds(given, 1000)? {
@@ -372,6 +366,19 @@ fn run_seeds(given: &Given, default: u64) -> Result<SeedChoice> {
         (Some(seeds), None) => Ok(seeds),
         (None, None) => Ok(SeedChoice::Count(default)),
     }
+}
+
+/// The model `run`'s options `given` ask for, as a run and a stepping session read them: the
+/// preset, the parameters (the preset's, then ⟨trials⟩, then each ⟨set⟩) and the robots.
+pub fn model_options(given: &Given) -> Result<(Preset, Params, RobotChoice)> {
+    let preset: Preset = given.choice("preset")?;
+    let params = Params::build(preset, given.count("trials")?, given.many("set"))?;
+    let robots = RobotChoice {
+        robots: given.count("robots")?,
+        arrived: given.choice("arrived")?,
+        shared_memory: given.flag("shared_memory"),
+    };
+    Ok((preset, params, robots))
 }
 
 /// Where the options `given` run: ⟨backend⟩, ⟨gpu_api⟩ and ⟨threads⟩.

@@ -82,15 +82,10 @@ class NativeSession:
     def __new__(
         cls,
         worlds: List[World],
-        preset: str,
-        sets: List[str],
         seeds: List[int],
+        options: Dict[str, Any],
         retreat: bool,
-        backend: str,
-        gpu_api: str,
         weights: Tuple[float, float, float, float, float],
-        threads: Optional[int],
-        robots: Tuple[Optional[int], str, bool] = ...,
     ) -> NativeSession: ...
     def bind(self, out: Dict[str, np.ndarray]) -> None: ...
     def reset(self, mask: Optional[np.ndarray], seeds: Optional[List[int]]) -> None: ...

@@ -64,7 +64,7 @@ from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from . import Family, World, _amnav, _settings, _worlds
+from . import Family, World, _amnav, _native_options, _settings, _worlds
 
 #: What each float of an observation is, in order (declared once, in the engine).
 OBSERVATION_FIELDS = tuple(_amnav.OBSERVATION_FIELDS)
@@ -259,10 +259,20 @@ class NavVectorEnv(VectorEnv):
         first = self._worlds[0].robots
         self.num_envs = int(num_envs) if num_envs is not None else (first if first > 1 else robot_count or 1)
         # Until the first reset says otherwise, environment i has seed i.
+        # `run`'s options the session shares with it, read by the library as a run reads them.
+        options = {
+            "preset": _word("preset", preset),
+            "set": _settings(params),
+            "backend": _word("backend", backend),
+            "gpu_api": _word("gpu_api", gpu_api),
+            "threads": _count("threads", threads),
+            "robots": robot_count,
+            "arrived": _word("arrived", arrived),
+            "shared_memory": bool(shared_memory),
+        }
         self._session = _amnav.NativeSession(
-            self._worlds, _word("preset", preset), _settings(params), list(range(self.num_envs)),
-            bool(retreat), _word("backend", backend), _word("gpu_api", gpu_api), _weights(reward_weights),
-            _count("threads", threads), (robot_count, _word("arrived", arrived), bool(shared_memory)),
+            self._worlds, list(range(self.num_envs)), _native_options(_amnav.RUN_FIELDS, options),
+            bool(retreat), _weights(reward_weights),
         )
         #: The robots of each world: rows ``g R .. g R + R - 1`` are one world's.
         self.robots = self._session.robots

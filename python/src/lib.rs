@@ -10,9 +10,7 @@ mod options;
 mod session;
 mod watch;
 
-use amnav::{
-    BackendChoice, Engine, Family, FinishedRun, Gpu, GpuApi, Params, Preset, RunRequest, World,
-};
+use amnav::{BackendChoice, Engine, Family, FinishedRun, Gpu, GpuApi, Preset, RunRequest, World};
 use columns::Dtype;
 use errors::to_py;
 use pyo3::exceptions::PyValueError;
@@ -315,17 +313,6 @@ impl PyFamily {
     }
 }
 
-fn backend_choice(backend: &str) -> PyResult<BackendChoice> {
-    match backend {
-        "auto" => Ok(BackendChoice::Auto),
-        "cpu" => Ok(BackendChoice::Cpu),
-        "gpu" => Ok(BackendChoice::Gpu),
-        other => Err(PyValueError::new_err(format!(
-            "backend: `{other}` is not one of auto, cpu, gpu"
-        ))),
-    }
-}
-
 fn preset(name: &str) -> PyResult<Preset> {
     Preset::ALL
         .iter()
@@ -559,14 +546,6 @@ fn run_curriculum(
         curriculum,
         outcome,
     })
-}
-
-/// Builds the parameters as the command line does: the preset, then `trials`, then each
-/// `KEY=VALUE`.
-fn params(preset_name: &str, trials: Option<u32>, sets: &[String]) -> PyResult<(Preset, Params)> {
-    let preset = preset(preset_name)?;
-    let params = Params::build(preset, trials, sets).map_err(to_py)?;
-    Ok((preset, params))
 }
 
 /// `robots=`, `arrived=` and `shared_memory=` as the wrappers pass them.

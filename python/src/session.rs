@@ -12,6 +12,7 @@ use numpy::{
 };
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
 
 /// Floats per environment in the episode statistics: world, decisions, path length (m),
 /// obstacle, target and stall punishments, collisions, retreats. A call writes the rows of
@@ -229,27 +230,25 @@ fn not_contiguous(_: numpy::AsSliceError) -> PyErr {
 
 #[pymethods]
 impl PySession {
+    /// `worlds`' environments, seeded `seeds`, as `run`'s options `options` (keyword to value:
+    /// the preset, settings, robots and backend) ask; `retreat` offers the retreat, `weights`
+    /// are the rewards' weights.
     #[new]
-    #[pyo3(signature = (worlds, preset, sets, seeds, retreat, backend, gpu_api, weights, threads, robots=(None, "stay", false)))]
-    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (worlds, seeds, options, retreat, weights))]
     fn new(
         py: Python<'_>,
         worlds: Vec<PyWorld>,
-        preset: &str,
-        sets: Vec<String>,
         seeds: Vec<u32>,
+        options: &Bound<'_, PyDict>,
         retreat: bool,
-        backend: &str,
-        gpu_api: &str,
         weights: (f32, f32, f32, f32, f32),
-        threads: Option<usize>,
-        robots: (Option<u32>, &str, bool),
     ) -> PyResult<PySession> {
-        let (_, mut params) = crate::params(preset, None, &sets)?;
+        let given = crate::options::given(&amnav::options::RUN, options)?;
+        let (_, mut params, robots) = amnav::model_options(&given).map_err(to_py)?;
         let worlds: Vec<amnav::World> = worlds.into_iter().map(|w| w.world).collect();
-        let robots = crate::robot_choice(robots)?;
-        let api = crate::gpu_api(gpu_api)?;
-        let backend = match crate::backend_choice(backend)? {
+        let spec = amnav::engine_spec(&given).map_err(to_py)?;
+        let (api, threads) = (spec.api, spec.threads);
+        let backend = match spec.backend {
             amnav::BackendChoice::Cpu => SessionBackend::Cpu,
             choice => match crate::gpu(api)? {
                 Some(gpu) if choice == amnav::BackendChoice::Gpu || !gpu.is_software() => {
