@@ -1,6 +1,7 @@
 //! `amnav check`: the same batch on the CPU path and on a GPU adapter, every record and every
 //! final state compared. The command line and the Python package both go through here.
 
+use crate::options::Given;
 use amnav_engine::backend::Cpu;
 use amnav_engine::batch::{Batch, Engine, GpuStats, Outcome, RunOptions};
 use amnav_engine::error::{Error, Result};
@@ -24,6 +25,31 @@ pub struct CheckRequest {
     pub seeds: u32,
     /// The robots of each world, and their rules.
     pub robots: amnav_engine::model::robots::RobotChoice,
+    /// The graphics API the GPU is reached through.
+    pub api: amnav_engine::gpu::GpuApi,
+}
+
+impl CheckRequest {
+    /// The check the options `given` ask for, of `worlds` (every shipped world when `None`),
+    /// read the same way for both front ends.
+    pub fn from_options(worlds: Option<Vec<World>>, given: &Given) -> Result<CheckRequest> {
+        let worlds = match worlds {
+            Some(worlds) => worlds,
+            None => amnav_engine::model::world::EMBEDDED_WORLDS
+                .iter()
+                .filter_map(|(name, _)| amnav_engine::model::world::embedded(name))
+                .collect(),
+        };
+        Ok(CheckRequest {
+            worlds,
+            presets: given.choices("preset")?,
+            trials: given.count("trials")?,
+            sets: given.many("set").to_vec(),
+            seeds: given.count("seeds")?.unwrap_or(0),
+            robots: crate::run::robot_options(given)?,
+            api: given.choice("gpu_api")?,
+        })
+    }
 }
 
 /// What a check found.

@@ -195,6 +195,22 @@ const FPS: Field = field("fps", Value, Some("20"), "Frames per second")
     .requires("animate");
 const SWARM: Field = field("swarm", Value, None, "The first instances the swarm shows, with `run` [default: 1000]; `render` draws the swarm the run sampled").count().requires("animate");
 
+/// The options of `amnav check` (Python's `amnav.check` takes its worlds as its first
+/// argument and its presets as `presets=`).
+pub const CHECK: [Field; 11] = [
+    field("world", Many, None, "World files, shipped world names or family files (repeatable; default: every shipped world)"),
+    field("worlds", Value, None, "Worlds A..B (A to B-1) of each family file").shown("A..B"),
+    field("seeds", Value, Some("100"), "Seeds 0..N-1 for each world and preset").count(),
+    field("preset", Many, None, "Presets (repeatable; default: all three)").choice::<Preset>(),
+    field("trials", Value, None, "Trials per instance").count(),
+    field("set", Many, None, "Set a parameter for every preset, as KEY=VALUE (repeatable)").shown("KEY=VALUE"),
+    GPU_API,
+    Field { conflicts: Some("gpu_api"), ..field("every_api", Flag, None, "Compare the CPU path with every graphics API that has an adapter, a line each") },
+    ROBOTS,
+    ARRIVED,
+    SHARED_MEMORY,
+];
+
 /// The options of `amnav render` (Python's `amnav.render` takes ⟨image_size⟩ and an
 /// `animate` of its own shape).
 pub const RENDER: [Field; 6] = [
@@ -287,6 +303,21 @@ impl Whole for u64 {
 
 impl Whole for usize {
     const MAX: u64 = usize::MAX as u64;
+}
+
+/// The choice `text` names for option `name`, or why it names none.
+fn chosen<T: Choice>(name: &str, text: &str) -> Result<T> {
+    T::from_choice(text).ok_or_else(|| Error::Option {
+        name: name.into(),
+        reason: format!(
+            "`{text}` is not one of {}",
+            T::CHOICES
+                .iter()
+                .map(|(_, n, _)| *n)
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    })
 }
 
 /// One option's argument, as a front end was given it.
@@ -390,18 +421,15 @@ impl Given {
 
     /// The choice option `name` holds (given or its default).
     pub fn choice<T: Choice>(&self, name: &str) -> Result<T> {
-        let text = self.text(name).unwrap_or("");
-        T::from_choice(text).ok_or_else(|| Error::Option {
-            name: name.into(),
-            reason: format!(
-                "`{text}` is not one of {}",
-                T::CHOICES
-                    .iter()
-                    .map(|(_, n, _)| *n)
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ),
-        })
+        chosen(name, self.text(name).unwrap_or(""))
+    }
+
+    /// The choices repeated option `name` holds (none when not given).
+    pub fn choices<T: Choice>(&self, name: &str) -> Result<Vec<T>> {
+        self.many(name)
+            .iter()
+            .map(|text| chosen(name, text))
+            .collect()
     }
 
     /// The seeds option `name` asks for: a count, or the seeds listed; `None` when not given.
@@ -422,7 +450,7 @@ impl Given {
     }
 }
 
-/// The options of `run`, `sweep` and `render` as `docs/options.md` lists them: a table each, of the
+/// The options of `run`, `sweep`, `render` and `check` as `docs/options.md` lists them: a table each, of the
 /// command line's flag, Python's keyword, what it takes, its default and its help (a test
 /// checks the file against this, so a new option reaches the docs from its declaration).
 pub fn reference(
@@ -430,7 +458,7 @@ pub fn reference(
     spell_keyword: amnav_engine::error::Spell<'_>,
 ) -> String {
     let mut out = String::from(
-        "# The options of `amnav run`, `amnav sweep` and `amnav render`\n\n\
+        "# The options of `amnav run`, `amnav sweep`, `amnav render` and `amnav check`\n\n\
          Both front ends take the same options, declared once in `src/options.rs`: the command\n\
          line as flags, `amnav.run` and `amnav.sweep` as keywords, with the same defaults, and\n\
          the library reads either into the command's request (`amnav.render` takes\n\
@@ -442,6 +470,7 @@ pub fn reference(
         ("run", &RUN[..]),
         ("sweep", &SWEEP[..]),
         ("render", &RENDER[..]),
+        ("check", &CHECK[..]),
     ] {
         out.push_str(&format!(
             "\n## `amnav {command}`, `amnav.{command}`\n\n| flag | keyword | takes | default | what it does |\n|---|---|---|---|---|\n"
@@ -464,10 +493,16 @@ pub fn reference(
                 (_, Takes::Text) => "text".to_owned(),
             };
             let help = crate::word(field.help, spell_flag).replace('|', "\\|");
-            // Python's render takes its animation as one keyword.
-            let keyword = match command == "render" && field.requires == Some("animate") {
-                true => "— (`animate=`'s tuple)".to_owned(),
-                false => format!("`{}`", spell_keyword(field.name, None)),
+            // Python's render takes its animation as one keyword, its check the worlds first
+            // and the presets as `presets=`, and every API in turn from the command line alone.
+            let keyword = match (command, field.name) {
+                ("render", _) if field.requires == Some("animate") => {
+                    "— (`animate=`'s tuple)".to_owned()
+                }
+                ("check", "world") => "the first argument".to_owned(),
+                ("check", "preset") => format!("`{}`", spell_keyword("presets", None)),
+                ("check", "worlds" | "every_api") => "—".to_owned(),
+                _ => format!("`{}`", spell_keyword(field.name, None)),
             };
             out.push_str(&format!(
                 "| {flag} | {keyword} | {takes} | {} | {help} |\n",

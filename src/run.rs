@@ -373,12 +373,16 @@ fn run_seeds(given: &Given, default: u64) -> Result<SeedChoice> {
 pub fn model_options(given: &Given) -> Result<(Preset, Params, RobotChoice)> {
     let preset: Preset = given.choice("preset")?;
     let params = Params::build(preset, given.count("trials")?, given.many("set"))?;
-    let robots = RobotChoice {
+    Ok((preset, params, robot_options(given)?))
+}
+
+/// The robots the options `given` ask for: ⟨robots⟩, ⟨arrived⟩ and ⟨shared_memory⟩.
+pub fn robot_options(given: &Given) -> Result<RobotChoice> {
+    Ok(RobotChoice {
         robots: given.count("robots")?,
         arrived: given.choice("arrived")?,
         shared_memory: given.flag("shared_memory"),
-    };
-    Ok((preset, params, robots))
+    })
 }
 
 /// Where the options `given` run: ⟨backend⟩, ⟨gpu_api⟩ and ⟨threads⟩.

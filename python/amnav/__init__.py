@@ -823,15 +823,17 @@ def check(
             raise ValueError("worlds=: no world to check (leave it out to check every shipped world)")
     if isinstance(presets, str):
         presets = [presets]
-    return _amnav.check(
-        worlds,
-        list(presets or []),
-        seeds,
-        _count("trials", trials),
-        _settings(params),
-        gpu_api,
-        (_count("robots", robots), arrived, bool(shared_memory)),
+    options = dict(
+        seeds=seeds,
+        preset=list(presets or []),
+        trials=_count("trials", trials),
+        set=_settings(params),
+        gpu_api=gpu_api,
+        robots=_count("robots", robots),
+        arrived=arrived,
+        shared_memory=shared_memory,
     )
+    return _amnav.check(worlds, _native_options(_amnav.CHECK_FIELDS, options))
 
 
 def adapters() -> List[Dict[str, str]]:

@@ -6,7 +6,7 @@ import numpy as np
 
 __all__ = [
     "__version__", "OBSERVATION_FIELDS", "SIGNALS", "MAX_ENVS", "DEFAULT_IMAGE_SIZE", "RUN_FIELDS",
-    "SWEEP_FIELDS", "RENDER_FIELDS", "World", "Family", "NativeRun", "NativeCurriculum", "NativeSession", "run_batch",
+    "SWEEP_FIELDS", "RENDER_FIELDS", "CHECK_FIELDS", "World", "Family", "NativeRun", "NativeCurriculum", "NativeSession", "run_batch",
     "run_curriculum", "sweep", "sweep_cells", "merge_shards", "check", "adapters", "render", "parameters",
     "FolderError",
 ]
@@ -73,8 +73,9 @@ DEFAULT_IMAGE_SIZE: int
 #: choice.
 RUN_FIELDS: List[Tuple[str, str, Optional[str], str, str]]
 SWEEP_FIELDS: List[Tuple[str, str, Optional[str], str, str]]
-#: ``render``'s options, as the command line declares them.
+#: ``render``'s and ``check``'s options, as the command line declares them.
 RENDER_FIELDS: List[Tuple[str, str, Optional[str], str, str]]
+CHECK_FIELDS: List[Tuple[str, str, Optional[str], str, str]]
 
 @final
 class NativeSession:
@@ -145,15 +146,7 @@ def run_batch(
 def sweep(options: Dict[str, Any], progress: Optional[Callable[[int, int], Any]]) -> Dict[str, Any]: ...
 def sweep_cells(options: Dict[str, Any]) -> int: ...
 def merge_shards(out: str, count: int, force: bool) -> Dict[str, Any]: ...
-def check(
-    worlds: Optional[List[World]],
-    presets: List[str],
-    seeds: int,
-    trials: Optional[int],
-    sets: List[str],
-    gpu_api: str,
-    robots: Tuple[Optional[int], str, bool] = ...,
-) -> Dict[str, Any]: ...
+def check(worlds: Optional[List[World]], options: Dict[str, Any]) -> Dict[str, Any]: ...
 def adapters() -> List[str]: ...
 def render(options: Dict[str, Any]) -> Tuple[List[str], List[Tuple[str, str]]]: ...
 def parameters() -> List[Tuple[str, str, str, str]]: ...

@@ -10,7 +10,7 @@ mod options;
 mod session;
 mod watch;
 
-use amnav::{BackendChoice, Engine, Family, FinishedRun, Gpu, GpuApi, Preset, RunRequest, World};
+use amnav::{BackendChoice, Engine, Family, FinishedRun, Gpu, GpuApi, RunRequest, World};
 use columns::Dtype;
 use errors::to_py;
 use pyo3::exceptions::PyValueError;
@@ -313,33 +313,7 @@ impl PyFamily {
     }
 }
 
-fn preset(name: &str) -> PyResult<Preset> {
-    Preset::ALL
-        .iter()
-        .copied()
-        .find(|p| p.name() == name)
-        .ok_or_else(|| {
-            let names: Vec<&str> = Preset::ALL.iter().map(|p| p.name()).collect();
-            PyValueError::new_err(format!(
-                "preset: `{name}` is not one of {}",
-                names.join(", ")
-            ))
-        })
-}
-
 /// The graphics API a `gpu_api` names, as `--gpu-api` takes it.
-fn gpu_api(name: &str) -> PyResult<GpuApi> {
-    [GpuApi::Auto]
-        .into_iter()
-        .chain(GpuApi::EACH)
-        .find(|a| a.name() == name)
-        .ok_or_else(|| {
-            PyValueError::new_err(format!(
-                "gpu_api: `{name}` is not one of auto, vulkan, gl, metal, dx12"
-            ))
-        })
-}
-
 /// The GPU of each API, opened once per process: building the shaders takes seconds on a
 /// software adapter.
 fn gpu(api: GpuApi) -> PyResult<Option<Arc<Gpu>>> {
@@ -548,19 +522,6 @@ fn run_curriculum(
     })
 }
 
-/// `robots=`, `arrived=` and `shared_memory=` as the wrappers pass them.
-pub(crate) fn robot_choice(
-    (robots, arrived, shared_memory): (Option<u32>, &str, bool),
-) -> PyResult<amnav::RobotChoice> {
-    Ok(amnav::RobotChoice {
-        robots,
-        arrived: <amnav::Arrived as amnav::Choice>::from_choice(arrived).ok_or_else(|| {
-            PyValueError::new_err(format!("arrived=: `{arrived}` is not stay or leave"))
-        })?,
-        shared_memory,
-    })
-}
-
 /// Runs one batch of `worlds` (one, or worlds of one family) as the options `options`
 /// (keyword to value) ask; see `amnav.run`.
 #[pyfunction]
@@ -694,37 +655,20 @@ fn merge_shards<'py>(
     Ok(dict)
 }
 
-/// Compares the CPU path with the GPU over a batch; see `amnav.check`.
+/// Runs the same batch on the CPU path and the GPU and compares them, as `check`'s options
+/// `options` (keyword to value) ask, of `worlds` (every shipped world when None).
 #[pyfunction]
-#[pyo3(signature = (worlds, presets, seeds, trials, sets, gpu_api, robots=(None, "stay", false)))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (worlds, options))]
 fn check<'py>(
     py: Python<'py>,
     worlds: Option<Vec<PyWorld>>,
-    presets: Vec<String>,
-    seeds: u32,
-    trials: Option<u32>,
-    sets: Vec<String>,
-    gpu_api: &str,
-    robots: (Option<u32>, &str, bool),
+    options: &Bound<'py, PyDict>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let worlds: Vec<World> = match worlds {
-        Some(worlds) => worlds.into_iter().map(|w| w.world).collect(),
-        None => amnav::EMBEDDED_WORLDS
-            .iter()
-            .filter_map(|(n, _)| World::shipped(n))
-            .collect(),
-    };
-    let request = amnav::CheckRequest {
-        worlds,
-        presets: presets.iter().map(|p| preset(p)).collect::<PyResult<_>>()?,
-        trials,
-        sets,
-        seeds,
-        robots: robot_choice(robots)?,
-    };
+    let given = options::given(&amnav::options::CHECK, options)?;
+    let worlds = worlds.map(|worlds| worlds.into_iter().map(|w| w.world).collect());
+    let request = amnav::CheckRequest::from_options(worlds, &given).map_err(to_py)?;
     py.detach(|| request.batch()?.compile()).map_err(to_py)?;
-    let gpu = engine(BackendChoice::Gpu, self::gpu_api(gpu_api)?)?;
+    let gpu = engine(BackendChoice::Gpu, request.api)?;
     let report = py
         .detach(|| request.run(gpu.as_ref(), false))
         .map_err(to_py)?;
@@ -834,6 +778,7 @@ fn _amnav(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("RUN_FIELDS", fields(&amnav::options::RUN))?;
     m.add("SWEEP_FIELDS", fields(&amnav::options::SWEEP))?;
     m.add("RENDER_FIELDS", fields(&amnav::options::RENDER))?;
+    m.add("CHECK_FIELDS", fields(&amnav::options::CHECK))?;
     m.add_class::<PyWorld>()?;
     m.add_class::<PyFamily>()?;
     m.add_class::<PyRun>()?;

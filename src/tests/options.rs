@@ -4,7 +4,8 @@
 //! refused naming it), an option not given takes the table's default, and a value of the wrong
 //! shape is refused.
 
-use crate::options::{Arg, Field, FieldKind, Given, Takes, RENDER, RUN, SWEEP};
+use crate::check::CheckRequest;
+use crate::options::{Arg, Field, FieldKind, Given, Takes, CHECK, RENDER, RUN, SWEEP};
 use crate::pictures::RenderRequest;
 use crate::run::{engine_spec, CurriculumRequest, RunRequest};
 use crate::sweep::Request as SweepRequest;
@@ -93,6 +94,14 @@ fn every_option_that_takes_a_number_or_a_name_is_read() {
     // seeds, trials, robots, backend, gpu_api, chunk, threads, image_size.
     assert_eq!(sweep.len(), 8);
     for (name, named) in sweep {
+        assert_eq!(name, named);
+    }
+    let check = refusals(&CHECK, &[], |given| {
+        CheckRequest::from_options(None, given).map(|_| ())
+    });
+    // seeds, preset, trials, gpu_api, robots, arrived.
+    assert_eq!(check.len(), 6);
+    for (name, named) in check {
         assert_eq!(name, named);
     }
     let render = refusals(&RENDER, &[("dir", Arg::One("out/run".into()))], |given| {
@@ -272,12 +281,19 @@ fn docs_options_md_is_the_table() {
         committed == generated,
         "docs/options.md is not the options table: AMNAV_BLESS=1 cargo test --release -p amnav --lib options rewrites it"
     );
-    // Every option is on it, under both names.
-    for field in RUN.iter().chain(SWEEP.iter()).chain(RENDER.iter()) {
+    // Every option of run and sweep is on it under both names; every option under its flag.
+    for field in RUN.iter().chain(&SWEEP) {
         assert!(
             committed.contains(&format!("`{}`", keyword(field.name, None))),
             "{}",
             field.name
         );
+    }
+    for field in RENDER.iter().chain(&CHECK) {
+        let shown = match field.kind {
+            FieldKind::Positional => field.name.to_uppercase(),
+            _ => format!("`{}`", flag(field.name, None)),
+        };
+        assert!(committed.contains(&shown), "{}", field.name);
     }
 }

@@ -1,12 +1,11 @@
 //! The command line: raw arguments become a validated batch before anything runs, then the
 //! drivers run it and write their outputs through temporary files.
 
-use amnav::options::{default, RUN};
 use amnav::stdout::{count, noteln, say, sayln};
 use amnav::{
-    check_image_size, embedded, parse_worlds, table, Arrived, BackendChoice, BenchRequest, Choice,
-    CurriculumRequest, EngineSpec, Error, Family, GpuApi, Preset, Progress, RobotChoice, Rows,
-    RunOptions, RunRequest, World,
+    check_image_size, embedded, parse_worlds, table, BackendChoice, BenchRequest, Choice,
+    CurriculumRequest, EngineSpec, Error, Family, GpuApi, Progress, Rows, RunOptions, RunRequest,
+    World,
 };
 use anyhow::{Context, Result};
 use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
@@ -21,7 +20,7 @@ pub fn flag(name: &str, value: Option<&str>) -> String {
     }
 }
 
-use crate::table::{opt, RenderArgs, RunArgs, SweepArgs};
+use crate::table::{CheckArgs, RenderArgs, RunArgs, SweepArgs};
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -102,59 +101,6 @@ struct PaperArgs {
     /// Replace an output folder amnav made for another command or definition (its files only).
     #[arg(long)]
     force: bool,
-}
-
-/// `--robots`, `--arrived` and `--shared-memory`, on `run`, `check` and `bench`.
-#[derive(Args, Debug, Clone)]
-struct RobotArgs {
-    #[arg(long, value_name = "R", help = opt(&RUN, "robots"))]
-    robots: Option<u32>,
-    #[arg(long, value_parser = choice::<Arrived>(), help = opt(&RUN, "arrived"), default_value = default(&RUN, "arrived"))]
-    arrived: Arrived,
-    #[arg(long, help = opt(&RUN, "shared_memory"))]
-    shared_memory: bool,
-}
-
-impl RobotArgs {
-    fn choice(&self) -> RobotChoice {
-        RobotChoice {
-            robots: self.robots,
-            arrived: self.arrived,
-            shared_memory: self.shared_memory,
-        }
-    }
-}
-
-#[derive(Args, Debug, Clone)]
-struct CheckArgs {
-    /// World files, shipped world names or family files (repeatable; default: every shipped
-    /// world).
-    #[arg(long = "world")]
-    worlds: Vec<PathBuf>,
-    /// Worlds A..B (A to B-1) of each family file.
-    #[arg(long = "worlds", value_name = "A..B")]
-    range: Option<String>,
-    /// Seeds 0..N-1 for each world and preset.
-    #[arg(long, default_value_t = 100)]
-    seeds: u32,
-    /// Presets (repeatable; default: all three).
-    #[arg(long = "preset", value_parser = choice::<Preset>())]
-    presets: Vec<Preset>,
-    /// Trials per instance.
-    #[arg(long)]
-    trials: Option<u32>,
-    /// Set a parameter for every preset, as KEY=VALUE (repeatable).
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    set: Vec<String>,
-    /// The graphics API to reach the GPU through: auto (WGPU_BACKEND when set, otherwise
-    /// Vulkan, Metal or DX12, then OpenGL), vulkan, gl, metal, dx12.
-    #[arg(long, value_parser = choice::<GpuApi>(), default_value_t = GpuApi::Auto)]
-    gpu_api: GpuApi,
-    /// Compare the CPU path with every graphics API that has an adapter, a line each.
-    #[arg(long, conflicts_with = "gpu_api")]
-    every_api: bool,
-    #[command(flatten)]
-    robots: RobotArgs,
 }
 
 #[derive(Args, Debug, Clone)]
@@ -753,32 +699,25 @@ fn say_check(report: &amnav::CheckReport, prefix: &str) -> bool {
 }
 
 fn check_command(args: &CheckArgs) -> Result<ExitCode> {
-    let worlds: Vec<World> = if args.worlds.is_empty() {
-        amnav::EMBEDDED_WORLDS
-            .iter()
-            .filter_map(|(n, _)| embedded(n))
-            .collect()
-    } else {
-        let mut all = Vec::new();
-        for path in &args.worlds {
-            all.extend(load_worlds(path, args.range.as_deref(), args.robots.robots)?.0);
+    let given = &args.given;
+    let worlds = match given.many("world") {
+        [] => None,
+        paths => {
+            let mut all = Vec::new();
+            for path in paths {
+                let path = std::path::Path::new(path);
+                all.extend(load_worlds(path, given.text("worlds"), given.count("robots")?)?.0);
+            }
+            Some(all)
         }
-        all
     };
-    let request = amnav::CheckRequest {
-        worlds,
-        presets: args.presets.clone(),
-        trials: args.trials,
-        sets: args.set.clone(),
-        seeds: args.seeds,
-        robots: args.robots.choice(),
-    };
+    let request = amnav::CheckRequest::from_options(worlds, given)?;
     request.batch()?.compile()?;
     let said = say_check;
-    if !args.every_api {
+    if !given.flag("every_api") {
         let gpu = EngineSpec {
             backend: BackendChoice::Gpu,
-            api: args.gpu_api,
+            api: request.api,
             threads: None,
         }
         .open()?;

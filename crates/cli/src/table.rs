@@ -3,13 +3,13 @@
 //! goes back to the library as [`Given`], which reads it into the command's request as it reads
 //! Python's keywords.
 
-use amnav::options::{Arg as OptionArg, Field, FieldKind, Given, Takes, RENDER, RUN, SWEEP};
+use amnav::options::{Arg as OptionArg, Field, FieldKind, Given, Takes, CHECK, RENDER, RUN, SWEEP};
 use clap::builder::{PossibleValue, PossibleValuesParser};
 use clap::{Arg, ArgAction, ArgGroup, ArgMatches, Command};
 use std::path::PathBuf;
 
 /// Option `name`'s help, as the table declares it, in the command line's words.
-pub fn opt(fields: &'static [Field], name: &str) -> String {
+fn opt(fields: &'static [Field], name: &str) -> String {
     amnav::word(amnav::options::help(fields, name), &crate::cli::flag)
 }
 
@@ -193,6 +193,12 @@ table_command!(
     /// `amnav sweep`'s flags: the table's [`SWEEP`] options.
     SweepArgs,
     SWEEP
+);
+
+table_command!(
+    /// `amnav check`'s flags: the table's [`CHECK`] options.
+    CheckArgs,
+    CHECK
 );
 
 table_command!(
