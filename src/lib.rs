@@ -89,19 +89,17 @@ pub use amnav_kernel::layout::{
     Counts, State, TraceEntry, TrialRecord, KIND_NONE, KIND_OBSTACLE, KIND_REWARD, KIND_STALL,
     KIND_TARGET, NO_ACTION, OUTCOME_REACHED, OUTCOME_TIMEOUT,
 };
-pub use bench::{bench, BenchRequest, Rows};
+pub use bench::{bench, BenchRequest, Rows, BENCH};
 pub use check::{CheckReport, CheckRequest};
 pub use curriculum::{run as run_curriculum, Curriculum, CurriculumOutcome};
 pub use folder::Folder;
-pub use pictures::{Animation, RenderRequest, DEFAULT_IMAGE_SIZE};
+pub use options::SeedChoice;
+pub use pictures::{check_image_size, Animation, RenderRequest, DEFAULT_IMAGE_SIZE, IMAGE_SIZES};
 pub use report::{
     metres_as_written, quantile, summarise, table, trace_csv, trials_csv, Improvement, Summary,
     TrialSummary,
 };
-pub use run::{
-    check_image_size, engine_spec, model_options, CurriculumRequest, FinishedRun, RunRequest,
-    SeedChoice, IMAGE_SIZES,
-};
+pub use run::{engine_spec, model_options, CurriculumRequest, FinishedRun, RunRequest};
 pub use run_folder::{RunOutputs, RunSummary, Seeds};
 pub use sweep::{
     merge as merge_sweeps, run as run_sweep, Definition as SweepDefinition,

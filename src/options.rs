@@ -72,7 +72,9 @@ pub struct Field {
     pub required: bool,
 }
 
-const fn field(
+/// An option named `name`, taking its value as `kind` says, with its default and its help
+/// (text unless a builder below says otherwise).
+pub const fn field(
     name: &'static str,
     kind: FieldKind,
     default: Option<&'static str>,
@@ -93,31 +95,31 @@ const fn field(
 
 impl Field {
     /// The option takes a whole number.
-    const fn count(mut self) -> Field {
+    pub const fn count(mut self) -> Field {
         self.takes = Takes::Count;
         self
     }
 
     /// The option takes one of `T`'s names.
-    const fn choice<T: Choice>(mut self) -> Field {
+    pub const fn choice<T: Choice>(mut self) -> Field {
         self.takes = Takes::Choice(names::<T>);
         self
     }
 
     /// Help names the option's value `name`.
-    const fn shown(mut self, name: &'static str) -> Field {
+    pub const fn shown(mut self, name: &'static str) -> Field {
         self.value_name = Some(name);
         self
     }
 
     /// The option needs `other` beside it.
-    const fn requires(mut self, other: &'static str) -> Field {
+    pub const fn requires(mut self, other: &'static str) -> Field {
         self.requires = Some(other);
         self
     }
 
     /// The option must be given.
-    const fn required(mut self) -> Field {
+    pub const fn required(mut self) -> Field {
         self.required = true;
         self
     }
@@ -137,8 +139,10 @@ const BACKEND: Field = field(
     "Where to run: a GPU adapter if there is one (auto), the CPU path, or the GPU",
 )
 .choice::<BackendChoice>();
-const GPU_API: Field = field("gpu_api", Value, Some("auto"), "The graphics API to reach the GPU through: auto (WGPU_BACKEND when set, otherwise Vulkan, Metal or DX12, then OpenGL), vulkan, gl, metal, dx12").choice::<GpuApi>();
-const THREADS: Field = field(
+/// `gpu_api`, on every command that reaches a GPU.
+pub const GPU_API: Field = field("gpu_api", Value, Some("auto"), "The graphics API to reach the GPU through: auto (WGPU_BACKEND when set, otherwise Vulkan, Metal or DX12, then OpenGL), vulkan, gl, metal, dx12").choice::<GpuApi>();
+/// `threads`, on every command that runs on the CPU path.
+pub const THREADS: Field = field(
     "threads",
     Value,
     None,
@@ -320,6 +324,15 @@ fn chosen<T: Choice>(name: &str, text: &str) -> Result<T> {
     })
 }
 
+/// The seeds a request names: 0..N-1, or these.
+#[derive(Clone, Debug)]
+pub enum SeedChoice {
+    /// Seeds 0..N-1 (listed only once the memory is checked).
+    Count(u64),
+    /// These seeds.
+    List(Vec<u32>),
+}
+
 /// One option's argument, as a front end was given it.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum Arg {
@@ -433,7 +446,7 @@ impl Given {
     }
 
     /// The seeds option `name` asks for: a count, or the seeds listed; `None` when not given.
-    pub fn seeds(&self, name: &str) -> Result<Option<crate::SeedChoice>> {
+    pub fn seeds(&self, name: &str) -> Result<Option<SeedChoice>> {
         if let Some(Arg::Many(list)) = self.values.get(name) {
             let seeds = list
                 .iter()
@@ -444,9 +457,9 @@ impl Given {
                     })
                 })
                 .collect::<Result<Vec<u32>>>()?;
-            return Ok(Some(crate::SeedChoice::List(seeds)));
+            return Ok(Some(SeedChoice::List(seeds)));
         }
-        Ok(self.count::<u64>(name)?.map(crate::SeedChoice::Count))
+        Ok(self.count::<u64>(name)?.map(SeedChoice::Count))
     }
 }
 
@@ -492,7 +505,7 @@ pub fn reference(
                 (FieldKind::Many, Takes::Text) => "text, repeatable (a list)".to_owned(),
                 (_, Takes::Text) => "text".to_owned(),
             };
-            let help = crate::word(field.help, spell_flag).replace('|', "\\|");
+            let help = amnav_engine::error::word(field.help, spell_flag).replace('|', "\\|");
             // Python's render takes its animation as one keyword, its check the worlds first
             // and the presets as `presets=`, and every API in turn from the command line alone.
             let keyword = match (command, field.name) {

@@ -11,6 +11,27 @@ use amnav_engine::model::world::World;
 /// The long side of every picture, unless `--image-size` says otherwise.
 pub const DEFAULT_IMAGE_SIZE: u32 = 1600;
 
+/// The smallest and largest ⟨image_size⟩.
+pub const IMAGE_SIZES: std::ops::RangeInclusive<u32> = 200..=8000;
+
+/// Refuses a picture size outside [`IMAGE_SIZES`], naming ⟨image_size⟩.
+pub fn check_image_size<N>(size: N) -> Result<u32>
+where
+    N: TryInto<u32> + std::fmt::Display + Copy,
+{
+    match size.try_into() {
+        Ok(s) if IMAGE_SIZES.contains(&s) => Ok(s),
+        _ => Err(Error::Option {
+            name: "image_size".into(),
+            reason: format!(
+                "{size} is outside {} to {} pixels",
+                IMAGE_SIZES.start(),
+                IMAGE_SIZES.end()
+            ),
+        }),
+    }
+}
+
 /// The instances a contact sheet shows: the first seeds of a run.
 pub const CONTACT_TILES: usize = 64;
 
@@ -121,8 +142,7 @@ impl RenderRequest {
     /// The render the options `given` ask for, each checked: a ⟨swarm⟩ is refused, since the
     /// swarm was sampled by the run.
     pub fn from_options(given: &crate::options::Given) -> Result<RenderRequest> {
-        let image_size =
-            crate::run::check_image_size(given.count::<u64>("image_size")?.unwrap_or(0))?;
+        let image_size = check_image_size(given.count::<u64>("image_size")?.unwrap_or(0))?;
         if let Some(n) = given.count::<u32>("swarm")? {
             return Err(Error::Option {
                 name: "swarm".into(),

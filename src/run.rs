@@ -4,8 +4,8 @@
 
 use crate::curriculum::{Curriculum, CurriculumOutcome};
 use crate::folder::{Claim, Folder, Kind};
-use crate::options::Given;
-use crate::pictures::{Animation, CONTACT_TILES};
+use crate::options::{Given, SeedChoice};
+use crate::pictures::{check_image_size, Animation, CONTACT_TILES};
 use crate::report::{summarise, Summary};
 use crate::run_folder::{RunOutputs, Seeds};
 use crate::schema::TRIALS_CSV;
@@ -59,27 +59,6 @@ pub struct RunRequest {
 
 /// The most bytes of swarm samples a run keeps.
 pub const SWARM_BYTES: u64 = 64 << 20;
-
-/// The smallest and largest `--image-size`.
-pub const IMAGE_SIZES: std::ops::RangeInclusive<u32> = 200..=8000;
-
-/// Refuses a picture size outside [`IMAGE_SIZES`], naming `--image-size`.
-pub fn check_image_size<N>(size: N) -> Result<u32>
-where
-    N: TryInto<u32> + std::fmt::Display + Copy,
-{
-    match size.try_into() {
-        Ok(s) if IMAGE_SIZES.contains(&s) => Ok(s),
-        _ => Err(Error::Option {
-            name: "image_size".into(),
-            reason: format!(
-                "{size} is outside {} to {} pixels",
-                IMAGE_SIZES.start(),
-                IMAGE_SIZES.end()
-            ),
-        }),
-    }
-}
 
 impl RunRequest {
     /// The run the options `given` ask for in `worlds` (one world, or worlds of the family
@@ -343,15 +322,6 @@ impl FinishedRun {
         folder.commit(&serde_json::Map::new(), false)?;
         Ok(())
     }
-}
-
-/// The seeds a request names: 0..N-1, or these.
-#[derive(Clone, Debug)]
-pub enum SeedChoice {
-    /// Seeds 0..N-1 (listed only once the memory is checked).
-    Count(u64),
-    /// These seeds.
-    List(Vec<u32>),
 }
 
 /// The seeds `run`'s options ask for: ⟨seed⟩ alone, ⟨seeds⟩ (a count, or from Python the

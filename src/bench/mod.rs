@@ -8,6 +8,7 @@
 
 mod session;
 
+use crate::options::{field, Field, FieldKind, Given, GPU_API, THREADS};
 use crate::Choice;
 use amnav_engine::backend::{Backend, BackendChoice, EngineSpec};
 use amnav_engine::batch::Batch;
@@ -105,6 +106,32 @@ pub struct BenchRequest {
     /// Robots in the `world` or `instances` row's world, which then counts robot decisions:
     /// `instances` is its robots, a world a seed.
     pub robots: Option<u32>,
+}
+
+/// The options of `amnav bench` (the command line alone takes them), declared as `run`'s are.
+pub const BENCH: [Field; 8] = [
+    field("backend", FieldKind::Value, Some("auto"), "Which backends to measure: auto measures the CPU and, when there is an adapter, the GPU").choice::<BackendChoice>(),
+    GPU_API,
+    field("rows", FieldKind::Value, Some("all"), "The rows: standard (whole trials), scaling (trials stopped at 500 decisions), all of those, or session (an agent's steps beside the built-in controller's decisions)").choice::<Rows>(),
+    field("world", FieldKind::Value, None, "Measure this world only (with ⟨instances⟩, or 10,000 instances), whole trials unless ⟨max_decisions⟩ says otherwise"),
+    field("instances", FieldKind::Value, None, "Measure this many instances only (on dense12, or on ⟨world⟩)").count(),
+    field("max_decisions", FieldKind::Value, None, "Decisions per trial before a timeout, for a ⟨world⟩ or ⟨instances⟩ row (default: the preset's 20,000); the default preset's other values are kept").count(),
+    field("robots", FieldKind::Value, None, "R robots in the ⟨world⟩ (or dense12) row's world, side by side: the row counts robot decisions, ⟨instances⟩ robots").count().shown("R"),
+    THREADS,
+];
+
+impl BenchRequest {
+    /// The benchmark the options `given` ask for.
+    pub fn from_options(given: &Given) -> amnav_engine::error::Result<BenchRequest> {
+        Ok(BenchRequest {
+            engine: crate::run::engine_spec(given)?,
+            rows: given.choice("rows")?,
+            world: given.text("world").map(PathBuf::from),
+            instances: given.count("instances")?,
+            max_decisions: given.count("max_decisions")?,
+            robots: given.count("robots")?,
+        })
+    }
 }
 
 impl Default for BenchRequest {

@@ -11,8 +11,9 @@ pub mod grid;
 pub mod store;
 
 use crate::options::Given;
+use crate::pictures::check_image_size;
 use crate::report::summarise;
-use crate::run::{check_image_size, engine_spec};
+use crate::run::engine_spec;
 use amnav_engine::backend::EngineSpec;
 use amnav_engine::batch::{Batch, Job, Outcome, RunOptions};
 use amnav_engine::error::{Error, Result};

@@ -4,6 +4,7 @@
 //! refused naming it), an option not given takes the table's default, and a value of the wrong
 //! shape is refused.
 
+use crate::bench::{BenchRequest, BENCH};
 use crate::check::CheckRequest;
 use crate::options::{Arg, Field, FieldKind, Given, Takes, CHECK, RENDER, RUN, SWEEP};
 use crate::pictures::RenderRequest;
@@ -102,6 +103,14 @@ fn every_option_that_takes_a_number_or_a_name_is_read() {
     // seeds, preset, trials, gpu_api, robots, arrived.
     assert_eq!(check.len(), 6);
     for (name, named) in check {
+        assert_eq!(name, named);
+    }
+    let bench = refusals(&BENCH, &[], |given| {
+        BenchRequest::from_options(given).map(|_| ())
+    });
+    // backend, gpu_api, rows, instances, max_decisions, robots, threads.
+    assert_eq!(bench.len(), 7);
+    for (name, named) in bench {
         assert_eq!(name, named);
     }
     let render = refusals(&RENDER, &[("dir", Arg::One("out/run".into()))], |given| {

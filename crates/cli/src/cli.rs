@@ -4,8 +4,7 @@
 use amnav::stdout::{count, noteln, say, sayln};
 use amnav::{
     check_image_size, embedded, parse_worlds, table, BackendChoice, BenchRequest, Choice,
-    CurriculumRequest, EngineSpec, Error, Family, GpuApi, Progress, Rows, RunOptions, RunRequest,
-    World,
+    CurriculumRequest, EngineSpec, Error, Family, GpuApi, Progress, RunOptions, RunRequest, World,
 };
 use anyhow::{Context, Result};
 use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
@@ -20,7 +19,7 @@ pub fn flag(name: &str, value: Option<&str>) -> String {
     }
 }
 
-use crate::table::{CheckArgs, RenderArgs, RunArgs, SweepArgs};
+use crate::table::{BenchArgs, CheckArgs, RenderArgs, RunArgs, SweepArgs};
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -127,57 +126,6 @@ fn choice<T: Choice>() -> impl TypedValueParser<Value = T> {
     })
 }
 
-/// `amnav bench`'s flags: a [`BenchRequest`], and the graphics API.
-#[derive(Args, Debug, Clone)]
-struct BenchArgs {
-    /// Which backends to measure: auto measures the CPU and, when there is an adapter, the GPU.
-    #[arg(long, value_parser = choice::<BackendChoice>(), default_value_t = BackendChoice::Auto)]
-    backend: BackendChoice,
-    /// The graphics API to reach the GPU through: auto (WGPU_BACKEND when set, otherwise
-    /// Vulkan, Metal or DX12, then OpenGL), vulkan, gl, metal, dx12.
-    #[arg(long, value_parser = choice::<GpuApi>(), default_value_t = GpuApi::Auto)]
-    gpu_api: GpuApi,
-    /// The rows: standard (whole trials), scaling (trials stopped at 500 decisions), all of
-    /// those, or session (an agent's steps beside the built-in controller's decisions).
-    #[arg(long, value_parser = choice::<Rows>(), default_value_t = Rows::All)]
-    rows: Rows,
-    /// Measure this world only (with --instances, or 10,000 instances), whole trials unless
-    /// --max-decisions says otherwise.
-    #[arg(long)]
-    world: Option<PathBuf>,
-    /// Measure this many instances only (on dense12, or on --world).
-    #[arg(long)]
-    instances: Option<u32>,
-    /// Decisions per trial before a timeout, for a --world or --instances row (default: the
-    /// preset's 20,000); the default preset's other values are kept.
-    #[arg(long)]
-    max_decisions: Option<u32>,
-    /// R robots in the --world (or dense12) row's world, side by side: the row counts robot
-    /// decisions, --instances robots.
-    #[arg(long, value_name = "R")]
-    robots: Option<u32>,
-    /// Worker threads of the CPU path (default: all cores).
-    #[arg(long)]
-    threads: Option<usize>,
-}
-
-impl BenchArgs {
-    fn request(&self) -> BenchRequest {
-        BenchRequest {
-            engine: EngineSpec {
-                backend: self.backend,
-                api: self.gpu_api,
-                threads: self.threads,
-            },
-            rows: self.rows,
-            world: self.world.clone(),
-            instances: self.instances,
-            max_decisions: self.max_decisions,
-            robots: self.robots,
-        }
-    }
-}
-
 /// Parses the command line and runs the command; the `amnav` binary prints any error. Output
 /// to a closed pipe ends quietly; any other error writing stdout is an error once the command
 /// is done.
@@ -262,7 +210,7 @@ fn command(cli: Cli) -> Result<ExitCode> {
         Some(Command::Check(args)) => check_command(&args),
         Some(Command::Adapters) => adapters_command(),
         Some(Command::Bench(args)) => {
-            amnav::bench(&args.request())?;
+            amnav::bench(&BenchRequest::from_options(&args.given)?)?;
             Ok(ExitCode::SUCCESS)
         }
         Some(Command::Sweep(args)) => sweep_command(&args),

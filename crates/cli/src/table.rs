@@ -196,6 +196,12 @@ table_command!(
 );
 
 table_command!(
+    /// `amnav bench`'s flags: the table's [`BENCH`](amnav::BENCH) options.
+    BenchArgs,
+    amnav::BENCH
+);
+
+table_command!(
     /// `amnav check`'s flags: the table's [`CHECK`] options.
     CheckArgs,
     CHECK
