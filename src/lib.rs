@@ -57,7 +57,7 @@ mod tests;
 mod guide_layout {}
 
 pub use amnav_engine::backend::{
-    check_threads, forked, note_process, Backend, BackendChoice, Cpu, EngineSpec,
+    check_threads, forked, note_process, Backend, BackendChoice, Chosen, Cpu, EngineSpec,
 };
 pub use amnav_engine::batch::{
     check_memory, Batch, Compiled, ContactSpec, Engine, EngineInfo, GpuStats, HeatGrids, HeatSpec,

@@ -327,31 +327,34 @@ fn gpu(api: GpuApi) -> PyResult<Option<Arc<Gpu>>> {
     Ok(gpu)
 }
 
-/// Why `backend='gpu'` found no adapter through `api`, in the words of the API asked for.
-pub fn no_gpu(api: GpuApi) -> PyErr {
-    let e = amnav::EngineSpec {
-        backend: BackendChoice::Gpu,
-        api,
-        threads: None,
+/// The backend `spec` names, as every command opens one (`EngineSpec::choose`), its GPU the
+/// one this process keeps for the API: `auto` takes a hardware adapter and otherwise the CPU
+/// path, quietly.
+pub fn chosen(spec: &amnav::EngineSpec) -> PyResult<amnav::Chosen<Arc<Gpu>>> {
+    // The adapter's name for a software one.
+    let software = |gpu: &Arc<Gpu>| gpu.is_software().then(|| gpu.info.name.clone());
+    // The cached GPU, its error as the library's.
+    let mut failed = None;
+    let open = |api| match gpu(api) {
+        Ok(found) => Ok(found),
+        Err(e) => {
+            failed = Some(e);
+            Ok(None)
+        }
+    };
+    let chosen = spec.choose(open, software).map_err(to_py)?;
+    match (failed, spec.backend) {
+        (Some(e), BackendChoice::Gpu) => Err(e),
+        _ => Ok(chosen),
     }
-    .no_gpu();
-    to_py(e)
 }
 
-/// The engine a `backend` names: `auto` takes a hardware GPU and otherwise the CPU path, as
-/// `amnav run` does.
-fn engine(choice: BackendChoice, api: GpuApi) -> PyResult<Arc<dyn Engine>> {
-    match choice {
-        BackendChoice::Cpu => Ok(Arc::new(amnav::Cpu)),
-        BackendChoice::Gpu => match gpu(api)? {
-            Some(gpu) => Ok(gpu),
-            None => Err(no_gpu(api)),
-        },
-        BackendChoice::Auto => match gpu(api) {
-            Ok(Some(gpu)) if !gpu.is_software() => Ok(gpu),
-            _ => Ok(Arc::new(amnav::Cpu)),
-        },
-    }
+/// The engine `spec` names (see [`chosen`]).
+fn engine(spec: &amnav::EngineSpec) -> PyResult<Arc<dyn Engine>> {
+    Ok(match chosen(spec)? {
+        amnav::Chosen::Gpu(gpu) => gpu,
+        amnav::Chosen::Cpu(_) => Arc::new(amnav::Cpu),
+    })
 }
 
 /// A finished run, as the package's `Run` holds it.
@@ -500,7 +503,7 @@ fn run_curriculum(
     .map_err(to_py)?;
     let spec = amnav::engine_spec(&given).map_err(to_py)?;
     let pool = watch::pool(spec.threads)?;
-    let engine = engine(spec.backend, spec.api)?;
+    let engine = engine(&spec)?;
     let worlds = (request.train.len() + request.eval.len()) as u64;
     let total = request.seeds.len() as u64 * worlds;
     let (curriculum, outcome) = watch::watched(py, total, progress, |reporter, stop| {
@@ -548,7 +551,7 @@ fn run_batch(
     let request = RunRequest::from_options(worlds, family, &given).map_err(to_py)?;
     let spec = amnav::engine_spec(&given).map_err(to_py)?;
     let pool = watch::pool(spec.threads)?;
-    let engine = engine(spec.backend, spec.api)?;
+    let engine = engine(&spec)?;
     let total = (request.seeds.len() * request.worlds.len()) as u64;
     let run = watch::watched(py, total, progress, |reporter, stop| {
         pool.install(|| request.run(engine.as_ref(), reporter, Some(stop)))
@@ -668,7 +671,11 @@ fn check<'py>(
     let worlds = worlds.map(|worlds| worlds.into_iter().map(|w| w.world).collect());
     let request = amnav::CheckRequest::from_options(worlds, &given).map_err(to_py)?;
     py.detach(|| request.batch()?.compile()).map_err(to_py)?;
-    let gpu = engine(BackendChoice::Gpu, request.api)?;
+    let gpu = engine(&amnav::EngineSpec {
+        backend: BackendChoice::Gpu,
+        api: request.api,
+        threads: None,
+    })?;
     let report = py
         .detach(|| request.run(gpu.as_ref(), false))
         .map_err(to_py)?;

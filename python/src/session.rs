@@ -247,16 +247,10 @@ impl PySession {
         let (_, mut params, robots) = amnav::model_options(&given).map_err(to_py)?;
         let worlds: Vec<amnav::World> = worlds.into_iter().map(|w| w.world).collect();
         let spec = amnav::engine_spec(&given).map_err(to_py)?;
-        let (api, threads) = (spec.api, spec.threads);
-        let backend = match spec.backend {
-            amnav::BackendChoice::Cpu => SessionBackend::Cpu,
-            choice => match crate::gpu(api)? {
-                Some(gpu) if choice == amnav::BackendChoice::Gpu || !gpu.is_software() => {
-                    SessionBackend::Gpu(gpu.into())
-                }
-                None if choice == amnav::BackendChoice::Gpu => return Err(crate::no_gpu(api)),
-                _ => SessionBackend::Cpu,
-            },
+        let threads = spec.threads;
+        let backend = match crate::chosen(&spec)? {
+            amnav::Chosen::Gpu(gpu) => SessionBackend::Gpu(gpu.into()),
+            amnav::Chosen::Cpu(_) => SessionBackend::Cpu,
         };
         // The shared pool, unless the call asks for its threads or this process was forked
         // from one whose shared pool is gone with the fork.

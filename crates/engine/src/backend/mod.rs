@@ -130,32 +130,55 @@ impl EngineSpec {
     /// Opens the backend the spec names. `auto` without a hardware adapter prints one line and
     /// uses the CPU path; `gpu` without an adapter is an error.
     pub fn open(&self) -> Result<Backend> {
+        let software = |gpu: &Gpu| gpu.is_software().then(|| gpu.info.name.clone());
+        Ok(match self.choose(Gpu::open_api, software)? {
+            Chosen::Gpu(gpu) => Box::new(gpu),
+            Chosen::Cpu(why) => {
+                if let Some(why) = why {
+                    noteln!("amnav: {why}");
+                }
+                Box::new(Cpu)
+            }
+        })
+    }
+
+    /// The backend the spec names, the GPU found by `open` (which may keep the GPUs it opened,
+    /// as the Python package does; `software` names an adapter that is a software one): the
+    /// one rule every front end opens a backend by. `auto` takes a hardware adapter and
+    /// otherwise the CPU path, saying why; `gpu` takes any adapter, and without one is an
+    /// error.
+    pub fn choose<G>(
+        &self,
+        open: impl FnOnce(GpuApi) -> Result<Option<G>>,
+        software: impl Fn(&G) -> Option<String>,
+    ) -> Result<Chosen<G>> {
         match self.backend {
-            BackendChoice::Cpu => Ok(Box::new(Cpu)),
-            BackendChoice::Gpu => Ok(Box::new(self.open_gpu()?)),
-            BackendChoice::Auto => Ok(auto(Gpu::open_api(self.api))),
+            BackendChoice::Cpu => Ok(Chosen::Cpu(None)),
+            BackendChoice::Gpu => match open(self.api)? {
+                Some(gpu) => Ok(Chosen::Gpu(gpu)),
+                None => Err(self.no_gpu()),
+            },
+            BackendChoice::Auto => Ok(match open(self.api) {
+                Ok(Some(gpu)) => match software(&gpu) {
+                    None => Chosen::Gpu(gpu),
+                    Some(name) => Chosen::Cpu(Some(format!(
+                        "only a software GPU adapter ({name}) found; using the faster CPU path (⟨backend gpu⟩ takes the adapter)"
+                    ))),
+                },
+                Ok(None) => Chosen::Cpu(Some("no GPU adapter found; using the CPU path".into())),
+                Err(e) => Chosen::Cpu(Some(format!(
+                    "the GPU could not be used ({e}); using the CPU path"
+                ))),
+            }),
         }
     }
 }
 
-/// What `auto` takes of the GPU it found: a hardware adapter, or else the CPU path, saying why.
-fn auto(found: Result<Option<Gpu>>) -> Backend {
-    match found {
-        Ok(Some(gpu)) if !gpu.is_software() => Box::new(gpu),
-        Ok(Some(gpu)) => {
-            noteln!(
-                "amnav: only a software GPU adapter ({}) found; using the faster CPU path (⟨backend gpu⟩ takes the adapter)",
-                gpu.info.name
-            );
-            Box::new(Cpu)
-        }
-        Ok(None) => {
-            noteln!("amnav: no GPU adapter found; using the CPU path");
-            Box::new(Cpu)
-        }
-        Err(e) => {
-            noteln!("amnav: the GPU could not be used ({e}); using the CPU path");
-            Box::new(Cpu)
-        }
-    }
+/// The backend [`EngineSpec::choose`] took: a GPU, or the CPU path (with why, when `auto`
+/// found no hardware adapter).
+pub enum Chosen<G> {
+    /// The GPU.
+    Gpu(G),
+    /// The CPU path.
+    Cpu(Option<String>),
 }
