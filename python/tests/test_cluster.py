@@ -187,6 +187,17 @@ def test_sweep_on_a_process_pool(small_one_machine, tmp_path):
     same_bytes(tmp_path / "pool", small_one_machine)
 
 
+def test_an_executors_parts_carry_every_option(tmp_path):
+    # robots= is an axis of the cells: each part runs it, as the one-machine sweep does.
+    robots = dict(world="sparse6", grid={"eta": [0.1, 0.2]}, seeds=4, trials=1, robots=2)
+    one = amnav.sweep(out=tmp_path / "one", progress=False, **robots)
+    with concurrent.futures.ThreadPoolExecutor(2) as pool:
+        parts = amnav.sweep(out=tmp_path / "parts", executor=pool, **robots)
+    assert (parts.finished, parts.cells) == (True, 2)
+    same_bytes(tmp_path / "parts", tmp_path / "one")
+    assert set(one.to_pandas()["robots"]) == {2}
+
+
 def test_sweep_on_a_dask_cluster(small_one_machine, tmp_path):
     distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None) as cluster:
