@@ -80,46 +80,87 @@ fn refusals(
     named_by
 }
 
+/// A command's reading of its options, as a check: whether it took them.
+type Reader = fn(&Given) -> Result<()>;
+
 #[test]
 fn every_option_that_takes_a_number_or_a_name_is_read() {
-    let run = refusals(&RUN, &[], read);
-    // seeds, seed, trials, trace, robots, arrived, preset, backend, gpu_api, threads,
-    // image_size, frame_size, fps, swarm.
-    assert_eq!(run.len(), 14);
-    for (name, named) in run {
-        assert_eq!(name, named);
-    }
-    let sweep = refusals(&SWEEP, &[("world", Arg::One("sparse6".into()))], |given| {
-        SweepRequest::from_options(given).map(|_| ())
-    });
-    // seeds, trials, robots, backend, gpu_api, chunk, threads, image_size.
-    assert_eq!(sweep.len(), 8);
-    for (name, named) in sweep {
-        assert_eq!(name, named);
-    }
-    let check = refusals(&CHECK, &[], |given| {
-        CheckRequest::from_options(None, given).map(|_| ())
-    });
-    // seeds, preset, trials, gpu_api, robots, arrived.
-    assert_eq!(check.len(), 6);
-    for (name, named) in check {
-        assert_eq!(name, named);
-    }
-    let bench = refusals(&BENCH, &[], |given| {
-        BenchRequest::from_options(given).map(|_| ())
-    });
-    // backend, gpu_api, rows, instances, max_decisions, robots, threads.
-    assert_eq!(bench.len(), 7);
-    for (name, named) in bench {
-        assert_eq!(name, named);
-    }
-    let render = refusals(&RENDER, &[("dir", Arg::One("out/run".into()))], |given| {
-        RenderRequest::from_options(given).map(|_| ())
-    });
-    // image_size, frame_size, fps, swarm.
-    assert_eq!(render.len(), 4);
-    for (name, named) in render {
-        assert_eq!(name, named);
+    let sparse6 = [("world", Arg::One("sparse6".into()))];
+    let folder = [("dir", Arg::One("out/run".into()))];
+    let commands: [(&'static [Field], &[(&str, Arg)], Reader, &[&str]); 5] = [
+        (
+            &RUN,
+            &[],
+            read,
+            &[
+                "seeds",
+                "seed",
+                "trials",
+                "trace",
+                "robots",
+                "arrived",
+                "preset",
+                "backend",
+                "gpu_api",
+                "threads",
+                "image_size",
+                "frame_size",
+                "fps",
+                "swarm",
+            ],
+        ),
+        (
+            &SWEEP,
+            &sparse6,
+            |g| SweepRequest::from_options(g).map(|_| ()),
+            &[
+                "seeds",
+                "trials",
+                "robots",
+                "backend",
+                "gpu_api",
+                "chunk",
+                "threads",
+                "image_size",
+            ],
+        ),
+        (
+            &CHECK,
+            &[],
+            |g| CheckRequest::from_options(None, g).map(|_| ()),
+            &["seeds", "preset", "trials", "gpu_api", "robots", "arrived"],
+        ),
+        (
+            &BENCH,
+            &[],
+            |g| BenchRequest::from_options(g).map(|_| ()),
+            &[
+                "backend",
+                "gpu_api",
+                "rows",
+                "instances",
+                "max_decisions",
+                "robots",
+                "threads",
+            ],
+        ),
+        (
+            &RENDER,
+            &folder,
+            |g| RenderRequest::from_options(g).map(|_| ()),
+            &["image_size", "frame_size", "fps", "swarm"],
+        ),
+    ];
+    for (fields, base, reader, expected) in commands {
+        let named = refusals(fields, base, reader);
+        let mut names: Vec<&str> = named.iter().map(|(name, _)| *name).collect();
+        let mut want = expected.to_vec();
+        names.sort();
+        want.sort();
+        assert_eq!(names, want);
+        for (name, refused_naming) in named {
+            assert_eq!(name, refused_naming);
+        }
     }
 }
 
