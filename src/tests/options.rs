@@ -83,11 +83,18 @@ fn refusals(
 /// A command's reading of its options, as a check: whether it took them.
 type Reader = fn(&Given) -> Result<()>;
 
+/// A command: its options, those given beside the one tried, its reader, and the options
+/// that take a number or a name.
+type Command = (
+    &'static [Field],
+    &'static [(&'static str, &'static str)],
+    Reader,
+    &'static [&'static str],
+);
+
 #[test]
 fn every_option_that_takes_a_number_or_a_name_is_read() {
-    let sparse6 = [("world", Arg::One("sparse6".into()))];
-    let folder = [("dir", Arg::One("out/run".into()))];
-    let commands: [(&'static [Field], &[(&str, Arg)], Reader, &[&str]); 5] = [
+    let commands: [Command; 5] = [
         (
             &RUN,
             &[],
@@ -111,7 +118,7 @@ fn every_option_that_takes_a_number_or_a_name_is_read() {
         ),
         (
             &SWEEP,
-            &sparse6,
+            &[("world", "sparse6")],
             |g| SweepRequest::from_options(g).map(|_| ()),
             &[
                 "seeds",
@@ -146,13 +153,17 @@ fn every_option_that_takes_a_number_or_a_name_is_read() {
         ),
         (
             &RENDER,
-            &folder,
+            &[("dir", "out/run")],
             |g| RenderRequest::from_options(g).map(|_| ()),
             &["image_size", "frame_size", "fps", "swarm"],
         ),
     ];
     for (fields, base, reader, expected) in commands {
-        let named = refusals(fields, base, reader);
+        let base: Vec<(&str, Arg)> = base
+            .iter()
+            .map(|(n, v)| (*n, Arg::One(v.to_string())))
+            .collect();
+        let named = refusals(fields, &base, reader);
         let mut names: Vec<&str> = named.iter().map(|(name, _)| *name).collect();
         let mut want = expected.to_vec();
         names.sort();
