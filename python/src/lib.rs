@@ -316,13 +316,13 @@ impl PyFamily {
 /// The graphics API a `gpu_api` names, as `--gpu-api` takes it.
 /// The GPU of each API, opened once per process: building the shaders takes seconds on a
 /// software adapter.
-fn gpu(api: GpuApi) -> PyResult<Option<Arc<Gpu>>> {
+fn gpu(api: GpuApi) -> amnav::Result<Option<Arc<Gpu>>> {
     static GPUS: Mutex<Vec<(GpuApi, Option<Arc<Gpu>>)>> = Mutex::new(Vec::new());
     let mut opened = GPUS.lock().unwrap_or_else(|e| e.into_inner());
     if let Some((_, gpu)) = opened.iter().find(|(a, _)| *a == api) {
         return Ok(gpu.clone());
     }
-    let gpu = Gpu::open_api(api).map_err(to_py)?.map(Arc::new);
+    let gpu = Gpu::open_api(api)?.map(Arc::new);
     opened.push((api, gpu.clone()));
     Ok(gpu)
 }
@@ -333,20 +333,7 @@ fn gpu(api: GpuApi) -> PyResult<Option<Arc<Gpu>>> {
 pub fn chosen(spec: &amnav::EngineSpec) -> PyResult<amnav::Chosen<Arc<Gpu>>> {
     // The adapter's name for a software one.
     let software = |gpu: &Arc<Gpu>| gpu.is_software().then(|| gpu.info.name.clone());
-    // The cached GPU, its error as the library's.
-    let mut failed = None;
-    let open = |api| match gpu(api) {
-        Ok(found) => Ok(found),
-        Err(e) => {
-            failed = Some(e);
-            Ok(None)
-        }
-    };
-    let chosen = spec.choose(open, software).map_err(to_py)?;
-    match (failed, spec.backend) {
-        (Some(e), BackendChoice::Gpu) => Err(e),
-        _ => Ok(chosen),
-    }
+    spec.choose(gpu, software).map_err(to_py)
 }
 
 /// The engine `spec` names (see [`chosen`]).

@@ -358,3 +358,41 @@ fn docs_options_md_is_the_table() {
         assert!(committed.contains(&shown), "{}", field.name);
     }
 }
+
+#[test]
+fn a_backend_is_chosen_by_one_rule() {
+    use amnav_engine::backend::{BackendChoice, Chosen, EngineSpec};
+    // A fake GPU: its name, and whether it is a software one.
+    type Fake = (&'static str, bool);
+    let software = |g: &Fake| g.1.then(|| g.0.to_string());
+    let choose = |backend, found: Result<Option<Fake>>| {
+        let spec = EngineSpec {
+            backend,
+            ..EngineSpec::default()
+        };
+        spec.choose(|_| found, software)
+    };
+    let said = |c: Result<Chosen<Fake>>| match c {
+        Ok(Chosen::Gpu(g)) => format!("gpu {}", g.0),
+        Ok(Chosen::Cpu(why)) => format!("cpu {}", why.unwrap_or_default()),
+        Err(e) => format!("error {e}"),
+    };
+    let failed = || Err(Error::Gpu("no device".into()));
+    use BackendChoice::{Auto, Cpu, Gpu};
+    assert_eq!(said(choose(Cpu, Ok(Some(("card", false))))), "cpu ");
+    assert_eq!(
+        said(choose(Gpu, Ok(Some(("lavapipe", true))))),
+        "gpu lavapipe"
+    );
+    assert!(said(choose(Gpu, Ok(None))).starts_with("error ⟨backend gpu⟩: no GPU adapter"));
+    // The GPU's own error, not a missing adapter's.
+    assert!(said(choose(Gpu, failed())).contains("no device"));
+    assert_eq!(said(choose(Auto, Ok(Some(("card", false))))), "gpu card");
+    assert!(said(choose(Auto, Ok(Some(("lavapipe", true)))))
+        .starts_with("cpu only a software GPU adapter (lavapipe) found"));
+    assert_eq!(
+        said(choose(Auto, Ok(None))),
+        "cpu no GPU adapter found; using the CPU path"
+    );
+    assert!(said(choose(Auto, failed())).starts_with("cpu the GPU could not be used ("));
+}
