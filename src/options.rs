@@ -70,6 +70,19 @@ pub struct Field {
     pub conflicts: Option<&'static str>,
     /// Whether it must be given (`run`'s world, `render`'s folder).
     pub required: bool,
+    /// How Python's call takes it.
+    pub python: Keyword,
+}
+
+/// How Python's call takes an option.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Keyword {
+    /// As a keyword of its name (`seeds=`).
+    Same,
+    /// As a keyword of another name (`check`'s `presets=`).
+    As(&'static str),
+    /// Not as a keyword: how it takes it instead, or `—`.
+    Not(&'static str),
 }
 
 /// An option named `name`, taking its value as `kind` says, with its default and its help
@@ -90,6 +103,7 @@ pub const fn field(
         requires: None,
         conflicts: None,
         required: false,
+        python: Keyword::Same,
     }
 }
 
@@ -115,6 +129,12 @@ impl Field {
     /// The option needs `other` beside it.
     pub const fn requires(mut self, other: &'static str) -> Field {
         self.requires = Some(other);
+        self
+    }
+
+    /// Python's call takes the option as `python` says.
+    pub const fn python(mut self, python: Keyword) -> Field {
+        self.python = python;
         self
     }
 
@@ -202,14 +222,14 @@ const SWARM: Field = field("swarm", Value, None, "The first instances the swarm 
 /// The options of `amnav check` (Python's `amnav.check` takes its worlds as its first
 /// argument and its presets as `presets=`).
 pub const CHECK: [Field; 11] = [
-    field("world", Many, None, "World files, shipped world names or family files (repeatable; default: every shipped world)"),
-    field("worlds", Value, None, "Worlds A..B (A to B-1) of each family file").shown("A..B"),
+    field("world", Many, None, "World files, shipped world names or family files (repeatable; default: every shipped world)").python(Keyword::Not("the first argument")),
+    field("worlds", Value, None, "Worlds A..B (A to B-1) of each family file").shown("A..B").python(Keyword::Not("—")),
     field("seeds", Value, Some("100"), "Seeds 0..N-1 for each world and preset").count(),
-    field("preset", Many, None, "Presets (repeatable; default: all three)").choice::<Preset>(),
+    field("preset", Many, None, "Presets (repeatable; default: all three)").choice::<Preset>().python(Keyword::As("presets")),
     field("trials", Value, None, "Trials per instance").count(),
     field("set", Many, None, "Set a parameter for every preset, as KEY=VALUE (repeatable)").shown("KEY=VALUE"),
     GPU_API,
-    Field { conflicts: Some("gpu_api"), ..field("every_api", Flag, None, "Compare the CPU path with every graphics API that has an adapter, a line each") },
+    Field { conflicts: Some("gpu_api"), ..field("every_api", Flag, None, "Compare the CPU path with every graphics API that has an adapter, a line each").python(Keyword::Not("—")) },
     ROBOTS,
     ARRIVED,
     SHARED_MEMORY,
@@ -230,10 +250,13 @@ pub const RENDER: [Field; 6] = [
         ..IMAGE_SIZE
     },
     ANIMATE,
-    FRAME_SIZE,
-    FPS,
-    SWARM,
+    FRAME_SIZE.python(IN_ANIMATE),
+    FPS.python(IN_ANIMATE),
+    SWARM.python(IN_ANIMATE),
 ];
+
+/// How Python's `render` takes the animation's settings: in `animate=`'s tuple.
+const IN_ANIMATE: Keyword = Keyword::Not("— (`animate=`'s tuple)");
 
 /// `robots`: the robots of each world (docs/robots.md).
 pub const ROBOTS: Field = field(
@@ -506,16 +529,10 @@ pub fn reference(
                 (_, Takes::Text) => "text".to_owned(),
             };
             let help = amnav_engine::error::word(field.help, spell_flag).replace('|', "\\|");
-            // Python's render takes its animation as one keyword, its check the worlds first
-            // and the presets as `presets=`, and every API in turn from the command line alone.
-            let keyword = match (command, field.name) {
-                ("render", _) if field.requires == Some("animate") => {
-                    "— (`animate=`'s tuple)".to_owned()
-                }
-                ("check", "world") => "the first argument".to_owned(),
-                ("check", "preset") => format!("`{}`", spell_keyword("presets", None)),
-                ("check", "worlds" | "every_api") => "—".to_owned(),
-                _ => format!("`{}`", spell_keyword(field.name, None)),
+            let keyword = match field.python {
+                Keyword::Same => format!("`{}`", spell_keyword(field.name, None)),
+                Keyword::As(name) => format!("`{}`", spell_keyword(name, None)),
+                Keyword::Not(how) => how.to_owned(),
             };
             out.push_str(&format!(
                 "| {flag} | {keyword} | {takes} | {} | {help} |\n",

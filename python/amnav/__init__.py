@@ -809,13 +809,15 @@ def check(
     robots: Optional[int] = None,
     arrived: str = "stay",
     shared_memory: bool = False,
+    set: Optional[Sequence[str]] = None,
     **params: object,
 ) -> Dict[str, Any]:
     """Runs the same batch on the CPU path and the GPU and compares every record and final
     state, as ``amnav check``: ``{"identical": bool, "instances", "trials", "adapter",
     "difference"}``. ``worlds`` (Worlds, world files or shipped names) defaults to every
     shipped world, ``presets`` to all three; ``robots``, ``arrived`` and ``shared_memory`` are
-    ``amnav.run``'s (``--robots``, ``--arrived``, ``--shared-memory``)."""
+    ``amnav.run``'s (``--robots``, ``--arrived``, ``--shared-memory``), and so is ``set`` (a list
+    of ``"KEY=VALUE"``, as ``--set``); every other keyword is a parameter."""
     seeds = _count("seeds", seeds)
     if worlds is not None:
         worlds = [w for each in _each(worlds) for w in _worlds(each)]
@@ -827,7 +829,7 @@ def check(
         seeds=seeds,
         preset=list(presets or []),
         trials=_count("trials", trials),
-        set=_settings(params),
+        set=_settings(params, set),
         gpu_api=gpu_api,
         robots=_count("robots", robots),
         arrived=arrived,

@@ -126,3 +126,32 @@ def test_the_stubs_are_the_native_modules():
     done = subprocess.run([sys.executable, "-m", "mypy.stubtest", "amnav._amnav"], capture_output=True, text=True)
     assert done.returncode == 0, done.stdout[-4000:] + done.stderr[-2000:]
     assert "Success: no issues found in 1 module" in done.stdout
+
+
+def test_the_options_page_names_each_calls_own_keywords():
+    # docs/options.md (generated from the tables) gives each option's Python keyword: every one
+    # it names is a keyword of that call, and run's and sweep's are all of theirs.
+    page = (os.path.join(os.path.dirname(__file__), "..", "..", "docs", "options.md"))
+    sections = re.split(r"^## `amnav (\w+)`.*$", open(page).read(), flags=re.M)
+    found = {}
+    for command, body in zip(sections[1::2], sections[2::2]):
+        rows = [line.split(" | ") for line in body.splitlines() if line.startswith("| ") and "=`" in line]
+        found[command] = [re.fullmatch(r"`(\w+)=`", cells[1]).group(1) for cells in rows if cells[1].startswith("`")]
+    assert set(found) == {"run", "sweep", "render", "check"}
+    assert "presets" in found["check"] and "frame_size" not in found["render"]
+    for command, keywords in found.items():
+        signature = inspect.signature(getattr(amnav, command)).parameters
+        for keyword in keywords:
+            assert keyword in signature, f"amnav.{command} has no {keyword}="
+    for command, fields in [("run", _amnav.RUN_FIELDS), ("sweep", _amnav.SWEEP_FIELDS)]:
+        assert found[command] == [name for name, *_ in fields]
+
+
+def test_checks_set_is_the_command_lines():
+    # set= reaches the check's parameters, as --set does (refused before any GPU is opened).
+    try:
+        amnav.check(["sparse6"], seeds=2, set=["etta=0.1"])
+    except ValueError as e:
+        assert "parameter `etta`: unknown key" in str(e), e
+    else:
+        raise AssertionError("set=['etta=0.1'] was not refused")
