@@ -65,7 +65,7 @@ pub use amnav_engine::batch::{
 };
 pub use amnav_engine::choice::Choice;
 pub use amnav_engine::error::{word, Error, Result};
-pub use amnav_engine::gpu::{adapters, session::GpuHandle, Gpu, GpuApi, GpuLimits, Limited};
+pub use amnav_engine::gpu::{adapters, stepper::GpuHandle, Gpu, GpuApi, GpuLimits, Limited};
 pub use amnav_engine::model::family::{
     is_family, parse_worlds, Family, Generated, EMBEDDED_FAMILIES,
 };

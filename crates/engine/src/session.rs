@@ -4,10 +4,11 @@
 //! The caller owns the loop and steps it, as rapier's `PhysicsPipeline::step` advances what the
 //! caller holds: [`Session::reset`] starts new episodes, [`Session::step`] applies one action
 //! per environment and reports what an agent sees ([`Observations`]), and [`Session::advance`]
-//! runs the memory's own recall. On the GPU the buffers and pipelines stay alive between calls;
-//! a step writes the actions, dispatches once and reads the states back. Both backends run the
-//! same twins (`cpu/trial.rs`, `shaders/trial.wgsl`), so every observation, reward and flag is
-//! the same bit for bit.
+//! runs the memory's own recall. A session drives its backend's one stepper, the one a batch
+//! runs to its end (`backend/cpu.rs`, `gpu/stepper.rs`). On the GPU the buffers and pipelines
+//! stay alive between calls; a step writes the actions, dispatches once and reads back each
+//! environment's sight (64 bytes). Both backends run the same twins (`cpu/trial.rs`,
+//! `shaders/trial.wgsl`), so every observation, reward and flag is the same bit for bit.
 //!
 //! **Episodes and seeds.** Under an agent, environment i's episode e is a trial of its own
 //! (its parameters' `trials` is 1): its key is `H(seed_i, EPISODE_STREAM, e)`, its world is
@@ -15,19 +16,16 @@
 //! noise). Nothing depends on the number of environments, the order of resets or the backend.
 
 pub use crate::batch::stepping::{Control, Signals, OBSERVATION_SIZE};
-use crate::batch::stepping::{Last, See, Seen, Stepper};
-use crate::batch::{Batch, Compiled, Outcome};
+use crate::batch::stepping::{Last, Seen, Stepper};
+use crate::batch::{Batch, Outcome};
 use crate::error::{Error, Result};
 use crate::model::params::Params;
 use crate::model::world::World;
-use amnav_kernel::cpu::robots::{advance_group, Group};
-use amnav_kernel::cpu::sight::sight;
 use amnav_kernel::cpu::situation::encode;
-use amnav_kernel::cpu::trial::{advance, init, Policy};
 use amnav_kernel::fixed::{len_to_metres, turn_to_degrees_signed, turn_to_radians_signed};
 use amnav_kernel::layout::{
-    Counts, Instance, Move, Sight, State, TrialRecord, AGENT_MOVE, MAX_ROBOTS, NO_ACTION, NO_TRACE,
-    STATE_DONE, X_NO, X_OF, X_OL, X_OR, X_TL, X_TR,
+    Counts, Instance, Move, Sight, State, AGENT_MOVE, NO_ACTION, NO_TRACE, STATE_DONE, X_NO, X_OF,
+    X_OL, X_OR, X_TL, X_TR,
 };
 use amnav_kernel::rng::draw;
 use bytemuck::Zeroable;
@@ -184,140 +182,12 @@ pub struct Episode {
     pub counts: Counts,
 }
 
-/// The CPU path's stepper: the batch's arrays and the environments' states and records.
-struct CpuStepper {
-    compiled: Compiled,
-    states: Vec<State>,
-    records: Vec<TrialRecord>,
-    /// The robots of each world: its environments are consecutive, robot 0 first.
-    robots: usize,
-}
-
-impl CpuStepper {
-    /// [`Stepper::advance`] for worlds of several robots: one task steps a world's robots
-    /// together ([`advance_group`]), each under its own action.
-    fn advance_groups(
-        &mut self,
-        control: Control,
-        actions: &[u32],
-        moves: Option<&[Move]>,
-        budget: u32,
-        see: &See<'_>,
-        seen: &mut [Seen],
-    ) {
-        let bindings = self.compiled.bindings();
-        let (robots, stride) = (self.robots, self.compiled.stride);
-        let instances = &self.compiled.instances;
-        self.states
-            .par_chunks_mut(robots)
-            .zip(self.records.par_chunks_mut(stride * robots))
-            .zip(seen.par_chunks_mut(robots))
-            .enumerate()
-            .for_each(|(g, ((states, records), seen))| {
-                let first = g * robots;
-                let instances = &instances[first..first + robots];
-                // Arrays on the stack, of the most robots a world holds: a step allocates
-                // nothing.
-                let scenes: [_; MAX_ROBOTS] =
-                    std::array::from_fn(|k| bindings.scene(&instances[k.min(robots - 1)]));
-                for ((scene, instance), state) in
-                    scenes.iter().zip(instances).zip(states.iter_mut())
-                {
-                    init(scene, instance, state);
-                }
-                let policies: [Policy; MAX_ROBOTS] = std::array::from_fn(|k| {
-                    let i = first + k.min(robots - 1);
-                    policy(control, actions[i], moves.map(|m| m[i]))
-                });
-                let mut traces: [Option<Vec<_>>; MAX_ROBOTS] = std::array::from_fn(|_| None);
-                let mut group = Group {
-                    scenes: &scenes[..robots],
-                    instances,
-                    states,
-                    records,
-                    stride,
-                    traces: &mut traces[..robots],
-                    heat: None,
-                    policies: &policies[..robots],
-                };
-                advance_group(&mut group, budget);
-                for (k, (seen, state)) in seen.iter_mut().zip(states.iter()).enumerate() {
-                    *seen = see(first + k, &sight(state));
-                }
-            });
-    }
-}
-
-/// What picks environment i's next action under `control`: with `mv`, its own move.
-fn policy(control: Control, action: u32, mv: Option<Move>) -> Policy {
-    match control {
-        Control::Memory => Policy::Recall,
-        Control::Agent { retreat } => Policy::External {
-            action,
-            retreat,
-            mv: mv.unwrap_or_default(),
-        },
-    }
-}
-
-impl Stepper for CpuStepper {
-    fn write(&mut self, env: usize, instance: Instance, state: State) -> Result<()> {
-        self.compiled.instances[env] = instance;
-        self.states[env] = state;
-        Ok(())
-    }
-
-    fn advance(
-        &mut self,
-        control: Control,
-        actions: &[u32],
-        moves: Option<&[Move]>,
-        budget: u32,
-        see: &See<'_>,
-        seen: &mut [Seen],
-    ) -> Result<()> {
-        if self.robots > 1 {
-            self.advance_groups(control, actions, moves, budget, see, seen);
-            return Ok(());
-        }
-        let bindings = self.compiled.bindings();
-        let stride = self.compiled.stride;
-        let instances = &self.compiled.instances;
-        self.states
-            .par_iter_mut()
-            .zip(self.records.par_chunks_mut(stride))
-            .zip(seen.par_iter_mut())
-            .enumerate()
-            .for_each(|(i, ((state, records), seen))| {
-                let instance = &instances[i];
-                let scene = bindings.scene(instance);
-                init(&scene, instance, state);
-                let policy = policy(control, actions[i], moves.map(|m| m[i]));
-                advance(&scene, instance, state, budget, records, None, None, policy);
-                *seen = see(i, &sight(state));
-            });
-        Ok(())
-    }
-
-    fn states(&mut self) -> Result<&[State]> {
-        Ok(&self.states)
-    }
-
-    fn records(&mut self) -> Result<Vec<TrialRecord>> {
-        Ok(self.records.clone())
-    }
-
-    fn name(&self) -> &'static str {
-        "cpu"
-    }
-}
-
 /// Where a session runs.
 pub enum SessionBackend {
     /// The CPU path, on the rayon pool.
     Cpu,
     /// A GPU adapter: one the session keeps, or one opened for the whole process.
-    Gpu(crate::gpu::session::GpuHandle),
+    Gpu(crate::gpu::stepper::GpuHandle<'static>),
 }
 
 /// N environments and their state between calls.
@@ -416,13 +286,10 @@ impl Session {
         let compiled = batch.compile()?;
         let n = compiled.instances.len();
         let stepper: Box<dyn Stepper> = match backend {
-            SessionBackend::Cpu => Box::new(CpuStepper {
-                robots,
-                states: vec![State::zeroed(); n],
-                records: vec![TrialRecord::default(); n * compiled.stride],
-                compiled,
-            }),
-            SessionBackend::Gpu(gpu) => Box::new(crate::gpu::session::GpuStepper::new(
+            SessionBackend::Cpu => {
+                Box::new(crate::backend::CpuStepper::for_session(compiled, robots))
+            }
+            SessionBackend::Gpu(gpu) => Box::new(crate::gpu::stepper::GpuStepper::new(
                 gpu, compiled, control,
             )?),
         };

@@ -1,14 +1,22 @@
-//! The CPU path as an [`Engine`]: every instance of a batch on the rayon pool, each stepped to
-//! the end of its last trial by [`advance`] (the twins of the shader's stages are in `cpu/`).
+//! The CPU path's one driver, [`CpuStepper`]: environments' states and records on the rayon
+//! pool, each stepped by the twins of the shader's stages (`cpu/`). A session steps it a call
+//! at a time; a batch ([`Cpu`] as an [`Engine`]) is the same stepper under the memory, run to
+//! the end of every instance's last trial, a chunk of instances at a time.
 
+use crate::batch::stepping::{Control, See, Seen, Stepper};
 use crate::batch::{Compiled, Engine, EngineInfo, Outcome, RunOptions};
 use crate::cpu::heat::Heat;
 use crate::cpu::robots::{advance_group, Group};
-use crate::cpu::trial::{advance, build_memory, Policy};
+use crate::cpu::sight::sight;
+use crate::cpu::trial::{advance, init, Policy};
 use crate::error::{Error, Result};
-use crate::layout::{State, TraceEntry, TrialRecord};
+use crate::layout::{Instance, Move, State, TraceEntry, TrialRecord, MAX_ROBOTS};
+use crate::progress::Progress;
 use bytemuck::Zeroable;
 use rayon::prelude::*;
+use std::borrow::Cow;
+use std::collections::HashMap;
+use std::ops::Range;
 use std::sync::atomic::AtomicU32;
 
 /// The CPU path, on the rayon pool it is called in ([`super::EngineSpec::install`] gives a
@@ -18,6 +26,10 @@ pub struct Cpu;
 
 /// The most threads per core `--threads` may ask for: more only contend for the cores.
 pub const MAX_THREADS_PER_CORE: usize = 8;
+
+/// The most instances a batch steps at once: their states are held together (728 bytes
+/// each), so a batch of millions holds only a chunk's.
+pub const CPU_CHUNK: usize = 1 << 16;
 
 fn bad_threads(reason: String) -> Error {
     Error::Option {
@@ -61,15 +73,51 @@ impl Engine for Cpu {
     }
 
     fn run(&self, compiled: &Compiled, options: &RunOptions) -> Result<Outcome> {
-        let outcome = if compiled.instances.iter().any(|i| i.robots > 1) {
-            run_groups(compiled, options)
-        } else {
-            run(compiled, options)
-        };
-        if options.stopped() {
-            return Err(Error::Interrupted);
+        let start = std::time::Instant::now();
+        let progress = options.progress();
+        let counts = counters(options);
+        let grid = heat(options, &counts);
+        let mut records = Vec::new();
+        let mut states = Vec::new();
+        let mut traces = HashMap::new();
+        for (members, robots) in chunks(compiled) {
+            let recording = Recording {
+                traces: traced(options, members.clone()),
+                heat: grid.as_ref(),
+                watch: Some(Watch {
+                    progress: &progress,
+                    options,
+                }),
+            };
+            let mut stepper = CpuStepper::of_batch(compiled, members.clone(), robots, recording);
+            stepper.run_memory(u32::MAX);
+            if options.stopped() {
+                return Err(Error::Interrupted);
+            }
+            if records.is_empty() {
+                // The first chunk's records begin the outcome's, with room for the rest.
+                records = std::mem::take(&mut stepper.records);
+                records.reserve_exact(compiled.instances.len() * compiled.stride - records.len());
+            } else {
+                records.extend_from_slice(&stepper.records);
+            }
+            if options.keep_states {
+                states.extend_from_slice(&stepper.states);
+            }
+            let traced = stepper.recording.traces.into_iter().enumerate();
+            traces.extend(traced.filter_map(|(k, t)| Some((members.start + k, t?))));
         }
-        Ok(outcome)
+        let decisions = records.iter().map(|r| r.decisions as u64).sum();
+        Ok(Outcome {
+            records,
+            stride: compiled.stride,
+            traces,
+            states,
+            decisions,
+            seconds: start.elapsed().as_secs_f64(),
+            heat: counts.into_iter().map(AtomicU32::into_inner).collect(),
+            gpu: None,
+        })
     }
 }
 
@@ -89,201 +137,299 @@ fn heat<'a>(options: &RunOptions, counts: &'a [AtomicU32]) -> Option<Heat<'a>> {
     })
 }
 
-/// The state instance `i` starts from: the one it resumes, or a fresh one with its memory.
-fn first_state(compiled: &Compiled, scene: &crate::cpu::Scene, i: usize) -> State {
-    match compiled.resume.get(i) {
-        Some(s) => *s,
-        None => {
-            let mut s = State::zeroed();
-            build_memory(scene, &compiled.instances[i], &mut s);
-            s
+/// An empty trace for each of `members` that `options` traces; none at all when it traces
+/// none of them.
+fn traced(options: &RunOptions, members: Range<usize>) -> Vec<Option<Vec<TraceEntry>>> {
+    let mut traces = Vec::new();
+    for &i in options.trace.iter().filter(|i| members.contains(i)) {
+        if traces.is_empty() {
+            traces = (0..members.len()).map(|_| None).collect();
         }
+        traces[i - members.start] = Some(Vec::new());
     }
+    traces
 }
 
-/// What one world's robots ended with: their records, final states and traces.
-struct GroupOutcome {
-    first: usize,
-    records: Vec<TrialRecord>,
+/// A batch's chunks for the stepper: runs of consecutive worlds of the same number of robots
+/// (a robot alone is a world of one), each of at most [`CPU_CHUNK`] instances or one world.
+fn chunks(compiled: &Compiled) -> Vec<(Range<usize>, usize)> {
+    let mut out: Vec<(Range<usize>, usize)> = Vec::new();
+    let mut i = 0;
+    while i < compiled.instances.len() {
+        let robots = (compiled.instances[i].robots as usize).max(1);
+        match out.last_mut() {
+            Some((run, r)) if *r == robots && run.len() + robots <= CPU_CHUNK => run.end += robots,
+            _ => out.push((i..i + robots, robots)),
+        }
+        i += robots;
+    }
+    out
+}
+
+/// Where a batch's stepping reports, and what stops it.
+#[derive(Clone, Copy)]
+struct Watch<'a> {
+    progress: &'a Progress,
+    options: &'a RunOptions,
+}
+
+/// What a run records beside its records, and where it reports: nothing, for a session.
+#[derive(Default)]
+struct Recording<'a> {
+    /// Each environment's trace, when traced; empty when none is.
+    traces: Vec<Option<Vec<TraceEntry>>>,
+    /// The grids counted into.
+    heat: Option<&'a Heat<'a>>,
+    /// A batch's progress and stop.
+    watch: Option<Watch<'a>>,
+}
+
+/// The CPU path's stepper: the environments' instances (a batch's, or a chunk of them), their
+/// states and records, and what a run records beside them.
+pub struct CpuStepper<'a> {
+    compiled: Cow<'a, Compiled>,
+    /// The instances stepped, of the batch's: environment k is instance `members.start + k`.
+    members: Range<usize>,
     states: Vec<State>,
-    traces: Vec<(usize, Vec<TraceEntry>)>,
+    records: Vec<TrialRecord>,
+    /// The robots of each world: its environments are consecutive, robot 0 first.
+    robots: usize,
+    recording: Recording<'a>,
 }
 
-/// Steps the robots of one world, instances `members`, to the end of their last trial.
-fn run_group(
-    compiled: &Compiled,
-    options: &RunOptions,
-    heat: Option<&Heat>,
-    members: std::ops::Range<usize>,
-) -> GroupOutcome {
-    let bindings = compiled.bindings();
-    let (first, robots, stride) = (members.start, members.len(), compiled.stride);
-    let instances = &compiled.instances[members.clone()];
-    let scenes: Vec<_> = instances.iter().map(|i| bindings.scene(i)).collect();
-    let mut states: Vec<State> = members
-        .clone()
-        .zip(&scenes)
-        .map(|(i, scene)| first_state(compiled, scene, i))
-        .collect();
-    let mut records = vec![TrialRecord::default(); robots * stride];
-    let mut traces: Vec<Option<Vec<TraceEntry>>> = members
-        .clone()
-        .map(|i| options.trace.contains(&i).then(Vec::new))
-        .collect();
-    let policies = vec![Policy::Recall; robots];
-    if robots == 1 {
-        let trace = traces[0].as_mut();
-        let (scene, instance) = (&scenes[0], &instances[0]);
-        advance(
-            scene,
-            instance,
-            &mut states[0],
-            u32::MAX,
-            &mut records,
-            trace,
-            heat,
-            Policy::Recall,
-        );
-    } else {
-        let mut group = Group {
-            scenes: &scenes,
-            instances,
-            states: &mut states,
-            records: &mut records,
-            stride,
-            traces: &mut traces,
-            heat,
-            policies: &policies,
-        };
-        advance_group(&mut group, u32::MAX);
-    }
-    GroupOutcome {
-        first,
-        records,
-        states,
-        traces: members
-            .zip(traces)
-            .filter_map(|(i, t)| t.map(|t| (i, t)))
-            .collect(),
-    }
-}
-
-/// [`run`] for a batch with worlds of several robots: one task steps a world's robots
-/// together ([`advance_group`]); a robot alone runs as in [`run`].
-fn run_groups(compiled: &Compiled, options: &RunOptions) -> Outcome {
-    let start = std::time::Instant::now();
-    let progress = options.progress();
-    let counts = counters(options);
-    let grid = heat(options, &counts);
-    let stride = compiled.stride;
-    let n = compiled.instances.len();
-    let groups: Vec<(usize, usize)> = compiled
-        .instances
-        .iter()
-        .enumerate()
-        .filter(|(_, inst)| inst.robot == 0)
-        .map(|(i, inst)| (i, inst.robots as usize))
-        .collect();
-    let outcomes: Vec<GroupOutcome> = groups
-        .par_iter()
-        .filter_map(|&(first, robots)| {
-            // A stopped run skips the worlds it has not begun; its outcome is discarded.
-            if options.stopped() {
-                return None;
-            }
-            let g = run_group(compiled, options, grid.as_ref(), first..first + robots);
-            let decisions: u64 = g.records.iter().map(|r| r.decisions as u64).sum();
-            progress.advance(robots as u64, decisions);
-            Some(g)
-        })
-        .collect();
-    let mut records = vec![TrialRecord::default(); n * stride];
-    let mut states = if options.keep_states {
-        vec![State::zeroed(); n]
-    } else {
-        Vec::new()
-    };
-    let mut traces = std::collections::HashMap::new();
-    for g in outcomes {
-        let at = g.first * stride;
-        records[at..at + g.records.len()].copy_from_slice(&g.records);
-        if options.keep_states {
-            states[g.first..g.first + g.states.len()].copy_from_slice(&g.states);
+impl CpuStepper<'static> {
+    /// A session's stepper over all of `compiled`, its worlds of `robots` robots each.
+    pub fn for_session(compiled: Compiled, robots: usize) -> CpuStepper<'static> {
+        let n = compiled.instances.len();
+        CpuStepper {
+            states: vec![State::zeroed(); n],
+            records: vec![TrialRecord::default(); n * compiled.stride],
+            members: 0..n,
+            compiled: Cow::Owned(compiled),
+            robots,
+            recording: Recording::default(),
         }
-        traces.extend(g.traces);
-    }
-    let decisions = records.iter().map(|r| r.decisions as u64).sum();
-    Outcome {
-        records,
-        stride,
-        traces,
-        states,
-        decisions,
-        seconds: start.elapsed().as_secs_f64(),
-        heat: counts.into_iter().map(AtomicU32::into_inner).collect(),
-        gpu: None,
     }
 }
 
-/// Runs every instance to the end of its last trial, tracing, counting and keeping what
-/// `options` asks for.
-fn run(compiled: &Compiled, options: &RunOptions) -> Outcome {
-    let start = std::time::Instant::now();
-    let progress = options.progress();
-    let counts = counters(options);
-    let grid = heat(options, &counts);
-    let bindings = compiled.bindings();
-    let stride = compiled.stride;
-    let n = compiled.instances.len();
-    let mut records = vec![TrialRecord::default(); n * stride];
-    let kept = if options.keep_states { n } else { 0 };
-    let mut states = vec![State::zeroed(); kept];
-    let traces: Vec<(usize, Vec<TraceEntry>)> = compiled
-        .instances
-        .par_iter()
-        .zip(records.par_chunks_mut(stride))
-        .zip(
-            states
-                .par_iter_mut()
-                .map(Some)
-                .chain(rayon::iter::repeat_n((), n - kept).map(|_| None)),
-        )
-        .enumerate()
-        .filter_map(|(i, ((instance, recs), kept))| {
-            // A stopped run skips the instances it has not begun; its outcome is discarded.
-            if options.stopped() {
-                return None;
-            }
-            let scene = bindings.scene(instance);
-            let mut state = first_state(compiled, &scene, i);
-            let mut entries = options.trace.contains(&i).then(Vec::new);
+impl<'a> CpuStepper<'a> {
+    /// A batch's instances `members`, in worlds of `robots` robots each, from their first
+    /// states: those the batch resumes from, or fresh ones.
+    fn of_batch(
+        compiled: &'a Compiled,
+        members: Range<usize>,
+        robots: usize,
+        recording: Recording<'a>,
+    ) -> CpuStepper<'a> {
+        let states = match compiled.resume.get(members.clone()) {
+            Some(resumed) => resumed.to_vec(),
+            None => vec![State::zeroed(); members.len()],
+        };
+        CpuStepper {
+            states,
+            records: vec![TrialRecord::default(); members.len() * compiled.stride],
+            members,
+            compiled: Cow::Borrowed(compiled),
+            robots,
+            recording,
+        }
+    }
+
+    /// Runs the built-in controller for at most `budget` steps in every environment.
+    fn run_memory(&mut self, budget: u32) {
+        self.step_all(Control::Memory, &[], None, budget, None);
+    }
+
+    /// Builds the memory of every environment that has none, then steps each for at most
+    /// `budget` steps under `control` (a world's robots together, in one task); with `seen`,
+    /// each environment is seen as its step ends, in the same task.
+    fn step_all(
+        &mut self,
+        control: Control,
+        actions: &[u32],
+        moves: Option<&[Move]>,
+        budget: u32,
+        seen: Option<(&See<'_>, &mut [Seen])>,
+    ) {
+        let (see, seen) = match seen {
+            Some((see, seen)) => (Some(see), seen),
+            None => (None, &mut [][..]),
+        };
+        let call = Call {
+            control,
+            actions,
+            moves,
+            budget,
+            see,
+            heat: self.recording.heat,
+            watch: self.recording.watch,
+            bindings: self.compiled.bindings(),
+            instances: &self.compiled.instances[self.members.clone()],
+            stride: self.compiled.stride,
+        };
+        let (r, stride) = (self.robots, self.compiled.stride);
+        let groups = self.states.len() / r;
+        let traces = &mut self.recording.traces;
+        (self.states.par_chunks_mut(r))
+            .zip(self.records.par_chunks_mut(stride * r))
+            .zip(chunks_or_none(seen, r, groups))
+            .zip(chunks_or_none(traces, r, groups))
+            .enumerate()
+            .for_each(|(g, (((states, records), seen), traces))| {
+                call.step_world(g * r, states, records, seen, traces)
+            });
+    }
+}
+
+/// `items` in chunks of `size`, each `Some`, then `None`s to make `count` in all: a slice
+/// not given (empty) zips as `None` throughout.
+fn chunks_or_none<T: Send>(
+    items: &mut [T],
+    size: usize,
+    count: usize,
+) -> impl IndexedParallelIterator<Item = Option<&mut [T]>> {
+    let given = items.len() / size;
+    (items.par_chunks_mut(size).map(Some))
+        .chain(rayon::iter::repeat_n((), count - given).map(|_| None))
+}
+
+/// One call's stepping of every environment: what each is stepped under, and what the run
+/// records and reports.
+struct Call<'c> {
+    control: Control,
+    actions: &'c [u32],
+    moves: Option<&'c [Move]>,
+    budget: u32,
+    see: Option<&'c See<'c>>,
+    heat: Option<&'c Heat<'c>>,
+    watch: Option<Watch<'c>>,
+    bindings: crate::cpu::Bindings<'c>,
+    /// The environments' instances.
+    instances: &'c [Instance],
+    stride: usize,
+}
+
+impl Call<'_> {
+    /// What picks environment k's next action: under an agent, its action and its move.
+    fn policy(&self, k: usize) -> Policy {
+        match self.control {
+            Control::Memory => Policy::Recall,
+            Control::Agent { retreat } => Policy::External {
+                action: self.actions[k],
+                retreat,
+                mv: self.moves.map_or_else(Move::default, |m| m[k]),
+            },
+        }
+    }
+
+    /// Steps the robots of one world, environments `first ..` (`states.len()` of them): a
+    /// robot alone by [`advance`], several together by [`advance_group`]. A stopped batch
+    /// skips the worlds it has not begun; its outcome is discarded.
+    fn step_world(
+        &self,
+        first: usize,
+        states: &mut [State],
+        records: &mut [TrialRecord],
+        seen: Option<&mut [Seen]>,
+        traces: Option<&mut [Option<Vec<TraceEntry>>]>,
+    ) {
+        if self.watch.is_some_and(|w| w.options.stopped()) {
+            return;
+        }
+        let r = states.len();
+        let instances = &self.instances[first..first + r];
+        if r == 1 {
+            let (instance, state) = (&instances[0], &mut states[0]);
+            let scene = self.bindings.scene(instance);
+            init(&scene, instance, state);
+            let trace = traces.and_then(|t| t[0].as_mut());
+            let policy = self.policy(first);
             advance(
                 &scene,
                 instance,
-                &mut state,
-                u32::MAX,
-                recs,
-                entries.as_mut(),
-                grid.as_ref(),
-                Policy::Recall,
+                state,
+                self.budget,
+                records,
+                trace,
+                self.heat,
+                policy,
             );
-            let decisions: u64 = recs.iter().map(|r| r.decisions as u64).sum();
-            progress.advance(1, decisions);
-            if let Some(kept) = kept {
-                *kept = state;
+        } else {
+            self.step_robots(first, states, records, traces);
+        }
+        if let (Some(see), Some(seen)) = (self.see, seen) {
+            for (k, (seen, state)) in seen.iter_mut().zip(states.iter()).enumerate() {
+                *seen = see(first + k, &sight(state));
             }
-            entries.map(|e| (i, e))
-        })
-        .collect();
-    let decisions = records.iter().map(|r| r.decisions as u64).sum();
-    Outcome {
-        records,
-        stride,
-        traces: traces.into_iter().collect(),
-        states,
-        decisions,
-        seconds: start.elapsed().as_secs_f64(),
-        heat: counts.into_iter().map(AtomicU32::into_inner).collect(),
-        gpu: None,
+        }
+        if let Some(watch) = self.watch {
+            let decisions = records.iter().map(|r| r.decisions as u64).sum();
+            watch.progress.advance(r as u64, decisions);
+        }
+    }
+
+    /// Steps a world's several robots together ([`advance_group`]), environments `first ..`.
+    fn step_robots(
+        &self,
+        first: usize,
+        states: &mut [State],
+        records: &mut [TrialRecord],
+        traces: Option<&mut [Option<Vec<TraceEntry>>]>,
+    ) {
+        let r = states.len();
+        let instances = &self.instances[first..first + r];
+        // Arrays on the stack, of the most robots a world holds: a step allocates nothing.
+        let scenes: [_; MAX_ROBOTS] =
+            std::array::from_fn(|k| self.bindings.scene(&instances[k.min(r - 1)]));
+        for ((scene, instance), state) in scenes.iter().zip(instances).zip(states.iter_mut()) {
+            init(scene, instance, state);
+        }
+        let policies: [Policy; MAX_ROBOTS] =
+            std::array::from_fn(|k| self.policy(first + k.min(r - 1)));
+        let mut untraced: [Option<Vec<TraceEntry>>; MAX_ROBOTS] = std::array::from_fn(|_| None);
+        let mut group = Group {
+            scenes: &scenes[..r],
+            instances,
+            states,
+            records,
+            stride: self.stride,
+            traces: traces.unwrap_or(&mut untraced[..r]),
+            heat: self.heat,
+            policies: &policies[..r],
+        };
+        advance_group(&mut group, self.budget);
+    }
+}
+
+impl Stepper for CpuStepper<'_> {
+    fn write(&mut self, env: usize, instance: Instance, state: State) -> Result<()> {
+        self.compiled.to_mut().instances[self.members.start + env] = instance;
+        self.states[env] = state;
+        Ok(())
+    }
+
+    fn advance(
+        &mut self,
+        control: Control,
+        actions: &[u32],
+        moves: Option<&[Move]>,
+        budget: u32,
+        see: &See<'_>,
+        seen: &mut [Seen],
+    ) -> Result<()> {
+        self.step_all(control, actions, moves, budget, Some((see, seen)));
+        Ok(())
+    }
+
+    fn states(&mut self) -> Result<&[State]> {
+        Ok(&self.states)
+    }
+
+    fn records(&mut self) -> Result<Vec<TrialRecord>> {
+        Ok(self.records.clone())
+    }
+
+    fn name(&self) -> &'static str {
+        "cpu"
     }
 }

@@ -5,7 +5,7 @@
 
 mod cpu;
 
-pub use cpu::{check_threads, Cpu};
+pub use cpu::{check_threads, Cpu, CpuStepper};
 
 use crate::batch::Engine;
 use crate::error::{Error, Result};

@@ -1,13 +1,12 @@
-//! Stepping one chunk: the `init` entry point once for a fresh start, then `advance` until the
-//! status buffer counts no unfinished instance. Each dispatch advances every unfinished
-//! instance by at most the plan's steps, which keeps every invocation under lavapipe's loop cap.
+//! One dispatch over a chunk: the encoding every stepper's dispatch shares, and `advance` with
+//! its status counted. Each dispatch advances every unfinished instance by at most the
+//! stepper's steps, which keeps every invocation under lavapipe's loop cap
+//! ([`super::stepper`] loops them).
 
 use super::buffers::Chunk;
 use super::{Gpu, Pipelines};
-use crate::batch::RunOptions;
 use crate::error::Result;
 use crate::layout::Status;
-use crate::progress::Progress;
 use bytemuck::Zeroable;
 
 impl Gpu {
@@ -48,35 +47,5 @@ impl Gpu {
         }
         let status: Status = bytemuck::pod_read_unaligned(&self.map(&chunk.status_read, 16)?);
         Ok(Some(status.unfinished))
-    }
-}
-
-/// Steps every instance of the chunk to the end of its last trial; the dispatches it took.
-pub(super) fn step_to_end(
-    gpu: &Gpu,
-    pipelines: &Pipelines,
-    chunk: &Chunk,
-    fresh: bool,
-    options: &RunOptions,
-    progress: &Progress,
-) -> Result<usize> {
-    if fresh {
-        let encoder = gpu.encode(&pipelines.init, chunk);
-        gpu.queue.submit([encoder.finish()]);
-    }
-    let mut dispatches = 0;
-    let mut done_before = 0usize;
-    loop {
-        let unfinished = gpu.advance_once(pipelines, chunk, true)?.unwrap_or(0);
-        dispatches += 1;
-        let done = chunk.count - unfinished as usize;
-        progress.advance((done - done_before) as u64, 0);
-        done_before = done;
-        if unfinished == 0 {
-            return Ok(dispatches);
-        }
-        if options.stopped() {
-            return Err(crate::error::Error::Interrupted);
-        }
     }
 }

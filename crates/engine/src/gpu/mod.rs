@@ -13,7 +13,7 @@ mod buffers;
 mod dispatch;
 mod plan;
 mod readback;
-pub mod session;
+pub mod stepper;
 
 use crate::batch::{Compiled, Engine, EngineInfo, Outcome, RunOptions};
 use crate::error::{Error, Result};
@@ -21,6 +21,7 @@ use crate::layout::{BindingKind, BINDINGS};
 use crate::stdout::noteln;
 use std::collections::HashMap;
 use std::time::Instant;
+use stepper::{GpuStepper, Watch};
 
 pub use crate::shaders::{shader_source, SHADER_FILES};
 
@@ -420,19 +421,16 @@ impl Gpu {
         let mut results = readback::Results::new(compiled, &plan, options);
         let progress = options.progress();
         for chunk in &plan.chunks {
-            let building = Instant::now();
-            let pipelines = self.pipelines(plan.features(compiled, chunk))?;
-            results.stats.pipeline_seconds += building.elapsed().as_secs_f64();
-            let upload = Instant::now();
-            let buffers = buffers::Chunk::new(self, compiled, &plan, chunk, &shared)?;
-            results.stats.upload_seconds += upload.elapsed().as_secs_f64();
-            results.stats.chunks += 1;
+            let mut stepper =
+                GpuStepper::of_batch(self, compiled, &plan, chunk, &shared, &mut results.stats)?;
             let stepping = Instant::now();
-            let fresh = compiled.resume.is_empty();
-            results.stats.dispatches +=
-                dispatch::step_to_end(self, &pipelines, &buffers, fresh, options, &progress)?;
+            let watch = Watch {
+                progress: &progress,
+                options,
+            };
+            results.stats.dispatches += stepper.run_memory(u32::MAX, Some(&watch))?;
             results.seconds += stepping.elapsed().as_secs_f64();
-            results.take_chunk(self, compiled, &plan, chunk, &buffers, &progress)?;
+            results.take_chunk(self, compiled, &plan, chunk, stepper.chunk(), &progress)?;
         }
         results.finish(self, &plan, &shared)
     }
