@@ -429,6 +429,57 @@ fn a_session_of_robots_under_the_memory_gives_the_records_of_a_run() {
     }
 }
 
+/// A batch is its backend's stepper run to the end, a run of worlds of one number of robots at
+/// a time: worlds of two robots and of one, interleaved, each give the records and traces they
+/// give alone.
+#[test]
+fn a_batch_of_worlds_of_mixed_robots_runs_each_as_alone() {
+    let worlds = vec![super::robots::corridor(), near_world()];
+    let job = |world, seed| amnav_engine::batch::Job {
+        robot: 0,
+        world,
+        params: 0,
+        seed,
+    };
+    let order = [(0, 3), (1, 4), (1, 5), (0, 6), (1, 7), (0, 8)];
+    let mixed = Batch {
+        worlds: worlds.clone(),
+        params: vec![short_params()],
+        jobs: Batch::robot_jobs(&worlds, order.map(|(w, s)| job(w, s))),
+    };
+    assert_eq!(mixed.jobs.len(), 9);
+    let traced = RunOptions {
+        trace: (0..9).collect(),
+        ..RunOptions::default()
+    };
+    let together = Cpu.run(&mixed.compile().unwrap(), &traced).unwrap();
+    let mut at = 0;
+    for (w, seed) in order {
+        let alone = Batch {
+            worlds: vec![worlds[w].clone()],
+            params: vec![short_params()],
+            jobs: Batch::robot_jobs(&worlds[w..=w], [job(0, seed)]),
+        };
+        let robots = alone.jobs.len();
+        let trace = RunOptions {
+            trace: (0..robots).collect(),
+            ..RunOptions::default()
+        };
+        let run = Cpu.run(&alone.compile().unwrap(), &trace).unwrap();
+        for r in 0..robots {
+            assert_eq!(
+                together.instance(at + r),
+                run.instance(r),
+                "world {w} seed {seed}"
+            );
+            assert_eq!(together.traces[&(at + r)], run.traces[&r]);
+        }
+        at += robots;
+    }
+    assert_eq!(at, 9);
+    assert!(together.traces.values().all(|t| !t.is_empty()));
+}
+
 /// Steps copies of `world`'s two robots from `seeds` (one per copy), each robot driven by the
 /// test's agent, a copy reset when its episode ends; checks the ends of every step and gives
 /// copy `watch`'s rows (each step's observations and rewards), the steps a done robot waited

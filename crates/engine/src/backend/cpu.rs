@@ -3,7 +3,7 @@
 //! at a time; a batch ([`Cpu`] as an [`Engine`]) is the same stepper under the memory, run to
 //! the end of every instance's last trial, a chunk of instances at a time.
 
-use crate::batch::stepping::{Control, See, Seen, Stepper};
+use crate::batch::stepping::{Control, See, Seen, Stepper, Watch};
 use crate::batch::{Compiled, Engine, EngineInfo, Outcome, RunOptions};
 use crate::cpu::heat::Heat;
 use crate::cpu::robots::{advance_group, Group};
@@ -11,7 +11,6 @@ use crate::cpu::sight::sight;
 use crate::cpu::trial::{advance, init, Policy};
 use crate::error::{Error, Result};
 use crate::layout::{Instance, Move, State, TraceEntry, TrialRecord, MAX_ROBOTS};
-use crate::progress::Progress;
 use bytemuck::Zeroable;
 use rayon::prelude::*;
 use std::borrow::Cow;
@@ -164,13 +163,6 @@ fn chunks(compiled: &Compiled) -> Vec<(Range<usize>, usize)> {
         i += robots;
     }
     out
-}
-
-/// Where a batch's stepping reports, and what stops it.
-#[derive(Clone, Copy)]
-struct Watch<'a> {
-    progress: &'a Progress,
-    options: &'a RunOptions,
 }
 
 /// What a run records beside its records, and where it reports: nothing, for a session.

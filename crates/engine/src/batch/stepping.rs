@@ -1,6 +1,7 @@
-//! The contract a backend keeps for a stepping session (`amnav::Session`): it holds every
-//! environment's instance and state between calls and advances them all at once, under the
-//! memory's recall or an agent's actions.
+//! The contract of a backend's one driver, its [`Stepper`]: it holds every environment's
+//! instance and state between calls and advances them all at once, under the memory's recall or
+//! an agent's actions. A stepping session (`amnav::Session`) drives it a call at a time; a batch
+//! is the same stepper under the memory, run to the end of every instance's last trial.
 
 use crate::error::Result;
 use crate::layout::{Counts, Instance, Move, Sight, State, TrialRecord};
@@ -120,7 +121,17 @@ pub enum Control {
     },
 }
 
-/// The state a session's backend keeps: the CPU's arrays, or the GPU's buffers.
+/// Where a batch's stepping reports the instances done, and what stops it: a batch is its
+/// backend's stepper run under the memory to the end (`backend/cpu.rs`, `gpu/stepper.rs`).
+#[derive(Clone, Copy)]
+pub struct Watch<'a> {
+    /// Hears of the instances done.
+    pub progress: &'a crate::progress::Progress,
+    /// Its `stop` ends the run.
+    pub options: &'a super::RunOptions,
+}
+
+/// The state a backend's driver keeps: the CPU's arrays, or the GPU's buffers.
 pub trait Stepper: Send + Sync {
     /// Overwrites environment `env`'s instance and state.
     fn write(&mut self, env: usize, instance: Instance, state: State) -> Result<()>;

@@ -15,13 +15,14 @@ mod plan;
 mod readback;
 pub mod stepper;
 
+use crate::batch::stepping::Watch;
 use crate::batch::{Compiled, Engine, EngineInfo, Outcome, RunOptions};
 use crate::error::{Error, Result};
 use crate::layout::{BindingKind, BINDINGS};
 use crate::stdout::noteln;
 use std::collections::HashMap;
 use std::time::Instant;
-use stepper::{GpuStepper, Watch};
+use stepper::GpuStepper;
 
 pub use crate::shaders::{shader_source, SHADER_FILES};
 

@@ -12,11 +12,10 @@
 use super::buffers::{Chunk, Shared};
 use super::plan::{ChunkPlan, Plan};
 use super::{Features, Gpu, GpuLimits, Pipelines};
-use crate::batch::stepping::{Control, See, Seen, Stepper};
+use crate::batch::stepping::{Control, See, Seen, Stepper, Watch};
 use crate::batch::{Compiled, GpuStats, RunOptions};
 use crate::error::{Error, Result};
 use crate::layout::{Instance, Move, Sight, State, TrialRecord};
-use crate::progress::Progress;
 use bytemuck::Zeroable;
 use rayon::prelude::*;
 use std::sync::Arc;
@@ -81,12 +80,6 @@ pub struct GpuStepper<'g> {
     read: u64,
     // A session's own, kept alive: the chunk's bind group refers to them.
     _shared: Option<Shared>,
-}
-
-/// Where a batch's stepping reports, and what stops it.
-pub(super) struct Watch<'a> {
-    pub progress: &'a Progress,
-    pub options: &'a RunOptions,
 }
 
 impl GpuStepper<'static> {
