@@ -326,19 +326,21 @@ def _field_default(kind: str, text: Optional[str]) -> object:
 
 #: ``run``'s and ``sweep``'s options, as the command line's (amnav's ``options.rs``): name to
 #: default.
-_RUN_OPTIONS: Dict[str, object] = {n: _field_default(k, d) for n, k, d, _, _ in _amnav.RUN_FIELDS}
-_SWEEP_OPTIONS: Dict[str, object] = {n: _field_default(k, d) for n, k, d, _, _ in _amnav.SWEEP_FIELDS}
+_RUN_OPTIONS: Dict[str, object] = {n: _field_default(k, d) for n, k, d, *_ in _amnav.RUN_FIELDS}
+_SWEEP_OPTIONS: Dict[str, object] = {n: _field_default(k, d) for n, k, d, *_ in _amnav.SWEEP_FIELDS}
 
 
 def _native_options(
-    fields: Sequence[Tuple[str, str, Optional[str], str, str]], o: Mapping[str, object], skip: Sequence[str] = ()
+    fields: Sequence[Tuple[str, str, Optional[str], str, str, Optional[str]]],
+    o: Mapping[str, object],
+    skip: Sequence[str] = (),
 ) -> Dict[str, object]:
     """The options ``o`` holds, as the native side takes them to read into the command's
     request (the library's one reading of them, as of the command line's flags): each checked
     for its Python type in Python's words (a flag True or False, a count an integer that is not
     negative, seeds a count or the seeds), those that are None left out."""
     out: Dict[str, object] = {}
-    for name, kind, _, _, takes in fields:
+    for name, kind, _, _, takes, _ in fields:
         value = o.get(name)
         if value is None or name in skip:
             continue

@@ -71,11 +71,11 @@ DEFAULT_IMAGE_SIZE: int
 #: ``run``'s and ``sweep``'s options, as the command line declares them: (name, kind, default,
 #: help, takes), kind one of flag, value, many, positional; takes one of text, count, seeds,
 #: choice.
-RUN_FIELDS: List[Tuple[str, str, Optional[str], str, str]]
-SWEEP_FIELDS: List[Tuple[str, str, Optional[str], str, str]]
+RUN_FIELDS: List[Tuple[str, str, Optional[str], str, str, Optional[str]]]
+SWEEP_FIELDS: List[Tuple[str, str, Optional[str], str, str, Optional[str]]]
 #: ``render``'s and ``check``'s options, as the command line declares them.
-RENDER_FIELDS: List[Tuple[str, str, Optional[str], str, str]]
-CHECK_FIELDS: List[Tuple[str, str, Optional[str], str, str]]
+RENDER_FIELDS: List[Tuple[str, str, Optional[str], str, str, Optional[str]]]
+CHECK_FIELDS: List[Tuple[str, str, Optional[str], str, str, Optional[str]]]
 
 @final
 class NativeSession:

@@ -710,19 +710,22 @@ fn render(py: Python<'_>, options: &Bound<'_, PyDict>) -> PyResult<(Vec<String>,
     ))
 }
 
-/// A command's options as `(name, kind, default, help)`: kind is flag, value, many or
-/// positional; default is the text the command line shows, or None.
+/// A command's options as `(name, kind, default, help, takes, keyword)`: kind is flag, value,
+/// many or positional; default is the text the command line shows, or None; takes is text,
+/// count, seeds or choice; keyword is Python's name for it, or None where Python takes it
+/// otherwise (the first argument, or a tuple of another keyword's).
 type FieldRow = (
     &'static str,
     &'static str,
     Option<&'static str>,
     String,
     &'static str,
+    Option<&'static str>,
 );
 
 /// A command's options, as the Python package builds its signature from them.
 fn fields(fields: &[amnav::options::Field]) -> Vec<FieldRow> {
-    use amnav::options::{FieldKind, Takes};
+    use amnav::options::{FieldKind, Keyword, Takes};
     fields
         .iter()
         .map(|f| {
@@ -744,6 +747,11 @@ fn fields(fields: &[amnav::options::Field]) -> Vec<FieldRow> {
                 f.default,
                 amnav::word(f.help, &errors::keyword),
                 takes,
+                match f.python {
+                    Keyword::Same => Some(f.name),
+                    Keyword::As(name) => Some(name),
+                    Keyword::Not(_) => None,
+                },
             )
         })
         .collect()

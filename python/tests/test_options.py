@@ -35,7 +35,7 @@ def _as_flags(help_text):
 
 
 def test_help_words_its_options_for_each_front_end():
-    helps = {name: text for name, _, _, text, _ in _amnav.RUN_FIELDS}
+    helps = {name: text for name, _, _, text, *_ in _amnav.RUN_FIELDS}
     assert helps["frozen"].endswith("(with train_worlds=)")
     assert "(the same as set='trials=N';" in helps["trials"]
     assert _as_flags(helps["trials"]).startswith("Trials per instance (the same as --set trials=N;")
@@ -54,7 +54,7 @@ def _check(command, fields, function, first, required):
     blocks = _help_blocks(command)
     signature = inspect.signature(function).parameters
     assert len(fields) > 10
-    for name, kind, default, help_text, _ in fields:
+    for name, kind, default, help_text, *_ in fields:
         flag = name.replace("_", "-")
         assert flag in blocks, f"amnav {command} --help has no --{flag}"
         block = blocks[flag]
@@ -79,7 +79,7 @@ def _check(command, fields, function, first, required):
 
 def test_every_run_option_is_declared_once():
     _check("run", _amnav.RUN_FIELDS, amnav.run, "world", required=True)
-    assert amnav.DEFAULT_IMAGE_SIZE == int(dict((n, d) for n, _, d, _, _ in _amnav.RUN_FIELDS)["image_size"])
+    assert amnav.DEFAULT_IMAGE_SIZE == int(dict((n, d) for n, _, d, *_ in _amnav.RUN_FIELDS)["image_size"])
 
 
 def test_every_sweep_option_is_declared_once():
@@ -155,3 +155,33 @@ def test_checks_set_is_the_command_lines():
         assert "parameter `etta`: unknown key" in str(e), e
     else:
         raise AssertionError("set=['etta=0.1'] was not refused")
+
+
+def test_check_and_render_take_their_tables_keywords():
+    # check() and render() spell their signatures out (typed for mypy): each takes exactly the
+    # keywords its table gives Python, with the table's defaults, and render's positional is
+    # the table's.
+    for function, fields in [(amnav.check, _amnav.CHECK_FIELDS), (amnav.render, _amnav.RENDER_FIELDS)]:
+        parameters = inspect.signature(function).parameters
+        keywords = {n: p.default for n, p in parameters.items() if p.kind is inspect.Parameter.KEYWORD_ONLY}
+        declared = {kw: _python_default(kind, default) for _, kind, default, _, _, kw in fields if kw and kind != "positional"}
+        assert keywords == declared, function.__name__
+        positional = [kw for _, kind, _, _, _, kw in fields if kind == "positional"]
+        assert positional == [n for n, p in parameters.items() if p.kind is inspect.Parameter.POSITIONAL_OR_KEYWORD][: len(positional)]
+
+
+def test_curriculums_keywords_are_runs():
+    # curriculum() is amnav.run's curriculum form: each of its keywords is one of run's options,
+    # with run's default, but for the seeds' (100, as the table's help for seeds says).
+    run = {name: (kind, default, help_text) for name, kind, default, help_text, *_ in _amnav.RUN_FIELDS}
+    parameters = inspect.signature(amnav.curriculum).parameters
+    own = {"progress"}
+    for name, parameter in parameters.items():
+        if parameter.kind is not inspect.Parameter.KEYWORD_ONLY or name in own:
+            continue
+        assert name in run, f"curriculum's {name}= is no option of amnav.run"
+        kind, default, help_text = run[name]
+        if name == "seeds":
+            assert parameter.default == 100 and "100 for a curriculum" in help_text
+        elif parameter.default is not inspect.Parameter.empty:
+            assert parameter.default == _python_default(kind, default), name
