@@ -30,6 +30,7 @@ import os
 import numpy as np
 import torch
 from stable_baselines3 import PPO
+from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.vec_env import VecNormalize
 
 import amnav
@@ -77,6 +78,9 @@ def ppo(train, budgets, held_out, args):
                                  reward_weights=REWARD_WEIGHTS))
     model = PPO("MlpPolicy", env, n_steps=args.n_steps, batch_size=args.batch_size, n_epochs=4,
                 gamma=0.99, ent_coef=0.01, learning_rate=1e-4, seed=0, device="cpu")
+    # A logger that writes nothing: SB3's own would make an empty folder in the system's
+    # temporary folder on each learn().
+    model.set_logger(Logger(folder=None, output_formats=[]))
     points = []
     for budget in budgets:
         if budget > model.num_timesteps:

@@ -25,6 +25,13 @@ except ImportError:
 REPO = pathlib.Path(__file__).resolve().parents[2]
 
 
+@pytest.fixture(scope="session", autouse=True)
+def _sb3_logs_in_the_tests_folder(tmp_path_factory):
+    # stable-baselines3's default logger makes a folder in the system's temporary folder on each
+    # learn() (the SB3 tests, the guide's PPO example): the tests' go in their own.
+    os.environ["SB3_LOGDIR"] = str(tmp_path_factory.mktemp("sb3-log"))
+
+
 @pytest.fixture(scope="session")
 def repo() -> pathlib.Path:
     return REPO
