@@ -8,7 +8,9 @@
 //! - no function of the GPU driver is longer than a screen, and no library function longer than
 //!   80 lines;
 //! - no library crate spells a command-line flag in what it says: an option is named by its
-//!   mark (`⟨seeds⟩`), which each front end words.
+//!   mark (`⟨seeds⟩`), which each front end words;
+//! - code names the crate whose module it uses (`amnav_kernel::layout`), never another crate's
+//!   module through its own crate's name (`crate::layout`).
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -302,6 +304,92 @@ fn no_library_crate_spells_a_flag() {
     assert!(
         found.is_empty(),
         "the library names an option by its mark (`⟨seeds⟩`, `⟨backend gpu⟩`), and each front end words it; these spell a flag:\n{}",
+        found.join("\n")
+    );
+}
+
+/// The top-level modules of a crate's source folder: its files but `lib.rs`, and its folders
+/// that hold a `mod.rs`.
+fn modules_of(src: &Path) -> BTreeSet<String> {
+    let mut modules = BTreeSet::new();
+    for entry in std::fs::read_dir(src).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_stem().unwrap().to_string_lossy().into_owned();
+        let is_module = if path.is_dir() {
+            path.join("mod.rs").exists()
+        } else {
+            path.extension().is_some_and(|e| e == "rs") && name != "lib"
+        };
+        if is_module {
+            modules.insert(name);
+        }
+    }
+    modules
+}
+
+/// The lines of code of `text` (numbered from 1; comments aside) that reach one of
+/// `foreign`, another crate's modules, through `crate::`.
+fn through_crate(text: &str, foreign: &BTreeSet<String>) -> Vec<(usize, String)> {
+    let mut found = Vec::new();
+    for (n, line) in text.lines().enumerate() {
+        if line.trim_start().starts_with("//") {
+            continue;
+        }
+        let reaches = foreign.iter().any(|m| {
+            let path = format!("crate::{m}");
+            line.match_indices(&path).any(|(at, _)| {
+                let before = line[..at].chars().next_back();
+                let after = line[at + path.len()..].chars().next();
+                // `$crate::` is a macro's own crate; `crate::layouts` another name.
+                before != Some('$')
+                    && before.is_none_or(|c| !c.is_alphanumeric() && c != '_')
+                    && after.is_none_or(|c| !c.is_alphanumeric() && c != '_')
+            })
+        });
+        if reaches {
+            found.push((n + 1, line.trim().to_owned()));
+        }
+    }
+    found
+}
+
+#[test]
+fn the_scan_for_a_crates_borrowed_modules_finds_them() {
+    let foreign: BTreeSet<String> = ["layout".to_owned(), "cpu".to_owned()].into();
+    let text = "use crate::layout::State;\nuse crate::layouts::X;\n$crate::cpu::f();\nuse amnav_kernel::cpu::sight;\nlet x = crate::cpu;\n/// [`crate::layout`]";
+    let found: Vec<usize> = through_crate(text, &foreign)
+        .into_iter()
+        .map(|(n, _)| n)
+        .collect();
+    assert_eq!(found, vec![1, 5]);
+}
+
+#[test]
+fn code_names_the_crate_whose_module_it_uses() {
+    let mut found = Vec::new();
+    for src in CRATES {
+        let own = modules_of(&root().join(src));
+        let foreign: BTreeSet<String> = CRATES
+            .iter()
+            .filter(|other| *other != &src)
+            .flat_map(|other| modules_of(&root().join(other)))
+            .filter(|m| !own.contains(m))
+            .collect();
+        let mut files = Vec::new();
+        sources(&root().join(src), &mut files);
+        // This file quotes the pattern it looks for.
+        let this = root().join(file!());
+        for file in files.into_iter().filter(|f| *f != this) {
+            let text = std::fs::read_to_string(&file).unwrap();
+            for (line, code) in through_crate(&text, &foreign) {
+                let rel = file.strip_prefix(root()).unwrap().display().to_string();
+                found.push(format!("{rel}:{line}: {code}"));
+            }
+        }
+    }
+    assert!(
+        found.is_empty(),
+        "these name another crate's module as their own crate's (name the crate: `amnav_kernel::layout`):\n{}",
         found.join("\n")
     );
 }

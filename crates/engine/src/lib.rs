@@ -17,6 +17,6 @@ pub mod progress;
 pub mod session;
 pub mod stdout;
 
-/// The kernel's modules, named here as the engine's own (`crate::layout`, ...).
-pub use amnav_kernel::{cpu, fixed, layout, rng, shaders};
+// The kernel's modules keep the kernel's name (`amnav_kernel::layout`, ...): code shows where
+// it crosses a crate.
 pub use error::{Error, Result};

@@ -5,12 +5,12 @@
 
 use crate::batch::stepping::{Control, See, Seen, Stepper, Watch};
 use crate::batch::{Compiled, Engine, EngineInfo, Outcome, RunOptions};
-use crate::cpu::heat::Heat;
-use crate::cpu::robots::{advance_group, Group};
-use crate::cpu::sight::sight;
-use crate::cpu::trial::{advance, init, Policy};
 use crate::error::{Error, Result};
-use crate::layout::{Instance, Move, State, TraceEntry, TrialRecord, MAX_ROBOTS};
+use amnav_kernel::cpu::heat::Heat;
+use amnav_kernel::cpu::robots::{advance_group, Group};
+use amnav_kernel::cpu::sight::sight;
+use amnav_kernel::cpu::trial::{advance, init, Policy};
+use amnav_kernel::layout::{Instance, Move, State, TraceEntry, TrialRecord, MAX_ROBOTS};
 use bytemuck::Zeroable;
 use rayon::prelude::*;
 use std::borrow::Cow;
@@ -295,7 +295,7 @@ struct Call<'c> {
     see: Option<&'c See<'c>>,
     heat: Option<&'c Heat<'c>>,
     watch: Option<Watch<'c>>,
-    bindings: crate::cpu::Bindings<'c>,
+    bindings: amnav_kernel::cpu::Bindings<'c>,
     /// The environments' instances.
     instances: &'c [Instance],
     stride: usize,

@@ -6,18 +6,18 @@
 
 pub mod stepping;
 
-pub use crate::cpu::heat::{ContactSpec, HeatSpec, SwarmSpec};
+pub use amnav_kernel::cpu::heat::{ContactSpec, HeatSpec, SwarmSpec};
 
 use crate::error::{Error, Result};
-use crate::fixed::Tables;
-use crate::layout::STATE_DONE;
-use crate::layout::{
-    Edge, FixedParams, Instance, Mover, Obstacle, State, TraceEntry, TrialRecord, Waypoint,
-    WorldHeader,
-};
 use crate::model::params::Params;
 use crate::model::world::World;
 use crate::progress::Progress;
+use amnav_kernel::fixed::Tables;
+use amnav_kernel::layout::STATE_DONE;
+use amnav_kernel::layout::{
+    Edge, FixedParams, Instance, Mover, Obstacle, State, TraceEntry, TrialRecord, Waypoint,
+    WorldHeader,
+};
 use std::collections::HashMap;
 
 /// One instance of a batch, by index into the batch's worlds and parameter sets.
@@ -73,8 +73,8 @@ pub struct Compiled {
 
 impl Compiled {
     /// What the CPU twins read of the batch: the arrays the GPU binds.
-    pub fn bindings(&self) -> crate::cpu::Bindings<'_> {
-        crate::cpu::Bindings {
+    pub fn bindings(&self) -> amnav_kernel::cpu::Bindings<'_> {
+        amnav_kernel::cpu::Bindings {
             worlds: &self.worlds,
             obstacles: &self.obstacles,
             edges: &self.edges,
@@ -195,7 +195,7 @@ const CSV_ROW_BYTES: u64 = 128;
 /// instances, the records and the rows of `trials.csv`.
 pub fn peak_bytes(instances: usize, trials: usize) -> u64 {
     let per_instance = (std::mem::size_of::<Job>()
-        + std::mem::size_of::<crate::layout::Instance>()
+        + std::mem::size_of::<amnav_kernel::layout::Instance>()
         + std::mem::size_of::<u32>()) as u64;
     let per_trial = std::mem::size_of::<TrialRecord>() as u64 + CSV_ROW_BYTES;
     let n = instances as u64;
@@ -415,7 +415,7 @@ impl Batch {
     pub fn robot_seed(seed: u32, robot: u32) -> u32 {
         match robot {
             0 => seed,
-            r => crate::rng::draw(seed, crate::layout::ROBOT_STREAM, r),
+            r => amnav_kernel::rng::draw(seed, amnav_kernel::layout::ROBOT_STREAM, r),
         }
     }
 
@@ -627,7 +627,7 @@ impl Batch {
                     seed: Batch::robot_seed(j.seed, j.robot),
                     world: first_header[j.world] + j.robot,
                     params: j.params as u32,
-                    trace_slot: crate::layout::NO_TRACE,
+                    trace_slot: amnav_kernel::layout::NO_TRACE,
                     robot: j.robot,
                     robots: self.worlds[j.world].robot_count() as u32,
                     _pad0: 0,

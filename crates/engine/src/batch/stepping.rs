@@ -4,7 +4,7 @@
 //! is the same stepper under the memory, run to the end of every instance's last trial.
 
 use crate::error::Result;
-use crate::layout::{Counts, Instance, Move, Sight, State, TrialRecord};
+use amnav_kernel::layout::{Counts, Instance, Move, Sight, State, TrialRecord};
 use bytemuck::Zeroable;
 
 /// Floats per environment in an observation (`amnav::Observations::values`).
@@ -139,7 +139,7 @@ pub trait Stepper: Send + Sync {
     /// `budget` steps under `control`, with `actions` (one per environment) for an agent;
     /// under an agent, `seen[i]` is what `see` makes of environment i's sight at the end.
     /// `moves`, when given, are the moves of the environments whose action is
-    /// [`crate::layout::AGENT_MOVE`].
+    /// [`amnav_kernel::layout::AGENT_MOVE`].
     #[allow(clippy::too_many_arguments)]
     fn advance(
         &mut self,

@@ -5,8 +5,8 @@
 //! worst case of one step. The counts below follow the loops of `shaders/` one by one; the
 //! square roots and divisions there are unrolled and count nothing.
 
-use crate::fixed::CORDIC_STEPS;
-use crate::layout::{
+use amnav_kernel::fixed::CORDIC_STEPS;
+use amnav_kernel::layout::{
     FixedParams, Obstacle, State, TraceEntry, TrialRecord, WorldHeader, LOG_MOVES, MAX_WAYPOINTS,
     OBSTACLE_CIRCLE,
 };

@@ -6,7 +6,7 @@ use super::plan::{ChunkPlan, Plan};
 use super::{gpu_err, Gpu};
 use crate::batch::Compiled;
 use crate::error::Result;
-use crate::layout::{
+use amnav_kernel::layout::{
     binding_index, BindingKind, Dispatch, Edge, Instance, Mover, Obstacle, State, TraceEntry,
     TrialRecord, Waypoint, WorldHeader, BINDINGS, MAX_MOVERS, MAX_OBSTACLES, MAX_WORLD_EDGES,
     MAX_WORLD_WAYPOINTS, NO_ACTION, NO_LANE, TABLE_VEC4S,
@@ -457,8 +457,8 @@ pub(super) struct AgentBuffers {
 impl AgentBuffers {
     fn new(gpu: &Gpu, count: usize) -> AgentBuffers {
         use wgpu::BufferUsages as U;
-        let size = (count * std::mem::size_of::<crate::layout::Sight>()) as u64;
-        let moves = vec![crate::layout::Move::default(); count];
+        let size = (count * std::mem::size_of::<amnav_kernel::layout::Sight>()) as u64;
+        let moves = vec![amnav_kernel::layout::Move::default(); count];
         AgentBuffers {
             actions: gpu.filled("actions", &vec![NO_ACTION; count], U::COPY_DST),
             moves: gpu.filled("moves", &moves, U::COPY_DST),

@@ -6,7 +6,7 @@
 use super::buffers::Chunk;
 use super::{Gpu, Pipelines};
 use crate::error::Result;
-use crate::layout::Status;
+use amnav_kernel::layout::Status;
 use bytemuck::Zeroable;
 
 impl Gpu {

@@ -18,13 +18,13 @@ pub mod stepper;
 use crate::batch::stepping::Watch;
 use crate::batch::{Compiled, Engine, EngineInfo, Outcome, RunOptions};
 use crate::error::{Error, Result};
-use crate::layout::{BindingKind, BINDINGS};
 use crate::stdout::noteln;
+use amnav_kernel::layout::{BindingKind, BINDINGS};
 use std::collections::HashMap;
 use std::time::Instant;
 use stepper::GpuStepper;
 
-pub use crate::shaders::{shader_source, SHADER_FILES};
+pub use amnav_kernel::shaders::{shader_source, SHADER_FILES};
 
 /// Caps on how the GPU splits a run, below what the adapter's limits allow: tests use them to
 /// force several chunks, or short dispatches. The default caps nothing.
@@ -74,7 +74,8 @@ pub struct Features {
 impl Features {
     /// The parts a compiled batch uses, in a chunk of one world or of many.
     pub fn of(compiled: &Compiled, tracing: bool, heatmap: bool, many_worlds: bool) -> Features {
-        let circle = |o: &crate::layout::Obstacle| o.kind == crate::layout::OBSTACLE_CIRCLE;
+        let circle =
+            |o: &amnav_kernel::layout::Obstacle| o.kind == amnav_kernel::layout::OBSTACLE_CIRCLE;
         let rule = |r: u32| compiled.params.iter().any(|p| p.memory_rule == r);
         Features {
             tracing,
@@ -86,9 +87,9 @@ impl Features {
                 .obstacles
                 .iter()
                 .any(|o| circle(o) && o.radius >= 65_536),
-            corrective: rule(crate::layout::MEMORY_CORRECTIVE),
-            hebbian: rule(crate::layout::MEMORY_HEBBIAN),
-            verified: rule(crate::layout::MEMORY_HEBBIAN_VERIFIED),
+            corrective: rule(amnav_kernel::layout::MEMORY_CORRECTIVE),
+            hebbian: rule(amnav_kernel::layout::MEMORY_HEBBIAN),
+            verified: rule(amnav_kernel::layout::MEMORY_HEBBIAN_VERIFIED),
             many_worlds,
             movers: !compiled.movers.is_empty(),
             robots: compiled.instances.iter().any(|i| i.robots > 1),

@@ -5,7 +5,7 @@
 use super::{budget, Features, Gpu, GpuLimits};
 use crate::batch::{Compiled, HeatGrids, RunOptions};
 use crate::error::{Error, Result};
-use crate::layout::TraceEntry;
+use amnav_kernel::layout::TraceEntry;
 use std::collections::BTreeMap;
 
 /// One chunk: instances of one world, or of many, by their index in the batch.
@@ -212,7 +212,7 @@ fn chunks(compiled: &Compiled, chunk: usize) -> Vec<ChunkPlan> {
 /// every chunk reads its worlds from the tables. A chunk holds three quarters of `chunk`
 /// instances at most, for the lanes its workgroups leave empty ([`super::buffers`]).
 fn robot_chunks(compiled: &Compiled, chunk: usize) -> Vec<ChunkPlan> {
-    let most = (chunk * 3 / 4).max(crate::layout::MAX_ROBOTS);
+    let most = (chunk * 3 / 4).max(amnav_kernel::layout::MAX_ROBOTS);
     let mut plans = Vec::new();
     let mut members: Vec<usize> = Vec::new();
     for (i, inst) in compiled.instances.iter().enumerate() {

@@ -7,8 +7,8 @@ use super::plan::{ChunkPlan, Plan};
 use super::{gpu_err, Gpu};
 use crate::batch::{Compiled, GpuStats, Outcome, RunOptions};
 use crate::error::Result;
-use crate::layout::{State, TraceEntry, TrialRecord};
 use crate::progress::Progress;
+use amnav_kernel::layout::{State, TraceEntry, TrialRecord};
 use bytemuck::Zeroable;
 use std::collections::HashMap;
 

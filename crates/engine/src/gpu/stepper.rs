@@ -15,7 +15,7 @@ use super::{Features, Gpu, GpuLimits, Pipelines};
 use crate::batch::stepping::{Control, See, Seen, Stepper, Watch};
 use crate::batch::{Compiled, GpuStats, RunOptions};
 use crate::error::{Error, Result};
-use crate::layout::{Instance, Move, Sight, State, TrialRecord};
+use amnav_kernel::layout::{Instance, Move, Sight, State, TrialRecord};
 use bytemuck::Zeroable;
 use rayon::prelude::*;
 use std::sync::Arc;

@@ -32,11 +32,11 @@ use super::world::{
     line_of, ArenaSpec, CircleSpec, PointSpec, PolygonSpec, RectSpec, StartSpec, World, WorldFile,
 };
 use crate::error::{Error, Result};
-use crate::fixed::MAX_ARENA_M;
-use crate::layout::{MAX_MOVERS, MAX_OBSTACLES, MAX_ROBOTS};
 use crate::model::motion::{Motion, MotionKind, MAX_SPEED_M_S};
 use crate::model::world::Shape;
-use crate::rng::draw;
+use amnav_kernel::fixed::MAX_ARENA_M;
+use amnav_kernel::layout::{MAX_MOVERS, MAX_OBSTACLES, MAX_ROBOTS};
+use amnav_kernel::rng::draw;
 use serde::Deserialize;
 use std::fmt::Write;
 use std::ops::Range;

@@ -1,5 +1,5 @@
 //! The model as a user states it: worlds from their files, parameters and presets, and their
-//! one-time conversion to the fixed-point structs of [`crate::layout`].
+//! one-time conversion to the fixed-point structs of [`amnav_kernel::layout`].
 
 pub mod family;
 pub mod motion;

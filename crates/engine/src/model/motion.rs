@@ -14,8 +14,8 @@
 //! last point and back) or `"loop"` (on from the last point to the first); `phase`, in
 //! `[0, 1)`, is where in its cycle it is at decision 0.
 
-use crate::fixed::{metres_to_len, Q30};
-use crate::layout::{
+use amnav_kernel::fixed::{metres_to_len, Q30};
+use amnav_kernel::layout::{
     Mover, Obstacle, Waypoint, MAX_CYCLE, MAX_MOVERS, MAX_MOVER_SPEED, MAX_WAYPOINTS,
     MOTION_BOUNCE, MOTION_LOOP,
 };

@@ -2,8 +2,8 @@
 //! one-time conversion to [`FixedParams`], rounded the same way for both paths.
 
 use crate::error::{Error, Result};
-use crate::fixed::{degrees_to_turn, metres_to_len, radians_to_turn};
-use crate::layout::{
+use amnav_kernel::fixed::{degrees_to_turn, metres_to_len, radians_to_turn};
+use amnav_kernel::layout::{
     FixedParams, INIT_CODE, INIT_RANDOM, MEMORY_CORRECTIVE, MEMORY_HEBBIAN,
     MEMORY_HEBBIAN_VERIFIED, PARAM_ARRIVED_LEAVE, PARAM_LEARN, PARAM_OBSTACLE_PRIORITY,
     PARAM_REVEAL_FIRST_PUNISHMENT, PARAM_SHARED_MEMORY, TIE_NEGATIVE, TIE_POSITIVE, TIE_STORED,
@@ -813,10 +813,10 @@ impl Params {
 
     /// The move of wheel speeds `vl`, `vr` (m/s) over one decision, in fixed point: what each
     /// of the four actions is, and what an agent's own wheel speeds are.
-    pub fn move_of(&self, vl: f64, vr: f64) -> crate::layout::Move {
+    pub fn move_of(&self, vl: f64, vr: f64) -> amnav_kernel::layout::Move {
         let v = (vl + vr) / 2.0;
         let turn = (vr - vl) / self.wheel_base * self.dt;
-        crate::layout::Move {
+        amnav_kernel::layout::Move {
             turn: radians_to_turn(turn),
             half_turn: radians_to_turn(turn / 2.0),
             distance: metres_to_len(v * self.dt),
@@ -869,7 +869,7 @@ impl Params {
         }
         f.rays = self.rays;
         f.noise_scale = (metres_to_len(self.noise) as f64 * 4_294_967_296.0
-            / crate::layout::NOISE_Z_STD as f64)
+            / amnav_kernel::layout::NOISE_Z_STD as f64)
             .round() as i32;
         f.dropout = (self.dropout * 4_294_967_296.0)
             .round()

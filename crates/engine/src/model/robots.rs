@@ -17,8 +17,8 @@
 
 use super::world::{PointSpec, StartSpec, World};
 use crate::error::{Error, Result};
-use crate::fixed::{degrees_to_turn, metres_to_len};
-use crate::layout::{WorldHeader, MAX_ROBOTS};
+use amnav_kernel::fixed::{degrees_to_turn, metres_to_len};
+use amnav_kernel::layout::{WorldHeader, MAX_ROBOTS};
 use serde::Deserialize;
 use toml::Spanned;
 

@@ -12,12 +12,12 @@
 //! ```
 
 use crate::error::{Error, Result};
-use crate::fixed::{degrees_to_turn, metres_to_len, MAX_ARENA_M, Q30};
-use crate::layout::{
+use crate::model::motion::{Motion, MotionKind, MotionSpec};
+use amnav_kernel::fixed::{degrees_to_turn, metres_to_len, MAX_ARENA_M, Q30};
+use amnav_kernel::layout::{
     Edge, FixedParams, Mover, Obstacle, Waypoint, WorldHeader, MAX_OBSTACLES, MAX_POLYGON_VERTICES,
     OBSTACLE_CIRCLE, OBSTACLE_POLYGON,
 };
-use crate::model::motion::{Motion, MotionKind, MotionSpec};
 use serde::Deserialize;
 use std::ops::Range;
 use std::path::Path;
@@ -348,7 +348,7 @@ fn polygon_edges(v: &[(i32, i32)]) -> Vec<Edge> {
 /// A run's worlds in its folder's definition: the first one's name, how many, and one
 /// fingerprint over all their geometries.
 pub fn worlds_json(worlds: &[World]) -> serde_json::Value {
-    let mut h = crate::rng::Fnv1a::default();
+    let mut h = amnav_kernel::rng::Fnv1a::default();
     for w in worlds {
         h.write(&w.fingerprint().to_le_bytes());
     }
@@ -709,7 +709,7 @@ impl Ctx<'_> {
 impl World {
     /// FNV-1a of the fixed-point geometry: what the engine reads of the world.
     pub fn fingerprint(&self) -> u32 {
-        let mut h = crate::rng::Fnv1a::default();
+        let mut h = amnav_kernel::rng::Fnv1a::default();
         h.write(bytemuck::bytes_of(&self.header));
         h.write(bytemuck::cast_slice(&self.obstacles));
         h.write(bytemuck::cast_slice(&self.edges));
@@ -865,9 +865,9 @@ impl World {
             ..bytemuck::Zeroable::zeroed()
         };
         let scene = self.scene_for_checks(&params);
-        let mut standing = crate::cpu::movers::STILL;
-        standing.offsets[1..].fill(crate::cpu::movers::AWAY);
-        crate::cpu::kinematics::collides::<true>(&scene, &standing, h.start_x, h.start_y)
+        let mut standing = amnav_kernel::cpu::movers::STILL;
+        standing.offsets[1..].fill(amnav_kernel::cpu::movers::AWAY);
+        amnav_kernel::cpu::kinematics::collides::<true>(&scene, &standing, h.start_x, h.start_y)
     }
 
     /// Whether a disc of radius `r` (length units) at `(x, y)` overlaps obstacle `o`, by the
@@ -878,11 +878,11 @@ impl World {
             ..bytemuck::Zeroable::zeroed()
         };
         let scene = self.scene_for_checks(&params);
-        crate::cpu::kinematics::disc_meets_obstacle(&scene, o, x, y, r)
+        amnav_kernel::cpu::kinematics::disc_meets_obstacle(&scene, o, x, y, r)
     }
 
-    fn scene_for_checks<'a>(&'a self, params: &'a FixedParams) -> crate::cpu::Scene<'a> {
-        crate::cpu::Scene {
+    fn scene_for_checks<'a>(&'a self, params: &'a FixedParams) -> amnav_kernel::cpu::Scene<'a> {
+        amnav_kernel::cpu::Scene {
             world: &self.header,
             obstacles: &self.obstacles,
             edges: &self.edges,
@@ -949,14 +949,14 @@ impl World {
             ..bytemuck::Zeroable::zeroed()
         };
         let scene = self.scene_for_checks(&params);
-        let places = crate::cpu::movers::place_all(&scene, t);
+        let places = amnav_kernel::cpu::movers::place_all(&scene, t);
         self.obstacles
             .iter()
             .map(|o| {
                 let (x, y) = places.of(o);
                 (
-                    crate::fixed::len_to_metres(x as i64),
-                    crate::fixed::len_to_metres(y as i64),
+                    amnav_kernel::fixed::len_to_metres(x as i64),
+                    amnav_kernel::fixed::len_to_metres(y as i64),
                 )
             })
             .collect()
@@ -1001,7 +1001,7 @@ impl World {
                     self.obstacles[i].mover,
                     label(&self.shapes, i),
                     m.path.len(),
-                    crate::fixed::len_to_metres(mover.length as i64),
+                    amnav_kernel::fixed::len_to_metres(mover.length as i64),
                     super::number(m.speed),
                     super::number(m.phase)
                 )
