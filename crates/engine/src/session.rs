@@ -15,8 +15,8 @@
 //! world `key mod n` of the session's n worlds, and the key seeds its random streams (sensor
 //! noise). Nothing depends on the number of environments, the order of resets or the backend.
 
-pub use crate::batch::stepping::{Control, Signals, OBSERVATION_SIZE};
-use crate::batch::stepping::{Last, Seen, Stepper};
+pub use crate::batch::stepping::{Control, ObservationsMut, Signals, OBSERVATION_SIZE};
+use crate::batch::stepping::{Frame, Last, Stepper};
 use crate::batch::{Batch, Outcome};
 use crate::error::{Error, Result};
 use crate::model::params::Params;
@@ -125,26 +125,6 @@ impl Observations {
     }
 }
 
-/// Arrays of the caller's that a call writes what it gives back into, a row per environment,
-/// as [`Observations`] holds them: the parallel pass that finishes a call writes each
-/// environment's row in place, and nothing is copied or allocated on the way.
-pub struct ObservationsMut<'a> {
-    /// `OBSERVATION_SIZE` floats per environment ([`OBSERVATION_FIELDS`]).
-    pub values: &'a mut [f32],
-    /// The scalar reward.
-    pub rewards: &'a mut [f32],
-    /// The episode reached the target.
-    pub terminated: &'a mut [bool],
-    /// The episode ended without reaching it.
-    pub truncated: &'a mut [bool],
-    /// The model's signals.
-    pub signals: &'a mut [Signals],
-    /// The environment's robot has ended its episode.
-    pub done: &'a mut [bool],
-    /// The environment's robot has reached its target in this episode.
-    pub reached: &'a mut [bool],
-}
-
 impl ObservationsMut<'_> {
     /// Refuses rows that are not `n` environments' (the field named).
     fn check(&self, n: usize) -> Result<()> {
@@ -207,8 +187,6 @@ pub struct Session {
     reached: Vec<bool>,
     /// What each environment was after the last call, for the step's signals and flags.
     last: Vec<Last>,
-    /// What each environment was seen as at the end of the last call.
-    seen: Vec<Seen>,
     actions: Vec<u32>,
     /// The agent's own moves (action [`AGENT_MOVE`]), and the wheel speeds it gave each
     /// environment last, which its observation then shows: both from its first step of its
@@ -306,7 +284,6 @@ impl Session {
             keys: seeds.clone(),
             seeds,
             last: vec![Last::default(); n],
-            seen: Vec::new(),
             actions: vec![NO_ACTION; n],
             moves: Vec::new(),
             commanded: None,
@@ -493,23 +470,34 @@ impl Session {
         if let Some(reset) = reset {
             self.begin_episodes(Some(reset), None)?;
         }
-        self.commanded.get_or_insert_with(|| vec![[0.0; 2]; n]);
+        let commanded = self.commanded.get_or_insert_with(|| vec![[0.0; 2]; n]);
         self.moves.resize(n, Move::default());
         let (lo, hi) = self.params.wheel_range();
         let speed = |k: u32| lo + (hi - lo) * k as f64 / denominator as f64;
-        // Each environment's move, in parallel: a few conversions of f64 an environment.
-        let params = &self.params;
-        self.moves
-            .par_iter_mut()
-            .zip(grid.par_iter())
+        // Each environment's move, action and wheels shown, in parallel: a few conversions of
+        // f64 an environment. The wheels are as `command` has them.
+        let (params, last) = (&self.params, &self.last);
+        (
+            self.moves.par_iter_mut(),
+            self.actions.par_iter_mut(),
+            commanded.par_iter_mut(),
+            grid.par_iter(),
+            last.par_iter(),
+        )
+            .into_par_iter()
+            .enumerate()
             .with_min_len(256)
-            .for_each(|(m, g)| *m = params.move_of(speed(g[0]), speed(g[1])));
-        for (i, g) in grid.iter().enumerate() {
-            let resets = reset.is_some_and(|r| r[i]);
-            self.actions[i] = if resets { NO_ACTION } else { AGENT_MOVE };
-            let wheels = [speed(g[0]) as f32, speed(g[1]) as f32];
-            self.command(i, reset, (!resets).then_some(wheels));
-        }
+            .for_each(|(i, (m, action, shown, g, last))| {
+                let (left, right) = (speed(g[0]), speed(g[1]));
+                *m = params.move_of(left, right);
+                let resets = reset.is_some_and(|r| r[i]);
+                *action = if resets { NO_ACTION } else { AGENT_MOVE };
+                if resets {
+                    *shown = [0.0; 2];
+                } else if !last.done {
+                    *shown = [left as f32, right as f32];
+                }
+            });
         self.call(reset, reset.is_some(), rows)
     }
 
@@ -583,6 +571,10 @@ impl Session {
         let robots = self.robots;
         if let Some(mask) = mask {
             whole_worlds(mask, robots)?;
+            if !mask.contains(&true) {
+                // Nothing to begin: most of an agent's steps.
+                return Ok(());
+            }
         }
         let worlds = self.worlds.len() as u32;
         for env in 0..n {
@@ -627,16 +619,8 @@ impl Session {
             ));
         }
         // Nothing to observe: the built-in controller's records are what it gives.
-        self.seen.resize(self.len(), Seen::default());
-        let nothing = |_: usize, _: &Sight| Seen::default();
-        self.stepper.advance(
-            Control::Memory,
-            &self.actions,
-            None,
-            steps,
-            &nothing,
-            &mut self.seen,
-        )?;
+        self.stepper
+            .advance(Control::Memory, &self.actions, None, steps, None)?;
         Ok(self
             .stepper
             .states()?
@@ -730,168 +714,190 @@ impl Session {
         Ok(())
     }
 
-    /// Advances every environment under the agent's actions, each seen as it ends its call
-    /// (on the CPU, in the same parallel pass), then writes the rows, a world's robots in one
-    /// parallel task. A `reset` call's environments that `mask` selects begin an episode:
-    /// nothing happened in them yet.
+    /// Advances every environment under the agent's actions, then sees each world's robots
+    /// into `rows` (on the CPU in the parallel task that stepped them). A `reset` call's
+    /// environments that `mask` selects begin an episode: nothing happened in them yet.
     fn call(
         &mut self,
         mask: Option<&[bool]>,
         reset: bool,
         rows: &mut ObservationsMut<'_>,
     ) -> Result<()> {
-        let n = self.len();
-        let p = self.fixed;
-        let wheels = [0, 1, 2, 3].map(|a| {
-            let (l, r) = self.params.wheel_speeds(a);
-            (l as f32, r as f32)
-        });
-        let weights = self.weights;
-        let last = &self.last;
-        let see = |i: usize, s: &Sight| {
-            let fresh = reset && mask.is_none_or(|m| m[i]);
-            see_one(s, &last[i], fresh, &p, &wheels, &weights)
+        let seeing = Seeing {
+            mask,
+            reset,
+            p: &self.fixed,
+            wheels: [0, 1, 2, 3].map(|a| {
+                let (l, r) = self.params.wheel_speeds(a);
+                (l as f32, r as f32)
+            }),
+            weights: self.weights,
+            commanded: self.commanded.as_deref(),
         };
-        let seen = &mut self.seen;
-        seen.resize(n, Seen::default());
+        let see =
+            |first: usize, sights: &[Sight], frame: Frame<'_>| seeing.run(first, sights, frame);
+        let frame = Frame {
+            robots: self.robots,
+            rows: rows.reborrow(),
+            last: &mut self.last,
+            reached: &mut self.reached,
+        };
         let moves = (!self.moves.is_empty()).then_some(&self.moves[..]);
-        self.stepper
-            .advance(self.control, &self.actions, moves, AGENT_BUDGET, &see, seen)?;
-        let r = self.robots;
-        let decisions: u64 = (
-            self.seen.par_chunks(r),
-            self.last.par_chunks_mut(r),
-            self.reached.par_chunks_mut(r),
-            rows.values.par_chunks_mut(r * OBSERVATION_SIZE),
-            rows.rewards.par_chunks_mut(r),
-            rows.terminated.par_chunks_mut(r),
-            rows.truncated.par_chunks_mut(r),
-            rows.signals.par_chunks_mut(r),
-            rows.done.par_chunks_mut(r),
-            rows.reached.par_chunks_mut(r),
-        )
-            .into_par_iter()
-            .with_min_len((64 / r).max(1))
-            .map(
-                |(
-                    seen,
-                    last,
-                    reached,
-                    values,
-                    rewards,
-                    terminated,
-                    truncated,
-                    signals,
-                    done,
-                    arrived,
-                )| {
-                    let world = WorldRows {
-                        values,
-                        rewards,
-                        terminated,
-                        truncated,
-                        signals,
-                        done,
-                        reached: arrived,
-                    };
-                    finish_world(seen, last, reached, world)
-                },
-            )
-            .sum();
-        self.decisions += decisions;
-        if let Some(commanded) = &self.commanded {
-            // The wheel speeds the agent gave last, in place of the logged move's.
-            rows.values
-                .par_chunks_mut(OBSERVATION_SIZE)
-                .zip(commanded.par_iter())
-                .for_each(|(values, c)| values[5..7].copy_from_slice(c));
-        }
+        self.decisions += self.stepper.advance(
+            self.control,
+            &self.actions,
+            moves,
+            AGENT_BUDGET,
+            Some((&see, frame)),
+        )?;
         Ok(())
     }
 }
 
-/// One world's rows of a call's [`ObservationsMut`].
-struct WorldRows<'a> {
-    values: &'a mut [f32],
-    rewards: &'a mut [f32],
-    terminated: &'a mut [bool],
-    truncated: &'a mut [bool],
-    signals: &'a mut [Signals],
-    done: &'a mut [bool],
-    reached: &'a mut [bool],
+/// What a call's seeing reads beside the frame: which environments begin an episode, the
+/// parameters, the four actions' wheel speeds, the reward's weights and the wheel speeds the
+/// agent gave last, when it gave its own.
+struct Seeing<'a> {
+    mask: Option<&'a [bool]>,
+    reset: bool,
+    p: &'a amnav_kernel::layout::FixedParams,
+    wheels: [(f32, f32); 4],
+    weights: RewardWeights,
+    commanded: Option<&'a [[f32; 2]]>,
 }
 
-/// Writes one world's rows from what its robots were seen as, and updates what they were
-/// (`last`) and whether each has reached its target in the episode; the decisions they made.
-/// An episode ends for a world when the last of its robots is done: then each of its robots
-/// terminates (it reached its target) or is truncated (it did not).
-fn finish_world(seen: &[Seen], last: &mut [Last], reached: &mut [bool], out: WorldRows<'_>) -> u64 {
-    let mut decisions = 0u64;
-    for (i, seen) in seen.iter().enumerate() {
-        out.values[i * OBSERVATION_SIZE..(i + 1) * OBSERVATION_SIZE].copy_from_slice(&seen.values);
-        out.signals[i] = seen.signals;
-        out.rewards[i] = seen.reward;
-        reached[i] = (reached[i] || seen.terminated) && !seen.fresh;
-        out.reached[i] = reached[i];
-        out.done[i] = seen.last.done;
-        decisions += seen.decisions as u64;
-    }
-    let was = last.iter().all(|l| l.done);
-    let ended = out.done.iter().all(|&d| d) && !was;
-    for (i, seen) in seen.iter().enumerate() {
-        out.terminated[i] = ended && reached[i];
-        out.truncated[i] = ended && !reached[i];
-        last[i] = seen.last;
-    }
-    decisions
+/// What one environment's step was, seen against what it was before.
+struct Step {
+    signals: Signals,
+    reward: f32,
+    /// Its robot ended its episode at the target in the step.
+    reached: bool,
+    decisions: u32,
+    /// What it now is.
+    last: Last,
 }
 
-/// Sees environment sight `s` after a call, against `last` (what it was after the one
-/// before): its observation, its step's signals, reward and ends, and the decisions it made.
-/// A `fresh` episode (just reset) made none.
-fn see_one(
+impl Seeing<'_> {
+    /// Sees a run of whole worlds' robots, environments `first ..`, from their sights at the
+    /// end of a call: writes their rows, and updates what each was (`frame.last`) and whether
+    /// each has reached its target in the episode; the decisions they made. An episode ends
+    /// for a world when the last of its robots is done: then each of its robots terminates (it
+    /// reached its target) or is truncated (it did not).
+    fn run(&self, first: usize, sights: &[Sight], frame: Frame<'_>) -> u64 {
+        let Frame {
+            robots: r,
+            mut rows,
+            last,
+            reached,
+        } = frame;
+        let mut decisions = 0u64;
+        if r == 1 {
+            // A robot alone: its world's episode is its own.
+            for (i, s) in sights.iter().enumerate() {
+                let was = last[i].done;
+                decisions += self.see(first, i, s, &mut rows, last, reached);
+                let ended = rows.done[i] && !was;
+                rows.terminated[i] = ended && reached[i];
+                rows.truncated[i] = ended && !reached[i];
+            }
+            return decisions;
+        }
+        for (w, world) in sights.chunks(r).enumerate() {
+            let robots = w * r..(w + 1) * r;
+            let was = last[robots.clone()].iter().all(|l| l.done);
+            for (i, s) in robots.clone().zip(world) {
+                decisions += self.see(first, i, s, &mut rows, last, reached);
+            }
+            let ended = rows.done[robots.clone()].iter().all(|&d| d) && !was;
+            for i in robots {
+                rows.terminated[i] = ended && reached[i];
+                rows.truncated[i] = ended && !reached[i];
+            }
+        }
+        decisions
+    }
+
+    /// Sees the run's environment `i` (environment `first + i`) from its sight `s`: writes its
+    /// row but for its episode's end, which is its world's, and updates what it was and
+    /// whether it has reached its target; the decisions it made.
+    #[inline(always)]
+    fn see(
+        &self,
+        first: usize,
+        i: usize,
+        s: &Sight,
+        rows: &mut ObservationsMut<'_>,
+        last: &mut [Last],
+        reached: &mut [bool],
+    ) -> u64 {
+        let env = first + i;
+        let fresh = self.reset && self.mask.is_none_or(|m| m[env]);
+        let values = &mut rows.values[i * OBSERVATION_SIZE..(i + 1) * OBSERVATION_SIZE];
+        observe_one(s, self.p, &self.wheels, values);
+        if let Some(commanded) = self.commanded {
+            // The wheel speeds the agent gave last, in place of the logged move's.
+            values[5..7].copy_from_slice(&commanded[env]);
+        }
+        let step = step_one(s, &last[i], fresh, self.p, &self.weights);
+        rows.signals[i] = step.signals;
+        rows.rewards[i] = step.reward;
+        reached[i] = (reached[i] || step.reached) && !fresh;
+        rows.reached[i] = reached[i];
+        rows.done[i] = step.last.done;
+        last[i] = step.last;
+        step.decisions as u64
+    }
+}
+
+/// Environment sight `s`'s step, against `last` (what it was after the call before): its
+/// signals, reward and ends, and the decisions it made. A `fresh` episode (just reset) made
+/// none.
+fn step_one(
     s: &Sight,
     last: &Last,
     fresh: bool,
     p: &amnav_kernel::layout::FixedParams,
-    wheels: &[(f32, f32); 4],
     weights: &RewardWeights,
-) -> Seen {
-    let mut seen = Seen {
-        fresh,
-        ..Seen::default()
-    };
-    observe_one(s, p, wheels, &mut seen.values);
+) -> Step {
     let done = s.flags & STATE_DONE != 0;
     let counts = s.counts();
-    seen.last = Last {
+    let now = Last {
         counts,
         decision: s.decision,
         contacts: s.contacts,
         done: done && !fresh,
     };
     if fresh {
-        return seen;
+        return Step {
+            signals: Signals::default(),
+            reward: 0.0,
+            reached: false,
+            decisions: 0,
+            last: now,
+        };
     }
     let ended = done && !last.done;
     let reached = ended && s.distance < p.target_radius;
     let mut signals = signals(&last.counts, &counts);
-    signals.contact = s.contacts.wrapping_sub(last.contacts).min(1) as u8;
-    seen.reward = weights.reward * signals.reward as f32
+    signals.contact = (s.contacts != last.contacts) as u8;
+    let reward = weights.reward * signals.reward as f32
         + weights.obstacle * signals.obstacle as f32
         + weights.target * signals.target as f32
         + weights.stall * signals.stall as f32
         + if reached { weights.reached } else { 0.0 };
-    seen.signals = signals;
-    seen.terminated = reached;
-    seen.truncated = ended && !reached;
-    seen.decisions = s.decision.wrapping_sub(last.decision);
-    seen
+    Step {
+        signals,
+        reward,
+        reached,
+        decisions: s.decision.wrapping_sub(last.decision),
+        last: now,
+    }
 }
 
 /// The step's signals: what each count gained.
 fn signals(before: &Counts, after: &Counts) -> Signals {
-    let d = |a: u32, b: u32| a.wrapping_sub(b).min(1) as u8;
+    // A count only grows: it gained when it differs.
+    let d = |a: u32, b: u32| (a != b) as u8;
     Signals {
         reward: d(after.rewards, before.rewards),
         obstacle: d(after.obstacle_punishments, before.obstacle_punishments),
@@ -977,6 +983,9 @@ fn uniform_robots(batch: &Batch) -> Result<usize> {
 
 /// Refuses a reset mask that parts a world's robots: they begin their episodes together.
 fn whole_worlds(mask: &[bool], robots: usize) -> Result<()> {
+    if robots == 1 {
+        return Ok(());
+    }
     for (g, rows) in mask.chunks(robots).enumerate() {
         if rows.iter().any(|&m| m != rows[0]) {
             return Err(bad(

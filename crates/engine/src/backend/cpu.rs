@@ -3,15 +3,16 @@
 //! at a time; a batch ([`Cpu`] as an [`Engine`]) is the same stepper under the memory, run to
 //! the end of every instance's last trial, a chunk of instances at a time.
 
-use crate::batch::stepping::{Control, See, Seen, Stepper, Watch};
+use crate::batch::stepping::{Control, Frame, See, Stepper, Watch};
 use crate::batch::{Compiled, Engine, EngineInfo, Outcome, RunOptions};
 use crate::error::{Error, Result};
 use amnav_kernel::cpu::heat::Heat;
 use amnav_kernel::cpu::robots::{advance_group, Group};
 use amnav_kernel::cpu::sight::sight;
 use amnav_kernel::cpu::trial::{advance, init, Policy};
-use amnav_kernel::layout::{Instance, Move, State, TraceEntry, TrialRecord, MAX_ROBOTS};
+use amnav_kernel::layout::{Instance, Move, Sight, State, TraceEntry, TrialRecord, MAX_ROBOTS};
 use bytemuck::Zeroable;
+use rayon::iter::Either;
 use rayon::prelude::*;
 use std::borrow::Cow;
 use std::collections::HashMap;
@@ -233,19 +234,33 @@ impl<'a> CpuStepper<'a> {
     }
 
     /// Builds the memory of every environment that has none, then steps each for at most
-    /// `budget` steps under `control` (a world's robots together, in one task); with `seen`,
-    /// each environment is seen as its step ends, in the same task.
+    /// `budget` steps under `control`, a world in one task; with `seen`, a run of worlds in
+    /// one task ([`Call::step_run`]), whose robots are seen into the frame as their step
+    /// ends. The decisions the seeing counts.
     fn step_all(
         &mut self,
         control: Control,
         actions: &[u32],
         moves: Option<&[Move]>,
         budget: u32,
-        seen: Option<(&See<'_>, &mut [Seen])>,
-    ) {
-        let (see, seen) = match seen {
-            Some((see, seen)) => (Some(see), seen),
-            None => (None, &mut [][..]),
+        seen: Option<(&See<'_>, Frame<'_>)>,
+    ) -> u64 {
+        let (r, stride) = (self.robots, self.compiled.stride);
+        // A world a task without seeing, as a batch runs; runs of worlds with it.
+        let size = match seen {
+            Some(_) => run_size(self.states.len(), r),
+            None => r,
+        };
+        let runs = self.states.len().div_ceil(size);
+        let (see, frames) = match seen {
+            Some((see, frame)) => {
+                debug_assert_eq!(frame.robots, r, "a frame of the stepper's worlds");
+                (Some(see), Either::Left(frame.split(size).map(Some)))
+            }
+            None => (
+                None,
+                Either::Right(rayon::iter::repeat_n((), runs).map(|_| None)),
+            ),
         };
         let call = Call {
             control,
@@ -257,20 +272,33 @@ impl<'a> CpuStepper<'a> {
             watch: self.recording.watch,
             bindings: self.compiled.bindings(),
             instances: &self.compiled.instances[self.members.clone()],
-            stride: self.compiled.stride,
+            stride,
+            robots: r,
         };
-        let (r, stride) = (self.robots, self.compiled.stride);
-        let groups = self.states.len() / r;
         let traces = &mut self.recording.traces;
-        (self.states.par_chunks_mut(r))
-            .zip(self.records.par_chunks_mut(stride * r))
-            .zip(chunks_or_none(seen, r, groups))
-            .zip(chunks_or_none(traces, r, groups))
+        (self.states.par_chunks_mut(size))
+            .zip(self.records.par_chunks_mut(stride * size))
+            .zip(frames)
+            .zip(chunks_or_none(traces, size, runs))
             .enumerate()
-            .for_each(|(g, (((states, records), seen), traces))| {
-                call.step_world(g * r, states, records, seen, traces)
-            });
+            .map(|(k, (((states, records), frame), traces))| {
+                call.step_run(k * size, states, records, frame, traces)
+            })
+            .sum()
     }
+}
+
+/// The most environments one task steps and sees together under an agent: the session's
+/// seeing then runs once for them all, on sights held on the stack.
+const RUN: usize = 64;
+const _: () = assert!(RUN >= MAX_ROBOTS, "a run holds a world of the most robots");
+
+/// The environments of a task's run among `envs` in worlds of `robots`: whole worlds, at most
+/// [`RUN`] environments (or one world), and few enough that every thread has several runs.
+fn run_size(envs: usize, robots: usize) -> usize {
+    let worlds = envs / robots;
+    let per_thread = worlds / (8 * rayon::current_num_threads()).max(1);
+    per_thread.clamp(1, (RUN / robots).max(1)) * robots
 }
 
 /// `items` in chunks of `size`, each `Some`, then `None`s to make `count` in all: a slice
@@ -299,6 +327,8 @@ struct Call<'c> {
     /// The environments' instances.
     instances: &'c [Instance],
     stride: usize,
+    /// The robots of each world.
+    robots: usize,
 }
 
 impl Call<'_> {
@@ -314,6 +344,35 @@ impl Call<'_> {
         }
     }
 
+    /// Steps a run of whole worlds, environments `first ..` (`states.len()` of them), a
+    /// world at a time ([`Call::step_world`]); then, with a frame, sees them into it (the
+    /// decisions the seeing counts).
+    fn step_run(
+        &self,
+        first: usize,
+        states: &mut [State],
+        records: &mut [TrialRecord],
+        frame: Option<Frame<'_>>,
+        mut traces: Option<&mut [Option<Vec<TraceEntry>>]>,
+    ) -> u64 {
+        let r = self.robots;
+        for (w, (states, records)) in states
+            .chunks_mut(r)
+            .zip(records.chunks_mut(self.stride * r))
+            .enumerate()
+        {
+            let traces = traces.as_deref_mut().map(|t| &mut t[w * r..(w + 1) * r]);
+            self.step_world(first + w * r, states, records, traces);
+        }
+        let (Some(see), Some(frame)) = (self.see, frame) else {
+            return 0;
+        };
+        // On the stack (a short run repeats its last): seeing allocates nothing.
+        let n = states.len();
+        let sights: [Sight; RUN] = std::array::from_fn(|k| sight(&states[k.min(n - 1)]));
+        see(first, &sights[..n], frame)
+    }
+
     /// Steps the robots of one world, environments `first ..` (`states.len()` of them): a
     /// robot alone by [`advance`], several together by [`advance_group`]. A stopped batch
     /// skips the worlds it has not begun; its outcome is discarded.
@@ -322,7 +381,6 @@ impl Call<'_> {
         first: usize,
         states: &mut [State],
         records: &mut [TrialRecord],
-        seen: Option<&mut [Seen]>,
         traces: Option<&mut [Option<Vec<TraceEntry>>]>,
     ) {
         if self.watch.is_some_and(|w| w.options.stopped()) {
@@ -348,11 +406,6 @@ impl Call<'_> {
             );
         } else {
             self.step_robots(first, states, records, traces);
-        }
-        if let (Some(see), Some(seen)) = (self.see, seen) {
-            for (k, (seen, state)) in seen.iter_mut().zip(states.iter()).enumerate() {
-                *seen = see(first + k, &sight(state));
-            }
         }
         if let Some(watch) = self.watch {
             let decisions = records.iter().map(|r| r.decisions as u64).sum();
@@ -406,11 +459,9 @@ impl Stepper for CpuStepper<'_> {
         actions: &[u32],
         moves: Option<&[Move]>,
         budget: u32,
-        see: &See<'_>,
-        seen: &mut [Seen],
-    ) -> Result<()> {
-        self.step_all(control, actions, moves, budget, Some((see, seen)));
-        Ok(())
+        seen: Option<(&See<'_>, Frame<'_>)>,
+    ) -> Result<u64> {
+        Ok(self.step_all(control, actions, moves, budget, seen))
     }
 
     fn states(&mut self) -> Result<&[State]> {

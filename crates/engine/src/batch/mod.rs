@@ -285,9 +285,8 @@ pub fn check_session_memory(envs: usize, trials: usize) -> Result<()> {
             reason: format!("{envs} is more than {MAX_ENVS} environments"),
         });
     }
-    // Its state, what the session saw of it and gives back of it, and its records.
+    // Its state, what the session keeps of it and gives back of it, and its records.
     let held = std::mem::size_of::<State>()
-        + std::mem::size_of::<stepping::Seen>()
         + std::mem::size_of::<stepping::Last>()
         + std::mem::size_of::<Instance>()
         + 4 * stepping::OBSERVATION_SIZE

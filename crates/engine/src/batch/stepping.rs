@@ -6,6 +6,7 @@
 use crate::error::Result;
 use amnav_kernel::layout::{Counts, Instance, Move, Sight, State, TrialRecord};
 use bytemuck::Zeroable;
+use rayon::prelude::*;
 
 /// Floats per environment in an observation (`amnav::Observations::values`).
 pub const OBSERVATION_SIZE: usize = 13;
@@ -84,30 +85,107 @@ impl Default for Last {
     }
 }
 
-/// What a session makes of one environment at the end of a call: its observation, its step
-/// and what it now is.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct Seen {
-    /// The observation, [`OBSERVATION_SIZE`] floats.
-    pub values: [f32; OBSERVATION_SIZE],
-    /// What happened in the step.
-    pub signals: Signals,
-    /// The step's reward.
-    pub reward: f32,
-    /// The episode ended at the target.
-    pub terminated: bool,
-    /// The episode ended without reaching the target.
-    pub truncated: bool,
-    /// Decisions made in the call.
-    pub decisions: u32,
-    /// The episode began in the call: nothing happened in it yet.
-    pub fresh: bool,
-    /// What the environment now is.
-    pub last: Last,
+/// Arrays of the caller's that a call writes what it gives back into, a row per environment
+/// (`amnav::Observations` holds them): the parallel pass that steps each world writes its rows
+/// in place, and nothing is copied or allocated on the way.
+pub struct ObservationsMut<'a> {
+    /// `OBSERVATION_SIZE` floats per environment (`amnav::OBSERVATION_FIELDS`).
+    pub values: &'a mut [f32],
+    /// The scalar reward.
+    pub rewards: &'a mut [f32],
+    /// The episode reached the target.
+    pub terminated: &'a mut [bool],
+    /// The episode ended without reaching it.
+    pub truncated: &'a mut [bool],
+    /// The model's signals.
+    pub signals: &'a mut [Signals],
+    /// The environment's robot has ended its episode.
+    pub done: &'a mut [bool],
+    /// The environment's robot has reached its target in this episode.
+    pub reached: &'a mut [bool],
 }
 
-/// How a session sees environment i at the end of a call, from its [`Sight`].
-pub type See<'a> = dyn Fn(usize, &Sight) -> Seen + Sync + 'a;
+impl<'a> ObservationsMut<'a> {
+    /// The same rows, borrowed for a shorter while.
+    pub fn reborrow(&mut self) -> ObservationsMut<'_> {
+        ObservationsMut {
+            values: self.values,
+            rewards: self.rewards,
+            terminated: self.terminated,
+            truncated: self.truncated,
+            signals: self.signals,
+            done: self.done,
+            reached: self.reached,
+        }
+    }
+
+    /// The rows of each run of `size` environments, in parallel.
+    fn split(self, size: usize) -> impl IndexedParallelIterator<Item = ObservationsMut<'a>> {
+        (
+            self.values.par_chunks_mut(size * OBSERVATION_SIZE),
+            self.rewards.par_chunks_mut(size),
+            self.terminated.par_chunks_mut(size),
+            self.truncated.par_chunks_mut(size),
+            self.signals.par_chunks_mut(size),
+            self.done.par_chunks_mut(size),
+            self.reached.par_chunks_mut(size),
+        )
+            .into_par_iter()
+            .map(
+                |(values, rewards, terminated, truncated, signals, done, reached)| {
+                    ObservationsMut {
+                        values,
+                        rewards,
+                        terminated,
+                        truncated,
+                        signals,
+                        done,
+                        reached,
+                    }
+                },
+            )
+    }
+}
+
+/// What a call sees its environments into: the caller's rows, and what the session keeps of
+/// each environment between calls. A stepper splits it into runs of whole worlds
+/// ([`Frame::split`]) and hands each run's share to the session's [`See`], on the CPU in the
+/// task that stepped those worlds.
+pub struct Frame<'a> {
+    /// The robots of a world: its environments are consecutive, robot 0 first.
+    pub robots: usize,
+    /// The caller's rows.
+    pub rows: ObservationsMut<'a>,
+    /// What each environment was after the call before, for its step's signals and flags.
+    pub last: &'a mut [Last],
+    /// Whether each environment's robot has reached its target in its episode.
+    pub reached: &'a mut [bool],
+}
+
+impl<'a> Frame<'a> {
+    /// Its runs of `size` environments (whole worlds), in parallel: a frame of each.
+    pub fn split(self, size: usize) -> impl IndexedParallelIterator<Item = Frame<'a>> {
+        debug_assert_eq!(size % self.robots, 0, "a frame splits into whole worlds");
+        let r = self.robots;
+        (
+            self.rows.split(size),
+            self.last.par_chunks_mut(size),
+            self.reached.par_chunks_mut(size),
+        )
+            .into_par_iter()
+            .map(move |(rows, last, reached)| Frame {
+                robots: r,
+                rows,
+                last,
+                reached,
+            })
+    }
+}
+
+/// How a session sees a run of whole worlds' robots at the end of a call: environments
+/// `first ..`, one for each of `sights`, into the run's share of the call's [`Frame`]; the
+/// decisions they made in the call.
+pub type See<'a> = dyn Fn(usize, &[Sight], Frame<'_>) -> u64 + Sync + 'a;
 
 /// Who picks the actions.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -136,20 +214,19 @@ pub trait Stepper: Send + Sync {
     /// Overwrites environment `env`'s instance and state.
     fn write(&mut self, env: usize, instance: Instance, state: State) -> Result<()>;
     /// Builds the memory of every environment that has none, then runs each for at most
-    /// `budget` steps under `control`, with `actions` (one per environment) for an agent;
-    /// under an agent, `seen[i]` is what `see` makes of environment i's sight at the end.
+    /// `budget` steps under `control`, with `actions` (one per environment) for an agent.
     /// `moves`, when given, are the moves of the environments whose action is
-    /// [`amnav_kernel::layout::AGENT_MOVE`].
-    #[allow(clippy::too_many_arguments)]
+    /// [`amnav_kernel::layout::AGENT_MOVE`]. With `seen`, each world's robots are then seen
+    /// into the frame, by its `See` (on the CPU in the task that stepped them); the decisions
+    /// they made, as it counts them (0 without).
     fn advance(
         &mut self,
         control: Control,
         actions: &[u32],
         moves: Option<&[Move]>,
         budget: u32,
-        see: &See<'_>,
-        seen: &mut [Seen],
-    ) -> Result<()>;
+        seen: Option<(&See<'_>, Frame<'_>)>,
+    ) -> Result<u64>;
     /// Every environment's state as of the last call.
     fn states(&mut self) -> Result<&[State]>;
     /// Every environment's records.

@@ -12,7 +12,7 @@
 use super::buffers::{Chunk, Shared};
 use super::plan::{ChunkPlan, Plan};
 use super::{Features, Gpu, GpuLimits, Pipelines};
-use crate::batch::stepping::{Control, See, Seen, Stepper, Watch};
+use crate::batch::stepping::{Control, Frame, See, Stepper, Watch};
 use crate::batch::{Compiled, GpuStats, RunOptions};
 use crate::error::{Error, Result};
 use amnav_kernel::layout::{Instance, Move, Sight, State, TrialRecord};
@@ -282,14 +282,12 @@ impl Stepper for GpuStepper<'_> {
         actions: &[u32],
         moves: Option<&[Move]>,
         budget: u32,
-        see: &See<'_>,
-        seen: &mut [Seen],
-    ) -> Result<()> {
+        seen: Option<(&See<'_>, Frame<'_>)>,
+    ) -> Result<u64> {
         if control == Control::Memory {
-            self.run_memory(budget, None)?;
             // The built-in controller's records are what it gives: nothing to see.
-            seen.fill(Seen::default());
-            return Ok(());
+            self.run_memory(budget, None)?;
+            return Ok(0);
         }
         // Under an agent `advance` builds the new episodes' memories itself (in one world of
         // several robots, `init` does).
@@ -305,12 +303,16 @@ impl Stepper for GpuStepper<'_> {
         }
         self.dispatch_for(budget, false, |_| Ok(()))?;
         self.read_sights()?;
-        self.sights
-            .par_iter()
-            .zip(seen.par_iter_mut())
+        let Some((see, frame)) = seen else {
+            return Ok(0);
+        };
+        // Runs of whole worlds of at most 64 environments, seen in parallel.
+        let size = (64 / frame.robots).max(1) * frame.robots;
+        Ok((self.sights.par_chunks(size))
+            .zip(frame.split(size))
             .enumerate()
-            .for_each(|(i, (s, seen))| *seen = see(i, s));
-        Ok(())
+            .map(|(k, (sights, frame))| see(k * size, sights, frame))
+            .sum())
     }
 
     fn states(&mut self) -> Result<&[State]> {
