@@ -47,6 +47,7 @@ pub struct Scene<'a> {
 }
 
 impl<'a> Bindings<'a> {
+    #[inline]
     pub fn scene(&self, instance: &Instance) -> Scene<'a> {
         let world = &self.worlds[instance.world as usize];
         let first = world.first_obstacle as usize;
