@@ -284,6 +284,13 @@ fn the_scan_for_flag_spellings_finds_them() {
     assert_eq!(literals(r#"f('"', "a \" b", "c")"#), vec!["a \\\" b", "c"]);
 }
 
+/// A scan's hits in `file` (line, code), each as `path:line: code` from the repository root.
+fn located(file: &Path, hits: Vec<(usize, String)>) -> impl Iterator<Item = String> {
+    let rel = file.strip_prefix(root()).unwrap().display().to_string();
+    hits.into_iter()
+        .map(move |(line, code)| format!("{rel}:{line}: {code}"))
+}
+
 #[test]
 fn no_library_crate_spells_a_flag() {
     let mut files = Vec::new();
@@ -296,10 +303,7 @@ fn no_library_crate_spells_a_flag() {
         let text = std::fs::read_to_string(file).unwrap();
         // A file's unit tests may say what a front end prints.
         let text = text.split("#[cfg(test)]").next().unwrap_or("");
-        for (line, code) in flag_spellings(text) {
-            let rel = file.strip_prefix(root()).unwrap().display().to_string();
-            found.push(format!("{rel}:{line}: {code}"));
-        }
+        found.extend(located(file, flag_spellings(text)));
     }
     assert!(
         found.is_empty(),
@@ -381,10 +385,7 @@ fn code_names_the_crate_whose_module_it_uses() {
         let this = root().join(file!());
         for file in files.into_iter().filter(|f| *f != this) {
             let text = std::fs::read_to_string(&file).unwrap();
-            for (line, code) in through_crate(&text, &foreign) {
-                let rel = file.strip_prefix(root()).unwrap().display().to_string();
-                found.push(format!("{rel}:{line}: {code}"));
-            }
+            found.extend(located(&file, through_crate(&text, &foreign)));
         }
     }
     assert!(

@@ -3,7 +3,7 @@
 //! at a time; a batch ([`Cpu`] as an [`Engine`]) is the same stepper under the memory, run to
 //! the end of every instance's last trial, a chunk of instances at a time.
 
-use crate::batch::stepping::{Control, Frame, See, Stepper, Watch};
+use crate::batch::stepping::{whole_worlds_run, Control, Frame, See, Stepper, Watch, SEEN_RUN};
 use crate::batch::{Compiled, Engine, EngineInfo, Outcome, RunOptions};
 use crate::error::{Error, Result};
 use amnav_kernel::cpu::heat::Heat;
@@ -288,17 +288,11 @@ impl<'a> CpuStepper<'a> {
     }
 }
 
-/// The most environments one task steps and sees together under an agent: the session's
-/// seeing then runs once for them all, on sights held on the stack.
-const RUN: usize = 64;
-const _: () = assert!(RUN >= MAX_ROBOTS, "a run holds a world of the most robots");
-
-/// The environments of a task's run among `envs` in worlds of `robots`: whole worlds, at most
-/// [`RUN`] environments (or one world), and few enough that every thread has several runs.
+/// The environments of a task's run among `envs` in worlds of `robots`, under an agent: whole
+/// worlds, at most [`SEEN_RUN`] environments (or one world), and few enough that every thread
+/// has several runs. The session's seeing then runs once for the run.
 fn run_size(envs: usize, robots: usize) -> usize {
-    let worlds = envs / robots;
-    let per_thread = worlds / (8 * rayon::current_num_threads()).max(1);
-    per_thread.clamp(1, (RUN / robots).max(1)) * robots
+    whole_worlds_run(envs / (8 * rayon::current_num_threads()), robots)
 }
 
 /// `items` in chunks of `size`, each `Some`, then `None`s to make `count` in all: a slice
@@ -369,7 +363,7 @@ impl Call<'_> {
         };
         // On the stack (a short run repeats its last): seeing allocates nothing.
         let n = states.len();
-        let sights: [Sight; RUN] = std::array::from_fn(|k| sight(&states[k.min(n - 1)]));
+        let sights: [Sight; SEEN_RUN] = std::array::from_fn(|k| sight(&states[k.min(n - 1)]));
         see(first, &sights[..n], frame)
     }
 

@@ -182,6 +182,17 @@ impl<'a> Frame<'a> {
     }
 }
 
+/// The most environments a stepper hands the session's [`See`] at once (whole worlds: a world
+/// of the most robots fits): a run's sights fit on the stack.
+pub const SEEN_RUN: usize = 64;
+const _: () = assert!(SEEN_RUN >= amnav_kernel::layout::MAX_ROBOTS);
+
+/// The environments of a run of at most `most` (up to [`SEEN_RUN`]) in worlds of `robots`:
+/// whole worlds, at least one.
+pub fn whole_worlds_run(most: usize, robots: usize) -> usize {
+    (most.min(SEEN_RUN) / robots).max(1) * robots
+}
+
 /// How a session sees a run of whole worlds' robots at the end of a call: environments
 /// `first ..`, one for each of `sights`, into the run's share of the call's [`Frame`]; the
 /// decisions they made in the call.

@@ -12,7 +12,7 @@
 use super::buffers::{Chunk, Shared};
 use super::plan::{ChunkPlan, Plan};
 use super::{Features, Gpu, GpuLimits, Pipelines};
-use crate::batch::stepping::{Control, Frame, See, Stepper, Watch};
+use crate::batch::stepping::{whole_worlds_run, Control, Frame, See, Stepper, Watch, SEEN_RUN};
 use crate::batch::{Compiled, GpuStats, RunOptions};
 use crate::error::{Error, Result};
 use amnav_kernel::layout::{Instance, Move, Sight, State, TrialRecord};
@@ -306,8 +306,8 @@ impl Stepper for GpuStepper<'_> {
         let Some((see, frame)) = seen else {
             return Ok(0);
         };
-        // Runs of whole worlds of at most 64 environments, seen in parallel.
-        let size = (64 / frame.robots).max(1) * frame.robots;
+        // Runs of whole worlds, seen in parallel.
+        let size = whole_worlds_run(SEEN_RUN, frame.robots);
         Ok((self.sights.par_chunks(size))
             .zip(frame.split(size))
             .enumerate()
