@@ -188,6 +188,36 @@ def _space(session) -> spaces.Box:
     return spaces.Box(low, high, dtype=np.float32)
 
 
+class _BatchBox(spaces.Box):
+    """The batched action space of the ``"wheels"`` and ``"graded"`` actions: Gymnasium's
+    own batched Box, whose :meth:`sample` draws the same values from the same generator in one
+    pass. Every bound is finite, so Gymnasium's four masked passes reduce to its uniform one,
+    and every environment's bounds are the same, so that one takes them as two numbers."""
+
+    def sample(self, mask: None = None, probability: None = None) -> np.ndarray:
+        # As Gymnasium: uniform over [low, high), integer levels over [low, high + 1).
+        high = self.high if self.dtype.kind == "f" else self.high.astype(np.int64) + 1
+        lo, hi = self.low.flat[0], high.flat[0]
+        if mask is not None or probability is not None or not self.is_bounded("both") or \
+                (self.low != lo).any() or (high != hi).any():
+            return super().sample(mask, probability)
+        u = self.np_random.uniform(low=float(lo), high=float(hi), size=self.shape)
+        if self.dtype.kind == "f":
+            return u.astype(self.dtype)
+        # Floored, and kept within the bounds, which a draw rounded up to high + 1 would pass.
+        levels = np.floor(u).astype(self.dtype)
+        return np.clip(levels, self.low, self.high, out=levels)
+
+
+def _batch_actions(single: spaces.Space, n: int) -> spaces.Space:
+    """``n`` environments' actions of ``single``: Gymnasium's batched space, a Box of the
+    wheels or levels as a :class:`_BatchBox`."""
+    batched = batch_space(single, n)
+    if type(batched) is spaces.Box:
+        return _BatchBox(batched.low, batched.high, dtype=batched.dtype, seed=batched.np_random)
+    return batched
+
+
 class NavVectorEnv(VectorEnv):
     """``num_envs`` robots in ``world`` (a World, a world file, a shipped name, a family file
     or a shipped family's name with ``worlds=(A, B)``), each driven by the agent's actions.
@@ -287,7 +317,7 @@ class NavVectorEnv(VectorEnv):
             "graded": spaces.MultiDiscrete([int(levels), int(levels)]),
         }[action_type]
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
-        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self.action_space = _batch_actions(self.single_action_space, self.num_envs)
         n = self.num_envs
         self._out = (
             np.zeros((n, len(OBSERVATION_FIELDS)), dtype=np.float32),
@@ -369,8 +399,10 @@ class NavVectorEnv(VectorEnv):
             reset = self._autoreset if next_step else None
             if self.action_type == "discrete":
                 self._session.step(actions, reset)
-            else:
+            elif self.action_type == "graded":
                 self._session.step_wheels(actions, self._denominator, reset)
+            else:
+                self._session.step_speeds(actions, self._denominator, reset)
             if next_step:
                 self._session.episode_worlds(self._rows["world"])
         began = bool(next_step and self._autoreset[0])
@@ -488,30 +520,31 @@ class NavVectorEnv(VectorEnv):
         return np.ascontiguousarray(a, dtype=np.int64)
 
     def _wheel_levels(self, actions) -> np.ndarray:
-        """The ``"wheels"`` or ``"graded"`` actions as each wheel's level, 0 to the last."""
+        """The ``"graded"`` actions as each wheel's level, 0 to the last, or the ``"wheels"``
+        actions as float32 or float64 speeds, which the native step clips to the box and snaps
+        to the grid (a half to the even level, as ``np.rint``), naming the first that is not
+        finite."""
         a = np.asarray(actions)
         n = self.num_envs
         if a.shape != (n, 2):
             raise ValueError(f"actions: an array of shape ({n}, 2) was expected, not {a.shape}")
         if self.action_type == "graded":
+            if a.dtype == np.int64:
+                # The native step names the first pair out of range itself.
+                return a
             if not np.issubdtype(a.dtype, np.integer):
                 raise ValueError(f"actions: integer levels 0..{self._denominator} were expected, not dtype {a.dtype}")
+            # Checked in the actions' own type, so that no value wraps before it is named.
             bad = np.flatnonzero(((a < 0) | (a > self._denominator)).any(axis=1))
             if bad.size:
                 i = int(bad[0])
                 raise ValueError(f"actions[{i}] is {a[i].tolist()}, not two levels from 0 to {self._denominator}")
-            return np.ascontiguousarray(a, dtype=np.int64)
+            return a.astype(np.int64)
         if not np.issubdtype(a.dtype, np.number) or np.issubdtype(a.dtype, np.complexfloating):
             raise ValueError(f"actions: wheel speeds from -1 to 1 were expected, not dtype {a.dtype}")
-        u = a.astype(np.float64)
-        if not np.isfinite(u).all():
-            i = int(np.flatnonzero((~np.isfinite(u)).any(axis=1))[0])
-            raise ValueError(f"actions[{i}] is {a[i].tolist()}, not two finite wheel speeds")
-        # Clipped to the box, then snapped to the grid: np.rint rounds half to even.
-        np.clip(u, -1.0, 1.0, out=u)
-        u += 1.0
-        u *= WHEEL_LEVELS / 2
-        return np.rint(u, out=u).astype(np.int64)
+        if a.dtype in (np.float32, np.float64):
+            return a
+        return a.astype(np.float64)
 
     def _robot_infos(self) -> dict:
         """Each row's world, robot and whether its robot is done, for worlds of several robots

@@ -67,6 +67,15 @@ fn closed() -> PyErr {
     PyRuntimeError::new_err("the environment is closed")
 }
 
+/// A float as Python writes it in a message (`nan`, `inf`, `-inf`, `0.5`).
+fn python_float(u: f64) -> String {
+    match u {
+        u if u.is_nan() => "nan".into(),
+        u if u.is_infinite() => if u > 0.0 { "inf" } else { "-inf" }.into(),
+        u => format!("{u:?}"),
+    }
+}
+
 fn shape_error(name: &str, expected: &[usize], got: &[usize]) -> PyErr {
     PyValueError::new_err(format!(
         "{name}: an array of shape {expected:?} was expected, not {got:?}"
@@ -207,6 +216,58 @@ impl PySession {
     }
 
     /// Reads `mask` into the session's mask buffer, refused unless it is `n` long.
+    /// Reads each environment's pair of `pairs` (shape (n, 2)) into the session's grid by
+    /// `level` (environment, pair), which refuses a pair with the error to raise; and
+    /// `reset`'s mask.
+    fn read_pairs<T: numpy::Element + Copy>(
+        &mut self,
+        pairs: &numpy::PyReadonlyArray2<'_, T>,
+        reset: Option<&PyReadonlyArray1<'_, bool>>,
+        level: impl Fn(usize, [T; 2]) -> PyResult<[u32; 2]>,
+    ) -> PyResult<()> {
+        let n = self.session()?.len();
+        let g = pairs.as_array();
+        if g.shape() != [n, 2] {
+            return Err(shape_error("actions", &[n, 2], g.shape()));
+        }
+        if let Some(m) = reset {
+            self.read_mask("reset", m)?;
+        }
+        match g.as_slice() {
+            // The usual case, the caller's own contiguous array, read flat.
+            Some(flat) => {
+                for (i, (pair, slot)) in flat.chunks_exact(2).zip(&mut self.grid).enumerate() {
+                    *slot = level(i, [pair[0], pair[1]])?;
+                }
+            }
+            None => {
+                for (i, (row, slot)) in g.outer_iter().zip(&mut self.grid).enumerate() {
+                    *slot = level(i, [row[0], row[1]])?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Steps by the grid [`PySession::read_pairs`] read, its levels of `denominator` steps;
+    /// with `resetting`, the mask it read begins those environments' next episodes.
+    fn step_grid(&mut self, py: Python<'_>, denominator: u32, resetting: bool) -> PyResult<()> {
+        let (grid, mask) = (
+            std::mem::take(&mut self.grid),
+            std::mem::take(&mut self.mask),
+        );
+        let done = self.call(
+            py,
+            Work::Wheels {
+                grid: &grid,
+                denominator,
+                reset: resetting.then_some(&mask[..]),
+            },
+        );
+        (self.grid, self.mask) = (grid, mask);
+        done
+    }
+
     fn read_mask(&mut self, name: &str, mask: &PyReadonlyArray1<'_, bool>) -> PyResult<()> {
         let m = mask.as_array();
         let n = self.actions.len();
@@ -393,39 +454,47 @@ impl PySession {
         denominator: u32,
         reset: Option<PyReadonlyArray1<'_, bool>>,
     ) -> PyResult<()> {
-        let n = self.session()?.len();
-        let g = grid.as_array();
-        if g.shape() != [n, 2] {
-            return Err(shape_error("actions", &[n, 2], g.shape()));
-        }
-        if let Some(m) = &reset {
-            self.read_mask("reset", m)?;
-        }
-        for (i, (row, slot)) in g.outer_iter().zip(self.grid.iter_mut()).enumerate() {
-            for (k, &v) in row.iter().enumerate() {
-                if !(0..=denominator as i64).contains(&v) {
-                    return Err(PyValueError::new_err(format!(
-                        "actions[{i}] has level {v}, not one of 0 to {denominator}"
-                    )));
-                }
-                slot[k] = v as u32;
+        self.read_pairs(&grid, reset.as_ref(), |i, [l, r]| {
+            let level = |v: i64| u32::try_from(v).ok().filter(|&v| v <= denominator);
+            match (level(l), level(r)) {
+                (Some(l), Some(r)) => Ok([l, r]),
+                _ => Err(PyValueError::new_err(format!(
+                    "actions[{i}] is [{l}, {r}], not two levels from 0 to {denominator}"
+                ))),
             }
+        })?;
+        self.step_grid(py, denominator, reset.is_some())
+    }
+
+    /// [`PySession::step_wheels`] of each environment's wheel speeds as the Box of
+    /// `amnav.gym`'s `"wheels"` actions gives them (float32 or float64, shape (n, 2), -1 the
+    /// slower end of the range and 1 the faster): clipped to [-1, 1], then snapped to the
+    /// nearest of `denominator` steps, a half to the even one (as NumPy's `rint`).
+    #[pyo3(signature = (speeds, denominator, reset))]
+    fn step_speeds(
+        &mut self,
+        py: Python<'_>,
+        speeds: &Bound<'_, PyAny>,
+        denominator: u32,
+        reset: Option<PyReadonlyArray1<'_, bool>>,
+    ) -> PyResult<()> {
+        let half = denominator as f64 / 2.0;
+        let snap = |i: usize, pair: [f64; 2]| {
+            if !pair.iter().all(|u| u.is_finite()) {
+                let [l, r] = pair.map(python_float);
+                return Err(PyValueError::new_err(format!(
+                    "actions[{i}] is [{l}, {r}], not two finite wheel speeds"
+                )));
+            }
+            Ok(pair.map(|u| ((u.clamp(-1.0, 1.0) + 1.0) * half).round_ties_even() as u32))
+        };
+        if let Ok(single) = speeds.extract::<numpy::PyReadonlyArray2<'_, f32>>() {
+            self.read_pairs(&single, reset.as_ref(), |i, p| snap(i, p.map(f64::from)))?;
+        } else {
+            let double = speeds.extract::<numpy::PyReadonlyArray2<'_, f64>>()?;
+            self.read_pairs(&double, reset.as_ref(), snap)?;
         }
-        let (grid, mask) = (
-            std::mem::take(&mut self.grid),
-            std::mem::take(&mut self.mask),
-        );
-        let resetting = reset.is_some();
-        let done = self.call(
-            py,
-            Work::Wheels {
-                grid: &grid,
-                denominator,
-                reset: resetting.then_some(&mask[..]),
-            },
-        );
-        (self.grid, self.mask) = (grid, mask);
-        done
+        self.step_grid(py, denominator, reset.is_some())
     }
 
     /// The number of environments.

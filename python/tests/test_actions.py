@@ -68,6 +68,52 @@ def test_wheels_are_snapped_to_the_grid_and_shown():
     envs.close()
 
 
+def test_wheels_of_any_dtype_and_layout_move_alike():
+    # float32 as the Box gives them, float64, Fortran order, a strided view and whole numbers:
+    # the native step snaps each as NumPy's rint would, a half to the even level.
+    n, lo, hi = 8, -0.2, 0.3
+    given = np.random.default_rng(3).uniform(-1.5, 1.5, (60, n, 2))
+    given[:, 0] = [1 / WHEEL_LEVELS - 1, 3 / WHEEL_LEVELS - 1]  # levels 0.5 and 1.5
+
+    def run(form, actions):
+        envs = NavVectorEnv(n, world=near(), action_type="wheels", max_decisions=250, v_low=lo, v_high=hi)
+        envs.reset(seed=list(range(n)))
+        steps = [tuple(x.tobytes() for x in envs.step(form(a))[:2]) for a in actions]
+        envs.close()
+        return steps
+
+    single = run(lambda a: a.astype(np.float32), given)
+    assert run(lambda a: a.astype(np.float32).astype(np.float64), given) == single
+    assert run(lambda a: np.asfortranarray(a.astype(np.float32)), given) == single
+    assert run(lambda a: np.repeat(a.astype(np.float32), 2, axis=0)[::2], given) == single
+    whole = np.clip(np.rint(given), -1, 1)
+    assert run(lambda a: a.astype(np.int32), whole) == run(lambda a: a, whole)
+    obs = np.frombuffer(single[0][0], dtype=np.float32).reshape(n, -1)
+    level = np.rint((np.clip(given[0, 0], -1, 1) + 1) * WHEEL_LEVELS / 2)
+    assert level.tolist() == [0, 2]
+    assert np.array_equal(obs[0, 5:7], (lo + (hi - lo) * level / WHEEL_LEVELS).astype(np.float32))
+
+
+@pytest.mark.parametrize("action_type", ["wheels", "graded"])
+def test_the_batched_action_space_samples_as_gymnasium_does(action_type):
+    # The VectorEnv's Box samples in one pass: Gymnasium's own values, seed for seed.
+    from gymnasium.vector.utils import batch_space
+
+    envs = NavVectorEnv(64, world=near(), action_type=action_type, levels=7)
+    assert isinstance(envs.action_space, gymnasium.spaces.Box)
+    reference = batch_space(envs.single_action_space, 64)
+    assert envs.action_space == reference
+    for seed in range(10):
+        envs.action_space.seed(seed)
+        reference.seed(seed)
+        for _ in range(3):
+            ours, theirs = envs.action_space.sample(), reference.sample()
+            assert ours.dtype == theirs.dtype and ours.shape == theirs.shape
+            assert ours.tobytes() == theirs.tobytes()
+            assert envs.action_space.contains(ours)
+    envs.close()
+
+
 def test_bad_actions_and_types_are_refused_with_the_keyword_named():
     with pytest.raises(ValueError, match="action_type"):
         NavVectorEnv(2, world=near(), action_type="continuous")
@@ -85,3 +131,9 @@ def test_bad_actions_and_types_are_refused_with_the_keyword_named():
     graded.reset(seed=0)
     with pytest.raises(ValueError, match=r"actions\[0\] is \[3, 0\]"):
         graded.step(np.array([[3, 0], [0, 0]]))
+    with pytest.raises(ValueError, match=r"actions\[1\] is \[0, -1\]"):
+        graded.step(np.array([[0, 0], [0, -1]], dtype=np.int64))
+    with pytest.raises(ValueError, match=r"actions\[1\] is \[0, 4\]"):
+        graded.step(np.array([[0, 0], [0, 4]], dtype=np.uint8))
+    with pytest.raises(ValueError, match=r"actions\[0\] is \[inf, 0.0\], not two finite"):
+        wheels.step(np.array([[np.inf, 0.0], [0.0, 0.0]], dtype=np.float32))

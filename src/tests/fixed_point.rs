@@ -163,3 +163,62 @@ fn a_length_as_written_is_its_texts_value() {
         );
     }
 }
+
+/// The rounding the host's conversions use without libm gives `f64::round` and `f64::floor`
+/// value for value (the sign of a zero aside, which no conversion keeps): at the halves
+/// either side of zero, at the edge of the whole numbers, and over every exponent.
+#[test]
+fn rounding_by_truncation_is_std_rounding() {
+    use amnav_kernel::fixed::{floor_whole, round_half_away};
+    let same = |x: f64| {
+        let (r, f) = (round_half_away(x), floor_whole(x));
+        assert!(
+            r == x.round() || (r.is_nan() && x.is_nan()),
+            "round({x:e}): {r:e}, not {:e}",
+            x.round()
+        );
+        assert!(
+            f == x.floor() || (f.is_nan() && x.is_nan()),
+            "floor({x:e}): {f:e}, not {:e}",
+            x.floor()
+        );
+    };
+    let edge = 4_503_599_627_370_496.0_f64;
+    for x in [
+        0.0,
+        -0.0,
+        0.5,
+        -0.5,
+        1.5,
+        -1.5,
+        2.5,
+        -2.5,
+        0.49999999999999994,
+        -0.49999999999999994,
+    ] {
+        same(x);
+    }
+    for x in [
+        edge,
+        -edge,
+        edge - 0.5,
+        0.5 - edge,
+        edge * 2.0,
+        f64::MAX,
+        f64::INFINITY,
+        f64::NAN,
+    ] {
+        same(x);
+        same(-x);
+    }
+    for k in 0..200_000u32 {
+        // Random bits of every exponent, then values near a half.
+        let bits = (draw(0xF100, k, 0) as u64) << 32 | draw(0xF100, k, 1) as u64;
+        same(f64::from_bits(bits));
+        let near = (draw(0xF100, k, 2) as i32 as f64) / 65_536.0;
+        same(near + 0.5);
+        same(near - 0.5);
+        same(f64::from_bits((near + 0.5).to_bits() + 1));
+        same(f64::from_bits((near + 0.5).to_bits() - 1));
+    }
+}

@@ -193,6 +193,9 @@ pub struct Session {
     /// own wheel speeds ([`Session::step_wheels_into`]).
     moves: Vec<Move>,
     commanded: Option<Vec<[f32; 2]>>,
+    /// Each level's wheel speed (m/s) of the wheel speeds' last grid: `levels[k]` of `k` steps
+    /// of its `levels.len() - 1`.
+    levels: Vec<f64>,
     weights: RewardWeights,
     out: Observations,
     /// Decisions made under an agent since the session began.
@@ -287,6 +290,7 @@ impl Session {
             actions: vec![NO_ACTION; n],
             moves: Vec::new(),
             commanded: None,
+            levels: Vec::new(),
             weights: RewardWeights::default(),
             out: Observations::default(),
             decisions: 0,
@@ -472,8 +476,13 @@ impl Session {
         }
         let commanded = self.commanded.get_or_insert_with(|| vec![[0.0; 2]; n]);
         self.moves.resize(n, Move::default());
-        let (lo, hi) = self.params.wheel_range();
-        let speed = |k: u32| lo + (hi - lo) * k as f64 / denominator as f64;
+        if self.levels.len() != denominator as usize + 1 {
+            let (lo, hi) = self.params.wheel_range();
+            let speed = |k: u32| lo + (hi - lo) * k as f64 / denominator as f64;
+            self.levels = (0..=denominator).map(speed).collect();
+        }
+        let levels = &self.levels;
+        let speed = |k: u32| levels[k as usize];
         // Each environment's move, action and wheels shown, in parallel: a few conversions of
         // f64 an environment. The wheels are as `command` has them.
         let (params, last) = (&self.params, &self.last);

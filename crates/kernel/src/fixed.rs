@@ -25,9 +25,37 @@ pub const QUARTER_TURN: u32 = 1 << 30;
 /// keeps every product below in 64 bits and the CORDIC input in range.
 pub const MAX_ARENA_M: f64 = 1000.0;
 
-/// Converts metres to length units, rounding half away from zero (host side, once).
+/// Below this magnitude an `f64` may have a fraction; at and above it every one is whole.
+const WHOLE_FROM: f64 = 4_503_599_627_370_496.0; // 2^52
+
+/// `x.round()` (half away from zero) but for the sign of a zero, by integer truncation: on a
+/// CPU without SSE4.1 `f64::round` is a call into libm, and an agent's own wheel speeds are
+/// converted this way each step. Whole numbers, infinities and NaN pass through.
+#[inline]
+pub fn round_half_away(x: f64) -> f64 {
+    if !(x.abs() < WHOLE_FROM) {
+        return x;
+    }
+    let t = x as i64;
+    // Exact: the fraction's bits are x's own. No branch on it, which data would mispredict.
+    let fraction = x - t as f64;
+    (t + (fraction >= 0.5) as i64 - (fraction <= -0.5) as i64) as f64
+}
+
+/// `x.floor()` but for the sign of a zero, by integer truncation ([`round_half_away`]).
+#[inline]
+pub fn floor_whole(x: f64) -> f64 {
+    if !(x.abs() < WHOLE_FROM) {
+        return x;
+    }
+    let t = x as i64;
+    (t - (t as f64 > x) as i64) as f64
+}
+
+/// Converts metres to length units, rounding half away from zero (host side).
+#[inline]
 pub fn metres_to_len(m: f64) -> i32 {
-    (m * LEN_ONE as f64).round() as i32
+    round_half_away(m * LEN_ONE as f64) as i32
 }
 
 /// Converts length units to metres, for reports only.
@@ -36,13 +64,15 @@ pub fn len_to_metres(l: i64) -> f64 {
 }
 
 /// Converts degrees to a turn fraction, wrapping (host side, once).
+#[inline]
 pub fn degrees_to_turn(deg: f64) -> u32 {
     let turns = deg / 360.0;
-    let frac = turns - turns.floor();
-    ((frac * 4294967296.0).round() as u64 & 0xffff_ffff) as u32
+    let frac = turns - floor_whole(turns);
+    (round_half_away(frac * 4294967296.0) as u64 & 0xffff_ffff) as u32
 }
 
-/// Converts radians to a signed turn fraction, wrapping (host side, once).
+/// Converts radians to a signed turn fraction, wrapping (host side).
+#[inline]
 pub fn radians_to_turn(rad: f64) -> u32 {
     degrees_to_turn(rad.to_degrees())
 }
