@@ -193,9 +193,8 @@ pub struct Session {
     /// own wheel speeds ([`Session::step_wheels_into`]).
     moves: Vec<Move>,
     commanded: Option<Vec<[f32; 2]>>,
-    /// Each level's wheel speed (m/s) of the wheel speeds' last grid: `levels[k]` of `k` steps
-    /// of its `levels.len() - 1`.
-    levels: Vec<f64>,
+    /// The grid of the agent's last wheel speeds.
+    grid: WheelGrid,
     weights: RewardWeights,
     out: Observations,
     /// Decisions made under an agent since the session began.
@@ -211,6 +210,52 @@ fn bad(field: &str, reason: String) -> Error {
     Error::Argument {
         name: field.into(),
         reason,
+    }
+}
+
+/// The most levels a wheel's grid may have for every pair's move to be made once, when the
+/// grid is first given (64 levels: 4,096 moves).
+const TABLED_LEVELS: usize = 64;
+
+/// The grid of an agent's wheel speeds: each level's speed and, for a grid of at most
+/// [`TABLED_LEVELS`] levels, every pair's move, both made once for the session's parameters.
+#[derive(Default)]
+struct WheelGrid {
+    /// Each level's speed (m/s): `speeds[k]`, `k` steps of `speeds.len() - 1` from the slower
+    /// end of the range.
+    speeds: Vec<f64>,
+    /// The move of the left level `l` and the right level `r` at `l * levels + r`; empty for a
+    /// larger grid.
+    moves: Vec<Move>,
+}
+
+impl WheelGrid {
+    /// The grid of `denominator` steps of `params`' wheel speed range.
+    fn new(params: &Params, denominator: u32) -> WheelGrid {
+        let (lo, hi) = params.wheel_range();
+        let speeds: Vec<f64> = (0..=denominator)
+            .map(|k| lo + (hi - lo) * k as f64 / denominator as f64)
+            .collect();
+        let levels = speeds.len();
+        let moves = if levels <= TABLED_LEVELS {
+            (0..levels * levels)
+                .map(|k| params.move_of(speeds[k / levels], speeds[k % levels]))
+                .collect()
+        } else {
+            Vec::new()
+        };
+        WheelGrid { speeds, moves }
+    }
+
+    /// The move of the levels `[left, right]` (each within the grid), and their speeds.
+    #[inline]
+    fn move_of(&self, params: &Params, [l, r]: [u32; 2]) -> (Move, f64, f64) {
+        let (left, right) = (self.speeds[l as usize], self.speeds[r as usize]);
+        let m = match self.moves.is_empty() {
+            true => params.move_of(left, right),
+            false => self.moves[l as usize * self.speeds.len() + r as usize],
+        };
+        (m, left, right)
     }
 }
 
@@ -290,7 +335,7 @@ impl Session {
             actions: vec![NO_ACTION; n],
             moves: Vec::new(),
             commanded: None,
-            levels: Vec::new(),
+            grid: WheelGrid::default(),
             weights: RewardWeights::default(),
             out: Observations::default(),
             decisions: 0,
@@ -476,16 +521,13 @@ impl Session {
         }
         let commanded = self.commanded.get_or_insert_with(|| vec![[0.0; 2]; n]);
         self.moves.resize(n, Move::default());
-        if self.levels.len() != denominator as usize + 1 {
-            let (lo, hi) = self.params.wheel_range();
-            let speed = |k: u32| lo + (hi - lo) * k as f64 / denominator as f64;
-            self.levels = (0..=denominator).map(speed).collect();
+        if self.grid.speeds.len() != denominator as usize + 1 {
+            self.grid = WheelGrid::new(&self.params, denominator);
         }
-        let levels = &self.levels;
-        let speed = |k: u32| levels[k as usize];
         // Each environment's move, action and wheels shown, in parallel: a few conversions of
-        // f64 an environment. The wheels are as `command` has them.
-        let (params, last) = (&self.params, &self.last);
+        // f64 an environment, or a small grid's move as made once. The wheels are as `command`
+        // has them.
+        let (params, last, wheels) = (&self.params, &self.last, &self.grid);
         (
             self.moves.par_iter_mut(),
             self.actions.par_iter_mut(),
@@ -497,8 +539,8 @@ impl Session {
             .enumerate()
             .with_min_len(256)
             .for_each(|(i, (m, action, shown, g, last))| {
-                let (left, right) = (speed(g[0]), speed(g[1]));
-                *m = params.move_of(left, right);
+                let (left, right);
+                (*m, left, right) = wheels.move_of(params, *g);
                 let resets = reset.is_some_and(|r| r[i]);
                 *action = if resets { NO_ACTION } else { AGENT_MOVE };
                 if resets {
