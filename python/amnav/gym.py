@@ -192,21 +192,27 @@ class _BatchBox(spaces.Box):
     """The batched action space of the ``"wheels"`` and ``"graded"`` actions: Gymnasium's
     own batched Box, whose :meth:`sample` draws the same values from the same generator in one
     pass. Every bound is finite, so Gymnasium's four masked passes reduce to its uniform one,
-    and every environment's bounds are the same, so that one takes them as two numbers."""
+    and every environment's bounds are the same, so that one takes them as two numbers (found
+    once, as Gymnasium finds which bounds are finite once)."""
 
-    def sample(self, mask: None = None, probability: None = None) -> np.ndarray:
+    def __init__(self, *args: Any, **kwargs: Any):
+        super().__init__(*args, **kwargs)
         # As Gymnasium: uniform over [low, high), integer levels over [low, high + 1).
         high = self.high if self.dtype.kind == "f" else self.high.astype(np.int64) + 1
         lo, hi = self.low.flat[0], high.flat[0]
-        if mask is not None or probability is not None or not self.is_bounded("both") or \
-                (self.low != lo).any() or (high != hi).any():
+        same = self.is_bounded("both") and bool((self.low == lo).all() and (high == hi).all())
+        self._bounds = (float(lo), float(hi)) if same else None
+
+    def sample(self, mask: None = None, probability: None = None) -> np.ndarray:
+        if mask is not None or probability is not None or self._bounds is None:
             return super().sample(mask, probability)
-        u = self.np_random.uniform(low=float(lo), high=float(hi), size=self.shape)
+        lo, hi = self._bounds
+        u = self.np_random.uniform(low=lo, high=hi, size=self.shape)
         if self.dtype.kind == "f":
             return u.astype(self.dtype)
         # Floored, and kept within the bounds, which a draw rounded up to high + 1 would pass.
         levels = np.floor(u).astype(self.dtype)
-        return np.clip(levels, self.low, self.high, out=levels)
+        return np.clip(levels, self.low.flat[0], self.high.flat[0], out=levels)
 
 
 def _batch_actions(single: spaces.Space, n: int) -> spaces.Space:

@@ -215,7 +215,6 @@ impl PySession {
         .map_err(to_py)
     }
 
-    /// Reads `mask` into the session's mask buffer, refused unless it is `n` long.
     /// Reads each environment's pair of `pairs` (shape (n, 2)) into the session's grid by
     /// `level` (environment, pair), which refuses a pair with the error to raise; and
     /// `reset`'s mask.
@@ -268,6 +267,7 @@ impl PySession {
         done
     }
 
+    /// Reads `mask` into the session's mask buffer, refused unless it is `n` long.
     fn read_mask(&mut self, name: &str, mask: &PyReadonlyArray1<'_, bool>) -> PyResult<()> {
         let m = mask.as_array();
         let n = self.actions.len();
