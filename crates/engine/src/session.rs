@@ -1051,3 +1051,38 @@ fn whole_worlds(mask: &[bool], robots: usize) -> Result<()> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::{WheelGrid, TABLED_LEVELS};
+    use crate::model::params::Params;
+
+    #[test]
+    fn a_small_grid_looks_up_the_moves_a_large_one_makes() {
+        let params = Params {
+            v_low: -0.2,
+            v_high: 0.3,
+            ..Params::default()
+        };
+        for denominator in [1, 4, TABLED_LEVELS as u32 - 1] {
+            let grid = WheelGrid::new(&params, denominator);
+            assert_eq!(grid.moves.len(), (denominator as usize + 1).pow(2));
+            for l in 0..=denominator {
+                for r in 0..=denominator {
+                    let (m, left, right) = grid.move_of(&params, [l, r]);
+                    let (lo, hi) = params.wheel_range();
+                    let speed = |k: u32| lo + (hi - lo) * k as f64 / denominator as f64;
+                    assert_eq!((left, right), (speed(l), speed(r)));
+                    assert_eq!(
+                        m,
+                        params.move_of(left, right),
+                        "levels {l}, {r} of {denominator}"
+                    );
+                }
+            }
+        }
+        assert!(WheelGrid::new(&params, TABLED_LEVELS as u32)
+            .moves
+            .is_empty());
+    }
+}

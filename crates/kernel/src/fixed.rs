@@ -33,7 +33,7 @@ const WHOLE_FROM: f64 = 4_503_599_627_370_496.0; // 2^52
 /// converted this way each step. Whole numbers, infinities and NaN pass through.
 #[inline]
 pub fn round_half_away(x: f64) -> f64 {
-    if !(x.abs() < WHOLE_FROM) {
+    if x.is_nan() || x.abs() >= WHOLE_FROM {
         return x;
     }
     let t = x as i64;
@@ -45,7 +45,7 @@ pub fn round_half_away(x: f64) -> f64 {
 /// `x.floor()` but for the sign of a zero, by integer truncation ([`round_half_away`]).
 #[inline]
 pub fn floor_whole(x: f64) -> f64 {
-    if !(x.abs() < WHOLE_FROM) {
+    if x.is_nan() || x.abs() >= WHOLE_FROM {
         return x;
     }
     let t = x as i64;
