@@ -210,8 +210,9 @@ class _BatchBox(spaces.Box):
         u = self.np_random.uniform(low=lo, high=hi, size=self.shape)
         if self.dtype.kind == "f":
             return u.astype(self.dtype)
-        # Floored, and kept within the bounds, which a draw rounded up to high + 1 would pass.
-        levels = np.floor(u).astype(self.dtype)
+        # Floored (from a bound of 0 or more the cast truncates alike), and kept within the
+        # bounds, which a draw rounded up to high + 1 would pass.
+        levels = (u if lo >= 0 else np.floor(u)).astype(self.dtype)
         return np.clip(levels, self.low.flat[0], self.high.flat[0], out=levels)
 
 
