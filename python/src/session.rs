@@ -248,22 +248,29 @@ impl PySession {
         Ok(())
     }
 
-    /// Steps by the grid [`PySession::read_pairs`] read, its levels of `denominator` steps;
-    /// with `resetting`, the mask it read begins those environments' next episodes.
-    fn step_grid(&mut self, py: Python<'_>, denominator: u32, resetting: bool) -> PyResult<()> {
-        let (grid, mask) = (
+    /// Steps by what the call read into the session's buffers: the actions, or with `wheels`
+    /// (its denominator) the grid [`PySession::read_pairs`] read; with `resetting`, the mask it
+    /// read begins those environments' next episodes.
+    fn step_read(&mut self, py: Python<'_>, wheels: Option<u32>, resetting: bool) -> PyResult<()> {
+        let (actions, grid, mask) = (
+            std::mem::take(&mut self.actions),
             std::mem::take(&mut self.grid),
             std::mem::take(&mut self.mask),
         );
-        let done = self.call(
-            py,
-            Work::Wheels {
+        let reset = resetting.then_some(&mask[..]);
+        let work = match wheels {
+            None => Work::Step {
+                actions: &actions,
+                reset,
+            },
+            Some(denominator) => Work::Wheels {
                 grid: &grid,
                 denominator,
-                reset: resetting.then_some(&mask[..]),
+                reset,
             },
-        );
-        (self.grid, self.mask) = (grid, mask);
+        };
+        let done = self.call(py, work);
+        (self.actions, self.grid, self.mask) = (actions, grid, mask);
         done
     }
 
@@ -427,19 +434,7 @@ impl PySession {
                 )));
             }
         }
-        let (actions, mask) = (
-            std::mem::take(&mut self.actions),
-            std::mem::take(&mut self.mask),
-        );
-        let done = self.call(
-            py,
-            Work::Step {
-                actions: &actions,
-                reset: resetting.then_some(&mask[..]),
-            },
-        );
-        (self.actions, self.mask) = (actions, mask);
-        done
+        self.step_read(py, None, resetting)
     }
 
     /// Applies each environment's own wheel speeds, `grid[i] / denominator` of the wheel
@@ -463,7 +458,7 @@ impl PySession {
                 ))),
             }
         })?;
-        self.step_grid(py, denominator, reset.is_some())
+        self.step_read(py, Some(denominator), reset.is_some())
     }
 
     /// [`PySession::step_wheels`] of each environment's wheel speeds as the Box of
@@ -490,11 +485,14 @@ impl PySession {
         };
         if let Ok(single) = speeds.extract::<numpy::PyReadonlyArray2<'_, f32>>() {
             self.read_pairs(&single, reset.as_ref(), |i, p| snap(i, p.map(f64::from)))?;
-        } else {
-            let double = speeds.extract::<numpy::PyReadonlyArray2<'_, f64>>()?;
+        } else if let Ok(double) = speeds.extract::<numpy::PyReadonlyArray2<'_, f64>>() {
             self.read_pairs(&double, reset.as_ref(), snap)?;
+        } else {
+            return Err(PyValueError::new_err(
+                "actions: a float32 or float64 array of wheel speeds, shape (n, 2), was expected",
+            ));
         }
-        self.step_grid(py, denominator, reset.is_some())
+        self.step_read(py, Some(denominator), reset.is_some())
     }
 
     /// The number of environments.

@@ -137,3 +137,5 @@ def test_bad_actions_and_types_are_refused_with_the_keyword_named():
         graded.step(np.array([[0, 0], [0, 4]], dtype=np.uint8))
     with pytest.raises(ValueError, match=r"actions\[0\] is \[inf, 0.0\], not two finite"):
         wheels.step(np.array([[np.inf, 0.0], [0.0, 0.0]], dtype=np.float32))
+    with pytest.raises(ValueError, match="float32 or float64"):
+        wheels._session.step_speeds(np.zeros((2, 2), dtype=np.int32), WHEEL_LEVELS, None)

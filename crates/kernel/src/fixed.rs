@@ -63,7 +63,7 @@ pub fn len_to_metres(l: i64) -> f64 {
     l as f64 / LEN_ONE as f64
 }
 
-/// Converts degrees to a turn fraction, wrapping (host side, once).
+/// Converts degrees to a turn fraction, wrapping (host side).
 #[inline]
 pub fn degrees_to_turn(deg: f64) -> u32 {
     let turns = deg / 360.0;
