@@ -66,6 +66,14 @@ def _text(value: object) -> str:
     return str(value)
 
 
+def _fspath(value: object) -> str:
+    """``os.fspath`` of an option's value: a str or an ``os.PathLike``, and os.fspath's own
+    TypeError for anything else."""
+    if isinstance(value, (str, os.PathLike)):
+        return os.fspath(value)
+    raise TypeError(f"expected str, bytes or os.PathLike object, not {type(value).__name__}")
+
+
 def _setting(key: str, value: object) -> str:
     return f"{key}={_text(value)}"
 
@@ -174,11 +182,11 @@ def _worlds(world: Union[World, Sequence[World], PathLike]) -> List[World]:
     return worlds
 
 
-def _each(worlds: object) -> List[object]:
+def _each(worlds: Union[World, PathLike, Sequence[Union[World, PathLike]]]) -> List[Union[World, PathLike]]:
     """``check``'s worlds: one world (a World, a file, a shipped name) or a sequence of them."""
     if isinstance(worlds, (World, str, os.PathLike)):
         return [worlds]
-    return list(worlds)  # type: ignore[call-overload]
+    return list(worlds)
 
 
 class Rendered(NamedTuple):
@@ -384,24 +392,25 @@ def _signature(
     return inspect.Signature(parameters)
 
 
-def _run_worlds(world: object, worlds: object, robots: Optional[int] = None) -> List[World]:
+def _run_worlds(
+    world: Union[World, Sequence[World], PathLike, Family], worlds: object, robots: Optional[int] = None
+) -> List[World]:
     """``world=`` with ``worlds=``: the worlds A..B of a family (a Family or a family file),
     drawn with ``robots`` robots each when given."""
     if worlds is None:
         if isinstance(world, Family):
             raise ValueError(f"worlds=: {world.name} is a family: say which of its worlds, as worlds=\"A..B\"")
         try:
-            return _worlds(world)  # type: ignore[arg-type]
+            return _worlds(world)
         except ValueError as not_a_world:
             # A family file: say so, as the command line does, rather than why it is no world.
             try:
-                Family.load(os.fspath(world))  # type: ignore[arg-type]
+                path = _fspath(world)
+                Family.load(path)
             except (ValueError, OSError, TypeError):
                 raise not_a_world from None
-            raise ValueError(
-                f"worlds=: {os.fspath(world)} is a family: say which of its worlds, as worlds=\"A..B\""  # type: ignore[arg-type]
-            ) from None
-    family = world if isinstance(world, Family) else Family.load(os.fspath(world))  # type: ignore[arg-type]
+            raise ValueError(f"worlds=: {path} is a family: say which of its worlds, as worlds=\"A..B\"") from None
+    family = world if isinstance(world, Family) else Family.load(_fspath(world))
     if robots is not None:
         family = family.with_robots(robots)
     text = _range(worlds)  # type: ignore[arg-type]
@@ -558,7 +567,7 @@ def _curriculum(family: Union[Family, PathLike], o: Mapping[str, object]) -> Cur
     return Curriculum(native)
 
 
-def _grid(grid: Union[None, Mapping[str, object], Sequence[str]]) -> List[str]:
+def _grid(grid: Union[None, Mapping[str, Union[str, Iterable[object]]], Sequence[str]]) -> List[str]:
     """``{key: [a, b, c]}``, ``{key: "LO:HI:STEP"}`` or ``["KEY=SPEC"]`` as ``--grid`` flags."""
     if grid is None:
         return []
@@ -598,9 +607,9 @@ def _sweep(o: Dict[str, object]) -> Sweep:
     and the package's own (``progress``, ``executor``, ``parts``, ``timeout``)."""
     world = o["world"]
     if world is not None:
-        o["world"] = [os.fspath(world)] if isinstance(world, (str, os.PathLike)) else [os.fspath(w) for w in world]  # type: ignore[attr-defined]
-    o["file"] = None if o["file"] is None else os.fspath(o["file"])  # type: ignore[arg-type]
-    o["out"], o["worlds"], o["grid"] = os.fspath(o["out"]), _range(o["worlds"]), _grid(o["grid"])  # type: ignore[arg-type]
+        o["world"] = [_fspath(world)] if isinstance(world, (str, os.PathLike)) else [_fspath(w) for w in world]  # type: ignore[attr-defined]
+    o["file"] = None if o["file"] is None else _fspath(o["file"])
+    o["out"], o["worlds"], o["grid"] = _fspath(o["out"]), _range(o["worlds"]), _grid(o["grid"])  # type: ignore[arg-type]
     options = _native_options(_amnav.SWEEP_FIELDS, o)
     executor, parts, timeout = o["executor"], o["parts"], o["timeout"]
     if executor is None and parts is not None:
@@ -615,10 +624,10 @@ def _sweep(o: Dict[str, object]) -> Sweep:
         # Each part is this sweep's keywords, its paths as a worker elsewhere finds them; the
         # pictures are drawn once the parts are merged.
         task = {k: v for k, v in options.items() if k not in ("render", "image_size")}
-        task["out"] = os.path.abspath(task["out"])  # type: ignore[arg-type]
+        task["out"] = os.path.abspath(_fspath(task["out"]))
         task.setdefault("force", False)
         if "file" in task:
-            task["file"] = os.path.abspath(task["file"])  # type: ignore[arg-type]
+            task["file"] = os.path.abspath(_fspath(task["file"]))
         if "world" in task:
             task["world"] = [_shared_path(w) for w in task["world"]]  # type: ignore[attr-defined]
         cells = _amnav.sweep_cells(options)
@@ -780,16 +789,16 @@ def _sweep_on(
             continue
         results.append(result)
     if failures:
-        first, error = failures[0]
+        first, failure = failures[0]
         failed = [i for i, _ in failures]
         others = "" if len(failed) == 1 else f" (and {len(failed) - 1} more: parts {', '.join(map(str, failed[1:]))})"
         raise SweepPartError(
             f"sweep into {out}: part {first} of {count} (shard {first}/{count}) failed{others}: "
-            f"{type(error).__name__}: {error}; the finished parts are kept, and the same call finishes the sweep",
+            f"{type(failure).__name__}: {failure}; the finished parts are kept, and the same call finishes the sweep",
             first,
             failed,
             count,
-        ) from error
+        ) from failure
     report = dict(_amnav.merge_shards(out, count, task["force"]))
     report.update(
         finished=True,
@@ -802,7 +811,7 @@ def _sweep_on(
 
 
 def check(
-    worlds: Optional[Sequence[World]] = None,
+    worlds: Union[None, World, PathLike, Sequence[Union[World, PathLike]]] = None,
     *,
     seeds: int = 100,
     presets: Optional[Sequence[str]] = None,
@@ -820,7 +829,7 @@ def check(
     shipped world, ``presets`` to all three; ``robots``, ``arrived`` and ``shared_memory`` are
     ``amnav.run``'s (``--robots``, ``--arrived``, ``--shared-memory``), and so is ``set`` (a list
     of ``"KEY=VALUE"``, as ``--set``); every other keyword is a parameter."""
-    seeds = _count("seeds", seeds)
+    count = _count("seeds", seeds)
     if worlds is not None:
         worlds = [w for each in _each(worlds) for w in _worlds(each)]
         if not worlds:
@@ -828,7 +837,7 @@ def check(
     if isinstance(presets, str):
         presets = [presets]
     options = dict(
-        seeds=seeds,
+        seeds=count,
         preset=list(presets or []),
         trials=_count("trials", trials),
         set=_settings(params, set),

@@ -118,11 +118,16 @@ def _weights(given: Optional[dict]) -> Tuple[float, float, float, float, float]:
             raise ValueError(f"reward_weights: no weight is called `{key}` (the weights: {', '.join(w)})")
         if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
             raise TypeError(f"reward_weights[{key!r}]: {value!r} is not a number")
-        if not np.isfinite(value) or abs(value) > MAX_REWARD_WEIGHT:
+        try:
+            weight = float(value)
+        except OverflowError:
+            # An integer beyond every float: refused as any weight too large is.
+            weight = float("inf")
+        if not np.isfinite(weight) or abs(weight) > MAX_REWARD_WEIGHT:
             raise ValueError(
                 f"reward_weights[{key!r}]: {value!r} is not a finite weight of at most {MAX_REWARD_WEIGHT:g} in magnitude"
             )
-        w[key] = float(value)
+        w[key] = weight
     return (w["reached"], w["reward"], w["obstacle"], w["target"], w["stall"])
 
 

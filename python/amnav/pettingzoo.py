@@ -66,7 +66,7 @@ class NavParallelEnv(ParallelEnv):
         # Each row's action, in the action type's shape (a wheel pair for "wheels" and "graded").
         space = self._action_space
         dtype = np.float64 if isinstance(space, spaces.Box) else np.int64
-        self._actions = np.zeros((len(self.possible_agents),) + space.shape, dtype=dtype)
+        self._actions = np.zeros((len(self.possible_agents),) + (space.shape or ()), dtype=dtype)
 
     @functools.lru_cache(maxsize=None)
     def observation_space(self, agent: str) -> spaces.Space:

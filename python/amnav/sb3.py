@@ -43,7 +43,7 @@ import time
 from typing import Any, List, Optional, Sequence
 
 import numpy as np
-from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
+from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
 
 from .gym import SIGNALS, NavVectorEnv
 
@@ -77,7 +77,8 @@ class NavVecEnv(VecEnv):
         for i, options in enumerate(self._options):
             if options:
                 raise ValueError(f"set_options: environment {i} was given {options!r}; amnav's environments take no reset options")
-        seeds = None if any(s is None for s in self._seeds) else [int(s) % _SEEDS for s in self._seeds]
+        given = [int(s) % _SEEDS for s in self._seeds if s is not None]
+        seeds = given if len(given) == len(self._seeds) else None
         obs, _ = self._vec.reset(seed=seeds)
         self._reset_seeds()
         self._reset_options()
@@ -88,7 +89,7 @@ class NavVecEnv(VecEnv):
     def step_async(self, actions: np.ndarray) -> None:
         self._actions = actions
 
-    def step_wait(self):
+    def step_wait(self) -> VecEnvStepReturn:
         if self._actions is None:
             raise RuntimeError("step_wait: no step_async(actions) is pending")
         actions, self._actions = self._actions, None

@@ -128,6 +128,18 @@ def test_the_stubs_are_the_native_modules():
     assert "Success: no issues found in 1 module" in done.stdout
 
 
+def test_the_package_type_checks():
+    # mypy over the package's own sources (python/amnav, with the native module's stub): every
+    # annotation holds, without an error to ignore. pyproject.toml's [tool.mypy] names the
+    # libraries that ship no types.
+    import sys
+
+    package = os.path.join(os.path.dirname(__file__), "..")
+    done = subprocess.run([sys.executable, "-m", "mypy", "-p", "amnav"], cwd=package, capture_output=True, text=True)
+    assert done.returncode == 0, done.stdout[-4000:] + done.stderr[-2000:]
+    assert "Success: no issues found in 5 source files" in done.stdout, done.stdout
+
+
 def test_the_options_page_names_each_calls_own_keywords():
     # docs/options.md (generated from the tables) gives each option's Python keyword: every one
     # it names is a keyword of that call, and run's and sweep's are all of theirs.

@@ -198,6 +198,7 @@ def test_reset_refuses_a_bad_seed_naming_the_keyword(seed, error, words):
         (dict(reward_weights={"reward": float("nan")}), ValueError, r"reward_weights\['reward'\]: nan is not a finite weight"),
         (dict(reward_weights={"stall": float("inf")}), ValueError, r"reward_weights\['stall'\]: inf is not a finite weight"),
         (dict(reward_weights={"reached": 1e300}), ValueError, r"reward_weights\['reached'\]: 1e\+300 is not a finite weight of at most 1e\+06"),
+        (dict(reward_weights={"reached": 10**400}), ValueError, r"reward_weights\['reached'\]: 1000+ is not a finite weight of at most 1e\+06"),
         (dict(threads=-1), ValueError, "threads: must be a whole number of at least 1, not -1"),
         (dict(threads=2.5), ValueError, "threads: must be a whole number of at least 1, not 2.5"),
         (dict(world=None), TypeError, "world: a World, a world file, a shipped name or a family was expected, not None"),
