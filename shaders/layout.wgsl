@@ -290,11 +290,11 @@ struct TraceEntry {
     situation: u32,
 }
 
-// What the host reads after each dispatch. Only commutative counts: their order never matters.
+// What the host reads after each dispatch: the instances not yet done, a count whose order of
+// adding never matters.
 struct Status {
     unfinished: atomic<u32>,
-    steps: atomic<u32>,
-    _pad: array<u32, 2>,
+    _pad: array<u32, 3>,
 }
 
 // One dispatch's settings.

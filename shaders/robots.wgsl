@@ -179,16 +179,12 @@ fn advance_robots(
             MEMORY_SLOTS[lid] = S.slots;
         }
     }
-    var made = 0u;
     for (var k = 0u; k < dispatch.budget; k = k + 1u) {
         // 1. Trials.
         FLAGS[lid] = select(STATE_DONE, S.flags, ACTIVE);
         workgroupBarrier();
         if (ACTIVE) {
             begin_trials();
-            if ((S.flags & STATE_DONE) == 0u) {
-                made = made + 1u;
-            }
         }
         publish();
         workgroupBarrier();
@@ -245,6 +241,5 @@ fn advance_robots(
         if ((S.flags & STATE_DONE) == 0u) {
             atomicAdd(&status.unfinished, 1u);
         }
-        atomicAdd(&status.steps, made);
     }
 }

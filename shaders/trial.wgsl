@@ -335,5 +335,4 @@ fn advance(@builtin(global_invocation_id) id: vec3<u32>) {
     if ((S.flags & STATE_DONE) == 0u) {
         atomicAdd(&status.unfinished, 1u);
     }
-    atomicAdd(&status.steps, made);
 }

@@ -339,14 +339,7 @@ fn shared_structs_match_src_layout() {
             path_hi,
         }
     );
-    check_layout!(
-        l,
-        Status {
-            unfinished,
-            steps,
-            _pad
-        }
-    );
+    check_layout!(l, Status { unfinished, _pad });
     check_layout!(
         l,
         Dispatch {

@@ -679,13 +679,12 @@ pub struct TrialRecord {
     pub _pad: [u32; 2],
 }
 
-/// What the host reads after each dispatch.
+/// What the host reads after each dispatch: the instances not yet done.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct Status {
     pub unfinished: u32,
-    pub steps: u32,
-    pub _pad: [u32; 2],
+    pub _pad: [u32; 3],
 }
 
 /// One dispatch's settings: the chunk, the step budget, the trace room and the heat map's grids.

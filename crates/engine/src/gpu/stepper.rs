@@ -10,6 +10,7 @@
 //! whole states are read only when asked for.
 
 use super::buffers::{Chunk, Shared};
+use super::dispatch::Readout;
 use super::plan::{ChunkPlan, Plan};
 use super::{Features, Gpu, GpuLimits, Pipelines};
 use crate::batch::stepping::{whole_worlds_run, Control, Frame, See, Stepper, Watch, SEEN_RUN};
@@ -181,13 +182,13 @@ impl<'g> GpuStepper<'g> {
         &self.chunk
     }
 
-    /// One dispatch of `advance` with a budget of `budget` steps; with `count`, the number of
-    /// instances still unfinished after it.
-    fn dispatch(&self, budget: u32, count: bool) -> Result<Option<u32>> {
+    /// One dispatch of `advance` with a budget of `budget` steps, and the copy `readout` asks
+    /// for; with [`Readout::Unfinished`], the number of instances still unfinished after it.
+    fn dispatch(&self, budget: u32, readout: Readout) -> Result<Option<u32>> {
         let gpu = &self.gpu;
         gpu.queue
             .write_buffer(&self.chunk.dispatch, 4, bytemuck::bytes_of(&budget));
-        gpu.advance_once(&self.pipelines, &self.chunk, count)
+        gpu.advance_once(&self.pipelines, &self.chunk, readout)
     }
 
     /// Builds the memories not yet built, then runs the built-in controller for at most
@@ -200,7 +201,7 @@ impl<'g> GpuStepper<'g> {
             self.reset = false;
         }
         let (count, mut done_before) = (self.chunk.count, 0);
-        self.dispatch_for(budget, true, |unfinished| {
+        self.dispatch_for(budget, true, Readout::Nothing, |unfinished| {
             let Some(watch) = watch else {
                 return Ok(());
             };
@@ -214,13 +215,15 @@ impl<'g> GpuStepper<'g> {
         })
     }
 
-    /// Dispatches `advance` for `budget` steps, at most the loop cap's a dispatch; the
-    /// dispatches it took. With `until_done`, each dispatch but a last one counts the instances
-    /// still unfinished, tells `heard` and ends the loop at none.
+    /// Dispatches `advance` for `budget` steps, at most the loop cap's a dispatch, the last
+    /// with the copy `last` asks for; the dispatches it took. With `until_done`, each dispatch
+    /// but a last one counts the instances still unfinished, tells `heard` and ends the loop
+    /// at none.
     fn dispatch_for(
         &mut self,
         budget: u32,
         until_done: bool,
+        last: Readout,
         mut heard: impl FnMut(u32) -> Result<()>,
     ) -> Result<usize> {
         self.stale = true;
@@ -228,7 +231,12 @@ impl<'g> GpuStepper<'g> {
         while left > 0 {
             let now = left.min(self.steps);
             left -= now;
-            let unfinished = self.dispatch(now, until_done && left > 0)?;
+            let readout = match (left, until_done) {
+                (0, _) => last,
+                (_, true) => Readout::Unfinished,
+                (_, false) => Readout::Nothing,
+            };
+            let unfinished = self.dispatch(now, readout)?;
             dispatches += 1;
             if let Some(unfinished) = unfinished {
                 heard(unfinished)?;
@@ -242,17 +250,19 @@ impl<'g> GpuStepper<'g> {
 }
 
 impl GpuStepper<'_> {
-    /// Reads the sights back through the session's staging buffer.
+    /// The bytes of the chunk's sights.
+    fn sight_bytes(&self) -> u64 {
+        (self.chunk.count * std::mem::size_of::<Sight>()) as u64
+    }
+
+    /// Reads the sights back from the session's staging buffer, where the step's last
+    /// dispatch copied them ([`Readout::Sights`]).
     fn read_sights(&mut self) -> Result<()> {
         self.sights.resize(self.chunk.count, Sight::zeroed());
-        let gpu = &self.gpu;
-        let bytes = (self.sights.len() * std::mem::size_of::<Sight>()) as u64;
-        let mut encoder = gpu.device.create_command_encoder(&Default::default());
-        let (sights, read) = (&self.chunk.agent.sights, &self.chunk.agent.sights_read);
-        encoder.copy_buffer_to_buffer(sights, 0, read, 0, bytes);
-        gpu.queue.submit([encoder.finish()]);
-        gpu.map_into(read, bytemuck::cast_slice_mut(&mut self.sights))?;
-        self.read += bytes;
+        let read = &self.chunk.agent.sights_read;
+        self.gpu
+            .map_into(read, bytemuck::cast_slice_mut(&mut self.sights))?;
+        self.read += self.sight_bytes();
         Ok(())
     }
 }
@@ -301,7 +311,11 @@ impl Stepper for GpuStepper<'_> {
         if let Some(moves) = moves {
             queue.write_buffer(&agent.moves, 0, bytemuck::cast_slice(moves));
         }
-        self.dispatch_for(budget, false, |_| Ok(()))?;
+        // The sights are copied out in the last dispatch's submission: one submission a step
+        // (a step's budget is never 0, so there is a last dispatch).
+        debug_assert!(budget > 0, "an agent's step dispatches");
+        let sights = Readout::Sights(self.sight_bytes());
+        self.dispatch_for(budget, false, sights, |_| Ok(()))?;
         self.read_sights()?;
         let Some((see, frame)) = seen else {
             return Ok(0);
