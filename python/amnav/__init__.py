@@ -66,12 +66,14 @@ def _text(value: object) -> str:
     return str(value)
 
 
-def _fspath(value: object) -> str:
-    """``os.fspath`` of an option's value: a str or an ``os.PathLike``, and os.fspath's own
-    TypeError for anything else."""
+def _fspath(key: str, value: object) -> str:
+    """``os.fspath`` of the option ``key``'s value, a str or an ``os.PathLike``; a TypeError
+    that names the keyword for anything else."""
     if isinstance(value, (str, os.PathLike)):
-        return os.fspath(value)
-    raise TypeError(f"expected str, bytes or os.PathLike object, not {type(value).__name__}")
+        path = os.fspath(value)
+        if isinstance(path, str):
+            return path
+    raise TypeError(f"{key}=: {value!r} is not a path (a str or an os.PathLike of one)")
 
 
 def _setting(key: str, value: object) -> str:
@@ -405,12 +407,12 @@ def _run_worlds(
         except ValueError as not_a_world:
             # A family file: say so, as the command line does, rather than why it is no world.
             try:
-                path = _fspath(world)
+                path = _fspath("world", world)
                 Family.load(path)
             except (ValueError, OSError, TypeError):
                 raise not_a_world from None
             raise ValueError(f"worlds=: {path} is a family: say which of its worlds, as worlds=\"A..B\"") from None
-    family = world if isinstance(world, Family) else Family.load(_fspath(world))
+    family = world if isinstance(world, Family) else Family.load(_fspath("world", world))
     if robots is not None:
         family = family.with_robots(robots)
     text = _range(worlds)  # type: ignore[arg-type]
@@ -607,9 +609,9 @@ def _sweep(o: Dict[str, object]) -> Sweep:
     and the package's own (``progress``, ``executor``, ``parts``, ``timeout``)."""
     world = o["world"]
     if world is not None:
-        o["world"] = [_fspath(world)] if isinstance(world, (str, os.PathLike)) else [_fspath(w) for w in world]  # type: ignore[attr-defined]
-    o["file"] = None if o["file"] is None else _fspath(o["file"])
-    o["out"], o["worlds"], o["grid"] = _fspath(o["out"]), _range(o["worlds"]), _grid(o["grid"])  # type: ignore[arg-type]
+        o["world"] = [_fspath("world", world)] if isinstance(world, (str, os.PathLike)) else [_fspath("world", w) for w in world]  # type: ignore[attr-defined]
+    o["file"] = None if o["file"] is None else _fspath("file", o["file"])
+    o["out"], o["worlds"], o["grid"] = _fspath("out", o["out"]), _range(o["worlds"]), _grid(o["grid"])  # type: ignore[arg-type]
     options = _native_options(_amnav.SWEEP_FIELDS, o)
     executor, parts, timeout = o["executor"], o["parts"], o["timeout"]
     if executor is None and parts is not None:
@@ -624,10 +626,10 @@ def _sweep(o: Dict[str, object]) -> Sweep:
         # Each part is this sweep's keywords, its paths as a worker elsewhere finds them; the
         # pictures are drawn once the parts are merged.
         task = {k: v for k, v in options.items() if k not in ("render", "image_size")}
-        task["out"] = os.path.abspath(_fspath(task["out"]))
+        task["out"] = os.path.abspath(_fspath("out", task["out"]))
         task.setdefault("force", False)
         if "file" in task:
-            task["file"] = os.path.abspath(_fspath(task["file"]))
+            task["file"] = os.path.abspath(_fspath("file", task["file"]))
         if "world" in task:
             task["world"] = [_shared_path(w) for w in task["world"]]  # type: ignore[attr-defined]
         cells = _amnav.sweep_cells(options)

@@ -563,3 +563,14 @@ def holding(folder: pathlib.Path) -> list:
         except OSError:
             pass
     return found
+
+
+def test_a_path_keyword_refuses_what_is_no_path_naming_it():
+    # A value that is no path (a number, bytes) is refused in one line that names its keyword,
+    # before anything runs or is written.
+    with pytest.raises(TypeError, match=r"^out=: 3 is not a path \(a str or an os.PathLike of one\)$"):
+        amnav.sweep(out=3, progress=False, **SMALL)
+    with pytest.raises(TypeError, match=r"^file=: b'grid.toml' is not a path"):
+        amnav.sweep(b"grid.toml", out="never", progress=False)
+    with pytest.raises(TypeError, match=r"^world=: 42 is not a path"):
+        amnav.run(42, worlds="0..2", progress=False)
