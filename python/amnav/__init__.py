@@ -559,7 +559,7 @@ def _curriculum(family: Union[Family, PathLike], o: Mapping[str, object]) -> Cur
     """Runs the curriculum the options ``o`` ask for in ``family`` (a Family, a family file or a
     shipped family's name, found only once the options are checked, as the command line does)."""
     if not isinstance(family, Family):
-        family = os.fspath(family)  # type: ignore[arg-type]
+        family = os.fspath(family)
     callback, bar = _callback(o["progress"], "amnav curriculum")  # type: ignore[arg-type]
     try:
         native = _amnav.run_curriculum(family, _native_options(_amnav.RUN_FIELDS, o, skip=("world",)), callback)
