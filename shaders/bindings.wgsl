@@ -42,8 +42,9 @@
 @group(0) @binding(19) var<storage, read> waypoint_table: array<Waypoint>;
 
 // A chunk of worlds of several robots: the instance of each lane, or NO_LANE, so that the
-// robots of a world are lanes of one workgroup (shaders/robots.wgsl). Bound but unread unless
-// ROBOTS.
+// robots of a world are lanes of one workgroup (shaders/robots.wgsl); a session's chunk of
+// many worlds of one robot: the instance of each lane, in the order of their worlds
+// (ORDERED). Bound but unread unless ROBOTS or ORDERED.
 @group(0) @binding(20) var<storage, read> lanes: array<u32>;
 
 // A session's sights, one per instance, written by `observe` (shaders/sight.wgsl): all an

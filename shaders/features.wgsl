@@ -25,3 +25,7 @@ override NOISE: bool = true;
 // which is then neither recalled nor taught; EXTERNAL_RETREAT keeps the retreat on a punishment.
 override EXTERNAL: bool = true;
 override EXTERNAL_RETREAT: bool = true;
+// A session's chunk of many worlds, one robot each: lane k of `advance` steps instance
+// `lanes[k]`, the instances in the order of their worlds (rewritten after resets), so that a
+// workgroup's lanes read the same worlds and take the same loops.
+override ORDERED: bool = true;

@@ -276,9 +276,12 @@ fn init(@builtin(global_invocation_id) id: vec3<u32>) {
 
 @compute @workgroup_size(64)
 fn advance(@builtin(global_invocation_id) id: vec3<u32>) {
-    let index = id.x;
-    if (index >= dispatch.count) {
+    if (id.x >= dispatch.count) {
         return;
+    }
+    var index = id.x;
+    if (ORDERED) {
+        index = lanes[id.x];
     }
     S = states[index].core;
     SELF = index;

@@ -100,6 +100,8 @@ pub(super) struct Chunk {
     pub traces: wgpu::Buffer,
     pub status: wgpu::Buffer,
     pub status_read: wgpu::Buffer,
+    /// The lane table: of worlds of several robots, or a session's order of worlds.
+    pub lanes: wgpu::Buffer,
     pub bind_group: wgpu::BindGroup,
 }
 
@@ -282,16 +284,75 @@ fn lane_table(instances: &[Instance]) -> (Vec<u32>, u32) {
 }
 
 /// A chunk's lanes: with worlds of several robots, its lane table ([`lane_table`]), the most
-/// robots of a world and the workgroups of the table; otherwise no table, one turn, and a
-/// lane an instance.
-fn lanes(instances: &[Instance]) -> (Vec<u32>, u32, u32) {
+/// robots of a world and the workgroups of the table; otherwise one turn and a lane an
+/// instance, with no table, or (`ordered`) the instances in the order of their worlds.
+fn lanes(instances: &[Instance], ordered: bool) -> (Vec<u32>, u32, u32) {
     let size = super::budget::WORKGROUP_SIZE;
     if instances.iter().any(|i| i.robots > 1) {
         let (lanes, turns) = lane_table(instances);
         let workgroups = (lanes.len() / size as usize) as u32;
         (lanes, turns, workgroups)
     } else {
-        (Vec::new(), 1, (instances.len() as u32).div_ceil(size))
+        let workgroups = (instances.len() as u32).div_ceil(size);
+        let lanes = if ordered {
+            let mut order = WorldOrder::new(instances.iter().map(|i| i.world));
+            order.sort().to_vec()
+        } else {
+            Vec::new()
+        };
+        (lanes, 1, workgroups)
+    }
+}
+
+/// The lane table of a session's chunk of many worlds of one robot (`ORDERED` in
+/// `shaders/features.wgsl`): its instances in the order of their worlds, and in their own
+/// order within a world, so that the lanes of a workgroup read the same few worlds. A reset
+/// may move an instance to another world; the table is sorted again before the next
+/// dispatch, by counting, in arrays made once.
+pub(super) struct WorldOrder {
+    /// Each instance's world.
+    worlds: Vec<u32>,
+    /// Where each world's instances begin in `lanes`; one entry a world, and one more.
+    starts: Vec<u32>,
+    /// The instances in the order of their worlds.
+    lanes: Vec<u32>,
+}
+
+impl WorldOrder {
+    /// The order of instances in `worlds`, not yet sorted.
+    pub fn new(worlds: impl Iterator<Item = u32>) -> WorldOrder {
+        let worlds: Vec<u32> = worlds.collect();
+        let count = worlds.iter().max().map_or(0, |&w| w as usize + 1);
+        WorldOrder {
+            starts: vec![0; count + 1],
+            lanes: vec![0; worlds.len()],
+            worlds,
+        }
+    }
+
+    /// Instance `instance` is now in world `world`.
+    pub fn set(&mut self, instance: usize, world: u32) {
+        self.worlds[instance] = world;
+        if world as usize + 1 >= self.starts.len() {
+            self.starts.resize(world as usize + 2, 0);
+        }
+    }
+
+    /// The instances in the order of their worlds, ties in their own order.
+    pub fn sort(&mut self) -> &[u32] {
+        self.starts.fill(0);
+        for &w in &self.worlds {
+            self.starts[w as usize + 1] += 1;
+        }
+        for k in 1..self.starts.len() {
+            self.starts[k] += self.starts[k - 1];
+        }
+        for (instance, &w) in self.worlds.iter().enumerate() {
+            let at = &mut self.starts[w as usize];
+            self.lanes[*at as usize] = instance as u32;
+            *at += 1;
+        }
+        &self.lanes
     }
 }
 
@@ -394,7 +455,8 @@ impl Chunk {
         let count = chunk.members.len();
         let stride = compiled.stride;
         let (mut instances, slots) = trace_slots(compiled, plan, chunk);
-        let (lanes, turns, workgroups) = lanes(&instances);
+        let ordered = every_world && chunk.world.is_none();
+        let (lanes, turns, workgroups) = lanes(&instances, ordered);
         let worlds = WorldBuffers::new(gpu, compiled, chunk.world, &mut instances, every_world);
         let states = states(gpu, compiled, chunk);
         // What a session rewrites between dispatches.
@@ -409,7 +471,7 @@ impl Chunk {
                 U::COPY_DST,
             ),
         );
-        let lanes = gpu.filled("lanes", &lanes, wgpu::BufferUsages::empty());
+        let lanes = gpu.filled("lanes", &lanes, U::COPY_DST);
         let (records, traces, status) = outputs(gpu, plan, count * stride, slots.len());
         let agent = AgentBuffers::new(gpu, if every_world { count } else { 1 });
         let mut bound = worlds.bound().to_vec();
@@ -439,6 +501,7 @@ impl Chunk {
             traces,
             status,
             status_read: gpu.zeroed("status read", 16, U::MAP_READ | U::COPY_DST),
+            lanes,
             bind_group,
         })
     }
@@ -537,4 +600,19 @@ fn bind(gpu: &Gpu, bound: &[(&str, &wgpu::Buffer)], count: usize) -> Result<wgpu
         return Err(gpu_err("binding the buffers", e));
     }
     Ok(bind_group)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::WorldOrder;
+
+    #[test]
+    fn a_world_order_lists_each_worlds_instances_together_in_their_own_order() {
+        let mut order = WorldOrder::new([2, 0, 2, 1, 0].into_iter());
+        assert_eq!(order.sort(), &[1, 4, 3, 0, 2]);
+        // A reset moves instance 0 to world 0 and instance 4 to a world not seen before.
+        order.set(0, 0);
+        order.set(4, 5);
+        assert_eq!(order.sort(), &[0, 1, 3, 2, 4]);
+    }
 }

@@ -69,6 +69,9 @@ pub struct Features {
     pub external: bool,
     /// Under an agent, a punishment still retreats.
     pub external_retreat: bool,
+    /// A session's chunk of many worlds of one robot: `advance` steps its instances in the
+    /// order of their worlds, as the lane table gives them.
+    pub ordered: bool,
 }
 
 impl Features {
@@ -99,10 +102,11 @@ impl Features {
                 .any(|p| p.noise_scale != 0 || p.dropout != 0),
             external: false,
             external_retreat: false,
+            ordered: false,
         }
     }
 
-    fn constants(&self) -> [(&'static str, f64); 14] {
+    fn constants(&self) -> [(&'static str, f64); 15] {
         let f = |b: bool| if b { 1.0 } else { 0.0 };
         [
             ("TRACING", f(self.tracing)),
@@ -119,6 +123,7 @@ impl Features {
             ("NOISE", f(self.noise)),
             ("EXTERNAL", f(self.external)),
             ("EXTERNAL_RETREAT", f(self.external_retreat)),
+            ("ORDERED", f(self.ordered)),
         ]
     }
 }

@@ -9,7 +9,7 @@
 //! environment, through a staging buffer made with the chunk: a step makes no buffer. The
 //! whole states are read only when asked for.
 
-use super::buffers::{Chunk, Shared};
+use super::buffers::{Chunk, Shared, WorldOrder};
 use super::dispatch::Readout;
 use super::plan::{ChunkPlan, Plan};
 use super::{Features, Gpu, GpuLimits, Pipelines};
@@ -79,6 +79,10 @@ pub struct GpuStepper<'g> {
     sights: Vec<Sight>,
     /// Bytes read back from the device so far.
     read: u64,
+    /// A session's order of its instances by world (`ORDERED`), and whether a reset has
+    /// changed a world since the lane table was last written.
+    order: Option<WorldOrder>,
+    reorder: bool,
     // A session's own, kept alive: the chunk's bind group refers to them.
     _shared: Option<Shared>,
 }
@@ -114,11 +118,16 @@ impl GpuStepper<'static> {
             features.external = true;
             features.external_retreat = retreat;
         }
+        features.ordered = !one_world && !features.robots;
         let pipelines = gpu.pipelines(features)?;
         // Resets move instances between worlds: the budget holds for the worst of them.
         let steps = super::plan::steps_over_every_world(&compiled);
         let mut stepper = GpuStepper::of(gpu, chunk, pipelines, steps, &compiled, features);
         stepper._shared = Some(shared);
+        if features.ordered {
+            // The chunk's lane table starts in this order; resets change it.
+            stepper.order = Some(WorldOrder::new(compiled.instances.iter().map(|i| i.world)));
+        }
         Ok(stepper)
     }
 }
@@ -170,6 +179,8 @@ impl<'g> GpuStepper<'g> {
             stale: true,
             sights: Vec::new(),
             read: 0,
+            order: None,
+            reorder: false,
             gpu,
             chunk,
             pipelines,
@@ -283,6 +294,10 @@ impl Stepper for GpuStepper<'_> {
         );
         self.reset = true;
         self.stale = true;
+        if let Some(order) = &mut self.order {
+            order.set(env, instance.world);
+            self.reorder = true;
+        }
         Ok(())
     }
 
@@ -294,6 +309,13 @@ impl Stepper for GpuStepper<'_> {
         budget: u32,
         seen: Option<(&See<'_>, Frame<'_>)>,
     ) -> Result<u64> {
+        if let (true, Some(order)) = (self.reorder, &mut self.order) {
+            let lanes = order.sort();
+            self.gpu
+                .queue
+                .write_buffer(&self.chunk.lanes, 0, bytemuck::cast_slice(lanes));
+            self.reorder = false;
+        }
         if control == Control::Memory {
             // The built-in controller's records are what it gives: nothing to see.
             self.run_memory(budget, None)?;
