@@ -356,11 +356,12 @@ impl WorldOrder {
     }
 }
 
-/// The dispatch settings of a chunk of `count` instances.
-fn dispatch_settings(plan: &Plan, count: usize, stride: usize) -> Dispatch {
+/// The dispatch settings of a chunk of `count` instances whose lockstep steps take `turns`
+/// turns (the most robots of a world in the chunk; 1 for robots alone).
+fn dispatch_settings(plan: &Plan, count: usize, stride: usize, turns: u32) -> Dispatch {
     let mut d = Dispatch {
         count: count as u32,
-        turns: 1,
+        turns,
         budget: plan.steps,
         stride: stride as u32,
         trace_capacity: plan.trace_capacity as u32,
@@ -460,16 +461,10 @@ impl Chunk {
         let worlds = WorldBuffers::new(gpu, compiled, chunk.world, &mut instances, every_world);
         let states = states(gpu, compiled, chunk);
         // What a session rewrites between dispatches.
+        let settings = dispatch_settings(plan, count, stride, turns);
         let (instances, dispatch) = (
             gpu.filled("instances", &instances, U::COPY_DST),
-            gpu.filled(
-                "dispatch",
-                &[Dispatch {
-                    turns,
-                    ..dispatch_settings(plan, count, stride)
-                }],
-                U::COPY_DST,
-            ),
+            gpu.filled("dispatch", &[settings], U::COPY_DST),
         );
         let lanes = gpu.filled("lanes", &lanes, U::COPY_DST);
         let (records, traces, status) = outputs(gpu, plan, count * stride, slots.len());
