@@ -102,6 +102,8 @@ pub(super) struct Chunk {
     pub status_read: wgpu::Buffer,
     /// The lane table: of worlds of several robots, or a session's order of worlds.
     pub lanes: wgpu::Buffer,
+    /// A session's order of its instances by world, when `lanes` holds it (`ORDERED`).
+    pub order: Option<WorldOrder>,
     pub bind_group: wgpu::BindGroup,
 }
 
@@ -285,23 +287,24 @@ fn lane_table(instances: &[Instance]) -> (Vec<u32>, u32) {
 
 /// A chunk's lanes: with worlds of several robots, its lane table ([`lane_table`]), the most
 /// robots of a world and the workgroups of the table; otherwise one turn and a lane an
-/// instance, with no table, or (`ordered`) the instances in the order of their worlds.
-fn lanes(instances: &[Instance], ordered: bool) -> (Vec<u32>, u32, u32) {
+/// instance, with no table, or, in a session's chunk of `worlds` worlds (`Some`), the
+/// instances in the order of their worlds and that order.
+fn lanes(
+    instances: &[Instance],
+    worlds: Option<usize>,
+) -> (Vec<u32>, u32, u32, Option<WorldOrder>) {
     let size = super::budget::WORKGROUP_SIZE;
     if instances.iter().any(|i| i.robots > 1) {
         let (lanes, turns) = lane_table(instances);
         let workgroups = (lanes.len() / size as usize) as u32;
-        (lanes, turns, workgroups)
-    } else {
-        let workgroups = (instances.len() as u32).div_ceil(size);
-        let lanes = if ordered {
-            let mut order = WorldOrder::new(instances.iter().map(|i| i.world));
-            order.sort().to_vec()
-        } else {
-            Vec::new()
-        };
-        (lanes, 1, workgroups)
+        return (lanes, turns, workgroups, None);
     }
+    let workgroups = (instances.len() as u32).div_ceil(size);
+    let Some(worlds) = worlds else {
+        return (Vec::new(), 1, workgroups, None);
+    };
+    let mut order = WorldOrder::new(worlds, instances.iter().map(|i| i.world));
+    (order.sort().to_vec(), 1, workgroups, Some(order))
 }
 
 /// The lane table of a session's chunk of many worlds of one robot (`ORDERED` in
@@ -319,10 +322,9 @@ pub(super) struct WorldOrder {
 }
 
 impl WorldOrder {
-    /// The order of instances in `worlds`, not yet sorted.
-    pub fn new(worlds: impl Iterator<Item = u32>) -> WorldOrder {
+    /// The order of instances in `worlds`, each below `count`, not yet sorted.
+    pub fn new(count: usize, worlds: impl Iterator<Item = u32>) -> WorldOrder {
         let worlds: Vec<u32> = worlds.collect();
-        let count = worlds.iter().max().map_or(0, |&w| w as usize + 1);
         WorldOrder {
             starts: vec![0; count + 1],
             lanes: vec![0; worlds.len()],
@@ -330,12 +332,9 @@ impl WorldOrder {
         }
     }
 
-    /// Instance `instance` is now in world `world`.
+    /// Instance `instance` is now in world `world` (below the count it was made with).
     pub fn set(&mut self, instance: usize, world: u32) {
         self.worlds[instance] = world;
-        if world as usize + 1 >= self.starts.len() {
-            self.starts.resize(world as usize + 2, 0);
-        }
     }
 
     /// The instances in the order of their worlds, ties in their own order.
@@ -456,8 +455,9 @@ impl Chunk {
         let count = chunk.members.len();
         let stride = compiled.stride;
         let (mut instances, slots) = trace_slots(compiled, plan, chunk);
-        let ordered = every_world && chunk.world.is_none();
-        let (lanes, turns, workgroups) = lanes(&instances, ordered);
+        // A session's chunk of many worlds is stepped in the order of its worlds.
+        let ordered = (every_world && chunk.world.is_none()).then_some(compiled.worlds.len());
+        let (lanes, turns, workgroups, order) = lanes(&instances, ordered);
         let worlds = WorldBuffers::new(gpu, compiled, chunk.world, &mut instances, every_world);
         let states = states(gpu, compiled, chunk);
         // What a session rewrites between dispatches.
@@ -497,6 +497,7 @@ impl Chunk {
             status,
             status_read: gpu.zeroed("status read", 16, U::MAP_READ | U::COPY_DST),
             lanes,
+            order,
             bind_group,
         })
     }
@@ -603,7 +604,7 @@ mod tests {
 
     #[test]
     fn a_world_order_lists_each_worlds_instances_together_in_their_own_order() {
-        let mut order = WorldOrder::new([2, 0, 2, 1, 0].into_iter());
+        let mut order = WorldOrder::new(6, [2, 0, 2, 1, 0].into_iter());
         assert_eq!(order.sort(), &[1, 4, 3, 0, 2]);
         // A reset moves instance 0 to world 0 and instance 4 to a world not seen before.
         order.set(0, 0);

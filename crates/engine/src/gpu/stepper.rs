@@ -9,7 +9,7 @@
 //! environment, through a staging buffer made with the chunk: a step makes no buffer. The
 //! whole states are read only when asked for.
 
-use super::buffers::{Chunk, Shared, WorldOrder};
+use super::buffers::{Chunk, Shared};
 use super::dispatch::Readout;
 use super::plan::{ChunkPlan, Plan};
 use super::{Features, Gpu, GpuLimits, Pipelines};
@@ -79,9 +79,8 @@ pub struct GpuStepper<'g> {
     sights: Vec<Sight>,
     /// Bytes read back from the device so far.
     read: u64,
-    /// A session's order of its instances by world (`ORDERED`), and whether a reset has
-    /// changed a world since the lane table was last written.
-    order: Option<WorldOrder>,
+    /// A reset has changed a world of the chunk's order (`Chunk::order`) since its lane
+    /// table was last written.
     reorder: bool,
     // A session's own, kept alive: the chunk's bind group refers to them.
     _shared: Option<Shared>,
@@ -118,16 +117,12 @@ impl GpuStepper<'static> {
             features.external = true;
             features.external_retreat = retreat;
         }
-        features.ordered = !one_world && !features.robots;
+        features.ordered = chunk.order.is_some();
         let pipelines = gpu.pipelines(features)?;
         // Resets move instances between worlds: the budget holds for the worst of them.
         let steps = super::plan::steps_over_every_world(&compiled);
         let mut stepper = GpuStepper::of(gpu, chunk, pipelines, steps, &compiled, features);
         stepper._shared = Some(shared);
-        if features.ordered {
-            // The chunk's lane table starts in this order; resets change it.
-            stepper.order = Some(WorldOrder::new(compiled.instances.iter().map(|i| i.world)));
-        }
         Ok(stepper)
     }
 }
@@ -179,7 +174,6 @@ impl<'g> GpuStepper<'g> {
             stale: true,
             sights: Vec::new(),
             read: 0,
-            order: None,
             reorder: false,
             gpu,
             chunk,
@@ -294,7 +288,7 @@ impl Stepper for GpuStepper<'_> {
         );
         self.reset = true;
         self.stale = true;
-        if let Some(order) = &mut self.order {
+        if let Some(order) = &mut self.chunk.order {
             order.set(env, instance.world);
             self.reorder = true;
         }
@@ -309,7 +303,7 @@ impl Stepper for GpuStepper<'_> {
         budget: u32,
         seen: Option<(&See<'_>, Frame<'_>)>,
     ) -> Result<u64> {
-        if let (true, Some(order)) = (self.reorder, &mut self.order) {
+        if let (true, Some(order)) = (self.reorder, &mut self.chunk.order) {
             let lanes = order.sort();
             self.gpu
                 .queue
